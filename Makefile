@@ -1,0 +1,36 @@
+# Two commands do their own set-up on a fresh machine:
+#   make demo   creates .venv, installs itd-pin, runs the main job
+#   make test   same .venv, runs the whole test suite
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test lint format urdf clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/itd-pin summary
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/ruff check .
+
+format: $(STAMP)
+	$(VENV)/bin/ruff format .
+	$(VENV)/bin/ruff check --fix .
+
+# Regenerate the committed URDF after changing RobotParams.itd2()
+urdf: $(STAMP)
+	$(VENV)/bin/itd-pin urdf --out urdf/itd2.urdf
+
+clean:
+	rm -rf $(VENV) .pytest_cache build *.egg-info

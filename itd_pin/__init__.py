@@ -1,0 +1,49 @@
+"""itd-pin: dynamics and control of hand-held parallel robots, backed by Pinocchio.
+
+The first robot is the ITD II hexapod of Wagner et al., "Disturbance Feed
+Forward Control of a Handheld Parallel Robot" (ICINCO 2007).
+"""
+
+from itd_pin.description.params import RobotParams
+from itd_pin.description.urdf import generate_urdf
+from itd_pin.dynamics.closed_loop import ClosedLoopForces, closed_loop_inverse_dynamics
+from itd_pin.exceptions import (
+    ConvergenceError,
+    InvalidInputError,
+    InvalidParameterError,
+    ItdError,
+    SingularityError,
+    UnreachablePoseError,
+    UrdfLoopError,
+)
+from itd_pin.kinematics.closed_form import SliderKinematics, SliderPoses, slider_kinematics
+from itd_pin.model.loader import ClosedLoopModel, LoopClosure, load_closed_loop_model
+from itd_pin.robot import Robot, RobotIndices, WorkspaceReport
+from itd_pin.state import BodyState
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "BodyState",
+    "ClosedLoopForces",
+    "ClosedLoopModel",
+    "ConvergenceError",
+    "InvalidInputError",
+    "InvalidParameterError",
+    "ItdError",
+    "LoopClosure",
+    "Robot",
+    "RobotIndices",
+    "RobotParams",
+    "SingularityError",
+    "SliderKinematics",
+    "SliderPoses",
+    "UnreachablePoseError",
+    "UrdfLoopError",
+    "WorkspaceReport",
+    "__version__",
+    "closed_loop_inverse_dynamics",
+    "generate_urdf",
+    "load_closed_loop_model",
+    "slider_kinematics",
+]

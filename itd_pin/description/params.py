@@ -1,0 +1,403 @@
+"""Robot parameters: the ITD II mechanism as data, in SI units.
+
+The geometry follows the paper's description (Wagner et al., ICINCO 2007, §2
+and §3.1): six sliders move along the base z-axis on guide lines with fixed
+base (x, y); constant-length struts connect each slider joint to a tool joint
+on the tool platform. No figures were ever published, so the default set
+:meth:`RobotParams.itd2` is an assumption, documented in ``docs/PARAMETERS.md``.
+
+Frames (see ``docs/CONVENTIONS.md``): ``{B}`` base frame at the base's centre
+of gravity; ``{T}`` tool frame at the tool platform's centre of gravity.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from itd_pin.exceptions import InvalidParameterError
+
+N_AXES = 6
+"""Number of actuators (sliders) and struts of the hexapod."""
+
+# A strut whose slider-to-tool-joint vector is this close to horizontal at home
+# (|r_st,z| / l below this) is refused: the slider could not push the tool.
+_MIN_HOME_STRUT_Z_RATIO = 0.1
+
+
+def _frozen(value, shape: tuple[int, ...], name: str) -> np.ndarray:
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameterError(name, f"not numeric ({exc})") from None
+    if arr.shape != shape:
+        raise InvalidParameterError(name, f"expected shape {shape}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidParameterError(name, "contains NaN or inf")
+    arr.setflags(write=False)
+    return arr
+
+
+def _check_inertia(inertia: np.ndarray, name: str) -> None:
+    """Check a rotational inertia about the centre of mass (3x3) [kg m^2]."""
+    if np.abs(inertia - inertia.T).max() > 1e-12 * max(1.0, np.abs(inertia).max()):
+        raise InvalidParameterError(name, "inertia matrix must be symmetric")
+    eig = np.linalg.eigvalsh(inertia)
+    scale = max(float(np.abs(eig).max()), 1e-300)
+    if eig.min() < -1e-12 * scale:
+        raise InvalidParameterError(
+            name, f"inertia must be positive semi-definite, eigenvalues {eig} [kg m^2]"
+        )
+    a, b, c = np.sort(eig)
+    if a + b < c - 1e-9 * scale:
+        raise InvalidParameterError(
+            name,
+            f"principal moments {eig} [kg m^2] violate the triangle inequality "
+            "(I1 + I2 >= I3): no physical body has them",
+        )
+
+
+def cylinder_inertia(mass: float, radius: float, length: float) -> np.ndarray:
+    """Inertia [kg m^2] of a solid cylinder about its centre, axis along z.
+
+    Args:
+        mass: Mass [kg].
+        radius: Radius [m].
+        length: Length along z [m].
+    """
+    ixx = mass * (3.0 * radius**2 + length**2) / 12.0
+    return np.diag([ixx, ixx, 0.5 * mass * radius**2])
+
+
+def box_inertia(mass: float, size: tuple[float, float, float]) -> np.ndarray:
+    """Inertia [kg m^2] of a solid box about its centre; ``size`` are edge lengths [m]."""
+    x, y, z = size
+    return mass / 12.0 * np.diag([y**2 + z**2, x**2 + z**2, x**2 + y**2])
+
+
+@dataclass(frozen=True, eq=False)
+class RobotParams:
+    """Geometry, masses and limits of a hexapod with base-fixed linear actuators.
+
+    All arrays are read-only copies; use :func:`dataclasses.replace` to derive a
+    modified (e.g. perturbed) copy, which is validated again.
+
+    Index ``i`` (0..5) is actuator ``i`` = slider ``i`` = strut ``i``.
+
+    Attributes:
+        slider_guides_xy: (6, 2) [m] x, y of each slider guide line in ``{B}``;
+            sliders move along the base z-axis.
+        slider_home_z: (6,) [m] z of each slider joint in ``{B}`` when the
+            actuator position is ``q_i = 0`` (the paper's ``r_s0,i,z``).
+        tool_joints: (6, 3) [m] tool joint centres in ``{T}`` (``ᵀr_t,i``).
+        strut_lengths: (6,) [m] distance between a strut's two joint centres.
+        assembly_mode: (6,) sign (+1 or -1) of ``r_st,i,z`` = slider joint z
+            minus tool joint z, eq. (3): -1 puts the slider behind the tool
+            joint (lower base z).
+        tool_home_in_base: (4, 4) pose of ``{T}`` in ``{B}`` at home; the
+            workspace is centred on it.
+        base_mass: [kg] housing, stators, handles (everything rigid with ``{B}``).
+        base_com: (3,) [m] base centre of mass in ``{B}`` (zero: ``{B}`` is at
+            the centre of gravity, as in the paper).
+        base_inertia: (3, 3) [kg m^2] about the base centre of mass, ``{B}`` axes.
+        tool_mass: [kg] tool platform with its drill.
+        tool_com: (3,) [m] tool centre of mass in ``{T}`` (zero in the paper).
+        tool_inertia: (3, 3) [kg m^2] about the tool centre of mass, ``{T}`` axes.
+        slider_masses: (6,) [kg] moving part of each linear motor (eq. 19's m_i).
+        slider_com_offsets: (6, 3) [m] slider centre of mass relative to its
+            slider joint, base axes (eq. 17's ``r_scg,i``).
+        slider_inertias: (6, 3, 3) [kg m^2] about each slider's centre of mass.
+        strut_masses: (6,) [kg] each strut, joint halves included.
+        strut_radii: (6,) [m] radius of the uniform rod used for the
+            distributed strut inertia (and for the visuals).
+        stroke_min: (6,) [m] lower limit of ``q_i`` (relative to home).
+        stroke_max: (6,) [m] upper limit of ``q_i``.
+        workspace_translation: (3,) [m] half-range of the tool position about
+            home, per base axis (the paper: ±20 mm).
+        workspace_rotation: (3,) [rad] half-range of the fixed zyx Euler
+            angles (roll about x, pitch about y, yaw about z) of the tool
+            relative to its home orientation (the paper: ±2°).
+        drill_length: [m] distance from ``{T}`` to the drill tip along tool +z.
+        housing_radius: [m] outer radius of the housing (visual only).
+        actuator_force_limit: [N] peak force of each linear motor (URDF ``effort``).
+        slider_velocity_limit: [m/s] peak slider speed (URDF ``velocity``).
+    """
+
+    slider_guides_xy: np.ndarray
+    slider_home_z: np.ndarray
+    tool_joints: np.ndarray
+    strut_lengths: np.ndarray
+    assembly_mode: np.ndarray
+    tool_home_in_base: np.ndarray
+    base_mass: float
+    base_com: np.ndarray
+    base_inertia: np.ndarray
+    tool_mass: float
+    tool_com: np.ndarray
+    tool_inertia: np.ndarray
+    slider_masses: np.ndarray
+    slider_com_offsets: np.ndarray
+    slider_inertias: np.ndarray
+    strut_masses: np.ndarray
+    strut_radii: np.ndarray
+    stroke_min: np.ndarray
+    stroke_max: np.ndarray
+    workspace_translation: np.ndarray = field(default_factory=lambda: np.full(3, 0.020))
+    workspace_rotation: np.ndarray = field(default_factory=lambda: np.full(3, np.deg2rad(2.0)))
+    drill_length: float = 0.08
+    housing_radius: float = 0.045
+    actuator_force_limit: float = 40.0
+    slider_velocity_limit: float = 1.0
+
+    def __post_init__(self) -> None:
+        shapes = {
+            "slider_guides_xy": (N_AXES, 2),
+            "slider_home_z": (N_AXES,),
+            "tool_joints": (N_AXES, 3),
+            "strut_lengths": (N_AXES,),
+            "assembly_mode": (N_AXES,),
+            "tool_home_in_base": (4, 4),
+            "base_com": (3,),
+            "base_inertia": (3, 3),
+            "tool_com": (3,),
+            "tool_inertia": (3, 3),
+            "slider_masses": (N_AXES,),
+            "slider_com_offsets": (N_AXES, 3),
+            "slider_inertias": (N_AXES, 3, 3),
+            "strut_masses": (N_AXES,),
+            "strut_radii": (N_AXES,),
+            "stroke_min": (N_AXES,),
+            "stroke_max": (N_AXES,),
+            "workspace_translation": (3,),
+            "workspace_rotation": (3,),
+        }
+        for name, shape in shapes.items():
+            object.__setattr__(self, name, _frozen(getattr(self, name), shape, name))
+        for name in (
+            "base_mass",
+            "tool_mass",
+            "drill_length",
+            "housing_radius",
+            "actuator_force_limit",
+            "slider_velocity_limit",
+        ):
+            value = getattr(self, name)
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise InvalidParameterError(name, f"expected a number, got {value!r}") from None
+            if not np.isfinite(value):
+                raise InvalidParameterError(name, f"must be finite, got {value}")
+            object.__setattr__(self, name, value)
+        self._validate()
+
+    # ------------------------------------------------------------------ checks
+    def _validate(self) -> None:
+        if self.base_mass <= 0:
+            raise InvalidParameterError("base_mass", f"must be > 0 kg, got {self.base_mass}")
+        if self.tool_mass <= 0:
+            raise InvalidParameterError("tool_mass", f"must be > 0 kg, got {self.tool_mass}")
+        for name in ("slider_masses",):
+            arr = getattr(self, name)
+            if np.any(arr <= 0):
+                i = int(np.argmax(arr <= 0))
+                raise InvalidParameterError(name, f"entry {i} must be > 0 kg, got {arr[i]}")
+        if np.any(self.strut_masses < 0):
+            i = int(np.argmax(self.strut_masses < 0))
+            raise InvalidParameterError(
+                "strut_masses", f"entry {i} must be >= 0 kg, got {self.strut_masses[i]}"
+            )
+        if np.any(self.strut_lengths <= 0):
+            i = int(np.argmax(self.strut_lengths <= 0))
+            raise InvalidParameterError(
+                "strut_lengths", f"entry {i} must be > 0 m, got {self.strut_lengths[i]}"
+            )
+        if np.any(self.strut_radii <= 0):
+            i = int(np.argmax(self.strut_radii <= 0))
+            raise InvalidParameterError(
+                "strut_radii", f"entry {i} must be > 0 m, got {self.strut_radii[i]}"
+            )
+        if not np.all(np.isin(self.assembly_mode, (-1.0, 1.0))):
+            raise InvalidParameterError(
+                "assembly_mode", f"entries must be +1 or -1, got {self.assembly_mode.tolist()}"
+            )
+        _check_inertia(self.base_inertia, "base_inertia")
+        _check_inertia(self.tool_inertia, "tool_inertia")
+        for i in range(N_AXES):
+            _check_inertia(self.slider_inertias[i], f"slider_inertias[{i}]")
+        if np.any(self.stroke_min > 0) or np.any(self.stroke_max < 0):
+            raise InvalidParameterError(
+                "stroke_min/stroke_max",
+                "the home position q = 0 must lie inside every stroke "
+                f"(stroke_min = {self.stroke_min.tolist()}, "
+                f"stroke_max = {self.stroke_max.tolist()})",
+            )
+        if np.any(self.stroke_max <= self.stroke_min):
+            raise InvalidParameterError("stroke_max", "must exceed stroke_min for every slider")
+        for name in ("actuator_force_limit", "slider_velocity_limit", "housing_radius"):
+            if getattr(self, name) <= 0:
+                raise InvalidParameterError(name, f"must be > 0, got {getattr(self, name)}")
+        if self.drill_length < 0:
+            raise InvalidParameterError("drill_length", f"must be >= 0 m, got {self.drill_length}")
+        if np.any(self.workspace_translation < 0) or np.any(self.workspace_rotation < 0):
+            raise InvalidParameterError("workspace_*", "half-ranges must be >= 0")
+        home = self.tool_home_in_base
+        rot = home[:3, :3]
+        if (
+            np.abs(home[3] - [0, 0, 0, 1]).max() > 1e-12
+            or np.abs(rot.T @ rot - np.eye(3)).max() > 1e-9
+            or np.linalg.det(rot) < 0
+        ):
+            raise InvalidParameterError(
+                "tool_home_in_base", "must be a homogeneous rigid transform (4x4, proper rotation)"
+            )
+        self._validate_home_assembly()
+
+    def _validate_home_assembly(self) -> None:
+        """The struts must assemble at home with the sliders at ``q = 0``."""
+        home = self.tool_home_in_base
+        tool_joints_in_base = home[:3, 3] + self.tool_joints @ home[:3, :3].T
+        d_xy = self.slider_guides_xy - tool_joints_in_base[:, :2]
+        rz2 = self.strut_lengths**2 - np.sum(d_xy**2, axis=1)
+        for i in range(N_AXES):
+            if rz2[i] <= (_MIN_HOME_STRUT_Z_RATIO * self.strut_lengths[i]) ** 2:
+                reach = float(np.linalg.norm(d_xy[i]))
+                raise InvalidParameterError(
+                    "strut_lengths",
+                    f"strut {i} cannot assemble at home: horizontal slider-to-tool-joint "
+                    f"distance {reach:.6g} m against length {self.strut_lengths[i]:.6g} m "
+                    f"(need |r_st,z| >= {_MIN_HOME_STRUT_Z_RATIO} l)",
+                )
+            rz = self.assembly_mode[i] * np.sqrt(rz2[i])
+            z_expected = tool_joints_in_base[i, 2] + rz  # eq. (4)
+            if abs(z_expected - self.slider_home_z[i]) > 1e-9:
+                raise InvalidParameterError(
+                    "slider_home_z",
+                    f"slider {i}: home z {self.slider_home_z[i]:.9g} m does not close strut {i} "
+                    f"at the home tool pose (eq. 4 gives {z_expected:.9g} m); use "
+                    "RobotParams.from_layout(...) or recompute slider_home_z",
+                )
+
+    # --------------------------------------------------------------- equality
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, RobotParams):
+            return NotImplemented
+        return all(
+            np.array_equal(getattr(self, f.name), getattr(other, f.name))
+            for f in dataclasses.fields(self)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    # ------------------------------------------------------------ properties
+    @property
+    def slider_home_in_base(self) -> np.ndarray:
+        """(6, 3) [m] slider joint centres in ``{B}`` at ``q = 0`` (``r_s0,i``)."""
+        return np.column_stack([self.slider_guides_xy, self.slider_home_z])
+
+    @property
+    def stroke(self) -> np.ndarray:
+        """(6, 2) [m] ``(stroke_min, stroke_max)`` per slider."""
+        return np.column_stack([self.stroke_min, self.stroke_max])
+
+    # ----------------------------------------------------------- constructors
+    @classmethod
+    def from_layout(
+        cls,
+        *,
+        slider_radius: float,
+        slider_angles: np.ndarray,
+        tool_joint_radius: float,
+        tool_joint_angles: np.ndarray,
+        strut_length: float,
+        tool_home_z: float,
+        assembly_mode: float = -1.0,
+        **masses_and_limits,
+    ) -> RobotParams:
+        """Build parameters from a circular layout; slider home z closes the struts.
+
+        Args:
+            slider_radius: [m] radius of the circle of slider guide lines in ``{B}``.
+            slider_angles: (6,) [rad] polar angle of each guide line.
+            tool_joint_radius: [m] radius of the circle of tool joints in ``{T}``.
+            tool_joint_angles: (6,) [rad] polar angle of each tool joint.
+            strut_length: [m] common strut length.
+            tool_home_z: [m] z of ``{T}`` in ``{B}`` at home (identity rotation).
+            assembly_mode: sign of ``r_st,z`` for every strut (see class doc).
+            **masses_and_limits: the remaining :class:`RobotParams` fields.
+
+        Raises:
+            InvalidParameterError: the struts cannot assemble at home.
+        """
+        sa = np.asarray(slider_angles, dtype=float)
+        ta = np.asarray(tool_joint_angles, dtype=float)
+        guides = slider_radius * np.column_stack([np.cos(sa), np.sin(sa)])
+        tool_joints = tool_joint_radius * np.column_stack([np.cos(ta), np.sin(ta), np.zeros(6)])
+        lengths = np.full(N_AXES, float(strut_length))
+        d2 = np.sum((guides - tool_joints[:, :2]) ** 2, axis=1)
+        if np.any(d2 >= lengths**2):
+            i = int(np.argmax(d2 >= lengths**2))
+            raise InvalidParameterError(
+                "strut_length",
+                f"strut {i} cannot reach: horizontal distance {np.sqrt(d2[i]):.6g} m "
+                f">= length {strut_length:.6g} m",
+            )
+        home = np.eye(4)
+        home[2, 3] = tool_home_z
+        mode = np.full(N_AXES, float(assembly_mode))
+        slider_home_z = tool_home_z + mode * np.sqrt(lengths**2 - d2)  # eqs. (3)-(4)
+        return cls(
+            slider_guides_xy=guides,
+            slider_home_z=slider_home_z,
+            tool_joints=tool_joints,
+            strut_lengths=lengths,
+            assembly_mode=mode,
+            tool_home_in_base=home,
+            **masses_and_limits,
+        )
+
+    @classmethod
+    def itd2(cls) -> RobotParams:
+        """The default "ITD II-like" parameter set (every value an assumption).
+
+        A Hexaglide/Linapod-style layout: six guide lines parallel to the base
+        z-axis in pairs at 90°, 210°, 330° ± 10° on a 35 mm radius; tool joints
+        in pairs at 90°, 210°, 330° ± 50° on a 25 mm radius, so each strut
+        crosses to the neighbouring pair and the six strut lines are well
+        conditioned; 60 mm struts; the sliders sit behind the tool joints
+        (assembly mode -1). Masses: see ``docs/PARAMETERS.md`` for the
+        reasoning behind each value.
+        """
+        beta = np.deg2rad(10.0)
+        gamma = np.deg2rad(50.0)
+        centres = np.deg2rad([90.0, 90.0, 210.0, 210.0, 330.0, 330.0])
+        signs = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0])
+        slider_mass = 0.060
+        slider_size = (0.012, 0.012, 0.040)
+        strut_mass = 0.008
+        tool_mass = 0.200
+        base_mass = 1.200
+        return cls.from_layout(
+            slider_radius=0.035,
+            slider_angles=centres + signs * beta,
+            tool_joint_radius=0.025,
+            tool_joint_angles=centres + signs * gamma,
+            strut_length=0.060,
+            tool_home_z=0.100,
+            assembly_mode=-1.0,
+            base_mass=base_mass,
+            base_com=np.zeros(3),
+            base_inertia=cylinder_inertia(base_mass, 0.040, 0.200),
+            tool_mass=tool_mass,
+            tool_com=np.zeros(3),
+            tool_inertia=cylinder_inertia(tool_mass, 0.022, 0.060),
+            slider_masses=np.full(N_AXES, slider_mass),
+            slider_com_offsets=np.tile([0.0, 0.0, -0.010], (N_AXES, 1)),
+            slider_inertias=np.tile(box_inertia(slider_mass, slider_size), (N_AXES, 1, 1)),
+            strut_masses=np.full(N_AXES, strut_mass),
+            strut_radii=np.full(N_AXES, 0.002),
+            stroke_min=np.full(N_AXES, -0.040),
+            stroke_max=np.full(N_AXES, 0.060),
+        )

@@ -1,0 +1,112 @@
+r"""Closed-loop inverse dynamics on any :class:`~itd_pin.model.loader.ClosedLoopModel`.
+
+Pinocchio has no closed-chain inverse dynamics; we build it from its parts.
+RNEA on the spanning tree gives :math:`\tau = M(q)a + h(q, v)`. The real
+mechanism supplies that generalised force through three channels:
+
+.. math::
+    \tau = S_a^T F + J_c^T \lambda + S_r^T w
+
+actuator forces :math:`F` on the actuated coordinates, loop-closure forces
+:math:`\lambda` (for a spherical loop: the force [N], world axes, that link 2
+exerts on link 1 at the anchor), and, for a free-flying root, the wrench
+:math:`w` that the environment (the hand) applies to the root body (force [N],
+torque [N m] in the root's local frame, Pinocchio's free-flyer convention).
+All unknowns are solved together in one linear system.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from itd_pin.exceptions import InvalidInputError, SingularityError
+from itd_pin.model import closures
+from itd_pin.model.loader import ClosedLoopModel
+
+
+@dataclass(frozen=True)
+class ClosedLoopForces:
+    """Solution of :func:`closed_loop_inverse_dynamics`.
+
+    Attributes:
+        actuator: (n_a,) generalised forces on the actuated coordinates [N] or [N m].
+        closure: (n_c,) loop-closure forces (see module doc).
+        root_wrench: (6,) wrench on the root body, local frame (zeros for a fixed root).
+        tau_tree: (nv,) RNEA of the tree.
+        residual: largest absolute residual of the linear solve (0 for a regular system).
+    """
+
+    actuator: np.ndarray
+    closure: np.ndarray
+    root_wrench: np.ndarray
+    tau_tree: np.ndarray
+    residual: float
+
+
+def closed_loop_inverse_dynamics(
+    clm: ClosedLoopModel,
+    data: pin.Data,
+    q: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    actuated_v: np.ndarray,
+    root_v: np.ndarray | None = None,
+    tol: float = 1e-8,
+) -> ClosedLoopForces:
+    """Actuator, loop-closure and root forces that produce the motion ``(q, v, a)``.
+
+    ``(q, v, a)`` must satisfy the closures (see
+    :func:`~itd_pin.model.closures.complete_acceleration`).
+
+    Args:
+        clm: Model with loop closures.
+        data: Its Pinocchio data.
+        q, v, a: Configuration (nq,), velocity and acceleration (nv,).
+        actuated_v: v indices of the actuated coordinates.
+        root_v: v indices of a free-flying root (6), or ``None`` for a fixed root.
+        tol: Relative residual above which the motion is declared not realisable.
+
+    Raises:
+        SingularityError: The system is singular or the motion cannot be produced
+            by the actuators (residual above ``tol``).
+    """
+    model = clm.model
+    actuated_v = np.asarray(actuated_v, dtype=int)
+    root_v = np.zeros(0, dtype=int) if root_v is None else np.asarray(root_v, dtype=int)
+    for name, idx in (("actuated_v", actuated_v), ("root_v", root_v)):
+        if idx.size and (idx.min() < 0 or idx.max() >= model.nv):
+            raise InvalidInputError(name, f"indices must lie in [0, {model.nv}), got {idx}")
+    tau = pin.rnea(model, data, q, v, a)
+    jac = closures.closure_jacobian(clm, data, q)
+    n_a, n_c, n_r = actuated_v.size, jac.shape[0], root_v.size
+    system = np.zeros((model.nv, n_a + n_c + n_r))
+    system[actuated_v, np.arange(n_a)] = 1.0
+    system[:, n_a : n_a + n_c] = jac.T
+    system[root_v, n_a + n_c + np.arange(n_r)] = 1.0
+    if system.shape[0] == system.shape[1]:
+        try:
+            x = np.linalg.solve(system, tau)
+        except np.linalg.LinAlgError:
+            raise SingularityError(
+                "closed-loop inverse dynamics: the actuator/closure system is singular"
+            ) from None
+    else:
+        x = np.linalg.lstsq(system, tau, rcond=None)[0]
+    residual = float(np.abs(system @ x - tau).max())
+    if residual > tol * max(1.0, float(np.abs(tau).max())):
+        raise SingularityError(
+            f"closed-loop inverse dynamics: residual {residual:.3e} — the motion cannot be "
+            "produced by the given actuators and closures",
+            value=residual,
+            threshold=tol,
+        )
+    return ClosedLoopForces(
+        actuator=x[:n_a],
+        closure=x[n_a : n_a + n_c],
+        root_wrench=x[n_a + n_c :] if n_r else np.zeros(6),
+        tau_tree=tau,
+        residual=residual,
+    )

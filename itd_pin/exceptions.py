@@ -1,0 +1,97 @@
+"""Exceptions raised by itd-pin.
+
+Every error the package raises on purpose derives from :class:`ItdError`, so
+``except itd_pin.ItdError`` catches them all. The subclasses also derive from
+the matching built-in (``ValueError``) so that generic handlers keep working.
+Each carries the offending data as attributes and says in its message what was
+wrong, the value, and the valid range or the fix.
+"""
+
+from __future__ import annotations
+
+
+class ItdError(Exception):
+    """Base class of every exception raised by itd-pin."""
+
+
+class InvalidParameterError(ItdError, ValueError):
+    """A :class:`~itd_pin.RobotParams` field is invalid.
+
+    Attributes:
+        field: Name of the offending field.
+    """
+
+    def __init__(self, field: str, message: str) -> None:
+        self.field = field
+        super().__init__(f"invalid robot parameter {field!r}: {message}")
+
+
+class InvalidInputError(ItdError, ValueError):
+    """A function argument has the wrong shape, type or a non-finite value.
+
+    Attributes:
+        argument: Name of the offending argument.
+    """
+
+    def __init__(self, argument: str, message: str) -> None:
+        self.argument = argument
+        super().__init__(f"invalid argument {argument!r}: {message}")
+
+
+class UnreachablePoseError(ItdError, ValueError):
+    """A tool pose cannot be assembled: a strut is too short to reach.
+
+    Attributes:
+        strut: Index (0-based) of the first strut that cannot reach.
+        excess: How far [m] the horizontal slider–tool-joint distance exceeds
+            the strut length (positive).
+        sample: Index in the batch of the first failing sample, or ``None``
+            for an unbatched call.
+    """
+
+    def __init__(self, strut: int, excess: float, sample: int | None = None) -> None:
+        self.strut = strut
+        self.excess = excess
+        self.sample = sample
+        where = "" if sample is None else f" (batch sample {sample})"
+        super().__init__(
+            f"pose unreachable{where}: strut {strut} (0-based) is {excess:.6g} m too short "
+            "to reach its tool joint from its slider guide; move the tool back towards "
+            "its home pose (see RobotParams.workspace_* for the designed range)"
+        )
+
+
+class SingularityError(ItdError, ValueError):
+    """The mechanism is at (or numerically too near) a singular configuration.
+
+    Attributes:
+        strut: Index (0-based) of the strut concerned, or ``None``.
+        value: The quantity that came too close to zero (e.g. ``r_st,z`` [m]).
+        threshold: The threshold it was compared with.
+    """
+
+    def __init__(
+        self, message: str, strut: int | None = None, value: float = 0.0, threshold: float = 0.0
+    ) -> None:
+        self.strut = strut
+        self.value = value
+        self.threshold = threshold
+        super().__init__(message)
+
+
+class ConvergenceError(ItdError, RuntimeError):
+    """An iterative solve (e.g. projection onto the loop closures) did not converge.
+
+    Attributes:
+        residual: The residual norm reached [m].
+        iterations: Number of iterations performed.
+    """
+
+    def __init__(self, message: str, residual: float, iterations: int) -> None:
+        self.residual = residual
+        self.iterations = iterations
+        super().__init__(f"{message} (residual {residual:.3e} after {iterations} iterations)")
+
+
+class UrdfLoopError(ItdError, ValueError):
+    """A ``<loop>`` element of a URDF is malformed or names an unknown link."""

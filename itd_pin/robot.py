@@ -1,0 +1,433 @@
+"""The robot: parameters, generated URDF, Pinocchio models and kinematics in one object."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import pinocchio as pin
+
+from itd_pin._validation import as_batched, as_float_array, check_homogeneous
+from itd_pin.description import urdf as urdf_gen
+from itd_pin.description.params import N_AXES, RobotParams
+from itd_pin.dynamics.closed_loop import ClosedLoopForces, closed_loop_inverse_dynamics
+from itd_pin.exceptions import InvalidInputError
+from itd_pin.kinematics import closed_form
+from itd_pin.model import closures
+from itd_pin.model.loader import ClosedLoopModel, load_closed_loop_model
+from itd_pin.state import BodyState
+
+
+@dataclass(frozen=True)
+class RobotIndices:
+    """Where things live in the Pinocchio model (identical for both strut models).
+
+    Attributes:
+        base_q, base_v: slices of the base free-flyer (root) in q (7) and v (6).
+        tool_q, tool_v: slices of the tool free-flyer (tool pose relative to the base).
+        slider_q, slider_v: (6,) indices of the prismatic joints; entry i is actuator i.
+        strut_q, strut_v: (6, 2) indices of each strut's universal joint.
+        tool_frame, base_frame, drill_tip_frame: frame ids.
+        tool_joint_frames, strut_end_frames, slider_frames: six frame ids each.
+        universal_rotations: (6, 3, 3) orientation of each universal joint in
+            its slider frame (columns: first axis, second axis, home strut direction).
+    """
+
+    base_q: slice
+    base_v: slice
+    tool_q: slice
+    tool_v: slice
+    slider_q: np.ndarray
+    slider_v: np.ndarray
+    strut_q: np.ndarray
+    strut_v: np.ndarray
+    tool_frame: int
+    base_frame: int
+    drill_tip_frame: int
+    tool_joint_frames: tuple[int, ...]
+    strut_end_frames: tuple[int, ...]
+    slider_frames: tuple[int, ...]
+    universal_rotations: np.ndarray
+
+    @property
+    def known_v(self) -> np.ndarray:
+        """v indices of the base and the tool (the coordinates a motion prescribes)."""
+        return np.r_[
+            np.arange(self.base_v.start, self.base_v.stop),
+            np.arange(self.tool_v.start, self.tool_v.stop),
+        ]
+
+
+def _indices(clm: ClosedLoopModel) -> RobotIndices:
+    model = clm.model
+    root = model.joints[clm.joint_id("root_joint")]
+    tool = model.joints[clm.joint_id(urdf_gen.TOOL_JOINT)]
+    sliders = [model.joints[clm.joint_id(urdf_gen.slider_joint_name(i))] for i in range(N_AXES)]
+    struts = [
+        [model.joints[clm.joint_id(n)] for n in urdf_gen.universal_joint_names(i)]
+        for i in range(N_AXES)
+    ]
+    rotations = np.array(
+        [
+            model.jointPlacements[clm.joint_id(urdf_gen.universal_joint_names(i)[0])].rotation
+            for i in range(N_AXES)
+        ]
+    )
+    return RobotIndices(
+        base_q=slice(root.idx_q, root.idx_q + 7),
+        base_v=slice(root.idx_v, root.idx_v + 6),
+        tool_q=slice(tool.idx_q, tool.idx_q + 7),
+        tool_v=slice(tool.idx_v, tool.idx_v + 6),
+        slider_q=np.array([j.idx_q for j in sliders]),
+        slider_v=np.array([j.idx_v for j in sliders]),
+        strut_q=np.array([[j.idx_q for j in pair] for pair in struts]),
+        strut_v=np.array([[j.idx_v for j in pair] for pair in struts]),
+        tool_frame=clm.frame_id(urdf_gen.TOOL_LINK),
+        base_frame=clm.frame_id(urdf_gen.BASE_LINK),
+        drill_tip_frame=clm.frame_id(urdf_gen.DRILL_TIP_LINK),
+        tool_joint_frames=tuple(
+            clm.frame_id(urdf_gen.tool_joint_link_name(i)) for i in range(N_AXES)
+        ),
+        strut_end_frames=tuple(
+            clm.frame_id(urdf_gen.strut_end_link_name(i)) for i in range(N_AXES)
+        ),
+        slider_frames=tuple(clm.frame_id(urdf_gen.slider_link_name(i)) for i in range(N_AXES)),
+        universal_rotations=rotations,
+    )
+
+
+@dataclass(frozen=True)
+class WorkspaceReport:
+    """Result of :meth:`Robot.check_workspace`.
+
+    Attributes:
+        n_poses: Number of poses checked (corners + interior samples).
+        n_corners: Of which corners of the workspace box.
+        seed: Seed of the interior sample.
+        reachable: Every strut assembles at every pose.
+        q_min, q_max: (6,) [m] extreme actuator positions met.
+        stroke_margin: [m] smallest distance of any slider to its stroke end
+            (negative: outside the stroke).
+        min_strut_z_ratio: smallest ``|r_st,z| / l`` met (0 = strut across its guide).
+        max_condition: worst condition number of the scaled actuator Jacobian.
+        condition_length: [m] the length scaling its angular columns.
+        max_universal_angle: [rad] largest universal-joint angle met.
+        worst_pose: (4, 4) ``tool_in_base`` with the worst condition number.
+    """
+
+    n_poses: int
+    n_corners: int
+    seed: int
+    reachable: bool
+    q_min: np.ndarray
+    q_max: np.ndarray
+    stroke_margin: float
+    min_strut_z_ratio: float
+    max_condition: float
+    condition_length: float
+    max_universal_angle: float
+    worst_pose: np.ndarray
+
+    @property
+    def ok(self) -> bool:
+        """Reachable, inside the strokes, and the Jacobian well conditioned (< 100)."""
+        return self.reachable and self.stroke_margin >= 0 and self.max_condition < 100.0
+
+
+class Robot:
+    """A hand-held hexapod: parameters, generated URDF, Pinocchio models, kinematics.
+
+    Args:
+        params: The mechanism; :meth:`RobotParams.itd2` when omitted.
+
+    Attributes:
+        params: The :class:`RobotParams`.
+    """
+
+    def __init__(self, params: RobotParams | None = None) -> None:
+        if params is None:
+            params = RobotParams.itd2()
+        if not isinstance(params, RobotParams):
+            raise InvalidInputError("params", f"expected RobotParams, got {type(params).__name__}")
+        self.params = params
+        self._models: dict[str, ClosedLoopModel] = {}
+        self._datas: dict[str, pin.Data] = {}
+
+    @classmethod
+    def itd2(cls) -> Robot:
+        """The default ITD II-like robot (:meth:`RobotParams.itd2`)."""
+        return cls(RobotParams.itd2())
+
+    # ------------------------------------------------------------- models
+    def urdf_string(self, strut_model: str = "distributed") -> str:
+        """The generated URDF (with ``<loop>`` elements) for ``strut_model``."""
+        return urdf_gen.generate_urdf(self.params, strut_model)
+
+    def closed_loop(self, strut_model: str = "distributed") -> ClosedLoopModel:
+        """The Pinocchio tree model and loop closures for ``strut_model`` (cached).
+
+        Args:
+            strut_model: ``"distributed"`` (uniform-rod struts) or ``"lumped"``
+                (the paper's two end point masses).
+        """
+        if strut_model not in self._models:
+            self._models[strut_model] = load_closed_loop_model(self.urdf_string(strut_model))
+            self._datas[strut_model] = self._models[strut_model].model.createData()
+        return self._models[strut_model]
+
+    def data(self, strut_model: str = "distributed") -> pin.Data:
+        """A Pinocchio data object owned by the robot for ``strut_model``."""
+        self.closed_loop(strut_model)
+        return self._datas[strut_model]
+
+    @property
+    def model(self) -> pin.Model:
+        """The Pinocchio model (distributed strut inertia) with a free-flyer base."""
+        return self.closed_loop().model
+
+    @property
+    def constraint_models(self):
+        """The six loop-closure ``RigidConstraintModel`` (CONTACT_3D), one per strut."""
+        return self.closed_loop().constraint_models
+
+    @cached_property
+    def indices(self) -> RobotIndices:
+        """Index maps into q, v and the frames (:class:`RobotIndices`)."""
+        return _indices(self.closed_loop())
+
+    # -------------------------------------------------- closed-form kinematics
+    def slider_positions(self, tool_in_base) -> np.ndarray:
+        """Actuator positions [m] relative to home for a tool pose, eqs. (1)–(5).
+
+        Args:
+            tool_in_base: (4, 4) or (N, 4, 4) pose of the ``tool`` link frame
+                in the ``base`` link frame.
+
+        Returns:
+            (6,) or (N, 6) [m].
+
+        Raises:
+            UnreachablePoseError: A strut cannot reach its tool joint.
+            InvalidInputError: Wrong shape, NaN/inf, or not a rigid transform.
+        """
+        _, batched = as_batched(tool_in_base, "tool_in_base", (4, 4))
+        q = closed_form.slider_poses(self.params, tool_in_base).q
+        return q if batched else q[0]
+
+    def slider_kinematics(self, tool: BodyState, base: BodyState) -> closed_form.SliderKinematics:
+        """Closed-form slider positions, velocities and accelerations, eqs. (1)–(17)."""
+        return closed_form.slider_kinematics(self.params, tool, base)
+
+    def actuator_jacobian(self, tool_in_base) -> np.ndarray:
+        """(6, 6) or (N, 6, 6) ``J`` with ``qd = J [v_T; omega_T]`` (fixed base, base axes)."""
+        return closed_form.actuator_jacobian(self.params, tool_in_base)
+
+    # ------------------------------------------------ full Pinocchio state
+    def configuration(
+        self,
+        tool_in_world,
+        base_in_world=None,
+        strut_model: str = "distributed",
+        polish: bool = True,
+    ) -> np.ndarray:
+        """Full Pinocchio configuration ``q`` (nq,) for a base and a tool pose in the world.
+
+        Sliders from the closed-form IK (eqs. 1–5), universal-joint angles in
+        closed form, then a Gauss–Newton polish onto the closures (base and
+        tool held fixed) to 1e-13 m.
+
+        Args:
+            tool_in_world: (4, 4) ``tool`` link pose in the world.
+            base_in_world: (4, 4) ``base`` link pose in the world (identity if omitted).
+            strut_model: which model's data to use (the configuration is the same).
+            polish: run the Gauss–Newton polish (``False``: the pure closed form).
+        """
+        tool_in_world = as_float_array(tool_in_world, "tool_in_world", (4, 4))
+        check_homogeneous(tool_in_world, "tool_in_world")
+        base_in_world = (
+            np.eye(4)
+            if base_in_world is None
+            else as_float_array(base_in_world, "base_in_world", (4, 4))
+        )
+        check_homogeneous(base_in_world, "base_in_world")
+        clm = self.closed_loop(strut_model)
+        idx = self.indices
+        tool_in_base = np.linalg.inv(base_in_world) @ tool_in_world
+        poses = closed_form.slider_poses(self.params, tool_in_base)
+        angles = closed_form.strut_universal_angles(self.params, poses, idx.universal_rotations)[0]
+        q = pin.neutral(clm.model)
+        q[idx.base_q] = pin.SE3ToXYZQUAT(pin.SE3(base_in_world))
+        q[idx.tool_q] = pin.SE3ToXYZQUAT(pin.SE3(tool_in_base))
+        q[idx.slider_q] = poses.q[0]
+        q[idx.strut_q] = angles
+        if not polish:
+            return q
+        return closures.project_configuration(
+            clm, self.data(strut_model), q, fixed_dofs=idx.known_v
+        )
+
+    def state(
+        self, tool: BodyState, base: BodyState, strut_model: str = "distributed"
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Full Pinocchio ``(q, v, a)`` consistent with the closures for one sample.
+
+        The base and tool entries come from the given motions; the 18 passive
+        and actuated coordinates (sliders, universal joints) are solved from
+        the closure equations at velocity and acceleration level with
+        Pinocchio's frame Jacobians and drifts — independently of the closed
+        form, which serves as a cross-check.
+
+        Args:
+            tool: Tool motion in the world (unbatched).
+            base: Base motion in the world (unbatched).
+            strut_model: ``"distributed"`` or ``"lumped"``.
+
+        Returns:
+            ``q`` (nq,), ``v`` (nv,), ``a`` (nv,) in Pinocchio's conventions
+            (free-flyer velocities in the local body frame, spatial accelerations).
+        """
+        if tool.batched or base.batched:
+            raise InvalidInputError("tool/base", "state() takes one sample; loop over the batch")
+        clm = self.closed_loop(strut_model)
+        data = self.data(strut_model)
+        idx = self.indices
+        model = clm.model
+        q = self.configuration(tool.pose, base.pose, strut_model)
+        v = np.zeros(model.nv)
+        a = np.zeros(model.nv)
+        nu_b, acc_b = _body_motion(base)
+        nu_t, acc_t = _body_motion(tool)
+        tool_in_base = pin.SE3(np.linalg.inv(base.pose) @ tool.pose)
+        v_joint = nu_t - tool_in_base.actInv(nu_b)  # tool body twist = X nu_base + v_J
+        a_joint = acc_t - tool_in_base.actInv(acc_b) - nu_t.cross(v_joint)
+        v[idx.base_v] = nu_b.vector
+        a[idx.base_v] = acc_b.vector
+        v[idx.tool_v] = v_joint.vector
+        a[idx.tool_v] = a_joint.vector
+        v = closures.complete_velocity(clm, data, q, v, fixed_dofs=idx.known_v)
+        a = closures.complete_acceleration(clm, data, q, v, a, fixed_dofs=idx.known_v)
+        return q, v, a
+
+    def closed_loop_forces(
+        self, tool: BodyState, base: BodyState, strut_model: str = "distributed"
+    ) -> ClosedLoopForces:
+        """Pinocchio closed-loop inverse dynamics for one sample (RNEA + closure solve).
+
+        Gravity is the model's (``model.gravity``, world frame, default -9.81 m/s² along z).
+
+        Returns:
+            :class:`~itd_pin.dynamics.closed_loop.ClosedLoopForces`: ``actuator`` (6,) [N]
+            in actuator order, ``closure`` (18,) [N], ``root_wrench`` (6,): the
+            wrench the hand applies to the base, base frame ([N], [N m]).
+        """
+        q, v, a = self.state(tool, base, strut_model)
+        idx = self.indices
+        return closed_loop_inverse_dynamics(
+            self.closed_loop(strut_model),
+            self.data(strut_model),
+            q,
+            v,
+            a,
+            actuated_v=idx.slider_v,
+            root_v=np.arange(idx.base_v.start, idx.base_v.stop),
+        )
+
+    def closure_residual(self, q: np.ndarray, strut_model: str = "distributed") -> np.ndarray:
+        """(6, 3) [m] strut end minus tool joint position (world) for every strut."""
+        clm = self.closed_loop(strut_model)
+        return closures.closure_residual(clm, self.data(strut_model), q).reshape(N_AXES, 3)
+
+    # ------------------------------------------------------------ workspace
+    def workspace_poses(self, n_interior: int = 1000, seed: int = 0) -> np.ndarray:
+        """Tool poses in the base: the 64 corners of the workspace box, then a seeded sample.
+
+        The box is ``±workspace_translation`` [m] about the home position and
+        ``±workspace_rotation`` [rad] in fixed zyx Euler angles about the home
+        orientation (``tool = home * (t, Rz(yaw) Ry(pitch) Rx(roll))``, ``t``
+        in base axes).
+
+        Returns:
+            (64 + n_interior, 4, 4).
+        """
+        p = self.params
+        rng = np.random.default_rng(seed)
+        corners = np.array(np.meshgrid(*[[-1.0, 1.0]] * 6, indexing="ij")).reshape(6, -1).T
+        interior = rng.uniform(-1.0, 1.0, size=(int(n_interior), 6))
+        unit = np.vstack([corners, interior])
+        scale = np.r_[p.workspace_translation, p.workspace_rotation]
+        out = np.empty((unit.shape[0], 4, 4))
+        home = p.tool_home_in_base
+        for k, u in enumerate(unit * scale):
+            pose = np.eye(4)
+            pose[:3, :3] = home[:3, :3] @ pin.rpy.rpyToMatrix(u[3], u[4], u[5])
+            pose[:3, 3] = home[:3, 3] + u[:3]
+            out[k] = pose
+        return out
+
+    def check_workspace(self, n_interior: int = 1000, seed: int = 0) -> WorkspaceReport:
+        """Check the whole workspace: assembly, strokes, conditioning, universal-joint angles.
+
+        The condition number is that of the actuator Jacobian with its angular
+        columns divided by a characteristic length ``L`` = the mean tool-joint
+        radius, so that both column blocks are in [m/m].
+        """
+        from itd_pin.exceptions import UnreachablePoseError
+
+        p = self.params
+        poses = self.workspace_poses(n_interior, seed)
+        try:
+            ik = closed_form.slider_poses(p, poses)
+        except UnreachablePoseError:
+            reachable = False
+            ik = None
+        else:
+            reachable = True
+        length = float(np.mean(np.linalg.norm(p.tool_joints, axis=1)))
+        if ik is None:
+            nan6 = np.full(6, np.nan)
+            return WorkspaceReport(
+                len(poses),
+                64,
+                seed,
+                False,
+                nan6,
+                nan6,
+                -np.inf,
+                0.0,
+                np.inf,
+                length,
+                np.nan,
+                poses[0],
+            )
+        jac = closed_form.actuator_jacobian(p, poses)
+        jac[..., 3:] /= length
+        cond = np.linalg.cond(jac)
+        angles = closed_form.strut_universal_angles(p, ik, self.indices.universal_rotations)
+        margin = np.minimum(ik.q - p.stroke_min[None], p.stroke_max[None] - ik.q)
+        return WorkspaceReport(
+            n_poses=len(poses),
+            n_corners=64,
+            seed=seed,
+            reachable=reachable,
+            q_min=ik.q.min(axis=0),
+            q_max=ik.q.max(axis=0),
+            stroke_margin=float(margin.min()),
+            min_strut_z_ratio=float(np.min(np.abs(ik.r_st[..., 2]) / p.strut_lengths[None])),
+            max_condition=float(cond.max()),
+            condition_length=length,
+            max_universal_angle=float(np.abs(angles).max()),
+            worst_pose=poses[int(np.argmax(cond))],
+        )
+
+
+def _body_motion(state: BodyState) -> tuple[pin.Motion, pin.Motion]:
+    """Body twist (local frame) and spatial body acceleration of a world-convention state."""
+    rot = state.pose[:3, :3]
+    v_local = rot.T @ state.twist[:3]
+    w_local = rot.T @ state.twist[3:]
+    acc_classical_local = rot.T @ state.acceleration[:3]
+    alpha_local = rot.T @ state.acceleration[3:]
+    # classical = spatial + omega x v (both in the body frame)
+    acc_spatial_lin = acc_classical_local - np.cross(w_local, v_local)
+    return pin.Motion(v_local, w_local), pin.Motion(acc_spatial_lin, alpha_local)

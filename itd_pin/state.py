@@ -1,0 +1,96 @@
+"""Rigid-body motion in the world: :class:`BodyState`.
+
+Convention (``docs/CONVENTIONS.md``): ``pose`` maps body coordinates to world
+coordinates (``body_in_world``, 4x4 homogeneous); ``twist`` = (linear velocity
+of the body frame's *origin* [m/s], angular velocity [rad/s]) with both vectors
+in world axes; ``acceleration`` is the plain time derivative of that twist
+(``d/dt v_origin`` [m/s^2], ``d/dt omega`` [rad/s^2]), world axes. This is
+Pinocchio's ``LOCAL_WORLD_ALIGNED`` velocity together with its *classical*
+acceleration (``getFrameClassicalAcceleration``), not its spatial acceleration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from itd_pin._validation import as_float_array, check_homogeneous
+from itd_pin.exceptions import InvalidInputError
+
+
+@dataclass(frozen=True, eq=False)
+class BodyState:
+    """Pose, twist and acceleration of a rigid body in the world, optionally batched.
+
+    Attributes:
+        pose: (4, 4) or (N, 4, 4) ``body_in_world`` homogeneous transform [m].
+        twist: (6,) or (N, 6): linear velocity of the body origin [m/s] then
+            angular velocity [rad/s], world axes.
+        acceleration: (6,) or (N, 6): time derivative of ``twist``
+            ([m/s^2], [rad/s^2]), world axes.
+    """
+
+    pose: np.ndarray
+    twist: np.ndarray
+    acceleration: np.ndarray
+
+    def __post_init__(self) -> None:
+        pose = (
+            np.asarray(self.pose, dtype=float)
+            if not isinstance(self.pose, np.ndarray)
+            else self.pose
+        )
+        if pose.shape == (4, 4):
+            tail = (6,)
+        elif pose.ndim == 3 and pose.shape[1:] == (4, 4):
+            tail = (pose.shape[0], 6)
+        else:
+            raise InvalidInputError(
+                "pose", f"expected shape (4, 4) or (N, 4, 4), got {np.shape(self.pose)}"
+            )
+        pose = as_float_array(pose, "pose").copy()
+        check_homogeneous(pose, "pose")
+        twist = as_float_array(self.twist, "twist").copy()
+        acc = as_float_array(self.acceleration, "acceleration").copy()
+        for name, arr in (("twist", twist), ("acceleration", acc)):
+            if arr.shape != tail:
+                raise InvalidInputError(
+                    name,
+                    f"expected shape {tail} to match pose {pose.shape}, got {arr.shape}",
+                )
+        for name, arr in (("pose", pose), ("twist", twist), ("acceleration", acc)):
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    @classmethod
+    def at_rest(cls, pose) -> BodyState:
+        """A body at ``pose`` (4x4 or (N,4,4)) with zero twist and acceleration."""
+        pose = np.asarray(pose, dtype=float)
+        tail = (6,) if pose.ndim == 2 else (pose.shape[0], 6)
+        return cls(pose, np.zeros(tail), np.zeros(tail))
+
+    @property
+    def batched(self) -> bool:
+        """Whether the state carries a leading batch axis."""
+        return self.pose.ndim == 3
+
+    @property
+    def batch_size(self) -> int:
+        """Number of samples (1 for an unbatched state)."""
+        return self.pose.shape[0] if self.batched else 1
+
+    def as_batch(self) -> BodyState:
+        """The same state with a leading batch axis (a no-op when already batched)."""
+        if self.batched:
+            return self
+        return BodyState(self.pose[None], self.twist[None], self.acceleration[None])
+
+    def __getitem__(self, index) -> BodyState:
+        """Sample(s) of a batched state."""
+        if not self.batched:
+            raise InvalidInputError("index", "an unbatched BodyState cannot be indexed")
+        return BodyState(self.pose[index], self.twist[index], self.acceleration[index])
+
+    def __len__(self) -> int:
+        return self.batch_size

@@ -1,0 +1,148 @@
+"""A summary of a robot: structure, workspace check, static holding forces."""
+
+from __future__ import annotations
+
+import platform
+
+import numpy as np
+import pinocchio as pin
+
+from itd_pin.description.params import N_AXES
+from itd_pin.model import closures
+from itd_pin.robot import Robot
+from itd_pin.state import BodyState
+
+
+def robot_summary(robot: Robot, n_interior: int = 1000, seed: int = 0) -> dict:
+    """Machine-readable summary of ``robot`` (JSON-serialisable).
+
+    Keys: ``structure`` (joints, nq, nv, closures, mobility), ``workspace``
+    (the :class:`~itd_pin.robot.WorkspaceReport` fields), ``home_forces``
+    (actuator forces [N] and hand wrench holding the tool at home, base
+    upright, at rest, for both strut models), ``versions``.
+    """
+    clm = robot.closed_loop("distributed")
+    model = clm.model
+    idx = robot.indices
+    q_home = robot.configuration(robot.params.tool_home_in_base)
+    jac = closures.closure_jacobian(clm, robot.data(), q_home)
+    rank = int(np.linalg.matrix_rank(jac))
+    joint_types = {}
+    for j in model.joints[1:]:
+        joint_types[j.shortname()] = joint_types.get(j.shortname(), 0) + 1
+    ws = robot.check_workspace(n_interior, seed)
+    home = {}
+    rest_tool = BodyState.at_rest(robot.params.tool_home_in_base)
+    rest_base = BodyState.at_rest(np.eye(4))
+    for strut_model in ("lumped", "distributed"):
+        f = robot.closed_loop_forces(rest_tool, rest_base, strut_model)
+        home[strut_model] = {
+            "actuator_N": f.actuator.tolist(),
+            "hand_force_base_N": f.root_wrench[:3].tolist(),
+            "hand_torque_base_Nm": f.root_wrench[3:].tolist(),
+        }
+    p = robot.params
+    return {
+        "structure": {
+            "joints": [model.names[i] for i in range(1, model.njoints)],
+            "joint_types": joint_types,
+            "nq": model.nq,
+            "nv": model.nv,
+            "loop_closures": len(clm.loops),
+            "closure_equations": clm.n_constraints,
+            "closure_jacobian_rank": rank,
+            "mobility": model.nv - rank,
+            "actuated_v": idx.slider_v.tolist(),
+            "moving_mass_kg": float(p.tool_mass + p.slider_masses.sum() + p.strut_masses.sum()),
+            "total_mass_kg": float(
+                p.base_mass + p.tool_mass + p.slider_masses.sum() + p.strut_masses.sum()
+            ),
+        },
+        "workspace": {
+            "n_poses": ws.n_poses,
+            "n_corners": ws.n_corners,
+            "seed": ws.seed,
+            "reachable": ws.reachable,
+            "q_min_m": ws.q_min.tolist(),
+            "q_max_m": ws.q_max.tolist(),
+            "stroke_min_m": p.stroke_min.tolist(),
+            "stroke_max_m": p.stroke_max.tolist(),
+            "stroke_margin_m": ws.stroke_margin,
+            "min_strut_z_ratio": ws.min_strut_z_ratio,
+            "max_condition": ws.max_condition,
+            "condition_length_m": ws.condition_length,
+            "max_universal_angle_rad": ws.max_universal_angle,
+            "ok": ws.ok,
+        },
+        "home_forces": home,
+        "versions": versions(),
+    }
+
+
+def versions() -> dict:
+    """Versions of itd-pin, Pinocchio, NumPy and Python, and the machine."""
+    import itd_pin
+
+    return {
+        "itd_pin": itd_pin.__version__,
+        "pinocchio": pin.__version__,
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "processor": platform.processor() or platform.machine(),
+    }
+
+
+def format_summary(s: dict) -> str:
+    """Human-readable text of :func:`robot_summary`."""
+    st, ws, hf = s["structure"], s["workspace"], s["home_forces"]
+    types = ", ".join(f"{n} x{c}" for c, n in sorted((c, n) for n, c in st["joint_types"].items()))
+    lines = [
+        "itd-pin: ITD II-like hand-held hexapod "
+        "(default parameters are assumptions; docs/PARAMETERS.md)",
+        "",
+        "Structure",
+        f"  joints (tree): {len(st['joints'])}  [{types}]",
+        f"  nq = {st['nq']}, nv = {st['nv']}; {st['loop_closures']} spherical loop closures = "
+        f"{st['closure_equations']} equations (rank {st['closure_jacobian_rank']})",
+        f"  mobility nv - rank = {st['mobility']} (6 base in the hand + 6 tool relative to base)",
+        f"  actuators: {N_AXES} prismatic sliders along base z; "
+        f"moving mass {st['moving_mass_kg']:.3f} kg,"
+        f" total {st['total_mass_kg']:.3f} kg",
+        "",
+        f"Workspace check ({ws['n_corners']} corners + {ws['n_poses'] - ws['n_corners']} seeded "
+        f"interior poses, seed {ws['seed']}): {'OK' if ws['ok'] else 'FAILED'}",
+        f"  all struts assemble: {ws['reachable']}",
+        "  slider range [mm]: "
+        + " ".join(
+            f"[{a * 1e3:+.1f},{b * 1e3:+.1f}]"
+            for a, b in zip(ws["q_min_m"], ws["q_max_m"], strict=True)
+        ),
+        f"  stroke [{ws['stroke_min_m'][0] * 1e3:+.0f}, {ws['stroke_max_m'][0] * 1e3:+.0f}] mm;"
+        f" smallest margin {ws['stroke_margin_m'] * 1e3:.1f} mm",
+        f"  worst Jacobian condition number {ws['max_condition']:.2f}"
+        f" (angular columns / {ws['condition_length_m'] * 1e3:.0f} mm)",
+        f"  smallest |r_st,z|/l {ws['min_strut_z_ratio']:.3f}; largest universal-joint angle "
+        f"{np.degrees(ws['max_universal_angle_rad']):.1f} deg",
+        "",
+        "Actuator forces holding the tool at home (base upright, at rest, gravity -z)",
+    ]
+    for model_name, f in hf.items():
+        lines.append(
+            f"  {model_name:11s} F [N] = "
+            + " ".join(f"{x:+.4f}" for x in f["actuator_N"])
+            + f"   sum {sum(f['actuator_N']):.4f} N"
+        )
+    f = hf["distributed"]
+    lines.append(
+        "  hand force on the base [N] = "
+        + " ".join(f"{x:+.4f}" for x in f["hand_force_base_N"])
+        + "  (carries the total weight)"
+    )
+    v = s["versions"]
+    lines += [
+        "",
+        f"itd-pin {v['itd_pin']}, pinocchio {v['pinocchio']}, numpy {v['numpy']}, "
+        f"python {v['python']}",
+    ]
+    return "\n".join(lines)

@@ -1,0 +1,71 @@
+"""RobotParams: the default set is valid; invalid parameters are refused with the reason."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from itd_pin import InvalidParameterError, RobotParams
+
+
+def test_default_is_valid_and_frozen():
+    p = RobotParams.itd2()
+    assert p.slider_guides_xy.shape == (6, 2)
+    assert not p.tool_joints.flags.writeable
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.tool_mass = 1.0  # type: ignore[misc]
+    assert p == RobotParams.itd2()
+    assert p != dataclasses.replace(p, tool_mass=0.3)
+
+
+def test_home_closes_every_strut():
+    """Eq. (1)-(4) at home: every strut has its length."""
+    p = RobotParams.itd2()
+    home = p.tool_home_in_base
+    tool_joints = home[:3, 3] + p.tool_joints @ home[:3, :3].T
+    lengths = np.linalg.norm(p.slider_home_in_base - tool_joints, axis=1)
+    np.testing.assert_allclose(lengths, p.strut_lengths, rtol=0, atol=1e-15)
+    assert np.all(np.sign(p.slider_home_in_base[:, 2] - tool_joints[:, 2]) == p.assembly_mode)
+
+
+@pytest.mark.parametrize(
+    "field, value, fragment",
+    [
+        ("tool_mass", -0.1, "must be > 0 kg"),
+        ("base_mass", 0.0, "must be > 0 kg"),
+        ("slider_masses", np.r_[0.06, 0.06, -0.01, 0.06, 0.06, 0.06], "entry 2 must be > 0 kg"),
+        ("strut_masses", np.r_[0.0, 0.0, 0.0, 0.0, 0.0, -1e-3], "entry 5 must be >= 0 kg"),
+        ("strut_lengths", np.r_[0.06, 0.0, 0.06, 0.06, 0.06, 0.06], "entry 1 must be > 0 m"),
+        ("strut_lengths", np.full(6, 0.02), "cannot assemble at home"),
+        ("slider_home_z", np.zeros(6), "does not close strut 0"),
+        ("assembly_mode", np.r_[1, -1, -1, -1, -1, 0.5], "+1 or -1"),
+        ("tool_inertia", np.diag([1e-4, 1e-4, 1e-3]), "triangle inequality"),
+        ("tool_inertia", np.diag([1e-4, 1e-4, -1e-5]), "positive semi-definite"),
+        ("tool_inertia", np.array([[1e-4, 1e-5, 0], [0, 1e-4, 0], [0, 0, 1e-4]]), "symmetric"),
+        ("stroke_min", np.full(6, 0.01), "home position q = 0"),
+        ("tool_joints", np.zeros((5, 3)), "expected shape (6, 3)"),
+        ("tool_com", [0.0, np.nan, 0.0], "NaN or inf"),
+        ("tool_mass", "heavy", "expected a number"),
+        ("tool_home_in_base", np.diag([1.0, 1.0, -1.0, 1.0]), "proper rotation"),
+    ],
+)
+def test_invalid_parameters_are_refused(field, value, fragment):
+    p = RobotParams.itd2()
+    with pytest.raises(InvalidParameterError) as err:
+        dataclasses.replace(p, **{field: value})
+    assert fragment in str(err.value)
+    assert isinstance(err.value, ValueError)
+
+
+def test_from_layout_refuses_a_strut_too_short():
+    with pytest.raises(InvalidParameterError, match="cannot reach"):
+        RobotParams.from_layout(
+            slider_radius=0.1,
+            slider_angles=np.zeros(6),
+            tool_joint_radius=0.01,
+            tool_joint_angles=np.zeros(6),
+            strut_length=0.05,
+            tool_home_z=0.1,
+        )
