@@ -84,7 +84,10 @@ class BodyState:
         """The same state with a leading batch axis (a no-op when already batched)."""
         if self.batched:
             return self
-        return BodyState(self.pose[None], self.twist[None], self.acceleration[None])
+        out = object.__new__(BodyState)  # already validated: skip __post_init__
+        for name in ("pose", "twist", "acceleration"):
+            object.__setattr__(out, name, getattr(self, name)[None])
+        return out
 
     def __getitem__(self, index) -> BodyState:
         """Sample(s) of a batched state."""

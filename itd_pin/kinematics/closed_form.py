@@ -35,7 +35,10 @@ COMPONENTS: tuple[str, ...] = ("inertial", "centripetal", "coriolis", "normal")
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.cross(a, b)
+    """Cross product over the last axis (broadcasting); ``np.cross`` is slow on small arrays."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def _unbatch(x: np.ndarray, batched: bool) -> np.ndarray:
@@ -80,6 +83,11 @@ def slider_poses(params: RobotParams, tool_in_base) -> SliderPoses:
     """
     pose, _ = as_batched(tool_in_base, "tool_in_base", (4, 4))
     check_homogeneous(pose, "tool_in_base")
+    return _slider_poses(params, pose)
+
+
+def _slider_poses(params: RobotParams, pose: np.ndarray) -> SliderPoses:
+    """:func:`slider_poses` on a validated (N, 4, 4) array."""
     rot = pose[:, :3, :3]
     r_tool = pose[:, :3, 3]
     rho = np.einsum("nab,ib->nia", rot, params.tool_joints)
@@ -195,7 +203,12 @@ def _to_base_frame(tool: BodyState, base: BodyState):
         )
     rot_b = base.pose[:, :3, :3]
     rot_bt = np.swapaxes(rot_b, 1, 2)
-    tool_in_base = np.linalg.inv(base.pose) @ tool.pose
+    tool_in_base = np.zeros_like(tool.pose)
+    tool_in_base[:, :3, :3] = rot_bt @ tool.pose[:, :3, :3]
+    tool_in_base[:, :3, 3] = np.einsum(
+        "nab,nb->na", rot_bt, tool.pose[:, :3, 3] - base.pose[:, :3, 3]
+    )
+    tool_in_base[:, 3, 3] = 1.0
 
     def rotate(x: np.ndarray) -> np.ndarray:
         lin = np.einsum("nab,nb->na", rot_bt, x[:, :3])
@@ -228,7 +241,7 @@ def slider_kinematics(params: RobotParams, tool: BodyState, base: BodyState) -> 
         UnreachablePoseError, SingularityError: See :func:`slider_poses`.
     """
     tool_in_base, tw_t, acc_t, tw_b, acc_b, rot_b = _to_base_frame(tool, base)
-    ik = slider_poses(params, tool_in_base)
+    ik = _slider_poses(params, tool_in_base)  # both states were validated on construction
     r_s, r_st, rho = ik.r_s, ik.r_st, ik.rho
     rz = r_st[..., 2]
     v_tool, w_tool = tw_t[:, None, :3], tw_t[:, None, 3:]
