@@ -7,12 +7,14 @@ Forward Control of a Handheld Parallel Robot" (ICINCO 2007).
 from itd_pin.description.params import RobotParams
 from itd_pin.description.urdf import generate_urdf
 from itd_pin.dynamics.closed_loop import ClosedLoopForces, closed_loop_inverse_dynamics
+from itd_pin.dynamics.inverse import FORCE_MODELS, ActuatorForces
 from itd_pin.exceptions import (
     ConvergenceError,
     InvalidInputError,
     InvalidParameterError,
     ItdError,
     SingularityError,
+    StrokeLimitError,
     UnreachablePoseError,
     UrdfLoopError,
 )
@@ -24,6 +26,8 @@ from itd_pin.state import BodyState
 __version__ = "0.1.0"
 
 __all__ = [
+    "FORCE_MODELS",
+    "ActuatorForces",
     "BodyState",
     "ClosedLoopForces",
     "ClosedLoopModel",
@@ -38,6 +42,7 @@ __all__ = [
     "SingularityError",
     "SliderKinematics",
     "SliderPoses",
+    "StrokeLimitError",
     "UnreachablePoseError",
     "UrdfLoopError",
     "WorkspaceReport",

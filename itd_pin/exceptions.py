@@ -95,3 +95,28 @@ class ConvergenceError(ItdError, RuntimeError):
 
 class UrdfLoopError(ItdError, ValueError):
     """A ``<loop>`` element of a URDF is malformed or names an unknown link."""
+
+
+class StrokeLimitError(ItdError, ValueError):
+    """A slider would have to move past the end of its stroke.
+
+    Attributes:
+        slider: Index (0-based) of the first offending slider.
+        position: The actuator position it would need [m].
+        stroke: ``(stroke_min, stroke_max)`` of that slider [m].
+        sample: Index in the batch, or ``None`` for an unbatched call.
+    """
+
+    def __init__(
+        self, slider: int, position: float, stroke: tuple[float, float], sample: int | None = None
+    ) -> None:
+        self.slider = slider
+        self.position = position
+        self.stroke = stroke
+        self.sample = sample
+        where = "" if sample is None else f" (batch sample {sample})"
+        super().__init__(
+            f"outside the workspace{where}: slider {slider} would need q = {position:.6g} m, "
+            f"its stroke is [{stroke[0]:.6g}, {stroke[1]:.6g}] m; bring the tool back towards "
+            "home or pass check_limits=False to compute anyway"
+        )

@@ -11,6 +11,8 @@ import pinocchio as pin
 from itd_pin._validation import as_batched, as_float_array, check_homogeneous
 from itd_pin.description import urdf as urdf_gen
 from itd_pin.description.params import N_AXES, RobotParams
+from itd_pin.dynamics import inverse
+from itd_pin.dynamics.closed_form import STANDARD_GRAVITY_WORLD, actuator_mass_matrix_closed_form
 from itd_pin.dynamics.closed_loop import ClosedLoopForces, closed_loop_inverse_dynamics
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.kinematics import closed_form
@@ -140,17 +142,25 @@ class Robot:
 
     Args:
         params: The mechanism; :meth:`RobotParams.itd2` when omitted.
+        gravity_world: (3,) [m/s^2] gravity in the world (default (0, 0, -9.81)),
+            used by every dynamics model.
 
     Attributes:
         params: The :class:`RobotParams`.
+        gravity_world: (3,) [m/s^2].
     """
 
-    def __init__(self, params: RobotParams | None = None) -> None:
+    def __init__(self, params: RobotParams | None = None, gravity_world=None) -> None:
         if params is None:
             params = RobotParams.itd2()
         if not isinstance(params, RobotParams):
             raise InvalidInputError("params", f"expected RobotParams, got {type(params).__name__}")
         self.params = params
+        self.gravity_world = (
+            STANDARD_GRAVITY_WORLD.copy()
+            if gravity_world is None
+            else as_float_array(gravity_world, "gravity_world", (3,))
+        )
         self._models: dict[str, ClosedLoopModel] = {}
         self._datas: dict[str, pin.Data] = {}
 
@@ -172,8 +182,10 @@ class Robot:
                 (the paper's two end point masses).
         """
         if strut_model not in self._models:
-            self._models[strut_model] = load_closed_loop_model(self.urdf_string(strut_model))
-            self._datas[strut_model] = self._models[strut_model].model.createData()
+            clm = load_closed_loop_model(self.urdf_string(strut_model))
+            clm.model.gravity = pin.Motion(self.gravity_world, np.zeros(3))
+            self._models[strut_model] = clm
+            self._datas[strut_model] = clm.model.createData()
         return self._models[strut_model]
 
     def data(self, strut_model: str = "distributed") -> pin.Data:
@@ -309,12 +321,99 @@ class Robot:
         a = closures.complete_acceleration(clm, data, q, v, a, fixed_dofs=idx.known_v)
         return q, v, a
 
+    # ------------------------------------------------------------- dynamics
+    def actuator_forces(
+        self,
+        tool: BodyState,
+        base: BodyState,
+        model: str = "closed_form",
+        check_limits: bool = True,
+    ) -> inverse.ActuatorForces:
+        """Actuator forces [N] that move the tool as given while the base moves as given.
+
+        Args:
+            tool: Desired tool motion in the world (single or batched :class:`BodyState`).
+            base: Base motion in the world (same batch size).
+            model: ``"closed_form"`` (eqs. 18–19, with its force components),
+                ``"closed_form_no_velocity_terms"`` (without the centripetal,
+                Coriolis and normal parts), ``"pinocchio_lumped"`` or
+                ``"pinocchio_distributed"`` (closed-loop RNEA; also the hand wrench).
+            check_limits: refuse poses whose sliders would leave their stroke.
+
+        Returns:
+            :class:`~itd_pin.dynamics.inverse.ActuatorForces`.
+
+        Raises:
+            InvalidInputError: Unknown model, mismatched batch sizes.
+            UnreachablePoseError, SingularityError, StrokeLimitError: Outside the workspace.
+        """
+        if model not in inverse.FORCE_MODELS:
+            raise InvalidInputError(
+                "model", f"expected one of {inverse.FORCE_MODELS}, got {model!r}"
+            )
+        if not isinstance(tool, BodyState) or not isinstance(base, BodyState):
+            raise InvalidInputError("tool/base", "expected BodyState objects")
+        if model.startswith("closed_form"):
+            return inverse.closed_form_forces(self, tool, base, model, check_limits)
+        return inverse.pinocchio_forces(
+            self, tool, base, model.removeprefix("pinocchio_"), check_limits
+        )
+
+    def actuator_mass_matrix(self, tool_in_base, model: str = "closed_form") -> np.ndarray:
+        """Generalised mass matrix in actuator space [kg], base fixed: KE = ½ q̇ᵀ M_q q̇.
+
+        Args:
+            tool_in_base: (4, 4) or (N, 4, 4).
+            model: ``"closed_form"`` (lumped struts, ``J⁻ᵀ M_T J⁻¹ + diag(m_s + m/2)``),
+                ``"pinocchio_lumped"`` or ``"pinocchio_distributed"`` (the tree's
+                mass matrix reduced onto the actuator coordinates through the closures).
+
+        Returns:
+            (6, 6) or (N, 6, 6) [kg].
+        """
+        poses, batched = as_batched(tool_in_base, "tool_in_base", (4, 4))
+        check_homogeneous(poses, "tool_in_base")
+        if model == "closed_form":
+            out = actuator_mass_matrix_closed_form(self.params, poses)
+        elif model in ("pinocchio_lumped", "pinocchio_distributed"):
+            out = np.array(
+                [self._reduced_mass_matrix(p, model.removeprefix("pinocchio_")) for p in poses]
+            )
+        else:
+            raise InvalidInputError(
+                "model",
+                "expected 'closed_form', 'pinocchio_lumped' or 'pinocchio_distributed', "
+                f"got {model!r}",
+            )
+        return out if batched else out[0]
+
+    def _reduced_mass_matrix(self, tool_in_base: np.ndarray, strut_model: str) -> np.ndarray:
+        """Gᵀ M G with v = G q̇ the closure-consistent velocity for unit slider rates."""
+        clm = self.closed_loop(strut_model)
+        data = self.data(strut_model)
+        idx = self.indices
+        q = self.configuration(tool_in_base, None, strut_model)
+        jac = closures.closure_jacobian(clm, data, q)
+        basis = np.zeros((clm.model.nv, N_AXES))
+        basis[idx.slider_v, np.arange(N_AXES)] = 1.0
+        passive = np.setdiff1d(np.arange(clm.model.nv), np.r_[np.arange(6), idx.slider_v])
+        # J_p v_p + J_a e_i = 0 (base fixed): the passive rates for each unit slider rate
+        basis[passive] = -np.linalg.solve(jac[:, passive], jac[:, idx.slider_v])
+        mass = pin.crba(clm.model, data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        return basis.T @ mass @ basis
+
     def closed_loop_forces(
-        self, tool: BodyState, base: BodyState, strut_model: str = "distributed"
+        self,
+        tool: BodyState,
+        base: BodyState,
+        strut_model: str = "distributed",
+        check_limits: bool = True,
     ) -> ClosedLoopForces:
         """Pinocchio closed-loop inverse dynamics for one sample (RNEA + closure solve).
 
-        Gravity is the model's (``model.gravity``, world frame, default -9.81 m/s² along z).
+        Gravity is ``gravity_world`` (world frame). With ``check_limits``, poses
+        whose sliders leave their stroke raise :class:`StrokeLimitError`.
 
         Returns:
             :class:`~itd_pin.dynamics.closed_loop.ClosedLoopForces`: ``actuator`` (6,) [N]
@@ -323,6 +422,8 @@ class Robot:
         """
         q, v, a = self.state(tool, base, strut_model)
         idx = self.indices
+        if check_limits:
+            inverse.check_stroke(self.params, q[idx.slider_q][None], False)
         return closed_loop_inverse_dynamics(
             self.closed_loop(strut_model),
             self.data(strut_model),

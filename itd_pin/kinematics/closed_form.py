@@ -154,6 +154,8 @@ class SliderKinematics:
         qdd_parts: dict of (N, 6) [m/s^2], keys :data:`COMPONENTS`.
         slider_joint_acc: (N, 6, 3) [m/s^2] absolute acceleration of each
             slider joint (eqs. 12, 13, 16), base axes.
+        slider_joint_acc_z_parts: dict of (N, 6) [m/s^2]: the parts of its
+            z component (eq. 16), keys :data:`COMPONENTS`.
         slider_com_acc_z: (N, 6) [m/s^2] base-z component of the absolute
             acceleration of each slider's centre of gravity (eq. 17).
         slider_com_acc_z_parts: dict of (N, 6) [m/s^2], keys :data:`COMPONENTS`.
@@ -173,6 +175,7 @@ class SliderKinematics:
     qdd: np.ndarray
     qdd_parts: dict
     slider_joint_acc: np.ndarray
+    slider_joint_acc_z_parts: dict
     slider_com_acc_z: np.ndarray
     slider_com_acc_z_parts: dict
     v_st: np.ndarray
@@ -306,18 +309,22 @@ def slider_kinematics(params: RobotParams, tool: BodyState, base: BodyState) -> 
     com_inertial = _cross(np.broadcast_to(al_base, r_s.shape), r_scg)[..., 2]
     com_centripetal = _cross(w_base_b, _cross(w_base_b, r_scg))[..., 2]
     slider_com_acc_z = a_s_z + com_inertial + com_centripetal
-    com_parts = {
-        "inertial": parts["inertial"] + acc_inertial[..., 2] + com_inertial,
-        "centripetal": parts["centripetal"] + acc_centripetal[..., 2] + com_centripetal,
+    joint_parts = {  # a_s,z = qdd + base point z (the Coriolis part has no z component)
+        "inertial": parts["inertial"] + acc_inertial[..., 2],
+        "centripetal": parts["centripetal"] + acc_centripetal[..., 2],
         "coriolis": parts["coriolis"],
         "normal": parts["normal"],
     }
+    com_parts = dict(joint_parts)
+    com_parts["inertial"] = joint_parts["inertial"] + com_inertial
+    com_parts["centripetal"] = joint_parts["centripetal"] + com_centripetal
     return SliderKinematics(
         poses=ik,
         qd=qd,
         qdd=qdd,
         qdd_parts=parts,
         slider_joint_acc=slider_joint_acc,
+        slider_joint_acc_z_parts=joint_parts,
         slider_com_acc_z=slider_com_acc_z,
         slider_com_acc_z_parts=com_parts,
         v_st=v_st,

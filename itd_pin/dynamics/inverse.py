@@ -1,0 +1,101 @@
+"""Actuator forces for a tool motion under a base motion: the four models behind one call."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from itd_pin.dynamics.closed_form import (
+    FORCE_COMPONENTS,
+    VELOCITY_COMPONENTS,
+    actuator_forces_closed_form,
+)
+from itd_pin.exceptions import InvalidInputError, StrokeLimitError
+
+FORCE_MODELS: tuple[str, ...] = (
+    "closed_form",
+    "closed_form_no_velocity_terms",
+    "pinocchio_lumped",
+    "pinocchio_distributed",
+)
+"""Inverse-dynamics models selectable by name (``Robot.actuator_forces(model=...)``)."""
+
+
+@dataclass(frozen=True, eq=False)
+class ActuatorForces:
+    """Actuator forces and what else the model provides; (6,) or (N, 6) arrays.
+
+    Attributes:
+        model: Which model computed them (one of :data:`FORCE_MODELS`).
+        total: [N] force of each motor on its slider along base +z.
+        components: ``{name: array like total}`` for the closed form (keys
+            :data:`~itd_pin.dynamics.closed_form.FORCE_COMPONENTS`; the
+            no-velocity variant keeps only the parts it uses); empty for Pinocchio.
+        hand_wrench_base: (6,) or (N, 6): the wrench the hand applies to the
+            base (force [N], torque about the base origin [N m]), base axes;
+            ``None`` for the closed form.
+        closure_forces: (18,) or (N, 18) [N]: force on strut i's end from the
+            tool, world axes, strut by strut; ``None`` for the closed form.
+    """
+
+    model: str
+    total: np.ndarray
+    components: dict = field(default_factory=dict)
+    hand_wrench_base: np.ndarray | None = None
+    closure_forces: np.ndarray | None = None
+
+    def components_sum(self) -> np.ndarray:
+        """Sum of the components (equals :attr:`total` for the closed form)."""
+        if not self.components:
+            raise InvalidInputError("components", f"model {self.model!r} has no components")
+        return sum(self.components.values())
+
+
+def check_stroke(params, q: np.ndarray, batched: bool) -> None:
+    """Raise :class:`StrokeLimitError` when any actuator position is outside its stroke."""
+    bad = (q < params.stroke_min[None]) | (q > params.stroke_max[None])
+    if np.any(bad):
+        n, i = np.argwhere(bad)[0]
+        raise StrokeLimitError(
+            int(i),
+            float(q[n, i]),
+            (float(params.stroke_min[i]), float(params.stroke_max[i])),
+            int(n) if batched else None,
+        )
+
+
+def closed_form_forces(robot, tool, base, model: str, check_limits: bool) -> ActuatorForces:
+    """Closed-form forces (eqs. 18–19), optionally without the velocity terms."""
+    kin = robot.slider_kinematics(tool, base)
+    if check_limits:
+        check_stroke(robot.params, kin.q, tool.batched)
+    parts = actuator_forces_closed_form(robot.params, kin, robot.gravity_world)
+    if model == "closed_form_no_velocity_terms":
+        parts = {k: v for k, v in parts.items() if k not in VELOCITY_COMPONENTS}
+    total = sum(parts[k] for k in FORCE_COMPONENTS if k in parts)
+    if not tool.batched:
+        total = total[0]
+        parts = {k: v[0] for k, v in parts.items()}
+    return ActuatorForces(model=model, total=total, components=parts)
+
+
+def pinocchio_forces(robot, tool, base, strut_model: str, check_limits: bool) -> ActuatorForces:
+    """Pinocchio closed-loop inverse dynamics, sample by sample."""
+    batched = tool.batched
+    tb, bb = tool.as_batch(), base.as_batch()
+    if tb.batch_size != bb.batch_size:
+        raise InvalidInputError(
+            "tool/base",
+            f"batch sizes differ: tool has {tb.batch_size} samples (pose {tool.pose.shape}), "
+            f"base has {bb.batch_size} (pose {base.pose.shape})",
+        )
+    n = tb.batch_size
+    total, hand, closure = np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 18))
+    for k in range(n):
+        res = robot.closed_loop_forces(tb[k], bb[k], strut_model, check_limits=check_limits)
+        total[k], hand[k], closure[k] = res.actuator, res.root_wrench, res.closure
+    model = f"pinocchio_{strut_model}"
+    if not batched:
+        return ActuatorForces(model, total[0], {}, hand[0], closure[0])
+    return ActuatorForces(model, total, {}, hand, closure)
