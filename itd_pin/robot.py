@@ -12,6 +12,7 @@ from itd_pin._validation import as_batched, as_float_array, check_homogeneous
 from itd_pin.description import urdf as urdf_gen
 from itd_pin.description.params import N_AXES, RobotParams
 from itd_pin.dynamics import inverse
+from itd_pin.dynamics._fast import pack_parameters
 from itd_pin.dynamics.closed_form import STANDARD_GRAVITY_WORLD, actuator_mass_matrix_closed_form
 from itd_pin.dynamics.closed_loop import ClosedLoopForces, closed_loop_inverse_dynamics
 from itd_pin.exceptions import InvalidInputError
@@ -263,14 +264,21 @@ class Robot:
             else as_float_array(base_in_world, "base_in_world", (4, 4))
         )
         check_homogeneous(base_in_world, "base_in_world")
+        return self._configuration(tool_in_world, base_in_world, strut_model, polish)
+
+    def _configuration(
+        self, tool_in_world: np.ndarray, base_in_world: np.ndarray, strut_model: str, polish: bool
+    ) -> np.ndarray:
+        """:meth:`configuration` on validated poses."""
         clm = self.closed_loop(strut_model)
         idx = self.indices
-        tool_in_base = np.linalg.inv(base_in_world) @ tool_in_world
-        poses = closed_form.slider_poses(self.params, tool_in_base)
+        base_se3 = pin.SE3(base_in_world)
+        tool_in_base = base_se3.actInv(pin.SE3(tool_in_world))
+        poses = closed_form._slider_poses(self.params, tool_in_base.homogeneous[None])
         angles = closed_form.strut_universal_angles(self.params, poses, idx.universal_rotations)[0]
-        q = pin.neutral(clm.model)
-        q[idx.base_q] = pin.SE3ToXYZQUAT(pin.SE3(base_in_world))
-        q[idx.tool_q] = pin.SE3ToXYZQUAT(pin.SE3(tool_in_base))
+        q = np.empty(clm.model.nq)
+        q[idx.base_q] = pin.SE3ToXYZQUAT(base_se3)
+        q[idx.tool_q] = pin.SE3ToXYZQUAT(tool_in_base)
         q[idx.slider_q] = poses.q[0]
         q[idx.strut_q] = angles
         if not polish:
@@ -299,13 +307,18 @@ class Robot:
             ``q`` (nq,), ``v`` (nv,), ``a`` (nv,) in Pinocchio's conventions
             (free-flyer velocities in the local body frame, spatial accelerations).
         """
+        q, v, a, _ = self._state(tool, base, strut_model)
+        return q, v, a
+
+    def _state(self, tool: BodyState, base: BodyState, strut_model: str):
+        """:meth:`state`, also returning the closure Jacobian at ``q``."""
         if tool.batched or base.batched:
             raise InvalidInputError("tool/base", "state() takes one sample; loop over the batch")
         clm = self.closed_loop(strut_model)
         data = self.data(strut_model)
         idx = self.indices
         model = clm.model
-        q = self.configuration(tool.pose, base.pose, strut_model)
+        q = self._configuration(tool.pose, base.pose, strut_model, polish=True)
         v = np.zeros(model.nv)
         a = np.zeros(model.nv)
         nu_b, acc_b = _body_motion(base)
@@ -317,9 +330,10 @@ class Robot:
         a[idx.base_v] = acc_b.vector
         v[idx.tool_v] = v_joint.vector
         a[idx.tool_v] = a_joint.vector
-        v = closures.complete_velocity(clm, data, q, v, fixed_dofs=idx.known_v)
-        a = closures.complete_acceleration(clm, data, q, v, a, fixed_dofs=idx.known_v)
-        return q, v, a
+        jac = closures.closure_jacobian(clm, data, q)
+        v = closures.complete_velocity(clm, data, q, v, fixed_dofs=idx.known_v, jac=jac)
+        a = closures.complete_acceleration(clm, data, q, v, a, fixed_dofs=idx.known_v, jac=jac)
+        return q, v, a, jac
 
     # ------------------------------------------------------------- dynamics
     def actuator_forces(
@@ -328,6 +342,7 @@ class Robot:
         base: BodyState,
         model: str = "closed_form",
         check_limits: bool = True,
+        backend: str = "compiled",
     ) -> inverse.ActuatorForces:
         """Actuator forces [N] that move the tool as given while the base moves as given.
 
@@ -339,6 +354,8 @@ class Robot:
                 Coriolis and normal parts), ``"pinocchio_lumped"`` or
                 ``"pinocchio_distributed"`` (closed-loop RNEA; also the hand wrench).
             check_limits: refuse poses whose sliders would leave their stroke.
+            backend: for the closed form, ``"compiled"`` (Numba kernel, fast) or
+                ``"numpy"`` (the vectorised reference); same results.
 
         Returns:
             :class:`~itd_pin.dynamics.inverse.ActuatorForces`.
@@ -354,7 +371,7 @@ class Robot:
         if not isinstance(tool, BodyState) or not isinstance(base, BodyState):
             raise InvalidInputError("tool/base", "expected BodyState objects")
         if model.startswith("closed_form"):
-            return inverse.closed_form_forces(self, tool, base, model, check_limits)
+            return inverse.closed_form_forces(self, tool, base, model, check_limits, backend)
         return inverse.pinocchio_forces(
             self, tool, base, model.removeprefix("pinocchio_"), check_limits
         )
@@ -386,6 +403,14 @@ class Robot:
                 f"got {model!r}",
             )
         return out if batched else out[0]
+
+    def _kernel_constants(self, check_limits: bool) -> np.ndarray:
+        """Packed constants for the compiled closed form (cached per gravity and flag)."""
+        key = (tuple(self.gravity_world), bool(check_limits))
+        cache = self.__dict__.setdefault("_kernel_cache", {})
+        if key not in cache:
+            cache[key] = pack_parameters(self.params, self.gravity_world, check_limits)
+        return cache[key]
 
     def _reduced_mass_matrix(self, tool_in_base: np.ndarray, strut_model: str) -> np.ndarray:
         """Gᵀ M G with v = G q̇ the closure-consistent velocity for unit slider rates."""
@@ -420,7 +445,7 @@ class Robot:
             in actuator order, ``closure`` (18,) [N], ``root_wrench`` (6,): the
             wrench the hand applies to the base, base frame ([N], [N m]).
         """
-        q, v, a = self.state(tool, base, strut_model)
+        q, v, a, jac = self._state(tool, base, strut_model)
         idx = self.indices
         if check_limits:
             inverse.check_stroke(self.params, q[idx.slider_q][None], False)
@@ -432,6 +457,7 @@ class Robot:
             a,
             actuated_v=idx.slider_v,
             root_v=np.arange(idx.base_v.start, idx.base_v.stop),
+            jac=jac,
         )
 
     def closure_residual(self, q: np.ndarray, strut_model: str = "distributed") -> np.ndarray:
@@ -524,11 +550,12 @@ class Robot:
 
 def _body_motion(state: BodyState) -> tuple[pin.Motion, pin.Motion]:
     """Body twist (local frame) and spatial body acceleration of a world-convention state."""
-    rot = state.pose[:3, :3]
-    v_local = rot.T @ state.twist[:3]
-    w_local = rot.T @ state.twist[3:]
-    acc_classical_local = rot.T @ state.acceleration[:3]
-    alpha_local = rot.T @ state.acceleration[3:]
+    rot_t = state.pose[:3, :3].T
+    twist = pin.Motion(rot_t @ state.twist[:3], rot_t @ state.twist[3:])
+    acc_classical = pin.Motion(rot_t @ state.acceleration[:3], rot_t @ state.acceleration[3:])
     # classical = spatial + omega x v (both in the body frame)
-    acc_spatial_lin = acc_classical_local - np.cross(w_local, v_local)
-    return pin.Motion(v_local, w_local), pin.Motion(acc_spatial_lin, alpha_local)
+    w, v = twist.angular, twist.linear
+    w_cross_v = np.array(
+        [w[1] * v[2] - w[2] * v[1], w[2] * v[0] - w[0] * v[2], w[0] * v[1] - w[1] * v[0]]
+    )
+    return twist, pin.Motion(acc_classical.linear - w_cross_v, acc_classical.angular)

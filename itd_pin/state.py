@@ -93,7 +93,10 @@ class BodyState:
         """Sample(s) of a batched state."""
         if not self.batched:
             raise InvalidInputError("index", "an unbatched BodyState cannot be indexed")
-        return BodyState(self.pose[index], self.twist[index], self.acceleration[index])
+        out = object.__new__(BodyState)  # slices of validated arrays: skip __post_init__
+        for name in ("pose", "twist", "acceleration"):
+            object.__setattr__(out, name, getattr(self, name)[index])
+        return out
 
     def __len__(self) -> int:
         return self.batch_size

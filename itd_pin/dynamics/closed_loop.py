@@ -55,6 +55,7 @@ def closed_loop_inverse_dynamics(
     actuated_v: np.ndarray,
     root_v: np.ndarray | None = None,
     tol: float = 1e-8,
+    jac: np.ndarray | None = None,
 ) -> ClosedLoopForces:
     """Actuator, loop-closure and root forces that produce the motion ``(q, v, a)``.
 
@@ -68,6 +69,7 @@ def closed_loop_inverse_dynamics(
         actuated_v: v indices of the actuated coordinates.
         root_v: v indices of a free-flying root (6), or ``None`` for a fixed root.
         tol: Relative residual above which the motion is declared not realisable.
+        jac: The closure Jacobian at ``q`` when already computed.
 
     Raises:
         SingularityError: The system is singular or the motion cannot be produced
@@ -80,7 +82,8 @@ def closed_loop_inverse_dynamics(
         if idx.size and (idx.min() < 0 or idx.max() >= model.nv):
             raise InvalidInputError(name, f"indices must lie in [0, {model.nv}), got {idx}")
     tau = pin.rnea(model, data, q, v, a)
-    jac = closures.closure_jacobian(clm, data, q)
+    if jac is None:
+        jac = closures.closure_jacobian(clm, data, q)
     n_a, n_c, n_r = actuated_v.size, jac.shape[0], root_v.size
     system = np.zeros((model.nv, n_a + n_c + n_r))
     system[actuated_v, np.arange(n_a)] = 1.0

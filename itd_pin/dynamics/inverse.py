@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from itd_pin.dynamics._fast import closed_form_force_parts
 from itd_pin.dynamics.closed_form import (
     FORCE_COMPONENTS,
     VELOCITY_COMPONENTS,
@@ -65,18 +66,44 @@ def check_stroke(params, q: np.ndarray, batched: bool) -> None:
         )
 
 
-def closed_form_forces(robot, tool, base, model: str, check_limits: bool) -> ActuatorForces:
-    """Closed-form forces (eqs. 18–19), optionally without the velocity terms."""
-    kin = robot.slider_kinematics(tool, base)
-    if check_limits:
-        check_stroke(robot.params, kin.q, tool.batched)
-    parts = actuator_forces_closed_form(robot.params, kin, robot.gravity_world)
-    if model == "closed_form_no_velocity_terms":
-        parts = {k: v for k, v in parts.items() if k not in VELOCITY_COMPONENTS}
-    total = sum(parts[k] for k in FORCE_COMPONENTS if k in parts)
+def closed_form_forces(
+    robot, tool, base, model: str, check_limits: bool, backend: str = "compiled"
+) -> ActuatorForces:
+    """Closed-form forces (eqs. 18–19), optionally without the velocity terms.
+
+    ``backend="compiled"`` runs the Numba kernel of :mod:`itd_pin.dynamics._fast`;
+    ``"numpy"`` the vectorised reference implementation. Both give the same
+    numbers (to rounding; tested).
+    """
+    tb, bb = tool.as_batch(), base.as_batch()
+    if tb.batch_size != bb.batch_size:
+        raise InvalidInputError(
+            "tool/base",
+            f"batch sizes differ: tool has {tb.batch_size} samples (pose {tool.pose.shape}), "
+            f"base has {bb.batch_size} (pose {base.pose.shape})",
+        )
+    keep = [
+        k
+        for k, name in enumerate(FORCE_COMPONENTS)
+        if model == "closed_form" or name not in VELOCITY_COMPONENTS
+    ]
+    if backend == "compiled":
+        stacked, _ = closed_form_force_parts(
+            robot._kernel_constants(check_limits),
+            tb.pose, tb.twist, tb.acceleration, bb.pose, bb.twist, bb.acceleration,
+        )  # fmt: skip
+    elif backend == "numpy":
+        kin = robot.slider_kinematics(tb, bb)
+        if check_limits:
+            check_stroke(robot.params, kin.q, tool.batched)
+        parts = actuator_forces_closed_form(robot.params, kin, robot.gravity_world)
+        stacked = np.stack([parts[name] for name in FORCE_COMPONENTS], axis=1)
+    else:
+        raise InvalidInputError("backend", f"expected 'compiled' or 'numpy', got {backend!r}")
     if not tool.batched:
-        total = total[0]
-        parts = {k: v[0] for k, v in parts.items()}
+        stacked = stacked[0]
+    total = stacked[..., keep, :].sum(axis=-2)
+    parts = {FORCE_COMPONENTS[k]: stacked[..., k, :] for k in keep}
     return ActuatorForces(model=model, total=total, components=parts)
 
 

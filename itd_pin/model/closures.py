@@ -165,24 +165,30 @@ def project_configuration(
 
 
 def complete_velocity(
-    clm: ClosedLoopModel, data: pin.Data, q: np.ndarray, v: np.ndarray, fixed_dofs=None
+    clm: ClosedLoopModel,
+    data: pin.Data,
+    q: np.ndarray,
+    v: np.ndarray,
+    fixed_dofs=None,
+    jac: np.ndarray | None = None,
 ) -> np.ndarray:
     """Correct the free entries of ``v`` (minimum norm) so that ``J v = 0``.
 
     With the known (``fixed_dofs``) entries leaving a square, regular system
     for the free ones, this is the exact completion of the passive velocities.
 
+    ``jac`` may pass a closure Jacobian already computed at ``q``.
+
     Raises:
         SingularityError: The free columns of the closure Jacobian are rank deficient
-            where a unique completion was needed (square system).
+            (singular configuration).
     """
     model = clm.model
     v = _check_vec(v, model.nv, "v").copy()
     free = _free_mask(model.nv, fixed_dofs)
-    jac = closure_jacobian(clm, data, q)
-    jf = jac[:, free]
-    _check_rank(jf)
-    v[free] -= np.linalg.lstsq(jf, jac @ v, rcond=None)[0]
+    if jac is None:
+        jac = closure_jacobian(clm, data, q)
+    v[free] -= _solve(jac[:, free], jac @ v)
     return v
 
 
@@ -193,32 +199,50 @@ def complete_acceleration(
     v: np.ndarray,
     a: np.ndarray,
     fixed_dofs=None,
+    jac: np.ndarray | None = None,
 ) -> np.ndarray:
     """Correct the free entries of ``a`` (minimum norm) so that ``J a + drift = 0``.
 
-    ``v`` must already satisfy the closures (see :func:`complete_velocity`).
+    ``v`` must already satisfy the closures (see :func:`complete_velocity`);
+    ``jac`` may pass a closure Jacobian already computed at ``q``.
     """
     model = clm.model
     a = _check_vec(a, model.nv, "a").copy()
     free = _free_mask(model.nv, fixed_dofs)
-    jac = closure_jacobian(clm, data, q)
+    if jac is None:
+        jac = closure_jacobian(clm, data, q)
     drift = closure_drift(clm, data, q, v)
-    jf = jac[:, free]
-    _check_rank(jf)
-    a[free] -= np.linalg.lstsq(jf, jac @ a + drift, rcond=None)[0]
+    a[free] -= _solve(jac[:, free], jac @ a + drift)
     return a
 
 
-def _check_rank(jf: np.ndarray, rcond: float = 1e-10) -> None:
+def _solve(jf: np.ndarray, rhs: np.ndarray, rcond: float = 1e-10) -> np.ndarray:
+    """Exact solve of a square system, minimum-norm least squares otherwise.
+
+    Raises:
+        SingularityError: Rank deficient (relative to ``rcond``).
+    """
     if jf.shape[0] == 0:
-        return
+        return np.zeros(jf.shape[1])
+    if jf.shape[0] == jf.shape[1]:
+        try:
+            x = np.linalg.solve(jf, rhs)
+        except np.linalg.LinAlgError:
+            x = None
+        # cheap guard: |J| |x| / |rhs| bounds the condition number from below
+        if x is not None and np.all(np.isfinite(x)):
+            amplification = np.abs(jf).max() * np.abs(x).max() / max(np.abs(rhs).max(), 1e-300)
+            if amplification <= 1.0 / rcond:
+                return x
+    else:
+        x, _, rank, _ = np.linalg.lstsq(jf, rhs, rcond=rcond)
+        if rank == min(jf.shape):
+            return x
     s = np.linalg.svd(jf, compute_uv=False)
-    needed = min(jf.shape)
-    if s.size < needed or s[needed - 1] < rcond * max(s[0], 1e-300):
-        raise SingularityError(
-            "the closure Jacobian restricted to the free coordinates is rank deficient "
-            f"(smallest singular value {s[-1]:.3e}, largest {s[0]:.3e}): the passive "
-            "coordinates are not determined (singular configuration)",
-            value=float(s[-1]),
-            threshold=float(rcond * s[0]),
-        )
+    raise SingularityError(
+        "the closure Jacobian restricted to the free coordinates is rank deficient "
+        f"(smallest singular value {s[-1]:.3e}, largest {s[0]:.3e}): the passive "
+        "coordinates are not determined (singular configuration)",
+        value=float(s[-1]),
+        threshold=float(rcond * s[0]),
+    )

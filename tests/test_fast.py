@@ -1,0 +1,81 @@
+"""The compiled closed-form kernel equals the NumPy reference implementation."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from conftest import random_motion_pair
+
+from itd_pin import BodyState, Robot, RobotParams, SingularityError, UnreachablePoseError
+from itd_pin.dynamics import _fast
+from itd_pin.dynamics.closed_form import FORCE_COMPONENTS
+
+
+def _batch(robot, rng, n):
+    pairs = [random_motion_pair(robot, rng) for _ in range(n)]
+
+    def stack(states):
+        return BodyState(
+            np.array([s.pose for s in states]),
+            np.array([s.twist for s in states]),
+            np.array([s.acceleration for s in states]),
+        )
+
+    return stack([t for t, _ in pairs]), stack([b for _, b in pairs])
+
+
+@pytest.mark.parametrize("n", [1, 300, _fast.PARALLEL_THRESHOLD + 5])
+def test_compiled_equals_numpy(n):
+    # lateral slider centre-of-gravity offsets and a tool centre-of-gravity offset
+    # exercise every term of eqs. (17)-(19)
+    params = dataclasses.replace(
+        RobotParams.itd2(),
+        slider_com_offsets=np.tile([0.003, -0.002, -0.01], (6, 1)),
+        tool_com=np.array([0.001, -0.002, 0.004]),
+    )
+    robot = Robot(params, gravity_world=[0.5, -1.0, -9.7])
+    rng = np.random.default_rng(n)
+    tool, base = _batch(robot, rng, n)
+    fast = robot.actuator_forces(tool, base, backend="compiled")
+    ref = robot.actuator_forces(tool, base, backend="numpy")
+    scale = np.abs(ref.total).max()
+    np.testing.assert_allclose(fast.total, ref.total, rtol=0, atol=1e-12 * scale)
+    for name in FORCE_COMPONENTS:
+        np.testing.assert_allclose(
+            fast.components[name], ref.components[name], rtol=0, atol=1e-12 * scale
+        )
+
+
+def test_compiled_single_sample_and_no_velocity_variant(robot):
+    rng = np.random.default_rng(3)
+    tool, base = random_motion_pair(robot, rng)
+    for model in ("closed_form", "closed_form_no_velocity_terms"):
+        fast = robot.actuator_forces(tool, base, model, backend="compiled")
+        ref = robot.actuator_forces(tool, base, model, backend="numpy")
+        assert fast.total.shape == (6,)
+        np.testing.assert_allclose(fast.total, ref.total, rtol=1e-12, atol=1e-13)
+        assert set(fast.components) == set(ref.components)
+
+
+def test_compiled_errors_match_the_reference(robot):
+    pose = robot.params.tool_home_in_base.copy()
+    pose[0, 3] += 0.2
+    tool = BodyState.at_rest(np.stack([robot.params.tool_home_in_base, pose]))
+    base = BodyState.at_rest(np.stack([np.eye(4)] * 2))
+    with pytest.raises(UnreachablePoseError) as fast_err:
+        robot.actuator_forces(tool, base, backend="compiled")
+    with pytest.raises(UnreachablePoseError) as ref_err:
+        robot.actuator_forces(tool, base, backend="numpy")
+    assert (fast_err.value.strut, fast_err.value.sample) == (
+        ref_err.value.strut,
+        ref_err.value.sample,
+    )
+    assert fast_err.value.excess == pytest.approx(ref_err.value.excess, rel=1e-12)
+    p = robot.params
+    flat = p.tool_home_in_base.copy()
+    d = p.slider_guides_xy[0] - (flat[:2, 3] + p.tool_joints[0, :2])
+    flat[:2, 3] -= d / np.linalg.norm(d) * (p.strut_lengths[0] - np.linalg.norm(d))
+    with pytest.raises((SingularityError, UnreachablePoseError)):
+        robot.actuator_forces(BodyState.at_rest(flat), BodyState.at_rest(np.eye(4)))
