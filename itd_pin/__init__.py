@@ -4,6 +4,7 @@ The first robot is the ITD II hexapod of Wagner et al., "Disturbance Feed
 Forward Control of a Handheld Parallel Robot" (ICINCO 2007).
 """
 
+from itd_pin import motion
 from itd_pin.description.params import RobotParams
 from itd_pin.description.urdf import generate_urdf
 from itd_pin.dynamics.closed_loop import ClosedLoopForces, closed_loop_inverse_dynamics
@@ -50,5 +51,6 @@ __all__ = [
     "closed_loop_inverse_dynamics",
     "generate_urdf",
     "load_closed_loop_model",
+    "motion",
     "slider_kinematics",
 ]

@@ -65,9 +65,17 @@ def check_rotation(rotation: np.ndarray, name: str, tol: float = 1e-9) -> None:
     Raises:
         InvalidInputError: Not orthonormal or not right-handed.
     """
-    eye = np.eye(3)
-    err = np.abs(np.swapaxes(rotation, -1, -2) @ rotation - eye).max(axis=(-1, -2))
-    det = np.linalg.det(rotation)
+    r = rotation
+    gram = np.swapaxes(r, -1, -2) @ r
+    gram[..., 0, 0] -= 1.0
+    gram[..., 1, 1] -= 1.0
+    gram[..., 2, 2] -= 1.0
+    err = np.abs(gram).max(axis=(-1, -2))
+    det = (  # triple product of the columns
+        r[..., 0, 0] * (r[..., 1, 1] * r[..., 2, 2] - r[..., 2, 1] * r[..., 1, 2])
+        - r[..., 0, 1] * (r[..., 1, 0] * r[..., 2, 2] - r[..., 2, 0] * r[..., 1, 2])
+        + r[..., 0, 2] * (r[..., 1, 0] * r[..., 2, 1] - r[..., 2, 0] * r[..., 1, 1])
+    )
     bad = (err > tol) | (det < 0)
     if np.any(bad):
         idx = int(np.argmax(bad)) if np.ndim(bad) else 0
@@ -80,13 +88,15 @@ def check_rotation(rotation: np.ndarray, name: str, tol: float = 1e-9) -> None:
         )
 
 
+_BOTTOM = np.array([0.0, 0.0, 0.0, 1.0])
+
+
 def check_homogeneous(pose: np.ndarray, name: str) -> None:
     """Check that ``pose`` (..., 4, 4) is a homogeneous rigid transform.
 
     Raises:
         InvalidInputError: Bottom row is not (0, 0, 0, 1) or the rotation is invalid.
     """
-    bottom = pose[..., 3, :]
-    if np.any(np.abs(bottom - np.array([0.0, 0.0, 0.0, 1.0])) > 1e-12):
+    if np.abs(pose[..., 3, :] - _BOTTOM).max() > 1e-12:
         raise InvalidInputError(name, "bottom row of a homogeneous transform must be (0, 0, 0, 1)")
     check_rotation(pose[..., :3, :3], name)

@@ -108,7 +108,12 @@ class StrokeLimitError(ItdError, ValueError):
     """
 
     def __init__(
-        self, slider: int, position: float, stroke: tuple[float, float], sample: int | None = None
+        self,
+        slider: int,
+        position: float,
+        stroke: tuple[float, float],
+        sample: int | None = None,
+        hint: str = "bring the tool back towards home or pass check_limits=False to compute anyway",
     ) -> None:
         self.slider = slider
         self.position = position
@@ -116,7 +121,6 @@ class StrokeLimitError(ItdError, ValueError):
         self.sample = sample
         where = "" if sample is None else f" (batch sample {sample})"
         super().__init__(
-            f"outside the workspace{where}: slider {slider} would need q = {position:.6g} m, "
-            f"its stroke is [{stroke[0]:.6g}, {stroke[1]:.6g}] m; bring the tool back towards "
-            "home or pass check_limits=False to compute anyway"
+            f"outside the workspace{where}: slider {slider} at q = {position:.6g} m, "
+            f"its stroke is [{stroke[0]:.6g}, {stroke[1]:.6g}] m; {hint}"
         )

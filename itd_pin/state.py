@@ -36,11 +36,12 @@ class BodyState:
     acceleration: np.ndarray
 
     def __post_init__(self) -> None:
-        pose = (
-            np.asarray(self.pose, dtype=float)
-            if not isinstance(self.pose, np.ndarray)
-            else self.pose
-        )
+        try:
+            pose = np.array(self.pose, dtype=float)
+            twist = np.array(self.twist, dtype=float)
+            acc = np.array(self.acceleration, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError("pose/twist/acceleration", f"not numeric ({exc})") from None
         if pose.shape == (4, 4):
             tail = (6,)
         elif pose.ndim == 3 and pose.shape[1:] == (4, 4):
@@ -49,19 +50,28 @@ class BodyState:
             raise InvalidInputError(
                 "pose", f"expected shape (4, 4) or (N, 4, 4), got {np.shape(self.pose)}"
             )
-        pose = as_float_array(pose, "pose").copy()
-        check_homogeneous(pose, "pose")
-        twist = as_float_array(self.twist, "twist").copy()
-        acc = as_float_array(self.acceleration, "acceleration").copy()
         for name, arr in (("twist", twist), ("acceleration", acc)):
             if arr.shape != tail:
                 raise InvalidInputError(
                     name,
                     f"expected shape {tail} to match pose {pose.shape}, got {arr.shape}",
                 )
+        if not (np.isfinite(pose).all() and np.isfinite(twist).all() and np.isfinite(acc).all()):
+            for name, arr in (("pose", pose), ("twist", twist), ("acceleration", acc)):
+                as_float_array(arr, name)  # raises with the offending index
+        check_homogeneous(pose, "pose")
         for name, arr in (("pose", pose), ("twist", twist), ("acceleration", acc)):
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
+
+    @classmethod
+    def _unchecked(cls, pose: np.ndarray, twist: np.ndarray, acceleration: np.ndarray) -> BodyState:
+        """Internal: wrap arrays that are valid by construction (skips validation)."""
+        out = object.__new__(cls)
+        for name, arr in (("pose", pose), ("twist", twist), ("acceleration", acceleration)):
+            arr.setflags(write=False)
+            object.__setattr__(out, name, arr)
+        return out
 
     @classmethod
     def at_rest(cls, pose) -> BodyState:

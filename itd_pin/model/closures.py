@@ -45,11 +45,11 @@ def closure_residual(clm: ClosedLoopModel, data: pin.Data, q: np.ndarray) -> np.
     Runs forward kinematics and frame placements on ``data``.
     """
     q = _check_vec(q, clm.model.nq, "q")
-    pin.framesForwardKinematics(clm.model, data, q)
+    pin.forwardKinematics(clm.model, data, q)
     out = []
-    for loop in clm.loops:
-        m1 = data.oMf[loop.frame1]
-        m2 = data.oMf[loop.frame2]
+    for loop in clm.loops:  # only the anchor frames are needed
+        m1 = pin.updateFramePlacement(clm.model, data, loop.frame1)
+        m2 = pin.updateFramePlacement(clm.model, data, loop.frame2)
         if loop.kind == "spherical":
             out.append(m1.translation - m2.translation)
         else:
@@ -136,13 +136,19 @@ def project_configuration(
     Raises:
         ConvergenceError: The residual did not fall below ``tol``.
     """
+    return _project(clm, data, q, fixed_dofs, tol, max_iter)[0]
+
+
+def _project(clm, data, q, fixed_dofs, tol, max_iter, res=None):
+    """:func:`project_configuration`, also returning the final residual vector."""
     model = clm.model
     q = _check_vec(q, model.nq, "q").copy()
     free = _free_mask(model.nv, fixed_dofs)
-    res = closure_residual(clm, data, q)
+    if res is None:
+        res = closure_residual(clm, data, q)
     for _ in range(max_iter):
         if res.size == 0 or np.abs(res).max() <= tol:
-            return q
+            return q, res
         jac = closure_jacobian(clm, data, q)[:, free]
         dv = np.zeros(model.nv)
         dv[free] = -np.linalg.lstsq(jac, res, rcond=None)[0]
@@ -158,7 +164,7 @@ def project_configuration(
             break  # no descent: stationary point of the residual (unreachable or converged)
         q, res = q_new, res_new
     if res.size == 0 or np.abs(res).max() <= tol:
-        return q
+        return q, res
     raise ConvergenceError(
         "projection onto the loop closures did not converge", float(np.abs(res).max()), max_iter
     )
@@ -233,6 +239,16 @@ def _solve(jf: np.ndarray, rhs: np.ndarray, rcond: float = 1e-10) -> np.ndarray:
         if x is not None and np.all(np.isfinite(x)):
             amplification = np.abs(jf).max() * np.abs(x).max() / max(np.abs(rhs).max(), 1e-300)
             if amplification <= 1.0 / rcond:
+                return x
+    elif jf.shape[0] < jf.shape[1]:
+        # minimum-norm solution of an underdetermined system: x = Jᵀ (J Jᵀ)⁻¹ rhs
+        try:
+            y = np.linalg.solve(jf @ jf.T, rhs)
+        except np.linalg.LinAlgError:
+            y = None
+        if y is not None and np.all(np.isfinite(y)):
+            x = jf.T @ y
+            if np.abs(jf @ x - rhs).max() <= 1e-9 * max(np.abs(rhs).max(), 1e-300):
                 return x
     else:
         x, _, rank, _ = np.linalg.lstsq(jf, rhs, rcond=rcond)

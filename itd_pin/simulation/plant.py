@@ -1,0 +1,450 @@
+r"""The plant: constrained forward dynamics of the closed chain under a prescribed moving base.
+
+The base (housing) is moved by the hand and does not react to the actuators.
+Pinocchio's ``constraintDynamics`` (C++) solves the forward dynamics with
+
+* the six loop closures (3-D point constraints, from the URDF's ``<loop>``), and
+* a 6-D constraint between the base (root joint) and the world whose
+  *desired acceleration* is the base's prescribed spatial acceleration — an
+  exact formulation of a kinematically driven base (no huge-mass trick). In
+  pin 4.1 it is honoured when set on the constraint **data**
+  (``contact_acceleration_desired``); ``tests/test_plant.py`` checks it.
+
+**Integration.** Classical Runge–Kutta 4 on ``(q, v)`` with a fixed step
+(default 0.1 ms), positions advanced with ``pin.integrate`` from the step's
+start. The forces are held over a step (the controller's zero-order hold);
+within a step the dynamics is smooth, so RK4's fourth order applies, and it
+conserves energy to ~1e-9 relative per second at the default step (measured
+by ``tests/test_plant.py``); an explicit, fixed step also keeps runs
+reproducible bit for bit. At every stage and at the step's end the base
+coordinates are set to the prescribed trajectory (exact, not integrated).
+
+**Projection.** After every step ``q`` is projected onto the closures by
+Gauss–Newton (base held) to ≤1e-12 m and ``v`` onto their tangent space (base
+held): Baumgarte stabilisation alone drifts far beyond 1e-9 m. A step whose
+closure gap *before* projection exceeds ``PlantConfig.max_drift`` means the
+step is too large for the motion: the run stops with :class:`IntegrationError`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from itd_pin._validation import as_float_array
+from itd_pin.description.params import N_AXES, RobotParams
+from itd_pin.exceptions import (
+    InvalidInputError,
+    ItdError,
+    StrokeLimitError,
+)
+from itd_pin.model import closures
+from itd_pin.robot import Robot, _body_motion
+from itd_pin.state import BodyState
+
+MAX_STEP = 1e-3
+"""[s] largest plant step accepted: the 1 kHz control loop must be resolved."""
+
+MIN_STEPS_PER_PERIOD = 20
+"""A plant step must resolve the fastest base motion with at least this many steps per period."""
+
+
+class IntegrationError(ItdError, RuntimeError):
+    """The integration failed: non-finite state or a step too large for the motion.
+
+    Attributes:
+        time: [s] simulation time at which it happened.
+    """
+
+    def __init__(self, message: str, time: float) -> None:
+        self.time = time
+        super().__init__(f"t = {time:.6f} s: {message}")
+
+
+class TrajectoryError(ItdError, ValueError):
+    """The prescribed base motion returned an invalid state (NaN, wrong shape, ...).
+
+    Attributes:
+        time: [s] when.
+    """
+
+    def __init__(self, message: str, time: float) -> None:
+        self.time = time
+        super().__init__(f"base trajectory at t = {time:.6f} s: {message}")
+
+
+@dataclass(frozen=True, eq=False)
+class Friction:
+    """Actuator friction per axis: viscous plus smoothed Coulomb.
+
+    ``F_friction = -(viscous v + coulomb tanh(v / smoothing_velocity))`` on each
+    slider, ``v`` its velocity relative to the base.
+
+    Attributes:
+        viscous: (6,) [N s/m].
+        coulomb: (6,) [N].
+        smoothing_velocity: [m/s] velocity scale of the tanh (> 0).
+    """
+
+    viscous: np.ndarray = field(default_factory=lambda: np.full(N_AXES, 2.0))
+    coulomb: np.ndarray = field(default_factory=lambda: np.full(N_AXES, 0.2))
+    smoothing_velocity: float = 1e-3
+
+    def __post_init__(self) -> None:
+        for name in ("viscous", "coulomb"):
+            arr = as_float_array(getattr(self, name), name, (N_AXES,))
+            if np.any(arr < 0):
+                raise InvalidInputError(name, f"friction coefficients must be >= 0, got {arr}")
+            object.__setattr__(self, name, arr)
+        if not self.smoothing_velocity > 0:
+            raise InvalidInputError(
+                "smoothing_velocity", f"must be > 0 m/s, got {self.smoothing_velocity}"
+            )
+
+    def force(self, slider_velocity: np.ndarray) -> np.ndarray:
+        """(6,) [N] friction force on each slider for its velocity [m/s]."""
+        return -(
+            self.viscous * slider_velocity
+            + self.coulomb * np.tanh(slider_velocity / self.smoothing_velocity)
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class PlantConfig:
+    """How faithful the plant is, and how it integrates.
+
+    Attributes:
+        strut_model: ``"distributed"`` (real strut inertia) or ``"lumped"``.
+        friction: actuator friction, or ``None`` for none.
+        params: the plant's *true* parameters (e.g. a perturbed copy of the
+            controller's); ``None`` uses the robot's.
+        step: [s] integration step (0 < step <= :data:`MAX_STEP`).
+        projection_tol: [m] closure residual after projection.
+        max_drift: [m] closure gap before projection above which a step is
+            declared too large.
+    """
+
+    strut_model: str = "distributed"
+    friction: Friction | None = None
+    params: RobotParams | None = None
+    step: float = 1e-4
+    projection_tol: float = 1e-12
+    max_drift: float = 1e-6
+
+    def __post_init__(self) -> None:
+        if self.strut_model not in ("distributed", "lumped"):
+            raise InvalidInputError(
+                "strut_model", f"expected 'distributed' or 'lumped', got {self.strut_model!r}"
+            )
+        if not (0 < self.step <= MAX_STEP):
+            raise InvalidInputError(
+                "step",
+                f"plant step must lie in (0, {MAX_STEP}] s, got {self.step} s "
+                "(larger steps do not resolve the 1 kHz control loop)",
+            )
+        if self.friction is not None and not isinstance(self.friction, Friction):
+            raise InvalidInputError("friction", "expected a Friction or None")
+
+
+@dataclass(frozen=True, eq=False)
+class PlantResult:
+    """Time series of a plant run (rows = recorded instants).
+
+    Attributes:
+        time: (n,) [s].
+        q: (n, nq), v: (n, nv) Pinocchio states.
+        slider_q: (n, 6) [m], slider_v: (n, 6) [m/s] actuator positions, velocities.
+        tool_in_world: (n, 4, 4) tool poses.
+        closure_residual: (n,) [m] largest closure gap after projection.
+        forces: (n, 6) [N] actuator forces applied over the following step.
+        status: ``"ok"`` or why the run stopped early.
+        message: details for a non-ok status.
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    slider_q: np.ndarray
+    slider_v: np.ndarray
+    tool_in_world: np.ndarray
+    closure_residual: np.ndarray
+    forces: np.ndarray
+    status: str = "ok"
+    message: str = ""
+
+    @property
+    def ok(self) -> bool:
+        """Whether the run reached its end."""
+        return self.status == "ok"
+
+    def max_closure_residual(self) -> float:
+        """[m] largest closure gap over the run."""
+        return float(self.closure_residual.max())
+
+
+class Plant:
+    """Forward dynamics of the robot's closed chain with a prescribed base motion.
+
+    Args:
+        robot: The robot (the controller's model); the plant may differ from it
+            through ``config`` (strut model, friction, true parameters).
+        config: :class:`PlantConfig`.
+    """
+
+    def __init__(self, robot: Robot, config: PlantConfig | None = None) -> None:
+        self.config = config or PlantConfig()
+        if self.config.params is not None and self.config.params != robot.params:
+            robot = Robot(self.config.params, gravity_world=robot.gravity_world)
+        self.robot = robot
+        self.clm = robot.closed_loop(self.config.strut_model)
+        self.model = self.clm.model
+        self.data = self.model.createData()
+        self.idx = robot.indices
+        self._known = np.arange(6)  # base v indices, held by the projection
+        self.constraint_models = pin.StdVec_RigidConstraintModel()
+        for cm in self.clm.constraint_models:
+            self.constraint_models.append(cm)
+        root = pin.RigidConstraintModel(
+            pin.ContactType.CONTACT_6D,
+            self.model,
+            self.model.getJointId("root_joint"),
+            pin.SE3.Identity(),
+            0,
+            pin.SE3.Identity(),
+            pin.ReferenceFrame.LOCAL,
+        )
+        root.name = "base_motion"
+        self.constraint_models.append(root)
+        self.constraint_datas = pin.StdVec_RigidConstraintData()
+        for cm in self.constraint_models:
+            self.constraint_datas.append(cm.createData())
+        pin.initConstraintDynamics(
+            self.model, self.data, self.constraint_models, self.constraint_datas
+        )
+        self._prox = pin.ProximalSettings(1e-14, 1e-12, 1)
+
+    # --------------------------------------------------------------- state
+    def initial_state(self, tool: BodyState, base: BodyState) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, v)`` on the closures for a tool and base motion (their accelerations unused)."""
+        q, v, _ = self.robot.state(tool, base, self.config.strut_model)
+        return q, v
+
+    def _base(self, motion, t: float) -> tuple[np.ndarray, np.ndarray, pin.Motion]:
+        try:
+            state = motion.state(t)
+            if not isinstance(state, BodyState) or state.batched:
+                raise InvalidInputError("state", "motion.state(t) must return one BodyState")
+        except InvalidInputError as exc:
+            raise TrajectoryError(str(exc), t) from None
+        nu, acc = _body_motion(state)
+        return pin.SE3ToXYZQUAT(pin.SE3(state.pose)), nu.vector, acc
+
+    def _set_base(self, q, v, base) -> None:
+        q[self.idx.base_q] = base[0]
+        v[self.idx.base_v] = base[1]
+
+    # ------------------------------------------------------------ dynamics
+    def acceleration(
+        self, q: np.ndarray, v: np.ndarray, forces: np.ndarray, base_acc: pin.Motion
+    ) -> np.ndarray:
+        """Full acceleration (nv,) for actuator ``forces`` [N] and the base's spatial acceleration.
+
+        ``base_acc`` is the base's spatial acceleration in its own frame
+        (Pinocchio's free-flyer convention). Friction, if configured, is added.
+        """
+        tau = np.zeros(self.model.nv)
+        f = forces
+        if self.config.friction is not None:
+            f = f + self.config.friction.force(v[self.idx.slider_v])
+        tau[self.idx.slider_v] = f
+        self.constraint_datas[
+            len(self.constraint_datas) - 1
+        ].contact_acceleration_desired = base_acc
+        return pin.constraintDynamics(
+            self.model,
+            self.data,
+            q,
+            v,
+            tau,
+            self.constraint_models,
+            self.constraint_datas,
+            self._prox,
+        ).copy()
+
+    def step(
+        self, q: np.ndarray, v: np.ndarray, t: float, forces: np.ndarray, base_motion
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """One RK4 step of length ``config.step`` with the forces held; then projection.
+
+        Returns:
+            ``(q, v, closure_residual)`` at ``t + step``.
+
+        Raises:
+            IntegrationError: non-finite state, or the step drifted off the closures
+                by more than ``config.max_drift`` (step too large).
+            TrajectoryError: the base motion is invalid at a stage time.
+        """
+        h = self.config.step
+        model = self.model
+        q, v = q.copy(), v.copy()
+        b_start = self._base_cached(base_motion, t)
+        b_mid = self._base(base_motion, t + 0.5 * h)
+        b_end = self._base(base_motion, t + h)
+        self._last_base = (base_motion, t + h, b_end)
+        self._set_base(q, v, b_start)
+        k1 = self.acceleration(q, v, forces, b_start[2])
+        q2 = pin.integrate(model, q, 0.5 * h * v)
+        v2 = v + 0.5 * h * k1
+        self._set_base(q2, v2, b_mid)
+        k2 = self.acceleration(q2, v2, forces, b_mid[2])
+        q3 = pin.integrate(model, q, 0.5 * h * v2)
+        v3 = v + 0.5 * h * k2
+        self._set_base(q3, v3, b_mid)
+        k3 = self.acceleration(q3, v3, forces, b_mid[2])
+        q4 = pin.integrate(model, q, h * v3)
+        v4 = v + h * k3
+        self._set_base(q4, v4, b_end)
+        k4 = self.acceleration(q4, v4, forces, b_end[2])
+        q_new = pin.integrate(model, q, (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4))
+        v_new = v + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        if not (np.all(np.isfinite(q_new)) and np.all(np.isfinite(v_new))):
+            raise IntegrationError("non-finite state (the step is too large or the forces are)", t)
+        self._set_base(q_new, v_new, b_end)
+        gap = closures.closure_residual(self.clm, self.data, q_new)
+        drift = float(np.abs(gap).max())
+        if drift > self.config.max_drift:
+            raise IntegrationError(
+                f"the step drifted {drift:.3e} m off the loop closures (limit "
+                f"{self.config.max_drift:g} m): reduce PlantConfig.step (now {h:g} s)",
+                t,
+            )
+        q_new, gap = closures._project(
+            self.clm, self.data, q_new, self._known, self.config.projection_tol, 50, res=gap
+        )
+        v_new = closures.complete_velocity(
+            self.clm, self.data, q_new, v_new, fixed_dofs=self._known
+        )
+        return q_new, v_new, float(np.abs(gap).max())
+
+    def _base_cached(self, motion, t: float):
+        last = getattr(self, "_last_base", None)
+        if last is not None and last[0] is motion and last[1] == t:
+            return last[2]
+        return self._base(motion, t)
+
+    # ------------------------------------------------------------- running
+    def simulate(
+        self,
+        base_motion,
+        forces,
+        duration: float,
+        q0: np.ndarray,
+        v0: np.ndarray,
+        record_every: int = 1,
+        on_error: str = "raise",
+    ) -> PlantResult:
+        """Integrate from ``(q0, v0)`` at t = 0 for ``duration`` [s].
+
+        Args:
+            base_motion: the hand's motion of the base (``state(t) -> BodyState``).
+            forces: actuator forces [N]: a callable ``f(t, q, v) -> (6,)`` evaluated
+                at the start of every step (held over it), or a (6,) constant.
+            duration: [s] simulated time (a whole number of steps is run).
+            q0, v0: initial state on the closures (see :meth:`initial_state`).
+            record_every: keep every k-th step.
+            on_error: ``"raise"`` (typed error) or ``"stop"`` (return what was
+                computed, with ``status`` saying why it stopped).
+
+        Raises:
+            StrokeLimitError: a slider left its stroke.
+            IntegrationError, TrajectoryError: see :meth:`step`.
+        """
+        if on_error not in ("raise", "stop"):
+            raise InvalidInputError("on_error", f"expected 'raise' or 'stop', got {on_error!r}")
+        h = self.config.step
+        n_steps = int(round(duration / h))
+        if n_steps < 1:
+            raise InvalidInputError(
+                "duration", f"must cover at least one step of {h:g} s, got {duration} s"
+            )
+        fmax = float(getattr(base_motion, "max_frequency", 0.0))
+        if fmax * h * MIN_STEPS_PER_PERIOD > 1.0:
+            raise InvalidInputError(
+                "step",
+                f"step {h:g} s does not resolve the base motion's {fmax:g} Hz "
+                f"(need step <= {1.0 / (MIN_STEPS_PER_PERIOD * fmax):.3g} s)",
+            )
+        force_fn = forces if callable(forces) else _constant_forces(forces)
+        q, v = np.array(q0, dtype=float), np.array(v0, dtype=float)
+        rec_t, rec_q, rec_v, rec_r, rec_f = [], [], [], [], []
+        status, message = "ok", ""
+        t = 0.0
+        residual = float(np.abs(closures.closure_residual(self.clm, self.data, q)).max())
+        stroke = self.robot.params.stroke
+        for k in range(n_steps):
+            f = as_float_array(force_fn(t, q, v), "forces", (N_AXES,))
+            if k % record_every == 0:
+                rec_t.append(t)
+                rec_q.append(q.copy())
+                rec_v.append(v.copy())
+                rec_r.append(residual)
+                rec_f.append(f)
+            try:
+                q, v, residual = self.step(q, v, t, f, base_motion)
+                t = (k + 1) * h
+                sq = q[self.idx.slider_q]
+                if np.any(sq < stroke[:, 0]) or np.any(sq > stroke[:, 1]):
+                    i = int(np.argmax((sq < stroke[:, 0]) | (sq > stroke[:, 1])))
+                    raise StrokeLimitError(
+                        i,
+                        float(sq[i]),
+                        tuple(stroke[i]),
+                        hint=f"the plant reached a stroke end at t = {t:.6f} s (check the forces)",
+                    )
+            except (IntegrationError, TrajectoryError, StrokeLimitError) as exc:
+                if on_error == "raise":
+                    raise
+                status = type(exc).__name__
+                message = str(exc)
+                break
+        else:
+            rec_t.append(t)
+            rec_q.append(q.copy())
+            rec_v.append(v.copy())
+            rec_r.append(residual)
+            rec_f.append(rec_f[-1] if rec_f else np.zeros(N_AXES))
+        return self._result(rec_t, rec_q, rec_v, rec_r, rec_f, status, message)
+
+    def _result(self, rec_t, rec_q, rec_v, rec_r, rec_f, status, message) -> PlantResult:
+        qs = np.array(rec_q)
+        tool = np.empty((len(qs), 4, 4))
+        for k, qk in enumerate(qs):
+            pin.framesForwardKinematics(self.model, self.data, qk)
+            tool[k] = self.data.oMf[self.idx.tool_frame].homogeneous
+        vs = np.array(rec_v)
+        return PlantResult(
+            time=np.array(rec_t),
+            q=qs,
+            v=vs,
+            slider_q=qs[:, self.idx.slider_q],
+            slider_v=vs[:, self.idx.slider_v],
+            tool_in_world=tool,
+            closure_residual=np.array(rec_r),
+            forces=np.array(rec_f),
+            status=status,
+            message=message,
+        )
+
+    def energy(self, q: np.ndarray, v: np.ndarray) -> float:
+        """[J] kinetic plus potential energy of the whole model (base included)."""
+        return float(
+            pin.computeKineticEnergy(self.model, self.data, q, v)
+            + pin.computePotentialEnergy(self.model, self.data, q)
+        )
+
+
+def _constant_forces(forces):
+    f = as_float_array(forces, "forces", (N_AXES,))
+    return lambda t, q, v: f
