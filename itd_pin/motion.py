@@ -1,4 +1,4 @@
-r"""Prescribed rigid-body motions (hand motion of the base, desired tool motions) with exact derivatives.
+r"""Prescribed rigid-body motions with exact derivatives (hand motion of the base, tool paths).
 
 A motion is any object with ``state(t) -> BodyState`` (pose, twist and
 acceleration in the world, see ``docs/CONVENTIONS.md``) and a
@@ -30,7 +30,7 @@ from itd_pin.exceptions import InvalidInputError
 from itd_pin.state import BodyState
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
-"""Axis names: translations along, then rotations about, the world-aligned axes of the centre pose."""
+"""Axis names: translations along, then rotations about, the centre pose's axes."""
 
 
 class Motion(Protocol):

@@ -75,7 +75,7 @@ def test_passive_motion_conserves_energy():
 
 def test_friction_dissipates_energy_monotonically():
     robot = Robot(gravity_world=np.zeros(3))
-    _, res, energy = _passive(robot, friction=Friction(), duration=0.5)
+    _, _, energy = _passive(robot, friction=Friction(), duration=0.5)
     assert np.all(np.diff(energy) <= 1e-12 * energy[0])
     assert energy[-1] < 0.5 * energy[0]
 
@@ -139,7 +139,7 @@ def test_drift_beyond_the_limit_stops_with_a_typed_error(robot):
     base = motion.StaticPose()
     tool = BodyState(robot.params.tool_home_in_base, np.r_[0.05, 0, 0, 0, 0, 1.0], np.zeros(6))
     q0, v0 = plant.initial_state(tool, base.state(0))
-    with pytest.raises(IntegrationError, match="reduce PlantConfig.step"):
+    with pytest.raises(IntegrationError, match=r"reduce PlantConfig\.step"):
         plant.simulate(base, np.zeros(6), 0.01, q0, v0)
 
 

@@ -364,7 +364,7 @@ class Plant:
         if on_error not in ("raise", "stop"):
             raise InvalidInputError("on_error", f"expected 'raise' or 'stop', got {on_error!r}")
         h = self.config.step
-        n_steps = int(round(duration / h))
+        n_steps = round(duration / h)
         if n_steps < 1:
             raise InvalidInputError(
                 "duration", f"must cover at least one step of {h:g} s, got {duration} s"
