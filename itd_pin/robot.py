@@ -175,6 +175,22 @@ class Robot:
         """The generated URDF (with ``<loop>`` elements) for ``strut_model``."""
         return urdf_gen.generate_urdf(self.params, strut_model)
 
+    def mjcf_string(
+        self, strut_model: str = "distributed", base_pose=None, timestep: float = 1e-4
+    ) -> str:
+        """MJCF of the same robot for MuJoCo (base fixed at ``base_pose``; see
+        :mod:`itd_pin.description.mjcf`), with this robot's gravity."""
+        from itd_pin.description.mjcf import generate_mjcf
+
+        return generate_mjcf(
+            self.params,
+            strut_model=strut_model,
+            base_pose=base_pose,
+            timestep=timestep,
+            gravity_world=self.gravity_world,
+            solref=(2.0 * timestep, 1.0),
+        )
+
     def closed_loop(self, strut_model: str = "distributed") -> ClosedLoopModel:
         """The Pinocchio tree model and loop closures for ``strut_model`` (cached).
 

@@ -1,0 +1,161 @@
+"""Plant cost and accuracy: our Pinocchio plant against MuJoCo on the MJCF export, same run.
+
+Usage: ``python benchmarks/bench_plant.py [--json PATH] [--quick]``
+
+Both plants get the same initial state and the same actuator-force history
+(static holding forces plus sines, held over 1 ms samples as the controller
+does) on a fixed, tilted base. The reference is
+our plant at a fine step (RK4, 25 us). For each plant a ladder of steps is
+timed; the comparison picks, for each, the largest step whose tool-position
+error against the reference is within the accuracy target, so that the cost
+ratio compares equal accuracy. Goal (issue 4): our wall time per simulated
+second <= 1.0x MuJoCo's at equal or better accuracy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+
+from itd_pin import BodyState, Robot, motion
+from itd_pin._io import write_json_atomic
+from itd_pin.simulation.mujoco_plant import MujocoPlant
+from itd_pin.simulation.plant import Plant, PlantConfig
+from itd_pin.summary import versions
+
+ACCURACY_TARGET_M = 1e-9
+FORCE_SAMPLE_S = 1e-3
+
+
+def _setup(robot: Robot):
+    rng = np.random.default_rng(7)
+    base_pose = np.eye(4)
+    axis = rng.normal(size=3)
+    import pinocchio as pin
+
+    base_pose[:3, :3] = pin.exp3(0.3 * axis / np.linalg.norm(axis))
+    tool0 = BodyState(
+        base_pose @ robot.params.tool_home_in_base,
+        np.r_[0.005, -0.003, 0.004, 0.1, -0.05, 0.08],
+        np.zeros(6),
+    )
+    static = robot.actuator_forces(
+        BodyState.at_rest(tool0.pose), BodyState.at_rest(base_pose)
+    ).total
+    omega = 2 * np.pi * np.array([3.0, 4.0, 5.0, 6.0, 7.0, 8.0])
+
+    def forces(t):
+        # zero-order hold at the controller's 1 ms: every step size sees the same input
+        t_hold = np.floor(t / FORCE_SAMPLE_S + 1e-9) * FORCE_SAMPLE_S
+        return static + 0.3 * np.sin(omega * t_hold)
+
+    return base_pose, tool0, forces
+
+
+def run(quick: bool = False) -> dict:
+    robot = Robot()
+    duration = 0.1 if quick else 0.5
+    base_pose, tool0, forces = _setup(robot)
+    base = motion.StaticPose(base_pose)
+
+    def ours(step):
+        plant = Plant(robot, PlantConfig(step=step))
+        q0, v0 = plant.initial_state(tool0, base.state(0.0))
+        every = max(1, round(0.01 / step))
+        t0 = time.perf_counter()
+        res = plant.simulate(base, lambda t, q, v: forces(t), duration, q0, v0, record_every=every)
+        wall = time.perf_counter() - t0
+        return res.tool_in_world[:, :3, 3], res.time, wall, res.max_closure_residual(), (q0, v0)
+
+    ref_pos, ref_t, _, _, (q0, v0) = ours(2.5e-5)
+
+    def error(pos, times):
+        # compare at the reference's recorded instants (both record every 10 ms)
+        common = np.intersect1d(np.round(times, 9), np.round(ref_t, 9))
+        a = pos[np.isin(np.round(times, 9), common)]
+        b = ref_pos[np.isin(np.round(ref_t, 9), common)]
+        return float(np.abs(a - b).max())
+
+    rows = {"pinocchio": [], "mujoco": []}
+    for step in (1e-3, 5e-4, 2e-4, 1e-4):
+        pos, times, wall, closure, _ = ours(step)
+        rows["pinocchio"].append(
+            {"step_s": step, "wall_per_sim_s": wall / duration, "closure_residual_m": closure,
+             "error_vs_reference_m": error(pos, times)}
+        )  # fmt: skip
+    for step in (1e-3, 5e-4, 2e-4, 1e-4, 5e-5):
+        mj = MujocoPlant(robot, base_pose=base_pose, timestep=step)
+        mj.set_state(q0, v0)
+        t0 = time.perf_counter()
+        out = mj.simulate(forces, duration, record_every=max(1, round(0.01 / step)))
+        wall = time.perf_counter() - t0
+        rows["mujoco"].append(
+            {"step_s": step, "wall_per_sim_s": wall / duration,
+             "closure_residual_m": float(out["closure_residual"].max()),
+             "error_vs_reference_m": error(out["tool_in_world"][:, :3, 3], out["time"])}
+        )  # fmt: skip
+
+    def pick(candidates):
+        ok = [r for r in candidates if r["error_vs_reference_m"] <= ACCURACY_TARGET_M]
+        return (
+            max(ok, key=lambda r: r["step_s"])
+            if ok
+            else min(candidates, key=lambda r: r["error_vs_reference_m"])
+        )
+
+    best = {name: pick(r) for name, r in rows.items()}
+    return {
+        "pinocchio": best["pinocchio"],
+        "mujoco": best["mujoco"],
+        "ratio_wall_per_sim_s": best["pinocchio"]["wall_per_sim_s"]
+        / best["mujoco"]["wall_per_sim_s"],
+        "ladder": rows,
+        "settings": {
+            "duration_s": duration,
+            "accuracy_target_m": ACCURACY_TARGET_M,
+            "reference": "Pinocchio plant, RK4, step 2.5e-5 s",
+            "mujoco": "RK4, connect solref=(2*timestep, 1), solimp=(0.9999, 0.9999, 0.001, 0.5, 2), "
+            "Newton solver, tolerance 1e-14, contacts off; forces via qfrc_applied from Python",
+            "pinocchio": "RK4 + projection onto the closures every step (tol 1e-12 m)",
+        },
+        "machine": {
+            "platform": platform.platform(),
+            "cpu_count": os.cpu_count(),
+            "processor": platform.processor() or platform.machine(),
+        },  # fmt: skip
+        "versions": {**versions(), "mujoco": __import__("mujoco").__version__},
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    parser.add_argument("--quick", action="store_true", help="shorter run")
+    args = parser.parse_args(argv)
+    res = run(args.quick)
+    for name in ("pinocchio", "mujoco"):
+        print(f"{name}:")
+        for r in res["ladder"][name]:
+            print(
+                f"  step {r['step_s']:.1e} s: {r['wall_per_sim_s']:7.3f} s per simulated s, "
+                f"error {r['error_vs_reference_m']:.2e} m, closure {r['closure_residual_m']:.1e} m"
+            )
+    p, m = res["pinocchio"], res["mujoco"]
+    print(
+        f"at <= {ACCURACY_TARGET_M:g} m: pinocchio step {p['step_s']:g} s, mujoco step {m['step_s']:g} s; "
+        f"cost ratio pinocchio/mujoco = {res['ratio_wall_per_sim_s']:.2f} (goal <= 1.0)"
+    )
+    if args.json:
+        print(f"wrote {write_json_atomic(args.json, res)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
