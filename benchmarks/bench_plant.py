@@ -42,7 +42,7 @@ def _setup(robot: Robot):
     base_pose[:3, :3] = pin.exp3(0.3 * axis / np.linalg.norm(axis))
     tool0 = BodyState(
         base_pose @ robot.params.tool_home_in_base,
-        np.r_[0.005, -0.003, 0.004, 0.1, -0.05, 0.08],
+        np.r_[0.001, -0.0006, 0.0008, 0.02, -0.01, 0.016],
         np.zeros(6),
     )
     static = robot.actuator_forces(
@@ -60,7 +60,7 @@ def _setup(robot: Robot):
 
 def run(quick: bool = False) -> dict:
     robot = Robot()
-    duration = 0.1 if quick else 0.5
+    duration = 0.1 if quick else 0.25
     base_pose, tool0, forces = _setup(robot)
     base = motion.StaticPose(base_pose)
 
@@ -86,9 +86,13 @@ def run(quick: bool = False) -> dict:
     for step in (1e-3, 5e-4, 2e-4, 1e-4):
         pos, times, wall, closure, _ = ours(step)
         rows["pinocchio"].append(
-            {"step_s": step, "wall_per_sim_s": wall / duration, "closure_residual_m": closure,
-             "error_vs_reference_m": error(pos, times)}
-        )  # fmt: skip
+            {
+                "step_s": step,
+                "wall_per_sim_s": wall / duration,
+                "closure_residual_m": closure,
+                "error_vs_reference_m": error(pos, times),
+            }
+        )
     for step in (1e-3, 5e-4, 2e-4, 1e-4, 5e-5):
         mj = MujocoPlant(robot, base_pose=base_pose, timestep=step)
         mj.set_state(q0, v0)
@@ -96,39 +100,52 @@ def run(quick: bool = False) -> dict:
         out = mj.simulate(forces, duration, record_every=max(1, round(0.01 / step)))
         wall = time.perf_counter() - t0
         rows["mujoco"].append(
-            {"step_s": step, "wall_per_sim_s": wall / duration,
-             "closure_residual_m": float(out["closure_residual"].max()),
-             "error_vs_reference_m": error(out["tool_in_world"][:, :3, 3], out["time"])}
-        )  # fmt: skip
-
-    def pick(candidates):
-        ok = [r for r in candidates if r["error_vs_reference_m"] <= ACCURACY_TARGET_M]
-        return (
-            max(ok, key=lambda r: r["step_s"])
-            if ok
-            else min(candidates, key=lambda r: r["error_vs_reference_m"])
+            {
+                "step_s": step,
+                "wall_per_sim_s": wall / duration,
+                "closure_residual_m": float(out["closure_residual"].max()),
+                "error_vs_reference_m": error(out["tool_in_world"][:, :3, 3], out["time"]),
+            }
         )
 
+    def pick(candidates, target=ACCURACY_TARGET_M):
+        ok = [r for r in candidates if r["error_vs_reference_m"] <= target]
+        if ok:
+            return max(ok, key=lambda r: r["step_s"])
+        return min(candidates, key=lambda r: r["error_vs_reference_m"])
+
     best = {name: pick(r) for name, r in rows.items()}
+    by_accuracy = {}
+    for target in (1e-8, 1e-9, 1e-10, 1e-11):
+        p, m = pick(rows["pinocchio"], target), pick(rows["mujoco"], target)
+        reached = p["error_vs_reference_m"] <= target and m["error_vs_reference_m"] <= target
+        by_accuracy[f"{target:g}"] = {
+            "pinocchio_step_s": p["step_s"],
+            "mujoco_step_s": m["step_s"],
+            "ratio_wall_per_sim_s": p["wall_per_sim_s"] / m["wall_per_sim_s"],
+            "both_reach_target": reached,
+        }
     return {
         "pinocchio": best["pinocchio"],
         "mujoco": best["mujoco"],
         "ratio_wall_per_sim_s": best["pinocchio"]["wall_per_sim_s"]
         / best["mujoco"]["wall_per_sim_s"],
         "ladder": rows,
+        "by_accuracy_m": by_accuracy,
         "settings": {
             "duration_s": duration,
             "accuracy_target_m": ACCURACY_TARGET_M,
             "reference": "Pinocchio plant, RK4, step 2.5e-5 s",
-            "mujoco": "RK4, connect solref=(2*timestep, 1), solimp=(0.9999, 0.9999, 0.001, 0.5, 2), "
-            "Newton solver, tolerance 1e-14, contacts off; forces via qfrc_applied from Python",
+            "mujoco": "RK4, connect solref=(2*timestep, 1), "
+            "solimp=(0.9999, 0.9999, 0.001, 0.5, 2), Newton solver, tolerance 1e-14, "
+            "contacts off; forces via qfrc_applied from Python",
             "pinocchio": "RK4 + projection onto the closures every step (tol 1e-12 m)",
         },
         "machine": {
             "platform": platform.platform(),
             "cpu_count": os.cpu_count(),
             "processor": platform.processor() or platform.machine(),
-        },  # fmt: skip
+        },
         "versions": {**versions(), "mujoco": __import__("mujoco").__version__},
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
@@ -149,9 +166,13 @@ def main(argv: list[str] | None = None) -> int:
             )
     p, m = res["pinocchio"], res["mujoco"]
     print(
-        f"at <= {ACCURACY_TARGET_M:g} m: pinocchio step {p['step_s']:g} s, mujoco step {m['step_s']:g} s; "
+        f"at <= {ACCURACY_TARGET_M:g} m: pinocchio step {p['step_s']:g} s, "
+        f"mujoco step {m['step_s']:g} s; "
         f"cost ratio pinocchio/mujoco = {res['ratio_wall_per_sim_s']:.2f} (goal <= 1.0)"
     )
+    for target, r in res["by_accuracy_m"].items():
+        note = "" if r["both_reach_target"] else " (not both reached: best of each ladder)"
+        print(f"  accuracy {target} m: ratio {r['ratio_wall_per_sim_s']:.2f}{note}")
     if args.json:
         print(f"wrote {write_json_atomic(args.json, res)}")
     return 0

@@ -69,3 +69,26 @@ def test_from_layout_refuses_a_strut_too_short():
             strut_length=0.05,
             tool_home_z=0.1,
         )
+
+
+def test_perturbed_copy_is_seeded_bounded_and_valid():
+    p = RobotParams.itd2()
+    a = p.perturbed(mass_rel=0.1, inertia_rel=0.2, com_abs=0.001, geometry_abs=0.0005, seed=4)
+    b = p.perturbed(mass_rel=0.1, inertia_rel=0.2, com_abs=0.001, geometry_abs=0.0005, seed=4)
+    c = p.perturbed(mass_rel=0.1, inertia_rel=0.2, com_abs=0.001, geometry_abs=0.0005, seed=5)
+    assert a == b and a != c
+    ratio = a.slider_masses / p.slider_masses
+    assert np.all((ratio >= 0.9) & (ratio <= 1.1)) and np.ptp(ratio) > 0
+    assert np.abs(a.tool_joints - p.tool_joints).max() <= 0.0005
+    assert np.abs(a.tool_com - p.tool_com).max() <= 0.001
+    # the struts still close at home with q = 0 (the actuators' zero is recalibrated)
+    home = a.tool_home_in_base
+    tj = home[:3, 3] + a.tool_joints @ home[:3, :3].T
+    np.testing.assert_allclose(
+        np.linalg.norm(a.slider_home_in_base - tj, axis=1), a.strut_lengths, atol=1e-15
+    )
+    assert p.perturbed() == p
+    with pytest.raises(InvalidParameterError, match="mass_rel"):
+        p.perturbed(mass_rel=-0.1)
+    with pytest.raises(InvalidParameterError, match="must be > 0 kg"):
+        p.perturbed(mass_rel=2.0, seed=1)

@@ -302,6 +302,74 @@ class RobotParams:
         """(6, 2) [m] ``(stroke_min, stroke_max)`` per slider."""
         return np.column_stack([self.stroke_min, self.stroke_max])
 
+    # ------------------------------------------------------------ variations
+    def perturbed(
+        self,
+        *,
+        mass_rel: float = 0.0,
+        inertia_rel: float = 0.0,
+        com_abs: float = 0.0,
+        geometry_abs: float = 0.0,
+        seed: int = 0,
+    ) -> RobotParams:
+        """A copy with seeded, uniformly distributed parameter errors (a "real" robot).
+
+        Args:
+            mass_rel: every mass scaled by ``1 + mass_rel * U(-1, 1)``.
+            inertia_rel: every rotational inertia scaled by ``1 + inertia_rel * U(-1, 1)``
+                (a scalar per body, so it stays physical).
+            com_abs: [m] every centre-of-mass offset shifted by ``com_abs * U(-1, 1)`` per axis.
+            geometry_abs: [m] slider guide x, y, tool joint positions and strut lengths
+                shifted by ``geometry_abs * U(-1, 1)``; the slider home z is then
+                recomputed so that ``q = 0`` still puts the tool at home (the
+                actuators' zero is calibrated on the real robot).
+            seed: seed of the generator; the same seed gives the same copy.
+
+        Raises:
+            InvalidParameterError: the perturbed robot is invalid (e.g. a mass <= 0).
+        """
+        for name, value in (
+            ("mass_rel", mass_rel),
+            ("inertia_rel", inertia_rel),
+            ("com_abs", com_abs),
+            ("geometry_abs", geometry_abs),
+        ):
+            if not (np.isfinite(value) and value >= 0):
+                raise InvalidParameterError(name, f"must be a finite number >= 0, got {value}")
+        rng = np.random.default_rng(seed)
+
+        def scale(rel, shape=()):
+            return 1.0 + rel * rng.uniform(-1.0, 1.0, shape)
+
+        guides = self.slider_guides_xy + geometry_abs * rng.uniform(-1, 1, (N_AXES, 2))
+        tool_joints = self.tool_joints + geometry_abs * rng.uniform(-1, 1, (N_AXES, 3))
+        lengths = self.strut_lengths + geometry_abs * rng.uniform(-1, 1, N_AXES)
+        home = self.tool_home_in_base
+        joints_home = home[:3, 3] + tool_joints @ home[:3, :3].T
+        rz2 = lengths**2 - np.sum((guides - joints_home[:, :2]) ** 2, axis=1)
+        if np.any(rz2 <= 0):
+            raise InvalidParameterError(
+                "geometry_abs", f"{geometry_abs} m breaks the assembly at home; use a smaller value"
+            )
+        slider_home_z = joints_home[:, 2] + self.assembly_mode * np.sqrt(rz2)  # eqs. (3)-(4)
+        return dataclasses.replace(
+            self,
+            slider_guides_xy=guides,
+            tool_joints=tool_joints,
+            strut_lengths=lengths,
+            slider_home_z=slider_home_z,
+            base_mass=self.base_mass * scale(mass_rel),
+            tool_mass=self.tool_mass * scale(mass_rel),
+            slider_masses=self.slider_masses * scale(mass_rel, N_AXES),
+            strut_masses=self.strut_masses * scale(mass_rel, N_AXES),
+            base_inertia=self.base_inertia * scale(inertia_rel),
+            tool_inertia=self.tool_inertia * scale(inertia_rel),
+            slider_inertias=self.slider_inertias * scale(inertia_rel, (N_AXES, 1, 1)),
+            base_com=self.base_com + com_abs * rng.uniform(-1, 1, 3),
+            tool_com=self.tool_com + com_abs * rng.uniform(-1, 1, 3),
+            slider_com_offsets=self.slider_com_offsets + com_abs * rng.uniform(-1, 1, (N_AXES, 3)),
+        )
+
     # ----------------------------------------------------------- constructors
     @classmethod
     def from_layout(

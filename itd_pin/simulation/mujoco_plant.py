@@ -136,7 +136,14 @@ class MujocoPlant:
         mj = self._mj
         h = self.model.opt.timestep
         n = round(duration / h)
-        force_fn = forces if callable(forces) else (lambda t, f=np.asarray(forces): f)
+        if callable(forces):
+            force_fn = forces
+        else:
+            constant = np.asarray(forces, dtype=float)
+
+            def force_fn(t):
+                return constant
+
         out = {"time": [], "tool_in_world": [], "slider_q": [], "closure_residual": []}
         for k in range(n + 1):
             if k % record_every == 0 or k == n:

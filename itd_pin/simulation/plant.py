@@ -10,12 +10,14 @@ Pinocchio's ``constraintDynamics`` (C++) solves the forward dynamics with
   pin 4.1 it is honoured when set on the constraint **data**
   (``contact_acceleration_desired``); ``tests/test_plant.py`` checks it.
 
-**Integration.** Classical Runge–Kutta 4 on ``(q, v)`` with a fixed step
-(default 0.1 ms), positions advanced with ``pin.integrate`` from the step's
-start. The forces are held over a step (the controller's zero-order hold);
-within a step the dynamics is smooth, so RK4's fourth order applies, and it
-conserves energy to ~1e-9 relative per second at the default step (measured
-by ``tests/test_plant.py``); an explicit, fixed step also keeps runs
+**Integration.** Runge–Kutta 4 in its Lie-group form (Munthe-Kaas): RK4 on
+the increment ``θ`` of ``q = q₀ ⊕ θ`` (``pin.integrate``), whose rate is
+``J(θ)⁻¹ v`` with ``J`` from ``pin.dIntegrate``, and on ``v``; fixed step
+(default 0.1 ms). The naive version (summing body velocities of different
+stages) is only second order because of the tool's free-flyer. The forces
+are held over a step (the controller's zero-order hold); within a step the
+dynamics is smooth, so the fourth order applies (measured by
+``benchmarks/bench_plant.py``); an explicit, fixed step also keeps runs
 reproducible bit for bit. At every stage and at the step's end the base
 coordinates are set to the prescribed trajectory (exact, not integrated).
 
@@ -293,21 +295,30 @@ class Plant:
         b_mid = self._base(base_motion, t + 0.5 * h)
         b_end = self._base(base_motion, t + h)
         self._last_base = (base_motion, t + h, b_end)
+        # Runge-Kutta-Munthe-Kaas: RK4 on the increment theta of q = q0 (+) theta, whose rate
+        # is J(theta)^-1 v with J = d integrate / d theta (Pinocchio's dIntegrate, ARG1).
+        # Without the J^-1 the tool's free-flyer would make the scheme second order only.
         self._set_base(q, v, b_start)
         k1 = self.acceleration(q, v, forces, b_start[2])
-        q2 = pin.integrate(model, q, 0.5 * h * v)
+        th2 = 0.5 * h * v
+        q2 = pin.integrate(model, q, th2)
         v2 = v + 0.5 * h * k1
         self._set_base(q2, v2, b_mid)
         k2 = self.acceleration(q2, v2, forces, b_mid[2])
-        q3 = pin.integrate(model, q, 0.5 * h * v2)
+        r2 = self._theta_rate(q, th2, v2)
+        th3 = 0.5 * h * r2
+        q3 = pin.integrate(model, q, th3)
         v3 = v + 0.5 * h * k2
         self._set_base(q3, v3, b_mid)
         k3 = self.acceleration(q3, v3, forces, b_mid[2])
-        q4 = pin.integrate(model, q, h * v3)
+        r3 = self._theta_rate(q, th3, v3)
+        th4 = h * r3
+        q4 = pin.integrate(model, q, th4)
         v4 = v + h * k3
         self._set_base(q4, v4, b_end)
         k4 = self.acceleration(q4, v4, forces, b_end[2])
-        q_new = pin.integrate(model, q, (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4))
+        r4 = self._theta_rate(q, th4, v4)
+        q_new = pin.integrate(model, q, (h / 6.0) * (v + 2.0 * r2 + 2.0 * r3 + r4))
         v_new = v + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if not (np.all(np.isfinite(q_new)) and np.all(np.isfinite(v_new))):
             raise IntegrationError("non-finite state (the step is too large or the forces are)", t)
@@ -327,6 +338,17 @@ class Plant:
             self.clm, self.data, q_new, v_new, fixed_dofs=self._known
         )
         return q_new, v_new, float(np.abs(gap).max())
+
+    def _theta_rate(self, q0: np.ndarray, theta: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """d theta / dt = J(theta)^-1 v for the tool's free-flyer (identity elsewhere).
+
+        The base's entries do not matter: the base is set to its prescribed motion.
+        """
+        rate = v.copy()
+        block = self.idx.tool_v
+        jac = pin.dIntegrate(self.model, q0, theta, pin.ArgumentPosition.ARG1)
+        rate[block] = np.linalg.solve(jac[block, block], v[block])
+        return rate
 
     def _base_cached(self, motion, t: float):
         last = getattr(self, "_last_base", None)
