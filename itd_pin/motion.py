@@ -98,29 +98,44 @@ class StaticPose:
 
 @dataclass(frozen=True, eq=False)
 class MultiSine:
-    """Sum of sinusoids on every axis about a centre pose (the paper's stimuli and more).
+    """Sum of sinusoids on every axis about a centre pose (the paper's stimuli, tremor, drift).
 
-    ``offset_k(t) = amplitude_k sin(2π f_k t + phase_k)`` for the six axes
-    ``x, y, z`` [m] (in the centre's axes) and ``rx, ry, rz`` [rad] (zyx Euler
-    angles about the centre's orientation).
+    ``offset_k(t) = Σ_j amplitude_jk sin(2π f_jk t + phase_jk)`` for the six
+    axes ``x, y, z`` [m] (in the centre's axes) and ``rx, ry, rz`` [rad] (zyx
+    Euler angles about the centre's orientation); ``j`` runs over components.
 
     Attributes:
-        amplitudes: (6,) [m, m, m, rad, rad, rad].
-        frequencies: (6,) [Hz].
-        phases: (6,) [rad].
+        amplitudes: (6,) or (K, 6) [m, m, m, rad, rad, rad].
+        frequencies: same shape [Hz].
+        phases: same shape [rad] (zeros if omitted).
         center: (4, 4) centre pose in the world.
     """
 
     amplitudes: np.ndarray
     frequencies: np.ndarray
-    phases: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    phases: np.ndarray | None = None
     center: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        for name in ("amplitudes", "frequencies", "phases"):
-            object.__setattr__(self, name, as_float_array(getattr(self, name), name, (6,)))
-        if np.any(self.frequencies < 0):
-            raise InvalidInputError("frequencies", f"must be >= 0 Hz, got {self.frequencies}")
+        amp = np.atleast_2d(as_float_array(self.amplitudes, "amplitudes"))
+        if amp.ndim != 2 or amp.shape[1] != 6:
+            raise InvalidInputError("amplitudes", f"expected shape (6,) or (K, 6), got {amp.shape}")
+        freq = np.atleast_2d(as_float_array(self.frequencies, "frequencies", None))
+        phases = (
+            np.zeros_like(amp)
+            if self.phases is None
+            else np.atleast_2d(as_float_array(self.phases, "phases"))
+        )
+        for name, arr in (("frequencies", freq), ("phases", phases)):
+            if arr.shape != amp.shape:
+                raise InvalidInputError(
+                    name, f"expected shape {amp.shape} like amplitudes, got {arr.shape}"
+                )
+        if np.any(freq < 0):
+            raise InvalidInputError("frequencies", f"must be >= 0 Hz, got {freq.min()}")
+        object.__setattr__(self, "amplitudes", amp)
+        object.__setattr__(self, "frequencies", freq)
+        object.__setattr__(self, "phases", phases)
         object.__setattr__(self, "center", _center(self.center))
 
     @property
@@ -129,13 +144,87 @@ class MultiSine:
         active = self.amplitudes != 0
         return float(self.frequencies[active].max()) if np.any(active) else 0.0
 
-    def state(self, t: float) -> BodyState:
+    def offsets(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(6,) offset, its first and second time derivatives at ``t``."""
         w = 2.0 * np.pi * self.frequencies
         arg = w * t + self.phases
-        x = self.amplitudes * np.sin(arg)
-        dx = self.amplitudes * w * np.cos(arg)
-        ddx = -self.amplitudes * w**2 * np.sin(arg)
-        return _euler_state(self.center, x, dx, ddx)
+        s, c = np.sin(arg), np.cos(arg)
+        return (
+            (self.amplitudes * s).sum(axis=0),
+            (self.amplitudes * w * c).sum(axis=0),
+            (-self.amplitudes * w**2 * s).sum(axis=0),
+        )
+
+    def state(self, t: float) -> BodyState:
+        return _euler_state(self.center, *self.offsets(t))
+
+    def __add__(self, other: MultiSine) -> MultiSine:
+        """The sum of two motions about the same centre (components concatenated)."""
+        if not isinstance(other, MultiSine) or not np.array_equal(self.center, other.center):
+            raise InvalidInputError("other", "only MultiSine motions about the same centre add up")
+        return MultiSine(
+            np.vstack([self.amplitudes, other.amplitudes]),
+            np.vstack([self.frequencies, other.frequencies]),
+            np.vstack([self.phases, other.phases]),
+            self.center,
+        )
+
+
+DEFAULT_TREMOR_RMS = np.array([100e-6, 100e-6, 20e-6, *np.deg2rad([0.05, 0.05, 0.02])])
+"""Default tremor RMS per axis (x, y, z [m]; rx, ry, rz [rad]): 100 µm across the
+tool axis, 20 µm along it (literature: 50–250 µm per axis at the hand, far less
+along the tool axis); small rotations. An assumption (docs/MOTION.md)."""
+
+
+def tremor(
+    rms=DEFAULT_TREMOR_RMS,
+    band: tuple[float, float] = (6.0, 12.0),
+    components: int = 12,
+    seed: int = 0,
+    center=None,
+) -> MultiSine:
+    """Physiological tremor: band-limited noise as a seeded sum of sinusoids.
+
+    Each axis gets ``components`` sinusoids with frequencies uniform in ``band``
+    [Hz] and random phases; amplitudes ``rms · sqrt(2 / components)`` give the
+    requested RMS per axis (exactly, in the long-time average).
+
+    Raises:
+        InvalidInputError: bad band or RMS.
+    """
+    rms = as_float_array(rms, "rms", (6,))
+    if np.any(rms < 0):
+        raise InvalidInputError("rms", f"must be >= 0, got {rms}")
+    lo, hi = float(band[0]), float(band[1])
+    if not (0 < lo < hi):
+        raise InvalidInputError("band", f"need 0 < low < high [Hz], got {band}")
+    if components < 1:
+        raise InvalidInputError("components", f"must be >= 1, got {components}")
+    rng = np.random.default_rng(seed)
+    freq = rng.uniform(lo, hi, (components, 6))
+    phases = rng.uniform(0.0, 2.0 * np.pi, (components, 6))
+    amp = np.tile(rms * np.sqrt(2.0 / components), (components, 1))
+    return MultiSine(amp, freq, phases, center)
+
+
+DEFAULT_DRIFT_RMS = np.array([1e-3, 1e-3, 1e-3, *np.deg2rad([0.5, 0.5, 0.5])])
+"""Default voluntary-motion RMS per axis (1 mm, 0.5°): an assumption (docs/MOTION.md)."""
+
+
+def drift(
+    amplitude=DEFAULT_DRIFT_RMS,
+    max_frequency: float = 2.0,
+    components: int = 4,
+    seed: int = 1,
+    center=None,
+) -> MultiSine:
+    """Voluntary motion and drift below ``max_frequency`` [Hz] (seeded sum of sinusoids).
+
+    ``amplitude`` (6,) is the RMS per axis (x, y, z [m]; rx, ry, rz [rad]).
+    """
+    if not max_frequency > 0:
+        raise InvalidInputError("max_frequency", f"must be > 0 Hz, got {max_frequency}")
+    return tremor(amplitude, (0.05 * max_frequency, max_frequency), components, seed, center)
 
 
 def sine(
@@ -152,3 +241,236 @@ def sine(
     amplitudes, frequencies, phases = np.zeros(6), np.zeros(6), np.zeros(6)
     amplitudes[k], frequencies[k], phases[k] = amplitude, frequency, phase
     return MultiSine(amplitudes, frequencies, phases, center)
+
+
+def _smoothstep(u: float) -> tuple[float, float, float]:
+    """Quintic ramp s(u) = 10u³ − 15u⁴ + 6u⁵ on [0, 1] and its two derivatives (0 outside)."""
+    if u <= 0.0:
+        return 0.0, 0.0, 0.0
+    if u >= 1.0:
+        return 1.0, 0.0, 0.0
+    return (
+        u**3 * (10.0 - 15.0 * u + 6.0 * u * u),
+        30.0 * u * u * (1.0 - u) ** 2,
+        60.0 * u * (1.0 - u) * (1.0 - 2.0 * u),
+    )
+
+
+def _ramped_progress(t: float, speed: float, ramp: float) -> tuple[float, float, float]:
+    """Arc length s(t) [m] whose speed ramps smoothly from 0 to ``speed`` over ``ramp`` [s].
+
+    ``ds/dt = speed · smoothstep(t / ramp)``; the integral is analytic.
+    """
+    if ramp <= 0.0:
+        return speed * max(t, 0.0), speed if t > 0 else 0.0, 0.0
+    if t <= 0.0:
+        return 0.0, 0.0, 0.0
+    u = min(t / ramp, 1.0)
+    # ∫_0^u smoothstep = u^4 (5/2 − 3u + u²)
+    integral = u**4 * (2.5 - 3.0 * u + u * u)
+    sv, dsv, _ = _smoothstep(t / ramp)
+    s = speed * ramp * integral + (speed * (t - ramp) if t > ramp else 0.0)
+    return s, speed * sv, speed * dsv / ramp
+
+
+@dataclass(frozen=True, eq=False)
+class CirclePath:
+    """The circle (ballbar) test: the tool point runs round a circle at a feed speed.
+
+    The circle lies in the x-y plane of ``start`` (the tool's pose at t = 0)
+    and passes through its origin: centre = start origin − radius · start x-axis.
+    The feed speed ramps up smoothly (quintic) over ``ramp`` [s]; the
+    orientation stays that of ``start``.
+
+    Attributes:
+        start: (4, 4) tool pose in the world at t = 0.
+        radius: [m] circle radius.
+        speed: [m/s] feed speed (the paper: 0.1 m/s).
+        ramp: [s] duration of the smooth start.
+    """
+
+    start: np.ndarray
+    radius: float = 0.01
+    speed: float = 0.1
+    ramp: float = 0.1
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start", _center(self.start))
+        if not self.radius > 0:
+            raise InvalidInputError("radius", f"must be > 0 m, got {self.radius}")
+        if not self.speed >= 0:
+            raise InvalidInputError("speed", f"must be >= 0 m/s, got {self.speed}")
+        if not self.ramp >= 0:
+            raise InvalidInputError("ramp", f"must be >= 0 s, got {self.ramp}")
+
+    @property
+    def center_point(self) -> np.ndarray:
+        """(3,) [m] circle centre in the world."""
+        return self.start[:3, 3] - self.radius * self.start[:3, 0]
+
+    @property
+    def max_frequency(self) -> float:
+        """[Hz] revolution frequency."""
+        return self.speed / (2.0 * np.pi * self.radius)
+
+    def state(self, t: float) -> BodyState:
+        s, ds, dds = _ramped_progress(t, self.speed, self.ramp)
+        r = self.radius
+        phi, dphi, ddphi = s / r, ds / r, dds / r
+        ex, ey = self.start[:3, 0], self.start[:3, 1]
+        c, sn = np.cos(phi), np.sin(phi)
+        pose = self.start.copy()
+        pose[:3, 3] = self.center_point + r * (c * ex + sn * ey)
+        vel = r * dphi * (-sn * ex + c * ey)
+        acc = r * ddphi * (-sn * ex + c * ey) - r * dphi**2 * (c * ex + sn * ey)
+        return BodyState._unchecked(pose, np.r_[vel, np.zeros(3)], np.r_[acc, np.zeros(3)])
+
+    def radial_error(self, points: np.ndarray) -> np.ndarray:
+        """(n,) [m] distance of ``points`` (n, 3) from the circle (in-plane radius error
+        and out-of-plane offset combined)."""
+        d = np.asarray(points, dtype=float) - self.center_point
+        normal = self.start[:3, 2]
+        out = d @ normal
+        in_plane = d - np.outer(out, normal)
+        return np.hypot(np.linalg.norm(in_plane, axis=1) - self.radius, out)
+
+
+@dataclass(frozen=True, eq=False)
+class LinePath:
+    """A straight line of ``length`` [m] along ``direction`` (world) from ``start``,
+    with a smooth (quintic) velocity profile over ``duration`` [s]; orientation fixed."""
+
+    start: np.ndarray
+    direction: np.ndarray
+    length: float
+    duration: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start", _center(self.start))
+        d = as_float_array(self.direction, "direction", (3,))
+        if np.linalg.norm(d) == 0:
+            raise InvalidInputError("direction", "must be a non-zero vector")
+        object.__setattr__(self, "direction", d / np.linalg.norm(d))
+        if not self.duration > 0:
+            raise InvalidInputError("duration", f"must be > 0 s, got {self.duration}")
+
+    @property
+    def max_frequency(self) -> float:
+        return 1.0 / self.duration
+
+    def state(self, t: float) -> BodyState:
+        s, ds, dds = _smoothstep(t / self.duration)
+        pose = self.start.copy()
+        pose[:3, 3] = self.start[:3, 3] + self.length * s * self.direction
+        vel = self.length * ds / self.duration * self.direction
+        acc = self.length * dds / self.duration**2 * self.direction
+        return BodyState._unchecked(pose, np.r_[vel, np.zeros(3)], np.r_[acc, np.zeros(3)])
+
+
+@dataclass(frozen=True, eq=False)
+class RecordedMotion:
+    """Replay of a recorded trajectory, resampled with smooth (quintic spline) derivatives.
+
+    The poses are expressed relative to the first one (``center``) as a
+    translation and zyx Euler angles, each interpolated by a quintic spline
+    (continuous acceleration); twist and acceleration come from the spline's
+    exact derivatives. Asking for a time outside the recorded span raises, so
+    that a simulation longer than the recording is noticed.
+
+    Build with :meth:`from_csv` or :meth:`from_samples`.
+    """
+
+    times: np.ndarray
+    splines: object
+    center: np.ndarray
+    max_frequency: float
+
+    @classmethod
+    def from_samples(cls, times, positions, quaternions_xyzw) -> RecordedMotion:
+        """From (n,) times [s], (n, 3) positions [m], (n, 4) quaternions (x, y, z, w) in the world.
+
+        Raises:
+            InvalidInputError: fewer than 6 samples, times not strictly increasing,
+                NaN, zero quaternions.
+        """
+        from scipy.interpolate import make_interp_spline
+
+        t = as_float_array(times, "times", (None,))
+        p = as_float_array(positions, "positions", (t.shape[0], 3))
+        quat = as_float_array(quaternions_xyzw, "quaternions", (t.shape[0], 4))
+        if t.shape[0] < 6:
+            raise InvalidInputError(
+                "times", f"need at least 6 samples for a quintic spline, got {t.shape[0]}"
+            )
+        if np.any(np.diff(t) <= 0):
+            k = int(np.argmax(np.diff(t) <= 0))
+            raise InvalidInputError(
+                "times", f"must increase strictly; sample {k + 1} ({t[k + 1]}) <= {t[k]}"
+            )
+        norms = np.linalg.norm(quat, axis=1)
+        if np.any(norms < 1e-9):
+            raise InvalidInputError(
+                "quaternions", f"sample {int(np.argmin(norms))} has a zero quaternion"
+            )
+        quat = quat / norms[:, None]
+        rots = np.array([pin.Quaternion(q[3], q[0], q[1], q[2]).toRotationMatrix() for q in quat])
+        center = np.eye(4)
+        center[:3, :3] = rots[0]
+        center[:3, 3] = p[0]
+        offsets = np.empty((t.shape[0], 6))
+        offsets[:, :3] = (p - p[0]) @ rots[0]  # translation in the centre's axes
+        offsets[:, 3:] = np.array([pin.rpy.matrixToRpy(rots[0].T @ r) for r in rots])
+        offsets[:, 3:] = np.unwrap(offsets[:, 3:], axis=0)
+        spline = make_interp_spline(t, offsets, k=5)
+        nyquist = 0.5 / float(np.median(np.diff(t)))
+        return cls(times=t, splines=spline, center=center, max_frequency=nyquist)
+
+    @classmethod
+    def from_csv(cls, path) -> RecordedMotion:
+        """From a CSV with a header ``t,x,y,z,qx,qy,qz,qw`` ([s], [m], unit quaternion).
+
+        Raises:
+            InvalidInputError: missing file or columns, non-numeric cells, bad samples.
+        """
+        import csv
+        from pathlib import Path
+
+        path = Path(path)
+        if not path.is_file():
+            raise InvalidInputError("path", f"no such file: {path}")
+        want = ["t", "x", "y", "z", "qx", "qy", "qz", "qw"]
+        with path.open(newline="", encoding="utf-8") as fh:
+            reader = csv.reader(fh)
+            header = [h.strip() for h in next(reader, [])]
+            if header != want:
+                raise InvalidInputError(
+                    "path", f"{path}: header must be {','.join(want)}, got {','.join(header)}"
+                )
+            rows = []
+            for line, row in enumerate(reader, start=2):
+                if not row:
+                    continue
+                if len(row) != len(want):
+                    raise InvalidInputError(
+                        "path", f"{path}:{line}: expected {len(want)} values, got {len(row)}"
+                    )
+                try:
+                    rows.append([float(x) for x in row])
+                except ValueError:
+                    raise InvalidInputError(
+                        "path", f"{path}:{line}: non-numeric value in {row}"
+                    ) from None
+        data = np.array(rows)
+        if data.shape[0] == 0:
+            raise InvalidInputError("path", f"{path}: no samples")
+        return cls.from_samples(data[:, 0], data[:, 1:4], data[:, 4:8])
+
+    def state(self, t: float) -> BodyState:
+        if t < self.times[0] - 1e-12 or t > self.times[-1] + 1e-12:
+            raise InvalidInputError(
+                "t", f"{t} s is outside the recording [{self.times[0]}, {self.times[-1]}] s"
+            )
+        x = self.splines(t)
+        dx = self.splines(t, 1)
+        ddx = self.splines(t, 2)
+        return _euler_state(self.center, x, dx, ddx)

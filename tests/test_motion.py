@@ -57,3 +57,90 @@ def test_static_pose_is_at_rest():
     s = motion.StaticPose(pose).state(5.0)
     np.testing.assert_array_equal(s.pose, pose)
     assert not s.twist.any() and not s.acceleration.any()
+
+
+def test_tremor_has_the_requested_rms_and_band():
+    rms = np.array([1e-4, 2e-4, 3e-5, 1e-3, 2e-3, 5e-4])
+    m = motion.tremor(rms, band=(6.0, 12.0), components=16, seed=2)
+    assert 6.0 <= m.frequencies.min() and m.frequencies.max() <= 12.0
+    t = np.arange(0, 20.0, 1e-3)
+    x = np.array([m.offsets(tk)[0] for tk in t])
+    np.testing.assert_allclose(np.sqrt(np.mean(x**2, axis=0)), rms, rtol=0.15)
+    assert not np.array_equal(motion.tremor(seed=1).phases, motion.tremor(seed=2).phases)
+    both = m + motion.drift()
+    assert both.amplitudes.shape[0] == 16 + 4
+
+
+@pytest.mark.parametrize("path", ["circle", "line"])
+def test_tool_paths_derivatives(path):
+    start = np.eye(4)
+    start[:3, 3] = [0.1, 0.2, 0.3]
+    m = (
+        motion.CirclePath(start, radius=0.01, speed=0.1, ramp=0.1)
+        if path == "circle"
+        else motion.LinePath(start, [1.0, 1.0, 0.0], 0.02, 0.5)
+    )
+    np.testing.assert_array_equal(m.state(0.0).pose, start)
+    assert not m.state(0.0).twist.any()
+    h = 1e-6
+    for t in (0.03, 0.07, 0.2, 0.45):
+        s = m.state(t)
+        v_fd = (m.state(t + h).pose[:3, 3] - m.state(t - h).pose[:3, 3]) / (2 * h)
+        a_fd = (m.state(t + h).twist[:3] - m.state(t - h).twist[:3]) / (2 * h)
+        np.testing.assert_allclose(s.twist[:3], v_fd, atol=1e-7)
+        np.testing.assert_allclose(s.acceleration[:3], a_fd, atol=1e-4)
+    if path == "circle":
+        assert np.linalg.norm(m.state(0.5).twist[:3]) == pytest.approx(0.1)  # full feed speed
+        pts = np.array([m.state(t).pose[:3, 3] for t in np.linspace(0, 1, 50)])
+        np.testing.assert_allclose(m.radial_error(pts), 0.0, atol=1e-15)
+    else:
+        np.testing.assert_allclose(
+            m.state(0.5).pose[:3, 3] - start[:3, 3], 0.02 * np.r_[1, 1, 0] / np.sqrt(2)
+        )
+
+
+def test_recorded_motion_replays_a_csv(tmp_path):
+    src = motion.MultiSine(
+        np.r_[1e-3, 5e-4, 2e-4, 0.01, 0.02, 0.005], np.r_[1.0, 1.5, 2.0, 0.5, 1.0, 1.2]
+    )
+    t = np.arange(0.0, 2.0, 2e-3)
+    rows = []
+    for tk in t:
+        pose = src.state(tk).pose
+        q = pin.Quaternion(pose[:3, :3])
+        rows.append([tk, *pose[:3, 3], q.x, q.y, q.z, q.w])
+    path = tmp_path / "hand.csv"
+    np.savetxt(path, rows, delimiter=",", header="t,x,y,z,qx,qy,qz,qw", comments="")
+    rec = motion.RecordedMotion.from_csv(path)
+    for tk in (0.3, 1.0, 1.7):
+        a, b = rec.state(tk), src.state(tk)
+        np.testing.assert_allclose(a.pose, b.pose, atol=1e-10)
+        np.testing.assert_allclose(a.twist, b.twist, atol=1e-7)
+        np.testing.assert_allclose(a.acceleration, b.acceleration, atol=1e-4)
+    with pytest.raises(InvalidInputError, match="outside the recording"):
+        rec.state(3.0)
+
+
+@pytest.mark.parametrize(
+    "text, fragment",
+    [
+        ("t,x,y\n0,1,2\n", "header must be"),
+        ("t,x,y,z,qx,qy,qz,qw\n0,0,0,0,0,0,0,1\n1,0,0,0,0,0,0\n", "expected 8 values"),
+        ("t,x,y,z,qx,qy,qz,qw\n0,0,0,0,0,0,0,one\n", "non-numeric"),
+        (
+            "t,x,y,z,qx,qy,qz,qw\n" + "".join(f"{k % 3},0,0,0,0,0,0,1\n" for k in range(8)),
+            "increase strictly",
+        ),
+        ("t,x,y,z,qx,qy,qz,qw\n" + "".join(f"{k},0,0,0,0,0,0,1\n" for k in range(3)), "at least 6"),
+        (
+            "t,x,y,z,qx,qy,qz,qw\n" + "".join(f"{k},nan,0,0,0,0,0,1\n" for k in range(8)),
+            "non-finite",
+        ),
+    ],
+)
+def test_malformed_csv_is_refused(tmp_path, text, fragment):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(InvalidInputError) as err:
+        motion.RecordedMotion.from_csv(path)
+    assert fragment in str(err.value)

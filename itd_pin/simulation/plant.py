@@ -40,6 +40,7 @@ from itd_pin.description.params import N_AXES, RobotParams
 from itd_pin.exceptions import (
     InvalidInputError,
     ItdError,
+    SingularityError,
     StrokeLimitError,
 )
 from itd_pin.model import closures
@@ -48,6 +49,9 @@ from itd_pin.state import BodyState
 
 MAX_STEP = 1e-3
 """[s] largest plant step accepted: the 1 kHz control loop must be resolved."""
+
+MIN_STRUT_Z_RATIO = 0.05
+"""Smallest ``σ r_st,z / l`` a plant state may have (0: a strut lies across its guide)."""
 
 MIN_STEPS_PER_PERIOD = 20
 """A plant step must resolve the fastest base motion with at least this many steps per period."""
@@ -334,10 +338,33 @@ class Plant:
         q_new, gap = closures._project(
             self.clm, self.data, q_new, self._known, self.config.projection_tol, 50, res=gap
         )
+        self._check_assembly(q_new, t + h)
         v_new = closures.complete_velocity(
             self.clm, self.data, q_new, v_new, fixed_dofs=self._known
         )
         return q_new, v_new, float(np.abs(gap).max())
+
+    def _check_assembly(self, q: np.ndarray, t: float) -> None:
+        """Refuse a state whose struts left their assembly mode or lie nearly across their guides.
+
+        The forward kinematics of the hexapod has other solutions (a strut on the
+        other side of its tool joint); a soft servo can drive the mechanism
+        through the singularity between them, which the real machine cannot.
+        """
+        p = self.robot.params
+        tool_in_base = pin.XYZQUATToSE3(q[self.idx.tool_q])
+        r_t = tool_in_base.translation + p.tool_joints @ tool_in_base.rotation.T
+        r_st_z = p.slider_home_z + q[self.idx.slider_q] - r_t[:, 2]
+        ratio = p.assembly_mode * r_st_z / p.strut_lengths
+        if np.any(ratio < MIN_STRUT_Z_RATIO):
+            i = int(np.argmin(ratio))
+            raise SingularityError(
+                f"t = {t:.6f} s: strut {i} reached its singularity (r_st,z / l = "
+                f"{ratio[i]:.3f}, below {MIN_STRUT_Z_RATIO}): the tool left the workspace",
+                strut=i,
+                value=float(ratio[i]),
+                threshold=MIN_STRUT_Z_RATIO,
+            )
 
     def _theta_rate(self, q0: np.ndarray, theta: np.ndarray, v: np.ndarray) -> np.ndarray:
         """d theta / dt = J(theta)^-1 v for the tool's free-flyer (identity elsewhere).
@@ -425,7 +452,7 @@ class Plant:
                         tuple(stroke[i]),
                         hint=f"the plant reached a stroke end at t = {t:.6f} s (check the forces)",
                     )
-            except (IntegrationError, TrajectoryError, StrokeLimitError) as exc:
+            except (IntegrationError, TrajectoryError, StrokeLimitError, SingularityError) as exc:
                 if on_error == "raise":
                     raise
                 status = type(exc).__name__
@@ -458,6 +485,13 @@ class Plant:
             status=status,
             message=message,
         )
+
+    def poses(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(4, 4) tool and base poses in the world for configuration ``q``."""
+        pin.forwardKinematics(self.model, self.data, q)
+        tool = pin.updateFramePlacement(self.model, self.data, self.idx.tool_frame).homogeneous
+        base = pin.updateFramePlacement(self.model, self.data, self.idx.base_frame).homogeneous
+        return tool, base
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> float:
         """[J] kinetic plus potential energy of the whole model (base included)."""

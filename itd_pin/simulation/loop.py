@@ -1,0 +1,405 @@
+"""The closed loop of the paper's Fig. 3: sensors → controller → zero-order hold → plant.
+
+:func:`simulate` runs it and returns a :class:`SimulationResult` with the time
+series and the paper's metrics (transfer factors, RMS, max, circle-test error).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from itd_pin._io import write_text_atomic
+from itd_pin.control.controller import Controller, ControllerConfig
+from itd_pin.control.sensors import Sensors
+from itd_pin.description.params import N_AXES
+from itd_pin.exceptions import InvalidInputError, ItdError
+from itd_pin.motion import AXES, CirclePath, MultiSine
+from itd_pin.robot import Robot
+from itd_pin.simulation.plant import Plant, PlantConfig
+from itd_pin.state import BodyState
+
+_TOL = 1e-9
+
+
+def _is_multiple(value: float, unit: float) -> bool:
+    ratio = value / unit
+    return abs(ratio - round(ratio)) <= _TOL * max(1.0, abs(ratio))
+
+
+def _stimulus(base) -> dict | None:
+    """Axis, amplitude and frequency of a single-sinusoid base motion (else ``None``)."""
+    if not isinstance(base, MultiSine):
+        return None
+    active = np.argwhere(base.amplitudes != 0)
+    if active.shape[0] != 1:
+        return None
+    j, k = active[0]
+    return {
+        "axis": AXES[k],
+        "amplitude": float(base.amplitudes[j, k]),
+        "frequency": float(base.frequencies[j, k]),
+    }
+
+
+def _pose_error(actual: np.ndarray, desired: np.ndarray) -> np.ndarray:
+    """(n, 6) error of actual vs desired: position [m], rotation vector [rad], world axes."""
+    out = np.empty((actual.shape[0], 6))
+    out[:, :3] = actual[:, :3, 3] - desired[:, :3, 3]
+    for k in range(actual.shape[0]):
+        out[k, 3:] = pin.log3(actual[k, :3, :3] @ desired[k, :3, :3].T)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """Time series of a closed-loop run, sampled at the controller's rate.
+
+    Attributes:
+        time: (n,) [s].
+        tool_in_world, tool_desired, base_in_world: (n, 4, 4) poses.
+        tool_error: (n, 6) tool pose error in the world: position [m], rotation vector [rad].
+        slider_q, slider_qd: (n, 6) true slider positions [m] and velocities [m/s].
+        q_d: (n, 6) [m] references.
+        force, force_pd, force_ff: (n, 6) [N] actuator forces held from each sample on.
+        ff_components: ``{name: (n, 6)}`` [N] feed-forward parts (closed form models).
+        closure_residual: (n,) [m].
+        settings: what was simulated (JSON-serialisable).
+        status: ``"ok"`` or why the run stopped.
+    """
+
+    time: np.ndarray
+    tool_in_world: np.ndarray
+    tool_desired: np.ndarray
+    base_in_world: np.ndarray
+    tool_error: np.ndarray
+    slider_q: np.ndarray
+    slider_qd: np.ndarray
+    q_d: np.ndarray
+    force: np.ndarray
+    force_pd: np.ndarray
+    force_ff: np.ndarray
+    ff_components: dict
+    closure_residual: np.ndarray
+    settings: dict = field(default_factory=dict)
+    status: str = "ok"
+
+    # ------------------------------------------------------------ metrics
+    def steady(self, settle: float | None = None) -> np.ndarray:
+        """Mask of the samples after the transient (``settle`` [s]; default: the
+        settings' value, else the first third of the run)."""
+        if settle is None:
+            settle = self.settings.get("settle_s", self.time[-1] / 3.0)
+        return self.time >= settle
+
+    def error_amplitude(self, axis: str, frequency: float, settle: float | None = None) -> float:
+        """Amplitude of the tool error on ``axis`` at ``frequency`` [Hz] (least-squares sine fit).
+
+        Units: [m] for x, y, z; [rad] for rx, ry, rz.
+        """
+        if axis not in AXES:
+            raise InvalidInputError("axis", f"expected one of {AXES}, got {axis!r}")
+        mask = self.steady(settle)
+        t = self.time[mask]
+        y = self.tool_error[mask, AXES.index(axis)]
+        if t.size < 4:
+            raise InvalidInputError("settle", "too few samples after the transient to fit a sine")
+        w = 2 * np.pi * frequency
+        basis = np.column_stack([np.sin(w * t), np.cos(w * t), np.ones_like(t)])
+        coef = np.linalg.lstsq(basis, y, rcond=None)[0]
+        return float(np.hypot(coef[0], coef[1]))
+
+    def transfer(self, settle: float | None = None) -> dict[str, float | None]:
+        """Steady-state transfer factor per axis at the stimulus frequency.
+
+        Tool error amplitude on each axis divided by the stimulus amplitude
+        (amplitude ratios, not dB); ``None`` for every axis when the base motion
+        is not a single sinusoid.
+        """
+        stim = self.settings.get("stimulus")
+        if not stim:
+            return dict.fromkeys(AXES)
+        return {
+            axis: self.error_amplitude(axis, stim["frequency"], settle) / abs(stim["amplitude"])
+            for axis in AXES
+        }
+
+    def transfer_factor(self, settle: float | None = None) -> float:
+        """The transfer factor on the stimulus' own axis."""
+        stim = self.settings.get("stimulus")
+        if not stim:
+            raise InvalidInputError("stimulus", "the base motion is not a single sinusoid")
+        return self.transfer(settle)[stim["axis"]]
+
+    def rms_m(self, settle: float | None = None) -> float:
+        """[m] RMS of the tool position error norm after the transient."""
+        e = self.tool_error[self.steady(settle), :3]
+        return float(np.sqrt(np.mean(np.sum(e * e, axis=1))))
+
+    def max_m(self, settle: float | None = None) -> float:
+        """[m] largest tool position error norm after the transient."""
+        return float(np.linalg.norm(self.tool_error[self.steady(settle), :3], axis=1).max())
+
+    def rms_rad(self, settle: float | None = None) -> float:
+        """[rad] RMS of the tool orientation error angle after the transient."""
+        e = self.tool_error[self.steady(settle), 3:]
+        return float(np.sqrt(np.mean(np.sum(e * e, axis=1))))
+
+    def circle_error(self, settle: float | None = None) -> tuple[float, float]:
+        """Circle test: mean and standard deviation [m] of the radial error of the tool path.
+
+        Raises:
+            InvalidInputError: the desired tool motion was not a circle.
+        """
+        spec = self.settings.get("circle")
+        if not spec:
+            raise InvalidInputError("tool", "the desired tool motion was not a CirclePath")
+        path = CirclePath(np.array(spec["start"]), spec["radius"], spec["speed"], spec["ramp"])
+        err = path.radial_error(self.tool_in_world[self.steady(settle), :3, 3])
+        return float(err.mean()), float(err.std())
+
+    def metrics(self, settle: float | None = None) -> dict:
+        """The JSON metrics of ``itd-pin simulate --json``."""
+        out = {
+            "transfer": self.transfer(settle),
+            "rms_m": self.rms_m(settle),
+            "max_m": self.max_m(settle),
+            "rms_rad": self.rms_rad(settle),
+        }
+        if self.settings.get("circle"):
+            mean, std = self.circle_error(settle)
+            out["circle"] = {"mean_m": mean, "std_m": std}
+        return out
+
+    # ---------------------------------------------------------- save/load
+    _ARRAYS = (
+        "time", "tool_in_world", "tool_desired", "base_in_world", "tool_error", "slider_q",
+        "slider_qd", "q_d", "force", "force_pd", "force_ff", "closure_residual",
+    )  # fmt: skip
+
+    def save_npz(self, path) -> Path:
+        """Write every series and the settings to ``path`` (.npz), atomically."""
+        path = Path(path)
+        buf = io.BytesIO()
+        arrays = {name: getattr(self, name) for name in self._ARRAYS}
+        arrays.update({f"ff_{k}": v for k, v in self.ff_components.items()})
+        meta = {"settings": self.settings, "status": self.status}
+        np.savez_compressed(buf, meta=np.array(json.dumps(meta)), **arrays)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.tmp")
+        tmp.write_bytes(buf.getvalue())
+        tmp.replace(path)
+        return path.resolve()
+
+    @classmethod
+    def load_npz(cls, path) -> SimulationResult:
+        """Read a result written by :meth:`save_npz`.
+
+        Raises:
+            InvalidInputError: not such a file.
+        """
+        try:
+            with np.load(Path(path), allow_pickle=False) as data:
+                meta = json.loads(str(data["meta"]))
+                arrays = {name: data[name] for name in cls._ARRAYS}
+                comps = {k[3:]: data[k] for k in data.files if k.startswith("ff_")}
+        except (OSError, KeyError, ValueError) as exc:
+            raise InvalidInputError("path", f"{path} is not a saved simulation ({exc})") from None
+        return cls(**arrays, ff_components=comps, settings=meta["settings"], status=meta["status"])
+
+    def save_csv(self, path) -> Path:
+        """Write the main series as CSV (one row per sample), atomically."""
+        cols = ["t"]
+        cols += [f"err_{a}" for a in AXES]
+        cols += [f"base_{a}" for a in ("x", "y", "z")]
+        cols += [f"q{i}" for i in range(N_AXES)] + [f"q_d{i}" for i in range(N_AXES)]
+        cols += [f"F{i}" for i in range(N_AXES)] + [f"F_ff{i}" for i in range(N_AXES)]
+        data = np.column_stack(
+            [
+                self.time,
+                self.tool_error,
+                self.base_in_world[:, :3, 3],
+                self.slider_q,
+                self.q_d,
+                self.force,
+                self.force_ff,
+            ]
+        )
+        buf = io.StringIO()
+        np.savetxt(buf, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
+        return write_text_atomic(path, buf.getvalue())
+
+
+def simulate(
+    robot: Robot,
+    base,
+    tool,
+    controller: Controller | ControllerConfig | None = None,
+    sensors: Sensors | None = None,
+    plant: Plant | PlantConfig | None = None,
+    duration: float = 1.0,
+    seed: int = 0,
+    settle: float | None = None,
+    progress: bool | None = None,
+) -> SimulationResult:
+    """Run the closed loop: sampled PD + feed-forward on the plant, base moved by the hand.
+
+    Args:
+        robot: the controller's model (the plant may differ: ``plant``).
+        base: the hand's motion of the base (``state(t) -> BodyState``, world).
+        tool: the desired tool motion in the world (same protocol).
+        controller: a :class:`Controller` or its config (default: Ω = 60 1/s, closed-form FF).
+        sensors: :class:`Sensors` (default: one sample of delay, no noise).
+        plant: a :class:`Plant` or its config (default: distributed struts, no friction).
+        duration: [s] simulated time (at least one controller sample).
+        seed: seed of every random draw (sensor noise); same seed, same run.
+        settle: [s] start of the steady state for the metrics (default: a third of the run).
+        progress: show a progress bar (default: only on a terminal).
+
+    Raises:
+        InvalidInputError: bad settings (the message says which and why).
+        ItdError: the plant failed (stroke, divergence, invalid trajectory).
+    """
+    if not isinstance(robot, Robot):
+        raise InvalidInputError("robot", f"expected a Robot, got {type(robot).__name__}")
+    ctrl = controller if isinstance(controller, Controller) else Controller(robot, controller)
+    sens = sensors or Sensors()
+    if not isinstance(sens, Sensors):
+        raise InvalidInputError("sensors", "expected a Sensors object")
+    pl = plant if isinstance(plant, Plant) else Plant(robot, plant)
+    ts = ctrl.config.sample_time
+    h = pl.config.step
+    if not _is_multiple(ts, h):
+        raise InvalidInputError(
+            "sample_time",
+            f"controller sample {ts:g} s must be a multiple of the plant step {h:g} s",
+        )
+    if not _is_multiple(sens.base.delay, h):
+        raise InvalidInputError(
+            "delay",
+            f"sensor delay {sens.base.delay:g} s must be a multiple of the plant step {h:g} s",
+        )
+    if not (np.isfinite(duration) and duration >= ts):
+        raise InvalidInputError(
+            "duration", f"must be at least one controller sample ({ts:g} s), got {duration}"
+        )
+    n = int(np.floor(duration / ts + _TOL))
+    substeps = round(ts / h)
+    times = np.arange(n + 1) * ts
+    rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)]
+
+    def batch(motion, name, offset=0.0):
+        states = [motion.state(float(t) + offset) for t in times]
+        for s in states[:1]:
+            if not isinstance(s, BodyState):
+                raise InvalidInputError(name, "state(t) must return a BodyState")
+        return BodyState(
+            np.array([s.pose for s in states]),
+            np.array([s.twist for s in states]),
+            np.array([s.acceleration for s in states]),
+        )
+
+    tool_states = batch(tool, "tool")
+    base_measured = sens.base.measure(base, times, rngs[0])
+    lead = ctrl.config.ff_lead
+    tool_lead = batch(tool, "tool", lead) if lead > 0 else None
+    plan = ctrl.plan(tool_states, base_measured, tool_lead)
+
+    q, v = pl.initial_state(tool_states[0], base.state(0.0))
+    idx = robot.indices
+    rec = {k: [] for k in ("tool", "base", "q", "qd", "res", "f", "fpd")}
+    status = "ok"
+    show = sys.stderr.isatty() if progress is None else progress
+    bar = None
+    if show:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n, desc="simulate", unit="sample", leave=False)
+    residual = 0.0
+    try:
+        for k in range(n + 1):
+            pose_tool, pose_base = pl.poses(q)
+            rec["tool"].append(pose_tool)
+            rec["base"].append(pose_base)
+            rec["q"].append(q[idx.slider_q].copy())
+            rec["qd"].append(v[idx.slider_v].copy())
+            rec["res"].append(residual)
+            q_meas, qd_meas = sens.sliders.measure(q[idx.slider_q], v[idx.slider_v], rngs[1])
+            f_pd = ctrl.pd(plan, k, q_meas, qd_meas)
+            force = f_pd + plan.feedforward[k]
+            rec["f"].append(force)
+            rec["fpd"].append(f_pd)
+            if k == n:
+                break
+            t = k * ts
+            for j in range(substeps):
+                q, v, residual = pl.step(q, v, t + j * h, force, base)
+            sq = q[idx.slider_q]
+            stroke = pl.robot.params.stroke
+            if np.any(sq < stroke[:, 0]) or np.any(sq > stroke[:, 1]):
+                from itd_pin.exceptions import StrokeLimitError
+
+                i = int(np.argmax((sq < stroke[:, 0]) | (sq > stroke[:, 1])))
+                raise StrokeLimitError(
+                    i, float(sq[i]), tuple(stroke[i]), hint=f"at t = {t + ts:.4f} s in closed loop"
+                )
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    m = len(rec["tool"])
+    tool_in_world = np.array(rec["tool"])
+    desired = tool_states.pose[:m]
+    settings = {
+        "duration_s": float(n * ts),
+        "sample_time_s": ts,
+        "plant_step_s": h,
+        "omega_rad_s": ctrl.config.omega,
+        "feedforward": ctrl.config.feedforward,
+        "ff_lead_s": ctrl.config.ff_lead,
+        "delay_compensation_s": ctrl.config.delay_compensation,
+        "gravity_compensation": ctrl.config.gravity_compensation,
+        "delay_s": sens.base.delay,
+        "accel_noise_m_s2": sens.base.accel_noise,
+        "gyro_noise_rad_s": sens.base.gyro_noise,
+        "plant_strut_model": pl.config.strut_model,
+        "plant_friction": pl.config.friction is not None,
+        "plant_params_differ": pl.robot.params != robot.params,
+        "seed": seed,
+        "stimulus": _stimulus(base),
+        "settle_s": float(n * ts / 3.0) if settle is None else float(settle),
+    }
+    if isinstance(tool, CirclePath):
+        settings["circle"] = {
+            "start": tool.start.tolist(),
+            "radius": tool.radius,
+            "speed": tool.speed,
+            "ramp": tool.ramp,
+        }
+    return SimulationResult(
+        time=times[:m],
+        tool_in_world=tool_in_world,
+        tool_desired=desired,
+        base_in_world=np.array(rec["base"]),
+        tool_error=_pose_error(tool_in_world, desired),
+        slider_q=np.array(rec["q"]),
+        slider_qd=np.array(rec["qd"]),
+        q_d=plan.q_d[:m],
+        force=np.array(rec["f"]),
+        force_pd=np.array(rec["fpd"]),
+        force_ff=plan.feedforward[:m],
+        ff_components={k: v[:m] for k, v in plan.components.items()},
+        closure_residual=np.array(rec["res"]),
+        settings=settings,
+        status=status,
+    )
+
+
+__all__ = ["ItdError", "SimulationResult", "simulate"]

@@ -1,0 +1,63 @@
+"""Sensor models: delay, white noise, bias, scale error, misalignment, quantisation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from itd_pin import InvalidInputError, motion
+from itd_pin.control.sensors import BaseSensor, SliderSensor
+
+MOTION = motion.MultiSine(
+    np.r_[1e-3, 2e-3, 1e-3, 0.02, 0.01, 0.03], np.r_[2.0, 3.0, 1.0, 2.5, 1.5, 4.0]
+)
+
+
+def test_delay_is_a_time_shift():
+    times = np.arange(0.0, 0.1, 1e-3)
+    meas = BaseSensor(delay=3e-3).measure(MOTION, times, np.random.default_rng(0))
+    for k in (0, 10, 50):
+        np.testing.assert_array_equal(meas.pose[k], MOTION.state(times[k] - 3e-3).pose)
+
+
+def test_noise_statistics_and_seed():
+    times = np.arange(0.0, 5.0, 1e-3)
+    sensor = BaseSensor(delay=0.0, accel_noise=0.17e-3, gyro_noise=0.17)
+    a = sensor.measure(MOTION, times, np.random.default_rng(1))
+    b = sensor.measure(MOTION, times, np.random.default_rng(1))
+    truth = BaseSensor(delay=0.0).measure(MOTION, times, np.random.default_rng(1))
+    assert np.array_equal(a.acceleration, b.acceleration)
+    acc_err = a.acceleration[:, :3] - truth.acceleration[:, :3]
+    gyro_err = a.twist[:, 3:] - truth.twist[:, 3:]
+    np.testing.assert_allclose(acc_err.std(axis=0), 0.17e-3, rtol=0.05)
+    np.testing.assert_allclose(gyro_err.std(axis=0), 0.17, rtol=0.05)
+    np.testing.assert_array_equal(a.pose, truth.pose)  # pose passes through
+
+
+def test_bias_scale_and_misalignment():
+    times = np.array([0.3])
+    truth = MOTION.state(0.3)
+    rot = truth.pose[:3, :3]
+    bias = np.array([0.01, -0.02, 0.03])
+    s = BaseSensor(delay=0.0, gyro_bias=bias).measure(MOTION, times, np.random.default_rng(0))
+    np.testing.assert_allclose(rot.T @ (s.twist[0, 3:] - truth.twist[3:]), bias, atol=1e-15)
+    s = BaseSensor(delay=0.0, accel_scale=np.full(3, 0.02)).measure(
+        MOTION, times, np.random.default_rng(0)
+    )
+    np.testing.assert_allclose(s.acceleration[0, :3], 1.02 * truth.acceleration[:3], rtol=1e-12)
+    mis = np.array([0.0, 0.0, 0.05])
+    s = BaseSensor(delay=0.0, misalignment=mis).measure(MOTION, times, np.random.default_rng(0))
+    expected = rot @ pin.exp3(mis).T @ rot.T @ truth.twist[3:]
+    np.testing.assert_allclose(s.twist[0, 3:], expected, atol=1e-15)
+
+
+def test_slider_sensor_quantisation_and_validation():
+    q, qd = np.linspace(-0.01, 0.01, 6), np.linspace(-0.1, 0.1, 6)
+    mq, mqd = SliderSensor(position_resolution=1e-3).measure(q, qd, np.random.default_rng(0))
+    np.testing.assert_allclose(mq, np.round(q / 1e-3) * 1e-3)
+    np.testing.assert_array_equal(mqd, qd)
+    with pytest.raises(InvalidInputError, match="accel_noise"):
+        BaseSensor(accel_noise=-1.0)
+    with pytest.raises(InvalidInputError, match="position_noise"):
+        SliderSensor(position_noise=np.nan)
