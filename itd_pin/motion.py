@@ -173,7 +173,7 @@ class MultiSine:
 DEFAULT_TREMOR_RMS = np.array([100e-6, 100e-6, 20e-6, *np.deg2rad([0.05, 0.05, 0.02])])
 """Default tremor RMS per axis (x, y, z [m]; rx, ry, rz [rad]): 100 µm across the
 tool axis, 20 µm along it (literature: 50–250 µm per axis at the hand, far less
-along the tool axis); small rotations. An assumption (docs/MOTION.md)."""
+along the tool axis); small rotations. An assumption (docs/CONTROL.md)."""
 
 
 def tremor(
@@ -208,7 +208,7 @@ def tremor(
 
 
 DEFAULT_DRIFT_RMS = np.array([1e-3, 1e-3, 1e-3, *np.deg2rad([0.5, 0.5, 0.5])])
-"""Default voluntary-motion RMS per axis (1 mm, 0.5°): an assumption (docs/MOTION.md)."""
+"""Default voluntary-motion RMS per axis (1 mm, 0.5°): an assumption (docs/CONTROL.md)."""
 
 
 def drift(

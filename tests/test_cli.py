@@ -33,3 +33,32 @@ def test_bad_arguments_exit_nonzero(capsys):
     except SystemExit as exc:
         assert exc.code == 2
     assert "--samples must be >= 0" in capsys.readouterr().err
+
+
+def test_simulate_writes_metrics_plot_and_data(tmp_path, capsys):
+    out = {k: tmp_path / f"run.{k}" for k in ("json", "png", "npz", "csv")}
+    argv = ["simulate", "--stimulus", "sine", "--axis", "x", "--amplitude", "1e-3",
+            "--frequency", "12", "--duration", "0.3", "--json", str(out["json"]),
+            "--plot", str(out["png"]), "--npz", str(out["npz"]), "--csv", str(out["csv"])]  # fmt: skip
+    assert main(argv) == 0
+    assert "transfer factor on x" in capsys.readouterr().out
+    metrics = json.loads(out["json"].read_text())
+    assert set(metrics["transfer"]) == {"x", "y", "z", "rx", "ry", "rz"}
+    assert 0 < metrics["transfer"]["x"] < 1
+    assert {"rms_m", "max_m", "rms_rad", "settings"} <= set(metrics)
+    assert out["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert out["npz"].stat().st_size > 0 and out["csv"].read_text().startswith("t,")
+
+
+def test_simulate_bad_input_writes_nothing(tmp_path, capsys):
+    js = tmp_path / "m.json"
+    assert main(["simulate", "--omega", "-5", "--duration", "0.1", "--json", str(js)]) == 2
+    assert "omega" in capsys.readouterr().err
+    assert not js.exists()
+    assert main(["simulate", "--delay", "0.0015", "--duration", "0.1", "--json", str(js)]) == 2
+    assert not js.exists()
+    bad = tmp_path / "hand.csv"
+    bad.write_text("t,x\n0,1\n")
+    assert main(["simulate", "--stimulus", "csv", "--base-csv", str(bad), "--json", str(js)]) == 2
+    assert "header must be" in capsys.readouterr().err
+    assert not js.exists()

@@ -1,0 +1,77 @@
+"""Figures (matplotlib, headless Agg backend), written atomically."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from itd_pin.motion import AXES
+
+
+def _figure():
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure_atomic(fig, path) -> Path:
+    """Save a matplotlib figure to ``path`` through a temporary file and ``os.replace``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=120, bbox_inches="tight")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path.resolve()
+
+
+def plot_simulation(result, path, actuator: int = 0, title: str | None = None) -> Path:
+    """The paper's layout: (a) base stimulus and tool response, (b) feed-forward force
+    on one actuator with its components."""
+    plt = _figure()
+    stim = result.settings.get("stimulus") or {}
+    axis = stim.get("axis", "x")
+    k = AXES.index(axis)
+    rotational = k >= 3
+    scale, unit = (np.degrees(1.0), "deg") if rotational else (1e3, "mm")
+    fig, (ax_a, ax_b) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    t = result.time
+    if rotational:
+        import pinocchio as pin
+
+        base0 = result.base_in_world[0, :3, :3]
+        base_sig = np.array([pin.log3(base0.T @ b[:3, :3])[k - 3] for b in result.base_in_world])
+    else:
+        base_sig = result.base_in_world[:, k, 3] - result.base_in_world[0, k, 3]
+    ax_a.plot(t, base_sig * scale, "k-", label=f"base {axis}")
+    ax_a.set_ylabel(f"base {axis} [{unit}]")
+    ax_r = ax_a.twinx()
+    ax_r.plot(t, result.tool_error[:, k] * scale * (1e3 if not rotational else 1.0), "C3:",
+              label=f"tool error {axis}")  # fmt: skip
+    ax_r.set_ylabel(f"tool error {axis} [{'µm' if not rotational else unit}]")
+    ff = result.settings.get("feedforward", "?")
+    ax_a.set_title(title or f"(a) stimulus and tool response (feed-forward: {ff})")
+    lines = ax_a.get_lines() + ax_r.get_lines()
+    ax_a.legend(lines, [ln.get_label() for ln in lines], loc="upper right", fontsize=8)
+    ax_b.plot(t, result.force_ff[:, actuator], "k-", label="feed-forward total")
+    for name, comp in result.ff_components.items():
+        if np.abs(comp[:, actuator]).max() > 0:
+            ax_b.plot(t, comp[:, actuator], "--", label=name, linewidth=1)
+    ax_b.set_xlabel("time [s]")
+    ax_b.set_ylabel(f"force on actuator {actuator + 1} [N]")
+    ax_b.set_title("(b) feed-forward force and its components")
+    ax_b.legend(fontsize=8, ncol=3)
+    fig.tight_layout()
+    out = save_figure_atomic(fig, path)
+    plt.close(fig)
+    return out
