@@ -82,14 +82,19 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     )
     metrics = result.metrics()
     transfer = metrics["transfer"]
-    print(f"feed-forward {args.ff}, Ω = {args.omega:g} 1/s, delay {args.delay * 1e3:g} ms, "
-          f"{args.duration:g} s simulated")  # fmt: skip
+    print(
+        f"feed-forward {args.ff}, Ω = {args.omega:g} 1/s, delay {args.delay * 1e3:g} ms, "
+        f"{args.duration:g} s simulated"
+    )
     if result.settings["stimulus"]:
         axis = result.settings["stimulus"]["axis"]
         factor = transfer[axis]
         print(f"transfer factor on {axis}: {factor:.4g} ({20 * np.log10(factor):.1f} dB)")
-    print(f"tool position error: rms {metrics['rms_m'] * 1e3:.4g} mm, max {metrics['max_m'] * 1e3:.4g} mm; "
-          f"orientation rms {np.degrees(metrics['rms_rad']):.4g} deg")  # fmt: skip
+    print(
+        f"tool position error: rms {metrics['rms_m'] * 1e3:.4g} mm, "
+        f"max {metrics['max_m'] * 1e3:.4g} mm; "
+        f"orientation rms {np.degrees(metrics['rms_rad']):.4g} deg"
+    )
     if "circle" in metrics:
         c = metrics["circle"]
         print(
@@ -121,8 +126,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="PATH", help="also write the summary as JSON")
     p.set_defaults(func=_cmd_summary)
     p = sub.add_parser("simulate", help="run the closed loop and print the paper's metrics")
-    p.add_argument("--stimulus", choices=("sine", "tremor", "tremor+drift", "csv", "none"),
-                   default="sine", help="hand motion of the base")  # fmt: skip
+    p.add_argument(
+        "--stimulus",
+        choices=("sine", "tremor", "tremor+drift", "csv", "none"),
+        default="sine",
+        help="hand motion of the base",
+    )
     p.add_argument("--axis", choices=("x", "y", "z", "rx", "ry", "rz"), default="x")
     p.add_argument("--amplitude", type=float, default=1e-3, help="[m] or [rad] (sine)")
     p.add_argument("--frequency", type=float, default=12.0, help="[Hz] (sine)")
@@ -132,15 +141,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tool", choices=("hold", "circle"), default="hold", help="desired tool motion")
     p.add_argument("--radius", type=float, default=0.01, help="[m] circle radius")
     p.add_argument("--speed", type=float, default=0.1, help="[m/s] circle feed speed")
-    p.add_argument("--ff", default="closed_form",
-                   help="feed-forward: none, closed_form, closed_form_no_velocity_terms, "
-                   "pinocchio_lumped, pinocchio_distributed")  # fmt: skip
+    p.add_argument(
+        "--ff",
+        default="closed_form",
+        help="feed-forward: none, closed_form, closed_form_no_velocity_terms, "
+        "pinocchio_lumped, pinocchio_distributed",
+    )
     p.add_argument("--omega", type=float, default=60.0, help="[rad/s] servo frequency")
     p.add_argument("--delay", type=float, default=1e-3, help="[s] base-sensor delay")
     p.add_argument("--noise", choices=("none", "paper"), default="none", help="base-sensor noise")
     p.add_argument("--ff-lead", type=float, default=0.0, help="[s] feed-forward lead (0: paper)")
-    p.add_argument("--delay-compensation", type=float, default=0.0,
-                   help="[s] predict the base this far ahead (0: paper)")  # fmt: skip
+    p.add_argument(
+        "--delay-compensation",
+        type=float,
+        default=0.0,
+        help="[s] predict the base this far ahead (0: paper)",
+    )
     p.add_argument("--no-gravity-compensation", action="store_true")
     p.add_argument("--plant-struts", choices=("distributed", "lumped"), default="distributed")
     p.add_argument("--plant-step", type=float, default=1e-3, help="[s] plant integration step")

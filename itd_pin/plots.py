@@ -56,8 +56,12 @@ def plot_simulation(result, path, actuator: int = 0, title: str | None = None) -
     ax_a.plot(t, base_sig * scale, "k-", label=f"base {axis}")
     ax_a.set_ylabel(f"base {axis} [{unit}]")
     ax_r = ax_a.twinx()
-    ax_r.plot(t, result.tool_error[:, k] * scale * (1e3 if not rotational else 1.0), "C3:",
-              label=f"tool error {axis}")  # fmt: skip
+    ax_r.plot(
+        t,
+        result.tool_error[:, k] * scale * (1e3 if not rotational else 1.0),
+        "C3:",
+        label=f"tool error {axis}",
+    )
     ax_r.set_ylabel(f"tool error {axis} [{'µm' if not rotational else unit}]")
     ff = result.settings.get("feedforward", "?")
     ax_a.set_title(title or f"(a) stimulus and tool response (feed-forward: {ff})")

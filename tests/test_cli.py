@@ -37,9 +37,27 @@ def test_bad_arguments_exit_nonzero(capsys):
 
 def test_simulate_writes_metrics_plot_and_data(tmp_path, capsys):
     out = {k: tmp_path / f"run.{k}" for k in ("json", "png", "npz", "csv")}
-    argv = ["simulate", "--stimulus", "sine", "--axis", "x", "--amplitude", "1e-3",
-            "--frequency", "12", "--duration", "0.3", "--json", str(out["json"]),
-            "--plot", str(out["png"]), "--npz", str(out["npz"]), "--csv", str(out["csv"])]  # fmt: skip
+    argv = [
+        "simulate",
+        "--stimulus",
+        "sine",
+        "--axis",
+        "x",
+        "--amplitude",
+        "1e-3",
+        "--frequency",
+        "12",
+        "--duration",
+        "0.3",
+        "--json",
+        str(out["json"]),
+        "--plot",
+        str(out["png"]),
+        "--npz",
+        str(out["npz"]),
+        "--csv",
+        str(out["csv"]),
+    ]
     assert main(argv) == 0
     assert "transfer factor on x" in capsys.readouterr().out
     metrics = json.loads(out["json"].read_text())

@@ -21,9 +21,11 @@ HOLD = 0.5e-3  # half a sample: compensates the zero-order hold
 
 def run(robot, base, ff="none", delay=0.0, omega=60.0, duration=2.0, **kw):
     ctrl = ControllerConfig(
-        feedforward=ff, omega=omega, ff_lead=kw.pop("ff_lead", 0.0),
+        feedforward=ff,
+        omega=omega,
+        ff_lead=kw.pop("ff_lead", 0.0),
         delay_compensation=kw.pop("delay_compensation", 0.0),
-    )  # fmt: skip
+    )
     sensors = kw.pop("sensors", Sensors(BaseSensor(delay=delay)))
     tool = kw.pop("tool", motion.StaticPose(robot.params.tool_home_in_base))
     return simulate(robot, base, tool, ctrl, sensors, kw.pop("plant", IDEAL), duration, **kw)

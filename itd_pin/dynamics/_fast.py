@@ -251,9 +251,18 @@ def _batch(pack, tool_pose, tool_twist, tool_acc, base_pose, base_twist, base_ac
         work = np.empty(WORK_SIZE)  # one scratch buffer per chunk
         for k in range(c * n // chunks, (c + 1) * n // chunks):
             _sample(
-                pack, tool_pose[k], tool_twist[k], tool_acc[k], base_pose[k], base_twist[k],
-                base_acc[k], out[k], qout[k], info[k], work,
-            )  # fmt: skip
+                pack,
+                tool_pose[k],
+                tool_twist[k],
+                tool_acc[k],
+                base_pose[k],
+                base_twist[k],
+                base_acc[k],
+                out[k],
+                qout[k],
+                info[k],
+                work,
+            )
 
 
 @njit(cache=True)
@@ -263,9 +272,18 @@ def _serial(
     work = np.empty(WORK_SIZE)
     for k in range(tool_pose.shape[0]):
         _sample(
-            pack, tool_pose[k], tool_twist[k], tool_acc[k], base_pose[k], base_twist[k],
-            base_acc[k], out[k], qout[k], info[k], work,
-        )  # fmt: skip
+            pack,
+            tool_pose[k],
+            tool_twist[k],
+            tool_acc[k],
+            base_pose[k],
+            base_twist[k],
+            base_acc[k],
+            out[k],
+            qout[k],
+            info[k],
+            work,
+        )
 
 
 def pack_parameters(
@@ -274,13 +292,23 @@ def pack_parameters(
     """The constants the kernel needs, in one float array (one argument to dispatch)."""
     return np.concatenate(
         [
-            params.slider_guides_xy.ravel(), params.slider_home_z, params.tool_joints.ravel(),
-            params.strut_lengths, params.assembly_mode, [params.tool_mass], params.tool_com,
-            params.tool_inertia.ravel(), params.slider_masses, params.slider_com_offsets.ravel(),
-            params.strut_masses, np.asarray(gravity_world, dtype=float), params.stroke_min,
-            params.stroke_max, [1.0 if check_limits else 0.0],
+            params.slider_guides_xy.ravel(),
+            params.slider_home_z,
+            params.tool_joints.ravel(),
+            params.strut_lengths,
+            params.assembly_mode,
+            [params.tool_mass],
+            params.tool_com,
+            params.tool_inertia.ravel(),
+            params.slider_masses,
+            params.slider_com_offsets.ravel(),
+            params.strut_masses,
+            np.asarray(gravity_world, dtype=float),
+            params.stroke_min,
+            params.stroke_max,
+            [1.0 if check_limits else 0.0],
         ]
-    )  # fmt: skip
+    )
 
 
 PARALLEL_THRESHOLD = 2048

@@ -90,8 +90,13 @@ def closed_form_forces(
     if backend == "compiled":
         stacked, _ = closed_form_force_parts(
             robot._kernel_constants(check_limits),
-            tb.pose, tb.twist, tb.acceleration, bb.pose, bb.twist, bb.acceleration,
-        )  # fmt: skip
+            tb.pose,
+            tb.twist,
+            tb.acceleration,
+            bb.pose,
+            bb.twist,
+            bb.acceleration,
+        )
     elif backend == "numpy":
         kin = robot.slider_kinematics(tb, bb)
         if check_limits:

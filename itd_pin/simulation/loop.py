@@ -179,9 +179,19 @@ class SimulationResult:
 
     # ---------------------------------------------------------- save/load
     _ARRAYS = (
-        "time", "tool_in_world", "tool_desired", "base_in_world", "tool_error", "slider_q",
-        "slider_qd", "q_d", "force", "force_pd", "force_ff", "closure_residual",
-    )  # fmt: skip
+        "time",
+        "tool_in_world",
+        "tool_desired",
+        "base_in_world",
+        "tool_error",
+        "slider_q",
+        "slider_qd",
+        "q_d",
+        "force",
+        "force_pd",
+        "force_ff",
+        "closure_residual",
+    )
 
     def save_npz(self, path) -> Path:
         """Write every series and the settings to ``path`` (.npz), atomically."""
