@@ -6,7 +6,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint format urdf clean
+.PHONY: demo test lint format urdf reproduction clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/itd-pin summary
+	$(VENV)/bin/itd-pin reproduce --out out/reproduce
 
 test: $(STAMP)
 	$(PY) -m pytest -q
@@ -31,6 +31,10 @@ format: $(STAMP)
 # Regenerate the committed URDF after changing RobotParams.itd2()
 urdf: $(STAMP)
 	$(VENV)/bin/itd-pin urdf --out urdf/itd2.urdf
+
+# Regenerate the committed reproduction (figures, results, docs/REPRODUCTION.md)
+reproduction: $(STAMP)
+	$(VENV)/bin/itd-pin reproduce --out docs/reproduction --report docs/REPRODUCTION.md
 
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info

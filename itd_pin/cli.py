@@ -113,6 +113,53 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from itd_pin.experiments.report import reproduce
+
+    executor = "process"
+    client = None
+    if args.dask_scheduler:
+        from dask.distributed import Client
+
+        client = Client(args.dask_scheduler)
+        executor = client
+    elif args.serial:
+        executor = "serial"
+    try:
+        res = reproduce(
+            args.out,
+            quick=args.quick,
+            executor=executor,
+            json_path=args.json,
+            report_path=args.report,
+        )
+    finally:
+        if client is not None:
+            client.close()
+    from itd_pin.experiments.report import results_table
+
+    print(results_table(res))
+    if args.json:
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    from itd_pin.experiments.calibration import calibrate_slider_mass
+
+    res = calibrate_slider_mass(iterations=args.iterations)
+    for mass, transfer in res["scan"]:
+        print(f"slider mass {mass * 1e3:7.1f} g -> Fig. 4 PD-only transfer {transfer:.4f}")
+    print(
+        f"calibrated slider mass {res['slider_mass_kg'] * 1e3:.1f} g "
+        f"(tool {res['tool_mass_kg'] * 1e3:.0f} g,"
+        f" ratio {res['ratio']:.3f}): transfer {res['transfer']:.4f} (paper 0.3)"
+    )
+    if args.json:
+        print(f"wrote {write_json_atomic(args.json, res)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
     parser = argparse.ArgumentParser(
@@ -167,6 +214,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--npz", metavar="PATH", help="write every time series (.npz)")
     p.add_argument("--csv", metavar="PATH", help="write the main time series (CSV)")
     p.set_defaults(func=_cmd_simulate)
+    p = sub.add_parser("reproduce", help="run the paper's experiments (Figs. 4-9) and report")
+    p.add_argument("--out", default="out/reproduce", help="output folder (figures, results)")
+    p.add_argument("--quick", action="store_true", help="shorter runs, coarser sweeps (<= 60 s)")
+    p.add_argument("--json", metavar="PATH", help="also write the results JSON to PATH")
+    p.add_argument("--report", metavar="PATH", help="also write the generated REPRODUCTION.md")
+    p.add_argument("--dask-scheduler", metavar="ADDRESS", help="run the sweeps on a Dask cluster")
+    p.add_argument("--serial", action="store_true", help="no process pool (debugging)")
+    p.set_defaults(func=_cmd_reproduce)
+    p = sub.add_parser("calibrate", help="the one calibration: slider mass against Fig. 4")
+    p.add_argument("--iterations", type=int, default=8)
+    p.add_argument("--json", metavar="PATH")
+    p.set_defaults(func=_cmd_calibrate)
     p = sub.add_parser("urdf", help="print or write the generated URDF of the default robot")
     p.add_argument("--strut-model", choices=("distributed", "lumped"), default="distributed")
     p.add_argument("--out", metavar="PATH", help="write to PATH (atomically) instead of stdout")

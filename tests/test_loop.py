@@ -85,12 +85,12 @@ def test_error_falls_as_omega_rises(robot):
 
 
 def test_a_too_soft_servo_drives_the_mechanism_through_a_singularity(robot):
-    """Ω = 10 1/s lets the 20 mm, 1 Hz disturbance push a strut across its guide:
+    """Ω = 5 1/s lets the 20 mm, 1 Hz disturbance push a strut across its guide:
     the plant stops with a typed error instead of flipping the assembly mode."""
     from itd_pin import SingularityError
 
     with pytest.raises(SingularityError, match="reached its singularity"):
-        run(robot, X_1HZ, "none", omega=10.0)
+        run(robot, X_1HZ, "none", omega=5.0)
 
 
 def test_longer_delay_hurts_the_feedforward(robot):

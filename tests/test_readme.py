@@ -13,11 +13,14 @@ def test_python_example_runs():
     blocks = re.findall(r"```python\n(.*?)```", README, flags=re.S)
     assert blocks, "README has no python example"
     namespace: dict = {}
-    exec(compile(blocks[0], "README.md", "exec"), namespace)
+    for block in blocks:  # the blocks build on each other
+        exec(compile(block, "README.md", "exec"), namespace)
     kin = namespace["kin"]
     forces = namespace["forces"]
     assert abs(kin.qdd_parts["coriolis"]).max() > 0  # the example's base rotates about x
-    assert forces.actuator.shape == (6,)
+    assert forces.total.shape == (6,)
+    assert namespace["reference"].hand_wrench_base.shape == (6,)
+    assert 0 < namespace["result"].transfer_factor() < 1
 
 
 def test_quick_start_has_exactly_the_two_commands():

@@ -216,8 +216,8 @@
   <link name="slider_0">
     <inertial>
       <origin xyz="0.0 0.0 -0.01" rpy="0.0 0.0 0.0"/>
-      <mass value="0.06"/>
-      <inertia ixx="8.720000000000001e-06" ixy="0.0" ixz="0.0" iyy="8.720000000000001e-06" iyz="0.0" izz="1.44e-06"/>
+      <mass value="0.25"/>
+      <inertia ixx="3.633333333333333e-05" ixy="0.0" ixz="0.0" iyy="3.633333333333333e-05" iyz="0.0" izz="6e-06"/>
     </inertial>
     <visual>
       <origin xyz="0.0 0.0 -0.01" rpy="0.0 0.0 0.0"/>
@@ -291,8 +291,8 @@
   <link name="slider_1">
     <inertial>
       <origin xyz="0.0 0.0 -0.01" rpy="0.0 0.0 0.0"/>
-      <mass value="0.06"/>
-      <inertia ixx="8.720000000000001e-06" ixy="0.0" ixz="0.0" iyy="8.720000000000001e-06" iyz="0.0" izz="1.44e-06"/>
+      <mass value="0.25"/>
+      <inertia ixx="3.633333333333333e-05" ixy="0.0" ixz="0.0" iyy="3.633333333333333e-05" iyz="0.0" izz="6e-06"/>
     </inertial>
     <visual>
       <origin xyz="0.0 0.0 -0.01" rpy="0.0 0.0 0.0"/>
@@ -366,8 +366,8 @@
   <link name="slider_2">
     <inertial>
       <origin xyz="0.0 0.0 -0.01" rpy="0.0 0.0 0.0"/>
-      <mass value="0.06"/>
-      <inertia ixx="8.720000000000001e-06" ixy="0.0" ixz="0.0" iyy="8.720000000000001e-06" iyz="0.0" izz="1.44e-06"/>
+      <mass value="0.25"/>
+      <inertia ixx="3.633333333333333e-05" ixy="0.0" ixz="0.0" iyy="3.633333333333333e-05" iyz="0.0" izz="6e-06"/>
     </inertial>
     <visual>
       <origin xyz="0.0 0.0 -0.01" rpy="0.0 0.0 0.0"/>
@@ -441,8 +441,8 @@
   <link name="slider_3">
     <inertial>
       <origin xyz="0.0 0.0 -0.01" rpy="0.0 0.0 0.0"/>
-      <mass value="0.06"/>
-      <inertia ixx="8.720000000000001e-06" ixy="0.0" ixz="0.0" iyy="8.720000000000001e-06" iyz="0.0" izz="1.44e-06"/>
+      <mass value="0.25"/>
+      <inertia ixx="3.633333333333333e-05" ixy="0.0" ixz="0.0" iyy="3.633333333333333e-05" iyz="0.0" izz="6e-06"/>
     </inertial>
     <visual>
       <origin xyz="0.0 0.0 -0.01" rpy="0.0 0.0 0.0"/>
@@ -516,8 +516,8 @@
   <link name="slider_4">
     <inertial>
       <origin xyz="0.0 0.0 -0.01" rpy="0.0 0.0 0.0"/>
-      <mass value="0.06"/>
-      <inertia ixx="8.720000000000001e-06" ixy="0.0" ixz="0.0" iyy="8.720000000000001e-06" iyz="0.0" izz="1.44e-06"/>
+      <mass value="0.25"/>
+      <inertia ixx="3.633333333333333e-05" ixy="0.0" ixz="0.0" iyy="3.633333333333333e-05" iyz="0.0" izz="6e-06"/>
     </inertial>
     <visual>
       <origin xyz="0.0 0.0 -0.01" rpy="0.0 0.0 0.0"/>
@@ -591,8 +591,8 @@
   <link name="slider_5">
     <inertial>
       <origin xyz="0.0 0.0 -0.01" rpy="0.0 0.0 0.0"/>
-      <mass value="0.06"/>
-      <inertia ixx="8.720000000000001e-06" ixy="0.0" ixz="0.0" iyy="8.720000000000001e-06" iyz="0.0" izz="1.44e-06"/>
+      <mass value="0.25"/>
+      <inertia ixx="3.633333333333333e-05" ixy="0.0" ixz="0.0" iyy="3.633333333333333e-05" iyz="0.0" izz="6e-06"/>
     </inertial>
     <visual>
       <origin xyz="0.0 0.0 -0.01" rpy="0.0 0.0 0.0"/>

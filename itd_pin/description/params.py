@@ -442,7 +442,9 @@ class RobotParams:
         gamma = np.deg2rad(50.0)
         centres = np.deg2rad([90.0, 90.0, 210.0, 210.0, 330.0, 330.0])
         signs = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0])
-        slider_mass = 0.060
+        # calibrated once against the paper's Fig. 4 PD-only transfer factor (0.3):
+        # `itd-pin calibrate` gives 0.253 kg, rounded here (docs/PARAMETERS.md)
+        slider_mass = 0.250
         slider_size = (0.012, 0.012, 0.040)
         strut_mass = 0.008
         tool_mass = 0.200

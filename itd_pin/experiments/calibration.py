@@ -1,0 +1,75 @@
+"""The one calibration of the default robot against the paper (issue "Reproduce the paper").
+
+No masses or geometry of the ITD II were published. The paper's PD-only
+transfer factor for a 12 Hz, 1 mm base translation in x (Fig. 4: 0.3, −10 dB)
+depends mostly on how much of the effective moving mass sits in the sliders.
+With the tool mass fixed at its assumed value, this module finds the slider
+mass (hence the slider/tool mass ratio) that reproduces it, by bisection on
+the logarithm of the mass. Run once with ``itd-pin calibrate``; the result is
+written into :meth:`RobotParams.itd2` by hand, rounded to 10 g, and
+``docs/PARAMETERS.md`` records the procedure and the scan. Nothing else is
+tuned to the paper.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from itd_pin.description.params import RobotParams, box_inertia
+
+PAPER_FIG4_PD_TRANSFER = 0.3
+SLIDER_BOX = (0.012, 0.012, 0.040)
+"""[m] the slider's inertia model (solid box), kept when its mass changes."""
+
+
+def with_slider_mass(params: RobotParams, mass: float) -> RobotParams:
+    """``params`` with every slider's mass [kg] (and its box inertia) replaced."""
+    n = params.slider_masses.shape[0]
+    return dataclasses.replace(
+        params,
+        slider_masses=np.full(n, float(mass)),
+        slider_inertias=np.tile(box_inertia(float(mass), SLIDER_BOX), (n, 1, 1)),
+    )
+
+
+def fig4_pd_transfer(params: RobotParams, duration: float = 1.0) -> float:
+    """PD-only transfer factor of the Fig. 4 experiment for ``params`` (ideal lumped plant)."""
+    from itd_pin.experiments.paper import run_case
+
+    return run_case({"experiment": "fig4", "ff": "none", "duration": duration}, params)["transfer"]
+
+
+def calibrate_slider_mass(
+    target: float = PAPER_FIG4_PD_TRANSFER,
+    bounds: tuple[float, float] = (0.05, 0.6),
+    iterations: int = 8,
+    params: RobotParams | None = None,
+) -> dict:
+    """Bisect the slider mass [kg] so that the Fig. 4 PD-only transfer factor equals ``target``.
+
+    Returns:
+        ``{"slider_mass_kg", "tool_mass_kg", "ratio", "transfer", "scan": [(mass, transfer)]}``.
+    """
+    params = params or RobotParams.itd2()
+    lo, hi = np.log(bounds[0]), np.log(bounds[1])
+    scan = []
+    f_lo = fig4_pd_transfer(with_slider_mass(params, np.exp(lo))) - target
+    scan.append((float(np.exp(lo)), f_lo + target))
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        f_mid = fig4_pd_transfer(with_slider_mass(params, np.exp(mid))) - target
+        scan.append((float(np.exp(mid)), f_mid + target))
+        if np.sign(f_mid) == np.sign(f_lo):
+            lo, f_lo = mid, f_mid
+        else:
+            hi = mid
+    mass = float(np.exp(0.5 * (lo + hi)))
+    return {
+        "slider_mass_kg": mass,
+        "tool_mass_kg": params.tool_mass,
+        "ratio": mass / params.tool_mass,
+        "transfer": float(fig4_pd_transfer(with_slider_mass(params, mass))),
+        "scan": scan,
+    }

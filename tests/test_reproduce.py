@@ -1,0 +1,87 @@
+"""`itd-pin reproduce`: the quick run works, executors agree, generated documents cannot drift."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from itd_pin import RobotParams
+from itd_pin.cli import main
+from itd_pin.experiments import paper
+from itd_pin.experiments.calibration import fig4_pd_transfer
+from itd_pin.experiments.report import TABLE_END, TABLE_START, reproduction_doc, results_table
+
+ROOT = Path(__file__).resolve().parents[1]
+COMMITTED = ROOT / "docs" / "reproduction" / "results.json"
+
+
+def test_quick_reproduce_writes_well_formed_results(tmp_path, capsys):
+    out = tmp_path / "rep"
+    js = tmp_path / "results.json"
+    assert main(["reproduce", "--quick", "--out", str(out), "--json", str(js)]) == 0
+    res = json.loads(js.read_text())
+    ex = res["experiments"]
+    for fig in ("fig4", "fig5", "fig6"):
+        for mode in ("pd", "ff"):
+            assert isinstance(ex[fig][mode]["transfer"], float) and ex[fig][mode]["transfer"] > 0
+    assert isinstance(ex["fig6"]["coriolis_centripetal_over_inertial"], float)
+    assert len(ex["fig7"]["omega"]) == len(ex["fig7"]["pd"]) == len(ex["fig7"]["ff"])
+    assert len(ex["fig8"]["delay_s"]) == len(ex["fig8"]["pd"]) == len(ex["fig8"]["ff"])
+    assert isinstance(ex["fig8"]["max_delay_for_0p3mm_s"], float)
+    for mode in ("pd", "ff"):
+        assert ex["fig9"][mode]["mean_m"] > 0 and ex["fig9"][mode]["std_m"] > 0
+    assert {"settings", "versions"} <= set(res)
+    for k in range(4, 10):
+        png = out / f"fig{k}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+    assert (out / "results.md").read_text() == results_table(res)
+    # the paper's trends, in the quick run already
+    assert ex["fig4"]["ff"]["transfer"] < ex["fig4"]["pd"]["transfer"]
+    pd7 = ex["fig7"]["pd"]
+    assert all(a > b for a, b in itertools.pairwise(pd7))
+    ff8 = ex["fig8"]["ff"]
+    assert all(a < b for a, b in itertools.pairwise(ff8))
+
+
+def test_calibration_holds(robot):
+    """The one calibrated value: Fig. 4 PD-only within ±2 dB of the paper's 0.3."""
+    t = fig4_pd_transfer(RobotParams.itd2())
+    assert abs(20 * np.log10(t / 0.3)) <= 2.0
+
+
+def test_dask_cluster_gives_the_same_results_as_the_local_pool():
+    distributed = pytest.importorskip("distributed")
+    cases = [
+        {"experiment": "fig4", "ff": ff, "duration": 0.2, "omega": w}
+        for ff in ("none", "closed_form")
+        for w in (40.0, 60.0)
+    ]
+    local = paper.run_cases(cases, executor="process")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address=None, silence_logs=40,
+    ) as cluster, distributed.Client(cluster) as client:  # fmt: skip
+        assert all(
+            addr.startswith("tcp://127.0.0.1") for addr in client.scheduler_info()["workers"]
+        )
+        remote = paper.run_cases(cases, executor=client)
+    assert [r["transfer"] for r in remote] == [r["transfer"] for r in local]
+    serial = paper.run_cases(cases, executor="serial")
+    assert [r["transfer"] for r in serial] == [r["transfer"] for r in local]
+
+
+def test_committed_report_and_readme_are_generated_from_the_committed_results():
+    res = json.loads(COMMITTED.read_text())
+    table = results_table(res)
+    assert (ROOT / "docs" / "reproduction" / "results.md").read_text() == table
+    assert (ROOT / "docs" / "REPRODUCTION.md").read_text() == reproduction_doc(res)
+    readme = (ROOT / "README.md").read_text()
+    block = re.search(re.escape(TABLE_START) + r"\n(.*?)" + re.escape(TABLE_END), readme, re.S)
+    assert block, "README has no generated reproduction table"
+    assert block.group(1) == table, "README's table differs from docs/reproduction/results.md"
+    assert not res["settings"]["quick"], "the committed reproduction must be a full run"
