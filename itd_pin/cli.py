@@ -144,6 +144,33 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _executor(args):
+    if getattr(args, "dask_scheduler", None):
+        from dask.distributed import Client
+
+        return Client(args.dask_scheduler)
+    return "serial" if getattr(args, "serial", False) else "process"
+
+
+def _cmd_fidelity(args: argparse.Namespace) -> int:
+    from itd_pin.experiments import fidelity
+
+    executor = _executor(args)
+    try:
+        res = fidelity.run(
+            args.out,
+            quick=args.quick,
+            executor=executor,
+            json_path=args.json,
+            report_path=args.report,
+        )
+    finally:
+        if not isinstance(executor, str):
+            executor.close()
+    print(fidelity.table(res))
+    return 0
+
+
 def _cmd_calibrate(args: argparse.Namespace) -> int:
     from itd_pin.experiments.calibration import calibrate_slider_mass
 
@@ -222,6 +249,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dask-scheduler", metavar="ADDRESS", help="run the sweeps on a Dask cluster")
     p.add_argument("--serial", action="store_true", help="no process pool (debugging)")
     p.set_defaults(func=_cmd_reproduce)
+    p = sub.add_parser("fidelity", help="model-fidelity benchmark: feed-forward models x plants")
+    p.add_argument("--out", default="out/fidelity", help="output folder")
+    p.add_argument("--quick", action="store_true", help="reduced durations (<= 2 min)")
+    p.add_argument("--json", metavar="PATH", help="also write the results JSON to PATH")
+    p.add_argument("--report", metavar="PATH", help="also write the generated FIDELITY.md")
+    p.add_argument("--dask-scheduler", metavar="ADDRESS", help="run the cells on a Dask cluster")
+    p.add_argument("--serial", action="store_true", help="no process pool (debugging)")
+    p.set_defaults(func=_cmd_fidelity)
     p = sub.add_parser("calibrate", help="the one calibration: slider mass against Fig. 4")
     p.add_argument("--iterations", type=int, default=8)
     p.add_argument("--json", metavar="PATH")

@@ -11,9 +11,6 @@ lumped model: no geometric or parametric error, no friction), plant step
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ProcessPoolExecutor
-
 import numpy as np
 
 from itd_pin.description.params import RobotParams
@@ -150,19 +147,9 @@ def run_cases(cases: list[dict], params=None, executor="process", keep_series=Fa
             ``dask.distributed.Client``.
         keep_series: also return the time series.
     """
-    jobs = [(c, params, keep_series) for c in cases]
-    if executor == "serial" or len(jobs) <= 1:
-        return [_run_one(j) for j in jobs]
-    if executor == "process":
-        workers = min(len(jobs), os.cpu_count() or 1)
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            return list(pool.map(_run_one, jobs))
-    if hasattr(executor, "map") and hasattr(executor, "gather"):  # dask.distributed.Client
-        futures = executor.map(_run_one, jobs, pure=False)
-        return executor.gather(futures)
-    from itd_pin.exceptions import InvalidInputError
+    from itd_pin.experiments.executor import map_jobs
 
-    raise InvalidInputError("executor", "expected 'serial', 'process' or a dask.distributed.Client")
+    return map_jobs(_run_one, [(c, params, keep_series) for c in cases], executor)
 
 
 def experiment_cases(quick: bool = False) -> dict[str, list[dict]]:

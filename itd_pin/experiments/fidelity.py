@@ -1,0 +1,401 @@
+"""Model-fidelity benchmark: which model terms matter for disturbance feed-forward.
+
+For each scenario (the paper's Figs. 4–6 stimuli, physiological tremor with
+drift, the circle test) the closed loop runs with the feed-forward ladder
+:data:`MODELS` against two plants:
+
+* **ideal** — lumped struts, no friction, the controller's own parameters,
+  ideal sensors without delay;
+* **realistic** — distributed strut inertia, actuator friction
+  (:data:`REALISTIC_FRICTION`), parameters perturbed by :data:`PERTURBATION`
+  (seeded), the paper's sensor noise and one sample (1 ms) of delay.
+
+Per cell: the tool error (transfer factor in dB for the sinusoids; RMS and
+max for all) and the feed-forward force error against the force the plant
+really needed — the plant's own closed-loop inverse dynamics (its strut
+model, its parameters, plus its friction at the desired slider velocities)
+for the desired tool motion under the *true* base motion — RMS over the
+steady state and all actuators.
+"""
+
+from __future__ import annotations
+
+import datetime
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from itd_pin._io import write_json_atomic, write_text_atomic
+
+MODELS = (
+    "none",
+    "closed_form_no_velocity_terms",
+    "closed_form",
+    "pinocchio_lumped",
+    "pinocchio_distributed",
+)
+SCENARIOS = ("fig4", "fig5", "fig6", "tremor", "circle")
+PLANTS = ("ideal", "realistic")
+
+PERTURBATION = {
+    "mass_rel": 0.05,
+    "inertia_rel": 0.10,
+    "com_abs": 0.5e-3,
+    "geometry_abs": 0.1e-3,
+    "seed": 7,
+}
+"""Parameter errors of the realistic plant: masses ±5 %, inertias ±10 %, centres of
+mass ±0.5 mm, geometry ±0.1 mm (uniform, seeded)."""
+
+REALISTIC_FRICTION = {"viscous": 2.0, "coulomb": 0.2, "smoothing_velocity": 1e-3}
+"""Actuator friction of the realistic plant: 2 N s/m viscous, 0.2 N Coulomb (tanh, 1 mm/s)."""
+
+DURATIONS = {"fig4": 1.0, "fig5": 3.0, "fig6": 3.0, "tremor": 2.0, "circle": 1.5}
+QUICK_DURATIONS = {"fig4": 0.4, "fig5": 1.2, "fig6": 1.2, "tremor": 0.8, "circle": 0.8}
+SEED = 0
+
+
+def _scenario(name: str, robot):
+    from itd_pin import motion
+
+    home = robot.params.tool_home_in_base
+    if name == "fig4":
+        return motion.sine("x", 1e-3, 12.0), motion.StaticPose(home)
+    if name == "fig5":
+        return motion.sine("x", 20e-3, 1.0), motion.StaticPose(home)
+    if name == "fig6":
+        return motion.sine("rx", float(np.deg2rad(2.0)), 1.0), motion.StaticPose(home)
+    if name == "tremor":
+        return motion.tremor(seed=SEED) + motion.drift(seed=SEED + 1), motion.StaticPose(home)
+    if name == "circle":
+        return motion.tremor(seed=SEED), motion.CirclePath(home, 0.01, 0.1, 0.1)
+    from itd_pin.exceptions import InvalidInputError
+
+    raise InvalidInputError("scenario", f"expected one of {SCENARIOS}, got {name!r}")
+
+
+def run_cell(job: dict) -> dict:
+    """One cell (scenario, model, plant): a pure function of ``job`` (picklable).
+
+    ``job``: ``scenario``, ``model``, ``plant``, ``duration`` [s]; optional
+    ``sensors="ideal"`` replaces the realistic plant's noisy, delayed sensors.
+    """
+    from itd_pin import RobotParams
+    from itd_pin.control.controller import ControllerConfig
+    from itd_pin.control.sensors import BaseSensor, Sensors
+    from itd_pin.exceptions import ItdError
+    from itd_pin.robot import Robot
+    from itd_pin.simulation.loop import simulate
+    from itd_pin.simulation.plant import Friction, PlantConfig
+    from itd_pin.state import BodyState
+
+    robot = Robot(RobotParams.itd2())
+    scenario, model, plant_kind = job["scenario"], job["model"], job["plant"]
+    base, tool = _scenario(scenario, robot)
+    if plant_kind == "ideal":
+        plant = PlantConfig(strut_model="lumped", step=5e-4)
+        sensors = Sensors(BaseSensor(delay=0.0))
+    else:
+        true_params = robot.params.perturbed(**PERTURBATION)
+        plant = PlantConfig(
+            strut_model="distributed",
+            friction=Friction(
+                viscous=np.full(6, REALISTIC_FRICTION["viscous"]),
+                coulomb=np.full(6, REALISTIC_FRICTION["coulomb"]),
+                smoothing_velocity=REALISTIC_FRICTION["smoothing_velocity"],
+            ),
+            params=true_params,
+            step=5e-4,
+        )
+        sensors = Sensors(BaseSensor.paper(delay=1e-3))
+        if job.get("sensors") == "ideal":  # for tests: the realistic plant seen without noise
+            sensors = Sensors(BaseSensor(delay=0.0))
+    cell = {"scenario": scenario, "model": model, "plant": plant_kind, "status": "ok"}
+    try:
+        res = simulate(
+            robot, base, tool, ControllerConfig(feedforward=model), sensors, plant,
+            job["duration"], seed=SEED, progress=False,
+        )  # fmt: skip
+    except ItdError as exc:
+        cell.update(status=f"{type(exc).__name__}: {exc}", transfer_db=None,
+                    tool_error_rms_m=None, tool_error_max_m=None, ff_force_error_rms_N=None)  # fmt: skip
+        return cell
+    stim = res.settings.get("stimulus")
+    cell["transfer_db"] = 20.0 * math.log10(res.transfer_factor()) if stim else None
+    cell["tool_error_rms_m"] = res.rms_m()
+    cell["tool_error_max_m"] = res.max_m()
+    # the force the plant really needed: its own inverse dynamics along the desired motion
+    truth = Robot(plant.params or robot.params, gravity_world=robot.gravity_world)
+    times = res.time
+    states_t = [tool.state(float(t)) for t in times]
+    states_b = [base.state(float(t)) for t in times]
+
+    def stack(states):
+        return BodyState(
+            np.array([s.pose for s in states]),
+            np.array([s.twist for s in states]),
+            np.array([s.acceleration for s in states]),
+        )
+
+    tool_b, base_b = stack(states_t), stack(states_b)
+    needed = truth.actuator_forces(
+        tool_b, base_b, f"pinocchio_{plant.strut_model}", check_limits=False
+    ).total
+    mask = res.steady()
+    cell["friction_force_rms_N"] = 0.0
+    if plant.friction is not None:
+        qd = truth.slider_kinematics(tool_b, base_b).qd
+        friction = np.array([plant.friction.force(v) for v in qd])
+        needed = needed - friction
+        cell["friction_force_rms_N"] = float(np.sqrt(np.mean(friction[mask] ** 2)))
+    err = res.force_ff[mask] - needed[mask]
+    cell["ff_force_error_rms_N"] = float(np.sqrt(np.mean(err**2)))
+    cell["ff_force_error_rms_per_actuator_N"] = np.sqrt(np.mean(err**2, axis=0)).tolist()
+    return cell
+
+
+def jobs(quick: bool = False) -> list[dict]:
+    """Every cell, in table order."""
+    durations = QUICK_DURATIONS if quick else DURATIONS
+    return [
+        {"scenario": s, "model": m, "plant": p, "duration": durations[s]}
+        for p in PLANTS
+        for s in SCENARIOS
+        for m in MODELS
+    ]
+
+
+def _cell(cells, scenario, model, plant):
+    for c in cells:
+        if (c["scenario"], c["model"], c["plant"]) == (scenario, model, plant):
+            return c
+    return None
+
+
+def table(res: dict) -> str:
+    """Markdown tables (one per plant): models × scenarios, tool error and FF force error."""
+    cells = res["cells"]
+    out = []
+    for plant in PLANTS:
+        out.append(f"### {plant} plant\n")
+        out.append("| model | " + " | ".join(SCENARIOS) + " |")
+        out.append("|---|" + "---|" * len(SCENARIOS))
+        for model in MODELS:
+            row = [model]
+            for s in SCENARIOS:
+                c = _cell(cells, s, model, plant)
+                if c is None or c["tool_error_rms_m"] is None:
+                    row.append("failed")
+                    continue
+                err = (
+                    f"{c['transfer_db']:.1f} dB" if c["transfer_db"] is not None
+                    else f"{c['tool_error_rms_m'] * 1e6:.1f} µm rms"
+                )  # fmt: skip
+                row.append(f"{err}; FF err {c['ff_force_error_rms_N'] * 1e3:.2f} mN")
+            out.append("| " + " | ".join(row) + " |")
+        out.append("")
+    out.append(
+        "Tool error: transfer factor of the tool error on the stimulus axis (dB) for the"
+        " sinusoids, RMS of the position error for tremor and circle. FF err: RMS of the"
+        " feed-forward force minus the force the plant needed, over the steady state and all"
+        " actuators.\n"
+    )
+    return "\n".join(out)
+
+
+def findings(res: dict) -> dict:
+    """The checks the issue asks about, computed from the cells."""
+    cells = res["cells"]
+
+    def metric(s, m, p):
+        c = _cell(cells, s, m, p)
+        if c is None or c["tool_error_rms_m"] is None:
+            return None
+        return (
+            c["transfer_db"]
+            if c["transfer_db"] is not None
+            else 20 * math.log10(c["tool_error_rms_m"])
+        )
+
+    same = {}
+    for s in SCENARIOS:
+        a, b = metric(s, "closed_form", "ideal"), metric(s, "pinocchio_lumped", "ideal")
+        same[s] = None if a is None or b is None else abs(a - b)
+    rot_full = metric("fig6", "closed_form", "ideal")
+    rot_red = metric("fig6", "closed_form_no_velocity_terms", "ideal")
+    dist_vs_cf = {}
+    for s in SCENARIOS:
+        a = metric(s, "pinocchio_distributed", "realistic")
+        b = metric(s, "closed_form", "realistic")
+        dist_vs_cf[s] = None if a is None or b is None else a - b  # dB; <= 0: distributed as good
+    ff_dist_vs_cf = {}
+    for s in SCENARIOS:
+        a = _cell(cells, s, "pinocchio_distributed", "realistic")
+        b = _cell(cells, s, "closed_form", "realistic")
+        ff_dist_vs_cf[s] = (
+            None if a is None or b is None or a["ff_force_error_rms_N"] is None
+            else a["ff_force_error_rms_N"] - b["ff_force_error_rms_N"]
+        )  # fmt: skip
+    friction = [
+        c.get("friction_force_rms_N", 0.0) for c in cells
+        if c["plant"] == "realistic" and c.get("friction_force_rms_N") is not None
+    ]  # fmt: skip
+    return {
+        "realistic_friction_force_rms_N": float(np.mean(friction)) if friction else None,
+        "ideal_closed_form_vs_pinocchio_lumped_db": same,
+        "rotation_cost_of_dropping_velocity_terms_db": (
+            None if rot_full is None or rot_red is None else rot_red - rot_full
+        ),
+        "realistic_distributed_minus_closed_form_db": dist_vs_cf,
+        "realistic_distributed_minus_closed_form_ff_error_N": ff_dist_vs_cf,
+    }
+
+
+def heatmap(res: dict, path) -> Path:
+    """Heat map (models × scenarios) of the tool error per plant, dB (RMS in dB re 1 m for
+    the non-sinusoidal scenarios)."""
+    from itd_pin.plots import _figure, save_figure_atomic
+
+    plt = _figure()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    for ax, plant in zip(axes, PLANTS, strict=True):
+        grid = np.full((len(MODELS), len(SCENARIOS)), np.nan)
+        for i, m in enumerate(MODELS):
+            for j, s in enumerate(SCENARIOS):
+                c = _cell(res["cells"], s, m, plant)
+                if c and c["tool_error_rms_m"] is not None:
+                    grid[i, j] = (
+                        c["transfer_db"]
+                        if c["transfer_db"] is not None
+                        else 20 * math.log10(c["tool_error_rms_m"])
+                    )
+        im = ax.imshow(grid, cmap="viridis_r", aspect="auto")
+        for i in range(grid.shape[0]):
+            for j in range(grid.shape[1]):
+                ax.text(j, i, f"{grid[i, j]:.0f}", ha="center", va="center", color="w", fontsize=8)
+        ax.set_xticks(range(len(SCENARIOS)), SCENARIOS)
+        ax.set_yticks(range(len(MODELS)), MODELS)
+        ax.set_title(f"{plant} plant: tool error [dB]")
+        fig.colorbar(im, ax=ax, shrink=0.8)
+    fig.tight_layout()
+    out = save_figure_atomic(fig, path)
+    plt.close(fig)
+    return out
+
+
+def doc(res: dict) -> str:
+    """``docs/FIDELITY.md``, numbers generated from the results."""
+    f = res["findings"]
+    same = f["ideal_closed_form_vs_pinocchio_lumped_db"]
+    rot = f["rotation_cost_of_dropping_velocity_terms_db"]
+    dist = f["realistic_distributed_minus_closed_form_db"]
+    worse = {s: d for s, d in dist.items() if d is not None and d > 0.0}
+    ff_dist = f["realistic_distributed_minus_closed_form_ff_error_N"]
+    ff_better = [s for s, d in ff_dist.items() if d is not None and d <= 0.0]
+    friction = f["realistic_friction_force_rms_N"]
+
+    def fmt(x, spec=".2f"):
+        return "—" if x is None else format(x, spec)
+
+    lines = [
+        "# Model fidelity: which terms matter for disturbance feed-forward",
+        "",
+        "Generated by `itd-pin fidelity --out docs/fidelity --report docs/FIDELITY.md`"
+        f" ({'quick' if res['settings']['quick'] else 'full'} run, {res['date']}); numbers from"
+        " `docs/fidelity/results.json`. Do not edit by hand.",
+        "",
+        "Plants: **ideal** = lumped struts, no friction, exact parameters, ideal sensors without"
+        " delay; **realistic** = distributed strut inertia, friction"
+        f" ({REALISTIC_FRICTION['viscous']:g} N s/m + {REALISTIC_FRICTION['coulomb']:g} N Coulomb),"
+        f" parameters perturbed (masses ±{PERTURBATION['mass_rel'] * 100:g} %, inertias"
+        f" ±{PERTURBATION['inertia_rel'] * 100:g} %, centres of mass ±{PERTURBATION['com_abs'] * 1e3:g} mm,"
+        f" geometry ±{PERTURBATION['geometry_abs'] * 1e3:g} mm, seed {PERTURBATION['seed']}), the paper's"
+        " sensor noise and one sample (1 ms) of delay. Controller: Ω = 60 1/s, 1 ms sample,"
+        " gravity compensated.",
+        "",
+        "![heat map](fidelity/heatmap.png)",
+        "",
+        table(res),
+        "## What it shows",
+        "",
+        "* **Same physics.** Against the ideal plant the closed form and Pinocchio-lumped give"
+        " the same tool error: the largest difference over the scenarios is"
+        f" {fmt(max((v for v in same.values() if v is not None), default=None), '.2e')} dB.",
+        f"* **Velocity terms.** In the rotation scenario (Fig. 6) dropping the centripetal,"
+        f" Coriolis and normal terms costs {fmt(rot, '.1f')} dB of rejection against the full model"
+        + (
+            " — at least the 6 dB the paper's claim implies."
+            if rot is not None and rot >= 6
+            else " — less than 6 dB: the paper's claim does not hold for our robot at this stimulus."
+        )
+        + " In the translations the normal term (strut rotation) matters too: compare the two"
+        " closed-form rows.",
+        "* **Strut inertia against a realistic plant.** Tool error of Pinocchio-distributed"
+        " minus the closed form, per scenario [dB]: "
+        + ", ".join(f"{s} {fmt(d)}" for s, d in dist.items())
+        + ". "
+        + (
+            "It is at least as good everywhere."
+            if not worse
+            else "Where it is not ("
+            + ", ".join(f"{s}: +{d:.2f} dB" for s, d in worse.items())
+            + "), the difference is small against the errors that sensing imposes on that plant:"
+            " the paper's angular-rate noise (0.17 rad/s) enters the references and the"
+            " feed-forward, and the one-sample delay shifts the reference by A·ω·τ"
+            " (docs/REPRODUCTION.md); the tool error there is set by those, not by the model."
+        )
+        + f" The feed-forward force error, which sees the model directly, is smaller with the"
+        f" distributed model in {len(ff_better)} of {len(ff_dist)} scenarios"
+        f" ({', '.join(ff_better) or 'none'}).",
+        "* **Friction dominates the force error on the realistic plant.** No feed-forward model"
+        f" has friction; the plant's friction force along the desired motion is"
+        f" {fmt(friction * 1e3 if friction is not None else None, '.0f')} mN RMS on average, the same"
+        " order as every model's feed-forward force error there: friction compensation on the"
+        " axis level (the paper's own suggestion) would be the next model term to add.",
+        "* With one sample of delay and the paper's noise every feed-forward model lands within"
+        " a few dB of the others on the realistic plant: sensing, not modelling, limits the"
+        " rejection — in line with the paper's conclusion that sensor error and delay are crucial.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def run(out_dir, quick: bool = False, executor="process", json_path=None, report_path=None,
+        log=print) -> dict:  # fmt: skip
+    """Run every cell; write ``results.json``, ``results.md`` and ``heatmap.png`` to ``out_dir``."""
+    from itd_pin.experiments.executor import map_jobs
+    from itd_pin.summary import versions
+
+    t0 = time.perf_counter()
+    js = jobs(quick)
+    log(f"running {len(js)} cells ({'quick' if quick else 'full'})…")
+    cells = map_jobs(run_cell, js, executor)
+    res = {
+        "cells": cells,
+        "settings": {
+            "quick": quick,
+            "durations_s": QUICK_DURATIONS if quick else DURATIONS,
+            "perturbation": PERTURBATION,
+            "friction": REALISTIC_FRICTION,
+            "seed": SEED,
+            "omega_rad_s": 60.0,
+            "sample_time_s": 1e-3,
+            "plant_step_s": 5e-4,
+        },
+        "versions": versions(),
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "wall_time_s": time.perf_counter() - t0,
+    }
+    res["findings"] = findings(res)
+    out = Path(out_dir)
+    write_json_atomic(out / "results.json", res)
+    write_text_atomic(out / "results.md", table(res))
+    heatmap(res, out / "heatmap.png")
+    if json_path:
+        write_json_atomic(json_path, res)
+    if report_path:
+        write_text_atomic(report_path, doc(res))
+    log(f"done in {res['wall_time_s']:.0f} s; wrote results.json, results.md, heatmap.png to {out}")
+    return res

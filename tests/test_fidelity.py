@@ -1,0 +1,68 @@
+"""Model-fidelity benchmark on a reduced run: the physics it must show, and determinism."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from itd_pin.experiments import fidelity
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def cell(scenario, model, plant, duration, **extra):
+    return fidelity.run_cell(
+        {"scenario": scenario, "model": model, "plant": plant, "duration": duration, **extra}
+    )
+
+
+def test_closed_form_and_pinocchio_lumped_are_the_same_physics_on_the_ideal_plant():
+    a = cell("fig5", "closed_form", "ideal", 1.2)
+    b = cell("fig5", "pinocchio_lumped", "ideal", 1.2)
+    assert a["transfer_db"] == pytest.approx(b["transfer_db"], abs=1e-6)
+    assert a["ff_force_error_rms_N"] < 1e-9 and b["ff_force_error_rms_N"] < 1e-9
+
+
+def test_rotation_needs_the_velocity_terms():
+    full = cell("fig6", "closed_form", "ideal", 1.2)
+    reduced = cell("fig6", "closed_form_no_velocity_terms", "ideal", 1.2)
+    assert reduced["transfer_db"] - full["transfer_db"] >= 6.0
+
+
+def test_distributed_model_tracks_the_realistic_plant_force_better():
+    """The realistic plant (distributed struts, friction, perturbed parameters) seen through
+    noise-free sensors: the distributed model's feed-forward force is closer to what the
+    plant needs, and its tool error is no worse. (With the paper's noise both are
+    noise-limited; docs/FIDELITY.md.)"""
+    for scenario, duration in (("fig4", 0.4), ("fig6", 1.2)):
+        cf = cell(scenario, "closed_form", "realistic", duration, sensors="ideal")
+        dist = cell(scenario, "pinocchio_distributed", "realistic", duration, sensors="ideal")
+        assert dist["ff_force_error_rms_N"] < cf["ff_force_error_rms_N"], scenario
+        assert dist["transfer_db"] <= cf["transfer_db"] + 0.1, scenario
+        assert cf["friction_force_rms_N"] > 0
+
+
+def test_same_seed_same_cells():
+    a = cell("tremor", "closed_form", "realistic", 0.3)
+    b = cell("tremor", "closed_form", "realistic", 0.3)
+    assert a == b
+
+
+def test_committed_fidelity_report_is_generated_from_its_results():
+    res = json.loads((ROOT / "docs" / "fidelity" / "results.json").read_text())
+    assert (ROOT / "docs" / "fidelity" / "results.md").read_text() == fidelity.table(res)
+    assert (ROOT / "docs" / "FIDELITY.md").read_text() == fidelity.doc(res)
+    keys = {
+        "scenario",
+        "model",
+        "plant",
+        "transfer_db",
+        "tool_error_rms_m",
+        "tool_error_max_m",
+        "ff_force_error_rms_N",
+    }
+    assert all(keys <= set(c) for c in res["cells"])
+    assert len(res["cells"]) == len(fidelity.SCENARIOS) * len(fidelity.MODELS) * 2
+    assert not res["settings"]["quick"]
