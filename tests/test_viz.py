@@ -1,4 +1,4 @@
-"""Visualisation: meshcat scene on loopback, clean shutdown, and a real browser renders the robot."""
+"""Visualisation: meshcat on loopback, clean shutdown, and a real browser renders the robot."""
 
 from __future__ import annotations
 
