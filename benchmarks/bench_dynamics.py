@@ -12,16 +12,13 @@ Targets (issue 3, 2-core machine): closed form <= 0.5 us/sample in a batch of
 from __future__ import annotations
 
 import argparse
-import datetime
-import os
-import platform
 import sys
-import timeit
 
 import numpy as np
 import pinocchio as pin
 
 from itd_pin import BodyState, Robot, load_closed_loop_model
+from itd_pin._bench import machine, median_us, utc_now
 from itd_pin._io import write_json_atomic
 from itd_pin.model.examples import example_robot_urdf
 from itd_pin.summary import versions
@@ -31,10 +28,6 @@ TARGETS = {
     "closed_form_single_call_us": 20.0,
     "pinocchio_single_call_us": 40.0,
 }
-
-
-def _median_us(fn, number: int, repeat: int) -> float:
-    return float(np.median(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6)
 
 
 def states(robot: Robot, n: int, seed: int = 0) -> tuple[BodyState, BodyState]:
@@ -59,22 +52,22 @@ def run(quick: bool = False) -> dict:
         tool, base = states(robot, n)
         number = max(1, (2_000 if quick else 20_000) // n)
         batch[str(n)] = (
-            _median_us(lambda t=tool, b=base: robot.actuator_forces(t, b), number, repeat) / n
+            median_us(lambda t=tool, b=base: robot.actuator_forces(t, b), number, repeat) / n
         )
     tool1, base1 = states(robot, 1)
     t0, b0 = tool1[0], base1[0]
-    single = _median_us(lambda: robot.actuator_forces(t0, b0), 200 if quick else 2000, repeat)
+    single = median_us(lambda: robot.actuator_forces(t0, b0), 200 if quick else 2000, repeat)
     pin_us = {}
     for strut_model in ("lumped", "distributed"):
         name = f"pinocchio_{strut_model}"
         robot.actuator_forces(t0, b0, name)  # build the model outside the timing
-        pin_us[name] = _median_us(
+        pin_us[name] = median_us(
             lambda m=name: robot.actuator_forces(t0, b0, m), 50 if quick else 500, repeat
         )
     ur5 = load_closed_loop_model(example_robot_urdf("ur5_robot.urdf"), root_joint=None).model
     ur5_data = ur5.createData()
     q, v, a = pin.randomConfiguration(ur5), np.ones(ur5.nv), np.ones(ur5.nv)
-    rnea_us = _median_us(lambda: pin.rnea(ur5, ur5_data, q, v, a), 2000 if quick else 20000, repeat)
+    rnea_us = median_us(lambda: pin.rnea(ur5, ur5_data, q, v, a), 2000 if quick else 20000, repeat)
 
     # model fidelity: distributed minus lumped force over the sample
     tool, base = states(robot, 20 if quick else 200, seed=1)
@@ -107,13 +100,9 @@ def run(quick: bool = False) -> dict:
             "lumped_force_rms_N": float(np.sqrt(np.mean(lumped**2))),
         },
         "settings": {"quick": quick, "repeat": repeat, "statistic": "median"},
-        "machine": {
-            "platform": platform.platform(),
-            "cpu_count": os.cpu_count(),
-            "processor": platform.processor() or platform.machine(),
-        },
+        "machine": machine(),
         "versions": versions(),
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "date": utc_now(),
     }
 
 

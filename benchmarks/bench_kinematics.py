@@ -11,24 +11,16 @@ reference).
 from __future__ import annotations
 
 import argparse
-import datetime
-import os
-import platform
 import sys
-import timeit
 
 import numpy as np
 import pinocchio as pin
 
 from itd_pin import BodyState, Robot, load_closed_loop_model
+from itd_pin._bench import machine, median_us, utc_now
 from itd_pin._io import write_json_atomic
 from itd_pin.model.examples import example_robot_urdf
 from itd_pin.summary import versions
-
-
-def _median_us(fn, number: int, repeat: int) -> float:
-    times = timeit.repeat(fn, number=number, repeat=repeat)
-    return float(np.median(times) / number * 1e6)
 
 
 def _random_states(robot: Robot, n: int, seed: int = 0) -> tuple[BodyState, BodyState]:
@@ -51,18 +43,18 @@ def run(quick: bool = False) -> dict:
     for n in sizes:
         tool, base = _random_states(robot, n)
         number = max(1, 20_000 // n) if not quick else max(1, 2000 // n)
-        per_call = _median_us(lambda t=tool, b=base: robot.slider_kinematics(t, b), number, repeat)
+        per_call = median_us(lambda t=tool, b=base: robot.slider_kinematics(t, b), number, repeat)
         closed_form[str(n)] = per_call / n
     tool1, base1 = _random_states(robot, 1)
     t0, b0 = tool1[0], base1[0]
-    single = _median_us(lambda: robot.slider_kinematics(t0, b0), 200 if quick else 2000, repeat)
-    state_us = _median_us(lambda: robot.state(t0, b0), 20 if quick else 200, repeat)
-    forces_us = _median_us(lambda: robot.closed_loop_forces(t0, b0), 20 if quick else 200, repeat)
+    single = median_us(lambda: robot.slider_kinematics(t0, b0), 200 if quick else 2000, repeat)
+    state_us = median_us(lambda: robot.state(t0, b0), 20 if quick else 200, repeat)
+    forces_us = median_us(lambda: robot.closed_loop_forces(t0, b0), 20 if quick else 200, repeat)
 
     ur5 = load_closed_loop_model(example_robot_urdf("ur5_robot.urdf"), root_joint=None).model
     ur5_data = ur5.createData()
     q, v, a = pin.randomConfiguration(ur5), np.ones(ur5.nv), np.ones(ur5.nv)
-    rnea_us = _median_us(lambda: pin.rnea(ur5, ur5_data, q, v, a), 2000 if quick else 20000, repeat)
+    rnea_us = median_us(lambda: pin.rnea(ur5, ur5_data, q, v, a), 2000 if quick else 20000, repeat)
     return {
         "closed_form": {
             "single_call_us": single,
@@ -76,13 +68,9 @@ def run(quick: bool = False) -> dict:
             "state_completion_over_closed_form_single": state_us / single,
         },
         "settings": {"quick": quick, "repeat": repeat, "statistic": "median"},
-        "machine": {
-            "platform": platform.platform(),
-            "cpu_count": os.cpu_count(),
-            "processor": platform.processor() or platform.machine(),
-        },
+        "machine": machine(),
         "versions": versions(),
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "date": utc_now(),
     }
 
 

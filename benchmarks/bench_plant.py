@@ -15,15 +15,13 @@ second <= 1.0x MuJoCo's at equal or better accuracy.
 from __future__ import annotations
 
 import argparse
-import datetime
-import os
-import platform
 import sys
 import time
 
 import numpy as np
 
 from itd_pin import BodyState, Robot, motion
+from itd_pin._bench import machine, utc_now
 from itd_pin._io import write_json_atomic
 from itd_pin.simulation.mujoco_plant import MujocoPlant
 from itd_pin.simulation.plant import Plant, PlantConfig
@@ -141,13 +139,9 @@ def run(quick: bool = False) -> dict:
             "contacts off; forces via qfrc_applied from Python",
             "pinocchio": "RK4 + projection onto the closures every step (tol 1e-12 m)",
         },
-        "machine": {
-            "platform": platform.platform(),
-            "cpu_count": os.cpu_count(),
-            "processor": platform.processor() or platform.machine(),
-        },
+        "machine": machine(),
         "versions": {**versions(), "mujoco": __import__("mujoco").__version__},
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "date": utc_now(),
     }
 
 

@@ -110,3 +110,35 @@ class BodyState:
 
     def __len__(self) -> int:
         return self.batch_size
+
+    @classmethod
+    def stack(cls, states) -> BodyState:
+        """One batched state from a sequence of unbatched ones."""
+        states = list(states)
+        if not states or any(not isinstance(s, BodyState) or s.batched for s in states):
+            raise InvalidInputError(
+                "states", "expected a non-empty sequence of unbatched BodyStates"
+            )
+        return cls(
+            np.array([s.pose for s in states]),
+            np.array([s.twist for s in states]),
+            np.array([s.acceleration for s in states]),
+        )
+
+
+def batch_pair(tool: BodyState, base: BodyState) -> tuple[BodyState, BodyState]:
+    """Both states with a batch axis; refuses different batch sizes.
+
+    Raises:
+        InvalidInputError: not BodyStates, or batch sizes differ (the message gives the shapes).
+    """
+    if not isinstance(tool, BodyState) or not isinstance(base, BodyState):
+        raise InvalidInputError("tool/base", "expected BodyState objects")
+    tb, bb = tool.as_batch(), base.as_batch()
+    if tb.batch_size != bb.batch_size:
+        raise InvalidInputError(
+            "tool/base",
+            f"batch sizes differ: tool has {tb.batch_size} samples (pose {tool.pose.shape}), "
+            f"base has {bb.batch_size} (pose {base.pose.shape})",
+        )
+    return tb, bb

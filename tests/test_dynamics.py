@@ -26,11 +26,7 @@ from itd_pin.model.examples import example_robot_urdf
 
 
 def _stack(states: list[BodyState]) -> BodyState:
-    return BodyState(
-        np.array([s.pose for s in states]),
-        np.array([s.twist for s in states]),
-        np.array([s.acceleration for s in states]),
-    )
+    return BodyState.stack(states)
 
 
 def test_closed_form_equals_pinocchio_lumped_at_200_states(robot):

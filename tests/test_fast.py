@@ -17,11 +17,7 @@ def _batch(robot, rng, n):
     pairs = [random_motion_pair(robot, rng) for _ in range(n)]
 
     def stack(states):
-        return BodyState(
-            np.array([s.pose for s in states]),
-            np.array([s.twist for s in states]),
-            np.array([s.acceleration for s in states]),
-        )
+        return BodyState.stack(states)
 
     return stack([t for t, _ in pairs]), stack([b for _, b in pairs])
 

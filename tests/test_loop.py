@@ -148,6 +148,9 @@ def test_save_and_load(robot, tmp_path):
     assert set(back.ff_components) == set(res.ff_components)
     csv = res.save_csv(tmp_path / "run.csv").read_text().splitlines()
     assert csv[0].startswith("t,err_x") and len(csv) == res.time.size + 1
+    columns = SimulationResult.read_csv(tmp_path / "run.csv")
+    np.testing.assert_allclose(columns["err_x"], res.tool_error[:, 0], rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(columns["F0"], res.force[:, 0], rtol=1e-9)
     with pytest.raises(InvalidInputError, match="not a saved simulation"):
         SimulationResult.load_npz(tmp_path / "run.csv")
 

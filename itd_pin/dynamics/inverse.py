@@ -13,6 +13,7 @@ from itd_pin.dynamics.closed_form import (
     actuator_forces_closed_form,
 )
 from itd_pin.exceptions import InvalidInputError, StrokeLimitError
+from itd_pin.state import batch_pair
 
 FORCE_MODELS: tuple[str, ...] = (
     "closed_form",
@@ -75,13 +76,7 @@ def closed_form_forces(
     ``"numpy"`` the vectorised reference implementation. Both give the same
     numbers (to rounding; tested).
     """
-    tb, bb = tool.as_batch(), base.as_batch()
-    if tb.batch_size != bb.batch_size:
-        raise InvalidInputError(
-            "tool/base",
-            f"batch sizes differ: tool has {tb.batch_size} samples (pose {tool.pose.shape}), "
-            f"base has {bb.batch_size} (pose {base.pose.shape})",
-        )
+    tb, bb = batch_pair(tool, base)
     keep = [
         k
         for k, name in enumerate(FORCE_COMPONENTS)
@@ -115,13 +110,7 @@ def closed_form_forces(
 def pinocchio_forces(robot, tool, base, strut_model: str, check_limits: bool) -> ActuatorForces:
     """Pinocchio closed-loop inverse dynamics, sample by sample."""
     batched = tool.batched
-    tb, bb = tool.as_batch(), base.as_batch()
-    if tb.batch_size != bb.batch_size:
-        raise InvalidInputError(
-            "tool/base",
-            f"batch sizes differ: tool has {tb.batch_size} samples (pose {tool.pose.shape}), "
-            f"base has {bb.batch_size} (pose {base.pose.shape})",
-        )
+    tb, bb = batch_pair(tool, base)
     n = tb.batch_size
     total, hand, closure = np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 18))
     for k in range(n):

@@ -132,14 +132,7 @@ def run_cell(job: dict) -> dict:
     states_t = [tool.state(float(t)) for t in times]
     states_b = [base.state(float(t)) for t in times]
 
-    def stack(states):
-        return BodyState(
-            np.array([s.pose for s in states]),
-            np.array([s.twist for s in states]),
-            np.array([s.acceleration for s in states]),
-        )
-
-    tool_b, base_b = stack(states_t), stack(states_b)
+    tool_b, base_b = BodyState.stack(states_t), BodyState.stack(states_b)
     needed = truth.actuator_forces(
         tool_b, base_b, f"pinocchio_{plant.strut_model}", check_limits=False
     ).total

@@ -24,8 +24,8 @@ import numpy as np
 
 from itd_pin._validation import as_batched, check_homogeneous
 from itd_pin.description.params import RobotParams
-from itd_pin.exceptions import InvalidInputError, SingularityError, UnreachablePoseError
-from itd_pin.state import BodyState
+from itd_pin.exceptions import SingularityError, UnreachablePoseError
+from itd_pin.state import BodyState, batch_pair
 
 SINGULAR_STRUT_Z_RATIO = 1e-6
 """``|r_st,z| / l`` below which a strut is declared singular (it lies across its guide)."""
@@ -196,14 +196,7 @@ class SliderKinematics:
 
 def _to_base_frame(tool: BodyState, base: BodyState):
     """Relative pose and the {B'} twists/accelerations of tool and base (batched)."""
-    tool = tool.as_batch()
-    base = base.as_batch()
-    if tool.batch_size != base.batch_size:
-        raise InvalidInputError(
-            "tool/base",
-            f"batch sizes differ: tool has {tool.batch_size} samples (pose {tool.pose.shape}), "
-            f"base has {base.batch_size} (pose {base.pose.shape})",
-        )
+    tool, base = batch_pair(tool, base)
     rot_b = base.pose[:, :3, :3]
     rot_bt = np.swapaxes(rot_b, 1, 2)
     tool_in_base = np.zeros_like(tool.pose)

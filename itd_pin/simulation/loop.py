@@ -223,6 +223,28 @@ class SimulationResult:
             raise InvalidInputError("path", f"{path} is not a saved simulation ({exc})") from None
         return cls(**arrays, ff_components=comps, settings=meta["settings"], status=meta["status"])
 
+    @staticmethod
+    def read_csv(path) -> dict[str, np.ndarray]:
+        """Read a file written by :meth:`save_csv` back as ``{column: (n,) array}``.
+
+        Raises:
+            InvalidInputError: missing file or not such a CSV.
+        """
+        path = Path(path)
+        try:
+            with path.open(encoding="utf-8") as fh:
+                header = fh.readline().strip().split(",")
+            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        except (OSError, ValueError) as exc:
+            raise InvalidInputError(
+                "path", f"cannot read {path} as a simulation CSV ({exc})"
+            ) from None
+        if header[:1] != ["t"] or data.shape[1] != len(header):
+            raise InvalidInputError(
+                "path", f"{path} is not a simulation CSV (header {header[:3]}…)"
+            )
+        return {name: data[:, k] for k, name in enumerate(header)}
+
     def save_csv(self, path) -> Path:
         """Write the main series as CSV (one row per sample), atomically."""
         cols = ["t"]
@@ -309,11 +331,7 @@ def simulate(
         for s in states[:1]:
             if not isinstance(s, BodyState):
                 raise InvalidInputError(name, "state(t) must return a BodyState")
-        return BodyState(
-            np.array([s.pose for s in states]),
-            np.array([s.twist for s in states]),
-            np.array([s.acceleration for s in states]),
-        )
+        return BodyState.stack(states)
 
     tool_states = batch(tool, "tool")
     base_measured = sens.base.measure(base, times, rngs[0])
