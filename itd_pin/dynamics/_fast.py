@@ -24,12 +24,12 @@ WORK_SIZE = 114
 _OK, _UNREACHABLE, _SINGULAR, _JACOBIAN, _STROKE = 0, 1, 2, 3, 4
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _cross(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _solve6(a, b):
     """Solve a (6x6) x = b (6xk) in place by Gaussian elimination with partial pivoting.
 
@@ -69,7 +69,7 @@ def _solve6(a, b):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sample(
     pack, tool_pose, tool_twist, tool_acc, base_pose, base_twist, base_acc, out, qout, info, work
 ):
@@ -243,7 +243,7 @@ def _sample(
     info[0] = _OK
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def _batch(pack, tool_pose, tool_twist, tool_acc, base_pose, base_twist, base_acc, out, qout, info):
     n = tool_pose.shape[0]
     chunks = 64
@@ -265,7 +265,7 @@ def _batch(pack, tool_pose, tool_twist, tool_acc, base_pose, base_twist, base_ac
             )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _serial(
     pack, tool_pose, tool_twist, tool_acc, base_pose, base_twist, base_acc, out, qout, info
 ):
