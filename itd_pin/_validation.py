@@ -53,6 +53,8 @@ def as_batched(value, name: str, tail: tuple[int, ...]) -> tuple[np.ndarray, boo
     if arr.shape == tail:
         return as_float_array(arr, name, tail)[None], False
     if arr.ndim == len(tail) + 1 and arr.shape[1:] == tail:
+        if arr.shape[0] == 0:
+            raise InvalidInputError(name, f"empty batch {arr.shape}: give at least one sample")
         return as_float_array(arr, name, (None, *tail)), True
     want = "(" + ", ".join(map(str, tail)) + ")"
     wantb = "(N, " + ", ".join(map(str, tail)) + ")"

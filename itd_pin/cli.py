@@ -233,7 +233,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--no-gravity-compensation", action="store_true")
     p.add_argument("--plant-struts", choices=("distributed", "lumped"), default="distributed")
-    p.add_argument("--plant-step", type=float, default=1e-3, help="[s] plant integration step")
+    p.add_argument(
+        "--plant-step",
+        type=float,
+        default=1e-3,
+        help="[s] plant integration step (1 ms here: RK4 error ~1e-12 m, docs/PLANT.md; "
+        "the library's PlantConfig default is 0.1 ms)",
+    )
     p.add_argument("--duration", type=float, default=2.0, help="[s] simulated time")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", metavar="PATH", help="write the metrics as JSON")

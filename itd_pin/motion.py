@@ -75,6 +75,17 @@ def _euler_state(center: np.ndarray, offset, d_offset, dd_offset) -> BodyState:
     return BodyState._unchecked(pose, twist, acc)
 
 
+def _finite(value, name: str) -> float:
+    """``value`` as a finite float, else a typed error naming ``name``."""
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(name, f"expected a number, got {value!r}") from None
+    if not np.isfinite(out):
+        raise InvalidInputError(name, f"must be finite, got {value!r}")
+    return out
+
+
 def _center(center) -> np.ndarray:
     c = np.eye(4) if center is None else as_float_array(center, "center", (4, 4))
     check_homogeneous(c, "center")
@@ -198,8 +209,8 @@ def tremor(
     lo, hi = float(band[0]), float(band[1])
     if not (0 < lo < hi):
         raise InvalidInputError("band", f"need 0 < low < high [Hz], got {band}")
-    if components < 1:
-        raise InvalidInputError("components", f"must be >= 1, got {components}")
+    if not isinstance(components, (int, np.integer)) or components < 1:
+        raise InvalidInputError("components", f"must be an integer >= 1, got {components!r}")
     rng = np.random.default_rng(seed)
     freq = rng.uniform(lo, hi, (components, 6))
     phases = rng.uniform(0.0, 2.0 * np.pi, (components, 6))
@@ -241,6 +252,23 @@ def sine(
     amplitudes, frequencies, phases = np.zeros(6), np.zeros(6), np.zeros(6)
     amplitudes[k], frequencies[k], phases[k] = amplitude, frequency, phase
     return MultiSine(amplitudes, frequencies, phases, center)
+
+
+def _content_frequency(spline, t: np.ndarray, share: float = 0.9999) -> float:
+    """[Hz] frequency below which ``share`` of the velocity power of a spline motion lies."""
+    dt = float(np.median(np.diff(t)))
+    grid = np.arange(t[0], t[-1], dt)
+    vel = spline(grid, 1)
+    vel = (vel - vel.mean(axis=0)) * np.hanning(grid.size)[:, None]  # window: no leakage
+    power = np.abs(np.fft.rfft(vel, axis=0)) ** 2
+    freqs = np.fft.rfftfreq(grid.size, dt)
+    total = power.sum(axis=0)
+    out = 0.0
+    for k in range(power.shape[1]):
+        if total[k] > 0:
+            cumulative = np.cumsum(power[:, k]) / total[k]
+            out = max(out, float(freqs[np.searchsorted(cumulative, share)]))
+    return out
 
 
 def _smoothstep(u: float) -> tuple[float, float, float]:
@@ -296,12 +324,17 @@ class CirclePath:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", _center(self.start))
-        if not self.radius > 0:
-            raise InvalidInputError("radius", f"must be > 0 m, got {self.radius}")
-        if not self.speed >= 0:
-            raise InvalidInputError("speed", f"must be >= 0 m/s, got {self.speed}")
-        if not self.ramp >= 0:
-            raise InvalidInputError("ramp", f"must be >= 0 s, got {self.ramp}")
+        for name, low, strict in (
+            ("radius", 0.0, True),
+            ("speed", 0.0, False),
+            ("ramp", 0.0, False),
+        ):
+            value = _finite(getattr(self, name), name)
+            if value < low or (strict and value == low):
+                raise InvalidInputError(
+                    name, f"must be {'>' if strict else '>='} {low:g}, got {value}"
+                )
+            object.__setattr__(self, name, value)
 
     @property
     def center_point(self) -> np.ndarray:
@@ -351,7 +384,8 @@ class LinePath:
         if np.linalg.norm(d) == 0:
             raise InvalidInputError("direction", "must be a non-zero vector")
         object.__setattr__(self, "direction", d / np.linalg.norm(d))
-        if not self.duration > 0:
+        object.__setattr__(self, "length", _finite(self.length, "length"))
+        if not _finite(self.duration, "duration") > 0:
             raise InvalidInputError("duration", f"must be > 0 s, got {self.duration}")
 
     @property
@@ -374,8 +408,10 @@ class RecordedMotion:
     The poses are expressed relative to the first one (``center``) as a
     translation and zyx Euler angles, each interpolated by a quintic spline
     (continuous acceleration); twist and acceleration come from the spline's
-    exact derivatives. Asking for a time outside the recorded span raises, so
-    that a simulation longer than the recording is noticed.
+    exact derivatives. The times are shifted so that the replay starts at
+    t = 0 (:attr:`start_time`); asking for a time outside the recorded span
+    raises, so that a simulation longer than the recording is noticed (a
+    delayed sensor reads the first sample until the delay has passed).
 
     Build with :meth:`from_csv` or :meth:`from_samples`.
     """
@@ -386,8 +422,14 @@ class RecordedMotion:
     max_frequency: float
 
     @classmethod
-    def from_samples(cls, times, positions, quaternions_xyzw) -> RecordedMotion:
+    def from_samples(
+        cls, times, positions, quaternions_xyzw, max_frequency: float | None = None
+    ) -> RecordedMotion:
         """From (n,) times [s], (n, 3) positions [m], (n, 4) quaternions (x, y, z, w) in the world.
+
+        ``max_frequency`` [Hz] is the highest frequency the motion contains (used to
+        check that a simulation step resolves it); by default it is estimated as
+        the frequency below which 99.99 % of the power of the recorded velocity lies.
 
         Raises:
             InvalidInputError: fewer than 6 samples, times not strictly increasing,
@@ -413,6 +455,7 @@ class RecordedMotion:
                 "quaternions", f"sample {int(np.argmin(norms))} has a zero quaternion"
             )
         quat = quat / norms[:, None]
+        t = t - t[0]  # the replay starts at t = 0
         rots = np.array([pin.Quaternion(q[3], q[0], q[1], q[2]).toRotationMatrix() for q in quat])
         center = np.eye(4)
         center[:3, :3] = rots[0]
@@ -422,8 +465,9 @@ class RecordedMotion:
         offsets[:, 3:] = np.array([pin.rpy.matrixToRpy(rots[0].T @ r) for r in rots])
         offsets[:, 3:] = np.unwrap(offsets[:, 3:], axis=0)
         spline = make_interp_spline(t, offsets, k=5)
-        nyquist = 0.5 / float(np.median(np.diff(t)))
-        return cls(times=t, splines=spline, center=center, max_frequency=nyquist)
+        if max_frequency is None:
+            max_frequency = _content_frequency(spline, t)
+        return cls(times=t, splines=spline, center=center, max_frequency=float(max_frequency))
 
     @classmethod
     def from_csv(cls, path) -> RecordedMotion:
@@ -464,6 +508,11 @@ class RecordedMotion:
         if data.shape[0] == 0:
             raise InvalidInputError("path", f"{path}: no samples")
         return cls.from_samples(data[:, 0], data[:, 1:4], data[:, 4:8])
+
+    @property
+    def start_time(self) -> float:
+        """[s] first recorded instant (0)."""
+        return float(self.times[0])
 
     def state(self, t: float) -> BodyState:
         if t < self.times[0] - 1e-12 or t > self.times[-1] + 1e-12:

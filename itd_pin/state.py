@@ -44,7 +44,7 @@ class BodyState:
             raise InvalidInputError("pose/twist/acceleration", f"not numeric ({exc})") from None
         if pose.shape == (4, 4):
             tail = (6,)
-        elif pose.ndim == 3 and pose.shape[1:] == (4, 4):
+        elif pose.ndim == 3 and pose.shape[1:] == (4, 4) and pose.shape[0] > 0:
             tail = (pose.shape[0], 6)
         else:
             raise InvalidInputError(

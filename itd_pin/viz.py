@@ -54,24 +54,32 @@ class Viewer:
         if host not in LOOPBACK_HOSTS:
             self.close()
             raise ItdError(f"meshcat server bound to {host!r}, not to a loopback address")
-        clm = robot.closed_loop(strut_model)
-        self.model = clm.model
-        urdf = robot.urdf_string(strut_model)
-        self.visual_model = pin.buildGeomFromUrdfString(self.model, urdf, pin.GeometryType.VISUAL)
-        self.collision_model = pin.buildGeomFromUrdfString(
-            self.model, urdf, pin.GeometryType.COLLISION
-        )
-        from pinocchio.visualize import MeshcatVisualizer
+        try:
+            clm = robot.closed_loop(strut_model)
+            self.model = clm.model
+            urdf = robot.urdf_string(strut_model)
+            self.visual_model = pin.buildGeomFromUrdfString(
+                self.model, urdf, pin.GeometryType.VISUAL
+            )
+            self.collision_model = pin.buildGeomFromUrdfString(
+                self.model, urdf, pin.GeometryType.COLLISION
+            )
+            from pinocchio.visualize import MeshcatVisualizer
 
-        self.viz = MeshcatVisualizer(self.model, self.collision_model, self.visual_model)
-        self.viz.initViewer(viewer=self.vis)
-        self.viz.loadViewerModel(rootNodeName="itd2")
-        self._add_markers()
-        home = robot.params.tool_home_in_base
-        target = np.array([0.0, 0.0, 0.75 * home[2, 3]]) if camera_target is None else camera_target
-        self.set_camera(target, np.asarray(camera_offset, dtype=float))
-        self.q = robot.configuration(home)
-        self.display(self.q)
+            self.viz = MeshcatVisualizer(self.model, self.collision_model, self.visual_model)
+            self.viz.initViewer(viewer=self.vis)
+            self.viz.loadViewerModel(rootNodeName="itd2")
+            self._add_markers()
+            home = robot.params.tool_home_in_base
+            target = (
+                np.array([0.0, 0.0, 0.75 * home[2, 3]]) if camera_target is None else camera_target
+            )
+            self.set_camera(target, np.asarray(camera_offset, dtype=float))
+            self.q = robot.configuration(home)
+            self.display(self.q)
+        except BaseException:
+            self.close()  # no stray server when the scene cannot be built
+            raise
 
     # --------------------------------------------------------------- scene
     def _add_markers(self) -> None:

@@ -249,8 +249,8 @@ def test_singular_pose_is_refused(robot):
     # slide the tool sideways along the guide-to-joint direction of strut 0 until it lies flat
     d = p.slider_guides_xy[0] - (pose[:2, 3] + p.tool_joints[0, :2])
     u = d / np.linalg.norm(d)
-    pose[:2, 3] -= u * (p.strut_lengths[0] - np.linalg.norm(d))
-    with pytest.raises((SingularityError, UnreachablePoseError)):
+    pose[:2, 3] -= u * (p.strut_lengths[0] * (1 - 1e-14) - np.linalg.norm(d))
+    with pytest.raises(SingularityError, match="across its guide"):
         closed_form.slider_poses(p, pose)
 
 
@@ -275,6 +275,13 @@ def test_non_rigid_transform_refused(robot):
     pose[:3, :3] *= 1.01
     with pytest.raises(InvalidInputError, match="proper rotation"):
         robot.slider_positions(pose)
+
+
+def test_empty_batch_refused(robot):
+    with pytest.raises(InvalidInputError, match="empty batch"):
+        robot.slider_positions(np.zeros((0, 4, 4)))
+    with pytest.raises(InvalidInputError, match="pose"):
+        BodyState.at_rest(np.zeros((0, 4, 4)))
 
 
 def test_mismatched_batches_refused(robot):

@@ -296,8 +296,8 @@ def test_unreachable_and_singular_are_refused(robot):
     p = robot.params
     flat = p.tool_home_in_base.copy()
     d = p.slider_guides_xy[0] - (flat[:2, 3] + p.tool_joints[0, :2])
-    flat[:2, 3] -= d / np.linalg.norm(d) * (p.strut_lengths[0] - np.linalg.norm(d))
-    with pytest.raises((SingularityError, UnreachablePoseError)):
+    flat[:2, 3] -= d / np.linalg.norm(d) * (p.strut_lengths[0] * (1 - 1e-14) - np.linalg.norm(d))
+    with pytest.raises(SingularityError, match="across its guide"):
         robot.actuator_forces(BodyState.at_rest(flat), BodyState.at_rest(np.eye(4)))
 
 

@@ -166,3 +166,40 @@ def test_bad_settings_are_refused(robot):
         simulate(robot, X_1HZ, tool, None, Sensors(BaseSensor(delay=1.5e-3)), IDEAL, 0.1)
     with pytest.raises(InvalidInputError, match="at least one controller sample"):
         simulate(robot, X_1HZ, tool, None, None, IDEAL, 1e-4)
+
+
+def test_a_recorded_hand_motion_runs_in_closed_loop(robot, tmp_path):
+    """CSV replay through the delayed sensor (which reads the first sample before t = delay)."""
+    import pinocchio as pin
+
+    src = motion.tremor(seed=2)
+    rows = []
+    for t in np.arange(0.0, 0.3, 1e-3):
+        pose = src.state(t).pose
+        q = pin.Quaternion(pose[:3, :3])
+        rows.append([t + 5.0, *pose[:3, 3], q.x, q.y, q.z, q.w])  # recorded from t = 5 s
+    path = tmp_path / "hand.csv"
+    np.savetxt(path, rows, delimiter=",", header="t,x,y,z,qx,qy,qz,qw", comments="")
+    rec = motion.RecordedMotion.from_csv(path)
+    res = run(robot, rec, "closed_form", delay=1e-3, duration=0.25)
+    ref = run(robot, src, "closed_form", delay=1e-3, duration=0.25)
+    assert res.status == "ok"
+    # the first millisecond differs (the sensor reads the first sample); then they agree
+    np.testing.assert_allclose(res.tool_error[150:], ref.tool_error[150:], atol=2e-8)
+
+
+def test_more_bad_settings_are_refused(robot):
+    tool = motion.StaticPose(robot.params.tool_home_in_base)
+    with pytest.raises(InvalidInputError, match="does not resolve"):
+        simulate(robot, motion.sine("x", 1e-4, 200.0), tool, None, None, IDEAL, 0.1)
+    with pytest.raises(InvalidInputError, match="settle"):
+        simulate(robot, X_1HZ, tool, None, None, IDEAL, 0.1, settle=0.5)
+    res = run(robot, X_1HZ, "none", duration=0.05)
+    with pytest.raises(InvalidInputError, match="frequency"):
+        res.error_amplitude("x", float("nan"))
+    with pytest.raises(InvalidInputError, match="omega"):
+        ControllerConfig(omega="fast")
+    with pytest.raises(InvalidInputError, match="radius"):
+        motion.CirclePath(np.eye(4), radius=np.inf)
+    with pytest.raises(InvalidInputError, match="length"):
+        motion.LinePath(np.eye(4), [1, 0, 0], np.nan, 1.0)

@@ -92,3 +92,46 @@ def test_perturbed_copy_is_seeded_bounded_and_valid():
         p.perturbed(mass_rel=-0.1)
     with pytest.raises(InvalidParameterError, match="must be > 0 kg"):
         p.perturbed(mass_rel=2.0, seed=1)
+
+
+def test_a_degenerate_layout_is_refused():
+    """Tool joints right below the sliders: every strut line meets the axis, rotation about z
+    is uncontrolled (singular Jacobian)."""
+    angles = np.deg2rad([90.0, 100.0, 210.0, 220.0, 330.0, 340.0])
+    p = RobotParams.itd2()
+    with pytest.raises(InvalidParameterError, match="do not control every tool direction"):
+        RobotParams.from_layout(
+            slider_radius=0.035,
+            slider_angles=angles,
+            tool_joint_radius=0.025,
+            tool_joint_angles=angles,
+            strut_length=0.06,
+            tool_home_z=0.1,
+            **{
+                f: getattr(p, f)
+                for f in (
+                    "base_mass",
+                    "base_com",
+                    "base_inertia",
+                    "tool_mass",
+                    "tool_com",
+                    "tool_inertia",
+                    "slider_masses",
+                    "slider_com_offsets",
+                    "slider_inertias",
+                    "strut_masses",
+                    "strut_radii",
+                    "stroke_min",
+                    "stroke_max",
+                )
+            },
+        )
+    with pytest.raises(InvalidParameterError, match="expected 6 finite angles"):
+        RobotParams.from_layout(
+            slider_radius=0.035,
+            slider_angles=angles[:5],
+            tool_joint_radius=0.025,
+            tool_joint_angles=angles,
+            strut_length=0.06,
+            tool_home_z=0.1,
+        )

@@ -58,7 +58,7 @@ def _passive(robot_gravity_free, friction=None, duration=2.0):
         np.zeros(6),
     )
     q0, v0 = plant.initial_state(tool, base.state(0.0))
-    res = plant.simulate(base, np.zeros(6), duration, q0, v0, record_every=100)
+    res = plant.simulate(base, np.zeros(6), duration, q0, v0, record_every=1)
     return plant, res, np.array([plant.energy(q, v) for q, v in zip(res.q, res.v, strict=True)])
 
 
@@ -101,7 +101,8 @@ def test_closure_residual_stays_below_1e_9_over_10_s_of_shaking(robot):
     )
     plant = Plant(robot, PlantConfig(step=5e-4))
     q0, v0 = plant.initial_state(BodyState.at_rest(robot.params.tool_home_in_base), shake.state(0))
-    res = plant.simulate(shake, _holding_forces(robot), 10.0, q0, v0, record_every=200)
+    res = plant.simulate(shake, _holding_forces(robot), 10.0, q0, v0, record_every=1)
+    assert res.time.size == 20001  # every step checked
     assert res.ok and res.time[-1] == pytest.approx(10.0)
     assert res.max_closure_residual() <= 1e-9
     # the base really moved the mechanism
@@ -199,3 +200,23 @@ def test_perturbed_parameters_change_the_plant(robot):
     plant = Plant(robot, PlantConfig(params=heavy))
     assert plant.robot.params.tool_mass == pytest.approx(robot.params.tool_mass * 1.1)
     assert robot.params.tool_mass != plant.robot.params.tool_mass
+
+
+def test_plant_argument_validation(robot):
+    plant = Plant(robot)
+    base = motion.StaticPose()
+    q0, v0 = plant.initial_state(BodyState.at_rest(robot.params.tool_home_in_base), base.state(0))
+    for kwargs, fragment in (
+        ({"duration": np.nan}, "duration"),
+        ({"duration": np.inf}, "duration"),
+        ({"record_every": 0}, "record_every"),
+        ({"v0": v0[:5]}, "v0"),
+    ):
+        args = {"duration": 0.01, "q0": q0, "v0": v0, **kwargs}
+        with pytest.raises(InvalidInputError, match=fragment):
+            plant.simulate(
+                base, np.zeros(6), args.pop("duration"), args.pop("q0"), args.pop("v0"), **args
+            )
+    for bad in ({"projection_tol": -1.0}, {"max_drift": np.nan}, {"step": "fast"}):
+        with pytest.raises(InvalidInputError):
+            PlantConfig(**bad)

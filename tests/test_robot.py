@@ -83,9 +83,11 @@ def test_workspace_is_reachable_and_well_conditioned(robot):
     assert rep.max_condition < 10
     assert rep.min_strut_z_ratio > 0.3
     assert rep.max_universal_angle < np.deg2rad(60)
-    # the corners are the worst: the interior sample does not widen the slider range
+    # the corners alone do not bound the slider range (q is not monotone in the Euler
+    # angles): the interior sample matters, and it only widens the range
     corners = robot.check_workspace(n_interior=0)
-    np.testing.assert_allclose(corners.q_max, rep.q_max, rtol=1e-12)
+    assert np.all(rep.q_max >= corners.q_max) and np.all(rep.q_min <= corners.q_min)
+    assert np.any(rep.q_min < corners.q_min - 1e-4)
 
 
 def test_static_equilibrium_at_home(robot):

@@ -104,3 +104,16 @@ def test_animation_of_a_simulation(robot):
     assert "animation" in html.lower() and len(html) > 100_000
     with Viewer(robot) as viewer, pytest.raises(Exception, match="fps"):
         viewer.animate(res, fps=500)
+
+
+def test_a_failed_viewer_leaves_no_server(robot):
+    def servers():
+        out = subprocess.run(
+            ["pgrep", "-f", "meshcat.servers.zmqserver"], capture_output=True, text=True
+        )
+        return set(out.stdout.split())
+
+    before = servers()
+    with pytest.raises(Exception, match="strut_model"):
+        Viewer(robot, strut_model="rubber")
+    assert servers() <= before

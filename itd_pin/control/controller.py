@@ -74,6 +74,10 @@ class ControllerConfig:
     delay_compensation: float = 0.0
 
     def __post_init__(self) -> None:
+        for name in ("omega", "sample_time", "ff_lead", "delay_compensation"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+                raise InvalidInputError(name, f"expected a number, got {value!r}")
         if not (np.isfinite(self.omega) and self.omega > 0):
             raise InvalidInputError("omega", f"servo frequency must be > 0 rad/s, got {self.omega}")
         if self.feedforward not in FEEDFORWARD_MODELS:

@@ -62,7 +62,7 @@ class BaseSensor:
     def __post_init__(self) -> None:
         for name in ("delay", "accel_noise", "gyro_noise"):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
+            if not isinstance(value, (int, float)) or not (np.isfinite(value) and value >= 0):
                 raise InvalidInputError(name, f"must be a finite number >= 0, got {value}")
         for name in ("accel_bias", "gyro_bias", "accel_scale", "gyro_scale", "misalignment"):
             object.__setattr__(self, name, _vec3(getattr(self, name), name))
@@ -96,8 +96,12 @@ class BaseSensor:
         pose = np.empty((n, 4, 4))
         twist = np.empty((n, 6))
         acc = np.empty((n, 6))
+        start = getattr(motion, "start_time", None)  # a recording has no data before it
         for k, t in enumerate(times):
-            s = motion.state(float(t) - self.delay)
+            t_meas = float(t) - self.delay
+            if start is not None:
+                t_meas = max(t_meas, start)
+            s = motion.state(t_meas)
             pose[k], twist[k], acc[k] = s.pose, s.twist, s.acceleration
         if self.ideal:
             return BodyState(pose, twist, acc)
@@ -142,7 +146,7 @@ class SliderSensor:
             "velocity_resolution",
         ):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
+            if not isinstance(value, (int, float)) or not (np.isfinite(value) and value >= 0):
                 raise InvalidInputError(name, f"must be a finite number >= 0, got {value}")
 
     def measure(self, q: np.ndarray, qd: np.ndarray, rng: np.random.Generator):

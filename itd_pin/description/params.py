@@ -26,6 +26,9 @@ N_AXES = 6
 # (|r_st,z| / l below this) is refused: the slider could not push the tool.
 _MIN_HOME_STRUT_Z_RATIO = 0.1
 
+# A layout whose scaled actuator Jacobian at home is worse conditioned than this is refused.
+_MAX_HOME_CONDITION = 1e4
+
 
 def _frozen(value, shape: tuple[int, ...], name: str) -> np.ndarray:
     try:
@@ -254,6 +257,25 @@ class RobotParams:
                 "tool_home_in_base", "must be a homogeneous rigid transform (4x4, proper rotation)"
             )
         self._validate_home_assembly()
+        self._validate_home_conditioning()
+
+    def _validate_home_conditioning(self) -> None:
+        """The actuators must control all six tool coordinates at home."""
+        home = self.tool_home_in_base
+        rho = self.tool_joints @ home[:3, :3].T
+        r_t = home[:3, 3] + rho
+        r_st = self.slider_home_in_base - r_t
+        jac = np.hstack([r_st, np.cross(rho, r_st)]) / r_st[:, 2:3]
+        length = max(float(np.mean(np.linalg.norm(self.tool_joints, axis=1))), 1e-9)
+        jac[:, 3:] /= length
+        cond = float(np.linalg.cond(jac))
+        if not np.isfinite(cond) or cond > _MAX_HOME_CONDITION:
+            raise InvalidParameterError(
+                "layout",
+                f"the struts do not control every tool direction at home (condition number "
+                f"{cond:.3g} > {_MAX_HOME_CONDITION:g}): skew the tool joints against the "
+                "slider guides so that the six strut lines are independent",
+            )
 
     def _validate_home_assembly(self) -> None:
         """The struts must assemble at home with the sliders at ``q = 0``."""
@@ -334,7 +356,7 @@ class RobotParams:
             ("com_abs", com_abs),
             ("geometry_abs", geometry_abs),
         ):
-            if not (np.isfinite(value) and value >= 0):
+            if not isinstance(value, (int, float)) or not (np.isfinite(value) and value >= 0):
                 raise InvalidParameterError(name, f"must be a finite number >= 0, got {value}")
         rng = np.random.default_rng(seed)
 
@@ -401,6 +423,11 @@ class RobotParams:
         """
         sa = np.asarray(slider_angles, dtype=float)
         ta = np.asarray(tool_joint_angles, dtype=float)
+        for name, arr in (("slider_angles", sa), ("tool_joint_angles", ta)):
+            if arr.shape != (N_AXES,) or not np.all(np.isfinite(arr)):
+                raise InvalidParameterError(
+                    name, f"expected {N_AXES} finite angles [rad], got shape {arr.shape}"
+                )
         guides = slider_radius * np.column_stack([np.cos(sa), np.sin(sa)])
         tool_joints = tool_joint_radius * np.column_stack([np.cos(ta), np.sin(ta), np.zeros(6)])
         lengths = np.full(N_AXES, float(strut_length))

@@ -17,6 +17,9 @@ from itd_pin.description.params import RobotParams
 from itd_pin.exceptions import SingularityError, StrokeLimitError, UnreachablePoseError
 from itd_pin.kinematics.closed_form import SINGULAR_STRUT_Z_RATIO
 
+SINGULAR_PIVOT = 1e-10
+"""A pivot below this fraction of the matrix's largest entry means a singular Jacobian."""
+
 WORK_SIZE = 114
 """Floats of scratch space per sample."""
 
@@ -37,6 +40,10 @@ def _solve6(a, b):
     """
     n = 6
     k = b.shape[1]
+    scale = 0.0
+    for r in range(n):
+        for c in range(n):
+            scale = max(scale, abs(a[r, c]))
     for col in range(n):
         piv = col
         best = abs(a[col, col])
@@ -44,7 +51,7 @@ def _solve6(a, b):
             if abs(a[r, col]) > best:
                 best = abs(a[r, col])
                 piv = r
-        if best == 0.0:
+        if best <= SINGULAR_PIVOT * scale:  # numerically singular (cond ~ 1/SINGULAR_PIVOT)
             return False
         if piv != col:
             for c in range(n):

@@ -168,8 +168,7 @@ def actuator_forces_closed_form(
         raise SingularityError(
             "the actuator Jacobian is singular: the struts cannot hold the tool (eq. 18 mapping)"
         ) from None
-    if not np.all(np.isfinite(mapped)):
-        raise SingularityError("the actuator Jacobian is singular (non-finite strut forces)")
+    _check_conditioning(jac)
 
     m_s = params.slider_masses[None]
     m_half = 0.5 * params.strut_masses[None]
@@ -187,6 +186,24 @@ def actuator_forces_closed_form(
         "normal": slider("normal"),
         "gravity": mapped[..., 2] - (m_s + m_half) * g_base[:, 2:3],
     }
+
+
+MAX_JACOBIAN_CONDITION = 1e10
+"""Condition number of the actuator Jacobian above which a pose counts as singular."""
+
+
+def _check_conditioning(jac: np.ndarray) -> None:
+    """Raise :class:`SingularityError` where the actuator Jacobian is (numerically) singular."""
+    cond = np.linalg.cond(jac)
+    bad = ~np.isfinite(cond) | (cond > MAX_JACOBIAN_CONDITION)
+    if np.any(bad):
+        n = int(np.argmax(bad))
+        raise SingularityError(
+            f"the actuator Jacobian is singular at sample {n} (condition number {cond[n]:.3e} > "
+            f"{MAX_JACOBIAN_CONDITION:g}): the struts cannot hold the tool in every direction",
+            value=float(cond[n]),
+            threshold=MAX_JACOBIAN_CONDITION,
+        )
 
 
 def actuator_mass_matrix_closed_form(params: RobotParams, tool_in_base: np.ndarray) -> np.ndarray:
@@ -210,6 +227,7 @@ def actuator_mass_matrix_closed_form(params: RobotParams, tool_in_base: np.ndarr
     tool = tool_inertia(params, tool_in_base[:, :3, :3], ik.rho)
     rz = ik.r_st[..., 2:3]
     jac = np.concatenate([ik.r_st / rz, _cross(ik.rho, ik.r_st) / rz], axis=-1)
+    _check_conditioning(jac)
     jinv = np.linalg.inv(jac)
     mq = np.swapaxes(jinv, 1, 2) @ tool.spatial @ jinv
     diag = params.slider_masses + 0.5 * params.strut_masses

@@ -124,9 +124,16 @@ def run_case(case: dict, params: RobotParams | None = None, keep_series: bool = 
         out["amplitude"] = res.error_amplitude(axis, freq)
         out["transfer"] = out["amplitude"] / abs(amp)
     mask = res.steady()
-    out["components_rms"] = {
-        k: float(np.sqrt(np.mean(v[mask, 0] ** 2))) for k, v in res.ff_components.items()
-    }
+    comps = res.ff_components
+    out["components_rms"] = {k: float(np.sqrt(np.mean(v[mask, 0] ** 2))) for k, v in comps.items()}
+    zero = np.zeros(mask.sum())
+
+    def rms_of_sum(names):
+        total = sum((comps[k][mask, 0] for k in names if k in comps), zero)
+        return float(np.sqrt(np.mean(total**2)))
+
+    out["velocity_rms"] = rms_of_sum(("coriolis", "centripetal"))  # actuator 1
+    out["inertial_rms"] = rms_of_sum(("tool_inertial", "slider_inertial"))
     if keep_series:
         out["result"] = res
     return out
@@ -203,9 +210,8 @@ def collect(cases: dict[str, list[dict]], results: list) -> dict:
     for exp in ("fig4", "fig5", "fig6"):
         pd, ff = by_exp[exp]
         ex[exp] = {"pd": {"transfer": pd["transfer"]}, "ff": {"transfer": ff["transfer"]}}
-    comp = by_exp["fig6"][1]["components_rms"]
-    inertial = comp.get("tool_inertial", 0.0) + comp.get("slider_inertial", 0.0)
-    velocity = comp.get("coriolis", 0.0) + comp.get("centripetal", 0.0)
+    ff6 = by_exp["fig6"][1]  # RMS of (Coriolis + centripetal) over RMS of (tool + slider inertial)
+    inertial, velocity = ff6.get("inertial_rms"), ff6.get("velocity_rms")
     ex["fig6"]["coriolis_centripetal_over_inertial"] = velocity / inertial if inertial else None
     r7 = by_exp["fig7"]
     ex["fig7"] = {

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from itd_pin._io import write_text_atomic
+from itd_pin._io import write_bytes_atomic, write_text_atomic
 from itd_pin.control.controller import Controller, ControllerConfig
 from itd_pin.control.sensors import Sensors
 from itd_pin.description.params import N_AXES
@@ -96,7 +96,12 @@ class SimulationResult:
         settings' value, else the first third of the run)."""
         if settle is None:
             settle = self.settings.get("settle_s", self.time[-1] / 3.0)
-        return self.time >= settle
+        mask = self.time >= settle
+        if not np.any(mask):
+            raise InvalidInputError(
+                "settle", f"{settle} s leaves no sample (the run ends at {self.time[-1]:g} s)"
+            )
+        return mask
 
     def error_amplitude(self, axis: str, frequency: float, settle: float | None = None) -> float:
         """Amplitude of the tool error on ``axis`` at ``frequency`` [Hz] (least-squares sine fit).
@@ -105,6 +110,10 @@ class SimulationResult:
         """
         if axis not in AXES:
             raise InvalidInputError("axis", f"expected one of {AXES}, got {axis!r}")
+        if not (isinstance(frequency, (int, float)) and np.isfinite(frequency) and frequency > 0):
+            raise InvalidInputError(
+                "frequency", f"must be a finite number > 0 Hz, got {frequency!r}"
+            )
         mask = self.steady(settle)
         t = self.time[mask]
         y = self.tool_error[mask, AXES.index(axis)]
@@ -201,11 +210,7 @@ class SimulationResult:
         arrays.update({f"ff_{k}": v for k, v in self.ff_components.items()})
         meta = {"settings": self.settings, "status": self.status}
         np.savez_compressed(buf, meta=np.array(json.dumps(meta)), **arrays)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_bytes(buf.getvalue())
-        tmp.replace(path)
-        return path.resolve()
+        return write_bytes_atomic(path, buf.getvalue())
 
     @classmethod
     def load_npz(cls, path) -> SimulationResult:
@@ -321,6 +326,13 @@ def simulate(
         raise InvalidInputError(
             "duration", f"must be at least one controller sample ({ts:g} s), got {duration}"
         )
+    if settle is not None and not (
+        isinstance(settle, (int, float)) and np.isfinite(settle) and 0 <= settle < duration
+    ):
+        raise InvalidInputError(
+            "settle", f"must lie in [0, duration = {duration:g}) s, got {settle!r}"
+        )
+    pl.check_motion(base)
     n = int(np.floor(duration / ts + _TOL))
     substeps = round(ts / h)
     times = np.arange(n + 1) * ts

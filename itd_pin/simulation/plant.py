@@ -38,6 +38,7 @@ import pinocchio as pin
 from itd_pin._validation import as_float_array
 from itd_pin.description.params import N_AXES, RobotParams
 from itd_pin.exceptions import (
+    ConvergenceError,
     InvalidInputError,
     ItdError,
     SingularityError,
@@ -144,7 +145,7 @@ class PlantConfig:
             raise InvalidInputError(
                 "strut_model", f"expected 'distributed' or 'lumped', got {self.strut_model!r}"
             )
-        if not (0 < self.step <= MAX_STEP):
+        if not isinstance(self.step, (int, float)) or not (0 < self.step <= MAX_STEP):
             raise InvalidInputError(
                 "step",
                 f"plant step must lie in (0, {MAX_STEP}] s, got {self.step} s "
@@ -152,6 +153,10 @@ class PlantConfig:
             )
         if self.friction is not None and not isinstance(self.friction, Friction):
             raise InvalidInputError("friction", "expected a Friction or None")
+        for name in ("projection_tol", "max_drift"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
+                raise InvalidInputError(name, f"must be a finite number > 0 m, got {value!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -413,20 +418,23 @@ class Plant:
         if on_error not in ("raise", "stop"):
             raise InvalidInputError("on_error", f"expected 'raise' or 'stop', got {on_error!r}")
         h = self.config.step
+        if not (isinstance(duration, (int, float)) and np.isfinite(duration)):
+            raise InvalidInputError(
+                "duration", f"must be a finite number of seconds, got {duration!r}"
+            )
         n_steps = round(duration / h)
         if n_steps < 1:
             raise InvalidInputError(
                 "duration", f"must cover at least one step of {h:g} s, got {duration} s"
             )
-        fmax = float(getattr(base_motion, "max_frequency", 0.0))
-        if fmax * h * MIN_STEPS_PER_PERIOD > 1.0:
+        if not (isinstance(record_every, int) and record_every >= 1):
             raise InvalidInputError(
-                "step",
-                f"step {h:g} s does not resolve the base motion's {fmax:g} Hz "
-                f"(need step <= {1.0 / (MIN_STEPS_PER_PERIOD * fmax):.3g} s)",
+                "record_every", f"must be an integer >= 1, got {record_every!r}"
             )
+        self.check_motion(base_motion)
         force_fn = forces if callable(forces) else _constant_forces(forces)
-        q, v = np.array(q0, dtype=float), np.array(v0, dtype=float)
+        q = as_float_array(q0, "q0", (self.model.nq,)).copy()
+        v = as_float_array(v0, "v0", (self.model.nv,)).copy()
         rec_t, rec_q, rec_v, rec_r, rec_f = [], [], [], [], []
         status, message = "ok", ""
         t = 0.0
@@ -452,7 +460,13 @@ class Plant:
                         tuple(stroke[i]),
                         hint=f"the plant reached a stroke end at t = {t:.6f} s (check the forces)",
                     )
-            except (IntegrationError, TrajectoryError, StrokeLimitError, SingularityError) as exc:
+            except (
+                IntegrationError,
+                TrajectoryError,
+                StrokeLimitError,
+                SingularityError,
+                ConvergenceError,
+            ) as exc:
                 if on_error == "raise":
                     raise
                 status = type(exc).__name__
@@ -465,6 +479,21 @@ class Plant:
             rec_r.append(residual)
             rec_f.append(rec_f[-1] if rec_f else np.zeros(N_AXES))
         return self._result(rec_t, rec_q, rec_v, rec_r, rec_f, status, message)
+
+    def check_motion(self, base_motion) -> None:
+        """Refuse a base motion that the plant step does not resolve (< 20 steps per period).
+
+        Raises:
+            InvalidInputError: the step is too large for the motion's highest frequency.
+        """
+        h = self.config.step
+        fmax = float(getattr(base_motion, "max_frequency", 0.0))
+        if fmax * h * MIN_STEPS_PER_PERIOD > 1.0:
+            raise InvalidInputError(
+                "step",
+                f"step {h:g} s does not resolve the base motion's {fmax:g} Hz "
+                f"(need step <= {1.0 / (MIN_STEPS_PER_PERIOD * fmax):.3g} s)",
+            )
 
     def _result(self, rec_t, rec_q, rec_v, rec_r, rec_f, status, message) -> PlantResult:
         qs = np.array(rec_q)
