@@ -247,6 +247,7 @@ def _sample(
         out[0, i] = rhs[i, 0]
         out[2, i] += rhs[i, 1]
         out[5, i] += rhs[i, 2]
+        out[6, i] = out[0, i] + out[1, i] + out[2, i] + out[3, i] + out[4, i] + out[5, i]
     info[0] = _OK
 
 
@@ -331,7 +332,8 @@ def closed_form_force_parts(
     base_twist: np.ndarray,
     base_acc: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Force components (N, 6 components, 6 actuators) [N] in ``FORCE_COMPONENTS`` order.
+    """Force components (N, 7, 6 actuators) [N]: the six ``FORCE_COMPONENTS`` in order, then
+    their sum (row 6).
 
     Also returns the actuator positions q (N, 6) [m] (eq. 5). ``pack`` comes from
     :func:`pack_parameters`; the states are validated, batched world states
@@ -342,7 +344,7 @@ def closed_form_force_parts(
         StrokeLimitError: a slider leaves its stroke (when packed with ``check_limits``).
     """
     n = tool_pose.shape[0]
-    out = np.empty((n, 6, 6))
+    out = np.empty((n, 7, 6))
     qout = np.empty((n, 6))
     info = np.zeros((n, 3))
     kernel = _batch if n >= PARALLEL_THRESHOLD else _serial

@@ -98,11 +98,17 @@ def closed_form_forces(
             check_stroke(robot.params, kin.q, tool.batched)
         parts = actuator_forces_closed_form(robot.params, kin, robot.gravity_world)
         stacked = np.stack([parts[name] for name in FORCE_COMPONENTS], axis=1)
+        stacked = np.concatenate([stacked, stacked.sum(axis=1, keepdims=True)], axis=1)
     else:
         raise InvalidInputError("backend", f"expected 'compiled' or 'numpy', got {backend!r}")
     if not tool.batched:
         stacked = stacked[0]
-    total = stacked[..., keep, :].sum(axis=-2)
+    total = stacked[..., len(FORCE_COMPONENTS), :]  # the sum of every component
+    if len(keep) < len(FORCE_COMPONENTS):
+        total = total.copy()
+        for k, _ in enumerate(FORCE_COMPONENTS):
+            if k not in keep:
+                total -= stacked[..., k, :]
     parts = {FORCE_COMPONENTS[k]: stacked[..., k, :] for k in keep}
     return ActuatorForces(model=model, total=total, components=parts)
 
