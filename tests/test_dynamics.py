@@ -311,3 +311,19 @@ def test_mismatched_batches_and_unknown_model_are_refused(robot):
             robot.actuator_forces(tool, base, model)
     with pytest.raises(InvalidInputError, match="expected one of"):
         robot.actuator_forces(tool[0], base[0], "newton")
+
+
+@pytest.mark.parametrize("strut_model", ["lumped", "distributed"])
+def test_lean_pinocchio_path_equals_the_generic_one(robot, strut_model):
+    """actuator_forces("pinocchio_*") takes a lean path; the generic closure code is the oracle."""
+    rng = np.random.default_rng(17)
+    for _ in range(40):
+        tool, base = random_motion_pair(robot, rng)
+        ref = robot.closed_loop_forces(tool, base, strut_model, check_limits=False)
+        got = robot.actuator_forces(tool, base, f"pinocchio_{strut_model}", check_limits=False)
+        scale = max(1.0, np.abs(ref.actuator).max())
+        np.testing.assert_allclose(got.total, ref.actuator, rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(
+            got.hand_wrench_base, ref.root_wrench, rtol=0, atol=1e-12 * scale
+        )
+        np.testing.assert_allclose(got.closure_forces, ref.closure, rtol=0, atol=1e-12 * scale)

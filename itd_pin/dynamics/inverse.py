@@ -114,14 +114,32 @@ def closed_form_forces(
 
 
 def pinocchio_forces(robot, tool, base, strut_model: str, check_limits: bool) -> ActuatorForces:
-    """Pinocchio closed-loop inverse dynamics, sample by sample."""
+    """Pinocchio closed-loop inverse dynamics, sample by sample (the lean path of
+    :mod:`itd_pin.dynamics._pinocchio_fast`, checked against ``Robot.closed_loop_forces``)."""
     batched = tool.batched
     tb, bb = batch_pair(tool, base)
     n = tb.batch_size
     total, hand, closure = np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 18))
+    cache = robot.__dict__.setdefault("_fast_id", {})
+    if strut_model not in cache:
+        from itd_pin.dynamics._pinocchio_fast import FastClosedLoopID
+
+        cache[strut_model] = FastClosedLoopID(robot, strut_model)
+    fast = cache[strut_model]
     for k in range(n):
-        res = robot.closed_loop_forces(tb[k], bb[k], strut_model, check_limits=check_limits)
-        total[k], hand[k], closure[k] = res.actuator, res.root_wrench, res.closure
+        total[k], closure[k], hand[k], q = fast.forces(tb[k], bb[k])
+        if check_limits:
+            sq = q[robot.indices.slider_q]
+            p = robot.params
+            bad = (sq < p.stroke_min) | (sq > p.stroke_max)
+            if np.any(bad):
+                i = int(np.argmax(bad))
+                raise StrokeLimitError(
+                    i,
+                    float(sq[i]),
+                    (float(p.stroke_min[i]), float(p.stroke_max[i])),
+                    k if batched else None,
+                )
     model = f"pinocchio_{strut_model}"
     if not batched:
         return ActuatorForces(model, total[0], {}, hand[0], closure[0])

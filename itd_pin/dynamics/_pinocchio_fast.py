@@ -1,0 +1,97 @@
+"""A lean path for the robot's Pinocchio closed-loop inverse dynamics (one sample).
+
+The same computation as :meth:`itd_pin.Robot.closed_loop_forces` (state
+completion from the closure equations, RNEA, one solve for actuator, closure and
+hand forces), with fewer Python-level calls: the closure Jacobian comes from
+Pinocchio's ``getConstraintsJacobian`` (rows in each loop's anchor frame), the
+drift from the anchors' classical accelerations, and every index set is
+precomputed. ``tests/test_dynamics.py`` checks it against the generic path.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from itd_pin.kinematics import closed_form
+from itd_pin.robot import Robot, _body_motion
+from itd_pin.state import BodyState
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class FastClosedLoopID:
+    """Precomputed pieces for one robot and strut model."""
+
+    def __init__(self, robot: Robot, strut_model: str) -> None:
+        self.robot = robot
+        clm = robot.closed_loop(strut_model)
+        self.clm = clm
+        self.model = clm.model
+        self.data = self.model.createData()
+        self.cms = clm.constraint_models
+        self.cds = pin.StdVec_RigidConstraintData()
+        for cm in self.cms:
+            self.cds.append(cm.createData())
+        idx = robot.indices
+        self.idx = idx
+        nv = self.model.nv
+        base = np.arange(idx.base_v.start, idx.base_v.stop)
+        tool = np.arange(idx.tool_v.start, idx.tool_v.stop)
+        struts = idx.strut_v.ravel()
+        self.known = np.r_[base, tool]
+        self.free = np.r_[idx.slider_v, struts]  # solved by the closure equations
+        self.passive = np.r_[tool, struts]  # rows without an actuator or the hand
+        self.base = base
+        self.sliders = idx.slider_v
+        self.anchors = [(loop.frame1, loop.frame2) for loop in clm.loops]
+        self.zeros = np.zeros(nv)
+
+    def forces(self, tool: BodyState, base: BodyState):
+        """``(actuator (6,) [N], closure (18,) [N] world axes, hand wrench (6,) base frame, q)``."""
+        model, data, idx = self.model, self.data, self.idx
+        base_se3 = pin.SE3(base.pose)
+        tool_in_base = base_se3.actInv(pin.SE3(tool.pose))
+        poses = closed_form._slider_poses(self.robot.params, tool_in_base.homogeneous[None])
+        angles = closed_form.strut_universal_angles(
+            self.robot.params, poses, idx.universal_rotations
+        )
+        q = np.empty(model.nq)
+        q[idx.base_q] = pin.SE3ToXYZQUAT(base_se3)
+        q[idx.tool_q] = pin.SE3ToXYZQUAT(tool_in_base)
+        q[idx.slider_q] = poses.q[0]
+        q[idx.strut_q] = angles[0]
+        # known velocities and accelerations (base; tool relative to the base)
+        nu_b, acc_b = _body_motion(base)
+        nu_t, acc_t = _body_motion(tool)
+        v_joint = nu_t - tool_in_base.actInv(nu_b)
+        a_joint = acc_t - tool_in_base.actInv(acc_b) - nu_t.cross(v_joint)
+        v = np.zeros(model.nv)
+        a = np.zeros(model.nv)
+        v[idx.base_v], a[idx.base_v] = nu_b.vector, acc_b.vector
+        v[idx.tool_v], a[idx.tool_v] = v_joint.vector, a_joint.vector
+        # closure Jacobian, rows in each loop's anchor-1 frame
+        pin.computeJointJacobians(model, data, q)
+        for cm, cd in zip(self.cms, self.cds, strict=True):
+            cm.calc(model, data, cd)
+        jac = pin.getConstraintsJacobian(model, data, self.cms, self.cds)
+        jf = jac[:, self.free]
+        v[self.free] = np.linalg.solve(jf, -jac[:, self.known] @ v[self.known])
+        # drift: relative classical acceleration of the anchors at a = 0, in anchor-1 axes
+        pin.forwardKinematics(model, data, q, v, self.zeros)
+        drift = np.empty(jac.shape[0])
+        rot1 = []
+        for k, (f1, f2) in enumerate(self.anchors):
+            r1 = pin.updateFramePlacement(model, data, f1).rotation
+            rot1.append(r1)
+            a1 = pin.getFrameClassicalAcceleration(model, data, f1, LWA).linear
+            a2 = pin.getFrameClassicalAcceleration(model, data, f2, LWA).linear
+            drift[3 * k : 3 * k + 3] = r1.T @ (a1 - a2)
+        a[self.free] = np.linalg.solve(jf, -(jac[:, self.known] @ a[self.known] + drift))
+        tau = pin.rnea(model, data, q, v, a)
+        lam = np.linalg.solve(jac[:, self.passive].T, tau[self.passive])
+        actuator = tau[self.sliders] - jac[:, self.sliders].T @ lam
+        hand = tau[self.base] - jac[:, self.base].T @ lam
+        # closure forces in world axes (the generic path's convention: on strut i's end)
+        closure = np.concatenate([r @ lam[3 * k : 3 * k + 3] for k, r in enumerate(rot1)])
+        return actuator, closure, hand, q
