@@ -116,15 +116,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from itd_pin.experiments.report import reproduce
 
-    executor = "process"
-    client = None
-    if args.dask_scheduler:
-        from dask.distributed import Client
-
-        client = Client(args.dask_scheduler)
-        executor = client
-    elif args.serial:
-        executor = "serial"
+    executor = _executor(args)
     try:
         res = reproduce(
             args.out,
@@ -134,8 +126,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             report_path=args.report,
         )
     finally:
-        if client is not None:
-            client.close()
+        if not isinstance(executor, str):
+            executor.close()
     from itd_pin.experiments.report import results_table
 
     print(results_table(res))
@@ -185,6 +177,16 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     if args.json:
         print(f"wrote {write_json_atomic(args.json, res)}")
     return 0
+
+
+def _study_options(p: argparse.ArgumentParser, out: str, quick: str, report: str) -> None:
+    """The options shared by the long studies (reproduce, fidelity)."""
+    p.add_argument("--out", default=out, help="output folder (figures, results)")
+    p.add_argument("--quick", action="store_true", help=quick)
+    p.add_argument("--json", metavar="PATH", help="also write the results JSON to PATH")
+    p.add_argument("--report", metavar="PATH", help=f"also write the generated {report}")
+    p.add_argument("--dask-scheduler", metavar="ADDRESS", help="run the runs on a Dask cluster")
+    p.add_argument("--serial", action="store_true", help="no process pool (debugging)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -248,20 +250,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--csv", metavar="PATH", help="write the main time series (CSV)")
     p.set_defaults(func=_cmd_simulate)
     p = sub.add_parser("reproduce", help="run the paper's experiments (Figs. 4-9) and report")
-    p.add_argument("--out", default="out/reproduce", help="output folder (figures, results)")
-    p.add_argument("--quick", action="store_true", help="shorter runs, coarser sweeps (<= 60 s)")
-    p.add_argument("--json", metavar="PATH", help="also write the results JSON to PATH")
-    p.add_argument("--report", metavar="PATH", help="also write the generated REPRODUCTION.md")
-    p.add_argument("--dask-scheduler", metavar="ADDRESS", help="run the sweeps on a Dask cluster")
-    p.add_argument("--serial", action="store_true", help="no process pool (debugging)")
+    _study_options(p, "out/reproduce", "shorter runs, coarser sweeps (<= 60 s)", "REPRODUCTION.md")
     p.set_defaults(func=_cmd_reproduce)
     p = sub.add_parser("fidelity", help="model-fidelity benchmark: feed-forward models x plants")
-    p.add_argument("--out", default="out/fidelity", help="output folder")
-    p.add_argument("--quick", action="store_true", help="reduced durations (<= 2 min)")
-    p.add_argument("--json", metavar="PATH", help="also write the results JSON to PATH")
-    p.add_argument("--report", metavar="PATH", help="also write the generated FIDELITY.md")
-    p.add_argument("--dask-scheduler", metavar="ADDRESS", help="run the cells on a Dask cluster")
-    p.add_argument("--serial", action="store_true", help="no process pool (debugging)")
+    _study_options(p, "out/fidelity", "reduced durations (<= 2 min)", "FIDELITY.md")
     p.set_defaults(func=_cmd_fidelity)
     p = sub.add_parser("calibrate", help="the one calibration: slider mass against Fig. 4")
     p.add_argument("--iterations", type=int, default=8)

@@ -35,6 +35,17 @@ def save_figure_atomic(fig, path) -> Path:
     return path.resolve()
 
 
+def base_signal(result, k: int) -> np.ndarray:
+    """The base's displacement on axis ``k`` (0–2: [m]; 3–5: rotation-vector [rad]) from its
+    first recorded pose."""
+    if k >= 3:
+        import pinocchio as pin
+
+        b0 = result.base_in_world[0, :3, :3]
+        return np.array([pin.log3(b0.T @ b[:3, :3])[k - 3] for b in result.base_in_world])
+    return result.base_in_world[:, k, 3] - result.base_in_world[0, k, 3]
+
+
 def plot_simulation(result, path, actuator: int = 0, title: str | None = None) -> Path:
     """The paper's layout: (a) base stimulus and tool response, (b) feed-forward force
     on one actuator with its components."""
@@ -46,13 +57,7 @@ def plot_simulation(result, path, actuator: int = 0, title: str | None = None) -
     scale, unit = (np.degrees(1.0), "deg") if rotational else (1e3, "mm")
     fig, (ax_a, ax_b) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
     t = result.time
-    if rotational:
-        import pinocchio as pin
-
-        base0 = result.base_in_world[0, :3, :3]
-        base_sig = np.array([pin.log3(base0.T @ b[:3, :3])[k - 3] for b in result.base_in_world])
-    else:
-        base_sig = result.base_in_world[:, k, 3] - result.base_in_world[0, k, 3]
+    base_sig = base_signal(result, k)
     ax_a.plot(t, base_sig * scale, "k-", label=f"base {axis}")
     ax_a.set_ylabel(f"base {axis} [{unit}]")
     ax_r = ax_a.twinx()

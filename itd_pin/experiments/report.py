@@ -17,7 +17,7 @@ import numpy as np
 
 from itd_pin._io import write_json_atomic, write_text_atomic
 from itd_pin.experiments import paper
-from itd_pin.plots import _figure, save_figure_atomic
+from itd_pin.plots import _figure, base_signal, save_figure_atomic
 
 TABLE_START = "<!-- reproduction-table:start -->"
 TABLE_END = "<!-- reproduction-table:end -->"
@@ -170,13 +170,7 @@ def _paper_layout(pd_res, ff_res, axis: str, path: Path, factor: float, title: s
     scale, unit = (np.degrees(1.0), "deg") if rot else (1e3, "mm")
     fig, (ax_a, ax_b) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
     t = pd_res.time
-    if rot:
-        import pinocchio as pin
-
-        b0 = pd_res.base_in_world[0, :3, :3]
-        base = np.array([pin.log3(b0.T @ b[:3, :3])[k - 3] for b in pd_res.base_in_world])
-    else:
-        base = pd_res.base_in_world[:, k, 3] - pd_res.base_in_world[0, k, 3]
+    base = base_signal(pd_res, k)
     ax_a.plot(t, base * scale, "k-", label="base (left scale)")
     ax_a.set_ylabel(f"base {axis} [{unit}]")
     ax_r = ax_a.twinx()
