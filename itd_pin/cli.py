@@ -113,12 +113,16 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from itd_pin.experiments.report import reproduce
+def _run_study(run, args: argparse.Namespace) -> dict:
+    """Run a long study (``reproduce`` or ``fidelity``) on the chosen executor."""
+    if getattr(args, "dask_scheduler", None):
+        from dask.distributed import Client
 
-    executor = _executor(args)
+        executor = Client(args.dask_scheduler)
+    else:
+        executor = "serial" if getattr(args, "serial", False) else "process"
     try:
-        res = reproduce(
+        return run(
             args.out,
             quick=args.quick,
             executor=executor,
@@ -128,38 +132,21 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     finally:
         if not isinstance(executor, str):
             executor.close()
-    from itd_pin.experiments.report import results_table
 
-    print(results_table(res))
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from itd_pin.experiments.report import reproduce, results_table
+
+    print(results_table(_run_study(reproduce, args)))
     if args.json:
         print(f"wrote {args.json}")
     return 0
 
 
-def _executor(args):
-    if getattr(args, "dask_scheduler", None):
-        from dask.distributed import Client
-
-        return Client(args.dask_scheduler)
-    return "serial" if getattr(args, "serial", False) else "process"
-
-
 def _cmd_fidelity(args: argparse.Namespace) -> int:
     from itd_pin.experiments import fidelity
 
-    executor = _executor(args)
-    try:
-        res = fidelity.run(
-            args.out,
-            quick=args.quick,
-            executor=executor,
-            json_path=args.json,
-            report_path=args.report,
-        )
-    finally:
-        if not isinstance(executor, str):
-            executor.close()
-    print(fidelity.table(res))
+    print(fidelity.table(_run_study(fidelity.run, args)))
     return 0
 
 
