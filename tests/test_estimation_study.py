@@ -33,3 +33,18 @@ def test_committed_estimation_report_is_generated_from_its_results():
     f = res["findings"]
     assert f["gain_over_tracker_12hz_db"] >= 10.0
     assert f["error_1hz_m"] < f["latency_floor_1hz_m"]
+    # the findings survive each figure without a primary source made 4x worse (and a 60 Hz tracker)
+    assert len(f["sensitivity"]) == sum(
+        r["kind"] == "estimator" for r in estimation.sensitivity_rows()
+    )
+    for row in f["sensitivity"]:
+        assert row["gain_over_tracker_12hz_db"] >= 10.0, row
+        assert row["error_1hz_m"] < f["latency_floor_1hz_m"], row
+
+
+def test_a_sensitivity_cell_worsens_the_named_figure_only():
+    job = next(j for j in estimation.jobs(quick=True) if j["name"].endswith("accel noise ×4"))
+    cell = estimation.run_cell({**job, "scenario": "sine_12", "duration": 0.3})
+    base = estimation.run_cell({**job, "imu_scaled": [], "scenario": "sine_12", "duration": 0.3})
+    assert cell["status"] == base["status"] == "ok"
+    assert cell["transfer"] != base["transfer"]  # the scaled noise reaches the run

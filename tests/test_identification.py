@@ -167,6 +167,18 @@ def test_excitation_designer_lowers_the_condition_number_within_the_limits(itd_s
     p = robot.params
     assert exc.peak_slider_speed <= 0.5 * p.slider_velocity_limit + 1e-9
     assert exc.peak_force <= 0.5 * p.actuator_force_limit + 1e-9 and exc.stroke_margin > 0
+    assert np.isfinite(exc.condition_number) and exc.condition_number >= 1.0
+
+
+def test_excitation_scaling_holds_every_limit_or_raises(itd_setup):
+    """The rescaling checks its last pass: a design with a tight speed limit ends inside it."""
+    from itd_pin.identification.excitation import design_excitation
+
+    robot, reg, _, base = itd_setup
+    p = robot.params
+    exc = design_excitation(robot, reg, base, base_frequency=2.0, harmonics=3, n_grid=16,
+                            maxiter=0, speed=0.05, workspace=1.0)  # fmt: skip
+    assert exc.peak_slider_speed <= 0.05 * p.slider_velocity_limit * (1 + 1e-12)
 
 
 def test_noise_free_identification_recovers_the_base_parameters(itd_setup, heavier_plant):
@@ -307,8 +319,10 @@ def test_identify_cli_on_a_csv_recording(itd_setup, heavier_plant, tmp_path, cap
     argv = ["identify", "--data", str(path), "--motor-constant", "2.5", "--held-forces"]
     assert main([*argv, "--json", str(out)]) == 0
     report = json.loads(out.read_text())
-    assert report["validation_force_rms_N"] < 0.1 * report["validation_force_rms_nominal_N"]
-    assert "actuator_0.m + ..." in capsys.readouterr().out
+    assert report["residual_force_rms_N"] < 0.1 * report["residual_force_rms_nominal_N"]
+    assert "validation_force_rms_N" not in report  # in-sample, not called a validation
+    out_text = capsys.readouterr().out
+    assert "actuator_0.m + ..." in out_text and "in-sample" in out_text
     assert main(["identify", "--data", str(path)]) == 2  # currents without a motor constant
     assert "motor constant" in capsys.readouterr().err
 

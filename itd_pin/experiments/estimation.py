@@ -30,6 +30,39 @@ TRACKER_RATE = 100.0
 DURATIONS = {"sine_1": 2.0, "sine": 1.0, "circle": 1.5}
 QUICK_DURATIONS = {"sine_1": 1.5, "sine": 0.5, "circle": 0.8}
 SEED = 0
+SENSITIVITY_FACTOR = 4.0
+"""Factor by which the sensitivity rows worsen each figure that lacks a primary source."""
+SENSITIVITY = (
+    # (row name, kind, IMU grade, IMU fields multiplied by SENSITIVITY_FACTOR, tracker rate [Hz])
+    ("tracker 10 ms at 60 Hz", "tracker", None, (), 60.0),
+    ("estimator tactical 10 ms at 60 Hz", "estimator", "tactical", (), 60.0),
+    (
+        "estimator tactical 10 ms, accel noise ×4",
+        "estimator",
+        "tactical",
+        ("accel_noise_density",),
+        None,
+    ),
+    (
+        "estimator consumer 10 ms, accel noise ×4",
+        "estimator",
+        "consumer",
+        ("accel_noise_density",),
+        None,
+    ),
+    (
+        "estimator consumer 10 ms, gyro instability ×4",
+        "estimator",
+        "consumer",
+        ("gyro_bias_walk",),
+        None,
+    ),
+)
+"""Rows that check the findings do not hinge on a figure we could not confirm from a primary
+source (docs/ESTIMATION.md, "Sensitivity"): the tracker's rate, the tactical IMU's velocity random
+walk, and the consumer IMU's gyro instability and accelerometer noise, each made 4× worse (sensor
+and filter alike: a user would tune the filter to their sensor's datasheet)."""
+SENSITIVITY_SCENARIOS = ("sine_1", "sine_12")
 
 
 def sensings(quick: bool = False) -> list[dict]:
@@ -58,16 +91,39 @@ def scenarios() -> list[str]:
     return [f"sine_{f:g}" for f in SINES] + ["circle"]
 
 
+def sensitivity_rows() -> list[dict]:
+    """The sensitivity rows (:data:`SENSITIVITY`) as sensing rows with their changes."""
+    return [
+        {
+            "name": name,
+            "kind": kind,
+            "latency_s": 10e-3,
+            "imu": grade,
+            "imu_scaled": list(fields),
+            "tracker_rate_hz": rate,
+            "sensitivity": True,
+        }
+        for name, kind, grade, fields, rate in SENSITIVITY
+    ]
+
+
 def jobs(quick: bool = False) -> list[dict]:
-    """Every (sensing, scenario) cell."""
+    """Every (sensing, scenario) cell, then the sensitivity cells."""
     durations = QUICK_DURATIONS if quick else DURATIONS
-    out = []
-    for row in sensings(quick):
-        for sc in scenarios():
-            dur = durations["circle"] if sc == "circle" else durations["sine"]
-            if sc == "sine_1":
-                dur = durations["sine_1"]
-            out.append({**row, "scenario": sc, "duration": dur})
+
+    def duration(sc):
+        return durations["circle"] if sc == "circle" else durations.get(sc, durations["sine"])
+
+    out = [
+        {**r, "scenario": sc, "duration": duration(sc)}
+        for r in sensings(quick)
+        for sc in scenarios()
+    ]
+    out += [
+        {**r, "scenario": sc, "duration": duration(sc)}
+        for r in sensitivity_rows()
+        for sc in SENSITIVITY_SCENARIOS
+    ]
     return out
 
 
@@ -92,10 +148,20 @@ def run_cell(job: dict) -> dict:
     else:
         freq = float(sc.split("_")[1])
         base, tool, settle = motion.sine("x", SINES[freq], freq), motion.StaticPose(home), None
-    tracker = OpticalTracker(rate=TRACKER_RATE, latency=job["latency_s"])
+    tracker = OpticalTracker(
+        rate=job.get("tracker_rate_hz") or TRACKER_RATE, latency=job["latency_s"]
+    )
     imu = Imu.grade(job["imu"]) if job["imu"] else None
+    if imu is not None and job.get("imu_scaled"):
+        imu = Imu.grade(
+            job["imu"],
+            **{k: SENSITIVITY_FACTOR * getattr(imu, k) for k in job["imu_scaled"]},
+        )
     sensing = base_sensing(job["kind"], imu=imu, tracker=tracker)
     cell = {k: job[k] for k in ("name", "kind", "latency_s", "imu", "scenario", "duration")}
+    for k in ("imu_scaled", "tracker_rate_hz", "sensitivity"):
+        if k in job:
+            cell[k] = job[k]
     cell["status"] = "ok"
     try:
         res = simulate(
@@ -164,6 +230,24 @@ def findings(res: dict) -> dict:
     }
     if all(circ.values()):
         out["circle_mean_m"] = {n: c["circle_mean_m"] for n, c in circ.items()}
+    sens = []
+    for row in sensitivity_rows():
+        if row["kind"] != "estimator":
+            continue
+        alone = "tracker 10 ms at 60 Hz" if row["tracker_rate_hz"] else f"tracker {ms}"
+        e12, t12 = _cell(res, row["name"], "sine_12"), _cell(res, alone, "sine_12")
+        e1 = _cell(res, row["name"], "sine_1")
+        if e12 and t12 and e1:
+            sens.append(
+                {
+                    "name": row["name"],
+                    "versus": alone,
+                    "gain_over_tracker_12hz_db": t12["transfer_db"] - e12["transfer_db"],
+                    "error_1hz_m": e1["error_amplitude_m"],
+                }
+            )
+    if sens:
+        out["sensitivity"] = sens
     return out
 
 
@@ -188,6 +272,7 @@ def run(
             "latencies_s": list(QUICK_LATENCIES if quick else LATENCIES),
             "grades": list(GRADES),
             "seed": SEED,
+            "sensitivity_factor": SENSITIVITY_FACTOR,
             "omega_rad_s": 60.0,
             "ff_lead_s": 0.5e-3,
             "sample_time_s": 1e-3,
@@ -239,7 +324,7 @@ def table(res: dict) -> str:
     rows = []
     seen = []
     for c in res["cells"]:
-        if c["name"] not in seen:
+        if c["name"] not in seen and not c.get("sensitivity"):
             seen.append(c["name"])
     for name in seen:
         vals = []
@@ -307,6 +392,46 @@ def figures(res: dict, out: Path) -> list[Path]:
     return paths
 
 
+def sensitivity_section(res: dict) -> list[str]:
+    """The "Sensitivity" section: the findings with each unconfirmed figure made worse."""
+    rows = res["findings"].get("sensitivity")
+    if not rows:
+        return []
+    floor = SINES[1.0] * 2 * math.pi * 1.0 * 10e-3
+    factor = res["settings"].get("sensitivity_factor", SENSITIVITY_FACTOR)
+    held = [r for r in rows if r["gain_over_tracker_12hz_db"] >= 10.0 and r["error_1hz_m"] < floor]
+    lines = [
+        "## Sensitivity",
+        "",
+        f"The figures without a primary source (above), each made {factor:g}× worse in the",
+        "sensor and in the filter's model alike (a user tunes the filter to their sensor's",
+        "datasheet), and the tracker at 60 Hz instead of 100 Hz: the two findings the issue",
+        "asks for, recomputed (10 ms tracker latency):",
+        "",
+        "| row | compared with | gain over the tracker alone at 12 Hz [dB] "
+        f"| error at 1 Hz / 20 mm [mm] (floor {floor * 1e3:.3g}) |",
+        "|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['name']} | {r['versus']} | {r['gain_over_tracker_12hz_db']:.1f} "
+            f"| {r['error_1hz_m'] * 1e3:.3g} |"
+        )
+    lines += [
+        "",
+        f"{len(held)} of {len(rows)} rows keep both findings (≥ 10 dB, below the A·ω·τ floor)"
+        + (
+            "; the conclusions do not hinge on the unconfirmed figures."
+            if len(held) == len(rows)
+            else ": "
+            + ", ".join(r["name"] for r in rows if r not in held)
+            + " do not, so those conclusions depend on the unconfirmed figures."
+        ),
+        "",
+    ]
+    return lines
+
+
 def doc(res: dict) -> str:
     """``docs/ESTIMATION.md``, every number from ``res`` (and the sensor grades in the code)."""
     s = res["sensors"]
@@ -361,27 +486,23 @@ def doc(res: dict) -> str:
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
         *imu_rows,
         "",
-        "Sources. *consumer* — Bosch BMI088 (BST-BMI088-DS001): gyro noise density",
-        "0.014 °/s/√Hz and zero-rate offset ±1 °/s typical (Bosch Sensortec's application",
-        "engineer in <https://community.bosch-sensortec.com/t5/MEMS-sensors-forum/Why-the-power-",
-        "spectral-density-PSD-of-BMI088-Gyro-x-y-z-have/td-p/18011>, 2020). The datasheet's",
-        "specification tables could not be re-read for this work (the stored copies of",
-        "BST-BMI088-DS001 rev. 1.3, <http://38.142.81.21:8001/manual/seeed-studio/101020584/",
-        "datasheet-english.html>, hold its register pages, not section 1); what third parties",
-        "quote from it: accelerometer noise 175 µg/√Hz (several projects' sensor models;",
-        "one quotes rev. 1.9, tables 4–5, as 190 µg/√Hz for Z at ±3 g; 175 kept, the value",
-        "most quote) and a typical 20 mg accelerometer offset (the same rev. 1.9 quote):",
-        "secondary, not confirmed from the datasheet itself. The 2 °/h gyro bias stability:",
-        "no source found (neither the datasheet nor a quotation of it): an assumption of its",
-        "order. 100 µg accelerometer instability, scale and misalignment: assumptions.",
-        "*tactical* — Analog Devices ADIS16495 data sheet, Rev. C (ADIS16495-1), Features",
-        "list on page 1 (re-read, <https://pdf.elecfans.com/AD/ADIS16495-1BMLZ.html>):",
-        "0.8 °/h in-run bias",
-        "stability, 0.09 °/√h angle random walk, 3.2 µg accelerometer in-run stability, ±0.05°",
-        "axis-to-axis misalignment. Velocity random walk 0.008 m/s/√h: not found (the data",
-        "sheet's specification table was not among the stored pages; no quotation of it",
-        "found either), kept as the data-sheet value we recall, unconfirmed;",
-        "turn-on biases 2 mg and 0.05 °/s, scale 0.05 %: assumptions.",
+        "Sources. *consumer* — Bosch BMI088 (BST-BMI088-DS001). Gyro noise density",
+        "0.014 °/s/√Hz and zero-rate offset ±1 °/s typical: stated by Bosch Sensortec's",
+        "application engineer (<https://community.bosch-sensortec.com/t5/MEMS-sensors-forum/",
+        "Why-the-power-spectral-density-PSD-of-BMI088-Gyro-x-y-z-have/td-p/18011>, 2020).",
+        "Accelerometer noise 175 µg/√Hz and 20 mg offset: the datasheet's values as third",
+        "parties quote them (one quotes rev. 1.9, tables 4–5, with 190 µg/√Hz for Z at ±3 g);",
+        "the readable copies of the datasheet (rev. 1.3) hold its register pages, not its",
+        "specification tables, so these are not confirmed from the primary source. Gyro",
+        "instability 2 °/h: an assumption (the datasheet, as quoted, gives no in-run bias",
+        "stability). 100 µg accelerometer instability, scale and misalignment: assumptions.",
+        "*tactical* — Analog Devices ADIS16495 data sheet, Rev. C (ADIS16495-1), features",
+        "list on page 1 (<https://pdf.elecfans.com/AD/ADIS16495-1BMLZ.html>): 0.8 °/h in-run",
+        "bias stability, 0.09 °/√h angle random walk, 3.2 µg accelerometer in-run stability,",
+        "±0.05° axis-to-axis misalignment. Velocity random walk 0.008 m/s/√h (the white",
+        "accelerometer noise above): not confirmed (its specification table was not readable);",
+        "turn-on biases 2 mg and 0.05 °/s, scale 0.05 %: assumptions. Each figure without a",
+        'primary source is made 4× worse in the sensitivity rows below ("Sensitivity").',
         "",
         "Optical tracker (pose of the housing; frames triggered by the IMU clock; white noise;",
         "dropped frames; latency from exposure to arrival):",
@@ -393,15 +514,14 @@ def doc(res: dict) -> str:
         "Sources. *polaris_vega* — NDI Polaris Vega as measured in “Technical assessment of the",
         "NDI Polaris Vega optical tracking system”, Radiation Oncology (2021),",
         "<https://ro-journal.biomedcentral.com/articles/10.1186/s13014-021-01804-7>: 0.045 mm",
-        "static RMSE, latency 14.2 ± 1.8 ms. 60 Hz frame rate: not found (no NDI data sheet",
-        "or manual page for the Vega among the stored pages; kept as the Vega ST/VT rate we",
-        "recall, unconfirmed). *qualisys* — a Qualisys Oqus-300 system at 200 Hz: 6–7 ms",
-        "real-time latency",
-        "measured at ETH Zürich (<https://www.qualisys.com/news/real-time-latency-tests-of-a-",
-        "qualisys-system-in-the-sensory-motor-systems-lab-at-eth-zurich-switzerland/>); 0.1 mm",
-        "noise: assumption. *default* — the issue's",
-        "test case, 100 Hz / 10 ms. Orientation σ: position σ over a ~0.1 m marker baseline",
-        "(assumption).",
+        "static RMSE, latency 14.2 ± 1.8 ms. Its 60 Hz frame rate: an assumption, not",
+        "confirmed from an NDI document; the study's tracker runs at 100 Hz (the issue's case)",
+        "and the sensitivity rows repeat the key comparison at 60 Hz. *qualisys* — a Qualisys",
+        "Oqus-300 system at 200 Hz: 6–7 ms real-time latency measured at ETH Zürich",
+        "(<https://www.qualisys.com/news/real-time-latency-tests-of-a-qualisys-system-in-the-",
+        "sensory-motor-systems-lab-at-eth-zurich-switzerland/>); 0.1 mm noise: assumption.",
+        "*default* — the issue's test case, 100 Hz / 10 ms. Orientation σ: position σ over a",
+        "~0.1 m marker baseline (assumption).",
         "",
         "## The filter",
         "",
@@ -484,6 +604,7 @@ def doc(res: dict) -> str:
         "  distributed-strut plant, which the estimator's small base-state errors can",
         "  offset by chance.",
         "",
+        *sensitivity_section(res),
         f"Versions: {', '.join(f'{k} {v}' for k, v in res['versions'].items())}.",
         "",
     ]

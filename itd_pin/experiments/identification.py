@@ -331,8 +331,9 @@ def identify_csv(path, motor_constant=None, held_forces: bool = False) -> dict:
         "n_estimated": int(result.estimated.sum()),
         "identified": _identified(result, names),
         "expressions": dict(zip(names, base.expressions(), strict=True)),
-        "validation_force_rms_N": float(np.sqrt(np.mean((ident - measured) ** 2))),
-        "validation_force_rms_nominal_N": float(np.sqrt(np.mean((nom - measured) ** 2))),
+        # in-sample: the recording is both the fit and the check (there is no held-out run)
+        "residual_force_rms_N": float(np.sqrt(np.mean((ident - measured) ** 2))),
+        "residual_force_rms_nominal_N": float(np.sqrt(np.mean((nom - measured) ** 2))),
         "_series": {"time": proc.time, "measured": measured, "identified": ident, "nominal": nom},
     }
 
@@ -369,10 +370,14 @@ def summary(report: dict) -> str:
             "{:+.2f} dB)".format(db["identified"], db["true_plant"], db["nominal"], db["pd_only"],
                                  f4["identified_minus_true_db"], f4["nominal_minus_identified_db"])
         )  # fmt: skip
-    which = "held-out run" if "truth" in report else "the recording"
+    key, which = (
+        ("validation", "held-out run")
+        if "validation_force_rms_N" in report
+        else ("residual", "the recording itself (in-sample)")
+    )
     lines.append(
-        f"force error RMS on {which}: {report['validation_force_rms_N'] * 1e3:.1f} mN identified, "
-        f"{report['validation_force_rms_nominal_N'] * 1e3:.1f} mN nominal"
+        f"force error RMS on {which}: {report[f'{key}_force_rms_N'] * 1e3:.1f} mN identified, "
+        f"{report[f'{key}_force_rms_nominal_N'] * 1e3:.1f} mN nominal"
     )
     return "\n".join(lines)
 

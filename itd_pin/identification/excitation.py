@@ -26,7 +26,7 @@ import numpy as np
 import scipy.optimize
 
 from itd_pin import motion as motions
-from itd_pin.exceptions import InvalidInputError, ItdError
+from itd_pin.exceptions import ConvergenceError, InvalidInputError, ItdError, PoorExcitationError
 from itd_pin.identification.base import condition_number
 from itd_pin.state import BodyState
 
@@ -40,7 +40,8 @@ class Excitation:
         coefficients: (6, H, 2) ``a, b`` per axis and harmonic [m] / [rad] (after scaling).
         base_frequency: [Hz] ``f_0``; the period is ``1 / f_0``.
         condition_number: of the column-normalised base regressor on the design grid.
-        initial_condition_number: of the seeded starting point (the optimiser's gain).
+        initial_condition_number: of the seeded starting point (the optimiser's gain;
+            ``inf`` where that start does not excite every base parameter).
         peak_slider_speed: [m/s]; peak_force: [N] (nominal model); stroke_margin: [m].
         evaluations: objective evaluations spent.
     """
@@ -74,6 +75,19 @@ def fourier_motion(coefficients: np.ndarray, base_frequency: float, center: np.n
     return motions.MultiSine(amp, freq, phase, center=center)
 
 
+_MAX_RESCALES = 20
+"""Passes of the amplitude rescaling in :meth:`_Designer.scaled` before it gives up."""
+
+
+def _condition(designer, x: np.ndarray) -> float:
+    """The base regressor's condition number at coefficients ``x`` (inf: not identifiable)."""
+    try:
+        cond = condition_number(designer.regressor(designer.scaled(x)))
+    except ItdError:
+        return float("inf")
+    return float(cond) if np.isfinite(cond) else float("inf")
+
+
 class _Designer:
     def __init__(self, robot, regressor, base, f0, harmonics, n_grid, limits):
         self.robot, self.reg, self.base = robot, regressor, base
@@ -97,7 +111,8 @@ class _Designer:
         )
         peak = np.abs(offsets).max(axis=0)
         c *= np.minimum(1.0, self.axis_limit / np.maximum(peak, 1e-300))[:, None, None]
-        for _ in range(3):  # speed, force and stroke (nearly linear in the amplitude)
+        # speed, force and stroke are nearly linear in the amplitude: shrink until all hold
+        for _ in range(_MAX_RESCALES):
             kin, forces = self._kinematics(c, self.dense)
             # the sliders start at q = 0 (home), so each excursion scales with the amplitude
             stroke = max(
@@ -110,9 +125,14 @@ class _Designer:
                 stroke,
             )
             if ratio <= 1.0:
-                break
+                return c
             c *= 0.95 / ratio
-        return c
+        raise ConvergenceError(
+            "the excitation could not be scaled into the speed, force and stroke limits "
+            "(residual: the largest ratio to a limit, minus 1)",
+            ratio - 1.0,
+            _MAX_RESCALES,
+        )
 
     def _kinematics(self, c, times):
         tool = self._states(c, times)
@@ -135,11 +155,10 @@ class _Designer:
         return self.base.reduce(np.vstack(rows))
 
     def objective(self, x: np.ndarray) -> float:
+        """log(condition number), with a finite barrier (50) where the regressor is singular
+        or the coefficients cannot be scaled into the limits (the optimiser needs a number)."""
         self.evaluations += 1
-        try:
-            cond = condition_number(self.regressor(self.scaled(x)))
-        except ItdError:
-            return 50.0
+        cond = _condition(self, x)
         return float(np.log(cond)) if np.isfinite(cond) else 50.0
 
 
@@ -172,6 +191,8 @@ def design_excitation(
 
     Raises:
         InvalidInputError: a setting out of range.
+        PoorExcitationError: the optimised excitation leaves the base regressor singular.
+        ConvergenceError: the amplitudes cannot be scaled into the limits.
     """
     for name, value, lo in (("base_frequency", base_frequency, 0.0),
                             ("workspace", workspace, 0.0), ("speed", speed, 0.0),
@@ -193,6 +214,7 @@ def design_excitation(
     rng = np.random.default_rng(seed)
     x0 = rng.uniform(-1.0, 1.0, 6 * harmonics * 2) * np.repeat(d.axis_limit, 2 * harmonics)
     x0 /= np.sqrt(harmonics)
+    initial = _condition(d, x0)
     f0 = d.objective(x0)
     x = x0
     if maxiter > 0:
@@ -202,13 +224,18 @@ def design_excitation(
         )  # fmt: skip
         x = res.x if res.fun <= f0 else x0
     c = d.scaled(x)
+    final = _condition(d, x)
+    if not np.isfinite(final):
+        raise PoorExcitationError(
+            final, float("inf"), ["every base parameter (singular regressor)"]
+        )
     kin, forces = d._kinematics(c, d.dense)
     return Excitation(
         motion=fourier_motion(c, base_frequency, d.center),
         coefficients=c,
         base_frequency=float(base_frequency),
-        condition_number=float(np.exp(d.objective(x))),
-        initial_condition_number=float(np.exp(f0)),
+        condition_number=final,
+        initial_condition_number=initial,
         peak_slider_speed=float(np.abs(kin.qd).max()),
         peak_force=float(np.abs(forces).max()),
         stroke_margin=float(np.minimum(kin.q - d.stroke[:, 0], d.stroke[:, 1] - kin.q).min()),
