@@ -106,6 +106,24 @@ def _euler_states(center: np.ndarray, offset, d_offset, dd_offset) -> BodyState:
     return BodyState._unchecked(pose, twist, acc)
 
 
+def sample(motion, times) -> BodyState:
+    """The states of ``motion`` at ``times`` (N,) [s], batched.
+
+    One vectorised evaluation where the motion has ``states`` (sines, static poses); one
+    :meth:`Motion.state` call per time otherwise. Raises what ``state`` raises.
+    """
+    times = np.asarray(times, dtype=float)
+    states = getattr(motion, "states", None)
+    if states is not None:
+        return states(times)
+    rows = [motion.state(float(t)) for t in times]
+    return BodyState._unchecked(
+        np.array([r.pose for r in rows]).reshape(-1, 4, 4),
+        np.array([r.twist for r in rows]).reshape(-1, 6),
+        np.array([r.acceleration for r in rows]).reshape(-1, 6),
+    )
+
+
 def _finite(value, name: str) -> float:
     """``value`` as a finite float, else a typed error naming ``name``."""
     out = finite_real(value)

@@ -17,8 +17,11 @@ MOTION = motion.MultiSine(
 def test_delay_is_a_time_shift():
     times = np.arange(0.0, 0.1, 1e-3)
     meas = BaseSensor(delay=3e-3).measure(MOTION, times, np.random.default_rng(0))
-    for k in (0, 10, 50):
-        np.testing.assert_array_equal(meas.pose[k], MOTION.state(times[k] - 3e-3).pose)
+    for k in (0, 10, 50):  # the batched evaluation rounds differently: 1e-15, not bitwise
+        truth = MOTION.state(times[k] - 3e-3)
+        np.testing.assert_allclose(meas.pose[k], truth.pose, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(meas.twist[k], truth.twist, rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(meas.acceleration[k], truth.acceleration, rtol=1e-14, atol=1e-14)
 
 
 def test_noise_statistics_and_seed():

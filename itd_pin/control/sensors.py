@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pinocchio as pin
 
+from itd_pin import motion as motions
 from itd_pin._validation import as_float_array, finite_real
 from itd_pin.description.params import N_AXES
 from itd_pin.exceptions import InvalidInputError
@@ -101,16 +102,12 @@ class BaseSensor:
         """
         times = np.asarray(times, dtype=float)
         n = times.shape[0]
-        pose = np.empty((n, 4, 4))
-        twist = np.empty((n, 6))
-        acc = np.empty((n, 6))
+        t_meas = times - self.delay
         start = getattr(motion, "start_time", None)  # a recording has no data before it
-        for k, t in enumerate(times):
-            t_meas = float(t) - self.delay
-            if start is not None:
-                t_meas = max(t_meas, start)
-            s = motion.state(t_meas)
-            pose[k], twist[k], acc[k] = s.pose, s.twist, s.acceleration
+        if start is not None:
+            t_meas = np.maximum(t_meas, start)
+        true = motions.sample(motion, t_meas)
+        pose, twist, acc = true.pose.copy(), true.twist.copy(), true.acceleration.copy()
         if self.ideal:
             return BodyState(pose, twist, acc)
         rot = pose[:, :3, :3]

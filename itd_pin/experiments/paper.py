@@ -36,7 +36,7 @@ COMMON = {
     "omega": 60.0,
     "delay": 1e-3,
     "sample_time": 1e-3,
-    "plant_step": 5e-4,
+    "plant_step": 1e-3,
     "plant_struts": "lumped",
     "gravity_compensation": True,
 }
