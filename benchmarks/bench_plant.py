@@ -23,6 +23,7 @@ import numpy as np
 from itd_pin import BodyState, Robot, motion
 from itd_pin._bench import machine, utc_now
 from itd_pin._io import write_json_atomic
+from itd_pin.exceptions import ItdError
 from itd_pin.simulation.mujoco_plant import MujocoPlant
 from itd_pin.simulation.plant import Plant, PlantConfig
 from itd_pin.summary import versions
@@ -102,25 +103,31 @@ def run(quick: bool = False) -> dict:
         )
     for step in (1e-3, 5e-4, 2e-4, 1e-4, 5e-5):
         for factor in SOLREF_FACTORS:
-            mj = MujocoPlant(robot, base_pose=base_pose, timestep=step, solref=(factor * step, 1.0))
+            mj = MujocoPlant(
+                robot.chain(), root_in_world=base_pose, timestep=step, solref=(factor * step, 1.0)
+            )
             walls = []
-            for _ in range(REPEATS):
-                mj.set_state(q0, v0)
-                t0 = time.perf_counter()
-                out = mj.simulate(forces, duration, record_every=max(1, round(0.01 / step)))
-                walls.append(time.perf_counter() - t0)
-            pos = out["tool_in_world"][:, :3, 3]
-            stable = bool(np.all(np.isfinite(pos)))
+            try:  # MuJoCo's plant raises when its state blows up (unstable settings)
+                for _ in range(REPEATS):
+                    mj.set_state(q0, v0)
+                    t0 = time.perf_counter()
+                    out = mj.simulate(forces, duration, record_every=max(1, round(0.01 / step)))
+                    walls.append(time.perf_counter() - t0)
+                stable = True
+            except ItdError:
+                stable, walls = False, walls or [float("inf")]
             rows["mujoco"].append(
                 {
                     "step_s": step,
                     "solref_s": factor * step,
                     "wall_per_sim_s": float(np.median(walls)) / duration,
                     "wall_per_sim_s_min": float(np.min(walls)) / duration,
-                    "closure_residual_m": float(out["closure_residual"].max())
+                    "closure_residual_m": float(out.closure_residual.max())
                     if stable
                     else float("inf"),
-                    "error_vs_reference_m": error(pos, out["time"]) if stable else float("inf"),
+                    "error_vs_reference_m": error(out.tool_in_world[:, :3, 3], out.time)
+                    if stable
+                    else float("inf"),
                 }
             )
 
@@ -183,7 +190,7 @@ def run(quick: bool = False) -> dict:
             "mujoco": "RK4, connect solref=(k*timestep, 1) for k in "
             f"{SOLREF_FACTORS} (the cheapest run within each accuracy level is chosen), "
             "solimp=(0.9999, 0.9999, 0.001, 0.5, 2), Newton solver, tolerance 1e-14, "
-            "contacts off; forces via qfrc_applied from Python",
+            "contacts off; forces via motor ctrl from Python",
             "pinocchio": "compiled core (itd_pin._core): RK4 + projection onto the closures "
             "every step (tol 1e-12 m)",
             "timing": f"median (and minimum) of {REPEATS} repeats, one process",

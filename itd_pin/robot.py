@@ -180,16 +180,15 @@ class Robot:
     def mjcf_string(
         self, strut_model: str = "distributed", base_pose=None, timestep: float = 1e-4
     ) -> str:
-        """MJCF of the same robot for MuJoCo (base fixed at ``base_pose``; see
-        :mod:`itd_pin.description.mjcf`), with this robot's gravity."""
-        from itd_pin.description.mjcf import generate_mjcf
+        """MJCF of the same robot for MuJoCo, base held at ``base_pose`` (identity if omitted):
+        the generic export of :meth:`chain` (:mod:`itd_pin.description.chain_mjcf`), loop
+        closures with ``solref = (2 timestep, 1)``."""
+        from itd_pin.description.chain_mjcf import chain_mjcf
 
-        return generate_mjcf(
-            self.params,
-            strut_model=strut_model,
-            base_pose=base_pose,
+        return chain_mjcf(
+            self.chain(strut_model),
+            root_in_world=base_pose,
             timestep=timestep,
-            gravity_world=self.gravity_world,
             solref=(2.0 * timestep, 1.0),
         )
 

@@ -1,5 +1,6 @@
-"""The generic plant and loop on every shipped example robot: MuJoCo cross-check, energy,
-closures, and the disturbance feed-forward beating PD alone."""
+"""The generic plant and loop on every shipped example robot: energy, closures, and the
+disturbance feed-forward beating PD alone (the MuJoCo cross-check of every example:
+tests/test_mujoco.py)."""
 
 from __future__ import annotations
 
@@ -11,41 +12,10 @@ import pinocchio as pin
 import pytest
 
 from itd_pin import ClosedChain, motion
-from itd_pin.description import examples
 from itd_pin.description.chain_mjcf import chain_mjcf
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.simulation.chain_loop import ChainControllerConfig, simulate_chain
 from itd_pin.simulation.chain_plant import ChainPlant, ChainPlantConfig
-
-
-@pytest.mark.parametrize("name", examples.EXAMPLES)
-def test_plant_matches_mujoco_over_0_2_s(name):
-    """Released from home with 1.2x the holding forces (base held): the tool's path in
-    our plant (RKMK-4, 1 ms, projection) and in MuJoCo (RK4, 0.1 ms, connect constraints
-    with solref 0.2 ms) agree to 1e-7 m while it moves several centimetres."""
-    mujoco = pytest.importorskip("mujoco")
-    chain = ClosedChain.example(name)
-    q, v = pin.neutral(chain.model), np.zeros(chain.nv)
-    forces = 1.2 * chain.inverse_dynamics(q, v, np.zeros(chain.nv)).actuator
-    base = motion.StaticPose() if chain.root == "free" else None
-    plant = ChainPlant(chain, ChainPlantConfig(step=1e-3))
-    ours = []
-    for k in range(200):
-        q, v = plant.step(q, v, k * 1e-3, forces, base)
-        ours.append(chain.tool_pose(q)[:3, 3])
-    m = mujoco.MjModel.from_xml_string(chain_mjcf(chain, timestep=1e-4))
-    d = mujoco.MjData(m)
-    frame = chain.model.frames[chain.tool_frame]
-    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, chain.model.names[frame.parentJoint])
-    d.ctrl[:] = forces
-    theirs = []
-    for k in range(2000):
-        mujoco.mj_step(m, d)
-        if k % 10 == 9:
-            theirs.append(d.xpos[body] + d.xmat[body].reshape(3, 3) @ frame.placement.translation)
-    ours, theirs = np.array(ours), np.array(theirs)
-    assert np.abs(ours[-1] - ours[0]).max() > 0.01
-    assert np.abs(ours - theirs).max() < 1e-7
 
 
 def test_plant_conserves_energy_to_fourth_order_and_keeps_the_closures():

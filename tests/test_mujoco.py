@@ -1,4 +1,5 @@
-"""Cross-check of the Pinocchio plant against MuJoCo on the MJCF export of the same robot.
+"""Cross-check of the ITD's Pinocchio plant against MuJoCo on the generic MJCF export of the
+same robot (``itd_pin.description.chain_mjcf`` of ``Robot.chain()``).
 
 MuJoCo settings (stated, as its constraints are soft): RK4, timestep 1e-4 s,
 loop closures as ``connect`` equalities with solref = (2e-4 s, 1) and
@@ -11,12 +12,16 @@ free-joint linear velocity in world axes vs body axes.
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from conftest import random_rigid
 
 mujoco = pytest.importorskip("mujoco")
 
-from itd_pin import BodyState, Robot, motion  # noqa: E402
+from itd_pin import BodyState, ClosedChain, Robot, motion  # noqa: E402
+from itd_pin.description import examples  # noqa: E402
+from itd_pin.exceptions import InvalidInputError  # noqa: E402
+from itd_pin.simulation.chain_plant import ChainPlant, ChainPlantConfig  # noqa: E402
 from itd_pin.simulation.mujoco_plant import MujocoPlant  # noqa: E402
 from itd_pin.simulation.plant import Plant, PlantConfig  # noqa: E402
 
@@ -52,12 +57,119 @@ def test_pinocchio_plant_matches_mujoco_over_0_2_s(strut_model):
     base = motion.StaticPose(base_pose)
     q0, v0 = plant.initial_state(tool0, base.state(0.0))
     ours = plant.simulate(base, lambda t, q, v: forces(t), 0.2, q0, v0, record_every=50)
-    mj = MujocoPlant(robot, strut_model=strut_model, base_pose=base_pose, timestep=1e-4)
+    mj = MujocoPlant(robot.chain(strut_model), root_in_world=base_pose, timestep=1e-4)
     mj.set_state(q0, v0)
     theirs = mj.simulate(forces, 0.2, record_every=50)
-    np.testing.assert_allclose(theirs["time"], ours.time, atol=1e-12)
-    tool_err = np.abs(theirs["tool_in_world"][:, :3, 3] - ours.tool_in_world[:, :3, 3]).max()
-    slider_err = np.abs(theirs["slider_q"] - ours.slider_q).max()
+    np.testing.assert_allclose(theirs.time, ours.time, atol=1e-12)
+    tool_err = np.abs(theirs.tool_in_world[:, :3, 3] - ours.tool_in_world[:, :3, 3]).max()
+    slider_err = np.abs(theirs.actuator_q - ours.slider_q).max()
     assert tool_err <= 1e-5, tool_err
     assert slider_err <= 1e-5, slider_err
     assert np.ptp(ours.slider_q, axis=0).max() > 5e-3  # a real motion, not a standstill
+
+
+def _closure_gap_estimate(chain, q, v, forces, solref, solimp) -> float:
+    """MuJoCo's quasi-static closure gap [m] at ``(q, v)`` under ``forces`` (root held).
+
+    MuJoCo's soft equality (impedance d, solref (τ, ζ)) realises the constraint-space
+    acceleration a = (1 − d)·a₀ + d·a_ref, with a₀ the acceleration the open tree would have
+    there and a_ref = −b ṙ − k r, k = 1/(d²τ²ζ²). At rest in constraint space (ṙ = r̈ = 0) the
+    gap settles at r = (1 − d)/d · a₀/k = (1 − d)·d·τ²ζ²·a₀. a₀ = J·ä of the tree under the
+    same forces (Pinocchio: CRBA and RNEA, the root's coordinates held).
+    """
+    m = chain.model
+    data = m.createData()
+    mass = pin.crba(m, data, q)
+    mass = np.triu(mass) + np.triu(mass, 1).T
+    bias = pin.rnea(m, data, q, v, np.zeros(chain.nv))
+    free = np.setdiff1d(np.arange(chain.nv), chain.root_v)
+    acc = np.zeros(chain.nv)
+    rhs = (chain.generalized_force(forces) - bias)[free]
+    acc[free] = np.linalg.solve(mass[np.ix_(free, free)], rhs)
+    a0 = float(np.abs(chain.closure_jacobian(q) @ acc).max())
+    d, (tau, zeta) = solimp[0], solref
+    return (1.0 - d) * d * tau**2 * zeta**2 * a0
+
+
+@pytest.mark.parametrize("name", examples.EXAMPLES)
+def test_every_example_plant_matches_mujoco_over_0_2_s(name):
+    """Every shipped chain, released from home with 1.2x its holding forces (a hand-held root
+    held), through the same generic export and MuJoCo plant as the ITD: our plant (RKMK-4,
+    1 ms, projection; its own error ≤ 1e-12 m) and MuJoCo (RK4, 0.1 ms, solref 0.2 ms,
+    solimp 0.9999) agree to the closure gap MuJoCo's stiffness allows while the tool moves
+    centimetres.
+
+    Tolerance: the gap estimate r of :func:`_closure_gap_estimate` at the start (~1e-10 m
+    here: (1 − d) τ² = 4e-12 s² times a₀ ≈ 16–26 m/s²), times 10: the chains speed up
+    over the run (a₀ grows with the velocity terms), and the tool's deviation is that gap
+    carried through the mechanism (a lever of order one at home).
+    """
+    chain = ClosedChain.example(name)
+    q0, v0 = pin.neutral(chain.model), np.zeros(chain.nv)
+    forces = 1.2 * chain.inverse_dynamics(q0, v0, np.zeros(chain.nv)).actuator
+    base = motion.StaticPose() if chain.root == "free" else None
+    plant = ChainPlant(chain, ChainPlantConfig(step=1e-3))
+    q, v = q0, v0
+    ours = [chain.tool_pose(q)[:3, 3]]
+    for k in range(200):
+        q, v = plant.step(q, v, k * 1e-3, forces, base)
+        ours.append(chain.tool_pose(q)[:3, 3])
+    mj = MujocoPlant(chain, timestep=1e-4)
+    mj.set_state(q0, v0)
+    theirs = mj.simulate(forces, 0.2, record_every=10)
+    tol = 10.0 * _closure_gap_estimate(chain, q0, v0, forces, mj.solref, mj.solimp)
+    ours = np.array(ours)
+    assert theirs.time.shape == (201,)
+    assert np.abs(ours[-1] - ours[0]).max() > 0.01  # [m] a real motion
+    assert 1e-11 < tol < 2e-9, tol
+    assert theirs.closure_residual.max() <= tol, (theirs.closure_residual.max(), tol)
+    assert np.abs(ours - theirs.tool_in_world[:, :3, 3]).max() <= tol
+
+
+def test_state_map_round_trips_and_places_every_body():
+    """Pinocchio (q, v) → MuJoCo (qpos, qvel) → back is the identity for a hand-held chain
+    held at a tilted pose away from its reference assembly; MuJoCo's bodies then sit where
+    Pinocchio's joints are."""
+    robot = Robot()
+    chain = robot.chain()
+    rng = np.random.default_rng(5)
+    base_pose = random_rigid(rng, 0.1, 0.5)
+    tool = BodyState(
+        base_pose @ robot.params.tool_home_in_base @ random_rigid(rng, 0.005, 0.1),
+        rng.normal(size=6) * 0.05,
+        np.zeros(6),
+    )
+    q, v, _ = chain.tool_state(tool, BodyState.at_rest(base_pose))
+    mj = MujocoPlant(chain, root_in_world=base_pose)
+    mj.set_state(q, v)
+    q2, v2 = mj.state()
+    np.testing.assert_allclose(q2, q, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(v2, v, rtol=0, atol=1e-15)
+    data = chain.model.createData()
+    pin.forwardKinematics(chain.model, data, q, v)
+    for j in range(2, chain.model.njoints):
+        name = chain.model.names[j]
+        if name.endswith("_u1"):  # merged into the universal joint's second body
+            continue
+        body = mj.model.body(name).id
+        np.testing.assert_allclose(mj.data.xpos[body], data.oMi[j].translation, atol=1e-15)
+        np.testing.assert_allclose(
+            mj.data.xmat[body].reshape(3, 3), data.oMi[j].rotation, atol=1e-14
+        )
+    mujoco.mj_forward(mj.model, mj.data)
+    assert np.abs(mj.data.efc_pos).max() < 1e-12  # MuJoCo sees the loops closed
+
+
+def test_bad_input_is_refused():
+    chain = ClosedChain.example("five-bar")
+    with pytest.raises(InvalidInputError, match="root_in_world"):
+        MujocoPlant(chain, root_in_world=np.eye(4))
+    with pytest.raises(InvalidInputError, match="timestep"):
+        MujocoPlant(chain, timestep=0.0)
+    mj = MujocoPlant(chain)
+    with pytest.raises(InvalidInputError, match="q"):
+        mj.set_state(np.zeros(3), np.zeros(chain.nv))
+    with pytest.raises(InvalidInputError, match="duration"):
+        mj.simulate(np.zeros(2), float("nan"))
+    with pytest.raises(InvalidInputError, match="forces"):
+        mj.simulate(np.zeros(3), 0.01)

@@ -1,23 +1,46 @@
 """MJCF export of any :class:`~itd_pin.model.chain.ClosedChain`, for a MuJoCo cross-check.
 
-Written from the Pinocchio model itself (so every format of
-:mod:`itd_pin.model.chain` exports the same way): one body per joint at its
-joint placement, the joint's inertia, hinge/slide joints about the joint's
-axis, a free joint for a free-flyer directly under the root, a ``connect``
-per spherical loop and a ``weld`` per fixed loop, a ``motor`` per actuated
-joint (``ctrl`` = force [N] or torque [N m]). Differences MuJoCo imposes:
+Written from the Pinocchio model itself, so every format of
+:mod:`itd_pin.model.chain` (and the ITD II, ``Robot.chain()``) exports the
+same way: a body per joint with the joint's inertia, ``hinge``/``slide``
+joints about the joint's axis, a ``freejoint`` for a free-flyer, a
+``connect`` per spherical loop and a ``weld`` per fixed loop, a ``motor`` per
+actuated joint (``ctrl`` = force [N] or torque [N m], gear 1), the visual
+primitives of the chain's description as massless, collision-free geoms.
 
-* the root is fixed in the world (a hand-held root is exported at the
-  identity; the cross-check holds the base);
-* MuJoCo places a connect's second anchor from ``qpos0``: the chain's
-  neutral configuration must be assembled (true of the shipped examples,
-  whose joint zeros are their home assembly), else the export is refused;
-* everything hangs under one ``root_body`` (Pinocchio 4.1 reads only the first body
-  under ``<worldbody>``), except when a free joint must sit on a top-level body;
-* massless links (a universal joint's cross) get MuJoCo's ``boundmass`` /
-  ``boundinertia`` (1e-9 kg, 1e-12 kg m²);
-* constraints are soft (``solref``, ``solimp``): comparisons carry the
-  tolerance the stiffness allows.
+Conventions, so that a Pinocchio ``(q, v)`` maps one to one onto MuJoCo's
+``(qpos, qvel)`` (:class:`~itd_pin.simulation.mujoco_plant.MujocoPlant`):
+
+* MuJoCo joint names are the Pinocchio joint names; a body is named after the
+  last Pinocchio joint it carries.
+* The bodies are placed at the chain's reference assembly
+  (``chain.q_reference``), each hinge/slide with ``ref`` = its reference
+  value: MuJoCo places a ``connect``'s second anchor and a ``weld``'s relative
+  pose from ``qpos0``, which is then the assembled configuration, and a
+  hinge/slide ``qpos`` equals Pinocchio's ``q`` of that joint.
+* The root body ``root_body`` is fixed in the world: at the world origin for a
+  fixed root, at ``root_in_world`` for a hand-held root (held still; MuJoCo
+  cannot prescribe a body's motion with its inertial effects, a mocap body has
+  no acceleration). It carries the root link's inertia (inert, since it does
+  not move).
+* MuJoCo allows a free joint only on a top-level body: a free-flyer whose
+  parent is the root becomes a child of the world at its world pose
+  (``qpos`` = world position, quaternion w x y z; ``qvel`` = linear velocity
+  in world axes, angular velocity in body axes); a free-flyer deeper in the
+  tree is refused.
+* A massless Pinocchio body between two hinge/slide joints at the same origin
+  (a universal joint's cross) is not exported: both joints go into one MuJoCo
+  body, which applies its joints in order, each about its axis in the frame
+  already rotated by the previous one (Pinocchio's chain). Other massless
+  bodies get MuJoCo's ``boundmass``/``boundinertia`` (1e-9 kg, 1e-12 kg m²). Only a
+  joint whose reference value is (numerically) zero joins its parent's body: a body's
+  ``qpos0`` must not rotate the axes of the joints after its first.
+* MuJoCo refuses a zero principal inertia (a lumped rod about its axis):
+  principal moments below :data:`INERTIA_FLOOR` of the largest are raised to it.
+* Constraints are soft (``solref``, ``solimp``); comparisons carry the
+  tolerance the stiffness allows. The solver settings are MuJoCo's most
+  accurate (RK4, Newton, tolerance 1e-14, dense Jacobian, no contacts,
+  ``refsafe`` off so that a ``solref`` time constant below two steps is kept).
 """
 
 from __future__ import annotations
@@ -26,14 +49,23 @@ import numpy as np
 import pinocchio as pin
 from lxml import etree
 
+from itd_pin._validation import as_float_array, check_homogeneous
 from itd_pin.exceptions import InvalidInputError
 
 SOLREF = (2e-4, 1.0)
 """Loop-closure ``solref`` (time constant [s], damping ratio): stiff, critically damped."""
 SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 """Loop-closure ``solimp``: impedance near 1 (hard constraint)."""
+INERTIA_FLOOR = 1e-8
+"""Smallest principal moment exported, relative to the body's largest one."""
 
-_AXES = {"X": (1, 0, 0), "Y": (0, 1, 0), "Z": (0, 0, 1)}
+_AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+_AXIS_JOINTS = ("RX", "RY", "RZ", "PX", "PY", "PZ", "RUBX", "RUBY", "RUBZ")
+_UNALIGNED = ("RevoluteUnaligned", "PrismaticUnaligned", "RevoluteUnboundedUnaligned")
+_MASSLESS = 1e-15
+_MERGE_REF = 1e-12
+"""[rad] or [m]: a joint merged into its parent's body is exported with ``ref`` 0, so MuJoCo's
+``qpos0`` differs from the reference assembly by at most this in that joint."""
 
 
 def _fmt(values) -> str:
@@ -42,41 +74,184 @@ def _fmt(values) -> str:
 
 def _quat(rotation) -> str:
     q = pin.Quaternion(np.asarray(rotation))
+    q.normalize()
     return _fmt([q.w, q.x, q.y, q.z])
 
 
-def _joint_element(body, name: str, joint) -> None:
-    short = joint.shortname()
-    if short == "JointModelFreeFlyer":
-        etree.SubElement(body, "freejoint", name=name)
-        return
-    kinds = {"R": "hinge", "P": "slide"}
-    kind = short.removeprefix("JointModel")
-    if kind in ("RX", "RY", "RZ", "PX", "PY", "PZ", "RUBX", "RUBY", "RUBZ"):
-        axis = _AXES[kind[-1]]
-    elif kind in ("RevoluteUnaligned", "PrismaticUnaligned", "RevoluteUnboundedUnaligned"):
-        axis = joint.axis
+def joint_axis(joint) -> tuple[str, np.ndarray] | None:
+    """``("hinge" | "slide", axis (3,))`` of a one-axis Pinocchio joint in its own frame, or
+    ``None`` for any other joint type."""
+    kind = joint.shortname().removeprefix("JointModel")
+    if kind in _AXIS_JOINTS:
+        axis = np.array(_AXES[kind[-1]])
+    elif kind in _UNALIGNED:
+        axis = np.asarray(joint.axis, dtype=float)
     else:
-        raise InvalidInputError("chain", f"joint {name!r} ({short}) has no MJCF equivalent here")
-    etree.SubElement(body, "joint", name=name, type=kinds[kind[0]], axis=_fmt(axis))
+        return None
+    return ("hinge" if kind[0] == "R" else "slide"), axis
 
 
-def chain_mjcf(chain, timestep: float = 1e-4, integrator: str = "RK4") -> str:
-    """MJCF text of ``chain`` with the root fixed at the world origin.
+def joint_value(joint, q: np.ndarray) -> float:
+    """The angle [rad] or displacement [m] of a one-axis joint in ``q`` (an unbounded
+    revolute's ``(cos, sin)`` as its angle)."""
+    iq = joint.idx_q
+    return float(q[iq]) if joint.nq == 1 else float(np.arctan2(q[iq + 1], q[iq]))
+
+
+def _floored(inertia: np.ndarray) -> np.ndarray:
+    values, vectors = np.linalg.eigh(inertia)
+    floor = INERTIA_FLOOR * values.max()
+    lift = np.clip(floor - values, 0.0, None)
+    if not lift.any():
+        return inertia
+    return inertia + (vectors * lift) @ vectors.T
+
+
+def _inertial(body, inertia: pin.Inertia) -> None:
+    i = _floored(np.asarray(inertia.inertia))
+    etree.SubElement(
+        body,
+        "inertial",
+        pos=_fmt(inertia.lever),
+        mass=repr(float(inertia.mass)),
+        fullinertia=_fmt([i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]]),
+    )
+
+
+def _geoms(body, geoms) -> None:
+    for geom in geoms:
+        shape = geom.geometry
+        kind = type(shape).__name__
+        if kind == "Box":
+            attrs = {"type": "box", "size": _fmt(shape.halfSide)}
+        elif kind in ("Cylinder", "Capsule"):
+            attrs = {"type": kind.lower(), "size": _fmt([shape.radius, shape.halfLength])}
+        elif kind == "Sphere":
+            attrs = {"type": "sphere", "size": _fmt([shape.radius])}
+        else:  # meshes and other shapes: visual only, not exported
+            continue
+        etree.SubElement(
+            body,
+            "geom",
+            name=geom.name,
+            pos=_fmt(geom.placement.translation),
+            quat=_quat(geom.placement.rotation),
+            rgba=_fmt(geom.meshColor),
+            **attrs,
+        )
+
+
+def visual_geometry(chain) -> pin.GeometryModel:
+    """Pinocchio's visual geometry of ``chain`` from its own description (URDF primitives,
+    or the MJCF's geoms)."""
+    model, text = chain.model, chain.clm.xml
+    if "<mujoco" in text[:4096]:
+        return pin.buildGeomFromMJCF(model, chain.source, pin.GeometryType.VISUAL)
+    return pin.buildGeomFromUrdfString(model, text, pin.GeometryType.VISUAL)
+
+
+def held_configuration(chain, root_in_world=None) -> np.ndarray:
+    """The reference assembly with a hand-held root moved to ``root_in_world`` (where the
+    export holds it); the reference itself for a fixed root.
 
     Raises:
-        InvalidInputError: The neutral configuration is not assembled, or a joint type
-            has no MJCF equivalent.
+        InvalidInputError: ``root_in_world`` for a fixed root, or not a rigid transform.
+    """
+    q = chain.q_reference.copy()
+    if root_in_world is None:
+        return q
+    if chain.root_v.size == 0:
+        raise InvalidInputError(
+            "root_in_world", f"{chain.source}: a fixed-root chain has its root at the world origin"
+        )
+    pose = check_homogeneous(
+        as_float_array(root_in_world, "root_in_world", (4, 4)), "root_in_world"
+    )
+    q[chain.root_q] = chain.root_configuration(pose)
+    return q
+
+
+def _plan(chain, geometry) -> tuple[dict[int, int], dict[int, list]]:
+    """Which joints continue their parent's MuJoCo body, and the geoms per joint."""
+    model = chain.model
+    skip = chain.root_v.size > 0
+    children: dict[int, list[int]] = {j: [] for j in range(model.njoints)}
+    for j in range(1, model.njoints):
+        children[model.parents[j]].append(j)
+    geoms: dict[int, list] = {j: [] for j in range(model.njoints)}
+    for geom in geometry.geometryObjects:
+        geoms[geom.parentJoint].append(geom)
+    pinned = {model.frames[loop.frame1].parentJoint for loop in chain.clm.loops}
+    pinned |= {model.frames[loop.frame2].parentJoint for loop in chain.clm.loops}
+    if chain.tool_frame is not None:
+        pinned.add(model.frames[chain.tool_frame].parentJoint)
+    merged = {}  # joint -> its only child, which shares its MuJoCo body
+    for j in range(1 + skip, model.njoints):
+        if len(children[j]) != 1 or j in pinned or geoms[j]:
+            continue
+        k = children[j][0]
+        inertia = model.inertias[j]
+        if (
+            inertia.mass <= _MASSLESS
+            and np.abs(inertia.inertia).max() <= _MASSLESS
+            and joint_axis(model.joints[j]) is not None
+            and joint_axis(model.joints[k]) is not None
+            and model.jointPlacements[k].isIdentity(1e-14)
+            and abs(joint_value(model.joints[k], chain.q_reference)) <= _MERGE_REF
+        ):
+            merged[j] = k
+    return merged, geoms
+
+
+def chain_mjcf(
+    chain,
+    root_in_world=None,
+    timestep: float = 1e-4,
+    integrator: str = "RK4",
+    solref=SOLREF,
+    solimp=SOLIMP,
+    geometry: pin.GeometryModel | None = None,
+) -> str:
+    """MJCF text of ``chain`` with its root fixed in the world (see the module notes).
+
+    Args:
+        chain: A :class:`~itd_pin.model.chain.ClosedChain`.
+        root_in_world: (4, 4) pose of a hand-held root, held fixed (default: identity).
+            Not allowed for a fixed root (its pose is the world's).
+        timestep: [s] MuJoCo's step.
+        integrator: MuJoCo integrator (``"RK4"``, ``"Euler"``, ``"implicit"``, ``"implicitfast"``).
+        solref: Loop-closure ``solref`` (time constant [s], damping ratio).
+        solimp: Loop-closure ``solimp`` (5 numbers).
+        geometry: Visual geometry to export (default: :func:`visual_geometry` of the chain).
+
+    Raises:
+        InvalidInputError: A bad argument, a joint type with no MJCF equivalent here, or a
+            free-flyer that is not a child of the root.
     """
     model = chain.model
-    gap = chain.closure_residual(pin.neutral(model))
-    if gap.size and np.abs(gap).max() > 1e-9:
+    skip = int(chain.root_v.size > 0)  # joint 1 is the hand-held root's free-flyer
+    q_held = held_configuration(chain, root_in_world)
+    if not (np.isfinite(timestep) and timestep > 0):
+        raise InvalidInputError("timestep", f"must be a finite time > 0 s, got {timestep}")
+    solref = as_float_array(solref, "solref", (2,))
+    solimp = as_float_array(solimp, "solimp", (5,))
+    if integrator not in ("RK4", "Euler", "implicit", "implicitfast"):
         raise InvalidInputError(
-            "chain",
-            f"{chain.source}: the neutral configuration is not assembled (closure gap "
-            f"{np.abs(gap).max():.3e} m); MuJoCo places the connect anchors from qpos0",
+            "integrator", f"expected RK4, Euler, implicit or implicitfast, got {integrator!r}"
         )
-    root = etree.Element("mujoco", model="closed-chain")
+    geometry = visual_geometry(chain) if geometry is None else geometry
+    merged, geoms = _plan(chain, geometry)
+    data = model.createData()
+    pin.forwardKinematics(model, data, q_held)
+    root_pose = data.oMi[skip]
+
+    root = etree.Element("mujoco", model=model.name or "closed-chain")
+    root.append(
+        etree.Comment(
+            f" Generated by itd_pin.description.chain_mjcf from {chain.source}; "
+            "bodies at the reference assembly, loop closures as stiff equality constraints. "
+        )
+    )
     etree.SubElement(root, "compiler", angle="radian", boundmass="1e-9", boundinertia="1e-12")
     option = etree.SubElement(
         root,
@@ -85,72 +260,87 @@ def chain_mjcf(chain, timestep: float = 1e-4, integrator: str = "RK4") -> str:
         integrator=integrator,
         gravity=_fmt(model.gravity.linear),
         jacobian="dense",
+        solver="Newton",
+        tolerance="1e-14",
+        iterations="100",
     )
-    etree.SubElement(option, "flag", contact="disable")
+    etree.SubElement(option, "flag", contact="disable", refsafe="disable")
+    default = etree.SubElement(root, "default")
+    etree.SubElement(default, "geom", contype="0", conaffinity="0", density="0")
+    etree.SubElement(default, "joint", damping="0", armature="0", frictionloss="0")
     world = etree.SubElement(root, "worldbody")
-    skip = int(chain.root_v.size > 0)  # the hand-held root's joint: held fixed
-    top_free = any(
-        model.parents[j] <= skip and model.joints[j].shortname() == "JointModelFreeFlyer"
-        for j in range(1 + skip, model.njoints)
+    base = etree.SubElement(
+        world,
+        "body",
+        name="root_body",
+        pos=_fmt(root_pose.translation),
+        quat=_quat(root_pose.rotation),
     )
-    if not top_free:  # one root body: Pinocchio's MJCF reader takes only the first one
-        world = etree.SubElement(world, "body", name="root_body")
-    bodies = {0: world}
-    if skip:
-        bodies[1] = world
+    if model.inertias[skip].mass > 0:
+        _inertial(base, model.inertias[skip])
+    _geoms(base, [g for j in range(skip + 1) for g in geoms[j]])
+
+    bodies = {j: base for j in range(skip + 1)}
+    names = {j: "root_body" for j in range(skip + 1)}
     for j in range(1 + skip, model.njoints):
-        parent = bodies[model.parents[j]]
-        placement = model.jointPlacements[j]
-        name = model.names[j]
-        body = etree.SubElement(
-            parent,
-            "body",
-            name=name,
-            pos=_fmt(placement.translation),
-            quat=_quat(placement.rotation),
-        )
-        bodies[j] = body
-        _joint_element(body, name, model.joints[j])
-        inertia = model.inertias[j]
-        i = inertia.inertia
-        etree.SubElement(
-            body,
-            "inertial",
-            pos=_fmt(inertia.lever),
-            mass=repr(max(float(inertia.mass), 1e-9)),
-            fullinertia=_fmt([i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]]),
-        )
+        joint, parent, name = model.joints[j], model.parents[j], model.names[j]
+        if merged.get(parent) == j:  # the same MuJoCo body as its massless parent
+            body = bodies[parent]
+            body.set("name", name)
+            for k, n in names.items():
+                if n == names[parent]:
+                    names[k] = name
+        else:
+            if joint.shortname() == "JointModelFreeFlyer":
+                if parent > skip:
+                    raise InvalidInputError(
+                        "chain",
+                        f"{chain.source}: free-flyer {name!r} is not a child of the root; "
+                        "MuJoCo allows a free joint only on a top-level body",
+                    )
+                pose = data.oMi[j]  # MuJoCo's world is Pinocchio's
+                body = etree.SubElement(world, "body", name=name)
+            else:
+                pose = data.liMi[j]
+                body = etree.SubElement(bodies[parent], "body", name=name)
+            body.set("pos", _fmt(pose.translation))
+            body.set("quat", _quat(pose.rotation))
+        bodies[j], names[j] = body, name
+        if joint.shortname() == "JointModelFreeFlyer":
+            etree.SubElement(body, "freejoint", name=name)
+        else:
+            axis = joint_axis(joint)
+            if axis is None:
+                raise InvalidInputError(
+                    "chain",
+                    f"{chain.source}: joint {name!r} ({joint.shortname()}) has no MJCF "
+                    "equivalent here (revolute, prismatic and free-flyer joints are exported)",
+                )
+            attrs = {"name": name, "type": axis[0], "axis": _fmt(axis[1])}
+            ref = 0.0 if merged.get(parent) == j else joint_value(joint, chain.q_reference)
+            if ref != 0.0:
+                attrs["ref"] = repr(ref)
+            etree.SubElement(body, "joint", **attrs)
+        if j not in merged:  # a merged joint is massless: the body's inertia is its child's
+            _inertial(body, model.inertias[j])
+        _geoms(body, geoms[j])
+
     equality = etree.SubElement(root, "equality")
     for loop in chain.clm.loops:
         f1, f2 = model.frames[loop.frame1], model.frames[loop.frame2]
-        names = []
-        for f in (f1, f2):
-            if f.parentJoint <= skip:
-                names.append("world")
-            else:
-                names.append(model.names[f.parentJoint])
-        attrs = {
-            "name": loop.name,
-            "body1": names[0],
-            "body2": names[1],
-            "solref": _fmt(SOLREF),
-            "solimp": _fmt(SOLIMP),
-        }
         if f1.parentJoint <= skip:  # MuJoCo's body1 must move: swap
             f1, f2 = f2, f1
-            attrs["body1"], attrs["body2"] = names[1], names[0]
-        if loop.kind == "spherical":
+        attrs = {
+            "name": loop.name,
+            "body1": names[f1.parentJoint],
+            "body2": names[f2.parentJoint],
+            "solref": _fmt(solref),
+            "solimp": _fmt(solimp),
+        }
+        if loop.kind == "spherical":  # second anchor from qpos0 (assembled)
             etree.SubElement(equality, "connect", anchor=_fmt(f1.placement.translation), **attrs)
-        else:
-            rel = f1.placement * f2.placement.inverse()  # body2 in body1 when the loop is closed
-            etree.SubElement(
-                equality,
-                "weld",
-                relpose=_fmt(
-                    np.r_[rel.translation, pin.Quaternion(rel.rotation).coeffs()[[3, 0, 1, 2]]]
-                ),
-                **attrs,
-            )
+        else:  # relative pose from qpos0 (assembled); the weld point at frame 2's origin
+            etree.SubElement(equality, "weld", anchor=_fmt(f2.placement.translation), **attrs)
     actuator = etree.SubElement(root, "actuator")
     for name in chain.actuated:
         etree.SubElement(actuator, "motor", name=name, joint=name, ctrllimited="false")

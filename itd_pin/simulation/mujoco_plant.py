@@ -1,20 +1,39 @@
-"""MuJoCo as an independent plant (cross-check), on the MJCF export of the same robot.
+"""MuJoCo as an independent plant (cross-check) for any closed chain, on its MJCF export.
 
 Requires the optional ``mujoco`` package (``pip install itd-pin[mujoco]``).
-MuJoCo's loop closures are soft ``connect`` constraints (see
-:mod:`itd_pin.description.mjcf` for the settings); results agree with the
-Pinocchio plant to the tolerance those settings allow, not to machine precision.
+The model is :func:`~itd_pin.description.chain_mjcf.chain_mjcf` of the chain
+(the ITD II: ``Robot.chain(strut_model)``): the same masses, inertias and
+joints, the loop closures as soft ``connect``/``weld`` equalities, a motor per
+actuated joint. Results agree with the Pinocchio plant to the tolerance the
+constraints' ``solref`` allows, not to machine precision.
+
+States are exchanged in Pinocchio's convention (``q`` (nq,), ``v`` (nv,) of
+the chain's model; a hand-held root held at ``root_in_world``), mapped joint
+by joint: a hinge/slide ``qpos`` is Pinocchio's ``q`` (the export places the
+bodies at the reference assembly with ``ref`` set); a free joint's ``qpos`` is
+the body's world pose with the quaternion (w, x, y, z), its ``qvel`` the
+linear velocity in world axes then the angular velocity in body axes
+(Pinocchio: both in body axes, relative to the root, which is held). What is
+recorded (tool pose, actuator positions, closure gap) is evaluated by
+Pinocchio on the mapped state, so both plants are measured the same way.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pinocchio as pin
 
-from itd_pin.description.mjcf import DEFAULT_SOLIMP, generate_mjcf
-from itd_pin.description.params import N_AXES
-from itd_pin.exceptions import InvalidInputError
-from itd_pin.robot import Robot
+from itd_pin._validation import as_float_array
+from itd_pin.description.chain_mjcf import (
+    SOLIMP,
+    chain_mjcf,
+    held_configuration,
+    joint_axis,
+    joint_value,
+)
+from itd_pin.exceptions import InvalidInputError, ItdError
 
 
 def _import_mujoco():
@@ -28,132 +47,165 @@ def _import_mujoco():
     return mujoco
 
 
+@dataclass(frozen=True)
+class MujocoRun:
+    """Time series of a MuJoCo run (rows = recorded steps), in Pinocchio's convention.
+
+    Attributes:
+        time: (n,) [s].
+        q: (n, nq) configurations of the chain's Pinocchio model.
+        tool_in_world: (n, 4, 4) tool poses (empty (0, 4, 4) for a chain without a tool).
+        actuator_q: (n, n_a) actuated joint positions [m] or [rad].
+        closure_residual: (n,) largest closure gap [m] (or [rad] for a weld's rotation).
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    tool_in_world: np.ndarray
+    actuator_q: np.ndarray
+    closure_residual: np.ndarray
+
+
 class MujocoPlant:
-    """The robot in MuJoCo with a world-fixed base at ``base_pose``.
+    """A :class:`~itd_pin.model.chain.ClosedChain` in MuJoCo, its root held fixed.
 
     Args:
-        robot: The robot (its parameters and gravity are exported).
-        strut_model: ``"distributed"`` or ``"lumped"`` strut inertia.
-        base_pose: (4, 4) base pose in the world (fixed).
+        chain: The chain (its gravity, inertias and loops are exported).
+        root_in_world: (4, 4) pose at which a hand-held root is held (default identity);
+            not allowed for a fixed root.
         timestep: [s] MuJoCo step (RK4 integrator).
-        solref: loop-closure ``solref`` (time constant [s], damping ratio); default
+        solref: Loop-closure ``solref`` (time constant [s], damping ratio); default
             ``(2 timestep, 1)``: the stiffest MuJoCo recommends for the step.
-        solimp: loop-closure ``solimp`` (default impedance 0.9999: nearly hard).
+        solimp: Loop-closure ``solimp`` (default impedance 0.9999: nearly hard).
+
+    Raises:
+        InvalidInputError: MuJoCo missing, a bad argument, or a chain the export refuses.
     """
 
     def __init__(
         self,
-        robot: Robot,
-        strut_model: str = "distributed",
-        base_pose: np.ndarray | None = None,
+        chain,
+        root_in_world=None,
         timestep: float = 1e-4,
         solref=None,
-        solimp=DEFAULT_SOLIMP,
+        solimp=SOLIMP,
     ) -> None:
         mujoco = _import_mujoco()
-        if not timestep > 0:
-            raise InvalidInputError("timestep", f"must be > 0 s, got {timestep}")
+        if not (np.isfinite(timestep) and timestep > 0):
+            raise InvalidInputError("timestep", f"must be a finite time > 0 s, got {timestep}")
         solref = (2.0 * timestep, 1.0) if solref is None else solref
+        self.xml = chain_mjcf(chain, root_in_world, timestep=timestep, solref=solref, solimp=solimp)
         self.solref, self.solimp = tuple(solref), tuple(solimp)
         self._mj = mujoco
-        self.robot = robot
-        self.base_pose = np.eye(4) if base_pose is None else np.asarray(base_pose, dtype=float)
-        self.xml = generate_mjcf(
-            robot.params,
-            strut_model=strut_model,
-            base_pose=self.base_pose,
-            timestep=timestep,
-            gravity_world=robot.gravity_world,
-            solref=solref,
-            solimp=solimp,
-        )
+        self.chain = chain
+        self._q_held = held_configuration(chain, root_in_world)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
-        m = self.model
-        self.slider_qpos = np.array([m.joint(f"actuator_{i}").qposadr[0] for i in range(N_AXES)])
-        self.slider_dof = np.array([m.joint(f"actuator_{i}").dofadr[0] for i in range(N_AXES)])
-        self.hinge_qpos = np.array(
-            [[m.joint(f"strut_{i}_u{k}").qposadr[0] for k in (1, 2)] for i in range(N_AXES)]
-        )
-        self.hinge_dof = np.array(
-            [[m.joint(f"strut_{i}_u{k}").dofadr[0] for k in (1, 2)] for i in range(N_AXES)]
-        )
-        self.tool_qpos = m.joint("tool_free").qposadr[0]
-        self.tool_dof = m.joint("tool_free").dofadr[0]
-        self.tool_body = m.body("tool").id
+        pm, m = chain.model, self.model
+        held = pm.createData()
+        pin.forwardKinematics(pm, held, self._q_held)
+        self._hinges = []  # (pinocchio joint, mujoco qpos adr, mujoco dof adr)
+        self._free = []  # (..., the free-flyer's frame at q = identity, in the world)
+        for j in range(1 + int(chain.root_v.size > 0), pm.njoints):
+            mj_joint = m.joint(pm.names[j])
+            row = (pm.joints[j], int(mj_joint.qposadr[0]), int(mj_joint.dofadr[0]))
+            if joint_axis(pm.joints[j]) is None:
+                self._free.append((*row, held.oMi[pm.parents[j]] * pm.jointPlacements[j]))
+            else:
+                self._hinges.append(row)
+        self._ctrl = np.array([m.actuator(name).id for name in chain.actuated])
 
-    def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Set MuJoCo's state from a Pinocchio ``(q, v)`` of the same robot (fixed base)."""
-        idx = self.robot.indices
+    # ------------------------------------------------------------ state map
+    def set_state(self, q, v) -> None:
+        """Set MuJoCo's state from a Pinocchio ``(q, v)`` of the chain (root held)."""
+        q = as_float_array(q, "q", (self.chain.nq,))
+        v = as_float_array(v, "v", (self.chain.nv,))
         d = self.data
-        d.qpos[self.slider_qpos] = q[idx.slider_q]
-        d.qvel[self.slider_dof] = v[idx.slider_v]
-        d.qpos[self.hinge_qpos.ravel()] = q[idx.strut_q].ravel()
-        d.qvel[self.hinge_dof.ravel()] = v[idx.strut_v].ravel()
-        tool_in_base = pin.XYZQUATToSE3(q[idx.tool_q])
-        tool_world = pin.SE3(self.base_pose) * tool_in_base
-        quat = pin.Quaternion(tool_world.rotation)
-        a = self.tool_qpos
-        d.qpos[a : a + 3] = tool_world.translation
-        d.qpos[a + 3 : a + 7] = [quat.w, quat.x, quat.y, quat.z]  # MuJoCo order: w x y z
-        nu = v[idx.tool_v]  # relative twist in the tool frame = body twist (base fixed)
-        b = self.tool_dof
-        d.qvel[b : b + 3] = tool_world.rotation @ nu[:3]  # MuJoCo: linear velocity, world axes
-        d.qvel[b + 3 : b + 6] = nu[3:]  # MuJoCo: angular velocity, body axes
+        for joint, adr, dof in self._hinges:
+            d.qpos[adr] = joint_value(joint, q)
+            d.qvel[dof] = v[joint.idx_v]
+        for joint, adr, dof, origin in self._free:
+            world = origin * pin.XYZQUATToSE3(q[joint.idx_q : joint.idx_q + 7])
+            quat = pin.Quaternion(world.rotation)
+            d.qpos[adr : adr + 3] = world.translation
+            d.qpos[adr + 3 : adr + 7] = [quat.w, quat.x, quat.y, quat.z]
+            nu = v[joint.idx_v : joint.idx_v + 6]  # body twist in body axes
+            d.qvel[dof : dof + 3] = world.rotation @ nu[:3]
+            d.qvel[dof + 3 : dof + 6] = nu[3:]
         d.time = 0.0
-        self._mj.mj_forward(self.model, self.data)
+        self._mj.mj_forward(self.model, d)
 
-    def tool_in_world(self) -> np.ndarray:
-        """(4, 4) current tool pose."""
-        pose = np.eye(4)
-        pose[:3, :3] = self.data.xmat[self.tool_body].reshape(3, 3)
-        pose[:3, 3] = self.data.xpos[self.tool_body]
-        return pose
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """MuJoCo's current state as a Pinocchio ``(q, v)`` of the chain."""
+        chain, d = self.chain, self.data
+        q, v = np.empty(chain.nq), np.zeros(chain.nv)
+        q[chain.root_q] = self._q_held[chain.root_q]
+        for joint, adr, dof in self._hinges:
+            if joint.nq == 1:
+                q[joint.idx_q] = d.qpos[adr]
+            else:
+                q[joint.idx_q], q[joint.idx_q + 1] = np.cos(d.qpos[adr]), np.sin(d.qpos[adr])
+            v[joint.idx_v] = d.qvel[dof]
+        for joint, adr, dof, origin in self._free:
+            w, x, y, z = d.qpos[adr + 3 : adr + 7]
+            world = pin.XYZQUATToSE3(np.r_[d.qpos[adr : adr + 3], x, y, z, w])
+            q[joint.idx_q : joint.idx_q + 7] = pin.SE3ToXYZQUAT(origin.actInv(world))
+            v[joint.idx_v : joint.idx_v + 3] = world.rotation.T @ d.qvel[dof : dof + 3]
+            v[joint.idx_v + 3 : joint.idx_v + 6] = d.qvel[dof + 3 : dof + 6]
+        return q, v
 
-    def slider_positions(self) -> np.ndarray:
-        """(6,) [m] current actuator positions."""
-        return self.data.qpos[self.slider_qpos].copy()
+    # ----------------------------------------------------------------- run
+    def simulate(self, forces, duration: float, record_every: int = 1) -> MujocoRun:
+        """Run with actuator ``forces`` (``f(t) -> (n_a,)`` [N or N m], held over each step,
+        or a constant) for ``duration`` [s] from the state last set.
 
-    def closure_residual(self) -> float:
-        """[m] largest gap of the connect constraints (MuJoCo's constraint violation)."""
-        m, d = self.model, self.data
-        worst = 0.0
-        for i in range(N_AXES):
-            eq = m.equality(f"closure_{i}")
-            b1, b2 = eq.obj1id[0], eq.obj2id[0]
-            p1 = d.xpos[b1] + d.xmat[b1].reshape(3, 3) @ eq.data[0:3]
-            p2 = d.xpos[b2] + d.xmat[b2].reshape(3, 3) @ eq.data[3:6]
-            worst = max(worst, float(np.abs(p1 - p2).max()))
-        return worst
-
-    def simulate(self, forces, duration: float, record_every: int = 1) -> dict:
-        """Run with actuator ``forces`` [N] (``f(t) -> (6,)`` held over each step, or a constant).
-
-        Returns:
-            dict of arrays: ``time``, ``tool_in_world`` (n, 4, 4), ``slider_q`` (n, 6),
-            ``closure_residual`` (n,).
+        Raises:
+            InvalidInputError: Bad duration, ``record_every`` or force vector.
+            ItdError: MuJoCo's state blew up (non-finite, or reset by MuJoCo's bad-acceleration
+                check): unstable settings.
         """
-        mj = self._mj
+        mj, chain = self._mj, self.chain
+        if not (np.isfinite(duration) and duration > 0):
+            raise InvalidInputError("duration", f"must be a finite time > 0 s, got {duration}")
+        if not (isinstance(record_every, int | np.integer) and record_every >= 1):
+            raise InvalidInputError("record_every", f"must be an integer >= 1, got {record_every}")
         h = self.model.opt.timestep
         n = round(duration / h)
         if callable(forces):
             force_fn = forces
         else:
-            constant = np.asarray(forces, dtype=float)
+            constant = as_float_array(forces, "forces", (chain.n_actuated,))
 
             def force_fn(t):
                 return constant
 
-        out = {"time": [], "tool_in_world": [], "slider_q": [], "closure_residual": []}
+        rows = {"time": [], "q": [], "tool": [], "actuator": [], "gap": []}
+        ctrl = self.data.ctrl
+        bad = self.data.warning[mj.mjtWarning.mjWARN_BADQACC]
+        resets = bad.number
         for k in range(n + 1):
             if k % record_every == 0 or k == n:
-                out["time"].append(k * h)
-                out["tool_in_world"].append(self.tool_in_world())
-                out["slider_q"].append(self.slider_positions())
-                out["closure_residual"].append(self.closure_residual())
+                q, _ = self.state()
+                if bad.number != resets or not np.all(np.isfinite(q)):
+                    raise ItdError(
+                        f"MuJoCo's state blew up by t = {k * h:.6g} s (step {h:g} s, solref "
+                        f"{self.solref}): unstable settings; a smaller step or a softer solref"
+                    )
+                rows["time"].append(k * h)
+                rows["q"].append(q)
+                if chain.tool_frame is not None:
+                    rows["tool"].append(chain.tool_pose(q))
+                rows["actuator"].append(chain.actuator_positions(q))
+                gap = chain.closure_residual(q)
+                rows["gap"].append(float(np.abs(gap).max()) if gap.size else 0.0)
             if k == n:
                 break
-            self.data.qfrc_applied[:] = 0.0
-            self.data.qfrc_applied[self.slider_dof] = force_fn(k * h)
+            ctrl[self._ctrl] = force_fn(k * h)
             mj.mj_step(self.model, self.data)
-        return {key: np.array(val) for key, val in out.items()}
+        return MujocoRun(
+            time=np.array(rows["time"]),
+            q=np.array(rows["q"]),
+            tool_in_world=np.array(rows["tool"]).reshape(-1, 4, 4),
+            actuator_q=np.array(rows["actuator"]),
+            closure_residual=np.array(rows["gap"]),
+        )
