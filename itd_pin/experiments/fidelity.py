@@ -79,6 +79,10 @@ def _scenario(name: str, robot):
     raise InvalidInputError("scenario", f"expected one of {SCENARIOS}, got {name!r}")
 
 
+PLANT_STEP = 1e-3
+"""[s] RK4 step of both plants: one per controller sample (its error, 1.4e-12 m against a
+25 µs reference, docs/PLANT.md, is far below every printed digit)."""
+
 IDENTIFICATION_DURATION = 4.0
 """[s] of the excitation recording the ``identified`` rung is identified from."""
 
@@ -88,7 +92,7 @@ def plant_config(plant_kind: str, robot):
     from itd_pin.simulation.plant import Friction, PlantConfig
 
     if plant_kind == "ideal":
-        return PlantConfig(strut_model="lumped", step=5e-4)
+        return PlantConfig(strut_model="lumped", step=PLANT_STEP)
     return PlantConfig(
         strut_model="distributed",
         friction=Friction(
@@ -97,7 +101,7 @@ def plant_config(plant_kind: str, robot):
             smoothing_velocity=REALISTIC_FRICTION["smoothing_velocity"],
         ),
         params=robot.params.perturbed(**PERTURBATION),
-        step=5e-4,
+        step=PLANT_STEP,
     )
 
 
@@ -146,12 +150,12 @@ def run_cell(job: dict) -> dict:
     ``sensors="ideal"`` replaces the realistic plant's noisy, delayed sensors.
     """
     from itd_pin import RobotParams
+    from itd_pin import motion as motions
     from itd_pin.control.controller import ControllerConfig
     from itd_pin.control.sensors import BaseSensor, Sensors
     from itd_pin.exceptions import ItdError
     from itd_pin.robot import Robot
     from itd_pin.simulation.loop import simulate
-    from itd_pin.state import BodyState
 
     robot = Robot(RobotParams.itd2())
     scenario, model, plant_kind = job["scenario"], job["model"], job["plant"]
@@ -183,10 +187,7 @@ def run_cell(job: dict) -> dict:
     # the force the plant really needed: its own inverse dynamics along the desired motion
     truth = Robot(plant.params or robot.params, gravity_world=robot.gravity_world)
     times = res.time
-    states_t = [tool.state(float(t)) for t in times]
-    states_b = [base.state(float(t)) for t in times]
-
-    tool_b, base_b = BodyState.stack(states_t), BodyState.stack(states_b)
+    tool_b, base_b = motions.sample(tool, times), motions.sample(base, times)
     needed = truth.actuator_forces(
         tool_b, base_b, f"pinocchio_{plant.strut_model}", check_limits=False
     ).total
@@ -464,7 +465,7 @@ def run(out_dir, quick: bool = False, executor="process", json_path=None, report
             "seed": SEED,
             "omega_rad_s": 60.0,
             "sample_time_s": 1e-3,
-            "plant_step_s": 5e-4,
+            "plant_step_s": PLANT_STEP,
         },
         "versions": versions(),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
