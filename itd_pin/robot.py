@@ -232,6 +232,17 @@ class Robot:
             )
         return cache[strut_model]
 
+    def view_extras(self) -> dict:
+        """What the generic viewer (:class:`itd_pin.viz.Viewer`) shows beyond the chain: the
+        paper's frames {B} (``base``) and {T} (``tool``) and the drill tip as triads, and a
+        camera on the mechanism (its housing, sliders, struts and tool are URDF visuals)."""
+        home_z = float(self.params.tool_home_in_base[2, 3])
+        return {
+            "frames": (urdf_gen.BASE_LINK, urdf_gen.TOOL_LINK, urdf_gen.DRILL_TIP_LINK),
+            "camera_target": np.array([0.0, 0.0, 0.75 * home_z]),  # [m], world
+            "camera_offset": np.array([0.14, -0.17, 0.08]),  # [m], world
+        }
+
     def data(self, strut_model: str = "distributed") -> pin.Data:
         """A Pinocchio data object owned by the robot for ``strut_model``."""
         self.closed_loop(strut_model)

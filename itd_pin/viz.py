@@ -1,16 +1,28 @@
-"""Meshcat visualisation through Pinocchio's ``MeshcatVisualizer``.
+"""Meshcat view of any closed chain through Pinocchio's ``MeshcatVisualizer``.
 
-:class:`Viewer` shows the robot (housing, rails, sliders, struts, tool with its
-drill, built from the URDF's primitives), the world frame and the tool's
-target; it animates a :class:`~itd_pin.simulation.loop.SimulationResult` at
-real time or slowed down (frames decimated to what a browser shows), with the
-tool's deviation from its target magnified by a factor and optional force
-arrows per actuator; it exports a self-contained static HTML page
-(:meth:`Viewer.static_html`).
+:class:`Viewer` shows a :class:`~itd_pin.model.chain.ClosedChain` (the visual
+primitives of its own URDF, or its MJCF's geoms, as a ``pin.GeometryModel``),
+its loop closures (a marker at each closure anchor), the world frame, chosen
+frames as triads and the tool's target; it replays a simulation (any result
+with ``time`` and either the configurations ``q`` or the tool and base poses;
+:class:`~itd_pin.simulation.chain_loop.ChainSimulation` and
+:class:`~itd_pin.simulation.loop.SimulationResult` both qualify) at real time
+or slowed down, with the tool's deviation from its target magnified (the
+mechanism reassembled around the magnified tool by the chain's closed-loop
+inverse kinematics) and optional force arrows along the actuated joints'
+axes; it exports a self-contained static HTML page (:meth:`Viewer.static_html`).
 
-The meshcat server (:mod:`itd_pin._meshcat_server`: meshcat's own, with its web server
-bound to 127.0.0.1 as well as its ZMQ socket) listens on 127.0.0.1 only and is stopped by
-:meth:`Viewer.close` (or the ``with`` statement): no stray server process.
+Nothing here names a robot. A robot layer hands the viewer an object with a
+``chain(**options)`` method (the keyword arguments of :class:`Viewer` it does
+not know go there) and, optionally, ``view_extras()`` returning a mapping with
+``frames`` (names of frames drawn as triads), ``camera_target`` and
+``camera_offset``: ``Viewer(Robot.itd2())`` shows the ITD II with its housing
+(a URDF visual), the paper's frames and the drill tip.
+
+The meshcat server (:mod:`itd_pin._meshcat_server`: meshcat's own, with its web
+server bound to 127.0.0.1 as well as its ZMQ socket) listens on 127.0.0.1 only
+and is stopped by :meth:`Viewer.close` (or the ``with`` statement): no stray
+server process.
 """
 
 from __future__ import annotations
@@ -18,15 +30,28 @@ from __future__ import annotations
 import subprocess
 import sys
 import weakref
+from dataclasses import dataclass
+from typing import Protocol
 from urllib.parse import urlparse
 
 import numpy as np
 import pinocchio as pin
 
-from itd_pin.exceptions import InvalidInputError, ItdError
-from itd_pin.robot import Robot
+from itd_pin.description.chain_mjcf import joint_axis, visual_geometry
+from itd_pin.exceptions import AssemblyError, InvalidInputError, ItdError
+from itd_pin.model.chain import ClosedChain
 
 LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
+
+
+class ViewSource(Protocol):
+    """What a robot layer passes instead of a chain (``view_extras`` is optional)."""
+
+    def chain(self, **options) -> ClosedChain:  # pragma: no cover - a protocol
+        """The robot as a closed chain."""
+
+    def view_extras(self) -> dict:  # pragma: no cover - a protocol
+        """``frames``, ``camera_target``, ``camera_offset`` (any of them)."""
 
 
 def _start_server() -> tuple[subprocess.Popen, str]:
@@ -60,48 +85,134 @@ def _stop(proc: subprocess.Popen | None) -> None:
         proc.wait(timeout=10)
 
 
+@dataclass(frozen=True)
+class Replay:
+    """The frames of a run a viewer replays (rows = recorded instants).
+
+    Attributes:
+        time: (n,) [s].
+        q: (n, nq) configurations, or ``None`` (then rebuilt from the tool poses).
+        tool_in_world: (n, 4, 4) tool poses, or ``None``.
+        tool_target: (n, 4, 4) desired tool poses, or ``None``.
+        root_in_world: (n, 4, 4) hand-held root poses, or ``None`` (from ``q``, or fixed).
+        forces: (n, n_a) actuator forces [N] or [N m], or ``None``.
+    """
+
+    time: np.ndarray
+    q: np.ndarray | None = None
+    tool_in_world: np.ndarray | None = None
+    tool_target: np.ndarray | None = None
+    root_in_world: np.ndarray | None = None
+    forces: np.ndarray | None = None
+
+    @classmethod
+    def of(cls, result) -> Replay:
+        """Read a simulation result by its fields: ``time``; ``q``; ``tool_in_world``;
+        ``tool_target`` or ``tool_desired``; ``base_in_world``; ``forces`` or ``force``.
+
+        Raises:
+            InvalidInputError: No ``time``, or neither configurations nor tool poses.
+        """
+        if isinstance(result, Replay):
+            return result
+
+        def field(*names):
+            for name in names:
+                value = getattr(result, name, None)
+                if value is not None:
+                    return np.asarray(value, dtype=float)
+            return None
+
+        time = field("time")
+        replay = cls(
+            time=time,
+            q=field("q"),
+            tool_in_world=field("tool_in_world"),
+            tool_target=field("tool_target", "tool_desired"),
+            root_in_world=field("base_in_world", "root_in_world"),
+            forces=field("forces", "force"),
+        )
+        if time is None or time.ndim != 1 or time.size < 1:
+            raise InvalidInputError("result", "expected a simulation result with a time series")
+        if replay.q is None and replay.tool_in_world is None:
+            raise InvalidInputError(
+                "result", "expected configurations (q) or tool poses (tool_in_world) to replay"
+            )
+        return replay
+
+
 class Viewer:
-    """A meshcat scene of the robot.
+    """A meshcat scene of a closed chain.
 
     Args:
-        robot: the robot to show.
-        strut_model: which URDF variant to load (visuals are the same).
-        camera_target: (3,) [m] point the camera looks at, world frame (default: the
-            middle of the robot at home).
-        camera_offset: (3,) [m] camera position relative to the target, world frame.
+        source: A :class:`~itd_pin.model.chain.ClosedChain`, or a robot object with a
+            ``chain(**options)`` method (and optionally ``view_extras()``; see the module).
+        camera_target: (3,) [m] point the camera looks at, world frame (default: the robot
+            layer's, else the tool at the reference assembly).
+        camera_offset: (3,) [m] camera position relative to the target, world frame
+            (default: the robot layer's, else scaled to the robot's size).
+        frames: Names of frames drawn as triads (default: the robot layer's, else none).
+        **options: Passed to ``source.chain`` (e.g. the ITD's ``strut_model``).
 
     Raises:
-        ItdError: the server would not bind to a loopback address.
+        InvalidInputError: Not a chain or a robot, an unknown frame, or a bad option.
+        ItdError: The server would not bind to a loopback address.
     """
 
     def __init__(
         self,
-        robot: Robot,
-        strut_model: str = "distributed",
+        source,
         camera_target=None,
-        camera_offset=(0.14, -0.17, 0.08),
+        camera_offset=None,
+        frames=None,
+        **options,
     ) -> None:
-        clm = robot.closed_loop(strut_model)
-        urdf = robot.urdf_string(strut_model)
-        home = robot.params.tool_home_in_base
-        target = np.array([0.0, 0.0, 0.75 * home[2, 3]]) if camera_target is None else camera_target
-        self.robot = robot
-        self._open(
-            clm.model,
-            pin.buildGeomFromUrdfString(clm.model, urdf, pin.GeometryType.VISUAL),
-            pin.buildGeomFromUrdfString(clm.model, urdf, pin.GeometryType.COLLISION),
-            "itd2",
-            target,
-            camera_offset,
-            lambda: robot.configuration(home),
-        )
+        self.vis = None
+        self.server_proc = None
+        if isinstance(source, ClosedChain):
+            if options:
+                raise InvalidInputError(
+                    "options", f"a ClosedChain takes no chain options, got {sorted(options)}"
+                )
+            chain, extras = source, {}
+        elif callable(getattr(source, "chain", None)):
+            chain = source.chain(**options)
+            extras = dict(source.view_extras()) if hasattr(source, "view_extras") else {}
+        else:
+            raise InvalidInputError(
+                "source", f"expected a ClosedChain or a robot with chain(), got {type(source)}"
+            )
+        self.chain = chain
+        self.model = chain.model
+        self.data = self.model.createData()
+        q = chain.q_reference
+        pin.framesForwardKinematics(self.model, self.data, q)
+        points = np.array([f.translation for f in self.data.oMf])
+        self.size = float(np.ptp(points, axis=0).max()) or 0.1  # [m] the robot's extent
+        frames = extras.get("frames", ()) if frames is None else frames
+        self.frames = {}
+        for name in frames:
+            if not self.model.existFrame(name):
+                raise InvalidInputError("frames", f"{chain.source}: no frame {name!r}")
+            self.frames[name] = self.model.getFrameId(name)
+        if camera_target is None:
+            camera_target = extras.get("camera_target")
+        if camera_target is None:
+            has_tool = chain.tool_frame is not None
+            camera_target = chain.tool_pose(q)[:3, 3] if has_tool else points.mean(axis=0)
+        if camera_offset is None:
+            camera_offset = extras.get("camera_offset")
+        if camera_offset is None:
+            camera_offset = np.array([1.2, -1.5, 0.8]) * self.size
+        self.visual_model = visual_geometry(chain)
+        self.collision_model = visual_geometry(chain, pin.GeometryType.COLLISION)
+        self._open(self.model.name or "chain", camera_target, camera_offset, q)
 
-    def _open(self, model, visual_model, collision_model, root_name, target, offset, q) -> None:
-        """Start the loopback server, load the scene, point the camera, show ``q``
-        (an array or a callable giving it); no stray server if any of it fails."""
+    def _open(self, root_name, target, offset, q) -> None:
+        """Start the loopback server, load the scene, point the camera, show ``q``;
+        no stray server if any of it fails."""
         import meshcat
 
-        self.vis = None
         self.server_proc, zmq_url = _start_server()
         self._finalizer = weakref.finalize(self, _stop, self.server_proc)
         try:
@@ -109,18 +220,15 @@ class Viewer:
             host = urlparse(self.vis.url()).hostname
             if host not in LOOPBACK_HOSTS:
                 raise ItdError(f"meshcat server bound to {host!r}, not to a loopback address")
-            self.model = model
-            self.visual_model = visual_model
-            self.collision_model = collision_model
             from pinocchio.visualize import MeshcatVisualizer
 
+            self.root_name = root_name
             self.viz = MeshcatVisualizer(self.model, self.collision_model, self.visual_model)
             self.viz.initViewer(viewer=self.vis)
             self.viz.loadViewerModel(rootNodeName=root_name)
             self._add_markers()
             self.set_camera(target, np.asarray(offset, dtype=float))
-            self.q = q() if callable(q) else np.asarray(q, dtype=float)
-            self.display(self.q)
+            self.show(q)
         except BaseException:
             self.close()  # no stray server when the scene cannot be built
             raise
@@ -129,12 +237,32 @@ class Viewer:
     def _add_markers(self) -> None:
         import meshcat.geometry as g
 
+        s = self.size
         self.vis["/Grid"].set_property("visible", False)
         self.vis["/Axes"].set_property("visible", False)
-        self.vis["world_frame"].set_object(g.triad(scale=0.03))
+        self.vis["world_frame"].set_object(g.triad(scale=0.15 * s))
         self.vis["tool_target"].set_object(
-            g.Sphere(0.004), g.MeshLambertMaterial(color=0x22AA22, opacity=0.6, transparent=True)
+            g.Sphere(0.02 * s), g.MeshLambertMaterial(color=0x22AA22, opacity=0.6, transparent=True)
         )
+        for name in self.frames:
+            self.vis[f"{self.root_name}/frames/{name}"].set_object(g.triad(scale=0.12 * s))
+        for loop in self.chain.clm.loops:
+            self.vis[f"{self.root_name}/loops/{loop.name}"].set_object(
+                g.Sphere(0.012 * s), g.MeshLambertMaterial(color=0x2255CC)
+            )
+
+    def marker_poses(self, data) -> dict[str, np.ndarray]:
+        """Poses of the frame triads and closure markers at the kinematics in ``data``."""
+        pin.updateFramePlacements(self.model, data)
+        poses = {
+            f"{self.root_name}/frames/{name}": data.oMf[fid].homogeneous
+            for name, fid in self.frames.items()
+        }
+        for loop in self.chain.clm.loops:
+            pose = np.eye(4)
+            pose[:3, 3] = data.oMf[loop.frame1].translation
+            poses[f"{self.root_name}/loops/{loop.name}"] = pose
+        return poses
 
     def set_camera(self, target, offset) -> None:
         """Point the default camera at ``target`` [m] from ``target + offset`` (world, z up)."""
@@ -148,18 +276,40 @@ class Viewer:
             "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
         )
 
-    def display(self, q: np.ndarray, tool_target=None) -> None:
-        """Show configuration ``q``; optionally move the target marker to a (4, 4) pose."""
+    def display(self, q, tool_target=None) -> None:
+        """Show configuration ``q`` (nq,); optionally move the target marker to a (4, 4) pose."""
         self.q = np.asarray(q, dtype=float)
+        if self.q.shape != (self.model.nq,) or not np.all(np.isfinite(self.q)):
+            raise InvalidInputError("q", f"expected {self.model.nq} finite numbers")
         self.viz.display(self.q)
+        for name, pose in self.marker_poses(self.viz.data).items():
+            self.vis[name].set_transform(pose)
         if tool_target is not None:
             self.vis["tool_target"].set_transform(np.asarray(tool_target, dtype=float))
 
+    def show(self, q=None) -> None:
+        """Show ``q`` (default: the reference assembly), the tool target on the tool."""
+        q = self.chain.q_reference if q is None else q
+        has_tool = self.chain.tool_frame is not None
+        self.display(q, self.chain.tool_pose(q) if has_tool else None)
+
     def show_state(self, tool_in_world, base_in_world=None) -> np.ndarray:
-        """Show the robot with its tool and base at the given world poses; returns ``q``."""
-        q = self.robot.configuration(tool_in_world, base_in_world)
+        """Show the chain with its tool (and hand-held root) at world poses; returns ``q``
+        (closed-loop inverse kinematics of the chain).
+
+        Raises:
+            AssemblyError: The pose is out of reach.
+        """
+        q = self._configuration(np.asarray(tool_in_world, dtype=float), base_in_world, None)
         self.display(q, tool_in_world)
         return q
+
+    def _configuration(self, tool_in_world, root_in_world, q_guess) -> np.ndarray:
+        root = np.eye(4) if root_in_world is None else np.asarray(root_in_world, dtype=float)
+        held = root_in_world if self.chain.root == "free" else None
+        return self.chain.inverse_kinematics(
+            np.linalg.inv(root) @ tool_in_world, q_guess=q_guess, root_in_world=held
+        )
 
     # ------------------------------------------------------------ animation
     def animate(
@@ -171,76 +321,129 @@ class Viewer:
         forces: bool = False,
         force_scale: float = 0.01,
     ) -> int:
-        """Load ``result`` as a meshcat animation (played in the browser, and kept in the
-        static HTML).
+        """Load a run as a meshcat animation (played in the browser, kept in the static HTML).
 
         Args:
-            result: a :class:`~itd_pin.simulation.loop.SimulationResult`.
-            speed: playback speed (1 = real time, 0.1 = ten times slower).
-            fps: frames per second of the browser animation (30–60 is what a browser shows).
-            magnify: the tool is shown at ``target + magnify · deviation`` (position and
-                rotation), the mechanism reassembled around it.
-            forces: draw an arrow per actuator along the guide, ``force_scale`` [m/N].
+            result: A simulation result (see :meth:`Replay.of`) or a :class:`Replay`.
+            speed: Playback speed (1 = real time, 0.1 = ten times slower).
+            fps: Frames per second of the browser animation (30–60 is what a browser shows).
+            magnify: The tool is shown at ``target + magnify · deviation`` (the task
+                components, position and rotation), the mechanism reassembled around it;
+                needs the tool poses and targets.
+            forces: Draw an arrow per actuator along its joint axis, ``force_scale`` [m/N]
+                (or [m/(N m)] for a revolute actuator); needs the forces.
 
         Returns:
             The number of frames.
+
+        Raises:
+            InvalidInputError: Bad settings, or the run lacks what they need.
         """
         import meshcat.animation as ma
         import meshcat.geometry as g
 
-        if not (speed > 0 and 1.0 <= fps <= 120.0 and magnify > 0):
-            raise InvalidInputError(
-                "speed/fps/magnify",
-                f"need speed > 0, 1 <= fps <= 120, magnify > 0; got {speed}, {fps}, {magnify}",
-            )
-        t = result.time
-        # sample the simulated time at fps * speed frames per simulated second
-        n = max(2, int(np.floor((t[-1] - t[0]) * fps / speed)) + 1)
-        sample_times = np.linspace(t[0], t[-1], n)
-        idx = np.searchsorted(t, sample_times).clip(0, t.size - 1)
+        if not force_scale > 0:
+            raise InvalidInputError("force_scale", f"must be > 0 m/N, got {force_scale}")
+        run = Replay.of(result)
+        if forces and run.forces is None:
+            raise InvalidInputError("forces", "the run has no actuator forces to draw")
+        idx, configurations = self.replay_configurations(run, speed, fps, magnify)
         anim = ma.Animation(default_framerate=fps)
         data = self.model.createData()
         vdata = self.visual_model.createData()
         if forces:
-            for i in range(6):
-                self.vis[f"forces/arrow_{i}"].set_object(
-                    g.Cylinder(1.0, 0.0012), g.MeshLambertMaterial(color=0xCC2222)
+            for name in self.chain.actuated:
+                self.vis[f"forces/{name}"].set_object(
+                    g.Cylinder(1.0, 0.007 * self.size), g.MeshLambertMaterial(color=0xCC2222)
                 )
-        for frame, k in enumerate(idx):
-            desired = result.tool_desired[k]
-            actual = result.tool_in_world[k]
-            shown = desired.copy()
-            shown[:3, 3] = desired[:3, 3] + magnify * (actual[:3, 3] - desired[:3, 3])
-            rot_err = pin.log3(actual[:3, :3] @ desired[:3, :3].T)
-            shown[:3, :3] = pin.exp3(magnify * rot_err) @ desired[:3, :3]
-            q = self.robot.configuration(shown, result.base_in_world[k])
+        for frame, (k, q) in enumerate(zip(idx, configurations, strict=True)):
             pin.forwardKinematics(self.model, data, q)
             pin.updateGeometryPlacements(self.model, data, self.visual_model, vdata)
             with anim.at_frame(self.vis, frame) as f:
                 for gid, geom in enumerate(self.visual_model.geometryObjects):
                     name = self.viz.getViewerNodeName(geom, pin.GeometryType.VISUAL)
                     f[name].set_transform(vdata.oMg[gid].homogeneous)
-                f["tool_target"].set_transform(desired)
+                for name, pose in self.marker_poses(data).items():
+                    f[name].set_transform(pose)
+                if run.tool_target is not None:
+                    f["tool_target"].set_transform(run.tool_target[k])
                 if forces:
-                    self._arrows(f, data, result.force[k], force_scale)
+                    for name, pose in self.arrow_poses(data, run.forces[k], force_scale).items():
+                        f[name].set_transform(pose)
         self.vis.set_animation(anim, play=True, repetitions=0)
-        return n
+        return len(idx)
 
-    def _arrows(self, frame, data, force, scale) -> None:
-        idx = self.robot.indices
-        pin.updateFramePlacements(self.model, data)
-        for i, fid in enumerate(idx.slider_frames):
-            placement = data.oMf[fid]
-            length = max(abs(float(force[i])) * scale, 1e-6)
-            direction = np.sign(force[i]) or 1.0
-            # cylinder along its local y by meshcat's convention: rotate y -> base z
-            rot = placement.rotation @ np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], dtype=float)
+    def replay_configurations(
+        self, result, speed: float = 1.0, fps: float = 30.0, magnify: float = 1.0
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The frames :meth:`animate` shows: the rows of the run sampled at ``fps · speed``
+        per simulated second and the configuration shown at each, (m,) and (m, nq).
+
+        The run's own ``q`` when it has them and ``magnify`` is 1; otherwise the chain's
+        closed-loop inverse kinematics of the (magnified) tool pose, the root where the run
+        had it, each frame started from the previous one.
+        """
+        if not (speed > 0 and 1.0 <= fps <= 120.0 and magnify > 0):
+            raise InvalidInputError(
+                "speed/fps/magnify",
+                f"need speed > 0, 1 <= fps <= 120, magnify > 0; got {speed}, {fps}, {magnify}",
+            )
+        run = Replay.of(result)
+        rebuild = run.q is None or magnify != 1.0
+        if rebuild and (run.tool_in_world is None or run.tool_target is None):
+            raise InvalidInputError(
+                "magnify", "a magnified replay needs the run's tool poses and targets"
+            )
+        t = run.time
+        n = max(2, int(np.floor((t[-1] - t[0]) * fps / speed)) + 1)
+        idx = np.searchsorted(t, np.linspace(t[0], t[-1], n)).clip(0, t.size - 1)
+        if not rebuild:
+            return idx, run.q[idx]
+        shown, q = [], None
+        for k in idx:
+            q = self._magnified(run, k, magnify, q if run.q is None else run.q[k])
+            shown.append(q)
+        return idx, np.array(shown)
+
+    def _magnified(self, run: Replay, k: int, magnify: float, q_guess) -> np.ndarray:
+        desired, actual = run.tool_target[k], run.tool_in_world[k]
+        shown = desired.copy()
+        shown[:3, 3] = desired[:3, 3] + magnify * (actual[:3, 3] - desired[:3, 3])
+        rot_err = pin.log3(actual[:3, :3] @ desired[:3, :3].T)
+        shown[:3, :3] = pin.exp3(magnify * rot_err) @ desired[:3, :3]
+        root = None
+        if self.chain.root == "free":
+            if run.root_in_world is not None:
+                root = run.root_in_world[k]
+            elif run.q is not None:
+                root = pin.XYZQUATToSE3(run.q[k][self.chain.root_q]).homogeneous
+        try:
+            return self._configuration(shown, root, q_guess)
+        except AssemblyError as exc:
+            raise InvalidInputError(
+                "magnify",
+                f"the tool magnified {magnify:g}x is out of reach at t = {run.time[k]:.4g} s "
+                f"(residual {exc.residual:.3g}); use a smaller magnification",
+            ) from None
+
+    def arrow_poses(self, data, force, scale: float) -> dict[str, np.ndarray]:
+        """Poses of the force arrows (meshcat cylinders, unit length along their local y) at
+        the kinematics in ``data``: along each actuated joint's axis from its origin, length
+        ``|force| · scale`` [m], pointing the way the force acts."""
+        poses = {}
+        for name, value in zip(self.chain.actuated, force, strict=True):
+            jid = self.model.getJointId(name)
+            placement = data.oMi[jid]
+            axis = placement.rotation @ joint_axis(self.model.joints[jid])[1]
+            length = max(abs(float(value)) * scale, 1e-6)
+            direction = np.sign(value) or 1.0
+            # meshcat's cylinder runs along its local y: turn y onto the joint axis
+            rot = pin.Quaternion.FromTwoVectors(np.array([0.0, 1.0, 0.0]), axis).matrix()
             pose = np.eye(4)
             pose[:3, :3] = rot @ np.diag([1.0, length, 1.0])
-            pose[:3, 3] = (
-                placement.translation + placement.rotation[:, 2] * direction * 0.5 * length
-            )
-            frame[f"forces/arrow_{i}"].set_transform(pose)
+            pose[:3, 3] = placement.translation + axis * direction * 0.5 * length
+            poses[f"forces/{name}"] = pose
+        return poses
 
     # --------------------------------------------------------------- output
     def url(self) -> str:

@@ -149,7 +149,7 @@ def test_mjcf_export_reads_back_as_the_same_chain(tmp_path):
 def test_chain_viewer_shows_and_animates(tmp_path):
     """Any chain in meshcat: visuals from its URDF or its MJCF, an animation of a run."""
     pytest.importorskip("meshcat")
-    from itd_pin.chain_viz import ChainViewer
+    from itd_pin.viz import Viewer
 
     chain = ClosedChain.example("five-bar")
     run = simulate_chain(
@@ -158,7 +158,7 @@ def test_chain_viewer_shows_and_animates(tmp_path):
         duration=0.02,
         plant=ChainPlantConfig(step=1e-3),
     )
-    with ChainViewer(chain) as viewer:
+    with Viewer(chain) as viewer:
         assert len(viewer.visual_model.geometryObjects) >= 4
         viewer.show(run.q[-1])
         assert viewer.animate(run, speed=0.1) >= 2
@@ -167,7 +167,7 @@ def test_chain_viewer_shows_and_animates(tmp_path):
 
     path = tmp_path / "four_bar.xml"
     path.write_text(FOUR_BAR_MJCF)
-    with ChainViewer(ClosedChain.from_mjcf(path)) as viewer:
+    with Viewer(ClosedChain.from_mjcf(path)) as viewer:
         assert len(viewer.visual_model.geometryObjects) == 3
 
 

@@ -1,4 +1,5 @@
-"""Visualisation: meshcat on loopback, clean shutdown, and a real browser renders the robot."""
+"""Visualisation: meshcat on loopback, clean shutdown, a real browser renders the robot, and
+the one generic viewer replays any chain's run (the ITD's extras from its own layer)."""
 
 from __future__ import annotations
 
@@ -11,9 +12,13 @@ from pathlib import Path
 from urllib.parse import urlparse
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
-from itd_pin import motion
+from itd_pin import ClosedChain, motion
+from itd_pin.exceptions import InvalidInputError
+from itd_pin.simulation.chain_loop import simulate_chain
+from itd_pin.simulation.chain_plant import ChainPlantConfig
 from itd_pin.simulation.loop import simulate
 from itd_pin.simulation.plant import PlantConfig
 from itd_pin.viz import LOOPBACK_HOSTS, Viewer
@@ -123,15 +128,22 @@ def test_a_real_browser_renders_the_robot(robot, tmp_path):
     assert without < 0.005, without  # and the check sees nothing without it
 
 
-def test_animation_of_a_simulation(robot):
-    base = motion.sine("x", 1e-3, 12.0)
-    res = simulate(
+@pytest.fixture(scope="module")
+def itd_run():
+    from itd_pin import Robot
+
+    robot = Robot.itd2()
+    return simulate(
         robot,
-        base,
+        motion.sine("x", 1e-3, 12.0),
         motion.StaticPose(robot.params.tool_home_in_base),
         plant=PlantConfig(strut_model="lumped", step=1e-3),
         duration=0.1,
     )
+
+
+def test_animation_of_a_simulation(robot, itd_run):
+    res = itd_run
     with Viewer(robot) as viewer:
         frames = viewer.animate(res, speed=0.5, fps=30, magnify=20.0, forces=True)
         html = viewer.static_html()
@@ -141,14 +153,87 @@ def test_animation_of_a_simulation(robot):
         viewer.animate(res, fps=500)
 
 
-def test_a_failed_viewer_leaves_no_server(robot):
-    def servers():
-        out = subprocess.run(
-            ["pgrep", "-f", "meshcat.servers.zmqserver"], capture_output=True, text=True
-        )
-        return set(out.stdout.split())
+def _servers() -> set[str]:
+    out = subprocess.run(["pgrep", "-f", "itd_pin._meshcat_server"], capture_output=True, text=True)
+    return set(out.stdout.split())
 
-    before = servers()
-    with pytest.raises(Exception, match="strut_model"):
+
+def test_a_failed_viewer_leaves_no_server(robot):
+    before = _servers()
+    with pytest.raises(InvalidInputError, match="strut_model"):
         Viewer(robot, strut_model="rubber")
-    assert servers() <= before
+    with pytest.raises(InvalidInputError, match="frames"):
+        Viewer(robot, frames=["no_such_frame"])
+    with pytest.raises(InvalidInputError, match="source"):
+        Viewer(object())
+    with pytest.raises(InvalidInputError, match="options"):
+        Viewer(ClosedChain.example("five-bar"), strut_model="lumped")
+    with Viewer(robot):
+        assert len(_servers() - before) == 1  # the pattern sees our server
+    assert _servers() <= before
+
+
+def test_the_itd_replay_rebuilds_the_mechanism_around_the_magnified_tool(robot, itd_run):
+    """The ITD's result has no configurations: each frame is the chain's closed-loop IK of the
+    magnified tool pose under the recorded base pose; the shown tool is exactly
+    target + 20 · deviation (position and rotation), the base where it was, the loops closed."""
+    res, magnify = itd_run, 20.0
+    chain = robot.chain()
+    with Viewer(robot) as viewer:
+        idx, qs = viewer.replay_configurations(res, speed=0.5, fps=30, magnify=magnify)
+        assert viewer.root_name == "itd2" and set(viewer.frames) == {"base", "tool", "drill_tip"}
+        _, qs_true = viewer.replay_configurations(res, speed=0.5, fps=30)
+    assert len(idx) == 7 and np.ptp(res.tool_error[idx, 0]) > 1e-6  # the tool moves
+    for k, q, q_true in zip(idx, qs, qs_true, strict=True):
+        desired, actual = res.tool_desired[k], res.tool_in_world[k]
+        shown = chain.tool_pose(q)
+        np.testing.assert_allclose(
+            shown[:3, 3], desired[:3, 3] + magnify * (actual[:3, 3] - desired[:3, 3]), atol=1e-11
+        )
+        rot = pin.log3(shown[:3, :3] @ desired[:3, :3].T)
+        np.testing.assert_allclose(
+            rot, magnify * pin.log3(actual[:3, :3] @ desired[:3, :3].T), atol=1e-10
+        )
+        base = pin.XYZQUATToSE3(q[chain.root_q]).homogeneous
+        np.testing.assert_allclose(base, res.base_in_world[k], atol=1e-12)
+        assert np.abs(chain.closure_residual(q)).max() < 1e-10
+        np.testing.assert_allclose(chain.tool_pose(q_true), actual, atol=1e-11)
+
+
+def test_a_generic_run_replays_its_own_configurations_and_draws_the_loops():
+    """A five-bar's run: unmagnified, the frames are the run's own q; magnified 5x, the tool's
+    task components (x, z) sit at target + 5 · deviation. The loop marker sits on both
+    closure anchors; a force arrow runs along its motor's axis with length |F| · scale."""
+    chain = ClosedChain.example("five-bar")
+    run = simulate_chain(
+        chain,
+        motion.sine("x", 0.003, 8.0, center=chain.workspace.home),
+        duration=0.05,
+        plant=ChainPlantConfig(step=1e-3),
+    )
+    axes = list(chain.task_axes)
+    with Viewer(chain) as viewer:
+        idx, qs = viewer.replay_configurations(run, speed=0.25, fps=30)
+        np.testing.assert_array_equal(qs, run.q[idx])
+        idx5, qs5 = viewer.replay_configurations(run, speed=0.25, fps=30, magnify=5.0)
+        data = chain.model.createData()
+        pin.framesForwardKinematics(chain.model, data, run.q[-1])
+        markers = viewer.marker_poses(data)
+        arrows = viewer.arrow_poses(data, run.forces[-1], 0.5)
+    deviation = run.tool_in_world[idx5, :3, 3] - run.tool_target[idx5, :3, 3]
+    assert np.abs(deviation[:, axes[0]]).max() > 1e-6  # something to magnify
+    for k, q in zip(idx5, qs5, strict=True):
+        want = run.tool_target[k, :3, 3] + 5.0 * (
+            run.tool_in_world[k, :3, 3] - run.tool_target[k, :3, 3]
+        )
+        np.testing.assert_allclose(chain.tool_pose(q)[axes[0], 3], want[axes[0]], atol=1e-11)
+    (loop,) = chain.clm.loops
+    marker = markers[f"{viewer.root_name}/loops/{loop.name}"][:3, 3]
+    np.testing.assert_allclose(marker, data.oMf[loop.frame2].translation, atol=1e-10)
+    for name, force in zip(chain.actuated, run.forces[-1], strict=True):
+        pose, placement = arrows[f"forces/{name}"], data.oMi[chain.model.getJointId(name)]
+        along = pose[:3, 1]  # the cylinder's axis, scaled by its length
+        np.testing.assert_allclose(np.linalg.norm(along), abs(force) * 0.5, rtol=1e-12)
+        np.testing.assert_allclose(
+            np.cross(along, placement.rotation[:, 1]), 0.0, atol=1e-12
+        )  # the motors turn about their y axis

@@ -141,13 +141,13 @@ def _geoms(body, geoms) -> None:
         )
 
 
-def visual_geometry(chain) -> pin.GeometryModel:
-    """Pinocchio's visual geometry of ``chain`` from its own description (URDF primitives,
-    or the MJCF's geoms)."""
+def visual_geometry(chain, kind: pin.GeometryType = pin.GeometryType.VISUAL) -> pin.GeometryModel:
+    """Pinocchio's geometry of ``chain`` (``kind``: visual or collision) from its own
+    description: the URDF's primitives, or the MJCF's geoms."""
     model, text = chain.model, chain.clm.xml
     if "<mujoco" in text[:4096]:
-        return pin.buildGeomFromMJCF(model, chain.source, pin.GeometryType.VISUAL)
-    return pin.buildGeomFromUrdfString(model, text, pin.GeometryType.VISUAL)
+        return pin.buildGeomFromMJCF(model, chain.source, kind)
+    return pin.buildGeomFromUrdfString(model, text, kind)
 
 
 def held_configuration(chain, root_in_world=None) -> np.ndarray:
