@@ -20,6 +20,7 @@ mujoco = pytest.importorskip("mujoco")
 
 from itd_pin import BodyState, ClosedChain, Robot, motion  # noqa: E402
 from itd_pin.description import examples  # noqa: E402
+from itd_pin.description.chain_mjcf import chain_mjcf  # noqa: E402
 from itd_pin.exceptions import InvalidInputError  # noqa: E402
 from itd_pin.simulation.chain_plant import ChainPlant, ChainPlantConfig  # noqa: E402
 from itd_pin.simulation.mujoco_plant import MujocoPlant  # noqa: E402
@@ -160,7 +161,7 @@ def test_state_map_round_trips_and_places_every_body():
     assert np.abs(mj.data.efc_pos).max() < 1e-12  # MuJoCo sees the loops closed
 
 
-def test_bad_input_is_refused():
+def test_bad_input_is_refused(tmp_path):
     chain = ClosedChain.example("five-bar")
     with pytest.raises(InvalidInputError, match="root_in_world"):
         MujocoPlant(chain, root_in_world=np.eye(4))
@@ -173,3 +174,13 @@ def test_bad_input_is_refused():
         mj.simulate(np.zeros(2), float("nan"))
     with pytest.raises(InvalidInputError, match="forces"):
         mj.simulate(np.zeros(3), 0.01)
+    with pytest.raises(InvalidInputError, match="forces"):
+        mj.simulate(lambda t: np.full(2, np.nan), 0.01)
+    with pytest.raises(InvalidInputError, match="record_every"):
+        mj.simulate(np.zeros(2), 0.01, record_every=0)
+    chain_path = tmp_path / "a--b" / "five.xml"  # an XML comment cannot hold "--"
+    chain_path.parent.mkdir()
+    chain_path.write_text(chain_mjcf(chain))
+    back = ClosedChain.from_mjcf(chain_path)
+    assert "- -" in chain_mjcf(back)
+    mujoco.MjModel.from_xml_string(chain_mjcf(back))

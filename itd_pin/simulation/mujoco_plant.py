@@ -172,6 +172,7 @@ class MujocoPlant:
         h = self.model.opt.timestep
         n = round(duration / h)
         if callable(forces):
+            as_float_array(forces(0.0), "forces", (chain.n_actuated,))  # shape, finite
             force_fn = forces
         else:
             constant = as_float_array(forces, "forces", (chain.n_actuated,))
