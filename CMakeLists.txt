@@ -33,7 +33,10 @@ execute_process(
   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE PINOCCHIO_WHEEL_VERSION)
 message(STATUS "itd_pin._core: Pinocchio ${PINOCCHIO_WHEEL_VERSION} from ${CMEEL_PREFIX}")
 
-nanobind_add_module(_core NB_STATIC NOMINSIZE src/core.cpp src/model_io.cpp)
+# Translation units split so that none needs much more than ~1.5 GB to compile (docs/CORE.md)
+nanobind_add_module(_core NB_STATIC NOMINSIZE
+  src/bindings.cpp src/closed_loop.cpp src/plant.cpp src/model_io.cpp src/closed_form.cpp src/itd_state.cpp)
+find_package(Threads REQUIRED)
 target_include_directories(_core SYSTEM PRIVATE "${CMEEL_PREFIX}/include" "${CMEEL_PREFIX}/include/eigen3")
 target_compile_definitions(_core PRIVATE
   PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION
@@ -42,6 +45,6 @@ target_compile_definitions(_core PRIVATE
   ITD_PINOCCHIO_WHEEL_VERSION="${PINOCCHIO_WHEEL_VERSION}")
 # -O2, no -march=native: Eigen's alignment must match the wheel's build
 target_compile_options(_core PRIVATE -O2)
-target_link_libraries(_core PRIVATE "${PINOCCHIO_DEFAULT_LIB}" "${BOOST_SERIALIZATION_LIB}")
+target_link_libraries(_core PRIVATE "${PINOCCHIO_DEFAULT_LIB}" "${BOOST_SERIALIZATION_LIB}" Threads::Threads)
 set_target_properties(_core PROPERTIES BUILD_RPATH "${CMEEL_PREFIX}/lib" INSTALL_RPATH "${CMEEL_PREFIX}/lib")
 install(TARGETS _core LIBRARY DESTINATION itd_pin)

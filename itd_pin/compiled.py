@@ -69,7 +69,7 @@ def _indices(value, name: str, nv: int) -> np.ndarray:
     idx = np.asarray([] if value is None else value)
     if idx.size and not np.issubdtype(idx.dtype, np.integer):
         raise InvalidInputError(name, f"expected integer v indices, got dtype {idx.dtype}")
-    idx = idx.astype(np.int32).ravel()
+    idx = idx.astype(np.int64).ravel()
     if idx.size and (idx.min() < 0 or idx.max() >= nv):
         raise InvalidInputError(name, f"indices must lie in [0, {nv}), got {idx}")
     return idx
@@ -191,7 +191,7 @@ class CompiledClosedLoop:
         fixed = _indices(fixed_dofs, "fixed_dofs", self.nv)
         mask = np.ones(self.nv, dtype=bool)
         mask[fixed] = False
-        return np.flatnonzero(mask).astype(np.int32)
+        return np.flatnonzero(mask)
 
     def _raise_singular(self, q, free) -> None:
         """The Python path's error for rank-deficient free columns."""
@@ -252,10 +252,10 @@ class CompiledClosedLoop:
         """
         act = _fast_indices(actuated_v, "actuated_v", self.nv)
         root = _fast_indices(root_v, "root_v", self.nv)
+        # one output buffer, filled in C++: [actuator, closure, root wrench, tau, residual]
+        out = np.empty(act.size + self.n_constraints + (root.size or 6) + self.nv + 1)
         try:
-            actuator, closure, wrench, tau, residual, ok = self._core.inverse_dynamics_checked(
-                q, v, a, act, root, tol
-            )
+            ok = self._core.inverse_dynamics_into(q, v, a, act, root, tol, out)
         except (ValueError, TypeError):
             # the slow path names what was wrong, with the Python path's messages
             q = as_float_array(q, "q", (self.nq,))
@@ -263,12 +263,14 @@ class CompiledClosedLoop:
             a = as_float_array(a, "a", (self.nv,))
             act = _indices(actuated_v, "actuated_v", self.nv)
             root = _indices(root_v, "root_v", self.nv)
-            actuator, closure, wrench, tau, residual, ok = self._core.inverse_dynamics_checked(
-                q, v, a, act, root, float(tol)
-            )
+            out = np.empty(act.size + self.n_constraints + (root.size or 6) + self.nv + 1)
+            ok = self._core.inverse_dynamics_into(q, v, a, act, root, float(tol), out)
+        j = act.size + self.n_constraints
+        k = j + (root.size or 6)
+        tau = out[k:-1]
         if not ok:
-            _check_residual(np.array([residual]), tau[None], tol)
-        return _forces(actuator, closure, wrench, tau, residual)
+            _check_residual(out[-1:], tau[None], tol)
+        return _forces(out[: act.size], out[act.size : j], out[j:k], tau, float(out[-1]))
 
     def inverse_dynamics_batch(self, q, v, a, actuated_v, root_v=None, tol: float = 1e-8):
         """Closed-loop inverse dynamics over N states (rows), one call.
@@ -292,7 +294,17 @@ class CompiledClosedLoop:
         return actuator, closure, wrench, tau
 
 
-_NO_INDICES = np.zeros(0, dtype=np.int32)
+_NO_INDICES = np.zeros(0, dtype=np.int64)
+_FORCES_CLASS = None
+
+
+def _forces_class():
+    """:class:`ClosedLoopForces`, imported once (closed_loop imports this module)."""
+    global _FORCES_CLASS
+    from itd_pin.dynamics.closed_loop import ClosedLoopForces
+
+    _FORCES_CLASS = ClosedLoopForces
+    return ClosedLoopForces
 
 
 def _fast_indices(value, name: str, nv: int):
@@ -305,9 +317,8 @@ def _fast_indices(value, name: str, nv: int):
 
 
 def _forces(actuator, closure, wrench, tau, residual):
-    from itd_pin.dynamics.closed_loop import ClosedLoopForces
-
-    return ClosedLoopForces(
+    cls = _FORCES_CLASS or _forces_class()
+    return cls(
         actuator=actuator, closure=closure, root_wrench=wrench, tau_tree=tau, residual=residual
     )
 
@@ -405,4 +416,10 @@ class CompiledPlantCore:
             the steps completed; ``status`` 0 when all ``n`` were.
         """
         n = (root_q.shape[0] - 1) // 2
-        return self.chain._core.steps(q, v, forces, root_q, root_v, root_acc, n)
+        qs, vs, res = np.empty((n, self.nq)), np.empty((n, self.nv)), np.empty(n)
+        status, done, value = self.chain._core.steps_into(
+            q, v, forces, root_q, root_v, root_acc, n, qs, vs, res
+        )
+        if done < n:
+            qs, vs, res = qs[:done], vs[:done], res[:done]
+        return qs, vs, res, status, done, value

@@ -413,7 +413,7 @@ class Robot:
                 Coriolis and normal parts), ``"pinocchio_lumped"`` or
                 ``"pinocchio_distributed"`` (closed-loop RNEA; also the hand wrench).
             check_limits: refuse poses whose sliders would leave their stroke.
-            backend: for the closed form, ``"compiled"`` (Numba kernel, fast) or
+            backend: for the closed form, ``"compiled"`` (the C++ kernel, fast) or
                 ``"numpy"`` (the vectorised reference); for the Pinocchio models,
                 ``"compiled"`` (one call into :mod:`itd_pin._core`) or ``"python"``
                 (the Python reference); same results.

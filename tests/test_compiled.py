@@ -158,6 +158,36 @@ def test_robot_pinocchio_forces_compiled_matches_python(robot, strut_model):
     assert _rel(generic.actuator, one.total) <= 1e-9
 
 
+def test_robot_pinocchio_forces_compiled_errors_match_python(robot):
+    """Outside the workspace or the stroke: the compiled path raises the Python path's errors."""
+    from itd_pin import BodyState, StrokeLimitError, UnreachablePoseError
+
+    p = robot.params
+    far = p.tool_home_in_base.copy()
+    far[0, 3] += 0.2
+    rest = BodyState.at_rest(np.eye(4))
+    for backend in ("compiled", "python"):
+        with pytest.raises(UnreachablePoseError):
+            robot.actuator_forces(BodyState.at_rest(far), rest, "pinocchio_lumped", backend=backend)
+    low = p.tool_home_in_base.copy()
+    low[2, 3] += p.stroke_min.min() - 0.02  # every slider below its stroke
+    errors = []
+    for backend in ("compiled", "python"):
+        with pytest.raises(StrokeLimitError) as err:
+            robot.actuator_forces(BodyState.at_rest(low), rest, "pinocchio_lumped", backend=backend)
+        errors.append(err.value)
+    assert errors[0].slider == errors[1].slider
+    assert errors[0].position == pytest.approx(errors[1].position, rel=1e-12)
+    # check_limits=False computes the forces there (same on both paths)
+    got, ref = (
+        robot.actuator_forces(
+            BodyState.at_rest(low), rest, "pinocchio_lumped", check_limits=False, backend=b
+        ).total
+        for b in ("compiled", "python")
+    )
+    assert _rel(ref, got) <= REL
+
+
 # ----------------------------------------------------------------- bad input
 def test_unsupported_constraints_and_bad_arguments_are_refused(robot):
     clm = robot.closed_loop("lumped")

@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 from conftest import random_motion_pair
 
-from itd_pin import BodyState, Robot, RobotParams, SingularityError, UnreachablePoseError
+from itd_pin import (
+    BodyState,
+    InvalidInputError,
+    Robot,
+    RobotParams,
+    SingularityError,
+    UnreachablePoseError,
+)
 from itd_pin.dynamics import _fast
 from itd_pin.dynamics.closed_form import FORCE_COMPONENTS
 
@@ -37,10 +44,10 @@ def test_compiled_equals_numpy(n):
     fast = robot.actuator_forces(tool, base, backend="compiled")
     ref = robot.actuator_forces(tool, base, backend="numpy")
     scale = np.abs(ref.total).max()
-    np.testing.assert_allclose(fast.total, ref.total, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(fast.total, ref.total, rtol=0, atol=1e-14 * scale)
     for name in FORCE_COMPONENTS:
         np.testing.assert_allclose(
-            fast.components[name], ref.components[name], rtol=0, atol=1e-12 * scale
+            fast.components[name], ref.components[name], rtol=0, atol=1e-14 * scale
         )
 
 
@@ -75,3 +82,34 @@ def test_compiled_errors_match_the_reference(robot):
     flat[:2, 3] -= d / np.linalg.norm(d) * (p.strut_lengths[0] * (1 - 1e-14) - np.linalg.norm(d))
     with pytest.raises(SingularityError, match="across its guide"):
         robot.actuator_forces(BodyState.at_rest(flat), BodyState.at_rest(np.eye(4)))
+
+
+def _forces_in_child(n: int) -> np.ndarray:
+    """A large (threaded) closed-form batch, in a worker process."""
+    robot = Robot.itd2()
+    tool, base = _batch(robot, np.random.default_rng(5), n)
+    return robot.actuator_forces(tool, base).total
+
+
+def test_threaded_kernel_before_a_fork_and_thread_count():
+    """A threaded batch in the parent, then fork-started workers run it too (no pool survives
+    a call: nothing to deadlock on in the child); 1 thread or several give the same numbers."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    n = _fast.PARALLEL_THRESHOLD + 7
+    _fast.set_threads(2)
+    try:
+        parent = _forces_in_child(n)
+        _fast.set_threads(1)
+        np.testing.assert_array_equal(_forces_in_child(n), parent)
+    finally:
+        _fast.set_threads(None)
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("fork")) as pool:
+        futures = [pool.submit(_forces_in_child, n) for _ in range(2)]
+        for f in futures:
+            np.testing.assert_array_equal(f.result(timeout=120), parent)
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(InvalidInputError, match="positive integer"):
+            _fast.set_threads(bad)
+    assert _fast.threads() >= 1

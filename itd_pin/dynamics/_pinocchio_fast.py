@@ -39,10 +39,10 @@ class FastClosedLoopID:
         tool = np.arange(idx.tool_v.start, idx.tool_v.stop)
         struts = idx.strut_v.ravel()
         self.known = np.r_[base, tool]
-        self.free = np.r_[idx.slider_v, struts]  # solved by the closure equations
+        self.free = np.r_[idx.slider_v, struts].astype(np.int64)  # solved by the closure equations
         self.passive = np.r_[tool, struts]  # rows without an actuator or the hand
         self.base = base
-        self.sliders = idx.slider_v
+        self.sliders = np.asarray(idx.slider_v, dtype=np.int64)
         self.anchors = [(loop.frame1, loop.frame2) for loop in clm.loops]
         self.zeros = np.zeros(nv)
 
@@ -109,24 +109,72 @@ class FastClosedLoopID:
         closure = np.concatenate([r @ lam[3 * k : 3 * k + 3] for k, r in enumerate(rot1)])
         return actuator, closure, hand, q
 
-    def forces_batch(self, tool: BodyState, base: BodyState, check=None):
-        """:meth:`forces` over a batch, the completion and solve in one compiled call.
+    def forces_batch(self, tool: BodyState, base: BodyState, check_limits: bool):
+        """:meth:`forces` over a batch in two compiled calls, no Python per sample.
 
-        ``check(q)`` (e.g. the stroke check) runs on the (N, nq) configurations first.
+        The known state (the closed-form configuration, the base's and tool's
+        rates: :meth:`known_state`) comes from ``src/itd_state.cpp``; the
+        completion of the passive rates and the solve from the generic core
+        (:meth:`~itd_pin.compiled.CompiledClosedLoop.complete_and_solve_batch`).
 
         Returns:
             ``(actuator (N, 6), closure (N, 18) world axes, hand (N, 6), q (N, nq))``.
-        """
-        from itd_pin.compiled import CompiledClosedLoop
 
-        core = CompiledClosedLoop.from_closed_loop_model(self.clm)
-        n = tool.batch_size
-        qs, vs, as_ = (np.empty((n, d)) for d in (self.model.nq, self.model.nv, self.model.nv))
-        for k in range(n):
-            qs[k], vs[k], as_[k] = self.known_state(tool[k], base[k])
-        if check is not None:
-            check(qs)
-        _, _, actuator, closure, hand, _ = core.complete_and_solve_batch(
-            qs, vs, as_, self.known, self.sliders, self.base
+        Raises:
+            UnreachablePoseError, SingularityError: as :meth:`known_state`.
+            StrokeLimitError: a slider outside its stroke (``check_limits``).
+        """
+        from itd_pin.compiled import CompiledClosedLoop, _check_residual, _require_core
+        from itd_pin.dynamics import _fast
+
+        core = self.__dict__.get("_core")
+        if core is None:
+            core = self._core = CompiledClosedLoop.from_closed_loop_model(self.clm)
+            idx = self.idx
+            self._layout = np.r_[
+                self.model.nq,
+                self.model.nv,
+                idx.base_q.start,
+                idx.tool_q.start,
+                idx.base_v.start,
+                idx.tool_v.start,
+                idx.slider_q,
+                np.asarray(idx.strut_q).ravel(),
+            ].astype(np.int64)
+            self._universal = np.ascontiguousarray(idx.universal_rotations, dtype=float).ravel()
+        n, nq, nv = tool.batch_size, self.model.nq, self.model.nv
+        qs, vs, as_, info = (
+            np.empty((n, nq)),
+            np.empty((n, nv)),
+            np.empty((n, nv)),
+            np.empty((n, 3)),
         )
+        pack = self.robot._kernel_constants(check_limits)
+        c = np.ascontiguousarray
+        failed = _require_core().itd_known_states(
+            pack,
+            c(tool.pose),
+            c(tool.twist),
+            c(tool.acceleration),
+            c(base.pose),
+            c(base.twist),
+            c(base.acceleration),
+            self._layout,
+            self._universal,
+            closed_form.SINGULAR_STRUT_Z_RATIO,
+            qs,
+            vs,
+            as_,
+            info,
+        )
+        if failed >= 0:
+            _fast._raise(pack, info, n)
+        actuator, closure = np.empty((n, self.sliders.size)), np.empty((n, core.n_constraints))
+        hand, tau, residual = np.empty((n, 6)), np.empty((n, nv)), np.empty(n)
+        singular = core._core.complete_and_solve_batch_into(
+            qs, vs, as_, self.free, self.sliders, self.base, actuator, closure, hand, tau, residual
+        )
+        if singular >= 0:
+            core._raise_singular(qs[singular], self.free)
+        _check_residual(residual, tau, 1e-8)
         return actuator, closure, hand, qs

@@ -72,7 +72,7 @@ def closed_form_forces(
 ) -> ActuatorForces:
     """Closed-form forces (eqs. 18–19), optionally without the velocity terms.
 
-    ``backend="compiled"`` runs the Numba kernel of :mod:`itd_pin.dynamics._fast`;
+    ``backend="compiled"`` runs the C++ kernel behind :mod:`itd_pin.dynamics._fast`;
     ``"numpy"`` the vectorised reference implementation. Both give the same
     numbers (to rounding; tested).
     """
@@ -133,11 +133,7 @@ def pinocchio_forces(
         cache[strut_model] = FastClosedLoopID(robot, strut_model)
     fast = cache[strut_model]
     if backend == "compiled":
-
-        def stroke(qs):
-            check_stroke(robot.params, qs[:, robot.indices.slider_q], batched)
-
-        total, closure, hand, _ = fast.forces_batch(tb, bb, stroke if check_limits else None)
+        total, closure, hand, _ = fast.forces_batch(tb, bb, check_limits)
         n = 0  # done
     elif backend not in ("python", "numpy"):
         raise InvalidInputError(

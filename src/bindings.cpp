@@ -1,0 +1,292 @@
+// The nanobind module itd_pin._core (see itd_pin/compiled.py for the Python side).
+// Arrays cross by reference where numpy's layout allows (contiguous float64 vectors and
+// C-contiguous matrices, int64 index arrays), by copy otherwise; results are written into
+// arrays the caller allocated (a numpy array made in C++ costs ~1 us, more than a solve).
+#include <nanobind/eigen/dense.h>
+#include <nanobind/nanobind.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+#include <nanobind/stl/vector.h>
+
+#include <nanobind/ndarray.h>
+
+#include <algorithm>
+#include <limits>
+#include <stdexcept>
+
+#include "core.hpp"
+#include "closed_form.hpp"
+
+namespace nb = nanobind;
+using namespace itd_pin_core;
+
+NB_MODULE(_core, m)
+{
+  m.doc() = "itd-pin's compiled closed-chain core (C++ on Pinocchio's API); see itd_pin.compiled";
+  m.attr("pinocchio_version") = ITD_PINOCCHIO_WHEEL_VERSION;
+
+  nb::class_<ClosedLoopCore>(m, "ClosedLoopCore")
+    .def(
+      nb::init<
+        const std::string &, const std::vector<int> &, const std::vector<int> &,
+        const std::vector<Eigen::Matrix4d> &, const std::vector<int> &, const std::vector<Eigen::Matrix4d> &>(),
+      nb::arg("model_string"), nb::arg("sizes"), nb::arg("joints1"), nb::arg("placements1"),
+      nb::arg("joints2"), nb::arg("placements2"))
+    .def_prop_ro("nq", &ClosedLoopCore::nq)
+    .def_prop_ro("nv", &ClosedLoopCore::nv)
+    .def_prop_ro("n_constraints", &ClosedLoopCore::n_constraints)
+    .def_prop_ro("n_loops", &ClosedLoopCore::n_loops)
+    .def("residual", [](ClosedLoopCore & self, const VecRef & q) { return self.residual(q); }, nb::arg("q"))
+    .def(
+      "jacobian", [](ClosedLoopCore & self, const VecRef & q) { return Mat(self.jacobian(q)); },
+      nb::arg("q"))
+    .def(
+      "drift", [](ClosedLoopCore & self, const VecRef & q, const VecRef & v) { return self.drift(q, v); },
+      nb::arg("q"), nb::arg("v"))
+    .def(
+      "inverse_dynamics",
+      [](ClosedLoopCore & self, const VecRef & q, const VecRef & v, const VecRef & a,
+         const IVecRef & actuated, const IVecRef & root) {
+        IdResult r;
+        self.inverse_dynamics(q, v, a, actuated, root, r);
+        return std::make_tuple(r.actuator, r.closure, r.root, r.tau, r.residual);
+      },
+      nb::arg("q"), nb::arg("v"), nb::arg("a"), nb::arg("actuated"), nb::arg("root"))
+    .def(
+      "inverse_dynamics_into",
+      [](ClosedLoopCore & self, const VecRef & q, const VecRef & v, const VecRef & a,
+         const IVecRef & actuated, const IVecRef & root, double tol, VecOut out) {
+        // out: [actuator (n_a), closure (n_c), root wrench (n_r or 6), tau (nv), residual]; the
+        // caller allocates it (a numpy array made here would cost more than the solve)
+        self.check_vector(q, self.nq(), "q");
+        self.check_vector(v, self.nv(), "v");
+        self.check_vector(a, self.nv(), "a");
+        self.check_indices(actuated, "actuated_v");
+        self.check_indices(root, "root_v");
+        const Eigen::Index na = actuated.size(), nc = self.n_constraints(), nr = root.size() ? root.size() : 6;
+        if (out.size() != na + nc + nr + self.nv() + 1)
+          throw std::invalid_argument("out");
+        IdResult & r = self.scratch();
+        self.inverse_dynamics(q, v, a, actuated, root, r);
+        out.head(na) = r.actuator;
+        out.segment(na, nc) = r.closure;
+        out.segment(na + nc, nr) = r.root;
+        out.segment(na + nc + nr, self.nv()) = r.tau;
+        out[out.size() - 1] = r.residual;
+        return r.residual <= tol * std::max(1.0, r.tau.cwiseAbs().maxCoeff());
+      },
+      nb::arg("q"), nb::arg("v"), nb::arg("a"), nb::arg("actuated"), nb::arg("root"), nb::arg("tol"),
+      nb::arg("out"))
+    .def(
+      "inverse_dynamics_batch",
+      [](ClosedLoopCore & self, const RowMatRef & Q, const RowMatRef & V, const RowMatRef & A,
+         const IVecRef & actuated, const IVecRef & root) {
+        return self.inverse_dynamics_batch(Q, V, A, actuated, root);
+      },
+      nb::arg("q"), nb::arg("v"), nb::arg("a"), nb::arg("actuated"), nb::arg("root"))
+    .def(
+      "complete",
+      [](ClosedLoopCore & self, const VecRef & q, Vec v, Vec a, const IVecRef & free) {
+        self.jacobian(q);
+        if (!self.complete_velocity_inplace(v, free))
+          return std::make_tuple(v, a, 1);
+        if (!self.complete_acceleration_inplace(q, v, a, free))
+          return std::make_tuple(v, a, 2);
+        return std::make_tuple(v, a, 0);
+      },
+      nb::arg("q"), nb::arg("v"), nb::arg("a"), nb::arg("free"))
+    .def(
+      "complete_and_solve",
+      [](ClosedLoopCore & self, const VecRef & q, Vec v, Vec a, const IVecRef & free,
+         const IVecRef & actuated, const IVecRef & root) {
+        IdResult r;
+        const int status = self.complete_and_solve(v, a, q, free, actuated, root, r);
+        return std::make_tuple(status, v, a, r.actuator, r.closure, r.root, r.tau, r.residual);
+      },
+      nb::arg("q"), nb::arg("v"), nb::arg("a"), nb::arg("free"), nb::arg("actuated"), nb::arg("root"))
+    .def(
+      "complete_and_solve_batch",
+      [](ClosedLoopCore & self, const RowMatRef & Q, RowMat V, RowMat A, const IVecRef & free,
+         const IVecRef & actuated, const IVecRef & root) {
+        const Eigen::Index n = Q.rows();
+        RowMat act(n, actuated.size()), clo(n, self.n_constraints()), rw(n, root.size() ? root.size() : 6),
+          tau(n, self.nv());
+        Vec res(n);
+        IVec status(n);
+        IdResult r;
+        Vec v, a;
+        for (Eigen::Index k = 0; k < n; ++k)
+        {
+          v = V.row(k).transpose();
+          a = A.row(k).transpose();
+          status[k] = self.complete_and_solve(v, a, Q.row(k).transpose(), free, actuated, root, r);
+          if (status[k] != 0)
+          {
+            res[k] = std::numeric_limits<double>::quiet_NaN();
+            continue;
+          }
+          V.row(k) = v.transpose();
+          A.row(k) = a.transpose();
+          act.row(k) = r.actuator.transpose();
+          clo.row(k) = r.closure.transpose();
+          rw.row(k) = r.root.transpose();
+          tau.row(k) = r.tau.transpose();
+          res[k] = r.residual;
+        }
+        return std::make_tuple(status, V, A, act, clo, rw, tau, res);
+      },
+      nb::arg("q"), nb::arg("v"), nb::arg("a"), nb::arg("free"), nb::arg("actuated"), nb::arg("root"))
+    .def(
+      "complete_and_solve_batch_into",
+      [](ClosedLoopCore & self, const RowMatRef & Q, RowMatOut V, RowMatOut A, const IVecRef & free,
+         const IVecRef & actuated, const IVecRef & root, RowMatOut act, RowMatOut clo, RowMatOut rw,
+         RowMatOut tau, VecOut res) {
+        // V, A: the known entries in, completed out; the results into the caller's arrays;
+        // returns the first singular state (-1: none)
+        const Eigen::Index n = Q.rows(), nr = root.size() ? root.size() : 6;
+        self.check_indices(free, "free");
+        self.check_indices(actuated, "actuated_v");
+        self.check_indices(root, "root_v");
+        if (
+          Q.cols() != self.nq() || V.rows() != n || V.cols() != self.nv() || A.rows() != n || A.cols() != self.nv()
+          || act.rows() != n || act.cols() != actuated.size() || clo.rows() != n || clo.cols() != self.n_constraints()
+          || rw.rows() != n || rw.cols() != nr || tau.rows() != n || tau.cols() != self.nv() || res.size() != n)
+          throw std::invalid_argument("complete_and_solve_batch_into: inconsistent shapes");
+        IdResult & r = self.scratch();
+        Vec v, a;
+        for (Eigen::Index k = 0; k < n; ++k)
+        {
+          v = V.row(k).transpose();
+          a = A.row(k).transpose();
+          if (self.complete_and_solve(v, a, Q.row(k).transpose(), free, actuated, root, r) != 0)
+            return int(k);
+          V.row(k) = v.transpose();
+          A.row(k) = a.transpose();
+          act.row(k) = r.actuator.transpose();
+          clo.row(k) = r.closure.transpose();
+          rw.row(k) = r.root.transpose();
+          tau.row(k) = r.tau.transpose();
+          res[k] = r.residual;
+        }
+        return -1;
+      },
+      nb::arg("q"), nb::arg("v"), nb::arg("a"), nb::arg("free"), nb::arg("actuated"), nb::arg("root"),
+      nb::arg("actuator_out"), nb::arg("closure_out"), nb::arg("root_out"), nb::arg("tau_out"),
+      nb::arg("residual_out"))
+    .def(
+      "project",
+      [](ClosedLoopCore & self, Vec q, const IVecRef & free, double tol, int max_iter) {
+        Vec res = self.residual(q);
+        const bool ok = self.project(q, free, tol, max_iter, res);
+        return std::make_tuple(q, res, ok);
+      },
+      nb::arg("q"), nb::arg("free"), nb::arg("tol"), nb::arg("max_iter"))
+    .def(
+      "init_plant",
+      [](ClosedLoopCore & self, int root_joint, const IVecRef & actuated, const VecRef & viscous,
+         const VecRef & coulomb, double smoothing, bool friction, double step, double projection_tol,
+         double max_drift, double prox_accuracy, double prox_mu, int prox_max_iter) {
+        self.init_plant(
+          root_joint, actuated, viscous, coulomb, smoothing, friction, step, projection_tol, max_drift,
+          prox_accuracy, prox_mu, prox_max_iter);
+      },
+      nb::arg("root_joint"), nb::arg("actuated"), nb::arg("viscous"), nb::arg("coulomb"), nb::arg("smoothing"),
+      nb::arg("friction"), nb::arg("step"), nb::arg("projection_tol"), nb::arg("max_drift"),
+      nb::arg("prox_accuracy"), nb::arg("prox_mu"), nb::arg("prox_max_iter"))
+    .def(
+      "acceleration",
+      [](ClosedLoopCore & self, const VecRef & q, const VecRef & v, const VecRef & forces,
+         const VecRef & root_acc) { return Vec(self.acceleration(q, v, forces, root_acc)); },
+      nb::arg("q"), nb::arg("v"), nb::arg("forces"), nb::arg("root_acc"))
+    .def(
+      "steps_into",
+      [](ClosedLoopCore & self, const VecRef & q, const VecRef & v, const VecRef & forces,
+         const RowMatRef & root_q, const RowMatRef & root_v, const RowMatRef & root_acc, int n,
+         RowMatOut Q, RowMatOut V, VecOut res) {
+        // n steps; the states after each into the caller's (n, nq), (n, nv), (n,) arrays;
+        // returns (status, steps completed, value)
+        if (Q.rows() < n || V.rows() < n || res.size() < n || Q.cols() != self.nq() || V.cols() != self.nv())
+          throw std::invalid_argument("out");
+        nb::gil_scoped_release release;
+        return self.steps(q, v, forces, root_q, root_v, root_acc, n, Q, V, res);
+      },
+      nb::arg("q"), nb::arg("v"), nb::arg("forces"), nb::arg("root_q"), nb::arg("root_v"), nb::arg("root_acc"),
+      nb::arg("n"), nb::arg("q_out"), nb::arg("v_out"), nb::arg("residual_out"));
+
+  // ---------------------------------------------------- the ITD's closed form (robot-specific)
+  using In1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+  using In2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+  using In3 = nb::ndarray<const double, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
+  using Out2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+  using Out3 = nb::ndarray<double, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
+  m.attr("CLOSED_FORM_PARAMETER_SIZE") = kParameterSize;
+  m.def(
+    "closed_form_batch",
+    [](In1 pack, In3 tool_pose, In2 tool_twist, In2 tool_acc, In3 base_pose, In2 base_twist, In2 base_acc,
+       double singular_strut_z_ratio, double singular_pivot, Out3 forces, Out2 q, Out2 status, int threads) {
+      const std::size_t n = tool_pose.shape(0);
+      const auto rows = [n](std::size_t rows_n, std::size_t cols, std::size_t want) {
+        return rows_n == n && cols == want;
+      };
+      if (pack.shape(0) != std::size_t(kParameterSize))
+        throw std::invalid_argument("pack: wrong size");
+      if (
+        tool_pose.shape(1) != 4 || tool_pose.shape(2) != 4 || base_pose.shape(0) != n || base_pose.shape(1) != 4
+        || base_pose.shape(2) != 4 || !rows(tool_twist.shape(0), tool_twist.shape(1), 6)
+        || !rows(tool_acc.shape(0), tool_acc.shape(1), 6) || !rows(base_twist.shape(0), base_twist.shape(1), 6)
+        || !rows(base_acc.shape(0), base_acc.shape(1), 6) || forces.shape(0) != n || forces.shape(1) != 7
+        || forces.shape(2) != 6 || !rows(q.shape(0), q.shape(1), 6) || !rows(status.shape(0), status.shape(1), 3))
+        throw std::invalid_argument("closed_form_batch: inconsistent shapes");
+      nb::gil_scoped_release release;
+      closed_form_batch(
+        pack.data(), std::int64_t(n), tool_pose.data(), tool_twist.data(), tool_acc.data(), base_pose.data(),
+        base_twist.data(), base_acc.data(), singular_strut_z_ratio, singular_pivot, forces.data(), q.data(),
+        status.data(), threads);
+    },
+    nb::arg("pack"), nb::arg("tool_pose"), nb::arg("tool_twist"), nb::arg("tool_acc"), nb::arg("base_pose"),
+    nb::arg("base_twist"), nb::arg("base_acc"), nb::arg("singular_strut_z_ratio"), nb::arg("singular_pivot"),
+    nb::arg("forces"), nb::arg("q"), nb::arg("status"), nb::arg("threads"));
+  m.def(
+    "itd_known_states",
+    [](In1 pack, In3 tool_pose, In2 tool_twist, In2 tool_acc, In3 base_pose, In2 base_twist, In2 base_acc,
+       const Eigen::Ref<const IVec> & layout, In1 universal, double singular_strut_z_ratio, Out2 Q, Out2 V,
+       Out2 A, Out2 status) {
+      // layout: nq, nv, base_q, tool_q, base_v, tool_v, slider_q (6), strut_q (6 x 2)
+      const std::size_t n = tool_pose.shape(0);
+      if (pack.shape(0) != std::size_t(kParameterSize) || layout.size() != 24 || universal.shape(0) != 54)
+        throw std::invalid_argument("itd_known_states: wrong parameter sizes");
+      ItdLayout l;
+      l.nq = int(layout[0]);
+      l.nv = int(layout[1]);
+      l.base_q = int(layout[2]);
+      l.tool_q = int(layout[3]);
+      l.base_v = int(layout[4]);
+      l.tool_v = int(layout[5]);
+      for (int i = 0; i < 6; ++i)
+        l.slider_q[i] = int(layout[6 + i]);
+      for (int i = 0; i < 12; ++i)
+        l.strut_q[i] = int(layout[12 + i]);
+      std::copy(universal.data(), universal.data() + 54, l.universal);
+      const auto in_range = [](int i, int size, int width) { return i >= 0 && i + width <= size; };
+      bool ok = in_range(l.base_q, l.nq, 7) && in_range(l.tool_q, l.nq, 7) && in_range(l.base_v, l.nv, 6)
+                && in_range(l.tool_v, l.nv, 6);
+      for (int i = 0; i < 6; ++i)
+        ok &= in_range(l.slider_q[i], l.nq, 1);
+      for (int i = 0; i < 12; ++i)
+        ok &= in_range(l.strut_q[i], l.nq, 1);
+      if (
+        !ok || tool_pose.shape(1) != 4 || tool_pose.shape(2) != 4 || base_pose.shape(0) != n
+        || base_pose.shape(1) != 4 || base_pose.shape(2) != 4 || tool_twist.shape(0) != n || tool_twist.shape(1) != 6
+        || tool_acc.shape(0) != n || tool_acc.shape(1) != 6 || base_twist.shape(0) != n || base_twist.shape(1) != 6
+        || base_acc.shape(0) != n || base_acc.shape(1) != 6 || Q.shape(0) != n || Q.shape(1) != std::size_t(l.nq)
+        || V.shape(0) != n || V.shape(1) != std::size_t(l.nv) || A.shape(0) != n || A.shape(1) != std::size_t(l.nv)
+        || status.shape(0) != n || status.shape(1) != 3)
+        throw std::invalid_argument("itd_known_states: inconsistent shapes or layout");
+      return itd_known_states(
+        pack.data(), std::int64_t(n), tool_pose.data(), tool_twist.data(), tool_acc.data(), base_pose.data(),
+        base_twist.data(), base_acc.data(), l, singular_strut_z_ratio, Q.data(), V.data(), A.data(), status.data());
+    },
+    nb::arg("pack"), nb::arg("tool_pose"), nb::arg("tool_twist"), nb::arg("tool_acc"), nb::arg("base_pose"),
+    nb::arg("base_twist"), nb::arg("base_acc"), nb::arg("layout"), nb::arg("universal"),
+    nb::arg("singular_strut_z_ratio"), nb::arg("q_out"), nb::arg("v_out"), nb::arg("a_out"), nb::arg("status"));
+}

@@ -1,0 +1,335 @@
+// The ITD II's closed-form inverse dynamics, sample by sample: eqs. (1)-(19) of "Disturbance
+// Feed Forward Control of a Handheld Parallel Robot" (ICINCO 2007); docs/MODEL.md derives
+// them. The same arithmetic, in the same order, as the NumPy reference
+// (itd_pin/kinematics/closed_form.py, itd_pin/dynamics/closed_form.py); plain scalar loops,
+// no allocation per sample, -O2 without fast-math (results within 1e-14 of the reference:
+// tests/test_fast.py).
+#include "closed_form.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+#include <vector>
+
+namespace itd_pin_core
+{
+  namespace
+  {
+    inline void cross(
+      double a0, double a1, double a2, double b0, double b1, double b2, double & c0, double & c1, double & c2)
+    {
+      c0 = a1 * b2 - a2 * b1;
+      c1 = a2 * b0 - a0 * b2;
+      c2 = a0 * b1 - a1 * b0;
+    }
+
+    // Solve a (6 x 6, row-major) x = b (6 x 3, row-major) in place: Gaussian elimination with
+    // partial pivoting; false when a pivot falls below singular_pivot x the largest entry.
+    bool solve6(double * a, double * b, double singular_pivot)
+    {
+      constexpr int n = 6, k = 3;
+      double scale = 0.0;
+      for (int r = 0; r < n * n; ++r)
+        scale = std::max(scale, std::abs(a[r]));
+      for (int col = 0; col < n; ++col)
+      {
+        int piv = col;
+        double best = std::abs(a[col * n + col]);
+        for (int r = col + 1; r < n; ++r)
+          if (std::abs(a[r * n + col]) > best)
+          {
+            best = std::abs(a[r * n + col]);
+            piv = r;
+          }
+        if (best <= singular_pivot * scale) // numerically singular (cond ~ 1 / singular_pivot)
+          return false;
+        if (piv != col)
+        {
+          for (int c = 0; c < n; ++c)
+            std::swap(a[col * n + c], a[piv * n + c]);
+          for (int c = 0; c < k; ++c)
+            std::swap(b[col * k + c], b[piv * k + c]);
+        }
+        const double inv = 1.0 / a[col * n + col];
+        for (int r = col + 1; r < n; ++r)
+        {
+          const double f = a[r * n + col] * inv;
+          if (f != 0.0)
+          {
+            for (int c = col; c < n; ++c)
+              a[r * n + c] -= f * a[col * n + c];
+            for (int c = 0; c < k; ++c)
+              b[r * k + c] -= f * b[col * k + c];
+          }
+        }
+      }
+      for (int col = n - 1; col >= 0; --col)
+      {
+        const double inv = 1.0 / a[col * n + col];
+        for (int c = 0; c < k; ++c)
+        {
+          double s = b[col * k + c];
+          for (int r = col + 1; r < n; ++r)
+            s -= a[col * n + r] * b[r * k + c];
+          b[col * k + c] = s * inv;
+        }
+      }
+      return true;
+    }
+
+    struct Params
+    {
+      const double *guides, *z0, *tool_joints, *lengths, *mode;
+      double tool_mass;
+      const double *tool_com, *tool_inertia, *slider_mass, *slider_com, *strut_mass, *gravity;
+      const double *stroke_min, *stroke_max;
+      bool check;
+
+      explicit Params(const double * p)
+      : guides(p), z0(p + 12), tool_joints(p + 18), lengths(p + 36), mode(p + 42), tool_mass(p[48]),
+        tool_com(p + 49), tool_inertia(p + 52), slider_mass(p + 61), slider_com(p + 67), strut_mass(p + 85),
+        gravity(p + 91), stroke_min(p + 94), stroke_max(p + 100), check(p[106] != 0.0)
+      {
+      }
+    };
+
+    // One sample; out (7 x 6), qout (6), info (3).
+    void sample(
+      const Params & P, const double * tool_pose, const double * tool_twist, const double * tool_acc,
+      const double * base_pose, const double * base_twist, const double * base_acc, double z_ratio,
+      double singular_pivot, double * out, double * qout, double * info)
+    {
+      auto rb = [&](int r, int c) { return base_pose[4 * r + c]; };
+      double rot[9], r_tool[3], vt[3], wt[3], at[3], alt[3], vb[3], wb[3], ab[3], alb[3], gb[3];
+      double jt[36], mc[3], ct[3], rho[3], com[3], io[9], rhs[18];
+      // ---- relative pose and {B'} quantities (base axes)
+      for (int a = 0; a < 3; ++a)
+      {
+        r_tool[a] = 0.0;
+        for (int b = 0; b < 3; ++b)
+        {
+          r_tool[a] += rb(b, a) * (tool_pose[4 * b + 3] - base_pose[4 * b + 3]);
+          double s = 0.0;
+          for (int c = 0; c < 3; ++c)
+            s += rb(c, a) * tool_pose[4 * c + b];
+          rot[3 * a + b] = s;
+        }
+        vt[a] = rb(0, a) * tool_twist[0] + rb(1, a) * tool_twist[1] + rb(2, a) * tool_twist[2];
+        wt[a] = rb(0, a) * tool_twist[3] + rb(1, a) * tool_twist[4] + rb(2, a) * tool_twist[5];
+        at[a] = rb(0, a) * tool_acc[0] + rb(1, a) * tool_acc[1] + rb(2, a) * tool_acc[2];
+        alt[a] = rb(0, a) * tool_acc[3] + rb(1, a) * tool_acc[4] + rb(2, a) * tool_acc[5];
+        vb[a] = rb(0, a) * base_twist[0] + rb(1, a) * base_twist[1] + rb(2, a) * base_twist[2];
+        wb[a] = rb(0, a) * base_twist[3] + rb(1, a) * base_twist[4] + rb(2, a) * base_twist[5];
+        ab[a] = rb(0, a) * base_acc[0] + rb(1, a) * base_acc[1] + rb(2, a) * base_acc[2];
+        alb[a] = rb(0, a) * base_acc[3] + rb(1, a) * base_acc[4] + rb(2, a) * base_acc[5];
+        gb[a] = rb(0, a) * P.gravity[0] + rb(1, a) * P.gravity[1] + rb(2, a) * P.gravity[2];
+      }
+      double m_total = P.tool_mass;
+      // tool's own centre of mass and inertia, rotated into base axes
+      for (int a = 0; a < 3; ++a)
+      {
+        ct[a] = rot[3 * a] * P.tool_com[0] + rot[3 * a + 1] * P.tool_com[1] + rot[3 * a + 2] * P.tool_com[2];
+        mc[a] = P.tool_mass * ct[a];
+      }
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+        {
+          double s = 0.0;
+          for (int c = 0; c < 3; ++c)
+            for (int d = 0; d < 3; ++d)
+              s += rot[3 * a + c] * P.tool_inertia[3 * c + d] * rot[3 * b + d];
+          io[3 * a + b] = s;
+        }
+      const double cc = ct[0] * ct[0] + ct[1] * ct[1] + ct[2] * ct[2];
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+          io[3 * a + b] += P.tool_mass * ((a == b ? cc : 0.0) - ct[a] * ct[b]);
+
+      for (int i = 0; i < 42; ++i)
+        out[i] = 0.0;
+      double c0, c1, c2, d0, d1, d2, w0, w1, w2;
+      for (int i = 0; i < 6; ++i)
+      {
+        // ---- pose, eqs. (1)-(5)
+        const double * tj = P.tool_joints + 3 * i;
+        for (int a = 0; a < 3; ++a)
+          rho[a] = rot[3 * a] * tj[0] + rot[3 * a + 1] * tj[1] + rot[3 * a + 2] * tj[2];
+        const double rt0 = r_tool[0] + rho[0], rt1 = r_tool[1] + rho[1], rt2 = r_tool[2] + rho[2];
+        const double rx = P.guides[2 * i] - rt0; // eqs. (1)-(2)
+        const double ry = P.guides[2 * i + 1] - rt1;
+        const double rz2 = P.lengths[i] * P.lengths[i] - rx * rx - ry * ry;
+        if (rz2 < 0.0)
+        {
+          info[0] = kStatusUnreachable;
+          info[1] = i;
+          info[2] = std::sqrt(rx * rx + ry * ry) - P.lengths[i];
+          return;
+        }
+        const double rz = P.mode[i] * std::sqrt(rz2); // eq. (3)
+        if (std::abs(rz) < z_ratio * P.lengths[i])
+        {
+          info[0] = kStatusSingular;
+          info[1] = i;
+          info[2] = std::abs(rz);
+          return;
+        }
+        const double rs0 = P.guides[2 * i], rs1 = P.guides[2 * i + 1], rs2 = rt2 + rz; // eq. (4)
+        qout[i] = rs2 - P.z0[i];                                                        // eq. (5)
+        if (P.check && (qout[i] < P.stroke_min[i] || qout[i] > P.stroke_max[i]))
+        {
+          info[0] = kStatusStroke;
+          info[1] = i;
+          info[2] = qout[i];
+          return;
+        }
+        // ---- velocity, eqs. (6)-(7)
+        cross(wt[0], wt[1], wt[2], rho[0], rho[1], rho[2], c0, c1, c2);
+        const double vt0 = vt[0] + c0, vt1 = vt[1] + c1, vt2 = vt[2] + c2;
+        cross(wb[0], wb[1], wb[2], rs0, rs1, rs2, c0, c1, c2);
+        const double vb0 = vb[0] + c0, vb1 = vb[1] + c1, vb2 = vb[2] + c2;
+        const double vx = vb0 - vt0;
+        const double vy = vb1 - vt1;
+        const double vz = -(rx * vx + ry * vy) / rz; // eq. (6)
+        const double qd = vz + vt2 - vb2;             // eq. (7)
+        const double v2 = vx * vx + vy * vy + vz * vz;
+        // ---- acceleration parts, eqs. (8)-(16), as r_st . x / r_z
+        cross(alb[0], alb[1], alb[2], rs0, rs1, rs2, c0, c1, c2);
+        const double bi0 = ab[0] + c0, bi1 = ab[1] + c1, bi2 = ab[2] + c2; // eq. (8)
+        cross(wb[0], wb[1], wb[2], rs0, rs1, rs2, w0, w1, w2);
+        double bc0, bc1, bc2;
+        cross(wb[0], wb[1], wb[2], w0, w1, w2, bc0, bc1, bc2); // eq. (9)
+        const double co0 = 2.0 * wb[1] * qd, co1 = -2.0 * wb[0] * qd; // eqs. (10)-(11)
+        cross(alt[0], alt[1], alt[2], rho[0], rho[1], rho[2], c0, c1, c2);
+        const double ti0 = at[0] + c0, ti1 = at[1] + c1, ti2 = at[2] + c2;
+        cross(wt[0], wt[1], wt[2], rho[0], rho[1], rho[2], w0, w1, w2);
+        double tc0, tc1, tc2;
+        cross(wt[0], wt[1], wt[2], w0, w1, w2, tc0, tc1, tc2);
+        const double q_in = -(rx * (bi0 - ti0) + ry * (bi1 - ti1) + rz * (bi2 - ti2)) / rz;
+        const double q_ce = -(rx * (bc0 - tc0) + ry * (bc1 - tc1) + rz * (bc2 - tc2)) / rz;
+        const double q_co = -(rx * co0 + ry * co1) / rz;
+        const double q_no = -v2 / rz; // eq. (15) folded into (14)
+        // ---- slider, eqs. (17) and (19)
+        const double oc0 = P.slider_com[3 * i], oc1 = P.slider_com[3 * i + 1], oc2 = P.slider_com[3 * i + 2];
+        const double e2 = alb[0] * oc1 - alb[1] * oc0; // (alpha_B x r_scg)_z
+        cross(wb[0], wb[1], wb[2], oc0, oc1, oc2, w0, w1, w2);
+        const double f2 = wb[0] * w1 - wb[1] * w0; // (omega_B x (omega_B x r_scg))_z
+        const double ms = P.slider_mass[i];
+        const double mh = 0.5 * P.strut_mass[i];
+        const double j_in = q_in + bi2;
+        const double j_ce = q_ce + bc2;
+        out[6 + i] = ms * (j_in + e2) + mh * j_in;
+        out[12 + i] = ms * (j_ce + f2) + mh * j_ce;
+        out[18 + i] = (ms + mh) * q_co;
+        out[24 + i] = (ms + mh) * q_no;
+        out[30 + i] = -(ms + mh) * gb[2];
+        // ---- tool-side strut half and the Jacobian row, eq. (18)
+        m_total += mh;
+        mc[0] += mh * rho[0];
+        mc[1] += mh * rho[1];
+        mc[2] += mh * rho[2];
+        const double rr = rho[0] * rho[0] + rho[1] * rho[1] + rho[2] * rho[2];
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b)
+            io[3 * a + b] += mh * ((a == b ? rr : 0.0) - rho[a] * rho[b]);
+        double g0, g1, g2;
+        cross(rho[0], rho[1], rho[2], rx, ry, rz, g0, g1, g2);
+        jt[i] = rx / rz; // J^T, row-major: jt[r * 6 + i]
+        jt[6 + i] = ry / rz;
+        jt[12 + i] = 1.0;
+        jt[18 + i] = g0 / rz;
+        jt[24 + i] = g1 / rz;
+        jt[30 + i] = g2 / rz;
+      }
+
+      // ---- tool wrenches: inertial, centripetal, gravity (rhs columns 0, 1, 2)
+      for (int a = 0; a < 3; ++a)
+        com[a] = mc[a] / m_total;
+      cross(alt[0], alt[1], alt[2], mc[0], mc[1], mc[2], c0, c1, c2);
+      cross(mc[0], mc[1], mc[2], at[0], at[1], at[2], d0, d1, d2);
+      for (int a = 0; a < 3; ++a)
+      {
+        rhs[3 * a] = m_total * at[a];
+        rhs[3 * (3 + a)] = io[3 * a] * alt[0] + io[3 * a + 1] * alt[1] + io[3 * a + 2] * alt[2];
+      }
+      rhs[0] += c0;
+      rhs[3] += c1;
+      rhs[6] += c2;
+      rhs[9] += d0;
+      rhs[12] += d1;
+      rhs[15] += d2;
+      cross(wt[0], wt[1], wt[2], com[0], com[1], com[2], w0, w1, w2);
+      cross(wt[0], wt[1], wt[2], w0, w1, w2, c0, c1, c2);
+      const double i0 = io[0] * wt[0] + io[1] * wt[1] + io[2] * wt[2];
+      const double i1 = io[3] * wt[0] + io[4] * wt[1] + io[5] * wt[2];
+      const double i2 = io[6] * wt[0] + io[7] * wt[1] + io[8] * wt[2];
+      cross(wt[0], wt[1], wt[2], i0, i1, i2, d0, d1, d2);
+      rhs[1] = m_total * c0;
+      rhs[4] = m_total * c1;
+      rhs[7] = m_total * c2;
+      rhs[10] = d0;
+      rhs[13] = d1;
+      rhs[16] = d2;
+      cross(com[0], com[1], com[2], gb[0], gb[1], gb[2], c0, c1, c2);
+      rhs[2] = -m_total * gb[0];
+      rhs[5] = -m_total * gb[1];
+      rhs[8] = -m_total * gb[2];
+      rhs[11] = -m_total * c0;
+      rhs[14] = -m_total * c1;
+      rhs[17] = -m_total * c2;
+      if (!solve6(jt, rhs, singular_pivot))
+      {
+        info[0] = kStatusJacobian;
+        return;
+      }
+      for (int i = 0; i < 6; ++i)
+      {
+        out[i] = rhs[3 * i];
+        out[12 + i] += rhs[3 * i + 1];
+        out[30 + i] += rhs[3 * i + 2];
+        out[36 + i] = out[i] + out[6 + i] + out[12 + i] + out[18 + i] + out[24 + i] + out[30 + i];
+      }
+      info[0] = kStatusOk;
+    }
+
+    void range(
+      const Params & P, std::int64_t begin, std::int64_t end, const double * tool_pose, const double * tool_twist,
+      const double * tool_acc, const double * base_pose, const double * base_twist, const double * base_acc,
+      double z_ratio, double singular_pivot, double * forces, double * q, double * status)
+    {
+      for (std::int64_t k = begin; k < end; ++k)
+      {
+        status[3 * k] = status[3 * k + 1] = status[3 * k + 2] = 0.0;
+        sample(
+          P, tool_pose + 16 * k, tool_twist + 6 * k, tool_acc + 6 * k, base_pose + 16 * k, base_twist + 6 * k,
+          base_acc + 6 * k, z_ratio, singular_pivot, forces + 42 * k, q + 6 * k, status + 3 * k);
+      }
+    }
+  } // namespace
+
+  void closed_form_batch(
+    const double * pack, std::int64_t n, const double * tool_pose, const double * tool_twist,
+    const double * tool_acc, const double * base_pose, const double * base_twist, const double * base_acc,
+    double z_ratio, double singular_pivot, double * forces, double * q, double * status, int threads)
+  {
+    const Params P(pack);
+    threads = int(std::max<std::int64_t>(1, std::min<std::int64_t>(threads, n)));
+    if (threads == 1)
+    {
+      range(
+        P, 0, n, tool_pose, tool_twist, tool_acc, base_pose, base_twist, base_acc, z_ratio, singular_pivot,
+        forces, q, status);
+      return;
+    }
+    std::vector<std::thread> pool;
+    pool.reserve(std::size_t(threads - 1));
+    for (int t = 1; t < threads; ++t)
+      pool.emplace_back(
+        range, std::cref(P), n * t / threads, n * (t + 1) / threads, tool_pose, tool_twist, tool_acc, base_pose,
+        base_twist, base_acc, z_ratio, singular_pivot, forces, q, status);
+    range(
+      P, 0, n / threads, tool_pose, tool_twist, tool_acc, base_pose, base_twist, base_acc, z_ratio,
+      singular_pivot, forces, q, status);
+    for (auto & th : pool)
+      th.join();
+  }
+} // namespace itd_pin_core

@@ -1,0 +1,44 @@
+// The ITD II's closed-form inverse dynamics, eqs. (1)-(19) of the paper (robot-specific; no
+// Pinocchio). The readable NumPy reference: itd_pin/kinematics/closed_form.py and
+// itd_pin/dynamics/closed_form.py; the Python entry point: itd_pin/dynamics/_fast.py.
+#pragma once
+
+#include <cstdint>
+
+namespace itd_pin_core
+{
+  // Floats per sample of each array (C order): poses 16 (4 x 4), twists and accelerations 6
+  // (linear, angular; world axes), forces 42 (7 rows: the six components of
+  // FORCE_COMPONENTS, then their sum, x 6 actuators), positions 6, status 3.
+  constexpr int kParameterSize = 107; // itd_pin.dynamics._fast.pack_parameters
+  constexpr int kStatusOk = 0, kStatusUnreachable = 1, kStatusSingular = 2, kStatusJacobian = 3,
+                kStatusStroke = 4;
+
+  // Forces and slider positions for n samples; status[3 k] != 0 names the first failure of
+  // sample k (code, strut, value). threads <= 1: this thread; otherwise the samples are split
+  // into `threads` contiguous ranges, each on its own std::thread, created and joined in this
+  // call (no pool survives it: safe across fork()).
+  void closed_form_batch(
+    const double * pack, std::int64_t n, const double * tool_pose, const double * tool_twist,
+    const double * tool_acc, const double * base_pose, const double * base_twist, const double * base_acc,
+    double singular_strut_z_ratio, double singular_pivot, double * forces, double * q, double * status,
+    int threads);
+
+  // Where the ITD's coordinates sit in its Pinocchio model (itd_pin.Robot.indices).
+  struct ItdLayout
+  {
+    int nq, nv, base_q, tool_q, base_v, tool_v; // free flyers: first q / v index
+    int slider_q[6];
+    int strut_q[12];       // per strut: first, second universal-joint angle
+    double universal[54];  // per strut: U_i (3 x 3, row-major), the universal joint's axes
+  };
+
+  // The known state of n samples into Q (n, nq), V and A (n, nv) (src/itd_state.cpp): the
+  // configuration from the closed form, the base's and tool's rates; the passive rates zero.
+  // Returns -1, or the first sample that failed (status as closed_form_batch's).
+  int itd_known_states(
+    const double * pack, std::int64_t n, const double * tool_pose, const double * tool_twist,
+    const double * tool_acc, const double * base_pose, const double * base_twist, const double * base_acc,
+    const ItdLayout & layout, double singular_strut_z_ratio, double * Q, double * V, double * A,
+    double * status);
+} // namespace itd_pin_core

@@ -1,0 +1,441 @@
+// Closure kinematics, state completion, projection and closed-loop inverse dynamics
+// (the Python reference: itd_pin/model/closures.py, itd_pin/dynamics/closed_loop.py).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "core.hpp"
+
+#include "pinocchio/algorithm/frames.hpp"
+#include "pinocchio/algorithm/jacobian.hpp"
+#include "pinocchio/algorithm/joint-configuration.hpp"
+#include "pinocchio/algorithm/kinematics.hpp"
+#include "pinocchio/algorithm/rnea.hpp"
+#include "pinocchio/spatial.hpp"
+
+namespace itd_pin_core
+{
+  namespace
+  {
+    bool same(const IVec & a, const IVecRef & b)
+    {
+      return a.size() == b.size() && (a.size() == 0 || (a.array() == b.array()).all());
+    }
+
+    pin::SE3 se3_from_matrix(const Eigen::Matrix4d & m)
+    {
+      return pin::SE3(Eigen::Matrix3d(m.topLeftCorner<3, 3>()), Eigen::Vector3d(m.topRightCorner<3, 1>()));
+    }
+  } // namespace
+
+  ClosedLoopCore::ClosedLoopCore(
+    const std::string & model_string,
+    const std::vector<int> & sizes,
+    const std::vector<int> & joints1,
+    const std::vector<Eigen::Matrix4d> & placements1,
+    const std::vector<int> & joints2,
+    const std::vector<Eigen::Matrix4d> & placements2)
+  {
+    try
+    {
+      load_model(model_, model_string);
+    }
+    catch (const std::exception & e)
+    {
+      throw std::invalid_argument(std::string("the model could not be read: ") + e.what());
+    }
+    const std::size_t n = sizes.size();
+    if (joints1.size() != n || joints2.size() != n || placements1.size() != n || placements2.size() != n)
+      throw std::invalid_argument("loop descriptions of unequal lengths");
+    nc_ = 0;
+    for (std::size_t k = 0; k < n; ++k)
+    {
+      if (sizes[k] != 3 && sizes[k] != 6)
+        throw std::invalid_argument("loop " + std::to_string(k) + ": size must be 3 or 6");
+      for (int j : {joints1[k], joints2[k]})
+        if (j < 0 || j >= model_.njoints)
+          throw std::invalid_argument("loop " + std::to_string(k) + ": joint id out of range");
+      loops_.push_back(
+        {sizes[k], pin::JointIndex(joints1[k]), pin::JointIndex(joints2[k]),
+         se3_from_matrix(placements1[k]), se3_from_matrix(placements2[k])});
+      nc_ += sizes[k];
+    }
+    data_ = pin::Data(model_);
+    jac6a_ = Mat::Zero(6, model_.nv);
+    jac6b_ = Mat::Zero(6, model_.nv);
+    jac_ = Mat::Zero(nc_, model_.nv);
+    zero_v_ = Vec::Zero(model_.nv);
+  }
+
+  // ------------------------------------------------------------ closure kinematics
+  Vec ClosedLoopCore::residual(const VecRef & q)
+  {
+    pin::forwardKinematics(model_, data_, q);
+    return residual_after_fk();
+  }
+
+  const Mat & ClosedLoopCore::jacobian(const VecRef & q)
+  {
+    pin::computeJointJacobians(model_, data_, q);
+    fill_jacobian();
+    return jac_;
+  }
+
+  Vec ClosedLoopCore::drift(const VecRef & q, const VecRef & v)
+  {
+    pin::forwardKinematics(model_, data_, q, v, zero_v_);
+    return drift_after_fk();
+  }
+
+  // ------------------------------------------------------------ inverse dynamics
+  void ClosedLoopCore::inverse_dynamics(
+    const VecRef & q, const VecRef & v, const VecRef & a, const IVecRef & actuated,
+    const IVecRef & root, IdResult & out)
+  {
+    out.tau = pin::rnea(model_, data_, q, v, a);
+    kinematics_after_rnea();
+    fill_jacobian();
+    solve_forces(out, actuated, root);
+  }
+
+  // rnea leaves the joint placements liMi and the joints' motion subspaces of (q, v): the
+  // world placements and the joint Jacobians follow without a second kinematic pass (the
+  // same products computeJointJacobians(model, data, q) forms).
+  void ClosedLoopCore::kinematics_after_rnea()
+  {
+    for (pin::JointIndex j = 1; j < pin::JointIndex(model_.njoints); ++j)
+    {
+      const pin::JointIndex parent = model_.parents[j];
+      if (parent > 0)
+        data_.oMi[j] = data_.oMi[parent] * data_.liMi[j];
+      else
+        data_.oMi[j] = data_.liMi[j];
+    }
+    pin::computeJointJacobians(model_, data_);
+  }
+
+  std::tuple<RowMat, RowMat, RowMat, RowMat, Vec> ClosedLoopCore::inverse_dynamics_batch(
+    const RowMatRef & Q, const RowMatRef & V, const RowMatRef & A, const IVecRef & actuated,
+    const IVecRef & root)
+  {
+    const Eigen::Index n = Q.rows();
+    RowMat act(n, actuated.size()), clo(n, nc_), rw(n, root.size() ? root.size() : 6), tau(n, model_.nv);
+    Vec res(n);
+    IdResult r;
+    for (Eigen::Index k = 0; k < n; ++k)
+    {
+      inverse_dynamics(Q.row(k).transpose(), V.row(k).transpose(), A.row(k).transpose(), actuated, root, r);
+      act.row(k) = r.actuator.transpose();
+      clo.row(k) = r.closure.transpose();
+      rw.row(k) = r.root.transpose();
+      tau.row(k) = r.tau.transpose();
+      res[k] = r.residual;
+    }
+    return {act, clo, rw, tau, res};
+  }
+
+  // ------------------------------------------------------------------ completion
+  bool ClosedLoopCore::complete_velocity_inplace(Vec & v, const IVecRef & free)
+  {
+    gather_free(free);
+    rhs_ = jac_ * v;
+    if (!solve_free(rhs_))
+      return false;
+    for (Eigen::Index i = 0; i < free.size(); ++i)
+      v[free[i]] -= x_[i];
+    return true;
+  }
+
+  bool ClosedLoopCore::complete_acceleration_inplace(
+    const VecRef & q, const Vec & v, Vec & a, const IVecRef & free)
+  {
+    pin::forwardKinematics(model_, data_, q, v, zero_v_);
+    rhs_ = jac_ * a + drift_after_fk();
+    gather_free(free);
+    if (!solve_free(rhs_))
+      return false;
+    for (Eigen::Index i = 0; i < free.size(); ++i)
+      a[free[i]] -= x_[i];
+    return true;
+  }
+
+  int ClosedLoopCore::complete_and_solve(
+    Vec & v, Vec & a, const VecRef & q, const IVecRef & free, const IVecRef & actuated,
+    const IVecRef & root, IdResult & out)
+  {
+    pin::computeJointJacobians(model_, data_, q);
+    fill_jacobian();
+    if (!complete_velocity_inplace(v, free))
+      return 1;
+    if (!complete_acceleration_inplace(q, v, a, free))
+      return 2;
+    out.tau = pin::rnea(model_, data_, q, v, a);
+    solve_forces(out, actuated, root);
+    return 0;
+  }
+
+  // ------------------------------------------------------------------ projection
+  // Minimum-norm Gauss-Newton steps with backtracking. False if it did not converge; res
+  // holds the final residual.
+  bool ClosedLoopCore::project(Vec & q, const IVecRef & free, double tol, int max_iter, Vec & res)
+  {
+    const Eigen::Index nfree = free.size();
+    Mat jf(nc_, nfree);
+    Vec dv = Vec::Zero(model_.nv), q_new(model_.nq), res_new;
+    const double rcond = std::numeric_limits<double>::epsilon() * double(std::max<Eigen::Index>(nc_, nfree));
+    for (int it = 0; it < max_iter; ++it)
+    {
+      if (nc_ == 0 || res.cwiseAbs().maxCoeff() <= tol)
+        return true;
+      pin::computeJointJacobians(model_, data_, q);
+      fill_jacobian();
+      for (Eigen::Index i = 0; i < nfree; ++i)
+        jf.col(i) = jac_.col(free[i]);
+      Eigen::CompleteOrthogonalDecomposition<Mat> cod(jf);
+      cod.setThreshold(rcond);
+      const Vec step = cod.solve(res);
+      dv.setZero();
+      for (Eigen::Index i = 0; i < nfree; ++i)
+        dv[free[i]] = -step[i];
+      const double norm = res.norm();
+      bool descent = false;
+      for (int k = 0; k < 30; ++k)
+      {
+        pin::integrate(model_, q, dv, q_new);
+        pin::forwardKinematics(model_, data_, q_new);
+        res_new = residual_after_fk();
+        if (res_new.norm() < norm)
+        {
+          descent = true;
+          break;
+        }
+        dv *= 0.5;
+      }
+      if (!descent)
+        break;
+      q = q_new;
+      res = res_new;
+    }
+    return nc_ == 0 || res.cwiseAbs().maxCoeff() <= tol;
+  }
+
+  // ------------------------------------------------------------------ internals
+  void ClosedLoopCore::gather_free(const IVecRef & free)
+  {
+    jf_.resize(nc_, free.size());
+    for (Eigen::Index i = 0; i < free.size(); ++i)
+      jf_.col(i) = jac_.col(free[i]);
+  }
+
+  // closures._solve: exact solve of a square system, minimum-norm least squares otherwise;
+  // false where rank deficient (relative to rcond = 1e-10).
+  bool ClosedLoopCore::solve_free(const Vec & rhs)
+  {
+    const double rcond = 1e-10;
+    const Eigen::Index m = jf_.rows(), n = jf_.cols();
+    if (m == 0)
+    {
+      x_ = Vec::Zero(n);
+      return true;
+    }
+    if (m == n)
+    {
+      lu_.compute(jf_);
+      x_ = lu_.solve(rhs);
+      if (!x_.allFinite())
+        return false;
+      const double amplification =
+        jf_.cwiseAbs().maxCoeff() * x_.cwiseAbs().maxCoeff() / std::max(rhs.cwiseAbs().maxCoeff(), 1e-300);
+      return amplification <= 1.0 / rcond;
+    }
+    if (m < n)
+    {
+      const Vec y = Eigen::PartialPivLU<Mat>(jf_ * jf_.transpose()).solve(rhs);
+      if (!y.allFinite())
+        return false;
+      x_ = jf_.transpose() * y;
+      return (jf_ * x_ - rhs).cwiseAbs().maxCoeff() <= 1e-9 * std::max(rhs.cwiseAbs().maxCoeff(), 1e-300);
+    }
+    Eigen::CompleteOrthogonalDecomposition<Mat> cod(jf_);
+    cod.setThreshold(rcond);
+    x_ = cod.solve(rhs);
+    return cod.rank() == n;
+  }
+
+  Vec ClosedLoopCore::residual_after_fk()
+  {
+    Vec out(nc_);
+    Eigen::Index row = 0;
+    for (const Loop & l : loops_)
+    {
+      const pin::SE3 m1 = data_.oMi[l.joint1] * l.placement1;
+      const pin::SE3 m2 = data_.oMi[l.joint2] * l.placement2;
+      if (l.size == 3)
+        out.segment<3>(row) = m1.translation() - m2.translation();
+      else
+        out.segment<6>(row) = pin::log6(m1.actInv(m2)).toVector();
+      row += l.size;
+    }
+    return out;
+  }
+
+  void ClosedLoopCore::fill_jacobian()
+  {
+    Eigen::Index row = 0;
+    for (const Loop & l : loops_)
+    {
+      jac6a_.setZero();
+      jac6b_.setZero();
+      if (l.size == 3)
+      {
+        pin::getFrameJacobian(model_, data_, l.joint1, l.placement1, pin::LOCAL_WORLD_ALIGNED, jac6a_);
+        pin::getFrameJacobian(model_, data_, l.joint2, l.placement2, pin::LOCAL_WORLD_ALIGNED, jac6b_);
+        jac_.middleRows<3>(row) = jac6a_.topRows<3>() - jac6b_.topRows<3>();
+      }
+      else
+      {
+        const pin::SE3 m1 = data_.oMi[l.joint1] * l.placement1;
+        const pin::SE3 m2 = data_.oMi[l.joint2] * l.placement2;
+        const pin::SE3 m1m2 = m1.actInv(m2);
+        pin::getFrameJacobian(model_, data_, l.joint1, l.placement1, pin::LOCAL, jac6a_);
+        pin::getFrameJacobian(model_, data_, l.joint2, l.placement2, pin::LOCAL, jac6b_);
+        Eigen::Matrix<double, 6, 6> jlog;
+        pin::Jlog6(m1m2, jlog);
+        jac_.middleRows<6>(row) = jlog * (jac6b_ - m1m2.inverse().toActionMatrix() * jac6a_);
+      }
+      row += l.size;
+    }
+  }
+
+  Vec ClosedLoopCore::drift_after_fk()
+  {
+    Vec out(nc_);
+    Eigen::Index row = 0;
+    for (const Loop & l : loops_)
+    {
+      if (l.size == 3)
+      {
+        const auto a1 =
+          pin::getFrameClassicalAcceleration(model_, data_, l.joint1, l.placement1, pin::LOCAL_WORLD_ALIGNED);
+        const auto a2 =
+          pin::getFrameClassicalAcceleration(model_, data_, l.joint2, l.placement2, pin::LOCAL_WORLD_ALIGNED);
+        out.segment<3>(row) = a1.linear() - a2.linear();
+      }
+      else
+      {
+        const pin::SE3 m1 = data_.oMi[l.joint1] * l.placement1;
+        const pin::SE3 m2 = data_.oMi[l.joint2] * l.placement2;
+        const pin::SE3 m2m1 = m2.actInv(m1);
+        const pin::Motion nu1 = pin::getFrameVelocity(model_, data_, l.joint1, l.placement1, pin::LOCAL);
+        const pin::Motion nu2 = pin::getFrameVelocity(model_, data_, l.joint2, l.placement2, pin::LOCAL);
+        const pin::Motion acc1 = pin::getFrameAcceleration(model_, data_, l.joint1, l.placement1, pin::LOCAL);
+        const pin::Motion acc2 = pin::getFrameAcceleration(model_, data_, l.joint2, l.placement2, pin::LOCAL);
+        const pin::Motion nu_rel = nu2 - m2m1.act(nu1);
+        out.segment<6>(row) = (acc2 - m2m1.act(acc1) - nu2.cross(nu_rel)).toVector();
+      }
+      row += l.size;
+    }
+    return out;
+  }
+
+  // Solve [S_a^T, J^T, S_r^T] x = tau (exact if square, minimum-norm least squares otherwise).
+  void ClosedLoopCore::solve_forces(IdResult & out, const IVecRef & actuated, const IVecRef & root)
+  {
+    const Eigen::Index na = actuated.size(), nr = root.size(), nv = model_.nv;
+    // The actuator and root columns are unit vectors: where the other ("passive") rows are as
+    // many as the closure forces, the system is block triangular: J_P^T lambda = tau_P, then
+    // F = tau_a - J_a^T lambda, w = tau_r - J_r^T lambda (same solution, smaller solve). The
+    // passive rows are found once per (actuated, root) pair.
+    if (!passive_ready_ || !same(last_actuated_, actuated) || !same(last_root_, root))
+    {
+      std::vector<int> mark(std::size_t(nv), 0);
+      bool disjoint = true;
+      for (Eigen::Index i = 0; i < na; ++i)
+        disjoint &= mark[std::size_t(actuated[i])]++ == 0;
+      for (Eigen::Index i = 0; i < nr; ++i)
+        disjoint &= mark[std::size_t(root[i])]++ == 0;
+      passive_.clear();
+      for (Eigen::Index i = 0; i < nv; ++i)
+        if (!mark[std::size_t(i)])
+          passive_.push_back(i);
+      block_triangular_ = disjoint && Eigen::Index(passive_.size()) == nc_;
+      last_actuated_ = actuated;
+      last_root_ = root;
+      passive_ready_ = true;
+    }
+    out.actuator.resize(na);
+    out.root.resize(nr ? nr : 6);
+    if (block_triangular_)
+    {
+      jpt_.resize(nc_, nc_); // J_P^T, row k = column passive_[k] of J
+      taup_.resize(nc_);
+      for (Eigen::Index k = 0; k < nc_; ++k)
+      {
+        jpt_.row(k) = jac_.col(passive_[std::size_t(k)]).transpose();
+        taup_[k] = out.tau[passive_[std::size_t(k)]];
+      }
+      if (nc_ > 0)
+      {
+        lu_.compute(jpt_);
+        lambda_ = lu_.solve(taup_);
+      }
+      else
+        lambda_.resize(0);
+      for (Eigen::Index i = 0; i < na; ++i)
+        out.actuator[i] = out.tau[actuated[i]] - jac_.col(actuated[i]).dot(lambda_);
+      out.root.setZero();
+      for (Eigen::Index i = 0; i < nr; ++i)
+        out.root[i] = out.tau[root[i]] - jac_.col(root[i]).dot(lambda_);
+      out.closure = lambda_;
+      if (nc_ == 0)
+        out.residual = 0.0;
+      else
+        out.residual = lambda_.allFinite() ? (jpt_ * lambda_ - taup_).cwiseAbs().maxCoeff()
+                                           : std::numeric_limits<double>::infinity();
+      return;
+    }
+    system_.setZero(nv, na + nc_ + nr);
+    for (Eigen::Index i = 0; i < na; ++i)
+      system_(actuated[i], i) = 1.0;
+    system_.middleCols(na, nc_) = jac_.transpose();
+    for (Eigen::Index i = 0; i < nr; ++i)
+      system_(root[i], na + nc_ + i) = 1.0;
+    Vec x;
+    if (system_.rows() == system_.cols())
+      x = Eigen::PartialPivLU<Mat>(system_).solve(out.tau);
+    else
+    {
+      // minimum-norm least squares (numpy's lstsq with its default rcond)
+      Eigen::CompleteOrthogonalDecomposition<Mat> cod(system_);
+      cod.setThreshold(std::numeric_limits<double>::epsilon() * double(std::max(system_.rows(), system_.cols())));
+      x = cod.solve(out.tau);
+    }
+    // the residual check is the caller's (same messages as the Python path); a singular
+    // system gives a non-finite residual
+    out.residual = x.allFinite() ? (system_ * x - out.tau).cwiseAbs().maxCoeff()
+                                 : std::numeric_limits<double>::infinity();
+    out.actuator = x.head(na);
+    out.closure = x.segment(na, nc_);
+    if (nr)
+      out.root = x.tail(nr);
+    else
+      out.root.setZero();
+  }
+
+  // ------------------------------------------------------------------ boundary checks
+  void ClosedLoopCore::check_vector(const VecRef & x, Eigen::Index n, const char * name) const
+  {
+    if (x.size() != n || !x.allFinite())
+      throw std::invalid_argument(name);
+  }
+
+  void ClosedLoopCore::check_indices(const IVecRef & idx, const char * name) const
+  {
+    for (Eigen::Index i = 0; i < idx.size(); ++i)
+      if (idx[i] < 0 || idx[i] >= model_.nv)
+        throw std::invalid_argument(name);
+  }
+
+} // namespace itd_pin_core

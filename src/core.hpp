@@ -1,0 +1,168 @@
+// itd_pin._core: a compiled closed-chain core on Pinocchio's C++ API (declarations).
+//
+// The same mathematics as the Python reference (itd_pin/model/closures.py,
+// itd_pin/dynamics/closed_loop.py, itd_pin/simulation/plant.py), one Python call per
+// operation instead of hundreds. The model crosses the boundary as the user's pin.Model
+// (Boost serialization string, loadFromString); each loop closure as its two anchors
+// (parent joint id, placement in the joint frame) and its kind (3: spherical, 6: fixed).
+//
+// Translation units (each compiles in well under 3 GB; they build in parallel):
+//   closed_loop.cpp  residuals, Jacobians, drifts, completion, projection, inverse dynamics
+//   plant.cpp        constraintDynamics, the RK4 + projection steps
+//   model_io.cpp     the model's Boost serialization (the heaviest headers)
+//   bindings.cpp     the nanobind module
+//   closed_form.cpp  the ITD's closed-form kernel (robot-specific; no Pinocchio)
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include <memory>
+
+#include "pinocchio/multibody.hpp"
+
+namespace itd_pin_core
+{
+  namespace pin = pinocchio;
+
+  using Vec = Eigen::VectorXd;
+  using Mat = Eigen::MatrixXd;
+  using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  // index arrays arrive as numpy's default integers (int64): no conversion at the boundary
+  using IVec = Eigen::Matrix<std::int64_t, Eigen::Dynamic, 1>;
+  using VecRef = Eigen::Ref<const Vec>;
+  using IVecRef = Eigen::Ref<const IVec>;
+  using RowMatRef = Eigen::Ref<const RowMat>;
+  using VecOut = Eigen::Ref<Vec>;       // a caller's contiguous float64 array, written in place
+  using RowMatOut = Eigen::Ref<RowMat>; // a caller's C-contiguous float64 matrix
+
+  void load_model(pin::Model & model, const std::string & text); // model_io.cpp
+
+  struct Loop
+  {
+    int size; // 3: spherical (anchor points coincide), 6: fixed (anchor frames coincide)
+    pin::JointIndex joint1, joint2;
+    pin::SE3 placement1, placement2; // anchors in their parent joint frames
+  };
+
+  // Solution of the closed-loop inverse dynamics (see closed_loop.py).
+  struct IdResult
+  {
+    Vec actuator, closure, root, tau;
+    double residual = 0.0;
+  };
+
+  struct PlantState; // plant.cpp: the constraint models and settings of constraintDynamics
+  struct PlantDeleter
+  {
+    void operator()(PlantState * p) const; // plant.cpp
+  };
+
+  class ClosedLoopCore
+  {
+  public:
+    ClosedLoopCore(
+      const std::string & model_string,
+      const std::vector<int> & sizes,
+      const std::vector<int> & joints1,
+      const std::vector<Eigen::Matrix4d> & placements1,
+      const std::vector<int> & joints2,
+      const std::vector<Eigen::Matrix4d> & placements2);
+    ClosedLoopCore(const ClosedLoopCore &) = delete;
+    ClosedLoopCore & operator=(const ClosedLoopCore &) = delete;
+
+    int nq() const { return model_.nq; }
+    int nv() const { return model_.nv; }
+    int n_constraints() const { return nc_; }
+    int n_loops() const { return int(loops_.size()); }
+    IdResult & scratch() { return scratch_; } // reused result buffers for single calls
+
+    // ------------------------------------------------------ closure kinematics
+    // Stacked closure residuals: p1 - p2 (world) per spherical loop, log6(1M2) per fixed loop.
+    Vec residual(const VecRef & q);
+    // Jacobian (nc, nv) of the residual with respect to the tangent v (closures.py).
+    const Mat & jacobian(const VecRef & q);
+    // Acceleration-level drift gamma with r'' = J a + gamma.
+    Vec drift(const VecRef & q, const VecRef & v);
+
+    // -------------------------------------------------------- inverse dynamics
+    // tau = S_a^T F + J^T lambda + S_r^T w, solved together; result in `out`.
+    void inverse_dynamics(
+      const VecRef & q, const VecRef & v, const VecRef & a, const IVecRef & actuated,
+      const IVecRef & root, IdResult & out);
+    std::tuple<RowMat, RowMat, RowMat, RowMat, Vec> inverse_dynamics_batch(
+      const RowMatRef & Q, const RowMatRef & V, const RowMatRef & A, const IVecRef & actuated,
+      const IVecRef & root);
+
+    // -------------------------------------------------------------- completion
+    // Correct v on the free coordinates so that J v = 0 (closures.complete_velocity); needs
+    // the Jacobian at q in jac_. False where the free columns are rank deficient.
+    bool complete_velocity_inplace(Vec & v, const IVecRef & free);
+    // Correct a so that J a + drift = 0 (closures.complete_acceleration); needs jac_ at q.
+    bool complete_acceleration_inplace(const VecRef & q, const Vec & v, Vec & a, const IVecRef & free);
+    // complete v and a, then closed-loop inverse dynamics; 0 ok, 1/2 velocity/acceleration
+    // completion singular
+    int complete_and_solve(
+      Vec & v, Vec & a, const VecRef & q, const IVecRef & free, const IVecRef & actuated,
+      const IVecRef & root, IdResult & out);
+
+    // -------------------------------------------------------------- projection
+    // Gauss-Newton onto the closures with the fixed coordinates held (closures._project).
+    bool project(Vec & q, const IVecRef & free, double tol, int max_iter, Vec & res);
+
+    // ------------------------------------------------------------------- plant
+    void init_plant(
+      int root_joint, const IVecRef & actuated, const VecRef & viscous, const VecRef & coulomb,
+      double smoothing, bool friction, double step, double projection_tol, double max_drift,
+      double prox_accuracy, double prox_mu, int prox_max_iter);
+    const Vec & acceleration(const VecRef & q, const VecRef & v, const VecRef & forces, const VecRef & root_acc);
+    // n steps into Q (n, nq), V (n, nv), res (n); returns (status, steps completed, value)
+    std::tuple<int, int, double> steps(
+      const VecRef & q0, const VecRef & v0, const VecRef & forces, const RowMatRef & root_q,
+      const RowMatRef & root_v, const RowMatRef & root_acc, int n, RowMatOut Q, RowMatOut V, VecOut res);
+
+    // ----------------------------------------------------------- boundary checks
+    // (once per call; the Python wrapper turns the argument name thrown here into the Python
+    // path's typed error)
+    void check_vector(const VecRef & x, Eigen::Index n, const char * name) const;
+    void check_indices(const IVecRef & idx, const char * name) const;
+
+  private:
+    void kinematics_after_rnea(); // data.oMi from rnea's liMi, then the joint Jacobians
+    void gather_free(const IVecRef & free);
+    bool solve_free(const Vec & rhs);
+    Vec residual_after_fk();
+    void fill_jacobian();
+    Vec drift_after_fk();
+    void solve_forces(IdResult & out, const IVecRef & actuated, const IVecRef & root);
+    void theta_rate(const Vec & q0, const Vec & theta, const Vec & v, Vec & rate);
+    template<typename RowQ, typename RowV>
+    void set_root(Vec & q, Vec & v, const RowQ & rq, const RowV & rv)
+    {
+      q.segment<7>(root_q_) = rq.transpose();
+      v.segment<6>(root_v_) = rv.transpose();
+    }
+
+    pin::Model model_;
+    pin::Data data_;
+    std::vector<Loop> loops_;
+    int nc_ = 0;
+    Mat jac6a_, jac6b_, jac_, system_, jf_, dint_, jpt_;
+    Vec taup_, lambda_;
+    Eigen::PartialPivLU<Mat> lu_;
+    // the passive rows of the force system for the last (actuated, root) sets
+    IVec last_actuated_, last_root_;
+    std::vector<Eigen::Index> passive_;
+    bool block_triangular_ = false, passive_ready_ = false;
+    Vec rhs_, x_, zero_v_, tau_;
+    IdResult scratch_;
+    // plant (init_plant)
+    std::unique_ptr<PlantState, PlantDeleter> plant_;
+    int root_q_ = 0, root_v_ = 0, root_joint_ = -1;
+  };
+
+} // namespace itd_pin_core
