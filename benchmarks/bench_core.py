@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin import BodyState, Robot
-from itd_pin._bench import machine, utc_now
+from itd_pin._bench import load_average, machine, utc_now
 from itd_pin._io import write_json_atomic
 from itd_pin.compiled import CompiledClosedLoop
 from itd_pin.summary import versions
@@ -48,6 +48,7 @@ def _states(robot: Robot, strut_model: str, n: int, seed: int = 12):
 
 def run(quick: bool = False) -> dict:
     robot = Robot.itd2()
+    load_before = load_average()
     repeat = 5 if quick else 9
     n_batch = 200 if quick else 1000
     out: dict = {"inverse_dynamics": {}, "actuator_forces": {}, "simulate": {}}
@@ -127,6 +128,7 @@ def run(quick: bool = False) -> dict:
         }
     out.update(
         {
+            "load_average": {"before": load_before, "after": load_average()},
             "machine": machine(),
             "versions": {**versions(), "pinocchio_core_built_against": pin.__version__},
             "date": utc_now(),
@@ -166,6 +168,11 @@ def main(argv: list[str] | None = None) -> int:
             f"(min {r['wall_min_s']:.3f}): {r['faster_than_real_time']:.1f}x real time "
             f"(goal >= {r['goal']:g}: {ok})"
         )
+    lo = res["load_average"]
+    print(
+        f"load average (1 min) before {lo['before'].get('1min', float('nan')):.2f}, after "
+        f"{lo['after'].get('1min', float('nan')):.2f}"
+    )
     if args.json:
         print(f"wrote {write_json_atomic(args.json, res)}")
     return 0

@@ -27,3 +27,19 @@ def machine() -> dict:
 def utc_now() -> str:
     """ISO time stamp (UTC, seconds)."""
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+
+
+def load_average() -> dict:
+    """The machine's load average (1, 5, 15 min) when called: timings on a shared machine
+    compare only with ratios taken in the same run, and this says how busy it was."""
+    try:
+        one, five, fifteen = os.getloadavg()
+    except OSError:  # pragma: no cover - not available
+        return {}
+    return {"1min": one, "5min": five, "15min": fifteen}
+
+
+def stats_us(fn, number: int, repeat: int) -> dict:
+    """Median and minimum time per call [µs] over ``repeat`` runs of ``number`` calls."""
+    runs = np.array(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6
+    return {"median_us": float(np.median(runs)), "min_us": float(runs.min()), "repeats": repeat}
