@@ -369,35 +369,71 @@ def _stimulus(args):
     return motion.StaticPose()
 
 
+def _simulate_robot(args: argparse.Namespace):
+    """``(robot, hand_held, home)`` of ``simulate --robot``: the ITD II (its closed forms),
+    or any chain (Pinocchio feed-forward); ``home`` is the tool's pose in the root."""
+    if args.robot == "itd2":
+        from itd_pin.robot import Robot
+
+        _no_path_options(args)
+        robot = Robot.itd2()
+        return robot, True, robot.params.tool_home_in_base
+    chain = _robot_chain(args)
+    if chain.tool_frame is None or not chain.task_axes:
+        raise InvalidInputError("--tool-frame", "name the robot's tool frame (and --task-axes)")
+    for dest, (flag, default) in _ITD_ONLY.items():
+        if getattr(args, dest, default) != default:
+            raise InvalidInputError(
+                flag, f"applies to --robot itd2 only (got --robot {args.robot})"
+            )
+    hand_held = chain.root == "free"
+    if not hand_held:
+        for dest, (flag, default) in _HAND_HELD_ONLY.items():
+            if getattr(args, dest, default) != default:
+                raise InvalidInputError(
+                    flag, f"{args.robot} has a fixed base: it has no base sensing"
+                )
+    home = (
+        chain.workspace.home if chain.workspace is not None else chain.tool_pose(chain.q_reference)
+    )
+    return chain, hand_held, home
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     import numpy as np
 
     from itd_pin import motion
     from itd_pin.control.controller import ControllerConfig
     from itd_pin.control.sensors import BaseSensor, Sensors
-    from itd_pin.robot import Robot
     from itd_pin.simulation.loop import simulate
     from itd_pin.simulation.plant import PlantConfig
 
-    if args.robot != "itd2":
-        return _simulate_chain(args)
-    _no_path_options(args)
+    robot, hand_held, home = _simulate_robot(args)
+    itd = args.robot == "itd2"
     if args.stimulus is None:
-        args.stimulus = "sine"
+        args.stimulus = "sine" if hand_held else "none"
+    if not hand_held and args.stimulus != "none":
+        raise InvalidInputError(
+            "--stimulus", f"{args.robot} has a fixed base: the hand cannot move it (use none)"
+        )
     if args.ff is None:
-        args.ff = "closed_form"
+        args.ff = "closed_form" if itd else "pinocchio"
+    if not itd and args.ff not in ("none", "pinocchio"):
+        raise InvalidInputError(
+            "--ff", f"--robot {args.robot} takes none or pinocchio, got {args.ff!r}"
+        )
     # library argument -> the flag that set it, for error messages in the CLI's words
     args._argument_flags = {
         "amplitudes": "--amplitude",
         "frequencies": "--frequency",
         "base": "--amplitude" if args.stimulus == "sine" else "--stimulus",
+        "tool": "--tool",
         "step": "--plant-step",
         "feedforward": "--ff",
         "path": "--base-csv",
         "settle": "--duration",
         "t": "--duration",
     }
-    robot = Robot.itd2()
     nyquist = 0.5 / ControllerConfig().sample_time
     if args.stimulus == "sine" and args.frequency >= nyquist:
         raise InvalidInputError(
@@ -405,10 +441,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             f"{_plain(args.frequency)} Hz lies at or beyond the controller's Nyquist frequency "
             f"{nyquist:g} Hz (1 kHz sampling): use --frequency below {nyquist:g}",
         )
-    base = _stimulus(args)
-    home = robot.params.tool_home_in_base
-    base_center = getattr(base, "center", np.eye(4))
-    start = base_center @ home
+    base = _stimulus(args) if hand_held else None
+    start = getattr(base, "center", np.eye(4)) @ home
     tool = (
         motion.CirclePath(start, radius=args.radius, speed=args.speed)
         if args.tool == "circle"
@@ -422,7 +456,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         delay_compensation=args.delay_compensation,
     )
     base_sensor = BaseSensor.paper(args.delay) if args.noise == "paper" else BaseSensor(args.delay)
-    base_sensor = _base_sensing(args, base_sensor)
+    sensors = Sensors(_base_sensing(args, base_sensor)) if hand_held else None
     plant = PlantConfig(strut_model=args.plant_struts, step=args.plant_step)
     result = _with_flag_names(
         simulate,
@@ -430,40 +464,15 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         base,
         tool,
         controller,
-        Sensors(base_sensor),
+        sensors,
         plant,
         args.duration,
         seed=args.seed,
         saturate=args.saturate,
     )
-    metrics = result.metrics()
-    transfer = metrics["transfer"]
-    print(
-        f"feed-forward {args.ff}, Ω = {args.omega:g} 1/s, "
-        + (
-            f"delay {args.delay * 1e3:g} ms"
-            if args.base_sensing == "measured"
-            else f"base sensing {args.base_sensing}"
-        )
-        + f", {args.duration:g} s simulated"
-    )
-    if result.settings["stimulus"]:
-        axis = result.settings["stimulus"]["axis"]
-        factor = transfer[axis]
-        print(f"transfer factor on {axis}: {factor:.4g} ({20 * np.log10(factor):.1f} dB)")
-    print(
-        f"tool position error: rms {metrics['rms_m'] * 1e3:.4g} mm, "
-        f"max {metrics['max_m'] * 1e3:.4g} mm; "
-        f"orientation rms {np.degrees(metrics['rms_rad']):.4g} deg"
-    )
-    if "circle" in metrics:
-        c = metrics["circle"]
-        print(
-            f"circle: mean radial error {c['mean_m'] * 1e3:.4g} mm, std {c['std_m'] * 1e3:.4g} mm"
-        )
-    print(_limits_line(metrics["limits"], result.saturated_fraction()))
+    _print_simulation(args, result, itd)
     if args.json:
-        _wrote(write_json_atomic(args.json, {**metrics, "settings": result.settings}))
+        _wrote(write_json_atomic(args.json, {**result.metrics(), "settings": result.settings}))
     if args.plot:
         from itd_pin.plots import plot_simulation
 
@@ -475,90 +484,78 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-_ITD_ONLY = {  # options of the ITD's own loop (sensor models, closed form): (flag, default)
-    "noise": ("--noise", "none"),
-    "ff_lead": ("--ff-lead", 0.0),
-    "delay_compensation": ("--delay-compensation", 0.0),
-    "no_gravity_compensation": ("--no-gravity-compensation", False),
+def _print_simulation(args: argparse.Namespace, result, itd: bool) -> None:
+    """The run's summary: settings, transfer factor, tool error, actuators vs limits."""
+    import numpy as np
+
+    metrics = result.metrics()
+    transfer = metrics["transfer"]
+    sensing = (
+        f"delay {args.delay * 1e3:g} ms"
+        if args.base_sensing == "measured"
+        else f"base sensing {args.base_sensing}"
+    )
+    head = f"feed-forward {args.ff}, Ω = {args.omega:g} 1/s"
+    if not itd:
+        head = f"{args.robot}: {head}"
+    if result.settings["base_sensing"] is not None:
+        head += f", {sensing}"
+    print(head + f", {args.duration:g} s simulated")
+    if result.settings["stimulus"]:
+        axis = result.settings["stimulus"]["axis"]
+        factor = transfer[axis]
+        print(f"transfer factor on {axis}: {factor:.4g} ({20 * np.log10(factor):.1f} dB)")
+    line = (
+        f"tool position error: rms {metrics['rms_m'] * 1e3:.4g} mm, "
+        f"max {metrics['max_m'] * 1e3:.4g} mm"
+    )
+    if metrics["rms_rad"] is not None:
+        line += f"; orientation rms {np.degrees(metrics['rms_rad']):.4g} deg"
+    if not itd:
+        line += (
+            f" ({' '.join(result.task_axes)} controlled); closures <= "
+            f"{metrics['max_closure_residual_m']:.1e} m"
+        )
+    print(line)
+    if "circle" in metrics:
+        c = metrics["circle"]
+        print(
+            f"circle: mean radial error {c['mean_m'] * 1e3:.4g} mm, std {c['std_m'] * 1e3:.4g} mm"
+        )
+    units = result.settings.get("actuator_units")
+    print(_limits_line(metrics["limits"], result.saturated_fraction(), units))
+
+
+_ITD_ONLY = {  # options only the ITD II has (its strut models): (flag, default)
     "plant_struts": ("--plant-struts", "distributed"),
+}
+_HAND_HELD_ONLY = {  # options of the base sensing, refused for a fixed root: (flag, default)
+    "noise": ("--noise", "none"),
     "base_sensing": ("--base-sensing", "measured"),
-    "plot": ("--plot", None),
-    "npz": ("--npz", None),
-    "csv": ("--csv", None),
-    "saturate": ("--saturate", False),
 }
 
 
-def _simulate_chain(args: argparse.Namespace) -> int:
-    """``simulate --robot NAME|PATH``: the generic PD + Pinocchio feed-forward loop."""
+def _limits_line(lim: dict, saturated: float, units: dict | None = None) -> str:
+    """One line: the actuators against their limits (``units``: a chain's
+    ``settings["actuator_units"]``; default the ITD II's N, m/s, m)."""
     import numpy as np
 
-    from itd_pin import motion
-    from itd_pin.simulation.chain_loop import ChainControllerConfig, simulate_chain
-    from itd_pin.simulation.chain_plant import ChainPlantConfig
+    from itd_pin.simulation.loop import format_limit
 
-    for dest, (flag, default) in _ITD_ONLY.items():
-        if getattr(args, dest, default) != default:
-            raise InvalidInputError(
-                flag, f"applies to --robot itd2 only (got --robot {args.robot})"
-            )
-    ff = args.ff or "pinocchio"
-    if ff not in ("none", "pinocchio"):
-        raise InvalidInputError("--ff", f"--robot {args.robot} takes none or pinocchio, got {ff!r}")
-    chain = _robot_chain(args)
-    if chain.tool_frame is None or not chain.task_axes:
-        raise InvalidInputError("--tool-frame", "name the robot's tool frame (and --task-axes)")
-    stimulus = args.stimulus or ("sine" if chain.root == "free" else "none")
-    if chain.root != "free" and stimulus != "none":
-        raise InvalidInputError(
-            "--stimulus", f"{args.robot} has a fixed base: the hand cannot move it (use none)"
-        )
-    args.stimulus = stimulus
-    base = _stimulus(args) if chain.root == "free" else None
-    home = (
-        chain.workspace.home if chain.workspace is not None else chain.tool_pose(chain.q_reference)
-    )
-    start = getattr(base, "center", np.eye(4)) @ home
-    tool = (
-        motion.CirclePath(start, radius=args.radius, speed=args.speed)
-        if args.tool == "circle"
-        else motion.StaticPose(start)
-    )
-    result = simulate_chain(
-        chain,
-        tool,
-        base,
-        ChainControllerConfig(omega=args.omega, feedforward=ff != "none"),
-        ChainPlantConfig(step=min(args.plant_step, 1e-3)),
-        args.duration,
-    )
-    metrics = {
-        "robot": args.robot,
-        "feedforward": ff,
-        "omega": args.omega,
-        "duration_s": args.duration,
-        "task_axes": list(result.task_axes),
-        "rms_error": result.rms(),
-        "max_error": result.max_error(),
-        "max_closure_residual_m": float(result.closure_residual.max()),
-    }
-    print(f"{args.robot}: feed-forward {ff}, Ω = {args.omega:g} 1/s, {args.duration:g} s simulated")
-    print(
-        f"tool error ({' '.join(result.task_axes)}): rms {metrics['rms_error']:.4g}, "
-        f"max {metrics['max_error']:.4g} [m, rad]; closures <= "
-        f"{metrics['max_closure_residual_m']:.1e} m"
-    )
-    if args.json:
-        _wrote(write_json_atomic(args.json, metrics))
-    return 0
-
-
-def _limits_line(lim: dict, saturated: float) -> str:
-    """One line: the actuators against their limits."""
+    units = units or {"force": "N", "speed": "m/s", "position": "m"}
+    f_unit, v_unit = units["force"], units["speed"]
+    margin = lim["stroke_margin_m"]
+    if margin is None:
+        stroke = "no stroke limit"
+    elif units["position"] == "rad":
+        stroke = f"stroke margin {np.degrees(margin):.3g} deg"
+    else:
+        stroke = f"stroke margin {margin * 1e3:.3g} mm"
     text = (
-        f"actuators: peak force {lim['max_force_N']:.3g} N (limit {lim['force_limit_N']:g} N), "
-        f"peak speed {lim['max_speed_m_s']:.3g} m/s (limit {lim['speed_limit_m_s']:g} m/s), "
-        f"stroke margin {lim['stroke_margin_m'] * 1e3:.3g} mm"
+        f"actuators: peak force {lim['max_force_N']:.3g} {f_unit} "
+        f"(limit {format_limit(lim['force_limit_N'], f_unit)}), "
+        f"peak speed {lim['max_speed_m_s']:.3g} {v_unit} "
+        f"(limit {format_limit(lim['speed_limit_m_s'], v_unit)}), " + stroke
     )
     if saturated:
         text += f"; force saturated in {saturated:.1%} of the samples"

@@ -212,16 +212,26 @@ class Robot:
         Hand-held root, the six sliders ``actuator_i`` actuated, tool frame ``tool``;
         the same Pinocchio model as :meth:`closed_loop`. Everything generic (assembly,
         completion, inverse and forward dynamics, tool IK) runs through it; the
-        closed form (eqs. 1-19) stays the robot's own and is checked against it.
+        closed form (eqs. 1-19) stays the robot's own and is checked against it. It is
+        an :class:`~itd_pin.itd_models.ItdChain`: the plant's hooks (start state,
+        assembly-mode check) use the closed form, its limits are the ``RobotParams``'.
         """
         cache = self.__dict__.setdefault("_chains", {})
         if strut_model not in cache:
-            from itd_pin.model.chain import ClosedChain, Workspace
+            from itd_pin.itd_models import ItdChain
+            from itd_pin.model.chain import ActuatorLimits, Workspace
 
             p = self.params
             home = p.tool_home_in_base
             q_home = self.configuration(home, None, strut_model)
-            cache[strut_model] = ClosedChain(
+            limits = ActuatorLimits(
+                force=np.full(N_AXES, float(p.actuator_force_limit)),
+                velocity=np.full(N_AXES, float(p.slider_velocity_limit)),
+                position=p.stroke,
+            )
+            cache[strut_model] = ItdChain(
+                self,
+                strut_model,
                 self.closed_loop(strut_model),
                 [urdf_gen.slider_joint_name(i) for i in range(N_AXES)],
                 root="free",
@@ -229,6 +239,7 @@ class Robot:
                 q_guess=q_home,
                 source=f"itd2 ({strut_model} struts)",
                 workspace=Workspace(home, np.r_[p.workspace_translation, p.workspace_rotation]),
+                limits=limits,
             )
         return cache[strut_model]
 
@@ -242,6 +253,25 @@ class Robot:
             "camera_target": np.array([0.0, 0.0, 0.75 * home_z]),  # [m], world
             "camera_offset": np.array([0.14, -0.17, 0.08]),  # [m], world
         }
+
+    def closed_chain(self, config=None):
+        """The plant's chain for a :class:`~itd_pin.simulation.plant.PlantConfig` (the
+        protocol of :class:`~itd_pin.simulation.plant.Plant`): :meth:`chain` of its strut
+        model, of a robot with the config's true ``params`` when they differ."""
+        strut_model = "distributed" if config is None else config.strut_model
+        params = None if config is None else config.params
+        robot = self
+        if params is not None and params != self.params:
+            robot = Robot(params, gravity_world=self.gravity_world)
+        return robot.chain(strut_model)
+
+    def control_model(self):
+        """The controller's model of this robot (the protocol of
+        :class:`~itd_pin.control.controller.Controller`): the closed forms,
+        :class:`~itd_pin.itd_models.ClosedFormControlModel`."""
+        from itd_pin.itd_models import ClosedFormControlModel
+
+        return ClosedFormControlModel(self)
 
     def data(self, strut_model: str = "distributed") -> pin.Data:
         """A Pinocchio data object owned by the robot for ``strut_model``."""

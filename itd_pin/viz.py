@@ -5,8 +5,8 @@ primitives of its own URDF, or its MJCF's geoms, as a ``pin.GeometryModel``),
 its loop closures (a marker at each closure anchor), the world frame, chosen
 frames as triads and the tool's target; it replays a simulation (any result
 with ``time`` and either the configurations ``q`` or the tool and base poses;
-:class:`~itd_pin.simulation.chain_loop.ChainSimulation` and
-:class:`~itd_pin.simulation.loop.SimulationResult` both qualify) at real time
+:class:`~itd_pin.simulation.loop.SimulationResult`, of the ITD II or any chain,
+qualifies) at real time
 or slowed down, with the tool's deviation from its target magnified (the
 mechanism reassembled around the magnified tool by the chain's closed-loop
 inverse kinematics) and optional force arrows along the actuated joints'

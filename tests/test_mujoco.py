@@ -22,7 +22,7 @@ from itd_pin import BodyState, ClosedChain, Robot, motion  # noqa: E402
 from itd_pin.description import examples  # noqa: E402
 from itd_pin.description.chain_mjcf import chain_mjcf  # noqa: E402
 from itd_pin.exceptions import InvalidInputError  # noqa: E402
-from itd_pin.simulation.chain_plant import ChainPlant, ChainPlantConfig  # noqa: E402
+from itd_pin.simulation.plant import Plant, PlantConfig  # noqa: E402
 from itd_pin.simulation.mujoco_plant import MujocoPlant  # noqa: E402
 from itd_pin.simulation.plant import Plant, PlantConfig  # noqa: E402
 
@@ -109,11 +109,11 @@ def test_every_example_plant_matches_mujoco_over_0_2_s(name):
     q0, v0 = pin.neutral(chain.model), np.zeros(chain.nv)
     forces = 1.2 * chain.inverse_dynamics(q0, v0, np.zeros(chain.nv)).actuator
     base = motion.StaticPose() if chain.root == "free" else None
-    plant = ChainPlant(chain, ChainPlantConfig(step=1e-3))
+    plant = Plant(chain, PlantConfig(step=1e-3))
     q, v = q0, v0
     ours = [chain.tool_pose(q)[:3, 3]]
     for k in range(200):
-        q, v = plant.step(q, v, k * 1e-3, forces, base)
+        q, v, _ = plant.step(q, v, k * 1e-3, forces, base)
         ours.append(chain.tool_pose(q)[:3, 3])
     mj = MujocoPlant(chain, timestep=1e-4)
     mj.set_state(q0, v0)

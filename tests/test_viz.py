@@ -17,8 +17,8 @@ import pytest
 
 from itd_pin import ClosedChain, motion
 from itd_pin.exceptions import InvalidInputError
-from itd_pin.simulation.chain_loop import simulate_chain
-from itd_pin.simulation.chain_plant import ChainPlantConfig
+from itd_pin.simulation.loop import simulate
+from itd_pin.simulation.plant import PlantConfig
 from itd_pin.simulation.loop import simulate
 from itd_pin.simulation.plant import PlantConfig
 from itd_pin.viz import LOOPBACK_HOSTS, Viewer
@@ -205,11 +205,12 @@ def test_a_generic_run_replays_its_own_configurations_and_draws_the_loops():
     task components (x, z) sit at target + 5 · deviation. The loop marker sits on both
     closure anchors; a force arrow runs along its motor's axis with length |F| · scale."""
     chain = ClosedChain.example("five-bar")
-    run = simulate_chain(
+    run = simulate(
         chain,
+        None,
         motion.sine("x", 0.003, 8.0, center=chain.workspace.home),
         duration=0.05,
-        plant=ChainPlantConfig(step=1e-3),
+        plant=PlantConfig(step=1e-3),
     )
     axes = list(chain.task_axes)
     with Viewer(chain) as viewer:
@@ -219,7 +220,7 @@ def test_a_generic_run_replays_its_own_configurations_and_draws_the_loops():
         data = chain.model.createData()
         pin.framesForwardKinematics(chain.model, data, run.q[-1])
         markers = viewer.marker_poses(data)
-        arrows = viewer.arrow_poses(data, run.forces[-1], 0.5)
+        arrows = viewer.arrow_poses(data, run.force[-1], 0.5)
     deviation = run.tool_in_world[idx5, :3, 3] - run.tool_target[idx5, :3, 3]
     assert np.abs(deviation[:, axes[0]]).max() > 1e-6  # something to magnify
     for k, q in zip(idx5, qs5, strict=True):
@@ -230,7 +231,7 @@ def test_a_generic_run_replays_its_own_configurations_and_draws_the_loops():
     (loop,) = chain.clm.loops
     marker = markers[f"{viewer.root_name}/loops/{loop.name}"][:3, 3]
     np.testing.assert_allclose(marker, data.oMf[loop.frame2].translation, atol=1e-10)
-    for name, force in zip(chain.actuated, run.forces[-1], strict=True):
+    for name, force in zip(chain.actuated, run.force[-1], strict=True):
         pose, placement = arrows[f"forces/{name}"], data.oMi[chain.model.getJointId(name)]
         along = pose[:3, 1]  # the cylinder's axis, scaled by its length
         np.testing.assert_allclose(np.linalg.norm(along), abs(force) * 0.5, rtol=1e-12)

@@ -315,7 +315,7 @@ def linearise_plant(plant: Plant, q: np.ndarray) -> PlantLinearisation:
     b_force = ddq_dtau[np.ix_(rows, idx.slider_v)]
     stiffness = ddq_dq[rows] @ g_s
     damping = ddq_dv[rows] @ g_s
-    fr = plant.config.friction
+    fr = plant.friction  # sized: one coefficient per actuator
     if fr is not None:
         slope = fr.viscous + fr.coulomb / fr.smoothing_velocity  # -dF_friction/dv at v = 0
         damping = damping - b_force * slope[None, :]

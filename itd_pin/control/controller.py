@@ -1,18 +1,29 @@
-r"""The controller of the paper's Fig. 3: a local PD servo per axis plus disturbance feed-forward.
+r"""The controller of the paper's Fig. 3: a PD servo per actuator plus disturbance feed-forward.
 
-**References.** ``q_d, q̇_d`` come from the closed-form inverse kinematics
-(eqs. 1–7) of the desired tool motion in the world and the *measured* base
-motion.
+It runs on any closed chain; what it needs of the robot comes in as a *control
+model* (:class:`ControlModel`): the references of the actuators, their mass
+matrix, and the feed-forward forces by name. The default for a
+:class:`~itd_pin.model.chain.ClosedChain` is :class:`PinocchioControlModel`
+(tool IK with the closures and Pinocchio's closed-loop inverse dynamics); a
+robot with its own closed forms supplies its model through
+``control_model()`` (the ITD II's ``Robot``: eqs. 1–19, see
+:mod:`itd_pin.itd_models`).
+
+**References.** ``q_d, q̇_d`` come from the inverse kinematics of the desired
+tool motion in the world and the *measured* base motion.
 
 **PD servo.** :math:`F_{PD} = M_q (\Omega^2 e + 2\Omega \dot e)`, with
 :math:`e = q_d - q`, the actuator-space mass matrix :math:`M_q` at the
-reference pose (closed form), critically damped at the servo frequency
-:math:`\Omega` [rad/s] (the paper: 60 1/s; its Fig. 7 sweeps 10–60).
+reference pose, critically damped at the servo frequency :math:`\Omega`
+[rad/s] (the paper: 60 1/s; its Fig. 7 sweeps 10–60).
 
 **Feed-forward.** :math:`F_{FF}` from the inverse dynamics of (desired tool
 motion, measured base pose, twist and acceleration), with the model chosen by
-name (:data:`FEEDFORWARD_MODELS`): ``none``, the closed form with or without
-its velocity terms, or Pinocchio on the lumped or distributed closed chain.
+name (:attr:`ControllerConfig.feedforward`, one of the control model's
+``feedforward_models``): the ITD II offers :data:`FEEDFORWARD_MODELS`
+(``none``, its closed form with or without the velocity terms, Pinocchio on the
+lumped or distributed chain, an identified model); any chain offers ``none`` and
+``pinocchio``.
 
 **Gravity compensation** is its own switch: with it, the feed-forward
 includes the model's gravity forces (for ``none``: only them); without it,
@@ -31,19 +42,19 @@ The defaults (0, 0, ``"feedforward"``, ``"zoh"``) are the controller of
 
 The base motion does not depend on the actuators, so the references and the
 feed-forward for a whole run are computed in one batch (:meth:`Controller.plan`)
-from the sensor signals; only the PD acts on the sampled slider measurements.
+from the sensor signals; only the PD acts on the sampled actuator measurements.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import Protocol
 
 import numpy as np
 
 from itd_pin._validation import finite_real, plain
-from itd_pin.dynamics.closed_form import FORCE_COMPONENTS
 from itd_pin.exceptions import InvalidInputError
-from itd_pin.robot import Robot
+from itd_pin.model.chain import ClosedChain
 from itd_pin.state import BodyState
 
 FEEDFORWARD_MODELS: tuple[str, ...] = (
@@ -53,9 +64,12 @@ FEEDFORWARD_MODELS: tuple[str, ...] = (
     "pinocchio_lumped",
     "pinocchio_distributed",
     "identified",
+    "pinocchio",
 )
-"""Feed-forward models selectable by name (``"identified"`` needs
-:attr:`ControllerConfig.identified`)."""
+"""Feed-forward models selectable by name: the ITD II's (``"identified"`` needs
+:attr:`ControllerConfig.identified`) and ``"pinocchio"``, the generic closed-chain
+inverse dynamics of any :class:`~itd_pin.model.chain.ClosedChain`. Which a robot
+offers is its control model's ``feedforward_models``."""
 
 GRAVITY_PATHS: tuple[str, ...] = ("feedforward", "reference")
 """Where the gravity compensation takes its base pose: the feed-forward's path
@@ -92,7 +106,9 @@ class ControllerConfig:
 
     Attributes:
         omega: [rad/s] servo-loop frequency Ω (> 0).
-        feedforward: one of :data:`FEEDFORWARD_MODELS`.
+        feedforward: one of :data:`FEEDFORWARD_MODELS` that the robot's control model
+            offers (default ``"closed_form"``, the ITD II's; ``None``: the model's own
+            default, ``"pinocchio"`` for a :class:`~itd_pin.model.chain.ClosedChain`).
         gravity_compensation: include the model's gravity forces.
         sample_time: [s] controller sample time (zero-order hold on the forces).
         ff_lead: [s] prediction horizon of the feed-forward (>= 0). 0 is the paper's
@@ -144,7 +160,7 @@ class ControllerConfig:
             object.__setattr__(self, name, finite_real(value))  # 60 -> 60.0, 2**64 -> float
         if not (np.isfinite(self.omega) and self.omega > 0):
             raise InvalidInputError("omega", f"servo frequency must be > 0 rad/s, got {self.omega}")
-        if self.feedforward not in FEEDFORWARD_MODELS:
+        if self.feedforward is not None and self.feedforward not in FEEDFORWARD_MODELS:
             raise InvalidInputError(
                 "feedforward", f"expected one of {FEEDFORWARD_MODELS}, got {self.feedforward!r}"
             )
@@ -210,10 +226,10 @@ class Plan:
     """References and feed-forward for every controller sample (leading axis = sample).
 
     Attributes:
-        q_d: (n, 6) [m], qd_d: (n, 6) [m/s] references.
-        mass_matrix: (n, 6, 6) [kg] ``M_q`` at the reference pose.
-        feedforward: (n, 6) [N] total feed-forward (gravity per the switch).
-        components: ``{name: (n, 6)}`` feed-forward parts (closed form models only).
+        q_d: (n, n_a) [m or rad], qd_d: (n, n_a) [m/s or rad/s] references.
+        mass_matrix: (n, n_a, n_a) [kg or kg m²] ``M_q`` at the reference pose.
+        feedforward: (n, n_a) [N or N m] total feed-forward (gravity per the switch).
+        components: ``{name: (n, n_a)}`` feed-forward parts (closed form models only).
     """
 
     q_d: np.ndarray
@@ -223,47 +239,169 @@ class Plan:
     components: dict = field(default_factory=dict)
 
 
+class ControlModel(Protocol):
+    """What the controller needs of a robot (batched over samples, actuator order).
+
+    Attributes:
+        feedforward_models: the feed-forward names it offers (``"none"`` among them).
+        default_feedforward: the one used when the config says ``None``.
+    """
+
+    feedforward_models: tuple[str, ...]
+    default_feedforward: str
+
+    def references(self, tool: BodyState, base: BodyState | None):
+        """``(q_d (n, n_a), qd_d (n, n_a), M_q (n, n_a, n_a))`` for desired tool and
+        measured base states (``base`` ``None`` for a fixed root)."""
+
+    def forces(self, tool: BodyState, base: BodyState | None, name: str, identified=None):
+        """``(total (n, n_a), components {name: (n, n_a)})`` of feed-forward model ``name``."""
+
+    def gravity(self, tool: BodyState, base: BodyState | None, name: str, identified=None):
+        """(n, n_a) the gravity forces of model ``name`` in those poses (``"none"``: the
+        robot's own choice)."""
+
+
+class PinocchioControlModel:
+    """The control model of any :class:`~itd_pin.model.chain.ClosedChain` on Pinocchio.
+
+    References by tool IK with the closures (:meth:`ClosedChain.tool_state`, each sample
+    started from the previous one), ``M_q`` the actuator-space mass matrix at the
+    reference configuration (:meth:`ClosedChain.actuator_mass_matrix`), feed-forward
+    ``"pinocchio"``: the closed-loop inverse dynamics of the desired motion
+    (:meth:`ClosedChain.inverse_dynamics`, RNEA on the tree + one solve for actuator and
+    closure forces), the measured base motion included; gravity: the same at rest.
+
+    Args:
+        chain: the controller's model of the robot.
+    """
+
+    feedforward_models = ("none", "pinocchio")
+    default_feedforward = "pinocchio"
+
+    def __init__(self, chain: ClosedChain) -> None:
+        if not isinstance(chain, ClosedChain):
+            raise InvalidInputError("chain", f"expected a ClosedChain, got {type(chain).__name__}")
+        self.chain = chain
+        self._cache: tuple | None = None
+
+    def _states(self, tool: BodyState, base: BodyState | None):
+        """Full ``(q, v, a)`` (n, ·) of every sample (cached for the last pair given)."""
+        if self._cache is not None and self._cache[0] is tool and self._cache[1] is base:
+            return self._cache[2]
+        chain = self.chain
+        tool = tool.as_batch()
+        base = None if base is None else base.as_batch()
+        n = len(tool)
+        qs, vs, accs = np.empty((n, chain.nq)), np.empty((n, chain.nv)), np.empty((n, chain.nv))
+        q_guess = None
+        for k in range(n):
+            qs[k], vs[k], accs[k] = chain.tool_state(
+                tool[k], None if base is None else base[k], q_guess
+            )
+            q_guess = qs[k]
+        self._cache = (tool, base, (qs, vs, accs))
+        return qs, vs, accs
+
+    def references(self, tool, base):
+        chain = self.chain
+        qs, vs, _ = self._states(tool, base)
+        q_d = np.array([chain.actuator_positions(q) for q in qs])
+        mass = np.array([chain.actuator_mass_matrix(q) for q in qs])
+        return q_d, vs[:, chain.actuated_v], mass
+
+    def forces(self, tool, base, name, identified=None):
+        if name != "pinocchio":
+            raise InvalidInputError(
+                "feedforward", f"{self.chain.source} offers {self.feedforward_models}, got {name!r}"
+            )
+        qs, vs, accs = self._states(tool, base)
+        total = np.array(
+            [self.chain.inverse_dynamics(*x).actuator for x in zip(qs, vs, accs, strict=True)]
+        )
+        return total, {}
+
+    def gravity(self, tool, base, name, identified=None):
+        qs = self._states(tool, base)[0]  # the poses are what matters
+        zero = np.zeros(self.chain.nv)
+        return np.array([self.chain.inverse_dynamics(q, zero, zero).actuator for q in qs])
+
+
+def control_model(robot) -> ControlModel:
+    """The control model of ``robot``: its own ``control_model()`` (the ITD II's closed
+    forms), else :class:`PinocchioControlModel` of a :class:`ClosedChain`.
+
+    Raises:
+        InvalidInputError: neither.
+    """
+    provider = getattr(robot, "control_model", None)
+    if callable(provider):
+        return provider()
+    if isinstance(robot, ClosedChain):
+        return PinocchioControlModel(robot)
+    raise InvalidInputError(
+        "robot",
+        "expected a ClosedChain or an object with control_model() (the ITD II's Robot), "
+        f"got {type(robot).__name__}",
+    )
+
+
 class Controller:
     """PD servo + disturbance feed-forward (see the module doc).
 
     Args:
-        robot: the controller's model of the robot.
-        config: :class:`ControllerConfig`.
+        robot: the controller's model of the robot: a :class:`ClosedChain`, or an object
+            that provides its own :class:`ControlModel` through ``control_model()`` (the
+            ITD II's ``Robot``).
+        config: :class:`ControllerConfig`; its ``feedforward`` must be one the model offers.
+
+    Attributes:
+        robot: as given. model: its :class:`ControlModel`. config: the config, with
+            ``feedforward`` resolved to a name.
+
+    Raises:
+        InvalidInputError: a feed-forward the robot's model does not offer.
     """
 
-    def __init__(self, robot: Robot, config: ControllerConfig | None = None) -> None:
+    def __init__(self, robot, config: ControllerConfig | None = None) -> None:
         self.robot = robot
-        self.config = config or ControllerConfig()
+        self.model = control_model(robot)
+        default = self.model.default_feedforward
+        config = config or ControllerConfig(feedforward=default)
+        offered = tuple(self.model.feedforward_models)
+        if config.feedforward is None:
+            config = replace(config, feedforward=default)
+        if config.feedforward not in offered:
+            raise InvalidInputError(
+                "feedforward",
+                f"this robot offers {offered}, got {config.feedforward!r} (ControllerConfig's "
+                f"default is the ITD II's closed form; feedforward=None picks {default!r})",
+            )
+        self.config = config
 
     def plan(
-        self, tool: BodyState, base_measured: BodyState, tool_lead: BodyState | None = None
+        self,
+        tool: BodyState,
+        base_measured: BodyState | None,
+        tool_lead: BodyState | None = None,
     ) -> Plan:
         """References, mass matrices and feed-forward for batched desired tool and measured base.
 
         Args:
             tool: desired tool states at the sample times (batched).
-            base_measured: measured base states at the sample times (batched).
+            base_measured: measured base states at the sample times (batched); ``None``
+                for a fixed root.
             tool_lead: desired tool states at the sample times plus ``ff_lead``
                 (needed when ``ff_lead > 0``).
 
         Raises:
-            UnreachablePoseError, SingularityError: a reference leaves the workspace.
+            UnreachablePoseError, SingularityError, AssemblyError: a reference leaves the
+                workspace.
         """
-        robot, cfg = self.robot, self.config
-        n_ref, n_ff = cfg.reference_samples, cfg.feedforward_samples
-        base_ref = delayed(base_measured, n_ref)
-        if cfg.delay_compensation > 0:
-            base_ref = extrapolate(base_ref, cfg.delay_compensation, cfg.sample_time)
-        if n_ff == n_ref:
-            base_ff = base_ref
-        else:
-            base_ff = delayed(base_measured, n_ff)
-            if cfg.delay_compensation > 0:
-                base_ff = extrapolate(base_ff, cfg.delay_compensation, cfg.sample_time)
-        kin = robot.slider_kinematics(tool, base_ref)
-        poses = kin.poses.tool_in_base
-        mass = robot.actuator_mass_matrix(poses)
-        n = poses.shape[0]
+        cfg = self.config
+        base_ref, base_ff = self._base_paths(base_measured)
+        q_d, qd_d, mass = self.model.references(tool, base_ref)
+        n = q_d.shape[0]
         tool_ff = tool
         lead = cfg.feedforward_lead
         if lead > 0:
@@ -271,63 +409,76 @@ class Controller:
                 raise InvalidInputError(
                     "tool_lead", "a feed-forward lead > 0 needs the desired tool at t + lead"
                 )
-            base_ff = extrapolate(base_ff, lead, cfg.sample_time)
+            base_ff = _extrapolate(base_ff, lead, cfg.sample_time)
             tool_ff = tool_lead
         # gravity from the reference path: its pose, half a sample ahead when the hold is
         # compensated (the gravity force is held like the feed-forward)
         separate = cfg.gravity_compensation and cfg.gravity_path == "reference"
-        separate = separate and (n_ff != n_ref or cfg.ff_lead > 0)
+        separate = separate and (
+            cfg.feedforward_samples != cfg.reference_samples or cfg.ff_lead > 0
+        )
         g_tool, g_base = tool, base_ref
         if separate and cfg.hold == "compensated":
             half = 0.5 * cfg.sample_time
             g_tool = extrapolate(tool, half, cfg.sample_time)
-            g_base = extrapolate(base_ref, half, cfg.sample_time)
-        components: dict = {}
-        if cfg.feedforward == "none":
-            ff = np.zeros((n, 6))
-            if cfg.gravity_compensation:
-                if not separate:
-                    g_tool, g_base = tool_ff, base_ff
-                ff = self._gravity(g_tool, g_base, "closed_form")
-                components = {"gravity": ff.copy()}
-        else:
-            if cfg.feedforward == "identified":
-                ff = cfg.identified.forces(robot, tool_ff, base_ff)
-            else:
-                res = robot.actuator_forces(tool_ff, base_ff, cfg.feedforward, check_limits=False)
-                ff = np.array(res.total, dtype=float)
-                components = {k: np.array(v) for k, v in res.components.items()}
-            if not cfg.gravity_compensation or separate:
-                if "gravity" in components:
-                    ff = ff - components.pop("gravity")
-                else:
-                    ff = ff - self._gravity(tool_ff, base_ff, cfg.feedforward)
-            if separate:
-                gravity = self._gravity(g_tool, g_base, cfg.feedforward)
-                ff = ff + gravity
-                if components:
-                    components["gravity"] = gravity
-        return Plan(q_d=kin.q, qd_d=kin.qd, mass_matrix=mass, feedforward=ff, components=components)
-
-    def _gravity(self, tool: BodyState, base: BodyState, model: str) -> np.ndarray:
-        """(n, 6) [N] the model's gravity forces in the pose of (tool, base)."""
-        if model.startswith("closed_form"):
-            res = self.robot.actuator_forces(tool, base, "closed_form", check_limits=False)
-            return np.array(res.components["gravity"], dtype=float)
-        if model == "identified":
-            return self.config.identified.gravity(self.robot, tool, base)
-        # Pinocchio: the gravity forces are the forces at rest in that pose
-        rest = self.robot.actuator_forces(
-            BodyState.at_rest(tool.pose), BodyState.at_rest(base.pose), model, check_limits=False
+            g_base = _extrapolate(base_ref, half, cfg.sample_time)
+        ff, components = self._feedforward(
+            n, q_d.shape[1], (tool_ff, base_ff), (g_tool, g_base), separate
         )
-        return np.array(rest.total, dtype=float)
+        return Plan(q_d=q_d, qd_d=qd_d, mass_matrix=mass, feedforward=ff, components=components)
+
+    def _base_paths(self, base_measured: BodyState | None):
+        """The measured base as the reference path and the feed-forward path see it."""
+        cfg = self.config
+        n_ref, n_ff = cfg.reference_samples, cfg.feedforward_samples
+        if base_measured is None:
+            return None, None
+        base_ref = delayed(base_measured, n_ref)
+        if cfg.delay_compensation > 0:
+            base_ref = extrapolate(base_ref, cfg.delay_compensation, cfg.sample_time)
+        if n_ff == n_ref:
+            return base_ref, base_ref
+        base_ff = delayed(base_measured, n_ff)
+        if cfg.delay_compensation > 0:
+            base_ff = extrapolate(base_ff, cfg.delay_compensation, cfg.sample_time)
+        return base_ref, base_ff
+
+    def _feedforward(self, n: int, n_a: int, ff_path, g_path, separate: bool):
+        """``(forces (n, n_a), components)`` of the chosen model with the gravity per the
+        switch: from the feed-forward's path, or (``separate``) from ``g_path``'s poses."""
+        cfg, model = self.config, self.model
+        (tool_ff, base_ff), (g_tool, g_base) = ff_path, g_path
+        if cfg.feedforward == "none":
+            if not cfg.gravity_compensation:
+                return np.zeros((n, n_a)), {}
+            if not separate:
+                g_tool, g_base = tool_ff, base_ff
+            ff = model.gravity(g_tool, g_base, "none", cfg.identified)
+            return ff, {"gravity": ff.copy()}
+        ff, components = model.forces(tool_ff, base_ff, cfg.feedforward, cfg.identified)
+        if not cfg.gravity_compensation or separate:
+            if "gravity" in components:
+                ff = ff - components.pop("gravity")
+            else:
+                ff = ff - model.gravity(tool_ff, base_ff, cfg.feedforward, cfg.identified)
+        if separate:
+            gravity = model.gravity(g_tool, g_base, cfg.feedforward, cfg.identified)
+            ff = ff + gravity
+            if components:
+                components["gravity"] = gravity
+        return ff, components
 
     def pd(self, plan: Plan, k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """PD force [N] at sample ``k`` for the measured slider positions and velocities."""
+        """PD force at sample ``k`` for the measured actuator positions and velocities."""
         omega = self.config.omega
         e = plan.q_d[k] - q
         ed = plan.qd_d[k] - qd
         return plan.mass_matrix[k] @ (omega * omega * e + 2.0 * omega * ed)
+
+
+def _extrapolate(states: BodyState | None, lead: float, sample_time: float):
+    """:func:`extrapolate`, passing ``None`` (a fixed root) through."""
+    return None if states is None else extrapolate(states, lead, sample_time)
 
 
 def delayed(states: BodyState, samples: int) -> BodyState:
@@ -366,12 +517,14 @@ def extrapolate(states: BodyState, lead: float, sample_time: float) -> BodyState
 
 __all__ = [
     "FEEDFORWARD_MODELS",
-    "FORCE_COMPONENTS",
     "GRAVITY_PATHS",
     "HOLDS",
+    "ControlModel",
     "Controller",
     "ControllerConfig",
+    "PinocchioControlModel",
     "Plan",
+    "control_model",
     "delayed",
     "extrapolate",
 ]

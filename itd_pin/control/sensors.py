@@ -23,7 +23,6 @@ import pinocchio as pin
 
 from itd_pin import motion as motions
 from itd_pin._validation import as_float_array, finite_real
-from itd_pin.description.params import N_AXES
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.state import BodyState
 
@@ -155,13 +154,13 @@ class SliderSensor:
                 raise InvalidInputError(name, f"must be a finite number >= 0, got {value}")
 
     def measure(self, q: np.ndarray, qd: np.ndarray, rng: np.random.Generator):
-        """Measured ``(q [m], qd [m/s])`` of the six sliders."""
+        """Measured ``(q [m], qd [m/s])`` of the actuators (the ITD II's six sliders)."""
         q = np.array(q, dtype=float)
         qd = np.array(qd, dtype=float)
         if self.position_noise:
-            q = q + self.position_noise * rng.standard_normal(N_AXES)
+            q = q + self.position_noise * rng.standard_normal(q.shape)
         if self.velocity_noise:
-            qd = qd + self.velocity_noise * rng.standard_normal(N_AXES)
+            qd = qd + self.velocity_noise * rng.standard_normal(qd.shape)
         if self.position_resolution:
             q = np.round(q / self.position_resolution) * self.position_resolution
         if self.velocity_resolution:

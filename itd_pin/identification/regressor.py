@@ -152,6 +152,8 @@ class ClosedChainRegressor:
         )
         if self.friction is None:
             return rigid
+        if friction is not None:  # one coefficient per actuator (a scalar is every actuator's)
+            friction = friction.sized(self.n_actuated)
         coeffs = self.friction.coefficients(friction)
         if coeffs is None:
             coeffs = np.zeros(self.n_parameters - self.n_rigid)

@@ -106,6 +106,68 @@ class Workspace:
         return out
 
 
+NO_LIMIT = 1e300
+"""A URDF/Pinocchio limit at or above this magnitude (Pinocchio's default is the largest
+double), or an effort or velocity limit <= 0 (URDF's "unset"), counts as no limit (inf)."""
+
+
+@dataclass(frozen=True, eq=False)
+class ActuatorLimits:
+    """What the actuators can do, in actuator order; ``inf`` where there is no limit.
+
+    Units per actuator: [N] and [m/s] and [m] for a prismatic joint, [N m] and [rad/s]
+    and [rad] for a revolute one.
+
+    Attributes:
+        force: (n_a,) peak force or torque (> 0).
+        velocity: (n_a,) peak joint speed (> 0).
+        position: (n_a, 2) lower and upper joint position (lower <= upper).
+    """
+
+    force: np.ndarray
+    velocity: np.ndarray
+    position: np.ndarray
+
+    def __post_init__(self) -> None:
+        force = np.array(self.force, dtype=float).reshape(-1)
+        n = force.size
+        velocity = np.array(self.velocity, dtype=float).reshape(-1)
+        if velocity.size != n:
+            raise InvalidInputError("velocity", f"expected {n} limits, got {velocity.size}")
+        position = np.array(self.position, dtype=float)
+        if position.shape != (n, 2) or np.isnan(position).any():
+            raise InvalidInputError(
+                "position", f"expected ({n}, 2) lower/upper limits, got shape {position.shape}"
+            )
+        for name, arr in (("force", force), ("velocity", velocity)):
+            if np.isnan(arr).any() or np.any(arr <= 0):
+                raise InvalidInputError(name, f"limits must be > 0 (inf: none), got {arr}")
+        if np.any(position[:, 0] > position[:, 1]):
+            raise InvalidInputError("position", f"lower limit above upper: {position.tolist()}")
+        object.__setattr__(self, "force", force)
+        object.__setattr__(self, "velocity", velocity)
+        object.__setattr__(self, "position", position)
+
+    @classmethod
+    def from_model(cls, model: pin.Model, joint_names: Sequence[str]) -> ActuatorLimits:
+        """The limits Pinocchio read from the description (URDF ``<limit effort velocity
+        lower upper>``, MJCF ranges) for one-DOF joints; unset ones are ``inf``."""
+        force, velocity, position = [], [], []
+        for name in joint_names:
+            joint = model.joints[model.getJointId(name)]
+            f, w = model.effortLimit[joint.idx_v], model.velocityLimit[joint.idx_v]
+            force.append(f if 0 < f < NO_LIMIT else np.inf)
+            velocity.append(w if 0 < w < NO_LIMIT else np.inf)
+            lo, hi = -np.inf, np.inf
+            if joint.nq == 1:  # an unbounded revolute (cos, sin) has no position limit
+                lo = model.lowerPositionLimit[joint.idx_q]
+                hi = model.upperPositionLimit[joint.idx_q]
+                lo = lo if lo > -NO_LIMIT else -np.inf
+                hi = hi if hi < NO_LIMIT else np.inf
+            position.append((lo, hi))
+        return cls(np.array(force), np.array(velocity), np.array(position).reshape(-1, 2))
+
+
 class ClosedChain:
     """A closed kinematic chain with named actuators on a fixed or hand-held root.
 
@@ -126,6 +188,10 @@ class ClosedChain:
             neutral configuration), projected onto the closures.
         source: Where the chain came from (a path), for messages.
         workspace: Optional :class:`Workspace` of the tool in the root.
+        limits: :class:`ActuatorLimits` (default: the description's joint limits,
+            :meth:`ActuatorLimits.from_model`).
+        owner: The higher-level object this chain belongs to (e.g. the ITD II's
+            ``Robot``), or ``None``; kept for callers that built the chain from it.
 
     Raises:
         InvalidInputError: Unknown or multi-DOF actuated joint, bad root or tool.
@@ -144,6 +210,8 @@ class ClosedChain:
         q_guess=None,
         source: str = "<model>",
         workspace: Workspace | None = None,
+        limits: ActuatorLimits | None = None,
+        owner=None,
     ) -> None:
         if root not in ROOTS:
             raise InvalidInputError("root", f"expected one of {ROOTS}, got {root!r}")
@@ -151,6 +219,7 @@ class ClosedChain:
         self.source = str(source)
         self.root = root
         self.workspace = workspace
+        self.owner = owner
         model = clm.model
         self.data = model.createData()
         if root == "free":
@@ -160,9 +229,15 @@ class ClosedChain:
                     "root", f"{source}: root='free' needs a free-flyer root joint in the model"
                 )
             self._root_joint_id = 1
+            self.root_frame = next(
+                i
+                for i, f in enumerate(model.frames)
+                if f.parentJoint == 1 and f.type == pin.FrameType.BODY
+            )
             self.root_v = np.arange(first.idx_v, first.idx_v + 6)
             self.root_q = slice(first.idx_q, first.idx_q + 7)
         else:
+            self.root_frame = None
             self.root_v = np.zeros(0, dtype=int)
             self.root_q = slice(0, 0)
         self.actuated = tuple(str(a) for a in actuated)
@@ -191,6 +266,13 @@ class ClosedChain:
             ) from None
         self._check_mobility()
         self.task_axes = self._task_axes(task_axes)
+        self.limits = ActuatorLimits.from_model(model, self.actuated) if limits is None else limits
+        if not isinstance(self.limits, ActuatorLimits) or self.limits.force.size != len(
+            self.actuated
+        ):
+            raise InvalidInputError(
+                "limits", f"expected ActuatorLimits for {len(self.actuated)} actuators"
+            )
 
     # ------------------------------------------------------------ construction
     def _link_names(self) -> list[str]:
@@ -219,6 +301,13 @@ class ClosedChain:
             q_idx.append((joint.idx_q, joint.nq))
         self.actuated_v = np.array(v_idx, dtype=int)
         self._actuated_q = q_idx
+        # q indices of the actuators when each has one coordinate (else None: use
+        # actuator_positions, which reads an unbounded revolute's (cos, sin))
+        self.actuated_q = (
+            np.array([iq for iq, nq in q_idx], dtype=int)
+            if all(nq == 1 for _, nq in q_idx)
+            else None
+        )
         internal = np.setdiff1d(np.arange(model.nv), self.root_v)
         self.passive_v = np.setdiff1d(internal, self.actuated_v)
         self.known_v = np.r_[self.root_v, self.actuated_v].astype(int)
@@ -786,6 +875,21 @@ class ClosedChain:
         mass = pin.crba(self.model, self.data, q)
         mass = np.triu(mass) + np.triu(mass, 1).T
         return basis.T @ mass @ basis
+
+    # --------------------------------------------- hooks of the plant (overridable)
+    def initial_state(self, tool: BodyState, base: BodyState | None = None):
+        """``(q, v)`` on the closures where a simulation starts, for a tool and root motion.
+
+        The generic chain solves it numerically (:meth:`tool_state`); a robot with a
+        closed form (the ITD II) overrides it.
+        """
+        q, v, _ = self.tool_state(tool, base)
+        return q, v
+
+    def check_states(self, qs: np.ndarray, times: np.ndarray) -> None:
+        """Refuse plant states ``qs`` (k, nq) at ``times`` [s] that the real mechanism cannot
+        reach (e.g. another assembly mode); the generic chain accepts every state the
+        closures hold. A robot-specific chain overrides it (raising a typed error)."""
 
     def passive_conditioning(self, q) -> float:
         """Smallest singular value of the passive closure Jacobian at ``q`` (0: singular)."""

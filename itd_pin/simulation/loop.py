@@ -1,7 +1,21 @@
-"""The closed loop of the paper's Fig. 3: sensors → controller → zero-order hold → plant.
+"""The closed loop of the paper's Fig. 3 for any closed chain: sensors → controller → hold → plant.
 
-:func:`simulate` runs it and returns a :class:`SimulationResult` with the time
-series and the paper's metrics (transfer factors, RMS, max, circle-test error).
+:func:`simulate` runs it on a :class:`~itd_pin.model.chain.ClosedChain` or on a
+robot that provides one (the ITD II's ``Robot``: ``closed_chain(config)`` for
+the plant, ``control_model()`` for the controller's closed forms), and returns
+a :class:`SimulationResult` with the time series and the paper's metrics
+(transfer factors, RMS, max, circle-test error, actuator limits).
+
+The loop, one short step each (docs/LOOPS.md):
+
+1. :func:`_setup` — validate the arguments, build controller, sensors and plant;
+2. :func:`_plan` — the desired tool motion, the measured base motion, and from
+   them the references and feed-forward of every sample (the base does not
+   depend on the actuators: one batch);
+3. every controller sample: :func:`_sense` (actuator encoders) → :func:`_control`
+   (PD + feed-forward) → :func:`_actuate` (saturation at the actuator limits) →
+   :func:`_advance` (the plant over one sample, forces held) → record;
+4. :func:`_result` — the time series, settings and metrics.
 """
 
 from __future__ import annotations
@@ -19,17 +33,17 @@ import pinocchio as pin
 from itd_pin._io import write_bytes_atomic, write_text_atomic
 from itd_pin.control.controller import Controller, ControllerConfig
 from itd_pin.control.sensors import Sensors
-from itd_pin.description.params import N_AXES
 from itd_pin.exceptions import (
     ActuatorLimitWarning,
+    AssemblyError,
     InvalidInputError,
     ItdError,
     SingularityError,
     StrokeLimitError,
     UnreachablePoseError,
 )
+from itd_pin.model.chain import ClosedChain
 from itd_pin.motion import AXES, CirclePath, MultiSine
-from itd_pin.robot import Robot
 from itd_pin.simulation.plant import IntegrationError, Plant, PlantConfig
 from itd_pin.state import BodyState
 
@@ -72,14 +86,19 @@ class SimulationResult:
     Attributes:
         time: (n,) [s].
         tool_in_world, tool_desired, base_in_world: (n, 4, 4) poses.
-        tool_error: (n, 6) tool pose error in the world: position [m], rotation vector [rad].
-        slider_q, slider_qd: (n, 6) true slider positions [m] and velocities [m/s].
-        q_d: (n, 6) [m] references.
-        force, force_pd, force_ff: (n, 6) [N] actuator forces held from each sample on.
-        ff_components: ``{name: (n, 6)}`` [N] feed-forward parts (closed form models).
+        tool_error: (n, 6) tool pose error in the world: position [m], rotation vector [rad]
+            (the metrics use the chain's task axes, ``settings["task_axes"]``; all six
+            when absent).
+        slider_q, slider_qd: (n, n_a) true actuator positions [m or rad] and velocities
+            [m/s or rad/s] (the ITD II's sliders).
+        q_d: (n, n_a) [m or rad] references.
+        force, force_pd, force_ff: (n, n_a) [N or N m] actuator forces held from each
+            sample on.
+        ff_components: ``{name: (n, n_a)}`` feed-forward parts (closed form models).
         closure_residual: (n,) [m].
         settings: what was simulated (JSON-serialisable).
         status: ``"ok"`` or why the run stopped.
+        q: (n, nq) the plant's configurations (for the viewer; not saved in files).
     """
 
     time: np.ndarray
@@ -97,6 +116,21 @@ class SimulationResult:
     closure_residual: np.ndarray
     settings: dict = field(default_factory=dict)
     status: str = "ok"
+    q: np.ndarray | None = None
+
+    @property
+    def tool_target(self) -> np.ndarray:
+        """(n, 4, 4) the desired tool poses (:attr:`tool_desired`)."""
+        return self.tool_desired
+
+    @property
+    def task_axes(self) -> tuple[str, ...]:
+        """The tool components the actuators control (names from ``AXES``)."""
+        return tuple(self.settings.get("task_axes", AXES))
+
+    def _task_columns(self, rotational: bool) -> list[int]:
+        axes = self.task_axes
+        return [k for k, a in enumerate(AXES) if a in axes and (k >= 3) == rotational]
 
     # ------------------------------------------------------------ metrics
     def steady(self, settle: float | None = None) -> np.ndarray:
@@ -158,18 +192,29 @@ class SimulationResult:
             raise InvalidInputError("stimulus", "the base motion is not a single sinusoid")
         return self.transfer(settle)[stim["axis"]]
 
+    def _error(self, settle, rotational: bool) -> np.ndarray:
+        """Tool error after the transient on the controlled position or rotation axes."""
+        e = self.tool_error[self.steady(settle)]
+        cols = self._task_columns(rotational)
+        if len(cols) == 3:  # all of them (the ITD II, any 6-DOF robot)
+            return e[:, 3:] if rotational else e[:, :3]
+        return e[:, cols]
+
     def rms_m(self, settle: float | None = None) -> float:
-        """[m] RMS of the tool position error norm after the transient."""
-        e = self.tool_error[self.steady(settle), :3]
+        """[m] RMS of the tool position error norm (controlled axes) after the transient."""
+        e = self._error(settle, False)
         return float(np.sqrt(np.mean(np.sum(e * e, axis=1))))
 
     def max_m(self, settle: float | None = None) -> float:
-        """[m] largest tool position error norm after the transient."""
-        return float(np.linalg.norm(self.tool_error[self.steady(settle), :3], axis=1).max())
+        """[m] largest tool position error norm (controlled axes) after the transient."""
+        return float(np.linalg.norm(self._error(settle, False), axis=1).max())
 
-    def rms_rad(self, settle: float | None = None) -> float:
-        """[rad] RMS of the tool orientation error angle after the transient."""
-        e = self.tool_error[self.steady(settle), 3:]
+    def rms_rad(self, settle: float | None = None) -> float | None:
+        """[rad] RMS of the tool orientation error angle (controlled axes) after the
+        transient; ``None`` when the chain controls no rotation (a Delta, a five-bar)."""
+        if not self._task_columns(True):
+            return None
+        e = self._error(settle, True)
         return float(np.sqrt(np.mean(np.sum(e * e, axis=1))))
 
     def circle_error(self, settle: float | None = None) -> tuple[float, float]:
@@ -190,32 +235,37 @@ class SimulationResult:
 
         Returns:
             ``max_force_N`` (peak |force| applied, every actuator), ``force_limit_N``,
-            ``max_speed_m_s`` (peak |slider speed|), ``speed_limit_m_s``, ``stroke_margin_m``
-            (smallest distance of a slider to an end of its stroke; negative: outside) and
-            ``violated`` (the limits exceeded: a sorted list of ``"force"``, ``"speed"``,
-            ``"stroke"``; empty when none). Limits are the plant's ``RobotParams``
-            (``settings["actuator_limits"]``).
+            ``max_speed_m_s`` (peak |actuator speed|), ``speed_limit_m_s``,
+            ``stroke_margin_m`` (smallest distance of an actuator to an end of its stroke;
+            negative: outside; ``None`` without stroke limits) and ``violated`` (the limits
+            exceeded: a sorted list of ``"force"``, ``"speed"``, ``"stroke"``; empty when
+            none). A limit is one number when every actuator has the same, else a list
+            (``None``: no limit); revolute actuators in [N m], [rad/s], [rad]. Limits are
+            the plant chain's (``settings["actuator_limits"]``: the ITD II's
+            ``RobotParams``, a URDF's ``<limit effort velocity lower upper>``).
         """
         lim = self.settings.get("actuator_limits")
         if not lim:
             raise InvalidInputError("settings", "this result has no actuator limits recorded")
-        lo, hi = np.asarray(lim["stroke_min_m"]), np.asarray(lim["stroke_max_m"])
+        lo = _limit_array(lim["stroke_min_m"], -np.inf)
+        hi = _limit_array(lim["stroke_max_m"], np.inf)
         max_force = float(np.abs(self.force).max())
         max_speed = float(np.abs(self.slider_qd).max())
         margin = float(np.minimum(self.slider_q - lo, hi - self.slider_q).min())
         violated = []
-        if max_force > lim["force_N"] * (1 + 1e-12):
+        peak_force = np.abs(self.force).max(axis=0)
+        if np.any(peak_force > _limit_array(lim["force_N"], np.inf) * (1 + 1e-12)):
             violated.append("force")
-        if max_speed > lim["speed_m_s"]:
+        if np.any(np.abs(self.slider_qd).max(axis=0) > _limit_array(lim["speed_m_s"], np.inf)):
             violated.append("speed")
         if margin < 0:
             violated.append("stroke")
         return {
             "max_force_N": max_force,
-            "force_limit_N": float(lim["force_N"]),
+            "force_limit_N": _limit_value(lim["force_N"]),
             "max_speed_m_s": max_speed,
-            "speed_limit_m_s": float(lim["speed_m_s"]),
-            "stroke_margin_m": margin,
+            "speed_limit_m_s": _limit_value(lim["speed_m_s"]),
+            "stroke_margin_m": margin if np.isfinite(margin) else None,
             "violated": sorted(violated),
         }
 
@@ -234,6 +284,9 @@ class SimulationResult:
             "max_m": self.max_m(settle),
             "rms_rad": self.rms_rad(settle),
         }
+        if "task_axes" in self.settings:
+            out["task_axes"] = list(self.task_axes)
+            out["max_closure_residual_m"] = float(self.closure_residual.max())
         if self.settings.get("actuator_limits"):
             out["limits"] = self.limits()
         if self.settings.get("circle"):
@@ -310,8 +363,9 @@ class SimulationResult:
         cols = ["t"]
         cols += [f"err_{a}" for a in AXES]
         cols += [f"base_{a}" for a in ("x", "y", "z")]
-        cols += [f"q{i}" for i in range(N_AXES)] + [f"q_d{i}" for i in range(N_AXES)]
-        cols += [f"F{i}" for i in range(N_AXES)] + [f"F_ff{i}" for i in range(N_AXES)]
+        n_a = self.slider_q.shape[1]
+        cols += [f"q{i}" for i in range(n_a)] + [f"q_d{i}" for i in range(n_a)]
+        cols += [f"F{i}" for i in range(n_a)] + [f"F_ff{i}" for i in range(n_a)]
         data = np.column_stack(
             [
                 self.time,
@@ -328,17 +382,73 @@ class SimulationResult:
         return write_text_atomic(path, buf.getvalue())
 
 
-def _check_simulate_arguments(robot, base, tool, controller, sensors, plant, duration, seed):
+def _limit_array(value, missing: float) -> np.ndarray:
+    """A recorded limit (one number, or one per actuator; ``None``: none) as floats."""
+    if isinstance(value, list):
+        return np.array([missing if v is None else v for v in value], dtype=float)
+    return np.asarray(missing if value is None else value, dtype=float)
+
+
+def _limit_value(value):
+    """A recorded limit as reported: a float (or ``None``), or a list per actuator."""
+    if isinstance(value, list):
+        return [None if v is None else float(v) for v in value]
+    return None if value is None else float(value)
+
+
+def _recorded(values, missing: float):
+    """Limits (n_a,) for the settings: one number when all agree, ``None`` for no limit."""
+    out = [None if v == missing else float(v) for v in np.asarray(values, dtype=float)]
+    return out[0] if all(v == out[0] for v in out) else out
+
+
+def _limit_settings(limits) -> dict:
+    """The actuators' limits a run is checked against (JSON-serialisable)."""
+    return {
+        "force_N": _recorded(limits.force, np.inf),
+        "speed_m_s": _recorded(limits.velocity, np.inf),
+        "stroke_min_m": [None if v == -np.inf else float(v) for v in limits.position[:, 0]],
+        "stroke_max_m": [None if v == np.inf else float(v) for v in limits.position[:, 1]],
+    }
+
+
+def actuator_units(chain: ClosedChain) -> dict:
+    """Units of a chain's actuator force, speed and position: ``N, m/s, m`` (prismatic),
+    ``N m, rad/s, rad`` (revolute), both where the chain mixes them."""
+    kinds = {
+        "revolute" if "Revolute" in chain.model.joints[chain.model.getJointId(a)].shortname()
+        else "prismatic"
+        for a in chain.actuated
+    }  # fmt: skip
+    units = {"prismatic": ("N", "m/s", "m"), "revolute": ("N m", "rad/s", "rad")}
+    if len(kinds) == 1:
+        force, speed, position = units[kinds.pop()]
+    else:
+        force, speed, position = (" or ".join(u) for u in zip(*units.values(), strict=True))
+    return {"force": force, "speed": speed, "position": position}
+
+
+def format_limit(value, unit: str) -> str:
+    """A limit for a message: ``40 N``, ``none``, or ``[5, 5, 2] N``."""
+    if isinstance(value, list):
+        return "[" + ", ".join("none" if v is None else f"{v:g}" for v in value) + f"] {unit}"
+    return "none" if value is None else f"{value:g} {unit}"
+
+
+def _check_simulate_arguments(robot, tool, controller, sensors, plant, duration, seed):
     """Types of :func:`simulate`'s arguments, each refused by name (before any work)."""
-    if not isinstance(robot, Robot):
-        raise InvalidInputError("robot", f"expected a Robot, got {type(robot).__name__}")
-    for name, motion in (("base", base), ("tool", tool)):
-        if not callable(getattr(motion, "state", None)):
-            raise InvalidInputError(
-                name,
-                f"expected a motion with state(t) -> BodyState (itd_pin.motion), "
-                f"got {type(motion).__name__}",
-            )
+    if not isinstance(robot, ClosedChain) and not callable(getattr(robot, "closed_chain", None)):
+        raise InvalidInputError(
+            "robot",
+            "expected a ClosedChain or a robot that provides one through closed_chain(config) "
+            f"(the ITD II's Robot), got {type(robot).__name__}",
+        )
+    if not callable(getattr(tool, "state", None)):
+        raise InvalidInputError(
+            "tool",
+            "expected a motion with state(t) -> BodyState (itd_pin.motion), "
+            f"got {type(tool).__name__}",
+        )
     for name, value, kinds in (
         ("controller", controller, (Controller, ControllerConfig)),
         ("sensors", sensors, (Sensors,)),
@@ -355,6 +465,20 @@ def _check_simulate_arguments(robot, base, tool, controller, sensors, plant, dur
         raise InvalidInputError("duration", f"expected a number of seconds, got {duration!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InvalidInputError("seed", f"expected an integer >= 0, got {seed!r}")
+
+
+def _check_base(base, hand_held: bool) -> None:
+    """A hand-held root needs the hand's motion; a fixed root takes none."""
+    if hand_held and not callable(getattr(base, "state", None)):
+        raise InvalidInputError(
+            "base",
+            "expected a motion with state(t) -> BodyState (itd_pin.motion), "
+            f"got {type(base).__name__}",
+        )
+    if not hand_held and base is not None:
+        raise InvalidInputError(
+            "base", "the robot's root is fixed in the world: the hand cannot move it (pass None)"
+        )
 
 
 def _check_base_timing(base, duration: float, ts: float, delay: float) -> None:
@@ -383,7 +507,7 @@ def _check_base_timing(base, duration: float, ts: float, delay: float) -> None:
         )
 
 
-def _outside_workspace(exc: ItdError, times: np.ndarray) -> InvalidInputError:
+def _outside_workspace(exc: ItdError, times: np.ndarray, hand_held: bool) -> InvalidInputError:
     """The references left the workspace: say so about the motions, not about a tool pose."""
     sample = getattr(exc, "sample", None)
     when = f" at t = {times[sample]:.4g} s" if sample is not None and sample < len(times) else ""
@@ -395,8 +519,15 @@ def _outside_workspace(exc: ItdError, times: np.ndarray) -> InvalidInputError:
             f"slider {exc.slider} would need q = {exc.position * 1e3:.4g} mm, its stroke is "
             f"[{lo * 1e3:.4g}, {hi * 1e3:.4g}] mm"
         )
+    elif isinstance(exc, AssemblyError):
+        why = f"inverse kinematics stopped at a residual of {exc.residual:.3g}"
     else:
         why = "a strut would lie across its guide (singularity)"
+    if not hand_held:
+        return InvalidInputError(
+            "tool",
+            f"the tool path leaves the robot's workspace{when} ({why}); reduce its extent",
+        )
     return InvalidInputError(
         "base",
         f"the base motion takes the tool out of the robot's workspace{when} ({why}); "
@@ -420,8 +551,43 @@ def _diverged(exc: ItdError, config: ControllerConfig) -> ItdError:
     )
 
 
+@dataclass(eq=False)
+class _Run:
+    """One simulation's validated parts (what :func:`_setup` builds)."""
+
+    robot: object
+    base: object
+    tool: object
+    ctrl: Controller
+    sens: Sensors
+    plant: Plant
+    n: int  # controller samples run (n + 1 recorded)
+    substeps: int  # plant steps per controller sample
+    times: np.ndarray  # (n + 1,) [s] sample times
+    rngs: list
+    settle: float | None
+    saturate: bool
+    base_delay: float
+    seed: int
+    grid: tuple | None = None  # the hand's motion on the plant's half-step grid
+
+
+@dataclass(eq=False)
+class _Record:
+    """The per-sample series of a run, appended sample by sample."""
+
+    tool: list = field(default_factory=list)
+    base: list = field(default_factory=list)
+    q: list = field(default_factory=list)
+    qd: list = field(default_factory=list)
+    res: list = field(default_factory=list)
+    f: list = field(default_factory=list)
+    fpd: list = field(default_factory=list)
+    full: list = field(default_factory=list)
+
+
 def simulate(
-    robot: Robot,
+    robot,
     base,
     tool,
     controller: Controller | ControllerConfig | None = None,
@@ -436,34 +602,63 @@ def simulate(
     """Run the closed loop: sampled PD + feed-forward on the plant, base moved by the hand.
 
     Args:
-        robot: the controller's model (the plant may differ: ``plant``).
-        base: the hand's motion of the base (``state(t) -> BodyState``, world).
+        robot: the controller's model: a :class:`~itd_pin.model.chain.ClosedChain`
+            (Pinocchio feed-forward), or a robot that provides its chain and its control
+            model (``closed_chain(config)``, ``control_model()``: the ITD II's ``Robot``
+            with its closed forms). The plant may differ: ``plant``.
+        base: the hand's motion of the base (``state(t) -> BodyState``, world); ``None``
+            for a chain whose root is fixed in the world.
         tool: the desired tool motion in the world (same protocol).
-        controller: a :class:`Controller` or its config (default: Ω = 60 1/s, closed-form FF).
+        controller: a :class:`Controller` or its config (default: Ω = 60 1/s, the robot's
+            default feed-forward: the ITD II's closed form, a chain's Pinocchio model).
         sensors: :class:`Sensors` (default: one sample of delay, no noise).
-        plant: a :class:`Plant` or its config (default: distributed struts, no friction).
+        plant: a :class:`Plant` or its config (default: the robot's own chain; the ITD II:
+            distributed struts, no friction).
         duration: [s] simulated time (at least one controller sample).
         seed: seed of every random draw (sensor noise); same seed, same run.
         settle: [s] start of the steady state for the metrics (default: a third of the run).
         progress: show a progress bar (default: only on a terminal).
-        saturate: model real actuators: every force is clipped at the plant's
-            ``RobotParams.actuator_force_limit`` (the tracking error shows the consequence).
-            Either way the run tracks force, speed and stroke against the plant's limits
-            (:meth:`SimulationResult.limits`) and warns (:class:`ActuatorLimitWarning`) when
-            one is exceeded.
+        saturate: model real actuators: every force is clipped at the plant chain's
+            force limit (``ActuatorLimits.force``: the ITD II's
+            ``RobotParams.actuator_force_limit``, a URDF's ``effort``; the tracking error
+            shows the consequence). Either way the run tracks force, speed and stroke
+            against the plant's limits (:meth:`SimulationResult.limits`) and warns
+            (:class:`ActuatorLimitWarning`) when one is exceeded.
 
     Raises:
         InvalidInputError: bad settings (the message says which and why).
         ItdError: the plant failed (stroke, divergence, invalid trajectory).
     """
-    _check_simulate_arguments(robot, base, tool, controller, sensors, plant, duration, seed)
+    run = _setup(robot, base, tool, controller, sensors, plant, duration, seed, settle, saturate)
+    tool_states, plan = _plan(run)
+    pl, n = run.plant, run.n
+    q, v = pl.initial_state(tool_states[0], base.state(0.0) if pl.hand_held else None)
+    rec, residual = _Record(), 0.0
+    with _progress_bar(n, progress) as bar:
+        for k in range(n + 1):
+            _record_state(rec, pl, q, v, residual)
+            q_meas, qd_meas = _sense(run, q, v)
+            f_pd, force = _control(run, plan, k, q_meas, qd_meas)
+            force = _actuate(run, force)
+            rec.f.append(force)
+            rec.fpd.append(f_pd)
+            if k == n:
+                break
+            q, v, residual = _advance(run, k, q, v, force)
+            bar.update(1)
+    result = _result(run, tool_states, plan, rec)
+    _warn_limits(result)
+    return result
+
+
+def _setup(robot, base, tool, controller, sensors, plant, duration, seed, settle, saturate):
+    """Validate the arguments and build the controller, the sensors and the plant."""
+    _check_simulate_arguments(robot, tool, controller, sensors, plant, duration, seed)
+    pl = plant if isinstance(plant, Plant) else Plant(robot, plant)
+    _check_base(base, pl.hand_held)
     ctrl = controller if isinstance(controller, Controller) else Controller(robot, controller)
     sens = sensors or Sensors()
-    if not isinstance(sens, Sensors):
-        raise InvalidInputError("sensors", "expected a Sensors object")
-    pl = plant if isinstance(plant, Plant) else Plant(robot, plant)
-    ts = ctrl.config.sample_time
-    h = pl.config.step
+    ts, h = ctrl.config.sample_time, pl.config.step
     if not _is_multiple(ts, h):
         raise InvalidInputError(
             "sample_time",
@@ -485,12 +680,26 @@ def simulate(
         raise InvalidInputError(
             "settle", f"must lie in [0, duration = {duration:g}) s, got {settle!r}"
         )
-    _check_base_timing(base, float(duration), ts, base_delay)
+    if pl.hand_held:
+        _check_base_timing(base, float(duration), ts, base_delay)
     pl.check_motion(base)
     n = int(np.floor(duration / ts + _TOL))
-    substeps = round(ts / h)
-    times = np.arange(n + 1) * ts
     rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)]
+    run = _Run(
+        robot, base, tool, ctrl, sens, pl, n, round(ts / h), np.arange(n + 1) * ts, rngs,
+        settle, bool(saturate), base_delay, seed,
+    )  # fmt: skip
+    if pl.backend == "compiled":  # the hand's motion on the half-step grid, once for the run
+        try:
+            run.grid = pl.base_grid(base, 0.5 * h * np.arange(2 * n * run.substeps + 1))
+        except ItdError:
+            run.grid = None  # an invalid sample is reported by the step that reaches it
+    return run
+
+
+def _plan(run: _Run):
+    """The desired tool states, the measured base, and the controller's plan from them."""
+    times, ctrl = run.times, run.ctrl
 
     def batch(motion, name, offset=0.0):
         states = [motion.state(float(t) + offset) for t in times]
@@ -499,138 +708,170 @@ def simulate(
                 raise InvalidInputError(name, "state(t) must return a BodyState")
         return BodyState.stack(states)
 
-    tool_states = batch(tool, "tool")
-    base_measured = sens.base.measure(base, times, rngs[0])
+    tool_states = batch(run.tool, "tool")
+    base_measured = (
+        run.sens.base.measure(run.base, times, run.rngs[0]) if run.plant.hand_held else None
+    )
     lead = ctrl.config.feedforward_lead
-    tool_lead = batch(tool, "tool", lead) if lead > 0 else None
+    tool_lead = batch(run.tool, "tool", lead) if lead > 0 else None
     try:
         plan = ctrl.plan(tool_states, base_measured, tool_lead)
-    except (UnreachablePoseError, StrokeLimitError, SingularityError) as exc:
-        raise _outside_workspace(exc, times) from exc
+    except (UnreachablePoseError, StrokeLimitError, SingularityError, AssemblyError) as exc:
+        raise _outside_workspace(exc, times, run.plant.hand_held) from exc
+    return tool_states, plan
 
-    q, v = pl.initial_state(tool_states[0], base.state(0.0))
-    idx = robot.indices
-    rec = {k: [] for k in ("tool", "base", "q", "qd", "res", "f", "fpd")}
-    status = "ok"
-    show = sys.stderr.isatty() if progress is None else progress
-    bar = None
-    if show:
+
+class _NoBar:
+    def update(self, _n: int) -> None:
+        pass
+
+
+class _progress_bar:
+    """A tqdm bar over the samples when ``show`` (default: on a terminal), else nothing."""
+
+    def __init__(self, n: int, show: bool | None) -> None:
+        self.n = n
+        self.show = sys.stderr.isatty() if show is None else show
+        self.bar = None
+
+    def __enter__(self):
+        if not self.show:
+            return _NoBar()
         from tqdm import tqdm
 
-        bar = tqdm(total=n, desc="simulate", unit="sample", leave=False)
-    residual = 0.0
-    # the hand's motion on the plant's half-step grid, once for the whole run
-    grid = None
-    if pl.config.backend == "compiled":
-        try:
-            grid = pl.base_grid(base, 0.5 * h * np.arange(2 * n * substeps + 1))
-        except ItdError:
-            grid = None  # an invalid sample is reported by the step that reaches it
-    f_limit = pl.robot.params.actuator_force_limit
+        self.bar = tqdm(total=self.n, desc="simulate", unit="sample", leave=False)
+        return self.bar
+
+    def __exit__(self, *exc) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _record_state(rec: _Record, pl: Plant, q, v, residual: float) -> None:
+    """The plant's state at a sample: tool and base poses, actuators, closures."""
+    pose_tool, pose_base = pl.poses(q)
+    qa, va = pl.actuators(q, v)
+    rec.tool.append(pose_tool)
+    rec.base.append(pose_base)
+    rec.q.append(qa)
+    rec.qd.append(va)
+    rec.res.append(residual)
+    rec.full.append(q.copy())
+
+
+def _sense(run: _Run, q, v):
+    """The actuators' encoders (the base was measured for the whole run by :func:`_plan`)."""
+    qa, va = run.plant.actuators(q, v)
+    return run.sens.sliders.measure(qa, va, run.rngs[1])
+
+
+def _control(run: _Run, plan, k: int, q_meas, qd_meas):
+    """``(F_PD, F_PD + F_FF)`` at sample ``k``."""
+    f_pd = run.ctrl.pd(plan, k, q_meas, qd_meas)
+    return f_pd, f_pd + plan.feedforward[k]
+
+
+def _actuate(run: _Run, force):
+    """The force the actuators deliver: clipped at their limit with ``saturate``."""
+    if not run.saturate:
+        return force
+    limit = run.plant.chain.limits.force
+    return np.minimum(np.maximum(force, -limit), limit)
+
+
+def _advance(run: _Run, k: int, q, v, force):
+    """The plant over sample ``k`` with the force held; the stroke checked at its end."""
+    pl, ts, substeps = run.plant, run.ctrl.config.sample_time, run.substeps
+    t = k * ts
     try:
-        for k in range(n + 1):
-            pose_tool, pose_base = pl.poses(q)
-            rec["tool"].append(pose_tool)
-            rec["base"].append(pose_base)
-            rec["q"].append(q[idx.slider_q].copy())
-            rec["qd"].append(v[idx.slider_v].copy())
-            rec["res"].append(residual)
-            q_meas, qd_meas = sens.sliders.measure(q[idx.slider_q], v[idx.slider_v], rngs[1])
-            f_pd = ctrl.pd(plan, k, q_meas, qd_meas)
-            force = f_pd + plan.feedforward[k]
-            if saturate:
-                force = np.minimum(np.maximum(force, -f_limit), f_limit)
-            rec["f"].append(force)
-            rec["fpd"].append(f_pd)
-            if k == n:
-                break
-            t = k * ts
-            try:
-                if grid is not None:
-                    rows = slice(2 * substeps * k, 2 * substeps * (k + 1) + 1)
-                    sub = tuple(g[rows] for g in grid)
-                    q, v, residual = pl.advance(q, v, t, force, base, substeps, grid=sub)
-                else:
-                    q, v, residual = pl.advance(q, v, t, force, base, substeps)
-            except IntegrationError as exc:
-                raise _diverged(exc, ctrl.config) from exc
-            sq = q[idx.slider_q]
-            stroke = pl.robot.params.stroke
-            if np.any(sq < stroke[:, 0]) or np.any(sq > stroke[:, 1]):
-                i = int(np.argmax((sq < stroke[:, 0]) | (sq > stroke[:, 1])))
-                raise StrokeLimitError(
-                    i, float(sq[i]), tuple(stroke[i]), hint=f"at t = {t + ts:.4f} s in closed loop"
-                )
-            if bar is not None:
-                bar.update(1)
-    finally:
-        if bar is not None:
-            bar.close()
-    m = len(rec["tool"])
-    tool_in_world = np.array(rec["tool"])
+        if run.grid is not None:
+            rows = slice(2 * substeps * k, 2 * substeps * (k + 1) + 1)
+            sub = tuple(g[rows] for g in run.grid)
+            q, v, residual = pl.advance(q, v, t, force, run.base, substeps, grid=sub)
+        else:
+            q, v, residual = pl.advance(q, v, t, force, run.base, substeps)
+    except IntegrationError as exc:
+        raise _diverged(exc, run.ctrl.config) from exc
+    pl.check_stroke(q, t + ts, f"at t = {t + ts:.4f} s in closed loop")
+    return q, v, residual
+
+
+def _result(run: _Run, tool_states: BodyState, plan, rec: _Record) -> SimulationResult:
+    """The recorded series, the settings and the metrics' inputs."""
+    m = len(rec.tool)
+    tool_in_world = np.array(rec.tool)
     desired = tool_states.pose[:m]
+    return SimulationResult(
+        time=run.times[:m],
+        tool_in_world=tool_in_world,
+        tool_desired=desired,
+        base_in_world=np.array(rec.base),
+        tool_error=_pose_error(tool_in_world, desired),
+        slider_q=np.array(rec.q),
+        slider_qd=np.array(rec.qd),
+        q_d=plan.q_d[:m],
+        force=np.array(rec.f),
+        force_pd=np.array(rec.fpd),
+        force_ff=plan.feedforward[:m],
+        ff_components={k: v[:m] for k, v in plan.components.items()},
+        closure_residual=np.array(rec.res),
+        settings=_settings(run),
+        status="ok",
+        q=np.array(rec.full),
+    )
+
+
+def _settings(run: _Run) -> dict:
+    """What was simulated (JSON-serialisable)."""
+    ctrl, pl, sens, n = run.ctrl.config, run.plant, run.sens, run.n
+    ts = ctrl.sample_time
+    chain = pl.chain
     settings = {
         "duration_s": float(n * ts),
         "sample_time_s": ts,
-        "plant_step_s": h,
-        "omega_rad_s": ctrl.config.omega,
-        "feedforward": ctrl.config.feedforward,
-        "ff_lead_s": ctrl.config.ff_lead,
-        "delay_compensation_s": ctrl.config.delay_compensation,
-        "reference_delay_s": ctrl.config.reference_delay,
-        "feedforward_delay_s": ctrl.config.feedforward_delay,
-        "gravity_path": ctrl.config.gravity_path,
-        "hold": ctrl.config.hold,
-        "gravity_compensation": ctrl.config.gravity_compensation,
-        "delay_s": base_delay,
+        "plant_step_s": pl.config.step,
+        "omega_rad_s": ctrl.omega,
+        "feedforward": ctrl.feedforward,
+        "ff_lead_s": ctrl.ff_lead,
+        "delay_compensation_s": ctrl.delay_compensation,
+        "reference_delay_s": ctrl.reference_delay,
+        "feedforward_delay_s": ctrl.feedforward_delay,
+        "gravity_path": ctrl.gravity_path,
+        "hold": ctrl.hold,
+        "gravity_compensation": ctrl.gravity_compensation,
+        "delay_s": run.base_delay,
         "accel_noise_m_s2": getattr(sens.base, "accel_noise", None),
         "gyro_noise_rad_s": getattr(sens.base, "gyro_noise", None),
-        "base_sensing": sens.base.settings(),
+        "base_sensing": sens.base.settings() if pl.hand_held else None,
         "plant_strut_model": pl.config.strut_model,
         "plant_friction": pl.config.friction is not None,
-        "plant_params_differ": pl.robot.params != robot.params,
-        "seed": seed,
-        "stimulus": _stimulus(base),
-        "settle_s": float(n * ts / 3.0) if settle is None else float(settle),
-        "saturate": bool(saturate),
-        "actuator_limits": _limit_settings(pl.robot.params),
+        "plant_params_differ": _plant_differs(run.robot, pl),
+        "seed": run.seed,
+        "stimulus": _stimulus(run.base),
+        "settle_s": float(n * ts / 3.0) if run.settle is None else float(run.settle),
+        "saturate": run.saturate,
+        "actuator_limits": _limit_settings(chain.limits),
     }
-    if isinstance(tool, CirclePath):
+    if chain.owner is None:  # a chain from a file: say which, and what the metrics cover
+        settings["robot"] = chain.source
+        settings["task_axes"] = [AXES[i] for i in chain.task_axes]
+        settings["actuator_units"] = actuator_units(chain)
+    if isinstance(run.tool, CirclePath):
         settings["circle"] = {
-            "start": tool.start.tolist(),
-            "radius": tool.radius,
-            "speed": tool.speed,
-            "ramp": tool.ramp,
+            "start": run.tool.start.tolist(),
+            "radius": run.tool.radius,
+            "speed": run.tool.speed,
+            "ramp": run.tool.ramp,
         }
-    result = SimulationResult(
-        time=times[:m],
-        tool_in_world=tool_in_world,
-        tool_desired=desired,
-        base_in_world=np.array(rec["base"]),
-        tool_error=_pose_error(tool_in_world, desired),
-        slider_q=np.array(rec["q"]),
-        slider_qd=np.array(rec["qd"]),
-        q_d=plan.q_d[:m],
-        force=np.array(rec["f"]),
-        force_pd=np.array(rec["fpd"]),
-        force_ff=plan.feedforward[:m],
-        ff_components={k: v[:m] for k, v in plan.components.items()},
-        closure_residual=np.array(rec["res"]),
-        settings=settings,
-        status=status,
-    )
-    _warn_limits(result)
-    return result
+    return settings
 
 
-def _limit_settings(params) -> dict:
-    """The actuators' limits a run is checked against (JSON-serialisable)."""
-    return {
-        "force_N": float(params.actuator_force_limit),
-        "speed_m_s": float(params.slider_velocity_limit),
-        "stroke_min_m": params.stroke_min.tolist(),
-        "stroke_max_m": params.stroke_max.tolist(),
-    }
+def _plant_differs(robot, pl: Plant) -> bool:
+    """Whether the plant's mechanism is not the controller's model."""
+    if isinstance(robot, ClosedChain):
+        return pl.chain is not robot
+    params = pl.config.params
+    return params is not None and params != getattr(robot, "params", params)
 
 
 def _warn_limits(result: SimulationResult) -> None:
@@ -640,15 +881,17 @@ def _warn_limits(result: SimulationResult) -> None:
         return
     parts = []
     if "force" in lim["violated"]:
-        parts.append(f"peak force {lim['max_force_N']:.3g} N > limit {lim['force_limit_N']:g} N")
+        limit = format_limit(lim["force_limit_N"], "N")
+        parts.append(f"peak force {lim['max_force_N']:.3g} N > limit {limit}")
     if "speed" in lim["violated"]:
         parts.append(
             f"peak slider speed {lim['max_speed_m_s']:.3g} m/s > limit "
-            f"{lim['speed_limit_m_s']:g} m/s"
+            f"{format_limit(lim['speed_limit_m_s'], 'm/s')}"
         )
     if saturated:
         parts.append(
-            f"force saturated at ±{lim['force_limit_N']:g} N in {saturated:.1%} of the samples"
+            f"force saturated at ±{format_limit(lim['force_limit_N'], 'N')} in {saturated:.1%} "
+            "of the samples"
         )
     hint = (
         "the tracking error includes the saturation"
@@ -658,4 +901,4 @@ def _warn_limits(result: SimulationResult) -> None:
     warnings.warn(f"actuator limits: {'; '.join(parts)}; {hint}", ActuatorLimitWarning, 3)
 
 
-__all__ = ["ItdError", "SimulationResult", "simulate"]
+__all__ = ["ItdError", "SimulationResult", "actuator_units", "format_limit", "simulate"]

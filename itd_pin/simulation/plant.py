@@ -1,43 +1,53 @@
-r"""The plant: constrained forward dynamics of the closed chain under a prescribed moving base.
+r"""The plant: constrained forward dynamics of any closed chain, root fixed or moved by the hand.
 
-The base (housing) is moved by the hand and does not react to the actuators.
-Pinocchio's ``constraintDynamics`` (C++) solves the forward dynamics with
+A hand-held root (the ITD II's housing, a hand-held Gough–Stewart's base) is
+moved by the hand and does not react to the actuators. Pinocchio's
+``constraintDynamics`` (C++) solves the forward dynamics with
 
-* the six loop closures (3-D point constraints, from the URDF's ``<loop>``), and
-* a 6-D constraint between the base (root joint) and the world whose
-  *desired acceleration* is the base's prescribed spatial acceleration — an
-  exact formulation of a kinematically driven base (no huge-mass trick). In
+* the loop closures (3-D point or 6-D constraints, from the description's loops), and
+* for a hand-held root, a 6-D constraint between the root joint and the world
+  whose *desired acceleration* is the root's prescribed spatial acceleration —
+  an exact formulation of a kinematically driven base (no huge-mass trick). In
   pin 4.1 it is honoured when set on the constraint **data**
   (``contact_acceleration_desired``); ``tests/test_plant.py`` checks it.
 
 **Integration.** Runge–Kutta 4 in its Lie-group form (Munthe-Kaas): RK4 on
 the increment ``θ`` of ``q = q₀ ⊕ θ`` (``pin.integrate``), whose rate is
-``J(θ)⁻¹ v`` with ``J`` from ``pin.dIntegrate``, and on ``v``; fixed step
-(default 0.1 ms). The naive version (summing body velocities of different
-stages) is only second order because of the tool's free-flyer. The forces
-are held over a step (the controller's zero-order hold); within a step the
-dynamics is smooth, so the fourth order applies (measured by
-``benchmarks/bench_plant.py``); an explicit, fixed step also keeps runs
-reproducible bit for bit. At every stage and at the step's end the base
-coordinates are set to the prescribed trajectory (exact, not integrated).
+``J(θ)⁻¹ v`` with ``J`` from ``pin.dIntegrate`` (on every joint whose
+configuration is not Euclidean: free-flyers, spherical joints), and on ``v``;
+fixed step (default 0.1 ms). The naive version (summing body velocities of
+different stages) is only second order because of such joints. The forces are
+held over a step (the controller's zero-order hold); within a step the dynamics
+is smooth, so the fourth order applies (measured by ``benchmarks/bench_plant.py``);
+an explicit, fixed step also keeps runs reproducible bit for bit. At every stage
+and at the step's end the root's coordinates are set to the prescribed
+trajectory (exact, not integrated).
 
 **Projection.** After every step ``q`` is projected onto the closures by
-Gauss–Newton (base held) to ≤1e-12 m and ``v`` onto their tangent space (base
-held): Baumgarte stabilisation alone drifts far beyond 1e-9 m. A step whose
-closure gap *before* projection exceeds ``PlantConfig.max_drift`` means the
-step is too large for the motion: the run stops with :class:`IntegrationError`.
+Gauss–Newton (root held) to ≤1e-12 m and ``v`` onto their tangent space (root
+held; minimum norm, redundant closure rows allowed): Baumgarte stabilisation
+alone drifts far beyond 1e-9 m. A step whose closure gap *before* projection
+exceeds ``PlantConfig.max_drift`` means the step is too large for the motion:
+the run stops with :class:`IntegrationError`.
+
+**What comes from the robot.** The plant runs on a
+:class:`~itd_pin.model.chain.ClosedChain`: its model, closures, actuated joints,
+:class:`~itd_pin.model.chain.ActuatorLimits` (the stroke is checked every step)
+and two hooks, ``chain.initial_state`` and ``chain.check_states`` (a robot with
+a closed form overrides them). ``Plant(robot, config)`` accepts a chain or any
+object with ``closed_chain(config) -> ClosedChain`` (the ITD II's ``Robot``
+builds its chain from ``config.strut_model`` and ``config.params``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from itd_pin._validation import as_float_array, finite_real
 from itd_pin.compiled import CompiledPlantCore, check_backend
-from itd_pin.description.params import N_AXES, RobotParams
 from itd_pin.exceptions import (
     ConvergenceError,
     InvalidInputError,
@@ -46,14 +56,11 @@ from itd_pin.exceptions import (
     StrokeLimitError,
 )
 from itd_pin.model import closures
-from itd_pin.robot import Robot, _body_motion
-from itd_pin.state import BodyState
+from itd_pin.model.chain import FD_MAX_ITER, FD_MU, ClosedChain
+from itd_pin.state import BodyState, local_motion
 
 MAX_STEP = 1e-3
 """[s] largest plant step accepted: the 1 kHz control loop must be resolved."""
-
-MIN_STRUT_Z_RATIO = 0.05
-"""Smallest ``σ r_st,z / l`` a plant state may have (0: a strut lies across its guide)."""
 
 MIN_STEPS_PER_PERIOD = 20
 """A plant step must resolve the fastest base motion with at least this many steps per period."""
@@ -85,32 +92,44 @@ class TrajectoryError(ItdError, ValueError):
 
 @dataclass(frozen=True, eq=False)
 class Friction:
-    """Actuator friction per axis: viscous plus smoothed Coulomb, optionally Stribeck.
+    """Actuator friction: viscous plus smoothed Coulomb, optionally Stribeck.
 
     ``F_friction = -(viscous v + (coulomb + stribeck exp(-(v / stribeck_velocity)²))
-    tanh(v / smoothing_velocity))`` on each slider, ``v`` its velocity relative to
-    the base (:mod:`itd_pin.identification.friction` has the same model as regressor
-    columns).
+    tanh(v / smoothing_velocity))`` on each actuator, ``v`` its joint velocity (a
+    slider's relative to the base; :mod:`itd_pin.identification.friction` has the same
+    model as regressor columns).
+
+    Each coefficient is one number for every actuator or one per actuator (``(n_a,)``);
+    the plant checks the size against its chain (:meth:`sized`).
 
     Attributes:
-        viscous: (6,) [N s/m].
-        coulomb: (6,) [N].
-        smoothing_velocity: [m/s] velocity scale of the tanh (> 0).
-        stribeck: (6,) [N] static friction in excess of Coulomb (default 0: none).
-        stribeck_velocity: [m/s] velocity scale of the Stribeck decay (> 0).
+        viscous: [N s/m] (revolute: [N m s/rad]), scalar or (n_a,).
+        coulomb: [N] ([N m]), scalar or (n_a,).
+        smoothing_velocity: [m/s] ([rad/s]) velocity scale of the tanh (> 0).
+        stribeck: [N] ([N m]) static friction in excess of Coulomb (default 0: none).
+        stribeck_velocity: [m/s] ([rad/s]) velocity scale of the Stribeck decay (> 0).
     """
 
-    viscous: np.ndarray = field(default_factory=lambda: np.full(N_AXES, 2.0))
-    coulomb: np.ndarray = field(default_factory=lambda: np.full(N_AXES, 0.2))
+    viscous: np.ndarray = 2.0
+    coulomb: np.ndarray = 0.2
     smoothing_velocity: float = 1e-3
-    stribeck: np.ndarray = field(default_factory=lambda: np.zeros(N_AXES))
+    stribeck: np.ndarray = 0.0
     stribeck_velocity: float = 1e-2
 
     def __post_init__(self) -> None:
         for name in ("viscous", "coulomb", "stribeck"):
-            arr = as_float_array(getattr(self, name), name, (N_AXES,))
+            value = getattr(self, name)
+            try:
+                arr = np.array(value, dtype=float)
+            except (TypeError, ValueError):
+                raise InvalidInputError(name, f"expected numbers, got {value!r}") from None
+            if arr.ndim > 1 or not np.all(np.isfinite(arr)):
+                raise InvalidInputError(
+                    name, f"expected a finite number or one per actuator, got {value!r}"
+                )
             if np.any(arr < 0):
                 raise InvalidInputError(name, f"friction coefficients must be >= 0, got {arr}")
+            arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         if not self.smoothing_velocity > 0:
             raise InvalidInputError(
@@ -121,8 +140,28 @@ class Friction:
                 "stribeck_velocity", f"must be > 0 m/s, got {self.stribeck_velocity}"
             )
 
+    def sized(self, n: int) -> Friction:
+        """The same friction with every coefficient as an (n,) array (one per actuator).
+
+        Raises:
+            InvalidInputError: a coefficient has another number of entries.
+        """
+        out = {}
+        for name in ("viscous", "coulomb", "stribeck"):
+            arr = getattr(self, name)
+            if arr.ndim == 1 and arr.size != n:
+                raise InvalidInputError(
+                    name, f"{arr.size} coefficients for a chain with {n} actuators"
+                )
+            out[name] = np.broadcast_to(arr, (n,)).copy()
+        return Friction(
+            smoothing_velocity=self.smoothing_velocity,
+            stribeck_velocity=self.stribeck_velocity,
+            **out,
+        )
+
     def force(self, slider_velocity: np.ndarray) -> np.ndarray:
-        """(6,) [N] friction force on each slider for its velocity [m/s]."""
+        """Friction force on each actuator [N or N m] for its velocity [m/s or rad/s]."""
         static = self.coulomb
         if self.stribeck.any():
             static = static + self.stribeck * np.exp(
@@ -139,21 +178,25 @@ class PlantConfig:
     """How faithful the plant is, and how it integrates.
 
     Attributes:
-        strut_model: ``"distributed"`` (real strut inertia) or ``"lumped"``.
+        strut_model: which of the robot's models is the plant, read by a robot that
+            builds its chain from the config (the ITD II: ``"distributed"``, real strut
+            inertia, or ``"lumped"``); a :class:`ClosedChain` has one model (the default).
         friction: actuator friction, or ``None`` for none.
-        params: the plant's *true* parameters (e.g. a perturbed copy of the
-            controller's); ``None`` uses the robot's.
+        params: the plant's *true* parameters for such a robot (the ITD II: a perturbed
+            copy of the controller's ``RobotParams``); ``None`` uses the robot's. For a
+            :class:`ClosedChain`, pass the true chain to :class:`Plant` instead.
         step: [s] integration step (0 < step <= :data:`MAX_STEP`).
         projection_tol: [m] closure residual after projection.
         max_drift: [m] closure gap before projection above which a step is
             declared too large.
-        backend: ``"compiled"`` (the RK4 + projection loop in :mod:`itd_pin._core`)
-            or ``"python"`` (the reference it is tested against, to 1e-12).
+        backend: ``"compiled"`` (the RK4 + projection loop in :mod:`itd_pin._core`, for
+            a hand-held root) or ``"python"`` (the reference it is tested against, to
+            1e-12; a fixed root always runs here).
     """
 
     strut_model: str = "distributed"
     friction: Friction | None = None
-    params: RobotParams | None = None
+    params: object = None
     step: float = 1e-4
     projection_tol: float = 1e-12
     max_drift: float = 1e-6
@@ -186,10 +229,11 @@ class PlantResult:
     Attributes:
         time: (n,) [s].
         q: (n, nq), v: (n, nv) Pinocchio states.
-        slider_q: (n, 6) [m], slider_v: (n, 6) [m/s] actuator positions, velocities.
+        slider_q: (n, n_a) [m or rad], slider_v: (n, n_a) [m/s or rad/s] actuator
+            positions and velocities.
         tool_in_world: (n, 4, 4) tool poses.
         closure_residual: (n,) [m] largest closure gap after projection.
-        forces: (n, 6) [N] actuator forces applied over the following step.
+        forces: (n, n_a) [N or N m] actuator forces applied over the following step.
         status: ``"ok"`` or why the run stopped early.
         message: details for a non-ok status.
     """
@@ -215,71 +259,142 @@ class PlantResult:
         return float(self.closure_residual.max())
 
 
+def plant_chain(robot, config: PlantConfig) -> ClosedChain:
+    """The plant's :class:`ClosedChain` for ``robot``: the chain itself, or what a robot
+    object returns from ``closed_chain(config)`` (the protocol :class:`Plant` accepts).
+
+    Raises:
+        InvalidInputError: neither; or robot-specific settings given for a bare chain.
+    """
+    if isinstance(robot, ClosedChain):
+        if config.params is not None:
+            raise InvalidInputError(
+                "params",
+                "a ClosedChain plant takes no params: build the true chain and pass it "
+                "as Plant(true_chain, config)",
+            )
+        return robot
+    provider = getattr(robot, "closed_chain", None)
+    chain = provider(config) if callable(provider) else None
+    if not isinstance(chain, ClosedChain):
+        raise InvalidInputError(
+            "robot",
+            "expected a ClosedChain or an object whose closed_chain(config) returns one "
+            f"(the ITD II's Robot), got {type(robot).__name__}",
+        )
+    return chain
+
+
 class Plant:
-    """Forward dynamics of the robot's closed chain with a prescribed base motion.
+    """Forward dynamics of a closed chain, its root fixed or moved along a prescribed motion.
 
     Args:
-        robot: The robot (the controller's model); the plant may differ from it
-            through ``config`` (strut model, friction, true parameters).
+        robot: The plant's mechanism: a :class:`ClosedChain`, or a robot object that
+            provides one through ``closed_chain(config)`` (the ITD II's ``Robot``; the
+            plant may then differ from the controller's model through ``config``:
+            strut model, true parameters).
         config: :class:`PlantConfig`.
+
+    Attributes:
+        chain: the plant's :class:`ClosedChain`.
+        robot: the object the chain belongs to (``chain.owner``: the ITD II's ``Robot``
+            built with the plant's parameters), else the chain.
+        model, data, clm: its Pinocchio model, the plant's own data, the closures.
+        constraint_models, constraint_datas: the closures (and the root's 6-D constraint
+            for a hand-held root) as given to ``constraintDynamics``.
     """
 
-    def __init__(self, robot: Robot, config: PlantConfig | None = None) -> None:
+    def __init__(self, robot, config: PlantConfig | None = None) -> None:
         self.config = config or PlantConfig()
-        if self.config.params is not None and self.config.params != robot.params:
-            robot = Robot(self.config.params, gravity_world=robot.gravity_world)
-        self.robot = robot
-        self.clm = robot.closed_loop(self.config.strut_model)
+        chain = plant_chain(robot, self.config)
+        self.chain = chain
+        self.robot = chain if chain.owner is None else chain.owner
+        self.clm = chain.clm
         self.model = self.clm.model
         self.data = self.model.createData()
-        self.idx = robot.indices
-        self._known = np.arange(6)  # base v indices, held by the projection
+        self.hand_held = chain.root == "free"
+        self.n_actuated = chain.n_actuated
+        self._act_v = chain.actuated_v
+        self._act_q = chain.actuated_q
+        self._known = chain.root_v  # v indices of the root, held by the projection
+        self._stroke = chain.limits.position
+        self._check_stroke = bool(np.isfinite(self._stroke).any())
+        # full-rank closures: one proximal iteration is exact; redundant rows (a planar
+        # loop closed by a 3-D constraint) need the regularised iterations
+        self._redundant = chain.closure_rank < self.clm.n_constraints
+        prox = (1e-12, FD_MU, FD_MAX_ITER) if self._redundant else (1e-14, 1e-12, 1)
+        self._prox = pin.ProximalSettings(*prox)
+        self._theta_blocks = [
+            slice(j.idx_v, j.idx_v + j.nv)
+            for jid, j in enumerate(self.model.joints)
+            if jid > 0 and j.nq != j.nv and not (self.hand_held and jid == chain._root_joint_id)
+        ]
         self.constraint_models = pin.StdVec_RigidConstraintModel()
         for cm in self.clm.constraint_models:
             self.constraint_models.append(cm)
-        root = pin.RigidConstraintModel(
-            pin.ContactType.CONTACT_6D,
-            self.model,
-            self.model.getJointId("root_joint"),
-            pin.SE3.Identity(),
-            0,
-            pin.SE3.Identity(),
-            pin.ReferenceFrame.LOCAL,
-        )
-        root.name = "base_motion"
-        self.constraint_models.append(root)
+        if self.hand_held:
+            root = pin.RigidConstraintModel(
+                pin.ContactType.CONTACT_6D,
+                self.model,
+                chain._root_joint_id,
+                pin.SE3.Identity(),
+                0,
+                pin.SE3.Identity(),
+                pin.ReferenceFrame.LOCAL,
+            )
+            root.name = "base_motion"
+            self.constraint_models.append(root)
         self.constraint_datas = pin.StdVec_RigidConstraintData()
         for cm in self.constraint_models:
             self.constraint_datas.append(cm.createData())
         pin.initConstraintDynamics(
             self.model, self.data, self.constraint_models, self.constraint_datas
         )
-        self._prox = pin.ProximalSettings(1e-14, 1e-12, 1)
+        fr = self.config.friction
+        self.friction = None if fr is None else fr.sized(self.n_actuated)
         self._core = None
-        if self.config.backend == "compiled":
-            fr = self.config.friction
+        if self.config.backend == "compiled" and self.hand_held and not self._redundant:
             if fr is not None and fr.stribeck.any():
                 raise InvalidInputError(
                     "friction",
                     "the compiled plant has no Stribeck term: use PlantConfig(backend='python')",
                 )
+            fr = self.friction
             self._core = CompiledPlantCore(
                 self.model,
                 self.clm.constraint_models,
-                root_joint=self.model.getJointId("root_joint"),
-                actuated_v=self.idx.slider_v,
+                root_joint=chain._root_joint_id,
+                actuated_v=self._act_v,
                 step=self.config.step,
                 friction=None if fr is None else (fr.viscous, fr.coulomb, fr.smoothing_velocity),
                 projection_tol=self.config.projection_tol,
                 max_drift=self.config.max_drift,
-                proximal=(1e-14, 1e-12, 1),
+                proximal=prox,
             )
 
+    @property
+    def idx(self):
+        """The owning robot's index maps (the ITD II's ``RobotIndices``), for analyses of it."""
+        return getattr(self.robot, "indices", None)
+
+    @property
+    def backend(self) -> str:
+        """``"compiled"`` or ``"python"``: where the steps run (a fixed root, or redundant
+        closure rows, always run in Python)."""
+        return "python" if self._core is None else "compiled"
+
     # --------------------------------------------------------------- state
-    def initial_state(self, tool: BodyState, base: BodyState) -> tuple[np.ndarray, np.ndarray]:
-        """``(q, v)`` on the closures for a tool and base motion (their accelerations unused)."""
-        q, v, _ = self.robot.state(tool, base, self.config.strut_model)
-        return q, v
+    def initial_state(
+        self, tool: BodyState, base: BodyState | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, v)`` on the closures for a tool and base motion (their accelerations unused);
+        ``base`` only for a hand-held root."""
+        return self.chain.initial_state(tool, base if self.hand_held else None)
+
+    def actuators(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Actuator positions [m or rad] and velocities of a state, in actuator order."""
+        qa = q[self._act_q] if self._act_q is not None else self.chain.actuator_positions(q)
+        return qa, v[self._act_v]
 
     def _base(self, motion, t: float) -> tuple[np.ndarray, np.ndarray, pin.Motion]:
         try:
@@ -288,30 +403,33 @@ class Plant:
                 raise InvalidInputError("state", "motion.state(t) must return one BodyState")
         except InvalidInputError as exc:
             raise TrajectoryError(str(exc), t) from None
-        nu, acc = _body_motion(state)
+        nu, acc = local_motion(state)
         return pin.SE3ToXYZQUAT(pin.SE3(state.pose)), nu.vector, acc
 
     def _set_base(self, q, v, base) -> None:
-        q[self.idx.base_q] = base[0]
-        v[self.idx.base_v] = base[1]
+        if base is not None:
+            q[self.chain.root_q] = base[0]
+            v[self._known] = base[1]
 
     # ------------------------------------------------------------ dynamics
     def acceleration(
-        self, q: np.ndarray, v: np.ndarray, forces: np.ndarray, base_acc: pin.Motion
+        self, q: np.ndarray, v: np.ndarray, forces: np.ndarray, base_acc: pin.Motion | None = None
     ) -> np.ndarray:
-        """Full acceleration (nv,) for actuator ``forces`` [N] and the base's spatial acceleration.
+        """Full acceleration (nv,) for actuator ``forces`` and the root's spatial acceleration.
 
-        ``base_acc`` is the base's spatial acceleration in its own frame
-        (Pinocchio's free-flyer convention). Friction, if configured, is added.
+        ``base_acc`` is the hand-held root's spatial acceleration in its own frame
+        (Pinocchio's free-flyer convention; ``None`` for a fixed root). Friction, if
+        configured, is added.
         """
         tau = np.zeros(self.model.nv)
         f = forces
-        if self.config.friction is not None:
-            f = f + self.config.friction.force(v[self.idx.slider_v])
-        tau[self.idx.slider_v] = f
-        self.constraint_datas[
-            len(self.constraint_datas) - 1
-        ].contact_acceleration_desired = base_acc
+        if self.friction is not None:
+            f = f + self.friction.force(v[self._act_v])
+        tau[self._act_v] = f
+        if self.hand_held:
+            self.constraint_datas[
+                len(self.constraint_datas) - 1
+            ].contact_acceleration_desired = base_acc
         return pin.constraintDynamics(
             self.model,
             self.data,
@@ -357,7 +475,7 @@ class Plant:
             q, v, np.asarray(forces, dtype=float), *grid
         )
         if qs.shape[0]:
-            self._check_assembly_batch(qs, t + h * np.arange(1, qs.shape[0] + 1))
+            self.chain.check_states(qs, t + h * np.arange(1, qs.shape[0] + 1))
         if status:
             self._raise_step_failure(status, t + failed * h, value, q if failed == 0 else qs[-1])
         return qs[-1], vs[-1], float(res[-1])
@@ -406,9 +524,16 @@ class Plant:
         self._core.chain._raise_singular(q_last, free)
 
     def step(
-        self, q: np.ndarray, v: np.ndarray, t: float, forces: np.ndarray, base_motion
+        self, q: np.ndarray, v: np.ndarray, t: float, forces: np.ndarray, base_motion=None
     ) -> tuple[np.ndarray, np.ndarray, float]:
         """One RK4 step of length ``config.step`` with the forces held; then projection.
+
+        Args:
+            q, v: the state (on the closures).
+            t: [s] its time.
+            forces: (n_a,) actuator forces, held over the step.
+            base_motion: the hand-held root's motion (``state(t) -> BodyState``); ``None``
+                for a fixed root.
 
         Returns:
             ``(q, v, closure_residual)`` at ``t + step``.
@@ -423,100 +548,81 @@ class Plant:
         h = self.config.step
         model = self.model
         q, v = q.copy(), v.copy()
-        b_start = self._base_cached(base_motion, t)
-        b_mid = self._base(base_motion, t + 0.5 * h)
-        b_end = self._base(base_motion, t + h)
-        self._last_base = (base_motion, t + h, b_end)
+        if self.hand_held:
+            b_start = self._base_cached(base_motion, t)
+            b_mid = self._base(base_motion, t + 0.5 * h)
+            b_end = self._base(base_motion, t + h)
+            self._last_base = (base_motion, t + h, b_end)
+            a_start, a_mid, a_end = b_start[2], b_mid[2], b_end[2]
+        else:
+            b_start = b_mid = b_end = a_start = a_mid = a_end = None
         # Runge-Kutta-Munthe-Kaas: RK4 on the increment theta of q = q0 (+) theta, whose rate
         # is J(theta)^-1 v with J = d integrate / d theta (Pinocchio's dIntegrate, ARG1).
-        # Without the J^-1 the tool's free-flyer would make the scheme second order only.
+        # Without the J^-1 a free-flyer would make the scheme second order only.
         self._set_base(q, v, b_start)
-        k1 = self.acceleration(q, v, forces, b_start[2])
+        k1 = self.acceleration(q, v, forces, a_start)
         th2 = 0.5 * h * v
         q2 = pin.integrate(model, q, th2)
         v2 = v + 0.5 * h * k1
         self._set_base(q2, v2, b_mid)
-        k2 = self.acceleration(q2, v2, forces, b_mid[2])
+        k2 = self.acceleration(q2, v2, forces, a_mid)
         r2 = self._theta_rate(q, th2, v2)
         th3 = 0.5 * h * r2
         q3 = pin.integrate(model, q, th3)
         v3 = v + 0.5 * h * k2
         self._set_base(q3, v3, b_mid)
-        k3 = self.acceleration(q3, v3, forces, b_mid[2])
+        k3 = self.acceleration(q3, v3, forces, a_mid)
         r3 = self._theta_rate(q, th3, v3)
         th4 = h * r3
         q4 = pin.integrate(model, q, th4)
         v4 = v + h * k3
         self._set_base(q4, v4, b_end)
-        k4 = self.acceleration(q4, v4, forces, b_end[2])
+        k4 = self.acceleration(q4, v4, forces, a_end)
         r4 = self._theta_rate(q, th4, v4)
         q_new = pin.integrate(model, q, (h / 6.0) * (v + 2.0 * r2 + 2.0 * r3 + r4))
         v_new = v + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if not (np.all(np.isfinite(q_new)) and np.all(np.isfinite(v_new))):
             raise IntegrationError("non-finite state (the step is too large or the forces are)", t)
         self._set_base(q_new, v_new, b_end)
+        return self._project(q_new, v_new, t)
+
+    def _project(self, q_new, v_new, t: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """``q`` onto the closures, ``v`` onto their tangent space (root held), checked."""
         gap = closures.closure_residual(self.clm, self.data, q_new)
-        drift = float(np.abs(gap).max())
+        drift = float(np.abs(gap).max()) if gap.size else 0.0
         if drift > self.config.max_drift:
             raise IntegrationError(
                 f"the step drifted {drift:.3e} m off the loop closures (limit "
-                f"{self.config.max_drift:g} m): reduce PlantConfig.step (now {h:g} s)",
+                f"{self.config.max_drift:g} m): reduce PlantConfig.step (now "
+                f"{self.config.step:g} s)",
                 t,
             )
         q_new, gap = closures._project(
             self.clm, self.data, q_new, self._known, self.config.projection_tol, 50, res=gap
         )
-        self._check_assembly(q_new, t + h)
-        v_new = closures.complete_velocity(
-            self.clm, self.data, q_new, v_new, fixed_dofs=self._known
-        )
-        return q_new, v_new, float(np.abs(gap).max())
-
-    def _check_assembly(self, q: np.ndarray, t: float) -> None:
-        """Refuse a state whose struts left their assembly mode or lie nearly across their guides.
-
-        The forward kinematics of the hexapod has other solutions (a strut on the
-        other side of its tool joint); a soft servo can drive the mechanism
-        through the singularity between them, which the real machine cannot.
-        """
-        p = self.robot.params
-        tool_in_base = pin.XYZQUATToSE3(q[self.idx.tool_q])
-        r_t = tool_in_base.translation + p.tool_joints @ tool_in_base.rotation.T
-        r_st_z = p.slider_home_z + q[self.idx.slider_q] - r_t[:, 2]
-        ratio = p.assembly_mode * r_st_z / p.strut_lengths
-        if np.any(ratio < MIN_STRUT_Z_RATIO):
-            i = int(np.argmin(ratio))
-            raise SingularityError(
-                f"t = {t:.6f} s: strut {i} reached its singularity (r_st,z / l = "
-                f"{ratio[i]:.3f}, below {MIN_STRUT_Z_RATIO}): the tool left the workspace",
-                strut=i,
-                value=float(ratio[i]),
-                threshold=MIN_STRUT_Z_RATIO,
+        self.chain.check_states(q_new[None], np.array([t + self.config.step]))
+        if self._redundant:  # minimum-norm correction; lstsq copes with redundant rows
+            jac = closures.closure_jacobian(self.clm, self.data, q_new)
+            free = np.setdiff1d(np.arange(self.model.nv), self._known)
+            v_new = v_new.copy()
+            v_new[free] -= np.linalg.lstsq(jac[:, free], jac @ v_new, rcond=1e-10)[0]
+        else:
+            v_new = closures.complete_velocity(
+                self.clm, self.data, q_new, v_new, fixed_dofs=self._known
             )
-
-    def _check_assembly_batch(self, qs: np.ndarray, times: np.ndarray) -> None:
-        """:meth:`_check_assembly` on the states after each of several steps (first failure)."""
-        p = self.robot.params
-        tool = qs[:, self.idx.tool_q]
-        ratio = np.empty((qs.shape[0], N_AXES))
-        for k in range(qs.shape[0]):
-            tool_in_base = pin.XYZQUATToSE3(tool[k])
-            r_t = tool_in_base.translation + p.tool_joints @ tool_in_base.rotation.T
-            r_st_z = p.slider_home_z + qs[k, self.idx.slider_q] - r_t[:, 2]
-            ratio[k] = p.assembly_mode * r_st_z / p.strut_lengths
-        bad = np.flatnonzero((ratio < MIN_STRUT_Z_RATIO).any(axis=1))
-        if bad.size:
-            self._check_assembly(qs[bad[0]], float(times[bad[0]]))
+        return q_new, v_new, float(np.abs(gap).max()) if gap.size else 0.0
 
     def _theta_rate(self, q0: np.ndarray, theta: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """d theta / dt = J(theta)^-1 v for the tool's free-flyer (identity elsewhere).
+        """d theta / dt = J(theta)^-1 v on every non-Euclidean joint (identity elsewhere).
 
-        The base's entries do not matter: the base is set to its prescribed motion.
+        The root's entries do not matter: a hand-held root is set to its prescribed motion.
         """
         rate = v.copy()
-        block = self.idx.tool_v
+        if not self._theta_blocks:
+            return rate
         jac = pin.dIntegrate(self.model, q0, theta, pin.ArgumentPosition.ARG1)
-        rate[block] = np.linalg.solve(jac[block, block], v[block])
+        for block in self._theta_blocks:
+            rate[block] = np.linalg.solve(jac[block, block], v[block])
         return rate
 
     def _base_cached(self, motion, t: float):
@@ -524,6 +630,16 @@ class Plant:
         if last is not None and last[0] is motion and last[1] == t:
             return last[2]
         return self._base(motion, t)
+
+    def check_stroke(self, q: np.ndarray, t: float, hint: str) -> None:
+        """Raise :class:`StrokeLimitError` when an actuator left its position limits."""
+        if not self._check_stroke:
+            return
+        stroke = self._stroke
+        sq = q[self._act_q] if self._act_q is not None else self.chain.actuator_positions(q)
+        if np.any(sq < stroke[:, 0]) or np.any(sq > stroke[:, 1]):
+            i = int(np.argmax((sq < stroke[:, 0]) | (sq > stroke[:, 1])))
+            raise StrokeLimitError(i, float(sq[i]), tuple(stroke[i]), hint=hint)
 
     # ------------------------------------------------------------- running
     def simulate(
@@ -539,9 +655,10 @@ class Plant:
         """Integrate from ``(q0, v0)`` at t = 0 for ``duration`` [s].
 
         Args:
-            base_motion: the hand's motion of the base (``state(t) -> BodyState``).
-            forces: actuator forces [N]: a callable ``f(t, q, v) -> (6,)`` evaluated
-                at the start of every step (held over it), or a (6,) constant.
+            base_motion: the hand's motion of the root (``state(t) -> BodyState``);
+                ``None`` for a fixed root.
+            forces: actuator forces: a callable ``f(t, q, v) -> (n_a,)`` evaluated
+                at the start of every step (held over it), or an (n_a,) constant.
             duration: [s] simulated time (a whole number of steps is run).
             q0, v0: initial state on the closures (see :meth:`initial_state`).
             record_every: keep every k-th step.
@@ -549,7 +666,7 @@ class Plant:
                 computed, with ``status`` saying why it stopped).
 
         Raises:
-            StrokeLimitError: a slider left its stroke.
+            StrokeLimitError: an actuator left its position limits.
             IntegrationError, TrajectoryError: see :meth:`step`.
         """
         if on_error not in ("raise", "stop"):
@@ -569,14 +686,15 @@ class Plant:
                 "record_every", f"must be an integer >= 1, got {record_every!r}"
             )
         self.check_motion(base_motion)
-        force_fn = forces if callable(forces) else _constant_forces(forces)
+        n_a = self.n_actuated
+        force_fn = forces if callable(forces) else _constant_forces(forces, n_a)
         q = as_float_array(q0, "q0", (self.model.nq,)).copy()
         v = as_float_array(v0, "v0", (self.model.nv,)).copy()
         rec_t, rec_q, rec_v, rec_r, rec_f = [], [], [], [], []
         status, message = "ok", ""
         t = 0.0
-        residual = float(np.abs(closures.closure_residual(self.clm, self.data, q)).max())
-        stroke = self.robot.params.stroke
+        gap = closures.closure_residual(self.clm, self.data, q)
+        residual = float(np.abs(gap).max()) if gap.size else 0.0
         # the base motion on the half-step grid, once for the run (compiled backend); an
         # invalid sample is reported by the step that reaches it, as on the Python path
         grid = None
@@ -586,7 +704,7 @@ class Plant:
             except TrajectoryError:
                 grid = None
         for k in range(n_steps):
-            f = as_float_array(force_fn(t, q, v), "forces", (N_AXES,))
+            f = as_float_array(force_fn(t, q, v), "forces", (n_a,))
             if k % record_every == 0:
                 rec_t.append(t)
                 rec_q.append(q.copy())
@@ -600,15 +718,9 @@ class Plant:
                     sub = tuple(g[2 * k : 2 * k + 3] for g in grid)
                     q, v, residual = self.advance(q, v, t, f, base_motion, 1, grid=sub)
                 t = (k + 1) * h
-                sq = q[self.idx.slider_q]
-                if np.any(sq < stroke[:, 0]) or np.any(sq > stroke[:, 1]):
-                    i = int(np.argmax((sq < stroke[:, 0]) | (sq > stroke[:, 1])))
-                    raise StrokeLimitError(
-                        i,
-                        float(sq[i]),
-                        tuple(stroke[i]),
-                        hint=f"the plant reached a stroke end at t = {t:.6f} s (check the forces)",
-                    )
+                self.check_stroke(
+                    q, t, f"the plant reached a stroke end at t = {t:.6f} s (check the forces)"
+                )
             except (
                 IntegrationError,
                 TrajectoryError,
@@ -626,7 +738,7 @@ class Plant:
             rec_q.append(q.copy())
             rec_v.append(v.copy())
             rec_r.append(residual)
-            rec_f.append(rec_f[-1] if rec_f else np.zeros(N_AXES))
+            rec_f.append(rec_f[-1] if rec_f else np.zeros(n_a))
         return self._result(rec_t, rec_q, rec_v, rec_r, rec_f, status, message)
 
     def check_motion(self, base_motion) -> None:
@@ -647,16 +759,21 @@ class Plant:
     def _result(self, rec_t, rec_q, rec_v, rec_r, rec_f, status, message) -> PlantResult:
         qs = np.array(rec_q)
         tool = np.empty((len(qs), 4, 4))
+        fid = self.chain.tool_frame
         for k, qk in enumerate(qs):
+            if fid is None:
+                tool[k] = np.eye(4)
+                continue
             pin.framesForwardKinematics(self.model, self.data, qk)
-            tool[k] = self.data.oMf[self.idx.tool_frame].homogeneous
+            tool[k] = self.data.oMf[fid].homogeneous
         vs = np.array(rec_v)
+        act = np.array([self.actuators(qk, vk)[0] for qk, vk in zip(qs, vs, strict=True)])
         return PlantResult(
             time=np.array(rec_t),
             q=qs,
             v=vs,
-            slider_q=qs[:, self.idx.slider_q],
-            slider_v=vs[:, self.idx.slider_v],
+            slider_q=act.reshape(len(qs), self.n_actuated),
+            slider_v=vs[:, self._act_v],
             tool_in_world=tool,
             closure_residual=np.array(rec_r),
             forces=np.array(rec_f),
@@ -665,20 +782,28 @@ class Plant:
         )
 
     def poses(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(4, 4) tool and base poses in the world for configuration ``q``."""
+        """(4, 4) tool and root poses in the world for configuration ``q`` (a fixed root:
+        the identity; a chain without a tool frame: the identity for the tool)."""
         pin.forwardKinematics(self.model, self.data, q)
-        tool = pin.updateFramePlacement(self.model, self.data, self.idx.tool_frame).homogeneous
-        base = pin.updateFramePlacement(self.model, self.data, self.idx.base_frame).homogeneous
+        chain = self.chain
+        tool = (
+            np.eye(4)
+            if chain.tool_frame is None
+            else pin.updateFramePlacement(self.model, self.data, chain.tool_frame).homogeneous
+        )
+        if chain.root_frame is None:
+            return tool, np.eye(4)
+        base = pin.updateFramePlacement(self.model, self.data, chain.root_frame).homogeneous
         return tool, base
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> float:
-        """[J] kinetic plus potential energy of the whole model (base included)."""
+        """[J] kinetic plus potential energy of the whole model (root included)."""
         return float(
             pin.computeKineticEnergy(self.model, self.data, q, v)
             + pin.computePotentialEnergy(self.model, self.data, q)
         )
 
 
-def _constant_forces(forces):
-    f = as_float_array(forces, "forces", (N_AXES,))
+def _constant_forces(forces, n: int):
+    f = as_float_array(forces, "forces", (n,))
     return lambda t, q, v: f

@@ -1,0 +1,157 @@
+"""The ITD II plugged into the generic stack: its chain's plant hooks and its control model.
+
+The plant, the controller and :func:`~itd_pin.simulation.loop.simulate` run on any
+:class:`~itd_pin.model.chain.ClosedChain`; what is the ITD II's own comes from here
+(the robot-specific layer, above the generic core; ``tests/test_layering.py``):
+
+* :class:`ItdChain` — the robot as a :class:`ClosedChain` (``Robot.chain()``) whose
+  plant hooks use the paper's closed form: the start state from the closed-form
+  inverse kinematics (eqs. 1–5) polished onto the closures, the check that no strut
+  left its assembly mode, and the actuator limits of its ``RobotParams``.
+* :class:`ClosedFormControlModel` — the controller's model (``Robot.control_model()``):
+  references from the closed-form kinematics (eqs. 1–17), ``M_q`` in closed form, and
+  the feed-forward models of :data:`~itd_pin.control.controller.FEEDFORWARD_MODELS`
+  (closed form with its force components, eqs. 18–19; Pinocchio on the lumped or
+  distributed chain; an identified model; and the generic ``"pinocchio"`` path).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from itd_pin.exceptions import InvalidInputError, SingularityError
+from itd_pin.model.chain import ClosedChain
+from itd_pin.state import BodyState
+
+MIN_STRUT_Z_RATIO = 0.05
+"""Smallest ``σ r_st,z / l`` a plant state may have (0: a strut lies across its guide)."""
+
+
+class ItdChain(ClosedChain):
+    """The ITD II as a :class:`ClosedChain`, with the plant hooks of its closed form.
+
+    Built by ``Robot.chain(strut_model)``; everything generic (assembly, completion,
+    dynamics, tool IK) is the :class:`ClosedChain`'s, unchanged.
+
+    Args:
+        robot: the ``Robot`` (its ``params`` and ``indices``).
+        strut_model: ``"distributed"`` or ``"lumped"``.
+        **kwargs: for :class:`ClosedChain`.
+    """
+
+    def __init__(self, robot, strut_model: str, *args, **kwargs) -> None:
+        self.strut_model = strut_model
+        super().__init__(*args, owner=robot, **kwargs)
+
+    @property
+    def robot(self):
+        """The ``Robot`` this chain belongs to."""
+        return self.owner
+
+    def initial_state(self, tool: BodyState, base: BodyState | None = None):
+        """``(q, v)`` from the closed-form inverse kinematics, polished onto the closures
+        (``Robot.state``)."""
+        q, v, _ = self.owner.state(tool, base, self.strut_model)
+        return q, v
+
+    def check_states(self, qs: np.ndarray, times: np.ndarray) -> None:
+        """Refuse states whose struts left their assembly mode or lie nearly across their guides.
+
+        The forward kinematics of the hexapod has other solutions (a strut on the
+        other side of its tool joint); a soft servo can drive the mechanism
+        through the singularity between them, which the real machine cannot.
+
+        Raises:
+            SingularityError: at the first such state (names the strut and the time).
+        """
+        p, idx = self.owner.params, self.owner.indices
+        tool = qs[:, idx.tool_q]
+        ratio = np.empty((qs.shape[0], idx.slider_q.size))
+        for k in range(qs.shape[0]):
+            tool_in_base = pin.XYZQUATToSE3(tool[k])
+            r_t = tool_in_base.translation + p.tool_joints @ tool_in_base.rotation.T
+            r_st_z = p.slider_home_z + qs[k, idx.slider_q] - r_t[:, 2]
+            ratio[k] = p.assembly_mode * r_st_z / p.strut_lengths
+        bad = np.flatnonzero((ratio < MIN_STRUT_Z_RATIO).any(axis=1))
+        if bad.size:
+            k = bad[0]
+            i = int(np.argmin(ratio[k]))
+            raise SingularityError(
+                f"t = {float(times[k]):.6f} s: strut {i} reached its singularity (r_st,z / l = "
+                f"{ratio[k, i]:.3f}, below {MIN_STRUT_Z_RATIO}): the tool left the workspace",
+                strut=i,
+                value=float(ratio[k, i]),
+                threshold=MIN_STRUT_Z_RATIO,
+            )
+
+
+class ClosedFormControlModel:
+    """The ITD II's control model for :class:`~itd_pin.control.controller.Controller`.
+
+    Args:
+        robot: the controller's ``Robot``.
+    """
+
+    feedforward_models = (
+        "none",
+        "closed_form",
+        "closed_form_no_velocity_terms",
+        "pinocchio_lumped",
+        "pinocchio_distributed",
+        "identified",
+        "pinocchio",
+    )
+    default_feedforward = "closed_form"
+
+    def __init__(self, robot) -> None:
+        self.robot = robot
+        self._generic = None
+
+    def _chain_model(self):
+        """The generic Pinocchio model of the robot's chain (``"pinocchio"``)."""
+        if self._generic is None:
+            from itd_pin.control.controller import PinocchioControlModel
+
+            self._generic = PinocchioControlModel(self.robot.chain("distributed"))
+        return self._generic
+
+    def references(self, tool: BodyState, base: BodyState):
+        """Closed-form ``q_d, q̇_d`` (eqs. 1–7) and ``M_q`` at the reference pose."""
+        kin = self.robot.slider_kinematics(tool, base)
+        mass = self.robot.actuator_mass_matrix(kin.poses.tool_in_base)
+        return kin.q, kin.qd, mass
+
+    def forces(self, tool: BodyState, base: BodyState, name: str, identified=None):
+        """Feed-forward ``name``: ``(total (n, 6) [N], components)`` (the closed form's
+        force components, eqs. 18–19; none for the other models)."""
+        if name == "identified":
+            return identified.forces(self.robot, tool, base), {}
+        if name == "pinocchio":
+            return self._chain_model().forces(tool, base, name)
+        if name not in self.feedforward_models or name == "none":
+            raise InvalidInputError(
+                "feedforward", f"expected one of {self.feedforward_models}, got {name!r}"
+            )
+        res = self.robot.actuator_forces(tool, base, name, check_limits=False)
+        return (
+            np.array(res.total, dtype=float),
+            {k: np.array(v) for k, v in res.components.items()},
+        )
+
+    def gravity(self, tool: BodyState, base: BodyState, name: str, identified=None):
+        """(n, 6) [N] the model's gravity forces in the pose of (tool, base); for ``"none"``
+        the closed form's."""
+        robot = self.robot
+        if name == "none" or name.startswith("closed_form"):
+            res = robot.actuator_forces(tool, base, "closed_form", check_limits=False)
+            return np.array(res.components["gravity"], dtype=float)
+        if name == "identified":
+            return identified.gravity(robot, tool, base)
+        if name == "pinocchio":
+            return self._chain_model().gravity(tool, base, name)
+        # Pinocchio: the gravity forces are the forces at rest in that pose
+        rest = robot.actuator_forces(
+            BodyState.at_rest(tool.pose), BodyState.at_rest(base.pose), name, check_limits=False
+        )
+        return np.array(rest.total, dtype=float)

@@ -1,0 +1,118 @@
+"""The layering (docs/LOOPS.md): the generic closed-chain core imports nothing of the ITD II.
+
+Every module's imports are read with ``ast`` (module level and inside functions,
+``import x`` and ``from x import y``, relative imports resolved), so a lazy import
+inside a function counts like any other.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "itd_pin"
+
+ITD_LAYER = {
+    "itd_pin.robot",
+    "itd_pin.itd_models",
+    "itd_pin.description.params",
+    "itd_pin.description.urdf",
+    "itd_pin.kinematics.closed_form",
+    "itd_pin.dynamics.closed_form",
+    "itd_pin.dynamics._fast",
+    "itd_pin.dynamics._pinocchio_fast",
+    "itd_pin.dynamics.inverse",
+}
+"""The robot-specific layer: the ITD II's parameters, URDF/MJCF generators, closed forms."""
+
+GENERIC = (
+    "itd_pin/model/",
+    "itd_pin/simulation/",
+    "itd_pin/description/chain_mjcf.py",
+    "itd_pin/viz.py",
+    "itd_pin/control/",
+    "itd_pin/estimation/",
+    "itd_pin/dynamics/closed_loop.py",
+    "itd_pin/state.py",
+    "itd_pin/motion.py",
+    "itd_pin/compiled.py",
+    "itd_pin/exceptions.py",
+    "itd_pin/_validation.py",
+    "itd_pin/_io.py",
+)
+"""The generic core: the closed chain, its plant (Pinocchio and MuJoCo), controller, loop,
+estimator, the MJCF export and the viewer."""
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(PACKAGE.parent).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def imports(path: Path) -> set[str]:
+    """Every module ``path`` imports, anywhere in it (``from a import b`` gives ``a`` and
+    ``a.b``: ``b`` may be a submodule)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    package = _module_name(path).rsplit(".", 1)[0] if path.name != "__init__.py" else None
+    package = package or _module_name(path)
+    out: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")
+                anchor = anchor[: len(anchor) - (node.level - 1)]
+                base = ".".join([*anchor, base] if base else anchor)
+            out.add(base)
+            out.update(f"{base}.{alias.name}" for alias in node.names)
+    return out
+
+
+def _generic_files() -> list[Path]:
+    files = []
+    for entry in GENERIC:
+        target = PACKAGE.parent / entry
+        files.extend(sorted(target.rglob("*.py")) if entry.endswith("/") else [target])
+    return files
+
+
+def test_the_generic_list_names_existing_files():
+    files = _generic_files()
+    assert all(f.is_file() for f in files), [str(f) for f in files if not f.is_file()]
+    assert len(files) >= 20
+
+
+@pytest.mark.parametrize("path", _generic_files(), ids=lambda p: str(p.relative_to(PACKAGE.parent)))
+def test_generic_module_imports_nothing_of_the_itd(path):
+    bad = sorted(name for name in imports(path) if name in ITD_LAYER)
+    assert not bad, f"{path.relative_to(PACKAGE.parent)} imports the ITD layer: {bad}"
+
+
+def test_the_import_reader_sees_lazy_and_relative_imports(tmp_path):
+    """The reader catches what the test forbids (an import in a function, ``from .. import``)."""
+    pkg = tmp_path / "itd_pin" / "simulation"
+    pkg.mkdir(parents=True)
+    mod = pkg / "bad.py"
+    mod.write_text(
+        "def f():\n    from itd_pin.robot import Robot\n    return Robot\n"
+        "from ..description import params\nimport itd_pin.dynamics.inverse as inv\n"
+    )
+    global PACKAGE
+    saved, PACKAGE = PACKAGE, tmp_path / "itd_pin"
+    try:
+        found = imports(mod)
+    finally:
+        PACKAGE = saved
+    assert {"itd_pin.robot", "itd_pin.description.params", "itd_pin.dynamics.inverse"} <= found
+
+
+def test_itd_layer_modules_exist():
+    for name in ITD_LAYER:
+        assert (PACKAGE.parent / (name.replace(".", "/") + ".py")).is_file(), name
