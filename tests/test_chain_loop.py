@@ -97,7 +97,9 @@ def test_feedforward_satisfies_the_virtual_power_identity(name):
         f = chain.inverse_dynamics(q, v, a)
         np.testing.assert_array_equal(plan.feedforward[k], f.actuator)
         tree = v @ pin.rnea(chain.model, chain.data, q, v, a)
-        power = plan.feedforward[k] @ v[chain.actuated_v] + f.root_wrench @ v[chain.root_v]
+        power = plan.feedforward[k] @ v[chain.actuated_v]
+        if chain.root_v.size:
+            power += f.root_wrench @ v[chain.root_v]
         assert abs(power - tree) <= 1e-9 * max(abs(tree), np.abs(v).max()), (power, tree)
 
 
@@ -112,13 +114,14 @@ def test_saturation_clips_at_the_urdf_effort_limit():
     assert weak.limits.force.tolist() == [0.05] * 3
     assert delta.limits.force.tolist() == [5.0] * 3 and delta.limits.velocity.tolist() == [20.0] * 3
     tool = motion.StaticPose(delta.workspace.home)
-    run = simulate(weak, None, tool, None, None, STEP, 0.05, saturate=True)
+    with pytest.warns(ActuatorLimitWarning, match=r"saturated at ±0.05 N m in 100\.0%"):
+        run = simulate(weak, None, tool, None, None, STEP, 0.05, saturate=True)
     assert np.abs(run.force).max() == pytest.approx(0.05, rel=0, abs=1e-15)
     assert run.saturated_fraction() > 0.5
     lim = run.limits()
     assert lim["force_limit_N"] == 0.05 and "force" not in lim["violated"]
     assert run.settings["actuator_units"]["force"] == "N m"
-    with pytest.warns(ActuatorLimitWarning, match="limit 0.05 N"):
+    with pytest.warns(ActuatorLimitWarning, match="limit 0.05 N m"):
         free = simulate(weak, None, tool, None, None, STEP, 0.05)
     assert "force" in free.limits()["violated"] and free.rms_m() < run.rms_m()
 

@@ -22,7 +22,6 @@ from itd_pin import BodyState, ClosedChain, Robot, motion  # noqa: E402
 from itd_pin.description import examples  # noqa: E402
 from itd_pin.description.chain_mjcf import chain_mjcf  # noqa: E402
 from itd_pin.exceptions import InvalidInputError  # noqa: E402
-from itd_pin.simulation.plant import Plant, PlantConfig  # noqa: E402
 from itd_pin.simulation.mujoco_plant import MujocoPlant  # noqa: E402
 from itd_pin.simulation.plant import Plant, PlantConfig  # noqa: E402
 

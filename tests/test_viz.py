@@ -19,8 +19,6 @@ from itd_pin import ClosedChain, motion
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.simulation.loop import simulate
 from itd_pin.simulation.plant import PlantConfig
-from itd_pin.simulation.loop import simulate
-from itd_pin.simulation.plant import PlantConfig
 from itd_pin.viz import LOOPBACK_HOSTS, Viewer
 
 CHROMIUM_FLAGS = [

@@ -415,11 +415,10 @@ def _limit_settings(limits) -> dict:
 def actuator_units(chain: ClosedChain) -> dict:
     """Units of a chain's actuator force, speed and position: ``N, m/s, m`` (prismatic),
     ``N m, rad/s, rad`` (revolute), both where the chain mixes them."""
-    kinds = {
-        "revolute" if "Revolute" in chain.model.joints[chain.model.getJointId(a)].shortname()
-        else "prismatic"
-        for a in chain.actuated
-    }  # fmt: skip
+    names = [chain.model.joints[chain.model.getJointId(a)].shortname() for a in chain.actuated]
+    # Pinocchio's one-DOF joints: JointModelRX/RY/RZ, RevoluteUnaligned, RUBX...; PX/PY/PZ,
+    # PrismaticUnaligned
+    kinds = {"prismatic" if n.startswith("JointModelP") else "revolute" for n in names}
     units = {"prismatic": ("N", "m/s", "m"), "revolute": ("N m", "rad/s", "rad")}
     if len(kinds) == 1:
         force, speed, position = units[kinds.pop()]
@@ -879,20 +878,20 @@ def _warn_limits(result: SimulationResult) -> None:
     saturated = result.saturated_fraction()
     if not lim["violated"] and not saturated:
         return
+    units = result.settings.get("actuator_units")  # a chain's; the ITD II's sliders: N, m/s
+    f_unit, v_unit = (units["force"], units["speed"]) if units else ("N", "m/s")
+    what = "actuator" if units else "slider"
+    force_limit = format_limit(lim["force_limit_N"], f_unit)
     parts = []
     if "force" in lim["violated"]:
-        limit = format_limit(lim["force_limit_N"], "N")
-        parts.append(f"peak force {lim['max_force_N']:.3g} N > limit {limit}")
+        parts.append(f"peak force {lim['max_force_N']:.3g} {f_unit} > limit {force_limit}")
     if "speed" in lim["violated"]:
         parts.append(
-            f"peak slider speed {lim['max_speed_m_s']:.3g} m/s > limit "
-            f"{format_limit(lim['speed_limit_m_s'], 'm/s')}"
+            f"peak {what} speed {lim['max_speed_m_s']:.3g} {v_unit} > limit "
+            f"{format_limit(lim['speed_limit_m_s'], v_unit)}"
         )
     if saturated:
-        parts.append(
-            f"force saturated at ±{format_limit(lim['force_limit_N'], 'N')} in {saturated:.1%} "
-            "of the samples"
-        )
+        parts.append(f"force saturated at ±{force_limit} in {saturated:.1%} of the samples")
     hint = (
         "the tracking error includes the saturation"
         if saturated
