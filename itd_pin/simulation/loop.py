@@ -635,8 +635,8 @@ def simulate(
     rec, residual = _Record(), 0.0
     with _progress_bar(n, progress) as bar:
         for k in range(n + 1):
-            _record_state(rec, pl, q, v, residual)
-            q_meas, qd_meas = _sense(run, q, v)
+            qa, va = _record_state(rec, pl, q, v, residual)
+            q_meas, qd_meas = _sense(run, qa, va)
             f_pd, force = _control(run, plan, k, q_meas, qd_meas)
             force = _actuate(run, force)
             rec.f.append(force)
@@ -746,8 +746,9 @@ class _progress_bar:
             self.bar.close()
 
 
-def _record_state(rec: _Record, pl: Plant, q, v, residual: float) -> None:
-    """The plant's state at a sample: tool and base poses, actuators, closures."""
+def _record_state(rec: _Record, pl: Plant, q, v, residual: float):
+    """The plant's state at a sample: tool and base poses, actuators, closures; returns
+    the actuators' true positions and velocities."""
     pose_tool, pose_base = pl.poses(q)
     qa, va = pl.actuators(q, v)
     rec.tool.append(pose_tool)
@@ -756,11 +757,12 @@ def _record_state(rec: _Record, pl: Plant, q, v, residual: float) -> None:
     rec.qd.append(va)
     rec.res.append(residual)
     rec.full.append(q.copy())
+    return qa, va
 
 
-def _sense(run: _Run, q, v):
-    """The actuators' encoders (the base was measured for the whole run by :func:`_plan`)."""
-    qa, va = run.plant.actuators(q, v)
+def _sense(run: _Run, qa, va):
+    """The actuators' encoders on their true positions and velocities (the base was
+    measured for the whole run by :func:`_plan`)."""
     return run.sens.sliders.measure(qa, va, run.rngs[1])
 
 
