@@ -183,3 +183,51 @@ def test_bad_input_is_refused(tmp_path):
     back = ClosedChain.from_mjcf(chain_path)
     assert "- -" in chain_mjcf(back)
     mujoco.MjModel.from_xml_string(chain_mjcf(back))
+
+
+@pytest.mark.parametrize("name", ["itd2", "gough-stewart"])
+def test_a_hand_held_root_moving_along_a_prescribed_motion_matches_mujoco(name):
+    """The hand shakes the root on all six axes (3-8 Hz, mm and degrees); holding forces plus
+    sines drive the actuators for 0.2 s. Our plant (the root's motion a 6-D constraint on
+    Pinocchio's constraintDynamics, RKMK-4 at 1 ms, projection) against MuJoCo simulating
+    the tree in the root's frame with the root's inertial and gravity forces added at every
+    RK4 stage (MujocoPlant(root_motion=...)): the actuators and the tool agree to 1e-8 m while
+    the actuators move 6 cm; measured 1.5e-10 to 6e-10 m, the order of the soft closures' gap
+    (the fixed-root bound above). Without the root forces MuJoCo misses by 4 cm."""
+    chain = Robot.itd2().chain() if name == "itd2" else ClosedChain.example(name)
+    base = motion.MultiSine(
+        amplitudes=np.array([3e-3, -2e-3, 2e-3, 0.03, -0.02, 0.025]),
+        frequencies=np.array([5.0, 6.0, 7.0, 4.0, 8.0, 3.0]),
+    )
+    q0, v0, _ = chain.state(
+        chain.actuator_positions(chain.q_reference),
+        np.zeros(chain.n_actuated),
+        np.zeros(chain.n_actuated),
+        base.state(0.0),
+    )
+    held = chain.inverse_dynamics(q0, np.zeros(chain.nv), np.zeros(chain.nv)).actuator
+    omega = 2 * np.pi * np.linspace(3.0, 8.0, chain.n_actuated)
+
+    def forces(t):
+        return held + 0.2 * np.abs(held).max() * np.sin(omega * t)
+
+    plant = ChainPlant(chain, ChainPlantConfig(step=1e-3))
+    q, v = q0, v0
+    ours = [chain.actuator_positions(q)]
+    tool = [chain.tool_pose(q)[:3, 3]]
+    for k in range(200):
+        q, v = plant.step(q, v, k * 1e-3, forces(k * 1e-3), base)
+        ours.append(chain.actuator_positions(q))
+        tool.append(chain.tool_pose(q)[:3, 3])
+    ours, tool = np.array(ours), np.array(tool)
+    held_fn = lambda t: forces(np.floor(t / 1e-3 + 1e-9) * 1e-3)  # noqa: E731 - 1 ms hold
+    mj = MujocoPlant(chain, root_motion=base, timestep=1e-4)
+    mj.set_state(q0, v0)
+    theirs = mj.simulate(held_fn, 0.2, record_every=10)
+    assert np.ptp(ours, axis=0).max() > 1e-3  # [m] the actuators move
+    assert np.abs(theirs.actuator_q - ours).max() < 1e-8
+    assert np.abs(theirs.tool_in_world[:, :3, 3] - tool).max() < 1e-8
+    assert theirs.closure_residual.max() < 1e-8
+    still = MujocoPlant(chain, timestep=1e-4)  # the same run with the root held still
+    still.set_state(q0, v0)
+    assert np.abs(still.simulate(held_fn, 0.2, record_every=10).actuator_q - ours).max() > 1e-3

@@ -21,8 +21,9 @@ Conventions, so that a Pinocchio ``(q, v)`` maps one to one onto MuJoCo's
 * The root body ``root_body`` is fixed in the world: at the world origin for a
   fixed root, at ``root_in_world`` for a hand-held root (held still; MuJoCo
   cannot prescribe a body's motion with its inertial effects, a mocap body has
-  no acceleration). It carries the root link's inertia (inert, since it does
-  not move).
+  no acceleration: :class:`~itd_pin.simulation.mujoco_plant.MujocoPlant` moves
+  the root by adding its inertial forces instead). It carries the root link's
+  inertia (inert, since it does not move).
 * MuJoCo allows a free joint only on a top-level body: a free-flyer whose
   parent is the root becomes a child of the world at its world pose
   (``qpos`` = world position, quaternion w x y z; ``qvel`` = linear velocity
@@ -218,6 +219,7 @@ def chain_mjcf(
     solref=SOLREF,
     solimp=SOLIMP,
     geometry: pin.GeometryModel | None = None,
+    gravity_world=None,
 ) -> str:
     """MJCF text of ``chain`` with its root fixed in the world (see the module notes).
 
@@ -230,6 +232,7 @@ def chain_mjcf(
         solref: Loop-closure ``solref`` (time constant [s], damping ratio).
         solimp: Loop-closure ``solimp`` (5 numbers).
         geometry: Visual geometry to export (default: :func:`visual_geometry` of the chain).
+        gravity_world: (3,) [m/s²] MuJoCo's gravity (default: the chain model's).
 
     Raises:
         InvalidInputError: A bad argument, a joint type with no MJCF equivalent here, or a
@@ -246,6 +249,11 @@ def chain_mjcf(
         raise InvalidInputError(
             "integrator", f"expected RK4, Euler, implicit or implicitfast, got {integrator!r}"
         )
+    gravity = (
+        model.gravity.linear
+        if gravity_world is None
+        else as_float_array(gravity_world, "gravity_world", (3,))
+    )
     geometry = visual_geometry(chain) if geometry is None else geometry
     merged, geoms = _plan(chain, geometry)
     data = model.createData()
@@ -265,7 +273,7 @@ def chain_mjcf(
         "option",
         timestep=repr(float(timestep)),
         integrator=integrator,
-        gravity=_fmt(model.gravity.linear),
+        gravity=_fmt(gravity),
         jacobian="dense",
         solver="Newton",
         tolerance="1e-14",

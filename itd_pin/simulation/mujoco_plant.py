@@ -16,6 +16,19 @@ linear velocity in world axes then the angular velocity in body axes
 (Pinocchio: both in body axes, relative to the root, which is held). What is
 recorded (tool pose, actuator positions, closure gap) is evaluated by
 Pinocchio on the mapped state, so both plants are measured the same way.
+
+A hand-held root can also move along a prescribed motion (``root_motion``):
+MuJoCo then simulates the tree in the root's frame (root fixed at the identity,
+no gravity of its own) and every forward evaluation, the RK4 stages included
+(MuJoCo's ``mjcb_passive`` callback at the stage's state and time), adds the
+generalised forces the root's motion and gravity exert on the tree's
+coordinates: ``h₀ − h``, with ``h = rnea(q, v, (a_root, 0))`` of the chain
+under its world gravity and the root's true pose, velocity and acceleration,
+and ``h₀`` the same with the root still at the identity and no gravity (what
+MuJoCo computes itself). The tree's mass matrix, velocity terms, loop
+closures and integration stay MuJoCo's; the root coupling is Pinocchio's RNEA
+(a formulation in relative coordinates, not the prescribed-acceleration
+constraint of our plant).
 """
 
 from __future__ import annotations
@@ -73,6 +86,8 @@ class MujocoPlant:
         chain: The chain (its gravity, inertias and loops are exported).
         root_in_world: (4, 4) pose at which a hand-held root is held (default identity);
             not allowed for a fixed root.
+        root_motion: The hand-held root's prescribed motion instead (``state(t) ->``
+            :class:`~itd_pin.state.BodyState`, world convention; see the module).
         timestep: [s] MuJoCo step (RK4 integrator).
         solref: Loop-closure ``solref`` (time constant [s], damping ratio); default
             ``(2 timestep, 1)``: the stiffest MuJoCo recommends for the step.
@@ -89,12 +104,32 @@ class MujocoPlant:
         timestep: float = 1e-4,
         solref=None,
         solimp=SOLIMP,
+        root_motion=None,
     ) -> None:
         mujoco = _import_mujoco()
         if not (np.isfinite(timestep) and timestep > 0):
             raise InvalidInputError("timestep", f"must be a finite time > 0 s, got {timestep}")
+        gravity = None
+        if root_motion is not None:
+            if chain.root != "free" or root_in_world is not None:
+                raise InvalidInputError(
+                    "root_motion",
+                    "a prescribed root motion needs a hand-held root (root='free') and no "
+                    "root_in_world",
+                )
+            if not callable(getattr(root_motion, "state", None)):
+                raise InvalidInputError("root_motion", "expected a motion with state(t)")
+            root_in_world, gravity = np.eye(4), np.zeros(3)  # MuJoCo works in the root's frame
+        self.root_motion = root_motion
         solref = (2.0 * timestep, 1.0) if solref is None else solref
-        self.xml = chain_mjcf(chain, root_in_world, timestep=timestep, solref=solref, solimp=solimp)
+        self.xml = chain_mjcf(
+            chain,
+            root_in_world,
+            timestep=timestep,
+            solref=solref,
+            solimp=solimp,
+            gravity_world=gravity,
+        )
         self.solref, self.solimp = tuple(solref), tuple(solimp)
         self._mj = mujoco
         self.chain = chain
@@ -114,10 +149,15 @@ class MujocoPlant:
             else:
                 self._hinges.append(row)
         self._ctrl = np.array([m.actuator(name).id for name in chain.actuated])
+        if root_motion is not None:
+            self._still = pin.Model(pm)  # the root still at the identity, no gravity
+            self._still.gravity = pin.Motion.Zero()
+            self._still_data, self._rnea_data = self._still.createData(), pm.createData()
 
     # ------------------------------------------------------------ state map
     def set_state(self, q, v) -> None:
-        """Set MuJoCo's state from a Pinocchio ``(q, v)`` of the chain (root held)."""
+        """Set MuJoCo's state from a Pinocchio ``(q, v)`` of the chain at t = 0 (the root's
+        coordinates are ignored: the root is held, or moves along ``root_motion``)."""
         q = as_float_array(q, "q", (self.chain.nq,))
         v = as_float_array(v, "v", (self.chain.nv,))
         d = self.data
@@ -136,8 +176,17 @@ class MujocoPlant:
         self._mj.mj_forward(self.model, d)
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
-        """MuJoCo's current state as a Pinocchio ``(q, v)`` of the chain."""
-        chain, d = self.chain, self.data
+        """MuJoCo's current state as a Pinocchio ``(q, v)`` of the chain (with a prescribed
+        root motion: the root's pose and twist at the current time)."""
+        q, v = self._state(self.data)
+        if self.root_motion is not None:
+            root_q, root_v, _ = self.chain.root_motion(self.root_motion.state(self.data.time))
+            q[self.chain.root_q], v[self.chain.root_v] = root_q, root_v
+        return q, v
+
+    def _state(self, d) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, v)`` of MuJoCo's data ``d``, the root where the export holds it."""
+        chain = self.chain
         q, v = np.empty(chain.nq), np.zeros(chain.nv)
         q[chain.root_q] = self._q_held[chain.root_q]
         for joint, adr, dof in self._hinges:
@@ -153,6 +202,24 @@ class MujocoPlant:
             v[joint.idx_v : joint.idx_v + 3] = world.rotation.T @ d.qvel[dof : dof + 3]
             v[joint.idx_v + 3 : joint.idx_v + 6] = d.qvel[dof + 3 : dof + 6]
         return q, v
+
+    def _root_forces(self, m, d) -> None:
+        """MuJoCo's passive callback: add ``h₀ − h`` (module notes) at the stage's state."""
+        chain = self.chain
+        q, v = self._state(d)
+        zero = np.zeros(chain.nv)
+        h0 = pin.rnea(self._still, self._still_data, q, v, zero)
+        root_q, root_v, root_a = chain.root_motion(self.root_motion.state(d.time))
+        q[chain.root_q], v[chain.root_v], zero[chain.root_v] = root_q, root_v, root_a
+        f = h0 - pin.rnea(chain.model, self._rnea_data, q, v, zero)
+        out = d.qfrc_passive
+        for joint, _, dof in self._hinges:
+            out[dof] += f[joint.idx_v]
+        for joint, adr, dof, _ in self._free:  # MuJoCo's force in its world axes
+            w, x, y, z = d.qpos[adr + 3 : adr + 7]
+            rotation = pin.Quaternion(w, x, y, z).matrix()
+            out[dof : dof + 3] += rotation @ f[joint.idx_v : joint.idx_v + 3]
+            out[dof + 3 : dof + 6] += f[joint.idx_v + 3 : joint.idx_v + 6]
 
     # ----------------------------------------------------------------- run
     def simulate(self, forces, duration: float, record_every: int = 1) -> MujocoRun:
@@ -180,6 +247,16 @@ class MujocoPlant:
             def force_fn(t):
                 return constant
 
+        if self.root_motion is not None:
+            mj.set_mjcb_passive(self._root_forces)
+        try:
+            return self._run(force_fn, n, h, record_every)
+        finally:
+            if self.root_motion is not None:
+                mj.set_mjcb_passive(None)
+
+    def _run(self, force_fn, n: int, h: float, record_every: int) -> MujocoRun:
+        mj, chain = self._mj, self.chain
         rows = {"time": [], "q": [], "tool": [], "actuator": [], "gap": []}
         ctrl = self.data.ctrl
         bad = self.data.warning[mj.mjtWarning.mjWARN_BADQACC]
