@@ -211,12 +211,12 @@ def test_a_hand_held_root_moving_along_a_prescribed_motion_matches_mujoco(name):
     def forces(t):
         return held + 0.2 * np.abs(held).max() * np.sin(omega * t)
 
-    plant = ChainPlant(chain, ChainPlantConfig(step=1e-3))
+    plant = Plant(chain, PlantConfig(step=1e-3))
     q, v = q0, v0
     ours = [chain.actuator_positions(q)]
     tool = [chain.tool_pose(q)[:3, 3]]
     for k in range(200):
-        q, v = plant.step(q, v, k * 1e-3, forces(k * 1e-3), base)
+        q, v, _ = plant.step(q, v, k * 1e-3, forces(k * 1e-3), base)
         ours.append(chain.actuator_positions(q))
         tool.append(chain.tool_pose(q)[:3, 3])
     ours, tool = np.array(ours), np.array(tool)
