@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from itd_pin.control.controller import FEEDFORWARD_MODELS, PinocchioControlModel
 from itd_pin.exceptions import InvalidInputError, SingularityError
 from itd_pin.model.chain import ClosedChain
 from itd_pin.state import BodyState
@@ -93,15 +94,7 @@ class ClosedFormControlModel:
         robot: the controller's ``Robot``.
     """
 
-    feedforward_models = (
-        "none",
-        "closed_form",
-        "closed_form_no_velocity_terms",
-        "pinocchio_lumped",
-        "pinocchio_distributed",
-        "identified",
-        "pinocchio",
-    )
+    feedforward_models = FEEDFORWARD_MODELS
     default_feedforward = "closed_form"
 
     def __init__(self, robot) -> None:
@@ -111,8 +104,6 @@ class ClosedFormControlModel:
     def _chain_model(self):
         """The generic Pinocchio model of the robot's chain (``"pinocchio"``)."""
         if self._generic is None:
-            from itd_pin.control.controller import PinocchioControlModel
-
             self._generic = PinocchioControlModel(self.robot.chain("distributed"))
         return self._generic
 

@@ -835,28 +835,36 @@ class ClosedChain:
         settings = pin.ProximalSettings(accuracy, FD_MU, FD_MAX_ITER)
         return pin.constraintDynamics(self.model, data, q, v, tau, cms, cds, settings).copy()
 
+    def constraint_set(self, prescribed_root: bool = False):
+        """Fresh ``(constraint models, constraint datas)`` for ``constraintDynamics``: the
+        closures and, with ``prescribed_root``, a 6-D root-world constraint
+        (``"root_motion"``, last) whose desired acceleration the caller sets on its *data*
+        (pin 4.1 ignores it on the model)."""
+        cms = pin.StdVec_RigidConstraintModel()
+        for cm in self.constraint_models:
+            cms.append(cm)
+        if prescribed_root:
+            root = pin.RigidConstraintModel(
+                pin.ContactType.CONTACT_6D,
+                self.model,
+                self._root_joint_id,
+                pin.SE3.Identity(),
+                0,
+                pin.SE3.Identity(),
+                pin.ReferenceFrame.LOCAL,
+            )
+            root.name = "root_motion"
+            cms.append(root)
+        cds = pin.StdVec_RigidConstraintData()
+        for cm in cms:
+            cds.append(cm.createData())
+        return cms, cds
+
     def _fd_setup(self, prescribed_root: bool):
         """``(data, constraint models, constraint datas)`` for constraintDynamics (cached)."""
         cache = self.__dict__.setdefault("_fd_cache", {})
         if prescribed_root not in cache:
-            cms = pin.StdVec_RigidConstraintModel()
-            for cm in self.constraint_models:
-                cms.append(cm)
-            if prescribed_root:
-                root = pin.RigidConstraintModel(
-                    pin.ContactType.CONTACT_6D,
-                    self.model,
-                    self._root_joint_id,
-                    pin.SE3.Identity(),
-                    0,
-                    pin.SE3.Identity(),
-                    pin.ReferenceFrame.LOCAL,
-                )
-                root.name = "root_motion"
-                cms.append(root)
-            cds = pin.StdVec_RigidConstraintData()
-            for cm in cms:
-                cds.append(cm.createData())
+            cms, cds = self.constraint_set(prescribed_root)
             data = self.model.createData()
             pin.initConstraintDynamics(self.model, data, cms, cds)
             cache[prescribed_root] = (data, cms, cds)

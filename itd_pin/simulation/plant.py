@@ -329,24 +329,7 @@ class Plant:
             for jid, j in enumerate(self.model.joints)
             if jid > 0 and j.nq != j.nv and not (self.hand_held and jid == chain._root_joint_id)
         ]
-        self.constraint_models = pin.StdVec_RigidConstraintModel()
-        for cm in self.clm.constraint_models:
-            self.constraint_models.append(cm)
-        if self.hand_held:
-            root = pin.RigidConstraintModel(
-                pin.ContactType.CONTACT_6D,
-                self.model,
-                chain._root_joint_id,
-                pin.SE3.Identity(),
-                0,
-                pin.SE3.Identity(),
-                pin.ReferenceFrame.LOCAL,
-            )
-            root.name = "base_motion"
-            self.constraint_models.append(root)
-        self.constraint_datas = pin.StdVec_RigidConstraintData()
-        for cm in self.constraint_models:
-            self.constraint_datas.append(cm.createData())
+        self.constraint_models, self.constraint_datas = chain.constraint_set(self.hand_held)
         pin.initConstraintDynamics(
             self.model, self.data, self.constraint_models, self.constraint_datas
         )
