@@ -946,8 +946,8 @@ def build_parser() -> _Parser:
     p.add_argument(
         "--saturate",
         action="store_true",
-        help="clip every actuator force at its limit (RobotParams.actuator_force_limit), as "
-        "real motors do; the error then shows the consequence",
+        help="clip every actuator force at its limit (the ITD II's RobotParams, another "
+        "robot's URDF effort), as real motors do; the error then shows the consequence",
     )
     p.add_argument(
         "--plant-struts",
