@@ -238,3 +238,23 @@ def test_cli_refuses_what_a_chain_does_not_have(argv, flag, capsys):
     assert main(["simulate", *argv]) == 2
     err = capsys.readouterr().err
     assert err.startswith("itd-pin: error:") and flag in err and err.count("\n") == 1
+
+
+def test_anything_that_provides_a_chain_runs_the_same_loop():
+    """The documented protocol: an object with ``closed_chain(config)`` (and no control
+    model of its own) runs exactly as its chain does, bit for bit."""
+
+    class Hexapod:
+        def __init__(self):
+            self.chain = ClosedChain.example("gough-stewart")
+
+        def closed_chain(self, config):
+            return self.chain
+
+    robot = Hexapod()
+    _, base, tool = _case("gough-stewart")
+    a = simulate(robot, base, tool, None, IDEAL, STEP, 0.02)
+    b = simulate(robot.chain, base, tool, None, IDEAL, STEP, 0.02)
+    np.testing.assert_array_equal(a.tool_error, b.tool_error)
+    np.testing.assert_array_equal(a.force, b.force)
+    assert a.settings == b.settings

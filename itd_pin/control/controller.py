@@ -329,20 +329,24 @@ class PinocchioControlModel:
 
 def control_model(robot) -> ControlModel:
     """The control model of ``robot``: its own ``control_model()`` (the ITD II's closed
-    forms), else :class:`PinocchioControlModel` of a :class:`ClosedChain`.
+    forms), else :class:`PinocchioControlModel` of its :class:`ClosedChain` (the robot
+    itself, or what its ``closed_chain(None)`` returns).
 
     Raises:
-        InvalidInputError: neither.
+        InvalidInputError: none of these.
     """
     provider = getattr(robot, "control_model", None)
     if callable(provider):
         return provider()
-    if isinstance(robot, ClosedChain):
-        return PinocchioControlModel(robot)
+    chain = robot
+    if not isinstance(chain, ClosedChain) and callable(getattr(robot, "closed_chain", None)):
+        chain = robot.closed_chain(None)
+    if isinstance(chain, ClosedChain):
+        return PinocchioControlModel(chain)
     raise InvalidInputError(
         "robot",
-        "expected a ClosedChain or an object with control_model() (the ITD II's Robot), "
-        f"got {type(robot).__name__}",
+        "expected a ClosedChain or an object with control_model() or closed_chain(config) "
+        f"(the ITD II's Robot), got {type(robot).__name__}",
     )
 
 
@@ -350,9 +354,10 @@ class Controller:
     """PD servo + disturbance feed-forward (see the module doc).
 
     Args:
-        robot: the controller's model of the robot: a :class:`ClosedChain`, or an object
+        robot: the controller's model of the robot: a :class:`ClosedChain`, an object
             that provides its own :class:`ControlModel` through ``control_model()`` (the
-            ITD II's ``Robot``).
+            ITD II's ``Robot``), or one that provides its chain through
+            ``closed_chain(config)`` (:func:`control_model`).
         config: :class:`ControllerConfig`; its ``feedforward`` must be one the model offers.
 
     Attributes:
