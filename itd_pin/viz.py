@@ -3,10 +3,9 @@
 :class:`Viewer` shows a :class:`~itd_pin.model.chain.ClosedChain` (the visual
 primitives of its own URDF, or its MJCF's geoms, as a ``pin.GeometryModel``),
 its loop closures (a marker at each closure anchor), the world frame, chosen
-frames as triads and the tool's target; it replays a simulation (any result
-with ``time`` and either the configurations ``q`` or the tool and base poses;
-:class:`~itd_pin.simulation.loop.SimulationResult`, of the ITD II or any chain,
-qualifies) at real time
+frames as triads and the tool's target; it replays a simulation (a
+:class:`~itd_pin.simulation.loop.SimulationResult` of the ITD II or any chain:
+its configurations ``q``, or its tool and base poses) at real time
 or slowed down, with the tool's deviation from its target magnified (the
 mechanism reassembled around the magnified tool by the chain's closed-loop
 inverse kinematics) and optional force arrows along the actuated joints'
@@ -107,8 +106,9 @@ class Replay:
 
     @classmethod
     def of(cls, result) -> Replay:
-        """Read a simulation result by its fields: ``time``; ``q``; ``tool_in_world``;
-        ``tool_target`` or ``tool_desired``; ``base_in_world``; ``forces`` or ``force``.
+        """The frames of a :class:`~itd_pin.simulation.loop.SimulationResult` (or anything
+        with its fields: ``time``, and ``q`` or ``tool_in_world``; optionally
+        ``tool_desired``, ``base_in_world``, ``force``).
 
         Raises:
             InvalidInputError: No ``time``, or neither configurations nor tool poses.
@@ -116,21 +116,18 @@ class Replay:
         if isinstance(result, Replay):
             return result
 
-        def field(*names):
-            for name in names:
-                value = getattr(result, name, None)
-                if value is not None:
-                    return np.asarray(value, dtype=float)
-            return None
+        def field(name):
+            value = getattr(result, name, None)
+            return None if value is None else np.asarray(value, dtype=float)
 
         time = field("time")
         replay = cls(
             time=time,
             q=field("q"),
             tool_in_world=field("tool_in_world"),
-            tool_target=field("tool_target", "tool_desired"),
-            root_in_world=field("base_in_world", "root_in_world"),
-            forces=field("forces", "force"),
+            tool_target=field("tool_desired"),
+            root_in_world=field("base_in_world"),
+            forces=field("force"),
         )
         if time is None or time.ndim != 1 or time.size < 1:
             raise InvalidInputError("result", "expected a simulation result with a time series")

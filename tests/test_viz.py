@@ -151,13 +151,19 @@ def test_animation_of_a_simulation(robot, itd_run):
         viewer.animate(res, fps=500)
 
 
-def _servers() -> set[str]:
-    out = subprocess.run(["pgrep", "-f", "itd_pin._meshcat_server"], capture_output=True, text=True)
-    return set(out.stdout.split())
+def _our_servers() -> set[int]:
+    """PIDs of the meshcat servers this test process started (other processes on the machine
+    may run their own)."""
+    out = subprocess.run(
+        ["pgrep", "-P", str(os.getpid()), "-f", "itd_pin._meshcat_server"],
+        capture_output=True,
+        text=True,
+    )
+    return {int(pid) for pid in out.stdout.split()}
 
 
 def test_a_failed_viewer_leaves_no_server(robot):
-    before = _servers()
+    before = _our_servers()
     with pytest.raises(InvalidInputError, match="strut_model"):
         Viewer(robot, strut_model="rubber")
     with pytest.raises(InvalidInputError, match="frames"):
@@ -166,9 +172,10 @@ def test_a_failed_viewer_leaves_no_server(robot):
         Viewer(object())
     with pytest.raises(InvalidInputError, match="options"):
         Viewer(ClosedChain.example("five-bar"), strut_model="lumped")
-    with Viewer(robot):
-        assert len(_servers() - before) == 1  # the pattern sees our server
-    assert _servers() <= before
+    assert _our_servers() == before
+    with Viewer(robot) as viewer:
+        assert _our_servers() == before | {viewer.server_proc.pid}  # the pattern sees it
+    assert _our_servers() == before
 
 
 def test_the_itd_replay_rebuilds_the_mechanism_around_the_magnified_tool(robot, itd_run):
