@@ -497,7 +497,7 @@ class Robot:
 
     def _kernel_constants(self, check_limits: bool) -> np.ndarray:
         """Packed constants for the compiled closed form (cached per gravity and flag)."""
-        key = (tuple(self.gravity_world), bool(check_limits))
+        key = (self.gravity_world.tobytes(), bool(check_limits))
         cache = self.__dict__.setdefault("_kernel_cache", {})
         if key not in cache:
             cache[key] = pack_parameters(self.params, self.gravity_world, check_limits)

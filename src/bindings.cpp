@@ -220,25 +220,24 @@ NB_MODULE(_core, m)
   using Out2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
   using Out3 = nb::ndarray<double, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
   m.attr("CLOSED_FORM_PARAMETER_SIZE") = kParameterSize;
+  using InN = nb::ndarray<const double, nb::c_contig, nb::device::cpu>; // any shape, C order
+  using OutN = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
   m.def(
     "closed_form_batch",
-    [](In1 pack, In3 tool_pose, In2 tool_twist, In2 tool_acc, In3 base_pose, In2 base_twist, In2 base_acc,
-       double singular_strut_z_ratio, double singular_pivot, Out3 forces, Out2 q, Out2 status, int threads) {
-      const std::size_t n = tool_pose.shape(0);
-      const auto rows = [n](std::size_t rows_n, std::size_t cols, std::size_t want) {
-        return rows_n == n && cols == want;
-      };
+    [](In1 pack, InN tool_pose, InN tool_twist, InN tool_acc, InN base_pose, InN base_twist, InN base_acc,
+       double singular_strut_z_ratio, double singular_pivot, OutN forces, OutN q, OutN status, int threads) {
+      // n samples of (4, 4) poses, 6-vectors, (7, 6) forces, 6 positions, 3 status entries, in
+      // any leading shape (one unbatched sample needs no batch axis)
+      const std::size_t n = tool_pose.size() / 16;
       if (pack.shape(0) != std::size_t(kParameterSize))
         throw std::invalid_argument("pack: wrong size");
       if (
-        tool_pose.shape(1) != 4 || tool_pose.shape(2) != 4 || base_pose.shape(0) != n || base_pose.shape(1) != 4
-        || base_pose.shape(2) != 4 || !rows(tool_twist.shape(0), tool_twist.shape(1), 6)
-        || !rows(tool_acc.shape(0), tool_acc.shape(1), 6) || !rows(base_twist.shape(0), base_twist.shape(1), 6)
-        || !rows(base_acc.shape(0), base_acc.shape(1), 6) || forces.shape(0) != n || forces.shape(1) != 7
-        || forces.shape(2) != 6 || !rows(q.shape(0), q.shape(1), 6) || !rows(status.shape(0), status.shape(1), 3))
-        throw std::invalid_argument("closed_form_batch: inconsistent shapes");
+        tool_pose.size() != 16 * n || base_pose.size() != 16 * n || tool_twist.size() != 6 * n
+        || tool_acc.size() != 6 * n || base_twist.size() != 6 * n || base_acc.size() != 6 * n
+        || forces.size() != 42 * n || q.size() != 6 * n || status.size() != 3 * n)
+        throw std::invalid_argument("closed_form_batch: inconsistent sizes");
       nb::gil_scoped_release release;
-      closed_form_batch(
+      return closed_form_batch(
         pack.data(), std::int64_t(n), tool_pose.data(), tool_twist.data(), tool_acc.data(), base_pose.data(),
         base_twist.data(), base_acc.data(), singular_strut_z_ratio, singular_pivot, forces.data(), q.data(),
         status.data(), threads);

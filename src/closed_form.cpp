@@ -306,19 +306,25 @@ namespace itd_pin_core
     }
   } // namespace
 
-  void closed_form_batch(
+  std::int64_t closed_form_batch(
     const double * pack, std::int64_t n, const double * tool_pose, const double * tool_twist,
     const double * tool_acc, const double * base_pose, const double * base_twist, const double * base_acc,
     double z_ratio, double singular_pivot, double * forces, double * q, double * status, int threads)
   {
     const Params P(pack);
+    const auto first_failure = [n, status]() -> std::int64_t {
+      for (std::int64_t k = 0; k < n; ++k)
+        if (status[3 * k] != 0.0)
+          return k;
+      return -1;
+    };
     threads = int(std::max<std::int64_t>(1, std::min<std::int64_t>(threads, n)));
     if (threads == 1)
     {
       range(
         P, 0, n, tool_pose, tool_twist, tool_acc, base_pose, base_twist, base_acc, z_ratio, singular_pivot,
         forces, q, status);
-      return;
+      return first_failure();
     }
     std::vector<std::thread> pool;
     pool.reserve(std::size_t(threads - 1));
@@ -331,5 +337,6 @@ namespace itd_pin_core
       singular_pivot, forces, q, status);
     for (auto & th : pool)
       th.join();
+    return first_failure();
   }
 } // namespace itd_pin_core

@@ -14,11 +14,11 @@ namespace itd_pin_core
   constexpr int kStatusOk = 0, kStatusUnreachable = 1, kStatusSingular = 2, kStatusJacobian = 3,
                 kStatusStroke = 4;
 
-  // Forces and slider positions for n samples; status[3 k] != 0 names the first failure of
-  // sample k (code, strut, value). threads <= 1: this thread; otherwise the samples are split
+  // Forces and slider positions for n samples; status[3 k] != 0 names the failure of sample
+  // k (code, strut, value). Returns the first failed sample, -1 if none. threads <= 1: this thread; otherwise the samples are split
   // into `threads` contiguous ranges, each on its own std::thread, created and joined in this
   // call (no pool survives it: safe across fork()).
-  void closed_form_batch(
+  std::int64_t closed_form_batch(
     const double * pack, std::int64_t n, const double * tool_pose, const double * tool_twist,
     const double * tool_acc, const double * base_pose, const double * base_twist, const double * base_acc,
     double singular_strut_z_ratio, double singular_pivot, double * forces, double * q, double * status,

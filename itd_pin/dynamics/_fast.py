@@ -109,26 +109,26 @@ def closed_form_force_parts(
     their sum (row 6).
 
     Also returns the actuator positions q (N, 6) [m] (eq. 5). ``pack`` comes from
-    :func:`pack_parameters`; the states are validated, batched world states
-    (see :class:`~itd_pin.BodyState`).
+    :func:`pack_parameters`; the states are validated world states (see
+    :class:`~itd_pin.BodyState`), batched or one unbatched sample.
 
     Raises:
         UnreachablePoseError, SingularityError: as the NumPy reference does.
         StrokeLimitError: a slider leaves its stroke (when packed with ``check_limits``).
     """
-    n = tool_pose.shape[0]
+    n = tool_pose.size // 16  # an unbatched (4, 4) pose is one sample
     out = np.empty((n, 7, 6))
     qout = np.empty((n, 6))
     info = np.empty((n, 3))
-    c = np.ascontiguousarray
-    _kernel()(
+    # arrays that are not C-contiguous float64 are converted (copied) at the boundary
+    failed = _kernel()(
         pack,
-        c(tool_pose),
-        c(tool_twist),
-        c(tool_acc),
-        c(base_pose),
-        c(base_twist),
-        c(base_acc),
+        tool_pose,
+        tool_twist,
+        tool_acc,
+        base_pose,
+        base_twist,
+        base_acc,
         SINGULAR_STRUT_Z_RATIO,
         SINGULAR_PIVOT,
         out,
@@ -136,7 +136,7 @@ def closed_form_force_parts(
         info,
         threads() if n >= PARALLEL_THRESHOLD else 1,
     )
-    if info[:, 0].any():
+    if failed >= 0:
         _raise(pack, info, n)
     return out, qout
 

@@ -76,7 +76,8 @@ def closed_form_forces(
     ``"numpy"`` the vectorised reference implementation. Both give the same
     numbers (to rounding; tested).
     """
-    tb, bb = batch_pair(tool, base)
+    # one unbatched sample goes to the kernel as it is (no batch axis to add)
+    tb, bb = (tool, base) if not (tool.batched or base.batched) else batch_pair(tool, base)
     keep = [
         k
         for k, name in enumerate(FORCE_COMPONENTS)
@@ -93,6 +94,7 @@ def closed_form_forces(
             bb.acceleration,
         )
     elif backend == "numpy":
+        tb, bb = batch_pair(tool, base)
         kin = robot.slider_kinematics(tb, bb)
         if check_limits:
             check_stroke(robot.params, kin.q, tool.batched)
