@@ -416,6 +416,10 @@ class CompiledPlantCore:
             the steps completed; ``status`` 0 when all ``n`` were.
         """
         n = (root_q.shape[0] - 1) // 2
+        if n < 1:
+            raise InvalidInputError(
+                "root_q", f"the half-step grid needs 2 n + 1 >= 3 rows, got {root_q.shape[0]}"
+            )
         qs, vs, res = np.empty((n, self.nq)), np.empty((n, self.nv)), np.empty(n)
         status, done, value = self.chain._core.steps_into(
             q, v, forces, root_q, root_v, root_acc, n, qs, vs, res
