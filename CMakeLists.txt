@@ -35,7 +35,7 @@ message(STATUS "itd_pin._core: Pinocchio ${PINOCCHIO_WHEEL_VERSION} from ${CMEEL
 
 # Translation units split so that none needs much more than ~1.5 GB to compile (docs/CORE.md)
 nanobind_add_module(_core NB_STATIC NOMINSIZE
-  src/bindings.cpp src/closed_loop.cpp src/plant.cpp src/model_io.cpp src/closed_form.cpp src/itd_state.cpp)
+  src/bindings.cpp src/closed_loop.cpp src/plant.cpp src/plant_dynamics.cpp src/model_io.cpp src/closed_form.cpp src/itd_state.cpp)
 find_package(Threads REQUIRED)
 target_include_directories(_core SYSTEM PRIVATE "${CMEEL_PREFIX}/include" "${CMEEL_PREFIX}/include/eigen3")
 target_compile_definitions(_core PRIVATE

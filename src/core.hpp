@@ -6,12 +6,15 @@
 // (Boost serialization string, loadFromString); each loop closure as its two anchors
 // (parent joint id, placement in the joint frame) and its kind (3: spherical, 6: fixed).
 //
-// Translation units (each compiles in well under 3 GB; they build in parallel):
-//   closed_loop.cpp  residuals, Jacobians, drifts, completion, projection, inverse dynamics
-//   plant.cpp        constraintDynamics, the RK4 + projection steps
-//   model_io.cpp     the model's Boost serialization (the heaviest headers)
-//   bindings.cpp     the nanobind module
-//   closed_form.cpp  the ITD's closed-form kernel (robot-specific; no Pinocchio)
+// Translation units (each compiler process well under 3 GB; they build in parallel;
+// docs/CORE.md lists the measured peaks):
+//   closed_loop.cpp     residuals, Jacobians, drifts, completion, projection, inverse dynamics
+//   plant_dynamics.cpp  constraintDynamics
+//   plant.cpp           the plant's RK4 + projection steps
+//   model_io.cpp        the model's Boost serialization
+//   bindings.cpp        the nanobind module
+//   closed_form.cpp     the ITD's closed-form kernel (robot-specific; no Pinocchio)
+//   itd_state.cpp       the ITD's known state for its Pinocchio model (robot-specific)
 #pragma once
 
 #include <cstdint>
@@ -56,10 +59,10 @@ namespace itd_pin_core
     double residual = 0.0;
   };
 
-  struct PlantState; // plant.cpp: the constraint models and settings of constraintDynamics
+  struct PlantState; // plant_dynamics.cpp: constraint models and settings of constraintDynamics
   struct PlantDeleter
   {
-    void operator()(PlantState * p) const; // plant.cpp
+    void operator()(PlantState * p) const; // plant_dynamics.cpp
   };
 
   class ClosedLoopCore
@@ -140,6 +143,10 @@ namespace itd_pin_core
     Vec drift_after_fk();
     void solve_forces(IdResult & out, const IVecRef & actuated, const IVecRef & root);
     void theta_rate(const Vec & q0, const Vec & theta, const Vec & v, Vec & rate);
+    // plant_dynamics.cpp: the constraint models (loops + the root held to its prescribed motion)
+    void init_dynamics(
+      int root_joint, const IVecRef & actuated, const VecRef & viscous, const VecRef & coulomb,
+      double smoothing, bool friction, double prox_accuracy, double prox_mu, int prox_max_iter);
     template<typename RowQ, typename RowV>
     void set_root(Vec & q, Vec & v, const RowQ & rq, const RowV & rv)
     {
@@ -163,6 +170,15 @@ namespace itd_pin_core
     // plant (init_plant)
     std::unique_ptr<PlantState, PlantDeleter> plant_;
     int root_q_ = 0, root_v_ = 0, root_joint_ = -1;
+    struct StepSettings
+    {
+      IVec free; // v indices but the root's
+      double h = 1e-4, projection_tol = 1e-12, max_drift = 1e-6;
+      // the joints whose configuration is not Euclidean (theta_rate), root excluded
+      std::vector<int> free_flyers; // first velocity index of each free-flyer joint
+      std::vector<int> others;      // joint ids of the other non-Euclidean joints
+      Mat dint;
+    } step_;
   };
 
 } // namespace itd_pin_core

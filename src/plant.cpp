@@ -1,14 +1,12 @@
-// The plant: constraintDynamics under a prescribed root motion, Lie-group RK4 and the
-// projection onto the closures (the Python reference: itd_pin/simulation/plant.py).
-// constraintDynamics is not among the wheel's precompiled instantiations: this is the
-// heaviest translation unit, kept apart so that the others compile beside it.
+// The plant's integrator: Lie-group RK4 of constraintDynamics (plant_dynamics.cpp) under a
+// prescribed root motion and the projection onto the closures (the Python reference:
+// itd_pin/simulation/plant.py).
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
 #include "core.hpp"
 
-#include "pinocchio/algorithm/constrained-dynamics.hpp"
 #include "pinocchio/algorithm/joint-configuration.hpp"
 #include "pinocchio/algorithm/kinematics.hpp"
 #include "pinocchio/algorithm/jacobian.hpp"
@@ -16,97 +14,36 @@
 
 namespace itd_pin_core
 {
-  struct PlantState
-  {
-    pin::RigidConstraintModelVector cms;
-    pin::RigidConstraintDataVector cds;
-    pin::ProximalSettings prox;
-    IVec act, free;
-    Vec viscous, coulomb, tau;
-    double smoothing = 1.0, h = 1e-4, projection_tol = 1e-12, max_drift = 1e-6;
-    bool friction = false;
-    // the joints whose configuration is not Euclidean (theta_rate), root excluded
-    std::vector<int> free_flyers; // first velocity index of each free-flyer joint
-    std::vector<int> others;      // joint ids of the other non-Euclidean joints
-    Mat dint;
-  };
-
-  void PlantDeleter::operator()(PlantState * p) const
-  {
-    delete p;
-  }
-
-  // Forward dynamics with the root joint driven along a prescribed motion (a 6-D constraint
-  // root-world whose desired acceleration is set on its data), see simulation/plant.py.
+  // The plant: constraintDynamics (plant_dynamics.cpp) under the root's prescribed motion,
+  // then the integrator's settings.
   void ClosedLoopCore::init_plant(
     int root_joint, const IVecRef & actuated, const VecRef & viscous, const VecRef & coulomb,
     double smoothing, bool friction, double step, double projection_tol, double max_drift,
     double prox_accuracy, double prox_mu, int prox_max_iter)
   {
-    if (
-      root_joint < 1 || root_joint >= model_.njoints || model_.joints[root_joint].nv() != 6
-      || model_.joints[root_joint].nq() != 7)
-      throw std::invalid_argument("the prescribed root must be a free-flyer joint");
-    std::unique_ptr<PlantState, PlantDeleter> p(new PlantState());
-    for (const Loop & l : loops_)
-      p->cms.emplace_back(
-        l.size == 3 ? pin::CONTACT_3D : pin::CONTACT_6D, model_, l.joint1, l.placement1, l.joint2,
-        l.placement2, pin::LOCAL);
-    p->cms.emplace_back(
-      pin::CONTACT_6D, model_, pin::JointIndex(root_joint), pin::SE3::Identity(), pin::JointIndex(0),
-      pin::SE3::Identity(), pin::LOCAL);
-    for (const auto & cm : p->cms)
-      p->cds.emplace_back(cm);
-    pin::initConstraintDynamics(model_, data_, p->cms, p->cds);
-    p->prox = pin::ProximalSettings(prox_accuracy, prox_mu, prox_max_iter);
-    root_q_ = model_.idx_qs[root_joint];
-    root_v_ = model_.idx_vs[root_joint];
-    root_joint_ = root_joint;
-    p->act = actuated;
-    p->viscous = viscous;
-    p->coulomb = coulomb;
-    p->smoothing = smoothing;
-    p->friction = friction;
-    p->h = step;
-    p->projection_tol = projection_tol;
-    p->max_drift = max_drift;
-    p->free.resize(model_.nv - 6);
+    init_dynamics(
+      root_joint, actuated, viscous, coulomb, smoothing, friction, prox_accuracy, prox_mu, prox_max_iter);
+    StepSettings & s = step_;
+    s.h = step;
+    s.projection_tol = projection_tol;
+    s.max_drift = max_drift;
+    s.free.resize(model_.nv - 6);
     Eigen::Index k = 0;
     for (int i = 0; i < model_.nv; ++i)
       if (i < root_v_ || i >= root_v_ + 6)
-        p->free[k++] = i;
-    p->tau = Vec::Zero(model_.nv);
+        s.free[k++] = i;
+    s.free_flyers.clear();
+    s.others.clear();
     for (int j = 1; j < model_.njoints; ++j)
     {
       if (j == root_joint || model_.joints[j].nq() == model_.joints[j].nv())
         continue;
       if (model_.joints[j].shortname() == "JointModelFreeFlyer")
-        p->free_flyers.push_back(model_.idx_vs[j]);
+        s.free_flyers.push_back(model_.idx_vs[j]);
       else
-        p->others.push_back(j);
+        s.others.push_back(j);
     }
-    p->dint = Mat::Zero(model_.nv, model_.nv);
-    plant_ = std::move(p);
-  }
-
-  // Full acceleration for actuator forces (held) and the root's spatial acceleration.
-  const Vec & ClosedLoopCore::acceleration(
-    const VecRef & q, const VecRef & v, const VecRef & forces, const VecRef & root_acc)
-  {
-    PlantState & p = *plant_;
-    p.tau.setZero();
-    for (Eigen::Index i = 0; i < p.act.size(); ++i)
-    {
-      double f = forces[i];
-      if (p.friction)
-      {
-        const double w = v[p.act[i]];
-        f += -(p.viscous[i] * w + p.coulomb[i] * std::tanh(w / p.smoothing));
-      }
-      p.tau[p.act[i]] = f;
-    }
-    p.cds.back().contact_acceleration_desired = pin::Motion(root_acc);
-    return pin::constraintDynamics(model_, data_, q, v, p.tau, p.cms, p.cds, p.prox);
+    s.dint = Mat::Zero(model_.nv, model_.nv);
   }
 
   // d theta / dt = J(theta)^-1 v on every non-Euclidean joint but the root (J: dIntegrate
@@ -115,7 +52,7 @@ namespace itd_pin_core
   // SE(3) group): computed alone instead of the whole (nv, nv) matrix.
   void ClosedLoopCore::theta_rate(const Vec & q0, const Vec & theta, const Vec & v, Vec & rate)
   {
-    PlantState & p = *plant_;
+    StepSettings & p = step_;
     rate = v;
     Eigen::Matrix<double, 6, 6> jexp;
     for (int iv : p.free_flyers)
@@ -146,7 +83,7 @@ namespace itd_pin_core
       throw std::invalid_argument("init_plant was not called");
     if (root_q.rows() < 2 * n + 1 || root_v.rows() < 2 * n + 1 || root_acc.rows() < 2 * n + 1)
       throw std::invalid_argument("the root motion grid needs 2 n + 1 rows");
-    PlantState & p = *plant_;
+    const StepSettings & p = step_;
     Vec q = q0, v = v0;
     const double h = p.h;
     Vec k1, k2, k3, k4, q2(model_.nq), q3(model_.nq), q4(model_.nq), q_new(model_.nq);
