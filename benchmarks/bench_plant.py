@@ -5,11 +5,14 @@ Usage: ``python benchmarks/bench_plant.py [--json PATH] [--quick]``
 Both plants get the same initial state and the same actuator-force history
 (static holding forces plus sines, held over 1 ms samples as the controller
 does) on a fixed, tilted base. The reference is
-our plant at a fine step (RK4, 25 us). For each plant a ladder of steps is
-timed; the comparison picks, for each, the largest step whose tool-position
-error against the reference is within the accuracy target, so that the cost
-ratio compares equal accuracy. Goal (issue 4): our wall time per simulated
-second <= 1.0x MuJoCo's at equal or better accuracy.
+our own compiled plant at a fine step (RK4, 25 us; its distance to half that
+step and to the Python backend at half that step is reported). For each plant
+a ladder of steps is timed (MuJoCo: RK4, solref swept over 1, 2 and 4 steps);
+the comparison picks, per accuracy level, the cheapest run whose tool-position
+and closure errors are within it, so that the cost ratio compares equal
+accuracy. Goals (issue 12): our wall time per simulated second <= 0.5x
+MuJoCo's at 1e-9 m and <= 1.0x at 1e-8 m. The forces change every 1 ms (the
+controller's hold), so neither plant can take a larger step than 1 ms here.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ import time
 import numpy as np
 
 from itd_pin import BodyState, Robot, motion
-from itd_pin._bench import machine, utc_now
+from itd_pin._bench import load_average, machine, utc_now
 from itd_pin._io import write_json_atomic
 from itd_pin.exceptions import ItdError
 from itd_pin.simulation.mujoco_plant import MujocoPlant
@@ -67,20 +70,32 @@ def run(quick: bool = False) -> dict:
     base_pose, tool0, forces = _setup(robot)
     base = motion.StaticPose(base_pose)
 
-    def ours(step, repeats=1):
-        plant = Plant(robot, PlantConfig(step=step))
+    def ours(step, repeats=1, backend="compiled", span=duration):
+        plant = Plant(robot, PlantConfig(step=step, backend=backend))
         q0, v0 = plant.initial_state(tool0, base.state(0.0))
         every = max(1, round(0.01 / step))
         walls = []
         for _ in range(repeats):
             t0 = time.perf_counter()
-            res = plant.simulate(
-                base, lambda t, q, v: forces(t), duration, q0, v0, record_every=every
-            )
+            res = plant.simulate(base, lambda t, q, v: forces(t), span, q0, v0, record_every=every)
             walls.append(time.perf_counter() - t0)
         return res.tool_in_world[:, :3, 3], res.time, walls, res.max_closure_residual(), (q0, v0)
 
+    load_before = load_average()
     ref_pos, ref_t, _, _, (q0, v0) = ours(2.5e-5)
+    # how tight the reference is: the same plant at half its step over the whole run, and the
+    # Python backend (the oracle) at half its step over the first 20 ms
+    half_pos, _, _, _, _ = ours(1.25e-5)
+    py_span = 0.02
+    py_pos, py_t, _, _, _ = ours(1.25e-5, backend="python", span=py_span)
+    reference_check = {
+        "reference": "our compiled plant, RK4, step 2.5e-5 s, projection tol 1e-12 m",
+        "vs_compiled_half_step_m": float(np.abs(half_pos - ref_pos).max()),
+        "vs_python_backend_half_step_m": float(
+            np.abs(py_pos[-1] - ref_pos[np.argmin(np.abs(ref_t - py_t[-1]))]).max()
+        ),
+        "python_backend_span_s": py_span,
+    }
 
     def error(pos, times):
         # compare at the reference's recorded instants (both record every 10 ms)
@@ -180,13 +195,17 @@ def run(quick: bool = False) -> dict:
         "ratio_wall_per_sim_s": best["pinocchio"]["wall_per_sim_s"]
         / best["mujoco"]["wall_per_sim_s"],
         "accuracy_levels": levels,
+        "reference_check": reference_check,
         "repeats": REPEATS,
         "ladder": rows,
         "by_accuracy_m": by_accuracy,
         "settings": {
             "duration_s": duration,
             "accuracy_target_m": ACCURACY_TARGET_M,
-            "reference": "Pinocchio plant, RK4, step 2.5e-5 s",
+            "reference": "our own (compiled) Pinocchio plant, RK4, step 2.5e-5 s: a "
+            "self-convergence error for ours; MuJoCo's error also holds the two models' small "
+            "differences (reference_check: its distance to half the step, and to the Python "
+            "backend at half the step over the first 20 ms)",
             "mujoco": "RK4, connect solref=(k*timestep, 1) for k in "
             f"{SOLREF_FACTORS} (the cheapest run within each accuracy level is chosen), "
             "solimp=(0.9999, 0.9999, 0.001, 0.5, 2), Newton solver, tolerance 1e-14, "
@@ -195,6 +214,7 @@ def run(quick: bool = False) -> dict:
             "every step (tol 1e-12 m)",
             "timing": f"median (and minimum) of {REPEATS} repeats, one process",
         },
+        "load_average": {"before": load_before, "after": load_average()},
         "machine": machine(),
         "versions": {**versions(), "mujoco": __import__("mujoco").__version__},
         "date": utc_now(),
@@ -224,6 +244,17 @@ def main(argv: list[str] | None = None) -> int:
             f"{lv['mujoco_step_s']:g}, solref {lv['mujoco_solref_s']:g}); ratio "
             f"{lv['ratio']:.2f} (goal <= {lv['ratio_goal']}): {met}"
         )
+    rc = res["reference_check"]
+    print(
+        f"reference ({rc['reference']}): {rc['vs_compiled_half_step_m']:.1e} m from half its "
+        f"step, {rc['vs_python_backend_half_step_m']:.1e} m from the Python backend at half "
+        f"its step ({rc['python_backend_span_s']:g} s)"
+    )
+    lo = res["load_average"]
+    print(
+        f"load average (1 min) before {lo['before'].get('1min', float('nan')):.2f}, after "
+        f"{lo['after'].get('1min', float('nan')):.2f}"
+    )
     p, m = res["pinocchio"], res["mujoco"]
     print(
         f"at <= {ACCURACY_TARGET_M:g} m: pinocchio step {p['step_s']:g} s, "
