@@ -393,10 +393,9 @@ def _simulate_robot(args: argparse.Namespace):
                 raise InvalidInputError(
                     flag, f"{args.robot} has a fixed base: it has no base sensing"
                 )
-    home = (
-        chain.workspace.home if chain.workspace is not None else chain.tool_pose(chain.q_reference)
-    )
-    return chain, hand_held, home
+    # the tool at the reference assembly (root at the origin): its uncontrolled components
+    # (a five-bar's orientation) are the mechanism's own, not an error
+    return chain, hand_held, chain.tool_pose(chain.q_reference)
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
