@@ -1,13 +1,16 @@
 """The layering (docs/LOOPS.md): the generic closed-chain core imports nothing of the ITD II.
 
-Every module's imports are read with ``ast`` (module level and inside functions,
+Every generic module's imports are read with ``ast`` (module level and inside functions,
 ``import x`` and ``from x import y``, relative imports resolved), so a lazy import
-inside a function counts like any other.
+inside a function counts like any other; and importing every generic module at once (in
+a fresh interpreter) loads no module of the ITD layer, so nothing reaches it indirectly.
 """
 
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -31,7 +34,10 @@ GENERIC = (
     "itd_pin/model/",
     "itd_pin/simulation/",
     "itd_pin/description/chain_mjcf.py",
+    "itd_pin/description/examples.py",
+    "itd_pin/description/urdf_writer.py",
     "itd_pin/viz.py",
+    "itd_pin/chain_summary.py",
     "itd_pin/control/",
     "itd_pin/estimation/",
     "itd_pin/dynamics/closed_loop.py",
@@ -93,6 +99,22 @@ def test_the_generic_list_names_existing_files():
 def test_generic_module_imports_nothing_of_the_itd(path):
     bad = sorted(name for name in imports(path) if name in ITD_LAYER)
     assert not bad, f"{path.relative_to(PACKAGE.parent)} imports the ITD layer: {bad}"
+
+
+def test_importing_the_generic_core_loads_nothing_of_the_itd():
+    """Indirect imports too: a generic module importing another generic module that
+    imports the ITD layer at module level would load it here."""
+    names = [_module_name(f) for f in _generic_files()]
+    code = (
+        "import importlib, sys\n"
+        f"for name in {names!r}:\n"
+        "    importlib.import_module(name)\n"
+        f"print(sorted(set(sys.modules) & set({sorted(ITD_LAYER)!r})))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert out.stdout.strip() == "[]", out.stdout
 
 
 def test_the_import_reader_sees_lazy_and_relative_imports(tmp_path):

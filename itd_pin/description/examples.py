@@ -25,8 +25,14 @@ from dataclasses import dataclass, fields
 import numpy as np
 from lxml import etree
 
-from itd_pin.description.params import cylinder_inertia
-from itd_pin.description.urdf import _fixed_child, _fmt, _inertial, _origin, _shape
+from itd_pin.description.urdf_writer import (
+    _fixed_child,
+    _fmt,
+    _inertial,
+    _origin,
+    _shape,
+    cylinder_inertia,
+)
 from itd_pin.exceptions import InvalidParameterError
 
 EXAMPLES: tuple[str, ...] = ("gough-stewart", "delta", "five-bar")

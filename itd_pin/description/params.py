@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from itd_pin._validation import finite_real
+from itd_pin.description.urdf_writer import box_inertia, cylinder_inertia
 from itd_pin.exceptions import InvalidParameterError
 
 N_AXES = 6
@@ -67,24 +68,6 @@ def _check_inertia(inertia: np.ndarray, name: str) -> None:
             f"principal moments {eig} [kg m^2] violate the triangle inequality "
             "(I1 + I2 >= I3): no physical body has them",
         )
-
-
-def cylinder_inertia(mass: float, radius: float, length: float) -> np.ndarray:
-    """Inertia [kg m^2] of a solid cylinder about its centre, axis along z.
-
-    Args:
-        mass: Mass [kg].
-        radius: Radius [m].
-        length: Length along z [m].
-    """
-    ixx = mass * (3.0 * radius**2 + length**2) / 12.0
-    return np.diag([ixx, ixx, 0.5 * mass * radius**2])
-
-
-def box_inertia(mass: float, size: tuple[float, float, float]) -> np.ndarray:
-    """Inertia [kg m^2] of a solid box about its centre; ``size`` are edge lengths [m]."""
-    x, y, z = size
-    return mass / 12.0 * np.diag([y**2 + z**2, x**2 + z**2, x**2 + y**2])
 
 
 @dataclass(frozen=True, eq=False)

@@ -35,10 +35,17 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-import pinocchio as pin
 from lxml import etree
 
-from itd_pin.description.params import N_AXES, RobotParams, cylinder_inertia
+from itd_pin.description.params import N_AXES, RobotParams
+from itd_pin.description.urdf_writer import (
+    _fixed_child,
+    _fmt,
+    _inertial,
+    _origin,
+    _shape,
+    cylinder_inertia,
+)
 from itd_pin.exceptions import InvalidInputError
 
 StrutModel = Literal["lumped", "distributed"]
@@ -110,52 +117,6 @@ def universal_joint_rotation(params: RobotParams, i: int) -> np.ndarray:
     a1 /= np.linalg.norm(a1)
     a2 = np.cross(d, a1)
     return np.column_stack([a1, a2, d])
-
-
-def _fmt(values) -> str:
-    return " ".join(repr(float(v)) for v in np.ravel(values))
-
-
-def _origin(parent: etree._Element, xyz=(0.0, 0.0, 0.0), rotation: np.ndarray | None = None):
-    attrs = {"xyz": _fmt(xyz)}
-    rpy = np.zeros(3) if rotation is None else pin.rpy.matrixToRpy(rotation)
-    attrs["rpy"] = _fmt(rpy)
-    return etree.SubElement(parent, "origin", attrs)
-
-
-def _inertial(link: etree._Element, mass: float, com, inertia: np.ndarray) -> None:
-    inertial = etree.SubElement(link, "inertial")
-    _origin(inertial, com)
-    etree.SubElement(inertial, "mass", value=repr(float(mass)))
-    etree.SubElement(
-        inertial,
-        "inertia",
-        ixx=repr(float(inertia[0, 0])),
-        ixy=repr(float(inertia[0, 1])),
-        ixz=repr(float(inertia[0, 2])),
-        iyy=repr(float(inertia[1, 1])),
-        iyz=repr(float(inertia[1, 2])),
-        izz=repr(float(inertia[2, 2])),
-    )
-
-
-def _shape(
-    link: etree._Element,
-    kind: str,
-    geometry: dict[str, str],
-    material: str,
-    xyz=(0.0, 0.0, 0.0),
-    rotation: np.ndarray | None = None,
-    collision: bool = True,
-) -> None:
-    tags = ("visual", "collision") if collision else ("visual",)
-    for tag in tags:
-        el = etree.SubElement(link, tag)
-        _origin(el, xyz, rotation)
-        geom = etree.SubElement(el, "geometry")
-        etree.SubElement(geom, kind, geometry)
-        if tag == "visual":
-            etree.SubElement(el, "material", name=material)
 
 
 _MATERIALS = {
@@ -252,14 +213,6 @@ def build_urdf_tree(params: RobotParams, strut_model: str = "distributed") -> et
         etree.SubElement(loop, "link1", link=strut_end_link_name(i), xyz=_fmt((0, 0, 0)))
         etree.SubElement(loop, "link2", link=tool_joint_link_name(i), xyz=_fmt((0, 0, 0)))
     return robot
-
-
-def _fixed_child(robot: etree._Element, parent: str, child: str, xyz) -> etree._Element:
-    joint = etree.SubElement(robot, "joint", name=f"{child}_fixed", type="fixed")
-    _origin(joint, xyz)
-    etree.SubElement(joint, "parent", link=parent)
-    etree.SubElement(joint, "child", link=child)
-    return etree.SubElement(robot, "link", name=child)
 
 
 def _leg(robot: etree._Element, params: RobotParams, i: int, strut_model: str) -> None:
