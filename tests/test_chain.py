@@ -371,6 +371,8 @@ def test_robot_yaml_not_matching_its_urdf(tmp_path, yaml_text, match):
         ('<joint joint1="crank_hinge" joint2="rocker_hinge"/>', "<joint>.*cannot be expressed"),
         ('<connect site1="a" site2="b"/>', "site"),
         ('<connect body1="coupler" body2="nobody" anchor="0 0 0"/>', "nobody|Pinocchio"),
+        # Pinocchio 4.1 reads this anchor silently as garbage
+        ('<connect body1="coupler" body2="rocker" anchor="0 0 oops"/>', "anchor='0 0 oops'"),
     ],
 )
 def test_mjcf_equalities_pinocchio_cannot_express(tmp_path, equality, match):

@@ -231,3 +231,65 @@ def test_a_hand_held_root_moving_along_a_prescribed_motion_matches_mujoco(name):
     still = MujocoPlant(chain, timestep=1e-4)  # the same run with the root held still
     still.set_state(q0, v0)
     assert np.abs(still.simulate(held_fn, 0.2, record_every=10).actuator_q - ours).max() > 1e-3
+
+
+def wrist_mjcf() -> str:
+    """A 3-UPS/S spherical wrist written as MJCF: the platform on a central ball joint, three
+    prismatic legs whose universal joint is two hinges in one body (Pinocchio: a composite
+    joint), each leg's end joined to the platform by a <connect> (a spherical joint)."""
+    centre = np.array([0.0, 0.0, 0.15])
+    legs, connects = [], []
+    for i in range(3):
+        a = 2 * np.pi * i / 3
+        base = np.array([0.1 * np.cos(a), 0.1 * np.sin(a), 0.0])
+        top = centre + np.array([0.05 * np.cos(a + 0.5), 0.05 * np.sin(a + 0.5), 0.02])
+        z = (top - base) / np.linalg.norm(top - base)
+        x = np.cross([0.0, 1.0, 0.0], z)
+        x /= np.linalg.norm(x)
+        quat = pin.Quaternion(np.column_stack([x, np.cross(z, x), z]))
+        length = float(np.linalg.norm(top - base))
+        pos = " ".join(repr(float(c)) for c in base)
+        wxyz = " ".join(repr(float(c)) for c in (quat.w, quat.x, quat.y, quat.z))
+        legs.append(
+            f'<body name="leg_{i}" pos="{pos}" quat="{wxyz}">'
+            f'<joint name="leg_{i}_u1" type="hinge" axis="1 0 0"/>'
+            f'<joint name="leg_{i}_u2" type="hinge" axis="0 1 0"/>'
+            f'<geom type="cylinder" fromto="0 0 0 0 0 {0.6 * length!r}" size="0.006" mass="0.02"/>'
+            f'<body name="rod_{i}"><joint name="leg_{i}_slide" type="slide" axis="0 0 1"/>'
+            f'<geom type="cylinder" fromto="0 0 {0.4 * length!r} 0 0 {length!r}" size="0.004" '
+            'mass="0.01"/></body></body>'
+        )
+        connects.append(
+            f'<connect name="top_{i}" body1="rod_{i}" body2="platform" anchor="0 0 {length!r}"/>'
+        )
+    motors = "".join(f'<motor joint="leg_{i}_slide"/>' for i in range(3))
+    return (
+        '<mujoco model="wrist"><worldbody><body name="ground">'
+        '<geom type="cylinder" size="0.11 0.005" mass="1"/>'
+        '<body name="platform" pos="0 0 0.15"><joint name="wrist" type="ball"/>'
+        '<geom type="cylinder" size="0.06 0.005" pos="0 0 0.02" mass="0.1"/></body>'
+        f"{''.join(legs)}</body></worldbody><equality>{''.join(connects)}</equality>"
+        f"<actuator>{motors}</actuator></mujoco>"
+    )
+
+
+def test_a_wrist_with_ball_and_multi_joint_bodies_reads_as_mujoco_sees_it(tmp_path):
+    """MJCF with a ball joint and two hinges in one body (a 3-UPS/S wrist): mobility 3, and
+    away from qpos0 our closure residuals are MuJoCo's constraint violations (efc_pos)."""
+    path = tmp_path / "wrist.xml"
+    path.write_text(wrist_mjcf())
+    chain = ClosedChain.from_mjcf(path, tool="platform")
+    assert chain.mobility == 3 and chain.closure_rank == 9
+    m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        quat = rng.normal(size=4)
+        quat /= np.linalg.norm(quat)  # w x y z
+        rest = rng.uniform(-0.3, 0.3, chain.nq - 4)
+        d.qpos[:] = np.r_[quat, rest]
+        q = np.r_[quat[1:], quat[0], rest]  # Pinocchio's ball: x y z w, then the same order
+        mujoco.mj_forward(m, d)
+        ours = chain.closure_residual(q)
+        assert np.abs(ours).max() > 1e-3
+        np.testing.assert_allclose(ours, d.efc_pos[:9], atol=1e-12)

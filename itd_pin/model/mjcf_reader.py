@@ -1,13 +1,14 @@
 """Read a closed chain from MJCF: the tree plus ``<equality><connect>`` / ``<weld>`` loops.
 
 Pinocchio 4.1's ``buildModelAndLegacyConstraintsFromMJCF(path[, root_joint,
-root_joint_name])`` builds the tree and returns one ``RigidConstraintModel``
-(``CONTACT_3D``) per ``<connect>``. Its anchors follow MuJoCo's convention:
-``anchor`` is the point in ``body1``'s frame, and the second anchor (in
-``body2``) is where that point sits at ``qpos0`` (MuJoCo's ``eq_data[3:6]``;
-``tests/test_chain.py`` checks the residuals against MuJoCo's away from
-``qpos0``). It builds a 6-D constraint for some ``<weld>`` s and silently drops
-others (a weld between two moving bodies), so welds are read here (lxml): body1's
+root_joint_name])`` builds the tree. The loops are read here (lxml), in
+MuJoCo's convention: a ``<connect>``'s ``anchor`` is the point in ``body1``'s
+frame, and the second anchor (in ``body2``) is where that point sits at
+``qpos0`` (MuJoCo's ``eq_data[3:6]``; ``tests/test_chain.py`` checks the
+residuals against MuJoCo's away from ``qpos0``). Pinocchio's own
+``RigidConstraintModel`` s are not used: it reads a malformed ``anchor``
+silently (as garbage, not an error), and it builds a 6-D constraint for some
+``<weld>`` s and silently drops others (a weld between two moving bodies). Welds: body1's
 frame times ``relpose`` (body2 in body1: ``pos``, ``quat`` w x y z; from
 ``qpos0`` when the quaternion is zero, MuJoCo's default) must coincide with
 body2's frame, measured at ``anchor`` (in body2). Everything else under
@@ -48,7 +49,10 @@ def _body_frame(model: pin.Model, name: str | None, where: str) -> int:
     if name is None or name == "world":
         return 0  # the universe frame
     if not model.existFrame(name, pin.FrameType.BODY):
-        raise UrdfLoopError(f"{where}: body {name!r} is not in the model Pinocchio built")
+        raise UrdfLoopError(
+            f"{where}: body {name!r} is not in the model Pinocchio built (it reads only the "
+            "first body under <worldbody>: put the whole robot under one root body)"
+        )
     return model.getFrameId(name, pin.FrameType.BODY)
 
 
@@ -115,27 +119,18 @@ def load_mjcf(
         model, cms = pin.buildModelAndLegacyConstraintsFromMJCF(*args)
     except (RuntimeError, ValueError) as exc:
         raise UrdfLoopError(f"{path}: Pinocchio cannot read this MJCF ({exc})") from None
-    # pin 4.1 builds a 6-D constraint for some welds and drops others: welds are ours
-    cms = [cm for cm in cms if cm.type == pin.ContactType.CONTACT_3D]
-    if len(cms) != len(connects):
-        raise UrdfLoopError(
-            f"{path}: {len(connects)} <connect> elements but Pinocchio built {len(cms)} "
-            "constraints (are all bodies under the first <worldbody> body?)"
-        )
+    del cms  # its connect anchors are not always right (module notes): read them here
     loops: list[LoopClosure] = []
-    for k, (cm, (el, _)) in enumerate(zip(cms, connects, strict=True)):
+    for k, (el, where) in enumerate(connects):
         name = el.get("name") or f"connect_{k}"
-        ids = []
-        for i, (joint, placement) in enumerate(
-            ((cm.joint1_id, cm.joint1_placement), (cm.joint2_id, cm.joint2_placement)), 1
-        ):
-            jframe = model.getFrameId(model.names[joint], pin.FrameType.JOINT) if joint else 0
-            ids.append(
-                model.addFrame(
-                    pin.Frame(f"{name}_anchor{i}", joint, jframe, placement, pin.FrameType.OP_FRAME)
-                )
-            )
-        loops.append(loop_between_frames(model, name, "spherical", ids[0], ids[1]))
+        f1 = _body_frame(model, el.get("body1"), where)
+        f2 = _body_frame(model, el.get("body2"), where)
+        anchor = pin.SE3(np.eye(3), _floats(el, "anchor", 3, [0, 0, 0], where))
+        a1 = _add_frame(model, f"{name}_anchor1", f1, anchor)
+        data = model.createData()
+        pin.framesForwardKinematics(model, data, pin.neutral(model))  # MuJoCo's qpos0
+        a2 = _add_frame(model, f"{name}_anchor2", f2, data.oMf[f2].actInv(data.oMf[a1]))
+        loops.append(loop_between_frames(model, name, "spherical", a1, a2))
     data = model.createData()
     pin.framesForwardKinematics(model, data, pin.neutral(model))  # MuJoCo's qpos0
     for k, (el, where) in enumerate(welds):
