@@ -185,6 +185,7 @@ def run(quick: bool = False) -> dict:
                     "mujoco_step_s": m["step_s"],
                     "mujoco_solref_s": m["solref_s"],
                     "ratio": p["wall_per_sim_s"] / m["wall_per_sim_s"],
+                    "ratio_of_minima": p["wall_per_sim_s_min"] / m["wall_per_sim_s_min"],
                     "ratio_goal": 0.5 if target == 1e-9 else 1.0,
                     "both_reach_target": reached,
                 }
@@ -242,7 +243,8 @@ def main(argv: list[str] | None = None) -> int:
             f"at {lv['target_m']:g} m: ours {lv['ours_s_per_sim_s']:.3f} s/s (step "
             f"{lv['ours_step_s']:g}), mujoco {lv['mujoco_s_per_sim_s']:.3f} s/s (step "
             f"{lv['mujoco_step_s']:g}, solref {lv['mujoco_solref_s']:g}); ratio "
-            f"{lv['ratio']:.2f} (goal <= {lv['ratio_goal']}): {met}"
+            f"{lv['ratio']:.2f} of medians, {lv['ratio_of_minima']:.2f} of minima "
+            f"(goal <= {lv['ratio_goal']}): {met}"
         )
     rc = res["reference_check"]
     print(

@@ -67,6 +67,17 @@ def check_stroke(params, q: np.ndarray, batched: bool) -> None:
         )
 
 
+_KEEP = {
+    model: [
+        k
+        for k, name in enumerate(FORCE_COMPONENTS)
+        if model == "closed_form" or name not in VELOCITY_COMPONENTS
+    ]
+    for model in ("closed_form", "closed_form_no_velocity_terms")
+}
+"""The force components each closed-form model keeps (indices into FORCE_COMPONENTS)."""
+
+
 def closed_form_forces(
     robot, tool, base, model: str, check_limits: bool, backend: str = "compiled"
 ) -> ActuatorForces:
@@ -78,11 +89,7 @@ def closed_form_forces(
     """
     # one unbatched sample goes to the kernel as it is (no batch axis to add)
     tb, bb = (tool, base) if not (tool.batched or base.batched) else batch_pair(tool, base)
-    keep = [
-        k
-        for k, name in enumerate(FORCE_COMPONENTS)
-        if model == "closed_form" or name not in VELOCITY_COMPONENTS
-    ]
+    keep = _KEEP[model]
     if backend == "compiled":
         stacked, _ = closed_form_force_parts(
             robot._kernel_constants(check_limits),
@@ -111,7 +118,8 @@ def closed_form_forces(
         for k, _ in enumerate(FORCE_COMPONENTS):
             if k not in keep:
                 total -= stacked[..., k, :]
-    parts = {FORCE_COMPONENTS[k]: stacked[..., k, :] for k in keep}
+    rows = stacked if stacked.ndim == 2 else np.moveaxis(stacked, 1, 0)  # component first
+    parts = {FORCE_COMPONENTS[k]: rows[k] for k in keep}
     return ActuatorForces(model=model, total=total, components=parts)
 
 
