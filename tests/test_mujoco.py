@@ -91,10 +91,11 @@ def _closure_gap_estimate(chain, q, v, forces, solref, solimp) -> float:
     return (1.0 - d) * d * tau**2 * zeta**2 * a0
 
 
-@pytest.mark.parametrize("name", examples.EXAMPLES)
-def test_every_example_plant_matches_mujoco_over_0_2_s(name):
-    """Every shipped chain, released from home with 1.2x its holding forces (a hand-held root
-    held), through the same generic export and MuJoCo plant as the ITD: our plant (RKMK-4,
+@pytest.mark.parametrize("name", [*examples.EXAMPLES, "wrist"])
+def test_every_example_plant_matches_mujoco_over_0_2_s(name, tmp_path):
+    """Every shipped chain (and the MJCF wrist with a ball joint), released from home with
+    1.2x its holding forces (a hand-held root held), through the same generic export and
+    MuJoCo plant as the ITD: our plant (RKMK-4,
     1 ms, projection; its own error ≤ 1e-12 m) and MuJoCo (RK4, 0.1 ms, solref 0.2 ms,
     solimp 0.9999) agree to the closure gap MuJoCo's stiffness allows while the tool moves
     centimetres.
@@ -104,9 +105,15 @@ def test_every_example_plant_matches_mujoco_over_0_2_s(name):
     over the run (a₀ grows with the velocity terms), and the tool's deviation is that gap
     carried through the mechanism (a lever of order one at home).
     """
-    chain = ClosedChain.example(name)
+    if name == "wrist":  # the MJCF wrist below: a ball joint, two hinges in one body
+        (tmp_path / "wrist.xml").write_text(wrist_mjcf())
+        chain = ClosedChain.from_mjcf(tmp_path / "wrist.xml", tool="tip")
+    else:
+        chain = ClosedChain.example(name)
     q0, v0 = pin.neutral(chain.model), np.zeros(chain.nv)
     forces = 1.2 * chain.inverse_dynamics(q0, v0, np.zeros(chain.nv)).actuator
+    if name == "wrist":  # the ball carries the platform: its holding forces are tiny
+        forces += np.array([0.05, -0.05, 0.02])  # [N]
     base = motion.StaticPose() if chain.root == "free" else None
     plant = Plant(chain, PlantConfig(step=1e-3))
     q, v = q0, v0
@@ -267,18 +274,20 @@ def wrist_mjcf() -> str:
         '<mujoco model="wrist"><worldbody><body name="ground">'
         '<geom type="cylinder" size="0.11 0.005" mass="1"/>'
         '<body name="platform" pos="0 0 0.15"><joint name="wrist" type="ball"/>'
-        '<geom type="cylinder" size="0.06 0.005" pos="0 0 0.02" mass="0.1"/></body>'
+        '<geom type="cylinder" size="0.06 0.005" pos="0 0 0.02" mass="0.1"/>'
+        '<body name="tip" pos="0.05 0 0.02"/></body>'  # a point on the rim, the tool
         f"{''.join(legs)}</body></worldbody><equality>{''.join(connects)}</equality>"
         f"<actuator>{motors}</actuator></mujoco>"
     )
 
 
 def test_a_wrist_with_ball_and_multi_joint_bodies_reads_as_mujoco_sees_it(tmp_path):
-    """MJCF with a ball joint and two hinges in one body (a 3-UPS/S wrist): mobility 3, and
-    away from qpos0 our closure residuals are MuJoCo's constraint violations (efc_pos)."""
+    """MJCF with a ball joint and two hinges in one body (a 3-UPS/S wrist): mobility 3; away
+    from qpos0 our closure residuals are MuJoCo's constraint violations (efc_pos); the
+    export maps such a state to MuJoCo and back exactly."""
     path = tmp_path / "wrist.xml"
     path.write_text(wrist_mjcf())
-    chain = ClosedChain.from_mjcf(path, tool="platform")
+    chain = ClosedChain.from_mjcf(path, tool="tip")
     assert chain.mobility == 3 and chain.closure_rank == 9
     m = mujoco.MjModel.from_xml_path(str(path))
     d = mujoco.MjData(m)
@@ -293,3 +302,10 @@ def test_a_wrist_with_ball_and_multi_joint_bodies_reads_as_mujoco_sees_it(tmp_pa
         ours = chain.closure_residual(q)
         assert np.abs(ours).max() > 1e-3
         np.testing.assert_allclose(ours, d.efc_pos[:9], atol=1e-12)
+    plant = MujocoPlant(chain)  # the ball and the two-hinge bodies map one to one
+    v = rng.normal(size=chain.nv)
+    plant.set_state(q, v)
+    q_back, v_back = plant.state()
+    q_back[:4] *= np.sign(q_back[3] * q[3])  # a quaternion and its negative: one rotation
+    np.testing.assert_allclose(q_back, q, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(v_back, v, rtol=0, atol=1e-15)

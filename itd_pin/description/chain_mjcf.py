@@ -29,6 +29,10 @@ Conventions, so that a Pinocchio ``(q, v)`` maps one to one onto MuJoCo's
   (``qpos`` = world position, quaternion w x y z; ``qvel`` = linear velocity
   in world axes, angular velocity in body axes); a free-flyer deeper in the
   tree is refused.
+* A Pinocchio spherical joint is a ``ball`` (``qpos`` the rotation from the reference
+  one, w x y z; ``qvel`` the angular velocity in the body's axes, as Pinocchio's); a
+  composite joint (Pinocchio's reading of an MJCF body with several joints) is one body
+  with its hinges/slides in order, named ``<joint>_<k>``.
 * A massless Pinocchio body between two hinge/slide joints at the same origin
   (a universal joint's cross) is not exported: both joints go into one MuJoCo
   body, which applies its joints in order, each about its axis in the frame
@@ -97,6 +101,31 @@ def joint_axis(joint) -> tuple[str, np.ndarray] | None:
     else:
         return None
     return ("hinge" if kind[0] == "R" else "slide"), axis
+
+
+def axis_joints(joint, name: str, source: str = "chain") -> list[tuple[str, object]]:
+    """The one-axis joints a Pinocchio joint exports as, with their MuJoCo names: itself, or
+    the parts of a composite joint (Pinocchio's reading of an MJCF body with several joints;
+    MuJoCo names ``<name>_<k>``).
+
+    Raises:
+        InvalidInputError: Not a revolute, prismatic or composite of those at one origin.
+    """
+    if joint_axis(joint) is not None:
+        return [(name, joint)]
+    if joint.shortname() == "JointModelComposite":
+        composite = joint.extract()
+        parts = list(composite.joints)
+        if all(joint_axis(p) is not None and p.nq == 1 for p in parts) and all(
+            placement.isIdentity(1e-12) for placement in list(composite.jointPlacements)[1:]
+        ):
+            return [(f"{name}_{k}", p) for k, p in enumerate(parts)]
+    raise InvalidInputError(
+        "chain",
+        f"{source}: joint {name!r} ({joint.shortname()}) has no MJCF equivalent here "
+        "(revolute, prismatic, spherical, free-flyer, and composites of revolute and "
+        "prismatic joints at one origin are exported)",
+    )
 
 
 def joint_value(joint, q: np.ndarray) -> float:
@@ -323,19 +352,25 @@ def chain_mjcf(
         bodies[j], names[j] = body, name
         if joint.shortname() == "JointModelFreeFlyer":
             etree.SubElement(body, "freejoint", name=name)
+        elif joint.shortname() == "JointModelSpherical":  # qpos0: the reference rotation
+            etree.SubElement(body, "joint", name=name, type="ball")
         else:
-            axis = joint_axis(joint)
-            if axis is None:
-                raise InvalidInputError(
-                    "chain",
-                    f"{chain.source}: joint {name!r} ({joint.shortname()}) has no MJCF "
-                    "equivalent here (revolute, prismatic and free-flyer joints are exported)",
-                )
-            attrs = {"name": name, "type": axis[0], "axis": _fmt(axis[1])}
-            ref = 0.0 if merged.get(parent) == j else joint_value(joint, chain.q_reference)
-            if ref != 0.0:
-                attrs["ref"] = repr(ref)
-            etree.SubElement(body, "joint", **attrs)
+            for n, (mj_name, part) in enumerate(axis_joints(joint, name, chain.source)):
+                kind, axis = joint_axis(part)
+                attrs = {"name": mj_name, "type": kind, "axis": _fmt(axis)}
+                ref = joint_value(part, chain.q_reference)
+                if merged.get(parent) == j or n > 0:  # not the body's first joint: ref 0
+                    if abs(ref) > _MERGE_REF:
+                        raise InvalidInputError(
+                            "chain",
+                            f"{chain.source}: joint {mj_name!r} is not its MuJoCo body's first "
+                            f"joint and sits at {ref:.3g} in the reference assembly; MuJoCo "
+                            "would rotate the joints before it (assemble the chain at zero)",
+                        )
+                    ref = 0.0
+                if ref != 0.0:
+                    attrs["ref"] = repr(ref)
+                etree.SubElement(body, "joint", **attrs)
         if j not in merged:  # a merged joint is massless: the body's inertia is its child's
             _inertial(body, model.inertias[j])
         _geoms(body, geoms[j])

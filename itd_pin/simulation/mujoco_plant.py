@@ -10,7 +10,9 @@ constraints' ``solref`` allows, not to machine precision.
 States are exchanged in Pinocchio's convention (``q`` (nq,), ``v`` (nv,) of
 the chain's model; a hand-held root held at ``root_in_world``), mapped joint
 by joint: a hinge/slide ``qpos`` is Pinocchio's ``q`` (the export places the
-bodies at the reference assembly with ``ref`` set); a free joint's ``qpos`` is
+bodies at the reference assembly with ``ref`` set); a ball's ``qpos`` is the
+rotation from the reference one (w, x, y, z), its ``qvel`` Pinocchio's (body
+axes); a free joint's ``qpos`` is
 the body's world pose with the quaternion (w, x, y, z), its ``qvel`` the
 linear velocity in world axes then the angular velocity in body axes
 (Pinocchio: both in body axes, relative to the root, which is held). What is
@@ -41,9 +43,9 @@ import pinocchio as pin
 from itd_pin._validation import as_float_array
 from itd_pin.description.chain_mjcf import (
     SOLIMP,
+    axis_joints,
     chain_mjcf,
     held_configuration,
-    joint_axis,
     joint_value,
 )
 from itd_pin.exceptions import InvalidInputError, ItdError
@@ -139,15 +141,24 @@ class MujocoPlant:
         pm, m = chain.model, self.model
         held = pm.createData()
         pin.forwardKinematics(pm, held, self._q_held)
-        self._hinges = []  # (pinocchio joint, mujoco qpos adr, mujoco dof adr)
-        self._free = []  # (..., the free-flyer's frame at q = identity, in the world)
+        self._hinges = []  # (one-axis pinocchio joint, mujoco qpos adr, mujoco dof adr)
+        self._balls = []  # (spherical joint, adr, dof, its reference rotation)
+        self._free = []  # (free-flyer, adr, dof, its frame at q = identity, in the world)
         for j in range(1 + int(chain.root_v.size > 0), pm.njoints):
-            mj_joint = m.joint(pm.names[j])
-            row = (pm.joints[j], int(mj_joint.qposadr[0]), int(mj_joint.dofadr[0]))
-            if joint_axis(pm.joints[j]) is None:
-                self._free.append((*row, held.oMi[pm.parents[j]] * pm.jointPlacements[j]))
-            else:
-                self._hinges.append(row)
+            joint, name = pm.joints[j], pm.names[j]
+            short = joint.shortname()
+            if short in ("JointModelFreeFlyer", "JointModelSpherical"):
+                mj_joint = m.joint(name)
+                row = (joint, int(mj_joint.qposadr[0]), int(mj_joint.dofadr[0]))
+                if short == "JointModelSpherical":
+                    quat = self._q_held[joint.idx_q : joint.idx_q + 4]
+                    self._balls.append((*row, pin.XYZQUATToSE3(np.r_[0, 0, 0, quat]).rotation))
+                else:
+                    self._free.append((*row, held.oMi[pm.parents[j]] * pm.jointPlacements[j]))
+                continue
+            for mj_name, part in axis_joints(joint, name, chain.source):
+                mj_joint = m.joint(mj_name)
+                self._hinges.append((part, int(mj_joint.qposadr[0]), int(mj_joint.dofadr[0])))
         self._ctrl = np.array([m.actuator(name).id for name in chain.actuated])
         if root_motion is not None:
             self._still = pin.Model(pm)  # the root still at the identity, no gravity
@@ -164,6 +175,11 @@ class MujocoPlant:
         for joint, adr, dof in self._hinges:
             d.qpos[adr] = joint_value(joint, q)
             d.qvel[dof] = v[joint.idx_v]
+        for joint, adr, dof, rotation in self._balls:
+            r = pin.XYZQUATToSE3(np.r_[0, 0, 0, q[joint.idx_q : joint.idx_q + 4]]).rotation
+            quat = pin.Quaternion(rotation.T @ r)
+            d.qpos[adr : adr + 4] = [quat.w, quat.x, quat.y, quat.z]
+            d.qvel[dof : dof + 3] = v[joint.idx_v : joint.idx_v + 3]
         for joint, adr, dof, origin in self._free:
             world = origin * pin.XYZQUATToSE3(q[joint.idx_q : joint.idx_q + 7])
             quat = pin.Quaternion(world.rotation)
@@ -195,6 +211,11 @@ class MujocoPlant:
             else:
                 q[joint.idx_q], q[joint.idx_q + 1] = np.cos(d.qpos[adr]), np.sin(d.qpos[adr])
             v[joint.idx_v] = d.qvel[dof]
+        for joint, adr, dof, rotation in self._balls:
+            w, x, y, z = d.qpos[adr : adr + 4]
+            quat = pin.Quaternion(rotation @ pin.Quaternion(w, x, y, z).normalized().matrix())
+            q[joint.idx_q : joint.idx_q + 4] = quat.coeffs()  # x y z w
+            v[joint.idx_v : joint.idx_v + 3] = d.qvel[dof : dof + 3]
         for joint, adr, dof, origin in self._free:
             w, x, y, z = d.qpos[adr + 3 : adr + 7]
             world = pin.XYZQUATToSE3(np.r_[d.qpos[adr : adr + 3], x, y, z, w])
@@ -215,6 +236,8 @@ class MujocoPlant:
         out = d.qfrc_passive
         for joint, _, dof in self._hinges:
             out[dof] += f[joint.idx_v]
+        for joint, _, dof, _ in self._balls:  # torque in the body's axes, as Pinocchio's
+            out[dof : dof + 3] += f[joint.idx_v : joint.idx_v + 3]
         for joint, adr, dof, _ in self._free:  # MuJoCo's force in its world axes
             w, x, y, z = d.qpos[adr + 3 : adr + 7]
             rotation = pin.Quaternion(w, x, y, z).matrix()
