@@ -180,7 +180,8 @@ class PlantConfig:
     Attributes:
         strut_model: which of the robot's models is the plant, read by a robot that
             builds its chain from the config (the ITD II: ``"distributed"``, real strut
-            inertia, or ``"lumped"``); a :class:`ClosedChain` has one model (the default).
+            inertia, or ``"lumped"``); a :class:`ClosedChain` has one model (the default;
+            another name is refused).
         friction: actuator friction, or ``None`` for none.
         params: the plant's *true* parameters for such a robot (the ITD II: a perturbed
             copy of the controller's ``RobotParams``); ``None`` uses the robot's. For a
@@ -272,6 +273,12 @@ def plant_chain(robot, config: PlantConfig) -> ClosedChain:
                 "params",
                 "a ClosedChain plant takes no params: build the true chain and pass it "
                 "as Plant(true_chain, config)",
+            )
+        if config.strut_model != "distributed":
+            raise InvalidInputError(
+                "strut_model",
+                f"{config.strut_model!r} names one of the ITD II's two models; a ClosedChain "
+                "has one (build the chain of the model you mean)",
             )
         return robot
     provider = getattr(robot, "closed_chain", None)
