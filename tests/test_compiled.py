@@ -158,6 +158,52 @@ def test_robot_pinocchio_forces_compiled_matches_python(robot, strut_model):
     assert _rel(generic.actuator, one.total) <= 1e-9
 
 
+def test_itd_known_state_in_cpp_matches_python(robot):
+    """src/itd_state.cpp's known state equals FastClosedLoopID.known_state (the quaternions
+    up to sign: the same rotation)."""
+    from itd_pin import BodyState
+    from itd_pin.compiled import _require_core
+    from itd_pin.dynamics._pinocchio_fast import FastClosedLoopID
+    from itd_pin.kinematics.closed_form import SINGULAR_STRUT_Z_RATIO
+
+    fast = FastClosedLoopID(robot, "lumped")
+    rng = np.random.default_rng(8)
+    pairs = [random_motion_pair(robot, rng) for _ in range(10)]
+    tool = BodyState.stack([t for t, _ in pairs])
+    base = BodyState.stack([b for _, b in pairs])
+    fast.forces_batch(tool, base, True)  # builds the layout
+    n, nq, nv = len(pairs), fast.model.nq, fast.model.nv
+    q, v, a, info = np.empty((n, nq)), np.empty((n, nv)), np.empty((n, nv)), np.empty((n, 3))
+    failed = _require_core().itd_known_states(
+        robot._kernel_constants(True),
+        tool.pose,
+        tool.twist,
+        tool.acceleration,
+        base.pose,
+        base.twist,
+        base.acceleration,
+        fast._layout,
+        fast._universal,
+        SINGULAR_STRUT_Z_RATIO,
+        q,
+        v,
+        a,
+        info,
+    )
+    assert failed == -1
+    idx = robot.indices
+    for k, (t, b) in enumerate(pairs):
+        q_ref, v_ref, a_ref = fast.known_state(t, b)
+        for block in (idx.base_q, idx.tool_q):
+            quat, quat_ref = q[k, block][3:], q_ref[block][3:]
+            assert np.abs(np.abs(quat @ quat_ref) - 1.0) < 1e-14
+            np.testing.assert_allclose(q[k, block][:3], q_ref[block][:3], rtol=0, atol=1e-15)
+        rest = np.r_[idx.slider_q, np.asarray(idx.strut_q).ravel()]
+        np.testing.assert_allclose(q[k, rest], q_ref[rest], rtol=0, atol=1e-14)
+        np.testing.assert_allclose(v[k], v_ref, rtol=0, atol=1e-14 * np.abs(v_ref).max())
+        np.testing.assert_allclose(a[k], a_ref, rtol=0, atol=1e-14 * np.abs(a_ref).max())
+
+
 def test_robot_pinocchio_forces_compiled_errors_match_python(robot):
     """Outside the workspace or the stroke: the compiled path raises the Python path's errors."""
     from itd_pin import BodyState, StrokeLimitError, UnreachablePoseError
