@@ -7,6 +7,7 @@
 #include "closed_form.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <thread>
 #include <vector>
@@ -326,15 +327,21 @@ namespace itd_pin_core
         forces, q, status);
       return first_failure();
     }
+    // the samples in chunks handed out one at a time: a thread that the machine's other
+    // work delays takes fewer chunks instead of holding the others up
+    const std::int64_t chunk = std::max<std::int64_t>(256, n / (16 * threads));
+    std::atomic<std::int64_t> next{0};
+    const auto work = [&]() {
+      for (std::int64_t begin = next.fetch_add(chunk); begin < n; begin = next.fetch_add(chunk))
+        range(
+          P, begin, std::min(n, begin + chunk), tool_pose, tool_twist, tool_acc, base_pose, base_twist, base_acc,
+          z_ratio, singular_pivot, forces, q, status);
+    };
     std::vector<std::thread> pool;
     pool.reserve(std::size_t(threads - 1));
     for (int t = 1; t < threads; ++t)
-      pool.emplace_back(
-        range, std::cref(P), n * t / threads, n * (t + 1) / threads, tool_pose, tool_twist, tool_acc, base_pose,
-        base_twist, base_acc, z_ratio, singular_pivot, forces, q, status);
-    range(
-      P, 0, n / threads, tool_pose, tool_twist, tool_acc, base_pose, base_twist, base_acc, z_ratio,
-      singular_pivot, forces, q, status);
+      pool.emplace_back(work);
+    work();
     for (auto & th : pool)
       th.join();
     return first_failure();

@@ -15,9 +15,9 @@ namespace itd_pin_core
                 kStatusStroke = 4;
 
   // Forces and slider positions for n samples; status[3 k] != 0 names the failure of sample
-  // k (code, strut, value). Returns the first failed sample, -1 if none. threads <= 1: this thread; otherwise the samples are split
-  // into `threads` contiguous ranges, each on its own std::thread, created and joined in this
-  // call (no pool survives it: safe across fork()).
+  // k (code, strut, value). Returns the first failed sample, -1 if none. threads <= 1: this
+  // thread; otherwise `threads` std::threads (this one included) take chunks of samples in
+  // turn, created and joined in this call (no pool survives it: safe across fork()).
   std::int64_t closed_form_batch(
     const double * pack, std::int64_t n, const double * tool_pose, const double * tool_twist,
     const double * tool_acc, const double * base_pose, const double * base_twist, const double * base_acc,
