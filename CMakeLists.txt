@@ -45,6 +45,9 @@ target_compile_definitions(_core PRIVATE
   ITD_PINOCCHIO_WHEEL_VERSION="${PINOCCHIO_WHEEL_VERSION}")
 # -O2, no -march=native: Eigen's alignment must match the wheel's build
 target_compile_options(_core PRIVATE -O2)
+# the closed-form kernel's scalar loops gain ~10 % from -O3, bitwise equal results (no
+# fast-math: GCC keeps the order of floating-point operations)
+set_source_files_properties(src/closed_form.cpp PROPERTIES COMPILE_OPTIONS -O3)
 target_link_libraries(_core PRIVATE "${PINOCCHIO_DEFAULT_LIB}" "${BOOST_SERIALIZATION_LIB}" Threads::Threads)
 set_target_properties(_core PROPERTIES BUILD_RPATH "${CMEEL_PREFIX}/lib" INSTALL_RPATH "${CMEEL_PREFIX}/lib")
 install(TARGETS _core LIBRARY DESTINATION itd_pin)
