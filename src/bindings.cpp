@@ -140,9 +140,10 @@ NB_MODULE(_core, m)
       "complete_and_solve_batch_into",
       [](ClosedLoopCore & self, const RowMatRef & Q, RowMatOut V, RowMatOut A, const IVecRef & free,
          const IVecRef & actuated, const IVecRef & root, RowMatOut act, RowMatOut clo, RowMatOut rw,
-         RowMatOut tau, VecOut res) {
+         RowMatOut tau, VecOut res, double tol) {
         // V, A: the known entries in, completed out; the results into the caller's arrays;
-        // returns the first singular state (-1: none)
+        // returns (first singular state, first state whose force system is not solved to
+        // tol x max(1, |tau|)), -1 for none (the caller raises the Python path's errors)
         const Eigen::Index n = Q.rows(), nr = root.size() ? root.size() : 6;
         self.check_indices(free, "free");
         self.check_indices(actuated, "actuated_v");
@@ -159,7 +160,7 @@ NB_MODULE(_core, m)
           v = V.row(k).transpose();
           a = A.row(k).transpose();
           if (self.complete_and_solve(v, a, Q.row(k).transpose(), free, actuated, root, r) != 0)
-            return int(k);
+            return std::make_tuple(int(k), -1);
           V.row(k) = v.transpose();
           A.row(k) = a.transpose();
           act.row(k) = r.actuator.transpose();
@@ -167,12 +168,14 @@ NB_MODULE(_core, m)
           rw.row(k) = r.root.transpose();
           tau.row(k) = r.tau.transpose();
           res[k] = r.residual;
+          if (!(r.residual <= tol * std::max(1.0, r.tau.cwiseAbs().maxCoeff())))
+            return std::make_tuple(-1, int(k));
         }
-        return -1;
+        return std::make_tuple(-1, -1);
       },
       nb::arg("q"), nb::arg("v"), nb::arg("a"), nb::arg("free"), nb::arg("actuated"), nb::arg("root"),
       nb::arg("actuator_out"), nb::arg("closure_out"), nb::arg("root_out"), nb::arg("tau_out"),
-      nb::arg("residual_out"))
+      nb::arg("residual_out"), nb::arg("tol"))
     .def(
       "project",
       [](ClosedLoopCore & self, Vec q, const IVecRef & free, double tol, int max_iter) {

@@ -150,15 +150,14 @@ class FastClosedLoopID:
             np.empty((n, 3)),
         )
         pack = self.robot._kernel_constants(check_limits)
-        c = np.ascontiguousarray
-        failed = _require_core().itd_known_states(
+        failed = _require_core().itd_known_states(  # other layouts are copied at the boundary
             pack,
-            c(tool.pose),
-            c(tool.twist),
-            c(tool.acceleration),
-            c(base.pose),
-            c(base.twist),
-            c(base.acceleration),
+            tool.pose,
+            tool.twist,
+            tool.acceleration,
+            base.pose,
+            base.twist,
+            base.acceleration,
             self._layout,
             self._universal,
             closed_form.SINGULAR_STRUT_Z_RATIO,
@@ -171,10 +170,22 @@ class FastClosedLoopID:
             _fast._raise(pack, info, n)
         actuator, closure = np.empty((n, self.sliders.size)), np.empty((n, core.n_constraints))
         hand, tau, residual = np.empty((n, 6)), np.empty((n, nv)), np.empty(n)
-        singular = core._core.complete_and_solve_batch_into(
-            qs, vs, as_, self.free, self.sliders, self.base, actuator, closure, hand, tau, residual
+        singular, unsolved = core._core.complete_and_solve_batch_into(
+            qs,
+            vs,
+            as_,
+            self.free,
+            self.sliders,
+            self.base,
+            actuator,
+            closure,
+            hand,
+            tau,
+            residual,
+            1e-8,
         )
         if singular >= 0:
             core._raise_singular(qs[singular], self.free)
-        _check_residual(residual, tau, 1e-8)
+        if unsolved >= 0:
+            _check_residual(residual[unsolved : unsolved + 1], tau[unsolved : unsolved + 1], 1e-8)
         return actuator, closure, hand, qs
