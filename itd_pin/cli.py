@@ -739,7 +739,34 @@ def _cmd_identify(args: argparse.Namespace) -> int:
 def _cmd_fidelity(args: argparse.Namespace) -> int:
     from itd_pin.experiments import fidelity
 
-    print(fidelity.table(_run_study(fidelity.run, args)))
+    if args.robot == "itd2":
+        _no_path_options(args)
+        print(fidelity.table(_run_study(fidelity.run, args)))
+        return 0
+    from pathlib import Path
+
+    from itd_pin.experiments import chain_fidelity
+
+    chain = _robot_chain(args)  # refused before the run, in the CLI's words
+    if chain.tool_frame is None or not chain.task_axes:
+        raise InvalidInputError("--tool-frame", "name the robot's tool frame (and --task-axes)")
+    spec = args.robot
+    if args.robot not in ROBOTS:
+        spec = {
+            "path": str(Path(args.robot).resolve()),
+            "actuated": args.actuated.split(",") if args.actuated else None,
+            "root": args.root,
+            "tool": args.tool_frame,
+            "task_axes": args.task_axes.split(",") if args.task_axes else None,
+        }
+
+    def run(out, quick, executor, json_path, report_path):
+        res = chain_fidelity.run(spec, out, quick=quick, executor=executor, json_path=json_path)
+        if report_path:
+            _wrote(write_text_atomic(report_path, fidelity.report(out, chain=res)))
+        return res
+
+    print(chain_fidelity.table(_run_study(run, args)))
     return 0
 
 
@@ -1000,6 +1027,7 @@ def build_parser() -> _Parser:
     p.set_defaults(func=_cmd_reproduce)
     p = sub.add_parser("fidelity", help="model-fidelity benchmark: feed-forward models x plants")
     _study_options(p, "out/fidelity", "reduced durations (<= 2 min)", "FIDELITY.md")
+    _robot_options(p)
     p.set_defaults(func=_cmd_fidelity)
     p = sub.add_parser(
         "identify",

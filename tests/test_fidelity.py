@@ -53,7 +53,9 @@ def test_same_seed_same_cells():
 def test_committed_fidelity_report_is_generated_from_its_results():
     res = json.loads((ROOT / "docs" / "fidelity" / "results.json").read_text())
     assert (ROOT / "docs" / "fidelity" / "results.md").read_text() == fidelity.table(res)
-    assert (ROOT / "docs" / "FIDELITY.md").read_text() == fidelity.doc(res)
+    assert (ROOT / "docs" / "FIDELITY.md").read_text() == fidelity.report(
+        ROOT / "docs" / "fidelity"
+    )
     keys = {
         "scenario",
         "model",

@@ -20,14 +20,21 @@ steady state and all actuators.
 
 from __future__ import annotations
 
-import datetime
 import math
 import time
 from pathlib import Path
 
 import numpy as np
 
-from itd_pin._io import write_json_atomic, write_text_atomic
+from itd_pin._io import write_text_atomic
+from itd_pin.experiments.chain_fidelity import (
+    _cell,
+    _metric,
+    markdown_tables,
+    stamp,
+    tool_error_heatmap,
+    write_results,
+)
 
 MODELS = (
     "none",
@@ -215,35 +222,17 @@ def jobs(quick: bool = False) -> list[dict]:
     ]
 
 
-def _cell(cells, scenario, model, plant):
-    for c in cells:
-        if (c["scenario"], c["model"], c["plant"]) == (scenario, model, plant):
-            return c
-    return None
-
-
 def table(res: dict) -> str:
     """Markdown tables (one per plant): models × scenarios, tool error and FF force error."""
-    cells = res["cells"]
-    out = []
-    for plant in PLANTS:
-        out.append(f"### {plant} plant\n")
-        out.append("| model | " + " | ".join(SCENARIOS) + " |")
-        out.append("|---|" + "---|" * len(SCENARIOS))
-        for model in MODELS:
-            row = [model]
-            for s in SCENARIOS:
-                c = _cell(cells, s, model, plant)
-                if c is None or c["tool_error_rms_m"] is None:
-                    row.append("failed")
-                    continue
-                err = (
-                    f"{c['transfer_db']:.1f} dB" if c["transfer_db"] is not None
-                    else f"{c['tool_error_rms_m'] * 1e6:.1f} µm rms"
-                )  # fmt: skip
-                row.append(f"{err}; FF err {c['ff_force_error_rms_N'] * 1e3:.2f} mN")
-            out.append("| " + " | ".join(row) + " |")
-        out.append("")
+
+    def text(c):
+        err = (
+            f"{c['transfer_db']:.1f} dB" if c["transfer_db"] is not None
+            else f"{c['tool_error_rms_m'] * 1e6:.1f} µm rms"
+        )  # fmt: skip
+        return f"{err}; FF err {c['ff_force_error_rms_N'] * 1e3:.2f} mN"
+
+    out = markdown_tables(res["cells"], MODELS, SCENARIOS, lambda p: f"### {p} plant", text)
     out.append(
         "Tool error: transfer factor of the tool error on the stimulus axis (dB) for the"
         " sinusoids, RMS of the position error for tremor and circle. FF err: RMS of the"
@@ -269,14 +258,7 @@ def findings(res: dict) -> dict:
     cells = res["cells"]
 
     def metric(s, m, p):
-        c = _cell(cells, s, m, p)
-        if c is None or c["tool_error_rms_m"] is None:
-            return None
-        return (
-            c["transfer_db"]
-            if c["transfer_db"] is not None
-            else 20 * math.log10(c["tool_error_rms_m"])
-        )
+        return _metric(_cell(cells, s, m, p))
 
     same = {}
     for s in SCENARIOS:
@@ -316,33 +298,9 @@ def findings(res: dict) -> dict:
 def heatmap(res: dict, path) -> Path:
     """Heat map (models × scenarios) of the tool error per plant, dB (RMS in dB re 1 m for
     the non-sinusoidal scenarios)."""
-    from itd_pin.plots import _figure, save_figure_atomic
-
-    plt = _figure()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
-    for ax, plant in zip(axes, PLANTS, strict=True):
-        grid = np.full((len(MODELS), len(SCENARIOS)), np.nan)
-        for i, m in enumerate(MODELS):
-            for j, s in enumerate(SCENARIOS):
-                c = _cell(res["cells"], s, m, plant)
-                if c and c["tool_error_rms_m"] is not None:
-                    grid[i, j] = (
-                        c["transfer_db"]
-                        if c["transfer_db"] is not None
-                        else 20 * math.log10(c["tool_error_rms_m"])
-                    )
-        im = ax.imshow(grid, cmap="viridis_r", aspect="auto")
-        for i in range(grid.shape[0]):
-            for j in range(grid.shape[1]):
-                ax.text(j, i, f"{grid[i, j]:.0f}", ha="center", va="center", color="w", fontsize=8)
-        ax.set_xticks(range(len(SCENARIOS)), SCENARIOS)
-        ax.set_yticks(range(len(MODELS)), MODELS)
-        ax.set_title(f"{plant} plant: tool error [dB]")
-        fig.colorbar(im, ax=ax, shrink=0.8)
-    fig.tight_layout()
-    out = save_figure_atomic(fig, path)
-    plt.close(fig)
-    return out
+    return tool_error_heatmap(
+        res["cells"], MODELS, SCENARIOS, lambda p: f"{p} plant: tool error [dB]", path, (11, 4)
+    )
 
 
 def _mn(x):
@@ -436,11 +394,55 @@ def doc(res: dict) -> str:
     return "\n".join(lines)
 
 
+def chain_results(out_dir) -> list[dict]:
+    """The generic robots' results under ``out_dir`` (``NAME/results.json``, written by
+    ``itd-pin fidelity --robot NAME``): the example robots in their order, then the rest."""
+    import json
+
+    from itd_pin.description.examples import EXAMPLES
+    from itd_pin.exceptions import InvalidInputError
+
+    out = Path(out_dir)
+    others = sorted(p.name for p in out.glob("*/results.json") if p.parent.name not in EXAMPLES)
+    found = []
+    for name in (*EXAMPLES, *(p for p in others)):
+        path = out / name / "results.json"
+        if not path.is_file():
+            continue
+        try:
+            found.append(json.loads(path.read_text(encoding="utf-8")))
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            raise InvalidInputError("--out", f"{path}: not a results file ({exc})") from None
+    return found
+
+
+def report(out_dir, res: dict | None = None, chain: dict | None = None) -> str:
+    """``docs/FIDELITY.md`` from the results in ``out_dir``: the ITD II's (``res``, else
+    ``results.json`` there, when present) and every generic robot's (:func:`chain_results`;
+    ``chain``: one robot's fresh results, in place of what ``out_dir`` holds for it)."""
+    import json
+
+    from itd_pin.experiments import chain_fidelity
+
+    path = Path(out_dir) / "results.json"
+    if res is None and path.is_file():
+        res = json.loads(path.read_text(encoding="utf-8"))
+    text = doc(res) if res is not None else "# Model fidelity\n"
+    chains = chain_results(out_dir)
+    if chain is not None:
+        names = [c["robot"] for c in chains]
+        if chain["robot"] in names:
+            chains[names.index(chain["robot"])] = chain
+        else:
+            chains.append(chain)
+    part = chain_fidelity.section(chains)
+    return text + ("\n" + part if part else "")
+
+
 def run(out_dir, quick: bool = False, executor="process", json_path=None, report_path=None,
         log=print) -> dict:  # fmt: skip
     """Run every cell; write ``results.json``, ``results.md`` and ``heatmap.png`` to ``out_dir``."""
     from itd_pin.experiments.executor import map_jobs
-    from itd_pin.summary import versions
 
     t0 = time.perf_counter()
     js = jobs(quick)
@@ -467,18 +469,10 @@ def run(out_dir, quick: bool = False, executor="process", json_path=None, report
             "sample_time_s": 1e-3,
             "plant_step_s": PLANT_STEP,
         },
-        "versions": versions(),
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "wall_time_s": time.perf_counter() - t0,
+        **stamp(t0),
     }
     res["findings"] = findings(res)
     out = Path(out_dir)
-    write_json_atomic(out / "results.json", res)
-    write_text_atomic(out / "results.md", table(res))
-    heatmap(res, out / "heatmap.png")
-    if json_path:
-        write_json_atomic(json_path, res)
     if report_path:
-        write_text_atomic(report_path, doc(res))
-    log(f"done in {res['wall_time_s']:.0f} s; wrote results.json, results.md, heatmap.png to {out}")
-    return res
+        write_text_atomic(report_path, report(out, res))
+    return write_results(res, out, table, heatmap, json_path, log)

@@ -894,6 +894,51 @@ class ClosedChain:
         q, v, _ = self.tool_state(tool, base)
         return q, v
 
+    def perturbed(
+        self, mass_rel: float = 0.0, inertia_rel: float = 0.0, com_abs: float = 0.0, seed: int = 0
+    ) -> ClosedChain:
+        """A copy with its inertial parameters perturbed: a plant that is not its model.
+
+        Every body's mass is scaled by ``1 + mass_rel u``, its rotational inertia about
+        the centre of mass by ``1 + inertia_rel u'`` (one factor per body: it stays
+        physical), and its centre of mass moved by ``com_abs u''`` per axis; ``u`` uniform
+        in [-1, 1], seeded. Geometry, closures, actuators, tool and limits are kept.
+
+        Args:
+            mass_rel: relative mass error (in [0, 1)).
+            inertia_rel: relative inertia error (in [0, 1)).
+            com_abs: [m] centre-of-mass error per axis (>= 0).
+            seed: seed of the draws.
+
+        Raises:
+            InvalidInputError: an error out of range.
+        """
+        import copy
+
+        for name, value, top in (("mass_rel", mass_rel, 1.0), ("inertia_rel", inertia_rel, 1.0),
+                                 ("com_abs", com_abs, np.inf)):  # fmt: skip
+            if not (np.isfinite(value) and 0.0 <= value < top):
+                raise InvalidInputError(name, f"must lie in [0, {top:g}), got {value!r}")
+        rng = np.random.default_rng(seed)
+        model = pin.Model(self.model)
+        for i in range(1, model.njoints):
+            body = model.inertias[i]
+            u = rng.uniform(-1.0, 1.0, 5)
+            if body.mass <= 0.0:
+                continue
+            model.inertias[i] = pin.Inertia(
+                body.mass * (1.0 + mass_rel * u[0]),
+                body.lever + com_abs * u[2:],
+                body.inertia * (1.0 + inertia_rel * u[1]),
+            )
+        clm = copy.copy(self.clm)  # the closures index joints and frames, not the model
+        clm.model = model
+        return ClosedChain(
+            clm, self.actuated, self.root, self.tool, [AXES[i] for i in self.task_axes],
+            q_guess=self.q_reference, source=f"{self.source} (perturbed, seed {seed})",
+            workspace=self.workspace, limits=self.limits,
+        )  # fmt: skip
+
     def check_states(self, qs: np.ndarray, times: np.ndarray) -> None:
         """Refuse plant states ``qs`` (k, nq) at ``times`` [s] that the real mechanism cannot
         reach (e.g. another assembly mode); the generic chain accepts every state the
