@@ -37,6 +37,24 @@ def test_full_model_is_the_ideal_plants_own_and_dropping_velocity_terms_is_not(r
     assert reduced["needed_force_rms"] == full["needed_force_rms"]  # the same plant and motion
 
 
+def test_the_five_bar_at_12_hz_needs_the_velocity_terms():
+    """Dropping them more than doubles the tracking error of the five-bar's 12 Hz sine on
+    its own (ideal) plant (the full run: 165 vs 406 µm rms, docs/FIDELITY.md)."""
+    full = cell("five-bar", "track_high", "pinocchio", "ideal", 0.4)
+    reduced = cell("five-bar", "track_high", "pinocchio_no_velocity_terms", "ideal", 0.4)
+    assert reduced["tool_error_rms_m"] > 2.0 * full["tool_error_rms_m"]
+
+
+def test_a_robot_from_a_file_runs_the_same_rungs():
+    """``--robot PATH``: the five-bar's committed URDF loaded by path (no workspace: the
+    default amplitude) is the ideal plant's own model too."""
+    spec = {"path": str(ROOT / "urdf" / "five-bar.urdf"), "actuated": ["motor_0", "motor_1"],
+            "root": "fixed", "tool": "end_effector", "task_axes": ["x", "z"]}  # fmt: skip
+    c = cell(spec, "track_high", "pinocchio", "ideal", 0.3)
+    assert c["robot"] == "five-bar" and c["status"] == "ok"
+    assert c["ff_force_error_rms"] <= 1e-9 * c["needed_force_rms"]
+
+
 def test_realistic_plant_needs_its_friction_and_its_own_parameters():
     """The realistic plant is not the model: the full model's force error is at least its
     friction's share, and the friction was paid for (the force needed includes it)."""
@@ -71,6 +89,11 @@ def test_perturbed_chain_is_a_seeded_physical_copy():
         (["--robot", "nope"], "--robot: 'nope' is neither one of"),
         (["--robot", "itd2", "--actuated", "a"], "--actuated: describes a robot file"),
         (["--robot", "delta", "--root", "sideways"], "--root"),
+        (
+            ["--robot", str(ROOT / "urdf" / "five-bar.urdf"), "--actuated", "motor_0,motor_1"],
+            "--tool-frame: name the robot's tool frame",
+        ),
+        (["--robot", str(ROOT / "urdf" / "five-bar.urdf")], "--actuated"),
     ],
 )
 def test_bad_robot_is_one_line_exit_2(argv, words, capsys, tmp_path):
