@@ -84,8 +84,13 @@ class CompiledClosedLoop:
             (``CONTACT_3D``: anchor points coincide; ``CONTACT_6D``: anchor
             frames coincide), e.g. ``ClosedLoopModel.constraint_models``.
 
+    Every joint type of Pinocchio's default collection is handled (the model crosses as
+    Pinocchio serialises it; ``tests/test_compiled.py`` holds 15 types to the Python
+    reference, composite and quaternion joints included).
+
     Raises:
-        InvalidInputError: A constraint type or joint the core does not handle (named).
+        InvalidInputError: A constraint type the core does not handle (named), or a model
+            Pinocchio cannot serialise into it (Pinocchio's message).
         CompiledCoreError: The extension is missing or mismatched.
     """
 

@@ -351,3 +351,85 @@ def test_simulate_with_the_compiled_plant_matches_python(robot):
     }
     for name in ("tool_in_world", "slider_q", "slider_qd", "force"):
         assert _rel(getattr(out["python"], name), getattr(out["compiled"], name)) <= 1e-11, name
+
+
+# ------------------------------------------------- every joint type of Pinocchio's collection
+def _joint(name: str):
+    axis = np.array([0.3, 0.4, 0.866]) / np.linalg.norm([0.3, 0.4, 0.866])
+    if name == "Composite":
+        j = pin.JointModelComposite()
+        j.addJoint(pin.JointModelRX())
+        j.addJoint(pin.JointModelPY(), pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.05])))
+        return j
+    return {
+        "RevoluteUnaligned": lambda: pin.JointModelRevoluteUnaligned(axis),
+        "PrismaticUnaligned": lambda: pin.JointModelPrismaticUnaligned(axis),
+        "HelicalUnaligned": lambda: pin.JointModelHelicalUnaligned(axis, 0.05),
+        "HX": lambda: pin.JointModelHX(0.05),
+        "Universal": lambda: pin.JointModelUniversal(np.array([1.0, 0, 0]), np.array([0, 1.0, 0])),
+        "Ellipsoid": lambda: pin.JointModelEllipsoid(0.01, 0.02, 0.03),
+    }.get(name, lambda: getattr(pin, f"JointModel{name}")())()
+
+
+JOINTS = ("RX", "PY", "RUBZ", "RevoluteUnaligned", "PrismaticUnaligned", "HelicalUnaligned",
+          "HX", "Spherical", "SphericalZYX", "Planar", "Translation", "FreeFlyer", "Universal",
+          "Ellipsoid", "Composite")  # fmt: skip
+
+
+def _loop_with(joint, rng):
+    """Branch A: ``joint`` then an actuated RY; branch B: passive PX-PY-PZ (a Cartesian
+    stage, so the passive Jacobian is regular everywhere); one spherical loop between
+    their tips, closed at a random configuration ``q0``."""
+    from itd_pin.model.loader import ClosedLoopModel, LoopClosure
+
+    m = pin.Model()
+
+    def body(parent, jm, offset, name):
+        jid = m.addJoint(parent, jm, pin.SE3(np.eye(3), np.asarray(offset, float)), name)
+        inertia = pin.Inertia(1 + rng.random(), rng.uniform(-0.05, 0.05, 3),
+                              np.diag(0.01 + 0.01 * rng.random(3)))  # fmt: skip
+        m.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
+        return jid
+
+    a2 = body(body(0, joint, [0, 0, 0.1], "test"), pin.JointModelRY(), [0, 0, 0.3], "a2")
+    b = 0
+    for i, (jm, off) in enumerate(((pin.JointModelPX(), [0.3, 0, 0]),
+                                   (pin.JointModelPY(), [0, 0, 0.2]),
+                                   (pin.JointModelPZ(), [0, 0, 0.2]))):  # fmt: skip
+        b = body(b, jm, off, f"b{i}")
+    q0 = pin.integrate(m, pin.neutral(m), 0.2 * rng.normal(size=m.nv))
+    d = m.createData()
+    pin.forwardKinematics(m, d, q0)
+    an2 = pin.SE3(np.eye(3), np.array([0.1, 0.1, 0.1]))
+    an1 = pin.SE3(np.eye(3), d.oMi[a2].actInv(d.oMi[b].act(an2.translation)))
+    f1 = m.addFrame(pin.Frame("anchor1", a2, an1, pin.FrameType.OP_FRAME))
+    f2 = m.addFrame(pin.Frame("anchor2", b, an2, pin.FrameType.OP_FRAME))
+    clm = ClosedLoopModel(m, [LoopClosure("loop", "spherical", "a2", "b2", an1, an2, f1, f2)], "")
+    return clm, np.arange(m.nv - 3), q0
+
+
+@pytest.mark.parametrize("name", JOINTS)
+def test_every_joint_type_matches_python(name):
+    """The core takes the model as Pinocchio serialises it, so every joint type of the
+    default collection (quaternion, composite and unbounded ones included) works: its
+    closures and closed-loop ID equal the Python reference's to 1e-12."""
+    rng = np.random.default_rng(JOINTS.index(name))
+    clm, actuated, q0 = _loop_with(_joint(name), rng)
+    data = clm.model.createData()
+    core = CompiledClosedLoop(clm.model, clm.constraint_models)
+    for _ in range(3):
+        dv = np.zeros(clm.model.nv)
+        dv[actuated] = 0.01 * rng.normal(size=actuated.size)
+        q = closures.project_configuration(
+            clm, data, pin.integrate(clm.model, q0, dv), fixed_dofs=actuated
+        )
+        v = closures.complete_velocity(clm, data, q, rng.normal(size=clm.model.nv),
+                                       fixed_dofs=actuated)  # fmt: skip
+        a = closures.complete_acceleration(clm, data, q, v, rng.normal(size=clm.model.nv),
+                                           fixed_dofs=actuated)  # fmt: skip
+        ref = closed_loop_inverse_dynamics(clm, data, q, v, a, actuated, backend="python")
+        _assert_same_forces(ref, core.inverse_dynamics(q, v, a, actuated, None))
+        assert (
+            np.abs(core.closure_residual(q) - closures.closure_residual(clm, data, q)).max() < 1e-14
+        )
+        assert _rel(closures.closure_drift(clm, data, q, v), core.closure_drift(q, v)) <= REL
