@@ -26,8 +26,8 @@ import pinocchio as pin
 from itd_pin import BodyState, Robot, load_closed_loop_model
 from itd_pin._bench import load_average, machine, stats_us, utc_now
 from itd_pin._io import write_json_atomic
-from itd_pin.dynamics import _fast
 from itd_pin.model.examples import example_robot_urdf
+from itd_pin.robots.itd2 import _fast
 from itd_pin.summary import versions
 
 TARGETS = {

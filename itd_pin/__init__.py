@@ -17,12 +17,12 @@ __version__ = "0.1.0"
 # public name -> module that defines it
 _LAZY = {
     "motion": "itd_pin.motion",
-    "RobotParams": "itd_pin.description.params",
-    "generate_urdf": "itd_pin.description.urdf",
+    "RobotParams": "itd_pin.robots.itd2.params",
+    "generate_urdf": "itd_pin.robots.itd2.urdf",
     "ClosedLoopForces": "itd_pin.dynamics.closed_loop",
     "closed_loop_inverse_dynamics": "itd_pin.dynamics.closed_loop",
-    "FORCE_MODELS": "itd_pin.dynamics.inverse",
-    "ActuatorForces": "itd_pin.dynamics.inverse",
+    "FORCE_MODELS": "itd_pin.robots.itd2.inverse",
+    "ActuatorForces": "itd_pin.robots.itd2.inverse",
     "ActuationError": "itd_pin.exceptions",
     "AssemblyError": "itd_pin.exceptions",
     "ConvergenceError": "itd_pin.exceptions",
@@ -35,17 +35,17 @@ _LAZY = {
     "StrokeLimitError": "itd_pin.exceptions",
     "UnreachablePoseError": "itd_pin.exceptions",
     "UrdfLoopError": "itd_pin.exceptions",
-    "SliderKinematics": "itd_pin.kinematics.closed_form",
-    "SliderPoses": "itd_pin.kinematics.closed_form",
-    "slider_kinematics": "itd_pin.kinematics.closed_form",
+    "SliderKinematics": "itd_pin.robots.itd2.kinematics",
+    "SliderPoses": "itd_pin.robots.itd2.kinematics",
+    "slider_kinematics": "itd_pin.robots.itd2.kinematics",
     "ClosedChain": "itd_pin.model.chain",
     "Workspace": "itd_pin.model.chain",
     "ClosedLoopModel": "itd_pin.model.loader",
     "LoopClosure": "itd_pin.model.loader",
     "load_closed_loop_model": "itd_pin.model.loader",
-    "Robot": "itd_pin.robot",
-    "RobotIndices": "itd_pin.robot",
-    "WorkspaceReport": "itd_pin.robot",
+    "Robot": "itd_pin.robots.itd2.robot",
+    "RobotIndices": "itd_pin.robots.itd2.robot",
+    "WorkspaceReport": "itd_pin.robots.itd2.robot",
     "BodyState": "itd_pin.state",
 }
 
@@ -66,10 +66,7 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:
     from itd_pin import motion
-    from itd_pin.description.params import RobotParams
-    from itd_pin.description.urdf import generate_urdf
     from itd_pin.dynamics.closed_loop import ClosedLoopForces, closed_loop_inverse_dynamics
-    from itd_pin.dynamics.inverse import FORCE_MODELS, ActuatorForces
     from itd_pin.exceptions import (
         ActuationError,
         AssemblyError,
@@ -84,10 +81,13 @@ if TYPE_CHECKING:
         UnreachablePoseError,
         UrdfLoopError,
     )
-    from itd_pin.kinematics.closed_form import SliderKinematics, SliderPoses, slider_kinematics
     from itd_pin.model.chain import ClosedChain, Workspace
     from itd_pin.model.loader import ClosedLoopModel, LoopClosure, load_closed_loop_model
-    from itd_pin.robot import Robot, RobotIndices, WorkspaceReport
+    from itd_pin.robots.itd2.inverse import FORCE_MODELS, ActuatorForces
+    from itd_pin.robots.itd2.kinematics import SliderKinematics, SliderPoses, slider_kinematics
+    from itd_pin.robots.itd2.params import RobotParams
+    from itd_pin.robots.itd2.robot import Robot, RobotIndices, WorkspaceReport
+    from itd_pin.robots.itd2.urdf import generate_urdf
     from itd_pin.state import BodyState
 
 __all__ = [

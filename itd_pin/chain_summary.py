@@ -16,7 +16,7 @@ def chain_summary(chain: ClosedChain, n_samples: int = 200, seed: int = 0) -> di
     largest error, actuator range, smallest passive singular value), ``home_forces``
     (actuator forces holding the reference assembly at rest), ``versions``.
     """
-    from itd_pin.summary import versions
+    from itd_pin._provenance import versions
 
     model = chain.model
     types: dict[str, int] = {}

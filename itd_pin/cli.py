@@ -320,7 +320,7 @@ def _robot_options(p: argparse.ArgumentParser) -> None:
 
 
 def _cmd_summary(args: argparse.Namespace) -> int:
-    from itd_pin.robot import Robot
+    from itd_pin.robots.itd2.robot import Robot
     from itd_pin.summary import format_summary, robot_summary
 
     if args.robot != "itd2":
@@ -343,7 +343,7 @@ def _cmd_summary(args: argparse.Namespace) -> int:
 
 
 def _cmd_urdf(args: argparse.Namespace) -> int:
-    from itd_pin.robot import Robot
+    from itd_pin.robots.itd2.robot import Robot
 
     text = Robot.itd2().urdf_string(args.strut_model)
     if args.out:
@@ -373,7 +373,7 @@ def _simulate_robot(args: argparse.Namespace):
     """``(robot, hand_held, home)`` of ``simulate --robot``: the ITD II (its closed forms),
     or any chain (Pinocchio feed-forward); ``home`` is the tool's pose in the root."""
     if args.robot == "itd2":
-        from itd_pin.robot import Robot
+        from itd_pin.robots.itd2.robot import Robot
 
         _no_path_options(args)
         robot = Robot.itd2()
@@ -799,7 +799,7 @@ def _cmd_bode(args: argparse.Namespace) -> int:
     from itd_pin.control.controller import FEEDFORWARD_MODELS
     from itd_pin.experiments import frequency as study
     from itd_pin.motion import AXES
-    from itd_pin.robot import Robot
+    from itd_pin.robots.itd2.robot import Robot
     from itd_pin.simulation.plant import PlantConfig
 
     axes = [a.strip() for a in args.axes.split(",") if a.strip()]

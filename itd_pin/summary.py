@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import platform
-
 import numpy as np
-import pinocchio as pin
 
-from itd_pin.description.params import N_AXES
+from itd_pin._provenance import versions
 from itd_pin.model import closures
-from itd_pin.robot import Robot
+from itd_pin.robots.itd2.params import N_AXES
+from itd_pin.robots.itd2.robot import Robot
 from itd_pin.state import BodyState
 
 
@@ -17,7 +15,7 @@ def robot_summary(robot: Robot, n_interior: int = 1000, seed: int = 0) -> dict:
     """Machine-readable summary of ``robot`` (JSON-serialisable).
 
     Keys: ``structure`` (joints, nq, nv, closures, mobility), ``workspace``
-    (the :class:`~itd_pin.robot.WorkspaceReport` fields), ``home_forces``
+    (the :class:`~itd_pin.robots.itd2.robot.WorkspaceReport` fields), ``home_forces``
     (actuator forces [N] and hand wrench holding the tool at home, base
     upright, at rest, for both strut models), ``versions``.
     """
@@ -76,20 +74,6 @@ def robot_summary(robot: Robot, n_interior: int = 1000, seed: int = 0) -> dict:
         },
         "home_forces": home,
         "versions": versions(),
-    }
-
-
-def versions() -> dict:
-    """Versions of itd-pin, Pinocchio, NumPy and Python, and the machine."""
-    import itd_pin
-
-    return {
-        "itd_pin": itd_pin.__version__,
-        "pinocchio": pin.__version__,
-        "numpy": np.__version__,
-        "python": platform.python_version(),
-        "machine": platform.machine(),
-        "processor": platform.processor() or platform.machine(),
     }
 
 

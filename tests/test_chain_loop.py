@@ -161,7 +161,7 @@ def test_the_itd_through_the_generic_control_model():
     """The ITD II's feed-forward by the generic path (numerical IK + closed-loop ID of its
     chain, ``"pinocchio"``) equals its own Pinocchio path (closed-form IK + the same ID) to
     1e-9 relative, and its references equal the closed form's."""
-    from itd_pin.robot import Robot
+    from itd_pin.robots.itd2.robot import Robot
 
     robot = Robot.itd2()
     base = motion.sine("x", 2e-3, 3.0)

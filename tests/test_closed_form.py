@@ -17,7 +17,7 @@ from itd_pin import (
     SingularityError,
     UnreachablePoseError,
 )
-from itd_pin.kinematics import closed_form
+from itd_pin.robots.itd2 import kinematics as closed_form
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

@@ -163,8 +163,8 @@ def test_itd_known_state_in_cpp_matches_python(robot):
     up to sign: the same rotation)."""
     from itd_pin import BodyState
     from itd_pin.compiled import _require_core
-    from itd_pin.dynamics._pinocchio_fast import FastClosedLoopID
-    from itd_pin.kinematics.closed_form import SINGULAR_STRUT_Z_RATIO
+    from itd_pin.robots.itd2._pinocchio_fast import FastClosedLoopID
+    from itd_pin.robots.itd2.kinematics import SINGULAR_STRUT_Z_RATIO
 
     fast = FastClosedLoopID(robot, "lumped")
     rng = np.random.default_rng(8)

@@ -20,9 +20,9 @@ from itd_pin import (
     closed_loop_inverse_dynamics,
     load_closed_loop_model,
 )
-from itd_pin.dynamics.closed_form import FORCE_COMPONENTS
 from itd_pin.model import closures
 from itd_pin.model.examples import example_robot_urdf
+from itd_pin.robots.itd2.dynamics import FORCE_COMPONENTS
 
 
 def _stack(states: list[BodyState]) -> BodyState:

@@ -16,8 +16,8 @@ from itd_pin import (
     SingularityError,
     UnreachablePoseError,
 )
-from itd_pin.dynamics import _fast
-from itd_pin.dynamics.closed_form import FORCE_COMPONENTS
+from itd_pin.robots.itd2 import _fast
+from itd_pin.robots.itd2.dynamics import FORCE_COMPONENTS
 
 
 def _batch(robot, rng, n):

@@ -17,18 +17,21 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "itd_pin"
 
+ROBOT_PACKAGE = "itd_pin.robots"
+"""The robot-specific layer: ``itd_pin/robots/`` (the ITD II's parameters, URDF generator,
+closed forms, its ``Robot`` and its plug-ins into the generic stack)."""
+
 ITD_LAYER = {
-    "itd_pin.robot",
-    "itd_pin.itd_models",
-    "itd_pin.description.params",
-    "itd_pin.description.urdf",
-    "itd_pin.kinematics.closed_form",
-    "itd_pin.dynamics.closed_form",
-    "itd_pin.dynamics._fast",
-    "itd_pin.dynamics._pinocchio_fast",
-    "itd_pin.dynamics.inverse",
-}
-"""The robot-specific layer: the ITD II's parameters, URDF/MJCF generators, closed forms."""
+    ROBOT_PACKAGE + "." + ".".join(f.relative_to(PACKAGE / "robots").with_suffix("").parts)
+    for f in (PACKAGE / "robots").rglob("*.py")
+    if f.name != "__init__.py"
+} | {ROBOT_PACKAGE, ROBOT_PACKAGE + ".itd2"}
+"""Every module of the robot layer (and its packages)."""
+
+TOP_LAYER = ("itd_pin.experiments", "itd_pin.analysis", "itd_pin.identification",
+             "itd_pin.cli", "itd_pin.plots", "itd_pin.summary")  # fmt: skip
+"""Experiments and presentation: neither the core nor the robot layer imports them."""
+
 
 GENERIC = (
     "itd_pin/model/",
@@ -47,6 +50,7 @@ GENERIC = (
     "itd_pin/exceptions.py",
     "itd_pin/_validation.py",
     "itd_pin/_io.py",
+    "itd_pin/_provenance.py",
 )
 """The generic core: the closed chain, its plant (Pinocchio and MuJoCo), controller, loop,
 estimator, the MJCF export and the viewer."""
@@ -97,8 +101,11 @@ def test_the_generic_list_names_existing_files():
 
 @pytest.mark.parametrize("path", _generic_files(), ids=lambda p: str(p.relative_to(PACKAGE.parent)))
 def test_generic_module_imports_nothing_of_the_itd(path):
-    bad = sorted(name for name in imports(path) if name in ITD_LAYER)
+    found = imports(path)
+    bad = sorted(n for n in found if n in ITD_LAYER or n.startswith(ROBOT_PACKAGE + "."))
     assert not bad, f"{path.relative_to(PACKAGE.parent)} imports the ITD layer: {bad}"
+    up = _top_imports(path)
+    assert not up, f"{path.relative_to(PACKAGE.parent)} imports the top layer: {up}"
 
 
 def test_importing_the_generic_core_loads_nothing_of_the_itd():
@@ -123,8 +130,8 @@ def test_the_import_reader_sees_lazy_and_relative_imports(tmp_path):
     pkg.mkdir(parents=True)
     mod = pkg / "bad.py"
     mod.write_text(
-        "def f():\n    from itd_pin.robot import Robot\n    return Robot\n"
-        "from ..description import params\nimport itd_pin.dynamics.inverse as inv\n"
+        "def f():\n    from itd_pin.robots.itd2.robot import Robot\n    return Robot\n"
+        "from ..robots.itd2 import params\nimport itd_pin.robots.itd2.inverse as inv\n"
     )
     global PACKAGE
     saved, PACKAGE = PACKAGE, tmp_path / "itd_pin"
@@ -132,9 +139,43 @@ def test_the_import_reader_sees_lazy_and_relative_imports(tmp_path):
         found = imports(mod)
     finally:
         PACKAGE = saved
-    assert {"itd_pin.robot", "itd_pin.description.params", "itd_pin.dynamics.inverse"} <= found
+    assert {
+        "itd_pin.robots.itd2.robot",
+        "itd_pin.robots.itd2.params",
+        "itd_pin.robots.itd2.inverse",
+    } <= found
 
 
-def test_itd_layer_modules_exist():
-    for name in ITD_LAYER:
-        assert (PACKAGE.parent / (name.replace(".", "/") + ".py")).is_file(), name
+def test_the_robot_layer_is_the_robots_package():
+    """The tree shows the layering: the ITD II's modules all live in ``itd_pin/robots/itd2``
+    (none left beside the core)."""
+    names = {n.rsplit(".", 1)[-1] for n in ITD_LAYER}
+    assert {"robot", "models", "params", "urdf", "kinematics", "dynamics", "inverse"} <= names
+    stale = (
+        "robot.py",
+        "itd_models.py",
+        "description/params.py",
+        "description/urdf.py",
+        "kinematics/closed_form.py",
+        "dynamics/closed_form.py",
+        "dynamics/inverse.py",
+    )
+    for name in stale:
+        assert not (PACKAGE / name).exists(), name
+
+
+def _top_imports(path: Path) -> list[str]:
+    return sorted(
+        n for n in imports(path) if any(n == t or n.startswith(t + ".") for t in TOP_LAYER)
+    )
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted((PACKAGE / "robots").rglob("*.py")),
+    ids=lambda p: str(p.relative_to(PACKAGE.parent)),
+)
+def test_the_robot_layer_imports_nothing_from_the_top(path):
+    """No import runs back up from the ITD II to the experiments and presentation."""
+    bad = _top_imports(path)
+    assert not bad, f"{path.relative_to(PACKAGE.parent)} imports the top layer: {bad}"

@@ -9,7 +9,7 @@ import pytest
 from conftest import random_motion_pair
 
 from itd_pin import BodyState, InvalidInputError, Robot, StrokeLimitError, motion
-from itd_pin.robot import _body_motion
+from itd_pin.robots.itd2.robot import _body_motion
 from itd_pin.simulation.plant import (
     MAX_STEP,
     Friction,

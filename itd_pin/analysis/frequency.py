@@ -46,7 +46,7 @@ from itd_pin.analysis.linearise import (
 from itd_pin.control.controller import Controller, ControllerConfig
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.motion import AXES
-from itd_pin.robot import Robot
+from itd_pin.robots.itd2.robot import Robot
 from itd_pin.simulation.plant import Plant, PlantConfig
 
 POINTS = ("tool", "drill_tip")

@@ -44,9 +44,9 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin.control.controller import Controller
-from itd_pin.description.params import N_AXES
 from itd_pin.exceptions import ConvergenceError, InvalidInputError
 from itd_pin.model import closures
+from itd_pin.robots.itd2.params import N_AXES
 from itd_pin.simulation.plant import Plant
 from itd_pin.state import BodyState
 

@@ -15,7 +15,7 @@ from itd_pin import motion
 from itd_pin.analysis.frequency import frequency_response
 from itd_pin.control.controller import ControllerConfig
 from itd_pin.control.sensors import BaseSensor, Sensors
-from itd_pin.robot import Robot
+from itd_pin.robots.itd2.robot import Robot
 from itd_pin.simulation.loop import simulate
 from itd_pin.simulation.plant import PlantConfig
 

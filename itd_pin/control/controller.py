@@ -7,7 +7,7 @@ matrix, and the feed-forward forces by name. The default for a
 (tool IK with the closures and Pinocchio's closed-loop inverse dynamics); a
 robot with its own closed forms supplies its model through
 ``control_model()`` (the ITD II's ``Robot``: eqs. 1–19, see
-:mod:`itd_pin.itd_models`).
+:mod:`itd_pin.robots.itd2.models`).
 
 **References.** ``q_d, q̇_d`` come from the inverse kinematics of the desired
 tool motion in the world and the *measured* base motion.
@@ -175,12 +175,16 @@ class ControllerConfig:
                 f"{plain(MAX_OMEGA_T / self.sample_time)} rad/s",
             )
         if self.identified is not None or self.feedforward == "identified":
-            from itd_pin.identification.identify import IdentificationResult, IdentifiedModel
-
+            # duck-typed, so that the core needs nothing of itd_pin.identification (above it)
             model = self.identified
-            if isinstance(model, IdentificationResult):
-                object.__setattr__(self, "identified", IdentifiedModel.from_result(model))
-            elif not isinstance(model, IdentifiedModel):
+            to_model = getattr(model, "feedforward_model", None)  # an IdentificationResult
+            if callable(to_model):
+                model = to_model()
+                object.__setattr__(self, "identified", model)
+            if not (
+                callable(getattr(model, "forces", None))
+                and callable(getattr(model, "gravity", None))
+            ):
                 raise InvalidInputError(
                     "identified",
                     'feedforward="identified" needs an IdentificationResult or IdentifiedModel '

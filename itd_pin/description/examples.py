@@ -13,7 +13,7 @@
 Every joint's zero is the home assembly (joint origins carry the home
 orientations; the platforms' floating joints sit at their home poses), so
 ``pin.neutral`` is an exact assembly. The URDFs (lxml, ``<loop>`` elements as
-in :mod:`itd_pin.description.urdf`) are committed under ``urdf/``; a test
+in :mod:`itd_pin.robots.itd2.urdf`) are committed under ``urdf/``; a test
 fails when they drift (``itd-pin urdf --robot NAME --out urdf/NAME.urdf``
 regenerates them). The numbers are plausible designs, not published robots.
 """

@@ -1,7 +1,7 @@
 """Writing URDF with lxml: origins, inertials, shapes, fixed children, simple inertias.
 
 Generic helpers shared by every URDF generator in :mod:`itd_pin.description` (the
-ITD II's, :mod:`~itd_pin.description.urdf`; the example robots',
+ITD II's, :mod:`~itd_pin.robots.itd2.urdf`; the example robots',
 :mod:`~itd_pin.description.examples`). Numbers are written with ``repr`` so that
 Pinocchio reads back the very doubles that were written.
 """

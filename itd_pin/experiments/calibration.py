@@ -17,8 +17,8 @@ import dataclasses
 
 import numpy as np
 
-from itd_pin.description.params import RobotParams, box_inertia
 from itd_pin.exceptions import InvalidInputError
+from itd_pin.robots.itd2.params import RobotParams, box_inertia
 
 PAPER_FIG4_PD_TRANSFER = 0.3
 SLIDER_BOX = (0.012, 0.012, 0.040)

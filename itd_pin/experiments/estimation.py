@@ -134,7 +134,7 @@ def run_cell(job: dict) -> dict:
     from itd_pin.control.sensors import Imu, OpticalTracker, Sensors
     from itd_pin.estimation import base_sensing
     from itd_pin.exceptions import ItdError
-    from itd_pin.robot import Robot
+    from itd_pin.robots.itd2.robot import Robot
     from itd_pin.simulation.loop import simulate
     from itd_pin.simulation.plant import PlantConfig
 

@@ -120,7 +120,7 @@ def identify_plant(plant_kind: str) -> dict:
     from itd_pin.identification.excitation import design_excitation
     from itd_pin.identification.identify import identify, structural_base_parameters
     from itd_pin.identification.regressor import ClosedChainRegressor
-    from itd_pin.robot import Robot
+    from itd_pin.robots.itd2.robot import Robot
 
     robot = Robot.itd2()
     plant = plant_config(plant_kind, robot)
@@ -161,7 +161,7 @@ def run_cell(job: dict) -> dict:
     from itd_pin.control.controller import ControllerConfig
     from itd_pin.control.sensors import BaseSensor, Sensors
     from itd_pin.exceptions import ItdError
-    from itd_pin.robot import Robot
+    from itd_pin.robots.itd2.robot import Robot
     from itd_pin.simulation.loop import simulate
 
     robot = Robot(RobotParams.itd2())

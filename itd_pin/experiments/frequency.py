@@ -13,7 +13,7 @@ from itd_pin.analysis import TREMOR_BAND_HZ, frequency_responses
 from itd_pin.control.controller import FEEDFORWARD_MODELS, ControllerConfig
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.motion import AXES
-from itd_pin.robot import Robot
+from itd_pin.robots.itd2.robot import Robot
 from itd_pin.simulation.plant import PlantConfig
 
 BAND_POINTS = 41

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from itd_pin.description.params import RobotParams
 from itd_pin.exceptions import InvalidInputError
+from itd_pin.robots.itd2.params import RobotParams
 
 PAPER = {
     "fig4": {"pd": {"transfer": 0.3}, "ff": {"transfer": 0.06}},
@@ -188,7 +188,7 @@ def run_case(case: dict, params: RobotParams | None = None, keep_series: bool = 
     from itd_pin.control.sensors import BaseSensor, Sensors
     from itd_pin.exceptions import ItdError
     from itd_pin.motion import AXES
-    from itd_pin.robot import Robot
+    from itd_pin.robots.itd2.robot import Robot
     from itd_pin.simulation.loop import simulate
     from itd_pin.simulation.plant import PlantConfig
 
@@ -373,7 +373,7 @@ def experiment_cases(
 def fig7_model(prof: Profile | str, omegas) -> dict:
     """The timing model's Fig. 7 (error amplitude [m] against Ω) for a profile."""
     from itd_pin.experiments import timing
-    from itd_pin.robot import Robot
+    from itd_pin.robots.itd2.robot import Robot
 
     prof = profile(prof)
     robot = Robot(prof.params())

@@ -572,7 +572,7 @@ def splice_readme(readme, table_path) -> Path:
 def _fig6_model(prof) -> dict:
     """Fig. 6's first-order ratio against pivot height, and where it reaches "same order"."""
     from itd_pin.experiments import rotation
-    from itd_pin.robot import Robot
+    from itd_pin.robots.itd2.robot import Robot
 
     robot = Robot(prof.params())
     theta0 = paper.STIMULI["fig6"][1]

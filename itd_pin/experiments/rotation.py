@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from itd_pin.exceptions import InvalidInputError
-from itd_pin.robot import Robot
+from itd_pin.robots.itd2.robot import Robot
 from itd_pin.state import BodyState
 
 INERTIAL = ("tool_inertial", "slider_inertial")

@@ -35,7 +35,7 @@ import numpy as np
 
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.motion import AXES
-from itd_pin.robot import Robot
+from itd_pin.robots.itd2.robot import Robot
 from itd_pin.state import BodyState
 
 

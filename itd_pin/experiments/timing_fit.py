@@ -79,7 +79,7 @@ def grid() -> list[Profile]:
 
 def _model(prof: Profile, frequency: float, feedforward: str, sensor_delay=None) -> float:
     from itd_pin.experiments import timing
-    from itd_pin.robot import Robot
+    from itd_pin.robots.itd2.robot import Robot
 
     robot = Robot(prof.params())
     cfg = prof.controller(feedforward)

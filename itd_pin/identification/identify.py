@@ -104,6 +104,10 @@ class IdentificationResult:
             "method", f"expected 'wls' or 'consistent' (if computed), got {method!r}"
         )
 
+    def feedforward_model(self, method: str = "wls") -> IdentifiedModel:
+        """The identified model as a feed-forward (``ControllerConfig(identified=...)``)."""
+        return IdentifiedModel.from_result(self, method)
+
     def forces(self, regressor_rows: np.ndarray, method: str = "wls") -> np.ndarray:
         """Predicted actuator forces (..., n_a) [N] for standard regressors (..., n_a, n)."""
         return self.base.reduce(regressor_rows) @ self.estimate(method).values
@@ -290,7 +294,7 @@ class IdentifiedModel:
         """The model that knows a robot's true parameters (``RobotParams``) and its plant
         ``Friction`` (same geometry as the controller's robot is assumed)."""
         from itd_pin.identification.friction import FrictionModel
-        from itd_pin.robot import Robot
+        from itd_pin.robots.itd2.robot import Robot
 
         fm = None if friction is None else FrictionModel(friction.smoothing_velocity)
         reg = ClosedChainRegressor.for_robot(Robot(params), strut_model, fm)

@@ -230,12 +230,12 @@ def robot_states(robot, tool, base, strut_model: str = "distributed"):
     """Closure-consistent tree states of an ITD-type robot along batched tool and base motions.
 
     Uses the closed-form poses and Pinocchio's constraint Jacobian
-    (:class:`itd_pin.dynamics._pinocchio_fast.FastClosedLoopID`), one sample at a time.
+    (:class:`itd_pin.robots.itd2._pinocchio_fast.FastClosedLoopID`), one sample at a time.
 
     Returns:
         ``(q (N, nq), v (N, nv), a (N, nv), jac (N, n_c, nv))``.
     """
-    from itd_pin.dynamics._pinocchio_fast import FastClosedLoopID
+    from itd_pin.robots.itd2._pinocchio_fast import FastClosedLoopID
 
     fast = FastClosedLoopID(robot, strut_model)
     n = tool.pose.shape[0] if tool.batched else 1

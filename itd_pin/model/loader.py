@@ -1,7 +1,7 @@
 """Load any URDF with ``<loop>`` elements into Pinocchio: tree model + loop closures.
 
 Pinocchio's URDF parser builds the spanning tree and ignores the extra
-``<loop>`` elements (see :mod:`itd_pin.description.urdf` for their format);
+``<loop>`` elements (see :mod:`itd_pin.robots.itd2.urdf` for their format);
 this module reads them with lxml and turns each into
 
 * two operational frames at the anchor points (``<loop name>_anchor1/2``),

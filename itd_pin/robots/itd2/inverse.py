@@ -6,13 +6,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from itd_pin.dynamics._fast import closed_form_force_parts
-from itd_pin.dynamics.closed_form import (
+from itd_pin.exceptions import InvalidInputError, StrokeLimitError
+from itd_pin.robots.itd2._fast import closed_form_force_parts
+from itd_pin.robots.itd2.dynamics import (
     FORCE_COMPONENTS,
     VELOCITY_COMPONENTS,
     actuator_forces_closed_form,
 )
-from itd_pin.exceptions import InvalidInputError, StrokeLimitError
 from itd_pin.state import batch_pair
 
 FORCE_MODELS: tuple[str, ...] = (
@@ -32,7 +32,7 @@ class ActuatorForces:
         model: Which model computed them (one of :data:`FORCE_MODELS`).
         total: [N] force of each motor on its slider along base +z.
         components: ``{name: array like total}`` for the closed form (keys
-            :data:`~itd_pin.dynamics.closed_form.FORCE_COMPONENTS`; the
+            :data:`~itd_pin.robots.itd2.dynamics.FORCE_COMPONENTS`; the
             no-velocity variant keeps only the parts it uses); empty for Pinocchio.
         hand_wrench_base: (6,) or (N, 6): the wrench the hand applies to the
             base (force [N], torque about the base origin [N m]), base axes;
@@ -83,7 +83,7 @@ def closed_form_forces(
 ) -> ActuatorForces:
     """Closed-form forces (eqs. 18–19), optionally without the velocity terms.
 
-    ``backend="compiled"`` runs the C++ kernel behind :mod:`itd_pin.dynamics._fast`;
+    ``backend="compiled"`` runs the C++ kernel behind :mod:`itd_pin.robots.itd2._fast`;
     ``"numpy"`` the vectorised reference implementation. Both give the same
     numbers (to rounding; tested).
     """
@@ -127,7 +127,7 @@ def pinocchio_forces(
     robot, tool, base, strut_model: str, check_limits: bool, backend: str = "compiled"
 ) -> ActuatorForces:
     """Pinocchio closed-loop inverse dynamics (the lean path of
-    :mod:`itd_pin.dynamics._pinocchio_fast`, checked against ``Robot.closed_loop_forces``).
+    :mod:`itd_pin.robots.itd2._pinocchio_fast`, checked against ``Robot.closed_loop_forces``).
 
     ``backend="compiled"``: state completion and solve for the whole batch in one
     call into :mod:`itd_pin._core`; ``"python"`` (or ``"numpy"``): sample by sample in Python.
@@ -138,7 +138,7 @@ def pinocchio_forces(
     total, hand, closure = np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 18))
     cache = robot.__dict__.setdefault("_fast_id", {})
     if strut_model not in cache:
-        from itd_pin.dynamics._pinocchio_fast import FastClosedLoopID
+        from itd_pin.robots.itd2._pinocchio_fast import FastClosedLoopID
 
         cache[strut_model] = FastClosedLoopID(robot, strut_model)
     fast = cache[strut_model]

@@ -9,16 +9,16 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin._validation import as_batched, as_float_array, check_homogeneous
-from itd_pin.description import urdf as urdf_gen
-from itd_pin.description.params import N_AXES, RobotParams
-from itd_pin.dynamics import inverse
-from itd_pin.dynamics._fast import pack_parameters
-from itd_pin.dynamics.closed_form import STANDARD_GRAVITY_WORLD, actuator_mass_matrix_closed_form
 from itd_pin.dynamics.closed_loop import ClosedLoopForces, closed_loop_inverse_dynamics
 from itd_pin.exceptions import InvalidInputError
-from itd_pin.kinematics import closed_form
 from itd_pin.model import closures
 from itd_pin.model.loader import ClosedLoopModel, load_closed_loop_model
+from itd_pin.robots.itd2 import inverse
+from itd_pin.robots.itd2 import kinematics as closed_form
+from itd_pin.robots.itd2 import urdf as urdf_gen
+from itd_pin.robots.itd2._fast import pack_parameters
+from itd_pin.robots.itd2.dynamics import STANDARD_GRAVITY_WORLD, actuator_mass_matrix_closed_form
+from itd_pin.robots.itd2.params import N_AXES, RobotParams
 from itd_pin.state import BodyState, local_motion
 
 _body_motion = local_motion  # the old private name, kept for callers
@@ -213,13 +213,13 @@ class Robot:
         the same Pinocchio model as :meth:`closed_loop`. Everything generic (assembly,
         completion, inverse and forward dynamics, tool IK) runs through it; the
         closed form (eqs. 1-19) stays the robot's own and is checked against it. It is
-        an :class:`~itd_pin.itd_models.ItdChain`: the plant's hooks (start state,
+        an :class:`~itd_pin.robots.itd2.models.ItdChain`: the plant's hooks (start state,
         assembly-mode check) use the closed form, its limits are the ``RobotParams``'.
         """
         cache = self.__dict__.setdefault("_chains", {})
         if strut_model not in cache:
-            from itd_pin.itd_models import ItdChain
             from itd_pin.model.chain import ActuatorLimits, Workspace
+            from itd_pin.robots.itd2.models import ItdChain
 
             p = self.params
             home = p.tool_home_in_base
@@ -268,8 +268,8 @@ class Robot:
     def control_model(self):
         """The controller's model of this robot (the protocol of
         :class:`~itd_pin.control.controller.Controller`): the closed forms,
-        :class:`~itd_pin.itd_models.ClosedFormControlModel`."""
-        from itd_pin.itd_models import ClosedFormControlModel
+        :class:`~itd_pin.robots.itd2.models.ClosedFormControlModel`."""
+        from itd_pin.robots.itd2.models import ClosedFormControlModel
 
         return ClosedFormControlModel(self)
 
@@ -449,7 +449,7 @@ class Robot:
                 (the Python reference); same results.
 
         Returns:
-            :class:`~itd_pin.dynamics.inverse.ActuatorForces`.
+            :class:`~itd_pin.robots.itd2.inverse.ActuatorForces`.
 
         Raises:
             InvalidInputError: Unknown model, mismatched batch sizes.

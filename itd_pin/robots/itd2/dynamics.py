@@ -5,7 +5,7 @@ point masses m/2 at its joint centres; the strut itself is then a massless
 two-force member carrying an axial force. The tool-side halves ride with the
 tool platform, the slider-side halves with the sliders. Friction is neglected.
 
-Everything is written in ``{B'}`` (see :mod:`itd_pin.kinematics.closed_form`),
+Everything is written in ``{B'}`` (see :mod:`itd_pin.robots.itd2.kinematics`),
 which is inertial at the instant, so Newton–Euler applies directly.
 
 **Tool platform, eq. (18).** With the tool's spatial inertia
@@ -23,7 +23,7 @@ origin) that the struts must apply is
 (inertial, centripetal and gravity parts: the paper's :math:`M\ddot q`,
 :math:`C\dot q`, :math:`G`). The struts' axial forces produce it; mapped to the
 sliders' z-axis this is :math:`J^{-T}\Lambda_T` with the actuator Jacobian
-:math:`J` of :func:`~itd_pin.kinematics.closed_form.actuator_jacobian`.
+:math:`J` of :func:`~itd_pin.robots.itd2.kinematics.actuator_jacobian`.
 
 **Sliders, eq. (19).** Each slider (mass ``m_s``, centre of gravity at
 ``r_scg``) and its strut half (``m/2`` at the joint) need, along base z,
@@ -41,9 +41,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from itd_pin.description.params import RobotParams
 from itd_pin.exceptions import SingularityError
-from itd_pin.kinematics.closed_form import SliderKinematics, _cross
+from itd_pin.robots.itd2.kinematics import SliderKinematics, _cross
+from itd_pin.robots.itd2.params import RobotParams
 
 FORCE_COMPONENTS: tuple[str, ...] = (
     "tool_inertial",
@@ -221,7 +221,7 @@ def actuator_mass_matrix_closed_form(params: RobotParams, tool_in_base: np.ndarr
     Returns:
         (N, 6, 6) [kg].
     """
-    from itd_pin.kinematics.closed_form import _slider_poses
+    from itd_pin.robots.itd2.kinematics import _slider_poses
 
     ik = _slider_poses(params, tool_in_base)
     tool = tool_inertia(params, tool_in_base[:, :3, :3], ik.rho)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from itd_pin.kinematics import closed_form
+from itd_pin.robots.itd2 import kinematics as closed_form
 from itd_pin.state import BodyState, local_motion
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -125,7 +125,7 @@ class FastClosedLoopID:
             StrokeLimitError: a slider outside its stroke (``check_limits``).
         """
         from itd_pin.compiled import CompiledClosedLoop, _check_residual, _require_core
-        from itd_pin.dynamics import _fast
+        from itd_pin.robots.itd2 import _fast
 
         core = self.__dict__.get("_core")
         if core is None:

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from itd_pin._validation import as_batched, check_homogeneous
-from itd_pin.description.params import RobotParams
 from itd_pin.exceptions import SingularityError, UnreachablePoseError
+from itd_pin.robots.itd2.params import RobotParams
 from itd_pin.state import BodyState, batch_pair
 
 SINGULAR_STRUT_Z_RATIO = 1e-6

@@ -1,7 +1,7 @@
 """Compiled closed-form actuator forces, eqs. (1)–(19), for speed.
 
 The readable, vectorised NumPy implementation in
-:mod:`itd_pin.kinematics.closed_form` and :mod:`itd_pin.dynamics.closed_form`
+:mod:`itd_pin.robots.itd2.kinematics` and :mod:`itd_pin.robots.itd2.dynamics`
 is the reference; the kernel (``src/closed_form.cpp`` in :mod:`itd_pin._core`,
 plain C++ loops, no fast-math) computes the same forces and components sample
 by sample in one fused pass, with the same arithmetic in the same order, and is
@@ -17,9 +17,9 @@ import os
 
 import numpy as np
 
-from itd_pin.description.params import RobotParams
 from itd_pin.exceptions import SingularityError, StrokeLimitError, UnreachablePoseError
-from itd_pin.kinematics.closed_form import SINGULAR_STRUT_Z_RATIO
+from itd_pin.robots.itd2.kinematics import SINGULAR_STRUT_Z_RATIO
+from itd_pin.robots.itd2.params import RobotParams
 
 SINGULAR_PIVOT = 1e-10
 """A pivot below this fraction of the matrix's largest entry means a singular Jacobian."""
