@@ -179,6 +179,16 @@ def test_the_itd_through_the_generic_control_model():
     np.testing.assert_allclose(a.q_d, b.q_d, rtol=0, atol=1e-12)
 
 
+def test_the_default_config_gives_each_robot_its_own_feedforward(robot):
+    """``ControllerConfig()`` works for any robot: its feed-forward is the robot's default."""
+    five = ClosedChain.example("five-bar")
+    assert Controller(five, ControllerConfig(omega=40.0)).config.feedforward == "pinocchio"
+    assert Controller(robot, ControllerConfig(omega=40.0)).config.feedforward == "closed_form"
+    res = simulate(five, None, motion.StaticPose(five.workspace.home), ControllerConfig(),
+                   None, STEP, 0.01)  # fmt: skip
+    assert res.settings["feedforward"] == "pinocchio"
+
+
 def test_chain_plant_and_controller_refuse_what_they_cannot_do():
     five = ClosedChain.example("five-bar")
     plant = Plant(five, PlantConfig(step=1e-3))  # compiled requested: a fixed root runs in Python

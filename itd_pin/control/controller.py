@@ -106,9 +106,10 @@ class ControllerConfig:
 
     Attributes:
         omega: [rad/s] servo-loop frequency Ω (> 0).
-        feedforward: one of :data:`FEEDFORWARD_MODELS` that the robot's control model
-            offers (default ``"closed_form"``, the ITD II's; ``None``: the model's own
-            default, ``"pinocchio"`` for a :class:`~itd_pin.model.chain.ClosedChain`).
+        feedforward: a name the robot's control model offers (the ITD II:
+            :data:`FEEDFORWARD_MODELS`; a :class:`~itd_pin.model.chain.ClosedChain`:
+            ``"none"``, ``"pinocchio"``), or ``None`` (the default): the model's own
+            default, ``"closed_form"`` for the ITD II, ``"pinocchio"`` for a chain.
         gravity_compensation: include the model's gravity forces.
         sample_time: [s] controller sample time (zero-order hold on the forces).
         ff_lead: [s] prediction horizon of the feed-forward (>= 0). 0 is the paper's
@@ -139,7 +140,7 @@ class ControllerConfig:
     """
 
     omega: float = 60.0
-    feedforward: str = "closed_form"
+    feedforward: str | None = None
     gravity_compensation: bool = True
     sample_time: float = 1e-3
     ff_lead: float = 0.0
@@ -383,8 +384,8 @@ class Controller:
         if config.feedforward not in offered:
             raise InvalidInputError(
                 "feedforward",
-                f"this robot offers {offered}, got {config.feedforward!r} (ControllerConfig's "
-                f"default is the ITD II's closed form; feedforward=None picks {default!r})",
+                f"this robot offers {offered}, got {config.feedforward!r} "
+                f"(feedforward=None, the default, picks {default!r})",
             )
         self.config = config
 
