@@ -326,6 +326,9 @@ class Plant:
         self._known = chain.root_v  # v indices of the root, held by the projection
         self._stroke = chain.limits.position
         self._check_stroke = bool(np.isfinite(self._stroke).any())
+        # the per-step fast test: inside the tightest range is inside every actuator's
+        self._stroke_lo_max = float(np.max(self._stroke[:, 0], initial=-np.inf))
+        self._stroke_hi_min = float(np.min(self._stroke[:, 1], initial=np.inf))
         # full-rank closures: one proximal iteration is exact; redundant rows (a planar
         # loop closed by a 3-D constraint) need the regularised iterations
         self._redundant = chain.closure_rank < self.clm.n_constraints
@@ -627,8 +630,11 @@ class Plant:
             return
         stroke = self._stroke
         sq = q[self._act_q] if self._act_q is not None else self.chain.actuator_positions(q)
-        if np.any(sq < stroke[:, 0]) or np.any(sq > stroke[:, 1]):
-            i = int(np.argmax((sq < stroke[:, 0]) | (sq > stroke[:, 1])))
+        if not (sq.min() >= self._stroke_lo_max and sq.max() <= self._stroke_hi_min):
+            outside = (sq < stroke[:, 0]) | (sq > stroke[:, 1])
+            if not outside.any():  # inside every actuator's own range after all
+                return
+            i = int(np.argmax(outside))
             raise StrokeLimitError(i, float(sq[i]), tuple(stroke[i]), hint=hint)
 
     # ------------------------------------------------------------- running

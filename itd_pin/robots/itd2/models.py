@@ -56,6 +56,21 @@ class ItdChain(ClosedChain):
         q, v, _ = self.owner.state(tool, base, self.strut_model)
         return q, v
 
+    def _strut_check_data(self):
+        """What :meth:`check_states` needs, read from the robot once (it runs every step)."""
+        cached = self.__dict__.get("_strut_check")
+        if cached is None:
+            p, idx = self.owner.params, self.owner.indices
+            cached = (
+                idx.tool_q,
+                idx.slider_q,
+                np.ascontiguousarray(p.tool_joints, dtype=float),
+                np.asarray(p.slider_home_z, dtype=float),
+                p.assembly_mode / np.asarray(p.strut_lengths, dtype=float),
+            )
+            self.__dict__["_strut_check"] = cached
+        return cached
+
     def check_states(self, qs: np.ndarray, times: np.ndarray) -> None:
         """Refuse states whose struts left their assembly mode or lie nearly across their guides.
 
@@ -66,14 +81,18 @@ class ItdChain(ClosedChain):
         Raises:
             SingularityError: at the first such state (names the strut and the time).
         """
-        p, idx = self.owner.params, self.owner.indices
-        tool = qs[:, idx.tool_q]
-        ratio = np.empty((qs.shape[0], idx.slider_q.size))
-        for k in range(qs.shape[0]):
-            tool_in_base = pin.XYZQUATToSE3(tool[k])
-            r_t = tool_in_base.translation + p.tool_joints @ tool_in_base.rotation.T
-            r_st_z = p.slider_home_z + qs[k, idx.slider_q] - r_t[:, 2]
-            ratio[k] = p.assembly_mode * r_st_z / p.strut_lengths
+        tool_q, slider_q, joints, home_z, scale = self._strut_check_data()
+
+        def ratio_at(q):  # σ r_st,z / l of each strut
+            tool_in_base = pin.XYZQUATToSE3(q[tool_q])
+            r_t_z = tool_in_base.translation[2] + joints @ tool_in_base.rotation[2]
+            return scale * (home_z + q[slider_q] - r_t_z)
+
+        if qs.shape[0] == 1:  # the closed loop's one state per step: no batch bookkeeping
+            r = ratio_at(qs[0])
+            if r.min() >= MIN_STRUT_Z_RATIO:
+                return
+        ratio = np.array([ratio_at(q) for q in qs]).reshape(qs.shape[0], slider_q.size)
         bad = np.flatnonzero((ratio < MIN_STRUT_Z_RATIO).any(axis=1))
         if bad.size:
             k = bad[0]
