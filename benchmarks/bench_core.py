@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin import BodyState, Robot
-from itd_pin._bench import load_average, machine, utc_now
+from itd_pin._bench import format_load, load_average, machine, utc_now
 from itd_pin._io import write_json_atomic
 from itd_pin.compiled import CompiledClosedLoop
 from itd_pin.summary import versions
@@ -168,11 +168,7 @@ def main(argv: list[str] | None = None) -> int:
             f"(min {r['wall_min_s']:.3f}): {r['faster_than_real_time']:.1f}x real time "
             f"(goal >= {r['goal']:g}: {ok})"
         )
-    lo = res["load_average"]
-    print(
-        f"load average (1 min) before {lo['before'].get('1min', float('nan')):.2f}, after "
-        f"{lo['after'].get('1min', float('nan')):.2f}"
-    )
+    print(format_load(res["load_average"]))
     if args.json:
         print(f"wrote {write_json_atomic(args.json, res)}")
     return 0

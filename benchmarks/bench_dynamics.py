@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin import BodyState, Robot, load_closed_loop_model
-from itd_pin._bench import load_average, machine, stats_us, utc_now
+from itd_pin._bench import format_load, load_average, machine, stats_us, utc_now
 from itd_pin._io import write_json_atomic
 from itd_pin.model.examples import example_robot_urdf
 from itd_pin.robots.itd2 import _fast
@@ -166,11 +166,7 @@ def main(argv: list[str] | None = None) -> int:
         f"max {f['distributed_minus_lumped_max_abs_N']:.3e} N "
         f"(lumped force rms {f['lumped_force_rms_N']:.3e} N, {f['n_states']} states)"
     )
-    lo = res["load_average"]
-    print(
-        f"load average (1 min) before {lo['before'].get('1min', float('nan')):.2f}, after "
-        f"{lo['after'].get('1min', float('nan')):.2f}"
-    )
+    print(format_load(res["load_average"]))
     if args.json:
         print(f"wrote {write_json_atomic(args.json, res)}")
     return 0

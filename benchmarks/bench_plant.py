@@ -24,7 +24,7 @@ import time
 import numpy as np
 
 from itd_pin import BodyState, Robot, motion
-from itd_pin._bench import load_average, machine, utc_now
+from itd_pin._bench import format_load, load_average, machine, utc_now
 from itd_pin._io import write_json_atomic
 from itd_pin.exceptions import ItdError
 from itd_pin.simulation.mujoco_plant import MujocoPlant
@@ -252,11 +252,7 @@ def main(argv: list[str] | None = None) -> int:
         f"step, {rc['vs_python_backend_half_step_m']:.1e} m from the Python backend at half "
         f"its step ({rc['python_backend_span_s']:g} s)"
     )
-    lo = res["load_average"]
-    print(
-        f"load average (1 min) before {lo['before'].get('1min', float('nan')):.2f}, after "
-        f"{lo['after'].get('1min', float('nan')):.2f}"
-    )
+    print(format_load(res["load_average"]))
     p, m = res["pinocchio"], res["mujoco"]
     print(
         f"at <= {ACCURACY_TARGET_M:g} m: pinocchio step {p['step_s']:g} s, "

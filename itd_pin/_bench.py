@@ -39,6 +39,15 @@ def load_average() -> dict:
     return {"1min": one, "5min": five, "15min": fifteen}
 
 
+def format_load(load: dict) -> str:
+    """One line for the ``{"before", "after"}`` load averages a benchmark recorded."""
+    nan = float("nan")
+    return (
+        f"load average (1 min) before {load['before'].get('1min', nan):.2f}, "
+        f"after {load['after'].get('1min', nan):.2f}"
+    )
+
+
 def stats_us(fn, number: int, repeat: int) -> dict:
     """Median and minimum time per call [µs] over ``repeat`` runs of ``number`` calls."""
     runs = np.array(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6
