@@ -346,23 +346,28 @@ def _check_residual(residual: np.ndarray, tau: np.ndarray, tol: float) -> None:
     )
 
 
+_STAGES = {"rk4": 4, "rk3": 3}
+"""The plant's Runge–Kutta schemes by name and their number of stages."""
+
+
 class CompiledPlantCore:
-    """The plant's RK4 + projection loop in the compiled core (see :mod:`itd_pin.simulation.plant`).
+    """The plant's Runge–Kutta + projection loop in the compiled core (see ``Plant``).
 
     Forward dynamics (``constraintDynamics``) of a closed chain whose free-flying
     root is driven along a prescribed motion: a 6-D root-world constraint whose
-    desired acceleration is the root's spatial acceleration; Lie-group RK4
-    (Munthe-Kaas) with the forces held; after every step the projection of ``q``
+    desired acceleration is the root's spatial acceleration; Lie-group RK4 or
+    Kutta's RK3 (Munthe-Kaas) with the forces held; after every step the projection of ``q``
     onto the closures and of ``v`` onto their tangent space, root held.
 
     Args:
         model, constraint_models: as :class:`CompiledClosedLoop`.
         root_joint: id of the prescribed free-flyer root joint.
         actuated_v: v indices the forces act on.
-        step: [s] RK4 step.
+        step: [s] Runge–Kutta step.
         friction: ``(viscous (n_a,), coulomb (n_a,), smoothing_velocity)`` or ``None``.
         projection_tol, max_drift: [m] as in ``PlantConfig``.
         proximal: ``(accuracy, mu, max_iter)`` of Pinocchio's proximal settings.
+        method: ``"rk4"`` or ``"rk3"`` (Kutta's third order), as ``PlantConfig.method``.
     """
 
     def __init__(
@@ -376,7 +381,12 @@ class CompiledPlantCore:
         projection_tol: float = 1e-12,
         max_drift: float = 1e-6,
         proximal=(1e-14, 1e-12, 1),
+        method: str = "rk4",
     ) -> None:
+        if not (isinstance(method, str) and method in _STAGES):
+            raise InvalidInputError(
+                "method", f"expected one of {', '.join(map(repr, _STAGES))}, got {method!r}"
+            )
         self.chain = CompiledClosedLoop(model, constraint_models)
         self.nq, self.nv = model.nq, model.nv
         act = _indices(actuated_v, "actuated_v", model.nv)
@@ -401,6 +411,7 @@ class CompiledPlantCore:
                 float(max_drift),
                 *map(float, proximal[:2]),
                 int(proximal[2]),
+                _STAGES[method],
             )
         except ValueError as exc:
             raise InvalidInputError("root_joint", str(exc)) from None

@@ -188,14 +188,16 @@ NB_MODULE(_core, m)
       "init_plant",
       [](ClosedLoopCore & self, int root_joint, const IVecRef & actuated, const VecRef & viscous,
          const VecRef & coulomb, double smoothing, bool friction, double step, double projection_tol,
-         double max_drift, double prox_accuracy, double prox_mu, int prox_max_iter) {
+         double max_drift, double prox_accuracy, double prox_mu, int prox_max_iter, int stages) {
+        if (stages != 3 && stages != 4)
+          throw std::invalid_argument("stages must be 3 (Kutta's RK3) or 4 (RK4)");
         self.init_plant(
           root_joint, actuated, viscous, coulomb, smoothing, friction, step, projection_tol, max_drift,
-          prox_accuracy, prox_mu, prox_max_iter);
+          prox_accuracy, prox_mu, prox_max_iter, stages);
       },
       nb::arg("root_joint"), nb::arg("actuated"), nb::arg("viscous"), nb::arg("coulomb"), nb::arg("smoothing"),
       nb::arg("friction"), nb::arg("step"), nb::arg("projection_tol"), nb::arg("max_drift"),
-      nb::arg("prox_accuracy"), nb::arg("prox_mu"), nb::arg("prox_max_iter"))
+      nb::arg("prox_accuracy"), nb::arg("prox_mu"), nb::arg("prox_max_iter"), nb::arg("stages") = 4)
     .def(
       "acceleration",
       [](ClosedLoopCore & self, const VecRef & q, const VecRef & v, const VecRef & forces,

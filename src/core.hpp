@@ -10,7 +10,7 @@
 // docs/CORE.md lists the measured peaks):
 //   closed_loop.cpp     residuals, Jacobians, drifts, completion, projection, inverse dynamics
 //   plant_dynamics.cpp  constraintDynamics
-//   plant.cpp           the plant's RK4 + projection steps
+//   plant.cpp           the plant's Runge-Kutta (RK4, RK3) + projection steps
 //   model_io.cpp        the model's Boost serialization
 //   bindings.cpp        the nanobind module
 //   closed_form.cpp     the ITD's closed-form kernel (robot-specific; no Pinocchio)
@@ -121,7 +121,7 @@ namespace itd_pin_core
     void init_plant(
       int root_joint, const IVecRef & actuated, const VecRef & viscous, const VecRef & coulomb,
       double smoothing, bool friction, double step, double projection_tol, double max_drift,
-      double prox_accuracy, double prox_mu, int prox_max_iter);
+      double prox_accuracy, double prox_mu, int prox_max_iter, int stages);
     const Vec & acceleration(const VecRef & q, const VecRef & v, const VecRef & forces, const VecRef & root_acc);
     // n steps into Q (n, nq), V (n, nv), res (n); returns (status, steps completed, value)
     std::tuple<int, int, double> steps(
@@ -174,6 +174,7 @@ namespace itd_pin_core
     {
       IVec free; // v indices but the root's
       double h = 1e-4, projection_tol = 1e-12, max_drift = 1e-6;
+      int stages = 4; // 4: classical RK4, 3: Kutta's RK3
       // the joints whose configuration is not Euclidean (theta_rate), root excluded
       std::vector<int> free_flyers; // first velocity index of each free-flyer joint
       std::vector<int> others;      // joint ids of the other non-Euclidean joints

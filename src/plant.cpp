@@ -1,4 +1,4 @@
-// The plant's integrator: Lie-group RK4 of constraintDynamics (plant_dynamics.cpp) under a
+// The plant's integrator: Lie-group RK4 (or Kutta's RK3) of constraintDynamics (plant_dynamics.cpp) under a
 // prescribed root motion and the projection onto the closures (the Python reference:
 // itd_pin/simulation/plant.py).
 #include <cmath>
@@ -19,12 +19,13 @@ namespace itd_pin_core
   void ClosedLoopCore::init_plant(
     int root_joint, const IVecRef & actuated, const VecRef & viscous, const VecRef & coulomb,
     double smoothing, bool friction, double step, double projection_tol, double max_drift,
-    double prox_accuracy, double prox_mu, int prox_max_iter)
+    double prox_accuracy, double prox_mu, int prox_max_iter, int stages)
   {
     init_dynamics(
       root_joint, actuated, viscous, coulomb, smoothing, friction, prox_accuracy, prox_mu, prox_max_iter);
     StepSettings & s = step_;
     s.h = step;
+    s.stages = stages;
     s.projection_tol = projection_tol;
     s.max_drift = max_drift;
     s.free.resize(model_.nv - 6);
@@ -70,9 +71,10 @@ namespace itd_pin_core
     }
   }
 
-  // n RK4 steps (Runge-Kutta-Munthe-Kaas on q = q0 (+) theta) with the forces held, each
-  // followed by the projection onto the closures (root held) and the velocity completion.
-  // The root's motion is given on the half-step grid: rows 2k, 2k+1, 2k+2 for step k.
+  // n Runge-Kutta steps (Munthe-Kaas on q = q0 (+) theta; RK4 or Kutta's RK3, step_.stages)
+  // with the forces held, each followed by the projection onto the closures (root held) and
+  // the velocity completion. The root's motion is given on the half-step grid: rows 2k, 2k+1,
+  // 2k+2 for step k (both schemes sample it there: c = 0, 1/2, 1/2, 1 and c = 0, 1/2, 1).
   // Returns the state after every step; status: 0 ok, 1 non-finite, 2 drift above max_drift,
   // 3 projection did not converge, 4 velocity completion singular; failed = step index.
   std::tuple<int, int, double> ClosedLoopCore::steps(
@@ -99,21 +101,36 @@ namespace itd_pin_core
       set_root(q2, v2, root_q.row(s1), root_v.row(s1));
       k2 = acceleration(q2, v2, forces, root_acc.row(s1).transpose());
       theta_rate(q, th2, v2, r2);
-      th3 = 0.5 * h * r2;
-      pin::integrate(model_, q, th3, q3);
-      v3 = v + 0.5 * h * k2;
-      set_root(q3, v3, root_q.row(s1), root_v.row(s1));
-      k3 = acceleration(q3, v3, forces, root_acc.row(s1).transpose());
-      theta_rate(q, th3, v3, r3);
-      th4 = h * r3;
-      pin::integrate(model_, q, th4, q4);
-      v4 = v + h * k3;
-      set_root(q4, v4, root_q.row(s2), root_v.row(s2));
-      k4 = acceleration(q4, v4, forces, root_acc.row(s2).transpose());
-      theta_rate(q, th4, v4, r4);
-      th4 = (h / 6.0) * (v + 2.0 * r2 + 2.0 * r3 + r4); // reused as the full increment
+      if (p.stages == 3)
+      {
+        // Kutta's third order: a31 = -1, a32 = 2 at c = 1; b = (1/6, 2/3, 1/6)
+        th3 = h * (2.0 * r2 - v);
+        pin::integrate(model_, q, th3, q3);
+        v3 = v + h * (2.0 * k2 - k1);
+        set_root(q3, v3, root_q.row(s2), root_v.row(s2));
+        k3 = acceleration(q3, v3, forces, root_acc.row(s2).transpose());
+        theta_rate(q, th3, v3, r3);
+        th4 = (h / 6.0) * (v + 4.0 * r2 + r3); // the full increment
+        v_new = v + (h / 6.0) * (k1 + 4.0 * k2 + k3);
+      }
+      else
+      {
+        th3 = 0.5 * h * r2;
+        pin::integrate(model_, q, th3, q3);
+        v3 = v + 0.5 * h * k2;
+        set_root(q3, v3, root_q.row(s1), root_v.row(s1));
+        k3 = acceleration(q3, v3, forces, root_acc.row(s1).transpose());
+        theta_rate(q, th3, v3, r3);
+        th4 = h * r3;
+        pin::integrate(model_, q, th4, q4);
+        v4 = v + h * k3;
+        set_root(q4, v4, root_q.row(s2), root_v.row(s2));
+        k4 = acceleration(q4, v4, forces, root_acc.row(s2).transpose());
+        theta_rate(q, th4, v4, r4);
+        th4 = (h / 6.0) * (v + 2.0 * r2 + 2.0 * r3 + r4); // reused as the full increment
+        v_new = v + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+      }
       pin::integrate(model_, q, th4, q_new);
-      v_new = v + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
       if (!q_new.allFinite() || !v_new.allFinite())
         return {1, k, 0.0};
       set_root(q_new, v_new, root_q.row(s2), root_v.row(s2));

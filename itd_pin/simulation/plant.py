@@ -65,6 +65,11 @@ MAX_STEP = 1e-3
 MIN_STEPS_PER_PERIOD = 20
 """A plant step must resolve the fastest base motion with at least this many steps per period."""
 
+METHODS = ("rk4", "rk3")
+"""``PlantConfig.method`` values: classical Runge–Kutta 4 (four ``constraintDynamics`` calls
+per step) or Kutta's third-order Runge–Kutta (three calls; docs/PLANT.md has the error of
+each), both in their Lie-group (Munthe-Kaas) form on the same half-step grid."""
+
 
 class IntegrationError(ItdError, RuntimeError):
     """The integration failed: non-finite state or a step too large for the motion.
@@ -193,6 +198,10 @@ class PlantConfig:
         backend: ``"compiled"`` (the RK4 + projection loop in :mod:`itd_pin._core`, for
             a hand-held root) or ``"python"`` (the reference it is tested against, to
             1e-12; a fixed root always runs here).
+        method: the Runge–Kutta scheme (:data:`METHODS`): ``"rk4"`` (classical, fourth
+            order, 4 dynamics evaluations per step) or ``"rk3"`` (Kutta's third order,
+            3 evaluations: 25 % cheaper, error ≈ 8e-10 m at a 1 ms step on
+            ``benchmarks/bench_plant.py``'s run against ≈ 1e-12 m for ``"rk4"``).
     """
 
     strut_model: str = "distributed"
@@ -202,9 +211,14 @@ class PlantConfig:
     projection_tol: float = 1e-12
     max_drift: float = 1e-6
     backend: str = "compiled"
+    method: str = "rk4"
 
     def __post_init__(self) -> None:
         check_backend(self.backend)
+        if not (isinstance(self.method, str) and self.method in METHODS):
+            raise InvalidInputError(
+                "method", f"expected one of {', '.join(map(repr, METHODS))}, got {self.method!r}"
+            )
         if self.strut_model not in ("distributed", "lumped"):
             raise InvalidInputError(
                 "strut_model", f"expected 'distributed' or 'lumped', got {self.strut_model!r}"
@@ -363,6 +377,7 @@ class Plant:
                 projection_tol=self.config.projection_tol,
                 max_drift=self.config.max_drift,
                 proximal=prox,
+                method=self.config.method,
             )
 
     @property
@@ -519,7 +534,8 @@ class Plant:
     def step(
         self, q: np.ndarray, v: np.ndarray, t: float, forces: np.ndarray, base_motion=None
     ) -> tuple[np.ndarray, np.ndarray, float]:
-        """One RK4 step of length ``config.step`` with the forces held; then projection.
+        """One Runge–Kutta step (``config.method``) of length ``config.step`` with the forces
+        held; then projection.
 
         Args:
             q, v: the state (on the closures).
@@ -539,21 +555,34 @@ class Plant:
         if self._core is not None:
             return self.advance(q, v, t, forces, base_motion, 1)
         h = self.config.step
-        model = self.model
         q, v = q.copy(), v.copy()
         if self.hand_held:
             b_start = self._base_cached(base_motion, t)
             b_mid = self._base(base_motion, t + 0.5 * h)
             b_end = self._base(base_motion, t + h)
             self._last_base = (base_motion, t + h, b_end)
-            a_start, a_mid, a_end = b_start[2], b_mid[2], b_end[2]
+            a_start = b_start[2]
         else:
-            b_start = b_mid = b_end = a_start = a_mid = a_end = None
-        # Runge-Kutta-Munthe-Kaas: RK4 on the increment theta of q = q0 (+) theta, whose rate
+            b_start = b_mid = b_end = a_start = None
+        # Runge-Kutta-Munthe-Kaas: RK on the increment theta of q = q0 (+) theta, whose rate
         # is J(theta)^-1 v with J = d integrate / d theta (Pinocchio's dIntegrate, ARG1).
         # Without the J^-1 a free-flyer would make the scheme second order only.
         self._set_base(q, v, b_start)
         k1 = self.acceleration(q, v, forces, a_start)
+        if self.config.method == "rk3":
+            q_new, v_new = self._rk3(q, v, k1, forces, b_mid, b_end)
+        else:
+            q_new, v_new = self._rk4(q, v, k1, forces, b_mid, b_end)
+        if not (np.all(np.isfinite(q_new)) and np.all(np.isfinite(v_new))):
+            raise IntegrationError("non-finite state (the step is too large or the forces are)", t)
+        self._set_base(q_new, v_new, b_end)
+        return self._project(q_new, v_new, t)
+
+    def _rk4(self, q, v, k1, forces, b_mid, b_end) -> tuple[np.ndarray, np.ndarray]:
+        """The classical RK4 stages after the first (c = 0, 1/2, 1/2, 1)."""
+        h = self.config.step
+        model = self.model
+        a_mid, a_end = (None, None) if b_mid is None else (b_mid[2], b_end[2])
         th2 = 0.5 * h * v
         q2 = pin.integrate(model, q, th2)
         v2 = v + 0.5 * h * k1
@@ -574,10 +603,29 @@ class Plant:
         r4 = self._theta_rate(q, th4, v4)
         q_new = pin.integrate(model, q, (h / 6.0) * (v + 2.0 * r2 + 2.0 * r3 + r4))
         v_new = v + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        if not (np.all(np.isfinite(q_new)) and np.all(np.isfinite(v_new))):
-            raise IntegrationError("non-finite state (the step is too large or the forces are)", t)
-        self._set_base(q_new, v_new, b_end)
-        return self._project(q_new, v_new, t)
+        return q_new, v_new
+
+    def _rk3(self, q, v, k1, forces, b_mid, b_end) -> tuple[np.ndarray, np.ndarray]:
+        """Kutta's third-order stages after the first: c = (0, 1/2, 1), a21 = 1/2,
+        a31 = -1, a32 = 2, b = (1/6, 2/3, 1/6); the same Munthe-Kaas stage rates as RK4."""
+        h = self.config.step
+        model = self.model
+        a_mid, a_end = (None, None) if b_mid is None else (b_mid[2], b_end[2])
+        th2 = 0.5 * h * v
+        q2 = pin.integrate(model, q, th2)
+        v2 = v + 0.5 * h * k1
+        self._set_base(q2, v2, b_mid)
+        k2 = self.acceleration(q2, v2, forces, a_mid)
+        r2 = self._theta_rate(q, th2, v2)
+        th3 = h * (2.0 * r2 - v)
+        q3 = pin.integrate(model, q, th3)
+        v3 = v + h * (2.0 * k2 - k1)
+        self._set_base(q3, v3, b_end)
+        k3 = self.acceleration(q3, v3, forces, a_end)
+        r3 = self._theta_rate(q, th3, v3)
+        q_new = pin.integrate(model, q, (h / 6.0) * (v + 4.0 * r2 + r3))
+        v_new = v + (h / 6.0) * (k1 + 4.0 * k2 + k3)
+        return q_new, v_new
 
     def _project(self, q_new, v_new, t: float) -> tuple[np.ndarray, np.ndarray, float]:
         """``q`` onto the closures, ``v`` onto their tangent space (root held), checked."""

@@ -1,0 +1,171 @@
+"""The plant's Runge–Kutta schemes (``PlantConfig.method``): order, compiled vs Python, input.
+
+The order is measured, not assumed: the error of a run at steps h, h/2, h/4 against a
+fine RK4 reference falls by 2^p per halving (8 for Kutta's RK3, 16 for RK4); a scheme with
+a wrong tableau (checked below with a deliberately broken one) falls by 4 or less.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import random_rigid
+
+from itd_pin import BodyState, InvalidInputError
+from itd_pin.compiled import CompiledPlantCore
+from itd_pin.motion import MultiSine, StaticPose
+from itd_pin.simulation.plant import METHODS, Plant, PlantConfig
+
+DURATION = 0.04
+"""[s] each order run: long enough for errors far above the 1e-14 m projection tolerance."""
+
+
+def _shaking(rng):
+    """A tilted base shaken on six axes (3-12 Hz, 3-6 mm, 2-5°): large stage accelerations."""
+    return MultiSine(
+        amplitudes=np.array([6e-3, 3e-3, 4.5e-3, 0.06, 0.09, 0.045]),
+        frequencies=np.array([6.0, 10.0, 4.0, 8.0, 3.0, 12.0]),
+        phases=rng.uniform(0, 2 * np.pi, 6),
+        center=random_rigid(rng, translation=0.2, angle=0.5),
+    )
+
+
+def _start(robot, motion):
+    base0 = motion.state(0.0)
+    tool = BodyState(base0.pose @ robot.params.tool_home_in_base, base0.twist, np.zeros(6))
+    return Plant(robot).initial_state(tool, base0)
+
+
+def _final(robot, motion, q0, v0, forces, **config):
+    plant = Plant(robot, PlantConfig(projection_tol=1e-14, **config))
+    res = plant.simulate(motion, forces, DURATION, q0, v0, record_every=10**9)
+    assert res.ok and res.time[-1] == pytest.approx(DURATION)
+    return np.r_[res.q[-1], res.v[-1]]
+
+
+def _error_ratios(robot, method, steps, backend="compiled"):
+    """Errors of the final state against RK4 at 0.1 ms, and their ratios per halving."""
+    rng = np.random.default_rng(99)
+    motion = _shaking(rng)
+    q0, v0 = _start(robot, motion)
+    forces = rng.normal(size=6) * 3.0  # held over the whole run: a smooth right-hand side
+    ref = _final(robot, motion, q0, v0, forces, step=1e-4)
+    errors = np.array(
+        [
+            np.abs(
+                _final(robot, motion, q0, v0, forces, step=h, method=method, backend=backend) - ref
+            ).max()
+            for h in steps
+        ]
+    )
+    return errors, errors[:-1] / errors[1:]
+
+
+@pytest.mark.parametrize(("method", "order"), [("rk3", 3), ("rk4", 4)])
+def test_order_of_each_scheme(robot, method, order):
+    """Error ratio per halving of the step 2^order (8, 16) within 15 %, and the error shrinks
+    with the order: RK3's error at 1 ms is at least 10x RK4's."""
+    errors, ratios = _error_ratios(robot, method, (1e-3, 5e-4, 2.5e-4))
+    assert np.all(np.abs(ratios / 2.0**order - 1.0) <= 0.15), (errors, ratios)
+    assert errors[-1] > 1e-11  # above the reference's own error (RK4 at 0.1 ms: < 1e-13)
+
+
+def test_a_wrong_tableau_fails_the_order_check(robot, monkeypatch):
+    """The order check discriminates: Kutta's RK3 with the weights b = (1/4, 1/2, 1/4)
+    (consistent and second order, but sum b c^2 = 3/8, not 1/3) in the Python oracle falls
+    by ~4 per halving, outside the bound the right tableau meets."""
+
+    def wrong_weights(self, q, v, k1, forces, b_mid, b_end):
+        h, model = self.config.step, self.model
+        th2 = 0.5 * h * v
+        q2, v2 = pin.integrate(model, q, th2), v + 0.5 * h * k1
+        self._set_base(q2, v2, b_mid)
+        k2 = self.acceleration(q2, v2, forces, b_mid[2])
+        r2 = self._theta_rate(q, th2, v2)
+        th3 = h * (2.0 * r2 - v)
+        q3, v3 = pin.integrate(model, q, th3), v + h * (2.0 * k2 - k1)
+        self._set_base(q3, v3, b_end)
+        k3 = self.acceleration(q3, v3, forces, b_end[2])
+        r3 = self._theta_rate(q, th3, v3)
+        q_new = pin.integrate(model, q, h * (0.25 * v + 0.5 * r2 + 0.25 * r3))
+        return q_new, v + h * (0.25 * k1 + 0.5 * k2 + 0.25 * k3)
+
+    monkeypatch.setattr(Plant, "_rk3", wrong_weights)
+    _, ratios = _error_ratios(robot, "rk3", (1e-3, 5e-4), backend="python")
+    assert not np.all(np.abs(ratios / 8.0 - 1.0) <= 0.15), ratios
+    assert ratios[0] == pytest.approx(4.0, rel=0.2)
+
+
+@pytest.mark.parametrize("strut_model", ["distributed", "lumped"])
+def test_compiled_rk3_matches_python(robot, strut_model):
+    """Kutta's RK3 + projection in C++ against the Python oracle at 1 ms (tilted, moving,
+    rotating base; friction on one model): 1e-12 relative after each of 8 steps."""
+    from itd_pin.simulation.plant import Friction
+
+    rng = np.random.default_rng(5)
+    motion = _shaking(rng)
+    q0, v0 = _start(robot, motion)
+    friction = Friction() if strut_model == "distributed" else None
+    plants = {
+        b: Plant(
+            robot,
+            PlantConfig(
+                strut_model=strut_model, friction=friction, step=1e-3, method="rk3", backend=b
+            ),
+        )
+        for b in ("python", "compiled")
+    }
+    assert plants["compiled"].backend == "compiled"
+    forces = rng.normal(size=6) * 3.0
+    q, v, qc, vc = q0, v0, q0, v0
+    for k in range(8):
+        q, v, _ = plants["python"].step(q, v, k * 1e-3, forces, motion)
+        qc, vc, res = plants["compiled"].step(qc, vc, k * 1e-3, forces, motion)
+        for ref, got in ((q, qc), (v, vc)):
+            assert np.abs(ref - got).max() <= 1e-12 * np.abs(ref).max(), k
+        assert res <= 1e-12
+    assert np.abs(v - v0).max() > 1e-3  # it moved
+
+
+def test_rk3_on_a_fixed_root_runs_the_python_path():
+    """A fixed-root chain (the delta) integrates with either scheme; they agree to 1e-9."""
+    from itd_pin.description.examples import example_chain
+
+    chain = example_chain("delta")
+    finals = {}
+    for method in METHODS:
+        plant = Plant(chain, PlantConfig(step=5e-4, method=method))
+        q0, v0 = chain.q_reference, np.zeros(chain.model.nv)
+        res = plant.simulate(None, np.full(chain.n_actuated, 0.05), 0.02, q0, v0)
+        assert res.ok and res.max_closure_residual() <= 1e-12
+        finals[method] = res.q[-1]
+    assert np.abs(finals["rk3"] - finals["rk4"]).max() <= 1e-9
+    assert np.abs(finals["rk4"] - chain.q_reference).max() > 1e-5  # it moved
+
+
+@pytest.mark.parametrize("bad", ["rk5", "RK4", "", None, 3, ["rk3"]])
+def test_unknown_method_is_refused(bad):
+    with pytest.raises(InvalidInputError, match="method") as info:
+        PlantConfig(method=bad)
+    assert repr(bad) in str(info.value) and "'rk4', 'rk3'" in str(info.value)
+
+
+def test_compiled_core_refuses_an_unknown_method(robot):
+    chain = robot.chain()
+    with pytest.raises(InvalidInputError, match=r"method.*'rk4', 'rk3'.*'euler'"):
+        CompiledPlantCore(
+            chain.model, chain.clm.constraint_models, 1, chain.actuated_v, 1e-3, method="euler"
+        )
+
+
+def test_default_method_is_rk4_unchanged(robot):
+    """``method="rk4"`` is the default and the same bits as before the option existed."""
+    assert PlantConfig().method == "rk4"
+    motion = StaticPose(random_rigid(np.random.default_rng(1), angle=0.4))
+    q0, v0 = _start(robot, motion)
+    runs = [
+        Plant(robot, PlantConfig(step=1e-3, **kw)).simulate(motion, np.ones(6), 0.005, q0, v0)
+        for kw in ({}, {"method": "rk4"})
+    ]
+    assert np.array_equal(runs[0].q, runs[1].q) and np.array_equal(runs[0].v, runs[1].v)
