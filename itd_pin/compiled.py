@@ -416,6 +416,10 @@ class CompiledPlantCore:
         except ValueError as exc:
             raise InvalidInputError("root_joint", str(exc)) from None
         self.step = float(step)
+        # the raw call, for a caller that allocates and validates once per run (the
+        # closed loop): (q, v, forces, root_q, root_v, root_acc, n, Q, V, res) ->
+        # (status, steps done, value), as steps() below
+        self.steps_into = self.chain._core.steps_into
 
     def steps(self, q, v, forces, root_q, root_v, root_acc):
         """``n = len(root_q) // 2`` steps from ``(q, v)`` with ``forces`` held.

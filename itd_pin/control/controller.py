@@ -480,10 +480,22 @@ class Controller:
 
     def pd(self, plan: Plan, k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """PD force at sample ``k`` for the measured actuator positions and velocities."""
+        return self.pd_law(plan)(k, q, qd)
+
+    def pd_law(self, plan: Plan):
+        """The PD of :meth:`pd` bound to ``plan``: ``law(k, q, qd) -> (n_a,)`` [N or N m].
+
+        ``M_q(k) (Ω² (q_d - q) + 2 Ω (q̇_d - q̇))``, the gains and the plan's arrays
+        looked up once (the closed loop calls it every sample).
+        """
         omega = self.config.omega
-        e = plan.q_d[k] - q
-        ed = plan.qd_d[k] - qd
-        return plan.mass_matrix[k] @ (omega * omega * e + 2.0 * omega * ed)
+        kp, kd = omega * omega, 2.0 * omega
+        mass, q_d, qd_d = plan.mass_matrix, plan.q_d, plan.qd_d
+
+        def law(k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+            return mass[k] @ (kp * (q_d[k] - q) + kd * (qd_d[k] - qd))
+
+        return law
 
 
 def _extrapolate(states: BodyState | None, lead: float, sample_time: float):

@@ -153,6 +153,16 @@ class SliderSensor:
             if finite_real(value) is None or value < 0:
                 raise InvalidInputError(name, f"must be a finite number >= 0, got {value}")
 
+    @property
+    def ideal(self) -> bool:
+        """No noise and no quantisation: :meth:`measure` returns the true values."""
+        return not (
+            self.position_noise
+            or self.velocity_noise
+            or self.position_resolution
+            or self.velocity_resolution
+        )
+
     def measure(self, q: np.ndarray, qd: np.ndarray, rng: np.random.Generator):
         """Measured ``(q [m], qd [m/s])`` of the actuators (the ITD II's six sliders)."""
         q = np.array(q, dtype=float)

@@ -573,16 +573,23 @@ class _Run:
 
 @dataclass(eq=False)
 class _Record:
-    """The per-sample series of a run, appended sample by sample."""
+    """The per-sample series of a run: the plant's state at every sample (``q``, ``v``:
+    (n + 1, nq), (n + 1, nv)), the closure residual after each sample's last step
+    (``res``), the forces held from each sample on (``f``, ``fpd``)."""
 
-    tool: list = field(default_factory=list)
-    base: list = field(default_factory=list)
-    q: list = field(default_factory=list)
-    qd: list = field(default_factory=list)
-    res: list = field(default_factory=list)
-    f: list = field(default_factory=list)
-    fpd: list = field(default_factory=list)
-    full: list = field(default_factory=list)
+    q: np.ndarray
+    v: np.ndarray
+    res: np.ndarray
+    f: np.ndarray
+    fpd: np.ndarray
+
+
+_COMPILED_LOOP = True  # False: the compiled plant through the stepwise loop (tests)
+
+CHECK_EVERY = 50
+"""Controller samples between two checks of the plant's states by the compiled loop
+(the robot's ``check_states`` and the stroke, vectorised over the block); a failure is
+reported at its own time, as a check after every step would."""
 
 
 def simulate(
@@ -630,24 +637,137 @@ def simulate(
     """
     run = _setup(robot, base, tool, controller, sensors, plant, duration, seed, settle, saturate)
     tool_states, plan = _plan(run)
-    pl, n = run.plant, run.n
+    pl = run.plant
     q, v = pl.initial_state(tool_states[0], base.state(0.0) if pl.hand_held else None)
-    rec, residual = _Record(), 0.0
-    with _progress_bar(n, progress) as bar:
-        for k in range(n + 1):
-            qa, va = _record_state(rec, pl, q, v, residual)
-            q_meas, qd_meas = _sense(run, qa, va)
-            f_pd, force = _control(run, plan, k, q_meas, qd_meas)
-            force = _actuate(run, force)
-            rec.f.append(force)
-            rec.fpd.append(f_pd)
-            if k == n:
-                break
-            q, v, residual = _advance(run, k, q, v, force)
-            bar.update(1)
+    loop = _loop_compiled if run.grid is not None and _COMPILED_LOOP else _loop_stepwise
+    with _progress_bar(run.n, progress) as bar:
+        rec = loop(run, plan, q, v, bar)
     result = _result(run, tool_states, plan, rec)
     _warn_limits(result)
     return result
+
+
+def _loop_stepwise(run: _Run, plan, q, v, bar) -> _Record:
+    """The closed loop sample by sample through :meth:`Plant.advance` (the Python plant,
+    and the reference the compiled loop is held to)."""
+    n = run.n
+    law = run.ctrl.pd_law(plan)
+    qs, vs, res, f, fpd = [q], [v], [0.0], [], []
+    for k in range(n + 1):
+        qa, va = run.plant.actuators(q, v)
+        q_meas, qd_meas = _sense(run, qa, va)
+        f_pd = law(k, q_meas, qd_meas)
+        force = _actuate(run, f_pd + plan.feedforward[k])
+        f.append(force)
+        fpd.append(f_pd)
+        if k == n:
+            break
+        q, v, residual = _advance(run, k, q, v, force)
+        qs.append(q)
+        vs.append(v)
+        res.append(residual)
+        bar.update(1)
+    return _Record(np.array(qs), np.array(vs), np.array(res), np.array(f), np.array(fpd))
+
+
+def _loop_compiled(run: _Run, plan, q, v, bar) -> _Record:
+    """The closed loop on the compiled plant over the run's precomputed base grid.
+
+    The same sequence as :func:`_loop_stepwise` (sense, PD + feed-forward, clip, one
+    compiled call of ``substeps`` steps with the force held) with the per-sample work cut
+    to the arithmetic: the steps write into arrays allocated once for the run, and the
+    robot's ``check_states`` and the stroke run vectorised over blocks of
+    :data:`CHECK_EVERY` samples (and before any failure is reported), raising at the
+    first failing state's time, so the run and its errors are those of the stepwise loop.
+    """
+    pl, n, s = run.plant, run.n, run.substeps
+    ts, h = run.ctrl.config.sample_time, pl.config.step
+    nq, nv = pl.model.nq, pl.model.nv
+    steps_into = pl._core.steps_into
+    Q, V, R = np.empty((n, s, nq)), np.empty((n, s, nv)), np.empty((n, s))
+    rows = 2 * s + 1  # the tick's half-step grid, a view of the run's
+    grid = [
+        np.lib.stride_tricks.as_strided(
+            g, (n, rows, g.shape[1]), (2 * s * g.strides[0], *g.strides), writeable=False
+        )
+        for g in run.grid
+    ]
+    grid_q, grid_v, grid_a = grid
+    # the times of the steps, as the stepwise loop computes them (t + h arange(1, s + 1))
+    times = (np.arange(n) * ts)[:, None] + h * np.arange(1, s + 1)
+    law = run.ctrl.pd_law(plan)
+    ff = plan.feedforward
+    sliders, rng = run.sens.sliders, run.rngs[1]
+    ideal = sliders.ideal
+    act_q, act_v = pl._act_q, pl._act_v
+    if (
+        act_q is not None
+        and act_q.size
+        and np.array_equal(act_q, np.arange(act_q[0], act_q[-1] + 1))
+    ):
+        act_q = slice(int(act_q[0]), int(act_q[-1]) + 1)  # a view instead of a gather
+    clip = pl.chain.limits.force if run.saturate else None
+    f, fpd = [], []
+    checked = 0  # samples whose states were checked
+    q0, v0 = q, v
+    for k in range(n + 1):
+        qa = q[act_q] if act_q is not None else pl.chain.actuator_positions(q)
+        va = v[act_v]
+        if not ideal:
+            qa, va = sliders.measure(qa, va, rng)
+        f_pd = law(k, qa, va)
+        force = f_pd + ff[k]
+        if clip is not None:
+            force = np.minimum(np.maximum(force, -clip), clip)
+        f.append(force)
+        fpd.append(f_pd)
+        if k == n:
+            break
+        status, done, value = steps_into(
+            q, v, force, grid_q[k], grid_v[k], grid_a[k], s, Q[k], V[k], R[k]
+        )
+        if status:
+            _check_block(run, Q, times, checked, k)
+            if done:
+                pl.chain.check_states(Q[k, :done], times[k, :done])
+            try:
+                pl._raise_step_failure(
+                    status, k * ts + done * h, value, q if done == 0 else Q[k, done - 1]
+                )
+            except IntegrationError as exc:
+                raise _diverged(exc, run.ctrl.config) from exc
+        q, v = Q[k, s - 1], V[k, s - 1]
+        if k + 1 - checked >= CHECK_EVERY:
+            _check_block(run, Q, times, checked, k + 1)
+            bar.update(k + 1 - checked)
+            checked = k + 1
+    _check_block(run, Q, times, checked, n)
+    bar.update(n - checked)
+    return _Record(
+        np.concatenate((q0[None], Q[:, s - 1])),
+        np.concatenate((v0[None], V[:, s - 1])),
+        np.concatenate(([0.0], R[:, s - 1])),
+        np.array(f),
+        np.array(fpd),
+    )
+
+
+def _check_block(run: _Run, Q: np.ndarray, times: np.ndarray, k0: int, k1: int) -> None:
+    """The plant's states of samples ``k0 .. k1 - 1`` (``Q`` (n, substeps, nq)) against the
+    robot's ``check_states`` (every step) and the stroke (every sample's end), in the
+    order the stepwise loop meets them: the first failing state raises, at its time."""
+    if k1 <= k0:
+        return
+    pl, s = run.plant, run.substeps
+    bad = pl.stroke_violation(Q[k0:k1, s - 1])
+    end = k1 if bad < 0 else k0 + bad + 1
+    nq = Q.shape[2]
+    pl.chain.check_states(Q[k0:end].reshape(-1, nq), times[k0:end].reshape(-1))
+    if bad >= 0:
+        k = k0 + bad
+        t = k * run.ctrl.config.sample_time
+        ts = run.ctrl.config.sample_time
+        pl.check_stroke(Q[k, s - 1], t + ts, f"at t = {t + ts:.4f} s in closed loop")
 
 
 def _setup(robot, base, tool, controller, sensors, plant, duration, seed, settle, saturate):
@@ -746,30 +866,10 @@ class _progress_bar:
             self.bar.close()
 
 
-def _record_state(rec: _Record, pl: Plant, q, v, residual: float):
-    """The plant's state at a sample: tool and base poses, actuators, closures; returns
-    the actuators' true positions and velocities."""
-    pose_tool, pose_base = pl.poses(q)
-    qa, va = pl.actuators(q, v)
-    rec.tool.append(pose_tool)
-    rec.base.append(pose_base)
-    rec.q.append(qa)
-    rec.qd.append(va)
-    rec.res.append(residual)
-    rec.full.append(q.copy())
-    return qa, va
-
-
 def _sense(run: _Run, qa, va):
     """The actuators' encoders on their true positions and velocities (the base was
     measured for the whole run by :func:`_plan`)."""
     return run.sens.sliders.measure(qa, va, run.rngs[1])
-
-
-def _control(run: _Run, plan, k: int, q_meas, qd_meas):
-    """``(F_PD, F_PD + F_FF)`` at sample ``k``."""
-    f_pd = run.ctrl.pd(plan, k, q_meas, qd_meas)
-    return f_pd, f_pd + plan.feedforward[k]
 
 
 def _actuate(run: _Run, force):
@@ -798,27 +898,30 @@ def _advance(run: _Run, k: int, q, v, force):
 
 
 def _result(run: _Run, tool_states: BodyState, plan, rec: _Record) -> SimulationResult:
-    """The recorded series, the settings and the metrics' inputs."""
-    m = len(rec.tool)
-    tool_in_world = np.array(rec.tool)
+    """The recorded series (poses and actuators from the recorded states, in one pass),
+    the settings and the metrics' inputs."""
+    pl = run.plant
+    m = rec.q.shape[0]
+    tool_in_world, base_in_world = pl.pose_series(rec.q)
+    slider_q, slider_qd = pl.actuator_series(rec.q, rec.v)
     desired = tool_states.pose[:m]
     return SimulationResult(
         time=run.times[:m],
         tool_in_world=tool_in_world,
         tool_desired=desired,
-        base_in_world=np.array(rec.base),
+        base_in_world=base_in_world,
         tool_error=_pose_error(tool_in_world, desired),
-        slider_q=np.array(rec.q),
-        slider_qd=np.array(rec.qd),
+        slider_q=slider_q,
+        slider_qd=slider_qd,
         q_d=plan.q_d[:m],
-        force=np.array(rec.f),
-        force_pd=np.array(rec.fpd),
+        force=rec.f,
+        force_pd=rec.fpd,
         force_ff=plan.feedforward[:m],
         ff_components={k: v[:m] for k, v in plan.components.items()},
-        closure_residual=np.array(rec.res),
+        closure_residual=rec.res,
         settings=_settings(run),
         status="ok",
-        q=np.array(rec.full),
+        q=rec.q,
     )
 
 

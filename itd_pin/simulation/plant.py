@@ -685,6 +685,19 @@ class Plant:
             i = int(np.argmax(outside))
             raise StrokeLimitError(i, float(sq[i]), tuple(stroke[i]), hint=hint)
 
+    def stroke_violation(self, qs: np.ndarray) -> int:
+        """Row of the first configuration of ``qs`` (k, nq) with an actuator outside its
+        position limits (:meth:`check_stroke` raises there), or -1: one vectorised pass."""
+        if not self._check_stroke or not qs.shape[0]:
+            return -1
+        stroke = self._stroke
+        if self._act_q is not None:
+            sq = qs[:, self._act_q]
+        else:
+            sq = np.array([self.chain.actuator_positions(q) for q in qs])
+        bad = np.flatnonzero(((sq < stroke[:, 0]) | (sq > stroke[:, 1])).any(axis=1))
+        return int(bad[0]) if bad.size else -1
+
     # ------------------------------------------------------------- running
     def simulate(
         self,
@@ -824,6 +837,25 @@ class Plant:
             status=status,
             message=message,
         )
+
+    def pose_series(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(k, 4, 4) tool and root poses in the world of configurations ``qs`` (k, nq)
+        (:meth:`poses` of each)."""
+        tool, base = np.empty((qs.shape[0], 4, 4)), np.empty((qs.shape[0], 4, 4))
+        for k, q in enumerate(qs):
+            tool[k], base[k] = self.poses(q)
+        return tool, base
+
+    def actuator_series(self, qs: np.ndarray, vs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(k, n_a) actuator positions and velocities of states ``qs``, ``vs`` (rows:
+        :meth:`actuators`)."""
+        if self._act_q is not None:
+            qa = qs[:, self._act_q]
+        else:
+            qa = np.array([self.chain.actuator_positions(q) for q in qs]).reshape(
+                qs.shape[0], self.n_actuated
+            )
+        return qa, vs[:, self._act_v]
 
     def poses(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(4, 4) tool and root poses in the world for configuration ``q`` (a fixed root:

@@ -78,32 +78,44 @@ class ItdChain(ClosedChain):
         other side of its tool joint); a soft servo can drive the mechanism
         through the singularity between them, which the real machine cannot.
 
+        ``qs`` (k, nq) is checked in one vectorised pass (the closed loop checks its
+        states in blocks); the first state below the bound is re-evaluated alone, so
+        the error (strut, value, time) is the one a state-by-state check raises.
+
         Raises:
             SingularityError: at the first such state (names the strut and the time).
         """
         tool_q, slider_q, joints, home_z, scale = self._strut_check_data()
+        qs = np.asarray(qs, dtype=float).reshape(-1, qs.shape[-1])
+        # σ r_st,z / l of each strut: the tool joints' height in the base (row 2 of the
+        # tool's rotation from its XYZQUAT, Eigen's formula) against the sliders'
+        tool = qs[:, tool_q]
+        x, y, z, w = tool[:, 3], tool[:, 4], tool[:, 5], tool[:, 6]
+        tx, ty, tz = 2.0 * x, 2.0 * y, 2.0 * z
+        row2 = np.stack((tz * x - ty * w, tz * y + tx * w, 1.0 - (tx * x + ty * y)), axis=1)
+        r_t_z = tool[:, 2:3] + row2 @ joints.T
+        ratio = scale * (home_z + qs[:, slider_q] - r_t_z)
+        # a margin far above rounding: candidates are confirmed one by one below
+        low = np.flatnonzero(ratio.min(axis=1) < MIN_STRUT_Z_RATIO + 1e-9)
+        for k in low:
+            r = _strut_ratio(qs[k], tool_q, slider_q, joints, home_z, scale)
+            if r.min() < MIN_STRUT_Z_RATIO:
+                i = int(np.argmin(r))
+                raise SingularityError(
+                    f"t = {float(times[k]):.6f} s: strut {i} reached its singularity "
+                    f"(r_st,z / l = {r[i]:.3f}, below {MIN_STRUT_Z_RATIO}): the tool left "
+                    "the workspace",
+                    strut=i,
+                    value=float(r[i]),
+                    threshold=MIN_STRUT_Z_RATIO,
+                )
 
-        def ratio_at(q):  # σ r_st,z / l of each strut
-            tool_in_base = pin.XYZQUATToSE3(q[tool_q])
-            r_t_z = tool_in_base.translation[2] + joints @ tool_in_base.rotation[2]
-            return scale * (home_z + q[slider_q] - r_t_z)
 
-        if qs.shape[0] == 1:  # the closed loop's one state per step: no batch bookkeeping
-            r = ratio_at(qs[0])
-            if r.min() >= MIN_STRUT_Z_RATIO:
-                return
-        ratio = np.array([ratio_at(q) for q in qs]).reshape(qs.shape[0], slider_q.size)
-        bad = np.flatnonzero((ratio < MIN_STRUT_Z_RATIO).any(axis=1))
-        if bad.size:
-            k = bad[0]
-            i = int(np.argmin(ratio[k]))
-            raise SingularityError(
-                f"t = {float(times[k]):.6f} s: strut {i} reached its singularity (r_st,z / l = "
-                f"{ratio[k, i]:.3f}, below {MIN_STRUT_Z_RATIO}): the tool left the workspace",
-                strut=i,
-                value=float(ratio[k, i]),
-                threshold=MIN_STRUT_Z_RATIO,
-            )
+def _strut_ratio(q, tool_q, slider_q, joints, home_z, scale) -> np.ndarray:
+    """σ r_st,z / l of each strut in one state (Pinocchio's SE(3) of the tool's XYZQUAT)."""
+    tool_in_base = pin.XYZQUATToSE3(q[tool_q])
+    r_t_z = tool_in_base.translation[2] + joints @ tool_in_base.rotation[2]
+    return scale * (home_z + q[slider_q] - r_t_z)
 
 
 class ClosedFormControlModel:

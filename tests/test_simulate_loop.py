@@ -1,0 +1,129 @@
+"""The compiled closed loop (``loop._loop_compiled``) against the stepwise loop it replaces.
+
+The compiled loop writes the plant's steps into arrays allocated once per run and checks
+the states (the ITD II's strut assembly mode, the stroke) in blocks; the stepwise loop
+(``loop._loop_stepwise``, one ``Plant.advance`` and one check per sample) is the
+reference. On the same compiled plant and base grid both must give the same run bit for
+bit, and the same error, at the same time, when a check or a step fails.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from itd_pin import motion
+from itd_pin.control.controller import ControllerConfig
+from itd_pin.control.sensors import BaseSensor, Sensors, SliderSensor
+from itd_pin.exceptions import SingularityError, StrokeLimitError
+from itd_pin.simulation import loop
+from itd_pin.simulation.loop import simulate
+from itd_pin.simulation.plant import IntegrationError, PlantConfig
+
+FIELDS = (
+    "time",
+    "tool_in_world",
+    "base_in_world",
+    "tool_error",
+    "slider_q",
+    "slider_qd",
+    "force",
+    "force_pd",
+    "closure_residual",
+    "q",
+)
+
+
+def both(monkeypatch, *args, **kwargs):
+    """The run (or its error) through the compiled loop and through the stepwise loop."""
+    out = []
+    for compiled in (True, False):
+        monkeypatch.setattr(loop, "_COMPILED_LOOP", compiled)
+        try:
+            out.append(simulate(*args, **kwargs))
+        except Exception as exc:  # compared below
+            out.append(exc)
+    return out
+
+
+def assert_same_run(a, b):
+    for name in FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.shape == y.shape and np.array_equal(x, y), name
+    assert a.metrics() == b.metrics()
+    assert a.settings == b.settings
+
+
+def assert_same_error(a, b, kind):
+    assert isinstance(a, kind) and isinstance(b, kind), (a, b)
+    assert type(a) is type(b) and str(a) == str(b)
+
+
+def tool_at_home(robot):
+    return motion.StaticPose(robot.params.tool_home_in_base)
+
+
+@pytest.mark.parametrize(
+    "plant, ctrl, sensors, saturate",
+    [
+        # the CLI's defaults: 1 ms plant step, closed-form feed-forward, 1 ms sensor delay
+        (PlantConfig(step=1e-3), ControllerConfig(), Sensors(BaseSensor(1e-3)), False),
+        # 4 plant steps per sample, noisy quantised encoders, saturation, lumped struts
+        (
+            PlantConfig(strut_model="lumped", step=2.5e-4),
+            ControllerConfig(feedforward="none", omega=40.0),
+            Sensors(BaseSensor.paper(1e-3), SliderSensor(1e-6, 1e-4, 1e-7, 0.0)),
+            True,
+        ),
+    ],
+)
+def test_compiled_loop_is_the_stepwise_loop_bit_for_bit(
+    robot, monkeypatch, plant, ctrl, sensors, saturate
+):
+    base = motion.sine("x", 1e-3, 12.0)
+    fast, ref = both(
+        monkeypatch, robot, base, tool_at_home(robot), ctrl, sensors, plant, 0.12,
+        seed=3, saturate=saturate,
+    )  # fmt: skip
+    assert_same_run(fast, ref)
+    assert fast.force.shape[0] == 121
+
+
+def test_a_singularity_is_reported_at_the_same_state(robot, monkeypatch):
+    """Ω = 5 1/s lets a 20 mm, 1 Hz disturbance push a strut across its guide (as in
+    test_loop): the block check raises the stepwise loop's error, time and strut."""
+    ctrl = ControllerConfig(feedforward="none", omega=5.0)
+    fast, ref = both(
+        monkeypatch, robot, motion.sine("x", 20e-3, 1.0), tool_at_home(robot), ctrl,
+        Sensors(BaseSensor(0.0)), PlantConfig(strut_model="lumped", step=1e-3), 2.0,
+    )  # fmt: skip
+    assert_same_error(fast, ref, SingularityError)
+    assert "reached its singularity" in str(fast)
+
+
+def test_a_stroke_end_is_reported_at_the_same_sample(robot, monkeypatch):
+    """A plant whose sliders have 0.2 mm of stroke (the controller's have their own):
+    the pure PD lets the 1 mm disturbance push one past it."""
+    p = robot.params
+    short = dataclasses.replace(p, stroke_min=np.full(6, -2e-4), stroke_max=np.full(6, 2e-4))
+    plant = PlantConfig(strut_model="lumped", step=1e-3, params=short)
+    ctrl = ControllerConfig(feedforward="none")
+    fast, ref = both(
+        monkeypatch, robot, motion.sine("x", 1e-3, 12.0), tool_at_home(robot), ctrl,
+        Sensors(BaseSensor(0.0)), plant, 0.3,
+    )  # fmt: skip
+    assert_same_error(fast, ref, StrokeLimitError)
+    assert "in closed loop" in str(fast)
+
+
+def test_a_failed_step_is_reported_at_the_same_time(robot, monkeypatch):
+    """A drift limit no step meets: the compiled loop checks the states before it, then
+    raises the stepwise loop's IntegrationError (same time, same message)."""
+    plant = PlantConfig(strut_model="lumped", step=1e-3, max_drift=1e-13)
+    fast, ref = both(
+        monkeypatch, robot, motion.sine("x", 1e-3, 12.0), tool_at_home(robot),
+        ControllerConfig(), Sensors(BaseSensor(0.0)), plant, 0.1,
+    )  # fmt: skip
+    assert_same_error(fast, ref, IntegrationError)
