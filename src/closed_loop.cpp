@@ -179,11 +179,18 @@ namespace itd_pin_core
   // ------------------------------------------------------------------ projection
   // Minimum-norm Gauss-Newton steps with backtracking. False if it did not converge; res
   // holds the final residual.
+  // The kinematics (data_.oMi and the joints' data) are left at the returned q: the caller
+  // may form the Jacobians there with computeJointJacobians(model, data) (plant.cpp does).
+  // Buffers are members (no allocation per call once the sizes are known).
   bool ClosedLoopCore::project(Vec & q, const IVecRef & free, double tol, int max_iter, Vec & res)
   {
     const Eigen::Index nfree = free.size();
-    Mat jf(nc_, nfree);
-    Vec dv = Vec::Zero(model_.nv), q_new(model_.nq), res_new;
+    ProjectBuffers & b = project_;
+    b.jf.resize(nc_, nfree);
+    b.dv.setZero(model_.nv);
+    b.q_new.resize(model_.nq);
+    Mat & jf = b.jf;
+    Vec &dv = b.dv, &q_new = b.q_new, &res_new = b.res_new, &step = b.step;
     const double rcond = std::numeric_limits<double>::epsilon() * double(std::max<Eigen::Index>(nc_, nfree));
     for (int it = 0; it < max_iter; ++it)
     {
@@ -193,9 +200,10 @@ namespace itd_pin_core
       fill_jacobian();
       for (Eigen::Index i = 0; i < nfree; ++i)
         jf.col(i) = jac_.col(free[i]);
-      Eigen::CompleteOrthogonalDecomposition<Mat> cod(jf);
+      Eigen::CompleteOrthogonalDecomposition<Mat> & cod = b.cod;
+      cod.compute(jf);
       cod.setThreshold(rcond);
-      const Vec step = cod.solve(res);
+      step = cod.solve(res);
       dv.setZero();
       for (Eigen::Index i = 0; i < nfree; ++i)
         dv[free[i]] = -step[i];

@@ -167,6 +167,12 @@ namespace itd_pin_core
     bool block_triangular_ = false, passive_ready_ = false;
     Vec rhs_, x_, zero_v_, tau_;
     IdResult scratch_;
+    struct ProjectBuffers // project()'s work space
+    {
+      Mat jf;
+      Vec dv, q_new, res_new, step;
+      Eigen::CompleteOrthogonalDecomposition<Mat> cod;
+    } project_;
     // plant (init_plant)
     std::unique_ptr<PlantState, PlantDeleter> plant_;
     int root_q_ = 0, root_v_ = 0, root_joint_ = -1;

@@ -141,7 +141,9 @@ namespace itd_pin_core
         return {2, k, drift};
       if (!project(q_new, p.free, p.projection_tol, 50, gap))
         return {3, k, gap.cwiseAbs().maxCoeff()};
-      pin::computeJointJacobians(model_, data_, q_new);
+      // project() leaves the kinematics at q_new: the Jacobians from them, without a
+      // second kinematic pass (the same products computeJointJacobians(model, data, q) forms)
+      pin::computeJointJacobians(model_, data_);
       fill_jacobian();
       if (!complete_velocity_inplace(v_new, p.free))
         return {4, k, 0.0};
