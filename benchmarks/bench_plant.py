@@ -1,18 +1,23 @@
 """Plant cost and accuracy: our Pinocchio plant against MuJoCo on the MJCF export, same run.
 
-Usage: ``python benchmarks/bench_plant.py [--json PATH] [--quick]``
+Usage: ``python benchmarks/bench_plant.py [--json PATH] [--quick]``;
+``--doc-tables JSON`` prints docs/PLANT.md's cost tables from a results file.
 
 Both plants get the same initial state and the same actuator-force history
 (static holding forces plus sines, held over 1 ms samples as the controller
 does) on a fixed, tilted base. The reference is
 our own compiled plant at a fine step (RK4, 25 us; its distance to half that
 step and to the Python backend at half that step is reported). For each plant
-a ladder of steps is timed (MuJoCo: RK4, solref swept over 1, 2 and 4 steps);
-the comparison picks, per accuracy level, the cheapest run whose tool-position
-and closure errors are within it, so that the cost ratio compares equal
-accuracy. Goals (issue 12): our wall time per simulated second <= 0.5x
-MuJoCo's at 1e-9 m and <= 1.0x at 1e-8 m. The forces change every 1 ms (the
-controller's hold), so neither plant can take a larger step than 1 ms here.
+a ladder of settings is timed: ours over the Runge–Kutta scheme (RK4, Kutta's
+RK3), the step and the projection tolerance; MuJoCo over its step (the
+divisors of the 1 ms force hold), the loop closures' solref (0.5 to 2 steps)
+and its integrator (RK4; Euler and implicitfast, first order, for the
+record). The comparison picks, per accuracy level, the cheapest run whose
+tool-position and closure errors are within it, so that the cost ratio
+compares equal accuracy. Goals (issue 12): our wall time per simulated second
+<= 0.5x MuJoCo's at 1e-9 m and <= 1.0x at 1e-8 m. The forces change every
+1 ms (the controller's hold), so neither plant can take a larger step than
+1 ms here.
 """
 
 from __future__ import annotations
@@ -34,8 +39,23 @@ from itd_pin.summary import versions
 ACCURACY_TARGET_M = 1e-9
 FORCE_SAMPLE_S = 1e-3
 ACCURACY_LEVELS_M = (1e-8, 1e-9)
-SOLREF_FACTORS = (1.0, 2.0, 4.0)
+OURS_METHODS = ("rk4", "rk3")
+OURS_STEPS_S = (1e-3, 5e-4, 2e-4, 1e-4)
+OURS_PROJECTION_TOLS_M = (1e-12, 1e-10)
+"""Our closure tolerance after each step: the default, and one a decade below 1e-9 m
+(the Gauss–Newton projection then runs only when a step's gap exceeds it)."""
+MUJOCO_STEPS_S = (1e-3, 5e-4, 1e-3 / 3, 2.5e-4, 2e-4, 1e-4, 5e-5)
+"""MuJoCo's steps: divisors of the 1 ms force hold (a step straddling a new force sample
+would apply it late)."""
+SOLREF_FACTORS = (0.5, 0.7, 1.0, 2.0)
 """MuJoCo's loop-closure time constant as multiples of its step (its accuracy knob)."""
+MUJOCO_FIRST_ORDER = (
+    ("Euler", 2e-4),
+    ("Euler", 1e-4),
+    ("implicitfast", 2e-4),
+    ("implicitfast", 1e-4),
+)
+"""MuJoCo's first-order integrators, timed for the record (solref 1 and 2 steps)."""
 REPEATS = 5
 
 
@@ -70,8 +90,9 @@ def run(quick: bool = False) -> dict:
     base_pose, tool0, forces = _setup(robot)
     base = motion.StaticPose(base_pose)
 
-    def ours(step, repeats=1, backend="compiled", span=duration):
-        plant = Plant(robot, PlantConfig(step=step, backend=backend))
+    def ours(step, repeats=1, backend="compiled", span=duration, method="rk4", tol=1e-12):
+        config = PlantConfig(step=step, backend=backend, method=method, projection_tol=tol)
+        plant = Plant(robot, config)
         q0, v0 = plant.initial_state(tool0, base.state(0.0))
         every = max(1, round(0.01 / step))
         walls = []
@@ -80,6 +101,27 @@ def run(quick: bool = False) -> dict:
             res = plant.simulate(base, lambda t, q, v: forces(t), span, q0, v0, record_every=every)
             walls.append(time.perf_counter() - t0)
         return res.tool_in_world[:, :3, 3], res.time, walls, res.max_closure_residual(), (q0, v0)
+
+    def core_only(method, step, tol, repeats=REPEATS):
+        """The same run as ``ours`` through the compiled core's ``steps`` alone, one call per
+        step with the force callback: what Plant.simulate's per-step Python (validation,
+        checks, recording) adds is the difference."""
+        plant = Plant(robot, PlantConfig(step=step, method=method, projection_tol=tol))
+        q_start, v_start = plant.initial_state(tool0, base.state(0.0))
+        n = round(duration / step)
+        grid = plant.base_grid(base, 0.5 * step * np.arange(2 * n + 1))
+        core = plant._core
+        walls = []
+        for _ in range(repeats):
+            q, v = q_start, v_start
+            t0 = time.perf_counter()
+            for k in range(n):
+                sub = [g[2 * k : 2 * k + 3] for g in grid]
+                qs, vs, _, status, _, _ = core.steps(q, v, forces(k * step), *sub)
+                q, v = qs[-1], vs[-1]
+            walls.append(time.perf_counter() - t0)
+            assert status == 0
+        return float(np.median(walls)) / duration, float(np.min(walls)) / duration
 
     load_before = load_average()
     ref_pos, ref_t, _, _, (q0, v0) = ours(2.5e-5)
@@ -105,46 +147,55 @@ def run(quick: bool = False) -> dict:
         return float(np.abs(a - b).max())
 
     rows = {"pinocchio": [], "mujoco": []}
-    for step in (1e-3, 5e-4, 2e-4, 1e-4):
-        pos, times, walls, closure, _ = ours(step, REPEATS)
-        rows["pinocchio"].append(
+    for method in OURS_METHODS:
+        for step in OURS_STEPS_S:
+            for tol in OURS_PROJECTION_TOLS_M:
+                pos, times, walls, closure, _ = ours(step, REPEATS, method=method, tol=tol)
+                rows["pinocchio"].append(
+                    {
+                        "method": method,
+                        "step_s": step,
+                        "projection_tol_m": tol,
+                        "wall_per_sim_s": float(np.median(walls)) / duration,
+                        "wall_per_sim_s_min": float(np.min(walls)) / duration,
+                        "closure_residual_m": closure,
+                        "error_vs_reference_m": error(pos, times),
+                    }
+                )
+    import mujoco
+
+    settings = [("RK4", step, f) for step in MUJOCO_STEPS_S for f in SOLREF_FACTORS]
+    settings += [(name, step, f) for name, step in MUJOCO_FIRST_ORDER for f in (1.0, 2.0)]
+    for integrator, step, factor in settings:
+        mj = MujocoPlant(
+            robot.chain(), root_in_world=base_pose, timestep=step, solref=(factor * step, 1.0)
+        )
+        mj.model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
+        walls = []
+        try:  # MuJoCo's plant raises when its state blows up (unstable settings)
+            for _ in range(REPEATS):
+                mj.set_state(q0, v0)
+                t0 = time.perf_counter()
+                out = mj.simulate(forces, duration, record_every=max(1, round(0.01 / step)))
+                walls.append(time.perf_counter() - t0)
+            stable = True
+        except ItdError:
+            stable, walls = False, [float("inf")]
+        rows["mujoco"].append(
             {
+                "integrator": integrator,
                 "step_s": step,
+                "solref_s": factor * step,
+                "solref_factor": factor,
+                "stable": stable,
                 "wall_per_sim_s": float(np.median(walls)) / duration,
                 "wall_per_sim_s_min": float(np.min(walls)) / duration,
-                "closure_residual_m": closure,
-                "error_vs_reference_m": error(pos, times),
+                "closure_residual_m": float(out.closure_residual.max()) if stable else float("inf"),
+                "error_vs_reference_m": error(out.tool_in_world[:, :3, 3], out.time)
+                if stable
+                else float("inf"),
             }
         )
-    for step in (1e-3, 5e-4, 2e-4, 1e-4, 5e-5):
-        for factor in SOLREF_FACTORS:
-            mj = MujocoPlant(
-                robot.chain(), root_in_world=base_pose, timestep=step, solref=(factor * step, 1.0)
-            )
-            walls = []
-            try:  # MuJoCo's plant raises when its state blows up (unstable settings)
-                for _ in range(REPEATS):
-                    mj.set_state(q0, v0)
-                    t0 = time.perf_counter()
-                    out = mj.simulate(forces, duration, record_every=max(1, round(0.01 / step)))
-                    walls.append(time.perf_counter() - t0)
-                stable = True
-            except ItdError:
-                stable, walls = False, walls or [float("inf")]
-            rows["mujoco"].append(
-                {
-                    "step_s": step,
-                    "solref_s": factor * step,
-                    "wall_per_sim_s": float(np.median(walls)) / duration,
-                    "wall_per_sim_s_min": float(np.min(walls)) / duration,
-                    "closure_residual_m": float(out.closure_residual.max())
-                    if stable
-                    else float("inf"),
-                    "error_vs_reference_m": error(out.tool_in_world[:, :3, 3], out.time)
-                    if stable
-                    else float("inf"),
-                }
-            )
 
     def pick(candidates, target=ACCURACY_TARGET_M):
         """The cheapest run whose trajectory and closure errors are both within ``target``."""
@@ -167,27 +218,37 @@ def run(quick: bool = False) -> dict:
             for r in (p, m)
         )
         by_accuracy[f"{target:g}"] = {
+            "pinocchio_method": p["method"],
             "pinocchio_step_s": p["step_s"],
+            "pinocchio_projection_tol_m": p["projection_tol_m"],
+            "mujoco_integrator": m["integrator"],
             "mujoco_step_s": m["step_s"],
             "mujoco_solref_s": m["solref_s"],
             "ratio_wall_per_sim_s": p["wall_per_sim_s"] / m["wall_per_sim_s"],
             "both_reach_target": reached,
         }
         if target in ACCURACY_LEVELS_M:
+            floor, floor_min = core_only(p["method"], p["step_s"], p["projection_tol_m"])
             levels.append(
                 {
                     "target_m": target,
                     "ours_s_per_sim_s": p["wall_per_sim_s"],
                     "ours_s_per_sim_s_min": p["wall_per_sim_s_min"],
                     "ours_step_s": p["step_s"],
+                    "ours_method": p["method"],
+                    "ours_projection_tol_m": p["projection_tol_m"],
                     "mujoco_s_per_sim_s": m["wall_per_sim_s"],
                     "mujoco_s_per_sim_s_min": m["wall_per_sim_s_min"],
                     "mujoco_step_s": m["step_s"],
                     "mujoco_solref_s": m["solref_s"],
+                    "mujoco_integrator": m["integrator"],
                     "ratio": p["wall_per_sim_s"] / m["wall_per_sim_s"],
                     "ratio_of_minima": p["wall_per_sim_s_min"] / m["wall_per_sim_s_min"],
                     "ratio_goal": 0.5 if target == 1e-9 else 1.0,
                     "both_reach_target": reached,
+                    "ours_core_only_s_per_sim_s": floor,
+                    "ours_core_only_s_per_sim_s_min": floor_min,
+                    "ratio_core_only": floor / m["wall_per_sim_s"],
                 }
             )
     return {
@@ -207,12 +268,16 @@ def run(quick: bool = False) -> dict:
             "self-convergence error for ours; MuJoCo's error also holds the two models' small "
             "differences (reference_check: its distance to half the step, and to the Python "
             "backend at half the step over the first 20 ms)",
-            "mujoco": "RK4, connect solref=(k*timestep, 1) for k in "
-            f"{SOLREF_FACTORS} (the cheapest run within each accuracy level is chosen), "
-            "solimp=(0.9999, 0.9999, 0.001, 0.5, 2), Newton solver, tolerance 1e-14, "
+            "mujoco": f"integrator RK4 at steps {[f'{h:.3g}' for h in MUJOCO_STEPS_S]} s "
+            f"with connect solref=(k*timestep, 1) for k in {SOLREF_FACTORS}, and the "
+            f"first-order Euler and implicitfast at {MUJOCO_FIRST_ORDER} (k = 1, 2); the "
+            "cheapest run within each accuracy level is chosen; solimp=(0.9999, 0.9999, "
+            "0.001, 0.5, 2), Newton solver, tolerance 1e-14 (1e-10 measured no cheaper), "
             "contacts off; forces via motor ctrl from Python",
-            "pinocchio": "compiled core (itd_pin._core): RK4 + projection onto the closures "
-            "every step (tol 1e-12 m)",
+            "pinocchio": "compiled core (itd_pin._core): Runge-Kutta-Munthe-Kaas "
+            f"{OURS_METHODS} at steps {OURS_STEPS_S} s, projection onto the closures "
+            f"after every step whose gap exceeds tol in {OURS_PROJECTION_TOLS_M} m; "
+            "Plant.simulate with a Python force callback per step",
             "timing": f"median (and minimum) of {REPEATS} repeats, one process",
         },
         "load_average": {"before": load_before, "after": load_average()},
@@ -222,27 +287,108 @@ def run(quick: bool = False) -> dict:
     }
 
 
+def doc_tables(res: dict) -> str:
+    """The cost tables docs/PLANT.md quotes (tests/test_plant_method.py holds the doc to the
+    committed JSON): the accuracy levels, our ladder, MuJoCo's most accurate solref per step."""
+
+    def g(x: float) -> str:
+        return f"{x:.2g}" if np.isfinite(x) else "unstable"
+
+    lines = [
+        "| accuracy | ours | MuJoCo | ratio (medians; minima) | goal | core alone |",
+        "|---|---|---|---|---|---|",
+    ]
+    for lv in res["accuracy_levels"]:
+        met = lv["both_reach_target"] and lv["ratio"] <= lv["ratio_goal"]
+        lines.append(
+            f"| {lv['target_m']:g} m | {lv['ours_s_per_sim_s']:.3f} s/s ({lv['ours_method']}, "
+            f"{lv['ours_step_s'] * 1e3:g} ms, tol {lv['ours_projection_tol_m']:g} m) | "
+            f"{lv['mujoco_s_per_sim_s']:.3f} s/s ({lv['mujoco_integrator']}, "
+            f"{lv['mujoco_step_s'] * 1e3:.3g} ms, solref {lv['mujoco_solref_s'] * 1e3:.3g} ms) | "
+            f"{lv['ratio']:.2f}; {lv['ratio_of_minima']:.2f} | ≤ {lv['ratio_goal']:g}: "
+            f"{'met' if met else 'not met'} | {lv['ours_core_only_s_per_sim_s']:.3f} s/s, "
+            f"{lv['ratio_core_only']:.2f} |"
+        )
+    lines += [
+        "",
+        "| plant | step | wall per simulated s | tool error vs reference | closure gap |",
+        "|---|---|---|---|---|",
+    ]
+    for r in res["ladder"]["pinocchio"]:
+        lines.append(
+            f"| ours, {r['method']}, tol {r['projection_tol_m']:g} m | {r['step_s'] * 1e3:g} ms | "
+            f"{r['wall_per_sim_s']:.3f} s | {g(r['error_vs_reference_m'])} m | "
+            f"{g(r['closure_residual_m'])} m |"
+        )
+    steps = sorted({r["step_s"] for r in res["ladder"]["mujoco"]}, reverse=True)
+    for name in ("RK4", "Euler", "implicitfast"):
+        for step in steps:
+            runs = [
+                r
+                for r in res["ladder"]["mujoco"]
+                if r["integrator"] == name and r["step_s"] == step and r["stable"]
+            ]
+            if not runs:
+                continue
+            r = min(runs, key=lambda r: max(r["error_vs_reference_m"], r["closure_residual_m"]))
+            lines.append(
+                f"| MuJoCo, {name}, solref {r['solref_s'] * 1e3:.3g} ms | {step * 1e3:.3g} ms | "
+                f"{r['wall_per_sim_s']:.3f} s | {g(r['error_vs_reference_m'])} m | "
+                f"{g(r['closure_residual_m'])} m |"
+            )
+    fine = res["by_accuracy_m"]["1e-10"]
+    lines += [
+        "",
+        f"At 1e-10 m: ratio {fine['ratio_wall_per_sim_s']:.2f} (ours {fine['pinocchio_method']} "
+        f"at {fine['pinocchio_step_s'] * 1e3:g} ms, MuJoCo {fine['mujoco_integrator']} at "
+        f"{fine['mujoco_step_s'] * 1e3:.3g} ms"
+        + ("" if fine["both_reach_target"] else "; not both reach it")
+        + ").",
+    ]
+    return "\n".join(lines)
+
+
+def _label(row: dict) -> str:
+    """One ladder row's settings, as printed."""
+    if "method" in row:
+        return f"{row['method']} step {row['step_s']:.1e} s tol {row['projection_tol_m']:.0e} m"
+    return f"{row['integrator']:12s} step {row['step_s']:.2e} s solref {row['solref_s']:.2e} s" + (
+        "" if row["stable"] else " (unstable)"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", metavar="PATH", help="write the results as JSON")
     parser.add_argument("--quick", action="store_true", help="shorter run")
+    parser.add_argument(
+        "--doc-tables",
+        metavar="JSON",
+        help="print docs/PLANT.md's cost tables from a results JSON and exit",
+    )
     args = parser.parse_args(argv)
+    if args.doc_tables:
+        import json
+        from pathlib import Path
+
+        print(doc_tables(json.loads(Path(args.doc_tables).read_text(encoding="utf-8"))))
+        return 0
     res = run(args.quick)
     for name in ("pinocchio", "mujoco"):
         print(f"{name}:")
         for r in res["ladder"][name]:
-            solref = f" solref {r['solref_s']:.1e} s" if "solref_s" in r else ""
             print(
-                f"  step {r['step_s']:.1e} s{solref}: {r['wall_per_sim_s']:7.3f} s per simulated s "
+                f"  {_label(r)}: {r['wall_per_sim_s']:7.3f} s per simulated s "
                 f"(min {r['wall_per_sim_s_min']:.3f}), error {r['error_vs_reference_m']:.2e} m, "
                 f"closure {r['closure_residual_m']:.1e} m"
             )
     for lv in res["accuracy_levels"]:
         met = "met" if lv["both_reach_target"] and lv["ratio"] <= lv["ratio_goal"] else "NOT met"
         print(
-            f"at {lv['target_m']:g} m: ours {lv['ours_s_per_sim_s']:.3f} s/s (step "
-            f"{lv['ours_step_s']:g}), mujoco {lv['mujoco_s_per_sim_s']:.3f} s/s (step "
-            f"{lv['mujoco_step_s']:g}, solref {lv['mujoco_solref_s']:g}); ratio "
+            f"at {lv['target_m']:g} m: ours {lv['ours_s_per_sim_s']:.3f} s/s ({lv['ours_method']}, "
+            f"step {lv['ours_step_s']:g}, tol {lv['ours_projection_tol_m']:g}), mujoco "
+            f"{lv['mujoco_s_per_sim_s']:.3f} s/s ({lv['mujoco_integrator']}, step "
+            f"{lv['mujoco_step_s']:.3g}, solref {lv['mujoco_solref_s']:.3g}); ratio "
             f"{lv['ratio']:.2f} of medians, {lv['ratio_of_minima']:.2f} of minima "
             f"(goal <= {lv['ratio_goal']}): {met}"
         )
@@ -255,7 +401,7 @@ def main(argv: list[str] | None = None) -> int:
     print(format_load(res["load_average"]))
     p, m = res["pinocchio"], res["mujoco"]
     print(
-        f"at <= {ACCURACY_TARGET_M:g} m: pinocchio step {p['step_s']:g} s, "
+        f"at <= {ACCURACY_TARGET_M:g} m: pinocchio {p['method']} step {p['step_s']:g} s, "
         f"mujoco step {m['step_s']:g} s; "
         f"cost ratio pinocchio/mujoco = {res['ratio_wall_per_sim_s']:.2f} (goal <= 1.0)"
     )

@@ -169,3 +169,62 @@ def test_default_method_is_rk4_unchanged(robot):
         for kw in ({}, {"method": "rk4"})
     ]
     assert np.array_equal(runs[0].q, runs[1].q) and np.array_equal(runs[0].v, runs[1].v)
+
+
+def test_one_proximal_iteration_is_the_converged_solve_for_full_rank_closures(robot):
+    """Full-rank closures (the ITD II: 18 loop rows + the root's 6): the plant's single
+    proximal iteration (mu = 1e-12) equals the exact KKT solve (mu = 0, iterated) to 1e-11
+    relative; a planar loop with redundant rows (the five-bar) keeps the iterated settings."""
+    from itd_pin.description.examples import example_chain
+
+    plant = Plant(robot)
+    assert plant._prox.max_iter == 1 and plant._prox.mu <= 1e-12
+    rng = np.random.default_rng(12)
+    exact = pin.ProximalSettings(1e-14, 0.0, 50)
+    model, data = plant.model, plant.data
+    cms, cds = plant.constraint_models, plant.constraint_datas
+    for _ in range(5):
+        motion = _shaking(rng)
+        q, v = _start(robot, motion)
+        tau = np.zeros(model.nv)
+        tau[plant._act_v] = rng.normal(size=6) * 5.0
+        acc = pin.Motion(rng.normal(size=6) * 3.0)
+        cds[len(cds) - 1].contact_acceleration_desired = acc
+        ref = pin.constraintDynamics(model, data, q, v, tau, cms, cds, exact).copy()
+        got = plant.acceleration(q, v, tau[plant._act_v], acc)
+        assert np.abs(got - ref).max() <= 1e-11 * np.abs(ref).max()
+    five_bar = Plant(example_chain("five-bar"))
+    assert five_bar._redundant and five_bar._prox.max_iter > 1 and five_bar._prox.mu > 0
+
+
+def test_plant_doc_quotes_the_committed_benchmark():
+    """docs/PLANT.md's cost tables are bench_plant.py's, printed from the committed JSON,
+    which carries issue 12's fields for both accuracy levels."""
+    import json
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "benchmarks"))
+    try:
+        import bench_plant
+    finally:
+        sys.path.remove(str(root / "benchmarks"))
+    res = json.loads((root / "benchmarks/results/bench_plant.json").read_text(encoding="utf-8"))
+    levels = res["accuracy_levels"]
+    assert [lv["target_m"] for lv in levels] == [1e-8, 1e-9]
+    for lv in levels:
+        for key in (
+            "target_m",
+            "ours_s_per_sim_s",
+            "ours_step_s",
+            "mujoco_s_per_sim_s",
+            "mujoco_step_s",
+            "mujoco_solref_s",
+            "ratio",
+        ):
+            assert np.isfinite(lv[key]), key
+        assert lv["ours_method"] in METHODS
+        assert lv["ratio"] == pytest.approx(lv["ours_s_per_sim_s"] / lv["mujoco_s_per_sim_s"])
+    doc = (root / "docs" / "PLANT.md").read_text(encoding="utf-8")
+    assert bench_plant.doc_tables(res) in doc
