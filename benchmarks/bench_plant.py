@@ -55,7 +55,8 @@ MUJOCO_FIRST_ORDER = (
     ("implicitfast", 2e-4),
     ("implicitfast", 1e-4),
 )
-"""MuJoCo's first-order integrators, timed for the record (solref 1 and 2 steps)."""
+"""MuJoCo's first-order integrators, timed for the record (solref 2 steps; at 1 step both
+blow up on this model)."""
 REPEATS = 5
 
 
@@ -165,7 +166,7 @@ def run(quick: bool = False) -> dict:
     import mujoco
 
     settings = [("RK4", step, f) for step in MUJOCO_STEPS_S for f in SOLREF_FACTORS]
-    settings += [(name, step, f) for name, step in MUJOCO_FIRST_ORDER for f in (1.0, 2.0)]
+    settings += [(name, step, f) for name, step in MUJOCO_FIRST_ORDER for f in (2.0,)]
     for integrator, step, factor in settings:
         mj = MujocoPlant(
             robot.chain(), root_in_world=base_pose, timestep=step, solref=(factor * step, 1.0)
@@ -270,7 +271,8 @@ def run(quick: bool = False) -> dict:
             "backend at half the step over the first 20 ms)",
             "mujoco": f"integrator RK4 at steps {[f'{h:.3g}' for h in MUJOCO_STEPS_S]} s "
             f"with connect solref=(k*timestep, 1) for k in {SOLREF_FACTORS}, and the "
-            f"first-order Euler and implicitfast at {MUJOCO_FIRST_ORDER} (k = 1, 2); the "
+            f"first-order Euler and implicitfast at {MUJOCO_FIRST_ORDER} (k = 2; k = 1 blows "
+            "up); the "
             "cheapest run within each accuracy level is chosen; solimp=(0.9999, 0.9999, "
             "0.001, 0.5, 2), Newton solver, tolerance 1e-14 (1e-10 measured no cheaper), "
             "contacts off; forces via motor ctrl from Python",

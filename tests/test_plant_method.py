@@ -228,3 +228,24 @@ def test_plant_doc_quotes_the_committed_benchmark():
         assert lv["ratio"] == pytest.approx(lv["ours_s_per_sim_s"] / lv["mujoco_s_per_sim_s"])
     doc = (root / "docs" / "PLANT.md").read_text(encoding="utf-8")
     assert bench_plant.doc_tables(res) in doc
+
+
+def test_simulate_runs_rk3_alike_in_both_backends(robot):
+    """The closed loop (simulate()) with an RK3 plant at 1 ms: compiled == Python oracle."""
+    from itd_pin.simulation.loop import simulate
+
+    motion = _shaking(np.random.default_rng(8))
+    tool = StaticPose(motion.center @ robot.params.tool_home_in_base)
+    out = {
+        b: simulate(
+            robot,
+            motion,
+            tool,
+            duration=0.02,
+            plant=PlantConfig(step=1e-3, method="rk3", backend=b),
+        )
+        for b in ("python", "compiled")
+    }
+    for name in ("tool_in_world", "slider_q", "force"):
+        ref, got = getattr(out["python"], name), getattr(out["compiled"], name)
+        assert np.abs(ref - got).max() <= 1e-11 * np.abs(ref).max(), name

@@ -19,7 +19,10 @@ fixed step (default 0.1 ms). The naive version (summing body velocities of
 different stages) is only second order because of such joints. The forces are
 held over a step (the controller's zero-order hold); within a step the dynamics
 is smooth, so the fourth order applies (measured by ``benchmarks/bench_plant.py``);
-an explicit, fixed step also keeps runs reproducible bit for bit. At every stage
+an explicit, fixed step also keeps runs reproducible bit for bit.
+``PlantConfig(method="rk3")`` takes Kutta's third-order tableau instead (the same
+Munthe-Kaas form and half-step grid, three dynamics evaluations per step instead
+of four; ``tests/test_plant_method.py`` measures both orders). At every stage
 and at the step's end the root's coordinates are set to the prescribed
 trajectory (exact, not integrated).
 
