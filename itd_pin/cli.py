@@ -428,6 +428,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         "base": "--amplitude" if args.stimulus == "sine" else "--stimulus",
         "tool": "--tool",
         "step": "--plant-step",
+        "method": "--integrator",
         "feedforward": "--ff",
         "path": "--base-csv",
         "settle": "--duration",
@@ -456,7 +457,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     )
     base_sensor = BaseSensor.paper(args.delay) if args.noise == "paper" else BaseSensor(args.delay)
     sensors = Sensors(_base_sensing(args, base_sensor)) if hand_held else None
-    plant = PlantConfig(strut_model=args.plant_struts, step=args.plant_step)
+    plant = PlantConfig(strut_model=args.plant_struts, step=args.plant_step, method=args.integrator)
     result = _with_flag_names(
         simulate,
         robot,
@@ -988,6 +989,12 @@ def build_parser() -> _Parser:
         default=1e-3,
         help="[s] plant integration step (1 ms here: RK4 error ~1e-12 m, docs/PLANT.md; "
         "the library's PlantConfig default is 0.1 ms)",
+    )
+    p.add_argument(
+        "--integrator",
+        choices=("rk4", "rk3"),
+        default="rk4",
+        help="plant integrator (PlantConfig.method): rk4 (default), rk3",
     )
     p.add_argument(
         "--duration",

@@ -127,3 +127,24 @@ def test_a_failed_step_is_reported_at_the_same_time(robot, monkeypatch):
         ControllerConfig(), Sensors(BaseSensor(0.0)), plant, 0.1,
     )  # fmt: skip
     assert_same_error(fast, ref, IntegrationError)
+
+
+def test_batched_xyzquat_is_pinocchios_bit_for_bit():
+    """The base grid's vectorised XYZQUAT against ``pin.SE3ToXYZQUAT`` pose by pose:
+    small and large rotations (both branches), slightly non-orthonormal ones."""
+    import pinocchio as pin
+
+    from itd_pin.simulation.plant import xyzquat_batch
+
+    rng = np.random.default_rng(5)
+    poses = np.tile(np.eye(4), (3000, 1, 1))
+    for k, scale in enumerate(np.repeat([1e-4, 0.3, 3.0], 1000)):
+        poses[k, :3, :3] = pin.exp3(rng.normal(size=3) * scale)
+        poses[k, :3, 3] = rng.normal(size=3)
+    poses[::2, :3, :3] += 1e-9 * rng.normal(size=(1500, 3, 3))
+    ref = np.array([pin.SE3ToXYZQUAT(pin.SE3(m)) for m in poses])
+    got = xyzquat_batch(poses)
+    assert np.array_equal(got, ref)
+    # both branches were exercised
+    trace = np.trace(poses[:, :3, :3], axis1=1, axis2=2)
+    assert (trace > 0).sum() > 1000 and (trace <= 0).sum() > 100

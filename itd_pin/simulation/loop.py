@@ -821,6 +821,11 @@ def _plan(run: _Run):
     times, ctrl = run.times, run.ctrl
 
     def batch(motion, name, offset=0.0):
+        if callable(getattr(motion, "states", None)):  # one vectorised evaluation
+            states = motion.states(times + offset if offset else times)
+            if not isinstance(states, BodyState):
+                raise InvalidInputError(name, "states(times) must return a BodyState")
+            return states
         states = [motion.state(float(t) + offset) for t in times]
         for s in states[:1]:
             if not isinstance(s, BodyState):

@@ -509,8 +509,7 @@ class Plant:
             acc_ang = np.einsum("kij,kj->ki", rot_t, batch.acceleration[:, 3:])
             # spatial = classical - omega x v (body frame)
             acc_lin = acc_lin - np.cross(ang, lin)
-            xyzquat = np.array([pin.SE3ToXYZQUAT(pin.SE3(m)) for m in batch.pose])
-            return xyzquat, np.c_[lin, ang], np.c_[acc_lin, acc_ang]
+            return xyzquat_batch(batch.pose), np.c_[lin, ang], np.c_[acc_lin, acc_ang]
         rows = [self._base(motion, float(tk)) for tk in times]
         return (
             np.array([r[0] for r in rows]),
@@ -881,6 +880,35 @@ class Plant:
             pin.computeKineticEnergy(self.model, self.data, q, v)
             + pin.computePotentialEnergy(self.model, self.data, q)
         )
+
+
+def xyzquat_batch(poses: np.ndarray) -> np.ndarray:
+    """(k, 7) ``pin.SE3ToXYZQUAT`` of (k, 4, 4) poses, bit for bit, in one vectorised pass.
+
+    Pinocchio converts one pose per call (about 1.5 µs from Python); this is its
+    rotation-to-quaternion conversion (Eigen's: trace ``m00 + (m11 + m22)``, the
+    ``trace > 0`` branch) over the batch, with the rare other rotations (angle beyond
+    about 2π/3) left to Pinocchio itself. ``tests/test_simulate_loop.py`` holds it to
+    ``pin.SE3ToXYZQUAT``.
+    """
+    poses = np.asarray(poses, dtype=float)
+    rot = poses[:, :3, :3]
+    out = np.empty((poses.shape[0], 7))
+    out[:, :3] = poses[:, :3, 3]
+    trace = rot[:, 0, 0] + (rot[:, 1, 1] + rot[:, 2, 2])
+    pos = trace > 0
+    r = rot[pos]
+    t = np.sqrt(trace[pos] + 1.0)
+    quat = np.empty((r.shape[0], 4))
+    quat[:, 3] = 0.5 * t
+    t = 0.5 / t
+    quat[:, 0] = (r[:, 2, 1] - r[:, 1, 2]) * t
+    quat[:, 1] = (r[:, 0, 2] - r[:, 2, 0]) * t
+    quat[:, 2] = (r[:, 1, 0] - r[:, 0, 1]) * t
+    out[pos, 3:] = quat
+    for k in np.flatnonzero(~pos):
+        out[k] = pin.SE3ToXYZQUAT(pin.SE3(poses[k]))
+    return out
 
 
 def _constant_forces(forces, n: int):
