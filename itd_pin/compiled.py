@@ -421,6 +421,12 @@ class CompiledPlantCore:
         # (status, steps done, value), as steps() below
         self.steps_into = self.chain._core.steps_into
 
+    def closed_loop_into(self, *args):
+        """``_core.closed_loop_into`` on this plant: the closed loop of ``simulate()`` (PD +
+        feed-forward + clip, then the steps) over a block of samples, into the caller's
+        arrays (``src/bindings.cpp`` says the arguments; ``loop._loop_compiled`` calls it)."""
+        return _core.closed_loop_into(self.chain._core, *args)
+
     def steps(self, q, v, forces, root_q, root_v, root_acc):
         """``n = len(root_q) // 2`` steps from ``(q, v)`` with ``forces`` held.
 

@@ -218,6 +218,74 @@ NB_MODULE(_core, m)
       nb::arg("q"), nb::arg("v"), nb::arg("forces"), nb::arg("root_q"), nb::arg("root_v"), nb::arg("root_acc"),
       nb::arg("n"), nb::arg("q_out"), nb::arg("v_out"), nb::arg("residual_out"));
 
+  // ------------------------------------- the closed loop of simulate() over a block of samples
+  // Samples k0 .. k1 - 1 of itd_pin.simulation.loop's closed loop on the compiled plant
+  // (loop._loop_compiled; loop._loop_stepwise is the reference): at sample k the actuators'
+  // true positions and velocities (q[act_q], v[act_v]: ideal encoders), the PD force
+  // F_PD = M_k (kp (q_d,k - q_a) + kd (qd_d,k - v_a)) (each row summed in column order),
+  // F = clip(F_PD + F_FF,k) at +-clip (inf: none); then, below sample n, `substeps` plant
+  // steps with F held. Rows: mass (N n_a, n_a) (M_k stacked), q_d, qd_d, ff, F, FPD (N, n_a);
+  // the run's half-step grid (2 n substeps + 1 rows); Q, V (n substeps, nq / nv), res
+  // (n substeps). Returns (status, sample, steps done in it, value); status 0: all done.
+  m.def(
+    "closed_loop_into",
+    [](ClosedLoopCore & self, const VecRef & q0, const VecRef & v0, int k0, int k1, int n, int substeps,
+       const RowMatRef & mass, const RowMatRef & q_d, const RowMatRef & qd_d, const RowMatRef & ff, double kp,
+       double kd, const VecRef & clip, const IVecRef & act_q, const IVecRef & act_v, const RowMatRef & root_q,
+       const RowMatRef & root_v, const RowMatRef & root_acc, RowMatOut Q, RowMatOut V, VecOut res, RowMatOut F,
+       RowMatOut FPD) -> std::tuple<int, int, int, double> {
+      const Eigen::Index na = act_q.size();
+      const Eigen::Index s = substeps;
+      if (s < 1 || n < 0 || k0 < 0 || k1 < k0 || k1 > n + 1)
+        throw std::invalid_argument("samples");
+      if (act_v.size() != na || clip.size() != na || mass.cols() != na || q_d.cols() != na
+          || qd_d.cols() != na || ff.cols() != na || F.cols() != na || FPD.cols() != na)
+        throw std::invalid_argument("actuators");
+      if (mass.rows() < k1 * na || q_d.rows() < k1 || qd_d.rows() < k1 || ff.rows() < k1 || F.rows() < k1
+          || FPD.rows() < k1)
+        throw std::invalid_argument("plan rows");
+      if (Q.rows() < n * s || V.rows() < n * s || res.size() < n * s || Q.cols() != self.nq()
+          || V.cols() != self.nv() || root_q.rows() < 2 * n * s + 1 || root_v.rows() < 2 * n * s + 1
+          || root_acc.rows() < 2 * n * s + 1 || q0.size() != self.nq() || v0.size() != self.nv())
+        throw std::invalid_argument("state rows");
+      for (Eigen::Index i = 0; i < na; ++i)
+        if (act_q[i] < 0 || act_q[i] >= self.nq() || act_v[i] < 0 || act_v[i] >= self.nv())
+          throw std::invalid_argument("actuator index");
+      nb::gil_scoped_release release;
+      Vec q = q0, v = v0, x(na), f(na);
+      for (int k = k0; k < k1; ++k)
+      {
+        for (Eigen::Index i = 0; i < na; ++i)
+          x[i] = kp * (q_d(k, i) - q[act_q[i]]) + kd * (qd_d(k, i) - v[act_v[i]]);
+        for (Eigen::Index i = 0; i < na; ++i)
+        {
+          double sum = 0.0;
+          for (Eigen::Index j = 0; j < na; ++j)
+            sum += mass(k * na + i, j) * x[j];
+          FPD(k, i) = sum;
+          // numpy's minimum(maximum(f, -clip), clip), NaN kept
+          f[i] = std::min(std::max(sum + ff(k, i), -clip[i]), clip[i]);
+          F(k, i) = f[i];
+        }
+        if (k >= n)
+          break;
+        const auto [status, done, value] = self.steps(
+          q, v, f, root_q.middleRows(2 * s * k, 2 * s + 1), root_v.middleRows(2 * s * k, 2 * s + 1),
+          root_acc.middleRows(2 * s * k, 2 * s + 1), int(s), Q.middleRows(k * s, s), V.middleRows(k * s, s),
+          res.segment(k * s, s));
+        if (status)
+          return {status, k, done, value};
+        q = Q.row(k * s + s - 1).transpose();
+        v = V.row(k * s + s - 1).transpose();
+      }
+      return {0, k1, 0, 0.0};
+    },
+    nb::arg("core"), nb::arg("q"), nb::arg("v"), nb::arg("k0"), nb::arg("k1"), nb::arg("n"), nb::arg("substeps"),
+    nb::arg("mass"), nb::arg("q_d"), nb::arg("qd_d"), nb::arg("ff"), nb::arg("kp"), nb::arg("kd"),
+    nb::arg("clip"), nb::arg("act_q"), nb::arg("act_v"), nb::arg("root_q"), nb::arg("root_v"),
+    nb::arg("root_acc"), nb::arg("q_out"), nb::arg("v_out"), nb::arg("residual_out"), nb::arg("force_out"),
+    nb::arg("force_pd_out"));
+
   // ---------------------------------------------------- the ITD's closed form (robot-specific)
   using In1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
   using In2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;

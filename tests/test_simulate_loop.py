@@ -36,15 +36,23 @@ FIELDS = (
 )
 
 
-def both(monkeypatch, *args, **kwargs):
-    """The run (or its error) through the compiled loop and through the stepwise loop."""
-    out = []
-    for compiled in (True, False):
+MODES = {  # loop._COMPILED_LOOP, loop._NATIVE_LOOP
+    "native": (True, True),  # blocks of samples in one compiled call each
+    "compiled": (True, False),  # sample by sample from Python on the compiled plant
+    "stepwise": (False, False),  # the reference: Plant.advance and the checks every sample
+}
+
+
+def runs(monkeypatch, *args, **kwargs):
+    """The run (or its error) in each of the loop's modes."""
+    out = {}
+    for mode, (compiled, native) in MODES.items():
         monkeypatch.setattr(loop, "_COMPILED_LOOP", compiled)
+        monkeypatch.setattr(loop, "_NATIVE_LOOP", native)
         try:
-            out.append(simulate(*args, **kwargs))
+            out[mode] = simulate(*args, **kwargs)
         except Exception as exc:  # compared below
-            out.append(exc)
+            out[mode] = exc
     return out
 
 
@@ -53,6 +61,20 @@ def assert_same_run(a, b):
         x, y = getattr(a, name), getattr(b, name)
         assert x.shape == y.shape and np.array_equal(x, y), name
     assert a.metrics() == b.metrics()
+    assert a.settings == b.settings
+
+
+def assert_close_run(a, b):
+    """Equal to rounding: the PD's sums in another order (1e-16), through the closed loop."""
+    for name in FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        # the projection's residual (<= 1e-12 m) is rounding itself: compared absolutely
+        tol = 1e-15 if name == "closure_residual" else 1e-12 * np.abs(y).max()
+        assert x.shape == y.shape and np.abs(x - y).max() <= tol, name
+    ma, mb = a.metrics(), b.metrics()
+    assert ma.keys() == mb.keys()
+    assert a.rms_m() == pytest.approx(b.rms_m(), rel=1e-9)
+    assert a.max_m() == pytest.approx(b.max_m(), rel=1e-9)
     assert a.settings == b.settings
 
 
@@ -65,42 +87,49 @@ def tool_at_home(robot):
     return motion.StaticPose(robot.params.tool_home_in_base)
 
 
-@pytest.mark.parametrize(
-    "plant, ctrl, sensors, saturate",
-    [
-        # the CLI's defaults: 1 ms plant step, closed-form feed-forward, 1 ms sensor delay
-        (PlantConfig(step=1e-3), ControllerConfig(), Sensors(BaseSensor(1e-3)), False),
-        # 4 plant steps per sample, noisy quantised encoders, saturation, lumped struts
-        (
-            PlantConfig(strut_model="lumped", step=2.5e-4),
-            ControllerConfig(feedforward="none", omega=40.0),
-            Sensors(BaseSensor.paper(1e-3), SliderSensor(1e-6, 1e-4, 1e-7, 0.0)),
-            True,
-        ),
-    ],
-)
-def test_compiled_loop_is_the_stepwise_loop_bit_for_bit(
-    robot, monkeypatch, plant, ctrl, sensors, saturate
-):
+def _case(robot, name: str):
+    """``(plant, controller, sensors, saturate)`` of a comparison run."""
+    if name == "cli_defaults":  # 1 ms plant step, closed-form feed-forward, 1 ms delay
+        return PlantConfig(step=1e-3), ControllerConfig(), Sensors(BaseSensor(1e-3)), False
+    if name == "substeps_saturated":  # 4 plant steps per sample, 3.5 N motors, lumped
+        weak = dataclasses.replace(robot.params, actuator_force_limit=3.5)
+        plant = PlantConfig(strut_model="lumped", step=2.5e-4, params=weak)
+        ctrl = ControllerConfig(feedforward="none", omega=40.0)
+        return plant, ctrl, Sensors(BaseSensor.paper(1e-3)), True
+    # noisy quantised encoders: sample by sample from Python ("native" falls back)
+    sliders = SliderSensor(1e-6, 1e-4, 1e-7, 0.0)
+    return PlantConfig(step=1e-3), ControllerConfig(), Sensors(BaseSensor(1e-3), sliders), False
+
+
+@pytest.mark.filterwarnings("ignore::itd_pin.exceptions.ActuatorLimitWarning")
+@pytest.mark.parametrize("case", ["cli_defaults", "substeps_saturated", "noisy_encoders"])
+def test_compiled_loops_are_the_stepwise_loop(robot, monkeypatch, case):
+    """Sample by sample on the compiled plant: bit for bit the stepwise loop; in blocks
+    of compiled calls: equal to rounding."""
+    plant, ctrl, sensors, saturate = _case(robot, case)
     base = motion.sine("x", 1e-3, 12.0)
-    fast, ref = both(
+    out = runs(
         monkeypatch, robot, base, tool_at_home(robot), ctrl, sensors, plant, 0.12,
         seed=3, saturate=saturate,
     )  # fmt: skip
-    assert_same_run(fast, ref)
-    assert fast.force.shape[0] == 121
+    assert_same_run(out["compiled"], out["stepwise"])
+    assert_close_run(out["native"], out["stepwise"])
+    assert out["native"].force.shape[0] == 121
+    if saturate:  # the clip was exercised
+        assert 0.1 < out["native"].saturated_fraction() < 0.9
 
 
 def test_a_singularity_is_reported_at_the_same_state(robot, monkeypatch):
     """Ω = 5 1/s lets a 20 mm, 1 Hz disturbance push a strut across its guide (as in
     test_loop): the block check raises the stepwise loop's error, time and strut."""
     ctrl = ControllerConfig(feedforward="none", omega=5.0)
-    fast, ref = both(
+    out = runs(
         monkeypatch, robot, motion.sine("x", 20e-3, 1.0), tool_at_home(robot), ctrl,
         Sensors(BaseSensor(0.0)), PlantConfig(strut_model="lumped", step=1e-3), 2.0,
     )  # fmt: skip
-    assert_same_error(fast, ref, SingularityError)
-    assert "reached its singularity" in str(fast)
+    for mode in ("native", "compiled"):
+        assert_same_error(out[mode], out["stepwise"], SingularityError)
+    assert "t = 0.817000 s: strut 5 reached its singularity" in str(out["native"])
 
 
 def test_a_stroke_end_is_reported_at_the_same_sample(robot, monkeypatch):
@@ -110,23 +139,25 @@ def test_a_stroke_end_is_reported_at_the_same_sample(robot, monkeypatch):
     short = dataclasses.replace(p, stroke_min=np.full(6, -2e-4), stroke_max=np.full(6, 2e-4))
     plant = PlantConfig(strut_model="lumped", step=1e-3, params=short)
     ctrl = ControllerConfig(feedforward="none")
-    fast, ref = both(
+    out = runs(
         monkeypatch, robot, motion.sine("x", 1e-3, 12.0), tool_at_home(robot), ctrl,
         Sensors(BaseSensor(0.0)), plant, 0.3,
     )  # fmt: skip
-    assert_same_error(fast, ref, StrokeLimitError)
-    assert "in closed loop" in str(fast)
+    for mode in ("native", "compiled"):
+        assert_same_error(out[mode], out["stepwise"], StrokeLimitError)
+    assert "at t = 0.0070 s in closed loop" in str(out["native"])
 
 
 def test_a_failed_step_is_reported_at_the_same_time(robot, monkeypatch):
     """A drift limit no step meets: the compiled loop checks the states before it, then
     raises the stepwise loop's IntegrationError (same time, same message)."""
     plant = PlantConfig(strut_model="lumped", step=1e-3, max_drift=1e-13)
-    fast, ref = both(
+    out = runs(
         monkeypatch, robot, motion.sine("x", 1e-3, 12.0), tool_at_home(robot),
         ControllerConfig(), Sensors(BaseSensor(0.0)), plant, 0.1,
     )  # fmt: skip
-    assert_same_error(fast, ref, IntegrationError)
+    for mode in ("native", "compiled"):
+        assert_same_error(out[mode], out["stepwise"], IntegrationError)
 
 
 def test_batched_xyzquat_is_pinocchios_bit_for_bit():

@@ -482,14 +482,20 @@ class Controller:
         """PD force at sample ``k`` for the measured actuator positions and velocities."""
         return self.pd_law(plan)(k, q, qd)
 
+    @property
+    def pd_gains(self) -> tuple[float, float]:
+        """``(Ω², 2 Ω)`` [1/s², 1/s]: the PD's gains on the position and velocity errors
+        (times ``M_q``: critically damped at Ω)."""
+        omega = self.config.omega
+        return omega * omega, 2.0 * omega
+
     def pd_law(self, plan: Plan):
         """The PD of :meth:`pd` bound to ``plan``: ``law(k, q, qd) -> (n_a,)`` [N or N m].
 
         ``M_q(k) (Ω² (q_d - q) + 2 Ω (q̇_d - q̇))``, the gains and the plan's arrays
         looked up once (the closed loop calls it every sample).
         """
-        omega = self.config.omega
-        kp, kd = omega * omega, 2.0 * omega
+        kp, kd = self.pd_gains
         mass, q_d, qd_d = plan.mass_matrix, plan.q_d, plan.qd_d
 
         def law(k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:

@@ -585,6 +585,7 @@ class _Record:
 
 
 _COMPILED_LOOP = True  # False: the compiled plant through the stepwise loop (tests)
+_NATIVE_LOOP = True  # False: the compiled loop sample by sample from Python (tests)
 
 CHECK_EVERY = 50
 """Controller samples between two checks of the plant's states by the compiled loop
@@ -670,31 +671,87 @@ def _loop_stepwise(run: _Run, plan, q, v, bar) -> _Record:
     return _Record(np.array(qs), np.array(vs), np.array(res), np.array(f), np.array(fpd))
 
 
+@dataclass(eq=False)
+class _CompiledRun:
+    """The arrays of a run on the compiled plant: its steps' states ``Q`` (n, substeps,
+    nq), ``V``, residuals ``R`` and times (as the stepwise loop computes them)."""
+
+    run: _Run
+    Q: np.ndarray
+    V: np.ndarray
+    R: np.ndarray
+    times: np.ndarray
+    checked: int = 0  # samples whose states were checked
+
+    @classmethod
+    def allocate(cls, run: _Run) -> _CompiledRun:
+        pl, n, s = run.plant, run.n, run.substeps
+        ts, h = run.ctrl.config.sample_time, pl.config.step
+        times = (np.arange(n) * ts)[:, None] + h * np.arange(1, s + 1)  # t + h arange(1, s + 1)
+        shape = (n, s)
+        return cls(
+            run, np.empty((*shape, pl.model.nq)), np.empty((*shape, pl.model.nv)),
+            np.empty(shape), times,
+        )  # fmt: skip
+
+    def check(self, k1: int, bar) -> None:
+        """The states of the samples up to ``k1`` (:func:`_check_block`)."""
+        _check_block(self.run, self.Q, self.times, self.checked, k1)
+        bar.update(k1 - self.checked)
+        self.checked = k1
+
+    def fail(self, k: int, done: int, status: int, value: float, q_before) -> None:
+        """A step of sample ``k`` failed after ``done`` steps: the states before it are
+        checked first (a singularity or stroke end met earlier is what the stepwise loop
+        reports), then the step's error."""
+        run, pl = self.run, self.run.plant
+        _check_block(run, self.Q, self.times, self.checked, k)
+        if done:
+            pl.chain.check_states(self.Q[k, :done], self.times[k, :done])
+        t = k * run.ctrl.config.sample_time + done * pl.config.step
+        try:
+            pl._raise_step_failure(status, t, value, q_before if done == 0 else self.Q[k, done - 1])
+        except IntegrationError as exc:
+            raise _diverged(exc, run.ctrl.config) from exc
+
+    def record(self, q0, v0, f, fpd) -> _Record:
+        s = self.run.substeps
+        return _Record(
+            np.concatenate((q0[None], self.Q[:, s - 1])),
+            np.concatenate((v0[None], self.V[:, s - 1])),
+            np.concatenate(([0.0], self.R[:, s - 1])),
+            np.asarray(f),
+            np.asarray(fpd),
+        )
+
+
 def _loop_compiled(run: _Run, plan, q, v, bar) -> _Record:
     """The closed loop on the compiled plant over the run's precomputed base grid.
 
-    The same sequence as :func:`_loop_stepwise` (sense, PD + feed-forward, clip, one
-    compiled call of ``substeps`` steps with the force held) with the per-sample work cut
-    to the arithmetic: the steps write into arrays allocated once for the run, and the
-    robot's ``check_states`` and the stroke run vectorised over blocks of
-    :data:`CHECK_EVERY` samples (and before any failure is reported), raising at the
-    first failing state's time, so the run and its errors are those of the stepwise loop.
+    The same sequence as :func:`_loop_stepwise` (sense, PD + feed-forward, clip,
+    ``substeps`` plant steps with the force held) with the steps writing into arrays
+    allocated once for the run, and the robot's ``check_states`` and the stroke run
+    vectorised over blocks of :data:`CHECK_EVERY` samples (and before any failure is
+    reported), raising at the first failing state's time: the run and its errors are
+    those of the stepwise loop. With ideal encoders and one coordinate per actuator the
+    whole block runs in one compiled call (``_core.closed_loop_into``: the PD's sums in
+    column order, numpy's BLAS in its own, so equal to the stepwise loop to rounding);
+    otherwise sample by sample from Python (equal bit for bit).
     """
-    pl, n, s = run.plant, run.n, run.substeps
-    ts, h = run.ctrl.config.sample_time, pl.config.step
-    nq, nv = pl.model.nq, pl.model.nv
+    pl = run.plant
+    if run.sens.sliders.ideal and pl._act_q is not None and _NATIVE_LOOP:
+        return _loop_native(run, plan, q, v, bar)
+    n, s = run.n, run.substeps
+    cr = _CompiledRun.allocate(run)
+    Q, V, R = cr.Q, cr.V, cr.R
     steps_into = pl._core.steps_into
-    Q, V, R = np.empty((n, s, nq)), np.empty((n, s, nv)), np.empty((n, s))
-    rows = 2 * s + 1  # the tick's half-step grid, a view of the run's
-    grid = [
+    rows = 2 * s + 1  # the sample's half-step grid, a view of the run's
+    grid_q, grid_v, grid_a = (
         np.lib.stride_tricks.as_strided(
             g, (n, rows, g.shape[1]), (2 * s * g.strides[0], *g.strides), writeable=False
         )
         for g in run.grid
-    ]
-    grid_q, grid_v, grid_a = grid
-    # the times of the steps, as the stepwise loop computes them (t + h arange(1, s + 1))
-    times = (np.arange(n) * ts)[:, None] + h * np.arange(1, s + 1)
+    )
     law = run.ctrl.pd_law(plan)
     ff = plan.feedforward
     sliders, rng = run.sens.sliders, run.rngs[1]
@@ -708,7 +765,6 @@ def _loop_compiled(run: _Run, plan, q, v, bar) -> _Record:
         act_q = slice(int(act_q[0]), int(act_q[-1]) + 1)  # a view instead of a gather
     clip = pl.chain.limits.force if run.saturate else None
     f, fpd = [], []
-    checked = 0  # samples whose states were checked
     q0, v0 = q, v
     for k in range(n + 1):
         qa = q[act_q] if act_q is not None else pl.chain.actuator_positions(q)
@@ -727,29 +783,50 @@ def _loop_compiled(run: _Run, plan, q, v, bar) -> _Record:
             q, v, force, grid_q[k], grid_v[k], grid_a[k], s, Q[k], V[k], R[k]
         )
         if status:
-            _check_block(run, Q, times, checked, k)
-            if done:
-                pl.chain.check_states(Q[k, :done], times[k, :done])
-            try:
-                pl._raise_step_failure(
-                    status, k * ts + done * h, value, q if done == 0 else Q[k, done - 1]
-                )
-            except IntegrationError as exc:
-                raise _diverged(exc, run.ctrl.config) from exc
+            cr.fail(k, done, status, value, q)
         q, v = Q[k, s - 1], V[k, s - 1]
-        if k + 1 - checked >= CHECK_EVERY:
-            _check_block(run, Q, times, checked, k + 1)
-            bar.update(k + 1 - checked)
-            checked = k + 1
-    _check_block(run, Q, times, checked, n)
-    bar.update(n - checked)
-    return _Record(
-        np.concatenate((q0[None], Q[:, s - 1])),
-        np.concatenate((v0[None], V[:, s - 1])),
-        np.concatenate(([0.0], R[:, s - 1])),
-        np.array(f),
-        np.array(fpd),
-    )
+        if k + 1 - cr.checked >= CHECK_EVERY:
+            cr.check(k + 1, bar)
+    cr.check(n, bar)
+    return cr.record(q0, v0, f, fpd)
+
+
+def _loop_native(run: _Run, plan, q, v, bar) -> _Record:
+    """:func:`_loop_compiled` with each block of :data:`CHECK_EVERY` samples in one
+    compiled call (``_core.closed_loop_into``)."""
+    pl, n, s = run.plant, run.n, run.substeps
+    na = pl.n_actuated
+    cr = _CompiledRun.allocate(run)
+    flat = (cr.Q.reshape(n * s, -1), cr.V.reshape(n * s, -1), cr.R.reshape(n * s))
+
+    def rows(x):
+        return np.ascontiguousarray(x, dtype=float)
+
+    mass = rows(plan.mass_matrix).reshape(-1, na)
+    q_d, qd_d, ff = rows(plan.q_d), rows(plan.qd_d), rows(plan.feedforward)
+    kp, kd = run.ctrl.pd_gains
+    clip = np.full(na, np.inf)
+    if run.saturate:
+        clip[:] = pl.chain.limits.force
+    act_q, act_v = (np.ascontiguousarray(i, dtype=np.int64) for i in (pl._act_q, pl._act_v))
+    f, fpd = np.empty((n + 1, na)), np.empty((n + 1, na))
+    call = pl._core.closed_loop_into
+    q0, v0 = q, v
+    k = 0
+    while k <= n:
+        k1 = min(k + CHECK_EVERY, n + 1)
+        status, kf, done, value = call(
+            q, v, k, k1, n, s, mass, q_d, qd_d, ff, kp, kd, clip, act_q, act_v,
+            *run.grid, *flat, f, fpd,
+        )  # fmt: skip
+        if status:
+            cr.fail(kf, done, status, value, q if kf == k else cr.Q[kf - 1, s - 1])
+        last = min(k1, n)  # samples stepped: k .. last - 1
+        if last > k:
+            q, v = cr.Q[last - 1, s - 1], cr.V[last - 1, s - 1]
+        cr.check(last, bar)
+        k = k1
+    return cr.record(q0, v0, f, fpd)
 
 
 def _check_block(run: _Run, Q: np.ndarray, times: np.ndarray, k0: int, k1: int) -> None:
