@@ -12,10 +12,20 @@ The loop, one short step each (docs/LOOPS.md):
 2. :func:`_plan` — the desired tool motion, the measured base motion, and from
    them the references and feed-forward of every sample (the base does not
    depend on the actuators: one batch);
-3. every controller sample: :func:`_sense` (actuator encoders) → :func:`_control`
-   (PD + feed-forward) → :func:`_actuate` (saturation at the actuator limits) →
-   :func:`_advance` (the plant over one sample, forces held) → record;
-4. :func:`_result` — the time series, settings and metrics.
+3. every controller sample: the actuator encoders (:func:`_sense`) → PD +
+   feed-forward (``Controller.pd_law``) → saturation at the actuator limits
+   (:func:`_actuate`) → the plant over one sample, forces held (:func:`_advance`);
+   the state recorded;
+4. :func:`_result` — the time series (poses and actuators from the recorded
+   states), settings and metrics.
+
+Step 3 runs in one of three ways, all the same loop: :func:`_loop_stepwise` (the
+reference; the Python plant), and on the compiled plant :func:`_loop_compiled` (the
+steps into arrays allocated once per run, the states checked in blocks of
+:data:`CHECK_EVERY` samples at the first failing state's time; bit for bit the
+stepwise loop) and, with ideal encoders, :func:`_loop_native` (each block in one
+compiled call, ``_core.closed_loop_into``; equal to the stepwise loop to rounding).
+``tests/test_simulate_loop.py`` holds the three together.
 """
 
 from __future__ import annotations
