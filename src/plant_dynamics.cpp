@@ -38,10 +38,12 @@ namespace itd_pin_core
       || model_.joints[root_joint].nq() != 7)
       throw std::invalid_argument("the prescribed root must be a free-flyer joint");
     std::unique_ptr<PlantState, PlantDeleter> p(new PlantState());
+    // the loops in world-aligned rows: the same acceleration as the loader's LOCAL rows,
+    // cheaper to factor (the Python oracle does the same: ClosedChain.constraint_set)
     for (const Loop & l : loops_)
       p->cms.emplace_back(
         l.size == 3 ? pin::CONTACT_3D : pin::CONTACT_6D, model_, l.joint1, l.placement1, l.joint2,
-        l.placement2, pin::LOCAL);
+        l.placement2, pin::LOCAL_WORLD_ALIGNED);
     p->cms.emplace_back(
       pin::CONTACT_6D, model_, pin::JointIndex(root_joint), pin::SE3::Identity(), pin::JointIndex(0),
       pin::SE3::Identity(), pin::LOCAL);

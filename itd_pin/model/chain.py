@@ -63,6 +63,21 @@ FD_MU = 1e-10
 FD_MAX_ITER = 50
 
 
+def world_aligned(model: pin.Model, cm: pin.RigidConstraintModel) -> pin.RigidConstraintModel:
+    """The same closure with its rows in world-aligned axes (``LOCAL_WORLD_ALIGNED``).
+
+    constraintDynamics returns the same acceleration (to 1e-12 relative, tested in
+    tests/test_constraint_frames.py) in less time than with the loader's ``LOCAL`` rows (the
+    ITD II: ~8 % of a compiled plant step); the dynamics' constraint sets use it, the
+    kinematics keep ``LOCAL``.
+    """
+    out = pin.RigidConstraintModel(
+        cm.type, model, cm.joint1_id, cm.joint1_placement, cm.joint2_id, cm.joint2_placement, LWA
+    )
+    out.name = cm.name
+    return out
+
+
 def _rank(matrix: np.ndarray) -> int:
     if matrix.size == 0:
         return 0
@@ -842,7 +857,7 @@ class ClosedChain:
         (pin 4.1 ignores it on the model)."""
         cms = pin.StdVec_RigidConstraintModel()
         for cm in self.constraint_models:
-            cms.append(cm)
+            cms.append(world_aligned(self.model, cm))
         if prescribed_root:
             root = pin.RigidConstraintModel(
                 pin.ContactType.CONTACT_6D,
