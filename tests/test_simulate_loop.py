@@ -68,8 +68,10 @@ def assert_close_run(a, b):
     """Equal to rounding: the PD's sums in another order (1e-16), through the closed loop."""
     for name in FIELDS:
         x, y = getattr(a, name), getattr(b, name)
-        # the projection's residual (<= 1e-12 m) is rounding itself: compared absolutely
-        tol = 1e-15 if name == "closure_residual" else 1e-12 * np.abs(y).max()
+        # the projection's residual (<= 1e-12 m) is rounding itself, and the tool error is a
+        # difference of poses (rounding ~1e-17 m of a 0.2 m pose): both compared absolutely
+        absolute = name in ("closure_residual", "tool_error")
+        tol = 1e-15 if absolute else 1e-12 * np.abs(y).max()
         assert x.shape == y.shape and np.abs(x - y).max() <= tol, name
     ma, mb = a.metrics(), b.metrics()
     assert ma.keys() == mb.keys()
