@@ -98,12 +98,28 @@ def _euler_states(center: np.ndarray, offset, d_offset, dd_offset) -> BodyState:
     )
     pose = np.zeros((len(phi), 4, 4))
     # rpyToMatrix(phi, theta, psi) = Rz(psi) Ry(theta) Rx(phi)
-    pose[:, :3, :3] = rc @ Rotation.from_euler("ZYX", np.c_[psi, theta, phi]).as_matrix()
+    angles = np.c_[psi, theta, phi]
+    if angles.any():
+        rot = Rotation.from_euler("ZYX", angles).as_matrix()
+    else:  # no rotation (a translational stimulus): scipy's own matrix for zero angles
+        rot = np.broadcast_to(_ZERO_EULER.setdefault("ZYX", _zero_euler()), (len(phi), 3, 3))
+    pose[:, :3, :3] = rc @ rot
     pose[:, :3, 3] = center[:3, 3] + offset[:, :3] @ rc.T
     pose[:, 3, 3] = 1.0
     twist = np.c_[d_offset[:, :3] @ rc.T, omega]
     acc = np.c_[dd_offset[:, :3] @ rc.T, alpha]
     return BodyState._unchecked(pose, twist, acc)
+
+
+_ZERO_EULER: dict = {}
+
+
+def _zero_euler() -> np.ndarray:
+    """``Rotation.from_euler("ZYX", 0).as_matrix()``: the batch's rotation when no sample
+    rotates (computed once; converting thousands of zero angles cost ~1 µs each)."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_euler("ZYX", np.zeros((1, 3))).as_matrix()[0]
 
 
 def sample(motion, times) -> BodyState:

@@ -181,3 +181,18 @@ def test_batched_xyzquat_is_pinocchios_bit_for_bit():
     # both branches were exercised
     trace = np.trace(poses[:, :3, :3], axis1=1, axis2=2)
     assert (trace > 0).sum() > 1000 and (trace <= 0).sum() > 100
+
+
+def test_translational_sines_skip_only_scipys_zero_rotations():
+    """``MultiSine.states`` without rotation takes scipy's matrix for zero angles once:
+    the same matrices, zero signs included, as converting every sample's zero angles."""
+    from scipy.spatial.transform import Rotation
+
+    from itd_pin.motion import _zero_euler
+
+    batch = Rotation.from_euler("ZYX", np.zeros((500, 3))).as_matrix()
+    once = np.broadcast_to(_zero_euler(), batch.shape)
+    assert np.array_equal(batch, once) and np.array_equal(np.signbit(batch), np.signbit(once))
+    # and a rotating sine still rotates
+    rz = motion.sine("rz", 0.01, 5.0).states(np.array([0.0, 0.05]))
+    assert not np.allclose(rz.pose[1, :3, :3], np.eye(3))
