@@ -84,8 +84,9 @@ def _pose_error(actual: np.ndarray, desired: np.ndarray) -> np.ndarray:
     """(n, 6) error of actual vs desired: position [m], rotation vector [rad], world axes."""
     out = np.empty((actual.shape[0], 6))
     out[:, :3] = actual[:, :3, 3] - desired[:, :3, 3]
-    for k in range(actual.shape[0]):
-        out[k, 3:] = pin.log3(actual[k, :3, :3] @ desired[k, :3, :3].T)
+    # the products in one batched call (the same per-matrix products), log3 per sample
+    rel = actual[:, :3, :3] @ np.swapaxes(desired[:, :3, :3], 1, 2)
+    out[:, 3:] = [pin.log3(r) for r in rel]
     return out
 
 
