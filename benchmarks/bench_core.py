@@ -46,6 +46,90 @@ def _states(robot: Robot, strut_model: str, n: int, seed: int = 12):
     return pairs, [np.array(x) for x in zip(*qva, strict=True)]
 
 
+def _integrator_error(robot: Robot) -> dict:
+    """The CLI's default run (2 s, 1 ms plant step) with each integrator against the same
+    run on an RK4 plant at 0.1 ms (its own error ~1e-4 of the 1 ms one): the largest
+    distance of the tool position and of the sliders over the run [m]."""
+    from itd_pin import motion
+    from itd_pin.control.controller import ControllerConfig
+    from itd_pin.control.sensors import BaseSensor, Sensors
+    from itd_pin.simulation.loop import simulate
+    from itd_pin.simulation.plant import PlantConfig
+
+    base = motion.sine("x", 1e-3, 12.0)  # the CLI's defaults
+    tool = motion.StaticPose(robot.params.tool_home_in_base)
+
+    def sim(method: str, step: float):
+        plant = PlantConfig(step=step, method=method)
+        return simulate(
+            robot, base, tool, ControllerConfig(), Sensors(BaseSensor(1e-3)), plant, 2.0
+        )
+
+    ref = sim("rk4", 1e-4)
+    out: dict = {"reference": "rk4, 0.1 ms plant step", "duration_s": 2.0}
+    for method in ("rk4", "rk3"):
+        got = sim(method, 1e-3)
+        out[method] = {
+            "tool_position_m": float(
+                np.abs(got.tool_in_world[:, :3, 3] - ref.tool_in_world[:, :3, 3]).max()
+            ),
+            "sliders_m": float(np.abs(got.slider_q - ref.slider_q).max()),
+            "rms_error_relative": abs(got.rms_m() / ref.rms_m() - 1.0),
+        }
+    return out
+
+
+def _plant_step_cost(robot: Robot, repeat: int) -> dict:
+    """[µs] one 1 ms compiled plant step (the CLI's plant, held forces, the CLI's base
+    motion on its grid), rk4 and rk3: the floor of one controller sample at the CLI's
+    defaults. Median and minimum over ``repeat`` runs of 1000 steps."""
+    from itd_pin import motion
+    from itd_pin.simulation.plant import Plant, PlantConfig
+
+    base = motion.sine("x", 1e-3, 12.0)
+    home = BodyState.at_rest(robot.params.tool_home_in_base)
+    n = 1000
+    out = {}
+    for method in ("rk4", "rk3"):
+        pl = Plant(robot, PlantConfig(step=1e-3, method=method))
+        grid = pl.base_grid(base, 0.5e-3 * np.arange(2 * n + 1))
+        q0, v0 = pl.initial_state(home, base.state(0.0))
+        qs, vs, res = np.empty((n, pl.model.nq)), np.empty((n, pl.model.nv)), np.empty(n)
+        force = np.zeros(pl.n_actuated)
+        call = pl._core.steps_into
+
+        def steps(pl=pl, grid=grid, q0=q0, v0=v0, qs=qs, vs=vs, res=res, force=force, call=call):
+            status, done, _ = call(q0, v0, force, *grid, n, qs, vs, res)
+            assert status == 0 and done == n
+
+        out[method] = {
+            k: (x / n if k != "repeats" else x) for k, x in _stats(steps, 1, repeat).items()
+        }
+    return out
+
+
+def simulate_doc_rows(res: dict) -> list[str]:
+    """docs/CORE.md's two ``simulate()`` rows of the goal table, from a result of :func:`run`
+    (``tests/test_simulate_loop.py`` holds the document to the committed JSON)."""
+    sim = res["simulate"]
+    d, p, r3 = sim["cli_defaults"], sim["plant_step_0.1ms"], sim["cli_rk3"]
+
+    def verdict(r):
+        return "met" if r["faster_than_real_time"] >= r["goal"] else "not met"
+
+    def fastest(r):
+        return r["simulated_s"] / r["wall_min_s"]
+
+    return [
+        f"| `simulate()` CLI defaults ≥ 10× real time | {d['faster_than_real_time']:.1f}× "
+        f"({d['simulated_s']:g} s in {d['wall_median_s']:.3f} s; {fastest(d):.1f}× from the "
+        f"fastest of {d['repeats']} runs; `--integrator rk3`: "
+        f"{r3['faster_than_real_time']:.1f}×) | {verdict(d)} |",
+        f"| `simulate()` 0.1 ms plant step ≥ 2× real time | {p['faster_than_real_time']:.2f}× "
+        f"({p['simulated_s']:g} s in {p['wall_median_s']:.3f} s) | {verdict(p)} |",
+    ]
+
+
 def run(quick: bool = False) -> dict:
     robot = Robot.itd2()
     load_before = load_average()
@@ -109,9 +193,10 @@ def run(quick: bool = False) -> dict:
     # simulate(): the CLI's defaults (1 ms plant step, 2 s) and the library's 0.1 ms step
     from itd_pin.cli import main as cli_main
 
-    for label, argv, sim_s in (
-        ("cli_defaults", ["simulate", "--duration", "2"], 2.0),
-        ("plant_step_0.1ms", ["simulate", "--duration", "0.5", "--plant-step", "1e-4"], 0.5),
+    for label, argv, sim_s, goal in (
+        ("cli_defaults", ["simulate", "--duration", "2"], 2.0, 10.0),
+        ("plant_step_0.1ms", ["simulate", "--duration", "0.5", "--plant-step", "1e-4"], 0.5, 2.0),
+        ("cli_rk3", ["simulate", "--duration", "2", "--integrator", "rk3"], 2.0, None),
     ):
         walls = []
         for _ in range(3 if quick else 5):
@@ -120,12 +205,15 @@ def run(quick: bool = False) -> dict:
             walls.append(time.perf_counter() - t0)
         out["simulate"][label] = {
             "argv": argv,
+            "repeats": len(walls),
             "simulated_s": sim_s,
             "wall_median_s": float(np.median(walls)),
             "wall_min_s": float(np.min(walls)),
             "faster_than_real_time": sim_s / float(np.median(walls)),
-            "goal": 10.0 if label == "cli_defaults" else 2.0,
+            "goal": goal,
         }
+    out["simulate"]["integrator_error"] = _integrator_error(robot)
+    out["simulate"]["plant_step_us"] = _plant_step_cost(robot, repeat)
     out.update(
         {
             "load_average": {"before": load_before, "after": load_average()},
@@ -141,7 +229,18 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", metavar="PATH", help="write the results as JSON")
     parser.add_argument("--quick", action="store_true", help="fewer repeats, smaller batch")
+    parser.add_argument(
+        "--doc-rows",
+        metavar="JSON",
+        help="print docs/CORE.md's simulate() rows from a written JSON and exit",
+    )
     args = parser.parse_args(argv)
+    if args.doc_rows:
+        import json
+        from pathlib import Path
+
+        print("\n".join(simulate_doc_rows(json.loads(Path(args.doc_rows).read_text()))))
+        return 0
     res = run(args.quick)
     for sm, r in res["inverse_dynamics"].items():
         print(
@@ -162,11 +261,23 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['python_batched_per_state']['median_us']:.1f} us"
         )
     for label, r in res["simulate"].items():
-        ok = "met" if r["faster_than_real_time"] >= r["goal"] else "NOT met"
+        if label in ("integrator_error", "plant_step_us"):
+            continue
+        goal, fast = r["goal"], r["faster_than_real_time"]
+        ok = "" if goal is None else f" (goal >= {goal:g}: {'met' if fast >= goal else 'NOT met'})"
         print(
             f"simulate ({label}): {r['simulated_s']:g} s in {r['wall_median_s']:.3f} s "
-            f"(min {r['wall_min_s']:.3f}): {r['faster_than_real_time']:.1f}x real time "
-            f"(goal >= {r['goal']:g}: {ok})"
+            f"(min {r['wall_min_s']:.3f}): {r['faster_than_real_time']:.1f}x real time{ok}"
+        )
+    for method, r in res["simulate"]["plant_step_us"].items():
+        print(f"plant step alone ({method}, 1 ms): {r['median_us']:.1f} us (min {r['min_us']:.1f})")
+    err = res["simulate"]["integrator_error"]
+    for method in ("rk4", "rk3"):
+        e = err[method]
+        print(
+            f"simulate integrator {method} at 1 ms vs {err['reference']} (CLI defaults, "
+            f"{err['duration_s']:g} s): tool position {e['tool_position_m']:.2g} m, sliders "
+            f"{e['sliders_m']:.2g} m, rms error {e['rms_error_relative']:.1g} relative"
         )
     print(format_load(res["load_average"]))
     if args.json:

@@ -994,7 +994,9 @@ def build_parser() -> _Parser:
         "--integrator",
         choices=("rk4", "rk3"),
         default="rk4",
-        help="plant integrator (PlantConfig.method): rk4 (default), rk3",
+        help="plant integrator (PlantConfig.method): rk4 (default; 2.9e-11 m off the 0.1 ms "
+        "run at the defaults) or rk3 (3 constraintDynamics calls a step instead of 4, ~10%% "
+        "faster; 6.2e-10 m; docs/CORE.md)",
     )
     p.add_argument(
         "--duration",

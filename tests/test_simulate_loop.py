@@ -196,3 +196,19 @@ def test_translational_sines_skip_only_scipys_zero_rotations():
     # and a rotating sine still rotates
     rz = motion.sine("rz", 0.01, 5.0).states(np.array([0.0, 0.05]))
     assert not np.allclose(rz.pose[1, :3, :3], np.eye(3))
+
+
+def test_cli_integrator_flag(tmp_path, capsys):
+    """``simulate --integrator rk3`` runs the RK3 plant (recorded in the settings); an
+    unknown integrator is refused on the command line."""
+    import json
+
+    from itd_pin.cli import main
+
+    out = tmp_path / "run.json"
+    assert main(["simulate", "--duration", "0.05", "--integrator", "rk3", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["settings"]["plant_method"] == "rk3"
+    capsys.readouterr()
+    assert main(["simulate", "--duration", "0.05", "--integrator", "rk5"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("itd-pin: error:") and "--integrator" in err and "rk3" in err

@@ -1027,6 +1027,7 @@ def _settings(run: _Run) -> dict:
         "duration_s": float(n * ts),
         "sample_time_s": ts,
         "plant_step_s": pl.config.step,
+        "plant_method": pl.config.method,
         "omega_rad_s": ctrl.omega,
         "feedforward": ctrl.feedforward,
         "ff_lead_s": ctrl.ff_lead,
