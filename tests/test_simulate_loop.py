@@ -212,3 +212,75 @@ def test_cli_integrator_flag(tmp_path, capsys):
     assert main(["simulate", "--duration", "0.05", "--integrator", "rk5"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("itd-pin: error:") and "--integrator" in err and "rk3" in err
+
+
+# ------------------------------------------------- Plant.simulate on the compiled plant
+def plant_runs(monkeypatch, plant, *args, **kwargs):
+    """``Plant.simulate`` (or its error) over the run's grid and step by step."""
+    from itd_pin.simulation import plant as plant_module
+
+    out = {}
+    for mode in (True, False):
+        monkeypatch.setattr(plant_module, "_GRID_RUN", mode)
+        try:
+            out[mode] = plant.simulate(*args, **kwargs)
+        except Exception as exc:  # compared below
+            out[mode] = exc
+    return out[True], out[False]
+
+
+def assert_same_plant_result(a, b):
+    for name in ("time", "q", "v", "slider_q", "slider_v", "tool_in_world", "forces"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.shape == y.shape and np.array_equal(x, y), name
+    assert np.array_equal(a.closure_residual, b.closure_residual)
+    assert (a.status, a.message) == (b.status, b.message)
+
+
+@pytest.mark.parametrize("every", [1, 7])
+def test_plant_simulate_on_the_grid_is_the_step_loop(robot, monkeypatch, every):
+    """A force callback of time and state, a shaking base: the same records bit for bit."""
+    from itd_pin import BodyState
+    from itd_pin.simulation.plant import Plant
+
+    plant = Plant(robot, PlantConfig(step=1e-3))
+    base = motion.sine("y", 1e-3, 9.0)
+    q0, v0 = plant.initial_state(BodyState.at_rest(robot.params.tool_home_in_base), base.state(0))
+    idx = robot.indices
+
+    def forces(t, q, v):
+        return np.sin(40.0 * t) - 50.0 * v[idx.slider_v]
+
+    a, b = plant_runs(monkeypatch, plant, base, forces, 0.25, q0, v0, record_every=every)
+    assert_same_plant_result(a, b)
+    assert a.ok and a.time[-1] == pytest.approx(0.25)
+
+
+def test_plant_simulate_on_the_grid_stops_where_the_step_loop_does(robot, monkeypatch):
+    """Forces past the stroke (test_plant's push, 3 N; the block of 100 steps overshoots it) and a
+    drift limit no step meets: the same error, the same records up to it."""
+    from itd_pin import BodyState
+    from itd_pin.simulation.plant import Plant
+
+    base = motion.StaticPose()
+    rest = BodyState.at_rest(robot.params.tool_home_in_base)
+    plant = Plant(robot, PlantConfig(step=1e-3))
+    q0, v0 = plant.initial_state(rest, base.state(0))
+    push = np.full(6, 3.0)  # reaches the stroke end after a few blocks of 100 steps
+    a, b = plant_runs(monkeypatch, plant, base, push, 1.0, q0, v0, on_error="stop", record_every=3)
+    assert a.status == "StrokeLimitError" and 0.2 < a.time[-1] < 1.0
+    assert_same_plant_result(a, b)
+    a, b = plant_runs(monkeypatch, plant, base, push, 1.0, q0, v0)
+    assert_same_error(a, b, StrokeLimitError)
+    tight = Plant(robot, PlantConfig(step=1e-3, max_drift=1e-15))
+    tool = BodyState(robot.params.tool_home_in_base, np.r_[0.05, 0, 0, 0, 0, 1.0], np.zeros(6))
+    q0, v0 = tight.initial_state(tool, base.state(0))
+    a, b = plant_runs(monkeypatch, tight, base, np.zeros(6), 0.01, q0, v0)
+    assert_same_error(a, b, IntegrationError)
+    a, b = plant_runs(monkeypatch, tight, base, np.zeros(6), 0.01, q0, v0, on_error="stop")
+    assert_same_plant_result(a, b)
+    # a non-finite force from the callback: the callback's error, not the step's
+    a, b = plant_runs(
+        monkeypatch, plant, base, lambda t, q, v: push * (np.nan if t > 0.01 else 1.0), 0.1, q0, v0
+    )
+    assert type(a) is type(b) and str(a) == str(b) and "forces" in str(a)

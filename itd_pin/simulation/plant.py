@@ -65,6 +65,12 @@ from itd_pin.state import BodyState, local_motion
 MAX_STEP = 1e-3
 """[s] largest plant step accepted: the 1 kHz control loop must be resolved."""
 
+CHECK_BLOCK = 100
+"""Steps between two checks of the states by :meth:`Plant.simulate` on the compiled plant
+(``chain.check_states`` and the stroke, vectorised over the block)."""
+
+_GRID_RUN = True  # False: Plant.simulate step by step on the compiled plant too (tests)
+
 MIN_STEPS_PER_PERIOD = 20
 """A plant step must resolve the fastest base motion with at least this many steps per period."""
 
@@ -762,6 +768,10 @@ class Plant:
                 grid = self.base_grid(base_motion, 0.5 * h * np.arange(2 * n_steps + 1))
             except TrajectoryError:
                 grid = None
+        if grid is not None and _GRID_RUN:
+            return self._simulate_on_grid(
+                grid, force_fn, n_steps, q, v, residual, record_every, on_error
+            )
         for k in range(n_steps):
             f = as_float_array(force_fn(t, q, v), "forces", (n_a,))
             if k % record_every == 0:
@@ -799,6 +809,116 @@ class Plant:
             rec_r.append(residual)
             rec_f.append(rec_f[-1] if rec_f else np.zeros(n_a))
         return self._result(rec_t, rec_q, rec_v, rec_r, rec_f, status, message)
+
+    def _simulate_on_grid(
+        self, grid, force_fn, n_steps: int, q, v, residual: float, every: int, on_error: str
+    ) -> PlantResult:
+        """:meth:`simulate`'s loop on the compiled plant over the run's base grid.
+
+        The same steps, force calls, checks, errors and records as the step-by-step loop
+        (bit for bit; ``tests/test_simulate_loop.py``), with the steps written into arrays
+        allocated once and ``chain.check_states`` and the stroke run vectorised over
+        blocks of :data:`CHECK_BLOCK` steps (and before a failed step is reported): a
+        failure is reported at the first failing state, and the records stop there.
+        """
+        h, n_a = self.config.step, self.n_actuated
+        call = self._core.steps_into
+        Q, V = np.empty((n_steps, self.model.nq)), np.empty((n_steps, self.model.nv))
+        R, F = np.empty(n_steps), np.empty((n_steps, n_a))
+        grid_q, grid_v, grid_a = (
+            np.lib.stride_tricks.as_strided(
+                g, (n_steps, 3, g.shape[1]), (2 * g.strides[0], *g.strides), writeable=False
+            )
+            for g in grid
+        )
+        times = np.arange(n_steps) * h + h  # the state after step k at t + h, t = k h
+        shape = (n_a,)
+        q0, v0 = q, v
+        checked = 0  # steps whose states were checked
+        fail = None  # (step, exception)
+        t = 0.0
+        for k in range(n_steps):
+            f = force_fn(t, q, v)
+            if not (type(f) is np.ndarray and f.dtype == np.float64 and f.shape == shape):
+                f = as_float_array(f, "forces", shape)
+            F[k] = f
+            status, _, value = call(
+                q,
+                v,
+                f,
+                grid_q[k],
+                grid_v[k],
+                grid_a[k],
+                1,
+                Q[k : k + 1],
+                V[k : k + 1],
+                R[k : k + 1],
+            )
+            if status:
+                fail = self._first_failure(Q, times, checked, k)  # a state before it first
+                if fail is None:
+                    as_float_array(f, "forces", shape)  # a non-finite force: that error
+                    try:
+                        self._raise_step_failure(status, t, value, q)
+                    except (IntegrationError, ConvergenceError, SingularityError) as exc:
+                        fail = (k, exc)
+                break
+            q, v = Q[k], V[k]
+            t = (k + 1) * h
+            if k + 1 - checked >= CHECK_BLOCK or k + 1 == n_steps:
+                fail = self._first_failure(Q, times, checked, k + 1)
+                if fail is not None:
+                    break
+                checked = k + 1
+        status, message = "ok", ""
+        if fail is not None:
+            if on_error == "raise":
+                raise fail[1]
+            status, message = type(fail[1]).__name__, str(fail[1])
+        # the records: every `every`-th state up to the failing step's start, or to the end
+        last = fail[0] if fail is not None else n_steps - 1
+        idx = np.arange(0, last + 1, every)
+        states_q = np.concatenate((q0[None], Q[:last]))
+        states_v = np.concatenate((v0[None], V[:last]))
+        res = np.concatenate(([residual], R[:last]))
+        rec_t, rec_q, rec_v = list(idx * h), list(states_q[idx]), list(states_v[idx])
+        rec_r, rec_f = list(res[idx]), list(F[idx])
+        if fail is None:  # the final state, the last recorded force held
+            rec_t.append(n_steps * h)
+            rec_q.append(Q[-1])
+            rec_v.append(V[-1])
+            rec_r.append(float(R[-1]))
+            rec_f.append(rec_f[-1])
+        return self._result(rec_t, rec_q, rec_v, rec_r, rec_f, status, message)
+
+    def _first_failure(self, Q: np.ndarray, times: np.ndarray, k0: int, k1: int):
+        """The first of the states ``Q[k0:k1]`` (after steps ``k0 .. k1 - 1``) that the chain's
+        ``check_states`` or the stroke refuses, as ``(step, error)``; ``None`` if none. At one
+        state the assembly check comes first, as in :meth:`simulate`'s loop."""
+        if k1 <= k0:
+            return None
+        bad = self.stroke_violation(Q[k0:k1])
+        end = k1 if bad < 0 else k0 + bad + 1
+        try:
+            self.chain.check_states(Q[k0:end], times[k0:end])
+        except (SingularityError, StrokeLimitError) as exc:
+            for k in range(k0, end):  # which state: one at a time (only on a failure)
+                try:
+                    self.chain.check_states(Q[k : k + 1], times[k : k + 1])
+                except (SingularityError, StrokeLimitError) as one:
+                    return k, one
+            return end - 1, exc
+        if bad < 0:
+            return None
+        k = k0 + bad
+        t = times[k]
+        try:
+            self.check_stroke(
+                Q[k], t, f"the plant reached a stroke end at t = {t:.6f} s (check the forces)"
+            )
+        except StrokeLimitError as exc:
+            return k, exc
+        return None
 
     def check_motion(self, base_motion) -> None:
         """Refuse a base motion that the plant step does not resolve (< 20 steps per period).
