@@ -284,3 +284,29 @@ def test_plant_simulate_on_the_grid_stops_where_the_step_loop_does(robot, monkey
         monkeypatch, plant, base, lambda t, q, v: push * (np.nan if t > 0.01 else 1.0), 0.1, q0, v0
     )
     assert type(a) is type(b) and str(a) == str(b) and "forces" in str(a)
+
+
+def test_the_mass_matrix_conditioning_check_is_the_svd_check():
+    """``_check_conditioning(J, J⁻¹)`` (the SVD only where the Frobenius bound exceeds
+    1e10) refuses the same first sample, with the same number, as the SVD of every sample;
+    one conditioned just inside the bound (cond 8e9, Frobenius bound above 1e10) passes."""
+    from itd_pin.robots.itd2.dynamics import MAX_JACOBIAN_CONDITION, _check_conditioning
+
+    rng = np.random.default_rng(2)
+    u, _ = np.linalg.qr(rng.normal(size=(40, 6, 6)))
+    w, _ = np.linalg.qr(rng.normal(size=(40, 6, 6)))
+    s = np.tile(np.linspace(1.0, 2.0, 6), (40, 1))
+    s[7, -1] = 2.0 / 8e9  # cond 8e9: inside, though |J|_F |J^-1|_F > 1e10
+    jac = u @ (s[..., None] * w)
+    assert np.linalg.norm(jac[7]) * np.linalg.norm(np.linalg.inv(jac[7])) > MAX_JACOBIAN_CONDITION
+    _check_conditioning(jac, np.linalg.inv(jac))
+    _check_conditioning(jac)
+    for k in (31, 12):  # two samples beyond: the first is named
+        s[k, -1] = 2.0 / 3e10
+    jac = u @ (s[..., None] * w)
+    errors = []
+    for jinv in (None, np.linalg.inv(jac)):
+        with pytest.raises(SingularityError) as err:
+            _check_conditioning(jac, jinv)
+        errors.append(str(err.value))
+    assert errors[0] == errors[1] and "sample 12" in errors[0]

@@ -192,9 +192,22 @@ MAX_JACOBIAN_CONDITION = 1e10
 """Condition number of the actuator Jacobian above which a pose counts as singular."""
 
 
-def _check_conditioning(jac: np.ndarray) -> None:
-    """Raise :class:`SingularityError` where the actuator Jacobian is (numerically) singular."""
-    cond = np.linalg.cond(jac)
+def _check_conditioning(jac: np.ndarray, jinv: np.ndarray | None = None) -> None:
+    """Raise :class:`SingularityError` where the actuator Jacobian is (numerically) singular.
+
+    With ``jinv`` (its inverse) the 2-norm condition number (an SVD per sample) is computed
+    only where the Frobenius one, ``|J|_F |J⁻¹|_F >= cond_2``, exceeds the bound: the same
+    samples fail, with the same number.
+    """
+    if jinv is not None:
+        bound = np.linalg.norm(jac, axis=(-2, -1)) * np.linalg.norm(jinv, axis=(-2, -1))
+        suspect = ~(bound <= MAX_JACOBIAN_CONDITION)  # NaN included
+        if not suspect.any():
+            return
+        cond = np.full(jac.shape[:-2], 1.0)
+        cond[suspect] = np.linalg.cond(jac[suspect])
+    else:
+        cond = np.linalg.cond(jac)
     bad = ~np.isfinite(cond) | (cond > MAX_JACOBIAN_CONDITION)
     if np.any(bad):
         n = int(np.argmax(bad))
@@ -227,8 +240,12 @@ def actuator_mass_matrix_closed_form(params: RobotParams, tool_in_base: np.ndarr
     tool = tool_inertia(params, tool_in_base[:, :3, :3], ik.rho)
     rz = ik.r_st[..., 2:3]
     jac = np.concatenate([ik.r_st / rz, _cross(ik.rho, ik.r_st) / rz], axis=-1)
-    _check_conditioning(jac)
-    jinv = np.linalg.inv(jac)
+    try:
+        jinv = np.linalg.inv(jac)
+    except np.linalg.LinAlgError:  # exactly singular somewhere: say where
+        _check_conditioning(jac)
+        raise
+    _check_conditioning(jac, jinv)
     mq = np.swapaxes(jinv, 1, 2) @ tool.spatial @ jinv
     diag = params.slider_masses + 0.5 * params.strut_masses
     return mq + np.eye(6) * diag
