@@ -310,3 +310,20 @@ def test_the_mass_matrix_conditioning_check_is_the_svd_check():
             _check_conditioning(jac, jinv)
         errors.append(str(err.value))
     assert errors[0] == errors[1] and "sample 12" in errors[0]
+
+
+def test_core_md_quotes_the_committed_simulate_figures():
+    """docs/CORE.md's two ``simulate()`` goal rows are what ``bench_core.py --doc-rows``
+    prints from the committed ``benchmarks/results/bench_core.json``."""
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("bench_core", root / "benchmarks/bench_core.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    res = json.loads((root / "benchmarks/results/bench_core.json").read_text())
+    doc = (root / "docs/CORE.md").read_text()
+    for row in bench.simulate_doc_rows(res):
+        assert row in doc, row
