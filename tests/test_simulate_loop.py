@@ -327,3 +327,19 @@ def test_core_md_quotes_the_committed_simulate_figures():
     doc = (root / "docs/CORE.md").read_text()
     for row in bench.simulate_doc_rows(res):
         assert row in doc, row
+
+
+def test_compiled_loops_on_a_generic_chain(monkeypatch):
+    """The hand-held Gough–Stewart example (Pinocchio feed-forward, generic chain, no
+    robot-specific checks): the three modes agree as on the ITD II."""
+    from itd_pin.model.chain import ClosedChain
+
+    chain = ClosedChain.example("gough-stewart")
+    assert chain.root == "free"
+    tool = motion.StaticPose(chain.workspace.home)
+    out = runs(
+        monkeypatch, chain, motion.sine("x", 1e-3, 5.0), tool, ControllerConfig(),
+        Sensors(BaseSensor(1e-3)), PlantConfig(step=1e-3), 0.08,
+    )  # fmt: skip
+    assert_same_run(out["compiled"], out["stepwise"])
+    assert_close_run(out["native"], out["stepwise"])
