@@ -32,6 +32,7 @@ Using it in a command (the CLI does the ``OutputSet`` part for every command; se
 from __future__ import annotations
 
 import contextvars
+import io
 import json
 import os
 import signal
@@ -168,7 +169,8 @@ class OutputSet:
     joins the outer one.
 
     Args:
-        stdout: Binary stream for ``"-"`` (default: ``sys.stdout.buffer`` at commit time).
+        stdout: Stream for ``"-"``: text (written through its binary buffer where it has
+            one) or binary (default: ``sys.stdout`` at commit time).
     """
 
     def __init__(self, stdout=None) -> None:
@@ -259,11 +261,8 @@ class OutputSet:
         finally:
             if blocked:
                 signal.pthread_sigmask(signal.SIG_SETMASK, old)
-        out = self._stdout or sys.stdout.buffer
-        for doc in self._stdout_docs:
-            out.write(doc)
         if self._stdout_docs:
-            out.flush()
+            _write_stdout(b"".join(self._stdout_docs), self._stdout)
         self._stdout_docs = []
 
     def rollback(self) -> None:
@@ -282,6 +281,21 @@ class OutputSet:
             except OSError:
                 pass
         self._created = []
+
+
+def _write_stdout(data: bytes, stream=None) -> None:
+    """``data`` to ``stream`` (default: ``sys.stdout`` now): through a text stream's binary
+    buffer where it has one; a text stream without one (a notebook's, ``redirect_stdout``'s)
+    gets it decoded as UTF-8; a binary stream gets the bytes."""
+    target = stream if stream is not None else sys.stdout
+    binary = getattr(target, "buffer", None)
+    if binary is None and isinstance(target, io.TextIOBase):
+        target.write(data.decode("utf-8"))
+        target.flush()
+        return
+    out = binary if binary is not None else target
+    out.write(data)
+    out.flush()
 
 
 def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
@@ -305,8 +319,7 @@ def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
         if active is not None:
             active._stdout_docs.append(bytes(data))
         else:
-            sys.stdout.buffer.write(data)
-            sys.stdout.buffer.flush()
+            _write_stdout(bytes(data))
         return Path("-")
     target = Path(os.path.realpath(Path(path).expanduser()))
     flag = active.flag_for(target) if active is not None else None

@@ -166,7 +166,7 @@ def _one_line(text) -> str:
 def run_command(args: argparse.Namespace) -> int:
     """Check the outputs of ``args``, run its command, commit or roll back; the exit status."""
     real_stdout = sys.stdout
-    outputs = OutputSet(stdout=getattr(real_stdout, "buffer", None))
+    outputs = OutputSet(stdout=real_stdout)
     with warnings.catch_warnings():
         warnings.showwarning = _show_warning
         return _run(args, outputs, real_stdout)

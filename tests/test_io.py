@@ -125,3 +125,26 @@ def test_stdout_documents_wait_for_the_commit(capsysbinary):
     with OutputSet():
         write_text_atomic("-", "whole\n")
     assert capsysbinary.readouterr().out == b"whole\n"
+
+
+def test_a_text_stdout_without_a_buffer_gets_the_documents(monkeypatch):
+    """A notebook's or ``redirect_stdout``'s stdout has no binary buffer: the commit with no
+    document must not touch it, a document for ``-`` arrives decoded, and the CLI runs."""
+    import contextlib
+    import io
+    import json
+
+    from itd_pin.cli import main
+
+    text = io.StringIO()
+    with contextlib.redirect_stdout(text):
+        with OutputSet():
+            pass
+        with OutputSet():
+            write_text_atomic("-", "whole ±\n")
+        write_text_atomic("-", "direct\n")
+    assert text.getvalue() == "whole ±\ndirect\n"
+    text = io.StringIO()
+    with contextlib.redirect_stdout(text):
+        assert main(["simulate", "--duration", "0.01", "--json", "-"]) == 0
+    assert json.loads(text.getvalue()[text.getvalue().index("{") :])["settings"]
