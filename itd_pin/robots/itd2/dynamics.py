@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from itd_pin.exceptions import SingularityError
-from itd_pin.robots.itd2.kinematics import SliderKinematics, _cross
+from itd_pin.robots.itd2.kinematics import SliderKinematics, SliderPoses, _cross
 from itd_pin.robots.itd2.params import RobotParams
 
 FORCE_COMPONENTS: tuple[str, ...] = (
@@ -219,7 +219,9 @@ def _check_conditioning(jac: np.ndarray, jinv: np.ndarray | None = None) -> None
         )
 
 
-def actuator_mass_matrix_closed_form(params: RobotParams, tool_in_base: np.ndarray) -> np.ndarray:
+def actuator_mass_matrix_closed_form(
+    params: RobotParams, tool_in_base: np.ndarray, poses: SliderPoses | None = None
+) -> np.ndarray:
     r"""Actuator-space mass matrix of the lumped model (the PD servo's ``M_q``).
 
     :math:`M_q = J^{-T}\mathcal M_T J^{-1} + \mathrm{diag}(m_s + m/2)`.
@@ -230,13 +232,15 @@ def actuator_mass_matrix_closed_form(params: RobotParams, tool_in_base: np.ndarr
     Args:
         params: The mechanism.
         tool_in_base: (N, 4, 4) validated poses.
+        poses: their pose kinematics (eqs. 1–5), when the caller has it already (the
+            controller's references); computed here otherwise.
 
     Returns:
         (N, 6, 6) [kg].
     """
     from itd_pin.robots.itd2.kinematics import _slider_poses
 
-    ik = _slider_poses(params, tool_in_base)
+    ik = _slider_poses(params, tool_in_base) if poses is None else poses
     tool = tool_inertia(params, tool_in_base[:, :3, :3], ik.rho)
     rz = ik.r_st[..., 2:3]
     jac = np.concatenate([ik.r_st / rz, _cross(ik.rho, ik.r_st) / rz], axis=-1)

@@ -221,6 +221,37 @@ def _to_base_frame(tool: BodyState, base: BodyState):
     )
 
 
+def _velocities(ik: SliderPoses, tw_t: np.ndarray, tw_b: np.ndarray):
+    """Eqs. (6)-(7) from the pose kinematics and the {B'} twists of tool and base:
+    ``(w_tool, w_base, v_t, qd, v_st)``, the angular velocities broadcast to the struts."""
+    r_s, r_st, rho = ik.r_s, ik.r_st, ik.rho
+    rz = r_st[..., 2]
+    w_tool_b = np.broadcast_to(tw_t[:, None, 3:], rho.shape)
+    w_base_b = np.broadcast_to(tw_b[:, None, 3:], r_s.shape)
+    v_t = tw_t[:, None, :3] + _cross(w_tool_b, rho)  # tool joint velocity
+    v_s0 = tw_b[:, None, :3] + _cross(w_base_b, r_s)  # base-fixed point at the slider joint
+    v_st_xy = v_s0[..., :2] - v_t[..., :2]  # the slider moves with the base in x, y
+    v_st_z = -(r_st[..., 0] * v_st_xy[..., 0] + r_st[..., 1] * v_st_xy[..., 1]) / rz  # eq. (6)
+    qd = v_st_z + v_t[..., 2] - v_s0[..., 2]  # eq. (7)
+    v_st = np.concatenate([v_st_xy, v_st_z[..., None]], axis=-1)
+    return w_tool_b, w_base_b, v_t, qd, v_st
+
+
+def slider_rates(
+    params: RobotParams, tool: BodyState, base: BodyState
+) -> tuple[SliderPoses, np.ndarray]:
+    """The pose kinematics and the slider velocities alone, eqs. (1)–(7): ``(poses, qd)``
+    with ``qd`` (N, 6) [m/s] (what a controller's references need; bit for bit the
+    :func:`slider_kinematics` values, without its accelerations).
+
+    Raises:
+        See :func:`slider_kinematics`.
+    """
+    tool_in_base, tw_t, _, tw_b, _, _ = _to_base_frame(tool, base)
+    ik = _slider_poses(params, tool_in_base)  # both states were validated on construction
+    return ik, _velocities(ik, tw_t, tw_b)[3]
+
+
 def slider_kinematics(params: RobotParams, tool: BodyState, base: BodyState) -> SliderKinematics:
     """Closed-form slider positions, velocities, accelerations: eqs. (1)–(17).
 
@@ -240,20 +271,9 @@ def slider_kinematics(params: RobotParams, tool: BodyState, base: BodyState) -> 
     ik = _slider_poses(params, tool_in_base)  # both states were validated on construction
     r_s, r_st, rho = ik.r_s, ik.r_st, ik.rho
     rz = r_st[..., 2]
-    v_tool, w_tool = tw_t[:, None, :3], tw_t[:, None, 3:]
-    v_base, w_base = tw_b[:, None, :3], tw_b[:, None, 3:]
+    w_tool_b, w_base_b, v_t, qd, v_st = _velocities(ik, tw_t, tw_b)
     a_tool, al_tool = acc_t[:, None, :3], acc_t[:, None, 3:]
     a_base, al_base = acc_b[:, None, :3], acc_b[:, None, 3:]
-    w_tool_b = np.broadcast_to(w_tool, rho.shape)
-    w_base_b = np.broadcast_to(w_base, r_s.shape)
-
-    # --- velocity, eqs. (6)-(7)
-    v_t = v_tool + _cross(w_tool_b, rho)  # tool joint velocity
-    v_s0 = v_base + _cross(w_base_b, r_s)  # base-fixed point at the slider joint
-    v_st_xy = v_s0[..., :2] - v_t[..., :2]  # the slider moves with the base in x, y
-    v_st_z = -(r_st[..., 0] * v_st_xy[..., 0] + r_st[..., 1] * v_st_xy[..., 1]) / rz  # eq. (6)
-    qd = v_st_z + v_t[..., 2] - v_s0[..., 2]  # eq. (7)
-    v_st = np.concatenate([v_st_xy, v_st_z[..., None]], axis=-1)
 
     # --- acceleration, eqs. (8)-(17)
     acc_inertial = a_base + _cross(np.broadcast_to(al_base, r_s.shape), r_s)  # eq. (8)

@@ -23,6 +23,8 @@ import pinocchio as pin
 from itd_pin.control.controller import FEEDFORWARD_MODELS, PinocchioControlModel
 from itd_pin.exceptions import InvalidInputError, SingularityError
 from itd_pin.model.chain import ClosedChain
+from itd_pin.robots.itd2.dynamics import actuator_mass_matrix_closed_form
+from itd_pin.robots.itd2.kinematics import slider_rates
 from itd_pin.state import BodyState
 
 MIN_STRUT_Z_RATIO = 0.05
@@ -139,10 +141,12 @@ class ClosedFormControlModel:
         return self._generic
 
     def references(self, tool: BodyState, base: BodyState):
-        """Closed-form ``q_d, q̇_d`` (eqs. 1–7) and ``M_q`` at the reference pose."""
-        kin = self.robot.slider_kinematics(tool, base)
-        mass = self.robot.actuator_mass_matrix(kin.poses.tool_in_base)
-        return kin.q, kin.qd, mass
+        """Closed-form ``q_d, q̇_d`` (eqs. 1–7) and ``M_q`` at the reference pose (from the
+        same pose kinematics: the robot's ``slider_kinematics`` and ``actuator_mass_matrix``
+        bit for bit, without the accelerations)."""
+        params = self.robot.params
+        poses, qd = slider_rates(params, tool, base)
+        return poses.q, qd, actuator_mass_matrix_closed_form(params, poses.tool_in_base, poses)
 
     def forces(self, tool: BodyState, base: BodyState, name: str, identified=None):
         """Feed-forward ``name``: ``(total (n, 6) [N], components)`` (the closed form's
