@@ -156,6 +156,20 @@ class CompiledClosedLoop:
             as_float_array(q, "q", (self.nq,)), as_float_array(v, "v", (self.nv,))
         )
 
+    def frame_poses(self, qs, frames) -> np.ndarray:
+        """(k, len(frames), 4, 4) world placements of the model's ``frames`` (ids) at each
+        configuration of ``qs`` (k, nq): ``pin.forwardKinematics`` and
+        ``pin.updateFramePlacement`` per row, bit for bit, in one call."""
+        qs = as_float_array(qs, "qs", (None, self.nq))
+        frames = np.asarray(frames, dtype=np.int64).ravel()
+        if frames.size and (frames.min() < 0 or frames.max() >= self.model.nframes):
+            raise InvalidInputError(
+                "frames", f"frame ids must lie in [0, {self.model.nframes}), got {frames}"
+            )
+        out = np.empty((qs.shape[0], frames.size, 4, 4))
+        self._core.frame_poses_into(qs, frames, out)
+        return out
+
     def complete(self, q, v, a, fixed_dofs):
         """Complete ``v`` and ``a`` on the coordinates not in ``fixed_dofs``.
 

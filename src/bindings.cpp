@@ -44,6 +44,19 @@ NB_MODULE(_core, m)
       "drift", [](ClosedLoopCore & self, const VecRef & q, const VecRef & v) { return self.drift(q, v); },
       nb::arg("q"), nb::arg("v"))
     .def(
+      "frame_poses_into",
+      [](ClosedLoopCore & self, const RowMatRef & Q, const IVecRef & frames,
+         nb::ndarray<double, nb::ndim<4>, nb::c_contig, nb::device::cpu> out) {
+        // out: (k, n_frames, 4, 4), allocated by the caller
+        if (out.shape(0) != std::size_t(Q.rows()) || out.shape(1) != std::size_t(frames.size())
+            || out.shape(2) != 4 || out.shape(3) != 4)
+          throw std::invalid_argument("out: expected shape (k, n_frames, 4, 4)");
+        double * data = out.data();
+        nb::gil_scoped_release release;
+        self.frame_poses(Q, frames, data);
+      },
+      nb::arg("q"), nb::arg("frames"), nb::arg("out"))
+    .def(
       "inverse_dynamics",
       [](ClosedLoopCore & self, const VecRef & q, const VecRef & v, const VecRef & a,
          const IVecRef & actuated, const IVecRef & root) {

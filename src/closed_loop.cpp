@@ -446,4 +446,29 @@ namespace itd_pin_core
         throw std::invalid_argument(name);
   }
 
+  void ClosedLoopCore::frame_poses(const RowMatRef & Q, const IVecRef & frames, double * out)
+  {
+    if (Q.cols() != model_.nq)
+      throw std::invalid_argument("Q: wrong number of columns");
+    for (Eigen::Index f = 0; f < frames.size(); ++f)
+      if (frames[f] < 0 || frames[f] >= std::int64_t(model_.nframes))
+        throw std::invalid_argument("frames: id out of range");
+    Vec q(model_.nq);
+    for (Eigen::Index k = 0; k < Q.rows(); ++k)
+    {
+      q = Q.row(k).transpose();
+      pin::forwardKinematics(model_, data_, q);
+      for (Eigen::Index f = 0; f < frames.size(); ++f)
+      {
+        const pin::FrameIndex id = pin::FrameIndex(frames[f]);
+        pin::updateFramePlacement(model_, data_, id);
+        const Eigen::Matrix4d m = data_.oMf[id].toHomogeneousMatrix();
+        double * o = out + 16 * (k * frames.size() + f);
+        for (int a = 0; a < 4; ++a)
+          for (int b = 0; b < 4; ++b)
+            o[4 * a + b] = m(a, b);
+      }
+    }
+  }
+
 } // namespace itd_pin_core

@@ -91,6 +91,10 @@ namespace itd_pin_core
     const Mat & jacobian(const VecRef & q);
     // Acceleration-level drift gamma with r'' = J a + gamma.
     Vec drift(const VecRef & q, const VecRef & v);
+    // The world placements of `frames` at every row of Q (forwardKinematics, then
+    // updateFramePlacement: what Python's pin calls compute), as 4 x 4 homogeneous matrices
+    // into out (Q.rows(), frames.size(), 4, 4), row-major. Throws on a frame id out of range.
+    void frame_poses(const RowMatRef & Q, const IVecRef & frames, double * out);
 
     // -------------------------------------------------------- inverse dynamics
     // tau = S_a^T F + J^T lambda + S_r^T w, solved together; result in `out`.

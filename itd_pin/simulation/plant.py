@@ -962,7 +962,15 @@ class Plant:
 
     def pose_series(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(k, 4, 4) tool and root poses in the world of configurations ``qs`` (k, nq)
-        (:meth:`poses` of each)."""
+        (:meth:`poses` of each; on the compiled plant in one call, bit for bit)."""
+        chain = self.chain
+        if self._core is not None and qs.shape[0]:
+            frames = [f for f in (chain.tool_frame, chain.root_frame) if f is not None]
+            poses = self._core.chain.frame_poses(qs, frames)
+            eye = np.broadcast_to(np.eye(4), (qs.shape[0], 4, 4))
+            tool = poses[:, 0] if chain.tool_frame is not None else eye
+            base = poses[:, -1] if chain.root_frame is not None else eye
+            return np.ascontiguousarray(tool), np.ascontiguousarray(base)
         tool, base = np.empty((qs.shape[0], 4, 4)), np.empty((qs.shape[0], 4, 4))
         for k, q in enumerate(qs):
             tool[k], base[k] = self.poses(q)
