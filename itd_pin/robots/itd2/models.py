@@ -89,6 +89,11 @@ class ItdChain(ClosedChain):
         """
         tool_q, slider_q, joints, home_z, scale = self._strut_check_data()
         qs = np.asarray(qs, dtype=float).reshape(-1, qs.shape[-1])
+        if qs.shape[0] == 1:  # one state (a step from Python): no batch bookkeeping
+            r = _strut_ratio(qs[0], tool_q, slider_q, joints, home_z, scale)
+            if r.min() >= MIN_STRUT_Z_RATIO:
+                return
+            _raise_strut(r, float(np.reshape(times, -1)[0]))
         # σ r_st,z / l of each strut: the tool joints' height in the base (row 2 of the
         # tool's rotation from its XYZQUAT, Eigen's formula) against the sliders'
         tool = qs[:, tool_q]
@@ -102,15 +107,20 @@ class ItdChain(ClosedChain):
         for k in low:
             r = _strut_ratio(qs[k], tool_q, slider_q, joints, home_z, scale)
             if r.min() < MIN_STRUT_Z_RATIO:
-                i = int(np.argmin(r))
-                raise SingularityError(
-                    f"t = {float(times[k]):.6f} s: strut {i} reached its singularity "
-                    f"(r_st,z / l = {r[i]:.3f}, below {MIN_STRUT_Z_RATIO}): the tool left "
-                    "the workspace",
-                    strut=i,
-                    value=float(r[i]),
-                    threshold=MIN_STRUT_Z_RATIO,
-                )
+                _raise_strut(r, float(times[k]))
+
+
+def _raise_strut(r: np.ndarray, t: float) -> None:
+    """The :class:`SingularityError` of a state whose struts' ratios ``r`` fell below the bound."""
+    i = int(np.argmin(r))
+    raise SingularityError(
+        f"t = {t:.6f} s: strut {i} reached its singularity "
+        f"(r_st,z / l = {r[i]:.3f}, below {MIN_STRUT_Z_RATIO}): the tool left "
+        "the workspace",
+        strut=i,
+        value=float(r[i]),
+        threshold=MIN_STRUT_Z_RATIO,
+    )
 
 
 def _strut_ratio(q, tool_q, slider_q, joints, home_z, scale) -> np.ndarray:
