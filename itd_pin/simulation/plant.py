@@ -586,30 +586,21 @@ class Plant:
         self._set_base(q_new, v_new, b_end)
         return self._project(q_new, v_new, t)
 
+    def _stage(self, q, theta, v_stage, forces, base) -> tuple[np.ndarray, np.ndarray]:
+        """One Runge-Kutta-Munthe-Kaas stage at ``q (+) theta`` with velocity ``v_stage``:
+        its acceleration and its increment rate ``J(theta)^-1 v_stage``."""
+        q_stage = pin.integrate(self.model, q, theta)
+        self._set_base(q_stage, v_stage, base)
+        k = self.acceleration(q_stage, v_stage, forces, None if base is None else base[2])
+        return k, self._theta_rate(q, theta, v_stage)
+
     def _rk4(self, q, v, k1, forces, b_mid, b_end) -> tuple[np.ndarray, np.ndarray]:
         """The classical RK4 stages after the first (c = 0, 1/2, 1/2, 1)."""
         h = self.config.step
-        model = self.model
-        a_mid, a_end = (None, None) if b_mid is None else (b_mid[2], b_end[2])
-        th2 = 0.5 * h * v
-        q2 = pin.integrate(model, q, th2)
-        v2 = v + 0.5 * h * k1
-        self._set_base(q2, v2, b_mid)
-        k2 = self.acceleration(q2, v2, forces, a_mid)
-        r2 = self._theta_rate(q, th2, v2)
-        th3 = 0.5 * h * r2
-        q3 = pin.integrate(model, q, th3)
-        v3 = v + 0.5 * h * k2
-        self._set_base(q3, v3, b_mid)
-        k3 = self.acceleration(q3, v3, forces, a_mid)
-        r3 = self._theta_rate(q, th3, v3)
-        th4 = h * r3
-        q4 = pin.integrate(model, q, th4)
-        v4 = v + h * k3
-        self._set_base(q4, v4, b_end)
-        k4 = self.acceleration(q4, v4, forces, a_end)
-        r4 = self._theta_rate(q, th4, v4)
-        q_new = pin.integrate(model, q, (h / 6.0) * (v + 2.0 * r2 + 2.0 * r3 + r4))
+        k2, r2 = self._stage(q, 0.5 * h * v, v + 0.5 * h * k1, forces, b_mid)
+        k3, r3 = self._stage(q, 0.5 * h * r2, v + 0.5 * h * k2, forces, b_mid)
+        k4, r4 = self._stage(q, h * r3, v + h * k3, forces, b_end)
+        q_new = pin.integrate(self.model, q, (h / 6.0) * (v + 2.0 * r2 + 2.0 * r3 + r4))
         v_new = v + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         return q_new, v_new
 
@@ -617,21 +608,9 @@ class Plant:
         """Kutta's third-order stages after the first: c = (0, 1/2, 1), a21 = 1/2,
         a31 = -1, a32 = 2, b = (1/6, 2/3, 1/6); the same Munthe-Kaas stage rates as RK4."""
         h = self.config.step
-        model = self.model
-        a_mid, a_end = (None, None) if b_mid is None else (b_mid[2], b_end[2])
-        th2 = 0.5 * h * v
-        q2 = pin.integrate(model, q, th2)
-        v2 = v + 0.5 * h * k1
-        self._set_base(q2, v2, b_mid)
-        k2 = self.acceleration(q2, v2, forces, a_mid)
-        r2 = self._theta_rate(q, th2, v2)
-        th3 = h * (2.0 * r2 - v)
-        q3 = pin.integrate(model, q, th3)
-        v3 = v + h * (2.0 * k2 - k1)
-        self._set_base(q3, v3, b_end)
-        k3 = self.acceleration(q3, v3, forces, a_end)
-        r3 = self._theta_rate(q, th3, v3)
-        q_new = pin.integrate(model, q, (h / 6.0) * (v + 4.0 * r2 + r3))
+        k2, r2 = self._stage(q, 0.5 * h * v, v + 0.5 * h * k1, forces, b_mid)
+        k3, r3 = self._stage(q, h * (2.0 * r2 - v), v + h * (2.0 * k2 - k1), forces, b_end)
+        q_new = pin.integrate(self.model, q, (h / 6.0) * (v + 4.0 * r2 + r3))
         v_new = v + (h / 6.0) * (k1 + 4.0 * k2 + k3)
         return q_new, v_new
 
