@@ -75,6 +75,15 @@ def _indices(value, name: str, nv: int) -> np.ndarray:
     return idx
 
 
+def log3_batch(rotations) -> np.ndarray:
+    """(n, 3) ``pin.log3`` [rad] of (n, 3, 3) rotations, bit for bit, in one compiled call
+    (a Python call per matrix costs about 0.7 µs)."""
+    rot = np.ascontiguousarray(as_float_array(rotations, "rotations", (None, 3, 3)))
+    out = np.empty((rot.shape[0], 3))
+    _require_core().log3_into(rot, out)
+    return out
+
+
 class CompiledClosedLoop:
     """A Pinocchio tree model and its loop closures in the compiled core.
 

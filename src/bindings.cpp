@@ -299,6 +299,21 @@ NB_MODULE(_core, m)
     nb::arg("root_acc"), nb::arg("q_out"), nb::arg("v_out"), nb::arg("residual_out"), nb::arg("force_out"),
     nb::arg("force_pd_out"));
 
+  m.def(
+    "log3_into",
+    [](nb::ndarray<const double, nb::ndim<3>, nb::c_contig, nb::device::cpu> rotations,
+       nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu> out) {
+      // rotations (n, 3, 3) -> out (n, 3), pin::log3 of each (the caller allocates out)
+      const std::size_t n = rotations.shape(0);
+      if (rotations.shape(1) != 3 || rotations.shape(2) != 3 || out.shape(0) != n || out.shape(1) != 3)
+        throw std::invalid_argument("log3_into: expected rotations (n, 3, 3) and out (n, 3)");
+      const double * r = rotations.data();
+      double * o = out.data();
+      nb::gil_scoped_release release;
+      log3_batch(r, std::int64_t(n), o);
+    },
+    nb::arg("rotations"), nb::arg("out"));
+
   // ---------------------------------------------------- the ITD's closed form (robot-specific)
   using In1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
   using In2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;

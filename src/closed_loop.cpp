@@ -471,4 +471,13 @@ namespace itd_pin_core
     }
   }
 
+  void log3_batch(const double * R, std::int64_t n, double * out)
+  {
+    for (std::int64_t k = 0; k < n; ++k)
+    {
+      const Eigen::Matrix3d r = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(R + 9 * k);
+      Eigen::Map<Eigen::Vector3d>(out + 3 * k) = pin::log3(r);
+    }
+  }
+
 } // namespace itd_pin_core

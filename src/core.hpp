@@ -45,6 +45,10 @@ namespace itd_pin_core
 
   void load_model(pin::Model & model, const std::string & text); // model_io.cpp
 
+  // pin::log3 of n row-major 3 x 3 rotations R (n, 3, 3) into out (n, 3): what Python's
+  // pin.log3 computes, matrix by matrix, in one call (closed_loop.cpp).
+  void log3_batch(const double * R, std::int64_t n, double * out);
+
   struct Loop
   {
     int size; // 3: spherical (anchor points coincide), 6: fixed (anchor frames coincide)

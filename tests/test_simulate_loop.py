@@ -368,3 +368,21 @@ def test_recorded_poses_in_one_compiled_call_are_pinocchios_bit_for_bit(robot):
         assert np.abs(base_w[-1, :3, :3] - np.eye(3)).max() > 1e-6  # the base rotated
     with pytest.raises(InvalidInputError, match="frames"):
         pl._core.chain.frame_poses(res.q, [pl.model.nframes])
+
+
+def test_batched_log3_is_pinocchios_bit_for_bit():
+    """The tool error's rotation vectors in one compiled call against ``pin.log3`` matrix by
+    matrix: small, large and nearly half-turn rotations, the identity and a half turn."""
+    import pinocchio as pin
+
+    from itd_pin.compiled import log3_batch
+
+    rng = np.random.default_rng(8)
+    scales = np.repeat([1e-9, 1e-3, 1.0, 3.14], 400)
+    rot = [pin.exp3(rng.normal(size=3) * s) for s in scales]
+    rot += [np.eye(3), np.diag([1.0, -1.0, -1.0])]
+    ref = np.array([pin.log3(r) for r in rot])
+    assert np.array_equal(log3_batch(np.array(rot)), ref)
+    assert np.abs(ref).max() > 3.0  # the near-pi branch was exercised
+    with pytest.raises(InvalidInputError, match="rotations"):
+        log3_batch(np.eye(4)[None])

@@ -38,9 +38,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 
 from itd_pin._io import write_bytes_atomic, write_text_atomic
+from itd_pin.compiled import log3_batch
 from itd_pin.control.controller import Controller, ControllerConfig
 from itd_pin.control.sensors import Sensors
 from itd_pin.exceptions import (
@@ -84,9 +84,9 @@ def _pose_error(actual: np.ndarray, desired: np.ndarray) -> np.ndarray:
     """(n, 6) error of actual vs desired: position [m], rotation vector [rad], world axes."""
     out = np.empty((actual.shape[0], 6))
     out[:, :3] = actual[:, :3, 3] - desired[:, :3, 3]
-    # the products in one batched call (the same per-matrix products), log3 per sample
-    rel = actual[:, :3, :3] @ np.swapaxes(desired[:, :3, :3], 1, 2)
-    out[:, 3:] = [pin.log3(r) for r in rel]
+    # the products in one batched call (the same per-matrix products), then pin.log3 of
+    # each in one compiled call
+    out[:, 3:] = log3_batch(actual[:, :3, :3] @ np.swapaxes(desired[:, :3, :3], 1, 2))
     return out
 
 
