@@ -58,6 +58,31 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"itd-pin: error: {_one_line(message)} (see: {self.prog} --help)\n")
 
 
+class _Unbuilt:
+    """A subcommand's parser that is not built: every call on it does nothing (see
+    :class:`_OneCommand`)."""
+
+    def __getattr__(self, _name):
+        return lambda *args, **kwargs: self
+
+
+class _OneCommand(argparse._SubParsersAction):
+    """Subcommands of which only ``built`` (when set) gets its full parser: the others are
+    registered by name and help alone (so usage, help and an unknown command's error list
+    them all), their arguments not built (one command line parses one command; building
+    every parser costs milliseconds per call)."""
+
+    built: str | None = None
+
+    def add_parser(self, name, **kwargs):
+        if self.built is None or name == self.built:
+            return super().add_parser(name, **kwargs)
+        if "help" in kwargs:
+            self._choices_actions.append(self._ChoicesPseudoAction(name, (), kwargs["help"]))
+        self._name_parser_map[name] = _Unbuilt()
+        return _Unbuilt()
+
+
 def _number(kind=float, lo=None, hi=None, lo_open=False, hi_open=False, unit=""):
     """An argparse ``type`` for a finite number in a range; its error says the range in plain
     numbers (argparse prefixes the flag: ``argument --frequency: must be > 0 [Hz], got 0``).
@@ -882,8 +907,10 @@ def _study_options(p: argparse.ArgumentParser, out: str, quick: str, report: str
 _SEED = _number(int, lo=0)
 
 
-def build_parser() -> _Parser:
-    """The argument parser (exposed for documentation and tests)."""
+def build_parser(command: str | None = None) -> _Parser:
+    """The argument parser (exposed for documentation and tests); with ``command``, only that
+    subcommand's arguments are built (the others by name and help: what parsing a command
+    line that starts with ``command`` needs)."""
     from itd_pin import __version__
 
     parser = _Parser(
@@ -891,7 +918,8 @@ def build_parser() -> _Parser:
         description="Dynamics and control of hand-held parallel robots (ITD II), on Pinocchio.",
     )
     parser.add_argument("--version", action="version", version=f"itd-pin {__version__}")
-    sub = parser.add_subparsers(dest="command")
+    sub = parser.add_subparsers(dest="command", action=_OneCommand)
+    sub.built = command
     p = sub.add_parser("summary", help="summarise the default robot (the default command)")
     p.add_argument(
         "--samples",
@@ -1164,8 +1192,10 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     Raises:
         SystemExit: ``--help`` / ``--version`` (0) or a bad argument (2, one line printed).
     """
-    parser = build_parser()
-    args = parser.parse_args(_negative_values(argv))
+    argv = _negative_values(argv)
+    command = argv[0] if argv and not argv[0].startswith("-") else None
+    parser = build_parser(command)
+    args = parser.parse_args(argv)
     if args.command is None:
         args = parser.parse_args(_negative_values(["summary", *argv]))
     return args

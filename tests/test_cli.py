@@ -79,3 +79,30 @@ def test_simulate_bad_input_writes_nothing(tmp_path, capsys):
     assert main(["simulate", "--stimulus", "csv", "--base-csv", str(bad), "--json", str(js)]) == 2
     assert "header must be" in capsys.readouterr().err
     assert not js.exists()
+
+
+def test_one_commands_parser_is_the_full_parsers(capsys):
+    """``parse_args`` builds only the named command's arguments: every command parses, helps
+    and refuses exactly as in the full parser, whose usage still lists them all."""
+    import pytest
+
+    from itd_pin.cli import build_parser
+
+    full = build_parser()
+    commands = list(full._subparsers._group_actions[0].choices)
+    assert "simulate" in commands and len(commands) > 5
+    for cmd in commands:
+        for argv in ([cmd], [cmd, "--help"], [cmd, "--no-such-flag"], [cmd, "--seed", "-2"]):
+            seen = []
+            for parser in (full, build_parser(cmd)):
+                try:
+                    got = vars(parser.parse_args(argv))
+                except SystemExit as exc:
+                    got = exc.code
+                seen.append((got, capsys.readouterr()))
+            assert seen[0] == seen[1], argv
+    one = build_parser("urdf")
+    assert one.format_help() == full.format_help()
+    with pytest.raises(SystemExit):
+        one.parse_args(["bogus"])
+    assert "choose from 'summary', 'simulate'" in capsys.readouterr().err
