@@ -121,9 +121,12 @@ def test_compiled_loops_are_the_stepwise_loop(robot, monkeypatch, case):
         assert 0.1 < out["native"].saturated_fraction() < 0.9
 
 
-def test_a_singularity_is_reported_at_the_same_state(robot, monkeypatch):
+@pytest.mark.parametrize("every", [loop.CHECK_EVERY, 37])
+def test_a_singularity_is_reported_at_the_same_state(robot, monkeypatch, every):
     """Ω = 5 1/s lets a 20 mm, 1 Hz disturbance push a strut across its guide (as in
-    test_loop): the block check raises the stepwise loop's error, time and strut."""
+    test_loop): the block check raises the stepwise loop's error, time and strut (the
+    state in the middle of a block of the default size, and after many small blocks)."""
+    monkeypatch.setattr(loop, "CHECK_EVERY", every)
     ctrl = ControllerConfig(feedforward="none", omega=5.0)
     out = runs(
         monkeypatch, robot, motion.sine("x", 20e-3, 1.0), tool_at_home(robot), ctrl,

@@ -598,10 +598,12 @@ class _Record:
 _COMPILED_LOOP = True  # False: the compiled plant through the stepwise loop (tests)
 _NATIVE_LOOP = True  # False: the compiled loop sample by sample from Python (tests)
 
-CHECK_EVERY = 50
+CHECK_EVERY = 500
 """Controller samples between two checks of the plant's states by the compiled loop
 (the robot's ``check_states`` and the stroke, vectorised over the block); a failure is
-reported at its own time, as a check after every step would."""
+reported at its own time, as a check after every step would. Each check (and each
+compiled call of the native loop) costs about 0.1 ms after a block of steps, so fewer,
+larger blocks are cheaper; a failure costs at most one block of steps past it."""
 
 
 def simulate(
