@@ -100,10 +100,12 @@ def _euler_states(center: np.ndarray, offset, d_offset, dd_offset) -> BodyState:
     # rpyToMatrix(phi, theta, psi) = Rz(psi) Ry(theta) Rx(phi)
     angles = np.c_[psi, theta, phi]
     if angles.any():
-        rot = Rotation.from_euler("ZYX", angles).as_matrix()
-    else:  # no rotation (a translational stimulus): scipy's own matrix for zero angles
-        rot = np.broadcast_to(_ZERO_EULER.setdefault("ZYX", _zero_euler()), (len(phi), 3, 3))
-    pose[:, :3, :3] = rc @ rot
+        pose[:, :3, :3] = rc @ Rotation.from_euler("ZYX", angles).as_matrix()
+    else:  # no rotation (a translational stimulus): scipy's own matrix for zero angles,
+        # and its product with the centre's rotation once (the same stacked product)
+        if "ZYX" not in _ZERO_EULER:
+            _ZERO_EULER["ZYX"] = _zero_euler()
+        pose[:, :3, :3] = rc @ _ZERO_EULER["ZYX"][None]
     pose[:, :3, 3] = center[:3, 3] + offset[:, :3] @ rc.T
     pose[:, 3, 3] = 1.0
     twist = np.c_[d_offset[:, :3] @ rc.T, omega]
