@@ -405,7 +405,8 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"at <= {ACCURACY_TARGET_M:g} m: pinocchio {p['method']} step {p['step_s']:g} s, "
         f"mujoco step {m['step_s']:g} s; "
-        f"cost ratio pinocchio/mujoco = {res['ratio_wall_per_sim_s']:.2f} (goal <= 1.0)"
+        f"cost ratio pinocchio/mujoco = {res['ratio_wall_per_sim_s']:.2f} (goal <= "
+        f"{0.5 if ACCURACY_TARGET_M == 1e-9 else 1.0})"
     )
     for target, r in res["by_accuracy_m"].items():
         note = "" if r["both_reach_target"] else " (not both reached: best of each ladder)"
