@@ -320,6 +320,7 @@ NB_MODULE(_core, m)
   using In3 = nb::ndarray<const double, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
   using Out2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
   using Out3 = nb::ndarray<double, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
+  using In1Out = nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
   m.attr("CLOSED_FORM_PARAMETER_SIZE") = kParameterSize;
   using InN = nb::ndarray<const double, nb::c_contig, nb::device::cpu>; // any shape, C order
   using OutN = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
@@ -346,6 +347,23 @@ NB_MODULE(_core, m)
     nb::arg("pack"), nb::arg("tool_pose"), nb::arg("tool_twist"), nb::arg("tool_acc"), nb::arg("base_pose"),
     nb::arg("base_twist"), nb::arg("base_acc"), nb::arg("singular_strut_z_ratio"), nb::arg("singular_pivot"),
     nb::arg("forces"), nb::arg("q"), nb::arg("status"), nb::arg("threads"));
+  m.def(
+    "closed_form_mass_batch",
+    [](In1 pack, In3 tool_in_base, Out3 mass, In1Out bound) {
+      // n validated (4, 4) poses -> mass (n, 6, 6), bound (n,); returns the first failed sample
+      const std::size_t n = tool_in_base.shape(0);
+      if (pack.shape(0) != std::size_t(kParameterSize))
+        throw std::invalid_argument("pack: wrong size");
+      if (
+        tool_in_base.shape(1) != 4 || tool_in_base.shape(2) != 4 || mass.shape(0) != n || mass.shape(1) != 6
+        || mass.shape(2) != 6 || bound.shape(0) != n)
+        throw std::invalid_argument("closed_form_mass_batch: inconsistent shapes");
+      const double *p = pack.data(), *t = tool_in_base.data();
+      double *m = mass.data(), *b = bound.data();
+      nb::gil_scoped_release release;
+      return closed_form_mass_batch(p, std::int64_t(n), t, m, b);
+    },
+    nb::arg("pack"), nb::arg("tool_in_base"), nb::arg("mass"), nb::arg("bound"));
   m.def(
     "itd_known_states",
     [](In1 pack, In3 tool_pose, In2 tool_twist, In2 tool_acc, In3 base_pose, In2 base_twist, In2 base_acc,

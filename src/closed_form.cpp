@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <thread>
 #include <vector>
 
@@ -306,6 +307,160 @@ namespace itd_pin_core
       }
     }
   } // namespace
+
+  // ---- the PD servo's M_q = J^-T M_T J^-1 + diag(m_s + m / 2) (the lumped model; the NumPy
+  // reference: dynamics.actuator_mass_matrix_closed_form), per sample from tool_in_base
+  std::int64_t closed_form_mass_batch(
+    const double * pack, std::int64_t n, const double * tool_in_base, double * mass, double * bound)
+  {
+    const Params P(pack);
+    std::int64_t failed = -1;
+    for (std::int64_t k = 0; k < n; ++k)
+    {
+      const double * T = tool_in_base + 16 * k;
+      double * M = mass + 36 * k;
+      double rot[9], ct[3], mc[3], io[9], rho[3], J[36], lu[36], inv[36], S[36], X[36];
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+          rot[3 * a + b] = T[4 * a + b];
+      // tool inertia about its origin with the struts' tool-side halves (tool_inertia)
+      double m_total = P.tool_mass;
+      for (int a = 0; a < 3; ++a)
+      {
+        ct[a] = rot[3 * a] * P.tool_com[0] + rot[3 * a + 1] * P.tool_com[1] + rot[3 * a + 2] * P.tool_com[2];
+        mc[a] = P.tool_mass * ct[a];
+      }
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+        {
+          double s = 0.0;
+          for (int c = 0; c < 3; ++c)
+            for (int d = 0; d < 3; ++d)
+              s += rot[3 * a + c] * P.tool_inertia[3 * c + d] * rot[3 * b + d];
+          io[3 * a + b] = s;
+        }
+      const double cc = ct[0] * ct[0] + ct[1] * ct[1] + ct[2] * ct[2];
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+          io[3 * a + b] += P.tool_mass * ((a == b ? cc : 0.0) - ct[a] * ct[b]);
+      bool ok = true;
+      double diag[6];
+      for (int i = 0; i < 6 && ok; ++i)
+      {
+        // pose, eqs. (1)-(3), and the Jacobian row [r_st, rho x r_st] / r_st,z
+        const double * tj = P.tool_joints + 3 * i;
+        for (int a = 0; a < 3; ++a)
+          rho[a] = rot[3 * a] * tj[0] + rot[3 * a + 1] * tj[1] + rot[3 * a + 2] * tj[2];
+        const double rx = P.guides[2 * i] - (T[3] + rho[0]);
+        const double ry = P.guides[2 * i + 1] - (T[7] + rho[1]);
+        const double rz2 = P.lengths[i] * P.lengths[i] - rx * rx - ry * ry;
+        ok = rz2 > 0.0;
+        const double rz = P.mode[i] * std::sqrt(std::max(rz2, 0.0));
+        double g0, g1, g2;
+        cross(rho[0], rho[1], rho[2], rx, ry, rz, g0, g1, g2);
+        const double row[6] = {rx / rz, ry / rz, 1.0, g0 / rz, g1 / rz, g2 / rz};
+        for (int c = 0; c < 6; ++c)
+          J[6 * i + c] = row[c];
+        const double mh = 0.5 * P.strut_mass[i];
+        m_total += mh;
+        for (int a = 0; a < 3; ++a)
+          mc[a] += mh * rho[a];
+        const double rr = rho[0] * rho[0] + rho[1] * rho[1] + rho[2] * rho[2];
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b)
+            io[3 * a + b] += mh * ((a == b ? rr : 0.0) - rho[a] * rho[b]);
+        diag[i] = P.slider_mass[i] + mh;
+      }
+      // J^-1 by Gaussian elimination with partial pivoting (identity right-hand sides)
+      for (int r = 0; r < 36; ++r)
+      {
+        lu[r] = J[r];
+        inv[r] = (r % 7 == 0) ? 1.0 : 0.0;
+      }
+      for (int col = 0; col < 6 && ok; ++col)
+      {
+        int piv = col;
+        for (int r = col + 1; r < 6; ++r)
+          if (std::abs(lu[6 * r + col]) > std::abs(lu[6 * piv + col]))
+            piv = r;
+        ok = lu[6 * piv + col] != 0.0;
+        if (!ok)
+          break;
+        if (piv != col)
+          for (int c = 0; c < 6; ++c)
+          {
+            std::swap(lu[6 * col + c], lu[6 * piv + c]);
+            std::swap(inv[6 * col + c], inv[6 * piv + c]);
+          }
+        for (int r = col + 1; r < 6; ++r)
+        {
+          const double f = lu[6 * r + col] / lu[6 * col + col];
+          if (f != 0.0)
+            for (int c = 0; c < 6; ++c)
+            {
+              lu[6 * r + c] -= f * lu[6 * col + c];
+              inv[6 * r + c] -= f * inv[6 * col + c];
+            }
+        }
+      }
+      for (int col = 5; col >= 0 && ok; --col)
+        for (int c = 0; c < 6; ++c)
+        {
+          double s = inv[6 * col + c];
+          for (int r = col + 1; r < 6; ++r)
+            s -= lu[6 * col + r] * inv[6 * r + c];
+          inv[6 * col + c] = s / lu[6 * col + col];
+        }
+      // the Frobenius bound |J|_F |J^-1|_F >= cond_2(J): the caller's conditioning check
+      double nj = 0.0, ni = 0.0;
+      for (int r = 0; r < 36; ++r)
+      {
+        nj += J[r] * J[r];
+        ni += inv[r] * inv[r];
+      }
+      bound[k] = ok ? std::sqrt(nj) * std::sqrt(ni) : std::numeric_limits<double>::quiet_NaN();
+      if (!ok)
+      {
+        if (failed < 0)
+          failed = k;
+        continue;
+      }
+      // the spatial inertia [[m 1, -[m c]x], [[m c]x, I_o]] (linear, then angular)
+      for (int r = 0; r < 36; ++r)
+        S[r] = 0.0;
+      for (int a = 0; a < 3; ++a)
+      {
+        S[6 * a + a] = m_total;
+        for (int b = 0; b < 3; ++b)
+          S[6 * (3 + a) + 3 + b] = io[3 * a + b];
+      }
+      const double sk[9] = {0.0, -mc[2], mc[1], mc[2], 0.0, -mc[0], -mc[1], mc[0], 0.0};
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+        {
+          S[6 * a + 3 + b] = -sk[3 * a + b];
+          S[6 * (3 + a) + b] = sk[3 * a + b];
+        }
+      // M = J^-T S J^-1 + diag
+      for (int r = 0; r < 6; ++r)
+        for (int c = 0; c < 6; ++c)
+        {
+          double s = 0.0;
+          for (int j = 0; j < 6; ++j)
+            s += S[6 * r + j] * inv[6 * j + c];
+          X[6 * r + c] = s;
+        }
+      for (int r = 0; r < 6; ++r)
+        for (int c = 0; c < 6; ++c)
+        {
+          double s = 0.0;
+          for (int j = 0; j < 6; ++j)
+            s += inv[6 * j + r] * X[6 * j + c];
+          M[6 * r + c] = s + (r == c ? diag[r] : 0.0);
+        }
+    }
+    return failed;
+  }
 
   std::int64_t closed_form_batch(
     const double * pack, std::int64_t n, const double * tool_pose, const double * tool_twist,

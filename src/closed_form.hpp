@@ -24,6 +24,13 @@ namespace itd_pin_core
     double singular_strut_z_ratio, double singular_pivot, double * forces, double * q, double * status,
     int threads);
 
+  // The PD servo's actuator mass matrix M_q (lumped model) of n validated tool_in_base poses
+  // (n x 16) into mass (n x 36), and the Frobenius bound |J|_F |J^-1|_F of each actuator
+  // Jacobian into bound (n): NaN where a strut cannot reach or J is exactly singular. Returns
+  // the first such sample, -1 if none.
+  std::int64_t closed_form_mass_batch(
+    const double * pack, std::int64_t n, const double * tool_in_base, double * mass, double * bound);
+
   // Where the ITD's coordinates sit in its Pinocchio model (itd_pin.Robot.indices).
   struct ItdLayout
   {

@@ -68,8 +68,8 @@ def test_batch_equals_single(robot):
 
 
 def test_control_references_are_the_full_kinematics_bit_for_bit(robot):
-    """The controller's references (``slider_rates``: eqs. 1-7 alone, the mass matrix from
-    the same pose kinematics) equal ``slider_kinematics`` and ``actuator_mass_matrix``."""
+    """The controller's references (``slider_rates``: eqs. 1-7 alone) equal
+    ``slider_kinematics`` bit for bit, its M_q (compiled) ``actuator_mass_matrix`` to 1e-13."""
     rng = np.random.default_rng(11)
     pairs = [random_motion_pair(robot, rng) for _ in range(9)]
     tool, base = (
@@ -84,7 +84,8 @@ def test_control_references_are_the_full_kinematics_bit_for_bit(robot):
     q, qd, mass = robot.control_model().references(tool, base)
     kin = robot.slider_kinematics(tool, base)
     assert np.array_equal(q, kin.q) and np.array_equal(qd, kin.qd)
-    assert np.array_equal(mass, robot.actuator_mass_matrix(kin.poses.tool_in_base))
+    ref = robot.actuator_mass_matrix(kin.poses.tool_in_base)
+    assert np.abs(mass - ref).max() <= 1e-13 * np.abs(ref).max()
     poses, rates = closed_form.slider_rates(robot.params, tool, base)
     assert np.array_equal(poses.r_st, kin.poses.r_st) and np.array_equal(rates, kin.qd)
     assert np.abs(qd).max() > 1e-3  # the states move: the velocities are not trivially equal

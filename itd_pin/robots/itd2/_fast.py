@@ -160,3 +160,34 @@ def _raise(pack: np.ndarray, info: np.ndarray, n: int) -> None:
     raise SingularityError(
         "the actuator Jacobian is singular: the struts cannot hold the tool (eq. 18 mapping)"
     )
+
+
+def closed_form_mass_matrix(params, pack: np.ndarray, poses) -> np.ndarray:
+    """(N, 6, 6) [kg] the PD servo's ``M_q`` (``actuator_mass_matrix_closed_form``: lumped
+    struts, ``J⁻ᵀ M_T J⁻¹ + diag(m_s + m/2)``) of validated poses in one compiled pass.
+
+    ``poses`` is their pose kinematics (:class:`~itd_pin.robots.itd2.kinematics.SliderPoses`,
+    eqs. 1–5: the struts reach). Where the kernel's Frobenius bound ``|J|_F |J⁻¹|_F`` (at
+    least the condition number) does not clear ``MAX_JACOBIAN_CONDITION``, the NumPy
+    reference decides for the whole batch: the same samples are refused with the same
+    error, and a batch it accepts gets its matrices. Within 1e-13 relative of the reference
+    (``tests/test_fast.py``).
+    """
+    from itd_pin.robots.itd2.dynamics import (
+        MAX_JACOBIAN_CONDITION,
+        actuator_mass_matrix_closed_form,
+    )
+
+    tool_in_base = np.ascontiguousarray(poses.tool_in_base, dtype=float)
+    n = tool_in_base.shape[0]
+    mass, bound = np.empty((n, 6, 6)), np.empty(n)
+    _require().closed_form_mass_batch(pack, tool_in_base, mass, bound)
+    if not np.all(bound <= MAX_JACOBIAN_CONDITION):  # NaN included
+        return actuator_mass_matrix_closed_form(params, tool_in_base, poses)
+    return mass
+
+
+def _require():
+    from itd_pin.compiled import _require_core
+
+    return _require_core()
