@@ -348,22 +348,28 @@ NB_MODULE(_core, m)
     nb::arg("base_twist"), nb::arg("base_acc"), nb::arg("singular_strut_z_ratio"), nb::arg("singular_pivot"),
     nb::arg("forces"), nb::arg("q"), nb::arg("status"), nb::arg("threads"));
   m.def(
-    "closed_form_mass_batch",
-    [](In1 pack, In3 tool_in_base, Out3 mass, In1Out bound) {
-      // n validated (4, 4) poses -> mass (n, 6, 6), bound (n,); returns the first failed sample
-      const std::size_t n = tool_in_base.shape(0);
+    "closed_form_references_batch",
+    [](In1 pack, In3 tool_pose, In2 tool_twist, In3 base_pose, In2 base_twist, double z_ratio, Out2 q, Out2 qd,
+       Out3 mass, In1Out bound) {
+      // n world states -> q, qd (n, 6), mass (n, 6, 6), bound (n,); returns the first failed sample
+      const std::size_t n = tool_pose.shape(0);
       if (pack.shape(0) != std::size_t(kParameterSize))
         throw std::invalid_argument("pack: wrong size");
+      const auto is = [n](auto & a, std::size_t r, std::size_t c) {
+        return a.shape(0) == n && a.shape(1) == r && (c == 0 || a.shape(2) == c);
+      };
       if (
-        tool_in_base.shape(1) != 4 || tool_in_base.shape(2) != 4 || mass.shape(0) != n || mass.shape(1) != 6
-        || mass.shape(2) != 6 || bound.shape(0) != n)
-        throw std::invalid_argument("closed_form_mass_batch: inconsistent shapes");
-      const double *p = pack.data(), *t = tool_in_base.data();
-      double *m = mass.data(), *b = bound.data();
+        !is(tool_pose, 4, 4) || !is(base_pose, 4, 4) || !is(tool_twist, 6, 0) || !is(base_twist, 6, 0)
+        || !is(q, 6, 0) || !is(qd, 6, 0) || !is(mass, 6, 6) || bound.shape(0) != n)
+        throw std::invalid_argument("closed_form_references_batch: inconsistent shapes");
+      const double *p = pack.data(), *tp = tool_pose.data(), *tt = tool_twist.data(), *bp = base_pose.data(),
+                   *bt = base_twist.data();
+      double *qo = q.data(), *qdo = qd.data(), *m = mass.data(), *b = bound.data();
       nb::gil_scoped_release release;
-      return closed_form_mass_batch(p, std::int64_t(n), t, m, b);
+      return closed_form_references_batch(p, std::int64_t(n), tp, tt, bp, bt, z_ratio, qo, qdo, m, b);
     },
-    nb::arg("pack"), nb::arg("tool_in_base"), nb::arg("mass"), nb::arg("bound"));
+    nb::arg("pack"), nb::arg("tool_pose"), nb::arg("tool_twist"), nb::arg("base_pose"), nb::arg("base_twist"),
+    nb::arg("singular_strut_z_ratio"), nb::arg("q"), nb::arg("qd"), nb::arg("mass"), nb::arg("bound"));
   m.def(
     "itd_known_states",
     [](In1 pack, In3 tool_pose, In2 tool_twist, In2 tool_acc, In3 base_pose, In2 base_twist, In2 base_acc,

@@ -308,21 +308,41 @@ namespace itd_pin_core
     }
   } // namespace
 
-  // ---- the PD servo's M_q = J^-T M_T J^-1 + diag(m_s + m / 2) (the lumped model; the NumPy
-  // reference: dynamics.actuator_mass_matrix_closed_form), per sample from tool_in_base
-  std::int64_t closed_form_mass_batch(
-    const double * pack, std::int64_t n, const double * tool_in_base, double * mass, double * bound)
+  // ---- a controller's references: q (eqs. 1-5), qd (eqs. 6-7) and the PD servo's
+  // M_q = J^-T M_T J^-1 + diag(m_s + m / 2) (the lumped model) per sample; the NumPy
+  // reference: kinematics.slider_rates, dynamics.actuator_mass_matrix_closed_form
+  std::int64_t closed_form_references_batch(
+    const double * pack, std::int64_t n, const double * tool_pose, const double * tool_twist,
+    const double * base_pose, const double * base_twist, double z_ratio, double * q, double * qd,
+    double * mass, double * bound)
   {
     const Params P(pack);
     std::int64_t failed = -1;
     for (std::int64_t k = 0; k < n; ++k)
     {
-      const double * T = tool_in_base + 16 * k;
+      const double *tp = tool_pose + 16 * k, *bp = base_pose + 16 * k;
+      const double *tt = tool_twist + 6 * k, *bt = base_twist + 6 * k;
+      auto rb = [&](int r, int c) { return bp[4 * r + c]; };
       double * M = mass + 36 * k;
-      double rot[9], ct[3], mc[3], io[9], rho[3], J[36], lu[36], inv[36], S[36], X[36];
+      double rot[9], r_tool[3], vt[3], wt[3], vb[3], wb[3], ct[3], mc[3], io[9], rho[3];
+      double J[36], lu[36], inv[36], S[36], X[36], diag[6];
+      // relative pose and {B'} twists (base axes), as _to_base_frame
       for (int a = 0; a < 3; ++a)
+      {
+        r_tool[a] = 0.0;
         for (int b = 0; b < 3; ++b)
-          rot[3 * a + b] = T[4 * a + b];
+        {
+          r_tool[a] += rb(b, a) * (tp[4 * b + 3] - bp[4 * b + 3]);
+          double s = 0.0;
+          for (int c = 0; c < 3; ++c)
+            s += rb(c, a) * tp[4 * c + b];
+          rot[3 * a + b] = s;
+        }
+        vt[a] = rb(0, a) * tt[0] + rb(1, a) * tt[1] + rb(2, a) * tt[2];
+        wt[a] = rb(0, a) * tt[3] + rb(1, a) * tt[4] + rb(2, a) * tt[5];
+        vb[a] = rb(0, a) * bt[0] + rb(1, a) * bt[1] + rb(2, a) * bt[2];
+        wb[a] = rb(0, a) * bt[3] + rb(1, a) * bt[4] + rb(2, a) * bt[5];
+      }
       // tool inertia about its origin with the struts' tool-side halves (tool_inertia)
       double m_total = P.tool_mass;
       for (int a = 0; a < 3; ++a)
@@ -344,18 +364,30 @@ namespace itd_pin_core
         for (int b = 0; b < 3; ++b)
           io[3 * a + b] += P.tool_mass * ((a == b ? cc : 0.0) - ct[a] * ct[b]);
       bool ok = true;
-      double diag[6];
+      double c0, c1, c2;
       for (int i = 0; i < 6 && ok; ++i)
       {
-        // pose, eqs. (1)-(3), and the Jacobian row [r_st, rho x r_st] / r_st,z
+        // pose, eqs. (1)-(5)
         const double * tj = P.tool_joints + 3 * i;
         for (int a = 0; a < 3; ++a)
           rho[a] = rot[3 * a] * tj[0] + rot[3 * a + 1] * tj[1] + rot[3 * a + 2] * tj[2];
-        const double rx = P.guides[2 * i] - (T[3] + rho[0]);
-        const double ry = P.guides[2 * i + 1] - (T[7] + rho[1]);
+        const double rt0 = r_tool[0] + rho[0], rt1 = r_tool[1] + rho[1], rt2 = r_tool[2] + rho[2];
+        const double rx = P.guides[2 * i] - rt0;
+        const double ry = P.guides[2 * i + 1] - rt1;
         const double rz2 = P.lengths[i] * P.lengths[i] - rx * rx - ry * ry;
-        ok = rz2 > 0.0;
         const double rz = P.mode[i] * std::sqrt(std::max(rz2, 0.0));
+        ok = rz2 >= 0.0 && !(std::abs(rz) < z_ratio * P.lengths[i]);
+        const double rs0 = P.guides[2 * i], rs1 = P.guides[2 * i + 1], rs2 = rt2 + rz;
+        q[6 * k + i] = rs2 - P.z0[i];
+        // velocity, eqs. (6)-(7)
+        cross(wt[0], wt[1], wt[2], rho[0], rho[1], rho[2], c0, c1, c2);
+        const double vt0 = vt[0] + c0, vt1 = vt[1] + c1, vt2 = vt[2] + c2;
+        cross(wb[0], wb[1], wb[2], rs0, rs1, rs2, c0, c1, c2);
+        const double vb0 = vb[0] + c0, vb1 = vb[1] + c1, vb2 = vb[2] + c2;
+        const double vx = vb0 - vt0, vy = vb1 - vt1;
+        const double vz = -(rx * vx + ry * vy) / rz;
+        qd[6 * k + i] = vz + vt2 - vb2;
+        // the Jacobian row [r_st, rho x r_st] / r_st,z and the tool-side strut half
         double g0, g1, g2;
         cross(rho[0], rho[1], rho[2], rx, ry, rz, g0, g1, g2);
         const double row[6] = {rx / rz, ry / rz, 1.0, g0 / rz, g1 / rz, g2 / rz};

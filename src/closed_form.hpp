@@ -24,12 +24,15 @@ namespace itd_pin_core
     double singular_strut_z_ratio, double singular_pivot, double * forces, double * q, double * status,
     int threads);
 
-  // The PD servo's actuator mass matrix M_q (lumped model) of n validated tool_in_base poses
-  // (n x 16) into mass (n x 36), and the Frobenius bound |J|_F |J^-1|_F of each actuator
-  // Jacobian into bound (n): NaN where a strut cannot reach or J is exactly singular. Returns
+  // A controller's references of n samples of tool and base poses (n x 16) and twists (n x 6,
+  // world): q, qd (n x 6: eqs. 1-7) and the PD servo's actuator mass matrix M_q (lumped model,
+  // n x 36), and the Frobenius bound |J|_F |J^-1|_F of each actuator Jacobian (n): NaN where
+  // a strut cannot reach or lies across its guide (z_ratio) or J is exactly singular. Returns
   // the first such sample, -1 if none.
-  std::int64_t closed_form_mass_batch(
-    const double * pack, std::int64_t n, const double * tool_in_base, double * mass, double * bound);
+  std::int64_t closed_form_references_batch(
+    const double * pack, std::int64_t n, const double * tool_pose, const double * tool_twist,
+    const double * base_pose, const double * base_twist, double z_ratio, double * q, double * qd,
+    double * mass, double * bound);
 
   // Where the ITD's coordinates sit in its Pinocchio model (itd_pin.Robot.indices).
   struct ItdLayout

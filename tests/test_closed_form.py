@@ -67,9 +67,10 @@ def test_batch_equals_single(robot):
     assert robot.slider_positions(poses[0]).shape == (6,)
 
 
-def test_control_references_are_the_full_kinematics_bit_for_bit(robot):
-    """The controller's references (``slider_rates``: eqs. 1-7 alone) equal
-    ``slider_kinematics`` bit for bit, its M_q (compiled) ``actuator_mass_matrix`` to 1e-13."""
+def test_slider_rates_are_the_full_kinematics_bit_for_bit(robot):
+    """``slider_rates`` (eqs. 1-7 alone: the NumPy reference of a controller's references)
+    equals ``slider_kinematics`` bit for bit, and the controller's compiled references
+    agree with both to rounding."""
     rng = np.random.default_rng(11)
     pairs = [random_motion_pair(robot, rng) for _ in range(9)]
     tool, base = (
@@ -81,14 +82,16 @@ def test_control_references_are_the_full_kinematics_bit_for_bit(robot):
         )
         for j in (0, 1)
     )
-    q, qd, mass = robot.control_model().references(tool, base)
     kin = robot.slider_kinematics(tool, base)
-    assert np.array_equal(q, kin.q) and np.array_equal(qd, kin.qd)
+    poses, rates = closed_form.slider_rates(robot.params, tool, base)
+    assert np.array_equal(poses.r_st, kin.poses.r_st) and np.array_equal(poses.q, kin.q)
+    assert np.array_equal(rates, kin.qd)
+    assert np.abs(rates).max() > 1e-3  # the states move: the velocities are not trivially equal
+    q, qd, mass = robot.control_model().references(tool, base)
+    assert np.abs(q - kin.q).max() <= 1e-13 * np.abs(kin.q).max()
+    assert np.abs(qd - kin.qd).max() <= 1e-13 * np.abs(kin.qd).max()
     ref = robot.actuator_mass_matrix(kin.poses.tool_in_base)
     assert np.abs(mass - ref).max() <= 1e-13 * np.abs(ref).max()
-    poses, rates = closed_form.slider_rates(robot.params, tool, base)
-    assert np.array_equal(poses.r_st, kin.poses.r_st) and np.array_equal(rates, kin.qd)
-    assert np.abs(qd).max() > 1e-3  # the states move: the velocities are not trivially equal
 
 
 def _rel(err: np.ndarray, ref: np.ndarray) -> float:

@@ -115,35 +115,50 @@ def test_threaded_kernel_before_a_fork_and_thread_count():
     assert _fast.threads() >= 1
 
 
-def test_compiled_mass_matrix_equals_numpy_and_defers_to_it(monkeypatch):
-    """The PD servo's M_q in one compiled pass: within 1e-13 of the NumPy reference (a tool
-    centre-of-gravity offset, random moving states); where the Frobenius bound does not clear
-    the conditioning limit, the reference decides: the same error, or its own matrices."""
+def test_compiled_references_equal_numpy_and_defer_to_it(monkeypatch, robot):
+    """A controller's q, qd and M_q in one compiled pass: within 1e-13 of the NumPy reference
+    (a tool centre-of-gravity offset, random moving states); where a strut cannot reach, or
+    the Frobenius bound does not clear the conditioning limit, the reference decides: the
+    same error, or its own values."""
     from itd_pin.robots.itd2 import dynamics
     from itd_pin.robots.itd2.kinematics import slider_rates
 
     params = dataclasses.replace(RobotParams.itd2(), tool_com=np.array([0.001, -0.002, 0.004]))
-    robot = Robot(params)
-    tool, base = _batch(robot, np.random.default_rng(12), 400)
-    poses, _ = slider_rates(params, tool, base)
-    pack = robot._kernel_constants(False)
-    ref = robot.actuator_mass_matrix(poses.tool_in_base)
-    fast = _fast.closed_form_mass_matrix(params, pack, poses)
-    scale = np.abs(ref).max(axis=(1, 2))[:, None, None]
-    assert (np.abs(fast - ref) / scale).max() <= 1e-13
-    assert np.abs(ref - np.swapaxes(ref, 1, 2)).max() <= 1e-12 * scale.max()  # symmetric
+    bot = Robot(params)
+    tool, base = _batch(bot, np.random.default_rng(12), 400)
+    pack = bot._kernel_constants(False)
+    poses, qd = slider_rates(params, tool, base)
+    ref = (poses.q, qd, bot.actuator_mass_matrix(poses.tool_in_base))
+    fast = _fast.closed_form_references(params, pack, tool, base)
+    for got, want in zip(fast, ref, strict=True):
+        assert got.shape == want.shape
+        assert np.abs(got - want).max() <= 1e-13 * np.abs(want).max()
+    assert np.abs(qd).max() > 1e-3  # moving states
+    # a strut that cannot reach: the reference's error (strut, sample)
+    far = tool.pose.copy()
+    far[7, 0, 3] += 0.3
+    errors = []
+    for call in (
+        lambda t: _fast.closed_form_references(params, pack, t, base),
+        lambda t: slider_rates(params, t, base),
+    ):
+        with pytest.raises(UnreachablePoseError) as err:
+            call(BodyState(far, tool.twist, tool.acceleration))
+        errors.append((str(err.value), err.value.sample))
+    assert errors[0] == errors[1] and errors[0][1] == 7
     # the bound is not cleared: the reference's refusal, word for word
     monkeypatch.setattr(dynamics, "MAX_JACOBIAN_CONDITION", 1.0)
     errors = []
     for call in (
-        lambda: _fast.closed_form_mass_matrix(params, pack, poses),
-        lambda: robot.actuator_mass_matrix(poses.tool_in_base),
+        lambda: _fast.closed_form_references(params, pack, tool, base),
+        lambda: bot.actuator_mass_matrix(poses.tool_in_base),
     ):
         with pytest.raises(SingularityError) as err:
             call()
         errors.append(str(err.value))
     assert errors[0] == errors[1] and "sample 0" in errors[0]
-    # a bound above the limit but a condition number inside it: the reference's matrices
-    cond = np.linalg.cond(robot.actuator_jacobian(poses.tool_in_base))
+    # a bound above the limit but every condition number inside it: the reference's values
+    cond = np.linalg.cond(bot.actuator_jacobian(poses.tool_in_base))
     monkeypatch.setattr(dynamics, "MAX_JACOBIAN_CONDITION", float(cond.max()) * 1.0001)
-    assert np.array_equal(_fast.closed_form_mass_matrix(params, pack, poses), ref)
+    for got, want in zip(_fast.closed_form_references(params, pack, tool, base), ref, strict=True):
+        assert np.array_equal(got, want)

@@ -162,29 +162,35 @@ def _raise(pack: np.ndarray, info: np.ndarray, n: int) -> None:
     )
 
 
-def closed_form_mass_matrix(params, pack: np.ndarray, poses) -> np.ndarray:
-    """(N, 6, 6) [kg] the PD servo's ``M_q`` (``actuator_mass_matrix_closed_form``: lumped
-    struts, ``J⁻ᵀ M_T J⁻¹ + diag(m_s + m/2)``) of validated poses in one compiled pass.
+def closed_form_references(params, pack: np.ndarray, tool, base):
+    """A controller's references in one compiled pass: ``(q (N, 6) [m], qd (N, 6) [m/s],
+    M_q (N, 6, 6) [kg])``, eqs. (1)–(7) and the lumped model's ``J⁻ᵀ M_T J⁻¹ + diag(m_s +
+    m/2)`` (the NumPy reference: ``kinematics.slider_rates`` and
+    ``dynamics.actuator_mass_matrix_closed_form``; within 1e-13, ``tests/test_fast.py``).
 
-    ``poses`` is their pose kinematics (:class:`~itd_pin.robots.itd2.kinematics.SliderPoses`,
-    eqs. 1–5: the struts reach). Where the kernel's Frobenius bound ``|J|_F |J⁻¹|_F`` (at
-    least the condition number) does not clear ``MAX_JACOBIAN_CONDITION``, the NumPy
-    reference decides for the whole batch: the same samples are refused with the same
-    error, and a batch it accepts gets its matrices. Within 1e-13 relative of the reference
-    (``tests/test_fast.py``).
+    ``tool`` and ``base`` are batched world states. Where a strut cannot reach or lies
+    across its guide, or the kernel's Frobenius bound ``|J|_F |J⁻¹|_F`` (at least the
+    condition number) does not clear ``MAX_JACOBIAN_CONDITION``, the NumPy reference
+    decides for the whole batch: the same samples are refused with the same errors, and a
+    batch it accepts gets its values.
     """
     from itd_pin.robots.itd2.dynamics import (
         MAX_JACOBIAN_CONDITION,
         actuator_mass_matrix_closed_form,
     )
+    from itd_pin.robots.itd2.kinematics import slider_rates
+    from itd_pin.state import batch_pair
 
-    tool_in_base = np.ascontiguousarray(poses.tool_in_base, dtype=float)
-    n = tool_in_base.shape[0]
-    mass, bound = np.empty((n, 6, 6)), np.empty(n)
-    _require().closed_form_mass_batch(pack, tool_in_base, mass, bound)
-    if not np.all(bound <= MAX_JACOBIAN_CONDITION):  # NaN included
-        return actuator_mass_matrix_closed_form(params, tool_in_base, poses)
-    return mass
+    tb, bb = batch_pair(tool, base)
+    n = tb.batch_size
+    q, qd, mass, bound = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6, 6)), np.empty(n)
+    failed = _require().closed_form_references_batch(
+        pack, tb.pose, tb.twist, bb.pose, bb.twist, SINGULAR_STRUT_Z_RATIO, q, qd, mass, bound
+    )
+    if failed >= 0 or not np.all(bound <= MAX_JACOBIAN_CONDITION):  # NaN included
+        poses, qd = slider_rates(params, tb, bb)
+        return poses.q, qd, actuator_mass_matrix_closed_form(params, poses.tool_in_base, poses)
+    return q, qd, mass
 
 
 def _require():

@@ -23,8 +23,7 @@ import pinocchio as pin
 from itd_pin.control.controller import FEEDFORWARD_MODELS, PinocchioControlModel
 from itd_pin.exceptions import InvalidInputError, SingularityError
 from itd_pin.model.chain import ClosedChain
-from itd_pin.robots.itd2._fast import closed_form_mass_matrix
-from itd_pin.robots.itd2.kinematics import slider_rates
+from itd_pin.robots.itd2._fast import closed_form_references
 from itd_pin.state import BodyState
 
 MIN_STRUT_Z_RATIO = 0.05
@@ -151,13 +150,11 @@ class ClosedFormControlModel:
         return self._generic
 
     def references(self, tool: BodyState, base: BodyState):
-        """Closed-form ``q_d, q̇_d`` (eqs. 1–7: the robot's ``slider_kinematics`` bit for bit,
-        without the accelerations) and ``M_q`` at the reference pose (the robot's
-        ``actuator_mass_matrix`` in one compiled pass, to rounding)."""
+        """Closed-form ``q_d, q̇_d`` (eqs. 1–7) and ``M_q`` at the reference pose, in one
+        compiled pass (the robot's ``slider_kinematics`` and ``actuator_mass_matrix`` to
+        rounding; their errors where a reference leaves the workspace)."""
         robot = self.robot
-        poses, qd = slider_rates(robot.params, tool, base)
-        pack = robot._kernel_constants(False)
-        return poses.q, qd, closed_form_mass_matrix(robot.params, pack, poses)
+        return closed_form_references(robot.params, robot._kernel_constants(False), tool, base)
 
     def forces(self, tool: BodyState, base: BodyState, name: str, identified=None):
         """Feed-forward ``name``: ``(total (n, 6) [N], components)`` (the closed form's
