@@ -515,7 +515,8 @@ def delayed(states: BodyState, samples: int) -> BodyState:
     if samples == 0:
         return states
     idx = np.maximum(np.arange(states.pose.shape[0]) - samples, 0)
-    return BodyState(states.pose[idx], states.twist[idx], states.acceleration[idx])
+    # rows of checked states: valid as they are (no second check)
+    return BodyState._unchecked(states.pose[idx], states.twist[idx], states.acceleration[idx])
 
 
 def extrapolate(states: BodyState, lead: float, sample_time: float) -> BodyState:

@@ -107,8 +107,8 @@ class BaseSensor:
             t_meas = np.maximum(t_meas, start)
         true = motions.sample(motion, t_meas)
         pose, twist, acc = true.pose.copy(), true.twist.copy(), true.acceleration.copy()
-        if self.ideal:
-            return BodyState(pose, twist, acc)
+        if self.ideal:  # the true states' copies: valid (a BodyState was checked when made)
+            return BodyState._unchecked(pose, twist, acc)
         rot = pose[:, :3, :3]
         mis = pin.exp3(self.misalignment)
         # world -> base -> sensor axes
