@@ -32,13 +32,16 @@ def box_inertia(mass: float, size: tuple[float, float, float]) -> np.ndarray:
 
 
 def _fmt(values) -> str:
-    return " ".join(repr(float(v)) for v in np.ravel(values))
+    # tolist(): the Python floats of the values (repr prints each exactly, shortest form)
+    return " ".join(map(repr, np.ravel(np.asarray(values, dtype=float)).tolist()))
+
+
+_NO_ROTATION = _fmt(np.zeros(3))
 
 
 def _origin(parent: etree._Element, xyz=(0.0, 0.0, 0.0), rotation: np.ndarray | None = None):
     attrs = {"xyz": _fmt(xyz)}
-    rpy = np.zeros(3) if rotation is None else pin.rpy.matrixToRpy(rotation)
-    attrs["rpy"] = _fmt(rpy)
+    attrs["rpy"] = _NO_ROTATION if rotation is None else _fmt(pin.rpy.matrixToRpy(rotation))
     return etree.SubElement(parent, "origin", attrs)
 
 
