@@ -134,7 +134,10 @@ class CompiledClosedLoop:
             m1.append(np.asarray(cm.joint1_placement.homogeneous, dtype=float))
             m2.append(np.asarray(cm.joint2_placement.homogeneous, dtype=float))
         try:
-            self._core = core.ClosedLoopCore(model.saveToString(), sizes, j1, m1, j2, m2)
+            # the binary archive: ~20x faster to write and read than saveToString's text
+            buffer = pin.serialization.StreamBuffer()
+            model.saveToBinary(buffer)
+            self._core = core.ClosedLoopCore(bytes(buffer.tobytes()), sizes, j1, m1, j2, m2)
         except ValueError as exc:
             raise InvalidInputError("model", f"the compiled core cannot take it: {exc}") from None
         self.model = model

@@ -32,6 +32,18 @@ NB_MODULE(_core, m)
         const std::vector<Eigen::Matrix4d> &, const std::vector<int> &, const std::vector<Eigen::Matrix4d> &>(),
       nb::arg("model_string"), nb::arg("sizes"), nb::arg("joints1"), nb::arg("placements1"),
       nb::arg("joints2"), nb::arg("placements2"))
+    .def(
+      "__init__",
+      [](ClosedLoopCore * self, nb::bytes model_binary, const std::vector<int> & sizes,
+         const std::vector<int> & joints1, const std::vector<Eigen::Matrix4d> & placements1,
+         const std::vector<int> & joints2, const std::vector<Eigen::Matrix4d> & placements2) {
+        // the model as the bytes of its binary archive (pin.Model.saveToBinary)
+        new (self) ClosedLoopCore(
+          std::string(model_binary.c_str(), model_binary.size()), sizes, joints1, placements1, joints2,
+          placements2, true);
+      },
+      nb::arg("model_binary"), nb::arg("sizes"), nb::arg("joints1"), nb::arg("placements1"),
+      nb::arg("joints2"), nb::arg("placements2"))
     .def_prop_ro("nq", &ClosedLoopCore::nq)
     .def_prop_ro("nv", &ClosedLoopCore::nv)
     .def_prop_ro("n_constraints", &ClosedLoopCore::n_constraints)

@@ -36,11 +36,12 @@ namespace itd_pin_core
     const std::vector<int> & joints1,
     const std::vector<Eigen::Matrix4d> & placements1,
     const std::vector<int> & joints2,
-    const std::vector<Eigen::Matrix4d> & placements2)
+    const std::vector<Eigen::Matrix4d> & placements2,
+    bool binary)
   {
     try
     {
-      load_model(model_, model_string);
+      load_model(model_, model_string, binary);
     }
     catch (const std::exception & e)
     {

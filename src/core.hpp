@@ -3,7 +3,7 @@
 // The same mathematics as the Python reference (itd_pin/model/closures.py,
 // itd_pin/dynamics/closed_loop.py, itd_pin/simulation/plant.py), one Python call per
 // operation instead of hundreds. The model crosses the boundary as the user's pin.Model
-// (Boost serialization string, loadFromString); each loop closure as its two anchors
+// (its Boost binary archive, loadFromBinary); each loop closure as its two anchors
 // (parent joint id, placement in the joint frame) and its kind (3: spherical, 6: fixed).
 //
 // Translation units (each compiler process well under 3 GB; they build in parallel;
@@ -43,7 +43,9 @@ namespace itd_pin_core
   using VecOut = Eigen::Ref<Vec>;       // a caller's contiguous float64 array, written in place
   using RowMatOut = Eigen::Ref<RowMat>; // a caller's C-contiguous float64 matrix
 
-  void load_model(pin::Model & model, const std::string & text); // model_io.cpp
+  // model_io.cpp: the model from pin.Model.saveToString (text) or saveToBinary (binary: the
+  // bytes of a pinocchio.serialization.StreamBuffer, ~20x faster to write and read)
+  void load_model(pin::Model & model, const std::string & data, bool binary = false);
 
   // pin::log3 of n row-major 3 x 3 rotations R (n, 3, 3) into out (n, 3): what Python's
   // pin.log3 computes, matrix by matrix, in one call (closed_loop.cpp).
@@ -78,7 +80,8 @@ namespace itd_pin_core
       const std::vector<int> & joints1,
       const std::vector<Eigen::Matrix4d> & placements1,
       const std::vector<int> & joints2,
-      const std::vector<Eigen::Matrix4d> & placements2);
+      const std::vector<Eigen::Matrix4d> & placements2,
+      bool binary = false);
     ClosedLoopCore(const ClosedLoopCore &) = delete;
     ClosedLoopCore & operator=(const ClosedLoopCore &) = delete;
 
