@@ -95,6 +95,30 @@ namespace itd_pin_core
       }
     };
 
+    // The tool's own centre of mass ct, first moment mc = m ct and inertia io about its origin
+    // (R I R^T + m (|c|^2 1 - c c^T)), base axes, for the tool_in_base rotation rot (3 x 3).
+    void tool_own_inertia(const Params & P, const double * rot, double * ct, double * mc, double * io)
+    {
+      for (int a = 0; a < 3; ++a)
+      {
+        ct[a] = rot[3 * a] * P.tool_com[0] + rot[3 * a + 1] * P.tool_com[1] + rot[3 * a + 2] * P.tool_com[2];
+        mc[a] = P.tool_mass * ct[a];
+      }
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+        {
+          double s = 0.0;
+          for (int c = 0; c < 3; ++c)
+            for (int d = 0; d < 3; ++d)
+              s += rot[3 * a + c] * P.tool_inertia[3 * c + d] * rot[3 * b + d];
+          io[3 * a + b] = s;
+        }
+      const double cc = ct[0] * ct[0] + ct[1] * ct[1] + ct[2] * ct[2];
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+          io[3 * a + b] += P.tool_mass * ((a == b ? cc : 0.0) - ct[a] * ct[b]);
+    }
+
     // One sample; out (7 x 6), qout (6), info (3).
     void sample(
       const Params & P, const double * tool_pose, const double * tool_twist, const double * tool_acc,
@@ -128,24 +152,7 @@ namespace itd_pin_core
       }
       double m_total = P.tool_mass;
       // tool's own centre of mass and inertia, rotated into base axes
-      for (int a = 0; a < 3; ++a)
-      {
-        ct[a] = rot[3 * a] * P.tool_com[0] + rot[3 * a + 1] * P.tool_com[1] + rot[3 * a + 2] * P.tool_com[2];
-        mc[a] = P.tool_mass * ct[a];
-      }
-      for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b)
-        {
-          double s = 0.0;
-          for (int c = 0; c < 3; ++c)
-            for (int d = 0; d < 3; ++d)
-              s += rot[3 * a + c] * P.tool_inertia[3 * c + d] * rot[3 * b + d];
-          io[3 * a + b] = s;
-        }
-      const double cc = ct[0] * ct[0] + ct[1] * ct[1] + ct[2] * ct[2];
-      for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b)
-          io[3 * a + b] += P.tool_mass * ((a == b ? cc : 0.0) - ct[a] * ct[b]);
+      tool_own_inertia(P, rot, ct, mc, io);
 
       for (int i = 0; i < 42; ++i)
         out[i] = 0.0;
@@ -345,24 +352,7 @@ namespace itd_pin_core
       }
       // tool inertia about its origin with the struts' tool-side halves (tool_inertia)
       double m_total = P.tool_mass;
-      for (int a = 0; a < 3; ++a)
-      {
-        ct[a] = rot[3 * a] * P.tool_com[0] + rot[3 * a + 1] * P.tool_com[1] + rot[3 * a + 2] * P.tool_com[2];
-        mc[a] = P.tool_mass * ct[a];
-      }
-      for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b)
-        {
-          double s = 0.0;
-          for (int c = 0; c < 3; ++c)
-            for (int d = 0; d < 3; ++d)
-              s += rot[3 * a + c] * P.tool_inertia[3 * c + d] * rot[3 * b + d];
-          io[3 * a + b] = s;
-        }
-      const double cc = ct[0] * ct[0] + ct[1] * ct[1] + ct[2] * ct[2];
-      for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b)
-          io[3 * a + b] += P.tool_mass * ((a == b ? cc : 0.0) - ct[a] * ct[b]);
+      tool_own_inertia(P, rot, ct, mc, io);
       bool ok = true;
       double c0, c1, c2;
       for (int i = 0; i < 6 && ok; ++i)
