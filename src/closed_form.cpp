@@ -95,6 +95,35 @@ namespace itd_pin_core
       }
     };
 
+    // tool_in_base's rotation rot (3 x 3) and origin r_tool (base axes) from world poses (4 x 4)
+    void relative_pose(const double * tool_pose, const double * base_pose, double * rot, double * r_tool)
+    {
+      auto rb = [&](int r, int c) { return base_pose[4 * r + c]; };
+      for (int a = 0; a < 3; ++a)
+      {
+        r_tool[a] = 0.0;
+        for (int b = 0; b < 3; ++b)
+        {
+          r_tool[a] += rb(b, a) * (tool_pose[4 * b + 3] - base_pose[4 * b + 3]);
+          double s = 0.0;
+          for (int c = 0; c < 3; ++c)
+            s += rb(c, a) * tool_pose[4 * c + b];
+          rot[3 * a + b] = s;
+        }
+      }
+    }
+
+    // a world 6-vector x (linear, angular) in base axes
+    void to_base(const double * base_pose, const double * x, double * lin, double * ang)
+    {
+      auto rb = [&](int r, int c) { return base_pose[4 * r + c]; };
+      for (int a = 0; a < 3; ++a)
+      {
+        lin[a] = rb(0, a) * x[0] + rb(1, a) * x[1] + rb(2, a) * x[2];
+        ang[a] = rb(0, a) * x[3] + rb(1, a) * x[4] + rb(2, a) * x[5];
+      }
+    }
+
     // The tool's own centre of mass ct, first moment mc = m ct and inertia io about its origin
     // (R I R^T + m (|c|^2 1 - c c^T)), base axes, for the tool_in_base rotation rot (3 x 3).
     void tool_own_inertia(const Params & P, const double * rot, double * ct, double * mc, double * io)
@@ -129,27 +158,13 @@ namespace itd_pin_core
       double rot[9], r_tool[3], vt[3], wt[3], at[3], alt[3], vb[3], wb[3], ab[3], alb[3], gb[3];
       double jt[36], mc[3], ct[3], rho[3], com[3], io[9], rhs[18];
       // ---- relative pose and {B'} quantities (base axes)
+      relative_pose(tool_pose, base_pose, rot, r_tool);
+      to_base(base_pose, tool_twist, vt, wt);
+      to_base(base_pose, tool_acc, at, alt);
+      to_base(base_pose, base_twist, vb, wb);
+      to_base(base_pose, base_acc, ab, alb);
       for (int a = 0; a < 3; ++a)
-      {
-        r_tool[a] = 0.0;
-        for (int b = 0; b < 3; ++b)
-        {
-          r_tool[a] += rb(b, a) * (tool_pose[4 * b + 3] - base_pose[4 * b + 3]);
-          double s = 0.0;
-          for (int c = 0; c < 3; ++c)
-            s += rb(c, a) * tool_pose[4 * c + b];
-          rot[3 * a + b] = s;
-        }
-        vt[a] = rb(0, a) * tool_twist[0] + rb(1, a) * tool_twist[1] + rb(2, a) * tool_twist[2];
-        wt[a] = rb(0, a) * tool_twist[3] + rb(1, a) * tool_twist[4] + rb(2, a) * tool_twist[5];
-        at[a] = rb(0, a) * tool_acc[0] + rb(1, a) * tool_acc[1] + rb(2, a) * tool_acc[2];
-        alt[a] = rb(0, a) * tool_acc[3] + rb(1, a) * tool_acc[4] + rb(2, a) * tool_acc[5];
-        vb[a] = rb(0, a) * base_twist[0] + rb(1, a) * base_twist[1] + rb(2, a) * base_twist[2];
-        wb[a] = rb(0, a) * base_twist[3] + rb(1, a) * base_twist[4] + rb(2, a) * base_twist[5];
-        ab[a] = rb(0, a) * base_acc[0] + rb(1, a) * base_acc[1] + rb(2, a) * base_acc[2];
-        alb[a] = rb(0, a) * base_acc[3] + rb(1, a) * base_acc[4] + rb(2, a) * base_acc[5];
         gb[a] = rb(0, a) * P.gravity[0] + rb(1, a) * P.gravity[1] + rb(2, a) * P.gravity[2];
-      }
       double m_total = P.tool_mass;
       // tool's own centre of mass and inertia, rotated into base axes
       tool_own_inertia(P, rot, ct, mc, io);
@@ -329,27 +344,13 @@ namespace itd_pin_core
     {
       const double *tp = tool_pose + 16 * k, *bp = base_pose + 16 * k;
       const double *tt = tool_twist + 6 * k, *bt = base_twist + 6 * k;
-      auto rb = [&](int r, int c) { return bp[4 * r + c]; };
       double * M = mass + 36 * k;
       double rot[9], r_tool[3], vt[3], wt[3], vb[3], wb[3], ct[3], mc[3], io[9], rho[3];
       double J[36], lu[36], inv[36], S[36], X[36], diag[6];
       // relative pose and {B'} twists (base axes), as _to_base_frame
-      for (int a = 0; a < 3; ++a)
-      {
-        r_tool[a] = 0.0;
-        for (int b = 0; b < 3; ++b)
-        {
-          r_tool[a] += rb(b, a) * (tp[4 * b + 3] - bp[4 * b + 3]);
-          double s = 0.0;
-          for (int c = 0; c < 3; ++c)
-            s += rb(c, a) * tp[4 * c + b];
-          rot[3 * a + b] = s;
-        }
-        vt[a] = rb(0, a) * tt[0] + rb(1, a) * tt[1] + rb(2, a) * tt[2];
-        wt[a] = rb(0, a) * tt[3] + rb(1, a) * tt[4] + rb(2, a) * tt[5];
-        vb[a] = rb(0, a) * bt[0] + rb(1, a) * bt[1] + rb(2, a) * bt[2];
-        wb[a] = rb(0, a) * bt[3] + rb(1, a) * bt[4] + rb(2, a) * bt[5];
-      }
+      relative_pose(tp, bp, rot, r_tool);
+      to_base(bp, tt, vt, wt);
+      to_base(bp, bt, vb, wb);
       // tool inertia about its origin with the struts' tool-side halves (tool_inertia)
       double m_total = P.tool_mass;
       tool_own_inertia(P, rot, ct, mc, io);
