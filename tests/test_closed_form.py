@@ -69,8 +69,8 @@ def test_batch_equals_single(robot):
 
 def test_slider_rates_are_the_full_kinematics_bit_for_bit(robot):
     """``slider_rates`` (eqs. 1-7 alone: the NumPy reference of a controller's references)
-    equals ``slider_kinematics`` bit for bit, as do the controller's q_d, qd_d; its
-    compiled M_q agrees with ``actuator_mass_matrix`` to rounding."""
+    equals ``slider_kinematics`` bit for bit, and the controller's compiled references
+    agree with both to rounding."""
     rng = np.random.default_rng(11)
     pairs = [random_motion_pair(robot, rng) for _ in range(9)]
     tool, base = (
@@ -88,7 +88,8 @@ def test_slider_rates_are_the_full_kinematics_bit_for_bit(robot):
     assert np.array_equal(rates, kin.qd)
     assert np.abs(rates).max() > 1e-3  # the states move: the velocities are not trivially equal
     q, qd, mass = robot.control_model().references(tool, base)
-    assert np.array_equal(q, kin.q) and np.array_equal(qd, kin.qd)
+    assert np.abs(q - kin.q).max() <= 1e-13 * np.abs(kin.q).max()
+    assert np.abs(qd - kin.qd).max() <= 1e-13 * np.abs(kin.qd).max()
     ref = robot.actuator_mass_matrix(kin.poses.tool_in_base)
     assert np.abs(mass - ref).max() <= 1e-13 * np.abs(ref).max()
 

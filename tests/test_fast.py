@@ -130,19 +130,10 @@ def test_compiled_references_equal_numpy_and_defer_to_it(monkeypatch, robot):
     poses, qd = slider_rates(params, tool, base)
     ref = (poses.q, qd, bot.actuator_mass_matrix(poses.tool_in_base))
     fast = _fast.closed_form_references(params, pack, tool, base)
-    assert np.array_equal(fast[0], ref[0]) and np.array_equal(fast[1], ref[1])
-    assert np.abs(fast[2] - ref[2]).max() <= 1e-13 * np.abs(ref[2]).max()
-    assert np.abs(qd).max() > 1e-3  # moving states
-    # the kernel's own q and qd (its pass computes them for the Jacobian) agree too
-    out = np.empty((400, 6)), np.empty((400, 6)), np.empty((400, 6, 6)), np.empty(400)
-    assert (
-        _fast._require().closed_form_references_batch(
-            pack, tool.pose, tool.twist, base.pose, base.twist, 1e-6, *out
-        )
-        == -1
-    )
-    for got, want in zip(out[:3], ref, strict=True):
+    for got, want in zip(fast, ref, strict=True):
+        assert got.shape == want.shape
         assert np.abs(got - want).max() <= 1e-13 * np.abs(want).max()
+    assert np.abs(qd).max() > 1e-3  # moving states
     # a strut that cannot reach: the reference's error (strut, sample)
     far = tool.pose.copy()
     far[7, 0, 3] += 0.3
@@ -169,4 +160,5 @@ def test_compiled_references_equal_numpy_and_defer_to_it(monkeypatch, robot):
     # a bound above the limit but every condition number inside it: the reference's values
     cond = np.linalg.cond(bot.actuator_jacobian(poses.tool_in_base))
     monkeypatch.setattr(dynamics, "MAX_JACOBIAN_CONDITION", float(cond.max()) * 1.0001)
-    assert np.array_equal(_fast.closed_form_references(params, pack, tool, base)[2], ref[2])
+    for got, want in zip(_fast.closed_form_references(params, pack, tool, base), ref, strict=True):
+        assert np.array_equal(got, want)

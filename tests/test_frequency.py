@@ -274,5 +274,8 @@ def test_frequency_doc_quotes_the_committed_results_and_the_curve_reproduces(rob
     now = study.bode(robot, [1.0])["tremor_band"]["worst_transfer"]
     for ff, per_axis in worst.items():
         for axis, w in per_axis.items():
-            assert now[ff][axis]["transfer"] == pytest.approx(w["transfer"], rel=1e-9)
+            # the linearisation's central differences (POSE_STEP 1e-6) divide the
+            # references' rounding (~1e-17 m) by the step: 1e-9 relative between two
+            # rounding-level variants of the same closed forms; a model change moves it far more
+            assert now[ff][axis]["transfer"] == pytest.approx(w["transfer"], rel=1e-7)
             assert f"{axis} {w['transfer']:.3g} ({w['db']:.1f} dB" in doc

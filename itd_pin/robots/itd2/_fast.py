@@ -163,20 +163,16 @@ def _raise(pack: np.ndarray, info: np.ndarray, n: int) -> None:
 
 
 def closed_form_references(params, pack: np.ndarray, tool, base):
-    """A controller's references: ``(q (N, 6) [m], qd (N, 6) [m/s], M_q (N, 6, 6) [kg])``.
+    """A controller's references in one compiled pass: ``(q (N, 6) [m], qd (N, 6) [m/s],
+    M_q (N, 6, 6) [kg])``, eqs. (1)–(7) and the lumped model's ``J⁻ᵀ M_T J⁻¹ + diag(m_s +
+    m/2)`` (the NumPy reference: ``kinematics.slider_rates`` and
+    ``dynamics.actuator_mass_matrix_closed_form``; within 1e-13, ``tests/test_fast.py``).
 
-    ``q`` and ``qd`` (eqs. 1–7) are the NumPy path's (``kinematics.slider_rates``, bit for
-    bit ``slider_kinematics``: finite-difference linearisations of ``Controller.plan``
-    divide their rounding by a small step); ``M_q``, the lumped model's ``J⁻ᵀ M_T J⁻¹ +
-    diag(m_s + m/2)``, comes from one compiled pass (``_core.closed_form_references_batch``,
-    within 1e-13 of ``dynamics.actuator_mass_matrix_closed_form``: ``tests/test_fast.py``).
-    Where the kernel's Frobenius bound ``|J|_F |J⁻¹|_F`` (at least the condition number)
-    does not clear ``MAX_JACOBIAN_CONDITION``, the NumPy reference decides: the same
-    samples are refused with the same error, and a batch it accepts gets its matrices.
-
-    Raises:
-        UnreachablePoseError, SingularityError: as ``slider_kinematics`` and
-            ``actuator_mass_matrix``.
+    ``tool`` and ``base`` are batched world states. Where a strut cannot reach or lies
+    across its guide, or the kernel's Frobenius bound ``|J|_F |J⁻¹|_F`` (at least the
+    condition number) does not clear ``MAX_JACOBIAN_CONDITION``, the NumPy reference
+    decides for the whole batch: the same samples are refused with the same errors, and a
+    batch it accepts gets its values.
     """
     from itd_pin.robots.itd2.dynamics import (
         MAX_JACOBIAN_CONDITION,
@@ -186,15 +182,15 @@ def closed_form_references(params, pack: np.ndarray, tool, base):
     from itd_pin.state import batch_pair
 
     tb, bb = batch_pair(tool, base)
-    poses, qd = slider_rates(params, tb, bb)  # the workspace errors, as the NumPy path's
     n = tb.batch_size
-    q_k, qd_k, mass, bound = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6, 6)), np.empty(n)
+    q, qd, mass, bound = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6, 6)), np.empty(n)
     failed = _require().closed_form_references_batch(
-        pack, tb.pose, tb.twist, bb.pose, bb.twist, SINGULAR_STRUT_Z_RATIO, q_k, qd_k, mass, bound
+        pack, tb.pose, tb.twist, bb.pose, bb.twist, SINGULAR_STRUT_Z_RATIO, q, qd, mass, bound
     )
     if failed >= 0 or not np.all(bound <= MAX_JACOBIAN_CONDITION):  # NaN included
-        mass = actuator_mass_matrix_closed_form(params, poses.tool_in_base, poses)
-    return poses.q, qd, mass
+        poses, qd = slider_rates(params, tb, bb)
+        return poses.q, qd, actuator_mass_matrix_closed_form(params, poses.tool_in_base, poses)
+    return q, qd, mass
 
 
 def _require():

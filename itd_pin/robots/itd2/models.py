@@ -150,9 +150,9 @@ class ClosedFormControlModel:
         return self._generic
 
     def references(self, tool: BodyState, base: BodyState):
-        """Closed-form ``q_d, q̇_d`` (eqs. 1–7: the robot's ``slider_kinematics`` bit for bit)
-        and ``M_q`` at the reference pose (its ``actuator_mass_matrix`` to rounding, in one
-        compiled pass: ``_fast.closed_form_references``)."""
+        """Closed-form ``q_d, q̇_d`` (eqs. 1–7) and ``M_q`` at the reference pose, in one
+        compiled pass (the robot's ``slider_kinematics`` and ``actuator_mass_matrix`` to
+        rounding; their errors where a reference leaves the workspace)."""
         robot = self.robot
         return closed_form_references(robot.params, robot._kernel_constants(False), tool, base)
 
