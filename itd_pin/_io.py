@@ -285,11 +285,11 @@ class OutputSet:
 
 def _write_stdout(data: bytes, stream=None) -> None:
     """``data`` to ``stream`` (default: ``sys.stdout`` now): through a text stream's binary
-    buffer where it has one; a text stream without one (a notebook's, ``redirect_stdout``'s)
-    gets it decoded as UTF-8; a binary stream gets the bytes."""
+    buffer where it has one; any other stream that is not a binary one (a notebook's,
+    ``redirect_stdout``'s) gets it decoded as UTF-8; a binary stream gets the bytes."""
     target = stream if stream is not None else sys.stdout
     binary = getattr(target, "buffer", None)
-    if binary is None and isinstance(target, io.TextIOBase):
+    if binary is None and not isinstance(target, (io.RawIOBase, io.BufferedIOBase)):
         target.write(data.decode("utf-8"))
         target.flush()
         return

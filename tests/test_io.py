@@ -148,3 +148,24 @@ def test_a_text_stdout_without_a_buffer_gets_the_documents(monkeypatch):
     with contextlib.redirect_stdout(text):
         assert main(["simulate", "--duration", "0.01", "--json", "-"]) == 0
     assert json.loads(text.getvalue()[text.getvalue().index("{") :])["settings"]
+
+
+def test_a_text_like_stdout_that_is_not_an_io_text_stream_gets_text():
+    """A duck-typed text stream (a write(str) object, not an io.TextIOBase) gets str."""
+    import contextlib
+
+    class Sink:
+        def __init__(self):
+            self.parts = []
+
+        def write(self, text):
+            assert isinstance(text, str)
+            self.parts.append(text)
+
+        def flush(self):
+            pass
+
+    sink = Sink()
+    with contextlib.redirect_stdout(sink):
+        write_text_atomic("-", "doc\n")
+    assert "".join(sink.parts) == "doc\n"
