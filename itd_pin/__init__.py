@@ -1,10 +1,28 @@
 """itd-pin: dynamics and control of hand-held parallel robots, backed by Pinocchio.
 
-The first robot is the ITD II hexapod of Wagner et al., "Disturbance Feed
-Forward Control of a Handheld Parallel Robot" (ICINCO 2007).
+The top level is the closed loop and its parts, for any closed chain:
 
-The public names below are imported on first use (PEP 562), so that ``import itd_pin.cli``
-(the command line: ``--help``, ``--version``, argument errors) does not wait for Pinocchio.
+* the robot: :class:`ClosedChain` (a URDF with ``<loop>`` elements, an extended URDF or
+  an MJCF file; or ``ClosedChain.example(name)``), its :class:`Workspace`, the
+  closed-loop model (:func:`load_closed_loop_model`) and inverse dynamics
+  (:func:`closed_loop_inverse_dynamics`);
+* the states and motions: :class:`BodyState` (pose, twist, acceleration in world axes),
+  :mod:`motion` (hand motions and tool paths);
+* the loop: :func:`simulate` → :class:`SimulationResult`, with its
+  :class:`Controller` (:class:`ControllerConfig`; the robot's :class:`ControlModel`),
+  its :class:`Plant` (:class:`PlantConfig`; :class:`MujocoPlant` for cross-checks),
+  its sensors (:class:`Sensors`, :class:`BaseSensor`, :class:`SliderSensor`, :class:`Imu`,
+  :class:`OpticalTracker`) and base-state estimator (:func:`base_sensing`,
+  :class:`BaseStateFilter`, :class:`EstimatorConfig`);
+* the viewer (:class:`Viewer`, meshcat) and the exceptions (one base, :class:`ItdError`).
+
+The ITD II of Wagner et al., "Disturbance Feed Forward Control of a Handheld Parallel
+Robot" (ICINCO 2007), lives in :mod:`itd_pin.robots.itd2` (its parameters, URDF
+generator, closed forms); :class:`Robot` is kept here as the one shortcut.
+
+The public names are imported on first use (PEP 562), so that ``import itd_pin.cli``
+(the command line: ``--help``, ``--version``, argument errors) does not wait for
+Pinocchio; ``__version__`` is read from the installed package's metadata.
 """
 
 from __future__ import annotations
@@ -12,70 +30,129 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING
 
-__version__ = "0.1.0"
-
 # public name -> module that defines it
 _LAZY = {
-    "motion": "itd_pin.motion",
-    "RobotParams": "itd_pin.robots.itd2.params",
-    "generate_urdf": "itd_pin.robots.itd2.urdf",
-    "ClosedLoopForces": "itd_pin.dynamics.closed_loop",
-    "closed_loop_inverse_dynamics": "itd_pin.dynamics.closed_loop",
-    "FORCE_MODELS": "itd_pin.robots.itd2.inverse",
-    "ActuatorForces": "itd_pin.robots.itd2.inverse",
-    "ActuationError": "itd_pin.exceptions",
-    "AssemblyError": "itd_pin.exceptions",
-    "ConvergenceError": "itd_pin.exceptions",
-    "InvalidInputError": "itd_pin.exceptions",
-    "InvalidParameterError": "itd_pin.exceptions",
-    "ItdError": "itd_pin.exceptions",
-    "OutputPathError": "itd_pin.exceptions",
-    "OutputWriteError": "itd_pin.exceptions",
-    "SingularityError": "itd_pin.exceptions",
-    "StrokeLimitError": "itd_pin.exceptions",
-    "UnreachablePoseError": "itd_pin.exceptions",
-    "UrdfLoopError": "itd_pin.exceptions",
-    "SliderKinematics": "itd_pin.robots.itd2.kinematics",
-    "SliderPoses": "itd_pin.robots.itd2.kinematics",
-    "slider_kinematics": "itd_pin.robots.itd2.kinematics",
+    # the chain and its dynamics
     "ClosedChain": "itd_pin.model.chain",
     "Workspace": "itd_pin.model.chain",
     "ClosedLoopModel": "itd_pin.model.loader",
     "LoopClosure": "itd_pin.model.loader",
     "load_closed_loop_model": "itd_pin.model.loader",
-    "Robot": "itd_pin.robots.itd2.robot",
-    "RobotIndices": "itd_pin.robots.itd2.robot",
-    "WorkspaceReport": "itd_pin.robots.itd2.robot",
+    "ClosedLoopForces": "itd_pin.dynamics.closed_loop",
+    "closed_loop_inverse_dynamics": "itd_pin.dynamics.closed_loop",
+    # states and motions
     "BodyState": "itd_pin.state",
+    "motion": "itd_pin.motion",
+    # the loop and its parts
+    "simulate": "itd_pin.simulation.loop",
+    "SimulationResult": "itd_pin.simulation.loop",
+    "Controller": "itd_pin.control.controller",
+    "ControllerConfig": "itd_pin.control.controller",
+    "ControlModel": "itd_pin.control.controller",
+    "PinocchioControlModel": "itd_pin.control.controller",
+    "Plant": "itd_pin.simulation.plant",
+    "PlantConfig": "itd_pin.simulation.plant",
+    "PlantResult": "itd_pin.simulation.plant",
+    "Friction": "itd_pin.simulation.plant",
+    "MujocoPlant": "itd_pin.simulation.mujoco_plant",
+    "Sensors": "itd_pin.control.sensors",
+    "BaseSensor": "itd_pin.control.sensors",
+    "SliderSensor": "itd_pin.control.sensors",
+    "Imu": "itd_pin.control.sensors",
+    "OpticalTracker": "itd_pin.control.sensors",
+    "base_sensing": "itd_pin.estimation.sensing",
+    "BaseStateFilter": "itd_pin.estimation.eskf",
+    "EstimatorConfig": "itd_pin.estimation.eskf",
+    "EstimatedBase": "itd_pin.estimation.eskf",
+    "Viewer": "itd_pin.viz",
+    # the one robot-layer shortcut
+    "Robot": "itd_pin.robots.itd2.robot",
+    # exceptions and warnings
+    "ActuationError": "itd_pin.exceptions",
+    "ActuatorLimitWarning": "itd_pin.exceptions",
+    "AssemblyError": "itd_pin.exceptions",
+    "CompiledCoreError": "itd_pin.compiled",
+    "ConvergenceError": "itd_pin.exceptions",
+    "EstimatorDivergedError": "itd_pin.exceptions",
+    "IntegrationError": "itd_pin.simulation.plant",
+    "InvalidInputError": "itd_pin.exceptions",
+    "InvalidParameterError": "itd_pin.exceptions",
+    "ItdError": "itd_pin.exceptions",
+    "ItdWarning": "itd_pin.exceptions",
+    "OutputPathError": "itd_pin.exceptions",
+    "OutputWriteError": "itd_pin.exceptions",
+    "PoorExcitationError": "itd_pin.exceptions",
+    "RecordingError": "itd_pin.exceptions",
+    "SingularityError": "itd_pin.exceptions",
+    "StrokeLimitError": "itd_pin.exceptions",
+    "TrajectoryError": "itd_pin.simulation.plant",
+    "UnreachablePoseError": "itd_pin.exceptions",
+    "UrdfLoopError": "itd_pin.exceptions",
 }
 
 
+def _version() -> str:
+    """The installed distribution's version; in a source tree that is not installed (a
+    checkout on ``PYTHONPATH``), the one ``pyproject.toml`` declares."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("itd-pin")
+    except metadata.PackageNotFoundError:
+        import re
+        from pathlib import Path
+
+        pyproject = Path(__file__).resolve().parents[1] / "pyproject.toml"
+        found = re.search(r'^version\s*=\s*"([^"]+)"', pyproject.read_text(encoding="utf-8"), re.M)
+        if found is None:  # pragma: no cover - a broken checkout
+            raise
+        return found.group(1)
+
+
 def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'itd_pin' has no attribute {name!r}")
-    mod = importlib.import_module(module)
-    value = mod if module == f"itd_pin.{name}" else getattr(mod, name)
+    if name == "__version__":
+        value = _version()
+    else:
+        module = _LAZY.get(name)
+        if module is None:
+            raise AttributeError(f"module 'itd_pin' has no attribute {name!r}")
+        mod = importlib.import_module(module)
+        value = mod if module == f"itd_pin.{name}" else getattr(mod, name)
     globals()[name] = value  # once imported, a plain attribute
     return value
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+    return sorted(set(globals()) | set(_LAZY) | {"__version__"})
 
 
 if TYPE_CHECKING:
     from itd_pin import motion
+    from itd_pin.compiled import CompiledCoreError
+    from itd_pin.control.controller import (
+        Controller,
+        ControllerConfig,
+        ControlModel,
+        PinocchioControlModel,
+    )
+    from itd_pin.control.sensors import BaseSensor, Imu, OpticalTracker, Sensors, SliderSensor
     from itd_pin.dynamics.closed_loop import ClosedLoopForces, closed_loop_inverse_dynamics
+    from itd_pin.estimation.eskf import BaseStateFilter, EstimatedBase, EstimatorConfig
+    from itd_pin.estimation.sensing import base_sensing
     from itd_pin.exceptions import (
         ActuationError,
+        ActuatorLimitWarning,
         AssemblyError,
         ConvergenceError,
+        EstimatorDivergedError,
         InvalidInputError,
         InvalidParameterError,
         ItdError,
+        ItdWarning,
         OutputPathError,
         OutputWriteError,
+        PoorExcitationError,
+        RecordingError,
         SingularityError,
         StrokeLimitError,
         UnreachablePoseError,
@@ -83,44 +160,73 @@ if TYPE_CHECKING:
     )
     from itd_pin.model.chain import ClosedChain, Workspace
     from itd_pin.model.loader import ClosedLoopModel, LoopClosure, load_closed_loop_model
-    from itd_pin.robots.itd2.inverse import FORCE_MODELS, ActuatorForces
-    from itd_pin.robots.itd2.kinematics import SliderKinematics, SliderPoses, slider_kinematics
-    from itd_pin.robots.itd2.params import RobotParams
-    from itd_pin.robots.itd2.robot import Robot, RobotIndices, WorkspaceReport
-    from itd_pin.robots.itd2.urdf import generate_urdf
+    from itd_pin.robots.itd2.robot import Robot
+    from itd_pin.simulation.loop import SimulationResult, simulate
+    from itd_pin.simulation.mujoco_plant import MujocoPlant
+    from itd_pin.simulation.plant import (
+        Friction,
+        IntegrationError,
+        Plant,
+        PlantConfig,
+        PlantResult,
+        TrajectoryError,
+    )
     from itd_pin.state import BodyState
+    from itd_pin.viz import Viewer
+
+    __version__: str
 
 __all__ = [
-    "FORCE_MODELS",
     "ActuationError",
-    "ActuatorForces",
+    "ActuatorLimitWarning",
     "AssemblyError",
+    "BaseSensor",
+    "BaseStateFilter",
     "BodyState",
     "ClosedChain",
     "ClosedLoopForces",
     "ClosedLoopModel",
+    "CompiledCoreError",
+    "ControlModel",
+    "Controller",
+    "ControllerConfig",
     "ConvergenceError",
+    "EstimatedBase",
+    "EstimatorConfig",
+    "EstimatorDivergedError",
+    "Friction",
+    "Imu",
+    "IntegrationError",
     "InvalidInputError",
     "InvalidParameterError",
     "ItdError",
+    "ItdWarning",
     "LoopClosure",
+    "MujocoPlant",
+    "OpticalTracker",
     "OutputPathError",
     "OutputWriteError",
+    "PinocchioControlModel",
+    "Plant",
+    "PlantConfig",
+    "PlantResult",
+    "PoorExcitationError",
+    "RecordingError",
     "Robot",
-    "RobotIndices",
-    "RobotParams",
+    "Sensors",
+    "SimulationResult",
     "SingularityError",
-    "SliderKinematics",
-    "SliderPoses",
+    "SliderSensor",
     "StrokeLimitError",
+    "TrajectoryError",
     "UnreachablePoseError",
     "UrdfLoopError",
+    "Viewer",
     "Workspace",
-    "WorkspaceReport",
     "__version__",
+    "base_sensing",
     "closed_loop_inverse_dynamics",
-    "generate_urdf",
     "load_closed_loop_model",
     "motion",
-    "slider_kinematics",
+    "simulate",
 ]

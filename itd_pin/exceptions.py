@@ -15,7 +15,7 @@ class ItdError(Exception):
 
 
 class InvalidParameterError(ItdError, ValueError):
-    """A :class:`~itd_pin.RobotParams` field is invalid.
+    """A :class:`~itd_pin.robots.itd2.RobotParams` field is invalid.
 
     Attributes:
         field: Name of the offending field.

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import json
 
-from itd_pin import RobotParams, generate_urdf
 from itd_pin.cli import main
+from itd_pin.robots.itd2 import RobotParams, generate_urdf
 
 
 def test_summary_writes_json(tmp_path, capsys):

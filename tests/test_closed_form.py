@@ -9,14 +9,8 @@ import pinocchio as pin
 import pytest
 from conftest import SmoothMotion, random_motion_pair, random_rigid, random_workspace_pose
 
-from itd_pin import (
-    BodyState,
-    InvalidInputError,
-    Robot,
-    RobotParams,
-    SingularityError,
-    UnreachablePoseError,
-)
+from itd_pin import BodyState, InvalidInputError, Robot, SingularityError, UnreachablePoseError
+from itd_pin.robots.itd2 import RobotParams
 from itd_pin.robots.itd2 import kinematics as closed_form
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED

@@ -13,7 +13,6 @@ from itd_pin import (
     BodyState,
     InvalidInputError,
     Robot,
-    RobotParams,
     SingularityError,
     StrokeLimitError,
     UnreachablePoseError,
@@ -22,6 +21,7 @@ from itd_pin import (
 )
 from itd_pin.model import closures
 from itd_pin.model.examples import example_robot_urdf
+from itd_pin.robots.itd2 import RobotParams
 from itd_pin.robots.itd2.dynamics import FORCE_COMPONENTS
 
 

@@ -7,7 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from itd_pin import InvalidParameterError, RobotParams
+from itd_pin import InvalidParameterError
+from itd_pin.robots.itd2 import RobotParams
 
 
 def test_default_is_valid_and_frozen():

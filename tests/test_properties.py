@@ -15,9 +15,10 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from itd_pin import BodyState, ItdError, RobotParams, motion
+from itd_pin import BodyState, ItdError, motion
 from itd_pin.control.controller import ControllerConfig
 from itd_pin.control.sensors import BaseSensor
+from itd_pin.robots.itd2 import RobotParams
 from itd_pin.simulation.plant import PlantConfig
 
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True, width=64)

@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from itd_pin import RobotParams
 from itd_pin.cli import main
 from itd_pin.experiments import paper, timing_fit
 from itd_pin.experiments.calibration import fig4_pd_transfer
 from itd_pin.experiments.report import TABLE_END, TABLE_START, reproduction_doc, results_table
+from itd_pin.robots.itd2 import RobotParams
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "docs" / "reproduction" / "results.json"

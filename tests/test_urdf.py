@@ -10,7 +10,8 @@ import pytest
 import yourdfpy
 from conftest import random_motion_pair
 
-from itd_pin import InvalidInputError, Robot, RobotParams, generate_urdf
+from itd_pin import InvalidInputError, Robot
+from itd_pin.robots.itd2 import RobotParams, generate_urdf
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "urdf" / "itd2.urdf"

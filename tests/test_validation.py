@@ -6,10 +6,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from itd_pin import BodyState, InvalidInputError, InvalidParameterError, RobotParams, motion
+from itd_pin import BodyState, InvalidInputError, InvalidParameterError, motion
 from itd_pin._validation import ROTATION_TOLERANCE, check_homogeneous
 from itd_pin.control.controller import ControllerConfig
 from itd_pin.exceptions import StrokeLimitError
+from itd_pin.robots.itd2 import RobotParams
 from itd_pin.simulation.loop import simulate
 
 

@@ -156,11 +156,11 @@ def run_cell(job: dict) -> dict:
     ``job``: ``scenario``, ``model``, ``plant``, ``duration`` [s]; optional
     ``sensors="ideal"`` replaces the realistic plant's noisy, delayed sensors.
     """
-    from itd_pin import RobotParams
     from itd_pin import motion as motions
     from itd_pin.control.controller import ControllerConfig
     from itd_pin.control.sensors import BaseSensor, Sensors
     from itd_pin.exceptions import ItdError
+    from itd_pin.robots.itd2 import RobotParams
     from itd_pin.robots.itd2.robot import Robot
     from itd_pin.simulation.loop import simulate
 

@@ -65,7 +65,7 @@ def record(
 
     Args:
         robot: the controller's (nominal) :class:`~itd_pin.Robot`.
-        true_params: the plant's :class:`~itd_pin.RobotParams`.
+        true_params: the plant's :class:`~itd_pin.robots.itd2.RobotParams`.
         friction: the plant's ``Friction`` or ``None``.
         tool_motion: desired tool motion (world; base at rest at the origin).
         duration: [s].
