@@ -17,7 +17,7 @@ Three layers, each usable alone:
   files and every folder the run created are removed.
 
 Using it in a command (the CLI does the ``OutputSet`` part for every command; see
-``itd_pin.cli._output_option``)::
+``itd_pin.cli._common.output_option``)::
 
     outputs = OutputSet()
     outputs.expect("--json", args.json, "json")   # checked now, before the work

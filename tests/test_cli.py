@@ -106,3 +106,36 @@ def test_one_commands_parser_is_the_full_parsers(capsys):
     with pytest.raises(SystemExit):
         one.parse_args(["bogus"])
     assert "choose from 'summary', 'simulate'" in capsys.readouterr().err
+
+
+def test_parsing_loads_neither_pinocchio_nor_the_robot_layer():
+    """``--help``, ``--version`` and a bad argument answer before any heavy import (each
+    command module imports its libraries inside ``run``): the CLI starts fast."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from itd_pin.cli import COMMANDS, main\n"
+        "for argv in (['--version'], ['--help'], ['simulate', '--seed', '-1'],\n"
+        "             *([c.NAME, '--help'] for c in COMMANDS)):\n"
+        "    main(argv)\n"
+        "heavy = ('pinocchio', 'matplotlib', 'scipy', 'itd_pin.robots', 'itd_pin.model')\n"
+        "print(sorted(m for m in sys.modules if m.startswith(heavy)))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert out.stdout.splitlines()[-1] == "[]", out.stdout[-2000:]
+
+
+def test_every_command_is_one_module():
+    """``itd-pin --help`` lists the modules of :data:`itd_pin.cli.COMMANDS`, in order, each
+    with its own arguments and ``run``."""
+    from itd_pin.cli import COMMANDS, build_parser
+
+    sub = build_parser()._subparsers._group_actions[0]
+    assert list(sub.choices) == [c.NAME for c in COMMANDS]
+    for cmd in COMMANDS:
+        assert sub.choices[cmd.NAME].get_default("func") is cmd.run
+        assert cmd.__name__ == "itd_pin.cli." + cmd.NAME.replace("-", "_")

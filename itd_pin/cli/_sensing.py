@@ -1,0 +1,95 @@
+"""``simulate``'s base sensing: ``--base-sensing`` and the IMU / tracker options
+(docs/ESTIMATION.md)."""
+
+from __future__ import annotations
+
+import argparse
+
+from itd_pin.cli._common import number
+from itd_pin.exceptions import InvalidInputError
+
+SENSING_FLAGS = {
+    "tracker_rate": "--tracker-rate",
+    "tracker_latency": "--tracker-latency",
+    "tracker_position_noise": "--tracker-noise",
+    "tracker_orientation_noise": "--tracker-orientation-noise",
+    "tracker_dropout": "--tracker-dropout",
+    "imu_rate": "--imu-rate",
+    "imu": "--imu",
+}
+"""API argument names of the base sensing -> their command-line flags."""
+
+
+def with_flag_names(fn, *args, **kwargs):
+    """Call ``fn``; a sensing error names the command-line flag instead of the argument."""
+    try:
+        return fn(*args, **kwargs)
+    except InvalidInputError as exc:
+        flag = SENSING_FLAGS.get(exc.argument)
+        if flag is None:
+            raise
+        message = str(exc).split(": ", 1)[1]
+        raise InvalidInputError(flag, message) from None
+
+
+def base_sensing(args: argparse.Namespace, measured):
+    """The ``--base-sensing`` choice with its sensor options."""
+    from itd_pin.control.sensors import Imu, OpticalTracker
+    from itd_pin.estimation import base_sensing
+
+    def build():
+        tracker = OpticalTracker(
+            rate=args.tracker_rate,
+            latency=args.tracker_latency,
+            position_noise=args.tracker_noise,
+            orientation_noise=args.tracker_orientation_noise,
+            dropout=args.tracker_dropout,
+        )
+        imu = Imu.grade(args.imu, rate=args.imu_rate)
+        return base_sensing(args.base_sensing, measured, imu, tracker)
+
+    return with_flag_names(build)
+
+
+def sensing_options(p: argparse.ArgumentParser) -> None:
+    """``--base-sensing`` and the IMU / tracker options (docs/ESTIMATION.md)."""
+    p.add_argument(
+        "--base-sensing",
+        choices=("ideal", "measured", "tracker", "estimator"),
+        default="measured",
+        help="base state for the controller: true (ideal), delayed true with --delay/--noise "
+        "(measured, the default), optical tracker alone, or IMU + tracker Kalman filter",
+    )
+    p.add_argument(
+        "--tracker-rate", type=number(lo=1, unit="Hz"), default=100.0, help="[Hz] frame rate"
+    )
+    p.add_argument(
+        "--tracker-latency",
+        type=number(lo=0, unit="s"),
+        default=10e-3,
+        help="[s] tracker latency (below the run's duration)",
+    )
+    p.add_argument(
+        "--tracker-noise", type=number(lo=0, unit="m"), default=0.05e-3, help="[m] position σ"
+    )
+    p.add_argument(
+        "--tracker-orientation-noise",
+        type=number(lo=0, unit="rad"),
+        default=0.5e-3,
+        help="[rad] orientation σ",
+    )
+    p.add_argument(
+        "--tracker-dropout",
+        type=number(lo=0, hi=1, hi_open=True),
+        default=0.01,
+        help="dropped-frame probability",
+    )
+    p.add_argument(
+        "--imu", choices=("consumer", "tactical", "ideal"), default="tactical", help="IMU grade"
+    )
+    p.add_argument(
+        "--imu-rate",
+        type=number(lo=0, lo_open=True, unit="Hz"),
+        default=1000.0,
+        help="[Hz] IMU sample rate (its period divides the controller sample)",
+    )

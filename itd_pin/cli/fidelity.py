@@ -1,0 +1,55 @@
+"""``itd-pin fidelity``: the model-fidelity benchmark, feed-forward models x plants."""
+
+from __future__ import annotations
+
+import argparse
+
+from itd_pin._io import write_text_atomic
+from itd_pin.cli._common import wrote
+from itd_pin.cli._robot import ROBOTS, no_path_options, robot_chain, robot_options
+from itd_pin.cli._study import run_study, study_options
+from itd_pin.exceptions import InvalidInputError
+
+NAME = "fidelity"
+HELP = "model-fidelity benchmark: feed-forward models x plants"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The study's options and the robot."""
+    study_options(p, "out/fidelity", "reduced durations (<= 2 min)", "FIDELITY.md")
+    robot_options(p)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the benchmark (the ITD II's, or a chain's) and print its table."""
+    from itd_pin.experiments import fidelity
+
+    if args.robot == "itd2":
+        no_path_options(args)
+        print(fidelity.table(run_study(fidelity.run, args)))
+        return 0
+    from pathlib import Path
+
+    from itd_pin.experiments import chain_fidelity
+
+    chain = robot_chain(args)  # refused before the run, in the CLI's words
+    if chain.tool_frame is None or not chain.task_axes:
+        raise InvalidInputError("--tool-frame", "name the robot's tool frame (and --task-axes)")
+    spec = args.robot
+    if args.robot not in ROBOTS:
+        spec = {
+            "path": str(Path(args.robot).resolve()),
+            "actuated": args.actuated.split(",") if args.actuated else None,
+            "root": args.root,
+            "tool": args.tool_frame,
+            "task_axes": args.task_axes.split(",") if args.task_axes else None,
+        }
+
+    def study(out, quick, executor, json_path, report_path):
+        res = chain_fidelity.run(spec, out, quick=quick, executor=executor, json_path=json_path)
+        if report_path:
+            wrote(write_text_atomic(report_path, fidelity.report(out, chain=res)))
+        return res
+
+    print(chain_fidelity.table(run_study(study, args)))
+    return 0

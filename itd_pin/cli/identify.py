@@ -1,0 +1,122 @@
+"""``itd-pin identify``: dynamic parameters and friction from a recording (or a simulated
+one)."""
+
+from __future__ import annotations
+
+import argparse
+
+from itd_pin._io import write_json_atomic, write_text_atomic
+from itd_pin.cli._common import SEED, number, output_option, wrote
+from itd_pin.exceptions import InvalidInputError
+
+NAME = "identify"
+HELP = "identify dynamic parameters and friction from a recording (or a simulated one)"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The source (``--data`` or ``--simulate``), their options, the outputs."""
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument(
+        "--data", metavar="CSV", help="recording: t [s], q0.. [m], F0.. [N] or i0.. [A]"
+    )
+    src.add_argument(
+        "--simulate", action="store_true",
+        help="record an excitation run on a perturbed plant, identify, validate on a held-out run",
+    )  # fmt: skip
+    p.add_argument(
+        "--motor-constant",
+        type=number(float, lo=0.0, lo_open=True),
+        default=None,
+        help="[N/A] for current columns i0..",
+    )
+    p.add_argument(
+        "--held-forces",
+        action="store_true",
+        help="--data: the forces are commands held over each sample (zero-order hold)",
+    )
+    _simulate_options(p)
+    output_option(p, "--json", "json", "write the report as JSON", allow_stdout=True)
+    output_option(
+        p, "--plot", "plot", "measured vs predicted forces (held-out run / the recording)"
+    )
+    output_option(p, "--report", "text", "update the results block of this IDENTIFICATION.md")
+
+
+def _simulate_options(p: argparse.ArgumentParser) -> None:
+    """The options of ``--simulate``: the perturbed plant and its excitation run."""
+    p.add_argument(
+        "--perturb",
+        type=number(float, lo=0.0, hi=0.5),
+        default=0.2,
+        help="--simulate: relative mass and inertia error of the plant (seeded)",
+    )
+    p.add_argument(
+        "--perturb-mode",
+        choices=("uniform", "scale"),
+        default="uniform",
+        help="--simulate: 'uniform' seeded errors per body, or masses, inertias x (1 + perturb)",
+    )
+    p.add_argument(
+        "--fig4",
+        action="store_true",
+        help="--simulate: also the Fig. 4 case on that plant with identified / true / nominal FF",
+    )
+    p.add_argument(
+        "--friction",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="--simulate: actuator friction on the plant",
+    )
+    p.add_argument(
+        "--duration",
+        type=number(float, lo=1.0),
+        default=20.0,
+        help="--simulate: [s] excitation recording",
+    )
+    p.add_argument(
+        "--design-iterations",
+        type=number(int, lo=0),
+        default=5,
+        help="--simulate: optimiser iterations of the excitation designer",
+    )
+    p.add_argument(
+        "--seed", type=SEED, default=0, help="--simulate: seed (plant, excitation, noise)"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Identify (from the recording or a simulated one); print, plot, write the report."""
+    from pathlib import Path
+
+    from itd_pin.experiments import identification as ex
+
+    text = None
+    if args.report:  # checked before the run (minutes long), not after it
+        if not (args.simulate and args.fig4):
+            raise InvalidInputError("--report", "needs --simulate --fig4 (the quoted results)")
+        try:
+            text = Path(args.report).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InvalidInputError(
+                "--report", f"{args.report}: cannot read the document to update ({exc})"
+            ) from None
+    if args.simulate:
+        report = ex.simulate_identification(
+            perturb=args.perturb, friction=args.friction, seed=args.seed,
+            duration=args.duration, design_iterations=args.design_iterations,
+            perturb_mode=args.perturb_mode, fig4=args.fig4,
+        )  # fmt: skip
+        print(ex.summary(report))
+    else:
+        report = ex.identify_csv(
+            args.data, motor_constant=args.motor_constant, held_forces=args.held_forces
+        )
+        print(ex.summary(report))
+    if args.plot:
+        wrote(ex.plot(report, args.plot))
+    report.pop("_series", None)
+    if args.json:
+        wrote(write_json_atomic(args.json, report))
+    if text is not None:
+        wrote(write_text_atomic(args.report, ex.updated_doc(text, report)))
+    return 0

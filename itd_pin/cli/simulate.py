@@ -1,0 +1,348 @@
+"""``itd-pin simulate``: run the closed loop and print the paper's metrics."""
+
+from __future__ import annotations
+
+import argparse
+
+from itd_pin._io import write_json_atomic
+from itd_pin._validation import plain
+from itd_pin.cli._common import SEED, number, output_option, wrote
+from itd_pin.cli._robot import no_path_options, robot_chain, robot_options
+from itd_pin.cli._sensing import base_sensing, sensing_options, with_flag_names
+from itd_pin.exceptions import InvalidInputError
+
+NAME = "simulate"
+HELP = "run the closed loop and print the paper's metrics"
+
+_ITD_ONLY = {  # options only the ITD II has (its strut models): (flag, default)
+    "plant_struts": ("--plant-struts", "distributed"),
+}
+_HAND_HELD_ONLY = {  # options of the base sensing, refused for a fixed root: (flag, default)
+    "noise": ("--noise", "none"),
+    "base_sensing": ("--base-sensing", "measured"),
+}
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The hand and tool motion, the controller and its sensing, the plant, the outputs and
+    the robot."""
+    _motion_options(p)
+    _controller_options(p)
+    _plant_options(p)
+    output_option(p, "--json", "json", "write the metrics as JSON", allow_stdout=True)
+    output_option(p, "--plot", "plot", "write the figure (PNG, PDF, SVG, ...)")
+    output_option(p, "--npz", "file", "write every time series (.npz)")
+    output_option(p, "--csv", "text", "write the main time series (CSV)", allow_stdout=True)
+    robot_options(p)
+
+
+def _motion_options(p: argparse.ArgumentParser) -> None:
+    """The hand's motion of the base (``--stimulus``) and the desired tool motion."""
+    p.add_argument(
+        "--stimulus",
+        choices=("sine", "tremor", "tremor+drift", "csv", "none"),
+        default=None,
+        help="hand motion of the base (default: sine; none for a fixed-base --robot)",
+    )
+    p.add_argument(
+        "--axis",
+        choices=("x", "y", "z", "rx", "ry", "rz"),
+        default="x",
+        help="axis of the sine (x, y, z: translation [m]; rx, ry, rz: rotation [rad])",
+    )
+    p.add_argument(
+        "--amplitude", type=number(), default=1e-3, help="[m] or [rad] (sine; may be negative)"
+    )
+    p.add_argument(
+        "--frequency", type=number(lo=0, lo_open=True, unit="Hz"), default=12.0, help="[Hz] (sine)"
+    )
+    p.add_argument(
+        "--base-csv", help="recorded base motion (t,x,y,z,qx,qy,qz,qw) for --stimulus csv"
+    )
+    p.add_argument("--tool", choices=("hold", "circle"), default="hold", help="desired tool motion")
+    p.add_argument(
+        "--radius",
+        type=number(lo=0, lo_open=True, unit="m"),
+        default=0.01,
+        help="[m] circle radius",
+    )
+    p.add_argument(
+        "--speed",
+        type=number(lo=0, lo_open=True, unit="m/s"),
+        default=0.1,
+        help="[m/s] circle feed speed",
+    )
+
+
+def _controller_options(p: argparse.ArgumentParser) -> None:
+    """The controller: feed-forward, servo, base sensing and its compensation."""
+    p.add_argument(
+        "--ff",
+        default=None,
+        help="feed-forward: none, closed_form (default), closed_form_no_velocity_terms, "
+        "pinocchio_lumped, pinocchio_distributed; other robots: none, pinocchio (default)",
+    )
+    p.add_argument(
+        "--omega",
+        type=number(lo=0, lo_open=True, unit="rad/s"),
+        default=60.0,
+        help="[rad/s] servo frequency",
+    )
+    p.add_argument(
+        "--delay",
+        type=number(lo=0, unit="s"),
+        default=1e-3,
+        help="[s] base-sensor delay (a whole number of controller samples, shorter than the run)",
+    )
+    p.add_argument("--noise", choices=("none", "paper"), default="none", help="base-sensor noise")
+    sensing_options(p)
+    p.add_argument(
+        "--ff-lead", type=number(unit="s"), default=0.0, help="[s] feed-forward lead (0: paper)"
+    )
+    p.add_argument(
+        "--delay-compensation",
+        type=number(lo=0, unit="s"),
+        default=0.0,
+        help="[s] predict the base this far ahead (0: paper)",
+    )
+    p.add_argument(
+        "--no-gravity-compensation", action="store_true", help="no gravity term in the servo"
+    )
+
+
+def _plant_options(p: argparse.ArgumentParser) -> None:
+    """The simulated robot: saturation, strut model, integration, duration, seed."""
+    p.add_argument(
+        "--saturate",
+        action="store_true",
+        help="clip every actuator force at its limit (the ITD II's RobotParams, another "
+        "robot's URDF effort), as real motors do; the error then shows the consequence",
+    )
+    p.add_argument(
+        "--plant-struts",
+        choices=("distributed", "lumped"),
+        default="distributed",
+        help="strut model of the simulated robot (the reproduction uses lumped: the "
+        "controller's own model)",
+    )
+    p.add_argument(
+        "--plant-step",
+        type=number(lo=0, lo_open=True, unit="s"),
+        default=1e-3,
+        help="[s] plant integration step (1 ms here: RK4 error ~1e-12 m, docs/PLANT.md; "
+        "the library's PlantConfig default is 0.1 ms)",
+    )
+    p.add_argument(
+        "--integrator",
+        choices=("rk4", "rk3"),
+        default="rk4",
+        help="plant integrator (PlantConfig.method): rk4 (default; 2.9e-11 m off the 0.1 ms "
+        "run at the defaults) or rk3 (3 constraintDynamics calls a step instead of 4, ~10%% "
+        "faster; 6.2e-10 m; docs/CORE.md)",
+    )
+    p.add_argument(
+        "--duration",
+        type=number(lo=0, lo_open=True, unit="s"),
+        default=2.0,
+        help="[s] simulated time",
+    )
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the sensor noise and tremor")
+
+
+def _stimulus(args):
+    from itd_pin import motion
+
+    if args.stimulus == "sine":
+        return motion.sine(args.axis, args.amplitude, args.frequency)
+    if args.stimulus == "tremor":
+        return motion.tremor(seed=args.seed)
+    if args.stimulus == "tremor+drift":
+        return motion.tremor(seed=args.seed) + motion.drift(seed=args.seed + 1)
+    if args.stimulus == "csv":
+        if not args.base_csv:
+            raise InvalidInputError("--base-csv", "--stimulus csv needs --base-csv PATH")
+        return motion.RecordedMotion.from_csv(args.base_csv)
+    return motion.StaticPose()
+
+
+def _simulate_robot(args: argparse.Namespace):
+    """``(robot, hand_held, home)`` of ``simulate --robot``: the ITD II (its closed forms),
+    or any chain (Pinocchio feed-forward); ``home`` is the tool's pose in the root."""
+    if args.robot == "itd2":
+        from itd_pin.robots.itd2.robot import Robot
+
+        no_path_options(args)
+        robot = Robot.itd2()
+        return robot, True, robot.params.tool_home_in_base
+    chain = robot_chain(args)
+    if chain.tool_frame is None or not chain.task_axes:
+        raise InvalidInputError("--tool-frame", "name the robot's tool frame (and --task-axes)")
+    for dest, (flag, default) in _ITD_ONLY.items():
+        if getattr(args, dest, default) != default:
+            raise InvalidInputError(
+                flag, f"applies to --robot itd2 only (got --robot {args.robot})"
+            )
+    hand_held = chain.root == "free"
+    if not hand_held:
+        for dest, (flag, default) in _HAND_HELD_ONLY.items():
+            if getattr(args, dest, default) != default:
+                raise InvalidInputError(
+                    flag, f"{args.robot} has a fixed base: it has no base sensing"
+                )
+    # the tool at the reference assembly (root at the origin): its uncontrolled components
+    # (a five-bar's orientation) are the mechanism's own, not an error
+    return chain, hand_held, chain.tool_pose(chain.q_reference)
+
+
+def _argument_flags(args: argparse.Namespace) -> dict[str, str]:
+    """Library argument -> the flag that set it, for error messages in the CLI's words."""
+    return {
+        "amplitudes": "--amplitude",
+        "frequencies": "--frequency",
+        "base": "--amplitude" if args.stimulus == "sine" else "--stimulus",
+        "tool": "--tool",
+        "step": "--plant-step",
+        "method": "--integrator",
+        "feedforward": "--ff",
+        "path": "--base-csv",
+        "settle": "--duration",
+        "t": "--duration",
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build the run from the flags, simulate it, print and write the results."""
+    import numpy as np
+
+    from itd_pin import motion
+    from itd_pin.control.controller import ControllerConfig
+    from itd_pin.control.sensors import BaseSensor, Sensors
+    from itd_pin.simulation.loop import simulate
+    from itd_pin.simulation.plant import PlantConfig
+
+    robot, hand_held, home = _simulate_robot(args)
+    itd = args.robot == "itd2"
+    if args.stimulus is None:
+        args.stimulus = "sine" if hand_held else "none"
+    if not hand_held and args.stimulus != "none":
+        raise InvalidInputError(
+            "--stimulus", f"{args.robot} has a fixed base: the hand cannot move it (use none)"
+        )
+    if args.ff is None:
+        args.ff = "closed_form" if itd else "pinocchio"
+    if not itd and args.ff not in ("none", "pinocchio"):
+        raise InvalidInputError(
+            "--ff", f"--robot {args.robot} takes none or pinocchio, got {args.ff!r}"
+        )
+    args._argument_flags = _argument_flags(args)
+    nyquist = 0.5 / ControllerConfig().sample_time
+    if args.stimulus == "sine" and args.frequency >= nyquist:
+        raise InvalidInputError(
+            "--frequency",
+            f"{plain(args.frequency)} Hz lies at or beyond the controller's Nyquist frequency "
+            f"{nyquist:g} Hz (1 kHz sampling): use --frequency below {nyquist:g}",
+        )
+    base = _stimulus(args) if hand_held else None
+    start = getattr(base, "center", np.eye(4)) @ home
+    tool = (
+        motion.CirclePath(start, radius=args.radius, speed=args.speed)
+        if args.tool == "circle"
+        else motion.StaticPose(start)
+    )
+    controller = ControllerConfig(
+        omega=args.omega,
+        feedforward=args.ff,
+        gravity_compensation=not args.no_gravity_compensation,
+        ff_lead=args.ff_lead,
+        delay_compensation=args.delay_compensation,
+    )
+    base_sensor = BaseSensor.paper(args.delay) if args.noise == "paper" else BaseSensor(args.delay)
+    sensors = Sensors(base_sensing(args, base_sensor)) if hand_held else None
+    plant = PlantConfig(strut_model=args.plant_struts, step=args.plant_step, method=args.integrator)
+    result = with_flag_names(
+        simulate, robot, base, tool, controller, sensors, plant, args.duration,
+        seed=args.seed, saturate=args.saturate,
+    )  # fmt: skip
+    _print_simulation(args, result, itd)
+    if args.json:
+        wrote(write_json_atomic(args.json, {**result.metrics(), "settings": result.settings}))
+    if args.plot:
+        from itd_pin.plots import plot_simulation
+
+        wrote(plot_simulation(result, args.plot))
+    if args.npz:
+        wrote(result.save_npz(args.npz))
+    if args.csv:
+        wrote(result.save_csv(args.csv))
+    return 0
+
+
+def _print_simulation(args: argparse.Namespace, result, itd: bool) -> None:
+    """The run's summary: settings, transfer factor, tool error, actuators vs limits."""
+    import numpy as np
+
+    metrics = result.metrics()
+    transfer = metrics["transfer"]
+    sensing = (
+        f"delay {args.delay * 1e3:g} ms"
+        if args.base_sensing == "measured"
+        else f"base sensing {args.base_sensing}"
+    )
+    head = f"feed-forward {args.ff}, Ω = {args.omega:g} 1/s"
+    if not itd:
+        head = f"{args.robot}: {head}"
+    if result.settings["base_sensing"] is not None:
+        head += f", {sensing}"
+    print(head + f", {args.duration:g} s simulated")
+    if result.settings["stimulus"]:
+        axis = result.settings["stimulus"]["axis"]
+        factor = transfer[axis]
+        print(f"transfer factor on {axis}: {factor:.4g} ({20 * np.log10(factor):.1f} dB)")
+    line = (
+        f"tool position error: rms {metrics['rms_m'] * 1e3:.4g} mm, "
+        f"max {metrics['max_m'] * 1e3:.4g} mm"
+    )
+    if metrics["rms_rad"] is not None:
+        line += f"; orientation rms {np.degrees(metrics['rms_rad']):.4g} deg"
+    if not itd:
+        line += (
+            f" ({' '.join(result.task_axes)} controlled); closures <= "
+            f"{metrics['max_closure_residual_m']:.1e} m"
+        )
+    print(line)
+    if "circle" in metrics:
+        c = metrics["circle"]
+        print(
+            f"circle: mean radial error {c['mean_m'] * 1e3:.4g} mm, std {c['std_m'] * 1e3:.4g} mm"
+        )
+    units = result.settings.get("actuator_units")
+    print(_limits_line(metrics["limits"], result.saturated_fraction(), units))
+
+
+def _limits_line(lim: dict, saturated: float, units: dict | None = None) -> str:
+    """One line: the actuators against their limits (``units``: a chain's
+    ``settings["actuator_units"]``; default the ITD II's N, m/s, m)."""
+    import numpy as np
+
+    from itd_pin.simulation.loop import format_limit
+
+    units = units or {"force": "N", "speed": "m/s", "position": "m"}
+    f_unit, v_unit = units["force"], units["speed"]
+    margin = lim["stroke_margin_m"]
+    if margin is None:
+        stroke = "no stroke limit"
+    elif units["position"] == "rad":
+        stroke = f"stroke margin {np.degrees(margin):.3g} deg"
+    else:
+        stroke = f"stroke margin {margin * 1e3:.3g} mm"
+    text = (
+        f"actuators: peak force {lim['max_force_N']:.3g} {f_unit} "
+        f"(limit {format_limit(lim['force_limit_N'], f_unit)}), "
+        f"peak speed {lim['max_speed_m_s']:.3g} {v_unit} "
+        f"(limit {format_limit(lim['speed_limit_m_s'], v_unit)}), " + stroke
+    )
+    if saturated:
+        text += f"; force saturated in {saturated:.1%} of the samples"
+    if lim["violated"]:
+        text += f"; LIMIT EXCEEDED: {', '.join(lim['violated'])}"
+    return text
