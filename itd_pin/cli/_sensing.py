@@ -6,30 +6,10 @@ from __future__ import annotations
 import argparse
 
 from itd_pin.cli._common import number
-from itd_pin.exceptions import InvalidInputError
 
-SENSING_FLAGS = {
-    "tracker_rate": "--tracker-rate",
-    "tracker_latency": "--tracker-latency",
-    "tracker_position_noise": "--tracker-noise",
-    "tracker_orientation_noise": "--tracker-orientation-noise",
-    "tracker_dropout": "--tracker-dropout",
-    "imu_rate": "--imu-rate",
-    "imu": "--imu",
-}
-"""API argument names of the base sensing -> their command-line flags."""
-
-
-def with_flag_names(fn, *args, **kwargs):
-    """Call ``fn``; a sensing error names the command-line flag instead of the argument."""
-    try:
-        return fn(*args, **kwargs)
-    except InvalidInputError as exc:
-        flag = SENSING_FLAGS.get(exc.argument)
-        if flag is None:
-            raise
-        message = str(exc).split(": ", 1)[1]
-        raise InvalidInputError(flag, message) from None
+SENSING_FLAGS = {"tracker_position_noise": "--tracker-noise"}
+"""The sensing's API arguments whose flag is not ``--`` + their name (the others, such as
+``tracker_rate`` -> ``--tracker-rate``, :func:`~itd_pin.cli._common.in_cli_words` finds)."""
 
 
 def base_sensing(args: argparse.Namespace, measured):
@@ -37,18 +17,15 @@ def base_sensing(args: argparse.Namespace, measured):
     from itd_pin.control.sensors import Imu, OpticalTracker
     from itd_pin.estimation import base_sensing
 
-    def build():
-        tracker = OpticalTracker(
-            rate=args.tracker_rate,
-            latency=args.tracker_latency,
-            position_noise=args.tracker_noise,
-            orientation_noise=args.tracker_orientation_noise,
-            dropout=args.tracker_dropout,
-        )
-        imu = Imu.grade(args.imu, rate=args.imu_rate)
-        return base_sensing(args.base_sensing, measured, imu, tracker)
-
-    return with_flag_names(build)
+    tracker = OpticalTracker(
+        rate=args.tracker_rate,
+        latency=args.tracker_latency,
+        position_noise=args.tracker_noise,
+        orientation_noise=args.tracker_orientation_noise,
+        dropout=args.tracker_dropout,
+    )
+    imu = Imu.grade(args.imu, rate=args.imu_rate)
+    return base_sensing(args.base_sensing, measured, imu, tracker)
 
 
 def sensing_options(p: argparse.ArgumentParser) -> None:

@@ -41,23 +41,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--delays", metavar="S,S,...", help="delay study delays [s] (default 0-5 ms)")
 
 
-def _checked(args: argparse.Namespace) -> tuple[list[str], list[str], list[float] | None]:
-    """``(axes, feed-forwards, delays)`` from their comma lists, refused in the flags' words."""
-    import numpy as np
+_ARGUMENT_FLAGS = {"feedforward": "--ff", "n": "--map-n"}
+"""Library arguments whose flag is not ``--`` + their name (for
+:func:`~itd_pin.cli._common.in_cli_words`: the library checks the axis and feed-forward
+names, the CLI does not repeat it)."""
 
-    from itd_pin.control.controller import FEEDFORWARD_MODELS
-    from itd_pin.motion import AXES
+
+def _lists(args: argparse.Namespace) -> tuple[list[str], list[str], list[float] | None]:
+    """``(axes, feed-forwards, delays)`` from their comma lists; ``--fmax`` above ``--fmin``
+    and the delays refused here, before the curves are computed (the delay study runs last)."""
+    import numpy as np
 
     axes = [a.strip() for a in args.axes.split(",") if a.strip()]
     ffs = [f.strip() for f in args.ff.split(",") if f.strip()]
-    if not axes or any(a not in AXES for a in axes):
-        raise InvalidInputError(
-            "--axes", f"expected a comma list of {','.join(AXES)}, got {args.axes!r}"
-        )
-    if not ffs or any(f not in FEEDFORWARD_MODELS for f in ffs):
-        raise InvalidInputError(
-            "--ff", f"expected a comma list of {','.join(FEEDFORWARD_MODELS)}, got {args.ff!r}"
-        )
     if args.fmax <= args.fmin:
         raise InvalidInputError(
             "--fmax", f"must be above --fmin ({args.fmin:g} Hz), got {args.fmax:g}"
@@ -81,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
     from itd_pin.robots.itd2.robot import Robot
     from itd_pin.simulation.plant import PlantConfig
 
-    axes, ffs, delays = _checked(args)
+    axes, ffs, delays = _lists(args)
+    args._argument_flags = _ARGUMENT_FLAGS
     robot = Robot.itd2()
     plant = PlantConfig(strut_model=args.plant_struts)
     common = {

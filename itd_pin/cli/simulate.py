@@ -8,7 +8,7 @@ from itd_pin._io import write_json_atomic
 from itd_pin._validation import plain
 from itd_pin.cli._common import SEED, number, output_option, wrote
 from itd_pin.cli._robot import no_path_options, robot_chain, robot_options
-from itd_pin.cli._sensing import base_sensing, sensing_options, with_flag_names
+from itd_pin.cli._sensing import SENSING_FLAGS, base_sensing, sensing_options
 from itd_pin.exceptions import InvalidInputError
 
 NAME = "simulate"
@@ -207,6 +207,7 @@ def _argument_flags(args: argparse.Namespace) -> dict[str, str]:
         "path": "--base-csv",
         "settle": "--duration",
         "t": "--duration",
+        **SENSING_FLAGS,
     }
 
 
@@ -259,8 +260,8 @@ def run(args: argparse.Namespace) -> int:
     base_sensor = BaseSensor.paper(args.delay) if args.noise == "paper" else BaseSensor(args.delay)
     sensors = Sensors(base_sensing(args, base_sensor)) if hand_held else None
     plant = PlantConfig(strut_model=args.plant_struts, step=args.plant_step, method=args.integrator)
-    result = with_flag_names(
-        simulate, robot, base, tool, controller, sensors, plant, args.duration,
+    result = simulate(
+        robot, base, tool, controller, sensors, plant, args.duration,
         seed=args.seed, saturate=args.saturate,
     )  # fmt: skip
     _print_simulation(args, result, itd)
