@@ -229,12 +229,6 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidInputError(
             "--stimulus", f"{args.robot} has a fixed base: the hand cannot move it (use none)"
         )
-    if args.ff is None:
-        args.ff = "closed_form" if itd else "pinocchio"
-    if not itd and args.ff not in ("none", "pinocchio"):
-        raise InvalidInputError(
-            "--ff", f"--robot {args.robot} takes none or pinocchio, got {args.ff!r}"
-        )
     args._argument_flags = _argument_flags(args)
     nyquist = 0.5 / ControllerConfig().sample_time
     if args.stimulus == "sine" and args.frequency >= nyquist:
@@ -289,7 +283,7 @@ def _print_simulation(args: argparse.Namespace, result, itd: bool) -> None:
         if args.base_sensing == "measured"
         else f"base sensing {args.base_sensing}"
     )
-    head = f"feed-forward {args.ff}, Ω = {args.omega:g} 1/s"
+    head = f"feed-forward {result.settings['feedforward']}, Ω = {args.omega:g} 1/s"
     if not itd:
         head = f"{args.robot}: {head}"
     if result.settings["base_sensing"] is not None:
