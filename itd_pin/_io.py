@@ -360,6 +360,22 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
     return write_bytes_atomic(path, text.encode("utf-8"))
 
 
+def jsonable(obj):
+    """``obj`` with numpy scalars as Python numbers, non-finite floats as ``None`` (JSON's
+    ``null``), tuples as lists and keys as strings, recursively: what results files hold."""
+    import numpy as np  # here, not at the top: the CLI imports this module before numpy
+
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        return None if not np.isfinite(obj) else float(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    return obj
+
+
 def write_json_atomic(path: str | os.PathLike, obj) -> Path:
     """Write ``obj`` as indented JSON, atomically (see :func:`write_text_atomic`)."""
     return write_text_atomic(path, json.dumps(obj, indent=2, sort_keys=False) + "\n")

@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin._validation import as_float_array
+from itd_pin.dynamics.forces import ClosedLoopForces
 from itd_pin.exceptions import InvalidInputError, ItdError, SingularityError
 
 try:
@@ -275,7 +276,7 @@ class CompiledClosedLoop:
         boundary); a failure is reported with the Python path's typed error.
 
         Returns:
-            :class:`~itd_pin.dynamics.closed_loop.ClosedLoopForces`.
+            :class:`~itd_pin.dynamics.forces.ClosedLoopForces`.
 
         Raises:
             InvalidInputError: Bad shapes, NaN/inf, indices out of range.
@@ -326,16 +327,6 @@ class CompiledClosedLoop:
 
 
 _NO_INDICES = np.zeros(0, dtype=np.int64)
-_FORCES_CLASS = None
-
-
-def _forces_class():
-    """:class:`ClosedLoopForces`, imported once (closed_loop imports this module)."""
-    global _FORCES_CLASS
-    from itd_pin.dynamics.closed_loop import ClosedLoopForces
-
-    _FORCES_CLASS = ClosedLoopForces
-    return ClosedLoopForces
 
 
 def _fast_indices(value, name: str, nv: int):
@@ -348,8 +339,7 @@ def _fast_indices(value, name: str, nv: int):
 
 
 def _forces(actuator, closure, wrench, tau, residual):
-    cls = _FORCES_CLASS or _forces_class()
-    return cls(
+    return ClosedLoopForces(
         actuator=actuator, closure=closure, root_wrench=wrench, tau_tree=tau, residual=residual
     )
 

@@ -16,9 +16,9 @@ import pytest
 from test_compiled import _ur5_fixed_loop_xml
 
 from itd_pin import Robot
-from itd_pin.description.examples import EXAMPLES, example_chain
+from itd_pin.description.examples import EXAMPLES
 from itd_pin.model import closures
-from itd_pin.model.chain import FD_MAX_ITER, FD_MU, world_aligned
+from itd_pin.model.chain import FD_MAX_ITER, FD_MU, ClosedChain, world_aligned
 from itd_pin.model.loader import load_closed_loop_model
 
 REL = 1e-12
@@ -27,7 +27,7 @@ REL = 1e-12
 def _chains():
     yield "itd2", Robot().chain()
     for name in EXAMPLES:
-        yield name, example_chain(name)
+        yield name, ClosedChain.example(name)
 
 
 def _local_set(chain, prescribed: bool):

@@ -1,9 +1,14 @@
-"""The layering (docs/LOOPS.md): the generic closed-chain core imports nothing of the ITD II.
+"""The layering (docs/LOOPS.md): the generic closed-chain core imports nothing of the ITD II,
+and the package's import graph has no cycle.
 
-Every generic module's imports are read with ``ast`` (module level and inside functions,
+Every module's imports are read with ``ast`` (module level and inside functions,
 ``import x`` and ``from x import y``, relative imports resolved), so a lazy import
 inside a function counts like any other; and importing every generic module at once (in
 a fresh interpreter) loads no module of the ITD layer, so nothing reaches it indirectly.
+The whole package's graph (an edge per import of a package module, ``from a import b``
+pointing at ``a.b`` when that is a module, else at ``a``) is searched for strongly
+connected components (Tarjan): a cycle hidden behind a function-level import is still a
+cycle.
 """
 
 from __future__ import annotations
@@ -179,3 +184,145 @@ def test_the_robot_layer_imports_nothing_from_the_top(path):
     """No import runs back up from the ITD II to the experiments and presentation."""
     bad = _top_imports(path)
     assert not bad, f"{path.relative_to(PACKAGE.parent)} imports the top layer: {bad}"
+
+
+def _package_modules(package: Path) -> dict[str, Path]:
+    """Module name -> file for every ``.py`` under ``package`` (and the names of its
+    compiled extensions, ``_core.cpython-*.so`` as ``itd_pin._core``, mapped to ``None``)."""
+    root = package.parent
+
+    def name(path: Path) -> str:
+        parts = list(path.relative_to(root).parts)
+        parts[-1] = parts[-1].split(".", 1)[0]
+        if parts[-1] == "__init__":
+            parts.pop()
+        return ".".join(parts)
+
+    modules: dict[str, Path | None] = {name(f): None for f in package.rglob("*.so")}
+    modules.update({name(f): f for f in package.rglob("*.py")})
+    return modules
+
+
+def import_graph(package: Path = PACKAGE) -> dict[str, dict[str, int]]:
+    """``{module: {imported package module: line}}`` over every module of ``package``.
+
+    ``from a import b`` is an edge to ``a.b`` when that is a module (or a compiled
+    extension), else to ``a`` (``b`` is a name defined there); ``import a.b.c`` is an
+    edge to ``a.b.c``. The parent packages that Python imports on the way are not
+    edges (else every package ``__init__`` that re-exports would close a cycle).
+    """
+    modules = _package_modules(package)
+    graph: dict[str, dict[str, int]] = {}
+    for module, path in modules.items():
+        if path is None:
+            continue
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        anchor = module if path.name == "__init__.py" else module.rsplit(".", 1)[0]
+        targets: dict[str, int] = {}
+        for node in ast.walk(tree):
+            found = []
+            if isinstance(node, ast.Import):
+                found = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    parts = anchor.split(".")
+                    parts = parts[: len(parts) - (node.level - 1)]
+                    base = ".".join([*parts, base] if base else parts)
+                found = [
+                    f"{base}.{alias.name}" if f"{base}.{alias.name}" in modules else base
+                    for alias in node.names
+                ]
+            for name in found:
+                while name and name not in modules:  # ``import a.b`` of a name: ``a``
+                    name = name.rpartition(".")[0]
+                if name and name != module and modules.get(name) is not None:
+                    targets.setdefault(name, node.lineno)
+        graph[module] = targets
+    return graph
+
+
+def cycles(graph: dict[str, dict[str, int]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan, iterative),
+    each sorted, the list sorted: every import cycle lies within one of them."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+    for start in sorted(graph):
+        if start in index:
+            continue
+        work = [(start, iter(sorted(graph[start])))]
+        index[start] = low[start] = len(index)
+        stack.append(start)
+        on_stack.add(start)
+        while work:
+            node, edges = work[-1]
+            for nxt in edges:
+                if nxt not in index:
+                    index[nxt] = low[nxt] = len(index)
+                    stack.append(nxt)
+                    on_stack.add(nxt)
+                    work.append((nxt, iter(sorted(graph.get(nxt, ())))))
+                    break
+                if nxt in on_stack:
+                    low[node] = min(low[node], index[nxt])
+            else:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[node])
+                if low[node] == index[node]:
+                    component = []
+                    while True:
+                        member = stack.pop()
+                        on_stack.discard(member)
+                        component.append(member)
+                        if member == node:
+                            break
+                    if len(component) > 1:
+                        found.append(sorted(component))
+    return sorted(found)
+
+
+def _describe(graph, component) -> str:
+    members = set(component)
+    return "; ".join(
+        f"{a} -> {b} (line {line})"
+        for a in component
+        for b, line in sorted(graph[a].items())
+        if b in members
+    )
+
+
+def test_the_package_has_no_import_cycle():
+    """No two modules import each other, directly or through others, anywhere in them
+    (a function-level import that hides a cycle from the interpreter still counts)."""
+    graph = import_graph()
+    assert len(graph) >= 60
+    found = cycles(graph)
+    assert not found, "import cycles: " + " | ".join(_describe(graph, c) for c in found)
+
+
+def test_the_cycle_finder_sees_a_planted_cycle(tmp_path):
+    """A cycle through a function-level, relative import and a three-module ring are
+    found; a diamond and an import of a name from a package are not cycles."""
+    pkg = tmp_path / "itd_pin"
+    (pkg / "core").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("from itd_pin.core.a import A\n")
+    (pkg / "core" / "__init__.py").write_text("")
+    (pkg / "core" / "a.py").write_text("from itd_pin.core import b\nA = 1\n")
+    (pkg / "core" / "b.py").write_text("def f():\n    from .a import A\n    return A\n")
+    (pkg / "core" / "d.py").write_text("import itd_pin.core.e\nfrom itd_pin.core import a, b\n")
+    (pkg / "core" / "e.py").write_text("from itd_pin.core.f import g\n")
+    (pkg / "core" / "f.py").write_text("def g():\n    from itd_pin.core.d import x\n")
+    (pkg / "top.py").write_text("from itd_pin.core import a\nfrom itd_pin.core.d import x\n")
+    graph = import_graph(pkg)
+    assert graph["itd_pin.core.b"] == {"itd_pin.core.a": 2}
+    assert cycles(graph) == [
+        ["itd_pin.core.a", "itd_pin.core.b"],
+        ["itd_pin.core.d", "itd_pin.core.e", "itd_pin.core.f"],
+    ]
+    (pkg / "core" / "b.py").write_text("X = 2\n")
+    (pkg / "core" / "f.py").write_text("def g():\n    from itd_pin import core\n")
+    assert cycles(import_graph(pkg)) == []

@@ -130,9 +130,9 @@ def test_compiled_rk3_matches_python(robot, strut_model):
 
 def test_rk3_on_a_fixed_root_runs_the_python_path():
     """A fixed-root chain (the delta) integrates with either scheme; they agree to 1e-9."""
-    from itd_pin.description.examples import example_chain
+    from itd_pin.model.chain import ClosedChain
 
-    chain = example_chain("delta")
+    chain = ClosedChain.example("delta")
     finals = {}
     for method in METHODS:
         plant = Plant(chain, PlantConfig(step=5e-4, method=method))
@@ -175,7 +175,7 @@ def test_one_proximal_iteration_is_the_converged_solve_for_full_rank_closures(ro
     """Full-rank closures (the ITD II: 18 loop rows + the root's 6): the plant's single
     proximal iteration (mu = 1e-12) equals the exact KKT solve (mu = 0, iterated) to 1e-11
     relative; a planar loop with redundant rows (the five-bar) keeps the iterated settings."""
-    from itd_pin.description.examples import example_chain
+    from itd_pin.model.chain import ClosedChain
 
     plant = Plant(robot)
     assert plant._prox.max_iter == 1 and plant._prox.mu <= 1e-12
@@ -193,7 +193,7 @@ def test_one_proximal_iteration_is_the_converged_solve_for_full_rank_closures(ro
         ref = pin.constraintDynamics(model, data, q, v, tau, cms, cds, exact).copy()
         got = plant.acceleration(q, v, tau[plant._act_v], acc)
         assert np.abs(got - ref).max() <= 1e-11 * np.abs(ref).max()
-    five_bar = Plant(example_chain("five-bar"))
+    five_bar = Plant(ClosedChain.example("five-bar"))
     assert five_bar._redundant and five_bar._prox.max_iter > 1 and five_bar._prox.mu > 0
 
 

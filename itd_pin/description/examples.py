@@ -33,10 +33,10 @@ from itd_pin.description.urdf_writer import (
     _shape,
     cylinder_inertia,
 )
-from itd_pin.exceptions import InvalidParameterError
+from itd_pin.exceptions import InvalidInputError, InvalidParameterError
 
 EXAMPLES: tuple[str, ...] = ("gough-stewart", "delta", "five-bar")
-"""Names accepted by :func:`example_chain` and ``ClosedChain.example``."""
+"""Names accepted by :func:`example_spec` and ``ClosedChain.example``."""
 
 _MATERIALS = {
     "base": (0.55, 0.57, 0.60, 0.5),
@@ -438,10 +438,37 @@ def five_bar_urdf(p: FiveBarParams | None = None) -> str:
 
 
 # --------------------------------------------------------------------- registry
-def example_urdf(name: str) -> str:
-    """The generated URDF of an example robot (:data:`EXAMPLES`)."""
-    from itd_pin.exceptions import InvalidInputError
+@dataclass(frozen=True, eq=False)
+class ExampleSpec:
+    """What :meth:`ClosedChain.example <itd_pin.model.chain.ClosedChain.example>` builds an
+    example robot from: its URDF and the chain's facts (plain data: the description layer
+    knows nothing of the model built from it).
 
+    Attributes:
+        urdf: The generated URDF text (with ``<loop>`` elements).
+        actuated: Actuated joint names.
+        root: ``"fixed"`` or ``"free"`` (hand-held).
+        tool: The tool frame (link) targeted by inverse kinematics.
+        home: (4, 4) the tool's home pose in the root (the workspace's centre).
+        half_range: (6,) [m, m, m, rad, rad, rad] the workspace's half-widths.
+        task_axes: The controlled tool components, or ``None`` (the chain's default).
+    """
+
+    urdf: str
+    actuated: tuple[str, ...]
+    root: str
+    tool: str
+    home: np.ndarray
+    half_range: np.ndarray
+    task_axes: tuple[str, ...] | None = None
+
+
+def example_urdf(name: str) -> str:
+    """The generated URDF of an example robot (:data:`EXAMPLES`).
+
+    Raises:
+        InvalidInputError: ``name`` is not one of :data:`EXAMPLES`.
+    """
     generators = {
         "gough-stewart": gough_stewart_urdf,
         "delta": delta_urdf,
@@ -452,47 +479,46 @@ def example_urdf(name: str) -> str:
     return generators[name]()
 
 
-def example_chain(name: str):
-    """The :class:`~itd_pin.model.chain.ClosedChain` of an example robot, with its workspace."""
-    from itd_pin.model.chain import ClosedChain, Workspace
+def example_spec(name: str) -> ExampleSpec:
+    """The URDF, actuated joints, root, tool and workspace of an example robot.
 
+    Raises:
+        InvalidInputError: ``name`` is not one of :data:`EXAMPLES`.
+    """
     xml = example_urdf(name)
     if name == "gough-stewart":
         p = GoughStewartParams()
         home = np.eye(4)
         home[2, 3] = p.height
-        ws = Workspace(home, np.r_[[p.workspace_translation] * 3, [p.workspace_rotation] * 3])
-        return ClosedChain.from_urdf(
+        return ExampleSpec(
             xml,
-            [f"leg_{i}_actuator" for i in range(6)],
+            tuple(f"leg_{i}_actuator" for i in range(6)),
             "free",
             "platform",
-            workspace=ws,
-            source="example 'gough-stewart'",
+            home,
+            np.r_[[p.workspace_translation] * 3, [p.workspace_rotation] * 3],
         )
     if name == "delta":
         p = DeltaParams()
         home = np.eye(4)
         home[2, 3] = -p.home_depth()
-        ws = Workspace(home, np.r_[[p.workspace_translation] * 3, 0.0, 0.0, 0.0])
-        return ClosedChain.from_urdf(
+        return ExampleSpec(
             xml,
-            [f"arm_{i}_motor" for i in range(3)],
+            tuple(f"arm_{i}_motor" for i in range(3)),
             "fixed",
             "platform",
-            workspace=ws,
-            source="example 'delta'",
+            home,
+            np.r_[[p.workspace_translation] * 3, 0.0, 0.0, 0.0],
         )
     p = FiveBarParams()
     home = np.eye(4)
     home[2, 3] = p.home_height
-    ws = Workspace(home, np.r_[p.workspace_translation, 0.0, p.workspace_translation, 0, 0, 0])
-    return ClosedChain.from_urdf(
+    return ExampleSpec(
         xml,
-        ["motor_0", "motor_1"],
+        ("motor_0", "motor_1"),
         "fixed",
         "end_effector",
+        home,
+        np.r_[p.workspace_translation, 0.0, p.workspace_translation, 0, 0, 0],
         task_axes=("x", "z"),
-        workspace=ws,
-        source="example 'five-bar'",
     )

@@ -17,34 +17,14 @@ All unknowns are solved together in one linear system.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import pinocchio as pin
 
 from itd_pin.compiled import CompiledClosedLoop, check_backend
+from itd_pin.dynamics.forces import ClosedLoopForces
 from itd_pin.exceptions import InvalidInputError, SingularityError
 from itd_pin.model import closures
 from itd_pin.model.loader import ClosedLoopModel
-
-
-@dataclass(frozen=True)
-class ClosedLoopForces:
-    """Solution of :func:`closed_loop_inverse_dynamics`.
-
-    Attributes:
-        actuator: (n_a,) generalised forces on the actuated coordinates [N] or [N m].
-        closure: (n_c,) loop-closure forces (see module doc).
-        root_wrench: (6,) wrench on the root body, local frame (zeros for a fixed root).
-        tau_tree: (nv,) RNEA of the tree.
-        residual: largest absolute residual of the linear solve (0 for a regular system).
-    """
-
-    actuator: np.ndarray
-    closure: np.ndarray
-    root_wrench: np.ndarray
-    tau_tree: np.ndarray
-    residual: float
 
 
 def force_system(

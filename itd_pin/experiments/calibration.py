@@ -13,32 +13,17 @@ tuned to the paper.
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from itd_pin.exceptions import InvalidInputError
-from itd_pin.robots.itd2.params import RobotParams, box_inertia
+from itd_pin.experiments.paper import run_case
+from itd_pin.robots.itd2.params import RobotParams
 
 PAPER_FIG4_PD_TRANSFER = 0.3
-SLIDER_BOX = (0.012, 0.012, 0.040)
-"""[m] the slider's inertia model (solid box), kept when its mass changes."""
-
-
-def with_slider_mass(params: RobotParams, mass: float) -> RobotParams:
-    """``params`` with every slider's mass [kg] (and its box inertia) replaced."""
-    n = params.slider_masses.shape[0]
-    return dataclasses.replace(
-        params,
-        slider_masses=np.full(n, float(mass)),
-        slider_inertias=np.tile(box_inertia(float(mass), SLIDER_BOX), (n, 1, 1)),
-    )
 
 
 def fig4_pd_transfer(params: RobotParams, duration: float = 1.0) -> float:
     """PD-only transfer factor of the Fig. 4 experiment for ``params`` (ideal lumped plant)."""
-    from itd_pin.experiments.paper import run_case
-
     return run_case({"experiment": "fig4", "ff": "none", "duration": duration}, params)["transfer"]
 
 
@@ -72,11 +57,11 @@ def calibrate_slider_mass(
     params = params or RobotParams.itd2()
     lo, hi = np.log(bounds[0]), np.log(bounds[1])
     scan = []
-    f_lo = fig4_pd_transfer(with_slider_mass(params, np.exp(lo))) - target
+    f_lo = fig4_pd_transfer(params.with_slider_mass(np.exp(lo))) - target
     scan.append((float(np.exp(lo)), f_lo + target))
     for _ in range(iterations):
         mid = 0.5 * (lo + hi)
-        f_mid = fig4_pd_transfer(with_slider_mass(params, np.exp(mid))) - target
+        f_mid = fig4_pd_transfer(params.with_slider_mass(np.exp(mid))) - target
         scan.append((float(np.exp(mid)), f_mid + target))
         if np.sign(f_mid) == np.sign(f_lo):
             lo, f_lo = mid, f_mid
@@ -87,6 +72,6 @@ def calibrate_slider_mass(
         "slider_mass_kg": mass,
         "tool_mass_kg": params.tool_mass,
         "ratio": mass / params.tool_mass,
-        "transfer": float(fig4_pd_transfer(with_slider_mass(params, mass))),
+        "transfer": float(fig4_pd_transfer(params.with_slider_mass(mass))),
         "scan": scan,
     }

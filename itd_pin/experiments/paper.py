@@ -105,12 +105,10 @@ class Profile:
 
     def params(self) -> RobotParams:
         """``RobotParams.itd2()`` with this profile's slider mass."""
-        from itd_pin.experiments.calibration import with_slider_mass
-
         base = RobotParams.itd2()
         if np.all(base.slider_masses == self.slider_mass):
             return base
-        return with_slider_mass(base, self.slider_mass)
+        return base.with_slider_mass(self.slider_mass)
 
     def with_mass(self, slider_mass: float) -> Profile:
         return dataclasses.replace(self, slider_mass=float(slider_mass))

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from itd_pin._io import write_json_atomic, write_text_atomic
-from itd_pin.experiments import paper
+from itd_pin._io import jsonable, write_json_atomic, write_text_atomic
+from itd_pin.experiments import paper, timing_fit
 from itd_pin.plots import (
     _figure,
     align_zeros,
@@ -224,8 +224,6 @@ def _profile_line(p: dict, quick: bool | None = None) -> str:
 
 
 def _fit_section(fit: dict | None) -> list[str]:
-    from itd_pin.experiments import timing_fit
-
     if not fit:
         return ["No timing fit given (`--fit-results`).", ""]
     best = fit["ranking"][0]
@@ -731,24 +729,12 @@ def reproduce(
                 series[("fig9", "none")], series[("fig9", "closed_form")], out / "fig9.png"
             )
         )
-    write_json_atomic(out / "results.json", _jsonable(res))
+    write_json_atomic(out / "results.json", jsonable(res))
     write_text_atomic(out / "results.md", results_table(res, compare))
     if json_path:
-        write_json_atomic(json_path, _jsonable(res))
+        write_json_atomic(json_path, jsonable(res))
     if report_path:
-        doc_res = json.loads(json.dumps(_jsonable(res)))  # exactly what results.json holds
+        doc_res = json.loads(json.dumps(jsonable(res)))  # exactly what results.json holds
         write_text_atomic(report_path, reproduction_doc(doc_res, compare, fit))
     log(f"done in {elapsed:.0f} s; wrote {len(figs)} figures, results.json and results.md to {out}")
     return res
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        return None if not np.isfinite(obj) else float(obj)
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj

@@ -320,14 +320,13 @@ def run_fit(out_dir, executor="process", json_path=None, log=print) -> dict:
     """``--fit-timing``: the fit, written to ``out_dir``/fit.json and fit.md."""
     from pathlib import Path
 
-    from itd_pin._io import write_json_atomic, write_text_atomic
-    from itd_pin.experiments.report import _jsonable
+    from itd_pin._io import jsonable, write_json_atomic, write_text_atomic
 
     res = fit(executor, log=log)
     out = Path(out_dir)
-    write_json_atomic(out / "fit.json", _jsonable(res))
+    write_json_atomic(out / "fit.json", jsonable(res))
     if json_path:
-        write_json_atomic(json_path, _jsonable(res))
+        write_json_atomic(json_path, jsonable(res))
     write_text_atomic(
         out / "fit.md",
         "## Simulated (best by the model's screen)\n\n"

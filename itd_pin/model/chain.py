@@ -40,7 +40,9 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin._validation import as_float_array, check_homogeneous
-from itd_pin.dynamics.closed_loop import ClosedLoopForces, closed_loop_inverse_dynamics
+from itd_pin.description.examples import example_spec
+from itd_pin.dynamics.closed_loop import closed_loop_inverse_dynamics
+from itd_pin.dynamics.forces import ClosedLoopForces
 from itd_pin.exceptions import (
     ActuationError,
     AssemblyError,
@@ -480,10 +482,23 @@ class ClosedChain:
 
     @classmethod
     def example(cls, name: str) -> ClosedChain:
-        """A shipped example robot by name (:data:`itd_pin.description.examples.EXAMPLES`)."""
-        from itd_pin.description.examples import example_chain
+        """A shipped example robot by name (:data:`itd_pin.description.examples.EXAMPLES`),
+        with its workspace.
 
-        return example_chain(name)
+        Raises:
+            InvalidInputError: No example robot ``name``.
+        """
+        spec = example_spec(name)
+        kwargs = {} if spec.task_axes is None else {"task_axes": spec.task_axes}
+        return cls.from_urdf(
+            spec.urdf,
+            list(spec.actuated),
+            spec.root,
+            spec.tool,
+            **kwargs,
+            workspace=Workspace(spec.home, spec.half_range),
+            source=f"example {name!r}",
+        )
 
     # ------------------------------------------------------------- properties
     @property
@@ -791,7 +806,7 @@ class ClosedChain:
         """Actuator, closure and root forces producing ``(q, v, a)`` (closures satisfied).
 
         Returns:
-            :class:`~itd_pin.dynamics.closed_loop.ClosedLoopForces`: ``.actuator`` (n_a,)
+            :class:`~itd_pin.dynamics.forces.ClosedLoopForces`: ``.actuator`` (n_a,)
             [N] or [N m] in actuator order, ``.closure``, ``.root_wrench`` (6,) the wrench
             the hand applies to the root (root frame; zeros for a fixed root).
         """

@@ -24,6 +24,10 @@ from itd_pin.exceptions import InvalidParameterError
 N_AXES = 6
 """Number of actuators (sliders) and struts of the hexapod."""
 
+SLIDER_BOX = (0.012, 0.012, 0.040)
+"""[m] the slider's inertia model (solid box), kept when its mass changes
+(:meth:`RobotParams.with_slider_mass`)."""
+
 # A strut whose slider-to-tool-joint vector is this close to horizontal at home
 # (|r_st,z| / l below this) is refused: the slider could not push the tool.
 _MIN_HOME_STRUT_Z_RATIO = 0.1
@@ -384,6 +388,16 @@ class RobotParams:
             slider_com_offsets=self.slider_com_offsets + com_abs * rng.uniform(-1, 1, (N_AXES, 3)),
         )
 
+    def with_slider_mass(self, mass: float) -> RobotParams:
+        """These parameters with every slider's mass [kg] (and its box inertia,
+        :data:`SLIDER_BOX`) replaced: the one calibrated number
+        (:mod:`itd_pin.experiments.calibration`)."""
+        return dataclasses.replace(
+            self,
+            slider_masses=np.full(N_AXES, float(mass)),
+            slider_inertias=np.tile(box_inertia(float(mass), SLIDER_BOX), (N_AXES, 1, 1)),
+        )
+
     # ----------------------------------------------------------- constructors
     @classmethod
     def from_layout(
@@ -464,7 +478,7 @@ class RobotParams:
         # calibrated once against the paper's Fig. 4 PD-only transfer factor (0.3):
         # `itd-pin calibrate` gives 0.253 kg, rounded here (docs/PARAMETERS.md)
         slider_mass = 0.250
-        slider_size = (0.012, 0.012, 0.040)
+        slider_size = SLIDER_BOX
         strut_mass = 0.008
         tool_mass = 0.200
         base_mass = 1.200
