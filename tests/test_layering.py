@@ -56,6 +56,7 @@ GENERIC = (
     "itd_pin/_validation.py",
     "itd_pin/_io.py",
     "itd_pin/_provenance.py",
+    "itd_pin/registry.py",
 )
 """The generic core: the closed chain, its plant (Pinocchio and MuJoCo), controller, loop,
 estimator, the MJCF export and the viewer."""

@@ -51,6 +51,7 @@ from itd_pin.exceptions import (
     UrdfLoopError,
 )
 from itd_pin.model import closures
+from itd_pin.model.formats import ChainFormat, detect_format, file_head, register_format
 from itd_pin.model.loader import ClosedLoopModel, find_frame, load_closed_loop_model
 from itd_pin.state import BodyState, local_motion
 
@@ -462,23 +463,15 @@ class ClosedChain:
 
     @classmethod
     def load(cls, path: str | os.PathLike, actuated=None, root: str = "fixed", **kwargs):
-        """Any of the three formats by path: a folder or ``.yaml`` (extended URDF), an MJCF
-        ``.xml`` (``<mujoco>``), a ``.urdf`` (with ``<loop>``; ``actuated`` required)."""
-        p = Path(path)
-        if p.is_dir() or p.suffix in (".yaml", ".yml"):
-            return cls.from_extended_urdf(p, actuated, root, **kwargs)
-        if not p.is_file():
-            raise InvalidInputError("path", f"no such file or folder: {p}")
-        head = p.read_text(encoding="utf-8", errors="replace")[:4096]
-        if "<mujoco" in head:
-            return cls.from_mjcf(p, actuated, root, **kwargs)
-        if "<robot" in head:
-            if actuated is None:
-                raise InvalidInputError("actuated", f"{p}: a URDF needs the actuated joint names")
-            return cls.from_urdf(p, actuated, root, **kwargs)
-        raise InvalidInputError(
-            "path", f"{p}: neither a URDF (<robot>), an MJCF (<mujoco>) nor an extended-URDF folder"
-        )
+        """A chain from a file or folder of any registered format
+        (:mod:`itd_pin.model.formats`): shipped, a folder or ``.yaml`` (extended URDF), an
+        MJCF ``.xml`` (``<mujoco>``), a ``.urdf`` (with ``<loop>``; ``actuated`` required).
+
+        Raises:
+            InvalidInputError: No such path, a file of no registered format, or a URDF
+                without ``actuated``.
+        """
+        return detect_format(path).load(Path(path), actuated, root, **kwargs)
 
     @classmethod
     def example(cls, name: str) -> ClosedChain:
@@ -978,3 +971,34 @@ class ClosedChain:
         """Smallest singular value of the passive closure Jacobian at ``q`` (0: singular)."""
         jac = self.closure_jacobian(q)[:, self.passive_v]
         return float(np.linalg.svd(jac, compute_uv=False)[-1]) if jac.size else np.inf
+
+
+def _load_urdf(path: Path, actuated, root: str = "fixed", **kwargs) -> ClosedChain:
+    """:meth:`ClosedChain.from_urdf` for :meth:`ClosedChain.load` (a URDF names no motors)."""
+    if actuated is None:
+        raise InvalidInputError("actuated", f"{path}: a URDF needs the actuated joint names")
+    return ClosedChain.from_urdf(path, actuated, root, **kwargs)
+
+
+register_format(
+    ChainFormat(
+        "extended-urdf",
+        "an extended-URDF folder (robot.urdf + robot.yaml)",
+        lambda p: p.is_dir() or p.suffix in (".yaml", ".yml"),
+        ClosedChain.from_extended_urdf,
+    )
+)
+register_format(
+    ChainFormat(
+        "mjcf",
+        "an MJCF file",
+        lambda p: "<mujoco" in file_head(p),
+        ClosedChain.from_mjcf,
+        "<mujoco>",
+    )
+)
+register_format(
+    ChainFormat(
+        "urdf", "a URDF with <loop>s", lambda p: "<robot" in file_head(p), _load_urdf, "<robot>"
+    )
+)

@@ -1,0 +1,213 @@
+"""Robots known by name, and the robot files the toolkit reads: one registry.
+
+A :class:`RobotEntry` says what a named robot provides: the system that
+:func:`~itd_pin.simulation.loop.simulate`, :class:`~itd_pin.simulation.plant.Plant` and
+:class:`~itd_pin.control.controller.Controller` take (a
+:class:`~itd_pin.model.chain.ClosedChain`, or an object with its own plant and control
+hooks, ``closed_chain(config)`` and ``control_model()``), whether it is hand-held, its
+default feed-forward, its own plant variants and generated URDF. The CLI reads its
+``--robot`` choices and every robot-dependent default from here, so it never asks for a
+robot by name.
+
+The shipped example robots (:data:`itd_pin.description.examples.EXAMPLES`) are
+registered here; the robot layer registers its own robots when it is imported (the ITD
+II: ``import itd_pin.robots``), since the core may not import it. The file formats are
+those of :mod:`itd_pin.model.formats` (:func:`chain_formats`); :func:`resolve_robot` turns
+a ``--robot`` value, a name or a path, into an entry.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from itd_pin.control.controller import control_model
+from itd_pin.description.examples import EXAMPLES, example_spec, example_urdf
+from itd_pin.exceptions import InvalidInputError
+from itd_pin.model.chain import ClosedChain
+from itd_pin.model.formats import chain_formats, describe_formats
+
+
+@dataclass(frozen=True)
+class RobotEntry:
+    """A robot known by name.
+
+    Attributes:
+        name: The name (``--robot NAME``).
+        description: One line in the user's words.
+        build: ``build() -> system``: a fresh system for ``simulate()``, ``Plant`` and
+            ``Controller`` (a :class:`~itd_pin.model.chain.ClosedChain`, or a robot with
+            ``closed_chain(config)`` and ``control_model()``).
+        hand_held: The root is hand-held (a free-flyer moved by the hand): base motion,
+            base sensing and estimation apply; else the root is fixed in the world.
+        feedforward: The default feed-forward name (one of :meth:`feedforward_models`).
+        strut_models: The robot's own plant variants (the ITD II's ``"lumped"`` /
+            ``"distributed"`` struts), the first the default; empty: none.
+        urdf: ``urdf(strut_model) -> str``: the generated URDF text (``strut_model``
+            one of ``strut_models``, ``None`` when there are none); ``None``: not generated.
+        home: ``home(system) -> (4, 4)``: the tool's home pose in the root; ``None``:
+            the chain's tool at its reference assembly.
+    """
+
+    name: str
+    description: str
+    build: Callable[[], object]
+    hand_held: bool
+    feedforward: str = "pinocchio"
+    strut_models: tuple[str, ...] = ()
+    urdf: Callable[[str | None], str] | None = None
+    home: Callable[[object], np.ndarray] | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise InvalidInputError("name", f"expected a non-empty string, got {self.name!r}")
+        if not callable(self.build):
+            raise InvalidInputError("build", f"expected a callable, got {self.build!r}")
+        object.__setattr__(self, "strut_models", tuple(self.strut_models))
+
+    def system(self):
+        """A fresh system (what ``build`` returns)."""
+        return self.build()
+
+    def chain(self, system=None) -> ClosedChain:
+        """The robot as a :class:`~itd_pin.model.chain.ClosedChain` (``system``'s, else a
+        fresh one's; the default plant variant)."""
+        system = self.build() if system is None else system
+        return system if isinstance(system, ClosedChain) else system.closed_chain()
+
+    def tool_home(self, system=None) -> np.ndarray:
+        """(4, 4) the tool's home pose in the root (``home``, else the tool at the
+        chain's reference assembly, the root at the origin)."""
+        system = self.build() if system is None else system
+        if self.home is not None:
+            return self.home(system)
+        chain = self.chain(system)
+        return chain.tool_pose(chain.q_reference)
+
+    def feedforward_models(self, system=None) -> tuple[str, ...]:
+        """The feed-forward names the robot's control model offers."""
+        system = self.build() if system is None else system
+        return tuple(control_model(system).feedforward_models)
+
+    def urdf_text(self, strut_model: str | None = None) -> str:
+        """The generated URDF (``strut_model``: one of ``strut_models``, default the first).
+
+        Raises:
+            InvalidInputError: No generated URDF, or an unknown ``strut_model``.
+        """
+        if self.urdf is None:
+            raise InvalidInputError("robot", f"{self.name} has no generated URDF")
+        if strut_model is None and self.strut_models:
+            strut_model = self.strut_models[0]
+        if strut_model is not None and strut_model not in self.strut_models:
+            offered = self.strut_models or "none"
+            raise InvalidInputError(
+                "strut_model", f"{self.name} offers the strut models {offered}, got {strut_model!r}"
+            )
+        return self.urdf(strut_model)
+
+
+_ROBOTS: dict[str, RobotEntry] = {}
+
+
+def register_robot(entry: RobotEntry, replace: bool = False) -> RobotEntry:
+    """Make ``entry`` known by its name.
+
+    Raises:
+        InvalidInputError: ``entry`` is not a :class:`RobotEntry`, or its name is taken
+            (and ``replace`` is false).
+    """
+    if not isinstance(entry, RobotEntry):
+        raise InvalidInputError("entry", f"expected a RobotEntry, got {type(entry).__name__}")
+    if entry.name in _ROBOTS and not replace:
+        raise InvalidInputError("entry", f"a robot {entry.name!r} is registered already")
+    _ROBOTS[entry.name] = entry
+    return entry
+
+
+def robot_names() -> tuple[str, ...]:
+    """The registered robots' names, in registration order."""
+    return tuple(_ROBOTS)
+
+
+def robot_entry(name: str) -> RobotEntry:
+    """The entry registered as ``name``.
+
+    Raises:
+        InvalidInputError: No robot ``name`` (lists the registered ones).
+    """
+    entry = _ROBOTS.get(name) if isinstance(name, str) else None
+    if entry is None:
+        raise InvalidInputError(
+            "robot", f"no robot {name!r}; choose one of {', '.join(robot_names())}"
+        )
+    return entry
+
+
+def file_entry(
+    path: str | os.PathLike,
+    actuated: Sequence[str] | None = None,
+    root: str = "fixed",
+    tool: str | None = None,
+    task_axes: Sequence[str] | None = None,
+) -> RobotEntry:
+    """An entry for a robot file of any registered format (loaded once, here: its errors
+    come now), named by its path.
+
+    Raises:
+        InvalidInputError, UrdfLoopError, ActuationError: as :meth:`ClosedChain.load`.
+    """
+    kwargs = {} if task_axes is None else {"task_axes": list(task_axes)}
+    chain = ClosedChain.load(path, actuated, root, tool=tool, **kwargs)
+    return RobotEntry(str(path), chain.source, lambda: chain, chain.root == "free")
+
+
+def resolve_robot(name_or_path: str | os.PathLike, **file_options) -> RobotEntry:
+    """The registered robot ``name_or_path``, else the robot file at that path
+    (:func:`file_entry` with ``file_options``: ``actuated``, ``root``, ``tool``,
+    ``task_axes``).
+
+    Raises:
+        InvalidInputError: Neither a registered name nor an existing path (the message
+            lists the names and the formats).
+    """
+    if isinstance(name_or_path, str) and name_or_path in _ROBOTS:
+        return _ROBOTS[name_or_path]
+    if not Path(name_or_path).exists():
+        raise InvalidInputError(
+            "robot",
+            f"{str(name_or_path)!r} is neither one of {', '.join(robot_names())} nor an "
+            f"existing file or folder ({describe_formats()})",
+        )
+    return file_entry(name_or_path, **file_options)
+
+
+def _example_entry(name: str) -> RobotEntry:
+    spec = example_spec(name)
+    return RobotEntry(
+        name,
+        f"example {name} ({'hand-held' if spec.root == 'free' else 'fixed'} base)",
+        lambda: ClosedChain.example(name),
+        spec.root == "free",
+        urdf=lambda _strut_model: example_urdf(name),
+    )
+
+
+for _name in EXAMPLES:
+    register_robot(_example_entry(_name))
+del _name
+
+
+__all__ = [
+    "RobotEntry",
+    "chain_formats",
+    "file_entry",
+    "register_robot",
+    "resolve_robot",
+    "robot_entry",
+    "robot_names",
+]
