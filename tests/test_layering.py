@@ -33,8 +33,8 @@ ITD_LAYER = {
 } | {ROBOT_PACKAGE, ROBOT_PACKAGE + ".itd2"}
 """Every module of the robot layer (and its packages)."""
 
-TOP_LAYER = ("itd_pin.experiments", "itd_pin.analysis", "itd_pin.identification",
-             "itd_pin.cli", "itd_pin.plots", "itd_pin.summary")  # fmt: skip
+TOP_LAYER = ("itd_pin.experiments", "itd_pin.analysis", "itd_pin.cli", "itd_pin.plots",
+             "itd_pin.summary")  # fmt: skip
 """Experiments and presentation: neither the core nor the robot layer imports them."""
 
 
@@ -48,6 +48,7 @@ GENERIC = (
     "itd_pin/chain_summary.py",
     "itd_pin/control/",
     "itd_pin/estimation/",
+    "itd_pin/identification/",
     "itd_pin/dynamics/closed_loop.py",
     "itd_pin/state.py",
     "itd_pin/motion.py",
@@ -59,7 +60,8 @@ GENERIC = (
     "itd_pin/registry.py",
 )
 """The generic core: the closed chain, its plant (Pinocchio and MuJoCo), controller, loop,
-estimator, the MJCF export and the viewer."""
+estimator, identification (the robot layer registers its hooks), the robot registry, the
+MJCF export and the viewer."""
 
 
 def _module_name(path: Path) -> str:

@@ -409,7 +409,7 @@ def fig4_feedforward(model, true_params, friction, duration: float = 1.0, seed: 
         "identified": ControllerConfig(feedforward="identified", identified=model),
         "true_plant": ControllerConfig(
             feedforward="identified",
-            identified=IdentifiedModel.from_parameters(true_params, friction),
+            identified=IdentifiedModel.from_robot(Robot(true_params), friction),
         ),
         "nominal": ControllerConfig(feedforward="pinocchio_distributed"),
         "pd_only": ControllerConfig(feedforward="none"),

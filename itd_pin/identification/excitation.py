@@ -28,6 +28,7 @@ import scipy.optimize
 from itd_pin import motion as motions
 from itd_pin.exceptions import ConvergenceError, InvalidInputError, ItdError, PoorExcitationError
 from itd_pin.identification.base import condition_number
+from itd_pin.identification.regressor import robot_states
 from itd_pin.state import BodyState
 
 
@@ -146,8 +147,6 @@ class _Designer:
         return BodyState.stack([m.state(float(t)) for t in times])
 
     def regressor(self, c) -> np.ndarray:
-        from itd_pin.identification.regressor import robot_states
-
         tool = self._states(c, self.times)
         base = BodyState.stack([BodyState.at_rest(np.eye(4))] * len(self.times))
         qs, vs, accs, jacs = robot_states(self.robot, tool, base)

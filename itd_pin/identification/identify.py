@@ -31,8 +31,10 @@ from itd_pin.identification.estimation import (
     residual_rms,
     weighted_least_squares,
 )
-from itd_pin.identification.regressor import ClosedChainRegressor
+from itd_pin.identification.friction import FrictionModel
+from itd_pin.identification.regressor import ClosedChainRegressor, robot_states
 from itd_pin.identification.states import complete_states, random_states
+from itd_pin.state import BodyState
 
 CONDITION_THRESHOLD = 1e3
 """Largest accepted condition number of the column-normalised regressor of the estimated
@@ -290,14 +292,13 @@ class IdentifiedModel:
         return cls(result.base.independent, result.estimate(method).values, result.friction)
 
     @classmethod
-    def from_parameters(cls, params, friction=None, strut_model: str = "distributed"):
-        """The model that knows a robot's true parameters (``RobotParams``) and its plant
-        ``Friction`` (same geometry as the controller's robot is assumed)."""
-        from itd_pin.identification.friction import FrictionModel
-        from itd_pin.robots.itd2.robot import Robot
-
+    def from_robot(cls, robot, friction=None, strut_model: str = "distributed"):
+        """The model that knows ``robot``'s true parameters (its model's inertias; a chain
+        or a robot with identification hooks, :func:`~itd_pin.identification.regressor.
+        identification_hooks`) and its plant ``Friction`` (same geometry as the
+        controller's robot is assumed)."""
         fm = None if friction is None else FrictionModel(friction.smoothing_velocity)
-        reg = ClosedChainRegressor.for_robot(Robot(params), strut_model, fm)
+        reg = ClosedChainRegressor.for_robot(robot, strut_model, fm)
         pi = reg.standard_parameters(friction=friction)
         return cls(np.arange(pi.size), pi, fm, strut_model)
 
@@ -312,10 +313,9 @@ class IdentifiedModel:
 
     def forces(self, robot, tool, base) -> np.ndarray:
         """(n, n_a) [N] actuator forces for batched tool and base motions (world)."""
-        from itd_pin.identification.regressor import robot_states
-
         reg = self._regressor(robot)
-        qs, vs, accs, jacs = robot_states(robot, tool.as_batch(), base.as_batch(), self.strut_model)
+        base = None if base is None else base.as_batch()  # None: a fixed root
+        qs, vs, accs, jacs = robot_states(robot, tool.as_batch(), base, self.strut_model)
         out = np.empty((qs.shape[0], reg.n_actuated))
         for k in range(qs.shape[0]):
             out[k] = reg(qs[k], vs[k], accs[k], jacs[k])[:, self.columns] @ self.values
@@ -323,6 +323,5 @@ class IdentifiedModel:
 
     def gravity(self, robot, tool, base) -> np.ndarray:
         """(n, n_a) [N] the forces at rest in the same poses (friction is zero at rest)."""
-        from itd_pin.state import BodyState
-
-        return self.forces(robot, BodyState.at_rest(tool.pose), BodyState.at_rest(base.pose))
+        rest = None if base is None else BodyState.at_rest(base.pose)
+        return self.forces(robot, BodyState.at_rest(tool.pose), rest)

@@ -30,6 +30,9 @@ of it are identifiable: :mod:`itd_pin.identification.base`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+
 import numpy as np
 import pinocchio as pin
 
@@ -37,6 +40,7 @@ from itd_pin.dynamics.closed_loop import force_system, solve_force_system
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.identification.friction import FrictionModel
 from itd_pin.model import closures
+from itd_pin.model.chain import ClosedChain
 from itd_pin.model.loader import ClosedLoopModel
 
 BODY_PARAMETERS = ("m", "mc_x", "mc_y", "mc_z", "I_xx", "I_xy", "I_yy", "I_xz", "I_yz", "I_zz")
@@ -121,17 +125,18 @@ class ClosedChainRegressor:
 
     @classmethod
     def for_robot(cls, robot, strut_model: str = "distributed", friction="default"):
-        """The regressor of an ITD-type :class:`~itd_pin.Robot` (sliders actuated, base root);
-        ``friction="default"`` is the plant's model (``FrictionModel()``)."""
+        """The regressor of ``robot``: a :class:`~itd_pin.model.chain.ClosedChain` (its
+        actuated joints, its root), or a robot whose type registered
+        :class:`IdentificationHooks` (the ITD II: its sliders, its base; ``strut_model`` its
+        model of the struts). ``friction="default"`` is the plant's model
+        (``FrictionModel()``).
+
+        Raises:
+            InvalidInputError: No hooks for ``robot``'s type.
+        """
         if isinstance(friction, str) and friction == "default":
             friction = FrictionModel()
-        idx = robot.indices
-        return cls(
-            robot.closed_loop(strut_model),
-            idx.slider_v,
-            np.arange(idx.base_v.start, idx.base_v.stop),
-            friction,
-        )
+        return identification_hooks(robot).regressor(robot, strut_model, friction)
 
     # ---------------------------------------------------------------- parameters
     def standard_parameters(self, model: pin.Model | None = None, friction=None) -> np.ndarray:
@@ -227,19 +232,85 @@ class ClosedChainRegressor:
 
 
 def robot_states(robot, tool, base, strut_model: str = "distributed"):
-    """Closure-consistent tree states of an ITD-type robot along batched tool and base motions.
-
-    Uses the closed-form poses and Pinocchio's constraint Jacobian
-    (:class:`itd_pin.robots.itd2._pinocchio_fast.FastClosedLoopID`), one sample at a time.
+    """Closure-consistent tree states of ``robot`` along batched tool and base motions
+    (world axes): its registered :class:`IdentificationHooks` (the ITD II: its closed-form
+    poses and Pinocchio's constraint Jacobian), a chain's inverse kinematics
+    (:meth:`~itd_pin.model.chain.ClosedChain.tool_state`) otherwise.
 
     Returns:
         ``(q (N, nq), v (N, nv), a (N, nv), jac (N, n_c, nv))``.
-    """
-    from itd_pin.robots.itd2._pinocchio_fast import FastClosedLoopID
 
-    fast = FastClosedLoopID(robot, strut_model)
+    Raises:
+        InvalidInputError: No hooks for ``robot``'s type.
+    """
+    return identification_hooks(robot).states(robot, tool, base, strut_model)
+
+
+@dataclass(frozen=True)
+class IdentificationHooks:
+    """What the identification needs of a kind of robot (one protocol, one registry).
+
+    Attributes:
+        regressor: ``regressor(robot, strut_model, friction) -> ClosedChainRegressor``.
+        states: ``states(robot, tool, base, strut_model) -> (q, v, a, jac)`` batches of
+            closure-consistent tree states along the (batched) tool and base motions.
+    """
+
+    regressor: Callable[..., ClosedChainRegressor]
+    states: Callable[..., tuple]
+
+
+def _samples(tool, base):
     n = tool.pose.shape[0] if tool.batched else 1
     tools = [tool[k] for k in range(n)] if tool.batched else [tool]
-    bases = [base[k] for k in range(n)] if base.batched else [base]
-    out = [fast.state(t, b) for t, b in zip(tools, bases, strict=True)]
+    if base is None:
+        return tools, [None] * n
+    return tools, [base[k] for k in range(n)] if base.batched else [base]
+
+
+def _chain_regressor(chain, strut_model, friction) -> ClosedChainRegressor:
+    return ClosedChainRegressor(chain.clm, chain.actuated_v, chain.root_v, friction)
+
+
+def _chain_states(chain, tool, base, strut_model):
+    out = []
+    for t, b in zip(*_samples(tool, base), strict=True):
+        q, v, a = chain.tool_state(t, b if chain.root == "free" else None)
+        out.append((q, v, a, closures.closure_jacobian(chain.clm, chain.data, q)))
     return tuple(np.array([o[i] for o in out]) for i in range(4))
+
+
+_HOOKS: dict[type, IdentificationHooks] = {
+    ClosedChain: IdentificationHooks(_chain_regressor, _chain_states)
+}
+
+
+def register_identification(kind: type, hooks: IdentificationHooks) -> None:
+    """Give the robots of type ``kind`` (and its subclasses) their identification hooks.
+
+    Raises:
+        InvalidInputError: ``kind`` is not a type or ``hooks`` not :class:`IdentificationHooks`.
+    """
+    if not isinstance(kind, type):
+        raise InvalidInputError("kind", f"expected a type, got {kind!r}")
+    if not isinstance(hooks, IdentificationHooks):
+        raise InvalidInputError(
+            "hooks", f"expected IdentificationHooks, got {type(hooks).__name__}"
+        )
+    _HOOKS[kind] = hooks
+
+
+def identification_hooks(robot) -> IdentificationHooks:
+    """The hooks registered for ``robot``'s type (its nearest registered base class).
+
+    Raises:
+        InvalidInputError: None registered.
+    """
+    for kind in type(robot).__mro__:
+        if kind in _HOOKS:
+            return _HOOKS[kind]
+    raise InvalidInputError(
+        "robot",
+        f"no identification hooks for a {type(robot).__name__}: expected a ClosedChain or a "
+        "robot whose layer registered them (register_identification)",
+    )

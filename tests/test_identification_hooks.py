@@ -1,0 +1,94 @@
+"""The identification's hooks (itd_pin.identification.regressor): any ClosedChain is
+identifiable through its own interface, a robot type joins by registration, and the
+ITD II's hooks come from the robot layer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from itd_pin.exceptions import InvalidInputError
+from itd_pin.identification import regressor as reg_module
+from itd_pin.identification.identify import IdentifiedModel
+from itd_pin.identification.regressor import (
+    ClosedChainRegressor,
+    IdentificationHooks,
+    identification_hooks,
+    register_identification,
+    robot_states,
+)
+from itd_pin.model.chain import ClosedChain
+from itd_pin.state import BodyState
+
+
+def _five_bar_motion(chain: ClosedChain, n: int = 4) -> BodyState:
+    """Tool motions about the home pose in the five-bar's plane (x, z), seeded."""
+    rng = np.random.default_rng(3)
+    home = chain.tool_pose(chain.q_reference)
+    poses = np.repeat(home[None], n, axis=0)
+    poses[:, [0, 2], 3] += rng.uniform(-0.01, 0.01, (n, 2))
+    twist, acc = np.zeros((n, 6)), np.zeros((n, 6))
+    twist[:, [0, 2]] = rng.normal(size=(n, 2)) * 0.1
+    acc[:, [0, 2]] = rng.normal(size=(n, 2)) * 2.0
+    return BodyState(poses, twist, acc)
+
+
+def test_a_chains_regressor_times_its_parameters_is_its_inverse_dynamics():
+    """The generic hooks on a five-bar: states on the closures, and ``Y π`` equal to the
+    chain's closed-loop inverse dynamics (the two as each other's oracle)."""
+    chain = ClosedChain.example("five-bar")
+    reg = ClosedChainRegressor.for_robot(chain, friction=None)
+    assert (reg.n_actuated, reg.root_v.size) == (2, 0)
+    qs, vs, accs, jacs = robot_states(chain, _five_bar_motion(chain), None)
+    pi = reg.standard_parameters()
+    for q, v, a, jac in zip(qs, vs, accs, jacs, strict=True):
+        assert np.abs(chain.closure_residual(q)).max() < 1e-10
+        assert np.abs(jac @ v).max() < 1e-9
+        expected = chain.inverse_dynamics(q, v, a).actuator
+        np.testing.assert_allclose(reg(q, v, a, jac) @ pi, expected, rtol=1e-9, atol=1e-12)
+
+
+def test_an_identified_model_of_true_parameters_gives_the_chains_forces():
+    chain = ClosedChain.example("five-bar")
+    model = IdentifiedModel.from_robot(chain)
+    tool = _five_bar_motion(chain)
+    qs, vs, accs, _ = robot_states(chain, tool, None)
+    expected = np.array(
+        [chain.inverse_dynamics(*s).actuator for s in zip(qs, vs, accs, strict=True)]
+    )
+    np.testing.assert_allclose(model.forces(chain, tool, None), expected, rtol=1e-9, atol=1e-12)
+
+
+def test_a_robot_type_joins_by_registration(monkeypatch):
+    monkeypatch.setattr(reg_module, "_HOOKS", dict(reg_module._HOOKS))
+
+    class Wrapper:  # a robot of another layer, holding a chain
+        def __init__(self, chain):
+            self.chain = chain
+
+    wrapped = Wrapper(ClosedChain.example("delta"))
+    with pytest.raises(InvalidInputError, match="no identification hooks for a Wrapper"):
+        ClosedChainRegressor.for_robot(wrapped)
+    generic = identification_hooks(wrapped.chain)
+    register_identification(
+        Wrapper,
+        IdentificationHooks(
+            lambda r, s, f: generic.regressor(r.chain, s, f),
+            lambda r, t, b, s: generic.states(r.chain, t, b, s),
+        ),
+    )
+    assert ClosedChainRegressor.for_robot(wrapped).n_actuated == 3
+    with pytest.raises(InvalidInputError, match="IdentificationHooks"):
+        register_identification(Wrapper, "hooks")
+
+
+def test_the_itd2_hooks_are_the_robot_layers():
+    """The ITD II's hooks are registered by the robot layer: sliders actuated, base root."""
+    from itd_pin.robots.itd2 import identification as itd_identification
+    from itd_pin.robots.itd2.robot import Robot
+
+    robot = Robot.itd2()
+    assert identification_hooks(robot) is itd_identification.HOOKS
+    reg = ClosedChainRegressor.for_robot(robot)
+    np.testing.assert_array_equal(reg.actuated_v, robot.indices.slider_v)
+    assert reg.root_v.size == 6
