@@ -279,3 +279,14 @@ def test_frequency_doc_quotes_the_committed_results_and_the_curve_reproduces(rob
             # rounding-level variants of the same closed forms; a model change moves it far more
             assert now[ff][axis]["transfer"] == pytest.approx(w["transfer"], rel=1e-7)
             assert f"{axis} {w['transfer']:.3g} ({w['db']:.1f} dB" in doc
+
+
+def test_the_analysis_refuses_a_robot_without_its_protocol():
+    """The analysis imports nothing of the robot layer: it asks the robot for the members
+    of ``LinearisableRobot`` and names the ones a bare chain lacks."""
+    from itd_pin.analysis import frequency_response
+    from itd_pin.model.chain import ClosedChain
+
+    chain = ClosedChain.example("gough-stewart")
+    with pytest.raises(InvalidInputError, match=r"without \['params', 'indices', 'configuration'"):
+        frequency_response(chain, np.eye(4), None, [1.0])

@@ -33,8 +33,7 @@ ITD_LAYER = {
 } | {ROBOT_PACKAGE, ROBOT_PACKAGE + ".itd2"}
 """Every module of the robot layer (and its packages)."""
 
-TOP_LAYER = ("itd_pin.experiments", "itd_pin.analysis", "itd_pin.cli", "itd_pin.plots",
-             "itd_pin.summary")  # fmt: skip
+TOP_LAYER = ("itd_pin.experiments", "itd_pin.cli", "itd_pin.plots", "itd_pin.summary")
 """Experiments and presentation: neither the core nor the robot layer imports them."""
 
 
@@ -49,6 +48,7 @@ GENERIC = (
     "itd_pin/control/",
     "itd_pin/estimation/",
     "itd_pin/identification/",
+    "itd_pin/analysis/",
     "itd_pin/dynamics/closed_loop.py",
     "itd_pin/state.py",
     "itd_pin/motion.py",
@@ -60,8 +60,8 @@ GENERIC = (
     "itd_pin/registry.py",
 )
 """The generic core: the closed chain, its plant (Pinocchio and MuJoCo), controller, loop,
-estimator, identification (the robot layer registers its hooks), the robot registry, the
-MJCF export and the viewer."""
+estimator, identification (the robot layer registers its hooks), the loop's linearisation
+(its robot a protocol), the robot registry, the MJCF export and the viewer."""
 
 
 def _module_name(path: Path) -> str:

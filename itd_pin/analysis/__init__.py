@@ -2,7 +2,8 @@
 
 :func:`frequency_response` gives the complex transfer matrix from base motion
 to tool deviation of the sampled-data loop about a pose at rest; see
-``docs/FREQUENCY.md``.
+``docs/FREQUENCY.md``. It imports nothing of the robot layer: what it asks of the robot
+is :class:`LinearisableRobot` (the ITD II's ``Robot`` provides it).
 """
 
 from itd_pin.analysis.frequency import (
@@ -17,6 +18,7 @@ from itd_pin.analysis.frequency import (
 )
 from itd_pin.analysis.linearise import (
     ControllerLinearisation,
+    LinearisableRobot,
     PlantLinearisation,
     equilibrium,
     linearise_controller,
@@ -28,6 +30,7 @@ __all__ = [
     "TREMOR_BAND_HZ",
     "ControllerLinearisation",
     "FrequencyResponse",
+    "LinearisableRobot",
     "PlantLinearisation",
     "UnstableLoopError",
     "check_pose",

@@ -38,7 +38,9 @@ import pinocchio as pin
 
 from itd_pin.analysis.linearise import (
     ControllerLinearisation,
+    LinearisableRobot,
     PlantLinearisation,
+    check_robot,
     equilibrium,
     linearise_controller,
     linearise_plant,
@@ -46,7 +48,6 @@ from itd_pin.analysis.linearise import (
 from itd_pin.control.controller import Controller, ControllerConfig
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.motion import AXES
-from itd_pin.robots.itd2.robot import Robot
 from itd_pin.simulation.plant import Plant, PlantConfig
 
 POINTS = ("tool", "drill_tip")
@@ -158,7 +159,7 @@ def _check_frequencies(frequencies_hz, sample_time: float) -> np.ndarray:
     return f
 
 
-def check_pose(robot: Robot, tool_in_base) -> np.ndarray:
+def check_pose(robot: LinearisableRobot, tool_in_base) -> np.ndarray:
     """Validate ``tool_in_base`` (4, 4) against the robot's workspace box.
 
     Raises:
@@ -362,7 +363,7 @@ def _check_delay(name: str, value) -> float:
 
 
 def frequency_response(
-    robot: Robot,
+    robot: LinearisableRobot,
     tool_in_base,
     controller: Controller | ControllerConfig | None = None,
     frequencies_hz=None,
@@ -400,7 +401,7 @@ def frequency_response(
 
 
 def frequency_responses(
-    robot: Robot,
+    robot: LinearisableRobot,
     tool_in_base,
     controllers,
     frequencies_hz=None,
@@ -416,8 +417,7 @@ def frequency_responses(
         controllers: sequence of :class:`Controller`, :class:`ControllerConfig` or ``None``.
         (the others as in :func:`frequency_response`.)
     """
-    if not isinstance(robot, Robot):
-        raise InvalidInputError("robot", f"expected a Robot, got {type(robot).__name__}")
+    check_robot(robot)
     ctrls = [c if isinstance(c, Controller) else Controller(robot, c) for c in controllers]
     if not ctrls:
         raise InvalidInputError("controllers", "expected at least one controller")

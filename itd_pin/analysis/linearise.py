@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -46,16 +47,65 @@ import pinocchio as pin
 from itd_pin.control.controller import Controller
 from itd_pin.exceptions import ConvergenceError, InvalidInputError
 from itd_pin.model import closures
-from itd_pin.robots.itd2.params import N_AXES
 from itd_pin.simulation.plant import Plant
 from itd_pin.state import BodyState
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+BASE_AXES = 6
+"""Base deviations: translation x, y, z [m] and rotation vector [rad], the base's own axes."""
 POSE_STEP = 1e-6
 """[m, rad] central-difference step of the controller linearisation in the base pose."""
 RATE_STEP = 1e-2
 """[m/s, rad/s, m/s², rad/s²] step in the base twist and acceleration (the forces are at
 most quadratic in them at rest, so central differences are exact)."""
+
+
+class LinearisableRobot(Protocol):
+    """What the linearisation asks of the robot that owns the plant's chain and the
+    controller's model, beyond :class:`~itd_pin.simulation.plant.Plant` and
+    :class:`~itd_pin.control.controller.Controller` (the ITD II's ``Robot`` provides it):
+
+    * ``params``: ``tool_home_in_base`` (4, 4) and the workspace box,
+      ``workspace_translation`` [m] and ``workspace_rotation`` [rad];
+    * ``indices``: ``slider_q``, ``slider_v`` (the actuated coordinates), ``base_v`` (a
+      slice: the hand-held root), ``tool_frame``, ``drill_tip_frame`` (the two outputs);
+    * ``configuration(tool_in_world, base_in_world, strut_model) -> q`` (the assembly);
+    * ``actuator_forces(tool, base, model, check_limits)``: ``.total`` (n, n_a) [N], the
+      model ``"pinocchio_" + strut_model`` the plant's own inverse dynamics.
+    """
+
+    params: object
+    indices: object
+
+    def configuration(self, tool_in_world, base_in_world, strut_model: str): ...
+
+    def actuator_forces(self, tool, base, model: str, check_limits: bool = True): ...
+
+
+_PROTOCOL = ("params", "indices", "configuration", "actuator_forces")
+
+
+def check_robot(robot, name: str = "robot"):
+    """``robot`` if it provides :class:`LinearisableRobot` (read from its type and its own
+    attributes: no property is evaluated).
+
+    Raises:
+        InvalidInputError: A member is missing (named).
+    """
+    own = getattr(robot, "__dict__", {})
+    missing = [m for m in _PROTOCOL if not (m in own or hasattr(type(robot), m))]
+    if missing:
+        raise InvalidInputError(
+            name,
+            f"expected a Robot (params, indices, configuration, actuator_forces: the "
+            f"linearisation's protocol), got {type(robot).__name__} without {missing}",
+        )
+    return robot
+
+
+def _indices(plant: Plant):
+    """The index maps of the plant's robot (:class:`LinearisableRobot`)."""
+    return check_robot(plant.robot, "plant").indices
 
 
 @dataclass(frozen=True, eq=False)
@@ -167,11 +217,11 @@ def linearise_controller(
     bare = Controller(controller.robot, dataclasses.replace(cfg, gravity_compensation=False))
     rot = base_in_world[:3, :3]
     rows = [BodyState.at_rest(base_in_world)]
-    for k in range(N_AXES):
+    for k in range(BASE_AXES):
         for sign in (1.0, -1.0):
             rows.append(_base_direction(k, sign * POSE_STEP, base_in_world))
     for kind in ("twist", "acceleration"):
-        for k in range(N_AXES):
+        for k in range(BASE_AXES):
             for sign in (1.0, -1.0):
                 local = np.zeros(6)
                 local[k] = sign * RATE_STEP
@@ -186,7 +236,7 @@ def linearise_controller(
     plan = ctrl.plan(tool, base)
     ff_bare = bare.plan(tool, base).feedforward  # without the gravity forces
     omega = cfg.omega
-    e0 = np.zeros(N_AXES) if error0 is None else np.asarray(error0, float)
+    e0 = np.zeros(plan.q_d.shape[1]) if error0 is None else np.asarray(error0, float)
     pd_mass = plan.mass_matrix @ (omega * omega * e0)
 
     def gains(signal):
@@ -217,12 +267,13 @@ def _tangent_maps(plant: Plant, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Slider shifts move the passive coordinates (tool, universal joints) as the
     loop closures demand, base held; a base deviation moves everything rigidly.
     """
-    model, idx = plant.model, plant.idx
+    model, idx = plant.model, _indices(plant)
+    n_a = len(idx.slider_v)
     jac = closures.closure_jacobian(plant.clm, plant.data, q)
     base_v = np.arange(idx.base_v.start, idx.base_v.stop)
     passive = np.setdiff1d(np.arange(model.nv), np.r_[base_v, idx.slider_v])
-    g_s = np.zeros((model.nv, N_AXES))
-    g_s[idx.slider_v, np.arange(N_AXES)] = 1.0
+    g_s = np.zeros((model.nv, n_a))
+    g_s[idx.slider_v, np.arange(n_a)] = 1.0
     g_s[passive] = -np.linalg.solve(jac[:, passive], jac[:, idx.slider_v])
     g_b = np.zeros((model.nv, 6))
     g_b[base_v, np.arange(6)] = 1.0
@@ -238,9 +289,10 @@ def configuration_for_sliders(
     Raises:
         ConvergenceError: no assembly near ``q_guess``.
     """
+    idx = _indices(plant)
     q = q_guess.copy()
-    q[plant.idx.slider_q] = slider_q
-    fixed = np.r_[np.arange(plant.idx.base_v.start, plant.idx.base_v.stop), plant.idx.slider_v]
+    q[idx.slider_q] = slider_q
+    fixed = np.r_[np.arange(idx.base_v.start, idx.base_v.stop), idx.slider_v]
     return closures.project_configuration(plant.clm, plant.data, q, fixed_dofs=fixed, tol=1e-14)
 
 
@@ -295,7 +347,7 @@ def linearise_plant(plant: Plant, q: np.ndarray) -> PlantLinearisation:
     Uses ``pin.computeConstraintDynamicsDerivatives`` after ``constraintDynamics``
     with the plant's constraint set and the holding force at ``q``.
     """
-    model, data, idx = plant.model, plant.data, plant.idx
+    model, data, idx = plant.model, plant.data, _indices(plant)
     if not np.all(np.isfinite(q)) or q.shape != (model.nq,):
         raise InvalidInputError("q", f"expected a finite ({model.nq},) configuration")
     f0 = holding_force(plant, q)
@@ -320,7 +372,7 @@ def linearise_plant(plant: Plant, q: np.ndarray) -> PlantLinearisation:
         slope = fr.viscous + fr.coulomb / fr.smoothing_velocity  # -dF_friction/dv at v = 0
         damping = damping - b_force * slope[None, :]
     # the prescribed base acceleration enters the KKT right-hand side linearly: exact
-    e_acc = np.empty((N_AXES, 6))
+    e_acc = np.empty((len(rows), BASE_AXES))
     for k in range(6):
         unit = np.zeros(6)
         unit[k] = 1.0
@@ -350,8 +402,11 @@ def linearise_plant(plant: Plant, q: np.ndarray) -> PlantLinearisation:
 
 
 __all__ = [
+    "BASE_AXES",
     "ControllerLinearisation",
+    "LinearisableRobot",
     "PlantLinearisation",
+    "check_robot",
     "configuration_for_sliders",
     "equilibrium",
     "holding_force",

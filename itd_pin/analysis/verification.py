@@ -13,9 +13,9 @@ import numpy as np
 
 from itd_pin import motion
 from itd_pin.analysis.frequency import frequency_response
+from itd_pin.analysis.linearise import LinearisableRobot
 from itd_pin.control.controller import ControllerConfig
 from itd_pin.control.sensors import BaseSensor, Sensors
-from itd_pin.robots.itd2.robot import Robot
 from itd_pin.simulation.loop import simulate
 from itd_pin.simulation.plant import PlantConfig
 
@@ -29,7 +29,7 @@ SETTLE_S = 0.3
 
 
 def simulated_transfer(
-    robot: Robot,
+    robot: LinearisableRobot,
     axis: str,
     amplitude: float,
     frequency_hz: float,
@@ -58,7 +58,7 @@ def simulated_transfer(
 
 
 def compare(
-    robot: Robot,
+    robot: LinearisableRobot,
     axis: str,
     frequency_hz: float,
     feedforward: str,
