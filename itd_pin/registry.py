@@ -22,14 +22,18 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
-
-from itd_pin.control.controller import control_model
-from itd_pin.description.examples import EXAMPLES, example_spec, example_urdf
 from itd_pin.exceptions import InvalidInputError
-from itd_pin.model.chain import ClosedChain
 from itd_pin.model.formats import chain_formats, describe_formats
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from itd_pin.model.chain import ClosedChain
+
+# The module imports neither Pinocchio nor the chain at its top (the functions import
+# what they build), so that the names and facts can be read cheaply (a CLI's --help).
 
 
 @dataclass(frozen=True)
@@ -77,7 +81,8 @@ class RobotEntry:
         """The robot as a :class:`~itd_pin.model.chain.ClosedChain` (``system``'s, else a
         fresh one's; the default plant variant)."""
         system = self.build() if system is None else system
-        return system if isinstance(system, ClosedChain) else system.closed_chain()
+        hook = getattr(system, "closed_chain", None)
+        return system if hook is None else hook()
 
     def tool_home(self, system=None) -> np.ndarray:
         """(4, 4) the tool's home pose in the root (``home``, else the tool at the
@@ -90,6 +95,8 @@ class RobotEntry:
 
     def feedforward_models(self, system=None) -> tuple[str, ...]:
         """The feed-forward names the robot's control model offers."""
+        from itd_pin.control.controller import control_model
+
         system = self.build() if system is None else system
         return tuple(control_model(system).feedforward_models)
 
@@ -161,6 +168,8 @@ def file_entry(
     Raises:
         InvalidInputError, UrdfLoopError, ActuationError: as :meth:`ClosedChain.load`.
     """
+    from itd_pin.model.chain import ClosedChain
+
     kwargs = {} if task_axes is None else {"task_axes": list(task_axes)}
     chain = ClosedChain.load(path, actuated, root, tool=tool, **kwargs)
     return RobotEntry(str(path), chain.source, lambda: chain, chain.root == "free")
@@ -186,20 +195,37 @@ def resolve_robot(name_or_path: str | os.PathLike, **file_options) -> RobotEntry
     return file_entry(name_or_path, **file_options)
 
 
-def _example_entry(name: str) -> RobotEntry:
-    spec = example_spec(name)
-    return RobotEntry(
-        name,
-        f"example {name} ({'hand-held' if spec.root == 'free' else 'fixed'} base)",
-        lambda: ClosedChain.example(name),
-        spec.root == "free",
-        urdf=lambda _strut_model: example_urdf(name),
+def _example(name: str):
+    from itd_pin.model.chain import ClosedChain
+
+    return ClosedChain.example(name)
+
+
+def _example_urdf(name: str) -> str:
+    from itd_pin.description.examples import example_urdf
+
+    return example_urdf(name)
+
+
+_EXAMPLES = (
+    ("gough-stewart", True, "a 6-UPS Gough-Stewart platform on a hand-held base"),
+    ("delta", False, "a 3-DOF Delta on a fixed base"),
+    ("five-bar", False, "a planar 2-DOF five-bar on a fixed base"),
+)
+"""The shipped examples (:data:`itd_pin.description.examples.EXAMPLES`): name, hand-held,
+description (``tests/test_registry.py`` holds them to the chains they build)."""
+
+for _name, _hand_held, _text in _EXAMPLES:
+    register_robot(
+        RobotEntry(
+            _name,
+            _text,
+            lambda name=_name: _example(name),
+            _hand_held,
+            urdf=lambda _strut_model, name=_name: _example_urdf(name),
+        )
     )
-
-
-for _name in EXAMPLES:
-    register_robot(_example_entry(_name))
-del _name
+del _name, _hand_held, _text
 
 
 __all__ = [

@@ -1,6 +1,6 @@
 """The identification's hooks (itd_pin.identification.regressor): any ClosedChain is
-identifiable through its own interface, a robot type joins by registration, and the
-ITD II's hooks come from the robot layer."""
+identifiable through its own interface, another robot hands its hooks over, and the
+ITD II's come from the robot layer."""
 
 from __future__ import annotations
 
@@ -8,13 +8,11 @@ import numpy as np
 import pytest
 
 from itd_pin.exceptions import InvalidInputError
-from itd_pin.identification import regressor as reg_module
 from itd_pin.identification.identify import IdentifiedModel
 from itd_pin.identification.regressor import (
     ClosedChainRegressor,
     IdentificationHooks,
     identification_hooks,
-    register_identification,
     robot_states,
 )
 from itd_pin.model.chain import ClosedChain
@@ -59,31 +57,29 @@ def test_an_identified_model_of_true_parameters_gives_the_chains_forces():
     np.testing.assert_allclose(model.forces(chain, tool, None), expected, rtol=1e-9, atol=1e-12)
 
 
-def test_a_robot_type_joins_by_registration(monkeypatch):
-    monkeypatch.setattr(reg_module, "_HOOKS", dict(reg_module._HOOKS))
-
+def test_a_robot_joins_by_handing_over_its_hooks():
     class Wrapper:  # a robot of another layer, holding a chain
-        def __init__(self, chain):
-            self.chain = chain
+        def __init__(self, chain, hooks=None):
+            self.chain, self.hooks = chain, hooks
 
-    wrapped = Wrapper(ClosedChain.example("delta"))
-    with pytest.raises(InvalidInputError, match="no identification hooks for a Wrapper"):
-        ClosedChainRegressor.for_robot(wrapped)
-    generic = identification_hooks(wrapped.chain)
-    register_identification(
-        Wrapper,
-        IdentificationHooks(
-            lambda r, s, f: generic.regressor(r.chain, s, f),
-            lambda r, t, b, s: generic.states(r.chain, t, b, s),
-        ),
+        def identification_hooks(self):
+            return self.hooks
+
+    generic = identification_hooks(ClosedChain.example("delta"))
+    hooks = IdentificationHooks(
+        lambda r, s, f: generic.regressor(r.chain, s, f),
+        lambda r, t, b, s: generic.states(r.chain, t, b, s),
     )
+    wrapped = Wrapper(ClosedChain.example("delta"), hooks)
+    assert identification_hooks(wrapped) is hooks
     assert ClosedChainRegressor.for_robot(wrapped).n_actuated == 3
-    with pytest.raises(InvalidInputError, match="IdentificationHooks"):
-        register_identification(Wrapper, "hooks")
+    for bad in (Wrapper(wrapped.chain, "hooks"), object()):
+        with pytest.raises(InvalidInputError, match="no identification hooks for a"):
+            ClosedChainRegressor.for_robot(bad)
 
 
 def test_the_itd2_hooks_are_the_robot_layers():
-    """The ITD II's hooks are registered by the robot layer: sliders actuated, base root."""
+    """The ITD II's hooks are the robot layer's: sliders actuated, base root."""
     from itd_pin.robots.itd2 import identification as itd_identification
     from itd_pin.robots.itd2.robot import Robot
 

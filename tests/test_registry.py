@@ -75,11 +75,14 @@ def test_the_itd2_entry_is_the_robot_with_its_closed_forms():
 
 def test_the_core_registers_no_itd_robot_and_the_robot_layer_does():
     """``import itd_pin.registry`` alone knows the examples only: the ITD II joins when the
-    robot layer is imported (the core does not import it)."""
+    robot layer is imported (the core does not import it); both cheaply (no Pinocchio,
+    no chain, no module of the ITD II)."""
     code = (
         "import sys\nfrom itd_pin import registry\nprint(registry.robot_names())\n"
         "print(any(m.startswith('itd_pin.robots') for m in sys.modules))\n"
         "import itd_pin.robots\nprint(registry.robot_names())\n"
+        "heavy = ('pinocchio', 'itd_pin.model.chain', 'itd_pin.robots.itd2', 'lxml')\n"
+        "print(sorted(m for m in sys.modules if m.startswith(heavy)))\n"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
@@ -88,6 +91,7 @@ def test_the_core_registers_no_itd_robot_and_the_robot_layer_does():
         repr(tuple(examples.EXAMPLES)),
         "False",
         repr((*examples.EXAMPLES, "itd2")),
+        "[]",
     ]
 
 

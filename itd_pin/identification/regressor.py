@@ -126,7 +126,7 @@ class ClosedChainRegressor:
     @classmethod
     def for_robot(cls, robot, strut_model: str = "distributed", friction="default"):
         """The regressor of ``robot``: a :class:`~itd_pin.model.chain.ClosedChain` (its
-        actuated joints, its root), or a robot whose type registered
+        actuated joints, its root), or a robot that hands over its
         :class:`IdentificationHooks` (the ITD II: its sliders, its base; ``strut_model`` its
         model of the struts). ``friction="default"`` is the plant's model
         (``FrictionModel()``).
@@ -233,7 +233,7 @@ class ClosedChainRegressor:
 
 def robot_states(robot, tool, base, strut_model: str = "distributed"):
     """Closure-consistent tree states of ``robot`` along batched tool and base motions
-    (world axes): its registered :class:`IdentificationHooks` (the ITD II: its closed-form
+    (world axes): its :class:`IdentificationHooks` (the ITD II: its closed-form
     poses and Pinocchio's constraint Jacobian), a chain's inverse kinematics
     (:meth:`~itd_pin.model.chain.ClosedChain.tool_state`) otherwise.
 
@@ -248,7 +248,8 @@ def robot_states(robot, tool, base, strut_model: str = "distributed"):
 
 @dataclass(frozen=True)
 class IdentificationHooks:
-    """What the identification needs of a kind of robot (one protocol, one registry).
+    """What the identification needs of a kind of robot (one protocol): a chain's are
+    generic; another robot hands its own over (``robot.identification_hooks()``).
 
     Attributes:
         regressor: ``regressor(robot, strut_model, friction) -> ClosedChainRegressor``.
@@ -280,37 +281,25 @@ def _chain_states(chain, tool, base, strut_model):
     return tuple(np.array([o[i] for o in out]) for i in range(4))
 
 
-_HOOKS: dict[type, IdentificationHooks] = {
-    ClosedChain: IdentificationHooks(_chain_regressor, _chain_states)
-}
-
-
-def register_identification(kind: type, hooks: IdentificationHooks) -> None:
-    """Give the robots of type ``kind`` (and its subclasses) their identification hooks.
-
-    Raises:
-        InvalidInputError: ``kind`` is not a type or ``hooks`` not :class:`IdentificationHooks`.
-    """
-    if not isinstance(kind, type):
-        raise InvalidInputError("kind", f"expected a type, got {kind!r}")
-    if not isinstance(hooks, IdentificationHooks):
-        raise InvalidInputError(
-            "hooks", f"expected IdentificationHooks, got {type(hooks).__name__}"
-        )
-    _HOOKS[kind] = hooks
+_CHAIN_HOOKS = IdentificationHooks(_chain_regressor, _chain_states)
 
 
 def identification_hooks(robot) -> IdentificationHooks:
-    """The hooks registered for ``robot``'s type (its nearest registered base class).
+    """The hooks of ``robot``: a :class:`~itd_pin.model.chain.ClosedChain`'s own (its
+    actuated joints and root, its inverse kinematics), else what its
+    ``identification_hooks()`` returns (the ITD II's ``Robot``: its closed forms).
 
     Raises:
-        InvalidInputError: None registered.
+        InvalidInputError: Neither a chain nor a robot with ``identification_hooks()``.
     """
-    for kind in type(robot).__mro__:
-        if kind in _HOOKS:
-            return _HOOKS[kind]
-    raise InvalidInputError(
-        "robot",
-        f"no identification hooks for a {type(robot).__name__}: expected a ClosedChain or a "
-        "robot whose layer registered them (register_identification)",
-    )
+    if isinstance(robot, ClosedChain):
+        return _CHAIN_HOOKS
+    provider = getattr(robot, "identification_hooks", None)
+    hooks = provider() if callable(provider) else None
+    if not isinstance(hooks, IdentificationHooks):
+        raise InvalidInputError(
+            "robot",
+            f"no identification hooks for a {type(robot).__name__}: expected a ClosedChain or "
+            "a robot whose identification_hooks() returns IdentificationHooks",
+        )
+    return hooks

@@ -51,7 +51,7 @@ from itd_pin.exceptions import (
     UrdfLoopError,
 )
 from itd_pin.model import closures
-from itd_pin.model.formats import ChainFormat, detect_format, file_head, register_format
+from itd_pin.model.formats import detect_format
 from itd_pin.model.loader import ClosedLoopModel, find_frame, load_closed_loop_model
 from itd_pin.state import BodyState, local_motion
 
@@ -471,7 +471,13 @@ class ClosedChain:
             InvalidInputError: No such path, a file of no registered format, or a URDF
                 without ``actuated``.
         """
-        return detect_format(path).load(Path(path), actuated, root, **kwargs)
+        fmt, p = detect_format(path), Path(path)
+        if fmt.needs_actuated and actuated is None:
+            raise InvalidInputError(
+                "actuated", f"{p}: {fmt.description} needs the actuated joint names"
+            )
+        load = getattr(cls, fmt.load) if isinstance(fmt.load, str) else fmt.load
+        return load(p, actuated, root, **kwargs)
 
     @classmethod
     def example(cls, name: str) -> ClosedChain:
@@ -971,34 +977,3 @@ class ClosedChain:
         """Smallest singular value of the passive closure Jacobian at ``q`` (0: singular)."""
         jac = self.closure_jacobian(q)[:, self.passive_v]
         return float(np.linalg.svd(jac, compute_uv=False)[-1]) if jac.size else np.inf
-
-
-def _load_urdf(path: Path, actuated, root: str = "fixed", **kwargs) -> ClosedChain:
-    """:meth:`ClosedChain.from_urdf` for :meth:`ClosedChain.load` (a URDF names no motors)."""
-    if actuated is None:
-        raise InvalidInputError("actuated", f"{path}: a URDF needs the actuated joint names")
-    return ClosedChain.from_urdf(path, actuated, root, **kwargs)
-
-
-register_format(
-    ChainFormat(
-        "extended-urdf",
-        "an extended-URDF folder (robot.urdf + robot.yaml)",
-        lambda p: p.is_dir() or p.suffix in (".yaml", ".yml"),
-        ClosedChain.from_extended_urdf,
-    )
-)
-register_format(
-    ChainFormat(
-        "mjcf",
-        "an MJCF file",
-        lambda p: "<mujoco" in file_head(p),
-        ClosedChain.from_mjcf,
-        "<mujoco>",
-    )
-)
-register_format(
-    ChainFormat(
-        "urdf", "a URDF with <loop>s", lambda p: "<robot" in file_head(p), _load_urdf, "<robot>"
-    )
-)

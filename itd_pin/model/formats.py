@@ -3,11 +3,12 @@ reads, found in one registry.
 
 A format is a :class:`ChainFormat`: a name, a description in the user's words (the CLI's
 ``--robot PATH`` help and errors list them), a test that a path holds it and the loader
-that builds the chain. :mod:`itd_pin.model.chain` registers the three it ships (the
-extended-URDF folder, MJCF, a URDF with ``<loop>`` elements: docs/LOOPS.md) when it is
-imported; :func:`register_format` adds another, and ``ClosedChain.load`` then reads it
-with no edit of the package. The registry sits below the chain (it holds loaders, it
-does not import them), so the chain's own constructors are its members.
+that builds the chain. The three shipped formats (the extended-URDF folder, MJCF, a URDF
+with ``<loop>`` elements: docs/LOOPS.md) are registered here, their loaders named as the
+``ClosedChain`` constructors they are; :func:`register_format` adds another, and
+``ClosedChain.load`` then reads it with no edit of the package. The module imports
+neither the chain nor Pinocchio, so that the formats can be listed cheaply (a CLI's
+``--help``).
 """
 
 from __future__ import annotations
@@ -32,16 +33,19 @@ class ChainFormat:
         description: What the user points at, in their words ("a URDF with <loop>s").
         matches: ``matches(path) -> bool``: ``path`` (which may not exist) holds this format.
         load: ``load(path, actuated, root, **kwargs) -> ClosedChain`` (``actuated``
-            may be ``None`` where the format names its motors).
+            may be ``None`` where the format names its motors), or the name of the
+            ``ClosedChain`` constructor that reads it (``"from_mjcf"``).
         tag: The marker that recognises it, for the error when no format matches
             (``"<robot>"``); empty for a format recognised by its path.
+        needs_actuated: The format does not name its motors: ``actuated`` is required.
     """
 
     name: str
     description: str
     matches: Callable[[Path], bool]
-    load: Callable[..., object]
+    load: Callable[..., object] | str
     tag: str = ""
+    needs_actuated: bool = False
 
 
 _FORMATS: dict[str, ChainFormat] = {}
@@ -99,6 +103,30 @@ def detect_format(path: str | os.PathLike) -> ChainFormat:
     tagged = [f"{f.description} ({f.tag})" if f.tag else f.description for f in _FORMATS.values()]
     raise InvalidInputError("path", f"{p}: neither {_phrase(tagged, 'nor')}")
 
+
+register_format(
+    ChainFormat(
+        "extended-urdf",
+        "an extended-URDF folder (robot.urdf + robot.yaml)",
+        lambda p: p.is_dir() or p.suffix in (".yaml", ".yml"),
+        "from_extended_urdf",
+    )
+)
+register_format(
+    ChainFormat(
+        "mjcf", "an MJCF file", lambda p: "<mujoco" in file_head(p), "from_mjcf", "<mujoco>"
+    )
+)
+register_format(
+    ChainFormat(
+        "urdf",
+        "a URDF with <loop>s",
+        lambda p: "<robot" in file_head(p),
+        "from_urdf",
+        "<robot>",
+        needs_actuated=True,
+    )
+)
 
 __all__ = [
     "ChainFormat",

@@ -1,23 +1,18 @@
 """The ITD II's hooks into the identification (:mod:`itd_pin.identification.regressor`):
 its sliders actuated and its base the root, and its tree states from the closed-form
-poses (:class:`~itd_pin.robots.itd2._pinocchio_fast.FastClosedLoopID`). Registered for
-:class:`~itd_pin.robots.itd2.robot.Robot` when this module is imported (by
-``import itd_pin.robots``)."""
+poses (:class:`~itd_pin.robots.itd2._pinocchio_fast.FastClosedLoopID`). The robot hands
+them over: :meth:`Robot.identification_hooks
+<itd_pin.robots.itd2.robot.Robot.identification_hooks>`."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from itd_pin.identification.regressor import (
-    ClosedChainRegressor,
-    IdentificationHooks,
-    register_identification,
-)
+from itd_pin.identification.regressor import ClosedChainRegressor, IdentificationHooks
 from itd_pin.robots.itd2._pinocchio_fast import FastClosedLoopID
-from itd_pin.robots.itd2.robot import Robot
 
 
-def regressor(robot: Robot, strut_model: str, friction) -> ClosedChainRegressor:
+def regressor(robot, strut_model: str, friction) -> ClosedChainRegressor:
     """The regressor of the ITD II with ``strut_model`` struts: sliders actuated, base root."""
     idx = robot.indices
     return ClosedChainRegressor(
@@ -28,7 +23,7 @@ def regressor(robot: Robot, strut_model: str, friction) -> ClosedChainRegressor:
     )
 
 
-def states(robot: Robot, tool, base, strut_model: str = "distributed"):
+def states(robot, tool, base, strut_model: str = "distributed"):
     """Closure-consistent tree states along batched tool and base motions (world axes):
     the closed-form poses and Pinocchio's constraint Jacobian, one sample at a time.
 
@@ -44,6 +39,6 @@ def states(robot: Robot, tool, base, strut_model: str = "distributed"):
 
 
 HOOKS = IdentificationHooks(regressor, states)
-register_identification(Robot, HOOKS)
+"""The ITD II's :class:`~itd_pin.identification.regressor.IdentificationHooks`."""
 
 __all__ = ["HOOKS", "regressor", "states"]

@@ -273,6 +273,14 @@ class Robot:
 
         return ClosedFormControlModel(self)
 
+    def identification_hooks(self):
+        """The identification's hooks for this robot (the protocol of
+        :func:`~itd_pin.identification.regressor.identification_hooks`): its sliders and
+        base, its closed-form states (:mod:`itd_pin.robots.itd2.identification`)."""
+        from itd_pin.robots.itd2.identification import HOOKS
+
+        return HOOKS
+
     def data(self, strut_model: str = "distributed") -> pin.Data:
         """A Pinocchio data object owned by the robot for ``strut_model``."""
         self.closed_loop(strut_model)
