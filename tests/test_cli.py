@@ -110,7 +110,8 @@ def test_one_commands_parser_is_the_full_parsers(capsys):
 
 def test_parsing_loads_neither_pinocchio_nor_the_robot_layer():
     """``--help``, ``--version`` and a bad argument answer before any heavy import (each
-    command module imports its libraries inside ``run``): the CLI starts fast."""
+    command module imports its libraries inside ``run``; reading the registered robots'
+    names is cheap): the CLI starts fast."""
     import subprocess
     import sys
 
@@ -118,9 +119,10 @@ def test_parsing_loads_neither_pinocchio_nor_the_robot_layer():
         "import sys\n"
         "from itd_pin.cli import COMMANDS, main\n"
         "for argv in (['--version'], ['--help'], ['simulate', '--seed', '-1'],\n"
-        "             *([c.NAME, '--help'] for c in COMMANDS)):\n"
+        "             *([c.NAME, '--help'] for c in COMMANDS),\n"
+        "             *([c.NAME, '--no-such-flag'] for c in COMMANDS)):\n"
         "    main(argv)\n"
-        "heavy = ('pinocchio', 'matplotlib', 'scipy', 'itd_pin.robots', 'itd_pin.model')\n"
+        "heavy = ('pinocchio', 'matplotlib', 'scipy', 'itd_pin.robots.', 'itd_pin.model.chain')\n"
         "print(sorted(m for m in sys.modules if m.startswith(heavy)))\n"
     )
     out = subprocess.run(
@@ -139,3 +141,29 @@ def test_every_command_is_one_module():
     for cmd in COMMANDS:
         assert sub.choices[cmd.NAME].get_default("func") is cmd.run
         assert cmd.__name__ == "itd_pin.cli." + cmd.NAME.replace("-", "_")
+
+
+def test_a_registered_robot_is_a_robot_of_the_cli(capsys):
+    """``--robot`` reads the robot registry: a robot registered by a user is listed in the
+    help and runs ``summary`` and ``simulate`` as the example it is built from."""
+    from itd_pin import registry
+    from itd_pin.cli import build_parser
+    from itd_pin.model.chain import ClosedChain
+
+    entry = registry.RobotEntry(
+        "my-five-bar", "a user's five-bar", lambda: ClosedChain.example("five-bar"), False
+    )
+    registry.register_robot(entry)
+    try:
+        simulate = build_parser("simulate")._subparsers._group_actions[0].choices["simulate"]
+        robot = next(a for a in simulate._actions if a.dest == "robot")
+        assert robot.help.startswith("itd2, gough-stewart, delta, five-bar, my-five-bar, or PATH")
+        runs = []
+        for name in ("five-bar", "my-five-bar"):
+            assert main(["simulate", "--robot", name, "--duration", "0.05"]) == 0
+            runs.append(capsys.readouterr().out.replace(name, "NAME"))
+        assert runs[0] == runs[1] and "NAME: feed-forward pinocchio" in runs[0]
+        assert main(["simulate", "--robot", "my-five-bar", "--noise", "paper"]) == 2
+        assert "--noise: my-five-bar has a fixed base" in capsys.readouterr().err
+    finally:
+        registry._ROBOTS.pop("my-five-bar")

@@ -1,4 +1,6 @@
-"""``--robot`` and the options that describe a robot file (summary, simulate, fidelity)."""
+"""``--robot`` and the options that describe a robot file (summary, simulate, fidelity):
+the names are those of the robot registry (:mod:`itd_pin.registry`), any other value a
+path in one of its formats."""
 
 from __future__ import annotations
 
@@ -6,37 +8,58 @@ import argparse
 
 from itd_pin.exceptions import InvalidInputError
 
-ROBOTS = ("itd2", "gough-stewart", "delta", "five-bar")
-"""Robots known by name to ``--robot`` (any other value is a path)."""
+DEFAULT_ROBOT = "itd2"
+"""``--robot``'s default (the robot of the paper), listed first in the help."""
+
+_PATH_OPTIONS = (
+    ("actuated", "--actuated"),
+    ("tool_frame", "--tool-frame"),
+    ("task_axes", "--task-axes"),
+)
 
 
-def robot_chain(args: argparse.Namespace):
-    """The :class:`~itd_pin.ClosedChain` named or pointed to by ``--robot`` (not itd2)."""
-    from pathlib import Path
+def _registry():
+    """:mod:`itd_pin.registry` with the robot layer's robots registered (importing
+    :mod:`itd_pin.robots` registers them)."""
+    import itd_pin.registry
+    import itd_pin.robots  # registers the robot layer's robots
 
-    from itd_pin.model.chain import ClosedChain
+    return itd_pin.registry
 
-    if args.robot in ROBOTS:
-        return ClosedChain.example(args.robot)
-    path = Path(args.robot)
-    if not path.exists():
-        raise InvalidInputError(
-            "--robot",
-            f"{args.robot!r} is neither one of {', '.join(ROBOTS)} nor an existing URDF, "
-            "MJCF file or extended-URDF folder",
-        )
-    axes = args.task_axes.split(",") if args.task_axes else None
-    actuated = args.actuated.split(",") if args.actuated else None
-    return ClosedChain.load(path, actuated, args.root, tool=args.tool_frame or None, task_axes=axes)
+
+def robot_names() -> tuple[str, ...]:
+    """The registered robots, :data:`DEFAULT_ROBOT` first."""
+    return tuple(sorted(_registry().robot_names(), key=lambda n: n != DEFAULT_ROBOT))
+
+
+def registered(name: str):
+    """The :class:`~itd_pin.registry.RobotEntry` registered as ``name``."""
+    return _registry().robot_entry(name)
+
+
+def strut_models() -> tuple[str, ...]:
+    """The default robot's strut models (its entry's), the first the default."""
+    return registered(DEFAULT_ROBOT).strut_models
+
+
+def robot_entry(args: argparse.Namespace):
+    """The :class:`~itd_pin.registry.RobotEntry` named or pointed to by ``--robot``; a
+    registered name refuses the options of a robot file."""
+    if args.robot in robot_names():
+        no_path_options(args)
+        return registered(args.robot)
+    return _registry().resolve_robot(
+        args.robot,
+        actuated=args.actuated.split(",") if args.actuated else None,
+        root=args.root,
+        tool=args.tool_frame or None,
+        task_axes=args.task_axes.split(",") if args.task_axes else None,
+    )
 
 
 def no_path_options(args: argparse.Namespace) -> None:
-    """Refuse the options that describe a robot file when the robot is the ITD II."""
-    for dest, flag in (
-        ("actuated", "--actuated"),
-        ("tool_frame", "--tool-frame"),
-        ("task_axes", "--task-axes"),
-    ):
+    """Refuse the options that describe a robot file when ``--robot`` names a robot."""
+    for dest, flag in _PATH_OPTIONS:
         if getattr(args, dest, None):
             raise InvalidInputError(flag, "describes a robot file: give --robot PATH")
     if getattr(args, "root", "fixed") != "fixed":
@@ -47,9 +70,9 @@ def robot_options(p: argparse.ArgumentParser) -> None:
     """``--robot`` and the options of a robot file (``--actuated``, ``--root``, ...)."""
     p.add_argument(
         "--robot",
-        default="itd2",
-        help=f"{', '.join(ROBOTS)}, or PATH: a URDF with <loop>s, an extended-URDF folder "
-        "(robot.urdf + robot.yaml) or an MJCF file",
+        default=DEFAULT_ROBOT,
+        help=f"{', '.join(robot_names())}, or PATH: a URDF with <loop>s, an extended-URDF "
+        "folder (robot.urdf + robot.yaml) or an MJCF file",
     )
     p.add_argument(
         "--actuated", help="comma-separated actuated joints (PATH; default: the file's motors)"

@@ -7,6 +7,7 @@ import argparse
 
 from itd_pin._io import write_json_atomic
 from itd_pin.cli._common import number, output_option, wrote
+from itd_pin.cli._robot import strut_models
 from itd_pin.exceptions import InvalidInputError
 
 NAME = "bode"
@@ -27,7 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    default=50.0, help="[Hz] highest frequency (below Nyquist, 500 Hz)")  # fmt: skip
     p.add_argument("--n", type=number(int, lo=2), default=200, help="frequencies (log-spaced)")
     p.add_argument("--point", choices=("tool", "drill_tip"), default="tool")
-    p.add_argument("--plant-struts", choices=("distributed", "lumped"), default="distributed")
+    p.add_argument("--plant-struts", choices=strut_models(), default=strut_models()[0])
     output_option(p, "--plot", "plot", "write the Bode magnitude figure", metavar="PNG")
     output_option(p, "--json", "json", "write the curves as JSON", allow_stdout=True)
     output_option(p, "--map-plot", "plot", "workspace map: worst tremor-band transfer",

@@ -6,7 +6,7 @@ import argparse
 
 from itd_pin._io import write_text_atomic
 from itd_pin.cli._common import wrote
-from itd_pin.cli._robot import ROBOTS, no_path_options, robot_chain, robot_options
+from itd_pin.cli._robot import robot_entry, robot_names, robot_options
 from itd_pin.cli._study import run_study, study_options
 from itd_pin.exceptions import InvalidInputError
 
@@ -21,22 +21,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the benchmark (the ITD II's, or a chain's) and print its table."""
+    """Run the benchmark and print its table: a robot of its own (the ITD II) gets its
+    feed-forward x plant study, a chain the Pinocchio rungs (``chain_fidelity``)."""
     from itd_pin.experiments import fidelity
+    from itd_pin.model.chain import ClosedChain
 
-    if args.robot == "itd2":
-        no_path_options(args)
+    system = robot_entry(args).system()  # refused before the run, in the CLI's words
+    if not isinstance(system, ClosedChain):
         print(fidelity.table(run_study(fidelity.run, args)))
         return 0
     from pathlib import Path
 
     from itd_pin.experiments import chain_fidelity
 
-    chain = robot_chain(args)  # refused before the run, in the CLI's words
-    if chain.tool_frame is None or not chain.task_axes:
+    if system.tool_frame is None or not system.task_axes:
         raise InvalidInputError("--tool-frame", "name the robot's tool frame (and --task-axes)")
     spec = args.robot
-    if args.robot not in ROBOTS:
+    if args.robot not in robot_names():
         spec = {
             "path": str(Path(args.robot).resolve()),
             "actuated": args.actuated.split(",") if args.actuated else None,

@@ -7,16 +7,19 @@ import argparse
 from itd_pin._io import write_json_atomic
 from itd_pin._validation import plain
 from itd_pin.cli._common import SEED, number, output_option, wrote
-from itd_pin.cli._robot import no_path_options, robot_chain, robot_options
+from itd_pin.cli._robot import (
+    registered,
+    robot_entry,
+    robot_names,
+    robot_options,
+    strut_models,
+)
 from itd_pin.cli._sensing import SENSING_FLAGS, base_sensing, sensing_options
 from itd_pin.exceptions import InvalidInputError
 
 NAME = "simulate"
 HELP = "run the closed loop and print the paper's metrics"
 
-_ITD_ONLY = {  # options only the ITD II has (its strut models): (flag, default)
-    "plant_struts": ("--plant-struts", "distributed"),
-}
 _HAND_HELD_ONLY = {  # options of the base sensing, refused for a fixed root: (flag, default)
     "noise": ("--noise", "none"),
     "base_sensing": ("--base-sensing", "measured"),
@@ -120,8 +123,8 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--plant-struts",
-        choices=("distributed", "lumped"),
-        default="distributed",
+        choices=strut_models(),
+        default=strut_models()[0],
         help="strut model of the simulated robot (the reproduction uses lumped: the "
         "controller's own model)",
     )
@@ -166,32 +169,29 @@ def _stimulus(args):
 
 
 def _simulate_robot(args: argparse.Namespace):
-    """``(robot, hand_held, home)`` of ``simulate --robot``: the ITD II (its closed forms),
-    or any chain (Pinocchio feed-forward); ``home`` is the tool's pose in the root."""
-    if args.robot == "itd2":
-        from itd_pin.robots.itd2.robot import Robot
+    """``(system, hand_held, home)`` of ``simulate --robot`` (its registry entry's); ``home``
+    is the tool's pose in the root; what the robot does not have is refused."""
+    from itd_pin.model.chain import ClosedChain
 
-        no_path_options(args)
-        robot = Robot.itd2()
-        return robot, True, robot.params.tool_home_in_base
-    chain = robot_chain(args)
-    if chain.tool_frame is None or not chain.task_axes:
+    entry = robot_entry(args)
+    system = entry.system()
+    if isinstance(system, ClosedChain) and (system.tool_frame is None or not system.task_axes):
         raise InvalidInputError("--tool-frame", "name the robot's tool frame (and --task-axes)")
-    for dest, (flag, default) in _ITD_ONLY.items():
-        if getattr(args, dest, default) != default:
-            raise InvalidInputError(
-                flag, f"applies to --robot itd2 only (got --robot {args.robot})"
-            )
-    hand_held = chain.root == "free"
-    if not hand_held:
+    if not entry.strut_models and args.plant_struts != strut_models()[0]:
+        with_struts = [n for n in robot_names() if registered(n).strut_models]
+        raise InvalidInputError(
+            "--plant-struts",
+            f"applies to --robot {', '.join(with_struts)} only (got --robot {args.robot})",
+        )
+    if not entry.hand_held:
         for dest, (flag, default) in _HAND_HELD_ONLY.items():
             if getattr(args, dest, default) != default:
                 raise InvalidInputError(
                     flag, f"{args.robot} has a fixed base: it has no base sensing"
                 )
-    # the tool at the reference assembly (root at the origin): its uncontrolled components
-    # (a five-bar's orientation) are the mechanism's own, not an error
-    return chain, hand_held, chain.tool_pose(chain.q_reference)
+    # a chain's tool at the reference assembly (root at the origin): its uncontrolled
+    # components (a five-bar's orientation) are the mechanism's own, not an error
+    return system, entry.hand_held, entry.tool_home(system)
 
 
 def _argument_flags(args: argparse.Namespace) -> dict[str, str]:
@@ -222,7 +222,9 @@ def run(args: argparse.Namespace) -> int:
     from itd_pin.simulation.plant import PlantConfig
 
     robot, hand_held, home = _simulate_robot(args)
-    itd = args.robot == "itd2"
+    from itd_pin.model.chain import ClosedChain
+
+    chain = isinstance(robot, ClosedChain)  # a robot of its own (the ITD II) prints less
     if args.stimulus is None:
         args.stimulus = "sine" if hand_held else "none"
     if not hand_held and args.stimulus != "none":
@@ -258,7 +260,7 @@ def run(args: argparse.Namespace) -> int:
         robot, base, tool, controller, sensors, plant, args.duration,
         seed=args.seed, saturate=args.saturate,
     )  # fmt: skip
-    _print_simulation(args, result, itd)
+    _print_simulation(args, result, chain)
     if args.json:
         wrote(write_json_atomic(args.json, {**result.metrics(), "settings": result.settings}))
     if args.plot:
@@ -272,8 +274,9 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_simulation(args: argparse.Namespace, result, itd: bool) -> None:
-    """The run's summary: settings, transfer factor, tool error, actuators vs limits."""
+def _print_simulation(args: argparse.Namespace, result, chain: bool) -> None:
+    """The run's summary: settings, transfer factor, tool error, actuators vs limits (and,
+    for a ``chain``, the robot's name, its controlled axes and its closures)."""
     import numpy as np
 
     metrics = result.metrics()
@@ -284,7 +287,7 @@ def _print_simulation(args: argparse.Namespace, result, itd: bool) -> None:
         else f"base sensing {args.base_sensing}"
     )
     head = f"feed-forward {result.settings['feedforward']}, Ω = {args.omega:g} 1/s"
-    if not itd:
+    if chain:
         head = f"{args.robot}: {head}"
     if result.settings["base_sensing"] is not None:
         head += f", {sensing}"
@@ -299,7 +302,7 @@ def _print_simulation(args: argparse.Namespace, result, itd: bool) -> None:
     )
     if metrics["rms_rad"] is not None:
         line += f"; orientation rms {np.degrees(metrics['rms_rad']):.4g} deg"
-    if not itd:
+    if chain:
         line += (
             f" ({' '.join(result.task_axes)} controlled); closures <= "
             f"{metrics['max_closure_residual_m']:.1e} m"

@@ -6,7 +6,7 @@ import argparse
 
 from itd_pin._io import write_json_atomic
 from itd_pin.cli._common import SEED, number, output_option, wrote
-from itd_pin.cli._robot import no_path_options, robot_chain, robot_options
+from itd_pin.cli._robot import robot_entry, robot_options
 
 NAME = "summary"
 HELP = "summarise the default robot (the default command)"
@@ -26,24 +26,27 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Print the summary (and write it); exit 1 when the workspace check fails."""
-    from itd_pin.robots.itd2.robot import Robot
-    from itd_pin.summary import format_summary, robot_summary
+    """Print the summary (and write it); exit 1 when the workspace check fails.
 
-    if args.robot != "itd2":
+    A :class:`~itd_pin.model.chain.ClosedChain` gets the generic summary (IK over 200 poses
+    by default); a robot with its own model (the ITD II) its own (1000 interior poses).
+    """
+    from itd_pin.model.chain import ClosedChain
+
+    system = robot_entry(args).system()
+    if isinstance(system, ClosedChain):
         from itd_pin.chain_summary import chain_summary, format_chain_summary
 
-        chain = robot_chain(args)
         n = 200 if args.samples is None else args.samples
-        summary = chain_summary(chain, n_samples=n, seed=args.seed)
-        print(format_chain_summary(summary))
-        if args.json:
-            wrote(write_json_atomic(args.json, summary))
-        return 0 if summary.get("workspace", {"ok": True})["ok"] else 1
-    no_path_options(args)
-    n = 1000 if args.samples is None else args.samples
-    summary = robot_summary(Robot.itd2(), n_interior=n, seed=args.seed)
-    print(format_summary(summary))
+        summary = chain_summary(system, n_samples=n, seed=args.seed)
+        text, ok = format_chain_summary(summary), summary.get("workspace", {"ok": True})["ok"]
+    else:
+        from itd_pin.summary import format_summary, robot_summary
+
+        n = 1000 if args.samples is None else args.samples
+        summary = robot_summary(system, n_interior=n, seed=args.seed)
+        text, ok = format_summary(summary), summary["workspace"]["ok"]
+    print(text)
     if args.json:
         wrote(write_json_atomic(args.json, summary))
-    return 0 if summary["workspace"]["ok"] else 1
+    return 0 if ok else 1

@@ -7,6 +7,7 @@ import sys
 
 from itd_pin._io import write_text_atomic
 from itd_pin.cli._common import output_option, wrote
+from itd_pin.cli._robot import DEFAULT_ROBOT, registered, strut_models
 
 NAME = "urdf"
 HELP = "print or write the generated URDF of the default robot"
@@ -16,8 +17,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """``--strut-model`` and ``--out``."""
     p.add_argument(
         "--strut-model",
-        choices=("distributed", "lumped"),
-        default="distributed",
+        choices=strut_models(),
+        default=strut_models()[0],
         help="struts as distributed rods or as point masses at their ends",
     )
     output_option(p, "--out", "text", "write to PATH (atomically) instead of stdout")
@@ -25,9 +26,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Generate the URDF; write it to ``--out`` or stdout."""
-    from itd_pin.robots.itd2.robot import Robot
-
-    text = Robot.itd2().urdf_string(args.strut_model)
+    text = registered(DEFAULT_ROBOT).urdf_text(args.strut_model)
     if args.out:
         wrote(write_text_atomic(args.out, text))
     else:
