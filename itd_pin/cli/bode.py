@@ -7,7 +7,7 @@ import argparse
 
 from itd_pin._io import write_json_atomic
 from itd_pin.cli._common import number, output_option, wrote
-from itd_pin.cli._robot import strut_models
+from itd_pin.cli._robot import DEFAULT_ROBOT, registered, strut_models
 from itd_pin.exceptions import InvalidInputError
 
 NAME = "bode"
@@ -75,12 +75,11 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from itd_pin.experiments import frequency as study
-    from itd_pin.robots.itd2.robot import Robot
     from itd_pin.simulation.plant import PlantConfig
 
     axes, ffs, delays = _lists(args)
     args._argument_flags = _ARGUMENT_FLAGS
-    robot = Robot.itd2()
+    robot = registered(DEFAULT_ROBOT).system()  # the study is the ITD II's
     plant = PlantConfig(strut_model=args.plant_struts)
     common = {
         "axes": axes,
