@@ -24,6 +24,7 @@ def cell(robot, scenario, model, plant, duration, **extra):
 
 
 @pytest.mark.parametrize("robot", EXAMPLES)
+@pytest.mark.slow
 def test_full_model_is_the_ideal_plants_own_and_dropping_velocity_terms_is_not(robot):
     """On the ideal plant (the chain itself) the full model's feed-forward is the force the
     plant needed to machine precision; at v = 0 it is off by far more than that."""
@@ -37,6 +38,7 @@ def test_full_model_is_the_ideal_plants_own_and_dropping_velocity_terms_is_not(r
     assert reduced["needed_force_rms"] == full["needed_force_rms"]  # the same plant and motion
 
 
+@pytest.mark.slow
 def test_the_five_bar_at_12_hz_needs_the_velocity_terms():
     """Dropping them more than doubles the tracking error of the five-bar's 12 Hz sine on
     its own (ideal) plant (the full run: 165 vs 406 µm rms, docs/FIDELITY.md)."""

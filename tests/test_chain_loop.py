@@ -57,6 +57,7 @@ def _case(name: str):
 @pytest.mark.parametrize(
     "name, factor", [("gough-stewart", 100.0), ("delta", 30.0), ("five-bar", 30.0)]
 )
+@pytest.mark.slow
 def test_pinocchio_feedforward_beats_pd_and_a_wrong_model_does_not(name, factor):
     """PD + the chain's own Pinocchio feed-forward leaves ``factor`` times less tool error
     than PD (with gravity compensation); the same loop with the feed-forward of a model
@@ -126,6 +127,7 @@ def test_saturation_clips_at_the_urdf_effort_limit():
     assert "force" in free.limits()["violated"] and free.rms_m() < run.rms_m()
 
 
+@pytest.mark.slow
 def test_hand_held_chain_takes_every_base_sensing():
     """The estimator (IMU + tracker Kalman filter) and the tracker run for a hand-held chain
     as for the ITD II; a late, noisy base costs the feed-forward accuracy."""
@@ -215,6 +217,7 @@ def test_chain_plant_and_controller_refuse_what_they_cannot_do():
         simulate(five, None, motion.StaticPose(five.workspace.home), None, None, STEP, 0.01)
 
 
+@pytest.mark.slow
 def test_cli_runs_the_full_loop_for_any_chain(tmp_path, capsys):
     """``simulate --robot``: saturation, limits line, plot, npz, csv, JSON, base sensing."""
     from itd_pin.cli import main

@@ -157,6 +157,7 @@ def test_mjcf_export_reads_back_as_the_same_chain(tmp_path):
     np.testing.assert_allclose(f2, f1, rtol=0, atol=1e-8 * np.abs(f1).max())
 
 
+@pytest.mark.slow
 def test_chain_viewer_shows_and_animates(tmp_path):
     """Any chain in meshcat: visuals from its URDF or its MJCF, an animation of a run."""
     pytest.importorskip("meshcat")

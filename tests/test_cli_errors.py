@@ -115,6 +115,7 @@ def test_bad_invocation_as_the_shell_sees_it(argv, status, words, workdir):
     assert proc.stdout == ""
 
 
+@pytest.mark.slow
 def test_an_unreachable_dask_scheduler_is_one_line_within_10_s(workdir):
     before = sorted(p.name for p in workdir.iterdir())
     argv = ["reproduce", "--quick", "--out", "o", "--dask-scheduler", "tcp://127.0.0.1:1"]

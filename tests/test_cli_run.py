@@ -89,6 +89,7 @@ def _alive(pid: int) -> bool:
 
 
 @pytest.mark.parametrize("command", ["reproduce", "simulate"])
+@pytest.mark.slow
 def test_ctrl_c_exits_130_stops_workers_and_leaves_nothing(tmp_path, command):
     out = tmp_path / "out"
     if command == "reproduce":

@@ -146,6 +146,7 @@ def hand_runs(request):
     return imu, runs
 
 
+@pytest.mark.slow
 def test_filter_is_consistent_nees_inside_the_95_percent_bounds(hand_runs):
     _, runs = hand_runs
     nees = np.concatenate([r[3] for r in runs])
@@ -157,6 +158,7 @@ def test_filter_is_consistent_nees_inside_the_95_percent_bounds(hand_runs):
         assert trace.rejected <= 0.01 * (trace.accepted + trace.rejected)
 
 
+@pytest.mark.slow
 def test_biases_converge_within_three_sigma_in_under_ten_seconds(hand_runs):
     imu, runs = hand_runs
     for trace, samples, err, _ in runs:  # at 4 s
@@ -275,6 +277,7 @@ def _run(robot, base, kind, duration, **kw):
     return res
 
 
+@pytest.mark.slow
 def test_estimator_beats_the_tracker_alone_by_10_db_at_12_hz(robot: Robot):
     base = motion.sine("x", 1e-3, 12.0)
     tracker = OpticalTracker(rate=100.0, latency=10e-3)
@@ -285,6 +288,7 @@ def test_estimator_beats_the_tracker_alone_by_10_db_at_12_hz(robot: Robot):
     assert est.settings["base_sensing"]["kind"] == "estimator"
 
 
+@pytest.mark.slow
 def test_estimator_error_at_1_hz_is_below_the_latency_floor(robot: Robot):
     amplitude, frequency, latency = 20e-3, 1.0, 10e-3
     res = _run(

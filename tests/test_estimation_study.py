@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from itd_pin.experiments import estimation
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -42,6 +44,7 @@ def test_committed_estimation_report_is_generated_from_its_results():
         assert row["error_1hz_m"] < f["latency_floor_1hz_m"], row
 
 
+@pytest.mark.slow
 def test_a_sensitivity_cell_worsens_the_named_figure_only():
     job = next(j for j in estimation.jobs(quick=True) if j["name"].endswith("accel noise ×4"))
     cell = estimation.run_cell({**job, "scenario": "sine_12", "duration": 0.3})

@@ -23,6 +23,7 @@ def _batch(robot, rng, n):
 
 
 @pytest.mark.parametrize("n", [1, 300, _fast.PARALLEL_THRESHOLD + 5])
+@pytest.mark.slow
 def test_compiled_equals_numpy(n):
     # lateral slider centre-of-gravity offsets and a tool centre-of-gravity offset
     # exercise every term of eqs. (17)-(19)
@@ -84,6 +85,7 @@ def _forces_in_child(n: int) -> np.ndarray:
     return robot.actuator_forces(tool, base).total
 
 
+@pytest.mark.slow
 def test_threaded_kernel_before_a_fork_and_thread_count():
     """A threaded batch in the parent, then fork-started workers run it too (no pool survives
     a call: nothing to deadlock on in the child); 1 thread or several give the same numbers."""

@@ -18,6 +18,7 @@ def cell(scenario, model, plant, duration, **extra):
     )
 
 
+@pytest.mark.slow
 def test_closed_form_and_pinocchio_lumped_are_the_same_physics_on_the_ideal_plant():
     a = cell("fig5", "closed_form", "ideal", 1.2)
     b = cell("fig5", "pinocchio_lumped", "ideal", 1.2)
@@ -25,12 +26,14 @@ def test_closed_form_and_pinocchio_lumped_are_the_same_physics_on_the_ideal_plan
     assert a["ff_force_error_rms_N"] < 1e-9 and b["ff_force_error_rms_N"] < 1e-9
 
 
+@pytest.mark.slow
 def test_rotation_needs_the_velocity_terms():
     full = cell("fig6", "closed_form", "ideal", 1.2)
     reduced = cell("fig6", "closed_form_no_velocity_terms", "ideal", 1.2)
     assert reduced["transfer_db"] - full["transfer_db"] >= 6.0
 
 
+@pytest.mark.slow
 def test_distributed_model_tracks_the_realistic_plant_force_better():
     """The realistic plant (distributed struts, friction, perturbed parameters) seen through
     noise-free sensors: the distributed model's feed-forward force is closer to what the
@@ -70,6 +73,7 @@ def test_committed_fidelity_report_is_generated_from_its_results():
     assert not res["settings"]["quick"]
 
 
+@pytest.mark.slow
 def test_identified_rung_removes_most_of_the_realistic_plants_force_error():
     """The 'identified' rung: parameters and friction identified on the realistic plant; its
     feed-forward force error is a fraction of the best physics-only model's (which has no

@@ -119,6 +119,7 @@ def test_controller_linearisation_is_kinematically_consistent(robot):
         ("y", 30.0, "none", 0.0),
     ],
 )
+@pytest.mark.slow
 def test_linear_prediction_matches_the_simulation_within_0_02_db(robot, axis, frequency, ff, delay):
     case = compare(robot, axis, frequency, ff, delay)
     # the issue asks for 0.5 dB; the model reaches ~1e-3 dB (benchmarks/verify_frequency.py), and
@@ -166,6 +167,7 @@ def test_an_unstable_loop_is_refused_with_its_poles_and_the_stable_gain_range(ro
         frequency_response(robot, home, ControllerConfig(omega=1.01 * hi), [1.0])
 
 
+@pytest.mark.slow
 def test_bode_cli_writes_the_issue_schema_and_agrees_with_the_library(robot, tmp_path):
     import json
 
@@ -217,6 +219,7 @@ def test_bode_cli_refuses_bad_flags_with_exit_2(argv, flag, capsys, tmp_path):
     assert err.startswith("itd-pin: error:") and flag in err and "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_workspace_map_centre_equals_the_home_band_worst_and_delay_hurts_the_feedforward(robot):
     from itd_pin.experiments import frequency as study
 

@@ -108,6 +108,7 @@ def test_regressor_on_a_hand_held_five_bar_matches_its_closed_loop_id():
         assert np.abs(f - ref.actuator).max() <= 1e-9 * np.abs(ref.actuator).max()
 
 
+@pytest.mark.slow
 def test_base_parameters_reproduce_the_forces_and_gather_the_masses(robot):
     reg = ClosedChainRegressor.for_robot(robot, "distributed", FrictionModel())
     rng = np.random.default_rng(4)
@@ -158,6 +159,7 @@ def heavier_plant(itd_setup):
     return exc, true, friction, base.project(truth_std)
 
 
+@pytest.mark.slow
 def test_excitation_designer_lowers_the_condition_number_within_the_limits(itd_setup):
     from itd_pin.identification.excitation import design_excitation
 
@@ -170,6 +172,7 @@ def test_excitation_designer_lowers_the_condition_number_within_the_limits(itd_s
     assert np.isfinite(exc.condition_number) and exc.condition_number >= 1.0
 
 
+@pytest.mark.slow
 def test_excitation_scaling_holds_every_limit_or_raises(itd_setup):
     """The rescaling checks its last pass: a design with a tight speed limit ends inside it."""
     from itd_pin.identification.excitation import design_excitation
@@ -181,6 +184,7 @@ def test_excitation_scaling_holds_every_limit_or_raises(itd_setup):
     assert exc.peak_slider_speed <= 0.05 * p.slider_velocity_limit * (1 + 1e-12)
 
 
+@pytest.mark.slow
 def test_noise_free_identification_recovers_the_base_parameters(itd_setup, heavier_plant):
     """Exact samples of the perturbed plant: every base parameter (none held at the prior)
     comes back to 1e-6 relative — or, for the few whose share of the forces is itself
@@ -215,6 +219,7 @@ def identified_heavier(itd_setup, heavier_plant):
     return identify(rec, reg, q_home, base=base)
 
 
+@pytest.mark.slow
 def test_noisy_identification_masses_within_2_and_friction_within_5_percent(
     itd_setup, heavier_plant, identified_heavier
 ):
@@ -300,6 +305,7 @@ def test_poorly_exciting_recording_names_its_unidentifiable_parameters(itd_setup
     assert "condition number" in str(exc.value)
 
 
+@pytest.mark.slow
 def test_identify_cli_on_a_csv_recording(itd_setup, heavier_plant, tmp_path, capsys):
     """`itd-pin identify --data CSV --motor-constant K`: currents read, masses and friction
     printed and in the JSON, the identified model predicts the forces better than the nominal."""
@@ -327,6 +333,7 @@ def test_identify_cli_on_a_csv_recording(itd_setup, heavier_plant, tmp_path, cap
     assert "motor constant" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_identified_feedforward_matches_the_true_plant_on_fig4(heavier_plant, identified_heavier):
     """Fig. 4 (12 Hz, 1 mm) on the heavier plant with friction: the identified model's
     feed-forward within 1 dB of the one that knows the plant, and better than the nominal

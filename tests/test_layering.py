@@ -116,6 +116,7 @@ def test_generic_module_imports_nothing_of_the_itd(path):
     assert not up, f"{path.relative_to(PACKAGE.parent)} imports the top layer: {up}"
 
 
+@pytest.mark.slow
 def test_importing_the_generic_core_loads_nothing_of_the_itd():
     """Indirect imports too: a generic module importing another generic module that
     imports the ITD layer at module level would load it here."""

@@ -38,6 +38,7 @@ def db(ratio: float) -> float:
     return 20.0 * np.log10(ratio)
 
 
+@pytest.mark.slow
 def test_feedforward_rejects_40_db_more_than_pd_at_1_hz(robot):
     """Plant = controller model, zero delay, no noise: FF beats PD by >= 40 dB.
 
@@ -50,6 +51,7 @@ def test_feedforward_rejects_40_db_more_than_pd_at_1_hz(robot):
     assert db(pd / ff) >= 40.0, (pd, ff)
 
 
+@pytest.mark.slow
 def test_without_hold_compensation_the_residual_scales_with_the_sample_time(robot):
     pd = run(robot, X_1HZ, "none").transfer_factor()
     ff_1ms = run(robot, X_1HZ, "closed_form").transfer_factor()
@@ -61,6 +63,7 @@ def test_without_hold_compensation_the_residual_scales_with_the_sample_time(robo
     assert ff_1ms / ff_half.transfer_factor() == pytest.approx(2.0, rel=0.1)
 
 
+@pytest.mark.slow
 def test_with_one_sample_of_delay_feedforward_still_beats_pd(robot):
     pd = run(robot, X_1HZ, "none", delay=1e-3).transfer_factor()
     ff = run(robot, X_1HZ, "closed_form", delay=1e-3).transfer_factor()
@@ -72,6 +75,7 @@ def test_with_one_sample_of_delay_feedforward_still_beats_pd(robot):
     assert db(pd / ff_comp) >= 40.0
 
 
+@pytest.mark.slow
 def test_error_falls_as_omega_rises(robot):
     """The paper's Fig. 7 trend. With one sample of delay the feed-forward's error is
     set by the delayed reference and hardly depends on Ω, so its trend is checked
@@ -93,11 +97,13 @@ def test_a_too_soft_servo_drives_the_mechanism_through_a_singularity(robot):
         run(robot, X_1HZ, "none", omega=5.0)
 
 
+@pytest.mark.slow
 def test_longer_delay_hurts_the_feedforward(robot):
     errors = [run(robot, X_1HZ, "closed_form", delay=d).transfer_factor() for d in (0, 2e-3, 4e-3)]
     assert errors[0] < errors[1] < errors[2], errors
 
 
+@pytest.mark.slow
 def test_rotation_needs_the_velocity_terms(robot):
     """Fig. 6 stimulus: dropping centripetal, Coriolis and normal terms costs rejection."""
     rot = motion.sine("rx", np.deg2rad(2.0), 1.0)
@@ -125,6 +131,7 @@ def test_same_seed_same_run_different_seed_different_run(robot):
     assert not np.array_equal(a.force, c.force)
 
 
+@pytest.mark.slow
 def test_circle_test_metrics(robot):
     start = robot.params.tool_home_in_base
     circle = motion.CirclePath(start, radius=0.01, speed=0.1, ramp=0.1)
@@ -168,6 +175,7 @@ def test_bad_settings_are_refused(robot):
         simulate(robot, X_1HZ, tool, None, None, IDEAL, 1e-4)
 
 
+@pytest.mark.slow
 def test_a_recorded_hand_motion_runs_in_closed_loop(robot, tmp_path):
     """CSV replay through the delayed sensor (which reads the first sample before t = delay)."""
     import pinocchio as pin

@@ -59,6 +59,7 @@ def test_static_pose_is_at_rest():
     assert not s.twist.any() and not s.acceleration.any()
 
 
+@pytest.mark.slow
 def test_tremor_has_the_requested_rms_and_band():
     rms = np.array([1e-4, 2e-4, 3e-5, 1e-3, 2e-3, 5e-4])
     m = motion.tremor(rms, band=(6.0, 12.0), components=16, seed=2)

@@ -36,6 +36,7 @@ def test_mjcf_loads_with_the_same_masses():
 
 
 @pytest.mark.parametrize("strut_model", ["distributed", "lumped"])
+@pytest.mark.slow
 def test_pinocchio_plant_matches_mujoco_over_0_2_s(strut_model):
     robot = Robot()
     rng = np.random.default_rng(31)
@@ -193,6 +194,7 @@ def test_bad_input_is_refused(tmp_path):
 
 
 @pytest.mark.parametrize("name", ["itd2", "gough-stewart"])
+@pytest.mark.slow
 def test_a_hand_held_root_moving_along_a_prescribed_motion_matches_mujoco(name):
     """The hand shakes the root on all six axes (3-8 Hz, mm and degrees); holding forces plus
     sines drive the actuators for 0.2 s. Our plant (the root's motion a 6-D constraint on

@@ -62,6 +62,7 @@ def _passive(robot_gravity_free, friction=None, duration=2.0):
     return plant, res, np.array([plant.energy(q, v) for q, v in zip(res.q, res.v, strict=True)])
 
 
+@pytest.mark.slow
 def test_passive_motion_conserves_energy():
     """No gravity, no friction, base fixed, zero forces: energy constant to 1e-6 over 2 s."""
     robot = Robot(gravity_world=np.zeros(3))
@@ -93,6 +94,7 @@ def _holding_forces(robot, k=3000.0, d=60.0):
     return forces
 
 
+@pytest.mark.slow
 def test_closure_residual_stays_below_1e_9_over_10_s_of_shaking(robot):
     shake = motion.MultiSine(
         amplitudes=np.r_[0.002, 0.0015, 0.001, np.deg2rad([1.0, 0.8, 0.5])],

@@ -12,6 +12,7 @@ import dataclasses
 import io
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -58,6 +59,7 @@ VECTOR3 = st.lists(st.floats(-4, 4), min_size=3, max_size=3)
 NEAR_HOME = st.lists(st.floats(-0.08, 0.08), min_size=3, max_size=3)
 
 
+@pytest.mark.slow
 @given(field=st.sampled_from([f.name for f in dataclasses.fields(RobotParams)]), value=ANYTHING)
 def test_robot_params_any_field_any_value(field, value):
     params = _ok_or_itd(dataclasses.replace, RobotParams.itd2(), **{field: value})

@@ -22,6 +22,7 @@ COMMITTED_DEVICE = ROOT / "docs" / "reproduction" / "device" / "results.json"
 COMMITTED_FIT = ROOT / "docs" / "reproduction" / "fit.json"
 
 
+@pytest.mark.slow
 def test_quick_reproduce_writes_well_formed_results(tmp_path, capsys):
     out = tmp_path / "rep"
     js = tmp_path / "results.json"
@@ -65,6 +66,7 @@ def test_calibration_holds(robot):
     assert abs(20 * np.log10(t / 0.3)) <= 2.0
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_same_results_as_the_local_pool():
     distributed = pytest.importorskip("distributed")
     cases = [

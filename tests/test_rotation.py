@@ -23,6 +23,7 @@ def _simulated(h, theta0_deg):
 
 
 @pytest.mark.parametrize(("h", "theta0"), [(-0.044, 2.0), (-0.1, 1.0), (0.03, 2.0)])
+@pytest.mark.slow
 def test_first_order_ratio_matches_the_simulation(robot, h, theta0):
     """Within 15 % at the base origin (−44 mm), lower and above the pole, 1° and 2°."""
     est = rotation.velocity_to_inertial_ratio(robot, float(np.deg2rad(theta0)), h)

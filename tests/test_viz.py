@@ -113,6 +113,7 @@ def test_every_listening_socket_of_the_server_is_on_loopback(robot):
     assert proc.poll() is not None  # no stray server process
 
 
+@pytest.mark.slow
 def test_a_real_browser_renders_the_robot(robot, tmp_path):
     with Viewer(robot) as viewer:
         scene = viewer.static_html()
@@ -140,6 +141,7 @@ def itd_run():
     )
 
 
+@pytest.mark.slow
 def test_animation_of_a_simulation(robot, itd_run):
     res = itd_run
     with Viewer(robot) as viewer:
