@@ -167,6 +167,7 @@ class StaticPose:
         object.__setattr__(self, "_state", BodyState.at_rest(self.pose))
 
     def state(self, t: float) -> BodyState:
+        """The body's state at time ``t`` [s]."""
         return self._state
 
     def states(self, times) -> BodyState:
@@ -246,6 +247,7 @@ class MultiSine:
         )
 
     def state(self, t: float) -> BodyState:
+        """The body's state at time ``t`` [s]."""
         return _euler_state(self.center, *self.offsets(t))
 
     def states(self, times) -> BodyState:
@@ -448,6 +450,7 @@ class CirclePath:
         return self.speed / (2.0 * np.pi * self.radius)
 
     def state(self, t: float) -> BodyState:
+        """The body's state at time ``t`` [s]."""
         s, ds, dds = _ramped_progress(t, self.speed, self.ramp)
         r = self.radius
         phi = s / r
@@ -492,9 +495,11 @@ class LinePath:
 
     @property
     def max_frequency(self) -> float:
+        """[Hz] one over the path's duration."""
         return 1.0 / self.duration
 
     def state(self, t: float) -> BodyState:
+        """The body's state at time ``t`` [s]."""
         s, ds, dds = _smoothstep(t / self.duration)
         pose = self.start.copy()
         pose[:3, 3] = self.start[:3, 3] + self.length * s * self.direction
@@ -633,6 +638,7 @@ class RecordedMotion:
         return float(self.times[0])
 
     def state(self, t: float) -> BodyState:
+        """The body's state at time ``t`` [s]."""
         if t < self.times[0] - 1e-12 or t > self.times[-1] + 1e-12:
             raise InvalidInputError(
                 "t", f"{t} s is outside the recording [{self.times[0]}, {self.times[-1]}] s"
@@ -663,9 +669,11 @@ class Pivoted:
 
     @property
     def max_frequency(self) -> float:
+        """[Hz] the wrapped motion's (0 when it has none)."""
         return float(getattr(self.motion, "max_frequency", 0.0))
 
     def state(self, t: float) -> BodyState:
+        """The body's state at time ``t`` [s]."""
         s = self.motion.state(t)
         rot = s.pose[:3, :3]
         r = rot @ self.pivot

@@ -1,11 +1,16 @@
-"""Numbers quoted in the docs equal what the code measures now."""
+"""The docs: numbers they quote equal what the code measures now, and the Sphinx site
+(docs/conf.py) builds without a warning."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
+import itd_pin
 from itd_pin.summary import robot_summary
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -24,3 +29,31 @@ def test_parameters_doc_quotes_the_current_workspace_check(robot):
     }
     for what, fragment in quoted.items():
         assert fragment in text, f"docs/PARAMETERS.md is stale ({what}: expected {fragment!r})"
+
+
+def _build_site(out: Path, *extra: str) -> subprocess.CompletedProcess:
+    """``sphinx-build -nW`` of ``docs/`` into ``out`` (nitpicky, warnings as errors)."""
+    cmd = [sys.executable, "-m", "sphinx", "-nW", "--keep-going", "-q", "-b", "html", *extra]
+    cmd += [str(ROOT / "docs"), str(out / "html"), "-d", str(out / "doctrees")]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=False)
+
+
+@pytest.mark.slow
+def test_docs_site_builds_without_a_warning(tmp_path):
+    """The Sphinx site (docs/*.md, the API reference, the notebooks) builds with ``-nW``: a
+    broken cross-reference, an undocumented public object or a malformed docstring fails."""
+    run = _build_site(tmp_path)
+    assert run.returncode == 0, f"sphinx-build -nW failed:\n{run.stderr[-6000:]}"
+    html = tmp_path / "html"
+    for page in ["index", "PLANT", "REPRODUCTION", "api/itd_pin", "api/simulation"]:
+        assert (html / f"{page}.html").is_file(), page
+    simulation = (html / "api" / "simulation.html").read_text(encoding="utf-8")
+    # a short name in a docstring links to where the object is documented
+    assert 'href="model.html#itd_pin.model.chain.ClosedChain"' in simulation
+    assert 'id="itd_pin.simulation.plant.Plant"' in simulation
+    top = (html / "api" / "itd_pin.html").read_text(encoding="utf-8")
+    for name in (n for n in itd_pin.__all__ if not n.startswith("__")):
+        assert f'<span class="pre">{name}</span></code></a>' in top, f"itd_pin.{name} is not linked"
+    for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
+        page = (html / "notebooks" / f"{nb.stem}.html").read_text(encoding="utf-8")
+        assert "cell_input" in page and "cell_output" not in page  # rendered, not executed

@@ -128,7 +128,7 @@ class FrequencyResponse:
         return self.matrix(point)[:, k, k]
 
     def transfer(self, axis: str, point: str = "tool") -> np.ndarray:
-        """(nf,) on-axis amplitude ratio (|deviation| / |base amplitude|)."""
+        """(nf,) on-axis amplitude ratio (``|deviation| / |base amplitude|``)."""
         return np.abs(self.on_axis(axis, point))
 
     def phase_deg(self, axis: str, point: str = "tool") -> np.ndarray:
@@ -414,8 +414,8 @@ def frequency_responses(
     and its disturbance path where their operating points coincide.
 
     Args:
-        controllers: sequence of :class:`Controller`, :class:`ControllerConfig` or ``None``.
-        (the others as in :func:`frequency_response`.)
+        controllers: sequence of :class:`Controller`, :class:`ControllerConfig` or ``None``
+            (the others as in :func:`frequency_response`).
     """
     check_robot(robot)
     ctrls = [c if isinstance(c, Controller) else Controller(robot, c) for c in controllers]

@@ -77,9 +77,11 @@ class LinearisableRobot(Protocol):
     params: object
     indices: object
 
-    def configuration(self, tool_in_world, base_in_world, strut_model: str): ...
+    def configuration(self, tool_in_world, base_in_world, strut_model: str):
+        """The assembly ``q`` of the chain for these tool and base poses (world)."""
 
-    def actuator_forces(self, tool, base, model: str, check_limits: bool = True): ...
+    def actuator_forces(self, tool, base, model: str, check_limits: bool = True):
+        """The inverse dynamics of ``model``: ``.total`` (n, n_a) [N]."""
 
 
 _PROTOCOL = ("params", "indices", "configuration", "actuator_forces")

@@ -1,0 +1,1 @@
+"""The controller (PD servo plus feed-forward) and the sensors it reads."""

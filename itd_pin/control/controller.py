@@ -309,6 +309,7 @@ class PinocchioControlModel:
         return qs, vs, accs
 
     def references(self, tool, base):
+        """See :meth:`ControlModel.references`."""
         chain = self.chain
         qs, vs, _ = self._states(tool, base)
         q_d = np.array([chain.actuator_positions(q) for q in qs])
@@ -316,6 +317,7 @@ class PinocchioControlModel:
         return q_d, vs[:, chain.actuated_v], mass
 
     def forces(self, tool, base, name, identified=None):
+        """See :meth:`ControlModel.forces`."""
         if name != "pinocchio":
             raise InvalidInputError(
                 "feedforward", f"{self.chain.source} offers {self.feedforward_models}, got {name!r}"
@@ -327,6 +329,7 @@ class PinocchioControlModel:
         return total, {}
 
     def gravity(self, tool, base, name, identified=None):
+        """See :meth:`ControlModel.gravity`."""
         qs = self._states(tool, base)[0]  # the poses are what matters
         zero = np.zeros(self.chain.nv)
         return np.array([self.chain.inverse_dynamics(q, zero, zero).actuator for q in qs])

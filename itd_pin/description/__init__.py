@@ -1,0 +1,1 @@
+"""Writing a closed chain's description (URDF, MJCF) and the example robots."""

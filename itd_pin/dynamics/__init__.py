@@ -1,0 +1,1 @@
+"""Inverse dynamics of a closed chain: the actuator forces that produce a motion."""

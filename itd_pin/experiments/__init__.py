@@ -1,0 +1,1 @@
+"""The paper's scenarios and the studies built on the loop (figures, fidelity, identification)."""

@@ -45,6 +45,7 @@ from itd_pin.control.controller import PinocchioControlModel
 MODELS = ("none", "pinocchio_no_velocity_terms", "pinocchio")
 """The feed-forward ladder of a generic chain."""
 PLANTS = ("ideal", "realistic")
+"""The two plants each scenario runs against (module doc)."""
 HAND_HELD_SCENARIOS = ("shake_low", "shake_high", "tremor")
 FIXED_SCENARIOS = ("track_low", "track_high")
 FREQUENCIES = {"low": 1.0, "high": 12.0}

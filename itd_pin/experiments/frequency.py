@@ -66,7 +66,7 @@ def bode(
 ) -> dict:
     """The ``itd-pin bode`` JSON: one curve per axis and controller, and the tremor band.
 
-    ``transfer`` is |deviation on the axis| / |base amplitude on the same axis| (what
+    ``transfer`` is ``|deviation on the axis| / |base amplitude on the same axis|`` (what
     ``simulate()`` calls the transfer factor); ``tremor_band.worst_transfer[ff][axis]``
     is its largest value on a dense grid over 8–12 Hz.
     """

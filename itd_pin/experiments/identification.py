@@ -40,6 +40,7 @@ def heavier(params, factor: float):
 
 
 def plant_friction(friction: dict | None = None):
+    """The plant's ``Friction`` on all six sliders from ``friction`` (default :data:`FRICTION`)."""
     from itd_pin.simulation.plant import Friction
 
     f = FRICTION if friction is None else friction

@@ -111,9 +111,11 @@ class Profile:
         return base.with_slider_mass(self.slider_mass)
 
     def with_mass(self, slider_mass: float) -> Profile:
+        """This profile with another slider mass [kg]."""
         return dataclasses.replace(self, slider_mass=float(slider_mass))
 
     def as_dict(self) -> dict:
+        """The profile's fields as a plain dict."""
         return dataclasses.asdict(self)
 
     def describe(self) -> str:

@@ -47,6 +47,7 @@ class Estimate:
 
 
 def residual_rms(w, f, x, n_a) -> np.ndarray:
+    """(n_a,) RMS per actuator of the residual ``w x - f`` (``n_a`` rows per sample)."""
     r = (w @ x - f).reshape(-1, n_a)
     return np.sqrt(np.mean(r**2, axis=0))
 

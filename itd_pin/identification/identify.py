@@ -294,9 +294,9 @@ class IdentifiedModel:
     @classmethod
     def from_robot(cls, robot, friction=None, strut_model: str = "distributed"):
         """The model that knows ``robot``'s true parameters (its model's inertias; a chain
-        or a robot with identification hooks, :func:`~itd_pin.identification.regressor.
-        identification_hooks`) and its plant ``Friction`` (same geometry as the
-        controller's robot is assumed)."""
+        or a robot with identification hooks,
+        :func:`~itd_pin.identification.regressor.identification_hooks`) and its plant
+        ``Friction`` (same geometry as the controller's robot is assumed)."""
         fm = None if friction is None else FrictionModel(friction.smoothing_velocity)
         reg = ClosedChainRegressor.for_robot(robot, strut_model, fm)
         pi = reg.standard_parameters(friction=friction)

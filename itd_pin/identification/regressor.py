@@ -120,6 +120,7 @@ class ClosedChainRegressor:
         ]
         if friction is not None:
             names += friction.names(self.n_actuated)
+        #: The standard parameters' names, in the order of the regressor's columns.
         self.names: tuple[str, ...] = tuple(names)
         self.n_parameters = len(names)
 

@@ -82,7 +82,7 @@ def parse_loops(xml: str) -> list[dict]:
     """Read the ``<loop>`` elements of a URDF string (no model needed).
 
     Returns:
-        One dict per loop: ``name, kind, link1, link2, anchor1, anchor2`` (SE3).
+        One dict per loop, with ``name, kind, link1, link2, anchor1, anchor2`` (SE3).
 
     Raises:
         UrdfLoopError: A malformed ``<loop>`` element.

@@ -131,7 +131,7 @@ class SimulationResult:
 
     @property
     def tool_target(self) -> np.ndarray:
-        """(n, 4, 4) the desired tool poses (:attr:`tool_desired`)."""
+        """(n, 4, 4) the desired tool poses (``tool_desired``)."""
         return self.tool_desired
 
     @property
@@ -245,8 +245,8 @@ class SimulationResult:
         """The actuators against their limits over every sample of the run.
 
         Returns:
-            ``max_force_N`` (peak |force| applied, every actuator), ``force_limit_N``,
-            ``max_speed_m_s`` (peak |actuator speed|), ``speed_limit_m_s``,
+            ``max_force_N`` (peak ``|force|`` applied, every actuator), ``force_limit_N``,
+            ``max_speed_m_s`` (peak ``|actuator speed|``), ``speed_limit_m_s``,
             ``stroke_margin_m`` (smallest distance of an actuator to an end of its stroke;
             negative: outside; ``None`` without stroke limits) and ``violated`` (the limits
             exceeded: a sorted list of ``"force"``, ``"speed"``, ``"stroke"``; empty when
