@@ -11,7 +11,9 @@ committed cells by myst-nb, never executed. The API pages use two directives def
 * ``itd-public``: the table of ``itd_pin.__all__``, each name linked to where it is defined.
 
 Both warn on a public module, class, function, method or property without a docstring, so
-that ``-W`` fails the build on it (autodoc alone skips such members silently).
+that ``-W`` fails the build on it (autodoc alone skips such members silently), and a public
+module of ``itd_pin`` that no page reaches warns too (:data:`NOT_IN_REFERENCE` says why the
+few left out are).
 """
 
 from __future__ import annotations
@@ -20,7 +22,9 @@ import ast
 import importlib
 import inspect
 import pkgutil
+import re
 import sys
+from pathlib import Path
 
 import numpy as np
 from docutils import nodes
@@ -80,6 +84,11 @@ nitpick_ignore_regex = [
 ]
 
 _log = logging.getLogger(__name__)
+
+# public modules deliberately outside the API reference, and why
+NOT_IN_REFERENCE = {
+    "itd_pin.cli": "the command line: each command's --help is its reference",
+}
 
 
 def _public_modules(package: str) -> list[str]:
@@ -162,9 +171,7 @@ class ItdModules(SphinxDirective):
             if name != package or not hasattr(mod, "__path__"):
                 lines += [f"``{name}``", "-" * (len(name) + 4), ""]
             lines += [f".. automodule:: {name}"]
-            if hasattr(mod, "__path__"):
-                lines += ["   :no-members:"]  # its re-exports are documented where defined
-            elif _reexports(mod):
+            if _reexports(mod):  # documented where they are defined
                 lines += [f"   :exclude-members: {', '.join(_reexports(mod))}"]
             lines += [""]
         return nested_parse_to_nodes(self.state, "\n".join(lines), source=self.get_location())
@@ -327,6 +334,18 @@ def _napoleon_except_constants(app, what, name, obj, options, lines) -> None:
         napoleon._process_docstring(app, what, name, obj, options, lines)
 
 
+def _check_coverage(app) -> None:
+    """Warn on a public module of ``itd_pin`` that no ``itd-modules`` directive of
+    ``docs/api/`` reaches (a new module or subpackage gets a page, or a reason above)."""
+    roots = set()
+    for page in sorted((Path(app.srcdir) / "api").glob("*.rst")):
+        roots.update(re.findall(r"^\.\. itd-modules:: (\S+)$", page.read_text(), re.MULTILINE))
+    skipped = set(NOT_IN_REFERENCE) | roots
+    for name in _public_modules("itd_pin")[1:]:
+        if not any(name == r or name.startswith(r + ".") for r in skipped):
+            _log.warning("public module in no API page (docs/api/): %s", name)
+
+
 def _drop_object_base(app, name, obj, options, bases: list) -> None:
     """``show-inheritance`` without ``Bases: object`` on every plain class."""
     if object in bases:
@@ -340,6 +359,7 @@ def setup(app) -> dict[str, object]:
         app.add_config_value(name, default, rebuild, types=types)
     app.connect("autodoc-process-docstring", _napoleon_except_constants)
     app.connect("autodoc-skip-member", _skip_member)
+    app.connect("builder-inited", _check_coverage)
     app.connect("autodoc-process-bases", _drop_object_base)
     app.connect("missing-reference", _resolve)
     app.add_directive("itd-modules", ItdModules)
