@@ -94,11 +94,11 @@ class RobotEntry:
         return chain.tool_pose(chain.q_reference)
 
     def feedforward_models(self, system=None) -> tuple[str, ...]:
-        """The feed-forward names the robot's control model offers."""
-        from itd_pin.control.controller import control_model
+        """The feed-forward names the robot offers (:func:`itd_pin.control.feedforward.names`)."""
+        from itd_pin.control.feedforward import names
 
         system = self.build() if system is None else system
-        return tuple(control_model(system).feedforward_models)
+        return names(system)
 
     def urdf_text(self, strut_model: str | None = None) -> str:
         """The generated URDF (``strut_model``: one of ``strut_models``, default the first).

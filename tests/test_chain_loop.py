@@ -11,6 +11,7 @@ import pytest
 
 from itd_pin import BodyState, ClosedChain, motion
 from itd_pin.control.controller import Controller, ControllerConfig
+from itd_pin.control.feedforward import tool_states
 from itd_pin.control.sensors import BaseSensor, Sensors
 from itd_pin.exceptions import ActuatorLimitWarning, InvalidInputError
 from itd_pin.model.chain import AXES, ActuatorLimits
@@ -92,7 +93,7 @@ def test_feedforward_satisfies_the_virtual_power_identity(name):
     tools = BodyState.stack([tool.state(t) for t in times])
     bases = None if base is None else BodyState.stack([base.state(t) for t in times])
     plan = ctrl.plan(tools, bases)
-    qs, vs, accs = ctrl.model._states(tools, bases)
+    qs, vs, accs = tool_states(chain, tools, bases)
     for k in range(len(times)):
         q, v, a = qs[k], vs[k], accs[k]
         f = chain.inverse_dynamics(q, v, a)

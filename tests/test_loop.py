@@ -166,9 +166,11 @@ def test_save_and_load(robot, tmp_path):
 def test_bad_settings_are_refused(robot):
     with pytest.raises(InvalidInputError, match="omega"):
         ControllerConfig(omega=-60.0)
-    with pytest.raises(InvalidInputError, match="feedforward"):
-        ControllerConfig(feedforward="magic")
     tool = motion.StaticPose(robot.params.tool_home_in_base)
+    with pytest.raises(InvalidInputError, match=r"expected one of .*offers.*'magic'"):
+        simulate(robot, X_1HZ, tool, ControllerConfig(feedforward="magic"), None, IDEAL, 0.1)
+    with pytest.raises(InvalidInputError, match="feedforward"):
+        ControllerConfig(feedforward=42)
     with pytest.raises(InvalidInputError, match="multiple of the plant step"):
         simulate(robot, X_1HZ, tool, None, Sensors(BaseSensor(delay=1.5e-3)), IDEAL, 0.1)
     with pytest.raises(InvalidInputError, match="at least one controller sample"):

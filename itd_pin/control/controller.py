@@ -18,12 +18,14 @@ reference pose, critically damped at the servo frequency :math:`\Omega`
 [rad/s] (the paper: 60 1/s; its Fig. 7 sweeps 10–60).
 
 **Feed-forward.** :math:`F_{FF}` from the inverse dynamics of (desired tool
-motion, measured base pose, twist and acceleration), with the model chosen by
-name (:attr:`ControllerConfig.feedforward`, one of the control model's
-``feedforward_models``): the ITD II offers :data:`FEEDFORWARD_MODELS`
-(``none``, its closed form with or without the velocity terms, Pinocchio on the
-lumped or distributed chain, an identified model); any chain offers ``none`` and
-``pinocchio``.
+motion, measured base pose, twist and acceleration), by a
+:class:`~itd_pin.control.feedforward.FeedForward` member: a name the
+:mod:`~itd_pin.control.feedforward` registry maps to one for this robot
+(:attr:`ControllerConfig.feedforward`; :func:`~itd_pin.control.feedforward.names`
+lists them), or a member given as it is. Any chain offers ``none``, ``pinocchio``
+and ``pinocchio_no_velocity_terms``; the ITD II adds its closed form with or without
+the velocity terms, Pinocchio on the lumped or distributed chain and an identified
+model (:mod:`itd_pin.robots.itd2.feedforward`).
 
 **Gravity compensation** is its own switch: with it, the feed-forward
 includes the model's gravity forces (for ``none``: only them); without it,
@@ -53,6 +55,7 @@ from typing import Protocol
 import numpy as np
 
 from itd_pin._validation import finite_real, plain
+from itd_pin.control.feedforward import FeedForward, as_chain, build, is_feedforward, tool_states
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.model.chain import ClosedChain
 from itd_pin.state import BodyState
@@ -66,10 +69,8 @@ FEEDFORWARD_MODELS: tuple[str, ...] = (
     "identified",
     "pinocchio",
 )
-"""Feed-forward models selectable by name: the ITD II's (``"identified"`` needs
-:attr:`ControllerConfig.identified`) and ``"pinocchio"``, the generic closed-chain
-inverse dynamics of any :class:`~itd_pin.model.chain.ClosedChain`. Which a robot
-offers is its control model's ``feedforward_models``."""
+"""The ITD II's feed-forward names, kept for the CLI's ``bode --ff`` until it reads the
+registry (:func:`itd_pin.control.feedforward.names`); nothing else reads it."""
 
 GRAVITY_PATHS: tuple[str, ...] = ("feedforward", "reference")
 """Where the gravity compensation takes its base pose: the feed-forward's path
@@ -106,9 +107,10 @@ class ControllerConfig:
 
     Attributes:
         omega: [rad/s] servo-loop frequency Ω (> 0).
-        feedforward: a name the robot's control model offers (the ITD II:
-            :data:`FEEDFORWARD_MODELS`; a :class:`~itd_pin.model.chain.ClosedChain`:
-            ``"none"``, ``"pinocchio"``), or ``None`` (the default): the model's own
+        feedforward: a :class:`~itd_pin.control.feedforward.FeedForward` member, a
+            name the registry offers for the controller's robot
+            (:func:`itd_pin.control.feedforward.names`; checked when the
+            :class:`Controller` is built), or ``None`` (the default): the robot's
             default, ``"closed_form"`` for the ITD II, ``"pinocchio"`` for a chain.
         gravity_compensation: include the model's gravity forces.
         sample_time: [s] controller sample time (zero-order hold on the forces).
@@ -133,14 +135,15 @@ class ControllerConfig:
         hold: one of :data:`HOLDS`: ``"compensated"`` adds half a sample to the
             feed-forward's lead (:attr:`feedforward_lead`) and evaluates gravity
             from the reference path half a sample ahead (both forces are held).
-        identified: the model of ``feedforward="identified"``: an
-            :class:`~itd_pin.identification.identify.IdentificationResult` (its WLS
-            estimate) or an :class:`~itd_pin.identification.identify.IdentifiedModel`
-            (identified or known parameters, friction included).
+        identified: the model of the ITD II's ``feedforward="identified"`` (read by that
+            member): an :class:`~itd_pin.identification.identify.IdentificationResult`
+            (its WLS estimate) or an
+            :class:`~itd_pin.identification.identify.IdentifiedModel` (identified or
+            known parameters, friction included).
     """
 
     omega: float = 60.0
-    feedforward: str | None = None
+    feedforward: str | FeedForward | None = None
     gravity_compensation: bool = True
     sample_time: float = 1e-3
     ff_lead: float = 0.0
@@ -161,9 +164,12 @@ class ControllerConfig:
             object.__setattr__(self, name, finite_real(value))  # 60 -> 60.0, 2**64 -> float
         if not (np.isfinite(self.omega) and self.omega > 0):
             raise InvalidInputError("omega", f"servo frequency must be > 0 rad/s, got {self.omega}")
-        if self.feedforward is not None and self.feedforward not in FEEDFORWARD_MODELS:
+        ff = self.feedforward
+        if not (ff is None or (isinstance(ff, str) and ff) or is_feedforward(ff)):
             raise InvalidInputError(
-                "feedforward", f"expected one of {FEEDFORWARD_MODELS}, got {self.feedforward!r}"
+                "feedforward",
+                "expected a feed-forward name, a FeedForward (a str name, forces(tool, base) "
+                f"and gravity(tool, base)) or None, got {ff!r}",
             )
         if not (np.isfinite(self.sample_time) and self.sample_time > 0):
             raise InvalidInputError("sample_time", f"must be > 0 s, got {self.sample_time}")
@@ -175,22 +181,6 @@ class ControllerConfig:
                 f"needs Ω·T < {MAX_OMEGA_T:g}); use omega < "
                 f"{plain(MAX_OMEGA_T / self.sample_time)} rad/s",
             )
-        if self.identified is not None or self.feedforward == "identified":
-            # duck-typed, so that the core needs nothing of itd_pin.identification (above it)
-            model = self.identified
-            to_model = getattr(model, "feedforward_model", None)  # an IdentificationResult
-            if callable(to_model):
-                model = to_model()
-                object.__setattr__(self, "identified", model)
-            if not (
-                callable(getattr(model, "forces", None))
-                and callable(getattr(model, "gravity", None))
-            ):
-                raise InvalidInputError(
-                    "identified",
-                    'feedforward="identified" needs an IdentificationResult or IdentifiedModel '
-                    f"(itd_pin.identification), got {type(model).__name__}",
-                )
         for name in self._SECONDS:
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0):
@@ -245,94 +235,39 @@ class Plan:
 
 
 class ControlModel(Protocol):
-    """What the controller needs of a robot (batched over samples, actuator order).
-
-    Attributes:
-        feedforward_models: the feed-forward names it offers (``"none"`` among them).
-        default_feedforward: the one used when the config says ``None``.
-    """
-
-    feedforward_models: tuple[str, ...]
-    default_feedforward: str
+    """What the controller needs of a robot besides its feed-forward (batched over
+    samples, actuator order): the references of the actuators and their mass matrix."""
 
     def references(self, tool: BodyState, base: BodyState | None):
         """``(q_d (n, n_a), qd_d (n, n_a), M_q (n, n_a, n_a))`` for desired tool and
         measured base states (``base`` ``None`` for a fixed root)."""
 
-    def forces(self, tool: BodyState, base: BodyState | None, name: str, identified=None):
-        """``(total (n, n_a), components {name: (n, n_a)})`` of feed-forward model ``name``."""
-
-    def gravity(self, tool: BodyState, base: BodyState | None, name: str, identified=None):
-        """(n, n_a) the gravity forces of model ``name`` in those poses (``"none"``: the
-        robot's own choice)."""
-
 
 class PinocchioControlModel:
     """The control model of any :class:`~itd_pin.model.chain.ClosedChain` on Pinocchio.
 
-    References by tool IK with the closures (:meth:`ClosedChain.tool_state`, each sample
-    started from the previous one), ``M_q`` the actuator-space mass matrix at the
-    reference configuration (:meth:`ClosedChain.actuator_mass_matrix`), feed-forward
-    ``"pinocchio"``: the closed-loop inverse dynamics of the desired motion
-    (:meth:`ClosedChain.inverse_dynamics`, RNEA on the tree + one solve for actuator and
-    closure forces), the measured base motion included; gravity: the same at rest.
+    References by tool IK with the closures
+    (:func:`~itd_pin.control.feedforward.tool_states`: :meth:`ClosedChain.tool_state`,
+    each sample started from the previous one), ``M_q`` the actuator-space mass matrix
+    at the reference configuration (:meth:`ClosedChain.actuator_mass_matrix`). Its
+    feed-forward members are the registry's (``"pinocchio"`` by default).
 
     Args:
         chain: the controller's model of the robot.
     """
 
-    feedforward_models = ("none", "pinocchio")
-    default_feedforward = "pinocchio"
-
     def __init__(self, chain: ClosedChain) -> None:
         if not isinstance(chain, ClosedChain):
             raise InvalidInputError("chain", f"expected a ClosedChain, got {type(chain).__name__}")
         self.chain = chain
-        self._cache: tuple | None = None
-
-    def _states(self, tool: BodyState, base: BodyState | None):
-        """Full ``(q, v, a)`` (n, ·) of every sample (cached for the last pair given)."""
-        if self._cache is not None and self._cache[0] is tool and self._cache[1] is base:
-            return self._cache[2]
-        chain = self.chain
-        tool = tool.as_batch()
-        base = None if base is None else base.as_batch()
-        n = len(tool)
-        qs, vs, accs = np.empty((n, chain.nq)), np.empty((n, chain.nv)), np.empty((n, chain.nv))
-        q_guess = None
-        for k in range(n):
-            qs[k], vs[k], accs[k] = chain.tool_state(
-                tool[k], None if base is None else base[k], q_guess
-            )
-            q_guess = qs[k]
-        self._cache = (tool, base, (qs, vs, accs))
-        return qs, vs, accs
 
     def references(self, tool, base):
         """See :meth:`ControlModel.references`."""
         chain = self.chain
-        qs, vs, _ = self._states(tool, base)
+        qs, vs, _ = tool_states(chain, tool, base)
         q_d = np.array([chain.actuator_positions(q) for q in qs])
         mass = np.array([chain.actuator_mass_matrix(q) for q in qs])
         return q_d, vs[:, chain.actuated_v], mass
-
-    def forces(self, tool, base, name, identified=None):
-        """See :meth:`ControlModel.forces`."""
-        if name != "pinocchio":
-            raise InvalidInputError(
-                "feedforward", f"{self.chain.source} offers {self.feedforward_models}, got {name!r}"
-            )
-        qs, vs, accs = self._states(tool, base)
-        total = np.array(
-            [self.chain.inverse_dynamics(*x).actuator for x in zip(qs, vs, accs, strict=True)]
-        )
-        return total, {}
-
-    def gravity(self, tool, base, name, identified=None):
-        """See :meth:`ControlModel.gravity`."""
-        qs = self._states(tool, base)[0]  # the poses are what matters
-        zero = np.zeros(self.chain.nv)
-        return np.array([self.chain.inverse_dynamics(q, zero, zero).actuator for q in qs])
 
 
 def control_model(robot) -> ControlModel:
@@ -346,16 +281,7 @@ def control_model(robot) -> ControlModel:
     provider = getattr(robot, "control_model", None)
     if callable(provider):
         return provider()
-    chain = robot
-    if not isinstance(chain, ClosedChain) and callable(getattr(robot, "closed_chain", None)):
-        chain = robot.closed_chain(None)
-    if isinstance(chain, ClosedChain):
-        return PinocchioControlModel(chain)
-    raise InvalidInputError(
-        "robot",
-        "expected a ClosedChain or an object with control_model() or closed_chain(config) "
-        f"(the ITD II's Robot), got {type(robot).__name__}",
-    )
+    return PinocchioControlModel(as_chain(robot))
 
 
 class Controller:
@@ -366,31 +292,24 @@ class Controller:
             that provides its own :class:`ControlModel` through ``control_model()`` (the
             ITD II's ``Robot``), or one that provides its chain through
             ``closed_chain(config)`` (:func:`control_model`).
-        config: :class:`ControllerConfig`; its ``feedforward`` must be one the model offers.
+        config: :class:`ControllerConfig`; its ``feedforward`` a member, or a name the
+            registry offers for ``robot`` (:func:`itd_pin.control.feedforward.build`).
 
     Attributes:
-        robot: as given. model: its :class:`ControlModel`. config: the config, with
-            ``feedforward`` resolved to a name.
+        robot: as given. model: its :class:`ControlModel`. feedforward: the
+            :class:`~itd_pin.control.feedforward.FeedForward` member. config: the
+            config, with ``feedforward`` resolved to the member's name.
 
     Raises:
-        InvalidInputError: a feed-forward the robot's model does not offer.
+        InvalidInputError: a feed-forward the robot does not offer.
     """
 
     def __init__(self, robot, config: ControllerConfig | None = None) -> None:
         self.robot = robot
         self.model = control_model(robot)
-        default = self.model.default_feedforward
-        config = config or ControllerConfig(feedforward=default)
-        offered = tuple(self.model.feedforward_models)
-        if config.feedforward is None:
-            config = replace(config, feedforward=default)
-        if config.feedforward not in offered:
-            raise InvalidInputError(
-                "feedforward",
-                f"this robot offers {offered}, got {config.feedforward!r} "
-                f"(feedforward=None, the default, picks {default!r})",
-            )
-        self.config = config
+        config = config or ControllerConfig()
+        self.feedforward: FeedForward = build(config.feedforward, robot, config)
+        self.config = replace(config, feedforward=self.feedforward.name)
 
     def plan(
         self,
@@ -414,7 +333,6 @@ class Controller:
         cfg = self.config
         base_ref, base_ff = self._base_paths(base_measured)
         q_d, qd_d, mass = self.model.references(tool, base_ref)
-        n = q_d.shape[0]
         tool_ff = tool
         lead = cfg.feedforward_lead
         if lead > 0:
@@ -435,9 +353,7 @@ class Controller:
             half = 0.5 * cfg.sample_time
             g_tool = extrapolate(tool, half, cfg.sample_time)
             g_base = _extrapolate(base_ref, half, cfg.sample_time)
-        ff, components = self._feedforward(
-            n, q_d.shape[1], (tool_ff, base_ff), (g_tool, g_base), separate
-        )
+        ff, components = self._feedforward((tool_ff, base_ff), (g_tool, g_base), separate)
         return Plan(q_d=q_d, qd_d=qd_d, mass_matrix=mass, feedforward=ff, components=components)
 
     def _base_paths(self, base_measured: BodyState | None):
@@ -456,28 +372,23 @@ class Controller:
             base_ff = extrapolate(base_ff, cfg.delay_compensation, cfg.sample_time)
         return base_ref, base_ff
 
-    def _feedforward(self, n: int, n_a: int, ff_path, g_path, separate: bool):
-        """``(forces (n, n_a), components)`` of the chosen model with the gravity per the
+    def _feedforward(self, ff_path, g_path, separate: bool):
+        """``(forces (n, n_a), components)`` of the member with the gravity per the
         switch: from the feed-forward's path, or (``separate``) from ``g_path``'s poses."""
-        cfg, model = self.config, self.model
+        cfg, member = self.config, self.feedforward
         (tool_ff, base_ff), (g_tool, g_base) = ff_path, g_path
-        if cfg.feedforward == "none":
-            if not cfg.gravity_compensation:
-                return np.zeros((n, n_a)), {}
-            if not separate:
-                g_tool, g_base = tool_ff, base_ff
-            ff = model.gravity(g_tool, g_base, "none", cfg.identified)
-            return ff, {"gravity": ff.copy()}
-        ff, components = model.forces(tool_ff, base_ff, cfg.feedforward, cfg.identified)
+        ff, components = member.forces(tool_ff, base_ff)
+        ff = np.asarray(ff, dtype=float)
+        named = bool(components)
         if not cfg.gravity_compensation or separate:
             if "gravity" in components:
                 ff = ff - components.pop("gravity")
             else:
-                ff = ff - model.gravity(tool_ff, base_ff, cfg.feedforward, cfg.identified)
+                ff = ff - member.gravity(tool_ff, base_ff)
         if separate:
-            gravity = model.gravity(g_tool, g_base, cfg.feedforward, cfg.identified)
+            gravity = member.gravity(g_tool, g_base)
             ff = ff + gravity
-            if components:
+            if named:
                 components["gravity"] = gravity
         return ff, components
 

@@ -41,6 +41,7 @@ import numpy as np
 
 from itd_pin._io import write_json_atomic, write_text_atomic
 from itd_pin.control.controller import PinocchioControlModel
+from itd_pin.control.feedforward import Pinocchio
 
 MODELS = ("none", "pinocchio_no_velocity_terms", "pinocchio")
 """The feed-forward ladder of a generic chain."""
@@ -155,34 +156,9 @@ def plant(chain, plant_kind: str):
     return Plant(truth, PlantConfig(friction=friction(chain), step=PLANT_STEP))
 
 
-class NoVelocityTermsModel(PinocchioControlModel):
-    """A chain's control model whose feed-forward drops the velocity terms.
-
-    Its ``"pinocchio"`` feed-forward is :meth:`ClosedChain.inverse_dynamics` at ``v = 0``
-    with the desired acceleration: gravity and ``M(q) a``, no Coriolis, centripetal or
-    root-twist forces (references and gravity as :class:`PinocchioControlModel`'s).
-    """
-
-    feedforward_models = ("pinocchio",)
-
-    def forces(self, tool, base, name, identified=None):
-        qs, _, accs = self._states(tool, base)
-        zero = np.zeros(self.chain.nv)
-        f = [
-            self.chain.inverse_dynamics(q, zero, a).actuator for q, a in zip(qs, accs, strict=True)
-        ]
-        return np.array(f), {}
-
-    def control_model(self):
-        """Itself: what :class:`Controller` asks a robot for."""
-        return self
-
-
 def _controller(chain, model: str):
     from itd_pin.control.controller import Controller, ControllerConfig
 
-    if model == "pinocchio_no_velocity_terms":
-        return Controller(NoVelocityTermsModel(chain), ControllerConfig(feedforward="pinocchio"))
     return Controller(chain, ControllerConfig(feedforward=model))
 
 
@@ -191,7 +167,7 @@ def needed_force(truth, friction_model, tool_states, base_states):
     along the desired tool motion under the true base motion (its closed-loop inverse
     dynamics), friction included."""
     model = PinocchioControlModel(truth)
-    force, _ = model.forces(tool_states, base_states, "pinocchio")
+    force, _ = Pinocchio(truth).forces(tool_states, base_states)
     if friction_model is None:
         return force, np.zeros_like(force)
     _, qd, _ = model.references(tool_states, base_states)

@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from itd_pin.analysis import TREMOR_BAND_HZ, frequency_responses
-from itd_pin.control.controller import FEEDFORWARD_MODELS, ControllerConfig
+from itd_pin.control.controller import ControllerConfig
+from itd_pin.control.feedforward import names as feedforward_names
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.motion import AXES
 from itd_pin.robots.itd2.robot import Robot
@@ -28,13 +29,13 @@ def _db(x):
     return 20.0 * np.log10(np.maximum(np.asarray(x, dtype=float), 1e-300))
 
 
-def _check_names(axes, feedforwards) -> None:
+def _check_names(axes, feedforwards, robot) -> None:
     if not axes or any(a not in AXES for a in axes):
         raise InvalidInputError("axes", f"expected a non-empty subset of {AXES}, got {axes!r}")
-    if not feedforwards or any(f not in FEEDFORWARD_MODELS for f in feedforwards):
+    offered = feedforward_names(robot)
+    if not feedforwards or any(f not in offered for f in feedforwards):
         raise InvalidInputError(
-            "feedforward",
-            f"expected a non-empty subset of {FEEDFORWARD_MODELS}, got {feedforwards!r}",
+            "feedforward", f"expected a non-empty subset of {offered}, got {feedforwards!r}"
         )
 
 
@@ -71,7 +72,7 @@ def bode(
     is its largest value on a dense grid over 8–12 Hz.
     """
     axes, feedforwards = list(axes), list(feedforwards)
-    _check_names(axes, feedforwards)
+    _check_names(axes, feedforwards, robot)
     pose = robot.params.tool_home_in_base if tool_in_base is None else tool_in_base
     cfgs = [ControllerConfig(omega=omega, feedforward=ff) for ff in feedforwards]
     kw = {"delay": delay, "plant": plant}
@@ -128,7 +129,7 @@ def workspace_map(
         band_points: frequencies across 8–12 Hz (default 21: every 0.2 Hz).
     """
     axes, feedforwards = list(axes), list(feedforwards)
-    _check_names(axes, feedforwards)
+    _check_names(axes, feedforwards, robot)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
         raise InvalidInputError("n", f"grid points per axis must be an integer >= 2, got {n!r}")
     p = robot.params
@@ -189,7 +190,7 @@ def delay_study(
 ) -> dict:
     """Worst tremor-band attenuation (−20 log10 of the worst transfer) against sensor delay."""
     axes, feedforwards = list(axes), list(feedforwards)
-    _check_names(axes, feedforwards)
+    _check_names(axes, feedforwards, robot)
     delays = [float(d) for d in delays]
     if not delays:
         raise InvalidInputError("delays", "expected at least one delay [s]")

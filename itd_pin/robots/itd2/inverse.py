@@ -15,14 +15,6 @@ from itd_pin.robots.itd2.dynamics import (
 )
 from itd_pin.state import batch_pair
 
-FORCE_MODELS: tuple[str, ...] = (
-    "closed_form",
-    "closed_form_no_velocity_terms",
-    "pinocchio_lumped",
-    "pinocchio_distributed",
-)
-"""Inverse-dynamics models selectable by name (``Robot.actuator_forces(model=...)``)."""
-
 
 @dataclass(frozen=True, eq=False)
 class ActuatorForces:
@@ -167,3 +159,23 @@ def pinocchio_forces(
     if not batched:
         return ActuatorForces(model, total[0], {}, hand[0], closure[0])
     return ActuatorForces(model, total, {}, hand, closure)
+
+
+FORCE_TABLE = {
+    "closed_form": (closed_form_forces, "closed_form"),
+    "closed_form_no_velocity_terms": (closed_form_forces, "closed_form_no_velocity_terms"),
+    "pinocchio_lumped": (pinocchio_forces, "lumped"),
+    "pinocchio_distributed": (pinocchio_forces, "distributed"),
+}
+"""Inverse-dynamics model name -> ``(function, its model argument)``: the one table
+``Robot.actuator_forces(model=...)`` dispatches through."""
+
+FORCE_MODELS: tuple[str, ...] = tuple(FORCE_TABLE)
+"""Inverse-dynamics models selectable by name (``Robot.actuator_forces(model=...)``): the
+names of :data:`FORCE_TABLE`."""
+
+
+def actuator_forces(robot, tool, base, model: str, check_limits: bool, backend: str):
+    """:data:`FORCE_TABLE`'s function for ``model`` (a name of :data:`FORCE_MODELS`)."""
+    function, argument = FORCE_TABLE[model]
+    return function(robot, tool, base, argument, check_limits, backend)

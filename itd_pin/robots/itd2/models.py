@@ -9,10 +9,8 @@ The plant, the controller and :func:`~itd_pin.simulation.loop.simulate` run on a
   inverse kinematics (eqs. 1–5) polished onto the closures, the check that no strut
   left its assembly mode, and the actuator limits of its ``RobotParams``.
 * :class:`ClosedFormControlModel` — the controller's model (``Robot.control_model()``):
-  references from the closed-form kinematics (eqs. 1–17), ``M_q`` in closed form, and
-  the feed-forward models of :data:`~itd_pin.control.controller.FEEDFORWARD_MODELS`
-  (closed form with its force components, eqs. 18–19; Pinocchio on the lumped or
-  distributed chain; an identified model; and the generic ``"pinocchio"`` path).
+  references from the closed-form kinematics (eqs. 1–17) and ``M_q`` in closed form
+  (the feed-forward members are :mod:`itd_pin.robots.itd2.feedforward`'s).
 """
 
 from __future__ import annotations
@@ -20,8 +18,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from itd_pin.control.controller import FEEDFORWARD_MODELS, PinocchioControlModel
-from itd_pin.exceptions import InvalidInputError, SingularityError
+from itd_pin.exceptions import SingularityError
 from itd_pin.model.chain import ClosedChain
 from itd_pin.robots.itd2._fast import closed_form_references
 from itd_pin.state import BodyState
@@ -130,24 +127,16 @@ def _strut_ratio(q, tool_q, slider_q, joints, home_z, scale) -> np.ndarray:
 
 
 class ClosedFormControlModel:
-    """The ITD II's control model for :class:`~itd_pin.control.controller.Controller`.
+    """The ITD II's control model for :class:`~itd_pin.control.controller.Controller`:
+    the closed-form references (its feed-forward members are
+    :mod:`itd_pin.robots.itd2.feedforward`'s).
 
     Args:
         robot: the controller's ``Robot``.
     """
 
-    feedforward_models = FEEDFORWARD_MODELS
-    default_feedforward = "closed_form"
-
     def __init__(self, robot) -> None:
         self.robot = robot
-        self._generic = None
-
-    def _chain_model(self):
-        """The generic Pinocchio model of the robot's chain (``"pinocchio"``)."""
-        if self._generic is None:
-            self._generic = PinocchioControlModel(self.robot.chain("distributed"))
-        return self._generic
 
     def references(self, tool: BodyState, base: BodyState):
         """Closed-form ``q_d, q̇_d`` (eqs. 1–7) and ``M_q`` at the reference pose, in one
@@ -155,37 +144,3 @@ class ClosedFormControlModel:
         rounding; their errors where a reference leaves the workspace)."""
         robot = self.robot
         return closed_form_references(robot.params, robot._kernel_constants(False), tool, base)
-
-    def forces(self, tool: BodyState, base: BodyState, name: str, identified=None):
-        """Feed-forward ``name``: ``(total (n, 6) [N], components)`` (the closed form's
-        force components, eqs. 18–19; none for the other models)."""
-        if name == "identified":
-            return identified.forces(self.robot, tool, base), {}
-        if name == "pinocchio":
-            return self._chain_model().forces(tool, base, name)
-        if name not in self.feedforward_models or name == "none":
-            raise InvalidInputError(
-                "feedforward", f"expected one of {self.feedforward_models}, got {name!r}"
-            )
-        res = self.robot.actuator_forces(tool, base, name, check_limits=False)
-        return (
-            np.array(res.total, dtype=float),
-            {k: np.array(v) for k, v in res.components.items()},
-        )
-
-    def gravity(self, tool: BodyState, base: BodyState, name: str, identified=None):
-        """(n, 6) [N] the model's gravity forces in the pose of (tool, base); for ``"none"``
-        the closed form's."""
-        robot = self.robot
-        if name == "none" or name.startswith("closed_form"):
-            res = robot.actuator_forces(tool, base, "closed_form", check_limits=False)
-            return np.array(res.components["gravity"], dtype=float)
-        if name == "identified":
-            return identified.gravity(robot, tool, base)
-        if name == "pinocchio":
-            return self._chain_model().gravity(tool, base, name)
-        # Pinocchio: the gravity forces are the forces at rest in that pose
-        rest = robot.actuator_forces(
-            BodyState.at_rest(tool.pose), BodyState.at_rest(base.pose), name, check_limits=False
-        )
-        return np.array(rest.total, dtype=float)

@@ -18,6 +18,7 @@ from itd_pin.robots.itd2 import kinematics as closed_form
 from itd_pin.robots.itd2 import urdf as urdf_gen
 from itd_pin.robots.itd2._fast import pack_parameters
 from itd_pin.robots.itd2.dynamics import STANDARD_GRAVITY_WORLD, actuator_mass_matrix_closed_form
+from itd_pin.robots.itd2.feedforward import register_members
 from itd_pin.robots.itd2.params import N_AXES, RobotParams
 from itd_pin.state import BodyState, local_motion
 
@@ -469,11 +470,7 @@ class Robot:
             )
         if not isinstance(tool, BodyState) or not isinstance(base, BodyState):
             raise InvalidInputError("tool/base", "expected BodyState objects")
-        if model.startswith("closed_form"):
-            return inverse.closed_form_forces(self, tool, base, model, check_limits, backend)
-        return inverse.pinocchio_forces(
-            self, tool, base, model.removeprefix("pinocchio_"), check_limits, backend
-        )
+        return inverse.actuator_forces(self, tool, base, model, check_limits, backend)
 
     def actuator_mass_matrix(self, tool_in_base, model: str = "closed_form") -> np.ndarray:
         """Generalised mass matrix in actuator space [kg], base fixed: KE = ½ q̇ᵀ M_q q̇.
@@ -645,3 +642,6 @@ class Robot:
             max_universal_angle=float(np.abs(angles).max()),
             worst_pose=poses[int(np.argmax(cond))],
         )
+
+
+register_members(Robot)  # its feed-forward members, for the controller and the CLI

@@ -1,0 +1,127 @@
+"""The generic members on Pinocchio: the closed-loop inverse dynamics of any closed chain.
+
+* :class:`Pinocchio` (``"pinocchio"``): :meth:`ClosedChain.inverse_dynamics` of the
+  desired motion, the measured base motion included (RNEA on the tree, one solve for
+  the actuator and closure forces);
+* :class:`PinocchioNoVelocityTerms` (``"pinocchio_no_velocity_terms"``): the same at
+  ``v = 0`` with the desired accelerations kept, i.e. ``M(q) a`` and gravity, no
+  Coriolis, centripetal or root-twist forces.
+
+Both take the chain's states from :func:`tool_states` (tool IK with the closures), the
+ones :class:`~itd_pin.control.controller.PinocchioControlModel`'s references use.
+"""
+
+from __future__ import annotations
+
+import weakref
+
+import numpy as np
+
+from itd_pin.exceptions import InvalidInputError
+from itd_pin.model.chain import ClosedChain
+from itd_pin.state import BodyState
+
+_STATES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""chain -> (tool, base, (qs, vs, accs)) of the last pair of batches given."""
+
+
+def as_chain(robot: object) -> ClosedChain:
+    """The :class:`ClosedChain` of ``robot``: itself, or what its ``closed_chain(None)``
+    returns (the ITD II's ``Robot``: its distributed chain).
+
+    Raises:
+        InvalidInputError: neither.
+    """
+    chain = robot
+    if not isinstance(chain, ClosedChain) and callable(getattr(robot, "closed_chain", None)):
+        chain = robot.closed_chain(None)
+    if not isinstance(chain, ClosedChain):
+        raise InvalidInputError(
+            "robot",
+            "expected a ClosedChain or an object with control_model() or closed_chain(config) "
+            f"(the ITD II's Robot), got {type(robot).__name__}",
+        )
+    return chain
+
+
+def tool_states(chain: ClosedChain, tool: BodyState, base: BodyState | None):
+    """``(q (n, nq), v (n, nv), a (n, nv))`` of ``chain`` following the batched desired
+    ``tool`` under the batched measured ``base`` (``None``: a fixed root).
+
+    Sample by sample :meth:`ClosedChain.tool_state`, each started from the previous
+    sample's ``q``. The last result of each chain is kept for the same ``tool`` and
+    ``base`` objects (references and feed-forward share it).
+    """
+    cached = _STATES.get(chain)
+    if cached is not None and cached[0] is tool and cached[1] is base:
+        return cached[2]
+    key_tool, key_base = tool, base
+    tool = tool.as_batch()
+    base = None if base is None else base.as_batch()
+    n = len(tool)
+    qs, vs, accs = np.empty((n, chain.nq)), np.empty((n, chain.nv)), np.empty((n, chain.nv))
+    q_guess = None
+    for k in range(n):
+        qs[k], vs[k], accs[k] = chain.tool_state(
+            tool[k], None if base is None else base[k], q_guess
+        )
+        q_guess = qs[k]
+    _STATES[chain] = (key_tool, key_base, (qs, vs, accs))
+    return qs, vs, accs
+
+
+class Pinocchio:
+    """``"pinocchio"``: the chain's closed-loop inverse dynamics of the desired motion.
+
+    Args:
+        chain: the controller's model of the robot.
+    """
+
+    name = "pinocchio"
+
+    def __init__(self, chain: ClosedChain) -> None:
+        if not isinstance(chain, ClosedChain):
+            raise InvalidInputError("chain", f"expected a ClosedChain, got {type(chain).__name__}")
+        self.chain = chain
+
+    @classmethod
+    def for_robot(cls, robot: object, config: object = None) -> Pinocchio:
+        """The member on ``robot``'s chain (:func:`as_chain`): the registry's factory."""
+        return cls(as_chain(robot))
+
+    def forces(self, tool: BodyState, base: BodyState | None):
+        """``(total (n, n_a) [N or N m], {})``: ``inverse_dynamics(q, v, a).actuator``."""
+        qs, vs, accs = tool_states(self.chain, tool, base)
+        total = np.array(
+            [self.chain.inverse_dynamics(*x).actuator for x in zip(qs, vs, accs, strict=True)]
+        )
+        return total, {}
+
+    def gravity(self, tool: BodyState, base: BodyState | None) -> np.ndarray:
+        """(n, n_a) [N or N m]: ``inverse_dynamics(q, 0, 0).actuator`` in the same poses."""
+        qs = tool_states(self.chain, tool, base)[0]  # the poses are what matters
+        zero = np.zeros(self.chain.nv)
+        return np.array([self.chain.inverse_dynamics(q, zero, zero).actuator for q in qs])
+
+
+class PinocchioNoVelocityTerms(Pinocchio):
+    """``"pinocchio_no_velocity_terms"``: :class:`Pinocchio` without the velocity terms.
+
+    ``inverse_dynamics(q, 0, a).actuator`` with the desired (closure-consistent)
+    accelerations ``a``: gravity and ``M(q) a`` through the closures, no Coriolis,
+    centripetal or root-twist forces (gravity as :class:`Pinocchio`'s).
+    """
+
+    name = "pinocchio_no_velocity_terms"
+
+    def forces(self, tool: BodyState, base: BodyState | None):
+        """``(total (n, n_a) [N or N m], {})``: ``inverse_dynamics(q, 0, a).actuator``."""
+        qs, _, accs = tool_states(self.chain, tool, base)
+        zero = np.zeros(self.chain.nv)
+        f = [
+            self.chain.inverse_dynamics(q, zero, a).actuator for q, a in zip(qs, accs, strict=True)
+        ]
+        return np.array(f), {}
+
+
+__all__ = ["Pinocchio", "PinocchioNoVelocityTerms", "as_chain", "tool_states"]

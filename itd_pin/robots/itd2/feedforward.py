@@ -1,0 +1,170 @@
+"""The ITD II's feed-forward members (the :class:`~itd_pin.control.feedforward.FeedForward`
+protocol), registered for its ``Robot`` by :func:`register_members`:
+
+* ``"closed_form"`` — :class:`ClosedForm`: eqs. 18–19 with their force components
+  (the ITD II's default);
+* ``"closed_form_no_velocity_terms"`` — :class:`ClosedFormNoVelocityTerms`: without the
+  centripetal, Coriolis and normal parts;
+* ``"pinocchio_lumped"``, ``"pinocchio_distributed"`` — :class:`PinocchioLumped`,
+  :class:`PinocchioDistributed`: Pinocchio's closed-loop inverse dynamics of that strut
+  model (``Robot.actuator_forces``);
+* ``"identified"`` — :class:`Identified`: an identified model
+  (``ControllerConfig.identified``).
+
+Each is bound to the controller's ``Robot``; forces [N] of the six sliders along the
+base's +z, batched over the samples.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from itd_pin.control.feedforward import register
+from itd_pin.exceptions import InvalidInputError
+from itd_pin.state import BodyState
+
+
+class ClosedForm:
+    """``"closed_form"``: the closed-form inverse dynamics (eqs. 18–19).
+
+    Args:
+        robot: the controller's ``Robot``.
+    """
+
+    name = "closed_form"
+
+    def __init__(self, robot) -> None:
+        self.robot = robot
+
+    @classmethod
+    def for_robot(cls, robot, config=None):
+        """The member on ``robot`` (the registry's factory)."""
+        return cls(robot)
+
+    def forces(self, tool: BodyState, base: BodyState):
+        """``(total (n, 6) [N], components)``: the force components of eqs. 18–19
+        (:data:`~itd_pin.robots.itd2.dynamics.FORCE_COMPONENTS`, ``"gravity"`` among them)."""
+        res = self.robot.actuator_forces(tool, base, self.name, check_limits=False)
+        return (
+            np.array(res.total, dtype=float),
+            {k: np.array(v) for k, v in res.components.items()},
+        )
+
+    def gravity(self, tool: BodyState, base: BodyState) -> np.ndarray:
+        """(n, 6) [N] the closed form's gravity component in the poses of (tool, base)."""
+        res = self.robot.actuator_forces(tool, base, "closed_form", check_limits=False)
+        return np.array(res.components["gravity"], dtype=float)
+
+
+class ClosedFormNoVelocityTerms(ClosedForm):
+    """``"closed_form_no_velocity_terms"``: :class:`ClosedForm` without the velocity terms
+    (:data:`~itd_pin.robots.itd2.dynamics.VELOCITY_COMPONENTS`); the same gravity."""
+
+    name = "closed_form_no_velocity_terms"
+
+
+class PinocchioDistributed:
+    """``"pinocchio_distributed"``: Pinocchio's closed-loop inverse dynamics of the chain
+    with distributed strut masses (``Robot.actuator_forces``).
+
+    Args:
+        robot: the controller's ``Robot``.
+    """
+
+    name = "pinocchio_distributed"
+
+    def __init__(self, robot) -> None:
+        self.robot = robot
+
+    @classmethod
+    def for_robot(cls, robot, config=None):
+        """The member on ``robot`` (the registry's factory)."""
+        return cls(robot)
+
+    def forces(self, tool: BodyState, base: BodyState):
+        """``(total (n, 6) [N], {})``."""
+        res = self.robot.actuator_forces(tool, base, self.name, check_limits=False)
+        return np.array(res.total, dtype=float), {}
+
+    def gravity(self, tool: BodyState, base: BodyState) -> np.ndarray:
+        """(n, 6) [N] the forces at rest in the poses of (tool, base)."""
+        rest = self.robot.actuator_forces(
+            BodyState.at_rest(tool.pose), BodyState.at_rest(base.pose), self.name,
+            check_limits=False,
+        )  # fmt: skip
+        return np.array(rest.total, dtype=float)
+
+
+class PinocchioLumped(PinocchioDistributed):
+    """``"pinocchio_lumped"``: :class:`PinocchioDistributed` on the chain with each strut's
+    mass lumped at its ends."""
+
+    name = "pinocchio_lumped"
+
+
+class Identified:
+    """``"identified"``: an identified model's forces (``IdentifiedModel.forces``).
+
+    Args:
+        robot: the controller's ``Robot``.
+        model: an :class:`~itd_pin.identification.identify.IdentifiedModel`, or anything
+            with ``forces(robot, tool, base)`` and ``gravity(robot, tool, base)``; an
+            :class:`~itd_pin.identification.identify.IdentificationResult` gives its
+            ``feedforward_model()`` (the WLS estimate).
+
+    Raises:
+        InvalidInputError: ``model`` is none of these (named ``identified``, the
+            ``ControllerConfig`` field it comes from).
+    """
+
+    name = "identified"
+
+    def __init__(self, robot, model) -> None:
+        # duck-typed, so that the robot layer needs nothing of itd_pin.identification
+        to_model = getattr(model, "feedforward_model", None)  # an IdentificationResult
+        if callable(to_model):
+            model = to_model()
+        if not (
+            callable(getattr(model, "forces", None)) and callable(getattr(model, "gravity", None))
+        ):
+            raise InvalidInputError(
+                "identified",
+                'feedforward="identified" needs an IdentificationResult or IdentifiedModel '
+                f"(itd_pin.identification), got {type(model).__name__}",
+            )
+        self.robot, self.model = robot, model
+
+    @classmethod
+    def for_robot(cls, robot, config=None):
+        """The member on ``robot`` with ``config.identified`` (the registry's factory)."""
+        return cls(robot, getattr(config, "identified", None))
+
+    def forces(self, tool: BodyState, base: BodyState):
+        """``(total (n, 6) [N], {})``: the model's forces, friction included."""
+        return self.model.forces(self.robot, tool, base), {}
+
+    def gravity(self, tool: BodyState, base: BodyState) -> np.ndarray:
+        """(n, 6) [N]: the model's forces at rest in those poses."""
+        return self.model.gravity(self.robot, tool, base)
+
+
+MEMBERS = (ClosedForm, ClosedFormNoVelocityTerms, PinocchioLumped, PinocchioDistributed, Identified)
+"""The ITD II's own members, in the order :func:`register_members` registers them."""
+
+
+def register_members(robot_type: type) -> None:
+    """Register :data:`MEMBERS` for robots of ``robot_type`` (``Robot``), ``"closed_form"``
+    its default."""
+    for member in MEMBERS:
+        register(member.name, member.for_robot, robots=robot_type, default=member is ClosedForm)
+
+
+__all__ = [
+    "MEMBERS",
+    "ClosedForm",
+    "ClosedFormNoVelocityTerms",
+    "Identified",
+    "PinocchioDistributed",
+    "PinocchioLumped",
+    "register_members",
+]
