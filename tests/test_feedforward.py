@@ -169,3 +169,26 @@ def test_a_registered_member_plugs_into_simulate(five_bar, registered):
     instance = _run(five_bar, ChainOwnID(five_bar, 1.0, "unregistered"))
     assert instance.settings["feedforward"] == "unregistered"
     np.testing.assert_allclose(instance.force, builtin.force, rtol=1e-9, atol=1e-12)
+
+
+def test_a_registered_member_plugs_into_the_cli(registered, tmp_path, capsys):
+    """``itd-pin simulate --robot five-bar --ff NAME`` in-process, after registration."""
+    import json
+
+    from itd_pin.cli import main
+
+    metrics = {}
+    for ff in ("pinocchio", "test_own_id", "test_own_id_scaled"):
+        out = tmp_path / f"{ff}.json"
+        argv = ["simulate", "--robot", "five-bar", "--tool", "circle", "--ff", ff]
+        assert main([*argv, "--duration", "0.05", "--json", str(out)]) == 0
+        assert f"five-bar: feed-forward {ff}," in capsys.readouterr().out
+        metrics[ff] = json.loads(out.read_text())
+    assert metrics["test_own_id"]["settings"]["feedforward"] == "test_own_id"
+    for key in ("rms_m", "max_m"):
+        same, builtin = metrics["test_own_id"][key], metrics["pinocchio"][key]
+        assert same == pytest.approx(builtin, rel=1e-6)
+        assert metrics["test_own_id_scaled"][key] > 2 * builtin
+    assert main(["simulate", "--robot", "five-bar", "--ff", "no_such_model"]) == 2
+    err = capsys.readouterr().err
+    assert "--ff" in err and "test_own_id" in err  # the registry's names, in the CLI's words

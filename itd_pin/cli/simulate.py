@@ -82,8 +82,9 @@ def _controller_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--ff",
         default=None,
-        help="feed-forward: none, closed_form (default), closed_form_no_velocity_terms, "
-        "pinocchio_lumped, pinocchio_distributed; other robots: none, pinocchio (default)",
+        help="feed-forward, a registered name: none, closed_form (default), "
+        "closed_form_no_velocity_terms, pinocchio_lumped, pinocchio_distributed; any robot: "
+        "none, pinocchio (default for other robots), pinocchio_no_velocity_terms",
     )
     p.add_argument(
         "--omega",

@@ -60,18 +60,6 @@ from itd_pin.exceptions import InvalidInputError
 from itd_pin.model.chain import ClosedChain
 from itd_pin.state import BodyState
 
-FEEDFORWARD_MODELS: tuple[str, ...] = (
-    "none",
-    "closed_form",
-    "closed_form_no_velocity_terms",
-    "pinocchio_lumped",
-    "pinocchio_distributed",
-    "identified",
-    "pinocchio",
-)
-"""The ITD II's feed-forward names, kept for the CLI's ``bode --ff`` until it reads the
-registry (:func:`itd_pin.control.feedforward.names`); nothing else reads it."""
-
 GRAVITY_PATHS: tuple[str, ...] = ("feedforward", "reference")
 """Where the gravity compensation takes its base pose: the feed-forward's path
 or the reference path (the pose the servo tracks, i.e. the current pose)."""
@@ -459,7 +447,6 @@ def extrapolate(states: BodyState, lead: float, sample_time: float) -> BodyState
 
 
 __all__ = [
-    "FEEDFORWARD_MODELS",
     "GRAVITY_PATHS",
     "HOLDS",
     "ControlModel",

@@ -80,22 +80,26 @@ def unregister(name: str) -> None:
         del _DEFAULTS[t]
 
 
+def _offers(robot: object, types: tuple[type, ...]) -> bool:
+    """Whether ``robot`` (an instance, or a class) is of one of ``types``."""
+    return issubclass(robot, types) if isinstance(robot, type) else isinstance(robot, types)
+
+
 def names(robot: object = None) -> tuple[str, ...]:
-    """The feed-forward names ``robot`` offers, in registration order (``None``: every
-    registered name)."""
-    return tuple(
-        name for name, e in _ENTRIES.items() if robot is None or isinstance(robot, e.robots)
-    )
+    """The feed-forward names ``robot`` (a robot, or its class) offers, in registration
+    order (``None``: every registered name)."""
+    return tuple(name for name, e in _ENTRIES.items() if robot is None or _offers(robot, e.robots))
 
 
 def default_name(robot: object) -> str:
-    """The name ``ControllerConfig(feedforward=None)`` picks for ``robot``: the default of
-    the most specific of its types (its class's method resolution order).
+    """The name ``ControllerConfig(feedforward=None)`` picks for ``robot`` (a robot, or its
+    class): the default of the most specific of its types (the class's method resolution
+    order).
 
     Raises:
         InvalidInputError: no default is registered for it.
     """
-    for t in type(robot).__mro__:
+    for t in (robot if isinstance(robot, type) else type(robot)).__mro__:
         if t in _DEFAULTS:
             return _DEFAULTS[t]
     raise InvalidInputError(
