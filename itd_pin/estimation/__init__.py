@@ -1,6 +1,7 @@
 """Base-state estimation: the housing's pose, twist and acceleration from an IMU and a tracker.
 
-See :mod:`itd_pin.estimation.eskf` and ``docs/ESTIMATION.md``.
+See :mod:`itd_pin.estimation.eskf` (the filter and the ``estimator`` sensing),
+:mod:`itd_pin.estimation.trace` (its record) and ``docs/ESTIMATION.md``.
 """
 
 from itd_pin.estimation.eskf import (

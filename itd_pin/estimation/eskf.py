@@ -8,8 +8,8 @@ accelerometer and gyroscope biases ``b_a, b_g`` (sensor axes). **Error state**
 
 **Propagation** with each IMU sample: the rate and the acceleration are
 integrated over each interval ``[t_{i-1}, t_i]`` as the polynomial through the
-latest :data:`ORDER` samples (Adams–Moulton-like quadrature, causal; lower
-order for the first intervals):
+latest :data:`~itd_pin.estimation._propagation.ORDER` samples (Adams–Moulton-like
+quadrature, causal; lower order for the first intervals):
 
 .. math::
     R_i = R_{i-1} \operatorname{Exp3}\big((\textstyle\sum_k c_k \tilde\omega_{i-k} - b_g)
@@ -19,8 +19,8 @@ order for the first intervals):
     p_i = p_{i-1} + v_{i-1} \Delta t + \Delta t^2 \textstyle\sum_k d_k a_{i-k},
 
 with ``c_k = ∫_0^1 L_k``, ``d_k = ∫_0^1 (1 − s) L_k`` of the Lagrange basis
-(:func:`_quadrature`; two samples give the trapezoid ``c = (½, ½)``,
-``d = (⅙, ⅓)``); the error state follows
+(:func:`~itd_pin.estimation._propagation._quadrature`; two samples give the
+trapezoid ``c = (½, ½)``, ``d = (⅙, ⅓)``); the error state follows
 ``δx_i = F δx_{i-1} + w`` with ``∂δv/∂δθ = −R [\bar f]_× Δt``,
 ``∂δv/∂δb_a = −R Δt``, ``∂δθ/∂δθ = Exp3(\bar\omega Δt)^T``,
 ``∂δθ/∂δb_g = −I Δt`` and ``Q = diag(0, σ_a² Δt, σ_g² Δt, σ_{ba}² Δt, σ_{bg}² Δt)``.
@@ -51,7 +51,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import lapack
 
 from itd_pin.control.sensors import (
     GRAVITY_WORLD,
@@ -60,11 +59,11 @@ from itd_pin.control.sensors import (
     OpticalTracker,
     TrackerSamples,
 )
+from itd_pin.estimation._correction import TrackerUpdate
+from itd_pin.estimation._propagation import N_ERROR, ImuHistory
+from itd_pin.estimation.trace import EstimatorTrace
 from itd_pin.exceptions import EstimatorDivergedError, InvalidInputError
 from itd_pin.state import BodyState
-
-N_ERROR = 15
-"""Dimension of the error state (δp, δv, δθ, δb_a, δb_g)."""
 
 
 def _positive(value, name: str) -> float:
@@ -145,90 +144,40 @@ class EstimatorConfig:
         )
 
 
-@dataclass(frozen=True, eq=False)
-class EstimatorTrace:
-    """What the filter knew at each controller tick (for tests and studies).
-
-    Attributes:
-        time: (n,) [s] controller ticks.
-        imu_index: (n,) index of the latest IMU sample used at each tick.
-        rotation, position, velocity: (n, 3, 3), (n, 3), (n, 3) nominal state of the
-            IMU frame at that sample (world).
-        accel_bias, gyro_bias: (n, 3) estimated biases (sensor axes).
-        covariance: (n, 15, 15) error-state covariance (None unless recorded).
-        accepted, rejected: tracker frames used / gated out.
-        base: the estimate handed to the controller (batched BodyState at ``time``).
-    """
-
-    time: np.ndarray
-    imu_index: np.ndarray
-    rotation: np.ndarray
-    position: np.ndarray
-    velocity: np.ndarray
-    accel_bias: np.ndarray
-    gyro_bias: np.ndarray
-    covariance: np.ndarray
-    accepted: int
-    rejected: int
-    base: BodyState
-
-    def errors(self, motion, imu: Imu, samples: ImuSamples) -> np.ndarray:
-        """(n, 15) true minus estimated error state at each tick's IMU instant.
-
-        The truth: ``samples.truth`` when recorded, else ``motion.state``.
-        """
-        r = imu.lever_arm
-        idx = self.imu_index
-        if samples.truth is not None:
-            truth = samples.truth[idx]
-        else:
-            truth = BodyState.stack([motion.state(float(samples.time[i])) for i in idx])
-        rot = truth.pose[:, :3, :3]
-        r_w = np.einsum("nab,b->na", rot, r)
-        w = truth.twist[:, 3:]
-        out = np.empty((idx.shape[0], N_ERROR))
-        out[:, 0:3] = truth.pose[:, :3, 3] + r_w - self.position
-        out[:, 3:6] = truth.twist[:, :3] + np.cross(w, r_w) - self.velocity
-        for k in range(idx.shape[0]):
-            out[k, 6:9] = pin.log3(self.rotation[k].T @ rot[k])
-        out[:, 9:12] = samples.accel_bias[idx] - self.accel_bias
-        out[:, 12:15] = samples.gyro_bias[idx] - self.gyro_bias
-        return out
-
-    def nees(self, motion, imu: Imu, samples: ImuSamples, errors=None) -> np.ndarray:
-        """(n,) normalised estimation error squared ``δxᵀ P⁻¹ δx`` (χ², 15 dof if consistent).
-
-        ``errors``: the output of :meth:`errors` when already computed.
-        """
-        if self.covariance is None:
-            raise InvalidInputError("covariance", "the run did not record the covariance")
-        e = self.errors(motion, imu, samples) if errors is None else errors
-        return np.einsum("na,na->n", e, np.linalg.solve(self.covariance, e[..., None])[..., 0])
-
-
-ORDER = 5
-"""Samples per integration polynomial (5: quartic; the velocity error of a 12 Hz sine at
-1 kHz is then ~2e-9 of its amplitude, so ideal sensors reproduce ideal sensing)."""
-
-
-def _quadrature(m: int) -> tuple[np.ndarray, np.ndarray]:
-    r"""Weights (newest sample first) of :math:`\int_0^1 a\,ds` and :math:`\int_0^1 (1-s)\,a\,ds`
-    over the last interval for the polynomial through ``m`` samples at ``s = 1, 0, -1, …``
-    (times: ``Δt`` and ``Δt²``)."""
-    nodes = 1.0 - np.arange(m, dtype=float)
-    basis = np.linalg.inv(np.vander(nodes, increasing=True))  # column k: coefficients of L_k
-    powers = np.arange(m)
-    mean = (1.0 / (powers + 1)) @ basis
-    moment = (1.0 / (powers + 1) - 1.0 / (powers + 2)) @ basis
-    return mean, moment
-
-
 def _end_slope_weights(m: int) -> np.ndarray:
     """(m,) weights of samples newest-first giving the slope (per sample) at the newest one
     of their least-squares line (m = 2) or parabola (m >= 3)."""
     t = -np.arange(m, dtype=float)
     vander = np.column_stack([np.ones(m), t] + ([t * t] if m >= 3 else []))
     return np.linalg.pinv(vander)[1]
+
+
+def _check_readings(imu: ImuSamples, frames: TrackerSamples) -> None:
+    """Raise :class:`~itd_pin.exceptions.EstimatorDivergedError` at the first non-finite
+    IMU reading or tracker pose."""
+    f_meas, w_meas = imu.specific_force, imu.angular_rate
+    bad = ~(np.isfinite(f_meas).all(axis=1) & np.isfinite(w_meas).all(axis=1))
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise EstimatorDivergedError("imu", float(imu.time[i]), "non-finite reading")
+    if not np.isfinite(frames.pose).all():
+        j = int(np.argmax(~np.isfinite(frames.pose).all(axis=(1, 2))))
+        raise EstimatorDivergedError("tracker", float(frames.arrival[j]), "non-finite pose")
+
+
+class _TickRecord:
+    """What the filter knew at each of ``n`` controller ticks (filled by a pass): the IMU
+    sample ``i``, the nominal state ``R, p, v, ba, bg`` there, the covariance ``P`` (None
+    unless recorded)."""
+
+    def __init__(self, n: int, record_covariance: bool):
+        self.R = np.empty((n, 3, 3))
+        self.p = np.empty((n, 3))
+        self.v = np.empty((n, 3))
+        self.ba = np.empty((n, 3))
+        self.bg = np.empty((n, 3))
+        self.P = np.empty((n, N_ERROR, N_ERROR)) if record_covariance else None
+        self.i = np.empty(n, dtype=int)
 
 
 class BaseStateFilter:
@@ -309,18 +258,42 @@ class BaseStateFilter:
         Raises:
             EstimatorDivergedError: see the module doc.
         """
-        dt = self.imu.period
-        n_imu = imu.time.shape[0]
+        _check_readings(imu, frames)
         f_meas, w_meas = imu.specific_force, imu.angular_rate
-        bad = ~(np.isfinite(f_meas).all(axis=1) & np.isfinite(w_meas).all(axis=1))
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise EstimatorDivergedError("imu", float(imu.time[i]), "non-finite reading")
-        if not np.isfinite(frames.pose).all():
-            j = int(np.argmax(~np.isfinite(frames.pose).all(axis=(1, 2))))
-            raise EstimatorDivergedError("tracker", float(frames.arrival[j]), "non-finite pose")
+        state = self._initial_state(start, rng)
+        c = self.config
+        hist = ImuHistory(self.imu, c.accel_noise_floor, c.gyro_noise_floor, f_meas, w_meas, state)
+        update = TrackerUpdate(
+            frames, self.gate, self.measurement_cov, self.base_to_imu, c.gate_timeout
+        )
+        ticks = np.asarray(ticks, dtype=float)
+        rec = _TickRecord(ticks.shape[0], record_covariance)
+        # the frames in arrival order, each with the IMU sample of its true stamp
+        order = [jf for jf in np.argsort(frames.arrival, kind="stable") if frames.valid[jf]]
+        frame_idx = np.round(frames.time / self.imu.period).astype(int)
+        if sequential is None:
+            sequential = (1.0 / self.tracker.rate + self.tracker.latency) < 8 * self.imu.period
+        passes = self._run_sequential if sequential else self._run_events
+        passes(hist, update, state, ticks, rec, order, frame_idx)
+        base = self._output(
+            ticks, rec.i, rec.R, rec.p, rec.v, rec.ba, rec.bg, f_meas, w_meas, imu.time
+        )
+        return EstimatorTrace(
+            ticks,
+            rec.i,
+            rec.R,
+            rec.p,
+            rec.v,
+            rec.ba,
+            rec.bg,
+            rec.P,
+            update.accepted,
+            update.rejected,
+            base,
+        )
 
-        # ---- initial state at S (aligned start: truth plus a draw from P0)
+    def _initial_state(self, start: BodyState, rng: np.random.Generator) -> tuple:
+        """``(R, p, v, ba, bg, P)`` at S: the aligned start, truth plus a draw from P0."""
         P = self.initial_covariance()
         r_b = self.imu.lever_arm
         rot0 = start.pose[:3, :3]
@@ -332,269 +305,89 @@ class BaseStateFilter:
         p = p + draw[0:3]
         v = v + draw[3:6]
         R = rot0 @ pin.exp3(draw[6:9])
-        ba = np.zeros(3)
-        bg = np.zeros(3)
+        return R, p, v, np.zeros(3), np.zeros(3), P
 
-        # ---- buffers: the whole history (re-propagation after a late frame)
-        h_R = np.empty((n_imu, 3, 3))
-        h_p = np.empty((n_imu, 3))
-        h_v = np.empty((n_imu, 3))
-        h_ba = np.empty((n_imu, 3))
-        h_bg = np.empty((n_imu, 3))
-        h_P = np.empty((n_imu, N_ERROR, N_ERROR))
-        h_R[0], h_p[0], h_v[0], h_ba[0], h_bg[0], h_P[0] = R, p, v, ba, bg, P
+    def _tick_samples(self, t) -> np.ndarray:
+        """The latest IMU sample at controller instant(s) ``t`` [s] (the IMU's latency)."""
+        dt, lat = self.imu.period, self.imu.latency
+        return np.floor((t - lat) / dt + 1e-9)
 
-        sa = self.imu.accel_noise_density**2 + self.config.accel_noise_floor**2
-        sg = self.imu.gyro_noise_density**2 + self.config.gyro_noise_floor**2
-        q = np.r_[
-            np.zeros(3),
-            np.full(3, sa * dt),
-            np.full(3, sg * dt),
-            np.full(3, self.imu.accel_bias_walk**2 * dt),
-            np.full(3, self.imu.gyro_bias_walk**2 * dt),
-        ]
-        diag = np.arange(N_ERROR) * (N_ERROR + 1)
-        Q = np.diag(q)
-        F = np.eye(N_ERROR)
-        F[0:3, 3:6] = np.eye(3) * dt
-        F[6:9, 12:15] = -np.eye(3) * dt
-        g_dt = GRAVITY_WORLD * dt
-        g_p = GRAVITY_WORLD * (dt * dt / 2.0)
-        c3, c6, half_dt = dt * dt / 3.0, dt * dt / 6.0, dt / 2.0
-        exp3, skew = pin.exp3, pin.skew
-
-        # rate and acceleration integrated over each IMU interval as the polynomial through
-        # the latest ORDER samples (lower order for the first intervals)
-        w_int = np.empty_like(w_meas)
-        w_int[0] = w_meas[0]
-        quad = [_quadrature(min(m, ORDER)) for m in range(2, ORDER + 1)]
-        for i in range(1, min(ORDER - 1, n_imu)):
-            w_int[i] = quad[i - 1][0] @ w_meas[i::-1][: i + 1]
-        if n_imu >= ORDER:
-            wr = quad[-1][0]
-            w_int[ORDER - 1 :] = sum(
-                wr[k] * w_meas[ORDER - 1 - k : n_imu - k] for k in range(ORDER)
-            )
-        wv, wp = quad[-1][0] * dt, quad[-1][1] * (dt * dt)
-        h_a = np.empty((n_imu, 3))  # R_i (f_i - b_a), world, as computed when propagated
-        h_a[0] = R @ (f_meas[0] - ba)
-
-        def propagate(i0: int, i1: int, R, p, v, ba, bg, P):
-            for i in range(i0 + 1, i1 + 1):
-                fa0 = f_meas[i - 1] - ba
-                fa1 = f_meas[i] - ba
-                dR = exp3((w_int[i] - bg) * dt)
-                a0 = R @ fa0
-                F[3:6, 6:9] = R @ skew((fa0 + fa1) * -half_dt)
-                F[3:6, 9:12] = R * -dt
-                F[6:9, 6:9] = dR.T
-                R = R @ dR
-                a1 = R @ fa1
-                if i >= ORDER - 1:
-                    older = h_a[i - ORDER + 1 : i - 1]  # a_{i-ORDER+1} .. a_{i-2}, oldest first
-                    p = p + v * dt + (a1 * wp[0] + a0 * wp[1] + wp[:1:-1] @ older) + g_p
-                    v = v + (a1 * wv[0] + a0 * wv[1] + wv[:1:-1] @ older) + g_dt
-                else:
-                    p = p + v * dt + a0 * c3 + a1 * c6 + g_p
-                    v = v + (a0 + a1) * half_dt + g_dt
-                P = F @ P @ F.T
-                P.flat[diag] += q
-                h_R[i], h_p[i], h_v[i], h_P[i], h_a[i] = R, p, v, P, a1
-                h_ba[i], h_bg[i] = ba, bg
-            return R, p, v, P
-
-        def chain(a: int, b: int, R, p, v, ba, bg, F_const):
-            """Propagate the nominal state a -> b in one pass (history a+1..b); the F's."""
-            m = b - a
-            if m <= 0:
-                return np.empty((0, N_ERROR, N_ERROR))
-            rv = (w_int[a + 1 : b + 1] - bg) * dt
-            dRs = np.array([exp3(x) for x in rv])
-            # R_{a+k} = R_a dR_1 ... dR_k: an inclusive prefix product in log2(m) batched steps
-            prod = np.concatenate([R[None], dRs])
-            d = 1
-            while d <= m:
-                prod[d:] = prod[:-d] @ prod[d:]
-                d *= 2
-            h_R[a + 1 : b + 1] = prod[1:]
-            fa = f_meas[a : b + 1] - ba
-            acc = np.einsum("nab,nb->na", h_R[a : b + 1], fa)
-            lo = max(a - (ORDER - 2), 0)
-            ext = np.concatenate([h_a[lo : a + 1], acc[1:]])  # the older samples as stored
-            dv = acc[1:] * wv[0] + acc[:-1] * wv[1]
-            dp = acc[1:] * wp[0] + acc[:-1] * wp[1]
-            if a + 1 >= ORDER - 1:  # every step uses the full polynomial: contiguous slices
-                for kk in range(2, ORDER):
-                    older = ext[a + 1 - kk - lo : b + 1 - kk - lo]
-                    dv += wv[kk] * older
-                    dp += wp[kk] * older
-                return _finish(a, b, m, R, v, p, dRs, fa, acc, dv, dp, F_const)
-            steps = np.arange(a + 1, b + 1)
-            full = steps >= ORDER - 1
-            if full.any():
-                for kk in range(2, ORDER):
-                    older = ext[steps[full] - kk - lo]
-                    dv[full] += wv[kk] * older
-                    dp[full] += wp[kk] * older
-            if not full.all():
-                early = ~full
-                dv[early] = (acc[1:][early] + acc[:-1][early]) * half_dt
-                dp[early] = acc[:-1][early] * c3 + acc[1:][early] * c6
-            return _finish(a, b, m, R, v, p, dRs, fa, acc, dv, dp, F_const)
-
-        def _finish(a, b, m, R, v, p, dRs, fa, acc, dv, dp, F_const):
-            vs = v + np.cumsum(dv + g_dt, axis=0)
-            v_prev = np.concatenate([v[None], vs[:-1]])
-            h_v[a + 1 : b + 1] = vs
-            h_p[a + 1 : b + 1] = p + np.cumsum(v_prev * dt + dp + g_p, axis=0)
-            h_a[a + 1 : b + 1] = acc[1:]
-            Fs = np.repeat(F_const[None], m, axis=0)
-            x = (fa[:-1] + fa[1:]) * -half_dt
-            sk = np.zeros((m, 3, 3))
-            sk[:, 0, 1], sk[:, 0, 2], sk[:, 1, 2] = -x[:, 2], x[:, 1], -x[:, 0]
-            sk[:, 1, 0], sk[:, 2, 0], sk[:, 2, 1] = x[:, 2], -x[:, 1], x[:, 0]
-            Fs[:, 3:6, 6:9] = np.einsum("nab,nbc->nac", h_R[a:b], sk)
-            Fs[:, 3:6, 9:12] = h_R[a:b] * -dt
-            Fs[:, 6:9, 6:9] = dRs.transpose(0, 2, 1)
-            return Fs
-
-        gate, meas_cov, to_imu = self.gate, self.measurement_cov, self.base_to_imu
-        eye = np.eye(N_ERROR)
-        H = np.zeros((6, N_ERROR))
-        rhs = np.empty((6, N_ERROR + 1))
-        potrf, potrs = lapack.dpotrf, lapack.dpotrs
-        accepted = rejected = 0
-        last_ok = 0.0
-
-        def correct(jf: int, t_now: float, R, p, v, ba, bg, P):
-            nonlocal accepted, rejected, last_ok
-            meas = pin.SE3(frames.pose[jf]) * to_imu
-            est = pin.SE3(R, p)
-            E = est.actInv(meas)
-            y = pin.log6(E).vector
-            hx = pin.Jlog6(E) @ E.inverse().action
-            H[:, 0:3] = hx[:, :3] @ R.T
-            H[:, 6:9] = hx[:, 3:]
-            pht = P @ H.T
-            S = H @ pht + meas_cov
-            chol, info = potrf(S, lower=1)
-            if info != 0:
-                raise EstimatorDivergedError(
-                    "tracker", t_now, "innovation covariance not positive definite"
-                )
-            rhs[:, :N_ERROR] = pht.T
-            rhs[:, N_ERROR] = y
-            sol = potrs(chol, rhs, lower=1)[0]
-            d2 = float(y @ sol[:, N_ERROR])
-            if d2 > gate:
-                rejected += 1
-                if frames.time[jf] - last_ok > self.config.gate_timeout:
-                    raise EstimatorDivergedError(
-                        "tracker",
-                        t_now,
-                        f"frames rejected by the innovation gate for "
-                        f"{frames.time[jf] - last_ok:.3f} s (Mahalanobis d² = {d2:.3g} > "
-                        f"{gate:.3g}; gate_timeout {self.config.gate_timeout:g} s)",
-                    )
-                return R, p, v, ba, bg, P
-            accepted += 1
-            last_ok = float(frames.time[jf])
-            K = sol[:, :N_ERROR].T
-            dx = K @ y
-            ikh = eye - K @ H
-            P = ikh @ P @ ikh.T + K @ meas_cov @ K.T
-            P = 0.5 * (P + P.T)
-            if not (np.diagonal(P) > 0).all():
-                raise EstimatorDivergedError(
-                    "tracker", t_now, "error covariance not positive definite after a correction"
-                )
-            R = R @ exp3(dx[6:9])
-            return R, p + dx[0:3], v + dx[3:6], ba + dx[9:12], bg + dx[12:15], P
-
-        # ---- the controller ticks
-        ticks = np.asarray(ticks, dtype=float)
-        n = ticks.shape[0]
-        t_R = np.empty((n, 3, 3))
-        t_p = np.empty((n, 3))
-        t_v = np.empty((n, 3))
-        t_ba = np.empty((n, 3))
-        t_bg = np.empty((n, 3))
-        t_P = np.empty((n, N_ERROR, N_ERROR)) if record_covariance else None
-        t_i = np.empty(n, dtype=int)
-        frame_idx = np.round(frames.time / dt).astype(int)
-        order = [jf for jf in np.argsort(frames.arrival, kind="stable") if frames.valid[jf]]
-        lat = self.imu.latency
-        if sequential is None:
-            sequential = (1.0 / self.tracker.rate + self.tracker.latency) < 8 * dt
-        if sequential:
-            nxt = 0
-            cur = at = 0  # latest IMU sample propagated; latest corrected
-            for k in range(n):
-                t = ticks[k]
-                target = min(max(int(np.floor((t - lat) / dt + 1e-9)), 0), n_imu - 1)
-                if target > cur:
-                    R, p, v, P = propagate(cur, target, R, p, v, ba, bg, P)
-                    cur = target
-                # late frames at their true stamps: back to the stored state, correct, re-propagate
-                first = True
-                while nxt < len(order):
-                    jf = order[nxt]
-                    j = int(frame_idx[jf])
-                    if frames.arrival[jf] > t + 1e-12 or j > cur:
-                        break
-                    if first or j < at:
-                        R, p, v, ba, bg, P = h_R[j], h_p[j], h_v[j], h_ba[j], h_bg[j], h_P[j]
-                    elif j > at:
-                        R, p, v, P = propagate(at, j, R, p, v, ba, bg, P)
-                    at = j
-                    first = False
-                    R, p, v, ba, bg, P = correct(jf, float(t), R, p, v, ba, bg, P)
-                    h_R[j], h_p[j], h_v[j], h_ba[j], h_bg[j], h_P[j] = R, p, v, ba, bg, P
-                    nxt += 1
-                if not first and at < cur:
-                    R, p, v, P = propagate(at, cur, R, p, v, ba, bg, P)
-                t_R[k], t_p[k], t_v[k], t_ba[k], t_bg[k], t_i[k] = R, p, v, ba, bg, cur
-                if t_P is not None:
-                    t_P[k] = P
-        else:
-            tick_idx = np.floor((ticks - lat) / dt + 1e-9).astype(int)
-            tick_idx = np.minimum(np.maximum(tick_idx, 0), n_imu - 1)
-            events = []
-            for jf in order:  # a frame is used at its arrival, once its stamp is propagated
+    def _run_sequential(self, hist, update, state, ticks, rec, order, frame_idx) -> None:
+        """Tick by tick in real-time order: propagate each new IMU sample; at a late frame
+        go back to its stamp, correct, re-propagate to the present."""
+        R, p, v, ba, bg, P = state
+        frames, n_imu = update.frames, hist.R.shape[0]
+        nxt = 0
+        cur = at = 0  # latest IMU sample propagated; latest corrected
+        for k in range(ticks.shape[0]):
+            t = ticks[k]
+            target = min(max(int(self._tick_samples(t)), 0), n_imu - 1)
+            if target > cur:
+                R, p, v, P = hist.propagate(cur, target, R, p, v, ba, bg, P)
+                cur = target
+            # late frames at their true stamps: back to the stored state, correct, re-propagate
+            first = True
+            while nxt < len(order):
+                jf = order[nxt]
                 j = int(frame_idx[jf])
-                k = int(np.searchsorted(ticks, frames.arrival[jf] - 1e-12))
-                k = max(k, int(np.searchsorted(tick_idx, j)))
-                if k < n:
-                    events.append((k, j, jf))
-            events.sort(key=lambda e: e[0])
-            F_const = F.copy()
-            anchor, kt = 0, 0
-            for k_e, j, jf in [*events, (n, None, None)]:
-                i_max = int(tick_idx[min(k_e, n - 1)])
-                Fs = chain(anchor, i_max, R, p, v, ba, bg, F_const)
-                need = tick_idx[kt:k_e] if record_covariance else tick_idx[:0]
-                upto = max(int(need.max()) if need.size else anchor, j if j is not None else anchor)
-                Ps = np.empty((upto - anchor + 1, N_ERROR, N_ERROR))  # P at anchor .. upto
-                Ps[0] = Pc = P
-                FsT = Fs.transpose(0, 2, 1)
-                for i in range(1, upto - anchor + 1):
-                    Pc = Fs[i - 1] @ Pc @ FsT[i - 1] + Q  # Q: diagonal, so + 0.0 elsewhere
-                    Ps[i] = Pc
-                sel = tick_idx[kt:k_e]
-                t_R[kt:k_e], t_p[kt:k_e], t_v[kt:k_e] = h_R[sel], h_p[sel], h_v[sel]
-                t_ba[kt:k_e], t_bg[kt:k_e], t_i[kt:k_e] = ba, bg, sel
-                if t_P is not None:
-                    t_P[kt:k_e] = Ps[sel - anchor]
-                kt = k_e
-                if j is None:
+                if frames.arrival[jf] > t + 1e-12 or j > cur:
                     break
-                R, p, v, ba, bg, P = correct(
-                    jf, float(ticks[k_e]), h_R[j], h_p[j], h_v[j], ba, bg, Ps[j - anchor]
-                )
-                h_R[j], h_p[j], h_v[j] = R, p, v
-                anchor = j
-        base = self._output(ticks, t_i, t_R, t_p, t_v, t_ba, t_bg, f_meas, w_meas, imu.time)
-        return EstimatorTrace(ticks, t_i, t_R, t_p, t_v, t_ba, t_bg, t_P, accepted, rejected, base)
+                if first or j < at:
+                    R, p, v, ba, bg, P = hist.load(j)
+                elif j > at:
+                    R, p, v, P = hist.propagate(at, j, R, p, v, ba, bg, P)
+                at = j
+                first = False
+                R, p, v, ba, bg, P = update.correct(jf, float(t), R, p, v, ba, bg, P)
+                hist.store(j, R, p, v, ba, bg, P)
+                nxt += 1
+            if not first and at < cur:
+                R, p, v, P = hist.propagate(at, cur, R, p, v, ba, bg, P)
+            rec.R[k], rec.p[k], rec.v[k], rec.ba[k], rec.bg[k], rec.i[k] = R, p, v, ba, bg, cur
+            if rec.P is not None:
+                rec.P[k] = P
+
+    def _run_events(self, hist, update, state, ticks, rec, order, frame_idx) -> None:
+        """Event by event: between two corrections, one vectorised pass over the IMU chain
+        (the same arithmetic as :meth:`_run_sequential`)."""
+        R, p, v, ba, bg, P = state
+        frames, n_imu, n = update.frames, hist.R.shape[0], ticks.shape[0]
+        tick_idx = self._tick_samples(ticks).astype(int)
+        tick_idx = np.minimum(np.maximum(tick_idx, 0), n_imu - 1)
+        events = []
+        for jf in order:  # a frame is used at its arrival, once its stamp is propagated
+            j = int(frame_idx[jf])
+            k = int(np.searchsorted(ticks, frames.arrival[jf] - 1e-12))
+            k = max(k, int(np.searchsorted(tick_idx, j)))
+            if k < n:
+                events.append((k, j, jf))
+        events.sort(key=lambda e: e[0])
+        F_const, Q = hist.F.copy(), hist.Q
+        anchor, kt = 0, 0
+        for k_e, j, jf in [*events, (n, None, None)]:
+            i_max = int(tick_idx[min(k_e, n - 1)])
+            Fs = hist.chain(anchor, i_max, R, p, v, ba, bg, F_const)
+            need = tick_idx[kt:k_e] if rec.P is not None else tick_idx[:0]
+            upto = max(int(need.max()) if need.size else anchor, j if j is not None else anchor)
+            Ps = np.empty((upto - anchor + 1, N_ERROR, N_ERROR))  # P at anchor .. upto
+            Ps[0] = Pc = P
+            FsT = Fs.transpose(0, 2, 1)
+            for i in range(1, upto - anchor + 1):
+                Pc = Fs[i - 1] @ Pc @ FsT[i - 1] + Q  # Q: diagonal, so + 0.0 elsewhere
+                Ps[i] = Pc
+            sel = tick_idx[kt:k_e]
+            rec.R[kt:k_e], rec.p[kt:k_e], rec.v[kt:k_e] = hist.R[sel], hist.p[sel], hist.v[sel]
+            rec.ba[kt:k_e], rec.bg[kt:k_e], rec.i[kt:k_e] = ba, bg, sel
+            if rec.P is not None:
+                rec.P[kt:k_e] = Ps[sel - anchor]
+            kt = k_e
+            if j is None:
+                break
+            R, p, v, ba, bg, P = update.correct(
+                jf, float(ticks[k_e]), hist.R[j], hist.p[j], hist.v[j], ba, bg, Ps[j - anchor]
+            )
+            hist.R[j], hist.p[j], hist.v[j] = R, p, v
+            anchor = j
 
     def _output(self, ticks, idx, rot, pos, vel, ba, bg, f_meas, w_meas, imu_time) -> BodyState:
         """The base states at the ticks, predicted from each tick's IMU instant (vectorised)."""

@@ -1,0 +1,74 @@
+"""What the filter knew at each controller tick, and its consistency checks (errors, NEES)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from itd_pin.control.sensors import Imu, ImuSamples
+from itd_pin.estimation._propagation import N_ERROR
+from itd_pin.exceptions import InvalidInputError
+from itd_pin.state import BodyState
+
+
+@dataclass(frozen=True, eq=False)
+class EstimatorTrace:
+    """What the filter knew at each controller tick (for tests and studies).
+
+    Attributes:
+        time: (n,) [s] controller ticks.
+        imu_index: (n,) index of the latest IMU sample used at each tick.
+        rotation, position, velocity: (n, 3, 3), (n, 3), (n, 3) nominal state of the
+            IMU frame at that sample (world).
+        accel_bias, gyro_bias: (n, 3) estimated biases (sensor axes).
+        covariance: (n, 15, 15) error-state covariance (None unless recorded).
+        accepted, rejected: tracker frames used / gated out.
+        base: the estimate handed to the controller (batched BodyState at ``time``).
+    """
+
+    time: np.ndarray
+    imu_index: np.ndarray
+    rotation: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    accel_bias: np.ndarray
+    gyro_bias: np.ndarray
+    covariance: np.ndarray
+    accepted: int
+    rejected: int
+    base: BodyState
+
+    def errors(self, motion, imu: Imu, samples: ImuSamples) -> np.ndarray:
+        """(n, 15) true minus estimated error state at each tick's IMU instant.
+
+        The truth: ``samples.truth`` when recorded, else ``motion.state``.
+        """
+        r = imu.lever_arm
+        idx = self.imu_index
+        if samples.truth is not None:
+            truth = samples.truth[idx]
+        else:
+            truth = BodyState.stack([motion.state(float(samples.time[i])) for i in idx])
+        rot = truth.pose[:, :3, :3]
+        r_w = np.einsum("nab,b->na", rot, r)
+        w = truth.twist[:, 3:]
+        out = np.empty((idx.shape[0], N_ERROR))
+        out[:, 0:3] = truth.pose[:, :3, 3] + r_w - self.position
+        out[:, 3:6] = truth.twist[:, :3] + np.cross(w, r_w) - self.velocity
+        for k in range(idx.shape[0]):
+            out[k, 6:9] = pin.log3(self.rotation[k].T @ rot[k])
+        out[:, 9:12] = samples.accel_bias[idx] - self.accel_bias
+        out[:, 12:15] = samples.gyro_bias[idx] - self.gyro_bias
+        return out
+
+    def nees(self, motion, imu: Imu, samples: ImuSamples, errors=None) -> np.ndarray:
+        """(n,) normalised estimation error squared ``δxᵀ P⁻¹ δx`` (χ², 15 dof if consistent).
+
+        ``errors``: the output of :meth:`errors` when already computed.
+        """
+        if self.covariance is None:
+            raise InvalidInputError("covariance", "the run did not record the covariance")
+        e = self.errors(motion, imu, samples) if errors is None else errors
+        return np.einsum("na,na->n", e, np.linalg.solve(self.covariance, e[..., None])[..., 0])
