@@ -51,7 +51,7 @@ GENERIC = (
     "itd_pin/analysis/",
     "itd_pin/dynamics/closed_loop.py",
     "itd_pin/state.py",
-    "itd_pin/motion.py",
+    "itd_pin/motion/",
     "itd_pin/compiled.py",
     "itd_pin/exceptions.py",
     "itd_pin/_validation.py",

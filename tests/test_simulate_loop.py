@@ -191,7 +191,7 @@ def test_translational_sines_skip_only_scipys_zero_rotations():
     the same matrices, zero signs included, as converting every sample's zero angles."""
     from scipy.spatial.transform import Rotation
 
-    from itd_pin.motion import _zero_euler
+    from itd_pin.motion._euler import _zero_euler
 
     batch = Rotation.from_euler("ZYX", np.zeros((500, 3))).as_matrix()
     once = np.broadcast_to(_zero_euler(), batch.shape)
