@@ -287,8 +287,22 @@ def chain_mjcf(
     merged, geoms = _plan(chain, geometry)
     data = model.createData()
     pin.forwardKinematics(model, data, q_held)
-    root_pose = data.oMi[skip]
 
+    root = _document(chain, timestep, integrator, gravity)
+    world = etree.SubElement(root, "worldbody")
+    names = _bodies(world, chain, data, skip, merged, geoms)
+    equality = etree.SubElement(root, "equality")
+    for loop in chain.clm.loops:
+        _closure(equality, chain, loop, names, skip, solref, solimp)
+    actuator = etree.SubElement(root, "actuator")
+    for name in chain.actuated:
+        etree.SubElement(actuator, "motor", name=name, joint=name, ctrllimited="false")
+    return etree.tostring(root, pretty_print=True, encoding="unicode")
+
+
+def _document(chain, timestep: float, integrator: str, gravity) -> etree._Element:
+    """The ``<mujoco>`` element with its comment, compiler, solver options and defaults."""
+    model = chain.model
     root = etree.Element("mujoco", model=model.name or "closed-chain")
     root.append(
         etree.Comment(
@@ -312,7 +326,14 @@ def chain_mjcf(
     default = etree.SubElement(root, "default")
     etree.SubElement(default, "geom", contype="0", conaffinity="0", density="0")
     etree.SubElement(default, "joint", damping="0", armature="0", frictionloss="0")
-    world = etree.SubElement(root, "worldbody")
+    return root
+
+
+def _bodies(world, chain, data, skip: int, merged: dict, geoms: dict) -> dict[int, str]:
+    """The body tree under ``world`` at the held assembly (``data``'s placements); the
+    MuJoCo body name of every Pinocchio joint."""
+    model = chain.model
+    root_pose = data.oMi[skip]
     base = etree.SubElement(
         world,
         "body",
@@ -350,48 +371,52 @@ def chain_mjcf(
             body.set("pos", _fmt(pose.translation))
             body.set("quat", _quat(pose.rotation))
         bodies[j], names[j] = body, name
-        if joint.shortname() == "JointModelFreeFlyer":
-            etree.SubElement(body, "freejoint", name=name)
-        elif joint.shortname() == "JointModelSpherical":  # qpos0: the reference rotation
-            etree.SubElement(body, "joint", name=name, type="ball")
-        else:
-            for n, (mj_name, part) in enumerate(axis_joints(joint, name, chain.source)):
-                kind, axis = joint_axis(part)
-                attrs = {"name": mj_name, "type": kind, "axis": _fmt(axis)}
-                ref = joint_value(part, chain.q_reference)
-                if merged.get(parent) == j or n > 0:  # not the body's first joint: ref 0
-                    if abs(ref) > _MERGE_REF:
-                        raise InvalidInputError(
-                            "chain",
-                            f"{chain.source}: joint {mj_name!r} is not its MuJoCo body's first "
-                            f"joint and sits at {ref:.3g} in the reference assembly; MuJoCo "
-                            "would rotate the joints before it (assemble the chain at zero)",
-                        )
-                    ref = 0.0
-                if ref != 0.0:
-                    attrs["ref"] = repr(ref)
-                etree.SubElement(body, "joint", **attrs)
+        _joints(body, chain, joint, name, merged.get(parent) == j)
         if j not in merged:  # a merged joint is massless: the body's inertia is its child's
             _inertial(body, model.inertias[j])
         _geoms(body, geoms[j])
+    return names
 
-    equality = etree.SubElement(root, "equality")
-    for loop in chain.clm.loops:
-        f1, f2 = model.frames[loop.frame1], model.frames[loop.frame2]
-        if f1.parentJoint <= skip:  # MuJoCo's body1 must move: swap
-            f1, f2 = f2, f1
-        attrs = {
-            "name": loop.name,
-            "body1": names[f1.parentJoint],
-            "body2": names[f2.parentJoint],
-            "solref": _fmt(solref),
-            "solimp": _fmt(solimp),
-        }
-        if loop.kind == "spherical":  # second anchor from qpos0 (assembled)
-            etree.SubElement(equality, "connect", anchor=_fmt(f1.placement.translation), **attrs)
-        else:  # relative pose from qpos0 (assembled); the weld point at frame 2's origin
-            etree.SubElement(equality, "weld", anchor=_fmt(f2.placement.translation), **attrs)
-    actuator = etree.SubElement(root, "actuator")
-    for name in chain.actuated:
-        etree.SubElement(actuator, "motor", name=name, joint=name, ctrllimited="false")
-    return etree.tostring(root, pretty_print=True, encoding="unicode")
+
+def _joints(body, chain, joint, name: str, merged_into_parent: bool) -> None:
+    """The MuJoCo joint(s) of one Pinocchio joint in ``body``."""
+    if joint.shortname() == "JointModelFreeFlyer":
+        etree.SubElement(body, "freejoint", name=name)
+    elif joint.shortname() == "JointModelSpherical":  # qpos0: the reference rotation
+        etree.SubElement(body, "joint", name=name, type="ball")
+    else:
+        for n, (mj_name, part) in enumerate(axis_joints(joint, name, chain.source)):
+            kind, axis = joint_axis(part)
+            attrs = {"name": mj_name, "type": kind, "axis": _fmt(axis)}
+            ref = joint_value(part, chain.q_reference)
+            if merged_into_parent or n > 0:  # not the body's first joint: ref 0
+                if abs(ref) > _MERGE_REF:
+                    raise InvalidInputError(
+                        "chain",
+                        f"{chain.source}: joint {mj_name!r} is not its MuJoCo body's first "
+                        f"joint and sits at {ref:.3g} in the reference assembly; MuJoCo "
+                        "would rotate the joints before it (assemble the chain at zero)",
+                    )
+                ref = 0.0
+            if ref != 0.0:
+                attrs["ref"] = repr(ref)
+            etree.SubElement(body, "joint", **attrs)
+
+
+def _closure(equality, chain, loop, names: dict, skip: int, solref, solimp) -> None:
+    """The ``connect`` (spherical loop) or ``weld`` (fixed loop) of one loop closure."""
+    model = chain.model
+    f1, f2 = model.frames[loop.frame1], model.frames[loop.frame2]
+    if f1.parentJoint <= skip:  # MuJoCo's body1 must move: swap
+        f1, f2 = f2, f1
+    attrs = {
+        "name": loop.name,
+        "body1": names[f1.parentJoint],
+        "body2": names[f2.parentJoint],
+        "solref": _fmt(solref),
+        "solimp": _fmt(solimp),
+    }
+    if loop.kind == "spherical":  # second anchor from qpos0 (assembled)
+        etree.SubElement(equality, "connect", anchor=_fmt(f1.placement.translation), **attrs)
+    else:  # relative pose from qpos0 (assembled); the weld point at frame 2's origin
+        etree.SubElement(equality, "weld", anchor=_fmt(f2.placement.translation), **attrs)

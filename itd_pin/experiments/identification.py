@@ -16,6 +16,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from itd_pin.exceptions import InvalidInputError
+
 NOISE = {"position_m": 1e-6, "force_N": 0.02}
 """Recording noise (white, σ): encoder 1 µm, motor force 0.02 N (current sensing). The paper
 publishes noise only for the base's inertial sensor, which a base on a stand does not need."""
@@ -172,42 +174,18 @@ def simulate_identification(
     """
     import time
 
-    from itd_pin import Robot
-    from itd_pin.identification.excitation import design_excitation
-    from itd_pin.identification.identify import base_regressor, identify, structural_base_parameters
-    from itd_pin.identification.regressor import ClosedChainRegressor
+    from itd_pin.identification.identify import base_regressor, identify
 
     t0 = time.perf_counter()
-    robot = Robot.itd2()
-    if perturb_mode == "uniform":
-        true_params = robot.params.perturbed(mass_rel=perturb, inertia_rel=perturb, seed=seed)
-    elif perturb_mode == "scale":
-        true_params = heavier(robot.params, 1.0 + perturb)
-    else:
-        from itd_pin.exceptions import InvalidInputError
-
-        raise InvalidInputError(
-            "perturb_mode", f"expected 'uniform' or 'scale', got {perturb_mode!r}"
-        )
+    robot, reg, q_home, base = _on_a_stand()
+    true_params = _true_params(robot.params, perturb, perturb_mode, seed)
     plant_fr = plant_friction() if friction else None
-    reg = ClosedChainRegressor.for_robot(robot)
-    q_home = robot.configuration(robot.params.tool_home_in_base)
-    base = structural_base_parameters(reg, q_home)
-    log(f"base parameters: {base.n_base} of {reg.n_parameters} standard; designing the excitation…")
-    exc = design_excitation(robot, reg, base, seed=seed, maxiter=design_iterations, **DESIGN)
-    held_out = design_excitation(robot, reg, base, seed=seed + 1, maxiter=0, **DESIGN)
-    log(
-        f"excitation: condition number {exc.initial_condition_number:.3g} -> "
-        f"{exc.condition_number:.3g}; recording {duration:g} s on the perturbed plant…"
-    )
+    exc, held_out = _excitations(robot, reg, base, seed, design_iterations, duration, log)
     rec, _ = record(robot, true_params, plant_fr, exc.motion, duration, seed=seed)
     t1 = time.perf_counter()
     result = identify(rec, reg, q_home, base=base)
     t_identify = time.perf_counter() - t1
-    truth_std = ClosedChainRegressor.for_robot(Robot(true_params)).standard_parameters(
-        friction=plant_fr
-    )
-    truth = base.project(truth_std)
+    truth = _true_base_parameters(base, true_params, plant_fr)
     nominal = base.project(reg.standard_parameters())
     log(
         f"identified in {t_identify:.2f} s; validating on a held-out {validation_duration:g} s run…"
@@ -215,14 +193,8 @@ def simulate_identification(
     val, _ = record(robot, true_params, plant_fr, held_out.motion, validation_duration,
                     seed=seed + 1)  # fmt: skip
     w, f, proc = base_regressor(val, reg, q_home, base)
-    n_a = reg.n_actuated
-    measured = f.reshape(-1, n_a)
-    predicted = {m: (w @ result.estimate(m).values).reshape(-1, n_a) for m in ("wls", "consistent")}
-    pred_nominal = (w @ nominal).reshape(-1, n_a)
-    names = base.base_names()
-    masses = base.leads(".m")
-    fric = base.independent >= reg.n_rigid
-    rms = lambda e: float(np.sqrt(np.mean(e**2)))  # noqa: E731
+    wls, consistent = (result.estimate(m).values for m in ("wls", "consistent"))
+    forces = _forces(w, f, reg.n_actuated, wls=wls, consistent=consistent, nominal=nominal)
     report = {
         "seed": seed,
         "perturb": perturb,
@@ -232,14 +204,107 @@ def simulate_identification(
         "duration_s": duration,
         "validation_duration_s": validation_duration,
         "condition_number": result.condition_number,
-        "excitation": {
-            "base_frequency_hz": exc.base_frequency,
-            "harmonics": DESIGN["harmonics"],
-            "condition_number_start": exc.initial_condition_number,
-            "condition_number_design": exc.condition_number,
-            "peak_slider_speed_m_s": exc.peak_slider_speed,
-            "peak_force_N": exc.peak_force,
+        "excitation": _excitation_summary(exc),
+        **_accuracy(result, base, reg, truth, nominal, friction, forces),
+        "identify_time_s": t_identify,
+        "wall_time_s": time.perf_counter() - t0,
+        "_series": {
+            "time": proc.time,
+            "measured": forces["measured"],
+            "identified": forces["wls"],
+            "nominal": forces["nominal"],
         },
+    }
+    if fig4:
+        log("Fig. 4 on that plant: identified, true-plant and nominal feed-forward…")
+        report["fig4"] = fig4_feedforward(result, true_params, plant_fr)
+    report["wall_time_s"] = time.perf_counter() - t0
+    return report
+
+
+def _excitations(robot, reg, base, seed: int, design_iterations: int, duration: float, log):
+    """The optimised excitation (seed ``seed``) and the held-out one (``seed + 1``, not
+    optimised), logged."""
+    from itd_pin.identification.excitation import design_excitation
+
+    log(f"base parameters: {base.n_base} of {reg.n_parameters} standard; designing the excitation…")
+    exc = design_excitation(robot, reg, base, seed=seed, maxiter=design_iterations, **DESIGN)
+    held_out = design_excitation(robot, reg, base, seed=seed + 1, maxiter=0, **DESIGN)
+    log(
+        f"excitation: condition number {exc.initial_condition_number:.3g} -> "
+        f"{exc.condition_number:.3g}; recording {duration:g} s on the perturbed plant…"
+    )
+    return exc, held_out
+
+
+def _true_base_parameters(base, true_params, friction) -> np.ndarray:
+    """The base parameters of the plant (its standard parameters and ``friction``)."""
+    from itd_pin import Robot
+    from itd_pin.identification.regressor import ClosedChainRegressor
+
+    truth_std = ClosedChainRegressor.for_robot(Robot(true_params)).standard_parameters(
+        friction=friction
+    )
+    return base.project(truth_std)
+
+
+def _true_params(params, perturb: float, perturb_mode: str, seed: int):
+    """The "real" robot: ``params`` perturbed (see :func:`simulate_identification`).
+
+    Raises:
+        InvalidInputError: unknown ``perturb_mode``.
+    """
+    if perturb_mode == "uniform":
+        return params.perturbed(mass_rel=perturb, inertia_rel=perturb, seed=seed)
+    if perturb_mode == "scale":
+        return heavier(params, 1.0 + perturb)
+    raise InvalidInputError("perturb_mode", f"expected 'uniform' or 'scale', got {perturb_mode!r}")
+
+
+def _excitation_summary(exc) -> dict:
+    """The report's ``excitation`` entry: the designed trajectory's figures."""
+    return {
+        "base_frequency_hz": exc.base_frequency,
+        "harmonics": DESIGN["harmonics"],
+        "condition_number_start": exc.initial_condition_number,
+        "condition_number_design": exc.condition_number,
+        "peak_slider_speed_m_s": exc.peak_slider_speed,
+        "peak_force_N": exc.peak_force,
+    }
+
+
+def _on_a_stand():
+    """``(robot, regressor, q_home, base)``: the default robot on a stand, its regressor, its
+    home configuration and its structural base parameters there."""
+    from itd_pin import Robot
+    from itd_pin.identification.identify import structural_base_parameters
+    from itd_pin.identification.regressor import ClosedChainRegressor
+
+    robot = Robot.itd2()
+    reg = ClosedChainRegressor.for_robot(robot)
+    q_home = robot.configuration(robot.params.tool_home_in_base)
+    return robot, reg, q_home, structural_base_parameters(reg, q_home)
+
+
+def _forces(w, f, n_a: int, **parameters) -> dict:
+    """(n, n_a) [N] actuator forces: the ``measured`` ones (``f``) and, for each named base
+    parameter vector, the ones it predicts (regressor ``w``)."""
+    out = {"measured": f.reshape(-1, n_a)}
+    out.update({name: (w @ values).reshape(-1, n_a) for name, values in parameters.items()})
+    return out
+
+
+def _rms(e) -> float:
+    return float(np.sqrt(np.mean(e**2)))
+
+
+def _accuracy(result, base, reg, truth, nominal, friction: bool, forces: dict) -> dict:
+    """The report's parameter and validation errors (its keys in the report's order)."""
+    names = base.base_names()
+    masses = base.leads(".m")
+    fric = base.independent >= reg.n_rigid
+    measured = forces["measured"]
+    return {
         "n_base_parameters": base.n_base,
         "n_estimated": int(result.estimated.sum()),
         "identified": _identified(result, names),
@@ -254,25 +319,12 @@ def simulate_identification(
             "friction_relative_error_max": (
                 _relative(result.consistent.values, truth, fric) if friction else None
             ),
-            "validation_force_rms_N": rms(predicted["consistent"] - measured),
+            "validation_force_rms_N": _rms(forces["consistent"] - measured),
         },
         "nominal_mass_relative_error_max": _relative(nominal, truth, masses),
-        "validation_force_rms_N": rms(predicted["wls"] - measured),
-        "validation_force_rms_nominal_N": rms(pred_nominal - measured),
-        "identify_time_s": t_identify,
-        "wall_time_s": time.perf_counter() - t0,
-        "_series": {
-            "time": proc.time,
-            "measured": measured,
-            "identified": predicted["wls"],
-            "nominal": pred_nominal,
-        },
+        "validation_force_rms_N": _rms(forces["wls"] - measured),
+        "validation_force_rms_nominal_N": _rms(forces["nominal"] - measured),
     }
-    if fig4:
-        log("Fig. 4 on that plant: identified, true-plant and nominal feed-forward…")
-        report["fig4"] = fig4_feedforward(result, true_params, plant_fr)
-    report["wall_time_s"] = time.perf_counter() - t0
-    return report
 
 
 def plot(report: dict, path):
@@ -305,25 +357,18 @@ def identify_csv(path, motor_constant=None, held_forces: bool = False) -> dict:
     """Identify the default robot (on a stand) from a recording CSV
     (:meth:`~itd_pin.identification.data.Recording.from_csv`); the JSON-ready report, with
     the recording's own measured and predicted forces under ``"_series"``."""
-    from itd_pin import Robot
     from itd_pin.identification.data import Recording
-    from itd_pin.identification.identify import base_regressor, identify, structural_base_parameters
-    from itd_pin.identification.regressor import ClosedChainRegressor
+    from itd_pin.identification.identify import base_regressor, identify
 
     rec = Recording.from_csv(path, motor_constant=motor_constant)
     if held_forces:
         rec = replace(rec, force_hold=True)
-    robot = Robot.itd2()
-    reg = ClosedChainRegressor.for_robot(robot)
-    q_home = robot.configuration(robot.params.tool_home_in_base)
-    base = structural_base_parameters(reg, q_home)
+    _, reg, q_home, base = _on_a_stand()
     result = identify(rec, reg, q_home, base=base)
     w, f, proc = base_regressor(rec, reg, q_home, base)
-    n_a = reg.n_actuated
     nominal = base.project(reg.standard_parameters())
-    measured = f.reshape(-1, n_a)
-    ident = (w @ result.wls.values).reshape(-1, n_a)
-    nom = (w @ nominal).reshape(-1, n_a)
+    forces = _forces(w, f, reg.n_actuated, identified=result.wls.values, nominal=nominal)
+    measured, ident, nom = forces["measured"], forces["identified"], forces["nominal"]
     names = base.base_names()
     return {
         "data": str(path),
@@ -333,8 +378,8 @@ def identify_csv(path, motor_constant=None, held_forces: bool = False) -> dict:
         "identified": _identified(result, names),
         "expressions": dict(zip(names, base.expressions(), strict=True)),
         # in-sample: the recording is both the fit and the check (there is no held-out run)
-        "residual_force_rms_N": float(np.sqrt(np.mean((ident - measured) ** 2))),
-        "residual_force_rms_nominal_N": float(np.sqrt(np.mean((nom - measured) ** 2))),
+        "residual_force_rms_N": _rms(ident - measured),
+        "residual_force_rms_nominal_N": _rms(nom - measured),
         "_series": {"time": proc.time, "measured": measured, "identified": ident, "nominal": nom},
     }
 
@@ -486,8 +531,6 @@ def updated_doc(text: str, report: dict) -> str:
     :func:`results_section` of ``report``."""
     start, end = DOC_MARKERS
     if start not in text or end not in text:
-        from itd_pin.exceptions import InvalidInputError
-
         raise InvalidInputError("--report", f"the document has no {start.strip()} ... block")
     head, rest = text.split(start, 1)
     _, tail = rest.split(end, 1)

@@ -91,6 +91,28 @@ def load_mjcf(
         root = etree.fromstring(text.encode())
     except etree.XMLSyntaxError as exc:
         raise UrdfLoopError(f"{path}: not valid XML ({exc})") from None
+    connects, welds = _equalities(root, path)
+    args = (str(path),)
+    if root_joint == "free_flyer":
+        args = (str(path), pin.JointModelFreeFlyer(), "root_joint")
+    elif root_joint is not None:
+        raise InvalidInputError("root_joint", f"expected 'free_flyer' or None, got {root_joint!r}")
+    try:
+        model, cms = pin.buildModelAndLegacyConstraintsFromMJCF(*args)
+    except (RuntimeError, ValueError) as exc:
+        raise UrdfLoopError(f"{path}: Pinocchio cannot read this MJCF ({exc})") from None
+    del cms  # its connect anchors are not always right (module notes): read them here
+    loops = [_connect(model, k, el, where) for k, (el, where) in enumerate(connects)]
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))  # MuJoCo's qpos0
+    loops += [_weld(model, data, k, el, where) for k, (el, where) in enumerate(welds)]
+    actuated = [el.get("joint") for act in root.iter("actuator") for el in act if el.get("joint")]
+    return ClosedLoopModel(model, loops, text), actuated
+
+
+def _equalities(root, path: Path) -> tuple[list, list]:
+    """The file's ``connect`` and ``weld`` elements, each with its place in the file
+    (``path:line: <tag>``), in file order; anything Pinocchio cannot express refused."""
     connects, welds = [], []
     for eq in root.iter("equality"):
         for el in eq:
@@ -110,42 +132,36 @@ def load_mjcf(
             if el.get("active", "true") == "false":
                 raise UrdfLoopError(f"{where}: inactive equalities are not supported; remove it")
             (connects if el.tag == "connect" else welds).append((el, where))
-    args = (str(path),)
-    if root_joint == "free_flyer":
-        args = (str(path), pin.JointModelFreeFlyer(), "root_joint")
-    elif root_joint is not None:
-        raise InvalidInputError("root_joint", f"expected 'free_flyer' or None, got {root_joint!r}")
-    try:
-        model, cms = pin.buildModelAndLegacyConstraintsFromMJCF(*args)
-    except (RuntimeError, ValueError) as exc:
-        raise UrdfLoopError(f"{path}: Pinocchio cannot read this MJCF ({exc})") from None
-    del cms  # its connect anchors are not always right (module notes): read them here
-    loops: list[LoopClosure] = []
-    for k, (el, where) in enumerate(connects):
-        name = el.get("name") or f"connect_{k}"
-        f1 = _body_frame(model, el.get("body1"), where)
-        f2 = _body_frame(model, el.get("body2"), where)
-        anchor = pin.SE3(np.eye(3), _floats(el, "anchor", 3, [0, 0, 0], where))
-        a1 = _add_frame(model, f"{name}_anchor1", f1, anchor)
-        data = model.createData()
-        pin.framesForwardKinematics(model, data, pin.neutral(model))  # MuJoCo's qpos0
-        a2 = _add_frame(model, f"{name}_anchor2", f2, data.oMf[f2].actInv(data.oMf[a1]))
-        loops.append(loop_between_frames(model, name, "spherical", a1, a2))
+    return connects, welds
+
+
+def _connect(model: pin.Model, k: int, el, where: str) -> LoopClosure:
+    """The spherical loop of the ``k``-th ``<connect>``: its anchor on body1, the same point
+    on body2 at MuJoCo's ``qpos0`` (the frames are added to ``model``)."""
+    name = el.get("name") or f"connect_{k}"
+    f1 = _body_frame(model, el.get("body1"), where)
+    f2 = _body_frame(model, el.get("body2"), where)
+    anchor = pin.SE3(np.eye(3), _floats(el, "anchor", 3, [0, 0, 0], where))
+    a1 = _add_frame(model, f"{name}_anchor1", f1, anchor)
     data = model.createData()
     pin.framesForwardKinematics(model, data, pin.neutral(model))  # MuJoCo's qpos0
-    for k, (el, where) in enumerate(welds):
-        name = el.get("name") or f"weld_{k}"
-        f1 = _body_frame(model, el.get("body1"), where)
-        f2 = _body_frame(model, el.get("body2"), where)
-        relpose = _floats(el, "relpose", 7, [0, 1, 0, 0, 0, 0, 0], where)
-        anchor = pin.SE3(np.eye(3), _floats(el, "anchor", 3, [0, 0, 0], where))
-        if np.allclose(relpose[3:], 0.0):
-            rel = data.oMf[f1].actInv(data.oMf[f2])  # body2 in body1 at qpos0
-        else:
-            w, x, y, z = relpose[3:] / np.linalg.norm(relpose[3:])
-            rel = pin.SE3(pin.Quaternion(w, x, y, z).matrix(), relpose[:3])
-        a1 = _add_frame(model, f"{name}_anchor1", f1, rel * anchor)
-        a2 = _add_frame(model, f"{name}_anchor2", f2, anchor)
-        loops.append(loop_between_frames(model, name, "fixed", a1, a2))
-    actuated = [el.get("joint") for act in root.iter("actuator") for el in act if el.get("joint")]
-    return ClosedLoopModel(model, loops, text), actuated
+    a2 = _add_frame(model, f"{name}_anchor2", f2, data.oMf[f2].actInv(data.oMf[a1]))
+    return loop_between_frames(model, name, "spherical", a1, a2)
+
+
+def _weld(model: pin.Model, data: pin.Data, k: int, el, where: str) -> LoopClosure:
+    """The fixed loop of the ``k``-th ``<weld>``: body2 in body1 from its ``relpose`` or, if
+    that is zero, from ``data`` (MuJoCo's ``qpos0``); the weld point at the anchor."""
+    name = el.get("name") or f"weld_{k}"
+    f1 = _body_frame(model, el.get("body1"), where)
+    f2 = _body_frame(model, el.get("body2"), where)
+    relpose = _floats(el, "relpose", 7, [0, 1, 0, 0, 0, 0, 0], where)
+    anchor = pin.SE3(np.eye(3), _floats(el, "anchor", 3, [0, 0, 0], where))
+    if np.allclose(relpose[3:], 0.0):
+        rel = data.oMf[f1].actInv(data.oMf[f2])  # body2 in body1 at qpos0
+    else:
+        w, x, y, z = relpose[3:] / np.linalg.norm(relpose[3:])
+        rel = pin.SE3(pin.Quaternion(w, x, y, z).matrix(), relpose[:3])
+    a1 = _add_frame(model, f"{name}_anchor1", f1, rel * anchor)
+    a2 = _add_frame(model, f"{name}_anchor2", f2, anchor)
+    return loop_between_frames(model, name, "fixed", a1, a2)

@@ -255,6 +255,8 @@ def slider_rates(
 def slider_kinematics(params: RobotParams, tool: BodyState, base: BodyState) -> SliderKinematics:
     """Closed-form slider positions, velocities, accelerations: eqs. (1)–(17).
 
+    One piece on purpose: eqs. (8)–(17) in the paper's order, one equation a line.
+
     Args:
         params: The mechanism.
         tool: Tool motion in the world (:class:`BodyState`, single or batched).

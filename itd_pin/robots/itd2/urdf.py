@@ -155,11 +155,24 @@ def build_urdf_tree(params: RobotParams, strut_model: str = "distributed") -> et
         mat = etree.SubElement(robot, "material", name=name)
         etree.SubElement(mat, "color", rgba=_fmt(rgba))
 
+    _base(robot, params)
+    _tool(robot, params)
+    # -- legs: prismatic slider, universal joint, strut ------------------------
+    for i in range(N_AXES):
+        _leg(robot, params, i, strut_model)
+    # -- loop closures -----------------------------------------------------------
+    for i in range(N_AXES):
+        loop = etree.SubElement(robot, "loop", name=f"closure_{i}", type="spherical")
+        etree.SubElement(loop, "link1", link=strut_end_link_name(i), xyz=_fmt((0, 0, 0)))
+        etree.SubElement(loop, "link2", link=tool_joint_link_name(i), xyz=_fmt((0, 0, 0)))
+    return robot
+
+
+def _base(robot: etree._Element, params: RobotParams) -> None:
+    """The base link: housing shell and guide rails (visual only), spanning the stroke."""
     z_lo = float(np.min(params.slider_home_z + params.stroke_min)) - 0.03
     z_hi = float(np.max(params.slider_home_z + params.stroke_max))
     rail_len = z_hi - z_lo
-
-    # -- base: housing shell, guide rails -------------------------------------
     base = etree.SubElement(robot, "link", name=BASE_LINK)
     _inertial(base, params.base_mass, params.base_com, params.base_inertia)
     _shape(
@@ -181,7 +194,9 @@ def build_urdf_tree(params: RobotParams, strut_model: str = "distributed") -> et
             collision=False,
         )
 
-    # -- tool: free in the tree, closed by the loops ---------------------------
+
+def _tool(robot: etree._Element, params: RobotParams) -> None:
+    """The tool: free in the tree (closed by the loops), its drill tip and joint frames."""
     joint = etree.SubElement(robot, "joint", name=TOOL_JOINT, type="floating")
     _origin(joint)
     etree.SubElement(joint, "parent", link=BASE_LINK)
@@ -202,17 +217,6 @@ def build_urdf_tree(params: RobotParams, strut_model: str = "distributed") -> et
     for i in range(N_AXES):
         link = _fixed_child(robot, TOOL_LINK, tool_joint_link_name(i), params.tool_joints[i])
         _shape(link, "sphere", {"radius": "0.003"}, "joint", collision=False)
-
-    # -- legs: prismatic slider, universal joint, strut ------------------------
-    for i in range(N_AXES):
-        _leg(robot, params, i, strut_model)
-
-    # -- loop closures -----------------------------------------------------------
-    for i in range(N_AXES):
-        loop = etree.SubElement(robot, "loop", name=f"closure_{i}", type="spherical")
-        etree.SubElement(loop, "link1", link=strut_end_link_name(i), xyz=_fmt((0, 0, 0)))
-        etree.SubElement(loop, "link2", link=tool_joint_link_name(i), xyz=_fmt((0, 0, 0)))
-    return robot
 
 
 def _leg(robot: etree._Element, params: RobotParams, i: int, strut_model: str) -> None:
