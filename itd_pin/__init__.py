@@ -11,9 +11,13 @@ The top level is the closed loop and its parts, for any closed chain:
 * the loop: :func:`simulate` → :class:`SimulationResult`, with its
   :class:`Controller` (:class:`ControllerConfig`; the robot's :class:`ControlModel`),
   its :class:`Plant` (:class:`PlantConfig`; :class:`MujocoPlant` for cross-checks),
-  its sensors (:class:`Sensors`, :class:`BaseSensor`, :class:`SliderSensor`, :class:`Imu`,
-  :class:`OpticalTracker`) and base-state estimator (:func:`base_sensing`,
-  :class:`BaseStateFilter`, :class:`EstimatorConfig`);
+  its feed-forward (a :class:`FeedForward` member, by name from the registry of
+  :mod:`itd_pin.control.feedforward` or an instance), its sensors (:class:`Sensors`,
+  :class:`BaseSensor`, :class:`SliderSensor`, :class:`Imu`, :class:`OpticalTracker`) and
+  base-state estimator (:func:`base_sensing`, :class:`BaseStateFilter`,
+  :class:`EstimatorConfig`);
+* robots known by name (:class:`RobotEntry`, :func:`register_robot`: the CLI's
+  ``--robot``);
 * the viewer (:class:`Viewer`, meshcat) and the exceptions (one base, :class:`ItdError`).
 
 The ITD II of Wagner et al., "Disturbance Feed Forward Control of a Handheld Parallel
@@ -50,6 +54,7 @@ _LAZY = {
     "ControllerConfig": "itd_pin.control.controller",
     "ControlModel": "itd_pin.control.controller",
     "PinocchioControlModel": "itd_pin.control.controller",
+    "FeedForward": "itd_pin.control.feedforward.protocol",
     "Plant": "itd_pin.simulation.plant",
     "PlantConfig": "itd_pin.simulation.plant",
     "PlantResult": "itd_pin.simulation.plant",
@@ -65,6 +70,9 @@ _LAZY = {
     "EstimatorConfig": "itd_pin.estimation.eskf",
     "EstimatedBase": "itd_pin.estimation.eskf",
     "Viewer": "itd_pin.viz",
+    # robots known by name (the CLI's --robot), the ITD II among them once itd_pin.robots loads
+    "RobotEntry": "itd_pin.registry",
+    "register_robot": "itd_pin.registry",
     # the one robot-layer shortcut
     "Robot": "itd_pin.robots.itd2.robot",
     # exceptions and warnings
@@ -135,6 +143,7 @@ if TYPE_CHECKING:
         ControlModel,
         PinocchioControlModel,
     )
+    from itd_pin.control.feedforward.protocol import FeedForward
     from itd_pin.control.sensors import BaseSensor, Imu, OpticalTracker, Sensors, SliderSensor
     from itd_pin.dynamics.closed_loop import ClosedLoopForces, closed_loop_inverse_dynamics
     from itd_pin.estimation.eskf import BaseStateFilter, EstimatedBase, EstimatorConfig
@@ -160,6 +169,7 @@ if TYPE_CHECKING:
     )
     from itd_pin.model.chain import ClosedChain, Workspace
     from itd_pin.model.loader import ClosedLoopModel, LoopClosure, load_closed_loop_model
+    from itd_pin.registry import RobotEntry, register_robot
     from itd_pin.robots.itd2.robot import Robot
     from itd_pin.simulation.loop import SimulationResult, simulate
     from itd_pin.simulation.mujoco_plant import MujocoPlant
@@ -194,6 +204,7 @@ __all__ = [
     "EstimatedBase",
     "EstimatorConfig",
     "EstimatorDivergedError",
+    "FeedForward",
     "Friction",
     "Imu",
     "IntegrationError",
@@ -213,6 +224,7 @@ __all__ = [
     "PoorExcitationError",
     "RecordingError",
     "Robot",
+    "RobotEntry",
     "Sensors",
     "SimulationResult",
     "SingularityError",
@@ -228,5 +240,6 @@ __all__ = [
     "closed_loop_inverse_dynamics",
     "load_closed_loop_model",
     "motion",
+    "register_robot",
     "simulate",
 ]
