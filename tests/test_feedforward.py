@@ -106,6 +106,32 @@ def test_no_velocity_terms_is_the_virtual_work_of_m_a_plus_gravity(five_bar):
     )  # fmt: skip
 
 
+# ------------------------------------------------------------ the ITD's members
+def test_the_itd_members_by_name_and_by_instance():
+    """A member given as an instance plans what its name plans; ``none`` is the closed
+    form's gravity alone; switching gravity compensation off removes exactly it."""
+    from itd_pin.robots.itd2.feedforward import ClosedForm, PinocchioLumped
+
+    robot = Robot.itd2()
+    times = np.linspace(0.0, 0.02, 5)
+    hand, still = motion.sine("x", 1e-3, 5.0), motion.StaticPose(robot.params.tool_home_in_base)
+    tools = BodyState.stack([still.state(t) for t in times])
+    bases = BodyState.stack([hand.state(t) for t in times])
+
+    def plan(ff, **kw):
+        return Controller(robot, ControllerConfig(feedforward=ff, **kw)).plan(tools, bases)
+
+    for member in (ClosedForm(robot), PinocchioLumped(robot)):
+        np.testing.assert_array_equal(plan(member).feedforward, plan(member.name).feedforward)
+    gravity = ClosedForm(robot).gravity(tools, bases)
+    assert np.abs(gravity).min() > 0.1  # [N]: the struts' and tool's weight on each slider
+    np.testing.assert_array_equal(plan("none").feedforward, gravity)
+    assert not plan("none", gravity_compensation=False).feedforward.any()
+    on, off = plan("closed_form"), plan("closed_form", gravity_compensation=False)
+    np.testing.assert_allclose(on.feedforward - off.feedforward, gravity, rtol=0, atol=1e-12)
+    assert np.abs(off.feedforward).max() > 1e-3  # the base's shaking needs force
+
+
 # ------------------------------------------------- a member written in a test
 class ChainOwnID:
     """A five-bar feed-forward written outside the package: the chain's own closed-loop

@@ -29,7 +29,7 @@ class NoFeedForward:
         """On the gravity of ``robot``'s default member (the registry's factory)."""
         return cls(build(default_name(robot), robot, config))
 
-    def forces(self, tool: BodyState, base: BodyState | None):
+    def forces(self, tool: BodyState, base: BodyState | None) -> tuple[np.ndarray, dict]:
         """``(gravity (n, n_a) [N or N m], {"gravity": gravity})``."""
         gravity = self.gravity(tool, base)
         return gravity, {"gravity": gravity.copy()}

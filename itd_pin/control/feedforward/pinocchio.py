@@ -89,7 +89,7 @@ class Pinocchio:
         """The member on ``robot``'s chain (:func:`as_chain`): the registry's factory."""
         return cls(as_chain(robot))
 
-    def forces(self, tool: BodyState, base: BodyState | None):
+    def forces(self, tool: BodyState, base: BodyState | None) -> tuple[np.ndarray, dict]:
         """``(total (n, n_a) [N or N m], {})``: ``inverse_dynamics(q, v, a).actuator``."""
         qs, vs, accs = tool_states(self.chain, tool, base)
         total = np.array(
@@ -114,7 +114,7 @@ class PinocchioNoVelocityTerms(Pinocchio):
 
     name = "pinocchio_no_velocity_terms"
 
-    def forces(self, tool: BodyState, base: BodyState | None):
+    def forces(self, tool: BodyState, base: BodyState | None) -> tuple[np.ndarray, dict]:
         """``(total (n, n_a) [N or N m], {})``: ``inverse_dynamics(q, 0, a).actuator``."""
         qs, _, accs = tool_states(self.chain, tool, base)
         zero = np.zeros(self.chain.nv)

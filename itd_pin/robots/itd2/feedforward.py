@@ -33,15 +33,15 @@ class ClosedForm:
 
     name = "closed_form"
 
-    def __init__(self, robot) -> None:
+    def __init__(self, robot: object) -> None:
         self.robot = robot
 
     @classmethod
-    def for_robot(cls, robot, config=None):
-        """The member on ``robot`` (the registry's factory)."""
+    def for_robot(cls, robot: object, config: object = None) -> ClosedForm:
+        """The member on ``robot`` (the registry's factory; ``config`` unused)."""
         return cls(robot)
 
-    def forces(self, tool: BodyState, base: BodyState):
+    def forces(self, tool: BodyState, base: BodyState) -> tuple[np.ndarray, dict]:
         """``(total (n, 6) [N], components)``: the force components of eqs. 18–19
         (:data:`~itd_pin.robots.itd2.dynamics.FORCE_COMPONENTS`, ``"gravity"`` among them)."""
         res = self.robot.actuator_forces(tool, base, self.name, check_limits=False)
@@ -73,15 +73,15 @@ class PinocchioDistributed:
 
     name = "pinocchio_distributed"
 
-    def __init__(self, robot) -> None:
+    def __init__(self, robot: object) -> None:
         self.robot = robot
 
     @classmethod
-    def for_robot(cls, robot, config=None):
-        """The member on ``robot`` (the registry's factory)."""
+    def for_robot(cls, robot: object, config: object = None) -> PinocchioDistributed:
+        """The member on ``robot`` (the registry's factory; ``config`` unused)."""
         return cls(robot)
 
-    def forces(self, tool: BodyState, base: BodyState):
+    def forces(self, tool: BodyState, base: BodyState) -> tuple[np.ndarray, dict]:
         """``(total (n, 6) [N], {})``."""
         res = self.robot.actuator_forces(tool, base, self.name, check_limits=False)
         return np.array(res.total, dtype=float), {}
@@ -119,7 +119,7 @@ class Identified:
 
     name = "identified"
 
-    def __init__(self, robot, model) -> None:
+    def __init__(self, robot: object, model: object) -> None:
         # duck-typed, so that the robot layer needs nothing of itd_pin.identification
         to_model = getattr(model, "feedforward_model", None)  # an IdentificationResult
         if callable(to_model):
@@ -135,11 +135,11 @@ class Identified:
         self.robot, self.model = robot, model
 
     @classmethod
-    def for_robot(cls, robot, config=None):
+    def for_robot(cls, robot: object, config: object = None) -> Identified:
         """The member on ``robot`` with ``config.identified`` (the registry's factory)."""
         return cls(robot, getattr(config, "identified", None))
 
-    def forces(self, tool: BodyState, base: BodyState):
+    def forces(self, tool: BodyState, base: BodyState) -> tuple[np.ndarray, dict]:
         """``(total (n, 6) [N], {})``: the model's forces, friction included."""
         return self.model.forces(self.robot, tool, base), {}
 
