@@ -1,5 +1,7 @@
-# itd_pin._core: the compiled closed-chain core (C++ against the pip `pin` wheel, nanobind).
-# Built by scikit-build-core from `pip install -e .`; see docs/COMPILED_CORE.md.
+# Two extension modules (C++ against the pip `pin` wheel, nanobind), built by scikit-build-core
+# from `pip install -e .`; see docs/CORE.md:
+#   itd_pin._core                 the generic closed-chain core (src/*.cpp)
+#   itd_pin.robots.itd2._kernels  the ITD II's kernels: closed form, known state (src/itd2/)
 cmake_minimum_required(VERSION 3.18...3.30)
 project(itd_pin_core LANGUAGES CXX)
 
@@ -32,22 +34,34 @@ execute_process(
   COMMAND "${Python_EXECUTABLE}" -c "from importlib.metadata import version; print(version('libpinocchio'))"
   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE PINOCCHIO_WHEEL_VERSION)
 message(STATUS "itd_pin._core: Pinocchio ${PINOCCHIO_WHEEL_VERSION} from ${CMEEL_PREFIX}")
-
-# Translation units split so that none needs much more than ~1.5 GB to compile (docs/CORE.md)
-nanobind_add_module(_core NB_STATIC NOMINSIZE
-  src/bindings.cpp src/closed_loop.cpp src/plant.cpp src/plant_dynamics.cpp src/model_io.cpp src/closed_form.cpp src/itd_state.cpp)
 find_package(Threads REQUIRED)
-target_include_directories(_core SYSTEM PRIVATE "${CMEEL_PREFIX}/include" "${CMEEL_PREFIX}/include/eigen3")
-target_compile_definitions(_core PRIVATE
-  PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION
-  BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30
-  BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS BOOST_FUSION_INVOKE_MAX_ARITY=12
-  ITD_PINOCCHIO_WHEEL_VERSION="${PINOCCHIO_WHEEL_VERSION}")
-# -O2, no -march=native: Eigen's alignment must match the wheel's build
-target_compile_options(_core PRIVATE -O2)
+
+# One module's settings, the same for both: Pinocchio's headers and precompiled instantiations,
+# -O2 and no -march=native (Eigen's alignment must match the wheel's build), the wheel's
+# version for the check at import (itd_pin.compiled).
+function(itd_pin_module target destination)
+  target_include_directories(${target} SYSTEM PRIVATE "${CMEEL_PREFIX}/include" "${CMEEL_PREFIX}/include/eigen3")
+  target_compile_definitions(${target} PRIVATE
+    PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION
+    BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30
+    BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS BOOST_FUSION_INVOKE_MAX_ARITY=12
+    ITD_PINOCCHIO_WHEEL_VERSION="${PINOCCHIO_WHEEL_VERSION}")
+  target_compile_options(${target} PRIVATE -O2)
+  target_link_libraries(${target} PRIVATE "${PINOCCHIO_DEFAULT_LIB}" "${BOOST_SERIALIZATION_LIB}" Threads::Threads)
+  set_target_properties(${target} PROPERTIES BUILD_RPATH "${CMEEL_PREFIX}/lib" INSTALL_RPATH "${CMEEL_PREFIX}/lib")
+  install(TARGETS ${target} LIBRARY DESTINATION ${destination})
+endfunction()
+
+# The generic core; translation units split so that none needs much more than ~2 GB to compile
+# (docs/CORE.md)
+nanobind_add_module(_core NB_STATIC NOMINSIZE
+  src/bindings.cpp src/closed_loop.cpp src/plant.cpp src/plant_dynamics.cpp src/model_io.cpp)
+itd_pin_module(_core itd_pin)
+
+# The ITD II's kernels, in the ITD's package
+nanobind_add_module(_kernels NB_STATIC NOMINSIZE
+  src/itd2/bindings.cpp src/itd2/closed_form.cpp src/itd2/itd_state.cpp)
+itd_pin_module(_kernels itd_pin/robots/itd2)
 # the closed-form kernel's scalar loops gain ~10 % from -O3, bitwise equal results (no
 # fast-math: GCC keeps the order of floating-point operations)
-set_source_files_properties(src/closed_form.cpp PROPERTIES COMPILE_OPTIONS -O3)
-target_link_libraries(_core PRIVATE "${PINOCCHIO_DEFAULT_LIB}" "${BOOST_SERIALIZATION_LIB}" Threads::Threads)
-set_target_properties(_core PROPERTIES BUILD_RPATH "${CMEEL_PREFIX}/lib" INSTALL_RPATH "${CMEEL_PREFIX}/lib")
-install(TARGETS _core LIBRARY DESTINATION itd_pin)
+set_source_files_properties(src/itd2/closed_form.cpp PROPERTIES COMPILE_OPTIONS -O3)

@@ -8,10 +8,10 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: demo test lint format urdf reproduction fit-timing clean browser
 
-# The compiled core (src/*.cpp) is built against the Pinocchio the venv runs, so the build
-# requirements are installed into the venv first and the build is not isolated (and is
-# incremental: build/ keeps CMake's objects).
-$(STAMP): pyproject.toml CMakeLists.txt $(wildcard src/*.cpp src/*.hpp)
+# The compiled modules (src/*.cpp, src/itd2/*.cpp) are built against the Pinocchio the venv
+# runs, so the build requirements are installed into the venv first and the build is not
+# isolated (and is incremental: build/ keeps CMake's objects).
+$(STAMP): pyproject.toml CMakeLists.txt $(wildcard src/*.cpp src/*.hpp src/itd2/*.cpp src/itd2/*.hpp)
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -c "import subprocess, sys; from pip._vendor import tomli as tomllib; reqs = tomllib.load(open('pyproject.toml', 'rb'))['build-system']['requires']; subprocess.check_call([sys.executable, '-m', 'pip', 'install', '--quiet', *reqs])"

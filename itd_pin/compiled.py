@@ -52,18 +52,33 @@ def check_backend(backend: str) -> str:
     return backend
 
 
-def _require_core():
-    if _core is None:
+def check_extension(module, name: str, import_error: str):
+    """``module``, one of the package's compiled extensions, once it is known to be usable.
+
+    Args:
+        module: The imported extension, or ``None`` where its import failed.
+        name: Its dotted name, for the message (e.g. ``"itd_pin._core"``).
+        import_error: Why the import failed (the ``ImportError``'s message).
+
+    Raises:
+        CompiledCoreError: The extension is missing, or was built against another Pinocchio
+            than the one loaded (the wheel's library has no versioned soname).
+    """
+    if module is None:
         raise CompiledCoreError(
-            f"itd_pin._core is not built ({_IMPORT_ERROR}); reinstall with `pip install -e .` "
+            f"{name} is not built ({import_error}); reinstall with `pip install -e .` "
             "(needs a C++17 compiler), or pass backend='python'"
         )
-    if _core.pinocchio_version != pin.__version__:
+    if module.pinocchio_version != pin.__version__:
         raise CompiledCoreError(
-            f"itd_pin._core was built against Pinocchio {_core.pinocchio_version} but "
+            f"{name} was built against Pinocchio {module.pinocchio_version} but "
             f"Pinocchio {pin.__version__} is loaded: rebuild with `pip install -e .`"
         )
-    return _core
+    return module
+
+
+def _require_core():
+    return check_extension(_core, "itd_pin._core", _IMPORT_ERROR)
 
 
 def _indices(value, name: str, nv: int) -> np.ndarray:
@@ -236,38 +251,6 @@ class CompiledClosedLoop:
             threshold=float(1e-10 * s[0]),
         )
 
-    def complete_and_solve_batch(self, q, v, a, fixed_dofs, actuated_v, root_v=None, tol=1e-8):
-        """State completion and closed-loop inverse dynamics over N states, one call.
-
-        ``v`` and ``a`` carry the known (``fixed_dofs``) entries; the others are
-        completed from the closures (velocity, then acceleration level) before
-        the inverse dynamics, as ``Robot.state`` + :func:`closed_loop_inverse_dynamics`.
-
-        Args:
-            q: (N, nq) on the closures; v, a: (N, nv).
-
-        Returns:
-            ``(v (N, nv), a (N, nv), actuator (N, n_a), closure (N, n_c),
-            root_wrench (N, 6), tau_tree (N, nv))``.
-
-        Raises:
-            SingularityError: A singular state (the first one is reported).
-        """
-        q = as_float_array(q, "q", (None, self.nq))
-        n = q.shape[0]
-        v = as_float_array(v, "v", (n, self.nv))
-        a = as_float_array(a, "a", (n, self.nv))
-        free = self._free(fixed_dofs)
-        act = _indices(actuated_v, "actuated_v", self.nv)
-        root = _indices(root_v, "root_v", self.nv)
-        status, v, a, actuator, closure, wrench, tau, residual = (
-            self._core.complete_and_solve_batch(q, v, a, free, act, root)
-        )
-        if status.any():
-            self._raise_singular(q[int(np.argmax(status != 0))], free)
-        _check_residual(residual, tau, tol)
-        return v, a, actuator, closure, wrench, tau
-
     # -------------------------------------------------------------- dynamics
     def inverse_dynamics(self, q, v, a, actuated_v, root_v=None, tol: float = 1e-8):
         """Closed-loop inverse dynamics, as :func:`itd_pin.closed_loop_inverse_dynamics`.
@@ -438,10 +421,10 @@ class CompiledPlantCore:
         self.steps_into = self.chain._core.steps_into
 
     def closed_loop_into(self, *args):
-        """``_core.closed_loop_into`` on this plant: the closed loop of ``simulate()`` (PD +
-        feed-forward + clip, then the steps) over a block of samples, into the caller's
-        arrays (``src/bindings.cpp`` says the arguments; ``loop._loop_compiled`` calls it)."""
-        return _core.closed_loop_into(self.chain._core, *args)
+        """The closed loop of ``simulate()`` (PD + feed-forward + clip, then the steps) over a
+        block of samples on this plant, into the caller's arrays (``ClosedLoopCore::closed_loop``
+        in ``src/plant.cpp`` says the arguments; ``itd_pin/simulation/loop.py`` calls it)."""
+        return self.chain._core.closed_loop_into(*args)
 
     def steps(self, q, v, forces, root_q, root_v, root_acc):
         """``n = len(root_q) // 2`` steps from ``(q, v)`` with ``forces`` held.

@@ -137,6 +137,28 @@ namespace itd_pin_core
     return {act, clo, rw, tau, res};
   }
 
+  bool ClosedLoopCore::inverse_dynamics_into(
+    const VecRef & q, const VecRef & v, const VecRef & a, const IVecRef & actuated, const IVecRef & root,
+    double tol, VecOut out)
+  {
+    check_vector(q, model_.nq, "q");
+    check_vector(v, model_.nv, "v");
+    check_vector(a, model_.nv, "a");
+    check_indices(actuated, "actuated_v");
+    check_indices(root, "root_v");
+    const Eigen::Index na = actuated.size(), nr = root.size() ? root.size() : 6;
+    if (out.size() != na + nc_ + nr + model_.nv + 1)
+      throw std::invalid_argument("out");
+    IdResult & r = scratch_;
+    inverse_dynamics(q, v, a, actuated, root, r);
+    out.head(na) = r.actuator;
+    out.segment(na, nc_) = r.closure;
+    out.segment(na + nc_, nr) = r.root;
+    out.segment(na + nc_ + nr, model_.nv) = r.tau;
+    out[out.size() - 1] = r.residual;
+    return r.residual <= tol * std::max(1.0, r.tau.cwiseAbs().maxCoeff());
+  }
+
   // ------------------------------------------------------------------ completion
   bool ClosedLoopCore::complete_velocity_inplace(Vec & v, const IVecRef & free)
   {
@@ -175,6 +197,50 @@ namespace itd_pin_core
     out.tau = pin::rnea(model_, data_, q, v, a);
     solve_forces(out, actuated, root);
     return 0;
+  }
+
+  int ClosedLoopCore::complete(const VecRef & q, Vec & v, Vec & a, const IVecRef & free)
+  {
+    jacobian(q);
+    if (!complete_velocity_inplace(v, free))
+      return 1;
+    if (!complete_acceleration_inplace(q, v, a, free))
+      return 2;
+    return 0;
+  }
+
+  std::tuple<int, int> ClosedLoopCore::complete_and_solve_batch_into(
+    const RowMatRef & Q, RowMatOut V, RowMatOut A, const IVecRef & free, const IVecRef & actuated,
+    const IVecRef & root, RowMatOut act, RowMatOut clo, RowMatOut rw, RowMatOut tau, VecOut res, double tol)
+  {
+    const Eigen::Index n = Q.rows(), nr = root.size() ? root.size() : 6;
+    check_indices(free, "free");
+    check_indices(actuated, "actuated_v");
+    check_indices(root, "root_v");
+    if (
+      Q.cols() != model_.nq || V.rows() != n || V.cols() != model_.nv || A.rows() != n || A.cols() != model_.nv
+      || act.rows() != n || act.cols() != actuated.size() || clo.rows() != n || clo.cols() != nc_
+      || rw.rows() != n || rw.cols() != nr || tau.rows() != n || tau.cols() != model_.nv || res.size() != n)
+      throw std::invalid_argument("complete_and_solve_batch_into: inconsistent shapes");
+    IdResult & r = scratch_;
+    Vec v, a;
+    for (Eigen::Index k = 0; k < n; ++k)
+    {
+      v = V.row(k).transpose();
+      a = A.row(k).transpose();
+      if (complete_and_solve(v, a, Q.row(k).transpose(), free, actuated, root, r) != 0)
+        return {int(k), -1};
+      V.row(k) = v.transpose();
+      A.row(k) = a.transpose();
+      act.row(k) = r.actuator.transpose();
+      clo.row(k) = r.closure.transpose();
+      rw.row(k) = r.root.transpose();
+      tau.row(k) = r.tau.transpose();
+      res[k] = r.residual;
+      if (!(r.residual <= tol * std::max(1.0, r.tau.cwiseAbs().maxCoeff())))
+        return {-1, int(k)};
+    }
+    return {-1, -1};
   }
 
   // ------------------------------------------------------------------ projection

@@ -6,15 +6,15 @@
 // (its Boost binary archive, loadFromBinary); each loop closure as its two anchors
 // (parent joint id, placement in the joint frame) and its kind (3: spherical, 6: fixed).
 //
-// Translation units (each compiler process well under 3 GB; they build in parallel;
+// Translation units (each compiler process under ~2 GB; they build in parallel;
 // docs/CORE.md lists the measured peaks):
 //   closed_loop.cpp     residuals, Jacobians, drifts, completion, projection, inverse dynamics
 //   plant_dynamics.cpp  constraintDynamics
-//   plant.cpp           the plant's Runge-Kutta (RK4, RK3) + projection steps
+//   plant.cpp           the plant's Runge-Kutta (RK4, RK3) + projection steps, and
+//                       simulate()'s closed loop (PD, feed-forward, clip, steps) over samples
 //   model_io.cpp        the model's Boost serialization
-//   bindings.cpp        the nanobind module
-//   closed_form.cpp     the ITD's closed-form kernel (robot-specific; no Pinocchio)
-//   itd_state.cpp       the ITD's known state for its Pinocchio model (robot-specific)
+//   bindings.cpp        the nanobind module (bindings only)
+// The ITD II's kernels are another module, itd_pin.robots.itd2._kernels (src/itd2/).
 #pragma once
 
 #include <cstdint>
@@ -111,6 +111,12 @@ namespace itd_pin_core
     std::tuple<RowMat, RowMat, RowMat, RowMat, Vec> inverse_dynamics_batch(
       const RowMatRef & Q, const RowMatRef & V, const RowMatRef & A, const IVecRef & actuated,
       const IVecRef & root);
+    // One state, checked (shapes, NaN/inf, index ranges: the argument's name thrown), into the
+    // caller's out = [actuator (n_a), closure (n_c), root wrench (n_r or 6), tau (nv), residual];
+    // true where the force system is solved to tol x max(1, |tau|).
+    bool inverse_dynamics_into(
+      const VecRef & q, const VecRef & v, const VecRef & a, const IVecRef & actuated, const IVecRef & root,
+      double tol, VecOut out);
 
     // -------------------------------------------------------------- completion
     // Correct v on the free coordinates so that J v = 0 (closures.complete_velocity); needs
@@ -120,9 +126,18 @@ namespace itd_pin_core
     bool complete_acceleration_inplace(const VecRef & q, const Vec & v, Vec & a, const IVecRef & free);
     // complete v and a, then closed-loop inverse dynamics; 0 ok, 1/2 velocity/acceleration
     // completion singular
+    // complete v and a at q: 0 ok, 1/2 velocity/acceleration completion singular
+    int complete(const VecRef & q, Vec & v, Vec & a, const IVecRef & free);
     int complete_and_solve(
       Vec & v, Vec & a, const VecRef & q, const IVecRef & free, const IVecRef & actuated,
       const IVecRef & root, IdResult & out);
+    // complete_and_solve over the rows of Q, V, A (V, A: the known entries in, completed out),
+    // the results into the caller's arrays; returns (first singular state, first state whose
+    // force system is not solved to tol x max(1, |tau|)), -1 for none (the caller raises the
+    // Python path's errors)
+    std::tuple<int, int> complete_and_solve_batch_into(
+      const RowMatRef & Q, RowMatOut V, RowMatOut A, const IVecRef & free, const IVecRef & actuated,
+      const IVecRef & root, RowMatOut act, RowMatOut clo, RowMatOut rw, RowMatOut tau, VecOut res, double tol);
 
     // -------------------------------------------------------------- projection
     // Gauss-Newton onto the closures with the fixed coordinates held (closures._project).
@@ -138,6 +153,15 @@ namespace itd_pin_core
     std::tuple<int, int, double> steps(
       const VecRef & q0, const VecRef & v0, const VecRef & forces, const RowMatRef & root_q,
       const RowMatRef & root_v, const RowMatRef & root_acc, int n, RowMatOut Q, RowMatOut V, VecOut res);
+    // simulate()'s closed loop over samples k0 .. k1 - 1: at each the PD force of the true
+    // actuator state, the feed-forward and the clip, then `substeps` steps (plant.cpp says
+    // the arrays); returns (status, sample, steps done in it, value), status 0: all done
+    std::tuple<int, int, int, double> closed_loop(
+      const VecRef & q0, const VecRef & v0, int k0, int k1, int n, int substeps, const RowMatRef & mass,
+      const RowMatRef & q_d, const RowMatRef & qd_d, const RowMatRef & ff, double kp, double kd,
+      const VecRef & clip, const IVecRef & act_q, const IVecRef & act_v, const RowMatRef & root_q,
+      const RowMatRef & root_v, const RowMatRef & root_acc, RowMatOut Q, RowMatOut V, VecOut res,
+      RowMatOut F, RowMatOut FPD);
 
     // ----------------------------------------------------------- boundary checks
     // (once per call; the Python wrapper turns the argument name thrown here into the Python

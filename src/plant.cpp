@@ -1,6 +1,8 @@
-// The plant's integrator: Lie-group RK4 (or Kutta's RK3) of constraintDynamics (plant_dynamics.cpp) under a
-// prescribed root motion and the projection onto the closures (the Python reference:
-// itd_pin/simulation/plant.py).
+// The plant's stepping: Lie-group RK4 (or Kutta's RK3) of constraintDynamics (plant_dynamics.cpp)
+// under a prescribed root motion and the projection onto the closures (the Python reference:
+// itd_pin/simulation/plant.py), and simulate()'s closed loop over a block of samples on it
+// (the PD, feed-forward and clip, then the steps; the reference: itd_pin/simulation/loop.py).
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -154,6 +156,67 @@ namespace itd_pin_core
       res[k] = nc_ ? gap.cwiseAbs().maxCoeff() : 0.0;
     }
     return {0, n, 0.0};
+  }
+
+  // Samples k0 .. k1 - 1 of simulate()'s closed loop on this plant (itd_pin/simulation/loop.py,
+  // whose stepwise loop on Plant.advance is the reference): at sample k the actuators'
+  // true positions and velocities (q[act_q], v[act_v]: ideal encoders), the PD force
+  // F_PD = M_k (kp (q_d,k - q_a) + kd (qd_d,k - v_a)) (each row summed in column order),
+  // F = clip(F_PD + F_FF,k) at +-clip (inf: none); then, below sample n, `substeps` plant
+  // steps with F held. Rows: mass (N n_a, n_a) (M_k stacked), q_d, qd_d, ff, F, FPD (N, n_a);
+  // the run's half-step grid (2 n substeps + 1 rows); Q, V (n substeps, nq / nv), res
+  // (n substeps). Returns (status, sample, steps done in it, value); status 0: all done.
+  std::tuple<int, int, int, double> ClosedLoopCore::closed_loop(
+    const VecRef & q0, const VecRef & v0, int k0, int k1, int n, int substeps, const RowMatRef & mass,
+    const RowMatRef & q_d, const RowMatRef & qd_d, const RowMatRef & ff, double kp, double kd,
+    const VecRef & clip, const IVecRef & act_q, const IVecRef & act_v, const RowMatRef & root_q,
+    const RowMatRef & root_v, const RowMatRef & root_acc, RowMatOut Q, RowMatOut V, VecOut res, RowMatOut F,
+    RowMatOut FPD)
+  {
+    const Eigen::Index na = act_q.size();
+    const Eigen::Index s = substeps;
+    if (s < 1 || n < 0 || k0 < 0 || k1 < k0 || k1 > n + 1)
+      throw std::invalid_argument("samples");
+    if (act_v.size() != na || clip.size() != na || mass.cols() != na || q_d.cols() != na
+        || qd_d.cols() != na || ff.cols() != na || F.cols() != na || FPD.cols() != na)
+      throw std::invalid_argument("actuators");
+    if (mass.rows() < k1 * na || q_d.rows() < k1 || qd_d.rows() < k1 || ff.rows() < k1 || F.rows() < k1
+        || FPD.rows() < k1)
+      throw std::invalid_argument("plan rows");
+    if (Q.rows() < n * s || V.rows() < n * s || res.size() < n * s || Q.cols() != model_.nq
+        || V.cols() != model_.nv || root_q.rows() < 2 * n * s + 1 || root_v.rows() < 2 * n * s + 1
+        || root_acc.rows() < 2 * n * s + 1 || q0.size() != model_.nq || v0.size() != model_.nv)
+      throw std::invalid_argument("state rows");
+    for (Eigen::Index i = 0; i < na; ++i)
+      if (act_q[i] < 0 || act_q[i] >= model_.nq || act_v[i] < 0 || act_v[i] >= model_.nv)
+        throw std::invalid_argument("actuator index");
+    Vec q = q0, v = v0, x(na), f(na);
+    for (int k = k0; k < k1; ++k)
+    {
+      for (Eigen::Index i = 0; i < na; ++i)
+        x[i] = kp * (q_d(k, i) - q[act_q[i]]) + kd * (qd_d(k, i) - v[act_v[i]]);
+      for (Eigen::Index i = 0; i < na; ++i)
+      {
+        double sum = 0.0;
+        for (Eigen::Index j = 0; j < na; ++j)
+          sum += mass(k * na + i, j) * x[j];
+        FPD(k, i) = sum;
+        // numpy's minimum(maximum(f, -clip), clip), NaN kept
+        f[i] = std::min(std::max(sum + ff(k, i), -clip[i]), clip[i]);
+        F(k, i) = f[i];
+      }
+      if (k >= n)
+        break;
+      const auto [status, done, value] = steps(
+        q, v, f, root_q.middleRows(2 * s * k, 2 * s + 1), root_v.middleRows(2 * s * k, 2 * s + 1),
+        root_acc.middleRows(2 * s * k, 2 * s + 1), int(s), Q.middleRows(k * s, s), V.middleRows(k * s, s),
+        res.segment(k * s, s));
+      if (status)
+        return {status, k, done, value};
+      q = Q.row(k * s + s - 1).transpose();
+      v = V.row(k * s + s - 1).transpose();
+    }
+    return {0, k1, 0, 0.0};
   }
 
 } // namespace itd_pin_core

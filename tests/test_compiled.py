@@ -159,10 +159,10 @@ def test_robot_pinocchio_forces_compiled_matches_python(robot, strut_model):
 
 
 def test_itd_known_state_in_cpp_matches_python(robot):
-    """src/itd_state.cpp's known state equals FastClosedLoopID.known_state (the quaternions
-    up to sign: the same rotation)."""
+    """src/itd2/itd_state.cpp's known state equals FastClosedLoopID.known_state (the
+    quaternions up to sign: the same rotation)."""
     from itd_pin import BodyState
-    from itd_pin.compiled import _require_core
+    from itd_pin.robots.itd2 import _fast
     from itd_pin.robots.itd2._pinocchio_fast import FastClosedLoopID
     from itd_pin.robots.itd2.kinematics import SINGULAR_STRUT_Z_RATIO
 
@@ -174,7 +174,7 @@ def test_itd_known_state_in_cpp_matches_python(robot):
     fast.forces_batch(tool, base, True)  # builds the layout
     n, nq, nv = len(pairs), fast.model.nq, fast.model.nv
     q, v, a, info = np.empty((n, nq)), np.empty((n, nv)), np.empty((n, nv)), np.empty((n, 3))
-    failed = _require_core().itd_known_states(
+    failed = _fast._require().itd_known_states(
         robot._kernel_constants(True),
         tool.pose,
         tool.twist,
@@ -235,6 +235,41 @@ def test_robot_pinocchio_forces_compiled_errors_match_python(robot):
 
 
 # ----------------------------------------------------------------- bad input
+def test_a_missing_or_mismatched_extension_is_refused_by_name(robot, monkeypatch):
+    """Each compiled module, the generic core and the ITD's kernels (its own module: the
+    generic one has none of them), is refused with CompiledCoreError naming it when its
+    import failed or it was built against another Pinocchio than the one loaded."""
+    import sys
+    import types
+
+    from itd_pin import BodyState, compiled
+    from itd_pin.robots import itd2
+    from itd_pin.robots.itd2 import _fast
+
+    assert not [name for name in dir(compiled._core) if "closed_form" in name or "itd" in name]
+    clm = robot.closed_loop("lumped")
+    other = types.SimpleNamespace(pinocchio_version="0.0.0")
+    for module, message in ((None, "is not built"), (other, "was built against Pinocchio 0.0.0")):
+        monkeypatch.setattr(compiled, "_core", module)
+        with pytest.raises(compiled.CompiledCoreError, match=f"^itd_pin._core {message}"):
+            CompiledClosedLoop(clm.model, clm.constraint_models)
+    monkeypatch.undo()
+    rest = BodyState.at_rest(robot.params.tool_home_in_base)
+    base = BodyState.at_rest(np.eye(4))
+    name = "itd_pin.robots.itd2._kernels"
+    for module, message in ((None, "is not built"), (other, "was built against Pinocchio 0.0.0")):
+        monkeypatch.setattr(_fast, "_KERNELS", None)
+        monkeypatch.setitem(sys.modules, name, module)  # None: the import fails
+        monkeypatch.delattr(itd2, "_kernels", raising=False)
+        if module is not None:
+            monkeypatch.setattr(itd2, "_kernels", module, raising=False)
+        for model in ("closed_form", "pinocchio_lumped"):
+            with pytest.raises(compiled.CompiledCoreError, match=f"^{name} {message}"):
+                robot.actuator_forces(rest, base, model)
+    monkeypatch.undo()
+    assert robot.actuator_forces(rest, base).total.shape == (6,)
+
+
 def test_unsupported_constraints_and_bad_arguments_are_refused(robot):
     clm = robot.closed_loop("lumped")
     cms = pin.StdVec_RigidConstraintModel()

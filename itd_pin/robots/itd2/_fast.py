@@ -2,13 +2,14 @@
 
 The readable, vectorised NumPy implementation in
 :mod:`itd_pin.robots.itd2.kinematics` and :mod:`itd_pin.robots.itd2.dynamics`
-is the reference; the kernel (``src/closed_form.cpp`` in :mod:`itd_pin._core`,
-plain C++ loops, no fast-math) computes the same forces and components sample
-by sample in one fused pass, with the same arithmetic in the same order, and is
-checked against it to 1e-14 in ``tests/test_fast.py``. Large batches are split
-over the machine's cores with threads created and joined within the call (no
-thread pool outlives it, so a process may fork at any time). Equation numbers
-refer to the paper; see ``docs/MODEL.md``.
+is the reference; the kernel (``src/itd2/closed_form.cpp`` in the ITD's own
+extension module :mod:`itd_pin.robots.itd2._kernels`; plain C++ loops, no
+fast-math) computes the same forces and components sample by sample in one
+fused pass, with the same arithmetic in the same order, and is checked against
+it to 1e-14 in ``tests/test_fast.py``. Large batches are split over the
+machine's cores with threads created and joined within the call (no thread
+pool outlives it, so a process may fork at any time). Equation numbers refer
+to the paper; see ``docs/MODEL.md``.
 """
 
 from __future__ import annotations
@@ -24,21 +25,32 @@ from itd_pin.robots.itd2.params import RobotParams
 SINGULAR_PIVOT = 1e-10
 """A pivot below this fraction of the matrix's largest entry means a singular Jacobian."""
 
-# status codes written by the kernel (src/closed_form.hpp)
+# status codes written by the kernel (src/itd2/closed_form.hpp)
 _OK, _UNREACHABLE, _SINGULAR, _JACOBIAN, _STROKE = 0, 1, 2, 3, 4
 
 
-_KERNEL = None
+_KERNELS = None
 
 
-def _kernel():
-    """``_core.closed_form_batch``, looked up (and the core's build checked) once."""
-    global _KERNEL
-    if _KERNEL is None:
-        from itd_pin.compiled import _require_core
+def _require():
+    """The ITD's extension module :mod:`itd_pin.robots.itd2._kernels`, imported (and its
+    build checked) once.
 
-        _KERNEL = _require_core().closed_form_batch
-    return _KERNEL
+    Raises:
+        CompiledCoreError: It is missing, or built against another Pinocchio.
+    """
+    global _KERNELS
+    if _KERNELS is None:
+        from itd_pin.compiled import check_extension
+
+        try:
+            from itd_pin.robots.itd2 import _kernels
+        except ImportError as exc:
+            module, error = None, str(exc)
+        else:
+            module, error = _kernels, ""
+        _KERNELS = check_extension(module, "itd_pin.robots.itd2._kernels", error)
+    return _KERNELS
 
 
 def pack_parameters(
@@ -121,7 +133,7 @@ def closed_form_force_parts(
     qout = np.empty((n, 6))
     info = np.empty((n, 3))
     # arrays that are not C-contiguous float64 are converted (copied) at the boundary
-    failed = _kernel()(
+    failed = _require().closed_form_batch(
         pack,
         tool_pose,
         tool_twist,
@@ -191,9 +203,3 @@ def closed_form_references(params, pack: np.ndarray, tool, base):
         poses, qd = slider_rates(params, tb, bb)
         return poses.q, qd, actuator_mass_matrix_closed_form(params, poses.tool_in_base, poses)
     return q, qd, mass
-
-
-def _require():
-    from itd_pin.compiled import _require_core
-
-    return _require_core()

@@ -113,9 +113,10 @@ class FastClosedLoopID:
         """:meth:`forces` over a batch in two compiled calls, no Python per sample.
 
         The known state (the closed-form configuration, the base's and tool's
-        rates: :meth:`known_state`) comes from ``src/itd_state.cpp``; the
-        completion of the passive rates and the solve from the generic core
-        (:meth:`~itd_pin.compiled.CompiledClosedLoop.complete_and_solve_batch`).
+        rates: :meth:`known_state`) comes from the ITD's own kernels
+        (``src/itd2/itd_state.cpp``); the completion of the passive rates and the
+        solve from the generic core (``complete_and_solve_batch_into``,
+        ``src/closed_loop.cpp``).
 
         Returns:
             ``(actuator (N, 6), closure (N, 18) world axes, hand (N, 6), q (N, nq))``.
@@ -124,7 +125,7 @@ class FastClosedLoopID:
             UnreachablePoseError, SingularityError: as :meth:`known_state`.
             StrokeLimitError: a slider outside its stroke (``check_limits``).
         """
-        from itd_pin.compiled import CompiledClosedLoop, _check_residual, _require_core
+        from itd_pin.compiled import CompiledClosedLoop, _check_residual
         from itd_pin.robots.itd2 import _fast
 
         core = self.__dict__.get("_core")
@@ -150,7 +151,7 @@ class FastClosedLoopID:
             np.empty((n, 3)),
         )
         pack = self.robot._kernel_constants(check_limits)
-        failed = _require_core().itd_known_states(  # other layouts are copied at the boundary
+        failed = _fast._require().itd_known_states(  # other layouts are copied at the boundary
             pack,
             tool.pose,
             tool.twist,

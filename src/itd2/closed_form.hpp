@@ -1,16 +1,19 @@
-// The ITD II's closed-form inverse dynamics, eqs. (1)-(19) of the paper (robot-specific; no
-// Pinocchio). The readable NumPy reference: itd_pin/kinematics/closed_form.py and
-// itd_pin/dynamics/closed_form.py; the Python entry point: itd_pin/dynamics/_fast.py.
+// The ITD II's kernels, the module itd_pin.robots.itd2._kernels (bindings.cpp here; the
+// generic core itd_pin._core knows nothing of them): the closed-form inverse dynamics, eqs.
+// (1)-(19) of the paper (closed_form.cpp, no Pinocchio), and the known state of the ITD's
+// Pinocchio model (itd_state.cpp). The readable NumPy reference:
+// itd_pin/robots/itd2/kinematics.py and itd_pin/robots/itd2/dynamics.py; the Python entry
+// points: itd_pin/robots/itd2/_fast.py and _pinocchio_fast.py.
 #pragma once
 
 #include <cstdint>
 
-namespace itd_pin_core
+namespace itd_pin_itd2
 {
   // Floats per sample of each array (C order): poses 16 (4 x 4), twists and accelerations 6
   // (linear, angular; world axes), forces 42 (7 rows: the six components of
   // FORCE_COMPONENTS, then their sum, x 6 actuators), positions 6, status 3.
-  constexpr int kParameterSize = 107; // itd_pin.dynamics._fast.pack_parameters
+  constexpr int kParameterSize = 107; // itd_pin.robots.itd2._fast.pack_parameters
   constexpr int kStatusOk = 0, kStatusUnreachable = 1, kStatusSingular = 2, kStatusJacobian = 3,
                 kStatusStroke = 4;
 
@@ -34,7 +37,7 @@ namespace itd_pin_core
     const double * base_pose, const double * base_twist, double z_ratio, double * q, double * qd,
     double * mass, double * bound);
 
-  // Where the ITD's coordinates sit in its Pinocchio model (itd_pin.Robot.indices).
+  // Where the ITD's coordinates sit in its Pinocchio model (Robot.indices).
   struct ItdLayout
   {
     int nq, nv, base_q, tool_q, base_v, tool_v; // free flyers: first q / v index
@@ -43,7 +46,12 @@ namespace itd_pin_core
     double universal[54];  // per strut: U_i (3 x 3, row-major), the universal joint's axes
   };
 
-  // The known state of n samples into Q (n, nq), V and A (n, nv) (src/itd_state.cpp): the
+  // The layout from its 24 integers (nq, nv, base_q, tool_q, base_v, tool_v, slider_q (6),
+  // strut_q (6 x 2)) and the 54 floats of the universal joints' axes; false where an index
+  // does not fit in nq or nv (itd_state.cpp).
+  bool make_layout(const std::int64_t * values, const double * universal, ItdLayout & layout);
+
+  // The known state of n samples into Q (n, nq), V and A (n, nv) (itd_state.cpp): the
   // configuration from the closed form, the base's and tool's rates; the passive rates zero.
   // Returns -1, or the first sample that failed (status as closed_form_batch's).
   int itd_known_states(
@@ -51,4 +59,4 @@ namespace itd_pin_core
     const double * tool_acc, const double * base_pose, const double * base_twist, const double * base_acc,
     const ItdLayout & layout, double singular_strut_z_ratio, double * Q, double * V, double * A,
     double * status);
-} // namespace itd_pin_core
+} // namespace itd_pin_itd2

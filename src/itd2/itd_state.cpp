@@ -1,8 +1,8 @@
 // The ITD II's known state for its Pinocchio model, sample by sample (robot-specific): the
 // configuration from the closed form and the base's and tool's velocities and accelerations
 // as free-flyer joint rates; the generic core then completes the passive rates from the
-// closures (ClosedLoopCore::complete_and_solve). The Python reference:
-// itd_pin/dynamics/_pinocchio_fast.py (FastClosedLoopID.known_state).
+// closures (ClosedLoopCore::complete_and_solve_batch_into, src/closed_loop.cpp). The Python
+// reference: itd_pin/robots/itd2/_pinocchio_fast.py (FastClosedLoopID.known_state).
 #include <algorithm>
 #include <cmath>
 
@@ -10,7 +10,7 @@
 
 #include "pinocchio/spatial.hpp"
 
-namespace itd_pin_core
+namespace itd_pin_itd2
 {
   namespace pin = pinocchio;
 
@@ -48,6 +48,29 @@ namespace itd_pin_core
       out[6] = quat.w();
     }
   } // namespace
+
+  bool make_layout(const std::int64_t * values, const double * universal, ItdLayout & l)
+  {
+    l.nq = int(values[0]);
+    l.nv = int(values[1]);
+    l.base_q = int(values[2]);
+    l.tool_q = int(values[3]);
+    l.base_v = int(values[4]);
+    l.tool_v = int(values[5]);
+    for (int i = 0; i < 6; ++i)
+      l.slider_q[i] = int(values[6 + i]);
+    for (int i = 0; i < 12; ++i)
+      l.strut_q[i] = int(values[12 + i]);
+    std::copy(universal, universal + 54, l.universal);
+    const auto in_range = [](int i, int size, int width) { return i >= 0 && i + width <= size; };
+    bool ok = in_range(l.base_q, l.nq, 7) && in_range(l.tool_q, l.nq, 7) && in_range(l.base_v, l.nv, 6)
+              && in_range(l.tool_v, l.nv, 6);
+    for (int i = 0; i < 6; ++i)
+      ok &= in_range(l.slider_q[i], l.nq, 1);
+    for (int i = 0; i < 12; ++i)
+      ok &= in_range(l.strut_q[i], l.nq, 1);
+    return ok;
+  }
 
   int itd_known_states(
     const double * pack, std::int64_t n, const double * tool_pose, const double * tool_twist,
@@ -125,4 +148,4 @@ namespace itd_pin_core
     }
     return -1;
   }
-} // namespace itd_pin_core
+} // namespace itd_pin_itd2

@@ -1,9 +1,9 @@
 // The ITD II's closed-form inverse dynamics, sample by sample: eqs. (1)-(19) of "Disturbance
 // Feed Forward Control of a Handheld Parallel Robot" (ICINCO 2007); docs/MODEL.md derives
 // them. The same arithmetic, in the same order, as the NumPy reference
-// (itd_pin/kinematics/closed_form.py, itd_pin/dynamics/closed_form.py); plain scalar loops,
-// no allocation per sample, -O2 without fast-math (results within 1e-14 of the reference:
-// tests/test_fast.py).
+// (itd_pin/robots/itd2/kinematics.py, itd_pin/robots/itd2/dynamics.py); plain scalar loops,
+// no allocation per sample, -O3 without fast-math (results within 1e-14 of the reference:
+// tests/test_fast.py). Part of the ITD's own module, itd_pin.robots.itd2._kernels.
 #include "closed_form.hpp"
 
 #include <algorithm>
@@ -13,7 +13,7 @@
 #include <thread>
 #include <vector>
 
-namespace itd_pin_core
+namespace itd_pin_itd2
 {
   namespace
   {
@@ -524,4 +524,4 @@ namespace itd_pin_core
       th.join();
     return first_failure();
   }
-} // namespace itd_pin_core
+} // namespace itd_pin_itd2
