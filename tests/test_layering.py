@@ -16,6 +16,7 @@ from __future__ import annotations
 import ast
 import subprocess
 import sys
+import sysconfig
 from pathlib import Path
 
 import pytest
@@ -192,18 +193,21 @@ def test_the_robot_layer_imports_nothing_from_the_top(path):
 
 def _package_modules(package: Path) -> dict[str, Path]:
     """Module name -> file for every ``.py`` under ``package`` (and the names of its
-    compiled extensions, ``_core.cpython-*.so`` as ``itd_pin._core``, mapped to ``None``)."""
-    root = package.parent
+    compiled extensions, ``_core.cpython-*.so`` as ``itd_pin._core``, mapped to ``None``:
+    in the tree, or where an editable install keeps them, the interpreter's site-packages)."""
 
-    def name(path: Path) -> str:
+    def name(path: Path, root: Path) -> str:
         parts = list(path.relative_to(root).parts)
         parts[-1] = parts[-1].split(".", 1)[0]
         if parts[-1] == "__init__":
             parts.pop()
         return ".".join(parts)
 
-    modules: dict[str, Path | None] = {name(f): None for f in package.rglob("*.so")}
-    modules.update({name(f): f for f in package.rglob("*.py")})
+    installed = Path(sysconfig.get_paths()["platlib"]) / package.name
+    modules: dict[str, Path | None] = {
+        name(f, where.parent): None for where in (package, installed) for f in where.rglob("*.so")
+    }
+    modules.update({name(f, package.parent): f for f in package.rglob("*.py")})
     return modules
 
 
