@@ -1,0 +1,187 @@
+"""Dynamics of a :class:`~itd_pin.model.chain.ClosedChain` on Pinocchio.
+
+* ``inverse_dynamics``: RNEA on the tree, then actuator, closure and root forces together
+  (:func:`~itd_pin.dynamics.closed_loop.closed_loop_inverse_dynamics`);
+* ``forward_dynamics``: Pinocchio's ``constraintDynamics`` with the closures (and a 6-D
+  root constraint when the root's acceleration is prescribed), on the constraint set
+  ``constraint_set`` builds (the plant's too);
+* ``actuator_mass_matrix``: the mass matrix in actuator space.
+
+:class:`DynamicsMixin` holds them as methods of the chain.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from itd_pin._validation import as_float_array
+from itd_pin.dynamics.closed_loop import closed_loop_inverse_dynamics
+from itd_pin.dynamics.forces import ClosedLoopForces
+from itd_pin.exceptions import InvalidInputError
+from itd_pin.model import closures
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+FD_MU = 1e-10
+"""Proximal regularisation of constraintDynamics: lets redundant closure rows through."""
+FD_MAX_ITER = 50
+
+
+def world_aligned(model: pin.Model, cm: pin.RigidConstraintModel) -> pin.RigidConstraintModel:
+    """The same closure with its rows in world-aligned axes (``LOCAL_WORLD_ALIGNED``).
+
+    constraintDynamics returns the same acceleration (to 1e-12 relative, tested in
+    tests/test_constraint_frames.py) in less time than with the loader's ``LOCAL`` rows (the
+    ITD II: ~8 % of a compiled plant step); the dynamics' constraint sets use it, the
+    kinematics keep ``LOCAL``.
+    """
+    out = pin.RigidConstraintModel(
+        cm.type, model, cm.joint1_id, cm.joint1_placement, cm.joint2_id, cm.joint2_placement, LWA
+    )
+    out.name = cm.name
+    return out
+
+
+def perturbed_inertias(
+    model: pin.Model, mass_rel: float, inertia_rel: float, com_abs: float, seed: int
+) -> pin.Model:
+    """A copy of ``model`` with every body's inertial parameters perturbed, the errors
+    checked first (:meth:`~itd_pin.model.chain.ClosedChain.perturbed` says how).
+
+    Raises:
+        InvalidInputError: an error out of range.
+    """
+    for name, value, top in (("mass_rel", mass_rel, 1.0), ("inertia_rel", inertia_rel, 1.0),
+                             ("com_abs", com_abs, np.inf)):  # fmt: skip
+        if not (np.isfinite(value) and 0.0 <= value < top):
+            raise InvalidInputError(name, f"must lie in [0, {top:g}), got {value!r}")
+    rng = np.random.default_rng(seed)
+    model = pin.Model(model)
+    for i in range(1, model.njoints):
+        body = model.inertias[i]
+        u = rng.uniform(-1.0, 1.0, 5)
+        if body.mass <= 0.0:
+            continue
+        model.inertias[i] = pin.Inertia(
+            body.mass * (1.0 + mass_rel * u[0]),
+            body.lever + com_abs * u[2:],
+            body.inertia * (1.0 + inertia_rel * u[1]),
+        )
+    return model
+
+
+class DynamicsMixin:
+    """Inverse and constrained forward dynamics, a base of
+    :class:`~itd_pin.model.chain.ClosedChain`."""
+
+    def inverse_dynamics(self, q, v, a, tol: float = 1e-8) -> ClosedLoopForces:
+        """Actuator, closure and root forces producing ``(q, v, a)`` (closures satisfied).
+
+        Returns:
+            :class:`~itd_pin.dynamics.forces.ClosedLoopForces`: ``.actuator`` (n_a,)
+            [N] or [N m] in actuator order, ``.closure``, ``.root_wrench`` (6,) the wrench
+            the hand applies to the root (root frame; zeros for a fixed root).
+        """
+        q = as_float_array(q, "q", (self.nq,))
+        v = as_float_array(v, "v", (self.nv,))
+        a = as_float_array(a, "a", (self.nv,))
+        return closed_loop_inverse_dynamics(
+            self.clm,
+            self.data,
+            q,
+            v,
+            a,
+            actuated_v=self.actuated_v,
+            root_v=self.root_v if self.root_v.size else None,
+            tol=tol,
+        )
+
+    def generalized_force(self, actuator, root_wrench=None) -> np.ndarray:
+        """(nv,) ``S_aᵀ F + S_rᵀ w``: the actuator forces and a root wrench as a joint torque."""
+        tau = np.zeros(self.nv)
+        tau[self.actuated_v] = as_float_array(actuator, "actuator", (self.n_actuated,))
+        if root_wrench is not None:
+            if not self.root_v.size:
+                raise InvalidInputError("root_wrench", "a fixed-root chain takes no root wrench")
+            tau[self.root_v] = as_float_array(root_wrench, "root_wrench", (6,))
+        return tau
+
+    def forward_dynamics(
+        self, q, v, actuator, root_wrench=None, root_acceleration=None, accuracy=1e-12
+    ) -> np.ndarray:
+        """Constrained forward dynamics (Pinocchio ``constraintDynamics``) with the closures.
+
+        Args:
+            q, v: State (closures satisfied).
+            actuator: (n_a,) actuator forces.
+            root_wrench: (6,) wrench on a free root (root frame), e.g. the hand's; or
+            root_acceleration: (6,) the free root's prescribed spatial acceleration (root
+                frame), imposed by a 6-D root constraint (hand-held base).
+            accuracy: Proximal solver accuracy (redundant closure rows need its iterations).
+
+        Returns:
+            (nv,) ``a``.
+        """
+        q = as_float_array(q, "q", (self.nq,))
+        v = as_float_array(v, "v", (self.nv,))
+        tau = self.generalized_force(actuator, root_wrench)
+        prescribed = root_acceleration is not None
+        if prescribed and not self.root_v.size:
+            raise InvalidInputError("root_acceleration", "a fixed-root chain has no root")
+        data, cms, cds = self._fd_setup(prescribed)
+        if prescribed:
+            # honoured on the constraint data, not on the model (pin 4.1)
+            cds[len(cms) - 1].contact_acceleration_desired = pin.Motion(
+                as_float_array(root_acceleration, "root_acceleration", (6,))
+            )
+        settings = pin.ProximalSettings(accuracy, FD_MU, FD_MAX_ITER)
+        return pin.constraintDynamics(self.model, data, q, v, tau, cms, cds, settings).copy()
+
+    def constraint_set(self, prescribed_root: bool = False):
+        """Fresh ``(constraint models, constraint datas)`` for ``constraintDynamics``: the
+        closures and, with ``prescribed_root``, a 6-D root-world constraint
+        (``"root_motion"``, last) whose desired acceleration the caller sets on its *data*
+        (pin 4.1 ignores it on the model)."""
+        cms = pin.StdVec_RigidConstraintModel()
+        for cm in self.constraint_models:
+            cms.append(world_aligned(self.model, cm))
+        if prescribed_root:
+            root = pin.RigidConstraintModel(
+                pin.ContactType.CONTACT_6D,
+                self.model,
+                self._root_joint_id,
+                pin.SE3.Identity(),
+                0,
+                pin.SE3.Identity(),
+                pin.ReferenceFrame.LOCAL,
+            )
+            root.name = "root_motion"
+            cms.append(root)
+        cds = pin.StdVec_RigidConstraintData()
+        for cm in cms:
+            cds.append(cm.createData())
+        return cms, cds
+
+    def _fd_setup(self, prescribed_root: bool):
+        """``(data, constraint models, constraint datas)`` for constraintDynamics (cached)."""
+        cache = self.__dict__.setdefault("_fd_cache", {})
+        if prescribed_root not in cache:
+            cms, cds = self.constraint_set(prescribed_root)
+            data = self.model.createData()
+            pin.initConstraintDynamics(self.model, data, cms, cds)
+            cache[prescribed_root] = (data, cms, cds)
+        return cache[prescribed_root]
+
+    def actuator_mass_matrix(self, q) -> np.ndarray:
+        """(n_a, n_a) mass matrix in actuator space, root held: ``Gᵀ M G``, ``v = G q̇_a``."""
+        q = as_float_array(q, "q", (self.nq,))
+        jac = self.closure_jacobian(q)
+        basis = np.zeros((self.nv, self.n_actuated))
+        basis[self.actuated_v, np.arange(self.n_actuated)] = 1.0
+        for k in range(self.n_actuated):
+            basis[:, k] = closures.complete_velocity(
+                self.clm, self.data, q, basis[:, k], self.known_v, jac
+            )
+        mass = pin.crba(self.model, self.data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        return basis.T @ mass @ basis

@@ -1,0 +1,171 @@
+"""The tool of a :class:`~itd_pin.model.chain.ClosedChain`: its pose, task error and inverse
+kinematics.
+
+``inverse_kinematics`` / ``tool_state``: the tool pose (and motion) → full ``(q, v, a)``,
+numerically with Pinocchio's frame Jacobians and the closures, the task components only
+(the chain's ``task_axes``). :class:`ToolKinematicsMixin` holds them as methods of the
+chain.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from itd_pin._validation import as_float_array, check_homogeneous
+from itd_pin.exceptions import AssemblyError, InvalidInputError
+from itd_pin.model import closures
+from itd_pin.state import BodyState
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class ToolKinematicsMixin:
+    """Tool pose, task error and inverse kinematics, a base of
+    :class:`~itd_pin.model.chain.ClosedChain`."""
+
+    def _require_tool(self) -> int:
+        if self.tool_frame is None or not self.task_axes:
+            raise InvalidInputError(
+                "tool",
+                f"{self.source}: this chain has no tool frame and task axes; pass tool= "
+                "and task_axes= when building it",
+            )
+        return self.tool_frame
+
+    def tool_pose(self, q) -> np.ndarray:
+        """(4, 4) ``tool_in_world`` of a configuration."""
+        fid = self._require_tool()
+        q = as_float_array(q, "q", (self.nq,))
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data, fid).homogeneous
+
+    def task_error(self, q, tool_in_root) -> np.ndarray:
+        """Task components of (tool pose at ``q``) minus ``tool_in_root``: position [m] and
+        rotation vector [rad], world axes (root axes for a hand-held root at identity)."""
+        self._require_tool()
+        q = as_float_array(q, "q", (self.nq,))
+        target = as_float_array(tool_in_root, "tool_in_root", (4, 4))
+        root = pin.XYZQUATToSE3(q[self.root_q]) if self.root == "free" else pin.SE3.Identity()
+        pin.forwardKinematics(self.model, self.data, q)
+        return self._task_residual(q, root * pin.SE3(target))
+
+    def _task_residual(self, q, target: pin.SE3) -> np.ndarray:
+        pose = pin.updateFramePlacement(self.model, self.data, self.tool_frame)
+        err = np.r_[
+            pose.translation - target.translation, pin.log3(pose.rotation @ target.rotation.T)
+        ]
+        return err[list(self.task_axes)]
+
+    def _task_jacobian(self, target: pin.SE3) -> np.ndarray:
+        pose = self.data.oMf[self.tool_frame]
+        jac = pin.getFrameJacobian(self.model, self.data, self.tool_frame, LWA)
+        rel = pose.rotation @ target.rotation.T  # rotation error, world axes (left perturbation)
+        rows = np.vstack([jac[:3], pin.Jlog3(rel) @ rel.T @ jac[3:]])
+        return rows[list(self.task_axes)]
+
+    def inverse_kinematics(
+        self, tool_in_root, q_guess=None, root_in_world=None, tol: float = 1e-12, max_iter=100
+    ) -> np.ndarray:
+        """Configuration putting the tool at ``tool_in_root`` with the loops closed.
+
+        Gauss–Newton on the closure residuals stacked with the tool error (the task
+        components only), Pinocchio frame Jacobians, minimum-norm steps with backtracking;
+        the root held.
+
+        Args:
+            tool_in_root: (4, 4) target tool pose in the root frame (the world for a fixed root).
+            q_guess: (nq,) start; default the reference assembly.
+            root_in_world: (4, 4) root pose (hand-held root).
+            tol: Largest residual accepted ([m], [rad]).
+
+        Raises:
+            AssemblyError: Not reached (outside the workspace or singular), with the residual.
+        """
+        self._require_tool()
+        target_root = as_float_array(tool_in_root, "tool_in_root", (4, 4))
+        check_homogeneous(target_root, "tool_in_root")
+        q = (
+            self.q_reference.copy()
+            if q_guess is None
+            else as_float_array(q_guess, "q_guess", (self.nq,)).copy()
+        )
+        root = pin.SE3.Identity()
+        if self.root == "free":
+            if root_in_world is not None:
+                q[self.root_q] = self.root_configuration(root_in_world)
+            root = pin.XYZQUATToSE3(q[self.root_q])
+        target = root * pin.SE3(target_root)
+        free = np.setdiff1d(np.arange(self.nv), self.root_v)
+        model, clm = self.model, self.clm
+
+        def residual(q):
+            r = closures.closure_residual(clm, self.data, q)  # runs the kinematics
+            return np.r_[r, self._task_residual(q, target)]
+
+        res = residual(q)
+        for _ in range(max_iter):
+            if np.abs(res).max() <= tol:
+                return q
+            jc = closures.closure_jacobian(clm, self.data, q)
+            jac = np.vstack([jc, self._task_jacobian(target)])
+            dv = np.zeros(self.nv)
+            dv[free] = -np.linalg.lstsq(jac[:, free], res, rcond=None)[0]
+            norm = np.linalg.norm(res)
+            for _ in range(30):
+                q_new = pin.integrate(model, q, dv)
+                res_new = residual(q_new)
+                if np.linalg.norm(res_new) < norm:
+                    break
+                dv *= 0.5
+            else:
+                break
+            q, res = q_new, res_new
+        if np.abs(res).max() <= tol:
+            return q
+        raise AssemblyError(
+            f"{self.source}: inverse kinematics did not reach the tool pose with the loops "
+            "closed (outside the workspace or singular)",
+            float(np.abs(res).max()),
+            max_iter,
+        )
+
+    def tool_state(self, tool: BodyState, base: BodyState | None = None, q_guess=None):
+        """``(q, v, a)`` for a tool motion (and the hand-held root's motion), world convention.
+
+        Only the task components of the tool motion are imposed (a Delta's tool
+        orientation, for instance, follows from the mechanism).
+
+        Raises:
+            AssemblyError: Pose out of reach. SingularityError: singular configuration.
+        """
+        fid = self._require_tool()
+        if not isinstance(tool, BodyState) or tool.batched:
+            raise InvalidInputError("tool", "expected one unbatched BodyState")
+        root_pose = np.eye(4)
+        if self.root == "free":
+            if base is None:
+                raise InvalidInputError("base", "a hand-held chain needs the base motion")
+            root_pose = base.pose
+        elif base is not None:
+            raise InvalidInputError("base", "a fixed-root chain takes no base motion")
+        tool_in_root = np.linalg.inv(root_pose) @ tool.pose
+        q = self.inverse_kinematics(tool_in_root, q_guess, root_pose if base else None)
+        rv, ra = self._known_motion(base)
+        axes = list(self.task_axes)
+        model, data = self.model, self.data
+        jc = closures.closure_jacobian(self.clm, data, q)  # also the frame Jacobians
+        jt = pin.getFrameJacobian(model, data, fid, LWA)[axes]
+        system = np.vstack([jc, jt])
+        free = np.setdiff1d(np.arange(self.nv), self.root_v)
+        v = np.zeros(self.nv)
+        v[self.root_v] = rv
+        rhs = np.r_[np.zeros(jc.shape[0]), tool.twist[axes]] - system @ v
+        v[free] = closures._solve(system[:, free], rhs)
+        drift_c = closures.closure_drift(self.clm, data, q, v)  # kinematics at a = 0
+        acc0 = pin.getFrameClassicalAcceleration(model, data, fid, LWA).vector[axes]
+        a = np.zeros(self.nv)
+        a[self.root_v] = ra
+        rhs = np.r_[-drift_c, tool.acceleration[axes] - acc0] - system @ a
+        a[free] = closures._solve(system[:, free], rhs)
+        return q, v, a
