@@ -38,9 +38,9 @@ TARGET_S = 10.0
 
 def run(quick: bool = False) -> dict:
     from itd_pin.experiments import identification as ex
-    from itd_pin.identification.excitation import design_excitation
     from itd_pin.identification.identify import identify, structural_base_parameters
     from itd_pin.identification.regressor import ClosedChainRegressor
+    from itd_pin.robots.itd2.excitation import design_excitation
     from itd_pin.state import BodyState
 
     if hasattr(os, "sched_setaffinity"):

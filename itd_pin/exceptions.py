@@ -240,7 +240,7 @@ class PoorExcitationError(ItdError, ValueError):
             f"the recording is poorly exciting: regressor condition number "
             f"{condition_number:.3g} > {threshold:.3g}; not identifiable from it: "
             f"{', '.join(self.unidentifiable)} (record a longer, richer motion, e.g. "
-            "itd_pin.identification.design_excitation)"
+            "the ITD II's itd_pin.robots.itd2.excitation.design_excitation)"
         )
 
 

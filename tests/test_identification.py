@@ -150,7 +150,7 @@ def heavier_plant(itd_setup):
     +20 % and friction on; its true base parameters."""
     from itd_pin import Robot
     from itd_pin.experiments import identification as ex
-    from itd_pin.identification.excitation import design_excitation
+    from itd_pin.robots.itd2.excitation import design_excitation
 
     robot, reg, _, base = itd_setup
     exc = design_excitation(robot, reg, base, base_frequency=1.0, harmonics=5, n_grid=30, maxiter=0)
@@ -161,7 +161,7 @@ def heavier_plant(itd_setup):
 
 @pytest.mark.slow
 def test_excitation_designer_lowers_the_condition_number_within_the_limits(itd_setup):
-    from itd_pin.identification.excitation import design_excitation
+    from itd_pin.robots.itd2.excitation import design_excitation
 
     robot, reg, _, base = itd_setup
     exc = design_excitation(robot, reg, base, base_frequency=1.0, harmonics=3, n_grid=16, maxiter=1)
@@ -175,7 +175,7 @@ def test_excitation_designer_lowers_the_condition_number_within_the_limits(itd_s
 @pytest.mark.slow
 def test_excitation_scaling_holds_every_limit_or_raises(itd_setup):
     """The rescaling checks its last pass: a design with a tight speed limit ends inside it."""
-    from itd_pin.identification.excitation import design_excitation
+    from itd_pin.robots.itd2.excitation import design_excitation
 
     robot, reg, _, base = itd_setup
     p = robot.params

@@ -117,9 +117,9 @@ def identify_plant(plant_kind: str) -> dict:
     :data:`IDENTIFICATION_DURATION` s, encoder and force noise); the model as plain data
     (``columns``, ``values``, ``smoothing_velocity``) for the jobs."""
     from itd_pin.experiments import identification as ex
-    from itd_pin.identification.excitation import design_excitation
     from itd_pin.identification.identify import identify, structural_base_parameters
     from itd_pin.identification.regressor import ClosedChainRegressor
+    from itd_pin.robots.itd2.excitation import design_excitation
     from itd_pin.robots.itd2.robot import Robot
 
     robot = Robot.itd2()

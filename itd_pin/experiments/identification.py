@@ -256,7 +256,7 @@ def simulate_identification(
 def _excitations(robot, reg, base, seed: int, design_iterations: int, duration: float, log):
     """The optimised excitation (seed ``seed``) and the held-out one (``seed + 1``, not
     optimised), logged."""
-    from itd_pin.identification.excitation import design_excitation
+    from itd_pin.robots.itd2.excitation import design_excitation
 
     log(f"base parameters: {base.n_base} of {reg.n_parameters} standard; designing the excitation…")
     exc = design_excitation(robot, reg, base, seed=seed, maxiter=design_iterations, **DESIGN)

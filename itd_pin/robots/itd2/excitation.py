@@ -1,4 +1,5 @@
-r"""Excitation design: a finite Fourier series per tool DOF, optimised for the condition number.
+r"""The ITD II's excitation design: a finite Fourier series per tool DOF, optimised for the
+condition number (its workspace, slider kinematics and closed-form forces bound it).
 
 The tool's offset from its home pose on each of its six axes (x, y, z [m] in
 the base; roll, pitch, yaw [rad], zyx Euler angles) is a finite Fourier series
