@@ -42,7 +42,7 @@ _LAZY = {
     "ClosedLoopModel": "itd_pin.model.loader",
     "LoopClosure": "itd_pin.model.loader",
     "load_closed_loop_model": "itd_pin.model.loader",
-    "ClosedLoopForces": "itd_pin.dynamics.closed_loop",
+    "ClosedLoopForces": "itd_pin.dynamics.forces",
     "closed_loop_inverse_dynamics": "itd_pin.dynamics.closed_loop",
     # states and motions
     "BodyState": "itd_pin.state",
@@ -145,7 +145,8 @@ if TYPE_CHECKING:
     )
     from itd_pin.control.feedforward.protocol import FeedForward
     from itd_pin.control.sensors import BaseSensor, Imu, OpticalTracker, Sensors, SliderSensor
-    from itd_pin.dynamics.closed_loop import ClosedLoopForces, closed_loop_inverse_dynamics
+    from itd_pin.dynamics.closed_loop import closed_loop_inverse_dynamics
+    from itd_pin.dynamics.forces import ClosedLoopForces
     from itd_pin.estimation.eskf import BaseStateFilter, EstimatedBase, EstimatorConfig
     from itd_pin.estimation.sensing import base_sensing
     from itd_pin.exceptions import (
