@@ -14,6 +14,7 @@ cycle.
 from __future__ import annotations
 
 import ast
+import re
 import subprocess
 import sys
 import sysconfig
@@ -207,8 +208,19 @@ def _package_modules(package: Path) -> dict[str, Path]:
     modules: dict[str, Path | None] = {
         name(f, where.parent): None for where in (package, installed) for f in where.rglob("*.so")
     }
+    modules.update(dict.fromkeys(_declared_extensions(package.parent / "CMakeLists.txt")))
     modules.update({name(f, package.parent): f for f in package.rglob("*.py")})
     return modules
+
+
+def _declared_extensions(cmake: Path) -> list[str]:
+    """The extension modules CMakeLists.txt builds (``itd_pin_module(_kernels
+    itd_pin/robots/itd2)`` is ``itd_pin.robots.itd2._kernels``): modules whether built
+    here or not (an unbuilt one would otherwise read as a name of its package)."""
+    if not cmake.is_file():
+        return []
+    found = re.findall(r"^\s*itd_pin_module\((\w+)\s+([\w/]+)\)", cmake.read_text(), re.M)
+    return [f"{dest.replace('/', '.')}.{target}" for target, dest in found]
 
 
 def import_graph(package: Path = PACKAGE) -> dict[str, dict[str, int]]:
