@@ -96,7 +96,7 @@ def _plant_step_cost(robot: Robot, repeat: int) -> dict:
         q0, v0 = pl.initial_state(home, base.state(0.0))
         qs, vs, res = np.empty((n, pl.model.nq)), np.empty((n, pl.model.nv)), np.empty(n)
         force = np.zeros(pl.n_actuated)
-        call = pl._core.steps_into
+        call = pl.compiled.steps_into
 
         def steps(pl=pl, grid=grid, q0=q0, v0=v0, qs=qs, vs=vs, res=res, force=force, call=call):
             status, done, _ = call(q0, v0, force, *grid, n, qs, vs, res)

@@ -111,7 +111,7 @@ def run(quick: bool = False) -> dict:
         q_start, v_start = plant.initial_state(tool0, base.state(0.0))
         n = round(duration / step)
         grid = plant.base_grid(base, 0.5 * step * np.arange(2 * n + 1))
-        core = plant._core
+        core = plant.compiled
         walls = []
         for _ in range(repeats):
             q, v = q_start, v_start

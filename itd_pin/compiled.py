@@ -423,7 +423,8 @@ class CompiledPlantCore:
     def closed_loop_into(self, *args):
         """The closed loop of ``simulate()`` (PD + feed-forward + clip, then the steps) over a
         block of samples on this plant, into the caller's arrays (``ClosedLoopCore::closed_loop``
-        in ``src/plant.cpp`` says the arguments; ``itd_pin/simulation/loop.py`` calls it)."""
+        in ``src/plant.cpp`` says the arguments; the stepping engine,
+        :mod:`itd_pin.simulation.engine`, calls it)."""
         return self.chain._core.closed_loop_into(*args)
 
     def steps(self, q, v, forces, root_q, root_v, root_acc):

@@ -187,11 +187,11 @@ def test_one_proximal_iteration_is_the_converged_solve_for_full_rank_closures(ro
         motion = _shaking(rng)
         q, v = _start(robot, motion)
         tau = np.zeros(model.nv)
-        tau[plant._act_v] = rng.normal(size=6) * 5.0
+        tau[plant.chain.actuated_v] = rng.normal(size=6) * 5.0
         acc = pin.Motion(rng.normal(size=6) * 3.0)
         cds[len(cds) - 1].contact_acceleration_desired = acc
         ref = pin.constraintDynamics(model, data, q, v, tau, cms, cds, exact).copy()
-        got = plant.acceleration(q, v, tau[plant._act_v], acc)
+        got = plant.acceleration(q, v, tau[plant.chain.actuated_v], acc)
         assert np.abs(got - ref).max() <= 1e-11 * np.abs(ref).max()
     five_bar = Plant(ClosedChain.example("five-bar"))
     assert five_bar._redundant and five_bar._prox.max_iter > 1 and five_bar._prox.mu > 0

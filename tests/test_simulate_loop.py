@@ -1,10 +1,12 @@
-"""The compiled closed loop (``loop._loop_compiled``) against the stepwise loop it replaces.
+"""The stepping engine's block checks against a check after every sample.
 
-The compiled loop writes the plant's steps into arrays allocated once per run and checks
-the states (the ITD II's strut assembly mode, the stroke) in blocks; the stepwise loop
-(``loop._loop_stepwise``, one ``Plant.advance`` and one check per sample) is the
-reference. On the same compiled plant and base grid both must give the same run bit for
-bit, and the same error, at the same time, when a check or a step fails.
+The engine (``itd_pin.simulation.engine.Stepper``) writes the plant's steps into arrays
+allocated once per run and checks the states (the ITD II's strut assembly mode, the
+stroke) in blocks of samples; a block of one sample (``loop._BLOCK_CHECKS = False``, the
+stepwise reference) checks every sample as it ends. On the same compiled plant and base
+grid both must give the same run bit for bit, and the same error, at the same time, when
+a check or a step fails; the native loop (a block in one compiled call) the same run to
+rounding.
 """
 
 from __future__ import annotations
@@ -36,10 +38,10 @@ FIELDS = (
 )
 
 
-MODES = {  # loop._COMPILED_LOOP, loop._NATIVE_LOOP
+MODES = {  # loop._BLOCK_CHECKS, loop._NATIVE_LOOP
     "native": (True, True),  # blocks of samples in one compiled call each
     "compiled": (True, False),  # sample by sample from Python on the compiled plant
-    "stepwise": (False, False),  # the reference: Plant.advance and the checks every sample
+    "stepwise": (False, False),  # the reference: the checks after every sample
 }
 
 
@@ -47,7 +49,7 @@ def runs(monkeypatch, *args, **kwargs):
     """The run (or its error) in each of the loop's modes."""
     out = {}
     for mode, (compiled, native) in MODES.items():
-        monkeypatch.setattr(loop, "_COMPILED_LOOP", compiled)
+        monkeypatch.setattr(loop, "_BLOCK_CHECKS", compiled)
         monkeypatch.setattr(loop, "_NATIVE_LOOP", native)
         try:
             out[mode] = simulate(*args, **kwargs)
@@ -219,12 +221,12 @@ def test_cli_integrator_flag(tmp_path, capsys):
 
 # ------------------------------------------------- Plant.simulate on the compiled plant
 def plant_runs(monkeypatch, plant, *args, **kwargs):
-    """``Plant.simulate`` (or its error) over the run's grid and step by step."""
+    """``Plant.simulate`` (or its error) checked in blocks of steps and after every step."""
     from itd_pin.simulation import plant as plant_module
 
     out = {}
     for mode in (True, False):
-        monkeypatch.setattr(plant_module, "_GRID_RUN", mode)
+        monkeypatch.setattr(plant_module, "_BLOCK_CHECKS", mode)
         try:
             out[mode] = plant.simulate(*args, **kwargs)
         except Exception as exc:  # compared below
@@ -370,7 +372,7 @@ def test_recorded_poses_in_one_compiled_call_are_pinocchios_bit_for_bit(robot):
             assert np.array_equal(tool_w[k], t) and np.array_equal(base_w[k], b), k
         assert np.abs(base_w[-1, :3, :3] - np.eye(3)).max() > 1e-6  # the base rotated
     with pytest.raises(InvalidInputError, match="frames"):
-        pl._core.chain.frame_poses(res.q, [pl.model.nframes])
+        pl.compiled.chain.frame_poses(res.q, [pl.model.nframes])
 
 
 def test_batched_log3_is_pinocchios_bit_for_bit():
@@ -389,3 +391,17 @@ def test_batched_log3_is_pinocchios_bit_for_bit():
     assert np.abs(ref).max() > 3.0  # the near-pi branch was exercised
     with pytest.raises(InvalidInputError, match="rotations"):
         log3_batch(np.eye(4)[None])
+
+
+def test_a_failed_step_after_an_unchecked_stroke_end_reports_the_stroke_end(robot, monkeypatch):
+    """300 N on every slider: a stroke end at 11 ms, then (the block of 100 steps not yet
+    checked) a step drifts off the closures at ~58 ms. The engine checks the states before
+    a failed step first: the stroke end is reported, as a check after every step does."""
+    from itd_pin.simulation.plant import Plant
+
+    base = motion.sine("x", 1e-3, 12.0)
+    plant = Plant(robot, PlantConfig(step=1e-3))
+    q0, v0 = plant.initial_state(tool_at_home(robot).state(0.0), base.state(0.0))
+    a, b = plant_runs(monkeypatch, plant, base, np.full(6, 300.0), 0.3, q0, v0, on_error="stop")
+    assert a.status == "StrokeLimitError" and "t = 0.011000 s" in a.message
+    assert_same_plant_result(a, b)

@@ -12,19 +12,19 @@ The loop, one short step each (docs/LOOPS.md):
 2. :func:`_plan` — the desired tool motion, the measured base motion, and from
    them the references and feed-forward of every sample (the base does not
    depend on the actuators: one batch);
-3. every controller sample: the actuator encoders (:func:`_sense`) → PD +
-   feed-forward (``Controller.pd_law``) → saturation at the actuator limits
-   (:func:`_actuate`) → the plant over one sample, forces held (:func:`_advance`);
-   the state recorded;
+3. :func:`_loop` — every controller sample (:func:`_control`): the actuator encoders →
+   PD + feed-forward (``Controller.pd_law``) → saturation at the actuator limits
+   (:func:`~itd_pin.simulation.engine.clip_forces`) → the plant over one sample, forces
+   held; the state recorded;
 4. :func:`_result` — the time series (poses and actuators from the recorded
    states), settings and metrics.
 
-Step 3 runs in one of three ways, all the same loop: :func:`_loop_stepwise` (the
-reference; the Python plant), and on the compiled plant :func:`_loop_compiled` (the
-steps into arrays allocated once per run, the states checked in blocks of
-:data:`CHECK_EVERY` samples at the first failing state's time; bit for bit the
-stepwise loop) and, with ideal encoders, :func:`_loop_native` (each block in one
-compiled call, ``_core.closed_loop_into``; equal to the stepwise loop to rounding).
+Step 3 runs on the stepping engine (:mod:`itd_pin.simulation.engine`), the one driver
+of :meth:`Plant.simulate <itd_pin.simulation.plant.Plant.simulate>` too: the states in
+arrays allocated once per run and checked in blocks of :data:`CHECK_EVERY` samples at
+the first failing state's time (bit for bit a check after every sample), and, with
+ideal encoders on the compiled plant, each block in one compiled call
+(``closed_loop_into``; equal to the sample-by-sample loop to rounding).
 ``tests/test_simulate_loop.py`` holds the three together.
 """
 
@@ -54,6 +54,7 @@ from itd_pin.exceptions import (
 )
 from itd_pin.model.chain import ClosedChain
 from itd_pin.motion import AXES, CirclePath, MultiSine
+from itd_pin.simulation.engine import NoBar, Stepper, clip_forces
 from itd_pin.simulation.plant import IntegrationError, Plant, PlantConfig
 from itd_pin.state import BodyState
 
@@ -595,15 +596,16 @@ class _Record:
     fpd: np.ndarray
 
 
-_COMPILED_LOOP = True  # False: the compiled plant through the stepwise loop (tests)
+_BLOCK_CHECKS = True  # False: the states checked as each sample ends (the reference; tests)
 _NATIVE_LOOP = True  # False: the compiled loop sample by sample from Python (tests)
 
 CHECK_EVERY = 500
-"""Controller samples between two checks of the plant's states by the compiled loop
-(the robot's ``check_states`` and the stroke, vectorised over the block); a failure is
-reported at its own time, as a check after every step would. Each check (and each
-compiled call of the native loop) costs about 0.1 ms after a block of steps, so fewer,
-larger blocks are cheaper; a failure costs at most one block of steps past it."""
+"""Controller samples between two checks of the plant's states on the compiled plant
+(the robot's ``check_states`` and the stroke, vectorised over the block; the Python
+plant's are checked every sample); a failure is reported at its own time, as a check
+after every step would. Each check (and each compiled call of the native loop) costs
+about 0.1 ms after a block of steps, so fewer, larger blocks are cheaper; a failure
+costs at most one block of steps past it."""
 
 
 def simulate(
@@ -653,164 +655,78 @@ def simulate(
     tool_states, plan = _plan(run)
     pl = run.plant
     q, v = pl.initial_state(tool_states[0], base.state(0.0) if pl.hand_held else None)
-    loop = _loop_compiled if run.grid is not None and _COMPILED_LOOP else _loop_stepwise
     with _progress_bar(run.n, progress) as bar:
-        rec = loop(run, plan, q, v, bar)
+        rec = _loop(run, plan, q, v, bar)
     result = _result(run, tool_states, plan, rec)
     _warn_limits(result)
     return result
 
 
-def _loop_stepwise(run: _Run, plan, q, v, bar) -> _Record:
-    """The closed loop sample by sample through :meth:`Plant.advance` (the Python plant,
-    and the reference the compiled loop is held to)."""
-    n = run.n
-    law = run.ctrl.pd_law(plan)
-    qs, vs, res, f, fpd = [q], [v], [0.0], [], []
-    for k in range(n + 1):
-        qa, va = run.plant.actuators(q, v)
-        q_meas, qd_meas = _sense(run, qa, va)
-        f_pd = law(k, q_meas, qd_meas)
-        force = _actuate(run, f_pd + plan.feedforward[k])
-        f.append(force)
-        fpd.append(f_pd)
-        if k == n:
-            break
-        q, v, residual = _advance(run, k, q, v, force)
-        qs.append(q)
-        vs.append(v)
-        res.append(residual)
-        bar.update(1)
-    return _Record(np.array(qs), np.array(vs), np.array(res), np.array(f), np.array(fpd))
+def _loop(run: _Run, plan, q, v, bar) -> _Record:
+    """Step 3: every sample sense → control → clip → the plant's steps (the force held),
+    on the stepping engine (:class:`~itd_pin.simulation.engine.Stepper`: the states in
+    arrays allocated once, checked in blocks of :data:`CHECK_EVERY` samples on the
+    compiled plant, a failure raised at the first failing state's time).
 
-
-@dataclass(eq=False)
-class _CompiledRun:
-    """The arrays of a run on the compiled plant: its steps' states ``Q`` (n, substeps,
-    nq), ``V``, residuals ``R`` and times (as the stepwise loop computes them)."""
-
-    run: _Run
-    Q: np.ndarray
-    V: np.ndarray
-    R: np.ndarray
-    times: np.ndarray
-    checked: int = 0  # samples whose states were checked
-
-    @classmethod
-    def allocate(cls, run: _Run) -> _CompiledRun:
-        pl, n, s = run.plant, run.n, run.substeps
-        ts, h = run.ctrl.config.sample_time, pl.config.step
-        times = (np.arange(n) * ts)[:, None] + h * np.arange(1, s + 1)  # t + h arange(1, s + 1)
-        shape = (n, s)
-        return cls(
-            run, np.empty((*shape, pl.model.nq)), np.empty((*shape, pl.model.nv)),
-            np.empty(shape), times,
-        )  # fmt: skip
-
-    def check(self, k1: int, bar) -> None:
-        """The states of the samples up to ``k1`` (:func:`_check_block`)."""
-        _check_block(self.run, self.Q, self.times, self.checked, k1)
-        bar.update(k1 - self.checked)
-        self.checked = k1
-
-    def fail(self, k: int, done: int, status: int, value: float, q_before) -> None:
-        """A step of sample ``k`` failed after ``done`` steps: the states before it are
-        checked first (a singularity or stroke end met earlier is what the stepwise loop
-        reports), then the step's error."""
-        run, pl = self.run, self.run.plant
-        _check_block(run, self.Q, self.times, self.checked, k)
-        if done:
-            pl.chain.check_states(self.Q[k, :done], self.times[k, :done])
-        t = k * run.ctrl.config.sample_time + done * pl.config.step
-        try:
-            pl._raise_step_failure(status, t, value, q_before if done == 0 else self.Q[k, done - 1])
-        except IntegrationError as exc:
-            raise _diverged(exc, run.ctrl.config) from exc
-
-    def record(self, q0, v0, f, fpd) -> _Record:
-        s = self.run.substeps
-        return _Record(
-            np.concatenate((q0[None], self.Q[:, s - 1])),
-            np.concatenate((v0[None], self.V[:, s - 1])),
-            np.concatenate(([0.0], self.R[:, s - 1])),
-            np.asarray(f),
-            np.asarray(fpd),
-        )
-
-
-def _loop_compiled(run: _Run, plan, q, v, bar) -> _Record:
-    """The closed loop on the compiled plant over the run's precomputed base grid.
-
-    The same sequence as :func:`_loop_stepwise` (sense, PD + feed-forward, clip,
-    ``substeps`` plant steps with the force held) with the steps writing into arrays
-    allocated once for the run, and the robot's ``check_states`` and the stroke run
-    vectorised over blocks of :data:`CHECK_EVERY` samples (and before any failure is
-    reported), raising at the first failing state's time: the run and its errors are
-    those of the stepwise loop. With ideal encoders and one coordinate per actuator the
-    whole block runs in one compiled call (``_core.closed_loop_into``: the PD's sums in
-    column order, numpy's BLAS in its own, so equal to the stepwise loop to rounding);
-    otherwise sample by sample from Python (equal bit for bit).
+    With ideal encoders on the compiled plant each block runs in one compiled call
+    (``closed_loop_into``: the PD's sums in column order, numpy's BLAS in its own, so
+    equal to the sample-by-sample loop to rounding); otherwise sample by sample from
+    Python (:func:`_control`; the block size changes nothing, bit for bit).
     """
-    pl = run.plant
-    if run.sens.sliders.ideal and pl._act_q is not None and _NATIVE_LOOP:
-        return _loop_native(run, plan, q, v, bar)
-    n, s = run.n, run.substeps
-    cr = _CompiledRun.allocate(run)
-    Q, V, R = cr.Q, cr.V, cr.R
-    steps_into = pl._core.steps_into
-    rows = 2 * s + 1  # the sample's half-step grid, a view of the run's
-    grid_q, grid_v, grid_a = (
-        np.lib.stride_tricks.as_strided(
-            g, (n, rows, g.shape[1]), (2 * s * g.strides[0], *g.strides), writeable=False
-        )
-        for g in run.grid
+    pl, n = run.plant, run.n
+    block = CHECK_EVERY if pl.compiled is not None and _BLOCK_CHECKS else 1
+    engine = Stepper(
+        pl, n, run.substeps, run.ctrl.config.sample_time, block, _stroke_hint,
+        base_motion=run.base, grid=run.grid, bar=bar,
+    )  # fmt: skip
+    fpd = np.empty((n + 1, pl.n_actuated))
+    native = (
+        run.grid is not None
+        and run.sens.sliders.ideal
+        and pl.chain.actuated_q is not None
+        and _NATIVE_LOOP
     )
-    law = run.ctrl.pd_law(plan)
-    ff = plan.feedforward
-    sliders, rng = run.sens.sliders, run.rngs[1]
+    if native:
+        failure = engine.drive_native(_native_block(run, plan, engine, fpd), q, v)
+    else:
+        control = _control(run, plan, fpd)
+        failure = engine.drive(control, q, v)
+    if failure is not None:
+        if isinstance(failure.error, IntegrationError):
+            raise _diverged(failure.error, run.ctrl.config) from failure.error
+        raise failure.error
+    qs, vs, res = engine.states(q, v, 0.0)
+    if not native:  # the force at the last sample, for the record
+        engine.F[n] = control(n, qs[-1], vs[-1])
+    return _Record(qs, vs, res, engine.F, fpd)
+
+
+def _control(run: _Run, plan, fpd: np.ndarray):
+    """The controller of sample ``k``: ``control(k, q, v) -> force`` from the plant's state:
+    the actuators' encoders, PD + feed-forward (``Controller.pd_law``), the clip at the
+    actuators' limit with ``saturate`` (the PD part recorded in ``fpd``)."""
+    pl, sliders, rng = run.plant, run.sens.sliders, run.rngs[1]
     ideal = sliders.ideal
-    act_q, act_v = pl._act_q, pl._act_v
-    if (
-        act_q is not None
-        and act_q.size
-        and np.array_equal(act_q, np.arange(act_q[0], act_q[-1] + 1))
-    ):
-        act_q = slice(int(act_q[0]), int(act_q[-1]) + 1)  # a view instead of a gather
-    clip = pl.chain.limits.force if run.saturate else None
-    f, fpd = [], []
-    q0, v0 = q, v
-    for k in range(n + 1):
-        qa = q[act_q] if act_q is not None else pl.chain.actuator_positions(q)
-        va = v[act_v]
+    law, ff = run.ctrl.pd_law(plan), plan.feedforward
+    limit = pl.chain.limits.force if run.saturate else None
+
+    def control(k: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        qa, va = pl.actuators(q, v)
         if not ideal:
             qa, va = sliders.measure(qa, va, rng)
         f_pd = law(k, qa, va)
+        fpd[k] = f_pd
         force = f_pd + ff[k]
-        if clip is not None:
-            force = np.minimum(np.maximum(force, -clip), clip)
-        f.append(force)
-        fpd.append(f_pd)
-        if k == n:
-            break
-        status, done, value = steps_into(
-            q, v, force, grid_q[k], grid_v[k], grid_a[k], s, Q[k], V[k], R[k]
-        )
-        if status:
-            cr.fail(k, done, status, value, q)
-        q, v = Q[k, s - 1], V[k, s - 1]
-        if k + 1 - cr.checked >= CHECK_EVERY:
-            cr.check(k + 1, bar)
-    cr.check(n, bar)
-    return cr.record(q0, v0, f, fpd)
+        return force if limit is None else clip_forces(force, limit)
+
+    return control
 
 
-def _loop_native(run: _Run, plan, q, v, bar) -> _Record:
-    """:func:`_loop_compiled` with each block of :data:`CHECK_EVERY` samples in one
-    compiled call (``_core.closed_loop_into``)."""
+def _native_block(run: _Run, plan, engine: Stepper, fpd: np.ndarray):
+    """:func:`_control` and the steps of samples ``k0 .. k1 - 1`` in one compiled call:
+    ``block(q, v, k0, k1) -> (status, sample, steps done, value)`` (ideal encoders)."""
     pl, n, s = run.plant, run.n, run.substeps
     na = pl.n_actuated
-    cr = _CompiledRun.allocate(run)
-    flat = (cr.Q.reshape(n * s, -1), cr.V.reshape(n * s, -1), cr.R.reshape(n * s))
 
     def rows(x):
         return np.ascontiguousarray(x, dtype=float)
@@ -821,43 +737,25 @@ def _loop_native(run: _Run, plan, q, v, bar) -> _Record:
     clip = np.full(na, np.inf)
     if run.saturate:
         clip[:] = pl.chain.limits.force
-    act_q, act_v = (np.ascontiguousarray(i, dtype=np.int64) for i in (pl._act_q, pl._act_v))
-    f, fpd = np.empty((n + 1, na)), np.empty((n + 1, na))
-    call = pl._core.closed_loop_into
-    q0, v0 = q, v
-    k = 0
-    while k <= n:
-        k1 = min(k + CHECK_EVERY, n + 1)
-        status, kf, done, value = call(
-            q, v, k, k1, n, s, mass, q_d, qd_d, ff, kp, kd, clip, act_q, act_v,
-            *run.grid, *flat, f, fpd,
+    chain = pl.chain
+    act_q, act_v = (
+        np.ascontiguousarray(i, dtype=np.int64) for i in (chain.actuated_q, chain.actuated_v)
+    )
+    flat = (engine.Q.reshape(n * s, -1), engine.V.reshape(n * s, -1), engine.R.reshape(n * s))
+    call = pl.compiled.closed_loop_into
+
+    def block(q, v, k0: int, k1: int):
+        return call(
+            q, v, k0, k1, n, s, mass, q_d, qd_d, ff, kp, kd, clip, act_q, act_v,
+            *run.grid, *flat, engine.F, fpd,
         )  # fmt: skip
-        if status:
-            cr.fail(kf, done, status, value, q if kf == k else cr.Q[kf - 1, s - 1])
-        last = min(k1, n)  # samples stepped: k .. last - 1
-        if last > k:
-            q, v = cr.Q[last - 1, s - 1], cr.V[last - 1, s - 1]
-        cr.check(last, bar)
-        k = k1
-    return cr.record(q0, v0, f, fpd)
+
+    return block
 
 
-def _check_block(run: _Run, Q: np.ndarray, times: np.ndarray, k0: int, k1: int) -> None:
-    """The plant's states of samples ``k0 .. k1 - 1`` (``Q`` (n, substeps, nq)) against the
-    robot's ``check_states`` (every step) and the stroke (every sample's end), in the
-    order the stepwise loop meets them: the first failing state raises, at its time."""
-    if k1 <= k0:
-        return
-    pl, s = run.plant, run.substeps
-    bad = pl.stroke_violation(Q[k0:k1, s - 1])
-    end = k1 if bad < 0 else k0 + bad + 1
-    nq = Q.shape[2]
-    pl.chain.check_states(Q[k0:end].reshape(-1, nq), times[k0:end].reshape(-1))
-    if bad >= 0:
-        k = k0 + bad
-        t = k * run.ctrl.config.sample_time
-        ts = run.ctrl.config.sample_time
-        pl.check_stroke(Q[k, s - 1], t + ts, f"at t = {t + ts:.4f} s in closed loop")
+def _stroke_hint(t: float) -> str:
+    """The closed loop's hint on a stroke end at ``t`` [s]."""
+    return f"at t = {t:.4f} s in closed loop"
 
 
 def _setup(robot, base, tool, controller, sensors, plant, duration, seed, settle, saturate):
@@ -935,11 +833,6 @@ def _plan(run: _Run):
     return tool_states, plan
 
 
-class _NoBar:
-    def update(self, _n: int) -> None:
-        pass
-
-
 class _progress_bar:
     """A tqdm bar over the samples when ``show`` (default: on a terminal), else nothing."""
 
@@ -950,7 +843,7 @@ class _progress_bar:
 
     def __enter__(self):
         if not self.show:
-            return _NoBar()
+            return NoBar()
         from tqdm import tqdm
 
         self.bar = tqdm(total=self.n, desc="simulate", unit="sample", leave=False)
@@ -959,37 +852,6 @@ class _progress_bar:
     def __exit__(self, *exc) -> None:
         if self.bar is not None:
             self.bar.close()
-
-
-def _sense(run: _Run, qa, va):
-    """The actuators' encoders on their true positions and velocities (the base was
-    measured for the whole run by :func:`_plan`)."""
-    return run.sens.sliders.measure(qa, va, run.rngs[1])
-
-
-def _actuate(run: _Run, force):
-    """The force the actuators deliver: clipped at their limit with ``saturate``."""
-    if not run.saturate:
-        return force
-    limit = run.plant.chain.limits.force
-    return np.minimum(np.maximum(force, -limit), limit)
-
-
-def _advance(run: _Run, k: int, q, v, force):
-    """The plant over sample ``k`` with the force held; the stroke checked at its end."""
-    pl, ts, substeps = run.plant, run.ctrl.config.sample_time, run.substeps
-    t = k * ts
-    try:
-        if run.grid is not None:
-            rows = slice(2 * substeps * k, 2 * substeps * (k + 1) + 1)
-            sub = tuple(g[rows] for g in run.grid)
-            q, v, residual = pl.advance(q, v, t, force, run.base, substeps, grid=sub)
-        else:
-            q, v, residual = pl.advance(q, v, t, force, run.base, substeps)
-    except IntegrationError as exc:
-        raise _diverged(exc, run.ctrl.config) from exc
-    pl.check_stroke(q, t + ts, f"at t = {t + ts:.4f} s in closed loop")
-    return q, v, residual
 
 
 def _result(run: _Run, tool_states: BodyState, plan, rec: _Record) -> SimulationResult:

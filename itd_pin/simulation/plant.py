@@ -60,6 +60,7 @@ from itd_pin.exceptions import (
 )
 from itd_pin.model import closures
 from itd_pin.model.chain import FD_MAX_ITER, FD_MU, ClosedChain
+from itd_pin.simulation.engine import Stepper
 from itd_pin.state import BodyState, local_motion
 
 MAX_STEP = 1e-3
@@ -67,9 +68,10 @@ MAX_STEP = 1e-3
 
 CHECK_BLOCK = 100
 """Steps between two checks of the states by :meth:`Plant.simulate` on the compiled plant
-(``chain.check_states`` and the stroke, vectorised over the block)."""
+(``chain.check_states`` and the stroke, vectorised over the block; the Python plant checks
+every step)."""
 
-_GRID_RUN = True  # False: Plant.simulate step by step on the compiled plant too (tests)
+_BLOCK_CHECKS = True  # False: Plant.simulate checks every step on the compiled plant too (tests)
 
 MIN_STEPS_PER_PERIOD = 20
 """A plant step must resolve the fastest base motion with at least this many steps per period."""
@@ -346,6 +348,10 @@ class Plant:
         self.n_actuated = chain.n_actuated
         self._act_v = chain.actuated_v
         self._act_q = chain.actuated_q
+        act = self._act_q
+        self._act_q_view = act  # q[this]: the actuators' positions (a view where contiguous)
+        if act is not None and act.size and np.array_equal(act, np.arange(act[0], act[-1] + 1)):
+            self._act_q_view = slice(int(act[0]), int(act[-1]) + 1)
         self._known = chain.root_v  # v indices of the root, held by the projection
         self._stroke = chain.limits.position
         self._check_stroke = bool(np.isfinite(self._stroke).any())
@@ -395,6 +401,12 @@ class Plant:
         return getattr(self.robot, "indices", None)
 
     @property
+    def compiled(self) -> CompiledPlantCore | None:
+        """The compiled plant (:class:`~itd_pin.compiled.CompiledPlantCore`: the steps in
+        :mod:`itd_pin._core`), or ``None`` where the steps run in Python."""
+        return self._core
+
+    @property
     def backend(self) -> str:
         """``"compiled"`` or ``"python"``: where the steps run (a fixed root, or redundant
         closure rows, always run in Python)."""
@@ -409,8 +421,10 @@ class Plant:
         return self.chain.initial_state(tool, base if self.hand_held else None)
 
     def actuators(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Actuator positions [m or rad] and velocities of a state, in actuator order."""
-        qa = q[self._act_q] if self._act_q is not None else self.chain.actuator_positions(q)
+        """Actuator positions [m or rad] and velocities of a state, in actuator order (the
+        positions may be a view of ``q``)."""
+        act = self._act_q_view
+        qa = q[act] if act is not None else self.chain.actuator_positions(q)
         return qa, v[self._act_v]
 
     def _base(self, motion, t: float) -> tuple[np.ndarray, np.ndarray, pin.Motion]:
@@ -480,22 +494,62 @@ class Plant:
         Raises:
             See :meth:`step`.
         """
-        if self._core is None:
-            residual = 0.0
-            for j in range(n):
-                q, v, residual = self.step(q, v, t + j * self.config.step, forces, base_motion)
-            return q, v, residual
         h = self.config.step
-        if grid is None:
-            grid = self.base_grid(base_motion, t + 0.5 * h * np.arange(2 * n + 1))
-        qs, vs, res, status, failed, value = self._core.steps(
-            q, v, np.asarray(forces, dtype=float), *grid
-        )
-        if qs.shape[0]:
-            self.chain.check_states(qs, t + h * np.arange(1, qs.shape[0] + 1))
-        if status:
-            self._raise_step_failure(status, t + failed * h, value, q if failed == 0 else qs[-1])
+        qs, vs, res = np.empty((n, self.model.nq)), np.empty((n, self.model.nv)), np.empty(n)
+        forces = np.asarray(forces, dtype=float)
+        stopped = self.steps_into(q, v, t, forces, qs, vs, res, base_motion, grid)
+        done = n if stopped is None else stopped[0]
+        if done:
+            self.chain.check_states(qs[:done], t + h * np.arange(1, done + 1))
+        if stopped is not None:
+            raise stopped[1]
         return qs[-1], vs[-1], float(res[-1])
+
+    def steps_into(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        t: float,
+        forces: np.ndarray,
+        out_q: np.ndarray,
+        out_v: np.ndarray,
+        out_r: np.ndarray,
+        base_motion=None,
+        grid=None,
+    ) -> tuple[int, ItdError] | None:
+        """``n = len(out_q)`` steps from ``(q, v)`` at ``t`` [s] with ``forces`` (n_a,) held,
+        the states written into ``out_q`` (n, nq), ``out_v`` (n, nv) and their closure
+        residuals into ``out_r`` (n,); the states are the caller's to check (the chain's
+        ``check_states``, the stroke: :class:`~itd_pin.simulation.engine.Stepper`).
+
+        Args:
+            grid: the base motion on the steps' half-step grid (:meth:`base_grid` at
+                ``t + step / 2 * arange(2 n + 1)``); ``None``: evaluated here from
+                ``base_motion``.
+
+        Returns:
+            ``None`` when all ``n`` steps were done, else ``(steps done, the failing
+            step's error)`` (the errors of :meth:`step`).
+        """
+        n, h = out_q.shape[0], self.config.step
+        if self._core is None:
+            for j in range(n):
+                try:
+                    q, v, residual = self.step(q, v, t + j * h, forces, base_motion)
+                except _STEP_ERRORS as exc:
+                    return j, exc
+                out_q[j], out_v[j], out_r[j] = q, v, residual
+            return None
+        if grid is None:
+            try:
+                grid = self.base_grid(base_motion, t + 0.5 * h * np.arange(2 * n + 1))
+            except TrajectoryError as exc:
+                return 0, exc
+        status, done, value = self._core.steps_into(q, v, forces, *grid, n, out_q, out_v, out_r)
+        if not status:
+            return None
+        last = q if done == 0 else out_q[done - 1]
+        return done, self.step_error(status, t + done * h, value, last)
 
     def base_grid(self, motion, times: np.ndarray):
         """The base's XYZQUAT (k, 7), body twist and spatial acceleration (k, 6) at ``times``.
@@ -523,21 +577,27 @@ class Plant:
             np.array([r[2].vector for r in rows]),
         )
 
-    def _raise_step_failure(self, status: int, t: float, value: float, q_last) -> None:
-        """The Python path's error for a failed compiled step."""
+    def step_error(self, status: int, t: float, value: float, q_last: np.ndarray) -> ItdError:
+        """The Python plant's error for a compiled step that failed with ``status`` (1:
+        non-finite state, 2: drift ``value`` [m], 3: projection residual ``value``, 4:
+        singular closures at ``q_last``) at ``t`` [s]."""
         h = self.config.step
         if status == 1:
-            raise IntegrationError("non-finite state (the step is too large or the forces are)", t)
+            return IntegrationError("non-finite state (the step is too large or the forces are)", t)
         if status == 2:
-            raise IntegrationError(
+            return IntegrationError(
                 f"the step drifted {value:.3e} m off the loop closures (limit "
                 f"{self.config.max_drift:g} m): reduce PlantConfig.step (now {h:g} s)",
                 t,
             )
         if status == 3:
-            raise ConvergenceError("projection onto the loop closures did not converge", value, 50)
+            return ConvergenceError("projection onto the loop closures did not converge", value, 50)
         free = self._core.chain._free(self._known)
-        self._core.chain._raise_singular(q_last, free)
+        try:
+            self._core.chain._raise_singular(q_last, free)
+        except SingularityError as exc:
+            return exc
+        raise AssertionError(f"unknown compiled step status {status}")  # pragma: no cover
 
     def step(
         self, q: np.ndarray, v: np.ndarray, t: float, forces: np.ndarray, base_motion=None
@@ -734,170 +794,48 @@ class Plant:
         force_fn = forces if callable(forces) else _constant_forces(forces, n_a)
         q = as_float_array(q0, "q0", (self.model.nq,)).copy()
         v = as_float_array(v0, "v0", (self.model.nv,)).copy()
-        rec_t, rec_q, rec_v, rec_r, rec_f = [], [], [], [], []
-        status, message = "ok", ""
-        t = 0.0
         gap = closures.closure_residual(self.clm, self.data, q)
         residual = float(np.abs(gap).max()) if gap.size else 0.0
         # the base motion on the half-step grid, once for the run (compiled backend); an
-        # invalid sample is reported by the step that reaches it, as on the Python path
+        # invalid sample is reported by the step that reaches it
         grid = None
         if self._core is not None:
             try:
                 grid = self.base_grid(base_motion, 0.5 * h * np.arange(2 * n_steps + 1))
             except TrajectoryError:
                 grid = None
-        if grid is not None and _GRID_RUN:
-            return self._simulate_on_grid(
-                grid, force_fn, n_steps, q, v, residual, record_every, on_error
-            )
-        for k in range(n_steps):
-            f = as_float_array(force_fn(t, q, v), "forces", (n_a,))
-            if k % record_every == 0:
-                rec_t.append(t)
-                rec_q.append(q.copy())
-                rec_v.append(v.copy())
-                rec_r.append(residual)
-                rec_f.append(f)
-            try:
-                if grid is None:
-                    q, v, residual = self.step(q, v, t, f, base_motion)
-                else:
-                    sub = tuple(g[2 * k : 2 * k + 3] for g in grid)
-                    q, v, residual = self.advance(q, v, t, f, base_motion, 1, grid=sub)
-                t = (k + 1) * h
-                self.check_stroke(
-                    q, t, f"the plant reached a stroke end at t = {t:.6f} s (check the forces)"
-                )
-            except (
-                IntegrationError,
-                TrajectoryError,
-                StrokeLimitError,
-                SingularityError,
-                ConvergenceError,
-            ) as exc:
-                if on_error == "raise":
-                    raise
-                status = type(exc).__name__
-                message = str(exc)
-                break
-        else:
-            rec_t.append(t)
-            rec_q.append(q.copy())
-            rec_v.append(v.copy())
-            rec_r.append(residual)
-            rec_f.append(rec_f[-1] if rec_f else np.zeros(n_a))
-        return self._result(rec_t, rec_q, rec_v, rec_r, rec_f, status, message)
-
-    def _simulate_on_grid(
-        self, grid, force_fn, n_steps: int, q, v, residual: float, every: int, on_error: str
-    ) -> PlantResult:
-        """:meth:`simulate`'s loop on the compiled plant over the run's base grid.
-
-        The same steps, force calls, checks, errors and records as the step-by-step loop
-        (bit for bit; ``tests/test_simulate_loop.py``), with the steps written into arrays
-        allocated once and ``chain.check_states`` and the stroke run vectorised over
-        blocks of :data:`CHECK_BLOCK` steps (and before a failed step is reported): a
-        failure is reported at the first failing state, and the records stop there.
-        """
-        h, n_a = self.config.step, self.n_actuated
-        call = self._core.steps_into
-        Q, V = np.empty((n_steps, self.model.nq)), np.empty((n_steps, self.model.nv))
-        R, F = np.empty(n_steps), np.empty((n_steps, n_a))
-        grid_q, grid_v, grid_a = (
-            np.lib.stride_tricks.as_strided(
-                g, (n_steps, 3, g.shape[1]), (2 * g.strides[0], *g.strides), writeable=False
-            )
-            for g in grid
-        )
-        times = np.arange(n_steps) * h + h  # the state after step k at t + h, t = k h
+        block = CHECK_BLOCK if self._core is not None and _BLOCK_CHECKS else 1
+        run = Stepper(self, n_steps, 1, h, block, _stroke_hint, base_motion=base_motion, grid=grid)
         shape = (n_a,)
-        q0, v0 = q, v
-        checked = 0  # steps whose states were checked
-        fail = None  # (step, exception)
-        t = 0.0
-        for k in range(n_steps):
-            f = force_fn(t, q, v)
-            if not (type(f) is np.ndarray and f.dtype == np.float64 and f.shape == shape):
+        fast = self._core is not None  # the compiled plant reports a non-finite force below
+
+        def force_of(k: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+            f = force_fn(k * h, q, v)
+            if not (fast and type(f) is np.ndarray and f.dtype == np.float64 and f.shape == shape):
                 f = as_float_array(f, "forces", shape)
-            F[k] = f
-            status, _, value = call(
-                q,
-                v,
-                f,
-                grid_q[k],
-                grid_v[k],
-                grid_a[k],
-                1,
-                Q[k : k + 1],
-                V[k : k + 1],
-                R[k : k + 1],
-            )
-            if status:
-                fail = self._first_failure(Q, times, checked, k)  # a state before it first
-                if fail is None:
-                    as_float_array(f, "forces", shape)  # a non-finite force: that error
-                    try:
-                        self._raise_step_failure(status, t, value, q)
-                    except (IntegrationError, ConvergenceError, SingularityError) as exc:
-                        fail = (k, exc)
-                break
-            q, v = Q[k], V[k]
-            t = (k + 1) * h
-            if k + 1 - checked >= CHECK_BLOCK or k + 1 == n_steps:
-                fail = self._first_failure(Q, times, checked, k + 1)
-                if fail is not None:
-                    break
-                checked = k + 1
+            return f
+
+        fail = run.drive(force_of, q, v)
         status, message = "ok", ""
         if fail is not None:
+            if not np.all(np.isfinite(run.F[fail.sample])):  # the force made the step fail
+                as_float_array(run.F[fail.sample], "forces", shape)
             if on_error == "raise":
-                raise fail[1]
-            status, message = type(fail[1]).__name__, str(fail[1])
+                raise fail.error
+            status, message = type(fail.error).__name__, str(fail.error)
         # the records: every `every`-th state up to the failing step's start, or to the end
-        last = fail[0] if fail is not None else n_steps - 1
-        idx = np.arange(0, last + 1, every)
-        states_q = np.concatenate((q0[None], Q[:last]))
-        states_v = np.concatenate((v0[None], V[:last]))
-        res = np.concatenate(([residual], R[:last]))
+        last = fail.sample if fail is not None else n_steps - 1
+        idx = np.arange(0, last + 1, record_every)
+        states_q, states_v, res = run.states(q, v, residual, last)
         rec_t, rec_q, rec_v = list(idx * h), list(states_q[idx]), list(states_v[idx])
-        rec_r, rec_f = list(res[idx]), list(F[idx])
+        rec_r, rec_f = list(res[idx]), list(run.F[idx])
         if fail is None:  # the final state, the last recorded force held
             rec_t.append(n_steps * h)
-            rec_q.append(Q[-1])
-            rec_v.append(V[-1])
-            rec_r.append(float(R[-1]))
+            rec_q.append(run.Q[-1, 0])
+            rec_v.append(run.V[-1, 0])
+            rec_r.append(float(run.R[-1, 0]))
             rec_f.append(rec_f[-1])
         return self._result(rec_t, rec_q, rec_v, rec_r, rec_f, status, message)
-
-    def _first_failure(self, Q: np.ndarray, times: np.ndarray, k0: int, k1: int):
-        """The first of the states ``Q[k0:k1]`` (after steps ``k0 .. k1 - 1``) that the chain's
-        ``check_states`` or the stroke refuses, as ``(step, error)``; ``None`` if none. At one
-        state the assembly check comes first, as in :meth:`simulate`'s loop."""
-        if k1 <= k0:
-            return None
-        bad = self.stroke_violation(Q[k0:k1])
-        end = k1 if bad < 0 else k0 + bad + 1
-        try:
-            self.chain.check_states(Q[k0:end], times[k0:end])
-        except (SingularityError, StrokeLimitError) as exc:
-            for k in range(k0, end):  # which state: one at a time (only on a failure)
-                try:
-                    self.chain.check_states(Q[k : k + 1], times[k : k + 1])
-                except (SingularityError, StrokeLimitError) as one:
-                    return k, one
-            return end - 1, exc
-        if bad < 0:
-            return None
-        k = k0 + bad
-        t = times[k]
-        try:
-            self.check_stroke(
-                Q[k], t, f"the plant reached a stroke end at t = {t:.6f} s (check the forces)"
-            )
-        except StrokeLimitError as exc:
-            return k, exc
-        return None
 
     def check_motion(self, base_motion) -> None:
         """Refuse a base motion that the plant step does not resolve (< 20 steps per period).
@@ -1016,6 +954,21 @@ def xyzquat_batch(poses: np.ndarray) -> np.ndarray:
     for k in np.flatnonzero(~pos):
         out[k] = pin.SE3ToXYZQUAT(pin.SE3(poses[k]))
     return out
+
+
+_STEP_ERRORS = (
+    IntegrationError,
+    TrajectoryError,
+    StrokeLimitError,
+    SingularityError,
+    ConvergenceError,
+)
+"""The errors of a failed step (:meth:`Plant.step`): a run stops on them."""
+
+
+def _stroke_hint(t: float) -> str:
+    """:meth:`Plant.simulate`'s hint on a stroke end at ``t`` [s]."""
+    return f"the plant reached a stroke end at t = {t:.6f} s (check the forces)"
 
 
 def _constant_forces(forces, n: int):
