@@ -22,6 +22,7 @@ import pinocchio as pin
 from itd_pin._validation import as_float_array
 from itd_pin.dynamics.forces import ClosedLoopForces
 from itd_pin.exceptions import InvalidInputError, ItdError, SingularityError
+from itd_pin.simulation.integrators import integrator
 
 try:
     from itd_pin import _core
@@ -345,10 +346,6 @@ def _check_residual(residual: np.ndarray, tau: np.ndarray, tol: float) -> None:
     )
 
 
-_STAGES = {"rk4": 4, "rk3": 3}
-"""The plant's Runge–Kutta schemes by name and their number of stages."""
-
-
 class CompiledPlantCore:
     """The plant's Runge–Kutta + projection loop in the compiled core (see ``Plant``).
 
@@ -366,7 +363,8 @@ class CompiledPlantCore:
         friction: ``(viscous (n_a,), coulomb (n_a,), smoothing_velocity)`` or ``None``.
         projection_tol, max_drift: [m] as in ``PlantConfig``.
         proximal: ``(accuracy, mu, max_iter)`` of Pinocchio's proximal settings.
-        method: ``"rk4"`` or ``"rk3"`` (Kutta's third order), as ``PlantConfig.method``.
+        method: a plant integrator's name (:data:`~itd_pin.simulation.integrators.INTEGRATORS`,
+            as ``PlantConfig.method``: ``"rk4"`` or ``"rk3"``) whose tableau the core has.
     """
 
     def __init__(
@@ -382,9 +380,10 @@ class CompiledPlantCore:
         proximal=(1e-14, 1e-12, 1),
         method: str = "rk4",
     ) -> None:
-        if not (isinstance(method, str) and method in _STAGES):
+        stages = integrator(method).compiled_stages
+        if stages is None:
             raise InvalidInputError(
-                "method", f"expected one of {', '.join(map(repr, _STAGES))}, got {method!r}"
+                "method", f"the compiled core has no {method!r} scheme: use backend='python'"
             )
         self.chain = CompiledClosedLoop(model, constraint_models)
         self.nq, self.nv = model.nq, model.nv
@@ -410,7 +409,7 @@ class CompiledPlantCore:
                 float(max_drift),
                 *map(float, proximal[:2]),
                 int(proximal[2]),
-                _STAGES[method],
+                stages,
             )
         except ValueError as exc:
             raise InvalidInputError("root_joint", str(exc)) from None

@@ -7,6 +7,8 @@ a wrong tableau (checked below with a deliberately broken one) falls by 4 or les
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -15,6 +17,7 @@ from conftest import random_rigid
 from itd_pin import BodyState, InvalidInputError
 from itd_pin.compiled import CompiledPlantCore
 from itd_pin.motion import MultiSine, StaticPose
+from itd_pin.simulation.integrators import INTEGRATORS
 from itd_pin.simulation.plant import METHODS, Plant, PlantConfig
 
 DURATION = 0.04
@@ -72,26 +75,13 @@ def test_order_of_each_scheme(robot, method, order):
 
 
 def test_a_wrong_tableau_fails_the_order_check(robot, monkeypatch):
-    """The order check discriminates: Kutta's RK3 with the weights b = (1/4, 1/2, 1/4)
-    (consistent and second order, but sum b c^2 = 3/8, not 1/3) in the Python oracle falls
-    by ~4 per halving, outside the bound the right tableau meets."""
+    """The order check discriminates: Kutta's RK3 registered with the weights b = (1/4, 1/2,
+    1/4) (consistent and second order, but sum b c^2 = 3/8, not 1/3) in the Python oracle
+    falls by ~4 per halving, outside the bound the right tableau meets."""
 
-    def wrong_weights(self, q, v, k1, forces, b_mid, b_end):
-        h, model = self.config.step, self.model
-        th2 = 0.5 * h * v
-        q2, v2 = pin.integrate(model, q, th2), v + 0.5 * h * k1
-        self._set_base(q2, v2, b_mid)
-        k2 = self.acceleration(q2, v2, forces, b_mid[2])
-        r2 = self._theta_rate(q, th2, v2)
-        th3 = h * (2.0 * r2 - v)
-        q3, v3 = pin.integrate(model, q, th3), v + h * (2.0 * k2 - k1)
-        self._set_base(q3, v3, b_end)
-        k3 = self.acceleration(q3, v3, forces, b_end[2])
-        r3 = self._theta_rate(q, th3, v3)
-        q_new = pin.integrate(model, q, h * (0.25 * v + 0.5 * r2 + 0.25 * r3))
-        return q_new, v + h * (0.25 * k1 + 0.5 * k2 + 0.25 * k3)
-
-    monkeypatch.setattr(Plant, "_rk3", wrong_weights)
+    kutta = INTEGRATORS["rk3"]
+    wrong = dataclasses.replace(kutta, b=(1.0, 2.0, 1.0), b_denominator=4.0)
+    monkeypatch.setitem(INTEGRATORS, "rk3", wrong)
     _, ratios = _error_ratios(robot, "rk3", (1e-3, 5e-4), backend="python")
     assert not np.all(np.abs(ratios / 8.0 - 1.0) <= 0.15), ratios
     assert ratios[0] == pytest.approx(4.0, rel=0.2)

@@ -16,6 +16,7 @@ from itd_pin.cli._robot import (
 )
 from itd_pin.cli._sensing import SENSING_FLAGS, base_sensing, sensing_options
 from itd_pin.exceptions import InvalidInputError
+from itd_pin.simulation.integrators import INTEGRATORS
 
 NAME = "simulate"
 HELP = "run the closed loop and print the paper's metrics"
@@ -138,7 +139,7 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--integrator",
-        choices=("rk4", "rk3"),
+        choices=tuple(INTEGRATORS),
         default="rk4",
         help="plant integrator (PlantConfig.method): rk4 (default; 2.9e-11 m off the 0.1 ms "
         "run at the defaults) or rk3 (3 constraintDynamics calls a step instead of 4, ~10%% "

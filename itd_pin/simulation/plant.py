@@ -61,6 +61,7 @@ from itd_pin.exceptions import (
 from itd_pin.model import closures
 from itd_pin.model.chain import FD_MAX_ITER, FD_MU, ClosedChain
 from itd_pin.simulation.engine import Stepper
+from itd_pin.simulation.integrators import INTEGRATORS, combine, integrator
 from itd_pin.state import BodyState, local_motion
 
 MAX_STEP = 1e-3
@@ -76,10 +77,11 @@ _BLOCK_CHECKS = True  # False: Plant.simulate checks every step on the compiled 
 MIN_STEPS_PER_PERIOD = 20
 """A plant step must resolve the fastest base motion with at least this many steps per period."""
 
-METHODS = ("rk4", "rk3")
-"""``PlantConfig.method`` values: classical Runge–Kutta 4 (four ``constraintDynamics`` calls
-per step) or Kutta's third-order Runge–Kutta (three calls; docs/PLANT.md has the error of
-each), both in their Lie-group (Munthe-Kaas) form on the same half-step grid."""
+METHODS = tuple(INTEGRATORS)
+"""``PlantConfig.method`` values (:data:`~itd_pin.simulation.integrators.INTEGRATORS`'s
+names): classical Runge–Kutta 4 (four ``constraintDynamics`` calls per step) or Kutta's
+third-order Runge–Kutta (three calls; docs/PLANT.md has the error of each), both in their
+Lie-group (Munthe-Kaas) form on the same half-step grid."""
 
 
 class IntegrationError(ItdError, RuntimeError):
@@ -226,10 +228,7 @@ class PlantConfig:
 
     def __post_init__(self) -> None:
         check_backend(self.backend)
-        if not (isinstance(self.method, str) and self.method in METHODS):
-            raise InvalidInputError(
-                "method", f"expected one of {', '.join(map(repr, METHODS))}, got {self.method!r}"
-            )
+        integrator(self.method)
         if self.strut_model not in ("distributed", "lumped"):
             raise InvalidInputError(
                 "strut_model", f"expected 'distributed' or 'lumped', got {self.strut_model!r}"
@@ -637,10 +636,7 @@ class Plant:
         # Without the J^-1 a free-flyer would make the scheme second order only.
         self._set_base(q, v, b_start)
         k1 = self.acceleration(q, v, forces, a_start)
-        if self.config.method == "rk3":
-            q_new, v_new = self._rk3(q, v, k1, forces, b_mid, b_end)
-        else:
-            q_new, v_new = self._rk4(q, v, k1, forces, b_mid, b_end)
+        q_new, v_new = self._runge_kutta(q, v, k1, forces, {0.0: b_start, 0.5: b_mid, 1.0: b_end})
         if not (np.all(np.isfinite(q_new)) and np.all(np.isfinite(v_new))):
             raise IntegrationError("non-finite state (the step is too large or the forces are)", t)
         self._set_base(q_new, v_new, b_end)
@@ -654,25 +650,21 @@ class Plant:
         k = self.acceleration(q_stage, v_stage, forces, None if base is None else base[2])
         return k, self._theta_rate(q, theta, v_stage)
 
-    def _rk4(self, q, v, k1, forces, b_mid, b_end) -> tuple[np.ndarray, np.ndarray]:
-        """The classical RK4 stages after the first (c = 0, 1/2, 1/2, 1)."""
-        h = self.config.step
-        k2, r2 = self._stage(q, 0.5 * h * v, v + 0.5 * h * k1, forces, b_mid)
-        k3, r3 = self._stage(q, 0.5 * h * r2, v + 0.5 * h * k2, forces, b_mid)
-        k4, r4 = self._stage(q, h * r3, v + h * k3, forces, b_end)
-        q_new = pin.integrate(self.model, q, (h / 6.0) * (v + 2.0 * r2 + 2.0 * r3 + r4))
-        v_new = v + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        return q_new, v_new
-
-    def _rk3(self, q, v, k1, forces, b_mid, b_end) -> tuple[np.ndarray, np.ndarray]:
-        """Kutta's third-order stages after the first: c = (0, 1/2, 1), a21 = 1/2,
-        a31 = -1, a32 = 2, b = (1/6, 2/3, 1/6); the same Munthe-Kaas stage rates as RK4."""
-        h = self.config.step
-        k2, r2 = self._stage(q, 0.5 * h * v, v + 0.5 * h * k1, forces, b_mid)
-        k3, r3 = self._stage(q, h * (2.0 * r2 - v), v + h * (2.0 * k2 - k1), forces, b_end)
-        q_new = pin.integrate(self.model, q, (h / 6.0) * (v + 4.0 * r2 + r3))
-        v_new = v + (h / 6.0) * (k1 + 4.0 * k2 + k3)
-        return q_new, v_new
+    def _runge_kutta(self, q, v, k1, forces, bases) -> tuple[np.ndarray, np.ndarray]:
+        """The stages after the first and the step of ``config.method``'s tableau
+        (:mod:`~itd_pin.simulation.integrators`): stage ``i`` at ``q (+) h sum_j a_ij r_j``
+        with velocity ``v + h sum_j a_ij k_j``, the base at ``bases[c_i]``; then
+        ``q (+) (h / d) sum_j b_j r_j`` and ``v + (h / d) sum_j b_j k_j``."""
+        h, tab = self.config.step, integrator(self.config.method)
+        ks, rs = [k1], [v]
+        for i, row in enumerate(tab.a, start=1):
+            theta, v_stage = h * combine(row, rs), v + h * combine(row, ks)
+            k, r = self._stage(q, theta, v_stage, forces, bases[tab.c[i]])
+            ks.append(k)
+            rs.append(r)
+        w = h / tab.b_denominator
+        q_new = pin.integrate(self.model, q, w * combine(tab.b, rs))
+        return q_new, v + w * combine(tab.b, ks)
 
     def _project(self, q_new, v_new, t: float) -> tuple[np.ndarray, np.ndarray, float]:
         """``q`` onto the closures, ``v`` onto their tangent space (root held), checked."""
