@@ -36,7 +36,7 @@ def test_compiled_equals_numpy(n):
     rng = np.random.default_rng(n)
     tool, base = _batch(robot, rng, n)
     fast = robot.actuator_forces(tool, base, backend="compiled")
-    ref = robot.actuator_forces(tool, base, backend="numpy")
+    ref = robot.actuator_forces(tool, base, backend="python")
     scale = np.abs(ref.total).max()
     np.testing.assert_allclose(fast.total, ref.total, rtol=0, atol=1e-14 * scale)
     for name in FORCE_COMPONENTS:
@@ -50,7 +50,7 @@ def test_compiled_single_sample_and_no_velocity_variant(robot):
     tool, base = random_motion_pair(robot, rng)
     for model in ("closed_form", "closed_form_no_velocity_terms"):
         fast = robot.actuator_forces(tool, base, model, backend="compiled")
-        ref = robot.actuator_forces(tool, base, model, backend="numpy")
+        ref = robot.actuator_forces(tool, base, model, backend="python")
         assert fast.total.shape == (6,)
         np.testing.assert_allclose(fast.total, ref.total, rtol=1e-12, atol=1e-13)
         assert set(fast.components) == set(ref.components)
@@ -64,7 +64,7 @@ def test_compiled_errors_match_the_reference(robot):
     with pytest.raises(UnreachablePoseError) as fast_err:
         robot.actuator_forces(tool, base, backend="compiled")
     with pytest.raises(UnreachablePoseError) as ref_err:
-        robot.actuator_forces(tool, base, backend="numpy")
+        robot.actuator_forces(tool, base, backend="python")
     assert (fast_err.value.strut, fast_err.value.sample) == (
         ref_err.value.strut,
         ref_err.value.sample,

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from itd_pin.compiled import check_backend
 from itd_pin.exceptions import InvalidInputError, StrokeLimitError
 from itd_pin.robots.itd2._fast import closed_form_force_parts
 from itd_pin.robots.itd2.dynamics import (
@@ -76,13 +77,13 @@ def closed_form_forces(
     """Closed-form forces (eqs. 18–19), optionally without the velocity terms.
 
     ``backend="compiled"`` runs the C++ kernel behind :mod:`itd_pin.robots.itd2._fast`;
-    ``"numpy"`` the vectorised reference implementation. Both give the same
+    ``"python"`` the vectorised reference implementation (numpy). Both give the same
     numbers (to rounding; tested).
     """
     # one unbatched sample goes to the kernel as it is (no batch axis to add)
     tb, bb = (tool, base) if not (tool.batched or base.batched) else batch_pair(tool, base)
     keep = _KEEP[model]
-    if backend == "compiled":
+    if check_backend(backend) == "compiled":
         stacked, _ = closed_form_force_parts(
             robot._kernel_constants(check_limits),
             tb.pose,
@@ -92,7 +93,7 @@ def closed_form_forces(
             bb.twist,
             bb.acceleration,
         )
-    elif backend == "numpy":
+    else:
         tb, bb = batch_pair(tool, base)
         kin = robot.slider_kinematics(tb, bb)
         if check_limits:
@@ -100,8 +101,6 @@ def closed_form_forces(
         parts = actuator_forces_closed_form(robot.params, kin, robot.gravity_world)
         stacked = np.stack([parts[name] for name in FORCE_COMPONENTS], axis=1)
         stacked = np.concatenate([stacked, stacked.sum(axis=1, keepdims=True)], axis=1)
-    else:
-        raise InvalidInputError("backend", f"expected 'compiled' or 'numpy', got {backend!r}")
     if not tool.batched:
         stacked = stacked[0]
     total = stacked[..., len(FORCE_COMPONENTS), :]  # the sum of every component
@@ -122,7 +121,7 @@ def pinocchio_forces(
     :mod:`itd_pin.robots.itd2._pinocchio_fast`, checked against ``Robot.closed_loop_forces``).
 
     ``backend="compiled"``: state completion and solve for the whole batch in one
-    call into :mod:`itd_pin._core`; ``"python"`` (or ``"numpy"``): sample by sample in Python.
+    call into :mod:`itd_pin._core`; ``"python"``: sample by sample in Python.
     """
     batched = tool.batched
     tb, bb = batch_pair(tool, base)
@@ -134,13 +133,9 @@ def pinocchio_forces(
 
         cache[strut_model] = FastClosedLoopID(robot, strut_model)
     fast = cache[strut_model]
-    if backend == "compiled":
+    if check_backend(backend) == "compiled":
         total, closure, hand, _ = fast.forces_batch(tb, bb, check_limits)
         n = 0  # done
-    elif backend not in ("python", "numpy"):
-        raise InvalidInputError(
-            "backend", f"expected 'compiled', 'python' or 'numpy', got {backend!r}"
-        )
     for k in range(n):
         total[k], closure[k], hand[k], q = fast.forces(tb[k], bb[k])
         if check_limits:

@@ -452,10 +452,9 @@ class Robot:
                 Coriolis and normal parts), ``"pinocchio_lumped"`` or
                 ``"pinocchio_distributed"`` (closed-loop RNEA; also the hand wrench).
             check_limits: refuse poses whose sliders would leave their stroke.
-            backend: for the closed form, ``"compiled"`` (the C++ kernel, fast) or
-                ``"numpy"`` (the vectorised reference); for the Pinocchio models,
-                ``"compiled"`` (one call into :mod:`itd_pin._core`) or ``"python"``
-                (the Python reference); same results.
+            backend: ``"compiled"`` (the closed form: the C++ kernel; the Pinocchio
+                models: one call into :mod:`itd_pin._core`) or ``"python"`` (the
+                reference: vectorised numpy, sample-by-sample Pinocchio); same results.
 
         Returns:
             :class:`~itd_pin.robots.itd2.inverse.ActuatorForces`.
