@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from itd_pin import InvalidInputError, motion
-from itd_pin.control.sensors import BaseSensor, SliderSensor
+from itd_pin.control.sensors import BaseSensing, BaseSensor, SliderSensor
 
 MOTION = motion.MultiSine(
     np.r_[1e-3, 2e-3, 1e-3, 0.02, 0.01, 0.03], np.r_[2.0, 3.0, 1.0, 2.5, 1.5, 4.0]
@@ -64,3 +64,46 @@ def test_slider_sensor_quantisation_and_validation():
         BaseSensor(accel_noise=-1.0)
     with pytest.raises(InvalidInputError, match="position_noise"):
         SliderSensor(position_noise=np.nan)
+
+
+class _TrueStatesLater(BaseSensing):
+    """A base sensing written outside the package: the true states, ``delay`` late."""
+
+    def __init__(self, delay: float) -> None:
+        self.delay = delay
+
+    def measure(self, motion_, times, rng):
+        return motion.sample(motion_, np.maximum(np.asarray(times) - self.delay, 0.0))
+
+    def settings(self) -> dict:
+        return {"kind": "true-states-later", "delay": self.delay}
+
+    def noise(self) -> dict:
+        return {"accel_noise_m_s2": 0.0, "gyro_noise_rad_s": 0.0}
+
+
+@pytest.mark.filterwarnings("ignore::itd_pin.exceptions.ActuatorLimitWarning")
+def test_a_new_base_sensing_plugs_into_the_loop(robot):
+    """A ``BaseSensing`` subclass (no edit of the package): the loop takes its delay
+    (checked against the plant step), its noise and settings into the run's settings,
+    and with no delay it runs the ``ideal`` sensing's run bit for bit."""
+    from itd_pin.control.controller import ControllerConfig
+    from itd_pin.control.sensors import Sensors
+    from itd_pin.simulation.loop import simulate
+    from itd_pin.simulation.plant import PlantConfig
+
+    base = motion.sine("x", 1e-3, 12.0)
+    tool = motion.StaticPose(robot.params.tool_home_in_base)
+    args = (ControllerConfig(),)
+    kw = {"plant": PlantConfig(step=1e-3), "duration": 0.05}
+    ours = simulate(robot, base, tool, *args, Sensors(_TrueStatesLater(0.0)), **kw)
+    ideal = simulate(robot, base, tool, *args, Sensors(BaseSensor(delay=0.0)), **kw)
+    assert np.array_equal(ours.tool_error, ideal.tool_error)
+    late = simulate(robot, base, tool, *args, Sensors(_TrueStatesLater(2e-3)), **kw)
+    assert late.settings["delay_s"] == 2e-3 and late.settings["accel_noise_m_s2"] == 0.0
+    assert late.settings["base_sensing"]["kind"] == "true-states-later"
+    assert not np.array_equal(late.tool_error, ideal.tool_error)
+    with pytest.raises(InvalidInputError, match="delay"):
+        simulate(robot, base, tool, *args, Sensors(_TrueStatesLater(1.5e-3)), **kw)
+    with pytest.raises(InvalidInputError, match="base sensing"):
+        Sensors(object())

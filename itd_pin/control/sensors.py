@@ -36,8 +36,38 @@ def _vec3(value, name: str) -> np.ndarray:
     return as_float_array(value, name, (3,))
 
 
+class BaseSensing:
+    """What the closed loop asks of a base sensing: the base class of the ``--base-sensing``
+    choices (:class:`BaseSensor`: ``ideal``, ``measured``; :class:`TrackerBase`:
+    ``tracker``; :class:`itd_pin.estimation.EstimatedBase`: ``estimator``;
+    :func:`itd_pin.estimation.base_sensing` builds one by name). A new sensing subclasses
+    it (or provides the same four members): the loop never asks which one it holds.
+
+    Attributes:
+        delay: [s] pure delay of the measured states, a whole number of plant steps
+            (checked by the simulation); 0 for a sensing that models its own latency.
+    """
+
+    delay: float = 0.0
+
+    def measure(self, motion, times: np.ndarray, rng: np.random.Generator) -> BodyState:
+        """The base states (batched, world) the controller plans from, at ``times`` [s]
+        of the true ``motion``, every random draw from ``rng``."""
+        raise NotImplementedError
+
+    def settings(self) -> dict:
+        """JSON-serialisable description (a run's ``settings["base_sensing"]``)."""
+        raise NotImplementedError
+
+    def noise(self) -> dict:
+        """The white noise added to the true state's inertial signals, for a run's
+        settings: ``accel_noise_m_s2`` [m/s^2], ``gyro_noise_rad_s`` [rad/s] (``None``:
+        not modelled so; the tracker and the IMU have their own noise models)."""
+        return {"accel_noise_m_s2": None, "gyro_noise_rad_s": None}
+
+
 @dataclass(frozen=True, eq=False)
-class BaseSensor:
+class BaseSensor(BaseSensing):
     """The base's measured motion (see the module doc).
 
     Attributes:
@@ -84,6 +114,10 @@ class BaseSensor:
             or self.gyro_scale.any()
             or self.misalignment.any()
         )
+
+    def noise(self) -> dict:
+        """``accel_noise``, ``gyro_noise`` (see :meth:`BaseSensing.noise`)."""
+        return {"accel_noise_m_s2": self.accel_noise, "gyro_noise_rad_s": self.gyro_noise}
 
     def settings(self) -> dict:
         """JSON-serialisable description: ``ideal`` (no delay, no errors) or ``measured``."""
@@ -182,22 +216,28 @@ class SliderSensor:
 class Sensors:
     """The sensor set of a simulation.
 
-    ``base`` is the base sensing: any object with ``measure(motion, times, rng) ->
-    BodyState`` and ``settings() -> dict`` — :class:`BaseSensor` (``ideal`` with
-    no delay, ``measured``), :class:`TrackerBase` (``tracker``) or
-    :class:`itd_pin.estimation.EstimatedBase` (``estimator``).
+    ``base`` is the base sensing (:class:`BaseSensing`: ``measure(motion, times, rng) ->
+    BodyState``, ``settings() -> dict``, ``noise() -> dict``, ``delay`` [s]) —
+    :class:`BaseSensor` (``ideal`` with no delay, ``measured``), :class:`TrackerBase`
+    (``tracker``) or :class:`itd_pin.estimation.EstimatedBase` (``estimator``).
     """
 
-    base: BaseSensor = field(default_factory=BaseSensor)
+    base: BaseSensing = field(default_factory=BaseSensor)
     sliders: SliderSensor = field(default_factory=SliderSensor)
 
     def __post_init__(self) -> None:
-        sensing = callable(getattr(self.base, "measure", None)) and callable(
-            getattr(self.base, "settings", None)
+        sensing = (
+            all(
+                callable(getattr(self.base, name, None))
+                for name in ("measure", "settings", "noise")
+            )
+            and finite_real(getattr(self.base, "delay", None)) is not None
         )
         if not sensing or not isinstance(self.sliders, SliderSensor):
             raise InvalidInputError(
-                "sensors", "expected a base sensing (measure, settings) and a SliderSensor"
+                "sensors",
+                "expected a base sensing (BaseSensing: measure, settings, noise, delay) and a "
+                "SliderSensor",
             )
 
 
@@ -537,7 +577,7 @@ class OpticalTracker:
 
 
 @dataclass(frozen=True, eq=False)
-class TrackerBase:
+class TrackerBase(BaseSensing):
     """Base sensing by the optical tracker alone (the ``tracker`` choice).
 
     At each controller tick: the latest frame that has arrived gives the pose;

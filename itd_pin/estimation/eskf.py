@@ -54,6 +54,7 @@ import pinocchio as pin
 
 from itd_pin.control.sensors import (
     GRAVITY_WORLD,
+    BaseSensing,
     Imu,
     ImuSamples,
     OpticalTracker,
@@ -428,7 +429,7 @@ class BaseStateFilter:
 
 
 @dataclass(frozen=True, eq=False)
-class EstimatedBase:
+class EstimatedBase(BaseSensing):
     """Base sensing by the estimator (the ``estimator`` choice): IMU + tracker + filter.
 
     ``measure(motion, times, rng)`` simulates both sensors over the run, filters

@@ -2,11 +2,21 @@
 
 from __future__ import annotations
 
-from itd_pin.control.sensors import BaseSensor, Imu, OpticalTracker, TrackerBase
+from itd_pin.control.sensors import BaseSensing, BaseSensor, Imu, OpticalTracker, TrackerBase
 from itd_pin.estimation.eskf import EstimatedBase, EstimatorConfig
 from itd_pin.exceptions import InvalidInputError
 
-BASE_SENSING: tuple[str, ...] = ("ideal", "measured", "tracker", "estimator")
+_MEMBERS = {
+    "ideal": lambda measured, imu, tracker, config: BaseSensor(delay=0.0),
+    "measured": lambda measured, imu, tracker, config: measured or BaseSensor(),
+    "tracker": lambda measured, imu, tracker, config: TrackerBase(tracker or OpticalTracker()),
+    "estimator": lambda measured, imu, tracker, config: EstimatedBase(
+        imu or Imu.tactical(), tracker or OpticalTracker(), config or EstimatorConfig()
+    ),
+}
+"""The base sensings by name: each builds its member from :func:`base_sensing`'s parts."""
+
+BASE_SENSING: tuple[str, ...] = tuple(_MEMBERS)
 """``ideal``: the true base state, no delay; ``measured``: the true state delayed, with
 the noise and errors of a :class:`BaseSensor` (the paper's model, the default);
 ``tracker``: the optical tracker alone; ``estimator``: IMU + tracker + Kalman filter."""
@@ -18,7 +28,7 @@ def base_sensing(
     imu: Imu | None = None,
     tracker: OpticalTracker | None = None,
     config: EstimatorConfig | None = None,
-):
+) -> BaseSensing:
     """The base sensing named ``kind`` (one of :data:`BASE_SENSING`).
 
     Args:
@@ -31,14 +41,7 @@ def base_sensing(
     Raises:
         InvalidInputError: unknown ``kind``.
     """
-    if kind == "ideal":
-        return BaseSensor(delay=0.0)
-    if kind == "measured":
-        return measured or BaseSensor()
-    if kind == "tracker":
-        return TrackerBase(tracker or OpticalTracker())
-    if kind == "estimator":
-        return EstimatedBase(
-            imu or Imu.tactical(), tracker or OpticalTracker(), config or EstimatorConfig()
-        )
-    raise InvalidInputError("base_sensing", f"expected one of {BASE_SENSING}, got {kind!r}")
+    member = _MEMBERS.get(kind) if isinstance(kind, str) else None
+    if member is None:
+        raise InvalidInputError("base_sensing", f"expected one of {BASE_SENSING}, got {kind!r}")
+    return member(measured, imu, tracker, config)

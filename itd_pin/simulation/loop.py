@@ -771,7 +771,7 @@ def _setup(robot, base, tool, controller, sensors, plant, duration, seed, settle
             "sample_time",
             f"controller sample {ts:g} s must be a multiple of the plant step {h:g} s",
         )
-    base_delay = getattr(sens.base, "delay", 0.0)  # only the BaseSensor has a pure delay
+    base_delay = sens.base.delay  # [s] the pure delay (0 where the sensing models its own)
     if not _is_multiple(base_delay, h):
         raise InvalidInputError(
             "delay",
@@ -902,8 +902,7 @@ def _settings(run: _Run) -> dict:
         "hold": ctrl.hold,
         "gravity_compensation": ctrl.gravity_compensation,
         "delay_s": run.base_delay,
-        "accel_noise_m_s2": getattr(sens.base, "accel_noise", None),
-        "gyro_noise_rad_s": getattr(sens.base, "gyro_noise", None),
+        **sens.base.noise(),
         "base_sensing": sens.base.settings() if pl.hand_held else None,
         "plant_strut_model": pl.config.strut_model,
         "plant_friction": pl.config.friction is not None,
