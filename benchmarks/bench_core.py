@@ -73,7 +73,7 @@ def _integrator_error(robot: Robot) -> dict:
             "tool_position_m": float(
                 np.abs(got.tool_in_world[:, :3, 3] - ref.tool_in_world[:, :3, 3]).max()
             ),
-            "sliders_m": float(np.abs(got.slider_q - ref.slider_q).max()),
+            "sliders_m": float(np.abs(got.actuator_q - ref.actuator_q).max()),
             "rms_error_relative": abs(got.rms_m() / ref.rms_m() - 1.0),
         }
     return out

@@ -103,13 +103,16 @@ class UrdfLoopError(ItdError, ValueError):
 
 
 class StrokeLimitError(ItdError, ValueError):
-    """A slider would have to move past the end of its stroke.
+    """An actuator (the ITD II: a slider) would have to move past the end of its stroke.
 
     Attributes:
-        slider: Index (0-based) of the first offending slider.
-        position: The actuator position it would need [m].
-        stroke: ``(stroke_min, stroke_max)`` of that slider [m].
+        slider: Index (0-based) of the first offending actuator, in actuator order.
+        position: The actuator position it would need [m] (revolute: [rad]).
+        stroke: ``(stroke_min, stroke_max)`` of that actuator [m] ([rad]).
         sample: Index in the batch, or ``None`` for an unbatched call.
+        actuator: Its joint's name (the message names it), or ``None``: the ITD II's
+            closed forms, which say ``slider <index>``.
+        unit: ``"m"`` or ``"rad"``, the position's.
     """
 
     def __init__(
@@ -119,15 +122,20 @@ class StrokeLimitError(ItdError, ValueError):
         stroke: tuple[float, float],
         sample: int | None = None,
         hint: str = "bring the tool back towards home or pass check_limits=False to compute anyway",
+        actuator: str | None = None,
+        unit: str = "m",
     ) -> None:
         self.slider = slider
         self.position = position
         self.stroke = stroke
         self.sample = sample
+        self.actuator = actuator
+        self.unit = unit
         where = "" if sample is None else f" (batch sample {sample})"
+        who = f"slider {slider}" if actuator is None else f"actuator {actuator}"
         super().__init__(
-            f"outside the workspace{where}: slider {slider} at q = {position:.6g} m, "
-            f"its stroke is [{stroke[0]:.6g}, {stroke[1]:.6g}] m; {hint}"
+            f"outside the workspace{where}: {who} at q = {position:.6g} {unit}, "
+            f"its stroke is [{stroke[0]:.6g}, {stroke[1]:.6g}] {unit}; {hint}"
         )
 
 

@@ -38,9 +38,9 @@ def test_a_gentle_run_stays_inside_every_limit_and_says_so(robot, recwarn):
     assert set(lim) == LIMIT_KEYS and lim["violated"] == []
     # the same numbers as the recorded series, independently
     assert lim["max_force_N"] == np.abs(res.force).max() < lim["force_limit_N"] == 40.0
-    assert lim["max_speed_m_s"] == np.abs(res.slider_qd).max() < 1.0
+    assert lim["max_speed_m_s"] == np.abs(res.actuator_qd).max() < 1.0
     p = robot.params
-    margin = min((res.slider_q - p.stroke_min).min(), (p.stroke_max - res.slider_q).min())
+    margin = min((res.actuator_q - p.stroke_min).min(), (p.stroke_max - res.actuator_q).min())
     assert lim["stroke_margin_m"] == pytest.approx(margin) and lim["stroke_margin_m"] > 0
     assert res.metrics()["limits"] == lim
     assert not [w for w in recwarn if issubclass(w.category, ActuatorLimitWarning)]
@@ -108,3 +108,40 @@ def test_a_delay_as_long_as_the_run_is_refused(robot):
     with pytest.raises(InvalidInputError, match="not shorter than the run") as err:
         simulate(robot, motion.sine("x", 1e-3, 12.0), tool, None, sensors, PLANT, 0.1)
     assert err.value.argument == "delay"
+
+
+def test_a_revolute_actuator_past_its_limit_is_named_in_its_units():
+    """The plant's stroke check names the actuated joint and speaks radians for a motor
+    (the five-bar's ±π), not "slider 0 at q = ... m"."""
+    from itd_pin.exceptions import StrokeLimitError
+    from itd_pin.model.chain import ClosedChain
+    from itd_pin.simulation.plant import Plant
+
+    five = ClosedChain.example("five-bar")
+    plant = Plant(five)
+    q = five.q_reference.copy()
+    q[five.actuated_q[1]] = 4.0
+    with pytest.raises(StrokeLimitError) as err:
+        plant.check_stroke(q, 0.25, "a hint")
+    msg = str(err.value)
+    assert "actuator motor_1 at q = 4 rad, its stroke is [-3.14159, 3.14159] rad" in msg
+    assert (err.value.slider, err.value.actuator, err.value.unit) == (1, "motor_1", "rad")
+
+
+@pytest.mark.filterwarnings("ignore::itd_pin.exceptions.ActuatorLimitWarning")
+def test_saved_runs_keep_their_file_keys(robot, tmp_path):
+    """``actuator_q``/``actuator_qd`` are saved under the format's keys ``slider_q`` and
+    ``slider_qd`` and read back; the old attribute names still read the fields."""
+
+    res = simulate(
+        robot, motion.sine("x", 1e-3, 12.0), motion.StaticPose(robot.params.tool_home_in_base),
+        plant=PlantConfig(step=1e-3), duration=0.02,
+    )  # fmt: skip
+    path = res.save_npz(tmp_path / "run.npz")
+    with np.load(path) as data:
+        assert {"slider_q", "slider_qd"} <= set(data.files)
+        assert not {"actuator_q", "actuator_qd"} & set(data.files)
+    back = SimulationResult.load_npz(path)
+    assert np.array_equal(back.actuator_q, res.actuator_q)
+    assert np.array_equal(back.actuator_qd, res.actuator_qd)
+    assert res.slider_q is res.actuator_q and res.slider_qd is res.actuator_qd

@@ -63,10 +63,10 @@ def test_pinocchio_plant_matches_mujoco_over_0_2_s(strut_model):
     theirs = mj.simulate(forces, 0.2, record_every=50)
     np.testing.assert_allclose(theirs.time, ours.time, atol=1e-12)
     tool_err = np.abs(theirs.tool_in_world[:, :3, 3] - ours.tool_in_world[:, :3, 3]).max()
-    slider_err = np.abs(theirs.actuator_q - ours.slider_q).max()
+    slider_err = np.abs(theirs.actuator_q - ours.actuator_q).max()
     assert tool_err <= 1e-5, tool_err
     assert slider_err <= 1e-5, slider_err
-    assert np.ptp(ours.slider_q, axis=0).max() > 5e-3  # a real motion, not a standstill
+    assert np.ptp(ours.actuator_q, axis=0).max() > 5e-3  # a real motion, not a standstill
 
 
 def _closure_gap_estimate(chain, q, v, forces, solref, solimp) -> float:

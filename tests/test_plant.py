@@ -70,8 +70,8 @@ def test_passive_motion_conserves_energy():
     assert res.ok and res.time[-1] == pytest.approx(2.0)
     assert np.ptp(energy) / energy[0] <= 1e-6
     assert res.max_closure_residual() <= 1e-9
-    assert np.abs(res.slider_v).max() > 1e-3  # it really moved
-    assert np.ptp(res.slider_q, axis=0).max() > 1e-3
+    assert np.abs(res.actuator_v).max() > 1e-3  # it really moved
+    assert np.ptp(res.actuator_q, axis=0).max() > 1e-3
 
 
 def test_friction_dissipates_energy_monotonically():
@@ -108,7 +108,7 @@ def test_closure_residual_stays_below_1e_9_over_10_s_of_shaking(robot):
     assert res.ok and res.time[-1] == pytest.approx(10.0)
     assert res.max_closure_residual() <= 1e-9
     # the base really moved the mechanism
-    assert np.ptp(res.slider_q, axis=0).max() > 1e-4
+    assert np.ptp(res.actuator_q, axis=0).max() > 1e-4
 
 
 def test_base_follows_the_prescribed_motion(robot):
@@ -158,7 +158,7 @@ def test_forces_past_the_stroke(robot):
     assert res.time[-1] < 1.0
     assert np.all(np.isfinite(res.q))
     stroke = robot.params.stroke
-    assert np.all(res.slider_q <= stroke[:, 1] + 1e-12)
+    assert np.all(res.actuator_q <= stroke[:, 1] + 1e-12)
 
 
 class _NaNAfter:

@@ -236,6 +236,6 @@ def test_simulate_runs_rk3_alike_in_both_backends(robot):
         )
         for b in ("python", "compiled")
     }
-    for name in ("tool_in_world", "slider_q", "force"):
+    for name in ("tool_in_world", "actuator_q", "force"):
         ref, got = getattr(out["python"], name), getattr(out["compiled"], name)
         assert np.abs(ref - got).max() <= 1e-11 * np.abs(ref).max(), name

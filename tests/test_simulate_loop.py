@@ -29,8 +29,8 @@ FIELDS = (
     "tool_in_world",
     "base_in_world",
     "tool_error",
-    "slider_q",
-    "slider_qd",
+    "actuator_q",
+    "actuator_qd",
     "force",
     "force_pd",
     "closure_residual",
@@ -235,7 +235,7 @@ def plant_runs(monkeypatch, plant, *args, **kwargs):
 
 
 def assert_same_plant_result(a, b):
-    for name in ("time", "q", "v", "slider_q", "slider_v", "tool_in_world", "forces"):
+    for name in ("time", "q", "v", "actuator_q", "actuator_v", "tool_in_world", "forces"):
         x, y = getattr(a, name), getattr(b, name)
         assert x.shape == y.shape and np.array_equal(x, y), name
     assert np.array_equal(a.closure_residual, b.closure_residual)

@@ -131,7 +131,7 @@ def record(
 
     q0, v0 = plant.initial_state(tool[0], rest[0])
     res = plant.simulate(motion.StaticPose(), forces, duration, q0, v0)
-    pos, force = res.slider_q.copy(), res.forces.copy()
+    pos, force = res.actuator_q.copy(), res.forces.copy()
     if noise:
         rng = np.random.default_rng(seed)
         pos += noise["position_m"] * rng.standard_normal(pos.shape)
@@ -139,7 +139,7 @@ def record(
     vel = acc = None
     if exact:
         zero = __import__("pinocchio").Motion.Zero()
-        vel = res.slider_v
+        vel = res.actuator_v
         acc = np.array([plant.acceleration(q, v, f, zero)[idx.slider_v]
                         for q, v, f in zip(res.q, res.v, res.forces, strict=True)])  # fmt: skip
     return Recording(res.time, pos, force, vel, acc, force_hold=not exact), res

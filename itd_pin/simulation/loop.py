@@ -55,7 +55,7 @@ from itd_pin.exceptions import (
 from itd_pin.model.chain import ClosedChain
 from itd_pin.motion import AXES, CirclePath, MultiSine
 from itd_pin.simulation.engine import NoBar, Stepper, clip_forces
-from itd_pin.simulation.plant import IntegrationError, Plant, PlantConfig
+from itd_pin.simulation.plant import IntegrationError, Plant, PlantConfig, actuator_kinds
 from itd_pin.state import BodyState
 
 _TOL = 1e-9
@@ -101,8 +101,9 @@ class SimulationResult:
         tool_error: (n, 6) tool pose error in the world: position [m], rotation vector [rad]
             (the metrics use the chain's task axes, ``settings["task_axes"]``; all six
             when absent).
-        slider_q, slider_qd: (n, n_a) true actuator positions [m or rad] and velocities
-            [m/s or rad/s] (the ITD II's sliders).
+        actuator_q, actuator_qd: (n, n_a) true positions [m or rad] and velocities
+            [m/s or rad/s] of the actuated joints (``slider_q``, ``slider_qd``: their old
+            names; the saved files keep those keys).
         q_d: (n, n_a) [m or rad] references.
         force, force_pd, force_ff: (n, n_a) [N or N m] actuator forces held from each
             sample on.
@@ -118,8 +119,8 @@ class SimulationResult:
     tool_desired: np.ndarray
     base_in_world: np.ndarray
     tool_error: np.ndarray
-    slider_q: np.ndarray
-    slider_qd: np.ndarray
+    actuator_q: np.ndarray
+    actuator_qd: np.ndarray
     q_d: np.ndarray
     force: np.ndarray
     force_pd: np.ndarray
@@ -129,6 +130,16 @@ class SimulationResult:
     settings: dict = field(default_factory=dict)
     status: str = "ok"
     q: np.ndarray | None = None
+
+    @property
+    def slider_q(self) -> np.ndarray:
+        """``actuator_q`` (deprecated name)."""
+        return self.actuator_q
+
+    @property
+    def slider_qd(self) -> np.ndarray:
+        """``actuator_qd`` (deprecated name)."""
+        return self.actuator_qd
 
     @property
     def tool_target(self) -> np.ndarray:
@@ -262,13 +273,13 @@ class SimulationResult:
         lo = _limit_array(lim["stroke_min_m"], -np.inf)
         hi = _limit_array(lim["stroke_max_m"], np.inf)
         max_force = float(np.abs(self.force).max())
-        max_speed = float(np.abs(self.slider_qd).max())
-        margin = float(np.minimum(self.slider_q - lo, hi - self.slider_q).min())
+        max_speed = float(np.abs(self.actuator_qd).max())
+        margin = float(np.minimum(self.actuator_q - lo, hi - self.actuator_q).min())
         violated = []
         peak_force = np.abs(self.force).max(axis=0)
         if np.any(peak_force > _limit_array(lim["force_N"], np.inf) * (1 + 1e-12)):
             violated.append("force")
-        if np.any(np.abs(self.slider_qd).max(axis=0) > _limit_array(lim["speed_m_s"], np.inf)):
+        if np.any(np.abs(self.actuator_qd).max(axis=0) > _limit_array(lim["speed_m_s"], np.inf)):
             violated.append("speed")
         if margin < 0:
             violated.append("stroke")
@@ -313,8 +324,8 @@ class SimulationResult:
         "tool_desired",
         "base_in_world",
         "tool_error",
-        "slider_q",
-        "slider_qd",
+        "actuator_q",
+        "actuator_qd",
         "q_d",
         "force",
         "force_pd",
@@ -326,7 +337,7 @@ class SimulationResult:
         """Write every series and the settings to ``path`` (.npz), atomically."""
         path = Path(path)
         buf = io.BytesIO()
-        arrays = {name: getattr(self, name) for name in self._ARRAYS}
+        arrays = {_NPZ_KEYS.get(name, name): getattr(self, name) for name in self._ARRAYS}
         arrays.update({f"ff_{k}": v for k, v in self.ff_components.items()})
         meta = {"settings": self.settings, "status": self.status}
         np.savez_compressed(buf, meta=np.array(json.dumps(meta)), **arrays)
@@ -342,7 +353,7 @@ class SimulationResult:
         try:
             with np.load(Path(path), allow_pickle=False) as data:
                 meta = json.loads(str(data["meta"]))
-                arrays = {name: data[name] for name in cls._ARRAYS}
+                arrays = {name: data[_NPZ_KEYS.get(name, name)] for name in cls._ARRAYS}
                 comps = {k[3:]: data[k] for k in data.files if k.startswith("ff_")}
         except (OSError, KeyError, ValueError) as exc:
             raise InvalidInputError("path", f"{path} is not a saved simulation ({exc})") from None
@@ -375,7 +386,7 @@ class SimulationResult:
         cols = ["t"]
         cols += [f"err_{a}" for a in AXES]
         cols += [f"base_{a}" for a in ("x", "y", "z")]
-        n_a = self.slider_q.shape[1]
+        n_a = self.actuator_q.shape[1]
         cols += [f"q{i}" for i in range(n_a)] + [f"q_d{i}" for i in range(n_a)]
         cols += [f"F{i}" for i in range(n_a)] + [f"F_ff{i}" for i in range(n_a)]
         data = np.column_stack(
@@ -383,7 +394,7 @@ class SimulationResult:
                 self.time,
                 self.tool_error,
                 self.base_in_world[:, :3, 3],
-                self.slider_q,
+                self.actuator_q,
                 self.q_d,
                 self.force,
                 self.force_ff,
@@ -392,6 +403,11 @@ class SimulationResult:
         buf = io.StringIO()
         np.savetxt(buf, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
         return write_text_atomic(path, buf.getvalue())
+
+
+_NPZ_KEYS = {"actuator_q": "slider_q", "actuator_qd": "slider_qd"}
+"""The saved file's keys of the fields renamed since the format was fixed (.npz files
+written before and after read alike)."""
 
 
 def _limit_array(value, missing: float) -> np.ndarray:
@@ -427,10 +443,7 @@ def _limit_settings(limits) -> dict:
 def actuator_units(chain: ClosedChain) -> dict:
     """Units of a chain's actuator force, speed and position: ``N, m/s, m`` (prismatic),
     ``N m, rad/s, rad`` (revolute), both where the chain mixes them."""
-    names = [chain.model.joints[chain.model.getJointId(a)].shortname() for a in chain.actuated]
-    # Pinocchio's one-DOF joints: JointModelRX/RY/RZ, RevoluteUnaligned, RUBX...; PX/PY/PZ,
-    # PrismaticUnaligned
-    kinds = {"prismatic" if n.startswith("JointModelP") else "revolute" for n in names}
+    kinds = set(actuator_kinds(chain))
     units = {"prismatic": ("N", "m/s", "m"), "revolute": ("N m", "rad/s", "rad")}
     if len(kinds) == 1:
         force, speed, position = units[kinds.pop()]
@@ -526,9 +539,11 @@ def _outside_workspace(exc: ItdError, times: np.ndarray, hand_held: bool) -> Inv
         why = f"strut {exc.strut} would be {exc.excess * 1e3:.3g} mm too short"
     elif isinstance(exc, StrokeLimitError):
         lo, hi = exc.stroke
+        who = f"slider {exc.slider}" if exc.actuator is None else f"actuator {exc.actuator}"
+        scale, unit = (1e3, "mm") if exc.unit == "m" else (1.0, exc.unit)
         why = (
-            f"slider {exc.slider} would need q = {exc.position * 1e3:.4g} mm, its stroke is "
-            f"[{lo * 1e3:.4g}, {hi * 1e3:.4g}] mm"
+            f"{who} would need q = {exc.position * scale:.4g} {unit}, its stroke is "
+            f"[{lo * scale:.4g}, {hi * scale:.4g}] {unit}"
         )
     elif isinstance(exc, AssemblyError):
         why = f"inverse kinematics stopped at a residual of {exc.residual:.3g}"
@@ -860,7 +875,7 @@ def _result(run: _Run, tool_states: BodyState, plan, rec: _Record) -> Simulation
     pl = run.plant
     m = rec.q.shape[0]
     tool_in_world, base_in_world = pl.pose_series(rec.q)
-    slider_q, slider_qd = pl.actuator_series(rec.q, rec.v)
+    actuator_q, actuator_qd = pl.actuator_series(rec.q, rec.v)
     desired = tool_states.pose[:m]
     return SimulationResult(
         time=run.times[:m],
@@ -868,8 +883,8 @@ def _result(run: _Run, tool_states: BodyState, plan, rec: _Record) -> Simulation
         tool_desired=desired,
         base_in_world=base_in_world,
         tool_error=_pose_error(tool_in_world, desired),
-        slider_q=slider_q,
-        slider_qd=slider_qd,
+        actuator_q=actuator_q,
+        actuator_qd=actuator_qd,
         q_d=plan.q_d[:m],
         force=rec.f,
         force_pd=rec.fpd,

@@ -178,16 +178,16 @@ class Friction:
             **out,
         )
 
-    def force(self, slider_velocity: np.ndarray) -> np.ndarray:
+    def force(self, actuator_velocity: np.ndarray) -> np.ndarray:
         """Friction force on each actuator [N or N m] for its velocity [m/s or rad/s]."""
         static = self.coulomb
         if self.stribeck.any():
             static = static + self.stribeck * np.exp(
-                -((slider_velocity / self.stribeck_velocity) ** 2)
+                -((actuator_velocity / self.stribeck_velocity) ** 2)
             )
         return -(
-            self.viscous * slider_velocity
-            + static * np.tanh(slider_velocity / self.smoothing_velocity)
+            self.viscous * actuator_velocity
+            + static * np.tanh(actuator_velocity / self.smoothing_velocity)
         )
 
 
@@ -254,8 +254,8 @@ class PlantResult:
     Attributes:
         time: (n,) [s].
         q: (n, nq), v: (n, nv) Pinocchio states.
-        slider_q: (n, n_a) [m or rad], slider_v: (n, n_a) [m/s or rad/s] actuator
-            positions and velocities.
+        actuator_q: (n, n_a) [m or rad], actuator_v: (n, n_a) [m/s or rad/s] the actuated
+            joints' positions and velocities (``slider_q``, ``slider_v``: their old names).
         tool_in_world: (n, 4, 4) tool poses.
         closure_residual: (n,) [m] largest closure gap after projection.
         forces: (n, n_a) [N or N m] actuator forces applied over the following step.
@@ -266,13 +266,23 @@ class PlantResult:
     time: np.ndarray
     q: np.ndarray
     v: np.ndarray
-    slider_q: np.ndarray
-    slider_v: np.ndarray
+    actuator_q: np.ndarray
+    actuator_v: np.ndarray
     tool_in_world: np.ndarray
     closure_residual: np.ndarray
     forces: np.ndarray
     status: str = "ok"
     message: str = ""
+
+    @property
+    def slider_q(self) -> np.ndarray:
+        """``actuator_q`` (deprecated name)."""
+        return self.actuator_q
+
+    @property
+    def slider_v(self) -> np.ndarray:
+        """``actuator_v`` (deprecated name)."""
+        return self.actuator_v
 
     @property
     def ok(self) -> bool:
@@ -282,6 +292,15 @@ class PlantResult:
     def max_closure_residual(self) -> float:
         """[m] largest closure gap over the run."""
         return float(self.closure_residual.max())
+
+
+def actuator_kinds(chain: ClosedChain) -> tuple[str, ...]:
+    """``"prismatic"`` or ``"revolute"`` for each of the chain's actuated joints."""
+    model = chain.model
+    names = [model.joints[model.getJointId(a)].shortname() for a in chain.actuated]
+    # Pinocchio's one-DOF joints: JointModelRX/RY/RZ, RevoluteUnaligned, RUBX...; PX/PY/PZ,
+    # PrismaticUnaligned
+    return tuple("prismatic" if n.startswith("JointModelP") else "revolute" for n in names)
 
 
 def plant_chain(robot, config: PlantConfig) -> ClosedChain:
@@ -722,7 +741,10 @@ class Plant:
             if not outside.any():  # inside every actuator's own range after all
                 return
             i = int(np.argmax(outside))
-            raise StrokeLimitError(i, float(sq[i]), tuple(stroke[i]), hint=hint)
+            raise StrokeLimitError(
+                i, float(sq[i]), tuple(stroke[i]), hint=hint, actuator=self.chain.actuated[i],
+                unit="m" if actuator_kinds(self.chain)[i] == "prismatic" else "rad",
+            )  # fmt: skip
 
     def stroke_violation(self, qs: np.ndarray) -> int:
         """Row of the first configuration of ``qs`` (k, nq) with an actuator outside its
@@ -860,8 +882,8 @@ class Plant:
             time=np.array(rec_t),
             q=qs,
             v=vs,
-            slider_q=act.reshape(len(qs), self.n_actuated),
-            slider_v=vs[:, self._act_v],
+            actuator_q=act.reshape(len(qs), self.n_actuated),
+            actuator_v=vs[:, self._act_v],
             tool_in_world=tool,
             closure_residual=np.array(rec_r),
             forces=np.array(rec_f),
