@@ -161,3 +161,59 @@ def local_motion(state: BodyState) -> tuple[pin.Motion, pin.Motion]:
         [w[1] * v[2] - w[2] * v[1], w[2] * v[0] - w[0] * v[2], w[0] * v[1] - w[1] * v[0]]
     )
     return twist, pin.Motion(acc_classical.linear - w_cross_v, acc_classical.angular)
+
+
+# The hand's motion in the free-flyer root's coordinates (Pinocchio's conventions: XYZQUAT,
+# body twist, spatial acceleration), the one conversion for the plant (src/itd_state.cpp has
+# the compiled kernels'). A single state and a batch keep their own arithmetic (the matrix
+# products of local_motion, an einsum over the batch): each rounds as the results it feeds
+# always have, so every run stays bit for bit what it was.
+
+
+def root_coordinates_of(state: BodyState) -> tuple[np.ndarray, np.ndarray, pin.Motion]:
+    """One state's XYZQUAT (7,), body twist (6,) and spatial acceleration (``pin.Motion``,
+    local frame) (:func:`local_motion`)."""
+    nu, acc = local_motion(state)
+    return pin.SE3ToXYZQUAT(pin.SE3(state.pose)), nu.vector, acc
+
+
+def root_coordinates(states: BodyState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A batch's XYZQUAT (k, 7), body twists and spatial accelerations (k, 6), local frame
+    (:func:`local_motion` of each state, vectorised)."""
+    rot_t = np.swapaxes(states.pose[:, :3, :3], 1, 2)
+    lin = np.einsum("kij,kj->ki", rot_t, states.twist[:, :3])
+    ang = np.einsum("kij,kj->ki", rot_t, states.twist[:, 3:])
+    acc_lin = np.einsum("kij,kj->ki", rot_t, states.acceleration[:, :3])
+    acc_ang = np.einsum("kij,kj->ki", rot_t, states.acceleration[:, 3:])
+    # spatial = classical - omega x v (body frame)
+    acc_lin = acc_lin - np.cross(ang, lin)
+    return xyzquat_batch(states.pose), np.c_[lin, ang], np.c_[acc_lin, acc_ang]
+
+
+def xyzquat_batch(poses: np.ndarray) -> np.ndarray:
+    """(k, 7) ``pin.SE3ToXYZQUAT`` of (k, 4, 4) poses, bit for bit, in one vectorised pass.
+
+    Pinocchio converts one pose per call (about 1.5 µs from Python); this is its
+    rotation-to-quaternion conversion (Eigen's: trace ``m00 + (m11 + m22)``, the
+    ``trace > 0`` branch) over the batch, with the rare other rotations (angle beyond
+    about 2π/3) left to Pinocchio itself. ``tests/test_simulate_loop.py`` holds it to
+    ``pin.SE3ToXYZQUAT``.
+    """
+    poses = np.asarray(poses, dtype=float)
+    rot = poses[:, :3, :3]
+    out = np.empty((poses.shape[0], 7))
+    out[:, :3] = poses[:, :3, 3]
+    trace = rot[:, 0, 0] + (rot[:, 1, 1] + rot[:, 2, 2])
+    pos = trace > 0
+    r = rot[pos]
+    t = np.sqrt(trace[pos] + 1.0)
+    quat = np.empty((r.shape[0], 4))
+    quat[:, 3] = 0.5 * t
+    t = 0.5 / t
+    quat[:, 0] = (r[:, 2, 1] - r[:, 1, 2]) * t
+    quat[:, 1] = (r[:, 0, 2] - r[:, 2, 0]) * t
+    quat[:, 2] = (r[:, 1, 0] - r[:, 0, 1]) * t
+    out[pos, 3:] = quat
+    for k in np.flatnonzero(~pos):
+        out[k] = pin.SE3ToXYZQUAT(pin.SE3(poses[k]))
+    return out

@@ -172,7 +172,7 @@ def test_batched_xyzquat_is_pinocchios_bit_for_bit():
     small and large rotations (both branches), slightly non-orthonormal ones."""
     import pinocchio as pin
 
-    from itd_pin.simulation.plant import xyzquat_batch
+    from itd_pin.state import xyzquat_batch
 
     rng = np.random.default_rng(5)
     poses = np.tile(np.eye(4), (3000, 1, 1))

@@ -62,7 +62,7 @@ from itd_pin.model import closures
 from itd_pin.model.chain import FD_MAX_ITER, FD_MU, ClosedChain
 from itd_pin.simulation.engine import Stepper
 from itd_pin.simulation.integrators import INTEGRATORS, combine, integrator
-from itd_pin.state import BodyState, local_motion
+from itd_pin.state import BodyState, root_coordinates, root_coordinates_of
 
 MAX_STEP = 1e-3
 """[s] largest plant step accepted: the 1 kHz control loop must be resolved."""
@@ -452,8 +452,7 @@ class Plant:
                 raise InvalidInputError("state", "motion.state(t) must return one BodyState")
         except InvalidInputError as exc:
             raise TrajectoryError(str(exc), t) from None
-        nu, acc = local_motion(state)
-        return pin.SE3ToXYZQUAT(pin.SE3(state.pose)), nu.vector, acc
+        return root_coordinates_of(state)
 
     def _set_base(self, q, v, base) -> None:
         if base is not None:
@@ -580,14 +579,7 @@ class Plant:
                 batch = states(times)
             except InvalidInputError as exc:
                 raise TrajectoryError(str(exc), float(times[0])) from None
-            rot_t = np.swapaxes(batch.pose[:, :3, :3], 1, 2)
-            lin = np.einsum("kij,kj->ki", rot_t, batch.twist[:, :3])
-            ang = np.einsum("kij,kj->ki", rot_t, batch.twist[:, 3:])
-            acc_lin = np.einsum("kij,kj->ki", rot_t, batch.acceleration[:, :3])
-            acc_ang = np.einsum("kij,kj->ki", rot_t, batch.acceleration[:, 3:])
-            # spatial = classical - omega x v (body frame)
-            acc_lin = acc_lin - np.cross(ang, lin)
-            return xyzquat_batch(batch.pose), np.c_[lin, ang], np.c_[acc_lin, acc_ang]
+            return root_coordinates(batch)
         rows = [self._base(motion, float(tk)) for tk in times]
         return (
             np.array([r[0] for r in rows]),
@@ -939,35 +931,6 @@ class Plant:
             pin.computeKineticEnergy(self.model, self.data, q, v)
             + pin.computePotentialEnergy(self.model, self.data, q)
         )
-
-
-def xyzquat_batch(poses: np.ndarray) -> np.ndarray:
-    """(k, 7) ``pin.SE3ToXYZQUAT`` of (k, 4, 4) poses, bit for bit, in one vectorised pass.
-
-    Pinocchio converts one pose per call (about 1.5 µs from Python); this is its
-    rotation-to-quaternion conversion (Eigen's: trace ``m00 + (m11 + m22)``, the
-    ``trace > 0`` branch) over the batch, with the rare other rotations (angle beyond
-    about 2π/3) left to Pinocchio itself. ``tests/test_simulate_loop.py`` holds it to
-    ``pin.SE3ToXYZQUAT``.
-    """
-    poses = np.asarray(poses, dtype=float)
-    rot = poses[:, :3, :3]
-    out = np.empty((poses.shape[0], 7))
-    out[:, :3] = poses[:, :3, 3]
-    trace = rot[:, 0, 0] + (rot[:, 1, 1] + rot[:, 2, 2])
-    pos = trace > 0
-    r = rot[pos]
-    t = np.sqrt(trace[pos] + 1.0)
-    quat = np.empty((r.shape[0], 4))
-    quat[:, 3] = 0.5 * t
-    t = 0.5 / t
-    quat[:, 0] = (r[:, 2, 1] - r[:, 1, 2]) * t
-    quat[:, 1] = (r[:, 0, 2] - r[:, 2, 0]) * t
-    quat[:, 2] = (r[:, 1, 0] - r[:, 0, 1]) * t
-    out[pos, 3:] = quat
-    for k in np.flatnonzero(~pos):
-        out[k] = pin.SE3ToXYZQUAT(pin.SE3(poses[k]))
-    return out
 
 
 _STEP_ERRORS = (
