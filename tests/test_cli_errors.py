@@ -12,6 +12,7 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -33,6 +34,7 @@ def workdir(tmp_path, monkeypatch):
 
 
 SIM = ["simulate", "--duration", "0.2"]
+FIVE_BAR = str(Path(__file__).resolve().parents[1] / "urdf" / "five-bar.urdf")
 J = "out/run.json"  # inside a folder the run would have to create
 CASES = [
     # (argv, status, words in the one stderr line)
@@ -65,6 +67,8 @@ CASES = [
     (["reproduce", "--out", "afile"], 2, "--out afile: exists and is not a folder"),
     (["urdf", "--out", "."], 2, "--out .: is a folder"),
     (["frobnicate"], 2, "invalid choice: 'frobnicate'"),
+    ([*SIM, "--robot", FIVE_BAR, "--actuated", "motor_0,motor_1"], 2, "--tool-frame: name the"),
+    ([*SIM, "--robot", "delta", "--tool-frame", "t"], 2, "--tool-frame: describes a robot file"),
     (["identify", "--simulate", "--seed", "-1"], 2, "--seed: must be >= 0, got -1"),
     (["identify", "--simulate", "--report", "afile"], 2, "--report: needs --simulate --fig4"),
 ]

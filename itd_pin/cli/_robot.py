@@ -57,6 +57,15 @@ def robot_entry(args: argparse.Namespace):
     )
 
 
+def require_tool(system) -> None:
+    """Refuse a chain without a tool frame and task axes (the loop and its study need them),
+    in the CLI's words: the library's error asks for ``tool=``, here ``--tool-frame``."""
+    from itd_pin.model.chain import ClosedChain
+
+    if isinstance(system, ClosedChain) and (system.tool_frame is None or not system.task_axes):
+        raise InvalidInputError("--tool-frame", "name the robot's tool frame (and --task-axes)")
+
+
 def no_path_options(args: argparse.Namespace) -> None:
     """Refuse the options that describe a robot file when ``--robot`` names a robot."""
     for dest, flag in _PATH_OPTIONS:

@@ -6,9 +6,8 @@ import argparse
 
 from itd_pin._io import write_text_atomic
 from itd_pin.cli._common import wrote
-from itd_pin.cli._robot import robot_entry, robot_names, robot_options
+from itd_pin.cli._robot import require_tool, robot_entry, robot_names, robot_options
 from itd_pin.cli._study import run_study, study_options
-from itd_pin.exceptions import InvalidInputError
 
 NAME = "fidelity"
 HELP = "model-fidelity benchmark: feed-forward models x plants"
@@ -34,8 +33,7 @@ def run(args: argparse.Namespace) -> int:
 
     from itd_pin.experiments import chain_fidelity
 
-    if system.tool_frame is None or not system.task_axes:
-        raise InvalidInputError("--tool-frame", "name the robot's tool frame (and --task-axes)")
+    require_tool(system)
     spec = args.robot
     if args.robot not in robot_names():
         spec = {

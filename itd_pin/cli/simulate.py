@@ -9,6 +9,7 @@ from itd_pin._validation import plain
 from itd_pin.cli._common import SEED, number, output_option, wrote
 from itd_pin.cli._robot import (
     registered,
+    require_tool,
     robot_entry,
     robot_names,
     robot_options,
@@ -173,12 +174,9 @@ def _stimulus(args):
 def _simulate_robot(args: argparse.Namespace):
     """``(system, hand_held, home)`` of ``simulate --robot`` (its registry entry's); ``home``
     is the tool's pose in the root; what the robot does not have is refused."""
-    from itd_pin.model.chain import ClosedChain
-
     entry = robot_entry(args)
     system = entry.system()
-    if isinstance(system, ClosedChain) and (system.tool_frame is None or not system.task_axes):
-        raise InvalidInputError("--tool-frame", "name the robot's tool frame (and --task-axes)")
+    require_tool(system)
     if not entry.strut_models and args.plant_struts != strut_models()[0]:
         with_struts = [n for n in robot_names() if registered(n).strut_models]
         raise InvalidInputError(
