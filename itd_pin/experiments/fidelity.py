@@ -308,7 +308,10 @@ def _mn(x):
 
 
 def doc(res: dict) -> str:
-    """``docs/FIDELITY.md``, numbers generated from the results."""
+    """``docs/FIDELITY.md``, numbers generated from the results.
+
+    One function on purpose: the document's prose in reading order, each number in its sentence.
+    """
     f = res["findings"]
     same = f["ideal_closed_form_vs_pinocchio_lumped_db"]
     rot = f["rotation_cost_of_dropping_velocity_terms_db"]

@@ -168,38 +168,13 @@ DELAYS = tuple(k * 1e-3 for k in range(11))
 QUICK_DELAYS = (0.0, 2e-3, 4e-3, 6e-3)
 
 
-def run_case(case: dict, params: RobotParams | None = None, keep_series: bool = False) -> dict:
-    """Run one closed-loop case; a pure function of its arguments (picklable, for executors).
-
-    ``case`` keys: ``experiment`` (fig4..fig9), ``ff`` (feed-forward model),
-    optional ``omega``, ``delay`` (the sensor's), ``duration``, ``seed``, ``amplitude``,
-    ``pivot_height`` (fig6: [m] of the rotation axis above the slider joints; default the
-    base origin), ``gyro_noise`` (fig9), ``profile``
-    (a :class:`Profile`'s name or ``as_dict()``; default ``"device"``, whose slider
-    mass is used unless ``params`` is given).
-
-    Returns:
-        ``{"case", "transfer" (stimulus axis; None for fig9), "amplitude" (error
-        amplitude on the stimulus axis [m or rad]), "status", "mean_m", "std_m"
-        (fig9), "components_rms" (actuator 1, steady state), "result" (the
-        SimulationResult when ``keep_series``)}``.
-    """
+def _scenario(case: dict, robot, prof, exp: str, duration: float) -> tuple:
+    """One case's base motion, tool path, sensors and settling time [s] (``run_case``'s set-up)."""
     from itd_pin import motion
     from itd_pin.control.sensors import BaseSensor, Sensors
-    from itd_pin.exceptions import ItdError
-    from itd_pin.motion import AXES
-    from itd_pin.robots.itd2.robot import Robot
-    from itd_pin.simulation.loop import simulate
-    from itd_pin.simulation.plant import PlantConfig
 
-    exp = case["experiment"]
-    prof = profile(case.get("profile", "device"))
-    robot = Robot(params or prof.params())
     home = robot.params.tool_home_in_base
     delay = case.get("delay", prof.sensor_delay)
-    ctrl = prof.controller(case["ff"], case.get("omega", COMMON["omega"]))
-    plant = PlantConfig(strut_model=COMMON["plant_struts"], step=COMMON["plant_step"])
-    duration = case.get("duration", DURATIONS[exp])
     if exp == "fig9":
         base = motion.tremor(seed=0)
         tool = motion.CirclePath(
@@ -221,15 +196,14 @@ def run_case(case: dict, params: RobotParams | None = None, keep_series: bool = 
         tool = motion.StaticPose(home)
         sensors = Sensors(BaseSensor(delay=delay))
         settle = max(duration / 3.0, min(0.5, duration / 2.0))
-    out = {"case": dict(case), "transfer": None, "amplitude": None, "status": "ok"}
-    try:
-        res = simulate(
-            robot, base, tool, ctrl, sensors, plant, duration, seed=case.get("seed", 0),
-            settle=settle, progress=False,
-        )  # fmt: skip
-    except ItdError as exc:
-        out["status"] = f"{type(exc).__name__}: {exc}"
-        return out
+    return base, tool, sensors, settle
+
+
+def _measure(out: dict, res, case: dict, tool, robot) -> None:
+    """Add one run's measurements to ``out`` (``run_case``'s result; keys as documented there)."""
+    from itd_pin.motion import AXES
+
+    exp = case["experiment"]
     if exp == "fig9":
         out["mean_m"], out["std_m"] = res.circle_error()
         out["circle"] = circle_errors(res, tool, robot.params.drill_length)
@@ -253,6 +227,46 @@ def run_case(case: dict, params: RobotParams | None = None, keep_series: bool = 
 
     out["velocity_rms"] = rms_of_sum(("coriolis", "centripetal"))  # actuator 1
     out["inertial_rms"] = rms_of_sum(("tool_inertial", "slider_inertial"))
+
+
+def run_case(case: dict, params: RobotParams | None = None, keep_series: bool = False) -> dict:
+    """Run one closed-loop case; a pure function of its arguments (picklable, for executors).
+
+    ``case`` keys: ``experiment`` (fig4..fig9), ``ff`` (feed-forward model),
+    optional ``omega``, ``delay`` (the sensor's), ``duration``, ``seed``, ``amplitude``,
+    ``pivot_height`` (fig6: [m] of the rotation axis above the slider joints; default the
+    base origin), ``gyro_noise`` (fig9), ``profile``
+    (a :class:`Profile`'s name or ``as_dict()``; default ``"device"``, whose slider
+    mass is used unless ``params`` is given).
+
+    Returns:
+        ``{"case", "transfer" (stimulus axis; None for fig9), "amplitude" (error
+        amplitude on the stimulus axis [m or rad]), "status", "mean_m", "std_m"
+        (fig9), "components_rms" (actuator 1, steady state), "result" (the
+        SimulationResult when ``keep_series``)}``.
+    """
+    from itd_pin.exceptions import ItdError
+    from itd_pin.robots.itd2.robot import Robot
+    from itd_pin.simulation.loop import simulate
+    from itd_pin.simulation.plant import PlantConfig
+
+    exp = case["experiment"]
+    prof = profile(case.get("profile", "device"))
+    robot = Robot(params or prof.params())
+    ctrl = prof.controller(case["ff"], case.get("omega", COMMON["omega"]))
+    plant = PlantConfig(strut_model=COMMON["plant_struts"], step=COMMON["plant_step"])
+    duration = case.get("duration", DURATIONS[exp])
+    base, tool, sensors, settle = _scenario(case, robot, prof, exp, duration)
+    out = {"case": dict(case), "transfer": None, "amplitude": None, "status": "ok"}
+    try:
+        res = simulate(
+            robot, base, tool, ctrl, sensors, plant, duration, seed=case.get("seed", 0),
+            settle=settle, progress=False,
+        )  # fmt: skip
+    except ItdError as exc:
+        out["status"] = f"{type(exc).__name__}: {exc}"
+        return out
+    _measure(out, res, case, tool, robot)
     if keep_series:
         out["result"] = res
     return out

@@ -134,6 +134,8 @@ def physically_consistent(
     data do not see). Starts from the prior moved (least scaled change) onto the WLS
     base parameters, each body projected onto physical inertias.
 
+    One function on purpose: the residual and Jacobian are closures over the scaling set up here.
+
     Args:
         w: (m, r) base regressor; ``f`` (m,) forces; ``weights`` (m,) WLS row weights.
         k_mat: (r, n) the standard-to-base mapping ``K``.
