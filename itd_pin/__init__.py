@@ -10,12 +10,13 @@ The top level is the closed loop and its parts, for any closed chain:
   :mod:`motion` (hand motions and tool paths);
 * the loop: :func:`simulate` → :class:`SimulationResult`, with its
   :class:`Controller` (:class:`ControllerConfig`; the robot's :class:`ControlModel`),
-  its :class:`Plant` (:class:`PlantConfig`; :class:`MujocoPlant` for cross-checks),
+  its :class:`Plant` (:class:`PlantConfig`, its integrator a registered :class:`Tableau`;
+  :class:`MujocoPlant` for cross-checks),
   its feed-forward (a :class:`FeedForward` member, by name from the registry of
   :mod:`itd_pin.control.feedforward` or an instance), its sensors (:class:`Sensors`,
-  :class:`BaseSensor`, :class:`SliderSensor`, :class:`Imu`, :class:`OpticalTracker`) and
-  base-state estimator (:func:`base_sensing`, :class:`BaseStateFilter`,
-  :class:`EstimatorConfig`);
+  :class:`BaseSensing` and its members :class:`BaseSensor`, :class:`SliderSensor`,
+  :class:`Imu`, :class:`OpticalTracker`) and base-state estimator (:func:`base_sensing`,
+  :class:`BaseStateFilter`, :class:`EstimatorConfig`);
 * robots known by name (:class:`RobotEntry`, :func:`register_robot`: the CLI's
   ``--robot``);
 * the viewer (:class:`Viewer`, meshcat) and the exceptions (one base, :class:`ItdError`).
@@ -59,8 +60,10 @@ _LAZY = {
     "PlantConfig": "itd_pin.simulation.plant",
     "PlantResult": "itd_pin.simulation.plant",
     "Friction": "itd_pin.simulation.plant",
+    "Tableau": "itd_pin.simulation.integrators",
     "MujocoPlant": "itd_pin.simulation.mujoco_plant",
     "Sensors": "itd_pin.control.sensors",
+    "BaseSensing": "itd_pin.control.sensors",
     "BaseSensor": "itd_pin.control.sensors",
     "SliderSensor": "itd_pin.control.sensors",
     "Imu": "itd_pin.control.sensors",
@@ -144,7 +147,14 @@ if TYPE_CHECKING:
         PinocchioControlModel,
     )
     from itd_pin.control.feedforward.protocol import FeedForward
-    from itd_pin.control.sensors import BaseSensor, Imu, OpticalTracker, Sensors, SliderSensor
+    from itd_pin.control.sensors import (
+        BaseSensing,
+        BaseSensor,
+        Imu,
+        OpticalTracker,
+        Sensors,
+        SliderSensor,
+    )
     from itd_pin.dynamics.closed_loop import closed_loop_inverse_dynamics
     from itd_pin.dynamics.forces import ClosedLoopForces
     from itd_pin.estimation.eskf import BaseStateFilter, EstimatedBase, EstimatorConfig
@@ -172,6 +182,7 @@ if TYPE_CHECKING:
     from itd_pin.model.loader import ClosedLoopModel, LoopClosure, load_closed_loop_model
     from itd_pin.registry import RobotEntry, register_robot
     from itd_pin.robots.itd2.robot import Robot
+    from itd_pin.simulation.integrators import Tableau
     from itd_pin.simulation.loop import SimulationResult, simulate
     from itd_pin.simulation.mujoco_plant import MujocoPlant
     from itd_pin.simulation.plant import (
@@ -191,6 +202,7 @@ __all__ = [
     "ActuationError",
     "ActuatorLimitWarning",
     "AssemblyError",
+    "BaseSensing",
     "BaseSensor",
     "BaseStateFilter",
     "BodyState",
@@ -231,6 +243,7 @@ __all__ = [
     "SingularityError",
     "SliderSensor",
     "StrokeLimitError",
+    "Tableau",
     "TrajectoryError",
     "UnreachablePoseError",
     "UrdfLoopError",
