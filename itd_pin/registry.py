@@ -48,7 +48,6 @@ class RobotEntry:
             ``closed_chain(config)`` and ``control_model()``).
         hand_held: The root is hand-held (a free-flyer moved by the hand): base motion,
             base sensing and estimation apply; else the root is fixed in the world.
-        feedforward: The default feed-forward name (one of :meth:`feedforward_models`).
         strut_models: The robot's own plant variants (the ITD II's ``"lumped"`` /
             ``"distributed"`` struts), the first the default; empty: none.
         urdf: ``urdf(strut_model) -> str``: the generated URDF text (``strut_model``
@@ -61,7 +60,6 @@ class RobotEntry:
     description: str
     build: Callable[[], object]
     hand_held: bool
-    feedforward: str = "pinocchio"
     strut_models: tuple[str, ...] = ()
     urdf: Callable[[str | None], str] | None = None
     home: Callable[[object], np.ndarray] | None = None
@@ -92,6 +90,14 @@ class RobotEntry:
             return self.home(system)
         chain = self.chain(system)
         return chain.tool_pose(chain.q_reference)
+
+    def default_feedforward(self, system=None) -> str:
+        """The feed-forward ``ControllerConfig(feedforward=None)`` picks for the robot (the
+        feed-forward registry's :func:`~itd_pin.control.feedforward.default_name`: one
+        source of the default, not a copy)."""
+        from itd_pin.control.feedforward import default_name
+
+        return default_name(self.build() if system is None else system)
 
     def feedforward_models(self, system=None) -> tuple[str, ...]:
         """The feed-forward names the robot offers (:func:`itd_pin.control.feedforward.names`)."""

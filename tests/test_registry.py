@@ -40,7 +40,7 @@ def test_an_entrys_facts_agree_with_its_chain(name):
     assert isinstance(chain, ClosedChain)
     assert entry.hand_held == (chain.root == "free")
     offered = entry.feedforward_models(system)
-    assert entry.feedforward in offered and "none" in offered
+    assert entry.default_feedforward(system) in offered and "none" in offered
     home = entry.tool_home(system)
     assert home.shape == (4, 4)
     np.testing.assert_allclose(chain.tool_pose(chain.q_reference), home, atol=1e-9)
@@ -58,14 +58,14 @@ def test_an_example_entry_is_the_shipped_example(name):
         shipped.task_axes,
     )
     assert entry.urdf_text() == examples.example_urdf(name)
-    assert entry.feedforward == "pinocchio" and entry.strut_models == ()
+    assert entry.default_feedforward() == "pinocchio" and entry.strut_models == ()
 
 
 def test_the_itd2_entry_is_the_robot_with_its_closed_forms():
     entry = registry.robot_entry("itd2")
     robot = entry.system()
     assert isinstance(robot, Robot)
-    assert entry.feedforward == "closed_form"
+    assert entry.default_feedforward(robot) == "closed_form"
     np.testing.assert_array_equal(entry.tool_home(robot), robot.params.tool_home_in_base)
     assert entry.urdf_text() == robot.urdf_string("distributed")
     assert entry.urdf_text("lumped") == robot.urdf_string("lumped")

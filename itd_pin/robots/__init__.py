@@ -37,7 +37,6 @@ ITD2 = RobotEntry(
     "the ITD II hexapod of the paper (hand-held; closed-form kinematics and dynamics)",
     _itd2,
     hand_held=True,
-    feedforward="closed_form",
     strut_models=("distributed", "lumped"),
     urdf=_itd2_urdf,
     home=_itd2_home,
