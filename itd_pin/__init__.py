@@ -14,8 +14,9 @@ The top level is the closed loop and its parts, for any closed chain:
   :class:`MujocoPlant` for cross-checks),
   its feed-forward (a :class:`FeedForward` member, by name from the registry of
   :mod:`itd_pin.control.feedforward` or an instance), its sensors (:class:`Sensors`,
-  :class:`BaseSensing` and its members :class:`BaseSensor`, :class:`SliderSensor`,
-  :class:`Imu`, :class:`OpticalTracker`) and base-state estimator (:func:`base_sensing`,
+  :class:`BaseSensing` and its members :class:`BaseSensor`, :class:`Imu`,
+  :class:`OpticalTracker`; the actuators' encoders :class:`ActuatorSensor`, whose old name
+  ``SliderSensor`` is kept, deprecated) and base-state estimator (:func:`base_sensing`,
   :class:`BaseStateFilter`, :class:`EstimatorConfig`);
 * robots known by name (:class:`RobotEntry`, :func:`register_robot`: the CLI's
   ``--robot``);
@@ -65,6 +66,7 @@ _LAZY = {
     "Sensors": "itd_pin.control.sensors",
     "BaseSensing": "itd_pin.control.sensors",
     "BaseSensor": "itd_pin.control.sensors",
+    "ActuatorSensor": "itd_pin.control.sensors",
     "SliderSensor": "itd_pin.control.sensors",
     "Imu": "itd_pin.control.sensors",
     "OpticalTracker": "itd_pin.control.sensors",
@@ -148,6 +150,7 @@ if TYPE_CHECKING:
     )
     from itd_pin.control.feedforward.protocol import FeedForward
     from itd_pin.control.sensors import (
+        ActuatorSensor,
         BaseSensing,
         BaseSensor,
         Imu,
@@ -201,6 +204,7 @@ if TYPE_CHECKING:
 __all__ = [
     "ActuationError",
     "ActuatorLimitWarning",
+    "ActuatorSensor",
     "AssemblyError",
     "BaseSensing",
     "BaseSensor",

@@ -11,7 +11,7 @@ import pytest
 
 from itd_pin import InvalidInputError, motion
 from itd_pin.control.controller import ControllerConfig
-from itd_pin.control.sensors import BaseSensor, Sensors, SliderSensor
+from itd_pin.control.sensors import ActuatorSensor, BaseSensor, Sensors
 from itd_pin.simulation.loop import SimulationResult, simulate
 from itd_pin.simulation.plant import PlantConfig
 
@@ -122,7 +122,7 @@ def test_pinocchio_and_closed_form_feedforward_are_one_argument_apart(robot):
 
 
 def test_same_seed_same_run_different_seed_different_run(robot):
-    noisy = Sensors(BaseSensor.paper(), SliderSensor(position_noise=1e-7))
+    noisy = Sensors(BaseSensor.paper(), ActuatorSensor(position_noise=1e-7))
     shake = motion.tremor(seed=3)
     a = run(robot, shake, "closed_form", sensors=noisy, duration=0.2, seed=11)
     b = run(robot, shake, "closed_form", sensors=noisy, duration=0.2, seed=11)

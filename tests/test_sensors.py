@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from itd_pin import InvalidInputError, motion
-from itd_pin.control.sensors import BaseSensing, BaseSensor, SliderSensor
+from itd_pin.control.sensors import ActuatorSensor, BaseSensing, BaseSensor
 
 MOTION = motion.MultiSine(
     np.r_[1e-3, 2e-3, 1e-3, 0.02, 0.01, 0.03], np.r_[2.0, 3.0, 1.0, 2.5, 1.5, 4.0]
@@ -55,15 +55,38 @@ def test_bias_scale_and_misalignment():
     np.testing.assert_allclose(s.twist[0, 3:], expected, atol=1e-15)
 
 
-def test_slider_sensor_quantisation_and_validation():
+def test_actuator_sensor_quantisation_and_validation():
     q, qd = np.linspace(-0.01, 0.01, 6), np.linspace(-0.1, 0.1, 6)
-    mq, mqd = SliderSensor(position_resolution=1e-3).measure(q, qd, np.random.default_rng(0))
+    mq, mqd = ActuatorSensor(position_resolution=1e-3).measure(q, qd, np.random.default_rng(0))
     np.testing.assert_allclose(mq, np.round(q / 1e-3) * 1e-3)
     np.testing.assert_array_equal(mqd, qd)
     with pytest.raises(InvalidInputError, match="accel_noise"):
         BaseSensor(accel_noise=-1.0)
     with pytest.raises(InvalidInputError, match="position_noise"):
-        SliderSensor(position_noise=np.nan)
+        ActuatorSensor(position_noise=np.nan)
+
+
+def test_the_slider_names_are_deprecated_aliases_of_the_actuator_names():
+    import itd_pin
+    from itd_pin.control import sensors
+
+    encoders = ActuatorSensor(position_noise=1e-6)
+    with pytest.warns(DeprecationWarning, match="use ActuatorSensor"):
+        assert sensors.SliderSensor is ActuatorSensor
+    with pytest.warns(DeprecationWarning, match="use ActuatorSensor"):
+        from itd_pin.control.sensors import SliderSensor  # noqa: F401
+    with pytest.warns(DeprecationWarning, match=r"use Sensors\(actuators=\.\.\.\)"):
+        old = sensors.Sensors(sliders=encoders)
+    assert old.actuators is encoders
+    with pytest.warns(DeprecationWarning, match="use Sensors.actuators"):
+        assert old.sliders is encoders
+    assert sensors.Sensors(None, encoders).actuators is encoders
+    assert isinstance(sensors.Sensors().actuators, ActuatorSensor)
+    with pytest.warns(DeprecationWarning), pytest.raises(InvalidInputError, match="sliders"):
+        sensors.Sensors(actuators=encoders, sliders=encoders)
+    with pytest.raises(InvalidInputError, match="ActuatorSensor"):
+        sensors.Sensors(actuators=object())
+    assert "ActuatorSensor" in itd_pin.__all__ and itd_pin.ActuatorSensor is ActuatorSensor
 
 
 class _TrueStatesLater(BaseSensing):

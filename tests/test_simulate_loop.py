@@ -18,7 +18,7 @@ import pytest
 
 from itd_pin import motion
 from itd_pin.control.controller import ControllerConfig
-from itd_pin.control.sensors import BaseSensor, Sensors, SliderSensor
+from itd_pin.control.sensors import ActuatorSensor, BaseSensor, Sensors
 from itd_pin.exceptions import InvalidInputError, SingularityError, StrokeLimitError
 from itd_pin.simulation import loop
 from itd_pin.simulation.loop import simulate
@@ -101,8 +101,8 @@ def _case(robot, name: str):
         ctrl = ControllerConfig(feedforward="none", omega=40.0)
         return plant, ctrl, Sensors(BaseSensor.paper(1e-3)), True
     # noisy quantised encoders: sample by sample from Python ("native" falls back)
-    sliders = SliderSensor(1e-6, 1e-4, 1e-7, 0.0)
-    return PlantConfig(step=1e-3), ControllerConfig(), Sensors(BaseSensor(1e-3), sliders), False
+    encoders = ActuatorSensor(1e-6, 1e-4, 1e-7, 0.0)
+    return PlantConfig(step=1e-3), ControllerConfig(), Sensors(BaseSensor(1e-3), encoders), False
 
 
 @pytest.mark.filterwarnings("ignore::itd_pin.exceptions.ActuatorLimitWarning")

@@ -1,4 +1,4 @@
-"""Sensor models: the base's inertial signals and the sliders' local encoders.
+"""Sensor models: the base's inertial signals and the actuators' local encoders.
 
 **Base.** The controller needs the base's pose, twist and acceleration in the
 world. The model: every sample delivers the true motion at ``t − delay``;
@@ -10,12 +10,14 @@ velocity are passed through (delayed) as an ideal pose tracker would deliver
 them; the angular acceleration likewise. All draws come from the generator
 the simulation passes in, so the same seed gives the same run bit for bit.
 
-**Sliders.** Local position and velocity with optional white noise and
-quantisation.
+**Actuators.** The actuated joints' local position and velocity, in the chain's own
+units (metres for a prismatic joint, radians for a revolute one), with optional white
+noise and quantisation.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -161,14 +163,15 @@ class BaseSensor(BaseSensing):
 
 
 @dataclass(frozen=True, eq=False)
-class SliderSensor:
-    """Local slider position and velocity measurement.
+class ActuatorSensor:
+    """The actuators' local encoders: each actuated joint's position and velocity, in the
+    chain's own units (``u`` below: m for a prismatic joint, rad for a revolute one).
 
     Attributes:
-        position_noise: [m] σ of white noise.
-        velocity_noise: [m/s] σ of white noise.
-        position_resolution: [m] quantisation step (0: none).
-        velocity_resolution: [m/s] quantisation step (0: none).
+        position_noise: [u] σ of white noise.
+        velocity_noise: [u/s] σ of white noise.
+        position_resolution: [u] quantisation step (0: none).
+        velocity_resolution: [u/s] quantisation step (0: none).
     """
 
     position_noise: float = 0.0
@@ -197,8 +200,11 @@ class SliderSensor:
             or self.velocity_resolution
         )
 
-    def measure(self, q: np.ndarray, qd: np.ndarray, rng: np.random.Generator):
-        """Measured ``(q [m], qd [m/s])`` of the actuators (the ITD II's six sliders)."""
+    def measure(
+        self, q: np.ndarray, qd: np.ndarray, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Measured ``(q [u], qd [u/s])`` of the actuated joints (true ``q``, ``qd``; every
+        draw from ``rng``)."""
         q = np.array(q, dtype=float)
         qd = np.array(qd, dtype=float)
         if self.position_noise:
@@ -212,33 +218,74 @@ class SliderSensor:
         return q, qd
 
 
-@dataclass(frozen=True, eq=False)
+def _deprecated(old: str, new: str) -> None:
+    warnings.warn(f"{old} is deprecated; use {new}", DeprecationWarning, stacklevel=3)
+
+
+@dataclass(frozen=True, eq=False, init=False)
 class Sensors:
     """The sensor set of a simulation.
 
     ``base`` is the base sensing (:class:`BaseSensing`: ``measure(motion, times, rng) ->
     BodyState``, ``settings() -> dict``, ``noise() -> dict``, ``delay`` [s]) —
     :class:`BaseSensor` (``ideal`` with no delay, ``measured``), :class:`TrackerBase`
-    (``tracker``) or :class:`itd_pin.estimation.EstimatedBase` (``estimator``).
+    (``tracker``) or :class:`itd_pin.estimation.EstimatedBase` (``estimator``);
+    ``actuators`` the actuators' encoders (:class:`ActuatorSensor`).
+
+    Args:
+        base: the base sensing (default: :class:`BaseSensor`, one 1 ms sample of delay).
+        actuators: the actuators' encoders (default: ideal).
+        sliders: deprecated name of ``actuators``.
+
+    Raises:
+        InvalidInputError: ``base`` is no base sensing, ``actuators`` no
+            :class:`ActuatorSensor`, or both ``actuators`` and ``sliders`` are given.
     """
 
-    base: BaseSensing = field(default_factory=BaseSensor)
-    sliders: SliderSensor = field(default_factory=SliderSensor)
+    base: BaseSensing
+    actuators: ActuatorSensor
 
-    def __post_init__(self) -> None:
+    def __init__(
+        self,
+        base: BaseSensing | None = None,
+        actuators: ActuatorSensor | None = None,
+        *,
+        sliders: ActuatorSensor | None = None,
+    ) -> None:
+        if sliders is not None:
+            _deprecated("Sensors(sliders=...)", "Sensors(actuators=...)")
+            if actuators is not None:
+                raise InvalidInputError(
+                    "sliders", "give actuators= only (sliders= is its old name)"
+                )
+            actuators = sliders
+        base = BaseSensor() if base is None else base
+        actuators = ActuatorSensor() if actuators is None else actuators
         sensing = (
-            all(
-                callable(getattr(self.base, name, None))
-                for name in ("measure", "settings", "noise")
-            )
-            and finite_real(getattr(self.base, "delay", None)) is not None
+            all(callable(getattr(base, name, None)) for name in ("measure", "settings", "noise"))
+            and finite_real(getattr(base, "delay", None)) is not None
         )
-        if not sensing or not isinstance(self.sliders, SliderSensor):
+        if not sensing or not isinstance(actuators, ActuatorSensor):
             raise InvalidInputError(
                 "sensors",
-                "expected a base sensing (BaseSensing: measure, settings, noise, delay) and a "
-                "SliderSensor",
+                "expected a base sensing (BaseSensing: measure, settings, noise, delay) and an "
+                "ActuatorSensor",
             )
+        object.__setattr__(self, "base", base)
+        object.__setattr__(self, "actuators", actuators)
+
+    @property
+    def sliders(self) -> ActuatorSensor:
+        """Deprecated name of :attr:`actuators`."""
+        _deprecated("Sensors.sliders", "Sensors.actuators")
+        return self.actuators
+
+
+def __getattr__(name: str):
+    if name == "SliderSensor":  # the old name (PEP 562: warns where it is used)
+        _deprecated("SliderSensor", "ActuatorSensor")
+        return ActuatorSensor
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 # --------------------------------------------------------------------------- IMU and tracker

@@ -697,7 +697,7 @@ def _loop(run: _Run, plan, q, v, bar) -> _Record:
     fpd = np.empty((n + 1, pl.n_actuated))
     native = (
         run.grid is not None
-        and run.sens.sliders.ideal
+        and run.sens.actuators.ideal
         and pl.chain.actuated_q is not None
         and _NATIVE_LOOP
     )
@@ -720,15 +720,15 @@ def _control(run: _Run, plan, fpd: np.ndarray):
     """The controller of sample ``k``: ``control(k, q, v) -> force`` from the plant's state:
     the actuators' encoders, PD + feed-forward (``Controller.pd_law``), the clip at the
     actuators' limit with ``saturate`` (the PD part recorded in ``fpd``)."""
-    pl, sliders, rng = run.plant, run.sens.sliders, run.rngs[1]
-    ideal = sliders.ideal
+    pl, encoders, rng = run.plant, run.sens.actuators, run.rngs[1]
+    ideal = encoders.ideal
     law, ff = run.ctrl.pd_law(plan), plan.feedforward
     limit = pl.chain.limits.force if run.saturate else None
 
     def control(k: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         qa, va = pl.actuators(q, v)
         if not ideal:
-            qa, va = sliders.measure(qa, va, rng)
+            qa, va = encoders.measure(qa, va, rng)
         f_pd = law(k, qa, va)
         fpd[k] = f_pd
         force = f_pd + ff[k]
