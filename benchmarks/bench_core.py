@@ -110,7 +110,7 @@ def _plant_step_cost(robot: Robot, repeat: int) -> dict:
 
 def simulate_doc_rows(res: dict) -> list[str]:
     """docs/CORE.md's two ``simulate()`` rows of the goal table, from a result of :func:`run`
-    (``tests/test_simulate_loop.py`` holds the document to the committed JSON)."""
+    (``tests/simulation/test_simulate_loop.py`` holds the document to the committed JSON)."""
     sim = res["simulate"]
     d, p, r3 = sim["cli_defaults"], sim["plant_step_0.1ms"], sim["cli_rk3"]
 

@@ -290,8 +290,9 @@ def run(quick: bool = False) -> dict:
 
 
 def doc_tables(res: dict) -> str:
-    """The cost tables docs/PLANT.md quotes (tests/test_plant_method.py holds the doc to the
-    committed JSON): the accuracy levels, our ladder, MuJoCo's most accurate solref per step."""
+    """The cost tables docs/PLANT.md quotes (tests/simulation/test_plant_method.py holds the doc
+    to the committed JSON): the accuracy levels, our ladder, MuJoCo's most accurate solref per
+    step."""
 
     def g(x: float) -> str:
         return f"{x:.2g}" if np.isfinite(x) else "unstable"

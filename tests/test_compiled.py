@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import random_motion_pair, random_rigid
 from lxml import etree
-from test_dynamics import _ur5_closed_chain
 
 from itd_pin import InvalidInputError, closed_loop_inverse_dynamics, load_closed_loop_model
 from itd_pin.compiled import CompiledClosedLoop
 from itd_pin.model import closures
 from itd_pin.model.examples import example_robot_urdf
+from tests.conftest import random_motion_pair, random_rigid
+from tests.robots.itd2.test_dynamics import _ur5_closed_chain
 
 REL = 1e-12
 

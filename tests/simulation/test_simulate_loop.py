@@ -324,7 +324,7 @@ def test_core_md_quotes_the_committed_simulate_figures():
     import json
     from pathlib import Path
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     spec = importlib.util.spec_from_file_location("bench_core", root / "benchmarks/bench_core.py")
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)

@@ -7,11 +7,11 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import SmoothMotion, random_motion_pair, random_rigid, random_workspace_pose
 
 from itd_pin import BodyState, InvalidInputError, Robot, SingularityError, UnreachablePoseError
 from itd_pin.robots.itd2 import RobotParams
 from itd_pin.robots.itd2 import kinematics as closed_form
+from tests.conftest import SmoothMotion, random_motion_pair, random_rigid, random_workspace_pose
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

@@ -9,7 +9,7 @@ import pytest
 
 from itd_pin.experiments import fidelity
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def cell(scenario, model, plant, duration, **extra):

@@ -13,13 +13,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from test_compiled import _ur5_fixed_loop_xml
 
 from itd_pin import Robot
 from itd_pin.description.examples import EXAMPLES
 from itd_pin.model import closures
 from itd_pin.model.chain import FD_MAX_ITER, FD_MU, ClosedChain, world_aligned
 from itd_pin.model.loader import load_closed_loop_model
+from tests.test_compiled import _ur5_fixed_loop_xml
 
 REL = 1e-12
 

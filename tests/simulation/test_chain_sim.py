@@ -135,7 +135,7 @@ def test_cli_simulate_and_summary_any_robot(tmp_path, capsys):
 def test_cli_bad_robot_arguments(argv, flag, capsys, monkeypatch):
     from itd_pin.cli import main
 
-    monkeypatch.chdir(Path(__file__).resolve().parents[1])
+    monkeypatch.chdir(Path(__file__).resolve().parents[2])
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("itd-pin: error:") and flag in err and err.count("\n") == 1
@@ -176,7 +176,7 @@ def test_chain_viewer_shows_and_animates(tmp_path):
         viewer.show(run.q[-1])
         assert viewer.animate(run, speed=0.1) >= 2
         assert "meshcat" in viewer.static_html().lower()
-    from test_chain import FOUR_BAR_MJCF  # a hand-written MJCF with geoms
+    from tests.model.test_chain import FOUR_BAR_MJCF  # a hand-written MJCF with geoms
 
     path = tmp_path / "four_bar.xml"
     path.write_text(FOUR_BAR_MJCF)
@@ -189,7 +189,7 @@ def test_test_robots_match_mujoco(source, tmp_path):
     """The two robots written in tests/test_chain.py through MuJoCo too: the MJCF four-bar
     as written (its connect made stiff), the extended-URDF one through our export (a weld)."""
     mujoco = pytest.importorskip("mujoco")
-    from test_chain import FOUR_BAR_MJCF, four_bar_extended
+    from tests.model.test_chain import FOUR_BAR_MJCF, four_bar_extended
 
     if source == "mjcf":
         path = tmp_path / "four_bar.xml"

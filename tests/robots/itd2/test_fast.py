@@ -6,11 +6,11 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import random_motion_pair
 
 from itd_pin import BodyState, InvalidInputError, Robot, SingularityError, UnreachablePoseError
 from itd_pin.robots.itd2 import RobotParams, _fast
 from itd_pin.robots.itd2.dynamics import FORCE_COMPONENTS
+from tests.conftest import random_motion_pair
 
 
 def _batch(robot, rng, n):

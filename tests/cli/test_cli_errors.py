@@ -34,7 +34,7 @@ def workdir(tmp_path, monkeypatch):
 
 
 SIM = ["simulate", "--duration", "0.2"]
-FIVE_BAR = str(Path(__file__).resolve().parents[1] / "urdf" / "five-bar.urdf")
+FIVE_BAR = str(Path(__file__).resolve().parents[2] / "urdf" / "five-bar.urdf")
 J = "out/run.json"  # inside a folder the run would have to create
 CASES = [
     # (argv, status, words in the one stderr line)

@@ -14,7 +14,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import random_rigid
+
+from tests.conftest import random_rigid
 
 mujoco = pytest.importorskip("mujoco")
 

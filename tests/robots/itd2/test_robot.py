@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import random_motion_pair, random_rigid, random_workspace_pose
 
 from itd_pin import BodyState, InvalidInputError, Robot
 from itd_pin.model import closures
+from tests.conftest import random_motion_pair, random_rigid, random_workspace_pose
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

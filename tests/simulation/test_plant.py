@@ -6,7 +6,6 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import random_motion_pair
 
 from itd_pin import BodyState, InvalidInputError, Robot, StrokeLimitError, motion
 from itd_pin.robots.itd2.robot import _body_motion
@@ -18,6 +17,7 @@ from itd_pin.simulation.plant import (
     PlantConfig,
     TrajectoryError,
 )
+from tests.conftest import random_motion_pair
 
 
 @pytest.mark.parametrize("strut_model", ["lumped", "distributed"])

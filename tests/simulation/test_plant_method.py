@@ -12,13 +12,13 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import random_rigid
 
 from itd_pin import BodyState, InvalidInputError
 from itd_pin.compiled import CompiledPlantCore
 from itd_pin.motion import MultiSine, StaticPose
 from itd_pin.simulation.integrators import INTEGRATORS
 from itd_pin.simulation.plant import METHODS, Plant, PlantConfig
+from tests.conftest import random_rigid
 
 DURATION = 0.04
 """[s] each order run: long enough for errors far above the 1e-14 m projection tolerance."""
@@ -194,7 +194,7 @@ def test_plant_doc_quotes_the_committed_benchmark():
     import sys
     from pathlib import Path
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     sys.path.insert(0, str(root / "benchmarks"))
     try:
         import bench_plant

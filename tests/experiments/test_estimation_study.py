@@ -9,7 +9,7 @@ import pytest
 
 from itd_pin.experiments import estimation
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_a_cell_runs_and_reports_its_transfer_factor():

@@ -8,12 +8,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yourdfpy
-from conftest import random_motion_pair
 
 from itd_pin import InvalidInputError, Robot
 from itd_pin.robots.itd2 import RobotParams, generate_urdf
+from tests.conftest import random_motion_pair
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 COMMITTED = ROOT / "urdf" / "itd2.urdf"
 
 

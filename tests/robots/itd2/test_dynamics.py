@@ -7,7 +7,6 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import SmoothMotion, random_motion_pair, random_rigid, random_workspace_pose
 
 from itd_pin import (
     BodyState,
@@ -23,6 +22,7 @@ from itd_pin.model import closures
 from itd_pin.model.examples import example_robot_urdf
 from itd_pin.robots.itd2 import RobotParams
 from itd_pin.robots.itd2.dynamics import FORCE_COMPONENTS
+from tests.conftest import SmoothMotion, random_motion_pair, random_rigid, random_workspace_pose
 
 
 def _stack(states: list[BodyState]) -> BodyState:

@@ -263,7 +263,7 @@ def test_frequency_doc_quotes_the_committed_results_and_the_curve_reproduces(rob
 
     from itd_pin.experiments import frequency as study
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     doc = (root / "docs" / "FREQUENCY.md").read_text(encoding="utf-8")
     verify = json.loads((root / "benchmarks/results/verify_frequency.json").read_text())
     assert verify["all_within_bound"] and len(verify["cases"]) == 72

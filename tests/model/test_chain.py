@@ -19,7 +19,7 @@ from itd_pin.exceptions import ActuationError, AssemblyError, InvalidInputError,
 from itd_pin.model import closures
 from itd_pin.model.chain import ClosedChain, Workspace
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 # A planar four-bar (crank, coupler, rocker) assembled at qpos0, closed by a <connect>.
 FOUR_BAR_MJCF = """<mujoco model="four-bar">

@@ -13,7 +13,7 @@ from itd_pin.exceptions import InvalidInputError
 from itd_pin.experiments import chain_fidelity, fidelity
 from itd_pin.model.chain import ClosedChain
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ("gough-stewart", "delta", "five-bar")
 
 

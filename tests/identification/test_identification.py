@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import random_motion_pair
 
 from itd_pin import load_closed_loop_model
 from itd_pin.dynamics.closed_loop import closed_loop_inverse_dynamics
@@ -16,6 +15,7 @@ from itd_pin.identification.states import random_states
 from itd_pin.model import closures
 from itd_pin.simulation.plant import Friction
 from itd_pin.state import BodyState
+from tests.conftest import random_motion_pair
 
 
 def five_bar_urdf() -> str:
@@ -355,7 +355,7 @@ def test_identification_doc_quotes_the_committed_simulation():
 
     from itd_pin.experiments import identification as ex
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     report = json.loads((root / "docs" / "identification" / "simulate.json").read_text())
     text = (root / "docs" / "IDENTIFICATION.md").read_text(encoding="utf-8")
     assert ex.updated_doc(text, report) == text

@@ -16,7 +16,7 @@ from itd_pin.experiments.calibration import fig4_pd_transfer
 from itd_pin.experiments.report import TABLE_END, TABLE_START, reproduction_doc, results_table
 from itd_pin.robots.itd2 import RobotParams
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 COMMITTED = ROOT / "docs" / "reproduction" / "results.json"
 COMMITTED_DEVICE = ROOT / "docs" / "reproduction" / "device" / "results.json"
 COMMITTED_FIT = ROOT / "docs" / "reproduction" / "fit.json"
