@@ -22,12 +22,12 @@ _LAZY = {
     "ActuatorForces": "itd_pin.robots.itd2.inverse",
     "FORCE_MODELS": "itd_pin.robots.itd2.inverse",
     "Robot": "itd_pin.robots.itd2.robot",
-    "RobotIndices": "itd_pin.robots.itd2.robot",
+    "RobotIndices": "itd_pin.robots.itd2.indices",
     "RobotParams": "itd_pin.robots.itd2.params",
     "STRUT_MODELS": "itd_pin.robots.itd2.urdf",
     "SliderKinematics": "itd_pin.robots.itd2.kinematics",
     "SliderPoses": "itd_pin.robots.itd2.kinematics",
-    "WorkspaceReport": "itd_pin.robots.itd2.robot",
+    "WorkspaceReport": "itd_pin.robots.itd2.workspace",
     "generate_urdf": "itd_pin.robots.itd2.urdf",
     "slider_kinematics": "itd_pin.robots.itd2.kinematics",
 }
@@ -47,11 +47,13 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:
+    from itd_pin.robots.itd2.indices import RobotIndices
     from itd_pin.robots.itd2.inverse import FORCE_MODELS, ActuatorForces
     from itd_pin.robots.itd2.kinematics import SliderKinematics, SliderPoses, slider_kinematics
     from itd_pin.robots.itd2.params import RobotParams
-    from itd_pin.robots.itd2.robot import Robot, RobotIndices, WorkspaceReport
+    from itd_pin.robots.itd2.robot import Robot
     from itd_pin.robots.itd2.urdf import STRUT_MODELS, generate_urdf
+    from itd_pin.robots.itd2.workspace import WorkspaceReport
 
 __all__ = [
     "FORCE_MODELS",

@@ -1,9 +1,13 @@
-"""The robot: parameters, generated URDF, Pinocchio models and kinematics in one object."""
+"""The robot: parameters, generated URDF, Pinocchio models and kinematics in one object.
+
+Its index maps (:class:`~itd_pin.robots.itd2.indices.RobotIndices`) and its workspace
+check (:mod:`itd_pin.robots.itd2.workspace`) live beside it; both names stay importable
+from here."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -13,132 +17,22 @@ from itd_pin.dynamics.closed_loop import ClosedLoopForces, closed_loop_inverse_d
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.model import closures
 from itd_pin.model.loader import ClosedLoopModel, load_closed_loop_model
-from itd_pin.robots.itd2 import inverse
+from itd_pin.robots.itd2 import inverse, workspace
 from itd_pin.robots.itd2 import kinematics as closed_form
 from itd_pin.robots.itd2 import urdf as urdf_gen
 from itd_pin.robots.itd2._fast import pack_parameters
 from itd_pin.robots.itd2.dynamics import STANDARD_GRAVITY_WORLD, actuator_mass_matrix_closed_form
 from itd_pin.robots.itd2.feedforward import register_members
+from itd_pin.robots.itd2.indices import RobotIndices, robot_indices
 from itd_pin.robots.itd2.params import N_AXES, RobotParams
+from itd_pin.robots.itd2.workspace import WorkspaceReport
 from itd_pin.state import BodyState, local_motion
 
+if TYPE_CHECKING:
+    from itd_pin.robots.itd2.models import ClosedFormControlModel, ItdChain
+    from itd_pin.simulation.plant import PlantConfig
+
 _body_motion = local_motion  # the old private name, kept for callers
-
-
-@dataclass(frozen=True)
-class RobotIndices:
-    """Where things live in the Pinocchio model (identical for both strut models).
-
-    Attributes:
-        base_q, base_v: slices of the base free-flyer (root) in q (7) and v (6).
-        tool_q, tool_v: slices of the tool free-flyer (tool pose relative to the base).
-        slider_q, slider_v: (6,) indices of the prismatic joints; entry i is actuator i.
-        strut_q, strut_v: (6, 2) indices of each strut's universal joint.
-        tool_frame, base_frame, drill_tip_frame: frame ids.
-        tool_joint_frames, strut_end_frames, slider_frames: six frame ids each.
-        universal_rotations: (6, 3, 3) orientation of each universal joint in
-            its slider frame (columns: first axis, second axis, home strut direction).
-    """
-
-    base_q: slice
-    base_v: slice
-    tool_q: slice
-    tool_v: slice
-    slider_q: np.ndarray
-    slider_v: np.ndarray
-    strut_q: np.ndarray
-    strut_v: np.ndarray
-    tool_frame: int
-    base_frame: int
-    drill_tip_frame: int
-    tool_joint_frames: tuple[int, ...]
-    strut_end_frames: tuple[int, ...]
-    slider_frames: tuple[int, ...]
-    universal_rotations: np.ndarray
-
-    @property
-    def known_v(self) -> np.ndarray:
-        """v indices of the base and the tool (the coordinates a motion prescribes)."""
-        return np.r_[
-            np.arange(self.base_v.start, self.base_v.stop),
-            np.arange(self.tool_v.start, self.tool_v.stop),
-        ]
-
-
-def _indices(clm: ClosedLoopModel) -> RobotIndices:
-    model = clm.model
-    root = model.joints[clm.joint_id("root_joint")]
-    tool = model.joints[clm.joint_id(urdf_gen.TOOL_JOINT)]
-    sliders = [model.joints[clm.joint_id(urdf_gen.slider_joint_name(i))] for i in range(N_AXES)]
-    struts = [
-        [model.joints[clm.joint_id(n)] for n in urdf_gen.universal_joint_names(i)]
-        for i in range(N_AXES)
-    ]
-    rotations = np.array(
-        [
-            model.jointPlacements[clm.joint_id(urdf_gen.universal_joint_names(i)[0])].rotation
-            for i in range(N_AXES)
-        ]
-    )
-    return RobotIndices(
-        base_q=slice(root.idx_q, root.idx_q + 7),
-        base_v=slice(root.idx_v, root.idx_v + 6),
-        tool_q=slice(tool.idx_q, tool.idx_q + 7),
-        tool_v=slice(tool.idx_v, tool.idx_v + 6),
-        slider_q=np.array([j.idx_q for j in sliders]),
-        slider_v=np.array([j.idx_v for j in sliders]),
-        strut_q=np.array([[j.idx_q for j in pair] for pair in struts]),
-        strut_v=np.array([[j.idx_v for j in pair] for pair in struts]),
-        tool_frame=clm.frame_id(urdf_gen.TOOL_LINK),
-        base_frame=clm.frame_id(urdf_gen.BASE_LINK),
-        drill_tip_frame=clm.frame_id(urdf_gen.DRILL_TIP_LINK),
-        tool_joint_frames=tuple(
-            clm.frame_id(urdf_gen.tool_joint_link_name(i)) for i in range(N_AXES)
-        ),
-        strut_end_frames=tuple(
-            clm.frame_id(urdf_gen.strut_end_link_name(i)) for i in range(N_AXES)
-        ),
-        slider_frames=tuple(clm.frame_id(urdf_gen.slider_link_name(i)) for i in range(N_AXES)),
-        universal_rotations=rotations,
-    )
-
-
-@dataclass(frozen=True)
-class WorkspaceReport:
-    """Result of :meth:`Robot.check_workspace`.
-
-    Attributes:
-        n_poses: Number of poses checked (corners + interior samples).
-        n_corners: Of which corners of the workspace box.
-        seed: Seed of the interior sample.
-        reachable: Every strut assembles at every pose.
-        q_min, q_max: (6,) [m] extreme actuator positions met.
-        stroke_margin: [m] smallest distance of any slider to its stroke end
-            (negative: outside the stroke).
-        min_strut_z_ratio: smallest ``|r_st,z| / l`` met (0 = strut across its guide).
-        max_condition: worst condition number of the scaled actuator Jacobian.
-        condition_length: [m] the length scaling its angular columns.
-        max_universal_angle: [rad] largest universal-joint angle met.
-        worst_pose: (4, 4) ``tool_in_base`` with the worst condition number.
-    """
-
-    n_poses: int
-    n_corners: int
-    seed: int
-    reachable: bool
-    q_min: np.ndarray
-    q_max: np.ndarray
-    stroke_margin: float
-    min_strut_z_ratio: float
-    max_condition: float
-    condition_length: float
-    max_universal_angle: float
-    worst_pose: np.ndarray
-
-    @property
-    def ok(self) -> bool:
-        """Reachable, inside the strokes, and the Jacobian well conditioned (< 100)."""
-        return self.reachable and self.stroke_margin >= 0 and self.max_condition < 100.0
 
 
 class Robot:
@@ -154,7 +48,9 @@ class Robot:
         gravity_world: (3,) [m/s^2].
     """
 
-    def __init__(self, params: RobotParams | None = None, gravity_world=None) -> None:
+    def __init__(
+        self, params: RobotParams | None = None, gravity_world: np.ndarray | None = None
+    ) -> None:
         if params is None:
             params = RobotParams.itd2()
         if not isinstance(params, RobotParams):
@@ -179,7 +75,10 @@ class Robot:
         return urdf_gen.generate_urdf(self.params, strut_model)
 
     def mjcf_string(
-        self, strut_model: str = "distributed", base_pose=None, timestep: float = 1e-4
+        self,
+        strut_model: str = "distributed",
+        base_pose: np.ndarray | None = None,
+        timestep: float = 1e-4,
     ) -> str:
         """MJCF of the same robot for MuJoCo, base held at ``base_pose`` (identity if omitted):
         the generic export of :meth:`chain` (:mod:`itd_pin.description.chain_mjcf`), loop
@@ -207,7 +106,7 @@ class Robot:
             self._datas[strut_model] = clm.model.createData()
         return self._models[strut_model]
 
-    def chain(self, strut_model: str = "distributed"):
+    def chain(self, strut_model: str = "distributed") -> ItdChain:
         """The robot as a generic :class:`~itd_pin.model.chain.ClosedChain` (cached).
 
         Hand-held root, the six sliders ``actuator_i`` actuated, tool frame ``tool``;
@@ -255,7 +154,7 @@ class Robot:
             "camera_offset": np.array([0.14, -0.17, 0.08]),  # [m], world
         }
 
-    def closed_chain(self, config=None):
+    def closed_chain(self, config: PlantConfig | None = None) -> ItdChain:
         """The plant's chain for a :class:`~itd_pin.simulation.plant.PlantConfig` (the
         protocol of :class:`~itd_pin.simulation.plant.Plant`): :meth:`chain` of its strut
         model, of a robot with the config's true ``params`` when they differ."""
@@ -266,7 +165,7 @@ class Robot:
             robot = Robot(params, gravity_world=self.gravity_world)
         return robot.chain(strut_model)
 
-    def control_model(self):
+    def control_model(self) -> ClosedFormControlModel:
         """The controller's model of this robot (the protocol of
         :class:`~itd_pin.control.controller.Controller`): the closed forms,
         :class:`~itd_pin.robots.itd2.models.ClosedFormControlModel`."""
@@ -300,10 +199,10 @@ class Robot:
     @cached_property
     def indices(self) -> RobotIndices:
         """Index maps into q, v and the frames (:class:`RobotIndices`)."""
-        return _indices(self.closed_loop())
+        return robot_indices(self.closed_loop())
 
     # -------------------------------------------------- closed-form kinematics
-    def slider_positions(self, tool_in_base, check_limits: bool = True) -> np.ndarray:
+    def slider_positions(self, tool_in_base: np.ndarray, check_limits: bool = True) -> np.ndarray:
         """Actuator positions [m] relative to home for a tool pose, eqs. (1)–(5).
 
         Args:
@@ -330,15 +229,15 @@ class Robot:
         """Closed-form slider positions, velocities and accelerations, eqs. (1)–(17)."""
         return closed_form.slider_kinematics(self.params, tool, base)
 
-    def actuator_jacobian(self, tool_in_base) -> np.ndarray:
+    def actuator_jacobian(self, tool_in_base: np.ndarray) -> np.ndarray:
         """(6, 6) or (N, 6, 6) ``J`` with ``qd = J [v_T; omega_T]`` (fixed base, base axes)."""
         return closed_form.actuator_jacobian(self.params, tool_in_base)
 
     # ------------------------------------------------ full Pinocchio state
     def configuration(
         self,
-        tool_in_world,
-        base_in_world=None,
+        tool_in_world: np.ndarray,
+        base_in_world: np.ndarray | None = None,
         strut_model: str = "distributed",
         polish: bool = True,
     ) -> np.ndarray:
@@ -471,7 +370,9 @@ class Robot:
             raise InvalidInputError("tool/base", "expected BodyState objects")
         return inverse.actuator_forces(self, tool, base, model, check_limits, backend)
 
-    def actuator_mass_matrix(self, tool_in_base, model: str = "closed_form") -> np.ndarray:
+    def actuator_mass_matrix(
+        self, tool_in_base: np.ndarray, model: str = "closed_form"
+    ) -> np.ndarray:
         """Generalised mass matrix in actuator space [kg], base fixed: KE = ½ q̇ᵀ M_q q̇.
 
         Args:
@@ -562,84 +463,19 @@ class Robot:
 
     # ------------------------------------------------------------ workspace
     def workspace_poses(self, n_interior: int = 1000, seed: int = 0) -> np.ndarray:
-        """Tool poses in the base: the 64 corners of the workspace box, then a seeded sample.
-
-        The box is ``±workspace_translation`` [m] about the home position and
-        ``±workspace_rotation`` [rad] in fixed zyx Euler angles about the home
-        orientation (``tool = home * (t, Rz(yaw) Ry(pitch) Rx(roll))``, ``t``
-        in base axes).
+        """The tool poses of the workspace box, in the base: its 64 corners, then
+        ``n_interior`` seeded ones (:func:`~itd_pin.robots.itd2.workspace.workspace_poses`).
 
         Returns:
             (64 + n_interior, 4, 4).
         """
-        p = self.params
-        rng = np.random.default_rng(seed)
-        corners = np.array(np.meshgrid(*[[-1.0, 1.0]] * 6, indexing="ij")).reshape(6, -1).T
-        interior = rng.uniform(-1.0, 1.0, size=(int(n_interior), 6))
-        unit = np.vstack([corners, interior])
-        scale = np.r_[p.workspace_translation, p.workspace_rotation]
-        out = np.empty((unit.shape[0], 4, 4))
-        home = p.tool_home_in_base
-        for k, u in enumerate(unit * scale):
-            pose = np.eye(4)
-            pose[:3, :3] = home[:3, :3] @ pin.rpy.rpyToMatrix(u[3], u[4], u[5])
-            pose[:3, 3] = home[:3, 3] + u[:3]
-            out[k] = pose
-        return out
+        return workspace.workspace_poses(self.params, n_interior, seed)
 
     def check_workspace(self, n_interior: int = 1000, seed: int = 0) -> WorkspaceReport:
-        """Check the whole workspace: assembly, strokes, conditioning, universal-joint angles.
-
-        The condition number is that of the actuator Jacobian with its angular
-        columns divided by a characteristic length ``L`` = the mean tool-joint
-        radius, so that both column blocks are in [m/m].
-        """
-        from itd_pin.exceptions import UnreachablePoseError
-
-        p = self.params
-        poses = self.workspace_poses(n_interior, seed)
-        try:
-            ik = closed_form.slider_poses(p, poses)
-        except UnreachablePoseError:
-            reachable = False
-            ik = None
-        else:
-            reachable = True
-        length = float(np.mean(np.linalg.norm(p.tool_joints, axis=1)))
-        if ik is None:
-            nan6 = np.full(6, np.nan)
-            return WorkspaceReport(
-                len(poses),
-                64,
-                seed,
-                False,
-                nan6,
-                nan6,
-                -np.inf,
-                0.0,
-                np.inf,
-                length,
-                np.nan,
-                poses[0],
-            )
-        jac = closed_form.actuator_jacobian(p, poses)
-        jac[..., 3:] /= length
-        cond = np.linalg.cond(jac)
-        angles = closed_form.strut_universal_angles(p, ik, self.indices.universal_rotations)
-        margin = np.minimum(ik.q - p.stroke_min[None], p.stroke_max[None] - ik.q)
-        return WorkspaceReport(
-            n_poses=len(poses),
-            n_corners=64,
-            seed=seed,
-            reachable=reachable,
-            q_min=ik.q.min(axis=0),
-            q_max=ik.q.max(axis=0),
-            stroke_margin=float(margin.min()),
-            min_strut_z_ratio=float(np.min(np.abs(ik.r_st[..., 2]) / p.strut_lengths[None])),
-            max_condition=float(cond.max()),
-            condition_length=length,
-            max_universal_angle=float(np.abs(angles).max()),
-            worst_pose=poses[int(np.argmax(cond))],
+        """Check the whole workspace: assembly, strokes, conditioning, universal-joint angles
+        (:func:`~itd_pin.robots.itd2.workspace.check_workspace`)."""
+        return workspace.check_workspace(
+            self.params, self.indices.universal_rotations, n_interior, seed
         )
 
 
