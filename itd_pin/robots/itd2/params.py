@@ -20,6 +20,7 @@ import numpy as np
 from itd_pin._validation import finite_real
 from itd_pin.description.urdf_writer import box_inertia, cylinder_inertia
 from itd_pin.exceptions import InvalidParameterError
+from itd_pin.robots.itd2._param_checks import check_params, frozen_array, real_number
 
 N_AXES = 6
 """Number of actuators (sliders) and struts of the hexapod."""
@@ -27,51 +28,6 @@ N_AXES = 6
 SLIDER_BOX = (0.012, 0.012, 0.040)
 """[m] the slider's inertia model (solid box), kept when its mass changes
 (:meth:`RobotParams.with_slider_mass`)."""
-
-# A strut whose slider-to-tool-joint vector is this close to horizontal at home
-# (|r_st,z| / l below this) is refused: the slider could not push the tool.
-_MIN_HOME_STRUT_Z_RATIO = 0.1
-
-# A layout whose scaled actuator Jacobian at home is worse conditioned than this is refused.
-_MAX_HOME_CONDITION = 1e4
-
-
-def _frozen(value, shape: tuple[int, ...], name: str) -> np.ndarray:
-    try:
-        kind = np.asarray(value).dtype.kind
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(name, f"not numeric ({exc})") from None
-    if kind not in "iuf":  # strings, booleans and objects are not numbers here
-        raise InvalidParameterError(name, f"not numeric (got {np.asarray(value).dtype} data)")
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(name, f"not numeric ({exc})") from None
-    if arr.shape != shape:
-        raise InvalidParameterError(name, f"expected shape {shape}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidParameterError(name, "contains NaN or inf")
-    arr.setflags(write=False)
-    return arr
-
-
-def _check_inertia(inertia: np.ndarray, name: str) -> None:
-    """Check a rotational inertia about the centre of mass (3x3) [kg m^2]."""
-    if np.abs(inertia - inertia.T).max() > 1e-12 * max(1.0, np.abs(inertia).max()):
-        raise InvalidParameterError(name, "inertia matrix must be symmetric")
-    eig = np.linalg.eigvalsh(inertia)
-    scale = max(float(np.abs(eig).max()), 1e-300)
-    if eig.min() < -1e-12 * scale:
-        raise InvalidParameterError(
-            name, f"inertia must be positive semi-definite, eigenvalues {eig} [kg m^2]"
-        )
-    a, b, c = np.sort(eig)
-    if a + b < c - 1e-9 * scale:
-        raise InvalidParameterError(
-            name,
-            f"principal moments {eig} [kg m^2] violate the triangle inequality "
-            "(I1 + I2 >= I3): no physical body has them",
-        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -171,7 +127,7 @@ class RobotParams:
             "workspace_rotation": (3,),
         }
         for name, shape in shapes.items():
-            object.__setattr__(self, name, _frozen(getattr(self, name), shape, name))
+            object.__setattr__(self, name, frozen_array(getattr(self, name), shape, name))
         for name in (
             "base_mass",
             "tool_mass",
@@ -180,123 +136,8 @@ class RobotParams:
             "actuator_force_limit",
             "slider_velocity_limit",
         ):
-            value = getattr(self, name)
-            if isinstance(value, (str, bytes, bool, np.bool_)):  # float("1"), float(True) pass
-                raise InvalidParameterError(name, f"expected a number, got {value!r}")
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
-                raise InvalidParameterError(name, f"expected a number, got {value!r}") from None
-            if not np.isfinite(value):
-                raise InvalidParameterError(name, f"must be finite, got {value}")
-            object.__setattr__(self, name, value)
-        self._validate()
-
-    # ------------------------------------------------------------------ checks
-    def _validate(self) -> None:
-        if self.base_mass <= 0:
-            raise InvalidParameterError("base_mass", f"must be > 0 kg, got {self.base_mass}")
-        if self.tool_mass <= 0:
-            raise InvalidParameterError("tool_mass", f"must be > 0 kg, got {self.tool_mass}")
-        for name in ("slider_masses",):
-            arr = getattr(self, name)
-            if np.any(arr <= 0):
-                i = int(np.argmax(arr <= 0))
-                raise InvalidParameterError(name, f"entry {i} must be > 0 kg, got {arr[i]}")
-        if np.any(self.strut_masses < 0):
-            i = int(np.argmax(self.strut_masses < 0))
-            raise InvalidParameterError(
-                "strut_masses", f"entry {i} must be >= 0 kg, got {self.strut_masses[i]}"
-            )
-        if np.any(self.strut_lengths <= 0):
-            i = int(np.argmax(self.strut_lengths <= 0))
-            raise InvalidParameterError(
-                "strut_lengths", f"entry {i} must be > 0 m, got {self.strut_lengths[i]}"
-            )
-        if np.any(self.strut_radii <= 0):
-            i = int(np.argmax(self.strut_radii <= 0))
-            raise InvalidParameterError(
-                "strut_radii", f"entry {i} must be > 0 m, got {self.strut_radii[i]}"
-            )
-        if not np.all(np.isin(self.assembly_mode, (-1.0, 1.0))):
-            raise InvalidParameterError(
-                "assembly_mode", f"entries must be +1 or -1, got {self.assembly_mode.tolist()}"
-            )
-        _check_inertia(self.base_inertia, "base_inertia")
-        _check_inertia(self.tool_inertia, "tool_inertia")
-        for i in range(N_AXES):
-            _check_inertia(self.slider_inertias[i], f"slider_inertias[{i}]")
-        if np.any(self.stroke_min > 0) or np.any(self.stroke_max < 0):
-            raise InvalidParameterError(
-                "stroke_min/stroke_max",
-                "the home position q = 0 must lie inside every stroke "
-                f"(stroke_min = {self.stroke_min.tolist()}, "
-                f"stroke_max = {self.stroke_max.tolist()})",
-            )
-        if np.any(self.stroke_max <= self.stroke_min):
-            raise InvalidParameterError("stroke_max", "must exceed stroke_min for every slider")
-        for name in ("actuator_force_limit", "slider_velocity_limit", "housing_radius"):
-            if getattr(self, name) <= 0:
-                raise InvalidParameterError(name, f"must be > 0, got {getattr(self, name)}")
-        if self.drill_length < 0:
-            raise InvalidParameterError("drill_length", f"must be >= 0 m, got {self.drill_length}")
-        if np.any(self.workspace_translation < 0) or np.any(self.workspace_rotation < 0):
-            raise InvalidParameterError("workspace_*", "half-ranges must be >= 0")
-        home = self.tool_home_in_base
-        rot = home[:3, :3]
-        if (
-            np.abs(home[3] - [0, 0, 0, 1]).max() > 1e-12
-            or np.abs(rot.T @ rot - np.eye(3)).max() > 1e-9
-            or np.linalg.det(rot) < 0
-        ):
-            raise InvalidParameterError(
-                "tool_home_in_base", "must be a homogeneous rigid transform (4x4, proper rotation)"
-            )
-        self._validate_home_assembly()
-        self._validate_home_conditioning()
-
-    def _validate_home_conditioning(self) -> None:
-        """The actuators must control all six tool coordinates at home."""
-        home = self.tool_home_in_base
-        rho = self.tool_joints @ home[:3, :3].T
-        r_t = home[:3, 3] + rho
-        r_st = self.slider_home_in_base - r_t
-        jac = np.hstack([r_st, np.cross(rho, r_st)]) / r_st[:, 2:3]
-        length = max(float(np.mean(np.linalg.norm(self.tool_joints, axis=1))), 1e-9)
-        jac[:, 3:] /= length
-        cond = float(np.linalg.cond(jac))
-        if not np.isfinite(cond) or cond > _MAX_HOME_CONDITION:
-            raise InvalidParameterError(
-                "layout",
-                f"the struts do not control every tool direction at home (condition number "
-                f"{cond:.3g} > {_MAX_HOME_CONDITION:g}): skew the tool joints against the "
-                "slider guides so that the six strut lines are independent",
-            )
-
-    def _validate_home_assembly(self) -> None:
-        """The struts must assemble at home with the sliders at ``q = 0``."""
-        home = self.tool_home_in_base
-        tool_joints_in_base = home[:3, 3] + self.tool_joints @ home[:3, :3].T
-        d_xy = self.slider_guides_xy - tool_joints_in_base[:, :2]
-        rz2 = self.strut_lengths**2 - np.sum(d_xy**2, axis=1)
-        for i in range(N_AXES):
-            if rz2[i] <= (_MIN_HOME_STRUT_Z_RATIO * self.strut_lengths[i]) ** 2:
-                reach = float(np.linalg.norm(d_xy[i]))
-                raise InvalidParameterError(
-                    "strut_lengths",
-                    f"strut {i} cannot assemble at home: horizontal slider-to-tool-joint "
-                    f"distance {reach:.6g} m against length {self.strut_lengths[i]:.6g} m "
-                    f"(need |r_st,z| >= {_MIN_HOME_STRUT_Z_RATIO} l)",
-                )
-            rz = self.assembly_mode[i] * np.sqrt(rz2[i])
-            z_expected = tool_joints_in_base[i, 2] + rz  # eq. (4)
-            if abs(z_expected - self.slider_home_z[i]) > 1e-9:
-                raise InvalidParameterError(
-                    "slider_home_z",
-                    f"slider {i}: home z {self.slider_home_z[i]:.9g} m does not close strut {i} "
-                    f"at the home tool pose (eq. 4 gives {z_expected:.9g} m); use "
-                    "RobotParams.from_layout(...) or recompute slider_home_z",
-                )
+            object.__setattr__(self, name, real_number(getattr(self, name), name))
+        check_params(self)
 
     # --------------------------------------------------------------- equality
     def __eq__(self, other: object) -> bool:
