@@ -125,8 +125,37 @@ class FastClosedLoopID:
             UnreachablePoseError, SingularityError: as :meth:`known_state`.
             StrokeLimitError: a slider outside its stroke (``check_limits``).
         """
-        from itd_pin.compiled import CompiledClosedLoop, _check_residual
-        from itd_pin.robots.itd2 import _fast
+        from itd_pin.compiled import _check_residual
+
+        core = self._compiled()
+        qs, vs, as_ = self._known_states_batch(tool, base, check_limits)
+        n, nv = tool.batch_size, self.model.nv
+        actuator, closure = np.empty((n, self.sliders.size)), np.empty((n, core.n_constraints))
+        hand, tau, residual = np.empty((n, 6)), np.empty((n, nv)), np.empty(n)
+        singular, unsolved = core._core.complete_and_solve_batch_into(
+            qs,
+            vs,
+            as_,
+            self.free,
+            self.sliders,
+            self.base,
+            actuator,
+            closure,
+            hand,
+            tau,
+            residual,
+            1e-8,
+        )
+        if singular >= 0:
+            core._raise_singular(qs[singular], self.free)
+        if unsolved >= 0:
+            _check_residual(residual[unsolved : unsolved + 1], tau[unsolved : unsolved + 1], 1e-8)
+        return actuator, closure, hand, qs
+
+    def _compiled(self):
+        """The generic compiled core of this model, with the ITD kernel's layout (its q and
+        v offsets) and universal-joint rotations packed for it (built on first use)."""
+        from itd_pin.compiled import CompiledClosedLoop
 
         core = self.__dict__.get("_core")
         if core is None:
@@ -143,6 +172,14 @@ class FastClosedLoopID:
                 np.asarray(idx.strut_q).ravel(),
             ].astype(np.int64)
             self._universal = np.ascontiguousarray(idx.universal_rotations, dtype=float).ravel()
+        return core
+
+    def _known_states_batch(self, tool: BodyState, base: BodyState, check_limits: bool):
+        """:meth:`known_state` over a batch in one call of the ITD's kernel
+        (``src/itd2/itd_state.cpp``): ``(q (N, nq), v (N, nv), a (N, nv))``."""
+        from itd_pin.robots.itd2 import _fast
+
+        self._compiled()  # the layout
         n, nq, nv = tool.batch_size, self.model.nq, self.model.nv
         qs, vs, as_, info = (
             np.empty((n, nq)),
@@ -169,24 +206,4 @@ class FastClosedLoopID:
         )
         if failed >= 0:
             _fast._raise(pack, info, n)
-        actuator, closure = np.empty((n, self.sliders.size)), np.empty((n, core.n_constraints))
-        hand, tau, residual = np.empty((n, 6)), np.empty((n, nv)), np.empty(n)
-        singular, unsolved = core._core.complete_and_solve_batch_into(
-            qs,
-            vs,
-            as_,
-            self.free,
-            self.sliders,
-            self.base,
-            actuator,
-            closure,
-            hand,
-            tau,
-            residual,
-            1e-8,
-        )
-        if singular >= 0:
-            core._raise_singular(qs[singular], self.free)
-        if unsolved >= 0:
-            _check_residual(residual[unsolved : unsolved + 1], tau[unsolved : unsolved + 1], 1e-8)
-        return actuator, closure, hand, qs
+        return qs, vs, as_
