@@ -43,7 +43,7 @@ GENERIC = (
     "itd_pin/model/",
     "itd_pin/simulation/",
     "itd_pin/description/chain_mjcf.py",
-    "itd_pin/description/examples.py",
+    "itd_pin/description/examples/",
     "itd_pin/description/urdf_writer.py",
     "itd_pin/viz.py",
     "itd_pin/chain_summary.py",
