@@ -32,21 +32,26 @@ along the desired motion under the true root motion, plus its friction.
 
 from __future__ import annotations
 
-import datetime
 import math
 import time
 from pathlib import Path
 
 import numpy as np
 
-from itd_pin._io import write_json_atomic, write_text_atomic
 from itd_pin.control.controller import PinocchioControlModel
 from itd_pin.control.feedforward import Pinocchio
+from itd_pin.experiments.fidelity_tables import (
+    PLANTS,
+    find_cell,
+    markdown_tables,
+    stamp,
+    tool_error_db,
+    tool_error_heatmap,
+    write_results,
+)
 
 MODELS = ("none", "pinocchio_no_velocity_terms", "pinocchio")
 """The feed-forward ladder of a generic chain."""
-PLANTS = ("ideal", "realistic")
-"""The two plants each scenario runs against (module doc)."""
 HAND_HELD_SCENARIOS = ("shake_low", "shake_high", "tremor")
 FIXED_SCENARIOS = ("track_low", "track_high")
 FREQUENCIES = {"low": 1.0, "high": 12.0}
@@ -235,40 +240,6 @@ def jobs(spec, quick: bool = False) -> list[dict]:
     ]
 
 
-def _cell(cells, scenario, model, plant_kind):
-    for c in cells:
-        if (c["scenario"], c["model"], c["plant"]) == (scenario, model, plant_kind):
-            return c
-    return None
-
-
-def _metric(c) -> float | None:
-    """Tool error in dB: the transfer factor, or the RMS re 1 m."""
-    if c is None or c["tool_error_rms_m"] is None:
-        return None
-    if c["transfer_db"] is not None:
-        return c["transfer_db"]
-    return 20.0 * math.log10(c["tool_error_rms_m"])
-
-
-def markdown_tables(cells, models, scenarios_, heading, text) -> list[str]:
-    """Lines of one markdown table per plant, models × scenarios; ``heading(plant)`` its
-    title, ``text(cell)`` a cell that ran (``failed`` for one that did not)."""
-    out = []
-    for plant_kind in PLANTS:
-        out.append(heading(plant_kind) + "\n")
-        out.append("| model | " + " | ".join(scenarios_) + " |")
-        out.append("|---|" + "---|" * len(scenarios_))
-        for model in models:
-            row = [model]
-            for s in scenarios_:
-                c = _cell(cells, s, model, plant_kind)
-                row.append("failed" if c is None or c["tool_error_rms_m"] is None else text(c))
-            out.append("| " + " | ".join(row) + " |")
-        out.append("")
-    return out
-
-
 def table(res: dict) -> str:
     """Markdown tables (one per plant): models × scenarios, tool error and FF force error."""
     unit = res["force_unit"]
@@ -291,17 +262,17 @@ def findings(res: dict) -> dict:
     high = next(s for s in scen if s.endswith("high"))
     rel = {}
     for s in scen:
-        c = _cell(cells, s, "pinocchio", "ideal")
+        c = find_cell(cells, s, "pinocchio", "ideal")
         ok = c is not None and c.get("ff_force_error_rms") is not None
         rel[s] = c["ff_force_error_rms"] / c["needed_force_rms"] if ok else None
     full, reduced = (
-        _cell(cells, high, "pinocchio", "ideal"),
-        _cell(cells, high, "pinocchio_no_velocity_terms", "ideal"),
+        find_cell(cells, high, "pinocchio", "ideal"),
+        find_cell(cells, high, "pinocchio_no_velocity_terms", "ideal"),
     )
     ok = all(c is not None and c.get("ff_force_error_rms") is not None for c in (full, reduced))
     none_, full_r = (
-        _cell(cells, high, "none", "realistic"),
-        _cell(cells, high, "pinocchio", "realistic"),
+        find_cell(cells, high, "none", "realistic"),
+        find_cell(cells, high, "pinocchio", "realistic"),
     )
     return {
         "high_scenario": high,
@@ -311,12 +282,14 @@ def findings(res: dict) -> dict:
             reduced["ff_force_error_rms"] / reduced["needed_force_rms"] if ok else None
         ),
         "ideal_high_no_velocity_terms_cost_db": (
-            None if not ok or _metric(full) is None else _metric(reduced) - _metric(full)
+            None
+            if not ok or tool_error_db(full) is None
+            else tool_error_db(reduced) - tool_error_db(full)
         ),
         "realistic_high_full_model_gain_over_pd_db": (
             None
-            if _metric(none_) is None or _metric(full_r) is None
-            else _metric(none_) - _metric(full_r)
+            if tool_error_db(none_) is None or tool_error_db(full_r) is None
+            else tool_error_db(none_) - tool_error_db(full_r)
         ),
         "realistic_friction_force_rms": _mean(cells, "friction_force_rms"),
         "realistic_friction_share": _mean(cells, "friction_force_rms")
@@ -328,33 +301,6 @@ def _mean(cells, key: str) -> float:
     """Mean of ``key`` over the realistic plant's cells that ran."""
     vals = [c[key] for c in cells if c["plant"] == "realistic" and c.get(key) is not None]
     return float(np.mean(vals)) if vals else float("nan")
-
-
-def tool_error_heatmap(cells, models, scenarios_, title, path, figsize, fontsize=None) -> Path:
-    """Heat map (models × scenarios) of the tool error per plant [dB] (:func:`_metric`);
-    ``title(plant)`` each panel's title."""
-    from itd_pin.plots import _figure, save_figure_atomic
-
-    plt = _figure()
-    fig, axes = plt.subplots(1, 2, figsize=figsize, sharey=True)
-    for ax, plant_kind in zip(axes, PLANTS, strict=True):
-        grid = np.full((len(models), len(scenarios_)), np.nan)
-        for i, m in enumerate(models):
-            for j, s in enumerate(scenarios_):
-                v = _metric(_cell(cells, s, m, plant_kind))
-                grid[i, j] = np.nan if v is None else v
-        im = ax.imshow(grid, cmap="viridis_r", aspect="auto")
-        for i in range(grid.shape[0]):
-            for j in range(grid.shape[1]):
-                ax.text(j, i, f"{grid[i, j]:.0f}", ha="center", va="center", color="w", fontsize=8)
-        ax.set_xticks(range(len(scenarios_)), scenarios_)
-        ax.set_yticks(range(len(models)), models)
-        ax.set_title(title(plant_kind), fontsize=fontsize)
-        fig.colorbar(im, ax=ax, shrink=0.8)
-    fig.tight_layout()
-    out = save_figure_atomic(fig, path)
-    plt.close(fig)
-    return out
 
 
 def heatmap(res: dict, path) -> Path:
@@ -483,26 +429,3 @@ def run(spec, out_dir, quick: bool = False, executor="process", json_path=None,
     }
     res["findings"] = findings(res)
     return write_results(res, Path(out_dir) / name, table, heatmap, json_path, log)
-
-
-def stamp(t0: float) -> dict:
-    """``versions``, ``date`` (UTC) and ``wall_time_s`` since ``t0`` (``perf_counter``) of a run."""
-    from itd_pin.summary import versions
-
-    return {
-        "versions": versions(),
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "wall_time_s": time.perf_counter() - t0,
-    }
-
-
-def write_results(res: dict, out: Path, table_, heatmap_, json_path=None, log=print) -> dict:
-    """Write ``results.json``, ``results.md`` (``table_(res)``) and ``heatmap.png``
-    (``heatmap_``) to ``out`` (and the JSON to ``json_path``); ``res``."""
-    write_json_atomic(out / "results.json", res)
-    write_text_atomic(out / "results.md", table_(res))
-    heatmap_(res, out / "heatmap.png")
-    if json_path:
-        write_json_atomic(json_path, res)
-    log(f"done in {res['wall_time_s']:.0f} s; wrote results.json, results.md, heatmap.png to {out}")
-    return res

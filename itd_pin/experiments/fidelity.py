@@ -27,11 +27,11 @@ from pathlib import Path
 import numpy as np
 
 from itd_pin._io import write_text_atomic
-from itd_pin.experiments.chain_fidelity import (
-    _cell,
-    _metric,
+from itd_pin.experiments.fidelity_tables import (
+    find_cell,
     markdown_tables,
     stamp,
+    tool_error_db,
     tool_error_heatmap,
     write_results,
 )
@@ -248,7 +248,7 @@ def _ff_errors(cells, models) -> dict:
     for m in models:
         out[m] = {}
         for s in SCENARIOS:
-            c = _cell(cells, s, m, "realistic")
+            c = find_cell(cells, s, m, "realistic")
             out[m][s] = None if c is None else c.get("ff_force_error_rms_N")
     return out
 
@@ -258,7 +258,7 @@ def findings(res: dict) -> dict:
     cells = res["cells"]
 
     def metric(s, m, p):
-        return _metric(_cell(cells, s, m, p))
+        return tool_error_db(find_cell(cells, s, m, p))
 
     same = {}
     for s in SCENARIOS:
@@ -273,8 +273,8 @@ def findings(res: dict) -> dict:
         dist_vs_cf[s] = None if a is None or b is None else a - b  # dB; <= 0: distributed as good
     ff_dist_vs_cf = {}
     for s in SCENARIOS:
-        a = _cell(cells, s, "pinocchio_distributed", "realistic")
-        b = _cell(cells, s, "closed_form", "realistic")
+        a = find_cell(cells, s, "pinocchio_distributed", "realistic")
+        b = find_cell(cells, s, "closed_form", "realistic")
         ff_dist_vs_cf[s] = (
             None if a is None or b is None or a["ff_force_error_rms_N"] is None
             else a["ff_force_error_rms_N"] - b["ff_force_error_rms_N"]
