@@ -1,9 +1,11 @@
 """Analysis of the closed loop: linearisation and frequency response (above control/simulation).
 
 :func:`frequency_response` gives the complex transfer matrix from base motion
-to tool deviation of the sampled-data loop about a pose at rest; see
-``docs/FREQUENCY.md``. It imports nothing of the robot layer: what it asks of the robot
-is :class:`LinearisableRobot` (the ITD II's ``Robot`` provides it).
+to tool deviation of the sampled-data loop about a pose at rest, for any closed chain
+with a hand-held root; see ``docs/FREQUENCY.md``. It imports nothing of the robot layer:
+what it asks of the robot beyond its chain is :class:`LinearisationHooks` (a
+:class:`~itd_pin.model.chain.ClosedChain`'s own, or what a robot's
+``linearisation_hooks()`` hands over: the ITD II's closed forms).
 """
 
 from itd_pin.analysis.frequency import (
@@ -16,9 +18,9 @@ from itd_pin.analysis.frequency import (
     frequency_responses,
     stable_omega_range,
 )
+from itd_pin.analysis.hooks import LinearisableRobot, LinearisationHooks, linearisation_hooks
 from itd_pin.analysis.linearise import (
     ControllerLinearisation,
-    LinearisableRobot,
     PlantLinearisation,
     equilibrium,
     linearise_controller,
@@ -31,12 +33,14 @@ __all__ = [
     "ControllerLinearisation",
     "FrequencyResponse",
     "LinearisableRobot",
+    "LinearisationHooks",
     "PlantLinearisation",
     "UnstableLoopError",
     "check_pose",
     "equilibrium",
     "frequency_response",
     "frequency_responses",
+    "linearisation_hooks",
     "linearise_controller",
     "linearise_plant",
     "stable_omega_range",

@@ -30,28 +30,28 @@ axes) at the tool centre and at the drill tip.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-import control as ct
 import numpy as np
 import pinocchio as pin
 
-from itd_pin.analysis.linearise import (
-    ControllerLinearisation,
-    LinearisableRobot,
-    PlantLinearisation,
-    check_robot,
-    equilibrium,
-    linearise_controller,
-    linearise_plant,
+from itd_pin._validation import as_float_array, check_homogeneous
+from itd_pin.analysis.hooks import POINTS, LinearisableRobot, check_robot, owner
+from itd_pin.analysis.linearise import equilibrium, linearise_controller, linearise_plant
+from itd_pin.analysis.sampled import (
+    closed_loop,
+    injection,
+    reference_injection,
+    stable_omega_range,
 )
 from itd_pin.control.controller import Controller, ControllerConfig
+from itd_pin.control.feedforward import as_chain
 from itd_pin.exceptions import InvalidInputError
+from itd_pin.model.chain import ClosedChain
 from itd_pin.motion import AXES
 from itd_pin.simulation.plant import Plant, PlantConfig
 
-POINTS = ("tool", "drill_tip")
-"""Where the tool deviation is taken: the tool frame's origin or the drill tip."""
 TREMOR_BAND_HZ = (8.0, 12.0)
 """[Hz] physiological tremor."""
 
@@ -100,21 +100,28 @@ class FrequencyResponse:
     Attributes:
         frequency_hz: (nf,) [Hz].
         tool: (nf, 6, 6) complex, at the tool frame's origin.
-        drill_tip: (nf, 6, 6) complex, at the drill tip.
+        drill_tip: (nf, 6, 6) complex, at the drill tip; ``None`` for a robot without one
+            (a :class:`~itd_pin.model.chain.ClosedChain`).
         poles: closed-loop poles (z-plane, sample time ``settings['sample_time_s']``).
         settings: what was analysed (JSON-serialisable).
     """
 
     frequency_hz: np.ndarray
     tool: np.ndarray
-    drill_tip: np.ndarray
+    drill_tip: np.ndarray | None
     poles: np.ndarray
     settings: dict = field(default_factory=dict)
 
     def matrix(self, point: str = "tool") -> np.ndarray:
-        """(nf, 6, 6) complex transfer at ``point`` (``"tool"`` or ``"drill_tip"``)."""
+        """(nf, 6, 6) complex transfer at ``point`` (``"tool"`` or ``"drill_tip"``).
+
+        Raises:
+            InvalidInputError: An unknown point, or a drill tip the robot does not have.
+        """
         if point not in POINTS:
             raise InvalidInputError("point", f"expected one of {POINTS}, got {point!r}")
+        if point == "drill_tip" and self.drill_tip is None:
+            raise InvalidInputError("point", "this robot has no drill tip: use 'tool'")
         return self.tool if point == "tool" else self.drill_tip
 
     def on_axis(self, axis: str, point: str = "tool") -> np.ndarray:
@@ -159,21 +166,22 @@ def _check_frequencies(frequencies_hz, sample_time: float) -> np.ndarray:
     return f
 
 
-def check_pose(robot: LinearisableRobot, tool_in_base) -> np.ndarray:
-    """Validate ``tool_in_base`` (4, 4) against the robot's workspace box.
+def check_pose(robot: ClosedChain | LinearisableRobot, tool_in_base: np.ndarray) -> np.ndarray:
+    """Validate ``tool_in_base`` (4, 4) against the workspace box of the robot's chain
+    (:class:`~itd_pin.model.workspace.Workspace`; a chain without one: any rigid pose).
 
     Raises:
-        InvalidInputError: not a rigid transform, or outside ``±workspace_translation``
-            / ``±workspace_rotation`` about home (the message gives the offset and the box).
+        InvalidInputError: not a rigid transform, or outside ``±half_range`` about the
+            workspace's home (the message gives the offset and the box).
     """
-    from itd_pin._validation import as_float_array, check_homogeneous
-
     pose = as_float_array(tool_in_base, "tool_in_base", (4, 4))
     check_homogeneous(pose, "tool_in_base")
-    p = robot.params
-    home = p.tool_home_in_base
+    workspace = as_chain(robot).workspace
+    if workspace is None:
+        return pose
+    home = workspace.home
     offset = np.r_[pose[:3, 3] - home[:3, 3], pin.rpy.matrixToRpy(home[:3, :3].T @ pose[:3, :3])]
-    box = np.r_[p.workspace_translation, p.workspace_rotation]
+    box = workspace.half_range
     outside = np.abs(offset) > box * (1.0 + 1e-9) + 1e-15
     if np.any(outside):
         k = int(np.argmax(outside))
@@ -181,177 +189,10 @@ def check_pose(robot: LinearisableRobot, tool_in_base) -> np.ndarray:
         raise InvalidInputError(
             "tool_in_base",
             f"outside the workspace: offset {offset[k]:.6g} {unit} on {AXES[k]} about home "
-            f"exceeds ±{box[k]:.6g} {unit} (RobotParams.workspace_translation / "
-            "workspace_rotation)",
+            f"exceeds ±{box[k]:.6g} {unit} (the chain's Workspace.half_range; the ITD II's "
+            "RobotParams.workspace_translation / workspace_rotation)",
         )
     return pose
-
-
-def _extrapolation(lead: float, sample_time: float, omega: np.ndarray) -> np.ndarray:
-    """(nf, 3, 3) the Taylor prediction of :func:`~itd_pin.control.controller.extrapolate`.
-
-    Acting on (pose, twist, acceleration) phasors; jerk = (1 − z⁻¹)/T · acceleration.
-    """
-    z_inv = np.exp(-1j * omega * sample_time)
-    jerk = (1.0 - z_inv) / sample_time
-    one = np.ones_like(jerk)
-    zero = np.zeros_like(jerk)
-    l2, l3 = lead * lead / 2.0, lead**3 / 6.0
-    rows = [
-        [one, lead * one, l2 + l3 * jerk],
-        [zero, one, lead + l2 * jerk],
-        [zero, zero, one + lead * jerk],
-    ]
-    return np.moveaxis(np.array(rows), -1, 0)
-
-
-def stable_omega_range(
-    plant_lin: PlantLinearisation, mass_matrix: np.ndarray, sample_time: float
-) -> tuple[float, float] | None:
-    """[rad/s] the widest interval of servo frequencies Ω giving a stable sampled loop.
-
-    Scans Ω on a log grid from 0.1 1/s to 20/T and refines the ends by bisection
-    (closed-loop poles of ``Φ − Γ K(Ω)``, the plant discretised once).
-    """
-    a, b = _continuous(plant_lin)
-    disc = ct.c2d(ct.ss(a, b, np.eye(12), 0), sample_time, "zoh")
-
-    def stable(w: float) -> bool:
-        poles = np.linalg.eigvals(disc.A - disc.B @ _pd_gain(mass_matrix, w))
-        return bool(np.abs(poles).max() < 1.0)
-
-    grid = np.geomspace(0.1, 20.0 / sample_time, 240)
-    ok = np.array([stable(w) for w in grid])
-    if not ok.any():
-        return None
-    best, start = (0, -1), None  # widest run of stable grid points
-    for k, s in enumerate(np.r_[ok, False]):
-        if s and start is None:
-            start = k
-        elif not s and start is not None:
-            if k - start > best[1] - best[0] + 1:
-                best = (start, k - 1)
-            start = None
-    lo_i, hi_i = best
-
-    def edge(inside: float, outside: float) -> float:
-        for _ in range(50):
-            mid = float(np.sqrt(inside * outside))
-            if stable(mid):
-                inside = mid
-            else:
-                outside = mid
-        return inside
-
-    lo = grid[lo_i] if lo_i == 0 else edge(grid[lo_i], grid[lo_i - 1])
-    hi = grid[hi_i] if hi_i == len(grid) - 1 else edge(grid[hi_i], grid[hi_i + 1])
-    return float(lo), float(hi)
-
-
-def _continuous(plant_lin: PlantLinearisation) -> tuple[np.ndarray, np.ndarray]:
-    n = 6
-    a = np.zeros((2 * n, 2 * n))
-    a[:n, n:] = np.eye(n)
-    a[n:, :n] = plant_lin.stiffness
-    a[n:, n:] = plant_lin.damping
-    b = np.zeros((2 * n, n))
-    b[n:] = plant_lin.force_gain
-    return a, b
-
-
-def _pd_gain(mass_matrix: np.ndarray, omega: float) -> np.ndarray:
-    return np.hstack([omega * omega * mass_matrix, 2.0 * omega * mass_matrix])
-
-
-def _closed_loop(plant_lin: PlantLinearisation, mass_matrix: np.ndarray, omega, sample_time):
-    """The discrete closed loop: inputs (r (6) on the force, d (12) on the state), outputs
-    (x (12), tool (6), drill tip (6)); and its poles."""
-    a, b = _continuous(plant_lin)
-    c = np.vstack(
-        [np.eye(12), np.hstack([plant_lin.tool[:, :6], np.zeros((6, 6))]),
-         np.hstack([plant_lin.drill_tip[:, :6], np.zeros((6, 6))])]
-    )  # fmt: skip
-    disc = ct.c2d(ct.ss(a, b, np.eye(12), 0), sample_time, "zoh")
-    plant_d = ct.ss(disc.A, np.hstack([disc.B, np.eye(12)]), c, 0, dt=sample_time)
-    gain = np.zeros((18, 24))
-    gain[:6, :12] = _pd_gain(mass_matrix, omega)
-    loop = ct.feedback(plant_d, ct.ss([], [], [], gain, dt=sample_time), sign=-1)
-    return loop, np.linalg.eigvals(loop.A)
-
-
-def _injection(plant_lin: PlantLinearisation, omega: np.ndarray, sample_time: float):
-    """(nf, 12, 6) complex: the state increment over one sample caused by the continuous
-    base motion (unit phasor per base axis), the plant's force held at zero.
-
-    The oscillator ``ẇ = A_w w`` (per axis: ``c = cos ωt``, ``s = sin ωt``) drives the
-    plant through ``E_b b + E_ḃ ḃ + E_b̈ b̈``; the augmented system is discretised
-    (``control.c2d``, zero-order hold on the force only) and its coupling block applied
-    to the oscillator's eigenvector ``(e_i, −j e_i)`` for ``e^{jωt}``.
-    """
-    a, b = _continuous(plant_lin)
-    n = 6
-    out = np.empty((omega.size, 12, n), dtype=complex)
-    eye = np.eye(n)
-    vec = np.vstack([eye, -1j * eye])
-    for k, w in enumerate(omega):
-        a_w = np.block([[np.zeros((n, n)), -w * eye], [w * eye, np.zeros((n, n))]])
-        e_c = plant_lin.base_pose - w * w * plant_lin.base_acceleration  # on c
-        e_s = -w * plant_lin.base_twist  # on s
-        # the coupling block is linear in E: scale E to unit size (fewer squarings in expm)
-        scale = max(float(np.abs(e_c).max()), float(np.abs(e_s).max()), 1e-300)
-        e_w = np.zeros((12, 2 * n))
-        e_w[n:, :n] = e_c / scale
-        e_w[n:, n:] = e_s / scale
-        a_aug = np.block([[a, e_w], [np.zeros((2 * n, 12)), a_w]])
-        b_aug = np.vstack([b, np.zeros((2 * n, n))])
-        disc = ct.c2d(ct.ss(a_aug, b_aug, np.eye(24), 0), sample_time, "zoh")
-        out[k] = scale * (disc.A[:12, 12:] @ vec)
-    return out
-
-
-def _reference_injection(
-    lin: ControllerLinearisation, cfg: ControllerConfig, omega: np.ndarray, delay: float
-) -> np.ndarray:
-    """(nf, 6, 6) complex: the controller's force per unit base phasor, slider error aside:
-    ``M_q (Ω² δq_d + 2Ω δq̇_d) + δM_q Ω² e₀ + δF_FF + δF_gravity``.
-
-    The controller's timing paths (:class:`ControllerConfig`): the reference path sees
-    the base ``delay + reference_delay`` late, predicted by ``delay_compensation``; the
-    feed-forward ``delay + feedforward_delay`` late, predicted by ``delay_compensation``
-    then by ``feedforward_lead`` (``ff_lead`` plus half a sample when the hold is
-    compensated); gravity rides with the feed-forward, or with the reference path when
-    ``gravity_path == "reference"`` and the two paths differ (as ``Controller.plan``).
-    """
-    t = cfg.sample_time
-    jw = 1j * omega
-    signal = np.stack([np.ones_like(jw), jw, jw * jw], axis=1)  # (nf, 3): b, ḃ, b̈ per unit b
-
-    def measured(latency, leads):
-        s = signal * np.exp(-jw * latency)[:, None]
-        for lead in leads:
-            if lead > 0:
-                s = np.einsum("fab,fb->fa", _extrapolation(lead, t, omega), s)
-        return s  # (nf, 3)
-
-    def through(gains, s):
-        return (
-            s[:, 0, None, None] * gains["pose"]
-            + s[:, 1, None, None] * gains["twist"]
-            + s[:, 2, None, None] * gains["acceleration"]
-        )
-
-    ref_delay = delay + cfg.reference_delay
-    ff_delay = delay + cfg.feedforward_delay
-    lead = cfg.feedforward_lead
-    s_ref = measured(ref_delay, (cfg.delay_compensation,))
-    s_ff = measured(ff_delay, (cfg.delay_compensation, lead))
-    separate = cfg.gravity_compensation and cfg.gravity_path == "reference"
-    separate = separate and (cfg.reference_samples != cfg.feedforward_samples or lead > 0)
-    w = cfg.omega
-    q_d, qd_d = through(lin.q_d, s_ref), through(lin.qd_d, s_ref)
-    force = np.einsum("ab,fbc->fac", lin.mass_matrix, w * w * q_d + 2.0 * w * qd_d)
-    force += through(lin.mass_pd, s_ref) + through(lin.feedforward, s_ff)
-    return force + through(lin.gravity, s_ref if separate else s_ff)
 
 
 def _check_delay(name: str, value) -> float:
@@ -363,27 +204,32 @@ def _check_delay(name: str, value) -> float:
 
 
 def frequency_response(
-    robot: LinearisableRobot,
-    tool_in_base,
+    robot: ClosedChain | LinearisableRobot,
+    tool_in_base: np.ndarray,
     controller: Controller | ControllerConfig | None = None,
-    frequencies_hz=None,
+    frequencies_hz: Sequence[float] | np.ndarray | None = None,
     *,
     delay: float = 1e-3,
-    plant: PlantConfig | None = None,
-    base_in_world=None,
+    plant: Plant | PlantConfig | None = None,
+    base_in_world: np.ndarray | None = None,
 ) -> FrequencyResponse:
     """Transfer from base motion to tool deviation of the sampled loop, about a pose at rest.
 
     Args:
-        robot: the controller's model of the robot (the plant may differ: ``plant``).
-        tool_in_base: (4, 4) pose held (inside the workspace box).
-        controller: a :class:`Controller` or its config (default: Ω = 60 1/s, closed form).
+        robot: the controller's model of the robot: a
+            :class:`~itd_pin.model.chain.ClosedChain` with a hand-held root, or a robot
+            that provides one (:class:`~itd_pin.analysis.hooks.LinearisableRobot`: the
+            ITD II's ``Robot``). The plant may differ: ``plant``.
+        tool_in_base: (4, 4) pose held (inside the chain's workspace box).
+        controller: a :class:`Controller` or its config (default: Ω = 60 1/s, the robot's
+            default feed-forward).
         frequencies_hz: (nf,) [Hz], each in (0, Nyquist of the controller); default
             200 log-spaced from 0.1 Hz to 50 Hz.
         delay: [s] base-sensor latency (``BaseSensor.delay``; default one 1 ms sample),
             any value >= 0 (not only whole samples).
-        plant: :class:`PlantConfig` (strut model, friction, true parameters); its
-            integration settings do not matter to the linear model.
+        plant: a :class:`Plant` (the true mechanism) or its :class:`PlantConfig` (the
+            ITD II: strut model, friction, true parameters); its integration settings do
+            not matter to the linear model.
         base_in_world: (4, 4) base pose at rest (default identity).
 
     Returns:
@@ -391,7 +237,7 @@ def frequency_response(
 
     Raises:
         InvalidInputError: frequencies <= 0, NaN or at/above Nyquist; a pose outside the
-            workspace; a negative delay.
+            workspace; a negative delay; a chain whose root is fixed (no base motion).
         UnstableLoopError: the sampled closed loop is unstable (poles and the stable Ω range).
     """
     return frequency_responses(
@@ -401,22 +247,36 @@ def frequency_response(
 
 
 def frequency_responses(
-    robot: LinearisableRobot,
-    tool_in_base,
-    controllers,
-    frequencies_hz=None,
+    robot: ClosedChain | LinearisableRobot,
+    tool_in_base: np.ndarray,
+    controllers: Sequence[Controller | ControllerConfig | None],
+    frequencies_hz: Sequence[float] | np.ndarray | None = None,
     *,
     delay: float = 1e-3,
-    plant: PlantConfig | None = None,
-    base_in_world=None,
+    plant: Plant | PlantConfig | None = None,
+    base_in_world: np.ndarray | None = None,
 ) -> list[FrequencyResponse]:
     """:func:`frequency_response` for several controllers, sharing the plant's linearisation
     and its disturbance path where their operating points coincide.
 
     Args:
-        controllers: sequence of :class:`Controller`, :class:`ControllerConfig` or ``None``
-            (the others as in :func:`frequency_response`).
+        robot: as in :func:`frequency_response`.
+        tool_in_base: as in :func:`frequency_response`.
+        controllers: sequence of :class:`Controller`, :class:`ControllerConfig` or ``None``.
+        frequencies_hz: as in :func:`frequency_response`.
+        delay: as in :func:`frequency_response`.
+        plant: as in :func:`frequency_response`.
+        base_in_world: as in :func:`frequency_response`.
     """
+    ctrls, delay, pose, base, pl = _setup(
+        robot, tool_in_base, controllers, delay, plant, base_in_world
+    )
+    cache: dict = {}
+    return [_response(robot, pl, ctrl, pose, base, frequencies_hz, delay, cache) for ctrl in ctrls]
+
+
+def _setup(robot, tool_in_base, controllers, delay, plant, base_in_world):
+    """``(controllers, delay, tool_in_base, base_in_world, plant)`` validated and built."""
     check_robot(robot)
     ctrls = [c if isinstance(c, Controller) else Controller(robot, c) for c in controllers]
     if not ctrls:
@@ -426,68 +286,82 @@ def frequency_responses(
     if base_in_world is None:
         base = np.eye(4)
     else:
-        from itd_pin._validation import as_float_array, check_homogeneous
-
         base = as_float_array(base_in_world, "base_in_world", (4, 4))
         check_homogeneous(base, "base_in_world")
-    if plant is not None and not isinstance(plant, PlantConfig):
-        raise InvalidInputError("plant", f"expected a PlantConfig, got {type(plant).__name__}")
-    pl = Plant(robot, plant)
-    tool_in_world = base @ pose
-    cache: dict = {}
-    out = []
-    for ctrl in ctrls:
-        cfg = ctrl.config
-        t = cfg.sample_time
-        default = np.geomspace(0.1, min(50.0, 0.45 / t), 200)
-        f = _check_frequencies(default if frequencies_hz is None else frequencies_hz, t)
-        omega = 2.0 * np.pi * f
-        lin_c0 = linearise_controller(ctrl, tool_in_world, base)
-        q_eq = equilibrium(pl, ctrl, tool_in_world, base, lin_c0)
-        key = (np.round(q_eq, 13).tobytes(), t, f.tobytes())
-        if key not in cache:
-            lin_p = linearise_plant(pl, q_eq)
-            cache[key] = (lin_p, _injection(lin_p, omega, t))
-        lin_p, d = cache[key]
-        error0 = lin_c0.q_d0 - lin_p.slider_q
-        lin_c = (
-            linearise_controller(ctrl, tool_in_world, base, error0)
-            if np.abs(error0).max() > 0
-            else lin_c0
+    if plant is not None and not isinstance(plant, (Plant, PlantConfig)):
+        raise InvalidInputError(
+            "plant", f"expected a Plant or a PlantConfig, got {type(plant).__name__}"
         )
-        loop, poles = _closed_loop(lin_p, lin_c.mass_matrix, cfg.omega, t)
-        unstable = poles[np.abs(poles) >= 1.0]
-        if unstable.size:
-            raise UnstableLoopError(
-                unstable, cfg.omega, t, stable_omega_range(lin_p, lin_c.mass_matrix, t)
-            )
-        g = np.moveaxis(loop.frequency_response(omega).complex, -1, 0)  # (nf, 24, 18)
-        r = _reference_injection(lin_c, cfg, omega, delay)  # (nf, 6, 6)
-        y = np.einsum("fyu,fuj->fyj", g[:, 12:, :6], r)
-        y += np.einsum("fyu,fuj->fyj", g[:, 12:, 6:], d)
-        tool = y[:, :6] + lin_p.tool[None, :, 6:]
-        tip = y[:, 6:] + lin_p.drill_tip[None, :, 6:]
-        settings = {
-            "feedforward": cfg.feedforward,
-            "omega_rad_s": cfg.omega,
-            "sample_time_s": t,
-            "delay_s": delay,
-            "reference_delay_s": cfg.reference_delay,
-            "feedforward_delay_s": cfg.feedforward_delay,
-            "gravity_path": cfg.gravity_path,
-            "hold": cfg.hold,
-            "ff_lead_s": cfg.ff_lead,
-            "delay_compensation_s": cfg.delay_compensation,
-            "gravity_compensation": cfg.gravity_compensation,
-            "plant_strut_model": pl.config.strut_model,
-            "plant_friction": pl.config.friction is not None,
-            "plant_params_differ": pl.robot.params != robot.params,
-            "tool_in_base": pose.tolist(),
-            "static_error_m": error0.tolist(),
-            "max_pole_abs": float(np.abs(poles).max()),
-        }
-        out.append(FrequencyResponse(f, tool, tip, poles, settings))
-    return out
+    pl = plant if isinstance(plant, Plant) else Plant(robot, plant)
+    if not pl.hand_held:
+        raise InvalidInputError(
+            "robot",
+            f"{pl.chain.source}: the root is fixed in the world: no base motion to respond "
+            "to (linearise_plant and linearise_controller still apply)",
+        )
+    return ctrls, delay, pose, base, pl
+
+
+def _response(robot, pl: Plant, ctrl: Controller, pose, base, frequencies_hz, delay, cache):
+    """One controller's :class:`FrequencyResponse`; the plant's linearisation and its
+    disturbance path kept in ``cache`` per operating point, sample time and frequencies."""
+    cfg = ctrl.config
+    t = cfg.sample_time
+    default = np.geomspace(0.1, min(50.0, 0.45 / t), 200)
+    f = _check_frequencies(default if frequencies_hz is None else frequencies_hz, t)
+    omega = 2.0 * np.pi * f
+    tool_in_world = base @ pose
+    lin_c0 = linearise_controller(ctrl, tool_in_world, base)
+    q_eq = equilibrium(pl, ctrl, tool_in_world, base, lin_c0)
+    key = (np.round(q_eq, 13).tobytes(), t, f.tobytes())
+    if key not in cache:
+        lin_p = linearise_plant(pl, q_eq)
+        cache[key] = (lin_p, injection(lin_p, omega, t))
+    lin_p, d = cache[key]
+    error0 = lin_c0.q_d0 - lin_p.actuator_q
+    lin_c = (
+        linearise_controller(ctrl, tool_in_world, base, error0)
+        if np.abs(error0).max() > 0
+        else lin_c0
+    )
+    loop, poles = closed_loop(lin_p, lin_c.mass_matrix, cfg.omega, t)
+    unstable = poles[np.abs(poles) >= 1.0]
+    if unstable.size:
+        raise UnstableLoopError(
+            unstable, cfg.omega, t, stable_omega_range(lin_p, lin_c.mass_matrix, t)
+        )
+    n = lin_p.n_actuated
+    g = np.moveaxis(loop.frequency_response(omega).complex, -1, 0)  # (nf, outputs, 3 n)
+    r = reference_injection(lin_c, cfg, omega, delay)  # (nf, n_a, 6)
+    y = np.einsum("fyu,fuj->fyj", g[:, 2 * n :, :n], r)
+    y += np.einsum("fyu,fuj->fyj", g[:, 2 * n :, n:], d)
+    tool = y[:, :6] + lin_p.tool[None, :, n:]
+    tip = None if lin_p.drill_tip is None else y[:, 6:] + lin_p.drill_tip[None, :, n:]
+    settings = _settings(robot, pl, cfg, delay, pose, error0, poles)
+    return FrequencyResponse(f, tool, tip, poles, settings)
+
+
+def _settings(robot, pl: Plant, cfg: ControllerConfig, delay, pose, error0, poles) -> dict:
+    """What was analysed (JSON-serialisable)."""
+    return {
+        "feedforward": cfg.feedforward,
+        "omega_rad_s": cfg.omega,
+        "sample_time_s": cfg.sample_time,
+        "delay_s": delay,
+        "reference_delay_s": cfg.reference_delay,
+        "feedforward_delay_s": cfg.feedforward_delay,
+        "gravity_path": cfg.gravity_path,
+        "hold": cfg.hold,
+        "ff_lead_s": cfg.ff_lead,
+        "delay_compensation_s": cfg.delay_compensation,
+        "gravity_compensation": cfg.gravity_compensation,
+        "plant_strut_model": pl.config.strut_model,
+        "plant_friction": pl.config.friction is not None,
+        "plant_params_differ": pl.robot is not owner(robot),
+        "tool_in_base": pose.tolist(),
+        "static_error_m": error0.tolist(),
+        "max_pole_abs": float(np.abs(poles).max()),
+    }
 
 
 __all__ = [

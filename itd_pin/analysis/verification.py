@@ -13,9 +13,12 @@ import numpy as np
 
 from itd_pin import motion
 from itd_pin.analysis.frequency import frequency_response
-from itd_pin.analysis.linearise import LinearisableRobot
+from itd_pin.analysis.hooks import LinearisableRobot
 from itd_pin.control.controller import ControllerConfig
+from itd_pin.control.feedforward import FeedForward, as_chain
 from itd_pin.control.sensors import BaseSensor, Sensors
+from itd_pin.exceptions import InvalidInputError
+from itd_pin.model.chain import ClosedChain
 from itd_pin.simulation.loop import simulate
 from itd_pin.simulation.plant import PlantConfig
 
@@ -28,8 +31,21 @@ SETTLE_S = 0.3
 """[s] transient discarded (the loop's time constant is 1/Ω ≈ 17 ms at Ω = 60 1/s)."""
 
 
+def home_pose(robot: ClosedChain | LinearisableRobot) -> np.ndarray:
+    """(4, 4) the tool's home pose in the root: the centre of the chain's workspace (the
+    ITD II's ``RobotParams.tool_home_in_base``), where the cases are run.
+
+    Raises:
+        InvalidInputError: The chain has no workspace.
+    """
+    workspace = as_chain(robot).workspace
+    if workspace is None:
+        raise InvalidInputError("robot", "the chain has no workspace: no home pose to hold")
+    return workspace.home
+
+
 def simulated_transfer(
-    robot: LinearisableRobot,
+    robot: ClosedChain | LinearisableRobot,
     axis: str,
     amplitude: float,
     frequency_hz: float,
@@ -38,7 +54,19 @@ def simulated_transfer(
     plant: PlantConfig,
     min_duration: float = 0.2,
 ) -> float:
-    """Transfer factor of ``simulate()`` at the home pose: settle, then whole periods."""
+    """Transfer factor of ``simulate()`` at the home pose (:func:`home_pose`): settle, then
+    whole periods.
+
+    Args:
+        robot: the controller's model (a chain with a hand-held root, or the ITD II).
+        axis: the base axis moved (``x`` ... ``rz``).
+        amplitude: [m] or [rad] of the base sinusoid.
+        frequency_hz: [Hz] its frequency.
+        controller: the controller's settings.
+        delay: [s] the base sensor's latency (a multiple of the plant step).
+        plant: the plant's settings.
+        min_duration: [s] the least time simulated after the transient.
+    """
     periods = max(1, int(np.ceil(min_duration * frequency_hz)))
     duration = SETTLE_S + periods / frequency_hz
     # a whole number of controller samples keeps the fit on whole periods
@@ -46,7 +74,7 @@ def simulated_transfer(
     res = simulate(
         robot,
         motion.sine(axis, amplitude, frequency_hz),
-        motion.StaticPose(robot.params.tool_home_in_base),
+        motion.StaticPose(home_pose(robot)),
         controller,
         Sensors(BaseSensor(delay=delay)),
         plant,
@@ -58,27 +86,38 @@ def simulated_transfer(
 
 
 def compare(
-    robot: LinearisableRobot,
+    robot: ClosedChain | LinearisableRobot,
     axis: str,
     frequency_hz: float,
-    feedforward: str,
+    feedforward: str | FeedForward,
     delay: float,
     plant: PlantConfig | None = None,
     amplitude: float | None = None,
     omega: float = 60.0,
 ) -> dict:
-    """One case: linear and simulated transfer factor and their difference [dB]."""
+    """One case: linear and simulated transfer factor and their difference [dB].
+
+    Args:
+        robot: as in :func:`simulated_transfer`.
+        axis: the base axis moved.
+        frequency_hz: [Hz] the base sinusoid's frequency.
+        feedforward: the controller's feed-forward (a registered name or a member).
+        delay: [s] the base sensor's latency.
+        plant: the plant's settings (default: a 1 ms step).
+        amplitude: [m] or [rad] (default :data:`SMALL_AMPLITUDE` of the axis).
+        omega: [rad/s] the servo frequency.
+    """
     plant = plant or PlantConfig(step=1e-3)
     amp = SMALL_AMPLITUDE[axis] if amplitude is None else amplitude
     cfg = ControllerConfig(feedforward=feedforward, omega=omega)
     lin = frequency_response(
-        robot, robot.params.tool_home_in_base, cfg, [frequency_hz], delay=delay, plant=plant
+        robot, home_pose(robot), cfg, [frequency_hz], delay=delay, plant=plant
     ).transfer(axis)[0]
     sim = simulated_transfer(robot, axis, amp, frequency_hz, cfg, delay, plant)
     return {
         "axis": axis,
         "frequency_hz": frequency_hz,
-        "feedforward": feedforward,
+        "feedforward": getattr(feedforward, "name", feedforward),
         "delay_s": delay,
         "amplitude": amp,
         "linear": float(lin),
@@ -87,4 +126,4 @@ def compare(
     }
 
 
-__all__ = ["SETTLE_S", "SMALL_AMPLITUDE", "compare", "simulated_transfer"]
+__all__ = ["SETTLE_S", "SMALL_AMPLITUDE", "compare", "home_pose", "simulated_transfer"]

@@ -16,7 +16,7 @@ from itd_pin.analysis import (
     linearise_controller,
     linearise_plant,
 )
-from itd_pin.analysis.linearise import configuration_for_sliders
+from itd_pin.analysis.linearise import configuration_for_actuators
 from itd_pin.analysis.verification import compare
 from itd_pin.control.controller import Controller, ControllerConfig
 from itd_pin.model import closures
@@ -62,8 +62,8 @@ def test_plant_linearisation_matches_finite_differences_of_the_plant(tilted):
     for i in range(6):
         step = np.zeros(6)
         step[i] = eps
-        qp = configuration_for_sliders(plant, q, lin.slider_q + step)
-        qm = configuration_for_sliders(plant, q, lin.slider_q - step)
+        qp = configuration_for_actuators(plant, q, lin.actuator_q + step)
+        qm = configuration_for_actuators(plant, q, lin.actuator_q - step)
         cols["stiffness"].append((acc(qp) - acc(qm)) / (2 * eps))
         tp, _ = plant.poses(qp)
         tm, _ = plant.poses(qm)
@@ -285,11 +285,9 @@ def test_frequency_doc_quotes_the_committed_results_and_the_curve_reproduces(rob
 
 
 def test_the_analysis_refuses_a_robot_without_its_protocol():
-    """The analysis imports nothing of the robot layer: it asks the robot for the members
-    of ``LinearisableRobot`` and names the ones a bare chain lacks."""
+    """The analysis imports nothing of the robot layer: it takes a chain, or a robot that
+    provides one (``closed_chain``), and names the protocol otherwise."""
     from itd_pin.analysis import frequency_response
-    from itd_pin.model.chain import ClosedChain
 
-    chain = ClosedChain.example("gough-stewart")
-    with pytest.raises(InvalidInputError, match=r"without \['params', 'indices', 'configuration'"):
-        frequency_response(chain, np.eye(4), None, [1.0])
+    with pytest.raises(InvalidInputError, match=r"closed_chain\(config\).*LinearisableRobot"):
+        frequency_response(object(), np.eye(4), None, [1.0])

@@ -181,6 +181,14 @@ class Robot:
 
         return HOOKS
 
+    def linearisation_hooks(self):
+        """The linearisation's hooks for this robot (the protocol of
+        :func:`~itd_pin.analysis.hooks.linearisation_hooks`): its closed-form assembly,
+        holding force and drill tip (:mod:`itd_pin.robots.itd2.linearisation`)."""
+        from itd_pin.robots.itd2.linearisation import HOOKS
+
+        return HOOKS
+
     def data(self, strut_model: str = "distributed") -> pin.Data:
         """A Pinocchio data object owned by the robot for ``strut_model``."""
         self.closed_loop(strut_model)

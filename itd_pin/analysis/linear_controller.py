@@ -1,0 +1,184 @@
+r"""The controller linearised about a tool pose held at rest, in the measured base motion.
+
+References, mass matrix and feed-forward of
+:meth:`~itd_pin.control.controller.Controller.plan` (the controller's own
+model, so model errors and perturbed parameters show), linearised in the
+measured base pose, twist and acceleration by central differences of ``plan``
+itself on one batch (exact for the twist and the acceleration, in which the
+forces are at most quadratic at rest; second order in the pose step for the
+pose).
+
+A chain with a fixed root has no base signal: the gains have no columns.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from itd_pin.control.controller import Controller
+from itd_pin.control.feedforward import as_chain
+from itd_pin.state import BodyState
+
+BASE_AXES = 6
+"""Base deviations of a hand-held root: translation x, y, z [m] and rotation vector [rad],
+the base's own axes."""
+POSE_STEP = 1e-6
+"""[m, rad] central-difference step of the controller linearisation in the base pose."""
+RATE_STEP = 1e-2
+"""[m/s, rad/s, m/s², rad/s²] step in the base twist and acceleration (the forces are at
+most quadratic in them at rest, so central differences are exact)."""
+
+
+@dataclass(frozen=True, eq=False)
+class ControllerLinearisation:
+    """First-order controller signals per measured base deviation (base axes at rest).
+
+    Each gain is a dict ``{"pose", "twist", "acceleration"}`` of (n_a, n_b) matrices
+    (``n_b`` = 6 for a hand-held root, 0 for a fixed one): the change of the signal per
+    unit change of the measured base's pose, twist and acceleration. Actuator units: [m]
+    or [rad], forces [N] or [N m].
+
+    Attributes:
+        q_d: [m per unit] references.
+        qd_d: [m/s per unit] reference rates.
+        feedforward: [N per unit] feed-forward without the gravity forces.
+        gravity: [N per unit] the gravity forces' part (zero without gravity compensation).
+        mass_pd: [N per unit] the PD force's change through its mass matrix at the
+            equilibrium error (``∂M_q/∂b · (Ω² e_0)``; zero without a static error).
+        mass_matrix: (n_a, n_a) [kg] ``M_q`` at the reference pose.
+        q_d0: (n_a,) [m] reference at rest.
+        feedforward0: (n_a,) [N] feed-forward at rest (gravity included per the switch).
+    """
+
+    q_d: dict
+    qd_d: dict
+    feedforward: dict
+    gravity: dict
+    mass_pd: dict
+    mass_matrix: np.ndarray
+    q_d0: np.ndarray
+    feedforward0: np.ndarray
+
+
+_KINDS = (("pose", POSE_STEP), ("twist", RATE_STEP), ("acceleration", RATE_STEP))
+"""The measured base signals of the controller linearisation and their steps."""
+
+
+def _base_direction(k: int, step: float, base_in_world: np.ndarray) -> BodyState:
+    """``exp`` of a base-axes pose deviation ``step e_k`` applied to the base at rest."""
+    delta = np.zeros(6)
+    delta[k] = step
+    pose = base_in_world @ pin.exp6(pin.Motion(delta[:3], delta[3:])).homogeneous
+    return BodyState.at_rest(pose)
+
+
+def _base_rows(base_in_world: np.ndarray) -> BodyState:
+    """The measured base batch: at rest, then ``±`` a step on each axis of its pose, twist
+    and acceleration (``1 + 3 · 12`` rows; world axes for the rates)."""
+    rot = base_in_world[:3, :3]
+    rows = [BodyState.at_rest(base_in_world)]
+    for k in range(BASE_AXES):
+        for sign in (1.0, -1.0):
+            rows.append(_base_direction(k, sign * POSE_STEP, base_in_world))
+    for kind in ("twist", "acceleration"):
+        for k in range(BASE_AXES):
+            for sign in (1.0, -1.0):
+                local = np.zeros(6)
+                local[k] = sign * RATE_STEP
+                world = np.r_[rot @ local[:3], rot @ local[3:]]
+                zero = np.zeros(6)
+                if kind == "twist":
+                    rows.append(BodyState(base_in_world, world, zero))
+                else:
+                    rows.append(BodyState(base_in_world, zero, world))
+    return BodyState.stack(rows)
+
+
+def _gains(signal: np.ndarray, n_b: int) -> dict:
+    """``{kind: (n_a, n_b)}`` central differences of ``signal`` over :func:`_base_rows`."""
+    out = {}
+    for j, (kind, step) in enumerate(_KINDS):
+        if n_b == 0:  # a fixed root: no base signal
+            out[kind] = np.zeros((signal.shape[1], 0))
+            continue
+        plus = signal[1 + 12 * j : 13 + 12 * j : 2]
+        minus = signal[2 + 12 * j : 13 + 12 * j : 2]
+        out[kind] = ((plus - minus) / (2.0 * step)).T
+    return out
+
+
+def linearise_controller(
+    controller: Controller,
+    tool_in_world: np.ndarray,
+    base_in_world: np.ndarray,
+    error0: np.ndarray | None = None,
+) -> ControllerLinearisation:
+    """Linearise :meth:`Controller.plan` in the measured base motion about rest.
+
+    The timing options (path delays, ``delay_compensation``, ``ff_lead``, the hold's
+    lead, the gravity path) are linear operators on the sampled signals and are
+    applied by the frequency response in the z-domain, so ``plan`` is evaluated here
+    with all of them off, and once more without gravity to split the gravity forces
+    from the rest of the feed-forward. The controller's own feed-forward member is
+    used (a registered name or an instance alike).
+
+    Args:
+        controller: the controller (its robot is the controller's model; a chain with a
+            fixed root has no base signal: its gains have no columns).
+        tool_in_world: (4, 4) desired tool pose (held still).
+        base_in_world: (4, 4) base pose at rest (the identity for a fixed root).
+        error0: (n_a,) [m or rad] static error ``q_d − q`` at the operating point (for
+            the mass-matrix term of the PD); ``None``: zero.
+    """
+    # every path on the same, undelayed, unpredicted measurement: the frequency response
+    # applies each path's delay and prediction itself
+    cfg = dataclasses.replace(
+        controller.config,
+        feedforward=controller.feedforward,
+        delay_compensation=0.0,
+        ff_lead=0.0,
+        reference_delay=0.0,
+        feedforward_delay=0.0,
+        gravity_path="feedforward",
+        hold="zoh",
+    )
+    ctrl = Controller(controller.robot, cfg)
+    bare = Controller(controller.robot, dataclasses.replace(cfg, gravity_compensation=False))
+    hand_held = _hand_held(controller)
+    base = _base_rows(base_in_world) if hand_held else None
+    n = len(base) if hand_held else 1
+    tool = BodyState.at_rest(np.repeat(tool_in_world[None], n, axis=0))
+    plan = ctrl.plan(tool, base)
+    ff_bare = bare.plan(tool, base).feedforward  # without the gravity forces
+    omega = cfg.omega
+    e0 = np.zeros(plan.q_d.shape[1]) if error0 is None else np.asarray(error0, float)
+    pd_mass = plan.mass_matrix @ (omega * omega * e0)
+    n_b = BASE_AXES if hand_held else 0
+    return ControllerLinearisation(
+        q_d=_gains(plan.q_d, n_b),
+        qd_d=_gains(plan.qd_d, n_b),
+        feedforward=_gains(ff_bare, n_b),
+        gravity=_gains(plan.feedforward - ff_bare, n_b),
+        mass_pd=_gains(pd_mass, n_b),
+        mass_matrix=plan.mass_matrix[0],
+        q_d0=plan.q_d[0],
+        feedforward0=plan.feedforward[0],
+    )
+
+
+def _hand_held(controller: Controller) -> bool:
+    """Whether the controller's robot has a hand-held root (its chain's ``root``)."""
+    return as_chain(controller.robot).root == "free"
+
+
+__all__ = [
+    "BASE_AXES",
+    "POSE_STEP",
+    "RATE_STEP",
+    "ControllerLinearisation",
+    "linearise_controller",
+]

@@ -1,0 +1,216 @@
+"""The linearisation and the frequency response on generic closed chains (the example
+robots: a hand-held Gough–Stewart platform, a fixed Delta, a five-bar): Pinocchio's derivatives
+against finite differences of the plant, the linear prediction against the nonlinear
+closed-loop simulation with the generic feed-forward members, and what a chain is refused."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from itd_pin import InvalidInputError
+from itd_pin.analysis import (
+    equilibrium,
+    frequency_response,
+    frequency_responses,
+    linearisation_hooks,
+    linearise_controller,
+    linearise_plant,
+)
+from itd_pin.analysis.hooks import CHAIN_HOOKS
+from itd_pin.analysis.linearise import configuration_for_actuators
+from itd_pin.analysis.verification import compare
+from itd_pin.control.controller import Controller, ControllerConfig
+from itd_pin.control.feedforward import Pinocchio
+from itd_pin.model import closures
+from itd_pin.model.chain import ClosedChain
+from itd_pin.simulation.plant import Friction, Plant, PlantConfig
+
+TOLERANCE_DB = 0.02
+"""The bound of ``tests/test_frequency.py``'s ITD II cases, for the same reason: the linear
+model reaches ~1e-5 dB of the simulation here, and a looser bound would pass a model that
+forgot the hold's half-sample lag (~0.2-0.4 dB); dropping the feed-forward from the linear
+model moves the ``rz`` case by ~5 dB."""
+
+
+def _rel(a, b):
+    return float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-300))
+
+
+@pytest.fixture(scope="module")
+def gough_stewart():
+    return ClosedChain.example("gough-stewart")
+
+
+@pytest.fixture(scope="module", params=["gough-stewart", "delta"])
+def linearised(request):
+    """Off home, a tilted base (hand-held root), friction and perturbed inertias in the
+    plant (a static error under the controller's Pinocchio gravity)."""
+    chain = ClosedChain.example(request.param)
+    true = chain.perturbed(mass_rel=0.05, seed=3)
+    plant = Plant(true, PlantConfig(friction=Friction()))
+    ctrl = Controller(chain, ControllerConfig(feedforward="pinocchio"))
+    pose = chain.workspace.home.copy()
+    base = np.eye(4)
+    if chain.root == "free":
+        pose[:3, 3] += [0.004, -0.003, 0.005]
+        pose[:3, :3] = pose[:3, :3] @ pin.rpy.rpyToMatrix(0.02, -0.01, 0.03)
+        base[:3, :3] = pin.rpy.rpyToMatrix(0.3, -0.2, 0.5)
+        base[:3, 3] = [0.1, 0.2, 0.3]
+    else:
+        pose[:3, 3] += [0.01, -0.005, 0.008]
+    q = equilibrium(plant, ctrl, base @ pose, base)
+    return plant, q, linearise_plant(plant, q)
+
+
+def test_chain_linearisation_matches_finite_differences_of_the_plant(linearised):
+    plant, q, lin = linearised
+    chain = plant.chain
+    n_a, nv = chain.n_actuated, plant.model.nv
+    f0 = lin.holding_force
+    rows, root = chain.actuated_v, chain.root_v
+    eps = 1e-6
+    zero = pin.Motion.Zero()
+
+    def acc(qq, vv=None, f=f0, a_base=zero):
+        return plant.acceleration(qq, np.zeros(nv) if vv is None else vv, f, a_base)[rows]
+
+    fixed = np.r_[root, rows]
+    cols = {"stiffness": [], "damping": [], "force_gain": [], "tool": []}
+    for i in range(n_a):
+        step = np.zeros(n_a)
+        step[i] = eps
+        qp = configuration_for_actuators(plant, q, lin.actuator_q + step)
+        qm = configuration_for_actuators(plant, q, lin.actuator_q - step)
+        cols["stiffness"].append((acc(qp) - acc(qm)) / (2 * eps))
+        tp, _ = plant.poses(qp)
+        tm, _ = plant.poses(qm)
+        cols["tool"].append(
+            np.r_[tp[:3, 3] - tm[:3, 3], pin.log3(tp[:3, :3] @ tm[:3, :3].T)] / (2 * eps)
+        )
+        v = np.zeros(nv)
+        v[rows[i]] = 1e-7  # far below the friction's smoothing velocity (1e-3)
+        v = closures.complete_velocity(plant.clm, plant.data, q, v, fixed_dofs=fixed)
+        cols["damping"].append((acc(q, v) - acc(q, -v)) / 2e-7)
+        df = 1e-3 * step / eps
+        cols["force_gain"].append((acc(q, f=f0 + df) - acc(q, f=f0 - df)) / 2e-3)
+    if chain.root == "free":
+        cols.update({"base_pose": [], "base_acceleration": []})
+        for i in range(6):
+            dq = np.zeros(nv)
+            dq[root[i]] = eps
+            cols["base_pose"].append(
+                (acc(pin.integrate(plant.model, q, dq)) - acc(pin.integrate(plant.model, q, -dq)))
+                / (2 * eps)
+            )
+            ab = np.zeros(6)
+            ab[i] = 1e-3
+            cols["base_acceleration"].append(
+                (acc(q, a_base=pin.Motion(ab)) - acc(q, a_base=pin.Motion(-ab))) / 2e-3
+            )
+        assert np.abs(lin.base_twist).max() < 1e-9  # quadratic in the twist at rest
+    else:
+        assert lin.base_pose.shape == (n_a, 0) and lin.tool.shape == (6, n_a)
+    for name, c in cols.items():
+        fd = np.array(c).T
+        analytic = getattr(lin, name)[:, :n_a] if name == "tool" else getattr(lin, name)
+        assert _rel(analytic, fd) < 1e-6, (name, _rel(analytic, fd))
+    assert lin.drill_tip is None  # a chain has its tool frame only
+
+
+def test_chain_controller_linearisation_is_kinematically_consistent(gough_stewart):
+    """The references' pose gain equals their rates' twist gain (d/dt of the same map)."""
+    ctrl = Controller(gough_stewart, ControllerConfig(feedforward="pinocchio"))
+    base = np.eye(4)
+    base[:3, :3] = pin.rpy.rpyToMatrix(0.1, 0.2, -0.3)
+    lin = linearise_controller(ctrl, base @ gough_stewart.workspace.home, base)
+    assert _rel(lin.q_d["pose"], lin.qd_d["twist"]) < 1e-6
+    assert np.abs(lin.q_d["acceleration"]).max() == 0.0
+    assert np.abs(lin.feedforward["acceleration"]).max() > 0.0  # the inertial forces
+
+
+@pytest.mark.parametrize(
+    "axis, frequency, ff, delay",
+    [
+        ("rz", 10.0, "pinocchio", 1e-3),
+        ("y", 3.0, "pinocchio", 0.0),
+        ("z", 20.0, "none", 1e-3),
+    ],
+)
+@pytest.mark.slow
+def test_chain_linear_prediction_matches_the_simulation(gough_stewart, axis, frequency, ff, delay):
+    case = compare(gough_stewart, axis, frequency, ff, delay)
+    assert abs(case["difference_db"]) < TOLERANCE_DB, case
+    if ff == "pinocchio" and axis == "rz":  # the case tells a loop without its feed-forward
+        without = frequency_response(
+            gough_stewart, gough_stewart.workspace.home, ControllerConfig(feedforward="none"),
+            [frequency], delay=delay, plant=PlantConfig(step=1e-3),
+        ).transfer(axis)[0]  # fmt: skip
+        assert abs(20 * np.log10(without / case["simulated"])) > 50 * TOLERANCE_DB
+
+
+def test_a_feedforward_instance_is_linearised_as_given(gough_stewart):
+    """The controller's own member is linearised (not rebuilt from its name): an
+    unregistered member with the same forces gives the registered member's response."""
+
+    class Same:
+        name = "same_as_pinocchio"
+
+        def __init__(self, chain):
+            self.exact = Pinocchio(chain)
+
+        def forces(self, tool, base):
+            return self.exact.forces(tool, base)
+
+        def gravity(self, tool, base):
+            return self.exact.gravity(tool, base)
+
+    home = gough_stewart.workspace.home
+    cfgs = [ControllerConfig(feedforward="pinocchio"), ControllerConfig(feedforward="none")]
+    named, none = frequency_responses(gough_stewart, home, cfgs, [2.0, 9.0])
+    mine = frequency_response(
+        gough_stewart, home, ControllerConfig(feedforward=Same(gough_stewart)), [2.0, 9.0]
+    )
+    np.testing.assert_allclose(mine.tool, named.tool, rtol=1e-12, atol=0)
+    assert mine.settings["feedforward"] == "same_as_pinocchio"
+    assert _rel(none.tool, named.tool) > 0.1  # the feed-forward shows in the response
+    assert named.drill_tip is None
+    with pytest.raises(InvalidInputError, match="no drill tip") as err:
+        named.matrix("drill_tip")
+    assert err.value.argument == "point"
+
+
+def test_a_chain_plant_that_is_not_the_model_is_said(gough_stewart):
+    home = gough_stewart.workspace.home
+    true = Plant(gough_stewart.perturbed(mass_rel=0.1, seed=1))
+    fr = frequency_response(gough_stewart, home, None, [1.0], plant=true)
+    assert fr.settings["plant_params_differ"] is True
+    assert (
+        frequency_response(gough_stewart, home, None, [1.0]).settings["plant_params_differ"]
+        is False
+    )
+    assert linearisation_hooks(true.robot) is CHAIN_HOOKS
+    assert fr.settings["static_error_m"] != [0.0] * 6  # the true gravity is not the model's
+
+
+def test_a_fixed_root_has_no_frequency_response_and_redundant_closures_are_refused():
+    """The five-bar's planar loop is closed by a 3-D constraint: one redundant row, whose
+    force Pinocchio's derivatives cannot tell (they miss its finite differences by O(1))."""
+    chain = ClosedChain.example("five-bar")
+    with pytest.raises(InvalidInputError, match="root is fixed") as err:
+        frequency_response(chain, chain.workspace.home, None, [1.0])
+    assert err.value.argument == "robot"
+    plant = Plant(chain)
+    ctrl = Controller(chain, ControllerConfig(feedforward="pinocchio"))
+    q = equilibrium(plant, ctrl, chain.workspace.home, np.eye(4))
+    with pytest.raises(InvalidInputError, match="redundant rows"):
+        linearise_plant(plant, q)
+
+
+def test_a_chain_pose_outside_its_workspace_is_refused(gough_stewart):
+    pose = gough_stewart.workspace.home.copy()
+    pose[1, 3] += 1.5 * gough_stewart.workspace.half_range[1]
+    with pytest.raises(InvalidInputError, match="outside the workspace") as err:
+        frequency_response(gough_stewart, pose, None, [1.0])
+    assert err.value.argument == "tool_in_base"
