@@ -193,33 +193,8 @@ class Recording:
             RecordingError: unreadable, missing columns, wrong units, NaN, bad time stamps.
         """
         path = Path(path)
-        try:
-            with path.open(encoding="utf-8") as fh:
-                header = [h.strip() for h in fh.readline().strip().split(",")]
-            data = np.genfromtxt(path, delimiter=",", skip_header=1, ndmin=2)
-        except (OSError, ValueError) as exc:
-            raise RecordingError("path", "unreadable", f"cannot read {path}: {exc}") from None
-        cols: dict[str, dict[int, int]] = {k: {} for k in UNITS}
-        for k, name in enumerate(header):
-            m = _HEADER.match(name)
-            if not m:
-                continue
-            kind = "t" if m.group(1) in ("t", "time") else m.group(1)
-            unit = m.group(3)
-            if unit is not None and unit not in UNITS[kind]:
-                raise RecordingError(
-                    name, "units", f"column in {unit!r}; expected {UNITS[kind][0]!r} (SI units)"
-                )
-            if kind == "t":
-                cols["t"][0] = k
-            elif m.group(2):
-                index = int(m.group(2))
-                if index >= len(header):  # q7 in a 5-column file cannot be a dense block
-                    raise RecordingError(
-                        name, "missing_column", f"{path}: column {name!r} has index {index}, "
-                        f"but the file has only {len(header)} columns; number them from 0"
-                    )  # fmt: skip
-                cols[kind][index] = k
+        header, data = _read_csv(path)
+        cols = _columns(header, path)
         if data.ndim != 2 or data.shape[1] != len(header):
             raise RecordingError(
                 "path", "shape", f"{path}: rows do not have the {len(header)} header columns"
@@ -228,18 +203,7 @@ class Recording:
             raise RecordingError("t", "missing_column", f"{path} has no time column 't' [s]")
 
         def block(kind: str) -> np.ndarray | None:
-            found = cols[kind]
-            if not found:
-                return None
-            n = max(found) + 1
-            missing = [i for i in range(n) if i not in found]
-            if missing:
-                raise RecordingError(
-                    f"{kind}{missing[0]}",
-                    "missing_column",
-                    f"{path} lacks column {kind}{missing[0]}",
-                )
-            return data[:, [found[i] for i in range(n)]]
+            return _block(data, cols[kind], kind, path)
 
         q = block("q")
         if q is None:
@@ -269,6 +233,70 @@ class Recording:
         return cls.from_arrays(
             data[:, cols["t"][0]], q, forces, currents, motor_constant, block("qd")
         )
+
+
+def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    """``(header names, data rows)`` of a CSV file with one header row.
+
+    Raises:
+        RecordingError: The file cannot be read.
+    """
+    try:
+        with path.open(encoding="utf-8") as fh:
+            header = [h.strip() for h in fh.readline().strip().split(",")]
+        data = np.genfromtxt(path, delimiter=",", skip_header=1, ndmin=2)
+    except (OSError, ValueError) as exc:
+        raise RecordingError("path", "unreadable", f"cannot read {path}: {exc}") from None
+    return header, data
+
+
+def _columns(header: list[str], path: Path) -> dict[str, dict[int, int]]:
+    """``{quantity: {index: column}}`` of the header's known columns (``t``: index 0).
+
+    Raises:
+        RecordingError: A known quantity in another unit, or an index past the columns.
+    """
+    cols: dict[str, dict[int, int]] = {k: {} for k in UNITS}
+    for k, name in enumerate(header):
+        m = _HEADER.match(name)
+        if not m:
+            continue
+        kind = "t" if m.group(1) in ("t", "time") else m.group(1)
+        unit = m.group(3)
+        if unit is not None and unit not in UNITS[kind]:
+            raise RecordingError(
+                name, "units", f"column in {unit!r}; expected {UNITS[kind][0]!r} (SI units)"
+            )
+        if kind == "t":
+            cols["t"][0] = k
+        elif m.group(2):
+            index = int(m.group(2))
+            if index >= len(header):  # q7 in a 5-column file cannot be a dense block
+                raise RecordingError(
+                    name, "missing_column", f"{path}: column {name!r} has index {index}, "
+                    f"but the file has only {len(header)} columns; number them from 0"
+                )  # fmt: skip
+            cols[kind][index] = k
+    return cols
+
+
+def _block(data: np.ndarray, found: dict[int, int], kind: str, path: Path) -> np.ndarray | None:
+    """The columns ``kind0 .. kind{n-1}`` of ``data`` in index order (``None``: none).
+
+    Raises:
+        RecordingError: A gap in the indices (names the first missing column).
+    """
+    if not found:
+        return None
+    n = max(found) + 1
+    missing = [i for i in range(n) if i not in found]
+    if missing:
+        raise RecordingError(
+            f"{kind}{missing[0]}",
+            "missing_column",
+            f"{path} lacks column {kind}{missing[0]}",
+        )
+    return data[:, [found[i] for i in range(n)]]
 
 
 def _motor_constant(value) -> np.ndarray:

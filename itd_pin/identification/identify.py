@@ -166,6 +166,32 @@ def base_regressor(recording, regressor, q_guess, base, filtering=None):
     return base.reduce(w_std), proc.forces.reshape(-1), proc
 
 
+def _check_recording(recording: Recording, regressor: ClosedChainRegressor) -> None:
+    """Refuse what is no :class:`Recording`, or one of another axis count than the chain's.
+
+    Raises:
+        InvalidInputError: Either (named ``recording``).
+    """
+    if not isinstance(recording, Recording):
+        raise InvalidInputError(
+            "recording", f"expected a Recording, got {type(recording).__name__}"
+        )
+    if recording.n_axes != regressor.n_actuated:
+        raise InvalidInputError(
+            "recording",
+            f"{recording.n_axes} axes recorded, the chain has {regressor.n_actuated} actuators",
+        )
+
+
+def _estimated(base, regressor, w, f, prior_b, essential: float) -> np.ndarray:
+    """(n_base,) bool: the base parameters estimated, the others held at the prior's
+    ``prior_b``: every mass and friction parameter, and each whose prior contribution
+    ``|prior_b| ‖w_col‖`` reaches ``essential`` times the force norm ``‖f‖``."""
+    contribution = np.abs(prior_b) * np.linalg.norm(w, axis=0)
+    always = base.leads(".m") | (base.independent >= regressor.n_rigid)
+    return always | (contribution >= essential * np.linalg.norm(f))
+
+
 def identify(
     recording: Recording,
     regressor: ClosedChainRegressor,
@@ -202,15 +228,7 @@ def identify(
         PoorExcitationError: condition number above ``condition_threshold``.
         InvalidInputError: its axis count differs from the regressor's.
     """
-    if not isinstance(recording, Recording):
-        raise InvalidInputError(
-            "recording", f"expected a Recording, got {type(recording).__name__}"
-        )
-    if recording.n_axes != regressor.n_actuated:
-        raise InvalidInputError(
-            "recording",
-            f"{recording.n_axes} axes recorded, the chain has {regressor.n_actuated} actuators",
-        )
+    _check_recording(recording, regressor)
     q_guess = np.asarray(q_guess, dtype=float)
     if base is None:
         base = structural_base_parameters(regressor, q_guess)
@@ -219,9 +237,7 @@ def identify(
     prior = regressor.standard_parameters() if prior is None else np.asarray(prior, float)
     prior_b = base.project(prior)
     names = base.base_names()
-    contribution = np.abs(prior_b) * np.linalg.norm(w, axis=0)
-    always = base.leads(".m") | (base.independent >= regressor.n_rigid)
-    est_mask = always | (contribution >= essential * np.linalg.norm(f))
+    est_mask = _estimated(base, regressor, w, f, prior_b, essential)
     cols = np.flatnonzero(est_mask)
     cond = condition_number(w[:, cols])
     if not cond <= condition_threshold:
