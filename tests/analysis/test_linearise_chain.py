@@ -214,3 +214,16 @@ def test_a_chain_pose_outside_its_workspace_is_refused(gough_stewart):
     with pytest.raises(InvalidInputError, match="outside the workspace") as err:
         frequency_response(gough_stewart, pose, None, [1.0])
     assert err.value.argument == "tool_in_base"
+
+
+def test_the_old_slider_names_warn_and_give_the_new(linearised):
+    """``PlantLinearisation.slider_q`` and ``configuration_for_sliders`` (the ITD II's words)
+    are deprecated aliases of ``actuator_q`` and ``configuration_for_actuators``."""
+    from itd_pin.analysis.linearise import configuration_for_sliders
+
+    plant, q, lin = linearised
+    with pytest.warns(DeprecationWarning, match="actuator_q"):
+        assert lin.slider_q is lin.actuator_q
+    with pytest.warns(DeprecationWarning, match="configuration_for_actuators"):
+        old = configuration_for_sliders(plant, q, lin.actuator_q)
+    np.testing.assert_array_equal(old, configuration_for_actuators(plant, q, lin.actuator_q))
