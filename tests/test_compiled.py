@@ -12,7 +12,7 @@ from itd_pin.compiled import CompiledClosedLoop
 from itd_pin.model import closures
 from itd_pin.model.examples import example_robot_urdf
 from tests.conftest import random_motion_pair, random_rigid
-from tests.robots.itd2.test_dynamics import _ur5_closed_chain
+from tests.dynamics.test_closed_loop import _ur5_closed_chain
 
 REL = 1e-12
 

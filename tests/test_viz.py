@@ -245,3 +245,30 @@ def test_a_generic_run_replays_its_own_configurations_and_draws_the_loops():
         np.testing.assert_allclose(
             np.cross(along, placement.rotation[:, 1]), 0.0, atol=1e-12
         )  # the motors turn about their y axis
+
+
+@pytest.mark.slow
+def test_chain_viewer_shows_and_animates(tmp_path):
+    """Any chain in meshcat: visuals from its URDF or its MJCF, an animation of a run."""
+    pytest.importorskip("meshcat")
+    from itd_pin.viz import Viewer
+
+    chain = ClosedChain.example("five-bar")
+    run = simulate(
+        chain,
+        None,
+        motion.StaticPose(chain.workspace.home),
+        duration=0.02,
+        plant=PlantConfig(step=1e-3),
+    )
+    with Viewer(chain) as viewer:
+        assert len(viewer.visual_model.geometryObjects) >= 4
+        viewer.show(run.q[-1])
+        assert viewer.animate(run, speed=0.1) >= 2
+        assert "meshcat" in viewer.static_html().lower()
+    from tests.model.test_chain import FOUR_BAR_MJCF  # a hand-written MJCF with geoms
+
+    path = tmp_path / "four_bar.xml"
+    path.write_text(FOUR_BAR_MJCF)
+    with Viewer(ClosedChain.from_mjcf(path)) as viewer:
+        assert len(viewer.visual_model.geometryObjects) == 3

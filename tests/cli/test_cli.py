@@ -3,9 +3,15 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
+import pytest
+
+from itd_pin import ClosedChain
 from itd_pin.cli import main
+from itd_pin.description.chain_mjcf import chain_mjcf
 from itd_pin.robots.itd2 import RobotParams, generate_urdf
+from itd_pin.simulation.loop import SimulationResult
 
 
 def test_summary_writes_json(tmp_path, capsys):
@@ -167,3 +173,95 @@ def test_a_registered_robot_is_a_robot_of_the_cli(capsys):
         assert "--noise: my-five-bar has a fixed base" in capsys.readouterr().err
     finally:
         registry._ROBOTS.pop("my-five-bar")
+
+
+def test_cli_simulate_and_summary_any_robot(tmp_path, capsys):
+    from itd_pin.cli import main
+
+    js = tmp_path / "m.json"
+    assert (
+        main(
+            [
+                "simulate",
+                "--robot",
+                "delta",
+                "--tool",
+                "circle",
+                "--duration",
+                "0.05",
+                "--json",
+                str(js),
+            ]
+        )
+        == 0
+    )
+    metrics = json.loads(js.read_text())
+    assert metrics["task_axes"] == ["x", "y", "z"] and metrics["rms_m"] < 1e-5
+    assert main(["summary", "--robot", "five-bar", "--samples", "10"]) == 0
+    assert "mobility = 2" in capsys.readouterr().out
+    mjcf = tmp_path / "robot.xml"
+
+    mjcf.write_text(chain_mjcf(ClosedChain.example("five-bar")))
+    assert (
+        main(["summary", "--robot", str(mjcf), "--tool-frame", "elbow_0", "--task-axes", "x,z"])
+        == 0
+    )
+    assert "actuated: motor_0, motor_1" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "argv, flag",
+    [
+        (["simulate", "--robot", "delta", "--stimulus", "sine"], "--stimulus"),
+        (["simulate", "--robot", "delta", "--noise", "paper"], "--noise"),
+        (["simulate", "--robot", "delta", "--ff", "closed_form"], "--ff"),
+        (["simulate", "--robot", "no/such/robot.urdf"], "--robot"),
+        (["summary", "--actuated", "a,b"], "--actuated"),
+        (["summary", "--robot", "urdf/five-bar.urdf"], "actuated"),
+    ],
+)
+def test_cli_bad_robot_arguments(argv, flag, capsys, monkeypatch):
+    from itd_pin.cli import main
+
+    monkeypatch.chdir(Path(__file__).resolve().parents[2])
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("itd-pin: error:") and flag in err and err.count("\n") == 1
+
+
+@pytest.mark.slow
+def test_cli_runs_the_full_loop_for_any_chain(tmp_path, capsys):
+    """``simulate --robot``: saturation, limits line, plot, npz, csv, JSON, base sensing."""
+    from itd_pin.cli import main
+
+    files = {k: tmp_path / f"run.{k}" for k in ("png", "npz", "csv", "json")}
+    argv = ["simulate", "--robot", "gough-stewart", "--duration", "0.05", "--saturate"]
+    argv += ["--base-sensing", "ideal", "--frequency", "5"]
+    for kind, path in files.items():
+        argv += [f"--{'plot' if kind == 'png' else kind}", str(path)]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("gough-stewart: feed-forward pinocchio, Ω = 60 1/s, base sensing ideal")
+    assert "transfer factor on x" in text and "(limit 20 N)" in text
+    assert all(p.stat().st_size > 0 for p in files.values())
+    back = SimulationResult.load_npz(files["npz"])
+    assert back.settings["saturate"] and back.settings["actuator_limits"]["force_N"] == 20.0
+    assert main(["simulate", "--robot", "delta", "--duration", "0.02"]) == 0
+    text = capsys.readouterr().out
+    assert "(limit 5 N m)" in text and "rad/s" in text and "(x y z controlled)" in text
+
+
+@pytest.mark.parametrize(
+    "argv, flag",
+    [
+        (["--robot", "delta", "--base-sensing", "tracker"], "--base-sensing"),
+        (["--robot", "delta", "--plant-struts", "lumped"], "--plant-struts"),
+        (["--robot", "gough-stewart", "--ff", "closed_form"], "--ff"),
+    ],
+)
+def test_cli_refuses_what_a_chain_does_not_have(argv, flag, capsys):
+    from itd_pin.cli import main
+
+    assert main(["simulate", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("itd-pin: error:") and flag in err and err.count("\n") == 1

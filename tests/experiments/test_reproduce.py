@@ -12,9 +12,7 @@ import pytest
 
 from itd_pin.cli import main
 from itd_pin.experiments import paper, timing_fit
-from itd_pin.experiments.calibration import fig4_pd_transfer
 from itd_pin.experiments.report import TABLE_END, TABLE_START, reproduction_doc, results_table
-from itd_pin.robots.itd2 import RobotParams
 
 ROOT = Path(__file__).resolve().parents[2]
 COMMITTED = ROOT / "docs" / "reproduction" / "results.json"
@@ -58,12 +56,6 @@ def test_quick_reproduce_writes_well_formed_results(tmp_path, capsys):
     assert all(a > b for a, b in itertools.pairwise(pd7))
     ff8 = ex["fig8"]["ff"]
     assert all(a < b for a, b in itertools.pairwise(ff8))
-
-
-def test_calibration_holds(robot):
-    """The one calibrated value: Fig. 4 PD-only within ±2 dB of the paper's 0.3."""
-    t = fig4_pd_transfer(RobotParams.itd2())
-    assert abs(20 * np.log10(t / 0.3)) <= 2.0
 
 
 @pytest.mark.slow

@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 
 from itd_pin import InvalidInputError, motion
+from itd_pin.simulation.loop import simulate
 
 
 def _fd_twist(m, t, h=1e-5):
@@ -145,3 +146,25 @@ def test_malformed_csv_is_refused(tmp_path, text, fragment):
     with pytest.raises(InvalidInputError) as err:
         motion.RecordedMotion.from_csv(path)
     assert fragment in str(err.value)
+
+
+def test_circle_path_needs_a_speed():
+    with pytest.raises(InvalidInputError, match="speed"):
+        motion.CirclePath(np.eye(4), speed=0.0)
+
+
+def test_csv_reader_refuses_binary_and_short_recordings(robot, tmp_path):
+    binary = tmp_path / "hand.csv"
+    binary.write_bytes(b"t,x,y,z,qx,qy,qz,qw\n\xff\xfe\x00\x01")
+    with pytest.raises(InvalidInputError, match="not a text CSV"):
+        motion.RecordedMotion.from_csv(binary)
+    with pytest.raises(InvalidInputError, match="is a folder"):
+        motion.RecordedMotion.from_csv(tmp_path)
+    rows = [[t, 0, 0, 0, 0, 0, 0, 1] for t in np.arange(0, 0.1, 1e-3)]
+    short = tmp_path / "short.csv"
+    np.savetxt(short, rows, delimiter=",", header="t,x,y,z,qx,qy,qz,qw", comments="")
+    rec = motion.RecordedMotion.from_csv(short)
+    tool = motion.StaticPose(robot.params.tool_home_in_base)
+    with pytest.raises(InvalidInputError, match=r"ends at 0\.099 s") as err:
+        simulate(robot, rec, tool, None, None, None, 0.5)
+    assert err.value.argument == "duration"

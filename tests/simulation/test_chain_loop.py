@@ -218,44 +218,6 @@ def test_chain_plant_and_controller_refuse_what_they_cannot_do():
         simulate(five, None, motion.StaticPose(five.workspace.home), None, None, STEP, 0.01)
 
 
-@pytest.mark.slow
-def test_cli_runs_the_full_loop_for_any_chain(tmp_path, capsys):
-    """``simulate --robot``: saturation, limits line, plot, npz, csv, JSON, base sensing."""
-    from itd_pin.cli import main
-
-    files = {k: tmp_path / f"run.{k}" for k in ("png", "npz", "csv", "json")}
-    argv = ["simulate", "--robot", "gough-stewart", "--duration", "0.05", "--saturate"]
-    argv += ["--base-sensing", "ideal", "--frequency", "5"]
-    for kind, path in files.items():
-        argv += [f"--{'plot' if kind == 'png' else kind}", str(path)]
-    assert main(argv) == 0
-    text = capsys.readouterr().out
-    assert text.startswith("gough-stewart: feed-forward pinocchio, Ω = 60 1/s, base sensing ideal")
-    assert "transfer factor on x" in text and "(limit 20 N)" in text
-    assert all(p.stat().st_size > 0 for p in files.values())
-    back = SimulationResult.load_npz(files["npz"])
-    assert back.settings["saturate"] and back.settings["actuator_limits"]["force_N"] == 20.0
-    assert main(["simulate", "--robot", "delta", "--duration", "0.02"]) == 0
-    text = capsys.readouterr().out
-    assert "(limit 5 N m)" in text and "rad/s" in text and "(x y z controlled)" in text
-
-
-@pytest.mark.parametrize(
-    "argv, flag",
-    [
-        (["--robot", "delta", "--base-sensing", "tracker"], "--base-sensing"),
-        (["--robot", "delta", "--plant-struts", "lumped"], "--plant-struts"),
-        (["--robot", "gough-stewart", "--ff", "closed_form"], "--ff"),
-    ],
-)
-def test_cli_refuses_what_a_chain_does_not_have(argv, flag, capsys):
-    from itd_pin.cli import main
-
-    assert main(["simulate", *argv]) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("itd-pin: error:") and flag in err and err.count("\n") == 1
-
-
 def test_anything_that_provides_a_chain_runs_the_same_loop():
     """The documented protocol: an object with ``closed_chain(config)`` (and no control
     model of its own) runs exactly as its chain does, bit for bit."""

@@ -312,3 +312,50 @@ def test_a_wrist_with_ball_and_multi_joint_bodies_reads_as_mujoco_sees_it(tmp_pa
     q_back[:4] *= np.sign(q_back[3] * q[3])  # a quaternion and its negative: one rotation
     np.testing.assert_allclose(q_back, q, rtol=0, atol=1e-15)
     np.testing.assert_allclose(v_back, v, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("source", ["mjcf", "extended"])
+def test_test_robots_match_mujoco(source, tmp_path):
+    """The two robots written in tests/model/test_chain.py through MuJoCo too: the MJCF four-bar
+    as written (its connect made stiff), the extended-URDF one through our export (a weld)."""
+    mujoco = pytest.importorskip("mujoco")
+    from tests.model.test_chain import FOUR_BAR_MJCF, four_bar_extended
+
+    if source == "mjcf":
+        path = tmp_path / "four_bar.xml"
+        text = FOUR_BAR_MJCF.replace(
+            'anchor="0.09 0 0.02"/>',
+            'anchor="0.09 0 0.02" solref="2e-4 1" solimp="0.9999 0.9999 0.001 0.5 2"/>',
+        ).replace("<worldbody>", '<option timestep="1e-4" integrator="RK4"/><worldbody>')
+        path.write_text(text)
+        chain = ClosedChain.from_mjcf(path, tool="rocker", task_axes=("ry",))
+        xml = text
+    else:
+        chain = ClosedChain.from_extended_urdf(
+            four_bar_extended(tmp_path / "fb"), tool="rocker", task_axes=("ry",)
+        )
+        xml = chain_mjcf(chain, timestep=1e-4)
+    q, v = pin.neutral(chain.model), np.zeros(chain.nv)
+    torque = chain.inverse_dynamics(q, v, np.zeros(chain.nv)).actuator + 0.002
+    plant = Plant(chain, PlantConfig(step=1e-3))
+    rocker = chain.model.joints[
+        chain.model.getJointId("rocker_hinge" if source == "mjcf" else "free_rocker")
+    ].idx_q
+    ours = []
+    for k in range(200):
+        q, v, _ = plant.step(q, v, k * 1e-3, torque)
+        ours.append(q[rocker])
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    jid = mujoco.mj_name2id(
+        m, mujoco.mjtObj.mjOBJ_JOINT, "rocker_hinge" if source == "mjcf" else "free_rocker"
+    )
+    d.ctrl[:] = torque
+    theirs = []
+    for k in range(2000):
+        mujoco.mj_step(m, d)
+        if k % 10 == 9:
+            theirs.append(d.qpos[m.jnt_qposadr[jid]])
+    ours, theirs = np.array(ours), np.array(theirs)
+    assert np.abs(ours[-1]) > 0.05  # [rad] the rocker swings
+    assert np.abs(ours - theirs).max() < 1e-6

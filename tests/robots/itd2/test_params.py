@@ -136,3 +136,20 @@ def test_a_degenerate_layout_is_refused():
             strut_length=0.06,
             tool_home_z=0.1,
         )
+
+
+@pytest.mark.parametrize("value", ["1", True, b"1", None])
+def test_robot_params_refuse_non_numbers(value):
+    with pytest.raises(InvalidParameterError, match="tool_mass"):
+        _with(tool_mass=value)
+
+
+def _with(**change):
+    import dataclasses
+
+    return dataclasses.replace(RobotParams.itd2(), **change)
+
+
+def test_robot_params_refuse_string_arrays():
+    with pytest.raises(InvalidParameterError, match="slider_masses"):
+        _with(slider_masses=["0.25"] * 6)

@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 
 from itd_pin import BodyState, InvalidInputError, Robot
+from itd_pin.exceptions import StrokeLimitError
 from itd_pin.model import closures
 from tests.conftest import random_motion_pair, random_rigid, random_workspace_pose
 
@@ -126,3 +127,16 @@ def test_projection_of_an_unreachable_pose_raises(robot):
     with pytest.raises(ConvergenceError) as err:
         closures.project_configuration(clm, clm.model.createData(), q, fixed_dofs=idx.known_v)
     assert err.value.residual > 1e-3
+
+
+def test_slider_positions_applies_the_stroke_rule_of_actuator_forces(robot):
+    pose = robot.params.tool_home_in_base.copy()
+    pose[2, 3] += 0.07  # every slider past its upper stroke end (+60 mm)
+    with pytest.raises(StrokeLimitError) as from_positions:
+        robot.slider_positions(pose)
+    with pytest.raises(StrokeLimitError) as from_forces:
+        robot.actuator_forces(BodyState.at_rest(pose), BodyState.at_rest(np.eye(4)))
+    assert from_positions.value.slider == from_forces.value.slider
+    assert from_positions.value.position == pytest.approx(from_forces.value.position)
+    q = robot.slider_positions(pose, check_limits=False)
+    assert np.all(q > robot.params.stroke_max)
