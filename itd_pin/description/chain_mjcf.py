@@ -50,12 +50,17 @@ Conventions, so that a Pinocchio ``(q, v)`` maps one to one onto MuJoCo's
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pinocchio as pin
 from lxml import etree
 
 from itd_pin._validation import as_float_array, check_homogeneous
 from itd_pin.exceptions import InvalidInputError
+
+if TYPE_CHECKING:
+    from itd_pin.model.chain import ClosedChain
 
 SOLREF = (2e-4, 1.0)
 """Loop-closure ``solref`` (time constant [s], damping ratio): stiff, critically damped."""
@@ -90,7 +95,7 @@ def _quat(rotation) -> str:
     return _fmt([q.w, q.x, q.y, q.z])
 
 
-def joint_axis(joint) -> tuple[str, np.ndarray] | None:
+def joint_axis(joint: pin.JointModel) -> tuple[str, np.ndarray] | None:
     """``("hinge" | "slide", axis (3,))`` of a one-axis Pinocchio joint in its own frame, or
     ``None`` for any other joint type."""
     kind = joint.shortname().removeprefix("JointModel")
@@ -103,7 +108,9 @@ def joint_axis(joint) -> tuple[str, np.ndarray] | None:
     return ("hinge" if kind[0] == "R" else "slide"), axis
 
 
-def axis_joints(joint, name: str, source: str = "chain") -> list[tuple[str, object]]:
+def axis_joints(
+    joint: pin.JointModel, name: str, source: str = "chain"
+) -> list[tuple[str, object]]:
     """The one-axis joints a Pinocchio joint exports as, with their MuJoCo names: itself, or
     the parts of a composite joint (Pinocchio's reading of an MJCF body with several joints;
     MuJoCo names ``<name>_<k>``).
@@ -128,7 +135,7 @@ def axis_joints(joint, name: str, source: str = "chain") -> list[tuple[str, obje
     )
 
 
-def joint_value(joint, q: np.ndarray) -> float:
+def joint_value(joint: pin.JointModel, q: np.ndarray) -> float:
     """The angle [rad] or displacement [m] of a one-axis joint in ``q`` (an unbounded
     revolute's ``(cos, sin)`` as its angle)."""
     iq = joint.idx_q
@@ -178,7 +185,9 @@ def _geoms(body, geoms) -> None:
         )
 
 
-def visual_geometry(chain, kind: pin.GeometryType = pin.GeometryType.VISUAL) -> pin.GeometryModel:
+def visual_geometry(
+    chain: ClosedChain, kind: pin.GeometryType = pin.GeometryType.VISUAL
+) -> pin.GeometryModel:
     """Pinocchio's geometry of ``chain`` (``kind``: visual or collision) from its own
     description: the URDF's primitives, or the MJCF's geoms."""
     model, text = chain.model, chain.clm.xml
@@ -187,7 +196,7 @@ def visual_geometry(chain, kind: pin.GeometryType = pin.GeometryType.VISUAL) -> 
     return pin.buildGeomFromUrdfString(model, text, kind)
 
 
-def held_configuration(chain, root_in_world=None) -> np.ndarray:
+def held_configuration(chain: ClosedChain, root_in_world: np.ndarray | None = None) -> np.ndarray:
     """The reference assembly with a hand-held root moved to ``root_in_world`` (where the
     export holds it); the reference itself for a fixed root.
 
@@ -241,14 +250,14 @@ def _plan(chain, geometry) -> tuple[dict[int, int], dict[int, list]]:
 
 
 def chain_mjcf(
-    chain,
-    root_in_world=None,
+    chain: ClosedChain,
+    root_in_world: np.ndarray | None = None,
     timestep: float = 1e-4,
     integrator: str = "RK4",
-    solref=SOLREF,
-    solimp=SOLIMP,
+    solref: tuple[float, float] = SOLREF,
+    solimp: tuple[float, ...] = SOLIMP,
     geometry: pin.GeometryModel | None = None,
-    gravity_world=None,
+    gravity_world: np.ndarray | None = None,
 ) -> str:
     """MJCF text of ``chain`` with its root fixed in the world (see the module notes).
 

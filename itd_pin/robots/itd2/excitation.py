@@ -22,15 +22,19 @@ column-normalised base regressor on a grid over one period.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.optimize
 
 from itd_pin import motion as motions
 from itd_pin.exceptions import ConvergenceError, InvalidInputError, ItdError, PoorExcitationError
-from itd_pin.identification.base import condition_number
-from itd_pin.identification.regressor import robot_states
+from itd_pin.identification.base import BaseParameters, condition_number
+from itd_pin.identification.regressor import ClosedChainRegressor, robot_states
 from itd_pin.state import BodyState
+
+if TYPE_CHECKING:
+    from itd_pin.robots.itd2.robot import Robot
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,9 +167,9 @@ class _Designer:
 
 
 def design_excitation(
-    robot,
-    regressor,
-    base,
+    robot: Robot,
+    regressor: ClosedChainRegressor,
+    base: BaseParameters,
     base_frequency: float = 0.5,
     harmonics: int = 4,
     n_grid: int = 40,

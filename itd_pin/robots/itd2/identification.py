@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from itd_pin.identification.friction import FrictionModel
 from itd_pin.identification.regressor import ClosedChainRegressor, IdentificationHooks
 from itd_pin.robots.itd2._pinocchio_fast import FastClosedLoopID
+from itd_pin.state import BodyState
 
 
-def regressor(robot, strut_model: str, friction) -> ClosedChainRegressor:
+def regressor(robot, strut_model: str, friction: FrictionModel | None) -> ClosedChainRegressor:
     """The regressor of the ITD II with ``strut_model`` struts: sliders actuated, base root."""
     idx = robot.indices
     return ClosedChainRegressor(
@@ -23,7 +25,7 @@ def regressor(robot, strut_model: str, friction) -> ClosedChainRegressor:
     )
 
 
-def states(robot, tool, base, strut_model: str = "distributed"):
+def states(robot, tool: BodyState, base: BodyState, strut_model: str = "distributed"):
     """Closure-consistent tree states along batched tool and base motions (world axes):
     the closed-form poses and Pinocchio's constraint Jacobian, one sample at a time.
 

@@ -14,7 +14,8 @@ from itd_pin.robots.itd2.dynamics import (
     VELOCITY_COMPONENTS,
     actuator_forces_closed_form,
 )
-from itd_pin.state import batch_pair
+from itd_pin.robots.itd2.params import RobotParams
+from itd_pin.state import BodyState, batch_pair
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,7 +48,7 @@ class ActuatorForces:
         return sum(self.components.values())
 
 
-def check_stroke(params, q: np.ndarray, batched: bool) -> None:
+def check_stroke(params: RobotParams, q: np.ndarray, batched: bool) -> None:
     """Raise :class:`StrokeLimitError` when any actuator position is outside its stroke."""
     bad = (q < params.stroke_min[None]) | (q > params.stroke_max[None])
     if np.any(bad):
@@ -72,7 +73,12 @@ _KEEP = {
 
 
 def closed_form_forces(
-    robot, tool, base, model: str, check_limits: bool, backend: str = "compiled"
+    robot,
+    tool: BodyState,
+    base: BodyState,
+    model: str,
+    check_limits: bool,
+    backend: str = "compiled",
 ) -> ActuatorForces:
     """Closed-form forces (eqs. 18–19), optionally without the velocity terms.
 
@@ -115,7 +121,12 @@ def closed_form_forces(
 
 
 def pinocchio_forces(
-    robot, tool, base, strut_model: str, check_limits: bool, backend: str = "compiled"
+    robot,
+    tool: BodyState,
+    base: BodyState,
+    strut_model: str,
+    check_limits: bool,
+    backend: str = "compiled",
 ) -> ActuatorForces:
     """Pinocchio closed-loop inverse dynamics (the lean path of
     :mod:`itd_pin.robots.itd2._pinocchio_fast`, checked against ``Robot.closed_loop_forces``).
@@ -170,7 +181,9 @@ FORCE_MODELS: tuple[str, ...] = tuple(FORCE_TABLE)
 names of :data:`FORCE_TABLE`."""
 
 
-def actuator_forces(robot, tool, base, model: str, check_limits: bool, backend: str):
+def actuator_forces(
+    robot, tool: BodyState, base: BodyState, model: str, check_limits: bool, backend: str
+) -> ActuatorForces:
     """:data:`FORCE_TABLE`'s function for ``model`` (a name of :data:`FORCE_MODELS`)."""
     function, argument = FORCE_TABLE[model]
     return function(robot, tool, base, argument, check_limits, backend)

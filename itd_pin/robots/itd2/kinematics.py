@@ -66,7 +66,7 @@ class SliderPoses:
     tool_in_base: np.ndarray
 
 
-def slider_poses(params: RobotParams, tool_in_base) -> SliderPoses:
+def slider_poses(params: RobotParams, tool_in_base: np.ndarray) -> SliderPoses:
     """Pose inverse kinematics, eqs. (1)–(5), batched.
 
     Args:
@@ -118,7 +118,7 @@ def _slider_poses(params: RobotParams, pose: np.ndarray) -> SliderPoses:
     return SliderPoses(q=q, r_t=r_t, rho=rho, r_s=r_s, r_st=r_st, tool_in_base=pose)
 
 
-def actuator_jacobian(params: RobotParams, tool_in_base) -> np.ndarray:
+def actuator_jacobian(params: RobotParams, tool_in_base: np.ndarray) -> np.ndarray:
     r"""Jacobian ``J`` with :math:`\dot q = J\,[v_T;\ \omega_T]` for a fixed base.
 
     ``v_T`` [m/s] is the velocity of the tool origin and ``omega_T`` [rad/s] the

@@ -251,7 +251,7 @@ class RobotParams:
         strut_length: float,
         tool_home_z: float,
         assembly_mode: float = -1.0,
-        **masses_and_limits,
+        **masses_and_limits: float | np.ndarray,
     ) -> RobotParams:
         """Build parameters from a circular layout; slider home z closes the struts.
 
