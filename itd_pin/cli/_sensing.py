@@ -6,6 +6,8 @@ from __future__ import annotations
 import argparse
 
 from itd_pin.cli._common import number
+from itd_pin.control.sensing.grades import IMU_GRADES
+from itd_pin.control.sensing.registry import base_sensing_names
 
 SENSING_FLAGS = {"tracker_position_noise": "--tracker-noise"}
 """The sensing's API arguments whose flag is not ``--`` + their name (the others, such as
@@ -32,7 +34,7 @@ def sensing_options(p: argparse.ArgumentParser) -> None:
     """``--base-sensing`` and the IMU / tracker options (docs/ESTIMATION.md)."""
     p.add_argument(
         "--base-sensing",
-        choices=("ideal", "measured", "tracker", "estimator"),
+        choices=base_sensing_names(),
         default="measured",
         help="base state for the controller: true (ideal), delayed true with --delay/--noise "
         "(measured, the default), optical tracker alone, or IMU + tracker Kalman filter",
@@ -61,9 +63,7 @@ def sensing_options(p: argparse.ArgumentParser) -> None:
         default=0.01,
         help="dropped-frame probability",
     )
-    p.add_argument(
-        "--imu", choices=("consumer", "tactical", "ideal"), default="tactical", help="IMU grade"
-    )
+    p.add_argument("--imu", choices=IMU_GRADES, default="tactical", help="IMU grade")
     p.add_argument(
         "--imu-rate",
         type=number(lo=0, lo_open=True, unit="Hz"),

@@ -2,8 +2,9 @@
 the name it had when this was one module.
 
 The members live one per module in :mod:`itd_pin.control.sensing`: the base-sensing
-protocol (:class:`BaseSensing`; by name: :func:`itd_pin.estimation.base_sensing`), the
-base's measured motion (:class:`BaseSensor`), the IMU (:class:`Imu`), the optical tracker
+protocol (:class:`BaseSensing`; by name: the registry,
+:func:`~itd_pin.control.sensing.registry.base_sensing`), the base's measured motion
+(:class:`BaseSensor`), the IMU (:class:`Imu`), the optical tracker
 (:class:`OpticalTracker`, :class:`TrackerBase`) and the actuators' encoders
 (:class:`ActuatorSensor`, whose old name ``SliderSensor`` is kept, deprecated).
 """

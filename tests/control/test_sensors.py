@@ -130,3 +130,56 @@ def test_a_new_base_sensing_plugs_into_the_loop(robot):
         simulate(robot, base, tool, *args, Sensors(_TrueStatesLater(1.5e-3)), **kw)
     with pytest.raises(InvalidInputError, match="base sensing"):
         Sensors(object())
+
+
+def test_a_base_sensing_registered_by_name_reaches_the_api_and_the_cli(tmp_path, capsys):
+    """``register_base_sensing`` alone (no edit of the package): ``base_sensing(name)``
+    builds the member, ``itd-pin simulate --base-sensing NAME`` offers and runs it (the run's
+    settings are the member's), and the name goes with ``unregister_base_sensing``."""
+    import json
+
+    from itd_pin.cli import main
+    from itd_pin.control.sensing.registry import (
+        BASE_SENSING,
+        base_sensing,
+        base_sensing_names,
+        register_base_sensing,
+        unregister_base_sensing,
+    )
+
+    assert base_sensing_names() == BASE_SENSING == ("ideal", "measured", "tracker", "estimator")
+    register_base_sensing(
+        "true-later", lambda measured, imu, tracker, config: _TrueStatesLater(2e-3)
+    )
+    try:
+        assert base_sensing_names()[-1] == "true-later"
+        assert base_sensing("true-later").delay == 2e-3
+        with pytest.raises(InvalidInputError, match="registered already"):
+            register_base_sensing("true-later", lambda *parts: _TrueStatesLater(0.0))
+        out = tmp_path / "run.json"
+        argv = [
+            "simulate",
+            "--duration",
+            "0.05",
+            "--base-sensing",
+            "true-later",
+            "--json",
+            str(out),
+        ]
+        assert main(argv) == 0
+        settings = json.loads(out.read_text())["settings"]
+        assert settings["base_sensing"] == {"kind": "true-states-later", "delay": 2e-3}
+        assert settings["delay_s"] == 2e-3
+    finally:
+        unregister_base_sensing("true-later")
+    assert "true-later" not in base_sensing_names()
+    assert main(["simulate", "--base-sensing", "true-later"]) == 2
+    assert "true-later" in capsys.readouterr().err
+    register_base_sensing("junk", lambda *parts: object())
+    try:
+        with pytest.raises(InvalidInputError, match="'junk' built a object, not a base sensing"):
+            base_sensing("junk")
+    finally:
+        unregister_base_sensing("junk")
+    with pytest.raises(InvalidInputError, match="not registered"):
+        unregister_base_sensing("junk")

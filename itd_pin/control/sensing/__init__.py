@@ -1,8 +1,8 @@
 """The sensors of the closed loop, one module per member.
 
 * the base sensing (what the controller plans the base's states from), behind one
-  protocol (:mod:`~itd_pin.control.sensing.protocol`; by name:
-  :func:`itd_pin.estimation.base_sensing`, the ``--base-sensing`` choices): the
+  protocol (:mod:`~itd_pin.control.sensing.protocol`) and found by name in one registry
+  (:mod:`~itd_pin.control.sensing.registry`, the ``--base-sensing`` choices): the
   measured motion (:mod:`~itd_pin.control.sensing.measured`: ``ideal``, ``measured``),
   the optical tracker (:mod:`~itd_pin.control.sensing.tracker`: ``tracker``) and the
   estimator (:mod:`itd_pin.estimation`: ``estimator``, IMU + tracker);
@@ -12,5 +12,5 @@
 
 :mod:`itd_pin.control.sensors` gathers them with the simulation's sensor set
 (:class:`~itd_pin.control.sensors.Sensors`). This package's own import loads nothing
-(the IMU's grades are read without Pinocchio: the CLI's ``--help``).
+(the registry and the IMU's grades are read without Pinocchio: the CLI's ``--help``).
 """

@@ -13,8 +13,10 @@ class BaseSensing:
     choices (:class:`~itd_pin.control.sensing.measured.BaseSensor`: ``ideal``,
     ``measured``; :class:`~itd_pin.control.sensing.tracker.TrackerBase`: ``tracker``;
     :class:`itd_pin.estimation.EstimatedBase`: ``estimator``;
-    :func:`itd_pin.estimation.base_sensing` builds one by name). A new sensing subclasses
-    it (or provides the same four members): the loop never asks which one it holds.
+    :func:`~itd_pin.control.sensing.registry.base_sensing` builds one by name, and
+    :func:`~itd_pin.control.sensing.registry.register_base_sensing` names a new one). A
+    new sensing subclasses it (or provides the same four members): the loop never asks
+    which one it holds.
 
     Attributes:
         delay: [s] pure delay of the measured states, a whole number of plant steps

@@ -1,0 +1,162 @@
+"""The base sensings by name: the ``--base-sensing`` choices, one registry.
+
+A base sensing (:class:`~itd_pin.control.sensing.protocol.BaseSensing`) is what the
+closed loop plans the base's states from; the loop never asks which member it holds.
+Each member is registered under a name with a factory ``factory(measured, imu, tracker,
+config) -> BaseSensing`` that builds it from :func:`base_sensing`'s parts (each ``None``
+where the caller gave none: the member's default). :func:`register_base_sensing` adds one,
+:func:`base_sensing_names` lists them (the CLI reads its choices here) and
+:func:`base_sensing` is the one validation of a name.
+
+The module imports no member at its top (each factory imports its own), so the names are
+read cheaply (a CLI's ``--help`` loads no Pinocchio). The ``estimator`` member is the
+filter's (:class:`itd_pin.estimation.EstimatedBase`); nothing it imports leads back here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+from itd_pin.exceptions import InvalidInputError
+
+if TYPE_CHECKING:
+    from itd_pin.control.sensing.imu import Imu
+    from itd_pin.control.sensing.measured import BaseSensor
+    from itd_pin.control.sensing.protocol import BaseSensing
+    from itd_pin.control.sensing.tracker import OpticalTracker
+    from itd_pin.estimation.eskf import EstimatorConfig
+
+Factory = Callable[
+    ["BaseSensor | None", "Imu | None", "OpticalTracker | None", "EstimatorConfig | None"],
+    "BaseSensing",
+]
+"""``factory(measured, imu, tracker, config) -> BaseSensing``: a member built from
+:func:`base_sensing`'s parts (``None``: not given)."""
+
+
+def _ideal(measured, imu, tracker, config) -> BaseSensing:
+    from itd_pin.control.sensing.measured import BaseSensor
+
+    return BaseSensor(delay=0.0)
+
+
+def _measured(measured, imu, tracker, config) -> BaseSensing:
+    from itd_pin.control.sensing.measured import BaseSensor
+
+    return measured or BaseSensor()
+
+
+def _tracker(measured, imu, tracker, config) -> BaseSensing:
+    from itd_pin.control.sensing.tracker import OpticalTracker, TrackerBase
+
+    return TrackerBase(tracker or OpticalTracker())
+
+
+def _estimator(measured, imu, tracker, config) -> BaseSensing:
+    from itd_pin.control.sensing.imu import Imu
+    from itd_pin.control.sensing.tracker import OpticalTracker
+    from itd_pin.estimation.eskf import EstimatedBase, EstimatorConfig
+
+    return EstimatedBase(
+        imu or Imu.tactical(), tracker or OpticalTracker(), config or EstimatorConfig()
+    )
+
+
+_MEMBERS: dict[str, Factory] = {
+    "ideal": _ideal,
+    "measured": _measured,
+    "tracker": _tracker,
+    "estimator": _estimator,
+}
+
+BASE_SENSING: tuple[str, ...] = tuple(_MEMBERS)
+"""The shipped base sensings. ``ideal``: the true base state, no delay; ``measured``: the
+true state delayed, with the noise and errors of a :class:`BaseSensor
+<itd_pin.control.sensing.measured.BaseSensor>` (the paper's model, the default);
+``tracker``: the optical tracker alone; ``estimator``: IMU + tracker + Kalman filter."""
+
+
+def register_base_sensing(name: str, factory: Factory, replace: bool = False) -> None:
+    """Make ``name`` a base sensing (a ``--base-sensing`` choice) built by ``factory``.
+
+    Args:
+        name: the member's name (a non-empty str).
+        factory: ``factory(measured, imu, tracker, config) -> BaseSensing``.
+        replace: allow replacing a name registered before.
+
+    Raises:
+        InvalidInputError: an empty name, a factory that is not callable, or a name
+            registered before (without ``replace``).
+    """
+    if not isinstance(name, str) or not name:
+        raise InvalidInputError("name", f"expected a non-empty str, got {name!r}")
+    if not callable(factory):
+        raise InvalidInputError("factory", f"expected a callable, got {type(factory).__name__}")
+    if name in _MEMBERS and not replace:
+        raise InvalidInputError("name", f"base sensing {name!r} is registered already")
+    _MEMBERS[name] = factory
+
+
+def unregister_base_sensing(name: str) -> None:
+    """Remove the base sensing ``name``.
+
+    Raises:
+        InvalidInputError: ``name`` is not registered.
+    """
+    if name not in _MEMBERS:
+        raise InvalidInputError("name", f"base sensing {name!r} is not registered")
+    del _MEMBERS[name]
+
+
+def base_sensing_names() -> tuple[str, ...]:
+    """The registered base sensings' names, in registration order."""
+    return tuple(_MEMBERS)
+
+
+def base_sensing(
+    kind: str = "measured",
+    measured: BaseSensor | None = None,
+    imu: Imu | None = None,
+    tracker: OpticalTracker | None = None,
+    config: EstimatorConfig | None = None,
+) -> BaseSensing:
+    """The base sensing named ``kind`` (one of :func:`base_sensing_names`).
+
+    Args:
+        kind: the choice.
+        measured: the :class:`BaseSensor <itd_pin.control.sensing.measured.BaseSensor>` of
+            ``measured`` (default: one 1 ms sample of delay).
+        imu: the IMU of ``estimator`` (default: tactical grade).
+        tracker: the tracker of ``tracker`` and ``estimator`` (default: 100 Hz, 10 ms).
+        config: the filter settings of ``estimator``.
+
+    Raises:
+        InvalidInputError: unknown ``kind``, or a registered factory that built no base
+            sensing.
+    """
+    from itd_pin.control.sensing.protocol import is_base_sensing
+
+    factory = _MEMBERS.get(kind) if isinstance(kind, str) else None
+    if factory is None:
+        raise InvalidInputError(
+            "base_sensing", f"expected one of {base_sensing_names()}, got {kind!r}"
+        )
+    member = factory(measured, imu, tracker, config)
+    if not is_base_sensing(member):
+        raise InvalidInputError(
+            "base_sensing",
+            f"{kind!r} built a {type(member).__name__}, not a base sensing (BaseSensing: "
+            "measure, settings, noise, delay)",
+        )
+    return member
+
+
+__all__ = [
+    "BASE_SENSING",
+    "Factory",
+    "base_sensing",
+    "base_sensing_names",
+    "register_base_sensing",
+    "unregister_base_sensing",
+]
