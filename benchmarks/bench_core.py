@@ -15,25 +15,18 @@ Measures (medians and minima of repeated runs, one process, this machine):
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
-import timeit
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from itd_pin import BodyState, Robot
-from itd_pin._bench import format_load, load_average, machine, utc_now
-from itd_pin._io import write_json_atomic
 from itd_pin.compiled import CompiledClosedLoop
-from itd_pin.summary import versions
 
-
-def _stats(fn, number: int, repeat: int) -> dict:
-    """Median and minimum time per call [µs] over ``repeat`` runs of ``number`` calls."""
-    runs = np.array(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6
-    return {"median_us": float(np.median(runs)), "min_us": float(runs.min()), "repeats": repeat}
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_harness.py
+from _harness import finish, load_average, parser, provenance, stats_us
 
 
 def _states(robot: Robot, strut_model: str, n: int, seed: int = 12):
@@ -103,7 +96,7 @@ def _plant_step_cost(robot: Robot, repeat: int) -> dict:
             assert status == 0 and done == n
 
         out[method] = {
-            k: (x / n if k != "repeats" else x) for k, x in _stats(steps, 1, repeat).items()
+            k: (x / n if k != "repeats" else x) for k, x in stats_us(steps, 1, repeat).items()
         }
     return out
 
@@ -144,13 +137,13 @@ def run(quick: bool = False) -> dict:
         core = CompiledClosedLoop.from_closed_loop_model(clm)
         pairs, (qs, vs, as_) = _states(robot, strut_model, n_batch)
         q, v, a = qs[0], vs[0], as_[0]
-        rnea = _stats(lambda: pin.rnea(model, data, q, v, a), 2000, repeat)  # noqa: B023
-        single = _stats(
+        rnea = stats_us(lambda: pin.rnea(model, data, q, v, a), 2000, repeat)  # noqa: B023
+        single = stats_us(
             lambda: core.inverse_dynamics(q, v, a, idx.slider_v, root),  # noqa: B023
             2000,
             repeat,
         )
-        batch = _stats(
+        batch = stats_us(
             lambda: core.inverse_dynamics_batch(qs, vs, as_, idx.slider_v, root),  # noqa: B023
             1,
             repeat,
@@ -172,12 +165,12 @@ def run(quick: bool = False) -> dict:
         name = f"pinocchio_{strut_model}"
         row = {}
         for backend, number in (("compiled", 200), ("python", 50)):
-            row[f"{backend}_single"] = _stats(
+            row[f"{backend}_single"] = stats_us(
                 lambda b=backend, p=pairs[0], m=name: robot.actuator_forces(*p, m, backend=b),
                 number,
                 repeat,
             )
-            stats = _stats(
+            stats = stats_us(
                 lambda b=backend, t=tool, s=base, m=name: robot.actuator_forces(t, s, m, backend=b),
                 1,
                 3,
@@ -214,30 +207,20 @@ def run(quick: bool = False) -> dict:
         }
     out["simulate"]["integrator_error"] = _integrator_error(robot)
     out["simulate"]["plant_step_us"] = _plant_step_cost(robot, repeat)
-    out.update(
-        {
-            "load_average": {"before": load_before, "after": load_average()},
-            "machine": machine(),
-            "versions": {**versions(), "pinocchio_core_built_against": pin.__version__},
-            "date": utc_now(),
-        }
-    )
+    out.update(provenance(load_before, pinocchio_core_built_against=pin.__version__))
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    parser.add_argument("--quick", action="store_true", help="fewer repeats, smaller batch")
-    parser.add_argument(
+    cli = parser(__doc__, quick="fewer repeats, smaller batch")
+    cli.add_argument(
         "--doc-rows",
         metavar="JSON",
         help="print docs/CORE.md's simulate() rows from a written JSON and exit",
     )
-    args = parser.parse_args(argv)
+    args = cli.parse_args(argv)
     if args.doc_rows:
         import json
-        from pathlib import Path
 
         print("\n".join(simulate_doc_rows(json.loads(Path(args.doc_rows).read_text()))))
         return 0
@@ -279,9 +262,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{err['duration_s']:g} s): tool position {e['tool_position_m']:.2g} m, sliders "
             f"{e['sliders_m']:.2g} m, rms error {e['rms_error_relative']:.1g} relative"
         )
-    print(format_load(res["load_average"]))
-    if args.json:
-        print(f"wrote {write_json_atomic(args.json, res)}")
+    finish(res, args.json)
     return 0
 
 

@@ -17,18 +17,18 @@ kernel: no per-batch overhead left); Pinocchio closed-loop ID
 
 from __future__ import annotations
 
-import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from itd_pin import BodyState, Robot, load_closed_loop_model
-from itd_pin._bench import format_load, load_average, machine, stats_us, utc_now
-from itd_pin._io import write_json_atomic
 from itd_pin.model.examples import example_robot_urdf
 from itd_pin.robots.itd2 import _fast
-from itd_pin.summary import versions
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_harness.py
+from _harness import finish, load_average, parser, provenance, stats_us
 
 TARGETS = {
     "closed_form_batch_1e5_us_per_sample": 0.35,
@@ -132,18 +132,12 @@ def run(quick: bool = False) -> dict:
             "lumped_force_rms_N": float(np.sqrt(np.mean(lumped**2))),
         },
         "settings": {"quick": quick, "repeat": repeat, "statistic": "median and minimum"},
-        "load_average": {"before": load_before, "after": load_average()},
-        "machine": machine(),
-        "versions": versions(),
-        "date": utc_now(),
+        **provenance(load_before),
     }
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    parser.add_argument("--quick", action="store_true", help="fewer repeats")
-    args = parser.parse_args(argv)
+    args = parser(__doc__, quick="fewer repeats").parse_args(argv)
     res = run(args.quick)
     cf = res["closed_form"]
     print(f"closed form single call        {cf['single_call_us']:9.1f} us")
@@ -166,9 +160,7 @@ def main(argv: list[str] | None = None) -> int:
         f"max {f['distributed_minus_lumped_max_abs_N']:.3e} N "
         f"(lumped force rms {f['lumped_force_rms_N']:.3e} N, {f['n_states']} states)"
     )
-    print(format_load(res["load_average"]))
-    if args.json:
-        print(f"wrote {write_json_atomic(args.json, res)}")
+    finish(res, args.json)
     return 0
 
 

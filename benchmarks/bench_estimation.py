@@ -15,19 +15,18 @@ Peers in the same run, for the machine's speed: a 6x6 ``np.linalg.solve``, a
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
-import timeit
+from pathlib import Path
 
 import numpy as np
 
 from itd_pin import motion
-from itd_pin._bench import machine, utc_now
-from itd_pin._io import write_json_atomic
 from itd_pin.control.sensors import Imu, OpticalTracker
 from itd_pin.estimation import BaseStateFilter
-from itd_pin.summary import versions
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_harness.py
+from _harness import finish, load_average, median_us, parser, provenance, spread
 
 TARGET_US = 30.0
 
@@ -38,16 +37,13 @@ def _per_tick(filt, samples, frames, ticks, start, repeat: int) -> dict:
         t0 = time.perf_counter()
         filt.run(samples, frames, ticks, start, np.random.default_rng(0))
         times.append((time.perf_counter() - t0) / ticks.shape[0] * 1e6)
-    return {
-        "median_us": float(np.median(times)),
-        "min_us": float(np.min(times)),
-        "repeats_us": times,
-    }
+    return spread(times, "_us", repeats_us=times)
 
 
 def run(quick: bool = False) -> dict:
     duration = 1.0 if quick else 3.0
     repeat = 3 if quick else 7
+    load_before = load_average()
     hand = motion.tremor(seed=0) + motion.drift(seed=1)
     imu = Imu.tactical()
     tracker = OpticalTracker(rate=100.0, latency=10e-3)
@@ -68,17 +64,9 @@ def run(quick: bool = False) -> dict:
     p15 = np.eye(15)
     u, v = np.ones(3), np.arange(3.0)
     peers = {
-        "solve_6x6_us": float(
-            np.median(timeit.repeat(lambda: np.linalg.solve(a6, b6), number=2000, repeat=5))
-            / 2000
-            * 1e6
-        ),
-        "fpft_15x15_us": float(
-            np.median(timeit.repeat(lambda: f15 @ p15 @ f15.T, number=2000, repeat=5)) / 2000 * 1e6
-        ),
-        "cross_us": float(
-            np.median(timeit.repeat(lambda: np.cross(u, v), number=2000, repeat=5)) / 2000 * 1e6
-        ),
+        "solve_6x6_us": median_us(lambda: np.linalg.solve(a6, b6), 2000, 5),
+        "fpft_15x15_us": median_us(lambda: f15 @ p15 @ f15.T, 2000, 5),
+        "cross_us": median_us(lambda: np.cross(u, v), 2000, 5),
     }
     return {
         "estimator_per_tick": full,
@@ -99,17 +87,12 @@ def run(quick: bool = False) -> dict:
             "frames_used": int(frames.valid.sum()),
             "repeat": repeat,
         },
-        "machine": machine(),
-        "versions": versions(),
-        "date": utc_now(),
+        **provenance(load_before),
     }
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    parser.add_argument("--quick", action="store_true", help="shorter run, fewer repeats")
-    args = parser.parse_args(argv)
+    args = parser(__doc__, quick="shorter run, fewer repeats").parse_args(argv)
     res = run(args.quick)
     full, prop = res["estimator_per_tick"], res["propagation_only_per_tick"]
     print(
@@ -119,8 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"propagation only     median {prop['median_us']:7.1f} us, min {prop['min_us']:7.1f} us")
     for k, v in res["peers"].items():
         print(f"peer {k:18s} {v:7.2f} us")
-    if args.json:
-        print(f"wrote {write_json_atomic(args.json, res)}")
+    finish(res, args.json)
     return 0
 
 

@@ -17,26 +17,27 @@ import os
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_var] = "1"
 
-import argparse  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
 from itd_pin import Robot  # noqa: E402
-from itd_pin._bench import machine, utc_now  # noqa: E402
-from itd_pin._io import write_json_atomic  # noqa: E402
 from itd_pin.analysis import frequency_responses  # noqa: E402
 from itd_pin.analysis.verification import SMALL_AMPLITUDE, simulated_transfer  # noqa: E402
 from itd_pin.control.controller import ControllerConfig  # noqa: E402
 from itd_pin.simulation.plant import PlantConfig  # noqa: E402
-from itd_pin.summary import versions  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_harness.py
+from _harness import finish, load_average, parser, provenance, spread  # noqa: E402
 
 GOAL_S = 2.0
 
 
 def run(repeat: int = 7) -> dict:
     robot = Robot.itd2()
+    load_before = load_average()
     home = robot.params.tool_home_in_base
     freqs = np.geomspace(0.1, 50.0, 200)
     cfgs = [ControllerConfig(feedforward="none"), ControllerConfig(feedforward="closed_form")]
@@ -55,29 +56,24 @@ def run(repeat: int = 7) -> dict:
     med = float(np.median(curve))
     return {
         "benchmark": "frequency_response",
-        "when": utc_now(),
-        "machine": machine(),
-        "versions": versions(),
         "threads": 1,
         "case": "200 frequencies (0.1-50 Hz) x 6 axes x 2 controllers, home pose, delay 1 ms",
         "repeats": repeat,
-        "curve_s": {"median": med, "min": float(np.min(curve)), "all": curve},
-        "peer_one_simulated_point_s": {
-            "median": float(np.median(sim)),
-            "min": float(np.min(sim)),
-            "case": "simulate(): x, 12 Hz, 0.1 mm, PD+FF, 0.3 s + 3 periods, 1 ms plant step",
-        },
+        "curve_s": spread(curve, all=curve),
+        "peer_one_simulated_point_s": spread(
+            sim, case="simulate(): x, 12 Hz, 0.1 mm, PD+FF, 0.3 s + 3 periods, 1 ms plant step"
+        ),
         "curve_over_one_point": med / float(np.median(sim)),
         "goal_s": GOAL_S,
         "goal_met": med <= GOAL_S,
+        **provenance(load_before),
     }
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", default="benchmarks/results/bench_frequency.json")
-    parser.add_argument("--repeat", type=int, default=7)
-    args = parser.parse_args(argv)
+    cli = parser(__doc__, json_default="benchmarks/results/bench_frequency.json")
+    cli.add_argument("--repeat", type=int, default=7)
+    args = cli.parse_args(argv)
     out = run(args.repeat)
     c, p = out["curve_s"], out["peer_one_simulated_point_s"]
     print(
@@ -85,7 +81,7 @@ def main(argv=None) -> int:
         f" (goal <= {GOAL_S} s: {'met' if out['goal_met'] else 'MISSED'}); one simulated point: "
         f"median {p['median']:.3f} s; ratio {out['curve_over_one_point']:.2f}"
     )
-    print(f"wrote {write_json_atomic(args.json, out)}")
+    finish(out, args.json)
     return 0 if out["goal_met"] else 1
 
 

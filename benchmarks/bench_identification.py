@@ -22,16 +22,16 @@ import os
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import argparse
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 from itd_pin import Robot
-from itd_pin._bench import machine, utc_now
-from itd_pin._io import write_json_atomic
-from itd_pin.summary import versions
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_harness.py
+from _harness import finish, load_average, parser, provenance, spread
 
 TARGET_S = 10.0
 
@@ -47,6 +47,7 @@ def run(quick: bool = False) -> dict:
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
     duration = 4.0 if quick else 20.0
     repeat = 2 if quick else 5
+    load_before = load_average()
     robot = Robot.itd2()
     reg = ClosedChainRegressor.for_robot(robot)
     q_home = robot.configuration(robot.params.tool_home_in_base)
@@ -78,12 +79,8 @@ def run(quick: bool = False) -> dict:
             "rate_hz": 1.0 / float(np.median(np.diff(rec.time))),
             "samples": int(rec.time.size),
         },
-        "identify_s": {"median": med, "min": float(np.min(times)), "repeats": repeat},
-        "peer_closed_loop_id_same_samples_s": {
-            "median": float(np.median(peer)),
-            "min": float(np.min(peer)),
-            "samples": len(tools),
-        },
+        "identify_s": spread(times),
+        "peer_closed_loop_id_same_samples_s": spread(peer, samples=len(tools)),
         "ratio_identify_to_peer": med / float(np.median(peer)),
         "n_samples_used": result.n_samples,
         "condition_number": result.condition_number,
@@ -96,18 +93,17 @@ def run(quick: bool = False) -> dict:
             if hasattr(os, "sched_getaffinity")
             else None,
         },
-        "load_average_1_5_15": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
-        "versions": versions(),
-        "machine": machine(),
-        "date": utc_now(),
+        **provenance(load_before),
     }
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--json", default="benchmarks/results/identification.json")
-    p.add_argument("--quick", action="store_true", help="4 s recording, 2 repeats")
-    args = p.parse_args(argv)
+    cli = parser(
+        __doc__,
+        quick="4 s recording, 2 repeats",
+        json_default="benchmarks/results/identification.json",
+    )
+    args = cli.parse_args(argv)
     res = run(args.quick)
     print(
         f"identify {res['recording']['duration_s']:g} s at {res['recording']['rate_hz']:.0f} Hz: "
@@ -115,8 +111,7 @@ def main(argv=None) -> int:
         f"target {TARGET_S:g} s); peer (closed-loop ID, same samples) "
         f"{res['peer_closed_loop_id_same_samples_s']['median']:.2f} s"
     )
-    write_json_atomic(args.json, res)
-    print(f"wrote {args.json}")
+    finish(res, args.json)
     return 0
 
 

@@ -10,17 +10,17 @@ reference).
 
 from __future__ import annotations
 
-import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from itd_pin import BodyState, Robot, load_closed_loop_model
-from itd_pin._bench import machine, median_us, utc_now
-from itd_pin._io import write_json_atomic
 from itd_pin.model.examples import example_robot_urdf
-from itd_pin.summary import versions
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_harness.py
+from _harness import finish, load_average, median_us, parser, provenance
 
 
 def _random_states(robot: Robot, n: int, seed: int = 0) -> tuple[BodyState, BodyState]:
@@ -37,6 +37,7 @@ def _random_states(robot: Robot, n: int, seed: int = 0) -> tuple[BodyState, Body
 
 def run(quick: bool = False) -> dict:
     robot = Robot.itd2()
+    load_before = load_average()
     repeat = 3 if quick else 7
     sizes = [1, 1000, 10_000] if quick else [1, 1000, 100_000]
     closed_form = {}
@@ -68,17 +69,12 @@ def run(quick: bool = False) -> dict:
             "state_completion_over_closed_form_single": state_us / single,
         },
         "settings": {"quick": quick, "repeat": repeat, "statistic": "median"},
-        "machine": machine(),
-        "versions": versions(),
-        "date": utc_now(),
+        **provenance(load_before),
     }
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    parser.add_argument("--quick", action="store_true", help="fewer repeats, smaller batches")
-    args = parser.parse_args(argv)
+    args = parser(__doc__, quick="fewer repeats, smaller batches").parse_args(argv)
     res = run(args.quick)
     cf = res["closed_form"]
     print("closed form, eqs. (1)-(17):")
@@ -91,8 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     clid = res["pinocchio_closed_loop_forces"]["single_call_us"]
     print(f"Pinocchio closed-loop ID   {clid:10.1f} us")
     print(f"UR5 RNEA (scale reference) {res['reference']['ur5_rnea_us']:10.2f} us")
-    if args.json:
-        print(f"wrote {write_json_atomic(args.json, res)}")
+    finish(res, args.json)
     return 0
 
 

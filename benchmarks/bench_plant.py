@@ -22,19 +22,19 @@ compares equal accuracy. Goals (issue 12): our wall time per simulated second
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 from itd_pin import BodyState, Robot, motion
-from itd_pin._bench import format_load, load_average, machine, utc_now
-from itd_pin._io import write_json_atomic
 from itd_pin.exceptions import ItdError
 from itd_pin.simulation.mujoco_plant import MujocoPlant
 from itd_pin.simulation.plant import Plant, PlantConfig
-from itd_pin.summary import versions
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_harness.py
+from _harness import finish, load_average, parser, provenance
 
 ACCURACY_TARGET_M = 1e-9
 FORCE_SAMPLE_S = 1e-3
@@ -282,10 +282,7 @@ def run(quick: bool = False) -> dict:
             "Plant.simulate with a Python force callback per step",
             "timing": f"median (and minimum) of {REPEATS} repeats, one process",
         },
-        "load_average": {"before": load_before, "after": load_average()},
-        "machine": machine(),
-        "versions": {**versions(), "mujoco": __import__("mujoco").__version__},
-        "date": utc_now(),
+        **provenance(load_before, mujoco=__import__("mujoco").__version__),
     }
 
 
@@ -361,18 +358,15 @@ def _label(row: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    parser.add_argument("--quick", action="store_true", help="shorter run")
-    parser.add_argument(
+    cli = parser(__doc__, quick="shorter run")
+    cli.add_argument(
         "--doc-tables",
         metavar="JSON",
         help="print docs/PLANT.md's cost tables from a results JSON and exit",
     )
-    args = parser.parse_args(argv)
+    args = cli.parse_args(argv)
     if args.doc_tables:
         import json
-        from pathlib import Path
 
         print(doc_tables(json.loads(Path(args.doc_tables).read_text(encoding="utf-8"))))
         return 0
@@ -401,7 +395,6 @@ def main(argv: list[str] | None = None) -> int:
         f"step, {rc['vs_python_backend_half_step_m']:.1e} m from the Python backend at half "
         f"its step ({rc['python_backend_span_s']:g} s)"
     )
-    print(format_load(res["load_average"]))
     p, m = res["pinocchio"], res["mujoco"]
     print(
         f"at <= {ACCURACY_TARGET_M:g} m: pinocchio {p['method']} step {p['step_s']:g} s, "
@@ -412,8 +405,7 @@ def main(argv: list[str] | None = None) -> int:
     for target, r in res["by_accuracy_m"].items():
         note = "" if r["both_reach_target"] else " (not both reached: best of each ladder)"
         print(f"  accuracy {target} m: ratio {r['ratio_wall_per_sim_s']:.2f}{note}")
-    if args.json:
-        print(f"wrote {write_json_atomic(args.json, res)}")
+    finish(res, args.json)
     return 0
 
 

@@ -14,20 +14,20 @@ prediction.
 
 from __future__ import annotations
 
-import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
 
 from itd_pin import Robot
-from itd_pin._bench import machine, utc_now
-from itd_pin._io import write_json_atomic
 from itd_pin.analysis import frequency_response
 from itd_pin.analysis.verification import compare
 from itd_pin.control.controller import ControllerConfig
 from itd_pin.experiments import paper
 from itd_pin.simulation.plant import PlantConfig
-from itd_pin.summary import versions
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_harness.py
+from _harness import finish, load_average, parser, provenance
 
 FREQUENCIES_HZ = (0.5, 2.0, 5.0, 9.0, 12.0, 30.0)
 AXES = ("x", "y", "rx")
@@ -68,6 +68,7 @@ def paper_points(robot: Robot) -> list[dict]:
 
 def run() -> dict:
     robot = Robot.itd2()
+    load_before = load_average()
     cases = []
     for delay in DELAYS_S:
         for ff in CONTROLLERS:
@@ -84,9 +85,6 @@ def run() -> dict:
     worst = max(abs(c["difference_db"]) for c in cases)
     return {
         "benchmark": "verify_frequency",
-        "when": utc_now(),
-        "machine": machine(),
-        "versions": versions(),
         "grid": {
             "frequencies_hz": FREQUENCIES_HZ,
             "axes": AXES,
@@ -100,13 +98,12 @@ def run() -> dict:
         "all_within_bound": worst <= BOUND_DB,
         "cases": cases,
         "paper_points": paper_points(robot),
+        **provenance(load_before),
     }
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", default="benchmarks/results/verify_frequency.json")
-    args = parser.parse_args(argv)
+    args = parser(__doc__, json_default="benchmarks/results/verify_frequency.json").parse_args(argv)
     out = run()
     print(f"{len(out['cases'])} cases, worst |difference| {out['worst_difference_db']:.4f} dB "
           f"(bound {BOUND_DB} dB)")  # fmt: skip
@@ -117,7 +114,7 @@ def main(argv=None) -> int:
             f"({p['linear_vs_simulated_db']:+.3f} dB), nonlinearity "
             f"(at amplitude vs 0.1 mm) {p['nonlinearity_db']:+.3f} dB"
         )
-    print(f"wrote {write_json_atomic(args.json, out)}")
+    finish(out, args.json)
     return 0 if out["all_within_bound"] else 1
 
 

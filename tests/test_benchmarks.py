@@ -1,0 +1,91 @@
+"""The benchmarks' harness (benchmarks/_harness.py): every results JSON is written the same
+way (its measurements, then the load, machine, versions and date), timings as median,
+minimum and number of repeats, and every benchmark script goes through it."""
+
+from __future__ import annotations
+
+import ast
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPTS = [
+    *sorted((ROOT / "benchmarks").glob("bench_*.py")),
+    ROOT / "benchmarks/verify_frequency.py",
+]
+
+
+@pytest.fixture(scope="module")
+def harness():
+    spec = importlib.util.spec_from_file_location("_harness", ROOT / "benchmarks/_harness.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_spread_and_stats_give_the_median_the_minimum_and_the_count(harness):
+    assert harness.spread([3.0, 1.0, 2.0, 10.0]) == {"median": 2.5, "min": 1.0, "repeats": 4}
+    tick = harness.spread([5.0, 4.0, 6.0], "_us", case="a")
+    assert tick == {"median_us": 5.0, "min_us": 4.0, "repeats": 3, "case": "a"}
+    calls = []
+    stats = harness.stats_us(lambda: calls.append(1), 10, 3)
+    assert (
+        len(calls) == 30
+        and stats["repeats"] == 3
+        and set(stats)
+        == {
+            "median_us",
+            "min_us",
+            "repeats",
+        }
+    )
+    assert 0 < stats["min_us"] <= stats["median_us"]
+
+
+def test_finish_writes_the_results_and_their_provenance(harness, tmp_path, capsys):
+    import itd_pin
+
+    results = {"measured": {"median_us": 1.5}, **harness.provenance(harness.load_average(), x="1")}
+    assert list(results) == ["measured", "load_average", "machine", "versions", "date"]
+    assert set(results["load_average"]) == {"before", "after"}
+    assert results["versions"]["itd_pin"] == itd_pin.__version__
+    assert results["versions"]["x"] == "1"
+    path = tmp_path / "out" / "bench.json"
+    path.parent.mkdir()
+    harness.finish(results, str(path))
+    assert json.loads(path.read_text(encoding="utf-8")) == results
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("load average (1 min) before") and out[1] == f"wrote {path}"
+    harness.finish({"measured": 1}, None)  # no --json: nothing written, nothing said
+    assert capsys.readouterr().out == ""
+
+
+def test_the_command_line_is_the_same_for_every_benchmark(harness):
+    args = harness.parser("Doc.\n\nMore.", quick="fewer").parse_args(["--quick"])
+    assert (args.quick, args.json) == (True, None)
+    with_default = harness.parser("Doc.", json_default="benchmarks/results/x.json")
+    assert with_default.parse_args([]).json == "benchmarks/results/x.json"
+    assert not hasattr(with_default.parse_args([]), "quick")
+
+
+@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
+def test_every_benchmark_writes_through_the_harness(script):
+    """Each script takes its provenance, command line and JSON ending from the harness
+    (never its own copy of the machine, versions or date, nor a JSON write of its own)."""
+    tree = ast.parse(script.read_text(encoding="utf-8"))
+    from_harness = {
+        a.name
+        for node in ast.walk(tree)
+        if isinstance(node, ast.ImportFrom) and node.module == "_harness"
+        for a in node.names
+    }
+    assert {"provenance", "parser", "finish"} <= from_harness, script.name
+    called = {
+        node.func.id
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+    }
+    assert not called & {"machine", "versions", "utc_now", "write_json_atomic"}, script.name
