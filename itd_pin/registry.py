@@ -71,18 +71,18 @@ class RobotEntry:
             raise InvalidInputError("build", f"expected a callable, got {self.build!r}")
         object.__setattr__(self, "strut_models", tuple(self.strut_models))
 
-    def system(self):
+    def system(self) -> object:
         """A fresh system (what ``build`` returns)."""
         return self.build()
 
-    def chain(self, system=None) -> ClosedChain:
+    def chain(self, system: object | None = None) -> ClosedChain:
         """The robot as a :class:`~itd_pin.model.chain.ClosedChain` (``system``'s, else a
         fresh one's; the default plant variant)."""
         system = self.build() if system is None else system
         hook = getattr(system, "closed_chain", None)
         return system if hook is None else hook()
 
-    def tool_home(self, system=None) -> np.ndarray:
+    def tool_home(self, system: object | None = None) -> np.ndarray:
         """(4, 4) the tool's home pose in the root (``home``, else the tool at the
         chain's reference assembly, the root at the origin)."""
         system = self.build() if system is None else system
@@ -91,7 +91,7 @@ class RobotEntry:
         chain = self.chain(system)
         return chain.tool_pose(chain.q_reference)
 
-    def default_feedforward(self, system=None) -> str:
+    def default_feedforward(self, system: object | None = None) -> str:
         """The feed-forward ``ControllerConfig(feedforward=None)`` picks for the robot (the
         feed-forward registry's :func:`~itd_pin.control.feedforward.default_name`: one
         source of the default, not a copy)."""
@@ -99,7 +99,7 @@ class RobotEntry:
 
         return default_name(self.build() if system is None else system)
 
-    def feedforward_models(self, system=None) -> tuple[str, ...]:
+    def feedforward_models(self, system: object | None = None) -> tuple[str, ...]:
         """The feed-forward names the robot offers (:func:`itd_pin.control.feedforward.names`)."""
         from itd_pin.control.feedforward import names
 

@@ -29,8 +29,9 @@ from __future__ import annotations
 import subprocess
 import sys
 import weakref
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 from urllib.parse import urlparse
 
 import numpy as np
@@ -39,6 +40,9 @@ import pinocchio as pin
 from itd_pin.description.chain_mjcf import joint_axis, visual_geometry
 from itd_pin.exceptions import AssemblyError, InvalidInputError, ItdError
 from itd_pin.model.chain import ClosedChain
+
+if TYPE_CHECKING:
+    from itd_pin.simulation.loop import SimulationResult
 
 LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
 
@@ -105,7 +109,7 @@ class Replay:
     forces: np.ndarray | None = None
 
     @classmethod
-    def of(cls, result) -> Replay:
+    def of(cls, result: SimulationResult | Replay) -> Replay:
         """The frames of a :class:`~itd_pin.simulation.loop.SimulationResult` (or anything
         with its fields: ``time``, and ``q`` or ``tool_in_world``; optionally
         ``tool_desired``, ``base_in_world``, ``force``).
@@ -158,11 +162,11 @@ class Viewer:
 
     def __init__(
         self,
-        source,
-        camera_target=None,
-        camera_offset=None,
-        frames=None,
-        **options,
+        source: ClosedChain | ViewSource,
+        camera_target: np.ndarray | None = None,
+        camera_offset: np.ndarray | None = None,
+        frames: Iterable[str] | None = None,
+        **options: Any,
     ) -> None:
         self.vis = None
         self.server_proc = None
@@ -248,7 +252,7 @@ class Viewer:
                 g.Sphere(0.012 * s), g.MeshLambertMaterial(color=0x2255CC)
             )
 
-    def marker_poses(self, data) -> dict[str, np.ndarray]:
+    def marker_poses(self, data: pin.Data) -> dict[str, np.ndarray]:
         """Poses of the frame triads and closure markers at the kinematics in ``data``."""
         pin.updateFramePlacements(self.model, data)
         poses = {
@@ -261,7 +265,7 @@ class Viewer:
             poses[f"{self.root_name}/loops/{loop.name}"] = pose
         return poses
 
-    def set_camera(self, target, offset) -> None:
+    def set_camera(self, target: np.ndarray, offset: np.ndarray) -> None:
         """Point the default camera at ``target`` [m] from ``target + offset`` (world, z up)."""
         import meshcat.transformations as tf
 
@@ -273,7 +277,7 @@ class Viewer:
             "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
         )
 
-    def display(self, q, tool_target=None) -> None:
+    def display(self, q: np.ndarray, tool_target: np.ndarray | None = None) -> None:
         """Show configuration ``q`` (nq,); optionally move the target marker to a (4, 4) pose."""
         self.q = np.asarray(q, dtype=float)
         if self.q.shape != (self.model.nq,) or not np.all(np.isfinite(self.q)):
@@ -284,13 +288,15 @@ class Viewer:
         if tool_target is not None:
             self.vis["tool_target"].set_transform(np.asarray(tool_target, dtype=float))
 
-    def show(self, q=None) -> None:
+    def show(self, q: np.ndarray | None = None) -> None:
         """Show ``q`` (default: the reference assembly), the tool target on the tool."""
         q = self.chain.q_reference if q is None else q
         has_tool = self.chain.tool_frame is not None
         self.display(q, self.chain.tool_pose(q) if has_tool else None)
 
-    def show_state(self, tool_in_world, base_in_world=None) -> np.ndarray:
+    def show_state(
+        self, tool_in_world: np.ndarray, base_in_world: np.ndarray | None = None
+    ) -> np.ndarray:
         """Show the chain with its tool (and hand-held root) at world poses; returns ``q``
         (closed-loop inverse kinematics of the chain).
 
@@ -311,7 +317,7 @@ class Viewer:
     # ------------------------------------------------------------ animation
     def animate(
         self,
-        result,
+        result: SimulationResult | Replay,
         speed: float = 1.0,
         fps: float = 30.0,
         magnify: float = 1.0,
@@ -371,7 +377,11 @@ class Viewer:
         return len(idx)
 
     def replay_configurations(
-        self, result, speed: float = 1.0, fps: float = 30.0, magnify: float = 1.0
+        self,
+        result: SimulationResult | Replay,
+        speed: float = 1.0,
+        fps: float = 30.0,
+        magnify: float = 1.0,
     ) -> tuple[np.ndarray, np.ndarray]:
         """The frames :meth:`animate` shows: the rows of the run sampled at ``fps · speed``
         per simulated second and the configuration shown at each, (m,) and (m, nq).
@@ -423,7 +433,7 @@ class Viewer:
                 f"(residual {exc.residual:.3g}); use a smaller magnification",
             ) from None
 
-    def arrow_poses(self, data, force, scale: float) -> dict[str, np.ndarray]:
+    def arrow_poses(self, data: pin.Data, force: np.ndarray, scale: float) -> dict[str, np.ndarray]:
         """Poses of the force arrows (meshcat cylinders, unit length along their local y) at
         the kinematics in ``data``: along each actuated joint's axis from its origin, length
         ``|force| · scale`` [m], pointing the way the force acts."""

@@ -35,6 +35,7 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -116,11 +117,11 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
         root: str = "fixed",
         tool: str | None = None,
         task_axes: Sequence[str] | None = None,
-        q_guess=None,
+        q_guess: np.ndarray | None = None,
         source: str = "<model>",
         workspace: Workspace | None = None,
         limits: ActuatorLimits | None = None,
-        owner=None,
+        owner: object | None = None,
     ) -> None:
         if root not in ROOTS:
             raise InvalidInputError("root", f"expected one of {ROOTS}, got {root!r}")
@@ -280,7 +281,7 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
         actuated: Sequence[str],
         root: str = "fixed",
         tool: str | None = None,
-        **kwargs,
+        **kwargs: Any,
     ) -> ClosedChain:
         """A chain from a URDF with ``<loop>`` elements (docs/LOOPS.md), path or XML text.
 
@@ -316,7 +317,7 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
         actuated: Sequence[str] | None = None,
         root: str = "fixed",
         tool: str | None = None,
-        **kwargs,
+        **kwargs: Any,
     ) -> ClosedChain:
         """A chain from an extended-URDF folder (``robot.urdf`` + ``robot.yaml``, Gepetto's
         convention; :mod:`itd_pin.model.extended_urdf`). ``actuated`` defaults to ``name_mot``."""
@@ -333,7 +334,7 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
         actuated: Sequence[str] | None = None,
         root: str = "fixed",
         tool: str | None = None,
-        **kwargs,
+        **kwargs: Any,
     ) -> ClosedChain:
         """A chain from MJCF with ``<equality><connect>/<weld>`` (:mod:`itd_pin.model.mjcf_reader`).
         ``actuated`` defaults to the joints of the file's ``<actuator>`` elements."""
@@ -353,7 +354,13 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
         return motors
 
     @classmethod
-    def load(cls, path: str | os.PathLike, actuated=None, root: str = "fixed", **kwargs):
+    def load(
+        cls,
+        path: str | os.PathLike,
+        actuated: Sequence[str] | None = None,
+        root: str = "fixed",
+        **kwargs: Any,
+    ) -> ClosedChain:
         """A chain from a file or folder of any registered format
         (:mod:`itd_pin.model.formats`): shipped, a folder or ``.yaml`` (extended URDF), an
         MJCF ``.xml`` (``<mujoco>``), a ``.urdf`` (with ``<loop>``; ``actuated`` required).
@@ -424,7 +431,7 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
         )
 
     # ------------------------------------------------------------- kinematics
-    def actuator_positions(self, q) -> np.ndarray:
+    def actuator_positions(self, q: np.ndarray) -> np.ndarray:
         """(n_a,) actuated joint positions [m] or [rad] of a configuration."""
         q = as_float_array(q, "q", (self.nq,))
         out = np.empty(self.n_actuated)
@@ -432,17 +439,17 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
             out[k] = q[iq] if nq == 1 else np.arctan2(q[iq + 1], q[iq])
         return out
 
-    def root_configuration(self, root_in_world) -> np.ndarray:
+    def root_configuration(self, root_in_world: np.ndarray) -> np.ndarray:
         """(7,) free-flyer coordinates of a root pose (4, 4)."""
         pose = as_float_array(root_in_world, "root_in_world", (4, 4))
         check_homogeneous(pose, "root_in_world")
         return pin.SE3ToXYZQUAT(pin.SE3(pose))
 
-    def closure_residual(self, q) -> np.ndarray:
+    def closure_residual(self, q: np.ndarray) -> np.ndarray:
         """Stacked closure residuals (3 per spherical loop [m], 6 per fixed loop)."""
         return closures.closure_residual(self.clm, self.data, q)
 
-    def closure_jacobian(self, q) -> np.ndarray:
+    def closure_jacobian(self, q: np.ndarray) -> np.ndarray:
         """(n_c, nv) closure Jacobian with respect to ``v``."""
         return closures.closure_jacobian(self.clm, self.data, q)
 
@@ -490,7 +497,7 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
         reach (e.g. another assembly mode); the generic chain accepts every state the
         closures hold. A robot-specific chain overrides it (raising a typed error)."""
 
-    def passive_conditioning(self, q) -> float:
+    def passive_conditioning(self, q: np.ndarray) -> float:
         """Smallest singular value of the passive closure Jacobian at ``q`` (0: singular)."""
         jac = self.closure_jacobian(q)[:, self.passive_v]
         return float(np.linalg.svd(jac, compute_uv=False)[-1]) if jac.size else np.inf
