@@ -31,7 +31,7 @@ def world_aligned(model: pin.Model, cm: pin.RigidConstraintModel) -> pin.RigidCo
     """The same closure with its rows in world-aligned axes (``LOCAL_WORLD_ALIGNED``).
 
     constraintDynamics returns the same acceleration (to 1e-12 relative, tested in
-    tests/test_constraint_frames.py) in less time than with the loader's ``LOCAL`` rows (the
+    tests/model/test_constraint_frames.py) in less time than with the loader's ``LOCAL`` rows (the
     ITD II: ~8 % of a compiled plant step); the dynamics' constraint sets use it, the
     kinematics keep ``LOCAL``.
     """

@@ -4,7 +4,7 @@ Pinocchio 4.1's ``buildModelAndLegacyConstraintsFromMJCF(path[, root_joint,
 root_joint_name])`` builds the tree. The loops are read here (lxml), in
 MuJoCo's convention: a ``<connect>``'s ``anchor`` is the point in ``body1``'s
 frame, and the second anchor (in ``body2``) is where that point sits at
-``qpos0`` (MuJoCo's ``eq_data[3:6]``; ``tests/test_chain.py`` checks the
+``qpos0`` (MuJoCo's ``eq_data[3:6]``; ``tests/model/test_chain.py`` checks the
 residuals against MuJoCo's away from ``qpos0``). Pinocchio's own
 ``RigidConstraintModel`` s are not used: it reads a malformed ``anchor``
 silently (as garbage, not an error), and it builds a 6-D constraint for some
