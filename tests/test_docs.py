@@ -57,3 +57,10 @@ def test_docs_site_builds_without_a_warning(tmp_path):
     for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
         page = (html / "notebooks" / f"{nb.stem}.html").read_text(encoding="utf-8")
         assert "cell_input" in page and "cell_output" not in page  # rendered, not executed
+
+
+def test_loops_doc_example_runs(monkeypatch):
+    text = (ROOT / "docs" / "LOOPS.md").read_text(encoding="utf-8")
+    code = text.split("```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(ROOT)
+    exec(compile(code, "docs/LOOPS.md", "exec"), {})

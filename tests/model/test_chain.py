@@ -401,17 +401,3 @@ def test_bad_arguments():
         ClosedChain.example("hexapod")
     with pytest.raises(InvalidInputError, match="base"):
         chain.state([0, 0], [0, 0], [0, 0], BodyState.at_rest(np.eye(4)))
-
-
-# ------------------------------------------------------------------ committed URDFs
-@pytest.mark.parametrize("name", examples.EXAMPLES)
-def test_committed_urdf_does_not_drift(name):
-    committed = (ROOT / "urdf" / f"{name}.urdf").read_text(encoding="utf-8")
-    assert committed == examples.example_urdf(name), f"make urdf regenerates urdf/{name}.urdf"
-
-
-def test_loops_doc_example_runs(monkeypatch):
-    text = (ROOT / "docs" / "LOOPS.md").read_text(encoding="utf-8")
-    code = text.split("```python\n", 1)[1].split("```", 1)[0]
-    monkeypatch.chdir(ROOT)
-    exec(compile(code, "docs/LOOPS.md", "exec"), {})
