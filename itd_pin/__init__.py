@@ -51,16 +51,16 @@ _LAZY = {
     "motion": "itd_pin.motion",
     # the loop and its parts
     "simulate": "itd_pin.simulation.loop",
-    "SimulationResult": "itd_pin.simulation.loop",
+    "SimulationResult": "itd_pin.simulation.result",
     "Controller": "itd_pin.control.controller",
     "ControllerConfig": "itd_pin.control.controller",
     "ControlModel": "itd_pin.control.controller",
     "PinocchioControlModel": "itd_pin.control.controller",
     "FeedForward": "itd_pin.control.feedforward.protocol",
     "Plant": "itd_pin.simulation.plant",
-    "PlantConfig": "itd_pin.simulation.plant",
-    "PlantResult": "itd_pin.simulation.plant",
-    "Friction": "itd_pin.simulation.plant",
+    "PlantConfig": "itd_pin.simulation.plant_config",
+    "PlantResult": "itd_pin.simulation.plant_config",
+    "Friction": "itd_pin.simulation.friction",
     "Tableau": "itd_pin.simulation.integrators",
     "MujocoPlant": "itd_pin.simulation.mujoco_plant",
     "Sensors": "itd_pin.control.sensors",
@@ -87,7 +87,7 @@ _LAZY = {
     "CompiledCoreError": "itd_pin.compiled",
     "ConvergenceError": "itd_pin.exceptions",
     "EstimatorDivergedError": "itd_pin.exceptions",
-    "IntegrationError": "itd_pin.simulation.plant",
+    "IntegrationError": "itd_pin.simulation.plant_config",
     "InvalidInputError": "itd_pin.exceptions",
     "InvalidParameterError": "itd_pin.exceptions",
     "ItdError": "itd_pin.exceptions",
@@ -98,7 +98,7 @@ _LAZY = {
     "RecordingError": "itd_pin.exceptions",
     "SingularityError": "itd_pin.exceptions",
     "StrokeLimitError": "itd_pin.exceptions",
-    "TrajectoryError": "itd_pin.simulation.plant",
+    "TrajectoryError": "itd_pin.simulation.plant_config",
     "UnreachablePoseError": "itd_pin.exceptions",
     "UrdfLoopError": "itd_pin.exceptions",
 }
@@ -185,17 +185,18 @@ if TYPE_CHECKING:
     from itd_pin.model.loader import ClosedLoopModel, LoopClosure, load_closed_loop_model
     from itd_pin.registry import RobotEntry, register_robot
     from itd_pin.robots.itd2.robot import Robot
+    from itd_pin.simulation.friction import Friction
     from itd_pin.simulation.integrators import Tableau
-    from itd_pin.simulation.loop import SimulationResult, simulate
+    from itd_pin.simulation.loop import simulate
     from itd_pin.simulation.mujoco_plant import MujocoPlant
-    from itd_pin.simulation.plant import (
-        Friction,
+    from itd_pin.simulation.plant import Plant
+    from itd_pin.simulation.plant_config import (
         IntegrationError,
-        Plant,
         PlantConfig,
         PlantResult,
         TrajectoryError,
     )
+    from itd_pin.simulation.result import SimulationResult
     from itd_pin.state import BodyState
     from itd_pin.viz import Viewer
 

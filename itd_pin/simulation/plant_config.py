@@ -1,0 +1,200 @@
+"""What a plant is configured with and what it returns: :class:`PlantConfig`,
+:class:`PlantResult`, the plant's errors, and the chain a plant runs on
+(:func:`plant_chain`, :func:`actuator_kinds`).
+
+:class:`~itd_pin.simulation.plant.Plant` steps; this module holds the parts a user
+builds or reads (all importable from :mod:`itd_pin.simulation.plant` too).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from itd_pin._validation import finite_real
+from itd_pin.compiled import check_backend
+from itd_pin.exceptions import InvalidInputError, ItdError
+from itd_pin.model.chain import ClosedChain
+from itd_pin.simulation.friction import Friction
+from itd_pin.simulation.integrators import INTEGRATORS, integrator
+
+MAX_STEP = 1e-3
+"""[s] largest plant step accepted: the 1 kHz control loop must be resolved."""
+
+MIN_STEPS_PER_PERIOD = 20
+"""A plant step must resolve the fastest base motion with at least this many steps per period."""
+
+METHODS = tuple(INTEGRATORS)
+"""``PlantConfig.method`` values (:data:`~itd_pin.simulation.integrators.INTEGRATORS`'s
+names): classical Runge–Kutta 4 (four ``constraintDynamics`` calls per step) or Kutta's
+third-order Runge–Kutta (three calls; docs/PLANT.md has the error of each), both in their
+Lie-group (Munthe-Kaas) form on the same half-step grid."""
+
+
+class IntegrationError(ItdError, RuntimeError):
+    """The integration failed: non-finite state or a step too large for the motion.
+
+    Attributes:
+        time: [s] simulation time at which it happened.
+    """
+
+    def __init__(self, message: str, time: float) -> None:
+        self.time = time
+        super().__init__(f"t = {time:.6f} s: {message}")
+
+
+class TrajectoryError(ItdError, ValueError):
+    """The prescribed base motion returned an invalid state (NaN, wrong shape, ...).
+
+    Attributes:
+        time: [s] when.
+    """
+
+    def __init__(self, message: str, time: float) -> None:
+        self.time = time
+        super().__init__(f"base trajectory at t = {time:.6f} s: {message}")
+
+
+@dataclass(frozen=True, eq=False)
+class PlantConfig:
+    """How faithful the plant is, and how it integrates.
+
+    Attributes:
+        strut_model: which of the robot's models is the plant, read by a robot that
+            builds its chain from the config (the ITD II: ``"distributed"``, real strut
+            inertia, or ``"lumped"``); a :class:`ClosedChain` has one model (the default;
+            another name is refused).
+        friction: actuator friction, or ``None`` for none.
+        params: the plant's *true* parameters for such a robot (the ITD II: a perturbed
+            copy of the controller's ``RobotParams``); ``None`` uses the robot's. For a
+            :class:`ClosedChain`, pass the true chain to :class:`Plant` instead.
+        step: [s] integration step (0 < step <= :data:`MAX_STEP`).
+        projection_tol: [m] closure residual after projection.
+        max_drift: [m] closure gap before projection above which a step is
+            declared too large.
+        backend: ``"compiled"`` (the RK4 + projection loop in :mod:`itd_pin._core`, for
+            a hand-held root) or ``"python"`` (the reference it is tested against, to
+            1e-12; a fixed root always runs here).
+        method: the Runge–Kutta scheme (:data:`METHODS`): ``"rk4"`` (classical, fourth
+            order, 4 dynamics evaluations per step) or ``"rk3"`` (Kutta's third order,
+            3 evaluations: 25 % cheaper, error ≈ 8e-10 m at a 1 ms step on
+            ``benchmarks/bench_plant.py``'s run against ≈ 1e-12 m for ``"rk4"``).
+    """
+
+    strut_model: str = "distributed"
+    friction: Friction | None = None
+    params: object = None
+    step: float = 1e-4
+    projection_tol: float = 1e-12
+    max_drift: float = 1e-6
+    backend: str = "compiled"
+    method: str = "rk4"
+
+    def __post_init__(self) -> None:
+        check_backend(self.backend)
+        integrator(self.method)
+        if self.strut_model not in ("distributed", "lumped"):
+            raise InvalidInputError(
+                "strut_model", f"expected 'distributed' or 'lumped', got {self.strut_model!r}"
+            )
+        if finite_real(self.step) is None or not (0 < self.step <= MAX_STEP):
+            raise InvalidInputError(
+                "step",
+                f"plant step must lie in (0, {MAX_STEP}] s, got {self.step} s "
+                "(larger steps do not resolve the 1 kHz control loop)",
+            )
+        if self.friction is not None and not isinstance(self.friction, Friction):
+            raise InvalidInputError("friction", "expected a Friction or None")
+        for name in ("projection_tol", "max_drift"):
+            value = getattr(self, name)
+            if finite_real(value) is None or not value > 0:
+                raise InvalidInputError(name, f"must be a finite number > 0 m, got {value!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class PlantResult:
+    """Time series of a plant run (rows = recorded instants).
+
+    Attributes:
+        time: (n,) [s].
+        q: (n, nq), v: (n, nv) Pinocchio states.
+        actuator_q: (n, n_a) [m or rad], actuator_v: (n, n_a) [m/s or rad/s] the actuated
+            joints' positions and velocities (``slider_q``, ``slider_v``: their old names).
+        tool_in_world: (n, 4, 4) tool poses.
+        closure_residual: (n,) [m] largest closure gap after projection.
+        forces: (n, n_a) [N or N m] actuator forces applied over the following step.
+        status: ``"ok"`` or why the run stopped early.
+        message: details for a non-ok status.
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    actuator_q: np.ndarray
+    actuator_v: np.ndarray
+    tool_in_world: np.ndarray
+    closure_residual: np.ndarray
+    forces: np.ndarray
+    status: str = "ok"
+    message: str = ""
+
+    @property
+    def slider_q(self) -> np.ndarray:
+        """``actuator_q`` (deprecated name)."""
+        return self.actuator_q
+
+    @property
+    def slider_v(self) -> np.ndarray:
+        """``actuator_v`` (deprecated name)."""
+        return self.actuator_v
+
+    @property
+    def ok(self) -> bool:
+        """Whether the run reached its end."""
+        return self.status == "ok"
+
+    def max_closure_residual(self) -> float:
+        """[m] largest closure gap over the run."""
+        return float(self.closure_residual.max())
+
+
+def actuator_kinds(chain: ClosedChain) -> tuple[str, ...]:
+    """``"prismatic"`` or ``"revolute"`` for each of the chain's actuated joints."""
+    model = chain.model
+    names = [model.joints[model.getJointId(a)].shortname() for a in chain.actuated]
+    # Pinocchio's one-DOF joints: JointModelRX/RY/RZ, RevoluteUnaligned, RUBX...; PX/PY/PZ,
+    # PrismaticUnaligned
+    return tuple("prismatic" if n.startswith("JointModelP") else "revolute" for n in names)
+
+
+def plant_chain(robot, config: PlantConfig) -> ClosedChain:
+    """The plant's :class:`ClosedChain` for ``robot``: the chain itself, or what a robot
+    object returns from ``closed_chain(config)`` (the protocol :class:`Plant` accepts).
+
+    Raises:
+        InvalidInputError: neither; or robot-specific settings given for a bare chain.
+    """
+    if isinstance(robot, ClosedChain):
+        if config.params is not None:
+            raise InvalidInputError(
+                "params",
+                "a ClosedChain plant takes no params: build the true chain and pass it "
+                "as Plant(true_chain, config)",
+            )
+        if config.strut_model != "distributed":
+            raise InvalidInputError(
+                "strut_model",
+                f"{config.strut_model!r} names one of the ITD II's two models; a ClosedChain "
+                "has one (build the chain of the model you mean)",
+            )
+        return robot
+    provider = getattr(robot, "closed_chain", None)
+    chain = provider(config) if callable(provider) else None
+    if not isinstance(chain, ClosedChain):
+        raise InvalidInputError(
+            "robot",
+            "expected a ClosedChain or an object whose closed_chain(config) returns one "
+            f"(the ITD II's Robot), got {type(robot).__name__}",
+        )
+    return chain
