@@ -32,6 +32,7 @@ from itd_pin import BodyState, Robot, motion
 from itd_pin.exceptions import ItdError
 from itd_pin.simulation.mujoco_plant import MujocoPlant
 from itd_pin.simulation.plant import Plant, PlantConfig
+from itd_pin.simulation.protocol import RunnablePlant
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_harness.py
 from _harness import finish, load_average, parser, provenance
@@ -91,16 +92,22 @@ def run(quick: bool = False) -> dict:
     base_pose, tool0, forces = _setup(robot)
     base = motion.StaticPose(base_pose)
 
-    def ours(step, repeats=1, backend="compiled", span=duration, method="rk4", tol=1e-12):
-        config = PlantConfig(step=step, backend=backend, method=method, projection_tol=tol)
-        plant = Plant(robot, config)
-        q0, v0 = plant.initial_state(tool0, base.state(0.0))
+    def timed(plant: RunnablePlant, step, repeats, span, q0, v0):
+        """Either plant's run through the run protocol (every 10 ms recorded): the record
+        and the wall time of each repeat."""
         every = max(1, round(0.01 / step))
         walls = []
         for _ in range(repeats):
             t0 = time.perf_counter()
-            res = plant.simulate(base, lambda t, q, v: forces(t), span, q0, v0, record_every=every)
+            res = plant.run(base, forces, span, q0, v0, record_every=every)
             walls.append(time.perf_counter() - t0)
+        return res, walls
+
+    def ours(step, repeats=1, backend="compiled", span=duration, method="rk4", tol=1e-12):
+        config = PlantConfig(step=step, backend=backend, method=method, projection_tol=tol)
+        plant = Plant(robot, config)
+        q0, v0 = plant.initial_state(tool0, base.state(0.0))
+        res, walls = timed(plant, step, repeats, span, q0, v0)
         return res.tool_in_world[:, :3, 3], res.time, walls, res.max_closure_residual(), (q0, v0)
 
     def core_only(method, step, tol, repeats=REPEATS):
@@ -172,13 +179,8 @@ def run(quick: bool = False) -> dict:
             robot.chain(), root_in_world=base_pose, timestep=step, solref=(factor * step, 1.0)
         )
         mj.model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
-        walls = []
         try:  # MuJoCo's plant raises when its state blows up (unstable settings)
-            for _ in range(REPEATS):
-                mj.set_state(q0, v0)
-                t0 = time.perf_counter()
-                out = mj.simulate(forces, duration, record_every=max(1, round(0.01 / step)))
-                walls.append(time.perf_counter() - t0)
+            out, walls = timed(mj, step, REPEATS, duration, q0, v0)
             stable = True
         except ItdError:
             stable, walls = False, [float("inf")]

@@ -11,7 +11,7 @@ The top level is the closed loop and its parts, for any closed chain:
 * the loop: :func:`simulate` → :class:`SimulationResult`, with its
   :class:`Controller` (:class:`ControllerConfig`; the robot's :class:`ControlModel`),
   its :class:`Plant` (:class:`PlantConfig`, its integrator a registered :class:`Tableau`;
-  :class:`MujocoPlant` for cross-checks),
+  :class:`MujocoPlant` for cross-checks; both a :class:`RunnablePlant`),
   its feed-forward (a :class:`FeedForward` member, by name from the registry of
   :mod:`itd_pin.control.feedforward` or an instance), its sensors (:class:`Sensors`,
   :class:`BaseSensing` and its members :class:`BaseSensor`, :class:`Imu`,
@@ -63,6 +63,7 @@ _LAZY = {
     "Friction": "itd_pin.simulation.friction",
     "Tableau": "itd_pin.simulation.integrators",
     "MujocoPlant": "itd_pin.simulation.mujoco_plant",
+    "RunnablePlant": "itd_pin.simulation.protocol",
     "Sensors": "itd_pin.control.sensors",
     "BaseSensing": "itd_pin.control.sensors",
     "BaseSensor": "itd_pin.control.sensors",
@@ -196,6 +197,7 @@ if TYPE_CHECKING:
         PlantResult,
         TrajectoryError,
     )
+    from itd_pin.simulation.protocol import RunnablePlant
     from itd_pin.simulation.result import SimulationResult
     from itd_pin.state import BodyState
     from itd_pin.viz import Viewer
@@ -243,6 +245,7 @@ __all__ = [
     "RecordingError",
     "Robot",
     "RobotEntry",
+    "RunnablePlant",
     "Sensors",
     "SimulationResult",
     "SingularityError",

@@ -35,6 +35,7 @@ constraint of our plant).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,6 +50,7 @@ from itd_pin.description.chain_mjcf import (
     joint_value,
 )
 from itd_pin.exceptions import InvalidInputError, ItdError
+from itd_pin.state import BodyState
 
 
 def _import_mujoco():
@@ -69,6 +71,7 @@ class MujocoRun:
     Attributes:
         time: (n,) [s].
         q: (n, nq) configurations of the chain's Pinocchio model.
+        v: (n, nv) their velocities.
         tool_in_world: (n, 4, 4) tool poses (empty (0, 4, 4) for a chain without a tool).
         actuator_q: (n, n_a) actuated joint positions [m] or [rad].
         closure_residual: (n,) largest closure gap [m] (or [rad] for a weld's rotation).
@@ -76,6 +79,7 @@ class MujocoRun:
 
     time: np.ndarray
     q: np.ndarray
+    v: np.ndarray
     tool_in_world: np.ndarray
     actuator_q: np.ndarray
     closure_residual: np.ndarray
@@ -83,6 +87,10 @@ class MujocoRun:
 
 class MujocoPlant:
     """A :class:`~itd_pin.model.chain.ClosedChain` in MuJoCo, its root held fixed.
+
+    A :class:`~itd_pin.simulation.protocol.RunnablePlant` (:meth:`initial_state`,
+    :meth:`run`), as :class:`~itd_pin.simulation.plant.Plant` is; :meth:`set_state` then
+    :meth:`simulate` is the same run in two calls.
 
     Args:
         chain: The chain (its gravity, inertias and loops are exported).
@@ -123,6 +131,9 @@ class MujocoPlant:
                 raise InvalidInputError("root_motion", "expected a motion with state(t)")
             root_in_world, gravity = np.eye(4), np.zeros(3)  # MuJoCo works in the root's frame
         self.root_motion = root_motion
+        self._held_pose = None  # where a hand-held root is held still (run's base motion)
+        if chain.root == "free" and root_motion is None:
+            self._held_pose = np.eye(4) if root_in_world is None else np.array(root_in_world)
         solref = (2.0 * timestep, 1.0) if solref is None else solref
         self.xml = chain_mjcf(
             chain,
@@ -166,6 +177,14 @@ class MujocoPlant:
             self._still_data, self._rnea_data = self._still.createData(), pm.createData()
 
     # ------------------------------------------------------------ state map
+    def initial_state(
+        self, tool: BodyState, base: BodyState | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, v)`` on the closures for a tool and base state (the chain's
+        ``initial_state``; ``base`` only for a hand-held root), as
+        :meth:`Plant.initial_state <itd_pin.simulation.plant.Plant.initial_state>`."""
+        return self.chain.initial_state(tool, base if self.chain.root == "free" else None)
+
     def set_state(self, q, v) -> None:
         """Set MuJoCo's state from a Pinocchio ``(q, v)`` of the chain at t = 0 (the root's
         coordinates are ignored: the root is held, or moves along ``root_motion``)."""
@@ -245,6 +264,61 @@ class MujocoPlant:
             out[dof + 3 : dof + 6] += f[joint.idx_v + 3 : joint.idx_v + 6]
 
     # ----------------------------------------------------------------- run
+    def run(
+        self,
+        base_motion: object | None,
+        forces: Callable[[float], np.ndarray] | np.ndarray,
+        duration: float,
+        q0: np.ndarray,
+        v0: np.ndarray,
+        record_every: int = 1,
+    ) -> MujocoRun:
+        """:meth:`set_state` ``(q0, v0)``, then :meth:`simulate` (the run of
+        :class:`~itd_pin.simulation.protocol.RunnablePlant`).
+
+        Args:
+            base_motion: the root's motion: ``None`` for a fixed root or one held where
+                the plant holds it; the ``root_motion`` the plant was built with; or a
+                motion at rest (``max_frequency`` 0) at the held ``root_in_world``.
+            forces: ``f(t) -> (n_a,)`` [N or N m], held over each step, or a constant.
+            duration: [s] simulated time.
+            q0, v0: the initial state (Pinocchio's, of the chain).
+            record_every: keep every k-th step (and the last).
+
+        Raises:
+            InvalidInputError: a base motion this plant does not follow (MuJoCo's model is
+                built for one: pass ``root_motion`` to the constructor), or a bad argument
+                of :meth:`simulate`.
+            ItdError: see :meth:`simulate`.
+        """
+        self._check_base_motion(base_motion)
+        self.set_state(q0, v0)
+        return self.simulate(forces, duration, record_every)
+
+    def _check_base_motion(self, base_motion) -> None:
+        """Refuse a base motion other than the one the MuJoCo model follows."""
+        if base_motion is None or base_motion is self.root_motion:
+            if self.root_motion is None or base_motion is not None:
+                return
+            why = "this plant moves its root along its root_motion: pass that motion"
+        elif self._held_pose is None:
+            why = (
+                "the chain's root is fixed in the world: pass None"
+                if self.root_motion is None
+                else "this plant moves its root along the root_motion it was built with"
+            )
+        else:
+            start = base_motion.state(0.0)
+            if float(getattr(base_motion, "max_frequency", np.inf)) == 0.0 and np.allclose(
+                start.pose, self._held_pose, rtol=0, atol=1e-12
+            ):
+                return
+            why = (
+                "this plant holds its root still at root_in_world; for a moving root build "
+                "it with MujocoPlant(chain, root_motion=the motion)"
+            )
+        raise InvalidInputError("base_motion", why)
+
     def simulate(self, forces, duration: float, record_every: int = 1) -> MujocoRun:
         """Run with actuator ``forces`` (``f(t) -> (n_a,)`` [N or N m], held over each step,
         or a constant) for ``duration`` [s] from the state last set.
@@ -280,13 +354,13 @@ class MujocoPlant:
 
     def _run(self, force_fn, n: int, h: float, record_every: int) -> MujocoRun:
         mj, chain = self._mj, self.chain
-        rows = {"time": [], "q": [], "tool": [], "actuator": [], "gap": []}
+        rows = {"time": [], "q": [], "v": [], "tool": [], "actuator": [], "gap": []}
         ctrl = self.data.ctrl
         bad = self.data.warning[mj.mjtWarning.mjWARN_BADQACC]
         resets = bad.number
         for k in range(n + 1):
             if k % record_every == 0 or k == n:
-                q, _ = self.state()
+                q, v = self.state()
                 if bad.number != resets or not np.all(np.isfinite(q)):
                     raise ItdError(
                         f"MuJoCo's state blew up by t = {k * h:.6g} s (step {h:g} s, solref "
@@ -294,6 +368,7 @@ class MujocoPlant:
                     )
                 rows["time"].append(k * h)
                 rows["q"].append(q)
+                rows["v"].append(v)
                 if chain.tool_frame is not None:
                     rows["tool"].append(chain.tool_pose(q))
                 rows["actuator"].append(chain.actuator_positions(q))
@@ -306,6 +381,7 @@ class MujocoPlant:
         return MujocoRun(
             time=np.array(rows["time"]),
             q=np.array(rows["q"]),
+            v=np.array(rows["v"]),
             tool_in_world=np.array(rows["tool"]).reshape(-1, 4, 4),
             actuator_q=np.array(rows["actuator"]),
             closure_residual=np.array(rows["gap"]),

@@ -44,6 +44,8 @@ builds its chain from ``config.strut_model`` and ``config.params``).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pinocchio as pin
 
@@ -371,6 +373,21 @@ class Plant(PythonSteps, PlantReadout):
                 raise fail.error
             status, message = type(fail.error).__name__, str(fail.error)
         return self._records(run, fail, q, v, residual, record_every, status, message)
+
+    def run(
+        self,
+        base_motion: object | None,
+        forces: Callable[[float], np.ndarray] | np.ndarray,
+        duration: float,
+        q0: np.ndarray,
+        v0: np.ndarray,
+        record_every: int = 1,
+    ) -> PlantResult:
+        """The open-loop run of :class:`~itd_pin.simulation.protocol.RunnablePlant`:
+        :meth:`simulate` with ``forces`` a function of time ``f(t) -> (n_a,)`` [N or N m]
+        (or a constant), held over each step."""
+        force_fn = (lambda t, q, v: forces(t)) if callable(forces) else forces
+        return self.simulate(base_motion, force_fn, duration, q0, v0, record_every)
 
     def _run_length(self, duration: float, record_every: int, on_error: str) -> int:
         """:meth:`simulate`'s settings checked: the number of steps of ``duration`` [s]."""

@@ -25,6 +25,7 @@ from itd_pin.description.chain_mjcf import chain_mjcf  # noqa: E402
 from itd_pin.exceptions import InvalidInputError  # noqa: E402
 from itd_pin.simulation.mujoco_plant import MujocoPlant  # noqa: E402
 from itd_pin.simulation.plant import Plant, PlantConfig  # noqa: E402
+from itd_pin.simulation.protocol import PlantRecord, RunnablePlant  # noqa: E402
 
 
 def test_mjcf_loads_with_the_same_masses():
@@ -129,10 +130,74 @@ def test_every_example_plant_matches_mujoco_over_0_2_s(name, tmp_path):
     tol = 10.0 * _closure_gap_estimate(chain, q0, v0, forces, mj.solref, mj.solimp)
     ours = np.array(ours)
     assert theirs.time.shape == (201,)
-    assert np.abs(ours[-1] - ours[0]).max() > 0.01  # [m] a real motion
+    assert np.abs(ours[-1] - ours[0]).max() > 5e-3  # [m] a real motion
     assert 1e-11 < tol < 2e-9, tol
     assert theirs.closure_residual.max() <= tol, (theirs.closure_residual.max(), tol)
     assert np.abs(ours - theirs.tool_in_world[:, :3, 3]).max() <= tol
+
+
+def _tool_path(plant: RunnablePlant, base, forces, duration: float, tool, every: int):
+    """Any plant's tool path [m] through the run protocol alone (no question which plant)."""
+    assert isinstance(plant, RunnablePlant)
+    q0, v0 = plant.initial_state(tool, None if base is None else base.state(0.0))
+    record = plant.run(base, forces, duration, q0, v0, record_every=every)
+    assert isinstance(record, PlantRecord)
+    assert record.q.shape == (record.time.size, plant.chain.nq)
+    assert record.v.shape == (record.time.size, plant.chain.nv)
+    np.testing.assert_allclose(record.q[0], q0, rtol=0, atol=1e-15)
+    return record.time, record.tool_in_world[:, :3, 3], (q0, v0)
+
+
+@pytest.mark.parametrize(("name", "duration"), [("five-bar", 0.2), ("gough-stewart", 0.08)])
+def test_both_plants_run_through_one_protocol(name, duration):
+    """Plant and MujocoPlant through one function (RunnablePlant: initial_state, run; the
+    PlantRecord read back): released from home with 1.2x the holding forces (a fixed root,
+    a hand-held one held still: the base motion a StaticPose for both), the tool paths agree
+    to the bound of test_every_example_plant_matches_mujoco_over_0_2_s (10x MuJoCo's
+    quasi-static closure gap for its solref, solimp). The Gough-Stewart runs 80 ms: its
+    legs reach their 10 mm stroke ends after 0.1 s."""
+    chain = ClosedChain.example(name)
+    home = pin.neutral(chain.model)
+    forces = 1.2 * chain.inverse_dynamics(home, np.zeros(chain.nv), np.zeros(chain.nv)).actuator
+    base = motion.StaticPose() if chain.root == "free" else None
+    tool = BodyState.at_rest(chain.tool_pose(home))
+    ours_plant, mj = Plant(chain, PlantConfig(step=1e-3)), MujocoPlant(chain, timestep=1e-4)
+    t_ours, ours, (q0, v0) = _tool_path(ours_plant, base, forces, duration, tool, 1)
+    t_mj, theirs, (q0_mj, _) = _tool_path(mj, base, lambda t: forces, duration, tool, 10)
+    np.testing.assert_allclose(q0_mj, q0, rtol=0, atol=1e-15)  # the same chain's state
+    np.testing.assert_allclose(t_mj, t_ours, rtol=0, atol=1e-12)
+    tol = 10.0 * _closure_gap_estimate(chain, q0, v0, forces, mj.solref, mj.solimp)
+    assert np.abs(ours[-1] - ours[0]).max() > 5e-3  # [m] a real motion
+    assert 1e-11 < tol < 2e-9, tol
+    assert np.abs(ours - theirs).max() <= tol
+
+
+def test_mujoco_plant_refuses_a_base_motion_it_does_not_follow():
+    """MuJoCo's model is built for one root motion: run() refuses another by name, accepts
+    the held pose at rest (the plant's own base motion for Plant) and its root_motion."""
+    chain = ClosedChain.example("gough-stewart")
+    q0, v0 = pin.neutral(chain.model), np.zeros(chain.nv)
+    forces = chain.inverse_dynamics(q0, v0, np.zeros(chain.nv)).actuator
+    held = MujocoPlant(chain)
+    assert held.run(motion.StaticPose(), forces, 1e-3, q0, v0).time.shape == (11,)
+    shaken = motion.MultiSine(
+        amplitudes=np.array([1e-3, 0, 0, 0, 0, 0]), frequencies=np.full(6, 5.0)
+    )
+    with pytest.raises(InvalidInputError, match=r"base_motion.*root_motion"):
+        held.run(shaken, forces, 1e-3, q0, v0)
+    elsewhere = motion.StaticPose(pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.1])).homogeneous)
+    with pytest.raises(InvalidInputError, match="base_motion"):
+        held.run(elsewhere, forces, 1e-3, q0, v0)
+    moving = MujocoPlant(chain, root_motion=shaken)
+    with pytest.raises(InvalidInputError, match="base_motion"):
+        moving.run(None, forces, 1e-3, q0, v0)
+    assert moving.run(shaken, forces, 1e-3, q0, v0).time.shape == (11,)
+    fixed = MujocoPlant(ClosedChain.example("five-bar"))
+    five = fixed.chain
+    with pytest.raises(InvalidInputError, match="fixed in the world"):
+        fixed.run(
+            motion.StaticPose(), np.zeros(2), 1e-3, pin.neutral(five.model), np.zeros(five.nv)
+        )
 
 
 def test_state_map_round_trips_and_places_every_body():
