@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -49,6 +50,16 @@ from itd_pin.experiments.fidelity_tables import (
     tool_error_heatmap,
     write_results,
 )
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from itd_pin.experiments.executor import DaskClient
+    from itd_pin.model.chain import ClosedChain
+    from itd_pin.motion import Motion
+    from itd_pin.simulation.friction import Friction
+    from itd_pin.simulation.plant import Plant
+    from itd_pin.state import BodyState
 
 MODELS = ("none", "pinocchio_no_velocity_terms", "pinocchio")
 """The feed-forward ladder of a generic chain."""
@@ -82,7 +93,7 @@ PLANT_STEP = 1e-3
 SEED = 0
 
 
-def load(spec):
+def load(spec: str | dict) -> ClosedChain:
     """The :class:`ClosedChain` of ``spec``: an example's name, or ``{"path": ..., "actuated":
     ..., "root": ..., "tool": ..., "task_axes": ...}`` (:meth:`ClosedChain.load`)."""
     from itd_pin.model.chain import ClosedChain
@@ -93,24 +104,24 @@ def load(spec):
     return ClosedChain.load(spec["path"], spec.get("actuated"), spec.get("root", "fixed"), **kw)
 
 
-def name_of(spec) -> str:
+def name_of(spec: str | dict) -> str:
     """The robot's name in results and folders: the example's, or the file's stem."""
     return spec if isinstance(spec, str) else Path(spec["path"]).stem
 
 
-def scenarios(chain) -> tuple[str, ...]:
+def scenarios(chain: ClosedChain) -> tuple[str, ...]:
     """The scenarios of ``chain``: shaking for a hand-held root, tracking for a fixed one."""
     return HAND_HELD_SCENARIOS if chain.root == "free" else FIXED_SCENARIOS
 
 
-def _half_range(chain, axis: int) -> float:
+def _half_range(chain: ClosedChain, axis: int) -> float:
     ws = chain.workspace
     if ws is None:
         return DEFAULT_HALF_RANGE
     return float(np.asarray(ws.half_range)[axis]) or DEFAULT_HALF_RANGE
 
 
-def motions(chain, scenario: str):
+def motions(chain: ClosedChain, scenario: str) -> tuple[Motion | None, Motion]:
     """``(base, tool)`` motions of a scenario (``base`` ``None`` for a fixed root)."""
     from itd_pin import motion
     from itd_pin.exceptions import InvalidInputError
@@ -135,7 +146,7 @@ def motions(chain, scenario: str):
     return None, motion.sine(names[axis], amp, FREQUENCIES[band], center=home)
 
 
-def friction(chain):
+def friction(chain: ClosedChain) -> Friction:
     """The realistic plant's :class:`Friction`, one coefficient per actuator by its kind."""
     from itd_pin.simulation.plant import Friction
 
@@ -151,7 +162,7 @@ def friction(chain):
     )
 
 
-def plant(chain, plant_kind: str):
+def plant(chain: ClosedChain, plant_kind: str) -> Plant:
     """The ``ideal`` or ``realistic`` :class:`Plant` of ``chain``."""
     from itd_pin.simulation.plant import Plant, PlantConfig
 
@@ -167,7 +178,12 @@ def _controller(chain, model: str):
     return Controller(chain, ControllerConfig(feedforward=model))
 
 
-def needed_force(truth, friction_model, tool_states, base_states):
+def needed_force(
+    truth: ClosedChain,
+    friction_model: Friction | None,
+    tool_states: BodyState,
+    base_states: BodyState | None,
+) -> tuple[np.ndarray, np.ndarray]:
     """``(force (n, n_a), friction (n, n_a))``: what the plant chain ``truth`` needs to move
     along the desired tool motion under the true base motion (its closed-loop inverse
     dynamics), friction included."""
@@ -228,7 +244,7 @@ def run_cell(job: dict) -> dict:
     return cell
 
 
-def jobs(spec, quick: bool = False) -> list[dict]:
+def jobs(spec: str | dict, quick: bool = False) -> list[dict]:
     """Every cell of robot ``spec``, in table order."""
     durations = QUICK_DURATIONS if quick else DURATIONS
     chain = load(spec)
@@ -303,7 +319,7 @@ def _mean(cells, key: str) -> float:
     return float(np.mean(vals)) if vals else float("nan")
 
 
-def heatmap(res: dict, path) -> Path:
+def heatmap(res: dict, path: str | Path) -> Path:
     """Heat map (models × scenarios) of the tool error per plant [dB]."""
     return tool_error_heatmap(
         res["cells"], MODELS, res["scenarios"],
@@ -390,8 +406,14 @@ def section(results: list[dict], figure_dir: str = "fidelity") -> str:
     return "\n".join(lines)
 
 
-def run(spec, out_dir, quick: bool = False, executor="process", json_path=None,
-        log=print) -> dict:  # fmt: skip
+def run(
+    spec: str | dict,
+    out_dir: str | Path,
+    quick: bool = False,
+    executor: str | DaskClient = "process",
+    json_path: str | Path | None = None,
+    log: Callable[[str], object] = print,
+) -> dict:
     """Run every cell of robot ``spec``; write ``results.json``, ``results.md`` and
     ``heatmap.png`` to ``out_dir/NAME/``."""
     from itd_pin.experiments.executor import map_jobs

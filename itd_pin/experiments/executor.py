@@ -8,12 +8,25 @@ from __future__ import annotations
 
 import os
 import signal
+from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
+from typing import Protocol
 
 from itd_pin.exceptions import InvalidInputError
 
 
-def map_jobs(fn, jobs: list, executor="process") -> list:
+class DaskClient(Protocol):
+    """What :func:`map_jobs` asks of a cluster: a ``dask.distributed.Client``'s ``map`` and
+    ``gather``."""
+
+    def map(self, fn: Callable, *iterables: Iterable, **kwargs: object) -> list:
+        """Submit ``fn`` over the iterables; futures in order."""
+
+    def gather(self, futures: list) -> list:
+        """The futures' results, in order."""
+
+
+def map_jobs(fn: Callable, jobs: list, executor: str | DaskClient = "process") -> list:
     """``[fn(job) for job in jobs]`` through ``executor``.
 
     Args:

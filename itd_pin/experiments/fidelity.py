@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -35,6 +36,13 @@ from itd_pin.experiments.fidelity_tables import (
     tool_error_heatmap,
     write_results,
 )
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from itd_pin.experiments.executor import DaskClient
+    from itd_pin.robots.itd2.robot import Robot
+    from itd_pin.simulation.plant_config import PlantConfig
 
 MODELS = (
     "none",
@@ -94,7 +102,7 @@ IDENTIFICATION_DURATION = 4.0
 """[s] of the excitation recording the ``identified`` rung is identified from."""
 
 
-def plant_config(plant_kind: str, robot):
+def plant_config(plant_kind: str, robot: Robot) -> PlantConfig:
     """The :class:`PlantConfig` of the ``ideal`` or ``realistic`` plant."""
     from itd_pin.simulation.plant import Friction, PlantConfig
 
@@ -295,7 +303,7 @@ def findings(res: dict) -> dict:
     }
 
 
-def heatmap(res: dict, path) -> Path:
+def heatmap(res: dict, path: str | Path) -> Path:
     """Heat map (models × scenarios) of the tool error per plant, dB (RMS in dB re 1 m for
     the non-sinusoidal scenarios)."""
     return tool_error_heatmap(
@@ -397,7 +405,7 @@ def doc(res: dict) -> str:
     return "\n".join(lines)
 
 
-def chain_results(out_dir) -> list[dict]:
+def chain_results(out_dir: str | Path) -> list[dict]:
     """The generic robots' results under ``out_dir`` (``NAME/results.json``, written by
     ``itd-pin fidelity --robot NAME``): the example robots in their order, then the rest."""
     import json
@@ -419,7 +427,7 @@ def chain_results(out_dir) -> list[dict]:
     return found
 
 
-def report(out_dir, res: dict | None = None, chain: dict | None = None) -> str:
+def report(out_dir: str | Path, res: dict | None = None, chain: dict | None = None) -> str:
     """``docs/FIDELITY.md`` from the results in ``out_dir``: the ITD II's (``res``, else
     ``results.json`` there, when present) and every generic robot's (:func:`chain_results`;
     ``chain``: one robot's fresh results, in place of what ``out_dir`` holds for it)."""
@@ -442,8 +450,14 @@ def report(out_dir, res: dict | None = None, chain: dict | None = None) -> str:
     return text + ("\n" + part if part else "")
 
 
-def run(out_dir, quick: bool = False, executor="process", json_path=None, report_path=None,
-        log=print) -> dict:  # fmt: skip
+def run(
+    out_dir: str | Path,
+    quick: bool = False,
+    executor: str | DaskClient = "process",
+    json_path: str | Path | None = None,
+    report_path: str | Path | None = None,
+    log: Callable[[str], object] = print,
+) -> dict:
     """Run every cell; write ``results.json``, ``results.md`` and ``heatmap.png`` to ``out_dir``."""
     from itd_pin.experiments.executor import map_jobs
 

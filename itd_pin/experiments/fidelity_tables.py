@@ -8,6 +8,7 @@ from __future__ import annotations
 import datetime
 import math
 import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +36,13 @@ def tool_error_db(c: dict | None) -> float | None:
     return 20.0 * math.log10(c["tool_error_rms_m"])
 
 
-def markdown_tables(cells, models, scenarios_, heading, text) -> list[str]:
+def markdown_tables(
+    cells: list[dict],
+    models: Sequence[str],
+    scenarios_: Sequence[str],
+    heading: Callable[[str], str],
+    text: Callable[[dict], str],
+) -> list[str]:
     """Lines of one markdown table per plant, models × scenarios; ``heading(plant)`` its
     title, ``text(cell)`` a cell that ran (``failed`` for one that did not)."""
     out = []
@@ -53,7 +60,15 @@ def markdown_tables(cells, models, scenarios_, heading, text) -> list[str]:
     return out
 
 
-def tool_error_heatmap(cells, models, scenarios_, title, path, figsize, fontsize=None) -> Path:
+def tool_error_heatmap(
+    cells: list[dict],
+    models: Sequence[str],
+    scenarios_: Sequence[str],
+    title: Callable[[str], str],
+    path: str | Path,
+    figsize: tuple[float, float],
+    fontsize: float | None = None,
+) -> Path:
     """Heat map (models × scenarios) of the tool error per plant [dB] (:func:`tool_error_db`);
     ``title(plant)`` each panel's title."""
     from itd_pin.plots import _figure, save_figure_atomic
@@ -91,7 +106,14 @@ def stamp(t0: float) -> dict:
     }
 
 
-def write_results(res: dict, out: Path, table_, heatmap_, json_path=None, log=print) -> dict:
+def write_results(
+    res: dict,
+    out: Path,
+    table_: Callable[[dict], str],
+    heatmap_: Callable[[dict, Path], Path],
+    json_path: str | Path | None = None,
+    log: Callable[[str], object] = print,
+) -> dict:
     """Write ``results.json``, ``results.md`` (``table_(res)``) and ``heatmap.png``
     (``heatmap_``) to ``out`` (and the JSON to ``json_path``); ``res``."""
     write_json_atomic(out / "results.json", res)

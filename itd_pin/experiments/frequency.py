@@ -7,6 +7,9 @@ Everything here is computed by :func:`itd_pin.analysis.frequency_responses`
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from pathlib import Path
+
 import numpy as np
 
 from itd_pin.analysis import TREMOR_BAND_HZ, frequency_responses
@@ -56,14 +59,14 @@ def _band_worst(responses, feedforwards, axes, point) -> dict:
 
 def bode(
     robot: Robot,
-    frequencies_hz,
-    axes=AXES,
-    feedforwards=("none", "closed_form"),
+    frequencies_hz: np.ndarray,
+    axes: Sequence[str] = AXES,
+    feedforwards: Sequence[str] = ("none", "closed_form"),
     delay: float = 1e-3,
     omega: float = 60.0,
     point: str = "tool",
     plant: PlantConfig | None = None,
-    tool_in_base=None,
+    tool_in_base: np.ndarray | None = None,
 ) -> dict:
     """The ``itd-pin bode`` JSON: one curve per axis and controller, and the tremor band.
 
@@ -112,8 +115,8 @@ def bode(
 def workspace_map(
     robot: Robot,
     n: int = 5,
-    axes=AXES,
-    feedforwards=("none", "closed_form"),
+    axes: Sequence[str] = AXES,
+    feedforwards: Sequence[str] = ("none", "closed_form"),
     delay: float = 1e-3,
     omega: float = 60.0,
     point: str = "tool",
@@ -181,9 +184,9 @@ def workspace_map(
 
 def delay_study(
     robot: Robot,
-    delays=DEFAULT_DELAYS_S,
-    axes=AXES,
-    feedforwards=("none", "closed_form"),
+    delays: Sequence[float] = DEFAULT_DELAYS_S,
+    axes: Sequence[str] = AXES,
+    feedforwards: Sequence[str] = ("none", "closed_form"),
     omega: float = 60.0,
     point: str = "tool",
     plant: PlantConfig | None = None,
@@ -246,7 +249,7 @@ def _controller_label(ff: str) -> str:
     return "PD" if ff == "none" else f"PD+FF {ff}"
 
 
-def plot_bode(data: dict, path, overlay: list[dict] | None = None):
+def plot_bode(data: dict, path: str | Path, overlay: list[dict] | None = None):
     """One panel per axis: magnitude [dB] vs frequency [Hz] (log), one curve per
     controller, the tremor band shaded; ``overlay``: simulated points ``{"axis",
     "frequency_hz", "transfer", "label"}`` drawn as markers on their axis' panel."""
@@ -291,7 +294,7 @@ def plot_bode(data: dict, path, overlay: list[dict] | None = None):
     return out
 
 
-def plot_workspace_map(data: dict, path):
+def plot_workspace_map(data: dict, path: str | Path):
     """Heat maps of the worst tremor-band transfer [dB] over x, y (one column per
     controller, one row per height)."""
     from itd_pin.plots import _figure, save_figure_atomic
@@ -316,7 +319,7 @@ def plot_workspace_map(data: dict, path):
     return out
 
 
-def plot_delay_study(data: dict, path):
+def plot_delay_study(data: dict, path: str | Path):
     """Worst tremor-band attenuation [dB] vs delay [ms], PD and PD+FF."""
     from itd_pin.plots import _figure, save_figure_atomic
 

@@ -15,6 +15,7 @@ Its summary, figure and document block: :mod:`itd_pin.experiments.identification
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -27,6 +28,16 @@ from itd_pin.experiments.identification_doc import (
     summary,
     updated_doc,
 )
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from pathlib import Path
+
+    from itd_pin.identification.identify import IdentifiedModel
+    from itd_pin.motion import Motion
+    from itd_pin.robots.itd2.params import RobotParams
+    from itd_pin.robots.itd2.robot import Robot
+    from itd_pin.simulation.friction import Friction
 
 __all__ = [
     "DESIGN",
@@ -58,7 +69,7 @@ FRICTION = {"viscous": 2.0, "coulomb": 0.2, "smoothing_velocity": 1e-3}
 """The plant's friction (the fidelity benchmark's realistic plant)."""
 
 
-def heavier(params, factor: float):
+def heavier(params: RobotParams, factor: float) -> RobotParams:
     """A copy with every mass and rotational inertia scaled by ``factor``."""
     return replace(
         params,
@@ -74,7 +85,7 @@ def heavier(params, factor: float):
 
 def plant_friction(friction: dict | None = None):
     """The plant's ``Friction`` on all six sliders from ``friction`` (default :data:`FRICTION`)."""
-    from itd_pin.simulation.plant import Friction
+    from itd_pin.simulation.friction import Friction
 
     f = FRICTION if friction is None else friction
     return Friction(
@@ -85,10 +96,10 @@ def plant_friction(friction: dict | None = None):
 
 
 def record(
-    robot,
-    true_params,
-    friction,
-    tool_motion,
+    robot: Robot,
+    true_params: RobotParams,
+    friction: Friction | None,
+    tool_motion: Motion,
     duration: float,
     seed: int = 0,
     noise: dict | None = NOISE,
@@ -181,7 +192,7 @@ def simulate_identification(
     design_iterations: int = 5,
     perturb_mode: str = "uniform",
     fig4: bool = False,
-    log=print,
+    log: Callable[[str], object] = print,
 ) -> dict:
     """Record an excitation run on a perturbed plant, identify, validate on a held-out run.
 
@@ -358,7 +369,9 @@ def _accuracy(result, base, reg, truth, nominal, friction: bool, forces: dict) -
     }
 
 
-def identify_csv(path, motor_constant=None, held_forces: bool = False) -> dict:
+def identify_csv(
+    path: str | Path, motor_constant: float | None = None, held_forces: bool = False
+) -> dict:
     """Identify the default robot (on a stand) from a recording CSV
     (:meth:`~itd_pin.identification.data.Recording.from_csv`); the JSON-ready report, with
     the recording's own measured and predicted forces under ``"_series"``."""
@@ -389,7 +402,13 @@ def identify_csv(path, motor_constant=None, held_forces: bool = False) -> dict:
     }
 
 
-def fig4_feedforward(model, true_params, friction, duration: float = 1.0, seed: int = 0) -> dict:
+def fig4_feedforward(
+    model: IdentifiedModel,
+    true_params: RobotParams,
+    friction: Friction | None,
+    duration: float = 1.0,
+    seed: int = 0,
+) -> dict:
     """The Fig. 4 case (12 Hz, 1 mm base translation in x, tool held at home; Ω = 60 1/s,
     1 ms sample and sensor delay) on a plant with ``true_params`` and ``friction``
     (distributed struts), with four feed-forwards: the ``model`` (identified), the one that

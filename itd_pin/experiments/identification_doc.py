@@ -4,10 +4,15 @@ results block of ``docs/IDENTIFICATION.md`` (from a report of
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from itd_pin.exceptions import InvalidInputError
 
+if TYPE_CHECKING:
+    from pathlib import Path
 
-def plot(report: dict, path):
+
+def plot(report: dict, path: str | Path):
     """Measured vs predicted actuator forces on the held-out run (one panel per actuator)."""
     from itd_pin.plots import _figure, save_figure_atomic
 

@@ -14,12 +14,20 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.experiments.paper_results import collect, max_delay_for
 from itd_pin.robots.itd2.params import RobotParams
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from itd_pin.experiments.executor import DaskClient
+    from itd_pin.motion import CirclePath
+    from itd_pin.simulation.result import SimulationResult
 
 PAPER = {
     "fig4": {"pd": {"transfer": 0.3}, "ff": {"transfer": 0.06}},
@@ -149,7 +157,7 @@ PAPER_PROFILE = Profile(
 PROFILES = {"paper": PAPER_PROFILE, "device": DEVICE}
 
 
-def profile(name_or_dict) -> Profile:
+def profile(name_or_dict: str | dict | Profile) -> Profile:
     """A :class:`Profile` from its name (``"paper"``, ``"device"``) or its ``as_dict()``."""
     if isinstance(name_or_dict, Profile):
         return name_or_dict
@@ -274,7 +282,7 @@ def run_case(case: dict, params: RobotParams | None = None, keep_series: bool = 
     return out
 
 
-def circle_errors(res, path, drill_length: float) -> dict:
+def circle_errors(res: SimulationResult, path: CirclePath, drill_length: float) -> dict:
     """Fig. 9's readings of the circle test, at the tool centre and at the drill tip.
 
     ``unsigned``: mean and std of the distance from the circle (the paper's "mean
@@ -308,7 +316,12 @@ def _run_one(args):
     return run_case(case, params, keep)
 
 
-def run_cases(cases: list[dict], params=None, executor="process", keep_series=False) -> list:
+def run_cases(
+    cases: list[dict],
+    params: RobotParams | None = None,
+    executor: str | DaskClient = "process",
+    keep_series: bool = False,
+) -> list:
     """Run cases in order through an executor; results are identical whichever ran them.
 
     Args:
@@ -386,7 +399,7 @@ def experiment_cases(
     return cases
 
 
-def fig7_model(prof: Profile | str, omegas) -> dict:
+def fig7_model(prof: Profile | str, omegas: Sequence[float]) -> dict:
     """The timing model's Fig. 7 (error amplitude [m] against Ω) for a profile."""
     from itd_pin.experiments import timing
     from itd_pin.robots.itd2.robot import Robot

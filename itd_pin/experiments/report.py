@@ -11,6 +11,7 @@ import datetime
 import json
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -36,6 +37,11 @@ from itd_pin.plots import (
     legend_outside,
     save_figure_atomic,
 )
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from itd_pin.experiments.executor import DaskClient
 
 TABLE_START = "<!-- reproduction-table:start -->"
 TABLE_END = "<!-- reproduction-table:end -->"
@@ -253,7 +259,7 @@ def _circle_plot(pd_res, ff_res, path, exaggerate: float = 5.0) -> Path:
     return out
 
 
-def splice_readme(readme, table_path) -> Path:
+def splice_readme(readme: str | Path, table_path: str | Path) -> Path:
     """Put the generated table (``table_path``) between README's table markers, atomically."""
     readme, text = Path(readme), Path(table_path).read_text(encoding="utf-8")
     doc = readme.read_text(encoding="utf-8")
@@ -306,7 +312,7 @@ def _pivot_plot(piv: dict, path: Path) -> Path:
     return out
 
 
-def load_results(path, name: str = "path") -> dict:
+def load_results(path: str | Path, name: str = "path") -> dict:
     """A results JSON written by :func:`reproduce` (or a fit's), as a dict.
 
     Raises:
@@ -376,13 +382,13 @@ def _write_figures(ex: dict, series: dict, out: Path) -> list[Path]:
 
 
 def reproduce(
-    out_dir,
+    out_dir: str | Path,
     quick: bool = False,
-    executor="process",
-    json_path=None,
-    report_path=None,
-    log=print,
-    profile="paper",
+    executor: str | DaskClient = "process",
+    json_path: str | Path | None = None,
+    report_path: str | Path | None = None,
+    log: Callable[[str], object] = print,
+    profile: str | paper.Profile = "paper",
     compare: dict | None = None,
     fit: dict | None = None,
     pivot_height: float | None = None,

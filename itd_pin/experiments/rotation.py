@@ -80,7 +80,9 @@ def velocity_to_inertial_ratio(
     return float(amplitude * np.sqrt(3.0) / 2.0 * abs(c_v / c_i)) if c_i else float("inf")
 
 
-def ratio_curve(robot: Robot, amplitude: float, heights, actuator: int = 0) -> np.ndarray:
+def ratio_curve(
+    robot: Robot, amplitude: float, heights: np.ndarray, actuator: int = 0
+) -> np.ndarray:
     """The first-order ratio at many pivot heights [m] (``c_I``, ``c_V`` are linear in h:
     two evaluations, then exact interpolation)."""
     h = np.asarray(heights, dtype=float)
@@ -94,7 +96,11 @@ def ratio_curve(robot: Robot, amplitude: float, heights, actuator: int = 0) -> n
 
 
 def same_order_band(
-    robot: Robot, amplitude: float, threshold: float = 0.3, span=(-0.2, 0.3), actuator: int = 0
+    robot: Robot,
+    amplitude: float,
+    threshold: float = 0.3,
+    span: tuple[float, float] = (-0.2, 0.3),
+    actuator: int = 0,
 ) -> tuple[float, float] | None:
     """[m] the range of pivot heights where the ratio is at least ``threshold`` ("same
     order"), searched in ``span`` at 10 µm; ``None`` if nowhere."""

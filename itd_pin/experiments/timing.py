@@ -30,6 +30,7 @@ controller's own model as the plant.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -37,6 +38,9 @@ from itd_pin.exceptions import InvalidInputError
 from itd_pin.motion import AXES
 from itd_pin.robots.itd2.robot import Robot
 from itd_pin.state import BodyState
+
+if TYPE_CHECKING:
+    from itd_pin.control.controller import ControllerConfig
 
 
 def _positive(value, name: str, allow_zero: bool = False) -> float:
@@ -148,7 +152,7 @@ class PathLags:
     pd_hold: float
 
 
-def path_lags(config, sensor_delay: float) -> PathLags:
+def path_lags(config: ControllerConfig, sensor_delay: float) -> PathLags:
     """The lags each path of a :class:`~itd_pin.control.controller.ControllerConfig` sees.
 
     Every path sees the sensor's delay plus its own; the zero-order hold delays

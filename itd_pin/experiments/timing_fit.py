@@ -25,12 +25,19 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from itd_pin.experiments import paper
 from itd_pin.experiments.calibration import PAPER_FIG4_PD_TRANSFER
 from itd_pin.experiments.paper import Profile
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from pathlib import Path
+
+    from itd_pin.experiments.executor import DaskClient
 
 TS = paper.COMMON["sample_time"]
 REFERENCE_SAMPLES = (0, 1)
@@ -239,7 +246,11 @@ def fit_structure(prof_dict: dict) -> dict:
     return out
 
 
-def fit(executor="process", structures: list[Profile] | None = None, log=print) -> dict:
+def fit(
+    executor: str | DaskClient = "process",
+    structures: list[Profile] | None = None,
+    log: Callable[[str], object] = print,
+) -> dict:
     """Run the grid; structures ranked by score (best first)."""
     from itd_pin.experiments.executor import map_jobs
     from itd_pin.summary import versions
@@ -316,7 +327,12 @@ def screen_table(res: dict) -> str:
     return "\n".join(rows) + "\n"
 
 
-def run_fit(out_dir, executor="process", json_path=None, log=print) -> dict:
+def run_fit(
+    out_dir: str | Path,
+    executor: str | DaskClient = "process",
+    json_path: str | Path | None = None,
+    log: Callable[[str], object] = print,
+) -> dict:
     """``--fit-timing``: the fit, written to ``out_dir``/fit.json and fit.md."""
     from pathlib import Path
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import datetime
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from itd_pin._io import write_json_atomic, write_text_atomic
 from itd_pin.experiments.estimation.cells import (
@@ -23,9 +24,19 @@ from itd_pin.experiments.estimation.cells import (
 )
 from itd_pin.experiments.estimation.document import doc, figures, sensor_table, table
 
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from itd_pin.experiments.executor import DaskClient
+
 
 def run(
-    out_dir, quick: bool = False, executor="process", json_path=None, report_path=None, log=print
+    out_dir: str | Path,
+    quick: bool = False,
+    executor: str | DaskClient = "process",
+    json_path: str | Path | None = None,
+    report_path: str | Path | None = None,
+    log: Callable[[str], object] = print,
 ) -> dict:
     """Run every cell; write ``results.json``, ``results.md`` and the figures to ``out_dir``."""
     from itd_pin.experiments.executor import map_jobs

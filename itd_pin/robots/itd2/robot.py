@@ -30,7 +30,7 @@ from itd_pin.state import BodyState, local_motion
 
 if TYPE_CHECKING:
     from itd_pin.robots.itd2.models import ClosedFormControlModel, ItdChain
-    from itd_pin.simulation.plant import PlantConfig
+    from itd_pin.simulation.plant_config import PlantConfig
 
 _body_motion = local_motion  # the old private name, kept for callers
 
