@@ -49,6 +49,7 @@ from the sensor signals; only the PD acts on the sampled actuator measurements.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Protocol
 
@@ -226,9 +227,33 @@ class ControlModel(Protocol):
     """What the controller needs of a robot besides its feed-forward (batched over
     samples, actuator order): the references of the actuators and their mass matrix."""
 
-    def references(self, tool: BodyState, base: BodyState | None):
+    def references(
+        self, tool: BodyState, base: BodyState | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(q_d (n, n_a), qd_d (n, n_a), M_q (n, n_a, n_a))`` for desired tool and
         measured base states (``base`` ``None`` for a fixed root)."""
+
+
+class HasControlModel(Protocol):
+    """A robot that provides its own :class:`ControlModel` (the ITD II's ``Robot``: its
+    closed forms)."""
+
+    def control_model(self) -> ControlModel:
+        """The robot's control model."""
+
+
+class HasClosedChain(Protocol):
+    """A robot that provides its :class:`~itd_pin.model.chain.ClosedChain`
+    (``closed_chain(config)``; the controller takes the default variant, ``config=None``)."""
+
+    def closed_chain(self, config: object) -> ClosedChain:
+        """The robot's chain for the plant variant ``config`` (``None``: the default)."""
+
+
+ControlledRobot = ClosedChain | HasControlModel | HasClosedChain
+"""What the controller takes as its robot: a :class:`~itd_pin.model.chain.ClosedChain`, a
+robot with its own control model (:class:`HasControlModel`) or one with its chain
+(:class:`HasClosedChain`)."""
 
 
 class PinocchioControlModel:
@@ -249,7 +274,9 @@ class PinocchioControlModel:
             raise InvalidInputError("chain", f"expected a ClosedChain, got {type(chain).__name__}")
         self.chain = chain
 
-    def references(self, tool, base):
+    def references(
+        self, tool: BodyState, base: BodyState | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """See :meth:`ControlModel.references`."""
         chain = self.chain
         qs, vs, _ = tool_states(chain, tool, base)
@@ -258,7 +285,7 @@ class PinocchioControlModel:
         return q_d, vs[:, chain.actuated_v], mass
 
 
-def control_model(robot) -> ControlModel:
+def control_model(robot: ControlledRobot) -> ControlModel:
     """The control model of ``robot``: its own ``control_model()`` (the ITD II's closed
     forms), else :class:`PinocchioControlModel` of its :class:`ClosedChain` (the robot
     itself, or what its ``closed_chain(None)`` returns).
@@ -292,7 +319,7 @@ class Controller:
         InvalidInputError: a feed-forward the robot does not offer.
     """
 
-    def __init__(self, robot, config: ControllerConfig | None = None) -> None:
+    def __init__(self, robot: ControlledRobot, config: ControllerConfig | None = None) -> None:
         self.robot = robot
         self.model = control_model(robot)
         config = config or ControllerConfig()
@@ -391,7 +418,7 @@ class Controller:
         omega = self.config.omega
         return omega * omega, 2.0 * omega
 
-    def pd_law(self, plan: Plan):
+    def pd_law(self, plan: Plan) -> Callable[[int, np.ndarray, np.ndarray], np.ndarray]:
         """The PD of :meth:`pd` bound to ``plan``: ``law(k, q, qd) -> (n_a,)`` [N or N m].
 
         ``M_q(k) (Ω² (q_d - q) + 2 Ω (q̇_d - q̇))``, the gains and the plan's arrays
@@ -450,8 +477,11 @@ __all__ = [
     "GRAVITY_PATHS",
     "HOLDS",
     "ControlModel",
+    "ControlledRobot",
     "Controller",
     "ControllerConfig",
+    "HasClosedChain",
+    "HasControlModel",
     "PinocchioControlModel",
     "Plan",
     "control_model",

@@ -64,6 +64,7 @@ from itd_pin.estimation._correction import TrackerUpdate
 from itd_pin.estimation._propagation import N_ERROR, ImuHistory
 from itd_pin.estimation.trace import EstimatorTrace
 from itd_pin.exceptions import EstimatorDivergedError, InvalidInputError
+from itd_pin.motion.base import Motion
 from itd_pin.state import BodyState
 
 
@@ -444,8 +445,12 @@ class EstimatedBase(BaseSensing):
         BaseStateFilter(self.imu, self.tracker, self.config)  # validates the combination
 
     def estimate(
-        self, motion, times: np.ndarray, rng: np.random.Generator, record_covariance: bool = True
-    ):
+        self,
+        motion: Motion,
+        times: np.ndarray,
+        rng: np.random.Generator,
+        record_covariance: bool = True,
+    ) -> tuple[EstimatorTrace, ImuSamples, TrackerSamples]:
         """``(trace, imu_samples, tracker_frames)`` of a run at the controller ``times`` [s].
 
         Raises:
@@ -472,7 +477,7 @@ class EstimatedBase(BaseSensing):
         trace = filt.run(samples, frames, times, motion.state(0.0), rng, record_covariance)
         return trace, samples, frames
 
-    def measure(self, motion, times: np.ndarray, rng: np.random.Generator) -> BodyState:
+    def measure(self, motion: Motion, times: np.ndarray, rng: np.random.Generator) -> BodyState:
         """Estimated base states (batched) at the controller ``times`` [s]."""
         return self.estimate(motion, times, rng, record_covariance=False)[0].base
 

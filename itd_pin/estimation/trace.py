@@ -10,6 +10,7 @@ import pinocchio as pin
 from itd_pin.control.sensors import Imu, ImuSamples
 from itd_pin.estimation._propagation import N_ERROR
 from itd_pin.exceptions import InvalidInputError
+from itd_pin.motion.base import Motion
 from itd_pin.state import BodyState
 
 
@@ -40,7 +41,7 @@ class EstimatorTrace:
     rejected: int
     base: BodyState
 
-    def errors(self, motion, imu: Imu, samples: ImuSamples) -> np.ndarray:
+    def errors(self, motion: Motion, imu: Imu, samples: ImuSamples) -> np.ndarray:
         """(n, 15) true minus estimated error state at each tick's IMU instant.
 
         The truth: ``samples.truth`` when recorded, else ``motion.state``.
@@ -63,7 +64,9 @@ class EstimatorTrace:
         out[:, 12:15] = samples.gyro_bias[idx] - self.gyro_bias
         return out
 
-    def nees(self, motion, imu: Imu, samples: ImuSamples, errors=None) -> np.ndarray:
+    def nees(
+        self, motion: Motion, imu: Imu, samples: ImuSamples, errors: np.ndarray | None = None
+    ) -> np.ndarray:
         """(n,) normalised estimation error squared ``δxᵀ P⁻¹ δx`` (χ², 15 dof if consistent).
 
         ``errors``: the output of :meth:`errors` when already computed.

@@ -11,6 +11,7 @@ import pinocchio as pin
 from itd_pin.control.sensing._checks import nonnegative, positive_rate, vec3
 from itd_pin.control.sensing.grades import IMU_GRADES
 from itd_pin.exceptions import InvalidInputError
+from itd_pin.motion.base import Motion
 from itd_pin.state import BodyState
 
 GRAVITY_WORLD = np.array([0.0, 0.0, -9.81])
@@ -104,7 +105,7 @@ class Imu:
             object.__setattr__(self, name, vec3(getattr(self, name), name))
 
     @classmethod
-    def consumer(cls, **changes) -> Imu:
+    def consumer(cls, **changes: float | np.ndarray) -> Imu:
         """A consumer MEMS IMU, Bosch BMI088 class (figures and sources: docs/ESTIMATION.md)."""
         base = cls(
             rate=1000.0,
@@ -124,7 +125,7 @@ class Imu:
         return replace(base, **changes) if changes else base
 
     @classmethod
-    def tactical(cls, **changes) -> Imu:
+    def tactical(cls, **changes: float | np.ndarray) -> Imu:
         """A tactical-grade IMU, Analog Devices ADIS16495-1 class (docs/ESTIMATION.md)."""
         base = cls(
             rate=1000.0,
@@ -143,7 +144,7 @@ class Imu:
         return replace(base, **changes) if changes else base
 
     @classmethod
-    def grade(cls, name: str, **changes) -> Imu:
+    def grade(cls, name: str, **changes: float | np.ndarray) -> Imu:
         """The named grade (:data:`IMU_GRADES`): ``consumer``, ``tactical`` or ``ideal``."""
         if name not in IMU_GRADES:
             raise InvalidInputError("imu", f"expected one of {IMU_GRADES}, got {name!r}")
@@ -156,7 +157,7 @@ class Imu:
         """[s] sample period."""
         return 1.0 / self.rate
 
-    def measure(self, motion, duration: float, rng: np.random.Generator) -> ImuSamples:
+    def measure(self, motion: Motion, duration: float, rng: np.random.Generator) -> ImuSamples:
         """Readings over ``[0, duration]`` [s] of the base ``motion`` (true state at each instant).
 
         Raises:

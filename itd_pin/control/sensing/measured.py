@@ -23,6 +23,7 @@ from itd_pin._validation import finite_real
 from itd_pin.control.sensing._checks import vec3
 from itd_pin.control.sensing.protocol import BaseSensing
 from itd_pin.exceptions import InvalidInputError
+from itd_pin.motion.base import Motion
 from itd_pin.state import BodyState
 
 PAPER_ACCEL_NOISE = 0.17e-3
@@ -92,7 +93,7 @@ class BaseSensor(BaseSensing):
         )
         return out
 
-    def measure(self, motion, times: np.ndarray, rng: np.random.Generator) -> BodyState:
+    def measure(self, motion: Motion, times: np.ndarray, rng: np.random.Generator) -> BodyState:
         """Measured base states (batched) at ``times`` [s] of the true ``motion``.
 
         Raises:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from itd_pin._validation import finite_real
+from itd_pin.motion.base import Motion
 from itd_pin.state import BodyState
 
 
@@ -25,7 +26,7 @@ class BaseSensing:
 
     delay: float = 0.0
 
-    def measure(self, motion, times: np.ndarray, rng: np.random.Generator) -> BodyState:
+    def measure(self, motion: Motion, times: np.ndarray, rng: np.random.Generator) -> BodyState:
         """The base states (batched, world) the controller plans from, at ``times`` [s]
         of the true ``motion``, every random draw from ``rng``."""
         raise NotImplementedError

@@ -12,6 +12,7 @@ import pinocchio as pin
 from itd_pin.control.sensing._checks import nonnegative, positive_rate
 from itd_pin.control.sensing.protocol import BaseSensing
 from itd_pin.exceptions import InvalidInputError
+from itd_pin.motion.base import Motion
 from itd_pin.state import BodyState
 
 
@@ -66,7 +67,7 @@ class OpticalTracker:
         object.__setattr__(self, "dropout", drop)
 
     @classmethod
-    def polaris_vega(cls, **changes) -> OpticalTracker:
+    def polaris_vega(cls, **changes: float) -> OpticalTracker:
         """NDI Polaris Vega class: 60 Hz, 14 ms measured latency, 0.045 mm (docs/ESTIMATION.md)."""
         return replace(
             cls(rate=60.0, latency=14e-3, position_noise=0.045e-3, orientation_noise=0.5e-3),
@@ -74,7 +75,7 @@ class OpticalTracker:
         )
 
     @classmethod
-    def qualisys(cls, **changes) -> OpticalTracker:
+    def qualisys(cls, **changes: float) -> OpticalTracker:
         """Qualisys Oqus class motion capture: 200 Hz, 6.5 ms measured latency."""
         return replace(
             cls(rate=200.0, latency=6.5e-3, position_noise=0.1e-3, orientation_noise=1e-3),
@@ -91,7 +92,7 @@ class OpticalTracker:
             )
 
     def measure(
-        self, motion, duration: float, imu_period: float, rng: np.random.Generator
+        self, motion: Motion, duration: float, imu_period: float, rng: np.random.Generator
     ) -> TrackerSamples:
         """Frames over ``[0, duration]`` [s] on the grid of ``imu_period`` [s].
 
@@ -145,7 +146,7 @@ class TrackerBase(BaseSensing):
         if not isinstance(self.tracker, OpticalTracker):
             raise InvalidInputError("tracker", "expected an OpticalTracker")
 
-    def measure(self, motion, times: np.ndarray, rng: np.random.Generator) -> BodyState:
+    def measure(self, motion: Motion, times: np.ndarray, rng: np.random.Generator) -> BodyState:
         """Measured base states (batched) at the controller ``times`` [s]."""
         times = np.asarray(times, dtype=float)
         dt = float(times[1] - times[0]) if times.shape[0] > 1 else 1e-3
