@@ -22,7 +22,7 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.model.formats import chain_formats, describe_formats
@@ -181,7 +181,7 @@ def file_entry(
     return RobotEntry(str(path), chain.source, lambda: chain, chain.root == "free")
 
 
-def resolve_robot(name_or_path: str | os.PathLike, **file_options) -> RobotEntry:
+def resolve_robot(name_or_path: str | os.PathLike, **file_options: Any) -> RobotEntry:
     """The registered robot ``name_or_path``, else the robot file at that path
     (:func:`file_entry` with ``file_options``: ``actuated``, ``root``, ``tool``,
     ``task_axes``).

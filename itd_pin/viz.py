@@ -50,7 +50,7 @@ LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
 class ViewSource(Protocol):
     """What a robot layer passes instead of a chain (``view_extras`` is optional)."""
 
-    def chain(self, **options) -> ClosedChain:  # pragma: no cover - a protocol
+    def chain(self, **options: Any) -> ClosedChain:  # pragma: no cover - a protocol
         """The robot as a closed chain."""
 
     def view_extras(self) -> dict:  # pragma: no cover - a protocol

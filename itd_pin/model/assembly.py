@@ -33,7 +33,13 @@ class AssemblyMixin:
             else:  # unbounded revolute: (cos, sin)
                 q[iq], q[iq + 1] = np.cos(x), np.sin(x)
 
-    def assemble(self, q_actuated, q_guess=None, root_in_world=None, tol: float = 1e-12):
+    def assemble(
+        self,
+        q_actuated: np.ndarray,
+        q_guess: np.ndarray | None = None,
+        root_in_world: np.ndarray | None = None,
+        tol: float = 1e-12,
+    ) -> np.ndarray:
         """Closed-loop forward kinematics: the full configuration for actuator positions.
 
         Args:
@@ -88,7 +94,13 @@ class AssemblyMixin:
         ra = np.zeros(n) if root_a is None else as_float_array(root_a, "root_a", (n,))
         return rv, ra
 
-    def complete(self, q, qd_actuated, qdd_actuated, base: BodyState | None = None):
+    def complete(
+        self,
+        q: np.ndarray,
+        qd_actuated: np.ndarray,
+        qdd_actuated: np.ndarray,
+        base: BodyState | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Full ``v, a`` from the actuator rates: the passive ones from the closures.
 
         Args:
@@ -115,7 +127,14 @@ class AssemblyMixin:
         a = closures.complete_acceleration(self.clm, self.data, q, v, a, self.known_v, jac)
         return v, a
 
-    def state(self, q_actuated, qd_actuated, qdd_actuated, base=None, q_guess=None):
+    def state(
+        self,
+        q_actuated: np.ndarray,
+        qd_actuated: np.ndarray,
+        qdd_actuated: np.ndarray,
+        base: BodyState | None = None,
+        q_guess: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(q, v, a)`` from actuator positions, rates and accelerations (and the base motion)."""
         root_pose = None if base is None else base.pose
         if base is not None and self.root != "free":

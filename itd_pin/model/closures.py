@@ -115,7 +115,7 @@ def project_configuration(
     clm: ClosedLoopModel,
     data: pin.Data,
     q: np.ndarray,
-    fixed_dofs=None,
+    fixed_dofs: np.ndarray | None = None,
     tol: float = 1e-13,
     max_iter: int = 50,
 ) -> np.ndarray:
@@ -175,7 +175,7 @@ def complete_velocity(
     data: pin.Data,
     q: np.ndarray,
     v: np.ndarray,
-    fixed_dofs=None,
+    fixed_dofs: np.ndarray | None = None,
     jac: np.ndarray | None = None,
 ) -> np.ndarray:
     """Correct the free entries of ``v`` (minimum norm) so that ``J v = 0``.
@@ -204,7 +204,7 @@ def complete_acceleration(
     q: np.ndarray,
     v: np.ndarray,
     a: np.ndarray,
-    fixed_dofs=None,
+    fixed_dofs: np.ndarray | None = None,
     jac: np.ndarray | None = None,
 ) -> np.ndarray:
     """Correct the free entries of ``a`` (minimum norm) so that ``J a + drift = 0``.

@@ -74,7 +74,9 @@ class DynamicsMixin:
     """Inverse and constrained forward dynamics, a base of
     :class:`~itd_pin.model.chain.ClosedChain`."""
 
-    def inverse_dynamics(self, q, v, a, tol: float = 1e-8) -> ClosedLoopForces:
+    def inverse_dynamics(
+        self, q: np.ndarray, v: np.ndarray, a: np.ndarray, tol: float = 1e-8
+    ) -> ClosedLoopForces:
         """Actuator, closure and root forces producing ``(q, v, a)`` (closures satisfied).
 
         Returns:
@@ -96,7 +98,9 @@ class DynamicsMixin:
             tol=tol,
         )
 
-    def generalized_force(self, actuator, root_wrench=None) -> np.ndarray:
+    def generalized_force(
+        self, actuator: np.ndarray, root_wrench: np.ndarray | None = None
+    ) -> np.ndarray:
         """(nv,) ``S_aᵀ F + S_rᵀ w``: the actuator forces and a root wrench as a joint torque."""
         tau = np.zeros(self.nv)
         tau[self.actuated_v] = as_float_array(actuator, "actuator", (self.n_actuated,))
@@ -107,7 +111,13 @@ class DynamicsMixin:
         return tau
 
     def forward_dynamics(
-        self, q, v, actuator, root_wrench=None, root_acceleration=None, accuracy=1e-12
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        actuator: np.ndarray,
+        root_wrench: np.ndarray | None = None,
+        root_acceleration: np.ndarray | None = None,
+        accuracy: float = 1e-12,
     ) -> np.ndarray:
         """Constrained forward dynamics (Pinocchio ``constraintDynamics``) with the closures.
 
@@ -172,7 +182,7 @@ class DynamicsMixin:
             cache[prescribed_root] = (data, cms, cds)
         return cache[prescribed_root]
 
-    def actuator_mass_matrix(self, q) -> np.ndarray:
+    def actuator_mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """(n_a, n_a) mass matrix in actuator space, root held: ``Gᵀ M G``, ``v = G q̇_a``."""
         q = as_float_array(q, "q", (self.nq,))
         jac = self.closure_jacobian(q)

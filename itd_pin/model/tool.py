@@ -33,14 +33,14 @@ class ToolKinematicsMixin:
             )
         return self.tool_frame
 
-    def tool_pose(self, q) -> np.ndarray:
+    def tool_pose(self, q: np.ndarray) -> np.ndarray:
         """(4, 4) ``tool_in_world`` of a configuration."""
         fid = self._require_tool()
         q = as_float_array(q, "q", (self.nq,))
         pin.forwardKinematics(self.model, self.data, q)
         return pin.updateFramePlacement(self.model, self.data, fid).homogeneous
 
-    def task_error(self, q, tool_in_root) -> np.ndarray:
+    def task_error(self, q: np.ndarray, tool_in_root: np.ndarray) -> np.ndarray:
         """Task components of (tool pose at ``q``) minus ``tool_in_root``: position [m] and
         rotation vector [rad], world axes (root axes for a hand-held root at identity)."""
         self._require_tool()
@@ -65,7 +65,12 @@ class ToolKinematicsMixin:
         return rows[list(self.task_axes)]
 
     def inverse_kinematics(
-        self, tool_in_root, q_guess=None, root_in_world=None, tol: float = 1e-12, max_iter=100
+        self,
+        tool_in_root: np.ndarray,
+        q_guess: np.ndarray | None = None,
+        root_in_world: np.ndarray | None = None,
+        tol: float = 1e-12,
+        max_iter: int = 100,
     ) -> np.ndarray:
         """Configuration putting the tool at ``tool_in_root`` with the loops closed.
 
@@ -130,7 +135,9 @@ class ToolKinematicsMixin:
             max_iter,
         )
 
-    def tool_state(self, tool: BodyState, base: BodyState | None = None, q_guess=None):
+    def tool_state(
+        self, tool: BodyState, base: BodyState | None = None, q_guess: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(q, v, a)`` for a tool motion (and the hand-held root's motion), world convention.
 
         Only the task components of the tool motion are imposed (a Delta's tool

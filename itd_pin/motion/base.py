@@ -26,7 +26,7 @@ class Motion(Protocol):
         ...
 
 
-def sample(motion, times) -> BodyState:
+def sample(motion: Motion, times: np.ndarray) -> BodyState:
     """The states of ``motion`` at ``times`` (N,) [s], batched.
 
     One vectorised evaluation where the motion has ``states`` (sines, static poses); one

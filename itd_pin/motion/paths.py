@@ -28,7 +28,7 @@ class StaticPose:
         """The body's state at time ``t`` [s]."""
         return self._state
 
-    def states(self, times) -> BodyState:
+    def states(self, times: np.ndarray) -> BodyState:
         """:meth:`state` at every one of ``times`` (N,) [s], batched."""
         n = np.asarray(times).shape[0]
         zeros = np.zeros((n, 6))

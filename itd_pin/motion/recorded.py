@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,7 +53,11 @@ class RecordedMotion:
 
     @classmethod
     def from_samples(
-        cls, times, positions, quaternions_xyzw, max_frequency: float | None = None
+        cls,
+        times: np.ndarray,
+        positions: np.ndarray,
+        quaternions_xyzw: np.ndarray,
+        max_frequency: float | None = None,
     ) -> RecordedMotion:
         """From (n,) times [s], (n, 3) positions [m], (n, 4) quaternions (x, y, z, w) in the world.
 
@@ -99,7 +104,7 @@ class RecordedMotion:
         return cls(times=t, splines=spline, center=center, max_frequency=float(max_frequency))
 
     @classmethod
-    def from_csv(cls, path) -> RecordedMotion:
+    def from_csv(cls, path: str | os.PathLike) -> RecordedMotion:
         """From a CSV with a header ``t,x,y,z,qx,qy,qz,qw`` ([s], [m], unit quaternion).
 
         Raises:

@@ -87,7 +87,7 @@ class MultiSine:
         """The body's state at time ``t`` [s]."""
         return _euler_state(self.center, *self.offsets(t))
 
-    def states(self, times) -> BodyState:
+    def states(self, times: np.ndarray) -> BodyState:
         """:meth:`state` at every one of ``times`` (N,) [s], in one vectorised evaluation."""
         t = np.asarray(times, dtype=float)[:, None, None]
         w = 2.0 * np.pi * self.frequencies
@@ -119,11 +119,11 @@ along the tool axis); small rotations. An assumption (docs/CONTROL.md)."""
 
 
 def tremor(
-    rms=DEFAULT_TREMOR_RMS,
+    rms: np.ndarray = DEFAULT_TREMOR_RMS,
     band: tuple[float, float] = (6.0, 12.0),
     components: int = 12,
     seed: int = 0,
-    center=None,
+    center: np.ndarray | None = None,
 ) -> MultiSine:
     """Physiological tremor: band-limited noise as a seeded sum of sinusoids.
 
@@ -154,11 +154,11 @@ DEFAULT_DRIFT_RMS = np.array([1e-3, 1e-3, 1e-3, *np.deg2rad([0.5, 0.5, 0.5])])
 
 
 def drift(
-    amplitude=DEFAULT_DRIFT_RMS,
+    amplitude: np.ndarray = DEFAULT_DRIFT_RMS,
     max_frequency: float = 2.0,
     components: int = 4,
     seed: int = 1,
-    center=None,
+    center: np.ndarray | None = None,
 ) -> MultiSine:
     """Voluntary motion and drift below ``max_frequency`` [Hz] (seeded sum of sinusoids).
 
@@ -170,7 +170,11 @@ def drift(
 
 
 def sine(
-    axis: str, amplitude: float, frequency: float, phase: float = 0.0, center=None
+    axis: str,
+    amplitude: float,
+    frequency: float,
+    phase: float = 0.0,
+    center: np.ndarray | None = None,
 ) -> MultiSine:
     """A single sinusoid on one axis (``x, y, z`` [m] or ``rx, ry, rz`` [rad]).
 
