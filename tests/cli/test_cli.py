@@ -1,4 +1,6 @@
-"""The itd-pin command line."""
+"""The itd-pin command line as a whole: one module per command, each parser the full one's, parsing
+loads neither Pinocchio nor the robot layer, any robot by name or file, bad flags (the commands:
+tests/cli/test_<command>.py)."""
 
 from __future__ import annotations
 
@@ -10,27 +12,6 @@ import pytest
 from itd_pin import ClosedChain
 from itd_pin.cli import main
 from itd_pin.description.chain_mjcf import chain_mjcf
-from itd_pin.robots.itd2 import RobotParams, generate_urdf
-from itd_pin.simulation.loop import SimulationResult
-
-
-def test_summary_writes_json(tmp_path, capsys):
-    out = tmp_path / "sub" / "summary.json"
-    assert main(["summary", "--samples", "50", "--json", str(out)]) == 0
-    text = capsys.readouterr().out
-    assert "Workspace check" in text and "OK" in text
-    data = json.loads(out.read_text())
-    assert data["structure"]["mobility"] == 12
-    assert data["workspace"]["ok"] is True
-    assert len(data["home_forces"]["distributed"]["actuator_N"]) == 6
-    assert "pinocchio" in data["versions"]
-    assert not list(out.parent.glob("*.tmp"))  # atomic write left no temporary file
-
-
-def test_urdf_command(tmp_path):
-    out = tmp_path / "robot.urdf"
-    assert main(["urdf", "--strut-model", "lumped", "--out", str(out)]) == 0
-    assert out.read_text() == generate_urdf(RobotParams.itd2(), "lumped")
 
 
 def test_bad_arguments_exit_nonzero(capsys):
@@ -38,53 +19,6 @@ def test_bad_arguments_exit_nonzero(capsys):
     err = capsys.readouterr().err
     want = "itd-pin: error: argument --samples: must be >= 0, got -3"
     assert err == want + " (see: itd-pin summary --help)\n"
-
-
-def test_simulate_writes_metrics_plot_and_data(tmp_path, capsys):
-    out = {k: tmp_path / f"run.{k}" for k in ("json", "png", "npz", "csv")}
-    argv = [
-        "simulate",
-        "--stimulus",
-        "sine",
-        "--axis",
-        "x",
-        "--amplitude",
-        "1e-3",
-        "--frequency",
-        "12",
-        "--duration",
-        "0.3",
-        "--json",
-        str(out["json"]),
-        "--plot",
-        str(out["png"]),
-        "--npz",
-        str(out["npz"]),
-        "--csv",
-        str(out["csv"]),
-    ]
-    assert main(argv) == 0
-    assert "transfer factor on x" in capsys.readouterr().out
-    metrics = json.loads(out["json"].read_text())
-    assert set(metrics["transfer"]) == {"x", "y", "z", "rx", "ry", "rz"}
-    assert 0 < metrics["transfer"]["x"] < 1
-    assert {"rms_m", "max_m", "rms_rad", "settings"} <= set(metrics)
-    assert out["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert out["npz"].stat().st_size > 0 and out["csv"].read_text().startswith("t,")
-
-
-def test_simulate_bad_input_writes_nothing(tmp_path, capsys):
-    js = tmp_path / "m.json"
-    assert main(["simulate", "--omega", "-5", "--duration", "0.1", "--json", str(js)]) == 2
-    assert "omega" in capsys.readouterr().err
-    assert not js.exists()
-    assert main(["simulate", "--delay", "0.0015", "--duration", "0.1", "--json", str(js)]) == 2
-    assert not js.exists()
-    bad = tmp_path / "hand.csv"
-    bad.write_text("t,x\n0,1\n")
-    assert main(["simulate", "--stimulus", "csv", "--base-csv", str(bad), "--json", str(js)]) == 2
-    assert "header must be" in capsys.readouterr().err
-    assert not js.exists()
 
 
 def test_one_commands_parser_is_the_full_parsers(capsys):
@@ -225,43 +159,5 @@ def test_cli_bad_robot_arguments(argv, flag, capsys, monkeypatch):
 
     monkeypatch.chdir(Path(__file__).resolve().parents[2])
     assert main(argv) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("itd-pin: error:") and flag in err and err.count("\n") == 1
-
-
-@pytest.mark.slow
-def test_cli_runs_the_full_loop_for_any_chain(tmp_path, capsys):
-    """``simulate --robot``: saturation, limits line, plot, npz, csv, JSON, base sensing."""
-    from itd_pin.cli import main
-
-    files = {k: tmp_path / f"run.{k}" for k in ("png", "npz", "csv", "json")}
-    argv = ["simulate", "--robot", "gough-stewart", "--duration", "0.05", "--saturate"]
-    argv += ["--base-sensing", "ideal", "--frequency", "5"]
-    for kind, path in files.items():
-        argv += [f"--{'plot' if kind == 'png' else kind}", str(path)]
-    assert main(argv) == 0
-    text = capsys.readouterr().out
-    assert text.startswith("gough-stewart: feed-forward pinocchio, Ω = 60 1/s, base sensing ideal")
-    assert "transfer factor on x" in text and "(limit 20 N)" in text
-    assert all(p.stat().st_size > 0 for p in files.values())
-    back = SimulationResult.load_npz(files["npz"])
-    assert back.settings["saturate"] and back.settings["actuator_limits"]["force_N"] == 20.0
-    assert main(["simulate", "--robot", "delta", "--duration", "0.02"]) == 0
-    text = capsys.readouterr().out
-    assert "(limit 5 N m)" in text and "rad/s" in text and "(x y z controlled)" in text
-
-
-@pytest.mark.parametrize(
-    "argv, flag",
-    [
-        (["--robot", "delta", "--base-sensing", "tracker"], "--base-sensing"),
-        (["--robot", "delta", "--plant-struts", "lumped"], "--plant-struts"),
-        (["--robot", "gough-stewart", "--ff", "closed_form"], "--ff"),
-    ],
-)
-def test_cli_refuses_what_a_chain_does_not_have(argv, flag, capsys):
-    from itd_pin.cli import main
-
-    assert main(["simulate", *argv]) == 2
     err = capsys.readouterr().err
     assert err.startswith("itd-pin: error:") and flag in err and err.count("\n") == 1
