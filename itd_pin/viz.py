@@ -42,7 +42,7 @@ from itd_pin.exceptions import AssemblyError, InvalidInputError, ItdError
 from itd_pin.model.chain import ClosedChain
 
 if TYPE_CHECKING:
-    from itd_pin.simulation.loop import SimulationResult
+    from itd_pin.simulation.result import SimulationResult
 
 LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
 
