@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from itd_pin._registry import Registry
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.model.formats import chain_formats, describe_formats
 
@@ -124,7 +125,7 @@ class RobotEntry:
         return self.urdf(strut_model)
 
 
-_ROBOTS: dict[str, RobotEntry] = {}
+_ROBOTS: Registry[RobotEntry] = Registry("robot", "robot")
 
 
 def register_robot(entry: RobotEntry, replace: bool = False) -> RobotEntry:
@@ -136,15 +137,21 @@ def register_robot(entry: RobotEntry, replace: bool = False) -> RobotEntry:
     """
     if not isinstance(entry, RobotEntry):
         raise InvalidInputError("entry", f"expected a RobotEntry, got {type(entry).__name__}")
-    if entry.name in _ROBOTS and not replace:
-        raise InvalidInputError("entry", f"a robot {entry.name!r} is registered already")
-    _ROBOTS[entry.name] = entry
-    return entry
+    return _ROBOTS.add(entry.name, entry, replace, argument="entry")
+
+
+def unregister_robot(name: str) -> RobotEntry:
+    """Forget the robot registered as ``name`` and return its entry.
+
+    Raises:
+        InvalidInputError: ``name`` is not registered.
+    """
+    return _ROBOTS.remove(name)
 
 
 def robot_names() -> tuple[str, ...]:
     """The registered robots' names, in registration order."""
-    return tuple(_ROBOTS)
+    return _ROBOTS.names()
 
 
 def robot_entry(name: str) -> RobotEntry:
@@ -153,12 +160,11 @@ def robot_entry(name: str) -> RobotEntry:
     Raises:
         InvalidInputError: No robot ``name`` (lists the registered ones).
     """
-    entry = _ROBOTS.get(name) if isinstance(name, str) else None
-    if entry is None:
+    if name not in _ROBOTS:
         raise InvalidInputError(
             "robot", f"no robot {name!r}; choose one of {', '.join(robot_names())}"
         )
-    return entry
+    return _ROBOTS.get(name)
 
 
 def file_entry(
@@ -190,8 +196,8 @@ def resolve_robot(name_or_path: str | os.PathLike, **file_options: Any) -> Robot
         InvalidInputError: Neither a registered name nor an existing path (the message
             lists the names and the formats).
     """
-    if isinstance(name_or_path, str) and name_or_path in _ROBOTS:
-        return _ROBOTS[name_or_path]
+    if name_or_path in _ROBOTS:
+        return _ROBOTS.get(name_or_path)
     if not Path(name_or_path).exists():
         raise InvalidInputError(
             "robot",
@@ -242,4 +248,5 @@ __all__ = [
     "resolve_robot",
     "robot_entry",
     "robot_names",
+    "unregister_robot",
 ]

@@ -12,6 +12,7 @@ import pytest
 
 import itd_pin.robots  # noqa: F401  (registers the ITD II)
 from itd_pin import registry
+from itd_pin._registry import Registry
 from itd_pin.description import examples
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.model import formats
@@ -22,8 +23,8 @@ from itd_pin.robots.itd2.robot import Robot
 @pytest.fixture
 def scratch_registries(monkeypatch):
     """Registrations made in a test vanish after it."""
-    monkeypatch.setattr(registry, "_ROBOTS", dict(registry._ROBOTS))
-    monkeypatch.setattr(formats, "_FORMATS", dict(formats._FORMATS))
+    monkeypatch.setattr(registry, "_ROBOTS", registry._ROBOTS.copy())
+    monkeypatch.setattr(formats, "_FORMATS", formats._FORMATS.copy())
 
 
 def test_the_shipped_robots_are_registered():
@@ -171,3 +172,56 @@ def test_detect_format_recognises_each_shipped_format_and_refuses_the_rest(tmp_p
         formats.detect_format(tmp_path / "missing.urdf")
     with pytest.raises(InvalidInputError, match=r"a\.txt: neither .*\(<mujoco>\).*\(<robot>\)"):
         formats.detect_format(other)
+
+
+def test_the_shared_registry_keeps_order_and_says_what_was_wrong():
+    """``itd_pin._registry.Registry``: names in registration order (a replaced name keeps
+    its place), and each refusal a typed error naming the caller's argument and the
+    registered choices."""
+    reg = Registry("widget", "widget")
+    reg.add("b", 1)
+    reg.add("a", 2)
+    reg.add("b", 3, replace=True)
+    assert reg.names() == ("b", "a") and reg.values() == (3, 2) and reg.get("a") == 2
+    assert "a" in reg and 5 not in reg and len(reg) == 2 and list(reg) == ["b", "a"]
+    with pytest.raises(
+        InvalidInputError, match=r"^invalid argument 'name': widget 'a' is registered already"
+    ):
+        reg.add("a", 4)
+    assert reg.get("a") == 2
+    for bad in ("", None, 3):
+        with pytest.raises(InvalidInputError, match="expected a non-empty str name"):
+            reg.add(bad, 4)
+    with pytest.raises(
+        InvalidInputError, match=r"^invalid argument 'kind': expected one of 'b', 'a', got 'c'"
+    ):
+        reg.get("c", argument="kind")
+    with pytest.raises(InvalidInputError, match=r"^invalid argument 'widget': expected one of"):
+        reg.get(["a"])
+    twin = reg.copy()
+    twin.add("c", 5)
+    assert reg.remove("a") == 2 and reg.names() == ("b",) and twin.names() == ("b", "a", "c")
+    with pytest.raises(
+        InvalidInputError, match=r"widget 'a' is not registered \(registered: 'b'\)"
+    ):
+        reg.remove("a")
+
+
+def test_every_family_keeps_its_members_in_the_one_registry_type():
+    """Feed-forward models, base sensings, robots and file formats are each one
+    ``Registry``: a taken name is refused the same way in every family."""
+    from itd_pin.control.feedforward import registry as feedforward
+    from itd_pin.control.sensing import registry as sensing
+
+    tables = {
+        feedforward._ENTRIES: lambda: feedforward.register("pinocchio", lambda r, c: None),
+        sensing._MEMBERS: lambda: sensing.register_base_sensing("ideal", lambda *a: None),
+        registry._ROBOTS: lambda: registry.register_robot(registry.robot_entry("delta")),
+        formats._FORMATS: lambda: formats.register_format(formats.chain_formats()[0]),
+    }
+    for table, register_again in tables.items():
+        assert isinstance(table, Registry)
+        before = table.items()
+        with pytest.raises(InvalidInputError, match=r"is registered already \(replace=True"):
+            register_again()
+        assert table.items() == before

@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from itd_pin._registry import Registry
 from itd_pin.exceptions import InvalidInputError
 
 HEAD_CHARS = 4096
@@ -48,7 +49,7 @@ class ChainFormat:
     needs_actuated: bool = False
 
 
-_FORMATS: dict[str, ChainFormat] = {}
+_FORMATS: Registry[ChainFormat] = Registry("format", "fmt")
 
 
 def register_format(fmt: ChainFormat, replace: bool = False) -> ChainFormat:
@@ -60,10 +61,7 @@ def register_format(fmt: ChainFormat, replace: bool = False) -> ChainFormat:
     """
     if not isinstance(fmt, ChainFormat):
         raise InvalidInputError("fmt", f"expected a ChainFormat, got {type(fmt).__name__}")
-    if fmt.name in _FORMATS and not replace:
-        raise InvalidInputError("fmt", f"a format {fmt.name!r} is registered already")
-    _FORMATS[fmt.name] = fmt
-    return fmt
+    return _FORMATS.add(fmt.name, fmt, replace, argument="fmt")
 
 
 def chain_formats() -> tuple[ChainFormat, ...]:

@@ -106,7 +106,7 @@ def test_a_registered_robot_is_a_robot_of_the_cli(capsys):
         assert main(["simulate", "--robot", "my-five-bar", "--noise", "paper"]) == 2
         assert "--noise: my-five-bar has a fixed base" in capsys.readouterr().err
     finally:
-        registry._ROBOTS.pop("my-five-bar")
+        registry.unregister_robot("my-five-bar")
 
 
 def test_cli_simulate_and_summary_any_robot(tmp_path, capsys):

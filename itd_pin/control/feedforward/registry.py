@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from itd_pin._registry import Registry
 from itd_pin.control.feedforward.protocol import FeedForward, is_feedforward
 from itd_pin.exceptions import InvalidInputError
 
@@ -27,7 +28,7 @@ class _Entry:
     robots: tuple[type, ...]
 
 
-_ENTRIES: dict[str, _Entry] = {}
+_ENTRIES: Registry[_Entry] = Registry("feed-forward", "feedforward")
 _DEFAULTS: dict[type, str] = {}
 
 
@@ -52,16 +53,12 @@ def register(
         InvalidInputError: an empty name, a factory that is not callable, or a name
             registered before (without ``replace``).
     """
-    if not isinstance(name, str) or not name:
-        raise InvalidInputError("name", f"expected a non-empty str, got {name!r}")
     if not callable(factory):
         raise InvalidInputError("factory", f"expected a callable, got {type(factory).__name__}")
     types = robots if isinstance(robots, tuple) else (robots,)
     if not types or not all(isinstance(t, type) for t in types):
         raise InvalidInputError("robots", f"expected a type or a tuple of types, got {robots!r}")
-    if name in _ENTRIES and not replace:
-        raise InvalidInputError("name", f"feed-forward {name!r} is registered already")
-    _ENTRIES[name] = _Entry(factory, types)
+    _ENTRIES.add(name, _Entry(factory, types), replace)
     if default:
         for t in types:
             _DEFAULTS[t] = name
@@ -73,9 +70,7 @@ def unregister(name: str) -> None:
     Raises:
         InvalidInputError: ``name`` is not registered.
     """
-    if name not in _ENTRIES:
-        raise InvalidInputError("name", f"feed-forward {name!r} is not registered")
-    del _ENTRIES[name]
+    _ENTRIES.remove(name)
     for t in [t for t, n in _DEFAULTS.items() if n == name]:
         del _DEFAULTS[t]
 
@@ -88,7 +83,8 @@ def _offers(robot: object, types: tuple[type, ...]) -> bool:
 def names(robot: object = None) -> tuple[str, ...]:
     """The feed-forward names ``robot`` (a robot, or its class) offers, in registration
     order (``None``: every registered name)."""
-    return tuple(name for name, e in _ENTRIES.items() if robot is None or _offers(robot, e.robots))
+    entries = _ENTRIES.items()
+    return tuple(name for name, e in entries if robot is None or _offers(robot, e.robots))
 
 
 def default_name(robot: object) -> str:
@@ -130,7 +126,7 @@ def build(feedforward: str | FeedForward | None, robot: object, config: object) 
                 f"expected one of {offered} (what this robot offers; the default: "
                 f"{default_name(robot)!r}), got {feedforward!r}",
             )
-        member = _ENTRIES[feedforward].factory(robot, config)
+        member = _ENTRIES.get(feedforward).factory(robot, config)
     else:
         member = feedforward
     if not is_feedforward(member):

@@ -18,6 +18,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
+from itd_pin._registry import Registry
 from itd_pin.exceptions import InvalidInputError
 
 if TYPE_CHECKING:
@@ -63,14 +64,16 @@ def _estimator(measured, imu, tracker, config) -> BaseSensing:
     )
 
 
-_MEMBERS: dict[str, Factory] = {
-    "ideal": _ideal,
-    "measured": _measured,
-    "tracker": _tracker,
-    "estimator": _estimator,
-}
+_MEMBERS: Registry[Factory] = Registry("base sensing", "base_sensing")
+for _name, _factory in (
+    ("ideal", _ideal),
+    ("measured", _measured),
+    ("tracker", _tracker),
+    ("estimator", _estimator),
+):
+    _MEMBERS.add(_name, _factory)
 
-BASE_SENSING: tuple[str, ...] = tuple(_MEMBERS)
+BASE_SENSING: tuple[str, ...] = _MEMBERS.names()
 """The shipped base sensings. ``ideal``: the true base state, no delay; ``measured``: the
 true state delayed, with the noise and errors of a :class:`BaseSensor
 <itd_pin.control.sensing.measured.BaseSensor>` (the paper's model, the default);
@@ -89,13 +92,9 @@ def register_base_sensing(name: str, factory: Factory, replace: bool = False) ->
         InvalidInputError: an empty name, a factory that is not callable, or a name
             registered before (without ``replace``).
     """
-    if not isinstance(name, str) or not name:
-        raise InvalidInputError("name", f"expected a non-empty str, got {name!r}")
     if not callable(factory):
         raise InvalidInputError("factory", f"expected a callable, got {type(factory).__name__}")
-    if name in _MEMBERS and not replace:
-        raise InvalidInputError("name", f"base sensing {name!r} is registered already")
-    _MEMBERS[name] = factory
+    _MEMBERS.add(name, factory, replace)
 
 
 def unregister_base_sensing(name: str) -> None:
@@ -104,14 +103,12 @@ def unregister_base_sensing(name: str) -> None:
     Raises:
         InvalidInputError: ``name`` is not registered.
     """
-    if name not in _MEMBERS:
-        raise InvalidInputError("name", f"base sensing {name!r} is not registered")
-    del _MEMBERS[name]
+    _MEMBERS.remove(name)
 
 
 def base_sensing_names() -> tuple[str, ...]:
     """The registered base sensings' names, in registration order."""
-    return tuple(_MEMBERS)
+    return _MEMBERS.names()
 
 
 def base_sensing(
@@ -137,11 +134,7 @@ def base_sensing(
     """
     from itd_pin.control.sensing.protocol import is_base_sensing
 
-    factory = _MEMBERS.get(kind) if isinstance(kind, str) else None
-    if factory is None:
-        raise InvalidInputError(
-            "base_sensing", f"expected one of {base_sensing_names()}, got {kind!r}"
-        )
+    factory = _MEMBERS.get(kind)
     member = factory(measured, imu, tracker, config)
     if not is_base_sensing(member):
         raise InvalidInputError(
