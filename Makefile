@@ -5,13 +5,21 @@ PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+# The package's module files, listed: the editable install maps each module to its file,
+# so when the set changes (a module added, moved, or turned into a package) it reinstalls
+MODULES := $(VENV)/.modules
 
-.PHONY: demo test lint format urdf reproduction fit-timing clean browser
+.PHONY: demo test lint format urdf reproduction fit-timing clean browser FORCE
 
 # The compiled modules (src/*.cpp, src/itd2/*.cpp) are built against the Pinocchio the venv
 # runs, so the build requirements are installed into the venv first and the build is not
 # isolated (and is incremental: build/ keeps CMake's objects).
-$(STAMP): pyproject.toml CMakeLists.txt $(wildcard src/*.cpp src/*.hpp src/itd2/*.cpp src/itd2/*.hpp)
+$(MODULES): FORCE
+	@mkdir -p $(VENV)
+	@find itd_pin -name '*.py' | LC_ALL=C sort > $@.new
+	@if cmp -s $@.new $@; then rm $@.new; else mv $@.new $@; fi
+
+$(STAMP): pyproject.toml CMakeLists.txt $(MODULES) $(wildcard src/*.cpp src/*.hpp src/itd2/*.cpp src/itd2/*.hpp)
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -c "import subprocess, sys; from pip._vendor import tomli as tomllib; reqs = tomllib.load(open('pyproject.toml', 'rb'))['build-system']['requires']; subprocess.check_call([sys.executable, '-m', 'pip', 'install', '--quiet', *reqs])"

@@ -20,6 +20,10 @@ The top level is the closed loop and its parts, for any closed chain:
   :class:`BaseStateFilter`, :class:`EstimatorConfig`);
 * robots known by name (:class:`RobotEntry`, :func:`register_robot`: the CLI's
   ``--robot``);
+* the plug-ins' entry points, each family's one registration: :func:`register_feedforward`
+  (a feed-forward model, the CLI's ``--ff``), :func:`register_base_sensing`
+  (``--base-sensing``), :func:`register_robot` and :func:`register_format` (a robot file
+  format ``ClosedChain.load`` and ``--robot PATH`` read);
 * the viewer (:class:`Viewer`, meshcat) and the exceptions (one base, :class:`ItdError`).
 
 The ITD II of Wagner et al., "Disturbance Feed Forward Control of a Handheld Parallel
@@ -36,7 +40,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING
 
-# public name -> module that defines it
+# public name -> module that defines it (or (module, its name there))
 _LAZY = {
     # the chain and its dynamics
     "ClosedChain": "itd_pin.model.chain",
@@ -57,6 +61,7 @@ _LAZY = {
     "ControlModel": "itd_pin.control.controller",
     "PinocchioControlModel": "itd_pin.control.controller",
     "FeedForward": "itd_pin.control.feedforward.protocol",
+    "register_feedforward": ("itd_pin.control.feedforward.registry", "register"),
     "Plant": "itd_pin.simulation.plant",
     "PlantConfig": "itd_pin.simulation.plant_config",
     "PlantResult": "itd_pin.simulation.plant_config",
@@ -72,6 +77,7 @@ _LAZY = {
     "Imu": "itd_pin.control.sensors",
     "OpticalTracker": "itd_pin.control.sensors",
     "base_sensing": "itd_pin.estimation.sensing",
+    "register_base_sensing": "itd_pin.control.sensing.registry",
     "BaseStateFilter": "itd_pin.estimation.eskf",
     "EstimatorConfig": "itd_pin.estimation.eskf",
     "EstimatedBase": "itd_pin.estimation.eskf",
@@ -79,6 +85,7 @@ _LAZY = {
     # robots known by name (the CLI's --robot), the ITD II among them once itd_pin.robots loads
     "RobotEntry": "itd_pin.registry",
     "register_robot": "itd_pin.registry",
+    "register_format": "itd_pin.model.formats",
     # the one robot-layer shortcut
     "Robot": "itd_pin.robots.itd2.robot",
     # exceptions and warnings
@@ -127,11 +134,12 @@ def __getattr__(name: str):
     if name == "__version__":
         value = _version()
     else:
-        module = _LAZY.get(name)
-        if module is None:
+        where = _LAZY.get(name)
+        if where is None:
             raise AttributeError(f"module 'itd_pin' has no attribute {name!r}")
+        module, attribute = where if isinstance(where, tuple) else (where, name)
         mod = importlib.import_module(module)
-        value = mod if module == f"itd_pin.{name}" else getattr(mod, name)
+        value = mod if module == f"itd_pin.{name}" else getattr(mod, attribute)
     globals()[name] = value  # once imported, a plain attribute
     return value
 
@@ -150,6 +158,8 @@ if TYPE_CHECKING:
         PinocchioControlModel,
     )
     from itd_pin.control.feedforward.protocol import FeedForward
+    from itd_pin.control.feedforward.registry import register as register_feedforward
+    from itd_pin.control.sensing.registry import register_base_sensing
     from itd_pin.control.sensors import (
         ActuatorSensor,
         BaseSensing,
@@ -183,6 +193,7 @@ if TYPE_CHECKING:
         UrdfLoopError,
     )
     from itd_pin.model.chain import ClosedChain, Workspace
+    from itd_pin.model.formats import register_format
     from itd_pin.model.loader import ClosedLoopModel, LoopClosure, load_closed_loop_model
     from itd_pin.registry import RobotEntry, register_robot
     from itd_pin.robots.itd2.robot import Robot
@@ -262,6 +273,9 @@ __all__ = [
     "closed_loop_inverse_dynamics",
     "load_closed_loop_model",
     "motion",
+    "register_base_sensing",
+    "register_feedforward",
+    "register_format",
     "register_robot",
     "simulate",
 ]

@@ -57,17 +57,36 @@ def test_all_is_sorted_unique_and_every_name_resolves():
     assert set(names) <= set(dir(itd_pin))
 
 
+def _where(name: str) -> tuple[str, str]:
+    """``(module, its name there)`` of a public name (``_LAZY`` maps a name to its module,
+    or to ``(module, name)`` where the module calls it otherwise)."""
+    where = itd_pin._LAZY[name]
+    return where if isinstance(where, tuple) else (where, name)
+
+
 def test_each_name_is_the_object_its_module_defines():
-    for name, module in itd_pin._LAZY.items():
+    for name in itd_pin._LAZY:
+        module, attribute = _where(name)
         mod = importlib.import_module(module)
-        expected = mod if module == f"itd_pin.{name}" else getattr(mod, name)
+        expected = mod if module == f"itd_pin.{name}" else getattr(mod, attribute)
         assert getattr(itd_pin, name) is expected, name
 
 
+def test_each_family_is_extended_from_the_top_level():
+    """A plug-in needs only ``import itd_pin``: every family's registration is there, and
+    is that family's own function."""
+    from itd_pin.control.feedforward import registry as feedforward
+    from itd_pin.control.sensing import registry as sensing
+    from itd_pin.model import formats
+
+    assert itd_pin.register_feedforward is feedforward.register
+    assert itd_pin.register_base_sensing is sensing.register_base_sensing
+    assert itd_pin.register_format is formats.register_format
+    assert itd_pin.register_robot is itd_pin.registry.register_robot
+
+
 def test_the_top_level_holds_no_itd_name_but_the_robot_shortcut():
-    from_robots = {
-        name for name, module in itd_pin._LAZY.items() if module.startswith("itd_pin.robots")
-    }
+    from_robots = {name for name in itd_pin._LAZY if _where(name)[0].startswith("itd_pin.robots")}
     assert from_robots == {"Robot"}
     assert itd_pin.Robot is itd2.Robot
 
