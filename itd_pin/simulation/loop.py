@@ -49,7 +49,7 @@ from itd_pin.exceptions import (
     UnreachablePoseError,
 )
 from itd_pin.model.chain import ClosedChain
-from itd_pin.motion import AXES, CirclePath, MultiSine
+from itd_pin.motion import AXES, CirclePath, Motion, MultiSine
 from itd_pin.simulation._checks import (
     TOL,
     check_base,
@@ -60,6 +60,7 @@ from itd_pin.simulation._checks import (
     outside_workspace,
 )
 from itd_pin.simulation.engine import NoBar, Stepper, clip_forces
+from itd_pin.simulation.hand import SampledMotion
 from itd_pin.simulation.plant import IntegrationError, Plant, PlantConfig
 from itd_pin.simulation.result import (
     SimulationResult,
@@ -114,6 +115,7 @@ class _Run:
     base_delay: float
     seed: int
     grid: tuple | None = None  # the hand's motion on the plant's half-step grid
+    hand: SampledMotion | None = None  # the hand's motion evaluated once (_sample_hand)
 
 
 @dataclass(eq=False)
@@ -142,9 +144,9 @@ costs at most one block of steps past it."""
 
 
 def simulate(
-    robot,
-    base,
-    tool,
+    robot: ClosedChain | object,
+    base: Motion | None,
+    tool: Motion,
     controller: Controller | ControllerConfig | None = None,
     sensors: Sensors | None = None,
     plant: Plant | PlantConfig | None = None,
@@ -187,7 +189,7 @@ def simulate(
     run = _setup(robot, base, tool, controller, sensors, plant, duration, seed, settle, saturate)
     tool_states, plan = _plan(run)
     pl = run.plant
-    q, v = pl.initial_state(tool_states[0], base.state(0.0) if pl.hand_held else None)
+    q, v = pl.initial_state(tool_states[0], run.hand.state(0.0) if pl.hand_held else None)
     with _progress_bar(run.n, progress) as bar:
         rec = _loop(run, plan, q, v, bar)
     result = _result(run, tool_states, plan, rec)
@@ -310,12 +312,27 @@ def _setup(robot, base, tool, controller, sensors, plant, duration, seed, settle
         robot, base, tool, ctrl, sens, pl, n, round(ts / h), np.arange(n + 1) * ts, rngs,
         settle, bool(saturate), base_delay, seed,
     )  # fmt: skip
-    if pl.backend == "compiled":  # the hand's motion on the half-step grid, once for the run
+    if pl.hand_held:
+        _sample_hand(run, h)
+    return run
+
+
+def _sample_hand(run: _Run, h: float) -> None:
+    """The hand's motion evaluated once for the run (:class:`SampledMotion`): at the compiled
+    plant's half-step grid (``run.grid``: its root's coordinates), the base sensing's
+    sample instants and t = 0, in one call; ``run.hand`` serves it to the sensing and the
+    initial state."""
+    grid_times = None
+    if run.plant.backend == "compiled":
+        grid_times = 0.5 * h * np.arange(2 * run.n * run.substeps + 1)
+    sample_times = getattr(run.sens.base, "sample_times", None)
+    sensed = sample_times(run.base, run.times) if callable(sample_times) else None
+    run.hand = SampledMotion(run.base, grid_times, sensed)
+    if grid_times is not None:
         try:
-            run.grid = pl.base_grid(base, 0.5 * h * np.arange(2 * n * run.substeps + 1))
+            run.grid = run.plant.base_grid(run.hand, grid_times)
         except ItdError:
             run.grid = None  # an invalid sample is reported by the step that reaches it
-    return run
 
 
 def _plan(run: _Run):
@@ -336,7 +353,7 @@ def _plan(run: _Run):
 
     tool_states = batch(run.tool, "tool")
     base_measured = (
-        run.sens.base.measure(run.base, times, run.rngs[0]) if run.plant.hand_held else None
+        run.sens.base.measure(run.hand, times, run.rngs[0]) if run.plant.hand_held else None
     )
     lead = ctrl.config.feedforward_lead
     tool_lead = batch(run.tool, "tool", lead) if lead > 0 else None

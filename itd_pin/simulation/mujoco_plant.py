@@ -50,6 +50,8 @@ from itd_pin.description.chain_mjcf import (
     joint_value,
 )
 from itd_pin.exceptions import InvalidInputError, ItdError
+from itd_pin.model.chain import ClosedChain
+from itd_pin.motion import Motion
 from itd_pin.state import BodyState
 
 
@@ -109,12 +111,12 @@ class MujocoPlant:
 
     def __init__(
         self,
-        chain,
-        root_in_world=None,
+        chain: ClosedChain,
+        root_in_world: np.ndarray | None = None,
         timestep: float = 1e-4,
-        solref=None,
-        solimp=SOLIMP,
-        root_motion=None,
+        solref: tuple[float, float] | None = None,
+        solimp: tuple[float, ...] = SOLIMP,
+        root_motion: Motion | None = None,
     ) -> None:
         mujoco = _import_mujoco()
         if not (np.isfinite(timestep) and timestep > 0):
@@ -185,7 +187,7 @@ class MujocoPlant:
         :meth:`Plant.initial_state <itd_pin.simulation.plant.Plant.initial_state>`."""
         return self.chain.initial_state(tool, base if self.chain.root == "free" else None)
 
-    def set_state(self, q, v) -> None:
+    def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
         """Set MuJoCo's state from a Pinocchio ``(q, v)`` of the chain at t = 0 (the root's
         coordinates are ignored: the root is held, or moves along ``root_motion``)."""
         q = as_float_array(q, "q", (self.chain.nq,))
@@ -266,7 +268,7 @@ class MujocoPlant:
     # ----------------------------------------------------------------- run
     def run(
         self,
-        base_motion: object | None,
+        base_motion: Motion | None,
         forces: Callable[[float], np.ndarray] | np.ndarray,
         duration: float,
         q0: np.ndarray,
@@ -319,7 +321,12 @@ class MujocoPlant:
             )
         raise InvalidInputError("base_motion", why)
 
-    def simulate(self, forces, duration: float, record_every: int = 1) -> MujocoRun:
+    def simulate(
+        self,
+        forces: Callable[[float], np.ndarray] | np.ndarray,
+        duration: float,
+        record_every: int = 1,
+    ) -> MujocoRun:
         """Run with actuator ``forces`` (``f(t) -> (n_a,)`` [N or N m], held over each step,
         or a constant) for ``duration`` [s] from the state last set.
 

@@ -59,9 +59,11 @@ from itd_pin.exceptions import (
     StrokeLimitError,
 )
 from itd_pin.model import closures
-from itd_pin.model.chain import FD_MAX_ITER, FD_MU
+from itd_pin.model.chain import FD_MAX_ITER, FD_MU, ClosedChain
+from itd_pin.motion import Motion
 from itd_pin.simulation.engine import Stepper
 from itd_pin.simulation.friction import Friction
+from itd_pin.simulation.hand import SampledMotion
 from itd_pin.simulation.plant_config import (
     MAX_STEP,
     METHODS,
@@ -104,7 +106,7 @@ class Plant(PythonSteps, PlantReadout):
             for a hand-held root) as given to ``constraintDynamics``.
     """
 
-    def __init__(self, robot, config: PlantConfig | None = None) -> None:
+    def __init__(self, robot: ClosedChain | object, config: PlantConfig | None = None) -> None:
         self.config = config or PlantConfig()
         chain = plant_chain(robot, self.config)
         self.chain = chain
@@ -195,9 +197,9 @@ class Plant(PythonSteps, PlantReadout):
         v: np.ndarray,
         t: float,
         forces: np.ndarray,
-        base_motion,
+        base_motion: Motion | None,
         n: int,
-        grid=None,
+        grid: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> tuple[np.ndarray, np.ndarray, float]:
         """``n`` steps of :meth:`step` from ``t`` with the forces held (one compiled call).
 
@@ -231,8 +233,8 @@ class Plant(PythonSteps, PlantReadout):
         out_q: np.ndarray,
         out_v: np.ndarray,
         out_r: np.ndarray,
-        base_motion=None,
-        grid=None,
+        base_motion: Motion | None = None,
+        grid: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> tuple[int, ItdError] | None:
         """``n = len(out_q)`` steps from ``(q, v)`` at ``t`` [s] with ``forces`` (n_a,) held,
         the states written into ``out_q`` (n, nq), ``out_v`` (n, nv) and their closure
@@ -268,11 +270,20 @@ class Plant(PythonSteps, PlantReadout):
         last = q if done == 0 else out_q[done - 1]
         return done, self.step_error(status, t + done * h, value, last)
 
-    def base_grid(self, motion, times: np.ndarray):
+    def base_grid(
+        self, motion: Motion, times: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The base's XYZQUAT (k, 7), body twist and spatial acceleration (k, 6) at ``times``.
 
-        Pinocchio's free-flyer conventions (twist in the body frame, spatial acceleration).
+        Pinocchio's free-flyer conventions (twist in the body frame, spatial acceleration);
+        a :class:`~itd_pin.simulation.hand.SampledMotion` gives its kept states' (the hand's
+        motion evaluated once per run).
         """
+        if isinstance(motion, SampledMotion):
+            try:
+                return motion.root_coordinates(times)
+            except InvalidInputError as exc:
+                raise TrajectoryError(str(exc), float(times[0])) from None
         states = getattr(motion, "states", None)
         if states is not None:
             try:
@@ -312,8 +323,8 @@ class Plant(PythonSteps, PlantReadout):
     # ------------------------------------------------------------- running
     def simulate(
         self,
-        base_motion,
-        forces,
+        base_motion: Motion | None,
+        forces: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | np.ndarray,
         duration: float,
         q0: np.ndarray,
         v0: np.ndarray,
@@ -376,7 +387,7 @@ class Plant(PythonSteps, PlantReadout):
 
     def run(
         self,
-        base_motion: object | None,
+        base_motion: Motion | None,
         forces: Callable[[float], np.ndarray] | np.ndarray,
         duration: float,
         q0: np.ndarray,
@@ -428,7 +439,7 @@ class Plant(PythonSteps, PlantReadout):
             rec_f.append(rec_f[-1])
         return self._result(rec_t, rec_q, rec_v, rec_r, rec_f, status, message)
 
-    def check_motion(self, base_motion) -> None:
+    def check_motion(self, base_motion: Motion | None) -> None:
         """Refuse a base motion that the plant step does not resolve (< 20 steps per period).
 
         Raises:

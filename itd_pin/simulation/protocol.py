@@ -26,6 +26,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from itd_pin.model.chain import ClosedChain
+from itd_pin.motion import Motion
 from itd_pin.state import BodyState
 
 
@@ -70,7 +71,7 @@ class RunnablePlant(Protocol):
 
     def run(
         self,
-        base_motion: object | None,
+        base_motion: Motion | None,
         forces: Callable[[float], np.ndarray] | np.ndarray,
         duration: float,
         q0: np.ndarray,

@@ -14,6 +14,7 @@ import pinocchio as pin
 
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.model import closures
+from itd_pin.motion import Motion
 from itd_pin.simulation.integrators import combine, integrator
 from itd_pin.simulation.plant_config import IntegrationError, TrajectoryError
 from itd_pin.state import BodyState, root_coordinates_of
@@ -67,7 +68,12 @@ class PythonSteps:
         ).copy()
 
     def step(
-        self, q: np.ndarray, v: np.ndarray, t: float, forces: np.ndarray, base_motion=None
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        t: float,
+        forces: np.ndarray,
+        base_motion: Motion | None = None,
     ) -> tuple[np.ndarray, np.ndarray, float]:
         """One Runge–Kutta step (``config.method``) of length ``config.step`` with the forces
         held; then projection.

@@ -264,7 +264,7 @@ class SimulationResult:
         "closure_residual",
     )
 
-    def save_npz(self, path) -> Path:
+    def save_npz(self, path: str | Path) -> Path:
         """Write every series and the settings to ``path`` (.npz), atomically."""
         path = Path(path)
         buf = io.BytesIO()
@@ -275,7 +275,7 @@ class SimulationResult:
         return write_bytes_atomic(path, buf.getvalue())
 
     @classmethod
-    def load_npz(cls, path) -> SimulationResult:
+    def load_npz(cls, path: str | Path) -> SimulationResult:
         """Read a result written by :meth:`save_npz`.
 
         Raises:
@@ -291,7 +291,7 @@ class SimulationResult:
         return cls(**arrays, ff_components=comps, settings=meta["settings"], status=meta["status"])
 
     @staticmethod
-    def read_csv(path) -> dict[str, np.ndarray]:
+    def read_csv(path: str | Path) -> dict[str, np.ndarray]:
         """Read a file written by :meth:`save_csv` back as ``{column: (n,) array}``.
 
         Raises:
@@ -312,7 +312,7 @@ class SimulationResult:
             )
         return {name: data[:, k] for k, name in enumerate(header)}
 
-    def save_csv(self, path) -> Path:
+    def save_csv(self, path: str | Path) -> Path:
         """Write the main series as CSV (one row per sample), atomically."""
         cols = ["t"]
         cols += [f"err_{a}" for a in AXES]

@@ -405,3 +405,60 @@ def test_a_failed_step_after_an_unchecked_stroke_end_reports_the_stroke_end(robo
     a, b = plant_runs(monkeypatch, plant, base, np.full(6, 300.0), 0.3, q0, v0, on_error="stop")
     assert a.status == "StrokeLimitError" and "t = 0.011000 s" in a.message
     assert_same_plant_result(a, b)
+
+
+class Counted:
+    """A motion that counts its evaluations: ``state`` always, ``states`` (one batch) when
+    the wrapped motion has it."""
+
+    def __init__(self, inner, batched: bool) -> None:
+        self.inner, self.max_frequency = inner, inner.max_frequency
+        self.calls = {"state": 0, "states": 0}
+        if batched:
+            self.states = self._states
+
+    def state(self, t):
+        self.calls["state"] += 1
+        return self.inner.state(t)
+
+    def _states(self, times):
+        self.calls["states"] += 1
+        return self.inner.states(times)
+
+
+@pytest.mark.parametrize("batched", [True, False])
+def test_the_hands_motion_is_evaluated_once_per_run(robot, batched):
+    """simulate() evaluates the base motion once: one states() call for the plant's
+    half-step grid, the sensing's instants (t - delay) and t = 0 together (was three: the
+    grid, the sensing, the initial state); a motion without states() once per instant."""
+    base = Counted(motion.sine("x", 1e-3, 12.0), batched)
+    n, substeps = 50, 4  # 1 ms samples, 0.25 ms plant steps
+    simulate(robot, base, tool_at_home(robot), plant=PlantConfig(step=2.5e-4), duration=0.05)
+    instants = (2 * n * substeps + 1) + (n + 1)  # the half-step grid, the sensed samples
+    assert base.calls == (
+        {"state": 0, "states": 1} if batched else {"state": instants, "states": 0}
+    )
+
+
+@pytest.mark.parametrize("batched", [True, False])
+def test_the_hand_evaluated_once_is_what_each_part_evaluated(robot, batched):
+    """What the run hands on (loop._setup: the compiled plant's root grid, the sensing's
+    measured states, the initial state) is bit for bit what each evaluated for itself."""
+    base = motion.sine("x", 1e-3, 12.0)
+    raw = base if batched else Counted(base, False)
+    sensors = Sensors(BaseSensor(2e-3))
+    run = loop._setup(
+        robot, raw, tool_at_home(robot), None, sensors, PlantConfig(step=2.5e-4), 0.05, 0,
+        None, False,
+    )  # fmt: skip
+    grid_times = 1.25e-4 * np.arange(2 * run.n * run.substeps + 1)
+    for kept, own in zip(run.grid, run.plant.base_grid(raw, grid_times), strict=True):
+        assert np.array_equal(kept, own)
+    rng = np.random.default_rng
+    a, b = (
+        sensors.base.measure(run.hand, run.times, rng(1)),
+        sensors.base.measure(raw, run.times, rng(1)),
+    )
+    for name in ("pose", "twist", "acceleration"):
+        assert np.array_equal(getattr(a, name), getattr(b, name))
+        assert np.array_equal(getattr(run.hand.state(0.0), name), getattr(raw.state(0.0), name))

@@ -93,6 +93,14 @@ class BaseSensor(BaseSensing):
         )
         return out
 
+    def sample_times(self, motion: Motion, times: np.ndarray) -> np.ndarray:
+        """``times − delay`` [s], not before a recording's ``start_time``."""
+        t_meas = np.asarray(times, dtype=float) - self.delay
+        start = getattr(motion, "start_time", None)  # a recording has no data before it
+        if start is not None:
+            t_meas = np.maximum(t_meas, start)
+        return t_meas
+
     def measure(self, motion: Motion, times: np.ndarray, rng: np.random.Generator) -> BodyState:
         """Measured base states (batched) at ``times`` [s] of the true ``motion``.
 
@@ -101,11 +109,7 @@ class BaseSensor(BaseSensing):
         """
         times = np.asarray(times, dtype=float)
         n = times.shape[0]
-        t_meas = times - self.delay
-        start = getattr(motion, "start_time", None)  # a recording has no data before it
-        if start is not None:
-            t_meas = np.maximum(t_meas, start)
-        true = motions.sample(motion, t_meas)
+        true = motions.sample(motion, self.sample_times(motion, times))
         pose, twist, acc = true.pose.copy(), true.twist.copy(), true.acceleration.copy()
         if self.ideal:  # the true states' copies: valid (a BodyState was checked when made)
             return BodyState._unchecked(pose, twist, acc)

@@ -35,6 +35,12 @@ class BaseSensing:
         """JSON-serialisable description (a run's ``settings["base_sensing"]``)."""
         raise NotImplementedError
 
+    def sample_times(self, motion: Motion, times: np.ndarray) -> np.ndarray | None:
+        """The instants [s] at which :meth:`measure` evaluates the true ``motion`` in one
+        batch for the controller ``times`` (so that the loop evaluates the hand's motion
+        once per run, there among its other instants); ``None``: it samples on its own."""
+        return None
+
     def noise(self) -> dict:
         """The white noise added to the true state's inertial signals, for a run's
         settings: ``accel_noise_m_s2`` [m/s^2], ``gyro_noise_rad_s`` [rad/s] (``None``:
