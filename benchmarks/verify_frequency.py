@@ -37,7 +37,9 @@ BOUND_DB = 0.5
 
 
 def paper_points(robot: Robot) -> list[dict]:
-    plant = PlantConfig(strut_model=paper.COMMON["plant_struts"], step=paper.COMMON["plant_step"])
+    plant = PlantConfig(
+        chain_options={"strut_model": paper.COMMON["plant_struts"]}, step=paper.COMMON["plant_step"]
+    )
     out = []
     for exp in ("fig4", "fig5"):
         axis, amp, freq = paper.STIMULI[exp]

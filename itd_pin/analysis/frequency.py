@@ -355,7 +355,7 @@ def _settings(robot, pl: Plant, cfg: ControllerConfig, delay, pose, error0, pole
         "ff_lead_s": cfg.ff_lead,
         "delay_compensation_s": cfg.delay_compensation,
         "gravity_compensation": cfg.gravity_compensation,
-        "plant_strut_model": pl.config.strut_model,
+        "plant_strut_model": getattr(pl.chain, "strut_model", "distributed"),
         "plant_friction": pl.config.friction is not None,
         "plant_params_differ": pl.robot is not owner(robot),
         "tool_in_base": pose.tolist(),

@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
     axes, ffs, delays = _lists(args)
     args._argument_flags = _ARGUMENT_FLAGS
     robot = registered(DEFAULT_ROBOT).system()  # the study is the ITD II's
-    plant = PlantConfig(strut_model=args.plant_struts)
+    plant = PlantConfig(chain_options={"strut_model": args.plant_struts})
     common = {
         "axes": axes,
         "feedforwards": ffs,

@@ -255,7 +255,8 @@ def run(args: argparse.Namespace) -> int:
     )
     base_sensor = BaseSensor.paper(args.delay) if args.noise == "paper" else BaseSensor(args.delay)
     sensors = Sensors(base_sensing(args, base_sensor)) if hand_held else None
-    plant = PlantConfig(strut_model=args.plant_struts, step=args.plant_step, method=args.integrator)
+    options = {} if chain else {"strut_model": args.plant_struts}  # the ITD II's hook's
+    plant = PlantConfig(chain_options=options, step=args.plant_step, method=args.integrator)
     result = simulate(
         robot, base, tool, controller, sensors, plant, args.duration,
         seed=args.seed, saturate=args.saturate,

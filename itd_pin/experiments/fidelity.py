@@ -107,9 +107,9 @@ def plant_config(plant_kind: str, robot: Robot) -> PlantConfig:
     from itd_pin.simulation.plant import Friction, PlantConfig
 
     if plant_kind == "ideal":
-        return PlantConfig(strut_model="lumped", step=PLANT_STEP)
+        return PlantConfig(chain_options={"strut_model": "lumped"}, step=PLANT_STEP)
     return PlantConfig(
-        strut_model="distributed",
+        chain_options={"strut_model": "distributed"},
         friction=Friction(
             viscous=np.full(6, REALISTIC_FRICTION["viscous"]),
             coulomb=np.full(6, REALISTIC_FRICTION["coulomb"]),
@@ -137,7 +137,7 @@ def identify_plant(plant_kind: str) -> dict:
     base = structural_base_parameters(reg, q_home)
     exc = design_excitation(robot, reg, base, seed=SEED, maxiter=0, **ex.DESIGN)
     rec, _ = ex.record(robot, plant.params or robot.params, plant.friction, exc.motion,
-                       IDENTIFICATION_DURATION, seed=SEED, strut_model=plant.strut_model)  # fmt: skip
+                       IDENTIFICATION_DURATION, seed=SEED, strut_model=plant.chain_option("strut_model"))  # fmt: skip
     res = identify(rec, reg, q_home, base=base)
     return {
         "columns": res.base.independent.tolist(),
@@ -204,7 +204,7 @@ def run_cell(job: dict) -> dict:
     times = res.time
     tool_b, base_b = motions.sample(tool, times), motions.sample(base, times)
     needed = truth.actuator_forces(
-        tool_b, base_b, f"pinocchio_{plant.strut_model}", check_limits=False
+        tool_b, base_b, f"pinocchio_{plant.chain_option('strut_model')}", check_limits=False
     ).total
     mask = res.steady()
     cell["friction_force_rms_N"] = 0.0

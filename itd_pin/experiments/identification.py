@@ -132,7 +132,12 @@ def record(
     plan = ctrl.plan(tool, rest)
     plant = Plant(
         robot,
-        PlantConfig(strut_model, friction=friction, params=true_params, step=SAMPLE_TIME),
+        PlantConfig(
+            chain_options={"strut_model": strut_model},
+            friction=friction,
+            params=true_params,
+            step=SAMPLE_TIME,
+        ),
     )
     idx = plant.idx
 
@@ -430,7 +435,7 @@ def fig4_feedforward(
     robot = Robot.itd2()
     base = motion.sine("x", 1e-3, 12.0)
     tool = motion.StaticPose(robot.params.tool_home_in_base)
-    plant = PlantConfig(strut_model="distributed", friction=friction, params=true_params, step=5e-4)
+    plant = PlantConfig(friction=friction, params=true_params, step=5e-4)
     configs = {
         "identified": ControllerConfig(feedforward="identified", identified=model),
         "true_plant": ControllerConfig(

@@ -264,7 +264,9 @@ def run_case(case: dict, params: RobotParams | None = None, keep_series: bool = 
     prof = profile(case.get("profile", "device"))
     robot = Robot(params or prof.params())
     ctrl = prof.controller(case["ff"], case.get("omega", COMMON["omega"]))
-    plant = PlantConfig(strut_model=COMMON["plant_struts"], step=COMMON["plant_step"])
+    plant = PlantConfig(
+        chain_options={"strut_model": COMMON["plant_struts"]}, step=COMMON["plant_step"]
+    )
     duration = case.get("duration", DURATIONS[exp])
     base, tool, sensors, settle = _scenario(case, robot, prof, exp, duration)
     out = {"case": dict(case), "transfer": None, "amplitude": None, "status": "ok"}

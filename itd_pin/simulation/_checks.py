@@ -115,7 +115,11 @@ def outside_workspace(exc: ItdError, times: np.ndarray, hand_held: bool) -> Inva
     elif isinstance(exc, AssemblyError):
         why = f"inverse kinematics stopped at a residual of {exc.residual:.3g}"
     else:
-        why = "a strut would lie across its guide (singularity)"
+        why = (  # the ITD II's closed forms name the strut; a chain's closures lose rank
+            "a strut would lie across its guide (singularity)"
+            if exc.strut is not None
+            else "the chain would reach a singular configuration"
+        )
     if not hand_held:
         return InvalidInputError(
             "tool",

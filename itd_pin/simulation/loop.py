@@ -435,7 +435,7 @@ def _settings(run: _Run) -> dict:
         "delay_s": run.base_delay,
         **sens.base.noise(),
         "base_sensing": sens.base.settings() if pl.hand_held else None,
-        "plant_strut_model": pl.config.strut_model,
+        "plant_strut_model": getattr(chain, "strut_model", "distributed"),  # the format's key
         "plant_friction": pl.config.friction is not None,
         "plant_params_differ": _plant_differs(run.robot, pl),
         "seed": run.seed,
@@ -473,14 +473,13 @@ def _warn_limits(result: SimulationResult) -> None:
         return
     units = result.settings.get("actuator_units")  # a chain's; the ITD II's sliders: N, m/s
     f_unit, v_unit = (units["force"], units["speed"]) if units else ("N", "m/s")
-    what = "actuator" if units else "slider"
     force_limit = format_limit(lim["force_limit_N"], f_unit)
     parts = []
     if "force" in lim["violated"]:
         parts.append(f"peak force {lim['max_force_N']:.3g} {f_unit} > limit {force_limit}")
     if "speed" in lim["violated"]:
         parts.append(
-            f"peak {what} speed {lim['max_speed_m_s']:.3g} {v_unit} > limit "
+            f"peak actuator speed {lim['max_speed_m_s']:.3g} {v_unit} > limit "
             f"{format_limit(lim['speed_limit_m_s'], v_unit)}"
         )
     if saturated:

@@ -8,7 +8,9 @@ builds or reads (all importable from :mod:`itd_pin.simulation.plant` too).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -61,10 +63,9 @@ class PlantConfig:
     """How faithful the plant is, and how it integrates.
 
     Attributes:
-        strut_model: which of the robot's models is the plant, read by a robot that
-            builds its chain from the config (the ITD II: ``"distributed"``, real strut
-            inertia, or ``"lumped"``); a :class:`ClosedChain` has one model (the default;
-            another name is refused).
+        strut_model: deprecated: ``chain_options={"strut_model": ...}`` (a
+            DeprecationWarning says so; ``"distributed"``, the old default, forwards
+            nothing: the ITD II's plant is distributed by default).
         friction: actuator friction, or ``None`` for none.
         params: the plant's *true* parameters for such a robot (the ITD II: a perturbed
             copy of the controller's ``RobotParams``); ``None`` uses the robot's. For a
@@ -80,9 +81,13 @@ class PlantConfig:
             order, 4 dynamics evaluations per step) or ``"rk3"`` (Kutta's third order,
             3 evaluations: 25 % cheaper, error ≈ 8e-10 m at a 1 ms step on
             ``benchmarks/bench_plant.py``'s run against ≈ 1e-12 m for ``"rk4"``).
+        chain_options: options of a robot that builds its plant chain from the config
+            (its ``closed_chain(config)`` reads them, :meth:`chain_option`; the ITD II:
+            ``{"strut_model": "lumped"}``, the struts' inertia lumped, or
+            ``"distributed"``, the default); a :class:`ClosedChain` takes none.
     """
 
-    strut_model: str = "distributed"
+    strut_model: str | None = None
     friction: Friction | None = None
     params: object = None
     step: float = 1e-4
@@ -90,14 +95,12 @@ class PlantConfig:
     max_drift: float = 1e-6
     backend: str = "compiled"
     method: str = "rk4"
+    chain_options: Mapping[str, object] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         check_backend(self.backend)
         integrator(self.method)
-        if self.strut_model not in ("distributed", "lumped"):
-            raise InvalidInputError(
-                "strut_model", f"expected 'distributed' or 'lumped', got {self.strut_model!r}"
-            )
+        self._forward_chain_options()
         if finite_real(self.step) is None or not (0 < self.step <= MAX_STEP):
             raise InvalidInputError(
                 "step",
@@ -110,6 +113,34 @@ class PlantConfig:
             value = getattr(self, name)
             if finite_real(value) is None or not value > 0:
                 raise InvalidInputError(name, f"must be a finite number > 0 m, got {value!r}")
+
+    def _forward_chain_options(self) -> None:
+        """``chain_options`` checked and copied, the deprecated ``strut_model`` forwarded
+        into them."""
+        options = self.chain_options
+        if not isinstance(options, Mapping) or not all(isinstance(k, str) for k in options):
+            raise InvalidInputError(
+                "chain_options", f"expected a mapping of option names, got {options!r}"
+            )
+        options = dict(options)
+        if self.strut_model is not None:
+            warnings.warn(
+                "PlantConfig(strut_model=...) is deprecated; use "
+                f"PlantConfig(chain_options={{'strut_model': {self.strut_model!r}}})",
+                DeprecationWarning,
+                stacklevel=4,
+            )
+            if self.strut_model != "distributed":  # the old default: the robot's own
+                if options.get("strut_model", self.strut_model) != self.strut_model:
+                    raise InvalidInputError(
+                        "strut_model", "given twice, differently (use chain_options only)"
+                    )
+                options["strut_model"] = self.strut_model
+        object.__setattr__(self, "chain_options", options)
+
+    def chain_option(self, name: str, default: object = None) -> object:
+        """The chain option ``name`` (:attr:`chain_options`), else ``default``."""
+        return self.chain_options.get(name, default)
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,12 +172,14 @@ class PlantResult:
 
     @property
     def slider_q(self) -> np.ndarray:
-        """``actuator_q`` (deprecated name)."""
+        """``actuator_q`` (deprecated name: a DeprecationWarning says so)."""
+        warnings.warn("PlantResult.slider_q is deprecated; use actuator_q", DeprecationWarning, 2)
         return self.actuator_q
 
     @property
     def slider_v(self) -> np.ndarray:
-        """``actuator_v`` (deprecated name)."""
+        """``actuator_v`` (deprecated name: a DeprecationWarning says so)."""
+        warnings.warn("PlantResult.slider_v is deprecated; use actuator_v", DeprecationWarning, 2)
         return self.actuator_v
 
     @property
@@ -182,11 +215,12 @@ def plant_chain(robot, config: PlantConfig) -> ClosedChain:
                 "a ClosedChain plant takes no params: build the true chain and pass it "
                 "as Plant(true_chain, config)",
             )
-        if config.strut_model != "distributed":
+        if config.chain_options:
             raise InvalidInputError(
-                "strut_model",
-                f"{config.strut_model!r} names one of the ITD II's two models; a ClosedChain "
-                "has one (build the chain of the model you mean)",
+                "chain_options",
+                f"{dict(config.chain_options)} are options of a robot that builds its plant "
+                "chain (the ITD II's strut_model); a ClosedChain is the chain: build the one "
+                "you mean",
             )
         return robot
     provider = getattr(robot, "closed_chain", None)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import json
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -64,12 +65,14 @@ class SimulationResult:
 
     @property
     def slider_q(self) -> np.ndarray:
-        """``actuator_q`` (deprecated name)."""
+        """``actuator_q`` (deprecated name: a DeprecationWarning says so)."""
+        _renamed("SimulationResult.slider_q", "actuator_q")
         return self.actuator_q
 
     @property
     def slider_qd(self) -> np.ndarray:
-        """``actuator_qd`` (deprecated name)."""
+        """``actuator_qd`` (deprecated name: a DeprecationWarning says so)."""
+        _renamed("SimulationResult.slider_qd", "actuator_qd")
         return self.actuator_qd
 
     @property
@@ -334,6 +337,11 @@ class SimulationResult:
         buf = io.StringIO()
         np.savetxt(buf, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
         return write_text_atomic(path, buf.getvalue())
+
+
+def _renamed(old: str, new: str) -> None:
+    """The DeprecationWarning of a renamed attribute, at its reader's line."""
+    warnings.warn(f"{old} is deprecated; use {new}", DeprecationWarning, stacklevel=3)
 
 
 _NPZ_KEYS = {"actuator_q": "slider_q", "actuator_qd": "slider_qd"}

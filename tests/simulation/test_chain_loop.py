@@ -201,8 +201,8 @@ def test_chain_plant_and_controller_refuse_what_they_cannot_do():
     assert Plant(five, PlantConfig(friction=Friction())).friction.viscous.tolist() == [2.0, 2.0]
     with pytest.raises(InvalidInputError, match="params"):
         Plant(five, PlantConfig(params=object()))
-    with pytest.raises(InvalidInputError, match="strut_model"):
-        Plant(five, PlantConfig(strut_model="lumped"))
+    with pytest.raises(InvalidInputError, match="chain_options"):
+        Plant(five, PlantConfig(chain_options={"strut_model": "lumped"}))
     with pytest.raises(InvalidInputError, match="robot"):
         simulate("five-bar", None, motion.StaticPose(), duration=0.01)
     with pytest.raises(InvalidInputError, match="feedforward"):

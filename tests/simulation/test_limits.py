@@ -15,7 +15,7 @@ from itd_pin.exceptions import ActuatorLimitWarning
 from itd_pin.simulation.loop import SimulationResult, simulate
 from itd_pin.simulation.plant import PlantConfig
 
-PLANT = PlantConfig(strut_model="lumped", step=1e-3)
+PLANT = PlantConfig(chain_options={"strut_model": "lumped"}, step=1e-3)
 LIMIT_KEYS = {
     "max_force_N",
     "force_limit_N",

@@ -15,7 +15,9 @@ from itd_pin.control.sensors import ActuatorSensor, BaseSensor, Sensors
 from itd_pin.simulation.loop import SimulationResult, simulate
 from itd_pin.simulation.plant import PlantConfig
 
-IDEAL = PlantConfig(strut_model="lumped", step=1e-3)  # the controller's own model
+IDEAL = PlantConfig(
+    chain_options={"strut_model": "lumped"}, step=1e-3
+)  # the controller's own model
 HOLD = 0.5e-3  # half a sample: compensates the zero-order hold
 
 
@@ -55,7 +57,7 @@ def test_feedforward_rejects_40_db_more_than_pd_at_1_hz(robot):
 def test_without_hold_compensation_the_residual_scales_with_the_sample_time(robot):
     pd = run(robot, X_1HZ, "none").transfer_factor()
     ff_1ms = run(robot, X_1HZ, "closed_form").transfer_factor()
-    fine = PlantConfig(strut_model="lumped", step=5e-4)
+    fine = PlantConfig(chain_options={"strut_model": "lumped"}, step=5e-4)
     ctrl = ControllerConfig(feedforward="closed_form", sample_time=5e-4)
     tool = motion.StaticPose(robot.params.tool_home_in_base)
     ff_half = simulate(robot, X_1HZ, tool, ctrl, Sensors(BaseSensor(delay=0.0)), fine, 2.0)

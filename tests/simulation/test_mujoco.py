@@ -56,7 +56,7 @@ def test_pinocchio_plant_matches_mujoco_over_0_2_s(strut_model):
     def forces(t):
         return static + 0.3 * np.sin(omega * t)
 
-    plant = Plant(robot, PlantConfig(strut_model=strut_model, step=1e-4))
+    plant = Plant(robot, PlantConfig(chain_options={"strut_model": strut_model}, step=1e-4))
     base = motion.StaticPose(base_pose)
     q0, v0 = plant.initial_state(tool0, base.state(0.0))
     ours = plant.simulate(base, lambda t, q, v: forces(t), 0.2, q0, v0, record_every=50)

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from itd_pin import BodyState, InvalidInputError, Robot, StrokeLimitError, motion
+from itd_pin import BodyState, InvalidInputError, Robot, SingularityError, StrokeLimitError, motion
 from itd_pin.robots.itd2.robot import _body_motion
 from itd_pin.simulation.plant import (
     MAX_STEP,
@@ -24,7 +24,7 @@ from tests.conftest import random_motion_pair
 def test_round_trip_inverse_then_forward_dynamics(robot, strut_model):
     """Pinocchio's closed-loop ID forces, fed to the plant, give back the accelerations."""
     rng = np.random.default_rng(21)
-    plant = Plant(robot, PlantConfig(strut_model=strut_model))
+    plant = Plant(robot, PlantConfig(chain_options={"strut_model": strut_model}))
     idx = robot.indices
     worst = 0.0
     for _ in range(30):
@@ -41,7 +41,7 @@ def test_round_trip_inverse_then_forward_dynamics(robot, strut_model):
 def test_closed_form_forces_round_trip_on_the_lumped_plant(robot):
     """The paper's closed-form forces drive the lumped plant along the desired motion."""
     rng = np.random.default_rng(22)
-    plant = Plant(robot, PlantConfig(strut_model="lumped"))
+    plant = Plant(robot, PlantConfig(chain_options={"strut_model": "lumped"}))
     tool, base = random_motion_pair(robot, rng)
     q, v, a = robot.state(tool, base, "lumped")
     forces = robot.actuator_forces(tool, base, "closed_form").total
@@ -185,8 +185,12 @@ def test_nan_base_trajectory_is_reported(robot):
 
 
 def test_plant_config_validation(robot):
-    with pytest.raises(InvalidInputError, match="strut_model"):
-        PlantConfig(strut_model="rubber")
+    with pytest.raises(InvalidInputError, match="strut_model"):  # the ITD's hook refuses it
+        Plant(robot, PlantConfig(chain_options={"strut_model": "rubber"}))
+    with pytest.raises(InvalidInputError, match=r"chain_options.*strut_model only"):
+        Plant(robot, PlantConfig(chain_options={"struts": "lumped"}))
+    with pytest.raises(InvalidInputError, match="chain_options"):
+        PlantConfig(chain_options=["lumped"])
     with pytest.raises(InvalidInputError, match=">= 0"):
         Friction(viscous=-np.ones(6))
     plant = Plant(robot)
@@ -222,3 +226,56 @@ def test_plant_argument_validation(robot):
     for bad in ({"projection_tol": -1.0}, {"max_drift": np.nan}, {"step": "fast"}):
         with pytest.raises(InvalidInputError):
             PlantConfig(**bad)
+
+
+def test_the_strut_model_is_an_option_of_the_itds_plant_hook(robot):
+    """The strut model reaches the ITD II's closed_chain(config) as a chain option (the
+    generic PlantConfig names no ITD model); PlantConfig(strut_model=...) still works, a
+    deprecated alias that forwards (its old default "distributed" forwards nothing: the
+    hook's own default), and the run's record names the plant chain's model."""
+    lumped = Plant(robot, PlantConfig(chain_options={"strut_model": "lumped"}))
+    assert lumped.chain is robot.chain("lumped")
+    assert Plant(robot).chain is robot.chain("distributed")
+    with pytest.warns(DeprecationWarning, match=r"chain_options=\{'strut_model': 'lumped'\}"):
+        old = PlantConfig(strut_model="lumped", step=1e-3)
+    assert (
+        old.chain_options == {"strut_model": "lumped"}
+        and old.chain_option("strut_model") == "lumped"
+    )
+    assert Plant(robot, old).chain is robot.chain("lumped")
+    with pytest.warns(DeprecationWarning):
+        default = PlantConfig(strut_model="distributed")
+    assert default.chain_options == {} and Plant(robot, default).chain is robot.chain()
+    with pytest.warns(DeprecationWarning), pytest.raises(InvalidInputError, match="twice"):
+        PlantConfig(strut_model="lumped", chain_options={"strut_model": "distributed"})
+    from itd_pin.simulation.loop import simulate
+
+    run = simulate(
+        robot, motion.StaticPose(), motion.StaticPose(robot.params.tool_home_in_base),
+        plant=PlantConfig(chain_options={"strut_model": "lumped"}, step=1e-3), duration=0.005,
+    )  # fmt: skip
+    assert run.settings["plant_strut_model"] == "lumped"
+
+
+def test_slider_names_are_deprecated_aliases(robot):
+    """PlantResult.slider_q/slider_v and SimulationResult.slider_q/slider_qd are the
+    actuator-named series, each read with a DeprecationWarning naming the new name."""
+    from itd_pin.simulation import _checks
+    from itd_pin.simulation.loop import simulate
+
+    plant = Plant(robot, PlantConfig(step=1e-3))
+    base = motion.StaticPose()
+    q0, v0 = plant.initial_state(BodyState.at_rest(robot.params.tool_home_in_base), base.state(0))
+    res = plant.simulate(base, np.zeros(6), 0.003, q0, v0)
+    run = simulate(robot, base, motion.StaticPose(robot.params.tool_home_in_base), duration=0.003)
+    for result, old, new in (
+        (res, "slider_q", "actuator_q"),
+        (res, "slider_v", "actuator_v"),
+        (run, "slider_q", "actuator_q"),
+        (run, "slider_qd", "actuator_qd"),
+    ):
+        with pytest.warns(DeprecationWarning, match=f"{old} is deprecated; use {new}"):
+            assert getattr(result, old) is getattr(result, new)
+    # a chain's singular configuration is not called a strut's (the ITD's closed forms name one)
+    exc = _checks.outside_workspace(SingularityError("rank lost"), np.zeros(3), False)
+    assert "singular configuration" in str(exc) and "strut" not in str(exc)

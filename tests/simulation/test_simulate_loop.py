@@ -97,7 +97,7 @@ def _case(robot, name: str):
         return PlantConfig(step=1e-3), ControllerConfig(), Sensors(BaseSensor(1e-3)), False
     if name == "substeps_saturated":  # 4 plant steps per sample, 3.5 N motors, lumped
         weak = dataclasses.replace(robot.params, actuator_force_limit=3.5)
-        plant = PlantConfig(strut_model="lumped", step=2.5e-4, params=weak)
+        plant = PlantConfig(chain_options={"strut_model": "lumped"}, step=2.5e-4, params=weak)
         ctrl = ControllerConfig(feedforward="none", omega=40.0)
         return plant, ctrl, Sensors(BaseSensor.paper(1e-3)), True
     # noisy quantised encoders: sample by sample from Python ("native" falls back)
@@ -130,9 +130,10 @@ def test_a_singularity_is_reported_at_the_same_state(robot, monkeypatch, every):
     state in the middle of a block of the default size, and after many small blocks)."""
     monkeypatch.setattr(loop, "CHECK_EVERY", every)
     ctrl = ControllerConfig(feedforward="none", omega=5.0)
+    plant = PlantConfig(chain_options={"strut_model": "lumped"}, step=1e-3)
     out = runs(
         monkeypatch, robot, motion.sine("x", 20e-3, 1.0), tool_at_home(robot), ctrl,
-        Sensors(BaseSensor(0.0)), PlantConfig(strut_model="lumped", step=1e-3), 2.0,
+        Sensors(BaseSensor(0.0)), plant, 2.0,
     )  # fmt: skip
     for mode in ("native", "compiled"):
         assert_same_error(out[mode], out["stepwise"], SingularityError)
@@ -144,7 +145,7 @@ def test_a_stroke_end_is_reported_at_the_same_sample(robot, monkeypatch):
     the pure PD lets the 1 mm disturbance push one past it."""
     p = robot.params
     short = dataclasses.replace(p, stroke_min=np.full(6, -2e-4), stroke_max=np.full(6, 2e-4))
-    plant = PlantConfig(strut_model="lumped", step=1e-3, params=short)
+    plant = PlantConfig(chain_options={"strut_model": "lumped"}, step=1e-3, params=short)
     ctrl = ControllerConfig(feedforward="none")
     out = runs(
         monkeypatch, robot, motion.sine("x", 1e-3, 12.0), tool_at_home(robot), ctrl,
@@ -158,7 +159,7 @@ def test_a_stroke_end_is_reported_at_the_same_sample(robot, monkeypatch):
 def test_a_failed_step_is_reported_at_the_same_time(robot, monkeypatch):
     """A drift limit no step meets: the compiled loop checks the states before it, then
     raises the stepwise loop's IntegrationError (same time, same message)."""
-    plant = PlantConfig(strut_model="lumped", step=1e-3, max_drift=1e-13)
+    plant = PlantConfig(chain_options={"strut_model": "lumped"}, step=1e-3, max_drift=1e-13)
     out = runs(
         monkeypatch, robot, motion.sine("x", 1e-3, 12.0), tool_at_home(robot),
         ControllerConfig(), Sensors(BaseSensor(0.0)), plant, 0.1,

@@ -156,9 +156,20 @@ class Robot:
 
     def closed_chain(self, config: PlantConfig | None = None) -> ItdChain:
         """The plant's chain for a :class:`~itd_pin.simulation.plant.PlantConfig` (the
-        protocol of :class:`~itd_pin.simulation.plant.Plant`): :meth:`chain` of its strut
-        model, of a robot with the config's true ``params`` when they differ."""
-        strut_model = "distributed" if config is None else config.strut_model
+        protocol of :class:`~itd_pin.simulation.plant.Plant`): :meth:`chain` of the strut
+        model its ``chain_options`` name (``{"strut_model": "lumped"}``; default
+        ``"distributed"``), of a robot with the config's true ``params`` when they differ.
+
+        Raises:
+            InvalidInputError: an option other than ``strut_model``, or an unknown model.
+        """
+        options = {} if config is None else config.chain_options
+        if set(options) - {"strut_model"}:
+            raise InvalidInputError(
+                "chain_options",
+                f"the ITD II's plant takes strut_model only, got {sorted(options)}",
+            )
+        strut_model = options.get("strut_model", "distributed")
         params = None if config is None else config.params
         robot = self
         if params is not None and params != self.params:
