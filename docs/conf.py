@@ -2,8 +2,9 @@
 
 ``sphinx-build -nW docs OUT`` (nitpicky, warnings as errors) runs offline: no intersphinx;
 third-party and standard-library names in signatures are ignored by name below (never our
-own). The notebooks (``docs/notebooks`` links to ``notebooks/``) are rendered from their
-committed cells by myst-nb, never executed. The API pages use two directives defined here:
+own). The notebooks (``docs/notebooks`` links to ``notebooks/``) are rendered by myst-nb from
+their committed outputs, never executed here (``tests/test_notebooks.py`` executes them and
+compares the outputs with the committed ones). The API pages use two directives defined here:
 
 * ``itd-modules PACKAGE``: the package's docstring, then every public module under it (found
   by walking the package, so a module that moves or appears is documented where it lands),
@@ -55,7 +56,8 @@ exclude_patterns = [
 html_theme = "alabaster"
 html_title = "itd-pin"
 
-# MyST for docs/*.md; the notebooks from their committed cells only
+# MyST for docs/*.md; the notebooks from their committed outputs (the suite runs them once,
+# in tests/test_notebooks.py, not here)
 myst_heading_anchors = 3
 myst_enable_extensions = ["dollarmath"]
 nb_execution_mode = "off"

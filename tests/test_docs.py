@@ -1,12 +1,15 @@
 """The docs: numbers they quote equal what the code measures now, and the Sphinx site
-(docs/conf.py) builds without a warning."""
+(docs/conf.py) builds without a warning and shows the notebooks' committed outputs."""
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
+from html import escape
 from pathlib import Path
 
+import nbformat
 import numpy as np
 import pytest
 
@@ -54,9 +57,29 @@ def test_docs_site_builds_without_a_warning(tmp_path):
     top = (html / "api" / "itd_pin.html").read_text(encoding="utf-8")
     for name in (n for n in itd_pin.__all__ if not n.startswith("__")):
         assert f'<span class="pre">{name}</span></code></a>' in top, f"itd_pin.{name} is not linked"
-    for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
-        page = (html / "notebooks" / f"{nb.stem}.html").read_text(encoding="utf-8")
-        assert "cell_input" in page and "cell_output" not in page  # rendered, not executed
+    for path in sorted((ROOT / "notebooks").glob("*.ipynb")):
+        page = (html / "notebooks" / f"{path.stem}.html").read_text(encoding="utf-8")
+        _assert_shows_committed_outputs(nbformat.read(path, as_version=4), page, path.name)
+    kinematics = (html / "notebooks" / "kinematics.html").read_text(encoding="utf-8")
+    assert "<pre><span></span>reachable: True, stroke margin " in kinematics
+
+
+def _assert_shows_committed_outputs(nb, page: str, name: str) -> None:
+    """A notebook's page shows its committed outputs (never executed by the build: conf.py's
+    ``nb_execution_mode = "off"``): every printed text verbatim, every figure as an image,
+    and no loopback URL (the meshcat viewer is committed as its text note only)."""
+    assert "cell_input" in page, name
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    texts = [o.text for o in outputs if o.output_type == "stream"]
+    texts += [o.data["text/plain"] for o in outputs if set(o.get("data", {})) == {"text/plain"}]
+    assert texts, f"{name} has no committed output"
+    for text in texts:
+        assert f"<pre><span></span>{escape(text, quote=False)}" in page, (name, text)
+    figures = sum("image/png" in o.get("data", {}) for o in outputs)
+    assert (
+        len(re.findall(r'<img alt="[^"]*" src="\.\./_images/[0-9a-f]{64}\.png"', page)) == figures
+    )
+    assert "127.0.0.1" not in page and "localhost" not in page, name
 
 
 def test_loops_doc_example_runs(monkeypatch):
