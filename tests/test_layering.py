@@ -1,14 +1,40 @@
-"""The layering (docs/LOOPS.md): the generic closed-chain core imports nothing of the ITD II,
-and the package's import graph has no cycle.
+"""The layering (docs/LOOPS.md): every module of the package sits in one of four layers,
+no import runs up the order, and the package's import graph has no cycle.
 
-Every module's imports are read with ``ast`` (module level and inside functions,
-``import x`` and ``from x import y``, relative imports resolved), so a lazy import
-inside a function counts like any other; and importing every generic module at once (in
-a fresh interpreter) loads no module of the ITD layer, so nothing reaches it indirectly.
-The whole package's graph (an edge per import of a package module, ``from a import b``
-pointing at ``a.b`` when that is a module, else at ``a``) is searched for strongly
-connected components (Tarjan): a cycle hidden behind a function-level import is still a
-cycle.
+The layers, by rule (:func:`layer`), so that no module escapes:
+
+* ``face`` — the package root ``itd_pin/__init__.py``: the public face, which imports
+  lazily (PEP 562) from every layer below it;
+* ``top`` — experiments and presentation: ``experiments/``, ``cli/``, ``plots.py``,
+  ``summary.py``;
+* ``robot`` — ``itd_pin/robots/`` (the ITD II, its plug-ins into the generic stack);
+* ``core`` — every other module, whatever its name (``model/``, ``dynamics/``,
+  ``simulation/``, ``control/``, ``estimation/``, ``description/``, ``motion/``,
+  ``analysis/`` and ``identification/`` — the robot layer hands them its hooks, so they
+  sit below it —, ``state.py``, ``compiled.py``, ``viz.py``, ``registry.py``, the private
+  helpers, and any module added later).
+
+Every module's imports are read with ``ast`` (module level, inside functions and under
+``if TYPE_CHECKING:``; ``import x`` and ``from x import y``; relative imports resolved),
+and a lazy import written as a string (a ``_LAZY`` map's ``"itd_pin.x.y"``, an
+``importlib.import_module("itd_pin.x")``: any string constant that is not a docstring and
+names a module below the root) is an edge like any other. A name taken from a package
+with a ``_LAZY`` map (``from itd_pin import Robot``) is an edge to the module defining it;
+the face's ``__version__`` reads the package metadata and is no edge.
+
+Which edges count for what:
+
+* the layer order counts every edge, ``if TYPE_CHECKING:`` ones included: a type-only
+  import upward is still a layering breach (the core must not name the robot's types);
+* the cycle search counts the edges that run (module level, in functions, lazy strings),
+  not the ``if TYPE_CHECKING:`` ones: those create no import cycle, and within a layer a
+  module may name the type of a module that imports it (``robots/itd2/inverse.py``
+  annotating ``robot: Robot``). Across layers such a cycle needs an upward edge, which
+  the layer order refuses.
+
+The whole graph (an edge per import of a package module, ``from a import b`` pointing at
+``a.b`` when that is a module, else at ``a``) is searched for strongly connected
+components (Tarjan): a cycle hidden behind a function-level import is still a cycle.
 """
 
 from __future__ import annotations
@@ -24,9 +50,40 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "itd_pin"
 
+FACE = "itd_pin"
+"""The public face: the package root."""
+
 ROBOT_PACKAGE = "itd_pin.robots"
 """The robot-specific layer: ``itd_pin/robots/`` (the ITD II's parameters, URDF generator,
 closed forms, its ``Robot`` and its plug-ins into the generic stack)."""
+
+TOP_LAYER = ("itd_pin.experiments", "itd_pin.cli", "itd_pin.plots", "itd_pin.summary")
+"""Experiments and presentation: neither the core nor the robot layer imports them."""
+
+LAYERS = ("core", "robot", "top", "face")
+"""The layers from the bottom up: a module imports only from its own layer or below."""
+
+
+def _within(module: str, package: str) -> bool:
+    return module == package or module.startswith(package + ".")
+
+
+def layer(module: str) -> str:
+    """The layer of a module of the package, by its name alone (see the module docstring).
+
+    Raises:
+        ValueError: ``module`` is not a module of ``itd_pin``.
+    """
+    if module == FACE:
+        return "face"
+    if not module.startswith(FACE + "."):
+        raise ValueError(f"{module!r} is not a module of {FACE}: no layer")
+    if _within(module, ROBOT_PACKAGE):
+        return "robot"
+    if any(_within(module, top) for top in TOP_LAYER):
+        return "top"
+    return "core"
+
 
 ITD_LAYER = {
     ROBOT_PACKAGE + "." + ".".join(f.relative_to(PACKAGE / "robots").with_suffix("").parts)
@@ -34,36 +91,6 @@ ITD_LAYER = {
     if f.name != "__init__.py"
 } | {ROBOT_PACKAGE, ROBOT_PACKAGE + ".itd2"}
 """Every module of the robot layer (and its packages)."""
-
-TOP_LAYER = ("itd_pin.experiments", "itd_pin.cli", "itd_pin.plots", "itd_pin.summary")
-"""Experiments and presentation: neither the core nor the robot layer imports them."""
-
-
-GENERIC = (
-    "itd_pin/model/",
-    "itd_pin/simulation/",
-    "itd_pin/description/chain_mjcf.py",
-    "itd_pin/description/examples/",
-    "itd_pin/description/urdf_writer.py",
-    "itd_pin/viz.py",
-    "itd_pin/chain_summary.py",
-    "itd_pin/control/",
-    "itd_pin/estimation/",
-    "itd_pin/identification/",
-    "itd_pin/analysis/",
-    "itd_pin/dynamics/closed_loop.py",
-    "itd_pin/state.py",
-    "itd_pin/motion/",
-    "itd_pin/compiled.py",
-    "itd_pin/exceptions.py",
-    "itd_pin/_validation.py",
-    "itd_pin/_io.py",
-    "itd_pin/_provenance.py",
-    "itd_pin/registry.py",
-)
-"""The generic core: the closed chain, its plant (Pinocchio and MuJoCo), controller, loop,
-estimator, identification (the robot layer registers its hooks), the loop's linearisation
-(its robot a protocol), the robot registry, the MJCF export and the viewer."""
 
 
 def _module_name(path: Path) -> str:
@@ -95,22 +122,42 @@ def imports(path: Path) -> set[str]:
     return out
 
 
-def _generic_files() -> list[Path]:
-    files = []
-    for entry in GENERIC:
-        target = PACKAGE.parent / entry
-        files.extend(sorted(target.rglob("*.py")) if entry.endswith("/") else [target])
-    return files
+def _package_files() -> list[Path]:
+    return sorted(PACKAGE.rglob("*.py"))
 
 
-def test_the_generic_list_names_existing_files():
-    files = _generic_files()
-    assert all(f.is_file() for f in files), [str(f) for f in files if not f.is_file()]
-    assert len(files) >= 20
+def _core_files() -> list[Path]:
+    return [f for f in _package_files() if layer(_module_name(f)) == "core"]
 
 
-@pytest.mark.parametrize("path", _generic_files(), ids=lambda p: str(p.relative_to(PACKAGE.parent)))
-def test_generic_module_imports_nothing_of_the_itd(path):
+def test_every_module_has_a_layer():
+    """The rule places every module: each ``.py`` file lies in a package (every folder
+    down to it has an ``__init__.py``, so it has a dotted name), and :func:`layer` places
+    that name; the rule refuses a name outside the package."""
+    files = _package_files()
+    unplaced = [
+        str(f.relative_to(PACKAGE.parent))
+        for f in files
+        if not all(
+            (d / "__init__.py").is_file()
+            for d in [f.parent, *f.parent.parents][: len(f.relative_to(PACKAGE).parts)]
+        )
+    ]
+    assert not unplaced, f"modules in a folder without __init__.py (no layer): {unplaced}"
+    placed = {_module_name(f): layer(_module_name(f)) for f in files}
+    assert set(placed.values()) == set(LAYERS)
+    assert placed["itd_pin"] == "face"
+    for name in ("itd_pin.dynamics.forces", "itd_pin._meshcat_server", "itd_pin.description"):
+        assert placed[name] == "core", name
+    assert placed["itd_pin.robots.itd2.robot"] == "robot"
+    assert placed["itd_pin.experiments.paper"] == placed["itd_pin.cli.simulate"] == "top"
+    assert len([n for n, where in placed.items() if where == "core"]) >= 80
+    with pytest.raises(ValueError, match="no layer"):
+        layer("itd_pinx.model")
+
+
+@pytest.mark.parametrize("path", _core_files(), ids=lambda p: str(p.relative_to(PACKAGE.parent)))
+def test_core_module_imports_nothing_of_the_itd(path):
     found = imports(path)
     bad = sorted(n for n in found if n in ITD_LAYER or n.startswith(ROBOT_PACKAGE + "."))
     assert not bad, f"{path.relative_to(PACKAGE.parent)} imports the ITD layer: {bad}"
@@ -122,7 +169,7 @@ def test_generic_module_imports_nothing_of_the_itd(path):
 def test_importing_the_generic_core_loads_nothing_of_the_itd():
     """Indirect imports too: a generic module importing another generic module that
     imports the ITD layer at module level would load it here."""
-    names = [_module_name(f) for f in _generic_files()]
+    names = [_module_name(f) for f in _core_files()]
     code = (
         "import importlib, sys\n"
         f"for name in {names!r}:\n"
@@ -223,43 +270,129 @@ def _declared_extensions(cmake: Path) -> list[str]:
     return [f"{dest.replace('/', '.')}.{target}" for target, dest in found]
 
 
-def import_graph(package: Path = PACKAGE) -> dict[str, dict[str, int]]:
+def _is_type_checking(test: ast.expr) -> bool:
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+    )
+
+
+def _walk(tree: ast.AST):
+    """``(node, type_only)`` for every node: ``type_only`` inside an ``if TYPE_CHECKING:``
+    body (not its ``else``)."""
+    todo = [(tree, False)]
+    while todo:
+        node, type_only = todo.pop()
+        yield node, type_only
+        if isinstance(node, ast.If) and _is_type_checking(node.test):
+            todo += [(c, True) for c in node.body]
+            todo += [(c, type_only) for c in node.orelse]
+        else:
+            todo += [(c, type_only) for c in ast.iter_child_nodes(node)]
+
+
+def _lazy_map(path: Path | None) -> dict[str, str]:
+    """A package's ``_LAZY = {"Name": "itd_pin.module", ...}`` (PEP 562), if it has one."""
+    if path is None or path.name != "__init__.py":
+        return {}
+    for node in ast.parse(path.read_text(encoding="utf-8")).body:
+        if (
+            isinstance(node, ast.Assign)
+            and any(isinstance(t, ast.Name) and t.id == "_LAZY" for t in node.targets)
+            and isinstance(node.value, ast.Dict)
+        ):
+            return {
+                k.value: v.value
+                for k, v in zip(node.value.keys, node.value.values, strict=True)
+                if isinstance(k, ast.Constant) and isinstance(v, ast.Constant)
+            }
+    return {}
+
+
+def _edges(module: str, path: Path, modules: dict) -> dict[str, tuple[int, bool]]:
+    """``{imported package module: (line, type_only)}`` of one module (an edge found both
+    under ``if TYPE_CHECKING:`` and elsewhere runs: not type only)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    anchor = module if path.name == "__init__.py" else module.rsplit(".", 1)[0]
+    docstrings = {
+        id(node.value)
+        for node, _ in _walk(tree)
+        if isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant)
+    }
+    attributes: dict[str, set[str]] = {}
+    for node, _ in _walk(tree):
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name):
+            attributes.setdefault(node.value.id, set()).add(node.attr)
+
+    def resolve(base: str, name: str) -> str | None:
+        """What ``from base import name`` (or ``base.name``) reaches."""
+        if f"{base}.{name}" in modules:
+            return f"{base}.{name}"
+        lazy = _lazy_map(modules.get(base))
+        if name in lazy:
+            return lazy[name]
+        if base == FACE and name == "__version__":
+            return None  # read from the package metadata: imports nothing
+        return base
+
+    targets: dict[str, tuple[int, bool]] = {}
+    for node, type_only in _walk(tree):
+        found: list[str | None] = []
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                used = (
+                    attributes.get(alias.asname or alias.name, set())
+                    if (alias.asname or "." not in alias.name)
+                    else set()
+                )
+                lazy = _lazy_map(modules.get(alias.name))
+                if lazy and used:
+                    found += [resolve(alias.name, attr) for attr in sorted(used)]
+                else:
+                    found.append(alias.name)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = anchor.split(".")
+                parts = parts[: len(parts) - (node.level - 1)]
+                base = ".".join([*parts, base] if base else parts)
+            found = [resolve(base, alias.name) for alias in node.names]
+        elif (
+            isinstance(node, ast.Constant)
+            and isinstance(node.value, str)
+            and id(node) not in docstrings
+            and node.value in modules
+            and "." in node.value  # a module's dotted name, not the word itd_pin
+        ):
+            found = [node.value]  # a lazy import by name
+        for name in found:
+            while name and name not in modules:  # ``import a.b`` of a name: ``a``
+                name = name.rpartition(".")[0]
+            if name and name != module and modules.get(name) is not None:
+                line, was_type_only = targets.get(name, (node.lineno, True))
+                targets[name] = (min(line, node.lineno), was_type_only and type_only)
+    return targets
+
+
+def import_graph(package: Path = PACKAGE, type_checking: bool = False) -> dict[str, dict[str, int]]:
     """``{module: {imported package module: line}}`` over every module of ``package``.
 
     ``from a import b`` is an edge to ``a.b`` when that is a module (or a compiled
-    extension), else to ``a`` (``b`` is a name defined there); ``import a.b.c`` is an
-    edge to ``a.b.c``. The parent packages that Python imports on the way are not
-    edges (else every package ``__init__`` that re-exports would close a cycle).
+    extension), else to the module ``a``'s ``_LAZY`` map names for ``b``, else to ``a``
+    (``b`` is a name defined there); ``import a.b.c`` is an edge to ``a.b.c``; a string
+    naming a module is an edge to it. The parent packages that Python imports on the way
+    are not edges (else every package ``__init__`` that re-exports would close a cycle).
+    The edges under ``if TYPE_CHECKING:`` are in the graph only with ``type_checking``.
     """
     modules = _package_modules(package)
-    graph: dict[str, dict[str, int]] = {}
-    for module, path in modules.items():
-        if path is None:
-            continue
-        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-        anchor = module if path.name == "__init__.py" else module.rsplit(".", 1)[0]
-        targets: dict[str, int] = {}
-        for node in ast.walk(tree):
-            found = []
-            if isinstance(node, ast.Import):
-                found = [alias.name for alias in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                base = node.module or ""
-                if node.level:
-                    parts = anchor.split(".")
-                    parts = parts[: len(parts) - (node.level - 1)]
-                    base = ".".join([*parts, base] if base else parts)
-                found = [
-                    f"{base}.{alias.name}" if f"{base}.{alias.name}" in modules else base
-                    for alias in node.names
-                ]
-            for name in found:
-                while name and name not in modules:  # ``import a.b`` of a name: ``a``
-                    name = name.rpartition(".")[0]
-                if name and name != module and modules.get(name) is not None:
-                    targets.setdefault(name, node.lineno)
-        graph[module] = targets
-    return graph
+    return {
+        module: {
+            name: line
+            for name, (line, type_only) in _edges(module, path, modules).items()
+            if type_checking or not type_only
+        }
+        for module, path in modules.items()
+        if path is not None
+    }
 
 
 def cycles(graph: dict[str, dict[str, int]]) -> list[list[str]]:
@@ -346,3 +479,56 @@ def test_the_cycle_finder_sees_a_planted_cycle(tmp_path):
     (pkg / "core" / "b.py").write_text("X = 2\n")
     (pkg / "core" / "f.py").write_text("def g():\n    from itd_pin import core\n")
     assert cycles(import_graph(pkg)) == []
+
+
+def upward(graph: dict[str, dict[str, int]]) -> list[str]:
+    """Every edge that runs up the layers (``a -> b (line)``, ``a`` below ``b``)."""
+    rank = {name: LAYERS.index(name) for name in LAYERS}
+    return [
+        f"{a} ({layer(a)}) -> {b} ({layer(b)}) (line {line})"
+        for a in sorted(graph)
+        for b, line in sorted(graph[a].items())
+        if rank[layer(b)] > rank[layer(a)]
+    ]
+
+
+def test_no_import_runs_up_the_layers():
+    """Core < robot < top < face, every edge counted (in functions, lazy by name, under
+    ``if TYPE_CHECKING:``): nothing imports the face, the top layer takes the ITD's
+    ``Robot`` from the module that defines it (the face's shortcut resolved)."""
+    graph = import_graph(type_checking=True)
+    assert not upward(graph), "imports up the layers: " + " | ".join(upward(graph))
+    assert not [a for a, targets in graph.items() if FACE in targets]
+    assert "itd_pin.robots.itd2.robot" in graph["itd_pin.experiments.identification"]
+    assert "itd_pin.simulation.loop" in graph[FACE]  # its _LAZY map, read
+
+
+def test_the_layer_rules_see_planted_breaches(tmp_path):
+    """A module in no listed place is core; a type-only import upward is a breach; a
+    type-only cycle within a layer is not an import cycle (a running one is); a lazy map,
+    a name taken through it and ``__version__`` resolve as documented."""
+    pkg = tmp_path / "itd_pin"
+    for folder in ("", "robots", "experiments"):
+        (pkg / folder).mkdir(parents=True, exist_ok=True)
+        (pkg / folder / "__init__.py").write_text("")
+    (pkg / "__init__.py").write_text('_LAZY = {"Robot": "itd_pin.robots.r"}\n')
+    (pkg / "new_module.py").write_text(
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from itd_pin.robots.r import R\n"
+    )
+    (pkg / "robots" / "r.py").write_text("from itd_pin.robots import s\n")
+    (pkg / "robots" / "s.py").write_text(
+        "import typing\nif typing.TYPE_CHECKING:\n    from itd_pin.robots.r import R\n"
+    )
+    (pkg / "experiments" / "e.py").write_text(
+        "import itd_pin\nfrom itd_pin import Robot\nV = itd_pin.__version__\n"
+    )
+    (pkg / "_lazy.py").write_text('"""itd_pin.experiments.e"""\nM = {"x": "itd_pin.new_module"}\n')
+    graph = import_graph(pkg, type_checking=True)
+    assert upward(graph) == ["itd_pin.new_module (core) -> itd_pin.robots.r (robot) (line 3)"]
+    assert graph["itd_pin.experiments.e"] == {"itd_pin.robots.r": 2}
+    assert graph["itd_pin._lazy"] == {"itd_pin.new_module": 2}  # the docstring is no edge
+    assert graph[FACE] == {"itd_pin.robots.r": 1}
+    assert cycles(graph) == [["itd_pin.robots.r", "itd_pin.robots.s"]]
+    assert cycles(import_graph(pkg)) == []
+    (pkg / "robots" / "s.py").write_text("def f():\n    from itd_pin.robots.r import R\n")
+    assert cycles(import_graph(pkg)) == [["itd_pin.robots.r", "itd_pin.robots.s"]]
