@@ -6,7 +6,7 @@ Medians and minima of repeated runs; the UR5 RNEA from example-robot-data is
 timed in the same run as a scale reference (absolute times on shared machines
 are noisy; the load average is recorded). Also reports how far the distributed
 strut model is from the lumped one. The closed form runs in the compiled kernel
-(``src/closed_form.cpp``); batches of at least ``PARALLEL_THRESHOLD`` use every
+(``src/itd2/closed_form.cpp``); batches of at least ``PARALLEL_THRESHOLD`` use every
 core, and the 1e5 batch is also timed on one thread.
 Targets (issue 12, 2-core machine): closed form <= 0.35 us/sample in a batch of
 1e5 with both cores, <= 10 us per single call, the 1000-sample batch as fast per

@@ -27,7 +27,7 @@ if the plant has it, enters through its slope at rest (viscous plus
 static equilibrium under the controller (the pose where the PD force plus the
 controller's gravity feed-forward holds the *plant*), found by a fixed-point
 iteration; it differs from the desired pose by the static error of a wrong
-gravity model. ``tests/test_frequency.py`` checks every matrix against
+gravity model. ``tests/analysis/test_frequency.py`` checks every matrix against
 central differences of :meth:`~itd_pin.simulation.plant.Plant.acceleration`.
 
 **Controller.** :mod:`itd_pin.analysis.linear_controller` (re-exported here).

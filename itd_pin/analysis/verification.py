@@ -3,7 +3,7 @@
 One case: a small sinusoid of the base on one axis, the loop run by
 :func:`~itd_pin.simulation.loop.simulate` long enough to settle plus whole
 periods, the transfer factor fitted, compared with :func:`frequency_response`.
-Used by ``tests/test_frequency.py`` (a subset) and ``benchmarks/verify_frequency.py``
+Used by ``tests/analysis/test_frequency.py`` (a subset) and ``benchmarks/verify_frequency.py``
 (the whole grid, JSON in ``benchmarks/results/verify_frequency.json``).
 """
 

@@ -85,7 +85,7 @@ r"""Stability limit of Ω·T for the sampled servo: the critically damped PD
 :math:`M_q(\Omega^2 e + 2\Omega\dot e)` acting through a zero-order hold on the actuator mass
 (a double integrator) has the closed-loop characteristic polynomial
 :math:`z^2 - (2 - 2x - x^2/2) z + (1 - 2x + x^2/2)`, :math:`x = \Omega T`, whose root reaches
-:math:`z = -1` at :math:`x = 1` (``tests/test_limits.py`` checks it against scipy's ZOH
+:math:`z = -1` at :math:`x = 1` (``tests/simulation/test_limits.py`` checks it against scipy's ZOH
 discretisation). The plant's inertia is not exactly the model's, so a real loop diverges a little
 earlier (Ω·T = 0.99 does, with the default robot)."""
 

@@ -120,7 +120,7 @@ no rotation. `u` is the tool-in-base displacement (tool space, base axes),
   `T_s/2` unless `hold="compensated"`), and inside the loop the PD force lags too:
   `S = s² / (s² + (2Ωs + Ω²) e^{−s T_s/2})` (`sensitivity`, `path_lags`).
 
-What follows from it (each tested against `simulate()` within 15 %, `tests/test_timing.py`):
+What follows from it (each tested against `simulate()` within 15 %, `tests/experiments/test_timing.py`):
 
 1. **PD transfer** (undelayed reference, exact gravity): `μ ω²/(ω² + Ω²)`
    (`pd_transfer`). At Ω = 60 1/s that is 0.61 μ at 12 Hz and 0.0109 μ at 1 Hz: the

@@ -2,7 +2,7 @@
 
 Everything written here is generated from the results JSON, so that the
 documents that quote numbers cannot drift from the command that produced them
-(``tests/test_reproduce.py`` checks the committed copies).
+(``tests/experiments/test_reproduce.py`` checks the committed copies).
 """
 
 from __future__ import annotations

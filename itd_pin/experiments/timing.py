@@ -23,7 +23,7 @@ sample to every force it holds (:func:`path_lags`) and, inside the servo loop,
 the lag :math:`e^{-sT_s/2}` on the PD force (:func:`sensitivity`).
 
 Each estimate is tested against :func:`itd_pin.simulation.loop.simulate`
-(``tests/test_timing.py``) where its assumptions hold: small amplitude, the
+(``tests/experiments/test_timing.py``) where its assumptions hold: small amplitude, the
 controller's own model as the plant.
 """
 

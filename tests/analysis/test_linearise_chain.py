@@ -28,7 +28,7 @@ from itd_pin.model.chain import ClosedChain
 from itd_pin.simulation.plant import Friction, Plant, PlantConfig
 
 TOLERANCE_DB = 0.02
-"""The bound of ``tests/test_frequency.py``'s ITD II cases, for the same reason: the linear
+"""The bound of ``tests/analysis/test_frequency.py``'s ITD II cases, for the same reason: the linear
 model reaches ~1e-5 dB of the simulation here, and a looser bound would pass a model that
 forgot the hold's half-sample lag (~0.2-0.4 dB); dropping the feed-forward from the linear
 model moves the ``rz`` case by ~5 dB."""

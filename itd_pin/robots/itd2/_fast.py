@@ -6,7 +6,7 @@ is the reference; the kernel (``src/itd2/closed_form.cpp`` in the ITD's own
 extension module :mod:`itd_pin.robots.itd2._kernels`; plain C++ loops, no
 fast-math) computes the same forces and components sample by sample in one
 fused pass, with the same arithmetic in the same order, and is checked against
-it to 1e-14 in ``tests/test_fast.py``. Large batches are split over the
+it to 1e-14 in ``tests/robots/itd2/test_fast.py``. Large batches are split over the
 machine's cores with threads created and joined within the call (no thread
 pool outlives it, so a process may fork at any time). Equation numbers refer
 to the paper; see ``docs/MODEL.md``.
@@ -178,7 +178,8 @@ def closed_form_references(params, pack: np.ndarray, tool, base):
     """A controller's references in one compiled pass: ``(q (N, 6) [m], qd (N, 6) [m/s],
     M_q (N, 6, 6) [kg])``, eqs. (1)–(7) and the lumped model's ``J⁻ᵀ M_T J⁻¹ + diag(m_s +
     m/2)`` (the NumPy reference: ``kinematics.slider_rates`` and
-    ``dynamics.actuator_mass_matrix_closed_form``; within 1e-13, ``tests/test_fast.py``).
+    ``dynamics.actuator_mass_matrix_closed_form``; within 1e-13,
+    ``tests/robots/itd2/test_fast.py``).
 
     ``tool`` and ``base`` are batched world states. Where a strut cannot reach or lies
     across its guide, or the kernel's Frobenius bound ``|J|_F |J⁻¹|_F`` (at least the

@@ -5,7 +5,7 @@ completion from the closure equations, RNEA, one solve for actuator, closure and
 hand forces), with fewer Python-level calls: the closure Jacobian comes from
 Pinocchio's ``getConstraintsJacobian`` (rows in each loop's anchor frame), the
 drift from the anchors' classical accelerations, and every index set is
-precomputed. ``tests/test_dynamics.py`` checks it against the generic path.
+precomputed. ``tests/robots/itd2/test_dynamics.py`` checks it against the generic path.
 """
 
 from __future__ import annotations
