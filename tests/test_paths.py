@@ -31,7 +31,9 @@ FOLDERS = ("src", "tests", "docs", "itd_pin", "benchmarks", "notebooks")
 SUFFIXES = {".py", ".md", ".rst", ".txt", ".cpp", ".hpp"}
 SPHINX_SUFFIXES = (".md", ".ipynb")
 
-PATH = re.compile(r"(?<![\w./-])((?:" + "|".join(FOLDERS) + r")/[\w./-]*[\w/])(?![\w./<*{\[-])")
+PATH = re.compile(
+    r"(?<![\w./-])((?:" + "|".join(FOLDERS) + r")/(?:[\w./-]*[\w/])?)(?![\w<*{\[/-]|\.[\w<*{])"
+)
 PLACEHOLDER = re.compile(r"(?:^|/)[A-Z][A-Z0-9_]*(?:/|\.|$)")
 
 KNOWN = {
@@ -97,7 +99,7 @@ def _missing(named: list | None = None) -> dict[tuple[str, str], list[int]]:
 def test_every_path_named_exists():
     named: list[str] = []
     missing = _missing(named)
-    assert len(named) >= 200  # the reader finds the paths the text names (288 today)
+    assert len(named) >= 200  # the reader finds the paths the text names (296 today)
     missing = {key: lines for key, lines in missing.items() if key not in KNOWN}
     assert not missing, "paths that do not exist: " + "; ".join(
         f"{name}:{lines[0]} names {path}" for (name, path), lines in sorted(missing.items())
