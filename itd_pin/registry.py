@@ -107,6 +107,24 @@ class RobotEntry:
         system = self.build() if system is None else system
         return names(system)
 
+    def strut_model(self, strut_model: str | None = None) -> str | None:
+        """``strut_model`` checked against the robot's :attr:`strut_models` (``None``: the
+        first; ``None`` too when the robot has none).
+
+        Raises:
+            InvalidInputError: A ``strut_model`` the robot does not offer.
+        """
+        if strut_model is None:
+            return self.strut_models[0] if self.strut_models else None
+        if strut_model not in self.strut_models:
+            if not self.strut_models:
+                message = f"{self.name} has no strut models (got {strut_model!r})"
+            else:
+                offered = ", ".join(self.strut_models)
+                message = f"{self.name} offers the strut models {offered}, got {strut_model!r}"
+            raise InvalidInputError("strut_model", message)
+        return strut_model
+
     def urdf_text(self, strut_model: str | None = None) -> str:
         """The generated URDF (``strut_model``: one of ``strut_models``, default the first).
 
@@ -115,14 +133,7 @@ class RobotEntry:
         """
         if self.urdf is None:
             raise InvalidInputError("robot", f"{self.name} has no generated URDF")
-        if strut_model is None and self.strut_models:
-            strut_model = self.strut_models[0]
-        if strut_model is not None and strut_model not in self.strut_models:
-            offered = self.strut_models or "none"
-            raise InvalidInputError(
-                "strut_model", f"{self.name} offers the strut models {offered}, got {strut_model!r}"
-            )
-        return self.urdf(strut_model)
+        return self.urdf(self.strut_model(strut_model))
 
 
 _ROBOTS: Registry[RobotEntry] = Registry("robot", "robot")

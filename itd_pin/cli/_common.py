@@ -35,7 +35,16 @@ BAD_ARGUMENT = (InvalidInputError, InvalidParameterError, OutputPathError, Recor
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (``itd-pin: error: ...``, exit status 2)."""
+    """argparse with one-line errors (``itd-pin: error: ...``, exit status 2); a help text may
+    be a callable (called when the help is printed)."""
+
+    def format_help(self) -> str:
+        """The help; a callable help text is called now (a text read from the registries,
+        e.g. what every robot offers, then costs nothing when the command only runs)."""
+        for action in self._actions:
+            if callable(action.help):
+                action.help = action.help()
+        return super().format_help()
 
     def error(self, message: str):
         self.exit(2, f"itd-pin: error: {one_line(message)} (see: {self.prog} --help)\n")

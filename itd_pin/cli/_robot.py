@@ -37,9 +37,14 @@ def registered(name: str):
     return _registry().robot_entry(name)
 
 
-def strut_models() -> tuple[str, ...]:
-    """The default robot's strut models (its entry's), the first the default."""
-    return registered(DEFAULT_ROBOT).strut_models
+def strut_models_help() -> str:
+    """``--plant-struts``' help: each robot's strut models (its registry entry's)."""
+    offers = [
+        f"{n}: {e.strut_models[0]} (default){''.join(', ' + m for m in e.strut_models[1:])}"
+        for n in robot_names()
+        if (e := registered(n)).strut_models
+    ]
+    return "strut model of the simulated robot, one its --robot offers (" + "; ".join(offers) + ")"
 
 
 def robot_entry(args: argparse.Namespace):
@@ -66,6 +71,15 @@ def require_tool(system) -> None:
         raise InvalidInputError("--tool-frame", "name the robot's tool frame (and --task-axes)")
 
 
+def _formats() -> str:
+    """The robot file formats (:func:`~itd_pin.model.formats.describe_formats`)."""
+    from itd_pin.model.formats import describe_formats
+
+    _registry()  # the robot layer may register formats too
+    text = describe_formats()
+    return text[:1].lower() + text[1:]
+
+
 def no_path_options(args: argparse.Namespace) -> None:
     """Refuse the options that describe a robot file when ``--robot`` names a robot."""
     for dest, flag in _PATH_OPTIONS:
@@ -80,8 +94,7 @@ def robot_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--robot",
         default=DEFAULT_ROBOT,
-        help=f"{', '.join(robot_names())}, or PATH: a URDF with <loop>s, an extended-URDF "
-        "folder (robot.urdf + robot.yaml) or an MJCF file",
+        help=f"{', '.join(robot_names())}, or PATH: {_formats()}",
     )
     p.add_argument(
         "--actuated", help="comma-separated actuated joints (PATH; default: the file's motors)"

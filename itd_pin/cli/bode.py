@@ -7,7 +7,7 @@ import argparse
 
 from itd_pin._io import write_json_atomic
 from itd_pin.cli._common import number, output_option, wrote
-from itd_pin.cli._robot import DEFAULT_ROBOT, registered, strut_models
+from itd_pin.cli._robot import DEFAULT_ROBOT, registered, strut_models_help
 from itd_pin.exceptions import InvalidInputError
 
 NAME = "bode"
@@ -28,7 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    default=50.0, help="[Hz] highest frequency (below Nyquist, 500 Hz)")  # fmt: skip
     p.add_argument("--n", type=number(int, lo=2), default=200, help="frequencies (log-spaced)")
     p.add_argument("--point", choices=("tool", "drill_tip"), default="tool")
-    p.add_argument("--plant-struts", choices=strut_models(), default=strut_models()[0])
+    p.add_argument("--plant-struts", default=None, help=strut_models_help)
     output_option(p, "--plot", "plot", "write the Bode magnitude figure", metavar="PNG")
     output_option(p, "--json", "json", "write the curves as JSON", allow_stdout=True)
     output_option(p, "--map-plot", "plot", "workspace map: worst tremor-band transfer",
@@ -42,7 +42,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--delays", metavar="S,S,...", help="delay study delays [s] (default 0-5 ms)")
 
 
-_ARGUMENT_FLAGS = {"feedforward": "--ff", "n": "--map-n"}
+_ARGUMENT_FLAGS = {"feedforward": "--ff", "n": "--map-n", "strut_model": "--plant-struts"}
 """Library arguments whose flag is not ``--`` + their name (for
 :func:`~itd_pin.cli._common.in_cli_words`: the library checks the axis and feed-forward
 names, the CLI does not repeat it)."""
@@ -79,8 +79,10 @@ def run(args: argparse.Namespace) -> int:
 
     axes, ffs, delays = _lists(args)
     args._argument_flags = _ARGUMENT_FLAGS
-    robot = registered(DEFAULT_ROBOT).system()  # the study is the ITD II's
-    plant = PlantConfig(chain_options={"strut_model": args.plant_struts})
+    entry = registered(DEFAULT_ROBOT)  # the study is the ITD II's
+    robot = entry.system()
+    variant = entry.strut_model(args.plant_struts)  # the robot's own options, its entry's check
+    plant = PlantConfig(chain_options={} if variant is None else {"strut_model": variant})
     common = {
         "axes": axes,
         "feedforwards": ffs,

@@ -8,12 +8,10 @@ from itd_pin._io import write_json_atomic
 from itd_pin._validation import plain
 from itd_pin.cli._common import SEED, number, output_option, wrote
 from itd_pin.cli._robot import (
-    registered,
     require_tool,
     robot_entry,
-    robot_names,
     robot_options,
-    strut_models,
+    strut_models_help,
 )
 from itd_pin.cli._sensing import SENSING_FLAGS, base_sensing, sensing_options
 from itd_pin.exceptions import InvalidInputError
@@ -84,9 +82,9 @@ def _controller_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--ff",
         default=None,
-        help="feed-forward, a registered name: none, closed_form (default), "
-        "closed_form_no_velocity_terms, pinocchio_lumped, pinocchio_distributed; any robot: "
-        "none, pinocchio (default for other robots), pinocchio_no_velocity_terms",
+        help="feed-forward: a name the feed-forward registry offers for the robot "
+        "(itd_pin.control.feedforward.names(robot); default: the robot's own; none: the PD "
+        "alone); another name is refused with the robot's list",
     )
     p.add_argument(
         "--omega",
@@ -126,10 +124,10 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--plant-struts",
-        choices=strut_models(),
-        default=strut_models()[0],
-        help="strut model of the simulated robot (the reproduction uses lumped: the "
-        "controller's own model)",
+        default=None,
+        help=lambda: (
+            strut_models_help() + "; the reproduction uses lumped: the controller's own model"
+        ),
     )
     p.add_argument(
         "--plant-step",
@@ -177,12 +175,7 @@ def _simulate_robot(args: argparse.Namespace):
     entry = robot_entry(args)
     system = entry.system()
     require_tool(system)
-    if not entry.strut_models and args.plant_struts != strut_models()[0]:
-        with_struts = [n for n in robot_names() if registered(n).strut_models]
-        raise InvalidInputError(
-            "--plant-struts",
-            f"applies to --robot {', '.join(with_struts)} only (got --robot {args.robot})",
-        )
+    args.plant_struts = entry.strut_model(args.plant_struts)  # the entry's check and default
     if not entry.hand_held:
         for dest, (flag, default) in _HAND_HELD_ONLY.items():
             if getattr(args, dest, default) != default:
@@ -204,6 +197,7 @@ def _argument_flags(args: argparse.Namespace) -> dict[str, str]:
         "step": "--plant-step",
         "method": "--integrator",
         "feedforward": "--ff",
+        "strut_model": "--plant-struts",
         "path": "--base-csv",
         "settle": "--duration",
         "t": "--duration",
@@ -221,6 +215,7 @@ def run(args: argparse.Namespace) -> int:
     from itd_pin.simulation.loop import simulate
     from itd_pin.simulation.plant import PlantConfig
 
+    args._argument_flags = _argument_flags(args)
     robot, hand_held, home = _simulate_robot(args)
     from itd_pin.model.chain import ClosedChain
 
@@ -231,7 +226,7 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidInputError(
             "--stimulus", f"{args.robot} has a fixed base: the hand cannot move it (use none)"
         )
-    args._argument_flags = _argument_flags(args)
+    args._argument_flags = _argument_flags(args)  # --stimulus is known now
     nyquist = 0.5 / ControllerConfig().sample_time
     if args.stimulus == "sine" and args.frequency >= nyquist:
         raise InvalidInputError(
@@ -255,7 +250,7 @@ def run(args: argparse.Namespace) -> int:
     )
     base_sensor = BaseSensor.paper(args.delay) if args.noise == "paper" else BaseSensor(args.delay)
     sensors = Sensors(base_sensing(args, base_sensor)) if hand_held else None
-    options = {} if chain else {"strut_model": args.plant_struts}  # the ITD II's hook's
+    options = {} if args.plant_struts is None else {"strut_model": args.plant_struts}
     plant = PlantConfig(chain_options=options, step=args.plant_step, method=args.integrator)
     result = simulate(
         robot, base, tool, controller, sensors, plant, args.duration,

@@ -1,4 +1,5 @@
-"""``itd-pin urdf``: print or write the generated URDF of the default robot."""
+"""``itd-pin urdf``: print or write a registered robot's generated URDF (the default robot's,
+or ``--robot NAME``'s: the example robots' regenerate ``description/examples/urdf/``)."""
 
 from __future__ import annotations
 
@@ -7,26 +8,31 @@ import sys
 
 from itd_pin._io import write_text_atomic
 from itd_pin.cli._common import output_option, wrote
-from itd_pin.cli._robot import DEFAULT_ROBOT, registered, strut_models
+from itd_pin.cli._robot import DEFAULT_ROBOT, registered, robot_names, strut_models_help
 
 NAME = "urdf"
-HELP = "print or write the generated URDF of the default robot"
+HELP = "print or write the generated URDF of the default robot (or --robot NAME's)"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    """``--strut-model`` and ``--out``."""
+    """``--robot``, ``--strut-model`` and ``--out``."""
+    p.add_argument(
+        "--robot",
+        choices=robot_names(),
+        default=DEFAULT_ROBOT,
+        help="the registered robot whose generated URDF to print",
+    )
     p.add_argument(
         "--strut-model",
-        choices=strut_models(),
-        default=strut_models()[0],
-        help="struts as distributed rods or as point masses at their ends",
+        default=None,
+        help=lambda: strut_models_help().replace("of the simulated robot", "of the URDF"),
     )
     output_option(p, "--out", "text", "write to PATH (atomically) instead of stdout")
 
 
 def run(args: argparse.Namespace) -> int:
-    """Generate the URDF; write it to ``--out`` or stdout."""
-    text = registered(DEFAULT_ROBOT).urdf_text(args.strut_model)
+    """Generate the URDF (the registry entry's); write it to ``--out`` or stdout."""
+    text = registered(args.robot).urdf_text(args.strut_model)
     if args.out:
         wrote(write_text_atomic(args.out, text))
     else:

@@ -94,3 +94,22 @@ def test_cli_refuses_what_a_chain_does_not_have(argv, flag, capsys):
     assert main(["simulate", *argv]) == 2
     err = capsys.readouterr().err
     assert err.startswith("itd-pin: error:") and flag in err and err.count("\n") == 1
+
+
+def test_simulate_reads_the_registries(capsys):
+    """``--robot``'s help lists the registered file formats; ``--ff`` takes what the robot's
+    registry entry offers (a member registered for chains too), and a refused name lists it."""
+    from itd_pin.cli import main
+    from itd_pin.control import feedforward
+    from itd_pin.model.chain import ClosedChain
+    from itd_pin.model.formats import describe_formats
+
+    assert main(["simulate", "--help"]) == 0
+    assert describe_formats()[1:] in " ".join(capsys.readouterr().out.split())
+    feedforward.register("chain_test_ff", lambda robot, config: None, ClosedChain)
+    try:
+        assert main(["simulate", "--robot", "five-bar", "--ff", "bogus"]) == 2
+    finally:
+        feedforward.unregister("chain_test_ff")
+    err = capsys.readouterr().err
+    assert err.startswith("itd-pin: error: --ff: expected one of") and "chain_test_ff" in err
