@@ -205,14 +205,27 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
 
 def in_cli_words(exc: ItdError, args: argparse.Namespace) -> ItdError:
     """An :class:`InvalidInputError` about a library argument, restated about the CLI flag
-    that set it (the command's ``_argument_flags``, else the option of the same name)."""
+    that set it (the command's ``_argument_flags``, else the option of the same name); the
+    message's ``argument=`` mentions of such arguments become their flags too (``pass tool=
+    and task_axes=`` -> ``pass --tool-frame and --task-axes``)."""
     if not isinstance(exc, InvalidInputError) or exc.argument.startswith("-"):
         return exc
     flags = getattr(args, "_argument_flags", None) or {}
-    flag = flags.get(exc.argument)
-    if flag is None and exc.argument in vars(args):
-        flag = "--" + exc.argument.replace("_", "-")
-    return InvalidInputError(flag, exc.message) if flag else exc
+
+    def flag_of(argument: str) -> str | None:
+        if argument in flags:
+            return flags[argument]
+        return "--" + argument.replace("_", "-") if argument in vars(args) else None
+
+    flag = flag_of(exc.argument)
+    if flag is None:
+        return exc
+    message = re.sub(
+        r"\b([a-z_]+)=(?=[\s,.;:)]|$)",
+        lambda m: flag_of(m.group(1)) or m.group(0),
+        exc.message,
+    )
+    return InvalidInputError(flag, message)
 
 
 def _run(args: argparse.Namespace, outputs: OutputSet, real_stdout) -> int:

@@ -62,15 +62,6 @@ def robot_entry(args: argparse.Namespace):
     )
 
 
-def require_tool(system) -> None:
-    """Refuse a chain without a tool frame and task axes (the loop and its study need them),
-    in the CLI's words: the library's error asks for ``tool=``, here ``--tool-frame``."""
-    from itd_pin.model.chain import ClosedChain
-
-    if isinstance(system, ClosedChain) and (system.tool_frame is None or not system.task_axes):
-        raise InvalidInputError("--tool-frame", "name the robot's tool frame (and --task-axes)")
-
-
 def _formats() -> str:
     """The robot file formats (:func:`~itd_pin.model.formats.describe_formats`)."""
     from itd_pin.model.formats import describe_formats

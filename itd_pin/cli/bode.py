@@ -50,8 +50,9 @@ names, the CLI does not repeat it)."""
 
 def _lists(args: argparse.Namespace) -> tuple[list[str], list[str], list[float] | None]:
     """``(axes, feed-forwards, delays)`` from their comma lists; ``--fmax`` above ``--fmin``
-    and the delays refused here, before the curves are computed (the delay study runs last)."""
-    import numpy as np
+    refused here (the library checks the names, and the delays: before the curves are
+    computed, since the delay study runs last)."""
+    from itd_pin.experiments.frequency import check_delays
 
     axes = [a.strip() for a in args.axes.split(",") if a.strip()]
     ffs = [f.strip() for f in args.ff.split(",") if f.strip()]
@@ -61,12 +62,7 @@ def _lists(args: argparse.Namespace) -> tuple[list[str], list[str], list[float] 
         )
     delays = None
     if args.delays:
-        try:
-            delays = [float(d) for d in args.delays.split(",")]
-        except ValueError:
-            delays = [float("nan")]
-        if any(not np.isfinite(d) or d < 0 for d in delays):
-            raise InvalidInputError("--delays", f"expected delays >= 0 s, got {args.delays!r}")
+        delays = check_delays(args.delays.split(","))
     return axes, ffs, delays
 
 
@@ -77,8 +73,8 @@ def run(args: argparse.Namespace) -> int:
     from itd_pin.experiments import frequency as study
     from itd_pin.simulation.plant import PlantConfig
 
-    axes, ffs, delays = _lists(args)
     args._argument_flags = _ARGUMENT_FLAGS
+    axes, ffs, delays = _lists(args)
     entry = registered(DEFAULT_ROBOT)  # the study is the ITD II's
     robot = entry.system()
     variant = entry.strut_model(args.plant_struts)  # the robot's own options, its entry's check

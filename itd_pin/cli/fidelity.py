@@ -6,7 +6,7 @@ import argparse
 
 from itd_pin._io import write_text_atomic
 from itd_pin.cli._common import wrote
-from itd_pin.cli._robot import require_tool, robot_entry, robot_names, robot_options
+from itd_pin.cli._robot import robot_entry, robot_names, robot_options
 from itd_pin.cli._study import run_study, study_options
 
 NAME = "fidelity"
@@ -25,7 +25,8 @@ def run(args: argparse.Namespace) -> int:
     from itd_pin.experiments import fidelity
     from itd_pin.model.chain import ClosedChain
 
-    system = robot_entry(args).system()  # refused before the run, in the CLI's words
+    entry = robot_entry(args)
+    system = entry.system()  # refused before the run, in the CLI's words
     if not isinstance(system, ClosedChain):
         print(fidelity.table(run_study(fidelity.run, args)))
         return 0
@@ -33,7 +34,8 @@ def run(args: argparse.Namespace) -> int:
 
     from itd_pin.experiments import chain_fidelity
 
-    require_tool(system)
+    args._argument_flags = {"tool": "--tool-frame"}
+    entry.tool_home(system)  # the chain's own refusal of a missing tool frame, before the study
     spec = args.robot
     if args.robot not in robot_names():
         spec = {

@@ -8,7 +8,6 @@ from itd_pin._io import write_json_atomic
 from itd_pin._validation import plain
 from itd_pin.cli._common import SEED, number, output_option, wrote
 from itd_pin.cli._robot import (
-    require_tool,
     robot_entry,
     robot_options,
     strut_models_help,
@@ -174,7 +173,6 @@ def _simulate_robot(args: argparse.Namespace):
     is the tool's pose in the root; what the robot does not have is refused."""
     entry = robot_entry(args)
     system = entry.system()
-    require_tool(system)
     args.plant_struts = entry.strut_model(args.plant_struts)  # the entry's check and default
     if not entry.hand_held:
         for dest, (flag, default) in _HAND_HELD_ONLY.items():
@@ -193,7 +191,7 @@ def _argument_flags(args: argparse.Namespace) -> dict[str, str]:
         "amplitudes": "--amplitude",
         "frequencies": "--frequency",
         "base": "--amplitude" if args.stimulus == "sine" else "--stimulus",
-        "tool": "--tool",
+        "tool": "--tool-frame",  # the library's tool= is the chain's tool frame
         "step": "--plant-step",
         "method": "--integrator",
         "feedforward": "--ff",

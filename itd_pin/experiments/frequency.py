@@ -182,6 +182,26 @@ def workspace_map(
     }
 
 
+def check_delays(delays: Sequence[float]) -> list[float]:
+    """The delay study's delays [s] as floats: at least one, each finite and >= 0 (what
+    :func:`delay_study` checks first; a caller may check them before other work).
+
+    Raises:
+        InvalidInputError: ``delays`` empty, or a delay not a finite number >= 0.
+    """
+    try:
+        values = [float(d) for d in delays]
+    except (TypeError, ValueError):
+        values = [float("nan")]
+    if not values:
+        raise InvalidInputError("delays", "expected at least one delay [s]")
+    if any(not np.isfinite(d) or d < 0 for d in values):
+        raise InvalidInputError(
+            "delays", f"expected delays >= 0 s, got {', '.join(map(str, delays))}"
+        )
+    return values
+
+
 def delay_study(
     robot: Robot,
     delays: Sequence[float] = DEFAULT_DELAYS_S,
@@ -193,10 +213,8 @@ def delay_study(
 ) -> dict:
     """Worst tremor-band attenuation (−20 log10 of the worst transfer) against sensor delay."""
     axes, feedforwards = list(axes), list(feedforwards)
+    delays = check_delays(delays)
     _check_names(axes, feedforwards, robot)
-    delays = [float(d) for d in delays]
-    if not delays:
-        raise InvalidInputError("delays", "expected at least one delay [s]")
     band = np.linspace(*TREMOR_BAND_HZ, BAND_POINTS)
     cfgs = [ControllerConfig(omega=omega, feedforward=ff) for ff in feedforwards]
     rows = {ff: {a: [] for a in axes} for ff in feedforwards}

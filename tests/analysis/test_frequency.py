@@ -291,3 +291,17 @@ def test_the_analysis_refuses_a_robot_without_its_protocol():
 
     with pytest.raises(InvalidInputError, match=r"closed_chain\(config\).*LinearisableRobot"):
         frequency_response(object(), np.eye(4), None, [1.0])
+
+
+def test_delay_study_checks_its_delays():
+    """The library refuses an empty, negative or non-finite delay (the CLI's --delays only
+    restates the argument); good ones come back as floats."""
+    from itd_pin.exceptions import InvalidInputError
+    from itd_pin.experiments.frequency import check_delays, delay_study
+
+    assert check_delays(["0", 1e-3]) == [0.0, 1e-3]
+    for bad in ([], [-1e-3], [float("nan")], ["x"]):
+        with pytest.raises(InvalidInputError, match="delays"):
+            check_delays(bad)
+    with pytest.raises(InvalidInputError, match="delays >= 0"):
+        delay_study(None, delays=[0.0, -1.0], axes=["x"], feedforwards=["none"])

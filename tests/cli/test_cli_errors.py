@@ -38,6 +38,9 @@ FIVE_BAR = str(Path(__file__).resolve().parents[2] / "urdf" / "five-bar.urdf")
 J = "out/run.json"  # inside a folder the run would have to create
 CASES = [
     # (argv, status, words in the one stderr line)
+    # the library's check (experiments.frequency.check_delays), before the curves
+    (["bode", "--delays", "0,-1e-3", "--json", J], 2, "--delays: expected delays >= 0 s, got 0"),
+    (["bode", "--delays", "0,x", "--json", J], 2, "--delays: expected delays >= 0 s"),
     (["simulate", "--frequency", "-12"], 2, "--frequency: must be > 0 Hz, got -12"),
     (["simulate", "--frequency", "0"], 2, "--frequency: must be > 0 Hz, got 0"),
     (["simulate", "--amplitude"], 2, "--amplitude: expected one argument"),
@@ -67,7 +70,11 @@ CASES = [
     (["reproduce", "--out", "afile"], 2, "--out afile: exists and is not a folder"),
     (["urdf", "--out", "."], 2, "--out .: is a folder"),
     (["frobnicate"], 2, "invalid choice: 'frobnicate'"),
-    ([*SIM, "--robot", FIVE_BAR, "--actuated", "motor_0,motor_1"], 2, "--tool-frame: name the"),
+    (
+        [*SIM, "--robot", FIVE_BAR, "--actuated", "motor_0,motor_1"],
+        2,
+        "pass --tool-frame and --task-axes",
+    ),
     ([*SIM, "--robot", "delta", "--tool-frame", "t"], 2, "--tool-frame: describes a robot file"),
     (["identify", "--simulate", "--seed", "-1"], 2, "--seed: must be >= 0, got -1"),
     (["identify", "--simulate", "--report", "afile"], 2, "--report: needs --simulate --fig4"),
