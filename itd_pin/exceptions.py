@@ -9,6 +9,8 @@ wrong, the value, and the valid range or the fix.
 
 from __future__ import annotations
 
+import warnings
+
 
 class ItdError(Exception):
     """Base class of every exception raised by itd-pin."""
@@ -44,44 +46,103 @@ class InvalidInputError(ItdError, ValueError):
 
 
 class UnreachablePoseError(ItdError, ValueError):
-    """A tool pose cannot be assembled: a strut is too short to reach.
+    """A tool pose cannot be assembled: a part of the chain cannot reach it.
+
+    The chain's own error says which part (the ITD II's:
+    :class:`~itd_pin.robots.itd2.errors.StrutUnreachableError`, a strut too short).
 
     Attributes:
-        strut: Index (0-based) of the first strut that cannot reach.
-        excess: How far [m] the horizontal slider–tool-joint distance exceeds
-            the strut length (positive).
+        excess: How far [m] the pose lies beyond that part's reach (positive).
         sample: Index in the batch of the first failing sample, or ``None``
             for an unbatched call.
+        reason: A short clause in the chain's own words saying what cannot reach, for a
+            caller that reports it inside its own sentence (default: the message).
     """
 
-    def __init__(self, strut: int, excess: float, sample: int | None = None) -> None:
-        self.strut = strut
+    def __init__(
+        self,
+        message: str | int,
+        excess: float,
+        sample: int | None = None,
+        *,
+        reason: str | None = None,
+    ) -> None:
+        self._strut = None
+        if not isinstance(message, str):  # the old UnreachablePoseError(strut, excess, sample)
+            warnings.warn(
+                "UnreachablePoseError(strut, excess, sample) is deprecated: raise "
+                "itd_pin.robots.itd2.errors.StrutUnreachableError(strut, excess, sample) "
+                "(or UnreachablePoseError(message, excess, sample) for another chain)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            self._strut = int(message)
+            where = "" if sample is None else f" (batch sample {sample})"
+            message = (
+                f"pose unreachable{where}: part {self._strut} (0-based) is {excess:.6g} m "
+                "short of reaching the tool pose"
+            )
         self.excess = excess
         self.sample = sample
-        where = "" if sample is None else f" (batch sample {sample})"
-        super().__init__(
-            f"pose unreachable{where}: strut {strut} (0-based) is {excess:.6g} m too short "
-            "to reach its tool joint from its slider guide; move the tool back towards "
-            "its home pose (see RobotParams.workspace_* for the designed range)"
+        self.reason = message if reason is None else reason
+        super().__init__(message)
+
+    @property
+    def strut(self) -> int | None:
+        """Deprecated: the ITD II's strut index; catch
+        :class:`~itd_pin.robots.itd2.errors.StrutUnreachableError`, whose field it is."""
+        warnings.warn(
+            "UnreachablePoseError.strut is the ITD II's: it is a field of "
+            "itd_pin.robots.itd2.errors.StrutUnreachableError",
+            DeprecationWarning,
+            stacklevel=2,
         )
+        return self._strut
 
 
 class SingularityError(ItdError, ValueError):
     """The mechanism is at (or numerically too near) a singular configuration.
 
     Attributes:
-        strut: Index (0-based) of the strut concerned, or ``None``.
-        value: The quantity that came too close to zero (e.g. ``r_st,z`` [m]).
+        value: The quantity that came too close to zero (e.g. a singular value).
         threshold: The threshold it was compared with.
+        reason: A short clause in the chain's own words saying what is singular, for a
+            caller that reports it inside its own sentence (default: the message).
     """
 
     def __init__(
-        self, message: str, strut: int | None = None, value: float = 0.0, threshold: float = 0.0
+        self,
+        message: str,
+        strut: int | None = None,
+        value: float = 0.0,
+        threshold: float = 0.0,
+        *,
+        reason: str | None = None,
     ) -> None:
-        self.strut = strut
+        if strut is not None:
+            warnings.warn(
+                "SingularityError(strut=...) is deprecated: raise "
+                "itd_pin.robots.itd2.errors.StrutSingularityError(message, strut, ...)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+        self._strut = strut
         self.value = value
         self.threshold = threshold
+        self.reason = message if reason is None else reason
         super().__init__(message)
+
+    @property
+    def strut(self) -> int | None:
+        """Deprecated: the ITD II's strut index; catch
+        :class:`~itd_pin.robots.itd2.errors.StrutSingularityError`, whose field it is."""
+        warnings.warn(
+            "SingularityError.strut is the ITD II's: it is a field of "
+            "itd_pin.robots.itd2.errors.StrutSingularityError",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self._strut
 
 
 class ConvergenceError(ItdError, RuntimeError):
@@ -103,40 +164,56 @@ class UrdfLoopError(ItdError, ValueError):
 
 
 class StrokeLimitError(ItdError, ValueError):
-    """An actuator (the ITD II: a slider) would have to move past the end of its stroke.
+    """An actuator would have to move past the end of its stroke (its position limits).
 
     Attributes:
-        slider: Index (0-based) of the first offending actuator, in actuator order.
+        actuator_index: Index (0-based) of the first offending actuator, in actuator order.
         position: The actuator position it would need [m] (revolute: [rad]).
         stroke: ``(stroke_min, stroke_max)`` of that actuator [m] ([rad]).
         sample: Index in the batch, or ``None`` for an unbatched call.
-        actuator: Its joint's name (the message names it), or ``None``: the ITD II's
-            closed forms, which say ``slider <index>``.
+        actuator: Its joint's name (the message names it), or ``None``.
         unit: ``"m"`` or ``"rad"``, the position's.
+        part: What the message calls it: ``"actuator <name>"`` (``"actuator <index>"``
+            without a name; the ITD II's
+            :class:`~itd_pin.robots.itd2.errors.SliderStrokeError`: ``"slider <index>"``).
     """
 
     def __init__(
         self,
-        slider: int,
+        actuator_index: int,
         position: float,
         stroke: tuple[float, float],
         sample: int | None = None,
         hint: str = "bring the tool back towards home or pass check_limits=False to compute anyway",
         actuator: str | None = None,
         unit: str = "m",
+        *,
+        part: str | None = None,
     ) -> None:
-        self.slider = slider
+        self.actuator_index = actuator_index
         self.position = position
         self.stroke = stroke
         self.sample = sample
         self.actuator = actuator
         self.unit = unit
+        if part is None:
+            part = f"actuator {actuator_index if actuator is None else actuator}"
+        self.part = part
         where = "" if sample is None else f" (batch sample {sample})"
-        who = f"slider {slider}" if actuator is None else f"actuator {actuator}"
         super().__init__(
-            f"outside the workspace{where}: {who} at q = {position:.6g} {unit}, "
+            f"outside the workspace{where}: {part} at q = {position:.6g} {unit}, "
             f"its stroke is [{stroke[0]:.6g}, {stroke[1]:.6g}] {unit}; {hint}"
         )
+
+    @property
+    def slider(self) -> int:
+        """Deprecated alias of :attr:`actuator_index` (the ITD II's word)."""
+        warnings.warn(
+            "StrokeLimitError.slider is deprecated: use StrokeLimitError.actuator_index",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.actuator_index
 
 
 class OutputPathError(ItdError, ValueError):

@@ -12,7 +12,6 @@ from itd_pin.exceptions import (
     InvalidInputError,
     ItdError,
     StrokeLimitError,
-    UnreachablePoseError,
 )
 from itd_pin.model.chain import ClosedChain
 from itd_pin.simulation.plant import Plant, PlantConfig
@@ -99,27 +98,21 @@ def check_base_timing(base, duration: float, ts: float, delay: float) -> None:
 
 
 def outside_workspace(exc: ItdError, times: np.ndarray, hand_held: bool) -> InvalidInputError:
-    """The references left the workspace: say so about the motions, not about a tool pose."""
+    """The references left the workspace: say so about the motions, not about a tool pose
+    (why in the error's own words: its ``reason``, the chain's)."""
     sample = getattr(exc, "sample", None)
     when = f" at t = {times[sample]:.4g} s" if sample is not None and sample < len(times) else ""
-    if isinstance(exc, UnreachablePoseError):
-        why = f"strut {exc.strut} would be {exc.excess * 1e3:.3g} mm too short"
-    elif isinstance(exc, StrokeLimitError):
+    if isinstance(exc, StrokeLimitError):
         lo, hi = exc.stroke
-        who = f"slider {exc.slider}" if exc.actuator is None else f"actuator {exc.actuator}"
         scale, unit = (1e3, "mm") if exc.unit == "m" else (1.0, exc.unit)
         why = (
-            f"{who} would need q = {exc.position * scale:.4g} {unit}, its stroke is "
+            f"{exc.part} would need q = {exc.position * scale:.4g} {unit}, its stroke is "
             f"[{lo * scale:.4g}, {hi * scale:.4g}] {unit}"
         )
     elif isinstance(exc, AssemblyError):
         why = f"inverse kinematics stopped at a residual of {exc.residual:.3g}"
-    else:
-        why = (  # the ITD II's closed forms name the strut; a chain's closures lose rank
-            "a strut would lie across its guide (singularity)"
-            if exc.strut is not None
-            else "the chain would reach a singular configuration"
-        )
+    else:  # the chain's own words (UnreachablePoseError, SingularityError)
+        why = getattr(exc, "reason", None) or str(exc)
     if not hand_held:
         return InvalidInputError(
             "tool",

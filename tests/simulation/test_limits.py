@@ -125,7 +125,7 @@ def test_a_revolute_actuator_past_its_limit_is_named_in_its_units():
         plant.check_stroke(q, 0.25, "a hint")
     msg = str(err.value)
     assert "actuator motor_1 at q = 4 rad, its stroke is [-3.14159, 3.14159] rad" in msg
-    assert (err.value.slider, err.value.actuator, err.value.unit) == (1, "motor_1", "rad")
+    assert (err.value.actuator_index, err.value.actuator, err.value.unit) == (1, "motor_1", "rad")
 
 
 @pytest.mark.filterwarnings("ignore::itd_pin.exceptions.ActuatorLimitWarning")

@@ -276,6 +276,6 @@ def test_slider_names_are_deprecated_aliases(robot):
     ):
         with pytest.warns(DeprecationWarning, match=f"{old} is deprecated; use {new}"):
             assert getattr(result, old) is getattr(result, new)
-    # a chain's singular configuration is not called a strut's (the ITD's closed forms name one)
+    # a chain's singular configuration is not called a strut's: the error's own words
     exc = _checks.outside_workspace(SingularityError("rank lost"), np.zeros(3), False)
-    assert "singular configuration" in str(exc) and "strut" not in str(exc)
+    assert "(rank lost)" in str(exc) and "strut" not in str(exc)

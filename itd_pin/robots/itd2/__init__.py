@@ -7,7 +7,9 @@ and :class:`Robot`.
   :func:`slider_kinematics`, :class:`SliderKinematics`, :class:`SliderPoses`) and inverse
   dynamics (eqs. 18–19, :class:`ActuatorForces`), Pinocchio's model of the same
   mechanism, its workspace check (:class:`WorkspaceReport`) and its place in the generic
-  loop (``Robot.chain()``, ``Robot.control_model()``).
+  loop (``Robot.chain()``, ``Robot.control_model()``);
+* its errors in its own words (:class:`StrutUnreachableError`,
+  :class:`StrutSingularityError`, :class:`SliderStrokeError`), each a core error's subclass.
 
 The names are imported on first use (PEP 562), as at the top level.
 """
@@ -25,6 +27,9 @@ _LAZY = {
     "RobotIndices": "itd_pin.robots.itd2.indices",
     "RobotParams": "itd_pin.robots.itd2.params",
     "STRUT_MODELS": "itd_pin.robots.itd2.urdf",
+    "SliderStrokeError": "itd_pin.robots.itd2.errors",
+    "StrutSingularityError": "itd_pin.robots.itd2.errors",
+    "StrutUnreachableError": "itd_pin.robots.itd2.errors",
     "SliderKinematics": "itd_pin.robots.itd2.kinematics",
     "SliderPoses": "itd_pin.robots.itd2.kinematics",
     "WorkspaceReport": "itd_pin.robots.itd2.workspace",
@@ -47,6 +52,11 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:
+    from itd_pin.robots.itd2.errors import (
+        SliderStrokeError,
+        StrutSingularityError,
+        StrutUnreachableError,
+    )
     from itd_pin.robots.itd2.indices import RobotIndices
     from itd_pin.robots.itd2.inverse import FORCE_MODELS, ActuatorForces
     from itd_pin.robots.itd2.kinematics import SliderKinematics, SliderPoses, slider_kinematics
@@ -64,6 +74,9 @@ __all__ = [
     "RobotParams",
     "SliderKinematics",
     "SliderPoses",
+    "SliderStrokeError",
+    "StrutSingularityError",
+    "StrutUnreachableError",
     "WorkspaceReport",
     "generate_urdf",
     "slider_kinematics",

@@ -18,7 +18,11 @@ import os
 
 import numpy as np
 
-from itd_pin.exceptions import SingularityError, StrokeLimitError, UnreachablePoseError
+from itd_pin.robots.itd2.errors import (
+    SliderStrokeError,
+    StrutSingularityError,
+    StrutUnreachableError,
+)
 from itd_pin.robots.itd2.kinematics import SINGULAR_STRUT_Z_RATIO
 from itd_pin.robots.itd2.params import RobotParams
 
@@ -158,18 +162,18 @@ def _raise(pack: np.ndarray, info: np.ndarray, n: int) -> None:
     code, strut, value = int(info[k, 0]), int(info[k, 1]), float(info[k, 2])
     sample = k if n > 1 else None
     if code == _UNREACHABLE:
-        raise UnreachablePoseError(strut, value, sample)
+        raise StrutUnreachableError(strut, value, sample)
     if code == _SINGULAR:
-        raise SingularityError(
+        raise StrutSingularityError(
             f"strut {strut} lies across its guide (|r_st,z| = {value:.3e} m)",
             strut=strut,
             value=value,
         )
     if code == _STROKE:
-        raise StrokeLimitError(
+        raise SliderStrokeError(
             strut, value, (float(pack[94 + strut]), float(pack[100 + strut])), sample
         )
-    raise SingularityError(
+    raise StrutSingularityError(
         "the actuator Jacobian is singular: the struts cannot hold the tool (eq. 18 mapping)"
     )
 

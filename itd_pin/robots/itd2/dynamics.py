@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from itd_pin.exceptions import SingularityError
+from itd_pin.robots.itd2.errors import StrutSingularityError
 from itd_pin.robots.itd2.kinematics import SliderKinematics, SliderPoses, _cross
 from itd_pin.robots.itd2.params import RobotParams
 
@@ -165,7 +165,7 @@ def actuator_forces_closed_form(
     try:
         mapped = np.linalg.solve(np.swapaxes(jac, 1, 2), rhs)
     except np.linalg.LinAlgError:
-        raise SingularityError(
+        raise StrutSingularityError(
             "the actuator Jacobian is singular: the struts cannot hold the tool (eq. 18 mapping)"
         ) from None
     _check_conditioning(jac)
@@ -211,7 +211,7 @@ def _check_conditioning(jac: np.ndarray, jinv: np.ndarray | None = None) -> None
     bad = ~np.isfinite(cond) | (cond > MAX_JACOBIAN_CONDITION)
     if np.any(bad):
         n = int(np.argmax(bad))
-        raise SingularityError(
+        raise StrutSingularityError(
             f"the actuator Jacobian is singular at sample {n} (condition number {cond[n]:.3e} > "
             f"{MAX_JACOBIAN_CONDITION:g}): the struts cannot hold the tool in every direction",
             value=float(cond[n]),

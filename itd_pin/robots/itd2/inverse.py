@@ -7,13 +7,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from itd_pin.compiled import check_backend
-from itd_pin.exceptions import InvalidInputError, StrokeLimitError
+from itd_pin.exceptions import InvalidInputError
 from itd_pin.robots.itd2._fast import closed_form_force_parts
 from itd_pin.robots.itd2.dynamics import (
     FORCE_COMPONENTS,
     VELOCITY_COMPONENTS,
     actuator_forces_closed_form,
 )
+from itd_pin.robots.itd2.errors import SliderStrokeError
 from itd_pin.robots.itd2.params import RobotParams
 from itd_pin.state import BodyState, batch_pair
 
@@ -53,7 +54,7 @@ def check_stroke(params: RobotParams, q: np.ndarray, batched: bool) -> None:
     bad = (q < params.stroke_min[None]) | (q > params.stroke_max[None])
     if np.any(bad):
         n, i = np.argwhere(bad)[0]
-        raise StrokeLimitError(
+        raise SliderStrokeError(
             int(i),
             float(q[n, i]),
             (float(params.stroke_min[i]), float(params.stroke_max[i])),
@@ -155,7 +156,7 @@ def pinocchio_forces(
             bad = (sq < p.stroke_min) | (sq > p.stroke_max)
             if np.any(bad):
                 i = int(np.argmax(bad))
-                raise StrokeLimitError(
+                raise SliderStrokeError(
                     i,
                     float(sq[i]),
                     (float(p.stroke_min[i]), float(p.stroke_max[i])),

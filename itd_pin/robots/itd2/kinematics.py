@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from itd_pin._validation import as_batched, check_homogeneous
-from itd_pin.exceptions import SingularityError, UnreachablePoseError
+from itd_pin.robots.itd2.errors import StrutSingularityError, StrutUnreachableError
 from itd_pin.robots.itd2.params import RobotParams
 from itd_pin.state import BodyState, batch_pair
 
@@ -98,11 +98,11 @@ def _slider_poses(params: RobotParams, pose: np.ndarray) -> SliderPoses:
     if np.any(rz2 < 0):
         n, i = np.argwhere(rz2 < 0)[0]
         excess = float(np.linalg.norm(r_st_xy[n, i]) - lengths[0, i])
-        raise UnreachablePoseError(int(i), excess, int(n) if pose.shape[0] > 1 else None)
+        raise StrutUnreachableError(int(i), excess, int(n) if pose.shape[0] > 1 else None)
     rz = params.assembly_mode[None] * np.sqrt(rz2)  # eq. (3), sign = assembly mode
     if np.any(np.abs(rz) < SINGULAR_STRUT_Z_RATIO * lengths):
         n, i = np.argwhere(np.abs(rz) < SINGULAR_STRUT_Z_RATIO * lengths)[0]
-        raise SingularityError(
+        raise StrutSingularityError(
             f"strut {i} lies across its guide (|r_st,z| = {abs(rz[n, i]):.3e} m < "
             f"{SINGULAR_STRUT_Z_RATIO:g} l): the slider cannot move the tool along it",
             strut=int(i),

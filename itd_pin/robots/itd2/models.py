@@ -18,9 +18,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from itd_pin.exceptions import SingularityError
 from itd_pin.model.chain import ClosedChain
 from itd_pin.robots.itd2._fast import closed_form_references
+from itd_pin.robots.itd2.errors import StrutSingularityError
 from itd_pin.state import BodyState
 
 MIN_STRUT_Z_RATIO = 0.05
@@ -109,7 +109,7 @@ class ItdChain(ClosedChain):
 def _raise_strut(r: np.ndarray, t: float) -> None:
     """The :class:`SingularityError` of a state whose struts' ratios ``r`` fell below the bound."""
     i = int(np.argmin(r))
-    raise SingularityError(
+    raise StrutSingularityError(
         f"t = {t:.6f} s: strut {i} reached its singularity "
         f"(r_st,z / l = {r[i]:.3f}, below {MIN_STRUT_Z_RATIO}): the tool left "
         "the workspace",
