@@ -532,3 +532,44 @@ def test_the_layer_rules_see_planted_breaches(tmp_path):
     assert cycles(import_graph(pkg)) == []
     (pkg / "robots" / "s.py").write_text("def f():\n    from itd_pin.robots.r import R\n")
     assert cycles(import_graph(pkg)) == [["itd_pin.robots.r", "itd_pin.robots.s"]]
+
+
+FOLDER_CIRCLES = {
+    ("compiled", "dynamics"): "compiled.py takes ClosedLoopForces from dynamics/forces.py",
+    ("compiled", "simulation"): "compiled.py takes the tableaux from simulation/integrators.py",
+    ("description", "model"): "chain_mjcf.py names ClosedChain; model/chain.py the examples",
+    ("dynamics", "model"): "dynamics/ reads model/loader.py; ClosedChain's mixin calls it",
+    ("control", "estimation"): "the sensing registry builds the estimator; it reads sensors",
+}
+"""The folder-level circles left in the core (review 22, P2.7), each pair once, sorted, with
+the import that closes it: removing one means moving a module below both its users (the
+moves are named in the layering slice's report); the test below then asks to strike it."""
+
+
+def folder_graph(graph: dict[str, dict[str, int]]) -> dict[str, set[str]]:
+    """The import graph between the package's top-level folders and modules
+    (``itd_pin.model.chain`` is ``model``, ``itd_pin.state`` is ``state``)."""
+
+    def folder(module: str) -> str:
+        return module.split(".")[1] if "." in module else module
+
+    folders: dict[str, set[str]] = {}
+    for a, targets in graph.items():
+        folders.setdefault(folder(a), set()).update(
+            folder(b) for b in targets if folder(b) != folder(a)
+        )
+    return folders
+
+
+def test_no_new_folder_level_circle():
+    """No two folders import each other beyond the known circles (every edge counted, as
+    for the layer order), and no folder joins the circles' component: a ratchet, each
+    known circle struck once it is gone."""
+    folders = folder_graph(import_graph(type_checking=True))
+    mutual = {(a, b) for a in folders for b in folders[a] if a < b and a in folders.get(b, ())}
+    assert mutual == set(FOLDER_CIRCLES), (
+        f"new: {sorted(mutual - set(FOLDER_CIRCLES))}; gone: {sorted(set(FOLDER_CIRCLES) - mutual)}"
+    )
+    component = sorted({name for pair in FOLDER_CIRCLES for name in pair})
+    found = cycles({a: dict.fromkeys(b, 0) for a, b in folders.items()})
+    assert found == [component], found
