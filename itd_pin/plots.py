@@ -4,11 +4,21 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from itd_pin._io import write_bytes_atomic
 from itd_pin.motion import AXES
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    import matplotlib.artist
+    import matplotlib.axes
+    import matplotlib.figure
+
+    from itd_pin.simulation.result import SimulationResult
 
 
 def _figure():
@@ -20,7 +30,7 @@ def _figure():
     return plt
 
 
-def save_figure_atomic(fig, path) -> Path:
+def save_figure_atomic(fig: matplotlib.figure.Figure, path: str | Path) -> Path:
     """Save a matplotlib figure to ``path`` atomically (format from the extension; see
     :func:`itd_pin._io.write_bytes_atomic`: staged inside an ``OutputSet``)."""
     buf = io.BytesIO()
@@ -45,7 +55,7 @@ def force_label(name: str) -> str:
     return FORCE_LABELS.get(name, name.replace("_", " "))
 
 
-def align_zeros(*axes) -> None:
+def align_zeros(*axes: matplotlib.axes.Axes) -> None:
     """Make each axis symmetric about zero, so that twin y-axes share their zero line."""
     for ax in axes:
         lo, hi = ax.get_ylim()
@@ -53,7 +63,11 @@ def align_zeros(*axes) -> None:
         ax.set_ylim(-m, m)
 
 
-def legend_outside(ax, handles=None, labels=None) -> None:
+def legend_outside(
+    ax: matplotlib.axes.Axes,
+    handles: Sequence[matplotlib.artist.Artist] | None = None,
+    labels: Sequence[str] | None = None,
+) -> None:
     """A legend to the right of ``ax``, clear of the data (``savefig(bbox_inches="tight")``
     keeps it in the picture)."""
     kw = {"loc": "upper left", "bbox_to_anchor": (1.12, 1.0), "fontsize": 8, "borderaxespad": 0}
@@ -63,7 +77,7 @@ def legend_outside(ax, handles=None, labels=None) -> None:
         ax.legend(handles, labels, **kw)
 
 
-def base_signal(result, k: int) -> np.ndarray:
+def base_signal(result: SimulationResult, k: int) -> np.ndarray:
     """The base's displacement on axis ``k`` (0–2: [m]; 3–5: rotation-vector [rad]) from its
     first recorded pose."""
     if k >= 3:
@@ -74,7 +88,9 @@ def base_signal(result, k: int) -> np.ndarray:
     return result.base_in_world[:, k, 3] - result.base_in_world[0, k, 3]
 
 
-def plot_simulation(result, path, actuator: int = 0, title: str | None = None) -> Path:
+def plot_simulation(
+    result: SimulationResult, path: str | Path, actuator: int = 0, title: str | None = None
+) -> Path:
     """The paper's layout: (a) base stimulus and tool response, (b) feed-forward force
     on one actuator with its components; written to ``path`` atomically."""
     plt = _figure()
@@ -84,7 +100,9 @@ def plot_simulation(result, path, actuator: int = 0, title: str | None = None) -
     return out
 
 
-def simulation_figure(result, actuator: int = 0, title: str | None = None):
+def simulation_figure(
+    result: SimulationResult, actuator: int = 0, title: str | None = None
+) -> matplotlib.figure.Figure:
     """The figure of :func:`plot_simulation` (a matplotlib ``Figure``; legends outside the
     axes, twin axes sharing their zero)."""
     plt = _figure()

@@ -67,7 +67,13 @@ class UnstableLoopError(InvalidInputError):
             sample time and pose (``None`` if none was found).
     """
 
-    def __init__(self, poles: np.ndarray, omega: float, sample_time: float, stable_omega):
+    def __init__(
+        self,
+        poles: np.ndarray,
+        omega: float,
+        sample_time: float,
+        stable_omega: tuple[float, float] | None,
+    ) -> None:
         self.poles = np.asarray(poles)
         self.omega = omega
         self.stable_omega = stable_omega

@@ -40,7 +40,7 @@ def pd_gain(mass_matrix: np.ndarray, omega: float) -> np.ndarray:
 
 def closed_loop(
     plant_lin: PlantLinearisation, mass_matrix: np.ndarray, omega: float, sample_time: float
-):
+) -> tuple[ct.StateSpace, np.ndarray]:
     """The discrete closed loop and its poles.
 
     Inputs ``r`` (n_a, on the force) and ``d`` (2 n_a, on the state); outputs ``x``
@@ -107,7 +107,7 @@ def stable_omega_range(
     return float(lo), float(hi)
 
 
-def injection(plant_lin: PlantLinearisation, omega: np.ndarray, sample_time: float):
+def injection(plant_lin: PlantLinearisation, omega: np.ndarray, sample_time: float) -> np.ndarray:
     """(nf, 2 n_a, n_b) complex: the state increment over one sample caused by the
     continuous base motion (unit phasor per base axis), the plant's force held at zero.
 

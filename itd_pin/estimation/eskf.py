@@ -192,7 +192,9 @@ class BaseStateFilter:
         config: :class:`EstimatorConfig`.
     """
 
-    def __init__(self, imu: Imu, tracker: OpticalTracker, config: EstimatorConfig | None = None):
+    def __init__(
+        self, imu: Imu, tracker: OpticalTracker, config: EstimatorConfig | None = None
+    ) -> None:
         if not isinstance(imu, Imu) or not isinstance(tracker, OpticalTracker):
             raise InvalidInputError("imu/tracker", "expected an Imu and an OpticalTracker")
         self.imu, self.tracker = imu, tracker

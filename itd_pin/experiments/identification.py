@@ -33,11 +33,13 @@ if TYPE_CHECKING:
     from collections.abc import Callable
     from pathlib import Path
 
+    from itd_pin.identification.data import Recording
     from itd_pin.identification.identify import IdentifiedModel
     from itd_pin.motion import Motion
     from itd_pin.robots.itd2.params import RobotParams
     from itd_pin.robots.itd2.robot import Robot
     from itd_pin.simulation.friction import Friction
+    from itd_pin.simulation.plant_config import PlantResult
 
 __all__ = [
     "DESIGN",
@@ -83,7 +85,7 @@ def heavier(params: RobotParams, factor: float) -> RobotParams:
     )
 
 
-def plant_friction(friction: dict | None = None):
+def plant_friction(friction: dict | None = None) -> Friction:
     """The plant's ``Friction`` on all six sliders from ``friction`` (default :data:`FRICTION`)."""
     from itd_pin.simulation.friction import Friction
 
@@ -105,7 +107,7 @@ def record(
     noise: dict | None = NOISE,
     exact: bool = False,
     strut_model: str = "distributed",
-):
+) -> tuple[Recording, PlantResult]:
     """Run the excitation on the true plant; return ``(Recording, PlantResult)``.
 
     Args:

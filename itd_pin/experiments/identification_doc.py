@@ -12,7 +12,7 @@ if TYPE_CHECKING:
     from pathlib import Path
 
 
-def plot(report: dict, path: str | Path):
+def plot(report: dict, path: str | Path) -> Path:
     """Measured vs predicted actuator forces on the held-out run (one panel per actuator)."""
     from itd_pin.plots import _figure, save_figure_atomic
 

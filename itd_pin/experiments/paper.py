@@ -25,6 +25,7 @@ from itd_pin.robots.itd2.params import RobotParams
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
+    from itd_pin.control.controller import ControllerConfig
     from itd_pin.experiments.executor import DaskClient
     from itd_pin.motion import CirclePath
     from itd_pin.simulation.result import SimulationResult
@@ -98,7 +99,7 @@ class Profile:
         if not (np.isfinite(self.sensor_delay) and self.sensor_delay >= 0):
             raise InvalidInputError("sensor_delay", f"must be >= 0 s, got {self.sensor_delay}")
 
-    def controller(self, feedforward: str, omega: float = 60.0):
+    def controller(self, feedforward: str, omega: float = 60.0) -> ControllerConfig:
         """The :class:`ControllerConfig` of this profile."""
         from itd_pin.control.controller import ControllerConfig
 

@@ -157,7 +157,9 @@ def _run(prof: Profile, experiment: str, ff: str, **kw) -> dict:
     return paper.run_case(case)
 
 
-def calibrate(prof: Profile, target: float = PAPER_FIG4_PD_TRANSFER, max_runs: int = 5):
+def calibrate(
+    prof: Profile, target: float = PAPER_FIG4_PD_TRANSFER, max_runs: int = 5
+) -> tuple[float | None, float | None, list[tuple[float, float]]]:
     """Slider mass [kg] for Fig. 4 PD = ``target`` by simulation, from the model's guess.
 
     Returns:

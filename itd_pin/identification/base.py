@@ -20,6 +20,7 @@ unidentifiable outright (:attr:`BaseParameters.unidentifiable`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -100,7 +101,9 @@ class BaseParameters:
         return np.array([self.names[j].endswith(suffix) for j in self.independent])
 
 
-def default_priority(names, body_masses=None) -> np.ndarray:
+def default_priority(
+    names: Sequence[str], body_masses: dict[str, float] | None = None
+) -> np.ndarray:
     """Column order in which base parameters are chosen to lead: friction, then masses,
     first moments, inertias; within a kind the heavier bodies first (``body_masses``:
     ``{joint name: [kg]}``, e.g. the nominal model's), then the parameter order."""
@@ -120,10 +123,10 @@ def default_priority(names, body_masses=None) -> np.ndarray:
 
 def find_base_parameters(
     regressor: np.ndarray,
-    names,
+    names: Sequence[str],
     tol: float = RANK_TOLERANCE,
     clean: float = 1e-9,
-    priority=None,
+    priority: Sequence[int] | np.ndarray | None = None,
 ) -> BaseParameters:
     """Base parameters of a stacked regressor over generic (random) states.
 
@@ -204,7 +207,9 @@ def condition_number(base_regressor: np.ndarray) -> float:
     return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
 
 
-def weakest_parameters(base_regressor: np.ndarray, names, threshold: float, count: int = 5):
+def weakest_parameters(
+    base_regressor: np.ndarray, names: Sequence[str], threshold: float, count: int = 5
+) -> list[str]:
     """Names of the base parameters that dominate the singular directions whose
     singular value is below ``s_max / threshold`` (at least the weakest one)."""
     w = np.asarray(base_regressor, dtype=float)

@@ -33,12 +33,16 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.interpolate
 import scipy.signal
 
 from itd_pin.exceptions import RecordingError
+
+if TYPE_CHECKING:
+    from itd_pin.identification.friction import FrictionModel
 
 MIN_SAMPLES = 50
 """Fewest samples a recording may have."""
@@ -157,13 +161,13 @@ class Recording:
     @classmethod
     def from_arrays(
         cls,
-        time,
-        positions,
-        forces=None,
-        currents=None,
-        motor_constant=None,
-        velocities=None,
-        accelerations=None,
+        time: np.ndarray,
+        positions: np.ndarray,
+        forces: np.ndarray | None = None,
+        currents: np.ndarray | None = None,
+        motor_constant: float | np.ndarray | None = None,
+        velocities: np.ndarray | None = None,
+        accelerations: np.ndarray | None = None,
     ) -> Recording:
         """A recording from arrays; forces directly [N], or currents [A] times ``motor_constant``
         [N/A] (a scalar or one per axis, > 0).
@@ -181,7 +185,9 @@ class Recording:
         return cls(time, positions, forces, velocities, accelerations)
 
     @classmethod
-    def from_csv(cls, path, motor_constant=None) -> Recording:
+    def from_csv(
+        cls, path: str | Path, motor_constant: float | np.ndarray | None = None
+    ) -> Recording:
         """Read a CSV with a header row: ``t`` [s], ``q0..q{n-1}`` [m], then ``F0..`` [N] or
         ``i0..`` [A] (with ``motor_constant`` [N/A]), optionally ``qd0..`` [m/s].
 
@@ -366,7 +372,7 @@ class Processed:
     filtered: bool
     filtering: Filtering
 
-    def friction_columns(self, friction_model) -> np.ndarray | None:
+    def friction_columns(self, friction_model: FrictionModel | None) -> np.ndarray | None:
         """(m, n_a, k n_a) friction columns, parallel-filtered like the forces."""
         if friction_model is None:
             return None

@@ -46,7 +46,7 @@ class Estimate:
     standard: np.ndarray | None = None
 
 
-def residual_rms(w, f, x, n_a) -> np.ndarray:
+def residual_rms(w: np.ndarray, f: np.ndarray, x: np.ndarray, n_a: int) -> np.ndarray:
     """(n_a,) RMS per actuator of the residual ``w x - f`` (``n_a`` rows per sample)."""
     r = (w @ x - f).reshape(-1, n_a)
     return np.sqrt(np.mean(r**2, axis=0))

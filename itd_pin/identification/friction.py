@@ -18,10 +18,14 @@ is non-zero only on axis *i*'s row.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from itd_pin.exceptions import InvalidInputError
+
+if TYPE_CHECKING:
+    from itd_pin.simulation.friction import Friction
 
 KINDS_BASIC = ("viscous", "coulomb")
 KINDS_STRIBECK = ("viscous", "coulomb", "stribeck")
@@ -74,8 +78,9 @@ class FrictionModel:
             out[..., axes, axes * k + j] = col
         return out
 
-    def coefficients(self, friction) -> np.ndarray:
-        """Coefficient vector (axis-major, :meth:`names` order) of a plant ``Friction``.
+    def coefficients(self, friction: Friction | None) -> np.ndarray | None:
+        """Coefficient vector (axis-major, :meth:`names` order) of a plant ``Friction``
+        (``None`` for ``None``).
 
         Raises:
             InvalidInputError: its smoothing velocity differs from this model's, or it has

@@ -13,6 +13,7 @@ the physically consistent fit (:mod:`~itd_pin.identification.estimation`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,7 +25,7 @@ from itd_pin.identification.base import (
     find_base_parameters,
     weakest_parameters,
 )
-from itd_pin.identification.data import Filtering, Recording, process
+from itd_pin.identification.data import Filtering, Processed, Recording, process
 from itd_pin.identification.estimation import (
     Estimate,
     physically_consistent,
@@ -32,9 +33,16 @@ from itd_pin.identification.estimation import (
     weighted_least_squares,
 )
 from itd_pin.identification.friction import FrictionModel
-from itd_pin.identification.regressor import ClosedChainRegressor, robot_states
+from itd_pin.identification.regressor import (
+    ClosedChainRegressor,
+    IdentifiableRobot,
+    robot_states,
+)
 from itd_pin.identification.states import complete_states, random_states
 from itd_pin.state import BodyState
+
+if TYPE_CHECKING:
+    from itd_pin.simulation.friction import Friction
 
 CONDITION_THRESHOLD = 1e3
 """Largest accepted condition number of the column-normalised regressor of the estimated
@@ -146,7 +154,13 @@ class IdentificationResult:
         return out
 
 
-def base_regressor(recording, regressor, q_guess, base, filtering=None):
+def base_regressor(
+    recording: Recording,
+    regressor: ClosedChainRegressor,
+    q_guess: np.ndarray,
+    base: BaseParameters,
+    filtering: Filtering | None = None,
+) -> tuple[np.ndarray, np.ndarray, Processed]:
     """The recording's stacked base regressor and forces: ``(w (m, r), f (m,), Processed)``.
 
     Rows are sample-major (``k n_a + i``); the states come from the actuated coordinates
@@ -288,7 +302,7 @@ class IdentifiedModel:
 
     columns: np.ndarray
     values: np.ndarray
-    friction: object = None
+    friction: FrictionModel | None = None
     strut_model: str = "distributed"
 
     def __post_init__(self) -> None:
@@ -308,7 +322,12 @@ class IdentifiedModel:
         return cls(result.base.independent, result.estimate(method).values, result.friction)
 
     @classmethod
-    def from_robot(cls, robot, friction=None, strut_model: str = "distributed"):
+    def from_robot(
+        cls,
+        robot: IdentifiableRobot,
+        friction: Friction | None = None,
+        strut_model: str = "distributed",
+    ) -> IdentifiedModel:
         """The model that knows ``robot``'s true parameters (its model's inertias; a chain
         or a robot with identification hooks,
         :func:`~itd_pin.identification.regressor.identification_hooks`) and its plant
@@ -327,7 +346,9 @@ class IdentifiedModel:
             )
         return self._regressors[key][1]
 
-    def forces(self, robot, tool, base) -> np.ndarray:
+    def forces(
+        self, robot: IdentifiableRobot, tool: BodyState, base: BodyState | None
+    ) -> np.ndarray:
         """(n, n_a) [N] actuator forces for batched tool and base motions (world)."""
         reg = self._regressor(robot)
         base = None if base is None else base.as_batch()  # None: a fixed root
@@ -337,7 +358,9 @@ class IdentifiedModel:
             out[k] = reg(qs[k], vs[k], accs[k], jacs[k])[:, self.columns] @ self.values
         return out
 
-    def gravity(self, robot, tool, base) -> np.ndarray:
+    def gravity(
+        self, robot: IdentifiableRobot, tool: BodyState, base: BodyState | None
+    ) -> np.ndarray:
         """(n, n_a) [N] the forces at rest in the same poses (friction is zero at rest)."""
         rest = None if base is None else BodyState.at_rest(base.pose)
         return self.forces(robot, BodyState.at_rest(tool.pose), rest)

@@ -30,8 +30,9 @@ of it are identifiable: :mod:`itd_pin.identification.base`.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -42,6 +43,10 @@ from itd_pin.identification.friction import FrictionModel
 from itd_pin.model import closures
 from itd_pin.model.chain import ClosedChain
 from itd_pin.model.loader import ClosedLoopModel
+
+if TYPE_CHECKING:
+    from itd_pin.simulation.friction import Friction
+    from itd_pin.state import BodyState
 
 BODY_PARAMETERS = ("m", "mc_x", "mc_y", "mc_z", "I_xx", "I_xy", "I_yy", "I_xz", "I_yz", "I_zz")
 """Pinocchio's order of a body's ten standard parameters (``Inertia.toDynamicParameters``)."""
@@ -75,9 +80,9 @@ class ClosedChainRegressor:
 
     def __init__(
         self,
-        chain,
-        actuated_v=None,
-        root_v=None,
+        chain: ClosedLoopModel | ClosedChain,
+        actuated_v: Sequence[int] | np.ndarray | None = None,
+        root_v: Sequence[int] | np.ndarray | None = None,
         friction: FrictionModel | None = None,
     ) -> None:
         if actuated_v is None:
@@ -125,7 +130,12 @@ class ClosedChainRegressor:
         self.n_parameters = len(names)
 
     @classmethod
-    def for_robot(cls, robot, strut_model: str = "distributed", friction="default"):
+    def for_robot(
+        cls,
+        robot: IdentifiableRobot,
+        strut_model: str = "distributed",
+        friction: FrictionModel | str | None = "default",
+    ) -> ClosedChainRegressor:
         """The regressor of ``robot``: a :class:`~itd_pin.model.chain.ClosedChain` (its
         actuated joints, its root), or a robot that hands over its
         :class:`IdentificationHooks` (the ITD II: its sliders, its base; ``strut_model`` its
@@ -140,7 +150,9 @@ class ClosedChainRegressor:
         return identification_hooks(robot).regressor(robot, strut_model, friction)
 
     # ---------------------------------------------------------------- parameters
-    def standard_parameters(self, model: pin.Model | None = None, friction=None) -> np.ndarray:
+    def standard_parameters(
+        self, model: pin.Model | None = None, friction: Friction | None = None
+    ) -> np.ndarray:
         """The standard parameter vector π of a model with this tree (default: the regressor's).
 
         Args:
@@ -219,7 +231,13 @@ class ClosedChainRegressor:
             return ya
         return np.hstack([ya, self.friction.columns(np.asarray(v)[self.actuated_v])])
 
-    def stack(self, qs, vs, accs, jacs=None) -> np.ndarray:
+    def stack(
+        self,
+        qs: np.ndarray,
+        vs: np.ndarray,
+        accs: np.ndarray,
+        jacs: np.ndarray | Sequence[np.ndarray] | None = None,
+    ) -> np.ndarray:
         """Stacked regressor (N n_a, n_parameters), sample-major (rows ``k n_a + i``)."""
         qs, vs, accs = (np.asarray(x, dtype=float) for x in (qs, vs, accs))
         if not (qs.ndim == vs.ndim == accs.ndim == 2 and len(qs) == len(vs) == len(accs)):
@@ -232,7 +250,12 @@ class ClosedChainRegressor:
         return out
 
 
-def robot_states(robot, tool, base, strut_model: str = "distributed"):
+def robot_states(
+    robot: IdentifiableRobot,
+    tool: BodyState,
+    base: BodyState | None,
+    strut_model: str = "distributed",
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Closure-consistent tree states of ``robot`` along batched tool and base motions
     (world axes): its :class:`IdentificationHooks` (the ITD II: its closed-form
     poses and Pinocchio's constraint Jacobian), a chain's inverse kinematics
@@ -262,6 +285,19 @@ class IdentificationHooks:
     states: Callable[..., tuple]
 
 
+class HasIdentificationHooks(Protocol):
+    """A robot that hands over its own :class:`IdentificationHooks` (the ITD II's
+    ``Robot``: its closed forms)."""
+
+    def identification_hooks(self) -> IdentificationHooks:
+        """The robot's identification hooks."""
+
+
+IdentifiableRobot = ClosedChain | HasIdentificationHooks
+"""What the identification takes as its robot: a :class:`~itd_pin.model.chain.ClosedChain`
+(its own hooks) or a robot with its own (:class:`HasIdentificationHooks`)."""
+
+
 def _samples(tool, base):
     n = tool.pose.shape[0] if tool.batched else 1
     tools = [tool[k] for k in range(n)] if tool.batched else [tool]
@@ -285,7 +321,7 @@ def _chain_states(chain, tool, base, strut_model):
 _CHAIN_HOOKS = IdentificationHooks(_chain_regressor, _chain_states)
 
 
-def identification_hooks(robot) -> IdentificationHooks:
+def identification_hooks(robot: IdentifiableRobot) -> IdentificationHooks:
     """The hooks of ``robot``: a :class:`~itd_pin.model.chain.ClosedChain`'s own (its
     actuated joints and root, its inverse kinematics), else what its
     ``identification_hooks()`` returns (the ITD II's ``Robot``: its closed forms).

@@ -12,11 +12,16 @@ acceleration level (:func:`~itd_pin.model.closures.complete_velocity`,
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pinocchio as pin
 
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.model import closures
+
+if TYPE_CHECKING:
+    from itd_pin.identification.regressor import ClosedChainRegressor
 
 
 def actuated_q_indices(model: pin.Model, actuated_v: np.ndarray) -> np.ndarray:
@@ -51,15 +56,15 @@ def root_q_slice(model: pin.Model, root_v: np.ndarray) -> slice | None:
 
 
 def complete_states(
-    regressor,
+    regressor: ClosedChainRegressor,
     q_guess: np.ndarray,
     positions: np.ndarray,
     velocities: np.ndarray,
     accelerations: np.ndarray,
-    root=None,
+    root: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     tol: float = 1e-12,
     times: np.ndarray | None = None,
-):
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Closure-consistent ``(q, v, a)`` (N, nq/nv/nv) along actuated trajectories.
 
     With ``times`` [s] each projection starts from the previous sample advanced by its
@@ -120,14 +125,14 @@ def complete_states(
 
 
 def random_states(
-    regressor,
+    regressor: ClosedChainRegressor,
     q_reference: np.ndarray,
     n: int,
     rng: np.random.Generator,
     amplitude: float = 0.02,
     rate: float = 0.5,
     root_motion: bool = False,
-):
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Seeded random closure-consistent states about an assembled configuration.
 
     Actuated coordinates ``q_reference ± amplitude``, rates ``N(0, rate)``,

@@ -404,7 +404,7 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
         return self.clm.model
 
     @property
-    def constraint_models(self):
+    def constraint_models(self) -> pin.StdVec_RigidConstraintModel:
         """The loop closures as Pinocchio ``RigidConstraintModel`` s."""
         return self.clm.constraint_models
 
@@ -454,7 +454,9 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
         return closures.closure_jacobian(self.clm, self.data, q)
 
     # --------------------------------------------- hooks of the plant (overridable)
-    def initial_state(self, tool: BodyState, base: BodyState | None = None):
+    def initial_state(
+        self, tool: BodyState, base: BodyState | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """``(q, v)`` on the closures where a simulation starts, for a tool and root motion.
 
         The generic chain solves it numerically (:meth:`tool_state`); a robot with a

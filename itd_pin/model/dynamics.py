@@ -147,7 +147,9 @@ class DynamicsMixin:
         settings = pin.ProximalSettings(accuracy, FD_MU, FD_MAX_ITER)
         return pin.constraintDynamics(self.model, data, q, v, tau, cms, cds, settings).copy()
 
-    def constraint_set(self, prescribed_root: bool = False):
+    def constraint_set(
+        self, prescribed_root: bool = False
+    ) -> tuple[pin.StdVec_RigidConstraintModel, pin.StdVec_RigidConstraintData]:
         """Fresh ``(constraint models, constraint datas)`` for ``constraintDynamics``: the
         closures and, with ``prescribed_root``, a 6-D root-world constraint
         (``"root_motion"``, last) whose desired acceleration the caller sets on its *data*

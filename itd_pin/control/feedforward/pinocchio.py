@@ -44,7 +44,9 @@ def as_chain(robot: object) -> ClosedChain:
     return chain
 
 
-def tool_states(chain: ClosedChain, tool: BodyState, base: BodyState | None):
+def tool_states(
+    chain: ClosedChain, tool: BodyState, base: BodyState | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(q (n, nq), v (n, nv), a (n, nv))`` of ``chain`` following the batched desired
     ``tool`` under the batched measured ``base`` (``None``: a fixed root).
 
