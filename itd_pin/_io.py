@@ -41,6 +41,7 @@ import sys
 import tempfile
 import threading
 from pathlib import Path
+from typing import IO
 
 from itd_pin.exceptions import OutputPathError, OutputWriteError
 
@@ -86,7 +87,9 @@ def _probe_writable(folder: Path) -> str | None:
     return None
 
 
-def check_output_path(path, flag: str, kind: str = "file", allow_stdout: bool = False) -> None:
+def check_output_path(
+    path: str | os.PathLike, flag: str, kind: str = "file", allow_stdout: bool = False
+) -> None:
     """Check that ``path`` can be written, before any work starts.
 
     Args:
@@ -173,7 +176,7 @@ class OutputSet:
             one) or binary (default: ``sys.stdout`` at commit time).
     """
 
-    def __init__(self, stdout=None) -> None:
+    def __init__(self, stdout: IO | None = None) -> None:
         self._stdout = stdout
         self._flags: dict[Path, str] = {}
         self._staged: dict[Path, str] = {}  # target -> temporary file
@@ -182,7 +185,13 @@ class OutputSet:
         self._token = None
         self._outer: OutputSet | None = None
 
-    def expect(self, flag: str, path, kind: str = "file", allow_stdout: bool = False) -> None:
+    def expect(
+        self,
+        flag: str,
+        path: str | os.PathLike | None,
+        kind: str = "file",
+        allow_stdout: bool = False,
+    ) -> None:
         """Check ``path`` (given by option ``flag``) now and remember it; ``None`` is skipped."""
         if path is None:
             return
@@ -283,7 +292,7 @@ class OutputSet:
         self._created = []
 
 
-def _write_stdout(data: bytes, stream=None) -> None:
+def _write_stdout(data: bytes, stream: IO | None = None) -> None:
     """``data`` to ``stream`` (default: ``sys.stdout`` now): through a text stream's binary
     buffer where it has one; any other stream that is not a binary one (a notebook's,
     ``redirect_stdout``'s) gets it decoded as UTF-8; a binary stream gets the bytes."""
@@ -360,7 +369,7 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
     return write_bytes_atomic(path, text.encode("utf-8"))
 
 
-def jsonable(obj):
+def jsonable(obj: object) -> object:
     """``obj`` with numpy scalars as Python numbers, non-finite floats as ``None`` (JSON's
     ``null``), tuples as lists and keys as strings, recursively: what results files hold."""
     import numpy as np  # here, not at the top: the CLI imports this module before numpy
@@ -376,6 +385,6 @@ def jsonable(obj):
     return obj
 
 
-def write_json_atomic(path: str | os.PathLike, obj) -> Path:
+def write_json_atomic(path: str | os.PathLike, obj: object) -> Path:
     """Write ``obj`` as indented JSON, atomically (see :func:`write_text_atomic`)."""
     return write_text_atomic(path, json.dumps(obj, indent=2, sort_keys=False) + "\n")

@@ -11,11 +11,15 @@ from __future__ import annotations
 
 import os
 import sys
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
 HOST = "127.0.0.1"
 
 
-def make_bridge(host: str = HOST):
+def make_bridge(host: str = HOST) -> ZMQWebSocketBridge:
     """A ``ZMQWebSocketBridge`` whose ZMQ and web sockets both listen on ``host`` only."""
     from meshcat.servers.zmqserver import ZMQWebSocketBridge
 

@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import math
 import numbers
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from itd_pin.exceptions import InvalidInputError
 
+if TYPE_CHECKING:
+    import numpy.typing as npt
 
-def finite_real(value) -> float | None:
+
+def finite_real(value: object) -> float | None:
     """``value`` as a float when it is a finite real number (not a bool, a string, or an integer
     too large for a float), else ``None``."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
@@ -22,7 +26,7 @@ def finite_real(value) -> float | None:
     return out if math.isfinite(out) else None
 
 
-def plain(x) -> str:
+def plain(x: float) -> str:
     """A number as people write it in a message: ``1000000``, ``0.001``, ``2.5`` (no exponent
     for ordinary magnitudes, no numpy repr such as ``np.float64(2.5)``)."""
     x = float(x)
@@ -32,7 +36,9 @@ def plain(x) -> str:
     return text if text.strip("-0.") else repr(x)
 
 
-def as_float_array(value, name: str, shape: tuple[int | None, ...] | None = None) -> np.ndarray:
+def as_float_array(
+    value: npt.ArrayLike, name: str, shape: tuple[int | None, ...] | None = None
+) -> np.ndarray:
     """Return ``value`` as a finite float64 array, checking its shape.
 
     Args:
@@ -64,7 +70,7 @@ def as_float_array(value, name: str, shape: tuple[int | None, ...] | None = None
     return arr
 
 
-def as_batched(value, name: str, tail: tuple[int, ...]) -> tuple[np.ndarray, bool]:
+def as_batched(value: npt.ArrayLike, name: str, tail: tuple[int, ...]) -> tuple[np.ndarray, bool]:
     """Accept a single item of shape ``tail`` or a batch ``(N, *tail)``.
 
     Returns:
