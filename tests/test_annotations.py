@@ -30,11 +30,8 @@ STILL_OWNED = {
     "itd_pin/robots/itd2/robot.py": "itd",
     "itd_pin/simulation/engine.py": "engine",
     "itd_pin/simulation/integrators.py": "cxx",
-    "itd_pin/simulation/loop.py": "engine",
-    "itd_pin/simulation/mujoco_plant.py": "engine",
     "itd_pin/simulation/plant.py": "engine",
     "itd_pin/simulation/plant_config.py": "engine",
-    "itd_pin/simulation/python_steps.py": "engine",
     "itd_pin/simulation/result.py": "engine",
     "itd_pin/state.py": "engine",
 }
