@@ -568,7 +568,8 @@ def test_no_new_folder_level_circle():
     folders = folder_graph(import_graph(type_checking=True))
     mutual = {(a, b) for a in folders for b in folders[a] if a < b and a in folders.get(b, ())}
     assert mutual == set(FOLDER_CIRCLES), (
-        f"new: {sorted(mutual - set(FOLDER_CIRCLES))}; gone: {sorted(set(FOLDER_CIRCLES) - mutual)}"
+        f"new: {sorted(mutual - set(FOLDER_CIRCLES))}; "
+        f"gone (strike them from FOLDER_CIRCLES): {sorted(set(FOLDER_CIRCLES) - mutual)}"
     )
     component = sorted({name for pair in FOLDER_CIRCLES for name in pair})
     found = cycles({a: dict.fromkeys(b, 0) for a, b in folders.items()})

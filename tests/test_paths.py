@@ -109,9 +109,8 @@ def test_every_path_named_exists():
 def test_the_known_exceptions_still_apply():
     """An exception goes once its path is fixed (or exists): the list cannot go stale."""
     missing = _missing()
-    assert not [key for key in KNOWN if key not in missing], [
-        key for key in KNOWN if key not in missing
-    ]
+    fixed = [key for key in KNOWN if key not in missing]
+    assert not fixed, f"fixed (strike them from KNOWN in tests/test_paths.py): {fixed}"
 
 
 @pytest.mark.parametrize(
