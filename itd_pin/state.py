@@ -164,7 +164,7 @@ def local_motion(state: BodyState) -> tuple[pin.Motion, pin.Motion]:
 
 
 # The hand's motion in the free-flyer root's coordinates (Pinocchio's conventions: XYZQUAT,
-# body twist, spatial acceleration), the one conversion for the plant (src/itd_state.cpp has
+# body twist, spatial acceleration), the one conversion for the plant (src/itd2/itd_state.cpp has
 # the compiled kernels'). A single state and a batch keep their own arithmetic (the matrix
 # products of local_motion, an einsum over the batch): each rounds as the results it feeds
 # always have, so every run stays bit for bit what it was.
@@ -196,7 +196,7 @@ def xyzquat_batch(poses: np.ndarray) -> np.ndarray:
     Pinocchio converts one pose per call (about 1.5 µs from Python); this is its
     rotation-to-quaternion conversion (Eigen's: trace ``m00 + (m11 + m22)``, the
     ``trace > 0`` branch) over the batch, with the rare other rotations (angle beyond
-    about 2π/3) left to Pinocchio itself. ``tests/test_simulate_loop.py`` holds it to
+    about 2π/3) left to Pinocchio itself. ``tests/simulation/test_simulate_loop.py`` holds it to
     ``pin.SE3ToXYZQUAT``.
     """
     poses = np.asarray(poses, dtype=float)

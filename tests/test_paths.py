@@ -43,14 +43,8 @@ KNOWN = {
     ("docs/conf.py", "notebooks/.ipynb_checkpoints"): (
         "a Sphinx exclude pattern: the folder Jupyter makes beside a notebook it opens"
     ),
-    # Stale names in files the engine and cxx slices still own (issue 22, second wave):
-    # fixed there, or by the layering slice once those slices have landed.
-    ("itd_pin/state.py", "src/itd_state.cpp"): "engine's file: now src/itd2/itd_state.cpp",
-    ("itd_pin/state.py", "tests/test_simulate_loop.py"): "engine's file: now tests/simulation/",
-    ("itd_pin/simulation/engine.py", "tests/test_simulate_loop.py"): "engine's file",
-    ("itd_pin/simulation/loop.py", "tests/test_simulate_loop.py"): "engine's file",
-    ("itd_pin/simulation/plant.py", "tests/test_plant.py"): "engine's file: tests/simulation/",
-    ("itd_pin/simulation/plant.py", "tests/test_plant_method.py"): "engine's file",
+    # Stale names in files the cxx slice still owns (issue 22, second wave): fixed there,
+    # or by the layering slice once it has landed.
     ("itd_pin/simulation/integrators.py", "tests/test_plant_method.py"): "cxx's file",
     ("src/itd2/closed_form.cpp", "tests/test_fast.py"): "cxx's file: tests/robots/itd2/",
 }

@@ -13,7 +13,7 @@ methods (``Plant.steps_into``, ``Plant.compiled``):
   a failure is reported at the first failing state, as a check after every step
   would (a failed step first has the states before it checked): a block of one
   sample *is* the step-by-step loop, so the block size changes the speed only
-  (``tests/test_simulate_loop.py``);
+  (``tests/simulation/test_simulate_loop.py``);
 * the samples run one by one from Python (:meth:`Stepper.drive`), or, on the compiled
   plant with the controller's PD law, a block of them in one compiled call
   (:meth:`Stepper.drive_native`, ``_core.closed_loop_into``).

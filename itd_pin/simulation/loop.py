@@ -25,7 +25,7 @@ arrays allocated once per run and checked in blocks of :data:`CHECK_EVERY` sampl
 the first failing state's time (bit for bit a check after every sample), and, with
 ideal encoders on the compiled plant, each block in one compiled call
 (``closed_loop_into``; equal to the sample-by-sample loop to rounding).
-``tests/test_simulate_loop.py`` holds the three together.
+``tests/simulation/test_simulate_loop.py`` holds the three together.
 """
 
 from __future__ import annotations

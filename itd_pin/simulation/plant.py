@@ -9,7 +9,7 @@ moved by the hand and does not react to the actuators. Pinocchio's
   whose *desired acceleration* is the root's prescribed spatial acceleration —
   an exact formulation of a kinematically driven base (no huge-mass trick). In
   pin 4.1 it is honoured when set on the constraint **data**
-  (``contact_acceleration_desired``); ``tests/test_plant.py`` checks it.
+  (``contact_acceleration_desired``); ``tests/simulation/test_plant.py`` checks it.
 
 **Integration.** Runge–Kutta 4 in its Lie-group form (Munthe-Kaas): RK4 on
 the increment ``θ`` of ``q = q₀ ⊕ θ`` (``pin.integrate``), whose rate is
@@ -22,7 +22,7 @@ is smooth, so the fourth order applies (measured by ``benchmarks/bench_plant.py`
 an explicit, fixed step also keeps runs reproducible bit for bit.
 ``PlantConfig(method="rk3")`` takes Kutta's third-order tableau instead (the same
 Munthe-Kaas form and half-step grid, three dynamics evaluations per step instead
-of four; ``tests/test_plant_method.py`` measures both orders). At every stage
+of four; ``tests/simulation/test_plant_method.py`` measures both orders). At every stage
 and at the step's end the root's coordinates are set to the prescribed
 trajectory (exact, not integrated).
 
