@@ -7,7 +7,7 @@ import argparse
 
 from itd_pin._io import write_json_atomic
 from itd_pin.cli._common import number, output_option, wrote
-from itd_pin.cli._robot import DEFAULT_ROBOT, registered, strut_models_help
+from itd_pin.cli._robot import robot_entry, robot_options, strut_models_help
 from itd_pin.exceptions import InvalidInputError
 
 NAME = "bode"
@@ -17,7 +17,11 @@ HELP = "linearised disturbance transfer over frequency (Bode)"
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The controllers, the frequencies, the map and the delay study with their outputs."""
     p.add_argument("--axes", default="x,y,z,rx,ry,rz", help="base axes, comma separated")
-    p.add_argument("--ff", default="none,closed_form", help="controllers (feed-forward models)")
+    p.add_argument(
+        "--ff",
+        default=None,
+        help="controllers (feed-forward names; default: none and the robot's own)",
+    )
     p.add_argument("--delay", type=number(lo=0, unit="s"), default=1e-3,
                    help="[s] base-sensor delay")  # fmt: skip
     p.add_argument("--omega", type=number(lo=0, lo_open=True, unit="1/s"), default=60.0,
@@ -40,6 +44,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                   metavar="PNG")  # fmt: skip
     output_option(p, "--delay-study-json", "json", "delay study as JSON")
     p.add_argument("--delays", metavar="S,S,...", help="delay study delays [s] (default 0-5 ms)")
+    robot_options(p)
 
 
 _ARGUMENT_FLAGS = {"feedforward": "--ff", "n": "--map-n", "strut_model": "--plant-struts"}
@@ -55,7 +60,7 @@ def _lists(args: argparse.Namespace) -> tuple[list[str], list[str], list[float] 
     from itd_pin.experiments.frequency import check_delays
 
     axes = [a.strip() for a in args.axes.split(",") if a.strip()]
-    ffs = [f.strip() for f in args.ff.split(",") if f.strip()]
+    ffs = [f.strip() for f in (args.ff or "").split(",") if f.strip()]
     if args.fmax <= args.fmin:
         raise InvalidInputError(
             "--fmax", f"must be above --fmin ({args.fmin:g} Hz), got {args.fmax:g}"
@@ -75,8 +80,10 @@ def run(args: argparse.Namespace) -> int:
 
     args._argument_flags = _ARGUMENT_FLAGS
     axes, ffs, delays = _lists(args)
-    entry = registered(DEFAULT_ROBOT)  # the study is the ITD II's
+    entry = robot_entry(args)  # a hand-held robot (the library refuses a fixed root)
     robot = entry.system()
+    if args.ff is None:  # the PD alone and the robot's own feed-forward
+        ffs = ["none", entry.default_feedforward(robot)]
     variant = entry.strut_model(args.plant_struts)  # the robot's own options, its entry's check
     plant = PlantConfig(chain_options={} if variant is None else {"strut_model": variant})
     common = {
@@ -86,15 +93,16 @@ def run(args: argparse.Namespace) -> int:
         "point": args.point,
         "plant": plant,
     }
+    home = entry.tool_home(robot)  # the tool's home pose in the root
     freqs = np.geomspace(args.fmin, args.fmax, args.n)
-    data = study.bode(robot, freqs, delay=args.delay, **common)
+    data = study.bode(robot, freqs, delay=args.delay, tool_in_base=home, **common)
     worst = data["tremor_band"]["worst_transfer"]
     print(f"worst transfer over {study.TREMOR_BAND_HZ[0]:g}-{study.TREMOR_BAND_HZ[1]:g} Hz at the "
           f"{args.point} (Ω = {args.omega:g} 1/s, delay {args.delay * 1e3:g} ms):")  # fmt: skip
     for ff, per_axis in worst.items():
         cells = ", ".join(f"{a} {w['transfer']:.3g} ({w['db']:.1f} dB @ {w['frequency_hz']:.1f} Hz)"
                           for a, w in per_axis.items())  # fmt: skip
-        print(f"  {'PD' if ff == 'none' else 'PD+FF ' + ff}: {cells}")
+        print(f"  {study.controller_label(ff)}: {cells}")
     if args.json:
         wrote(write_json_atomic(args.json, data))
     if args.plot:
@@ -102,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
     if args.map_plot or args.map_json:
         _workspace_map(args, study, robot, common)
     if args.delay_study_plot or args.delay_study_json:
-        _delay_study(args, study, robot, common, delays)
+        _delay_study(args, study, robot, {**common, "tool_in_base": home}, delays)
     return 0
 
 

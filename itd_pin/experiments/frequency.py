@@ -14,6 +14,7 @@ import numpy as np
 
 from itd_pin.analysis import TREMOR_BAND_HZ, frequency_responses
 from itd_pin.control.controller import ControllerConfig
+from itd_pin.control.feedforward import feeds_forward
 from itd_pin.control.feedforward import names as feedforward_names
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.motion import AXES
@@ -135,7 +136,13 @@ def workspace_map(
     _check_names(axes, feedforwards, robot)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
         raise InvalidInputError("n", f"grid points per axis must be an integer >= 2, got {n!r}")
-    p = robot.params
+    p = getattr(robot, "params", None)
+    if not hasattr(p, "workspace_translation"):
+        raise InvalidInputError(
+            "robot",
+            "the workspace map spans the ITD II's workspace (params.workspace_translation); "
+            f"got {type(robot).__name__}",
+        )
     half = p.workspace_translation
     xs = np.linspace(-half[0], half[0], n)
     ys = np.linspace(-half[1], half[1], n)
@@ -210,18 +217,19 @@ def delay_study(
     omega: float = 60.0,
     point: str = "tool",
     plant: PlantConfig | None = None,
+    tool_in_base: np.ndarray | None = None,
 ) -> dict:
-    """Worst tremor-band attenuation (−20 log10 of the worst transfer) against sensor delay."""
+    """Worst tremor-band attenuation (−20 log10 of the worst transfer) against sensor delay
+    (at ``tool_in_base``, default the ITD II's home pose)."""
     axes, feedforwards = list(axes), list(feedforwards)
     delays = check_delays(delays)
     _check_names(axes, feedforwards, robot)
+    pose = robot.params.tool_home_in_base if tool_in_base is None else tool_in_base
     band = np.linspace(*TREMOR_BAND_HZ, BAND_POINTS)
     cfgs = [ControllerConfig(omega=omega, feedforward=ff) for ff in feedforwards]
     rows = {ff: {a: [] for a in axes} for ff in feedforwards}
     for d in delays:
-        frs = frequency_responses(
-            robot, robot.params.tool_home_in_base, cfgs, band, delay=d, plant=plant
-        )
+        frs = frequency_responses(robot, pose, cfgs, band, delay=d, plant=plant)
         for ff, fr in zip(feedforwards, frs, strict=True):
             for a in axes:
                 rows[ff][a].append(float(-_db(fr.transfer(a, point).max())))
@@ -263,8 +271,10 @@ def _largest_delay(delays, attenuation, target) -> float | None:
 
 
 # ------------------------------------------------------------------ figures
-def _controller_label(ff: str) -> str:
-    return "PD" if ff == "none" else f"PD+FF {ff}"
+def controller_label(ff: str) -> str:
+    """``"PD"`` for a feed-forward that feeds nothing forward (the registry's
+    :func:`~itd_pin.control.feedforward.feeds_forward`: ``"none"``), else ``"PD+FF name"``."""
+    return f"PD+FF {ff}" if feeds_forward(ff) else "PD"
 
 
 def plot_bode(data: dict, path: str | Path, overlay: list[dict] | None = None):
@@ -286,7 +296,7 @@ def plot_bode(data: dict, path: str | Path, overlay: list[dict] | None = None):
         ax.axvspan(band["f_lo_hz"], band["f_hi_hz"], color="0.88", label="tremor 8–12 Hz")
         for c in data["curves"]:
             if c["axis"] == axis:
-                ax.semilogx(f, _db(c["transfer"]), label=_controller_label(c["controller"]))
+                ax.semilogx(f, _db(c["transfer"]), label=controller_label(c["controller"]))
         for pt in overlay or []:
             if pt.get("axis") == axis:
                 ax.semilogx(pt["frequency_hz"], _db(pt["transfer"]), "ko", mfc="none")
@@ -328,7 +338,7 @@ def plot_workspace_map(data: dict, path: str | Path):
             ax = axs[iz, ic]
             im = ax.pcolormesh(xs, ys, w[iz].T, shading="nearest", cmap="viridis")
             fig.colorbar(im, ax=ax, label="worst transfer [dB]")
-            name = _controller_label(m["controller"])
+            name = controller_label(m["controller"])
             ax.set_title(f"{name}, z {z * 1e3:+.0f} mm", fontsize=9)
             ax.set_xlabel("x [mm]")
             ax.set_ylabel("y [mm]")
@@ -345,7 +355,7 @@ def plot_delay_study(data: dict, path: str | Path):
     d = np.array(data["delay_s"]) * 1e3
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for c in data["curves"]:
-        ax.plot(d, c["attenuation_db"], "o-", label=_controller_label(c["controller"]))
+        ax.plot(d, c["attenuation_db"], "o-", label=controller_label(c["controller"]))
     ax.axhline(data["target_attenuation_db"], color="k", ls=":", label="15 dB (Micron target)")
     ax.set_xlabel("base-sensor delay [ms]")
     ax.set_ylabel("worst attenuation over 8–12 Hz and axes [dB]")

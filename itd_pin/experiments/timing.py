@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from itd_pin.control.feedforward import feeds_forward
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.motion import AXES
 from itd_pin.robots.itd2.robot import Robot
@@ -168,7 +169,7 @@ def path_lags(config: ControllerConfig, sensor_delay: float) -> PathLags:
     d = _positive(sensor_delay, "sensor_delay", True)
     ref = d + config.reference_delay
     ff = d + config.feedforward_delay + half - config.feedforward_lead
-    if config.feedforward == "none":
+    if not feeds_forward(config.feedforward):
         ff_lag = None
     else:
         ff_lag = ff

@@ -218,3 +218,23 @@ def test_a_registered_member_plugs_into_the_cli(registered, tmp_path, capsys):
     assert main(["simulate", "--robot", "five-bar", "--ff", "no_such_model"]) == 2
     err = capsys.readouterr().err
     assert "--ff" in err and "test_own_id" in err  # the registry's names, in the CLI's words
+
+
+def test_which_members_feed_forward_is_the_members_own_word():
+    """``feeds_forward``: ``none`` (its class says so) feeds only gravity; a member registered
+    with ``feeds_forward=False`` is labelled the PD alone too, and the timing of the loop
+    then has no feed-forward lag (no name is known by its spelling)."""
+    from itd_pin.control.controller import ControllerConfig
+    from itd_pin.experiments.frequency import controller_label
+    from itd_pin.experiments.timing import path_lags
+
+    assert not feedforward.feeds_forward("none") and feedforward.feeds_forward("pinocchio")
+    assert feedforward.feeds_forward(None)
+    assert controller_label("none") == "PD" and controller_label("pinocchio") == "PD+FF pinocchio"
+    feedforward.register("quiet", feedforward.NoFeedForward.for_robot, feeds_forward=False)
+    try:
+        assert controller_label("quiet") == "PD"
+        assert path_lags(ControllerConfig(feedforward="quiet"), 1e-3).feedforward is None
+        assert path_lags(ControllerConfig(feedforward="pinocchio"), 1e-3).feedforward is not None
+    finally:
+        feedforward.unregister("quiet")

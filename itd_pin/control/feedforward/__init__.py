@@ -27,12 +27,13 @@ from itd_pin.control.feedforward.protocol import FeedForward, is_feedforward
 from itd_pin.control.feedforward.registry import (
     build,
     default_name,
+    feeds_forward,
     names,
     register,
     unregister,
 )
 
-register(NoFeedForward.name, NoFeedForward.for_robot)
+register(NoFeedForward.name, NoFeedForward.for_robot, feeds_forward=NoFeedForward.feeds_forward)
 register(Pinocchio.name, Pinocchio.for_robot, default=True)
 register(PinocchioNoVelocityTerms.name, PinocchioNoVelocityTerms.for_robot)
 
@@ -44,6 +45,7 @@ __all__ = [
     "as_chain",
     "build",
     "default_name",
+    "feeds_forward",
     "is_feedforward",
     "names",
     "register",

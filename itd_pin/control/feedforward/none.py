@@ -20,6 +20,7 @@ class NoFeedForward:
     """
 
     name = "none"
+    feeds_forward = False  # the PD alone (feedforward.feeds_forward reads it)
 
     def __init__(self, gravity_model: FeedForward) -> None:
         self.gravity_model = gravity_model

@@ -26,6 +26,7 @@ Factory = Callable[[object, object], FeedForward]
 class _Entry:
     factory: Factory
     robots: tuple[type, ...]
+    feeds_forward: bool = True
 
 
 _ENTRIES: Registry[_Entry] = Registry("feed-forward", "feedforward")
@@ -38,6 +39,7 @@ def register(
     robots: type | tuple[type, ...] = object,
     default: bool = False,
     replace: bool = False,
+    feeds_forward: bool = True,
 ) -> None:
     """Make ``name`` a feed-forward that robots of the types ``robots`` offer.
 
@@ -48,6 +50,8 @@ def register(
             (the default): every robot the controller takes.
         default: make it the default of ``robots`` (``ControllerConfig(feedforward=None)``).
         replace: allow replacing a name already registered.
+        feeds_forward: false for a member that feeds nothing forward but the gravity
+            forces (``"none"``: the PD alone; :func:`feeds_forward`).
 
     Raises:
         InvalidInputError: an empty name, a factory that is not callable, or a name
@@ -58,7 +62,7 @@ def register(
     types = robots if isinstance(robots, tuple) else (robots,)
     if not types or not all(isinstance(t, type) for t in types):
         raise InvalidInputError("robots", f"expected a type or a tuple of types, got {robots!r}")
-    _ENTRIES.add(name, _Entry(factory, types), replace)
+    _ENTRIES.add(name, _Entry(factory, types, bool(feeds_forward)), replace)
     if default:
         for t in types:
             _DEFAULTS[t] = name
@@ -85,6 +89,21 @@ def names(robot: object = None) -> tuple[str, ...]:
     order (``None``: every registered name)."""
     entries = _ENTRIES.items()
     return tuple(name for name, e in entries if robot is None or _offers(robot, e.robots))
+
+
+def feeds_forward(feedforward: str | FeedForward | None) -> bool:
+    """Whether ``feedforward`` (a registered name, a member, or ``None``: the robot's
+    default) feeds the dynamics forward, or only the gravity forces (``"none"``: the PD
+    alone); a member says so by a ``feeds_forward`` attribute (default true).
+
+    Raises:
+        InvalidInputError: an unregistered name.
+    """
+    if feedforward is None:
+        return True
+    if isinstance(feedforward, str):
+        return _ENTRIES.get(feedforward).feeds_forward
+    return bool(getattr(feedforward, "feeds_forward", True))
 
 
 def default_name(robot: object) -> str:
@@ -138,4 +157,12 @@ def build(feedforward: str | FeedForward | None, robot: object, config: object) 
     return member
 
 
-__all__ = ["Factory", "build", "default_name", "names", "register", "unregister"]
+__all__ = [
+    "Factory",
+    "build",
+    "default_name",
+    "feeds_forward",
+    "names",
+    "register",
+    "unregister",
+]
