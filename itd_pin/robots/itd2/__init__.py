@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 # public name -> module that defines it
 _LAZY = {
     "ActuatorForces": "itd_pin.robots.itd2.inverse",
-    "FORCE_MODELS": "itd_pin.robots.itd2.inverse",
+    "FORCE_MODELS": "itd_pin.robots.itd2.feedforward",
     "Robot": "itd_pin.robots.itd2.robot",
     "RobotIndices": "itd_pin.robots.itd2.indices",
     "RobotParams": "itd_pin.robots.itd2.params",
@@ -57,8 +57,9 @@ if TYPE_CHECKING:
         StrutSingularityError,
         StrutUnreachableError,
     )
+    from itd_pin.robots.itd2.feedforward import FORCE_MODELS
     from itd_pin.robots.itd2.indices import RobotIndices
-    from itd_pin.robots.itd2.inverse import FORCE_MODELS, ActuatorForces
+    from itd_pin.robots.itd2.inverse import ActuatorForces
     from itd_pin.robots.itd2.kinematics import SliderKinematics, SliderPoses, slider_kinematics
     from itd_pin.robots.itd2.params import RobotParams
     from itd_pin.robots.itd2.robot import Robot

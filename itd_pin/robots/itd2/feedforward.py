@@ -12,7 +12,10 @@ protocol), registered for its ``Robot`` by :func:`register_members`:
   (``ControllerConfig.identified``).
 
 Each is bound to the controller's ``Robot``; forces [N] of the six sliders along the
-base's +z, batched over the samples.
+base's +z, batched over the samples. A model member is one class: it calls its own force
+function (``actuator_forces``, what ``Robot.actuator_forces(model=name)`` runs) and, where it
+has one, its mass matrix (``mass_matrix``, ``Robot.actuator_mass_matrix``);
+:data:`FORCE_MODELS` and :data:`MASS_MODELS` are their names.
 """
 
 from __future__ import annotations
@@ -21,6 +24,8 @@ import numpy as np
 
 from itd_pin.control.feedforward import register
 from itd_pin.exceptions import InvalidInputError
+from itd_pin.robots.itd2.dynamics import actuator_mass_matrix_closed_form
+from itd_pin.robots.itd2.inverse import ActuatorForces, closed_form_forces, pinocchio_forces
 from itd_pin.state import BodyState
 
 
@@ -41,10 +46,23 @@ class ClosedForm:
         """The member on ``robot`` (the registry's factory; ``config`` unused)."""
         return cls(robot)
 
+    @classmethod
+    def actuator_forces(
+        cls, robot: object, tool: BodyState, base: BodyState, check_limits: bool, backend: str
+    ) -> ActuatorForces:
+        """The model's forces on ``robot`` (``Robot.actuator_forces(model=name)``)."""
+        return closed_form_forces(robot, tool, base, cls.name, check_limits, backend)
+
+    @classmethod
+    def mass_matrix(cls, robot: object, poses: np.ndarray) -> np.ndarray:
+        """(N, 6, 6) [kg] ``J⁻ᵀ M_T J⁻¹ + diag(m_s + m/2)`` (lumped struts) at the tool
+        poses (N, 4, 4) in the base."""
+        return actuator_mass_matrix_closed_form(robot.params, poses)
+
     def forces(self, tool: BodyState, base: BodyState) -> tuple[np.ndarray, dict]:
         """``(total (n, 6) [N], components)``: the force components of eqs. 18–19
         (:data:`~itd_pin.robots.itd2.dynamics.FORCE_COMPONENTS`, ``"gravity"`` among them)."""
-        res = self.robot.actuator_forces(tool, base, self.name, check_limits=False)
+        res = self.actuator_forces(self.robot, tool, base, False, "compiled")
         return (
             np.array(res.total, dtype=float),
             {k: np.array(v) for k, v in res.components.items()},
@@ -52,7 +70,7 @@ class ClosedForm:
 
     def gravity(self, tool: BodyState, base: BodyState) -> np.ndarray:
         """(n, 6) [N] the closed form's gravity component in the poses of (tool, base)."""
-        res = self.robot.actuator_forces(tool, base, "closed_form", check_limits=False)
+        res = ClosedForm.actuator_forces(self.robot, tool, base, False, "compiled")
         return np.array(res.components["gravity"], dtype=float)
 
 
@@ -61,6 +79,7 @@ class ClosedFormNoVelocityTerms(ClosedForm):
     (:data:`~itd_pin.robots.itd2.dynamics.VELOCITY_COMPONENTS`); the same gravity."""
 
     name = "closed_form_no_velocity_terms"
+    mass_matrix = None  # Robot.actuator_mass_matrix names "closed_form" for its matrix
 
 
 class PinocchioDistributed:
@@ -72,6 +91,7 @@ class PinocchioDistributed:
     """
 
     name = "pinocchio_distributed"
+    strut_model = "distributed"
 
     def __init__(self, robot: object) -> None:
         self.robot = robot
@@ -81,16 +101,29 @@ class PinocchioDistributed:
         """The member on ``robot`` (the registry's factory; ``config`` unused)."""
         return cls(robot)
 
+    @classmethod
+    def actuator_forces(
+        cls, robot: object, tool: BodyState, base: BodyState, check_limits: bool, backend: str
+    ) -> ActuatorForces:
+        """The model's forces on ``robot`` (``Robot.actuator_forces(model=name)``)."""
+        return pinocchio_forces(robot, tool, base, cls.strut_model, check_limits, backend)
+
+    @classmethod
+    def mass_matrix(cls, robot: object, poses: np.ndarray) -> np.ndarray:
+        """(N, 6, 6) [kg]: the tree's mass matrix of this strut model reduced onto the
+        actuator coordinates through the closures, at the tool poses (N, 4, 4) in the base."""
+        return np.array([robot._reduced_mass_matrix(p, cls.strut_model) for p in poses])
+
     def forces(self, tool: BodyState, base: BodyState) -> tuple[np.ndarray, dict]:
         """``(total (n, 6) [N], {})``."""
-        res = self.robot.actuator_forces(tool, base, self.name, check_limits=False)
+        res = self.actuator_forces(self.robot, tool, base, False, "compiled")
         return np.array(res.total, dtype=float), {}
 
     def gravity(self, tool: BodyState, base: BodyState) -> np.ndarray:
         """(n, 6) [N] the forces at rest in the poses of (tool, base)."""
-        rest = self.robot.actuator_forces(
-            BodyState.at_rest(tool.pose), BodyState.at_rest(base.pose), self.name,
-            check_limits=False,
+        rest = self.actuator_forces(
+            self.robot, BodyState.at_rest(tool.pose), BodyState.at_rest(base.pose), False,
+            "compiled",
         )  # fmt: skip
         return np.array(rest.total, dtype=float)
 
@@ -100,6 +133,7 @@ class PinocchioLumped(PinocchioDistributed):
     mass lumped at its ends."""
 
     name = "pinocchio_lumped"
+    strut_model = "lumped"
 
 
 class Identified:
@@ -151,6 +185,18 @@ class Identified:
 MEMBERS = (ClosedForm, ClosedFormNoVelocityTerms, PinocchioLumped, PinocchioDistributed, Identified)
 """The ITD II's own members, in the order :func:`register_members` registers them."""
 
+FORCE_MEMBERS = {m.name: m for m in MEMBERS if callable(getattr(m, "actuator_forces", None))}
+"""Model name -> the member whose ``actuator_forces`` ``Robot.actuator_forces`` runs."""
+
+FORCE_MODELS: tuple[str, ...] = tuple(FORCE_MEMBERS)
+"""Inverse-dynamics models selectable by name (``Robot.actuator_forces(model=...)``): the
+members of :data:`MEMBERS` with a force function of their own."""
+
+MASS_MODELS: tuple[str, ...] = tuple(
+    m.name for m in MEMBERS if callable(getattr(m, "mass_matrix", None))
+)
+"""The models ``Robot.actuator_mass_matrix(model=...)`` takes."""
+
 
 def register_members(robot_type: type) -> None:
     """Register :data:`MEMBERS` for robots of ``robot_type`` (``Robot``), ``"closed_form"``
@@ -160,6 +206,9 @@ def register_members(robot_type: type) -> None:
 
 
 __all__ = [
+    "FORCE_MEMBERS",
+    "FORCE_MODELS",
+    "MASS_MODELS",
     "MEMBERS",
     "ClosedForm",
     "ClosedFormNoVelocityTerms",

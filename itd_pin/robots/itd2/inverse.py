@@ -1,4 +1,6 @@
-"""Actuator forces for a tool motion under a base motion: the four models behind one call."""
+"""Actuator forces for a tool motion under a base motion: the closed form's and Pinocchio's
+force functions (each feed-forward member of :mod:`~itd_pin.robots.itd2.feedforward` calls
+its own)."""
 
 from __future__ import annotations
 
@@ -24,7 +26,8 @@ class ActuatorForces:
     """Actuator forces and what else the model provides; (6,) or (N, 6) arrays.
 
     Attributes:
-        model: Which model computed them (one of :data:`FORCE_MODELS`).
+        model: Which model computed them (one of
+            :data:`~itd_pin.robots.itd2.feedforward.FORCE_MODELS`).
         total: [N] force of each motor on its slider along base +z.
         components: ``{name: array like total}`` for the closed form (keys
             :data:`~itd_pin.robots.itd2.dynamics.FORCE_COMPONENTS`; the
@@ -166,25 +169,3 @@ def pinocchio_forces(
     if not batched:
         return ActuatorForces(model, total[0], {}, hand[0], closure[0])
     return ActuatorForces(model, total, {}, hand, closure)
-
-
-FORCE_TABLE = {
-    "closed_form": (closed_form_forces, "closed_form"),
-    "closed_form_no_velocity_terms": (closed_form_forces, "closed_form_no_velocity_terms"),
-    "pinocchio_lumped": (pinocchio_forces, "lumped"),
-    "pinocchio_distributed": (pinocchio_forces, "distributed"),
-}
-"""Inverse-dynamics model name -> ``(function, its model argument)``: the one table
-``Robot.actuator_forces(model=...)`` dispatches through."""
-
-FORCE_MODELS: tuple[str, ...] = tuple(FORCE_TABLE)
-"""Inverse-dynamics models selectable by name (``Robot.actuator_forces(model=...)``): the
-names of :data:`FORCE_TABLE`."""
-
-
-def actuator_forces(
-    robot, tool: BodyState, base: BodyState, model: str, check_limits: bool, backend: str
-) -> ActuatorForces:
-    """:data:`FORCE_TABLE`'s function for ``model`` (a name of :data:`FORCE_MODELS`)."""
-    function, argument = FORCE_TABLE[model]
-    return function(robot, tool, base, argument, check_limits, backend)

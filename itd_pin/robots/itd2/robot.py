@@ -21,8 +21,13 @@ from itd_pin.robots.itd2 import inverse, workspace
 from itd_pin.robots.itd2 import kinematics as closed_form
 from itd_pin.robots.itd2 import urdf as urdf_gen
 from itd_pin.robots.itd2._fast import pack_parameters
-from itd_pin.robots.itd2.dynamics import STANDARD_GRAVITY_WORLD, actuator_mass_matrix_closed_form
-from itd_pin.robots.itd2.feedforward import register_members
+from itd_pin.robots.itd2.dynamics import STANDARD_GRAVITY_WORLD
+from itd_pin.robots.itd2.feedforward import (
+    FORCE_MEMBERS,
+    FORCE_MODELS,
+    MASS_MODELS,
+    register_members,
+)
 from itd_pin.robots.itd2.indices import RobotIndices, robot_indices
 from itd_pin.robots.itd2.params import N_AXES, RobotParams
 from itd_pin.robots.itd2.workspace import WorkspaceReport
@@ -381,13 +386,11 @@ class Robot:
             InvalidInputError: Unknown model, mismatched batch sizes.
             UnreachablePoseError, SingularityError, StrokeLimitError: Outside the workspace.
         """
-        if model not in inverse.FORCE_MODELS:
-            raise InvalidInputError(
-                "model", f"expected one of {inverse.FORCE_MODELS}, got {model!r}"
-            )
+        if model not in FORCE_MEMBERS:
+            raise InvalidInputError("model", f"expected one of {FORCE_MODELS}, got {model!r}")
         if not isinstance(tool, BodyState) or not isinstance(base, BodyState):
             raise InvalidInputError("tool/base", "expected BodyState objects")
-        return inverse.actuator_forces(self, tool, base, model, check_limits, backend)
+        return FORCE_MEMBERS[model].actuator_forces(self, tool, base, check_limits, backend)
 
     def actuator_mass_matrix(
         self, tool_in_base: np.ndarray, model: str = "closed_form"
@@ -405,18 +408,10 @@ class Robot:
         """
         poses, batched = as_batched(tool_in_base, "tool_in_base", (4, 4))
         poses = check_homogeneous(poses, "tool_in_base")
-        if model == "closed_form":
-            out = actuator_mass_matrix_closed_form(self.params, poses)
-        elif model in ("pinocchio_lumped", "pinocchio_distributed"):
-            out = np.array(
-                [self._reduced_mass_matrix(p, model.removeprefix("pinocchio_")) for p in poses]
-            )
-        else:
-            raise InvalidInputError(
-                "model",
-                "expected 'closed_form', 'pinocchio_lumped' or 'pinocchio_distributed', "
-                f"got {model!r}",
-            )
+        if model not in MASS_MODELS:
+            *most, last = map(repr, MASS_MODELS)
+            raise InvalidInputError("model", f"expected {', '.join(most)} or {last}, got {model!r}")
+        out = FORCE_MEMBERS[model].mass_matrix(self, poses)
         return out if batched else out[0]
 
     def _kernel_constants(self, check_limits: bool) -> np.ndarray:
