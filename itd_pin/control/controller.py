@@ -124,11 +124,10 @@ class ControllerConfig:
         hold: one of :data:`HOLDS`: ``"compensated"`` adds half a sample to the
             feed-forward's lead (:attr:`feedforward_lead`) and evaluates gravity
             from the reference path half a sample ahead (both forces are held).
-        identified: the model of the ITD II's ``feedforward="identified"`` (read by that
-            member): an :class:`~itd_pin.identification.identify.IdentificationResult`
-            (its WLS estimate) or an
-            :class:`~itd_pin.identification.identify.IdentifiedModel` (identified or
-            known parameters, friction included).
+        identified: deprecated: a robot's member's own option (the ITD II's
+            ``feedforward="identified"`` reads it, and warns); pass the member instead,
+            ``feedforward=Identified(robot, model)``
+            (:class:`itd_pin.robots.itd2.feedforward.Identified`).
     """
 
     omega: float = 60.0

@@ -169,6 +169,7 @@ def run_cell(job: dict) -> dict:
     from itd_pin.control.sensors import BaseSensor, Sensors
     from itd_pin.exceptions import ItdError
     from itd_pin.robots.itd2 import RobotParams
+    from itd_pin.robots.itd2.feedforward import Identified
     from itd_pin.robots.itd2.robot import Robot
     from itd_pin.simulation.loop import simulate
 
@@ -184,7 +185,7 @@ def run_cell(job: dict) -> dict:
             sensors = Sensors(BaseSensor(delay=0.0))
     cell = {"scenario": scenario, "model": model, "plant": plant_kind, "status": "ok"}
     controller = ControllerConfig(
-        feedforward=model, identified=_identified_model(job) if model == "identified" else None
+        feedforward=Identified(robot, _identified_model(job)) if model == "identified" else model
     )
     try:
         res = simulate(

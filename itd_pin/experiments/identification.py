@@ -431,6 +431,7 @@ def fig4_feedforward(
     from itd_pin.control.controller import ControllerConfig
     from itd_pin.control.sensors import BaseSensor, Sensors
     from itd_pin.identification.identify import IdentifiedModel
+    from itd_pin.robots.itd2.feedforward import Identified
     from itd_pin.simulation.loop import simulate
     from itd_pin.simulation.plant import PlantConfig
 
@@ -439,10 +440,9 @@ def fig4_feedforward(
     tool = motion.StaticPose(robot.params.tool_home_in_base)
     plant = PlantConfig(friction=friction, params=true_params, step=5e-4)
     configs = {
-        "identified": ControllerConfig(feedforward="identified", identified=model),
+        "identified": ControllerConfig(feedforward=Identified(robot, model)),
         "true_plant": ControllerConfig(
-            feedforward="identified",
-            identified=IdentifiedModel.from_robot(Robot(true_params), friction),
+            feedforward=Identified(robot, IdentifiedModel.from_robot(Robot(true_params), friction))
         ),
         "nominal": ControllerConfig(feedforward="pinocchio_distributed"),
         "pd_only": ControllerConfig(feedforward="none"),

@@ -115,7 +115,8 @@ class IdentificationResult:
         )
 
     def feedforward_model(self, method: str = "wls") -> IdentifiedModel:
-        """The identified model as a feed-forward (``ControllerConfig(identified=...)``)."""
+        """The identified model as a feed-forward (the ITD II's
+        ``feedforward=Identified(robot, model)``)."""
         return IdentifiedModel.from_result(self, method)
 
     def forces(self, regressor_rows: np.ndarray, method: str = "wls") -> np.ndarray:

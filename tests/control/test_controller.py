@@ -115,3 +115,20 @@ def test_bad_timing_settings_are_refused(kw, arg):
     with pytest.raises(InvalidInputError) as info:
         ControllerConfig(**kw)
     assert info.value.argument == arg
+
+
+def test_the_identified_model_is_the_members_own_option(robot):
+    """``feedforward=Identified(robot, model)`` plans what the deprecated
+    ``feedforward="identified", identified=model`` planned, bit for bit; the old form warns."""
+    from itd_pin.identification.identify import IdentifiedModel
+    from itd_pin.robots.itd2.feedforward import Identified
+
+    model = IdentifiedModel.from_robot(robot)
+    times = TIMES[:6]
+    new = _plan(robot, times=times, feedforward=Identified(robot, model))
+    with pytest.warns(DeprecationWarning, match=r"feedforward=.*Identified\(robot, model\)"):
+        old = _plan(robot, times=times, feedforward="identified", identified=model)
+    assert np.array_equal(new.feedforward, old.feedforward) and np.any(new.feedforward != 0)
+    assert np.array_equal(new.mass_matrix, old.mass_matrix)
+    with pytest.raises(InvalidInputError, match="invalid argument 'model'"):
+        Identified(robot, object())

@@ -9,7 +9,7 @@ protocol), registered for its ``Robot`` by :func:`register_members`:
   :class:`PinocchioDistributed`: Pinocchio's closed-loop inverse dynamics of that strut
   model (``Robot.actuator_forces``);
 * ``"identified"`` — :class:`Identified`: an identified model
-  (``ControllerConfig.identified``).
+  (``ControllerConfig(feedforward=Identified(robot, model))``).
 
 Each is bound to the controller's ``Robot``; forces [N] of the six sliders along the
 base's +z, batched over the samples. A model member is one class: it calls its own force
@@ -19,6 +19,8 @@ has one, its mass matrix (``mass_matrix``, ``Robot.actuator_mass_matrix``);
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 
@@ -139,6 +141,10 @@ class PinocchioLumped(PinocchioDistributed):
 class Identified:
     """``"identified"``: an identified model's forces (``IdentifiedModel.forces``).
 
+    Pass it as the controller's feed-forward, bound to the robot:
+    ``ControllerConfig(feedforward=Identified(robot, model))`` (the name
+    ``"identified"`` with ``ControllerConfig.identified`` is the deprecated form).
+
     Args:
         robot: the controller's ``Robot``.
         model: an :class:`~itd_pin.identification.identify.IdentifiedModel`, or anything
@@ -147,13 +153,13 @@ class Identified:
             ``feedforward_model()`` (the WLS estimate).
 
     Raises:
-        InvalidInputError: ``model`` is none of these (named ``identified``, the
-            ``ControllerConfig`` field it comes from).
+        InvalidInputError: ``model`` is none of these (named ``model``; ``identified``
+            when it came from that ``ControllerConfig`` field).
     """
 
     name = "identified"
 
-    def __init__(self, robot: object, model: object) -> None:
+    def __init__(self, robot: object, model: object, *, _argument: str = "model") -> None:
         # duck-typed, so that the robot layer needs nothing of itd_pin.identification
         to_model = getattr(model, "feedforward_model", None)  # an IdentificationResult
         if callable(to_model):
@@ -162,16 +168,25 @@ class Identified:
             callable(getattr(model, "forces", None)) and callable(getattr(model, "gravity", None))
         ):
             raise InvalidInputError(
-                "identified",
-                'feedforward="identified" needs an IdentificationResult or IdentifiedModel '
+                _argument,
+                'the "identified" feed-forward needs an IdentificationResult or IdentifiedModel '
                 f"(itd_pin.identification), got {type(model).__name__}",
             )
         self.robot, self.model = robot, model
 
     @classmethod
     def for_robot(cls, robot: object, config: object = None) -> Identified:
-        """The member on ``robot`` with ``config.identified`` (the registry's factory)."""
-        return cls(robot, getattr(config, "identified", None))
+        """The member on ``robot`` with ``config.identified`` (the registry's factory, for
+        ``feedforward="identified"``; deprecated: pass ``feedforward=Identified(robot,
+        model)``)."""
+        model = getattr(config, "identified", None)
+        warnings.warn(
+            'ControllerConfig(feedforward="identified", identified=model) is deprecated: pass '
+            "feedforward=itd_pin.robots.itd2.feedforward.Identified(robot, model)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return cls(robot, model, _argument="identified")
 
     def forces(self, tool: BodyState, base: BodyState) -> tuple[np.ndarray, dict]:
         """``(total (n, 6) [N], {})``: the model's forces, friction included."""
