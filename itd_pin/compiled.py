@@ -11,18 +11,30 @@ The model crosses the boundary as the user's own ``pin.Model`` (its Boost
 serialization string: no second model description), each loop as its two
 anchors (parent joint id, placement in that joint's frame), read from the
 ``pin.RigidConstraintModel`` list that the loader built. Shapes and values are
-checked here, once per call (or once per batch), with the Python path's errors.
+checked here, once per call (or once per batch), with the Python path's errors; the core
+checks again what it reads and writes through (``src/checks.hpp``: sizes, shapes, index
+ranges, the call order; its private entry points included), raising
+:class:`~itd_pin.exceptions.InvalidInputError` naming the argument, or
+:class:`CompiledCoreError`. Arrays it reads that are not C-contiguous float64 (zero-stride
+broadcasts included) are copied at the boundary; arrays it writes into must be.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from itd_pin._validation import as_float_array
 from itd_pin.dynamics.forces import ClosedLoopForces
 from itd_pin.exceptions import InvalidInputError, ItdError, SingularityError
-from itd_pin.simulation.integrators import integrator
+from itd_pin.simulation.integrators import Tableau, integrator
+
+if TYPE_CHECKING:
+    from itd_pin.model.loader import ClosedLoopModel
 
 try:
     from itd_pin import _core
@@ -39,7 +51,9 @@ _KINDS = {pin.ContactType.CONTACT_3D: 3, pin.ContactType.CONTACT_6D: 6}
 
 
 class CompiledCoreError(ItdError, RuntimeError):
-    """The compiled core is missing or was built against another Pinocchio than the one loaded."""
+    """The compiled core is missing or was built against another Pinocchio than the one loaded,
+    or one of its entry points was called out of order (``acceleration`` or ``steps_into``
+    before ``init_plant``), or while another thread's call on the same core runs."""
 
 
 def check_backend(backend: str) -> str:
@@ -53,7 +67,7 @@ def check_backend(backend: str) -> str:
     return backend
 
 
-def check_extension(module, name: str, import_error: str):
+def check_extension(module: object | None, name: str, import_error: str) -> object:
     """``module``, one of the package's compiled extensions, once it is known to be usable.
 
     Args:
@@ -92,7 +106,7 @@ def _indices(value, name: str, nv: int) -> np.ndarray:
     return idx
 
 
-def log3_batch(rotations) -> np.ndarray:
+def log3_batch(rotations: ArrayLike) -> np.ndarray:
     """(n, 3) ``pin.log3`` [rad] of (n, 3, 3) rotations, bit for bit, in one compiled call
     (a Python call per matrix costs about 0.7 µs)."""
     rot = np.ascontiguousarray(as_float_array(rotations, "rotations", (None, 3, 3)))
@@ -120,7 +134,9 @@ class CompiledClosedLoop:
         CompiledCoreError: The extension is missing or mismatched.
     """
 
-    def __init__(self, model: pin.Model, constraint_models) -> None:
+    def __init__(
+        self, model: pin.Model, constraint_models: Iterable[pin.RigidConstraintModel]
+    ) -> None:
         core = _require_core()
         if not isinstance(model, pin.Model):
             raise InvalidInputError("model", f"expected a pin.Model, got {type(model).__name__}")
@@ -162,7 +178,7 @@ class CompiledClosedLoop:
         self.n_constraints = self._core.n_constraints
 
     @classmethod
-    def from_closed_loop_model(cls, clm) -> CompiledClosedLoop:
+    def from_closed_loop_model(cls, clm: ClosedLoopModel) -> CompiledClosedLoop:
         """The compiled twin of a :class:`~itd_pin.model.loader.ClosedLoopModel` (cached on it)."""
         cached = clm.__dict__.get("_compiled")
         if cached is None or cached.model is not clm.model:
@@ -171,21 +187,21 @@ class CompiledClosedLoop:
         return cached
 
     # ------------------------------------------------------------ kinematics
-    def closure_residual(self, q) -> np.ndarray:
+    def closure_residual(self, q: ArrayLike) -> np.ndarray:
         """Stacked closure residuals, as :func:`itd_pin.model.closures.closure_residual`."""
         return self._core.residual(as_float_array(q, "q", (self.nq,)))
 
-    def closure_jacobian(self, q) -> np.ndarray:
+    def closure_jacobian(self, q: ArrayLike) -> np.ndarray:
         """(n_c, nv) closure Jacobian, as :func:`itd_pin.model.closures.closure_jacobian`."""
         return self._core.jacobian(as_float_array(q, "q", (self.nq,)))
 
-    def closure_drift(self, q, v) -> np.ndarray:
+    def closure_drift(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
         """Acceleration drift, as :func:`itd_pin.model.closures.closure_drift`."""
         return self._core.drift(
             as_float_array(q, "q", (self.nq,)), as_float_array(v, "v", (self.nv,))
         )
 
-    def frame_poses(self, qs, frames) -> np.ndarray:
+    def frame_poses(self, qs: ArrayLike, frames: ArrayLike) -> np.ndarray:
         """(k, len(frames), 4, 4) world placements of the model's ``frames`` (ids) at each
         configuration of ``qs`` (k, nq): ``pin.forwardKinematics`` and
         ``pin.updateFramePlacement`` per row, bit for bit, in one call."""
@@ -199,7 +215,9 @@ class CompiledClosedLoop:
         self._core.frame_poses_into(qs, frames, out)
         return out
 
-    def complete(self, q, v, a, fixed_dofs):
+    def complete(
+        self, q: ArrayLike, v: ArrayLike, a: ArrayLike, fixed_dofs: ArrayLike | None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Complete ``v`` and ``a`` on the coordinates not in ``fixed_dofs``.
 
         As :func:`~itd_pin.model.closures.complete_velocity` followed by
@@ -217,7 +235,13 @@ class CompiledClosedLoop:
             self._raise_singular(q, free)
         return v, a
 
-    def project(self, q, fixed_dofs=None, tol: float = 1e-13, max_iter: int = 50) -> np.ndarray:
+    def project(
+        self,
+        q: ArrayLike,
+        fixed_dofs: ArrayLike | None = None,
+        tol: float = 1e-13,
+        max_iter: int = 50,
+    ) -> np.ndarray:
         """Projection onto the closures, as :func:`~itd_pin.model.closures.project_configuration`.
 
         Raises:
@@ -253,7 +277,15 @@ class CompiledClosedLoop:
         )
 
     # -------------------------------------------------------------- dynamics
-    def inverse_dynamics(self, q, v, a, actuated_v, root_v=None, tol: float = 1e-8):
+    def inverse_dynamics(
+        self,
+        q: ArrayLike,
+        v: ArrayLike,
+        a: ArrayLike,
+        actuated_v: ArrayLike,
+        root_v: ArrayLike | None = None,
+        tol: float = 1e-8,
+    ) -> ClosedLoopForces:
         """Closed-loop inverse dynamics, as :func:`itd_pin.closed_loop_inverse_dynamics`.
 
         Shapes, finiteness and index ranges are checked in C++ (once, at the
@@ -288,7 +320,15 @@ class CompiledClosedLoop:
             _check_residual(out[-1:], tau[None], tol)
         return _forces(out[: act.size], out[act.size : j], out[j:k], tau, float(out[-1]))
 
-    def inverse_dynamics_batch(self, q, v, a, actuated_v, root_v=None, tol: float = 1e-8):
+    def inverse_dynamics_batch(
+        self,
+        q: ArrayLike,
+        v: ArrayLike,
+        a: ArrayLike,
+        actuated_v: ArrayLike,
+        root_v: ArrayLike | None = None,
+        tol: float = 1e-8,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Closed-loop inverse dynamics over N states (rows), one call.
 
         Args:
@@ -346,14 +386,26 @@ def _check_residual(residual: np.ndarray, tau: np.ndarray, tol: float) -> None:
     )
 
 
+def _butcher(tableau: Tableau) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """A tableau as the core takes it: ``c`` (s,), ``a`` (s, s) strictly lower triangular,
+    ``b`` (s,), ``b_denominator``."""
+    s = tableau.stages
+    a = np.zeros((s, s))
+    for i, row in enumerate(tableau.a, start=1):
+        a[i, :i] = row
+    c = np.array(tableau.c, dtype=float)
+    return c, a, np.array(tableau.b, dtype=float), float(tableau.b_denominator)
+
+
 class CompiledPlantCore:
     """The plant's Runge–Kutta + projection loop in the compiled core (see ``Plant``).
 
     Forward dynamics (``constraintDynamics``) of a closed chain whose free-flying
     root is driven along a prescribed motion: a 6-D root-world constraint whose
-    desired acceleration is the root's spatial acceleration; Lie-group RK4 or
-    Kutta's RK3 (Munthe-Kaas) with the forces held; after every step the projection of ``q``
-    onto the closures and of ``v`` onto their tangent space, root held.
+    desired acceleration is the root's spatial acceleration; a Lie-group (Munthe-Kaas)
+    explicit Runge–Kutta of the integrator's tableau, whose coefficients the core takes, with
+    the forces held; after every step the projection of ``q`` onto the closures and of ``v``
+    onto their tangent space, root held.
 
     Args:
         model, constraint_models: as :class:`CompiledClosedLoop`.
@@ -364,7 +416,12 @@ class CompiledPlantCore:
         projection_tol, max_drift: [m] as in ``PlantConfig``.
         proximal: ``(accuracy, mu, max_iter)`` of Pinocchio's proximal settings.
         method: a plant integrator's name (:data:`~itd_pin.simulation.integrators.INTEGRATORS`,
-            as ``PlantConfig.method``: ``"rk4"`` or ``"rk3"``) whose tableau the core has.
+            as ``PlantConfig.method``), or a
+            :class:`~itd_pin.simulation.integrators.Tableau`.
+
+    Raises:
+        InvalidInputError: an unknown ``method`` or a tableau the core refuses (more than 16
+            stages), bad indices or friction arrays, a root that is not a free flyer.
     """
 
     def __init__(
@@ -378,13 +435,9 @@ class CompiledPlantCore:
         projection_tol: float = 1e-12,
         max_drift: float = 1e-6,
         proximal=(1e-14, 1e-12, 1),
-        method: str = "rk4",
+        method: str | Tableau = "rk4",
     ) -> None:
-        stages = integrator(method).compiled_stages
-        if stages is None:
-            raise InvalidInputError(
-                "method", f"the compiled core has no {method!r} scheme: use backend='python'"
-            )
+        tableau = method if isinstance(method, Tableau) else integrator(method)
         self.chain = CompiledClosedLoop(model, constraint_models)
         self.nq, self.nv = model.nq, model.nv
         act = _indices(actuated_v, "actuated_v", model.nv)
@@ -409,24 +462,34 @@ class CompiledPlantCore:
                 float(max_drift),
                 *map(float, proximal[:2]),
                 int(proximal[2]),
-                stages,
+                *_butcher(tableau),
             )
-        except ValueError as exc:
-            raise InvalidInputError("root_joint", str(exc)) from None
+        except InvalidInputError as exc:  # the core's checks (src/checks.hpp), by argument
+            if exc.argument == "tableau":
+                raise InvalidInputError("method", f"{tableau.name!r}: {exc.message}") from None
+            raise
         self.step = float(step)
         # the raw call, for a caller that allocates and validates once per run (the
         # closed loop): (q, v, forces, root_q, root_v, root_acc, n, Q, V, res) ->
         # (status, steps done, value), as steps() below
         self.steps_into = self.chain._core.steps_into
 
-    def closed_loop_into(self, *args):
+    def closed_loop_into(self, *args: object) -> tuple[int, int, int, float]:
         """The closed loop of ``simulate()`` (PD + feed-forward + clip, then the steps) over a
         block of samples on this plant, into the caller's arrays (``ClosedLoopCore::closed_loop``
         in ``src/plant.cpp`` says the arguments; the stepping engine,
         :mod:`itd_pin.simulation.engine`, calls it)."""
         return self.chain._core.closed_loop_into(*args)
 
-    def steps(self, q, v, forces, root_q, root_v, root_acc):
+    def steps(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        forces: np.ndarray,
+        root_q: np.ndarray,
+        root_v: np.ndarray,
+        root_acc: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int, float]:
         """``n = len(root_q) // 2`` steps from ``(q, v)`` with ``forces`` held.
 
         Args:

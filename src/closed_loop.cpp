@@ -73,12 +73,14 @@ namespace itd_pin_core
   // ------------------------------------------------------------ closure kinematics
   Vec ClosedLoopCore::residual(const VecRef & q)
   {
+    chk::size(q.size(), model_.nq, "q");
     pin::forwardKinematics(model_, data_, q);
     return residual_after_fk();
   }
 
   const Mat & ClosedLoopCore::jacobian(const VecRef & q)
   {
+    chk::size(q.size(), model_.nq, "q");
     pin::computeJointJacobians(model_, data_, q);
     fill_jacobian();
     return jac_;
@@ -86,6 +88,8 @@ namespace itd_pin_core
 
   Vec ClosedLoopCore::drift(const VecRef & q, const VecRef & v)
   {
+    chk::size(q.size(), model_.nq, "q");
+    chk::size(v.size(), model_.nv, "v");
     pin::forwardKinematics(model_, data_, q, v, zero_v_);
     return drift_after_fk();
   }
@@ -122,6 +126,11 @@ namespace itd_pin_core
     const IVecRef & root)
   {
     const Eigen::Index n = Q.rows();
+    chk::shape(Q.rows(), Q.cols(), -1, model_.nq, "q");
+    chk::shape(V.rows(), V.cols(), n, model_.nv, "v");
+    chk::shape(A.rows(), A.cols(), n, model_.nv, "a");
+    check_indices(actuated, "actuated_v");
+    check_indices(root, "root_v");
     RowMat act(n, actuated.size()), clo(n, nc_), rw(n, root.size() ? root.size() : 6), tau(n, model_.nv);
     Vec res(n);
     IdResult r;
@@ -141,14 +150,9 @@ namespace itd_pin_core
     const VecRef & q, const VecRef & v, const VecRef & a, const IVecRef & actuated, const IVecRef & root,
     double tol, VecOut out)
   {
-    check_vector(q, model_.nq, "q");
-    check_vector(v, model_.nv, "v");
-    check_vector(a, model_.nv, "a");
-    check_indices(actuated, "actuated_v");
-    check_indices(root, "root_v");
+    check_dynamics_args(q, v, a, actuated, root);
     const Eigen::Index na = actuated.size(), nr = root.size() ? root.size() : 6;
-    if (out.size() != na + nc_ + nr + model_.nv + 1)
-      throw std::invalid_argument("out");
+    chk::size(out.size(), na + nc_ + nr + model_.nv + 1, "out");
     IdResult & r = scratch_;
     inverse_dynamics(q, v, a, actuated, root, r);
     out.head(na) = r.actuator;
@@ -201,6 +205,10 @@ namespace itd_pin_core
 
   int ClosedLoopCore::complete(const VecRef & q, Vec & v, Vec & a, const IVecRef & free)
   {
+    chk::size(q.size(), model_.nq, "q");
+    chk::size(v.size(), model_.nv, "v");
+    chk::size(a.size(), model_.nv, "a");
+    check_indices(free, "free");
     jacobian(q);
     if (!complete_velocity_inplace(v, free))
       return 1;
@@ -217,11 +225,14 @@ namespace itd_pin_core
     check_indices(free, "free");
     check_indices(actuated, "actuated_v");
     check_indices(root, "root_v");
-    if (
-      Q.cols() != model_.nq || V.rows() != n || V.cols() != model_.nv || A.rows() != n || A.cols() != model_.nv
-      || act.rows() != n || act.cols() != actuated.size() || clo.rows() != n || clo.cols() != nc_
-      || rw.rows() != n || rw.cols() != nr || tau.rows() != n || tau.cols() != model_.nv || res.size() != n)
-      throw std::invalid_argument("complete_and_solve_batch_into: inconsistent shapes");
+    chk::shape(Q.rows(), Q.cols(), -1, model_.nq, "q");
+    chk::shape(V.rows(), V.cols(), n, model_.nv, "v");
+    chk::shape(A.rows(), A.cols(), n, model_.nv, "a");
+    chk::shape(act.rows(), act.cols(), n, actuated.size(), "actuator_out");
+    chk::shape(clo.rows(), clo.cols(), n, nc_, "closure_out");
+    chk::shape(rw.rows(), rw.cols(), n, nr, "root_out");
+    chk::shape(tau.rows(), tau.cols(), n, model_.nv, "tau_out");
+    chk::size(res.size(), n, "residual_out");
     IdResult & r = scratch_;
     Vec v, a;
     for (Eigen::Index k = 0; k < n; ++k)
@@ -502,24 +513,29 @@ namespace itd_pin_core
   // ------------------------------------------------------------------ boundary checks
   void ClosedLoopCore::check_vector(const VecRef & x, Eigen::Index n, const char * name) const
   {
-    if (x.size() != n || !x.allFinite())
-      throw std::invalid_argument(name);
+    chk::size(x.size(), n, name);
+    chk::finite(x, name);
   }
 
   void ClosedLoopCore::check_indices(const IVecRef & idx, const char * name) const
   {
-    for (Eigen::Index i = 0; i < idx.size(); ++i)
-      if (idx[i] < 0 || idx[i] >= model_.nv)
-        throw std::invalid_argument(name);
+    chk::indices(idx, model_.nv, name);
+  }
+
+  void ClosedLoopCore::check_dynamics_args(
+    const VecRef & q, const VecRef & v, const VecRef & a, const IVecRef & actuated, const IVecRef & root) const
+  {
+    check_vector(q, model_.nq, "q");
+    check_vector(v, model_.nv, "v");
+    check_vector(a, model_.nv, "a");
+    check_indices(actuated, "actuated_v");
+    check_indices(root, "root_v");
   }
 
   void ClosedLoopCore::frame_poses(const RowMatRef & Q, const IVecRef & frames, double * out)
   {
-    if (Q.cols() != model_.nq)
-      throw std::invalid_argument("Q: wrong number of columns");
-    for (Eigen::Index f = 0; f < frames.size(); ++f)
-      if (frames[f] < 0 || frames[f] >= std::int64_t(model_.nframes))
-        throw std::invalid_argument("frames: id out of range");
+    chk::shape(Q.rows(), Q.cols(), -1, model_.nq, "q");
+    chk::indices(frames, model_.nframes, "frames");
     Vec q(model_.nq);
     for (Eigen::Index k = 0; k < Q.rows(); ++k)
     {

@@ -10,13 +10,17 @@
 // docs/CORE.md lists the measured peaks):
 //   closed_loop.cpp     residuals, Jacobians, drifts, completion, projection, inverse dynamics
 //   plant_dynamics.cpp  constraintDynamics
-//   plant.cpp           the plant's Runge-Kutta (RK4, RK3) + projection steps, and
+//   plant.cpp           the plant's Runge-Kutta (any explicit tableau) + projection steps, and
 //                       simulate()'s closed loop (PD, feed-forward, clip, steps) over samples
 //   model_io.cpp        the model's Boost serialization
 //   bindings.cpp        the nanobind module (bindings only)
+// with checks.hpp (the boundary checks, one helper per kind, and their errors) and bindings.hpp
+// (their translation into the package's typed errors, the array types at the boundary), which
+// the ITD's module shares.
 // The ITD II's kernels are another module, itd_pin.robots.itd2._kernels (src/itd2/).
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <tuple>
@@ -28,9 +32,12 @@
 
 #include "pinocchio/multibody.hpp"
 
+#include "checks.hpp"
+
 namespace itd_pin_core
 {
   namespace pin = pinocchio;
+  namespace chk = itd_pin_checks;
 
   using Vec = Eigen::VectorXd;
   using Mat = Eigen::MatrixXd;
@@ -84,6 +91,27 @@ namespace itd_pin_core
       bool binary = false);
     ClosedLoopCore(const ClosedLoopCore &) = delete;
     ClosedLoopCore & operator=(const ClosedLoopCore &) = delete;
+
+    // One call at a time: the calls share the model's data and work space, and the long ones
+    // release the GIL, so a call from a second thread while one runs is refused (CallOrderError)
+    // instead of racing it. Every bound entry point holds one for its duration.
+    class Busy
+    {
+    public:
+      explicit Busy(ClosedLoopCore & core)
+      : core_(core)
+      {
+        if (core_.busy_.exchange(true))
+          throw chk::CallOrderError(
+            "this compiled core is running a call in another thread: use one core (one Plant) per thread");
+      }
+      ~Busy() { core_.busy_.store(false); }
+      Busy(const Busy &) = delete;
+      Busy & operator=(const Busy &) = delete;
+
+    private:
+      ClosedLoopCore & core_;
+    };
 
     int nq() const { return model_.nq; }
     int nv() const { return model_.nv; }
@@ -144,10 +172,14 @@ namespace itd_pin_core
     bool project(Vec & q, const IVecRef & free, double tol, int max_iter, Vec & res);
 
     // ------------------------------------------------------------------- plant
+    // the integrator: an explicit Runge-Kutta tableau, stage times c (s,) each 0, 1/2 or 1,
+    // a (s, s) strictly lower triangular, weights b (s,) over b_denominator (checked)
+    static constexpr int max_stages = 16;
     void init_plant(
       int root_joint, const IVecRef & actuated, const VecRef & viscous, const VecRef & coulomb,
       double smoothing, bool friction, double step, double projection_tol, double max_drift,
-      double prox_accuracy, double prox_mu, int prox_max_iter, int stages);
+      double prox_accuracy, double prox_mu, int prox_max_iter, const VecRef & c, const RowMatRef & a,
+      const VecRef & b, double b_denominator);
     const Vec & acceleration(const VecRef & q, const VecRef & v, const VecRef & forces, const VecRef & root_acc);
     // n steps into Q (n, nq), V (n, nv), res (n); returns (status, steps completed, value)
     std::tuple<int, int, double> steps(
@@ -164,10 +196,18 @@ namespace itd_pin_core
       RowMatOut F, RowMatOut FPD);
 
     // ----------------------------------------------------------- boundary checks
-    // (once per call; the Python wrapper turns the argument name thrown here into the Python
-    // path's typed error)
-    void check_vector(const VecRef & x, Eigen::Index n, const char * name) const;
-    void check_indices(const IVecRef & idx, const char * name) const;
+    // (once per call, with checks.hpp's helpers: ArgumentError naming the argument,
+    // CallOrderError for a plant call before init_plant)
+    void check_vector(const VecRef & x, Eigen::Index n, const char * name) const; // size, finite
+    void check_indices(const IVecRef & idx, const char * name) const;              // v indices
+    // the inverse dynamics' arguments: q (nq), v, a (nv), finite; actuated, root v indices
+    void check_dynamics_args(
+      const VecRef & q, const VecRef & v, const VecRef & a, const IVecRef & actuated, const IVecRef & root) const;
+    // a plant call's: init_plant done, q (nq), v (nv), forces (n_actuated)
+    void check_plant_args(
+      const VecRef & q, const VecRef & v, const VecRef & forces, const char * forces_name = "forces") const;
+    // the root's motion on the half-step grid of n steps: (>= 2 n + 1, 7 / 6 / 6)
+    void check_root_grid(const RowMatRef & root_q, const RowMatRef & root_v, const RowMatRef & root_acc, Eigen::Index n) const;
 
   private:
     void kinematics_after_rnea(); // data.oMi from rnea's liMi, then the joint Jacobians
@@ -189,6 +229,7 @@ namespace itd_pin_core
       v.segment<6>(root_v_) = rv.transpose();
     }
 
+    std::atomic<bool> busy_{false}; // Busy
     pin::Model model_;
     pin::Data data_;
     std::vector<Loop> loops_;
@@ -211,11 +252,20 @@ namespace itd_pin_core
     // plant (init_plant)
     std::unique_ptr<PlantState, PlantDeleter> plant_;
     int root_q_ = 0, root_v_ = 0, root_joint_ = -1;
+    Eigen::Index n_actuated_ = 0; // the plant's actuated set (init_plant)
     struct StepSettings
     {
       IVec free; // v indices but the root's
       double h = 1e-4, projection_tol = 1e-12, max_drift = 1e-6;
-      int stages = 4; // 4: classical RK4, 3: Kutta's RK3
+      // the tableau (init_plant): a, b, b_denominator as given; stage i's row on the
+      // half-step grid 2 c_i (0, 1, 2)
+      RowMat a;
+      Vec b;
+      double b_denominator = 1.0;
+      std::vector<int> c_row;
+      // steps()' work space: the stages' accelerations k_i and increment rates r_i
+      std::vector<Vec> ks, rs;
+      Vec theta, dv, q_stage, v_stage;
       // the joints whose configuration is not Euclidean (theta_rate), root excluded
       std::vector<int> free_flyers; // first velocity index of each free-flyer joint
       std::vector<int> others;      // joint ids of the other non-Euclidean joints

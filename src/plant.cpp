@@ -1,11 +1,15 @@
-// The plant's stepping: Lie-group RK4 (or Kutta's RK3) of constraintDynamics (plant_dynamics.cpp)
+// The plant's stepping: a Lie-group explicit Runge-Kutta (any tableau on the half-step grid:
+// itd_pin/simulation/integrators.py) of constraintDynamics (plant_dynamics.cpp)
 // under a prescribed root motion and the projection onto the closures (the Python reference:
 // itd_pin/simulation/plant.py), and simulate()'s closed loop over a block of samples on it
 // (the PD, feed-forward and clip, then the steps; the reference: itd_pin/simulation/loop.py).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core.hpp"
 
@@ -17,19 +21,60 @@
 namespace itd_pin_core
 {
   // The plant: constraintDynamics (plant_dynamics.cpp) under the root's prescribed motion,
-  // then the integrator's settings.
+  // then the integrator's settings: an explicit Runge-Kutta tableau (c, a, b / b_denominator;
+  // itd_pin/simulation/integrators.py) whose stage times lie on the half-step grid, checked
+  // here (the argument's name thrown: "tableau").
   void ClosedLoopCore::init_plant(
     int root_joint, const IVecRef & actuated, const VecRef & viscous, const VecRef & coulomb,
     double smoothing, bool friction, double step, double projection_tol, double max_drift,
-    double prox_accuracy, double prox_mu, int prox_max_iter, int stages)
+    double prox_accuracy, double prox_mu, int prox_max_iter, const VecRef & c, const RowMatRef & a,
+    const VecRef & b, double b_denominator)
   {
+    const Eigen::Index n_stages = c.size();
+    if (n_stages < 1 || n_stages > max_stages)
+      chk::fail("tableau", "1 to " + std::to_string(max_stages) + " stages");
+    if (a.rows() != n_stages || a.cols() != n_stages || b.size() != n_stages)
+      chk::fail("tableau", "a must be (s, s) and b (s,) for s = len(c)");
+    if (!c.allFinite() || !a.allFinite() || !b.allFinite() || !std::isfinite(b_denominator) || b_denominator == 0.0)
+      chk::fail("tableau", "coefficients must be finite, b_denominator non-zero");
+    for (Eigen::Index i = 0; i < n_stages; ++i)
+    {
+      if (c[i] != 0.0 && c[i] != 0.5 && c[i] != 1.0)
+        chk::fail("tableau", "stage times c must be 0, 1/2 or 1 (the half-step grid)");
+      for (Eigen::Index j = i; j < n_stages; ++j)
+        if (a(i, j) != 0.0)
+          chk::fail("tableau", "a must be strictly lower triangular (explicit)");
+    }
+    if (c[0] != 0.0)
+      chk::fail("tableau", "the first stage must be at c = 0");
+    if (!(step > 0.0) || !std::isfinite(step))
+      chk::fail("step", "must be positive and finite");
+    check_indices(actuated, "actuated_v");
+    chk::size(viscous.size(), actuated.size(), "viscous");
+    chk::size(coulomb.size(), actuated.size(), "coulomb");
+    chk::finite(viscous, "viscous");
+    chk::finite(coulomb, "coulomb");
+    if (friction && !(smoothing > 0.0 && std::isfinite(smoothing)))
+      chk::fail("smoothing", "must be positive and finite");
+    chk::finite_scalar(projection_tol, "projection_tol");
+    chk::finite_scalar(max_drift, "max_drift");
+    chk::count(prox_max_iter, 1, 100000, "prox_max_iter");
     init_dynamics(
       root_joint, actuated, viscous, coulomb, smoothing, friction, prox_accuracy, prox_mu, prox_max_iter);
     StepSettings & s = step_;
     s.h = step;
-    s.stages = stages;
+    s.a = a;
+    s.b = b;
+    s.b_denominator = b_denominator;
+    s.c_row.resize(n_stages);
+    for (Eigen::Index i = 0; i < n_stages; ++i)
+      s.c_row[i] = int(2.0 * c[i]);
+    s.ks.assign(n_stages, Vec());
+    s.rs.assign(n_stages, Vec());
+    s.q_stage.resize(model_.nq); // pin::integrate writes into it without resizing
     s.projection_tol = projection_tol;
     s.max_drift = max_drift;
+    n_actuated_ = actuated.size();
     s.free.resize(model_.nv - 6);
     Eigen::Index k = 0;
     for (int i = 0; i < model_.nv; ++i)
@@ -73,66 +118,82 @@ namespace itd_pin_core
     }
   }
 
-  // n Runge-Kutta steps (Munthe-Kaas on q = q0 (+) theta; RK4 or Kutta's RK3, step_.stages)
-  // with the forces held, each followed by the projection onto the closures (root held) and
-  // the velocity completion. The root's motion is given on the half-step grid: rows 2k, 2k+1,
-  // 2k+2 for step k (both schemes sample it there: c = 0, 1/2, 1/2, 1 and c = 0, 1/2, 1).
+  // sum_j c[j] x[j] over j < count in order, zero coefficients skipped: a tableau row on the
+  // stages' rates or accelerations (itd_pin/simulation/integrators.py's combine, the same sums
+  // and roundings); zero where every coefficient is
+  template<typename Coefficients>
+  static void combine(const Coefficients & c, const std::vector<Vec> & x, int count, Vec & out)
+  {
+    bool first = true;
+    for (int j = 0; j < count; ++j)
+    {
+      const double cj = c[j];
+      if (cj == 0.0)
+        continue;
+      if (first)
+        out = cj * x[j];
+      else
+        out += cj * x[j];
+      first = false;
+    }
+    if (first)
+      out.setZero(x[0].size());
+  }
+
+  // n Runge-Kutta steps (Munthe-Kaas on q = q0 (+) theta) of the tableau init_plant took, with
+  // the forces held, each followed by the projection onto the closures (root held) and the
+  // velocity completion. Stage i at q0 (+) h sum_j a_ij r_j with velocity v0 + h sum_j a_ij k_j
+  // (r_j = J(theta_j)^-1 v_j, k_j its acceleration); the step q0 (+) (h / d) sum_j b_j r_j,
+  // v0 + (h / d) sum_j b_j k_j. The root's motion is given on the half-step grid: rows 2k,
+  // 2k+1, 2k+2 for step k, stage i on row 2k + 2 c_i (c_i = 0, 1/2 or 1).
   // Returns the state after every step; status: 0 ok, 1 non-finite, 2 drift above max_drift,
   // 3 projection did not converge, 4 velocity completion singular; failed = step index.
   std::tuple<int, int, double> ClosedLoopCore::steps(
     const VecRef & q0, const VecRef & v0, const VecRef & forces, const RowMatRef & root_q,
     const RowMatRef & root_v, const RowMatRef & root_acc, int n, RowMatOut Q, RowMatOut V, VecOut res)
   {
-    if (!plant_)
-      throw std::invalid_argument("init_plant was not called");
-    if (root_q.rows() < 2 * n + 1 || root_v.rows() < 2 * n + 1 || root_acc.rows() < 2 * n + 1)
-      throw std::invalid_argument("the root motion grid needs 2 n + 1 rows");
-    const StepSettings & p = step_;
+    check_plant_args(q0, v0, forces);
+    chk::count(n, 0, std::numeric_limits<int>::max() / 2 - 1, "n");
+    check_root_grid(root_q, root_v, root_acc, n);
+    chk::min_rows(Q.rows(), n, "q_out");
+    chk::shape(Q.rows(), Q.cols(), -1, model_.nq, "q_out");
+    chk::min_rows(V.rows(), n, "v_out");
+    chk::shape(V.rows(), V.cols(), -1, model_.nv, "v_out");
+    chk::count(res.size(), n, std::numeric_limits<Eigen::Index>::max(), "residual_out");
+    StepSettings & p = step_;
+    const int s = int(p.c_row.size());
     Vec q = q0, v = v0;
-    const double h = p.h;
-    Vec k1, k2, k3, k4, q2(model_.nq), q3(model_.nq), q4(model_.nq), q_new(model_.nq);
-    Vec v2, v3, v4, th2, th3, th4, r2, r3, r4, gap, v_new;
+    const double h = p.h, w = p.h / p.b_denominator;
+    std::vector<Vec> & ks = p.ks;
+    std::vector<Vec> & rs = p.rs;
+    Vec & th = p.theta;
+    Vec & dv = p.dv;
+    Vec & qs = p.q_stage;
+    Vec & vs = p.v_stage;
+    Vec q_new(model_.nq), v_new, gap;
     for (int k = 0; k < n; ++k)
     {
-      const Eigen::Index s0 = 2 * k, s1 = 2 * k + 1, s2 = 2 * k + 2;
+      const Eigen::Index s0 = 2 * k, s2 = 2 * k + 2;
       set_root(q, v, root_q.row(s0), root_v.row(s0));
-      k1 = acceleration(q, v, forces, root_acc.row(s0).transpose());
-      th2 = 0.5 * h * v;
-      pin::integrate(model_, q, th2, q2);
-      v2 = v + 0.5 * h * k1;
-      set_root(q2, v2, root_q.row(s1), root_v.row(s1));
-      k2 = acceleration(q2, v2, forces, root_acc.row(s1).transpose());
-      theta_rate(q, th2, v2, r2);
-      if (p.stages == 3)
+      ks[0] = acceleration(q, v, forces, root_acc.row(s0).transpose());
+      rs[0] = v;
+      for (int i = 1; i < s; ++i)
       {
-        // Kutta's third order: a31 = -1, a32 = 2 at c = 1; b = (1/6, 2/3, 1/6)
-        th3 = h * (2.0 * r2 - v);
-        pin::integrate(model_, q, th3, q3);
-        v3 = v + h * (2.0 * k2 - k1);
-        set_root(q3, v3, root_q.row(s2), root_v.row(s2));
-        k3 = acceleration(q3, v3, forces, root_acc.row(s2).transpose());
-        theta_rate(q, th3, v3, r3);
-        th4 = (h / 6.0) * (v + 4.0 * r2 + r3); // the full increment
-        v_new = v + (h / 6.0) * (k1 + 4.0 * k2 + k3);
+        const Eigen::Index row = s0 + p.c_row[i];
+        combine(p.a.row(i), rs, i, th);
+        th *= h;
+        combine(p.a.row(i), ks, i, dv);
+        vs = v + h * dv;
+        pin::integrate(model_, q, th, qs);
+        set_root(qs, vs, root_q.row(row), root_v.row(row));
+        ks[i] = acceleration(qs, vs, forces, root_acc.row(row).transpose());
+        theta_rate(q, th, vs, rs[i]);
       }
-      else
-      {
-        th3 = 0.5 * h * r2;
-        pin::integrate(model_, q, th3, q3);
-        v3 = v + 0.5 * h * k2;
-        set_root(q3, v3, root_q.row(s1), root_v.row(s1));
-        k3 = acceleration(q3, v3, forces, root_acc.row(s1).transpose());
-        theta_rate(q, th3, v3, r3);
-        th4 = h * r3;
-        pin::integrate(model_, q, th4, q4);
-        v4 = v + h * k3;
-        set_root(q4, v4, root_q.row(s2), root_v.row(s2));
-        k4 = acceleration(q4, v4, forces, root_acc.row(s2).transpose());
-        theta_rate(q, th4, v4, r4);
-        th4 = (h / 6.0) * (v + 2.0 * r2 + 2.0 * r3 + r4); // reused as the full increment
-        v_new = v + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-      }
-      pin::integrate(model_, q, th4, q_new);
+      combine(p.b, rs, s, th);
+      th *= w; // the full increment
+      combine(p.b, ks, s, dv);
+      v_new = v + w * dv;
+      pin::integrate(model_, q, th, q_new);
       if (!q_new.allFinite() || !v_new.allFinite())
         return {1, k, 0.0};
       set_root(q_new, v_new, root_q.row(s2), root_v.row(s2));
@@ -175,21 +236,34 @@ namespace itd_pin_core
   {
     const Eigen::Index na = act_q.size();
     const Eigen::Index s = substeps;
-    if (s < 1 || n < 0 || k0 < 0 || k1 < k0 || k1 > n + 1)
-      throw std::invalid_argument("samples");
-    if (act_v.size() != na || clip.size() != na || mass.cols() != na || q_d.cols() != na
-        || qd_d.cols() != na || ff.cols() != na || F.cols() != na || FPD.cols() != na)
-      throw std::invalid_argument("actuators");
-    if (mass.rows() < k1 * na || q_d.rows() < k1 || qd_d.rows() < k1 || ff.rows() < k1 || F.rows() < k1
-        || FPD.rows() < k1)
-      throw std::invalid_argument("plan rows");
-    if (Q.rows() < n * s || V.rows() < n * s || res.size() < n * s || Q.cols() != model_.nq
-        || V.cols() != model_.nv || root_q.rows() < 2 * n * s + 1 || root_v.rows() < 2 * n * s + 1
-        || root_acc.rows() < 2 * n * s + 1 || q0.size() != model_.nq || v0.size() != model_.nv)
-      throw std::invalid_argument("state rows");
-    for (Eigen::Index i = 0; i < na; ++i)
-      if (act_q[i] < 0 || act_q[i] >= model_.nq || act_v[i] < 0 || act_v[i] >= model_.nv)
-        throw std::invalid_argument("actuator index");
+    // the counts first (bounded so that the products below cannot overflow), then the arrays
+    chk::count(substeps, 1, 1 << 20, "substeps");
+    chk::count(n, 0, (1 << 30) / substeps, "n");
+    chk::count(k0, 0, n + 1, "k0");
+    chk::count(k1, k0, n + 1, "k1");
+    check_plant_args(q0, v0, clip, "clip");
+    chk::size(act_q.size(), n_actuated_, "act_q");
+    chk::size(act_v.size(), na, "act_v");
+    chk::indices(act_q, model_.nq, "act_q");
+    chk::indices(act_v, model_.nv, "act_v");
+    chk::shape(mass.rows(), mass.cols(), -1, na, "mass");
+    chk::min_rows(mass.rows(), k1 * na, "mass");
+    const std::pair<const RowMatRef *, const char *> plans[] = {{&q_d, "q_d"}, {&qd_d, "qd_d"}, {&ff, "ff"}};
+    for (const auto & [m, name] : plans)
+    {
+      chk::shape(m->rows(), m->cols(), -1, na, name);
+      chk::min_rows(m->rows(), k1, name);
+    }
+    chk::shape(F.rows(), F.cols(), -1, na, "force_out");
+    chk::min_rows(F.rows(), k1, "force_out");
+    chk::shape(FPD.rows(), FPD.cols(), -1, na, "force_pd_out");
+    chk::min_rows(FPD.rows(), k1, "force_pd_out");
+    check_root_grid(root_q, root_v, root_acc, n * s);
+    chk::shape(Q.rows(), Q.cols(), -1, model_.nq, "q_out");
+    chk::min_rows(Q.rows(), n * s, "q_out");
+    chk::shape(V.rows(), V.cols(), -1, model_.nv, "v_out");
+    chk::min_rows(V.rows(), n * s, "v_out");
+    chk::count(res.size(), n * s, std::numeric_limits<Eigen::Index>::max(), "residual_out");
     Vec q = q0, v = v0, x(na), f(na);
     for (int k = k0; k < k1; ++k)
     {
@@ -219,4 +293,25 @@ namespace itd_pin_core
     return {0, k1, 0, 0.0};
   }
 
+  // ------------------------------------------------------------------ boundary checks
+  void ClosedLoopCore::check_plant_args(
+    const VecRef & q, const VecRef & v, const VecRef & forces, const char * forces_name) const
+  {
+    if (!plant_)
+      throw chk::CallOrderError("the compiled plant is not set up: call init_plant first");
+    chk::size(q.size(), model_.nq, "q");
+    chk::size(v.size(), model_.nv, "v");
+    chk::size(forces.size(), n_actuated_, forces_name);
+  }
+
+  void ClosedLoopCore::check_root_grid(
+    const RowMatRef & root_q, const RowMatRef & root_v, const RowMatRef & root_acc, Eigen::Index n) const
+  {
+    chk::shape(root_q.rows(), root_q.cols(), -1, 7, "root_q");
+    chk::shape(root_v.rows(), root_v.cols(), -1, 6, "root_v");
+    chk::shape(root_acc.rows(), root_acc.cols(), -1, 6, "root_acc");
+    chk::min_rows(root_q.rows(), 2 * n + 1, "root_q");
+    chk::min_rows(root_v.rows(), 2 * n + 1, "root_v");
+    chk::min_rows(root_acc.rows(), 2 * n + 1, "root_acc");
+  }
 } // namespace itd_pin_core

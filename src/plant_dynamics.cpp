@@ -36,7 +36,7 @@ namespace itd_pin_core
     if (
       root_joint < 1 || root_joint >= model_.njoints || model_.joints[root_joint].nv() != 6
       || model_.joints[root_joint].nq() != 7)
-      throw std::invalid_argument("the prescribed root must be a free-flyer joint");
+      chk::fail("root_joint", "the prescribed root must be a free-flyer joint");
     std::unique_ptr<PlantState, PlantDeleter> p(new PlantState());
     // the loops in world-aligned rows: the same acceleration as the loader's LOCAL rows,
     // cheaper to factor (the Python oracle does the same: ClosedChain.constraint_set)

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -517,8 +518,16 @@ namespace itd_pin_itd2
     };
     std::vector<std::thread> pool;
     pool.reserve(std::size_t(threads - 1));
-    for (int t = 1; t < threads; ++t)
-      pool.emplace_back(work);
+    try
+    {
+      for (int t = 1; t < threads; ++t)
+        pool.emplace_back(work);
+    }
+    catch (const std::system_error &)
+    {
+      // the system refused a thread (a limit on threads or memory): the chunks are shared,
+      // so those already started and this one do all the work
+    }
     work();
     for (auto & th : pool)
       th.join();

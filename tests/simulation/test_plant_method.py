@@ -16,7 +16,7 @@ import pytest
 from itd_pin import BodyState, InvalidInputError
 from itd_pin.compiled import CompiledPlantCore
 from itd_pin.motion import MultiSine, StaticPose
-from itd_pin.simulation.integrators import INTEGRATORS
+from itd_pin.simulation.integrators import INTEGRATORS, Tableau, register_integrator
 from itd_pin.simulation.plant import METHODS, Plant, PlantConfig
 from tests.conftest import random_rigid
 
@@ -87,10 +87,39 @@ def test_a_wrong_tableau_fails_the_order_check(robot, monkeypatch):
     assert ratios[0] == pytest.approx(4.0, rel=0.2)
 
 
-@pytest.mark.parametrize("strut_model", ["distributed", "lumped"])
-def test_compiled_rk3_matches_python(robot, strut_model):
-    """Kutta's RK3 + projection in C++ against the Python oracle at 1 ms (tilted, moving,
-    rotating base; friction on one model): 1e-12 relative after each of 8 steps."""
+HEUN = Tableau(
+    "heun",
+    c=(0.0, 1.0),
+    a=((1.0,),),
+    b=(1.0, 1.0),
+    b_denominator=2.0,
+    order=2,
+    summary="Heun's second order (explicit trapezoid)",
+)
+SSPRK3 = Tableau(
+    "ssprk3",
+    c=(0.0, 1.0, 0.5),
+    a=((1.0,), (0.25, 0.25)),
+    b=(1.0, 1.0, 4.0),
+    b_denominator=6.0,
+    order=3,
+    summary="Shu and Osher's strong-stability-preserving RK3 (stages at 0, 1, 1/2)",
+)
+"""Two schemes the package does not ship, registered by the tests below as a user would:
+neither the Python plant nor src/plant.cpp knows them (SSP RK3's stage times are not in
+increasing order: its third stage samples the base at the half step)."""
+
+
+@pytest.fixture(params=[HEUN, SSPRK3], ids=lambda t: t.name)
+def user_tableau(request):
+    tableau = register_integrator(request.param)
+    yield tableau
+    del INTEGRATORS[tableau.name]
+
+
+def _compiled_vs_python(robot, method, strut_model, n_steps=8):
+    """``n_steps`` plant steps at 1 ms in C++ and in the Python oracle (tilted, moving,
+    rotating base; friction on the distributed model): the worst relative difference."""
     from itd_pin.simulation.plant import Friction
 
     rng = np.random.default_rng(5)
@@ -101,7 +130,7 @@ def test_compiled_rk3_matches_python(robot, strut_model):
         b: Plant(
             robot,
             PlantConfig(
-                strut_model=strut_model, friction=friction, step=1e-3, method="rk3", backend=b
+                strut_model=strut_model, friction=friction, step=1e-3, method=method, backend=b
             ),
         )
         for b in ("python", "compiled")
@@ -109,13 +138,94 @@ def test_compiled_rk3_matches_python(robot, strut_model):
     assert plants["compiled"].backend == "compiled"
     forces = rng.normal(size=6) * 3.0
     q, v, qc, vc = q0, v0, q0, v0
-    for k in range(8):
+    worst = 0.0
+    for k in range(n_steps):
         q, v, _ = plants["python"].step(q, v, k * 1e-3, forces, motion)
         qc, vc, res = plants["compiled"].step(qc, vc, k * 1e-3, forces, motion)
         for ref, got in ((q, qc), (v, vc)):
-            assert np.abs(ref - got).max() <= 1e-12 * np.abs(ref).max(), k
+            worst = max(worst, np.abs(ref - got).max() / np.abs(ref).max())
         assert res <= 1e-12
     assert np.abs(v - v0).max() > 1e-3  # it moved
+    return worst
+
+
+def test_a_registered_tableau_runs_compiled_as_in_python_with_its_order(robot, user_tableau):
+    """A tableau registered at run time (no C++ written for it) runs in the compiled core:
+    it equals the Python oracle to 1e-12 relative after each of 8 steps, and its error falls
+    by 2^order per halving of the step (4 for Heun's, 8 for SSP RK3, within 15 %) on both
+    backends."""
+    assert _compiled_vs_python(robot, user_tableau.name, "distributed") <= 1e-12
+    for backend in ("compiled", "python"):
+        errors, ratios = _error_ratios(robot, user_tableau.name, (1e-3, 5e-4, 2.5e-4), backend)
+        assert np.all(np.abs(ratios / 2.0**user_tableau.order - 1.0) <= 0.15), (errors, ratios)
+
+
+@pytest.mark.parametrize(
+    ("fields", "why"),
+    [
+        ({"c": (0.0, 0.5), "a": ((0.5, 0.0),)}, "a row of i coefficients"),
+        ({"b": (1.0,)}, "s weights"),
+        ({"c": (0.0, 0.25), "a": ((0.25,),)}, "half-step grid"),
+        ({"c": (0.5, 1.0)}, "half-step grid"),
+        ({"a": ((0.5,),)}, "row 1 of a sums to 0.5, not c[1] = 1"),
+        ({"b": (1.0, 2.0)}, "the weights b sum to 3"),
+        ({"b": (1.0, float("nan"))}, "finite real"),
+        ({"a": (("1",),)}, "finite real"),
+        ({"b_denominator": 0.0}, "non-zero"),
+        ({"order": 0}, "order"),
+    ],
+)
+def test_a_malformed_tableau_is_refused(fields, why):
+    """Heun's tableau with one field broken: an ``InvalidInputError`` naming the tableau."""
+    with pytest.raises(InvalidInputError, match="tableau") as info:
+        dataclasses.replace(HEUN, **fields)
+    assert why in str(info.value) and "'heun'" in str(info.value)
+
+
+def test_register_integrator_refuses_a_taken_name_and_a_non_tableau():
+    with pytest.raises(InvalidInputError, match="registered already"):
+        register_integrator(dataclasses.replace(HEUN, name="rk4"))
+    with pytest.raises(InvalidInputError, match="expected a Tableau"):
+        register_integrator("heun")
+    assert INTEGRATORS["rk4"].order == 4
+
+
+def test_the_compiled_core_refuses_a_tableau_it_cannot_hold(robot):
+    """The core's own checks (src/plant.cpp init_plant): more than 16 stages through the
+    wrapper, and arrays the Python ``Tableau`` would never build given to the binding."""
+    from itd_pin.compiled import _butcher
+
+    chain = robot.chain()
+    euler = [(0.0,) * i for i in range(1, 17)]
+    long = Tableau("long", (0.0,) * 17, tuple(euler), (1.0,) + (0.0,) * 16, 1.0, 1, "17 stages")
+    with pytest.raises(InvalidInputError, match=r"method.*'long'.*16 stages"):
+        CompiledPlantCore(
+            chain.model, chain.clm.constraint_models, 1, chain.actuated_v, 1e-3, method=long
+        )
+    core = CompiledPlantCore(chain.model, chain.clm.constraint_models, 1, chain.actuated_v, 1e-3)
+    c, a, b, d = _butcher(INTEGRATORS["rk4"])
+    plain = (1, chain.actuated_v.astype(np.int64), np.zeros(6), np.zeros(6), 1.0, False)
+    settings = (1e-3, 1e-12, 1e-6, 1e-14, 1e-12, 1)
+    implicit = a.copy()
+    implicit[1, 1] = 0.5
+    off_grid = c.copy()
+    off_grid[1] = 0.25
+    for args, why in [
+        ((c, implicit, b, d), "strictly lower triangular"),
+        ((off_grid, a, b, d), "half-step grid"),
+        ((c[1:], a, b, d), r"\(s, s\)"),
+        ((c, a, b * np.nan, d), "finite"),
+        ((c, a, b, 0.0), "non-zero"),
+    ]:
+        with pytest.raises(ValueError, match=why):
+            core.chain._core.init_plant(*plain, *settings, *args)
+
+
+@pytest.mark.parametrize("strut_model", ["distributed", "lumped"])
+def test_compiled_rk3_matches_python(robot, strut_model):
+    """Kutta's RK3 + projection in C++ against the Python oracle at 1 ms (tilted, moving,
+    rotating base; friction on one model): 1e-12 relative after each of 8 steps."""
+    assert _compiled_vs_python(robot, "rk3", strut_model) <= 1e-12
 
 
 def test_rk3_on_a_fixed_root_runs_the_python_path():
