@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+
 import numpy as np
 
 from itd_pin._provenance import versions
+from itd_pin.chain_summary import chain_summary, format_chain_summary
+from itd_pin.exceptions import InvalidInputError
 from itd_pin.model import closures
+from itd_pin.model.chain import ClosedChain
 from itd_pin.robots.itd2.params import N_AXES
 from itd_pin.robots.itd2.robot import Robot
 from itd_pin.state import BodyState
@@ -130,3 +136,66 @@ def format_summary(s: dict) -> str:
         f"python {v['python']}",
     ]
     return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class Summary:
+    """How a kind of robot is summarised (``itd-pin summary``).
+
+    Attributes:
+        build: ``build(system, samples, seed) -> dict``: the JSON summary (``samples``:
+            the workspace sample's size).
+        format: ``format(summary) -> str``: its text.
+        samples: The default workspace sample.
+    """
+
+    build: Callable[[object, int, int], dict]
+    format: Callable[[dict], str]
+    samples: int
+
+
+_SUMMARIES: dict[type, Summary] = {}
+
+
+def register_summary(kind: type, summary: Summary) -> None:
+    """Summarise robots of type ``kind`` (and its subclasses) with ``summary``.
+
+    Raises:
+        InvalidInputError: ``kind`` is not a type, or ``summary`` not a :class:`Summary`.
+    """
+    if not isinstance(kind, type):
+        raise InvalidInputError("kind", f"expected a type, got {kind!r}")
+    if not isinstance(summary, Summary):
+        raise InvalidInputError("summary", f"expected a Summary, got {type(summary).__name__}")
+    _SUMMARIES[kind] = summary
+
+
+def summarise(system: object, samples: int | None = None, seed: int = 0) -> tuple[dict, str, bool]:
+    """``(summary, text, ok)`` of ``system`` by the :class:`Summary` registered for its type
+    (the nearest in its MRO); ``ok``: the workspace check passed (true when there is none).
+
+    Raises:
+        InvalidInputError: no summary is registered for the system's type.
+    """
+    for kind in type(system).__mro__:
+        if kind in _SUMMARIES:
+            entry = _SUMMARIES[kind]
+            summary = entry.build(system, entry.samples if samples is None else samples, seed)
+            return (
+                summary,
+                entry.format(summary),
+                bool(summary.get("workspace", {}).get("ok", True)),
+            )
+    raise InvalidInputError("robot", f"no summary is registered for {type(system).__name__}")
+
+
+register_summary(
+    ClosedChain,
+    Summary(lambda c, n, seed: chain_summary(c, n_samples=n, seed=seed), format_chain_summary, 200),
+)
+register_summary(
+    Robot,
+    Summary(lambda r, n, seed: robot_summary(r, n_interior=n, seed=seed), format_summary, 1000),
+)
+
+__all__ = ["Summary", "format_summary", "register_summary", "robot_summary", "summarise"]

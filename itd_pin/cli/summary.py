@@ -28,24 +28,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Print the summary (and write it); exit 1 when the workspace check fails.
 
-    A :class:`~itd_pin.model.chain.ClosedChain` gets the generic summary (IK over 200 poses
-    by default); a robot with its own model (the ITD II) its own (1000 interior poses).
+    The summary registered for the robot's type (:func:`itd_pin.summary.summarise`): a
+    :class:`~itd_pin.model.chain.ClosedChain` the generic one (IK over 200 poses by
+    default), the ITD II its own (1000 interior poses).
     """
-    from itd_pin.model.chain import ClosedChain
+    from itd_pin.summary import summarise
 
-    system = robot_entry(args).system()
-    if isinstance(system, ClosedChain):
-        from itd_pin.chain_summary import chain_summary, format_chain_summary
-
-        n = 200 if args.samples is None else args.samples
-        summary = chain_summary(system, n_samples=n, seed=args.seed)
-        text, ok = format_chain_summary(summary), summary.get("workspace", {"ok": True})["ok"]
-    else:
-        from itd_pin.summary import format_summary, robot_summary
-
-        n = 1000 if args.samples is None else args.samples
-        summary = robot_summary(system, n_interior=n, seed=args.seed)
-        text, ok = format_summary(summary), summary["workspace"]["ok"]
+    summary, text, ok = summarise(robot_entry(args).system(), args.samples, args.seed)
     print(text)
     if args.json:
         wrote(write_json_atomic(args.json, summary))
