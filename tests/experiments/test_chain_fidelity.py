@@ -93,7 +93,7 @@ def test_perturbed_chain_is_a_seeded_physical_copy():
         (["--robot", "delta", "--root", "sideways"], "--root"),
         (
             ["--robot", str(ROOT / "urdf" / "five-bar.urdf"), "--actuated", "motor_0,motor_1"],
-            "--tool-frame: name the robot's tool frame",
+            "has no tool frame and task axes; pass --tool-frame and --task-axes",
         ),
         (["--robot", str(ROOT / "urdf" / "five-bar.urdf")], "--actuated"),
     ],
