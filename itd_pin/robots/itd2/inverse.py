@@ -52,8 +52,10 @@ class ActuatorForces:
         return sum(self.components.values())
 
 
-def check_stroke(params: RobotParams, q: np.ndarray, batched: bool) -> None:
-    """Raise :class:`StrokeLimitError` when any actuator position is outside its stroke."""
+def check_stroke(params: RobotParams, q: np.ndarray, batched: bool, first: int = 0) -> None:
+    """Raise :class:`~itd_pin.robots.itd2.errors.SliderStrokeError` when a slider position of
+    ``q`` (N, 6) [m] is outside its stroke: the ITD II's one stroke check in Python (the
+    compiled kernels make the same test). ``first``: the batch index of ``q``'s first row."""
     bad = (q < params.stroke_min[None]) | (q > params.stroke_max[None])
     if np.any(bad):
         n, i = np.argwhere(bad)[0]
@@ -61,7 +63,7 @@ def check_stroke(params: RobotParams, q: np.ndarray, batched: bool) -> None:
             int(i),
             float(q[n, i]),
             (float(params.stroke_min[i]), float(params.stroke_max[i])),
-            int(n) if batched else None,
+            int(n) + first if batched else None,
         )
 
 
@@ -154,17 +156,7 @@ def pinocchio_forces(
     for k in range(n):
         total[k], closure[k], hand[k], q = fast.forces(tb[k], bb[k])
         if check_limits:
-            sq = q[robot.indices.slider_q]
-            p = robot.params
-            bad = (sq < p.stroke_min) | (sq > p.stroke_max)
-            if np.any(bad):
-                i = int(np.argmax(bad))
-                raise SliderStrokeError(
-                    i,
-                    float(sq[i]),
-                    (float(p.stroke_min[i]), float(p.stroke_max[i])),
-                    k if batched else None,
-                )
+            check_stroke(robot.params, q[robot.indices.slider_q][None], batched, first=k)
     model = f"pinocchio_{strut_model}"
     if not batched:
         return ActuatorForces(model, total[0], {}, hand[0], closure[0])

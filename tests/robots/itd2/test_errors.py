@@ -70,3 +70,25 @@ def test_a_singular_actuator_jacobian_names_no_strut():
     assert err.value.strut is None and err.value.reason == JACOBIAN_SINGULARITY
     out = outside_workspace(err.value, TIMES, False)
     assert f"({JACOBIAN_SINGULARITY})" in str(out) and "strut" not in str(out)
+
+
+def test_every_force_path_refuses_the_same_slider_at_the_same_sample(robot):
+    """The stroke check, one function in Python (inverse.check_stroke) and the kernels':
+    each model and backend names the same slider, position and batch sample."""
+    import dataclasses
+
+    from itd_pin import BodyState, Robot
+
+    params = dataclasses.replace(robot.params, stroke_max=np.full(6, 0.005))
+    r = Robot(params)
+    poses = np.stack([params.tool_home_in_base] * 3)
+    poses[2, 2, 3] += 0.01  # the last sample 10 mm forward: past the 5 mm stroke
+    tool, base = BodyState.at_rest(poses), BodyState.at_rest(np.stack([np.eye(4)] * 3))
+    seen = set()
+    for model in ("closed_form", "pinocchio_lumped"):
+        for backend in ("compiled", "python"):
+            with pytest.raises(SliderStrokeError) as err:
+                r.actuator_forces(tool, base, model, backend=backend)
+            e = err.value
+            seen.add((e.slider, e.sample, e.stroke, round(e.position, 12)))
+    assert len(seen) == 1 and next(iter(seen))[1] == 2
