@@ -22,8 +22,9 @@ The top level is the closed loop and its parts, for any closed chain:
   ``--robot``);
 * the plug-ins' entry points, each family's one registration: :func:`register_feedforward`
   (a feed-forward model, the CLI's ``--ff``), :func:`register_base_sensing`
-  (``--base-sensing``), :func:`register_robot` and :func:`register_format` (a robot file
-  format ``ClosedChain.load`` and ``--robot PATH`` read);
+  (``--base-sensing``), :func:`register_integrator` (a plant's Runge–Kutta
+  :class:`Tableau`, ``--integrator``), :func:`register_robot` and :func:`register_format`
+  (a robot file format ``ClosedChain.load`` and ``--robot PATH`` read);
 * the viewer (:class:`Viewer`, meshcat) and the exceptions (one base, :class:`ItdError`).
 
 The ITD II of Wagner et al., "Disturbance Feed Forward Control of a Handheld Parallel
@@ -67,6 +68,7 @@ _LAZY = {
     "PlantResult": "itd_pin.simulation.plant_config",
     "Friction": "itd_pin.simulation.friction",
     "Tableau": "itd_pin.simulation.integrators",
+    "register_integrator": "itd_pin.simulation.integrators",
     "MujocoPlant": "itd_pin.simulation.mujoco_plant",
     "RunnablePlant": "itd_pin.simulation.protocol",
     "Sensors": "itd_pin.control.sensors",
@@ -198,7 +200,7 @@ if TYPE_CHECKING:
     from itd_pin.registry import RobotEntry, register_robot
     from itd_pin.robots.itd2.robot import Robot
     from itd_pin.simulation.friction import Friction
-    from itd_pin.simulation.integrators import Tableau
+    from itd_pin.simulation.integrators import Tableau, register_integrator
     from itd_pin.simulation.loop import simulate
     from itd_pin.simulation.mujoco_plant import MujocoPlant
     from itd_pin.simulation.plant import Plant
@@ -276,6 +278,7 @@ __all__ = [
     "register_base_sensing",
     "register_feedforward",
     "register_format",
+    "register_integrator",
     "register_robot",
     "simulate",
 ]

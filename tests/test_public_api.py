@@ -78,10 +78,12 @@ def test_each_family_is_extended_from_the_top_level():
     from itd_pin.control.feedforward import registry as feedforward
     from itd_pin.control.sensing import registry as sensing
     from itd_pin.model import formats
+    from itd_pin.simulation import integrators
 
     assert itd_pin.register_feedforward is feedforward.register
     assert itd_pin.register_base_sensing is sensing.register_base_sensing
     assert itd_pin.register_format is formats.register_format
+    assert itd_pin.register_integrator is integrators.register_integrator
     assert itd_pin.register_robot is itd_pin.registry.register_robot
 
 
