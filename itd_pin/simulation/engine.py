@@ -74,6 +74,10 @@ class Stepper:
             ``step / 2 * arange(2 n substeps + 1)``), or ``None``: each sample evaluates
             its own.
         bar: progress bar (``update(samples)`` as they are checked).
+        start: [s] the run's start time (its first sample's).
+        stroke: check the actuators' stroke at every sample's end (``False``: the chain's
+            ``check_states`` only, for :meth:`Plant.advance
+            <itd_pin.simulation.plant.Plant.advance>`).
 
     Attributes:
         Q, V, R: (n, substeps, nq), (n, substeps, nv), (n, substeps) the states and closure
@@ -94,8 +98,11 @@ class Stepper:
         base_motion=None,
         grid=None,
         bar=None,
+        start: float = 0.0,
+        stroke: bool = True,
     ) -> None:
         self.plant, self.n, self.substeps, self.sample_time = plant, n, substeps, sample_time
+        self.start, self.stroke = start, stroke
         self.block, self.hint, self.base_motion = block, hint, base_motion
         self.bar = bar or NoBar()
         h = plant.config.step
@@ -104,7 +111,7 @@ class Stepper:
         self.V = np.empty((*shape, plant.model.nv))
         self.R = np.empty(shape)
         self.F = np.empty((n + 1, plant.n_actuated))
-        self.times = (np.arange(n) * sample_time)[:, None] + h * np.arange(1, substeps + 1)
+        self.times = (start + np.arange(n) * sample_time)[:, None] + h * np.arange(1, substeps + 1)
         self.checked = 0
         self.grid = grid
         self._rows = None
@@ -121,14 +128,14 @@ class Stepper:
         if k1 <= k0:
             return None
         pl, s = self.plant, self.substeps
-        bad = pl.stroke_violation(self.Q[k0:k1, s - 1])
+        bad = pl.stroke_violation(self.Q[k0:k1, s - 1]) if self.stroke else -1
         end = k1 if bad < 0 else k0 + bad + 1
         failure = self._check_states(k0, end)
         if failure is not None:
             return failure
         if bad >= 0:
             k = k0 + bad
-            t = k * self.sample_time + self.sample_time
+            t = self.start + k * self.sample_time + self.sample_time
             try:
                 pl.check_stroke(self.Q[k, s - 1], t, self.hint(t))
             except StrokeLimitError as exc:
@@ -167,12 +174,13 @@ class Stepper:
         samples. The first :class:`Failure`, else ``None``."""
         s, Q, V, R, F = self.substeps, self.Q, self.V, self.R, self.F
         steps_into, ts, motion = self.plant.steps_into, self.sample_time, self.base_motion
+        t0 = self.start
         grid_q, grid_v, grid_a = self._rows or (None, None, None)
         for k in range(self.n):
             force = force_of(k, q, v)
             F[k] = force
             rows = None if grid_q is None else (grid_q[k], grid_v[k], grid_a[k])
-            stopped = steps_into(q, v, k * ts, force, Q[k], V[k], R[k], motion, rows)
+            stopped = steps_into(q, v, t0 + k * ts, force, Q[k], V[k], R[k], motion, rows)
             if stopped is not None:
                 return self.fail(k, *stopped)
             q, v = Q[k, s - 1], V[k, s - 1]
@@ -196,7 +204,7 @@ class Stepper:
                 q_last = q if kf == k else self.Q[kf - 1, s - 1]
                 if done:
                     q_last = self.Q[kf, done - 1]
-                t = kf * self.sample_time + done * self.plant.config.step
+                t = self.start + kf * self.sample_time + done * self.plant.config.step
                 return self.fail(kf, done, step_error(status, t, value, q_last))
             last = min(k1, n)  # samples stepped: k .. last - 1
             if last > k:

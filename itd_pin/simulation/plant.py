@@ -191,6 +191,32 @@ class Plant(PythonSteps, PlantReadout):
         return self.chain.initial_state(tool, base if self.hand_held else None)
 
     # ------------------------------------------------------------ dynamics
+    def step(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        t: float,
+        forces: np.ndarray,
+        base_motion: Motion | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """One Runge–Kutta step (``config.method``) of length ``config.step`` with the forces
+        held, then the projection onto the closures: :meth:`advance` with ``n = 1``.
+
+        Args:
+            q, v: the state (on the closures).
+            t: [s] its time.
+            forces: (n_a,) actuator forces, held over the step.
+            base_motion: the hand-held root's motion (``state(t) -> BodyState``); ``None``
+                for a fixed root.
+
+        Returns:
+            ``(q, v, closure_residual)`` at ``t + step``.
+
+        Raises:
+            See :meth:`advance`.
+        """
+        return self.advance(q, v, t, forces, base_motion, 1)
+
     def advance(
         self,
         q: np.ndarray,
@@ -201,7 +227,11 @@ class Plant(PythonSteps, PlantReadout):
         n: int,
         grid: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> tuple[np.ndarray, np.ndarray, float]:
-        """``n`` steps of :meth:`step` from ``t`` with the forces held (one compiled call).
+        """``n`` steps from ``t`` [s] with the forces held (one compiled call), on the
+        stepping engine (:class:`~itd_pin.simulation.engine.Stepper`: one sample of ``n``
+        steps, its states checked by the chain's ``check_states`` at every step). The
+        stroke is left to the runs (:meth:`simulate`, :func:`~itd_pin.simulation.loop.simulate`)
+        as before: a caller may step a chain through its stroke ends (a dynamics comparison).
 
         The base motion is evaluated once on the half-step grid of the ``n`` steps
         (vectorised where the motion has ``states(times)``), or taken from ``grid``:
@@ -211,18 +241,21 @@ class Plant(PythonSteps, PlantReadout):
             ``(q, v, closure_residual)`` at ``t + n step``.
 
         Raises:
-            See :meth:`step`.
+            IntegrationError: non-finite state, or a step drifted off the closures by more
+                than ``config.max_drift`` (step too large).
+            TrajectoryError: the base motion is invalid at a stage time.
+            StrokeLimitError, SingularityError: the chain's ``check_states`` refused a state.
         """
         h = self.config.step
-        qs, vs, res = np.empty((n, self.model.nq)), np.empty((n, self.model.nv)), np.empty(n)
         forces = np.asarray(forces, dtype=float)
-        stopped = self.steps_into(q, v, t, forces, qs, vs, res, base_motion, grid)
-        done = n if stopped is None else stopped[0]
-        if done:
-            self.chain.check_states(qs[:done], t + h * np.arange(1, done + 1))
-        if stopped is not None:
-            raise stopped[1]
-        return qs[-1], vs[-1], float(res[-1])
+        run = Stepper(
+            self, 1, n, n * h, 1, _stroke_hint, base_motion=base_motion, grid=grid, start=t,
+            stroke=False,
+        )  # fmt: skip
+        failure = run.drive(lambda k, q, v: forces, q, v)
+        if failure is not None:
+            raise failure.error
+        return run.Q[0, -1], run.V[0, -1], float(run.R[0, -1])
 
     def steps_into(
         self,
@@ -254,7 +287,7 @@ class Plant(PythonSteps, PlantReadout):
         if self._core is None:
             for j in range(n):
                 try:
-                    q, v, residual = self.step(q, v, t + j * h, forces, base_motion)
+                    q, v, residual = self._python_step(q, v, t + j * h, forces, base_motion)
                 except _STEP_ERRORS as exc:
                     return j, exc
                 out_q[j], out_v[j], out_r[j] = q, v, residual

@@ -22,7 +22,7 @@ from itd_pin.state import BodyState, root_coordinates_of
 
 class PythonSteps:
     """The Python reference steps of a :class:`~itd_pin.simulation.plant.Plant`
-    (:meth:`acceleration`, :meth:`step`)."""
+    (:meth:`acceleration`, ``_python_step``)."""
 
     def _base(self, motion, t: float) -> tuple[np.ndarray, np.ndarray, pin.Motion]:
         try:
@@ -67,7 +67,7 @@ class PythonSteps:
             self._prox,
         ).copy()
 
-    def step(
+    def _python_step(
         self,
         q: np.ndarray,
         v: np.ndarray,
@@ -75,26 +75,16 @@ class PythonSteps:
         forces: np.ndarray,
         base_motion: Motion | None = None,
     ) -> tuple[np.ndarray, np.ndarray, float]:
-        """One Runge–Kutta step (``config.method``) of length ``config.step`` with the forces
-        held; then projection.
-
-        Args:
-            q, v: the state (on the closures).
-            t: [s] its time.
-            forces: (n_a,) actuator forces, held over the step.
-            base_motion: the hand-held root's motion (``state(t) -> BodyState``); ``None``
-                for a fixed root.
-
-        Returns:
-            ``(q, v, closure_residual)`` at ``t + step``.
+        """One Runge–Kutta step (``config.method``) of length ``config.step`` from ``(q, v)``
+        at ``t`` [s] with ``forces`` (n_a,) held, then the projection: ``(q, v,
+        closure_residual)`` at ``t + step``, unchecked (the states are the caller's to check:
+        :meth:`Plant.steps_into <itd_pin.simulation.plant.Plant.steps_into>`).
 
         Raises:
             IntegrationError: non-finite state, or the step drifted off the closures
                 by more than ``config.max_drift`` (step too large).
             TrajectoryError: the base motion is invalid at a stage time.
         """
-        if self._core is not None:
-            return self.advance(q, v, t, forces, base_motion, 1)
         h = self.config.step
         q, v = q.copy(), v.copy()
         if self.hand_held:
@@ -141,7 +131,7 @@ class PythonSteps:
         return q_new, v + w * combine(tab.b, ks)
 
     def _project(self, q_new, v_new, t: float) -> tuple[np.ndarray, np.ndarray, float]:
-        """``q`` onto the closures, ``v`` onto their tangent space (root held), checked."""
+        """``q`` onto the closures, ``v`` onto their tangent space (root held)."""
         gap = closures.closure_residual(self.clm, self.data, q_new)
         drift = float(np.abs(gap).max()) if gap.size else 0.0
         if drift > self.config.max_drift:
@@ -154,7 +144,6 @@ class PythonSteps:
         q_new, gap = closures._project(
             self.clm, self.data, q_new, self._known, self.config.projection_tol, 50, res=gap
         )
-        self.chain.check_states(q_new[None], np.array([t + self.config.step]))
         if self._redundant:  # minimum-norm correction; lstsq copes with redundant rows
             jac = closures.closure_jacobian(self.clm, self.data, q_new)
             free = np.setdiff1d(np.arange(self.model.nv), self._known)
