@@ -272,7 +272,14 @@ def _fixed_root_derivatives(plant: Plant, q, f0, g_s) -> tuple[np.ndarray, ...]:
 
     def acc(qq, vv, tau):
         a = pin.constraintDynamics(
-            model, data, qq, vv, tau, plant.constraint_models, plant.constraint_datas, plant._prox
+            model,
+            data,
+            qq,
+            vv,
+            tau,
+            plant.constraint_models,
+            plant.constraint_datas,
+            plant.proximal,
         )
         return a[act]
 
@@ -354,7 +361,7 @@ def linearise_plant(plant: Plant, q: np.ndarray) -> PlantLinearisation:
         )
     if plant.hand_held:
         ddq_dq, ddq_dv, ddq_dtau = pin.computeConstraintDynamicsDerivatives(
-            model, data, plant.constraint_models, plant.constraint_datas, plant._prox
+            model, data, plant.constraint_models, plant.constraint_datas, plant.proximal
         )[:3]
         g_s, g_b = _tangent_maps(plant, q)  # after the derivatives: it runs the kinematics
         b_force = ddq_dtau[np.ix_(rows, idx.actuated_v)]

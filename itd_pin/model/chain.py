@@ -404,6 +404,11 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
         return self.clm.model
 
     @property
+    def root_joint_id(self) -> int | None:
+        """The root's free-flyer joint in :attr:`model` (``root="free"``), else ``None``."""
+        return getattr(self, "_root_joint_id", None)
+
+    @property
     def constraint_models(self) -> pin.StdVec_RigidConstraintModel:
         """The loop closures as Pinocchio ``RigidConstraintModel`` s."""
         return self.clm.constraint_models

@@ -136,11 +136,20 @@ def project_configuration(
     Raises:
         ConvergenceError: The residual did not fall below ``tol``.
     """
-    return _project(clm, data, q, fixed_dofs, tol, max_iter)[0]
+    return project_with_residual(clm, data, q, fixed_dofs, tol, max_iter)[0]
 
 
-def _project(clm, data, q, fixed_dofs, tol, max_iter, res=None):
-    """:func:`project_configuration`, also returning the final residual vector."""
+def project_with_residual(
+    clm: ClosedLoopModel,
+    data: pin.Data,
+    q: np.ndarray,
+    fixed_dofs: np.ndarray | None,
+    tol: float,
+    max_iter: int,
+    res: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`project_configuration`, also returning the final residual vector
+    (``res``: the residual at ``q`` where the caller has it already)."""
     model = clm.model
     q = _check_vec(q, model.nq, "q").copy()
     free = _free_mask(model.nv, fixed_dofs)
@@ -168,6 +177,9 @@ def _project(clm, data, q, fixed_dofs, tol, max_iter, res=None):
     raise ConvergenceError(
         "projection onto the loop closures did not converge", float(np.abs(res).max()), max_iter
     )
+
+
+_project = project_with_residual  # the model's own callers' name
 
 
 def complete_velocity(

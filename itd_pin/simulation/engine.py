@@ -8,7 +8,8 @@ control → clip → step). Both run here, on any plant through its public stepp
 methods (``Plant.steps_into``, ``Plant.compiled``):
 
 * the states go into arrays allocated once per run (:class:`Stepper`);
-* they are checked in blocks of samples (:meth:`Stepper.check`: the chain's
+* they are checked in blocks of :func:`check_block` samples (the one block policy,
+  :meth:`Stepper.check`: the chain's
   ``check_states`` at every step, the actuators' stroke at every sample's end), and
   a failure is reported at the first failing state, as a check after every step
   would (a failed step first has the states before it checked): a block of one
@@ -29,6 +30,25 @@ from dataclasses import dataclass
 import numpy as np
 
 from itd_pin.exceptions import SingularityError, StrokeLimitError
+
+CHECK_EVERY = 500
+"""Samples between two checks of the states on the compiled plant (:func:`check_block`:
+the chain's ``check_states`` and the stroke, vectorised over the block; the Python plant's
+are checked every sample). A failure is reported at its own time, as a check after every
+step would. Each check (and each compiled call of the native loop) costs about 0.1 ms
+after a block, so fewer, larger blocks are cheaper; a failure costs at most one block of
+steps past it. A sample is a controller period in :func:`~itd_pin.simulation.loop.simulate`,
+a plant step in :meth:`Plant.simulate <itd_pin.simulation.plant.Plant.simulate>`."""
+
+BLOCK_CHECKS = True
+"""``False``: every sample checked as it ends, on any plant (the stepwise reference; tests)."""
+
+
+def check_block(plant) -> int:
+    """Samples between two checks of a run's states on ``plant``: :data:`CHECK_EVERY` on the
+    compiled plant (with :data:`BLOCK_CHECKS`), else 1 (the Python plant's steps are slow
+    beside a check: every sample is checked as it ends)."""
+    return CHECK_EVERY if plant.compiled is not None and BLOCK_CHECKS else 1
 
 
 def clip_forces(force: np.ndarray, limit: np.ndarray) -> np.ndarray:

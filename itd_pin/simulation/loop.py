@@ -21,8 +21,9 @@ The loop, one short step each (docs/LOOPS.md):
 
 Step 3 runs on the stepping engine (:mod:`itd_pin.simulation.engine`), the one driver
 of :meth:`Plant.simulate <itd_pin.simulation.plant.Plant.simulate>` too: the states in
-arrays allocated once per run and checked in blocks of :data:`CHECK_EVERY` samples at
-the first failing state's time (bit for bit a check after every sample), and, with
+arrays allocated once per run and checked in blocks of
+:data:`~itd_pin.simulation.engine.CHECK_EVERY` samples at the first failing state's
+time (bit for bit a check after every sample), and, with
 ideal encoders on the compiled plant, each block in one compiled call
 (``closed_loop_into``; equal to the sample-by-sample loop to rounding).
 ``tests/simulation/test_simulate_loop.py`` holds the three together.
@@ -50,6 +51,7 @@ from itd_pin.exceptions import (
 )
 from itd_pin.model.chain import ClosedChain
 from itd_pin.motion import AXES, CirclePath, Motion, MultiSine
+from itd_pin.simulation import engine as _engine
 from itd_pin.simulation._checks import (
     TOL,
     check_base,
@@ -59,7 +61,7 @@ from itd_pin.simulation._checks import (
     diverged,
     outside_workspace,
 )
-from itd_pin.simulation.engine import NoBar, Stepper, clip_forces
+from itd_pin.simulation.engine import NoBar, Stepper, check_block, clip_forces
 from itd_pin.simulation.hand import SampledMotion
 from itd_pin.simulation.plant import IntegrationError, Plant, PlantConfig
 from itd_pin.simulation.result import (
@@ -131,16 +133,7 @@ class _Record:
     fpd: np.ndarray
 
 
-_BLOCK_CHECKS = True  # False: the states checked as each sample ends (the reference; tests)
 _NATIVE_LOOP = True  # False: the compiled loop sample by sample from Python (tests)
-
-CHECK_EVERY = 500
-"""Controller samples between two checks of the plant's states on the compiled plant
-(the robot's ``check_states`` and the stroke, vectorised over the block; the Python
-plant's are checked every sample); a failure is reported at its own time, as a check
-after every step would. Each check (and each compiled call of the native loop) costs
-about 0.1 ms after a block of steps, so fewer, larger blocks are cheaper; a failure
-costs at most one block of steps past it."""
 
 
 def simulate(
@@ -200,8 +193,9 @@ def simulate(
 def _loop(run: _Run, plan, q, v, bar) -> _Record:
     """Step 3: every sample sense → control → clip → the plant's steps (the force held),
     on the stepping engine (:class:`~itd_pin.simulation.engine.Stepper`: the states in
-    arrays allocated once, checked in blocks of :data:`CHECK_EVERY` samples on the
-    compiled plant, a failure raised at the first failing state's time).
+    arrays allocated once, checked in blocks of
+    :func:`~itd_pin.simulation.engine.check_block` samples on the compiled plant, a
+    failure raised at the first failing state's time).
 
     With ideal encoders on the compiled plant each block runs in one compiled call
     (``closed_loop_into``: the PD's sums in column order, numpy's BLAS in its own, so
@@ -209,20 +203,18 @@ def _loop(run: _Run, plan, q, v, bar) -> _Record:
     Python (:func:`_control`; the block size changes nothing, bit for bit).
     """
     pl, n = run.plant, run.n
-    block = CHECK_EVERY if pl.compiled is not None and _BLOCK_CHECKS else 1
     engine = Stepper(
-        pl, n, run.substeps, run.ctrl.config.sample_time, block, _stroke_hint,
+        pl, n, run.substeps, run.ctrl.config.sample_time, check_block(pl), _stroke_hint,
         base_motion=run.base, grid=run.grid, bar=bar,
     )  # fmt: skip
     fpd = np.empty((n + 1, pl.n_actuated))
-    native = (
-        run.grid is not None
-        and run.sens.actuators.ideal
-        and pl.chain.actuated_q is not None
-        and _NATIVE_LOOP
-    )
+    block = None
+    if run.sens.actuators.ideal and _NATIVE_LOOP:
+        clip = pl.chain.limits.force if run.saturate else None
+        block = pl.closed_loop_block(engine, plan, run.ctrl.pd_gains, clip, fpd)
+    native = block is not None
     if native:
-        failure = engine.drive_native(_native_block(run, plan, engine, fpd), q, v)
+        failure = engine.drive_native(block, q, v)
     else:
         control = _control(run, plan, fpd)
         failure = engine.drive(control, q, v)
@@ -257,37 +249,6 @@ def _control(run: _Run, plan, fpd: np.ndarray):
     return control
 
 
-def _native_block(run: _Run, plan, engine: Stepper, fpd: np.ndarray):
-    """:func:`_control` and the steps of samples ``k0 .. k1 - 1`` in one compiled call:
-    ``block(q, v, k0, k1) -> (status, sample, steps done, value)`` (ideal encoders)."""
-    pl, n, s = run.plant, run.n, run.substeps
-    na = pl.n_actuated
-
-    def rows(x):
-        return np.ascontiguousarray(x, dtype=float)
-
-    mass = rows(plan.mass_matrix).reshape(-1, na)
-    q_d, qd_d, ff = rows(plan.q_d), rows(plan.qd_d), rows(plan.feedforward)
-    kp, kd = run.ctrl.pd_gains
-    clip = np.full(na, np.inf)
-    if run.saturate:
-        clip[:] = pl.chain.limits.force
-    chain = pl.chain
-    act_q, act_v = (
-        np.ascontiguousarray(i, dtype=np.int64) for i in (chain.actuated_q, chain.actuated_v)
-    )
-    flat = (engine.Q.reshape(n * s, -1), engine.V.reshape(n * s, -1), engine.R.reshape(n * s))
-    call = pl.compiled.closed_loop_into
-
-    def block(q, v, k0: int, k1: int):
-        return call(
-            q, v, k0, k1, n, s, mass, q_d, qd_d, ff, kp, kd, clip, act_q, act_v,
-            *run.grid, *flat, engine.F, fpd,
-        )  # fmt: skip
-
-    return block
-
-
 def _stroke_hint(t: float) -> str:
     """The closed loop's hint on a stroke end at ``t`` [s]."""
     return f"at t = {t:.4f} s in closed loop"
@@ -313,18 +274,16 @@ def _setup(robot, base, tool, controller, sensors, plant, duration, seed, settle
         settle, bool(saturate), base_delay, seed,
     )  # fmt: skip
     if pl.hand_held:
-        _sample_hand(run, h)
+        _sample_hand(run)
     return run
 
 
-def _sample_hand(run: _Run, h: float) -> None:
-    """The hand's motion evaluated once for the run (:class:`SampledMotion`): at the compiled
-    plant's half-step grid (``run.grid``: its root's coordinates), the base sensing's
-    sample instants and t = 0, in one call; ``run.hand`` serves it to the sensing and the
-    initial state."""
-    grid_times = None
-    if run.plant.backend == "compiled":
-        grid_times = 0.5 * h * np.arange(2 * run.n * run.substeps + 1)
+def _sample_hand(run: _Run) -> None:
+    """The hand's motion evaluated once for the run (:class:`SampledMotion`): at the plant's
+    half-step grid where its steps read one (``Plant.grid_times``; ``run.grid``: its root's
+    coordinates), the base sensing's sample instants and t = 0, in one call; ``run.hand``
+    serves it to the sensing and the initial state."""
+    grid_times = run.plant.grid_times(run.n * run.substeps)
     sample_times = getattr(run.sens.base, "sample_times", None)
     sensed = sample_times(run.base, run.times) if callable(sample_times) else None
     run.hand = SampledMotion(run.base, grid_times, sensed)
@@ -490,6 +449,18 @@ def _warn_limits(result: SimulationResult) -> None:
         else "real actuators could not do this (saturate=True models them)"
     )
     warnings.warn(f"actuator limits: {'; '.join(parts)}; {hint}", ActuatorLimitWarning, 3)
+
+
+def __getattr__(name: str):
+    if name == "CHECK_EVERY":  # the block policy is the engine's
+        warnings.warn(
+            "itd_pin.simulation.loop.CHECK_EVERY is deprecated; use "
+            "itd_pin.simulation.engine.CHECK_EVERY",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return _engine.CHECK_EVERY
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 __all__ = ["ItdError", "SimulationResult", "actuator_units", "format_limit", "simulate"]

@@ -44,7 +44,9 @@ builds its chain from ``config.chain_options["strut_model"]`` and ``config.param
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -61,7 +63,8 @@ from itd_pin.exceptions import (
 from itd_pin.model import closures
 from itd_pin.model.chain import FD_MAX_ITER, FD_MU, ClosedChain
 from itd_pin.motion import Motion
-from itd_pin.simulation.engine import Stepper
+from itd_pin.simulation import engine
+from itd_pin.simulation.engine import Stepper, check_block
 from itd_pin.simulation.friction import Friction
 from itd_pin.simulation.hand import SampledMotion
 from itd_pin.simulation.plant_config import (
@@ -79,12 +82,8 @@ from itd_pin.simulation.python_steps import PythonSteps
 from itd_pin.simulation.readout import PlantReadout
 from itd_pin.state import BodyState, root_coordinates
 
-CHECK_BLOCK = 100
-"""Steps between two checks of the states by :meth:`Plant.simulate` on the compiled plant
-(``chain.check_states`` and the stroke, vectorised over the block; the Python plant checks
-every step)."""
-
-_BLOCK_CHECKS = True  # False: Plant.simulate checks every step on the compiled plant too (tests)
+if TYPE_CHECKING:
+    from itd_pin.control.controller import Plan
 
 
 class Plant(PythonSteps, PlantReadout):
@@ -104,6 +103,8 @@ class Plant(PythonSteps, PlantReadout):
         model, data, clm: its Pinocchio model, the plant's own data, the closures.
         constraint_models, constraint_datas: the closures (and the root's 6-D constraint
             for a hand-held root) as given to ``constraintDynamics``.
+        proximal: its ``pin.ProximalSettings`` (one exact iteration for full-rank closures,
+            regularised iterations for redundant rows).
     """
 
     def __init__(self, robot: ClosedChain | object, config: PlantConfig | None = None) -> None:
@@ -132,11 +133,11 @@ class Plant(PythonSteps, PlantReadout):
         # loop closed by a 3-D constraint) need the regularised iterations
         self._redundant = chain.closure_rank < self.clm.n_constraints
         prox = (1e-12, FD_MU, FD_MAX_ITER) if self._redundant else (1e-14, 1e-12, 1)
-        self._prox = pin.ProximalSettings(*prox)
+        self.proximal = pin.ProximalSettings(*prox)
         self._theta_blocks = [
             slice(j.idx_v, j.idx_v + j.nv)
             for jid, j in enumerate(self.model.joints)
-            if jid > 0 and j.nq != j.nv and not (self.hand_held and jid == chain._root_joint_id)
+            if jid > 0 and j.nq != j.nv and not (self.hand_held and jid == chain.root_joint_id)
         ]
         self.constraint_models, self.constraint_datas = chain.constraint_set(self.hand_held)
         pin.initConstraintDynamics(
@@ -155,7 +156,7 @@ class Plant(PythonSteps, PlantReadout):
             self._core = CompiledPlantCore(
                 self.model,
                 self.clm.constraint_models,
-                root_joint=chain._root_joint_id,
+                root_joint=chain.root_joint_id,
                 actuated_v=self._act_v,
                 step=self.config.step,
                 friction=None if fr is None else (fr.viscous, fr.coulomb, fr.smoothing_velocity),
@@ -331,6 +332,68 @@ class Plant(PythonSteps, PlantReadout):
             np.array([r[2].vector for r in rows]),
         )
 
+    def grid_times(self, steps: int) -> np.ndarray | None:
+        """[s] The half-step grid ``step / 2 * arange(2 steps + 1)`` of a run of ``steps``
+        plant steps from t = 0, where this plant's steps read the base motion from a grid
+        (the compiled plant: :meth:`base_grid` at these times), else ``None`` (the Python
+        steps evaluate the motion at their own stage times)."""
+        if self._core is None or not self.hand_held:
+            return None
+        return 0.5 * self.config.step * np.arange(2 * steps + 1)
+
+    def closed_loop_block(
+        self,
+        run: Stepper,
+        plan: Plan,
+        gains: tuple[np.ndarray, np.ndarray],
+        clip: np.ndarray | None,
+        fpd: np.ndarray,
+    ) -> Callable[[np.ndarray, np.ndarray, int, int], tuple[int, int, int, float]] | None:
+        """The closed loop with ideal encoders (PD + feed-forward, the clip, the steps) over
+        a block of samples in one compiled call, for :meth:`Stepper.drive_native
+        <itd_pin.simulation.engine.Stepper.drive_native>`: ``block(q, v, k0, k1) ->
+        (status, sample, steps done in it, value)`` writes samples ``k0 .. k1 - 1`` into
+        ``run``'s arrays and the PD part of each force into ``fpd`` (n + 1, n_a); ``None``
+        where this plant cannot (the Python plant, no base grid in ``run``, actuators
+        without joint coordinates): the caller steps sample by sample.
+
+        Args:
+            run: the run's :class:`~itd_pin.simulation.engine.Stepper` (its grid: the base
+                on :meth:`grid_times`).
+            plan: the controller's plan (per sample: ``q_d``, ``qd_d``, ``feedforward``,
+                ``mass_matrix``).
+            gains: ``(kp, kd)`` the PD's gains (``Controller.pd_gains``).
+            clip: (n_a,) [N or N m] the force limit, or ``None``: no clip.
+            fpd: (n + 1, n_a) the PD forces' record, written by the call.
+        """
+        chain = self.chain
+        if self._core is None or run.grid is None or chain.actuated_q is None:
+            return None
+        n, s, na = run.n, run.substeps, self.n_actuated
+
+        def rows(x):
+            return np.ascontiguousarray(x, dtype=float)
+
+        mass = rows(plan.mass_matrix).reshape(-1, na)
+        q_d, qd_d, ff = rows(plan.q_d), rows(plan.qd_d), rows(plan.feedforward)
+        kp, kd = gains
+        bound = np.full(na, np.inf)
+        if clip is not None:
+            bound[:] = clip
+        act_q, act_v = (
+            np.ascontiguousarray(i, dtype=np.int64) for i in (chain.actuated_q, chain.actuated_v)
+        )
+        flat = (run.Q.reshape(n * s, -1), run.V.reshape(n * s, -1), run.R.reshape(n * s))
+        call, grid, forces = self._core.closed_loop_into, run.grid, run.F
+
+        def block(q, v, k0: int, k1: int):
+            return call(
+                q, v, k0, k1, n, s, mass, q_d, qd_d, ff, kp, kd, bound, act_q, act_v,
+                *grid, *flat, forces, fpd,
+            )  # fmt: skip
+
+        return block
+
     def step_error(self, status: int, t: float, value: float, q_last: np.ndarray) -> ItdError:
         """The Python plant's error for a compiled step that failed with ``status`` (1:
         non-finite state, 2: drift ``value`` [m], 3: projection residual ``value``, 4:
@@ -397,8 +460,9 @@ class Plant(PythonSteps, PlantReadout):
                 grid = self.base_grid(base_motion, 0.5 * h * np.arange(2 * n_steps + 1))
             except TrajectoryError:
                 grid = None
-        block = CHECK_BLOCK if self._core is not None and _BLOCK_CHECKS else 1
-        run = Stepper(self, n_steps, 1, h, block, _stroke_hint, base_motion=base_motion, grid=grid)
+        run = Stepper(
+            self, n_steps, 1, h, check_block(self), _stroke_hint, base_motion=base_motion, grid=grid
+        )
         shape = (n_a,)
         fast = self._core is not None  # the compiled plant reports a non-finite force below
 
@@ -508,8 +572,19 @@ def _constant_forces(forces, n: int):
     return lambda t, q, v: f
 
 
+def __getattr__(name: str):
+    if name == "CHECK_BLOCK":  # the block policy is the engine's, one constant
+        warnings.warn(
+            "itd_pin.simulation.plant.CHECK_BLOCK is deprecated; use "
+            "itd_pin.simulation.engine.CHECK_EVERY",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return engine.CHECK_EVERY
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 __all__ = [
-    "CHECK_BLOCK",
     "MAX_STEP",
     "METHODS",
     "MIN_STEPS_PER_PERIOD",

@@ -64,7 +64,7 @@ class PythonSteps:
             tau,
             self.constraint_models,
             self.constraint_datas,
-            self._prox,
+            self.proximal,
         ).copy()
 
     def _python_step(
@@ -141,7 +141,7 @@ class PythonSteps:
                 f"{self.config.step:g} s)",
                 t,
             )
-        q_new, gap = closures._project(
+        q_new, gap = closures.project_with_residual(
             self.clm, self.data, q_new, self._known, self.config.projection_tol, 50, res=gap
         )
         if self._redundant:  # minimum-norm correction; lstsq copes with redundant rows

@@ -130,7 +130,11 @@ def _compiled_vs_python(robot, method, strut_model, n_steps=8):
         b: Plant(
             robot,
             PlantConfig(
-                strut_model=strut_model, friction=friction, step=1e-3, method=method, backend=b
+                chain_options={"strut_model": strut_model},
+                friction=friction,
+                step=1e-3,
+                method=method,
+                backend=b,
             ),
         )
         for b in ("python", "compiled")
@@ -278,7 +282,7 @@ def test_one_proximal_iteration_is_the_converged_solve_for_full_rank_closures(ro
     from itd_pin.model.chain import ClosedChain
 
     plant = Plant(robot)
-    assert plant._prox.max_iter == 1 and plant._prox.mu <= 1e-12
+    assert plant.proximal.max_iter == 1 and plant.proximal.mu <= 1e-12
     rng = np.random.default_rng(12)
     exact = pin.ProximalSettings(1e-14, 0.0, 50)
     model, data = plant.model, plant.data
@@ -294,7 +298,7 @@ def test_one_proximal_iteration_is_the_converged_solve_for_full_rank_closures(ro
         got = plant.acceleration(q, v, tau[plant.chain.actuated_v], acc)
         assert np.abs(got - ref).max() <= 1e-11 * np.abs(ref).max()
     five_bar = Plant(ClosedChain.example("five-bar"))
-    assert five_bar._redundant and five_bar._prox.max_iter > 1 and five_bar._prox.mu > 0
+    assert five_bar._redundant and five_bar.proximal.max_iter > 1 and five_bar.proximal.mu > 0
 
 
 def test_plant_doc_quotes_the_committed_benchmark():

@@ -2,7 +2,7 @@
 
 The engine (``itd_pin.simulation.engine.Stepper``) writes the plant's steps into arrays
 allocated once per run and checks the states (the ITD II's strut assembly mode, the
-stroke) in blocks of samples; a block of one sample (``loop._BLOCK_CHECKS = False``, the
+stroke) in blocks of samples; a block of one sample (``engine.BLOCK_CHECKS = False``, the
 stepwise reference) checks every sample as it ends. On the same compiled plant and base
 grid both must give the same run bit for bit, and the same error, at the same time, when
 a check or a step fails; the native loop (a block in one compiled call) the same run to
@@ -12,6 +12,7 @@ rounding.
 from __future__ import annotations
 
 import dataclasses
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -20,7 +21,7 @@ from itd_pin import motion
 from itd_pin.control.controller import ControllerConfig
 from itd_pin.control.sensors import ActuatorSensor, BaseSensor, Sensors
 from itd_pin.exceptions import InvalidInputError, SingularityError, StrokeLimitError
-from itd_pin.simulation import loop
+from itd_pin.simulation import engine, loop
 from itd_pin.simulation.loop import simulate
 from itd_pin.simulation.plant import IntegrationError, PlantConfig
 
@@ -38,7 +39,7 @@ FIELDS = (
 )
 
 
-MODES = {  # loop._BLOCK_CHECKS, loop._NATIVE_LOOP
+MODES = {  # engine.BLOCK_CHECKS, loop._NATIVE_LOOP
     "native": (True, True),  # blocks of samples in one compiled call each
     "compiled": (True, False),  # sample by sample from Python on the compiled plant
     "stepwise": (False, False),  # the reference: the checks after every sample
@@ -49,7 +50,7 @@ def runs(monkeypatch, *args, **kwargs):
     """The run (or its error) in each of the loop's modes."""
     out = {}
     for mode, (compiled, native) in MODES.items():
-        monkeypatch.setattr(loop, "_BLOCK_CHECKS", compiled)
+        monkeypatch.setattr(engine, "BLOCK_CHECKS", compiled)
         monkeypatch.setattr(loop, "_NATIVE_LOOP", native)
         try:
             out[mode] = simulate(*args, **kwargs)
@@ -123,12 +124,12 @@ def test_compiled_loops_are_the_stepwise_loop(robot, monkeypatch, case):
         assert 0.1 < out["native"].saturated_fraction() < 0.9
 
 
-@pytest.mark.parametrize("every", [loop.CHECK_EVERY, 37])
+@pytest.mark.parametrize("every", [engine.CHECK_EVERY, 37])
 def test_a_singularity_is_reported_at_the_same_state(robot, monkeypatch, every):
     """Ω = 5 1/s lets a 20 mm, 1 Hz disturbance push a strut across its guide (as in
     test_loop): the block check raises the stepwise loop's error, time and strut (the
     state in the middle of a block of the default size, and after many small blocks)."""
-    monkeypatch.setattr(loop, "CHECK_EVERY", every)
+    monkeypatch.setattr(engine, "CHECK_EVERY", every)
     ctrl = ControllerConfig(feedforward="none", omega=5.0)
     plant = PlantConfig(chain_options={"strut_model": "lumped"}, step=1e-3)
     out = runs(
@@ -223,11 +224,9 @@ def test_cli_integrator_flag(tmp_path, capsys):
 # ------------------------------------------------- Plant.simulate on the compiled plant
 def plant_runs(monkeypatch, plant, *args, **kwargs):
     """``Plant.simulate`` (or its error) checked in blocks of steps and after every step."""
-    from itd_pin.simulation import plant as plant_module
-
     out = {}
     for mode in (True, False):
-        monkeypatch.setattr(plant_module, "_BLOCK_CHECKS", mode)
+        monkeypatch.setattr(engine, "BLOCK_CHECKS", mode)
         try:
             out[mode] = plant.simulate(*args, **kwargs)
         except Exception as exc:  # compared below
@@ -263,8 +262,8 @@ def test_plant_simulate_on_the_grid_is_the_step_loop(robot, monkeypatch, every):
 
 
 def test_plant_simulate_on_the_grid_stops_where_the_step_loop_does(robot, monkeypatch):
-    """Forces past the stroke (test_plant's push, 3 N; the block of 100 steps overshoots it) and a
-    drift limit no step meets: the same error, the same records up to it."""
+    """Forces past the stroke (test_plant's push, 3 N; the block of CHECK_EVERY steps
+    overshoots it) and a drift limit no step meets: the same error, the same records up to it."""
     from itd_pin import BodyState
     from itd_pin.simulation.plant import Plant
 
@@ -272,7 +271,7 @@ def test_plant_simulate_on_the_grid_stops_where_the_step_loop_does(robot, monkey
     rest = BodyState.at_rest(robot.params.tool_home_in_base)
     plant = Plant(robot, PlantConfig(step=1e-3))
     q0, v0 = plant.initial_state(rest, base.state(0))
-    push = np.full(6, 3.0)  # reaches the stroke end after a few blocks of 100 steps
+    push = np.full(6, 3.0)  # reaches the stroke end inside a block of steps
     a, b = plant_runs(monkeypatch, plant, base, push, 1.0, q0, v0, on_error="stop", record_every=3)
     assert a.status == "StrokeLimitError" and 0.2 < a.time[-1] < 1.0
     assert_same_plant_result(a, b)
@@ -463,3 +462,35 @@ def test_the_hand_evaluated_once_is_what_each_part_evaluated(robot, batched):
     for name in ("pose", "twist", "acceleration"):
         assert np.array_equal(getattr(a, name), getattr(b, name))
         assert np.array_equal(getattr(run.hand.state(0.0), name), getattr(raw.state(0.0), name))
+
+
+def test_the_block_policy_is_the_engines():
+    """One block constant for both runs: the old names read it, with a warning naming it."""
+    from itd_pin.simulation import plant as plant_module
+
+    for module, old in ((plant_module, "CHECK_BLOCK"), (loop, "CHECK_EVERY")):
+        with pytest.warns(DeprecationWarning, match="engine.CHECK_EVERY"):
+            assert getattr(module, old) == engine.CHECK_EVERY
+
+
+def test_only_the_compiled_plant_offers_its_grid_and_closed_loop(robot):
+    """The loop asks the plant: the compiled plant's half-step grid and block call; the
+    Python plant evaluates the motion itself and steps sample by sample (both ``None``)."""
+    from itd_pin.simulation.engine import Stepper
+    from itd_pin.simulation.plant import Plant
+
+    for backend, offers in (("compiled", True), ("python", False)):
+        pl = Plant(robot, PlantConfig(step=1e-3, backend=backend))
+        times = pl.grid_times(4)
+        assert (times is not None) is offers
+        grid = None if times is None else pl.base_grid(motion.StaticPose(), times)
+        run = Stepper(pl, 2, 2, 2e-3, 1, str, motion.StaticPose(), grid)
+        na = pl.n_actuated
+        kp, zeros = np.ones(na), np.zeros((3, na))
+        plan = SimpleNamespace(
+            q_d=zeros, qd_d=zeros, feedforward=zeros, mass_matrix=np.zeros((3, na, na))
+        )
+        block = pl.closed_loop_block(run, plan, (kp, kp), None, np.empty((3, na)))
+        assert (block is not None) is offers
+        if offers:
+            assert np.array_equal(times, 5e-4 * np.arange(9))
