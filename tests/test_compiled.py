@@ -346,7 +346,10 @@ def test_plant_matches_python(robot, strut_model):
     motion = _hand_motion(rng)
     friction = Friction() if strut_model == "distributed" else None
     plants = {
-        b: Plant(robot, PlantConfig(strut_model=strut_model, friction=friction, backend=b))
+        b: Plant(
+            robot,
+            PlantConfig(chain_options={"strut_model": strut_model}, friction=friction, backend=b),
+        )
         for b in ("python", "compiled")
     }
     base0 = motion.state(0.0)

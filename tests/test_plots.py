@@ -15,7 +15,7 @@ from itd_pin.simulation.plant import PlantConfig
 def short_runs(robot):
     tool = motion.StaticPose(robot.params.tool_home_in_base)
     base = motion.sine("x", 1e-3, 12.0)
-    plant = PlantConfig(strut_model="lumped", step=1e-3)
+    plant = PlantConfig(chain_options={"strut_model": "lumped"}, step=1e-3)
     from itd_pin.control.controller import ControllerConfig
 
     return [

@@ -126,7 +126,7 @@ def test_controller_config_any_settings(omega, ff, sample_time, lead):
 
 @given(step=ANYTHING, struts=st.sampled_from(["lumped", "distributed", "wobbly"]))
 def test_plant_config_any_settings(step, struts):
-    cfg = _ok_or_itd(PlantConfig, strut_model=struts, step=step)
+    cfg = _ok_or_itd(PlantConfig, chain_options={"strut_model": struts}, step=step)
     if cfg is not None:
         assert _finite(cfg.step) and cfg.step > 0
 

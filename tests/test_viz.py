@@ -136,7 +136,7 @@ def itd_run():
         robot,
         motion.sine("x", 1e-3, 12.0),
         motion.StaticPose(robot.params.tool_home_in_base),
-        plant=PlantConfig(strut_model="lumped", step=1e-3),
+        plant=PlantConfig(chain_options={"strut_model": "lumped"}, step=1e-3),
         duration=0.1,
     )
 

@@ -92,7 +92,7 @@ def test_simulate_records_the_timing(robot):
     tool = motion.StaticPose(robot.params.tool_home_in_base)
     res = simulate(
         robot, BASE, tool, cfg, Sensors(BaseSensor(delay=0.0)),
-        PlantConfig(strut_model="lumped", step=1e-3), 0.02,
+        PlantConfig(chain_options={"strut_model": "lumped"}, step=1e-3), 0.02,
     )  # fmt: skip
     s = res.settings
     assert (s["reference_delay_s"], s["feedforward_delay_s"]) == (0.0, 2e-3)

@@ -27,7 +27,7 @@ TILTED = motion.MultiSine(
 IDEAL_TRACKER = OpticalTracker(
     rate=1000.0, latency=0.0, position_noise=0.0, orientation_noise=0.0, dropout=0.0
 )
-PLANT = PlantConfig(strut_model="lumped", step=1e-3)
+PLANT = PlantConfig(chain_options={"strut_model": "lumped"}, step=1e-3)
 CTRL = ControllerConfig(ff_lead=0.5e-3)
 
 

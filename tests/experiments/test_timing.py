@@ -19,7 +19,7 @@ from itd_pin.experiments import timing
 from itd_pin.simulation.loop import simulate
 from itd_pin.simulation.plant import PlantConfig
 
-PLANT = PlantConfig(strut_model="lumped", step=1e-3)
+PLANT = PlantConfig(chain_options={"strut_model": "lumped"}, step=1e-3)
 T = 1e-3
 TOL = 0.15  # the issue's ~15 %
 
