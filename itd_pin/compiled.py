@@ -427,14 +427,14 @@ class CompiledPlantCore:
     def __init__(
         self,
         model: pin.Model,
-        constraint_models,
+        constraint_models: Iterable[pin.RigidConstraintModel],
         root_joint: int,
-        actuated_v,
+        actuated_v: ArrayLike,
         step: float,
-        friction=None,
+        friction: tuple[ArrayLike, ArrayLike, float] | None = None,
         projection_tol: float = 1e-12,
         max_drift: float = 1e-6,
-        proximal=(1e-14, 1e-12, 1),
+        proximal: tuple[float, float, int] = (1e-14, 1e-12, 1),
         method: str | Tableau = "rk4",
     ) -> None:
         tableau = method if isinstance(method, Tableau) else integrator(method)

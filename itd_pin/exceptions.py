@@ -10,6 +10,11 @@ wrong, the value, and the valid range or the fix.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Iterable
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 
 class ItdError(Exception):
@@ -262,7 +267,9 @@ class AssemblyError(ConvergenceError):
         q_actuated: The actuator positions asked for [m] or [rad].
     """
 
-    def __init__(self, message: str, residual: float, iterations: int, q_actuated=None) -> None:
+    def __init__(
+        self, message: str, residual: float, iterations: int, q_actuated: ArrayLike | None = None
+    ) -> None:
         self.q_actuated = q_actuated
         super().__init__(message, residual, iterations)
 
@@ -317,7 +324,9 @@ class PoorExcitationError(ItdError, ValueError):
             weakest singular directions).
     """
 
-    def __init__(self, condition_number: float, threshold: float, unidentifiable) -> None:
+    def __init__(
+        self, condition_number: float, threshold: float, unidentifiable: Iterable[str]
+    ) -> None:
         self.condition_number = condition_number
         self.threshold = threshold
         self.unidentifiable = tuple(unidentifiable)

@@ -20,16 +20,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "itd_pin"
 
 STILL_OWNED = {
-    "itd_pin/compiled.py": "cxx",
-    "itd_pin/exceptions.py": "itd",
-    "itd_pin/experiments/frequency.py": "cli",
-    "itd_pin/robots/itd2/excitation.py": "itd",
-    "itd_pin/robots/itd2/identification.py": "itd",
-    "itd_pin/robots/itd2/inverse.py": "itd",
-    "itd_pin/robots/itd2/models.py": "itd",
-    "itd_pin/robots/itd2/robot.py": "itd",
     "itd_pin/simulation/engine.py": "engine",
-    "itd_pin/simulation/integrators.py": "cxx",
     "itd_pin/simulation/plant.py": "engine",
     "itd_pin/simulation/plant_config.py": "engine",
     "itd_pin/simulation/result.py": "engine",

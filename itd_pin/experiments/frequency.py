@@ -122,7 +122,7 @@ def workspace_map(
     omega: float = 60.0,
     point: str = "tool",
     plant: PlantConfig | None = None,
-    heights=(-1.0, 0.0, 1.0),
+    heights: Sequence[float] = (-1.0, 0.0, 1.0),
     band_points: int = 21,
 ) -> dict:
     """Worst tremor-band transfer (over the band and ``axes``) on an ``n × n`` grid of tool
@@ -277,7 +277,7 @@ def controller_label(ff: str) -> str:
     return f"PD+FF {ff}" if feeds_forward(ff) else "PD"
 
 
-def plot_bode(data: dict, path: str | Path, overlay: list[dict] | None = None):
+def plot_bode(data: dict, path: str | Path, overlay: list[dict] | None = None) -> Path:
     """One panel per axis: magnitude [dB] vs frequency [Hz] (log), one curve per
     controller, the tremor band shaded; ``overlay``: simulated points ``{"axis",
     "frequency_hz", "transfer", "label"}`` drawn as markers on their axis' panel."""
@@ -322,7 +322,7 @@ def plot_bode(data: dict, path: str | Path, overlay: list[dict] | None = None):
     return out
 
 
-def plot_workspace_map(data: dict, path: str | Path):
+def plot_workspace_map(data: dict, path: str | Path) -> Path:
     """Heat maps of the worst tremor-band transfer [dB] over x, y (one column per
     controller, one row per height)."""
     from itd_pin.plots import _figure, save_figure_atomic
@@ -347,7 +347,7 @@ def plot_workspace_map(data: dict, path: str | Path):
     return out
 
 
-def plot_delay_study(data: dict, path: str | Path):
+def plot_delay_study(data: dict, path: str | Path) -> Path:
     """Worst tremor-band attenuation [dB] vs delay [ms], PD and PD+FF."""
     from itd_pin.plots import _figure, save_figure_atomic
 

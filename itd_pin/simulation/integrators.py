@@ -17,6 +17,7 @@ their order and with their roundings: ``h * (a_i1 x_1 + a_i2 x_2 + ...)`` with z
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -137,7 +138,7 @@ def register_integrator(tableau: Tableau, replace: bool = False) -> Tableau:
     return tableau
 
 
-def combine(coefficients, terms):
+def combine(coefficients: Sequence[float], terms: Sequence[np.ndarray]) -> np.ndarray:
     """``sum_j coefficients[j] * terms[j]`` in order, zero coefficients skipped (a tableau
     row on the stages' rates or accelerations; ``src/plant.cpp``'s ``combine`` forms the same
     sums); zeros where every coefficient is zero."""

@@ -68,7 +68,9 @@ class Excitation:
         return 1.0 / self.base_frequency
 
 
-def fourier_motion(coefficients: np.ndarray, base_frequency: float, center: np.ndarray):
+def fourier_motion(
+    coefficients: np.ndarray, base_frequency: float, center: np.ndarray
+) -> motions.MultiSine:
     """The :class:`~itd_pin.motion.MultiSine` of Fourier coefficients (6, H, 2) about ``center``.
 
     ``a sin + b cos = A sin(· + φ)`` with ``A = hypot(a, b)``, ``φ = atan2(b, a)``.

@@ -6,6 +6,8 @@ them over: :meth:`Robot.identification_hooks
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from itd_pin.identification.friction import FrictionModel
@@ -13,8 +15,13 @@ from itd_pin.identification.regressor import ClosedChainRegressor, Identificatio
 from itd_pin.robots.itd2._pinocchio_fast import FastClosedLoopID
 from itd_pin.state import BodyState
 
+if TYPE_CHECKING:
+    from itd_pin.robots.itd2.robot import Robot
 
-def regressor(robot, strut_model: str, friction: FrictionModel | None) -> ClosedChainRegressor:
+
+def regressor(
+    robot: Robot, strut_model: str, friction: FrictionModel | None
+) -> ClosedChainRegressor:
     """The regressor of the ITD II with ``strut_model`` struts: sliders actuated, base root."""
     idx = robot.indices
     return ClosedChainRegressor(
@@ -25,7 +32,9 @@ def regressor(robot, strut_model: str, friction: FrictionModel | None) -> Closed
     )
 
 
-def states(robot, tool: BodyState, base: BodyState, strut_model: str = "distributed"):
+def states(
+    robot: Robot, tool: BodyState, base: BodyState, strut_model: str = "distributed"
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Closure-consistent tree states along batched tool and base motions (world axes):
     the closed-form poses and Pinocchio's constraint Jacobian, one sample at a time.
 

@@ -5,6 +5,7 @@ its own)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,6 +20,9 @@ from itd_pin.robots.itd2.dynamics import (
 from itd_pin.robots.itd2.errors import SliderStrokeError
 from itd_pin.robots.itd2.params import RobotParams
 from itd_pin.state import BodyState, batch_pair
+
+if TYPE_CHECKING:
+    from itd_pin.robots.itd2.robot import Robot
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,7 +83,7 @@ _KEEP = {
 
 
 def closed_form_forces(
-    robot,
+    robot: Robot,
     tool: BodyState,
     base: BodyState,
     model: str,
@@ -127,7 +131,7 @@ def closed_form_forces(
 
 
 def pinocchio_forces(
-    robot,
+    robot: Robot,
     tool: BodyState,
     base: BodyState,
     strut_model: str,

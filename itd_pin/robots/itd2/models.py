@@ -15,6 +15,8 @@ The plant, the controller and :func:`~itd_pin.simulation.loop.simulate` run on a
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pinocchio as pin
 
@@ -22,6 +24,9 @@ from itd_pin.model.chain import ClosedChain
 from itd_pin.robots.itd2._fast import closed_form_references
 from itd_pin.robots.itd2.errors import StrutSingularityError
 from itd_pin.state import BodyState
+
+if TYPE_CHECKING:
+    from itd_pin.robots.itd2.robot import Robot
 
 MIN_STRUT_Z_RATIO = 0.05
 """Smallest ``σ r_st,z / l`` a plant state may have (0: a strut lies across its guide)."""
@@ -39,16 +44,18 @@ class ItdChain(ClosedChain):
         **kwargs: for :class:`ClosedChain`.
     """
 
-    def __init__(self, robot, strut_model: str, *args, **kwargs) -> None:
+    def __init__(self, robot: Robot, strut_model: str, *args: object, **kwargs: object) -> None:
         self.strut_model = strut_model
         super().__init__(*args, owner=robot, **kwargs)
 
     @property
-    def robot(self):
+    def robot(self) -> Robot:
         """The ``Robot`` this chain belongs to."""
         return self.owner
 
-    def initial_state(self, tool: BodyState, base: BodyState | None = None):
+    def initial_state(
+        self, tool: BodyState, base: BodyState | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """``(q, v)`` from the closed-form inverse kinematics, polished onto the closures
         (``Robot.state``)."""
         q, v, _ = self.owner.state(tool, base, self.strut_model)
@@ -135,10 +142,12 @@ class ClosedFormControlModel:
         robot: the controller's ``Robot``.
     """
 
-    def __init__(self, robot) -> None:
+    def __init__(self, robot: Robot) -> None:
         self.robot = robot
 
-    def references(self, tool: BodyState, base: BodyState):
+    def references(
+        self, tool: BodyState, base: BodyState
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Closed-form ``q_d, q̇_d`` (eqs. 1–7) and ``M_q`` at the reference pose, in one
         compiled pass (the robot's ``slider_kinematics`` and ``actuator_mass_matrix`` to
         rounding; their errors where a reference leaves the workspace)."""

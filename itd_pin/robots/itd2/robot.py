@@ -34,6 +34,8 @@ from itd_pin.robots.itd2.workspace import WorkspaceReport
 from itd_pin.state import BodyState, local_motion
 
 if TYPE_CHECKING:
+    from itd_pin.analysis.hooks import LinearisationHooks
+    from itd_pin.identification.regressor import IdentificationHooks
     from itd_pin.robots.itd2.models import ClosedFormControlModel, ItdChain
     from itd_pin.simulation.plant_config import PlantConfig
 
@@ -189,7 +191,7 @@ class Robot:
 
         return ClosedFormControlModel(self)
 
-    def identification_hooks(self):
+    def identification_hooks(self) -> IdentificationHooks:
         """The identification's hooks for this robot (the protocol of
         :func:`~itd_pin.identification.regressor.identification_hooks`): its sliders and
         base, its closed-form states (:mod:`itd_pin.robots.itd2.identification`)."""
@@ -197,7 +199,7 @@ class Robot:
 
         return HOOKS
 
-    def linearisation_hooks(self):
+    def linearisation_hooks(self) -> LinearisationHooks:
         """The linearisation's hooks for this robot (the protocol of
         :func:`~itd_pin.analysis.hooks.linearisation_hooks`): its closed-form assembly,
         holding force and drill tip (:mod:`itd_pin.robots.itd2.linearisation`)."""
@@ -216,7 +218,7 @@ class Robot:
         return self.closed_loop().model
 
     @property
-    def constraint_models(self):
+    def constraint_models(self) -> pin.StdVec_RigidConstraintModel:
         """The six loop-closure ``RigidConstraintModel`` (CONTACT_3D), one per strut."""
         return self.closed_loop().constraint_models
 
