@@ -259,22 +259,30 @@ class CompiledClosedLoop:
             )
         return q
 
-    def _free(self, fixed_dofs) -> np.ndarray:
+    def free_coordinates(self, fixed_dofs: ArrayLike) -> np.ndarray:
+        """The velocity indices not in ``fixed_dofs`` (the passive coordinates a completion
+        solves for, in order)."""
         fixed = _indices(fixed_dofs, "fixed_dofs", self.nv)
         mask = np.ones(self.nv, dtype=bool)
         mask[fixed] = False
         return np.flatnonzero(mask)
 
-    def _raise_singular(self, q, free) -> None:
-        """The Python path's error for rank-deficient free columns."""
+    _free = free_coordinates
+
+    def singularity_error(self, q: ArrayLike, free: ArrayLike) -> SingularityError:
+        """The error for closures whose Jacobian, restricted to the ``free`` columns, is
+        rank deficient at ``q`` (the Python path's words, with the singular values)."""
         s = np.linalg.svd(self._core.jacobian(q)[:, free], compute_uv=False)
-        raise SingularityError(
+        return SingularityError(
             "the closure Jacobian restricted to the free coordinates is rank deficient "
             f"(smallest singular value {s[-1]:.3e}, largest {s[0]:.3e}): the passive "
             "coordinates are not determined (singular configuration)",
             value=float(s[-1]),
             threshold=float(1e-10 * s[0]),
         )
+
+    def _raise_singular(self, q: ArrayLike, free: ArrayLike) -> None:
+        raise self.singularity_error(q, free)
 
     # -------------------------------------------------------------- dynamics
     def inverse_dynamics(

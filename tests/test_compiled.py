@@ -7,7 +7,12 @@ import pinocchio as pin
 import pytest
 from lxml import etree
 
-from itd_pin import InvalidInputError, closed_loop_inverse_dynamics, load_closed_loop_model
+from itd_pin import (
+    InvalidInputError,
+    SingularityError,
+    closed_loop_inverse_dynamics,
+    load_closed_loop_model,
+)
 from itd_pin.compiled import CompiledClosedLoop
 from itd_pin.model import closures
 from itd_pin.model.examples import example_robot_urdf
@@ -135,6 +140,25 @@ def test_fixed_loop_kinematics_and_minimum_norm_dynamics_match_python():
         )
         got = core.inverse_dynamics(q, v, a, np.arange(6, 12), np.arange(6), tol=1e-6)
         _assert_same_forces(ref, got)
+
+
+def test_the_singularity_error_reports_the_free_columns_singular_values():
+    """``free_coordinates`` is the complement of the fixed velocity indices, in order, and
+    ``singularity_error`` returns (does not raise) the error whose value and threshold are
+    the smallest singular value of the closure Jacobian's free columns and 1e-10 times the
+    largest, computed here by NumPy from the Python closures' Jacobian."""
+    clm = load_closed_loop_model(_ur5_fixed_loop_xml(), root_joint="free_flyer")
+    data = clm.model.createData()
+    core = CompiledClosedLoop.from_closed_loop_model(clm)
+    q = pin.randomConfiguration(clm.model, -np.ones(13), np.ones(13))
+    free = core.free_coordinates([0, 1, 2, 3, 4, 5, 9])
+    assert free.tolist() == [6, 7, 8, 10, 11]
+    exc = core.singularity_error(q, free)
+    assert isinstance(exc, SingularityError) and "rank deficient" in str(exc)
+    s = np.linalg.svd(closures.closure_jacobian(clm, data, q)[:, free], compute_uv=False)
+    assert abs(exc.value - s[-1]) <= 1e-12 * s[0] and abs(exc.threshold - 1e-10 * s[0]) <= 1e-22
+    with pytest.raises(InvalidInputError, match="fixed_dofs"):
+        core.free_coordinates([12])
 
 
 @pytest.mark.parametrize("strut_model", ["distributed", "lumped"])

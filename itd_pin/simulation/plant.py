@@ -415,11 +415,9 @@ class Plant(PythonSteps, PlantReadout):
             )
         if status == 3:
             return ConvergenceError("projection onto the loop closures did not converge", value, 50)
-        free = self._core.chain._free(self._known)
-        try:
-            self._core.chain._raise_singular(q_last, free)
-        except SingularityError as exc:
-            return exc
+        if status == 4:
+            chain = self._core.chain
+            return chain.singularity_error(q_last, chain.free_coordinates(self._known))
         raise AssertionError(f"unknown compiled step status {status}")  # pragma: no cover
 
     # ------------------------------------------------------------- running

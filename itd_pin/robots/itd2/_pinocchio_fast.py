@@ -147,7 +147,7 @@ class FastClosedLoopID:
             1e-8,
         )
         if singular >= 0:
-            core._raise_singular(qs[singular], self.free)
+            raise core.singularity_error(qs[singular], self.free)
         if unsolved >= 0:
             _check_residual(residual[unsolved : unsolved + 1], tau[unsolved : unsolved + 1], 1e-8)
         return actuator, closure, hand, qs
