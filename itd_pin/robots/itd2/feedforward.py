@@ -31,7 +31,20 @@ from itd_pin.robots.itd2.inverse import ActuatorForces, closed_form_forces, pino
 from itd_pin.state import BodyState
 
 
-class ClosedForm:
+class _OnRobot:
+    """What the ITD's model members share: bound to the controller's ``Robot``, built by
+    the registry's factory :meth:`for_robot`."""
+
+    def __init__(self, robot: object) -> None:
+        self.robot = robot
+
+    @classmethod
+    def for_robot(cls, robot: object, config: object = None) -> _OnRobot:
+        """The member on ``robot`` (the registry's factory; ``config`` unused)."""
+        return cls(robot)
+
+
+class ClosedForm(_OnRobot):
     """``"closed_form"``: the closed-form inverse dynamics (eqs. 18–19).
 
     Args:
@@ -39,14 +52,6 @@ class ClosedForm:
     """
 
     name = "closed_form"
-
-    def __init__(self, robot: object) -> None:
-        self.robot = robot
-
-    @classmethod
-    def for_robot(cls, robot: object, config: object = None) -> ClosedForm:
-        """The member on ``robot`` (the registry's factory; ``config`` unused)."""
-        return cls(robot)
 
     @classmethod
     def actuator_forces(
@@ -84,7 +89,7 @@ class ClosedFormNoVelocityTerms(ClosedForm):
     mass_matrix = None  # Robot.actuator_mass_matrix names "closed_form" for its matrix
 
 
-class PinocchioDistributed:
+class PinocchioDistributed(_OnRobot):
     """``"pinocchio_distributed"``: Pinocchio's closed-loop inverse dynamics of the chain
     with distributed strut masses (``Robot.actuator_forces``).
 
@@ -94,14 +99,6 @@ class PinocchioDistributed:
 
     name = "pinocchio_distributed"
     strut_model = "distributed"
-
-    def __init__(self, robot: object) -> None:
-        self.robot = robot
-
-    @classmethod
-    def for_robot(cls, robot: object, config: object = None) -> PinocchioDistributed:
-        """The member on ``robot`` (the registry's factory; ``config`` unused)."""
-        return cls(robot)
 
     @classmethod
     def actuator_forces(
