@@ -11,10 +11,12 @@ acceleration (``getFrameClassicalAcceleration``), not its spatial acceleration.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from itd_pin._validation import as_float_array, check_homogeneous
 from itd_pin.exceptions import InvalidInputError
@@ -75,7 +77,7 @@ class BodyState:
         return out
 
     @classmethod
-    def at_rest(cls, pose) -> BodyState:
+    def at_rest(cls, pose: ArrayLike) -> BodyState:
         """A body at ``pose`` (4x4 or (N,4,4)) with zero twist and acceleration."""
         pose = np.asarray(pose, dtype=float)
         tail = (6,) if pose.ndim == 2 else (pose.shape[0], 6)
@@ -113,7 +115,7 @@ class BodyState:
         return self.batch_size
 
     @classmethod
-    def stack(cls, states) -> BodyState:
+    def stack(cls, states: Iterable[BodyState]) -> BodyState:
         """One batched state from a sequence of unbatched ones."""
         states = list(states)
         if not states or any(not isinstance(s, BodyState) or s.batched for s in states):

@@ -19,16 +19,6 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "itd_pin"
 
-STILL_OWNED = {
-    "itd_pin/simulation/engine.py": "engine",
-    "itd_pin/simulation/plant.py": "engine",
-    "itd_pin/simulation/plant_config.py": "engine",
-    "itd_pin/simulation/result.py": "engine",
-    "itd_pin/state.py": "engine",
-}
-"""Files left out for now, each with the slice that is annotating it (issue 22's second
-wave); each goes from this list when its slice lands."""
-
 
 def _public_files() -> list[str]:
     """The package's public modules, as paths relative to the repository root."""
@@ -99,16 +89,18 @@ def unannotated(source: str) -> list[str]:
     return bare
 
 
-@pytest.mark.parametrize("path", [f for f in _public_files() if f not in STILL_OWNED])
+@pytest.mark.parametrize("path", _public_files())
 def test_every_public_parameter_and_return_is_annotated(path):
     bare = unannotated((PACKAGE.parent / path).read_text(encoding="utf-8"))
     assert not bare, f"{path}: unannotated {bare}"
 
 
-def test_the_exclusions_name_files_that_exist():
-    """Each left-out file is a public module of the package (a moved file is not silently
-    left out under its old name)."""
-    assert set(STILL_OWNED) <= set(_public_files())
+def test_the_files_walked_are_the_public_modules():
+    """The parametrised test above runs over the package's public modules (a wrong
+    ``PACKAGE`` would leave it an empty, skipped set): private ones are left out."""
+    files = _public_files()
+    assert {"itd_pin/__init__.py", "itd_pin/state.py", "itd_pin/simulation/engine.py"} <= set(files)
+    assert not any("/_" in f.replace("/__init__.py", "") for f in files)
 
 
 def test_the_walk_finds_what_is_bare():

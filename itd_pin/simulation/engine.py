@@ -25,11 +25,17 @@ methods (``Plant.steps_into``, ``Plant.compiled``):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from itd_pin.exceptions import SingularityError, StrokeLimitError
+
+if TYPE_CHECKING:
+    from itd_pin.motion import Motion
+    from itd_pin.simulation.plant import Plant
 
 CHECK_EVERY = 500
 """Samples between two checks of the states on the compiled plant (:func:`check_block`:
@@ -44,7 +50,7 @@ BLOCK_CHECKS = True
 """``False``: every sample checked as it ends, on any plant (the stepwise reference; tests)."""
 
 
-def check_block(plant) -> int:
+def check_block(plant: Plant) -> int:
     """Samples between two checks of a run's states on ``plant``: :data:`CHECK_EVERY` on the
     compiled plant (with :data:`BLOCK_CHECKS`), else 1 (the Python plant's steps are slow
     beside a check: every sample is checked as it ends)."""
@@ -109,15 +115,15 @@ class Stepper:
 
     def __init__(
         self,
-        plant,
+        plant: Plant,
         n: int,
         substeps: int,
         sample_time: float,
         block: int,
-        hint,
-        base_motion=None,
-        grid=None,
-        bar=None,
+        hint: Callable[[float], str],
+        base_motion: Motion | None = None,
+        grid: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+        bar: Any = None,
         start: float = 0.0,
         stroke: bool = True,
     ) -> None:
@@ -188,7 +194,12 @@ class Stepper:
         return self.check(k) or (done and self._check_states(k, k + 1, done)) or Failure(k, error)
 
     # ------------------------------------------------------------------ driving
-    def drive(self, force_of, q: np.ndarray, v: np.ndarray) -> Failure | None:
+    def drive(
+        self,
+        force_of: Callable[[int, np.ndarray, np.ndarray], np.ndarray],
+        q: np.ndarray,
+        v: np.ndarray,
+    ) -> Failure | None:
         """Every sample from ``(q, v)``: ``force_of(k, q, v) -> (n_a,)`` at its start (held
         over it, recorded in ``F``), its steps, the checks every ``block``
         samples. The first :class:`Failure`, else ``None``."""
@@ -210,7 +221,12 @@ class Stepper:
                     return failure
         return self.check(self.n)
 
-    def drive_native(self, call, q: np.ndarray, v: np.ndarray) -> Failure | None:
+    def drive_native(
+        self,
+        call: Callable[[np.ndarray, np.ndarray, int, int], tuple[int, int, int, float]],
+        q: np.ndarray,
+        v: np.ndarray,
+    ) -> Failure | None:
         """:meth:`drive` with each block of samples in one compiled call: ``call(q, v, k0,
         k1) -> (status, sample, steps done in it, value)`` runs samples ``k0 .. k1 - 1``
         (the force of sample ``n`` with the last block) into the arrays."""
@@ -236,7 +252,9 @@ class Stepper:
         return None
 
     # ------------------------------------------------------------------ records
-    def states(self, q0: np.ndarray, v0: np.ndarray, residual0: float, last: int | None = None):
+    def states(
+        self, q0: np.ndarray, v0: np.ndarray, residual0: float, last: int | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The start state of every sample up to ``last`` (default: all ``n + 1``, the
         final state included) and its closure residual: ``(q, v, res)``."""
         s = self.substeps

@@ -173,7 +173,7 @@ class Plant(PythonSteps, PlantReadout):
             )
 
     @property
-    def idx(self):
+    def idx(self) -> object | None:
         """The owning robot's index maps (the ITD II's ``RobotIndices``), for analyses of it."""
         return getattr(self.robot, "indices", None)
 

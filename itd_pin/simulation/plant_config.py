@@ -201,7 +201,7 @@ def actuator_kinds(chain: ClosedChain) -> tuple[str, ...]:
     return tuple("prismatic" if n.startswith("JointModelP") else "revolute" for n in names)
 
 
-def plant_chain(robot, config: PlantConfig) -> ClosedChain:
+def plant_chain(robot: ClosedChain | object, config: PlantConfig) -> ClosedChain:
     """The plant's :class:`ClosedChain` for ``robot``: the chain itself, or what a robot
     object returns from ``closed_chain(config)`` (the protocol :class:`Plant` accepts).
 

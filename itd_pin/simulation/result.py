@@ -19,6 +19,7 @@ import numpy as np
 from itd_pin._io import write_bytes_atomic, write_text_atomic
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.model.chain import ClosedChain
+from itd_pin.model.limits import ActuatorLimits
 from itd_pin.motion import AXES, CirclePath
 from itd_pin.simulation.plant_config import actuator_kinds
 
@@ -369,7 +370,7 @@ def _recorded(values, missing: float):
     return out[0] if all(v == out[0] for v in out) else out
 
 
-def limit_settings(limits) -> dict:
+def limit_settings(limits: ActuatorLimits) -> dict:
     """The actuators' limits a run is checked against (JSON-serialisable)."""
     return {
         "force_N": _recorded(limits.force, np.inf),
@@ -391,7 +392,7 @@ def actuator_units(chain: ClosedChain) -> dict:
     return {"force": force, "speed": speed, "position": position}
 
 
-def format_limit(value, unit: str) -> str:
+def format_limit(value: float | list[float | None] | None, unit: str) -> str:
     """A limit for a message: ``40 N``, ``none``, or ``[5, 5, 2] N``."""
     if isinstance(value, list):
         return "[" + ", ".join("none" if v is None else f"{v:g}" for v in value) + f"] {unit}"
