@@ -1,4 +1,6 @@
-"""Shared fixtures: the default robot, seeded random poses and smooth trajectories."""
+"""Shared fixtures: the default robot, seeded random poses and smooth trajectories, and the
+identification's ITD II set-up (its regressor, a heavier plant and its identification),
+built once per session for the identification, excitation, CLI and study tests."""
 
 from __future__ import annotations
 
@@ -10,6 +12,7 @@ import pytest
 from hypothesis import HealthCheck, settings
 
 from itd_pin import BodyState, Robot
+from itd_pin.identification.regressor import ClosedChainRegressor
 
 # property tests (tests/test_properties.py): a bounded, reproducible run in make test;
 # HYPOTHESIS_PROFILE=thorough for a long search
@@ -106,3 +109,43 @@ class SmoothMotion:
         v = self.pa * self.pf * np.cos(self.pf * t + self.pphi)
         acc = -self.pa * self.pf**2 * np.sin(self.pf * t + self.pphi)
         return BodyState(self.pose(t), np.r_[v, w], np.r_[acc, dw])
+
+
+# ----------------------------------------------------------- identification
+# ----------------------------------------------------------- recordings and estimation
+@pytest.fixture(scope="session")
+def itd_setup():
+    from itd_pin import Robot
+    from itd_pin.identification.identify import structural_base_parameters
+
+    robot = Robot.itd2()
+    reg = ClosedChainRegressor.for_robot(robot)
+    q_home = robot.configuration(robot.params.tool_home_in_base)
+    return robot, reg, q_home, structural_base_parameters(reg, q_home)
+
+
+@pytest.fixture(scope="session")
+def heavier_plant(itd_setup):
+    """The designer's excitation (1 Hz, 5 harmonics) on a plant with masses and inertias
+    +20 % and friction on; its true base parameters."""
+    from itd_pin import Robot
+    from itd_pin.experiments import identification as ex
+    from itd_pin.robots.itd2.excitation import design_excitation
+
+    robot, reg, _, base = itd_setup
+    exc = design_excitation(robot, reg, base, base_frequency=1.0, harmonics=5, n_grid=30, maxiter=0)
+    true, friction = ex.heavier(robot.params, 1.2), ex.plant_friction()
+    truth_std = ClosedChainRegressor.for_robot(Robot(true)).standard_parameters(friction=friction)
+    return exc, true, friction, base.project(truth_std)
+
+
+@pytest.fixture(scope="session")
+def identified_heavier(itd_setup, heavier_plant):
+    """Identification from a noisy 4 s recording of the heavier plant."""
+    from itd_pin.experiments import identification as ex
+    from itd_pin.identification.identify import identify
+
+    robot, reg, q_home, base = itd_setup
+    exc, true, friction, _ = heavier_plant
+    rec, _ = ex.record(robot, true, friction, exc.motion, 4.0, seed=1)
+    return identify(rec, reg, q_home, base=base)
