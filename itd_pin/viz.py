@@ -37,9 +37,9 @@ from urllib.parse import urlparse
 import numpy as np
 import pinocchio as pin
 
-from itd_pin.description.chain_mjcf import joint_axis, visual_geometry
 from itd_pin.exceptions import AssemblyError, InvalidInputError, ItdError
 from itd_pin.model.chain import ClosedChain
+from itd_pin.model.chain_mjcf import joint_axis, visual_geometry
 
 if TYPE_CHECKING:
     from itd_pin.simulation.result import SimulationResult

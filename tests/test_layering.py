@@ -537,7 +537,6 @@ def test_the_layer_rules_see_planted_breaches(tmp_path):
 FOLDER_CIRCLES = {
     ("compiled", "dynamics"): "compiled.py takes ClosedLoopForces from dynamics/forces.py",
     ("compiled", "simulation"): "compiled.py takes the tableaux from simulation/integrators.py",
-    ("description", "model"): "chain_mjcf.py names ClosedChain; model/chain.py the examples",
     ("dynamics", "model"): "dynamics/ reads model/loader.py; ClosedChain's mixin calls it",
     ("control", "estimation"): "the sensing registry builds the estimator; it reads sensors",
 }

@@ -1,7 +1,7 @@
 """MuJoCo as an independent plant (cross-check) for any closed chain, on its MJCF export.
 
 Requires the optional ``mujoco`` package (``pip install itd-pin[mujoco]``).
-The model is :func:`~itd_pin.description.chain_mjcf.chain_mjcf` of the chain
+The model is :func:`~itd_pin.model.chain_mjcf.chain_mjcf` of the chain
 (the ITD II: ``Robot.chain(strut_model)``): the same masses, inertias and
 joints, the loop closures as soft ``connect``/``weld`` equalities, a motor per
 actuated joint. Results agree with the Pinocchio plant to the tolerance the
@@ -42,15 +42,15 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin._validation import as_float_array
-from itd_pin.description.chain_mjcf import (
+from itd_pin.exceptions import InvalidInputError, ItdError
+from itd_pin.model.chain import ClosedChain
+from itd_pin.model.chain_mjcf import (
     SOLIMP,
     axis_joints,
     chain_mjcf,
     held_configuration,
     joint_value,
 )
-from itd_pin.exceptions import InvalidInputError, ItdError
-from itd_pin.model.chain import ClosedChain
 from itd_pin.motion import Motion
 from itd_pin.state import BodyState
 

@@ -11,7 +11,7 @@ import pytest
 
 from itd_pin import ClosedChain
 from itd_pin.cli import main
-from itd_pin.description.chain_mjcf import chain_mjcf
+from itd_pin.model.chain_mjcf import chain_mjcf
 
 
 def test_bad_arguments_exit_nonzero(capsys):

@@ -1,5 +1,5 @@
 """Cross-check of the ITD's Pinocchio plant against MuJoCo on the generic MJCF export of the
-same robot (``itd_pin.description.chain_mjcf`` of ``Robot.chain()``).
+same robot (``itd_pin.model.chain_mjcf`` of ``Robot.chain()``).
 
 MuJoCo settings (stated, as its constraints are soft): RK4, timestep 1e-4 s,
 loop closures as ``connect`` equalities with solref = (2e-4 s, 1) and
@@ -21,8 +21,8 @@ mujoco = pytest.importorskip("mujoco")
 
 from itd_pin import BodyState, ClosedChain, Robot, motion  # noqa: E402
 from itd_pin.description import examples  # noqa: E402
-from itd_pin.description.chain_mjcf import chain_mjcf  # noqa: E402
 from itd_pin.exceptions import InvalidInputError  # noqa: E402
+from itd_pin.model.chain_mjcf import chain_mjcf  # noqa: E402
 from itd_pin.simulation.mujoco_plant import MujocoPlant  # noqa: E402
 from itd_pin.simulation.plant import Plant, PlantConfig  # noqa: E402
 from itd_pin.simulation.protocol import PlantRecord, RunnablePlant  # noqa: E402

@@ -88,9 +88,9 @@ class Robot:
         timestep: float = 1e-4,
     ) -> str:
         """MJCF of the same robot for MuJoCo, base held at ``base_pose`` (identity if omitted):
-        the generic export of :meth:`chain` (:mod:`itd_pin.description.chain_mjcf`), loop
+        the generic export of :meth:`chain` (:mod:`itd_pin.model.chain_mjcf`), loop
         closures with ``solref = (2 timestep, 1)``."""
-        from itd_pin.description.chain_mjcf import chain_mjcf
+        from itd_pin.model.chain_mjcf import chain_mjcf
 
         return chain_mjcf(
             self.chain(strut_model),

@@ -1,4 +1,4 @@
-"""The MJCF export (itd_pin.description.chain_mjcf): a chain written out reads back through
+"""The MJCF export (itd_pin.model.chain_mjcf): a chain written out reads back through
 Pinocchio's MJCF reader as the same chain."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from itd_pin import ClosedChain
-from itd_pin.description.chain_mjcf import chain_mjcf
+from itd_pin.model.chain_mjcf import chain_mjcf
 
 
 def test_mjcf_export_reads_back_as_the_same_chain(tmp_path):
