@@ -16,15 +16,11 @@ from itd_pin.analysis import (
     linearise_controller,
     linearise_plant,
 )
-from itd_pin.analysis.linearise import configuration_for_actuators
 from itd_pin.analysis.verification import compare
 from itd_pin.control.controller import Controller, ControllerConfig
-from itd_pin.model import closures
 from itd_pin.simulation.plant import Friction, Plant, PlantConfig
-
-
-def _rel(a, b):
-    return float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-300))
+from tests.analysis._finite_differences import check_plant_linearisation
+from tests.analysis._finite_differences import relative_error as _rel
 
 
 @pytest.fixture(scope="module")
@@ -46,58 +42,7 @@ def tilted(robot):
 
 def test_plant_linearisation_matches_finite_differences_of_the_plant(tilted):
     plant, q, lin = tilted
-    idx = plant.idx
-    nv = plant.model.nv
-    f0 = lin.holding_force
-    zero = pin.Motion.Zero()
-    rows = idx.slider_v
-    eps = 1e-6
-
-    def acc(qq, vv=None, f=f0, a_base=zero):
-        return plant.acceleration(qq, np.zeros(nv) if vv is None else vv, f, a_base)[rows]
-
-    fixed = np.r_[np.arange(6), idx.slider_v]
-    cols = {"stiffness": [], "damping": [], "force_gain": [], "base_pose": []}
-    cols.update({"base_twist": [], "base_acceleration": [], "tool": []})
-    for i in range(6):
-        step = np.zeros(6)
-        step[i] = eps
-        qp = configuration_for_actuators(plant, q, lin.actuator_q + step)
-        qm = configuration_for_actuators(plant, q, lin.actuator_q - step)
-        cols["stiffness"].append((acc(qp) - acc(qm)) / (2 * eps))
-        tp, _ = plant.poses(qp)
-        tm, _ = plant.poses(qm)
-        cols["tool"].append(
-            np.r_[tp[:3, 3] - tm[:3, 3], pin.log3(tp[:3, :3] @ tm[:3, :3].T)] / (2 * eps)
-        )
-        v = np.zeros(nv)
-        v[idx.slider_v[i]] = 1e-7  # far below the friction's smoothing velocity (1 mm/s)
-        v = closures.complete_velocity(plant.clm, plant.data, q, v, fixed_dofs=fixed)
-        cols["damping"].append((acc(q, v) - acc(q, -v)) / 2e-7)
-        cols["force_gain"].append(
-            (acc(q, f=f0 + 1e-3 * step / eps) - acc(q, f=f0 - 1e-3 * step / eps)) / 2e-3
-        )
-        dq = np.zeros(nv)
-        dq[i] = eps
-        cols["base_pose"].append(
-            (acc(pin.integrate(plant.model, q, dq)) - acc(pin.integrate(plant.model, q, -dq)))
-            / (2 * eps)
-        )
-        vb = np.zeros(nv)
-        vb[i] = 1e-3
-        cols["base_twist"].append((acc(q, vb) - acc(q, -vb)) / 2e-3)
-        ab = np.zeros(6)
-        ab[i] = 1e-3
-        cols["base_acceleration"].append(
-            (acc(q, a_base=pin.Motion(ab)) - acc(q, a_base=pin.Motion(-ab))) / 2e-3
-        )
-    for name, c in cols.items():
-        fd = np.array(c).T
-        analytic = getattr(lin, name)[:, :6] if name == "tool" else getattr(lin, name)
-        if name == "base_twist":  # quadratic in the twist at rest: zero
-            assert np.abs(analytic).max() < 1e-9 and np.abs(fd).max() < 1e-9
-            continue
-        assert _rel(analytic, fd) < 1e-6, (name, _rel(analytic, fd))
+    check_plant_linearisation(plant, q, lin)
 
 
 def test_controller_linearisation_is_kinematically_consistent(robot):

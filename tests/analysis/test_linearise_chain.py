@@ -23,19 +23,16 @@ from itd_pin.analysis.linearise import configuration_for_actuators
 from itd_pin.analysis.verification import compare
 from itd_pin.control.controller import Controller, ControllerConfig
 from itd_pin.control.feedforward import Pinocchio
-from itd_pin.model import closures
 from itd_pin.model.chain import ClosedChain
 from itd_pin.simulation.plant import Friction, Plant, PlantConfig
+from tests.analysis._finite_differences import check_plant_linearisation
+from tests.analysis._finite_differences import relative_error as _rel
 
 TOLERANCE_DB = 0.02
 """The bound of ``tests/analysis/test_frequency.py``'s ITD II cases, for the same reason: the linear
 model reaches ~1e-5 dB of the simulation here, and a looser bound would pass a model that
 forgot the hold's half-sample lag (~0.2-0.4 dB); dropping the feed-forward from the linear
 model moves the ``rz`` case by ~5 dB."""
-
-
-def _rel(a, b):
-    return float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-300))
 
 
 @pytest.fixture(scope="module")
@@ -66,56 +63,10 @@ def linearised(request):
 
 def test_chain_linearisation_matches_finite_differences_of_the_plant(linearised):
     plant, q, lin = linearised
-    chain = plant.chain
-    n_a, nv = chain.n_actuated, plant.model.nv
-    f0 = lin.holding_force
-    rows, root = chain.actuated_v, chain.root_v
-    eps = 1e-6
-    zero = pin.Motion.Zero()
-
-    def acc(qq, vv=None, f=f0, a_base=zero):
-        return plant.acceleration(qq, np.zeros(nv) if vv is None else vv, f, a_base)[rows]
-
-    fixed = np.r_[root, rows]
-    cols = {"stiffness": [], "damping": [], "force_gain": [], "tool": []}
-    for i in range(n_a):
-        step = np.zeros(n_a)
-        step[i] = eps
-        qp = configuration_for_actuators(plant, q, lin.actuator_q + step)
-        qm = configuration_for_actuators(plant, q, lin.actuator_q - step)
-        cols["stiffness"].append((acc(qp) - acc(qm)) / (2 * eps))
-        tp, _ = plant.poses(qp)
-        tm, _ = plant.poses(qm)
-        cols["tool"].append(
-            np.r_[tp[:3, 3] - tm[:3, 3], pin.log3(tp[:3, :3] @ tm[:3, :3].T)] / (2 * eps)
-        )
-        v = np.zeros(nv)
-        v[rows[i]] = 1e-7  # far below the friction's smoothing velocity (1e-3)
-        v = closures.complete_velocity(plant.clm, plant.data, q, v, fixed_dofs=fixed)
-        cols["damping"].append((acc(q, v) - acc(q, -v)) / 2e-7)
-        df = 1e-3 * step / eps
-        cols["force_gain"].append((acc(q, f=f0 + df) - acc(q, f=f0 - df)) / 2e-3)
-    if chain.root == "free":
-        cols.update({"base_pose": [], "base_acceleration": []})
-        for i in range(6):
-            dq = np.zeros(nv)
-            dq[root[i]] = eps
-            cols["base_pose"].append(
-                (acc(pin.integrate(plant.model, q, dq)) - acc(pin.integrate(plant.model, q, -dq)))
-                / (2 * eps)
-            )
-            ab = np.zeros(6)
-            ab[i] = 1e-3
-            cols["base_acceleration"].append(
-                (acc(q, a_base=pin.Motion(ab)) - acc(q, a_base=pin.Motion(-ab))) / 2e-3
-            )
-        assert np.abs(lin.base_twist).max() < 1e-9  # quadratic in the twist at rest
-    else:
-        assert lin.base_pose.shape == (n_a, 0) and lin.tool.shape == (6, n_a)
-    for name, c in cols.items():
-        fd = np.array(c).T
-        analytic = getattr(lin, name)[:, :n_a] if name == "tool" else getattr(lin, name)
-        assert _rel(analytic, fd) < 1e-6, (name, _rel(analytic, fd))
+    check_plant_linearisation(plant, q, lin)
+    if plant.chain.root != "free":
+        assert lin.base_pose.shape == (plant.chain.n_actuated, 0)
+        assert lin.tool.shape == (6, plant.chain.n_actuated)
     assert lin.drill_tip is None  # a chain has its tool frame only
 
 
