@@ -39,11 +39,15 @@ class InvalidInputError(ItdError, ValueError):
 
     Attributes:
         argument: Name of the offending argument.
+        aspect: Which of its properties is at fault, or ``None`` (the base motion's
+            ``"frequency"``: a caller that set the argument from several inputs, the CLI,
+            names the one at fault).
     """
 
-    def __init__(self, argument: str, message: str) -> None:
+    def __init__(self, argument: str, message: str, *, aspect: str | None = None) -> None:
         self.argument = argument
         self.message = message
+        self.aspect = aspect
         if argument.startswith("-"):  # a command-line flag: the CLI's words
             super().__init__(f"{argument}: {message}")
         else:

@@ -5,9 +5,9 @@ A :class:`RobotEntry` says what a named robot provides: the system that
 :class:`~itd_pin.control.controller.Controller` take (a
 :class:`~itd_pin.model.chain.ClosedChain`, or an object with its own plant and control
 hooks, ``closed_chain(config)`` and ``control_model()``), whether it is hand-held, its
-default feed-forward, its own plant variants and generated URDF. The CLI reads its
-``--robot`` choices and every robot-dependent default from here, so it never asks for a
-robot by name.
+default feed-forward, its own variants (the ITD II's strut models) and generated URDF.
+The CLI reads its ``--robot`` choices and every robot-dependent default from here, so it
+never asks for a robot by name.
 
 The shipped example robots (:data:`itd_pin.description.examples.EXAMPLES`) are
 registered here; the robot layer registers its own robots when it is imported (the ITD
@@ -19,8 +19,9 @@ a ``--robot`` value, a name or a path, into an entry.
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -37,9 +38,13 @@ if TYPE_CHECKING:
 # what they build), so that the names and facts can be read cheaply (a CLI's --help).
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class RobotEntry:
     """A robot known by name.
+
+    :attr:`hand_held` is given as a bool, or as a callable returning it, called once when
+    first read (so an entry costs nothing to make: the example robots' comes from their
+    spec).
 
     Attributes:
         name: The name (``--robot NAME``).
@@ -47,12 +52,13 @@ class RobotEntry:
         build: ``build() -> system``: a fresh system for ``simulate()``, ``Plant`` and
             ``Controller`` (a :class:`~itd_pin.model.chain.ClosedChain`, or a robot with
             ``closed_chain(config)`` and ``control_model()``).
-        hand_held: The root is hand-held (a free-flyer moved by the hand): base motion,
-            base sensing and estimation apply; else the root is fixed in the world.
-        strut_models: The robot's own plant variants (the ITD II's ``"lumped"`` /
-            ``"distributed"`` struts), the first the default; empty: none.
-        urdf: ``urdf(strut_model) -> str``: the generated URDF text (``strut_model``
-            one of ``strut_models``, ``None`` when there are none); ``None``: not generated.
+        variants: The robot's own variants of its model, the first the default (the ITD
+            II's strut models ``"distributed"`` / ``"lumped"``; its plant hook's option);
+            empty: none.
+        variant_kind: What a variant is, in the user's words (``"strut model"``), for
+            messages and help.
+        urdf: ``urdf(variant) -> str``: the generated URDF text (``variant`` one of
+            ``variants``, ``None`` when there are none); ``None``: not generated.
         home: ``home(system) -> (4, 4)``: the tool's home pose in the root; ``None``:
             the chain's tool at its reference assembly.
     """
@@ -60,17 +66,72 @@ class RobotEntry:
     name: str
     description: str
     build: Callable[[], object]
-    hand_held: bool
-    strut_models: tuple[str, ...] = ()
-    urdf: Callable[[str | None], str] | None = None
-    home: Callable[[object], np.ndarray] | None = None
+    variants: tuple[str, ...]
+    variant_kind: str
+    urdf: Callable[[str | None], str] | None
+    home: Callable[[object], np.ndarray] | None
+    _hand_held: bool | Callable[[], bool] = field(repr=False, compare=False)
 
-    def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name:
-            raise InvalidInputError("name", f"expected a non-empty string, got {self.name!r}")
-        if not callable(self.build):
-            raise InvalidInputError("build", f"expected a callable, got {self.build!r}")
-        object.__setattr__(self, "strut_models", tuple(self.strut_models))
+    def __init__(
+        self,
+        name: str,
+        description: str,
+        build: Callable[[], object],
+        hand_held: bool | Callable[[], bool],
+        variants: Sequence[str] = (),
+        urdf: Callable[[str | None], str] | None = None,
+        home: Callable[[object], np.ndarray] | None = None,
+        *,
+        variant_kind: str = "variant",
+        strut_models: Sequence[str] | None = None,
+    ) -> None:
+        if strut_models is not None:
+            warnings.warn(
+                "RobotEntry(strut_models=...) is deprecated: pass variants=... (and "
+                "variant_kind='strut model')",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            if variants:
+                raise InvalidInputError("strut_models", "give variants alone")
+            variants = strut_models
+        if not isinstance(name, str) or not name:
+            raise InvalidInputError("name", f"expected a non-empty string, got {name!r}")
+        if not callable(build):
+            raise InvalidInputError("build", f"expected a callable, got {build!r}")
+        if isinstance(variants, str) or not all(isinstance(v, str) and v for v in variants):
+            raise InvalidInputError("variants", f"expected names, got {variants!r}")
+        for attribute, value in (
+            ("name", name),
+            ("description", description),
+            ("build", build),
+            ("variants", tuple(variants)),
+            ("variant_kind", variant_kind),
+            ("urdf", urdf),
+            ("home", home),
+            ("_hand_held", hand_held),
+        ):
+            object.__setattr__(self, attribute, value)
+
+    @property
+    def hand_held(self) -> bool:
+        """The root is hand-held (a free-flyer moved by the hand): base motion, base
+        sensing and estimation apply; else the root is fixed in the world."""
+        value = self._hand_held
+        if callable(value):
+            value = bool(value())
+            object.__setattr__(self, "_hand_held", value)
+        return bool(value)
+
+    @property
+    def strut_models(self) -> tuple[str, ...]:
+        """Deprecated: :attr:`variants`."""
+        warnings.warn(
+            "RobotEntry.strut_models is deprecated: use RobotEntry.variants",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.variants
 
     def system(self) -> object:
         """A fresh system (what ``build`` returns)."""
@@ -78,7 +139,7 @@ class RobotEntry:
 
     def chain(self, system: object | None = None) -> ClosedChain:
         """The robot as a :class:`~itd_pin.model.chain.ClosedChain` (``system``'s, else a
-        fresh one's; the default plant variant)."""
+        fresh one's; the default variant)."""
         system = self.build() if system is None else system
         hook = getattr(system, "closed_chain", None)
         return system if hook is None else hook()
@@ -107,33 +168,50 @@ class RobotEntry:
         system = self.build() if system is None else system
         return names(system)
 
-    def strut_model(self, strut_model: str | None = None) -> str | None:
-        """``strut_model`` checked against the robot's :attr:`strut_models` (``None``: the
-        first; ``None`` too when the robot has none).
+    def variant(self, name: str | None = None) -> str | None:
+        """``name`` checked against the robot's :attr:`variants` (``None``: the first;
+        ``None`` too when the robot has none).
 
         Raises:
-            InvalidInputError: A ``strut_model`` the robot does not offer.
+            InvalidInputError: A variant the robot does not offer (argument ``variant``).
         """
-        if strut_model is None:
-            return self.strut_models[0] if self.strut_models else None
-        if strut_model not in self.strut_models:
-            if not self.strut_models:
-                message = f"{self.name} has no strut models (got {strut_model!r})"
+        if name is None:
+            return self.variants[0] if self.variants else None
+        if name not in self.variants:
+            kind = self.variant_kind
+            if not self.variants:
+                message = f"{self.name} has no {kind}s (got {name!r})"
             else:
-                offered = ", ".join(self.strut_models)
-                message = f"{self.name} offers the strut models {offered}, got {strut_model!r}"
-            raise InvalidInputError("strut_model", message)
-        return strut_model
+                message = f"{self.name} offers the {kind}s {', '.join(self.variants)}, got {name!r}"
+            raise InvalidInputError("variant", message)
+        return name
 
-    def urdf_text(self, strut_model: str | None = None) -> str:
-        """The generated URDF (``strut_model``: one of ``strut_models``, default the first).
+    def strut_model(self, strut_model: str | None = None) -> str | None:
+        """Deprecated: :meth:`variant`."""
+        warnings.warn(
+            "RobotEntry.strut_model() is deprecated: use RobotEntry.variant()",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.variant(strut_model)
+
+    def urdf_text(self, variant: str | None = None, *, strut_model: str | None = None) -> str:
+        """The generated URDF (``variant``: one of :attr:`variants`, default the first;
+        ``strut_model=``: deprecated, the same).
 
         Raises:
-            InvalidInputError: No generated URDF, or an unknown ``strut_model``.
+            InvalidInputError: No generated URDF, or an unknown ``variant``.
         """
+        if strut_model is not None:
+            warnings.warn(
+                "RobotEntry.urdf_text(strut_model=...) is deprecated: pass the variant",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            variant = strut_model if variant is None else variant
         if self.urdf is None:
             raise InvalidInputError("robot", f"{self.name} has no generated URDF")
-        return self.urdf(self.strut_model(strut_model))
+        return self.urdf(self.variant(variant))
 
 
 _ROBOTS: Registry[RobotEntry] = Registry("robot", "robot")
@@ -230,25 +308,35 @@ def _example_urdf(name: str) -> str:
     return example_urdf(name)
 
 
-_EXAMPLES = (
-    ("gough-stewart", True, "a 6-UPS Gough-Stewart platform on a hand-held base"),
-    ("delta", False, "a 3-DOF Delta on a fixed base"),
-    ("five-bar", False, "a planar 2-DOF five-bar on a fixed base"),
-)
-"""The shipped examples (:data:`itd_pin.description.examples.EXAMPLES`): name, hand-held,
-description (``tests/test_registry.py`` holds them to the chains they build)."""
+def _example_hand_held(name: str) -> bool:
+    """Whether the example's root is free: its spec's ``root`` (read when first asked)."""
+    from itd_pin.description.examples import example_spec
 
-for _name, _hand_held, _text in _EXAMPLES:
+    return example_spec(name).root == "free"
+
+
+_EXAMPLES = (
+    ("gough-stewart", "a 6-UPS Gough-Stewart platform on a hand-held base"),
+    ("delta", "a 3-DOF Delta on a fixed base"),
+    ("five-bar", "a planar 2-DOF five-bar on a fixed base"),
+)
+"""The shipped examples (:data:`itd_pin.description.examples.EXAMPLES`): name and
+description; whether each is hand-held is its
+:class:`~itd_pin.description.examples.spec.ExampleSpec`'s ``root``, read when first asked
+(importing the examples costs ~0.2 s, too much for ``itd-pin --help``;
+``tests/test_registry.py`` holds the names to the examples)."""
+
+for _name, _text in _EXAMPLES:
     register_robot(
         RobotEntry(
             _name,
             _text,
             lambda name=_name: _example(name),
-            _hand_held,
-            urdf=lambda _strut_model, name=_name: _example_urdf(name),
+            lambda name=_name: _example_hand_held(name),
+            urdf=lambda _variant, name=_name: _example_urdf(name),
         )
     )
-del _name, _hand_held, _text
+del _name, _text
 
 
 __all__ = [

@@ -59,7 +59,7 @@ def test_an_example_entry_is_the_shipped_example(name):
         shipped.task_axes,
     )
     assert entry.urdf_text() == examples.example_urdf(name)
-    assert entry.default_feedforward() == "pinocchio" and entry.strut_models == ()
+    assert entry.default_feedforward() == "pinocchio" and entry.variants == ()
 
 
 def test_the_itd2_entry_is_the_robot_with_its_closed_forms():
@@ -70,8 +70,36 @@ def test_the_itd2_entry_is_the_robot_with_its_closed_forms():
     np.testing.assert_array_equal(entry.tool_home(robot), robot.params.tool_home_in_base)
     assert entry.urdf_text() == robot.urdf_string("distributed")
     assert entry.urdf_text("lumped") == robot.urdf_string("lumped")
-    with pytest.raises(InvalidInputError, match=r"strut_model.*rigid"):
+    with pytest.raises(InvalidInputError, match=r"'variant'.*offers the strut models .*rigid"):
         entry.urdf_text("rigid")
+    assert entry.variants == ("distributed", "lumped") and entry.variant() == "distributed"
+
+
+def test_the_strut_model_names_are_deprecated_aliases_of_the_variants():
+    """``strut_models``, ``strut_model()``, ``urdf_text(strut_model=)`` and
+    ``RobotEntry(strut_models=)`` still work and warn, naming the new name."""
+    entry = registry.robot_entry("itd2")
+    with pytest.warns(DeprecationWarning, match="variants"):
+        assert entry.strut_models == entry.variants
+    with pytest.warns(DeprecationWarning, match=r"variant\(\)"):
+        assert entry.strut_model("lumped") == entry.variant("lumped") == "lumped"
+    with pytest.warns(DeprecationWarning, match="pass the variant"):
+        assert entry.urdf_text(strut_model="lumped") == entry.urdf_text("lumped")
+    with pytest.warns(DeprecationWarning, match="variants="):
+        old = registry.RobotEntry("x", "x", lambda: None, False, strut_models=("a", "b"))
+    assert old.variants == ("a", "b") and old.variant() == "a"
+
+
+def test_an_example_entry_reads_its_root_from_its_spec_when_asked():
+    """Whether an example is hand-held is its spec's ``root`` (one source), read when first
+    asked, not when the registry is imported."""
+    calls = []
+    entry = registry.RobotEntry("x", "x", lambda: None, lambda: calls.append(1) or True)
+    assert calls == []
+    assert entry.hand_held and entry.hand_held and calls == [1]
+    for name in examples.EXAMPLES:
+        spec = examples.example_spec(name)
+        assert registry.robot_entry(name).hand_held == (spec.root == "free")
 
 
 def test_the_core_registers_no_itd_robot_and_the_robot_layer_does():

@@ -205,7 +205,9 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
 
 def in_cli_words(exc: ItdError, args: argparse.Namespace) -> ItdError:
     """An :class:`InvalidInputError` about a library argument, restated about the CLI flag
-    that set it (the command's ``_argument_flags``, else the option of the same name); the
+    that set it (the command's ``_argument_flags``: ``"argument.aspect"`` for the error's
+    :attr:`~itd_pin.exceptions.InvalidInputError.aspect`, else ``"argument"``; else the
+    option of the same name); the
     message's ``argument=`` mentions of such arguments become their flags too (``pass tool=
     and task_axes=`` -> ``pass --tool-frame and --task-axes``)."""
     if not isinstance(exc, InvalidInputError) or exc.argument.startswith("-"):
@@ -217,7 +219,9 @@ def in_cli_words(exc: ItdError, args: argparse.Namespace) -> ItdError:
             return flags[argument]
         return "--" + argument.replace("_", "-") if argument in vars(args) else None
 
-    flag = flag_of(exc.argument)
+    aspect = getattr(exc, "aspect", None)
+    flag = flags.get(f"{exc.argument}.{aspect}") if aspect else None
+    flag = flag or flag_of(exc.argument)
     if flag is None:
         return exc
     message = re.sub(

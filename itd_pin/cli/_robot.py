@@ -37,14 +37,15 @@ def registered(name: str):
     return _registry().robot_entry(name)
 
 
-def strut_models_help() -> str:
-    """``--plant-struts``' help: each robot's strut models (its registry entry's)."""
+def variants_help(what: str = "the simulated robot") -> str:
+    """The help of a variant option (``--plant-struts``, ``urdf --strut-model``): each
+    robot's variants (its registry entry's ``variants``), the first its default."""
     offers = [
-        f"{n}: {e.strut_models[0]} (default){''.join(', ' + m for m in e.strut_models[1:])}"
+        f"{n}: {e.variants[0]} (default){''.join(', ' + m for m in e.variants[1:])}"
         for n in robot_names()
-        if (e := registered(n)).strut_models
+        if (e := registered(n)).variants
     ]
-    return "strut model of the simulated robot, one its --robot offers (" + "; ".join(offers) + ")"
+    return f"variant of {what}, one its --robot offers (" + "; ".join(offers) + ")"
 
 
 def robot_entry(args: argparse.Namespace):

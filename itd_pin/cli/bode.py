@@ -7,7 +7,7 @@ import argparse
 
 from itd_pin._io import write_json_atomic
 from itd_pin.cli._common import number, output_option, wrote
-from itd_pin.cli._robot import robot_entry, robot_options, strut_models_help
+from itd_pin.cli._robot import robot_entry, robot_options, variants_help
 from itd_pin.exceptions import InvalidInputError
 
 NAME = "bode"
@@ -32,7 +32,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    default=50.0, help="[Hz] highest frequency (below Nyquist, 500 Hz)")  # fmt: skip
     p.add_argument("--n", type=number(int, lo=2), default=200, help="frequencies (log-spaced)")
     p.add_argument("--point", choices=("tool", "drill_tip"), default="tool")
-    p.add_argument("--plant-struts", default=None, help=strut_models_help)
+    p.add_argument("--plant-struts", default=None, help=variants_help)
     output_option(p, "--plot", "plot", "write the Bode magnitude figure", metavar="PNG")
     output_option(p, "--json", "json", "write the curves as JSON", allow_stdout=True)
     output_option(p, "--map-plot", "plot", "workspace map: worst tremor-band transfer",
@@ -47,7 +47,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     robot_options(p)
 
 
-_ARGUMENT_FLAGS = {"feedforward": "--ff", "n": "--map-n", "strut_model": "--plant-struts"}
+_ARGUMENT_FLAGS = {
+    "feedforward": "--ff",
+    "n": "--map-n",
+    "strut_model": "--plant-struts",
+    "variant": "--plant-struts",
+}
 """Library arguments whose flag is not ``--`` + their name (for
 :func:`~itd_pin.cli._common.in_cli_words`: the library checks the axis and feed-forward
 names, the CLI does not repeat it)."""
@@ -84,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     robot = entry.system()
     if args.ff is None:  # the PD alone and the robot's own feed-forward
         ffs = ["none", entry.default_feedforward(robot)]
-    variant = entry.strut_model(args.plant_struts)  # the robot's own options, its entry's check
+    variant = entry.variant(args.plant_struts)  # the robot's own options, its entry's check
     plant = PlantConfig(chain_options={} if variant is None else {"strut_model": variant})
     common = {
         "axes": axes,

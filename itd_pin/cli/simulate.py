@@ -5,12 +5,11 @@ from __future__ import annotations
 import argparse
 
 from itd_pin._io import write_json_atomic
-from itd_pin._validation import plain
 from itd_pin.cli._common import SEED, number, output_option, wrote
 from itd_pin.cli._robot import (
     robot_entry,
     robot_options,
-    strut_models_help,
+    variants_help,
 )
 from itd_pin.cli._sensing import SENSING_FLAGS, base_sensing, sensing_options
 from itd_pin.exceptions import InvalidInputError
@@ -124,9 +123,7 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--plant-struts",
         default=None,
-        help=lambda: (
-            strut_models_help() + "; the reproduction uses lumped: the controller's own model"
-        ),
+        help=lambda: variants_help() + "; the reproduction uses lumped: the controller's own model",
     )
     p.add_argument(
         "--plant-step",
@@ -173,7 +170,7 @@ def _simulate_robot(args: argparse.Namespace):
     is the tool's pose in the root; what the robot does not have is refused."""
     entry = robot_entry(args)
     system = entry.system()
-    args.plant_struts = entry.strut_model(args.plant_struts)  # the entry's check and default
+    args.plant_struts = entry.variant(args.plant_struts)  # the entry's check and default
     if not entry.hand_held:
         for dest, (flag, default) in _HAND_HELD_ONLY.items():
             if getattr(args, dest, default) != default:
@@ -191,11 +188,16 @@ def _argument_flags(args: argparse.Namespace) -> dict[str, str]:
         "amplitudes": "--amplitude",
         "frequencies": "--frequency",
         "base": "--amplitude" if args.stimulus == "sine" else "--stimulus",
+        # the base motion's frequency against the controller's Nyquist frequency
+        "base.frequency": {"sine": "--frequency", "csv": "--base-csv"}.get(
+            args.stimulus, "--stimulus"
+        ),
         "tool": "--tool-frame",  # the library's tool= is the chain's tool frame
         "step": "--plant-step",
         "method": "--integrator",
         "feedforward": "--ff",
         "strut_model": "--plant-struts",
+        "variant": "--plant-struts",
         "path": "--base-csv",
         "settle": "--duration",
         "t": "--duration",
@@ -225,13 +227,6 @@ def run(args: argparse.Namespace) -> int:
             "--stimulus", f"{args.robot} has a fixed base: the hand cannot move it (use none)"
         )
     args._argument_flags = _argument_flags(args)  # --stimulus is known now
-    nyquist = 0.5 / ControllerConfig().sample_time
-    if args.stimulus == "sine" and args.frequency >= nyquist:
-        raise InvalidInputError(
-            "--frequency",
-            f"{plain(args.frequency)} Hz lies at or beyond the controller's Nyquist frequency "
-            f"{nyquist:g} Hz (1 kHz sampling): use --frequency below {nyquist:g}",
-        )
     base = _stimulus(args) if hand_held else None
     start = getattr(base, "center", np.eye(4)) @ home
     tool = (
@@ -275,16 +270,11 @@ def _print_simulation(args: argparse.Namespace, result, chain: bool) -> None:
 
     metrics = result.metrics()
     transfer = metrics["transfer"]
-    sensing = (
-        f"delay {args.delay * 1e3:g} ms"
-        if args.base_sensing == "measured"
-        else f"base sensing {args.base_sensing}"
-    )
     head = f"feed-forward {result.settings['feedforward']}, Ω = {args.omega:g} 1/s"
     if chain:
         head = f"{args.robot}: {head}"
     if result.settings["base_sensing"] is not None:
-        head += f", {sensing}"
+        head += f", {_sensing_words(result.settings)}"
     print(head + f", {args.duration:g} s simulated")
     if result.settings["stimulus"]:
         axis = result.settings["stimulus"]["axis"]
@@ -309,6 +299,17 @@ def _print_simulation(args: argparse.Namespace, result, chain: bool) -> None:
         )
     units = result.settings.get("actuator_units")
     print(_limits_line(metrics["limits"], result.saturated_fraction(), units))
+
+
+def _sensing_words(settings: dict) -> str:
+    """The base sensing in the run's own settings (its member's ``settings()["kind"]`` and
+    the pure delay ``delay_s``): the kind unless it is the CLI's default, the delay when
+    there is one (``delay 1 ms``; ``base sensing tracker``)."""
+    kind = settings["base_sensing"].get("kind")
+    words = [] if kind == _HAND_HELD_ONLY["base_sensing"][1] else [f"base sensing {kind}"]
+    if settings["delay_s"]:
+        words.append(f"delay {settings['delay_s'] * 1e3:g} ms")
+    return ", ".join(words) or f"base sensing {kind}"
 
 
 def _limits_line(lim: dict, saturated: float, units: dict | None = None) -> str:

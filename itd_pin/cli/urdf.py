@@ -8,7 +8,7 @@ import sys
 
 from itd_pin._io import write_text_atomic
 from itd_pin.cli._common import output_option, wrote
-from itd_pin.cli._robot import DEFAULT_ROBOT, registered, robot_names, strut_models_help
+from itd_pin.cli._robot import DEFAULT_ROBOT, registered, robot_names, variants_help
 
 NAME = "urdf"
 HELP = "print or write the generated URDF of the default robot (or --robot NAME's)"
@@ -25,13 +25,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--strut-model",
         default=None,
-        help=lambda: strut_models_help().replace("of the simulated robot", "of the URDF"),
+        help=lambda: variants_help("the URDF"),
     )
     output_option(p, "--out", "text", "write to PATH (atomically) instead of stdout")
 
 
 def run(args: argparse.Namespace) -> int:
     """Generate the URDF (the registry entry's); write it to ``--out`` or stdout."""
+    args._argument_flags = {"variant": "--strut-model"}
     text = registered(args.robot).urdf_text(args.strut_model)
     if args.out:
         wrote(write_text_atomic(args.out, text))

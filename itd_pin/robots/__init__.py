@@ -37,7 +37,8 @@ ITD2 = RobotEntry(
     "the ITD II hexapod of the paper (hand-held; closed-form kinematics and dynamics)",
     _itd2,
     hand_held=True,
-    strut_models=("distributed", "lumped"),
+    variants=("distributed", "lumped"),
+    variant_kind="strut model",
     urdf=_itd2_urdf,
     home=_itd2_home,
 )

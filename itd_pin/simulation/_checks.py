@@ -78,9 +78,10 @@ def check_base_timing(base, duration: float, ts: float, delay: float) -> None:
     if fmax >= nyquist:
         raise InvalidInputError(
             "base",
-            f"its {fmax:g} Hz lies at or beyond the controller's Nyquist frequency "
+            f"the base motion's {fmax:g} Hz lies at or beyond the controller's Nyquist frequency "
             f"{nyquist:g} Hz (sample time {ts:g} s): the sampled controller cannot follow it; "
             f"use a base motion below {nyquist:g} Hz",
+            aspect="frequency",
         )
     if delay >= duration:
         raise InvalidInputError(

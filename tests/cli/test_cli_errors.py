@@ -48,7 +48,7 @@ CASES = [
     (["simulate", "--seed=-1"], 2, "--seed: must be >= 0, got -1"),
     (["simulate", "--seed", "1.5"], 2, "--seed: must be an integer, got '1.5'"),
     (["simulate", "--ff", "magic", "--json", J], 2, "--ff: expected one of"),
-    ([*SIM, "--frequency", "1e6", "--json", J], 2, "--frequency: 1000000 Hz lies at or beyond"),
+    ([*SIM, "--frequency", "1e6", "--json", J], 2, "--frequency: the base motion's 1e+06 Hz"),
     ([*SIM, "--omega", "1e6", "--json", J], 2, "--omega: Ω·T = 1000"),
     ([*SIM, "--amplitude", "0.05", "--json", J], 2, "--amplitude: the base motion takes the tool"),
     ([*SIM, "--delay", "0.2", "--json", J], 2, "--delay: the sensor delay 0.2 s is not shorter"),

@@ -113,3 +113,22 @@ def test_simulate_reads_the_registries(capsys):
         feedforward.unregister("chain_test_ff")
     err = capsys.readouterr().err
     assert err.startswith("itd-pin: error: --ff: expected one of") and "chain_test_ff" in err
+
+
+def test_the_header_says_the_sensing_in_its_own_settings():
+    """The run's header reads the base sensing's own settings (its kind, its pure delay),
+    not the flag: the default sensing by its delay, another by its kind and its delay."""
+    from itd_pin.cli.simulate import _sensing_words
+    from itd_pin.control.sensors import BaseSensor
+
+    def words(sensing):
+        return _sensing_words({"base_sensing": sensing.settings(), "delay_s": sensing.delay})
+
+    assert words(BaseSensor(1e-3)) == "delay 1 ms"
+    assert words(BaseSensor(0.0)) == "base sensing ideal"
+
+    class Mine(BaseSensor):
+        def settings(self):
+            return {"kind": "mine"}
+
+    assert words(Mine(2e-3)) == "base sensing mine, delay 2 ms"

@@ -23,7 +23,7 @@ def test_urdf_of_each_example_robot_is_its_registry_entry(tmp_path, capsys):
         assert out.read_text() == example_urdf(name)
     assert main(["urdf", "--robot", "delta", "--strut-model", "lumped"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("itd-pin: error: --strut-model: delta has no strut models")
+    assert err.startswith("itd-pin: error: --strut-model: delta has no variants")
 
 
 def test_urdf_help_lists_the_registered_strut_models(capsys):
