@@ -79,7 +79,7 @@ _LAZY = {
     "Imu": "itd_pin.control.sensors",
     "OpticalTracker": "itd_pin.control.sensors",
     "base_sensing": "itd_pin.estimation.sensing",
-    "register_base_sensing": "itd_pin.control.sensing.registry",
+    "register_base_sensing": "itd_pin.estimation.sensing",
     "BaseStateFilter": "itd_pin.estimation.eskf",
     "EstimatorConfig": "itd_pin.estimation.eskf",
     "EstimatedBase": "itd_pin.estimation.eskf",
@@ -161,7 +161,6 @@ if TYPE_CHECKING:
     )
     from itd_pin.control.feedforward.protocol import FeedForward
     from itd_pin.control.feedforward.registry import register as register_feedforward
-    from itd_pin.control.sensing.registry import register_base_sensing
     from itd_pin.control.sensors import (
         ActuatorSensor,
         BaseSensing,
@@ -174,7 +173,7 @@ if TYPE_CHECKING:
     from itd_pin.dynamics.closed_loop import closed_loop_inverse_dynamics
     from itd_pin.dynamics.forces import ClosedLoopForces
     from itd_pin.estimation.eskf import BaseStateFilter, EstimatedBase, EstimatorConfig
-    from itd_pin.estimation.sensing import base_sensing
+    from itd_pin.estimation.sensing import base_sensing, register_base_sensing
     from itd_pin.exceptions import (
         ActuationError,
         ActuatorLimitWarning,

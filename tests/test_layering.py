@@ -538,11 +538,15 @@ FOLDER_CIRCLES = {
     ("compiled", "dynamics"): "compiled.py takes ClosedLoopForces from dynamics/forces.py",
     ("compiled", "simulation"): "compiled.py takes the tableaux from simulation/integrators.py",
     ("dynamics", "model"): "dynamics/ reads model/loader.py; ClosedChain's mixin calls it",
-    ("control", "estimation"): "the sensing registry builds the estimator; it reads sensors",
 }
 """The folder-level circles left in the core (review 22, P2.7), each pair once, sorted, with
 the import that closes it: removing one means moving a module below both its users (the
 moves are named in the layering slice's report); the test below then asks to strike it."""
+
+FOLDER_COMPONENT = ("compiled", "control", "dynamics", "model", "simulation")
+"""The folders the circles' component holds: those of :data:`FOLDER_CIRCLES` and
+``control``, on a longer circle through them (simulation -> control -> model -> dynamics
+-> compiled -> simulation)."""
 
 
 def folder_graph(graph: dict[str, dict[str, int]]) -> dict[str, set[str]]:
@@ -570,6 +574,5 @@ def test_no_new_folder_level_circle():
         f"new: {sorted(mutual - set(FOLDER_CIRCLES))}; "
         f"gone (strike them from FOLDER_CIRCLES): {sorted(set(FOLDER_CIRCLES) - mutual)}"
     )
-    component = sorted({name for pair in FOLDER_CIRCLES for name in pair})
     found = cycles({a: dict.fromkeys(b, 0) for a, b in folders.items()})
-    assert found == [component], found
+    assert found == [list(FOLDER_COMPONENT)], found

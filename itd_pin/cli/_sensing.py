@@ -7,7 +7,7 @@ import argparse
 
 from itd_pin.cli._common import number
 from itd_pin.control.sensing.grades import IMU_GRADES
-from itd_pin.control.sensing.registry import base_sensing_names
+from itd_pin.estimation.sensing import base_sensing_names
 
 SENSING_FLAGS = {"tracker_position_noise": "--tracker-noise"}
 """The sensing's API arguments whose flag is not ``--`` + their name (the others, such as

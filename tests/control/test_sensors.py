@@ -139,7 +139,7 @@ def test_a_base_sensing_registered_by_name_reaches_the_api_and_the_cli(tmp_path,
     import json
 
     from itd_pin.cli import main
-    from itd_pin.control.sensing.registry import (
+    from itd_pin.estimation.sensing import (
         BASE_SENSING,
         base_sensing,
         base_sensing_names,
@@ -183,3 +183,30 @@ def test_a_base_sensing_registered_by_name_reaches_the_api_and_the_cli(tmp_path,
         unregister_base_sensing("junk")
     with pytest.raises(InvalidInputError, match="not registered"):
         unregister_base_sensing("junk")
+
+
+def test_the_estimator_registers_itself_from_above_the_sensors():
+    """The control layer's registry names nothing of the estimator (which reads the
+    sensors: tests/test_layering.py, no folder circle): imported alone it offers its three
+    members and loads nothing of ``itd_pin.estimation``; the estimation's entry point adds
+    ``estimator`` last, without loading Pinocchio (the CLI's ``--help`` reads it)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from itd_pin.control.sensing import registry\n"
+        "print(registry.base_sensing_names(), any(m.startswith('itd_pin.estimation')"
+        " for m in sys.modules))\n"
+        "from itd_pin.estimation import sensing\n"
+        "print(sensing.base_sensing_names(), 'pinocchio' in sys.modules)\n"
+        "print(type(sensing.base_sensing('estimator')).__name__)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert out.stdout.splitlines() == [
+        "('ideal', 'measured', 'tracker') False",
+        "('ideal', 'measured', 'tracker', 'estimator') False",
+        "EstimatedBase",
+    ]

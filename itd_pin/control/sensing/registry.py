@@ -5,18 +5,24 @@ closed loop plans the base's states from; the loop never asks which member it ho
 Each member is registered under a name with a factory ``factory(measured, imu, tracker,
 config) -> BaseSensing`` that builds it from :func:`base_sensing`'s parts (each ``None``
 where the caller gave none: the member's default). :func:`register_base_sensing` adds one,
-:func:`base_sensing_names` lists them (the CLI reads its choices here) and
-:func:`base_sensing` is the one validation of a name.
+:func:`base_sensing_names` lists them and :func:`base_sensing` is the one validation of a
+name.
+
+This module registers the members of the control layer (``ideal``, ``measured``,
+``tracker``: :data:`BASE_SENSING`). The ``estimator`` member (IMU + tracker + Kalman
+filter) sits above it, in :mod:`itd_pin.estimation.sensing`, which registers it on import
+and is the entry point that holds every shipped member (``itd_pin.base_sensing``, the
+CLI's choices): the filter reads the sensors of this package, so this package names
+nothing of the estimator (tests/test_layering.py: no folder circle).
 
 The module imports no member at its top (each factory imports its own), so the names are
-read cheaply (a CLI's ``--help`` loads no Pinocchio). The ``estimator`` member is the
-filter's (:class:`itd_pin.estimation.EstimatedBase`); nothing it imports leads back here.
+read cheaply (a CLI's ``--help`` loads no Pinocchio).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from itd_pin._registry import Registry
 from itd_pin.exceptions import InvalidInputError
@@ -26,14 +32,11 @@ if TYPE_CHECKING:
     from itd_pin.control.sensing.measured import BaseSensor
     from itd_pin.control.sensing.protocol import BaseSensing
     from itd_pin.control.sensing.tracker import OpticalTracker
-    from itd_pin.estimation.eskf import EstimatorConfig
 
-Factory = Callable[
-    ["BaseSensor | None", "Imu | None", "OpticalTracker | None", "EstimatorConfig | None"],
-    "BaseSensing",
-]
+Factory = Callable[["BaseSensor | None", "Imu | None", "OpticalTracker | None", Any], "BaseSensing"]
 """``factory(measured, imu, tracker, config) -> BaseSensing``: a member built from
-:func:`base_sensing`'s parts (``None``: not given)."""
+:func:`base_sensing`'s parts (``None``: not given; ``config`` is a member's own settings,
+e.g. the estimator's :class:`~itd_pin.estimation.eskf.EstimatorConfig`, passed through)."""
 
 
 def _ideal(measured, imu, tracker, config) -> BaseSensing:
@@ -54,30 +57,20 @@ def _tracker(measured, imu, tracker, config) -> BaseSensing:
     return TrackerBase(tracker or OpticalTracker())
 
 
-def _estimator(measured, imu, tracker, config) -> BaseSensing:
-    from itd_pin.control.sensing.imu import Imu
-    from itd_pin.control.sensing.tracker import OpticalTracker
-    from itd_pin.estimation.eskf import EstimatedBase, EstimatorConfig
-
-    return EstimatedBase(
-        imu or Imu.tactical(), tracker or OpticalTracker(), config or EstimatorConfig()
-    )
-
-
 _MEMBERS: Registry[Factory] = Registry("base sensing", "base_sensing")
 for _name, _factory in (
     ("ideal", _ideal),
     ("measured", _measured),
     ("tracker", _tracker),
-    ("estimator", _estimator),
 ):
     _MEMBERS.add(_name, _factory)
 
 BASE_SENSING: tuple[str, ...] = _MEMBERS.names()
-"""The shipped base sensings. ``ideal``: the true base state, no delay; ``measured``: the
-true state delayed, with the noise and errors of a :class:`BaseSensor
+"""The control layer's base sensings. ``ideal``: the true base state, no delay;
+``measured``: the true state delayed, with the noise and errors of a :class:`BaseSensor
 <itd_pin.control.sensing.measured.BaseSensor>` (the paper's model, the default);
-``tracker``: the optical tracker alone; ``estimator``: IMU + tracker + Kalman filter."""
+``tracker``: the optical tracker alone. Every shipped one, ``estimator`` (IMU + tracker +
+Kalman filter) included: :data:`itd_pin.estimation.sensing.BASE_SENSING`."""
 
 
 def register_base_sensing(name: str, factory: Factory, replace: bool = False) -> None:
@@ -116,9 +109,11 @@ def base_sensing(
     measured: BaseSensor | None = None,
     imu: Imu | None = None,
     tracker: OpticalTracker | None = None,
-    config: EstimatorConfig | None = None,
+    config: Any = None,
 ) -> BaseSensing:
-    """The base sensing named ``kind`` (one of :func:`base_sensing_names`).
+    """The base sensing named ``kind`` (one of :func:`base_sensing_names`; ``estimator`` once
+    :mod:`itd_pin.estimation` is imported, as its entry point
+    :func:`itd_pin.estimation.sensing.base_sensing` does).
 
     Args:
         kind: the choice.
@@ -126,7 +121,8 @@ def base_sensing(
             ``measured`` (default: one 1 ms sample of delay).
         imu: the IMU of ``estimator`` (default: tactical grade).
         tracker: the tracker of ``tracker`` and ``estimator`` (default: 100 Hz, 10 ms).
-        config: the filter settings of ``estimator``.
+        config: a member's own settings, passed to its factory (``estimator``: an
+            :class:`~itd_pin.estimation.eskf.EstimatorConfig`).
 
     Raises:
         InvalidInputError: unknown ``kind``, or a registered factory that built no base
