@@ -109,13 +109,15 @@ def plant_config(plant_kind: str, robot: Robot) -> PlantConfig:
     if plant_kind == "ideal":
         return PlantConfig(chain_options={"strut_model": "lumped"}, step=PLANT_STEP)
     return PlantConfig(
-        chain_options={"strut_model": "distributed"},
+        chain_options={
+            "strut_model": "distributed",
+            "params": robot.params.perturbed(**PERTURBATION),
+        },
         friction=Friction(
             viscous=np.full(6, REALISTIC_FRICTION["viscous"]),
             coulomb=np.full(6, REALISTIC_FRICTION["coulomb"]),
             smoothing_velocity=REALISTIC_FRICTION["smoothing_velocity"],
         ),
-        params=robot.params.perturbed(**PERTURBATION),
         step=PLANT_STEP,
     )
 
@@ -136,7 +138,7 @@ def identify_plant(plant_kind: str) -> dict:
     q_home = robot.configuration(robot.params.tool_home_in_base)
     base = structural_base_parameters(reg, q_home)
     exc = design_excitation(robot, reg, base, seed=SEED, maxiter=0, **ex.DESIGN)
-    rec, _ = ex.record(robot, plant.params or robot.params, plant.friction, exc.motion,
+    rec, _ = ex.record(robot, plant.chain_option("params") or robot.params, plant.friction, exc.motion,
                        IDENTIFICATION_DURATION, seed=SEED, strut_model=plant.chain_option("strut_model"))  # fmt: skip
     res = identify(rec, reg, q_home, base=base)
     return {
@@ -201,7 +203,7 @@ def run_cell(job: dict) -> dict:
     cell["tool_error_rms_m"] = res.rms_m()
     cell["tool_error_max_m"] = res.max_m()
     # the force the plant really needed: its own inverse dynamics along the desired motion
-    truth = Robot(plant.params or robot.params, gravity_world=robot.gravity_world)
+    truth = Robot(plant.chain_option("params") or robot.params, gravity_world=robot.gravity_world)
     times = res.time
     tool_b, base_b = motions.sample(tool, times), motions.sample(base, times)
     needed = truth.actuator_forces(

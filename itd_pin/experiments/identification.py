@@ -438,7 +438,7 @@ def fig4_feedforward(
     robot = Robot.itd2()
     base = motion.sine("x", 1e-3, 12.0)
     tool = motion.StaticPose(robot.params.tool_home_in_base)
-    plant = PlantConfig(friction=friction, params=true_params, step=5e-4)
+    plant = PlantConfig(friction=friction, chain_options={"params": true_params}, step=5e-4)
     configs = {
         "identified": ControllerConfig(feedforward=Identified(robot, model)),
         "true_plant": ControllerConfig(

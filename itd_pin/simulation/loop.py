@@ -421,7 +421,7 @@ def _plant_differs(robot, pl: Plant) -> bool:
     """Whether the plant's mechanism is not the controller's model."""
     if isinstance(robot, ClosedChain):
         return pl.chain is not robot
-    params = pl.config.params
+    params = pl.config.chain_option("params")
     return params is not None and params != getattr(robot, "params", params)
 
 

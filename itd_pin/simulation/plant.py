@@ -39,7 +39,7 @@ the run stops with :class:`IntegrationError`.
 and two hooks, ``chain.initial_state`` and ``chain.check_states`` (a robot with
 a closed form overrides them). ``Plant(robot, config)`` accepts a chain or any
 object with ``closed_chain(config) -> ClosedChain`` (the ITD II's ``Robot``
-builds its chain from ``config.chain_options["strut_model"]`` and ``config.params``).
+builds its chain from ``config.chain_options``: ``"strut_model"`` and ``"params"``).
 
 Over 500 lines because the plant's public stepping surface is one class: its construction,
 the steps on either backend and what the engine and the loop ask of it (the base grid,

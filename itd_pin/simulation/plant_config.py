@@ -67,9 +67,8 @@ class PlantConfig:
             DeprecationWarning says so; ``"distributed"``, the old default, forwards
             nothing: the ITD II's plant is distributed by default).
         friction: actuator friction, or ``None`` for none.
-        params: the plant's *true* parameters for such a robot (the ITD II: a perturbed
-            copy of the controller's ``RobotParams``); ``None`` uses the robot's. For a
-            :class:`ClosedChain`, pass the true chain to :class:`Plant` instead.
+        params: deprecated: ``chain_options={"params": ...}`` (a DeprecationWarning says
+            so; the value is forwarded there).
         step: [s] integration step (0 < step <= :data:`MAX_STEP`).
         projection_tol: [m] closure residual after projection.
         max_drift: [m] closure gap before projection above which a step is
@@ -84,7 +83,9 @@ class PlantConfig:
         chain_options: options of a robot that builds its plant chain from the config
             (its ``closed_chain(config)`` reads them, :meth:`chain_option`; the ITD II:
             ``{"strut_model": "lumped"}``, the struts' inertia lumped, or
-            ``"distributed"``, the default); a :class:`ClosedChain` takes none.
+            ``"distributed"``, the default; ``{"params": true_params}``, the plant's *true*
+            ``RobotParams``, a perturbed copy of the controller's); a :class:`ClosedChain`
+            takes none (pass the true chain to :class:`Plant` instead).
     """
 
     strut_model: str | None = None
@@ -115,8 +116,8 @@ class PlantConfig:
                 raise InvalidInputError(name, f"must be a finite number > 0 m, got {value!r}")
 
     def _forward_chain_options(self) -> None:
-        """``chain_options`` checked and copied, the deprecated ``strut_model`` forwarded
-        into them."""
+        """``chain_options`` checked and copied, the deprecated ``strut_model`` and
+        ``params`` forwarded into them."""
         options = self.chain_options
         if not isinstance(options, Mapping) or not all(isinstance(k, str) for k in options):
             raise InvalidInputError(
@@ -136,6 +137,16 @@ class PlantConfig:
                         "strut_model", "given twice, differently (use chain_options only)"
                     )
                 options["strut_model"] = self.strut_model
+        if self.params is not None:
+            warnings.warn(
+                "PlantConfig(params=...) is deprecated; use "
+                "PlantConfig(chain_options={'params': ...})",
+                DeprecationWarning,
+                stacklevel=4,
+            )
+            if options.get("params", self.params) is not self.params:
+                raise InvalidInputError("params", "given twice (use chain_options only)")
+            options["params"] = self.params
         object.__setattr__(self, "chain_options", options)
 
     def chain_option(self, name: str, default: object = None) -> object:
@@ -209,7 +220,7 @@ def plant_chain(robot: ClosedChain | object, config: PlantConfig) -> ClosedChain
         InvalidInputError: neither; or robot-specific settings given for a bare chain.
     """
     if isinstance(robot, ClosedChain):
-        if config.params is not None:
+        if "params" in config.chain_options:
             raise InvalidInputError(
                 "params",
                 "a ClosedChain plant takes no params: build the true chain and pass it "

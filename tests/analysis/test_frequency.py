@@ -33,7 +33,7 @@ def tilted(robot):
     base[:3, :3] = pin.rpy.rpyToMatrix(0.3, -0.2, 0.5)
     base[:3, 3] = [0.1, 0.2, 0.3]
     params = robot.params.perturbed(mass_rel=0.05, seed=3)
-    plant = Plant(robot, PlantConfig(friction=Friction(), params=params))
+    plant = Plant(robot, PlantConfig(friction=Friction(), chain_options={"params": params}))
     ctrl = Controller(robot, ControllerConfig(feedforward="closed_form"))
     tool_in_world = base @ pose
     q = equilibrium(plant, ctrl, tool_in_world, base)

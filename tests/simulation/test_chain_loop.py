@@ -200,7 +200,7 @@ def test_chain_plant_and_controller_refuse_what_they_cannot_do():
         Plant(five, PlantConfig(friction=Friction(viscous=[1.0, 2.0, 3.0])))
     assert Plant(five, PlantConfig(friction=Friction())).friction.viscous.tolist() == [2.0, 2.0]
     with pytest.raises(InvalidInputError, match="params"):
-        Plant(five, PlantConfig(params=object()))
+        Plant(five, PlantConfig(chain_options={"params": object()}))
     with pytest.raises(InvalidInputError, match="chain_options"):
         Plant(five, PlantConfig(chain_options={"strut_model": "lumped"}))
     with pytest.raises(InvalidInputError, match="robot"):

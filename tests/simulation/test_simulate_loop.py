@@ -98,7 +98,7 @@ def _case(robot, name: str):
         return PlantConfig(step=1e-3), ControllerConfig(), Sensors(BaseSensor(1e-3)), False
     if name == "substeps_saturated":  # 4 plant steps per sample, 3.5 N motors, lumped
         weak = dataclasses.replace(robot.params, actuator_force_limit=3.5)
-        plant = PlantConfig(chain_options={"strut_model": "lumped"}, step=2.5e-4, params=weak)
+        plant = PlantConfig(chain_options={"strut_model": "lumped", "params": weak}, step=2.5e-4)
         ctrl = ControllerConfig(feedforward="none", omega=40.0)
         return plant, ctrl, Sensors(BaseSensor.paper(1e-3)), True
     # noisy quantised encoders: sample by sample from Python ("native" falls back)
@@ -146,7 +146,7 @@ def test_a_stroke_end_is_reported_at_the_same_sample(robot, monkeypatch):
     the pure PD lets the 1 mm disturbance push one past it."""
     p = robot.params
     short = dataclasses.replace(p, stroke_min=np.full(6, -2e-4), stroke_max=np.full(6, 2e-4))
-    plant = PlantConfig(chain_options={"strut_model": "lumped"}, step=1e-3, params=short)
+    plant = PlantConfig(chain_options={"strut_model": "lumped", "params": short}, step=1e-3)
     ctrl = ControllerConfig(feedforward="none")
     out = runs(
         monkeypatch, robot, motion.sine("x", 1e-3, 12.0), tool_at_home(robot), ctrl,

@@ -165,19 +165,21 @@ class Robot:
         """The plant's chain for a :class:`~itd_pin.simulation.plant.PlantConfig` (the
         protocol of :class:`~itd_pin.simulation.plant.Plant`): :meth:`chain` of the strut
         model its ``chain_options`` name (``{"strut_model": "lumped"}``; default
-        ``"distributed"``), of a robot with the config's true ``params`` when they differ.
+        ``"distributed"``), of a robot with the options' true ``params`` (``RobotParams``)
+        when they differ.
 
         Raises:
-            InvalidInputError: an option other than ``strut_model``, or an unknown model.
+            InvalidInputError: an option other than ``strut_model`` and ``params``, or an
+                unknown model.
         """
         options = {} if config is None else config.chain_options
-        if set(options) - {"strut_model"}:
+        if set(options) - {"strut_model", "params"}:
             raise InvalidInputError(
                 "chain_options",
-                f"the ITD II's plant takes strut_model only, got {sorted(options)}",
+                f"the ITD II's plant takes strut_model and params only, got {sorted(options)}",
             )
         strut_model = options.get("strut_model", "distributed")
-        params = None if config is None else config.params
+        params = options.get("params")
         robot = self
         if params is not None and params != self.params:
             robot = Robot(params, gravity_world=self.gravity_world)
