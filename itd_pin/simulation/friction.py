@@ -14,9 +14,9 @@ class Friction:
     """Actuator friction: viscous plus smoothed Coulomb, optionally Stribeck.
 
     ``F_friction = -(viscous v + (coulomb + stribeck exp(-(v / stribeck_velocity)²))
-    tanh(v / smoothing_velocity))`` on each actuator, ``v`` its joint velocity (a
-    slider's relative to the base; :mod:`itd_pin.identification.friction` has the same
-    model as regressor columns).
+    tanh(v / smoothing_velocity))`` on each actuator, ``v`` its actuated joint's velocity
+    (relative to the joint's parent body; :mod:`itd_pin.identification.friction` has the
+    same model as regressor columns).
 
     Each coefficient is one number for every actuator or one per actuator (``(n_a,)``);
     the plant checks the size against its chain (:meth:`sized`).

@@ -186,7 +186,7 @@ def simulate(
     with _progress_bar(run.n, progress) as bar:
         rec = _loop(run, plan, q, v, bar)
     result = _result(run, tool_states, plan, rec)
-    _warn_limits(result)
+    _warn_limits(result, pl.chain)
     return result
 
 
@@ -425,21 +425,31 @@ def _plant_differs(robot, pl: Plant) -> bool:
     return params is not None and params != getattr(robot, "params", params)
 
 
-def _warn_limits(result: SimulationResult) -> None:
+def _warn_limits(result: SimulationResult, chain: ClosedChain) -> None:
+    """An :class:`ActuatorLimitWarning` when the run exceeded the plant chain's force or
+    speed limits or saturated: the actuators by their joint names, in their own units
+    (:func:`actuator_units`: metres or radians by joint kind)."""
     lim = result.limits()
     saturated = result.saturated_fraction()
     if not lim["violated"] and not saturated:
         return
-    units = result.settings.get("actuator_units")  # a chain's; the ITD II's sliders: N, m/s
-    f_unit, v_unit = (units["force"], units["speed"]) if units else ("N", "m/s")
+    units = actuator_units(chain)
+    f_unit, v_unit = units["force"], units["speed"]
     force_limit = format_limit(lim["force_limit_N"], f_unit)
+    names = np.asarray(chain.actuated)
+
+    def which(peaks: np.ndarray, limit: np.ndarray, slack: float = 1.0) -> str:
+        return ", ".join(names[peaks > limit * slack])
+
     parts = []
     if "force" in lim["violated"]:
-        parts.append(f"peak force {lim['max_force_N']:.3g} {f_unit} > limit {force_limit}")
+        over = which(np.abs(result.force).max(axis=0), chain.limits.force, 1 + 1e-12)
+        parts.append(f"peak force {lim['max_force_N']:.3g} {f_unit} > limit {force_limit} ({over})")
     if "speed" in lim["violated"]:
+        over = which(np.abs(result.actuator_qd).max(axis=0), chain.limits.velocity)
         parts.append(
             f"peak actuator speed {lim['max_speed_m_s']:.3g} {v_unit} > limit "
-            f"{format_limit(lim['speed_limit_m_s'], v_unit)}"
+            f"{format_limit(lim['speed_limit_m_s'], v_unit)} ({over})"
         )
     if saturated:
         parts.append(f"force saturated at ±{force_limit} in {saturated:.1%} of the samples")

@@ -174,7 +174,10 @@ class Plant(PythonSteps, PlantReadout):
 
     @property
     def idx(self) -> object | None:
-        """The owning robot's index maps (the ITD II's ``RobotIndices``), for analyses of it."""
+        """The owning robot's own map of the plant's coordinates (its ``indices``: which
+        entries of ``q`` and ``v`` belong to which of its bodies and joints), for analyses
+        written for that robot; ``None`` for a chain without an owner, or an owner without
+        one."""
         return getattr(self.robot, "indices", None)
 
     @property

@@ -230,8 +230,8 @@ def plant_chain(robot: ClosedChain | object, config: PlantConfig) -> ClosedChain
             raise InvalidInputError(
                 "chain_options",
                 f"{dict(config.chain_options)} are options of a robot that builds its plant "
-                "chain (the ITD II's strut_model); a ClosedChain is the chain: build the one "
-                "you mean",
+                "chain (its closed_chain(config) reads them); a ClosedChain is the chain: "
+                "build the one you mean",
             )
         return robot
     provider = getattr(robot, "closed_chain", None)

@@ -105,6 +105,32 @@ def test_feedforward_satisfies_the_virtual_power_identity(name):
         assert abs(power - tree) <= 1e-9 * max(abs(tree), np.abs(v).max()), (power, tree)
 
 
+def test_the_limit_warning_names_the_actuators_over_their_limit_in_their_units():
+    """A Delta whose first motor's URDF effort is 0.05 N m, its chain owned by a robot object
+    (as the ITD II's chain is: no file units in the settings): the warning gives the
+    revolute motors' units (N m) and names the one motor over its limit, by its joint."""
+    delta = ClosedChain.example("delta")
+    xml = re.sub(
+        r'(<joint name="arm_1_motor".*?effort=")5\.0(")', r"\g<1>0.05\2", delta.clm.xml, flags=re.S
+    )
+    weak = _rebuilt(delta, xml)
+    weak.owner = object()
+    first = weak.actuated.index("arm_1_motor")
+    limits = np.full(3, 5.0)
+    limits[first] = 0.05
+    assert weak.limits.force.tolist() == limits.tolist()
+    tool = motion.StaticPose(delta.workspace.home)
+    with pytest.warns(ActuatorLimitWarning) as caught:
+        run = simulate(weak, None, tool, None, None, STEP, 0.05)
+    assert "actuator_units" not in run.settings
+    peaks = np.abs(run.force).max(axis=0)
+    assert ((peaks > limits) == (np.arange(3) == first)).all()
+    (warning,) = [w for w in caught if issubclass(w.category, ActuatorLimitWarning)]
+    listed = "[" + ", ".join(f"{x:g}" for x in limits) + "] N m"
+    expected = f"peak force {peaks.max():.3g} N m > limit {listed} (arm_1_motor);"
+    assert expected in str(warning.message)
+
+
 def test_saturation_clips_at_the_urdf_effort_limit():
     """A Delta whose motors' URDF effort is 0.05 N m (below the 0.087 N m that hold it):
     ``saturate`` clips every force there; without it the run warns of the exceeded limit."""
