@@ -172,6 +172,23 @@ class UrdfLoopError(ItdError, ValueError):
     """A ``<loop>`` element of a URDF is malformed or names an unknown link."""
 
 
+class InertialError(UrdfLoopError):
+    """A link's inertial parameters are not physical (negative, NaN or infinite mass, an
+    inertia that is not positive semi-definite or breaks the triangle inequalities).
+
+    Attributes:
+        link: The link's name.
+        source: The file (or ``"<urdf string>"``).
+        reason: What is wrong, in the file's words.
+    """
+
+    def __init__(self, link: str, source: str, reason: str) -> None:
+        self.link = link
+        self.source = source
+        self.reason = reason
+        super().__init__(f"{source}: link {link!r}: {reason}")
+
+
 class StrokeLimitError(ItdError, ValueError):
     """An actuator would have to move past the end of its stroke (its position limits).
 

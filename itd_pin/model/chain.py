@@ -46,7 +46,9 @@ from itd_pin.exceptions import (
     ActuationError,
     AssemblyError,
     ConvergenceError,
+    InertialError,
     InvalidInputError,
+    StrokeLimitError,
     UrdfLoopError,
 )
 from itd_pin.model import closures
@@ -183,6 +185,7 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
             raise InvalidInputError(
                 "limits", f"expected ActuatorLimits for {len(self.actuated)} actuators"
             )
+        self._check_reference_limits()
 
     # ------------------------------------------------------------ construction
     def _link_names(self) -> list[str]:
@@ -248,6 +251,35 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
                 n_a,
             )
 
+    def joint_kind(self, name: str) -> str:
+        """``"prismatic"`` or ``"revolute"`` (a one-DOF joint of :attr:`model`), else
+        Pinocchio's short name of the joint (``"JointModelSpherical"``)."""
+        joint = self.model.joints[self.model.getJointId(name)]
+        short = joint.shortname()
+        if joint.nv != 1:
+            return short
+        return "prismatic" if short.startswith("JointModelP") else "revolute"
+
+    def _check_reference_limits(self) -> None:
+        """The reference assembly inside the actuators' position limits, or the error a run
+        would raise one step in, now (naming the joint, its kind, the position and range)."""
+        position = self.actuator_positions(self.q_reference)
+        stroke = self.limits.position
+        outside = (position < stroke[:, 0]) | (position > stroke[:, 1])
+        if outside.any():
+            i = int(np.argmax(outside))
+            name, kind = self.actuated[i], self.joint_kind(self.actuated[i])
+            raise StrokeLimitError(
+                i,
+                float(position[i]),
+                tuple(stroke[i]),
+                hint=f"{self.source}: the reference assembly lies outside this joint's "
+                "limits; pass q_guess inside them (or limits=)",
+                actuator=name,
+                unit="m" if kind == "prismatic" else "rad",
+                part=f"{kind} joint `{name}`",
+            )
+
     def _task_axes(self, task_axes) -> tuple[int, ...]:
         if task_axes is None:
             if self.mobility == 6:
@@ -302,6 +334,8 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
         )
         try:
             clm = load_closed_loop_model(path, root_joint=cls._root_joint(root))
+        except InertialError:
+            raise  # names the file already
         except UrdfLoopError as exc:
             raise UrdfLoopError(f"{source}: {exc}") from None
         except (RuntimeError, ValueError) as exc:  # Pinocchio's URDF parser

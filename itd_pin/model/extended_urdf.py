@@ -26,6 +26,7 @@ import yaml
 
 from itd_pin.exceptions import InvalidInputError, UrdfLoopError
 from itd_pin.model.loader import ClosedLoopModel, find_frame, loop_between_frames
+from itd_pin.model.urdf_inputs import check_inertials, unlimit, unlimited_joints
 
 KNOWN_KEYS = ("closed_loop", "type", "name_mot")
 LOOP_KINDS = {"3d": "spherical", "6d": "fixed"}
@@ -126,6 +127,7 @@ def load_extended_urdf(
     urdf_path, yaml_path = extended_urdf_files(path)
     spec = read_robot_yaml(yaml_path)
     xml = urdf_path.read_text(encoding="utf-8")
+    check_inertials(xml, str(urdf_path))  # before urdfdom, which drops a NaN mass silently
     try:
         if root_joint == "free_flyer":
             model = pin.buildModelFromXML(xml, pin.JointModelFreeFlyer(), "root_joint")
@@ -139,6 +141,8 @@ def load_extended_urdf(
         if isinstance(exc, InvalidInputError):
             raise
         raise UrdfLoopError(f"{urdf_path}: Pinocchio cannot read this URDF ({exc})") from None
+    unlimited = unlimited_joints(xml, str(urdf_path))
+    unlimit(model, unlimited)
     loops = []
     for k, ((name_a, name_b), kind) in enumerate(
         zip(spec["closed_loop"], spec["type"], strict=True)
@@ -161,4 +165,4 @@ def load_extended_urdf(
             raise UrdfLoopError(
                 f"{yaml_path}: name_mot names joint {name!r}, which is not in {urdf_path}"
             )
-    return ClosedLoopModel(model, loops, xml), motors
+    return ClosedLoopModel(model, loops, xml, unlimited), motors

@@ -22,6 +22,7 @@ import pinocchio as pin
 from lxml import etree
 
 from itd_pin.exceptions import InvalidInputError, UrdfLoopError
+from itd_pin.model.urdf_inputs import check_inertials, unlimit, unlimited_joints
 
 LOOP_TYPES = ("spherical", "fixed")
 
@@ -129,12 +130,21 @@ class ClosedLoopModel:
         loops: The :class:`LoopClosure` list, in URDF order.
         constraint_models: ``pin.StdVec_RigidConstraintModel`` of the closures.
         xml: The URDF text the model was built from.
+        unlimited_joints: The joints the file gives no position limit (a ``<limit>``
+            without ``lower`` and ``upper``: :mod:`itd_pin.model.urdf_inputs`).
     """
 
-    def __init__(self, model: pin.Model, loops: list[LoopClosure], xml: str) -> None:
+    def __init__(
+        self,
+        model: pin.Model,
+        loops: list[LoopClosure],
+        xml: str,
+        unlimited_joints: tuple[str, ...] = (),
+    ) -> None:
         self.model = model
         self.loops = loops
         self.xml = xml
+        self.unlimited_joints = tuple(unlimited_joints)
         self.constraint_models = pin.StdVec_RigidConstraintModel()
         for loop in loops:
             f1 = model.frames[loop.frame1]
@@ -239,12 +249,16 @@ def load_closed_loop_model(
         UrdfLoopError: A ``<loop>`` names a link that does not exist, or is malformed.
     """
     xml = _read_xml(urdf)
+    source = str(urdf) if "<robot" not in str(urdf) else "<urdf string>"
+    check_inertials(xml, source)  # before urdfdom, which drops a NaN mass silently
     if root_joint == "free_flyer":
         model = pin.buildModelFromXML(xml, pin.JointModelFreeFlyer(), "root_joint")
     elif root_joint is None:
         model = pin.buildModelFromXML(xml)
     else:
         raise InvalidInputError("root_joint", f"expected 'free_flyer' or None, got {root_joint!r}")
+    unlimited = unlimited_joints(xml, source)
+    unlimit(model, unlimited)
     loops = []
     for spec in parse_loops(xml):
         frame_ids = []
@@ -276,4 +290,4 @@ def load_closed_loop_model(
                 frame2=frame_ids[1],
             )
         )
-    return ClosedLoopModel(model, loops, xml)
+    return ClosedLoopModel(model, loops, xml, unlimited)

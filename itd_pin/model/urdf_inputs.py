@@ -1,0 +1,127 @@
+"""What a URDF means that urdfdom does not say: unlimited joints and physical inertias.
+
+Pinocchio reads a URDF through urdfdom, which loses two things the raw XML still holds:
+
+* **No position limit.** ``<limit effort="1" velocity="20"/>`` without ``lower`` and
+  ``upper`` is read as the range [0, 0]; every exporter that writes it (Onshape's, the
+  robots of Gepetto's example-parallel-robots) means "no position limit" (URDF requires
+  ``<limit>`` on a revolute or prismatic joint for its effort and velocity). A joint whose
+  ``<limit>`` has *neither* attribute is made unlimited here (Pinocchio's own "no limit",
+  the largest double); one attribute alone keeps urdfdom's reading of the other (0).
+* **Unphysical inertias.** urdfdom drops ``mass="nan"`` silently (two lines on stderr)
+  and accepts a negative mass. Every ``<inertial>`` is checked as example-robot-data's
+  tests check theirs: a finite mass >= 0, a finite, positive semi-definite rotational
+  inertia whose principal moments satisfy the triangle inequalities
+  (:math:`I_1 + I_2 \\ge I_3`), and no rotational inertia without mass. Massless and point
+  links (mass 0 or 1e-9, zero inertia: the frames the exporters write for loop anchors)
+  are physical limits and accepted; Pinocchio merges them into their parents.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from lxml import etree
+
+from itd_pin.exceptions import InertialError, UrdfLoopError
+
+INERTIA_RTOL = 1e-9
+"""Relative tolerance of the inertia checks (eigenvalues, triangle inequalities), against
+the largest principal moment: the six digits an exporter writes are not exact."""
+LIMITED_TYPES = ("revolute", "prismatic")
+NO_LIMIT_VALUE = np.finfo(float).max
+"""Pinocchio's "no position limit" (its default bounds)."""
+
+
+def _root(xml: str, source: str) -> etree._Element:
+    try:
+        return etree.fromstring(xml.encode())
+    except etree.XMLSyntaxError as exc:
+        raise UrdfLoopError(f"{source}: not valid XML ({exc})") from None
+
+
+def _number(element: etree._Element, attr: str, link: str, source: str) -> float:
+    text = element.get(attr, "0")
+    try:
+        return float(text)
+    except ValueError:
+        raise InertialError(
+            link, source, f"<{element.tag} {attr}={text!r}> is not a number"
+        ) from None
+
+
+def check_inertials(xml: str, source: str) -> None:
+    """Refuse a URDF whose ``<inertial>`` elements are not physical (module docstring).
+
+    Args:
+        xml: The URDF text.
+        source: Its file, for the message.
+
+    Raises:
+        InertialError: The first offending link, naming it, the file and what is wrong.
+    """
+    for link in _root(xml, source).findall("link"):
+        name = link.get("name", "?")
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        mass_el = inertial.find("mass")
+        mass = 0.0 if mass_el is None else _number(mass_el, "value", name, source)
+        if not np.isfinite(mass) or mass < 0:
+            raise InertialError(name, source, f"mass {mass!r} kg: must be finite and >= 0")
+        inertia = inertial.find("inertia")
+        values = {k: 0.0 for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        if inertia is not None:
+            values = {k: _number(inertia, k, name, source) for k in values}
+        if not all(np.isfinite(list(values.values()))):
+            raise InertialError(name, source, f"inertia {values} kg m^2: must be finite")
+        tensor = np.array(
+            [
+                [values["ixx"], values["ixy"], values["ixz"]],
+                [values["ixy"], values["iyy"], values["iyz"]],
+                [values["ixz"], values["iyz"], values["izz"]],
+            ]
+        )
+        moments = np.linalg.eigvalsh(tensor)  # ascending
+        scale = max(abs(moments).max(), 1e-300)
+        if moments[0] < -INERTIA_RTOL * scale:
+            raise InertialError(
+                name,
+                source,
+                f"inertia {values} kg m^2 is not positive semi-definite (principal moments "
+                f"{np.array2string(moments, precision=6)})",
+            )
+        if moments[0] + moments[1] < moments[2] - INERTIA_RTOL * scale:
+            raise InertialError(
+                name,
+                source,
+                f"principal moments {np.array2string(moments, precision=6)} kg m^2 break the "
+                "triangle inequality I1 + I2 >= I3 (no rigid body has them)",
+            )
+        if mass == 0 and moments[2] > 0:
+            raise InertialError(name, source, f"mass 0 with a rotational inertia {values} kg m^2")
+
+
+def unlimited_joints(xml: str, source: str = "<urdf string>") -> tuple[str, ...]:
+    """Names of the revolute and prismatic joints whose ``<limit>`` has neither ``lower``
+    nor ``upper`` (no position limit, as the file means it), in file order."""
+    names = []
+    for joint in _root(xml, source).findall("joint"):
+        limit = joint.find("limit")
+        if joint.get("type") in LIMITED_TYPES and limit is not None:
+            if limit.get("lower") is None and limit.get("upper") is None:
+                names.append(joint.get("name"))
+    return tuple(names)
+
+
+def unlimit(model: pin.Model, joint_names: tuple[str, ...]) -> None:
+    """Give the joints ``joint_names`` of ``model`` no position limit (in place; names that
+    are not joints of ``model`` any more, e.g. re-typed, are skipped)."""
+    lower, upper = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
+    for name in joint_names:
+        if not model.existJointName(name):
+            continue
+        joint = model.joints[model.getJointId(name)]
+        lower[joint.idx_q : joint.idx_q + joint.nq] = -NO_LIMIT_VALUE
+        upper[joint.idx_q : joint.idx_q + joint.nq] = NO_LIMIT_VALUE
+    model.lowerPositionLimit, model.upperPositionLimit = lower, upper
