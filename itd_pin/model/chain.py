@@ -15,14 +15,18 @@ motion is prescribed), and offers every step of the loop on top of Pinocchio:
   :mod:`itd_pin.model.workspace`.
 
 This module holds the class, its construction (loaders, mobility and actuation checks),
-its small queries and the hooks a plant calls (overridable by a robot's own chain).
+its small queries and the hooks a plant calls (overridable by a robot's own chain); over
+500 lines because the construction's checks and loaders are one class's (the mixins hold
+the rest).
 
 **Mobility** is :math:`n_{int} - \operatorname{rank} J` at the assembled
 reference configuration, :math:`n_{int}` the tree's degrees of freedom with
-the root held; it must equal the number of actuated joints, and the
-closures must determine every passive coordinate once the actuators are held
-(a planar loop closed by a 3-D constraint has a redundant row: ranks, not row
-counts, are compared).
+the root held; it may exceed the number of actuated joints (an **under-actuated**
+chain: :attr:`~ClosedChain.fully_actuated` false, its :meth:`~ClosedChain.passive_directions`
+the motions left with the actuators held, the *idle* ones among them moving no body's
+centre of mass and no tool), never fall below it, and the actuators must be independent:
+held, they leave exactly mobility - n_a passive directions (a planar loop closed by a 3-D
+constraint has a redundant row: ranks, not row counts, are compared).
 
 Frames and units follow ``docs/CONVENTIONS.md``: root and tool motions as
 :class:`~itd_pin.state.BodyState` (world axes, classical accelerations);
@@ -52,6 +56,9 @@ from itd_pin.exceptions import (
     UrdfLoopError,
 )
 from itd_pin.model import closures
+from itd_pin.model.actuation import RANK_RTOL as RANK_RTOL
+from itd_pin.model.actuation import ActuationMixin
+from itd_pin.model.actuation import rank as _rank
 from itd_pin.model.assembly import AssemblyMixin
 from itd_pin.model.dynamics import FD_MAX_ITER as FD_MAX_ITER
 from itd_pin.model.dynamics import FD_MU as FD_MU
@@ -69,18 +76,9 @@ from itd_pin.state import BodyState
 ROOTS = ("fixed", "free")
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 """Task components: tool position (world axes) and rotation vector (world axes)."""
-RANK_RTOL = 1e-9
-"""Singular values below ``RANK_RTOL`` times the largest count as zero (rank, mobility)."""
 
 
-def _rank(matrix: np.ndarray) -> int:
-    if matrix.size == 0:
-        return 0
-    s = np.linalg.svd(matrix, compute_uv=False)
-    return int(np.sum(s > RANK_RTOL * max(s[0], 1e-300)))
-
-
-class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
+class ClosedChain(AssemblyMixin, ActuationMixin, ToolKinematicsMixin, DynamicsMixin):
     """A closed kinematic chain with named actuators on a fixed or hand-held root.
 
     Prefer the constructors :meth:`from_urdf`, :meth:`from_extended_urdf`,
@@ -107,8 +105,9 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
 
     Raises:
         InvalidInputError: Unknown or multi-DOF actuated joint, bad root or tool.
-        ActuationError: Under- or over-actuated (the message gives the mobility found and
-            the number of actuators), or actuators that leave passive coordinates free.
+        ActuationError: Over-actuated (the message gives the mobility found and the
+            number of actuators), or actuators that are not independent (they leave more
+            passive coordinates free than mobility - n_a).
         AssemblyError: The reference configuration cannot be closed.
     """
 
@@ -231,10 +230,9 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
         self.closure_rank = _rank(jac[:, internal])
         self.mobility = int(internal.size - self.closure_rank)
         n_a = len(self.actuated)
-        if self.mobility != n_a:
-            kind = "under" if n_a < self.mobility else "over"
+        if n_a > self.mobility:
             raise ActuationError(
-                f"{self.source}: {kind}-actuated: the chain has mobility {self.mobility} "
+                f"{self.source}: over-actuated: the chain has mobility {self.mobility} "
                 f"(rank of the closure Jacobian {self.closure_rank} at the assembled "
                 f"configuration, {internal.size} joint coordinates with the root held) but "
                 f"{n_a} actuated joints were given: {list(self.actuated)}",
@@ -242,11 +240,16 @@ class ClosedChain(AssemblyMixin, ToolKinematicsMixin, DynamicsMixin):
                 n_a,
             )
         passive_rank = _rank(jac[:, self.passive_v])
-        if passive_rank != self.passive_v.size:
+        # with the actuators held, the closures leave this many passive directions free:
+        # mobility - n_a when the actuators are independent (none for a fully actuated chain)
+        self._n_passive_free = int(self.passive_v.size - passive_rank)
+        if self._n_passive_free != self.mobility - n_a:
             raise ActuationError(
                 f"{self.source}: holding the actuated joints {list(self.actuated)} leaves "
-                f"{self.passive_v.size - passive_rank} passive coordinate(s) free (the "
-                "closures do not determine them): actuate other joints",
+                f"{self._n_passive_free} passive coordinate(s) free (the closures do not "
+                f"determine them), more than the {self.mobility - n_a} of a chain of "
+                f"mobility {self.mobility} with {n_a} independent actuators: actuate other "
+                "joints",
                 self.mobility,
                 n_a,
             )

@@ -16,9 +16,9 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin._validation import as_float_array
-from itd_pin.dynamics.closed_loop import closed_loop_inverse_dynamics
+from itd_pin.dynamics.closed_loop import closed_loop_inverse_dynamics, force_system
 from itd_pin.dynamics.forces import ClosedLoopForces
-from itd_pin.exceptions import InvalidInputError
+from itd_pin.exceptions import ActuationError, InvalidInputError
 from itd_pin.model import closures
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -75,18 +75,46 @@ class DynamicsMixin:
     :class:`~itd_pin.model.chain.ClosedChain`."""
 
     def inverse_dynamics(
-        self, q: np.ndarray, v: np.ndarray, a: np.ndarray, tol: float = 1e-8
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        a: np.ndarray,
+        tol: float = 1e-8,
+        least_squares: bool = False,
     ) -> ClosedLoopForces:
         """Actuator, closure and root forces producing ``(q, v, a)`` (closures satisfied).
+
+        Args:
+            q, v, a: the state and acceleration (nq,), (nv,), (nv,).
+            tol: relative residual above which the motion is declared not realisable.
+            least_squares: for an under-actuated chain, the minimum-norm actuator,
+                closure (and root) forces that reproduce the motion as far as possible
+                (a least-squares solve of the same system; its largest residual [N or N m]
+                in ``.residual``) instead of the :class:`ActuationError`. A fully actuated
+                chain ignores it (its solve is exact).
 
         Returns:
             :class:`~itd_pin.dynamics.forces.ClosedLoopForces`: ``.actuator`` (n_a,)
             [N] or [N m] in actuator order, ``.closure``, ``.root_wrench`` (6,) the wrench
             the hand applies to the root (root frame; zeros for a fixed root).
+
+        Raises:
+            ActuationError: an under-actuated chain without ``least_squares``: the
+                actuators cannot produce every motion.
         """
         q = as_float_array(q, "q", (self.nq,))
         v = as_float_array(v, "v", (self.nv,))
         a = as_float_array(a, "a", (self.nv,))
+        if not self.fully_actuated:
+            if not least_squares:
+                raise ActuationError(
+                    f"{self.source}: under-actuated (mobility {self.mobility}, "
+                    f"{self.n_actuated} actuators): no exact inverse dynamics; pass "
+                    "least_squares=True for the minimum-norm forces and their residual",
+                    self.mobility,
+                    self.n_actuated,
+                )
+            return self._least_squares_forces(q, v, a)
         return closed_loop_inverse_dynamics(
             self.clm,
             self.data,
@@ -96,6 +124,23 @@ class DynamicsMixin:
             actuated_v=self.actuated_v,
             root_v=self.root_v if self.root_v.size else None,
             tol=tol,
+        )
+
+    def _least_squares_forces(self, q: np.ndarray, v: np.ndarray, a: np.ndarray):
+        """The minimum-norm least-squares solution of :math:`S_a^T F + J^T \\lambda +
+        S_r^T w = \\tau_{RNEA}` (the system of
+        :func:`~itd_pin.dynamics.closed_loop.force_system`)."""
+        tau = pin.rnea(self.model, self.data, q, v, a)
+        jac = closures.closure_jacobian(self.clm, self.data, q)
+        system = force_system(self.nv, jac, self.actuated_v, self.root_v)
+        x = np.linalg.lstsq(system, tau, rcond=1e-10)[0]  # min-norm, redundant rows dropped
+        n_a, n_c = self.n_actuated, jac.shape[0]
+        return ClosedLoopForces(
+            actuator=x[:n_a],
+            closure=x[n_a : n_a + n_c],
+            root_wrench=x[n_a + n_c :] if self.root_v.size else np.zeros(6),
+            tau_tree=tau,
+            residual=float(np.abs(system @ x - tau).max()),
         )
 
     def generalized_force(

@@ -235,13 +235,14 @@ def test_mobility_and_the_ranks():
     assert Robot.itd2().chain().mobility == 6
 
 
-@pytest.mark.parametrize(
-    "actuated, kind", [(["motor_0"], "under"), (["motor_0", "motor_1", "elbow_0"], "over")]
-)
-def test_under_and_over_actuation_refused(actuated, kind):
-    with pytest.raises(ActuationError, match=f"{kind}-actuated.*mobility 2") as info:
+def test_over_actuation_refused_under_actuation_accepted():
+    """Issue 27: a passive degree of freedom is physics; only an over-driven loop is refused."""
+    actuated = ["motor_0", "motor_1", "elbow_0"]
+    with pytest.raises(ActuationError, match=r"over-actuated.*mobility 2") as info:
         ClosedChain.from_urdf(examples.five_bar_urdf(), actuated)
     assert (info.value.mobility, info.value.n_actuated) == (2, len(actuated))
+    under = ClosedChain.from_urdf(examples.five_bar_urdf(), ["motor_0"])
+    assert (under.mobility, under.n_actuated, under.fully_actuated) == (2, 1, False)
 
 
 def test_actuators_that_leave_passive_motion_refused():

@@ -1,0 +1,110 @@
+"""What the actuators of a :class:`~itd_pin.model.chain.ClosedChain` leave free (issue 27).
+
+An under-actuated chain (mobility above the number of actuators) is a chain: held at its
+actuators, its closures leave *passive directions*, the null space of the closure
+Jacobian's passive columns. Some of them are *idle*: they move no body's centre of mass,
+no tool frame and no actuator (a rod between two spherical joints spinning about its own
+axis) and change nothing that matters; the others move the mechanism (a pendulum hanging
+from a five-bar). :class:`ActuationMixin` holds them as methods of the chain (it reads
+the attributes the chain sets: ``clm``, ``data``, the index arrays, ``_n_passive_free``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from itd_pin._validation import as_float_array
+from itd_pin.model import closures
+
+RANK_RTOL = 1e-9
+"""Singular values below ``RANK_RTOL`` times the largest count as zero (rank, mobility)."""
+
+
+def rank(matrix: np.ndarray) -> int:
+    """Numerical rank of ``matrix`` (relative to :data:`RANK_RTOL`)."""
+    if matrix.size == 0:
+        return 0
+    s = np.linalg.svd(matrix, compute_uv=False)
+    return int(np.sum(s > RANK_RTOL * max(s[0], 1e-300)))
+
+
+class ActuationMixin:
+    """Full or under-actuation and the passive directions, a base of
+    :class:`~itd_pin.model.chain.ClosedChain`."""
+
+    @property
+    def fully_actuated(self) -> bool:
+        """The actuators fix every degree of freedom (mobility = number of actuators)."""
+        return self._n_passive_free == 0
+
+    @property
+    def n_passive(self) -> int:
+        """Degrees of freedom the actuators leave free (mobility - number of actuators)."""
+        return self._n_passive_free
+
+    def passive_directions(self, q: np.ndarray | None = None) -> np.ndarray:
+        """An orthonormal basis (nv, mobility - n_a) of the motions the closures allow with
+        the actuators (and the root) held: the null space of the closure Jacobian's passive
+        columns at ``q`` (default the reference assembly), zero on the actuated and root
+        coordinates. Empty (nv, 0) for a fully actuated chain. Ordered as
+        :meth:`split_passive_directions` returns them: the moving ones first, then the idle.
+        """
+        moving, idle = self.split_passive_directions(q)
+        return np.hstack([moving, idle])
+
+    def idle_directions(self, q: np.ndarray | None = None) -> np.ndarray:
+        """The idle part (nv, k) of :meth:`passive_directions`: the passive motions that move
+        no actuator, no tool frame and no body's centre of mass (a rod between two
+        spherical joints spinning about its own axis)."""
+        return self.split_passive_directions(q)[1]
+
+    def split_passive_directions(
+        self, q: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(moving, idle)``: orthonormal bases (nv, k_m) and (nv, k_i) of the passive
+        directions at ``q`` (default the reference assembly), ``k_m + k_i = mobility - n_a``.
+
+        A direction is idle when it moves no body's centre of mass (bodies with mass), no
+        tool frame (its twist) and, by construction, no actuator; singular values of that
+        velocity map below :data:`RANK_RTOL` times the map's largest (over all coordinates)
+        count as zero.
+        """
+        q = self.q_reference if q is None else as_float_array(q, "q", (self.nq,))
+        nv = self.nv
+        if self._n_passive_free == 0:
+            return np.zeros((nv, 0)), np.zeros((nv, 0))
+        jac = closures.closure_jacobian(self.clm, self.data, q)[:, self.passive_v]
+        if jac.size:
+            null = np.linalg.svd(jac)[2][rank(jac) :].T
+        else:  # no closure rows: every passive coordinate is free
+            null = np.eye(self.passive_v.size)
+        basis = np.zeros((nv, null.shape[1]))
+        basis[self.passive_v] = null
+        motion = self._body_motion_map(q)
+        scale = np.linalg.norm(motion, 2) if motion.size else 0.0
+        moved = motion @ basis
+        if not moved.size or scale == 0.0:
+            return basis, np.zeros((nv, 0))
+        _, s, wt = np.linalg.svd(moved)
+        k = int(np.sum(s > RANK_RTOL * scale))
+        return basis @ wt[:k].T, basis @ wt[k:].T
+
+    def _body_motion_map(self, q: np.ndarray) -> np.ndarray:
+        """(m, nv) the velocities a motion ``v`` gives the bodies' centres of mass (3 rows
+        per body with mass, joint-local axes) and the tool frame (6 rows, its twist)."""
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        rows = []
+        for j in range(1, model.njoints):
+            body = model.inertias[j]
+            if body.mass <= 0.0:
+                continue
+            jj = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL)
+            rows.append(jj[:3] - pin.skew(body.lever) @ jj[3:])  # v + w x c
+        if self.tool_frame is not None:
+            rows.append(
+                pin.getFrameJacobian(model, data, self.tool_frame, pin.ReferenceFrame.LOCAL)
+            )
+        return np.vstack(rows) if rows else np.zeros((0, model.nv))

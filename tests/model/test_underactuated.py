@@ -1,0 +1,129 @@
+"""Under-actuated chains are chains (issue 27): built, their passive and idle directions
+told apart, simulated, and their inverse dynamics exact only where it can be."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from itd_pin import ActuationError, ClosedChain
+from itd_pin.simulation.plant import Plant, PlantConfig
+
+ZOO = Path(__file__).resolve().parents[1] / "data" / "example-parallel-robots"
+
+
+@pytest.fixture(scope="module")
+def delta() -> ClosedChain:
+    """Gepetto's robot_delta: mobility 5 for 2 motors (three rods spinning between their
+    joints: idle)."""
+    return ClosedChain.load(ZOO / "robot_delta")
+
+
+def _centres_of_mass(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
+    """World positions (k, 3) of the bodies with mass: an oracle independent of the
+    Jacobians (placements only)."""
+    data = chain.model.createData()
+    pin.forwardKinematics(chain.model, data, q)
+    return np.array(
+        [
+            data.oMi[j].act(chain.model.inertias[j].lever)
+            for j in range(1, chain.model.njoints)
+            if chain.model.inertias[j].mass > 0
+        ]
+    )
+
+
+def test_counts(delta):
+    assert (delta.mobility, delta.n_actuated, delta.n_passive) == (5, 2, 3)
+    assert not delta.fully_actuated
+    five = ClosedChain.example("five-bar")
+    assert five.fully_actuated and five.n_passive == 0
+    assert five.passive_directions().shape == (five.nv, 0)
+
+
+def test_passive_directions_are_the_closures_null_space_with_the_actuators_held(delta):
+    basis = delta.passive_directions()
+    assert basis.shape == (delta.nv, 3)
+    np.testing.assert_allclose(basis.T @ basis, np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(delta.closure_jacobian(delta.q_reference) @ basis, 0, atol=1e-12)
+    assert np.all(basis[delta.actuated_v] == 0)
+    # moving along one keeps the loops closed to second order
+    for k in range(3):
+        eps = 1e-5
+        q = pin.integrate(delta.model, delta.q_reference, eps * basis[:, k])
+        assert np.abs(delta.closure_residual(q)).max() < 1e-8
+
+
+def test_idle_directions_move_no_centre_of_mass_and_the_others_do(delta):
+    moving, idle = delta.split_passive_directions()
+    assert idle.shape[1] == 3 and moving.shape[1] == 0
+    assert delta.idle_directions().shape == (delta.nv, 3)
+    com0, eps = _centres_of_mass(delta, delta.q_reference), 1e-6
+    for d in idle.T:
+        com = _centres_of_mass(delta, pin.integrate(delta.model, delta.q_reference, eps * d))
+        assert np.abs(com - com0).max() < 1e-5 * eps  # second order only (eps ** 2)
+    talos = ClosedChain.load(ZOO / "talos_like")  # mobility 7, 6 motors: one moving
+    moving, idle = talos.split_passive_directions()
+    assert (moving.shape[1], idle.shape[1]) == (1, 0)
+    com0 = _centres_of_mass(talos, talos.q_reference)
+    com = _centres_of_mass(talos, pin.integrate(talos.model, talos.q_reference, eps * moving[:, 0]))
+    assert np.abs(com - com0).max() > 1e-4 * eps  # first order (a 1 mm lever)
+
+
+def test_inverse_dynamics_refuses_unless_least_squares(delta):
+    q, v, a = delta.q_reference, np.zeros(delta.nv), np.zeros(delta.nv)
+    with pytest.raises(ActuationError, match=r"under-actuated .*least_squares=True"):
+        delta.inverse_dynamics(q, v, a)
+    # a motion the actuators can produce (forward dynamics of given forces): recovered
+    forces = np.array([0.3, -0.2])
+    v = delta.passive_directions()[:, 0] * 0.0
+    acc = delta.forward_dynamics(q, v, forces)
+    out = delta.inverse_dynamics(q, v, acc, least_squares=True)
+    np.testing.assert_allclose(out.actuator, forces, atol=1e-8)
+    assert out.residual < 1e-9
+    # one they cannot (talos_like's passive, non-idle direction accelerated): the
+    # least-squares forces and their residual
+    talos = ClosedChain.load(ZOO / "talos_like")
+    q, v = talos.q_reference, np.zeros(talos.nv)
+    acc_bad = talos.forward_dynamics(q, v, np.zeros(6)) + 1e3 * talos.passive_directions()[:, 0]
+    out = talos.inverse_dynamics(q, v, acc_bad, least_squares=True)
+    assert out.residual > 1e-6
+    n_a = talos.n_actuated
+    system = np.zeros((talos.nv, n_a + out.closure.size))
+    system[talos.actuated_v, np.arange(n_a)] = 1.0
+    system[:, n_a:] = talos.closure_jacobian(q).T
+    tau = pin.rnea(talos.model, talos.data, q, v, acc_bad)
+    gap = system @ np.r_[out.actuator, out.closure] - tau
+    assert np.abs(gap).max() == pytest.approx(out.residual, rel=1e-9)
+    np.testing.assert_allclose(system.T @ gap, 0, atol=1e-9 * np.abs(tau).max())  # LS optimum
+
+
+def test_a_fully_actuated_chain_ignores_least_squares():
+    five = ClosedChain.example("five-bar")
+    q, v = five.q_reference, np.zeros(five.nv)
+    a = np.zeros(five.nv)
+    exact = five.inverse_dynamics(q, v, a)
+    same = five.inverse_dynamics(q, v, a, least_squares=True)
+    assert np.array_equal(exact.actuator, same.actuator)
+
+
+def test_the_plant_simulates_an_under_actuated_chain(delta):
+    plant = Plant(delta, PlantConfig(step=1e-3))
+    run = plant.simulate(None, np.zeros(2), 0.2, delta.q_reference, np.zeros(delta.nv))
+    assert run.status == "ok" and np.max(run.closure_residual) <= 1e-9
+    energy = np.array([plant.energy(q, v) for q, v in zip(run.q, run.v, strict=True)])
+    kinetic = max(
+        plant.energy(q, v) - plant.energy(q, 0 * v) for q, v in zip(run.q, run.v, strict=True)
+    )
+    assert kinetic > 1e-6  # it fell
+    assert np.abs(energy - energy[0]).max() <= 1e-6 * kinetic
+
+
+def test_over_actuation_is_still_refused_and_one_motor_less_accepted():
+    with pytest.raises(ActuationError, match="over-actuated"):
+        ClosedChain.load(ZOO / "5bar_linkage_iso6d", actuated=["mot1", "mot2", "free1"])
+    one = ClosedChain.load(ZOO / "5bar_linkage_iso6d", actuated=["mot1"])  # mobility 2
+    assert (one.mobility, one.n_actuated, one.n_passive) == (2, 1, 1)
