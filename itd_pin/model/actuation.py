@@ -40,11 +40,12 @@ class ActuationMixin:
 
     @property
     def n_passive(self) -> int:
-        """Degrees of freedom the actuators leave free (mobility - number of actuators)."""
+        """Degrees of freedom the actuators leave free (mobility - number of actuators, more
+        where the loops lock some actuators to others)."""
         return self._n_passive_free
 
     def passive_directions(self, q: np.ndarray | None = None) -> np.ndarray:
-        """An orthonormal basis (nv, mobility - n_a) of the motions the closures allow with
+        """An orthonormal basis (nv, :attr:`n_passive`) of the motions the closures allow with
         the actuators (and the root) held: the null space of the closure Jacobian's passive
         columns at ``q`` (default the reference assembly), zero on the actuated and root
         coordinates. Empty (nv, 0) for a fully actuated chain. Ordered as
@@ -63,7 +64,8 @@ class ActuationMixin:
         self, q: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """``(moving, idle)``: orthonormal bases (nv, k_m) and (nv, k_i) of the passive
-        directions at ``q`` (default the reference assembly), ``k_m + k_i = mobility - n_a``.
+        directions at ``q`` (default the reference assembly), ``k_m + k_i =``
+        :attr:`n_passive`.
 
         A direction is idle when it moves no body's centre of mass (bodies with mass), no
         tool frame (its twist) and, by construction, no actuator; singular values of that

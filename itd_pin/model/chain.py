@@ -24,9 +24,9 @@ reference configuration, :math:`n_{int}` the tree's degrees of freedom with
 the root held; it may exceed the number of actuated joints (an **under-actuated**
 chain: :attr:`~ClosedChain.fully_actuated` false, its :meth:`~ClosedChain.passive_directions`
 the motions left with the actuators held, the *idle* ones among them moving no body's
-centre of mass and no tool), never fall below it, and the actuators must be independent:
-held, they leave exactly mobility - n_a passive directions (a planar loop closed by a 3-D
-constraint has a redundant row: ranks, not row counts, are compared).
+centre of mass and no tool), never fall below it; as many actuators as the mobility must
+leave no passive direction free (a planar loop closed by a 3-D constraint has a redundant
+row: ranks, not row counts, are compared).
 
 Frames and units follow ``docs/CONVENTIONS.md``: root and tool motions as
 :class:`~itd_pin.state.BodyState` (world axes, classical accelerations);
@@ -106,8 +106,8 @@ class ClosedChain(AssemblyMixin, ActuationMixin, ToolKinematicsMixin, DynamicsMi
     Raises:
         InvalidInputError: Unknown or multi-DOF actuated joint, bad root or tool.
         ActuationError: Over-actuated (the message gives the mobility found and the
-            number of actuators), or actuators that are not independent (they leave more
-            passive coordinates free than mobility - n_a).
+            number of actuators), or as many actuators as the mobility that leave passive
+            coordinates free.
         AssemblyError: The reference configuration cannot be closed.
     """
 
@@ -241,14 +241,16 @@ class ClosedChain(AssemblyMixin, ActuationMixin, ToolKinematicsMixin, DynamicsMi
             )
         passive_rank = _rank(jac[:, self.passive_v])
         # with the actuators held, the closures leave this many passive directions free:
-        # mobility - n_a when the actuators are independent (none for a fully actuated chain)
+        # mobility - n_a when the actuators are independent (none for a fully actuated
+        # chain); more where some actuators are locked to others by the loops, refused for
+        # a chain with as many actuators as its mobility (a poor choice of joints), kept
+        # for an under-actuated one (Gepetto's disney_robot as written)
         self._n_passive_free = int(self.passive_v.size - passive_rank)
-        if self._n_passive_free != self.mobility - n_a:
+        if n_a == self.mobility and self._n_passive_free:
             raise ActuationError(
                 f"{self.source}: holding the actuated joints {list(self.actuated)} leaves "
                 f"{self._n_passive_free} passive coordinate(s) free (the closures do not "
-                f"determine them), more than the {self.mobility - n_a} of a chain of "
-                f"mobility {self.mobility} with {n_a} independent actuators: actuate other "
+                f"determine them) in a chain of mobility {self.mobility}: actuate other "
                 "joints",
                 self.mobility,
                 n_a,

@@ -10,10 +10,12 @@ a plain tree, and ``robot.yaml``, which closes it::
 
 Each pair names two frames of the URDF (joints or links, as Pinocchio names
 its frames); ``3d`` becomes a spherical closure, ``6d`` a fixed one (see
-:mod:`itd_pin.model.loader`). Their optional ``joint_name``/``joint_type``
-keys (re-typing URDF joints as spherical or universal joints) are not read:
-a file that uses them is refused with the fix (write those joints in the
-URDF itself). Written from the convention, not from their loader.
+:mod:`itd_pin.model.loader`). The optional ``joint_name``/``joint_type`` keys
+re-type URDF joints as spherical, universal or locked joints
+(:mod:`itd_pin.model.retype`); an unknown type is refused naming it and the file.
+A joint whose ``<limit>`` has no ``lower``/``upper`` is unlimited and the inertias
+are checked (:mod:`itd_pin.model.urdf_inputs`). Written from the convention, not
+from their loader.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import yaml
 
 from itd_pin.exceptions import InvalidInputError, UrdfLoopError
 from itd_pin.model.loader import ClosedLoopModel, find_frame, loop_between_frames
+from itd_pin.model.retype import check_retyping, retype_joints
 from itd_pin.model.urdf_inputs import check_inertials, unlimit, unlimited_joints
 
 KNOWN_KEYS = ("closed_loop", "type", "name_mot")
@@ -68,13 +71,7 @@ def read_robot_yaml(yaml_path: Path) -> dict:
         raise UrdfLoopError(f"{yaml_path}: not valid YAML ({exc})") from None
     if not isinstance(content, dict):
         raise UrdfLoopError(f"{yaml_path}: expected a mapping with keys {KNOWN_KEYS}")
-    for key in ("joint_name", "joint_type"):
-        if content.get(key):
-            raise UrdfLoopError(
-                f"{yaml_path}: key {key!r} (re-typed joints) is not supported; write those "
-                "joints as spherical/universal joints in robot.urdf (a universal joint is two "
-                "revolute joints) and drop the key"
-            )
+    retyped = check_retyping(content.get("joint_name"), content.get("joint_type"), yaml_path)
     pairs = content.get("closed_loop") or []
     kinds = content.get("type")
     motors = content.get("name_mot")
@@ -103,7 +100,7 @@ def read_robot_yaml(yaml_path: Path) -> dict:
         not isinstance(motors, list) or not all(isinstance(n, str) for n in motors)
     ):
         raise UrdfLoopError(f"{yaml_path}: name_mot must be a list of joint names, got {motors!r}")
-    return {"closed_loop": pairs, "type": kinds, "name_mot": motors}
+    return {"closed_loop": pairs, "type": kinds, "name_mot": motors, "retyped": retyped}
 
 
 def load_extended_urdf(
@@ -143,6 +140,7 @@ def load_extended_urdf(
         raise UrdfLoopError(f"{urdf_path}: Pinocchio cannot read this URDF ({exc})") from None
     unlimited = unlimited_joints(xml, str(urdf_path))
     unlimit(model, unlimited)
+    model = retype_joints(model, spec["retyped"], yaml_path, urdf_path)
     loops = []
     for k, ((name_a, name_b), kind) in enumerate(
         zip(spec["closed_loop"], spec["type"], strict=True)

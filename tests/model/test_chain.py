@@ -353,9 +353,9 @@ def test_nonexistent_actuated_joint(tmp_path):
         ),
         ("closed_loop: [['closedloop1_A', 'closedloop1_B']]\ntype: ['6d', '3d']\n", "one of"),
         ("closed_loop: [['closedloop1_A']]\n", "pairs"),
-        (
-            PAIR + "joint_name: ['x']\njoint_type: ['SPHERICAL']\n",
-            "joint_name",
+        (  # issue 27: the re-typing keys are read; an unknown type is refused
+            PAIR + "joint_name: ['x']\njoint_type: ['BALL']\n",
+            r"joint_type\[0\] = 'BALL' \(for joint 'x'\)",
         ),
     ],
 )
