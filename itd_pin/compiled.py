@@ -29,9 +29,9 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from itd_pin._validation import as_float_array
-from itd_pin.dynamics.forces import ClosedLoopForces
 from itd_pin.exceptions import InvalidInputError, ItdError, SingularityError
-from itd_pin.simulation.integrators import Tableau, integrator
+from itd_pin.numerics.force_system import ClosedLoopForces
+from itd_pin.numerics.runge_kutta import Tableau, integrator
 
 if TYPE_CHECKING:
     from itd_pin.model.loader import ClosedLoopModel
@@ -300,7 +300,7 @@ class CompiledClosedLoop:
         boundary); a failure is reported with the Python path's typed error.
 
         Returns:
-            :class:`~itd_pin.dynamics.forces.ClosedLoopForces`.
+            :class:`~itd_pin.numerics.force_system.ClosedLoopForces`.
 
         Raises:
             InvalidInputError: Bad shapes, NaN/inf, indices out of range.
@@ -423,9 +423,9 @@ class CompiledPlantCore:
         friction: ``(viscous (n_a,), coulomb (n_a,), smoothing_velocity)`` or ``None``.
         projection_tol, max_drift: [m] as in ``PlantConfig``.
         proximal: ``(accuracy, mu, max_iter)`` of Pinocchio's proximal settings.
-        method: a plant integrator's name (:data:`~itd_pin.simulation.integrators.INTEGRATORS`,
+        method: a plant integrator's name (:data:`~itd_pin.numerics.runge_kutta.INTEGRATORS`,
             as ``PlantConfig.method``), or a
-            :class:`~itd_pin.simulation.integrators.Tableau`.
+            :class:`~itd_pin.numerics.runge_kutta.Tableau`.
 
     Raises:
         InvalidInputError: an unknown ``method`` or a tableau the core refuses (more than 16

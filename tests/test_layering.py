@@ -535,18 +535,15 @@ def test_the_layer_rules_see_planted_breaches(tmp_path):
 
 
 FOLDER_CIRCLES = {
-    ("compiled", "dynamics"): "compiled.py takes ClosedLoopForces from dynamics/forces.py",
-    ("compiled", "simulation"): "compiled.py takes the tableaux from simulation/integrators.py",
     ("dynamics", "model"): "dynamics/ reads model/loader.py; ClosedChain's mixin calls it",
 }
 """The folder-level circles left in the core (review 22, P2.7), each pair once, sorted, with
 the import that closes it: removing one means moving a module below both its users (the
 moves are named in the layering slice's report); the test below then asks to strike it."""
 
-FOLDER_COMPONENT = ("compiled", "control", "dynamics", "model", "simulation")
+FOLDER_COMPONENT = ("compiled", "dynamics", "model")
 """The folders the circles' component holds: those of :data:`FOLDER_CIRCLES` and
-``control``, on a longer circle through them (simulation -> control -> model -> dynamics
--> compiled -> simulation)."""
+``compiled``, on a longer circle through them (model -> dynamics -> compiled -> model)."""
 
 
 def folder_graph(graph: dict[str, dict[str, int]]) -> dict[str, set[str]]:

@@ -45,7 +45,6 @@ KNOWN = {
     ),
     # Stale names in files the cxx slice still owns (issue 22, second wave): fixed there,
     # or by the layering slice once it has landed.
-    ("itd_pin/simulation/integrators.py", "tests/test_plant_method.py"): "cxx's file",
     ("src/itd2/closed_form.cpp", "tests/test_fast.py"): "cxx's file: tests/robots/itd2/",
 }
 """``(file, path)`` -> why the path named there need not exist."""

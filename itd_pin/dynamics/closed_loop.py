@@ -12,7 +12,8 @@ actuator forces :math:`F` on the actuated coordinates, loop-closure forces
 exerts on link 1 at the anchor), and, for a free-flying root, the wrench
 :math:`w` that the environment (the hand) applies to the root body (force [N],
 torque [N m] in the root's local frame, Pinocchio's free-flyer convention).
-All unknowns are solved together in one linear system.
+All unknowns are solved together in one linear system
+(:mod:`itd_pin.numerics.force_system`).
 """
 
 from __future__ import annotations
@@ -21,60 +22,10 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin.compiled import CompiledClosedLoop, check_backend
-from itd_pin.dynamics.forces import ClosedLoopForces
-from itd_pin.exceptions import InvalidInputError, SingularityError
+from itd_pin.exceptions import InvalidInputError
 from itd_pin.model import closures
 from itd_pin.model.loader import ClosedLoopModel
-
-
-def force_system(
-    nv: int, jac: np.ndarray, actuated_v: np.ndarray, root_v: np.ndarray
-) -> np.ndarray:
-    r"""The matrix :math:`[S_a^T\; J_c^T\; S_r^T]` (nv, n_a + n_c + n_r) of the module doc.
-
-    Its solution for a right-hand side :math:`\tau` is ``(F, λ, w)``; for a matrix
-    right-hand side (e.g. the tree's joint-torque regressor) the same elimination
-    gives the closed chain's regressors (:mod:`itd_pin.identification.regressor`).
-    """
-    n_a, n_c, n_r = actuated_v.size, jac.shape[0], root_v.size
-    system = np.zeros((nv, n_a + n_c + n_r))
-    system[actuated_v, np.arange(n_a)] = 1.0
-    system[:, n_a : n_a + n_c] = jac.T
-    system[root_v, n_a + n_c + np.arange(n_r)] = 1.0
-    return system
-
-
-def solve_force_system(
-    system: np.ndarray, rhs: np.ndarray, tol: float = 1e-8
-) -> tuple[np.ndarray, float]:
-    """Solve :func:`force_system` for a vector or matrix ``rhs`` (exact if square, else lstsq).
-
-    Returns:
-        ``(x, residual)``: the solution and the largest absolute residual.
-
-    Raises:
-        SingularityError: singular, or the residual exceeds ``tol`` relative to ``rhs``
-            (the motion cannot be produced by the actuators and closures).
-    """
-    if system.shape[0] == system.shape[1]:
-        try:
-            x = np.linalg.solve(system, rhs)
-        except np.linalg.LinAlgError:
-            raise SingularityError(
-                "closed-loop inverse dynamics: the actuator/closure system is singular"
-            ) from None
-    else:
-        x = np.linalg.lstsq(system, rhs, rcond=None)[0]
-    residual = float(np.abs(system @ x - rhs).max()) if rhs.size else 0.0
-    scale = max(1.0, float(np.abs(rhs).max())) if rhs.size else 1.0
-    if residual > tol * scale:
-        raise SingularityError(
-            f"closed-loop inverse dynamics: residual {residual:.3e} — the motion cannot be "
-            "produced by the given actuators and closures",
-            value=residual,
-            threshold=tol,
-        )
-    return x, residual
+from itd_pin.numerics.force_system import ClosedLoopForces, force_system, solve_force_system
 
 
 def closed_loop_inverse_dynamics(

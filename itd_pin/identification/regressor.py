@@ -7,7 +7,7 @@ with :math:`\pi_{tree}` the ten standard parameters of every joint's body
 I_{xx}, I_{xy}, I_{yy}, I_{xz}, I_{yz}, I_{zz}`, first moment and rotational
 inertia about the joint frame's origin, joint axes). The closed chain supplies
 :math:`\tau` through actuator, closure and root forces, one linear system
-(:func:`itd_pin.dynamics.closed_loop.force_system`):
+(:func:`itd_pin.numerics.force_system.force_system`):
 
 .. math::
     [S_a^T\; J_c^T\; S_r^T]\,(F, \lambda, w) = \tau = Y_{tree}\,\pi_{tree}

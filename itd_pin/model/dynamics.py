@@ -94,7 +94,7 @@ class DynamicsMixin:
                 chain ignores it (its solve is exact).
 
         Returns:
-            :class:`~itd_pin.dynamics.forces.ClosedLoopForces`: ``.actuator`` (n_a,)
+            :class:`~itd_pin.numerics.force_system.ClosedLoopForces`: ``.actuator`` (n_a,)
             [N] or [N m] in actuator order, ``.closure``, ``.root_wrench`` (6,) the wrench
             the hand applies to the root (root frame; zeros for a fixed root).
 

@@ -28,7 +28,7 @@ MIN_STEPS_PER_PERIOD = 20
 """A plant step must resolve the fastest base motion with at least this many steps per period."""
 
 METHODS = tuple(INTEGRATORS)
-"""``PlantConfig.method`` values (:data:`~itd_pin.simulation.integrators.INTEGRATORS`'s
+"""``PlantConfig.method`` values (:data:`~itd_pin.numerics.runge_kutta.INTEGRATORS`'s
 names): classical Runge–Kutta 4 (four ``constraintDynamics`` calls per step) or Kutta's
 third-order Runge–Kutta (three calls; docs/PLANT.md has the error of each), both in their
 Lie-group (Munthe-Kaas) form on the same half-step grid."""

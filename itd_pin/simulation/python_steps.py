@@ -116,7 +116,7 @@ class PythonSteps:
 
     def _runge_kutta(self, q, v, k1, forces, bases) -> tuple[np.ndarray, np.ndarray]:
         """The stages after the first and the step of ``config.method``'s tableau
-        (:mod:`~itd_pin.simulation.integrators`): stage ``i`` at ``q (+) h sum_j a_ij r_j``
+        (:mod:`~itd_pin.numerics.runge_kutta`): stage ``i`` at ``q (+) h sum_j a_ij r_j``
         with velocity ``v + h sum_j a_ij k_j``, the base at ``bases[c_i]``; then
         ``q (+) (h / d) sum_j b_j r_j`` and ``v + (h / d) sum_j b_j k_j``."""
         h, tab = self.config.step, integrator(self.config.method)

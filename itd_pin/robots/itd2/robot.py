@@ -455,7 +455,7 @@ class Robot:
         whose sliders leave their stroke raise :class:`StrokeLimitError`.
 
         Returns:
-            :class:`~itd_pin.dynamics.forces.ClosedLoopForces`: ``actuator`` (6,) [N]
+            :class:`~itd_pin.numerics.force_system.ClosedLoopForces`: ``actuator`` (6,) [N]
             in actuator order, ``closure`` (18,) [N], ``root_wrench`` (6,): the
             wrench the hand applies to the base, base frame ([N], [N m]).
         """
