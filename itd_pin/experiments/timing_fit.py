@@ -18,6 +18,14 @@ bracketing the model's prediction, interpolated; the error is linear in the
 delay there) and Fig. 9 (PD, PD+FF, :data:`FIT_SEEDS` noise seeds) are
 simulated with the quick durations. The score is the RMS of the distances in
 dB to the eight published numbers other than the calibration target.
+
+**Leave-one-out** (:func:`leave_one_out`): for each of the eight scored numbers, the
+procedure is run again without it: the screen ranks the grid on the model's other
+numbers, its :data:`SIMULATED` best are scored on the other seven simulated numbers,
+and the chosen structure's value of the left-out number is its prediction. The
+simulations are the same whichever number is left out (a structure's values do not
+depend on the score), so :func:`fit` simulates once the union of the nine screens' best
+(the full fit's and one per left-out number) and leaving a number out only re-ranks.
 """
 
 from __future__ import annotations
@@ -50,6 +58,9 @@ MODEL_MISS_DB = 60.0
 """[dB] the screen's score for a number the model predicts as exactly 0 (no lag anywhere)."""
 """The numbers the analytic model predicts (Fig. 9 is noise-driven: simulation only)."""
 CALIBRATION_TOL_DB = 0.2
+LOO_NEAR_DB = 0.5
+"""[dB] structures whose leave-one-out score is this close to the chosen one's are reported
+beside it (how much the left-out number was decided by the others)."""
 
 NUMBERS = (
     ("fig4_ff", "Fig. 4 PD+FF transfer", 0.06),
@@ -144,6 +155,78 @@ def model_scores(prof: Profile) -> dict:
     out.update(values=values, errors_db=errors)
     out["score_db"] = float(np.sqrt(np.mean(np.square(scored))))
     return out
+
+
+def _rms(values: list[float]) -> float:
+    return float(np.sqrt(np.mean(np.square(values))))
+
+
+def screen_score(row: dict, keys: tuple[str, ...] = MODELLED) -> float | None:
+    """The screen's score of one :func:`model_scores` row over ``keys`` (RMS dB; a number the
+    model predicts as exactly 0 counts :data:`MODEL_MISS_DB`)."""
+    if row["score_db"] is None:
+        return None
+    errors = row["errors_db"]
+    return _rms([MODEL_MISS_DB if errors[k] is None else errors[k] for k in keys])
+
+
+def fit_score(errors: dict, keys: tuple[str, ...] | None = None) -> float | None:
+    """The fit's score over ``keys`` (default: every number of :data:`NUMBERS`): the RMS of
+    the finite distances [dB] (``None`` if none is)."""
+    keys = tuple(k for k, _, _ in NUMBERS) if keys is None else keys
+    finite = [errors[k] for k in keys if errors.get(k) is not None]
+    return _rms(finite) if finite else None
+
+
+def screened(screen: list[dict], left_out: str | None = None) -> list[dict]:
+    """The :data:`SIMULATED` best of the screen, ranked without ``left_out``."""
+    keys = tuple(k for k in MODELLED if k != left_out)
+    scored = [(screen_score(r, keys), r) for r in screen]
+    scored = [(sc, r) for sc, r in scored if sc is not None]
+    scored.sort(key=lambda sr: sr[0])  # stable: ties keep the screen's order
+    return [r for _, r in scored[:SIMULATED]]
+
+
+def leave_one_out(res: dict) -> list[dict]:
+    """One row per scored number: the fit run without it (module doc), and what the chosen
+    structure predicts for it.
+
+    Args:
+        res: a :func:`fit` result (its ``screen``, ``ranking`` and ``also_simulated``).
+
+    Returns:
+        Rows ``{"left_out", "label", "paper", "structure", "describe", "slider_mass",
+        "predicted", "distance_db", "score_db" (RMS over the other seven), "near" (how many
+        simulated candidates score within :data:`LOO_NEAR_DB` of it), "near_range_db"
+        ([min, max] of their distances on the left-out number)}``.
+    """
+    simulated = {r["profile"]["name"]: r for r in res["ranking"] + res.get("also_simulated", [])}
+    rows = []
+    for key, label, ref in NUMBERS:
+        others = tuple(k for k, _, _ in NUMBERS if k != key)
+        cands = [simulated[r["profile"]["name"]] for r in screened(res["screen"], key)]
+        scored = [(fit_score(c["errors_db"], others), c) for c in cands]
+        scored = [(sc, c) for sc, c in scored if sc is not None]
+        scored.sort(key=lambda sc: sc[0])
+        best_score, best = scored[0]
+        near = [c for sc, c in scored if sc <= best_score + LOO_NEAR_DB]
+        spread = [c["errors_db"][key] for c in near if c["errors_db"][key] is not None]
+        rows.append(
+            {
+                "left_out": key,
+                "label": label,
+                "paper": ref,
+                "structure": best["profile"]["name"],
+                "describe": best["describe"],
+                "slider_mass": best["profile"]["slider_mass"],
+                "predicted": best["values"][key],
+                "distance_db": best["errors_db"][key],
+                "score_db": best_score,
+                "near": len(near),
+                "near_range_db": [min(spread), max(spread)] if spread else None,
+            }
+        )
+    return rows
 
 
 def _run(prof: Profile, experiment: str, ff: str, **kw) -> dict:
@@ -242,7 +325,7 @@ def fit_structure(prof_dict: dict) -> dict:
     out["status"] = "ok" if None not in scored else "a number is missing"
     out["values"], out["errors_db"] = values, errors
     finite = [e for e in scored if e is not None]
-    out["score_db"] = float(np.sqrt(np.mean(np.square(finite)))) if finite else None
+    out["score_db"] = fit_score(errors)
     out["worst_db"] = float(max(abs(e) for e in finite)) if finite else None
     out["wall_s"] = time.perf_counter() - t0
     return out
@@ -262,12 +345,27 @@ def fit(
     screen = [model_scores(p) for p in structures]
     screen.sort(key=lambda r: (r["score_db"] is None, r["score_db"] or 0.0))
     chosen = [r for r in screen if r["score_db"] is not None][:SIMULATED]
-    log(f"screened {len(screen)} structures with the model; simulating the best {len(chosen)}…")
-    rows = map_jobs(fit_structure, [r["profile"] for r in chosen], executor)
+    names = {r["profile"]["name"] for r in chosen}
+    extra = []  # the leave-one-out screens' best that the full screen did not pick
+    for key, _, _ in NUMBERS:
+        for r in screened(screen, key):
+            if r["profile"]["name"] not in names:
+                names.add(r["profile"]["name"])
+                extra.append(r)
+    log(
+        f"screened {len(screen)} structures with the model; simulating the best {len(chosen)}"
+        f" and {len(extra)} more for the leave-one-out…"
+    )
+    runs = map_jobs(fit_structure, [r["profile"] for r in chosen + extra], executor)
     wall = time.perf_counter() - t0
-    rows.sort(key=lambda r: (r["score_db"] is None, r["score_db"] or 0.0))
-    return {
+
+    def rank(rs: list[dict]) -> list[dict]:
+        return sorted(rs, key=lambda r: (r["score_db"] is None, r["score_db"] or 0.0))
+
+    rows, also = rank(runs[: len(chosen)]), rank(runs[len(chosen) :])
+    out = {
         "ranking": rows,
+        "also_simulated": also,
         "screen": screen,
         "best": rows[0]["profile"],
         "numbers": [{"key": k, "label": lab, "paper": ref} for k, lab, ref in NUMBERS],
@@ -279,20 +377,24 @@ def fit(
             "sensor_delay_s": 0.0,
             "fit_seeds": FIT_SEEDS,
             "simulated": SIMULATED,
+            "loo_near_db": LOO_NEAR_DB,
             "durations_s": paper.QUICK_DURATIONS,
         },
         "wall_time_s": wall,
         "versions": versions(),
     }
+    out["leave_one_out"] = leave_one_out(out)
+    return out
 
 
-def fit_table(res: dict, top: int | None = None) -> str:
-    """Markdown ranking: score, calibrated mass and each number's distance in dB."""
+def fit_table(res: dict, top: int | None = None, key: str = "ranking") -> str:
+    """Markdown ranking: score, calibrated mass and each number's distance in dB (``key``:
+    ``"ranking"``, or ``"also_simulated"`` for the leave-one-out's other structures)."""
     head = "| rank | structure | slider mass | score (RMS dB) | " + " | ".join(
         lab for _, lab, _ in NUMBERS
     )
     rows = [head + " |", "|" + "---|" * (4 + len(NUMBERS))]
-    for k, r in enumerate(res["ranking"][:top] if top else res["ranking"], 1):
+    for k, r in enumerate(res[key][:top] if top else res[key], 1):
         if r["score_db"] is None:
             rows.append(f"| {k} | {r['describe']} | — | {r['status']} |" + " — |" * len(NUMBERS))
             continue
@@ -303,6 +405,29 @@ def fit_table(res: dict, top: int | None = None) -> str:
         rows.append(
             f"| {k} | {r['describe']} | {r['profile']['slider_mass'] * 1e3:.0f} g |"
             f" {r['score_db']:.1f} | {errs} |"
+        )
+    return "\n".join(rows) + "\n"
+
+
+def leave_one_out_table(res: dict) -> str:
+    """Markdown: the :func:`leave_one_out` rows of a fit (``res["leave_one_out"]``)."""
+    rows = [
+        "| left out | structure chosen | slider mass | score of the others (RMS dB) | predicted"
+        " | paper | distance | within "
+        f"{LOO_NEAR_DB:g} dB (their distance on it) |",
+        "|" + "---|" * 8,
+    ]
+    for r in res["leave_one_out"]:
+        unit, scale = (" ms", 1e3) if r["left_out"] == "fig8_delay" else ("", 1.0)
+        if r["left_out"].startswith("fig9"):
+            unit, scale = (" mm", 1e3)
+        pred = "—" if r["predicted"] is None else f"{r['predicted'] * scale:.3g}{unit}"
+        dist = "—" if r["distance_db"] is None else f"{r['distance_db']:+.1f} dB"
+        rng = r["near_range_db"]
+        near = f"{r['near']}" + ("" if rng is None else f" ({rng[0]:+.1f} … {rng[1]:+.1f} dB)")
+        rows.append(
+            f"| {r['label']} | {r['describe']} | {r['slider_mass'] * 1e3:.0f} g |"
+            f" {r['score_db']:.1f} | {pred} | {r['paper'] * scale:.3g}{unit} | {dist} | {near} |"
         )
     return "\n".join(rows) + "\n"
 
@@ -349,6 +474,10 @@ def run_fit(
         out / "fit.md",
         "## Simulated (best by the model's screen)\n\n"
         + fit_table(res)
+        + "\n## Leave-one-out (the fit run again without each number)\n\n"
+        + leave_one_out_table(res)
+        + "\n## Simulated for the leave-one-out only\n\n"
+        + fit_table(res, key="also_simulated")
         + "\n## Screen (analytic model, whole grid)\n\n"
         + screen_table(res),
     )
@@ -360,10 +489,15 @@ __all__ = [
     "NUMBERS",
     "calibrate",
     "fit",
+    "fit_score",
     "fit_structure",
     "fit_table",
     "grid",
+    "leave_one_out",
+    "leave_one_out_table",
     "model_scores",
     "run_fit",
+    "screen_score",
     "screen_table",
+    "screened",
 ]
