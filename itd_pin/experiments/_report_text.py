@@ -169,13 +169,20 @@ def _fit_section(fit: dict | None) -> list[str]:
         " gravity from either path) with the analytic timing model, simulates the"
         f" {len(fit['ranking'])} best, recalibrating the slider mass to Fig. 4 PD under each, and"
         " ranks them by the RMS of the distances in dB to the eight other published numbers"
-        f" (Fig. 9 over {fit['grid']['fit_seeds']} noise seeds, quick durations).",
+        f" (Fig. 9 over {fit['grid']['fit_seeds']} noise seeds, quick durations)"
+        + (
+            f"; {len(fit['also_simulated'])} more structures are simulated for the"
+            " leave-one-out below."
+            if "also_simulated" in fit
+            else "."
+        ),
         "",
         f"Best: {best['describe']}, slider mass {best['profile']['slider_mass'] * 1e3:.0f} g,"
         f" RMS {best['score_db']:.1f} dB, worst {best['worst_db']:.1f} dB. That is the"
         " `paper` profile.",
         "",
         timing_fit.fit_table(fit),
+        *_loo_section(fit),
     ]
     screen = [r for r in fit["screen"] if r["score_db"] is not None]
     delayed_ref = [r for r in screen if r["profile"]["reference_delay"] > 0]
@@ -189,6 +196,108 @@ def _fit_section(fit: dict | None) -> list[str]:
             " above the paper's 6.5e-5. The paper's Fig. 5 therefore implies an undelayed"
             " reference, and its Fig. 8 a delay on the reference path: they cannot share one"
             " delay on one path.",
+            "",
+        ]
+    return lines
+
+
+ROW_PATHS = (
+    "fig4.pd.transfer",
+    "fig4.ff.transfer",
+    "fig5.pd.transfer",
+    "fig5.ff.transfer",
+    "fig6.pd.transfer",
+    "fig6.ff.transfer",
+    "fig6.coriolis_centripetal_over_inertial",
+    "fig7.ff",
+    "fig8.max_delay_for_0p3mm_s",
+    "fig9.pd.mean_m",
+    "fig9.pd.std_m",
+    "fig9.ff.mean_m",
+    "fig9.ff.std_m",
+)
+"""The results each row of :func:`results_table` shows (dotted paths under ``experiments``;
+their roles are the results' ``roles``)."""
+
+
+def _roles_paragraph(res: dict, other: dict | None) -> list[str]:
+    """What each profile's numbers are (the table's role columns), from the results' roles."""
+    labels = {timing_fit.RESULT_PATHS[k]: lab for k, lab, _ in timing_fit.NUMBERS}
+    labels.update(
+        {
+            "fig4.pd.transfer": "Fig. 4 PD transfer",
+            "fig6.pd.transfer": "Fig. 6 PD",
+            "fig6.ff.transfer": "Fig. 6 PD+FF",
+            "fig6.coriolis_centripetal_over_inertial": "Fig. 6's force ratio",
+            "fig7.ff": "Fig. 7",
+        }
+    )
+    lines = [
+        "What each number is (the table's role columns; `roles` in each `results.json`, every"
+        " leaf of its `experiments`): `calibration` (the slider mass was set to make it the"
+        " paper's), `fit target` (the loop timing was chosen to bring it close to the paper's),"
+        " `prediction` (nothing was tuned against it).",
+        "",
+    ]
+    for r in (res, other):
+        if not r or "roles" not in r:
+            continue
+        name = r["profile"]["name"]
+        by_role: dict = {}
+        for path in ROW_PATHS:
+            by_role.setdefault(r["roles"].get(path), []).append(labels[path])
+        cal, fitted = by_role.get("calibration", []), by_role.get("fit target", [])
+        pred = by_role.get("prediction", [])
+        text = f"* **{name}**: calibrated to {', '.join(cal)};"
+        if fitted:
+            text += (
+                f" its timing fitted (`{FIT_COMMAND}`) against {', '.join(fitted)};"
+                f" predictions: {', '.join(pred)}. The leave-one-out below says how far the"
+                " fit predicts a number it did not see."
+            )
+        else:
+            text += " its timing fixed beforehand; every other number a prediction."
+        lines.append(text)
+    return [*lines, ""]
+
+
+LOO_SPREAD_DB = 3.0
+"""[dB] a left-out number on which the structures scoring as well as the chosen one span more
+than this is called decided by the fit (the report's leave-one-out paragraph)."""
+
+
+def _loo_section(fit: dict) -> list[str]:
+    """The leave-one-out paragraph and table (``fit["leave_one_out"]``), if the fit has one."""
+    loo = fit.get("leave_one_out")
+    if not loo:
+        return []
+    near = fit["grid"]["loo_near_db"]
+    loose = [r for r in loo if r["near_range_db"] and np.ptp(r["near_range_db"]) > LOO_SPREAD_DB]
+    worst = max(loo, key=lambda r: abs(r["distance_db"] or 0.0))
+    lines = [
+        "### Leave-one-out",
+        "",
+        "Each scored number left out in turn: the screen re-ranks the grid without it, its"
+        f" {fit['grid']['simulated']} best are scored on the other seven simulated numbers, and"
+        " the chosen structure's value of the left-out number is its prediction"
+        " (`timing_fit.leave_one_out`; the simulations are the fit's, only the score changes)."
+        f" Worst: {worst['label']} left out, the procedure picks {worst['describe']}, which"
+        f" predicts it {worst['distance_db']:+.1f} dB off.",
+        "",
+        timing_fit.leave_one_out_table(fit),
+    ]
+    if loose:
+        lines += [
+            "Where the structures scoring within"
+            f" {near:g} dB of the chosen one span more than {LOO_SPREAD_DB:g} dB on the left-out"
+            " number, the others do not determine it: "
+            + "; ".join(
+                f"{r['label']} ({r['near']} structures, {r['near_range_db'][0]:+.1f} …"
+                f" {r['near_range_db'][1]:+.1f} dB)"
+                for r in loose
+            )
+            + ". Under the paper profile these are fit targets in the strict sense: the fit"
+            " chose them, it did not predict them.",
             "",
         ]
     return lines

@@ -16,10 +16,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from itd_pin._io import jsonable, write_json_atomic, write_text_atomic
-from itd_pin.experiments import paper
+from itd_pin.experiments import paper, timing_fit
 from itd_pin.experiments._report_text import (
     FIT_COMMAND,
     REPRODUCE_COMMANDS,
+    ROW_PATHS,
     TIMING_MODEL,
     _db,
     _distance,
@@ -27,6 +28,7 @@ from itd_pin.experiments._report_text import (
     _notes,
     _profile_line,
     _profiles,
+    _roles_paragraph,
     _rows,
 )
 from itd_pin.plots import (
@@ -47,8 +49,15 @@ TABLE_START = "<!-- reproduction-table:start -->"
 TABLE_END = "<!-- reproduction-table:end -->"
 
 
+def _role_column(r: dict | None) -> list[str]:
+    roles = (r or {}).get("roles") or {}
+    return [roles.get(path, "—") for path in ROW_PATHS]
+
+
 def results_table(res: dict, other: dict | None = None) -> str:
-    """The side-by-side markdown table: every published figure next to ours, both profiles.
+    """The side-by-side markdown table: every published figure next to ours, both profiles,
+    each with its role (``calibration``, ``fit target``, ``prediction``:
+    :func:`~itd_pin.experiments.timing_fit.result_roles`).
 
     Args:
         res: the results of one profile (``"profile"`` says which).
@@ -82,15 +91,19 @@ def results_table(res: dict, other: dict | None = None) -> str:
         *(f"{r[2] * 1e3:.3f} mm" for r in labels[9:]),
     ]
     ours_p, ours_d = _rows(cols["paper"]), _rows(cols["device"])
+    by_name = {(r or {}).get("profile", {}).get("name", "device"): r for r in (res, other) if r}
+    role_p, role_d = _role_column(by_name.get("paper")), _role_column(by_name.get("device"))
     rows = [
-        "| experiment | quantity | paper | ours, paper profile | distance | ours, device profile |",
-        "|---|---|---|---|---|---|",
+        "| experiment | quantity | paper | ours, paper profile | role | distance"
+        " | ours, device profile | role |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    for (exp, quantity, ref), text, (cell_p, val_p), (cell_d, _) in zip(
-        labels, printed, ours_p, ours_d, strict=True
+    for (exp, quantity, ref), text, (cell_p, val_p), (cell_d, _), rp, rd in zip(
+        labels, printed, ours_p, ours_d, role_p, role_d, strict=True
     ):
         rows.append(
-            f"| {exp} | {quantity} | {text} | {cell_p} | {_distance(val_p, ref)} | {cell_d} |"
+            f"| {exp} | {quantity} | {text} | {cell_p} | {rp} | {_distance(val_p, ref)}"
+            f" | {cell_d} | {rd} |"
         )
     return "\n".join(rows) + "\n"
 
@@ -118,8 +131,8 @@ def reproduction_doc(res: dict, other: dict | None = None, fit: dict | None = No
         " Plant: the controller's own lumped model (no parameter error, no friction), RK4 at"
         f" {s['plant_step'] * 1e3:g} ms. Robot: `RobotParams.itd2()` (tool"
         f" {s['tool_mass_kg'] * 1e3:.0f} g) with one calibrated value per profile, the slider"
-        " mass, chosen so that Fig. 4's PD-only transfer factor is 0.3. Every other number is a"
-        " prediction. Two loop timings (`--profile`):",
+        " mass, chosen so that Fig. 4's PD-only transfer factor is 0.3. Two loop timings"
+        " (`--profile`):",
         "",
     ]
     for r in (res, other):
@@ -130,6 +143,7 @@ def reproduction_doc(res: dict, other: dict | None = None, fit: dict | None = No
         "`device` is the realistic loop (every base signal through one sensor latency of one"
         " sample); `paper` is the structure that fits the paper's numbers best (below).",
         "",
+        *_roles_paragraph(res, other),
         "## Results",
         "",
         "Distance: ours (paper profile) against the paper, in dB of the ratio. Fig. 8 is read"
@@ -430,6 +444,7 @@ def reproduce(
     res = {
         "experiments": ex,
         "profile": prof.as_dict(),
+        "roles": timing_fit.result_roles(prof.name, ex),
         "paper": paper.PAPER,
         "settings": paper.settings_record(quick, prof),
         "versions": versions(),

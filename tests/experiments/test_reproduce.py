@@ -7,7 +7,6 @@ import json
 import re
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from itd_pin.cli import main
@@ -96,29 +95,155 @@ def test_committed_report_and_readme_are_generated_from_the_committed_results():
     assert not device["settings"]["quick"]
 
 
-def test_the_paper_profile_is_the_fitted_structure_and_holds_its_errors():
-    """The paper profile is the fit's best; under it Fig. 4 PD is within 1 dB of 0.3 and every
-    other published number within the fit's worst distance (+1 dB for the full durations)."""
+RECOMPUTE_RTOL = 1e-9
+"""Relative bound between a committed number and the same run now: the runs are
+deterministic and a change that reorders floating point moves a result by at most 1e-12
+relative (README); 1e-9 leaves room for another platform's BLAS."""
+
+
+def test_the_paper_profile_is_the_fitted_structure_and_its_numbers_are_the_codes():
+    """The paper profile is the fit's best (structure, mass to the gram); its committed
+    numbers are what the code gives now: Fig. 4 PD and PD+FF, Fig. 5 PD+FF and Fig. 9's
+    PD+FF circle (seed 0) rerun at the committed durations, to :data:`RECOMPUTE_RTOL`."""
     fit = json.loads(COMMITTED_FIT.read_text())
     best = fit["ranking"][0]
     prof = paper.PAPER_PROFILE
     for key in ("sensor_delay", "reference_delay", "feedforward_delay", "gravity_path", "hold"):
         assert getattr(prof, key) == best["profile"][key], key
-    assert abs(prof.slider_mass - best["profile"]["slider_mass"]) <= 1e-3  # rounded to 1 g
-    ex = json.loads(COMMITTED.read_text())["experiments"]
-    assert abs(20 * np.log10(ex["fig4"]["pd"]["transfer"] / 0.3)) <= 1.0
-    ours = {
-        "fig4_ff": ex["fig4"]["ff"]["transfer"],
-        "fig5_pd": ex["fig5"]["pd"]["transfer"],
-        "fig5_ff": ex["fig5"]["ff"]["transfer"],
-        "fig8_delay": ex["fig8"]["max_delay_for_0p3mm_s"],
-        "fig9_pd_mean": ex["fig9"]["pd"]["mean_m"],
-        "fig9_pd_std": ex["fig9"]["pd"]["std_m"],
-        "fig9_ff_mean": ex["fig9"]["ff"]["mean_m"],
-        "fig9_ff_std": ex["fig9"]["ff"]["std_m"],
-    }
-    for key, _, ref in timing_fit.NUMBERS:
-        assert abs(timing_fit.db(ours[key], ref)) <= best["worst_db"] + 1.0, key
+    assert abs(prof.slider_mass - best["profile"]["slider_mass"]) <= 0.5e-3  # rounded to 1 g
+    res = json.loads(COMMITTED.read_text())
+    assert res["profile"] == prof.as_dict()
+    ex = res["experiments"]
+    runs = (("fig4", "none", "transfer"), ("fig4", "closed_form", "transfer"))
+    runs += (("fig5", "closed_form", "transfer"), ("fig9", "closed_form", "mean_m"))
+    for exp, ff, key in runs:
+        case = {"experiment": exp, "ff": ff, "duration": res["settings"]["durations_s"][exp]}
+        now = paper.run_case({**case, "profile": prof.as_dict()})[key]
+        mode = "pd" if ff == "none" else "ff"
+        assert now == pytest.approx(ex[exp][mode][key], rel=RECOMPUTE_RTOL), (exp, ff)
+
+
+# the fit's keys and where `reproduce` puts them, written out here (not timing_fit's table)
+FIT_KEY_PATHS = {
+    "fig4_pd": "fig4.pd.transfer",
+    "fig4_ff": "fig4.ff.transfer",
+    "fig5_pd": "fig5.pd.transfer",
+    "fig5_ff": "fig5.ff.transfer",
+    "fig8_delay": "fig8.max_delay_for_0p3mm_s",
+    "fig9_pd_mean": "fig9.pd.mean_m",
+    "fig9_pd_std": "fig9.pd.std_m",
+    "fig9_ff_mean": "fig9.ff.mean_m",
+    "fig9_ff_std": "fig9.ff.std_m",
+}
+
+
+def _scored_keys(row: dict) -> set[str]:
+    """The keys the fit's score depends on, found by moving each distance by 1 dB."""
+    base = timing_fit.fit_score(row["errors_db"])
+    out = set()
+    for key in row["errors_db"]:
+        moved = dict(row["errors_db"], **{key: row["errors_db"][key] + 1.0})
+        if timing_fit.fit_score(moved) != pytest.approx(base, abs=1e-9):
+            out.add(key)
+    return out
+
+
+def test_roles_in_results_are_the_fits_targets():
+    """Every number of the committed results carries its role; under the paper profile the
+    fit targets are the numbers the fit's score depends on (recomputed by perturbing the
+    score, not read from the JSON), the calibration is Fig. 4 PD (the mass is solved for
+    it: moving it does not change the score), and everything else is a prediction or an
+    input; the device profile has no fit target. The tables' role columns say the same."""
+    fit = json.loads(COMMITTED_FIT.read_text())
+    scored = _scored_keys(fit["ranking"][0])
+    assert scored == {k for k in FIT_KEY_PATHS if k != "fig4_pd"}
+    assert "fig4_pd" not in scored  # the calibration target does not enter the score
+    # ...because the mass is solved for it: under every simulated structure it is 0.3
+    for row in fit["ranking"] + fit["also_simulated"]:
+        assert abs(row["errors_db"]["fig4_pd"]) <= timing_fit.CALIBRATION_TOL_DB
+    table = (ROOT / "docs" / "reproduction" / "results.md").read_text().splitlines()[2:]
+    for path, col in ((COMMITTED, 4), (COMMITTED_DEVICE, 7)):
+        res = json.loads(path.read_text())
+        roles = res["roles"]
+        assert roles == timing_fit.result_roles(res["profile"]["name"], res["experiments"])
+        leaves = set(timing_fit.result_roles("x", res["experiments"]))
+        assert set(roles) == leaves  # every number has one
+        assert set(roles.values()) <= set(timing_fit.ROLES)
+        fitted = res["profile"]["name"] == "paper"
+        assert roles[FIT_KEY_PATHS["fig4_pd"]] == "calibration"
+        for key in scored:
+            assert roles[FIT_KEY_PATHS[key]] == ("fit target" if fitted else "prediction"), key
+        assert (list(roles.values()).count("fit target") > 0) == fitted
+        for leaf in ("fig6.pd.transfer", "fig6.coriolis_centripetal_over_inertial", "fig7.ff"):
+            assert roles[leaf] == "prediction"
+        cells = [row.split(" | ")[col].strip(" |") for row in table]
+        expected = ["calibration"] + ["fit target" if fitted else "prediction"] * 3
+        expected += ["prediction"] * 4 + ["fit target" if fitted else "prediction"] * 5
+        assert cells == expected
+    doc = (ROOT / "docs" / "REPRODUCTION.md").read_text()
+    assert "Every other number is a prediction" not in doc
+
+
+def _synthetic_fit() -> dict:
+    """Three structures: A best overall, B best without Fig. 5 PD+FF (the model screens B
+    out on Fig. 5 PD+FF alone: it is the best on the model's other three numbers)."""
+    keys = [k for k, _, _ in timing_fit.NUMBERS]
+
+    def screen_row(name, fig5_ff, others=1.0):
+        errors = dict.fromkeys(timing_fit.MODELLED, others)
+        errors["fig5_ff"] = fig5_ff
+        return {"profile": {"name": name}, "score_db": 1.0, "errors_db": errors}
+
+    def sim_row(name, errs):
+        e = dict.fromkeys(keys, 1.0) | errs
+        return {
+            "profile": {"name": name, "slider_mass": 0.4},
+            "describe": name,
+            "values": {k: 10 ** (v / 20) for k, v in e.items()},
+            "errors_db": e,
+            "score_db": timing_fit.fit_score(e),
+        }
+
+    screen = [screen_row("A", 0.0), screen_row("C", 0.0), screen_row("B", 30.0, 0.5)]
+    for r in screen:
+        r["score_db"] = timing_fit.screen_score(r)
+    ranking = [sim_row("A", {"fig4_ff": 2.0}), sim_row("C", {"fig4_ff": 3.0})]
+    also = [sim_row("B", {"fig4_ff": 0.0, "fig5_ff": 20.0})]
+    return {"screen": screen, "ranking": ranking, "also_simulated": also}
+
+
+def test_leave_one_out_reranks_without_the_number(monkeypatch):
+    """Left out, a number leaves the screen and the score: with Fig. 5 PD+FF left out the
+    structure the full fit never simulated wins and predicts it 20 dB off; left out, a
+    number the winner already fits best changes nothing."""
+    monkeypatch.setattr(timing_fit, "SIMULATED", 2)
+    fit = _synthetic_fit()
+    assert [r["profile"]["name"] for r in timing_fit.screened(fit["screen"])] == ["A", "C"]
+    rows = {r["left_out"]: r for r in timing_fit.leave_one_out(fit)}
+    assert set(rows) == {k for k, _, _ in timing_fit.NUMBERS}
+    assert rows["fig5_ff"]["structure"] == "B"
+    assert rows["fig5_ff"]["distance_db"] == pytest.approx(20.0)
+    assert rows["fig5_ff"]["predicted"] == pytest.approx(10.0)
+    assert rows["fig4_ff"]["structure"] == "A"  # A and C tie on the other seven numbers...
+    assert rows["fig4_ff"]["near"] == 2  # ...both reported, spanning 2..3 dB
+    assert rows["fig4_ff"]["near_range_db"] == pytest.approx([2.0, 3.0])
+    assert rows["fig9_pd_std"]["structure"] == "A"
+    assert rows["fig9_pd_std"]["score_db"] == pytest.approx(
+        timing_fit.fit_score(fit["ranking"][0]["errors_db"], tuple(
+            k for k, _, _ in timing_fit.NUMBERS if k != "fig9_pd_std"
+        ))
+    )  # fmt: skip
+
+
+def test_committed_leave_one_out_is_the_fits():
+    """fit.json's leave_one_out is what its screen and simulations give, fit.md shows it,
+    and it covers every scored number."""
+    fit = json.loads(COMMITTED_FIT.read_text())
+    assert fit["leave_one_out"] == timing_fit.leave_one_out(fit)
+    assert [r["left_out"] for r in fit["leave_one_out"]] == [k for k, _, _ in timing_fit.NUMBERS]
+    md = (ROOT / "docs" / "reproduction" / "fit.md").read_text()
+    assert timing_fit.leave_one_out_table(fit) in md
+    assert timing_fit.leave_one_out_table(fit) in (ROOT / "docs" / "REPRODUCTION.md").read_text()
 
 
 def test_timing_grid_and_screen():
