@@ -83,7 +83,17 @@ def _assert_shows_committed_outputs(nb, page: str, name: str) -> None:
 
 
 def test_loops_doc_example_runs(monkeypatch):
+    """The example runs, keeps its own two checks (forward dynamics undoes the inverse, IK
+    undoes FK), and what its comments claim holds: closures within 1e-12 m, the completed
+    velocity and acceleration on the constraints, one force per actuated joint."""
     text = (ROOT / "docs" / "LOOPS.md").read_text(encoding="utf-8")
     code = text.split("```python\n", 1)[1].split("```", 1)[0]
+    assert code.count("assert ") >= 2, "the LOOPS.md example lost its checks"
     monkeypatch.chdir(ROOT)
-    exec(compile(code, "docs/LOOPS.md", "exec"), {})
+    ns: dict = {}
+    exec(compile(code, "docs/LOOPS.md", "exec"), ns)
+    chain, q, v = ns["chain"], ns["q"], ns["v"]
+    assert np.abs(chain.closure_residual(q)).max() <= 1e-12
+    assert np.abs(chain.closure_jacobian(q) @ v).max() <= 1e-12
+    assert np.asarray(ns["f"].actuator).shape == (chain.n_actuated,) == (2,)
+    np.testing.assert_allclose(chain.actuator_positions(q), [0.1, -0.05], atol=1e-12)

@@ -212,3 +212,90 @@ def test_cli_parser_any_argv(argv):
     for name, value in vars(args).items():
         if isinstance(value, float):
             assert np.isfinite(value), name
+
+
+# ---------------------------------------------------------------- inputs that must succeed
+# Each entry point above may refuse an input with an ItdError; these name the inputs it must
+# accept (so an entry point that refuses everything fails) and check what it then returns.
+
+NEAR_HOME_SMALL = st.lists(st.floats(-0.005, 0.005), min_size=3, max_size=3)  # [m]
+ROT_SMALL = st.lists(st.floats(-0.05, 0.05), min_size=3, max_size=3)  # [rad]
+FINITE6 = st.lists(st.floats(-1e3, 1e3), min_size=6, max_size=6)
+
+
+@given(mass=st.floats(0.01, 5.0), tool=st.floats(0.01, 2.0))
+def test_robot_params_physical_masses_succeed(mass, tool):
+    params = dataclasses.replace(RobotParams.itd2().with_slider_mass(mass), tool_mass=tool)
+    assert np.all(params.slider_masses == mass) and params.tool_mass == tool
+
+
+@given(rotvec=VECTOR3, translation=st.lists(SMALL, min_size=3, max_size=3), twist=FINITE6)
+def test_body_state_rigid_pose_succeeds(rotvec, translation, twist):
+    pose = _pose(rotvec, translation)
+    state = BodyState(pose, twist, twist)
+    np.testing.assert_array_equal(state.pose, pose)
+    np.testing.assert_array_equal(state.twist, twist)
+
+
+@given(rotvec=ROT_SMALL, shift=NEAR_HOME_SMALL)
+def test_slider_positions_inside_the_workspace_succeed(robot, rotvec, shift):
+    """5 mm and 3° about home is well inside the workspace: the IK (eqs. 1-5) must answer,
+    within the strokes."""
+    pose = robot.params.tool_home_in_base @ _pose(rotvec, shift)
+    q = robot.slider_positions(pose)
+    assert q.shape == (6,) and _finite(q)
+    p = robot.params
+    assert np.all(q >= p.stroke_min) and np.all(q <= p.stroke_max)
+
+
+@given(
+    rotvec=ROT_SMALL,
+    shift=NEAR_HOME_SMALL,
+    twist=st.lists(st.floats(-0.5, 0.5), min_size=6, max_size=6),
+    acc=st.lists(st.floats(-50, 50), min_size=6, max_size=6),
+    model=st.sampled_from(["closed_form", "pinocchio_lumped"]),
+)
+def test_actuator_forces_near_home_succeed(robot, rotvec, shift, twist, acc, model):
+    pose = robot.params.tool_home_in_base @ _pose(rotvec, shift)
+    tool = BodyState(pose, twist, acc)
+    res = robot.actuator_forces(tool, BodyState.at_rest(np.eye(4)), model, check_limits=False)
+    assert res.total.shape == (6,) and _finite(res.total)
+
+
+@given(
+    sample_time=st.floats(1e-4, 1e-2),
+    omega_t=st.floats(1e-3, 0.95),
+    lead=st.floats(0.0, 0.01),
+    ff=st.sampled_from(["none", "closed_form"]),
+)
+def test_controller_config_stable_settings_succeed(sample_time, omega_t, lead, ff):
+    cfg = ControllerConfig(
+        omega=omega_t / sample_time, feedforward=ff, sample_time=sample_time, ff_lead=lead
+    )
+    assert (cfg.sample_time, cfg.ff_lead, cfg.feedforward) == (sample_time, lead, ff)
+    assert cfg.omega * cfg.sample_time < 1
+
+
+@given(step=st.floats(1e-5, 1e-3), struts=st.sampled_from(["lumped", "distributed"]))
+def test_plant_config_positive_step_succeeds(step, struts):
+    assert PlantConfig(chain_options={"strut_model": struts}, step=step).step == step
+
+
+@given(delay=st.floats(0.0, 0.1), noise=st.floats(0.0, 10.0))
+def test_base_sensor_physical_settings_succeed(delay, noise):
+    sensor = BaseSensor(delay=delay, accel_noise=noise)
+    assert (sensor.delay, sensor.accel_noise) == (delay, noise)
+
+
+@given(
+    axis=st.sampled_from(["x", "y", "z", "rx", "ry", "rz"]),
+    amplitude=st.floats(-0.1, 0.1),
+    frequency=st.floats(0.01, 100.0),
+    radius=st.floats(1e-3, 0.1),
+    speed=st.floats(1e-3, 1.0),
+)
+def test_motions_physical_settings_succeed(axis, amplitude, frequency, radius, speed):
+    s = motion.sine(axis, amplitude, frequency).state(0.01)
+    assert _finite(s.pose, s.twist, s.acceleration)
+    c = motion.CirclePath(np.eye(4), radius=radius, speed=speed).state(0.3)
+    assert _finite(c.pose, c.twist, c.acceleration)
