@@ -53,9 +53,10 @@ def test_the_cli_example_prints_what_the_readme_quotes_and_the_table_says(capsys
     assert main(example.group(1).split()) == 0
     assert capsys.readouterr().out == example.group(2)
     quoted = re.search(r"transfer factor on x: ([0-9.]+)", example.group(2)).group(1)
-    # the example runs the device timing (one sample on every path): the table's last column
+    # the example runs the device timing (one sample on every path): the table's device
+    # column (its last but one; the last is that number's role)
     row = re.search(
-        r"\| Fig\. 4 [^|]*\| transfer factor, PD\+FF \|.*\| ([0-9.]+) [^|]*\|\n", README
+        r"\| Fig\. 4 [^|]*\| transfer factor, PD\+FF \|.*\| ([0-9.]+) [^|]*\| [a-z ]+ \|\n", README
     )
     assert f"{float(quoted):.3g}" == row.group(1)
 
