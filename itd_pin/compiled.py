@@ -22,7 +22,7 @@ broadcasts included) are copied at the boundary; arrays it writes into must be.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -32,9 +32,6 @@ from itd_pin._validation import as_float_array
 from itd_pin.exceptions import InvalidInputError, ItdError, SingularityError
 from itd_pin.numerics.force_system import ClosedLoopForces
 from itd_pin.numerics.runge_kutta import Tableau, integrator
-
-if TYPE_CHECKING:
-    from itd_pin.model.loader import ClosedLoopModel
 
 try:
     from itd_pin import _core
@@ -90,6 +87,21 @@ def check_extension(module: object | None, name: str, import_error: str) -> obje
             f"Pinocchio {pin.__version__} is loaded: rebuild with `pip install -e .`"
         )
     return module
+
+
+class LoopClosures(Protocol):
+    """What the compiled core reads of a model with loop closures: the tree and its closures
+    (a :class:`~itd_pin.model.loader.ClosedLoopModel` is one). The core names no type of
+    :mod:`itd_pin.model`: the chain's own dynamics run on it, so it sits below that folder
+    (tests/test_layering.py)."""
+
+    @property
+    def model(self) -> pin.Model:
+        """The ``pin.Model`` of the spanning tree."""
+
+    @property
+    def constraint_models(self) -> Iterable[pin.RigidConstraintModel]:
+        """The loop closures (``CONTACT_3D`` or ``CONTACT_6D``)."""
 
 
 def _require_core():
@@ -178,8 +190,9 @@ class CompiledClosedLoop:
         self.n_constraints = self._core.n_constraints
 
     @classmethod
-    def from_closed_loop_model(cls, clm: ClosedLoopModel) -> CompiledClosedLoop:
-        """The compiled twin of a :class:`~itd_pin.model.loader.ClosedLoopModel` (cached on it)."""
+    def from_closed_loop_model(cls, clm: LoopClosures) -> CompiledClosedLoop:
+        """The compiled twin of a :class:`~itd_pin.model.loader.ClosedLoopModel` (any
+        :class:`LoopClosures`; cached on it)."""
         cached = clm.__dict__.get("_compiled")
         if cached is None or cached.model is not clm.model:
             cached = cls(clm.model, clm.constraint_models)

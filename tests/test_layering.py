@@ -35,6 +35,37 @@ Which edges count for what:
 The whole graph (an edge per import of a package module, ``from a import b`` pointing at
 ``a.b`` when that is a module, else at ``a``) is searched for strongly connected
 components (Tarjan): a cycle hidden behind a function-level import is still a cycle.
+
+Within the core, the folders (and top-level modules) run in one direction too, the data's
+(:data:`CORE_ORDER`, bottom up; every edge counted, ``if TYPE_CHECKING:`` ones included,
+as for the layer order), so that the folder graph has no circle either:
+
+1. the foundations: ``exceptions``, the private helpers (``_validation``, ``_registry``,
+   ``_io``, ``_provenance``, ``_meshcat_server``), ``state`` (body states);
+2. ``numerics`` — what the compiled core and the Python reference share (the closed
+   chain's force system and its solution ``ClosedLoopForces``, the plant's Runge–Kutta
+   tableaux), NumPy only; ``description`` — parameters to URDF, the example robots;
+   ``motion`` — hand motions and tool paths;
+3. ``compiled`` — the compiled closed-chain core, on Pinocchio objects alone (it names no
+   type of ``model``: a model with closures is a protocol to it);
+4. ``model`` — loaders, closures and ``ClosedChain`` (its inverse dynamics run on the
+   compiled core; its MJCF export, ``chain_mjcf``, sits with it);
+5. ``dynamics`` — closed-loop inverse dynamics on any closed-loop model, either backend
+   (it reads the model's loader and closures);
+6. ``control`` — the controller, its feed-forward models and the sensors (the base
+   sensings' registry with its own members);
+7. ``estimation`` — the base-state filter, which reads the sensors; it registers its
+   ``estimator`` sensing itself, from above them (``estimation/sensing.py``, the
+   registry's entry point with every member);
+8. ``simulation`` — the plants and the closed loop;
+9. what composes them: ``chain_summary``, ``registry`` (the robots by name),
+   ``analysis``, ``identification``, ``viz``.
+
+A module that two folders both need goes below both (``ClosedLoopForces`` and the
+tableaux into ``numerics``, ``chain_mjcf`` into ``model``), and an old import path is kept
+only where its re-export runs downward (``dynamics/forces.py``, ``simulation/integrators.py``
+re-export ``numerics``; ``description/chain_mjcf.py`` could not be kept: description below
+model is the order itself).
 """
 
 from __future__ import annotations
@@ -534,42 +565,125 @@ def test_the_layer_rules_see_planted_breaches(tmp_path):
     assert cycles(import_graph(pkg)) == [["itd_pin.robots.r", "itd_pin.robots.s"]]
 
 
-FOLDER_CIRCLES = {
-    ("dynamics", "model"): "dynamics/ reads model/loader.py; ClosedChain's mixin calls it",
-}
-"""The folder-level circles left in the core (review 22, P2.7), each pair once, sorted, with
-the import that closes it: removing one means moving a module below both its users (the
-moves are named in the layering slice's report); the test below then asks to strike it."""
+CORE_ORDER = (
+    "exceptions",
+    "_validation",
+    "_registry",
+    "_io",
+    "_provenance",
+    "_meshcat_server",
+    "state",
+    "numerics",
+    "description",
+    "motion",
+    "compiled",
+    "model",
+    "dynamics",
+    "control",
+    "estimation",
+    "simulation",
+    "chain_summary",
+    "registry",
+    "analysis",
+    "identification",
+    "viz",
+)
+"""The core's folders and top-level modules, bottom up (the module docstring says why): each
+imports only those before it. A new one is placed here, where its imports put it."""
 
-FOLDER_COMPONENT = ("compiled", "dynamics", "model")
-"""The folders the circles' component holds: those of :data:`FOLDER_CIRCLES` and
-``compiled``, on a longer circle through them (model -> dynamics -> compiled -> model)."""
+
+def _folder(module: str) -> str:
+    """``itd_pin.model.chain`` is ``model``, ``itd_pin.state`` is ``state``, the root is
+    ``itd_pin``."""
+    return module.split(".")[1] if "." in module else module
 
 
 def folder_graph(graph: dict[str, dict[str, int]]) -> dict[str, set[str]]:
     """The import graph between the package's top-level folders and modules
     (``itd_pin.model.chain`` is ``model``, ``itd_pin.state`` is ``state``)."""
-
-    def folder(module: str) -> str:
-        return module.split(".")[1] if "." in module else module
-
     folders: dict[str, set[str]] = {}
     for a, targets in graph.items():
-        folders.setdefault(folder(a), set()).update(
-            folder(b) for b in targets if folder(b) != folder(a)
+        folders.setdefault(_folder(a), set()).update(
+            _folder(b) for b in targets if _folder(b) != _folder(a)
         )
     return folders
 
 
-def test_no_new_folder_level_circle():
-    """No two folders import each other beyond the known circles (every edge counted, as
-    for the layer order), and no folder joins the circles' component: a ratchet, each
-    known circle struck once it is gone."""
-    folders = folder_graph(import_graph(type_checking=True))
-    mutual = {(a, b) for a in folders for b in folders[a] if a < b and a in folders.get(b, ())}
-    assert mutual == set(FOLDER_CIRCLES), (
-        f"new: {sorted(mutual - set(FOLDER_CIRCLES))}; "
-        f"gone (strike them from FOLDER_CIRCLES): {sorted(set(FOLDER_CIRCLES) - mutual)}"
+def folder_cycles(graph: dict[str, dict[str, int]]) -> list[str]:
+    """Every folder-level circle of ``graph`` (a strongly connected component of the folder
+    graph), each with the module edges between its folders that close it."""
+    folders = folder_graph(graph)
+    found = []
+    for component in cycles({a: dict.fromkeys(b, 0) for a, b in folders.items()}):
+        members = set(component)
+        edges = [
+            f"{a} -> {b} (line {line})"
+            for a in sorted(graph)
+            for b, line in sorted(graph[a].items())
+            if _folder(a) in members and _folder(b) in members and _folder(a) != _folder(b)
+        ]
+        found.append(f"{' <-> '.join(component)}: {'; '.join(edges)}")
+    return found
+
+
+def test_the_folders_form_no_circle():
+    """No two folders of the package import each other, directly or through others (every
+    edge counted, as for the layer order: a type-only import still ties two folders), so
+    that the tree reads bottom up; a module both need goes below both."""
+    graph = import_graph(type_checking=True)
+    assert len(folder_graph(graph)) >= 25
+    found = folder_cycles(graph)
+    assert not found, "folder circles: " + " | ".join(found)
+
+
+def against_order(graph: dict[str, dict[str, int]], order: tuple[str, ...]) -> list[str]:
+    """Every edge between two folders of ``order`` that runs to one placed after its own."""
+    rank = {name: i for i, name in enumerate(order)}
+    return [
+        f"{a} -> {b} (line {line})"
+        for a in sorted(graph)
+        for b, line in sorted(graph[a].items())
+        if _folder(a) in rank and _folder(b) in rank and rank[_folder(b)] > rank[_folder(a)]
+    ]
+
+
+def test_the_core_folders_run_in_order():
+    """Every folder and top-level module of the core is placed in :data:`CORE_ORDER`, and
+    each imports only those placed before it (the docstring's order, the data's)."""
+    graph = import_graph(type_checking=True)
+    core = {_folder(m) for m in graph if layer(m) == "core"}
+    assert not core - set(CORE_ORDER), f"place in CORE_ORDER: {sorted(core - set(CORE_ORDER))}"
+    assert not set(CORE_ORDER) - core, f"gone (strike them): {sorted(set(CORE_ORDER) - core)}"
+    up = against_order(graph, CORE_ORDER)
+    assert not up, "imports against CORE_ORDER (move a module below both): " + " | ".join(up)
+
+
+def test_the_folder_rules_see_a_planted_circle(tmp_path):
+    """Two folders that import each other through different modules (no module cycle: a
+    function-level import one way, a type-only one the other) are a folder circle; a
+    diamond of folders is not; an import against an order is found, and only that one."""
+    pkg = tmp_path / "itd_pin"
+    for folder in ("", "low", "high", "side"):
+        (pkg / folder).mkdir(parents=True, exist_ok=True)
+        (pkg / folder / "__init__.py").write_text("")
+    (pkg / "low" / "a.py").write_text("X = 1\n")
+    (pkg / "low" / "b.py").write_text(
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from itd_pin.high.c import C\n"
     )
-    found = cycles({a: dict.fromkeys(b, 0) for a, b in folders.items()})
-    assert found == [list(FOLDER_COMPONENT)], found
+    (pkg / "high" / "c.py").write_text("def f():\n    from itd_pin.low.a import X\n\nC = 1\n")
+    (pkg / "side" / "d.py").write_text("from itd_pin.low import a\nfrom itd_pin.high import c\n")
+    graph = import_graph(pkg, type_checking=True)
+    assert cycles(graph) == []  # no module cycle
+    assert folder_graph(graph) == {"itd_pin": set(), "low": {"high"}, "high": {"low"},
+                                   "side": {"low", "high"}}  # fmt: skip
+    assert folder_cycles(graph) == [
+        "high <-> low: itd_pin.high.c -> itd_pin.low.a (line 2); "
+        "itd_pin.low.b -> itd_pin.high.c (line 3)"
+    ]
+    assert against_order(graph, ("low", "high", "side")) == [
+        "itd_pin.low.b -> itd_pin.high.c (line 3)"
+    ]
+    (pkg / "low" / "b.py").write_text("from itd_pin.low.a import X\n")
+    graph = import_graph(pkg, type_checking=True)
+    assert folder_cycles(graph) == []  # a diamond
+    assert against_order(graph, ("low", "high", "side")) == []

@@ -1,13 +1,20 @@
 """Dynamics of a :class:`~itd_pin.model.chain.ClosedChain` on Pinocchio.
 
-* ``inverse_dynamics``: RNEA on the tree, then actuator, closure and root forces together
-  (:func:`~itd_pin.dynamics.closed_loop.closed_loop_inverse_dynamics`);
+* ``inverse_dynamics``: RNEA on the tree, then actuator, closure and root forces together,
+  in one call into the compiled core (:meth:`CompiledClosedLoop.inverse_dynamics
+  <itd_pin.compiled.CompiledClosedLoop.inverse_dynamics>`, what
+  :func:`~itd_pin.dynamics.closed_loop.closed_loop_inverse_dynamics` runs by default; its
+  Python reference is held to it in tests/test_compiled.py); an under-actuated chain's
+  least-squares forces from the same force system (:mod:`itd_pin.numerics.force_system`);
 * ``forward_dynamics``: Pinocchio's ``constraintDynamics`` with the closures (and a 6-D
   root constraint when the root's acceleration is prescribed), on the constraint set
   ``constraint_set`` builds (the plant's too);
 * ``actuator_mass_matrix``: the mass matrix in actuator space.
 
-:class:`DynamicsMixin` holds them as methods of the chain.
+:class:`DynamicsMixin` holds them as methods of the chain. The layers run numerics ->
+compiled core -> model -> dynamics: this module imports the compiled core and the force
+system, not :mod:`itd_pin.dynamics` (which reads the model's loader and closures:
+tests/test_layering.py, no folder circle).
 """
 
 from __future__ import annotations
@@ -16,10 +23,10 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin._validation import as_float_array
-from itd_pin.dynamics.closed_loop import closed_loop_inverse_dynamics, force_system
-from itd_pin.dynamics.forces import ClosedLoopForces
+from itd_pin.compiled import CompiledClosedLoop
 from itd_pin.exceptions import ActuationError, InvalidInputError
 from itd_pin.model import closures
+from itd_pin.numerics.force_system import ClosedLoopForces, force_system
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 FD_MU = 1e-10
@@ -115,21 +122,14 @@ class DynamicsMixin:
                     self.n_actuated,
                 )
             return self._least_squares_forces(q, v, a)
-        return closed_loop_inverse_dynamics(
-            self.clm,
-            self.data,
-            q,
-            v,
-            a,
-            actuated_v=self.actuated_v,
-            root_v=self.root_v if self.root_v.size else None,
-            tol=tol,
+        return CompiledClosedLoop.from_closed_loop_model(self.clm).inverse_dynamics(
+            q, v, a, self.actuated_v, self.root_v if self.root_v.size else None, tol
         )
 
     def _least_squares_forces(self, q: np.ndarray, v: np.ndarray, a: np.ndarray):
         """The minimum-norm least-squares solution of :math:`S_a^T F + J^T \\lambda +
         S_r^T w = \\tau_{RNEA}` (the system of
-        :func:`~itd_pin.dynamics.closed_loop.force_system`)."""
+        :func:`~itd_pin.numerics.force_system.force_system`)."""
         tau = pin.rnea(self.model, self.data, q, v, a)
         jac = closures.closure_jacobian(self.clm, self.data, q)
         system = force_system(self.nv, jac, self.actuated_v, self.root_v)
