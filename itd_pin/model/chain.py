@@ -48,7 +48,6 @@ from itd_pin._validation import as_float_array, check_homogeneous
 from itd_pin.description.examples import example_spec
 from itd_pin.exceptions import (
     ActuationError,
-    AssemblyError,
     ConvergenceError,
     InertialError,
     InvalidInputError,
@@ -69,6 +68,7 @@ from itd_pin.model.formats import detect_format
 from itd_pin.model.limits import NO_LIMIT as NO_LIMIT
 from itd_pin.model.limits import ActuatorLimits
 from itd_pin.model.loader import ClosedLoopModel, find_frame, load_closed_loop_model
+from itd_pin.model.robust_assembly import assemble_robustly
 from itd_pin.model.tool import ToolKinematicsMixin
 from itd_pin.model.workspace import Workspace
 from itd_pin.state import BodyState
@@ -95,7 +95,9 @@ class ClosedChain(AssemblyMixin, ActuationMixin, ToolKinematicsMixin, DynamicsMi
         task_axes: Tool components the actuators control, from :data:`AXES`
             (default: all six when the mobility is 6, the position when it is 3).
         q_guess: (nq,) a configuration near the reference assembly (default: the
-            neutral configuration), projected onto the closures.
+            neutral configuration), projected onto the closures (Gauss-Newton; where it
+            stalls, Levenberg-Marquardt with restarts, the assembly nearest the start:
+            :mod:`itd_pin.model.robust_assembly`).
         source: Where the chain came from (a path), for messages.
         workspace: Optional :class:`Workspace` of the tool in the root.
         limits: :class:`ActuatorLimits` (default: the description's joint limits,
@@ -108,7 +110,8 @@ class ClosedChain(AssemblyMixin, ActuationMixin, ToolKinematicsMixin, DynamicsMi
         ActuationError: Over-actuated (the message gives the mobility found and the
             number of actuators), or as many actuators as the mobility that leave passive
             coordinates free.
-        AssemblyError: The reference configuration cannot be closed.
+        AssemblyError: The reference configuration cannot be closed (the message names
+            the best residual and the loop that stays open).
     """
 
     def __init__(
@@ -168,13 +171,10 @@ class ClosedChain(AssemblyMixin, ActuationMixin, ToolKinematicsMixin, DynamicsMi
         )
         try:
             self.q_reference, _ = closures._project(clm, self.data, q0, self.root_v, 1e-12, 200)
-        except ConvergenceError as exc:
-            raise AssemblyError(
-                f"{source}: the loops do not close from the reference configuration; pass "
-                "q_guess near an assembly",
-                exc.residual,
-                exc.iterations,
-            ) from None
+        except ConvergenceError:  # Gauss-Newton stalled: damped least squares and restarts
+            self.q_reference = assemble_robustly(
+                clm, self.data, q0, self.root_v, 1e-12, self.source
+            )
         self._check_mobility()
         self.task_axes = self._task_axes(task_axes)
         self.limits = ActuatorLimits.from_model(model, self.actuated) if limits is None else limits
