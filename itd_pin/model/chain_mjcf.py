@@ -193,7 +193,22 @@ def visual_geometry(
     model, text = chain.model, chain.clm.xml
     if "<mujoco" in text[:4096]:
         return pin.buildGeomFromMJCF(model, chain.source, kind)
-    return pin.buildGeomFromUrdfString(model, text, kind)
+    return pin.buildGeomFromUrdfString(model, _without_meshes(text), kind)
+
+
+def _without_meshes(urdf: str) -> str:
+    """The URDF without its mesh ``<visual>``/``<collision>`` elements: they are not
+    exported (:func:`_geoms`), and Pinocchio refuses a mesh file it cannot find (Gepetto's
+    robots name ``package:///part.stl``, shipped without their meshes in tests/data)."""
+    if "<mesh" not in urdf:
+        return urdf
+    root = etree.fromstring(urdf.encode())
+    for link in root.findall("link"):
+        for tag in ("visual", "collision"):
+            for element in link.findall(tag):
+                if element.find("geometry/mesh") is not None:
+                    link.remove(element)
+    return etree.tostring(root).decode()
 
 
 def held_configuration(chain: ClosedChain, root_in_world: np.ndarray | None = None) -> np.ndarray:

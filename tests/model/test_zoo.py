@@ -1,0 +1,183 @@
+"""The public closed-chain zoo (issue 27): Gepetto's example-parallel-robots, all 16
+extended-URDF models (tests/data/example-parallel-robots, BSD-3, their LICENSE beside
+them), loaded, assembled and let fall in the plant.
+
+What does not hold yet is marked ``xfail(strict=True)`` with the reason: such a case
+fails the suite the day it starts to pass, so the table stays true.
+"""
+
+from __future__ import annotations
+
+import functools
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from itd_pin import ClosedChain
+from itd_pin.exceptions import AssemblyError, ItdWarning
+from itd_pin.model.limits import ActuatorLimits
+from itd_pin.simulation.plant import Plant, PlantConfig
+from itd_pin.simulation.plant_config import IntegrationError
+
+ZOO = Path(__file__).resolve().parents[1] / "data" / "example-parallel-robots"
+
+COUNTS = {  # mobility, actuators, passive directions, idle among them
+    "5bar_linkage": (3, 2, 1, 1),
+    "5bar_linkage_iso3d": (2, 2, 0, 0),
+    "5bar_linkage_iso6d": (2, 2, 0, 0),
+    "battobot_6d": (12, 12, 0, 0),
+    "cassie_like": (7, 5, 2, 2),
+    "digit_like": (9, 6, 3, 3),
+    "digit_like_2legs": (12, 12, 0, 0),
+    "digit_like_2legs_6D": (12, 12, 0, 0),
+    "digit_like_2legs_old": (12, 12, 0, 0),
+    "disney_like": (9, 6, 3, 0),
+    "disney_robot": (14, 12, 4, 0),
+    "kangaroo_like": None,
+    "kangaroo_like_2legs": None,
+    "robot_delta": (5, 2, 3, 3),
+    "talos_like": (7, 6, 1, 0),
+    "wl16_like": (12, 6, 6, 0),
+}
+NOT_ASSEMBLED = pytest.mark.xfail(
+    raises=AssemblyError,
+    strict=True,
+    reason="Gauss-Newton from the neutral configuration and Levenberg-Marquardt from it and "
+    "8 perturbed starts all stall (residual 0.08 m, loop closedloop7; 0.04 m, closedloop10)",
+)
+STEP = {"cassie_like": 1e-4, "talos_like": 1e-4}
+"""[s] The plant step that conserves the energy to 1e-6 (default 5e-4 s: 1e-8 or better on
+the others; cassie_like 2e-5 and talos_like 1e-4 at 5e-4 s, 3e-8 and 4e-7 at 1e-4 s)."""
+
+
+def _params(marks_for_falls: bool = False):
+    out = []
+    for name, counts in COUNTS.items():
+        marks = []
+        if counts is None:  # 3 s and 22 s of restarts before the error: not the quick loop
+            marks += [NOT_ASSEMBLED, pytest.mark.slow]
+        elif marks_for_falls and name == "5bar_linkage":
+            marks.append(
+                pytest.mark.xfail(
+                    raises=IntegrationError,
+                    strict=True,
+                    reason="falling freely it reaches a singular configuration at t = 0.04 s "
+                    "(kinetic energy 1e5 J, then the drift check stops it) at every step",
+                )
+            )
+        out.append(pytest.param(name, marks=marks, id=name))
+    return out
+
+
+def _load(name: str, **kwargs) -> ClosedChain:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ItdWarning)  # disney_robot's misspelt joint name
+        return ClosedChain.load(ZOO / name, **kwargs)
+
+
+def test_the_zoo_is_the_peers_sixteen_with_their_licence():
+    folders = sorted(p.name for p in ZOO.iterdir() if p.is_dir())
+    assert folders == sorted(COUNTS)
+    assert all((ZOO / f / "robot.urdf").is_file() and (ZOO / f / "robot.yaml").is_file()
+               for f in folders)  # fmt: skip
+    assert (ZOO / "LICENSE").read_text().startswith("BSD 3-Clause License")
+
+
+@pytest.mark.parametrize("name", _params())
+def test_loads_and_assembles(name):
+    chain = _load(name)
+    assert np.abs(chain.closure_residual(chain.q_reference)).max() <= 1e-10
+    _, idle = chain.split_passive_directions()
+    counts = (chain.mobility, chain.n_actuated, chain.n_passive, idle.shape[1])
+    assert counts == COUNTS[name]
+    assert chain.fully_actuated == (chain.n_passive == 0)
+
+
+@functools.cache
+def _fall(name: str):
+    """``(chain, plant, run)``: 0.2 s with zero actuator forces from the reference assembly
+    at rest, recorded every 1 ms. The actuators' end stops are off (battobot reaches its
+    ankle's at t = 0.128 s, a real event but not these tests')."""
+    n = _load(name).n_actuated
+    free = ActuatorLimits(
+        np.full(n, np.inf), np.full(n, np.inf), np.tile([-np.inf, np.inf], (n, 1))
+    )
+    chain = _load(name, limits=free)
+    step = STEP.get(name, 5e-4)
+    plant = Plant(chain, PlantConfig(step=step))
+    run = plant.simulate(
+        None,
+        np.zeros(n),
+        0.2,
+        chain.q_reference,
+        np.zeros(chain.nv),
+        record_every=round(1e-3 / step),
+    )
+    return chain, plant, run
+
+
+def _centres_of_mass(chain: ClosedChain, qs: np.ndarray) -> np.ndarray:
+    """(k, bodies, 3) [m] world positions of the bodies' centres of mass (bodies with mass)."""
+    model, data = chain.model, chain.model.createData()
+    bodies = [j for j in range(1, model.njoints) if model.inertias[j].mass > 0]
+    out = np.empty((len(qs), len(bodies), 3))
+    for k, q in enumerate(qs):
+        pin.forwardKinematics(model, data, q)
+        out[k] = [data.oMi[j].act(model.inertias[j].lever) for j in bodies]
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", _params(marks_for_falls=True))
+def test_falls_under_gravity_conserving_energy(name):
+    """No friction: the closures hold to 1e-9 m and the energy to 1e-6 of the kinetic
+    energy gained (at the step of :data:`STEP`)."""
+    _, plant, run = _fall(name)
+    assert run.status == "ok" and run.time[-1] == pytest.approx(0.2)
+    assert np.max(run.closure_residual) <= 1e-9
+    energy = np.array([plant.energy(q, v) for q, v in zip(run.q, run.v, strict=True)])
+    kinetic = np.array(
+        [e - plant.energy(q, 0 * v) for e, q, v in zip(energy, run.q, run.v, strict=True)]
+    )
+    assert kinetic.max() > 1e-6  # it fell
+    assert np.abs(energy - energy[0]).max() <= 1e-6 * kinetic.max()
+
+
+MUJOCO_OFF = {
+    "robot_delta": "the export raises the rods' zero axial inertia to MuJoCo's floor "
+    "(INERTIA_FLOOR): another model; centres of mass 2.2e-8 m apart, 28x MuJoCo's gap",
+    "5bar_linkage": "our plant does not finish the fall (see the energy test)",
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(p.values[0], marks=[*p.marks, *(
+            [pytest.mark.xfail(strict=True, reason=MUJOCO_OFF[p.values[0]])]
+            if p.values[0] in MUJOCO_OFF else []
+        )], id=p.id)
+        for p in _params()
+    ],
+)  # fmt: skip
+def test_the_mujoco_export_falls_the_same(name):
+    """MuJoCo (its export: RK4, 0.1 ms, solref 0.2 ms, solimp 0.9999) over the same fall:
+    every body's centre of mass where ours is, to twice the closure gap MuJoCo's soft
+    constraints (its solref) let open over the run, while the bodies move centimetres."""
+    pytest.importorskip("mujoco")
+    from itd_pin.simulation.mujoco_plant import MujocoPlant
+
+    chain, _, run = _fall(name)
+    mj = MujocoPlant(chain, timestep=1e-4)
+    mj.set_state(run.q[0], run.v[0])
+    theirs = mj.simulate(np.zeros(chain.n_actuated), 0.2, record_every=10)
+    assert theirs.time.shape == run.time.shape
+    ours, others = _centres_of_mass(chain, run.q), _centres_of_mass(chain, theirs.q)
+    gap = theirs.closure_residual.max()
+    assert gap < 1e-3  # [m] MuJoCo's loops hold
+    assert np.abs(ours[-1] - ours[0]).max() > 5e-3  # [m] a real motion
+    assert np.abs(ours - others).max() <= 2.0 * gap
