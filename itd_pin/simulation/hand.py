@@ -1,8 +1,9 @@
 """The hand's motion evaluated once per run: :class:`SampledMotion`.
 
 A closed-loop run needs the base's world states at several sets of instants: the plant's
-half-step grid (the compiled plant's root trajectory), the base sensing's sample instants
-(``BaseSensing.sample_times``: ``t − delay``), and t = 0 (the initial state).
+half-step grid (the root's trajectory, which either backend's steps read), the base
+sensing's sample instants (``BaseSensing.sample_times``: ``t − delay``), and t = 0 (the
+initial state).
 :func:`~itd_pin.simulation.loop.simulate` evaluates the motion once, at all of them in one
 call (``states(times)``, or ``state(t)`` at each instant for a motion without a batch
 form), and hands the result on: :class:`SampledMotion` is the motion to whoever asks for

@@ -280,8 +280,8 @@ def _setup(robot, base, tool, controller, sensors, plant, duration, seed, settle
 
 def _sample_hand(run: _Run) -> None:
     """The hand's motion evaluated once for the run (:class:`SampledMotion`): at the plant's
-    half-step grid where its steps read one (``Plant.grid_times``; ``run.grid``: its root's
-    coordinates), the base sensing's sample instants and t = 0, in one call; ``run.hand``
+    half-step grid (``Plant.grid_times``; ``run.grid``: its root's coordinates, which the
+    steps read), the base sensing's sample instants and t = 0, in one call; ``run.hand``
     serves it to the sensing and the initial state."""
     grid_times = run.plant.grid_times(run.n * run.substeps)
     sample_times = getattr(run.sens.base, "sample_times", None)

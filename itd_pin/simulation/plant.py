@@ -86,7 +86,7 @@ from itd_pin.simulation.plant_config import (
 )
 from itd_pin.simulation.python_steps import PythonSteps
 from itd_pin.simulation.readout import PlantReadout
-from itd_pin.state import BodyState, root_coordinates
+from itd_pin.state import BodyState, root_coordinates, root_coordinates_of
 
 if TYPE_CHECKING:
     from itd_pin.control.controller import Plan
@@ -286,27 +286,28 @@ class Plant(PythonSteps, PlantReadout):
 
         Args:
             grid: the base motion on the steps' half-step grid (:meth:`base_grid` at
-                ``t + step / 2 * arange(2 n + 1)``); ``None``: evaluated here from
-                ``base_motion``.
+                ``t + step / 2 * arange(2 n + 1)``), which both backends' steps read;
+                ``None``: evaluated here from ``base_motion``, once for the ``n`` steps.
 
         Returns:
             ``None`` when all ``n`` steps were done, else ``(steps done, the failing
             step's error)`` (the errors of :meth:`step`).
         """
         n, h = out_q.shape[0], self.config.step
-        if self._core is None:
-            for j in range(n):
-                try:
-                    q, v, residual = self._python_step(q, v, t + j * h, forces, base_motion)
-                except _STEP_ERRORS as exc:
-                    return j, exc
-                out_q[j], out_v[j], out_r[j] = q, v, residual
-            return None
-        if grid is None:
+        if grid is None and self.hand_held:
             try:
                 grid = self.base_grid(base_motion, t + 0.5 * h * np.arange(2 * n + 1))
             except TrajectoryError as exc:
                 return 0, exc
+        if self._core is None:
+            for j in range(n):
+                rows = None if grid is None else tuple(g[2 * j : 2 * j + 3] for g in grid)
+                try:
+                    q, v, residual = self._python_step(q, v, t + j * h, forces, rows)
+                except _STEP_ERRORS as exc:
+                    return j, exc
+                out_q[j], out_v[j], out_r[j] = q, v, residual
+            return None
         status, done, value = self._core.steps_into(q, v, forces, *grid, n, out_q, out_v, out_r)
         if not status:
             return None
@@ -334,7 +335,15 @@ class Plant(PythonSteps, PlantReadout):
             except InvalidInputError as exc:
                 raise TrajectoryError(str(exc), float(times[0])) from None
             return root_coordinates(batch)
-        rows = [self._base(motion, float(tk)) for tk in times]
+        rows = []
+        for tk in times:
+            try:
+                state = motion.state(float(tk))
+                if not isinstance(state, BodyState) or state.batched:
+                    raise InvalidInputError("state", "motion.state(t) must return one BodyState")
+            except InvalidInputError as exc:
+                raise TrajectoryError(str(exc), float(tk)) from None
+            rows.append(root_coordinates_of(state))
         return (
             np.array([r[0] for r in rows]),
             np.array([r[1] for r in rows]),
@@ -343,10 +352,10 @@ class Plant(PythonSteps, PlantReadout):
 
     def grid_times(self, steps: int) -> np.ndarray | None:
         """[s] The half-step grid ``step / 2 * arange(2 steps + 1)`` of a run of ``steps``
-        plant steps from t = 0, where this plant's steps read the base motion from a grid
-        (the compiled plant: :meth:`base_grid` at these times), else ``None`` (the Python
-        steps evaluate the motion at their own stage times)."""
-        if self._core is None or not self.hand_held:
+        plant steps from t = 0, where the steps of either backend read the hand's motion
+        (:meth:`base_grid` at these times, evaluated once per run); ``None`` for a fixed
+        root (no base motion)."""
+        if not self.hand_held:
             return None
         return 0.5 * self.config.step * np.arange(2 * steps + 1)
 
@@ -459,12 +468,13 @@ class Plant(PythonSteps, PlantReadout):
         v = as_float_array(v0, "v0", (self.model.nv,)).copy()
         gap = closures.closure_residual(self.clm, self.data, q)
         residual = float(np.abs(gap).max()) if gap.size else 0.0
-        # the base motion on the half-step grid, once for the run (compiled backend); an
-        # invalid sample is reported by the step that reaches it
+        # the base motion on the half-step grid, once for the run (either backend's steps
+        # read its rows); an invalid sample is reported by the step that reaches it
         grid = None
-        if self._core is not None:
+        times = self.grid_times(n_steps)
+        if times is not None:
             try:
-                grid = self.base_grid(base_motion, 0.5 * h * np.arange(2 * n_steps + 1))
+                grid = self.base_grid(base_motion, times)
             except TrajectoryError:
                 grid = None
         run = Stepper(

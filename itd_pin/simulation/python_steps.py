@@ -12,26 +12,14 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from itd_pin.exceptions import InvalidInputError
 from itd_pin.model import closures
-from itd_pin.motion import Motion
 from itd_pin.simulation.integrators import combine, integrator
-from itd_pin.simulation.plant_config import IntegrationError, TrajectoryError
-from itd_pin.state import BodyState, root_coordinates_of
+from itd_pin.simulation.plant_config import IntegrationError
 
 
 class PythonSteps:
     """The Python reference steps of a :class:`~itd_pin.simulation.plant.Plant`
     (:meth:`acceleration`, ``_python_step``)."""
-
-    def _base(self, motion, t: float) -> tuple[np.ndarray, np.ndarray, pin.Motion]:
-        try:
-            state = motion.state(t)
-            if not isinstance(state, BodyState) or state.batched:
-                raise InvalidInputError("state", "motion.state(t) must return one BodyState")
-        except InvalidInputError as exc:
-            raise TrajectoryError(str(exc), t) from None
-        return root_coordinates_of(state)
 
     def _set_base(self, q, v, base) -> None:
         if base is not None:
@@ -73,25 +61,28 @@ class PythonSteps:
         v: np.ndarray,
         t: float,
         forces: np.ndarray,
-        base_motion: Motion | None = None,
+        rows: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> tuple[np.ndarray, np.ndarray, float]:
         """One Runge–Kutta step (``config.method``) of length ``config.step`` from ``(q, v)``
         at ``t`` [s] with ``forces`` (n_a,) held, then the projection: ``(q, v,
         closure_residual)`` at ``t + step``, unchecked (the states are the caller's to check:
         :meth:`Plant.steps_into <itd_pin.simulation.plant.Plant.steps_into>`).
 
+        Args:
+            rows: a hand-held root's XYZQUAT (3, 7), body twist and spatial acceleration
+                (3, 6) at the step's start, middle and end: the step's rows of the run's
+                half-step grid (:meth:`Plant.base_grid
+                <itd_pin.simulation.plant.Plant.base_grid>`, the hand's motion evaluated
+                once per run); ``None`` for a fixed root.
+
         Raises:
             IntegrationError: non-finite state, or the step drifted off the closures
                 by more than ``config.max_drift`` (step too large).
-            TrajectoryError: the base motion is invalid at a stage time.
         """
-        h = self.config.step
         q, v = q.copy(), v.copy()
-        if self.hand_held:
-            b_start = self._base_cached(base_motion, t)
-            b_mid = self._base(base_motion, t + 0.5 * h)
-            b_end = self._base(base_motion, t + h)
-            self._last_base = (base_motion, t + h, b_end)
+        if rows is not None:
+            xyzquat, twist, acc = rows
+            b_start, b_mid, b_end = ((xyzquat[i], twist[i], pin.Motion(acc[i])) for i in range(3))
             a_start = b_start[2]
         else:
             b_start = b_mid = b_end = a_start = None
@@ -167,9 +158,3 @@ class PythonSteps:
         for block in self._theta_blocks:
             rate[block] = np.linalg.solve(jac[block, block], v[block])
         return rate
-
-    def _base_cached(self, motion, t: float):
-        last = getattr(self, "_last_base", None)
-        if last is not None and last[0] is motion and last[1] == t:
-            return last[2]
-        return self._base(motion, t)

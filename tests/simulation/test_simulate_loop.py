@@ -426,14 +426,17 @@ class Counted:
         return self.inner.states(times)
 
 
+@pytest.mark.parametrize("backend", ["compiled", "python"])
 @pytest.mark.parametrize("batched", [True, False])
-def test_the_hands_motion_is_evaluated_once_per_run(robot, batched):
-    """simulate() evaluates the base motion once: one states() call for the plant's
-    half-step grid, the sensing's instants (t - delay) and t = 0 together (was three: the
-    grid, the sensing, the initial state); a motion without states() once per instant."""
+def test_the_hands_motion_is_evaluated_once_per_run(robot, batched, backend):
+    """simulate() evaluates the base motion once, on either backend: one states() call for
+    the plant's half-step grid, the sensing's instants (t - delay) and t = 0 together (was
+    three: the grid, the sensing, the initial state; the Python plant's steps evaluated
+    their own stages); a motion without states() once per instant."""
     base = Counted(motion.sine("x", 1e-3, 12.0), batched)
     n, substeps = 50, 4  # 1 ms samples, 0.25 ms plant steps
-    simulate(robot, base, tool_at_home(robot), plant=PlantConfig(step=2.5e-4), duration=0.05)
+    plant = PlantConfig(step=2.5e-4, backend=backend)
+    simulate(robot, base, tool_at_home(robot), plant=plant, duration=0.05)
     instants = (2 * n * substeps + 1) + (n + 1)  # the half-step grid, the sensed samples
     assert base.calls == (
         {"state": 0, "states": 1} if batched else {"state": instants, "states": 0}
@@ -473,17 +476,18 @@ def test_the_block_policy_is_the_engines():
             assert getattr(module, old) == engine.CHECK_EVERY
 
 
-def test_only_the_compiled_plant_offers_its_grid_and_closed_loop(robot):
-    """The loop asks the plant: the compiled plant's half-step grid and block call; the
-    Python plant evaluates the motion itself and steps sample by sample (both ``None``)."""
+def test_both_plants_read_the_grid_only_the_compiled_offers_its_closed_loop(robot):
+    """The loop asks the plant: either backend's steps read the half-step grid; only the
+    compiled plant offers its block call (the Python plant steps sample by sample)."""
+    from itd_pin.model.chain import ClosedChain
     from itd_pin.simulation.engine import Stepper
     from itd_pin.simulation.plant import Plant
 
     for backend, offers in (("compiled", True), ("python", False)):
         pl = Plant(robot, PlantConfig(step=1e-3, backend=backend))
         times = pl.grid_times(4)
-        assert (times is not None) is offers
-        grid = None if times is None else pl.base_grid(motion.StaticPose(), times)
+        assert np.array_equal(times, 5e-4 * np.arange(9))
+        grid = pl.base_grid(motion.StaticPose(), times)
         run = Stepper(pl, 2, 2, 2e-3, 1, str, motion.StaticPose(), grid)
         na = pl.n_actuated
         kp, zeros = np.ones(na), np.zeros((3, na))
@@ -492,5 +496,23 @@ def test_only_the_compiled_plant_offers_its_grid_and_closed_loop(robot):
         )
         block = pl.closed_loop_block(run, plan, (kp, kp), None, np.empty((3, na)))
         assert (block is not None) is offers
-        if offers:
-            assert np.array_equal(times, 5e-4 * np.arange(9))
+    five = Plant(ClosedChain.example("five-bar"), PlantConfig(step=1e-3))
+    assert five.grid_times(4) is None  # a fixed root: no hand, no grid
+
+
+@pytest.mark.parametrize("backend", ["compiled", "python"])
+def test_plant_simulate_evaluates_the_hand_once_and_reads_its_rows(robot, backend):
+    """Plant.simulate on either backend: one states() call for the run's half-step grid (the
+    Python steps evaluated their own stages before: 2 state() calls a step); the steps read
+    the grid's rows, so a run handed the motion or its rows is the same run, bit for bit."""
+    from itd_pin.simulation.plant import Plant
+
+    pl = Plant(robot, PlantConfig(step=1e-3, backend=backend))
+    base = Counted(motion.sine("x", 1e-3, 12.0), True)
+    q0, v0 = pl.initial_state(tool_at_home(robot).state(0.0), base.inner.state(0.0))
+    force = np.full(6, 0.3)
+    res = pl.simulate(base, force, 0.02, q0, v0)
+    assert base.calls == {"state": 0, "states": 1} and res.ok
+    grid = pl.base_grid(base.inner, pl.grid_times(5))
+    q, v, _ = pl.advance(q0, v0, 0.0, force, None, 5, grid)
+    assert np.array_equal(q, res.q[5]) and np.array_equal(v, res.v[5])
