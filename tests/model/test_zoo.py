@@ -45,8 +45,11 @@ COUNTS = {  # mobility, actuators, passive directions, idle among them
 NOT_ASSEMBLED = pytest.mark.xfail(
     raises=AssemblyError,
     strict=True,
-    reason="Gauss-Newton from the neutral configuration and Levenberg-Marquardt from it and "
-    "8 perturbed starts all stall (residual 0.08 m, loop closedloop7; 0.04 m, closedloop10)",
+    reason="the files' loops cannot close: Gauss-Newton and Levenberg-Marquardt from 9 "
+    "starts all end at 0.08 m (kangaroo_like, loop closedloop7: alone, through three "
+    "parallel revolute joints, it stays 0.024 m open) and 0.04 m (kangaroo_like_2legs, "
+    "closedloop10); their joints named spherical/universal are single revolute joints the "
+    "yaml does not re-type (test_kangaroo_biped_closes_with_its_spherical_joints_re_typed)",
 )
 STEP = {"cassie_like": 1e-4, "talos_like": 1e-4}
 """[s] The plant step that conserves the energy to 1e-6 (default 5e-4 s: 1e-8 or better on
@@ -181,3 +184,26 @@ def test_the_mujoco_export_falls_the_same(name):
     assert gap < 1e-3  # [m] MuJoCo's loops hold
     assert np.abs(ours[-1] - ours[0]).max() > 5e-3  # [m] a real motion
     assert np.abs(ours - others).max() <= 2.0 * gap
+
+
+@pytest.mark.slow
+def test_kangaroo_biped_closes_with_its_spherical_joints_re_typed(tmp_path):
+    """kangaroo_like_2legs' robot.yaml re-types none of its 26 revolute joints named
+    ``*spherical*``; re-typed SPHERICAL (the rule of the convention's yaml generator,
+    joints named so are spherical), its 24 loops close (mobility 40 for 12 motors)."""
+    import re
+    import shutil
+
+    import yaml
+
+    folder = tmp_path / "kangaroo_like_2legs"
+    shutil.copytree(ZOO / "kangaroo_like_2legs", folder)
+    urdf = (folder / "robot.urdf").read_text()
+    names = re.findall(r'<joint name="([^"]*spherical[^"]*)" type="revolute"', urdf)
+    spec = yaml.safe_load((folder / "robot.yaml").read_text())
+    spec.update(joint_name=names, joint_type=["SPHERICAL"] * len(names))
+    (folder / "robot.yaml").write_text(yaml.safe_dump(spec))
+    chain = ClosedChain.load(folder)
+    assert len(names) == 26
+    assert np.abs(chain.closure_residual(chain.q_reference)).max() <= 1e-10
+    assert (chain.mobility, chain.n_actuated) == (40, 12)
