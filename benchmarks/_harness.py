@@ -28,9 +28,15 @@ def median_us(fn: Callable[[], object], number: int, repeat: int) -> float:
     return float(np.median(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6)
 
 
-def stats_us(fn: Callable[[], object], number: int, repeat: int) -> dict:
-    """Median and minimum time per call [µs] over ``repeat`` runs of ``number`` calls."""
-    runs = np.array(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6
+def stats_us(
+    fn: Callable[[], object],
+    number: int,
+    repeat: int,
+    timer: Callable[[], float] = timeit.default_timer,
+) -> dict:
+    """Median and minimum time per call [µs] over ``repeat`` runs of ``number`` calls
+    (``timer``: the wall clock, or e.g. ``time.process_time`` for the process's CPU time)."""
+    runs = np.array(timeit.repeat(fn, number=number, repeat=repeat, timer=timer)) / number * 1e6
     return {"median_us": float(np.median(runs)), "min_us": float(runs.min()), "repeats": repeat}
 
 

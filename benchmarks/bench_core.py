@@ -2,11 +2,16 @@
 
 Usage: ``python benchmarks/bench_core.py [--json PATH] [--quick]``
 
-Measures (medians and minima of repeated runs, one process, this machine):
+Measures (medians and minima of repeated runs, one process, this machine; the calls are
+timed in the process's CPU time, ``CLOCK``: on the shared 2-core machine a call's wall
+time is mostly its wait for a core; ``simulate()`` records its wall time beside it):
 
 * closed-loop inverse dynamics, (q, v, a) -> actuator, closure and root forces,
   one call from Python, against one ``pin.rnea`` call on the same model
-  (goal <= 5x), and batched over N states per state (goal <= 3x);
+  (goal <= 5x), and batched over N states per state against Pinocchio's own batched
+  RNEA (``pin.rneaInParallel`` on one thread, a ``ModelPool`` of one: its native loop
+  over the batch, no Python per state) (goal <= 3x; the ratio to one ``pin.rnea`` call
+  is kept beside it);
 * ``Robot.actuator_forces(..., "pinocchio_lumped")`` end to end (tool and base
   motion in, forces out), compiled against the Python path, single and batched;
 * ``simulate()`` at the CLI's defaults (1 ms plant step) and at the library's
@@ -27,6 +32,9 @@ from itd_pin.compiled import CompiledClosedLoop
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_harness.py
 from _harness import finish, load_average, parser, provenance, stats_us
+
+CLOCK = time.process_time
+"""The clock of every timing here (the process's CPU time, all its threads)."""
 
 
 def _states(robot: Robot, strut_model: str, n: int, seed: int = 12):
@@ -96,7 +104,8 @@ def _plant_step_cost(robot: Robot, repeat: int) -> dict:
             assert status == 0 and done == n
 
         out[method] = {
-            k: (x / n if k != "repeats" else x) for k, x in stats_us(steps, 1, repeat).items()
+            k: (x / n if k != "repeats" else x)
+            for k, x in stats_us(steps, 1, repeat, CLOCK).items()
         }
     return out
 
@@ -111,15 +120,16 @@ def simulate_doc_rows(res: dict) -> list[str]:
         return "met" if r["faster_than_real_time"] >= r["goal"] else "not met"
 
     def fastest(r):
-        return r["simulated_s"] / r["wall_min_s"]
+        return r["simulated_s"] / r["cpu_min_s"]
 
     return [
         f"| `simulate()` CLI defaults ≥ 10× real time | {d['faster_than_real_time']:.1f}× "
-        f"({d['simulated_s']:g} s in {d['wall_median_s']:.3f} s; {fastest(d):.1f}× from the "
-        f"fastest of {d['repeats']} runs; `--integrator rk3`: "
-        f"{r3['faster_than_real_time']:.1f}×) | {verdict(d)} |",
+        f"({d['simulated_s']:g} s in {d['cpu_median_s']:.3f} s of CPU; {fastest(d):.1f}× from "
+        f"the fastest of {d['repeats']} runs; wall {d['faster_than_real_time_wall']:.1f}×; "
+        f"`--integrator rk3`: {r3['faster_than_real_time']:.1f}×) | {verdict(d)} |",
         f"| `simulate()` 0.1 ms plant step ≥ 2× real time | {p['faster_than_real_time']:.2f}× "
-        f"({p['simulated_s']:g} s in {p['wall_median_s']:.3f} s) | {verdict(p)} |",
+        f"({p['simulated_s']:g} s in {p['cpu_median_s']:.3f} s of CPU; wall "
+        f"{p['faster_than_real_time_wall']:.2f}×) | {verdict(p)} |",
     ]
 
 
@@ -137,26 +147,42 @@ def run(quick: bool = False) -> dict:
         core = CompiledClosedLoop.from_closed_loop_model(clm)
         pairs, (qs, vs, as_) = _states(robot, strut_model, n_batch)
         q, v, a = qs[0], vs[0], as_[0]
-        rnea = stats_us(lambda: pin.rnea(model, data, q, v, a), 2000, repeat)  # noqa: B023
+        rnea = stats_us(lambda: pin.rnea(model, data, q, v, a), 2000, repeat, CLOCK)  # noqa: B023
         single = stats_us(
             lambda: core.inverse_dynamics(q, v, a, idx.slider_v, root),  # noqa: B023
             2000,
             repeat,
+            CLOCK,
         )
         batch = stats_us(
             lambda: core.inverse_dynamics_batch(qs, vs, as_, idx.slider_v, root),  # noqa: B023
             1,
             repeat,
+            CLOCK,
         )
         batch = {k: (x / n_batch if k != "repeats" else x) for k, x in batch.items()}
+        pool = pin.ModelPool(model, 1)
+        taus = np.zeros((model.nv, n_batch), order="F")
+        q_cols, v_cols, a_cols = qs.T, vs.T, as_.T  # (nq, N), (nv, N): Pinocchio's layout
+        rnea_batch = stats_us(
+            lambda: pin.rneaInParallel(1, pool, q_cols, v_cols, a_cols, taus),  # noqa: B023
+            1,
+            repeat,
+            CLOCK,
+        )
+        rnea_batch = {k: (x / n_batch if k != "repeats" else x) for k, x in rnea_batch.items()}
+        if not np.allclose(taus[:, 0], pin.rnea(model, data, q, v, a), rtol=0, atol=1e-9):
+            raise RuntimeError("the batched RNEA disagrees with pin.rnea")
         out["inverse_dynamics"][strut_model] = {
             "nv": model.nv,
             "rnea": rnea,
             "compiled_single": single,
             "compiled_batched_per_state": batch,
+            "rnea_batched_per_state": rnea_batch,
             "batch_size": n_batch,
             "ratio_single_to_rnea": single["median_us"] / rnea["median_us"],
             "ratio_batched_to_rnea": batch["median_us"] / rnea["median_us"],
+            "ratio_batched_to_rnea_batched": batch["median_us"] / rnea_batch["median_us"],
             "goal_single": 5.0,
             "goal_batched": 3.0,
         }
@@ -169,11 +195,13 @@ def run(quick: bool = False) -> dict:
                 lambda b=backend, p=pairs[0], m=name: robot.actuator_forces(*p, m, backend=b),
                 number,
                 repeat,
+                CLOCK,
             )
             stats = stats_us(
                 lambda b=backend, t=tool, s=base, m=name: robot.actuator_forces(t, s, m, backend=b),
                 1,
                 3,
+                CLOCK,
             )
             row[f"{backend}_batched_per_state"] = {
                 k: (x / n_batch if k != "repeats" else x) for k, x in stats.items()
@@ -191,18 +219,22 @@ def run(quick: bool = False) -> dict:
         ("plant_step_0.1ms", ["simulate", "--duration", "0.5", "--plant-step", "1e-4"], 0.5, 2.0),
         ("cli_rk3", ["simulate", "--duration", "2", "--integrator", "rk3"], 2.0, None),
     ):
-        walls = []
+        walls, cpus = [], []
         for _ in range(3 if quick else 5):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), CLOCK()
             cli_main(argv)
             walls.append(time.perf_counter() - t0)
+            cpus.append(CLOCK() - c0)
         out["simulate"][label] = {
             "argv": argv,
             "repeats": len(walls),
             "simulated_s": sim_s,
+            "cpu_median_s": float(np.median(cpus)),
+            "cpu_min_s": float(np.min(cpus)),
             "wall_median_s": float(np.median(walls)),
             "wall_min_s": float(np.min(walls)),
-            "faster_than_real_time": sim_s / float(np.median(walls)),
+            "faster_than_real_time": sim_s / float(np.median(cpus)),
+            "faster_than_real_time_wall": sim_s / float(np.median(walls)),
             "goal": goal,
         }
     out["simulate"]["integrator_error"] = _integrator_error(robot)
@@ -231,9 +263,11 @@ def main(argv: list[str] | None = None) -> int:
             f"compiled single {r['compiled_single']['median_us']:.2f} us "
             f"({r['ratio_single_to_rnea']:.2f}x rnea, goal <= 5: "
             f"{'met' if r['ratio_single_to_rnea'] <= 5 else 'NOT met'}), batched "
-            f"{r['compiled_batched_per_state']['median_us']:.2f} us/state "
-            f"({r['ratio_batched_to_rnea']:.2f}x, goal <= 3: "
-            f"{'met' if r['ratio_batched_to_rnea'] <= 3 else 'NOT met'})"
+            f"{r['compiled_batched_per_state']['median_us']:.2f} us/state against batched rnea "
+            f"{r['rnea_batched_per_state']['median_us']:.2f} us/state "
+            f"({r['ratio_batched_to_rnea_batched']:.2f}x, goal <= 3: "
+            f"{'met' if r['ratio_batched_to_rnea_batched'] <= 3 else 'NOT met'}; "
+            f"{r['ratio_batched_to_rnea']:.2f}x one rnea call)"
         )
     for sm, r in res["actuator_forces"].items():
         print(
@@ -249,8 +283,9 @@ def main(argv: list[str] | None = None) -> int:
         goal, fast = r["goal"], r["faster_than_real_time"]
         ok = "" if goal is None else f" (goal >= {goal:g}: {'met' if fast >= goal else 'NOT met'})"
         print(
-            f"simulate ({label}): {r['simulated_s']:g} s in {r['wall_median_s']:.3f} s "
-            f"(min {r['wall_min_s']:.3f}): {r['faster_than_real_time']:.1f}x real time{ok}"
+            f"simulate ({label}): {r['simulated_s']:g} s in {r['cpu_median_s']:.3f} s of CPU "
+            f"(min {r['cpu_min_s']:.3f}; wall {r['wall_median_s']:.3f}): "
+            f"{r['faster_than_real_time']:.1f}x real time{ok}"
         )
     for method, r in res["simulate"]["plant_step_us"].items():
         print(f"plant step alone ({method}, 1 ms): {r['median_us']:.1f} us (min {r['min_us']:.1f})")

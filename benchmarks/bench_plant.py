@@ -12,12 +12,20 @@ a ladder of settings is timed: ours over the Runge–Kutta scheme (RK4, Kutta's
 RK3), the step and the projection tolerance; MuJoCo over its step (the
 divisors of the 1 ms force hold), the loop closures' solref (0.5 to 2 steps)
 and its integrator (RK4; Euler and implicitfast, first order, for the
-record). The comparison picks, per accuracy level, the cheapest run whose
-tool-position and closure errors are within it, so that the cost ratio
-compares equal accuracy. Goals (issue 12): our wall time per simulated second
-<= 0.5x MuJoCo's at 1e-9 m and <= 1.0x at 1e-8 m. The forces change every
-1 ms (the controller's hold), so neither plant can take a larger step than
-1 ms here.
+record). MuJoCo runs in its native loop: ``mujoco.rollout`` with the forces
+precomputed (``MujocoPlant.rollout``, one row per step), the cost that is
+compared; ``MujocoPlant.run`` with ``ctrl`` set once per 1 ms hold and
+``mj_step(nstep)`` between (``cpu_per_sim_s_nstep``) and the old per-step
+harness (a Python force call and ``mj_step`` at every step,
+``cpu_per_sim_s_per_step``) are timed beside it. MuJoCo's error is reported
+against our reference and against its own converged run (RK4 at 12.5 us,
+solref 0.7 steps: ``error_vs_mujoco_converged_m``). The comparison picks, per
+accuracy level, the cheapest run whose tool-position and closure errors are
+within it, so that the cost ratio compares equal accuracy. Goals (issue 12):
+our CPU time per simulated second (``CLOCK``: process time; the wall
+time of the levels' runs is recorded beside it) <= 0.5x MuJoCo's at 1e-9 m
+and <= 1.0x at 1e-8 m. The forces change every 1 ms (the controller's hold),
+so neither plant can take a larger step than 1 ms here.
 """
 
 from __future__ import annotations
@@ -59,6 +67,16 @@ MUJOCO_FIRST_ORDER = (
 """MuJoCo's first-order integrators, timed for the record (solref 2 steps; at 1 step both
 blow up on this model)."""
 REPEATS = 5
+CLOCK = time.process_time
+"""What is timed: the process's CPU time (every thread of it). On the shared development
+machine (2 cores, several agents) a run's wall time is mostly its wait for a core; the
+accuracy levels also record the wall time of their interleaved runs (``ratio_wall``)."""
+INTERLEAVED_REPEATS = 11
+"""Repeats of the two runs each accuracy level picks, timed alternately (ours, MuJoCo, ours,
+…) so that both see the same load on a shared machine: the levels' figures."""
+MUJOCO_CONVERGED = (1.25e-5, 0.7)
+"""MuJoCo's own converged run: RK4 at this step [s], solref this many steps (the ladder's
+most accurate factor)."""
 
 
 def _setup(robot: Robot):
@@ -92,15 +110,15 @@ def run(quick: bool = False) -> dict:
     base_pose, tool0, forces = _setup(robot)
     base = motion.StaticPose(base_pose)
 
-    def timed(plant: RunnablePlant, step, repeats, span, q0, v0):
+    def timed(plant: RunnablePlant, step, repeats, span, q0, v0, **options):
         """Either plant's run through the run protocol (every 10 ms recorded): the record
         and the wall time of each repeat."""
         every = max(1, round(0.01 / step))
         walls = []
         for _ in range(repeats):
-            t0 = time.perf_counter()
-            res = plant.run(base, forces, span, q0, v0, record_every=every)
-            walls.append(time.perf_counter() - t0)
+            t0 = CLOCK()
+            res = plant.run(base, forces, span, q0, v0, record_every=every, **options)
+            walls.append(CLOCK() - t0)
         return res, walls
 
     def ours(step, repeats=1, backend="compiled", span=duration, method="rk4", tol=1e-12):
@@ -122,12 +140,12 @@ def run(quick: bool = False) -> dict:
         walls = []
         for _ in range(repeats):
             q, v = q_start, v_start
-            t0 = time.perf_counter()
+            t0 = CLOCK()
             for k in range(n):
                 sub = [g[2 * k : 2 * k + 3] for g in grid]
                 qs, vs, _, status, _, _ = core.steps(q, v, forces(k * step), *sub)
                 q, v = qs[-1], vs[-1]
-            walls.append(time.perf_counter() - t0)
+            walls.append(CLOCK() - t0)
             assert status == 0
         return float(np.median(walls)) / duration, float(np.min(walls)) / duration
 
@@ -147,11 +165,12 @@ def run(quick: bool = False) -> dict:
         "python_backend_span_s": py_span,
     }
 
-    def error(pos, times):
+    def error(pos, times, against=(ref_pos, ref_t)):
         # compare at the reference's recorded instants (both record every 10 ms)
-        common = np.intersect1d(np.round(times, 9), np.round(ref_t, 9))
+        other_pos, other_t = against
+        common = np.intersect1d(np.round(times, 9), np.round(other_t, 9))
         a = pos[np.isin(np.round(times, 9), common)]
-        b = ref_pos[np.isin(np.round(ref_t, 9), common)]
+        b = other_pos[np.isin(np.round(other_t, 9), common)]
         return float(np.abs(a - b).max())
 
     rows = {"pinocchio": [], "mujoco": []}
@@ -164,26 +183,59 @@ def run(quick: bool = False) -> dict:
                         "method": method,
                         "step_s": step,
                         "projection_tol_m": tol,
-                        "wall_per_sim_s": float(np.median(walls)) / duration,
-                        "wall_per_sim_s_min": float(np.min(walls)) / duration,
+                        "cpu_per_sim_s": float(np.median(walls)) / duration,
+                        "cpu_per_sim_s_min": float(np.min(walls)) / duration,
                         "closure_residual_m": closure,
                         "error_vs_reference_m": error(pos, times),
                     }
                 )
     import mujoco
 
-    settings = [("RK4", step, f) for step in MUJOCO_STEPS_S for f in SOLREF_FACTORS]
-    settings += [(name, step, f) for name, step in MUJOCO_FIRST_ORDER for f in (2.0,)]
-    for integrator, step, factor in settings:
+    def mujoco_plant(integrator, step, factor):
         mj = MujocoPlant(
             robot.chain(), root_in_world=base_pose, timestep=step, solref=(factor * step, 1.0)
         )
         mj.model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
+        return mj
+
+    def native(mj, step, repeats, span=duration):
+        """MuJoCo's native open loop: mujoco.rollout on the forces precomputed per step (not
+        timed), recorded every 10 ms as ours is; the record and the wall time of each repeat."""
+        n, every = round(span / step), max(1, round(0.01 / step))
+        table = np.array([forces(k * step) for k in range(n)])
+        walls = []
+        for _ in range(repeats):
+            mj.set_state(q0, v0)
+            t0 = CLOCK()
+            res = mj.rollout(table, record_every=every)
+            walls.append(CLOCK() - t0)
+        return res, walls
+
+    mj_step, mj_factor = MUJOCO_CONVERGED
+    converged, _ = native(mujoco_plant("RK4", mj_step, mj_factor), mj_step, 1)
+    converged_pos = (converged.tool_in_world[:, :3, 3], converged.time)
+    half, _ = native(mujoco_plant("RK4", 2 * mj_step, mj_factor), 2 * mj_step, 1)
+    reference_check["mujoco_converged"] = (
+        f"MuJoCo RK4, step {mj_step:g} s, solref {mj_factor:g} steps"
+    )
+    reference_check["mujoco_converged_vs_ours_m"] = error(*converged_pos)
+    reference_check["mujoco_converged_vs_double_step_m"] = error(
+        half.tool_in_world[:, :3, 3], half.time, converged_pos
+    )
+
+    settings = [("RK4", step, f) for step in MUJOCO_STEPS_S for f in SOLREF_FACTORS]
+    settings += [(name, step, f) for name, step in MUJOCO_FIRST_ORDER for f in (2.0,)]
+    for integrator, step, factor in settings:
+        mj = mujoco_plant(integrator, step, factor)
         try:  # MuJoCo's plant raises when its state blows up (unstable settings)
-            out, walls = timed(mj, step, REPEATS, duration, q0, v0)
+            out, walls = native(mj, step, REPEATS)
+            _, walls_nstep = timed(mj, step, REPEATS, duration, q0, v0, hold=FORCE_SAMPLE_S)
+            _, walls_per_step = timed(mj, step, REPEATS, duration, q0, v0)
             stable = True
         except ItdError:
             stable, walls = False, [float("inf")]
+            walls_nstep = walls_per_step = walls
+        pos = out.tool_in_world[:, :3, 3] if stable else None
         rows["mujoco"].append(
             {
                 "integrator": integrator,
@@ -191,10 +243,13 @@ def run(quick: bool = False) -> dict:
                 "solref_s": factor * step,
                 "solref_factor": factor,
                 "stable": stable,
-                "wall_per_sim_s": float(np.median(walls)) / duration,
-                "wall_per_sim_s_min": float(np.min(walls)) / duration,
+                "cpu_per_sim_s": float(np.median(walls)) / duration,
+                "cpu_per_sim_s_min": float(np.min(walls)) / duration,
+                "cpu_per_sim_s_nstep": float(np.median(walls_nstep)) / duration,
+                "cpu_per_sim_s_per_step": float(np.median(walls_per_step)) / duration,
                 "closure_residual_m": float(out.closure_residual.max()) if stable else float("inf"),
-                "error_vs_reference_m": error(out.tool_in_world[:, :3, 3], out.time)
+                "error_vs_reference_m": error(pos, out.time) if stable else float("inf"),
+                "error_vs_mujoco_converged_m": error(pos, out.time, converged_pos)
                 if stable
                 else float("inf"),
             }
@@ -208,8 +263,27 @@ def run(quick: bool = False) -> dict:
             if r["error_vs_reference_m"] <= target and r["closure_residual_m"] <= target
         ]
         if ok:
-            return min(ok, key=lambda r: r["wall_per_sim_s"])
+            return min(ok, key=lambda r: r["cpu_per_sim_s"])
         return min(candidates, key=lambda r: r["error_vs_reference_m"])
+
+    def interleaved(p, m, repeats=INTERLEAVED_REPEATS):
+        """The two picked runs (ours: ``Plant.run``; MuJoCo: ``rollout``) timed alternately,
+        one repeat each in turn: [s per simulated s] of each repeat, ours and MuJoCo's, CPU
+        then wall."""
+        config = PlantConfig(
+            step=p["step_s"], method=p["method"], projection_tol=p["projection_tol_m"]
+        )
+        plant = Plant(robot, config)
+        mj = mujoco_plant(m["integrator"], m["step_s"], m["solref_factor"])
+        ours_w, mj_w, ours_wall, mj_wall = [], [], [], []
+        for _ in range(repeats):
+            w0 = time.perf_counter()
+            ours_w += timed(plant, p["step_s"], 1, duration, q0, v0)[1]
+            w1 = time.perf_counter()
+            mj_w += native(mj, m["step_s"], 1)[1]
+            ours_wall.append(w1 - w0)
+            mj_wall.append(time.perf_counter() - w1)
+        return [np.array(x) / duration for x in (ours_w, mj_w, ours_wall, mj_wall)]
 
     best = {name: pick(r) for name, r in rows.items()}
     by_accuracy = {}
@@ -227,38 +301,45 @@ def run(quick: bool = False) -> dict:
             "mujoco_integrator": m["integrator"],
             "mujoco_step_s": m["step_s"],
             "mujoco_solref_s": m["solref_s"],
-            "ratio_wall_per_sim_s": p["wall_per_sim_s"] / m["wall_per_sim_s"],
+            "ratio_cpu_per_sim_s": p["cpu_per_sim_s"] / m["cpu_per_sim_s"],
             "both_reach_target": reached,
         }
         if target in ACCURACY_LEVELS_M:
             floor, floor_min = core_only(p["method"], p["step_s"], p["projection_tol_m"])
+            ours_w, mj_w, ours_wall, mj_wall = interleaved(p, m)
             levels.append(
                 {
                     "target_m": target,
-                    "ours_s_per_sim_s": p["wall_per_sim_s"],
-                    "ours_s_per_sim_s_min": p["wall_per_sim_s_min"],
+                    "timing": f"interleaved, {INTERLEAVED_REPEATS} repeats each",
+                    "ours_s_per_sim_s": float(np.median(ours_w)),
+                    "ours_s_per_sim_s_min": float(np.min(ours_w)),
                     "ours_step_s": p["step_s"],
                     "ours_method": p["method"],
                     "ours_projection_tol_m": p["projection_tol_m"],
-                    "mujoco_s_per_sim_s": m["wall_per_sim_s"],
-                    "mujoco_s_per_sim_s_min": m["wall_per_sim_s_min"],
+                    "mujoco_s_per_sim_s": float(np.median(mj_w)),
+                    "mujoco_s_per_sim_s_min": float(np.min(mj_w)),
                     "mujoco_step_s": m["step_s"],
                     "mujoco_solref_s": m["solref_s"],
                     "mujoco_integrator": m["integrator"],
-                    "ratio": p["wall_per_sim_s"] / m["wall_per_sim_s"],
-                    "ratio_of_minima": p["wall_per_sim_s_min"] / m["wall_per_sim_s_min"],
+                    "ratio": float(np.median(ours_w) / np.median(mj_w)),
+                    "ratio_of_minima": float(np.min(ours_w) / np.min(mj_w)),
+                    "ours_wall_s_per_sim_s": float(np.median(ours_wall)),
+                    "mujoco_wall_s_per_sim_s": float(np.median(mj_wall)),
+                    "ratio_wall": float(np.median(ours_wall) / np.median(mj_wall)),
+                    "ratio_in_ladder": p["cpu_per_sim_s"] / m["cpu_per_sim_s"],
+                    "mujoco_s_per_sim_s_nstep": m["cpu_per_sim_s_nstep"],
+                    "ratio_nstep_in_ladder": p["cpu_per_sim_s"] / m["cpu_per_sim_s_nstep"],
                     "ratio_goal": 0.5 if target == 1e-9 else 1.0,
                     "both_reach_target": reached,
                     "ours_core_only_s_per_sim_s": floor,
                     "ours_core_only_s_per_sim_s_min": floor_min,
-                    "ratio_core_only": floor / m["wall_per_sim_s"],
+                    "ratio_core_only": floor / float(np.median(mj_w)),
                 }
             )
     return {
         "pinocchio": best["pinocchio"],
         "mujoco": best["mujoco"],
-        "ratio_wall_per_sim_s": best["pinocchio"]["wall_per_sim_s"]
-        / best["mujoco"]["wall_per_sim_s"],
+        "ratio_cpu_per_sim_s": best["pinocchio"]["cpu_per_sim_s"] / best["mujoco"]["cpu_per_sim_s"],
         "accuracy_levels": levels,
         "reference_check": reference_check,
         "repeats": REPEATS,
@@ -277,12 +358,18 @@ def run(quick: bool = False) -> dict:
             "up); the "
             "cheapest run within each accuracy level is chosen; solimp=(0.9999, 0.9999, "
             "0.001, 0.5, 2), Newton solver, tolerance 1e-14 (1e-10 measured no cheaper), "
-            "contacts off; forces via motor ctrl from Python",
+            "contacts off; forces via motor ctrl: mujoco.rollout on forces precomputed per "
+            "step (the timing compared), beside MujocoPlant.run with ctrl once per 1 ms hold "
+            "and mj_step(nstep) (cpu_per_sim_s_nstep) and the per-step Python harness "
+            "(cpu_per_sim_s_per_step); MuJoCo's error also against its own converged run "
+            f"(RK4 at {MUJOCO_CONVERGED[0]:g} s, solref {MUJOCO_CONVERGED[1]:g} steps)",
             "pinocchio": "compiled core (itd_pin._core): Runge-Kutta-Munthe-Kaas "
             f"{OURS_METHODS} at steps {OURS_STEPS_S} s, projection onto the closures "
             f"after every step whose gap exceeds tol in {OURS_PROJECTION_TOLS_M} m; "
             "Plant.simulate with a Python force callback per step",
-            "timing": f"median (and minimum) of {REPEATS} repeats, one process",
+            "timing": "process CPU time (time.process_time) per simulated second: median (and "
+            f"minimum) of {REPEATS} repeats, one process; the accuracy "
+            f"levels' two runs re-timed alternately, {INTERLEAVED_REPEATS} repeats each",
         },
         **provenance(load_before, mujoco=__import__("mujoco").__version__),
     }
@@ -297,7 +384,7 @@ def doc_tables(res: dict) -> str:
         return f"{x:.2g}" if np.isfinite(x) else "unstable"
 
     lines = [
-        "| accuracy | ours | MuJoCo | ratio (medians; minima) | goal | core alone |",
+        "| accuracy | ours | MuJoCo | ratio (medians; minima; wall) | goal | core alone |",
         "|---|---|---|---|---|---|",
     ]
     for lv in res["accuracy_levels"]:
@@ -307,19 +394,21 @@ def doc_tables(res: dict) -> str:
             f"{lv['ours_step_s'] * 1e3:g} ms, tol {lv['ours_projection_tol_m']:g} m) | "
             f"{lv['mujoco_s_per_sim_s']:.3f} s/s ({lv['mujoco_integrator']}, "
             f"{lv['mujoco_step_s'] * 1e3:.3g} ms, solref {lv['mujoco_solref_s'] * 1e3:.3g} ms) | "
-            f"{lv['ratio']:.2f}; {lv['ratio_of_minima']:.2f} | ≤ {lv['ratio_goal']:g}: "
+            f"{lv['ratio']:.2f}; {lv['ratio_of_minima']:.2f}; {lv['ratio_wall']:.2f} | "
+            f"≤ {lv['ratio_goal']:g}: "
             f"{'met' if met else 'not met'} | {lv['ours_core_only_s_per_sim_s']:.3f} s/s, "
             f"{lv['ratio_core_only']:.2f} |"
         )
     lines += [
         "",
-        "| plant | step | wall per simulated s | tool error vs reference | closure gap |",
-        "|---|---|---|---|---|",
+        "| plant | step | CPU per simulated s | tool error vs reference | vs MuJoCo converged "
+        "| closure gap |",
+        "|---|---|---|---|---|---|",
     ]
     for r in res["ladder"]["pinocchio"]:
         lines.append(
             f"| ours, {r['method']}, tol {r['projection_tol_m']:g} m | {r['step_s'] * 1e3:g} ms | "
-            f"{r['wall_per_sim_s']:.3f} s | {g(r['error_vs_reference_m'])} m | "
+            f"{r['cpu_per_sim_s']:.3f} s | {g(r['error_vs_reference_m'])} m | — | "
             f"{g(r['closure_residual_m'])} m |"
         )
     steps = sorted({r["step_s"] for r in res["ladder"]["mujoco"]}, reverse=True)
@@ -335,13 +424,20 @@ def doc_tables(res: dict) -> str:
             r = min(runs, key=lambda r: max(r["error_vs_reference_m"], r["closure_residual_m"]))
             lines.append(
                 f"| MuJoCo, {name}, solref {r['solref_s'] * 1e3:.3g} ms | {step * 1e3:.3g} ms | "
-                f"{r['wall_per_sim_s']:.3f} s | {g(r['error_vs_reference_m'])} m | "
-                f"{g(r['closure_residual_m'])} m |"
+                f"{r['cpu_per_sim_s']:.3f} s (nstep {r['cpu_per_sim_s_nstep']:.3f}, per "
+                f"step {r['cpu_per_sim_s_per_step']:.3f}) | {g(r['error_vs_reference_m'])} m | "
+                f"{g(r['error_vs_mujoco_converged_m'])} m | {g(r['closure_residual_m'])} m |"
             )
     fine = res["by_accuracy_m"]["1e-10"]
+    rc = res["reference_check"]
     lines += [
         "",
-        f"At 1e-10 m: ratio {fine['ratio_wall_per_sim_s']:.2f} (ours {fine['pinocchio_method']} "
+        f"MuJoCo's converged run ({rc['mujoco_converged']}): "
+        f"{rc['mujoco_converged_vs_ours_m']:.2g} m from our reference (the two models' "
+        f"difference), {rc['mujoco_converged_vs_double_step_m']:.2g} m from the same at twice "
+        "its step.",
+        "",
+        f"At 1e-10 m: ratio {fine['ratio_cpu_per_sim_s']:.2f} (ours {fine['pinocchio_method']} "
         f"at {fine['pinocchio_step_s'] * 1e3:g} ms, MuJoCo {fine['mujoco_integrator']} at "
         f"{fine['mujoco_step_s'] * 1e3:.3g} ms"
         + ("" if fine["both_reach_target"] else "; not both reach it")
@@ -377,9 +473,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name}:")
         for r in res["ladder"][name]:
             print(
-                f"  {_label(r)}: {r['wall_per_sim_s']:7.3f} s per simulated s "
-                f"(min {r['wall_per_sim_s_min']:.3f}), error {r['error_vs_reference_m']:.2e} m, "
+                f"  {_label(r)}: {r['cpu_per_sim_s']:7.3f} s per simulated s "
+                f"(min {r['cpu_per_sim_s_min']:.3f}), error {r['error_vs_reference_m']:.2e} m, "
                 f"closure {r['closure_residual_m']:.1e} m"
+                + (
+                    f", vs MuJoCo converged {r['error_vs_mujoco_converged_m']:.2e} m, nstep "
+                    f"{r['cpu_per_sim_s_nstep']:.3f}, per step {r['cpu_per_sim_s_per_step']:.3f}"
+                    if name == "mujoco"
+                    else ""
+                )
             )
     for lv in res["accuracy_levels"]:
         met = "met" if lv["both_reach_target"] and lv["ratio"] <= lv["ratio_goal"] else "NOT met"
@@ -401,12 +503,12 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"at <= {ACCURACY_TARGET_M:g} m: pinocchio {p['method']} step {p['step_s']:g} s, "
         f"mujoco step {m['step_s']:g} s; "
-        f"cost ratio pinocchio/mujoco = {res['ratio_wall_per_sim_s']:.2f} (goal <= "
+        f"cost ratio pinocchio/mujoco = {res['ratio_cpu_per_sim_s']:.2f} (goal <= "
         f"{0.5 if ACCURACY_TARGET_M == 1e-9 else 1.0})"
     )
     for target, r in res["by_accuracy_m"].items():
         note = "" if r["both_reach_target"] else " (not both reached: best of each ladder)"
-        print(f"  accuracy {target} m: ratio {r['ratio_wall_per_sim_s']:.2f}{note}")
+        print(f"  accuracy {target} m: ratio {r['ratio_cpu_per_sim_s']:.2f}{note}")
     finish(res, args.json)
     return 0
 

@@ -31,6 +31,15 @@ MuJoCo computes itself). The tree's mass matrix, velocity terms, loop
 closures and integration stay MuJoCo's; the root coupling is Pinocchio's RNEA
 (a formulation in relative coordinates, not the prescribed-acceleration
 constraint of our plant).
+
+**Stepping.** MuJoCo steps natively: :meth:`MujocoPlant.simulate` sets ``ctrl`` once per
+force hold (``hold``: the forces' zero-order hold, e.g. the controller's 1 ms; a constant
+force once per run) and advances with ``mj_step(m, d, nstep=k)`` between holds and records,
+so that no Python runs between MuJoCo's steps (except the prescribed root's callback).
+Without ``hold`` the force function is asked at every step, as before: for forces held
+over ``hold`` the two give the same state bit for bit (tests/simulation/test_mujoco.py).
+:meth:`MujocoPlant.rollout` runs precomputed forces (one row per step) through
+``mujoco.rollout``, MuJoCo's own open-loop loop (benchmarks/bench_plant.py times it).
 """
 
 from __future__ import annotations
@@ -189,7 +198,9 @@ class MujocoPlant:
 
     def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
         """Set MuJoCo's state from a Pinocchio ``(q, v)`` of the chain at t = 0 (the root's
-        coordinates are ignored: the root is held, or moves along ``root_motion``)."""
+        coordinates are ignored: the root is held, or moves along ``root_motion``); the
+        constraint solver's warm start is cleared, so that a run from here is the same
+        whatever ran before."""
         q = as_float_array(q, "q", (self.chain.nq,))
         v = as_float_array(v, "v", (self.chain.nv,))
         d = self.data
@@ -210,6 +221,7 @@ class MujocoPlant:
             d.qvel[dof : dof + 3] = world.rotation @ nu[:3]
             d.qvel[dof + 3 : dof + 6] = nu[3:]
         d.time = 0.0
+        d.qacc_warmstart[:] = 0.0  # the solver's warm start: a run does not depend on the last
         self._mj.mj_forward(self.model, d)
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
@@ -274,6 +286,7 @@ class MujocoPlant:
         q0: np.ndarray,
         v0: np.ndarray,
         record_every: int = 1,
+        hold: float | None = None,
     ) -> MujocoRun:
         """:meth:`set_state` ``(q0, v0)``, then :meth:`simulate` (the run of
         :class:`~itd_pin.simulation.protocol.RunnablePlant`).
@@ -286,6 +299,7 @@ class MujocoPlant:
             duration: [s] simulated time.
             q0, v0: the initial state (Pinocchio's, of the chain).
             record_every: keep every k-th step (and the last).
+            hold: [s] the forces' zero-order hold (see :meth:`simulate`).
 
         Raises:
             InvalidInputError: a base motion this plant does not follow (MuJoCo's model is
@@ -295,7 +309,7 @@ class MujocoPlant:
         """
         self._check_base_motion(base_motion)
         self.set_state(q0, v0)
-        return self.simulate(forces, duration, record_every)
+        return self.simulate(forces, duration, record_every, hold)
 
     def _check_base_motion(self, base_motion) -> None:
         """Refuse a base motion other than the one the MuJoCo model follows."""
@@ -326,12 +340,22 @@ class MujocoPlant:
         forces: Callable[[float], np.ndarray] | np.ndarray,
         duration: float,
         record_every: int = 1,
+        hold: float | None = None,
     ) -> MujocoRun:
         """Run with actuator ``forces`` (``f(t) -> (n_a,)`` [N or N m], held over each step,
         or a constant) for ``duration`` [s] from the state last set.
 
+        Args:
+            forces: the force function or a constant vector.
+            duration: [s] simulated time.
+            record_every: keep every k-th step (and the last).
+            hold: [s] the forces' zero-order hold, a multiple of the step: ``ctrl`` is set
+                once per hold, from ``forces(t)`` at the hold's start ``t = j · hold``, and
+                MuJoCo steps natively in between (``mj_step`` with ``nstep``). ``None``: the
+                force function is asked at every step (a constant: once per run).
+
         Raises:
-            InvalidInputError: Bad duration, ``record_every`` or force vector.
+            InvalidInputError: Bad duration, ``record_every``, ``hold`` or force vector.
             ItdError: MuJoCo's state blew up (non-finite, or reset by MuJoCo's bad-acceleration
                 check): unstable settings.
         """
@@ -342,11 +366,13 @@ class MujocoPlant:
             raise InvalidInputError("record_every", f"must be an integer >= 1, got {record_every}")
         h = self.model.opt.timestep
         n = round(duration / h)
+        steps_per_hold = 1 if hold is None else self._hold_steps(hold, h)
         if callable(forces):
             as_float_array(forces(0.0), "forces", (chain.n_actuated,))  # shape, finite
             force_fn = forces
         else:
             constant = as_float_array(forces, "forces", (chain.n_actuated,))
+            steps_per_hold = max(n, 1)  # held over the whole run
 
             def force_fn(t):
                 return constant
@@ -354,18 +380,83 @@ class MujocoPlant:
         if self.root_motion is not None:
             mj.set_mjcb_passive(self._root_forces)
         try:
-            return self._run(force_fn, n, h, record_every)
+            return self._run(force_fn, n, h, record_every, steps_per_hold)
         finally:
             if self.root_motion is not None:
                 mj.set_mjcb_passive(None)
 
-    def _run(self, force_fn, n: int, h: float, record_every: int) -> MujocoRun:
-        mj, chain = self._mj, self.chain
+    def rollout(self, forces: np.ndarray, record_every: int = 1) -> MujocoRun:
+        """Open loop through ``mujoco.rollout`` (MuJoCo's native loop) from the state last set.
+
+        Args:
+            forces: (n, n_a) [N or N m] the actuator forces, row ``k`` over step ``k`` (n
+                steps of the model's timestep).
+            record_every: keep every k-th step (and the last).
+
+        Returns:
+            The run, recorded as :meth:`simulate` records it; MuJoCo's data is left at the
+            final state.
+
+        Raises:
+            InvalidInputError: a prescribed root motion (its callback runs in Python: use
+                :meth:`simulate`), bad forces or ``record_every``.
+            ItdError: MuJoCo's state blew up (see :meth:`simulate`).
+        """
+        if self.root_motion is not None:
+            raise InvalidInputError(
+                "root_motion", "rollout runs a held or fixed root only; use simulate"
+            )
+        forces = as_float_array(forces, "forces")
+        if forces.ndim != 2 or forces.shape[1] != self.chain.n_actuated or not len(forces):
+            raise InvalidInputError(
+                "forces", f"expected (n >= 1, {self.chain.n_actuated}), got {forces.shape}"
+            )
+        if not (isinstance(record_every, int | np.integer) and record_every >= 1):
+            raise InvalidInputError("record_every", f"must be an integer >= 1, got {record_every}")
+        from mujoco import rollout as native
+
+        mj, m, d = self._mj, self.model, self.data
+        spec = mj.mjtState.mjSTATE_FULLPHYSICS
+        start = np.empty(mj.mj_stateSize(m, spec))
+        mj.mj_getState(m, d, start, spec)
+        control = np.zeros((len(forces), m.nu))
+        control[:, self._ctrl] = forces
+        states = native.rollout(m, d, start[None], control[None])[0][0]
+        n, h = len(forces), m.opt.timestep
+        rows = {"time": [], "q": [], "v": [], "tool": [], "actuator": [], "gap": []}
+        for k in [*range(0, n, record_every), n]:
+            mj.mj_setState(m, d, start if k == 0 else states[k - 1], spec)
+            q, v = self._state(d)
+            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+                raise ItdError(
+                    f"MuJoCo's state blew up by t = {k * h:.6g} s (step {h:g} s, solref "
+                    f"{self.solref}): unstable settings; a smaller step or a softer solref"
+                )
+            self._record(rows, k * h, q, v)
+        return self._as_run(rows)
+
+    @staticmethod
+    def _hold_steps(hold, h: float) -> int:
+        """The number of MuJoCo steps in a force hold of ``hold`` [s] (a multiple of ``h``)."""
+        if isinstance(hold, bool) or not isinstance(hold, int | float | np.floating):
+            raise InvalidInputError("hold", f"expected a time [s], got {hold!r}")
+        k = round(hold / h) if np.isfinite(hold) else 0
+        if k < 1 or abs(k * h - hold) > 1e-9 * hold:
+            raise InvalidInputError(
+                "hold", f"must be a multiple of the MuJoCo step {h:g} s, got {hold!r}"
+            )
+        return k
+
+    def _run(self, force_fn, n: int, h: float, record_every: int, steps_per_hold: int) -> MujocoRun:
+        """Record at every ``record_every``-th step, set ``ctrl`` at every
+        ``steps_per_hold``-th, and step natively (``nstep``) from one of those to the next."""
+        mj = self._mj
         rows = {"time": [], "q": [], "v": [], "tool": [], "actuator": [], "gap": []}
         ctrl = self.data.ctrl
         bad = self.data.warning[mj.mjtWarning.mjWARN_BADQACC]
         resets = bad.number
-        for k in range(n + 1):
+        k = 0
+        while True:
             if k % record_every == 0 or k == n:
                 q, v = self.state()
                 if bad.number != resets or not np.all(np.isfinite(q)):
@@ -373,18 +464,31 @@ class MujocoPlant:
                         f"MuJoCo's state blew up by t = {k * h:.6g} s (step {h:g} s, solref "
                         f"{self.solref}): unstable settings; a smaller step or a softer solref"
                     )
-                rows["time"].append(k * h)
-                rows["q"].append(q)
-                rows["v"].append(v)
-                if chain.tool_frame is not None:
-                    rows["tool"].append(chain.tool_pose(q))
-                rows["actuator"].append(chain.actuator_positions(q))
-                gap = chain.closure_residual(q)
-                rows["gap"].append(float(np.abs(gap).max()) if gap.size else 0.0)
+                self._record(rows, k * h, q, v)
             if k == n:
                 break
-            ctrl[self._ctrl] = force_fn(k * h)
-            mj.mj_step(self.model, self.data)
+            if k % steps_per_hold == 0:
+                ctrl[self._ctrl] = force_fn(k * h)
+            upto = min(n, (k // record_every + 1) * record_every)
+            upto = min(upto, (k // steps_per_hold + 1) * steps_per_hold)
+            mj.mj_step(self.model, self.data, upto - k)
+            k = upto
+        return self._as_run(rows)
+
+    def _record(self, rows: dict, t: float, q: np.ndarray, v: np.ndarray) -> None:
+        """Append one recorded instant: time, state, and what Pinocchio reads of it."""
+        chain = self.chain
+        rows["time"].append(t)
+        rows["q"].append(q)
+        rows["v"].append(v)
+        if chain.tool_frame is not None:
+            rows["tool"].append(chain.tool_pose(q))
+        rows["actuator"].append(chain.actuator_positions(q))
+        gap = chain.closure_residual(q)
+        rows["gap"].append(float(np.abs(gap).max()) if gap.size else 0.0)
+
+    @staticmethod
+    def _as_run(rows: dict) -> MujocoRun:
         return MujocoRun(
             time=np.array(rows["time"]),
             q=np.array(rows["q"]),

@@ -172,6 +172,43 @@ def test_both_plants_run_through_one_protocol(name, duration):
     assert np.abs(ours - theirs).max() <= tol
 
 
+def test_native_stepping_equals_the_per_step_harness():
+    """ctrl set once per 1 ms hold with MuJoCo stepping natively (mj_step's nstep), and the
+    same forces precomputed through mujoco.rollout, end where the per-step harness (the force
+    function asked at every 0.1 ms step) ends, to 1e-12, at every recorded instant: the
+    forces are a zero-order hold, so the three give MuJoCo the same ctrl at every step. The
+    ITD II on a tilted, held base, 50 ms, records every 3 steps (not a divisor of the hold)."""
+    robot = Robot()
+    rng = np.random.default_rng(3)
+    base_pose = random_rigid(rng, 0.1, 0.5)
+    static = robot.actuator_forces(
+        BodyState.at_rest(base_pose @ robot.params.tool_home_in_base), BodyState.at_rest(base_pose)
+    ).total
+    omega = 2 * np.pi * np.arange(3.0, 9.0)
+
+    def forces(t):
+        return static + 0.3 * np.sin(omega * np.floor(t / 1e-3 + 1e-9) * 1e-3)
+
+    mj = MujocoPlant(robot.chain(), root_in_world=base_pose, timestep=1e-4)
+    q0, v0 = mj.initial_state(
+        BodyState.at_rest(base_pose @ robot.params.tool_home_in_base), BodyState.at_rest(base_pose)
+    )
+    per_step = mj.run(None, forces, 0.05, q0, v0, record_every=3)
+    native = mj.run(None, forces, 0.05, q0, v0, record_every=3, hold=1e-3)
+    mj.set_state(q0, v0)
+    rolled = mj.rollout(np.array([forces(k * 1e-4) for k in range(500)]), record_every=3)
+    assert np.ptp(per_step.actuator_q, axis=0).max() > 1e-4  # [m] a real motion
+    for run in (native, rolled):
+        np.testing.assert_allclose(run.time, per_step.time, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(run.q, per_step.q, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(run.v, per_step.v, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(mj.state()[0], per_step.q[-1], rtol=0, atol=1e-12)
+    with pytest.raises(InvalidInputError, match="hold"):
+        mj.simulate(forces, 0.01, hold=1.5e-4)
+    with pytest.raises(InvalidInputError, match="forces"):
+        mj.rollout(np.zeros((10, 5)))
+
+
 def test_mujoco_plant_refuses_a_base_motion_it_does_not_follow():
     """MuJoCo's model is built for one root motion: run() refuses another by name, accepts
     the held pose at rest (the plant's own base motion for Plant) and its root_motion."""
