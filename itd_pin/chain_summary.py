@@ -11,10 +11,12 @@ from itd_pin.model.chain import AXES, ClosedChain
 def chain_summary(chain: ClosedChain, n_samples: int = 200, seed: int = 0) -> dict:
     """Machine-readable summary (JSON-serialisable).
 
-    Keys: ``structure`` (joints, nq, nv, loops, closure rows and rank, mobility, actuated),
+    Keys: ``structure`` (joints, nq, nv, loops, closure rows and rank, mobility, actuated,
+    passive and idle directions, joints without position limits),
     ``workspace`` (FK ∘ IK over ``n_samples`` seeded tool poses of ``chain.workspace``:
     largest error, actuator range, smallest passive singular value), ``home_forces``
-    (actuator forces holding the reference assembly at rest), ``versions``.
+    (actuator forces holding the reference assembly at rest; an under-actuated chain's in
+    the least-squares sense, with their ``residual``), ``versions``.
     """
     from itd_pin._provenance import versions
 
@@ -23,7 +25,10 @@ def chain_summary(chain: ClosedChain, n_samples: int = 200, seed: int = 0) -> di
     for j in model.joints[1:]:
         types[j.shortname()] = types.get(j.shortname(), 0) + 1
     rest = np.zeros(chain.nv)
-    hold = chain.inverse_dynamics(chain.q_reference, rest, rest)
+    # an under-actuated chain: the least-squares forces (the passive directions fall)
+    hold = chain.inverse_dynamics(
+        chain.q_reference, rest, rest, least_squares=not chain.fully_actuated
+    )
     out = {
         "source": chain.source,
         "structure": {
@@ -37,6 +42,9 @@ def chain_summary(chain: ClosedChain, n_samples: int = 200, seed: int = 0) -> di
             "closure_jacobian_rank": chain.closure_rank,
             "mobility": chain.mobility,
             "actuated": list(chain.actuated),
+            "passive_directions": chain.n_passive,
+            "idle_directions": int(chain.idle_directions().shape[1]),
+            "unlimited_joints": list(chain.clm.unlimited_joints),
             "tool": chain.tool,
             "task_axes": [AXES[i] for i in chain.task_axes],
             "total_mass_kg": float(sum(i.mass for i in model.inertias)),
@@ -44,6 +52,7 @@ def chain_summary(chain: ClosedChain, n_samples: int = 200, seed: int = 0) -> di
         "home_forces": {
             "actuator": hold.actuator.tolist(),
             "root_wrench": hold.root_wrench.tolist(),
+            "residual": hold.residual,
         },
         "versions": versions(),
     }
@@ -90,6 +99,15 @@ def format_chain_summary(s: dict) -> str:
         f"  nq = {st['nq']}, nv = {st['nv']}; {st['loop_closures']} loop closures = "
         f"{st['closure_equations']} equations (rank {st['closure_jacobian_rank']})",
         f"  mobility = {st['mobility']} (root held); actuated: {', '.join(st['actuated'])}",
+    ]
+    if st["passive_directions"]:  # under-actuated (a fully actuated chain's text unchanged)
+        lines.append(
+            f"  under-actuated: {st['passive_directions']} passive directions, "
+            f"{st['idle_directions']} of them idle (moving no centre of mass, no tool)"
+        )
+    if st["unlimited_joints"]:
+        lines.append(f"  no position limit (no lower/upper): {', '.join(st['unlimited_joints'])}")
+    lines += [
         f"  tool {st['tool']}, task axes {' '.join(st['task_axes'])}; "
         f"total mass {st['total_mass_kg']:.3f} kg",
     ]
@@ -112,6 +130,11 @@ def format_chain_summary(s: dict) -> str:
         "Actuator forces holding the reference assembly at rest (gravity -z)",
         "  F = " + " ".join(f"{x:+.4f}" for x in s["home_forces"]["actuator"]),
     ]
+    if st["passive_directions"]:
+        lines.append(
+            f"  (least squares: the passive directions are not held; residual "
+            f"{s['home_forces']['residual']:.3g} N or N m)"
+        )
     if st["root"] == "free":
         lines.append(
             "  hand wrench on the root = "

@@ -127,3 +127,21 @@ def test_over_actuation_is_still_refused_and_one_motor_less_accepted():
         ClosedChain.load(ZOO / "5bar_linkage_iso6d", actuated=["mot1", "mot2", "free1"])
     one = ClosedChain.load(ZOO / "5bar_linkage_iso6d", actuated=["mot1"])  # mobility 2
     assert (one.mobility, one.n_actuated, one.n_passive) == (2, 1, 1)
+
+
+def test_the_summary_lists_passive_and_idle_directions(delta):
+    from itd_pin.chain_summary import chain_summary, format_chain_summary
+
+    summary = chain_summary(delta, n_samples=0)
+    st = summary["structure"]
+    assert (st["mobility"], st["passive_directions"], st["idle_directions"]) == (5, 3, 3)
+    assert "mot1_rod1" in st["unlimited_joints"]
+    rest = np.zeros(delta.nv)
+    held = delta.inverse_dynamics(delta.q_reference, rest, rest, least_squares=True)
+    assert summary["home_forces"]["actuator"] == held.actuator.tolist()
+    text = format_chain_summary(summary)
+    assert "under-actuated: 3 passive directions, 3 of them idle" in text
+    assert "least squares" in text
+    five = format_chain_summary(chain_summary(ClosedChain.example("five-bar"), n_samples=0))
+    assert "under-actuated" not in five and "least squares" not in five
+    assert "no position limit" not in five
