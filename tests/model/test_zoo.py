@@ -67,8 +67,10 @@ def _params(marks_for_falls: bool = False):
                 pytest.mark.xfail(
                     raises=IntegrationError,
                     strict=True,
-                    reason="falling freely it reaches a singular configuration at t = 0.04 s "
-                    "(kinetic energy 1e5 J, then the drift check stops it) at every step",
+                    reason="its two 'sphere' links weigh 654 t each (robot.urdf: 5 cm "
+                    "spheres, a density error) on top of the linkage: it topples, its joints "
+                    "at 53 rad/s by t = 0.04 s (kinetic energy 1e5 J), and the step drifts "
+                    "off the closures (1e-3 to 2.5e-4 s tried)",
                 )
             )
         out.append(pytest.param(name, marks=marks, id=name))
