@@ -54,6 +54,10 @@ def test_the_retyped_tree_is_the_urdfs_at_neutral(name):
             assert model.joints[first].shortname() == f"JointModelR{a}"
             assert model.joints[second].shortname() == f"JointModelR{b}"
             assert model.parents[second] == first
+            # the body rides on the second half: the cross between them is massless
+            body = plain.inertias[plain.getJointId(joint)]
+            assert model.inertias[first].mass == 0.0
+            assert model.inertias[second].mass == body.mass
 
 
 def test_the_retyped_chains_are_fully_actuated():

@@ -145,3 +145,24 @@ def test_the_summary_lists_passive_and_idle_directions(delta):
     five = format_chain_summary(chain_summary(ClosedChain.example("five-bar"), n_samples=0))
     assert "under-actuated" not in five and "least squares" not in five
     assert "no position limit" not in five
+
+
+def test_the_centre_of_mass_velocities_the_idle_test_reads_are_the_derivatives():
+    """The map the idle split reads (each body's centre-of-mass velocity, joint axes) equals
+    finite differences of the centres of mass stepped with pin.integrate (talos_like, a
+    seeded random velocity)."""
+    talos = ClosedChain.load(ZOO / "talos_like")
+    model, q = talos.model, talos.q_reference
+    v = np.random.default_rng(3).normal(size=talos.nv)
+    velocity = talos._body_motion_map(q) @ v  # 3 rows per body with mass, no tool
+    data = model.createData()
+    pin.forwardKinematics(model, data, q)
+    rotations = [
+        data.oMi[j].rotation for j in range(1, model.njoints) if model.inertias[j].mass > 0
+    ]
+    eps = 1e-7
+    ahead = _centres_of_mass(talos, pin.integrate(model, q, eps * v))
+    behind = _centres_of_mass(talos, pin.integrate(model, q, -eps * v))
+    world = (ahead - behind) / (2 * eps)
+    local = np.concatenate([r.T @ w for r, w in zip(rotations, world, strict=True)])
+    np.testing.assert_allclose(velocity, local, atol=1e-6 * np.abs(local).max())
