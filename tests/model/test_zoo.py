@@ -209,3 +209,40 @@ def test_kangaroo_biped_closes_with_its_spherical_joints_re_typed(tmp_path):
     assert len(names) == 26
     assert np.abs(chain.closure_residual(chain.q_reference)).max() <= 1e-10
     assert (chain.mobility, chain.n_actuated) == (40, 12)
+
+
+def _qp_forces(chain: ClosedChain, q: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, bool]:
+    r"""The actuator forces of the peer's QP inverse dynamics (toolbox-parallel-robots,
+    ``closedLoopInverseDynamicsCasadi`` with ``u_0 = 0``: minimise :math:`\|u\|^2` subject
+    to :math:`S^T u + J^T f = \tau`, the contact forces free), in closed form: with
+    :math:`P` the projector onto the complement of :math:`\mathrm{range}(J^T)`,
+    :math:`u = (P S^T)^+ P \tau`. Also whether it is well-posed (feasible, one ``u``)."""
+    jac = chain.closure_jacobian(q)
+    selection = np.zeros((chain.nv, chain.n_actuated))
+    selection[chain.actuated_v, np.arange(chain.n_actuated)] = 1.0
+    projector = np.eye(chain.nv) - jac.T @ np.linalg.pinv(jac.T, rcond=1e-10)
+    reduced = projector @ selection
+    u = np.linalg.pinv(reduced, rcond=1e-10) @ (projector @ tau)
+    feasible = np.abs(reduced @ u - projector @ tau).max() <= 1e-9 * np.abs(tau).max()
+    unique = np.linalg.matrix_rank(reduced, tol=1e-10 * np.abs(reduced).max()) == u.size
+    return u, bool(feasible and unique)
+
+
+@pytest.mark.parametrize("name", _params())
+def test_least_squares_inverse_dynamics_is_the_peers_qp(name):
+    """At the reference assembly, at rest, the acceleration that seeded actuator forces give
+    (forward dynamics): our inverse dynamics (least squares where under-actuated) returns
+    the peer QP's forces to 1e-8 relative where that QP is well-posed, and those forces."""
+    chain = _load(name)
+    q, rest = chain.q_reference, np.zeros(chain.nv)
+    forces = np.random.default_rng(5).uniform(-1.0, 1.0, chain.n_actuated)
+    acc = chain.forward_dynamics(q, rest, forces)
+    tau = pin.rnea(chain.model, chain.model.createData(), q, rest, acc)
+    theirs, well_posed = _qp_forces(chain, q, tau)
+    ours = chain.inverse_dynamics(q, rest, acc, least_squares=True).actuator
+    if not well_posed:  # disney_robot: loops lock some actuators to others
+        assert name == "disney_robot"
+        return
+    scale = np.abs(theirs).max()
+    np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-8 * scale)
+    np.testing.assert_allclose(theirs, forces, rtol=0, atol=1e-8 * scale)
