@@ -1,4 +1,4 @@
-// The nanobind module itd_pin._core, the generic closed-chain core (see itd_pin/compiled.py for
+// The nanobind module itd_pin._core, the generic closed-chain core (see itd_pin/compiled/ for
 // the Python side): bindings only, the computations are ClosedLoopCore's (core.hpp).
 // Arrays cross by reference where numpy's layout allows (contiguous float64 vectors and
 // C-contiguous matrices, int64 index arrays), by copy otherwise (zero-stride broadcasts

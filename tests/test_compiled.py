@@ -267,6 +267,7 @@ def test_a_missing_or_mismatched_extension_is_refused_by_name(robot, monkeypatch
     import types
 
     from itd_pin import BodyState, compiled
+    from itd_pin.compiled import extension
     from itd_pin.robots import itd2
     from itd_pin.robots.itd2 import _fast
 
@@ -274,7 +275,7 @@ def test_a_missing_or_mismatched_extension_is_refused_by_name(robot, monkeypatch
     clm = robot.closed_loop("lumped")
     other = types.SimpleNamespace(pinocchio_version="0.0.0")
     for module, message in ((None, "is not built"), (other, "was built against Pinocchio 0.0.0")):
-        monkeypatch.setattr(compiled, "_core", module)
+        monkeypatch.setattr(extension, "_core", module)
         with pytest.raises(compiled.CompiledCoreError, match=f"^itd_pin._core {message}"):
             CompiledClosedLoop(clm.model, clm.constraint_models)
     monkeypatch.undo()

@@ -11,7 +11,7 @@ The layers, by rule (:func:`layer`), so that no module escapes:
 * ``core`` — every other module, whatever its name (``model/``, ``dynamics/``,
   ``simulation/``, ``control/``, ``estimation/``, ``description/``, ``motion/``,
   ``analysis/`` and ``identification/`` — the robot layer hands them its hooks, so they
-  sit below it —, ``state.py``, ``compiled.py``, ``viz.py``, ``registry.py``, the private
+  sit below it —, ``state.py``, ``compiled/``, ``viz.py``, ``registry.py``, the private
   helpers, and any module added later).
 
 Every module's imports are read with ``ast`` (module level, inside functions and under

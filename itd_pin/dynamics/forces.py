@@ -3,7 +3,7 @@
 
 It is defined in :mod:`itd_pin.numerics.force_system`, below both
 :func:`~itd_pin.dynamics.closed_loop.closed_loop_inverse_dynamics` (the Python reference)
-and :class:`~itd_pin.compiled.CompiledClosedLoop` (the compiled core), which both return
+and :class:`~itd_pin.compiled.closed_loop.CompiledClosedLoop` (the compiled core), which both return
 it: the compiled core sits below this folder (the reference dispatches to it), so it
 cannot import this module (tests/test_layering.py: no folder circle).
 """

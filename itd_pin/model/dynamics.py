@@ -2,7 +2,7 @@
 
 * ``inverse_dynamics``: RNEA on the tree, then actuator, closure and root forces together,
   in one call into the compiled core (:meth:`CompiledClosedLoop.inverse_dynamics
-  <itd_pin.compiled.CompiledClosedLoop.inverse_dynamics>`, what
+  <itd_pin.compiled.closed_loop.CompiledClosedLoop.inverse_dynamics>`, what
   :func:`~itd_pin.dynamics.closed_loop.closed_loop_inverse_dynamics` runs by default; its
   Python reference is held to it in tests/test_compiled.py); an under-actuated chain's
   least-squares forces from the same force system (:mod:`itd_pin.numerics.force_system`);

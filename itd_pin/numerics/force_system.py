@@ -11,10 +11,10 @@ hand:
 its solve (also for a matrix right-hand side: identification's regressors) and
 :class:`ClosedLoopForces` the solution ``(F, λ, w)`` with the tree's :math:`\tau`.
 :func:`~itd_pin.dynamics.closed_loop.closed_loop_inverse_dynamics` (the Python reference)
-and :class:`~itd_pin.compiled.CompiledClosedLoop` (the compiled core, which solves the same
-system in C++) both return :class:`ClosedLoopForces`; it lives below both so that neither
-imports the other's module for it (the compiled path must not import the reference that
-dispatches to it). NumPy only.
+and :class:`~itd_pin.compiled.closed_loop.CompiledClosedLoop` (the compiled core, which
+solves the same system in C++) both return :class:`ClosedLoopForces`; it lives below both
+so that neither imports the other's module for it (the compiled path must not import the
+reference that dispatches to it). NumPy only.
 """
 
 from __future__ import annotations

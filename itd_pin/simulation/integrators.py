@@ -4,7 +4,7 @@
 ``PlantConfig(method=name)`` picks one (``--integrator`` on the command line);
 :func:`~itd_pin.numerics.runge_kutta.register_integrator` adds one, on both backends. The
 tableaux are defined below both the plant and the compiled core, which takes their
-coefficients (:class:`~itd_pin.compiled.CompiledPlantCore`): the plant imports the
+coefficients (:class:`~itd_pin.compiled.plant.CompiledPlantCore`): the plant imports the
 compiled core, so the core cannot import this folder (tests/test_layering.py: no folder
 circle).
 """

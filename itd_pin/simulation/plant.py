@@ -182,7 +182,7 @@ class Plant(PythonSteps, PlantReadout):
 
     @property
     def compiled(self) -> CompiledPlantCore | None:
-        """The compiled plant (:class:`~itd_pin.compiled.CompiledPlantCore`: the steps in
+        """The compiled plant (:class:`~itd_pin.compiled.plant.CompiledPlantCore`: the steps in
         :mod:`itd_pin._core`), or ``None`` where the steps run in Python."""
         return self._core
 
