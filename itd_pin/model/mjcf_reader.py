@@ -28,6 +28,7 @@ from lxml import etree
 
 from itd_pin.exceptions import InvalidInputError, UrdfLoopError
 from itd_pin.model.loader import ClosedLoopModel, LoopClosure, loop_between_frames
+from itd_pin.model.urdf_inputs import check_model_inertias
 
 SUPPORTED = ("connect", "weld")
 
@@ -82,6 +83,7 @@ def load_mjcf(
         InvalidInputError: Missing file or bad ``root_joint``.
         UrdfLoopError: An equality Pinocchio cannot express, or one naming a missing
             body (the message names the element, its line and the file).
+        InertialError: A body's inertia is not physical (names the body and the file).
     """
     path = Path(path)
     if not path.is_file():
@@ -102,6 +104,7 @@ def load_mjcf(
     except (RuntimeError, ValueError) as exc:
         raise UrdfLoopError(f"{path}: Pinocchio cannot read this MJCF ({exc})") from None
     del cms  # its connect anchors are not always right (module notes): read them here
+    check_model_inertias(model, str(path))
     loops = [_connect(model, k, el, where) for k, (el, where) in enumerate(connects)]
     data = model.createData()
     pin.framesForwardKinematics(model, data, pin.neutral(model))  # MuJoCo's qpos0

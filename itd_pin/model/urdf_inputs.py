@@ -82,24 +82,52 @@ def check_inertials(xml: str, source: str) -> None:
                 [values["ixz"], values["iyz"], values["izz"]],
             ]
         )
-        moments = np.linalg.eigvalsh(tensor)  # ascending
-        scale = max(abs(moments).max(), 1e-300)
-        if moments[0] < -INERTIA_RTOL * scale:
-            raise InertialError(
-                name,
-                source,
-                f"inertia {values} kg m^2 is not positive semi-definite (principal moments "
-                f"{np.array2string(moments, precision=6)})",
-            )
-        if moments[0] + moments[1] < moments[2] - INERTIA_RTOL * scale:
-            raise InertialError(
-                name,
-                source,
-                f"principal moments {np.array2string(moments, precision=6)} kg m^2 break the "
-                "triangle inequality I1 + I2 >= I3 (no rigid body has them)",
-            )
-        if mass == 0 and moments[2] > 0:
-            raise InertialError(name, source, f"mass 0 with a rotational inertia {values} kg m^2")
+        problem = inertia_problem(mass, tensor)
+        if problem:
+            raise InertialError(name, source, f"inertia {values} kg m^2: {problem}")
+
+
+def inertia_problem(mass: float, tensor: np.ndarray) -> str | None:
+    """What makes ``mass`` [kg] and the rotational inertia ``tensor`` (3, 3) [kg m^2] about
+    the centre of mass unphysical (module docstring), or ``None``."""
+    if not np.isfinite(mass) or mass < 0:
+        return f"mass {mass!r} kg: must be finite and >= 0"
+    if not np.all(np.isfinite(tensor)):
+        return "must be finite"
+    if np.abs(tensor - tensor.T).max() > INERTIA_RTOL * max(np.abs(tensor).max(), 1e-300):
+        return "not symmetric"
+    moments = np.linalg.eigvalsh(tensor)  # ascending
+    scale = max(abs(moments).max(), 1e-300)
+    shown = np.array2string(moments, precision=6)
+    if moments[0] < -INERTIA_RTOL * scale:
+        return f"not positive semi-definite (principal moments {shown})"
+    if moments[0] + moments[1] < moments[2] - INERTIA_RTOL * scale:
+        return (
+            f"principal moments {shown} break the triangle inequality I1 + I2 >= I3 (no "
+            "rigid body has them)"
+        )
+    if mass == 0 and moments[2] > 0:
+        return "mass 0 with a rotational inertia"
+    return None
+
+
+def check_model_inertias(model: pin.Model, source: str) -> None:
+    """:func:`inertia_problem` on every body of a built ``model`` (an MJCF's, where the
+    XML is not read here), named by its body frame.
+
+    Raises:
+        InertialError: The first offending body.
+    """
+    for j in range(1, model.njoints):
+        body = model.inertias[j]
+        tensor = np.array(body.inertia)
+        problem = inertia_problem(float(body.mass), tensor)
+        if problem:
+            names = [
+                f.name for f in model.frames if f.parentJoint == j and f.type == pin.FrameType.BODY
+            ]
+            name = names[0] if names else model.names[j]
+            raise InertialError(name, source, f"inertia {tensor.tolist()} kg m^2: {problem}")
 
 
 def unlimited_joints(xml: str, source: str = "<urdf string>") -> tuple[str, ...]:

@@ -122,3 +122,27 @@ def test_massless_and_point_links_are_physical():
     zoo's URDFs pass."""
     for folder in sorted(p for p in ZOO.iterdir() if p.is_dir()):
         check_inertials((folder / "robot.urdf").read_text(), str(folder))
+
+
+@pytest.mark.parametrize(
+    ("inertial", "reason"),
+    [
+        ('<inertial pos="0 0 0.03" mass="-1" diaginertia="1e-4 1e-4 1e-4"/>', "mass"),  # read as 0
+        ('<inertial pos="0 0 0.03" mass="0.1" diaginertia="1e-4 1e-4 5e-4"/>', "triangle"),
+    ],
+)
+def test_an_mjcf_bodys_inertia_is_checked_too(tmp_path, inertial, reason):
+    """MJCF goes through Pinocchio's reader; its bodies are checked on the built model."""
+    from tests.model.test_chain import FOUR_BAR_MJCF
+
+    text = FOUR_BAR_MJCF.replace(
+        '<joint name="rocker_hinge" type="hinge" axis="0 1 0"/>',
+        '<joint name="rocker_hinge" type="hinge" axis="0 1 0"/>' + inertial,
+    ).replace('size="0.004" mass="0.03"/>', 'size="0.004" mass="0" contype="0"/>')
+    path = tmp_path / "bad.xml"
+    path.write_text(text)
+    with pytest.raises(InertialError, match=reason) as err:
+        ClosedChain.from_mjcf(path)
+    assert err.value.link == "rocker" and err.value.source == str(path)
+    (tmp_path / "good.xml").write_text(FOUR_BAR_MJCF)
+    ClosedChain.from_mjcf(tmp_path / "good.xml")  # the file as it was: accepted
