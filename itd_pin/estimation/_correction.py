@@ -20,8 +20,10 @@ class TrackerUpdate:
     Args:
         frames: the tracker's frames of the run.
         gate: the χ² (6 dof) threshold on the squared Mahalanobis distance.
-        measurement_cov: (6, 6) the frame's noise covariance at the IMU frame.
-        base_to_imu: the IMU frame ``S`` in the base frame (the frame measures the base).
+        measurement_cov: (6, 6) the frame's noise covariance (base frame).
+        lever_arm: (3,) [m] the IMU's origin in the base frame; the IMU frame ``S`` in the
+            base frame is ``(Exp3(m), lever_arm)`` with ``m`` the estimated misalignment
+            (the frame measures the base).
         gate_timeout: [s] frames gated out for longer than this: diverged.
 
     Attributes:
@@ -34,32 +36,38 @@ class TrackerUpdate:
         frames: TrackerSamples,
         gate: float,
         measurement_cov: np.ndarray,
-        base_to_imu: pin.SE3,
+        lever_arm: np.ndarray,
         gate_timeout: float,
     ):
         self.frames, self.gate, self.gate_timeout = frames, gate, gate_timeout
-        self.meas_cov, self.to_imu = measurement_cov, base_to_imu
+        self.base_cov, self.lever_arm = measurement_cov, np.array(lever_arm, dtype=float)
         self.eye = np.eye(N_ERROR)
         self.H = np.zeros((6, N_ERROR))
         self.rhs = np.empty((6, N_ERROR + 1))
         self.accepted = self.rejected = 0
         self.last_ok = 0.0
 
-    def correct(self, jf: int, t_now: float, R, p, v, ba, bg, P) -> tuple:
-        """``(R, p, v, ba, bg, P)`` corrected by frame ``jf`` (unchanged if gated out).
+    def correct(self, jf: int, t_now: float, R, p, v, b, P) -> tuple:
+        """``(R, p, v, b, P)`` corrected by frame ``jf`` (unchanged if gated out).
 
         Raises:
             EstimatorDivergedError: at ``t_now`` [s]: the innovation or error covariance
                 is not positive definite, or frames were gated out for too long.
         """
-        frames, H, rhs, meas_cov = self.frames, self.H, self.rhs, self.meas_cov
-        meas = pin.SE3(frames.pose[jf]) * self.to_imu
+        frames, H, rhs = self.frames, self.H, self.rhs
+        to_imu = pin.SE3(pin.exp3(b[12:15]), self.lever_arm)
+        ad = to_imu.inverse().action
+        meas_cov = ad @ self.base_cov @ ad.T  # the frame's noise at S
+        meas = pin.SE3(frames.pose[jf]) * to_imu
         est = pin.SE3(R, p)
         E = est.actInv(meas)
         y = pin.log6(E).vector
-        hx = pin.Jlog6(E) @ E.inverse().action
+        jlog = pin.Jlog6(E)
+        hx = jlog @ E.inverse().action
         H[:, 0:3] = hx[:, :3] @ R.T
         H[:, 6:9] = hx[:, 3:]
+        # the true S in B is the estimate turned by Exp3(δm): E = Exp6(ξ) N Exp6((0, -δm))
+        H[:, 21:24] = -jlog[:, 3:]
         pht = P @ H.T
         S = H @ pht + meas_cov
         chol, info = lapack.dpotrf(S, lower=1)
@@ -81,7 +89,7 @@ class TrackerUpdate:
                     f"{frames.time[jf] - self.last_ok:.3f} s (Mahalanobis d² = {d2:.3g} > "
                     f"{self.gate:.3g}; gate_timeout {self.gate_timeout:g} s)",
                 )
-            return R, p, v, ba, bg, P
+            return R, p, v, b, P
         self.accepted += 1
         self.last_ok = float(frames.time[jf])
         K = sol[:, :N_ERROR].T
@@ -94,4 +102,5 @@ class TrackerUpdate:
                 "tracker", t_now, "error covariance not positive definite after a correction"
             )
         R = R @ pin.exp3(dx[6:9])
-        return R, p + dx[0:3], v + dx[3:6], ba + dx[9:12], bg + dx[12:15], P
+        b = np.r_[b[:12] + dx[9:21], pin.log3(pin.exp3(b[12:15]) @ pin.exp3(dx[21:24]))]
+        return R, p + dx[0:3], v + dx[3:6], b, P

@@ -1,10 +1,17 @@
 r"""Error-state Kalman filter on SE(3): the base (housing) state from an IMU and an optical tracker.
 
+(Over 500 lines: the filter and its two passes over one state layout, and the sensing
+member that runs it; the propagation and the correction are their own modules.)
+
 **Nominal state** (at the IMU's origin ``S``, docs/ESTIMATION.md): the pose
 ``T_WS = (R, p)`` on SE(3), the velocity ``v`` of ``S`` in world axes, the
-accelerometer and gyroscope biases ``b_a, b_g`` (sensor axes). **Error state**
-(15): ``δx = (δp, δv, δθ, δb_a, δb_g)`` with ``p = p̂ + δp``, ``v = v̂ + δv``,
-``R = R̂ Exp3(δθ)``, ``b = b̂ + δb``.
+accelerometer and gyroscope biases ``b_a, b_g`` (sensor axes), their scale-factor
+errors ``s_a, s_g`` and the misalignment ``m`` (the IMU frame in the base frame is
+``T_BS = (Exp3(m), r)``, ``r`` the lever arm). **Error state** (24):
+``δx = (δp, δv, δθ, δb_a, δb_g, δs_a, δs_g, δm)`` with ``p = p̂ + δp``,
+``v = v̂ + δv``, ``R = R̂ Exp3(δθ)``, ``b = b̂ + δb``, ``s = ŝ + δs``,
+``Exp3(m) = Exp3(m̂) Exp3(δm)``. A reading is corrected per axis as
+``f = (\tilde f − b_a) / (1 + s_a)`` (the gyro likewise).
 
 **Propagation** with each IMU sample: the rate and the acceleration are
 integrated over each interval ``[t_{i-1}, t_i]`` as the polynomial through the
@@ -22,20 +29,27 @@ with ``c_k = ∫_0^1 L_k``, ``d_k = ∫_0^1 (1 − s) L_k`` of the Lagrange basi
 (:func:`~itd_pin.estimation._propagation._quadrature`; two samples give the
 trapezoid ``c = (½, ½)``, ``d = (⅙, ⅓)``); the error state follows
 ``δx_i = F δx_{i-1} + w`` with ``∂δv/∂δθ = −R [\bar f]_× Δt``,
-``∂δv/∂δb_a = −R Δt``, ``∂δθ/∂δθ = Exp3(\bar\omega Δt)^T``,
-``∂δθ/∂δb_g = −I Δt`` and ``Q = diag(0, σ_a² Δt, σ_g² Δt, σ_{ba}² Δt, σ_{bg}² Δt)``.
+``∂δv/∂δb_a = −R Δt / (1 + s_a)``, ``∂δv/∂δs_a = −R diag(\bar f) Δt / (1 + s_a)``,
+``∂δθ/∂δθ = Exp3(\bar\omega Δt)^T``, ``∂δθ/∂δb_g = −Δt / (1 + s_g)``,
+``∂δθ/∂δs_g = −diag(\bar\omega) Δt / (1 + s_g)`` and
+``Q = diag(0, σ_a² Δt, σ_g² Δt, σ_{ba}² Δt, σ_{bg}² Δt, 0)`` (the scale factors and the
+misalignment are constants of the unit; their prior: the IMU's ``scale_tolerance`` and
+``misalignment_tolerance``).
 
 **Correction** by a tracker frame at its true time stamp ``t_j`` (it arrives
 ``latency`` later): the filter goes back to its stored state at ``t_j``,
 corrects it and re-propagates the buffered IMU samples to the present. The
 innovation lives on SE(3): ``y = log6(T̂_WS^{-1} T_WB,meas T_BS)`` with
-Jacobian ``H = Jlog6(E) Ad(E^{-1})`` on the pose error ``ξ ≈ (R̂^T δp, δθ)``
+Jacobian ``H = Jlog6(E) Ad(E^{-1})`` on the pose error ``ξ ≈ (R̂^T δp, δθ)`` and
+``−Jlog6(E)`` on ``(0, δm)`` (``T_BS`` the estimated one; the true one is it turned by
+``Exp3(δm)``, so ``E = Exp6(ξ) N Exp6(−(0, δm))``, ``N`` the frame's noise)
 (Pinocchio's ``log6``, ``Jlog6`` and SE3 actions), Joseph-form covariance
 update; a Mahalanobis gate (χ², 6 dof) rejects outliers.
 
 **Output** at each controller tick ``t_k``: the latest state, predicted from
 the last IMU instant to ``t_k`` (the IMU latency) with the bias-corrected
-acceleration and rate, moved from ``S`` to the base origin (lever arm), as a
+acceleration and rate, moved from ``S`` to the base origin (lever arm) and turned to the
+base's axes (``R_WB = R Exp3(m̂)^T``), as a
 :class:`~itd_pin.state.BodyState` (angular acceleration: second-order backward
 difference of the rates, in which the gyro bias cancels).
 
@@ -61,7 +75,7 @@ from itd_pin.control.sensors import (
     TrackerSamples,
 )
 from itd_pin.estimation._correction import TrackerUpdate
-from itd_pin.estimation._propagation import N_ERROR, ImuHistory
+from itd_pin.estimation._propagation import N_ERROR, N_SENSOR, ImuHistory, corrections
 from itd_pin.estimation.trace import EstimatorTrace
 from itd_pin.exceptions import EstimatorDivergedError, InvalidInputError
 from itd_pin.motion.base import Motion
@@ -169,15 +183,14 @@ def _check_readings(imu: ImuSamples, frames: TrackerSamples) -> None:
 
 class _TickRecord:
     """What the filter knew at each of ``n`` controller ticks (filled by a pass): the IMU
-    sample ``i``, the nominal state ``R, p, v, ba, bg`` there, the covariance ``P`` (None
-    unless recorded)."""
+    sample ``i``, the nominal state ``R, p, v, b`` there (``b``: biases, scale factors,
+    misalignment), the covariance ``P`` (None unless recorded)."""
 
     def __init__(self, n: int, record_covariance: bool):
         self.R = np.empty((n, 3, 3))
         self.p = np.empty((n, 3))
         self.v = np.empty((n, 3))
-        self.ba = np.empty((n, 3))
-        self.bg = np.empty((n, 3))
+        self.b = np.empty((n, N_SENSOR))
         self.P = np.empty((n, N_ERROR, N_ERROR)) if record_covariance else None
         self.i = np.empty(n, dtype=int)
 
@@ -186,8 +199,10 @@ class BaseStateFilter:
     """The error-state Kalman filter (see the module doc).
 
     Args:
-        imu: the IMU's configuration (the filter's noise model; it does not know
-            the scale-factor errors or the misalignment).
+        imu: the IMU's configuration: its noise model, and the tolerances of the
+            scale-factor errors and the misalignment (``scale_tolerance``,
+            ``misalignment_tolerance``: the filter's prior on them; it does not know the
+            unit's own values, which it estimates).
         tracker: the tracker's configuration (its noise model).
         config: :class:`EstimatorConfig`.
     """
@@ -211,23 +226,30 @@ class BaseStateFilter:
                 np.full(3, tracker.orientation_noise**2 + floor**2),
             ]
         )
-        # the frame measures the base; the filter's pose is the IMU frame S = B · (I, r)
-        self.base_to_imu = pin.SE3(np.eye(3), imu.lever_arm.copy())
-        ad = self.base_to_imu.inverse().action
-        self.measurement_cov = ad @ cov @ ad.T
+        # the frame measures the base; the filter's pose is the IMU frame S = B · (Exp3(m), r)
+        # with m the estimated misalignment (the tracker update maps the noise to S)
+        self.measurement_cov = cov
 
     def initial_covariance(self) -> np.ndarray:
-        """(15, 15) the start: alignment σ's and the IMU's turn-on bias σ's."""
+        """(24, 24) the start: alignment σ's, the IMU's turn-on bias σ's and its scale and
+        misalignment tolerances. The start's attitude is the tracker's (the base's): the IMU
+        frame's is off by the misalignment, so ``δθ = δθ_B + δm`` (variance
+        ``σ_θ² + σ_m²``, covariance with ``δm``: ``σ_m²``)."""
         c, imu, tiny = self.config, self.imu, 1e-12
-        return np.diag(
+        sm2 = max(imu.misalignment_tolerance, tiny) ** 2
+        P = np.diag(
             np.r_[
                 np.full(3, c.initial_position_sigma**2),
                 np.full(3, c.initial_velocity_sigma**2),
-                np.full(3, c.initial_attitude_sigma**2),
+                np.full(3, c.initial_attitude_sigma**2 + sm2),
                 np.full(3, max(imu.accel_bias_turn_on, tiny) ** 2),
                 np.full(3, max(imu.gyro_bias_turn_on, tiny) ** 2),
+                np.full(6, max(imu.scale_tolerance, tiny) ** 2),
+                np.full(3, sm2),
             ]
         )
+        P[6:9, 21:24] = P[21:24, 6:9] = np.eye(3) * sm2
+        return P
 
     def run(
         self,
@@ -268,7 +290,7 @@ class BaseStateFilter:
         c = self.config
         hist = ImuHistory(self.imu, c.accel_noise_floor, c.gyro_noise_floor, f_meas, w_meas, state)
         update = TrackerUpdate(
-            frames, self.gate, self.measurement_cov, self.base_to_imu, c.gate_timeout
+            frames, self.gate, self.measurement_cov, self.imu.lever_arm, c.gate_timeout
         )
         ticks = np.asarray(ticks, dtype=float)
         rec = _TickRecord(ticks.shape[0], record_covariance)
@@ -279,25 +301,28 @@ class BaseStateFilter:
             sequential = (1.0 / self.tracker.rate + self.tracker.latency) < 8 * self.imu.period
         passes = self._run_sequential if sequential else self._run_events
         passes(hist, update, state, ticks, rec, order, frame_idx)
-        base = self._output(
-            ticks, rec.i, rec.R, rec.p, rec.v, rec.ba, rec.bg, f_meas, w_meas, imu.time
-        )
+        base = self._output(ticks, rec.i, rec.R, rec.p, rec.v, rec.b, f_meas, w_meas, imu.time)
         return EstimatorTrace(
             ticks,
             rec.i,
             rec.R,
             rec.p,
             rec.v,
-            rec.ba,
-            rec.bg,
+            rec.b[:, 0:3],
+            rec.b[:, 3:6],
             rec.P,
             update.accepted,
             update.rejected,
             base,
+            accel_scale=rec.b[:, 6:9],
+            gyro_scale=rec.b[:, 9:12],
+            misalignment=rec.b[:, 12:15],
         )
 
     def _initial_state(self, start: BodyState, rng: np.random.Generator) -> tuple:
-        """``(R, p, v, ba, bg, P)`` at S: the aligned start, truth plus a draw from P0."""
+        """``(R, p, v, b, P)`` at S: the aligned start (the base's truth plus a draw from
+        the alignment σ's; sensor state zero)."""
+        c = self.config
         P = self.initial_covariance()
         r_b = self.imu.lever_arm
         rot0 = start.pose[:3, :3]
@@ -305,11 +330,14 @@ class BaseStateFilter:
         r_w = rot0 @ r_b
         p = start.pose[:3, 3] + r_w
         v = start.twist[:3] + pin.skew(w0) @ r_w
-        draw = np.sqrt(np.diag(P)[:9]) * rng.standard_normal(9)
+        sigma = np.repeat(
+            [c.initial_position_sigma, c.initial_velocity_sigma, c.initial_attitude_sigma], 3
+        )
+        draw = sigma * rng.standard_normal(9)
         p = p + draw[0:3]
         v = v + draw[3:6]
         R = rot0 @ pin.exp3(draw[6:9])
-        return R, p, v, np.zeros(3), np.zeros(3), P
+        return R, p, v, np.zeros(N_SENSOR), P
 
     def _tick_samples(self, t) -> np.ndarray:
         """The latest IMU sample at controller instant(s) ``t`` [s] (the IMU's latency)."""
@@ -319,7 +347,7 @@ class BaseStateFilter:
     def _run_sequential(self, hist, update, state, ticks, rec, order, frame_idx) -> None:
         """Tick by tick in real-time order: propagate each new IMU sample; at a late frame
         go back to its stamp, correct, re-propagate to the present."""
-        R, p, v, ba, bg, P = state
+        R, p, v, b, P = state
         frames, n_imu = update.frames, hist.R.shape[0]
         nxt = 0
         cur = at = 0  # latest IMU sample propagated; latest corrected
@@ -327,7 +355,7 @@ class BaseStateFilter:
             t = ticks[k]
             target = min(max(int(self._tick_samples(t)), 0), n_imu - 1)
             if target > cur:
-                R, p, v, P = hist.propagate(cur, target, R, p, v, ba, bg, P)
+                R, p, v, P = hist.propagate(cur, target, R, p, v, b, P)
                 cur = target
             # late frames at their true stamps: back to the stored state, correct, re-propagate
             first = True
@@ -337,24 +365,24 @@ class BaseStateFilter:
                 if frames.arrival[jf] > t + 1e-12 or j > cur:
                     break
                 if first or j < at:
-                    R, p, v, ba, bg, P = hist.load(j)
+                    R, p, v, b, P = hist.load(j)
                 elif j > at:
-                    R, p, v, P = hist.propagate(at, j, R, p, v, ba, bg, P)
+                    R, p, v, P = hist.propagate(at, j, R, p, v, b, P)
                 at = j
                 first = False
-                R, p, v, ba, bg, P = update.correct(jf, float(t), R, p, v, ba, bg, P)
-                hist.store(j, R, p, v, ba, bg, P)
+                R, p, v, b, P = update.correct(jf, float(t), R, p, v, b, P)
+                hist.store(j, R, p, v, b, P)
                 nxt += 1
             if not first and at < cur:
-                R, p, v, P = hist.propagate(at, cur, R, p, v, ba, bg, P)
-            rec.R[k], rec.p[k], rec.v[k], rec.ba[k], rec.bg[k], rec.i[k] = R, p, v, ba, bg, cur
+                R, p, v, P = hist.propagate(at, cur, R, p, v, b, P)
+            rec.R[k], rec.p[k], rec.v[k], rec.b[k], rec.i[k] = R, p, v, b, cur
             if rec.P is not None:
                 rec.P[k] = P
 
     def _run_events(self, hist, update, state, ticks, rec, order, frame_idx) -> None:
         """Event by event: between two corrections, one vectorised pass over the IMU chain
         (the same arithmetic as :meth:`_run_sequential`)."""
-        R, p, v, ba, bg, P = state
+        R, p, v, b, P = state
         frames, n_imu, n = update.frames, hist.R.shape[0], ticks.shape[0]
         tick_idx = self._tick_samples(ticks).astype(int)
         tick_idx = np.minimum(np.maximum(tick_idx, 0), n_imu - 1)
@@ -370,7 +398,7 @@ class BaseStateFilter:
         anchor, kt = 0, 0
         for k_e, j, jf in [*events, (n, None, None)]:
             i_max = int(tick_idx[min(k_e, n - 1)])
-            Fs = hist.chain(anchor, i_max, R, p, v, ba, bg, F_const)
+            Fs = hist.chain(anchor, i_max, R, p, v, b, F_const)
             need = tick_idx[kt:k_e] if rec.P is not None else tick_idx[:0]
             upto = max(int(need.max()) if need.size else anchor, j if j is not None else anchor)
             Ps = np.empty((upto - anchor + 1, N_ERROR, N_ERROR))  # P at anchor .. upto
@@ -381,20 +409,21 @@ class BaseStateFilter:
                 Ps[i] = Pc
             sel = tick_idx[kt:k_e]
             rec.R[kt:k_e], rec.p[kt:k_e], rec.v[kt:k_e] = hist.R[sel], hist.p[sel], hist.v[sel]
-            rec.ba[kt:k_e], rec.bg[kt:k_e], rec.i[kt:k_e] = ba, bg, sel
+            rec.b[kt:k_e], rec.i[kt:k_e] = b, sel
             if rec.P is not None:
                 rec.P[kt:k_e] = Ps[sel - anchor]
             kt = k_e
             if j is None:
                 break
-            R, p, v, ba, bg, P = update.correct(
-                jf, float(ticks[k_e]), hist.R[j], hist.p[j], hist.v[j], ba, bg, Ps[j - anchor]
+            R, p, v, b, P = update.correct(
+                jf, float(ticks[k_e]), hist.R[j], hist.p[j], hist.v[j], b, Ps[j - anchor]
             )
             hist.R[j], hist.p[j], hist.v[j] = R, p, v
             anchor = j
 
-    def _output(self, ticks, idx, rot, pos, vel, ba, bg, f_meas, w_meas, imu_time) -> BodyState:
-        """The base states at the ticks, predicted from each tick's IMU instant (vectorised)."""
+    def _output(self, ticks, idx, rot, pos, vel, b, f_meas, w_meas, imu_time) -> BodyState:
+        """The base states at the ticks, predicted from each tick's IMU instant (vectorised;
+        ``b``: (n, 15) the sensor state at each tick)."""
         dt = self.imu.period
         n = ticks.shape[0]
         # angular acceleration: slope at the newest sample of a quadratic least-squares
@@ -409,19 +438,22 @@ class BaseStateFilter:
             stack = np.stack([w_meas[idx[sel] - j] for j in range(m)], axis=1)  # newest first
             dw_body[sel] = np.einsum("j,njc->nc", weights, stack)
         h = ticks - imu_time[idx]
-        w_body = w_meas[idx] - bg
+        ba, bg, inv_sa, inv_sg = corrections(b.T)
+        w_body = (w_meas[idx] - bg.T) * inv_sg.T
         omega = np.einsum("nab,nb->na", rot, w_body)
-        alpha = np.einsum("nab,nb->na", rot, dw_body)
-        acc = np.einsum("nab,nb->na", rot, f_meas[idx] - ba) + GRAVITY_WORLD
+        alpha = np.einsum("nab,nb->na", rot, dw_body * inv_sg.T)
+        acc = np.einsum("nab,nb->na", rot, (f_meas[idx] - ba.T) * inv_sa.T) + GRAVITY_WORLD
         rotvec = omega * h[:, None] + alpha * (h * h / 2.0)[:, None]
         rot_out = np.array([pin.exp3(rv) @ r for rv, r in zip(rotvec, rot, strict=True)])
         pos_out = pos + vel * h[:, None] + acc * (h * h / 2.0)[:, None]
         vel_out = vel + acc * h[:, None]
         omega_out = omega + alpha * h[:, None]
-        r_w = np.einsum("nab,b->na", rot_out, self.imu.lever_arm)
+        # the base's axes: the IMU's turned back by the estimated misalignment
+        rot_base = np.array([r @ pin.exp3(m).T for r, m in zip(rot_out, b[:, 12:15], strict=True)])
+        r_w = np.einsum("nab,b->na", rot_base, self.imu.lever_arm)
         w_r = np.cross(omega_out, r_w)
         pose = np.repeat(np.eye(4)[None], ticks.shape[0], axis=0)
-        pose[:, :3, :3] = rot_out
+        pose[:, :3, :3] = rot_base
         pose[:, :3, 3] = pos_out - r_w
         twist = np.column_stack([vel_out - w_r, omega_out])
         accel = np.column_stack([acc - np.cross(alpha, r_w) - np.cross(omega_out, w_r), alpha])

@@ -32,10 +32,31 @@ CTRL = ControllerConfig(ff_lead=0.5e-3)
 
 
 def _unmodelled_free(grade: str) -> Imu:
-    """The grade without the errors the filter does not model (scale, misalignment)."""
+    """The grade without scale-factor errors and misalignment, and the filter told so
+    (tolerances zero): only noise and biases."""
     return Imu.grade(
-        grade, accel_scale=np.zeros(3), gyro_scale=np.zeros(3), misalignment=np.zeros(3)
+        grade,
+        accel_scale=np.zeros(3),
+        gyro_scale=np.zeros(3),
+        misalignment=np.zeros(3),
+        scale_tolerance=0.0,
+        misalignment_tolerance=0.0,
     )
+
+
+def _hand_runs(imu: Imu, grade: str, seeds=range(3)):
+    """Seeded 4 s runs of hand motion (tremor + drift): consumer IMU + 100 Hz/10 ms
+    tracker, tactical IMU + Polaris-like 60 Hz/14 ms tracker."""
+    tracker = OpticalTracker() if grade == "consumer" else OpticalTracker.polaris_vega()
+    times = np.arange(4001) * 1e-3
+    runs = []
+    for seed in seeds:
+        trace, samples, _ = EstimatedBase(imu, tracker).estimate(
+            HAND, times, np.random.default_rng(seed)
+        )
+        err = trace.errors(HAND, imu, samples)
+        runs.append((trace, samples, err, trace.nees(HAND, imu, samples, err)))
+    return runs
 
 
 # ----------------------------------------------------------------------------- sensor models
@@ -131,31 +152,37 @@ def test_latency_beyond_the_run_and_an_imu_slower_than_the_controller_are_refuse
 # ----------------------------------------------------------------------------- the filter
 @pytest.fixture(scope="module", params=["consumer", "tactical"])
 def hand_runs(request):
-    """Three seeded 4 s runs of hand motion (tremor + drift): consumer IMU + 100 Hz/10 ms
-    tracker, tactical IMU + Polaris-like 60 Hz/14 ms tracker."""
+    """Three seeded runs of :func:`_hand_runs`, the unit free of scale and misalignment."""
     imu = _unmodelled_free(request.param)
-    tracker = OpticalTracker() if request.param == "consumer" else OpticalTracker.polaris_vega()
-    times = np.arange(4001) * 1e-3
-    runs = []
-    for seed in range(3):
-        trace, samples, _ = EstimatedBase(imu, tracker).estimate(
-            HAND, times, np.random.default_rng(seed)
-        )
-        err = trace.errors(HAND, imu, samples)
-        runs.append((trace, samples, err, trace.nees(HAND, imu, samples, err)))
-    return imu, runs
+    return imu, _hand_runs(imu, request.param)
 
 
 @pytest.mark.slow
-def test_filter_is_consistent_nees_inside_the_95_percent_bounds(hand_runs):
-    _, runs = hand_runs
-    nees = np.concatenate([r[3] for r in runs])
-    lo, hi = chi2.ppf([0.025, 0.975], 15)
+@pytest.mark.parametrize("grade", ["consumer", "tactical"])
+def test_filter_is_consistent_with_every_sensor_error_on(grade):
+    """The shipped grades as they are: noise, turn-on biases and their walks, scale-factor
+    errors, misalignment, lever arm; a tracker with noise, latency and dropouts. The
+    filter estimates the scale factors and the misalignment (24 error states; priors: the
+    grade's tolerances) and is consistent: over three seeded runs, the mean NEES at each
+    tick is χ²(3·24)/3, so its average lies in that law's 95 % band, and each run's NEES is
+    inside the 95 % band of χ²(24) at >= 90 % of the ticks (95 % expected)."""
+    imu = Imu.grade(grade)
+    assert imu.accel_scale.any() and imu.gyro_scale.any() and imu.misalignment.any()
+    runs = _hand_runs(imu, grade)
+    dof, m = 24, len(runs)
+    nees = np.array([r[3] for r in runs])
+    lo, hi = chi2.ppf([0.025, 0.975], dof)
     inside = np.mean((nees > lo) & (nees < hi))
     assert inside >= 0.90, f"NEES inside [{lo:.2f}, {hi:.2f}] for {inside:.1%} of ticks"
-    assert 0.8 * 15 < nees.mean() < 1.2 * 15  # its mean is the state dimension
+    mean_lo, mean_hi = chi2.ppf([0.025, 0.975], m * dof) / m
+    assert mean_lo < nees.mean(axis=0).mean() < mean_hi, nees.mean()
     for trace, *_ in runs:
         assert trace.rejected <= 0.01 * (trace.accepted + trace.rejected)
+    # what the 15-state filter missed: the misalignment seen against gravity as an
+    # accelerometer "bias" (8.6 mg for the consumer unit); now within the filter's σ
+    trace, _, err, _ = runs[0]
+    sigma = np.sqrt(np.einsum("nii->ni", trace.covariance))
+    assert np.all(np.abs(err[-1]) < 4 * sigma[-1])
 
 
 @pytest.mark.slow
@@ -194,7 +221,13 @@ def test_event_by_event_and_tick_by_tick_filters_agree(imu, tracker):
     np.testing.assert_array_equal(a.imu_index, b.imu_index)
     for name in ("pose", "twist", "acceleration"):
         np.testing.assert_allclose(getattr(a.base, name), getattr(b.base, name), rtol=0, atol=1e-12)
-    np.testing.assert_allclose(a.covariance, b.covariance, rtol=1e-9, atol=1e-20)
+    # the covariances on the scale of each entry's σ_i σ_j: the cross terms of the biases with
+    # the misalignment are small differences of large products, so an entry-wise relative
+    # bound would measure cancellation; the passes' rotations differ by rounding only (the
+    # event pass multiplies them as a prefix product)
+    sigma = np.sqrt(np.einsum("nii->ni", b.covariance))
+    scaled = np.abs(a.covariance - b.covariance) / (sigma[:, :, None] * sigma[:, None, :])
+    assert scaled.max() <= 1e-10, scaled.max()
 
 
 def test_errors_from_the_recorded_truth_equal_those_from_the_motion():

@@ -42,6 +42,52 @@ def test_committed_estimation_report_is_generated_from_its_results():
     for row in f["sensitivity"]:
         assert row["gain_over_tracker_12hz_db"] >= 10.0, row
         assert row["error_1hz_m"] < f["latency_floor_1hz_m"], row
+    # every case carries its broadband error beside its transfer; the hand at rest its floor
+    for c in res["cells"]:
+        if c["status"] == "ok":
+            assert c["rms_m"] > 0, c
+            assert ("transfer" in c) == c["scenario"].startswith("sine_"), c
+    assert {c["scenario"] for c in res["cells"]} >= {"still", "circle"}
+    assert set(f["noise_floor_rms_m"]) >= {"ideal", "tracker 10 ms"}
+    # both shipped grades consistent, every sensor error on
+    rows = res["consistency"]
+    assert [r["imu"] for r in rows] == list(estimation.GRADES)
+    for r in rows:
+        assert set(r) >= {"imu", "nees_mean", "dof", "fraction_in_band"}
+        assert r["dof"] == 24 and estimation.consistent(r), r
+
+
+def test_a_consistency_row_is_the_filters_nees_with_every_error_on():
+    """One short run per grade, live: the row's fields, its band the χ² law's, and the
+    filter consistent on it (the study's full rows: test_committed_consistency_rows_...)."""
+    from scipy.stats import chi2
+
+    for job in estimation.consistency_jobs(quick=True):
+        row = estimation.run_consistency({**job, "seeds": 1, "duration_s": 1.0})
+        assert row["imu"] == job["imu"] and row["dof"] == 24 and row["runs"] == 1
+        assert row["nees_band"] == pytest.approx(list(chi2.ppf([0.025, 0.975], 24)))
+        assert row["fraction_in_band"] >= 0.9, row
+        lo, hi = row["nees_band"]
+        assert lo < row["nees_mean"] < hi, row
+
+
+@pytest.mark.slow
+def test_committed_consistency_rows_are_recomputed_by_the_code():
+    """The committed rows are the code's: seeded runs, the same to the last digit."""
+    res = json.loads((ROOT / "docs" / "estimation" / "results.json").read_text())
+    jobs = estimation.consistency_jobs(quick=res["settings"]["quick"])
+    assert [estimation.run_consistency(j) for j in jobs] == res["consistency"]
+
+
+def test_the_hand_at_rest_shows_each_sensings_noise_floor():
+    """The ``still`` scenario: no disturbance, so ideal sensing holds the tool to rounding
+    and the tracker's noise through the feed-forward is the whole tool error."""
+    job = {"latency_s": 10e-3, "scenario": "still", "duration": 0.3}
+    ideal = estimation.run_cell({**job, "name": "ideal", "kind": "ideal", "imu": None})
+    noisy = estimation.run_cell({**job, "name": "tracker", "kind": "tracker", "imu": None})
+    assert ideal["status"] == noisy["status"] == "ok" and "transfer" not in noisy
+    assert ideal["rms_m"] < 1e-12  # [m] at rest, ideal sensing: the loop holds the tool
+    assert noisy["rms_m"] > 1e-6, noisy["rms_m"]  # [m] the tracker's 50 µm noise, through
 
 
 @pytest.mark.slow

@@ -74,6 +74,9 @@ class Imu:
         accel_scale, gyro_scale: (3,) relative scale-factor errors (0.01 = +1 %).
         misalignment: (3,) [rad] rotation vector of the sensor axes against the base axes.
         lever_arm: (3,) [m] the IMU's origin in the base frame.
+        scale_tolerance: 1σ of a unit's scale-factor errors (both sensors, per axis) as
+            the datasheet allows: what the estimator assumes (its prior), not this unit's.
+        misalignment_tolerance: [rad] 1σ of a unit's misalignment per axis, likewise.
     """
 
     rate: float = 1000.0
@@ -88,6 +91,8 @@ class Imu:
     gyro_scale: np.ndarray = field(default_factory=lambda: np.zeros(3))
     misalignment: np.ndarray = field(default_factory=lambda: np.zeros(3))
     lever_arm: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    scale_tolerance: float = 0.0
+    misalignment_tolerance: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rate", positive_rate(self.rate, "imu_rate", 1.0))
@@ -99,6 +104,8 @@ class Imu:
             "gyro_bias_turn_on",
             "accel_bias_walk",
             "gyro_bias_walk",
+            "scale_tolerance",
+            "misalignment_tolerance",
         ):
             object.__setattr__(self, name, nonnegative(getattr(self, name), name))
         for name in ("accel_scale", "gyro_scale", "misalignment", "lever_arm"):
@@ -121,6 +128,8 @@ class Imu:
             gyro_scale=np.array([-0.003, 0.004, 0.002]),
             misalignment=np.array([0.5, -0.4, 0.3]) * _DEG,
             lever_arm=np.array([0.02, -0.01, -0.03]),
+            scale_tolerance=5e-3,  # 0.5 % (assumption, as the unit's errors above)
+            misalignment_tolerance=0.5 * _DEG,
         )
         return replace(base, **changes) if changes else base
 
@@ -140,6 +149,8 @@ class Imu:
             gyro_scale=np.array([-3e-4, 4e-4, 2e-4]),
             misalignment=np.array([0.05, -0.04, 0.03]) * _DEG,
             lever_arm=np.array([0.02, -0.01, -0.03]),
+            scale_tolerance=5e-4,  # 0.05 % (assumption)
+            misalignment_tolerance=0.05 * _DEG,  # ±0.05° (ADIS16495 data sheet)
         )
         return replace(base, **changes) if changes else base
 

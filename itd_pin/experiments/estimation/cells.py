@@ -71,8 +71,9 @@ def sensings(quick: bool = False) -> list[dict]:
 
 
 def scenarios() -> list[str]:
-    """``sine_<f>`` for each stimulus frequency, then ``circle``."""
-    return [f"sine_{f:g}" for f in SINES] + ["circle"]
+    """``sine_<f>`` for each stimulus frequency, then ``circle``, then ``still`` (the hand
+    at rest: the tool error is then the noise floor the sensing sets)."""
+    return [f"sine_{f:g}" for f in SINES] + ["circle", "still"]
 
 
 def sensitivity_rows() -> list[dict]:
@@ -129,6 +130,8 @@ def run_cell(job: dict) -> dict:
         base = motion.tremor(seed=SEED)
         tool = motion.CirclePath(home, 0.01, 0.1, 0.1)
         settle = 0.2
+    elif sc == "still":
+        base, tool, settle = motion.StaticPose(), motion.StaticPose(home), None
     else:
         freq = float(sc.split("_")[1])
         base, tool, settle = motion.sine("x", SINES[freq], freq), motion.StaticPose(home), None
@@ -165,11 +168,13 @@ def run_cell(job: dict) -> dict:
         return cell
     if sc == "circle":
         cell["circle_mean_m"], cell["circle_std_m"] = res.circle_error()
+    elif sc == "still":
+        pass
     else:
         cell["transfer"] = res.transfer_factor()
         cell["transfer_db"] = 20.0 * math.log10(cell["transfer"])
         cell["error_amplitude_m"] = cell["transfer"] * SINES[float(sc.split("_")[1])]
-    cell["rms_m"] = res.rms_m()
+    cell["rms_m"] = res.rms_m()  # broadband, after the settling (the run's first third)
     return cell
 
 
@@ -190,6 +195,7 @@ def findings(res: dict) -> dict:
     )
     if est and trk:
         out["gain_over_tracker_12hz_db"] = trk["transfer_db"] - est["transfer_db"]
+        out["rms_gain_over_tracker_12hz_db"] = 20.0 * math.log10(trk["rms_m"] / est["rms_m"])
     e1 = _cell(res, f"estimator tactical {ms}", "sine_1")
     if e1:
         floor = SINES[1.0] * 2 * math.pi * 1.0 * 10e-3
@@ -214,6 +220,7 @@ def findings(res: dict) -> dict:
     }
     if all(circ.values()):
         out["circle_mean_m"] = {n: c["circle_mean_m"] for n, c in circ.items()}
+    out.update(_broadband_findings(res, ms))
     sens = []
     for row in sensitivity_rows():
         if row["kind"] != "estimator":
@@ -232,4 +239,41 @@ def findings(res: dict) -> dict:
             )
     if sens:
         out["sensitivity"] = sens
+    return out
+
+
+def _broadband_findings(res: dict, ms: str) -> dict:
+    """The noise floors (hand at rest) and, per stimulus and grade, the estimator's gain over
+    the tracker alone at the stimulus frequency beside its gain in broadband RMS (``ms``: the
+    tracker latency's label)."""
+    out = {}
+    still = {
+        n: _cell(res, n, "still")
+        for n in (
+            "ideal",
+            "measured (1 ms)",
+            f"tracker {ms}",
+            *(f"estimator {g} {ms}" for g in GRADES),
+        )
+    }
+    if all(still.values()):
+        out["noise_floor_rms_m"] = {n: c["rms_m"] for n, c in still.items()}
+    gains = []
+    for f in SINES:
+        trk, ideal = _cell(res, f"tracker {ms}", f"sine_{f:g}"), _cell(res, "ideal", f"sine_{f:g}")
+        for grade in GRADES:
+            est = _cell(res, f"estimator {grade} {ms}", f"sine_{f:g}")
+            if est and trk and ideal:
+                gains.append(
+                    {
+                        "frequency_hz": f,
+                        "imu": grade,
+                        "transfer_gain_over_tracker_db": trk["transfer_db"] - est["transfer_db"],
+                        "rms_gain_over_tracker_db": 20.0 * math.log10(trk["rms_m"] / est["rms_m"]),
+                        "rms_m": est["rms_m"],
+                        "rms_over_ideal_db": 20.0 * math.log10(est["rms_m"] / ideal["rms_m"]),
+                    }
+                )
+    if gains:
+        out["gains_10ms"] = gains
     return out

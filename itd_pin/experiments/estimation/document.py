@@ -28,18 +28,47 @@ def _db(x) -> str:
     return "—" if x is None else f"{x:.1f}"
 
 
+def _names(res: dict) -> list[str]:
+    """The sensing rows in the order of the cells (sensitivity rows left out)."""
+    seen = []
+    for c in res["cells"]:
+        if c["name"] not in seen and not c.get("sensitivity"):
+            seen.append(c["name"])
+    return seen
+
+
 def table(res: dict) -> str:
+    """Markdown: transfer factor [dB] per frequency and the circle's radial error per sensing;
+    then the broadband tool error (RMS after settling) of every case, the hand at rest
+    (``still``: the noise floor the sensing sets) included."""
+    return _transfer_table(res) + "\n" + rms_table(res)
+
+
+def rms_table(res: dict) -> str:
+    """Markdown: the tool error's RMS [µm] over each run after its settling (the first
+    third of a sine's run, 0.2 s of the circle's), per sensing and scenario."""
+    freqs = list(SINES)
+    head = "| sensing | " + " | ".join(f"{f:g} Hz RMS [µm]" for f in freqs)
+    head += " | circle RMS [µm] | hand at rest RMS [µm] |\n"
+    head += "|---" * (len(freqs) + 3) + "|\n"
+    rows = []
+    for name in _names(res):
+        vals = []
+        for sc in [*(f"sine_{f:g}" for f in freqs), "circle", "still"]:
+            c = _cell(res, name, sc)
+            vals.append(f"{c['rms_m'] * 1e6:.3g}" if c else "failed")
+        rows.append(f"| {name} | " + " | ".join(vals) + " |")
+    return head + "\n".join(rows) + "\n"
+
+
+def _transfer_table(res: dict) -> str:
     """Markdown: transfer factor [dB] per frequency and the circle's radial error per sensing."""
     freqs = list(SINES)
     head = "| sensing | " + " | ".join(f"{f:g} Hz [dB]" for f in freqs)
     head += " | circle mean [µm] | circle std [µm] |\n"
     head += "|---" * (len(freqs) + 3) + "|\n"
     rows = []
-    seen = []
-    for c in res["cells"]:
-        if c["name"] not in seen and not c.get("sensitivity"):
-            seen.append(c["name"])
-    for name in seen:
+    for name in _names(res):
         vals = []
         for f in freqs:
             c = _cell(res, name, f"sine_{f:g}")
@@ -152,6 +181,7 @@ def doc(res: dict) -> str:
             *_doc_introduction(),
             *_doc_sensors(res["sensors"]),
             *_doc_filter(),
+            *consistency_section(res),
             *_doc_results(res),
             *sensitivity_section(res),
             f"Versions: {', '.join(f'{k} {v}' for k, v in res['versions'].items())}.",
@@ -194,8 +224,10 @@ def _sensor_rows(s: dict) -> tuple[list[str], list[str]]:
             f"{d['accel_bias_turn_on'] / g0 * 1e3:.3g} | {d['gyro_bias_turn_on'] * deg:.3g} | "
             f"{d['accel_bias_walk'] * math.sqrt(100.0) / g0 * 1e6:.3g} | "
             f"{d['gyro_bias_walk'] * math.sqrt(100.0) * deg * 3600:.3g} | "
-            f"{max(abs(x) for x in d['accel_scale']) * 100:.2g} | "
-            f"{max(abs(x) for x in d['misalignment']) * deg:.2g} | "
+            f"{max(abs(x) for x in d['accel_scale']) * 100:.2g} "
+            f"(σ {d['scale_tolerance'] * 100:.2g}) | "
+            f"{max(abs(x) for x in d['misalignment']) * deg:.2g} "
+            f"(σ {d['misalignment_tolerance'] * deg:.2g}) | "
             f"{', '.join(f'{x * 1e3:g}' for x in d['lever_arm'])} |"
         )
     trk_rows = []
@@ -216,8 +248,9 @@ def _doc_sensors(s: dict) -> list[str]:
         "IMU (per axis; accelerometer: specific force, so it reads +1 g upwards at rest;",
         "bias = turn-on value + random walk whose 1σ drift over 100 s equals the in-run",
         "instability; scale factor, misalignment and lever arm are those of one example unit",
-        "within the datasheet's tolerance; the filter models noise and biases, not scale or",
-        "misalignment, which therefore show up as estimation error):",
+        "within the datasheet's tolerance, whose 1σ (in brackets: `Imu.scale_tolerance`,",
+        "`misalignment_tolerance`) is the filter's prior on them; the filter estimates the",
+        "biases, the scale factors and the misalignment, and knows the lever arm):",
         "",
         "| grade | rate [Hz] | latency [ms] | accel noise [µg/√Hz] | gyro noise [°/s/√Hz] "
         "| accel turn-on [mg] | gyro turn-on [°/s] | accel instability [µg] "
@@ -266,34 +299,91 @@ def _doc_sensors(s: dict) -> list[str]:
 
 
 def _doc_filter() -> list[str]:
-    """The filter in words, and what the tests check of it."""
+    """The filter in words, what it assumes exactly known, and what the tests check of it."""
     return [
         "## The filter",
         "",
         "An error-state Kalman filter on SE(3): nominal pose `T_WS` of the IMU frame, its",
-        "velocity, and both biases; error state `(δp, δv, δθ, δb_a, δb_g)`. It propagates with",
+        "velocity, both biases, both sensors' scale-factor errors and the misalignment `m` of",
+        "the sensor axes against the base's (`T_BS = (Exp3(m), r)`); error state",
+        "`(δp, δv, δθ, δb_a, δb_g, δs_a, δs_g, δm)`, 24 dimensions. The readings are",
+        "corrected as `(r − b) / (1 + s)` per axis; the scale errors enter the propagation's",
+        "Jacobian as `∂δv/∂δs_a = −R diag(f) Δt`, `∂δθ/∂δs_g = −diag(ω) Δt`, the misalignment",
+        "the tracker's (the tracker sees the base, the IMU its own axes) and the output's",
+        "(the base's axes are the IMU's turned back by `m`). The start's attitude is the",
+        "tracker's, so the IMU frame's error there is `δθ_B + δm` (P0 holds that",
+        "correlation). It propagates with",
         "every IMU sample (quadrature of the polynomial through the latest five samples: causal,",
         "fifth order), keeps the whole history, and when a tracker frame arrives goes back to",
-        "the frame's true time stamp, corrects there (innovation `log6(T̂⁻¹ T_meas)`, Jacobian",
-        "`Jlog6 · Ad`, Pinocchio's SE(3) maths, χ² gate) and re-propagates the buffered IMU",
-        "samples to the present. At each controller tick it hands the controller the state",
+        "the frame's true time stamp, corrects there (innovation `log6(T̂⁻¹ T_meas T̂_BS)`,",
+        "Jacobian `Jlog6 · Ad` and `−Jlog6` on `δm`, Pinocchio's SE(3) maths, χ² gate) and",
+        "re-propagates the buffered IMU samples to the present. At each controller tick it",
+        "hands the controller the state",
         "predicted from the last IMU sample to the tick, moved from the IMU to the base origin",
         "(lever arm). Divergence (innovation covariance not positive definite, frames gated",
         "out for longer than `gate_timeout`, non-finite readings) stops the run with",
         "`EstimatorDivergedError` naming the sensor and the time; the controller never",
         "receives NaN.",
         "",
-        "Checked (`tests/estimation/test_estimation.py`): NEES inside its 95 % χ²(15) bounds "
-        "for ≥ 90 %",
-        "of the ticks of three seeded 4 s runs of tremor + drift per grade (consumer with the",
-        "100 Hz / 10 ms tracker, tactical with the Polaris-like one), mean NEES within 20 % of",
-        "15; biases within 3σ of the truth, σ below 5 % of the turn-on spread and errors below",
-        "10 % of the bias after 4 s; the event-by-event and the tick-by-tick filter agree to",
-        "1e-12; ideal sensors through the filter reproduce the ideal-sensing result to the",
-        "printed digits; seeded runs are bit-identical; a tracker 100× noisier than the",
-        "filter's model and a NaN reading stop the run with `EstimatorDivergedError`.",
+        "Why estimate rather than inflate: the 0.5° misalignment of the consumer unit, seen",
+        "against gravity, is an 8.6 mg specific-force error, constant while the hand holds",
+        "its attitude; a 15-state filter learns it as accelerometer bias to 0.1 mg and is then",
+        "overconfident by two orders of magnitude (mean NEES ≈ 10⁴). Inflating the bias noise",
+        "would make the bias drift at a rate the sensor does not have and cannot follow the",
+        "error's dependence on attitude and on the motion's own acceleration (scale). The",
+        "states are constants of the unit, so they add no process noise; the hand's small",
+        "rotations leave them weakly observable (bias, scale × g and misalignment × g are",
+        "nearly one combination), which the covariance says honestly.",
+        "",
+        "Assumed exactly known (not estimated, no error simulated): the time stamps (IMU",
+        "samples on a perfect clock; tracker frames triggered by it, their exposure time and",
+        "latency known exactly, so each frame is used at its true stamp); the lever arm `r`",
+        "of the IMU in the base frame; the marker calibration (the tracker measures the",
+        "housing's frame itself: the marker-to-base transform is exact); gravity; the noise",
+        "densities, bias walks and tolerances of the grade (the filter's model is the",
+        "sensor's datasheet); the tracker's noise white with the stated σ's.",
+        "",
+        "Checked (`tests/estimation/test_estimation.py`): with every sensor error of both",
+        "shipped grades on, the NEES of three seeded 4 s runs of tremor + drift per grade",
+        "(consumer with the 100 Hz / 10 ms tracker, tactical with the Polaris-like one) lies",
+        "inside its 95 % χ²(24) bounds for ≥ 90 % of the ticks, and its mean over the runs",
+        "inside the 95 % band of χ²(72)/3; on a unit without scale or misalignment (and the",
+        "filter told so) the biases end within 3σ of the truth, σ below 5 % of the turn-on",
+        "spread and errors below 10 % of the bias after 4 s; the event-by-event and the",
+        "tick-by-tick filter agree to 1e-12 (states; covariances to 1e-10 of σ_i σ_j); ideal",
+        "sensors through the filter reproduce the ideal-sensing result to the printed digits;",
+        "seeded runs are bit-identical; a tracker 100× noisier than the filter's model and a",
+        "NaN reading stop the run with `EstimatorDivergedError`.",
         "",
     ]
+
+
+def consistency_section(res: dict) -> list[str]:
+    """The "Consistency" section: the study's NEES rows, every sensor error on."""
+    from itd_pin.experiments.estimation.consistency import consistent
+
+    rows = res.get("consistency") or []
+    if not rows:
+        return []
+    lines = [
+        "## Consistency",
+        "",
+        "The filter alone on hand motion (tremor + drift), every error of the grade on",
+        "(`consistency` in the JSON; the mean over the runs and ticks against the 95 % band",
+        "of a mean of that many runs, one tick's NEES against the 95 % band of χ²(dof)):",
+        "",
+        "| IMU | tracker | runs × duration | dof | mean NEES (95 % band) "
+        "| ticks in the 95 % band | consistent |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lo, hi = r["mean_band"]
+        lines.append(
+            f"| {r['imu']} | {r['tracker']} | {r['runs']} × {r['duration_s']:g} s | {r['dof']} "
+            f"| {r['nees_mean']:.1f} ({lo:.1f}–{hi:.1f}) | {r['fraction_in_band']:.1%} "
+            f"| {'yes' if consistent(r) else 'no'} |"
+        )
+    return [*lines, ""]
 
 
 def _doc_results(res: dict) -> list[str]:
@@ -320,8 +410,15 @@ def _doc_results(res: dict) -> list[str]:
         lines += [
             f"* At 12 Hz with a 10 ms tracker, the estimator (tactical IMU) rejects "
             f"**{f['gain_over_tracker_12hz_db']:.1f} dB** more than the tracker alone "
-            "(required: ≥ 10 dB).",
+            "(required: ≥ 10 dB)"
+            + (
+                f"; in the broadband tool error (RMS after settling) the gain is "
+                f"**{f['rms_gain_over_tracker_12hz_db']:.1f} dB**."
+                if "rms_gain_over_tracker_12hz_db" in f
+                else "."
+            ),
         ]
+    lines += _doc_broadband(f)
     if "error_1hz_m" in f:
         lines += [
             f"* At 1 Hz / 20 mm its error amplitude is **{f['error_1hz_m'] * 1e3:.3g} mm**, "
@@ -358,4 +455,35 @@ def _doc_results(res: dict) -> list[str]:
         "  offset by chance.",
         "",
     ]
+    return lines
+
+
+def _doc_broadband(f: dict) -> list[str]:
+    """The findings' broadband bullets: gains at the stimulus beside gains in RMS, and the
+    noise floors."""
+    lines: list[str] = []
+    if "gains_10ms" in f:
+        lines += [
+            "* The transfer at the stimulus frequency hides the broadband error the tracker's",
+            "  noise puts through the filter (10 ms tracker; gains over the tracker alone):",
+            "",
+            "  | stimulus | IMU | gain at the stimulus [dB] | gain in RMS [dB] "
+            "| tool error RMS [µm] | RMS over ideal sensing [dB] |",
+            "  |---|---|---|---|---|---|",
+            *(
+                f"  | {g['frequency_hz']:g} Hz, {SINES[g['frequency_hz']] * 1e3:g} mm | {g['imu']} "
+                f"| {g['transfer_gain_over_tracker_db']:.1f} | {g['rms_gain_over_tracker_db']:.1f} "
+                f"| {g['rms_m'] * 1e6:.3g} | {g['rms_over_ideal_db']:+.1f} |"
+                for g in f["gains_10ms"]
+            ),
+            "",
+        ]
+    if "noise_floor_rms_m" in f:
+        lines += [
+            "* Noise floor (hand at rest, tool error RMS after settling): "
+            + ", ".join(f"{n} {v * 1e6:.3g} µm" for n, v in f["noise_floor_rms_m"].items())
+            + ". Ideal and measured sensing set none (with the hand at rest the loop holds",
+            "  the tool to rounding); the tracker's and the estimator's are their noise",
+            "  through the feed-forward, and they bound the broadband error of every stimulus.",
+        ]
     return lines

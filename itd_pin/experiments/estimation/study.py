@@ -22,6 +22,12 @@ from itd_pin.experiments.estimation.cells import (
     jobs,
     run_cell,
 )
+from itd_pin.experiments.estimation.consistency import (
+    CONSISTENCY,
+    QUICK_CONSISTENCY,
+    consistency_jobs,
+    run_consistency,
+)
 from itd_pin.experiments.estimation.document import doc, figures, sensor_table, table
 
 if TYPE_CHECKING:
@@ -46,8 +52,11 @@ def run(
     js = jobs(quick)
     log(f"running {len(js)} cells ({'quick' if quick else 'full'})…")
     cells = map_jobs(run_cell, js, executor)
+    log("running the filter's consistency runs…")
+    consistency = map_jobs(run_consistency, consistency_jobs(quick), executor)
     res = {
         "cells": cells,
+        "consistency": consistency,
         "settings": {
             "quick": quick,
             "durations_s": QUICK_DURATIONS if quick else DURATIONS,
@@ -61,6 +70,7 @@ def run(
             "ff_lead_s": 0.5e-3,
             "sample_time_s": 1e-3,
             "plant": "distributed struts, 1 ms RK4 step",
+            "consistency": QUICK_CONSISTENCY if quick else CONSISTENCY,
         },
         "sensors": sensor_table(),
         "versions": versions(),
