@@ -1,4 +1,5 @@
-"""File output: checked before the work, written atomically, committed together.
+"""File output: checked before the work, written atomically, committed together (and the
+one check of an input file, :func:`check_input_path`: a plain file of bounded size).
 
 Three layers, each usable alone:
 
@@ -43,7 +44,7 @@ import threading
 from pathlib import Path
 from typing import IO
 
-from itd_pin.exceptions import OutputPathError, OutputWriteError
+from itd_pin.exceptions import InvalidInputError, OutputPathError, OutputWriteError
 
 #: Output kinds understood by :func:`check_output_path`.
 KINDS = ("file", "json", "text", "plot", "dir")
@@ -51,6 +52,51 @@ KINDS = ("file", "json", "text", "plot", "dir")
 _ACTIVE: contextvars.ContextVar[OutputSet | None] = contextvars.ContextVar(
     "itd_pin_output_set", default=None
 )
+
+
+MAX_INPUT_BYTES = 100_000_000
+"""[B] the largest input file read (a recording, a robot file): 100 MB, about 1.2 million
+rows of a base recording; a larger one is refused before it is read (a 2 GB file read whole
+took 4-6 GB and 10-23 s)."""
+
+
+def _size(size: float) -> str:
+    return f"{size / 1e9:.3g} GB" if size >= 1e9 else f"{size / 1e6:.3g} MB"
+
+
+def check_input_path(
+    flag: str,
+    path: str | os.PathLike,
+    limit: int = MAX_INPUT_BYTES,
+    folder: bool = False,
+) -> Path:
+    """An input ``path`` checked before it is read: it exists, is a regular file (or, with
+    ``folder``, a folder, whose files are checked when read) and is at most ``limit``
+    bytes (from ``os.stat``: nothing is read).
+
+    Raises:
+        InvalidInputError: About ``flag``: no such file, not a regular file, or too large.
+    """
+    p = Path(path)
+    try:
+        st = p.stat()
+    except FileNotFoundError:
+        raise InvalidInputError(flag, f"{path}: no such file") from None
+    except OSError as exc:
+        raise InvalidInputError(flag, f"{path}: {exc.strerror or exc}") from None
+    if stat.S_ISDIR(st.st_mode) and folder:
+        return p
+    if not stat.S_ISREG(st.st_mode):
+        what = "a folder" if stat.S_ISDIR(st.st_mode) else _describe(st.st_mode)
+        what = "" if what == "not a regular file" else f"{what}, "
+        raise InvalidInputError(flag, f"{path}: {what}not a regular file")
+    if st.st_size > limit:
+        raise InvalidInputError(
+            flag,
+            f"{path} is {_size(st.st_size)}, larger than the {_size(limit)} an input file "
+            "may be: refused before reading it (split or decimate it)",
+        )
+    return p
 
 
 def _umask() -> int:

@@ -8,7 +8,11 @@ Every command gets the same handling from :func:`main` (no per-command code need
   parameters or output paths), 1 for a failure during the run, 130 on Ctrl-C
   (``itd-pin: interrupted``), 143 on SIGTERM; an :class:`~itd_pin.exceptions.InvalidInputError`
   about a library argument is restated about the flag that set it
-  (:func:`~itd_pin.cli._common.in_cli_words`);
+  (:func:`~itd_pin.cli._common.in_cli_words`); a failed run prints its error line alone, a
+  run that succeeds its warnings after its output, each once (``itd-pin: warning: ...``);
+* input files (``--robot``, ``--base-csv``, ``--data``) are checked before they are read
+  (:func:`itd_pin._io.check_input_path`: a regular file, at most 100 MB), and what a C++
+  parser writes to stderr while a robot file loads is captured into that one line;
 * output files: declare each with :func:`~itd_pin.cli._common.output_option` instead of
   ``add_argument``; ``main`` checks every declared path *before* the command runs (parent
   creatable and writable, not a folder or device, a plot extension matplotlib can write;

@@ -18,6 +18,7 @@ import math
 import os
 import re
 import sys
+import tempfile
 import warnings
 
 from itd_pin._io import OutputSet
@@ -184,6 +185,29 @@ def one_line(text) -> str:
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
+def check_finite(values: object, what: str) -> None:
+    """Never print a NaN or an infinity as a result: any non-finite number in ``values``
+    (numbers, arrays, dicts and lists of them) fails the run (exit status 1), naming
+    ``what``.
+
+    Raises:
+        ItdError: A number in ``values`` is NaN or infinite.
+    """
+    stack = [values]
+    while stack:
+        value = stack.pop()
+        if isinstance(value, dict):
+            stack.extend(value.values())
+        elif isinstance(value, (list, tuple)):
+            stack.extend(value)
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            if not math.isfinite(value):
+                raise ItdError(f"{what} is not finite ({value}): a numerical failure")
+        elif hasattr(value, "dtype") and getattr(value.dtype, "kind", "") in "fc":
+            if not all(math.isfinite(abs(x)) for x in value.ravel().tolist()):
+                raise ItdError(f"{what} is not finite: a numerical failure")
+
+
 def wrote(path) -> None:
     """Say where an output went (nothing for ``-``: the document itself is the output)."""
     if os.fspath(path) != "-":
@@ -191,16 +215,51 @@ def wrote(path) -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    """Check the outputs of ``args``, run its command, commit or roll back; the exit status."""
+    """Check the outputs of ``args``, run its command, commit or roll back; the exit status.
+
+    The warnings of the run (each once) are printed when it ends, one line each, after what
+    it printed; a run that fails prints its error line alone (exactly one stderr line)."""
     real_stdout = sys.stdout
     outputs = OutputSet(stdout=real_stdout)
+    held: list[str] = []
+
+    def hold(message, category, filename, lineno, file=None, line=None) -> None:
+        text = f"itd-pin: warning: {one_line(message)}"
+        if text not in held:
+            held.append(text)
+
     with warnings.catch_warnings():
-        warnings.showwarning = _show_warning
-        return _run(args, outputs, real_stdout)
+        warnings.showwarning = hold
+        status, failed = _run(args, outputs, real_stdout)
+    if not failed:
+        for text in held:
+            print(text, file=sys.stderr, flush=True)
+    return status
 
 
-def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    print(f"itd-pin: warning: {one_line(message)}", file=sys.stderr, flush=True)
+@contextlib.contextmanager
+def native_stderr():
+    """Capture what C and C++ code writes to file descriptor 2 (urdfdom's ``Error: ...``
+    lines, which bypass ``sys.stderr``) while the block runs; yields a list that holds the
+    captured lines once the block ends (the CLI folds them into its one line)."""
+    lines: list[str] = []
+    sys.stderr.flush()
+    try:
+        saved = os.dup(2)
+    except OSError:  # no file descriptor 2: nothing to capture
+        yield lines
+        return
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            text = sink.read(1 << 16).decode("utf-8", "replace")
+            lines.extend(line.strip() for line in text.splitlines() if line.strip())
 
 
 def in_cli_words(exc: ItdError, args: argparse.Namespace) -> ItdError:
@@ -232,7 +291,8 @@ def in_cli_words(exc: ItdError, args: argparse.Namespace) -> ItdError:
     return InvalidInputError(flag, message)
 
 
-def _run(args: argparse.Namespace, outputs: OutputSet, real_stdout) -> int:
+def _run(args: argparse.Namespace, outputs: OutputSet, real_stdout) -> tuple[int, bool]:
+    """``(exit status, whether the run failed with an error line)``."""
     declared = getattr(args, "_outputs", ())
     try:
         for flag, dest, kind, allow_stdout in declared:
@@ -244,25 +304,25 @@ def _run(args: argparse.Namespace, outputs: OutputSet, real_stdout) -> int:
             with outputs:
                 status = args.func(args)
             real_stdout.flush()
-        return status
+        return status, False
     except KeyboardInterrupt:
         fail("interrupted")
-        return 130
+        return 130, True
     except Terminated:
         fail("terminated")
-        return 143
+        return 143, True
     except ItdError as exc:
         exc = in_cli_words(exc, args)
         fail(f"error: {one_line(exc)}")
-        return 2 if isinstance(exc, BAD_ARGUMENT) else 1
+        return 2 if isinstance(exc, BAD_ARGUMENT) else 1, True
     except BrokenPipeError:  # `itd-pin ... | head`: not an error of ours
         with contextlib.suppress(OSError):
             sys.stdout = open(os.devnull, "w")  # keeps the interpreter exit quiet
-        return 1
+        return 1, True
     except OSError as exc:
         where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
         fail(f"error:{where}: {one_line(exc.strerror or exc)}")
-        return 1
+        return 1, True
     except Exception as exc:  # a bug: still one line; the traceback on request
         if os.environ.get("ITD_PIN_TRACEBACK"):
             raise
@@ -270,4 +330,4 @@ def _run(args: argparse.Namespace, outputs: OutputSet, real_stdout) -> int:
             f"internal error: {type(exc).__name__}: {one_line(exc)} (a bug; rerun with "
             "ITD_PIN_TRACEBACK=1 for the traceback and please report it)"
         )
-        return 1
+        return 1, True

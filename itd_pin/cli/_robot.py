@@ -5,6 +5,7 @@ path in one of its formats."""
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from itd_pin.exceptions import InvalidInputError
 
@@ -48,19 +49,76 @@ def variants_help(what: str = "the simulated robot") -> str:
     return f"variant of {what}, one its --robot offers (" + "; ".join(offers) + ")"
 
 
+_FILE_ARGUMENTS = {
+    "path": "--robot",
+    "robot": "--robot",
+    "actuated": "--actuated",
+    "root": "--root",
+    "tool": "--tool-frame",
+    "tool_frame": "--tool-frame",
+    "task_axes": "--task-axes",
+}
+"""The loader's arguments -> the flags that set them."""
+
+
 def robot_entry(args: argparse.Namespace):
     """The :class:`~itd_pin.registry.RobotEntry` named or pointed to by ``--robot``; a
-    registered name refuses the options of a robot file."""
+    registered name refuses the options of a robot file.
+
+    A robot file is checked before it is read (:func:`itd_pin._io.check_input_path`: a
+    regular file or an extended-URDF folder, at most 100 MB), and whatever its loader
+    raises is a bad argument (exit status 2), in the flags' words; what a C++ parser
+    writes to stderr (urdfdom's ``Error:`` lines) is captured: folded into the error, or,
+    when the loader went on regardless (urdfdom drops a ``mass="nan"``), the error itself.
+
+    Raises:
+        InvalidInputError: About ``--robot`` or the option at fault.
+    """
     if args.robot in robot_names():
         no_path_options(args)
         return registered(args.robot)
-    return _registry().resolve_robot(
-        args.robot,
-        actuated=args.actuated.split(",") if args.actuated else None,
-        root=args.root,
-        tool=args.tool_frame or None,
-        task_axes=args.task_axes.split(",") if args.task_axes else None,
-    )
+    from itd_pin._io import check_input_path
+    from itd_pin.cli._common import native_stderr
+    from itd_pin.exceptions import ItdError
+
+    if Path(args.robot).exists():  # else the registry's refusal lists the names too
+        check_input_path("--robot", args.robot, folder=True)
+    try:
+        with native_stderr() as native:
+            entry = _registry().resolve_robot(
+                args.robot,
+                actuated=args.actuated.split(",") if args.actuated else None,
+                root=args.root,
+                tool=args.tool_frame or None,
+                task_axes=args.task_axes.split(",") if args.task_axes else None,
+            )
+    except (ItdError, OSError) as exc:
+        raise _file_error(exc, native) from exc
+    errors = [line for line in native if line.lower().startswith("error")]
+    if errors:
+        raise InvalidInputError(
+            "--robot", f"{args.robot}: the URDF parser reported: {_native_text(errors)}"
+        )
+    return entry
+
+
+def _native_text(lines: list[str]) -> str:
+    """The first of a C++ parser's lines, without its ``Error:`` prefix."""
+    first = lines[0]
+    return first.split(":", 1)[1].strip() if first.lower().startswith("error") else first
+
+
+def _file_error(exc: BaseException, native: list[str]) -> InvalidInputError:
+    """A robot file's loading error as a bad argument about the flag at fault."""
+    if isinstance(exc, OSError):
+        where = exc.filename or ""
+        return InvalidInputError("--robot", f"{where}: {exc.strerror or exc}")
+    argument = getattr(exc, "argument", "path")
+    flag = argument if argument.startswith("-") else _FILE_ARGUMENTS.get(argument, "--robot")
+    message = getattr(exc, "message", None) or str(exc)
+    if native and native[0].lower().startswith("error"):
+        message += f" (the URDF parser: {_native_text(native)})"
+    return InvalidInputError(flag, message)
 
 
 def _formats() -> str:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 
 from itd_pin._io import write_json_atomic
-from itd_pin.cli._common import number, output_option, wrote
+from itd_pin.cli._common import check_finite, number, output_option, wrote
 from itd_pin.cli._robot import robot_entry, robot_options, variants_help
 from itd_pin.exceptions import InvalidInputError
 
@@ -22,15 +22,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         help="controllers (feed-forward names; default: none and the robot's own)",
     )
-    p.add_argument("--delay", type=number(lo=0, unit="s"), default=1e-3,
+    p.add_argument("--delay", type=number(lo=0, hi=1, unit="s"), default=1e-3,
                    help="[s] base-sensor delay")  # fmt: skip
-    p.add_argument("--omega", type=number(lo=0, lo_open=True, unit="1/s"), default=60.0,
+    p.add_argument("--omega", type=number(lo=0, lo_open=True, hi=1e4, unit="1/s"), default=60.0,
                    help="[rad/s] servo frequency")  # fmt: skip
     p.add_argument("--fmin", type=number(lo=0, lo_open=True, unit="Hz"), default=0.1,
                    help="[Hz] lowest frequency")  # fmt: skip
     p.add_argument("--fmax", type=number(lo=0, lo_open=True, hi=500, hi_open=True, unit="Hz"),
                    default=50.0, help="[Hz] highest frequency (below Nyquist, 500 Hz)")  # fmt: skip
-    p.add_argument("--n", type=number(int, lo=2), default=200, help="frequencies (log-spaced)")
+    p.add_argument("--n", type=number(int, lo=2, hi=100_000), default=200,
+                   help="frequencies (log-spaced)")  # fmt: skip
     p.add_argument("--point", choices=("tool", "drill_tip"), default="tool")
     p.add_argument("--plant-struts", default=None, help=variants_help)
     output_option(p, "--plot", "plot", "write the Bode magnitude figure", metavar="PNG")
@@ -38,7 +39,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     output_option(p, "--map-plot", "plot", "workspace map: worst tremor-band transfer",
                   metavar="PNG")  # fmt: skip
     output_option(p, "--map-json", "json", "workspace map as JSON")
-    p.add_argument("--map-n", type=number(int, lo=2), default=5,
+    p.add_argument("--map-n", type=number(int, lo=2, hi=100), default=5,
                    help="workspace map: grid points per axis")  # fmt: skip
     output_option(p, "--delay-study-plot", "plot", "delay study: attenuation vs delay",
                   metavar="PNG")  # fmt: skip
@@ -102,6 +103,7 @@ def run(args: argparse.Namespace) -> int:
     freqs = np.geomspace(args.fmin, args.fmax, args.n)
     data = study.bode(robot, freqs, delay=args.delay, tool_in_base=home, **common)
     worst = data["tremor_band"]["worst_transfer"]
+    check_finite(worst, "the linearised transfer")
     print(f"worst transfer over {study.TREMOR_BAND_HZ[0]:g}-{study.TREMOR_BAND_HZ[1]:g} Hz at the "
           f"{args.point} (Ω = {args.omega:g} 1/s, delay {args.delay * 1e3:g} ms):")  # fmt: skip
     for ff, per_axis in worst.items():

@@ -15,7 +15,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """``--iterations`` and ``--json``."""
     p.add_argument(
         "--iterations",
-        type=number(int, lo=1),
+        type=number(int, lo=1, hi=60),
         default=8,
         help="bisection steps of the slider-mass search (each one runs the Fig. 4 PD case)",
     )

@@ -7,7 +7,7 @@ import argparse
 
 from itd_pin._io import write_json_atomic, write_text_atomic
 from itd_pin.cli._common import SEED, number, output_option, wrote
-from itd_pin.exceptions import InvalidInputError
+from itd_pin.exceptions import InvalidInputError, RecordingError
 
 NAME = "identify"
 HELP = "identify dynamic parameters and friction from a recording (or a simulated one)"
@@ -25,7 +25,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     p.add_argument(
         "--motor-constant",
-        type=number(float, lo=0.0, lo_open=True),
+        type=number(float, lo=0.0, lo_open=True, hi=1e6),
         default=None,
         help="[N/A] for current columns i0..",
     )
@@ -69,19 +69,30 @@ def _simulate_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--duration",
-        type=number(float, lo=1.0),
+        type=number(float, lo=1.0, hi=3600.0, unit="s"),
         default=20.0,
         help="--simulate: [s] excitation recording",
     )
     p.add_argument(
         "--design-iterations",
-        type=number(int, lo=0),
+        type=number(int, lo=0, hi=1000),
         default=5,
         help="--simulate: optimiser iterations of the excitation designer",
     )
     p.add_argument(
         "--seed", type=SEED, default=0, help="--simulate: seed (plant, excitation, noise)"
     )
+
+
+def _data_error(exc: RecordingError, path: str) -> InvalidInputError:
+    """A recording's refusal about ``--data``: the file (and the line or the column)."""
+    text = str(exc).split(": ", 1)[-1]
+    if exc.column not in ("path", "motor_constant"):
+        text = f"column {exc.column}: {text}"
+    if str(path) not in text:
+        text = f"{path}: {text}"
+    flag = "--motor-constant" if exc.column == "motor_constant" else "--data"
+    return InvalidInputError(flag, text)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -108,9 +119,15 @@ def run(args: argparse.Namespace) -> int:
         )  # fmt: skip
         print(ex.summary(report))
     else:
-        report = ex.identify_csv(
-            args.data, motor_constant=args.motor_constant, held_forces=args.held_forces
-        )
+        from itd_pin._io import check_input_path
+
+        check_input_path("--data", args.data)  # before reading it
+        try:
+            report = ex.identify_csv(
+                args.data, motor_constant=args.motor_constant, held_forces=args.held_forces
+            )
+        except RecordingError as exc:
+            raise _data_error(exc, args.data) from exc
         print(ex.summary(report))
     if args.plot:
         wrote(ex.plot(report, args.plot))

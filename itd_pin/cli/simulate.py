@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from itd_pin._io import write_json_atomic
-from itd_pin.cli._common import SEED, number, output_option, wrote
+from itd_pin._validation import plain
+from itd_pin.cli._common import SEED, check_finite, number, output_option, wrote
 from itd_pin.cli._robot import (
     robot_entry,
     robot_options,
@@ -22,6 +24,28 @@ _HAND_HELD_ONLY = {  # options of the base sensing, refused for a fixed root: (f
     "noise": ("--noise", "none"),
     "base_sensing": ("--base-sensing", "measured"),
 }
+
+
+MAX_DELAY = 1.0
+"""[s] the longest --delay, --ff-lead and --delay-compensation (the loop's delays are
+milliseconds; a longer one is not a sensor's, and 1e308 overflows the sample count)."""
+MAX_DURATION = 1e6
+"""[s] the longest --duration (its record must fit --memory-budget as well)."""
+MAX_AMPLITUDE = 1.0
+"""[m] or [rad] the largest |--amplitude| (a hand's motion is millimetres)."""
+MAX_RADIUS = 1.0
+"""[m] the largest --radius."""
+MAX_SPEED = 10.0
+"""[m/s] the fastest --speed."""
+MAX_OMEGA = 1e4
+"""[rad/s] the largest --omega (the sampled servo is unstable well below: Ω·T < 2)."""
+DEFAULT_MEMORY_MB = 2000.0
+"""[MB] --memory-budget's default."""
+PEAK_FACTOR = 5.0
+"""The run's peak memory over its result's arrays, rounded up (tracemalloc's peak of a run
+over its arrays: 3.1 for the ITD II at 1 s, 3.9 to 4.3 for the Gough-Stewart at 0.3-0.4
+s; /usr/bin/time's peak RSS grows by 3.2 MB per simulated second of the ITD II, whose
+arrays take 1.0 MB; tests/cli/test_contract.py holds the estimate above a run's peak)."""
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -48,14 +72,20 @@ def _motion_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--axis",
         choices=("x", "y", "z", "rx", "ry", "rz"),
-        default="x",
-        help="axis of the sine (x, y, z: translation [m]; rx, ry, rz: rotation [rad])",
+        default=None,
+        help="axis of the sine (x, y, z: translation [m]; rx, ry, rz: rotation [rad]; default x)",
     )
     p.add_argument(
-        "--amplitude", type=number(), default=1e-3, help="[m] or [rad] (sine; may be negative)"
+        "--amplitude",
+        type=number(lo=-MAX_AMPLITUDE, hi=MAX_AMPLITUDE),
+        default=None,
+        help="[m] or [rad] (sine; may be negative; default 1e-3)",
     )
     p.add_argument(
-        "--frequency", type=number(lo=0, lo_open=True, unit="Hz"), default=12.0, help="[Hz] (sine)"
+        "--frequency",
+        type=number(lo=0, lo_open=True, unit="Hz"),
+        default=None,
+        help="[Hz] (sine; default 12; below the controller's Nyquist frequency, 500 Hz)",
     )
     p.add_argument(
         "--base-csv", help="recorded base motion (t,x,y,z,qx,qy,qz,qw) for --stimulus csv"
@@ -63,15 +93,15 @@ def _motion_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tool", choices=("hold", "circle"), default="hold", help="desired tool motion")
     p.add_argument(
         "--radius",
-        type=number(lo=0, lo_open=True, unit="m"),
-        default=0.01,
-        help="[m] circle radius",
+        type=number(lo=0, lo_open=True, hi=MAX_RADIUS, unit="m"),
+        default=None,
+        help="[m] circle radius (--tool circle; default 0.01)",
     )
     p.add_argument(
         "--speed",
-        type=number(lo=0, lo_open=True, unit="m/s"),
-        default=0.1,
-        help="[m/s] circle feed speed",
+        type=number(lo=0, lo_open=True, hi=MAX_SPEED, unit="m/s"),
+        default=None,
+        help="[m/s] circle feed speed (--tool circle; default 0.1)",
     )
 
 
@@ -86,24 +116,27 @@ def _controller_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--omega",
-        type=number(lo=0, lo_open=True, unit="rad/s"),
+        type=number(lo=0, lo_open=True, hi=MAX_OMEGA, unit="rad/s"),
         default=60.0,
         help="[rad/s] servo frequency",
     )
     p.add_argument(
         "--delay",
-        type=number(lo=0, unit="s"),
+        type=number(lo=0, hi=MAX_DELAY, unit="s"),
         default=1e-3,
         help="[s] base-sensor delay (a whole number of controller samples, shorter than the run)",
     )
     p.add_argument("--noise", choices=("none", "paper"), default="none", help="base-sensor noise")
     sensing_options(p)
     p.add_argument(
-        "--ff-lead", type=number(unit="s"), default=0.0, help="[s] feed-forward lead (0: paper)"
+        "--ff-lead",
+        type=number(lo=0, hi=MAX_DELAY, unit="s"),
+        default=0.0,
+        help="[s] feed-forward lead (0: paper)",
     )
     p.add_argument(
         "--delay-compensation",
-        type=number(lo=0, unit="s"),
+        type=number(lo=0, hi=MAX_DELAY, unit="s"),
         default=0.0,
         help="[s] predict the base this far ahead (0: paper)",
     )
@@ -142,9 +175,16 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--duration",
-        type=number(lo=0, lo_open=True, unit="s"),
+        type=number(lo=0, lo_open=True, hi=MAX_DURATION, unit="s"),
         default=2.0,
-        help="[s] simulated time",
+        help="[s] simulated time (its record must fit --memory-budget)",
+    )
+    p.add_argument(
+        "--memory-budget",
+        type=number(lo=1, hi=1e6, unit="MB"),
+        default=DEFAULT_MEMORY_MB,
+        help=f"[MB] the most memory the run's record may take (estimated before the run, "
+        f"~{PEAK_FACTOR:g}x the result's arrays; default {DEFAULT_MEMORY_MB:g})",
     )
     p.add_argument("--seed", type=SEED, default=0, help="seed of the sensor noise and tremor")
 
@@ -161,15 +201,119 @@ def _stimulus(args):
     if args.stimulus == "csv":
         if not args.base_csv:
             raise InvalidInputError("--base-csv", "--stimulus csv needs --base-csv PATH")
+        from itd_pin._io import check_input_path
+
+        check_input_path("--base-csv", args.base_csv)  # before reading it
         return motion.RecordedMotion.from_csv(args.base_csv)
     return motion.StaticPose()
 
 
+_MODE_OPTIONS = {  # dest: (flag, default, the mode's dest and flag, the modes it applies to)
+    "axis": ("--axis", "x", "stimulus", ("sine",)),
+    "amplitude": ("--amplitude", 1e-3, "stimulus", ("sine",)),
+    "frequency": ("--frequency", 12.0, "stimulus", ("sine",)),
+    "base_csv": ("--base-csv", None, "stimulus", ("csv",)),
+    "radius": ("--radius", 0.01, "tool", ("circle",)),
+    "speed": ("--speed", 0.1, "tool", ("circle",)),
+}
+"""The options of one mode (``--stimulus sine``, ``--tool circle``): given with another
+mode they would be ignored, so they are refused; else their default is filled in."""
+
+
+def _mode_options(args: argparse.Namespace) -> None:
+    """Refuse an option that the chosen ``--stimulus`` / ``--tool`` ignores; fill in the
+    defaults of the others."""
+    for dest, (flag, default, mode, modes) in _MODE_OPTIONS.items():
+        value = getattr(args, dest)
+        if value is not None and getattr(args, mode) not in modes:
+            chosen = getattr(args, mode)
+            raise InvalidInputError(
+                flag,
+                f"applies to --{mode} {' or '.join(modes)} only, not --{mode} {chosen}: "
+                "drop it or choose that mode",
+            )
+        if value is None:
+            setattr(args, dest, default)
+
+
+def _record_bytes(args: argparse.Namespace, chain) -> float:
+    """[B] the run's estimated peak memory: :data:`PEAK_FACTOR` times its record's arrays
+    (per controller sample: the configuration, three poses (16), the tool error and the
+    desired actuator motion (6 each), the time, six actuator series)."""
+    from itd_pin.control.controller import ControllerConfig
+
+    samples = args.duration / ControllerConfig().sample_time + 1
+    floats = chain.model.nq + 3 * 16 + 6 + 6 + 1 + 6 * chain.n_actuated
+    return PEAK_FACTOR * 8.0 * floats * samples
+
+
+def _megabytes(size: float) -> str:
+    """``size`` [B] in MB, or GB from 1 GB."""
+    return f"{size / 1e9:.3g} GB" if size >= 1e9 else f"{size / 1e6:.3g} MB"
+
+
+def _check_memory(args: argparse.Namespace, chain) -> None:
+    """Refuse a ``--duration`` whose record would not fit ``--memory-budget`` (before any
+    work: ``--duration 1e4`` would grow to gigabytes)."""
+    need = _record_bytes(args, chain)
+    budget = args.memory_budget * 1e6
+    if need > budget:
+        most = args.duration * budget / need
+        scale = 10.0 ** (math.floor(math.log10(most)) - 2)
+        most = math.floor(most / scale) * scale  # three digits, rounded down
+        raise InvalidInputError(
+            "--duration",
+            f"{plain(args.duration)} s would need about {_megabytes(need)} of memory for "
+            f"its record, beyond --memory-budget {plain(args.memory_budget)} MB: simulate "
+            f"at most {most:.3g} s, or raise --memory-budget",
+        )
+
+
+def _circle_start(args: argparse.Namespace, chain, start):
+    """The circle's start pose: ``start`` when the chain controls its x-y plane (the
+    circle's, :class:`~itd_pin.motion.CirclePath`); for a chain that controls no rotation
+    (a five-bar: x and z), ``start`` turned so that its x-y plane is that of the first two
+    controlled translations (its orientation is not controlled, so the target is the same);
+    else refused.
+
+    Raises:
+        InvalidInputError: About ``--tool``: the chain cannot follow a circle.
+    """
+    import numpy as np
+
+    from itd_pin.model.chain import AXES
+
+    translational = [i for i in chain.task_axes if i < 3]
+    rotational = [i for i in chain.task_axes if i >= 3]
+    selector = np.zeros((3, 3))
+    selector[translational, translational] = 1.0
+    plane = np.asarray(start)[:3, :2]  # the tool's x and y axes in the world
+    if np.abs(plane - selector @ plane).max() <= 1e-9:
+        return start
+    if not rotational and len(translational) >= 2:
+        turned = np.array(start, dtype=float)
+        rotation = np.zeros((3, 3))
+        rotation[translational[0], 0] = rotation[translational[1], 1] = 1.0
+        rotation[:, 2] = np.cross(rotation[:, 0], rotation[:, 1])
+        turned[:3, :3] = rotation
+        return turned
+    controlled = " ".join(AXES[i] for i in chain.task_axes)
+    raise InvalidInputError(
+        "--tool",
+        f"a circle lies in the tool's x-y plane, which {args.robot} does not control (its "
+        f"task axes: {controlled}; a chain that controls no rotation takes any two "
+        "translations): use --tool hold",
+    )
+
+
 def _simulate_robot(args: argparse.Namespace):
     """``(system, hand_held, home)`` of ``simulate --robot`` (its registry entry's); ``home``
-    is the tool's pose in the root; what the robot does not have is refused."""
+    is the tool's pose in the root; what the robot does not have is refused, and a run
+    whose record would not fit the memory budget."""
     entry = robot_entry(args)
     system = entry.system()
+    args._chain = entry.chain(system)
+    _check_memory(args, args._chain)
     args.plant_struts = entry.variant(args.plant_struts)  # the entry's check and default
     if not entry.hand_held:
         for dest, (flag, default) in _HAND_HELD_ONLY.items():
@@ -187,7 +331,9 @@ def _argument_flags(args: argparse.Namespace) -> dict[str, str]:
     return {
         "amplitudes": "--amplitude",
         "frequencies": "--frequency",
-        "base": "--amplitude" if args.stimulus == "sine" else "--stimulus",
+        "base": "--radius"
+        if args.tool == "circle"
+        else ("--amplitude" if args.stimulus == "sine" else "--stimulus"),
         # the base motion's frequency against the controller's Nyquist frequency
         "base.frequency": {"sine": "--frequency", "csv": "--base-csv"}.get(
             args.stimulus, "--stimulus"
@@ -226,9 +372,12 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidInputError(
             "--stimulus", f"{args.robot} has a fixed base: the hand cannot move it (use none)"
         )
+    _mode_options(args)
     args._argument_flags = _argument_flags(args)  # --stimulus is known now
     base = _stimulus(args) if hand_held else None
     start = getattr(base, "center", np.eye(4)) @ home
+    if args.tool == "circle":
+        start = _circle_start(args, args._chain, start)
     tool = (
         motion.CirclePath(start, radius=args.radius, speed=args.speed)
         if args.tool == "circle"
@@ -270,6 +419,10 @@ def _print_simulation(args: argparse.Namespace, result, chain: bool) -> None:
 
     metrics = result.metrics()
     transfer = metrics["transfer"]
+    lim = metrics["limits"]
+    printed = [transfer, metrics["rms_m"], metrics["max_m"], metrics["rms_rad"]]
+    printed += [metrics.get("circle"), lim["max_force_N"], lim["max_speed_m_s"]]
+    check_finite(printed, "the run's result")
     head = f"feed-forward {result.settings['feedforward']}, Ω = {args.omega:g} 1/s"
     if chain:
         head = f"{args.robot}: {head}"

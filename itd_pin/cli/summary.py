@@ -16,7 +16,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The workspace sample, the robot and ``--json``."""
     p.add_argument(
         "--samples",
-        type=number(int, lo=0),
+        type=number(int, lo=0, hi=1_000_000),
         default=None,
         help="workspace samples (default 1000 interior poses; 200 IK poses for other robots)",
     )

@@ -250,10 +250,33 @@ def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
     try:
         with path.open(encoding="utf-8") as fh:
             header = [h.strip() for h in fh.readline().strip().split(",")]
-        data = np.genfromtxt(path, delimiter=",", skip_header=1, ndmin=2)
-    except (OSError, ValueError) as exc:
-        raise RecordingError("path", "unreadable", f"cannot read {path}: {exc}") from None
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, encoding="utf-8")
+    except (OSError, ValueError) as exc:  # a bad row: say which line (numpy's numbering
+        where = _bad_line(path, len(header))  # varies by error), else numpy's words
+        raise RecordingError("path", "unreadable", where or f"cannot read {path}: {exc}") from None
     return header, data
+
+
+def _bad_line(path: Path, n_columns: int) -> str | None:
+    """``"PATH:LINE: what"`` for the first line after the header that is not
+    ``n_columns`` numbers (read line by line: the error path only); ``None``: none found."""
+    try:
+        with path.open(encoding="utf-8", errors="replace") as fh:
+            fh.readline()
+            for line, text in enumerate(fh, start=2):
+                cells = text.strip().split(",")
+                if cells == [""]:
+                    continue  # numpy skips blank lines
+                if len(cells) != n_columns:
+                    return f"{path}:{line}: expected {n_columns} values, got {len(cells)}"
+                for cell in cells:
+                    try:
+                        float(cell)
+                    except ValueError:
+                        return f"{path}:{line}: {cell.strip()!r} is not a number"
+    except OSError:
+        return None
+    return None
 
 
 def _columns(header: list[str], path: Path) -> dict[str, dict[int, int]]:

@@ -17,7 +17,7 @@ from itd_pin.model.chain_mjcf import chain_mjcf
 def test_bad_arguments_exit_nonzero(capsys):
     assert main(["summary", "--samples", "-3"]) == 2
     err = capsys.readouterr().err
-    want = "itd-pin: error: argument --samples: must be >= 0, got -3"
+    want = "itd-pin: error: argument --samples: must be >= 0 and <= 1000000, got -3"
     assert err == want + " (see: itd-pin summary --help)\n"
 
 

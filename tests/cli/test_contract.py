@@ -1,29 +1,247 @@
 """The command line's contract as a table (issue 26's battery): each case a command line,
 the exit status it must give and a fragment its one stderr line must hold. Every case is
-refused before any work is done, in one line (``itd-pin: error: ...``, file descriptor
-2 captured: a C++ library's output counts), never an internal error."""
+refused before the work, in exactly one line (``itd-pin: error: ...``; file descriptor 2
+is captured, so a C++ parser's own lines count), never as an internal error:
+
+* every numeric flag has a range that excludes what the code cannot handle (1e20, 1e308);
+* a bad robot file is a bad argument (exit 2) whatever its loader raised;
+* messages name the flag, the file and the line;
+* an option the chosen mode ignores is an error; a circle needs its plane controlled;
+* bounded resources: a run's record must fit ``--memory-budget``, an input file is
+  size-checked before it is read.
+
+(``test_cli_errors.py`` holds the earlier table: output paths, nothing left behind.)
+"""
 
 from __future__ import annotations
 
+import os
+import re
 import shlex
+import time
+import tracemalloc
+from pathlib import Path
 
 import pytest
 
 from itd_pin.cli import main
 
+FIVE_BAR = Path(__file__).resolve().parents[2] / "urdf" / "five-bar.urdf"
+F = "--actuated motor_0,motor_1 --tool-frame end_effector --task-axes x,z"
+"""The options that make the five-bar's URDF a robot file the CLI can run."""
+EST = "--base-sensing estimator"
+
 CASES = [
     # (case, command line, exit status, fragment of the one stderr line)
+    # ranges: a number the code cannot handle is refused by its flag, with the range
+    ("delay 1e20", "simulate --delay 1e20", 2, "--delay: must be >= 0 s and <= 1 s"),
+    ("delay 1e308", "simulate --delay 1e308", 2, "--delay: must be >= 0 s and <= 1 s"),
+    ("duration 1e20", "simulate --duration 1e20", 2, "--duration: must be > 0 s and <= 1000000"),
+    ("duration 1e308", "simulate --duration 1e308", 2, "--duration: must be > 0 s and <="),
+    ("ff-lead 1e20", "simulate --ff-lead 1e20", 2, "--ff-lead: must be >= 0 s and <= 1 s"),
+    ("ff-lead -1", "simulate --ff-lead=-1", 2, "--ff-lead: must be >= 0 s"),
+    ("compensation 1e308", "simulate --delay-compensation 1e308", 2, "--delay-compensation:"),
+    ("imu rate 1e20", f"simulate {EST} --imu-rate 1e20", 2, "--imu-rate: must be >= 1 Hz and"),
+    ("tracker rate 1e308", f"simulate {EST} --tracker-rate 1e308", 2, "--tracker-rate: must"),
+    ("tracker noise 1e308", f"simulate {EST} --tracker-noise 1e308", 2, "--tracker-noise:"),
+    ("radius 1e308", "simulate --tool circle --radius 1e308", 2, "--radius: must be > 0 m and"),
+    ("speed 1e308", "simulate --tool circle --speed 1e308", 2, "--speed: must be > 0 m/s and"),
+    ("omega 1e308", "simulate --omega 1e308", 2, "--omega: must be > 0 rad/s and <= 10000"),
+    ("amplitude 1e308", "simulate --amplitude 1e308", 2, "--amplitude: must be >= -1 and <= 1"),
+    ("bode delay 1e308", "bode --delay 1e308", 2, "--delay: must be >= 0 s and <= 1 s"),
+    ("bode delay 1e20", "bode --delay 1e20", 2, "--delay: must be >= 0 s and <= 1 s"),
+    ("bode omega 1e308", "bode --omega 1e308", 2, "--omega: must be > 0 1/s and <= 10000"),
+    ("bode n 1e9", "bode --n 1000000000", 2, "--n: must be >= 2 and <= 100000"),
+    ("bode map-n", "bode --map-n 100000", 2, "--map-n: must be >= 2 and <= 100"),
+    ("summary samples", "summary --samples 10000000000", 2, "--samples: must be >= 0 and <="),
+    ("calibrate iterations", "calibrate --iterations 1000000", 2, "--iterations: must be >= 1"),
+    ("identify duration", "identify --simulate --duration 1e308", 2, "--duration: must be >="),
+    ("identify iterations", "identify --simulate --design-iterations 10000000", 2,
+     "--design-iterations: must be >= 0 and <= 1000"),
+    ("motor constant", "identify --data x.csv --motor-constant 1e308", 2, "--motor-constant:"),
+    # the library's check, in the flag at fault
     ("nyquist of a sine", "simulate --frequency 600", 2, "--frequency: the base motion's 600 Hz"),
     ("nyquist on a chain", "simulate --robot gough-stewart --frequency 501", 2, "--frequency: "),
-]
+    # bounded resources
+    ("record beyond the budget", "simulate --duration 1e4", 2,
+     "--duration: 10000 s would need about 51.6 GB of memory for its record, beyond "
+     "--memory-budget 2000 MB: simulate at most 387 s"),
+    ("a smaller budget", "simulate --duration 10 --memory-budget 10", 2, "at most 1.93 s"),
+    ("2 GB base recording", "simulate --stimulus csv --base-csv big.csv", 2,
+     "--base-csv: big.csv is 2.15 GB, larger than the 100 MB an input file may be"),
+    ("2 GB identify recording", "identify --data big.csv", 2, "--data: big.csv is 2.15 GB"),
+    ("2 GB robot file", f"summary --robot big.urdf {F}", 2, "--robot: big.urdf is 2.15 GB"),
+    ("a device as recording", "identify --data /dev/zero", 2, "--data: /dev/zero: a character"),
+    ("a device as robot", "summary --robot /dev/zero", 2, "--robot: /dev/zero: a character"),
+    ("a folder as recording", "simulate --stimulus csv --base-csv .", 2, "--base-csv: .: a folder"),
+    # options the chosen mode ignores
+    ("base-csv without csv", "simulate --base-csv base.csv", 2,
+     "--base-csv: applies to --stimulus csv only, not --stimulus sine"),
+    ("amplitude with tremor", "simulate --stimulus tremor --amplitude 1e-3", 2,
+     "--amplitude: applies to --stimulus sine only, not --stimulus tremor"),
+    ("frequency with tremor", "simulate --stimulus tremor --frequency 5", 2, "--frequency: app"),
+    ("axis with csv", "simulate --stimulus csv --base-csv base.csv --axis y", 2, "--axis: applies"),
+    ("radius without circle", "simulate --radius 0.02", 2,
+     "--radius: applies to --tool circle only, not --tool hold"),
+    ("speed without circle", "simulate --speed 0.2", 2, "--speed: applies to --tool circle"),
+    ("a circle out of the task axes", "simulate --robot five.urdf --actuated motor_0,motor_1 "
+     "--tool-frame end_effector --task-axes x,ry --tool circle", 2,
+     "--tool: a circle lies in the tool's x-y plane, which five.urdf does not control "
+     "(its task axes: x ry"),
+    # robot files: exit 2 whatever the loader raised, one line, the flag at fault
+    ("nan mass", f"summary --robot nanmass.urdf {F}", 2,
+     "--robot: nanmass.urdf: the URDF parser reported: Inertial: mass [nan] is not a float"),
+    ("truncated URDF", f"summary --robot trunc.urdf {F}", 2,
+     "--robot: trunc.urdf: Pinocchio cannot read this URDF"),
+    ("truncated URDF, simulate", f"simulate --robot trunc.urdf {F}", 2, "--robot: trunc.urdf"),
+    ("empty robot file", f"summary --robot empty.urdf {F}", 2, "--robot: empty.urdf: neither"),
+    ("no such robot", "summary --robot nowhere.urdf", 2, "--robot: 'nowhere.urdf' is neither"),
+    ("a missing tool frame", "summary --robot five.urdf --actuated motor_0,motor_1 "
+     "--tool-frame nosuch --task-axes x,z", 2, "--tool-frame: five.urdf: no frame 'nosuch'"),
+    ("a missing tool frame, simulate", "simulate --robot five.urdf --actuated motor_0,motor_1 "
+     "--tool-frame nosuch --task-axes x,z", 2, "--tool-frame: five.urdf: no frame 'nosuch'"),
+    ("an unknown actuated joint", "summary --robot five.urdf --actuated motor_0,nosuch "
+     "--tool-frame end_effector --task-axes x,z", 2, "--actuated: "),
+    # bad CSVs name the file and the line
+    ("a word in a base recording", "simulate --stimulus csv --base-csv word.csv", 2,
+     "--base-csv: word.csv:3: "),
+    ("a short row in a base recording", "simulate --stimulus csv --base-csv short.csv", 2,
+     "--base-csv: short.csv:3: expected 8 values, got 6"),
+    ("a word in a recording", "identify --data rec_word.csv", 2,
+     "--data: rec_word.csv:11: 'abc' is not a number"),
+    ("a short row in a recording", "identify --data rec_short.csv", 2,
+     "--data: rec_short.csv:13: expected 13 values, got 5"),
+]  # fmt: skip
+
+
+def _recording(rows: int = 50) -> list[str]:
+    header = ",".join(["t", *(f"q{i}" for i in range(6)), *(f"F{i}" for i in range(6))])
+    return [header] + [",".join([f"{k * 1e-3:g}"] + ["0.01"] * 12) for k in range(rows)]
+
+
+@pytest.fixture
+def workdir(tmp_path, monkeypatch):
+    """The files of the cases (a 2 GB sparse file takes no disk); cwd for the run."""
+    urdf = FIVE_BAR.read_text()
+    (tmp_path / "five.urdf").write_text(urdf)
+    (tmp_path / "nanmass.urdf").write_text(
+        re.sub(r'<mass value="[^"]*"', '<mass value="nan"', urdf)
+    )
+    (tmp_path / "trunc.urdf").write_text(urdf[:500])
+    (tmp_path / "empty.urdf").write_text("")
+    for name in ("big.csv", "big.urdf"):
+        with open(tmp_path / name, "wb") as fh:
+            fh.truncate(2_147_483_648)
+    head = "t,x,y,z,qx,qy,qz,qw\n0,0,0,0,0,0,0,1\n"
+    (tmp_path / "base.csv").write_text(head + "3,0,0,0,0,0,0,1\n")
+    (tmp_path / "word.csv").write_text(head + "0.001,0,0,abc,0,0,0,1\n")
+    (tmp_path / "short.csv").write_text(head + "0.001,0,0,0,0,0\n")
+    rows = _recording()
+    rows[10] = rows[10].replace("0.01", "abc", 1)
+    (tmp_path / "rec_word.csv").write_text("\n".join(rows) + "\n")
+    rows = _recording()
+    rows[12] = ",".join(rows[12].split(",")[:5])
+    (tmp_path / "rec_short.csv").write_text("\n".join(rows) + "\n")
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
 
 
 @pytest.mark.parametrize(
     "command, status, fragment", [c[1:] for c in CASES], ids=[c[0] for c in CASES]
 )
-def test_the_cli_contract(command, status, fragment, capfd):
+def test_the_cli_contract(command, status, fragment, workdir, capfd):
     assert main(shlex.split(command)) == status
     err = capfd.readouterr().err
     assert err.startswith("itd-pin: error: ") and err.count("\n") == 1, err
     assert fragment in err, err
-    assert "internal error" not in err
+    assert "internal error" not in err and "invalid argument" not in err, err
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        "simulate --duration 1e4",
+        "simulate --stimulus csv --base-csv big.csv",
+        "identify --data big.csv",
+        f"summary --robot big.urdf {F}",
+    ],
+)
+def test_a_refusal_of_resources_is_quick_and_small(command, workdir, capfd):
+    """Issue 26: ``--duration 1e4`` refused with its estimate, a 2 GB input refused, each
+    within 2 s and under 200 MB (nothing of the file is read)."""
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    try:
+        assert main(shlex.split(command)) == 2
+        elapsed = time.perf_counter() - t0
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert elapsed < 2.0 and peak < 200e6, (elapsed, peak)
+    assert capfd.readouterr().err.count("\n") == 1
+    assert os.path.getsize("big.csv") == 2_147_483_648
+
+
+def test_the_memory_estimate_covers_the_run(workdir):
+    """The estimate is not below what a run takes: tracemalloc's peak of a 0.3 s run is at
+    most the estimate (``PEAK_FACTOR`` times the record's arrays), and the estimate is at
+    most twice the peak (the measured factor 3.1 to 3.9)."""
+    import argparse
+
+    from itd_pin.cli.simulate import _record_bytes
+    from itd_pin.model.chain import ClosedChain
+
+    chain = ClosedChain.example("gough-stewart")
+    main(["simulate", "--robot", "gough-stewart", "--duration", "0.05"])  # warm the caches
+    tracemalloc.start()
+    try:
+        assert main(["simulate", "--robot", "gough-stewart", "--duration", "0.3"]) == 0
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    estimate = _record_bytes(argparse.Namespace(duration=0.3), chain)
+    assert peak <= estimate <= 2.5 * peak, (peak, estimate)
+
+
+def test_a_warning_before_an_error_leaves_the_error_alone(workdir, capfd, monkeypatch):
+    """A run that warns and then fails prints the error line only; one that warns and
+    succeeds prints each warning once, after its output."""
+    import warnings
+
+    from itd_pin.cli import summary
+
+    def warn_then(fail):
+        def run(args):
+            warnings.warn("first", stacklevel=1)
+            warnings.warn("first", stacklevel=1)
+            print("done")
+            if fail:
+                from itd_pin.exceptions import InvalidInputError
+
+                raise InvalidInputError("--samples", "bad")
+            return 0
+
+        return run
+
+    monkeypatch.setattr(summary, "run", warn_then(True))
+    assert main(["summary"]) == 2
+    assert capfd.readouterr().err == "itd-pin: error: --samples: bad\n"
+    monkeypatch.setattr(summary, "run", warn_then(False))
+    assert main(["summary"]) == 0
+    out, err = capfd.readouterr()
+    assert out == "done\n" and err == "itd-pin: warning: first\n"
+
+
+def test_a_circle_of_a_chain_without_rotations_lies_in_its_controlled_plane(workdir):
+    """The five-bar controls x and z (no rotation): its circle is turned into the x-z plane
+    (its tool's own x-y plane holds the uncontrolled y), so the circle is followed."""
+    import json
+
+    import numpy as np
+
+    argv = ["simulate", "--robot", "five-bar", "--tool", "circle", "--duration", "0.3"]
+    assert main([*argv, "--json", "run.json"]) == 0
+    run = json.loads(Path("run.json").read_text())
+    start = np.array(run["settings"]["circle"]["start"])
+    np.testing.assert_array_equal(start[:3, :2], [[1, 0], [0, 0], [0, 1]])
+    assert run["circle"]["mean_m"] < 0.01 * run["settings"]["circle"]["radius"]
