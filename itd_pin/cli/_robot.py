@@ -5,6 +5,7 @@ path in one of its formats."""
 from __future__ import annotations
 
 import argparse
+import re
 from pathlib import Path
 
 from itd_pin.exceptions import InvalidInputError
@@ -116,6 +117,7 @@ def _file_error(exc: BaseException, native: list[str]) -> InvalidInputError:
     argument = getattr(exc, "argument", "path")
     flag = argument if argument.startswith("-") else _FILE_ARGUMENTS.get(argument, "--robot")
     message = getattr(exc, "message", None) or str(exc)
+    message = re.sub(r"^(\S+): \1: ", r"\1: ", message)  # the path said once
     if native and native[0].lower().startswith("error"):
         message += f" (the URDF parser: {_native_text(native)})"
     return InvalidInputError(flag, message)

@@ -89,10 +89,14 @@ CASES = [
      "--tool: a circle lies in the tool's x-y plane, which five.urdf does not control "
      "(its task axes: x ry"),
     # robot files: exit 2 whatever the loader raised, one line, the flag at fault
-    ("nan mass", f"summary --robot nanmass.urdf {F}", 2,
-     "--robot: nanmass.urdf: the URDF parser reported: Inertial: mass [nan] is not a float"),
+    ("nan mass", f"summary --robot nanmass.urdf {F}", 2, "--robot: nanmass.urdf: link 'base'"),
     ("truncated URDF", f"summary --robot trunc.urdf {F}", 2,
-     "--robot: trunc.urdf: Pinocchio cannot read this URDF"),
+     "--robot: trunc.urdf: not valid XML (expected '>', line 15"),
+    ("urdfdom's own error", f"summary --robot xyz.urdf {F}", 2, "--robot: xyz.urdf: the URDF "
+     "parser reported: Parser found 2 elements but 3 expected while parsing vector [1 2]"),
+    ("urdfdom's line folded in", f"summary --robot effort.urdf {F}", 2, "--robot: effort.urdf: "
+     "Pinocchio cannot read this URDF (The XML stream does not contain a valid URDF model.) "
+     "(the URDF parser: joint [motor_0]: effort value (abc) is not a valid float)"),
     ("truncated URDF, simulate", f"simulate --robot trunc.urdf {F}", 2, "--robot: trunc.urdf"),
     ("empty robot file", f"summary --robot empty.urdf {F}", 2, "--robot: empty.urdf: neither"),
     ("no such robot", "summary --robot nowhere.urdf", 2, "--robot: 'nowhere.urdf' is neither"),
@@ -128,6 +132,8 @@ def workdir(tmp_path, monkeypatch):
         re.sub(r'<mass value="[^"]*"', '<mass value="nan"', urdf)
     )
     (tmp_path / "trunc.urdf").write_text(urdf[:500])
+    (tmp_path / "xyz.urdf").write_text(re.sub(r'xyz="[^"]*"', 'xyz="1 2"', urdf, count=1))
+    (tmp_path / "effort.urdf").write_text(re.sub(r'effort="[^"]*"', 'effort="abc"', urdf, count=1))
     (tmp_path / "empty.urdf").write_text("")
     for name in ("big.csv", "big.urdf"):
         with open(tmp_path / name, "wb") as fh:
