@@ -169,7 +169,11 @@ def local_motion(state: BodyState) -> tuple[pin.Motion, pin.Motion]:
 # body twist, spatial acceleration), the one conversion for the plant (src/itd2/itd_state.cpp has
 # the compiled kernels'). A single state and a batch keep their own arithmetic (the matrix
 # products of local_motion, an einsum over the batch): each rounds as the results it feeds
-# always have, so every run stays bit for bit what it was.
+# always have, so every run stays bit for bit what it was. One through the other moves about
+# 70 % of a tremor's rows by an ulp (1e-16): the batch feeds both plants' grids (every sine,
+# tremor and circle run), the single state a motion without states() (Fig. 6's pivoted base)
+# and the Pinocchio feed-forward, so either way committed results change in their last digits.
+# tests/test_state.py holds the two to each other (1e-15) and to pin.SE3.
 
 
 def root_coordinates_of(state: BodyState) -> tuple[np.ndarray, np.ndarray, pin.Motion]:
@@ -198,7 +202,7 @@ def xyzquat_batch(poses: np.ndarray) -> np.ndarray:
     Pinocchio converts one pose per call (about 1.5 µs from Python); this is its
     rotation-to-quaternion conversion (Eigen's: trace ``m00 + (m11 + m22)``, the
     ``trace > 0`` branch) over the batch, with the rare other rotations (angle beyond
-    about 2π/3) left to Pinocchio itself. ``tests/simulation/test_simulate_loop.py`` holds it to
+    about 2π/3) left to Pinocchio itself. ``tests/test_state.py`` holds it to
     ``pin.SE3ToXYZQUAT``.
     """
     poses = np.asarray(poses, dtype=float)

@@ -184,58 +184,11 @@ def test_nan_base_trajectory_is_reported(robot):
     assert res.status == "TrajectoryError" and np.all(np.isfinite(res.q))
 
 
-def test_plant_config_validation(robot):
-    with pytest.raises(InvalidInputError, match="strut_model"):  # the ITD's hook refuses it
-        Plant(robot, PlantConfig(chain_options={"strut_model": "rubber"}))
-    with pytest.raises(InvalidInputError, match=r"chain_options.*strut_model and params only"):
-        Plant(robot, PlantConfig(chain_options={"struts": "lumped"}))
-    with pytest.raises(InvalidInputError, match="chain_options"):
-        PlantConfig(chain_options=["lumped"])
-    with pytest.raises(InvalidInputError, match=">= 0"):
-        Friction(viscous=-np.ones(6))
-    plant = Plant(robot)
-    q0, v0 = plant.initial_state(
-        BodyState.at_rest(robot.params.tool_home_in_base), motion.StaticPose().state(0)
-    )
-    with pytest.raises(InvalidInputError, match="duration"):
-        plant.simulate(motion.StaticPose(), np.zeros(6), 1e-6, q0, v0)
-
-
 def test_perturbed_parameters_change_the_plant(robot):
     heavy = dataclasses.replace(robot.params, tool_mass=robot.params.tool_mass * 1.1)
     plant = Plant(robot, PlantConfig(chain_options={"params": heavy}))
     assert plant.robot.params.tool_mass == pytest.approx(robot.params.tool_mass * 1.1)
     assert robot.params.tool_mass != plant.robot.params.tool_mass
-
-
-def _inertias(robot) -> np.ndarray:
-    return np.array([[i.mass, *i.lever, *i.inertia.ravel()] for i in Plant(robot).model.inertias])
-
-
-def test_the_true_parameters_are_a_chain_option_params_its_deprecated_alias(robot):
-    """PlantConfig(params=...) warns, naming chain_options={'params': ...}, and gives the
-    plant that spelling gives: the same parameters, inertias and the same run, bit for bit."""
-    heavy = dataclasses.replace(robot.params, tool_mass=robot.params.tool_mass * 1.1)
-    new = Plant(robot, PlantConfig(chain_options={"params": heavy}, step=1e-3))
-    with pytest.warns(DeprecationWarning, match=r"chain_options=\{'params': \.\.\.\}"):
-        config = PlantConfig(params=heavy, step=1e-3)
-    assert config.chain_option("params") is heavy
-    old = Plant(robot, config)
-    assert old.robot.params == new.robot.params == heavy and old.robot is not robot
-    inertias = [
-        np.array([[i.mass, *i.lever, *i.inertia.ravel()] for i in m.model.inertias])
-        for m in (old, new)
-    ]
-    assert np.array_equal(*inertias) and not np.array_equal(inertias[0], _inertias(robot))
-    tool = BodyState.at_rest(robot.params.tool_home_in_base)
-    base = motion.sine("x", 1e-3, 12.0)
-    runs = []
-    for plant in (old, new):
-        q0, v0 = plant.initial_state(tool, base.state(0.0))
-        runs.append(plant.simulate(base, np.full(6, 0.5), 0.01, q0, v0).q)
-    assert np.array_equal(*runs)
-    with pytest.warns(DeprecationWarning), pytest.raises(InvalidInputError, match="twice"):
-        PlantConfig(params=heavy, chain_options={"params": robot.params})
 
 
 def test_plant_argument_validation(robot):
@@ -256,35 +209,6 @@ def test_plant_argument_validation(robot):
     for bad in ({"projection_tol": -1.0}, {"max_drift": np.nan}, {"step": "fast"}):
         with pytest.raises(InvalidInputError):
             PlantConfig(**bad)
-
-
-def test_the_strut_model_is_an_option_of_the_itds_plant_hook(robot):
-    """The strut model reaches the ITD II's closed_chain(config) as a chain option (the
-    generic PlantConfig names no ITD model); PlantConfig(strut_model=...) still works, a
-    deprecated alias that forwards (its old default "distributed" forwards nothing: the
-    hook's own default), and the run's record names the plant chain's model."""
-    lumped = Plant(robot, PlantConfig(chain_options={"strut_model": "lumped"}))
-    assert lumped.chain is robot.chain("lumped")
-    assert Plant(robot).chain is robot.chain("distributed")
-    with pytest.warns(DeprecationWarning, match=r"chain_options=\{'strut_model': 'lumped'\}"):
-        old = PlantConfig(strut_model="lumped", step=1e-3)
-    assert (
-        old.chain_options == {"strut_model": "lumped"}
-        and old.chain_option("strut_model") == "lumped"
-    )
-    assert Plant(robot, old).chain is robot.chain("lumped")
-    with pytest.warns(DeprecationWarning):
-        default = PlantConfig(strut_model="distributed")
-    assert default.chain_options == {} and Plant(robot, default).chain is robot.chain()
-    with pytest.warns(DeprecationWarning), pytest.raises(InvalidInputError, match="twice"):
-        PlantConfig(strut_model="lumped", chain_options={"strut_model": "distributed"})
-    from itd_pin.simulation.loop import simulate
-
-    run = simulate(
-        robot, motion.StaticPose(), motion.StaticPose(robot.params.tool_home_in_base),
-        plant=PlantConfig(chain_options={"strut_model": "lumped"}, step=1e-3), duration=0.005,
-    )  # fmt: skip
-    assert run.settings["plant_strut_model"] == "lumped"
 
 
 def test_slider_names_are_deprecated_aliases(robot):

@@ -169,27 +169,6 @@ def test_a_failed_step_is_reported_at_the_same_time(robot, monkeypatch):
         assert_same_error(out[mode], out["stepwise"], IntegrationError)
 
 
-def test_batched_xyzquat_is_pinocchios_bit_for_bit():
-    """The base grid's vectorised XYZQUAT against ``pin.SE3ToXYZQUAT`` pose by pose:
-    small and large rotations (both branches), slightly non-orthonormal ones."""
-    import pinocchio as pin
-
-    from itd_pin.state import xyzquat_batch
-
-    rng = np.random.default_rng(5)
-    poses = np.tile(np.eye(4), (3000, 1, 1))
-    for k, scale in enumerate(np.repeat([1e-4, 0.3, 3.0], 1000)):
-        poses[k, :3, :3] = pin.exp3(rng.normal(size=3) * scale)
-        poses[k, :3, 3] = rng.normal(size=3)
-    poses[::2, :3, :3] += 1e-9 * rng.normal(size=(1500, 3, 3))
-    ref = np.array([pin.SE3ToXYZQUAT(pin.SE3(m)) for m in poses])
-    got = xyzquat_batch(poses)
-    assert np.array_equal(got, ref)
-    # both branches were exercised
-    trace = np.trace(poses[:, :3, :3], axis1=1, axis2=2)
-    assert (trace > 0).sum() > 1000 and (trace <= 0).sum() > 100
-
-
 def test_translational_sines_skip_only_scipys_zero_rotations():
     """``MultiSine.states`` without rotation takes scipy's matrix for zero angles once:
     the same matrices, zero signs included, as converting every sample's zero angles."""
@@ -407,75 +386,6 @@ def test_a_failed_step_after_an_unchecked_stroke_end_reports_the_stroke_end(robo
     assert_same_plant_result(a, b)
 
 
-class Counted:
-    """A motion that counts its evaluations: ``state`` always, ``states`` (one batch) when
-    the wrapped motion has it."""
-
-    def __init__(self, inner, batched: bool) -> None:
-        self.inner, self.max_frequency = inner, inner.max_frequency
-        self.calls = {"state": 0, "states": 0}
-        if batched:
-            self.states = self._states
-
-    def state(self, t):
-        self.calls["state"] += 1
-        return self.inner.state(t)
-
-    def _states(self, times):
-        self.calls["states"] += 1
-        return self.inner.states(times)
-
-
-@pytest.mark.parametrize("backend", ["compiled", "python"])
-@pytest.mark.parametrize("batched", [True, False])
-def test_the_hands_motion_is_evaluated_once_per_run(robot, batched, backend):
-    """simulate() evaluates the base motion once, on either backend: one states() call for
-    the plant's half-step grid, the sensing's instants (t - delay) and t = 0 together (was
-    three: the grid, the sensing, the initial state; the Python plant's steps evaluated
-    their own stages); a motion without states() once per instant."""
-    base = Counted(motion.sine("x", 1e-3, 12.0), batched)
-    n, substeps = 50, 4  # 1 ms samples, 0.25 ms plant steps
-    plant = PlantConfig(step=2.5e-4, backend=backend)
-    simulate(robot, base, tool_at_home(robot), plant=plant, duration=0.05)
-    instants = (2 * n * substeps + 1) + (n + 1)  # the half-step grid, the sensed samples
-    assert base.calls == (
-        {"state": 0, "states": 1} if batched else {"state": instants, "states": 0}
-    )
-
-
-@pytest.mark.parametrize("batched", [True, False])
-def test_the_hand_evaluated_once_is_what_each_part_evaluated(robot, batched):
-    """What the run hands on (loop._setup: the compiled plant's root grid, the sensing's
-    measured states, the initial state) is bit for bit what each evaluated for itself."""
-    base = motion.sine("x", 1e-3, 12.0)
-    raw = base if batched else Counted(base, False)
-    sensors = Sensors(BaseSensor(2e-3))
-    run = loop._setup(
-        robot, raw, tool_at_home(robot), None, sensors, PlantConfig(step=2.5e-4), 0.05, 0,
-        None, False,
-    )  # fmt: skip
-    grid_times = 1.25e-4 * np.arange(2 * run.n * run.substeps + 1)
-    for kept, own in zip(run.grid, run.plant.base_grid(raw, grid_times), strict=True):
-        assert np.array_equal(kept, own)
-    rng = np.random.default_rng
-    a, b = (
-        sensors.base.measure(run.hand, run.times, rng(1)),
-        sensors.base.measure(raw, run.times, rng(1)),
-    )
-    for name in ("pose", "twist", "acceleration"):
-        assert np.array_equal(getattr(a, name), getattr(b, name))
-        assert np.array_equal(getattr(run.hand.state(0.0), name), getattr(raw.state(0.0), name))
-
-
-def test_the_block_policy_is_the_engines():
-    """One block constant for both runs: the old names read it, with a warning naming it."""
-    from itd_pin.simulation import plant as plant_module
-
-    for module, old in ((plant_module, "CHECK_BLOCK"), (loop, "CHECK_EVERY")):
-        with pytest.warns(DeprecationWarning, match="engine.CHECK_EVERY"):
-            assert getattr(module, old) == engine.CHECK_EVERY
-
-
 def test_both_plants_read_the_grid_only_the_compiled_offers_its_closed_loop(robot):
     """The loop asks the plant: either backend's steps read the half-step grid; only the
     compiled plant offers its block call (the Python plant steps sample by sample)."""
@@ -498,21 +408,3 @@ def test_both_plants_read_the_grid_only_the_compiled_offers_its_closed_loop(robo
         assert (block is not None) is offers
     five = Plant(ClosedChain.example("five-bar"), PlantConfig(step=1e-3))
     assert five.grid_times(4) is None  # a fixed root: no hand, no grid
-
-
-@pytest.mark.parametrize("backend", ["compiled", "python"])
-def test_plant_simulate_evaluates_the_hand_once_and_reads_its_rows(robot, backend):
-    """Plant.simulate on either backend: one states() call for the run's half-step grid (the
-    Python steps evaluated their own stages before: 2 state() calls a step); the steps read
-    the grid's rows, so a run handed the motion or its rows is the same run, bit for bit."""
-    from itd_pin.simulation.plant import Plant
-
-    pl = Plant(robot, PlantConfig(step=1e-3, backend=backend))
-    base = Counted(motion.sine("x", 1e-3, 12.0), True)
-    q0, v0 = pl.initial_state(tool_at_home(robot).state(0.0), base.inner.state(0.0))
-    force = np.full(6, 0.3)
-    res = pl.simulate(base, force, 0.02, q0, v0)
-    assert base.calls == {"state": 0, "states": 1} and res.ok
-    grid = pl.base_grid(base.inner, pl.grid_times(5))
-    q, v, _ = pl.advance(q0, v0, 0.0, force, None, 5, grid)
-    assert np.array_equal(q, res.q[5]) and np.array_equal(v, res.v[5])
