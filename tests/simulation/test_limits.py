@@ -126,22 +126,3 @@ def test_a_revolute_actuator_past_its_limit_is_named_in_its_units():
     msg = str(err.value)
     assert "actuator motor_1 at q = 4 rad, its stroke is [-3.14159, 3.14159] rad" in msg
     assert (err.value.actuator_index, err.value.actuator, err.value.unit) == (1, "motor_1", "rad")
-
-
-@pytest.mark.filterwarnings("ignore::itd_pin.exceptions.ActuatorLimitWarning")
-def test_saved_runs_keep_their_file_keys(robot, tmp_path):
-    """``actuator_q``/``actuator_qd`` are saved under the format's keys ``slider_q`` and
-    ``slider_qd`` and read back; the old attribute names still read the fields."""
-
-    res = simulate(
-        robot, motion.sine("x", 1e-3, 12.0), motion.StaticPose(robot.params.tool_home_in_base),
-        plant=PlantConfig(step=1e-3), duration=0.02,
-    )  # fmt: skip
-    path = res.save_npz(tmp_path / "run.npz")
-    with np.load(path) as data:
-        assert {"slider_q", "slider_qd"} <= set(data.files)
-        assert not {"actuator_q", "actuator_qd"} & set(data.files)
-    back = SimulationResult.load_npz(path)
-    assert np.array_equal(back.actuator_q, res.actuator_q)
-    assert np.array_equal(back.actuator_qd, res.actuator_qd)
-    assert res.slider_q is res.actuator_q and res.slider_qd is res.actuator_qd

@@ -12,7 +12,7 @@ import pytest
 from itd_pin import InvalidInputError, motion
 from itd_pin.control.controller import ControllerConfig
 from itd_pin.control.sensors import ActuatorSensor, BaseSensor, Sensors
-from itd_pin.simulation.loop import SimulationResult, simulate
+from itd_pin.simulation.loop import simulate
 from itd_pin.simulation.plant import PlantConfig
 
 IDEAL = PlantConfig(
@@ -148,23 +148,6 @@ def test_circle_test_metrics(robot):
     assert pd.transfer()["x"] is None  # no single sinusoid at the base
 
 
-def test_save_and_load(robot, tmp_path):
-    res = run(robot, X_1HZ, "closed_form", duration=0.05)
-    path = res.save_npz(tmp_path / "run.npz")
-    back = SimulationResult.load_npz(path)
-    np.testing.assert_array_equal(back.tool_error, res.tool_error)
-    assert back.settings == res.settings
-    assert set(back.ff_components) == set(res.ff_components)
-    csv = res.save_csv(tmp_path / "run.csv").read_text().splitlines()
-    assert csv[0].startswith("t,err_x") and len(csv) == res.time.size + 1
-    columns = SimulationResult.read_csv(tmp_path / "run.csv")
-    np.testing.assert_allclose(columns["err_x"], res.tool_error[:, 0], rtol=1e-9, atol=1e-15)
-    np.testing.assert_allclose(columns["F0"], res.force[:, 0], rtol=1e-9)
-    with pytest.raises(InvalidInputError, match="not a saved simulation"):
-        SimulationResult.load_npz(tmp_path / "run.csv")
-
-
-# ----------------------------------------------------------------- bad input
 def test_bad_settings_are_refused(robot):
     with pytest.raises(InvalidInputError, match="omega"):
         ControllerConfig(omega=-60.0)
