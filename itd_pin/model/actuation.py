@@ -7,15 +7,21 @@ no tool frame and no actuator (a rod between two spherical joints spinning about
 axis) and change nothing that matters; the others move the mechanism (a pendulum hanging
 from a five-bar). :class:`ActuationMixin` holds them as methods of the chain (it reads
 the attributes the chain sets: ``clm``, ``data``, the index arrays, ``_n_passive_free``).
+A plant simulates the idle directions, or holds them on :meth:`~ActuationMixin.with_idle_held`'s
+copy (one passive joint locked per idle direction): the user's choice.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pinocchio as pin
 
 from itd_pin._validation import as_float_array
+from itd_pin.exceptions import InvalidInputError
 from itd_pin.model import closures
+from itd_pin.model.loader import ClosedLoopModel
 
 RANK_RTOL = 1e-9
 """Singular values below ``RANK_RTOL`` times the largest count as zero (rank, mobility)."""
@@ -110,3 +116,60 @@ class ActuationMixin:
                 pin.getFrameJacobian(model, data, self.tool_frame, pin.ReferenceFrame.LOCAL)
             )
         return np.vstack(rows) if rows else np.zeros((0, model.nv))
+
+    def with_idle_held(self) -> ActuationMixin:  # a ClosedChain: its own type
+        """A copy whose idle directions are held: for each, the one-degree-of-freedom
+        passive joint that carries most of it is locked at the reference assembly
+        (Pinocchio's ``buildReducedModel``); the mechanism, its closures, actuators, tool
+        and limits are kept. The plant then simulates the chain without its idle spins
+        (``Plant(chain.with_idle_held())``; ``Plant(chain)`` simulates them). ``self``
+        where there is no idle direction.
+
+        Raises:
+            InvalidInputError: An idle direction that no one-degree-of-freedom passive
+                joint carries (only multi-DOF joints move it).
+        """
+        idle = self.idle_directions()
+        if not idle.shape[1]:
+            return self
+        model = self.model
+        one_dof = {
+            model.joints[j].idx_v: j
+            for j in range(1, model.njoints)
+            if model.joints[j].nv == 1 and model.joints[j].idx_v in set(self.passive_v)
+        }
+        locked, remaining = [], idle
+        for _ in range(idle.shape[1]):
+            weight = {iv: float(np.abs(remaining[iv]).max()) for iv in one_dof}
+            iv = max(weight, key=weight.get) if weight else None
+            if iv is None or weight[iv] <= RANK_RTOL:
+                raise InvalidInputError(
+                    "chain", f"{self.source}: an idle direction moves no one-DOF passive joint"
+                )
+            locked.append(one_dof.pop(iv))
+            row = remaining[iv][None, :]  # keep the part of the idle space with v_iv = 0
+            remaining = remaining @ np.linalg.svd(row)[2][1:].T
+        reduced = pin.buildReducedModel(model, sorted(locked), self.q_reference)
+
+        def frame(fid: int) -> int:
+            f = model.frames[fid]  # a locked joint's frame became a fixed joint's
+            if reduced.existFrame(f.name, f.type):
+                return reduced.getFrameId(f.name, f.type)
+            return reduced.getFrameId(f.name, pin.FrameType.FIXED_JOINT)
+
+        loops = [
+            dataclasses.replace(loop, frame1=frame(loop.frame1), frame2=frame(loop.frame2))
+            for loop in self.clm.loops
+        ]
+        clm = ClosedLoopModel(reduced, loops, self.clm.xml, self.clm.unlimited_joints)
+        q = np.zeros(reduced.nq)
+        for j in range(1, reduced.njoints):
+            old = model.joints[model.getJointId(reduced.names[j])]
+            new = reduced.joints[j]
+            q[new.idx_q : new.idx_q + new.nq] = self.q_reference[old.idx_q : old.idx_q + old.nq]
+        names = ", ".join(model.names[j] for j in sorted(locked))
+        return type(self)(
+            clm, self.actuated, self.root, self.tool, q_guess=q,
+            source=f"{self.source} (idle held: {names})", workspace=self.workspace,
+            limits=self.limits,
+        )  # fmt: skip

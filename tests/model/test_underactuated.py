@@ -166,3 +166,30 @@ def test_the_centre_of_mass_velocities_the_idle_test_reads_are_the_derivatives()
     world = (ahead - behind) / (2 * eps)
     local = np.concatenate([r.T @ w for r, w in zip(rotations, world, strict=True)])
     np.testing.assert_allclose(velocity, local, atol=1e-6 * np.abs(local).max())
+
+
+def test_idle_directions_held_or_simulated(delta):
+    """chain.with_idle_held() locks one passive joint per idle direction at the reference
+    assembly: the same mechanism in the same place, fully actuated here; the plant runs
+    either (robot_delta's thin rods spin with little inertia: the motors' paths agree to
+    1e-6 rad over 0.1 s)."""
+    held = delta.with_idle_held()
+    assert (held.mobility, held.n_passive, held.fully_actuated) == (2, 0, True)
+    assert held.idle_directions().shape[1] == 0 and "idle held" in held.source
+    assert held.nv == delta.nv - 3 and held.actuated == delta.actuated
+    before, after = delta.model.createData(), held.model.createData()
+    pin.framesForwardKinematics(delta.model, before, delta.q_reference)
+    pin.framesForwardKinematics(held.model, after, held.q_reference)
+    for f, frame in enumerate(delta.model.frames):
+        g = [i for i, h in enumerate(held.model.frames) if h.name == frame.name]
+        np.testing.assert_allclose(
+            after.oMf[g[0]].homogeneous, before.oMf[f].homogeneous, atol=1e-9
+        )
+    runs = []
+    for chain in (delta, held):
+        plant = Plant(chain, PlantConfig(step=5e-4))
+        runs.append(plant.simulate(None, np.zeros(2), 0.1, chain.q_reference, np.zeros(chain.nv)))
+    assert np.ptp(runs[0].actuator_q, axis=0).max() > 0.1  # [rad] they fell
+    np.testing.assert_allclose(runs[1].actuator_q, runs[0].actuator_q, atol=1e-6)
+    five = ClosedChain.example("five-bar")
+    assert five.with_idle_held() is five
