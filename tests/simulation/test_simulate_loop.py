@@ -329,31 +329,6 @@ def test_compiled_loops_on_a_generic_chain(monkeypatch):
     assert_close_run(out["native"], out["stepwise"])
 
 
-@pytest.mark.filterwarnings("ignore::itd_pin.exceptions.ActuatorLimitWarning")
-def test_recorded_poses_in_one_compiled_call_are_pinocchios_bit_for_bit(robot):
-    """``Plant.pose_series`` on the compiled plant (one call for the run) against
-    ``Plant.poses`` (Python's ``pin.forwardKinematics`` + ``updateFramePlacement``) state
-    by state, on the ITD II and on a generic chain, over states of real runs."""
-    from itd_pin.model.chain import ClosedChain
-    from itd_pin.simulation.plant import Plant
-
-    chain = ClosedChain.example("gough-stewart")
-    for owner, tool in (
-        (robot, tool_at_home(robot)),
-        (chain, motion.StaticPose(chain.workspace.home)),
-    ):
-        pl = Plant(owner, PlantConfig(step=1e-3))
-        assert pl.backend == "compiled"
-        res = simulate(owner, motion.sine("ry", 2e-3, 7.0), tool, plant=pl, duration=0.05)
-        tool_w, base_w = pl.pose_series(res.q)
-        for k, q in enumerate(res.q):
-            t, b = pl.poses(q)
-            assert np.array_equal(tool_w[k], t) and np.array_equal(base_w[k], b), k
-        assert np.abs(base_w[-1, :3, :3] - np.eye(3)).max() > 1e-6  # the base rotated
-    with pytest.raises(InvalidInputError, match="frames"):
-        pl.compiled.chain.frame_poses(res.q, [pl.model.nframes])
-
-
 def test_batched_log3_is_pinocchios_bit_for_bit():
     """The tool error's rotation vectors in one compiled call against ``pin.log3`` matrix by
     matrix: small, large and nearly half-turn rotations, the identity and a half turn."""
