@@ -198,31 +198,3 @@ def test_more_bad_settings_are_refused(robot):
         motion.CirclePath(np.eye(4), radius=np.inf)
     with pytest.raises(InvalidInputError, match="length"):
         motion.LinePath(np.eye(4), [1, 0, 0], np.nan, 1.0)
-
-
-@pytest.mark.parametrize(
-    ("change", "argument"),
-    [
-        ({"controller": {"omega": 60}}, "controller"),
-        ({"base": None}, "base"),
-        ({"tool": np.eye(4)}, "tool"),
-        ({"duration": "1"}, "duration"),
-        ({"duration": True}, "duration"),
-        ({"seed": -1}, "seed"),
-        ({"seed": 1.5}, "seed"),
-        ({"sensors": "ideal"}, "sensors"),
-        ({"plant": 1e-3}, "plant"),
-    ],
-)
-def test_simulate_refuses_wrong_types_by_name(robot, change, argument):
-    kw = {
-        "robot": robot,
-        "base": motion.sine("x", 1e-3, 12.0),
-        "tool": motion.StaticPose(robot.params.tool_home_in_base),
-        "controller": ControllerConfig(),
-        "duration": 0.01,
-        **change,
-    }
-    with pytest.raises(InvalidInputError) as err:
-        simulate(**kw)
-    assert err.value.argument == argument

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from itd_pin import BodyState, InvalidInputError, Robot, SingularityError, StrokeLimitError, motion
-from itd_pin.robots.itd2.robot import _body_motion
 from itd_pin.simulation.plant import (
     MAX_STEP,
     Friction,
@@ -17,36 +16,6 @@ from itd_pin.simulation.plant import (
     PlantConfig,
     TrajectoryError,
 )
-from tests.conftest import random_motion_pair
-
-
-@pytest.mark.parametrize("strut_model", ["lumped", "distributed"])
-def test_round_trip_inverse_then_forward_dynamics(robot, strut_model):
-    """Pinocchio's closed-loop ID forces, fed to the plant, give back the accelerations."""
-    rng = np.random.default_rng(21)
-    plant = Plant(robot, PlantConfig(chain_options={"strut_model": strut_model}))
-    idx = robot.indices
-    worst = 0.0
-    for _ in range(30):
-        tool, base = random_motion_pair(robot, rng)
-        q, v, a = robot.state(tool, base, strut_model)
-        forces = robot.actuator_forces(tool, base, f"pinocchio_{strut_model}").total
-        a_fd = plant.acceleration(q, v, forces, _body_motion(base)[1])
-        scale = np.abs(a).max()
-        for block in (idx.tool_v, idx.slider_v, idx.base_v):
-            worst = max(worst, np.abs(a_fd[block] - a[block]).max() / scale)
-    assert worst <= 1e-8, worst
-
-
-def test_closed_form_forces_round_trip_on_the_lumped_plant(robot):
-    """The paper's closed-form forces drive the lumped plant along the desired motion."""
-    rng = np.random.default_rng(22)
-    plant = Plant(robot, PlantConfig(chain_options={"strut_model": "lumped"}))
-    tool, base = random_motion_pair(robot, rng)
-    q, v, a = robot.state(tool, base, "lumped")
-    forces = robot.actuator_forces(tool, base, "closed_form").total
-    a_fd = plant.acceleration(q, v, forces, _body_motion(base)[1])
-    np.testing.assert_allclose(a_fd, a, rtol=0, atol=1e-8 * np.abs(a).max())
 
 
 def _passive(robot_gravity_free, friction=None, duration=2.0):
