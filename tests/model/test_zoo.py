@@ -152,10 +152,26 @@ def test_falls_under_gravity_conserving_energy(name):
 
 
 MUJOCO_OFF = {
-    "robot_delta": "the export raises the rods' zero axial inertia to MuJoCo's floor "
-    "(INERTIA_FLOOR): another model; centres of mass 2.2e-8 m apart, 28x MuJoCo's gap",
     "5bar_linkage": "our plant does not finish the fall (see the energy test)",
 }
+CONVERGED = {"robot_delta"}
+"""Models whose centres of mass MuJoCo's soft loops displace by more than twice their gap:
+robot_delta's by 28x its gap (2.2e-8 m at solref 0.2 ms; its inertias are compiled as
+exported, none raised by MuJoCo's bounds). The displacement is the constraints'
+compliance: it falls as solref squared, 28x the gap at every solref tried (0.4, 0.2, 0.1,
+0.05 ms), so the test halves solref and asserts that convergence to our plant instead."""
+
+
+def _mujoco_fall(chain: ClosedChain, run, timestep: float, solref: float):
+    """``(MuJoCo's run, its largest closure gap [m], largest centre-of-mass distance [m])``."""
+    from itd_pin.simulation.mujoco_plant import MujocoPlant
+
+    mj = MujocoPlant(chain, timestep=timestep, solref=(solref, 1.0))
+    mj.set_state(run.q[0], run.v[0])
+    theirs = mj.simulate(np.zeros(chain.n_actuated), 0.2, record_every=round(1e-3 / timestep))
+    assert theirs.time.shape == run.time.shape
+    ours, others = _centres_of_mass(chain, run.q), _centres_of_mass(chain, theirs.q)
+    return theirs, theirs.closure_residual.max(), np.abs(ours - others).max()
 
 
 @pytest.mark.slow
@@ -172,20 +188,22 @@ MUJOCO_OFF = {
 def test_the_mujoco_export_falls_the_same(name):
     """MuJoCo (its export: RK4, 0.1 ms, solref 0.2 ms, solimp 0.9999) over the same fall:
     every body's centre of mass where ours is, to twice the closure gap MuJoCo's soft
-    constraints (its solref) let open over the run, while the bodies move centimetres."""
+    constraints (its solref) let open over the run, while the bodies move centimetres.
+    Where the compliance moves the bodies more than that (:data:`CONVERGED`), MuJoCo with
+    solref and step halved comes 4x nearer ours (second order, 3.5x to 4.5x), within 30x
+    its gap: it converges to our plant as its loops stiffen."""
     pytest.importorskip("mujoco")
-    from itd_pin.simulation.mujoco_plant import MujocoPlant
-
     chain, _, run = _fall(name)
-    mj = MujocoPlant(chain, timestep=1e-4)
-    mj.set_state(run.q[0], run.v[0])
-    theirs = mj.simulate(np.zeros(chain.n_actuated), 0.2, record_every=10)
-    assert theirs.time.shape == run.time.shape
-    ours, others = _centres_of_mass(chain, run.q), _centres_of_mass(chain, theirs.q)
-    gap = theirs.closure_residual.max()
+    _, gap, distance = _mujoco_fall(chain, run, 1e-4, 2e-4)
+    ours = _centres_of_mass(chain, run.q)
     assert gap < 1e-3  # [m] MuJoCo's loops hold
     assert np.abs(ours[-1] - ours[0]).max() > 5e-3  # [m] a real motion
-    assert np.abs(ours - others).max() <= 2.0 * gap
+    if name not in CONVERGED:
+        assert distance <= 2.0 * gap
+        return
+    _, stiffer_gap, stiffer = _mujoco_fall(chain, run, 5e-5, 1e-4)
+    assert 3.5 <= distance / stiffer <= 4.5
+    assert stiffer <= 30.0 * stiffer_gap
 
 
 @pytest.mark.slow
