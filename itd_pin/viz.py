@@ -64,7 +64,8 @@ def _start_server() -> tuple[subprocess.Popen, str]:
         ItdError: The server exited before saying where it listens.
     """
     proc = subprocess.Popen(
-        [sys.executable, "-u", "-m", "itd_pin._meshcat_server"],
+        [sys.executable, "-u", "-m", "itd_pin._meshcat_server", "--exit-with-parent"],
+        stdin=subprocess.PIPE,  # the server exits when it closes: when this process ends
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,
         start_new_session=True,  # Ctrl-C in a notebook cell does not take the server down
@@ -86,6 +87,8 @@ def _stop(proc: subprocess.Popen | None) -> None:
     if proc is not None and proc.poll() is None:
         proc.kill()
         proc.wait(timeout=10)
+    if proc is not None and proc.stdin is not None:
+        proc.stdin.close()
 
 
 @dataclass(frozen=True)

@@ -272,3 +272,37 @@ def test_chain_viewer_shows_and_animates(tmp_path):
     path.write_text(FOUR_BAR_MJCF)
     with Viewer(ClosedChain.from_mjcf(path)) as viewer:
         assert len(viewer.visual_model.geometryObjects) == 3
+
+
+def test_the_server_dies_with_its_parent(tmp_path):
+    """Issue 26: a parent killed with SIGKILL (no ``with``, no atexit) left the meshcat
+    server serving on 127.0.0.1; its standard input closes then, and it exits."""
+    import signal
+    import sys
+    import time
+
+    code = (
+        "import sys, time\nfrom itd_pin.viz import _start_server\n"
+        "proc, url = _start_server()\nprint(proc.pid, flush=True)\ntime.sleep(600)\n"
+    )
+    parent = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    server = int(parent.stdout.readline())
+    assert _alive(server)
+    parent.send_signal(signal.SIGKILL)
+    parent.wait(timeout=10)
+    deadline = time.monotonic() + 10
+    while _alive(server) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    alive = _alive(server)
+    if alive:  # leave no server behind, whatever the outcome
+        os.kill(server, signal.SIGKILL)
+    assert not alive
+
+
+def _alive(pid: int) -> bool:
+    """Whether ``pid`` runs (a zombie, exited and not yet reaped by init, does not)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False

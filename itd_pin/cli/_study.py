@@ -26,8 +26,9 @@ def dask_client(address: str):
     for lg in quiet:  # its own retries log tracebacks; the one line below says it all
         lg.setLevel(logging.CRITICAL)
     try:
+        _identify(address, DASK_TIMEOUT_S)  # Client's own timeout misses a silent peer
         return Client(address, timeout=DASK_TIMEOUT_S)
-    except (OSError, TimeoutError, ValueError) as exc:
+    except Exception as exc:  # whatever the peer sent (bytes that are no reply): one line
         raise InvalidInputError(
             "--dask-scheduler",
             f"no Dask scheduler answered at {address} within {DASK_TIMEOUT_S:g} s "
@@ -37,6 +38,34 @@ def dask_client(address: str):
     finally:
         for lg, level in zip(quiet, levels, strict=True):
             lg.setLevel(level)
+
+
+def _identify(address: str, timeout: float) -> dict:
+    """Ask the scheduler at ``address`` who it is, all within ``timeout`` [s] (connection,
+    handshake and answer): ``Client(address, timeout=...)`` waits for ever on an endpoint
+    that accepts the connection and never answers (40 s, 611 s until interrupted).
+
+    Raises:
+        TimeoutError: No answer within ``timeout``.
+        Exception: Whatever the peer's bytes made of the reply (an endpoint that is not a
+            Dask scheduler).
+    """
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def identity() -> dict:
+        comm = await connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity"})
+            reply = await comm.read()
+        finally:
+            comm.abort()
+        if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
+            raise ValueError(f"the endpoint is not a Dask scheduler (it answered {reply!r:.60})")
+        return reply
+
+    return asyncio.run(asyncio.wait_for(identity(), timeout))
 
 
 def study_options(p: argparse.ArgumentParser, out: str, quick: str, report: str) -> None:

@@ -8,11 +8,15 @@ from __future__ import annotations
 
 import os
 import signal
+import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from typing import Protocol
 
 from itd_pin.exceptions import InvalidInputError
+
+STOP_TIMEOUT_S = 0.5
+"""[s] how long the stopped workers get to end on SIGTERM before they are killed."""
 
 
 class DaskClient(Protocol):
@@ -53,8 +57,12 @@ def map_jobs(fn: Callable, jobs: list, executor: str | DaskClient = "process") -
 
 
 def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the parent (which stops them): no traceback from each worker."""
+    """Workers leave Ctrl-C to the parent (which stops them): no traceback from each worker;
+    and SIGTERM ends a worker at once (the default action), not through a Python handler
+    inherited from the parent (the CLI's), which waits for the compiled call in progress
+    to return: Ctrl-C stopped ``reproduce`` up to 8.4 s late."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _terminate(pool: ProcessPoolExecutor) -> None:
@@ -64,5 +72,10 @@ def _terminate(pool: ProcessPoolExecutor) -> None:
     for proc in processes:
         if proc.is_alive():
             proc.terminate()
+    deadline = time.monotonic() + STOP_TIMEOUT_S
     for proc in processes:
-        proc.join(timeout=5)
+        proc.join(timeout=max(0.0, deadline - time.monotonic()))
+    for proc in processes:  # a worker that outlived SIGTERM (it set its own handler)
+        if proc.is_alive():
+            proc.kill()
+            proc.join(timeout=5)

@@ -117,8 +117,12 @@ def test_ctrl_c_exits_130_stops_workers_and_leaves_nothing(tmp_path, command):
     time.sleep(0.2)
     assert proc.poll() is None, proc.stderr.read()
     os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the whole foreground group
+    t0 = time.monotonic()
     _, err = proc.communicate(timeout=30)
+    latency = time.monotonic() - t0
     assert proc.returncode == 130 and err == "itd-pin: interrupted\n"
+    # issue 26: within a second (workers end on SIGTERM at once; 1.3-3.8 s, 8.4 s before)
+    assert command != "reproduce" or latency < 1.0, latency
     assert not out.exists() and list(tmp_path.iterdir()) == []
     time.sleep(0.5)
     assert not [w for w in workers if _alive(w)]

@@ -251,3 +251,53 @@ def test_a_circle_of_a_chain_without_rotations_lies_in_its_controlled_plane(work
     start = np.array(run["settings"]["circle"]["start"])
     np.testing.assert_array_equal(start[:3, :2], [[1, 0], [0, 0], [0, 1]])
     assert run["circle"]["mean_m"] < 0.01 * run["settings"]["circle"]["radius"]
+
+
+@pytest.fixture(params=["silent", "accepts, then silent", "not dask"])
+def endpoint(request):
+    """A TCP endpoint on 127.0.0.1 that is no Dask scheduler: one that never accepts
+    (the kernel completes the connection), one that accepts and never answers, one that
+    answers an HTTP reply; its address."""
+    import socket
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(8)
+    held = []
+
+    def serve():
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                return
+            held.append(conn)
+            if request.param == "not dask":
+                conn.sendall(b"HTTP/1.0 200 OK\r\nContent-Length: 5\r\n\r\nhello" * 50)
+
+    if request.param != "silent":
+        threading.Thread(target=serve, daemon=True).start()
+    yield f"tcp://127.0.0.1:{server.getsockname()[1]}"
+    server.close()
+    for conn in held:
+        conn.close()
+
+
+@pytest.mark.slow
+def test_the_dask_timeout_holds_against_an_endpoint_that_is_no_scheduler(endpoint, workdir, capfd):
+    """Issue 26: ``--dask-scheduler`` at something that is not a Dask scheduler hung (40 s,
+    611 s): now one line within its documented timeout (plus the import of Dask)."""
+    pytest.importorskip("distributed")
+    from itd_pin.cli._study import DASK_TIMEOUT_S
+
+    t0 = time.monotonic()
+    argv = ["reproduce", "--quick", "--out", "o", "--dask-scheduler", endpoint]
+    assert main(argv) == 2
+    elapsed = time.monotonic() - t0
+    err = capfd.readouterr().err
+    assert err.startswith(
+        f"itd-pin: error: --dask-scheduler: no Dask scheduler answered at {endpoint}"
+    )
+    assert err.count("\n") == 1 and elapsed < DASK_TIMEOUT_S + 5, (elapsed, err)
+    assert not Path("o").exists()
