@@ -27,11 +27,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--motor-constant",
         type=number(float, lo=0.0, lo_open=True, hi=1e6),
         default=None,
-        help="[N/A] for current columns i0..",
+        help="--data: [N/A] for current columns i0..",
     )
     p.add_argument(
         "--held-forces",
         action="store_true",
+        default=None,
         help="--data: the forces are commands held over each sample (zero-order hold)",
     )
     _simulate_options(p)
@@ -47,41 +48,72 @@ def _simulate_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--perturb",
         type=number(float, lo=0.0, hi=0.5),
-        default=0.2,
-        help="--simulate: relative mass and inertia error of the plant (seeded)",
+        default=None,
+        help="--simulate: relative mass and inertia error of the plant (seeded; default 0.2)",
     )
     p.add_argument(
         "--perturb-mode",
         choices=("uniform", "scale"),
-        default="uniform",
-        help="--simulate: 'uniform' seeded errors per body, or masses, inertias x (1 + perturb)",
+        default=None,
+        help="--simulate: 'uniform' seeded errors per body (default), or masses, inertias x "
+        "(1 + perturb)",
     )
     p.add_argument(
         "--fig4",
         action="store_true",
+        default=None,
         help="--simulate: also the Fig. 4 case on that plant with identified / true / nominal FF",
     )
     p.add_argument(
         "--friction",
         action=argparse.BooleanOptionalAction,
-        default=True,
-        help="--simulate: actuator friction on the plant",
+        default=None,
+        help="--simulate: actuator friction on the plant (default: on)",
     )
     p.add_argument(
         "--duration",
         type=number(float, lo=1.0, hi=3600.0, unit="s"),
-        default=20.0,
-        help="--simulate: [s] excitation recording",
+        default=None,
+        help="--simulate: [s] excitation recording (default 20)",
     )
     p.add_argument(
         "--design-iterations",
         type=number(int, lo=0, hi=1000),
-        default=5,
-        help="--simulate: optimiser iterations of the excitation designer",
+        default=None,
+        help="--simulate: optimiser iterations of the excitation designer (default 5)",
     )
     p.add_argument(
-        "--seed", type=SEED, default=0, help="--simulate: seed (plant, excitation, noise)"
+        "--seed",
+        type=SEED,
+        default=None,
+        help="--simulate: seed (plant, excitation, noise; default 0)",
     )
+
+
+_SOURCE_OPTIONS = {  # dest: (flag, default, whether it belongs to --simulate)
+    "motor_constant": ("--motor-constant", None, False),
+    "held_forces": ("--held-forces", False, False),
+    "perturb": ("--perturb", 0.2, True),
+    "perturb_mode": ("--perturb-mode", "uniform", True),
+    "fig4": ("--fig4", False, True),
+    "friction": ("--friction", True, True),
+    "duration": ("--duration", 20.0, True),
+    "design_iterations": ("--design-iterations", 5, True),
+    "seed": ("--seed", 0, True),
+}
+"""The options of one source, ``--data`` or ``--simulate``: given with the other they
+would be ignored, so they are refused; else their default is filled in."""
+
+
+def _source_options(args: argparse.Namespace) -> None:
+    """Refuse an option of the other source; fill in the defaults."""
+    for dest, (flag, default, of_simulate) in _SOURCE_OPTIONS.items():
+        value = getattr(args, dest)
+        if value is not None and of_simulate != bool(args.simulate):
+            needs, given = ("--simulate", "--data") if of_simulate else ("--data", "--simulate")
+            raise InvalidInputError(flag, f"applies to {needs} only, not {given}: drop it")
+        if value is None:
+            setattr(args, dest, default)
 
 
 def _data_error(exc: RecordingError, path: str) -> InvalidInputError:
@@ -101,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
 
     from itd_pin.experiments import identification as ex
 
+    _source_options(args)
     text = None
     if args.report:  # checked before the run (minutes long), not after it
         if not (args.simulate and args.fig4):

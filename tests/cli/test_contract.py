@@ -84,6 +84,14 @@ CASES = [
     ("radius without circle", "simulate --radius 0.02", 2,
      "--radius: applies to --tool circle only, not --tool hold"),
     ("speed without circle", "simulate --speed 0.2", 2, "--speed: applies to --tool circle"),
+    ("perturb with data", "identify --data rec_word.csv --perturb 0.1", 2,
+     "--perturb: applies to --simulate only, not --data"),
+    ("no friction with data", "identify --data rec_word.csv --no-friction", 2, "--friction: "),
+    ("a seed with data", "identify --data rec_word.csv --seed 3", 2, "--seed: applies to"),
+    ("held forces with simulate", "identify --simulate --held-forces", 2,
+     "--held-forces: applies to --data only, not --simulate"),
+    ("a motor constant with simulate", "identify --simulate --motor-constant 2", 2,
+     "--motor-constant: applies to --data only"),
     ("a circle out of the task axes", "simulate --robot five.urdf --actuated motor_0,motor_1 "
      "--tool-frame end_effector --task-axes x,ry --tool circle", 2,
      "--tool: a circle lies in the tool's x-y plane, which five.urdf does not control "
