@@ -23,9 +23,16 @@ from itd_pin._io import write_json_atomic
 from itd_pin._provenance import versions
 
 
-def median_us(fn: Callable[[], object], number: int, repeat: int) -> float:
-    """Median over ``repeat`` runs of the time per call [µs] of ``number`` calls of ``fn``."""
-    return float(np.median(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6)
+def median_us(
+    fn: Callable[[], object],
+    number: int,
+    repeat: int,
+    timer: Callable[[], float] = timeit.default_timer,
+) -> float:
+    """Median over ``repeat`` runs of the time per call [µs] of ``number`` calls of ``fn``
+    (``timer`` as in :func:`stats_us`)."""
+    runs = timeit.repeat(fn, number=number, repeat=repeat, timer=timer)
+    return float(np.median(runs) / number * 1e6)
 
 
 def stats_us(

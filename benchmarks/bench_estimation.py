@@ -9,8 +9,11 @@ re-propagates 10 IMU samples), and once without tracker frames (propagation
 only). Each configuration is timed ``repeat`` times; the JSON gives the median
 and the minimum of the cost per tick (the whole run's time over its ticks:
 propagation, corrections, re-propagation and the output stage together).
-Peers in the same run, for the machine's speed: a 6x6 ``np.linalg.solve``, a
-15x15 ``F @ P @ F.T`` and ``np.cross`` (the per-step numpy costs the issue quotes).
+Peers in the same run, for the machine's speed: a 6x6 ``np.linalg.solve``, an
+``F @ P @ F.T`` at the error state's size (24 since issue 23: the scale factors and the
+misalignment estimated; 15 before) and ``np.cross`` (the per-step numpy costs the issue
+quotes). Timed in the process's CPU time (``time.process_time``): the shared machine's
+wall time is mostly the wait for a core.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ import numpy as np
 from itd_pin import motion
 from itd_pin.control.sensors import Imu, OpticalTracker
 from itd_pin.estimation import BaseStateFilter
+from itd_pin.estimation._propagation import N_ERROR
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_harness.py
 from _harness import finish, load_average, median_us, parser, provenance, spread
@@ -34,9 +38,9 @@ TARGET_US = 30.0
 def _per_tick(filt, samples, frames, ticks, start, repeat: int) -> dict:
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         filt.run(samples, frames, ticks, start, np.random.default_rng(0))
-        times.append((time.perf_counter() - t0) / ticks.shape[0] * 1e6)
+        times.append((time.process_time() - t0) / ticks.shape[0] * 1e6)
     return spread(times, "_us", repeats_us=times)
 
 
@@ -60,13 +64,14 @@ def run(quick: bool = False) -> dict:
     prop = _per_tick(filt, samples, none, ticks, start, repeat)
     a6 = np.eye(6) + 0.1
     b6 = np.ones(6)
-    f15 = np.eye(15) + 0.01
-    p15 = np.eye(15)
+    f15 = np.eye(N_ERROR) + 0.01
+    p15 = np.eye(N_ERROR)
     u, v = np.ones(3), np.arange(3.0)
     peers = {
-        "solve_6x6_us": median_us(lambda: np.linalg.solve(a6, b6), 2000, 5),
-        "fpft_15x15_us": median_us(lambda: f15 @ p15 @ f15.T, 2000, 5),
-        "cross_us": median_us(lambda: np.cross(u, v), 2000, 5),
+        "solve_6x6_us": median_us(lambda: np.linalg.solve(a6, b6), 2000, 5, time.process_time),
+        "fpft_us": median_us(lambda: f15 @ p15 @ f15.T, 2000, 5, time.process_time),
+        "fpft_size": N_ERROR,
+        "cross_us": median_us(lambda: np.cross(u, v), 2000, 5, time.process_time),
     }
     return {
         "estimator_per_tick": full,
@@ -74,7 +79,7 @@ def run(quick: bool = False) -> dict:
         "peers": peers,
         "ratios": {
             "per_tick_over_solve_6x6": full["median_us"] / peers["solve_6x6_us"],
-            "per_tick_over_fpft": full["median_us"] / peers["fpft_15x15_us"],
+            "per_tick_over_fpft": full["median_us"] / peers["fpft_us"],
         },
         "target_us": TARGET_US,
         "meets_target_median": full["median_us"] <= TARGET_US,
@@ -101,7 +106,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(f"propagation only     median {prop['median_us']:7.1f} us, min {prop['min_us']:7.1f} us")
     for k, v in res["peers"].items():
-        print(f"peer {k:18s} {v:7.2f} us")
+        if k.endswith("_us"):
+            print(f"peer {k:18s} {v:7.2f} us")
     finish(res, args.json)
     return 0
 
