@@ -45,7 +45,7 @@ def _fig9_cell(ex: dict, mode: str, key: str) -> tuple[str, float | None]:
 def _rows(ex: dict | None) -> list[tuple[str, float | None]]:
     """The cells of one profile's column, with the value each distance is taken of."""
     if ex is None:
-        return [("—", None)] * 13
+        return [("—", None)] * len(ROW_PATHS)
     cells = []
     for fig in ("fig4", "fig5"):
         for mode in ("pd", "ff"):
@@ -55,6 +55,8 @@ def _rows(ex: dict | None) -> list[tuple[str, float | None]]:
         v = ex["fig6"][mode]["transfer"]
         cells.append((f"{_num(v)} ({_db(v)})", None))
     cells.append((_num(ex["fig6"]["coriolis_centripetal_over_inertial"], fmt=".2f"), None))
+    with_normal = ex["fig6"].get("coriolis_centripetal_normal_over_inertial")
+    cells.append((_num(with_normal, fmt=".2f"), None))
     f7 = ex["fig7"]
     below = all(
         a is not None and b is not None and b < a for a, b in zip(f7["pd"], f7["ff"], strict=True)
@@ -209,6 +211,7 @@ ROW_PATHS = (
     "fig6.pd.transfer",
     "fig6.ff.transfer",
     "fig6.coriolis_centripetal_over_inertial",
+    "fig6.coriolis_centripetal_normal_over_inertial",
     "fig7.ff",
     "fig8.max_delay_for_0p3mm_s",
     "fig9.pd.mean_m",
@@ -229,6 +232,7 @@ def _roles_paragraph(res: dict, other: dict | None) -> list[str]:
             "fig6.pd.transfer": "Fig. 6 PD",
             "fig6.ff.transfer": "Fig. 6 PD+FF",
             "fig6.coriolis_centripetal_over_inertial": "Fig. 6's force ratio",
+            "fig6.coriolis_centripetal_normal_over_inertial": "the same with the normal term",
             "fig7.ff": "Fig. 7",
         }
     )
@@ -316,33 +320,72 @@ def _fig9_distance(f9: dict) -> float:
 
 
 def _fig6_note(f6: dict) -> str:
+    """Fig. 6's note: the force ratio in both conventions, at the base origin and the pivots."""
     piv = f6.get("pivot", {})
     h0 = f6.get("pivot_height_m")
     where = "the base origin" if h0 is None else f"{h0 * 1e3:g} mm above the slider joints"
+    with_normal = f6.get("coriolis_centripetal_normal_over_inertial")
     text = (
-        f"* **Fig. 6** (Coriolis + centripetal) / inertial force on actuator 1:"
-        f" {_num(f6['coriolis_centripetal_over_inertial'], fmt='.2f')} for the rotation about"
-        f" {where} (paper: same order)."
+        "* **Fig. 6** the force on actuator 1 in two conventions, for the rotation about"
+        f" {where}: (Coriolis + centripetal) / inertial, the paper's eqs. (9)–(11),"
+        f" {_num(f6['coriolis_centripetal_over_inertial'], fmt='.2f')}"
+        + (
+            "; counting the struts' normal acceleration (eq. 15, quadratic in the rate too) as a"
+            f" velocity force, {_num(with_normal, fmt='.2f')}"
+            if with_normal is not None
+            else ""
+        )
+        + " (paper: same order)."
     )
     if piv.get("model_ratio"):
         band = piv.get("same_order_band_m")
-        sims = ", ".join(
-            f"{h * 1e3:g} mm: {_num(r, fmt='.3g')}"
-            for h, r in zip(piv["height_m"], piv["ratio"], strict=True)
-        )
+        ratios = zip(piv["height_m"], piv["ratio"], piv.get("ratio_with_normal", []), strict=False)
+        sims = ", ".join(f"{h * 1e3:g} mm: {_num(r, fmt='.3g')} / {_num(n, fmt='.3g')}"
+                         for h, r, n in ratios)  # fmt: skip
+        pole = round(piv["pole_height_m"] * 1e3, 1) + 0.0
         text += (
-            " To first order the ratio is θ₀ (√3/2) |c_V(h)/c_I(h)| with c_I, c_V linear in the"
-            " pivot height h (`itd_pin.experiments.rotation`; derivation in its docstring): a"
-            " small multiple of θ₀ except near the pole where the inertial force on that"
-            f" actuator vanishes, h = {round(piv['pole_height_m'] * 1e3, 1) + 0.0:.1f} mm. Simulated (h above the"
-            f' slider joints): {sims} (`fig6_pivot.png`). The paper\'s "same order" (ratio ≥'
-            " 0.3) holds only for "
+            " To first order the ratio is θ₀ (√3/2) |c_V(h)/c_I(h)| with the pivot height h"
+            " (`itd_pin.experiments.rotation`; derivation in its docstring): c_I linear in h, c_V"
+            " linear without the normal term and quadratic with it (the strut's relative"
+            " velocity is linear in h, its normal acceleration goes with its square). Without"
+            " it the ratio is a small multiple of θ₀ except near the pole where the inertial"
+            f' force on that actuator vanishes, h = {pole:.1f} mm: the paper\'s "same order"'
+            " (ratio ≥ 0.3) holds only for "
             + (
                 f"pivots {band[0] * 1e3:.1f} … {band[1] * 1e3:.1f} mm above the slider joints"
                 if band
                 else "no pivot height"
             )
-            + "; its axis height is not published."
+            + "."
+        )
+        unit = [h for h in piv.get("unit_ratio_heights_with_normal_m") or [] if abs(h) > 0.05]
+        if unit:
+            text += (
+                " With it the first-order ratio grows with the pivot's distance from the pole"
+                " and reaches 1 at h = "
+                + " and ".join(f"{h * 1e3:+.0f} mm" for h in unit)
+                + " (and beside the pole)."
+            )
+        model = piv.get("model_at_simulated_with_normal") or []
+        sim_n = piv.get("ratio_with_normal") or []
+        far = [
+            (h, m, r)
+            for h, m, r in zip(piv["height_m"], model, sim_n, strict=False)
+            if r and abs(h) >= 0.3
+        ]
+        if far:
+            text += (
+                " Simulated that far out it stays lower ("
+                + ", ".join(f"{h * 1e3:+.0f} mm: {r:.2f} against {m:.2f}" for h, m, r in far)
+                + "): the base then moves h θ₀ ≈"
+                f" {max(abs(h) for h, _, _ in far) * paper.STIMULI['fig6'][1] * 1e3:.0f} mm at"
+                " the sliders, and the first-order model, linearised at the home pose, no"
+                " longer holds."
+            )
+        text += (
+            " Simulated (h above the slider joints: without / with the normal term):"
+            f" {sims} (`fig6_pivot.png`, both curves). Neither the paper's axis height nor"
+            " which of the two conventions its Fig. 6 counts is published."
         )
     return text
 

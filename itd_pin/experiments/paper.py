@@ -237,6 +237,7 @@ def _measure(out: dict, res, case: dict, tool, robot) -> None:
         return float(np.sqrt(np.mean(total**2)))
 
     out["velocity_rms"] = rms_of_sum(("coriolis", "centripetal"))  # actuator 1
+    out["velocity_normal_rms"] = rms_of_sum(("coriolis", "centripetal", "normal"))
     out["inertial_rms"] = rms_of_sum(("tool_inertial", "slider_inertial"))
 
 
@@ -339,9 +340,9 @@ def run_cases(
     return map_jobs(_run_one, [(c, params, keep_series) for c in cases], executor)
 
 
-PIVOT_HEIGHTS = (-0.1, -0.044, 0.03, 0.15)
-"""[m] Fig. 6 rotation axes above the slider joints simulated (1.5 s each) for the ratio
-plot (−0.044: the base origin, the default)."""
+PIVOT_HEIGHTS = (-0.5, -0.1, -0.044, 0.03, 0.15, 0.5)
+"""[m] Fig. 6 rotation axes above the slider joints simulated for the ratio plot (−0.044:
+the base origin, the default; ±0.5 m: where the ratio with the struts' normal term nears 1)."""
 QUICK_PIVOT_HEIGHTS = (-0.1, 0.03)
 
 FIG9_SEEDS = 5

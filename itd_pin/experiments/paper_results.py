@@ -38,6 +38,11 @@ def collect(cases: dict[str, list[dict]], results: list) -> dict:
     ff6 = by_exp["fig6"][1]  # RMS of (Coriolis + centripetal) over RMS of (tool + slider inertial)
     inertial, velocity = ff6.get("inertial_rms"), ff6.get("velocity_rms")
     ex["fig6"]["coriolis_centripetal_over_inertial"] = velocity / inertial if inertial else None
+    # the same with the struts' normal acceleration (eq. 15) counted as a velocity force
+    with_normal = ff6.get("velocity_normal_rms")
+    ex["fig6"]["coriolis_centripetal_normal_over_inertial"] = (
+        with_normal / inertial if inertial and with_normal is not None else None
+    )
     r7 = by_exp["fig7"]
     ex["fig7"] = {
         "omega": [r["case"]["omega"] for r in r7[::2]],
@@ -71,6 +76,10 @@ def collect(cases: dict[str, list[dict]], results: list) -> dict:
         "height_m": [r["case"]["pivot_height"] for r in piv],
         "ratio": [
             r["velocity_rms"] / r["inertial_rms"] if r.get("inertial_rms") else None for r in piv
+        ],
+        "ratio_with_normal": [
+            r["velocity_normal_rms"] / r["inertial_rms"] if r.get("inertial_rms") else None
+            for r in piv
         ],
     }
     mrad = by_exp.get("fig9_mrad", [])

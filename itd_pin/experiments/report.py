@@ -73,6 +73,7 @@ def results_table(res: dict, other: dict | None = None) -> str:
         ("Fig. 6 (1 Hz, 2°, rx)", "orientation transfer factor, PD", None),
         ("Fig. 6 (1 Hz, 2°, rx)", "orientation transfer factor, PD+FF", None),
         ("Fig. 6", "(Coriolis + centripetal) / inertial force, actuator 1 (RMS)", None),
+        ("Fig. 6", "(Coriolis + centripetal + normal) / inertial force, actuator 1 (RMS)", None),
         ("Fig. 7 (1 Hz, 20 mm, Ω = 10…60 1/s)", "error falls as Ω rises; FF below PD", None),
         ("Fig. 8 (1 Hz, 20 mm)", "largest delay keeping 0.3 mm, PD+FF", 3e-3),
     ]
@@ -86,9 +87,10 @@ def results_table(res: dict, other: dict | None = None) -> str:
         "shown, not quantified",
         "shown, not quantified",
         "same order (≈1)",
+        "same order (≈1)",
         "yes; yes",
         "≈ 3 ms",
-        *(f"{r[2] * 1e3:.3f} mm" for r in labels[9:]),
+        *(f"{r[2] * 1e3:.3f} mm" for r in labels[10:]),
     ]
     ours_p, ours_d = _rows(cols["paper"]), _rows(cols["device"])
     by_name = {(r or {}).get("profile", {}).get("name", "device"): r for r in (res, other) if r}
@@ -282,8 +284,9 @@ def splice_readme(readme: str | Path, table_path: str | Path) -> Path:
     return write_text_atomic(readme, head + TABLE_START + "\n" + text + TABLE_END + tail)
 
 
-def _fig6_model(prof) -> dict:
-    """Fig. 6's first-order ratio against pivot height, and where it reaches "same order"."""
+def _fig6_model(prof, simulated_heights: list[float] | None = None) -> dict:
+    """Fig. 6's first-order ratio against pivot height (both conventions, and at the
+    simulated heights [m]), where it reaches "same order" and where 1."""
     from itd_pin.experiments import rotation
     from itd_pin.robots.itd2.robot import Robot
 
@@ -291,10 +294,23 @@ def _fig6_model(prof) -> dict:
     theta0 = paper.STIMULI["fig6"][1]
     heights = np.linspace(-0.15, 0.2, 141)
     band = rotation.same_order_band(robot, theta0)
+    wide = np.linspace(-0.7, 0.7, 281)
+    normal = rotation.VELOCITY_WITH_NORMAL
     return {
         "model_height_m": heights.tolist(),
         "model_ratio": rotation.ratio_curve(robot, theta0, heights).tolist(),
         "same_order_band_m": list(band) if band else None,
+        "model_wide_height_m": wide.tolist(),
+        "model_wide_ratio": rotation.ratio_curve(robot, theta0, wide).tolist(),
+        "model_wide_ratio_with_normal": rotation.ratio_curve(
+            robot, theta0, wide, velocity=normal
+        ).tolist(),
+        "model_at_simulated_with_normal": rotation.ratio_curve(
+            robot, theta0, np.asarray(simulated_heights or [], dtype=float), velocity=normal
+        ).tolist(),
+        "unit_ratio_heights_with_normal_m": rotation.crossings(
+            robot, theta0, 1.0, (-1.0, 1.0), velocity=normal
+        ),
         "pole_height_m": float(
             -rotation.force_coefficients(robot, 0.0)[0]
             / (
@@ -308,15 +324,30 @@ def _fig6_model(prof) -> dict:
 def _pivot_plot(piv: dict, path: Path) -> Path:
     plt = _figure()
     fig, ax = plt.subplots(figsize=(6, 4))
-    h = np.array(piv["model_height_m"]) * 1e3
-    ax.semilogy(h, piv["model_ratio"], "k-", label="first order: θ₀ (√3/2) |c_V / c_I|")
-    sim_h = [x * 1e3 for x, r in zip(piv["height_m"], piv["ratio"], strict=True) if r]
-    sim_r = [r for r in piv["ratio"] if r]
-    ax.semilogy(sim_h, sim_r, "o", color="C3", label="simulated (closed loop, PD+FF)")
+    wide = "model_wide_height_m" in piv
+    h = np.array(piv["model_wide_height_m" if wide else "model_height_m"]) * 1e3
+    ax.semilogy(
+        h,
+        piv["model_wide_ratio" if wide else "model_ratio"],
+        "k-",
+        label="(Coriolis + centripetal) / inertial, first order: θ₀ (√3/2) |c_V / c_I|",
+    )
+    if wide:
+        ax.semilogy(
+            h, piv["model_wide_ratio_with_normal"], "C0--", label="with the struts' normal term"
+        )
+    for key, color, label in (
+        ("ratio", "C3", "simulated (closed loop, PD+FF)"),
+        ("ratio_with_normal", "C0", "simulated, with the normal term"),
+    ):
+        pts = [(x * 1e3, r) for x, r in zip(piv["height_m"], piv.get(key, []), strict=False) if r]
+        if pts:
+            ax.semilogy(*zip(*pts, strict=True), "o", color=color, mfc="none", label=label)
+    ax.set_ylim(1e-3, 30.0)  # the pole's spike (the inertial force vanishes) is cut
     ax.axhline(1.0, color="k", linewidth=0.8, linestyle=":")
     ax.axhline(0.3, color="k", linewidth=0.8, linestyle="--", label='0.3 ("same order")')
     ax.set_xlabel("pivot height above the slider joints [mm]")
-    ax.set_ylabel("(Coriolis + centripetal) / inertial, actuator 1")
+    ax.set_ylabel("velocity / inertial force, actuator 1")
     ax.set_title("Fig. 6: 1 Hz, 2° rotation about x")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
@@ -440,7 +471,7 @@ def reproduce(
     elapsed = time.perf_counter() - t0
     ex = paper.collect(cases, results)
     ex["fig7"].update(paper.fig7_model(prof, ex["fig7"]["omega"]))
-    ex["fig6"]["pivot"].update(_fig6_model(prof))
+    ex["fig6"]["pivot"].update(_fig6_model(prof, ex["fig6"]["pivot"]["height_m"]))
     res = {
         "experiments": ex,
         "profile": prof.as_dict(),
@@ -456,6 +487,11 @@ def reproduce(
         for r in results
         if r.get("result")
     }
+    for r in reversed(
+        results
+    ):  # Fig. 6's figure: its first run (the headline), not the sweep's last
+        if r.get("result") and r["case"]["experiment"] == "fig6":
+            series[("fig6", r["case"]["ff"])] = r["result"]
     figs = _write_figures(ex, series, out)
     write_json_atomic(out / "results.json", jsonable(res))
     write_text_atomic(out / "results.md", results_table(res, compare))

@@ -174,11 +174,15 @@ def test_roles_in_results_are_the_fits_targets():
         for key in scored:
             assert roles[FIT_KEY_PATHS[key]] == ("fit target" if fitted else "prediction"), key
         assert (list(roles.values()).count("fit target") > 0) == fitted
-        for leaf in ("fig6.pd.transfer", "fig6.coriolis_centripetal_over_inertial", "fig7.ff"):
+        for leaf in (
+            "fig6.pd.transfer",
+            "fig6.coriolis_centripetal_normal_over_inertial",
+            "fig7.ff",
+        ):
             assert roles[leaf] == "prediction"
         cells = [row.split(" | ")[col].strip(" |") for row in table]
         expected = ["calibration"] + ["fit target" if fitted else "prediction"] * 3
-        expected += ["prediction"] * 4 + ["fit target" if fitted else "prediction"] * 5
+        expected += ["prediction"] * 5 + ["fit target" if fitted else "prediction"] * 5
         assert cells == expected
     doc = (ROOT / "docs" / "REPRODUCTION.md").read_text()
     assert "Every other number is a prediction" not in doc
