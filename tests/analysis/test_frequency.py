@@ -202,6 +202,48 @@ def test_the_controllers_timing_paths_map_onto_the_linear_model(robot, timing, a
     assert abs(20 * np.log10(lin.transfer(axis)[0] / sim)) < 0.05
 
 
+VERIFY_BOUND_DB = 0.5
+"""[dB] linear prediction against simulation at 0.1 mm / 0.1° (issue 15's bound,
+benchmarks/verify_frequency.py's BOUND_DB)."""
+
+
+def _live_grid() -> list[tuple[float, str, str, float]]:
+    """Every (delay, controller, axis) of the committed grid once, the frequency cycling over
+    the grid's (0.5 Hz left to the benchmark: 12 s a case here)."""
+    freqs = (2.0, 5.0, 9.0, 12.0, 30.0)
+    combos = [
+        (d, ff, ax)
+        for d in (0.0, 1e-3)
+        for ff in ("none", "closed_form")
+        for ax in ("x", "y", "rx")
+    ]
+    return [(d, ff, ax, freqs[k % len(freqs)]) for k, (d, ff, ax) in enumerate(combos)]
+
+
+@pytest.mark.slow
+def test_the_linear_model_holds_over_the_grid_live(robot):
+    """The verification recomputed now (12 of the 72 cases: every delay, controller and
+    axis): within the bound, and equal to the committed case, so a stale
+    verify_frequency.json fails because the code disagrees with it."""
+    import json
+    from pathlib import Path
+
+    from itd_pin.analysis.verification import compare
+
+    root = Path(__file__).resolve().parents[2]
+    verify = json.loads((root / "benchmarks/results/verify_frequency.json").read_text())
+    committed = {
+        (c["delay_s"], c["feedforward"], c["axis"], c["frequency_hz"]): c for c in verify["cases"]
+    }
+    for delay, ff, axis, freq in _live_grid():
+        now = compare(robot, axis, freq, ff, delay)
+        assert abs(now["difference_db"]) <= VERIFY_BOUND_DB, now
+        was = committed[(delay, ff, axis, freq)]
+        # the same deterministic runs: equal but for floating-point order (README: 1e-12)
+        assert now["linear"] == pytest.approx(was["linear"], rel=1e-9), now
+        assert now["simulated"] == pytest.approx(was["simulated"], rel=1e-9), now
+
+
 def test_frequency_doc_quotes_the_committed_results_and_the_curve_reproduces(robot):
     import json
     from pathlib import Path
@@ -211,7 +253,10 @@ def test_frequency_doc_quotes_the_committed_results_and_the_curve_reproduces(rob
     root = Path(__file__).resolve().parents[2]
     doc = (root / "docs" / "FREQUENCY.md").read_text(encoding="utf-8")
     verify = json.loads((root / "benchmarks/results/verify_frequency.json").read_text())
-    assert verify["all_within_bound"] and len(verify["cases"]) == 72
+    # the committed cases themselves within the bound (not the committed flag saying so);
+    # test_the_linear_model_holds_over_the_grid_live recomputes them
+    assert len(verify["cases"]) == 72 and verify["bound_db"] == VERIFY_BOUND_DB
+    assert max(abs(c["difference_db"]) for c in verify["cases"]) <= VERIFY_BOUND_DB
     assert f"worst of the 72 cases: {verify['worst_difference_db']:.4f} dB" in doc
     for p in verify["paper_points"]:
         assert f"| {p['linear']:.4g} | {p['simulated_at_amplitude']:.4g} |" in doc, p

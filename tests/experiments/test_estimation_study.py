@@ -33,15 +33,7 @@ def test_committed_estimation_report_is_generated_from_its_results():
     assert (ROOT / "docs" / "estimation" / "results.md").read_text() == estimation.table(res)
     assert res["findings"] == estimation.findings(res)
     f = res["findings"]
-    assert f["gain_over_tracker_12hz_db"] >= 10.0
-    assert f["error_1hz_m"] < f["latency_floor_1hz_m"]
-    # the findings survive each figure without a primary source made 4x worse (and a 60 Hz tracker)
-    assert len(f["sensitivity"]) == sum(
-        r["kind"] == "estimator" for r in estimation.sensitivity_rows()
-    )
-    for row in f["sensitivity"]:
-        assert row["gain_over_tracker_12hz_db"] >= 10.0, row
-        assert row["error_1hz_m"] < f["latency_floor_1hz_m"], row
+    # the >= 10 dB and latency-floor claims are recomputed by test_the_claims_hold_when_recomputed
     # every case carries its broadband error beside its transfer; the hand at rest its floor
     for c in res["cells"]:
         if c["status"] == "ok":
@@ -55,6 +47,41 @@ def test_committed_estimation_report_is_generated_from_its_results():
     for r in rows:
         assert set(r) >= {"imu", "nees_mean", "dof", "fraction_in_band"}
         assert r["dof"] == 24 and estimation.consistent(r), r
+
+
+CLAIM_GAIN_DB = 10.0
+"""[dB] the report's claim: the estimator beats the tracker alone at 12 Hz by at least this."""
+
+
+@pytest.mark.slow
+def test_the_claims_hold_when_recomputed():
+    """docs/ESTIMATION.md's claims, from cells run now at the quick durations (not read from
+    the committed JSON): the tactical estimator at 10 ms beats the tracker alone by >= 10 dB
+    at 12 Hz and stays below the 10 ms latency floor at 1 Hz, and so does every sensitivity
+    row (each unconfirmed figure 4x worse, a 60 Hz tracker)."""
+    from itd_pin.experiments.executor import map_jobs
+
+    quick = estimation.QUICK_DURATIONS
+    rows = {r["name"]: r for r in estimation.sensings(quick=True) + estimation.sensitivity_rows()}
+    wanted = [("estimator tactical 10 ms", "sine_12"), ("estimator tactical 10 ms", "sine_1")]
+    wanted += [("tracker 10 ms", "sine_12"), ("tracker 10 ms at 60 Hz", "sine_12")]
+    for r in estimation.sensitivity_rows():
+        if r["kind"] == "estimator":
+            wanted += [(r["name"], "sine_12"), (r["name"], "sine_1")]
+    jobs = [
+        {**rows[name], "scenario": sc, "duration": quick.get(sc, quick["sine"])}
+        for name, sc in wanted
+    ]
+    cells = map_jobs(estimation.run_cell, jobs, "process")
+    assert all(c["status"] == "ok" for c in cells), [c["status"] for c in cells]
+    f = estimation.findings({"cells": cells, "settings": {"latencies_s": [10e-3]}})
+    assert f["gain_over_tracker_12hz_db"] >= CLAIM_GAIN_DB
+    assert f["error_1hz_m"] < f["latency_floor_1hz_m"]
+    n_sens = sum(r["kind"] == "estimator" for r in estimation.sensitivity_rows())
+    assert len(f["sensitivity"]) == n_sens
+    for row in f["sensitivity"]:
+        assert row["gain_over_tracker_12hz_db"] >= CLAIM_GAIN_DB, row
+        assert row["error_1hz_m"] < f["latency_floor_1hz_m"], row
 
 
 def test_a_consistency_row_is_the_filters_nees_with_every_error_on():
