@@ -484,6 +484,6 @@ def _doc_broadband(f: dict) -> list[str]:
             + ", ".join(f"{n} {v * 1e6:.3g} µm" for n, v in f["noise_floor_rms_m"].items())
             + ". Ideal and measured sensing set none (with the hand at rest the loop holds",
             "  the tool to rounding); the tracker's and the estimator's are their noise",
-            "  through the feed-forward, and they bound the broadband error of every stimulus.",
+            "  through the feed-forward, and every stimulus's broadband error lies near them.",
         ]
     return lines
