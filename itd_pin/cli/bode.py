@@ -26,8 +26,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="[s] base-sensor delay")  # fmt: skip
     p.add_argument("--omega", type=number(lo=0, lo_open=True, hi=1e4, unit="1/s"), default=60.0,
                    help="[rad/s] servo frequency")  # fmt: skip
-    p.add_argument("--fmin", type=number(lo=0, lo_open=True, unit="Hz"), default=0.1,
-                   help="[Hz] lowest frequency")  # fmt: skip
+    p.add_argument("--fmin", type=number(lo=0, lo_open=True, hi=500, hi_open=True, unit="Hz"),
+                   default=0.1, help="[Hz] lowest frequency")  # fmt: skip
     p.add_argument("--fmax", type=number(lo=0, lo_open=True, hi=500, hi_open=True, unit="Hz"),
                    default=50.0, help="[Hz] highest frequency (below Nyquist, 500 Hz)")  # fmt: skip
     p.add_argument("--n", type=number(int, lo=2, hi=100_000), default=200,

@@ -51,6 +51,7 @@ CASES = [
     ("bode delay 1e308", "bode --delay 1e308", 2, "--delay: must be >= 0 s and <= 1 s"),
     ("bode delay 1e20", "bode --delay 1e20", 2, "--delay: must be >= 0 s and <= 1 s"),
     ("bode omega 1e308", "bode --omega 1e308", 2, "--omega: must be > 0 1/s and <= 10000"),
+    ("bode fmin 1e20", "bode --fmin 1e20", 2, "--fmin: must be > 0 Hz and < 500 Hz"),
     ("bode n 1e9", "bode --n 1000000000", 2, "--n: must be >= 2 and <= 100000"),
     ("bode map-n", "bode --map-n 100000", 2, "--map-n: must be >= 2 and <= 100"),
     ("summary samples", "summary --samples 10000000000", 2, "--samples: must be >= 0 and <="),
