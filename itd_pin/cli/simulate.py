@@ -13,7 +13,7 @@ from itd_pin.cli._robot import (
     robot_options,
     variants_help,
 )
-from itd_pin.cli._sensing import SENSING_FLAGS, base_sensing, sensing_options
+from itd_pin.cli._sensing import SENSING_FLAGS, SENSING_OPTIONS, base_sensing, sensing_options
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.simulation.integrators import INTEGRATORS
 
@@ -21,8 +21,8 @@ NAME = "simulate"
 HELP = "run the closed loop and print the paper's metrics"
 
 _HAND_HELD_ONLY = {  # options of the base sensing, refused for a fixed root: (flag, default)
-    "noise": ("--noise", "none"),
     "base_sensing": ("--base-sensing", "measured"),
+    **SENSING_OPTIONS,
 }
 
 
@@ -123,10 +123,13 @@ def _controller_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--delay",
         type=number(lo=0, hi=MAX_DELAY, unit="s"),
-        default=1e-3,
-        help="[s] base-sensor delay (a whole number of controller samples, shorter than the run)",
+        default=None,
+        help="[s] base-sensor delay (a whole number of controller samples, shorter than the "
+        "run; default 1e-3)",
     )
-    p.add_argument("--noise", choices=("none", "paper"), default="none", help="base-sensor noise")
+    p.add_argument(
+        "--noise", choices=("none", "paper"), default=None, help="base-sensor noise (default none)"
+    )
     sensing_options(p)
     p.add_argument(
         "--ff-lead",
@@ -317,7 +320,7 @@ def _simulate_robot(args: argparse.Namespace):
     args.plant_struts = entry.variant(args.plant_struts)  # the entry's check and default
     if not entry.hand_held:
         for dest, (flag, default) in _HAND_HELD_ONLY.items():
-            if getattr(args, dest, default) != default:
+            if getattr(args, dest, None) not in (None, default):
                 raise InvalidInputError(
                     flag, f"{args.robot} has a fixed base: it has no base sensing"
                 )
@@ -357,7 +360,7 @@ def run(args: argparse.Namespace) -> int:
 
     from itd_pin import motion
     from itd_pin.control.controller import ControllerConfig
-    from itd_pin.control.sensors import BaseSensor, Sensors
+    from itd_pin.control.sensors import Sensors
     from itd_pin.simulation.loop import simulate
     from itd_pin.simulation.plant import PlantConfig
 
@@ -390,8 +393,7 @@ def run(args: argparse.Namespace) -> int:
         ff_lead=args.ff_lead,
         delay_compensation=args.delay_compensation,
     )
-    base_sensor = BaseSensor.paper(args.delay) if args.noise == "paper" else BaseSensor(args.delay)
-    sensors = Sensors(base_sensing(args, base_sensor)) if hand_held else None
+    sensors = Sensors(base_sensing(args)) if hand_held else None
     options = {} if args.plant_struts is None else {"strut_model": args.plant_struts}
     plant = PlantConfig(chain_options=options, step=args.plant_step, method=args.integrator)
     result = simulate(
