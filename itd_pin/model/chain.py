@@ -356,13 +356,19 @@ class ClosedChain(AssemblyMixin, ActuationMixin, ToolKinematicsMixin, DynamicsMi
         actuated: Sequence[str] | None = None,
         root: str = "fixed",
         tool: str | None = None,
+        spherical_named: str | None = None,
         **kwargs: Any,
     ) -> ClosedChain:
         """A chain from an extended-URDF folder (``robot.urdf`` + ``robot.yaml``, Gepetto's
-        convention; :mod:`itd_pin.model.extended_urdf`). ``actuated`` defaults to ``name_mot``."""
+        convention; :mod:`itd_pin.model.extended_urdf`). ``actuated`` defaults to ``name_mot``;
+        ``spherical_named`` (e.g. ``"spherical"``) re-types the revolute joints whose names
+        contain it as spherical joints, the convention's naming rule, where the yaml does
+        not (:func:`~itd_pin.model.extended_urdf.spherical_by_name`)."""
         from itd_pin.model.extended_urdf import load_extended_urdf
 
-        clm, motors = load_extended_urdf(path, root_joint=cls._root_joint(root))
+        clm, motors = load_extended_urdf(
+            path, root_joint=cls._root_joint(root), spherical_named=spherical_named
+        )
         actuated = cls._default_actuators(actuated, motors, path, "robot.yaml has no name_mot")
         return cls(clm, actuated, root, tool, source=str(path), **kwargs)
 

@@ -12,7 +12,9 @@ Each pair names two frames of the URDF (joints or links, as Pinocchio names
 its frames); ``3d`` becomes a spherical closure, ``6d`` a fixed one (see
 :mod:`itd_pin.model.loader`). The optional ``joint_name``/``joint_type`` keys
 re-type URDF joints as spherical, universal or locked joints
-(:mod:`itd_pin.model.retype`); an unknown type is refused naming it and the file.
+(:mod:`itd_pin.model.retype`); an unknown type is refused naming it and the file. A yaml
+written without them can be read with the convention's naming rule
+(``spherical_named="spherical"``: :func:`spherical_by_name`).
 A joint whose ``<limit>`` has no ``lower``/``upper`` is unlimited and the inertias
 are checked (:mod:`itd_pin.model.urdf_inputs`). Written from the convention, not
 from their loader.
@@ -21,6 +23,7 @@ from their loader.
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 import pinocchio as pin
@@ -33,6 +36,8 @@ from itd_pin.model.urdf_inputs import check_inertials, unlimit, unlimited_joints
 
 KNOWN_KEYS = ("closed_loop", "type", "name_mot")
 LOOP_KINDS = {"3d": "spherical", "6d": "fixed"}
+REVOLUTE = re.compile(r"JointModel(R[XYZ]|RUB[XYZ]|RevoluteUn(aligned|boundedUnaligned))$")
+"""Pinocchio's one-axis revolute joint models (by ``shortname()``)."""
 
 
 def extended_urdf_files(path: str | os.PathLike) -> tuple[Path, Path]:
@@ -103,14 +108,33 @@ def read_robot_yaml(yaml_path: Path) -> dict:
     return {"closed_loop": pairs, "type": kinds, "name_mot": motors, "retyped": retyped}
 
 
+def spherical_by_name(model: pin.Model, text: str, retyped: dict[str, str]) -> dict[str, str]:
+    """``retyped`` plus ``SPHERICAL`` for every revolute joint of ``model`` whose name
+    contains ``text`` and that ``retyped`` leaves alone: the naming rule of the convention's
+    yaml generator (``generateYAML`` of Gepetto's example-parallel-robots writes
+    ``joint_type: SPHERICAL`` for each joint whose name contains its ``name_spherical``,
+    ``"spherical"``), for a ``robot.yaml`` written without those keys."""
+    if not isinstance(text, str) or not text:
+        raise InvalidInputError("spherical_named", f"expected a non-empty name part, got {text!r}")
+    out = dict(retyped)
+    for j in range(1, model.njoints):
+        name, short = model.names[j], model.joints[j].shortname()
+        if text in name and name not in out and REVOLUTE.match(short):
+            out[name] = "SPHERICAL"
+    return out
+
+
 def load_extended_urdf(
-    path: str | os.PathLike, root_joint: str | None = None
+    path: str | os.PathLike, root_joint: str | None = None, spherical_named: str | None = None
 ) -> tuple[ClosedLoopModel, list[str] | None]:
     """Build the closed-loop model of an extended-URDF folder.
 
     Args:
         path: The folder (with ``robot.urdf`` and ``robot.yaml``) or its ``robot.yaml``.
         root_joint: ``"free_flyer"`` (hand-held root) or ``None`` (root fixed in the world).
+        spherical_named: Re-type as ``SPHERICAL`` every revolute joint whose name contains
+            this text and that the yaml does not re-type (:func:`spherical_by_name`; off by
+            default: the file is read as written).
 
     Returns:
         The :class:`ClosedLoopModel` and the motor joint names of ``name_mot``
@@ -140,7 +164,10 @@ def load_extended_urdf(
         raise UrdfLoopError(f"{urdf_path}: Pinocchio cannot read this URDF ({exc})") from None
     unlimited = unlimited_joints(xml, str(urdf_path))
     unlimit(model, unlimited)
-    model = retype_joints(model, spec["retyped"], yaml_path, urdf_path)
+    retyped = spec["retyped"]
+    if spherical_named is not None:
+        retyped = spherical_by_name(model, spherical_named, retyped)
+    model = retype_joints(model, retyped, yaml_path, urdf_path)
     loops = []
     for k, ((name_a, name_b), kind) in enumerate(
         zip(spec["closed_loop"], spec["type"], strict=True)

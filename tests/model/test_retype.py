@@ -103,3 +103,26 @@ def test_a_name_that_is_no_joint_is_skipped_with_a_warning():
     with pytest.warns(ItdWarning, match="left_spherical_free_foot"):
         chain = ClosedChain.load(ZOO / "disney_robot")
     assert (chain.mobility, chain.n_actuated) == (14, 12)
+
+
+def test_spherical_by_name_follows_the_generators_naming_rule():
+    """``spherical_named``: every revolute joint whose name contains the text becomes
+    ``SPHERICAL`` (the convention's yaml generator's rule), of any axis; what the yaml
+    re-types itself is kept, a prismatic joint so named is not a rotation and stays, an
+    empty text is refused by the argument's name."""
+    from itd_pin.exceptions import InvalidInputError
+    from itd_pin.model.extended_urdf import spherical_by_name
+
+    model = pin.Model()
+    for name, joint in [
+        ("a_spherical", pin.JointModelRZ()),
+        ("b_spherical", pin.JointModelRevoluteUnaligned(np.array([0.6, 0.0, 0.8]))),
+        ("c_spherical", pin.JointModelPZ()),
+        ("d_spherical", pin.JointModelRX()),
+        ("e", pin.JointModelRY()),
+    ]:
+        model.addJoint(0, joint, pin.SE3.Identity(), name)
+    out = spherical_by_name(model, "spherical", {"d_spherical": "FIXED"})
+    assert out == {"a_spherical": "SPHERICAL", "b_spherical": "SPHERICAL", "d_spherical": "FIXED"}
+    with pytest.raises(InvalidInputError, match="spherical_named"):
+        spherical_by_name(model, "", {})
