@@ -79,9 +79,17 @@ def _params(marks_for_falls: bool = False):
                     raises=IntegrationError,
                     strict=True,
                     reason="its two 'sphere' links weigh 654 t each (robot.urdf: 5 cm "
-                    "spheres, a density error) on top of the linkage: it topples, its joints "
-                    "at 53 rad/s by t = 0.04 s (kinetic energy 1e5 J), and the step drifts "
-                    "off the closures (1e-3 to 2.5e-4 s tried)",
+                    "spheres, a density error) at the loop's closing point; falling, the "
+                    "linkage passes 4.2 mrad from both legs stretched (elbows free1, free2 at "
+                    "-/+0.0042 rad, 250 rad/s, t = 0.040 s; free2 again at -0.0037 rad, 328 "
+                    "rad/s, t = 0.124 s), each leg's serial singularity, where the heavy tip "
+                    "stops against its reach within a millisecond (the closure Jacobian stays "
+                    "regular: smallest singular value 0.21 to 0.28). A fixed step leaves the "
+                    "closures at 5e-4 to 5e-5 s; 2.5e-5 s and 5e-6 s finish with the closures "
+                    "at 1e-12 m but the energy off by 0.24 and 3.3e-3 of the kinetic energy "
+                    "(1e5 J; the same 0.24 with the constraint solver at 1e-15 and 500 "
+                    "iterations: the step, not the solver); 1e-6 would take about 2e-7 s "
+                    "(order 2.7 measured)",
                 )
             )
         out.append(pytest.param(name, marks=marks, id=name))
