@@ -13,7 +13,9 @@ time is mostly its wait for a core; ``simulate()`` records its wall time beside 
   over the batch, no Python per state) (goal <= 3x; the ratio to one ``pin.rnea`` call
   is kept beside it);
 * ``Robot.actuator_forces(..., "pinocchio_lumped")`` end to end (tool and base
-  motion in, forces out), compiled against the Python path, single and batched;
+  motion in, forces out), compiled against the Python path, single and batched, and
+  one public call against one ``pin.rnea`` call, the two alternated round by round
+  (``public_single_vs_rnea``; goal <= 5x);
 * ``simulate()`` at the CLI's defaults (1 ms plant step) and at the library's
   default 0.1 ms step, against real time (goals >= 10x and >= 2x).
 """
@@ -31,7 +33,7 @@ from itd_pin import BodyState, Robot
 from itd_pin.compiled import CompiledClosedLoop
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_harness.py
-from _harness import finish, load_average, parser, provenance, stats_us
+from _harness import finish, load_average, parser, provenance, spread, stats_us
 
 CLOCK = time.process_time
 """The clock of every timing here (the process's CPU time, all its threads)."""
@@ -45,6 +47,32 @@ def _states(robot: Robot, strut_model: str, n: int, seed: int = 12):
     pairs = [random_motion_pair(robot, rng) for _ in range(n)]
     qva = [robot.state(t, b, strut_model) for t, b in pairs]
     return pairs, [np.array(x) for x in zip(*qva, strict=True)]
+
+
+def public_vs_rnea(
+    robot: Robot, model_name: str, pair: tuple, rnea_args: tuple, repeat: int, number: int = 300
+) -> dict:
+    """One public ``Robot.actuator_forces(tool, base, model_name)`` call against one
+    ``pin.rnea(*rnea_args)`` call: in each of ``repeat`` rounds the two are timed one after
+    the other (``number`` calls each, CPU time), so that both see the same load; the
+    ratio's median over the rounds, and the medians and minima of each."""
+    tool, base = pair
+    calls = {
+        "rnea": lambda: pin.rnea(*rnea_args),
+        "public": lambda: robot.actuator_forces(tool, base, model_name),
+    }
+    runs: dict = {name: [] for name in calls}
+    for _ in range(repeat):
+        for name, call in calls.items():
+            runs[name].append(stats_us(call, number, 1, CLOCK)["median_us"])
+    rnea, public = np.array(runs["rnea"]), np.array(runs["public"])
+    return {
+        "rnea": spread(rnea, "_us"),
+        "public": spread(public, "_us"),
+        "ratio_median": float(np.median(public / rnea)),
+        "ratio_of_minima": float(public.min() / rnea.min()),
+        "goal": 5.0,
+    }
 
 
 def _integrator_error(robot: Robot) -> dict:
@@ -207,6 +235,9 @@ def run(quick: bool = False) -> dict:
                 k: (x / n_batch if k != "repeats" else x) for k, x in stats.items()
             }
         row["rnea_us"] = rnea["median_us"]
+        row["public_single_vs_rnea"] = public_vs_rnea(
+            robot, name, pairs[0], (model, data, q, v, a), repeat
+        )
         row["speedup_single"] = (
             row["python_single"]["median_us"] / row["compiled_single"]["median_us"]
         )
@@ -276,6 +307,13 @@ def main(argv: list[str] | None = None) -> int:
             f"python {r['python_single']['median_us']:.1f} us single; batched per state "
             f"compiled {r['compiled_batched_per_state']['median_us']:.1f} us, python "
             f"{r['python_batched_per_state']['median_us']:.1f} us"
+        )
+        pr = r["public_single_vs_rnea"]
+        print(
+            f"actuator_forces(pinocchio_{sm}) single call against one rnea, alternated: "
+            f"{pr['public']['median_us']:.1f} us against {pr['rnea']['median_us']:.2f} us, "
+            f"{pr['ratio_median']:.2f}x (goal <= 5: "
+            f"{'met' if pr['ratio_median'] <= 5 else 'NOT met'})"
         )
     for label, r in res["simulate"].items():
         if label in ("integrator_error", "plant_step_us"):

@@ -175,13 +175,16 @@ namespace itd_pin_core
     return true;
   }
 
+  // factored: jf_ and lu_ still hold J_free of this q and its LU from
+  // complete_velocity_inplace (the same matrix: not gathered or factored again)
   bool ClosedLoopCore::complete_acceleration_inplace(
-    const VecRef & q, const Vec & v, Vec & a, const IVecRef & free)
+    const VecRef & q, const Vec & v, Vec & a, const IVecRef & free, bool factored)
   {
     pin::forwardKinematics(model_, data_, q, v, zero_v_);
     rhs_ = jac_ * a + drift_after_fk();
-    gather_free(free);
-    if (!solve_free(rhs_))
+    if (!factored)
+      gather_free(free);
+    if (!solve_free(rhs_, factored))
       return false;
     for (Eigen::Index i = 0; i < free.size(); ++i)
       a[free[i]] -= x_[i];
@@ -196,7 +199,7 @@ namespace itd_pin_core
     fill_jacobian();
     if (!complete_velocity_inplace(v, free))
       return 1;
-    if (!complete_acceleration_inplace(q, v, a, free))
+    if (!complete_acceleration_inplace(q, v, a, free, true))
       return 2;
     out.tau = pin::rnea(model_, data_, q, v, a);
     solve_forces(out, actuated, root);
@@ -212,7 +215,7 @@ namespace itd_pin_core
     jacobian(q);
     if (!complete_velocity_inplace(v, free))
       return 1;
-    if (!complete_acceleration_inplace(q, v, a, free))
+    if (!complete_acceleration_inplace(q, v, a, free, true))
       return 2;
     return 0;
   }
@@ -317,7 +320,8 @@ namespace itd_pin_core
 
   // closures._solve: exact solve of a square system, minimum-norm least squares otherwise;
   // false where rank deficient (relative to rcond = 1e-10).
-  bool ClosedLoopCore::solve_free(const Vec & rhs)
+  // factored: lu_ already holds the LU of the square jf_ (complete_velocity_inplace's).
+  bool ClosedLoopCore::solve_free(const Vec & rhs, bool factored)
   {
     const double rcond = 1e-10;
     const Eigen::Index m = jf_.rows(), n = jf_.cols();
@@ -328,7 +332,8 @@ namespace itd_pin_core
     }
     if (m == n)
     {
-      lu_.compute(jf_);
+      if (!factored)
+        lu_.compute(jf_);
       x_ = lu_.solve(rhs);
       if (!x_.allFinite())
         return false;

@@ -151,7 +151,8 @@ namespace itd_pin_core
     // the Jacobian at q in jac_. False where the free columns are rank deficient.
     bool complete_velocity_inplace(Vec & v, const IVecRef & free);
     // Correct a so that J a + drift = 0 (closures.complete_acceleration); needs jac_ at q.
-    bool complete_acceleration_inplace(const VecRef & q, const Vec & v, Vec & a, const IVecRef & free);
+    bool complete_acceleration_inplace(
+      const VecRef & q, const Vec & v, Vec & a, const IVecRef & free, bool factored = false);
     // complete v and a, then closed-loop inverse dynamics; 0 ok, 1/2 velocity/acceleration
     // completion singular
     // complete v and a at q: 0 ok, 1/2 velocity/acceleration completion singular
@@ -212,7 +213,7 @@ namespace itd_pin_core
   private:
     void kinematics_after_rnea(); // data.oMi from rnea's liMi, then the joint Jacobians
     void gather_free(const IVecRef & free);
-    bool solve_free(const Vec & rhs);
+    bool solve_free(const Vec & rhs, bool factored = false);
     Vec residual_after_fk();
     void fill_jacobian();
     Vec drift_after_fk();

@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from itd_pin.compiled import CompiledClosedLoop, _check_residual
+from itd_pin.robots.itd2 import _fast
 from itd_pin.robots.itd2 import kinematics as closed_form
 from itd_pin.state import BodyState, local_motion
 
@@ -125,13 +127,36 @@ class FastClosedLoopID:
             UnreachablePoseError, SingularityError: as :meth:`known_state`.
             StrokeLimitError: a slider outside its stroke (``check_limits``).
         """
-        from itd_pin.compiled import _check_residual
+        return self._solve(
+            (tool.pose, tool.twist, tool.acceleration, base.pose, base.twist, base.acceleration),
+            check_limits,
+        )
 
-        core = self._compiled()
-        qs, vs, as_ = self._known_states_batch(tool, base, check_limits)
-        n, nv = tool.batch_size, self.model.nv
+    def forces_one(self, tool: BodyState, base: BodyState, check_limits: bool):
+        """:meth:`forces_batch` for one unbatched sample of each, without the batch
+        machinery (the same two compiled calls on one-row views, the same results and
+        errors): ``(actuator (6,), closure (18,) world axes, hand (6,))``."""
+        actuator, closure, hand, _ = self._solve(
+            (
+                tool.pose[None],
+                tool.twist[None],
+                tool.acceleration[None],
+                base.pose[None],
+                base.twist[None],
+                base.acceleration[None],
+            ),
+            check_limits,
+        )
+        return actuator[0], closure[0], hand[0]
+
+    def _solve(self, states: tuple, check_limits: bool):
+        """The two compiled calls on batched (tool pose, twist, acceleration, base pose,
+        twist, acceleration) arrays: ``(actuator, closure, hand, q)``, as :meth:`forces_batch`."""
+        core = self.__dict__.get("_core") or self._compiled()
+        qs, vs, as_ = self._known_states(states, check_limits)
+        n = qs.shape[0]
         actuator, closure = np.empty((n, self.sliders.size)), np.empty((n, core.n_constraints))
-        hand, tau, residual = np.empty((n, 6)), np.empty((n, nv)), np.empty(n)
+        hand, tau, residual = np.empty((n, 6)), np.empty_like(vs), np.empty(n)
         singular, unsolved = core._core.complete_and_solve_batch_into(
             qs,
             vs,
@@ -155,8 +180,6 @@ class FastClosedLoopID:
     def _compiled(self):
         """The generic compiled core of this model, with the ITD kernel's layout (its q and
         v offsets) and universal-joint rotations packed for it (built on first use)."""
-        from itd_pin.compiled import CompiledClosedLoop
-
         core = self.__dict__.get("_core")
         if core is None:
             core = self._core = CompiledClosedLoop.from_closed_loop_model(self.clm)
@@ -177,10 +200,16 @@ class FastClosedLoopID:
     def _known_states_batch(self, tool: BodyState, base: BodyState, check_limits: bool):
         """:meth:`known_state` over a batch in one call of the ITD's kernel
         (``src/itd2/itd_state.cpp``): ``(q (N, nq), v (N, nv), a (N, nv))``."""
-        from itd_pin.robots.itd2 import _fast
+        return self._known_states(
+            (tool.pose, tool.twist, tool.acceleration, base.pose, base.twist, base.acceleration),
+            check_limits,
+        )
 
-        self._compiled()  # the layout
-        n, nq, nv = tool.batch_size, self.model.nq, self.model.nv
+    def _known_states(self, states: tuple, check_limits: bool):
+        """:meth:`_known_states_batch` on the six batched arrays of :meth:`_solve`."""
+        if "_core" not in self.__dict__:
+            self._compiled()  # the layout
+        n, nq, nv = states[0].shape[0], self.model.nq, self.model.nv
         qs, vs, as_, info = (
             np.empty((n, nq)),
             np.empty((n, nv)),
@@ -188,14 +217,10 @@ class FastClosedLoopID:
             np.empty((n, 3)),
         )
         pack = self.robot._kernel_constants(check_limits)
-        failed = _fast._require().itd_known_states(  # other layouts are copied at the boundary
+        kernels = _fast._KERNELS or _fast._require()
+        failed = kernels.itd_known_states(  # other layouts are copied at the boundary
             pack,
-            tool.pose,
-            tool.twist,
-            tool.acceleration,
-            base.pose,
-            base.twist,
-            base.acceleration,
+            *states,
             self._layout,
             self._universal,
             closed_form.SINGULAR_STRUT_Z_RATIO,

@@ -12,6 +12,7 @@ import numpy as np
 from itd_pin.compiled import check_backend
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.robots.itd2._fast import closed_form_force_parts
+from itd_pin.robots.itd2._pinocchio_fast import FastClosedLoopID
 from itd_pin.robots.itd2.dynamics import (
     FORCE_COMPONENTS,
     VELOCITY_COMPONENTS,
@@ -144,24 +145,26 @@ def pinocchio_forces(
     ``backend="compiled"``: state completion and solve for the whole batch in one
     call into :mod:`itd_pin._core`; ``"python"``: sample by sample in Python.
     """
+    cache = robot.__dict__.setdefault("_fast_id", {})
+    fast = cache.get(strut_model)
+    if fast is None:
+        fast = cache[strut_model] = FastClosedLoopID(robot, strut_model)
+    model = f"pinocchio_{strut_model}"
+    compiled = check_backend(backend) == "compiled"
+    if compiled and not (tool.batched or base.batched):  # one sample: no batch to build
+        total, closure, hand = fast.forces_one(tool, base, check_limits)
+        return ActuatorForces(model, total, {}, hand, closure)
     batched = tool.batched
     tb, bb = batch_pair(tool, base)
     n = tb.batch_size
     total, hand, closure = np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 18))
-    cache = robot.__dict__.setdefault("_fast_id", {})
-    if strut_model not in cache:
-        from itd_pin.robots.itd2._pinocchio_fast import FastClosedLoopID
-
-        cache[strut_model] = FastClosedLoopID(robot, strut_model)
-    fast = cache[strut_model]
-    if check_backend(backend) == "compiled":
+    if compiled:
         total, closure, hand, _ = fast.forces_batch(tb, bb, check_limits)
         n = 0  # done
     for k in range(n):
         total[k], closure[k], hand[k], q = fast.forces(tb[k], bb[k])
         if check_limits:
             check_stroke(robot.params, q[robot.indices.slider_q][None], batched, first=k)
-    model = f"pinocchio_{strut_model}"
     if not batched:
         return ActuatorForces(model, total[0], {}, hand[0], closure[0])
     return ActuatorForces(model, total, {}, hand, closure)
