@@ -152,40 +152,29 @@ def local_motion(state: BodyState) -> tuple[pin.Motion, pin.Motion]:
 
     Pinocchio's free-flyer velocity is the body twist in the body's own frame and its
     acceleration the spatial one; :class:`BodyState` carries world-axes twists and
-    classical accelerations (docs/CONVENTIONS.md). Unbatched states only.
+    classical accelerations (docs/CONVENTIONS.md). Unbatched states only: the batch of one
+    of :func:`root_coordinates`, the one conversion.
     """
-    rot_t = state.pose[:3, :3].T
-    twist = pin.Motion(rot_t @ state.twist[:3], rot_t @ state.twist[3:])
-    acc_classical = pin.Motion(rot_t @ state.acceleration[:3], rot_t @ state.acceleration[3:])
-    # classical = spatial + omega x v (both in the body frame); np.cross is slow here
-    w, v = twist.angular, twist.linear
-    w_cross_v = np.array(
-        [w[1] * v[2] - w[2] * v[1], w[2] * v[0] - w[0] * v[2], w[0] * v[1] - w[1] * v[0]]
-    )
-    return twist, pin.Motion(acc_classical.linear - w_cross_v, acc_classical.angular)
-
-
-# The hand's motion in the free-flyer root's coordinates (Pinocchio's conventions: XYZQUAT,
-# body twist, spatial acceleration), the one conversion for the plant (src/itd2/itd_state.cpp has
-# the compiled kernels'). A single state and a batch keep their own arithmetic (the matrix
-# products of local_motion, an einsum over the batch): each rounds as the results it feeds
-# always have, so every run stays bit for bit what it was. One through the other moves about
-# 70 % of a tremor's rows by an ulp (1e-16): the batch feeds both plants' grids (every sine,
-# tremor and circle run), the single state a motion without states() (Fig. 6's pivoted base)
-# and the Pinocchio feed-forward, so either way committed results change in their last digits.
-# tests/test_state.py holds the two to each other (1e-15) and to pin.SE3.
+    _, twist, acc = root_coordinates(state.as_batch())
+    return pin.Motion(twist[0]), pin.Motion(acc[0])
 
 
 def root_coordinates_of(state: BodyState) -> tuple[np.ndarray, np.ndarray, pin.Motion]:
     """One state's XYZQUAT (7,), body twist (6,) and spatial acceleration (``pin.Motion``,
-    local frame) (:func:`local_motion`)."""
-    nu, acc = local_motion(state)
-    return pin.SE3ToXYZQUAT(pin.SE3(state.pose)), nu.vector, acc
+    local frame): the batch of one of :func:`root_coordinates`."""
+    xyzquat, twist, acc = root_coordinates(state.as_batch())
+    return xyzquat[0], twist[0], pin.Motion(acc[0])
 
 
 def root_coordinates(states: BodyState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A batch's XYZQUAT (k, 7), body twists and spatial accelerations (k, 6), local frame
-    (:func:`local_motion` of each state, vectorised)."""
+    """The hand's motion in the free-flyer root's coordinates (Pinocchio's conventions): a
+    batch's XYZQUAT (k, 7), body twists and spatial accelerations (k, 6), local frame.
+
+    The one conversion from the world convention (world-axes twist, classical acceleration;
+    docs/CONVENTIONS.md) in Python: a single state is its batch of one (:func:`local_motion`,
+    :func:`root_coordinates_of`), so both round alike; ``src/itd2/itd_state.cpp`` has the
+    compiled kernels' own. ``tests/test_state.py`` holds it to ``pin.SE3`` state by state.
+    """
     rot_t = np.swapaxes(states.pose[:, :3, :3], 1, 2)
     lin = np.einsum("kij,kj->ki", rot_t, states.twist[:, :3])
     ang = np.einsum("kij,kj->ki", rot_t, states.twist[:, 3:])

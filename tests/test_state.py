@@ -59,19 +59,21 @@ def test_pinocchios_free_flyer_gives_back_the_world_motion():
         assert np.abs(acc - states.acceleration[k]).max() <= 1e-14
 
 
-def test_one_state_is_the_batch_to_rounding():
-    """local_motion and root_coordinates_of (one state: its matrix products) equal the
-    batch's row to rounding, 1e-15; the two are kept apart because their roundings differ
-    and each feeds committed results (state.py's notes)."""
+def test_one_state_is_its_batch_of_one_bit_for_bit():
+    """local_motion and root_coordinates_of are the batch's row exactly (one conversion,
+    one rounding), wherever in a batch the state sits and whatever the batch's size."""
     states = _states(200, 5)
     xyzquat, twist, acc = root_coordinates(states)
+    half = root_coordinates(states[np.arange(1, 200, 2)])
     for k in range(len(states)):
         nu, spatial = local_motion(states[k])
         q1, nu1, spatial1 = root_coordinates_of(states[k])
-        assert np.array_equal(q1, xyzquat[k]) and np.array_equal(nu1, nu.vector)
-        assert np.array_equal(spatial1.vector, spatial.vector)
-        assert np.abs(nu.vector - twist[k]).max() <= 1e-15 * (1 + np.abs(twist[k]).max())
-        assert np.abs(spatial.vector - acc[k]).max() <= 1e-15 * (1 + np.abs(acc[k]).max())
+        assert np.array_equal(q1, xyzquat[k]) and np.array_equal(nu1, twist[k])
+        assert np.array_equal(nu.vector, twist[k])
+        assert np.array_equal(spatial.vector, acc[k]) and np.array_equal(spatial1.vector, acc[k])
+        if k % 2:
+            assert np.array_equal(half[1][k // 2], twist[k])
+            assert np.array_equal(half[2][k // 2], acc[k])
 
 
 def test_a_body_state_refuses_what_is_not_a_motion_naming_the_field():

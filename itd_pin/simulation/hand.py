@@ -10,9 +10,8 @@ form), and hands the result on: :class:`SampledMotion` is the motion to whoever 
 those instants, the true motion for any others (an estimator's IMU at its own rate).
 
 The root's coordinates (:meth:`SampledMotion.root_coordinates`) are converted in one
-batch (:func:`~itd_pin.state.root_coordinates`) for a batched motion, one state at a time
-(:func:`~itd_pin.state.root_coordinates_of`) for one evaluated state by state: each keeps
-the arithmetic its runs always had, so every run stays bit for bit what it was.
+batch (:func:`~itd_pin.state.root_coordinates`, the one conversion), however the states
+were evaluated.
 """
 
 from __future__ import annotations
@@ -21,7 +20,7 @@ import numpy as np
 
 from itd_pin.exceptions import InvalidInputError, ItdError
 from itd_pin.motion import Motion, sample
-from itd_pin.state import BodyState, root_coordinates, root_coordinates_of
+from itd_pin.state import BodyState, root_coordinates
 
 
 class SampledMotion:
@@ -95,19 +94,11 @@ class SampledMotion:
 
     def root_coordinates(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The root's XYZQUAT (k, 7), body twist and spatial acceleration (k, 6) at ``times``
-        [s] (one of the instants; else evaluated now), in the arithmetic of the motion's
-        own evaluation (module notes)."""
+        [s] (one of the instants; else evaluated now), in one batch."""
         times = np.asarray(times, dtype=float)
         kept = self._lookup(times)
         states = kept if kept is not None else self._evaluate(times)
-        if self.batched:
-            return root_coordinates(states)
-        rows = [root_coordinates_of(states[k]) for k in range(times.size)]
-        return (
-            np.array([r[0] for r in rows]),
-            np.array([r[1] for r in rows]),
-            np.array([r[2].vector for r in rows]),
-        )
+        return root_coordinates(states)
 
     def __getattr__(self, name: str) -> object:
         """Every other attribute (``max_frequency``, ``start_time``, ...) is the motion's."""

@@ -86,7 +86,7 @@ from itd_pin.simulation.plant_config import (
 )
 from itd_pin.simulation.python_steps import PythonSteps
 from itd_pin.simulation.readout import PlantReadout
-from itd_pin.state import BodyState, root_coordinates, root_coordinates_of
+from itd_pin.state import BodyState, root_coordinates
 
 if TYPE_CHECKING:
     from itd_pin.control.controller import Plan
@@ -343,12 +343,8 @@ class Plant(PythonSteps, PlantReadout):
                     raise InvalidInputError("state", "motion.state(t) must return one BodyState")
             except InvalidInputError as exc:
                 raise TrajectoryError(str(exc), float(tk)) from None
-            rows.append(root_coordinates_of(state))
-        return (
-            np.array([r[0] for r in rows]),
-            np.array([r[1] for r in rows]),
-            np.array([r[2].vector for r in rows]),
-        )
+            rows.append(state)
+        return root_coordinates(BodyState.stack(rows))
 
     def grid_times(self, steps: int) -> np.ndarray | None:
         """[s] The half-step grid ``step / 2 * arange(2 steps + 1)`` of a run of ``steps``
