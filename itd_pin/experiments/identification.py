@@ -135,9 +135,8 @@ def record(
     plant = Plant(
         robot,
         PlantConfig(
-            chain_options={"strut_model": strut_model},
+            chain_options={"strut_model": strut_model, "params": true_params},
             friction=friction,
-            params=true_params,
             step=SAMPLE_TIME,
         ),
     )
