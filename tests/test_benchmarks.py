@@ -89,3 +89,40 @@ def test_every_benchmark_writes_through_the_harness(script):
         if isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
     }
     assert not called & {"machine", "versions", "utc_now", "write_json_atomic"}, script.name
+
+
+def _script(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / f"benchmarks/{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_the_scaling_family_is_n_independent_loops_of_mobility_one():
+    """bench_scaling's generated tower: N loops, three independent closure rows each (so
+    that the compiled plant takes it), mobility N, closed at its reference assembly, and
+    its closed-loop ID undone by the forward dynamics."""
+    import numpy as np
+
+    from itd_pin import BodyState, ClosedChain
+    from itd_pin.simulation.plant import Plant, PlantConfig
+
+    bench = _script("bench_scaling")
+    for n in (1, 3):
+        urdf, actuated = bench.ladder_urdf(n)
+        chain = ClosedChain.from_urdf(urdf, actuated, root="free")
+        assert len(chain.constraint_models) == n and chain.mobility == n
+        assert chain.closure_rank == chain.clm.n_constraints == 3 * n
+        assert chain.nv == 6 + 4 * n
+        assert np.abs(chain.closure_residual(chain.q_reference)).max() < 1e-12
+        assert Plant(chain, PlantConfig(step=1e-3)).backend == "compiled"
+        rng = np.random.default_rng(n)
+        v, a = chain.complete(
+            chain.q_reference, rng.standard_normal(n), rng.standard_normal(n),
+            BodyState.at_rest(np.eye(4)),
+        )  # fmt: skip
+        f = chain.inverse_dynamics(chain.q_reference, v, a)
+        back = chain.forward_dynamics(
+            chain.q_reference, v, f.actuator, root_acceleration=np.zeros(6)
+        )
+        assert np.abs(back - a).max() < 1e-8
