@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
 from itd_pin.control.controller import delayed, extrapolate
 from itd_pin.state import BodyState
@@ -86,3 +87,36 @@ def test_zero_lead_changes_nothing():
     got = extrapolate(states, 0.0, T)
     np.testing.assert_array_equal(got.pose, states.pose)
     np.testing.assert_array_equal(got.twist, states.twist)
+
+
+@pytest.mark.parametrize("ff_samples", [1, 2])
+def test_delay_compensation_predicts_each_path(robot, ff_samples):
+    """``delay_compensation`` extrapolates the base each path sees (after its own FIFO) by
+    the compensation: the plan equals one built from the base predicted by hand, on one
+    shared path (``ff_samples == 1``) and on two (the feed-forward 2 samples late)."""
+    from itd_pin import motion
+    from itd_pin.control.controller import Controller, ControllerConfig
+
+    times = np.arange(12) * T
+    base_motion = motion.sine("x", 20e-3, 1.0) + motion.sine("rx", 0.02, 3.0)
+    base = BodyState.stack([base_motion.state(t) for t in times])
+    home = robot.params.tool_home_in_base
+    tool = BodyState.stack([BodyState.at_rest(home)] * len(times))
+    comp = 3e-3
+    cfg = ControllerConfig(
+        feedforward="closed_form",
+        delay_compensation=comp,
+        reference_delay=1e-3,
+        feedforward_delay=ff_samples * 1e-3,
+    )
+    plan = Controller(robot, cfg).plan(tool, base)
+    plain = Controller(robot, ControllerConfig(feedforward="closed_form"))
+    ref = extrapolate(delayed(base, 1), comp, T)
+    ff = extrapolate(delayed(base, ff_samples), comp, T)
+    q_d, qd_d, _ = plain.model.references(tool, ref)
+    np.testing.assert_array_equal(plan.q_d, q_d)
+    np.testing.assert_array_equal(plan.qd_d, qd_d)
+    forces, _ = plain.feedforward.forces(tool, ff)
+    np.testing.assert_allclose(plan.feedforward, forces, rtol=0, atol=1e-12)
+    # the compensation moved the reference: it is not the uncompensated one
+    assert np.abs(q_d - plain.model.references(tool, delayed(base, 1))[0]).max() > 1e-6
