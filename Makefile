@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 # so when the set changes (a module added, moved, or turned into a package) it reinstalls
 MODULES := $(VENV)/.modules
 
-.PHONY: demo test lint format urdf reproduction fit-timing clean browser FORCE
+.PHONY: demo test lint format urdf reproduction fit-timing mutants clean browser FORCE
 
 # The compiled modules (src/*.cpp, src/itd2/*.cpp) are built against the Pinocchio the venv
 # runs, so the build requirements are installed into the venv first and the build is not
@@ -75,6 +75,33 @@ reproduction: $(STAMP)
 
 fit-timing: $(STAMP)
 	nice -n 10 $(VENV)/bin/itd-pin reproduce --fit-timing --out docs/reproduction
+
+# Mutation testing of the functions the loop's physics rests on (issue 23): the controller's
+# delay buffers, extrapolation, PD law and the actuators' clip, the closures, the plant's step.
+# mutmut copies the package into mutants/ (with the compiled modules, copied into the tree
+# first) and runs [tool.mutmut]'s tests against each mutant; the report lists every survivor.
+# Long: about an hour on 2 cores (mutmut keeps its results in mutants/, so a rerun resumes).
+MUTANT_FUNCTIONS := \
+  'itd_pin.control.controller.x_delayed__mutmut_*' \
+  'itd_pin.control.controller.xǁControllerǁ_base_paths__mutmut_*' \
+  'itd_pin.control.controller.x_extrapolate__mutmut_*' \
+  'itd_pin.control.controller.xǁControllerǁpd_law__mutmut_*' \
+  'itd_pin.simulation.engine.x_clip_forces__mutmut_*' \
+  'itd_pin.model.closures.x_closure_residual__mutmut_*' \
+  'itd_pin.model.closures.x_closure_jacobian__mutmut_*' \
+  'itd_pin.model.closures.x_closure_drift__mutmut_*' \
+  'itd_pin.model.closures.x_project_with_residual__mutmut_*' \
+  'itd_pin.model.closures.x_complete_velocity__mutmut_*' \
+  'itd_pin.model.closures.x_complete_acceleration__mutmut_*' \
+  'itd_pin.simulation.python_steps.xǁPythonStepsǁ_python_step__mutmut_*' \
+  'itd_pin.simulation.python_steps.xǁPythonStepsǁ_stage__mutmut_*' \
+  'itd_pin.simulation.python_steps.xǁPythonStepsǁ_runge_kutta__mutmut_*'
+
+mutants: $(STAMP)
+	@cd $(VENV)/lib/python3*/site-packages && find itd_pin -name '*.so' | while read f; do cp "$$f" "$(CURDIR)/$$f"; done
+	PYTEST_ADDOPTS="-p tests.mutmut_isolation" nice -n 10 $(PY) -m mutmut run $(MUTANT_FUNCTIONS)
+	@mkdir -p docs/mutants
+	$(PY) -m tests.mutants_report $(MUTANT_FUNCTIONS) > docs/mutants/survivors.md
 
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info itd_pin/_core*.so
