@@ -12,7 +12,10 @@ the physically consistent fit (:mod:`~itd_pin.identification.estimation`).
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -36,6 +39,7 @@ from itd_pin.identification.friction import FrictionModel
 from itd_pin.identification.regressor import (
     ClosedChainRegressor,
     IdentifiableRobot,
+    _merged_options,
     robot_states,
 )
 from itd_pin.identification.states import complete_states, random_states
@@ -286,7 +290,7 @@ def identify(
     )
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)
 class IdentifiedModel:
     r"""Actuator forces from an identified (or otherwise known) parameter set, for the
     feed-forward: :math:`F = Y(q, v, a)[:, \mathrm{columns}]\; \mathrm{values}` with the
@@ -298,23 +302,76 @@ class IdentifiedModel:
             every standard parameter).
         values: (k,) the parameters.
         friction: the friction columns' :class:`FrictionModel` (or ``None``).
-        strut_model: the URDF whose tree the standard parameters belong to.
+        chain_options: the robot's options whose tree the standard parameters belong to
+            (passed to its identification hooks; the ITD II's ``{"strut_model": ...}``;
+            empty: the robot's default).
     """
 
     columns: np.ndarray
     values: np.ndarray
-    friction: FrictionModel | None = None
-    strut_model: str = "distributed"
+    friction: FrictionModel | None
+    chain_options: Mapping[str, object]
 
-    def __post_init__(self) -> None:
-        cols = np.asarray(self.columns, dtype=int)
-        vals = np.asarray(self.values, dtype=float)
+    def __init__(
+        self,
+        columns: np.ndarray,
+        values: np.ndarray,
+        friction: FrictionModel | None = None,
+        chain_options: Mapping[str, object] | str | None = None,
+        *,
+        strut_model: str | None = None,
+    ) -> None:
+        """Check and hold the parameters.
+
+        Args:
+            columns: (k,) indices into the standard regressor.
+            values: (k,) the parameters.
+            friction: the friction columns' model (or ``None``).
+            chain_options: the robot's options (a string in this place is the deprecated
+                positional ``strut_model``).
+            strut_model: deprecated: ``chain_options={"strut_model": ...}``.
+
+        Raises:
+            InvalidInputError: Values and columns of different shapes, or not finite.
+        """
+        if isinstance(chain_options, str):  # the old fourth field, strut_model
+            chain_options, strut_model = None, chain_options
+        options = _merged_options(chain_options, strut_model)
+        cols = np.asarray(columns, dtype=int)
+        vals = np.asarray(values, dtype=float)
         if cols.shape != vals.shape or cols.ndim != 1:
             raise InvalidInputError("values", f"{vals.shape} values for {cols.shape} columns")
         if not np.all(np.isfinite(vals)):
             raise InvalidInputError("values", "contain NaN or inf")
         object.__setattr__(self, "columns", cols)
         object.__setattr__(self, "values", vals)
+        object.__setattr__(self, "friction", friction)
+        object.__setattr__(self, "chain_options", MappingProxyType(options))
+        object.__setattr__(self, "_regressors", {})
+
+    @property
+    def strut_model(self) -> str:
+        """Deprecated: ``chain_options["strut_model"]`` (``"distributed"`` when unset)."""
+        warnings.warn(
+            "IdentifiedModel.strut_model is deprecated; read chain_options",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return str(self.chain_options.get("strut_model", "distributed"))
+
+    def __reduce__(self):
+        return (_rebuild, (self.columns, self.values, self.friction, dict(self.chain_options)))
+
+    def __setstate__(self, state: dict) -> None:
+        """Unpickle, a model pickled before ``chain_options`` included (its ``strut_model``)."""
+        state = dict(state)
+        options = state.pop("chain_options", None)
+        if options is None:
+            options = {"strut_model": state.pop("strut_model", "distributed")}
+        state.pop("_regressors", None)
+        for name, value in state.items():
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "chain_options", MappingProxyType(dict(options)))
         object.__setattr__(self, "_regressors", {})
 
     @classmethod
@@ -327,23 +384,35 @@ class IdentifiedModel:
         cls,
         robot: IdentifiableRobot,
         friction: Friction | None = None,
-        strut_model: str = "distributed",
+        strut_model: str | None = None,
+        *,
+        chain_options: Mapping[str, object] | None = None,
     ) -> IdentifiedModel:
         """The model that knows ``robot``'s true parameters (its model's inertias; a chain
         or a robot with identification hooks,
         :func:`~itd_pin.identification.regressor.identification_hooks`) and its plant
-        ``Friction`` (same geometry as the controller's robot is assumed)."""
+        ``Friction`` (same geometry as the controller's robot is assumed).
+
+        Args:
+            robot: the chain or robot.
+            friction: the plant's friction (or ``None``).
+            strut_model: deprecated: ``chain_options={"strut_model": ...}``.
+            chain_options: the robot's options, passed to its hooks.
+        """
+        options = _merged_options(chain_options, strut_model)
         fm = None if friction is None else FrictionModel(friction.smoothing_velocity)
-        reg = ClosedChainRegressor.for_robot(robot, strut_model, fm)
+        reg = ClosedChainRegressor.for_robot(robot, friction=fm, chain_options=options)
         pi = reg.standard_parameters(friction=friction)
-        return cls(np.arange(pi.size), pi, fm, strut_model)
+        return cls(np.arange(pi.size), pi, fm, chain_options=options)
 
     def _regressor(self, robot) -> ClosedChainRegressor:
         key = id(robot)
         if key not in self._regressors:
             self._regressors[key] = (
                 robot,
-                ClosedChainRegressor.for_robot(robot, self.strut_model, self.friction),
+                ClosedChainRegressor.for_robot(
+                    robot, friction=self.friction, chain_options=self.chain_options
+                ),
             )
         return self._regressors[key][1]
 
@@ -353,7 +422,9 @@ class IdentifiedModel:
         """(n, n_a) [N] actuator forces for batched tool and base motions (world)."""
         reg = self._regressor(robot)
         base = None if base is None else base.as_batch()  # None: a fixed root
-        qs, vs, accs, jacs = robot_states(robot, tool.as_batch(), base, self.strut_model)
+        qs, vs, accs, jacs = robot_states(
+            robot, tool.as_batch(), base, chain_options=self.chain_options
+        )
         out = np.empty((qs.shape[0], reg.n_actuated))
         for k in range(qs.shape[0]):
             out[k] = reg(qs[k], vs[k], accs[k], jacs[k])[:, self.columns] @ self.values
@@ -365,3 +436,7 @@ class IdentifiedModel:
         """(n, n_a) [N] the forces at rest in the same poses (friction is zero at rest)."""
         rest = None if base is None else BodyState.at_rest(base.pose)
         return self.forces(robot, BodyState.at_rest(tool.pose), rest)
+
+
+def _rebuild(columns, values, friction, chain_options) -> IdentifiedModel:
+    return IdentifiedModel(columns, values, friction, chain_options=chain_options)

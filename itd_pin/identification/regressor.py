@@ -30,7 +30,8 @@ of it are identifiable: :mod:`itd_pin.identification.base`.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import warnings
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
@@ -133,21 +134,30 @@ class ClosedChainRegressor:
     def for_robot(
         cls,
         robot: IdentifiableRobot,
-        strut_model: str = "distributed",
+        strut_model: str | None = None,
         friction: FrictionModel | str | None = "default",
+        *,
+        chain_options: Mapping[str, object] | None = None,
     ) -> ClosedChainRegressor:
         """The regressor of ``robot``: a :class:`~itd_pin.model.chain.ClosedChain` (its
         actuated joints, its root), or a robot that hands over its
-        :class:`IdentificationHooks` (the ITD II: its sliders, its base; ``strut_model`` its
-        model of the struts). ``friction="default"`` is the plant's model
-        (``FrictionModel()``).
+        :class:`IdentificationHooks` (the ITD II: its sliders, its base).
+        ``friction="default"`` is the plant's model (``FrictionModel()``).
+
+        Args:
+            robot: the chain or robot.
+            strut_model: deprecated: ``chain_options={"strut_model": ...}``.
+            friction: the friction columns' model, ``"default"`` or ``None`` (none).
+            chain_options: the robot's own options, passed to its hooks as keywords (the
+                ITD II's ``{"strut_model": "lumped"}``; a chain takes none).
 
         Raises:
-            InvalidInputError: No hooks for ``robot``'s type.
+            InvalidInputError: No hooks for ``robot``'s type, or options its hooks refuse.
         """
         if isinstance(friction, str) and friction == "default":
             friction = FrictionModel()
-        return identification_hooks(robot).regressor(robot, strut_model, friction)
+        options = _merged_options(chain_options, strut_model)
+        return identification_hooks(robot).regressor(robot, friction, **options)
 
     # ---------------------------------------------------------------- parameters
     def standard_parameters(
@@ -254,20 +264,58 @@ def robot_states(
     robot: IdentifiableRobot,
     tool: BodyState,
     base: BodyState | None,
-    strut_model: str = "distributed",
+    strut_model: str | None = None,
+    *,
+    chain_options: Mapping[str, object] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Closure-consistent tree states of ``robot`` along batched tool and base motions
     (world axes): its :class:`IdentificationHooks` (the ITD II: its closed-form
     poses and Pinocchio's constraint Jacobian), a chain's inverse kinematics
     (:meth:`~itd_pin.model.chain.ClosedChain.tool_state`) otherwise.
 
+    Args:
+        robot: the chain or robot.
+        tool: batched tool motion (world).
+        base: batched base motion (world), or ``None`` (a fixed root).
+        strut_model: deprecated: ``chain_options={"strut_model": ...}``.
+        chain_options: the robot's own options, passed to its hooks as keywords.
+
     Returns:
         ``(q (N, nq), v (N, nv), a (N, nv), jac (N, n_c, nv))``.
 
     Raises:
-        InvalidInputError: No hooks for ``robot``'s type.
+        InvalidInputError: No hooks for ``robot``'s type, or options its hooks refuse.
     """
-    return identification_hooks(robot).states(robot, tool, base, strut_model)
+    options = _merged_options(chain_options, strut_model)
+    return identification_hooks(robot).states(robot, tool, base, **options)
+
+
+def _merged_options(
+    chain_options: Mapping[str, object] | None, strut_model: str | None = None
+) -> dict[str, object]:
+    """``chain_options`` as a dict, with the deprecated ``strut_model=`` keyword folded in
+    (a :class:`DeprecationWarning` naming ``chain_options``).
+
+    Raises:
+        InvalidInputError: ``chain_options`` is no mapping, or both name ``strut_model``.
+    """
+    if chain_options is not None and not isinstance(chain_options, Mapping):
+        raise InvalidInputError(
+            "chain_options", f"expected a mapping, got {type(chain_options).__name__}"
+        )
+    options = dict(chain_options or {})
+    if strut_model is not None:
+        if "strut_model" in options:
+            raise InvalidInputError(
+                "strut_model", "given twice (also in chain_options); pass chain_options only"
+            )
+        warnings.warn(
+            "strut_model= is deprecated; pass chain_options={'strut_model': ...}",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+        options["strut_model"] = strut_model
+    return options
 
 
 @dataclass(frozen=True)
@@ -276,9 +324,12 @@ class IdentificationHooks:
     generic; another robot hands its own over (``robot.identification_hooks()``).
 
     Attributes:
-        regressor: ``regressor(robot, strut_model, friction) -> ClosedChainRegressor``.
-        states: ``states(robot, tool, base, strut_model) -> (q, v, a, jac)`` batches of
+        regressor: ``regressor(robot, friction, **options) -> ClosedChainRegressor``.
+        states: ``states(robot, tool, base, **options) -> (q, v, a, jac)`` batches of
             closure-consistent tree states along the (batched) tool and base motions.
+
+        ``options`` are the robot's own (the callers' ``chain_options``: the ITD II's
+        ``strut_model``); each hook takes the same ones.
     """
 
     regressor: Callable[..., ClosedChainRegressor]
@@ -306,11 +357,20 @@ def _samples(tool, base):
     return tools, [base[k] for k in range(n)] if base.batched else [base]
 
 
-def _chain_regressor(chain, strut_model, friction) -> ClosedChainRegressor:
+def _no_options(options: dict) -> None:
+    if options:
+        raise InvalidInputError(
+            "chain_options", f"a ClosedChain takes no options, got {sorted(options)}"
+        )
+
+
+def _chain_regressor(chain, friction, **options) -> ClosedChainRegressor:
+    _no_options(options)
     return ClosedChainRegressor(chain.clm, chain.actuated_v, chain.root_v, friction)
 
 
-def _chain_states(chain, tool, base, strut_model):
+def _chain_states(chain, tool, base, **options):
+    _no_options(options)
     out = []
     for t, b in zip(*_samples(tool, base), strict=True):
         q, v, a = chain.tool_state(t, b if chain.root == "free" else None)

@@ -15,7 +15,7 @@ from tests.conftest import random_motion_pair
 
 @pytest.mark.slow
 def test_base_parameters_reproduce_the_forces_and_gather_the_masses(robot):
-    reg = ClosedChainRegressor.for_robot(robot, "distributed", FrictionModel())
+    reg = ClosedChainRegressor.for_robot(robot, friction=FrictionModel())
     rng = np.random.default_rng(4)
     pairs = [random_motion_pair(robot, rng, tilt=False) for _ in range(30)]
     base = BodyState.stack([BodyState.at_rest(np.eye(4))] * 30)

@@ -67,8 +67,8 @@ def test_a_robot_joins_by_handing_over_its_hooks():
 
     generic = identification_hooks(ClosedChain.example("delta"))
     hooks = IdentificationHooks(
-        lambda r, s, f: generic.regressor(r.chain, s, f),
-        lambda r, t, b, s: generic.states(r.chain, t, b, s),
+        lambda r, f, **o: generic.regressor(r.chain, f, **o),
+        lambda r, t, b, **o: generic.states(r.chain, t, b, **o),
     )
     wrapped = Wrapper(ClosedChain.example("delta"), hooks)
     assert identification_hooks(wrapped) is hooks
@@ -88,3 +88,59 @@ def test_the_itd2_hooks_are_the_robot_layers():
     reg = ClosedChainRegressor.for_robot(robot)
     np.testing.assert_array_equal(reg.actuated_v, robot.indices.slider_v)
     assert reg.root_v.size == 6
+
+
+def test_the_robots_options_reach_its_hooks_and_strut_model_is_a_deprecated_alias():
+    """``chain_options`` reach the ITD II's hooks (the lumped struts' tree has other
+    first moments and inertias); the old ``strut_model=`` gives the same regressor, with a
+    warning."""
+    from itd_pin.robots.itd2.robot import Robot
+
+    robot = Robot.itd2()
+    lumped = ClosedChainRegressor.for_robot(robot, chain_options={"strut_model": "lumped"})
+    default = ClosedChainRegressor.for_robot(robot)
+    assert np.abs(lumped.standard_parameters() - default.standard_parameters()).max() > 1e-6
+    with pytest.warns(DeprecationWarning, match="chain_options"):
+        old = ClosedChainRegressor.for_robot(robot, "lumped")
+    np.testing.assert_array_equal(old.standard_parameters(), lumped.standard_parameters())
+    with pytest.raises(InvalidInputError, match="given twice"):
+        ClosedChainRegressor.for_robot(
+            robot, strut_model="lumped", chain_options={"strut_model": "lumped"}
+        )
+
+
+def test_a_chain_refuses_options_it_does_not_have():
+    chain = ClosedChain.example("five-bar")
+    with pytest.raises(InvalidInputError, match="takes no options"):
+        ClosedChainRegressor.for_robot(chain, chain_options={"strut_model": "lumped"})
+    with pytest.raises(InvalidInputError, match="takes no options"):
+        robot_states(chain, _five_bar_motion(chain), None, chain_options={"variant": 1})
+
+
+def test_an_identified_model_carries_its_options_and_old_models_still_load():
+    """``IdentifiedModel.chain_options`` replaces the ``strut_model`` field: the old
+    keyword, the old fourth positional field and a model pickled with the old field all
+    give the options; ``.strut_model`` still reads, with a warning; a pickle round-trips."""
+    import pickle
+
+    chain = ClosedChain.example("five-bar")
+    model = IdentifiedModel.from_robot(chain)
+    assert dict(model.chain_options) == {}
+    with pytest.warns(DeprecationWarning):
+        by_keyword = IdentifiedModel(model.columns, model.values, strut_model="lumped")
+    with pytest.warns(DeprecationWarning):
+        by_position = IdentifiedModel(model.columns, model.values, None, "lumped")
+    for old in (by_keyword, by_position):
+        assert dict(old.chain_options) == {"strut_model": "lumped"}
+        with pytest.warns(DeprecationWarning, match="chain_options"):
+            assert old.strut_model == "lumped"
+    saved = IdentifiedModel.__new__(IdentifiedModel)  # as a pickle of the old class loads
+    saved.__setstate__(
+        {"columns": model.columns, "values": model.values, "friction": None,
+         "strut_model": "lumped", "_regressors": {}}
+    )  # fmt: skip
+    assert dict(saved.chain_options) == {"strut_model": "lumped"}
+    again = pickle.loads(pickle.dumps(model))
+    tool = _five_bar_motion(chain)
+    np.testing.assert_array_equal(again.forces(chain, tool, None), model.forces(chain, tool, None))
+    assert dict(again.chain_options) == {}

@@ -70,7 +70,7 @@ def five_bar():
 
 def test_regressor_reproduces_closed_loop_inverse_dynamics_on_the_itd2(robot):
     """Y(q, v, a) π_true = F (closed-loop RNEA + closure solve), moving tilted base."""
-    reg = ClosedChainRegressor.for_robot(robot, "distributed", FrictionModel())
+    reg = ClosedChainRegressor.for_robot(robot, friction=FrictionModel())
     pi = reg.standard_parameters()
     rng = np.random.default_rng(3)
     pairs = [random_motion_pair(robot, rng) for _ in range(12)]

@@ -20,7 +20,7 @@ if TYPE_CHECKING:
 
 
 def regressor(
-    robot: Robot, strut_model: str, friction: FrictionModel | None
+    robot: Robot, friction: FrictionModel | None, *, strut_model: str = "distributed"
 ) -> ClosedChainRegressor:
     """The regressor of the ITD II with ``strut_model`` struts: sliders actuated, base root."""
     idx = robot.indices
@@ -33,7 +33,7 @@ def regressor(
 
 
 def states(
-    robot: Robot, tool: BodyState, base: BodyState, strut_model: str = "distributed"
+    robot: Robot, tool: BodyState, base: BodyState, *, strut_model: str = "distributed"
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Closure-consistent tree states along batched tool and base motions (world axes):
     the closed-form poses and Pinocchio's constraint Jacobian, one sample at a time.
