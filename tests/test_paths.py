@@ -43,9 +43,6 @@ KNOWN = {
     ("docs/conf.py", "notebooks/.ipynb_checkpoints"): (
         "a Sphinx exclude pattern: the folder Jupyter makes beside a notebook it opens"
     ),
-    # Stale names in files the cxx slice still owns (issue 22, second wave): fixed there,
-    # or by the layering slice once it has landed.
-    ("src/itd2/closed_form.cpp", "tests/test_fast.py"): "cxx's file: tests/robots/itd2/",
 }
 """``(file, path)`` -> why the path named there need not exist."""
 

@@ -26,8 +26,7 @@ the closed loop, ``src/plant.cpp``'s). Every name is importable from ``itd_pin.c
 as when this was one module.
 """
 
-from itd_pin.compiled.closed_loop import CompiledClosedLoop, LoopClosures
-from itd_pin.compiled.closed_loop import _check_residual as _check_residual
+from itd_pin.compiled.closed_loop import CompiledClosedLoop, LoopClosures, check_residual
 from itd_pin.compiled.extension import (
     BACKENDS,
     CompiledCoreError,
@@ -47,5 +46,6 @@ __all__ = [
     "LoopClosures",
     "check_backend",
     "check_extension",
+    "check_residual",
     "log3_batch",
 ]

@@ -208,6 +208,62 @@ class CompiledClosedLoop:
     def _raise_singular(self, q: ArrayLike, free: ArrayLike) -> None:
         raise self.singularity_error(q, free)
 
+    def complete_and_solve_batch_into(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        a: np.ndarray,
+        free: np.ndarray,
+        actuated_v: np.ndarray,
+        root_v: np.ndarray,
+        actuator_out: np.ndarray,
+        closure_out: np.ndarray,
+        root_out: np.ndarray,
+        tau_out: np.ndarray,
+        residual_out: np.ndarray,
+        tol: float,
+    ) -> tuple[int, int]:
+        """Complete the passive rates and solve the closed-loop inverse dynamics over N states
+        (rows), into the caller's arrays: no Python per row (``src/closed_loop.cpp``).
+
+        Row by row, as :meth:`complete` on the ``free`` coordinates followed by
+        :meth:`inverse_dynamics`; it stops at the first row that fails. Shapes and index ranges
+        are checked in C++; the arrays written must be C-contiguous float64 of the right shape.
+
+        Args:
+            q: (N, nq) configurations on the closures.
+            v: (N, nv) velocities: the known entries in, completed out (written through).
+            a: (N, nv) accelerations, as ``v``.
+            free: The velocity indices completed (:meth:`free_coordinates`).
+            actuated_v: The actuated velocity indices, n_a of them.
+            root_v: The root's velocity indices (empty: the root is not solved for, 6 rows).
+            actuator_out: (N, n_a) actuator forces, written.
+            closure_out: (N, n_constraints) closure forces, written.
+            root_out: (N, 6) root wrench, written.
+            tau_out: (N, nv) tree torques, written.
+            residual_out: (N,) residuals of the linear solve, written.
+            tol: A row is solved when its residual is at most ``tol * max(1, |tau|)``.
+
+        Returns:
+            ``(singular, unsolved)``: the first row whose free closure Jacobian is rank
+            deficient (raise :meth:`singularity_error` there) and the first row not solved
+            to ``tol`` (raise with :func:`check_residual` on it), each -1 when none.
+        """
+        return self._core.complete_and_solve_batch_into(
+            q,
+            v,
+            a,
+            free,
+            actuated_v,
+            root_v,
+            actuator_out,
+            closure_out,
+            root_out,
+            tau_out,
+            residual_out,
+            tol,
+        )
+
     # -------------------------------------------------------------- dynamics
     def inverse_dynamics(
         self,
@@ -249,7 +305,7 @@ class CompiledClosedLoop:
         k = j + (root.size or 6)
         tau = out[k:-1]
         if not ok:
-            _check_residual(out[-1:], tau[None], tol)
+            check_residual(out[-1:], tau[None], tol)
         return _forces(out[: act.size], out[act.size : j], out[j:k], tau, float(out[-1]))
 
     def inverse_dynamics_batch(
@@ -278,7 +334,7 @@ class CompiledClosedLoop:
         actuator, closure, wrench, tau, residual = self._core.inverse_dynamics_batch(
             q, v, a, act, root
         )
-        _check_residual(residual, tau, tol)
+        check_residual(residual, tau, tol)
         return actuator, closure, wrench, tau
 
 
@@ -288,8 +344,18 @@ def _forces(actuator, closure, wrench, tau, residual):
     )
 
 
-def _check_residual(residual: np.ndarray, tau: np.ndarray, tol: float) -> None:
-    """The Python path's checks on the linear solve (same messages)."""
+def check_residual(residual: np.ndarray, tau: np.ndarray, tol: float) -> None:
+    """The Python path's checks on the closed-loop linear solve (same messages).
+
+    Args:
+        residual: (N,) residuals of the solve.
+        tau: (N, nv) tree torques of the same rows.
+        tol: A row is solved when its residual is at most ``tol * max(1, |tau|)``.
+
+    Raises:
+        SingularityError: At the first row not solved: singular (a residual that is not
+            finite) or a motion the actuators and closures cannot produce.
+    """
     bad = ~(residual <= tol * np.maximum(1.0, np.abs(tau).max(axis=1)))
     if not bad.any():
         return

@@ -3,7 +3,7 @@
 // them. The same arithmetic, in the same order, as the NumPy reference
 // (itd_pin/robots/itd2/kinematics.py, itd_pin/robots/itd2/dynamics.py); plain scalar loops,
 // no allocation per sample, -O3 without fast-math (results within 1e-14 of the reference:
-// tests/test_fast.py). Part of the ITD's own module, itd_pin.robots.itd2._kernels.
+// tests/robots/itd2/test_fast.py). Part of the ITD's own module, itd_pin.robots.itd2._kernels.
 #include "closed_form.hpp"
 
 #include <algorithm>

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from itd_pin.compiled import CompiledClosedLoop, _check_residual
+from itd_pin.compiled import CompiledClosedLoop, check_residual
 from itd_pin.robots.itd2 import _fast
 from itd_pin.robots.itd2 import kinematics as closed_form
 from itd_pin.state import BodyState, local_motion
@@ -117,8 +117,8 @@ class FastClosedLoopID:
         The known state (the closed-form configuration, the base's and tool's
         rates: :meth:`known_state`) comes from the ITD's own kernels
         (``src/itd2/itd_state.cpp``); the completion of the passive rates and the
-        solve from the generic core (``complete_and_solve_batch_into``,
-        ``src/closed_loop.cpp``).
+        solve from the generic core
+        (:meth:`~itd_pin.compiled.closed_loop.CompiledClosedLoop.complete_and_solve_batch_into`).
 
         Returns:
             ``(actuator (N, 6), closure (N, 18) world axes, hand (N, 6), q (N, nq))``.
@@ -157,7 +157,7 @@ class FastClosedLoopID:
         n = qs.shape[0]
         actuator, closure = np.empty((n, self.sliders.size)), np.empty((n, core.n_constraints))
         hand, tau, residual = np.empty((n, 6)), np.empty_like(vs), np.empty(n)
-        singular, unsolved = core._core.complete_and_solve_batch_into(
+        singular, unsolved = core.complete_and_solve_batch_into(
             qs,
             vs,
             as_,
@@ -174,7 +174,7 @@ class FastClosedLoopID:
         if singular >= 0:
             raise core.singularity_error(qs[singular], self.free)
         if unsolved >= 0:
-            _check_residual(residual[unsolved : unsolved + 1], tau[unsolved : unsolved + 1], 1e-8)
+            check_residual(residual[unsolved : unsolved + 1], tau[unsolved : unsolved + 1], 1e-8)
         return actuator, closure, hand, qs
 
     def _compiled(self):
