@@ -11,7 +11,7 @@ wrappers that add what is the family's own (types, defaults, factories).
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from typing import Generic, TypeVar
 
 from itd_pin.exceptions import InvalidInputError
@@ -89,6 +89,12 @@ class Registry(Generic[T]):
         """The registered names, in registration order."""
         return tuple(self._members)
 
+    def names_view(self) -> NamesView:
+        """The registered names as a live, read-only sequence: it reads the registry on
+        every access, so a module constant built from it does not go stale when a member is
+        registered later (``tuple(view)`` takes a snapshot)."""
+        return NamesView(self)
+
     def values(self) -> tuple[T, ...]:
         """The registered members, in registration order."""
         return tuple(self._members.values())
@@ -120,4 +126,32 @@ class Registry(Generic[T]):
         return f"Registry({self.family!r}: {self._choices()})"
 
 
-__all__ = ["Registry"]
+class NamesView(Sequence[str]):
+    """A live, read-only sequence of a :class:`Registry`'s names, in registration order
+    (:meth:`Registry.names_view`); it compares equal to a tuple or list of the same names."""
+
+    def __init__(self, registry: Registry) -> None:
+        self._registry = registry
+
+    def __getitem__(self, index: int | slice) -> str | tuple[str, ...]:  # type: ignore[override]
+        return self._registry.names()[index]
+
+    def __len__(self) -> int:
+        return len(self._registry)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._registry
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, (NamesView, tuple, list)):
+            return tuple(self) == tuple(other)
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return id(self)
+
+    def __repr__(self) -> str:
+        return repr(self._registry.names())
+
+
+__all__ = ["NamesView", "Registry"]

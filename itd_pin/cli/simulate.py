@@ -15,7 +15,7 @@ from itd_pin.cli._robot import (
 )
 from itd_pin.cli._sensing import SENSING_FLAGS, SENSING_OPTIONS, base_sensing, sensing_options
 from itd_pin.exceptions import InvalidInputError
-from itd_pin.simulation.integrators import INTEGRATORS
+from itd_pin.simulation.integrators import INTEGRATORS, integrator_names
 
 NAME = "simulate"
 HELP = "run the closed loop and print the paper's metrics"
@@ -46,6 +46,19 @@ PEAK_FACTOR = 5.0
 over its arrays: 3.1 for the ITD II at 1 s, 3.9 to 4.3 for the Gough-Stewart at 0.3-0.4
 s; /usr/bin/time's peak RSS grows by 3.2 MB per simulated second of the ITD II, whose
 arrays take 1.0 MB; tests/cli/test_contract.py holds the estimate above a run's peak)."""
+
+
+def _integrator_help() -> str:
+    """``--integrator``'s help: each registered tableau's summary, the first the default
+    (their errors at the defaults: docs/CORE.md)."""
+    names = integrator_names()
+    listed = "; ".join(
+        f"{name}{' (default)' if name == names[0] else ''}: {INTEGRATORS[name].summary}"
+        for name in names
+    )
+    return f"plant integrator (PlantConfig.method): {listed}; errors: docs/CORE.md".replace(
+        "%", "%%"
+    )
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -170,11 +183,9 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--integrator",
-        choices=tuple(INTEGRATORS),
-        default="rk4",
-        help="plant integrator (PlantConfig.method): rk4 (default; 2.9e-11 m off the 0.1 ms "
-        "run at the defaults) or rk3 (3 constraintDynamics calls a step instead of 4, ~10%% "
-        "faster; 6.2e-10 m; docs/CORE.md)",
+        choices=integrator_names(),
+        default=integrator_names()[0],
+        help=_integrator_help,
     )
     p.add_argument(
         "--duration",

@@ -20,11 +20,12 @@ own path for it is :mod:`itd_pin.simulation.integrators`.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, MutableMapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from itd_pin._registry import Registry
 from itd_pin._validation import finite_real
 from itd_pin.exceptions import InvalidInputError
 
@@ -98,8 +99,12 @@ class Tableau:
         return len(self.c)
 
 
-INTEGRATORS: dict[str, Tableau] = {
-    "rk4": Tableau(
+_TABLEAUX: Registry[Tableau] = Registry("integrator", "method")
+"""The plant integrators by name, in registration order (the first is the default)."""
+
+_TABLEAUX.add(
+    "rk4",
+    Tableau(
         "rk4",
         c=(0.0, 0.5, 0.5, 1.0),
         a=((0.5,), (0.0, 0.5), (0.0, 0.0, 1.0)),
@@ -108,7 +113,10 @@ INTEGRATORS: dict[str, Tableau] = {
         order=4,
         summary="classical Runge-Kutta 4 (4 constraintDynamics calls a step)",
     ),
-    "rk3": Tableau(
+)
+_TABLEAUX.add(
+    "rk3",
+    Tableau(
         "rk3",
         c=(0.0, 0.5, 1.0),
         a=((0.5,), (-1.0, 2.0)),
@@ -117,10 +125,57 @@ INTEGRATORS: dict[str, Tableau] = {
         order=3,
         summary="Kutta's third-order Runge-Kutta (3 constraintDynamics calls a step)",
     ),
-}
-"""The plant integrators by name (the first is the default): classical Runge–Kutta 4, and
-Kutta's third order (three dynamics evaluations instead of four; docs/PLANT.md has the
-error of each). :func:`register_integrator` adds one."""
+)
+
+
+class IntegratorTable(MutableMapping[str, Tableau]):
+    """A live name → :class:`Tableau` view of the integrators' registry (what
+    :data:`INTEGRATORS` is): it reads the registry on every access, so it never goes
+    stale; assigning ``table[name] = tableau`` registers (replacing) and ``del table[name]``
+    unregisters, through the registry's own checks."""
+
+    def __getitem__(self, name: str) -> Tableau:
+        if name not in _TABLEAUX:
+            raise KeyError(name)
+        return _TABLEAUX.get(name)
+
+    def __setitem__(self, name: str, tableau: Tableau) -> None:
+        if not (isinstance(tableau, Tableau) and tableau.name == name):
+            raise InvalidInputError(
+                "tableau", f"expected a Tableau named {name!r}, got {tableau!r}"
+            )
+        register_integrator(tableau, replace=True)
+
+    def __delitem__(self, name: str) -> None:
+        if name not in _TABLEAUX:
+            raise KeyError(name)
+        _TABLEAUX.remove(name)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(_TABLEAUX.names())
+
+    def __len__(self) -> int:
+        return len(_TABLEAUX)
+
+    def __repr__(self) -> str:
+        return repr(dict(_TABLEAUX.items()))
+
+
+INTEGRATORS: MutableMapping[str, Tableau] = IntegratorTable()
+"""The plant integrators by name (the first is the default; a live view of the registry):
+classical Runge–Kutta 4, and Kutta's third order (three dynamics evaluations instead of
+four; docs/PLANT.md has the error of each). :func:`register_integrator` adds one."""
+
+
+METHODS = _TABLEAUX.names_view()
+"""The registered integrators' names, in registration order (a live, read-only sequence:
+a tableau registered later is among them)."""
+
+
+def integrator_names() -> tuple[str, ...]:
+    """The registered integrators' names, in registration order (the first is the
+    default): read when asked, so a tableau registered later is among them."""
+    return _TABLEAUX.names()
 
 
 def register_integrator(tableau: Tableau, replace: bool = False) -> Tableau:
@@ -133,12 +188,7 @@ def register_integrator(tableau: Tableau, replace: bool = False) -> Tableau:
     """
     if not isinstance(tableau, Tableau):
         raise InvalidInputError("tableau", f"expected a Tableau, got {type(tableau).__name__}")
-    if not (isinstance(tableau.name, str) and tableau.name):
-        raise InvalidInputError("tableau", f"a non-empty name, got {tableau.name!r}")
-    if tableau.name in INTEGRATORS and not replace:
-        raise InvalidInputError("tableau", f"an integrator {tableau.name!r} is registered already")
-    INTEGRATORS[tableau.name] = tableau
-    return tableau
+    return _TABLEAUX.add(tableau.name, tableau, replace=replace, argument="tableau")
 
 
 def combine(coefficients: Sequence[float], terms: Sequence[np.ndarray]) -> np.ndarray:
@@ -158,8 +208,4 @@ def integrator(name: str) -> Tableau:
     Raises:
         InvalidInputError: not a name in :data:`INTEGRATORS`.
     """
-    if not (isinstance(name, str) and name in INTEGRATORS):
-        raise InvalidInputError(
-            "method", f"expected one of {', '.join(map(repr, INTEGRATORS))}, got {name!r}"
-        )
-    return INTEGRATORS[name]
+    return _TABLEAUX.get(name)

@@ -13,10 +13,20 @@ from __future__ import annotations
 
 from itd_pin.numerics.runge_kutta import (
     INTEGRATORS,
+    METHODS,
     Tableau,
     combine,
     integrator,
+    integrator_names,
     register_integrator,
 )
 
-__all__ = ["INTEGRATORS", "Tableau", "combine", "integrator", "register_integrator"]
+__all__ = [
+    "INTEGRATORS",
+    "METHODS",
+    "Tableau",
+    "combine",
+    "integrator",
+    "integrator_names",
+    "register_integrator",
+]

@@ -19,7 +19,8 @@ from itd_pin.compiled import check_backend
 from itd_pin.exceptions import InvalidInputError, ItdError
 from itd_pin.model.chain import ClosedChain
 from itd_pin.simulation.friction import Friction
-from itd_pin.simulation.integrators import INTEGRATORS, integrator
+from itd_pin.simulation.integrators import METHODS as _METHODS
+from itd_pin.simulation.integrators import integrator
 
 MAX_STEP = 1e-3
 """[s] largest plant step accepted: the 1 kHz control loop must be resolved."""
@@ -27,11 +28,12 @@ MAX_STEP = 1e-3
 MIN_STEPS_PER_PERIOD = 20
 """A plant step must resolve the fastest base motion with at least this many steps per period."""
 
-METHODS = tuple(INTEGRATORS)
+METHODS = _METHODS
 """``PlantConfig.method`` values (:data:`~itd_pin.numerics.runge_kutta.INTEGRATORS`'s
-names): classical Runge–Kutta 4 (four ``constraintDynamics`` calls per step) or Kutta's
-third-order Runge–Kutta (three calls; docs/PLANT.md has the error of each), both in their
-Lie-group (Munthe-Kaas) form on the same half-step grid."""
+names; a live view of its registry, so a tableau registered later is among them): classical
+Runge–Kutta 4 (four ``constraintDynamics`` calls per step) or Kutta's third-order
+Runge–Kutta (three calls; docs/PLANT.md has the error of each), both in their Lie-group
+(Munthe-Kaas) form on the same half-step grid."""
 
 
 class IntegrationError(ItdError, RuntimeError):

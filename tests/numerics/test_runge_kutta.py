@@ -61,3 +61,43 @@ def test_the_plants_path_keeps_every_name():
     assert integrators.__all__
     for name in integrators.__all__:
         assert getattr(integrators, name) is getattr(runge_kutta, name), name
+
+
+HEUN = runge_kutta.Tableau(
+    "heun-test",
+    c=(0.0, 1.0),
+    a=((1.0,),),
+    b=(1.0, 1.0),
+    b_denominator=2.0,
+    order=2,
+    summary="Heun's second order (a test's own)",
+)
+
+
+def test_a_registered_tableau_is_read_everywhere_the_names_are(capsys):
+    """Registration reaches every list of names without a snapshot going stale:
+    ``INTEGRATORS`` (a view of the registry), ``PlantConfig``'s ``METHODS``, the config's
+    validation and ``simulate --integrator``'s choices and help; unregistering (``del``)
+    takes it out of all of them. The CLI's default is the first registered name."""
+    from itd_pin.cli import parse_args
+    from itd_pin.exceptions import InvalidInputError
+    from itd_pin.simulation.plant_config import METHODS, PlantConfig
+
+    assert parse_args(["simulate"]).integrator == runge_kutta.integrator_names()[0] == "rk4"
+    runge_kutta.register_integrator(HEUN)
+    try:
+        assert INTEGRATORS["heun-test"] is HEUN and "heun-test" in METHODS
+        assert METHODS == (*runge_kutta.integrator_names(),) and METHODS[-1] == "heun-test"
+        assert PlantConfig(method="heun-test").method == "heun-test"
+        assert parse_args(["simulate", "--integrator", "heun-test"]).integrator == "heun-test"
+        with pytest.raises(SystemExit):
+            parse_args(["simulate", "--help"])
+        help_text = " ".join(capsys.readouterr().out.split())
+        assert "heun-test: Heun's second order (a test's own)" in help_text
+        with pytest.raises(InvalidInputError, match="expected a Tableau named"):
+            INTEGRATORS["heun-test"] = "not a tableau"
+    finally:
+        del INTEGRATORS["heun-test"]
+    assert "heun-test" not in METHODS and "heun-test" not in INTEGRATORS
+    with pytest.raises(InvalidInputError, match="method"):
+        PlantConfig(method="heun-test")
