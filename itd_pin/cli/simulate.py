@@ -340,14 +340,19 @@ def _simulate_robot(args: argparse.Namespace):
     return system, entry.hand_held, entry.tool_home(system)
 
 
-def _argument_flags(args: argparse.Namespace) -> dict[str, str]:
-    """Library argument -> the flag that set it, for error messages in the CLI's words."""
+def _argument_flags(args: argparse.Namespace, hand_held: bool = True) -> dict[str, str]:
+    """Library argument -> the flag that set it, for error messages in the CLI's words (a
+    fixed root's ``base`` is ``--stimulus``: the library refuses any motion of it)."""
+    if not hand_held:
+        base = "--stimulus"
+    elif args.tool == "circle":
+        base = "--radius"
+    else:
+        base = "--amplitude" if args.stimulus == "sine" else "--stimulus"
     return {
         "amplitudes": "--amplitude",
         "frequencies": "--frequency",
-        "base": "--radius"
-        if args.tool == "circle"
-        else ("--amplitude" if args.stimulus == "sine" else "--stimulus"),
+        "base": base,
         # the base motion's frequency against the controller's Nyquist frequency
         "base.frequency": {"sine": "--frequency", "csv": "--base-csv"}.get(
             args.stimulus, "--stimulus"
@@ -382,13 +387,10 @@ def run(args: argparse.Namespace) -> int:
     chain = isinstance(robot, ClosedChain)  # a robot of its own (the ITD II) prints less
     if args.stimulus is None:
         args.stimulus = "sine" if hand_held else "none"
-    if not hand_held and args.stimulus != "none":
-        raise InvalidInputError(
-            "--stimulus", f"{args.robot} has a fixed base: the hand cannot move it (use none)"
-        )
     _mode_options(args)
-    args._argument_flags = _argument_flags(args)  # --stimulus is known now
-    base = _stimulus(args) if hand_held else None
+    args._argument_flags = _argument_flags(args, hand_held)  # --stimulus is known now
+    # a fixed root's --stimulus none is no motion; any other the library refuses (base=)
+    base = None if not hand_held and args.stimulus == "none" else _stimulus(args)
     start = getattr(base, "center", np.eye(4)) @ home
     if args.tool == "circle":
         start = _circle_start(args, args._chain, start)

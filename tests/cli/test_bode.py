@@ -41,3 +41,16 @@ def test_bode_refuses_a_fixed_root_in_the_librarys_words(capsys):
     err = capsys.readouterr().err
     assert err.startswith("itd-pin: error: --robot: ") and "fixed in the world" in err
     assert err.count("\n") == 1
+
+
+def test_bode_point_is_checked_by_the_library_before_the_work(capsys):
+    """``--point`` has no list of its own: the study refuses a point not in
+    ``analysis.POINTS`` (argument ``point``, in the CLI's words ``--point``) before it
+    linearises anything; every name in ``POINTS`` parses."""
+    from itd_pin.analysis import POINTS
+    from itd_pin.cli import parse_args
+
+    assert all(parse_args(["bode", "--point", p]).point == p for p in POINTS)
+    assert main(["bode", "--point", "elbow", "--n", "100000"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("itd-pin: error: --point: expected one of") and str(POINTS) in err

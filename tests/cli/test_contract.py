@@ -93,6 +93,8 @@ CASES = [
     ("imu rate, tracker", "simulate --base-sensing tracker --imu-rate 2000", 2, "--imu-rate: "),
     ("delay, fixed base", "simulate --robot delta --delay 2e-3", 2,
      "--delay: delta has a fixed base: it has no base sensing"),
+    ("a stimulus, fixed base", "simulate --robot delta --stimulus tremor --tool circle", 2,
+     "--stimulus: the robot's root is fixed in the world: the hand cannot move it"),
     ("perturb with data", "identify --data rec_word.csv --perturb 0.1", 2,
      "--perturb: applies to --simulate only, not --data"),
     ("no friction with data", "identify --data rec_word.csv --no-friction", 2, "--friction: "),
