@@ -148,13 +148,9 @@ def motions(chain: ClosedChain, scenario: str) -> tuple[Motion | None, Motion]:
 
 def friction(chain: ClosedChain) -> Friction:
     """The realistic plant's :class:`Friction`, one coefficient per actuator by its kind."""
-    from itd_pin.simulation.plant import Friction
+    from itd_pin.simulation.plant import Friction, actuator_kinds
 
-    kinds = [
-        "prismatic" if chain.model.joints[chain.model.getJointId(a)].shortname().startswith(
-            "JointModelP") else "revolute"
-        for a in chain.actuated
-    ]  # fmt: skip
+    kinds = actuator_kinds(chain)
     return Friction(
         viscous=np.array([FRICTION[k]["viscous"] for k in kinds]),
         coulomb=np.array([FRICTION[k]["coulomb"] for k in kinds]),

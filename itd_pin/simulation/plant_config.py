@@ -206,12 +206,9 @@ class PlantResult:
 
 
 def actuator_kinds(chain: ClosedChain) -> tuple[str, ...]:
-    """``"prismatic"`` or ``"revolute"`` for each of the chain's actuated joints."""
-    model = chain.model
-    names = [model.joints[model.getJointId(a)].shortname() for a in chain.actuated]
-    # Pinocchio's one-DOF joints: JointModelRX/RY/RZ, RevoluteUnaligned, RUBX...; PX/PY/PZ,
-    # PrismaticUnaligned
-    return tuple("prismatic" if n.startswith("JointModelP") else "revolute" for n in names)
+    """``"prismatic"`` or ``"revolute"`` for each of the chain's actuated joints (one-DOF
+    joints: :meth:`ClosedChain.joint_kind <itd_pin.model.chain.ClosedChain.joint_kind>`)."""
+    return tuple(chain.joint_kind(a) for a in chain.actuated)
 
 
 def plant_chain(robot: ClosedChain | object, config: PlantConfig) -> ClosedChain:

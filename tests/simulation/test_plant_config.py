@@ -107,3 +107,16 @@ def test_plant_chain_is_the_chain_or_what_the_robot_builds(robot):
     assert plant_chain(robot, PlantConfig()) is robot.chain()
     with pytest.raises(InvalidInputError, match=r"closed_chain\(config\).*got str"):
         plant_chain("five-bar", PlantConfig())
+
+
+def test_the_kind_of_an_actuator_is_the_chains_one_rule(monkeypatch):
+    """``actuator_kinds`` and the chain study's friction ask ``ClosedChain.joint_kind``
+    (no rule of their own): a chain that calls its revolute motors prismatic gets the
+    prismatic kinds and the prismatic friction."""
+    from itd_pin.experiments.chain_fidelity import FRICTION, friction
+
+    delta = ClosedChain.example("delta")
+    assert friction(delta).viscous[0] == FRICTION["revolute"]["viscous"]
+    monkeypatch.setattr(ClosedChain, "joint_kind", lambda self, name: "prismatic")
+    assert actuator_kinds(delta) == ("prismatic",) * 3
+    assert friction(delta).viscous.tolist() == [FRICTION["prismatic"]["viscous"]] * 3
