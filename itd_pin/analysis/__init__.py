@@ -9,13 +9,13 @@ what it asks of the robot beyond its chain is :class:`LinearisationHooks` (a
 """
 
 from itd_pin.analysis.frequency import (
-    POINTS,
     TREMOR_BAND_HZ,
     FrequencyResponse,
     UnstableLoopError,
     check_pose,
     frequency_response,
     frequency_responses,
+    output_points,
     stable_omega_range,
 )
 from itd_pin.analysis.hooks import LinearisableRobot, LinearisationHooks, linearisation_hooks
@@ -28,7 +28,6 @@ from itd_pin.analysis.linearise import (
 )
 
 __all__ = [
-    "POINTS",
     "TREMOR_BAND_HZ",
     "ControllerLinearisation",
     "FrequencyResponse",
@@ -43,5 +42,14 @@ __all__ = [
     "linearisation_hooks",
     "linearise_controller",
     "linearise_plant",
+    "output_points",
     "stable_omega_range",
 ]
+
+
+def __getattr__(name: str) -> object:
+    if name == "POINTS":  # deprecated (a DeprecationWarning from hooks)
+        from itd_pin.analysis import hooks
+
+        return hooks.POINTS
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -25,11 +25,13 @@ held at rest (derivation: ``docs/FREQUENCY.md``):
 The result is the complex transfer at the controller's sample instants — the
 samples :meth:`SimulationResult.transfer` fits a sine to — from each base axis
 (translation [m] or rotation [rad], base axes) to the tool's deviation (world
-axes) at the tool centre and at the drill tip.
+axes) at each of the robot's output points (the tool centre, and the robot's own: the
+ITD II's drill tip).
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -37,7 +39,8 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin._validation import as_float_array, check_homogeneous
-from itd_pin.analysis.hooks import POINTS, LinearisableRobot, check_robot, owner
+from itd_pin.analysis.hooks import TOOL, LinearisableRobot, check_robot, owner, point_names
+from itd_pin.analysis.hooks import settings as robot_settings
 from itd_pin.analysis.linearise import equilibrium, linearise_controller, linearise_plant
 from itd_pin.analysis.sampled import (
     closed_loop,
@@ -105,30 +108,47 @@ class FrequencyResponse:
 
     Attributes:
         frequency_hz: (nf,) [Hz].
-        tool: (nf, 6, 6) complex, at the tool frame's origin.
-        drill_tip: (nf, 6, 6) complex, at the drill tip; ``None`` for a robot without one
-            (a :class:`~itd_pin.model.chain.ClosedChain`).
+        points: ``{name: (nf, 6, 6) complex}``: the transfer at each output point,
+            ``"tool"`` (the tool frame's origin, :attr:`tool`) first, then the robot's own
+            (the ITD II's ``"drill_tip"``; a :class:`~itd_pin.model.chain.ClosedChain` has
+            only its tool).
         poles: closed-loop poles (z-plane, sample time ``settings['sample_time_s']``).
         settings: what was analysed (JSON-serialisable).
     """
 
     frequency_hz: np.ndarray
-    tool: np.ndarray
-    drill_tip: np.ndarray | None
+    points: dict[str, np.ndarray]
     poles: np.ndarray
     settings: dict = field(default_factory=dict)
 
-    def matrix(self, point: str = "tool") -> np.ndarray:
-        """(nf, 6, 6) complex transfer at ``point`` (``"tool"`` or ``"drill_tip"``).
+    @property
+    def tool(self) -> np.ndarray:
+        """(nf, 6, 6) complex, at the tool frame's origin (``points["tool"]``)."""
+        return self.points[TOOL]
+
+    @property
+    def drill_tip(self) -> np.ndarray | None:
+        """Deprecated: ``points.get("drill_tip")`` (the ITD II's point; ``None`` without)."""
+        warnings.warn(
+            "FrequencyResponse.drill_tip is deprecated: use points['drill_tip'] or "
+            "matrix('drill_tip')",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.points.get("drill_tip")
+
+    def matrix(self, point: str = TOOL) -> np.ndarray:
+        """(nf, 6, 6) complex transfer at ``point`` (a name of :attr:`points`).
 
         Raises:
-            InvalidInputError: An unknown point, or a drill tip the robot does not have.
+            InvalidInputError: A point the robot does not have.
         """
-        if point not in POINTS:
-            raise InvalidInputError("point", f"expected one of {POINTS}, got {point!r}")
-        if point == "drill_tip" and self.drill_tip is None:
-            raise InvalidInputError("point", "this robot has no drill tip: use 'tool'")
-        return self.tool if point == "tool" else self.drill_tip
+        if point not in self.points:
+            raise InvalidInputError(
+                "point",
+                f"this robot has no point {point!r}: expected one of {tuple(self.points)}",
+            )
+        return self.points[point]
 
     def on_axis(self, axis: str, point: str = "tool") -> np.ndarray:
         """(nf,) complex transfer from ``axis`` to the deviation on the same axis.
@@ -195,10 +215,15 @@ def check_pose(robot: ClosedChain | LinearisableRobot, tool_in_base: np.ndarray)
         raise InvalidInputError(
             "tool_in_base",
             f"outside the workspace: offset {offset[k]:.6g} {unit} on {AXES[k]} about home "
-            f"exceeds ±{box[k]:.6g} {unit} (the chain's Workspace.half_range; the ITD II's "
-            "RobotParams.workspace_translation / workspace_rotation)",
+            f"exceeds ±{box[k]:.6g} {unit} (the chain's Workspace.half_range)",
         )
     return pose
+
+
+def _jsonable(options) -> dict:
+    """``{name: value}`` of chain options, a value that is no JSON scalar by its type's name."""
+    scalar = (str, int, float, bool, type(None))
+    return {k: v if isinstance(v, scalar) else type(v).__name__ for k, v in options.items()}
 
 
 def _check_delay(name: str, value) -> float:
@@ -281,6 +306,24 @@ def frequency_responses(
     return [_response(robot, pl, ctrl, pose, base, frequencies_hz, delay, cache) for ctrl in ctrls]
 
 
+def output_points(
+    robot: LinearisableRobot | ClosedChain, plant: Plant | PlantConfig | None = None
+) -> tuple[str, ...]:
+    """The names of the output points a frequency response of ``robot`` (on ``plant``, as
+    in :func:`frequency_response`) has: ``"tool"`` first, then the robot's own (its
+    linearisation hooks' ``points``; the ITD II's ``"drill_tip"``). Nothing is linearised.
+
+    Raises:
+        InvalidInputError: ``robot`` or ``plant`` of a type the analysis does not take.
+    """
+    check_robot(robot)
+    if plant is not None and not isinstance(plant, (Plant, PlantConfig)):
+        raise InvalidInputError(
+            "plant", f"expected a Plant or a PlantConfig, got {type(plant).__name__}"
+        )
+    return point_names(plant if isinstance(plant, Plant) else Plant(robot, plant))
+
+
 def _setup(robot, tool_in_base, controllers, delay, plant, base_in_world):
     """``(controllers, delay, tool_in_base, base_in_world, plant)`` validated and built."""
     check_robot(robot)
@@ -341,10 +384,12 @@ def _response(robot, pl: Plant, ctrl: Controller, pose, base, frequencies_hz, de
     r = reference_injection(lin_c, cfg, omega, delay)  # (nf, n_a, 6)
     y = np.einsum("fyu,fuj->fyj", g[:, 2 * n :, :n], r)
     y += np.einsum("fyu,fuj->fyj", g[:, 2 * n :, n:], d)
-    tool = y[:, :6] + lin_p.tool[None, :, n:]
-    tip = None if lin_p.drill_tip is None else y[:, 6:] + lin_p.drill_tip[None, :, n:]
+    out = {  # the loop's outputs after the state: 6 per point, in the points' order
+        name: y[:, 6 * k : 6 * k + 6] + m[None, :, n:]
+        for k, (name, m) in enumerate(lin_p.points.items())
+    }
     settings = _settings(robot, pl, cfg, delay, pose, error0, poles)
-    return FrequencyResponse(f, tool, tip, poles, settings)
+    return FrequencyResponse(f, out, poles, settings)
 
 
 def _settings(robot, pl: Plant, cfg: ControllerConfig, delay, pose, error0, poles) -> dict:
@@ -361,7 +406,8 @@ def _settings(robot, pl: Plant, cfg: ControllerConfig, delay, pose, error0, pole
         "ff_lead_s": cfg.ff_lead,
         "delay_compensation_s": cfg.delay_compensation,
         "gravity_compensation": cfg.gravity_compensation,
-        "plant_strut_model": getattr(pl.chain, "strut_model", "distributed"),
+        "plant_chain_options": _jsonable(pl.config.chain_options),
+        **robot_settings(pl),  # the robot's own entries (the ITD II's plant_strut_model)
         "plant_friction": pl.config.friction is not None,
         "plant_params_differ": pl.robot is not owner(robot),
         "tool_in_base": pose.tolist(),
@@ -371,12 +417,20 @@ def _settings(robot, pl: Plant, cfg: ControllerConfig, delay, pose, error0, pole
 
 
 __all__ = [
-    "POINTS",
     "TREMOR_BAND_HZ",
     "FrequencyResponse",
     "UnstableLoopError",
     "check_pose",
     "frequency_response",
     "frequency_responses",
+    "output_points",
     "stable_omega_range",
 ]
+
+
+def __getattr__(name: str) -> object:
+    if name == "POINTS":  # deprecated (a DeprecationWarning from hooks)
+        from itd_pin.analysis import hooks
+
+        return hooks.POINTS
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

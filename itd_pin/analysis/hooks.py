@@ -7,8 +7,8 @@ and on the controller; beyond them it needs three things of the robot, the
 
 * an assembly of the chain near which the plant's static equilibrium is sought;
 * the actuator forces that hold the plant at rest in a configuration;
-* the frames whose deviation is the output (``"tool"``, and for a robot with one a
-  ``"drill_tip"``).
+* the frames whose deviation is the output, by name: ``"tool"`` first, then whatever
+  points the robot names (the ITD II adds its drill tip).
 
 A :class:`~itd_pin.model.chain.ClosedChain` has its own (:data:`CHAIN_HOOKS`: its tool
 inverse kinematics, its closed-loop inverse dynamics at rest, its tool frame); a robot
@@ -18,6 +18,7 @@ with closed forms hands its own over through ``linearisation_hooks()`` (the ITD 
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
@@ -29,8 +30,23 @@ from itd_pin.model.chain import ClosedChain
 from itd_pin.simulation.plant import Plant
 from itd_pin.state import BodyState
 
-POINTS = ("tool", "drill_tip")
-"""Where the tool deviation can be taken: the tool frame's origin, or the drill tip."""
+TOOL = "tool"
+"""The output point every robot has, first among its hooks' ``points``: the tool frame's
+origin."""
+
+_OLD_POINTS = ("tool", "drill_tip")  # the deprecated POINTS: the ITD II's two
+
+
+def __getattr__(name: str) -> object:
+    if name == "POINTS":
+        warnings.warn(
+            "itd_pin.analysis.hooks.POINTS is deprecated: the output points are the robot's "
+            "own (point_names(plant), FrequencyResponse.points)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return _OLD_POINTS
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True)
@@ -45,13 +61,17 @@ class LinearisationHooks:
             the root at ``base_in_world`` (4, 4; the identity for a fixed root), world frame.
         holding_force: ``holding_force(plant, q) -> (n_a,)`` [N or N m]: the actuator forces
             that hold the plant at rest in ``q`` (on the closures).
-        points: ``points(plant) -> {name: frame id}``: the output frames, ``"tool"`` first,
-            names from :data:`POINTS`.
+        points: ``points(plant) -> {name: frame id}``: the output frames, ``"tool"``
+            (:data:`TOOL`) first, then the robot's own (the ITD II's ``"drill_tip"``).
+        settings: ``settings(plant) -> dict``: the robot's own entries in an analysis'
+            settings (JSON-serialisable; the ITD II's ``plant_strut_model``), or ``None``
+            (none).
     """
 
     configuration: Callable[..., np.ndarray]
     holding_force: Callable[..., np.ndarray]
     points: Callable[..., dict]
+    settings: Callable[..., dict] | None = None
 
 
 def _chain_configuration(plant: Plant, tool_in_world: np.ndarray, base_in_world: np.ndarray):
@@ -67,7 +87,7 @@ def _chain_holding_force(plant: Plant, q: np.ndarray) -> np.ndarray:
 
 
 def _chain_points(plant: Plant) -> dict:
-    """The chain's tool frame (it has no drill tip)."""
+    """The chain's tool frame (its one output point)."""
     chain = plant.chain
     if chain.tool_frame is None:
         raise InvalidInputError(
@@ -137,15 +157,27 @@ def points(plant: Plant) -> dict:
     """``{name: frame id}``: the output frames of ``plant`` (its hooks' ``points``), checked.
 
     Raises:
-        InvalidInputError: No ``"tool"`` first, or a name not in :data:`POINTS`.
+        InvalidInputError: No ``"tool"`` first, or a name that is no non-empty string.
     """
     out = dict(linearisation_hooks(plant.robot).points(plant))
     names = list(out)
-    if not names or names[0] != "tool" or any(n not in POINTS for n in names):
+    if not names or names[0] != TOOL or any(not isinstance(n, str) or not n for n in names):
         raise InvalidInputError(
-            "robot", f"the output points must be 'tool' then names from {POINTS}, got {names}"
+            "robot", f"the output points must be {TOOL!r} then the robot's own names, got {names}"
         )
     return out
+
+
+def point_names(plant: Plant) -> tuple[str, ...]:
+    """The names of ``plant``'s output points (:func:`points`): ``"tool"`` first."""
+    return tuple(points(plant))
+
+
+def settings(plant: Plant) -> dict:
+    """The robot's own entries in an analysis' settings (its hooks' ``settings``; ``{}``
+    without)."""
+    hook = linearisation_hooks(plant.robot).settings
+    return {} if hook is None else dict(hook(plant))
 
 
 def owner(robot: object) -> object:
@@ -158,11 +190,13 @@ def owner(robot: object) -> object:
 
 __all__ = [
     "CHAIN_HOOKS",
-    "POINTS",
+    "TOOL",
     "LinearisableRobot",
     "LinearisationHooks",
     "check_robot",
     "linearisation_hooks",
     "owner",
+    "point_names",
     "points",
+    "settings",
 ]

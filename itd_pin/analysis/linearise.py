@@ -42,6 +42,7 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin.analysis.hooks import (
+    TOOL,
     LinearisableRobot,
     LinearisationHooks,
     check_robot,
@@ -106,11 +107,10 @@ class PlantLinearisation:
         base_pose: (n_a, n_b) ``E_b`` [1/s²].
         base_twist: (n_a, n_b) ``E_ḃ`` [1/s].
         base_acceleration: (n_a, n_b) ``E_b̈`` [-].
-        tool: (6, n_a + n_b) ``[C_q, C_b]``: tool deviation (world axes, position [m] of
-            the tool frame's origin, rotation vector [rad]) per actuator shift and per base
-            deviation.
-        drill_tip: (6, n_a + n_b): the same at the drill tip, ``None`` for a robot without
-            one (the hooks' ``points``).
+        points: ``{name: (6, n_a + n_b)}`` ``[C_q, C_b]``: each output point's deviation
+            (world axes, position [m] of the point's frame origin, rotation vector [rad])
+            per actuator shift and per base deviation; ``"tool"`` first (:attr:`tool`),
+            then the robot's own (the hooks' ``points``: the ITD II's ``"drill_tip"``).
         q: (nq,) the linearisation point (full Pinocchio configuration).
         actuator_q: (n_a,) its actuator positions (``slider_q``: the old name).
         holding_force: (n_a,) the plant's actuator forces at rest there.
@@ -123,12 +123,26 @@ class PlantLinearisation:
     base_pose: np.ndarray
     base_twist: np.ndarray
     base_acceleration: np.ndarray
-    tool: np.ndarray
-    drill_tip: np.ndarray | None
+    points: dict[str, np.ndarray]
     q: np.ndarray
     actuator_q: np.ndarray
     holding_force: np.ndarray
     tool_in_base: np.ndarray
+
+    @property
+    def tool(self) -> np.ndarray:
+        """(6, n_a + n_b) ``[C_q, C_b]`` at the tool frame's origin (``points["tool"]``)."""
+        return self.points[TOOL]
+
+    @property
+    def drill_tip(self) -> np.ndarray | None:
+        """Deprecated: ``points.get("drill_tip")`` (the ITD II's point; ``None`` without)."""
+        warnings.warn(
+            "PlantLinearisation.drill_tip is deprecated: use points['drill_tip']",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.points.get("drill_tip")
 
     @property
     def n_actuated(self) -> int:
@@ -386,8 +400,7 @@ def linearise_plant(plant: Plant, q: np.ndarray) -> PlantLinearisation:
         base_pose=base_pose,
         base_twist=base_twist,
         base_acceleration=e_acc,
-        tool=outputs["tool"],
-        drill_tip=outputs.get("drill_tip"),
+        points=outputs,
         q=q.copy(),
         actuator_q=q[idx.actuated_q].copy(),
         holding_force=f0,

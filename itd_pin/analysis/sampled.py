@@ -44,12 +44,12 @@ def closed_loop(
     """The discrete closed loop and its poles.
 
     Inputs ``r`` (n_a, on the force) and ``d`` (2 n_a, on the state); outputs ``x``
-    (2 n_a), then 6 per output point (the tool, then the drill tip where the robot has
-    one), each the point's deviation from the actuator shifts.
+    (2 n_a), then 6 per output point (``plant_lin.points`` in order: the tool, then the
+    robot's own), each the point's deviation from the actuator shifts.
     """
     a, b = continuous(plant_lin)
     n = plant_lin.n_actuated
-    outputs = [m for m in (plant_lin.tool, plant_lin.drill_tip) if m is not None]
+    outputs = list(plant_lin.points.values())
     c = np.vstack([np.eye(2 * n)] + [np.hstack([m[:, :n], np.zeros((6, n))]) for m in outputs])
     disc = ct.c2d(ct.ss(a, b, np.eye(2 * n), 0), sample_time, "zoh")
     plant_d = ct.ss(disc.A, np.hstack([disc.B, np.eye(2 * n)]), c, 0, dt=sample_time)

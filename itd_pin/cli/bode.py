@@ -32,9 +32,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    default=50.0, help="[Hz] highest frequency (below Nyquist, 500 Hz)")  # fmt: skip
     p.add_argument("--n", type=number(int, lo=2, hi=100_000), default=200,
                    help="frequencies (log-spaced)")  # fmt: skip
-    p.add_argument("--point", default="tool",  # the library checks it (analysis.POINTS)
+    p.add_argument("--point", default="tool",  # the library checks it (analysis.output_points)
                    help="where the tool deviation is taken: tool (default) or another of the "
-                   "linearisation's output points (itd_pin.analysis.POINTS)")  # fmt: skip
+                   "robot's output points (itd_pin.analysis.output_points)")  # fmt: skip
     p.add_argument("--plant-struts", default=None, help=variants_help)
     output_option(p, "--plot", "plot", "write the Bode magnitude figure", metavar="PNG")
     output_option(p, "--json", "json", "write the curves as JSON", allow_stdout=True)

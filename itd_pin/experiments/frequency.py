@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from itd_pin.analysis import POINTS, TREMOR_BAND_HZ, frequency_responses
+from itd_pin.analysis import TREMOR_BAND_HZ, frequency_responses, output_points
 from itd_pin.control.controller import ControllerConfig
 from itd_pin.control.feedforward import feeds_forward
 from itd_pin.control.feedforward import names as feedforward_names
@@ -33,10 +33,12 @@ def _db(x):
     return 20.0 * np.log10(np.maximum(np.asarray(x, dtype=float), 1e-300))
 
 
-def _check_names(axes, feedforwards, robot, point) -> None:
-    """The axes, the feed-forward names and the output point, before the work."""
-    if point not in POINTS:
-        raise InvalidInputError("point", f"expected one of {POINTS}, got {point!r}")
+def _check_names(axes, feedforwards, robot, point, plant) -> None:
+    """The axes, the feed-forward names and the output point (the robot's own,
+    :func:`~itd_pin.analysis.output_points`), before the work."""
+    names = output_points(robot, plant)
+    if point not in names:
+        raise InvalidInputError("point", f"expected one of {names}, got {point!r}")
     if not axes or any(a not in AXES for a in axes):
         raise InvalidInputError("axes", f"expected a non-empty subset of {AXES}, got {axes!r}")
     offered = feedforward_names(robot)
@@ -79,7 +81,7 @@ def bode(
     is its largest value on a dense grid over 8–12 Hz.
     """
     axes, feedforwards = list(axes), list(feedforwards)
-    _check_names(axes, feedforwards, robot, point)
+    _check_names(axes, feedforwards, robot, point, plant)
     pose = robot.params.tool_home_in_base if tool_in_base is None else tool_in_base
     cfgs = [ControllerConfig(omega=omega, feedforward=ff) for ff in feedforwards]
     kw = {"delay": delay, "plant": plant}
@@ -109,7 +111,11 @@ def bode(
         "settings": {
             "omega_rad_s": float(omega),
             "sample_time_s": responses[0].settings["sample_time_s"],
-            "plant_strut_model": responses[0].settings["plant_strut_model"],
+            **{  # the robot's own key, where its hooks write one (the ITD II's)
+                k: responses[0].settings[k]
+                for k in ("plant_strut_model",)
+                if k in responses[0].settings
+            },
             "tool_in_base": responses[0].settings["tool_in_base"],
             "method": "linearised sampled-data loop (itd_pin.analysis.frequency_response)",
         },
@@ -136,7 +142,7 @@ def workspace_map(
         band_points: frequencies across 8–12 Hz (default 21: every 0.2 Hz).
     """
     axes, feedforwards = list(axes), list(feedforwards)
-    _check_names(axes, feedforwards, robot, point)
+    _check_names(axes, feedforwards, robot, point, plant)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
         raise InvalidInputError("n", f"grid points per axis must be an integer >= 2, got {n!r}")
     p = getattr(robot, "params", None)
@@ -226,7 +232,7 @@ def delay_study(
     (at ``tool_in_base``, default the ITD II's home pose)."""
     axes, feedforwards = list(axes), list(feedforwards)
     delays = check_delays(delays)
-    _check_names(axes, feedforwards, robot, point)
+    _check_names(axes, feedforwards, robot, point, plant)
     pose = robot.params.tool_home_in_base if tool_in_base is None else tool_in_base
     band = np.linspace(*TREMOR_BAND_HZ, BAND_POINTS)
     cfgs = [ControllerConfig(omega=omega, feedforward=ff) for ff in feedforwards]

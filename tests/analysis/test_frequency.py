@@ -295,3 +295,16 @@ def test_delay_study_checks_its_delays():
             check_delays(bad)
     with pytest.raises(InvalidInputError, match="delays >= 0"):
         delay_study(None, delays=[0.0, -1.0], axes=["x"], feedforwards=["none"])
+
+
+def test_the_itd2s_hooks_name_its_drill_tip_and_its_strut_model(robot):
+    """The drill tip and the ``plant_strut_model`` settings key are the ITD II's own (its
+    hooks), not the analysis'."""
+    from itd_pin.analysis import hooks, output_points
+
+    plant = Plant(robot, PlantConfig(chain_options={"strut_model": "lumped"}))
+    assert hooks.point_names(plant) == ("tool", "drill_tip")
+    assert output_points(robot) == output_points(robot, plant) == ("tool", "drill_tip")
+    assert hooks.points(plant)["drill_tip"] == robot.indices.drill_tip_frame
+    assert hooks.settings(plant) == {"plant_strut_model": "lumped"}
+    assert hooks.settings(Plant(robot))["plant_strut_model"] == "distributed"

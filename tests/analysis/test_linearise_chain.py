@@ -67,7 +67,7 @@ def test_chain_linearisation_matches_finite_differences_of_the_plant(linearised)
     if plant.chain.root != "free":
         assert lin.base_pose.shape == (plant.chain.n_actuated, 0)
         assert lin.tool.shape == (6, plant.chain.n_actuated)
-    assert lin.drill_tip is None  # a chain has its tool frame only
+    assert list(lin.points) == ["tool"]  # a chain has its tool frame only
 
 
 def test_chain_controller_linearisation_is_kinematically_consistent(gough_stewart):
@@ -126,8 +126,11 @@ def test_a_feedforward_instance_is_linearised_as_given(gough_stewart):
     np.testing.assert_allclose(mine.tool, named.tool, rtol=1e-12, atol=0)
     assert mine.settings["feedforward"] == "same_as_pinocchio"
     assert _rel(none.tool, named.tool) > 0.1  # the feed-forward shows in the response
-    assert named.drill_tip is None
-    with pytest.raises(InvalidInputError, match="no drill tip") as err:
+    assert list(named.points) == ["tool"]
+    from itd_pin.analysis import output_points
+
+    assert output_points(gough_stewart) == ("tool",)
+    with pytest.raises(InvalidInputError, match="no point 'drill_tip'") as err:
         named.matrix("drill_tip")
     assert err.value.argument == "point"
 
@@ -178,3 +181,53 @@ def test_the_old_slider_names_warn_and_give_the_new(linearised):
     with pytest.warns(DeprecationWarning, match="configuration_for_actuators"):
         old = configuration_for_sliders(plant, q, lin.actuator_q)
     np.testing.assert_array_equal(old, configuration_for_actuators(plant, q, lin.actuator_q))
+
+
+def test_the_output_points_and_settings_are_the_robots_own(gough_stewart, monkeypatch):
+    """The points are what the robot's hooks name, in their order, each its own block of
+    the loop's outputs (a name for the tool's frame again gives the tool's transfer, the
+    platform's origin another); the hooks' settings entries join the settings, the
+    plant's chain options are written generically, and the old ``drill_tip`` reads warn.
+    A point's transfer is its own block: the platform's origin as a second point equals
+    it as the only one."""
+    import itd_pin.analysis.hooks as hooks
+    from itd_pin.analysis import output_points
+
+    home = gough_stewart.workspace.home
+    plain = frequency_response(gough_stewart, home, None, [2.0, 9.0])
+    tool = gough_stewart.tool_frame
+    parent = gough_stewart.model.frames[tool].parentJoint
+    other = next(
+        k for k, fr in enumerate(gough_stewart.model.frames)
+        if fr.parentJoint != parent and fr.parentJoint > 0
+    )  # fmt: skip
+    named = hooks.LinearisationHooks(
+        hooks.CHAIN_HOOKS.configuration,
+        hooks.CHAIN_HOOKS.holding_force,
+        lambda plant: {"tool": tool, "again": tool, "elsewhere": other},
+        lambda plant: {"robot_entry": 1},
+    )
+    monkeypatch.setattr(hooks, "CHAIN_HOOKS", named)
+    fr = frequency_response(gough_stewart, home, None, [2.0, 9.0])
+    assert list(fr.points) == ["tool", "again", "elsewhere"] == list(output_points(gough_stewart))
+    np.testing.assert_allclose(fr.tool, plain.tool, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(fr.matrix("again"), fr.tool, rtol=1e-12, atol=1e-15)
+    assert _rel(fr.matrix("elsewhere"), fr.tool) > 1e-3
+    alone = hooks.LinearisationHooks(
+        named.configuration, named.holding_force, lambda plant: {"tool": other}
+    )
+    monkeypatch.setattr(hooks, "CHAIN_HOOKS", alone)  # that frame as the only point
+    there = frequency_response(gough_stewart, home, None, [2.0, 9.0]).tool
+    np.testing.assert_allclose(fr.matrix("elsewhere"), there, rtol=1e-12, atol=1e-15)
+    assert fr.settings["robot_entry"] == 1 and fr.settings["plant_chain_options"] == {}
+    assert "plant_strut_model" not in plain.settings
+    with pytest.warns(DeprecationWarning, match="points"):
+        assert fr.drill_tip is None
+    with pytest.warns(DeprecationWarning, match="point_names"):
+        assert hooks.POINTS == ("tool", "drill_tip")
+    no_tool = hooks.LinearisationHooks(
+        named.configuration, named.holding_force, lambda plant: {"again": tool}
+    )
+    monkeypatch.setattr(hooks, "CHAIN_HOOKS", no_tool)
+    with pytest.raises(InvalidInputError, match="'tool' then the robot's own names"):
+        frequency_response(gough_stewart, home, None, [2.0])

@@ -1,7 +1,8 @@
 """The ITD II's hooks into the linearisation (:mod:`itd_pin.analysis.hooks`): its assembly
 from the closed form (``Robot.configuration``), its holding force from the Pinocchio model
 of the plant's struts (``Robot.actuator_forces``), and its two output points, the tool
-frame's origin and the drill tip. The robot hands them over:
+frame's origin and the drill tip (``"drill_tip"``), and its settings entry
+(``plant_strut_model``). The robot hands them over:
 :meth:`Robot.linearisation_hooks <itd_pin.robots.itd2.robot.Robot.linearisation_hooks>`."""
 
 from __future__ import annotations
@@ -37,7 +38,12 @@ def points(plant: Plant) -> dict:
     return {"tool": idx.tool_frame, "drill_tip": idx.drill_tip_frame}
 
 
-HOOKS = LinearisationHooks(configuration, holding_force, points)
+def settings(plant: Plant) -> dict:
+    """``{"plant_strut_model": ...}``: the plant's strut model (the bode document's key)."""
+    return {"plant_strut_model": plant.chain.strut_model}
+
+
+HOOKS = LinearisationHooks(configuration, holding_force, points, settings)
 """The ITD II's :class:`~itd_pin.analysis.hooks.LinearisationHooks`."""
 
-__all__ = ["HOOKS", "configuration", "holding_force", "points"]
+__all__ = ["HOOKS", "configuration", "holding_force", "points", "settings"]
