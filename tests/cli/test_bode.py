@@ -44,13 +44,16 @@ def test_bode_refuses_a_fixed_root_in_the_librarys_words(capsys):
 
 
 def test_bode_point_is_checked_by_the_library_before_the_work(capsys):
-    """``--point`` has no list of its own: the study refuses a point not in
-    ``analysis.POINTS`` (argument ``point``, in the CLI's words ``--point``) before it
-    linearises anything; every name in ``POINTS`` parses."""
-    from itd_pin.analysis import POINTS
+    """``--point`` has no list of its own: the study refuses a point not among the
+    robot's output points (``analysis.output_points``; argument ``point``, in the CLI's
+    words ``--point``) before it linearises anything; every such name parses."""
+    from itd_pin.analysis import output_points
     from itd_pin.cli import parse_args
+    from itd_pin.robots.itd2.robot import Robot
 
-    assert all(parse_args(["bode", "--point", p]).point == p for p in POINTS)
+    points = output_points(Robot.itd2())  # the default robot's
+
+    assert all(parse_args(["bode", "--point", p]).point == p for p in points)
     assert main(["bode", "--point", "elbow", "--n", "100000"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("itd-pin: error: --point: expected one of") and str(POINTS) in err
+    assert err.startswith("itd-pin: error: --point: expected one of") and str(points) in err
