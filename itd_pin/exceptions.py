@@ -189,6 +189,13 @@ class InertialError(UrdfLoopError):
         super().__init__(f"{source}: link {link!r}: {reason}")
 
 
+def _limit_words(unit: str) -> str:
+    """How a message names an actuator's position range: ``"its stroke is"`` for a
+    prismatic joint (``unit`` ``"m"``), ``"its position limits are"`` otherwise (a revolute
+    joint's, in rad)."""
+    return "its stroke is" if unit == "m" else "its position limits are"
+
+
 class StrokeLimitError(ItdError, ValueError):
     """An actuator would have to move past the end of its stroke (its position limits).
 
@@ -228,8 +235,14 @@ class StrokeLimitError(ItdError, ValueError):
         where = "" if sample is None else f" (batch sample {sample})"
         super().__init__(
             f"outside the workspace{where}: {part} at q = {position:.6g} {unit}, "
-            f"its stroke is [{stroke[0]:.6g}, {stroke[1]:.6g}] {unit}; {hint}"
+            f"{_limit_words(unit)} [{stroke[0]:.6g}, {stroke[1]:.6g}] {unit}; {hint}"
         )
+
+    @property
+    def limit_words(self) -> str:
+        """How the message names the range, in the joint's terms: ``"its stroke is"``
+        (prismatic, :attr:`unit` ``"m"``) or ``"its position limits are"`` (revolute)."""
+        return _limit_words(self.unit)
 
     @property
     def slider(self) -> int:

@@ -51,7 +51,7 @@ def test_outside_workspace_uses_the_errors_own_reason(hand_held):
     assert "at t = 0.5 s (pose unreachable: link 3 is short)" in str(out)
     limit = StrokeLimitError(1, 4.0, (-np.pi, np.pi), 2, actuator="motor_1", unit="rad")
     out = outside_workspace(limit, times, hand_held)
-    assert "at t = 1 s (actuator motor_1 would need q = 4 rad, its stroke is" in str(out)
+    assert "at t = 1 s (actuator motor_1 would need q = 4 rad, its position limits are" in str(out)
 
 
 def test_stroke_limit_error_names_the_actuator_and_keeps_slider_deprecated():

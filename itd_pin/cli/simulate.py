@@ -436,7 +436,7 @@ def _print_simulation(args: argparse.Namespace, result, chain: bool) -> None:
     transfer = metrics["transfer"]
     lim = metrics["limits"]
     printed = [transfer, metrics["rms_m"], metrics["max_m"], metrics["rms_rad"]]
-    printed += [metrics.get("circle"), lim["max_force_N"], lim["max_speed_m_s"]]
+    printed += [metrics.get("circle"), lim["max_force"], lim["max_speed"]]
     check_finite(printed, "the run's result")
     head = f"feed-forward {result.settings['feedforward']}, Ω = {args.omega:g} 1/s"
     if chain:
@@ -489,18 +489,19 @@ def _limits_line(lim: dict, saturated: float, units: dict | None = None) -> str:
 
     units = units or {"force": "N", "speed": "m/s", "position": "m"}
     f_unit, v_unit = units["force"], units["speed"]
-    margin = lim["stroke_margin_m"]
+    margin = lim["position_margin"]
+    prismatic = units["position"] == "m"  # a stroke; a revolute joint's position limits
     if margin is None:
-        stroke = "no stroke limit"
+        stroke = "no stroke limit" if prismatic else "no position limit"
     elif units["position"] == "rad":
-        stroke = f"stroke margin {np.degrees(margin):.3g} deg"
+        stroke = f"position margin {np.degrees(margin):.3g} deg"
     else:
         stroke = f"stroke margin {margin * 1e3:.3g} mm"
     text = (
-        f"actuators: peak force {lim['max_force_N']:.3g} {f_unit} "
-        f"(limit {format_limit(lim['force_limit_N'], f_unit)}), "
-        f"peak speed {lim['max_speed_m_s']:.3g} {v_unit} "
-        f"(limit {format_limit(lim['speed_limit_m_s'], v_unit)}), " + stroke
+        f"actuators: peak force {lim['max_force']:.3g} {f_unit} "
+        f"(limit {format_limit(lim['force_limit'], f_unit)}), "
+        f"peak speed {lim['max_speed']:.3g} {v_unit} "
+        f"(limit {format_limit(lim['speed_limit'], v_unit)}), " + stroke
     )
     if saturated:
         text += f"; force saturated in {saturated:.1%} of the samples"

@@ -107,8 +107,8 @@ def outside_workspace(exc: ItdError, times: np.ndarray, hand_held: bool) -> Inva
         lo, hi = exc.stroke
         scale, unit = (1e3, "mm") if exc.unit == "m" else (1.0, exc.unit)
         why = (
-            f"{exc.part} would need q = {exc.position * scale:.4g} {unit}, its stroke is "
-            f"[{lo * scale:.4g}, {hi * scale:.4g}] {unit}"
+            f"{exc.part} would need q = {exc.position * scale:.4g} {unit}, "
+            f"{exc.limit_words} [{lo * scale:.4g}, {hi * scale:.4g}] {unit}"
         )
     elif isinstance(exc, AssemblyError):
         why = f"inverse kinematics stopped at a residual of {exc.residual:.3g}"

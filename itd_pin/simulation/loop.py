@@ -435,7 +435,7 @@ def _warn_limits(result: SimulationResult, chain: ClosedChain) -> None:
         return
     units = actuator_units(chain)
     f_unit, v_unit = units["force"], units["speed"]
-    force_limit = format_limit(lim["force_limit_N"], f_unit)
+    force_limit = format_limit(lim["force_limit"], f_unit)
     names = np.asarray(chain.actuated)
 
     def which(peaks: np.ndarray, limit: np.ndarray, slack: float = 1.0) -> str:
@@ -444,12 +444,12 @@ def _warn_limits(result: SimulationResult, chain: ClosedChain) -> None:
     parts = []
     if "force" in lim["violated"]:
         over = which(np.abs(result.force).max(axis=0), chain.limits.force, 1 + 1e-12)
-        parts.append(f"peak force {lim['max_force_N']:.3g} {f_unit} > limit {force_limit} ({over})")
+        parts.append(f"peak force {lim['max_force']:.3g} {f_unit} > limit {force_limit} ({over})")
     if "speed" in lim["violated"]:
         over = which(np.abs(result.actuator_qd).max(axis=0), chain.limits.velocity)
         parts.append(
-            f"peak actuator speed {lim['max_speed_m_s']:.3g} {v_unit} > limit "
-            f"{format_limit(lim['speed_limit_m_s'], v_unit)} ({over})"
+            f"peak actuator speed {lim['max_speed']:.3g} {v_unit} > limit "
+            f"{format_limit(lim['speed_limit'], v_unit)} ({over})"
         )
     if saturated:
         parts.append(f"force saturated at ±{force_limit} in {saturated:.1%} of the samples")

@@ -259,8 +259,8 @@ class Plant(PythonSteps, PlantReadout):
         h = self.config.step
         forces = np.asarray(forces, dtype=float)
         run = Stepper(
-            self, 1, n, n * h, 1, _stroke_hint, base_motion=base_motion, grid=grid, start=t,
-            stroke=False,
+            self, 1, n, n * h, 1, _limit_hint(self.chain), base_motion=base_motion, grid=grid,
+            start=t, stroke=False,
         )  # fmt: skip
         failure = run.drive(lambda k, q, v: forces, q, v)
         if failure is not None:
@@ -474,7 +474,14 @@ class Plant(PythonSteps, PlantReadout):
             except TrajectoryError:
                 grid = None
         run = Stepper(
-            self, n_steps, 1, h, check_block(self), _stroke_hint, base_motion=base_motion, grid=grid
+            self,
+            n_steps,
+            1,
+            h,
+            check_block(self),
+            _limit_hint(self.chain),
+            base_motion=base_motion,
+            grid=grid,
         )
         shape = (n_a,)
         fast = self._core is not None  # the compiled plant reports a non-finite force below
@@ -575,9 +582,15 @@ _STEP_ERRORS = (
 """The errors of a failed step (:meth:`Plant.step`): a run stops on them."""
 
 
-def _stroke_hint(t: float) -> str:
-    """:meth:`Plant.simulate`'s hint on a stroke end at ``t`` [s]."""
-    return f"the plant reached a stroke end at t = {t:.6f} s (check the forces)"
+def _limit_hint(chain: ClosedChain) -> Callable[[float], str]:
+    """:meth:`Plant.simulate`'s hint on an actuator at the end of its range at ``t`` [s], in
+    the chain's terms: a stroke end (prismatic actuators) or a position limit."""
+    words = "a stroke end" if set(actuator_kinds(chain)) == {"prismatic"} else "a position limit"
+
+    def hint(t: float) -> str:
+        return f"the plant reached {words} at t = {t:.6f} s (check the forces)"
+
+    return hint
 
 
 def _constant_forces(forces, n: int):

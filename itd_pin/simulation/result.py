@@ -192,15 +192,20 @@ class SimulationResult:
         """The actuators against their limits over every sample of the run.
 
         Returns:
-            ``max_force_N`` (peak ``|force|`` applied, every actuator), ``force_limit_N``,
-            ``max_speed_m_s`` (peak ``|actuator speed|``), ``speed_limit_m_s``,
-            ``stroke_margin_m`` (smallest distance of an actuator to an end of its stroke;
-            negative: outside; ``None`` without stroke limits) and ``violated`` (the limits
-            exceeded: a sorted list of ``"force"``, ``"speed"``, ``"stroke"``; empty when
-            none). A limit is one number when every actuator has the same, else a list
-            (``None``: no limit); revolute actuators in [N m], [rad/s], [rad]. Limits are
-            the plant chain's (``settings["actuator_limits"]``: the ITD II's
-            ``RobotParams``, a URDF's ``<limit effort velocity lower upper>``).
+            ``max_force`` (peak ``|force|`` applied, every actuator), ``force_limit``,
+            ``max_speed`` (peak ``|actuator speed|``), ``speed_limit``,
+            ``position_margin`` (smallest distance of an actuator to an end of its position
+            range; negative: outside; ``None`` without position limits) and ``violated``
+            (the limits exceeded: a sorted list of ``"force"``, ``"speed"``, ``"stroke"``
+            (the position range); empty when none), in the actuators' own units: [N],
+            [m/s], [m] prismatic, [N m], [rad/s], [rad] revolute. The same values under the
+            names this dict had first (``max_force_N``, ``force_limit_N``,
+            ``max_speed_m_s``, ``speed_limit_m_s``, ``stroke_margin_m``; their units are the
+            prismatic ones' names only) are kept beside them for the files and scripts that
+            read them. A limit is one number when every actuator has the same, else a list
+            (``None``: no limit). Limits are the plant chain's
+            (``settings["actuator_limits"]``: the ITD II's ``RobotParams``, a URDF's
+            ``<limit effort velocity lower upper>``).
         """
         lim = self.settings.get("actuator_limits")
         if not lim:
@@ -218,13 +223,17 @@ class SimulationResult:
             violated.append("speed")
         if margin < 0:
             violated.append("stroke")
+        out = {
+            "max_force": max_force,
+            "force_limit": _limit_value(lim["force_N"]),
+            "max_speed": max_speed,
+            "speed_limit": _limit_value(lim["speed_m_s"]),
+            "position_margin": margin if np.isfinite(margin) else None,
+        }
         return {
-            "max_force_N": max_force,
-            "force_limit_N": _limit_value(lim["force_N"]),
-            "max_speed_m_s": max_speed,
-            "speed_limit_m_s": _limit_value(lim["speed_m_s"]),
-            "stroke_margin_m": margin if np.isfinite(margin) else None,
+            **{old: out[new] for old, new in LIMIT_ALIASES.items()},
             "violated": sorted(violated),
+            **out,
         }
 
     def saturated_fraction(self) -> float:
@@ -368,6 +377,17 @@ def _recorded(values, missing: float):
     """Limits (n_a,) for the settings: one number when all agree, ``None`` for no limit."""
     out = [None if v == missing else float(v) for v in np.asarray(values, dtype=float)]
     return out[0] if all(v == out[0] for v in out) else out
+
+
+LIMIT_ALIASES = {
+    "max_force_N": "max_force",
+    "force_limit_N": "force_limit",
+    "max_speed_m_s": "max_speed",
+    "speed_limit_m_s": "speed_limit",
+    "stroke_margin_m": "position_margin",
+}
+"""The names :meth:`SimulationResult.limits` first gave its values (in the prismatic
+actuators' units) -> their unit-neutral names; both are in the dict it returns."""
 
 
 def limit_settings(limits: ActuatorLimits) -> dict:

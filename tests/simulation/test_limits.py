@@ -23,6 +23,11 @@ LIMIT_KEYS = {
     "speed_limit_m_s",
     "stroke_margin_m",
     "violated",
+    "max_force",
+    "force_limit",
+    "max_speed",
+    "speed_limit",
+    "position_margin",
 }
 
 
@@ -124,5 +129,21 @@ def test_a_revolute_actuator_past_its_limit_is_named_in_its_units():
     with pytest.raises(StrokeLimitError) as err:
         plant.check_stroke(q, 0.25, "a hint")
     msg = str(err.value)
-    assert "actuator motor_1 at q = 4 rad, its stroke is [-3.14159, 3.14159] rad" in msg
+    assert "actuator motor_1 at q = 4 rad, its position limits are [-3.14159, 3.14159] rad" in msg
+    assert "stroke" not in msg
     assert (err.value.actuator_index, err.value.actuator, err.value.unit) == (1, "motor_1", "rad")
+
+
+def test_a_revolute_chain_reports_position_limits_not_a_stroke():
+    """The Delta's motors driven at 5 N m reach their ±π/2 position limits: the plant's
+    error and hint speak of position limits in rad (a stroke is a prismatic joint's)."""
+    from itd_pin.exceptions import StrokeLimitError
+    from itd_pin.model.chain import ClosedChain
+    from itd_pin.simulation.plant import Plant
+
+    delta = ClosedChain.example("delta")
+    with pytest.raises(StrokeLimitError) as err:
+        Plant(delta).simulate(None, np.full(3, 5.0), 0.5, delta.q_reference, np.zeros(delta.nv))
+    msg = str(err.value)
+    assert "its position limits are [-1.5708, 1.5708] rad" in msg
+    assert "the plant reached a position limit at t = " in msg and "stroke" not in msg

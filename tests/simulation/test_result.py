@@ -11,7 +11,7 @@ from itd_pin import InvalidInputError, motion
 from itd_pin.control.controller import ControllerConfig
 from itd_pin.simulation.loop import simulate
 from itd_pin.simulation.plant import PlantConfig
-from itd_pin.simulation.result import SimulationResult
+from itd_pin.simulation.result import LIMIT_ALIASES, SimulationResult
 
 N_A = 3
 
@@ -66,6 +66,13 @@ def test_limits_count_each_actuator_against_its_own():
         "stroke_max_m": [0.01, None, 0.01],
     }
     lim = _result(np.zeros((n, 6)), force, qd, actuator_limits=limits).limits()
+    neutral = {
+        "max_force": 2.6,
+        "force_limit": [3.0, 2.5, 3.0],
+        "max_speed": 0.4,
+        "speed_limit": 0.5,
+        "position_margin": 0.01,
+    }
     assert lim == {
         "max_force_N": 2.6,
         "force_limit_N": [3.0, 2.5, 3.0],
@@ -73,7 +80,10 @@ def test_limits_count_each_actuator_against_its_own():
         "speed_limit_m_s": 0.5,
         "stroke_margin_m": 0.01,
         "violated": ["force"],
+        **neutral,
     }
+    # the old names first, in their order (the JSON a script or a notebook reads)
+    assert list(lim)[:6] == [*LIMIT_ALIASES, "violated"]
 
 
 def test_the_saturated_share_counts_the_clipped_samples():
