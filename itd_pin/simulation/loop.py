@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import sys
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,7 +64,7 @@ from itd_pin.simulation._checks import (
 )
 from itd_pin.simulation.engine import NoBar, Stepper, check_block, clip_forces
 from itd_pin.simulation.hand import SampledMotion
-from itd_pin.simulation.plant import IntegrationError, Plant, PlantConfig
+from itd_pin.simulation.plant import IntegrationError, Plant, PlantConfig, plant_chain
 from itd_pin.simulation.result import (
     SimulationResult,
     actuator_units,
@@ -394,7 +395,8 @@ def _settings(run: _Run) -> dict:
         "delay_s": run.base_delay,
         **sens.base.noise(),
         "base_sensing": sens.base.settings() if pl.hand_held else None,
-        "plant_strut_model": getattr(chain, "strut_model", "distributed"),  # the format's key
+        "plant_chain_options": _jsonable(pl.config.chain_options),
+        **_robot_settings(pl),  # the robot's own entries (the ITD II's plant_strut_model)
         "plant_friction": pl.config.friction is not None,
         "plant_params_differ": _plant_differs(run.robot, pl),
         "seed": run.seed,
@@ -418,11 +420,26 @@ def _settings(run: _Run) -> dict:
 
 
 def _plant_differs(robot, pl: Plant) -> bool:
-    """Whether the plant's mechanism is not the controller's model."""
-    if isinstance(robot, ClosedChain):
-        return pl.chain is not robot
-    params = pl.config.chain_option("params")
-    return params is not None and params != getattr(robot, "params", params)
+    """Whether the plant's mechanism is not the controller's model: the plant was built
+    from another robot (``Plant.robot``: its chain's owner, else the chain) than the one
+    ``robot``'s own chain belongs to (its chain at the default options). The robot decides
+    what its chain options make (the ITD II: a new robot for other ``params``, the same for
+    a strut model)."""
+    own = plant_chain(robot, PlantConfig())
+    return pl.robot is not (own if own.owner is None else own.owner)
+
+
+def _jsonable(options: Mapping) -> dict:
+    """``{name: value}`` of chain options, a value that is no JSON scalar by its type's name."""
+    scalar = (str, int, float, bool, type(None))
+    return {k: v if isinstance(v, scalar) else type(v).__name__ for k, v in options.items()}
+
+
+def _robot_settings(pl: Plant) -> dict:
+    """The plant's robot's own settings entries (its optional ``plant_settings(chain)``:
+    the ITD II's ``plant_strut_model``); none for a chain without an owner."""
+    hook = getattr(pl.robot, "plant_settings", None)
+    return dict(hook(pl.chain)) if callable(hook) else {}
 
 
 def _warn_limits(result: SimulationResult, chain: ClosedChain) -> None:

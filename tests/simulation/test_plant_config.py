@@ -120,3 +120,19 @@ def test_the_kind_of_an_actuator_is_the_chains_one_rule(monkeypatch):
     monkeypatch.setattr(ClosedChain, "joint_kind", lambda self, name: "prismatic")
     assert actuator_kinds(delta) == ("prismatic",) * 3
     assert friction(delta).viscous.tolist() == [FRICTION["prismatic"]["viscous"]] * 3
+
+
+def test_the_plants_settings_are_the_chains_options_and_its_robots_own():
+    """A chain's run records its plant's chain options and no strut model (the ITD II's
+    word, from its robot's ``plant_settings``); the plant differs from the model exactly
+    when it was built from another chain (a perturbed Delta), not for the same chain."""
+    from itd_pin.simulation.loop import simulate
+
+    delta = ClosedChain.example("delta")
+    tool = motion.StaticPose(delta.workspace.home)
+    same = simulate(delta, None, tool, plant=PlantConfig(step=1e-3), duration=0.005)
+    assert same.settings["plant_chain_options"] == {} and "plant_strut_model" not in same.settings
+    assert same.settings["plant_params_differ"] is False
+    true = Plant(delta.perturbed(mass_rel=0.1, seed=1), PlantConfig(step=1e-3))
+    other = simulate(delta, None, tool, plant=true, duration=0.005)
+    assert other.settings["plant_params_differ"] is True

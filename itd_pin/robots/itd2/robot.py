@@ -161,6 +161,12 @@ class Robot:
             "camera_offset": np.array([0.14, -0.17, 0.08]),  # [m], world
         }
 
+    def plant_settings(self, chain: ItdChain) -> dict:
+        """``{"plant_strut_model": ...}``: the strut model of the plant's chain, the entry
+        ``simulate()``'s settings have always carried for the ITD II (read by
+        :func:`~itd_pin.simulation.loop.simulate` for its plant's robot)."""
+        return {"plant_strut_model": chain.strut_model}
+
     def closed_chain(self, config: PlantConfig | None = None) -> ItdChain:
         """The plant's chain for a :class:`~itd_pin.simulation.plant.PlantConfig` (the
         protocol of :class:`~itd_pin.simulation.plant.Plant`): :meth:`chain` of the strut
