@@ -57,11 +57,15 @@ def test_simulate_plot(short_runs):
 
 
 def test_paper_layout_figure(short_runs, tmp_path, monkeypatch):
-    import itd_pin.experiments.report as report
+    import itd_pin.experiments.report_figures as report_figures
 
     figures = []
-    monkeypatch.setattr(report, "save_figure_atomic", lambda fig, path: figures.append(fig) or path)
-    report._paper_layout(short_runs[0], short_runs[1], "x", tmp_path / "fig4.png", 2.0, "Fig. 4")
+    monkeypatch.setattr(
+        report_figures, "save_figure_atomic", lambda fig, path: figures.append(fig) or path
+    )
+    report_figures.paper_layout(
+        short_runs[0], short_runs[1], "x", tmp_path / "fig4.png", 2.0, "Fig. 4"
+    )
     (fig,) = figures
     _check_figure(fig)
     labels = [

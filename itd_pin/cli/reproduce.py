@@ -41,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     from itd_pin.experiments.report import load_results, reproduce, results_table
 
     if args.fit_timing:
-        from itd_pin.experiments.timing_fit import fit_table, run_fit
+        from itd_pin.experiments.timing_fit_report import fit_table, run_fit
 
         def fit(out, quick, executor, json_path, report_path):
             return run_fit(out, executor=executor, json_path=json_path)

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from itd_pin.experiments import paper, timing_fit
+from itd_pin.experiments import paper, timing_fit, timing_fit_report
 
 
 def _db(x: float | None) -> str:
@@ -183,7 +183,7 @@ def _fit_section(fit: dict | None) -> list[str]:
         f" RMS {best['score_db']:.1f} dB, worst {best['worst_db']:.1f} dB. That is the"
         " `paper` profile.",
         "",
-        timing_fit.fit_table(fit),
+        timing_fit_report.fit_table(fit),
         *_loo_section(fit),
     ]
     screen = [r for r in fit["screen"] if r["score_db"] is not None]
@@ -288,7 +288,7 @@ def _loo_section(fit: dict) -> list[str]:
         f" Worst: {worst['label']} left out, the procedure picks {worst['describe']}, which"
         f" predicts it {worst['distance_db']:+.1f} dB off.",
         "",
-        timing_fit.leave_one_out_table(fit),
+        timing_fit_report.leave_one_out_table(fit),
     ]
     if loose:
         lines += [

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from itd_pin.cli import main
-from itd_pin.experiments import paper, timing_fit
+from itd_pin.experiments import paper, timing_fit, timing_fit_report
 from itd_pin.experiments.report import TABLE_END, TABLE_START, reproduction_doc, results_table
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -246,8 +246,11 @@ def test_committed_leave_one_out_is_the_fits():
     assert fit["leave_one_out"] == timing_fit.leave_one_out(fit)
     assert [r["left_out"] for r in fit["leave_one_out"]] == [k for k, _, _ in timing_fit.NUMBERS]
     md = (ROOT / "docs" / "reproduction" / "fit.md").read_text()
-    assert timing_fit.leave_one_out_table(fit) in md
-    assert timing_fit.leave_one_out_table(fit) in (ROOT / "docs" / "REPRODUCTION.md").read_text()
+    assert timing_fit_report.leave_one_out_table(fit) in md
+    assert (
+        timing_fit_report.leave_one_out_table(fit)
+        in (ROOT / "docs" / "REPRODUCTION.md").read_text()
+    )
 
 
 def test_timing_grid_and_screen():
