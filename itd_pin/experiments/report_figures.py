@@ -33,6 +33,9 @@ def paper_layout(
     factor: float,
     title: str,
 ) -> Path:
+    """Figs. 4-6 in the paper's layout [PNG at ``path``]: (a) the base motion along ``axis``
+    and the tool's under PD and PD+FF (PD+FF scaled ×``factor``) [mm or deg], (b) actuator
+    1's feed-forward force [N] by component; the written path."""
     plt = _figure()
     from itd_pin.motion import AXES
 
@@ -83,6 +86,9 @@ def sweep_plot(
     path: Path,
     limit: float | None = None,
 ) -> Path:
+    """Figs. 7 and 8: the tool error [m, plotted in mm] under PD and PD+FF against the swept
+    ``x`` (Ω [1/s] or the sensor delay [ms]), with the bound ``limit`` [m] if given; the
+    written path."""
     plt = _figure()
     fig, ax = plt.subplots(figsize=(6, 4))
     xs = np.asarray(x, dtype=float)
@@ -107,6 +113,8 @@ def sweep_plot(
 def circle_plot(
     pd_res: SimulationResult, ff_res: SimulationResult, path: Path, exaggerate: float = 5.0
 ) -> Path:
+    """Fig. 9: the tool's circle under PD and PD+FF, its radial error exaggerated
+    ``exaggerate`` times [PNG at ``path``]; the written path."""
     plt = _figure()
     spec = pd_res.settings["circle"]
     start = np.array(spec["start"])
@@ -145,6 +153,9 @@ def circle_plot(
 
 
 def pivot_plot(piv: dict, path: Path) -> Path:
+    """Fig. 6's pivot sweep [PNG at ``path``]: actuator 1's velocity-to-inertial force ratio
+    against the pivot height [mm], first order (with and without the struts' normal term)
+    and simulated; the written path."""
     plt = _figure()
     fig, ax = plt.subplots(figsize=(6, 4))
     wide = "model_wide_height_m" in piv
