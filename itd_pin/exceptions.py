@@ -22,7 +22,8 @@ class ItdError(Exception):
 
 
 class InvalidParameterError(ItdError, ValueError):
-    """A :class:`~itd_pin.robots.itd2.RobotParams` field is invalid.
+    """A robot's parameter set has an invalid field: a parametrised robot's own parameters
+    (the example robots' specs, :class:`~itd_pin.robots.itd2.RobotParams`, a user's).
 
     Attributes:
         field: Name of the offending field.
