@@ -57,6 +57,9 @@ class RobotEntry:
             empty: none.
         variant_kind: What a variant is, in the user's words (``"strut model"``), for
             messages and help.
+        variant_option: The plant chain option a variant is given as
+            (``PlantConfig(chain_options={variant_option: variant})``; the ITD II's
+            ``"strut_model"``): :meth:`chain_options`.
         urdf: ``urdf(variant) -> str``: the generated URDF text (``variant`` one of
             ``variants``, ``None`` when there are none); ``None``: not generated.
         home: ``home(system) -> (4, 4)``: the tool's home pose in the root; ``None``:
@@ -68,6 +71,7 @@ class RobotEntry:
     build: Callable[[], object]
     variants: tuple[str, ...]
     variant_kind: str
+    variant_option: str
     urdf: Callable[[str | None], str] | None
     home: Callable[[object], np.ndarray] | None
     _hand_held: bool | Callable[[], bool] = field(repr=False, compare=False)
@@ -83,6 +87,7 @@ class RobotEntry:
         home: Callable[[object], np.ndarray] | None = None,
         *,
         variant_kind: str = "variant",
+        variant_option: str = "variant",
         strut_models: Sequence[str] | None = None,
     ) -> None:
         if strut_models is not None:
@@ -107,6 +112,7 @@ class RobotEntry:
             ("build", build),
             ("variants", tuple(variants)),
             ("variant_kind", variant_kind),
+            ("variant_option", variant_option),
             ("urdf", urdf),
             ("home", home),
             ("_hand_held", hand_held),
@@ -185,6 +191,16 @@ class RobotEntry:
                 message = f"{self.name} offers the {kind}s {', '.join(self.variants)}, got {name!r}"
             raise InvalidInputError("variant", message)
         return name
+
+    def chain_options(self, variant: str | None = None) -> dict[str, str]:
+        """The plant's chain options for ``variant`` (checked by :meth:`variant`; ``None``:
+        the first): ``{variant_option: variant}``, ``{}`` for a robot without variants.
+
+        Raises:
+            InvalidInputError: A variant the robot does not offer (argument ``variant``).
+        """
+        name = self.variant(variant)
+        return {} if name is None else {self.variant_option: name}
 
     def strut_model(self, strut_model: str | None = None) -> str | None:
         """Deprecated: :meth:`variant`."""

@@ -253,3 +253,20 @@ def test_every_family_keeps_its_members_in_the_one_registry_type():
         with pytest.raises(InvalidInputError, match=r"is registered already \(replace=True"):
             register_again()
         assert table.items() == before
+
+
+def test_an_entry_maps_its_variant_to_its_plant_chain_options():
+    """``RobotEntry.chain_options(variant)``: the variant checked (default the first) under
+    the entry's own ``variant_option`` (the ITD II's ``strut_model``), nothing for a robot
+    without variants: what the CLI passes as ``PlantConfig(chain_options=...)``."""
+    from itd_pin.registry import RobotEntry, robot_entry
+
+    legs = RobotEntry("legs", "", object, False, variants=("long", "short"), variant_option="legs")
+    assert legs.chain_options() == {"legs": "long"} and legs.chain_options("short") == {
+        "legs": "short"
+    }
+    with pytest.raises(InvalidInputError, match="offers the variants long, short") as err:
+        legs.chain_options("tall")
+    assert err.value.argument == "variant"
+    assert RobotEntry("bare", "", object, False).chain_options() == {}
+    assert robot_entry("itd2").chain_options("lumped") == {"strut_model": "lumped"}

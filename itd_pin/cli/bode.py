@@ -92,8 +92,8 @@ def run(args: argparse.Namespace) -> int:
     robot = entry.system()
     if args.ff is None:  # the PD alone and the robot's own feed-forward
         ffs = ["none", entry.default_feedforward(robot)]
-    variant = entry.variant(args.plant_struts)  # the robot's own options, its entry's check
-    plant = PlantConfig(chain_options={} if variant is None else {"strut_model": variant})
+    # the robot's own options for its variant (its entry's check; default its first)
+    plant = PlantConfig(chain_options=entry.chain_options(args.plant_struts))
     common = {
         "axes": axes,
         "feedforwards": ffs,

@@ -329,6 +329,7 @@ def _simulate_robot(args: argparse.Namespace):
     args._chain = entry.chain(system)
     _check_memory(args, args._chain)
     args.plant_struts = entry.variant(args.plant_struts)  # the entry's check and default
+    args._chain_options = entry.chain_options(args.plant_struts)
     if not entry.hand_held:
         for dest, (flag, default) in _HAND_HELD_ONLY.items():
             if getattr(args, dest, None) not in (None, default):
@@ -407,7 +408,7 @@ def run(args: argparse.Namespace) -> int:
         delay_compensation=args.delay_compensation,
     )
     sensors = Sensors(base_sensing(args)) if hand_held else None
-    options = {} if args.plant_struts is None else {"strut_model": args.plant_struts}
+    options = args._chain_options  # the entry's options for --plant-struts
     plant = PlantConfig(chain_options=options, step=args.plant_step, method=args.integrator)
     result = simulate(
         robot, base, tool, controller, sensors, plant, args.duration,

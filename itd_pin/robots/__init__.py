@@ -39,6 +39,7 @@ ITD2 = RobotEntry(
     hand_held=True,
     variants=("distributed", "lumped"),
     variant_kind="strut model",
+    variant_option="strut_model",
     urdf=_itd2_urdf,
     home=_itd2_home,
 )
