@@ -1,0 +1,82 @@
+"""The sampled-data loop's pieces (:mod:`itd_pin.analysis.sampled`) on a plant whose
+sampled loop is known in closed form: one free mass ``m`` under a zero-order-held force,
+closed by the PD ``F = −m (Ω² x + 2Ω ẋ)`` at sample time ``T``.
+
+By hand: ``Φ = [[1, T], [0, 1]]``, ``Γ = [T²/2m, T/m]``, so the closed loop's poles are
+the roots of ``z² − (2 − 2u − u²/2) z + (1 − 2u + u²/2)`` with ``u = ΩT``, and Jury's
+conditions give stability exactly for ``0 < u < 1``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from itd_pin.analysis import sampled
+from itd_pin.analysis.linearise import PlantLinearisation
+
+MASS = 0.37  # [kg]
+
+
+def _free_mass(n_base: int = 1) -> PlantLinearisation:
+    """One actuator, a free mass: ``q̈ = F / m − b̈`` (the base's acceleration enters)."""
+    zero = np.zeros((1, 1))
+    return PlantLinearisation(
+        stiffness=zero,
+        damping=zero,
+        force_gain=np.array([[1.0 / MASS]]),
+        base_pose=np.zeros((1, n_base)),
+        base_twist=np.zeros((1, n_base)),
+        base_acceleration=-np.ones((1, n_base)),
+        points={"tool": np.zeros((6, 1 + n_base))},
+        q=np.zeros(1),
+        actuator_q=np.zeros(1),
+        holding_force=np.zeros(1),
+        tool_in_base=np.eye(4),
+    )
+
+
+def test_the_closed_loops_poles_are_the_hand_discretised_ones():
+    """``closed_loop``'s poles are the roots of the characteristic polynomial written out
+    above, to 1e-12, over servo frequencies on both sides of the stability edge."""
+    lin, t = _free_mass(), 1e-3
+    for omega in (30.0, 300.0, 700.0, 999.0, 1500.0):
+        u = omega * t
+        by_hand = np.roots([1.0, -(2.0 - 2.0 * u - u * u / 2.0), 1.0 - 2.0 * u + u * u / 2.0])
+        _, poles = sampled.closed_loop(lin, np.array([[MASS]]), omega, t)
+        assert np.abs(np.sort_complex(poles) - np.sort_complex(by_hand)).max() <= 1e-12
+
+
+def test_the_stable_range_ends_where_jury_says():
+    """The widest stable interval of Ω starts at the scan's first point (every small Ω is
+    stable) and ends at ``1/T`` (Jury: ``1 − a₁ + a₀ = 4 − 4ΩT > 0``), to the bisection's
+    resolution (50 halvings of one log-grid step: below 1e-12 relative)."""
+    for t in (1e-3, 2.5e-4):
+        lo, hi = sampled.stable_omega_range(_free_mass(), np.array([[MASS]]), t)
+        assert lo == 0.1
+        assert abs(hi * t - 1.0) <= 1e-12
+
+
+def test_the_pd_gain_is_critically_damped_at_omega():
+    """``pd_gain`` on the continuous mass: a double pole at ``−Ω``."""
+    a, b = sampled.continuous(_free_mass())
+    omega = 42.0
+    poles = np.linalg.eigvals(a - b @ sampled.pd_gain(np.array([[MASS]]), omega))
+    assert np.abs(poles + omega).max() <= 1e-6 * omega  # a double root: sqrt(eps) spread
+
+
+def test_the_taylor_prediction_errs_by_its_remainder_only():
+    """``extrapolation``'s first row on a unit phasor (pose 1, twist jω, acceleration −ω²)
+    predicts ``e^{jωL}`` within the Taylor remainder ``(ωL)⁴/24`` plus the jerk's
+    backward-difference error ``ω⁴ L³ T / 12``; no lead predicts nothing."""
+    t = 1e-3
+    omega = np.geomspace(1.0, 300.0, 25)
+    signal = np.stack([np.ones_like(omega), 1j * omega, -(omega**2)], axis=1)
+    assert np.array_equal(
+        sampled.extrapolation(0.0, t, omega), np.broadcast_to(np.eye(3), (25, 3, 3))
+    )
+    for lead in (0.5e-3, 2e-3, 5e-3):
+        pose = np.einsum("fb,fb->f", sampled.extrapolation(lead, t, omega)[:, 0], signal)
+        bound = (omega * lead) ** 4 / 24.0 + omega**4 * lead**3 * t / 12.0
+        assert np.all(np.abs(pose - np.exp(1j * omega * lead)) <= bound * (1 + 1e-9) + 1e-15)
+        # and the third-order term matters: a second-order prediction errs by more
+        second = 1 + 1j * omega * lead - (omega * lead) ** 2 / 2
+        assert np.abs(second - np.exp(1j * omega * lead))[-1] > bound[-1]
