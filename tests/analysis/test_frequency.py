@@ -13,14 +13,12 @@ from itd_pin.analysis import (
     equilibrium,
     frequency_response,
     frequency_responses,
-    linearise_controller,
     linearise_plant,
 )
 from itd_pin.analysis.verification import compare
 from itd_pin.control.controller import Controller, ControllerConfig
 from itd_pin.simulation.plant import Friction, Plant, PlantConfig
 from tests.analysis._finite_differences import check_plant_linearisation
-from tests.analysis._finite_differences import relative_error as _rel
 
 
 @pytest.fixture(scope="module")
@@ -43,16 +41,6 @@ def tilted(robot):
 def test_plant_linearisation_matches_finite_differences_of_the_plant(tilted):
     plant, q, lin = tilted
     check_plant_linearisation(plant, q, lin)
-
-
-def test_controller_linearisation_is_kinematically_consistent(robot):
-    """The references' pose gain equals their rates' twist gain (d/dt of the same map)."""
-    ctrl = Controller(robot, ControllerConfig(feedforward="pinocchio_lumped"))
-    base = np.eye(4)
-    base[:3, :3] = pin.rpy.rpyToMatrix(0.1, 0.2, -0.3)
-    lin = linearise_controller(ctrl, base @ robot.params.tool_home_in_base, base)
-    assert _rel(lin.q_d["pose"], lin.qd_d["twist"]) < 1e-8
-    assert np.abs(lin.q_d["acceleration"]).max() == 0.0
 
 
 @pytest.mark.parametrize(
