@@ -35,7 +35,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--point", default="tool",  # the library checks it (analysis.output_points)
                    help="where the tool deviation is taken: tool (default) or another of the "
                    "robot's output points (itd_pin.analysis.output_points)")  # fmt: skip
-    p.add_argument("--plant-struts", default=None, help=variants_help)
+    p.add_argument("--plant-struts", "--variant", dest="plant_struts", default=None,
+                   help=lambda: variants_help() + " (--variant: the same)")  # fmt: skip
     output_option(p, "--plot", "plot", "write the Bode magnitude figure", metavar="PNG")
     output_option(p, "--json", "json", "write the curves as JSON", allow_stdout=True)
     output_option(p, "--map-plot", "plot", "workspace map: worst tremor-band transfer",

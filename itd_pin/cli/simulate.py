@@ -171,8 +171,13 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--plant-struts",
+        "--variant",
+        dest="plant_struts",
         default=None,
-        help=lambda: variants_help() + "; the reproduction uses lumped: the controller's own model",
+        help=lambda: (
+            variants_help() + "; the reproduction uses lumped: the controller's own "
+            "model (--variant: the same)"
+        ),
     )
     p.add_argument(
         "--plant-step",

@@ -24,8 +24,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--strut-model",
+        "--variant",
+        dest="strut_model",
         default=None,
-        help=lambda: variants_help("the URDF"),
+        help=lambda: variants_help("the URDF") + " (--variant: the same)",
     )
     output_option(p, "--out", "text", "write to PATH (atomically) instead of stdout")
 

@@ -132,3 +132,20 @@ def test_the_header_says_the_sensing_in_its_own_settings():
             return {"kind": "mine"}
 
     assert words(Mine(2e-3)) == "base sensing mine, delay 2 ms"
+
+
+@pytest.mark.parametrize(
+    "command, old, dest",
+    [
+        ("simulate", "--plant-struts", "plant_struts"),
+        ("bode", "--plant-struts", "plant_struts"),
+        ("urdf", "--strut-model", "strut_model"),
+    ],
+)
+def test_variant_is_the_generic_flag_of_a_robots_variant(command, old, dest):
+    """``--variant`` sets what the ITD II's older flag sets (``--plant-struts``,
+    ``urdf --strut-model``: kept, the same option)."""
+    from itd_pin.cli import parse_args
+
+    assert getattr(parse_args([command, "--variant", "lumped"]), dest) == "lumped"
+    assert getattr(parse_args([command, old, "lumped"]), dest) == "lumped"
