@@ -388,9 +388,6 @@ def run(args: argparse.Namespace) -> int:
 
     args._argument_flags = _argument_flags(args)
     robot, hand_held, home = _simulate_robot(args)
-    from itd_pin.model.chain import ClosedChain
-
-    chain = isinstance(robot, ClosedChain)  # a robot of its own (the ITD II) prints less
     if args.stimulus is None:
         args.stimulus = "sine" if hand_held else "none"
     _mode_options(args)
@@ -419,7 +416,7 @@ def run(args: argparse.Namespace) -> int:
         robot, base, tool, controller, sensors, plant, args.duration,
         seed=args.seed, saturate=args.saturate,
     )  # fmt: skip
-    _print_simulation(args, result, chain)
+    _print_simulation(args, result)
     if args.json:
         wrote(write_json_atomic(args.json, {**result.metrics(), "settings": result.settings}))
     if args.plot:
@@ -433,10 +430,13 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_simulation(args: argparse.Namespace, result, chain: bool) -> None:
+def _print_simulation(args: argparse.Namespace, result) -> None:
     """The run's summary: settings, transfer factor, tool error, actuators vs limits (and,
-    for a ``chain``, the robot's name, its controlled axes and its closures)."""
+    for a chain the result describes itself, ``settings["task_axes"]``: a chain of no robot
+    object of its own, the robot's name, its controlled axes and its closures)."""
     import numpy as np
+
+    chain = "task_axes" in result.settings  # the ITD II (its robot's own chain) prints less
 
     metrics = result.metrics()
     transfer = metrics["transfer"]
