@@ -20,15 +20,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the benchmark and print its table: a robot of its own (the ITD II) gets its
-    feed-forward x plant study, a chain the Pinocchio rungs (``chain_fidelity``)."""
+    """Run the benchmark and print its table: a robot with a study of its own
+    (``fidelity.register_robot_study``: the ITD II's feed-forward x plant study) runs it,
+    any other chain the Pinocchio rungs (``chain_fidelity``)."""
     from itd_pin.experiments import fidelity
-    from itd_pin.model.chain import ClosedChain
 
     entry = robot_entry(args)
     system = entry.system()  # refused before the run, in the CLI's words
-    if not isinstance(system, ClosedChain):
-        print(fidelity.table(run_study(fidelity.run, args)))
+    own = fidelity.robot_study(args.robot)
+    if own is not None:
+        study, table = own
+        print(table(run_study(study, args)))
         return 0
     from pathlib import Path
 

@@ -496,3 +496,29 @@ def run(
     if report_path:
         write_text_atomic(report_path, report(out, res))
     return write_results(res, out, table, heatmap, json_path, log)
+
+
+_ROBOT_STUDIES: dict[str, tuple[Callable[..., dict], Callable[[dict], str]]] = {}
+
+
+def register_robot_study(
+    robot: str, study: Callable[..., dict], table: Callable[[dict], str]
+) -> None:
+    """A robot's own fidelity study for ``itd-pin fidelity --robot NAME`` (in place of the
+    generic chain's Pinocchio rungs, :mod:`~itd_pin.experiments.chain_fidelity`).
+
+    Args:
+        robot: the robot registry's name.
+        study: ``study(out_dir, quick, executor, json_path, report_path) -> results``
+            (as :func:`run`).
+        table: the results' Markdown table (as :func:`table`).
+    """
+    _ROBOT_STUDIES[robot] = (study, table)
+
+
+def robot_study(robot: str) -> tuple[Callable[..., dict], Callable[[dict], str]] | None:
+    """``(study, table)`` registered for ``robot`` (a registry name), else ``None``."""
+    return _ROBOT_STUDIES.get(robot)
+
+
+register_robot_study("itd2", run, table)  # the ITD II's own study: models x plants

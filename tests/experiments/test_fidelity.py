@@ -83,3 +83,25 @@ def test_identified_rung_removes_most_of_the_realistic_plants_force_error():
     dist = cell("fig4", "pinocchio_distributed", "realistic", 0.4, sensors="ideal")
     assert ident["ff_force_error_rms_N"] < 0.1 * dist["ff_force_error_rms_N"]
     assert ident["transfer_db"] < dist["transfer_db"] - 10.0
+
+
+def test_the_cli_runs_the_study_registered_for_the_robot(tmp_path, monkeypatch, capsys):
+    """``itd-pin fidelity --robot NAME`` runs the study registered for NAME (here a
+    recording one for the five-bar) and prints its table; the ITD II's own is its models x
+    plants study; a robot without one gets the chain rungs."""
+    from itd_pin.cli import main
+
+    assert fidelity.robot_study("itd2") == (fidelity.run, fidelity.table)
+    assert fidelity.robot_study("delta") is None
+    calls = []
+
+    def study(out, quick, executor, json_path, report_path):
+        calls.append((Path(out).name, quick))
+        return {"rows": 3}
+
+    monkeypatch.setattr(fidelity, "_ROBOT_STUDIES", dict(fidelity._ROBOT_STUDIES))
+    fidelity.register_robot_study("five-bar", study, lambda res: f"| rows | {res['rows']} |")
+    out = tmp_path / "out"
+    assert main(["fidelity", "--robot", "five-bar", "--quick", "--out", str(out)]) == 0
+    assert calls == [("out", True)]
+    assert "| rows | 3 |" in capsys.readouterr().out
