@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from itd_pin._io import write_text_atomic
+from itd_pin._registry import Registry
 from itd_pin.experiments.fidelity_tables import (
     find_cell,
     markdown_tables,
@@ -498,11 +499,13 @@ def run(
     return write_results(res, out, table, heatmap, json_path, log)
 
 
-_ROBOT_STUDIES: dict[str, tuple[Callable[..., dict], Callable[[dict], str]]] = {}
+_ROBOT_STUDIES: Registry[tuple[Callable[..., dict], Callable[[dict], str]]] = Registry(
+    "fidelity study", "robot"
+)
 
 
 def register_robot_study(
-    robot: str, study: Callable[..., dict], table: Callable[[dict], str]
+    robot: str, study: Callable[..., dict], table: Callable[[dict], str], replace: bool = False
 ) -> None:
     """A robot's own fidelity study for ``itd-pin fidelity --robot NAME`` (in place of the
     generic chain's Pinocchio rungs, :mod:`~itd_pin.experiments.chain_fidelity`).
@@ -512,13 +515,17 @@ def register_robot_study(
         study: ``study(out_dir, quick, executor, json_path, report_path) -> results``
             (as :func:`run`).
         table: the results' Markdown table (as :func:`table`).
+        replace: allow replacing a study registered before for ``robot``.
+
+    Raises:
+        InvalidInputError: an empty name, or one registered before (without ``replace``).
     """
-    _ROBOT_STUDIES[robot] = (study, table)
+    _ROBOT_STUDIES.add(robot, (study, table), replace=replace, argument="robot")
 
 
 def robot_study(robot: str) -> tuple[Callable[..., dict], Callable[[dict], str]] | None:
     """``(study, table)`` registered for ``robot`` (a registry name), else ``None``."""
-    return _ROBOT_STUDIES.get(robot)
+    return _ROBOT_STUDIES.get(robot) if robot in _ROBOT_STUDIES else None
 
 
 register_robot_study("itd2", run, table)  # the ITD II's own study: models x plants

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from itd_pin.exceptions import InvalidInputError
 from itd_pin.experiments import fidelity
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -99,8 +100,10 @@ def test_the_cli_runs_the_study_registered_for_the_robot(tmp_path, monkeypatch, 
         calls.append((Path(out).name, quick))
         return {"rows": 3}
 
-    monkeypatch.setattr(fidelity, "_ROBOT_STUDIES", dict(fidelity._ROBOT_STUDIES))
+    monkeypatch.setattr(fidelity, "_ROBOT_STUDIES", fidelity._ROBOT_STUDIES.copy())
     fidelity.register_robot_study("five-bar", study, lambda res: f"| rows | {res['rows']} |")
+    with pytest.raises(InvalidInputError, match="registered already"):
+        fidelity.register_robot_study("itd2", study, str)
     out = tmp_path / "out"
     assert main(["fidelity", "--robot", "five-bar", "--quick", "--out", str(out)]) == 0
     assert calls == [("out", True)]
