@@ -88,7 +88,13 @@ ROBOT_PACKAGE = "itd_pin.robots"
 """The robot-specific layer: ``itd_pin/robots/`` (the ITD II's parameters, URDF generator,
 closed forms, its ``Robot`` and its plug-ins into the generic stack)."""
 
-TOP_LAYER = ("itd_pin.experiments", "itd_pin.cli", "itd_pin.plots", "itd_pin.summary")
+TOP_LAYER = (
+    "itd_pin.experiments",
+    "itd_pin.design",
+    "itd_pin.cli",
+    "itd_pin.plots",
+    "itd_pin.summary",
+)
 """Experiments and presentation: neither the core nor the robot layer imports them."""
 
 LAYERS = ("core", "robot", "top", "face")
