@@ -103,6 +103,39 @@ def robot_entry(args: argparse.Namespace):
     return entry
 
 
+def robot_spec(args: argparse.Namespace) -> str | dict:
+    """``--robot`` as a picklable spec for a study's jobs
+    (:func:`itd_pin.experiments.chain_fidelity.load`): a registered name, or the robot
+    file's path (absolute: the workers may run elsewhere) and its options."""
+    if args.robot in robot_names():
+        return args.robot
+    return {
+        "path": str(Path(args.robot).resolve()),
+        "actuated": args.actuated.split(",") if args.actuated else None,
+        "root": args.root,
+        "tool": args.tool_frame,
+        "task_axes": args.task_axes.split(",") if args.task_axes else None,
+    }
+
+
+def hand_held_entry(args: argparse.Namespace, study: str):
+    """:func:`robot_entry`, refused unless its root is hand-held (``study``: what needs the
+    hand's motion of the base, in the user's words).
+
+    Raises:
+        InvalidInputError: About ``--robot``: a fixed root, named with the robots that apply.
+    """
+    entry = robot_entry(args)
+    if not entry.hand_held:
+        others = ", ".join(n for n in robot_names() if registered(n).hand_held)
+        raise InvalidInputError(
+            "--robot",
+            f"{args.robot} has a fixed base: {study} needs a hand-held robot ({others}, or a "
+            "robot file with --root free)",
+        )
+    return entry
+
+
 def _native_text(lines: list[str]) -> str:
     """The first of a C++ parser's lines, without its ``Error:`` prefix."""
     first = lines[0]

@@ -7,7 +7,7 @@ import argparse
 
 from itd_pin._io import write_json_atomic
 from itd_pin.cli._common import check_finite, number, output_option, wrote
-from itd_pin.cli._robot import robot_entry, robot_options, variants_help
+from itd_pin.cli._robot import hand_held_entry, robot_options, variants_help
 from itd_pin.exceptions import InvalidInputError
 
 NAME = "bode"
@@ -89,7 +89,8 @@ def run(args: argparse.Namespace) -> int:
 
     args._argument_flags = _ARGUMENT_FLAGS
     axes, ffs, delays = _lists(args)
-    entry = robot_entry(args)  # a hand-held robot (the library refuses a fixed root)
+    # before its home pose is checked against a workspace of a chain it does not apply to
+    entry = hand_held_entry(args, "bode (the tool's response to the hand moving the base)")
     robot = entry.system()
     if args.ff is None:  # the PD alone and the robot's own feed-forward
         ffs = ["none", entry.default_feedforward(robot)]

@@ -6,7 +6,7 @@ import argparse
 
 from itd_pin._io import write_text_atomic
 from itd_pin.cli._common import wrote
-from itd_pin.cli._robot import robot_entry, robot_names, robot_options
+from itd_pin.cli._robot import robot_entry, robot_options, robot_spec
 from itd_pin.cli._study import run_study, study_options
 
 NAME = "fidelity"
@@ -32,21 +32,11 @@ def run(args: argparse.Namespace) -> int:
         study, table = own
         print(table(run_study(study, args)))
         return 0
-    from pathlib import Path
-
     from itd_pin.experiments import chain_fidelity
 
     args._argument_flags = {"tool": "--tool-frame"}
     entry.tool_home(system)  # the chain's own refusal of a missing tool frame, before the study
-    spec = args.robot
-    if args.robot not in robot_names():
-        spec = {
-            "path": str(Path(args.robot).resolve()),
-            "actuated": args.actuated.split(",") if args.actuated else None,
-            "root": args.root,
-            "tool": args.tool_frame,
-            "task_axes": args.task_axes.split(",") if args.task_axes else None,
-        }
+    spec = robot_spec(args)
 
     def study(out, quick, executor, json_path, report_path):
         res = chain_fidelity.run(spec, out, quick=quick, executor=executor, json_path=json_path)

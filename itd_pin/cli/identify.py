@@ -7,6 +7,7 @@ import argparse
 
 from itd_pin._io import write_json_atomic, write_text_atomic
 from itd_pin.cli._common import SEED, number, output_option, wrote
+from itd_pin.cli._robot import DEFAULT_ROBOT, robot_entry, robot_options
 from itd_pin.exceptions import InvalidInputError, RecordingError
 
 NAME = "identify"
@@ -41,6 +42,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         p, "--plot", "plot", "measured vs predicted forces (held-out run / the recording)"
     )
     output_option(p, "--report", "text", "update the results block of this IDENTIFICATION.md")
+    robot_options(p)  # --data: the robot recorded; --simulate: the ITD II's excitation only
 
 
 def _simulate_options(p: argparse.ArgumentParser) -> None:
@@ -119,12 +121,32 @@ def _source_options(args: argparse.Namespace) -> None:
 def _data_error(exc: RecordingError, path: str) -> InvalidInputError:
     """A recording's refusal about ``--data``: the file (and the line or the column)."""
     text = str(exc).split(": ", 1)[-1]
-    if exc.column not in ("path", "motor_constant"):
+    if exc.column not in ("path", "motor_constant") and exc.column not in text:
         text = f"column {exc.column}: {text}"
     if str(path) not in text:
         text = f"{path}: {text}"
     flag = "--motor-constant" if exc.column == "motor_constant" else "--data"
     return InvalidInputError(flag, text)
+
+
+def _recorded_chain(args: argparse.Namespace):
+    """The chain of ``--robot`` for ``--data`` (``None``: the ITD II, its own closed forms);
+    ``--simulate`` refused for another robot (its excitation designer is the ITD II's).
+
+    Raises:
+        InvalidInputError: About ``--robot``.
+    """
+    entry = robot_entry(args)
+    if args.robot == DEFAULT_ROBOT:
+        return None
+    if args.simulate:
+        raise InvalidInputError(
+            "--robot",
+            f"identify --simulate designs an excitation from the {DEFAULT_ROBOT}'s closed forms "
+            f"(robots/itd2/excitation.py), which {args.robot} lacks: record an excitation of "
+            f"it and give --data CSV --robot {args.robot}",
+        )
+    return entry.chain(entry.system())
 
 
 def run(args: argparse.Namespace) -> int:
@@ -134,6 +156,8 @@ def run(args: argparse.Namespace) -> int:
     from itd_pin.experiments import identification as ex
 
     _source_options(args)
+    args._argument_flags = {"recording": "--data"}  # its axes against the robot's actuators
+    chain = _recorded_chain(args)
     text = None
     if args.report:  # checked before the run (minutes long), not after it
         if not (args.simulate and args.fig4):
@@ -157,7 +181,10 @@ def run(args: argparse.Namespace) -> int:
         check_input_path("--data", args.data)  # before reading it
         try:
             report = ex.identify_csv(
-                args.data, motor_constant=args.motor_constant, held_forces=args.held_forces
+                args.data,
+                motor_constant=args.motor_constant,
+                held_forces=args.held_forces,
+                chain=chain,
             )
         except RecordingError as exc:
             raise _data_error(exc, args.data) from exc

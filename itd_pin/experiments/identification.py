@@ -35,6 +35,7 @@ if TYPE_CHECKING:
 
     from itd_pin.identification.data import Recording
     from itd_pin.identification.identify import IdentifiedModel
+    from itd_pin.model.chain import ClosedChain
     from itd_pin.motion import Motion
     from itd_pin.robots.itd2.params import RobotParams
     from itd_pin.robots.itd2.robot import Robot
@@ -321,16 +322,20 @@ def _excitation_summary(exc) -> dict:
     }
 
 
-def _on_a_stand():
-    """``(robot, regressor, q_home, base)``: the default robot on a stand, its regressor, its
-    home configuration and its structural base parameters there."""
+def _on_a_stand(chain: ClosedChain | None = None):
+    """``(robot, regressor, q_home, base)``: the default robot (or ``chain``) on a stand,
+    its regressor, its home configuration (a chain's reference assembly) and its
+    structural base parameters there."""
     from itd_pin import Robot
     from itd_pin.identification.identify import structural_base_parameters
     from itd_pin.identification.regressor import ClosedChainRegressor
 
-    robot = Robot.itd2()
+    robot = Robot.itd2() if chain is None else chain
     reg = ClosedChainRegressor.for_robot(robot)
-    q_home = robot.configuration(robot.params.tool_home_in_base)
+    if chain is None:
+        q_home = robot.configuration(robot.params.tool_home_in_base)
+    else:
+        q_home = chain.q_reference
     return robot, reg, q_home, structural_base_parameters(reg, q_home)
 
 
@@ -376,19 +381,48 @@ def _accuracy(result, base, reg, truth, nominal, friction: bool, forces: dict) -
 
 
 def identify_csv(
-    path: str | Path, motor_constant: float | None = None, held_forces: bool = False
+    path: str | Path,
+    motor_constant: float | None = None,
+    held_forces: bool = False,
+    chain: ClosedChain | None = None,
+    log: Callable[[str], object] = print,
 ) -> dict:
-    """Identify the default robot (on a stand) from a recording CSV
+    """Identify the default robot (or ``chain``), on a stand, from a recording CSV
     (:meth:`~itd_pin.identification.data.Recording.from_csv`); the JSON-ready report, with
-    the recording's own measured and predicted forces under ``"_series"``."""
+    the recording's own measured and predicted forces under ``"_series"``.
+
+    Args:
+        path: The recording.
+        motor_constant: [N/A] for current columns.
+        held_forces: The forces are commands held over each sample.
+        chain: The robot recorded (default: the ITD II), its root at rest at its
+            reference assembly.
+        log: Where the progress lines go.
+
+    Raises:
+        RecordingError: The recording is unusable, its base moves, or it has another axis
+            count than the robot's actuators.
+    """
+    import time
+
+    from itd_pin.exceptions import RecordingError
     from itd_pin.identification.data import Recording
     from itd_pin.identification.identify import base_regressor, identify
 
+    t0 = time.perf_counter()
     rec = Recording.from_csv(path, motor_constant=motor_constant)
     if held_forces:
         rec = replace(rec, force_hold=True)
-    _, reg, q_home, base = _on_a_stand()
+    log(f"read {path}: {rec.time.size} samples over {rec.duration:.3g} s, {rec.n_axes} axes")
+    _, reg, q_home, base = _on_a_stand(chain)
+    if rec.n_axes != reg.n_actuated:
+        raise RecordingError(
+            "path", "axes", f"{rec.n_axes} axes recorded (q0..), the robot has {reg.n_actuated} "
+            "actuators: give the --robot it was recorded on"
+        )  # fmt: skip
+    log(f"base parameters: {base.n_base} of {reg.n_parameters} standard; identifying…")
     result = identify(rec, reg, q_home, base=base)
+    log(f"identified in {time.perf_counter() - t0:.2f} s")
     w, f, proc = base_regressor(rec, reg, q_home, base)
     nominal = base.project(reg.standard_parameters())
     forces = _forces(w, f, reg.n_actuated, identified=result.wls.values, nominal=nominal)

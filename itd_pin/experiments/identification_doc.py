@@ -18,8 +18,12 @@ def plot(report: dict, path: str | Path) -> Path:
 
     s = report["_series"]
     plt = _figure()
-    fig, axes = plt.subplots(3, 2, figsize=(11, 7), sharex=True)
-    for i, ax in enumerate(axes.ravel()):
+    n_a = s["measured"].shape[1]
+    rows = (n_a + 1) // 2
+    fig, axes = plt.subplots(rows, 2, figsize=(11, 7 * rows / 3), sharex=True, squeeze=False)
+    if n_a % 2:
+        axes[-1, -1].set_visible(False)
+    for i, ax in enumerate(axes.ravel()[:n_a]):
         ax.plot(s["time"], s["measured"][:, i], "k", lw=1.2, label="measured (filtered)")
         ax.plot(s["time"], s["identified"][:, i], "C1--", lw=1, label="identified model")
         ax.plot(s["time"], s["nominal"][:, i], "C0:", lw=1, label="nominal model")

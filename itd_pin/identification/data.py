@@ -207,6 +207,7 @@ class Recording:
             )
         if 0 not in cols["t"]:
             raise RecordingError("t", "missing_column", f"{path} has no time column 't' [s]")
+        _check_base_at_rest(header, data, path)
 
         def block(kind: str) -> np.ndarray | None:
             return _block(data, cols[kind], kind, path)
@@ -239,6 +240,40 @@ class Recording:
         return cls.from_arrays(
             data[:, cols["t"][0]], q, forces, currents, motor_constant, block("qd")
         )
+
+
+BASE_AT_REST_M = 1e-9
+"""[m] the most a recorded base position (``base_x``, ``base_y``, ``base_z``: the columns of
+``itd-pin simulate --csv``) may move for the recording to count as one on a stand."""
+
+_BASE_COLUMN = re.compile(r"^base_([xyz])(?:[_ ]\[?m\]?)?$")
+
+
+def _check_base_at_rest(header: list[str], data: np.ndarray, path: Path) -> None:
+    """Refuse a recording whose base moves: the identification takes the base at rest (on
+    a stand), and a moving base's inertial forces read as the chain's (a hand-held
+    ``simulate --csv`` gave negative masses and friction with a good-looking fit); the CSV
+    holds the base's position only, not the attitude and accelerations its identification
+    would need.
+
+    Raises:
+        RecordingError: A ``base_x``/``base_y``/``base_z`` column spans more than
+            :data:`BASE_AT_REST_M` (cause ``"moving_base"``).
+    """
+    for k, name in enumerate(header):
+        if _BASE_COLUMN.match(name) and data.ndim == 2 and data.shape[0] and k < data.shape[1]:
+            column = data[:, k]
+            span = float(np.nanmax(column) - np.nanmin(column))
+            if span > BASE_AT_REST_M:
+                raise RecordingError(
+                    name,
+                    "moving_base",
+                    f"{path}: the base moves ({name} spans {span * 1e3:.3g} mm): the "
+                    "identification takes the base at rest, on a stand (the file holds its "
+                    "position only, not the attitude and accelerations a moving base's "
+                    "identification needs); record with the base at rest (simulate "
+                    "--stimulus none, or a fixed-base robot)",
+                )
 
 
 def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:

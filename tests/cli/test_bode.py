@@ -36,10 +36,14 @@ def test_bode_of_a_hand_held_chain_is_the_librarys(tmp_path, capsys):
         np.testing.assert_allclose(curve["transfer"], fr.transfer(curve["axis"]), rtol=1e-12)
 
 
-def test_bode_refuses_a_fixed_root_in_the_librarys_words(capsys):
-    assert main(["bode", "--robot", "delta", "--n", "2"]) == 2
+@pytest.mark.parametrize("robot", ["delta", "five-bar"])
+def test_bode_refuses_a_fixed_root_before_the_work(robot, capsys):
+    """A fixed root has no base motion to respond to: refused by ``--robot`` before its
+    home pose is checked against a workspace (the five-bar's uncontrolled rotation was
+    reported as a pose outside it)."""
+    assert main(["bode", "--robot", robot, "--n", "2"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("itd-pin: error: --robot: ") and "fixed in the world" in err
+    assert err.startswith(f"itd-pin: error: --robot: {robot} has a fixed base: bode")
     assert err.count("\n") == 1
 
 

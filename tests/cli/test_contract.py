@@ -134,6 +134,26 @@ CASES = [
      "--data: rec_word.csv:11: 'abc' is not a number"),
     ("a short row in a recording", "identify --data rec_short.csv", 2,
      "--data: rec_short.csv:13: expected 13 values, got 5"),
+    # --robot on every command: what a study cannot apply to is refused, naming what it lacks
+    ("bode of a fixed base", "bode --robot five-bar", 2, "--robot: five-bar has a fixed base: "
+     "bode (the tool's response to the hand moving the base) needs a hand-held robot (itd2, "
+     "gough-stewart, or a robot file"),
+    ("bode of a fixed-base file", f"bode --robot five.urdf {F}", 2, "--robot: five.urdf has a "
+     "fixed base"),
+    ("estimation study of a fixed base", "estimation-study --robot delta --quick", 2,
+     "--robot: delta has a fixed base: the estimation study (the hand moves the base) needs"),
+    ("the ITD II's estimation report", "estimation-study --robot gough-stewart --report e.md", 2,
+     "--report: docs/ESTIMATION.md describes the itd2 study: drop --report"),
+    ("identify --simulate of a chain", "identify --simulate --robot gough-stewart", 2,
+     "--robot: identify --simulate designs an excitation from the itd2's closed forms"),
+    ("a recording of another robot", "identify --data rec.csv --robot five-bar", 2,
+     "--data: rec.csv: 6 axes recorded (q0..), the robot has 2 actuators"),
+    ("a file's options for a name", "identify --data rec.csv --robot five-bar --root free", 2,
+     "--root: describes a robot file"),
+    # a recording on a moving base (simulate --csv of a hand-held run) is no recording on a stand
+    ("a moving base", "identify --data moving.csv", 2,
+     "--data: moving.csv: the base moves (base_x spans 2 mm): the identification takes the "
+     "base at rest"),
 ]  # fmt: skip
 
 
@@ -161,6 +181,10 @@ def workdir(tmp_path, monkeypatch):
     (tmp_path / "base.csv").write_text(head + "3,0,0,0,0,0,0,1\n")
     (tmp_path / "word.csv").write_text(head + "0.001,0,0,abc,0,0,0,1\n")
     (tmp_path / "short.csv").write_text(head + "0.001,0,0,0,0,0\n")
+    (tmp_path / "rec.csv").write_text("\n".join(_recording()) + "\n")
+    rows = _recording()
+    rows = [rows[0] + ",base_x"] + [f"{r},{1e-3 * (k % 3)}" for k, r in enumerate(rows[1:])]
+    (tmp_path / "moving.csv").write_text("\n".join(rows) + "\n")
     rows = _recording()
     rows[10] = rows[10].replace("0.01", "abc", 1)
     (tmp_path / "rec_word.csv").write_text("\n".join(rows) + "\n")

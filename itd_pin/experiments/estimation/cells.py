@@ -92,8 +92,10 @@ def sensitivity_rows() -> list[dict]:
     ]
 
 
-def jobs(quick: bool = False) -> list[dict]:
-    """Every (sensing, scenario) cell, then the sensitivity cells."""
+def jobs(quick: bool = False, robot: str | dict | None = None) -> list[dict]:
+    """Every (sensing, scenario) cell, then the sensitivity cells (``robot``: another
+    hand-held robot than the ITD II, a :func:`~itd_pin.experiments.chain_fidelity.load`
+    spec, in each job as ``"robot"``)."""
     durations = QUICK_DURATIONS if quick else DURATIONS
 
     def duration(sc):
@@ -109,7 +111,24 @@ def jobs(quick: bool = False) -> list[dict]:
         for r in sensitivity_rows()
         for sc in SENSITIVITY_SCENARIOS
     ]
+    if robot is not None:
+        out = [{**job, "robot": robot} for job in out]
     return out
+
+
+def _robot_and_home(spec: str | dict | None):
+    """``(system, (4, 4) tool home in the root)``: the ITD II (``spec`` ``None``), else the
+    chain of ``spec`` (:func:`~itd_pin.experiments.chain_fidelity.load`) with its tool at
+    its reference assembly."""
+    if spec is None:
+        from itd_pin.robots.itd2.robot import Robot
+
+        robot = Robot.itd2()
+        return robot, robot.params.tool_home_in_base
+    from itd_pin.experiments.chain_fidelity import load
+
+    chain = load(spec)
+    return chain, chain.tool_pose(chain.q_reference)
 
 
 def run_cell(job: dict) -> dict:
@@ -119,12 +138,10 @@ def run_cell(job: dict) -> dict:
     from itd_pin.control.sensors import Imu, OpticalTracker, Sensors
     from itd_pin.estimation import base_sensing
     from itd_pin.exceptions import ItdError
-    from itd_pin.robots.itd2.robot import Robot
     from itd_pin.simulation.loop import simulate
     from itd_pin.simulation.plant import PlantConfig
 
-    robot = Robot.itd2()
-    home = robot.params.tool_home_in_base
+    robot, home = _robot_and_home(job.get("robot"))
     sc = job["scenario"]
     if sc == "circle":
         base = motion.tremor(seed=SEED)

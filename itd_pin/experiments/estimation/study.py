@@ -43,13 +43,16 @@ def run(
     json_path: str | Path | None = None,
     report_path: str | Path | None = None,
     log: Callable[[str], object] = print,
+    robot: str | dict | None = None,
 ) -> dict:
-    """Run every cell; write ``results.json``, ``results.md`` and the figures to ``out_dir``."""
+    """Run every cell; write ``results.json``, ``results.md`` and the figures to ``out_dir``
+    (``robot``: another hand-held robot than the ITD II, a
+    :func:`~itd_pin.experiments.chain_fidelity.load` spec; its name in the settings)."""
     from itd_pin.experiments.executor import map_jobs
     from itd_pin.summary import versions
 
     t0 = time.perf_counter()
-    js = jobs(quick)
+    js = jobs(quick, robot)
     log(f"running {len(js)} cells ({'quick' if quick else 'full'})…")
     cells = map_jobs(run_cell, js, executor)
     log("running the filter's consistency runs…")
@@ -77,6 +80,11 @@ def run(
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "wall_time_s": time.perf_counter() - t0,
     }
+    if robot is not None:
+        from itd_pin.experiments.chain_fidelity import name_of
+
+        res["settings"]["robot"] = name_of(robot)
+        res["settings"]["plant"] = "1 ms RK4 step"
     res["findings"] = findings(res)
     out = Path(out_dir)
     write_json_atomic(out / "results.json", res)
