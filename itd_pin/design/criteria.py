@@ -1,8 +1,22 @@
-"""The criteria of a design against a :class:`Target`, each from the toolkit's own machinery.
+"""The criteria of a design against a :class:`~itd_pin.design.target.Target`, each computed
+by the toolkit's own machinery.
 
 :func:`evaluate` builds a family member's robot (:meth:`~itd_pin.design.families.Family.member`)
 and computes, against the target:
 
+* ``attenuation_db``, ``worst_axis_attenuation_db`` — the tremor-band (6–12 Hz) attenuation
+  at the working tip, from the linearised sampled-data loop
+  (:func:`~itd_pin.analysis.frequency_response`: Pinocchio's constraint-dynamics derivatives,
+  ZOH and the base measurement's delay exact) about the tool held at home, weighted by the
+  tremor's spectral shape (:mod:`itd_pin.design._response`); isotropic in the handle's
+  translations, and its worst axis. Micron reaches >= 15 dB (Yang, MacLachlan and Riviere,
+  IEEE/ASME TMech 2015).
+* ``broadband_rms_m`` — the tip's steady-state RMS error under the whole design load
+  (:mod:`itd_pin.design.load`: Riviere 1997's tremor, Wells 2013's total), ideal sensing,
+  from the same linear loop tone by tone.
+* ``peak_force_N``, ``peak_speed_m_s`` — the largest actuator force [N, or N m for a revolute
+  actuator] and rate [m/s or rad/s] holding the tool still over the design load, from the
+  compiled batched closed-loop inverse dynamics (:mod:`itd_pin.design._load_forces`).
 * ``moving_mass_kg`` — every body that moves with respect to the handle (the tree's bodies
   below the root joint: tool platform, sliders or legs, struts), from the Pinocchio model.
 * ``envelope_m`` — the handle's envelope: the diameter of the smallest cylinder about the
@@ -27,15 +41,26 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 
+from itd_pin.analysis.frequency import UnstableLoopError
+from itd_pin.design import _response
+from itd_pin.design._load_forces import load_forces
+from itd_pin.design._workspace import moving_mass, sample_workspace
 from itd_pin.design.families import Family, Member
-from itd_pin.exceptions import ConvergenceError, InvalidInputError, InvalidParameterError
-from itd_pin.model import closures
-from itd_pin.model.chain import ClosedChain
-from itd_pin.model.dynamics import LWA
+from itd_pin.design.target import Target
+from itd_pin.exceptions import (
+    ConvergenceError,
+    InvalidInputError,
+    InvalidParameterError,
+    SingularityError,
+)
 
 CRITERIA: tuple[str, ...] = (
+    "attenuation_db",
+    "worst_axis_attenuation_db",
+    "broadband_rms_m",
+    "peak_force_N",
+    "peak_speed_m_s",
     "workspace_ok",
     "min_conditioning",
     "moving_mass_kg",
@@ -44,6 +69,9 @@ CRITERIA: tuple[str, ...] = (
 """The criteria :func:`evaluate` computes (``designs.json``'s names), in this order."""
 
 OBJECTIVES: tuple[tuple[str, float], ...] = (
+    ("attenuation_db", -1.0),
+    ("broadband_rms_m", 1.0),
+    ("peak_force_N", 1.0),
     ("moving_mass_kg", 1.0),
     ("envelope_m", 1.0),
 )
@@ -51,6 +79,9 @@ OBJECTIVES: tuple[tuple[str, float], ...] = (
 to be minimised."""
 
 DETAIL_KEYS: tuple[str, ...] = (
+    "attenuation_per_axis_db",
+    "peak_force_per_actuator",
+    "peak_speed_per_actuator",
     "n_samples",
     "n_reached",
     "envelope_length_m",
@@ -62,123 +93,16 @@ UNBUILDABLE_VIOLATION = 1e3
 """The ``"buildable"`` constraint's violation of a design whose robot cannot be built: above
 any buildable design's total violation, so a search ranks every buildable design first."""
 
+UNSTABLE_VIOLATION = 1e2
+"""The ``"stable_loop"`` constraint's violation of a design whose sampled loop is unstable
+(no steady-state response: its attenuation and residual are NaN)."""
+
+LOAD_FAILED_VIOLATION = 1e2
+"""The ``"peak_force_N"`` constraint's violation of a design that cannot hold the tool over
+the design load (a sample out of reach or singular: its peaks are NaN)."""
+
 UNBUILDABLE_OBJECTIVE = 1e9
 """What :meth:`Evaluation.objectives` gives for a criterion that is NaN (unbuildable)."""
-
-N_RIM = 8
-"""Azimuths sampled on each rim of the target cylinder (the workspace samples)."""
-
-
-def _positive(name: str, value, allow_none: bool = False, allow_zero: bool = False):
-    if value is None and allow_none:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise InvalidInputError(name, f"expected a number, got {value!r}")
-    v = float(value)
-    if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise InvalidInputError(name, f"must be a finite number {bound}, got {value!r}")
-    return v
-
-
-@dataclass(frozen=True)
-class Target:
-    """What the designer asks of the robot (validated on construction).
-
-    Attributes:
-        attenuation_db: [dB] the tremor-band attenuation asked for (Micron's published
-            >= 15 dB, TMech 2015).
-        band_hz: ``(low, high)`` [Hz] the tremor band (6-12 Hz: Wells 2013's peak;
-            Riviere 1997's 8-12 Hz physiological tremor inside it).
-        workspace_radius_m: [m] radius of the cylinder of tip positions about the tip's
-            home (Micron's 4 mm x 4 mm cylinder: 2 mm).
-        workspace_height_m: [m] its height along the root's z-axis (4 mm).
-        workspace_box_m: (3,) [m] half-widths of a box of tip positions instead of the
-            cylinder (``None``: the cylinder).
-        tilt_rad: [rad] tool tilt away from home at the volume's rim (outward, about the
-            rim's tangent); must be 0 for a family that controls no tool rotation.
-        stroke_margin: fraction of each actuator's stroke kept free at each end.
-        min_conditioning: the smallest inverse condition number accepted (0..1).
-        max_envelope_m: [m] the largest envelope diameter accepted (``None``: any).
-        side_load_N: [N] the side load at the tip the actuators must hold (Micron's
-            0.25 N; Kim, Choi and Yang, ICRA 2021: 5 N).
-        max_force_N: [N] the largest actuator force accepted (``None``: the actuators'
-            own limits).
-        max_speed_m_s: [m/s] the largest actuator speed accepted (``None``: the limits).
-        min_clearance_m: [m] the smallest strut-strut / strut-housing distance accepted.
-        sensing: the base sensing (``None``: ideal; else an ``itd_pin.design.sensing``
-            ``Sensing``).
-    """
-
-    attenuation_db: float = 15.0
-    band_hz: tuple[float, float] = (6.0, 12.0)
-    workspace_radius_m: float = 0.002
-    workspace_height_m: float = 0.004
-    workspace_box_m: tuple[float, float, float] | None = None
-    tilt_rad: float = 0.0
-    stroke_margin: float = 0.05
-    min_conditioning: float = 0.05
-    max_envelope_m: float | None = None
-    side_load_N: float = 0.25
-    max_force_N: float | None = None
-    max_speed_m_s: float | None = None
-    min_clearance_m: float = 0.0005
-    sensing: object | None = None
-
-    def __post_init__(self) -> None:
-        if isinstance(self.attenuation_db, bool) or not np.isfinite(
-            _number("attenuation_db", self.attenuation_db)
-        ):
-            raise InvalidInputError(
-                "attenuation_db", f"expected a finite number [dB], got {self.attenuation_db!r}"
-            )
-        try:
-            band = tuple(float(b) for b in self.band_hz)
-        except (TypeError, ValueError):
-            raise InvalidInputError(
-                "band_hz", f"expected (low, high) [Hz], got {self.band_hz!r}"
-            ) from None
-        if len(band) != 2 or not (0 < band[0] < band[1] < np.inf):
-            raise InvalidInputError(
-                "band_hz", f"expected 0 < low < high [Hz], got {self.band_hz!r}"
-            )
-        object.__setattr__(self, "band_hz", band)
-        for name in ("workspace_radius_m", "workspace_height_m", "tilt_rad", "side_load_N"):
-            object.__setattr__(self, name, _positive(name, getattr(self, name), allow_zero=True))
-        for name in ("max_envelope_m", "max_force_N", "max_speed_m_s"):
-            object.__setattr__(self, name, _positive(name, getattr(self, name), allow_none=True))
-        object.__setattr__(
-            self, "min_clearance_m", _positive("min_clearance_m", self.min_clearance_m, False, True)
-        )
-        if self.workspace_box_m is not None:
-            box = np.asarray(self.workspace_box_m, dtype=float)
-            if box.shape != (3,) or not np.all(np.isfinite(box)) or np.any(box < 0):
-                raise InvalidInputError(
-                    "workspace_box_m",
-                    f"expected 3 finite half-widths >= 0 [m], got {self.workspace_box_m!r}",
-                )
-            object.__setattr__(self, "workspace_box_m", tuple(map(float, box)))
-        if self.tilt_rad > np.pi / 4:
-            raise InvalidInputError("tilt_rad", f"must lie in [0, pi/4] rad, got {self.tilt_rad}")
-        margin = _positive("stroke_margin", self.stroke_margin, allow_zero=True)
-        if margin >= 0.5:
-            raise InvalidInputError(
-                "stroke_margin", f"must lie in [0, 0.5) (a fraction of the stroke), got {margin}"
-            )
-        object.__setattr__(self, "stroke_margin", margin)
-        cond = _positive("min_conditioning", self.min_conditioning, allow_zero=True)
-        if cond > 1:
-            raise InvalidInputError(
-                "min_conditioning", f"must lie in [0, 1] (an inverse condition number), got {cond}"
-            )
-        object.__setattr__(self, "min_conditioning", cond)
-
-
-def _number(name: str, value) -> float:
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise InvalidInputError(name, f"expected a number, got {value!r}") from None
 
 
 @dataclass(frozen=True, eq=False)
@@ -220,170 +144,86 @@ class Evaluation:
         return np.array(list(self.constraints.values()), dtype=float)
 
 
-# ------------------------------------------------------------------ samples
-def tip_offsets(target: Target) -> tuple[np.ndarray, np.ndarray]:
-    """The workspace samples of the target volume about the tip's home.
-
-    Returns:
-        ``(offsets, tilt_axes)``: (N, 3) [m] tip offsets in root axes (the centre, then the
-        cylinder's two rims at :data:`N_RIM` azimuths each; or the box's centre and eight
-        corners), and (N, 3) unit axes (root axes) about which the tool tilts by
-        ``target.tilt_rad`` at each sample (zero at the centre: no tilt).
-    """
-    if target.workspace_box_m is not None:
-        half = np.asarray(target.workspace_box_m)
-        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-        offsets = np.vstack([np.zeros(3), signs * half])
-        radial = offsets.copy()
-        radial[:, 2] = 0.0
-    else:
-        phi = 2.0 * np.pi * np.arange(N_RIM) / N_RIM
-        rim = target.workspace_radius_m * np.column_stack([np.cos(phi), np.sin(phi)])
-        h = 0.5 * target.workspace_height_m
-        offsets = np.vstack(
-            [np.zeros(3), np.column_stack([rim, np.full(N_RIM, -h)]),
-             np.column_stack([rim, np.full(N_RIM, h)])]
-        )  # fmt: skip
-        radial = np.column_stack([offsets[:, :2], np.zeros(len(offsets))])
-    axes = np.cross([0.0, 0.0, 1.0], radial)  # the tangent: tilting outward
-    norm = np.linalg.norm(axes, axis=1, keepdims=True)
-    axes = np.divide(axes, norm, out=np.zeros_like(axes), where=norm > 0)
-    return offsets, axes
-
-
-def controls_rotation(chain: ClosedChain) -> bool:
-    """Whether the chain's actuators command the tool's rotation (a task axis rx, ry or rz)."""
-    return any(k >= 3 for k in chain.task_axes)
-
-
-def workspace_poses(member: Member, target: Target) -> np.ndarray:
-    """(N, 4, 4) ``tool_in_root`` poses putting the tip at each sample of the target volume.
-
-    The tip's home is the chain's workspace home (``Workspace.home``) times
-    ``member.tip_in_tool``; at each sample the tool is tilted by ``target.tilt_rad`` about
-    the sample's axis (:func:`tip_offsets`) and placed so its tip is at the sample.
-
-    Raises:
-        InvalidInputError: a tilt asked of a chain that controls no tool rotation (the
-            volume is one the family can never reach).
-    """
-    chain = member.chain
-    if target.tilt_rad > 0 and not controls_rotation(chain):
-        raise InvalidInputError(
-            "tilt_rad",
-            f"{chain.source} controls no tool rotation (task axes "
-            f"{[('x', 'y', 'z', 'rx', 'ry', 'rz')[k] for k in chain.task_axes]}): a tilt of "
-            f"{target.tilt_rad:.6g} rad is out of its reach; set tilt_rad = 0",
-        )
-    home = chain.workspace.home
-    tip_home = home[:3, 3] + home[:3, :3] @ member.tip_in_tool
-    offsets, axes = tip_offsets(target)
-    poses = np.tile(np.eye(4), (len(offsets), 1, 1))
-    for k, (offset, axis) in enumerate(zip(offsets, axes, strict=True)):
-        rot = pin.exp3(axis * target.tilt_rad) @ home[:3, :3]
-        poses[k, :3, :3] = rot
-        poses[k, :3, 3] = tip_home + offset - rot @ member.tip_in_tool
-    return poses
-
-
-# ---------------------------------------------------------------- kinematics
-def reduced_jacobian(chain: ClosedChain, q: np.ndarray, length_scale_m: float) -> np.ndarray:
-    """(n_task, n_a) the closure-reduced Jacobian at an assembled ``q``: actuator velocities
-    [m/s or rad/s] -> the tool's task twist (world axes, translation [m/s], rotation
-    [rad/s] times ``length_scale_m`` [m]), the root held.
-
-    The passive velocities follow from the closures, ``J_c,p v_p = -J_c,a qd_a`` (least
-    squares: redundant closure rows, e.g. a planar loop's, are consistent).
-    """
-    model, data = chain.model, chain.data
-    jc = closures.closure_jacobian(chain.clm, data, q)  # runs the joint Jacobians
-    v_p = -np.linalg.lstsq(jc[:, chain.passive_v], jc[:, chain.actuated_v], rcond=None)[0]
-    jt = pin.getFrameJacobian(model, data, chain.tool_frame, LWA)
-    jac = jt[:, chain.actuated_v] + jt[:, chain.passive_v] @ v_p
-    jac[3:] *= length_scale_m
-    return jac[list(chain.task_axes)]
-
-
-def inverse_condition(jac: np.ndarray) -> float:
-    """``σ_min / σ_max`` of a matrix (0 when it is rank-deficient or zero)."""
-    s = np.linalg.svd(jac, compute_uv=False)
-    return float(s[-1] / s[0]) if s[0] > 0 else 0.0
-
-
-def moving_mass(chain: ClosedChain) -> float:
-    """[kg] the mass of every body below the root (the handle's body excluded for a
-    hand-held root; everything but the world's for a fixed one)."""
-    first = 2 if chain.root == "free" else 1
-    return float(sum(chain.model.inertias[j].mass for j in range(first, chain.model.njoints)))
-
-
-def _frame_positions(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
-    """(n_frames, 3) [m] every frame's origin in the root frame (the root at identity)."""
-    pin.framesForwardKinematics(chain.model, chain.data, q)
-    return np.array([m.translation for m in chain.data.oMf])
-
-
-@dataclass
-class _Samples:
-    """The workspace samples: assembled configurations and what they measured."""
-
-    qs: list
-    n_samples: int
-    stroke_excess: float = 0.0
-    stroke_use: float = 0.0
-    conditioning: float = np.inf
-    radial_m: float = 0.0
-    z_range: tuple = (np.inf, -np.inf)
-
-
-def _stroke_excess(chain: ClosedChain, q_a: np.ndarray, margin: float) -> tuple[float, float]:
-    """``(excess, use)``: how far past the margin-shrunk stroke the actuators are, as a
-    fraction of each stroke (0 inside), and the largest fraction of a half-stroke used."""
-    lo, hi = chain.limits.position[:, 0], chain.limits.position[:, 1]
-    finite = np.isfinite(lo) & np.isfinite(hi)
-    if not finite.any():
-        return 0.0, 0.0
-    lo, hi, q = lo[finite], hi[finite], q_a[finite]
-    span = hi - lo
-    excess = np.maximum(lo + margin * span - q, q - (hi - margin * span)) / span
-    mid = 0.5 * (lo + hi)
-    use = np.abs(q - mid) / (0.5 * span)
-    return float(max(0.0, excess.max())), float(use.max())
-
-
-def _sample_workspace(member: Member, target: Target) -> _Samples:
-    chain = member.chain
-    poses = workspace_poses(member, target)
-    out = _Samples([], len(poses))
-    q_start = chain.q_reference
-    for pose in poses:
-        try:
-            q = chain.inverse_kinematics(pose, q_start)
-        except ConvergenceError:  # AssemblyError: out of reach or singular
-            continue
-        out.qs.append(q)
-        q_a = chain.actuator_positions(q)
-        excess, use = _stroke_excess(chain, q_a, target.stroke_margin)
-        out.stroke_excess = max(out.stroke_excess, excess)
-        out.stroke_use = max(out.stroke_use, use)
-        jac = reduced_jacobian(chain, q, member.length_scale_m)
-        out.conditioning = min(out.conditioning, inverse_condition(jac))
-        pos = _frame_positions(chain, q)
-        out.radial_m = max(out.radial_m, float(np.hypot(pos[:, 0], pos[:, 1]).max()))
-        out.z_range = (min(out.z_range[0], pos[:, 2].min()), max(out.z_range[1], pos[:, 2].max()))
-    return out
-
-
 # ------------------------------------------------------------------ evaluate
+CONSTRAINTS: tuple[str, ...] = (
+    "buildable",
+    "stable_loop",
+    "attenuation_db",
+    "peak_force_N",
+    "peak_speed_m_s",
+    "workspace",
+    "min_conditioning",
+    "envelope_m",
+)
+"""The constraints of :attr:`Evaluation.constraints`, in this order: the robot can be built,
+its sampled loop is stable, the attenuation reaches ``Target.attenuation_db`` [dB], the
+peak force [N or N m] and speed [m/s or rad/s] of every actuator over the design load are
+within ``Target.max_force_N`` / ``max_speed_m_s`` (default: the actuator's own limits), the
+workspace is reached (unreached samples plus the largest stroke excess, a fraction of the
+stroke), the conditioning and the envelope [m] are within the target's bounds."""
+
+
 def _unbuildable(fam: Family, x: np.ndarray, reason: str) -> Evaluation:
+    constraints = dict.fromkeys(CONSTRAINTS, 0.0)
+    constraints["buildable"] = UNBUILDABLE_VIOLATION
     return Evaluation(
         fam.name,
         x,
         {k: (False if k == "workspace_ok" else float("nan")) for k in CRITERIA},
-        {"buildable": UNBUILDABLE_VIOLATION, "workspace": 0.0, "min_conditioning": 0.0,
-         "envelope_m": 0.0},
+        constraints,
         {},
         reason,
+    )
+
+
+def _loop_criteria(member: Member, target: Target) -> tuple[dict, dict]:
+    """``(criteria, details)``: the attenuation and the broadband residual (ideal sensing);
+    NaN with ``details["unstable"]`` when the sampled loop is unstable."""
+    load = target.load()
+    freqs = _response.load_frequencies(target.band_hz, load)
+    home = member.chain.workspace.home
+    tip_world = home[:3, :3] @ member.tip_in_tool
+    try:
+        fr = _response.response(member.chain, target.controller(), freqs, target.delay_s)
+    except UnstableLoopError as exc:
+        nan = float("nan")
+        return (
+            {"attenuation_db": nan, "worst_axis_attenuation_db": nan, "broadband_rms_m": nan},
+            {"unstable": str(exc)},
+        )
+    transfer = _response.tip_transfer(fr, tip_world)
+    f_band, weights = _response.band_frequencies(target.band_hz)
+    att, worst, per_axis = _response.attenuation(transfer[np.searchsorted(freqs, f_band)], weights)
+    criteria = {
+        "attenuation_db": att,
+        "worst_axis_attenuation_db": worst,
+        "broadband_rms_m": _response.broadband_rms(transfer, freqs, load),
+    }
+    return criteria, {"attenuation_per_axis_db": per_axis.tolist()}
+
+
+def _load_criteria(member: Member, target: Target) -> tuple[dict, dict, dict]:
+    """``(criteria, constraints, details)`` of the peaks over the design load."""
+    chain = member.chain
+    try:
+        peaks = load_forces(chain, target.load())
+    except (ConvergenceError, SingularityError) as exc:
+        nan = float("nan")
+        return (
+            {"peak_force_N": nan, "peak_speed_m_s": nan},
+            {"peak_force_N": LOAD_FAILED_VIOLATION, "peak_speed_m_s": 0.0},
+            {"load_failed": str(exc)},
+        )
+    force, speed = peaks.peak_force, peaks.peak_speed
+    f_lim = chain.limits.force if target.max_force_N is None else target.max_force_N
+    v_lim = chain.limits.velocity if target.max_speed_m_s is None else target.max_speed_m_s
+    over_f = np.where(np.isfinite(f_lim), force - f_lim, 0.0)
+    over_v = np.where(np.isfinite(v_lim), speed - v_lim, 0.0)
+    return (
+        {"peak_force_N": float(force.max()), "peak_speed_m_s": float(speed.max())},
+        {"peak_force_N": max(0.0, float(over_f.max())),
+         "peak_speed_m_s": max(0.0, float(over_v.max()))},
+        {"peak_force_per_actuator": force.tolist(), "peak_speed_per_actuator": speed.tolist()},
     )  # fmt: skip
 
 
@@ -399,7 +239,8 @@ def evaluate(
 
     Returns:
         :class:`Evaluation`. A design whose robot cannot be built is returned with NaN
-        criteria and the ``"buildable"`` constraint violated (never raised).
+        criteria and the ``"buildable"`` constraint violated, one whose sampled loop is
+        unstable with NaN loop criteria and ``"stable_loop"`` violated (never raised).
 
     Raises:
         InvalidInputError: ``family`` is no :class:`Family`, ``x`` is not in its box
@@ -418,12 +259,16 @@ def evaluate(
         member = family.member(x)
     except (InvalidParameterError, ConvergenceError) as exc:  # cannot assemble / build
         return _unbuildable(family, x, str(exc))
-    samples = _sample_workspace(member, target)
+    samples = sample_workspace(member, target)
     reached = len(samples.qs)
     missed = samples.n_samples - reached
     conditioning = samples.conditioning if reached else 0.0
     envelope = 2.0 * samples.radial_m if reached else float("nan")
+    loop, loop_details = _loop_criteria(member, target)
+    peaks, peak_constraints, peak_details = _load_criteria(member, target)
     criteria = {
+        **loop,
+        **peaks,
         "workspace_ok": bool(missed == 0 and samples.stroke_excess == 0.0),
         "min_conditioning": float(conditioning),
         "moving_mass_kg": moving_mass(member.chain),
@@ -432,13 +277,21 @@ def evaluate(
     envelope_excess = 0.0
     if target.max_envelope_m is not None and reached:
         envelope_excess = max(0.0, envelope - target.max_envelope_m)
+    stable = "unstable" not in loop_details
     constraints = {
         "buildable": 0.0,
+        "stable_loop": 0.0 if stable else UNSTABLE_VIOLATION,
+        "attenuation_db": max(0.0, target.attenuation_db - loop["attenuation_db"])
+        if stable
+        else 0.0,
+        **peak_constraints,
         "workspace": float(missed + samples.stroke_excess),
         "min_conditioning": max(0.0, target.min_conditioning - conditioning),
         "envelope_m": envelope_excess,
     }
     details = {
+        **loop_details,
+        **peak_details,
         "n_samples": samples.n_samples,
         "n_reached": reached,
         "envelope_length_m": float(samples.z_range[1] - samples.z_range[0])
@@ -474,20 +327,16 @@ def evaluate_many(
 
 
 __all__ = [
+    "CONSTRAINTS",
     "CRITERIA",
     "DETAIL_KEYS",
-    "N_RIM",
+    "LOAD_FAILED_VIOLATION",
     "OBJECTIVES",
     "UNBUILDABLE_OBJECTIVE",
     "UNBUILDABLE_VIOLATION",
+    "UNSTABLE_VIOLATION",
     "Evaluation",
     "Target",
-    "controls_rotation",
     "evaluate",
     "evaluate_many",
-    "inverse_condition",
-    "moving_mass",
-    "reduced_jacobian",
-    "tip_offsets",
-    "workspace_poses",
 ]

@@ -17,12 +17,13 @@ import pytest
 
 from itd_pin import design
 from itd_pin.description.examples.gough_stewart import GoughStewartParams
-from itd_pin.design.criteria import (
-    Target,
+from itd_pin.design._workspace import (
     inverse_condition,
+    moving_mass,
     reduced_jacobian,
     workspace_poses,
 )
+from itd_pin.design.criteria import Target
 from itd_pin.design.families import itd_params
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.robots.itd2 import Robot
@@ -46,7 +47,7 @@ def test_moving_mass_is_the_sum_of_the_parameter_sets_masses(itd):
     fam, member = itd
     p = itd_params(fam.values(fam.default()))
     expected = p.tool_mass + p.slider_masses.sum() + p.strut_masses.sum()
-    assert abs(design.criteria.moving_mass(member.chain) - expected) < 1e-12
+    assert abs(moving_mass(member.chain) - expected) < 1e-12
     gs = design.family("gough-stewart")
     g = GoughStewartParams()
     expected = g.platform_mass + 6 * (g.cylinder_mass + g.rod_mass)
@@ -183,6 +184,9 @@ def test_a_tilt_the_family_cannot_command_is_refused():
         ({"min_conditioning": 1.5}, "min_conditioning"),
         ({"max_force_N": 0.0}, "max_force_N"),
         ({"attenuation_db": float("nan")}, "attenuation_db"),
+        ({"activity": "resting"}, "activity"),
+        ({"delay_s": -1e-3}, "delay_s"),
+        ({"sensing": "consumer-imu"}, "sensing"),
     ],
 )
 def test_target_refuses_bad_values_naming_them(kwargs, argument):
@@ -199,3 +203,166 @@ def test_evaluate_refuses_what_is_no_family_or_target():
     with pytest.raises(InvalidInputError) as err:
         design.evaluate(fam, fam.default(), {"attenuation_db": 15})
     assert err.value.argument == "target"
+
+
+# ------------------------------------------------------------------ the loop
+ATTENUATION_TOL_DB = 0.5
+"""[dB] the issue's bound between the linear prediction and the time-domain simulation."""
+
+
+def _tip_error(result, member, settle):
+    keep = result.time >= settle - 1e-9
+    tip = member.tip_in_tool
+    real, wanted = result.tool_in_world[keep], result.tool_desired[keep]
+    err = (real[:, :3, :3] @ tip + real[:, :3, 3]) - (wanted[:, :3, :3] @ tip + wanted[:, :3, 3])
+    return result.time[keep], err
+
+
+@pytest.mark.slow
+def test_attenuation_and_residual_match_a_time_domain_simulation():
+    """Gough–Stewart: (1) the band's tremor tones on the handle's x alone, weighted by the
+    tremor's shape, simulated over 2 s after settling (every tone whole periods): the tip's
+    error RMS against the handle's gives the x-axis attenuation; (2) the whole design load
+    on x, y, z: the simulated tip error RMS against the criterion's broadband residual,
+    evaluated on the same window from the same tones (the drift's are not whole periods
+    there). Both within 0.5 dB."""
+    from itd_pin import motion
+    from itd_pin.control.sensors import BaseSensor, Sensors
+    from itd_pin.design import _response
+    from itd_pin.simulation.loop import simulate
+    from itd_pin.simulation.plant import PlantConfig
+
+    fam = design.family("gough-stewart")
+    member = fam.member(fam.default())
+    target = Target()
+    ev = design.evaluate(fam, fam.default(), target)
+    f, w = _response.band_frequencies(target.band_hz)
+    amp = np.zeros((f.size, 6))
+    amp[:, 0] = np.sqrt(2 * w / w.sum()) * 1e-4  # 0.1 mm RMS in all
+    phases = np.zeros((f.size, 6))
+    phases[:, 0] = np.random.default_rng(0).uniform(0, 2 * np.pi, f.size)
+    settle, window = 0.3, 2.0
+
+    def run(base):
+        res = simulate(
+            member.chain, base, motion.StaticPose(member.chain.workspace.home),
+            target.controller(), Sensors(BaseSensor(delay=target.delay_s)),
+            PlantConfig(step=target.sample_time_s), duration=settle + window,
+            settle=settle, progress=False,
+        )  # fmt: skip
+        t, err = _tip_error(res, member, settle)
+        return t[:-1], err[:-1]  # [settle, settle + window): whole periods of 0.5 Hz
+
+    _, err = run(motion.MultiSine(amp, np.tile(f[:, None], (1, 6)), phases))
+    simulated_db = -20 * np.log10(np.sqrt((err**2).sum(axis=1).mean()) / 1e-4)
+    assert abs(simulated_db - ev.details["attenuation_per_axis_db"][0]) < ATTENUATION_TOL_DB
+
+    load = target.load()
+    t, err = run(load.motion)
+    fr = _response.response(member.chain, target.controller(), f_all := np.unique(
+        load.motion.frequencies[:, :3]), target.delay_s)  # fmt: skip
+    transfer = _response.tip_transfer(fr, np.zeros(3))
+    lin = np.zeros((t.size, 3))
+    m = load.motion
+    for k in range(m.amplitudes.shape[0]):
+        for j in range(3):
+            g = transfer[np.searchsorted(f_all, m.frequencies[k, j]), :, j]
+            phasor = m.amplitudes[k, j] * np.exp(1j * (m.phases[k, j] - np.pi / 2))
+            lin += (g[None] * phasor * np.exp(2j * np.pi * m.frequencies[k, j] * t)[:, None]).real
+    rms_sim = np.sqrt((err**2).sum(axis=1).mean())
+    rms_lin = np.sqrt((lin**2).sum(axis=1).mean())
+    assert abs(20 * np.log10(rms_sim / rms_lin)) < ATTENUATION_TOL_DB
+    # the criterion is the same tones' long-time RMS
+    assert abs(20 * np.log10(ev.criteria["broadband_rms_m"] / rms_lin)) < ATTENUATION_TOL_DB
+
+
+def test_tip_transfer_is_the_robots_own_drill_tip_point():
+    """The ITD II's linearisation carries its drill tip as an output point of its own: the
+    lever-arm map ``δp - [r]x δθ`` from the tool's transfer reproduces it."""
+    from itd_pin.analysis import frequency_response
+    from itd_pin.design import _response
+
+    robot = Robot.itd2()
+    home = robot.params.tool_home_in_base
+    fr = frequency_response(robot, home, None, [6.5, 9.0, 11.5])
+    r = home[:3, :3] @ np.array([0.0, 0.0, robot.params.drill_length])
+    mine = _response.tip_transfer(fr, r)
+    theirs = fr.matrix("drill_tip")[:, :3, :3]
+    assert np.abs(mine - theirs).max() < 1e-12 * np.abs(theirs).max()
+
+
+def test_attenuation_weights_the_band_by_the_tremor_shape():
+    """A transfer of 0.1 on one axis and 0.01 on the others, constant over the band:
+    20 dB on that axis (the worst), 40 dB on the others, and the isotropic mean of powers."""
+    from itd_pin.design import _response
+
+    f, w = _response.band_frequencies((6.0, 12.0))
+    assert f[0] == 6.5 and f[-1] == 11.5 and np.argmax(w) == 5  # 9 Hz
+    transfer = np.zeros((f.size, 3, 3), dtype=complex)
+    transfer[:, 0, 0], transfer[:, 1, 1], transfer[:, 2, 2] = 0.1j, 0.01, 0.01
+    att, worst, per_axis = _response.attenuation(transfer, w)
+    assert np.allclose(per_axis, [20.0, 40.0, 40.0], atol=1e-12) and abs(worst - 20.0) < 1e-12
+    assert abs(att + 10 * np.log10((0.01 + 2e-4) / 3)) < 1e-12
+    # the tremor's shape weighs the tones: 0.1 at 9 Hz alone (weight 1 of a sum of 6
+    # for sin^2 at 6.5 ... 11.5 Hz) is 20 + 10 log10(6) dB, not 20 + 10 log10(11)
+    transfer[:, 0, 0] = np.where(f == 9.0, 0.1, 0.0)
+    assert abs(w.sum() - 6.0) < 1e-12
+    assert abs(_response.attenuation(transfer, w)[2][0] - (20 + 10 * np.log10(6.0))) < 1e-12
+
+
+def test_attenuation_target_is_a_constraint_and_an_unstable_servo_is_refused():
+    fam = design.family("gough-stewart")
+    ev = design.evaluate(fam, fam.default(), Target(attenuation_db=30.0))
+    assert abs(ev.constraints["attenuation_db"] - (30.0 - ev.criteria["attenuation_db"])) < 1e-12
+    assert not ev.constraints_met and ev.constraints["stable_loop"] == 0.0
+    with pytest.raises(InvalidInputError, match="Ω·T = 3") as err:
+        Target(omega_rad_s=3000.0)  # the sampled PD servo's bound, Ω T < 1
+    assert err.value.argument == "omega_rad_s"
+
+
+# ------------------------------------------------------------------ the load's peaks
+FORCE_RTOL = 1e-9
+"""Both paths close the loops to 1e-12 and solve the forces to a relative residual of 1e-8
+of the tree torques (far below it in practice): the forces agree far inside 1e-9."""
+
+
+@pytest.mark.parametrize("name", ["itd-hexapod", "delta"])
+def test_peaks_over_the_load_are_per_sample_inverse_dynamics(name):
+    """The batched path (compiled projection and solve) against the generic per-sample path:
+    ``ClosedChain.tool_state`` (closed-loop IK, completion) then ``inverse_dynamics``, at
+    every sample of a 0.2 s load; the criteria are the per-sample maxima."""
+    from itd_pin.state import BodyState
+
+    fam = design.family(name)
+    chain = fam.robot(fam.default())
+    target = Target(load_duration_s=0.2)
+    load = target.load()
+    states = load.motion.states(load.times)
+    tool = BodyState(chain.workspace.home, np.zeros(6), np.zeros(6))
+    forces, speeds = [], []
+    for k in range(load.times.size):
+        base = BodyState(states.pose[k], states.twist[k], states.acceleration[k])
+        q, v, a = chain.tool_state(tool, base)
+        forces.append(chain.inverse_dynamics(q, v, a).actuator)
+        speeds.append(v[chain.actuated_v])
+    forces, speeds = np.abs(forces), np.abs(speeds)
+    ev = design.evaluate(fam, fam.default(), target)
+    peak_f, peak_v = ev.details["peak_force_per_actuator"], ev.details["peak_speed_per_actuator"]
+    assert np.allclose(peak_f, forces.max(axis=0), rtol=FORCE_RTOL, atol=0)
+    assert np.allclose(peak_v, speeds.max(axis=0), rtol=FORCE_RTOL, atol=0)
+    assert abs(ev.criteria["peak_force_N"] - forces.max()) <= FORCE_RTOL * forces.max()
+    assert abs(ev.criteria["peak_speed_m_s"] - speeds.max()) <= FORCE_RTOL * speeds.max()
+
+
+def test_force_and_speed_limits_are_constraints():
+    """The ITD II's sliders hold the tool against gravity: 1.75 kg on six sliders, about
+    2.9 N each, far below their 40 N; a 1 N limit is violated by the peak less 1 N."""
+    fam = design.family("itd-hexapod")
+    ev = design.evaluate(fam, fam.default(), Target(load_duration_s=0.2))
+    assert ev.constraints["peak_force_N"] == 0.0 and ev.constraints["peak_speed_m_s"] == 0.0
+    assert 1.748 * 9.81 / 6 < ev.criteria["peak_force_N"] < 40.0
+    tight = design.evaluate(
+        fam, fam.default(), Target(load_duration_s=0.2, max_force_N=1.0, max_speed_m_s=1e-3)
+    )
+    assert abs(tight.constraints["peak_force_N"] - (ev.criteria["peak_force_N"] - 1.0)) < 1e-12
+    assert abs(tight.constraints["peak_speed_m_s"] - (ev.criteria["peak_speed_m_s"] - 1e-3)) < 1e-12

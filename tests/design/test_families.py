@@ -14,6 +14,7 @@ import pytest
 from itd_pin import design
 from itd_pin.description.examples.delta import delta_urdf
 from itd_pin.description.examples.gough_stewart import GoughStewartParams, gough_stewart_urdf
+from itd_pin.design._workspace import moving_mass
 from itd_pin.design.families import gough_stewart_params, itd_params
 from itd_pin.exceptions import InvalidInputError, InvalidParameterError
 from itd_pin.model.chain import ClosedChain
@@ -155,8 +156,8 @@ def test_size_costs_mass_at_the_shipped_density():
     x[fam.names.index("strut_radius")] = 0.004
     heavy = itd_params(fam.values(x))
     assert np.allclose(heavy.strut_masses, 4 * 0.008, rtol=1e-15, atol=0)
-    base = design.criteria.moving_mass(fam.robot(fam.default()))
-    assert abs(design.criteria.moving_mass(fam.robot(x)) - base - 6 * 3 * 0.008) < 1e-12
+    base = moving_mass(fam.robot(fam.default()))
+    assert abs(moving_mass(fam.robot(x)) - base - 6 * 3 * 0.008) < 1e-12
     # a longer strut costs mass in proportion to its length
     x = fam.default()
     x[fam.names.index("strut_length")] = 0.090

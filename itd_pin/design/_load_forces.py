@@ -1,0 +1,137 @@
+"""Actuator forces and speeds over the design load: the tool held still in the world while the
+hand moves the handle, through the compiled core's batched closed-loop inverse dynamics.
+
+Every family's tool is the child of a free-flyer joint on the root (the URDFs' ``tool_free`` /
+``platform_free``), so the tool's motion relative to the handle is a set of known
+coordinates: with the root's (the hand's motion) and the tool joint's (its inverse, the tool
+still in the world) fixed, each sample's configuration is the projection of the previous one
+onto the closures (:meth:`CompiledClosedLoop.project`), and the passive rates, accelerations
+and the forces of every sample come from one call,
+:meth:`CompiledClosedLoop.complete_and_solve_batch_into` (``src/closed_loop.cpp``).
+
+The design load translates the handle only (:mod:`itd_pin.design.load`): the tool's motion
+relative to the handle is then the handle's translation reversed, rotated into the tool
+joint's frame (no rotation, so spatial and classical accelerations agree).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from itd_pin.compiled.closed_loop import CompiledClosedLoop, check_residual
+from itd_pin.design.load import DesignLoad
+from itd_pin.exceptions import InvalidInputError
+from itd_pin.model.chain import ClosedChain
+from itd_pin.state import root_coordinates
+
+ID_TOL = 1e-8
+"""Relative residual of the batched solve accepted (the toolkit's inverse-dynamics default)."""
+
+
+@dataclass(frozen=True, eq=False)
+class LoadForces:
+    """Actuator forces and speeds at the design load's samples.
+
+    Attributes:
+        q, v, a: (N, nq), (N, nv), (N, nv) the chain's states (root: the hand's motion).
+        force: (N, n_a) [N or N m] actuator forces (gravity included).
+        speed: (N, n_a) [m/s or rad/s] actuator rates.
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    force: np.ndarray
+    speed: np.ndarray
+
+    @property
+    def peak_force(self) -> np.ndarray:
+        """(n_a,) [N or N m] the largest |force| of each actuator."""
+        return np.abs(self.force).max(axis=0)
+
+    @property
+    def peak_speed(self) -> np.ndarray:
+        """(n_a,) [m/s or rad/s] the largest |rate| of each actuator."""
+        return np.abs(self.speed).max(axis=0)
+
+
+def tool_joint(chain: ClosedChain) -> int:
+    """The joint id of the tool's free-flyer joint on the root.
+
+    Raises:
+        InvalidInputError: the chain's tool is not the child of a free-flyer on its root.
+    """
+    model = chain.model
+    jid = model.frames[chain.tool_frame].parentJoint
+    if (
+        chain.root != "free"
+        or model.joints[jid].shortname() != "JointModelFreeFlyer"
+        or model.parents[jid] != 1
+    ):
+        raise InvalidInputError(
+            "robot",
+            f"{chain.source}: the tool must hang from a free-flyer joint on the hand-held root "
+            "for the design load's inverse dynamics",
+        )
+    return jid
+
+
+def load_forces(chain: ClosedChain, load: DesignLoad) -> LoadForces:
+    """The actuator forces and speeds holding the tool still at the chain's workspace home
+    while the handle follows ``load`` (module docstring).
+
+    Raises:
+        InvalidInputError: a chain whose tool does not hang from a free-flyer on its root.
+        ConvergenceError: a sample's configuration cannot be closed.
+        SingularityError: a sample is singular or its forces are not solved to ``ID_TOL``.
+    """
+    model = chain.model
+    jid = tool_joint(chain)
+    joint = model.joints[jid]
+    tq, tv = slice(joint.idx_q, joint.idx_q + 7), np.arange(joint.idx_v, joint.idx_v + 6)
+    core = CompiledClosedLoop.from_closed_loop_model(chain.clm)
+    states = load.motion.states(load.times)
+    root_q, root_v, root_a = root_coordinates(states)
+    n = load.times.size
+    # the tool's pose relative to its joint frame: tool_in_base = M_j M(q_j) F
+    placement = model.jointPlacements[jid]
+    frame = model.frames[chain.tool_frame].placement
+    tool_world = pin.SE3(chain.workspace.home)  # the handle's centre at identity
+    known = np.r_[chain.root_v, tv].astype(np.int64)
+    q = np.empty((n, model.nq))
+    v = np.zeros((n, model.nv))
+    a = np.zeros((n, model.nv))
+    guess = chain.q_reference.copy()
+    for k in range(n):
+        base = pin.XYZQUATToSE3(root_q[k])
+        child = placement.inverse() * base.inverse() * tool_world * frame.inverse()
+        guess[chain.root_q] = root_q[k]
+        guess[tq] = pin.SE3ToXYZQUAT(child)
+        guess = core.project(guess, known, 1e-12, 50)
+        q[k] = guess
+        rot = (placement * child).rotation.T  # base axes -> the tool joint's frame
+        v[k, tv[:3]] = -rot @ states.twist[k, :3]
+        a[k, tv[:3]] = -rot @ states.acceleration[k, :3]
+    v[:, chain.root_v], a[:, chain.root_v] = root_v, root_a
+    free = core.free_coordinates(known)
+    n_a = chain.n_actuated
+    force = np.empty((n, n_a))
+    closure = np.empty((n, core.n_constraints))
+    wrench = np.empty((n, 6))
+    tau = np.empty((n, model.nv))
+    residual = np.empty(n)
+    singular, unsolved = core.complete_and_solve_batch_into(
+        q, v, a, free, chain.actuated_v.astype(np.int64), chain.root_v.astype(np.int64),
+        force, closure, wrench, tau, residual, ID_TOL,
+    )  # fmt: skip
+    if singular >= 0:
+        raise core.singularity_error(q[singular], free)
+    if unsolved >= 0:
+        check_residual(residual[unsolved : unsolved + 1], tau[unsolved : unsolved + 1], ID_TOL)
+    return LoadForces(q, v, a, force, v[:, chain.actuated_v].copy())
+
+
+__all__ = ["ID_TOL", "LoadForces", "load_forces", "tool_joint"]

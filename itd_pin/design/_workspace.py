@@ -1,0 +1,189 @@
+"""The workspace samples of a target volume and what the chain does there: closed-loop
+inverse kinematics, stroke margins, the closure-reduced Jacobian's conditioning, the
+envelope (used by :func:`itd_pin.design.criteria.evaluate`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from itd_pin.design.families import Member
+from itd_pin.design.target import Target
+from itd_pin.exceptions import ConvergenceError, InvalidInputError
+from itd_pin.model import closures
+from itd_pin.model.chain import ClosedChain
+from itd_pin.model.dynamics import LWA
+
+N_RIM = 8
+"""Azimuths sampled on each rim of the target cylinder (the workspace samples)."""
+
+
+# ------------------------------------------------------------------ samples
+def tip_offsets(target: Target) -> tuple[np.ndarray, np.ndarray]:
+    """The workspace samples of the target volume about the tip's home.
+
+    Returns:
+        ``(offsets, tilt_axes)``: (N, 3) [m] tip offsets in root axes (the centre, then the
+        cylinder's two rims at :data:`N_RIM` azimuths each; or the box's centre and eight
+        corners), and (N, 3) unit axes (root axes) about which the tool tilts by
+        ``target.tilt_rad`` at each sample (zero at the centre: no tilt).
+    """
+    if target.workspace_box_m is not None:
+        half = np.asarray(target.workspace_box_m)
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        offsets = np.vstack([np.zeros(3), signs * half])
+        radial = offsets.copy()
+        radial[:, 2] = 0.0
+    else:
+        phi = 2.0 * np.pi * np.arange(N_RIM) / N_RIM
+        rim = target.workspace_radius_m * np.column_stack([np.cos(phi), np.sin(phi)])
+        h = 0.5 * target.workspace_height_m
+        offsets = np.vstack(
+            [np.zeros(3), np.column_stack([rim, np.full(N_RIM, -h)]),
+             np.column_stack([rim, np.full(N_RIM, h)])]
+        )  # fmt: skip
+        radial = np.column_stack([offsets[:, :2], np.zeros(len(offsets))])
+    axes = np.cross([0.0, 0.0, 1.0], radial)  # the tangent: tilting outward
+    norm = np.linalg.norm(axes, axis=1, keepdims=True)
+    axes = np.divide(axes, norm, out=np.zeros_like(axes), where=norm > 0)
+    return offsets, axes
+
+
+def controls_rotation(chain: ClosedChain) -> bool:
+    """Whether the chain's actuators command the tool's rotation (a task axis rx, ry or rz)."""
+    return any(k >= 3 for k in chain.task_axes)
+
+
+def workspace_poses(member: Member, target: Target) -> np.ndarray:
+    """(N, 4, 4) ``tool_in_root`` poses putting the tip at each sample of the target volume.
+
+    The tip's home is the chain's workspace home (``Workspace.home``) times
+    ``member.tip_in_tool``; at each sample the tool is tilted by ``target.tilt_rad`` about
+    the sample's axis (:func:`tip_offsets`) and placed so its tip is at the sample.
+
+    Raises:
+        InvalidInputError: a tilt asked of a chain that controls no tool rotation (the
+            volume is one the family can never reach).
+    """
+    chain = member.chain
+    if target.tilt_rad > 0 and not controls_rotation(chain):
+        raise InvalidInputError(
+            "tilt_rad",
+            f"{chain.source} controls no tool rotation (task axes "
+            f"{[('x', 'y', 'z', 'rx', 'ry', 'rz')[k] for k in chain.task_axes]}): a tilt of "
+            f"{target.tilt_rad:.6g} rad is out of its reach; set tilt_rad = 0",
+        )
+    home = chain.workspace.home
+    tip_home = home[:3, 3] + home[:3, :3] @ member.tip_in_tool
+    offsets, axes = tip_offsets(target)
+    poses = np.tile(np.eye(4), (len(offsets), 1, 1))
+    for k, (offset, axis) in enumerate(zip(offsets, axes, strict=True)):
+        rot = pin.exp3(axis * target.tilt_rad) @ home[:3, :3]
+        poses[k, :3, :3] = rot
+        poses[k, :3, 3] = tip_home + offset - rot @ member.tip_in_tool
+    return poses
+
+
+# ---------------------------------------------------------------- kinematics
+def reduced_jacobian(chain: ClosedChain, q: np.ndarray, length_scale_m: float) -> np.ndarray:
+    """(n_task, n_a) the closure-reduced Jacobian at an assembled ``q``: actuator velocities
+    [m/s or rad/s] -> the tool's task twist (world axes, translation [m/s], rotation
+    [rad/s] times ``length_scale_m`` [m]), the root held.
+
+    The passive velocities follow from the closures, ``J_c,p v_p = -J_c,a qd_a`` (least
+    squares: redundant closure rows, e.g. a planar loop's, are consistent).
+    """
+    model, data = chain.model, chain.data
+    jc = closures.closure_jacobian(chain.clm, data, q)  # runs the joint Jacobians
+    v_p = -np.linalg.lstsq(jc[:, chain.passive_v], jc[:, chain.actuated_v], rcond=None)[0]
+    jt = pin.getFrameJacobian(model, data, chain.tool_frame, LWA)
+    jac = jt[:, chain.actuated_v] + jt[:, chain.passive_v] @ v_p
+    jac[3:] *= length_scale_m
+    return jac[list(chain.task_axes)]
+
+
+def inverse_condition(jac: np.ndarray) -> float:
+    """``σ_min / σ_max`` of a matrix (0 when it is rank-deficient or zero)."""
+    s = np.linalg.svd(jac, compute_uv=False)
+    return float(s[-1] / s[0]) if s[0] > 0 else 0.0
+
+
+def moving_mass(chain: ClosedChain) -> float:
+    """[kg] the mass of every body below the root (the handle's body excluded for a
+    hand-held root; everything but the world's for a fixed one)."""
+    first = 2 if chain.root == "free" else 1
+    return float(sum(chain.model.inertias[j].mass for j in range(first, chain.model.njoints)))
+
+
+def _frame_positions(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
+    """(n_frames, 3) [m] every frame's origin in the root frame (the root at identity)."""
+    pin.framesForwardKinematics(chain.model, chain.data, q)
+    return np.array([m.translation for m in chain.data.oMf])
+
+
+@dataclass
+class _Samples:
+    """The workspace samples: assembled configurations and what they measured."""
+
+    qs: list
+    n_samples: int
+    stroke_excess: float = 0.0
+    stroke_use: float = 0.0
+    conditioning: float = np.inf
+    radial_m: float = 0.0
+    z_range: tuple = (np.inf, -np.inf)
+
+
+def _stroke_excess(chain: ClosedChain, q_a: np.ndarray, margin: float) -> tuple[float, float]:
+    """``(excess, use)``: how far past the margin-shrunk stroke the actuators are, as a
+    fraction of each stroke (0 inside), and the largest fraction of a half-stroke used."""
+    lo, hi = chain.limits.position[:, 0], chain.limits.position[:, 1]
+    finite = np.isfinite(lo) & np.isfinite(hi)
+    if not finite.any():
+        return 0.0, 0.0
+    lo, hi, q = lo[finite], hi[finite], q_a[finite]
+    span = hi - lo
+    excess = np.maximum(lo + margin * span - q, q - (hi - margin * span)) / span
+    mid = 0.5 * (lo + hi)
+    use = np.abs(q - mid) / (0.5 * span)
+    return float(max(0.0, excess.max())), float(use.max())
+
+
+def sample_workspace(member: Member, target: Target) -> _Samples:
+    """Each sample of :func:`workspace_poses` solved by the chain's closed-loop inverse
+    kinematics (from the reference assembly; an unreached one is skipped), with the largest
+    stroke excess and use, the smallest conditioning and the envelope over them."""
+    chain = member.chain
+    poses = workspace_poses(member, target)
+    out = _Samples([], len(poses))
+    q_start = chain.q_reference
+    for pose in poses:
+        try:
+            q = chain.inverse_kinematics(pose, q_start)
+        except ConvergenceError:  # AssemblyError: out of reach or singular
+            continue
+        out.qs.append(q)
+        q_a = chain.actuator_positions(q)
+        excess, use = _stroke_excess(chain, q_a, target.stroke_margin)
+        out.stroke_excess = max(out.stroke_excess, excess)
+        out.stroke_use = max(out.stroke_use, use)
+        jac = reduced_jacobian(chain, q, member.length_scale_m)
+        out.conditioning = min(out.conditioning, inverse_condition(jac))
+        pos = _frame_positions(chain, q)
+        out.radial_m = max(out.radial_m, float(np.hypot(pos[:, 0], pos[:, 1]).max()))
+        out.z_range = (min(out.z_range[0], pos[:, 2].min()), max(out.z_range[1], pos[:, 2].max()))
+    return out
+
+
+__all__ = [
+    "N_RIM",
+    "controls_rotation",
+    "inverse_condition",
+    "moving_mass",
+    "reduced_jacobian",
+    "sample_workspace",
+    "tip_offsets",
+    "workspace_poses",
+]
