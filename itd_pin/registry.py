@@ -278,16 +278,20 @@ def file_entry(
     root: str = "fixed",
     tool: str | None = None,
     task_axes: Sequence[str] | None = None,
+    q_guess: np.ndarray | None = None,
 ) -> RobotEntry:
     """An entry for a robot file of any registered format (loaded once, here: its errors
-    come now), named by its path.
+    come now), named by its path; ``q_guess`` (nq,) is its assembly's start (the branch:
+    the assembly nearest it; default the model's neutral configuration).
 
     Raises:
         InvalidInputError, UrdfLoopError, ActuationError: as :meth:`ClosedChain.load`.
     """
     from itd_pin.model.chain import ClosedChain
 
-    kwargs = {} if task_axes is None else {"task_axes": list(task_axes)}
+    kwargs: dict[str, Any] = {} if task_axes is None else {"task_axes": list(task_axes)}
+    if q_guess is not None:
+        kwargs["q_guess"] = q_guess
     chain = ClosedChain.load(path, actuated, root, tool=tool, **kwargs)
     return RobotEntry(str(path), chain.source, lambda: chain, chain.root == "free")
 
@@ -295,7 +299,7 @@ def file_entry(
 def resolve_robot(name_or_path: str | os.PathLike, **file_options: Any) -> RobotEntry:
     """The registered robot ``name_or_path``, else the robot file at that path
     (:func:`file_entry` with ``file_options``: ``actuated``, ``root``, ``tool``,
-    ``task_axes``).
+    ``task_axes``, ``q_guess``).
 
     Raises:
         InvalidInputError: Neither a registered name nor an existing path (the message

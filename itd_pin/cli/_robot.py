@@ -58,6 +58,7 @@ _FILE_ARGUMENTS = {
     "tool": "--tool-frame",
     "tool_frame": "--tool-frame",
     "task_axes": "--task-axes",
+    "q_guess": "--q-guess",
 }
 """The loader's arguments -> the flags that set them."""
 
@@ -75,9 +76,11 @@ def robot_entry(args: argparse.Namespace):
     Raises:
         InvalidInputError: About ``--robot`` or the option at fault.
     """
+    q_guess = q_guess_values(args)
     if args.robot in robot_names():
         no_path_options(args)
-        return registered(args.robot)
+        entry = registered(args.robot)
+        return entry if q_guess is None else _reassembled(entry, q_guess)
     from itd_pin._io import check_input_path
     from itd_pin.cli._common import native_stderr
     from itd_pin.exceptions import ItdError
@@ -92,6 +95,7 @@ def robot_entry(args: argparse.Namespace):
                 root=args.root,
                 tool=args.tool_frame or None,
                 task_axes=args.task_axes.split(",") if args.task_axes else None,
+                **({} if q_guess is None else {"q_guess": q_guess}),
             )
     except (ItdError, OSError) as exc:
         raise _file_error(exc, native) from exc
@@ -101,6 +105,114 @@ def robot_entry(args: argparse.Namespace):
             "--robot", f"{args.robot}: the URDF parser reported: {_native_text(errors)}"
         )
     return entry
+
+
+def q_guess_option(p: argparse.ArgumentParser) -> None:
+    """``--q-guess``: the assembly's start of a chain (its branch)."""
+    p.add_argument(
+        "--q-guess",
+        metavar="VALUES|PATH",
+        help="the chain's assembly starts here and takes the assembly nearest it (the "
+        "assembly branch; the run starts there, its tool held at that pose): the model's nq "
+        "configuration coordinates, comma separated, or a file of them (text: commas or "
+        "white space, '#' comments; or .npy); default the model's neutral configuration",
+    )
+
+
+def q_guess_values(args: argparse.Namespace):
+    """``--q-guess`` as a float array (``None`` when not given); its length is the chain's
+    check (the flag's error names ``nq``).
+
+    Raises:
+        InvalidInputError: About ``--q-guess``: not numbers (a file's line named), not
+            finite, or a file that is no regular file of at most 100 MB.
+    """
+    import numpy as np
+
+    text = getattr(args, "q_guess", None)
+    if text is None:
+        return None
+    if Path(text).exists():
+        from itd_pin._io import check_input_path
+
+        check_input_path("--q-guess", text)
+        if text.endswith(".npy"):
+            try:
+                values = np.load(text, allow_pickle=False)
+            except (OSError, ValueError) as exc:
+                raise InvalidInputError("--q-guess", f"{text}: not a .npy array ({exc})") from None
+            values = np.asarray(values, dtype=float).ravel()
+        else:
+            values = np.array(_numbers_of_file(text), dtype=float)
+    else:
+        values = np.array(_numbers(text, f"{text!r} (no such file)"), dtype=float)
+    if values.size == 0:
+        raise InvalidInputError("--q-guess", f"{text}: no values")
+    if not np.all(np.isfinite(values)):
+        raise InvalidInputError("--q-guess", f"{text}: the values must be finite")
+    return values
+
+
+def _numbers(text: str, where: str) -> list[float]:
+    """The numbers of ``text`` (separated by commas or white space)."""
+    out = []
+    for cell in text.replace(",", " ").split():
+        try:
+            out.append(float(cell))
+        except ValueError:
+            raise InvalidInputError("--q-guess", f"{where}: {cell!r} is not a number") from None
+    return out
+
+
+def _numbers_of_file(path: str) -> list[float]:
+    """The numbers of a text file, read line by line (``#`` starts a comment)."""
+    out: list[float] = []
+    try:
+        with open(path, encoding="utf-8") as fh:
+            for line, text in enumerate(fh, start=1):
+                out += _numbers(text.split("#", 1)[0], f"{path}:{line}")
+    except UnicodeDecodeError:
+        raise InvalidInputError("--q-guess", f"{path}: not a text file (nor .npy)") from None
+    return out
+
+
+def _reassembled(entry, q_guess):
+    """``entry``'s chain assembled from ``q_guess`` (the assembly nearest it), as an entry
+    of the same name; a robot of its own closed forms (the ITD II) refused.
+
+    Raises:
+        InvalidInputError: About ``--q-guess``.
+    """
+    from itd_pin.model.chain import AXES, ClosedChain
+    from itd_pin.registry import RobotEntry
+
+    chain = entry.system()
+    if not isinstance(chain, ClosedChain):
+        raise InvalidInputError(
+            "--q-guess",
+            f"{entry.name} assembles by its own closed forms, not from a start: --q-guess "
+            "applies to a chain (an example or a robot file)",
+        )
+    if q_guess.size != chain.nq:
+        raise InvalidInputError(
+            "--q-guess",
+            f"expected the {chain.nq} configuration coordinates of {entry.name} (nq), got "
+            f"{q_guess.size} values",
+        )
+    from itd_pin.exceptions import AssemblyError
+
+    try:
+        chain = ClosedChain(
+            chain.clm, chain.actuated, chain.root, chain.tool, [AXES[i] for i in chain.task_axes],
+            q_guess=q_guess, source=chain.source, workspace=chain.workspace, limits=chain.limits,
+        )  # fmt: skip
+    except AssemblyError as exc:
+        raise InvalidInputError("--q-guess", f"no assembly from it: {exc}") from None
+    return RobotEntry(
+        entry.name, entry.description, lambda: chain, entry.hand_held, entry.variants,
+        entry.urdf, entry.home, variant_kind=entry.variant_kind,
+        variant_option=entry.variant_option,
+    )  # fmt: skip
 
 
 def robot_spec(args: argparse.Namespace) -> str | dict:

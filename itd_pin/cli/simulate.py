@@ -9,6 +9,7 @@ from itd_pin._io import write_json_atomic
 from itd_pin._validation import plain
 from itd_pin.cli._common import SEED, check_finite, number, output_option, wrote
 from itd_pin.cli._robot import (
+    q_guess_option,
     robot_entry,
     robot_options,
     variants_help,
@@ -72,6 +73,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     output_option(p, "--npz", "file", "write every time series (.npz)")
     output_option(p, "--csv", "text", "write the main time series (CSV)", allow_stdout=True)
     robot_options(p)
+    q_guess_option(p)
 
 
 def _motion_options(p: argparse.ArgumentParser) -> None:
@@ -103,7 +105,20 @@ def _motion_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--base-csv", help="recorded base motion (t,x,y,z,qx,qy,qz,qw) for --stimulus csv"
     )
-    p.add_argument("--tool", choices=("hold", "circle"), default="hold", help="desired tool motion")
+    p.add_argument(
+        "--tool",
+        choices=("hold", "circle", "csv"),
+        default="hold",
+        help="desired tool motion: hold its home pose, a circle, or a trajectory file (--tool-csv)",
+    )
+    p.add_argument(
+        "--tool-csv",
+        metavar="PATH",
+        help="--tool csv: the tool's trajectory in the world: a header t,x,y,z ([s], [m]; "
+        "the orientation held) or t,x,y,z,qx,qy,qz,qw, one sample a line; it may move the "
+        "tool along the robot's task axes only, within its workspace, and must last "
+        "--duration",
+    )
     p.add_argument(
         "--radius",
         type=number(lo=0, lo_open=True, hi=MAX_RADIUS, unit="m"),
@@ -234,6 +249,7 @@ _MODE_OPTIONS = {  # dest: (flag, default, the mode's dest and flag, the modes i
     "base_csv": ("--base-csv", None, "stimulus", ("csv",)),
     "radius": ("--radius", 0.01, "tool", ("circle",)),
     "speed": ("--speed", 0.1, "tool", ("circle",)),
+    "tool_csv": ("--tool-csv", None, "tool", ("csv",)),
 }
 """The options of one mode (``--stimulus sine``, ``--tool circle``): given with another
 mode they would be ignored, so they are refused; else their default is filled in."""
@@ -346,6 +362,21 @@ def _simulate_robot(args: argparse.Namespace):
     return system, entry.hand_held, entry.tool_home(system)
 
 
+def _tool_motion(args: argparse.Namespace, start):
+    """The desired tool motion of ``--tool`` from the tool's start pose (world)."""
+    from itd_pin import motion
+
+    if args.tool == "circle":
+        return motion.CirclePath(start, radius=args.radius, speed=args.speed)
+    if args.tool == "csv":
+        if not args.tool_csv:
+            raise InvalidInputError("--tool-csv", "--tool csv needs --tool-csv PATH")
+        from itd_pin.cli._trajectory import tool_trajectory
+
+        return tool_trajectory(args.tool_csv, start, args._chain, args.robot, args.duration)
+    return motion.StaticPose(start)
+
+
 def _argument_flags(args: argparse.Namespace, hand_held: bool = True) -> dict[str, str]:
     """Library argument -> the flag that set it, for error messages in the CLI's words (a
     fixed root's ``base`` is ``--stimulus``: the library refuses any motion of it)."""
@@ -380,7 +411,6 @@ def run(args: argparse.Namespace) -> int:
     """Build the run from the flags, simulate it, print and write the results."""
     import numpy as np
 
-    from itd_pin import motion
     from itd_pin.control.controller import ControllerConfig
     from itd_pin.control.sensors import Sensors
     from itd_pin.simulation.loop import simulate
@@ -397,11 +427,7 @@ def run(args: argparse.Namespace) -> int:
     start = getattr(base, "center", np.eye(4)) @ home
     if args.tool == "circle":
         start = _circle_start(args, args._chain, start)
-    tool = (
-        motion.CirclePath(start, radius=args.radius, speed=args.speed)
-        if args.tool == "circle"
-        else motion.StaticPose(start)
-    )
+    tool = _tool_motion(args, start)
     controller = ControllerConfig(
         omega=args.omega,
         feedforward=args.ff,

@@ -150,6 +150,47 @@ CASES = [
      "--data: rec.csv: 6 axes recorded (q0..), the robot has 2 actuators"),
     ("a file's options for a name", "identify --data rec.csv --robot five-bar --root free", 2,
      "--root: describes a robot file"),
+    # the assembly branch: --q-guess
+    ("q-guess of the ITD II", "simulate --q-guess 1,2", 2,
+     "--q-guess: itd2 assembles by its own closed forms, not from a start"),
+    ("q-guess of the wrong length", "simulate --robot five-bar --q-guess 1,2", 2,
+     "--q-guess: expected the 4 configuration coordinates of five-bar (nq), got 2 values"),
+    ("q-guess not numbers", "simulate --robot five-bar --q-guess a,b", 2,
+     "--q-guess: 'a,b' (no such file): 'a' is not a number"),
+    ("q-guess not finite", "simulate --robot five-bar --q-guess nan,0,0,0", 2,
+     "--q-guess: nan,0,0,0: the values must be finite"),
+    ("q-guess file, a word", "simulate --robot five-bar --q-guess q_word.txt", 2,
+     "--q-guess: q_word.txt:2: 'x' is not a number"),
+    ("q-guess file, 2 GB", "simulate --robot five-bar --q-guess big.csv", 2,
+     "--q-guess: big.csv is 2.15 GB"),
+    ("q-guess of a file's chain", f"simulate --robot five.urdf {F} --q-guess 1,2", 2,
+     "--q-guess: "),
+    # a tool trajectory file: --tool csv --tool-csv
+    ("tool-csv without csv", "simulate --tool-csv tool.csv", 2,
+     "--tool-csv: applies to --tool csv only, not --tool hold"),
+    ("tool csv without a file", "simulate --tool csv", 2,
+     "--tool-csv: --tool csv needs --tool-csv PATH"),
+    ("a tool file's header", "simulate --robot five-bar --tool csv --tool-csv tool_head.csv", 2,
+     "--tool-csv: tool_head.csv:1: the header must be t,x,y,z or t,x,y,z,qx,qy,qz,qw, got t,x,y"),
+    ("a word in a tool file", "simulate --robot five-bar --tool csv --tool-csv tool_word.csv", 2,
+     "--tool-csv: tool_word.csv:4: 'abc' is not a number"),
+    ("nan in a tool file", "simulate --robot five-bar --tool csv --tool-csv tool_nan.csv", 2,
+     "--tool-csv: tool_nan.csv:3: nan is not a finite number"),
+    ("a short row, tool file", "simulate --robot five-bar --tool csv --tool-csv tool_short.csv",
+     2, "--tool-csv: tool_short.csv:5: expected 4 values, got 3"),
+    ("time going back, tool file", "simulate --robot five-bar --tool csv --tool-csv "
+     "tool_time.csv", 2, "--tool-csv: tool_time.csv:6: t = 0.02 s does not follow t = 0.03 s"),
+    ("a tool file off the task axes", "simulate --robot five-bar --tool csv --tool-csv "
+     "tool_y.csv", 2, "--tool-csv: tool_y.csv:3: moves the tool 1 mm along y from its start, "
+     "an axis five-bar does not control (its task axes: x z)"),
+    ("a tool file beyond the workspace", "simulate --robot five-bar --tool csv --tool-csv "
+     "tool_far.csv", 2, "--tool-csv: tool_far.csv:4: moves the tool 40 mm along x from its "
+     "start, beyond five-bar's workspace (±30 mm)"),
+    ("a run longer than the tool file", "simulate --robot five-bar --tool csv --tool-csv "
+     "tool.csv --duration 1", 2, "--duration: 1 s is longer than the tool trajectory of "
+     "tool.csv (0.09 s)"),
+    ("a 2 GB tool file", "simulate --tool csv --tool-csv big.csv", 2,
+     "--tool-csv: big.csv is 2.15 GB"),
     # a recording on a moving base (simulate --csv of a hand-held run) is no recording on a stand
     ("a moving base", "identify --data moving.csv", 2,
      "--data: moving.csv: the base moves (base_x spans 2 mm): the identification takes the "
@@ -182,6 +223,23 @@ def workdir(tmp_path, monkeypatch):
     (tmp_path / "word.csv").write_text(head + "0.001,0,0,abc,0,0,0,1\n")
     (tmp_path / "short.csv").write_text(head + "0.001,0,0,0,0,0\n")
     (tmp_path / "rec.csv").write_text("\n".join(_recording()) + "\n")
+    (tmp_path / "q_word.txt").write_text("0 0\n0 x\n")
+    tool = ["t,x,y,z"] + [f"{k * 0.01:g},0,0,0.15" for k in range(10)]  # the five-bar's home
+
+    def tool_file(name: str, line: int | None = None, text: str = "") -> None:
+        rows = list(tool)
+        if line is not None:
+            rows[line - 1] = text
+        (tmp_path / name).write_text("\n".join(rows) + "\n")
+
+    tool_file("tool.csv")
+    tool_file("tool_head.csv", 1, "t,x,y")
+    tool_file("tool_word.csv", 4, "0.02,abc,0,0.15")
+    tool_file("tool_nan.csv", 3, "0.01,nan,0,0.15")
+    tool_file("tool_short.csv", 5, "0.03,0,0")
+    tool_file("tool_time.csv", 6, "0.02,0,0,0.15")
+    tool_file("tool_y.csv", 3, "0.01,0,0.001,0.15")
+    tool_file("tool_far.csv", 4, "0.02,0.04,0,0.15")
     rows = _recording()
     rows = [rows[0] + ",base_x"] + [f"{r},{1e-3 * (k % 3)}" for k, r in enumerate(rows[1:])]
     (tmp_path / "moving.csv").write_text("\n".join(rows) + "\n")
