@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from itd_pin.design._clearance import clearances, strut_geometry
 from itd_pin.design.families import Member
 from itd_pin.design.target import Target
 from itd_pin.exceptions import ConvergenceError, InvalidInputError
@@ -134,6 +135,8 @@ class _Samples:
     conditioning: float = np.inf
     radial_m: float = 0.0
     z_range: tuple = (np.inf, -np.inf)
+    strut_clearance_m: float = np.inf
+    housing_clearance_m: float = np.inf
 
 
 def _stroke_excess(chain: ClosedChain, q_a: np.ndarray, margin: float) -> tuple[float, float]:
@@ -154,10 +157,12 @@ def _stroke_excess(chain: ClosedChain, q_a: np.ndarray, margin: float) -> tuple[
 def sample_workspace(member: Member, target: Target) -> _Samples:
     """Each sample of :func:`workspace_poses` solved by the chain's closed-loop inverse
     kinematics (from the reference assembly; an unreached one is skipped), with the largest
-    stroke excess and use, the smallest conditioning and the envelope over them."""
+    stroke excess and use, the smallest conditioning, the envelope and the struts' smallest
+    clearances (:mod:`itd_pin.design._clearance`) over them."""
     chain = member.chain
     poses = workspace_poses(member, target)
     out = _Samples([], len(poses))
+    geometry = strut_geometry(member)
     q_start = chain.q_reference
     for pose in poses:
         try:
@@ -174,6 +179,9 @@ def sample_workspace(member: Member, target: Target) -> _Samples:
         pos = _frame_positions(chain, q)
         out.radial_m = max(out.radial_m, float(np.hypot(pos[:, 0], pos[:, 1]).max()))
         out.z_range = (min(out.z_range[0], pos[:, 2].min()), max(out.z_range[1], pos[:, 2].max()))
+        strut, housing = clearances(geometry, member, q)
+        out.strut_clearance_m = min(out.strut_clearance_m, strut)
+        out.housing_clearance_m = min(out.housing_clearance_m, housing)
     return out
 
 

@@ -17,6 +17,12 @@ and computes, against the target:
 * ``peak_force_N``, ``peak_speed_m_s`` — the largest actuator force [N, or N m for a revolute
   actuator] and rate [m/s or rad/s] holding the tool still over the design load, from the
   compiled batched closed-loop inverse dynamics (:mod:`itd_pin.design._load_forces`).
+* ``side_load_N`` — the largest force perpendicular to the tool axis at the tip that the
+  actuators hold in every side direction at home, against gravity: the force polytope of
+  their limits through the closure Jacobians (:mod:`itd_pin.design._side_load`).
+* ``min_clearance_m`` — the smallest strut–strut (coal capsules through Pinocchio's
+  collision geometry) and strut–housing distance over the workspace samples
+  (:mod:`itd_pin.design._clearance`).
 * ``moving_mass_kg`` — every body that moves with respect to the handle (the tree's bodies
   below the root joint: tool platform, sliders or legs, struts), from the Pinocchio model.
 * ``envelope_m`` — the handle's envelope: the diameter of the smallest cylinder about the
@@ -45,6 +51,7 @@ import numpy as np
 from itd_pin.analysis.frequency import UnstableLoopError
 from itd_pin.design import _response
 from itd_pin.design._load_forces import load_forces
+from itd_pin.design._side_load import side_load
 from itd_pin.design._workspace import moving_mass, sample_workspace
 from itd_pin.design.families import Family, Member
 from itd_pin.design.target import Target
@@ -61,6 +68,8 @@ CRITERIA: tuple[str, ...] = (
     "broadband_rms_m",
     "peak_force_N",
     "peak_speed_m_s",
+    "side_load_N",
+    "min_clearance_m",
     "workspace_ok",
     "min_conditioning",
     "moving_mass_kg",
@@ -82,6 +91,9 @@ DETAIL_KEYS: tuple[str, ...] = (
     "attenuation_per_axis_db",
     "peak_force_per_actuator",
     "peak_speed_per_actuator",
+    "side_load_direction",
+    "min_strut_clearance_m",
+    "min_housing_clearance_m",
     "n_samples",
     "n_reached",
     "envelope_length_m",
@@ -151,6 +163,8 @@ CONSTRAINTS: tuple[str, ...] = (
     "attenuation_db",
     "peak_force_N",
     "peak_speed_m_s",
+    "side_load_N",
+    "min_clearance_m",
     "workspace",
     "min_conditioning",
     "envelope_m",
@@ -159,8 +173,10 @@ CONSTRAINTS: tuple[str, ...] = (
 its sampled loop is stable, the attenuation reaches ``Target.attenuation_db`` [dB], the
 peak force [N or N m] and speed [m/s or rad/s] of every actuator over the design load are
 within ``Target.max_force_N`` / ``max_speed_m_s`` (default: the actuator's own limits), the
-workspace is reached (unreached samples plus the largest stroke excess, a fraction of the
-stroke), the conditioning and the envelope [m] are within the target's bounds."""
+side load held reaches ``Target.side_load_N`` [N], the struts clear each other and the housing
+by ``Target.min_clearance_m`` [m], the workspace is reached (unreached
+samples plus the largest stroke excess, a fraction of the stroke), the conditioning and the
+envelope [m] are within the target's bounds."""
 
 
 def _unbuildable(fam: Family, x: np.ndarray, reason: str) -> Evaluation:
@@ -259,24 +275,15 @@ def evaluate(
         member = family.member(x)
     except (InvalidParameterError, ConvergenceError) as exc:  # cannot assemble / build
         return _unbuildable(family, x, str(exc))
-    samples = sample_workspace(member, target)
-    reached = len(samples.qs)
-    missed = samples.n_samples - reached
-    conditioning = samples.conditioning if reached else 0.0
-    envelope = 2.0 * samples.radial_m if reached else float("nan")
     loop, loop_details = _loop_criteria(member, target)
     peaks, peak_constraints, peak_details = _load_criteria(member, target)
-    criteria = {
-        **loop,
-        **peaks,
-        "workspace_ok": bool(missed == 0 and samples.stroke_excess == 0.0),
-        "min_conditioning": float(conditioning),
-        "moving_mass_kg": moving_mass(member.chain),
-        "envelope_m": envelope,
-    }
-    envelope_excess = 0.0
-    if target.max_envelope_m is not None and reached:
-        envelope_excess = max(0.0, envelope - target.max_envelope_m)
+    try:
+        side = side_load(member)
+        side_n, side_dir = side.side_load_N, side.direction.tolist()
+    except (ConvergenceError, SingularityError):  # home cannot be held: nothing is
+        side_n, side_dir = 0.0, None
+    space, space_constraints, space_details = _workspace_criteria(member, target)
+    criteria = {**loop, **peaks, "side_load_N": side_n, **space}
     stable = "unstable" not in loop_details
     constraints = {
         "buildable": 0.0,
@@ -285,21 +292,48 @@ def evaluate(
         if stable
         else 0.0,
         **peak_constraints,
+        "side_load_N": max(0.0, target.side_load_N - side_n),
+        **space_constraints,
+    }
+    details = {**loop_details, **peak_details, "side_load_direction": side_dir, **space_details}
+    return Evaluation(family.name, x, {k: criteria[k] for k in CRITERIA}, constraints, details)
+
+
+def _workspace_criteria(member: Member, target: Target) -> tuple[dict, dict, dict]:
+    """``(criteria, constraints, details)`` of the workspace samples: reach, conditioning,
+    clearances, envelope, and the moving mass."""
+    samples = sample_workspace(member, target)
+    reached = len(samples.qs)
+    missed = samples.n_samples - reached
+    nan = float("nan")
+    conditioning = samples.conditioning if reached else 0.0
+    envelope = 2.0 * samples.radial_m if reached else nan
+    clearance = min(samples.strut_clearance_m, samples.housing_clearance_m) if reached else nan
+    envelope_excess = 0.0
+    if target.max_envelope_m is not None and reached:
+        envelope_excess = max(0.0, envelope - target.max_envelope_m)
+    criteria = {
+        "min_clearance_m": clearance,
+        "workspace_ok": bool(missed == 0 and samples.stroke_excess == 0.0),
+        "min_conditioning": float(conditioning),
+        "moving_mass_kg": moving_mass(member.chain),
+        "envelope_m": envelope,
+    }
+    constraints = {
+        "min_clearance_m": max(0.0, target.min_clearance_m - clearance) if reached else 0.0,
         "workspace": float(missed + samples.stroke_excess),
         "min_conditioning": max(0.0, target.min_conditioning - conditioning),
         "envelope_m": envelope_excess,
     }
     details = {
-        **loop_details,
-        **peak_details,
+        "min_strut_clearance_m": samples.strut_clearance_m,
+        "min_housing_clearance_m": samples.housing_clearance_m,
         "n_samples": samples.n_samples,
         "n_reached": reached,
-        "envelope_length_m": float(samples.z_range[1] - samples.z_range[0])
-        if reached
-        else float("nan"),
+        "envelope_length_m": float(samples.z_range[1] - samples.z_range[0]) if reached else nan,
         "stroke_use": samples.stroke_use,
     }
-    return Evaluation(family.name, x, criteria, constraints, details)
+    return criteria, constraints, details
 
 
 def evaluate_many(

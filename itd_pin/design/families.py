@@ -21,16 +21,13 @@ cross-section shape: a rod's mass scales as ``(r / r0)^2 (l / l0)``, a disc's as
 therefore the shipped robots' (the ITD II's struts: 8 g for a 2 mm x 60 mm rod with its
 joint halves, an effective 10.6 g/cm^3; its tool body 200 g for a 22 mm x 60 mm cylinder,
 2.2 g/cm^3), and :meth:`Family.default` reproduces each shipped robot exactly (the scale
-factors are exactly 1 there). Masses that are a bought part's (the ITD II's linear-motor
-sliders, 250 g, calibrated: ``docs/PARAMETERS.md``) or the housing's (its motion is
-prescribed by the hand: it does not enter the tool's dynamics) stay fixed.
+factors are exactly 1 there). The ITD II's motor sliders (a bought part) and the housing (its
+motion is the hand's) keep their masses.
 
-**Valid by construction.** The boxes are chosen so that most members assemble; a member
-that does not (a strut too short to reach its platform joint, a layout whose struts do not
-control every tool direction) raises the robot's own
-:class:`~itd_pin.exceptions.InvalidParameterError` from :meth:`Family.robot`, which
-:func:`itd_pin.design.criteria.evaluate` reports as the violated constraint ``"buildable"``,
-never as an exception from inside a search.
+**Valid by construction.** The boxes are chosen so that most members assemble; one that does
+not (a strut too short, struts that do not control every tool direction) raises the robot's
+own :class:`~itd_pin.exceptions.InvalidParameterError` from :meth:`Family.robot`, which
+:func:`~itd_pin.design.criteria.evaluate` reports as the violated constraint ``"buildable"``.
 """
 
 from __future__ import annotations
@@ -92,12 +89,19 @@ class Member:
         length_scale_m: [m] the length that makes a twist's rotation rows commensurate
             with its translation rows (the platform joint circle's radius), for the
             conditioning of the closure-reduced Jacobian.
+        strut_links: the links whose URDF cylinders are the struts (the clearances'
+            capsules: the ITD II's struts, the Gough–Stewart's leg parts, the Delta's arms
+            and forearm rods).
+        housing_radius_m: [m] the radius of the housing's wall about the handle's axis that
+            encloses the struts (the ITD II's), or ``None`` (no housing around them).
     """
 
     chain: ClosedChain
     urdf: str
     tip_in_tool: np.ndarray
     length_scale_m: float
+    strut_links: tuple[str, ...] = ()
+    housing_radius_m: float | None = None
 
 
 class Family:
@@ -225,7 +229,7 @@ class Family:
 
     # --------------------------------------------------------------- robots
     def values(self, x: Sequence[float] | np.ndarray) -> dict[str, float]:
-        """``{parameter name: value}`` of a design vector (checked)."""
+        """``{parameter name: value}`` of a design vector (checked by :meth:`check`)."""
         return dict(zip(self.names, map(float, self.check(x)), strict=True))
 
     def member(self, x: Sequence[float] | np.ndarray) -> Member:
@@ -323,6 +327,8 @@ def _itd_member(values: dict[str, float]) -> Member:
         generate_urdf(params, "distributed"),
         np.array([0.0, 0.0, params.drill_length]),
         float(values["platform_joint_radius"]),
+        tuple(f"strut_{i}" for i in range(6)),
+        float(params.housing_radius),
     )
 
 
@@ -394,7 +400,8 @@ def _example_chain(spec, source: str) -> ClosedChain:
 def _gough_stewart_member(values: dict[str, float]) -> Member:
     spec = gough_stewart_spec(gough_stewart_params(values))
     chain = _example_chain(spec, "design 'gough-stewart'")
-    return Member(chain, spec.urdf, np.zeros(3), float(values["platform_radius"]))
+    legs = tuple(f"leg_{i}_{part}" for i in range(6) for part in ("cylinder", "rod"))
+    return Member(chain, spec.urdf, np.zeros(3), float(values["platform_radius"]), legs)
 
 
 GOUGH_STEWART = Family(
@@ -439,7 +446,10 @@ def delta_params(values: dict[str, float]) -> DeltaParams:
 def _delta_member(values: dict[str, float]) -> Member:
     spec = delta_spec(delta_params(values))
     chain = _example_chain(spec, "design 'delta'")
-    return Member(chain, spec.urdf, np.zeros(3), float(values["platform_radius"]))
+    rods = tuple(f"arm_{i}" for i in range(3)) + tuple(
+        f"rod_{i}_{j}" for i in range(3) for j in range(2)
+    )
+    return Member(chain, spec.urdf, np.zeros(3), float(values["platform_radius"]), rods)
 
 
 DELTA = Family(

@@ -366,3 +366,151 @@ def test_force_and_speed_limits_are_constraints():
     )
     assert abs(tight.constraints["peak_force_N"] - (ev.criteria["peak_force_N"] - 1.0)) < 1e-12
     assert abs(tight.constraints["peak_speed_m_s"] - (ev.criteria["peak_speed_m_s"] - 1e-3)) < 1e-12
+
+
+# ------------------------------------------------------------------ side load
+def _static_actuator_forces(member):
+    """An independent static equilibrium at home: the tree's generalized gravity and a tip
+    force ``F`` balanced by actuator forces, closure forces and the hand's wrench,
+    ``g(q) - J_tip^T F = S_a^T τ_a + J_c^T λ + S_r^T w`` (Pinocchio frame Jacobians, least
+    squares: redundant closure rows). Returns ``F -> τ_a`` and the residual's bound."""
+    import pinocchio as pin
+
+    from itd_pin.model import closures
+
+    chain = member.chain
+    model, data = chain.model, chain.model.createData()
+    q = chain.inverse_kinematics(chain.workspace.home)
+    jc = closures.closure_jacobian(chain.clm, chain.data, q)
+    gravity = pin.computeGeneralizedGravity(model, data, q)
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    j6 = pin.getFrameJacobian(model, data, chain.tool_frame, pin.LOCAL_WORLD_ALIGNED)
+    r = chain.workspace.home[:3, :3] @ member.tip_in_tool
+    j_tip = j6[:3] - pin.skew(r) @ j6[3:]
+    select = np.eye(model.nv)
+    system = np.hstack([select[chain.actuated_v].T, jc.T, select[chain.root_v].T])
+    n_a = chain.n_actuated
+
+    def forces(force):
+        rhs = gravity - j_tip.T @ force
+        sol = np.linalg.lstsq(system, rhs, rcond=None)[0]
+        assert np.abs(system @ sol - rhs).max() < 1e-12 * max(1.0, np.abs(rhs).max())
+        return sol[:n_a]
+
+    return forces
+
+
+@pytest.mark.parametrize("name", ["itd-hexapod", "gough-stewart", "delta"])
+def test_side_load_is_held_at_the_limit_and_not_beyond(name):
+    """At the found load in its weakest direction the binding actuator is at its limit (to
+    1e-9 relative) and none beyond; 1e-6 more exceeds it; and a brute-force sweep of 3600
+    side directions through the static equilibrium finds no weaker one (the disc inscribed
+    in the polytope; the sweep's step costs at most 1 - cos(0.05°) = 4e-7 relative)."""
+    fam = design.family(name)
+    member = fam.member(fam.default())
+    ev = design.evaluate(fam, fam.default(), Target(load_duration_s=0.1))
+    load, direction = ev.criteria["side_load_N"], np.array(ev.details["side_load_direction"])
+    limit = member.chain.limits.force
+    forces = _static_actuator_forces(member)
+    axis = member.chain.workspace.home[:3, :3][:, 2]
+    assert abs(direction @ axis) < 1e-12 and abs(np.linalg.norm(direction) - 1) < 1e-12
+    at = np.abs(forces(load * direction))
+    assert np.all(at <= limit * (1 + 1e-9)) and np.any(at >= limit * (1 - 1e-9))
+    assert np.any(np.abs(forces(load * (1 + 1e-6) * direction)) > limit)
+    # brute force: the largest scale held along each side direction, by the equilibrium
+    hold = forces(np.zeros(3))
+    basis = np.linalg.svd(np.eye(3) - np.outer(axis, axis))[0][:, :2]
+    sens = np.column_stack([forces(e) - hold for e in basis.T])  # linear in F
+    phi = np.linspace(0, 2 * np.pi, 3600, endpoint=False)
+    rates = sens @ np.vstack([np.cos(phi), np.sin(phi)])  # (n_a, 3600)
+    with np.errstate(divide="ignore"):
+        scale = np.where(
+            rates > 0,
+            (limit[:, None] - hold[:, None]) / rates,
+            np.where(rates < 0, (-limit[:, None] - hold[:, None]) / rates, np.inf),
+        )
+    brute = scale.min(axis=0).min()  # fmt: skip
+    assert load <= brute * (1 + 1e-12) and load >= brute * (1 - 4e-7)
+
+
+def test_side_load_target_is_a_constraint():
+    fam = design.family("gough-stewart")
+    ev = design.evaluate(fam, fam.default(), Target(load_duration_s=0.1, side_load_N=50.0))
+    assert abs(ev.constraints["side_load_N"] - (50.0 - ev.criteria["side_load_N"])) < 1e-12
+    assert (
+        design.evaluate(fam, fam.default(), Target(load_duration_s=0.1)).constraints["side_load_N"]
+        == 0.0
+    )  # 0.25 N, Micron's, is held
+
+
+# ------------------------------------------------------------------ clearances
+N_POINTS = 201
+"""Points sampled along each strut's axis for the brute-force distance: the sampled minimum
+exceeds the true one by at most half of each segment's point spacing (the nearest samples
+to the closest points), and never falls below it."""
+
+
+@pytest.mark.parametrize("name", ["itd-hexapod", "gough-stewart", "delta"])
+def test_clearances_match_a_brute_force_sampled_distance(name):
+    """Over every workspace sample: the strut–strut clearance from coal's capsules against
+    the smallest distance between points sampled along the capsules' axes (less both
+    radii), over the same pairs; the strut–housing clearance against the sampled points'
+    largest distance from the handle's axis."""
+    from itd_pin.design._clearance import clearances, segments, strut_geometry
+
+    fam = design.family(name)
+    member = fam.member(fam.default())
+    chain = member.chain
+    geometry = strut_geometry(member)
+    pairs = [(p.first, p.second) for p in geometry.model.collisionPairs]
+    # every pair but those joined: a Gough–Stewart leg's two parts (6 of 66), a Delta
+    # arm with its two forearm rods (6 of 36); the ITD II's six struts share no joint
+    assert len(pairs) == {"itd-hexapod": 15, "gough-stewart": 60, "delta": 30}[name]
+    s = np.linspace(0.0, 1.0, N_POINTS)
+    brute_min, coal_min = np.inf, np.inf
+    for pose in workspace_poses(member, Target()):
+        q = chain.inverse_kinematics(pose)
+        ends = segments(geometry, chain, q)
+        pts = ends[:, :1] + s[None, :, None] * (ends[:, 1:] - ends[:, :1])  # (n, N, 3)
+        spacing = np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1) / (N_POINTS - 1)
+        strut, housing = clearances(geometry, member, q)
+        brute = min(
+            np.linalg.norm(pts[i][:, None] - pts[j][None], axis=2).min()
+            - geometry.radii[i] - geometry.radii[j]
+            for i, j in pairs
+        )  # fmt: skip
+        bound = spacing.max()
+        assert strut - 1e-12 <= brute <= strut + bound
+        if member.housing_radius_m is not None:
+            radial = np.hypot(pts[..., 0], pts[..., 1]).max(axis=1)
+            sampled = (member.housing_radius_m - radial - geometry.radii).min()
+            assert abs(sampled - housing) < 1e-12
+            brute = min(brute, sampled)
+        brute_min, coal_min = min(brute_min, brute), min(coal_min, min(strut, housing))
+    ev = design.evaluate(fam, fam.default(), Target(load_duration_s=0.1))
+    assert ev.criteria["min_clearance_m"] == coal_min
+    assert coal_min - 1e-12 <= brute_min <= coal_min + bound
+
+
+def test_itd_capsules_are_the_struts_joint_to_joint():
+    """The ITD II's capsules run from each slider joint to its tool joint (the strut frames
+    ``strut_i`` and ``strut_i_end``), radius the strut's."""
+    import pinocchio as pin
+
+    from itd_pin.design._clearance import segments, strut_geometry
+
+    fam = design.family("itd-hexapod")
+    member = fam.member(fam.default())
+    chain = member.chain
+    geometry = strut_geometry(member)
+    q = chain.inverse_kinematics(workspace_poses(member, Target())[5])
+    ends = segments(geometry, chain, q)
+    pin.framesForwardKinematics(chain.model, chain.data, q)
+    for i in range(6):
+        a = chain.data.oMf[chain.model.getFrameId(f"strut_{i}")].translation
+        b = chain.data.oMf[chain.model.getFrameId(f"strut_{i}_end")].translation
+        assert np.abs(ends[i] - [a, b]).max() < 1e-12
+    assert np.all(geometry.radii == 0.002)
+    ev = design.evaluate(fam, fam.default(), Target(load_duration_s=0.1, min_clearance_m=0.01))
+    assert abs(ev.constraints["min_clearance_m"] - (0.01 - ev.criteria["min_clearance_m"])) < 1e-12
