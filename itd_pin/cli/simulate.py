@@ -218,7 +218,8 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
         type=number(lo=1, hi=1e6, unit="MB"),
         default=DEFAULT_MEMORY_MB,
         help=f"[MB] the most memory the run's record may take (estimated before the run, "
-        f"~{PEAK_FACTOR:g}x the result's arrays; default {DEFAULT_MEMORY_MB:g})",
+        f"~{PEAK_FACTOR:g}x the result's arrays, and the estimator's per IMU sample; "
+        f"default {DEFAULT_MEMORY_MB:g})",
     )
     p.add_argument("--seed", type=SEED, default=0, help="seed of the sensor noise and tremor")
 
@@ -271,15 +272,30 @@ def _mode_options(args: argparse.Namespace) -> None:
             setattr(args, dest, default)
 
 
+IMU_FLOATS = 24 * 24 + 3 * 3 + 3 + 3 + 15 + 4 * 3
+"""Floats the estimator keeps per IMU sample (``estimation/_propagation.py``: the 24 x 24
+error covariance, the attitude, position, velocity, the 15 sensor states, the specific
+force, the measured and integrated rates)."""
+IMU_PEAK_FACTOR = 1.5
+"""The run's peak memory over the estimator's per-sample arrays (tracemalloc: 1.06 at a
+10 kHz IMU, the record's share taken out; tests/cli/test_contract.py holds it)."""
+
+
 def _record_bytes(args: argparse.Namespace, chain) -> float:
     """[B] the run's estimated peak memory: :data:`PEAK_FACTOR` times its record's arrays
     (per controller sample: the configuration, three poses (16), the tool error and the
-    desired actuator motion (6 each), the time, six actuator series)."""
+    desired actuator motion (6 each), the time, six actuator series), plus, for
+    ``--base-sensing estimator``, :data:`IMU_PEAK_FACTOR` times the filter's arrays
+    (:data:`IMU_FLOATS` per IMU sample at ``--imu-rate``)."""
     from itd_pin.control.controller import ControllerConfig
 
     samples = args.duration / ControllerConfig().sample_time + 1
     floats = chain.model.nq + 3 * 16 + 6 + 6 + 1 + 6 * chain.n_actuated
-    return PEAK_FACTOR * 8.0 * floats * samples
+    need = PEAK_FACTOR * 8.0 * floats * samples
+    if getattr(args, "base_sensing", None) == "estimator":
+        rate = getattr(args, "imu_rate", None) or SENSING_OPTIONS["imu_rate"][1]
+        need += IMU_PEAK_FACTOR * 8.0 * IMU_FLOATS * (args.duration * rate + 1)
+    return need
 
 
 def _megabytes(size: float) -> str:

@@ -289,24 +289,39 @@ def test_a_refusal_of_resources_is_quick_and_small(command, workdir, capfd):
     assert os.path.getsize("big.csv") == 2_147_483_648
 
 
-def test_the_memory_estimate_covers_the_run(workdir):
+@pytest.mark.parametrize(
+    "sensing",
+    [(), ("--base-sensing", "estimator", "--imu-rate", "5000")],
+    ids=["measured", "estimator at 5 kHz"],
+)
+def test_the_memory_estimate_covers_the_run(sensing, workdir):
     """The estimate is not below what a run takes: tracemalloc's peak of a 0.3 s run is at
-    most the estimate (``PEAK_FACTOR`` times the record's arrays), and the estimate is at
-    most twice the peak (the measured factor 3.1 to 3.9)."""
+    most the estimate (``PEAK_FACTOR`` times the record's arrays; with the estimator, its
+    arrays per IMU sample too: they were ignored, 1.5 MB estimated for a 17 MB run), and
+    the estimate is at most 2.5 times the peak (the measured factor 3.1 to 3.9)."""
     import argparse
 
     from itd_pin.cli.simulate import _record_bytes
     from itd_pin.model.chain import ClosedChain
 
     chain = ClosedChain.example("gough-stewart")
-    main(["simulate", "--robot", "gough-stewart", "--duration", "0.05"])  # warm the caches
+    argv = ["simulate", "--robot", "gough-stewart", *sensing]
+    main([*argv, "--duration", "0.05"])  # warm the caches
     tracemalloc.start()
     try:
-        assert main(["simulate", "--robot", "gough-stewart", "--duration", "0.3"]) == 0
+        assert main([*argv, "--duration", "0.3"]) == 0
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
-    estimate = _record_bytes(argparse.Namespace(duration=0.3), chain)
+    options = dict(zip(sensing[::2], sensing[1::2], strict=True))
+    estimate = _record_bytes(
+        argparse.Namespace(
+            duration=0.3,
+            base_sensing=options.get("--base-sensing", "measured"),
+            imu_rate=float(options.get("--imu-rate", 1000.0)),
+        ),
+        chain,
+    )
     assert peak <= estimate <= 2.5 * peak, (peak, estimate)
 
 
