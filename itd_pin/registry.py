@@ -296,6 +296,35 @@ def file_entry(
     return RobotEntry(str(path), chain.source, lambda: chain, chain.root == "free")
 
 
+SHIPPED_FILES = "_urdf"
+"""The package's folder (``_urdf`` beside this module) in which an installed wheel holds
+the repository's ``urdf/`` (``pyproject.toml``: ``wheel.packages``)."""
+
+
+def robot_file(name: str) -> Path:
+    """The shipped robot file of a registered robot (``urdf/NAME.urdf``: the examples'
+    and the ITD II's generated URDFs), found by name wherever itd-pin is installed: the
+    installed package's :data:`SHIPPED_FILES`, else the source checkout's ``urdf/``.
+
+    Raises:
+        InvalidInputError: No shipped file of that name (the message lists them).
+    """
+    package = Path(__file__).resolve().parent
+    for folder in (package / SHIPPED_FILES, package.parent / "urdf"):
+        path = folder / f"{name}.urdf"
+        if path.is_file():
+            return path
+    shipped = sorted(
+        p.stem
+        for folder in (package / SHIPPED_FILES, package.parent / "urdf")
+        if folder.is_dir()
+        for p in folder.glob("*.urdf")
+    )
+    raise InvalidInputError(
+        "name", f"no shipped robot file {name!r}; shipped: {', '.join(shipped) or 'none'}"
+    )
+
+
 def resolve_robot(name_or_path: str | os.PathLike, **file_options: Any) -> RobotEntry:
     """The registered robot ``name_or_path``, else the robot file at that path
     (:func:`file_entry` with ``file_options``: ``actuated``, ``root``, ``tool``,
@@ -366,6 +395,7 @@ __all__ = [
     "register_robot",
     "resolve_robot",
     "robot_entry",
+    "robot_file",
     "robot_names",
     "unregister_robot",
 ]
