@@ -24,6 +24,20 @@ namespace itd_pin_core
       return a.size() == b.size() && (a.size() == 0 || (a.array() == b.array()).all());
     }
 
+    template<typename X>
+    double max_abs(const X & x)
+    {
+      return x.size() ? x.cwiseAbs().maxCoeff() : 0.0;
+    }
+
+    // numerics/force_system.amplified: a square solve whose max|A| max|x| / max|b| exceeds
+    // 1e10 (AMPLIFICATION_LIMIT) is singular (a rank-deficient LU's rounding: the five-bar with
+    // one actuator gave a closure force of -1e16 N with a zero residual)
+    bool amplified(double max_a, double max_x, double max_b)
+    {
+      return max_a * max_x > 1e10 * std::max(max_b, 1e-300);
+    }
+
     pin::SE3 se3_from_matrix(const Eigen::Matrix4d & m)
     {
       return pin::SE3(Eigen::Matrix3d(m.topLeftCorner<3, 3>()), Eigen::Vector3d(m.topRightCorner<3, 1>()));
@@ -482,9 +496,13 @@ namespace itd_pin_core
       out.closure = lambda_;
       if (nc_ == 0)
         out.residual = 0.0;
+      else if (!lambda_.allFinite() || amplified(std::max(double(na + nr > 0), jac_.cwiseAbs().maxCoeff()),
+                                                 std::max({max_abs(out.actuator), max_abs(lambda_),
+                                                           nr ? max_abs(out.root.head(nr)) : 0.0}),
+                                                 max_abs(out.tau)))
+        out.residual = std::numeric_limits<double>::infinity();
       else
-        out.residual = lambda_.allFinite() ? (jpt_ * lambda_ - taup_).cwiseAbs().maxCoeff()
-                                           : std::numeric_limits<double>::infinity();
+        out.residual = (jpt_ * lambda_ - taup_).cwiseAbs().maxCoeff();
       return;
     }
     system_.setZero(nv, na + nc_ + nr);
@@ -505,8 +523,10 @@ namespace itd_pin_core
     }
     // the residual check is the caller's (same messages as the Python path); a singular
     // system gives a non-finite residual
-    out.residual = x.allFinite() ? (system_ * x - out.tau).cwiseAbs().maxCoeff()
-                                 : std::numeric_limits<double>::infinity();
+    const bool square = system_.rows() == system_.cols();
+    out.residual = x.allFinite() && !(square && amplified(max_abs(system_), max_abs(x), max_abs(out.tau)))
+                     ? (system_ * x - out.tau).cwiseAbs().maxCoeff()
+                     : std::numeric_limits<double>::infinity();
     out.actuator = x.head(na);
     out.closure = x.segment(na, nc_);
     if (nr)

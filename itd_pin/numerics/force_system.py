@@ -52,16 +52,20 @@ def solve_force_system(
         ``(x, residual)``: the solution and the largest absolute residual.
 
     Raises:
-        SingularityError: singular, or the residual exceeds ``tol`` relative to ``rhs``
+        SingularityError: singular (or so ill-conditioned that the solution is the
+            rounding's: :func:`amplified`), or the residual exceeds ``tol`` relative to ``rhs``
             (the motion cannot be produced by the actuators and closures).
     """
     if system.shape[0] == system.shape[1]:
+        singular = SingularityError(
+            "closed-loop inverse dynamics: the actuator/closure system is singular"
+        )
         try:
             x = np.linalg.solve(system, rhs)
         except np.linalg.LinAlgError:
-            raise SingularityError(
-                "closed-loop inverse dynamics: the actuator/closure system is singular"
-            ) from None
+            raise singular from None
+        if amplified(system, x, rhs):
+            raise singular
     else:
         x = np.linalg.lstsq(system, rhs, rcond=None)[0]
     residual = float(np.abs(system @ x - rhs).max()) if rhs.size else 0.0
@@ -74,6 +78,21 @@ def solve_force_system(
             threshold=tol,
         )
     return x, residual
+
+
+AMPLIFICATION_LIMIT = 1e10
+"""A square solve whose ``max|A| max|x| / max|b|`` exceeds this is singular (the rounding
+of a rank-deficient LU: the five-bar with one actuator gave a closure force of -1e16 N
+with a zero residual). The compiled core makes the same test (``src/closed_loop.cpp``)."""
+
+
+def amplified(system: np.ndarray, x: np.ndarray, rhs: np.ndarray) -> bool:
+    """Whether the solution ``x`` of the square ``system x = rhs`` is amplified beyond
+    :data:`AMPLIFICATION_LIMIT` (``max|system| max|x| / max|rhs|``, rhs 0 never is)."""
+    if not x.size:
+        return False
+    scale = max(float(np.abs(rhs).max()), 1e-300)
+    return float(np.abs(system).max()) * float(np.abs(x).max()) > AMPLIFICATION_LIMIT * scale
 
 
 @dataclass(frozen=True)

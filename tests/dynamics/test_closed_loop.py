@@ -99,3 +99,30 @@ def test_closed_chain_on_a_hand_held_ur5_static_equilibrium():
     rot = pin.XYZQUATToSE3(q[:7]).rotation
     weight = pin.computeTotalMass(model) * model.gravity.linear
     np.testing.assert_allclose(rot @ res.root_wrench[:3], -weight, atol=1e-10)
+
+
+@pytest.mark.parametrize("backend", ["compiled", "python"])
+def test_an_under_actuated_five_bar_is_singular_not_a_huge_closure_force(backend):
+    """Issue 26: the planar five-bar (its spherical loop's out-of-plane row is ~3e-18 of the
+    others, the rounding of zero) with one of its two motors leaves the square force system
+    singular; its LU returned a closure force of -1.2e16 N with a zero residual. Both paths
+    refuse it; with both motors the same state solves (in least squares) to forces of a
+    newton or less, which still equal the static balance."""
+    from itd_pin import ClosedChain
+    from itd_pin.exceptions import SingularityError
+
+    five = ClosedChain.example("five-bar")
+    clm, q, zero = five.clm, five.q_reference, np.zeros(five.nv)
+    with pytest.raises(SingularityError, match="singular"):
+        closed_loop_inverse_dynamics(
+            clm, clm.model.createData(), q, zero, zero, five.actuated_v[:1], backend=backend
+        )
+    both = closed_loop_inverse_dynamics(
+        clm, clm.model.createData(), q, zero, zero, five.actuated_v, backend=backend
+    )
+    assert np.abs(both.closure).max() < 10.0 and np.abs(both.actuator).max() < 10.0
+    jac = five.closure_jacobian(q)
+    gravity = pin.rnea(clm.model, clm.model.createData(), q, zero, zero)
+    balance = jac.T @ both.closure
+    balance[five.actuated_v] += both.actuator
+    np.testing.assert_allclose(balance, gravity, atol=1e-12)
