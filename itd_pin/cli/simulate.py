@@ -198,8 +198,8 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
         "--plant-step",
         type=number(lo=0, lo_open=True, unit="s"),
         default=1e-3,
-        help="[s] plant integration step (1 ms here: RK4 error ~1e-12 m, docs/PLANT.md; "
-        "the library's PlantConfig default is 0.1 ms)",
+        help="[s] plant integration step (1 ms, the library's PlantConfig default: RK4 "
+        "error ~1e-12 m, docs/PLANT.md)",
     )
     p.add_argument(
         "--integrator",

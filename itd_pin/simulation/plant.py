@@ -15,8 +15,9 @@ moved by the hand and does not react to the actuators. Pinocchio's
 the increment ``θ`` of ``q = q₀ ⊕ θ`` (``pin.integrate``), whose rate is
 ``J(θ)⁻¹ v`` with ``J`` from ``pin.dIntegrate`` (on every joint whose
 configuration is not Euclidean: free-flyers, spherical joints), and on ``v``;
-fixed step (default 0.1 ms). The naive version (summing body velocities of
-different stages) is only second order because of such joints. The forces are
+fixed step (default 1 ms, ``plant_config.DEFAULT_STEP``). The naive version
+(summing body velocities of different stages) is only second order because of
+such joints. The forces are
 held over a step (the controller's zero-order hold); within a step the dynamics
 is smooth, so the fourth order applies (measured by ``benchmarks/bench_plant.py``);
 an explicit, fixed step also keeps runs reproducible bit for bit.

@@ -28,6 +28,16 @@ MAX_STEP = 1e-3
 MIN_STEPS_PER_PERIOD = 20
 """A plant step must resolve the fastest base motion with at least this many steps per period."""
 
+DEFAULT_STEP = 1e-3
+"""[s] the library's default plant step (:attr:`PlantConfig.step`), the CLI's and the
+1 kHz control loop's: one step per controller sample. Chosen by accuracy per cost (issue
+24): with RK4 it errs 2.9e-11 m on the tool position (1.2e-11 m on the sliders) over the
+CLI's default 2 s run against the same run at 0.1 ms, which costs ten times as many steps
+(``benchmarks/results/bench_core.json``, ``integrator_error``), and 1.4e-12 m on
+``benchmarks/bench_plant.py``'s shaken second (docs/PLANT.md); Kutta's RK3 at 1 ms errs
+6.2e-10 m there for 25 % less. It was 0.1 ms until issue 24 (every committed document
+names its step)."""
+
 METHODS = _METHODS
 """``PlantConfig.method`` values (:data:`~itd_pin.numerics.runge_kutta.INTEGRATORS`'s
 names; a live view of its registry, so a tableau registered later is among them): classical
@@ -71,7 +81,8 @@ class PlantConfig:
         friction: actuator friction, or ``None`` for none.
         params: deprecated: ``chain_options={"params": ...}`` (a DeprecationWarning says
             so; the value is forwarded there).
-        step: [s] integration step (0 < step <= :data:`MAX_STEP`).
+        step: [s] integration step (0 < step <= :data:`MAX_STEP`); default
+            :data:`DEFAULT_STEP`, 1 ms.
         projection_tol: [m] closure residual after projection.
         max_drift: [m] closure gap before projection above which a step is
             declared too large.
@@ -93,7 +104,7 @@ class PlantConfig:
     strut_model: str | None = None
     friction: Friction | None = None
     params: object = None
-    step: float = 1e-4
+    step: float = DEFAULT_STEP
     projection_tol: float = 1e-12
     max_drift: float = 1e-6
     backend: str = "compiled"

@@ -139,11 +139,14 @@ def test_a_revolute_chain_reports_position_limits_not_a_stroke():
     error and hint speak of position limits in rad (a stroke is a prismatic joint's)."""
     from itd_pin.exceptions import StrokeLimitError
     from itd_pin.model.chain import ClosedChain
-    from itd_pin.simulation.plant import Plant
+    from itd_pin.simulation.plant import Plant, PlantConfig
 
     delta = ClosedChain.example("delta")
+    fine = PlantConfig(step=1e-4)  # 5 N m whips the arms: at 1 ms the drift guard stops first
     with pytest.raises(StrokeLimitError) as err:
-        Plant(delta).simulate(None, np.full(3, 5.0), 0.5, delta.q_reference, np.zeros(delta.nv))
+        Plant(delta, fine).simulate(
+            None, np.full(3, 5.0), 0.5, delta.q_reference, np.zeros(delta.nv)
+        )
     msg = str(err.value)
     assert "its position limits are [-1.5708, 1.5708] rad" in msg
     assert "the plant reached a position limit at t = " in msg and "stroke" not in msg
