@@ -98,17 +98,22 @@ def inertia_problem(mass: float, tensor: np.ndarray) -> str | None:
         return "not symmetric"
     moments = np.linalg.eigvalsh(tensor)  # ascending
     scale = max(abs(moments).max(), 1e-300)
-    shown = np.array2string(moments, precision=6)
     if moments[0] < -INERTIA_RTOL * scale:
-        return f"not positive semi-definite (principal moments {shown})"
+        return f"not positive semi-definite (principal moments {_shown(moments)})"
     if moments[0] + moments[1] < moments[2] - INERTIA_RTOL * scale:
         return (
-            f"principal moments {shown} break the triangle inequality I1 + I2 >= I3 (no "
+            f"principal moments {_shown(moments)} break the triangle inequality I1 + I2 >= I3 (no "
             "rigid body has them)"
         )
     if mass == 0 and moments[2] > 0:
         return "mass 0 with a rotational inertia"
     return None
+
+
+def _shown(moments: np.ndarray) -> str:
+    """The principal moments as a message prints them (formatted only for a message: numpy's
+    array printing costs ~0.1 ms, 42 times per ITD II load)."""
+    return np.array2string(moments, precision=6)
 
 
 def check_model_inertias(model: pin.Model, source: str) -> None:

@@ -134,20 +134,57 @@ class FastClosedLoopID:
 
     def forces_one(self, tool: BodyState, base: BodyState, check_limits: bool):
         """:meth:`forces_batch` for one unbatched sample of each, without the batch
-        machinery (the same two compiled calls on one-row views, the same results and
-        errors): ``(actuator (6,), closure (18,) world axes, hand (6,))``."""
-        actuator, closure, hand, _ = self._solve(
-            (
-                tool.pose[None],
-                tool.twist[None],
-                tool.acceleration[None],
-                base.pose[None],
-                base.twist[None],
-                base.acceleration[None],
-            ),
-            check_limits,
+        machinery: the same two compiled calls on one-row views, the same results (bit for
+        bit) and errors, into work arrays kept between calls (the kernel rewrites every
+        entry of them); only the three results are new arrays (issue 24: the Python around
+        the public single call): ``(actuator (6,), closure (18,) world axes, hand (6,))``."""
+        work = self.__dict__.get("_one") or self._one_sample()
+        qs, vs, as_, info, tau, residual = work
+        pack = self.robot._kernel_constants(check_limits)
+        failed = (_fast._KERNELS or _fast._require()).itd_known_states(
+            pack,
+            tool.pose[None],
+            tool.twist[None],
+            tool.acceleration[None],
+            base.pose[None],
+            base.twist[None],
+            base.acceleration[None],
+            self._layout,
+            self._universal,
+            closed_form.SINGULAR_STRUT_Z_RATIO,
+            qs,
+            vs,
+            as_,
+            info,
         )
+        if failed >= 0:
+            _fast._raise(pack, info, 1)
+        actuator, closure, hand = np.empty((1, 6)), np.empty((1, self._nc)), np.empty((1, 6))
+        singular, unsolved = self._raw.complete_and_solve_batch_into(
+            qs, vs, as_, self.free, self.sliders, self.base, actuator, closure, hand, tau,
+            residual, 1e-8,
+        )  # fmt: skip
+        if singular >= 0:
+            raise self._core.singularity_error(qs[0], self.free)
+        if unsolved >= 0:
+            check_residual(residual, tau, 1e-8)
         return actuator[0], closure[0], hand[0]
+
+    def _one_sample(self) -> tuple:
+        """The work arrays of :meth:`forces_one` (q, v, a, the kernel's info, tau, residual
+        of one row; made on first use) and the compiled core's raw object."""
+        core = self.__dict__.get("_core") or self._compiled()
+        self._raw, self._nc = core._core, core.n_constraints
+        nq, nv = self.model.nq, self.model.nv
+        self._one = (
+            np.empty((1, nq)),
+            np.empty((1, nv)),
+            np.empty((1, nv)),
+            np.empty((1, 3)),
+            np.empty((1, nv)),
+            np.empty(1),
+        )
+        return self._one
 
     def _solve(self, states: tuple, check_limits: bool):
         """The two compiled calls on batched (tool pose, twist, acceleration, base pose,
