@@ -126,3 +126,60 @@ def test_the_scaling_family_is_n_independent_loops_of_mobility_one():
             chain.q_reference, v, f.actuator, root_acceleration=np.zeros(6)
         )
         assert np.abs(back - a).max() < 1e-8
+
+
+def _committed(script: Path) -> Path:
+    """The committed results JSON a script writes (its ``json_default``, else its name's)."""
+    default = ast.parse(script.read_text(encoding="utf-8"))
+    for node in ast.walk(default):
+        if isinstance(node, ast.keyword) and node.arg == "json_default":
+            return ROOT / node.value.value
+    return ROOT / "benchmarks/results" / f"{script.stem}.json"
+
+
+def _has_quick(script: Path) -> bool:
+    """Whether the script's command line (the harness's ``parser``) takes ``--quick``."""
+    return any(
+        isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Name)
+        and node.func.id == "parser"
+        and any(k.arg == "quick" for k in node.keywords)
+        for node in ast.walk(ast.parse(script.read_text(encoding="utf-8")))
+    )
+
+
+QUICK = [s for s in SCRIPTS if _has_quick(s)]
+
+
+def test_the_quick_scripts_are_the_ones_with_a_quick_mode():
+    names = ("core", "dynamics", "estimation", "identification", "kinematics", "lcaba")
+    assert {s.name for s in QUICK} == {f"bench_{n}.py" for n in (*names, "plant", "scaling")}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("script", QUICK, ids=lambda p: p.name)
+def test_every_quick_mode_runs_and_writes_the_committed_results_shape(script, tmp_path):
+    """Each script's ``--quick`` run (issue 24: never executed by a test before) exits 0 and
+    writes a JSON with the committed results' top-level entries, in their order, and the
+    harness's provenance last; its own checks (each script raises where its measurement
+    disagrees with its reference) run on the way."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "results.json"
+    argv = [sys.executable, str(script), "--quick", "--json", str(out)]
+    if script.stem == "bench_scaling":
+        argv += ["--plot", str(tmp_path / "scaling.png")]
+    run = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=1200)
+    assert run.returncode == 0, run.stderr[-3000:]
+    got = json.loads(out.read_text(encoding="utf-8"))
+    committed = json.loads(_committed(script).read_text(encoding="utf-8"))
+    provenance = ["load_average", "machine", "versions", "date"]
+    assert list(got)[-4:] == provenance, script.name
+    # an older committed JSON may predate the harness (its provenance named otherwise)
+    older = {*provenance, "load_average_1_5_15"}
+    assert [k for k in got if k not in older] == [k for k in committed if k not in older], (
+        script.name
+    )
+    if script.stem == "bench_scaling":
+        assert (tmp_path / "scaling.png").stat().st_size > 0
