@@ -157,7 +157,11 @@ def extrapolation(lead: float, sample_time: float, omega: np.ndarray) -> np.ndar
 
 
 def reference_injection(
-    lin: ControllerLinearisation, cfg: ControllerConfig, omega: np.ndarray, delay: float
+    lin: ControllerLinearisation,
+    cfg: ControllerConfig,
+    omega: np.ndarray,
+    delay: float,
+    signal: np.ndarray | None = None,
 ) -> np.ndarray:
     """(nf, n_a, n_b) complex: the controller's force per unit base phasor, actuator error
     aside: ``M_q (Ω² δq_d + 2Ω δq̇_d) + δM_q Ω² e₀ + δF_FF + δF_gravity``.
@@ -168,10 +172,15 @@ def reference_injection(
     then by ``feedforward_lead`` (``ff_lead`` plus half a sample when the hold is
     compensated); gravity rides with the feed-forward, or with the reference path when
     ``gravity_path == "reference"`` and the two paths differ (as ``Controller.plan``).
+
+    ``signal``: (nf, 3) complex, the measured base pose, twist and acceleration phasors per
+    unit input (default ``(1, jω, (jω)²)``: the base's own motion; ``(1, 0, 0)`` gives the
+    force per unit error of the measured pose alone, as a base sensing's error enters).
     """
     t = cfg.sample_time
     jw = 1j * omega
-    signal = np.stack([np.ones_like(jw), jw, jw * jw], axis=1)  # (nf, 3): b, ḃ, b̈ per unit b
+    if signal is None:  # (nf, 3): b, ḃ, b̈ per unit b
+        signal = np.stack([np.ones_like(jw), jw, jw * jw], axis=1)
 
     def measured(latency, leads):
         s = signal * np.exp(-jw * latency)[:, None]
