@@ -39,6 +39,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from itd_pin.design._estimate import (
     DEFAULT_BAND_HZ,
@@ -54,6 +55,14 @@ from itd_pin.design._estimate import (
 )
 from itd_pin.design._sensed_loop import KINDS, LoopResponse, loop_response, tool_error
 from itd_pin.exceptions import InvalidInputError
+
+if TYPE_CHECKING:
+    from itd_pin.analysis.hooks import LinearisableRobot
+    from itd_pin.control.controller import Controller, ControllerConfig
+    from itd_pin.experiments.executor import DaskClient
+    from itd_pin.model.chain import ClosedChain
+    from itd_pin.motion.base import Motion
+    from itd_pin.simulation.plant import Plant, PlantConfig
 
 # ----------------------------------------------------------------- the sensing map
 
@@ -168,7 +177,7 @@ def _values(values, name: str) -> list:
 
 
 def sensing_map(
-    robot,
+    robot: ClosedChain | LinearisableRobot,
     rates: Sequence[float] = (60.0, 100.0, 200.0, 500.0),
     latencies: Sequence[float] = (5e-3, 10e-3, 20e-3),
     noises: Sequence[float] = (0.05e-3,),
@@ -176,13 +185,13 @@ def sensing_map(
     target_db: float = 15.0,
     band_hz: Sequence[float] = DEFAULT_BAND_HZ,
     *,
-    motion=None,
+    motion: Motion | None = None,
     duration_s: float = 2.0,
     seed: int = 0,
-    controller=None,
-    plant=None,
+    controller: Controller | ControllerConfig | None = None,
+    plant: Plant | PlantConfig | None = None,
     noise_floor: bool = False,
-    executor="serial",
+    executor: str | DaskClient = "serial",
 ) -> SensingMap:
     """The attenuation of ``robot``'s loop over a sweep of sensings (every combination of
     tracker rate [Hz], latency [s], position σ [m] and IMU grade), and the cheapest reaching

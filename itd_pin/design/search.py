@@ -1,0 +1,436 @@
+"""Multi-objective search over a family's box: NSGA-II (pymoo 0.6.2), constraints as
+constraints, each generation's population one batched evaluation mapped through Dask.
+
+Why pymoo's NSGA-II (docs/DESIGN.md): the population is evaluated as one batch per
+generation (one Dask map), the constraints enter as inequality constraints ranked by
+constraint domination (a feasible design beats an infeasible one; two infeasible ones by
+their total violation; no penalty weights to tune), its random draws come from one seeded
+generator (``algorithm.random_state``), and its output is the non-dominated front.
+
+Reproducibility: the algorithm runs in the calling process and draws every random number
+there; the workers only evaluate designs (a pure function of the design), so a seeded search
+gives the same designs, bit for bit, whichever executor evaluated them (a local cluster, a
+remote scheduler or in-process; tested).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from itd_pin.exceptions import InvalidInputError
+
+if TYPE_CHECKING:
+    from itd_pin.design.criteria import Evaluation
+    from itd_pin.design.families import Family
+    from itd_pin.design.target import Target
+    from itd_pin.experiments.executor import DaskClient
+
+Bounds = Sequence[float] | np.ndarray
+
+DASK_TIMEOUT_S = 10.0
+"""[s] how long a client waits for the scheduler at ``scheduler=ADDRESS`` to answer."""
+MAX_POPULATION = 100
+"""The largest population :func:`default_population` gives (pymoo's own default)."""
+
+
+def default_population(budget: int) -> int:
+    """The population for ``budget`` evaluations: a tenth of it (about ten generations), at
+    least 8 (or the whole budget when smaller), at most :data:`MAX_POPULATION`."""
+    return int(min(budget, max(8, min(MAX_POPULATION, budget // 10))))
+
+
+@dataclass(frozen=True, eq=False)
+class Optimum:
+    """What :func:`optimise` found: every evaluated point in evaluation order.
+
+    Attributes:
+        X: (m, n) the points evaluated.
+        F: (m, n_obj) their objectives (minimised).
+        G: (m, n_con) their constraint violations (>= 0; 0: met).
+        extras: what the evaluation returned beside F and G, one entry per point.
+        pareto: indices into ``X`` of the non-dominated feasible points (or, when no point
+            is feasible, of those with the least total violation).
+        generations: how many generations ran (the first, random one included).
+        seed: the seed.
+    """
+
+    X: np.ndarray
+    F: np.ndarray
+    G: np.ndarray
+    extras: list
+    pareto: np.ndarray
+    generations: int
+    seed: int
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """(m,) whether each point meets every constraint."""
+        return np.all(self.G <= 0.0, axis=1)
+
+
+def _check_budget(budget) -> int:
+    if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)):
+        raise InvalidInputError("budget", f"expected a whole number of evaluations, got {budget!r}")
+    if budget < 1:
+        raise InvalidInputError("budget", f"must be at least 1 evaluation, got {budget}")
+    return int(budget)
+
+
+def _check_seed(seed) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InvalidInputError("seed", f"expected an integer >= 0, got {seed!r}")
+    return int(seed)
+
+
+def check_bounds(lower: Bounds, upper: Bounds) -> tuple[np.ndarray, np.ndarray]:
+    """``(lower, upper)`` as float arrays of one length with ``lower < upper`` everywhere.
+
+    Raises:
+        InvalidInputError: different lengths, non-finite, or empty/inverted (naming the index
+            and both values).
+    """
+    lo, hi = np.asarray(lower, dtype=float).ravel(), np.asarray(upper, dtype=float).ravel()
+    if lo.shape != hi.shape or lo.size == 0:
+        raise InvalidInputError("bounds", f"lower {lo.shape} and upper {hi.shape} must match")
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        raise InvalidInputError("bounds", "must be finite")
+    bad = np.flatnonzero(~(lo < hi))
+    if bad.size:
+        k = int(bad[0])
+        what = "empty" if lo[k] == hi[k] else "inverted"
+        raise InvalidInputError(
+            "bounds", f"{what} at index {k}: lower {lo[k]:g} is not below upper {hi[k]:g}"
+        )
+    return lo, hi
+
+
+def _pareto(F: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """Indices of the non-dominated feasible rows (none feasible: the least violated)."""
+    from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+    cv = np.maximum(G, 0.0).sum(axis=1) if G.shape[1] else np.zeros(F.shape[0])
+    ok = np.flatnonzero(cv <= 0.0)
+    if ok.size == 0:
+        return np.flatnonzero(cv == cv.min())
+    front = NonDominatedSorting().do(F[ok], only_non_dominated_front=True)
+    return np.sort(ok[np.asarray(front, dtype=int)])
+
+
+def _chunks(X: np.ndarray, n: int) -> list[np.ndarray]:
+    """``X`` split into ``n`` contiguous, near-equal row blocks (none empty)."""
+    n = max(1, min(n, X.shape[0]))
+    return [c for c in np.array_split(X, n) if c.shape[0]]
+
+
+def optimise(
+    evaluate_batch: Callable,
+    payload: object,
+    lower: Bounds,
+    upper: Bounds,
+    n_obj: int,
+    n_constr: int,
+    budget: int,
+    seed: int,
+    executor: str | DaskClient = "serial",
+    population: int | None = None,
+    progress: Callable[[int, int], object] | None = None,
+    tasks_per_generation: int = 1,
+) -> Optimum:
+    """NSGA-II over the box ``[lower, upper]`` with at most ``budget`` evaluations.
+
+    Args:
+        evaluate_batch: a picklable top-level function ``(payload, X) -> (F, G, extras)``
+            of an (m, n) block of points: (m, n_obj) objectives to minimise, (m, n_constr)
+            violations (>= 0, 0 = met), a list of m extras (anything picklable).
+        payload: its first argument (the family and the target).
+        lower: (n,) the box's lower bounds.
+        upper: (n,) its upper bounds.
+        n_obj: number of objectives (>= 1).
+        n_constr: number of constraints (>= 0).
+        budget: evaluations allowed (>= 1): the first population plus whole generations
+            of offspring while they fit.
+        seed: the algorithm's seed (>= 0).
+        executor: ``"serial"``, ``"process"`` or a ``dask.distributed.Client``
+            (:func:`~itd_pin.experiments.executor.map_jobs`).
+        population: NSGA-II's population (default :func:`default_population`).
+        progress: called with ``(evaluated, budget)`` after each generation.
+        tasks_per_generation: blocks each generation is split into (one task each).
+
+    Raises:
+        InvalidInputError: bad bounds, budget or seed; an evaluation of the wrong shape.
+    """
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.evaluator import Evaluator
+    from pymoo.core.problem import Problem
+    from pymoo.problems.static import StaticProblem
+    from pymoo.termination import get_termination
+
+    from itd_pin.experiments.executor import map_jobs
+
+    lo, hi = check_bounds(lower, upper)
+    budget, seed = _check_budget(budget), _check_seed(seed)
+    pop_size = default_population(budget) if population is None else int(population)
+    if pop_size < 2 and budget >= 2:
+        raise InvalidInputError("population", f"must be at least 2, got {population!r}")
+    pop_size = max(1, min(pop_size, budget))
+    problem = Problem(n_var=lo.size, n_obj=n_obj, n_ieq_constr=n_constr, xl=lo, xu=hi)
+    algorithm = NSGA2(pop_size=pop_size, n_offsprings=pop_size)
+    algorithm.setup(problem, seed=seed, termination=get_termination("n_evals", 10**12))
+    Xs, Fs, Gs, extras = [], [], [], []
+    done, generations = 0, 0
+    while True:
+        pop = algorithm.ask()
+        X = pop.get("X")
+        if done + len(X) > budget:
+            break
+        blocks = _chunks(X, tasks_per_generation)
+        results = map_jobs(_BatchJob(evaluate_batch, payload), blocks, executor)
+        F = np.vstack([np.asarray(r[0], dtype=float).reshape(len(b), n_obj)
+                       for r, b in zip(results, blocks, strict=True)])  # fmt: skip
+        G = np.vstack([np.asarray(r[1], dtype=float).reshape(len(b), n_constr)
+                       for r, b in zip(results, blocks, strict=True)])  # fmt: skip
+        Evaluator().eval(StaticProblem(problem, F=F, G=G), pop)
+        algorithm.tell(infills=pop)
+        Xs.append(X)
+        Fs.append(F)
+        Gs.append(G)
+        for r in results:
+            extras.extend(r[2])
+        done += len(X)
+        generations += 1
+        if progress is not None:
+            progress(done, budget)
+        if done >= budget:
+            break
+    X, F, G = np.vstack(Xs), np.vstack(Fs), np.vstack(Gs)
+    return Optimum(X, F, G, extras, _pareto(F, G), generations, seed)
+
+
+@dataclass(frozen=True)
+class _BatchJob:
+    """``evaluate_batch(payload, X)`` as a picklable one-argument callable (``map_jobs``)."""
+
+    evaluate_batch: Callable
+    payload: object
+
+    def __call__(self, X: np.ndarray):
+        return self.evaluate_batch(self.payload, X)
+
+
+# ------------------------------------------------------------------ executors
+
+
+@contextmanager
+def executor(
+    scheduler: str | DaskClient | None = None, workers: int | None = None
+) -> Iterator[str | DaskClient]:
+    """The executor of a search: ``None`` a local Dask cluster on 127.0.0.1 (``workers``
+    processes, one thread each; default one per core), closed on exit; an address string a
+    client of that scheduler; ``"serial"`` in-process; a ``dask.distributed.Client`` as given
+    (not closed).
+
+    Raises:
+        InvalidInputError: Dask missing, or no scheduler answering at the address.
+    """
+    if scheduler == "serial":
+        yield "serial"
+        return
+    if scheduler is not None and not isinstance(scheduler, str):
+        if not (hasattr(scheduler, "map") and hasattr(scheduler, "gather")):
+            raise InvalidInputError(
+                "scheduler", "expected None, 'serial', an address or a dask Client"
+            )
+        yield scheduler
+        return
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:  # pragma: no cover - dask is a dependency of the dev extra
+        raise InvalidInputError("scheduler", "needs Dask: pip install 'itd-pin[dask]'") from None
+    if scheduler is None:
+        n = workers or os.cpu_count() or 1
+        cluster = LocalCluster(
+            n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+            dashboard_address=None, silence_logs=40,
+        )  # fmt: skip
+        client = Client(cluster)
+        try:
+            yield client
+        finally:
+            client.close()
+            cluster.close()
+        return
+    try:
+        client = Client(scheduler, timeout=DASK_TIMEOUT_S)
+    except Exception as exc:
+        raise InvalidInputError(
+            "scheduler", f"no Dask scheduler answered at {scheduler} within {DASK_TIMEOUT_S:g} s "
+            f"({type(exc).__name__})",
+        ) from None  # fmt: skip
+    try:
+        yield client
+    finally:
+        client.close()
+
+
+def _workers(ex) -> int:
+    """How many workers ``ex`` has (1 for ``"serial"``)."""
+    if isinstance(ex, str):
+        return 1 if ex == "serial" else os.cpu_count() or 1
+    try:
+        return max(1, len(ex.scheduler_info().get("workers", {})))
+    except Exception:  # a client without the call: one task per generation is still right
+        return 1
+
+
+# ------------------------------------------------------------------ the design search
+
+
+def _evaluate_designs(payload: tuple, X: np.ndarray):
+    """A block of designs through ``evaluate_many`` (the unit a worker runs)."""
+    from itd_pin.design.criteria import evaluate_many
+
+    family, target = payload
+    evals = evaluate_many(family, X, target)
+    F = np.array([e.objectives() for e in evals])
+    G = np.array([e.violations() for e in evals])
+    return F, G, evals
+
+
+@dataclass(frozen=True, eq=False)
+class SearchResult:
+    """A design search's outcome.
+
+    Attributes:
+        family: the family searched.
+        target: the target.
+        budget: the evaluations allowed.
+        seed: the seed.
+        evaluations: every design evaluated (:class:`~itd_pin.design.criteria.Evaluation`),
+            in evaluation order.
+        pareto: indices into :attr:`evaluations` of the Pareto front (feasible,
+            non-dominated; none feasible: the least violated).
+        generations: generations run.
+        constraint_names: the constraints' names, in the violations' order.
+        baseline: the family's default design (the shipped robot) evaluated against the
+            same target.
+        settings: population, executor, workers (JSON-serialisable).
+    """
+
+    family: object
+    target: object
+    budget: int
+    seed: int
+    evaluations: list
+    pareto: np.ndarray
+    generations: int
+    constraint_names: tuple
+    baseline: object = None
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def X(self) -> np.ndarray:
+        """(m, n) the designs evaluated."""
+        return np.array([e.x for e in self.evaluations])
+
+    @property
+    def any_feasible(self) -> bool:
+        """Whether some design met every constraint."""
+        return any(e.constraints_met for e in self.evaluations)
+
+    def closest(self) -> tuple[Evaluation, list[tuple[str, float]]]:
+        """The design with the least total violation and its violated constraints
+        ``[(name, violation)]``, largest first (what an unmeetable target is told)."""
+        best = min(self.evaluations, key=lambda e: float(e.violations().sum()))
+        missed = sorted(((k, v) for k, v in best.constraints.items() if v > 0),
+                        key=lambda kv: -kv[1])  # fmt: skip
+        return best, missed
+
+    def least_violated(self) -> tuple[str, float]:
+        """``(name, violation)``: over every constraint some design violates, the one
+        whose smallest violation over the run is the smallest that is still positive
+        (the constraint closest to being met), and that violation."""
+        names = self.constraint_names
+        V = np.array([e.violations() for e in self.evaluations])
+        mins = V.min(axis=0)
+        positive = [(names[k], float(mins[k])) for k in range(len(names)) if mins[k] > 0]
+        if not positive:  # every constraint met by some design, never all together
+            _, missed = self.closest()
+            return min(missed, key=lambda kv: kv[1])
+        return min(positive, key=lambda kv: kv[1])
+
+
+def search(
+    family: Family,
+    target: Target | None = None,
+    budget: int = 2000,
+    seed: int = 0,
+    scheduler: str | DaskClient | None = None,
+    progress: Callable[[int, int], object] | None = None,
+    *,
+    population: int | None = None,
+    workers: int | None = None,
+) -> SearchResult:
+    """Search ``family``'s box for the designs that best meet ``target``.
+
+    Args:
+        family: a :class:`~itd_pin.design.families.Family` (``design.family(name)``).
+        target: a :class:`~itd_pin.design.criteria.Target` (default ``Target()``).
+        budget: design evaluations allowed (>= 1).
+        seed: the search's seed (>= 0): the same seed, the same designs.
+        scheduler: ``None`` a local Dask cluster (127.0.0.1), an address (``tcp://…``) for a
+            running scheduler, ``"serial"`` in-process, or a ``dask.distributed.Client``.
+        progress: called with ``(evaluated, budget)`` after each generation.
+        population: NSGA-II's population (default :func:`default_population`).
+        workers: the local cluster's worker processes (default: one per core).
+
+    Raises:
+        InvalidInputError: no Family or Target, a bad budget, seed or scheduler.
+    """
+    from itd_pin.design.criteria import Target, evaluate
+    from itd_pin.design.families import Family
+
+    if not isinstance(family, Family):
+        raise InvalidInputError("family", f"expected a design Family, got {family!r}")
+    target = Target() if target is None else target
+    if not isinstance(target, Target):
+        raise InvalidInputError("target", f"expected a design Target, got {type(target).__name__}")
+    budget, seed = _check_budget(budget), _check_seed(seed)
+    lower, upper = family.bounds()
+    baseline = evaluate(family, family.default(), target)  # the shipped robot: the yardstick
+    names = tuple(baseline.constraints)
+    with executor(scheduler, workers) as ex:
+        n_workers = _workers(ex)
+        opt = optimise(
+            _evaluate_designs, (family, target), lower, upper, len(baseline.objectives()),
+            len(names), budget, seed, ex, population, progress,
+            tasks_per_generation=n_workers,
+        )  # fmt: skip
+    settings = {
+        "population": default_population(budget) if population is None else int(population),
+        "workers": n_workers,
+        "evaluated": int(opt.X.shape[0]),
+        "algorithm": "NSGA-II (pymoo 0.6.2)",
+    }
+    return SearchResult(
+        family, target, budget, seed, opt.extras, opt.pareto, opt.generations, names,
+        baseline, settings,
+    )  # fmt: skip
+
+
+__all__ = [
+    "DASK_TIMEOUT_S",
+    "MAX_POPULATION",
+    "Optimum",
+    "SearchResult",
+    "check_bounds",
+    "default_population",
+    "executor",
+    "optimise",
+    "search",
+]

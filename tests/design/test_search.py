@@ -1,0 +1,166 @@
+"""itd_pin.design.search: NSGA-II on problems whose Pareto front is known (a front made by
+its constraint alone; Binh and Korn's BNH), seeded and bit-reproducible, the same designs
+whether a Dask cluster (127.0.0.1) or the calling process evaluated them."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+
+from itd_pin.design.search import check_bounds, default_population, optimise
+from itd_pin.exceptions import InvalidInputError
+
+LOWER, UPPER = np.array([0.0, 0.0]), np.array([5.0, 3.0])
+
+
+def bnh(payload, X):
+    """BNH (Binh & Korn 1997): f1 = 4 x1² + 4 x2², f2 = (x1 − 5)² + (x2 − 5)²; constraints
+    (x1 − 5)² + x2² <= 25 and (x1 − 8)² + (x2 + 3)² >= 7.7, as violations >= 0."""
+    x1, x2 = X[:, 0], X[:, 1]
+    F = np.column_stack([4 * x1**2 + 4 * x2**2, (x1 - 5) ** 2 + (x2 - 5) ** 2])
+    g1 = (x1 - 5) ** 2 + x2**2 - 25.0
+    g2 = 7.7 - (x1 - 8) ** 2 - (x2 + 3) ** 2
+    G = np.maximum(np.column_stack([g1, g2]), 0.0)
+    return F, G, [payload] * len(X)
+
+
+def arc(payload, X):
+    """Minimise (x1, x2) on [0, 1]² subject to x1² + x2² >= 1: the constraint alone makes
+    the front (the quarter circle; without it the optimum is the one point (0, 0))."""
+    G = np.maximum(1.0 - X[:, 0] ** 2 - X[:, 1] ** 2, 0.0)[:, None]
+    return X.copy(), G, [payload] * len(X)
+
+
+def test_finds_the_known_front_with_every_constraint_met():
+    """2000 evaluations reach the quarter circle: every front point feasible and on the arc
+    to 3 % of its radius (measured at this seed: 1.9 %; without the constraint the front
+    would be the origin, 100 % off), spanning it to within 0.2 rad of each end (measured
+    0.15 and 0.04 rad) with no gap wider than 0.2 rad (measured 0.06): a stochastic search's
+    bounds, stated from the measured run."""
+    opt = optimise(arc, "tag", [0.0, 0.0], [1.0, 1.0], 2, 1, 2000, seed=3, population=40)
+    assert 2000 - 40 < opt.X.shape[0] <= 2000
+    front = opt.F[opt.pareto]
+    assert np.all(opt.G[opt.pareto] == 0.0)
+    radius = np.hypot(front[:, 0], front[:, 1])
+    assert np.all(np.abs(radius - 1.0) < 0.03), radius.max() - 1.0
+    angle = np.sort(np.arctan2(front[:, 1], front[:, 0]))
+    assert angle[0] < 0.2 and angle[-1] > np.pi / 2 - 0.2
+    assert np.diff(angle).max() < 0.2
+    assert opt.extras == ["tag"] * opt.X.shape[0]
+
+
+def test_seeded_and_reproducible():
+    a = optimise(bnh, None, LOWER, UPPER, 2, 2, 300, seed=7, population=20)
+    b = optimise(bnh, None, LOWER, UPPER, 2, 2, 300, seed=7, population=20)
+    c = optimise(bnh, None, LOWER, UPPER, 2, 2, 300, seed=8, population=20)
+    assert np.array_equal(a.X, b.X) and np.array_equal(a.pareto, b.pareto)
+    assert not np.array_equal(a.X, c.X)
+    assert a.generations == 15
+
+
+@pytest.mark.slow
+def test_a_dask_cluster_gives_the_same_designs_as_the_calling_process():
+    """Two Dask workers on 127.0.0.1, each generation split in two tasks: bit-identical to
+    the in-process run (the algorithm draws every random number in the caller)."""
+    import cloudpickle
+
+    from itd_pin.design.search import executor
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # workers need not import tests
+    try:
+        serial = optimise(bnh, None, LOWER, UPPER, 2, 2, 200, seed=5, population=20)
+        with executor(None, workers=2) as client:
+            assert len(client.scheduler_info()["workers"]) == 2
+            for addr in client.scheduler_info()["workers"]:
+                assert addr.startswith("tcp://127.0.0.1:")
+            dask = optimise(bnh, None, LOWER, UPPER, 2, 2, 200, seed=5, executor=client,
+                            population=20, tasks_per_generation=2)  # fmt: skip
+    finally:
+        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+    assert np.array_equal(serial.X, dask.X) and np.array_equal(serial.F, dask.F)
+
+
+def test_infeasible_everywhere_returns_the_least_violated():
+    def never(payload, X):
+        return X.copy(), np.full((len(X), 1), 1.0) + X[:, :1], [None] * len(X)
+
+    opt = optimise(never, None, LOWER, UPPER, 2, 1, 40, seed=0, population=10)
+    assert opt.pareto.size >= 1 and not opt.feasible.any()
+    assert np.all(opt.G[opt.pareto, 0] == opt.G[:, 0].min())
+
+
+def test_progress_is_told_each_generation():
+    seen = []
+    optimise(bnh, None, LOWER, UPPER, 2, 2, 100, seed=0, population=20,
+             progress=lambda done, budget: seen.append((done, budget)))  # fmt: skip
+    assert seen == [(20 * k, 100) for k in range(1, 6)]
+
+
+@pytest.mark.parametrize(
+    "lower, upper, words",
+    [
+        ([0.0, 1.0], [1.0, 1.0], "empty at index 1"),
+        ([2.0, 0.0], [1.0, 1.0], "inverted at index 0"),
+        ([0.0], [1.0, 1.0], "must match"),
+    ],
+)
+def test_bad_bounds_are_refused(lower, upper, words):
+    with pytest.raises(InvalidInputError, match=words):
+        check_bounds(lower, upper)
+
+
+@pytest.mark.parametrize("budget", [0, -3, 2.5, True])
+def test_bad_budget_is_refused(budget):
+    with pytest.raises(InvalidInputError) as err:
+        optimise(bnh, None, LOWER, UPPER, 2, 2, budget, seed=0)
+    assert err.value.argument == "budget"
+
+
+def test_default_population():
+    assert [default_population(b) for b in (1, 5, 50, 200, 2000, 10**6)] == [1, 5, 8, 20, 100, 100]
+
+
+@pytest.fixture(scope="module")
+def small_search():
+    from itd_pin.design import family
+    from itd_pin.design.search import search
+
+    return search(family("gough-stewart"), None, budget=16, seed=2, scheduler="serial",
+                  population=8)  # fmt: skip
+
+
+def test_a_family_search_ranks_its_designs_by_their_evaluations(small_search):
+    """The search over a family: each design evaluated once, inside the box; the Pareto
+    indices the non-dominated feasible ones of those evaluations; the baseline the
+    shipped robot's evaluation."""
+    from itd_pin.design import evaluate, family
+
+    res = small_search
+    fam = family("gough-stewart")
+    lo, hi = fam.bounds()
+    assert len(res.evaluations) == 16 and res.generations == 2
+    X = res.X
+    assert np.all(X >= lo) and np.all(X <= hi)
+    F = np.array([e.objectives() for e in res.evaluations])
+    G = np.array([e.violations() for e in res.evaluations])
+    feasible = np.flatnonzero(np.all(G == 0, axis=1))
+    assert set(res.pareto) <= set(feasible) or feasible.size == 0
+    for i in feasible:  # a feasible design off the front is dominated by one on it
+        if i not in res.pareto:
+            assert any(np.all(F[j] <= F[i]) and np.any(F[j] < F[i]) for j in res.pareto)
+    again = evaluate(fam, X[5])
+    assert np.array_equal(again.objectives(), F[5])
+    assert np.array_equal(res.baseline.x, fam.default())
+
+
+@pytest.mark.slow
+def test_a_family_search_on_a_local_cluster_is_the_serial_one(small_search):
+    from itd_pin.design import family
+    from itd_pin.design.search import search
+
+    res = search(family("gough-stewart"), None, budget=16, seed=2, population=8, workers=2)
+    assert res.settings["workers"] == 2
+    assert np.array_equal(res.X, small_search.X)
+    assert list(res.pareto) == list(small_search.pareto)
