@@ -330,6 +330,13 @@ def _setup(robot, tool_in_base, controllers, delay, plant, base_in_world):
     ctrls = [c if isinstance(c, Controller) else Controller(robot, c) for c in controllers]
     if not ctrls:
         raise InvalidInputError("controllers", "expected at least one controller")
+    for c in ctrls:
+        if c.config.computation_delay:  # a delay of the whole force: not modelled here
+            raise InvalidInputError(
+                "computation_delay",
+                "the frequency response models no computation delay (simulate() and "
+                "itd_pin.experiments.timing do); give a controller without one",
+            )
     delay = _check_delay("delay", delay)
     pose = check_pose(robot, tool_in_base)
     if base_in_world is None:

@@ -39,12 +39,19 @@ gravity forces come with the feed-forward or from the reference path's pose,
 and ``hold`` whether the feed-forward is sampled and held or evaluated half a
 sample ahead to compensate the hold. A path delay is a FIFO of whole samples
 in the controller (noise included), holding the first sample until it fills.
+``computation_delay`` is the time the controller takes to compute a force: the
+force applied over sample ``k`` was computed at ``k - n`` from that sample's
+measurements (the actuators' encoders and the base, every path), for the desired
+tool motion at ``k`` (known in advance); the loop reads the encoders ``n`` samples
+late and the plan's base paths take ``n`` more samples of FIFO.
 The defaults (0, 0, ``"feedforward"``, ``"zoh"``) are the controller of
 ``itd-pin reproduce --profile device``: every path sees the sensor's delay.
 
 The base motion does not depend on the actuators, so the references and the
 feed-forward for a whole run are computed in one batch (:meth:`Controller.plan`)
 from the sensor signals; only the PD acts on the sampled actuator measurements.
+(Over 500 lines: the configuration, its timing paths and the plan they shape are one
+controller's; the sensors and the feed-forward members live apart.)
 """
 
 from __future__ import annotations
@@ -124,6 +131,9 @@ class ControllerConfig:
         hold: one of :data:`HOLDS`: ``"compensated"`` adds half a sample to the
             feed-forward's lead (:attr:`feedforward_lead`) and evaluates gravity
             from the reference path half a sample ahead (both forces are held).
+        computation_delay: [s] from the measurements to the force they give (>= 0, a
+            whole number of samples; module doc): 0 is the paper's controller, one
+            sample a controller that applies at the next tick what it computed at this.
         identified: deprecated: a robot's member's own option (the ITD II's
             ``feedforward="identified"`` reads it, and warns); pass the member instead,
             ``feedforward=Identified(robot, model)``
@@ -141,8 +151,15 @@ class ControllerConfig:
     gravity_path: str = "feedforward"
     hold: str = "zoh"
     identified: object = None
+    computation_delay: float = 0.0
 
-    _SECONDS = ("ff_lead", "delay_compensation", "reference_delay", "feedforward_delay")
+    _SECONDS = (
+        "ff_lead",
+        "delay_compensation",
+        "reference_delay",
+        "feedforward_delay",
+        "computation_delay",
+    )
 
     def __post_init__(self) -> None:
         for name in ("omega", "sample_time", *self._SECONDS):
@@ -173,7 +190,7 @@ class ControllerConfig:
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0):
                 raise InvalidInputError(name, f"must be >= 0 s, got {value}")
-        for name in ("reference_delay", "feedforward_delay"):
+        for name in ("reference_delay", "feedforward_delay", "computation_delay"):
             value = getattr(self, name)
             if _samples(value, self.sample_time) is None:
                 raise InvalidInputError(
@@ -196,6 +213,11 @@ class ControllerConfig:
     def feedforward_samples(self) -> int:
         """``feedforward_delay`` in controller samples."""
         return _samples(self.feedforward_delay, self.sample_time)
+
+    @property
+    def computation_samples(self) -> int:
+        """``computation_delay`` in controller samples."""
+        return _samples(self.computation_delay, self.sample_time)
 
     @property
     def feedforward_lead(self) -> float:
@@ -373,7 +395,8 @@ class Controller:
     def _base_paths(self, base_measured: BodyState | None):
         """The measured base as the reference path and the feed-forward path see it."""
         cfg = self.config
-        n_ref, n_ff = cfg.reference_samples, cfg.feedforward_samples
+        n_c = cfg.computation_samples  # the force applied at k was computed at k - n_c
+        n_ref, n_ff = cfg.reference_samples + n_c, cfg.feedforward_samples + n_c
         if base_measured is None:
             return None, None
         base_ref = delayed(base_measured, n_ref)

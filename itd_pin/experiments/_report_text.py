@@ -11,7 +11,8 @@ import math
 
 import numpy as np
 
-from itd_pin.experiments import paper, timing_fit, timing_fit_report
+from itd_pin.experiments import paper, timing_fit
+from itd_pin.experiments._report_fit_text import FIT_COMMAND
 
 
 def _db(x: float | None) -> str:
@@ -148,7 +149,6 @@ REPRODUCE_COMMANDS = (
     " --fit-results docs/reproduction/fit.json --report docs/REPRODUCTION.md",
 )
 """``make reproduction``: both profiles, the paper's with the device column and the fit."""
-FIT_COMMAND = "itd-pin reproduce --fit-timing --out docs/reproduction"
 
 
 def _mm(x) -> str:
@@ -158,49 +158,6 @@ def _mm(x) -> str:
 def _profile_line(p: dict, quick: bool | None = None) -> str:
     prof = paper.Profile(**p)
     return f"**{prof.name}**: {prof.describe()}; slider mass {prof.slider_mass * 1e3:.0f} g"
-
-
-def _fit_section(fit: dict | None) -> list[str]:
-    if not fit:
-        return ["No timing fit given (`--fit-results`).", ""]
-    best = fit["ranking"][0]
-    lines = [
-        f"`{FIT_COMMAND}` ({fit['wall_time_s']:.0f} s wall on this shared 2-core machine)"
-        " screens the grid of `itd_pin.experiments.timing_fit` (the sensor undelayed; the"
-        " reference 0–1 and the feed-forward 0–3 samples late; hold plain or compensated;"
-        " gravity from either path) with the analytic timing model, simulates the"
-        f" {len(fit['ranking'])} best, recalibrating the slider mass to Fig. 4 PD under each, and"
-        " ranks them by the RMS of the distances in dB to the eight other published numbers"
-        f" (Fig. 9 over {fit['grid']['fit_seeds']} noise seeds, quick durations)"
-        + (
-            f"; {len(fit['also_simulated'])} more structures are simulated for the"
-            " leave-one-out below."
-            if "also_simulated" in fit
-            else "."
-        ),
-        "",
-        f"Best: {best['describe']}, slider mass {best['profile']['slider_mass'] * 1e3:.0f} g,"
-        f" RMS {best['score_db']:.1f} dB, worst {best['worst_db']:.1f} dB. That is the"
-        " `paper` profile.",
-        "",
-        timing_fit_report.fit_table(fit),
-        *_loo_section(fit),
-    ]
-    screen = [r for r in fit["screen"] if r["score_db"] is not None]
-    delayed_ref = [r for r in screen if r["profile"]["reference_delay"] > 0]
-    if delayed_ref:
-        worst5 = min(r["errors_db"]["fig5_ff"] for r in delayed_ref)
-        lines += [
-            f"Every structure with a late reference ({len(delayed_ref)} in the grid) misses"
-            f" Fig. 5 PD+FF by at least {worst5:+.0f} dB in the model's screen (full screen:"
-            " `docs/reproduction/fit.md`): a reference computed from a base pose even one"
-            " sample old leaves A ω τ_r = 20 mm · 6.3 1/s · 1 ms ≈ 0.13 mm (6e-3), two orders"
-            " above the paper's 6.5e-5. The paper's Fig. 5 therefore implies an undelayed"
-            " reference, and its Fig. 8 a delay on the reference path: they cannot share one"
-            " delay on one path.",
-            "",
-        ]
-    return lines
 
 
 ROW_PATHS = (
@@ -263,48 +220,6 @@ def _roles_paragraph(res: dict, other: dict | None) -> list[str]:
             text += " its timing fixed beforehand; every other number a prediction."
         lines.append(text)
     return [*lines, ""]
-
-
-LOO_SPREAD_DB = 3.0
-"""[dB] a left-out number on which the structures scoring as well as the chosen one span more
-than this is called decided by the fit (the report's leave-one-out paragraph)."""
-
-
-def _loo_section(fit: dict) -> list[str]:
-    """The leave-one-out paragraph and table (``fit["leave_one_out"]``), if the fit has one."""
-    loo = fit.get("leave_one_out")
-    if not loo:
-        return []
-    near = fit["grid"]["loo_near_db"]
-    loose = [r for r in loo if r["near_range_db"] and np.ptp(r["near_range_db"]) > LOO_SPREAD_DB]
-    worst = max(loo, key=lambda r: abs(r["distance_db"] or 0.0))
-    lines = [
-        "### Leave-one-out",
-        "",
-        "Each scored number left out in turn: the screen re-ranks the grid without it, its"
-        f" {fit['grid']['simulated']} best are scored on the other seven simulated numbers, and"
-        " the chosen structure's value of the left-out number is its prediction"
-        " (`timing_fit.leave_one_out`; the simulations are the fit's, only the score changes)."
-        f" Worst: {worst['label']} left out, the procedure picks {worst['describe']}, which"
-        f" predicts it {worst['distance_db']:+.1f} dB off.",
-        "",
-        timing_fit_report.leave_one_out_table(fit),
-    ]
-    if loose:
-        lines += [
-            "Where the structures scoring within"
-            f" {near:g} dB of the chosen one span more than {LOO_SPREAD_DB:g} dB on the left-out"
-            " number, the others do not determine it: "
-            + "; ".join(
-                f"{r['label']} ({r['near']} structures, {r['near_range_db'][0]:+.1f} …"
-                f" {r['near_range_db'][1]:+.1f} dB)"
-                for r in loose
-            )
-            + ". Under the paper profile these are fit targets in the strict sense: the fit"
-            " chose them, it did not predict them.",
-            "",
-        ]
-    return lines
 
 
 def _fig9_distance(f9: dict) -> float:

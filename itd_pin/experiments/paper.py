@@ -8,6 +8,8 @@ sample (1 ms: "at least 1 ms of delay"), an ideal plant (the controller's own
 lumped model: no geometric or parametric error, no friction), plant step
 0.5 ms. Choices the paper does not publish are in :data:`CHOICES`. The results read into
 the ``--json`` structure (:func:`collect`) are :mod:`itd_pin.experiments.paper_results`'s.
+(Over 500 lines: the paper's settings, the timing profiles they run under and the cases
+of its six experiments are one specification; the reading of the results is apart.)
 """
 
 from __future__ import annotations
@@ -20,12 +22,15 @@ import numpy as np
 
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.experiments.paper_results import collect, max_delay_for
+from itd_pin.experiments.timing import RATES
 from itd_pin.robots.itd2.params import RobotParams
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
     from itd_pin.control.controller import ControllerConfig
+    from itd_pin.control.sensing.measured import BaseSensor
+    from itd_pin.control.sensing.protocol import BaseSensing
     from itd_pin.experiments.executor import DaskClient
     from itd_pin.motion import CirclePath
     from itd_pin.simulation.result import SimulationResult
@@ -82,6 +87,11 @@ class Profile:
             (:class:`~itd_pin.control.controller.ControllerConfig`).
         gravity_path, hold: as in ``ControllerConfig``.
         slider_mass: [kg] every slider's mass (the one calibrated number).
+        computation_delay: [s] from the measurements to the force they give
+            (``ControllerConfig.computation_delay``; a whole number of samples).
+        rates: where the controller's base rates come from
+            (:data:`itd_pin.experiments.timing.RATES`: the sensor's, or backward
+            differences of the measured pose).
     """
 
     name: str
@@ -91,9 +101,13 @@ class Profile:
     gravity_path: str = "feedforward"
     hold: str = "zoh"
     slider_mass: float = 0.25
+    computation_delay: float = 0.0
+    rates: str = "sensed"
 
     def __post_init__(self) -> None:
         self.controller("none")  # validates the timing fields
+        if self.rates not in RATES:
+            raise InvalidInputError("rates", f"expected one of {RATES}, got {self.rates!r}")
         if not (np.isfinite(self.slider_mass) and self.slider_mass > 0):
             raise InvalidInputError("slider_mass", f"must be > 0 kg, got {self.slider_mass}")
         if not (np.isfinite(self.sensor_delay) and self.sensor_delay >= 0):
@@ -112,7 +126,18 @@ class Profile:
             feedforward_delay=self.feedforward_delay,
             gravity_path=self.gravity_path,
             hold=self.hold,
+            computation_delay=self.computation_delay,
         )
+
+    @property
+    def realisable(self) -> bool:
+        """Whether a 1 kHz device could run this loop: no path reads a measurement younger
+        than the sensor's latency of at least one sample (the paper's "at least 1 ms"; every
+        path goes through the sensor, so the sensor's delay is that bound), and the rates are
+        ones a device computes (backward differences of the measured pose, not the exact
+        twist and acceleration)."""
+        ts = COMMON["sample_time"]
+        return self.sensor_delay >= ts * (1 - 1e-9) and self.rates == "differenced"
 
     def params(self) -> RobotParams:
         """``RobotParams.itd2()`` with this profile's slider mass."""
@@ -126,22 +151,49 @@ class Profile:
         return dataclasses.replace(self, slider_mass=float(slider_mass))
 
     def as_dict(self) -> dict:
-        """The profile's fields as a plain dict."""
-        return dataclasses.asdict(self)
+        """The profile's fields as a plain dict (``computation_delay`` and ``rates`` only
+        where they are not their defaults, so a record of a profile without them reads as
+        before; :func:`profile` takes either)."""
+        out = dataclasses.asdict(self)
+        for name in ("computation_delay", "rates"):
+            if out[name] == _DEFAULTS[name]:
+                del out[name]
+        return out
 
     def describe(self) -> str:
-        """One line: every path's delay in samples, the hold and the gravity path."""
+        """One line: every path's delay in samples, the hold and the gravity path (and the
+        computation delay and differenced rates where there are)."""
         ts = COMMON["sample_time"]
-        return (
+        text = (
             f"sensor {self.sensor_delay / ts:g} + reference {self.reference_delay / ts:g}"
             f" / feed-forward {self.feedforward_delay / ts:g} samples, hold {self.hold},"
             f" gravity from the {self.gravity_path} path"
         )
+        if self.computation_delay:
+            text += f", computation {self.computation_delay / ts:g} sample(s)"
+        if self.rates == "differenced":
+            text += ", rates by backward differences"
+        return text
+
+    def base_sensing(self, sensor: BaseSensor) -> BaseSensing:
+        """The base sensing of this profile around ``sensor``: the sensor itself, or
+        (``rates="differenced"``) its pose differenced
+        (:class:`~itd_pin.experiments.timing_sensing.DifferencedBase`)."""
+        if self.rates == "differenced":
+            from itd_pin.experiments.timing_sensing import DifferencedBase
+
+            return DifferencedBase(sensor)
+        return sensor
+
+
+_DEFAULTS = {f.name: f.default for f in dataclasses.fields(Profile)}
 
 
 DEVICE = Profile("device", sensor_delay=1e-3)
-"""Every measurement of the base one sample late (the sensor's latency), forces held:
-the realistic loop, and the slider mass calibrated under it (250 g)."""
+"""Every measurement of the base one sample late (the sensor's latency), forces held, and
+the slider mass calibrated under it (250 g). Its rates are the sensor's exact twist and
+acceleration, so it is not :attr:`Profile.realisable`; the fit's best realisable structure
+(``docs/reproduction/fit.json``) differences the pose instead."""
 
 PAPER_PROFILE = Profile(
     "paper",
@@ -194,7 +246,7 @@ def _scenario(case: dict, robot, prof, exp: str, duration: float) -> tuple:
         sensor = BaseSensor.paper(delay)
         if "gyro_noise" in case:  # another reading of the paper's rotational sigma
             sensor = BaseSensor(delay, sensor.accel_noise, float(case["gyro_noise"]))
-        sensors = Sensors(sensor)
+        sensors = Sensors(prof.base_sensing(sensor))
         settle = 2.0 * CHOICES["fig9_ramp_s"]
     else:
         axis, amp, freq = STIMULI[exp]
@@ -205,7 +257,7 @@ def _scenario(case: dict, robot, prof, exp: str, duration: float) -> tuple:
 
             base = motion.Pivoted(base, pivot_point(robot, case["pivot_height"]))
         tool = motion.StaticPose(home)
-        sensors = Sensors(BaseSensor(delay=delay))
+        sensors = Sensors(prof.base_sensing(BaseSensor(delay=delay)))
         settle = max(duration / 3.0, min(0.5, duration / 2.0))
     return base, tool, sensors, settle
 
@@ -415,7 +467,7 @@ def fig7_model(prof: Profile | str, omegas: Sequence[float]) -> dict:
     out: dict = {"pd_model": [], "ff_model": []}
     for w in omegas:
         for key, ff in (("pd_model", "none"), ("ff_model", "closed_form")):
-            lags = timing.path_lags(prof.controller(ff, float(w)), prof.sensor_delay)
+            lags = timing.path_lags(prof.controller(ff, float(w)), prof.sensor_delay, prof.rates)
             out[key].append(abs(timing.transfer_estimate(freq, w, share, gamma, lags)) * amp)
     return out
 

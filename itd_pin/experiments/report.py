@@ -17,14 +17,13 @@ import numpy as np
 
 from itd_pin._io import jsonable, write_json_atomic, write_text_atomic
 from itd_pin.experiments import paper, report_figures, timing_fit
+from itd_pin.experiments._report_fit_text import FIT_COMMAND, _fit_section
 from itd_pin.experiments._report_text import (
-    FIT_COMMAND,
     REPRODUCE_COMMANDS,
     ROW_PATHS,
     TIMING_MODEL,
     _db,
     _distance,
-    _fit_section,
     _notes,
     _profile_line,
     _profiles,
@@ -134,8 +133,10 @@ def reproduction_doc(res: dict, other: dict | None = None, fit: dict | None = No
             lines.append(f"* {_profile_line(r['profile'])}.")
     lines += [
         "",
-        "`device` is the realistic loop (every base signal through one sensor latency of one"
-        " sample); `paper` is the structure that fits the paper's numbers best (below).",
+        "`device` is the loop with every base signal through one sensor latency of one sample"
+        " (fixed beforehand; not `realisable` in the fit's sense only because it reads the"
+        " sensor's exact rates); `paper` is the structure that fits the paper's numbers best"
+        " over the whole grid, which no 1 kHz device can run (below).",
         "",
         *_roles_paragraph(res, other),
         "## Results",
@@ -233,7 +234,12 @@ def _run_all(flat: list[dict], executor) -> list[dict]:
     """Run every case, those whose figure needs its time series first, and keep that order."""
     keep = {"fig4", "fig5", "fig6", "fig9"}
     results = [None] * len(flat)
-    series_idx = [i for i, c in enumerate(flat) if c["experiment"] in keep and "seed" not in c]
+    # the headline runs: not the other noise seeds, not Fig. 9's other gyro-σ reading
+    series_idx = [
+        i
+        for i, c in enumerate(flat)
+        if c["experiment"] in keep and "seed" not in c and "gyro_noise" not in c
+    ]
     sweep_idx = [i for i in range(len(flat)) if i not in set(series_idx)]
     for idx, keep_series in ((series_idx, True), (sweep_idx, False)):
         got = paper.run_cases([flat[i] for i in idx], executor=executor, keep_series=keep_series)

@@ -114,7 +114,8 @@ def circle_plot(
     pd_res: SimulationResult, ff_res: SimulationResult, path: Path, exaggerate: float = 5.0
 ) -> Path:
     """Fig. 9: the tool's circle under PD and PD+FF, its radial error exaggerated
-    ``exaggerate`` times [PNG at ``path``]; the written path."""
+    ``exaggerate`` times [PNG at ``path``], the gyro's σ of the runs in the title (the
+    report's headline reading); the written path."""
     plt = _figure()
     spec = pd_res.settings["circle"]
     start = np.array(spec["start"])
@@ -144,7 +145,9 @@ def circle_plot(
     ax.set_aspect("equal")
     ax.set_xlabel("tool x [mm]")
     ax.set_ylabel("tool y [mm]")
-    ax.set_title("circle test, 0.1 m/s, sensor noise")
+    sigma = pd_res.settings.get("gyro_noise_rad_s")
+    noise = "sensor noise" if sigma is None else f"sensor noise, gyro σ {sigma:g} rad/s"
+    ax.set_title(f"circle test, 0.1 m/s, {noise}")
     ax.legend(fontsize=8)
     fig.tight_layout()
     out = save_figure_atomic(fig, path)

@@ -20,7 +20,13 @@ reference, feed-forward and gravity paths. PD only is the limit
 :math:`\tau_f \to \infty` of the feed-forward term (no feed-forward: the factor
 :math:`1 - e^{-j\omega\tau_f}` becomes 1). The zero-order hold adds half a
 sample to every force it holds (:func:`path_lags`) and, inside the servo loop,
-the lag :math:`e^{-sT_s/2}` on the PD force (:func:`sensitivity`).
+the lag :math:`e^{-sT_s/2}` on the PD force (:func:`sensitivity`). A computation
+delay :math:`\tau_c` (the force applied one sample after the measurements it comes
+from) adds :math:`\tau_c` to the PD's lag in the loop and to every feed-forward force;
+rates obtained by backward differences of the measured pose (:data:`RATES`) lag
+:math:`T_s/2` (the velocity: the first difference) and :math:`T_s` (the acceleration:
+the second), which delays the reference's velocity and the feed-forward's inertial
+term (:func:`path_lags`).
 
 Each estimate is tested against :func:`itd_pin.simulation.loop.simulate`
 (``tests/experiments/test_timing.py``) where its assumptions hold: small amplitude, the
@@ -42,6 +48,13 @@ from itd_pin.state import BodyState
 
 if TYPE_CHECKING:
     from itd_pin.control.controller import ControllerConfig
+
+RATES = ("sensed", "differenced")
+"""Where the controller's base rates come from: ``"sensed"``, the sensor's twist and
+acceleration at its latency (no lag of their own); ``"differenced"``, the first and second
+backward differences of the measured pose
+(:class:`~itd_pin.experiments.timing_sensing.DifferencedBase`), which lag half a sample
+and one sample (:func:`rate_lags`)."""
 
 
 def _positive(value, name: str, allow_zero: bool = False) -> float:
@@ -144,42 +157,72 @@ class PathLags:
         reference: τ_r of the kinematic reference.
         feedforward: τ_f of the feed-forward (``None``: no feed-forward, PD only).
         gravity: τ_g of the gravity compensation (``None``: no compensation).
-        pd_hold: lag of the PD force inside the loop (half a sample).
+        pd_hold: lag of the PD force inside the loop (half a sample, plus the computation
+            delay).
+        velocity: the reference's velocity lag beyond its pose's (0 for sensed rates,
+            half a sample for differenced ones).
     """
 
     reference: float
     feedforward: float | None
     gravity: float | None
     pd_hold: float
+    velocity: float = 0.0
 
 
-def path_lags(config: ControllerConfig, sensor_delay: float) -> PathLags:
+def rate_lags(rates: str, sample_time: float) -> tuple[float, float]:
+    r"""[s] ``(velocity, acceleration)`` lags of the controller's base rates beyond its pose's.
+
+    The first backward difference of a signal sampled every ``T`` is its derivative half a
+    sample back, :math:`(x(t) - x(t-T))/T = \dot x(t - T/2) + O(T^2)`; the second,
+    :math:`(x(t) - 2x(t-T) + x(t-2T))/T^2 = \ddot x(t - T) + O(T^2)`: half a sample more.
+
+    Args:
+        rates: one of :data:`RATES`.
+        sample_time: [s] ``T``.
+    """
+    if rates not in RATES:
+        raise InvalidInputError("rates", f"expected one of {RATES}, got {rates!r}")
+    ts = _positive(sample_time, "sample_time")
+    return (0.0, 0.0) if rates == "sensed" else (0.5 * ts, ts)
+
+
+def path_lags(config: ControllerConfig, sensor_delay: float, rates: str = "sensed") -> PathLags:
     """The lags each path of a :class:`~itd_pin.control.controller.ControllerConfig` sees.
 
     Every path sees the sensor's delay plus its own; the zero-order hold delays
     each held force by half a sample, which ``hold="compensated"`` cancels on
     the feed-forward and on the gravity forces (``ff_lead`` leads the
-    feed-forward only).
+    feed-forward only). The computation delay ``τ_c`` delays the whole force: the PD's
+    lag in the loop and every feed-forward force grow by ``τ_c``; the reference does not
+    (it is as old as the encoder readings the PD compares it with). Differenced
+    ``rates`` (:func:`rate_lags`) delay the reference's velocity by half a sample and the
+    feed-forward's inertial term (the base acceleration) by one.
 
     Args:
         config: the controller's configuration.
         sensor_delay: [s] the base sensor's latency.
+        rates: one of :data:`RATES`.
     """
     half = 0.5 * config.sample_time
     d = _positive(sensor_delay, "sensor_delay", True)
+    comp = config.computation_delay
+    v_lag, a_lag = rate_lags(rates, config.sample_time)
     ref = d + config.reference_delay
-    ff = d + config.feedforward_delay + half - config.feedforward_lead
+    ff = d + config.feedforward_delay + half - config.feedforward_lead + comp
     if not feeds_forward(config.feedforward):
         ff_lag = None
     else:
-        ff_lag = ff
+        ff_lag = ff + a_lag
     if not config.gravity_compensation:
         g_lag = None
     elif config.gravity_path == "reference":
-        g_lag = ref + (0.0 if config.hold == "compensated" else half)
+        g_lag = ref + comp + (0.0 if config.hold == "compensated" else half)
     else:
         g_lag = ff
-    return PathLags(reference=ref, feedforward=ff_lag, gravity=g_lag, pd_hold=half)
+    return PathLags(
+        reference=ref, feedforward=ff_lag, gravity=g_lag, pd_hold=half + comp, velocity=v_lag
+    )
 
 
 def _lag(w: float, tau: float | None) -> complex:
@@ -206,7 +249,13 @@ def transfer_estimate(
     om = _positive(omega, "omega")
     sens = sensitivity(frequency, omega, lags.pd_hold)
     s = 1j * w
-    ref = (1.0 - sens) * _lag(w, lags.reference)
+    if lags.velocity:  # the PD on a reference whose velocity lags its pose
+        held = np.exp(-s * lags.pd_hold)
+        loop = held * (2 * om * s + om * om)
+        tracked = held * (om * om + 2 * om * s * np.exp(-s * lags.velocity))
+        ref = (loop - tracked * np.exp(-s * lags.reference)) / (s * s + loop)
+    else:
+        ref = (1.0 - sens) * _lag(w, lags.reference)
     ff = share * sens * _lag(w, lags.feedforward)
     grav = gamma / ((s + om) ** 2) * _lag(w, lags.gravity) if gamma else 0.0
     return complex(ref + ff + grav)
@@ -257,12 +306,14 @@ def gravity_residual(
 
 
 __all__ = [
+    "RATES",
     "PathLags",
     "feedforward_lag",
     "gravity_residual",
     "gravity_stiffness",
     "path_lags",
     "pd_transfer",
+    "rate_lags",
     "reference_delay_floor",
     "sensitivity",
     "slider_share",

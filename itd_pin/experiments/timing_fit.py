@@ -1,10 +1,15 @@
 """``itd-pin reproduce --fit-timing``: which loop timing did the paper simulate?
 
-The grid (:func:`grid`): the sensor itself undelayed and, in whole 1 ms samples,
-the reference path delayed by 0 or 1 sample, the feed-forward path by 0–3,
-the hold plain or compensated, gravity from the feed-forward's path or the
-reference's (where the two paths differ; on one path the switch changes
-nothing and that structure is run once). 28 structures.
+The grid (:func:`grid`), in whole 1 ms samples: the base sensor's latency 0 or 1
+sample (on every path), a computation delay of 0 or 1 sample (the force applied one
+sample after its measurements), the rates sensed or obtained by backward differences of
+the measured pose (:data:`~itd_pin.experiments.timing.RATES`), the reference path
+delayed by 0 or 1 sample more, the feed-forward path by 0–3, the hold plain or
+compensated, gravity from the feed-forward's path or the reference's (where the two
+paths differ; on one path the switch changes nothing and that structure is run once).
+28 path structures times 8 = 224. Each row is marked ``realisable`` or not
+(:attr:`~itd_pin.experiments.paper.Profile.realisable`: a sensor latency of at least one
+sample, differenced rates): 56 are.
 
 Two stages. **Screen** (:func:`model_scores`, instant): the analytic timing
 model calibrates the slider mass and predicts Figs. 4, 5 and 8 for every
@@ -17,7 +22,10 @@ Fig. 5 PD and PD+FF, the Fig. 8 delay for 0.3 mm (two simulated delays
 bracketing the model's prediction, interpolated; the error is linear in the
 delay there) and Fig. 9 (PD, PD+FF, :data:`FIT_SEEDS` noise seeds) are
 simulated with the quick durations. The score is the RMS of the distances in
-dB to the eight published numbers other than the calibration target.
+dB to the eight published numbers other than the calibration target. The same is done
+within the realisable rows alone (their :data:`SIMULATED` best by the screen): the best
+realisable structure, reported beside the best overall (``best_realisable``,
+``ranking_realisable``).
 
 **Leave-one-out** (:func:`leave_one_out`): for each of the eight scored numbers, the
 procedure is run again without it: the screen ranks the grid on the model's other
@@ -25,7 +33,9 @@ numbers, its :data:`SIMULATED` best are scored on the other seven simulated numb
 and the chosen structure's value of the left-out number is its prediction. The
 simulations are the same whichever number is left out (a structure's values do not
 depend on the score), so :func:`fit` simulates once the union of the nine screens' best
-(the full fit's and one per left-out number) and leaving a number out only re-ranks.
+(the full fit's and one per left-out number) and leaving a number out only re-ranks. The
+realisable structures get their own leave-one-out (``leave_one_out_realisable``: the same
+procedure within the realisable rows).
 """
 
 from __future__ import annotations
@@ -39,6 +49,15 @@ import numpy as np
 
 from itd_pin.experiments import paper
 from itd_pin.experiments.calibration import PAPER_FIG4_PD_TRANSFER
+from itd_pin.experiments.fit_targets import (
+    CALIBRATION_KEY,
+    FITTED_PROFILES,
+    INPUTS,
+    NUMBERS,
+    RESULT_PATHS,
+    ROLES,
+    result_roles,
+)
 from itd_pin.experiments.paper import Profile
 
 if TYPE_CHECKING:
@@ -47,116 +66,21 @@ if TYPE_CHECKING:
     from itd_pin.experiments.executor import DaskClient
 
 TS = paper.COMMON["sample_time"]
+SENSOR_SAMPLES = (0, 1)
+COMPUTATION_SAMPLES = (0, 1)
 REFERENCE_SAMPLES = (0, 1)
 FEEDFORWARD_SAMPLES = (0, 1, 2, 3)
 FIT_SEEDS = 2
 SIMULATED = 8
 """Structures simulated after the screen (the model's best)."""
 MODELLED = ("fig4_ff", "fig5_pd", "fig5_ff", "fig8_delay")
+"""The numbers the analytic model predicts (Fig. 9 is noise-driven: simulation only)."""
 MODEL_MISS_DB = 60.0
 """[dB] the screen's score for a number the model predicts as exactly 0 (no lag anywhere)."""
-"""The numbers the analytic model predicts (Fig. 9 is noise-driven: simulation only)."""
 CALIBRATION_TOL_DB = 0.2
 LOO_NEAR_DB = 0.5
 """[dB] structures whose leave-one-out score is this close to the chosen one's are reported
 beside it (how much the left-out number was decided by the others)."""
-
-NUMBERS = (
-    ("fig4_ff", "Fig. 4 PD+FF transfer", 0.06),
-    ("fig5_pd", "Fig. 5 PD transfer", 6e-3),
-    ("fig5_ff", "Fig. 5 PD+FF transfer", 6.5e-5),
-    ("fig8_delay", "Fig. 8 delay for 0.3 mm", 3e-3),
-    ("fig9_pd_mean", "Fig. 9 PD mean error", 0.35e-3),
-    ("fig9_pd_std", "Fig. 9 PD std", 0.051e-3),
-    ("fig9_ff_mean", "Fig. 9 PD+FF mean error", 0.10e-3),
-    ("fig9_ff_std", "Fig. 9 PD+FF std", 0.052e-3),
-)
-"""The published numbers the fit scores (key, label, paper's value)."""
-
-CALIBRATION_KEY = "fig4_pd"
-"""The number the slider mass is calibrated to under every structure (:func:`calibrate`)."""
-
-RESULT_PATHS = {
-    "fig4_pd": "fig4.pd.transfer",
-    "fig4_ff": "fig4.ff.transfer",
-    "fig5_pd": "fig5.pd.transfer",
-    "fig5_ff": "fig5.ff.transfer",
-    "fig8_delay": "fig8.max_delay_for_0p3mm_s",
-    "fig9_pd_mean": "fig9.pd.mean_m",
-    "fig9_pd_std": "fig9.pd.std_m",
-    "fig9_ff_mean": "fig9.ff.mean_m",
-    "fig9_ff_std": "fig9.ff.std_m",
-}
-"""Where each of the fit's numbers sits in ``itd-pin reproduce``'s ``experiments`` (dotted)."""
-
-FITTED_PROFILES = ("paper",)
-"""The profiles whose loop timing is the fit's choice (``paper.PAPER_PROFILE``); any other
-profile's timing is fixed beforehand and only its slider mass is calibrated."""
-
-ROLES = ("calibration", "fit target", "prediction", "input")
-"""What a number of ``itd-pin reproduce``'s results is: ``calibration`` (a parameter, the
-slider mass, was set to make it equal the paper's), ``fit target`` (the loop timing was
-chosen to bring it close to the paper's), ``prediction`` (nothing was tuned against it)
-or ``input`` (a setting the run was given: a swept Ω, delay or pivot height, a seed count,
-a run's status)."""
-
-INPUTS = (
-    "fig6.pivot_height_m",
-    "fig6.pivot.height_m",
-    "fig6.pivot.model_height_m",
-    "fig7.omega",
-    "fig7.status",
-    "fig8.delay_s",
-    "fig9.pd.seeds",
-    "fig9.ff.seeds",
-)
-"""The leaves of the results that are settings, not results (role ``input``)."""
-
-
-def _leaves(tree: dict, prefix: str = "") -> list[str]:
-    """Dotted paths of every leaf (a number, a list of numbers, a string) of a nested dict."""
-    out = []
-    for key, value in tree.items():
-        path = f"{prefix}{key}"
-        if isinstance(value, dict):
-            out += _leaves(value, path + ".")
-        else:
-            out.append(path)
-    return out
-
-
-def result_roles(profile_name: str, experiments: dict) -> dict[str, str]:
-    """The role (:data:`ROLES`) of every number of an ``itd-pin reproduce`` result.
-
-    The calibration target is :data:`CALIBRATION_KEY`'s number. Under a fitted profile
-    (:data:`FITTED_PROFILES`) the numbers of :data:`NUMBERS` are fit targets, and so are
-    the same quantities read otherwise: Fig. 9's mean error and std at the tool centre
-    averaged over the noise seeds, Fig. 8's PD+FF sweep that the delay is read from.
-    Everything else (Figs. 6 and 7, Fig. 8's PD sweep and its RMS and peak readings,
-    Fig. 9 at the drill tip, signed, or with the other gyro σ) is a prediction.
-
-    Args:
-        profile_name: the results' profile (``"paper"``, ``"device"``, …).
-        experiments: the results' ``experiments`` (its leaves are the keys returned).
-
-    Returns:
-        ``{dotted path under experiments: role}`` for every leaf.
-    """
-    targets: set[str] = set()
-    if profile_name in FITTED_PROFILES:
-        targets = {RESULT_PATHS[k] for k, _, _ in NUMBERS} | {"fig8.ff"}
-        for mode in ("pd", "ff"):
-            for q in ("mean_m", "std_m"):
-                targets.add(f"fig9.{mode}.over_seeds.centre_unsigned_{q}.mean")
-
-    def role(path: str) -> str:
-        if path == RESULT_PATHS[CALIBRATION_KEY]:
-            return "calibration"
-        if path in INPUTS:
-            return "input"
-        return "fit target" if path in targets else "prediction"
-
-    return {path: role(path) for path in _leaves(experiments)}
 
 
 def db(value: float | None, reference: float) -> float | None:
@@ -167,16 +91,46 @@ def db(value: float | None, reference: float) -> float | None:
 
 
 def grid() -> list[Profile]:
-    """The documented grid of timing structures (module doc)."""
+    """The documented grid of timing structures (module doc). Names: ``r{n}-f{n}-{hold}-g{f|r}``
+    for the paper's own mechanisms, prefixed ``s{n}-c{n}-{s|d}-`` (sensor, computation,
+    rates) where any of the three is not 0, 0, sensed."""
+    from itd_pin.experiments.timing import RATES
+
     out = []
-    for nr, nf, hold, gravity in itertools.product(
-        REFERENCE_SAMPLES, FEEDFORWARD_SAMPLES, ("zoh", "compensated"), ("feedforward", "reference")
+    for ns, nc, rates, nr, nf, hold, gravity in itertools.product(
+        SENSOR_SAMPLES,
+        COMPUTATION_SAMPLES,
+        RATES,
+        REFERENCE_SAMPLES,
+        FEEDFORWARD_SAMPLES,
+        ("zoh", "compensated"),
+        ("feedforward", "reference"),
     ):
         if nf == nr and gravity == "reference":
             continue  # one path: the gravity switch changes nothing
         name = f"r{nr}-f{nf}-{hold}-g{gravity[0]}"
-        out.append(Profile(name, 0.0, nr * TS, nf * TS, gravity, hold, paper.DEVICE.slider_mass))
+        if (ns, nc, rates) != (0, 0, "sensed"):
+            name = f"s{ns}-c{nc}-{rates[0]}-{name}"
+        out.append(
+            Profile(
+                name,
+                ns * TS,
+                nr * TS,
+                nf * TS,
+                gravity,
+                hold,
+                paper.DEVICE.slider_mass,
+                computation_delay=nc * TS,
+                rates=rates,
+            )
+        )
     return out
+
+
+def realisable(row: dict) -> bool:
+    """Whether a screen or fit row's structure is realisable
+    (:attr:`~itd_pin.experiments.paper.Profile.realisable`)."""
+    return paper.profile(row["profile"]).realisable
 
 
 def _model(prof: Profile, frequency: float, feedforward: str, sensor_delay=None) -> float:
@@ -185,7 +139,8 @@ def _model(prof: Profile, frequency: float, feedforward: str, sensor_delay=None)
 
     robot = Robot(prof.params())
     cfg = prof.controller(feedforward)
-    lags = timing.path_lags(cfg, prof.sensor_delay if sensor_delay is None else sensor_delay)
+    delay = prof.sensor_delay if sensor_delay is None else sensor_delay
+    lags = timing.path_lags(cfg, delay, prof.rates)
     share, gamma = timing.slider_share(robot), timing.gravity_stiffness(robot)
     return abs(timing.transfer_estimate(frequency, cfg.omega, share, gamma, lags))
 
@@ -216,6 +171,7 @@ def model_scores(prof: Profile) -> dict:
 
     mass = model_slider_mass(prof)
     out = {"profile": prof.as_dict(), "describe": prof.describe(), "slider_mass": mass}
+    out["realisable"] = prof.realisable
     if mass is None:
         out.update(values={}, errors_db={}, score_db=None)
         return out
@@ -262,21 +218,27 @@ def fit_score(errors: dict, keys: tuple[str, ...] | None = None) -> float | None
     return _rms(finite) if finite else None
 
 
-def screened(screen: list[dict], left_out: str | None = None) -> list[dict]:
-    """The :data:`SIMULATED` best of the screen, ranked without ``left_out``."""
+def screened(
+    screen: list[dict], left_out: str | None = None, only_realisable: bool = False
+) -> list[dict]:
+    """The :data:`SIMULATED` best of the screen (of its realisable rows with
+    ``only_realisable``), ranked without ``left_out``."""
     keys = tuple(k for k in MODELLED if k != left_out)
-    scored = [(screen_score(r, keys), r) for r in screen]
+    rows = [r for r in screen if realisable(r)] if only_realisable else screen
+    scored = [(screen_score(r, keys), r) for r in rows]
     scored = [(sc, r) for sc, r in scored if sc is not None]
     scored.sort(key=lambda sr: sr[0])  # stable: ties keep the screen's order
     return [r for _, r in scored[:SIMULATED]]
 
 
-def leave_one_out(res: dict) -> list[dict]:
+def leave_one_out(res: dict, only_realisable: bool = False) -> list[dict]:
     """One row per scored number: the fit run without it (module doc), and what the chosen
     structure predicts for it.
 
     Args:
-        res: a :func:`fit` result (its ``screen``, ``ranking`` and ``also_simulated``).
+        res: a :func:`fit` result (its ``screen``, ``ranking``, ``ranking_realisable`` and
+            ``also_simulated``).
+        only_realisable: the procedure within the realisable structures.
 
     Returns:
         Rows ``{"left_out", "label", "paper", "structure", "describe", "slider_mass",
@@ -284,11 +246,14 @@ def leave_one_out(res: dict) -> list[dict]:
         simulated candidates score within :data:`LOO_NEAR_DB` of it), "near_range_db"
         ([min, max] of their distances on the left-out number)}``.
     """
-    simulated = {r["profile"]["name"]: r for r in res["ranking"] + res.get("also_simulated", [])}
+    runs = res["ranking"] + res.get("ranking_realisable", []) + res.get("also_simulated", [])
+    simulated = {r["profile"]["name"]: r for r in runs}
     rows = []
     for key, label, ref in NUMBERS:
         others = tuple(k for k, _, _ in NUMBERS if k != key)
-        cands = [simulated[r["profile"]["name"]] for r in screened(res["screen"], key)]
+        cands = [
+            simulated[r["profile"]["name"]] for r in screened(res["screen"], key, only_realisable)
+        ]
         scored = [(fit_score(c["errors_db"], others), c) for c in cands]
         scored = [(sc, c) for sc, c in scored if sc is not None]
         scored.sort(key=lambda sc: sc[0])
@@ -388,6 +353,7 @@ def fit_structure(prof_dict: dict) -> dict:
     prof = paper.profile(prof_dict)
     mass, fig4_pd, scan = calibrate(prof)
     out = {"profile": prof.as_dict(), "describe": prof.describe(), "calibration_scan": scan}
+    out["realisable"] = prof.realisable
     if mass is None:
         out.update(status="no slider mass reaches Fig. 4 PD = 0.3", values={}, errors_db={})
         out["score_db"] = None
@@ -422,43 +388,63 @@ def fit(
 ) -> dict:
     """Run the grid; structures ranked by score (best first)."""
     from itd_pin.experiments.executor import map_jobs
+    from itd_pin.experiments.timing import RATES
     from itd_pin.summary import versions
 
     structures = structures or grid()
     t0 = time.perf_counter()
     screen = [model_scores(p) for p in structures]
     screen.sort(key=lambda r: (r["score_db"] is None, r["score_db"] or 0.0))
-    chosen = [r for r in screen if r["score_db"] is not None][:SIMULATED]
-    names = {r["profile"]["name"] for r in chosen}
-    extra = []  # the leave-one-out screens' best that the full screen did not pick
+    chosen = screened(screen)
+    chosen_r = [r for r in screened(screen, only_realisable=True) if r not in chosen]
+    names = {r["profile"]["name"] for r in chosen + chosen_r}
+    extra = []  # the leave-one-out screens' best that the two full screens did not pick
     for key, _, _ in NUMBERS:
-        for r in screened(screen, key):
-            if r["profile"]["name"] not in names:
-                names.add(r["profile"]["name"])
-                extra.append(r)
+        for only in (False, True):
+            for r in screened(screen, key, only):
+                if r["profile"]["name"] not in names:
+                    names.add(r["profile"]["name"])
+                    extra.append(r)
     log(
-        f"screened {len(screen)} structures with the model; simulating the best {len(chosen)}"
-        f" and {len(extra)} more for the leave-one-out…"
+        f"screened {len(screen)} structures with the model; simulating the best {len(chosen)},"
+        f" {len(chosen_r)} more realisable and {len(extra)} more for the leave-one-out…"
     )
-    runs = map_jobs(fit_structure, [r["profile"] for r in chosen + extra], executor)
+    jobs = chosen + chosen_r + extra
+    runs = dict(
+        zip(
+            [r["profile"]["name"] for r in jobs],
+            map_jobs(fit_structure, [r["profile"] for r in jobs], executor),
+            strict=True,
+        )
+    )
     wall = time.perf_counter() - t0
 
     def rank(rs: list[dict]) -> list[dict]:
         return sorted(rs, key=lambda r: (r["score_db"] is None, r["score_db"] or 0.0))
 
-    rows, also = rank(runs[: len(chosen)]), rank(runs[len(chosen) :])
+    rows = rank([runs[r["profile"]["name"]] for r in chosen])
+    rows_r = rank([runs[r["profile"]["name"]] for r in screened(screen, only_realisable=True)])
+    shown = {r["profile"]["name"] for r in rows + rows_r}
+    also = rank([r for name, r in runs.items() if name not in shown])
+    best_r = next((r for r in rows_r if r["score_db"] is not None), None)
     out = {
         "ranking": rows,
+        "ranking_realisable": rows_r,
         "also_simulated": also,
         "screen": screen,
         "best": rows[0]["profile"],
+        "best_realisable": None if best_r is None else best_r["profile"],
         "numbers": [{"key": k, "label": lab, "paper": ref} for k, lab, ref in NUMBERS],
         "grid": {
+            "sensor_samples": list(SENSOR_SAMPLES),
+            "computation_samples": list(COMPUTATION_SAMPLES),
+            "rates": list(RATES),
             "reference_samples": list(REFERENCE_SAMPLES),
             "feedforward_samples": list(FEEDFORWARD_SAMPLES),
             "hold": ["zoh", "compensated"],
             "gravity_path": ["feedforward", "reference"],
-            "sensor_delay_s": 0.0,
+            "structures": len(screen),
+            "realisable": sum(realisable(r) for r in screen),
             "fit_seeds": FIT_SEEDS,
             "simulated": SIMULATED,
             "loo_near_db": LOO_NEAR_DB,
@@ -468,6 +454,7 @@ def fit(
         "versions": versions(),
     }
     out["leave_one_out"] = leave_one_out(out)
+    out["leave_one_out_realisable"] = leave_one_out(out, only_realisable=True)
     return out
 
 
@@ -485,6 +472,7 @@ __all__ = [
     "grid",
     "leave_one_out",
     "model_scores",
+    "realisable",
     "result_roles",
     "screen_score",
     "screened",

@@ -198,7 +198,8 @@ def _loop(run: _Run, plan, q, v, bar) -> _Record:
     :func:`~itd_pin.simulation.engine.check_block` samples on the compiled plant, a
     failure raised at the first failing state's time).
 
-    With ideal encoders on the compiled plant each block runs in one compiled call
+    With ideal encoders on the compiled plant and no computation delay (the encoders
+    read late: :func:`_control`) each block runs in one compiled call
     (``closed_loop_into``: the PD's sums in column order, numpy's BLAS in its own, so
     equal to the sample-by-sample loop to rounding); otherwise sample by sample from
     Python (:func:`_control`; the block size changes nothing, bit for bit).
@@ -210,7 +211,7 @@ def _loop(run: _Run, plan, q, v, bar) -> _Record:
     )  # fmt: skip
     fpd = np.empty((n + 1, pl.n_actuated))
     block = None
-    if run.sens.actuators.ideal and _NATIVE_LOOP:
+    if run.sens.actuators.ideal and _NATIVE_LOOP and not run.ctrl.config.computation_samples:
         clip = pl.chain.limits.force if run.saturate else None
         block = pl.closed_loop_block(engine, plan, run.ctrl.pd_gains, clip, fpd)
     native = block is not None
@@ -237,11 +238,16 @@ def _control(run: _Run, plan, fpd: np.ndarray):
     ideal = encoders.ideal
     law, ff = run.ctrl.pd_law(plan), plan.feedforward
     limit = pl.chain.limits.force if run.saturate else None
+    late = run.ctrl.config.computation_samples  # the PD reads the encoders this late
+    readings: list = []
 
     def control(k: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         qa, va = pl.actuators(q, v)
         if not ideal:
             qa, va = encoders.measure(qa, va, rng)
+        if late:  # a FIFO, the first reading standing in until it fills (as the plan's)
+            readings.append((qa, va))
+            qa, va = readings[max(len(readings) - 1 - late, 0)]
         f_pd = law(k, qa, va)
         fpd[k] = f_pd
         force = f_pd + ff[k]
@@ -389,6 +395,7 @@ def _settings(run: _Run) -> dict:
         "delay_compensation_s": ctrl.delay_compensation,
         "reference_delay_s": ctrl.reference_delay,
         "feedforward_delay_s": ctrl.feedforward_delay,
+        "computation_delay_s": ctrl.computation_delay,
         "gravity_path": ctrl.gravity_path,
         "hold": ctrl.hold,
         "gravity_compensation": ctrl.gravity_compensation,

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from itd_pin.cli import main
-from itd_pin.experiments import paper, timing_fit, timing_fit_report
+from itd_pin.experiments import paper, timing, timing_fit, timing_fit_report
 from itd_pin.experiments.report import TABLE_END, TABLE_START, reproduction_doc, results_table
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -123,6 +123,25 @@ def test_the_paper_profile_is_the_fitted_structure_and_its_numbers_are_the_codes
         assert now == pytest.approx(ex[exp][mode][key], rel=RECOMPUTE_RTOL), (exp, ff)
 
 
+def test_the_best_realisable_structures_numbers_are_the_codes():
+    """fit.json's best realisable row is what the code gives now: its calibrated Fig. 4 PD
+    and its Fig. 5 PD+FF rerun at the fit's (quick) durations, to :data:`RECOMPUTE_RTOL`;
+    with its reference one sample late (the sensor's latency) its Fig. 5 PD+FF is the timing
+    model's (the A ω τ_r floor, 6.3e-3, as the loop passes it), within the model's 15 %,
+    two orders above the paper's 6.5e-5."""
+    fit = json.loads(COMMITTED_FIT.read_text())
+    row = fit["ranking_realisable"][0]
+    prof = paper.profile(row["profile"])
+    assert prof.realisable and row["realisable"]
+    for key, exp, ff in (("fig4_pd", "fig4", "none"), ("fig5_ff", "fig5", "closed_form")):
+        now = timing_fit._run(prof, exp, ff)["transfer"]
+        assert now == pytest.approx(row["values"][key], rel=RECOMPUTE_RTOL), key
+    model = timing_fit._model(prof, 1.0, "closed_form")
+    assert abs(row["values"]["fig5_ff"] / model - 1) <= 0.15
+    floor = timing.reference_delay_floor(20e-3, 1.0, prof.sensor_delay) / 20e-3
+    assert model > 0.5 * floor and row["values"]["fig5_ff"] > 30 * 6.5e-5
+
+
 # the fit's keys and where `reproduce` puts them, written out here (not timing_fit's table)
 FIT_KEY_PATHS = {
     "fig4_pd": "fig4.pd.transfer",
@@ -186,6 +205,13 @@ def test_roles_in_results_are_the_fits_targets():
         assert cells == expected
     doc = (ROOT / "docs" / "REPRODUCTION.md").read_text()
     assert "Every other number is a prediction" not in doc
+    # the best realisable structure is chosen by the same score: the same fit targets
+    assert _scored_keys(fit["ranking_realisable"][0]) == scored
+    for row in fit["ranking_realisable"]:
+        assert abs(row["errors_db"]["fig4_pd"]) <= timing_fit.CALIBRATION_TOL_DB
+    realisable_part = doc.split("### The best realisable structure", 1)[1].split("\n## ", 1)[0]
+    assert "fit targets" in realisable_part
+    assert "prediction" not in realisable_part.replace("is its prediction", "")
 
 
 def _synthetic_fit() -> dict:
@@ -240,29 +266,52 @@ def test_leave_one_out_reranks_without_the_number(monkeypatch):
 
 
 def test_committed_leave_one_out_is_the_fits():
-    """fit.json's leave_one_out is what its screen and simulations give, fit.md shows it,
-    and it covers every scored number."""
+    """fit.json's two leave-one-outs (the whole grid's, the realisable rows') are what its
+    screen and simulations give, fit.md and REPRODUCTION.md show both, each covers every
+    scored number, and the realisable one chooses realisable structures only."""
     fit = json.loads(COMMITTED_FIT.read_text())
     assert fit["leave_one_out"] == timing_fit.leave_one_out(fit)
-    assert [r["left_out"] for r in fit["leave_one_out"]] == [k for k, _, _ in timing_fit.NUMBERS]
+    assert fit["leave_one_out_realisable"] == timing_fit.leave_one_out(fit, only_realisable=True)
     md = (ROOT / "docs" / "reproduction" / "fit.md").read_text()
-    assert timing_fit_report.leave_one_out_table(fit) in md
-    assert (
-        timing_fit_report.leave_one_out_table(fit)
-        in (ROOT / "docs" / "REPRODUCTION.md").read_text()
-    )
+    assert md == timing_fit_report.fit_markdown(fit)
+    doc = (ROOT / "docs" / "REPRODUCTION.md").read_text()
+    structures = {p.name: p for p in timing_fit.grid()}
+    for key in ("leave_one_out", "leave_one_out_realisable"):
+        assert [r["left_out"] for r in fit[key]] == [k for k, _, _ in timing_fit.NUMBERS]
+        table = timing_fit_report.leave_one_out_table(fit, key)
+        assert table in md and table in doc
+    for r in fit["leave_one_out_realisable"]:
+        assert structures[r["structure"]].realisable, r["structure"]
+    best_r = fit["ranking_realisable"][0]
+    assert paper.profile(fit["best_realisable"]).realisable
+    assert best_r["profile"] == fit["best_realisable"]
+    assert f"Best realisable: {best_r['describe']}" in doc
 
 
 def test_timing_grid_and_screen():
-    """28 documented structures; the committed screen is what the model gives now; a late
-    reference cannot give the paper's Fig. 5 PD+FF (the A ω τ_r floor): > 30 dB off."""
+    """224 documented structures, 56 realisable, each row's flag its structure's; the
+    committed screen is what the model gives now (the best, the worst and the best
+    realisable); a late reference (a sensor latency or a reference delay: every realisable
+    structure has one) cannot give the paper's Fig. 5 PD+FF (the A ω τ_r floor): > 30 dB
+    off."""
     structures = {p.name: p for p in timing_fit.grid()}
-    assert len(structures) == 28
+    assert len(structures) == 224
     fit = json.loads(COMMITTED_FIT.read_text())
-    assert len(fit["screen"]) == 28
-    for row in (fit["screen"][0], fit["screen"][-1]):
+    assert len(fit["screen"]) == 224
+    assert sum(r["realisable"] for r in fit["screen"]) == 56
+    for row in fit["screen"] + fit["ranking"] + fit["ranking_realisable"]:
+        assert row["realisable"] == structures[row["profile"]["name"]].realisable
+    first_r = next(r for r in fit["screen"] if r["realisable"])
+    for row in (fit["screen"][0], fit["screen"][-1], first_r):
         now = timing_fit.model_scores(structures[row["profile"]["name"]])
         assert now["score_db"] == pytest.approx(row["score_db"], abs=1e-6)
-    late = [r for r in fit["screen"] if r["profile"]["reference_delay"] > 0]
+    late = [
+        r
+        for r in fit["screen"]
+        if r["profile"]["reference_delay"] + r["profile"]["sensor_delay"] > 0
+    ]
     assert late and all(r["errors_db"]["fig5_ff"] > 30 for r in late)
+    assert {r["profile"]["name"] for r in fit["screen"] if r["realisable"]} <= {
+        r["profile"]["name"] for r in late
+    }
     assert fit["best"]["reference_delay"] == 0.0
