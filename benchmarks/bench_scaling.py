@@ -13,7 +13,9 @@ each quantity's calls alternated round by round with the others (9 rounds, ``--q
   otherwise, named in the JSON), from a run of one simulated second (1000 steps;
   ``--quick``: 50);
 * MuJoCo on the chain's MJCF export (``MujocoPlant``: RK4, the same 1 ms step, its
-  default ``solref``), stepped natively (``mujoco.rollout`` on the same forces) over the
+  loop closures' ``solref`` time constant = the step, its best: ``bench_plant.py`` picks
+  ``solref`` = step at every accuracy level; its default is two steps), stepped
+  natively (``mujoco.rollout`` on the same forces) over the
   same second, per step; each plant's second is its step times 1000 (forces held, no
   controller).
 
@@ -47,6 +49,10 @@ CLOCK = time.process_time
 
 STEP_S = 1e-3
 """[s] The plant step of both plants."""
+
+SOLREF = (STEP_S, 1.0)
+"""MuJoCo's loop closures' ``solref`` (time constant [s], damping ratio): the step, critically
+damped (its default, two steps, is softer)."""
 
 LADDER = (1, 2, 4, 8, 16, 32)
 LADDER_QUICK = (1, 2, 4)
@@ -139,7 +145,7 @@ def measure(name: str, repeat: int, plant_steps: int, id_calls: int) -> dict:
         if failed is not None:
             raise RuntimeError(f"{name}: our plant failed at step {failed[0]}: {failed[1]}")
 
-    mj = MujocoPlant(chain, timestep=STEP_S)
+    mj = MujocoPlant(chain, timestep=STEP_S, solref=SOLREF)
     from mujoco import rollout as native
 
     mjm, mjd, mjs = mj._mj, mj.model, mj.data
@@ -211,6 +217,7 @@ def run(quick: bool = False) -> dict:
     large = tuple(k for k in sizes if k >= 8)
     return {
         "step_s": STEP_S,
+        "mujoco_solref": list(SOLREF),
         "robots": rows,
         "ladder_sizes": list(sizes),
         "exponents_in_loops": exponents(rows, sizes),
