@@ -9,7 +9,8 @@ CLI imports it.
 """
 
 from itd_pin.design.criteria import OBJECTIVES, Evaluation, Target, evaluate, evaluate_many
-from itd_pin.design.families import FAMILIES, Family, Member, Parameter, family
+from itd_pin.design.families import FAMILIES, family
+from itd_pin.design.space import Family, Member, Parameter
 
 __all__ = [
     "FAMILIES",

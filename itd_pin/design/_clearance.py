@@ -1,7 +1,7 @@
 """The struts' clearances: strut–strut distances through Pinocchio's collision geometry (coal
 capsules), strut–housing distances to the housing's wall.
 
-The struts are the family's rod links (:attr:`~itd_pin.design.families.Member.strut_links`):
+The struts are the family's rod links (:attr:`~itd_pin.design.space.Member.strut_links`):
 each rod's URDF cylinder (its radius and length, its placement on its link) becomes a
 ``coal.Capsule`` of the same radius and axis in a ``pin.GeometryModel``; every pair of
 capsules on links that are not joined (neither link's joint within
@@ -23,7 +23,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from itd_pin.design.families import Member
+from itd_pin.design.space import Member
 
 JOINED_DEPTH = 3
 """Links whose joints are this close in the tree (either above the other) are joined."""

@@ -9,9 +9,10 @@ onto the closures (:meth:`CompiledClosedLoop.project`), and the passive rates, a
 and the forces of every sample come from one call,
 :meth:`CompiledClosedLoop.complete_and_solve_batch_into` (``src/closed_loop.cpp``).
 
-The design load translates the handle only (:mod:`itd_pin.design.load`): the tool's motion
-relative to the handle is then the handle's translation reversed, rotated into the tool
-joint's frame (no rotation, so spatial and classical accelerations agree).
+The design load translates the handle only (:mod:`itd_pin.design.load`): the root's
+coordinates are the translation itself, and the tool's motion relative to the handle is the
+translation reversed, rotated into the tool joint's frame (no rotation, so spatial and
+classical accelerations agree).
 """
 
 from __future__ import annotations
@@ -25,7 +26,6 @@ from itd_pin.compiled.closed_loop import CompiledClosedLoop, check_residual
 from itd_pin.design.load import DesignLoad
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.model.chain import ClosedChain
-from itd_pin.state import root_coordinates
 
 ID_TOL = 1e-8
 """Relative residual of the batched solve accepted (the toolkit's inverse-dynamics default)."""
@@ -93,28 +93,36 @@ def load_forces(chain: ClosedChain, load: DesignLoad) -> LoadForces:
     joint = model.joints[jid]
     tq, tv = slice(joint.idx_q, joint.idx_q + 7), np.arange(joint.idx_v, joint.idx_v + 6)
     core = CompiledClosedLoop.from_closed_loop_model(chain.clm)
-    states = load.motion.states(load.times)
-    root_q, root_v, root_a = root_coordinates(states)
     n = load.times.size
-    # the tool's pose relative to its joint frame: tool_in_base = M_j M(q_j) F
+    p, pd, pdd = load.positions, load.velocities, load.accelerations  # the handle, world
+    # the root: translated by p, no rotation (Pinocchio's free-flyer: body twist, spatial
+    # acceleration in the body frame = world axes here, and classical = spatial: no rotation)
+    root_q = np.tile([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], (n, 1))
+    root_q[:, :3] = p
+    root_v = np.hstack([pd, np.zeros((n, 3))])
+    root_a = np.hstack([pdd, np.zeros((n, 3))])
+    # the tool's pose relative to its joint frame: tool_in_base = M_j M(q_j) F, with
+    # tool_in_base = Trans(-p) tool_in_world: M(q_j) = M_j^-1 Trans(-p) tool_in_world F^-1
     placement = model.jointPlacements[jid]
     frame = model.frames[chain.tool_frame].placement
-    tool_world = pin.SE3(chain.workspace.home)  # the handle's centre at identity
+    joint_at_home = placement.inverse() * pin.SE3(chain.workspace.home) * frame.inverse()
+    r_j = placement.rotation.T  # base axes -> the joint's parent frame
+    child_q = np.tile(pin.SE3ToXYZQUAT(joint_at_home), (n, 1))
+    child_q[:, :3] -= p @ r_j.T
+    rot = (placement * joint_at_home).rotation.T  # base axes -> the tool joint's frame
     known = np.r_[chain.root_v, tv].astype(np.int64)
     q = np.empty((n, model.nq))
     v = np.zeros((n, model.nv))
     a = np.zeros((n, model.nv))
+    v[:, tv[:3]] = -pd @ rot.T
+    a[:, tv[:3]] = -pdd @ rot.T
     guess = chain.q_reference.copy()
     for k in range(n):
-        base = pin.XYZQUATToSE3(root_q[k])
-        child = placement.inverse() * base.inverse() * tool_world * frame.inverse()
+        if k >= 2:  # the passive joints' next value, extrapolated from the last two
+            guess = 2.0 * q[k - 1] - q[k - 2]
         guess[chain.root_q] = root_q[k]
-        guess[tq] = pin.SE3ToXYZQUAT(child)
-        guess = core.project(guess, known, 1e-12, 50)
-        q[k] = guess
-        rot = (placement * child).rotation.T  # base axes -> the tool joint's frame
-        v[k, tv[:3]] = -rot @ states.twist[k, :3]
-        a[k, tv[:3]] = -rot @ states.acceleration[k, :3]
+        guess[tq] = child_q[k]
+        q[k] = core.project(guess, known, 1e-12, 50)
     v[:, chain.root_v], a[:, chain.root_v] = root_v, root_a
     free = core.free_coordinates(known)
     n_a = chain.n_actuated

@@ -26,6 +26,7 @@ import pinocchio as pin
 from itd_pin.analysis.frequency import FrequencyResponse, frequency_response
 from itd_pin.control.controller import ControllerConfig
 from itd_pin.design.load import DesignLoad, tremor_frequencies, tremor_psd
+from itd_pin.design.space import Member
 
 
 def tip_transfer(response: FrequencyResponse, tip_world: np.ndarray) -> np.ndarray:
@@ -74,10 +75,14 @@ def load_frequencies(band_hz: tuple[float, float], load: DesignLoad) -> np.ndarr
     return np.unique(np.r_[band_frequencies(band_hz)[0], load.motion.frequencies[:, :3].ravel()])
 
 
-def response(chain, controller: ControllerConfig, frequencies: np.ndarray, delay_s: float):
-    """The loop's :class:`FrequencyResponse` at the tool's home pose (the chain's workspace
-    home, the handle at rest at identity)."""
-    return frequency_response(chain, chain.workspace.home, controller, frequencies, delay=delay_s)
+def response(
+    member: Member, controller: ControllerConfig, frequencies: np.ndarray, delay_s: float
+) -> FrequencyResponse:
+    """The loop's :class:`FrequencyResponse` of ``member.loop_robot`` (the ITD II's ``Robot``
+    with its closed-form control model, else the chain) at the tool's home pose (the chain's
+    workspace home, the handle at rest at identity)."""
+    home = member.chain.workspace.home
+    return frequency_response(member.loop_robot, home, controller, frequencies, delay=delay_s)
 
 
 __all__ = [

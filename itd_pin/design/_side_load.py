@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin.design._workspace import reduced_jacobian
-from itd_pin.design.families import Member
+from itd_pin.design.space import Member
 
 
 @dataclass(frozen=True, eq=False)

@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin.design._clearance import clearances, strut_geometry
-from itd_pin.design.families import Member
+from itd_pin.design.space import Member
 from itd_pin.design.target import Target
 from itd_pin.exceptions import ConvergenceError, InvalidInputError
 from itd_pin.model import closures

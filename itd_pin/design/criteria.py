@@ -1,13 +1,15 @@
 """The criteria of a design against a :class:`~itd_pin.design.target.Target`, each computed
 by the toolkit's own machinery.
 
-:func:`evaluate` builds a family member's robot (:meth:`~itd_pin.design.families.Family.member`)
+:func:`evaluate` builds a family member's robot (:meth:`~itd_pin.design.space.Family.member`)
 and computes, against the target:
 
 * ``attenuation_db``, ``worst_axis_attenuation_db`` — the tremor-band (6–12 Hz) attenuation
   at the working tip, from the linearised sampled-data loop
   (:func:`~itd_pin.analysis.frequency_response`: Pinocchio's constraint-dynamics derivatives,
-  ZOH and the base measurement's delay exact) about the tool held at home, weighted by the
+  ZOH and the base measurement's delay exact; the controller's model the chain's closed-loop
+  ID, the ITD II's its closed forms, its shipped default and the fast path) about the tool
+  held at home, weighted by the
   tremor's spectral shape (:mod:`itd_pin.design._response`); isotropic in the handle's
   translations, and its worst axis. Micron reaches >= 15 dB (Yang, MacLachlan and Riviere,
   IEEE/ASME TMech 2015).
@@ -53,7 +55,7 @@ from itd_pin.design import _response
 from itd_pin.design._load_forces import load_forces
 from itd_pin.design._side_load import side_load
 from itd_pin.design._workspace import moving_mass, sample_workspace
-from itd_pin.design.families import Family, Member
+from itd_pin.design.space import Family, Member
 from itd_pin.design.target import Target
 from itd_pin.exceptions import (
     ConvergenceError,
@@ -200,7 +202,7 @@ def _loop_criteria(member: Member, target: Target) -> tuple[dict, dict]:
     home = member.chain.workspace.home
     tip_world = home[:3, :3] @ member.tip_in_tool
     try:
-        fr = _response.response(member.chain, target.controller(), freqs, target.delay_s)
+        fr = _response.response(member, target.controller(), freqs, target.delay_s)
     except UnstableLoopError as exc:
         nan = float("nan")
         return (
@@ -249,7 +251,7 @@ def evaluate(
     """The criteria of design ``x`` of ``family`` against ``target`` (default :class:`Target`).
 
     Args:
-        family: a :class:`~itd_pin.design.families.Family` (``design.family(name)``).
+        family: a :class:`~itd_pin.design.space.Family` (``design.family(name)``).
         x: (n,) design vector inside the family's box.
         target: what is asked (default ``Target()``: Micron's workspace and side load).
 

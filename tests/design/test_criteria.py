@@ -219,20 +219,22 @@ def _tip_error(result, member, settle):
 
 
 @pytest.mark.slow
-def test_attenuation_and_residual_match_a_time_domain_simulation():
-    """Gough–Stewart: (1) the band's tremor tones on the handle's x alone, weighted by the
-    tremor's shape, simulated over 2 s after settling (every tone whole periods): the tip's
-    error RMS against the handle's gives the x-axis attenuation; (2) the whole design load
-    on x, y, z: the simulated tip error RMS against the criterion's broadband residual,
-    evaluated on the same window from the same tones (the drift's are not whole periods
-    there). Both within 0.5 dB."""
+@pytest.mark.parametrize("name", ["gough-stewart", "itd-hexapod"])
+def test_attenuation_and_residual_match_a_time_domain_simulation(name):
+    """(1) The band's tremor tones on the handle's x alone, weighted by the tremor's shape,
+    simulated over 2 s after settling (every tone whole periods) with the design's own
+    controller model (the chain's closed-loop ID; the ITD II's closed forms): the tip's error
+    RMS against the handle's gives the x-axis attenuation; (2) Gough–Stewart: the whole
+    design load on x, y, z: the simulated tip error RMS against the criterion's broadband
+    residual, evaluated on the same window from the same tones (the drift's are not whole
+    periods there). Both within 0.5 dB."""
     from itd_pin import motion
     from itd_pin.control.sensors import BaseSensor, Sensors
     from itd_pin.design import _response
     from itd_pin.simulation.loop import simulate
     from itd_pin.simulation.plant import PlantConfig
 
-    fam = design.family("gough-stewart")
+    fam = design.family(name)
     member = fam.member(fam.default())
     target = Target()
     ev = design.evaluate(fam, fam.default(), target)
@@ -245,7 +247,7 @@ def test_attenuation_and_residual_match_a_time_domain_simulation():
 
     def run(base):
         res = simulate(
-            member.chain, base, motion.StaticPose(member.chain.workspace.home),
+            member.loop_robot, base, motion.StaticPose(member.chain.workspace.home),
             target.controller(), Sensors(BaseSensor(delay=target.delay_s)),
             PlantConfig(step=target.sample_time_s), duration=settle + window,
             settle=settle, progress=False,
@@ -256,10 +258,11 @@ def test_attenuation_and_residual_match_a_time_domain_simulation():
     _, err = run(motion.MultiSine(amp, np.tile(f[:, None], (1, 6)), phases))
     simulated_db = -20 * np.log10(np.sqrt((err**2).sum(axis=1).mean()) / 1e-4)
     assert abs(simulated_db - ev.details["attenuation_per_axis_db"][0]) < ATTENUATION_TOL_DB
-
+    if name != "gough-stewart":
+        return
     load = target.load()
     t, err = run(load.motion)
-    fr = _response.response(member.chain, target.controller(), f_all := np.unique(
+    fr = _response.response(member, target.controller(), f_all := np.unique(
         load.motion.frequencies[:, :3]), target.delay_s)  # fmt: skip
     transfer = _response.tip_transfer(fr, np.zeros(3))
     lin = np.zeros((t.size, 3))
