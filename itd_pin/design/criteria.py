@@ -15,7 +15,9 @@ and computes, against the target:
   IEEE/ASME TMech 2015).
 * ``broadband_rms_m`` — the tip's steady-state RMS error under the whole design load
   (:mod:`itd_pin.design.load`: Riviere 1997's tremor, Wells 2013's total), ideal sensing,
-  from the same linear loop tone by tone.
+  from the same linear loop tone by tone. With ``Target.sensing`` both the attenuation and
+  this come from the estimator's run on the load through the loop
+  (:mod:`itd_pin.design._sensed`, design-search's :mod:`itd_pin.design.sensing`).
 * ``peak_force_N``, ``peak_speed_m_s`` — the largest actuator force [N, or N m for a revolute
   actuator] and rate [m/s or rad/s] holding the tool still over the design load, from the
   compiled batched closed-loop inverse dynamics (:mod:`itd_pin.design._load_forces`).
@@ -53,6 +55,7 @@ import numpy as np
 from itd_pin.analysis.frequency import UnstableLoopError
 from itd_pin.design import _response
 from itd_pin.design._load_forces import load_forces
+from itd_pin.design._sensed import sensed_criteria
 from itd_pin.design._side_load import side_load
 from itd_pin.design._workspace import moving_mass, sample_workspace
 from itd_pin.design.space import Family, Member
@@ -202,6 +205,8 @@ def _loop_criteria(member: Member, target: Target) -> tuple[dict, dict]:
     home = member.chain.workspace.home
     tip_world = home[:3, :3] @ member.tip_in_tool
     try:
+        if target.sensing is not None:
+            return sensed_criteria(member, target)
         fr = _response.response(member, target.controller(), freqs, target.delay_s)
     except UnstableLoopError as exc:
         nan = float("nan")

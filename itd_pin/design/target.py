@@ -14,6 +14,7 @@ import numpy as np
 
 from itd_pin.control.controller import ControllerConfig
 from itd_pin.design.load import ACTIVITY_RMS_M, DesignLoad, design_load
+from itd_pin.design.sensing import Sensing
 from itd_pin.exceptions import InvalidInputError
 
 LOAD_RATE_HZ = 250.0
@@ -58,8 +59,9 @@ class Target:
             own limits).
         max_speed_m_s: [m/s] the largest actuator speed accepted (``None``: the limits).
         min_clearance_m: [m] the smallest strut-strut / strut-housing distance accepted.
-        sensing: the base sensing (``None``: ideal; else an ``itd_pin.design.sensing``
-            ``Sensing``).
+        sensing: the base sensing (``None``: ideal, the base measured exactly ``delay_s``
+            late; else a :class:`~itd_pin.design.sensing.Sensing`: the shipped estimator on
+            an IMU and a tracker, :mod:`itd_pin.design._sensed`).
         omega_rad_s: [rad/s] the servo's bandwidth Ω (the PD gains, ``ControllerConfig``).
         sample_time_s: [s] the controller's sample time.
         delay_s: [s] the base measurement's latency (ideal sensing: one 1 ms sample).
@@ -82,7 +84,7 @@ class Target:
     max_force_N: float | None = None
     max_speed_m_s: float | None = None
     min_clearance_m: float = 0.0005
-    sensing: object | None = None
+    sensing: Sensing | None = None
     omega_rad_s: float = 60.0
     sample_time_s: float = 1e-3
     delay_s: float = 1e-3
@@ -149,11 +151,12 @@ class Target:
                 "activity", f"expected one of {tuple(ACTIVITY_RMS_M)}, got {self.activity!r}"
             )
         if self.sensing is not None:
-            raise InvalidInputError(
-                "sensing",
-                "only ideal sensing (None) is evaluated so far: the sensed criteria come with "
-                "itd_pin.design.sensing",
-            )
+            if not isinstance(self.sensing, Sensing):
+                raise InvalidInputError(
+                    "sensing",
+                    "expected None (ideal) or an itd_pin.design.sensing.Sensing, got "
+                    f"{type(self.sensing).__name__}",
+                )
 
     def controller(self) -> ControllerConfig:
         """The controller the criteria analyse: PD at :attr:`omega_rad_s` every

@@ -517,3 +517,57 @@ def test_itd_capsules_are_the_struts_joint_to_joint():
     assert np.all(geometry.radii == 0.002)
     ev = design.evaluate(fam, fam.default(), Target(load_duration_s=0.1, min_clearance_m=0.01))
     assert abs(ev.constraints["min_clearance_m"] - (0.01 - ev.criteria["min_clearance_m"])) < 1e-12
+
+
+# ------------------------------------------------------------------ sensing
+def test_sensed_criteria_are_design_sensing_at_the_tip():
+    """With a Sensing the loop's criteria are design.sensing's prediction (the estimator's
+    run on the design load through the loop): on the Gough–Stewart, whose tip is its tool
+    frame's origin, exactly its ``attenuation``; a consumer IMU with a 60 Hz / 20 ms tracker
+    attenuates less than a tactical one with 100 Hz / 10 ms (docs/ESTIMATION.md's ranking)."""
+    from itd_pin.design.sensing import Sensing, attenuation, estimation_error, loop_response
+
+    fam = design.family("gough-stewart")
+    member = fam.member(fam.default())
+    got = {}
+    for s in (Sensing(60.0, 20e-3, imu="consumer"), Sensing(100.0, 10e-3, imu="tactical")):
+        target = Target(sensing=s, load_duration_s=1.0)
+        ev = design.evaluate(fam, fam.default(), target)
+        est = estimation_error(s, target.load().motion, 1.0, 1e-3, target.load_seed)
+        theirs = attenuation(loop_response(member.chain, est.time.size), est, target.band_hz)
+        assert abs(ev.criteria["attenuation_db"] - theirs.attenuation_db) < 1e-12
+        assert abs(ev.criteria["broadband_rms_m"] - theirs.broadband_rms_m) < 1e-12 * (
+            theirs.broadband_rms_m
+        )
+        assert ev.criteria["worst_axis_attenuation_db"] <= ev.criteria["attenuation_db"] + 1e-12
+        got[s.imu] = ev.criteria["attenuation_db"]
+    assert got["consumer"] < got["tactical"]
+
+
+@pytest.mark.slow
+def test_sensed_attenuation_matches_a_time_domain_simulation():
+    """The Gough–Stewart on the design load with a consumer IMU and a 60 Hz / 20 ms tracker,
+    simulated with the same seed: the hand's band RMS over the simulated tool error's gives
+    the criterion within 0.5 dB, and the broadband RMS within 0.5 dB."""
+    from itd_pin import motion
+    from itd_pin.control.sensors import Sensors
+    from itd_pin.design.sensing import Sensing, band_rms
+    from itd_pin.simulation.loop import simulate
+
+    fam = design.family("gough-stewart")
+    member = fam.member(fam.default())
+    s = Sensing(60.0, 20e-3, imu="consumer")
+    target = Target(sensing=s, load_duration_s=1.0)
+    ev = design.evaluate(fam, fam.default(), target)
+    res = simulate(
+        member.chain, target.load().motion, motion.StaticPose(member.chain.workspace.home),
+        target.controller(), Sensors(s.base_sensing()), None, 1.0, seed=target.load_seed,
+        progress=False,
+    )  # fmt: skip
+    keep = res.time >= res.time[-1] / 3.0
+    hand = res.base_in_world[keep, :3, 3] - res.base_in_world[0, :3, 3]
+    err = res.tool_error[keep, :3]
+    band = band_rms(hand, 1e-3, target.band_hz) / band_rms(err, 1e-3, target.band_hz)
+    assert abs(20 * np.log10(band) - ev.criteria["attenuation_db"]) < ATTENUATION_TOL_DB
+    rms = np.sqrt(np.mean(np.sum(err**2, axis=1)))
+    assert abs(20 * np.log10(rms / ev.criteria["broadband_rms_m"])) < ATTENUATION_TOL_DB
