@@ -20,6 +20,10 @@ Every command gets the same handling from :func:`main` (no per-command code need
   :class:`itd_pin._io.OutputSet`, so that everything written with ``itd_pin._io.write_*_atomic``
   / ``itd_pin.plots.save_figure_atomic`` appears together at the end or not at all (an error or
   Ctrl-C leaves no file and no folder the run created);
+* sweeps (reproduce, fidelity, estimation-study, bode's map and delay study) report each
+  finished case with the time elapsed and an estimate of the time left: a bar on a
+  terminal (stderr), else one plain line a second at most on stdout (a log; stderr keeps
+  the one error line);
 * ``-`` as a path writes that document to stdout (``allow_stdout=True``); the command's own
   messages then go to stderr;
 * negative numbers are values (``--amplitude -1e-3``); :func:`~itd_pin.cli._common.number`

@@ -291,6 +291,15 @@ def in_cli_words(exc: ItdError, args: argparse.Namespace) -> ItdError:
     return InvalidInputError(flag, message)
 
 
+def _progress():
+    """Every sweep of the command reports its cases with an estimate of the time left
+    (:func:`itd_pin.experiments.executor.show_progress`: a bar on a terminal, plain lines
+    on stdout for a log); imported when a command runs (parsing stays light)."""
+    from itd_pin.experiments.executor import show_progress
+
+    return show_progress()
+
+
 def _run(args: argparse.Namespace, outputs: OutputSet, real_stdout) -> tuple[int, bool]:
     """``(exit status, whether the run failed with an error line)``."""
     declared = getattr(args, "_outputs", ())
@@ -301,7 +310,7 @@ def _run(args: argparse.Namespace, outputs: OutputSet, real_stdout) -> tuple[int
         if to_stdout > 1:
             raise OutputPathError("-", "-", "only one document can go to standard output")
         with contextlib.redirect_stdout(sys.stderr) if to_stdout else contextlib.nullcontext():
-            with outputs:
+            with outputs, _progress():
                 status = args.func(args)
             real_stdout.flush()
         return status, False

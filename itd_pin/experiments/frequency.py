@@ -8,6 +8,7 @@ Everything here is computed by :func:`itd_pin.analysis.frequency_responses`
 from __future__ import annotations
 
 from collections.abc import Sequence
+from itertools import product
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ from itd_pin.control.controller import ControllerConfig
 from itd_pin.control.feedforward import feeds_forward
 from itd_pin.control.feedforward import names as feedforward_names
 from itd_pin.exceptions import InvalidInputError
+from itd_pin.experiments.executor import progress_over
 from itd_pin.motion import AXES
 from itd_pin.robots.itd2.robot import Robot
 from itd_pin.simulation.plant import PlantConfig
@@ -162,16 +164,15 @@ def workspace_map(
     band = np.linspace(*TREMOR_BAND_HZ, band_points)
     worst = np.empty((len(feedforwards), zs.size, n, n))
     which = np.empty(worst.shape, dtype=object)
-    for iz, z in enumerate(zs):
-        for ix, x in enumerate(xs):
-            for iy, y in enumerate(ys):
-                pose = p.tool_home_in_base.copy()
-                pose[:3, 3] += [x, y, z]
-                frs = frequency_responses(robot, pose, cfgs, band, delay=delay, plant=plant)
-                for ic, fr in enumerate(frs):
-                    mags = np.array([fr.transfer(a, point).max() for a in axes])
-                    worst[ic, iz, ix, iy] = mags.max()
-                    which[ic, iz, ix, iy] = axes[int(np.argmax(mags))]
+    grid = product(enumerate(zs), enumerate(xs), enumerate(ys))  # z, then x, then y
+    for (iz, z), (ix, x), (iy, y) in progress_over(grid, "workspace map", zs.size * n * n):
+        pose = p.tool_home_in_base.copy()
+        pose[:3, 3] += [x, y, z]
+        frs = frequency_responses(robot, pose, cfgs, band, delay=delay, plant=plant)
+        for ic, fr in enumerate(frs):
+            mags = np.array([fr.transfer(a, point).max() for a in axes])
+            worst[ic, iz, ix, iy] = mags.max()
+            which[ic, iz, ix, iy] = axes[int(np.argmax(mags))]
     maps = [
         {
             "controller": ff,
@@ -237,7 +238,7 @@ def delay_study(
     band = np.linspace(*TREMOR_BAND_HZ, BAND_POINTS)
     cfgs = [ControllerConfig(omega=omega, feedforward=ff) for ff in feedforwards]
     rows = {ff: {a: [] for a in axes} for ff in feedforwards}
-    for d in delays:
+    for d in progress_over(delays, "delay study"):
         frs = frequency_responses(robot, pose, cfgs, band, delay=d, plant=plant)
         for ff, fr in zip(feedforwards, frs, strict=True):
             for a in axes:
