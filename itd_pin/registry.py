@@ -279,19 +279,33 @@ def file_entry(
     tool: str | None = None,
     task_axes: Sequence[str] | None = None,
     q_guess: np.ndarray | None = None,
+    spherical_named: str | None = None,
 ) -> RobotEntry:
     """An entry for a robot file of any registered format (loaded once, here: its errors
     come now), named by its path; ``q_guess`` (nq,) is its assembly's start (the branch:
-    the assembly nearest it; default the model's neutral configuration).
+    the assembly nearest it; default the model's neutral configuration);
+    ``spherical_named`` re-types an extended URDF's revolute joints whose names contain it
+    as spherical joints (:func:`~itd_pin.model.extended_urdf.spherical_by_name`).
 
     Raises:
-        InvalidInputError, UrdfLoopError, ActuationError: as :meth:`ClosedChain.load`.
+        InvalidInputError, UrdfLoopError, ActuationError: as :meth:`ClosedChain.load`;
+            ``spherical_named`` for a file of another format.
     """
     from itd_pin.model.chain import ClosedChain
+    from itd_pin.model.formats import detect_format
 
     kwargs: dict[str, Any] = {} if task_axes is None else {"task_axes": list(task_axes)}
     if q_guess is not None:
         kwargs["q_guess"] = q_guess
+    if spherical_named is not None:
+        fmt = detect_format(path)
+        if fmt.name != "extended-urdf":
+            raise InvalidInputError(
+                "spherical_named",
+                f"{path}: applies to an extended URDF (robot.urdf + robot.yaml), not "
+                f"{fmt.description}",
+            )
+        kwargs["spherical_named"] = spherical_named
     chain = ClosedChain.load(path, actuated, root, tool=tool, **kwargs)
     return RobotEntry(str(path), chain.source, lambda: chain, chain.root == "free")
 
@@ -328,7 +342,7 @@ def robot_file(name: str) -> Path:
 def resolve_robot(name_or_path: str | os.PathLike, **file_options: Any) -> RobotEntry:
     """The registered robot ``name_or_path``, else the robot file at that path
     (:func:`file_entry` with ``file_options``: ``actuated``, ``root``, ``tool``,
-    ``task_axes``, ``q_guess``).
+    ``task_axes``, ``q_guess``, ``spherical_named``).
 
     Raises:
         InvalidInputError: Neither a registered name nor an existing path (the message

@@ -9,7 +9,9 @@ its configurations ``q``, or its tool and base poses) at real time
 or slowed down, with the tool's deviation from its target magnified (the
 mechanism reassembled around the magnified tool by the chain's closed-loop
 inverse kinematics) and optional force arrows along the actuated joints'
-axes; it exports a self-contained static HTML page (:meth:`Viewer.static_html`).
+axes; it shows an under-actuated chain moving along each of its passive (then idle)
+directions, the actuators held (:meth:`Viewer.animate_passive`); it exports a
+self-contained static HTML page (:meth:`Viewer.static_html`).
 
 Nothing here names a robot. A robot layer hands the viewer an object with a
 ``chain(**options)`` method (the keyword arguments of :class:`Viewer` it does
@@ -435,6 +437,93 @@ class Viewer:
                 f"the tool magnified {magnify:g}x is out of reach at t = {run.time[k]:.4g} s "
                 f"(residual {exc.residual:.3g}); use a smaller magnification",
             ) from None
+
+    def passive_configurations(
+        self, q: np.ndarray | None = None, amplitude: float = 0.3, frames: int = 30
+    ) -> tuple[list[str], np.ndarray]:
+        """The frames of :meth:`animate_passive`: for each passive direction ``d`` of an
+        under-actuated chain at ``q`` (default its reference assembly; the moving ones
+        first, then the idle ones: the chain's ``split_passive_directions``), one period
+        of ``q ⊕ amplitude sin(2π k / frames) d``, each frame projected back onto the
+        closures with the actuators and the root held (the direction is tangent to them:
+        the projection only removes the curvature's second-order gap).
+
+        Args:
+            q: (nq,) an assembled configuration.
+            amplitude: [rad or m per unit of the orthonormal direction] > 0.
+            frames: Frames per direction (>= 4).
+
+        Returns:
+            ``(labels, configurations)``: ``"moving 1"``, ..., ``"idle 1"``, ... one per
+            direction, and (n_directions * frames, nq).
+
+        Raises:
+            InvalidInputError: Bad settings, or a chain with no passive direction (fully
+                actuated).
+        """
+        from itd_pin.model import closures
+
+        chain = self.chain
+        if not (amplitude > 0 and np.isfinite(amplitude) and int(frames) >= 4):
+            raise InvalidInputError(
+                "amplitude/frames", f"need amplitude > 0 and frames >= 4, got {amplitude}, {frames}"
+            )
+        q = chain.q_reference if q is None else np.asarray(q, dtype=float)
+        moving, idle = chain.split_passive_directions(q)
+        if moving.shape[1] + idle.shape[1] == 0:
+            raise InvalidInputError(
+                "chain", f"{chain.source} is fully actuated: it has no passive direction to show"
+            )
+        labels = [f"moving {k + 1}" for k in range(moving.shape[1])]
+        labels += [f"idle {k + 1}" for k in range(idle.shape[1])]
+        data = self.model.createData()
+        shown = []
+        for d in np.hstack([moving, idle]).T:
+            for k in range(int(frames)):
+                step = amplitude * np.sin(2.0 * np.pi * k / int(frames)) * d
+                start = pin.integrate(self.model, q, step)
+                qk, _ = closures.project_with_residual(
+                    chain.clm, data, start, chain.known_v, 1e-12, 50
+                )
+                shown.append(qk)
+        return labels, np.array(shown)
+
+    def animate_passive(
+        self,
+        q: np.ndarray | None = None,
+        amplitude: float = 0.3,
+        seconds: float = 2.0,
+        fps: float = 30.0,
+    ) -> list[str]:
+        """Load an animation of an under-actuated chain moving along each of its passive
+        directions in turn (:meth:`passive_configurations`; ``seconds`` per direction),
+        the actuators held; returns the directions' labels (moving, then idle).
+
+        Raises:
+            InvalidInputError: Bad settings, or a fully actuated chain.
+        """
+        import meshcat.animation as ma
+
+        if not (seconds > 0 and 1.0 <= fps <= 120.0):
+            raise InvalidInputError(
+                "seconds/fps", f"need seconds > 0 and 1 <= fps <= 120, got {seconds}, {fps}"
+            )
+        frames = max(4, round(seconds * fps))
+        labels, configurations = self.passive_configurations(q, amplitude, frames)
+        anim = ma.Animation(default_framerate=fps)
+        data = self.model.createData()
+        vdata = self.visual_model.createData()
+        for frame, qk in enumerate(configurations):
+            pin.forwardKinematics(self.model, data, qk)
+            pin.updateGeometryPlacements(self.model, data, self.visual_model, vdata)
+            with anim.at_frame(self.vis, frame) as f:
+                for gid, geom in enumerate(self.visual_model.geometryObjects):
+                    name = self.viz.getViewerNodeName(geom, pin.GeometryType.VISUAL)
+                    f[name].set_transform(vdata.oMg[gid].homogeneous)
+                for name, pose in self.marker_poses(data).items():
+                    f[name].set_transform(pose)
+        self.vis.set_animation(anim, play=True, repetitions=0)
+        return labels
 
     def arrow_poses(self, data: pin.Data, force: np.ndarray, scale: float) -> dict[str, np.ndarray]:
         """Poses of the force arrows (meshcat cylinders, unit length along their local y) at

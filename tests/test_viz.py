@@ -306,3 +306,34 @@ def _alive(pid: int) -> bool:
             return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
     except FileNotFoundError:
         return False
+
+
+def test_the_passive_directions_of_an_under_actuated_chain_are_shown():
+    """Gepetto's 5bar_linkage (mobility 3, two motors): one passive direction. Each frame of
+    its animation closes the loops (1e-9 m), holds the motors where they were (1e-12) and
+    lies along the direction (its offset from the assembly is ``amplitude sin`` times the
+    direction to second order); a fully actuated chain has none to show."""
+    pytest.importorskip("meshcat")
+    zoo = Path(__file__).resolve().parent / "data" / "example-parallel-robots"
+    chain = ClosedChain.load(zoo / "5bar_linkage")
+    moving, idle = chain.split_passive_directions()
+    assert moving.shape[1] + idle.shape[1] == chain.mobility - chain.n_actuated == 1
+    direction = np.hstack([moving, idle])[:, 0]
+    with Viewer(chain) as viewer:
+        labels, shown = viewer.passive_configurations(amplitude=0.05, frames=8)
+        assert labels == ["moving 1"] if moving.shape[1] else ["idle 1"]
+        assert shown.shape == (8, chain.nq)
+        q0 = chain.q_reference
+        for k, q in enumerate(shown):
+            assert np.abs(chain.closure_residual(q)).max() <= 1e-9
+            np.testing.assert_allclose(
+                chain.actuator_positions(q), chain.actuator_positions(q0), atol=1e-12
+            )
+            offset = pin.difference(chain.model, q0, q)
+            want = 0.05 * np.sin(2 * np.pi * k / 8) * direction
+            assert np.abs(offset - want).max() <= 0.05**2, (k, offset, want)
+        assert np.linalg.norm(pin.difference(chain.model, q0, shown[2])) > 0.045  # it moves
+        assert viewer.animate_passive(seconds=0.2, fps=20) == labels
+    with Viewer(ClosedChain.example("five-bar")) as viewer:
+        with pytest.raises(InvalidInputError, match="fully actuated"):
+            viewer.animate_passive()

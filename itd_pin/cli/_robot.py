@@ -17,6 +17,7 @@ _PATH_OPTIONS = (
     ("actuated", "--actuated"),
     ("tool_frame", "--tool-frame"),
     ("task_axes", "--task-axes"),
+    ("spherical_named", "--spherical-named"),
 )
 
 
@@ -59,6 +60,7 @@ _FILE_ARGUMENTS = {
     "tool_frame": "--tool-frame",
     "task_axes": "--task-axes",
     "q_guess": "--q-guess",
+    "spherical_named": "--spherical-named",
 }
 """The loader's arguments -> the flags that set them."""
 
@@ -96,6 +98,7 @@ def robot_entry(args: argparse.Namespace):
                 tool=args.tool_frame or None,
                 task_axes=args.task_axes.split(",") if args.task_axes else None,
                 **({} if q_guess is None else {"q_guess": q_guess}),
+                **_given(args, "spherical_named"),
             )
     except (ItdError, OSError) as exc:
         raise _file_error(exc, native) from exc
@@ -105,6 +108,12 @@ def robot_entry(args: argparse.Namespace):
             "--robot", f"{args.robot}: the URDF parser reported: {_native_text(errors)}"
         )
     return entry
+
+
+def _given(args: argparse.Namespace, dest: str) -> dict:
+    """``{dest: value}`` when the command has the option and it was given, else ``{}``."""
+    value = getattr(args, dest, None)
+    return {} if value is None else {dest: value}
 
 
 def q_guess_option(p: argparse.ArgumentParser) -> None:
@@ -299,3 +308,10 @@ def robot_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--root", choices=("fixed", "free"), default="fixed", help="PATH's root")
     p.add_argument("--tool-frame", help="PATH's tool frame (for IK and the loop)")
     p.add_argument("--task-axes", help="PATH's controlled tool axes, e.g. x,z (x y z rx ry rz)")
+    p.add_argument(
+        "--spherical-named",
+        metavar="TEXT",
+        help="PATH an extended URDF: its revolute joints whose names contain TEXT are "
+        "spherical joints (the convention's naming rule, e.g. spherical) where its "
+        "robot.yaml does not re-type them",
+    )

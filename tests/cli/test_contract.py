@@ -27,6 +27,7 @@ import pytest
 from itd_pin.cli import main
 
 FIVE_BAR = Path(__file__).resolve().parents[2] / "urdf" / "five-bar.urdf"
+ZOO = Path(__file__).resolve().parents[1] / "data" / "example-parallel-robots"
 F = "--actuated motor_0,motor_1 --tool-frame end_effector --task-axes x,z"
 """The options that make the five-bar's URDF a robot file the CLI can run."""
 EST = "--base-sensing estimator"
@@ -165,6 +166,14 @@ CASES = [
      "--q-guess: big.csv is 2.15 GB"),
     ("q-guess of a file's chain", f"simulate --robot five.urdf {F} --q-guess 1,2", 2,
      "--q-guess: "),
+    # an extended URDF's joints re-typed by name (issue 27)
+    ("spherical-named of a name", "summary --robot five-bar --spherical-named spherical", 2,
+     "--spherical-named: describes a robot file: give --robot PATH"),
+    ("spherical-named of a URDF", f"summary --robot five.urdf {F} --spherical-named s", 2,
+     "--spherical-named: five.urdf: applies to an extended URDF (robot.urdf + robot.yaml), "
+     "not "),
+    ("spherical-named empty", f"summary --robot {ZOO}/5bar_linkage_iso3d --spherical-named ''",
+     2, "--spherical-named: expected a non-empty name part"),
     # a tool trajectory file: --tool csv --tool-csv
     ("tool-csv without csv", "simulate --tool-csv tool.csv", 2,
      "--tool-csv: applies to --tool csv only, not --tool hold"),
