@@ -20,6 +20,9 @@ from itd_pin.numerics.runge_kutta import (
     integrator_names,
     register_integrator,
 )
+from itd_pin.simulation.adaptive import AdaptiveScheme, register_adaptive
+
+register_adaptive(AdaptiveScheme("dop853"))
 
 __all__ = [
     "INTEGRATORS",

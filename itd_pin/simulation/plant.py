@@ -71,6 +71,7 @@ from itd_pin.model import closures
 from itd_pin.model.chain import FD_MAX_ITER, FD_MU, ClosedChain
 from itd_pin.motion import Motion
 from itd_pin.simulation import engine
+from itd_pin.simulation.adaptive import adaptive_scheme
 from itd_pin.simulation.engine import Stepper, check_block
 from itd_pin.simulation.friction import Friction
 from itd_pin.simulation.hand import SampledMotion
@@ -123,6 +124,12 @@ class Plant(PythonSteps, PlantReadout):
         self.model = self.clm.model
         self.data = self.model.createData()
         self.hand_held = chain.root == "free"
+        if self.hand_held and adaptive_scheme(self.config.method) is not None:
+            raise InvalidInputError(
+                "method",
+                f"{self.config.method!r} (adaptive) takes a fixed root only: a hand-held "
+                "root's motion is sampled on the fixed steps' grid",
+            )
         self.n_actuated = chain.n_actuated
         self._act_v = chain.actuated_v
         self._act_q = chain.actuated_q

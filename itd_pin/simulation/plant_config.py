@@ -18,6 +18,7 @@ from itd_pin._validation import finite_real
 from itd_pin.compiled import check_backend
 from itd_pin.exceptions import InvalidInputError, ItdError
 from itd_pin.model.chain import ClosedChain
+from itd_pin.simulation.adaptive import adaptive_scheme
 from itd_pin.simulation.friction import Friction
 from itd_pin.simulation.integrators import METHODS as _METHODS
 from itd_pin.simulation.integrators import integrator
@@ -113,7 +114,8 @@ class PlantConfig:
 
     def __post_init__(self) -> None:
         check_backend(self.backend)
-        integrator(self.method)
+        if adaptive_scheme(self.method) is None:  # an adaptive member, or a tableau's name
+            integrator(self.method)
         self._forward_chain_options()
         if finite_real(self.step) is None or not (0 < self.step <= MAX_STEP):
             raise InvalidInputError(

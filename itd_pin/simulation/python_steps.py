@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin.model import closures
+from itd_pin.simulation.adaptive import adaptive_scheme, adaptive_step
 from itd_pin.simulation.integrators import combine, integrator
 from itd_pin.simulation.plant_config import IntegrationError
 
@@ -79,6 +80,9 @@ class PythonSteps:
             IntegrationError: non-finite state, or the step drifted off the closures
                 by more than ``config.max_drift`` (step too large).
         """
+        scheme = adaptive_scheme(self.config.method)
+        if scheme is not None:  # an embedded pair's sub-steps over the step (fixed root)
+            return adaptive_step(self, q, v, t, forces, scheme, IntegrationError)
         q, v = q.copy(), v.copy()
         if rows is not None:
             xyzquat, twist, acc = rows

@@ -20,7 +20,6 @@ from itd_pin import ClosedChain
 from itd_pin.exceptions import AssemblyError, ItdWarning
 from itd_pin.model.limits import ActuatorLimits
 from itd_pin.simulation.plant import Plant, PlantConfig
-from itd_pin.simulation.plant_config import IntegrationError
 
 ZOO = Path(__file__).resolve().parents[1] / "data" / "example-parallel-robots"
 
@@ -65,33 +64,25 @@ the others; cassie_like 2e-5 and talos_like 1e-4 at 5e-4 s, 3e-8 and 4e-7 at 1e-
 kangaroo_like_2legs, its 28 idle spins on spherical joints simulated, leaves the closures
 by 1.6e-6 m at t = 0.168 s at 5e-4 s, and conserves 2.4e-4 at 2.5e-4 s, 6.9e-6 at 1e-4 s,
 4.5e-7 at 5e-5 s: fourth order, RK4's)."""
+METHOD = {"5bar_linkage": "dop853"}
+"""The plant integrator where a fixed step does not conserve the energy to 1e-6 in
+reasonable time: 5bar_linkage's two 'sphere' links weigh 654 t each (robot.urdf: 5 cm
+spheres, a density error) at the loop's closing point; falling, the linkage passes 4.2 mrad
+from both legs stretched (elbows free1, free2 at -/+0.0042 rad, 250 rad/s, t = 0.040 s;
+free2 again at -0.0037 rad, 328 rad/s, t = 0.124 s), each leg's serial singularity, where
+the heavy tip stops against its reach within a millisecond (the closure Jacobian stays
+regular: smallest singular value 0.21 to 0.28). RK4 leaves the closures at 5e-4 to 5e-5 s
+and loses 0.24 and 3.3e-3 of the kinetic energy (1e5 J) at 2.5e-5 s and 5e-6 s (order 2.7
+measured); the adaptive pair (DOP853, rtol 1e-10, :mod:`itd_pin.simulation.adaptive`) keeps
+it to 1.9e-10 in 661 accepted sub-steps (rtol 1e-8: 7.0e-9, 539; 1e-6: 2.2e-6, 483)."""
 
 
-def _params(marks_for_falls: bool = False):
+def _params():
     out = []
     for name, counts in COUNTS.items():
         marks = []
         if counts is None:  # 3 s of restarts before the error: not the quick loop
             marks += [NOT_ASSEMBLED, pytest.mark.slow]
-        elif marks_for_falls and name == "5bar_linkage":
-            marks.append(
-                pytest.mark.xfail(
-                    raises=IntegrationError,
-                    strict=True,
-                    reason="its two 'sphere' links weigh 654 t each (robot.urdf: 5 cm "
-                    "spheres, a density error) at the loop's closing point; falling, the "
-                    "linkage passes 4.2 mrad from both legs stretched (elbows free1, free2 at "
-                    "-/+0.0042 rad, 250 rad/s, t = 0.040 s; free2 again at -0.0037 rad, 328 "
-                    "rad/s, t = 0.124 s), each leg's serial singularity, where the heavy tip "
-                    "stops against its reach within a millisecond (the closure Jacobian stays "
-                    "regular: smallest singular value 0.21 to 0.28). A fixed step leaves the "
-                    "closures at 5e-4 to 5e-5 s; 2.5e-5 s and 5e-6 s finish with the closures "
-                    "at 1e-12 m but the energy off by 0.24 and 3.3e-3 of the kinetic energy "
-                    "(1e5 J; the same 0.24 with the constraint solver at 1e-15 and 500 "
-                    "iterations: the step, not the solver); 1e-6 would take about 2e-7 s "
-                    "(order 2.7 measured)",
-                )
-            )
         out.append(pytest.param(name, marks=marks, id=name))
     return out
 
@@ -131,7 +122,7 @@ def _fall(name: str):
     )
     chain = _load(name, limits=free)
     step = STEP.get(name, 5e-4)
-    plant = Plant(chain, PlantConfig(step=step))
+    plant = Plant(chain, PlantConfig(step=step, method=METHOD.get(name, "rk4")))
     run = plant.simulate(
         None,
         np.zeros(n),
@@ -155,7 +146,7 @@ def _centres_of_mass(chain: ClosedChain, qs: np.ndarray) -> np.ndarray:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", _params(marks_for_falls=True))
+@pytest.mark.parametrize("name", _params())
 def test_falls_under_gravity_conserving_energy(name):
     """No friction: the closures hold to 1e-9 m and the energy to 1e-6 of the kinetic
     energy gained (at the step of :data:`STEP`)."""
@@ -170,9 +161,31 @@ def test_falls_under_gravity_conserving_energy(name):
     assert np.abs(energy - energy[0]).max() <= 1e-6 * kinetic.max()
 
 
-MUJOCO_OFF = {
-    "5bar_linkage": "our plant does not finish the fall (see the energy test)",
-}
+@pytest.mark.slow
+def test_the_adaptive_pairs_tolerance_is_what_it_conserves():
+    """On 5bar_linkage's fall (:data:`METHOD`) the pair's tolerance is what holds the
+    energy: at rtol 1e-6 it takes fewer sub-steps and loses more than 100x what it loses at
+    its default 1e-10 (measured 2.2e-6 and 1.9e-10 of the kinetic energy, 483 and 661)."""
+    from itd_pin.simulation.adaptive import AdaptiveScheme, register_adaptive
+
+    def drift(plant, run):
+        energy = np.array([plant.energy(q, v) for q, v in zip(run.q, run.v, strict=True)])
+        kinetic = max(
+            e - plant.energy(q, 0 * v) for e, q, v in zip(energy, run.q, run.v, strict=True)
+        )
+        return np.abs(energy - energy[0]).max() / kinetic
+
+    chain, tight, run = _fall("5bar_linkage")
+    register_adaptive(AdaptiveScheme("dop853-1e-6", rtol=1e-6, atol=1e-8), replace=True)
+    loose = Plant(chain, PlantConfig(step=5e-4, method="dop853-1e-6"))
+    rough = loose.simulate(None, np.zeros(2), 0.2, run.q[0], run.v[0], record_every=2)
+    # the closures computed anew (not the plant's record): the projection after each
+    # sub-step holds them (without it the loose pair leaves them by more than 1e-9 m)
+    assert rough.ok and max(np.abs(chain.closure_residual(q)).max() for q in rough.q) <= 1e-9
+    assert loose.adaptive_substeps < tight.adaptive_substeps
+    assert drift(loose, rough) > 100 * drift(tight, run)
+
+
 CONVERGED = {"robot_delta", "kangaroo_like_2legs"}
 """Models whose centres of mass MuJoCo's soft loops displace by more than twice their gap:
 robot_delta's by 28x its gap (2.2e-8 m at solref 0.2 ms; its inertias are compiled as
@@ -181,10 +194,20 @@ idle spins). The displacement is the constraints' compliance: robot_delta's fall
 squared (8.8e-8, 2.2e-8, 5.5e-9, 1.4e-9 m at solref 0.4, 0.2, 0.1, 0.05 ms, 28x the gap each
 time), kangaroo_like_2legs' faster (3.5e-5, 7.2e-6, 1.2e-6 m at 0.2, 0.1, 0.05 ms), so the
 test halves solref and asserts that convergence to our plant instead."""
+SINGULAR = {"5bar_linkage": 1e-5}
+"""[s] MuJoCo's step (solref twice it) for a fall through near-singular passages (see
+:data:`METHOD`): at 0.1 ms MuJoCo's velocities blow up at the first passage (t = 0.041 s);
+at 10 us (solref 20 us) its loops hold to 1.2e-9 m and its bodies follow ours to 1e-10 m
+up to t = 0.040 s; through the passages (237 to 328 rad/s) its compliance shifts them
+(median 1.7e-4 m over the run, 1.2e-3 m at the fast passage at t = 0.193 s, a time shift
+of it), and with step and solref halved it comes 38x nearer (median 4.4e-6 m): it converges
+to our plant. The median, not the largest, is compared: one sample in a passage at 237
+rad/s measures the shift's timing, not the run."""
 
 
 def _mujoco_fall(chain: ClosedChain, run, timestep: float, solref: float):
-    """``(MuJoCo's run, its largest closure gap [m], largest centre-of-mass distance [m])``."""
+    """``(MuJoCo's run, its largest closure gap [m], each record's largest centre-of-mass
+    distance [m])``."""
     from itd_pin.simulation.mujoco_plant import MujocoPlant
 
     mj = MujocoPlant(chain, timestep=timestep, solref=(solref, 1.0))
@@ -192,38 +215,39 @@ def _mujoco_fall(chain: ClosedChain, run, timestep: float, solref: float):
     theirs = mj.simulate(np.zeros(chain.n_actuated), 0.2, record_every=round(1e-3 / timestep))
     assert theirs.time.shape == run.time.shape
     ours, others = _centres_of_mass(chain, run.q), _centres_of_mass(chain, theirs.q)
-    return theirs, theirs.closure_residual.max(), np.abs(ours - others).max()
+    distance = np.abs(ours - others).reshape(len(ours), -1).max(axis=1)
+    return theirs, theirs.closure_residual.max(), distance
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(p.values[0], marks=[*p.marks, *(
-            [pytest.mark.xfail(strict=True, reason=MUJOCO_OFF[p.values[0]])]
-            if p.values[0] in MUJOCO_OFF else []
-        )], id=p.id)
-        for p in _params()
-    ],
-)  # fmt: skip
+@pytest.mark.parametrize("name", _params())
 def test_the_mujoco_export_falls_the_same(name):
     """MuJoCo (its export: RK4, 0.1 ms, solref 0.2 ms, solimp 0.9999) over the same fall:
     every body's centre of mass where ours is, to twice the closure gap MuJoCo's soft
     constraints (its solref) let open over the run, while the bodies move centimetres.
     Where the compliance moves the bodies more than that (:data:`CONVERGED`), MuJoCo with
     solref and step halved comes at least 3.5x nearer ours (its softness is of second order
-    in solref): it converges to our plant as its loops stiffen."""
+    in solref): it converges to our plant as its loops stiffen. Through near-singular
+    passages (:data:`SINGULAR`) the same holds of MuJoCo at a smaller step, up to the first
+    passage and, through them, of the median distance."""
     pytest.importorskip("mujoco")
     chain, _, run = _fall(name)
-    _, gap, distance = _mujoco_fall(chain, run, 1e-4, 2e-4)
+    step = SINGULAR.get(name, 1e-4)
+    _, gap, distance = _mujoco_fall(chain, run, step, 2 * step)
     ours = _centres_of_mass(chain, run.q)
     assert gap < 1e-3  # [m] MuJoCo's loops hold
     assert np.abs(ours[-1] - ours[0]).max() > 5e-3  # [m] a real motion
+    if name in SINGULAR:
+        before = run.time < 0.039  # [s] the first passage: t = 0.040 s
+        assert distance[before].max() <= 2.0 * gap
+        _, _, stiffer = _mujoco_fall(chain, run, step / 2, step)
+        assert np.median(distance) / np.median(stiffer) >= 3.5
+        return
     if name not in CONVERGED:
-        assert distance <= 2.0 * gap
+        assert distance.max() <= 2.0 * gap
         return
     _, _, stiffer = _mujoco_fall(chain, run, 5e-5, 1e-4)
-    assert distance / stiffer >= 3.5
+    assert distance.max() / stiffer.max() >= 3.5
 
 
 @pytest.mark.slow
