@@ -59,10 +59,14 @@ LADDER_QUICK = (1, 2, 4)
 SHIPPED = ("gough-stewart", "delta", "five-bar", "itd2")
 
 
-def ladder_urdf(n: int, length: float = 0.05, width: float = 0.04, mass: float = 0.02):
+def ladder_urdf(
+    n: int, length: float = 0.05, width: float = 0.04, mass: float = 0.02, stacked: bool = True
+):
     """A URDF with ``<loop>`` elements (docs/LOOPS.md): a tower of ``n`` four-bar loops.
 
-    Loop k stands on the coupler of loop k - 1 (the first on the base): an actuated crank
+    Loop k stands on the coupler of loop k - 1 (the first on the base; ``stacked=False``:
+    every loop on the base, a fan of ``n`` loops side by side, its tree two joints deep
+    whatever ``n``, for ``bench_step_profile.py``): an actuated crank
     (revolute about y) and a rocker on a universal joint (about y, then x) rise
     ``length`` [m] from points ``width`` [m] apart; a coupler hinged on the crank's tip
     (about y) meets the rocker's tip in a spherical closure. The rocker's x-axis makes the
@@ -105,7 +109,7 @@ def ladder_urdf(n: int, length: float = 0.05, width: float = 0.04, mass: float =
             f'<link1 link="coupler_{k}" xyz="{width} 0 0"/>'
             f'<link2 link="rocker_{k}" xyz="0 0 {length}"/></loop>',
         ]
-        ground = f"coupler_{k}"
+        ground = f"coupler_{k}" if stacked else "base"
     parts.append("</robot>")
     return "\n".join(parts), [f"crank_{k}" for k in range(n)]
 
@@ -113,8 +117,8 @@ def ladder_urdf(n: int, length: float = 0.05, width: float = 0.04, mass: float =
 def _chain(name: str) -> ClosedChain:
     if name == "itd2":
         return Robot.itd2().chain()
-    if name.startswith("ladder-"):
-        urdf, actuated = ladder_urdf(int(name.split("-")[1]))
+    if name.startswith(("ladder-", "fan-")):
+        urdf, actuated = ladder_urdf(int(name.split("-")[1]), stacked=name.startswith("ladder-"))
         return ClosedChain.from_urdf(urdf, actuated, root="free")  # hand-held, held still
     return ClosedChain.example(name)
 

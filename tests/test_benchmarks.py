@@ -99,7 +99,8 @@ def _script(name: str):
 
 
 def test_the_scaling_family_is_n_independent_loops_of_mobility_one():
-    """bench_scaling's generated tower: N loops, three independent closure rows each (so
+    """bench_scaling's generated tower (and its fan, bench_step_profile's: the loops side by
+    side on the base): N loops, three independent closure rows each (so
     that the compiled plant takes it), mobility N, closed at its reference assembly, and
     its closed-loop ID undone by the forward dynamics."""
     import numpy as np
@@ -108,10 +109,14 @@ def test_the_scaling_family_is_n_independent_loops_of_mobility_one():
     from itd_pin.simulation.plant import Plant, PlantConfig
 
     bench = _script("bench_scaling")
-    for n in (1, 3):
-        urdf, actuated = bench.ladder_urdf(n)
+    for n, stacked in ((1, True), (3, True), (3, False)):  # the tower, then the fan
+        urdf, actuated = bench.ladder_urdf(n, stacked=stacked)
         chain = ClosedChain.from_urdf(urdf, actuated, root="free")
         assert len(chain.constraint_models) == n and chain.mobility == n
+        model = chain.model
+        parents = {model.names[model.parents[model.getJointId(a)]] for a in actuated}
+        # each crank on the coupler below it (the tower), or all on the root (the fan)
+        assert len(parents) == (n if stacked else 1)
         assert chain.closure_rank == chain.clm.n_constraints == 3 * n
         assert chain.nv == 6 + 4 * n
         assert np.abs(chain.closure_residual(chain.q_reference)).max() < 1e-12
