@@ -276,42 +276,78 @@ def _check_base_at_rest(header: list[str], data: np.ndarray, path: Path) -> None
                 )
 
 
+ROWS_PER_BLOCK = 4096
+"""Rows parsed per block while a recording is read (bounded memory beyond its array)."""
+
+
 def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
-    """``(header names, data rows)`` of a CSV file with one header row.
+    """``(header names, data rows)`` of a CSV file with one header row, read line by line
+    in one pass (blocks of :data:`ROWS_PER_BLOCK` rows parsed into the array as they come;
+    the file is never held whole) and refused at its first bad line, naming the file and
+    the line.
 
     Raises:
-        RecordingError: The file cannot be read.
+        RecordingError: The file cannot be read, or a line that is not as many numbers
+            as the header has columns (``"PATH:LINE: ..."``).
     """
+    blocks: list[np.ndarray] = []
     try:
         with path.open(encoding="utf-8") as fh:
             header = [h.strip() for h in fh.readline().strip().split(",")]
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, encoding="utf-8")
-    except (OSError, ValueError) as exc:  # a bad row: say which line (numpy's numbering
-        where = _bad_line(path, len(header))  # varies by error), else numpy's words
-        raise RecordingError("path", "unreadable", where or f"cannot read {path}: {exc}") from None
-    return header, data
-
-
-def _bad_line(path: Path, n_columns: int) -> str | None:
-    """``"PATH:LINE: what"`` for the first line after the header that is not
-    ``n_columns`` numbers (read line by line: the error path only); ``None``: none found."""
-    try:
-        with path.open(encoding="utf-8", errors="replace") as fh:
-            fh.readline()
+            rows: list[list[str]] = []
+            first = 2  # the line number of rows[0]
             for line, text in enumerate(fh, start=2):
                 cells = text.strip().split(",")
                 if cells == [""]:
-                    continue  # numpy skips blank lines
-                if len(cells) != n_columns:
-                    return f"{path}:{line}: expected {n_columns} values, got {len(cells)}"
-                for cell in cells:
-                    try:
-                        float(cell)
-                    except ValueError:
-                        return f"{path}:{line}: {cell.strip()!r} is not a number"
-    except OSError:
-        return None
-    return None
+                    continue  # a blank line
+                if len(cells) != len(header):
+                    raise RecordingError(
+                        "path",
+                        "unreadable",
+                        f"{path}:{line}: expected {len(header)} values, got {len(cells)}",
+                    )
+                if not rows:
+                    first = line
+                rows.append(cells)
+                if len(rows) == ROWS_PER_BLOCK:
+                    blocks.append(_parsed(rows, path, first))
+                    rows = []
+            if rows:
+                blocks.append(_parsed(rows, path, first))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RecordingError("path", "unreadable", f"cannot read {path}: {exc}") from None
+    width = len(header)
+    data = np.concatenate(blocks) if blocks else np.empty((0, width))
+    return header, data
+
+
+def _parsed(rows: list[list[str]], path: Path, first: int) -> np.ndarray:
+    """``rows`` (cells) as a float array; a cell that is no number named by its file and
+    line (``first``: the first row's line; blank lines between rows counted)."""
+    try:
+        return np.array(rows, dtype=float)
+    except ValueError:
+        pass
+    for cells in rows:  # the error path only: find the cell
+        for cell in cells:
+            try:
+                float(cell)
+            except ValueError:
+                line = _line_of(path, first, cells)
+                raise RecordingError(
+                    "path", "unreadable", f"{path}:{line}: {cell.strip()!r} is not a number"
+                ) from None
+    raise RecordingError("path", "unreadable", f"cannot read {path}")  # pragma: no cover
+
+
+def _line_of(path: Path, first: int, cells: list[str]) -> int:
+    """The line number of the row ``cells`` at or after line ``first`` (re-read: the
+    error path only)."""
+    with path.open(encoding="utf-8", errors="replace") as fh:
+        for line, text in enumerate(fh, start=1):
+            if line >= first and text.strip().split(",") == cells:
+                return line
+    return first
 
 
 def _columns(header: list[str], path: Path) -> dict[str, dict[int, int]]:

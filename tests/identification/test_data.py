@@ -42,3 +42,25 @@ def test_recording_bad_input_is_refused_with_the_cause(tmp_path):
     path.write_text(f"t,{cols}\n" + "\n".join(f"{x}," + ",".join(["0"] * 6 + ["2"] * 6) for x in t))
     rec = Recording.from_csv(path, motor_constant=1.5)
     np.testing.assert_allclose(rec.forces, 3.0)
+
+
+def test_a_recording_is_read_in_blocks_and_a_bad_line_named(tmp_path):
+    """The reader parses the file in blocks as it goes (``ROWS_PER_BLOCK``): across block
+    boundaries and blank lines the array is numpy's own parse, bit for bit, and the first
+    bad cell is named by its file and line."""
+    from itd_pin.exceptions import RecordingError
+    from itd_pin.identification import data as recording_data
+
+    rng = np.random.default_rng(0)
+    values = rng.standard_normal((3 * recording_data.ROWS_PER_BLOCK + 17, 3))
+    lines = ["t,q0,F0"] + [",".join(repr(float(x)) for x in row) for row in values]
+    lines.insert(5000, "")  # a blank line in the second block
+    path = tmp_path / "rec.csv"
+    path.write_text("\n".join(lines) + "\n")
+    header, parsed = recording_data._read_csv(path)
+    assert header == ["t", "q0", "F0"]
+    np.testing.assert_array_equal(parsed, values)
+    lines[9001] = lines[9001].replace(",", ",x", 1)  # line 9002 of the file
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(RecordingError, match=r"rec.csv:9002: 'x.*' is not a number"):
+        recording_data._read_csv(path)
