@@ -24,8 +24,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pinocchio as pin
-from scipy.integrate import DOP853, RK45
 
 from itd_pin._registry import Registry
 from itd_pin._validation import finite_real
@@ -34,7 +32,7 @@ from itd_pin.exceptions import InvalidInputError
 if TYPE_CHECKING:
     from itd_pin.simulation.plant import Plant
 
-_SOLVERS = {"DOP853": DOP853, "RK45": RK45}
+_SOLVERS = ("DOP853", "RK45")  # scipy.integrate's, imported when a step runs (not at parse)
 
 
 @dataclass(frozen=True)
@@ -124,6 +122,9 @@ def adaptive_step(
         IntegrationError: a sub-step failed (scipy's message), drifted off the closures by
             more than ``config.max_drift``, or left a non-finite state.
     """
+    import pinocchio as pin
+    import scipy.integrate
+
     nv, end = plant.model.nv, float(plant.config.step)
     elapsed, residual = 0.0, 0.0
     first = getattr(plant, "_adaptive_h", None)
@@ -139,7 +140,7 @@ def adaptive_step(
         remaining = end - elapsed
         if remaining <= 1e-12 * end:
             break
-        solver = _SOLVERS[scheme.solver](
+        solver = getattr(scipy.integrate, scheme.solver)(
             rate, 0.0, np.concatenate([np.zeros(nv), v]), remaining, rtol=scheme.rtol,
             atol=scheme.atol, first_step=None if first is None else min(first, remaining),
         )  # fmt: skip
