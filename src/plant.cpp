@@ -59,6 +59,10 @@ namespace itd_pin_core
     chk::finite_scalar(projection_tol, "projection_tol");
     chk::finite_scalar(max_drift, "max_drift");
     chk::count(prox_max_iter, 1, 100000, "prox_max_iter");
+    if (!(prox_accuracy >= 0.0 && std::isfinite(prox_accuracy)))  // else Pinocchio's own ValueError
+      chk::fail("prox_accuracy", "must be non-negative and finite");
+    if (!(prox_mu >= 0.0 && std::isfinite(prox_mu)))
+      chk::fail("prox_mu", "must be non-negative and finite");
     init_dynamics(
       root_joint, actuated, viscous, coulomb, smoothing, friction, prox_accuracy, prox_mu, prox_max_iter);
     StepSettings & s = step_;

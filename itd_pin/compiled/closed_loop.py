@@ -64,6 +64,8 @@ class CompiledClosedLoop:
         if not isinstance(model, pin.Model):
             raise InvalidInputError("model", f"expected a pin.Model, got {type(model).__name__}")
         sizes, j1, m1, j2, m2 = [], [], [], [], []
+        if not isinstance(constraint_models, Iterable):
+            raise InvalidInputError("constraint_models", "expected pin.RigidConstraintModel s")
         for k, cm in enumerate(constraint_models):
             if not isinstance(cm, pin.RigidConstraintModel):
                 raise InvalidInputError(
@@ -104,6 +106,8 @@ class CompiledClosedLoop:
     def from_closed_loop_model(cls, clm: LoopClosures) -> CompiledClosedLoop:
         """The compiled twin of a :class:`~itd_pin.model.loader.ClosedLoopModel` (any
         :class:`LoopClosures`; cached on it)."""
+        if not hasattr(clm, "__dict__") or not hasattr(clm, "constraint_models"):
+            raise InvalidInputError("clm", f"expected a ClosedLoopModel, got {type(clm).__name__}")
         cached = clm.__dict__.get("_compiled")
         if cached is None or cached.model is not clm.model:
             cached = cls(clm.model, clm.constraint_models)
@@ -130,7 +134,10 @@ class CompiledClosedLoop:
         configuration of ``qs`` (k, nq): ``pin.forwardKinematics`` and
         ``pin.updateFramePlacement`` per row, bit for bit, in one call."""
         qs = as_float_array(qs, "qs", (None, self.nq))
-        frames = np.asarray(frames, dtype=np.int64).ravel()
+        try:
+            frames = np.asarray(frames, dtype=np.int64).ravel()
+        except (TypeError, ValueError):
+            raise InvalidInputError("frames", f"expected frame ids, got {frames!r}") from None
         if frames.size and (frames.min() < 0 or frames.max() >= self.model.nframes):
             raise InvalidInputError(
                 "frames", f"frame ids must lie in [0, {self.model.nframes}), got {frames}"
@@ -196,6 +203,9 @@ class CompiledClosedLoop:
     def singularity_error(self, q: ArrayLike, free: ArrayLike) -> SingularityError:
         """The error for closures whose Jacobian, restricted to the ``free`` columns, is
         rank deficient at ``q`` (the Python path's words, with the singular values)."""
+        q, free = as_float_array(q, "q", (self.nq,)), _indices(free, "free", self.nv)
+        if not free.size:
+            raise InvalidInputError("free", "no free coordinates: nothing can be singular")
         s = np.linalg.svd(self._core.jacobian(q)[:, free], compute_uv=False)
         return SingularityError(
             "the closure Jacobian restricted to the free coordinates is rank deficient "

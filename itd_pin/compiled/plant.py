@@ -31,6 +31,14 @@ def _butcher(tableau: Tableau) -> tuple[np.ndarray, np.ndarray, np.ndarray, floa
     return c, a, np.array(tableau.b, dtype=float), float(tableau.b_denominator)
 
 
+def _number(value: object, kind: type, name: str) -> int | float:
+    """``value`` as an int or float (``kind``), or an InvalidInputError naming it."""
+    try:
+        return kind(value)
+    except (TypeError, ValueError, OverflowError):
+        raise InvalidInputError(name, f"expected a number, got {value!r}") from None
+
+
 class CompiledPlantCore:
     """The plant's Runge–Kutta + projection loop in the compiled core (see ``Plant``).
 
@@ -72,6 +80,16 @@ class CompiledPlantCore:
         method: str | Tableau = "rk4",
     ) -> None:
         tableau = method if isinstance(method, Tableau) else integrator(method)
+        root_joint, step = _number(root_joint, int, "root_joint"), _number(step, float, "step")
+        projection_tol = _number(projection_tol, float, "projection_tol")
+        max_drift = _number(max_drift, float, "max_drift")
+        if not isinstance(proximal, (tuple, list)) or len(proximal) != 3:
+            raise InvalidInputError(
+                "proximal", f"expected (accuracy, mu, max_iter), got {proximal!r}"
+            )
+        proximal = tuple(
+            _number(x, t, "proximal") for x, t in zip(proximal, (float, float, int), strict=True)
+        )
         self.chain = CompiledClosedLoop(model, constraint_models)
         self.nq, self.nv = model.nq, model.nv
         act = _indices(actuated_v, "actuated_v", model.nv)
@@ -137,6 +155,8 @@ class CompiledPlantCore:
             ``(Q (k, nq), V (k, nv), residual (k,), status, failed, value)`` with ``k``
             the steps completed; ``status`` 0 when all ``n`` were.
         """
+        if not isinstance(root_q, np.ndarray) or root_q.ndim != 2:
+            raise InvalidInputError("root_q", "expected a (2 n + 1, 7) array")
         n = (root_q.shape[0] - 1) // 2
         if n < 1:
             raise InvalidInputError(
