@@ -49,14 +49,16 @@ yaml generator's); read as written, its loop closedloop10 stays 0.04 m open
 NOT_ASSEMBLED = pytest.mark.xfail(
     raises=AssemblyError,
     strict=True,
-    reason="a defect of the file: kangaroo_like's robot.yaml types all 11 loops 6d (the "
-    "convention's yaml generator's default), where kangaroo_like_2legs, built from the "
-    "same leg, types 8 of them 3d; as written loop closedloop7 (sherical_4bar, axis "
-    "(0.32, 0, -0.95), 4barlink_knee, upper_knee, axes -y and y: 3 degrees of freedom for "
-    "6 equations) cannot close, every start ending at 0.080 m; the peer's own procedure "
-    "(its loader with simplifyModel, 12 revolute triples merged into spherical joints, and "
-    "closedLoopMountScipy) ends 3.1 off too; with the biped's types it closes "
-    "(test_kangaroo_leg_closes_with_the_bipeds_loop_types)",
+    reason="a defect of the file, measured: kangaroo_like's robot.yaml types all 11 loops "
+    "6d (the convention's yaml generator's default), where kangaroo_like_2legs, built from "
+    "the same leg, types 8 of them 3d. The 6d loops are contradictory, not redundant: with "
+    "the biped's types the leg assembles (test_kangaroo_leg_closes_with_the_bipeds_loop_types)"
+    " and there its 8 loops typed 3d have their frames' orientations apart by 0.35 to 3.09 "
+    "rad (closedloop7: 0.35 rad); typed 6d, closedloop7 alone (sherical_4bar, axis (0.32, 0, "
+    "-0.95), 4barlink_knee, upper_knee, axes -y and y: 3 degrees of freedom for 6 equations) "
+    "stays 0.024 open from every start (test_kangaroo_legs_loop7_typed_6d_cannot_close), all "
+    "11 together 0.080; the peer's own procedure (its loader with simplifyModel and "
+    "closedLoopMountScipy) ends 3.1 off too",
 )
 STEP = {"cassie_like": 1e-4, "talos_like": 1e-4, "kangaroo_like_2legs": 5e-5}
 """[s] The plant step that conserves the energy to 1e-6 (default 5e-4 s: 1e-8 or better on
@@ -285,6 +287,44 @@ def test_kangaroo_leg_closes_with_the_bipeds_loop_types(tmp_path):
     chain = ClosedChain.load(folder)
     assert np.abs(chain.closure_residual(chain.q_reference)).max() <= 1e-10
     assert (chain.mobility, chain.n_actuated, chain.n_passive) == (22, 6, 18)
+
+
+@pytest.mark.slow
+def test_kangaroo_legs_loop7_typed_6d_cannot_close(tmp_path):
+    """The proof behind kangaroo_like's xfail. Assembled with the biped's loop types, the
+    leg's closedloop7 (typed 3d there) has its two frames at one point but their
+    orientations 0.35 rad apart: not a redundant 6d closure. Typed 6d, the only loop
+    (every other joint free), does not close from the reference configuration nor from
+    random configurations (each start with the robust assembly's 8 perturbed restarts):
+    the best residual stays 0.024 (measured, the same from 12 starts), eight orders above
+    the 1e-10 m an assembly reaches, and the error names the loop."""
+    import shutil
+
+    import yaml
+
+    folder = tmp_path / "kangaroo_like"
+    shutil.copytree(ZOO / "kangaroo_like", folder)
+    spec = yaml.safe_load((folder / "robot.yaml").read_text())
+    six = ("closedloop3_", "closedloop4_", "closedloop5_")
+    spec["type"] = ["6d" if a.startswith(six) else "3d" for a, _ in spec["closed_loop"]]
+    (folder / "robot.yaml").write_text(yaml.safe_dump(spec))
+    leg = ClosedChain.load(folder)  # the biped's types: it assembles
+    model, data = leg.model, leg.model.createData()
+    pin.framesForwardKinematics(model, data, leg.q_reference)
+    ends = [data.oMf[model.getFrameId(f)] for f in ("closedloop7_B", "closedloop7_A")]
+    gap = pin.log6(ends[0].inverse() * ends[1]).vector
+    assert np.abs(gap[:3]).max() <= 1e-10 and np.linalg.norm(gap[3:]) > 0.3  # [m], [rad]
+    spec["closed_loop"], spec["type"] = [["closedloop7_B", "closedloop7_A"]], ["6d"]
+    (folder / "robot.yaml").write_text(yaml.safe_dump(spec))
+    residuals = []
+    for k in range(3):
+        guess = None if k == 0 else pin.randomConfiguration(
+            model, np.full(model.nq, -np.pi), np.full(model.nq, np.pi)
+        )  # fmt: skip
+        with pytest.raises(AssemblyError, match="closedloop7") as caught:
+            ClosedChain.load(folder, q_guess=guess)
+        residuals.append(caught.value.residual)
+    assert min(residuals) >= 1e-2  # [m] bounded away from any assembly (1e-10 m)
 
 
 def _qp_forces(chain: ClosedChain, q: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, bool]:
