@@ -327,6 +327,26 @@ def test_kangaroo_legs_loop7_typed_6d_cannot_close(tmp_path):
     assert min(residuals) >= 1e-2  # [m] bounded away from any assembly (1e-10 m)
 
 
+@pytest.mark.slow
+def test_simulate_with_a_q_guess_names_the_best_residual_and_the_open_loop():
+    """``itd-pin simulate --robot <kangaroo_like> --q-guess ...``: no assembly from that
+    start (nor the restarts around it); the command fails (status 2) naming the loop that
+    stays open and the best residual (0.0797 m, as from the reference configuration)."""
+    import subprocess
+    import sys
+
+    nq = pin.buildModelFromUrdf(str(ZOO / "kangaroo_like" / "robot.urdf")).nq
+    guess = ",".join(["0.1"] * nq)
+    done = subprocess.run(
+        [sys.executable, "-m", "itd_pin.cli", "simulate", "--robot", str(ZOO / "kangaroo_like"),
+         "--q-guess", guess, "--duration", "0.01"],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 2, done.stderr
+    assert "loop 'closedloop7_B-closedloop7_A' stays open by 7.9" in done.stderr
+    assert "residual 7.9" in done.stderr
+
+
 def _qp_forces(chain: ClosedChain, q: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, bool]:
     r"""The actuator forces of the peer's QP inverse dynamics (toolbox-parallel-robots,
     ``closedLoopInverseDynamicsCasadi`` with ``u_0 = 0``: minimise :math:`\|u\|^2` subject
