@@ -190,7 +190,8 @@ def optimise(
         if done + len(X) > budget:
             break
         blocks = _chunks(X, tasks_per_generation)
-        results = map_jobs(_BatchJob(evaluate_batch, payload), blocks, executor)
+        label = f"search.{getattr(evaluate_batch, '__name__', 'batch')}"
+        results = map_jobs(_BatchJob(evaluate_batch, payload), blocks, executor, label=label)
         F = np.vstack([np.asarray(r[0], dtype=float).reshape(len(b), n_obj)
                        for r, b in zip(results, blocks, strict=True)])  # fmt: skip
         G = np.vstack([np.asarray(r[1], dtype=float).reshape(len(b), n_constr)
