@@ -57,6 +57,7 @@ import sys
 from itd_pin.cli import (
     bode,
     calibrate,
+    design,
     estimation_study,
     fidelity,
     identify,
@@ -77,7 +78,7 @@ from itd_pin.cli._common import (
 __all__ = ["COMMANDS", "build_parser", "main", "parse_args", "run_command"]
 
 COMMANDS = (summary, simulate, reproduce, fidelity, identify, estimation_study, calibrate, bode,
-            urdf)  # fmt: skip
+            urdf, design)  # fmt: skip
 """The commands' modules, in the order ``itd-pin --help`` lists them."""
 
 

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from itd_pin.exceptions import InvalidInputError
+from itd_pin.exceptions import InvalidInputError, ItdError
 
 if TYPE_CHECKING:
     from itd_pin.design.criteria import Evaluation
@@ -366,6 +366,28 @@ class SearchResult:
         return min(positive, key=lambda kv: kv[1])
 
 
+class UnmeetableTargetError(ItdError):
+    """No design evaluated met every constraint of the target.
+
+    Attributes:
+        result: the :class:`SearchResult` (every design evaluated).
+        constraint: the least-violated constraint (:meth:`SearchResult.least_violated`).
+        violation: by how much it is missed, in its criterion's unit.
+    """
+
+    def __init__(self, result: SearchResult) -> None:
+        self.result = result
+        self.constraint, self.violation = result.least_violated()
+        _, missed = result.closest()
+        closest = ", ".join(f"{k} by {v:.4g}" for k, v in missed)
+        super().__init__(
+            f"no design of {result.family.name} meets the target in "
+            f"{len(result.evaluations)} evaluations: the least-violated constraint is "
+            f"{self.constraint}, missed by {self.violation:.4g} at best (the closest design "
+            f"misses {closest}); relax the target or widen the bounds"
+        )
+
+
 def search(
     family: Family,
     target: Target | None = None,
@@ -429,6 +451,7 @@ __all__ = [
     "MAX_POPULATION",
     "Optimum",
     "SearchResult",
+    "UnmeetableTargetError",
     "check_bounds",
     "default_population",
     "executor",

@@ -1,0 +1,80 @@
+"""``itd-pin design`` and ``itd-pin design sensing``: a small run writes the report's files;
+each bad input of the issue's list exits 2 (bad arguments) or 1 (a failed run) with one
+``itd-pin: error:`` line naming what was wrong, and leaves nothing written."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from itd_pin.cli import main
+
+SMALL = ["--budget", "4", "--population", "4", "--serial", "--resimulate", "0"]
+
+BAD = [
+    # (argv, status, words in the one stderr line)
+    (["design", "--family", "stewart", *SMALL], 2, ["--family", "gough-stewart"]),
+    (["design", "--family", "delta", "--budget", "0"], 2, ["--budget", "0"]),
+    (["design", "--family", "gough-stewart", "--bounds", "leg_radius=0.004:0.004", *SMALL], 2,
+     ["--bounds", "leg_radius", "empty or inverted"]),
+    (["design", "--family", "gough-stewart", "--bounds", "leg_radius=0.005:0.003", *SMALL], 2,
+     ["--bounds", "leg_radius", "empty or inverted"]),
+    (["design", "--family", "gough-stewart", "--target", "speed=3", *SMALL], 2,
+     ["--target", "no target field 'speed'"]),
+    (["design", "--family", "delta", "--target", "tilt_rad=0.1", *SMALL], 2, ["tilt"]),
+    (["design", *SMALL], 2, ["--family", "required"]),
+]  # fmt: skip
+
+
+def _files(root):
+    return sorted(p.relative_to(root).as_posix() for p in root.rglob("*"))
+
+
+@pytest.mark.parametrize("argv, status, words", BAD)
+def test_bad_input_is_one_line_and_leaves_nothing(argv, status, words, tmp_path, capsys):
+    assert main([*argv, "--out", str(tmp_path / "out")]) == status
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("itd-pin: error:"), err
+    for w in words:
+        assert w in err[0], (w, err[0])
+    assert _files(tmp_path) == []
+
+
+@pytest.mark.slow
+def test_an_unmeetable_target_names_the_least_violated_constraint(tmp_path, capsys):
+    """An attenuation no design reaches: the run fails (exit 1) naming the least-violated
+    constraint and by how much, and writes nothing."""
+    argv = ["design", "--family", "gough-stewart", "--target", "attenuation_db=200", *SMALL,
+            "--out", str(tmp_path / "out"), "--json", str(tmp_path / "d.json")]  # fmt: skip
+    assert main(argv) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "least-violated constraint is attenuation_db" in err[0], err
+    missed = float(err[0].split("missed by ")[1].split()[0])
+    assert 150 < missed < 200  # 200 dB asked, the designs give ~24 dB
+    assert _files(tmp_path) == []
+
+
+@pytest.mark.slow
+def test_a_small_search_writes_the_report(tmp_path, capsys):
+    out = tmp_path / "out"
+    argv = ["design", "--family", "gough-stewart", *SMALL, "--seed", "3", "--out", str(out),
+            "--json", str(tmp_path / "d.json")]  # fmt: skip
+    assert main(argv) == 0
+    assert {"designs.json", "pareto.png", "report.md", "urdf"} <= {p.name for p in out.iterdir()}
+    doc = json.loads((tmp_path / "d.json").read_text())
+    assert doc["family"] == "gough-stewart" and doc["seed"] == 3 and doc["budget"] == 4
+    assert "on the Pareto front" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_design_sensing_writes_the_map_and_says_what_is_needed(tmp_path, capsys):
+    out = tmp_path / "out"
+    argv = ["design", "sensing", "--robot", "itd2", "--rates", "100", "--latencies", "0.01",
+            "--grades", "consumer,tactical", "--duration", "0.6", "--serial",
+            "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    doc = json.loads((out / "sensing_map.json").read_text())
+    assert [c["imu"] for c in doc["cells"]] == ["consumer", "tactical"]
+    assert doc["requirement"] in capsys.readouterr().out
+    assert (out / "sensing_map.md").read_text().startswith("# Sensing map")
