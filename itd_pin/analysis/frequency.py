@@ -41,6 +41,7 @@ import pinocchio as pin
 from itd_pin._validation import as_float_array, check_homogeneous
 from itd_pin.analysis.hooks import TOOL, LinearisableRobot, check_robot, owner, point_names
 from itd_pin.analysis.hooks import settings as robot_settings
+from itd_pin.analysis.linear_controller import with_static_error
 from itd_pin.analysis.linearise import equilibrium, linearise_controller, linearise_plant
 from itd_pin.analysis.sampled import (
     closed_loop,
@@ -375,11 +376,7 @@ def _response(robot, pl: Plant, ctrl: Controller, pose, base, frequencies_hz, de
         cache[key] = (lin_p, injection(lin_p, omega, t))
     lin_p, d = cache[key]
     error0 = lin_c0.q_d0 - lin_p.actuator_q
-    lin_c = (
-        linearise_controller(ctrl, tool_in_world, base, error0)
-        if np.abs(error0).max() > 0
-        else lin_c0
-    )
+    lin_c = with_static_error(lin_c0, cfg.omega, error0) if np.abs(error0).max() > 0 else lin_c0
     loop, poles = closed_loop(lin_p, lin_c.mass_matrix, cfg.omega, t)
     unstable = poles[np.abs(poles) >= 1.0]
     if unstable.size:

@@ -21,6 +21,7 @@ import pinocchio as pin
 
 from itd_pin.control.controller import Controller
 from itd_pin.control.feedforward import as_chain
+from itd_pin.exceptions import InvalidInputError
 from itd_pin.state import BodyState
 
 BASE_AXES = 6
@@ -52,6 +53,8 @@ class ControllerLinearisation:
         mass_matrix: (n_a, n_a) [kg] ``M_q`` at the reference pose.
         q_d0: (n_a,) [m] reference at rest.
         feedforward0: (n_a,) [N] feed-forward at rest (gravity included per the switch).
+        mass_matrix_rows: (rows, n_a, n_a) [kg] ``M_q`` at each row of the batch the gains
+            were differenced over (what :func:`with_static_error` needs; ``None``: not kept).
     """
 
     q_d: dict
@@ -62,6 +65,7 @@ class ControllerLinearisation:
     mass_matrix: np.ndarray
     q_d0: np.ndarray
     feedforward0: np.ndarray
+    mass_matrix_rows: np.ndarray | None = None
 
 
 _KINDS = (("pose", POSE_STEP), ("twist", RATE_STEP), ("acceleration", RATE_STEP))
@@ -147,13 +151,14 @@ def linearise_controller(
         hold="zoh",
     )
     ctrl = Controller(controller.robot, cfg)
-    bare = Controller(controller.robot, dataclasses.replace(cfg, gravity_compensation=False))
     hand_held = _hand_held(controller)
     base = _base_rows(base_in_world) if hand_held else None
     n = len(base) if hand_held else 1
     tool = BodyState.at_rest(np.repeat(tool_in_world[None], n, axis=0))
     plan = ctrl.plan(tool, base)
-    ff_bare = bare.plan(tool, base).feedforward  # without the gravity forces
+    ff_bare = plan.feedforward  # without the gravity forces
+    if cfg.gravity_compensation:
+        ff_bare = ff_bare - _gravity(ctrl, plan, tool, base)
     omega = cfg.omega
     e0 = np.zeros(plan.q_d.shape[1]) if error0 is None else np.asarray(error0, float)
     pd_mass = plan.mass_matrix @ (omega * omega * e0)
@@ -167,7 +172,43 @@ def linearise_controller(
         mass_matrix=plan.mass_matrix[0],
         q_d0=plan.q_d[0],
         feedforward0=plan.feedforward[0],
+        mass_matrix_rows=plan.mass_matrix,
     )
+
+
+def with_static_error(
+    lin: ControllerLinearisation, omega: float, error0: np.ndarray
+) -> ControllerLinearisation:
+    """``lin`` with its ``mass_pd`` gains at the static error ``error0`` instead: what
+    :func:`linearise_controller` with ``error0`` gives, bit for bit, without planning again
+    (only the PD's mass-matrix term depends on the static error).
+
+    Args:
+        lin: a linearisation that kept its ``mass_matrix_rows``.
+        omega: [1/s] the controller's Ω.
+        error0: (n_a,) [m or rad] static error ``q_d − q``.
+
+    Raises:
+        InvalidInputError: ``lin`` kept no ``mass_matrix_rows``.
+    """
+    rows = lin.mass_matrix_rows
+    if rows is None:
+        raise InvalidInputError(
+            "lin", "a linearisation without its mass_matrix_rows (linearise_controller keeps them)"
+        )
+    e0 = np.asarray(error0, dtype=float)
+    n_b = lin.q_d["pose"].shape[1]
+    return dataclasses.replace(lin, mass_pd=_gains(rows @ (omega * omega * e0), n_b))
+
+
+def _gravity(ctrl: Controller, plan, tool: BodyState, base: BodyState | None) -> np.ndarray:
+    """(n, n_a) [N or N m] the gravity forces inside ``plan``'s feed-forward: what
+    ``Controller.plan`` without gravity compensation subtracts (the member's named
+    ``"gravity"`` component, else its ``gravity`` on the same path), without planning twice
+    (every timing option is off, so the feed-forward's path is the measured base itself)."""
+    if "gravity" in plan.components:
+        return plan.components["gravity"]
+    return ctrl.feedforward.gravity(tool, base)
 
 
 def _hand_held(controller: Controller) -> bool:
@@ -181,4 +222,5 @@ __all__ = [
     "RATE_STEP",
     "ControllerLinearisation",
     "linearise_controller",
+    "with_static_error",
 ]

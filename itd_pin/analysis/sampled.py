@@ -6,7 +6,8 @@ r"""The sampled-data loop about a pose at rest, in the z-domain: the pieces of
 * :func:`closed_loop`: the plant discretised with a zero-order hold on the force, closed
   by the PD (``control.feedback``), with its poles;
 * :func:`injection`: the state increment over a sample that the continuous base motion
-  causes (the exosystem discretised with the plant, the force held at zero);
+  causes, the force held at zero (the plant and the base's phasor in one batched matrix
+  exponential; :func:`injection_discretised` the real exosystem through ``control.c2d``);
 * :func:`reference_injection`: the controller's force per unit base phasor through each
   timing path (delays exact, Taylor predictions with their backward-difference jerk);
 * :func:`stable_omega_range`: the servo frequencies that give a stable loop.
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import control as ct
 import numpy as np
+import scipy.linalg
 
 from itd_pin.analysis.linearise import ControllerLinearisation, PlantLinearisation
 from itd_pin.control.controller import ControllerConfig
@@ -108,8 +110,38 @@ def stable_omega_range(
 
 
 def injection(plant_lin: PlantLinearisation, omega: np.ndarray, sample_time: float) -> np.ndarray:
-    """(nf, 2 n_a, n_b) complex: the state increment over one sample caused by the
+    r"""(nf, 2 n_a, n_b) complex: the state increment over one sample caused by the
     continuous base motion (unit phasor per base axis), the plant's force held at zero.
+
+    Over one sample from rest, :math:`\dot x = A x + E(\omega) u`, :math:`\dot u = j\omega u`,
+    :math:`u(0) = I` (the base phasor per axis; :math:`E = E_b + j\omega E_{\dot b} -
+    \omega^2 E_{\ddot b}` in the velocity rows) ends at :math:`x(T)`, the upper right block
+    of :math:`\exp(T [[A, E], [0, j\omega I]])` (Van Loan): every frequency's
+    exponential in one batched ``scipy.linalg.expm`` of size ``2 n_a + n_b``, exact at
+    ω = 0 and at the plant's modes. Equals :func:`injection_discretised` (the real
+    augmented system through ``control.c2d``, one per frequency) to rounding
+    (tests/analysis/test_sampled.py).
+    """
+    a, _ = continuous(plant_lin)
+    n_x, n_a = a.shape[0], plant_lin.n_actuated
+    n = plant_lin.base_pose.shape[1]  # base axes
+    omega = np.asarray(omega, dtype=float)
+    jw = 1j * omega[:, None, None]
+    e = plant_lin.base_pose + jw * plant_lin.base_twist + jw * jw * plant_lin.base_acceleration
+    # x(T) is linear in E: scale E to unit size (fewer squarings in expm)
+    scale = np.maximum(np.abs(e).max(axis=(1, 2)), 1e-300)[:, None, None]
+    m = np.zeros((omega.size, n_x + n, n_x + n), dtype=complex)
+    m[:, :n_x, :n_x] = a
+    m[:, n_a:n_x, n_x:] = e / scale
+    m[:, n_x:, n_x:] = jw * np.eye(n)
+    return scale * scipy.linalg.expm(m * sample_time)[:, :n_x, n_x:]
+
+
+def injection_discretised(
+    plant_lin: PlantLinearisation, omega: np.ndarray, sample_time: float
+) -> np.ndarray:
+    """:func:`injection` by discretising, per frequency, the plant augmented with the base's
+    oscillator (any ω, ω = 0 and plant modes included).
 
     The oscillator ``ẇ = A_w w`` (per axis: ``c = cos ωt``, ``s = sin ωt``) drives the
     plant through ``E_b b + E_ḃ ḃ + E_b̈ b̈``; the augmented system is discretised
@@ -215,6 +247,7 @@ __all__ = [
     "continuous",
     "extrapolation",
     "injection",
+    "injection_discretised",
     "pd_gain",
     "reference_injection",
     "stable_omega_range",

@@ -65,6 +65,7 @@ def loop_response(
         UnstableLoopError: the sampled loop is unstable.
     """
     from itd_pin.analysis.frequency import UnstableLoopError, _setup, check_pose
+    from itd_pin.analysis.linear_controller import with_static_error
     from itd_pin.analysis.linearise import equilibrium, linearise_controller, linearise_plant
     from itd_pin.analysis.sampled import (
         closed_loop,
@@ -93,11 +94,7 @@ def loop_response(
     q_eq = equilibrium(pl, ctrl, tool_in_world, base, lin_c0)
     lin_p = linearise_plant(pl, q_eq)
     error0 = lin_c0.q_d0 - lin_p.actuator_q
-    lin_c = (
-        linearise_controller(ctrl, tool_in_world, base, error0)
-        if np.abs(error0).max() > 0
-        else lin_c0
-    )
+    lin_c = with_static_error(lin_c0, cfg.omega, error0) if np.abs(error0).max() > 0 else lin_c0
     loop, poles = closed_loop(lin_p, lin_c.mass_matrix, cfg.omega, t)
     unstable = poles[np.abs(poles) >= 1.0]
     if unstable.size:

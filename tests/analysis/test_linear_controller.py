@@ -86,3 +86,37 @@ def test_a_fixed_root_has_no_base_columns():
         assert all(g.shape == (chain.n_actuated, 0) for g in gains.values())
     plan = ctrl.plan(BodyState.at_rest(tool[None]), None)
     assert np.array_equal(lin.q_d0, plan.q_d[0])
+
+
+def test_the_static_error_and_the_gravity_split_equal_planning_again(robot):
+    """:func:`with_static_error` (the PD's mass term at a static error, from the kept mass
+    matrices) equals planning again with that error, and the gravity gain (subtracted from
+    the one plan) equals the plan with and without gravity compensation, bit for bit."""
+    import dataclasses
+
+    from itd_pin.analysis.linear_controller import BASE_AXES, _base_rows, with_static_error
+
+    ctrl = Controller(robot, ControllerConfig(feedforward="closed_form"))
+    base = _tilted_base()
+    tool_in_world = base @ robot.params.tool_home_in_base
+    e0 = np.array([1e-5, -2e-5, 3e-6, 0.0, 4e-6, -1e-6])
+    lin = linearise_controller(ctrl, tool_in_world, base)
+    again = linearise_controller(ctrl, tool_in_world, base, e0)
+    fast = with_static_error(lin, ctrl.config.omega, e0)
+    for kind in ("pose", "twist", "acceleration"):
+        np.testing.assert_array_equal(fast.mass_pd[kind], again.mass_pd[kind])
+    assert np.abs(fast.mass_pd["pose"]).max() > 0  # the error acts (M_q moves with the pose)
+    # the gravity gain against two independent plans (each timing option off, as in
+    # linearise_controller)
+    rows = _base_rows(base)
+    tool = BodyState.at_rest(np.repeat(tool_in_world[None], len(rows), axis=0))
+    plans = {}
+    for g in (True, False):
+        cfg = dataclasses.replace(ctrl.config, feedforward=ctrl.feedforward, gravity_compensation=g)
+        plans[g] = Controller(robot, cfg).plan(tool, rows)
+    gravity = plans[True].feedforward - plans[False].feedforward
+    step = 1e-6  # POSE_STEP
+    want = ((gravity[1:13:2] - gravity[2:13:2]) / (2.0 * step)).T
+    assert want.shape == (6, BASE_AXES)
+    np.testing.assert_array_equal(lin.gravity["pose"], want)
+    assert np.abs(want).max() > 0

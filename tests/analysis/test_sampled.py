@@ -80,3 +80,51 @@ def test_the_taylor_prediction_errs_by_its_remainder_only():
         # and the third-order term matters: a second-order prediction errs by more
         second = 1 + 1j * omega * lead - (omega * lead) ** 2 / 2
         assert np.abs(second - np.exp(1j * omega * lead))[-1] > bound[-1]
+
+
+def test_the_injection_is_the_free_masss_by_hand():
+    """``q̈ = −b̈`` with ``b = e^{jωt}`` from rest: ``q̇(T) = −jω (e^{jωT} − 1)``,
+    ``q(T) = 1 + jωT − e^{jωT}``, at low and high ωT (the lowest tones test that nothing
+    cancels: ``e^{jωT} − 1`` computed as such loses eight digits there)."""
+    t = 1e-3
+    omega = 2.0 * np.pi * np.array([0.01, 0.1, 9.0, 400.0])
+    got = sampled.injection(_free_mass(), omega, t)[:, :, 0]
+    # the exponential's series from its second term (from its first for q̇), summed
+    # without cancellation at ωT << 1
+    x = 1j * omega * t
+    terms = np.cumprod(np.r_[[np.ones_like(x)], [x / k for k in range(1, 40)]], axis=0)
+    want = np.stack([-terms[2:].sum(axis=0), -1j * omega * terms[1:].sum(axis=0)], axis=1)
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=0)
+
+
+def _coupled(n_base: int = 3) -> PlantLinearisation:
+    """Two actuators with stiffness, damping, coupling and every base term: a plant the
+    batched and the per-frequency discretisation must agree on; its first mode is
+    undamped at 2 rad/s (a resonance: ``jωI − A`` singular there)."""
+    rng = np.random.default_rng(7)
+    k = np.array([[-4.0, 0.0], [0.0, -900.0]])
+    d = np.array([[0.0, 0.0], [0.0, -3.0]])
+    return PlantLinearisation(
+        stiffness=k,
+        damping=d,
+        force_gain=np.array([[2.0, 0.3], [0.3, 1.5]]),
+        base_pose=rng.normal(size=(2, n_base)),
+        base_twist=rng.normal(size=(2, n_base)),
+        base_acceleration=rng.normal(size=(2, n_base)),
+        points={"tool": np.zeros((6, 2 + n_base))},
+        q=np.zeros(2),
+        actuator_q=np.zeros(2),
+        holding_force=np.zeros(2),
+        tool_in_base=np.eye(4),
+    )
+
+
+def test_the_closed_form_injection_equals_the_discretised_one_modes_and_rest_included():
+    plant = _coupled()
+    t = 1e-3
+    # 0 and 2 rad/s (the undamped mode) included
+    omega = np.r_[0.0, 2.0, 2.0 * np.pi * np.geomspace(0.1, 450.0, 40)]
+    got = sampled.injection(plant, omega, t)
+    want = sampled.injection_discretised(plant, omega, t)
+    scale = np.abs(want).max(axis=(1, 2), keepdims=True)
+    assert np.all(np.abs(got - want) / scale < 1e-13)
