@@ -8,6 +8,7 @@ band and the design load follow Wells 2013 and Riviere 1997 (:mod:`itd_pin.desig
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -164,10 +165,25 @@ class Target:
         return ControllerConfig(omega=self.omega_rad_s, sample_time=self.sample_time_s)
 
     def load(self) -> DesignLoad:
-        """The design load (:func:`~itd_pin.design.load.design_load`) of this target."""
-        return design_load(
-            self.load_duration_s, self.load_seed, self.activity, sample_rate_hz=LOAD_RATE_HZ
-        )
+        """The design load (:func:`~itd_pin.design.load.design_load`) of this target: built
+        once per duration, seed and activity and shared (its sample arrays read-only), as
+        every criterion of every design reads the same one."""
+        try:
+            return _shared_load(self.load_duration_s, self.load_seed, self.activity)
+        except TypeError:  # an unhashable seed (a sequence numpy takes): not shared
+            return design_load(
+                self.load_duration_s, self.load_seed, self.activity, sample_rate_hz=LOAD_RATE_HZ
+            )
+
+
+@functools.lru_cache(maxsize=16)
+def _shared_load(duration_s: float, seed: int, activity: str) -> DesignLoad:
+    """:func:`design_load` at :data:`LOAD_RATE_HZ`, its sample arrays made read-only (the
+    one instance is shared by every caller)."""
+    load = design_load(duration_s, seed, activity, sample_rate_hz=LOAD_RATE_HZ)
+    for arr in (load.times, load.positions, load.velocities, load.accelerations):
+        arr.setflags(write=False)
+    return load
 
 
 def _number(name: str, value) -> float:
