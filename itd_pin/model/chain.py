@@ -173,7 +173,13 @@ class ClosedChain(AssemblyMixin, ActuationMixin, ToolKinematicsMixin, DynamicsMi
             self.q_reference, _ = closures._project(clm, self.data, q0, self.root_v, 1e-12, 200)
         except ConvergenceError:  # Gauss-Newton stalled: damped least squares and restarts
             self.q_reference = assemble_robustly(
-                clm, self.data, q0, self.root_v, 1e-12, self.source
+                clm,
+                self.data,
+                q0,
+                self.root_v,
+                1e-12,
+                self.source,
+                start_name="the reference configuration" if q_guess is None else "q_guess",
             )
         self._check_mobility()
         self.task_axes = self._task_axes(task_axes)

@@ -97,8 +97,11 @@ def assemble_robustly(
     tol: float,
     source: str,
     seed: int = 0,
+    start_name: str = "the reference configuration",
 ) -> np.ndarray:
     """The assembly nearest ``q0`` (closures to ``tol``), the coordinates ``fixed_v`` held.
+
+    ``start_name`` names ``q0`` in the error (``"q_guess"`` when the user gave it).
 
     Raises:
         AssemblyError: No start closes the loops; the message names the best residual
@@ -127,9 +130,14 @@ def assemble_robustly(
     if not found:
         loop, gap = _open_loop(clm, best[1])
         raise AssemblyError(
-            f"{source}: the loops do not close from the reference configuration, nor from "
+            f"{source}: the loops do not close from {start_name}, nor from "
             f"{RESTARTS} perturbed starts (Levenberg-Marquardt); loop {loop!r} stays open "
-            f"by {gap:.3e}; pass q_guess near an assembly",
+            f"by {gap:.3e}; "
+            + (
+                "pass q_guess near an assembly"
+                if start_name == "the reference configuration"
+                else f"give a {start_name} nearer an assembly"
+            ),
             best[0],
             LM_ITERATIONS * (RESTARTS + 1),
         )

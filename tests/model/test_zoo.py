@@ -345,6 +345,8 @@ def test_simulate_with_a_q_guess_names_the_best_residual_and_the_open_loop():
     assert done.returncode == 2, done.stderr
     assert "loop 'closedloop7_B-closedloop7_A' stays open by 7.9" in done.stderr
     assert "residual 7.9" in done.stderr
+    # the start it names is the user's, and so is the advice (not "pass q_guess")
+    assert "do not close from q_guess" in done.stderr and "give a q_guess nearer" in done.stderr
 
 
 def _qp_forces(chain: ClosedChain, q: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, bool]:
