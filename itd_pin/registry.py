@@ -310,8 +310,8 @@ def file_entry(
     return RobotEntry(str(path), chain.source, lambda: chain, chain.root == "free")
 
 
-SHIPPED_FILES = "_urdf"
-"""The package's folder (``_urdf`` beside this module) in which an installed wheel holds
+SHIPPED_FILES = "urdf"
+"""The package's folder (``urdf`` beside this module) in which an installed wheel holds
 the repository's ``urdf/`` (``pyproject.toml``: ``wheel.packages``)."""
 
 
