@@ -41,8 +41,13 @@ import pinocchio as pin
 from itd_pin._validation import as_float_array, check_homogeneous
 from itd_pin.analysis.hooks import TOOL, LinearisableRobot, check_robot, owner, point_names
 from itd_pin.analysis.hooks import settings as robot_settings
-from itd_pin.analysis.linear_controller import with_static_error
-from itd_pin.analysis.linearise import equilibrium, linearise_controller, linearise_plant
+from itd_pin.analysis.linear_controller import ControllerLinearisation, with_static_error
+from itd_pin.analysis.linearise import (
+    PlantLinearisation,
+    equilibrium,
+    linearise_controller,
+    linearise_plant,
+)
 from itd_pin.analysis.sampled import (
     closed_loop,
     injection,
@@ -359,6 +364,38 @@ def _setup(robot, tool_in_base, controllers, delay, plant, base_in_world):
     return ctrls, delay, pose, base, pl
 
 
+def stable_loop(
+    lin_p: PlantLinearisation,
+    lin_c0: ControllerLinearisation,
+    omega: float,
+    sample_time: float,
+) -> tuple:
+    """The sampled closed loop at an operating point, stable or refused.
+
+    The controller's linearisation ``lin_c0`` is corrected for the static error its desired
+    actuator positions leave against the plant's equilibrium (``lin_p``), and the loop closed
+    with the PD bandwidth ``omega`` [1/s] at ``sample_time`` [s].
+
+    Returns:
+        ``(lin_c, loop, error0, poles)``: the corrected controller linearisation, the
+        discrete closed loop (:func:`~itd_pin.analysis.sampled.closed_loop`), the static
+        error (n_a,) [actuator units] and the loop's poles.
+
+    Raises:
+        UnstableLoopError: a pole on or outside the unit circle (the message gives the
+            stable range of ``omega``).
+    """
+    error0 = lin_c0.q_d0 - lin_p.actuator_q
+    lin_c = with_static_error(lin_c0, omega, error0) if np.abs(error0).max() > 0 else lin_c0
+    loop, poles = closed_loop(lin_p, lin_c.mass_matrix, omega, sample_time)
+    unstable = poles[np.abs(poles) >= 1.0]
+    if unstable.size:
+        raise UnstableLoopError(
+            unstable, omega, sample_time, stable_omega_range(lin_p, lin_c.mass_matrix, sample_time)
+        )
+    return lin_c, loop, error0, poles
+
+
 def _response(robot, pl: Plant, ctrl: Controller, pose, base, frequencies_hz, delay, cache):
     """One controller's :class:`FrequencyResponse`; the plant's linearisation and its
     disturbance path kept in ``cache`` per operating point, sample time and frequencies."""
@@ -375,14 +412,7 @@ def _response(robot, pl: Plant, ctrl: Controller, pose, base, frequencies_hz, de
         lin_p = linearise_plant(pl, q_eq)
         cache[key] = (lin_p, injection(lin_p, omega, t))
     lin_p, d = cache[key]
-    error0 = lin_c0.q_d0 - lin_p.actuator_q
-    lin_c = with_static_error(lin_c0, cfg.omega, error0) if np.abs(error0).max() > 0 else lin_c0
-    loop, poles = closed_loop(lin_p, lin_c.mass_matrix, cfg.omega, t)
-    unstable = poles[np.abs(poles) >= 1.0]
-    if unstable.size:
-        raise UnstableLoopError(
-            unstable, cfg.omega, t, stable_omega_range(lin_p, lin_c.mass_matrix, t)
-        )
+    lin_c, loop, error0, poles = stable_loop(lin_p, lin_c0, cfg.omega, t)
     n = lin_p.n_actuated
     g = np.moveaxis(loop.frequency_response(omega).complex, -1, 0)  # (nf, outputs, 3 n)
     r = reference_injection(lin_c, cfg, omega, delay)  # (nf, n_a, 6)
@@ -428,6 +458,7 @@ __all__ = [
     "frequency_response",
     "frequency_responses",
     "output_points",
+    "stable_loop",
     "stable_omega_range",
 ]
 

@@ -64,14 +64,11 @@ def loop_response(
         InvalidInputError: a fixed root, a pose outside the workspace, a bad length.
         UnstableLoopError: the sampled loop is unstable.
     """
-    from itd_pin.analysis.frequency import UnstableLoopError, _setup, check_pose
-    from itd_pin.analysis.linear_controller import with_static_error
+    from itd_pin.analysis.frequency import _setup, check_pose, stable_loop
     from itd_pin.analysis.linearise import equilibrium, linearise_controller, linearise_plant
     from itd_pin.analysis.sampled import (
-        closed_loop,
         injection,
         reference_injection,
-        stable_omega_range,
     )
     from itd_pin.control.feedforward import as_chain
 
@@ -93,14 +90,7 @@ def loop_response(
     lin_c0 = linearise_controller(ctrl, tool_in_world, base)
     q_eq = equilibrium(pl, ctrl, tool_in_world, base, lin_c0)
     lin_p = linearise_plant(pl, q_eq)
-    error0 = lin_c0.q_d0 - lin_p.actuator_q
-    lin_c = with_static_error(lin_c0, cfg.omega, error0) if np.abs(error0).max() > 0 else lin_c0
-    loop, poles = closed_loop(lin_p, lin_c.mass_matrix, cfg.omega, t)
-    unstable = poles[np.abs(poles) >= 1.0]
-    if unstable.size:
-        raise UnstableLoopError(
-            unstable, cfg.omega, t, stable_omega_range(lin_p, lin_c.mass_matrix, t)
-        )
+    lin_c, loop, _, _ = stable_loop(lin_p, lin_c0, cfg.omega, t)
     n = lin_p.n_actuated
     g = np.moveaxis(loop.frequency_response(omega).complex, -1, 0)  # (nf, outputs, 3 n)
     tool = lin_p.points["tool"]
