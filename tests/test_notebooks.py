@@ -162,6 +162,12 @@ def test_notebook_reproduces_its_committed_outputs(path):
         assert any("image/png" in o["data"] for o in rich)  # the matplotlib figure
         assert any("ideal plant" in o["data"].get("text/markdown", "") for o in rich)
         assert len(viewer) == 1
+    if path.name == "design.ipynb":
+        assert "meet every constraint" in text and "on the Pareto front" in text
+        assert "beats the default on two criteria with every constraint met: True" in text
+        assert "re-simulated" in text
+        assert any("image/png" in o["data"] for o in rich)  # the Pareto front
+        assert len(viewer) == 1
     for out in viewer:  # the self-contained page while the notebook runs; the note beside it
         assert out.data["text/html"].startswith("<iframe srcdoc=")
         assert out.data["text/plain"].startswith("[meshcat: ")
@@ -199,7 +205,12 @@ def test_the_comparison_sees_a_changed_number_and_forgives_round_off():
 
 
 def test_there_are_notebooks():
-    assert {p.name for p in NOTEBOOKS} >= {"kinematics.ipynb", "tour.ipynb", "your_robot.ipynb"}
+    assert {p.name for p in NOTEBOOKS} >= {
+        "design.ipynb",
+        "kinematics.ipynb",
+        "tour.ipynb",
+        "your_robot.ipynb",
+    }
 
 
 if __name__ == "__main__":  # python -m tests.test_notebooks [NOTEBOOK ...]
