@@ -40,6 +40,8 @@ MAX_SPEED = 10.0
 """[m/s] the fastest --speed."""
 MAX_OMEGA = 1e4
 """[rad/s] the largest --omega (the sampled servo is unstable well below: Ω·T < 2)."""
+MAX_RECORD_EVERY = 1_000_000
+"""The largest --record-every."""
 DEFAULT_MEMORY_MB = 2000.0
 """[MB] --memory-budget's default."""
 PEAK_FACTOR = 5.0
@@ -47,6 +49,20 @@ PEAK_FACTOR = 5.0
 over its arrays: 3.1 for the ITD II at 1 s, 3.9 to 4.3 for the Gough-Stewart at 0.3-0.4
 s; /usr/bin/time's peak RSS grows by 3.2 MB per simulated second of the ITD II, whose
 arrays take 1.0 MB; tests/cli/test_contract.py holds the estimate above a run's peak)."""
+
+
+def _record_every(text: str) -> int:
+    """--record-every's type: an integer from 1 to :data:`MAX_RECORD_EVERY` (the range
+    said for any other text: ``1.5``, ``1e20``)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = None
+    if value is None or not 1 <= value <= MAX_RECORD_EVERY:
+        raise argparse.ArgumentTypeError(
+            f"must be an integer >= 1 and <= {MAX_RECORD_EVERY}, got {text}"
+        )
+    return value
 
 
 def _integrator_help() -> str:
@@ -221,6 +237,16 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
         f"~{PEAK_FACTOR:g}x the result's arrays, and the estimator's per IMU sample; "
         f"default {DEFAULT_MEMORY_MB:g})",
     )
+    p.add_argument(
+        "--record-every",
+        type=_record_every,
+        default=1,
+        metavar="K",
+        help=f"keep every K-th controller sample (and the last) for --npz, --csv and "
+        f"--plot: files and result K times smaller (not the run's peak memory, its "
+        f"full-rate inputs and states'); the printed metrics are every sample's "
+        f"(1 to {MAX_RECORD_EVERY}, default 1)",
+    )
     p.add_argument("--seed", type=SEED, default=0, help="seed of the sensor noise and tremor")
 
 
@@ -286,7 +312,11 @@ def _record_bytes(args: argparse.Namespace, chain) -> float:
     (per controller sample: the configuration, three poses (16), the tool error and the
     desired actuator motion (6 each), the time, six actuator series), plus, for
     ``--base-sensing estimator``, :data:`IMU_PEAK_FACTOR` times the filter's arrays
-    (:data:`IMU_FLOATS` per IMU sample at ``--imu-rate``)."""
+    (:data:`IMU_FLOATS` per IMU sample at ``--imu-rate``). ``--record-every`` does not
+    lower it: the run's peak is its full-rate inputs and states (tracemalloc, the ITD II
+    at 60 s: the hand's motion on the plant's grid 76 MB, the plan 57 MB, the loop's
+    states 36 MB and its transients; the record 24 MB, kept after the peak), 211 MB at
+    K = 1 and 209 MB at K = 100."""
     from itd_pin.control.controller import ControllerConfig
 
     samples = args.duration / ControllerConfig().sample_time + 1
@@ -456,7 +486,7 @@ def run(args: argparse.Namespace) -> int:
     plant = PlantConfig(chain_options=options, step=args.plant_step, method=args.integrator)
     result = simulate(
         robot, base, tool, controller, sensors, plant, args.duration,
-        seed=args.seed, saturate=args.saturate,
+        seed=args.seed, saturate=args.saturate, record_every=args.record_every,
     )  # fmt: skip
     _print_simulation(args, result)
     if args.json:

@@ -34,7 +34,7 @@ from __future__ import annotations
 import sys
 import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -149,6 +149,7 @@ def simulate(
     settle: float | None = None,
     progress: bool | None = None,
     saturate: bool = False,
+    record_every: int = 1,
 ) -> SimulationResult:
     """Run the closed loop: sampled PD + feed-forward on the plant, base moved by the hand.
 
@@ -175,20 +176,58 @@ def simulate(
             shows the consequence). Either way the run tracks force, speed and stroke
             against the plant's limits (:meth:`SimulationResult.limits`) and warns
             (:class:`ActuatorLimitWarning`) when one is exceeded.
+        record_every: keep every ``record_every``-th controller sample in the result's
+            series (t = 0, K·T, 2K·T, ... and the last sample, always), so that they take
+            about ``record_every`` times less memory (not the run's peak: its inputs
+            and states are full-rate). The physics is the same run's, and
+            :meth:`~itd_pin.simulation.result.SimulationResult.metrics` (and the limit
+            warning) are the full-rate signal's, the same numbers as with
+            ``record_every=1``; the series' own methods with another ``settle`` read the
+            recorded samples.
 
     Raises:
         InvalidInputError: bad settings (the message says which and why).
         ItdError: the plant failed (stroke, divergence, invalid trajectory).
     """
+    every = _record_every(record_every)
     run = _setup(robot, base, tool, controller, sensors, plant, duration, seed, settle, saturate)
     tool_states, plan = _plan(run)
     pl = run.plant
     q, v = pl.initial_state(tool_states[0], run.hand.state(0.0) if pl.hand_held else None)
     with _progress_bar(run.n, progress) as bar:
         rec = _loop(run, plan, q, v, bar)
-    result = _result(run, tool_states, plan, rec)
-    _warn_limits(result, pl.chain)
-    return result
+    if every == 1:
+        result = _result(run, tool_states, plan, rec)
+        _warn_limits(result, pl.chain)
+        return result
+    full = _metrics_only(run, tool_states, plan, rec)
+    _warn_limits(full, pl.chain)
+    return _decimated(run, tool_states, plan, rec, full, every)
+
+
+def _record_every(value) -> int:
+    """``record_every`` checked: an integer >= 1."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InvalidInputError("record_every", f"expected an integer >= 1, got {value!r}")
+    return int(value)
+
+
+def _recorded_rows(m: int, every: int) -> np.ndarray:
+    """Rows 0, K, 2K, ... of ``m`` samples and the last one."""
+    rows = np.arange(0, m, every)
+    return rows if rows[-1] == m - 1 else np.append(rows, m - 1)
+
+
+def _decimated(run: _Run, tool_states, plan, rec: _Record, full, every: int):
+    """The result of ``record_every=every``: the rows of :func:`_recorded_rows` of every
+    series (bit for bit those of the full-rate result), the full-rate run's metrics and
+    saturated share kept beside them (``SimulationResult.full_rate``)."""
+    rows = _recorded_rows(rec.q.shape[0], every)
+    sub = _Record(rec.q[rows], rec.v[rows], rec.res[rows], rec.f[rows], rec.fpd[rows])
+    result = _result(run, tool_states, plan, sub, rows=rows)
+    result.settings["record_every"] = every
+    kept = {"metrics": full.metrics(), "saturated_fraction": full.saturated_fraction()}
+    return replace(result, full_rate=kept)
 
 
 def _loop(run: _Run, plan, q, v, bar) -> _Record:
@@ -351,31 +390,66 @@ class _progress_bar:
             self.bar.close()
 
 
-def _result(run: _Run, tool_states: BodyState, plan, rec: _Record) -> SimulationResult:
+def _result(run: _Run, tool_states: BodyState, plan, rec: _Record, rows=None) -> SimulationResult:
     """The recorded series (poses and actuators from the recorded states, in one pass),
-    the settings and the metrics' inputs."""
+    the settings and the metrics' inputs. ``rows``: the samples ``rec`` holds (default: the
+    first ``len(rec.q)``)."""
     pl = run.plant
     m = rec.q.shape[0]
+    rows = slice(0, m) if rows is None else rows
     tool_in_world, base_in_world = pl.pose_series(rec.q)
-    actuator_q, actuator_qd = pl.actuator_series(rec.q, rec.v)
-    desired = tool_states.pose[:m]
+    desired = tool_states.pose[rows]
+    return _series(run, plan, rec, rows, tool_in_world, base_in_world, desired, rec.q)
+
+
+POSE_CHUNK = 4096
+"""Samples whose poses :func:`_metrics_only` reads at a time (the full-rate run's poses
+are never held whole: 32 floats a sample)."""
+
+
+def _metrics_only(run: _Run, tool_states: BodyState, plan, rec: _Record) -> SimulationResult:
+    """Every sample's result as far as its metrics read it: the tool error (the rows'
+    poses in chunks of :data:`POSE_CHUNK`, each row as :func:`_result` computes it), the
+    tool's positions for the circle test, the actuators and forces; no poses kept."""
+    pl = run.plant
+    m = rec.q.shape[0]
+    error, position = np.empty((m, 6)), np.zeros((m, 4))
+    for lo in range(0, m, POSE_CHUNK):
+        hi = min(lo + POSE_CHUNK, m)
+        tool, _ = pl.pose_series(rec.q[lo:hi])
+        error[lo:hi] = _pose_error(tool, tool_states.pose[lo:hi])
+        position[lo:hi, :3] = tool[:, :3, 3]
+    # an (m, 4, 4) view whose every column is the position: [:, :3, 3] is what the circle
+    # test reads of the tool's poses
+    tool_view = np.lib.stride_tricks.as_strided(
+        position, (m, 4, 4), (position.strides[0], position.strides[1], 0), writeable=False
+    )
+    eye = np.broadcast_to(np.eye(4), (m, 4, 4))
+    return _series(run, plan, rec, slice(0, m), tool_view, eye, eye, None, error)
+
+
+def _series(run, plan, rec, rows, tool_in_world, base_in_world, desired, q, tool_error=None):
+    """The :class:`SimulationResult` of the sample ``rows`` that ``rec`` holds."""
+    actuator_q, actuator_qd = run.plant.actuator_series(rec.q, rec.v)
+    if tool_error is None:
+        tool_error = _pose_error(tool_in_world, desired)
     return SimulationResult(
-        time=run.times[:m],
+        time=run.times[rows],
         tool_in_world=tool_in_world,
         tool_desired=desired,
         base_in_world=base_in_world,
-        tool_error=_pose_error(tool_in_world, desired),
+        tool_error=tool_error,
         actuator_q=actuator_q,
         actuator_qd=actuator_qd,
-        q_d=plan.q_d[:m],
+        q_d=plan.q_d[rows],
         force=rec.f,
         force_pd=rec.fpd,
-        force_ff=plan.feedforward[:m],
-        ff_components={k: v[:m] for k, v in plan.components.items()},
+        force_ff=plan.feedforward[rows],
+        ff_components={k: v[rows] for k, v in plan.components.items()},
         closure_residual=rec.res,
         settings=_settings(run),
         status="ok",
-        q=rec.q,
+        q=q,
     )
 
 

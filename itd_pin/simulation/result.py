@@ -8,6 +8,7 @@ its reports use (:func:`actuator_units`, :func:`format_limit`).
 
 from __future__ import annotations
 
+import copy
 import io
 import json
 import warnings
@@ -45,6 +46,10 @@ class SimulationResult:
         settings: what was simulated (JSON-serialisable).
         status: ``"ok"`` or why the run stopped.
         q: (n, nq) the plant's configurations (for the viewer; not saved in files).
+        full_rate: for a run recorded at a decimation (``simulate(record_every=K)``,
+            ``settings["record_every"]``): the full-rate signal's ``metrics`` (what
+            :meth:`metrics` returns at the default ``settle``) and ``saturated_fraction``;
+            ``None`` when every sample is recorded.
     """
 
     time: np.ndarray
@@ -63,6 +68,7 @@ class SimulationResult:
     settings: dict = field(default_factory=dict)
     status: str = "ok"
     q: np.ndarray | None = None
+    full_rate: dict | None = None
 
     @property
     def slider_q(self) -> np.ndarray:
@@ -237,14 +243,20 @@ class SimulationResult:
         }
 
     def saturated_fraction(self) -> float:
-        """Share of the samples in which some commanded force (PD + FF) was clipped."""
+        """Share of the samples in which some commanded force (PD + FF) was clipped
+        (every sample of the run, also when only some are recorded: ``full_rate``)."""
+        if self.full_rate is not None:
+            return self.full_rate["saturated_fraction"]
         if not self.settings.get("saturate"):
             return 0.0
         clipped = np.abs(self.force_pd + self.force_ff - self.force) > 1e-12
         return float(np.mean(np.any(clipped, axis=1)))
 
     def metrics(self, settle: float | None = None) -> dict:
-        """The JSON metrics of ``itd-pin simulate --json``."""
+        """The JSON metrics of ``itd-pin simulate --json`` (at the default ``settle``, of
+        every sample of the run, also when only some are recorded: ``full_rate``)."""
+        if self.full_rate is not None and settle is None:
+            return copy.deepcopy(self.full_rate["metrics"])
         out = {
             "transfer": self.transfer(settle),
             "rms_m": self.rms_m(settle),

@@ -69,6 +69,17 @@ CASES = [
      "--duration: 10000 s would need about 51.6 GB of memory for its record, beyond "
      "--memory-budget 2000 MB: simulate at most 387 s"),
     ("a smaller budget", "simulate --duration 10 --memory-budget 10", 2, "at most 1.93 s"),
+    # --record-every shrinks the result, not the peak (the full-rate inputs and states)
+    ("a decimated record", "simulate --duration 1e4 --record-every 100", 2,
+     "--duration: 10000 s would need about 51.6 GB of memory"),
+    ("record-every 0", "simulate --record-every 0", 2,
+     "--record-every: must be an integer >= 1 and <= 1000000, got 0"),
+    ("record-every -1", "simulate --record-every=-1", 2,
+     "--record-every: must be an integer >= 1 and <= 1000000, got -1"),
+    ("record-every 1.5", "simulate --record-every 1.5", 2,
+     "--record-every: must be an integer >= 1 and <= 1000000, got 1.5"),
+    ("record-every 1e20", "simulate --record-every 1e20", 2,
+     "--record-every: must be an integer >= 1 and <= 1000000, got 1e20"),
     ("2 GB base recording", "simulate --stimulus csv --base-csv big.csv", 2,
      "--base-csv: big.csv is 2.15 GB, larger than the 100 MB an input file may be"),
     ("2 GB identify recording", "identify --data big.csv", 2, "--data: big.csv is 2.15 GB"),
@@ -300,8 +311,12 @@ def test_a_refusal_of_resources_is_quick_and_small(command, workdir, capfd):
 
 @pytest.mark.parametrize(
     "sensing",
-    [(), ("--base-sensing", "estimator", "--imu-rate", "5000")],
-    ids=["measured", "estimator at 5 kHz"],
+    [
+        (),
+        ("--base-sensing", "estimator", "--imu-rate", "5000"),
+        ("--record-every", "100"),
+    ],
+    ids=["measured", "estimator at 5 kHz", "record every 100"],
 )
 def test_the_memory_estimate_covers_the_run(sensing, workdir):
     """The estimate is not below what a run takes: tracemalloc's peak of a 0.3 s run is at
