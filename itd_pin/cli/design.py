@@ -14,6 +14,12 @@ NAME = "design"
 HELP = "design for a target: search a robot family (or, 'design sensing', the sensing)"
 FAMILY_NAMES = ("itd-hexapod", "gough-stewart", "delta")
 """The families shipped (the library's registry is the authority: ``design.FAMILIES``)."""
+SENSING_KEYS = {"imu": "imu", "rate": "tracker_rate_hz", "latency": "tracker_latency_s",
+                "noise": "tracker_noise_m", "orientation_noise": "tracker_orientation_noise_rad",
+                "dropout": "tracker_dropout"}  # fmt: skip
+"""``--sensing``'s keys and the :class:`~itd_pin.design.sensing.Sensing` fields they set: the
+IMU grade, the tracker's rate [Hz], latency [s], position σ [m], orientation σ [rad] and
+dropout probability (each field's own name is accepted too)."""
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -25,6 +31,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--target", default="", metavar="K=V,...",
                    help="what is asked, as Target fields: e.g. attenuation_db=15,"
                    "side_load_N=0.25,workspace_radius_m=0.002 (default: Target())")  # fmt: skip
+    p.add_argument("--sensing", default="ideal", metavar="ideal|K=V,...",
+                   help="the target's base sensing: ideal (default: the base measured exactly, "
+                   "one sample late) or an IMU + tracker through the estimator, e.g. "
+                   "imu=consumer,rate=60,latency=0.02,noise=5e-5; keys: "
+                   + ", ".join(SENSING_KEYS))  # fmt: skip
     p.add_argument("--bounds", default="", metavar="NAME=LO:HI,...",
                    help="narrow the family's box on some parameters [their units]")  # fmt: skip
     p.add_argument("--budget", type=number(int, lo=1, hi=10**7), default=2000,
@@ -74,14 +85,40 @@ def _float(text: str, flag: str, what: str) -> float:
         raise InvalidInputError(flag, f"{what}: expected a number, got {text!r}") from None
 
 
-def _target(text: str):
-    """The ``Target`` of ``--target`` (its fields by name; numbers, ``a:b`` pairs)."""
+def _sensing_option(text: str):
+    """The ``Target.sensing`` of ``--sensing``: ``ideal`` (``None``) or ``KEY=VALUE`` items
+    (:data:`SENSING_KEYS`) validated by :class:`~itd_pin.design.sensing.Sensing` itself."""
+    from itd_pin.design.sensing import Sensing
+
+    if text.strip() == "ideal":
+        return None
+    names = {**SENSING_KEYS, **{v: v for v in SENSING_KEYS.values()}}
+    kwargs = {}
+    for key, value in _pairs(text, "--sensing").items():
+        if key not in names:
+            raise InvalidInputError(
+                "--sensing", f"no sensing key {key!r}: expected ideal or one of "
+                f"{', '.join(SENSING_KEYS)}"
+            )  # fmt: skip
+        kwargs[names[key]] = value if names[key] == "imu" else _float(value, "--sensing", key)
+    if not kwargs:
+        raise InvalidInputError("--sensing", "expected ideal or KEY=VALUE items")
+    try:
+        return Sensing(**kwargs)
+    except InvalidInputError as exc:  # the field's name in the flag's words
+        key = {v: k for k, v in SENSING_KEYS.items()}.get(exc.argument, exc.argument)
+        raise InvalidInputError("--sensing", f"{key}: {exc.message}") from None
+
+
+def _target(text: str, sensing: str = "ideal"):
+    """The ``Target`` of ``--target`` (its fields by name; numbers, ``a:b`` pairs) and
+    ``--sensing``."""
     import dataclasses
 
     from itd_pin.design import Target
 
     fields = {f.name for f in dataclasses.fields(Target)} - {"sensing"}
-    kwargs = {}
+    kwargs = {"sensing": _sensing_option(sensing)}
     for key, value in _pairs(text, "--target").items():
         if key not in fields:
             raise InvalidInputError(
@@ -149,7 +186,9 @@ def _search(args: argparse.Namespace) -> int:
     from itd_pin.design.report import write_report
     from itd_pin.design.search import UnmeetableTargetError, search
 
-    fam, target = _family(args), _target(args.target)
+    # the tracker's run-time checks (its rate against the IMU's, its latency against the run)
+    args._argument_flags = {"tracker_rate": "--sensing", "tracker_latency": "--sensing"}
+    fam, target = _family(args), _target(args.target, args.sensing)
     scheduler = _executor(args)
     try:
         with tqdm(total=args.budget, desc="designs", unit="eval", leave=False,
@@ -191,6 +230,7 @@ def _sensing(args: argparse.Namespace) -> int:
                             "noises": "--noises", "band_hz": "--band", "target_db": "--target-db",
                             "imu": "--grades", "tracker_rate_hz": "--rates",
                             "tracker_latency_s": "--latencies", "tracker_noise_m": "--noises",
+                            "tracker_rate": "--rates", "tracker_latency": "--latencies",
                             "duration_s": "--duration"}  # fmt: skip
     entry = hand_held_entry(args, "design sensing (the tool's error as the hand moves)")
     robot = entry.system()

@@ -8,7 +8,9 @@ import json
 
 import pytest
 
+from itd_pin import design
 from itd_pin.cli import main
+from itd_pin.design.sensing import Sensing
 
 SMALL = ["--budget", "4", "--population", "4", "--serial", "--resimulate", "0"]
 
@@ -24,6 +26,27 @@ BAD = [
      ["--target", "no target field 'speed'"]),
     (["design", "--family", "delta", "--target", "tilt_rad=0.1", *SMALL], 2, ["tilt"]),
     (["design", *SMALL], 2, ["--family", "required"]),
+]  # fmt: skip
+SENSING_BAD = [
+    # (--sensing, words): the library's Sensing refuses each, in the flag's words
+    ("speed=3", ["no sensing key 'speed'", "imu, rate, latency, noise"]),
+    ("imu=cheap", ["imu", "'consumer', 'tactical', 'ideal'", "'cheap'"]),
+    ("rate=nan", ["rate", "finite", "nan"]),
+    ("rate=0.5", ["rate", ">= 1"]),
+    ("latency=inf", ["latency", "finite"]),
+    ("noise=-1e-5", ["noise", ">= 0"]),
+    ("dropout=1", ["dropout", "[0, 1)"]),
+    ("rate=fast", ["rate", "expected a number", "'fast'"]),
+    ("consumer", ["expected NAME=VALUE"]),
+    ("rate=2000", ["2000 Hz exceeds the IMU rate"]),  # the tracker's own check, at run time
+]
+BAD += [(["design", "--family", "delta", "--sensing", text, *SMALL], 2, ["--sensing", *words])
+        for text, words in SENSING_BAD]  # fmt: skip
+BAD += [  # the sensing map's sweep: the same Sensing checks, in its flags' words
+    (["design", "sensing", "--robot", "itd2", "--rates", "2000", "--duration", "0.3",
+      "--serial"], 2, ["--rates", "2000 Hz exceeds the IMU rate"]),
+    (["design", "sensing", "--robot", "itd2", "--grades", "cheap", "--serial"], 2,
+     ["--grades", "'consumer', 'tactical', 'ideal'"]),
 ]  # fmt: skip
 
 
@@ -78,3 +101,23 @@ def test_design_sensing_writes_the_map_and_says_what_is_needed(tmp_path, capsys)
     assert [c["imu"] for c in doc["cells"]] == ["consumer", "tactical"]
     assert doc["requirement"] in capsys.readouterr().out
     assert (out / "sensing_map.md").read_text().startswith("# Sensing map")
+
+
+@pytest.mark.slow
+def test_sensing_gives_the_criteria_evaluate_gives_the_default_design(tmp_path):
+    """``--sensing`` sets ``Target.sensing``: the default robot's criteria in designs.json
+    equal :func:`~itd_pin.design.evaluate` of it from Python with that Sensing, and the
+    target records it."""
+    out = tmp_path / "out"
+    argv = ["design", "--family", "itd-hexapod", "--budget", "2", "--population", "2",
+            "--serial", "--resimulate", "0", "--target", "attenuation_db=0,load_duration_s=1",
+            "--sensing", "imu=consumer,rate=60,latency=0.02", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    doc = json.loads((out / "designs.json").read_text())
+    sensing = Sensing(imu="consumer", tracker_rate_hz=60.0, tracker_latency_s=0.02)
+    target = design.Target(attenuation_db=0.0, load_duration_s=1.0, sensing=sensing)
+    fam = design.family("itd-hexapod")
+    want = design.evaluate(fam, fam.default(), target).criteria
+    assert doc["target"]["sensing"] == sensing.settings()
+    assert doc["baseline"]["criteria"] == {k: (v if isinstance(v, bool) else float(v))
+                                           for k, v in want.items()}  # fmt: skip
