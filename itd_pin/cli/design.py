@@ -74,6 +74,8 @@ def _pairs(text: str, flag: str) -> dict[str, str]:
         key, eq, value = item.partition("=")
         if not eq or not key.strip():
             raise InvalidInputError(flag, f"expected NAME=VALUE items, got {item!r}")
+        if key.strip() in out:
+            raise InvalidInputError(flag, f"{key.strip()} given twice")
         out[key.strip()] = value.strip()
     return out
 

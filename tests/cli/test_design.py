@@ -26,6 +26,8 @@ BAD = [
      ["--target", "no target field 'speed'"]),
     (["design", "--family", "delta", "--target", "tilt_rad=0.1", *SMALL], 2, ["tilt"]),
     (["design", *SMALL], 2, ["--family", "required"]),
+    (["design", "--family", "delta", "--target", "side_load_N=1,side_load_N=2", *SMALL], 2,
+     ["--target", "side_load_N given twice"]),
 ]  # fmt: skip
 SENSING_BAD = [
     # (--sensing, words): the library's Sensing refuses each, in the flag's words
@@ -38,6 +40,7 @@ SENSING_BAD = [
     ("dropout=1", ["dropout", "[0, 1)"]),
     ("rate=fast", ["rate", "expected a number", "'fast'"]),
     ("consumer", ["expected NAME=VALUE"]),
+    ("rate=60,latency=0.02,rate=100", ["rate given twice"]),
     ("rate=2000", ["2000 Hz exceeds the IMU rate"]),  # the tracker's own check, at run time
 ]
 BAD += [(["design", "--family", "delta", "--sensing", text, *SMALL], 2, ["--sensing", *words])
