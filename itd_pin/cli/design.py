@@ -66,6 +66,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=number(lo=0.1, hi=60, unit="s"), default=2.0,
                    help="sensing: each estimator run [s]")  # fmt: skip
     robot_options(p)
+    p.set_defaults(_mode_defaults={d: p.get_default(d) for d in (*SEARCH_ONLY, *SENSING_ONLY)})
 
 
 def _pairs(text: str, flag: str) -> dict[str, str]:
@@ -165,8 +166,27 @@ def _family(args: argparse.Namespace):
         raise InvalidInputError("--bounds", exc.message) from None
 
 
+SEARCH_ONLY = ("family", "target", "sensing", "bounds", "budget", "population", "resimulate")
+"""The options only a search reads (their ``argparse`` names)."""
+SENSING_ONLY = ("rates", "latencies", "noises", "grades", "target_db", "band", "duration", "robot",
+                "actuated", "root", "tool_frame", "task_axes", "spherical_named")  # fmt: skip
+"""The options only the sensing map reads."""
+
+
+def _refuse_the_other_modes_options(args: argparse.Namespace) -> None:
+    """An option the chosen mode would ignore, given: a one-line error naming it."""
+    other = SENSING_ONLY if args.mode == "search" else SEARCH_ONLY
+    defaults = getattr(args, "_mode_defaults", {})
+    for dest in other:
+        if dest in defaults and getattr(args, dest) != defaults[dest]:
+            flag = "--" + dest.replace("_", "-")
+            mode = "design sensing" if args.mode == "sensing" else "a design search"
+            raise InvalidInputError(flag, f"does not apply to {mode} (it would be ignored)")
+
+
 def run(args: argparse.Namespace) -> int:
     """A search and its report, or the sensing map."""
+    _refuse_the_other_modes_options(args)
     return _sensing(args) if args.mode == "sensing" else _search(args)
 
 

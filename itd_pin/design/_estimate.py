@@ -76,7 +76,13 @@ class Sensing:
             )
         if self.imu not in IMU_GRADES:
             raise InvalidInputError("imu", f"expected one of {IMU_GRADES}, got {self.imu!r}")
-        self.base_sensing()  # the sensors and the filter validate the combination
+        sensing = self.base_sensing()  # the sensors and the filter validate the combination
+        if self.tracker_rate_hz > sensing.imu.rate:  # found only when the filter runs, else
+            raise InvalidInputError(
+                "tracker_rate_hz",
+                f"must be at most the {self.imu} IMU's rate {sensing.imu.rate:g} Hz (the "
+                f"filter corrects at IMU samples), got {self.tracker_rate_hz:g}",
+            )
 
     @property
     def orientation_noise_rad(self) -> float:

@@ -41,13 +41,23 @@ SENSING_BAD = [
     ("rate=fast", ["rate", "expected a number", "'fast'"]),
     ("consumer", ["expected NAME=VALUE"]),
     ("rate=60,latency=0.02,rate=100", ["rate given twice"]),
-    ("rate=2000", ["2000 Hz exceeds the IMU rate"]),  # the tracker's own check, at run time
+    ("rate=2000", ["rate: must be at most the tactical IMU's rate 1000 Hz"]),  # at construction
 ]
 BAD += [(["design", "--family", "delta", "--sensing", text, *SMALL], 2, ["--sensing", *words])
         for text, words in SENSING_BAD]  # fmt: skip
+BAD += [  # an option the chosen mode would ignore is an error, naming it
+    (["design", "--family", "delta", "--rates", "60", *SMALL], 2,
+     ["--rates: does not apply to a design search"]),
+    (["design", "--family", "delta", "--robot", "five-bar", *SMALL], 2,
+     ["--robot: does not apply to a design search"]),
+    (["design", "sensing", "--robot", "itd2", "--budget", "5", "--serial"], 2,
+     ["--budget: does not apply to design sensing"]),
+    (["design", "sensing", "--robot", "itd2", "--sensing", "imu=consumer", "--serial"], 2,
+     ["--sensing: does not apply to design sensing"]),
+]  # fmt: skip
 BAD += [  # the sensing map's sweep: the same Sensing checks, in its flags' words
     (["design", "sensing", "--robot", "itd2", "--rates", "2000", "--duration", "0.3",
-      "--serial"], 2, ["--rates", "2000 Hz exceeds the IMU rate"]),
+      "--serial"], 2, ["--rates: must be at most the consumer IMU's rate 1000 Hz"]),
     (["design", "sensing", "--robot", "itd2", "--grades", "cheap", "--serial"], 2,
      ["--grades", "'consumer', 'tactical', 'ideal'"]),
 ]  # fmt: skip

@@ -163,6 +163,7 @@ def test_the_cheapest_sensing_is_the_undominated_one_of_the_cheapest_grade():
         ({"tracker_rate_hz": 0.5}, "tracker_rate_hz"),
         ({"tracker_latency_s": -1e-3}, "tracker_latency_s"),
         ({"tracker_noise_m": float("nan")}, "tracker_noise_m"),
+        ({"tracker_rate_hz": 1000.5}, "tracker_rate_hz"),  # above the IMU's 1 kHz
     ],
 )
 def test_bad_sensing_is_refused_naming_the_field(kwargs, name):
