@@ -65,3 +65,7 @@ itd_pin_module(_kernels itd_pin/robots/itd2)
 # the closed-form kernel's scalar loops gain ~10 % from -O3, bitwise equal results (no
 # fast-math: GCC keeps the order of floating-point operations)
 set_source_files_properties(src/itd2/closed_form.cpp PROPERTIES COMPILE_OPTIONS -O3)
+
+# The robots' URDF files as package data (itd_pin.registry.robot_file finds them by name in
+# an installed wheel; from a source checkout it reads urdf/ itself)
+install(DIRECTORY urdf/ DESTINATION itd_pin/urdf FILES_MATCHING PATTERN "*.urdf")

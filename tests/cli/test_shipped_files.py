@@ -31,12 +31,28 @@ def test_every_registered_robots_file_is_found_by_name():
 
 
 def test_the_wheel_ships_the_files_where_they_are_looked_for():
-    """``pyproject.toml`` maps the repository's ``urdf/`` into the package at
-    ``itd_pin/<SHIPPED_FILES>``, the folder :func:`robot_file` reads first."""
+    """CMake's install rule puts the repository's ``urdf/*.urdf`` into the package at
+    ``itd_pin/<SHIPPED_FILES>``, the folder :func:`robot_file` reads first; the wheel's
+    packages are the package alone (a data folder mapped there made scikit-build-core's
+    editable install put the repository root on ``itd_pin.__path__``)."""
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())
-    packages = config["tool"]["scikit-build"]["wheel"]["packages"]
-    assert packages["itd_pin"] == "itd_pin"
-    assert packages[f"itd_pin/{SHIPPED_FILES}"] == "urdf"
+    assert config["tool"]["scikit-build"]["wheel"]["packages"] == ["itd_pin"]
+    rule = (
+        f"install(DIRECTORY urdf/ DESTINATION itd_pin/{SHIPPED_FILES} "
+        'FILES_MATCHING PATTERN "*.urdf")'
+    )
+    assert rule in (ROOT / "CMakeLists.txt").read_text()
+
+
+def test_the_package_path_holds_no_foreign_modules():
+    """``itd_pin``'s submodules are its own: no ``itd_pin.itd_pin`` or ``itd_pin.tests``
+    (what a data folder mapped into the package did to the editable install's path)."""
+    import pkgutil
+
+    import itd_pin
+
+    names = {m.name for m in pkgutil.iter_modules(itd_pin.__path__)}
+    assert not names & {"itd_pin", "tests", "docs", "benchmarks"}, sorted(names)
 
 
 def _python_blocks(doc: str) -> list[str]:
