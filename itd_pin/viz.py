@@ -365,14 +365,8 @@ class Viewer:
                     g.Cylinder(1.0, 0.007 * self.size), g.MeshLambertMaterial(color=0xCC2222)
                 )
         for frame, (k, q) in enumerate(zip(idx, configurations, strict=True)):
-            pin.forwardKinematics(self.model, data, q)
-            pin.updateGeometryPlacements(self.model, data, self.visual_model, vdata)
             with anim.at_frame(self.vis, frame) as f:
-                for gid, geom in enumerate(self.visual_model.geometryObjects):
-                    name = self.viz.getViewerNodeName(geom, pin.GeometryType.VISUAL)
-                    f[name].set_transform(vdata.oMg[gid].homogeneous)
-                for name, pose in self.marker_poses(data).items():
-                    f[name].set_transform(pose)
+                self._pose_frame(f, data, vdata, q)
                 if run.tool_target is not None:
                     f["tool_target"].set_transform(run.tool_target[k])
                 if forces:
@@ -514,16 +508,22 @@ class Viewer:
         data = self.model.createData()
         vdata = self.visual_model.createData()
         for frame, qk in enumerate(configurations):
-            pin.forwardKinematics(self.model, data, qk)
-            pin.updateGeometryPlacements(self.model, data, self.visual_model, vdata)
             with anim.at_frame(self.vis, frame) as f:
-                for gid, geom in enumerate(self.visual_model.geometryObjects):
-                    name = self.viz.getViewerNodeName(geom, pin.GeometryType.VISUAL)
-                    f[name].set_transform(vdata.oMg[gid].homogeneous)
-                for name, pose in self.marker_poses(data).items():
-                    f[name].set_transform(pose)
+                self._pose_frame(f, data, vdata, qk)
         self.vis.set_animation(anim, play=True, repetitions=0)
         return labels
+
+    def _pose_frame(self, f, data: pin.Data, vdata: pin.GeometryData, q: np.ndarray) -> None:
+        """Pose every visual geometry and marker of one animation frame ``f`` (a meshcat
+        ``AnimationFrameVisualizer``) at configuration ``q``; ``data``/``vdata`` hold the
+        kinematics afterwards (the caller's further poses read them)."""
+        pin.forwardKinematics(self.model, data, q)
+        pin.updateGeometryPlacements(self.model, data, self.visual_model, vdata)
+        for gid, geom in enumerate(self.visual_model.geometryObjects):
+            name = self.viz.getViewerNodeName(geom, pin.GeometryType.VISUAL)
+            f[name].set_transform(vdata.oMg[gid].homogeneous)
+        for name, pose in self.marker_poses(data).items():
+            f[name].set_transform(pose)
 
     def arrow_poses(self, data: pin.Data, force: np.ndarray, scale: float) -> dict[str, np.ndarray]:
         """Poses of the force arrows (meshcat cylinders, unit length along their local y) at

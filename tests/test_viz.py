@@ -337,3 +337,72 @@ def test_the_passive_directions_of_an_under_actuated_chain_are_shown():
     with Viewer(ClosedChain.example("five-bar")) as viewer:
         with pytest.raises(InvalidInputError, match="fully actuated"):
             viewer.animate_passive()
+
+
+def _recorded_pose(anim, path: str, frame: int) -> np.ndarray:
+    """The (4, 4) pose an animation holds for node ``path`` at ``frame`` (meshcat stores a
+    position and an x, y, z, w quaternion per key)."""
+    (clip,) = [c for p, c in anim.clips.items() if p.lower() == path]
+    pos, quat = clip.tracks["position"], clip.tracks["quaternion"]
+    i = pos.frames.index(frame)
+    x, y, z, w = quat.values[i]
+    pose = np.eye(4)
+    pose[:3, :3] = pin.Quaternion(w, x, y, z).toRotationMatrix()
+    pose[:3, 3] = pos.values[i]
+    return pose
+
+
+def test_every_frame_of_an_animation_poses_the_visuals_at_its_configuration(monkeypatch):
+    """The five-bar's replay and the passive animation of the five-bar with one motor: at every
+    frame, each visual geometry sits where the forward kinematics of that frame's configuration
+    puts it, and the loop marker on its closure anchor (1e-12 m, the quaternion round trip's
+    rounding); the links move between frames, so a frame posed at the wrong q is seen."""
+    pytest.importorskip("meshcat")
+    import meshcat
+
+    captured = []
+    monkeypatch.setattr(
+        meshcat.Visualizer, "set_animation", lambda self, anim, **kw: captured.append(anim)
+    )
+    chain = ClosedChain.example("five-bar")
+    run = simulate(
+        chain,
+        None,
+        motion.sine("x", 0.003, 8.0, center=chain.workspace.home),
+        duration=0.05,
+        plant=PlantConfig(step=1e-3),
+    )
+    one_motor = ClosedChain(
+        chain.clm, chain.actuated[:1], root=chain.root, q_guess=chain.q_reference,
+        source=chain.source,
+    )  # fmt: skip
+    for c in (chain, one_motor):
+        captured.clear()
+        with Viewer(c) as viewer:
+            if c is chain:
+                _, qs = viewer.replay_configurations(run, speed=0.25, fps=30)
+                assert viewer.animate(run, speed=0.25, fps=30) == len(qs)
+            else:
+                _, qs = viewer.passive_configurations(amplitude=0.05, frames=8)
+                viewer.animate_passive(amplitude=0.05, seconds=8 / 20, fps=20)
+            (anim,) = captured
+            model, vmodel = viewer.model, viewer.visual_model
+            data, vdata = model.createData(), vmodel.createData()
+            nodes = {
+                gid: viewer.vis[viewer.viz.getViewerNodeName(geom, pin.GeometryType.VISUAL)]
+                for gid, geom in enumerate(vmodel.geometryObjects)
+            }
+            (loop,) = c.clm.loops
+            marker = viewer.vis[f"{viewer.root_name}/loops/{loop.name}"].path.lower()
+            moved = 0.0
+            for frame, q in enumerate(qs):
+                pin.framesForwardKinematics(model, data, q)
+                pin.updateGeometryPlacements(model, data, vmodel, vdata)
+                for gid, node in nodes.items():
+                    got = _recorded_pose(anim, node.path.lower(), frame)
+                    np.testing.assert_allclose(got, vdata.oMg[gid].homogeneous, atol=1e-12)
+                    first = _recorded_pose(anim, node.path.lower(), 0)
+                    moved = max(moved, np.abs(got - first).max())
+                got = _recorded_pose(anim, marker, frame)[:3, 3]
+                np.testing.assert_allclose(got, data.oMf[loop.frame1].translation, atol=1e-12)
+            assert len(nodes) >= 4 and moved > 1e-4  # the links move: the check sees it
