@@ -190,6 +190,20 @@ class CompiledClosedLoop:
             )
         return q
 
+    def project_free(
+        self, q: np.ndarray, free: np.ndarray, tol: float, max_iter: int
+    ) -> tuple[np.ndarray, bool]:
+        """:meth:`project` on the ``free`` velocity indices (:meth:`free_coordinates`, int64)
+        of a float64 ``q`` (nq,), checked in C++ only: for a caller projecting many
+        configurations with the same free set (the same arithmetic, bit for bit).
+
+        Returns:
+            ``(q, converged)``: the projected configuration and whether the residual fell
+            below ``tol``.
+        """
+        q, _, ok = self._core.project(q, free, tol, max_iter)
+        return q, bool(ok)
+
     def free_coordinates(self, fixed_dofs: ArrayLike) -> np.ndarray:
         """The velocity indices not in ``fixed_dofs`` (the passive coordinates a completion
         solves for, in order)."""

@@ -24,11 +24,15 @@ import pinocchio as pin
 
 from itd_pin.compiled.closed_loop import CompiledClosedLoop, check_residual
 from itd_pin.design.load import DesignLoad
-from itd_pin.exceptions import InvalidInputError
+from itd_pin.exceptions import ConvergenceError, InvalidInputError
 from itd_pin.model.chain import ClosedChain
 
 ID_TOL = 1e-8
 """Relative residual of the batched solve accepted (the toolkit's inverse-dynamics default)."""
+PROJECT_TOL = 1e-12
+"""Largest closure residual of a sample's projection ([m], [rad])."""
+PROJECT_MAX_ITER = 50
+"""Gauss-Newton iterations of a sample's projection."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,15 +120,21 @@ def load_forces(chain: ClosedChain, load: DesignLoad) -> LoadForces:
     a = np.zeros((n, model.nv))
     v[:, tv[:3]] = -pd @ rot.T
     a[:, tv[:3]] = -pdd @ rot.T
+    free = core.free_coordinates(known)
     guess = chain.q_reference.copy()
     for k in range(n):
         if k >= 2:  # the passive joints' next value, extrapolated from the last two
             guess = 2.0 * q[k - 1] - q[k - 2]
         guess[chain.root_q] = root_q[k]
         guess[tq] = child_q[k]
-        q[k] = core.project(guess, known, 1e-12, 50)
+        q[k], ok = core.project_free(guess, free, PROJECT_TOL, PROJECT_MAX_ITER)
+        if not ok:
+            raise ConvergenceError(
+                "projection onto the loop closures did not converge",
+                float(np.abs(core.closure_residual(q[k])).max()),
+                PROJECT_MAX_ITER,
+            )
     v[:, chain.root_v], a[:, chain.root_v] = root_v, root_a
-    free = core.free_coordinates(known)
     n_a = chain.n_actuated
     force = np.empty((n, n_a))
     closure = np.empty((n, core.n_constraints))

@@ -357,6 +357,27 @@ def test_peaks_over_the_load_are_per_sample_inverse_dynamics(name):
     assert abs(ev.criteria["peak_speed_m_s"] - speeds.max()) <= FORCE_RTOL * speeds.max()
 
 
+def test_the_loads_projection_is_the_cores_project_bit_for_bit():
+    """``CompiledClosedLoop.project_free`` (the load's per-sample projection, its free set
+    computed once) is :meth:`project` on the same coordinates, bit for bit, and says when it
+    did not converge."""
+    from itd_pin.compiled.closed_loop import CompiledClosedLoop
+    from itd_pin.design._load_forces import tool_joint
+
+    chain = design.family("delta").robot(design.family("delta").default())
+    core = CompiledClosedLoop.from_closed_loop_model(chain.clm)
+    joint = chain.model.joints[tool_joint(chain)]
+    known = np.r_[chain.root_v, np.arange(joint.idx_v, joint.idx_v + 6)].astype(np.int64)
+    free = core.free_coordinates(known)
+    guess = chain.q_reference.copy()
+    guess[joint.idx_q : joint.idx_q + 3] += [3e-4, -2e-4, 1e-4]  # the tool moved: open
+    q, ok = core.project_free(guess.copy(), free, 1e-12, 50)
+    assert ok and np.array_equal(q, core.project(guess, known, 1e-12, 50))
+    assert np.abs(core.closure_residual(q)).max() <= 1e-12
+    assert np.array_equal(q[joint.idx_q : joint.idx_q + 7], guess[joint.idx_q : joint.idx_q + 7])
+    assert not core.project_free(guess.copy(), free, 1e-12, 0)[1]  # no iteration: still open
+
+
 def test_force_and_speed_limits_are_constraints():
     """The ITD II's sliders hold the tool against gravity: 1.75 kg on six sliders, about
     2.9 N each, far below their 40 N; a 1 N limit is violated by the peak less 1 N."""
