@@ -302,7 +302,10 @@ class PinocchioControlModel:
         chain = self.chain
         qs, vs, _ = tool_states(chain, tool, base)
         q_d = np.array([chain.actuator_positions(q) for q in qs])
-        mass = np.array([chain.actuator_mass_matrix(q) for q in qs])
+        mass = np.empty((len(qs), chain.n_actuated, chain.n_actuated))
+        for k, q in enumerate(qs):  # a row repeating the last configuration repeats its M_q
+            repeat = k > 0 and np.array_equal(q, qs[k - 1])
+            mass[k] = mass[k - 1] if repeat else chain.actuator_mass_matrix(q)
         return q_d, vs[:, chain.actuated_v], mass
 
 

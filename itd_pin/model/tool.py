@@ -15,7 +15,7 @@ import pinocchio as pin
 from itd_pin._validation import as_float_array, check_homogeneous
 from itd_pin.exceptions import AssemblyError, InvalidInputError
 from itd_pin.model import closures
-from itd_pin.state import BodyState
+from itd_pin.state import BodyState, root_coordinates
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -146,7 +146,7 @@ class ToolKinematicsMixin:
         Raises:
             AssemblyError: Pose out of reach. SingularityError: singular configuration.
         """
-        fid = self._require_tool()
+        self._require_tool()
         if not isinstance(tool, BodyState) or tool.batched:
             raise InvalidInputError("tool", "expected one unbatched BodyState")
         root_pose = np.eye(4)
@@ -159,20 +159,78 @@ class ToolKinematicsMixin:
         tool_in_root = np.linalg.inv(root_pose) @ tool.pose
         q = self.inverse_kinematics(tool_in_root, q_guess, root_pose if base else None)
         rv, ra = self._known_motion(base)
+        system, free = self._tool_system(q)
+        v, a = self._tool_motion(q, system, free, tool.twist, tool.acceleration, rv, ra)
+        return q, v, a
+
+    def tool_states(
+        self, tool: BodyState, base: BodyState | None = None, q_guess: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q (n, nq), v (n, nv), a (n, nv))`` of :meth:`tool_state` row by row over a
+        batched ``tool`` (and ``base``), each row started from the previous row's ``q``, bit
+        for bit.
+
+        A row whose tool and base poses are those of the row before keeps that row's ``q``
+        and closure system (its inverse kinematics would return its start unchanged: the
+        start meets the same target); the root's motion is converted for the whole batch at
+        once (:func:`~itd_pin.state.root_coordinates`, the per-row conversion's own).
+
+        Raises:
+            AssemblyError: Pose out of reach. SingularityError: singular configuration.
+        """
+        self._require_tool()
+        if not isinstance(tool, BodyState):
+            raise InvalidInputError("tool", "expected a BodyState")
+        tool = tool.as_batch()
+        n = len(tool)
+        if self.root == "free":
+            if base is None:
+                raise InvalidInputError("base", "a hand-held chain needs the base motion")
+            base = base.as_batch()
+            if len(base) != n:
+                raise InvalidInputError(
+                    "base", f"expected {n} base states (one per tool state), got {len(base)}"
+                )
+            _, root_v, root_a = root_coordinates(base)
+        elif base is not None:
+            raise InvalidInputError("base", "a fixed-root chain takes no base motion")
+        else:
+            root_v = root_a = np.zeros((n, self.root_v.size))
+        qs, vs, accs = np.empty((n, self.nq)), np.empty((n, self.nv)), np.empty((n, self.nv))
+        q, system, free = q_guess, None, None
+        for k in range(n):
+            root_pose = np.eye(4) if base is None else base.pose[k]
+            repeat = system is not None and np.array_equal(tool.pose[k], tool.pose[k - 1])
+            if not (repeat and (base is None or np.array_equal(root_pose, base.pose[k - 1]))):
+                tool_in_root = np.linalg.inv(root_pose) @ tool.pose[k]
+                q = self.inverse_kinematics(tool_in_root, q, None if base is None else root_pose)
+                system, free = self._tool_system(q)
+            qs[k] = q
+            vs[k], accs[k] = self._tool_motion(
+                q, system, free, tool.twist[k], tool.acceleration[k], root_v[k], root_a[k]
+            )
+        return qs, vs, accs
+
+    def _tool_system(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(system, free)``: the closure Jacobian stacked on the tool's task Jacobian at
+        ``q`` and the velocity indices the tool's motion solves for (all but the root's)."""
+        jc = closures.closure_jacobian(self.clm, self.data, q)  # also the frame Jacobians
+        jt = pin.getFrameJacobian(self.model, self.data, self.tool_frame, LWA)[list(self.task_axes)]
+        return np.vstack([jc, jt]), np.setdiff1d(np.arange(self.nv), self.root_v)
+
+    def _tool_motion(self, q, system, free, twist, acceleration, rv, ra):
+        """``(v, a)`` at ``q`` for the tool's task twist and classical acceleration and the
+        root's ``rv`` / ``ra`` (Pinocchio's convention), the closures kept."""
         axes = list(self.task_axes)
-        model, data = self.model, self.data
-        jc = closures.closure_jacobian(self.clm, data, q)  # also the frame Jacobians
-        jt = pin.getFrameJacobian(model, data, fid, LWA)[axes]
-        system = np.vstack([jc, jt])
-        free = np.setdiff1d(np.arange(self.nv), self.root_v)
+        n_c = system.shape[0] - len(axes)
         v = np.zeros(self.nv)
         v[self.root_v] = rv
-        rhs = np.r_[np.zeros(jc.shape[0]), tool.twist[axes]] - system @ v
+        rhs = np.r_[np.zeros(n_c), twist[axes]] - system @ v
         v[free] = closures._solve(system[:, free], rhs)
-        drift_c = closures.closure_drift(self.clm, data, q, v)  # kinematics at a = 0
-        acc0 = pin.getFrameClassicalAcceleration(model, data, fid, LWA).vector[axes]
+        drift_c = closures.closure_drift(self.clm, self.data, q, v)  # kinematics at a = 0
+        acc0 = pin.getFrameClassicalAcceleration(self.model, self.data, self.tool_frame, LWA)
         a = np.zeros(self.nv)
         a[self.root_v] = ra
-        rhs = np.r_[-drift_c, tool.acceleration[axes] - acc0] - system @ a
+        rhs = np.r_[-drift_c, acceleration[axes] - acc0.vector[axes]] - system @ a
         a[free] = closures._solve(system[:, free], rhs)
-        return q, v, a
+        return v, a

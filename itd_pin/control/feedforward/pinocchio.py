@@ -17,6 +17,7 @@ import weakref
 
 import numpy as np
 
+from itd_pin.compiled import CompiledClosedLoop
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.model.chain import ClosedChain
 from itd_pin.state import BodyState
@@ -51,25 +52,30 @@ def tool_states(
     ``tool`` under the batched measured ``base`` (``None``: a fixed root).
 
     Sample by sample :meth:`ClosedChain.tool_state`, each started from the previous
-    sample's ``q``. The last result of each chain is kept for the same ``tool`` and
-    ``base`` objects (references and feed-forward share it).
+    sample's ``q`` (:meth:`ClosedChain.tool_states`). The last result of each chain is kept
+    for the same ``tool`` and ``base`` objects (references and feed-forward share it).
     """
     cached = _STATES.get(chain)
     if cached is not None and cached[0] is tool and cached[1] is base:
         return cached[2]
-    key_tool, key_base = tool, base
-    tool = tool.as_batch()
-    base = None if base is None else base.as_batch()
-    n = len(tool)
-    qs, vs, accs = np.empty((n, chain.nq)), np.empty((n, chain.nv)), np.empty((n, chain.nv))
-    q_guess = None
-    for k in range(n):
-        qs[k], vs[k], accs[k] = chain.tool_state(
-            tool[k], None if base is None else base[k], q_guess
-        )
-        q_guess = qs[k]
-    _STATES[chain] = (key_tool, key_base, (qs, vs, accs))
+    qs, vs, accs = chain.tool_states(tool, base)  # row by row, bit for bit
+    _STATES[chain] = (tool, base, (qs, vs, accs))
     return qs, vs, accs
+
+
+def _actuator_forces(
+    chain: ClosedChain, qs: np.ndarray, vs: np.ndarray, accs: np.ndarray
+) -> np.ndarray:
+    """(n, n_a) ``chain.inverse_dynamics(q, v, a).actuator`` row by row: one batched call of
+    the compiled core for a fully actuated chain (the same solve per row, bit for bit; the
+    same errors at the first failing row), else row by row (its own error)."""
+    if not chain.fully_actuated or len(qs) == 0:
+        return np.array(
+            [chain.inverse_dynamics(*x).actuator for x in zip(qs, vs, accs, strict=True)]
+        )
+    core = CompiledClosedLoop.from_closed_loop_model(chain.clm)
+    root = chain.root_v if chain.root_v.size else None
+    return core.inverse_dynamics_batch(qs, vs, accs, chain.actuated_v, root)[0]
 
 
 class Pinocchio:
@@ -94,16 +100,13 @@ class Pinocchio:
     def forces(self, tool: BodyState, base: BodyState | None) -> tuple[np.ndarray, dict]:
         """``(total (n, n_a) [N or N m], {})``: ``inverse_dynamics(q, v, a).actuator``."""
         qs, vs, accs = tool_states(self.chain, tool, base)
-        total = np.array(
-            [self.chain.inverse_dynamics(*x).actuator for x in zip(qs, vs, accs, strict=True)]
-        )
-        return total, {}
+        return _actuator_forces(self.chain, qs, vs, accs), {}
 
     def gravity(self, tool: BodyState, base: BodyState | None) -> np.ndarray:
         """(n, n_a) [N or N m]: ``inverse_dynamics(q, 0, 0).actuator`` in the same poses."""
         qs = tool_states(self.chain, tool, base)[0]  # the poses are what matters
-        zero = np.zeros(self.chain.nv)
-        return np.array([self.chain.inverse_dynamics(q, zero, zero).actuator for q in qs])
+        zero = np.zeros_like(qs[:, : self.chain.nv])
+        return _actuator_forces(self.chain, qs, zero, zero)
 
 
 class PinocchioNoVelocityTerms(Pinocchio):
