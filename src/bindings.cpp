@@ -18,6 +18,7 @@
 
 #include "bindings.hpp"
 #include "core.hpp"
+#include "core_entry.hpp"
 
 namespace nb = nanobind;
 using namespace itd_pin_core;
@@ -55,6 +56,17 @@ NB_MODULE(_core, m)
     .def_prop_ro("nv", &ClosedLoopCore::nv)
     .def_prop_ro("n_constraints", &ClosedLoopCore::n_constraints)
     .def_prop_ro("n_loops", &ClosedLoopCore::n_loops)
+    .def(
+      "c_entry",
+      [](ClosedLoopCore & self) {
+        // inverse_dynamics_into as a C function pointer (core_entry.hpp), for a robot's kernel
+        // module; the capsule does not keep this object alive: its holder does
+        using itd_pin_entry::InverseDynamicsEntry;
+        auto * entry = new InverseDynamicsEntry(itd_pin_entry::make_entry(&self));
+        return nb::capsule(entry, itd_pin_entry::kCapsuleName, [](void * p) noexcept {
+          delete static_cast<InverseDynamicsEntry *>(p);
+        });
+      })
     .def("residual", [](ClosedLoopCore & self, const VecRef & q) { const ClosedLoopCore::Busy busy(self); return self.residual(q); }, nb::arg("q"))
     .def(
       "jacobian", [](ClosedLoopCore & self, const VecRef & q) { const ClosedLoopCore::Busy busy(self); return Mat(self.jacobian(q)); },

@@ -2,11 +2,13 @@
 // (the Python reference: itd_pin/model/closures.py, itd_pin/dynamics/closed_loop.py).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
 #include "core.hpp"
+#include "core_entry.hpp"
 
 #include "pinocchio/algorithm/frames.hpp"
 #include "pinocchio/algorithm/jacobian.hpp"
@@ -589,3 +591,38 @@ namespace itd_pin_core
   }
 
 } // namespace itd_pin_core
+
+// ---------------------------------------------------------------- the C entry (core_entry.hpp)
+namespace itd_pin_entry
+{
+  namespace
+  {
+    int inverse_dynamics_into(
+      void * p, const double * q, const double * v, const double * a, const std::int64_t * actuated,
+      std::int64_t n_actuated, const std::int64_t * root, std::int64_t n_root, double tol, double * out,
+      std::int64_t n_out, char * message)
+    {
+      using namespace itd_pin_core;
+      auto & core = *static_cast<ClosedLoopCore *>(p);
+      try
+      {
+        const ClosedLoopCore::Busy busy(core);
+        const Eigen::Map<const Vec> qm(q, core.nq()), vm(v, core.nv()), am(a, core.nv());
+        const Eigen::Map<const IVec> act(actuated, n_actuated), rt(root, n_root);
+        Eigen::Map<Vec> o(out, n_out);
+        return core.inverse_dynamics_into(qm, vm, am, act, rt, tol, o) ? kSolved : kNotSolved;
+      }
+      catch (const std::exception & e)
+      {
+        std::snprintf(message, std::size_t(kMessageSize), "%s", e.what());
+        return kError;
+      }
+    }
+  } // namespace
+
+  InverseDynamicsEntry make_entry(void * core)
+  {
+    const auto & c = *static_cast<itd_pin_core::ClosedLoopCore *>(core);
+    return {core, &inverse_dynamics_into, c.nq(), c.nv(), c.n_constraints()};
+  }
+} // namespace itd_pin_entry

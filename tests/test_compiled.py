@@ -228,6 +228,133 @@ def test_itd_known_state_in_cpp_matches_python(robot):
         np.testing.assert_allclose(a[k], a_ref, rtol=0, atol=1e-14 * np.abs(a_ref).max())
 
 
+def _known_states(robot, fast, pairs, layout, universal=None):
+    """itd_known_states of ``pairs`` with ``layout`` (24: known rates; 42: closed-form rates)."""
+    from itd_pin import BodyState
+    from itd_pin.robots.itd2 import _fast
+    from itd_pin.robots.itd2.kinematics import SINGULAR_STRUT_Z_RATIO
+
+    tool = BodyState.stack([t for t, _ in pairs])
+    base = BodyState.stack([b for _, b in pairs])
+    n, nq, nv = len(pairs), fast.model.nq, fast.model.nv
+    q, v, a, info = np.empty((n, nq)), np.empty((n, nv)), np.empty((n, nv)), np.empty((n, 3))
+    failed = _fast._require().itd_known_states(
+        robot._kernel_constants(True), tool.pose, tool.twist, tool.acceleration, base.pose,
+        base.twist, base.acceleration, layout, fast._universal if universal is None else universal,
+        SINGULAR_STRUT_Z_RATIO, q, v, a, info,
+    )  # fmt: skip
+    return failed, q, v, a, info
+
+
+@pytest.mark.parametrize("strut_model", ["distributed", "lumped"])
+def test_itd_closed_form_rates_equal_the_cores_completion(robot, strut_model):
+    """The sliders' and universal joints' rates and accelerations in closed form
+    (src/itd2/itd_state.cpp, the 42-entry layout) equal the generic core's completion from the
+    closures (the same q), every entry, to 1e-12 of the largest."""
+    from itd_pin.robots.itd2._pinocchio_fast import FastClosedLoopID
+
+    fast = FastClosedLoopID(robot, strut_model)
+    fast._compiled()
+    rng = np.random.default_rng(41)
+    pairs = [random_motion_pair(robot, rng) for _ in range(25)]
+    failed, q, v, a, _ = _known_states(robot, fast, pairs, fast._layout_rates)
+    assert failed == -1
+    failed, q0, v0, a0, _ = _known_states(robot, fast, pairs, fast._layout)
+    np.testing.assert_array_equal(q, q0)  # the configuration as before, bit for bit
+    n, nv = len(pairs), fast.model.nv
+    act, clo, hand = np.empty((n, 6)), np.empty((n, fast._core.n_constraints)), np.empty((n, 6))
+    tau, res = np.empty((n, nv)), np.empty(n)
+    assert fast._core.complete_and_solve_batch_into(
+        q0, v0, a0, fast.free, fast.sliders, fast.base, act, clo, hand, tau, res, 1e-8
+    ) == (-1, -1)  # fmt: skip
+    for k in range(n):
+        assert _rel(v0[k], v[k]) <= REL and _rel(a0[k], a[k]) <= REL, k
+
+
+def test_itd_single_call_solver_equals_the_completed_path_and_reports_errors(robot):
+    """Robot.actuator_forces for one sample (FastClosedLoopID.forces_one: one compiled call,
+    _kernels.ItdForces) equals the path through the core's completion to 1e-12; a strut near
+    its universal joint's gimbal lock is flagged (status 5) and left to that completion; the
+    core's errors reach Python typed through the C entry; bad arguments are refused by name."""
+    from itd_pin.robots.itd2 import _fast
+
+    rng = np.random.default_rng(43)
+    for strut_model in ("lumped", "distributed"):
+        robot.actuator_forces(*random_motion_pair(robot, rng), f"pinocchio_{strut_model}")
+        fast = robot._fast_id[strut_model]
+        for _ in range(10):
+            tool, base = random_motion_pair(robot, rng)
+            got = fast.forces_one(tool, base, True)
+            ref = fast._forces_one_completed(tool, base, True)
+            for g, r in zip(got, ref, strict=True):
+                assert g.shape == r.shape and _rel(r, g) <= REL
+    # a universal joint whose first axis is the strut's direction: cos t2 = 0, status 5
+    pairs = [random_motion_pair(robot, rng)]
+    failed, q, *_ = _known_states(robot, fast, pairs, fast._layout_rates)
+    # strut 2's direction (base axes): its tool joint from its slider joint (the pack's
+    # guides, z0 and tool joints: _fast.pack_parameters)
+    pack = robot._kernel_constants(True)
+    tool_in_base = np.linalg.solve(pairs[0][1].pose, pairs[0][0].pose)
+    anchor = tool_in_base[:3, :3] @ pack[24:27] + tool_in_base[:3, 3]
+    d = anchor - np.r_[pack[4:6], pack[14] + q[0, robot.indices.slider_q[2]]]
+    d /= np.linalg.norm(d)
+    e2 = np.cross(d, [1.0, 0.0, 0.0])
+    e2 /= np.linalg.norm(e2)
+    universal = fast._universal.reshape(6, 3, 3).copy()
+    universal[2] = np.column_stack([d, e2, np.cross(d, e2)])
+    failed, *_, info = _known_states(robot, fast, pairs, fast._layout_rates, universal.ravel())
+    assert failed == 0 and info[0, :2].tolist() == [_fast._RATES, 2] and abs(info[0, 2]) < 1e-6
+    failed, *_, info = _known_states(robot, fast, pairs, fast._layout, universal.ravel())
+    assert failed == -1  # the known state alone (24 entries) does not flag it
+    # forces_one hands a flagged state to the completion (its results)
+    tool, base = pairs[0]
+
+    class Flagging:
+        n_out = fast._itd_forces.n_out
+
+        def forces_into(self, *args):
+            args[-1][:] = (_fast._RATES, 2, 0.0)
+            return 1
+
+    fast.__dict__["_itd_forces"] = Flagging()
+    try:
+        got = fast.forces_one(tool, base, True)
+    finally:
+        del fast.__dict__["_itd_forces"]
+    ref = fast._forces_one_completed(tool, base, True)
+    for g, r in zip(got, ref, strict=True):
+        np.testing.assert_array_equal(g, r)
+    # the core's own checks, through the C entry: a non-finite velocity is named
+    solver = fast._single_solver()
+    out, status = np.empty(solver.n_out), np.empty(3)
+    args = [robot._kernel_constants(True), tool.pose, tool.twist, tool.acceleration, base.pose]
+    bad = base.twist.copy()
+    bad[0] = np.nan
+    with pytest.raises(InvalidInputError, match=r"'v'.*NaN or inf"):
+        solver.forces_into(*args, bad, base.acceleration, 1e-8, out, status)
+    with pytest.raises(InvalidInputError, match="'out'"):
+        solver.forces_into(*args, base.twist, base.acceleration, 1e-8, out[:-1], status)
+    kernels = _fast._require()
+    with pytest.raises(InvalidInputError, match="'entry'"):
+        kernels.ItdForces(fast._raw, pin_capsule(), fast._layout_rates, fast._universal, 0.0,
+                          fast.sliders, fast.base)  # fmt: skip
+    with pytest.raises(InvalidInputError, match="'layout'"):
+        kernels.ItdForces(fast._raw, fast._raw.c_entry(), fast._layout, fast._universal, 0.0,
+                          fast.sliders, fast.base)  # fmt: skip
+
+
+def pin_capsule():
+    """A capsule that is not the core's entry."""
+    import ctypes
+
+    make = ctypes.pythonapi.PyCapsule_New
+    make.restype, make.argtypes = (
+        ctypes.py_object,
+        [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_void_p],
+    )
+    return make(ctypes.addressof(ctypes.c_int(0)), b"not.the.entry", None)
+
+
 def test_robot_pinocchio_forces_compiled_errors_match_python(robot):
     """Outside the workspace or the stroke: the compiled path raises the Python path's errors."""
     from itd_pin import BodyState, StrokeLimitError, UnreachablePoseError

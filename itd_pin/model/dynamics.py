@@ -109,22 +109,25 @@ class DynamicsMixin:
             ActuationError: an under-actuated chain without ``least_squares``: the
                 actuators cannot produce every motion.
         """
+        if self.fully_actuated:
+            # q, v, a are checked in C++ (shapes, finiteness), and on a failure again with
+            # as_float_array's messages (CompiledClosedLoop.inverse_dynamics): the same errors
+            # as checking them here first, without its ~1.5 us per array (issue 24)
+            return CompiledClosedLoop.from_closed_loop_model(self.clm).inverse_dynamics(
+                q, v, a, self.actuated_v, self.root_v if self.root_v.size else None, tol
+            )
         q = as_float_array(q, "q", (self.nq,))
         v = as_float_array(v, "v", (self.nv,))
         a = as_float_array(a, "a", (self.nv,))
-        if not self.fully_actuated:
-            if not least_squares:
-                raise ActuationError(
-                    f"{self.source}: under-actuated (mobility {self.mobility}, "
-                    f"{self.n_actuated} actuators): no exact inverse dynamics; pass "
-                    "least_squares=True for the minimum-norm forces and their residual",
-                    self.mobility,
-                    self.n_actuated,
-                )
-            return self._least_squares_forces(q, v, a)
-        return CompiledClosedLoop.from_closed_loop_model(self.clm).inverse_dynamics(
-            q, v, a, self.actuated_v, self.root_v if self.root_v.size else None, tol
-        )
+        if not least_squares:
+            raise ActuationError(
+                f"{self.source}: under-actuated (mobility {self.mobility}, "
+                f"{self.n_actuated} actuators): no exact inverse dynamics; pass "
+                "least_squares=True for the minimum-norm forces and their residual",
+                self.mobility,
+                self.n_actuated,
+            )
+        return self._least_squares_forces(q, v, a)
 
     def _least_squares_forces(self, q: np.ndarray, v: np.ndarray, a: np.ndarray):
         """The minimum-norm least-squares solution of :math:`S_a^T F + J^T \\lambda +

@@ -11,13 +11,48 @@
 #include <algorithm>
 #include <cstdint>
 #include <stdexcept>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "../bindings.hpp"
+#include "../core_entry.hpp"
 #include "closed_form.hpp"
 
 namespace nb = nanobind;
 using namespace itd_pin_itd2;
+
+namespace
+{
+  // The ITD's Pinocchio closed-loop inverse dynamics of one sample in one call from Python
+  // (issue 24): its whole state from itd_known_states (the passive rates in closed form: the
+  // 42-entry layout), then the generic core's solve through its C entry (../core_entry.hpp).
+  struct ItdForces
+  {
+    ItdLayout layout;
+    double z_ratio;
+    std::vector<std::int64_t> actuated, root;
+    itd_pin_entry::InverseDynamicsEntry entry;
+    nb::object core; // keeps entry.core alive
+    std::vector<double> q, v, a;
+    std::int64_t n_out;
+  };
+
+  // the core's error again, as this module's copy of it (checks.hpp's marks)
+  [[noreturn]] void rethrow(const std::string & what)
+  {
+    namespace chk = itd_pin_checks;
+    if (!what.empty() && what[0] == chk::argument_mark)
+    {
+      const std::size_t end = what.find(chk::argument_mark, 1);
+      if (end != std::string::npos)
+        throw chk::ArgumentError(what.substr(1, end - 1), what.substr(end + 1));
+    }
+    if (!what.empty() && what[0] == chk::order_mark)
+      throw chk::CallOrderError(what.substr(1));
+    throw std::runtime_error(what);
+  }
+} // namespace
 
 NB_MODULE(_kernels, m)
 {
@@ -94,17 +129,85 @@ NB_MODULE(_kernels, m)
     nb::arg("pack"), nb::arg("tool_pose"), nb::arg("tool_twist"), nb::arg("base_pose"), nb::arg("base_twist"),
     nb::arg("singular_strut_z_ratio"), nb::arg("q").noconvert(), nb::arg("qd").noconvert(),
     nb::arg("mass").noconvert(), nb::arg("bound").noconvert());
+  nb::class_<ItdForces>(m, "ItdForces")
+    .def(
+      "__init__",
+      [](ItdForces * self, nb::object core, nb::capsule entry, const IVecRef & layout, In1 universal,
+         double singular_strut_z_ratio, const IVecRef & actuated, const IVecRef & root) {
+        // core: the itd_pin._core.ClosedLoopCore of the ITD's model; entry: its c_entry()
+        if (std::string(entry.name() ? entry.name() : "") != itd_pin_entry::kCapsuleName)
+          chk::fail("entry", "expected ClosedLoopCore.c_entry()");
+        const auto & e = *static_cast<const itd_pin_entry::InverseDynamicsEntry *>(entry.data());
+        chk::size(layout.size(), 42, "layout");
+        chk::size(std::int64_t(universal.shape(0)), 54, "universal");
+        ItdLayout l;
+        if (!make_layout(layout.data(), layout.size(), universal.data(), l) || l.nq != e.nq || l.nv != e.nv)
+          chk::fail("layout", "indices out of the state's range, or another model's sizes");
+        chk::indices(actuated, e.nv, "actuated_v");
+        chk::indices(root, e.nv, "root_v");
+        const std::int64_t n_out = actuated.size() + e.n_constraints + std::max<std::int64_t>(root.size(), 6) + e.nv + 1;
+        new (self) ItdForces{
+          l,
+          singular_strut_z_ratio,
+          std::vector<std::int64_t>(actuated.data(), actuated.data() + actuated.size()),
+          std::vector<std::int64_t>(root.data(), root.data() + root.size()),
+          e,
+          core,
+          std::vector<double>(std::size_t(e.nq)),
+          std::vector<double>(std::size_t(e.nv)),
+          std::vector<double>(std::size_t(e.nv)),
+          n_out};
+      },
+      nb::arg("core"), nb::arg("entry"), nb::arg("layout"), nb::arg("universal"), nb::arg("singular_strut_z_ratio"),
+      nb::arg("actuated_v"), nb::arg("root_v"))
+    .def_ro("n_out", &ItdForces::n_out)
+    .def(
+      "forces_into",
+      [](ItdForces & self, In1 pack, InN tool_pose, InN tool_twist, InN tool_acc, InN base_pose, InN base_twist,
+         InN base_acc, double tol, In1Out out, In1Out status) {
+        // one sample -> out [actuator, closure, root wrench, tau, residual] (the core's
+        // inverse_dynamics_into); returns 0 solved, 1 the state failed (status: code, strut,
+        // value; kStatusRates: leave it to the generic completion), 2 not solved to tol
+        chk::size(std::int64_t(pack.shape(0)), kParameterSize, "pack");
+        chk::size(std::int64_t(tool_pose.size()), 16, "tool_pose");
+        chk::size(std::int64_t(base_pose.size()), 16, "base_pose");
+        chk::size(std::int64_t(tool_twist.size()), 6, "tool_twist");
+        chk::size(std::int64_t(tool_acc.size()), 6, "tool_acc");
+        chk::size(std::int64_t(base_twist.size()), 6, "base_twist");
+        chk::size(std::int64_t(base_acc.size()), 6, "base_acc");
+        chk::size(std::int64_t(out.shape(0)), self.n_out, "out");
+        chk::size(std::int64_t(status.shape(0)), 3, "status");
+        if (itd_known_states(
+              pack.data(), 1, tool_pose.data(), tool_twist.data(), tool_acc.data(), base_pose.data(),
+              base_twist.data(), base_acc.data(), self.layout, self.z_ratio, self.q.data(),
+              self.v.data(), self.a.data(), status.data())
+            >= 0)
+          return 1;
+        char message[itd_pin_entry::kMessageSize] = "";
+        const int rc = self.entry.inverse_dynamics_into(
+          self.entry.core, self.q.data(), self.v.data(), self.a.data(), self.actuated.data(),
+          std::int64_t(self.actuated.size()), self.root.data(), std::int64_t(self.root.size()), tol, out.data(),
+          self.n_out, message);
+        if (rc == itd_pin_entry::kError)
+          rethrow(message);
+        return rc == itd_pin_entry::kSolved ? 0 : 2;
+      },
+      nb::arg("pack"), nb::arg("tool_pose"), nb::arg("tool_twist"), nb::arg("tool_acc"), nb::arg("base_pose"),
+      nb::arg("base_twist"), nb::arg("base_acc"), nb::arg("tol"), nb::arg("out").noconvert(),
+      nb::arg("status").noconvert());
   m.def(
     "itd_known_states",
     [](In1 pack, In3 tool_pose, In2 tool_twist, In2 tool_acc, In3 base_pose, In2 base_twist, In2 base_acc,
        const IVecRef & layout, In1 universal, double singular_strut_z_ratio, Out2 Q, Out2 V, Out2 A, Out2 status) {
-      // layout: nq, nv, base_q, tool_q, base_v, tool_v, slider_q (6), strut_q (6 x 2)
+      // layout: nq, nv, base_q, tool_q, base_v, tool_v, slider_q (6), strut_q (6 x 2)[, slider_v (6),
+      // strut_v (6 x 2): the passive rates in closed form]
       const std::size_t n = tool_pose.shape(0);
       chk::size(std::int64_t(pack.shape(0)), kParameterSize, "pack");
-      chk::size(layout.size(), 24, "layout");
+      if (layout.size() != 24 && layout.size() != 42)
+        chk::fail("layout", "expected 24 or 42 entries, got " + std::to_string(layout.size()));
       chk::size(std::int64_t(universal.shape(0)), 54, "universal");
       ItdLayout l;
-      if (!make_layout(layout.data(), universal.data(), l))
+      if (!make_layout(layout.data(), layout.size(), universal.data(), l))
         chk::fail("layout", "indices out of the state's range");
       if (
         tool_pose.shape(1) != 4 || tool_pose.shape(2) != 4 || base_pose.shape(0) != n

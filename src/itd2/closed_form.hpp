@@ -15,7 +15,7 @@ namespace itd_pin_itd2
   // FORCE_COMPONENTS, then their sum, x 6 actuators), positions 6, status 3.
   constexpr int kParameterSize = 107; // itd_pin.robots.itd2._fast.pack_parameters
   constexpr int kStatusOk = 0, kStatusUnreachable = 1, kStatusSingular = 2, kStatusJacobian = 3,
-                kStatusStroke = 4;
+                kStatusStroke = 4, kStatusRates = 5;
 
   // Forces and slider positions for n samples; status[3 k] != 0 names the failure of sample
   // k (code, strut, value). Returns the first failed sample, -1 if none. threads <= 1: this
@@ -44,15 +44,23 @@ namespace itd_pin_itd2
     int slider_q[6];
     int strut_q[12];       // per strut: first, second universal-joint angle
     double universal[54];  // per strut: U_i (3 x 3, row-major), the universal joint's axes
+    bool rates;            // the passive rates too (slider_v, strut_v given)
+    int slider_v[6];
+    int strut_v[12];
   };
 
   // The layout from its 24 integers (nq, nv, base_q, tool_q, base_v, tool_v, slider_q (6),
-  // strut_q (6 x 2)) and the 54 floats of the universal joints' axes; false where an index
-  // does not fit in nq or nv (itd_state.cpp).
-  bool make_layout(const std::int64_t * values, const double * universal, ItdLayout & layout);
+  // strut_q (6 x 2)), or 42 (those, then slider_v (6), strut_v (6 x 2): the passive rates are
+  // completed too), and the 54 floats of the universal joints' axes; false where an index
+  // does not fit in nq or nv, or the count is neither (itd_state.cpp).
+  bool make_layout(const std::int64_t * values, std::int64_t count, const double * universal, ItdLayout & layout);
 
   // The known state of n samples into Q (n, nq), V and A (n, nv) (itd_state.cpp): the
-  // configuration from the closed form, the base's and tool's rates; the passive rates zero.
+  // configuration from the closed form, the base's and tool's rates; the passive rates zero,
+  // or, with layout.rates, the sliders' and universal joints' rates and accelerations in
+  // closed form (each strut's closure differentiated once and twice: what the generic core's
+  // completion solves for, without its solve); a strut whose universal joint is near its
+  // gimbal lock (kStatusRates: |cos t2| < 1e-3) is left to that completion.
   // Returns -1, or the first sample that failed (status as closed_form_batch's).
   int itd_known_states(
     const double * pack, std::int64_t n, const double * tool_pose, const double * tool_twist,

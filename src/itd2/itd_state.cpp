@@ -1,8 +1,10 @@
 // The ITD II's known state for its Pinocchio model, sample by sample (robot-specific): the
 // configuration from the closed form and the base's and tool's velocities and accelerations
 // as free-flyer joint rates; the generic core then completes the passive rates from the
-// closures (ClosedLoopCore::complete_and_solve_batch_into, src/closed_loop.cpp). The Python
-// reference: itd_pin/robots/itd2/_pinocchio_fast.py (FastClosedLoopID.known_state).
+// closures (ClosedLoopCore::complete_and_solve_batch_into, src/closed_loop.cpp), or, with the
+// 42-entry layout, they come here in closed form too (strut_rates) and the core only solves
+// (ClosedLoopCore::inverse_dynamics_into). The Python reference:
+// itd_pin/robots/itd2/_pinocchio_fast.py (FastClosedLoopID.known_state and .state).
 #include <algorithm>
 #include <cmath>
 
@@ -36,6 +38,23 @@ namespace itd_pin_itd2
       a = pin::Motion(lin - nu.angular().cross(nu.linear()), ang); // classical = spatial + w x v
     }
 
+    // Strut i's closure p_tool = s_i + L d (base axes: s_i the slider's joint, at z0 + q along
+    // the base's z; d = U R_x(t1) R_y(t2) e_z the strut's direction) differentiated: with the
+    // tool joint's velocity u (base axes), u = qdot e_z + L w x d, w = t1dot a1 + t2dot a2
+    // (a1 = U e_x, a2 = U R_x(t1) e_y, a1 x a2 = e3 = U R_x(t1) e_z). Dotted with d (d is
+    // normal to w x d): qdot = d.u / d_z; with a2 and a1 (normal to a1 x d and a2 x d):
+    // t1dot = -(u'.a2) / (L d.e3), t2dot = (u'.a1) / (L d.e3), u' = u - qdot e_z. Returns
+    // (qdot, t1dot, t2dot) for the right-hand side u.
+    Eigen::Vector3d strut_rates(
+      const Eigen::Vector3d & u, const Eigen::Vector3d & d, const Eigen::Vector3d & a1, const Eigen::Vector3d & a2,
+      double length, double d_e3)
+    {
+      const double qdot = d.dot(u) / d[2];
+      Eigen::Vector3d w = u;
+      w[2] -= qdot;
+      return Eigen::Vector3d(qdot, -w.dot(a2) / (length * d_e3), w.dot(a1) / (length * d_e3));
+    }
+
     void xyzquat(const pin::SE3 & m, double * out)
     {
       const Eigen::Quaterniond quat(m.rotation());
@@ -49,8 +68,10 @@ namespace itd_pin_itd2
     }
   } // namespace
 
-  bool make_layout(const std::int64_t * values, const double * universal, ItdLayout & l)
+  bool make_layout(const std::int64_t * values, std::int64_t count, const double * universal, ItdLayout & l)
   {
+    if (count != 24 && count != 42)
+      return false;
     l.nq = int(values[0]);
     l.nv = int(values[1]);
     l.base_q = int(values[2]);
@@ -61,14 +82,19 @@ namespace itd_pin_itd2
       l.slider_q[i] = int(values[6 + i]);
     for (int i = 0; i < 12; ++i)
       l.strut_q[i] = int(values[12 + i]);
+    l.rates = count == 42;
+    for (int i = 0; i < 6; ++i)
+      l.slider_v[i] = l.rates ? int(values[24 + i]) : 0;
+    for (int i = 0; i < 12; ++i)
+      l.strut_v[i] = l.rates ? int(values[30 + i]) : 0;
     std::copy(universal, universal + 54, l.universal);
     const auto in_range = [](int i, int size, int width) { return i >= 0 && i + width <= size; };
     bool ok = in_range(l.base_q, l.nq, 7) && in_range(l.tool_q, l.nq, 7) && in_range(l.base_v, l.nv, 6)
               && in_range(l.tool_v, l.nv, 6);
     for (int i = 0; i < 6; ++i)
-      ok &= in_range(l.slider_q[i], l.nq, 1);
+      ok &= in_range(l.slider_q[i], l.nq, 1) && in_range(l.slider_v[i], l.nv, 1);
     for (int i = 0; i < 12; ++i)
-      ok &= in_range(l.strut_q[i], l.nq, 1);
+      ok &= in_range(l.strut_q[i], l.nq, 1) && in_range(l.strut_v[i], l.nv, 1);
     return ok;
   }
 
@@ -94,6 +120,16 @@ namespace itd_pin_itd2
       const pin::SE3 tool_in_base = base.actInv(tool);
       xyzquat(base, q + layout.base_q);
       xyzquat(tool_in_base, q + layout.tool_q);
+      // known rates: the base's, and the tool's relative to the base (body twists)
+      pin::Motion nu_b, acc_b, nu_t, acc_t;
+      local_motion(base, base_twist + 6 * k, base_acc + 6 * k, nu_b, acc_b);
+      local_motion(tool, tool_twist + 6 * k, tool_acc + 6 * k, nu_t, acc_t);
+      const pin::Motion v_joint = nu_t - tool_in_base.actInv(nu_b); // tool twist = X nu_base + v_J
+      const pin::Motion a_joint = acc_t - tool_in_base.actInv(acc_b) - nu_t.cross(v_joint);
+      Eigen::Map<Vector6>(v + layout.base_v) = nu_b.toVector();
+      Eigen::Map<Vector6>(a + layout.base_v) = acc_b.toVector();
+      Eigen::Map<Vector6>(v + layout.tool_v) = v_joint.toVector();
+      Eigen::Map<Vector6>(a + layout.tool_v) = a_joint.toVector();
       // sliders and universal joints from the closed form, eqs. (1)-(5)
       const Eigen::Matrix3d & rot = tool_in_base.rotation();
       const Eigen::Vector3d & r_tool = tool_in_base.translation();
@@ -132,19 +168,39 @@ namespace itd_pin_itd2
         const Eigen::Vector3d d = -Eigen::Vector3d(rx, ry, rz) / lengths[i];
         const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> u(layout.universal + 9 * i);
         const Eigen::Vector3d dl = u.transpose() * d;
+        const double t1 = std::atan2(-dl[1], dl[2]);
         q[layout.strut_q[2 * i + 1]] = std::asin(std::clamp(dl[0], -1.0, 1.0));
-        q[layout.strut_q[2 * i]] = std::atan2(-dl[1], dl[2]);
+        q[layout.strut_q[2 * i]] = t1;
+        if (!layout.rates)
+          continue;
+        // the passive rates in closed form (strut_rates): the tool joint's velocity and
+        // classical acceleration relative to the base, base axes
+        const double c1 = std::cos(t1), s1 = std::sin(t1);
+        const Eigen::Vector3d a1 = u.col(0), a2 = u * Eigen::Vector3d(0.0, c1, s1), e3 = u * Eigen::Vector3d(0.0, -s1, c1);
+        const double d_e3 = d.dot(e3); // cos t2
+        if (!(std::abs(d_e3) >= 1e-3))
+        {
+          info[0] = kStatusRates; // near the gimbal lock: the generic completion decides
+          info[1] = i;
+          info[2] = d_e3;
+          return int(k);
+        }
+        const Eigen::Vector3d tj(tool_joints + 3 * i), vl = v_joint.linear(), w = v_joint.angular();
+        const Eigen::Vector3d vel_local = vl + w.cross(tj);
+        const Eigen::Vector3d vel = rot * vel_local;
+        const Eigen::Vector3d acc = rot * (a_joint.linear() + a_joint.angular().cross(tj) + w.cross(vel_local));
+        const Eigen::Vector3d x = strut_rates(vel, d, a1, a2, lengths[i], d_e3);
+        const Eigen::Vector3d om = x[1] * a1 + x[2] * a2; // the strut's angular velocity, base axes
+        // u'' = qddot e_z + L (wdot x d + w x (w x d)), wdot = t1ddot a1 + t2ddot a2 + t1dot t2dot e3
+        const Eigen::Vector3d rhs = acc - lengths[i] * (x[1] * x[2] * e3.cross(d) + om.cross(om.cross(d)));
+        const Eigen::Vector3d y = strut_rates(rhs, d, a1, a2, lengths[i], d_e3);
+        v[layout.slider_v[i]] = x[0];
+        v[layout.strut_v[2 * i]] = x[1];
+        v[layout.strut_v[2 * i + 1]] = x[2];
+        a[layout.slider_v[i]] = y[0];
+        a[layout.strut_v[2 * i]] = y[1];
+        a[layout.strut_v[2 * i + 1]] = y[2];
       }
-      // known rates: the base's, and the tool's relative to the base (body twists)
-      pin::Motion nu_b, acc_b, nu_t, acc_t;
-      local_motion(base, base_twist + 6 * k, base_acc + 6 * k, nu_b, acc_b);
-      local_motion(tool, tool_twist + 6 * k, tool_acc + 6 * k, nu_t, acc_t);
-      const pin::Motion v_joint = nu_t - tool_in_base.actInv(nu_b); // tool twist = X nu_base + v_J
-      const pin::Motion a_joint = acc_t - tool_in_base.actInv(acc_b) - nu_t.cross(v_joint);
-      Eigen::Map<Vector6>(v + layout.base_v) = nu_b.toVector();
-      Eigen::Map<Vector6>(a + layout.base_v) = acc_b.toVector();
-      Eigen::Map<Vector6>(v + layout.tool_v) = v_joint.toVector();
-      Eigen::Map<Vector6>(a + layout.tool_v) = a_joint.toVector();
     }
     return -1;
   }

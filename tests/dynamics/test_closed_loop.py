@@ -126,3 +126,34 @@ def test_an_under_actuated_five_bar_is_singular_not_a_huge_closure_force(backend
     balance = jac.T @ both.closure
     balance[five.actuated_v] += both.actuator
     np.testing.assert_allclose(balance, gravity, atol=1e-12)
+
+
+def test_closed_chain_inverse_dynamics_refuses_bad_states_with_the_python_messages(robot):
+    """ClosedChain.inverse_dynamics leaves q, v, a to the compiled core's checks (issue 24: no
+    NumPy validation first): a wrong shape, a non-finite entry or something that is not
+    numbers is still the InvalidInputError of as_float_array, word for word; lists and
+    integer arrays are still converted (the same forces)."""
+    from itd_pin import InvalidInputError
+    from itd_pin._validation import as_float_array
+    from tests.conftest import random_motion_pair
+
+    tool, base = random_motion_pair(robot, np.random.default_rng(5))
+    q, v, a = robot.state(tool, base, "lumped")
+    chain = robot.chain("lumped")
+    ref = chain.inverse_dynamics(q, v, a)
+    same = chain.inverse_dynamics(list(q), v.tolist(), a)
+    np.testing.assert_array_equal(same.actuator, ref.actuator)
+    nan = a.copy()
+    nan[4] = np.inf
+    for bad, name in ((q[:-1], "q"), (q[None], "q"), ("q", "q"), (None, "q")):
+        with pytest.raises(InvalidInputError) as err:
+            chain.inverse_dynamics(bad, v, a)
+        with pytest.raises(InvalidInputError) as want:
+            as_float_array(bad, name, (chain.nq,))
+        assert str(err.value) == str(want.value)
+    for args, name, n in (((q, v[:3], a), "v", chain.nv), ((q, v, nan), "a", chain.nv)):
+        with pytest.raises(InvalidInputError) as err:
+            chain.inverse_dynamics(*args)
+        with pytest.raises(InvalidInputError) as want:
+            as_float_array(args["va".index(name) + 1], name, (n,))
+        assert str(err.value) == str(want.value)

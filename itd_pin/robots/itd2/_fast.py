@@ -29,8 +29,9 @@ from itd_pin.robots.itd2.params import RobotParams
 SINGULAR_PIVOT = 1e-10
 """A pivot below this fraction of the matrix's largest entry means a singular Jacobian."""
 
-# status codes written by the kernel (src/itd2/closed_form.hpp)
-_OK, _UNREACHABLE, _SINGULAR, _JACOBIAN, _STROKE = 0, 1, 2, 3, 4
+# status codes written by the kernel (src/itd2/closed_form.hpp); _RATES: the known-state
+# kernel left a strut's rates to the generic completion (its universal joint near gimbal lock)
+_OK, _UNREACHABLE, _SINGULAR, _JACOBIAN, _STROKE, _RATES = 0, 1, 2, 3, 4, 5
 
 
 _KERNELS = None

@@ -134,12 +134,52 @@ class FastClosedLoopID:
 
     def forces_one(self, tool: BodyState, base: BodyState, check_limits: bool):
         """:meth:`forces_batch` for one unbatched sample of each, without the batch
-        machinery: the same two compiled calls on one-row views, the same results (bit for
-        bit) and errors, into work arrays kept between calls (the kernel rewrites every
-        entry of them); only the three results are new arrays (issue 24: the Python around
-        the public single call): ``(actuator (6,), closure (18,) world axes, hand (6,))``."""
-        work = self.__dict__.get("_one") or self._one_sample()
-        qs, vs, as_, info, tau, residual = work
+        machinery (issue 24: the public single call at the core's speed):
+        ``(actuator (6,), closure (18,) world axes, hand (6,))``, the same results (to
+        rounding: 1e-12 relative, tests/robots/itd2/test_dynamics.py) and errors.
+
+        One compiled call, no solve for the rates (``ItdForces.forces_into``,
+        ``src/itd2/bindings.cpp``): the ITD's kernel gives the whole state, its passive rates
+        (sliders, universal joints) in closed form (each strut's closure differentiated:
+        ``src/itd2/itd_state.cpp``), and the generic core solves it in the same call (its C
+        entry, ``src/core_entry.hpp``: what
+        :meth:`~itd_pin.compiled.closed_loop.CompiledClosedLoop.inverse_dynamics` runs: RNEA,
+        closure Jacobian, one solve). A strut near its universal joint's gimbal lock is left
+        to the completion of :meth:`forces_batch` (:meth:`_forces_one_completed`). The
+        results are views of one new array."""
+        _fast._KERNELS or _fast._require()  # a missing or mismatched build: refused each call
+        solver = self.__dict__.get("_itd_forces") or self._single_solver()
+        pack = self.robot._kernel_constants(check_limits)
+        out, info = np.empty(solver.n_out), self._info
+        failed = solver.forces_into(
+            pack, tool.pose, tool.twist, tool.acceleration, base.pose, base.twist,
+            base.acceleration, 1e-8, out, info,
+        )  # fmt: skip
+        if failed:
+            if failed == 2:  # not solved to the tolerance: the core's messages
+                check_residual(out[-1:], out[None, self._tau], 1e-8)
+            if info[0] == _fast._RATES:
+                return self._forces_one_completed(tool, base, check_limits)
+            _fast._raise(pack, info[None], 1)
+        nc = self._nc
+        return out[:6], out[6 : 6 + nc], out[6 + nc : 12 + nc]
+
+    def _single_solver(self):
+        """The ITD's one-call solver of :meth:`forces_one` (``_kernels.ItdForces``, made on
+        first use) on this model's compiled core."""
+        self.__dict__.get("_one") or self._one_sample()
+        kernels = _fast._KERNELS or _fast._require()
+        self._info = np.empty(3)
+        self._itd_forces = kernels.ItdForces(
+            self._raw, self._raw.c_entry(), self._layout_rates, self._universal,
+            closed_form.SINGULAR_STRUT_Z_RATIO, self.sliders, np.asarray(self.base, np.int64),
+        )  # fmt: skip
+        return self._itd_forces
+
+    def _forces_one_completed(self, tool: BodyState, base: BodyState, check_limits: bool):
+        """:meth:`forces_one` through the generic completion (the known state, then the
+        core's completion of the passive rates and the solve), as :meth:`forces_batch`."""
+        qs, vs, as_, info, tau, residual = self.__dict__.get("_one") or self._one_sample()
         pack = self.robot._kernel_constants(check_limits)
         failed = (_fast._KERNELS or _fast._require()).itd_known_states(
             pack,
@@ -176,6 +216,8 @@ class FastClosedLoopID:
         core = self.__dict__.get("_core") or self._compiled()
         self._raw, self._nc = core._core, core.n_constraints
         nq, nv = self.model.nq, self.model.nv
+        self._n_out = 12 + self._nc + nv + 1  # inverse_dynamics_into's buffer
+        self._tau = slice(12 + self._nc, 12 + self._nc + nv)
         self._one = (
             np.empty((1, nq)),
             np.empty((1, nv)),
@@ -230,6 +272,11 @@ class FastClosedLoopID:
                 idx.tool_v.start,
                 idx.slider_q,
                 np.asarray(idx.strut_q).ravel(),
+            ].astype(np.int64)
+            # and the v indices of the sliders and universal joints: the kernel gives their
+            # rates in closed form (forces_one)
+            self._layout_rates = np.r_[
+                self._layout, idx.slider_v, np.asarray(idx.strut_v).ravel()
             ].astype(np.int64)
             self._universal = np.ascontiguousarray(idx.universal_rotations, dtype=float).ravel()
         return core

@@ -131,6 +131,9 @@ def closed_form_forces(
     return ActuatorForces(model=model, total=total, components=parts)
 
 
+_MODEL_NAMES = {"lumped": "pinocchio_lumped", "distributed": "pinocchio_distributed"}
+
+
 def pinocchio_forces(
     robot: Robot,
     tool: BodyState,
@@ -149,11 +152,12 @@ def pinocchio_forces(
     fast = cache.get(strut_model)
     if fast is None:
         fast = cache[strut_model] = FastClosedLoopID(robot, strut_model)
+    if backend == "compiled" and tool.pose.ndim == 2 and base.pose.ndim == 2:
+        # one sample: no batch to build (the public single call, issue 24)
+        total, closure, hand = fast.forces_one(tool, base, check_limits)
+        return ActuatorForces(_MODEL_NAMES[strut_model], total, {}, hand, closure)
     model = f"pinocchio_{strut_model}"
     compiled = check_backend(backend) == "compiled"
-    if compiled and not (tool.batched or base.batched):  # one sample: no batch to build
-        total, closure, hand = fast.forces_one(tool, base, check_limits)
-        return ActuatorForces(model, total, {}, hand, closure)
     batched = tool.batched
     tb, bb = batch_pair(tool, base)
     n = tb.batch_size
