@@ -49,6 +49,9 @@ ACCURACY_TARGET_M = 1e-9
 FORCE_SAMPLE_S = 1e-3
 ACCURACY_LEVELS_M = (1e-8, 1e-9)
 OURS_METHODS = ("rk4", "rk3")
+OURS_FORMULATIONS = ("constraint_dynamics", "reduced")
+"""Our stages' forward dynamics (``PlantConfig.formulation``): Pinocchio's
+``constraintDynamics``, and the reduced (Maggi) form, equal to it to 1e-10 relative."""
 OURS_STEPS_S = (1e-3, 5e-4, 2e-4, 1e-4)
 OURS_PROJECTION_TOLS_M = (1e-12, 1e-10)
 """Our closure tolerance after each step: the default, and one a decade below 1e-9 m
@@ -121,18 +124,29 @@ def run(quick: bool = False) -> dict:
             walls.append(CLOCK() - t0)
         return res, walls
 
-    def ours(step, repeats=1, backend="compiled", span=duration, method="rk4", tol=1e-12):
-        config = PlantConfig(step=step, backend=backend, method=method, projection_tol=tol)
+    def ours(
+        step,
+        repeats=1,
+        backend="compiled",
+        span=duration,
+        method="rk4",
+        tol=1e-12,
+        formulation="constraint_dynamics",
+    ):
+        config = PlantConfig(
+            step=step, backend=backend, method=method, projection_tol=tol, formulation=formulation
+        )
         plant = Plant(robot, config)
         q0, v0 = plant.initial_state(tool0, base.state(0.0))
         res, walls = timed(plant, step, repeats, span, q0, v0)
         return res.tool_in_world[:, :3, 3], res.time, walls, res.max_closure_residual(), (q0, v0)
 
-    def core_only(method, step, tol, repeats=REPEATS):
+    def core_only(method, step, tol, formulation, repeats=REPEATS):
         """The same run as ``ours`` through the compiled core's ``steps`` alone, one call per
         step with the force callback: what Plant.simulate's per-step Python (validation,
         checks, recording) adds is the difference."""
-        plant = Plant(robot, PlantConfig(step=step, method=method, projection_tol=tol))
+        config = PlantConfig(step=step, method=method, projection_tol=tol, formulation=formulation)
+        plant = Plant(robot, config)
         q_start, v_start = plant.initial_state(tool0, base.state(0.0))
         n = round(duration / step)
         grid = plant.base_grid(base, 0.5 * step * np.arange(2 * n + 1))
@@ -174,21 +188,25 @@ def run(quick: bool = False) -> dict:
         return float(np.abs(a - b).max())
 
     rows = {"pinocchio": [], "mujoco": []}
-    for method in OURS_METHODS:
-        for step in OURS_STEPS_S:
-            for tol in OURS_PROJECTION_TOLS_M:
-                pos, times, walls, closure, _ = ours(step, REPEATS, method=method, tol=tol)
-                rows["pinocchio"].append(
-                    {
-                        "method": method,
-                        "step_s": step,
-                        "projection_tol_m": tol,
-                        "cpu_per_sim_s": float(np.median(walls)) / duration,
-                        "cpu_per_sim_s_min": float(np.min(walls)) / duration,
-                        "closure_residual_m": closure,
-                        "error_vs_reference_m": error(pos, times),
-                    }
-                )
+    for formulation in OURS_FORMULATIONS:
+        for method in OURS_METHODS:
+            for step in OURS_STEPS_S:
+                for tol in OURS_PROJECTION_TOLS_M:
+                    pos, times, walls, closure, _ = ours(
+                        step, REPEATS, method=method, tol=tol, formulation=formulation
+                    )
+                    rows["pinocchio"].append(
+                        {
+                            "method": method,
+                            "formulation": formulation,
+                            "step_s": step,
+                            "projection_tol_m": tol,
+                            "cpu_per_sim_s": float(np.median(walls)) / duration,
+                            "cpu_per_sim_s_min": float(np.min(walls)) / duration,
+                            "closure_residual_m": closure,
+                            "error_vs_reference_m": error(pos, times),
+                        }
+                    )
     import mujoco
 
     def mujoco_plant(integrator, step, factor):
@@ -271,7 +289,10 @@ def run(quick: bool = False) -> dict:
         one repeat each in turn: [s per simulated s] of each repeat, ours and MuJoCo's, CPU
         then wall."""
         config = PlantConfig(
-            step=p["step_s"], method=p["method"], projection_tol=p["projection_tol_m"]
+            step=p["step_s"],
+            method=p["method"],
+            projection_tol=p["projection_tol_m"],
+            formulation=p["formulation"],
         )
         plant = Plant(robot, config)
         mj = mujoco_plant(m["integrator"], m["step_s"], m["solref_factor"])
@@ -296,6 +317,7 @@ def run(quick: bool = False) -> dict:
         )
         by_accuracy[f"{target:g}"] = {
             "pinocchio_method": p["method"],
+            "pinocchio_formulation": p["formulation"],
             "pinocchio_step_s": p["step_s"],
             "pinocchio_projection_tol_m": p["projection_tol_m"],
             "mujoco_integrator": m["integrator"],
@@ -305,7 +327,9 @@ def run(quick: bool = False) -> dict:
             "both_reach_target": reached,
         }
         if target in ACCURACY_LEVELS_M:
-            floor, floor_min = core_only(p["method"], p["step_s"], p["projection_tol_m"])
+            floor, floor_min = core_only(
+                p["method"], p["step_s"], p["projection_tol_m"], p["formulation"]
+            )
             ours_w, mj_w, ours_wall, mj_wall = interleaved(p, m)
             levels.append(
                 {
@@ -315,6 +339,7 @@ def run(quick: bool = False) -> dict:
                     "ours_s_per_sim_s_min": float(np.min(ours_w)),
                     "ours_step_s": p["step_s"],
                     "ours_method": p["method"],
+                    "ours_formulation": p["formulation"],
                     "ours_projection_tol_m": p["projection_tol_m"],
                     "mujoco_s_per_sim_s": float(np.median(mj_w)),
                     "mujoco_s_per_sim_s_min": float(np.min(mj_w)),
@@ -364,7 +389,8 @@ def run(quick: bool = False) -> dict:
             "(cpu_per_sim_s_per_step); MuJoCo's error also against its own converged run "
             f"(RK4 at {MUJOCO_CONVERGED[0]:g} s, solref {MUJOCO_CONVERGED[1]:g} steps)",
             "pinocchio": "compiled core (itd_pin._core): Runge-Kutta-Munthe-Kaas "
-            f"{OURS_METHODS} at steps {OURS_STEPS_S} s, projection onto the closures "
+            f"{OURS_METHODS} at steps {OURS_STEPS_S} s, each stage's dynamics by "
+            f"{OURS_FORMULATIONS}, projection onto the closures "
             f"after every step whose gap exceeds tol in {OURS_PROJECTION_TOLS_M} m; "
             "Plant.simulate with a Python force callback per step",
             "timing": "process CPU time (time.process_time) per simulated second: median (and "
@@ -373,6 +399,12 @@ def run(quick: bool = False) -> dict:
         },
         **provenance(load_before, mujoco=__import__("mujoco").__version__),
     }
+
+
+def _scheme(method: str, formulation: str | None) -> str:
+    """Our scheme as the tables name it: the method, and ``reduced`` where the stages use the
+    reduced formulation (a result without the key ran ``constraintDynamics``)."""
+    return method if formulation in (None, "constraint_dynamics") else f"{method} {formulation}"
 
 
 def doc_tables(res: dict) -> str:
@@ -390,7 +422,8 @@ def doc_tables(res: dict) -> str:
     for lv in res["accuracy_levels"]:
         met = lv["both_reach_target"] and lv["ratio"] <= lv["ratio_goal"]
         lines.append(
-            f"| {lv['target_m']:g} m | {lv['ours_s_per_sim_s']:.3f} s/s ({lv['ours_method']}, "
+            f"| {lv['target_m']:g} m | {lv['ours_s_per_sim_s']:.3f} s/s "
+            f"({_scheme(lv['ours_method'], lv.get('ours_formulation'))}, "
             f"{lv['ours_step_s'] * 1e3:g} ms, tol {lv['ours_projection_tol_m']:g} m) | "
             f"{lv['mujoco_s_per_sim_s']:.3f} s/s ({lv['mujoco_integrator']}, "
             f"{lv['mujoco_step_s'] * 1e3:.3g} ms, solref {lv['mujoco_solref_s'] * 1e3:.3g} ms) | "
@@ -407,7 +440,8 @@ def doc_tables(res: dict) -> str:
     ]
     for r in res["ladder"]["pinocchio"]:
         lines.append(
-            f"| ours, {r['method']}, tol {r['projection_tol_m']:g} m | {r['step_s'] * 1e3:g} ms | "
+            f"| ours, {_scheme(r['method'], r.get('formulation'))}, "
+            f"tol {r['projection_tol_m']:g} m | {r['step_s'] * 1e3:g} ms | "
             f"{r['cpu_per_sim_s']:.3f} s | {g(r['error_vs_reference_m'])} m | — | "
             f"{g(r['closure_residual_m'])} m |"
         )
@@ -437,7 +471,8 @@ def doc_tables(res: dict) -> str:
         f"difference), {rc['mujoco_converged_vs_double_step_m']:.2g} m from the same at twice "
         "its step.",
         "",
-        f"At 1e-10 m: ratio {fine['ratio_cpu_per_sim_s']:.2f} (ours {fine['pinocchio_method']} "
+        f"At 1e-10 m: ratio {fine['ratio_cpu_per_sim_s']:.2f} "
+        f"(ours {_scheme(fine['pinocchio_method'], fine.get('pinocchio_formulation'))} "
         f"at {fine['pinocchio_step_s'] * 1e3:g} ms, MuJoCo {fine['mujoco_integrator']} at "
         f"{fine['mujoco_step_s'] * 1e3:.3g} ms"
         + ("" if fine["both_reach_target"] else "; not both reach it")
@@ -449,7 +484,10 @@ def doc_tables(res: dict) -> str:
 def _label(row: dict) -> str:
     """One ladder row's settings, as printed."""
     if "method" in row:
-        return f"{row['method']} step {row['step_s']:.1e} s tol {row['projection_tol_m']:.0e} m"
+        return (
+            f"{_scheme(row['method'], row.get('formulation'))} step {row['step_s']:.1e} s "
+            f"tol {row['projection_tol_m']:.0e} m"
+        )
     return f"{row['integrator']:12s} step {row['step_s']:.2e} s solref {row['solref_s']:.2e} s" + (
         "" if row["stable"] else " (unstable)"
     )
@@ -486,7 +524,8 @@ def main(argv: list[str] | None = None) -> int:
     for lv in res["accuracy_levels"]:
         met = "met" if lv["both_reach_target"] and lv["ratio"] <= lv["ratio_goal"] else "NOT met"
         print(
-            f"at {lv['target_m']:g} m: ours {lv['ours_s_per_sim_s']:.3f} s/s ({lv['ours_method']}, "
+            f"at {lv['target_m']:g} m: ours {lv['ours_s_per_sim_s']:.3f} s/s "
+            f"({_scheme(lv['ours_method'], lv.get('ours_formulation'))}, "
             f"step {lv['ours_step_s']:g}, tol {lv['ours_projection_tol_m']:g}), mujoco "
             f"{lv['mujoco_s_per_sim_s']:.3f} s/s ({lv['mujoco_integrator']}, step "
             f"{lv['mujoco_step_s']:.3g}, solref {lv['mujoco_solref_s']:.3g}); ratio "

@@ -154,6 +154,13 @@ NB_MODULE(_core, m)
       nb::arg("max_drift"), nb::arg("prox_accuracy"), nb::arg("prox_mu"), nb::arg("prox_max_iter"), nb::arg("c"),
       nb::arg("a"), nb::arg("b"), nb::arg("b_denominator"))
     .def(
+      "set_formulation",
+      [](ClosedLoopCore & self, int formulation) { const ClosedLoopCore::Busy busy(self);
+        self.set_formulation(formulation);
+      },
+      nb::arg("formulation"))
+    .def_prop_ro("formulation", [](const ClosedLoopCore & self) { return self.formulation(); })
+    .def(
       "acceleration",
       [](ClosedLoopCore & self, const VecRef & q, const VecRef & v, const VecRef & forces,
          const VecRef & root_acc) { const ClosedLoopCore::Busy busy(self);

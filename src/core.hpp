@@ -182,6 +182,10 @@ namespace itd_pin_core
       double prox_accuracy, double prox_mu, int prox_max_iter, const VecRef & c, const RowMatRef & a,
       const VecRef & b, double b_denominator);
     const Vec & acceleration(const VecRef & q, const VecRef & v, const VecRef & forces, const VecRef & root_acc);
+    // the plant's formulation of the forward dynamics (plant_dynamics.cpp): 0 constraintDynamics
+    // (the default, and the oracle), 1 the reduced (Maggi) form; checked, after init_plant
+    void set_formulation(int formulation);
+    int formulation() const;
     // n steps into Q (n, nq), V (n, nv), res (n); returns (status, steps completed, value)
     std::tuple<int, int, double> steps(
       const VecRef & q0, const VecRef & v0, const VecRef & forces, const RowMatRef & root_q,
@@ -223,6 +227,7 @@ namespace itd_pin_core
     void init_dynamics(
       int root_joint, const IVecRef & actuated, const VecRef & viscous, const VecRef & coulomb,
       double smoothing, bool friction, double prox_accuracy, double prox_mu, int prox_max_iter);
+    const Vec & acceleration_reduced(const VecRef & q, const VecRef & v, const VecRef & root_acc);
     template<typename RowQ, typename RowV>
     void set_root(Vec & q, Vec & v, const RowQ & rq, const RowV & rv)
     {

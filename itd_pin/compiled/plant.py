@@ -19,6 +19,13 @@ from itd_pin.compiled.extension import _indices
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.numerics.runge_kutta import Tableau, integrator
 
+FORMULATIONS = ("constraint_dynamics", "reduced")
+"""The compiled plant's forward-dynamics formulations, in the core's numbering
+(``ClosedLoopCore::set_formulation``): Pinocchio's ``constraintDynamics`` on the KKT system
+(the default and the oracle), and the reduced (Maggi / Kane) form on the closures' null
+space (``src/plant_dynamics.cpp``; equal to the oracle to 1e-10 relative in acceleration,
+``tests/simulation/test_plant_reduced.py``)."""
+
 
 def _butcher(tableau: Tableau) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """A tableau as the core takes it: ``c`` (s,), ``a`` (s, s) strictly lower triangular,
@@ -60,10 +67,15 @@ class CompiledPlantCore:
         method: a plant integrator's name (:data:`~itd_pin.numerics.runge_kutta.INTEGRATORS`,
             as ``PlantConfig.method``), or a
             :class:`~itd_pin.numerics.runge_kutta.Tableau`.
+        formulation: the forward dynamics of each stage (``FORMULATIONS``, as
+            ``PlantConfig.formulation``): ``"constraint_dynamics"`` (Pinocchio's
+            ``constraintDynamics``, the oracle) or ``"reduced"`` (Maggi's form: ``crba``,
+            ``rnea``, the closures' null space and a dof x dof Cholesky).
 
     Raises:
         InvalidInputError: an unknown ``method`` or a tableau the core refuses (more than 16
-            stages), bad indices or friction arrays, a root that is not a free flyer.
+            stages), bad indices or friction arrays, a root that is not a free flyer, an
+            unknown ``formulation``.
     """
 
     def __init__(
@@ -78,7 +90,12 @@ class CompiledPlantCore:
         max_drift: float = 1e-6,
         proximal: tuple[float, float, int] = (1e-14, 1e-12, 1),
         method: str | Tableau = "rk4",
+        formulation: str = "constraint_dynamics",
     ) -> None:
+        if formulation not in FORMULATIONS:
+            raise InvalidInputError(
+                "formulation", f"expected one of {', '.join(FORMULATIONS)}, got {formulation!r}"
+            )
         tableau = method if isinstance(method, Tableau) else integrator(method)
         root_joint, step = _number(root_joint, int, "root_joint"), _number(step, float, "step")
         projection_tol = _number(projection_tol, float, "projection_tol")
@@ -120,6 +137,8 @@ class CompiledPlantCore:
             if exc.argument == "tableau":
                 raise InvalidInputError("method", f"{tableau.name!r}: {exc.message}") from None
             raise
+        self.chain._core.set_formulation(FORMULATIONS.index(formulation))
+        self.formulation = formulation
         self.step = float(step)
         # the raw call, for a caller that allocates and validates once per run (the
         # closed loop): (q, v, forces, root_q, root_v, root_acc, n, Q, V, res) ->

@@ -178,6 +178,7 @@ class Plant(PythonSteps, PlantReadout):
                 max_drift=self.config.max_drift,
                 proximal=prox,
                 method=self.config.method,
+                formulation=self.config.formulation,
             )
 
     @property

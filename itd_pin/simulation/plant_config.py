@@ -39,6 +39,14 @@ CLI's default 2 s run against the same run at 0.1 ms, which costs ten times as m
 6.2e-10 m there for 25 % less. It was 0.1 ms until issue 24 (every committed document
 names its step)."""
 
+FORMULATIONS = ("constraint_dynamics", "reduced")
+"""``PlantConfig.formulation`` values: the forward dynamics of each Runge–Kutta stage.
+``"constraint_dynamics"`` (the default, and the oracle): Pinocchio's ``constraintDynamics``
+on the KKT system of the tree and its closures. ``"reduced"``: Maggi's (Kane's) form on the
+closures' null space: ``crba``, ``rnea``, the closure Jacobian and drift, a QR of the
+closure Jacobian and a dof x dof Cholesky; equal to the oracle to 1e-10 relative in
+acceleration (``tests/simulation/test_plant_reduced.py``; docs/PLANT.md has its cost)."""
+
 METHODS = _METHODS
 """``PlantConfig.method`` values (:data:`~itd_pin.numerics.runge_kutta.INTEGRATORS`'s
 names; a live view of its registry, so a tableau registered later is among them): classical
@@ -94,6 +102,9 @@ class PlantConfig:
             order, 4 dynamics evaluations per step) or ``"rk3"`` (Kutta's third order,
             3 evaluations: 25 % cheaper, error ≈ 8e-10 m at a 1 ms step on
             ``benchmarks/bench_plant.py``'s run against ≈ 1e-12 m for ``"rk4"``).
+        formulation: the forward dynamics of each stage (:data:`FORMULATIONS`):
+            ``"constraint_dynamics"`` (the default) or ``"reduced"`` (Maggi's form, the same
+            accelerations to 1e-10 relative, cheaper: docs/PLANT.md). Both backends run both.
         chain_options: options of a robot that builds its plant chain from the config
             (its ``closed_chain(config)`` reads them, :meth:`chain_option`; the ITD II:
             ``{"strut_model": "lumped"}``, the struts' inertia lumped, or
@@ -111,9 +122,15 @@ class PlantConfig:
     backend: str = "compiled"
     method: str = "rk4"
     chain_options: Mapping[str, object] = field(default_factory=dict)
+    formulation: str = "constraint_dynamics"
 
     def __post_init__(self) -> None:
         check_backend(self.backend)
+        if self.formulation not in FORMULATIONS:
+            raise InvalidInputError(
+                "formulation",
+                f"expected one of {', '.join(FORMULATIONS)}, got {self.formulation!r}",
+            )
         if adaptive_scheme(self.method) is None:  # an adaptive member, or a tableau's name
             integrator(self.method)
         self._forward_chain_options()

@@ -41,6 +41,8 @@ class PythonSteps:
         if self.friction is not None:
             f = f + self.friction.force(v[self._act_v])
         tau[self._act_v] = f
+        if self.config.formulation == "reduced":
+            return self._reduced_acceleration(q, v, tau, base_acc)
         if self.hand_held:
             self.constraint_datas[
                 len(self.constraint_datas) - 1
@@ -55,6 +57,41 @@ class PythonSteps:
             self.constraint_datas,
             self.proximal,
         ).copy()
+
+    def _reduced_acceleration(
+        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, base_acc: pin.Motion | None
+    ) -> np.ndarray:
+        """:meth:`acceleration` in Maggi's (Kane's) form (``PlantConfig.formulation =
+        "reduced"``; ``src/plant_dynamics.cpp`` is its compiled twin): with ``a0`` the
+        root's prescribed acceleration alone, ``c = J a0 + gamma`` and ``f`` the other v
+        indices, ``a_f = delta + N z`` with ``J_f delta = -c`` (minimum norm) and ``N`` an
+        orthonormal basis of ``J_f``'s null space (a QR of ``J_f^T``), and ``(N^T M_ff N) z =
+        N^T (tau_f - b_f - M_ff delta)``, ``b = rnea(q, v, a0) = M a0 + h``: the closure
+        forces drop out (``N^T J_f^T = 0``)."""
+        model, data, clm = self.model, self.data, self.clm
+        a0 = np.zeros(model.nv)
+        free = np.ones(model.nv, dtype=bool)
+        if self.hand_held:
+            a0[self._known] = base_acc.vector
+            free[self._known] = False
+        m = pin.crba(model, data, q)
+        m = np.triu(m) + np.triu(m, 1).T
+        b = pin.rnea(model, data, q, v, a0)
+        jac = closures.closure_jacobian(clm, data, q)
+        c = jac @ a0 + closures.closure_drift(clm, data, q, v)
+        jf = jac[:, free]
+        qf, r = np.linalg.qr(jf.T, mode="complete")
+        rank = int(np.linalg.matrix_rank(jf))  # redundant closures: their rank, not their rows
+        if rank < jf.shape[0]:
+            delta = -np.linalg.pinv(jf) @ c
+        else:
+            delta = qf[:, : jf.shape[0]] @ np.linalg.solve(r[: jf.shape[0]].T, -c)
+        n = qf[:, rank:] if rank == jf.shape[0] else np.linalg.svd(jf)[2][rank:].T
+        mff = m[np.ix_(free, free)]
+        z = np.linalg.solve(n.T @ mff @ n, n.T @ (tau[free] - b[free] - mff @ delta))
+        a = a0
+        a[free] = delta + n @ z
+        return a
 
     def _python_step(
         self,
