@@ -31,7 +31,7 @@ MAX_DELAY = 1.0
 """[s] the longest --delay, --ff-lead and --delay-compensation (the loop's delays are
 milliseconds; a longer one is not a sensor's, and 1e308 overflows the sample count)."""
 MAX_DURATION = 1e6
-"""[s] the longest --duration (its record must fit --memory-budget as well)."""
+"""[s] the longest --duration (its plan and record must fit --memory-budget as well)."""
 MAX_AMPLITUDE = 1.0
 """[m] or [rad] the largest |--amplitude| (a hand's motion is millimetres)."""
 MAX_RADIUS = 1.0
@@ -44,11 +44,12 @@ MAX_RECORD_EVERY = 1_000_000
 """The largest --record-every."""
 DEFAULT_MEMORY_MB = 2000.0
 """[MB] --memory-budget's default."""
-PEAK_FACTOR = 5.0
-"""The run's peak memory over its result's arrays, rounded up (tracemalloc's peak of a run
-over its arrays: 3.1 for the ITD II at 1 s, 3.9 to 4.3 for the Gough-Stewart at 0.3-0.4
-s; /usr/bin/time's peak RSS grows by 3.2 MB per simulated second of the ITD II, whose
-arrays take 1.0 MB; tests/cli/test_contract.py holds the estimate above a run's peak)."""
+PEAK_FACTOR = 1.5
+"""The run's estimated peak over its arrays as :func:`~itd_pin.simulation._record.footprint`
+counts them (tracemalloc's peak of the ITD II at 60 s, less the 25 MB the process holds
+before the run: 0.93 of the count at K = 1, 0.97 at K = 100; the factor covers the
+allocator's slack and the transients not counted; tests/cli/test_contract.py holds the
+estimate above a run's peak)."""
 
 
 def _record_every(text: str) -> int:
@@ -227,15 +228,15 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
         "--duration",
         type=number(lo=0, lo_open=True, hi=MAX_DURATION, unit="s"),
         default=2.0,
-        help="[s] simulated time (its record must fit --memory-budget)",
+        help="[s] simulated time (its plan and record must fit --memory-budget)",
     )
     p.add_argument(
         "--memory-budget",
         type=number(lo=1, hi=1e6, unit="MB"),
         default=DEFAULT_MEMORY_MB,
-        help=f"[MB] the most memory the run's record may take (estimated before the run, "
-        f"~{PEAK_FACTOR:g}x the result's arrays, and the estimator's per IMU sample; "
-        f"default {DEFAULT_MEMORY_MB:g})",
+        help=f"[MB] the most memory the run may take (estimated before the run: "
+        f"{PEAK_FACTOR:g}x its plan, record and loop chunk's arrays, and the estimator's "
+        f"per IMU sample; default {DEFAULT_MEMORY_MB:g})",
     )
     p.add_argument(
         "--record-every",
@@ -243,9 +244,9 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
         default=1,
         metavar="K",
         help=f"keep every K-th controller sample (and the last) for --npz, --csv and "
-        f"--plot: files and result K times smaller (not the run's peak memory, its "
-        f"full-rate inputs and states'); the printed metrics are every sample's "
-        f"(1 to {MAX_RECORD_EVERY}, default 1)",
+        f"--plot: files and record K times smaller, and the run's memory less by the "
+        f"record's share (not the plan's: full-rate); the printed metrics are every "
+        f"sample's (1 to {MAX_RECORD_EVERY}, default 1)",
     )
     p.add_argument("--seed", type=SEED, default=0, help="seed of the sensor noise and tremor")
 
@@ -307,21 +308,29 @@ IMU_PEAK_FACTOR = 1.5
 10 kHz IMU, the record's share taken out; tests/cli/test_contract.py holds it)."""
 
 
-def _record_bytes(args: argparse.Namespace, chain) -> float:
-    """[B] the run's estimated peak memory: :data:`PEAK_FACTOR` times its record's arrays
-    (per controller sample: the configuration, three poses (16), the tool error and the
-    desired actuator motion (6 each), the time, six actuator series), plus, for
-    ``--base-sensing estimator``, :data:`IMU_PEAK_FACTOR` times the filter's arrays
-    (:data:`IMU_FLOATS` per IMU sample at ``--imu-rate``). ``--record-every`` does not
-    lower it: the run's peak is its full-rate inputs and states (tracemalloc, the ITD II
-    at 60 s: the hand's motion on the plant's grid 76 MB, the plan 57 MB, the loop's
-    states 36 MB and its transients; the record 24 MB, kept after the peak), 211 MB at
-    K = 1 and 209 MB at K = 100."""
+def _record_bytes(args: argparse.Namespace, chain, every: int | None = None) -> float:
+    """[B] the run's estimated peak memory: :data:`PEAK_FACTOR` times its arrays as
+    :func:`~itd_pin.simulation._record.footprint` counts them (the plan and its inputs for
+    every controller sample, the record for every ``--record-every``-th one (``every``:
+    another than the flag's), the loop's chunk of
+    :data:`~itd_pin.simulation.loop.CHUNK` samples), plus, for ``--base-sensing
+    estimator``, :data:`IMU_PEAK_FACTOR` times the filter's arrays (:data:`IMU_FLOATS` per
+    IMU sample at ``--imu-rate``). Measured (tracemalloc, the ITD II at 60 s): 156 MB at
+    K = 1, 107 MB at K = 10 and K = 100 (the plan's part, full-rate)."""
     from itd_pin.control.controller import ControllerConfig
+    from itd_pin.simulation._record import footprint
+    from itd_pin.simulation.loop import CHUNK
 
-    samples = args.duration / ControllerConfig().sample_time + 1
-    floats = chain.model.nq + 3 * 16 + 6 + 6 + 1 + 6 * chain.n_actuated
-    need = PEAK_FACTOR * 8.0 * floats * samples
+    every = every or getattr(args, "record_every", 1) or 1
+    ts = ControllerConfig().sample_time
+    step = getattr(args, "plant_step", None) or ts
+    substeps = max(1, round(ts / step))
+    samples = args.duration / ts + 1
+    print_ = footprint(
+        chain.model.nq, chain.model.nv, chain.n_actuated, every, substeps, chain.owner is None
+    )
+    recorded = samples / every + 1 if every > 1 else 0.0
+    need = PEAK_FACTOR * print_.bytes(samples, recorded, min(samples, CHUNK))
     if getattr(args, "base_sensing", None) == "estimator":
         rate = getattr(args, "imu_rate", None) or SENSING_OPTIONS["imu_rate"][1]
         need += IMU_PEAK_FACTOR * 8.0 * IMU_FLOATS * (args.duration * rate + 1)
@@ -334,20 +343,52 @@ def _megabytes(size: float) -> str:
 
 
 def _check_memory(args: argparse.Namespace, chain) -> None:
-    """Refuse a ``--duration`` whose record would not fit ``--memory-budget`` (before any
-    work: ``--duration 1e4`` would grow to gigabytes)."""
+    """Refuse a ``--duration`` whose run would not fit ``--memory-budget`` (before any
+    work: ``--duration 1e4`` would grow to gigabytes); the message says how long a run
+    fits, and the ``--record-every`` that would make this one fit where one does."""
     need = _record_bytes(args, chain)
     budget = args.memory_budget * 1e6
-    if need > budget:
-        most = args.duration * budget / need
-        scale = 10.0 ** (math.floor(math.log10(most)) - 2)
-        most = math.floor(most / scale) * scale  # three digits, rounded down
-        raise InvalidInputError(
-            "--duration",
-            f"{plain(args.duration)} s would need about {_megabytes(need)} of memory for "
-            f"its record, beyond --memory-budget {plain(args.memory_budget)} MB: simulate "
-            f"at most {most:.3g} s, or raise --memory-budget",
-        )
+    if need <= budget:
+        return
+    every = getattr(args, "record_every", 1) or 1
+    most = _most_duration(args, chain, budget)
+    fix = f"simulate at most {most:.3g} s"
+    fits = _fitting_record_every(args, chain, budget, every)
+    if fits is not None:
+        fix += f", record every {fits}th sample (--record-every {fits})"
+    raise InvalidInputError(
+        "--duration",
+        f"{plain(args.duration)} s would need about {_megabytes(need)} of memory for "
+        f"its plan and record{'' if every == 1 else f' at --record-every {every}'}, beyond "
+        f"--memory-budget {plain(args.memory_budget)} MB: {fix}, or raise --memory-budget",
+    )
+
+
+def _most_duration(args: argparse.Namespace, chain, budget: float) -> float:
+    """[s] the longest run that fits ``budget`` [B] at the flags' decimation (bisection:
+    the estimate grows with the duration), three digits rounded down."""
+    lo, hi = 0.0, float(args.duration)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if _record_bytes(argparse.Namespace(**{**vars(args), "duration": mid}), chain) <= budget:
+            lo = mid
+        else:
+            hi = mid
+    if lo <= 0.0:
+        return 0.0
+    scale = 10.0 ** (math.floor(math.log10(lo)) - 2)
+    return math.floor(lo / scale) * scale
+
+
+def _fitting_record_every(args, chain, budget: float, every: int) -> int | None:
+    """The smallest ``--record-every`` above ``every`` (a power of ten) whose run fits
+    ``budget`` [B], or ``None`` (the plan's share alone does not fit)."""
+    k = 10 ** math.ceil(math.log10(every + 1))
+    while k <= MAX_RECORD_EVERY:
+        if _record_bytes(args, chain, k) <= budget:
+            return k
+        k *= 10
+    return None
 
 
 def _circle_start(args: argparse.Namespace, chain, start):

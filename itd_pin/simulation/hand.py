@@ -100,6 +100,11 @@ class SampledMotion:
         states = kept if kept is not None else self._evaluate(times)
         return root_coordinates(states)
 
+    def forget(self) -> None:
+        """Let go of the kept states (a long run's sensing instants): from now on every
+        instant is evaluated when asked for."""
+        self.samples, self._keys = None, []
+
     def __getattr__(self, name: str) -> object:
         """Every other attribute (``max_frequency``, ``start_time``, ...) is the motion's."""
         if name == "motion":  # not set yet (during construction): no recursion

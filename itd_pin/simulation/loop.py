@@ -12,10 +12,14 @@ The loop, one short step each (docs/LOOPS.md):
 2. :func:`_plan` — the desired tool motion, the measured base motion, and from
    them the references and feed-forward of every sample (the base does not
    depend on the actuators: one batch);
-3. :func:`_loop` — every controller sample (:func:`_control`): the actuator encoders →
+3. :func:`_loop` — in chunks of :data:`CHUNK` samples (the hand's motion on the plant's
+   grid and the steps' states one chunk's at a time), every controller sample
+   (:func:`_control`): the actuator encoders →
    PD + feed-forward (``Controller.pd_law``) → saturation at the actuator limits
    (:func:`~itd_pin.simulation.engine.clip_forces`) → the plant over one sample, forces
-   held; the state recorded;
+   held; the states handed to the record as each chunk ends
+   (:mod:`~itd_pin.simulation._record`: every sample, or with ``record_every`` the
+   recorded ones and what the metrics read of the others);
 4. :func:`_result` — the time series (poses and actuators from the recorded
    states), settings and metrics.
 
@@ -27,19 +31,22 @@ time (bit for bit a check after every sample), and, with
 ideal encoders on the compiled plant, each block in one compiled call
 (``closed_loop_into``; equal to the sample-by-sample loop to rounding).
 ``tests/simulation/test_simulate_loop.py`` holds the three together.
+
+(Over 500 lines: one run's steps, setup, plan, chunked loop, record and result, each
+short; the settings are :mod:`~itd_pin.simulation._settings`'.)
 """
 
 from __future__ import annotations
 
+import copy
 import sys
 import warnings
-from collections.abc import Mapping
+from collections import deque
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from itd_pin.compiled import log3_batch
-from itd_pin.control.controller import Controller, ControllerConfig
+from itd_pin.control.controller import Controller, ControllerConfig, Plan
 from itd_pin.control.sensors import Sensors
 from itd_pin.exceptions import (
     ActuatorLimitWarning,
@@ -51,7 +58,7 @@ from itd_pin.exceptions import (
     UnreachablePoseError,
 )
 from itd_pin.model.chain import ClosedChain
-from itd_pin.motion import AXES, CirclePath, Motion, MultiSine
+from itd_pin.motion import Motion
 from itd_pin.simulation import engine as _engine
 from itd_pin.simulation._checks import (
     TOL,
@@ -62,41 +69,17 @@ from itd_pin.simulation._checks import (
     diverged,
     outside_workspace,
 )
+from itd_pin.simulation._record import DecimatedRecord, FullRecord, Record, pose_error
+from itd_pin.simulation._settings import run_settings as _settings
 from itd_pin.simulation.engine import NoBar, Stepper, check_block, clip_forces
 from itd_pin.simulation.hand import SampledMotion
-from itd_pin.simulation.plant import IntegrationError, Plant, PlantConfig, plant_chain
+from itd_pin.simulation.plant import IntegrationError, Plant, PlantConfig
 from itd_pin.simulation.result import (
     SimulationResult,
     actuator_units,
     format_limit,
-    limit_settings,
 )
 from itd_pin.state import BodyState
-
-
-def _stimulus(base) -> dict | None:
-    """Axis, amplitude and frequency of a single-sinusoid base motion (else ``None``)."""
-    if not isinstance(base, MultiSine):
-        return None
-    active = np.argwhere(base.amplitudes != 0)
-    if active.shape[0] != 1:
-        return None
-    j, k = active[0]
-    return {
-        "axis": AXES[k],
-        "amplitude": float(base.amplitudes[j, k]),
-        "frequency": float(base.frequencies[j, k]),
-    }
-
-
-def _pose_error(actual: np.ndarray, desired: np.ndarray) -> np.ndarray:
-    """(n, 6) error of actual vs desired: position [m], rotation vector [rad], world axes."""
-    out = np.empty((actual.shape[0], 6))
-    out[:, :3] = actual[:, :3, 3] - desired[:, :3, 3]
-    # the products in one batched call (the same per-matrix products), then pin.log3 of
-    # each in one compiled call
-    out[:, 3:] = log3_batch(actual[:, :3, :3] @ np.swapaxes(desired[:, :3, :3], 1, 2))
-    return out
 
 
 @dataclass(eq=False)
@@ -117,21 +100,9 @@ class _Run:
     saturate: bool
     base_delay: float
     seed: int
-    grid: tuple | None = None  # the hand's motion on the plant's half-step grid
     hand: SampledMotion | None = None  # the hand's motion evaluated once (_sample_hand)
-
-
-@dataclass(eq=False)
-class _Record:
-    """The per-sample series of a run: the plant's state at every sample (``q``, ``v``:
-    (n + 1, nq), (n + 1, nv)), the closure residual after each sample's last step
-    (``res``), the forces held from each sample on (``f``, ``fpd``)."""
-
-    q: np.ndarray
-    v: np.ndarray
-    res: np.ndarray
-    f: np.ndarray
-    fpd: np.ndarray
+    first_grid: tuple | None = None  # the first chunk's grid (_chunk_grid), kept by _plan
+    base_start: BodyState | None = None  # the hand's state at t = 0 (kept by _plan)
 
 
 _NATIVE_LOOP = True  # False: the compiled loop sample by sample from Python (tests)
@@ -178,8 +149,10 @@ def simulate(
             (:class:`ActuatorLimitWarning`) when one is exceeded.
         record_every: keep every ``record_every``-th controller sample in the result's
             series (t = 0, K·T, 2K·T, ... and the last sample, always), so that they take
-            about ``record_every`` times less memory (not the run's peak: its inputs
-            and states are full-rate). The physics is the same run's, and
+            about ``record_every`` times less memory, and the run's peak less by the
+            record's share (the loop runs in chunks of :data:`CHUNK` samples; the plan
+            and its inputs are full-rate: ``_record.footprint`` counts them). The
+            physics is the same run's, bit for bit, and
             :meth:`~itd_pin.simulation.result.SimulationResult.metrics` (and the limit
             warning) are the full-rate signal's, the same numbers as with
             ``record_every=1``; the series' own methods with another ``settle`` read the
@@ -193,16 +166,25 @@ def simulate(
     run = _setup(robot, base, tool, controller, sensors, plant, duration, seed, settle, saturate)
     tool_states, plan = _plan(run)
     pl = run.plant
-    q, v = pl.initial_state(tool_states[0], run.hand.state(0.0) if pl.hand_held else None)
-    with _progress_bar(run.n, progress) as bar:
-        rec = _loop(run, plan, q, v, bar)
+    q, v = pl.initial_state(tool_states[0], run.base_start)
+    desired = tool_states.pose  # what the run keeps of the desired motion
+    del tool_states
+    shape = (pl.model.nq, pl.model.nv, pl.n_actuated)
     if every == 1:
-        result = _result(run, tool_states, plan, rec)
+        sink = FullRecord(run.n, *shape)
+    else:
+        sink = DecimatedRecord(run.n, every, *shape, pl, desired)
+        # the feed-forward's parts are read at the recorded samples only
+        plan = replace(plan, components={k: c[sink.rows] for k, c in plan.components.items()})
+    with _progress_bar(run.n, progress) as bar:
+        _loop(run, plan, q, v, bar, sink)
+    if every == 1:
+        result = _result(run, desired, plan, sink.record)
         _warn_limits(result, pl.chain)
         return result
-    full = _metrics_only(run, tool_states, plan, rec)
+    full = _metrics_only(run, plan, sink)
     _warn_limits(full, pl.chain)
-    return _decimated(run, tool_states, plan, rec, full, every)
+    return _decimated(run, desired, plan, sink, full, every)
 
 
 def _record_every(value) -> int:
@@ -212,73 +194,132 @@ def _record_every(value) -> int:
     return int(value)
 
 
-def _recorded_rows(m: int, every: int) -> np.ndarray:
-    """Rows 0, K, 2K, ... of ``m`` samples and the last one."""
-    rows = np.arange(0, m, every)
-    return rows if rows[-1] == m - 1 else np.append(rows, m - 1)
-
-
-def _decimated(run: _Run, tool_states, plan, rec: _Record, full, every: int):
-    """The result of ``record_every=every``: the rows of :func:`_recorded_rows` of every
-    series (bit for bit those of the full-rate result), the full-rate run's metrics and
-    saturated share kept beside them (``SimulationResult.full_rate``)."""
-    rows = _recorded_rows(rec.q.shape[0], every)
-    sub = _Record(rec.q[rows], rec.v[rows], rec.res[rows], rec.f[rows], rec.fpd[rows])
-    result = _result(run, tool_states, plan, sub, rows=rows)
+def _decimated(run: _Run, desired, plan, sink: DecimatedRecord, full, every: int):
+    """The result of ``record_every=every``: the rows of
+    :func:`~itd_pin.simulation._record.recorded_rows` of every series (bit for bit those of
+    the full-rate result), the full-rate run's metrics and saturated share kept beside
+    them (``SimulationResult.full_rate``). ``plan``'s components are the recorded rows'."""
+    rows = sink.rows
+    result = _result(run, desired, plan, sink.record, rows=rows, components=slice(None))
     result.settings["record_every"] = every
     kept = {"metrics": full.metrics(), "saturated_fraction": full.saturated_fraction()}
     return replace(result, full_rate=kept)
 
 
-def _loop(run: _Run, plan, q, v, bar) -> _Record:
-    """Step 3: every sample sense → control → clip → the plant's steps (the force held),
-    on the stepping engine (:class:`~itd_pin.simulation.engine.Stepper`: the states in
-    arrays allocated once, checked in blocks of
-    :func:`~itd_pin.simulation.engine.check_block` samples on the compiled plant, a
-    failure raised at the first failing state's time).
+CHUNK = 4000
+"""Controller samples a closed-loop run steps at a time (:func:`_loop`): the hand's motion
+on the plant's grid and the steps' states are those of one chunk, so that a run's memory
+is its plan and its record, not its length times the plant's state."""
+
+
+def _loop(run: _Run, plan, q, v, bar, sink) -> None:
+    """Step 3, in chunks of :data:`CHUNK` samples: every sample sense → control → clip → the
+    plant's steps (the force held), on the stepping engine
+    (:class:`~itd_pin.simulation.engine.Stepper`: one per chunk, its states checked in
+    blocks of :func:`~itd_pin.simulation.engine.check_block` samples on the compiled plant,
+    a failure raised at the first failing state's time); each chunk's samples handed to
+    ``sink.add(k0, q, v, res, f, fpd)`` (rows ``k0 ..``), the final state's last.
 
     With ideal encoders on the compiled plant and no computation delay (the encoders
     read late: :func:`_control`) each block runs in one compiled call
     (``closed_loop_into``: the PD's sums in column order, numpy's BLAS in its own, so
     equal to the sample-by-sample loop to rounding); otherwise sample by sample from
-    Python (:func:`_control`; the block size changes nothing, bit for bit).
+    Python (:func:`_control`; the block and chunk sizes change nothing, bit for bit: the
+    chunk's grid rows and plan rows are the run's, the encoders' noise is drawn sample
+    after sample from one generator).
     """
     pl, n = run.plant, run.n
+    ideal = run.sens.actuators.ideal and _NATIVE_LOOP and not run.ctrl.config.computation_samples
+    clip = pl.chain.limits.force if run.saturate else None
+    fpd_out = [None, 0]  # the chunk's PD record and its first sample (_control writes it)
+    control, r, last = None, 0.0, None
+    for k0 in range(0, n, CHUNK):
+        c = min(CHUNK, n - k0)
+        engine = _chunk_stepper(run, k0, c, bar)
+        fpd = np.empty((c + 1, pl.n_actuated))
+        block = None
+        if ideal:
+            rows = _plan_rows(plan, k0, k0 + c + 1)
+            block = pl.closed_loop_block(engine, rows, run.ctrl.pd_gains, clip, fpd)
+        if block is not None:
+            failure = engine.drive_native(block, q, v)
+            last = (engine.F[c].copy(), fpd[c].copy())  # the force at the chunk's end state
+        else:
+            control = control or _control(run, plan, fpd_out)
+            fpd_out[:] = fpd, k0
+            failure = engine.drive(_shifted(control, k0), q, v)
+            last = None
+        if failure is not None:
+            if isinstance(failure.error, IntegrationError):
+                raise diverged(failure.error, run.ctrl.config) from failure.error
+            raise failure.error
+        qs, vs, res = engine.states(q, v, r)
+        sink.add(k0, qs[:-1], vs[:-1], res[:-1], engine.F[:c], fpd[:c])
+        q, v, r = qs[-1].copy(), vs[-1].copy(), float(res[-1])
+    if last is None:  # the force at the last sample, for the record
+        fpd = np.empty((1, pl.n_actuated))
+        fpd_out[:] = fpd, n
+        last = (control(n, q, v), fpd[0])
+    sink.add(n, q[None], v[None], np.array([r]), last[0][None], last[1][None])
+
+
+def _shifted(control, k0: int):
+    """``control`` of the run's samples for a chunk's engine, which counts from 0 at ``k0``."""
+    return lambda k, q, v: control(k0 + k, q, v)
+
+
+def _chunk_stepper(run: _Run, k0: int, c: int, bar) -> Stepper:
+    """The :class:`~itd_pin.simulation.engine.Stepper` of samples ``k0 .. k0 + c - 1``: the
+    hand's motion on their part of the plant's half-step grid (:func:`_chunk_grid`), the
+    states' times the run's own (``k · T + j · h``, as one run from t = 0 computes them)."""
+    pl, s, ts = run.plant, run.substeps, run.ctrl.config.sample_time
+    grid = run.first_grid if k0 == 0 and run.first_grid is not None else _chunk_grid(run, k0, c)
     engine = Stepper(
-        pl, n, run.substeps, run.ctrl.config.sample_time, check_block(pl), _stroke_hint,
-        base_motion=run.base, grid=run.grid, bar=bar,
+        pl, c, s, ts, check_block(pl), _stroke_hint, base_motion=run.base, grid=grid,
+        bar=bar, start=k0 * ts,
     )  # fmt: skip
-    fpd = np.empty((n + 1, pl.n_actuated))
-    block = None
-    if run.sens.actuators.ideal and _NATIVE_LOOP and not run.ctrl.config.computation_samples:
-        clip = pl.chain.limits.force if run.saturate else None
-        block = pl.closed_loop_block(engine, plan, run.ctrl.pd_gains, clip, fpd)
-    native = block is not None
-    if native:
-        failure = engine.drive_native(block, q, v)
-    else:
-        control = _control(run, plan, fpd)
-        failure = engine.drive(control, q, v)
-    if failure is not None:
-        if isinstance(failure.error, IntegrationError):
-            raise diverged(failure.error, run.ctrl.config) from failure.error
-        raise failure.error
-    qs, vs, res = engine.states(q, v, 0.0)
-    if not native:  # the force at the last sample, for the record
-        engine.F[n] = control(n, qs[-1], vs[-1])
-    return _Record(qs, vs, res, engine.F, fpd)
+    engine.times = (np.arange(k0, k0 + c) * ts)[:, None] + pl.config.step * np.arange(1, s + 1)
+    return engine
 
 
-def _control(run: _Run, plan, fpd: np.ndarray):
+def _chunk_grid(run: _Run, k0: int, c: int):
+    """The hand's motion (``Plant.base_grid`` of ``run.hand``) at the half-step grid's rows
+    of samples ``k0 .. k0 + c - 1``: ``step / 2 · (2 k0 s .. 2 (k0 + c) s)``, the values of
+    ``Plant.grid_times`` of the whole run at those rows; ``None`` for a fixed root, or where
+    the motion is invalid (the step that reaches the sample reports it)."""
+    if not run.plant.hand_held:
+        return None
+    try:
+        return run.plant.base_grid(run.hand, _grid_times(run, k0, c))
+    except ItdError:
+        return None
+
+
+def _grid_times(run: _Run, k0: int, c: int) -> np.ndarray:
+    """[s] the half-step grid's instants of samples ``k0 .. k0 + c - 1``."""
+    s = run.substeps
+    return 0.5 * run.plant.config.step * np.arange(2 * k0 * s, 2 * (k0 + c) * s + 1)
+
+
+def _plan_rows(plan: Plan, k0: int, k1: int) -> Plan:
+    """The plan's samples ``k0 .. k1 - 1`` (views; its components are not read)."""
+    return Plan(
+        q_d=plan.q_d[k0:k1], qd_d=plan.qd_d[k0:k1], mass_matrix=plan.mass_matrix[k0:k1],
+        feedforward=plan.feedforward[k0:k1],
+    )  # fmt: skip
+
+
+def _control(run: _Run, plan, fpd_out: list):
     """The controller of sample ``k``: ``control(k, q, v) -> force`` from the plant's state:
     the actuators' encoders, PD + feed-forward (``Controller.pd_law``), the clip at the
-    actuators' limit with ``saturate`` (the PD part recorded in ``fpd``)."""
+    actuators' limit with ``saturate`` (the PD part recorded in ``fpd_out = [array, k0]``:
+    at row ``k - k0`` of the chunk's array)."""
     pl, encoders, rng = run.plant, run.sens.actuators, run.rngs[1]
     ideal = encoders.ideal
     law, ff = run.ctrl.pd_law(plan), plan.feedforward
     limit = pl.chain.limits.force if run.saturate else None
     late = run.ctrl.config.computation_samples  # the PD reads the encoders this late
-    readings: list = []
+    readings: deque = deque(maxlen=late + 1)  # the last late + 1 readings
 
     def control(k: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         qa, va = pl.actuators(q, v)
@@ -288,7 +329,8 @@ def _control(run: _Run, plan, fpd: np.ndarray):
             readings.append((qa, va))
             qa, va = readings[max(len(readings) - 1 - late, 0)]
         f_pd = law(k, qa, va)
-        fpd[k] = f_pd
+        fpd, k0 = fpd_out
+        fpd[k - k0] = f_pd
         force = f_pd + ff[k]
         return force if limit is None else clip_forces(force, limit)
 
@@ -325,19 +367,14 @@ def _setup(robot, base, tool, controller, sensors, plant, duration, seed, settle
 
 
 def _sample_hand(run: _Run) -> None:
-    """The hand's motion evaluated once for the run (:class:`SampledMotion`): at the plant's
-    half-step grid (``Plant.grid_times``; ``run.grid``: its root's coordinates, which the
-    steps read), the base sensing's sample instants and t = 0, in one call; ``run.hand``
-    serves it to the sensing and the initial state."""
-    grid_times = run.plant.grid_times(run.n * run.substeps)
+    """The hand's motion evaluated once for the run (:class:`SampledMotion`): at the first
+    chunk's part of the plant's half-step grid (:func:`_chunk_grid`), the base sensing's
+    sample instants and t = 0 (the grid's first instant), in one call; ``run.hand`` serves
+    them to the first chunk's steps, the sensing and the initial state, and evaluates each
+    later chunk's grid when it comes (every instant once)."""
     sample_times = getattr(run.sens.base, "sample_times", None)
     sensed = sample_times(run.base, run.times) if callable(sample_times) else None
-    run.hand = SampledMotion(run.base, grid_times, sensed)
-    if grid_times is not None:
-        try:
-            run.grid = run.plant.base_grid(run.hand, grid_times)
-        except ItdError:
-            run.grid = None  # an invalid sample is reported by the step that reaches it
+    run.hand = SampledMotion(run.base, _grid_times(run, 0, min(CHUNK, run.n)), sensed)
 
 
 def _plan(run: _Run):
@@ -357,9 +394,14 @@ def _plan(run: _Run):
         return BodyState.stack(states)
 
     tool_states = batch(run.tool, "tool")
-    base_measured = (
-        run.sens.base.measure(run.hand, times, run.rngs[0]) if run.plant.hand_held else None
-    )
+    base_measured = None
+    if run.plant.hand_held:
+        base_measured = run.sens.base.measure(run.hand, times, run.rngs[0])
+        # what the loop reads of the kept states: t = 0 and the first chunk's grid; the
+        # rest let go before the plan is made
+        run.base_start = copy.deepcopy(run.hand.state(0.0))  # not a view of them all
+        run.first_grid = _chunk_grid(run, 0, min(CHUNK, run.n))
+        run.hand.forget()
     lead = ctrl.config.feedforward_lead
     tool_lead = batch(run.tool, "tool", lead) if lead > 0 else None
     try:
@@ -390,137 +432,59 @@ class _progress_bar:
             self.bar.close()
 
 
-def _result(run: _Run, tool_states: BodyState, plan, rec: _Record, rows=None) -> SimulationResult:
+def _result(run: _Run, desired: np.ndarray, plan, rec: Record, rows=None, components=None):
     """The recorded series (poses and actuators from the recorded states, in one pass),
     the settings and the metrics' inputs. ``rows``: the samples ``rec`` holds (default: the
-    first ``len(rec.q)``)."""
+    first ``len(rec.q)``), ``desired`` (n + 1, 4, 4) the desired tool poses; ``components``:
+    the rows of ``plan.components`` to keep (default ``rows``)."""
     pl = run.plant
     m = rec.q.shape[0]
     rows = slice(0, m) if rows is None else rows
     tool_in_world, base_in_world = pl.pose_series(rec.q)
-    desired = tool_states.pose[rows]
-    return _series(run, plan, rec, rows, tool_in_world, base_in_world, desired, rec.q)
+    actuators = pl.actuator_series(rec.q, rec.v)
+    error = pose_error(tool_in_world, desired[rows])
+    series = (tool_in_world, desired[rows], base_in_world, error, *actuators)
+    return _series(run, plan, rows, series, rec, rec.q, components)
 
 
-POSE_CHUNK = 4096
-"""Samples whose poses :func:`_metrics_only` reads at a time (the full-rate run's poses
-are never held whole: 32 floats a sample)."""
-
-
-def _metrics_only(run: _Run, tool_states: BodyState, plan, rec: _Record) -> SimulationResult:
-    """Every sample's result as far as its metrics read it: the tool error (the rows'
-    poses in chunks of :data:`POSE_CHUNK`, each row as :func:`_result` computes it), the
-    tool's positions for the circle test, the actuators and forces; no poses kept."""
-    pl = run.plant
-    m = rec.q.shape[0]
-    error, position = np.empty((m, 6)), np.zeros((m, 4))
-    for lo in range(0, m, POSE_CHUNK):
-        hi = min(lo + POSE_CHUNK, m)
-        tool, _ = pl.pose_series(rec.q[lo:hi])
-        error[lo:hi] = _pose_error(tool, tool_states.pose[lo:hi])
-        position[lo:hi, :3] = tool[:, :3, 3]
-    # an (m, 4, 4) view whose every column is the position: [:, :3, 3] is what the circle
-    # test reads of the tool's poses
-    tool_view = np.lib.stride_tricks.as_strided(
-        position, (m, 4, 4), (position.strides[0], position.strides[1], 0), writeable=False
-    )
+def _metrics_only(run: _Run, plan, sink: DecimatedRecord) -> SimulationResult:
+    """Every sample's result as far as its metrics read it (what ``sink`` kept as the
+    chunks ended: the tool error, the tool's positions for the circle test, the actuators
+    and forces); no poses kept."""
+    m = sink.error.shape[0]
     eye = np.broadcast_to(np.eye(4), (m, 4, 4))
-    return _series(run, plan, rec, slice(0, m), tool_view, eye, eye, None, error)
+    series = (sink.tool_view(), eye, eye, sink.error, sink.actuator_q, sink.actuator_qd)
+    rec = Record(None, None, sink.res, sink.f, sink.fpd)
+    return _series(run, plan, slice(0, m), series, rec, None, {})
 
 
-def _series(run, plan, rec, rows, tool_in_world, base_in_world, desired, q, tool_error=None):
-    """The :class:`SimulationResult` of the sample ``rows`` that ``rec`` holds."""
-    actuator_q, actuator_qd = run.plant.actuator_series(rec.q, rec.v)
-    if tool_error is None:
-        tool_error = _pose_error(tool_in_world, desired)
+def _series(run, plan, rows, series, rec, q, components=None) -> SimulationResult:
+    """The :class:`SimulationResult` of the sample ``rows``: ``series`` its tool, desired
+    and base poses, tool error and actuator positions and velocities; ``rec`` its
+    residuals and forces; ``components`` the rows of the plan's parts (default ``rows``;
+    ``{}``: none)."""
+    tool, desired, base, error, actuator_q, actuator_qd = series
+    if components is None:
+        components = rows
+    parts = {} if isinstance(components, dict) else plan.components
     return SimulationResult(
         time=run.times[rows],
-        tool_in_world=tool_in_world,
+        tool_in_world=tool,
         tool_desired=desired,
-        base_in_world=base_in_world,
-        tool_error=tool_error,
+        base_in_world=base,
+        tool_error=error,
         actuator_q=actuator_q,
         actuator_qd=actuator_qd,
         q_d=plan.q_d[rows],
         force=rec.f,
         force_pd=rec.fpd,
         force_ff=plan.feedforward[rows],
-        ff_components={k: v[rows] for k, v in plan.components.items()},
+        ff_components={k: v[components] for k, v in parts.items()},
         closure_residual=rec.res,
         settings=_settings(run),
         status="ok",
         q=q,
     )
-
-
-def _settings(run: _Run) -> dict:
-    """What was simulated (JSON-serialisable)."""
-    ctrl, pl, sens, n = run.ctrl.config, run.plant, run.sens, run.n
-    ts = ctrl.sample_time
-    chain = pl.chain
-    settings = {
-        "duration_s": float(n * ts),
-        "sample_time_s": ts,
-        "plant_step_s": pl.config.step,
-        "plant_method": pl.config.method,
-        "omega_rad_s": ctrl.omega,
-        "feedforward": ctrl.feedforward,
-        "ff_lead_s": ctrl.ff_lead,
-        "delay_compensation_s": ctrl.delay_compensation,
-        "reference_delay_s": ctrl.reference_delay,
-        "feedforward_delay_s": ctrl.feedforward_delay,
-        "computation_delay_s": ctrl.computation_delay,
-        "gravity_path": ctrl.gravity_path,
-        "hold": ctrl.hold,
-        "gravity_compensation": ctrl.gravity_compensation,
-        "delay_s": run.base_delay,
-        **sens.base.noise(),
-        "base_sensing": sens.base.settings() if pl.hand_held else None,
-        "plant_chain_options": _jsonable(pl.config.chain_options),
-        **_robot_settings(pl),  # the robot's own entries (the ITD II's plant_strut_model)
-        "plant_friction": pl.config.friction is not None,
-        "plant_params_differ": _plant_differs(run.robot, pl),
-        "seed": run.seed,
-        "stimulus": _stimulus(run.base),
-        "settle_s": float(n * ts / 3.0) if run.settle is None else float(run.settle),
-        "saturate": run.saturate,
-        "actuator_limits": limit_settings(chain.limits),
-    }
-    if chain.owner is None:  # a chain from a file: say which, and what the metrics cover
-        settings["robot"] = chain.source
-        settings["task_axes"] = [AXES[i] for i in chain.task_axes]
-        settings["actuator_units"] = actuator_units(chain)
-    if isinstance(run.tool, CirclePath):
-        settings["circle"] = {
-            "start": run.tool.start.tolist(),
-            "radius": run.tool.radius,
-            "speed": run.tool.speed,
-            "ramp": run.tool.ramp,
-        }
-    return settings
-
-
-def _plant_differs(robot, pl: Plant) -> bool:
-    """Whether the plant's mechanism is not the controller's model: the plant was built
-    from another robot (``Plant.robot``: its chain's owner, else the chain) than the one
-    ``robot``'s own chain belongs to (its chain at the default options). The robot decides
-    what its chain options make (the ITD II: a new robot for other ``params``, the same for
-    a strut model)."""
-    own = plant_chain(robot, PlantConfig())
-    return pl.robot is not (own if own.owner is None else own.owner)
-
-
-def _jsonable(options: Mapping) -> dict:
-    """``{name: value}`` of chain options, a value that is no JSON scalar by its type's name."""
-    scalar = (str, int, float, bool, type(None))
-    return {k: v if isinstance(v, scalar) else type(v).__name__ for k, v in options.items()}
-
-
-def _robot_settings(pl: Plant) -> dict:
-    """The plant's robot's own settings entries (its optional ``plant_settings(chain)``:
-    the ITD II's ``plant_strut_model``); none for a chain without an owner."""
-    hook = getattr(pl.robot, "plant_settings", None)
-    return dict(hook(pl.chain)) if callable(hook) else {}
 
 
 def _warn_limits(result: SimulationResult, chain: ClosedChain) -> None:

@@ -66,12 +66,17 @@ CASES = [
     ("nyquist on a chain", "simulate --robot gough-stewart --frequency 501", 2, "--frequency: "),
     # bounded resources
     ("record beyond the budget", "simulate --duration 1e4", 2,
-     "--duration: 10000 s would need about 51.6 GB of memory for its record, beyond "
-     "--memory-budget 2000 MB: simulate at most 387 s"),
-    ("a smaller budget", "simulate --duration 10 --memory-budget 10", 2, "at most 1.93 s"),
-    # --record-every shrinks the result, not the peak (the full-rate inputs and states)
+     "--duration: 10000 s would need about 35.5 GB of memory for its plan and record, beyond "
+     "--memory-budget 2000 MB: simulate at most 558 s, or raise --memory-budget"),
+    ("a smaller budget", "simulate --duration 10 --memory-budget 10", 2, "at most 1.34 s"),
+    # --record-every shrinks the record, not the plan (full-rate): 1e4 s fits at no K
     ("a decimated record", "simulate --duration 1e4 --record-every 100", 2,
-     "--duration: 10000 s would need about 51.6 GB of memory"),
+     "--duration: 10000 s would need about 21.2 GB of memory for its plan and record at "
+     "--record-every 100, beyond --memory-budget 2000 MB: simulate at most 936 s, or"),
+    ("a decimation that fits", "simulate --duration 800", 2,
+     "800 s would need about 2.86 GB of memory for its plan and record, beyond "
+     "--memory-budget 2000 MB: simulate at most 558 s, record every 10th sample "
+     "(--record-every 10), or raise --memory-budget"),
     ("record-every 0", "simulate --record-every 0", 2,
      "--record-every: must be an integer >= 1 and <= 1000000, got 0"),
     ("record-every -1", "simulate --record-every=-1", 2,
@@ -320,9 +325,10 @@ def test_a_refusal_of_resources_is_quick_and_small(command, workdir, capfd):
 )
 def test_the_memory_estimate_covers_the_run(sensing, workdir):
     """The estimate is not below what a run takes: tracemalloc's peak of a 0.3 s run is at
-    most the estimate (``PEAK_FACTOR`` times the record's arrays; with the estimator, its
-    arrays per IMU sample too: they were ignored, 1.5 MB estimated for a 17 MB run), and
-    the estimate is at most 2.5 times the peak (the measured factor 3.1 to 3.9)."""
+    most the estimate (``PEAK_FACTOR`` times the arrays ``footprint`` counts, the record's
+    at the run's ``--record-every``; with the estimator, its arrays per IMU sample too:
+    they were ignored, 1.5 MB estimated for a 17 MB run), and the estimate is at most 2.5
+    times the peak."""
     import argparse
 
     from itd_pin.cli.simulate import _record_bytes
@@ -343,6 +349,7 @@ def test_the_memory_estimate_covers_the_run(sensing, workdir):
             duration=0.3,
             base_sensing=options.get("--base-sensing", "measured"),
             imu_rate=float(options.get("--imu-rate", 1000.0)),
+            record_every=int(options.get("--record-every", 1)),
         ),
         chain,
     )

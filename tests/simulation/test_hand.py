@@ -59,6 +59,23 @@ def test_the_hands_motion_is_evaluated_once_per_run(robot, batched, backend):
 
 
 @pytest.mark.parametrize("batched", [True, False])
+def test_a_run_in_chunks_evaluates_each_instant_once(robot, batched, monkeypatch):
+    """simulate() in chunks (issue 26: the grid of one chunk at a time): the first chunk's
+    grid with the sensing's instants in one call, each later chunk's in one more; a motion
+    without states() still once per instant (no instant twice)."""
+    monkeypatch.setattr(loop, "CHUNK", 16)
+    base = Counted(motion.sine("x", 1e-3, 12.0), batched)
+    n, substeps = 50, 4
+    simulate(robot, base, tool_at_home(robot), plant=PlantConfig(step=2.5e-4), duration=0.05)
+    chunks = -(-n // 16)
+    # each chunk's grid shares its first instant with the previous chunk's last
+    instants = (2 * n * substeps + 1) + (chunks - 1) + (n + 1)
+    assert base.calls == (
+        {"state": 0, "states": chunks} if batched else {"state": instants, "states": 0}
+    )
+
+
+@pytest.mark.parametrize("batched", [True, False])
 def test_the_hand_evaluated_once_is_what_each_part_evaluated(robot, batched):
     """What the run hands on (loop._setup: the compiled plant's root grid, the sensing's
     measured states, the initial state) is bit for bit what each evaluated for itself."""
@@ -70,7 +87,9 @@ def test_the_hand_evaluated_once_is_what_each_part_evaluated(robot, batched):
         None, False,
     )  # fmt: skip
     grid_times = 1.25e-4 * np.arange(2 * run.n * run.substeps + 1)
-    for kept, own in zip(run.grid, run.plant.base_grid(raw, grid_times), strict=True):
+    for kept, own in zip(
+        loop._chunk_grid(run, 0, run.n), run.plant.base_grid(raw, grid_times), strict=True
+    ):
         assert np.array_equal(kept, own)
     rng = np.random.default_rng
     a, b = (

@@ -50,7 +50,7 @@ def test_record_every_1_is_the_default_run_bit_for_bit(robot, full):
 def test_decimated_series_are_the_full_runs_rows_and_metrics_its_own(
     robot, full, every, monkeypatch
 ):
-    monkeypatch.setattr(loop, "POSE_CHUNK", 64)  # the full-rate poses in 4 chunks
+    monkeypatch.setattr(loop, "CHUNK", 64)  # the loop in 4 chunks (the full run in one)
     with pytest.warns(Warning) as caught:
         dec = _run(robot, every)
     n = full.time.size  # 251 samples: 0.25 s at 1 ms
@@ -66,6 +66,19 @@ def test_decimated_series_are_the_full_runs_rows_and_metrics_its_own(
     assert dec.saturated_fraction() == full.saturated_fraction() > 0
     assert dec.settings == {**full.settings, "record_every": every}
     assert any("saturated" in str(w.message) for w in caught)
+
+
+@pytest.mark.parametrize("chunk", [1, 64, 250])
+def test_the_loop_in_chunks_is_the_run_in_one_bit_for_bit(robot, full, chunk, monkeypatch):
+    """The chunk size changes nothing: the hand's grid rows, the plan's rows and the states
+    handed on at each chunk's end are the one-chunk run's (a chunk of 250 leaves one
+    sample for the second; the Python loop below holds the sample-by-sample path)."""
+    monkeypatch.setattr(loop, "CHUNK", chunk)
+    with pytest.warns(Warning):
+        one = _run(robot, 1)
+    for name in SERIES:
+        assert np.array_equal(getattr(one, name), getattr(full, name)), name
+    assert one.metrics() == full.metrics()
 
 
 def test_decimated_arrays_are_k_times_smaller(robot, full):
