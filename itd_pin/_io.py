@@ -369,45 +369,108 @@ def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
         OutputPathError: The target exists and is a folder, device, FIFO or socket.
         OutputWriteError: The operating system refused (read-only folder, disk full, ...).
     """
-    active = _ACTIVE.get()
-    if os.fspath(path) == "-":
-        if active is not None:
-            active._stdout_docs.append(bytes(data))
-        else:
-            _write_stdout(bytes(data))
-        return Path("-")
-    target = Path(os.path.realpath(Path(path).expanduser()))
-    flag = active.flag_for(target) if active is not None else None
-    mode = None
-    if os.path.lexists(target):
-        st = os.stat(target)
-        if not stat.S_ISREG(st.st_mode):
-            what = "is a folder" if stat.S_ISDIR(st.st_mode) else _describe(st.st_mode)
-            raise OutputPathError(flag or "path", os.fspath(path), f"exists and {what}")
-        mode = stat.S_IMODE(st.st_mode)
-    tmp = None
-    try:
-        if active is not None:
-            active._makedirs(target.parent)
-        else:
-            target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+    out = open_atomic(path)
+    with out as fh:
+        fh.write(data)
+    return out.target
+
+
+class open_atomic:
+    """``with open_atomic(path) as fh:`` a binary file to write ``path`` incrementally, as
+    :func:`write_bytes_atomic` writes it whole: the bytes go to a temporary file beside the
+    target, which replaces the target when the block ends without an exception (inside an
+    :class:`OutputSet`, at its commit); on an exception (a failure, Ctrl-C) the temporary
+    file is removed and an existing target is left as it was. ``"-"``: the bytes are
+    collected and written to standard output at the end. Its ``target``: the resolved
+    path written (``Path("-")``).
+
+    Raises:
+        OutputPathError: The target exists and is a folder, device, FIFO or socket.
+        OutputWriteError: The operating system refused (read-only folder, disk full, ...).
+    """
+
+    def __init__(self, path: str | os.PathLike) -> None:
+        self.path = path
+        self._fh: IO | None = None
+        self._tmp: str | None = None
+        self.target: Path | None = None
+
+    def __enter__(self) -> IO:
+        self._active = active = _ACTIVE.get()
+        self._flag = None
+        if os.fspath(self.path) == "-":
+            self._fh = io.BytesIO()
+            self.target = Path("-")
+            return self._fh
+        target = self._target = Path(os.path.realpath(Path(self.path).expanduser()))
+        self._flag = active.flag_for(target) if active is not None else None
+        self._mode = None
+        if os.path.lexists(target):
+            st = os.stat(target)
+            if not stat.S_ISREG(st.st_mode):
+                what = "is a folder" if stat.S_ISDIR(st.st_mode) else _describe(st.st_mode)
+                raise OutputPathError(
+                    self._flag or "path", os.fspath(self.path), f"exists and {what}"
+                )
+            self._mode = stat.S_IMODE(st.st_mode)
+        try:
+            if active is not None:
+                active._makedirs(target.parent)
+            else:
+                target.parent.mkdir(parents=True, exist_ok=True)
+            fd, self._tmp = tempfile.mkstemp(
+                prefix=f".{target.name}.", suffix=".tmp", dir=target.parent
+            )
+            self._fh = os.fdopen(fd, "wb")
+        except BaseException as exc:
+            self._discard()
+            self._raise(exc)
+        self.target = target
+        return self._fh
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        fh, active = self._fh, self._active
+        if isinstance(fh, io.BytesIO):
+            if exc_type is None:
+                data = fh.getvalue()
+                if active is not None:
+                    active._stdout_docs.append(data)
+                else:
+                    _write_stdout(data)
+            return
+        if exc_type is not None:
+            self._discard()
+            if isinstance(exc, OSError):  # the write refused (disk full, ...)
+                self._raise(exc)
+            return
+        try:
             fh.flush()
-            os.fchmod(fh.fileno(), mode if mode is not None else 0o666 & ~_umask())
+            os.fchmod(fh.fileno(), self._mode if self._mode is not None else 0o666 & ~_umask())
             os.fsync(fh.fileno())
-        if active is not None:
-            active._stage(target, tmp)
-        else:
-            os.replace(tmp, target)
-    except BaseException as exc:
-        if tmp is not None and os.path.exists(tmp):
-            os.unlink(tmp)
+            fh.close()
+            if active is not None:
+                active._stage(self._target, self._tmp)
+            else:
+                os.replace(self._tmp, self._target)
+        except BaseException as err:
+            self._discard()
+            self._raise(err)
+
+    def _discard(self) -> None:
+        """Close and remove the temporary file (the target untouched)."""
+        if self._fh is not None and not self._fh.closed:
+            try:
+                self._fh.close()
+            except OSError:
+                pass
+        if self._tmp is not None and os.path.exists(self._tmp):
+            os.unlink(self._tmp)
+
+    def _raise(self, exc: BaseException):
+        """An OS error as :class:`OutputWriteError` naming the flag and the path, else as is."""
         if isinstance(exc, OSError):
-            raise OutputWriteError(flag, os.fspath(path), exc) from None
-        raise
-    return target
+            raise OutputWriteError(self._flag, os.fspath(self.path), exc) from None
+        raise exc
 
 
 def write_text_atomic(path: str | os.PathLike, text: str) -> Path:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from itd_pin._io import write_bytes_atomic, write_text_atomic
+from itd_pin._io import open_atomic
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.model.chain import ClosedChain
 from itd_pin.model.limits import ActuatorLimits
@@ -290,14 +290,17 @@ class SimulationResult:
     )
 
     def save_npz(self, path: str | Path) -> Path:
-        """Write every series and the settings to ``path`` (.npz), atomically."""
-        path = Path(path)
-        buf = io.BytesIO()
+        """Write every series and the settings to ``path`` (.npz), atomically: streamed to a
+        temporary file beside it (each array compressed into the archive as it is written,
+        no copy of the file in memory), which replaces ``path`` at the end (on a failure or
+        Ctrl-C it is removed, an existing ``path`` left as it was)."""
         arrays = {_NPZ_KEYS.get(name, name): getattr(self, name) for name in self._ARRAYS}
         arrays.update({f"ff_{k}": v for k, v in self.ff_components.items()})
         meta = {"settings": self.settings, "status": self.status}
-        np.savez_compressed(buf, meta=np.array(json.dumps(meta)), **arrays)
-        return write_bytes_atomic(path, buf.getvalue())
+        out = open_atomic(Path(path))
+        with out as fh:
+            np.savez_compressed(fh, meta=np.array(json.dumps(meta)), **arrays)
+        return out.target
 
     @classmethod
     def load_npz(cls, path: str | Path) -> SimulationResult:
@@ -338,27 +341,40 @@ class SimulationResult:
         return {name: data[:, k] for k, name in enumerate(header)}
 
     def save_csv(self, path: str | Path) -> Path:
-        """Write the main series as CSV (one row per sample), atomically."""
+        """Write the main series as CSV (one row per sample), atomically: streamed to a
+        temporary file beside ``path`` in blocks of :data:`CSV_ROWS` rows (the text of one
+        block in memory at a time), which replaces ``path`` at the end (on a failure or
+        Ctrl-C it is removed, an existing ``path`` left as it was)."""
         cols = ["t"]
         cols += [f"err_{a}" for a in AXES]
         cols += [f"base_{a}" for a in ("x", "y", "z")]
         n_a = self.actuator_q.shape[1]
         cols += [f"q{i}" for i in range(n_a)] + [f"q_d{i}" for i in range(n_a)]
         cols += [f"F{i}" for i in range(n_a)] + [f"F_ff{i}" for i in range(n_a)]
-        data = np.column_stack(
-            [
-                self.time,
-                self.tool_error,
-                self.base_in_world[:, :3, 3],
-                self.actuator_q,
-                self.q_d,
-                self.force,
-                self.force_ff,
-            ]
-        )
-        buf = io.StringIO()
-        np.savetxt(buf, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
-        return write_text_atomic(path, buf.getvalue())
+        out = open_atomic(path)
+        with out as fh:
+            fh.write((",".join(cols) + "\n").encode("utf-8"))  # np.savetxt's header line
+            for lo in range(0, self.time.shape[0], CSV_ROWS):
+                rows = slice(lo, lo + CSV_ROWS)
+                data = np.column_stack(
+                    [
+                        self.time[rows],
+                        self.tool_error[rows],
+                        self.base_in_world[rows, :3, 3],
+                        self.actuator_q[rows],
+                        self.q_d[rows],
+                        self.force[rows],
+                        self.force_ff[rows],
+                    ]
+                )
+                buf = io.StringIO()
+                np.savetxt(buf, data, delimiter=",", fmt="%.10g")
+                fh.write(buf.getvalue().encode("utf-8"))
+        return out.target
+
+
+CSV_ROWS = 4096
+"""Rows :meth:`SimulationResult.save_csv` formats at a time."""
 
 
 def _renamed(old: str, new: str) -> None:
