@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from itd_pin.compiled.closed_loop import CompiledClosedLoop
 from itd_pin.design._clearance import clearances, strut_geometry
 from itd_pin.design.space import Member
 from itd_pin.design.target import Target
@@ -118,10 +119,12 @@ def moving_mass(chain: ClosedChain) -> float:
     return float(sum(chain.model.inertias[j].mass for j in range(first, chain.model.njoints)))
 
 
-def _frame_positions(chain: ClosedChain, q: np.ndarray) -> np.ndarray:
-    """(n_frames, 3) [m] every frame's origin in the root frame (the root at identity)."""
-    pin.framesForwardKinematics(chain.model, chain.data, q)
-    return np.array([m.translation for m in chain.data.oMf])
+def _frame_positions(chain: ClosedChain, qs: np.ndarray) -> np.ndarray:
+    """(k, n_frames, 3) [m] every frame's origin in the root frame (the root at identity) at
+    each configuration of ``qs`` (k, nq): the compiled core's batched forward kinematics,
+    ``pin.framesForwardKinematics``' placements bit for bit."""
+    core = CompiledClosedLoop.from_closed_loop_model(chain.clm)
+    return core.frame_poses(qs, np.arange(chain.model.nframes))[:, :, :3, 3]
 
 
 @dataclass
@@ -176,12 +179,13 @@ def sample_workspace(member: Member, target: Target) -> _Samples:
         out.stroke_use = max(out.stroke_use, use)
         jac = reduced_jacobian(chain, q, member.length_scale_m)
         out.conditioning = min(out.conditioning, inverse_condition(jac))
-        pos = _frame_positions(chain, q)
-        out.radial_m = max(out.radial_m, float(np.hypot(pos[:, 0], pos[:, 1]).max()))
-        out.z_range = (min(out.z_range[0], pos[:, 2].min()), max(out.z_range[1], pos[:, 2].max()))
         strut, housing = clearances(geometry, member, q)
         out.strut_clearance_m = min(out.strut_clearance_m, strut)
         out.housing_clearance_m = min(out.housing_clearance_m, housing)
+    if out.qs:  # every frame at every sample, one compiled call (bit for bit FK's)
+        pos = _frame_positions(chain, np.array(out.qs)).reshape(-1, 3)
+        out.radial_m = float(np.hypot(pos[:, 0], pos[:, 1]).max())
+        out.z_range = (pos[:, 2].min(), pos[:, 2].max())
     return out
 
 

@@ -148,6 +148,26 @@ def test_envelope_is_the_widest_joint_circle():
     assert abs(ev.constraints["envelope_m"] - 0.010) < 1e-12 and not ev.constraints_met
 
 
+@pytest.mark.parametrize("name", ["itd-hexapod", "gough-stewart", "delta"])
+def test_envelope_spans_every_frame_at_every_sample(name):
+    """The envelope's diameter and length are those of every frame of the model, placed by
+    Pinocchio's own forward kinematics at each workspace sample (the chain's IK), bit for
+    bit (the compiled batch the criterion uses: a sample left out fails it)."""
+    import pinocchio as pin
+
+    fam = design.family(name)
+    member = fam.member(fam.default())
+    chain = member.chain
+    pos = []
+    for pose in workspace_poses(member, Target()):
+        pin.framesForwardKinematics(chain.model, chain.data, chain.inverse_kinematics(pose))
+        pos.extend(f.translation.copy() for f in chain.data.oMf)
+    pos = np.array(pos)
+    ev = design.evaluate(fam, fam.default(), Target(load_duration_s=0.1))
+    assert ev.criteria["envelope_m"] == 2.0 * np.hypot(pos[:, 0], pos[:, 1]).max()
+    assert ev.details["envelope_length_m"] == pos[:, 2].max() - pos[:, 2].min()
+
+
 def test_evaluate_many_is_evaluate_row_by_row():
     fam = design.family("gough-stewart")
     lo, hi = fam.bounds()
