@@ -1,6 +1,7 @@
-"""Cost of one design evaluation (itd_pin.design.evaluate), per family, and what dominates it.
+"""Cost of one design evaluation (itd_pin.design.evaluate), per family, what dominates it, a
+2000-evaluation search and its Dask scaling.
 
-Usage: ``python benchmarks/bench_design.py [--json PATH] [--repeat N]``
+Usage: ``python benchmarks/bench_design.py [--json PATH] [--repeat N] [--budget N] [--quick]``
 
 Times :func:`itd_pin.design.evaluate` of each family's default design against the default
 :class:`~itd_pin.design.target.Target` (every criterion: the robot built from its URDF, 17
@@ -10,8 +11,22 @@ the side load), one core (BLAS threads pinned to one before numpy loads), after 
 evaluation, in wall-clock and in the process's CPU time (the goal is judged on the CPU time:
 on a shared machine the wall clock also counts the waits). Then each stage of the evaluation
 alone (wall clock, median of the same repeats) and a cProfile of one ITD II evaluation: the
-functions with the largest cumulative and own time, which say what dominates. Goal
-(issue 25): one evaluation <= 50 ms on one core.
+functions with the largest cumulative and own time, which say what dominates.
+
+Then the search (:func:`itd_pin.design.search`, NSGA-II, seed 0) of the ``itd-hexapod`` box
+against ``Target()`` with a budget of 2000 evaluations on a local Dask cluster of 2 worker
+processes (one thread each), in wall-clock time from the call (the cluster started before it:
+its start is reported beside; the workers' first imports fall inside the run). And the Dask
+scaling: the same designs (the run's first generations' size: :data:`SCALING_DESIGNS` points
+drawn uniformly in the box, seeded) evaluated in blocks the way the search maps a generation
+(:func:`itd_pin.design.search.generation_tasks` tasks of a population of 100), on a local
+cluster of 1 worker, then of 2, each warmed up first (imports, the design load, one
+evaluation on every worker): the ratio of the two wall times.
+
+Goals (issue 25): one evaluation <= 50 ms on one core; a 2000-evaluation run <= 2 min on
+this 2-core machine; two Dask workers >= 1.7x one. ``--quick`` (the test suite's check)
+runs 1 repeat per family, a 40-evaluation search and 16 designs for the scaling, and judges
+no goal (exit 0); a full run exits 1 when a goal is missed.
 """
 
 from __future__ import annotations
@@ -27,16 +42,27 @@ import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
+import numpy as np  # noqa: E402
+
 from itd_pin import design  # noqa: E402
 from itd_pin.design import criteria  # noqa: E402
+from itd_pin.design import search as search_mod  # noqa: E402
 from itd_pin.design._side_load import side_load  # noqa: E402
 from itd_pin.design._workspace import sample_workspace  # noqa: E402
+from itd_pin.experiments.executor import map_jobs  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_harness.py
 from _harness import finish, load_average, parser, provenance, spread  # noqa: E402
 
 GOAL_S = 0.050
 PROFILE_TOP = 12
+SEARCH_FAMILY = "itd-hexapod"
+SEARCH_BUDGET = 2000
+SEARCH_WORKERS = 2
+SEARCH_GOAL_S = 120.0
+SCALING_DESIGNS = 200
+SCALING_POPULATION = 100
+SCALING_GOAL = 1.7
 
 
 def _timed(fn, repeat: int, clock=time.perf_counter) -> list[float]:
@@ -91,7 +117,97 @@ def _profile(fam, target) -> dict:
     }
 
 
-def run(repeat: int = 5) -> dict:
+def _cluster(workers: int):
+    """A local Dask cluster of ``workers`` single-threaded processes and its client, and how
+    long they took to start [s] (as :func:`itd_pin.design.search.executor` starts one)."""
+    from dask.distributed import Client, LocalCluster
+
+    t0 = time.perf_counter()
+    cluster = LocalCluster(
+        n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address=None, silence_logs=40,
+    )  # fmt: skip
+    client = Client(cluster)
+    client.wait_for_workers(workers)
+    return cluster, client, time.perf_counter() - t0
+
+
+def _warm_up(client, fam, target) -> None:
+    """Every worker imports the toolkit, builds the design load and evaluates the default."""
+
+    def one():
+        from itd_pin import design as d
+
+        d.evaluate(fam, fam.default(), target)
+
+    client.run(one)
+
+
+def _search_run(budget: int, workers: int) -> dict:
+    """The wall time of ``design.search`` of :data:`SEARCH_FAMILY` on a fresh local cluster."""
+    fam, target = design.family(SEARCH_FAMILY), criteria.Target()
+    cluster, client, start_s = _cluster(workers)
+    try:
+        t0 = time.perf_counter()
+        result = search_mod.search(fam, target, budget=budget, seed=0, scheduler=client)
+        wall = time.perf_counter() - t0
+    finally:
+        client.close()
+        cluster.close()
+    evaluated = len(result.evaluations)
+    return {
+        "family": SEARCH_FAMILY,
+        "budget": budget,
+        "seed": 0,
+        "population": result.settings["population"],
+        "generations": result.generations,
+        "evaluated": evaluated,
+        "feasible": int(sum(e.constraints_met for e in result.evaluations)),
+        "pareto": len(result.pareto),
+        "workers": workers,
+        "tasks_per_generation": search_mod.generation_tasks(workers),
+        "cluster_start_s": start_s,
+        "wall_s": wall,
+        "evaluations_per_s": evaluated / wall,
+        "goal_s": SEARCH_GOAL_S,
+        "goal_met": bool(wall <= SEARCH_GOAL_S),
+    }
+
+
+def _dask_scaling(n_designs: int) -> dict:
+    """The same designs evaluated on 1 worker and on 2 (module docstring)."""
+    fam, target = design.family(SEARCH_FAMILY), criteria.Target()
+    lo, hi = fam.bounds()
+    X = lo + (hi - lo) * np.random.default_rng(0).uniform(size=(n_designs, lo.size))
+    job = search_mod._BatchJob(search_mod._evaluate_designs, (fam, target))
+    out = {"family": SEARCH_FAMILY, "designs": n_designs, "population": SCALING_POPULATION}
+    results = {}
+    for workers in (1, 2):
+        cluster, client, _ = _cluster(workers)
+        try:
+            _warm_up(client, fam, target)
+            tasks = search_mod.generation_tasks(workers)
+            t0 = time.perf_counter()
+            got = []
+            for g in range(0, n_designs, SCALING_POPULATION):  # generation by generation
+                blocks = search_mod._chunks(X[g : g + SCALING_POPULATION], tasks)
+                got.extend(map_jobs(job, blocks, client, label="bench_design.scaling"))
+            results[workers] = time.perf_counter() - t0
+            F = np.vstack([r[0] for r in got])
+        finally:
+            client.close()
+            cluster.close()
+        out[f"workers_{workers}"] = {"tasks_per_generation": tasks, "wall_s": results[workers]}
+        if workers == 1:
+            F1 = F
+        elif not np.array_equal(F, F1):
+            raise AssertionError("the 2-worker evaluations differ from the 1-worker ones")
+    ratio = results[1] / results[2]
+    return {**out, "ratio": ratio, "goal_ratio": SCALING_GOAL,
+            "goal_met": bool(ratio >= SCALING_GOAL)}  # fmt: skip
+
+
+def run(repeat: int = 5, budget: int = SEARCH_BUDGET, scaling: int = SCALING_DESIGNS) -> dict:
     load_before = load_average()
     target = criteria.Target()
     families = {}
@@ -117,15 +233,25 @@ def run(repeat: int = 5) -> dict:
         "goal_s": GOAL_S,
         "goal_on": "evaluation_cpu_s (the process's CPU time: the machine is shared)",
         "goal_met": bool(max(medians) <= GOAL_S),
+        "search_run": _search_run(budget, SEARCH_WORKERS),
+        "dask_scaling": _dask_scaling(scaling),
         **provenance(load_before),
     }
 
 
 def main(argv=None) -> int:
-    cli = parser(__doc__, json_default="benchmarks/results/bench_design.json")
+    cli = parser(
+        __doc__,
+        quick="1 repeat, a 40-evaluation search, 16 designs for the scaling; no goal judged",
+        json_default="benchmarks/results/bench_design.json",
+    )
     cli.add_argument("--repeat", type=int, default=5)
+    cli.add_argument("--budget", type=int, default=SEARCH_BUDGET, help="the search's budget")
     args = cli.parse_args(argv)
-    out = run(args.repeat)
+    if args.quick:
+        out = run(1, budget=40, scaling=16)
+    else:
+        out = run(args.repeat, args.budget)
     for name, fam in out["families"].items():
         stages = ", ".join(f"{k} {v['median']:.3f}" for k, v in fam["stages_s"].items())
         wall, cpu = fam["evaluation_s"]["median"], fam["evaluation_cpu_s"]["median"]
@@ -133,9 +259,27 @@ def main(argv=None) -> int:
     top = out["profile_itd_hexapod"]["by_own_time"][:5]
     print("dominant (itd-hexapod, own time):", "; ".join(
         f"{r['function']} {r['tottime_s']:.3f} s" for r in top))  # fmt: skip
-    print(f"goal <= {GOAL_S * 1e3:.0f} ms: {'met' if out['goal_met'] else 'MISSED'}")
+    run_, sc = out["search_run"], out["dask_scaling"]
+    print(
+        f"search: {run_['evaluated']} evaluations of {run_['family']} in {run_['wall_s']:.1f} s "
+        f"on {run_['workers']} workers ({run_['evaluations_per_s']:.1f}/s; cluster start "
+        f"{run_['cluster_start_s']:.1f} s)"
+    )
+    print(
+        f"dask: {sc['designs']} designs in {sc['workers_1']['wall_s']:.2f} s on 1 worker, "
+        f"{sc['workers_2']['wall_s']:.2f} s on 2: {sc['ratio']:.2f}x"
+    )
+    goals = {
+        f"one evaluation <= {GOAL_S * 1e3:.0f} ms": out["goal_met"],
+        f"{SEARCH_BUDGET} evaluations <= {SEARCH_GOAL_S:.0f} s": run_["goal_met"],
+        f"2 workers >= {SCALING_GOAL}x 1": sc["goal_met"],
+    }
+    for what, met in goals.items():
+        print(
+            f"goal {what}: {'not judged (--quick)' if args.quick else 'met' if met else 'MISSED'}"
+        )
     finish(out, args.json)
-    return 0 if out["goal_met"] else 1
+    return 0 if args.quick or all(goals.values()) else 1
 
 
 if __name__ == "__main__":

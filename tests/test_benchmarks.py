@@ -157,7 +157,7 @@ QUICK = [s for s in SCRIPTS if _has_quick(s)]
 
 
 def test_the_quick_scripts_are_the_ones_with_a_quick_mode():
-    names = ("core", "dynamics", "estimation", "identification", "kinematics", "lcaba")
+    names = ("core", "design", "dynamics", "estimation", "identification", "kinematics", "lcaba")
     assert {s.name for s in QUICK} == {f"bench_{n}.py" for n in (*names, "plant", "scaling")}
 
 

@@ -37,6 +37,16 @@ DASK_TIMEOUT_S = 10.0
 """[s] how long a client waits for the scheduler at ``scheduler=ADDRESS`` to answer."""
 MAX_POPULATION = 100
 """The largest population :func:`default_population` gives (pymoo's own default)."""
+TASKS_PER_WORKER = 5
+"""Tasks each worker gets of a generation (:func:`generation_tasks`): a generation ends when
+its slowest task does, and designs differ in cost (an unbuildable one returns at once), so
+several smaller blocks per worker let the scheduler even the load out."""
+
+
+def generation_tasks(workers: int) -> int:
+    """How many blocks a generation is split into on ``workers`` workers: one in-process,
+    :data:`TASKS_PER_WORKER` per worker otherwise (each block one task)."""
+    return 1 if workers <= 1 else TASKS_PER_WORKER * int(workers)
 
 
 def default_population(budget: int) -> int:
@@ -432,7 +442,7 @@ def search(
         opt = optimise(
             _evaluate_designs, (family, target), lower, upper, len(baseline.objectives()),
             len(names), budget, seed, ex, population, progress,
-            tasks_per_generation=n_workers,
+            tasks_per_generation=generation_tasks(n_workers),
         )  # fmt: skip
     settings = {
         "population": default_population(budget) if population is None else int(population),
@@ -449,12 +459,14 @@ def search(
 __all__ = [
     "DASK_TIMEOUT_S",
     "MAX_POPULATION",
+    "TASKS_PER_WORKER",
     "Optimum",
     "SearchResult",
     "UnmeetableTargetError",
     "check_bounds",
     "default_population",
     "executor",
+    "generation_tasks",
     "optimise",
     "search",
 ]

@@ -164,3 +164,37 @@ def test_a_family_search_on_a_local_cluster_is_the_serial_one(small_search):
     assert res.settings["workers"] == 2
     assert np.array_equal(res.X, small_search.X)
     assert list(res.pareto) == list(small_search.pareto)
+
+
+class _RecordingClient:
+    """A Dask client's map/gather in-process, recording each map's blocks (the search's
+    tasks), with ``workers`` workers in its scheduler info."""
+
+    def __init__(self, workers: int) -> None:
+        self.workers, self.maps = workers, []
+
+    def scheduler_info(self) -> dict:
+        return {"workers": {f"tcp://127.0.0.1:{k}": {} for k in range(self.workers)}}
+
+    def map(self, fn, jobs, pure=False):
+        self.maps.append([len(job) for job in jobs])
+        return [fn(job) for job in jobs]
+
+    def gather(self, futures):
+        return futures
+
+
+def test_a_generation_is_several_tasks_per_worker_and_the_same_designs(small_search):
+    """On 2 workers each generation of 8 designs is mapped as generation_tasks(2) blocks
+    (TASKS_PER_WORKER per worker, so that a slow block does not hold a worker idle; here
+    all 8 one design each), in order: the same designs as in-process."""
+    from itd_pin.design import family
+    from itd_pin.design.search import TASKS_PER_WORKER, generation_tasks, search
+
+    assert [generation_tasks(w) for w in (1, 2, 3)] == [1, 2 * TASKS_PER_WORKER, 15]
+    client = _RecordingClient(2)
+    res = search(family("gough-stewart"), None, budget=16, seed=2, scheduler=client,
+                 population=8)  # fmt: skip
+    assert client.maps == [[1] * 8, [1] * 8]  # 10 blocks asked, 8 designs: one each
+    assert np.array_equal(res.X, small_search.X)
+    assert res.settings["workers"] == 2
