@@ -31,6 +31,7 @@ import pinocchio as pin
 
 from itd_pin import BodyState, Robot
 from itd_pin.compiled import CompiledClosedLoop
+from itd_pin.numerics.runge_kutta import Tableau
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_harness.py
 from _harness import finish, load_average, parser, provenance, spread, stats_us
@@ -75,6 +76,10 @@ def public_vs_rnea(
     }
 
 
+REDUCED = ("--formulation", "reduced")
+TEN_KHZ = ("simulate", "--duration", "0.5", "--plant-step", "1e-4")
+
+
 def _integrator_error(robot: Robot) -> dict:
     """The CLI's default run (2 s, 1 ms plant step) with each integrator against the same
     run on an RK4 plant at 0.1 ms (its own error ~1e-4 of the 1 ms one): the largest
@@ -88,24 +93,54 @@ def _integrator_error(robot: Robot) -> dict:
     base = motion.sine("x", 1e-3, 12.0)  # the CLI's defaults
     tool = motion.StaticPose(robot.params.tool_home_in_base)
 
-    def sim(method: str, step: float):
-        plant = PlantConfig(step=step, method=method)
+    def sim(method: str, step: float, formulation: str = "constraint_dynamics"):
+        plant = PlantConfig(step=step, method=method, formulation=formulation)
         return simulate(
             robot, base, tool, ControllerConfig(), Sensors(BaseSensor(1e-3)), plant, 2.0
         )
 
-    ref = sim("rk4", 1e-4)
-    out: dict = {"reference": "rk4, 0.1 ms plant step", "duration_s": 2.0}
-    for method in ("rk4", "rk3"):
-        got = sim(method, 1e-3)
-        out[method] = {
+    def error(got, ref) -> dict:
+        return {
             "tool_position_m": float(
                 np.abs(got.tool_in_world[:, :3, 3] - ref.tool_in_world[:, :3, 3]).max()
             ),
             "sliders_m": float(np.abs(got.actuator_q - ref.actuator_q).max()),
             "rms_error_relative": abs(got.rms_m() / ref.rms_m() - 1.0),
         }
+
+    ref = sim("rk4", 1e-4)
+    out: dict = {"reference": "rk4, 0.1 ms plant step", "duration_s": 2.0}
+    for method in ("rk4", "rk3"):
+        out[method] = error(sim(method, 1e-3), ref)
+        out[f"{method}_reduced"] = error(sim(method, 1e-3, "reduced"), ref)
+    # the 10 kHz loop's members (0.1 ms plant step) against RK4 at half that step
+    fine = sim("rk4", 5e-5)
+    out["at_0.1ms"] = {"reference": "rk4, 0.05 ms plant step"}
+    for method, formulation in (
+        ("rk4", "constraint_dynamics"),
+        ("rk3", "reduced"),
+        ("rk2", "reduced"),
+    ):
+        got = sim(method, 1e-4, formulation)
+        out["at_0.1ms"][_scheme(method, formulation)] = error(got, fine)
     return out
+
+
+RK2_MIDPOINT = Tableau(
+    "rk2",
+    c=(0.0, 0.5),
+    a=((0.5,),),
+    b=(0.0, 1.0),
+    b_denominator=1.0,
+    order=2,
+    summary="explicit midpoint (2 constraintDynamics calls a step)",
+)
+"""The explicit midpoint rule, the cheapest member measured at 0.1 ms (registered by this
+script only: not a plant integrator of the package)."""
+
+
+def _scheme(method: str, formulation: str) -> str:
+    return method if formulation == "constraint_dynamics" else f"{method}_{formulation}"
 
 
 def _plant_step_cost(robot: Robot, repeat: int) -> dict:
@@ -119,9 +154,18 @@ def _plant_step_cost(robot: Robot, repeat: int) -> dict:
     home = BodyState.at_rest(robot.params.tool_home_in_base)
     n = 1000
     out = {}
-    for method in ("rk4", "rk3"):
-        pl = Plant(robot, PlantConfig(step=1e-3, method=method))
-        grid = pl.base_grid(base, 0.5e-3 * np.arange(2 * n + 1))
+    for method, formulation, step in (
+        ("rk4", "constraint_dynamics", 1e-3),
+        ("rk3", "constraint_dynamics", 1e-3),
+        ("rk4", "reduced", 1e-3),
+        ("rk3", "reduced", 1e-3),
+        ("rk4", "constraint_dynamics", 1e-4),
+        ("rk3", "reduced", 1e-4),
+        ("rk2", "reduced", 1e-4),
+    ):
+        config = PlantConfig(step=step, method=method, formulation=formulation)
+        pl = Plant(robot, config)
+        grid = pl.base_grid(base, 0.5 * step * np.arange(2 * n + 1))
         q0, v0 = pl.initial_state(home, base.state(0.0))
         qs, vs, res = np.empty((n, pl.model.nq)), np.empty((n, pl.model.nv)), np.empty(n)
         force = np.zeros(pl.n_actuated)
@@ -131,7 +175,8 @@ def _plant_step_cost(robot: Robot, repeat: int) -> dict:
             status, done, _ = call(q0, v0, force, *grid, n, qs, vs, res)
             assert status == 0 and done == n
 
-        out[method] = {
+        label = _scheme(method, formulation) + ("" if step == 1e-3 else "_0.1ms")
+        out[label] = {
             k: (x / n if k != "repeats" else x)
             for k, x in stats_us(steps, 1, repeat, CLOCK).items()
         }
@@ -242,13 +287,44 @@ def run(quick: bool = False) -> dict:
             row["python_single"]["median_us"] / row["compiled_single"]["median_us"]
         )
         out["actuator_forces"][strut_model] = row
-    # simulate(): the CLI's defaults (1 ms plant step, 2 s) and the library's 0.1 ms step
-    from itd_pin.cli import main as cli_main
+    out["simulate"] = simulate_part(robot, quick, repeat)
+    out.update(provenance(load_before, pinocchio_core_built_against=pin.__version__))
+    return out
 
+
+def simulate_part(robot: Robot, quick: bool, repeat: int) -> dict:
+    """``simulate()`` against real time at the CLI's defaults and beside them (the reduced
+    formulation, the 10 kHz loop's members), each member's error, one plant step's cost. The
+    explicit midpoint rule (:data:`RK2_MIDPOINT`) is registered for the run only."""
+    from itd_pin.cli import main as cli_main
+    from itd_pin.numerics.runge_kutta import INTEGRATORS, register_integrator
+
+    register_integrator(RK2_MIDPOINT)
+    try:
+        return _simulate_rows(robot, quick, repeat, cli_main)
+    finally:
+        del INTEGRATORS["rk2"]
+
+
+def _simulate_rows(robot: Robot, quick: bool, repeat: int, cli_main) -> dict:
+    out: dict = {}
+    # simulate(): the CLI's defaults (1 ms plant step, 2 s) and the library's 0.1 ms step
     for label, argv, sim_s, goal in (
         ("cli_defaults", ["simulate", "--duration", "2"], 2.0, 10.0),
         ("plant_step_0.1ms", ["simulate", "--duration", "0.5", "--plant-step", "1e-4"], 0.5, 2.0),
         ("cli_rk3", ["simulate", "--duration", "2", "--integrator", "rk3"], 2.0, None),
+        # issue 24's goal is a 1 s run; the reduced formulation and the 10 kHz loop's members
+        ("cli_1s", ["simulate", "--duration", "1"], 1.0, 10.0),
+        ("cli_1s_reduced", ["simulate", "--duration", "1", *REDUCED], 1.0, 10.0),
+        ("cli_reduced", ["simulate", "--duration", "2", *REDUCED], 2.0, 10.0),
+        (
+            "cli_rk3_reduced",
+            ["simulate", "--duration", "2", "--integrator", "rk3", *REDUCED],
+            2.0,
+            None,
+        ),
+        ("plant_step_0.1ms_reduced", [*TEN_KHZ, *REDUCED], 0.5, 2.0),
+        ("plant_step_0.1ms_rk3_reduced", [*TEN_KHZ, "--integrator", "rk3", *REDUCED], 0.5, 2.0),
     ):
         walls, cpus = [], []
         for _ in range(3 if quick else 5):
@@ -256,7 +332,7 @@ def run(quick: bool = False) -> dict:
             cli_main(argv)
             walls.append(time.perf_counter() - t0)
             cpus.append(CLOCK() - c0)
-        out["simulate"][label] = {
+        out[label] = {
             "argv": argv,
             "repeats": len(walls),
             "simulated_s": sim_s,
@@ -268,10 +344,40 @@ def run(quick: bool = False) -> dict:
             "faster_than_real_time_wall": sim_s / float(np.median(walls)),
             "goal": goal,
         }
-    out["simulate"]["integrator_error"] = _integrator_error(robot)
-    out["simulate"]["plant_step_us"] = _plant_step_cost(robot, repeat)
-    out.update(provenance(load_before, pinocchio_core_built_against=pin.__version__))
+    out["integrator_error"] = _integrator_error(robot)
+    out["plant_step_us"] = _plant_step_cost(robot, repeat)
     return out
+
+
+def _print_simulate(res: dict) -> None:
+    """The simulate part's lines."""
+    for label, r in res["simulate"].items():
+        if label in ("integrator_error", "plant_step_us"):
+            continue
+        goal, fast = r["goal"], r["faster_than_real_time"]
+        ok = "" if goal is None else f" (goal >= {goal:g}: {'met' if fast >= goal else 'NOT met'})"
+        print(
+            f"simulate ({label}): {r['simulated_s']:g} s in {r['cpu_median_s']:.3f} s of CPU "
+            f"(min {r['cpu_min_s']:.3f}; wall {r['wall_median_s']:.3f}): "
+            f"{r['faster_than_real_time']:.1f}x real time{ok}"
+        )
+    for method, r in res["simulate"]["plant_step_us"].items():
+        step = "0.1 ms" if method.endswith("_0.1ms") else "1 ms"
+        print(
+            f"plant step alone ({method}, {step}): {r['median_us']:.1f} us (min {r['min_us']:.1f})"
+        )
+    err = res["simulate"]["integrator_error"]
+    rows = [
+        (m, "1 ms", err[m], err["reference"]) for m in ("rk4", "rk3", "rk4_reduced", "rk3_reduced")
+    ]
+    fine = err["at_0.1ms"]
+    rows += [(m, "0.1 ms", e, fine["reference"]) for m, e in fine.items() if m != "reference"]
+    for method, step, e, reference in rows:
+        print(
+            f"simulate integrator {method} at {step} vs {reference} (CLI defaults, "
+            f"{err['duration_s']:g} s): tool position {e['tool_position_m']:.2g} m, sliders "
+            f"{e['sliders_m']:.2g} m, rms error {e['rms_error_relative']:.1g} relative"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -281,7 +387,17 @@ def main(argv: list[str] | None = None) -> int:
         metavar="JSON",
         help="print docs/CORE.md's simulate() rows from a written JSON and exit",
     )
+    cli.add_argument(
+        "--simulate-only",
+        action="store_true",
+        help="run the simulate() part alone (printed, and written as {'simulate': ...})",
+    )
     args = cli.parse_args(argv)
+    if args.simulate_only:
+        res = {"simulate": simulate_part(Robot.itd2(), args.quick, 5 if args.quick else 9)}
+        _print_simulate(res)
+        finish(res, args.json)
+        return 0
     if args.doc_rows:
         import json
 
@@ -315,26 +431,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{pr['ratio_median']:.2f}x (goal <= 5: "
             f"{'met' if pr['ratio_median'] <= 5 else 'NOT met'})"
         )
-    for label, r in res["simulate"].items():
-        if label in ("integrator_error", "plant_step_us"):
-            continue
-        goal, fast = r["goal"], r["faster_than_real_time"]
-        ok = "" if goal is None else f" (goal >= {goal:g}: {'met' if fast >= goal else 'NOT met'})"
-        print(
-            f"simulate ({label}): {r['simulated_s']:g} s in {r['cpu_median_s']:.3f} s of CPU "
-            f"(min {r['cpu_min_s']:.3f}; wall {r['wall_median_s']:.3f}): "
-            f"{r['faster_than_real_time']:.1f}x real time{ok}"
-        )
-    for method, r in res["simulate"]["plant_step_us"].items():
-        print(f"plant step alone ({method}, 1 ms): {r['median_us']:.1f} us (min {r['min_us']:.1f})")
-    err = res["simulate"]["integrator_error"]
-    for method in ("rk4", "rk3"):
-        e = err[method]
-        print(
-            f"simulate integrator {method} at 1 ms vs {err['reference']} (CLI defaults, "
-            f"{err['duration_s']:g} s): tool position {e['tool_position_m']:.2g} m, sliders "
-            f"{e['sliders_m']:.2g} m, rms error {e['rms_error_relative']:.1g} relative"
-        )
+    _print_simulate(res)
     finish(res, args.json)
     return 0
 

@@ -17,6 +17,7 @@ from itd_pin.cli._robot import (
 from itd_pin.cli._sensing import SENSING_FLAGS, SENSING_OPTIONS, base_sensing, sensing_options
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.simulation.integrators import INTEGRATORS, integrator_names
+from itd_pin.simulation.plant_config import FORMULATIONS
 
 NAME = "simulate"
 HELP = "run the closed loop and print the paper's metrics"
@@ -223,6 +224,14 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
         choices=integrator_names(),
         default=integrator_names()[0],
         help=_integrator_help,
+    )
+    p.add_argument(
+        "--formulation",
+        choices=FORMULATIONS,
+        default=FORMULATIONS[0],
+        help="each plant stage's forward dynamics (PlantConfig.formulation): "
+        "constraint_dynamics (default: Pinocchio's constraintDynamics) or reduced (Maggi's "
+        "form, the same accelerations to 1e-10 relative, cheaper; docs/PLANT.md)",
     )
     p.add_argument(
         "--duration",
@@ -524,7 +533,12 @@ def run(args: argparse.Namespace) -> int:
     )
     sensors = Sensors(base_sensing(args)) if hand_held else None
     options = args._chain_options  # the entry's options for --plant-struts
-    plant = PlantConfig(chain_options=options, step=args.plant_step, method=args.integrator)
+    plant = PlantConfig(
+        chain_options=options,
+        step=args.plant_step,
+        method=args.integrator,
+        formulation=args.formulation,
+    )
     result = simulate(
         robot, base, tool, controller, sensors, plant, args.duration,
         seed=args.seed, saturate=args.saturate, record_every=args.record_every,

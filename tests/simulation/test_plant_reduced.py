@@ -121,3 +121,28 @@ def test_an_unknown_formulation_is_refused(robot):
             step=1e-3,
             formulation="maggi",
         )
+
+
+def test_the_cli_runs_the_reduced_formulation(monkeypatch, capsys):
+    """``itd-pin simulate --formulation reduced`` builds its plant with it and prints the
+    default's summary to every printed digit; an unknown value is refused (exit 2)."""
+    from itd_pin.cli import main as cli_main
+    from itd_pin.compiled import plant as compiled_plant
+
+    built = []
+    init = compiled_plant.CompiledPlantCore.__init__
+
+    def spy(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        built.append(self.formulation)
+
+    monkeypatch.setattr(compiled_plant.CompiledPlantCore, "__init__", spy)
+    printed = {}
+    for formulation in ("constraint_dynamics", "reduced"):
+        built.clear()
+        cli_main(["simulate", "--duration", "0.2", "--formulation", formulation])
+        printed[formulation] = capsys.readouterr().out
+        assert built and set(built) == {formulation}
+    assert printed["reduced"] == printed["constraint_dynamics"]
+    assert cli_main(["simulate", "--formulation", "kane"]) == 2
+    assert "--formulation" in capsys.readouterr().err
