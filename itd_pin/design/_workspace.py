@@ -11,15 +11,20 @@ import pinocchio as pin
 
 from itd_pin.compiled.closed_loop import CompiledClosedLoop
 from itd_pin.design._clearance import clearances, strut_geometry
+from itd_pin.design._load_forces import tool_joint
 from itd_pin.design.space import Member
 from itd_pin.design.target import Target
-from itd_pin.exceptions import ConvergenceError, InvalidInputError
+from itd_pin.exceptions import InvalidInputError
 from itd_pin.model import closures
 from itd_pin.model.chain import ClosedChain
 from itd_pin.model.dynamics import LWA
 
 N_RIM = 8
 """Azimuths sampled on each rim of the target cylinder (the workspace samples)."""
+IK_TOL = 1e-12
+"""[m, rad] largest closure residual of a workspace sample's assembly (the chain's IK's)."""
+IK_MAX_ITER = 100
+"""Gauss-Newton iterations of a workspace sample's assembly (the chain's IK's)."""
 
 
 # ------------------------------------------------------------------ samples
@@ -157,20 +162,62 @@ def _stroke_excess(chain: ClosedChain, q_a: np.ndarray, margin: float) -> tuple[
     return float(max(0.0, excess.max())), float(use.max())
 
 
+class ToolIK:
+    """The chain's closed-loop inverse kinematics of tool poses through the compiled core.
+
+    Every family's tool hangs from a free-flyer joint on the root
+    (:func:`~itd_pin.design._load_forces.tool_joint`) and its frame is that joint's frame, so
+    a tool pose is a value of the joint's coordinates: set to it (its translation alone for
+    a chain that commands no rotation, the Delta: the chain's own IK imposes the task axes
+    only), held with the root, and the rest projected onto the closures from the reference
+    assembly (:meth:`~itd_pin.compiled.CompiledClosedLoop.project_free`: minimum-norm
+    Gauss-Newton with backtracking, the algorithm of :meth:`ClosedChain.inverse_kinematics`,
+    whose solution it equals to ~1e-11 in ``q`` at the workspace samples; about 12x faster).
+
+    Raises:
+        InvalidInputError: a chain whose tool frame is not its free-flyer joint's frame.
+    """
+
+    def __init__(self, chain: ClosedChain) -> None:
+        model = chain.model
+        jid = tool_joint(chain)
+        if not model.frames[chain.tool_frame].placement.isIdentity():
+            raise InvalidInputError(
+                "robot", f"{chain.source}: the tool frame is not its free-flyer joint's frame"
+            )
+        joint = model.joints[jid]
+        self.core = CompiledClosedLoop.from_closed_loop_model(chain.clm)
+        self.n_held = 7 if controls_rotation(chain) else 3  # coordinates set (XYZQUAT)
+        held_v = range(6 if self.n_held == 7 else 3)
+        known = np.r_[chain.root_v, [joint.idx_v + k for k in held_v]].astype(np.int64)
+        self.free = self.core.free_coordinates(known)
+        self.tool_q = joint.idx_q
+        self.placement_inv = model.jointPlacements[jid].inverse()
+        self.q_reference = chain.q_reference
+
+    def __call__(self, tool_in_root: np.ndarray) -> np.ndarray | None:
+        """(nq,) the assembly with the tool at ``tool_in_root`` (4, 4) (the root at its
+        reference coordinates), or ``None`` where it is out of reach or singular."""
+        q = self.q_reference.copy()
+        coords = pin.SE3ToXYZQUAT(self.placement_inv * pin.SE3(tool_in_root))
+        q[self.tool_q : self.tool_q + self.n_held] = coords[: self.n_held]
+        q, ok = self.core.project_free(q, self.free, IK_TOL, IK_MAX_ITER)
+        return q if ok else None
+
+
 def sample_workspace(member: Member, target: Target) -> _Samples:
     """Each sample of :func:`workspace_poses` solved by the chain's closed-loop inverse
-    kinematics (from the reference assembly; an unreached one is skipped), with the largest
-    stroke excess and use, the smallest conditioning, the envelope and the struts' smallest
-    clearances (:mod:`itd_pin.design._clearance`) over them."""
+    kinematics (:class:`ToolIK`, from the reference assembly; an unreached one is skipped),
+    with the largest stroke excess and use, the smallest conditioning, the envelope and the
+    struts' smallest clearances (:mod:`itd_pin.design._clearance`) over them."""
     chain = member.chain
     poses = workspace_poses(member, target)
     out = _Samples([], len(poses))
     geometry = strut_geometry(member)
-    q_start = chain.q_reference
+    ik = ToolIK(chain)
     for pose in poses:
-        try:
-            q = chain.inverse_kinematics(pose, q_start)
-        except ConvergenceError:  # AssemblyError: out of reach or singular
+        q = ik(pose)
+        if q is None:  # out of reach or singular
             continue
         out.qs.append(q)
         q_a = chain.actuator_positions(q)
@@ -190,7 +237,10 @@ def sample_workspace(member: Member, target: Target) -> _Samples:
 
 
 __all__ = [
+    "IK_MAX_ITER",
+    "IK_TOL",
     "N_RIM",
+    "ToolIK",
     "controls_rotation",
     "inverse_condition",
     "moving_mass",
