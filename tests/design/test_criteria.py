@@ -25,7 +25,7 @@ from itd_pin.design._workspace import (
 )
 from itd_pin.design.criteria import Target
 from itd_pin.design.families import itd_params
-from itd_pin.exceptions import InvalidInputError
+from itd_pin.exceptions import ConvergenceError, InvalidInputError
 from itd_pin.robots.itd2 import Robot
 
 IK_TOL_M = 1e-9
@@ -533,7 +533,9 @@ def test_clearances_match_a_brute_force_sampled_distance(name):
             brute = min(brute, sampled)
         brute_min, coal_min = min(brute_min, brute), min(coal_min, min(strut, housing))
     ev = design.evaluate(fam, fam.default(), Target(load_duration_s=0.1))
-    assert ev.criteria["min_clearance_m"] == coal_min
+    # the criterion's assemblies are ToolIK's, these the chain's IK's: both close the loops
+    # and place the tool to IK_TOL, so the clearances agree to that order, not bit for bit
+    assert abs(ev.criteria["min_clearance_m"] - coal_min) <= 1e-12
     assert coal_min - 1e-12 <= brute_min <= coal_min + bound
 
 
@@ -612,3 +614,41 @@ def test_sensed_attenuation_matches_a_time_domain_simulation():
     assert abs(20 * np.log10(band) - ev.criteria["attenuation_db"]) < ATTENUATION_TOL_DB
     rms = np.sqrt(np.mean(np.sum(err**2, axis=1)))
     assert abs(20 * np.log10(rms / ev.criteria["broadband_rms_m"])) < ATTENUATION_TOL_DB
+
+
+@pytest.mark.parametrize("name", ["itd-hexapod", "gough-stewart", "delta"])
+def test_the_workspace_assembly_is_the_chains_inverse_kinematics(name):
+    """design._workspace.ToolIK (the compiled projection the workspace criteria assemble with)
+    against ClosedChain.inverse_kinematics at every workspace sample of a tilted target (untilted for the Delta): the
+    tool at the pose on the chain's task axes and the loops closed (both to IK_TOL = 1e-12),
+    the same assembly branch (q within 1e-9: both solve from the reference assembly); a pose
+    10 m away is None exactly where the chain's IK fails (the ITD II's and the Delta's fixed
+    struts cannot reach it; the Gough-Stewart's unlimited prismatic legs can, its stroke
+    criterion refuses it)."""
+    import pinocchio as pin
+
+    from itd_pin.design._workspace import IK_TOL, ToolIK
+
+    fam = design.family(name)
+    member = fam.member(fam.default())
+    chain = member.chain
+    ik = ToolIK(chain)
+    axes = list(chain.task_axes)
+    tilt = 0.0 if name == "delta" else np.deg2rad(2.0)  # the Delta commands no rotation
+    poses = workspace_poses(member, Target(tilt_rad=tilt))
+    for pose in poses:
+        q, q_chain = ik(pose), chain.inverse_kinematics(pose)
+        assert q is not None
+        err = pin.log6(pin.SE3(pose).actInv(pin.SE3(chain.tool_pose(q)))).vector
+        assert np.abs(err[axes]).max() <= 10 * IK_TOL
+        assert np.abs(chain.closure_residual(q)).max() <= 10 * IK_TOL
+        assert np.abs(pin.difference(chain.model, q_chain, q)).max() <= 1e-9
+    far = poses[0].copy()
+    far[:3, 3] += 10.0
+    try:
+        chain.inverse_kinematics(far)
+        reached = True
+    except ConvergenceError:
+        reached = False
+    assert (ik(far) is not None) == reached
+    assert reached == (name == "gough-stewart")
