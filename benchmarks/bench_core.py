@@ -15,7 +15,8 @@ time is mostly its wait for a core; ``simulate()`` records its wall time beside 
 * ``Robot.actuator_forces(..., "pinocchio_lumped")`` end to end (tool and base
   motion in, forces out), compiled against the Python path, single and batched, and
   one public call against one ``pin.rnea`` call, the two alternated round by round
-  (``public_single_vs_rnea``; goal <= 5x);
+  (``public_single_vs_rnea``; goal <= 5x), and so the generic public call,
+  ``ClosedChain.inverse_dynamics(q, v, a)`` of the same model (``chain_single_vs_rnea``);
 * ``simulate()`` at the CLI's defaults (1 ms plant step) and at the library's
   default 0.1 ms step, against real time (goals >= 10x and >= 2x).
 """
@@ -54,18 +55,23 @@ def public_vs_rnea(
     robot: Robot, model_name: str, pair: tuple, rnea_args: tuple, repeat: int, number: int = 300
 ) -> dict:
     """One public ``Robot.actuator_forces(tool, base, model_name)`` call against one
-    ``pin.rnea(*rnea_args)`` call: in each of ``repeat`` rounds the two are timed one after
-    the other (``number`` calls each, CPU time), so that both see the same load; the
-    ratio's median over the rounds, and the medians and minima of each."""
+    ``pin.rnea(*rnea_args)`` call (:func:`call_vs_rnea`)."""
     tool, base = pair
-    calls = {
-        "rnea": lambda: pin.rnea(*rnea_args),
-        "public": lambda: robot.actuator_forces(tool, base, model_name),
-    }
+    return call_vs_rnea(
+        lambda: robot.actuator_forces(tool, base, model_name), rnea_args, repeat, number
+    )
+
+
+def call_vs_rnea(call, rnea_args: tuple, repeat: int, number: int = 300) -> dict:
+    """One public call (``call()``) against one ``pin.rnea(*rnea_args)`` call: in each of
+    ``repeat`` rounds the two are timed one after the other (``number`` calls each, CPU
+    time), so that both see the same load; the ratio's median over the rounds, the ratio of
+    the minima, and the medians and minima of each."""
+    calls = {"rnea": lambda: pin.rnea(*rnea_args), "public": call}
     runs: dict = {name: [] for name in calls}
     for _ in range(repeat):
-        for name, call in calls.items():
-            runs[name].append(stats_us(call, number, 1, CLOCK)["median_us"])
+        for name, fn in calls.items():
+            runs[name].append(stats_us(fn, number, 1, CLOCK)["median_us"])
     rnea, public = np.array(runs["rnea"]), np.array(runs["public"])
     return {
         "rnea": spread(rnea, "_us"),
@@ -246,8 +252,15 @@ def run(quick: bool = False) -> dict:
         rnea_batch = {k: (x / n_batch if k != "repeats" else x) for k, x in rnea_batch.items()}
         if not np.allclose(taus[:, 0], pin.rnea(model, data, q, v, a), rtol=0, atol=1e-9):
             raise RuntimeError("the batched RNEA disagrees with pin.rnea")
+        chain = robot.chain(strut_model)
+        chain_vs_rnea = call_vs_rnea(
+            lambda: chain.inverse_dynamics(q, v, a),  # noqa: B023
+            (model, data, q, v, a),
+            repeat,
+        )
         out["inverse_dynamics"][strut_model] = {
             "nv": model.nv,
+            "chain_single_vs_rnea": chain_vs_rnea,
             "rnea": rnea,
             "compiled_single": single,
             "compiled_batched_per_state": batch,
@@ -415,6 +428,13 @@ def main(argv: list[str] | None = None) -> int:
             f"({r['ratio_batched_to_rnea_batched']:.2f}x, goal <= 3: "
             f"{'met' if r['ratio_batched_to_rnea_batched'] <= 3 else 'NOT met'}; "
             f"{r['ratio_batched_to_rnea']:.2f}x one rnea call)"
+        )
+        pr = r["chain_single_vs_rnea"]
+        print(
+            f"ClosedChain.inverse_dynamics ({sm}) single call against one rnea, alternated: "
+            f"{pr['public']['median_us']:.1f} us against {pr['rnea']['median_us']:.2f} us, "
+            f"{pr['ratio_median']:.2f}x (goal <= 5: "
+            f"{'met' if pr['ratio_median'] <= 5 else 'NOT met'})"
         )
     for sm, r in res["actuator_forces"].items():
         print(

@@ -40,6 +40,31 @@ namespace itd_pin_core
       return max_a * max_x > 1e10 * std::max(max_b, 1e-300);
     }
 
+    // rows += sign * the world-aligned Jacobian of the world point p carried by joint j: the
+    // columns of j's support, v + w x p of each (data.J's spatial columns after
+    // computeJointJacobians). What pin::getFrameJacobian(..., LOCAL_WORLD_ALIGNED) gives in
+    // its linear rows, the same operations (v - p x w), bit for bit, without the 6 x nv
+    // matrices it fills and the caller zeroes (issue 24: the 3-D closures of a single call)
+    template<typename Rows>
+    void add_point_jacobian(
+      const pin::Model & model, const pin::Data & data, pin::JointIndex j, const Eigen::Vector3d & p, double sign,
+      Rows && rows)
+    {
+      for (; j > 0; j = model.parents[j])
+      {
+        const int i0 = model.idx_vs[j], n = model.nvs[j];
+        for (int c = i0; c < i0 + n; ++c)
+        {
+          const auto col = data.J.col(c);
+          const Eigen::Vector3d lin = col.template head<3>() - p.cross(col.template tail<3>());
+          if (sign > 0)
+            rows.col(c) += lin;
+          else
+            rows.col(c) -= lin;
+        }
+      }
+    }
+
     pin::SE3 se3_from_matrix(const Eigen::Matrix4d & m)
     {
       return pin::SE3(Eigen::Matrix3d(m.topLeftCorner<3, 3>()), Eigen::Vector3d(m.topRightCorner<3, 1>()));
@@ -393,16 +418,28 @@ namespace itd_pin_core
     Eigen::Index row = 0;
     for (const Loop & l : loops_)
     {
-      jac6a_.setZero();
-      jac6b_.setZero();
-      if (l.size == 3)
+      if (l.size == 3 && model_.nvExtended == model_.nv) // no mimic joint: data.J's columns are v's
       {
+        // the anchors' world points, as oMi * placement's translation
+        const Eigen::Vector3d p1 = data_.oMi[l.joint1].act(l.placement1.translation());
+        const Eigen::Vector3d p2 = data_.oMi[l.joint2].act(l.placement2.translation());
+        auto rows = jac_.middleRows<3>(row);
+        rows.setZero();
+        add_point_jacobian(model_, data_, l.joint1, p1, 1.0, rows);
+        add_point_jacobian(model_, data_, l.joint2, p2, -1.0, rows);
+      }
+      else if (l.size == 3)
+      {
+        jac6a_.setZero();
+        jac6b_.setZero();
         pin::getFrameJacobian(model_, data_, l.joint1, l.placement1, pin::LOCAL_WORLD_ALIGNED, jac6a_);
         pin::getFrameJacobian(model_, data_, l.joint2, l.placement2, pin::LOCAL_WORLD_ALIGNED, jac6b_);
         jac_.middleRows<3>(row) = jac6a_.topRows<3>() - jac6b_.topRows<3>();
       }
       else
       {
+        jac6a_.setZero();
+        jac6b_.setZero();
         const pin::SE3 m1 = data_.oMi[l.joint1] * l.placement1;
         const pin::SE3 m2 = data_.oMi[l.joint2] * l.placement2;
         const pin::SE3 m1m2 = m1.actInv(m2);

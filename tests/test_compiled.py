@@ -623,3 +623,28 @@ def test_every_joint_type_matches_python(name):
             np.abs(core.closure_residual(q) - closures.closure_residual(clm, data, q)).max() < 1e-14
         )
         assert _rel(closures.closure_drift(clm, data, q, v), core.closure_drift(q, v)) <= REL
+
+
+def test_results_built_without_init_are_the_dataclasses_own(robot):
+    """The single calls build their frozen results without the dataclass's __init__
+    (compiled.closed_loop._forces, ActuatorForces._pinocchio: issue 24): the same type, every
+    field and no other, still frozen, components a new empty dict each time."""
+    import dataclasses
+
+    from itd_pin.compiled.closed_loop import _forces
+    from itd_pin.numerics.force_system import ClosedLoopForces
+    from itd_pin.robots.itd2.inverse import ActuatorForces
+
+    x = [np.zeros(k) for k in (6, 18, 6, 30)]
+    fast, ref = _forces(*x, 0.5), ClosedLoopForces(*x, 0.5)
+    fast2 = ActuatorForces._pinocchio("pinocchio_lumped", x[0], x[2], x[1])
+    ref2 = ActuatorForces("pinocchio_lumped", x[0], {}, x[2], x[1])
+    for f, r, cls in ((fast, ref, ClosedLoopForces), (fast2, ref2, ActuatorForces)):
+        assert type(f) is cls and set(vars(f)) == {g.name for g in dataclasses.fields(cls)}
+        for g in dataclasses.fields(cls):
+            got, want = getattr(f, g.name), getattr(r, g.name)
+            assert got is want or (isinstance(want, dict) and got == want), g.name
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            f.model = "x"
+    again = ActuatorForces._pinocchio("pinocchio_lumped", x[0], x[2], x[1])
+    assert again.components is not fast2.components

@@ -363,9 +363,13 @@ class CompiledClosedLoop:
 
 
 def _forces(actuator, closure, wrench, tau, residual):
-    return ClosedLoopForces(
+    # the frozen dataclass without its __init__ (five object.__setattr__ calls, ~0.4 us of a
+    # ~10 us single call: issue 24); the same fields (ClosedLoopForces has no __post_init__)
+    out = object.__new__(ClosedLoopForces)
+    out.__dict__.update(
         actuator=actuator, closure=closure, root_wrench=wrench, tau_tree=tau, residual=residual
     )
+    return out
 
 
 def check_residual(residual: np.ndarray, tau: np.ndarray, tol: float) -> None:

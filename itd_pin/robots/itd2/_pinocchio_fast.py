@@ -148,9 +148,13 @@ class FastClosedLoopID:
         to the completion of :meth:`forces_batch` (:meth:`_forces_one_completed`). The
         results are views of one new array."""
         _fast._KERNELS or _fast._require()  # a missing or mismatched build: refused each call
-        solver = self.__dict__.get("_itd_forces") or self._single_solver()
-        pack = self.robot._kernel_constants(check_limits)
-        out, info = np.empty(solver.n_out), self._info
+        try:
+            solver = self._itd_forces
+        except AttributeError:
+            solver = self._single_solver()
+        # the geometry and stroke of the pack (gravity is the Pinocchio model's own here)
+        pack = self._packs[1 if check_limits else 0]
+        out, info = np.empty(self._n_out), self._info
         failed = solver.forces_into(
             pack, tool.pose, tool.twist, tool.acceleration, base.pose, base.twist,
             base.acceleration, 1e-8, out, info,
@@ -170,6 +174,7 @@ class FastClosedLoopID:
         self.__dict__.get("_one") or self._one_sample()
         kernels = _fast._KERNELS or _fast._require()
         self._info = np.empty(3)
+        self._packs = (self.robot._kernel_constants(False), self.robot._kernel_constants(True))
         self._itd_forces = kernels.ItdForces(
             self._raw, self._raw.c_entry(), self._layout_rates, self._universal,
             closed_form.SINGULAR_STRUT_Z_RATIO, self.sliders, np.asarray(self.base, np.int64),

@@ -50,6 +50,17 @@ class ActuatorForces:
     hand_wrench_base: np.ndarray | None = None
     closure_forces: np.ndarray | None = None
 
+    @classmethod
+    def _pinocchio(cls, model: str, total, hand, closure) -> ActuatorForces:
+        """Internal: the Pinocchio models' result, built without the frozen dataclass's
+        ``__init__`` (its five ``object.__setattr__`` calls: a tenth of a public single call,
+        issue 24); the same fields, ``components`` a new empty dict."""
+        out = object.__new__(cls)
+        out.__dict__.update(
+            model=model, total=total, components={}, hand_wrench_base=hand, closure_forces=closure
+        )
+        return out
+
     def components_sum(self) -> np.ndarray:
         """Sum of the components (equals :attr:`total` for the closed form)."""
         if not self.components:
@@ -155,7 +166,7 @@ def pinocchio_forces(
     if backend == "compiled" and tool.pose.ndim == 2 and base.pose.ndim == 2:
         # one sample: no batch to build (the public single call, issue 24)
         total, closure, hand = fast.forces_one(tool, base, check_limits)
-        return ActuatorForces(_MODEL_NAMES[strut_model], total, {}, hand, closure)
+        return ActuatorForces._pinocchio(_MODEL_NAMES[strut_model], total, hand, closure)
     model = f"pinocchio_{strut_model}"
     compiled = check_backend(backend) == "compiled"
     batched = tool.batched
