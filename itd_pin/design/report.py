@@ -50,13 +50,25 @@ ATTENUATION_TOLERANCE_DB = 1.0
 """[dB] the issue's bound on predicted against re-simulated attenuation."""
 FORCE_TOLERANCE = 0.05
 """The issue's relative bound on predicted against re-simulated peak force."""
+SETTLE_S = 1.0
+"""[s] the re-simulation's transient, dropped before the measurement (the loop's slowest
+closed-loop time constant at Ω = 60 1/s is about 1/Ω = 17 ms)."""
+MAX_CONDITION = 1e3
+"""The largest condition number of the tones' least-squares basis accepted: a settled record
+shorter than the tones' spacing resolves (1/Δf) makes the fit ill-conditioned and its
+amplitudes meaningless."""
 
 
 def _attenuation_from_run(result, load, band_hz, tip_world: np.ndarray) -> float:
-    """``-10 log10`` of the tip's over the hand's power at the load's tremor tones in the band
-    (module docstring): the tip's amplitudes by a least-squares fit of every tone of the load
-    (tremor and drift: the settled record is shorter than the load's period, so a fit of the
-    band's tones alone would take in the drift's), the hand's from the load itself."""
+    """The criteria's attenuation read from a run: the tip's amplitudes by a least-squares fit
+    of every tone of the load (tremor and drift) on the settled record, the hand's from the
+    load itself.
+
+    Raises:
+        InvalidInputError: the settled record does not resolve the load's tones (the basis's
+            condition number above :data:`MAX_CONDITION`: a record shorter than 1/Δf, the
+            load's :data:`~itd_pin.design.load.PERIOD_S` for its 0.25 Hz drift spacing).
+    """
     from itd_pin.design.load import tremor_frequencies
 
     mask = result.steady()
@@ -69,6 +81,14 @@ def _attenuation_from_run(result, load, band_hz, tip_world: np.ndarray) -> float
     tones = np.unique(load.motion.frequencies[:, :3])
     w = 2.0 * np.pi * tones
     basis = np.column_stack([np.sin(np.outer(t, w)), np.cos(np.outer(t, w)), np.ones_like(t)])
+    cond = np.linalg.cond(basis)
+    if not cond <= MAX_CONDITION:
+        raise InvalidInputError(
+            "duration_s",
+            f"the settled record ({t[-1] - t[0]:.3g} s) does not resolve the load's tones "
+            f"(spacing {np.diff(tones).min():g} Hz; the fit's condition number {cond:.3g}): "
+            "run at least the settling time plus one period of the load",
+        )
     coef = np.linalg.lstsq(basis, tip, rcond=None)[0]
     k = tones.size
     power_tip = coef[:k] ** 2 + coef[k : 2 * k] ** 2  # (tones, 3)
@@ -92,7 +112,9 @@ def resimulate(
         family: the design's family.
         x: (n,) the design.
         target: the target (its load, controller, delay and sensing).
-        duration_s: [s] the run (default: the target's load record); the first third settles.
+        duration_s: [s] the run (default: :data:`SETTLE_S` plus one period of the load,
+            :data:`~itd_pin.design.load.PERIOD_S`, the shortest record that resolves its
+            tones); the first :data:`SETTLE_S` settle.
         seed: the run's seed (sensor noise).
 
     Returns:
@@ -101,6 +123,7 @@ def resimulate(
     """
     from itd_pin import motion
     from itd_pin.control.sensors import BaseSensor, Sensors
+    from itd_pin.design.load import PERIOD_S
     from itd_pin.exceptions import ItdError
     from itd_pin.simulation.friction import Friction
     from itd_pin.simulation.loop import simulate
@@ -114,12 +137,13 @@ def resimulate(
         sensing = target.sensing.base_sensing()
     else:
         sensing = BaseSensor.paper(target.delay_s)
-    duration = target.load_duration_s if duration_s is None else float(duration_s)
+    duration = SETTLE_S + PERIOD_S if duration_s is None else float(duration_s)
     nan = float("nan")
     try:
         res = simulate(
-            chain, load.motion, motion.StaticPose(home), target.controller(), Sensors(sensing),
-            PlantConfig(friction=Friction()), duration, seed=seed, progress=False,
+            member.loop_robot, load.motion, motion.StaticPose(home), target.controller(),
+            Sensors(sensing), PlantConfig(friction=Friction()), duration, seed=seed,
+            settle=SETTLE_S, progress=False,
         )  # fmt: skip
     except ItdError as exc:
         return {"attenuation_db": nan, "peak_force_N": nan, "rms_m": nan,
@@ -399,7 +423,9 @@ def report_text(doc: dict) -> str:
 __all__ = [
     "ATTENUATION_TOLERANCE_DB",
     "FORCE_TOLERANCE",
+    "MAX_CONDITION",
     "RESIMULATED",
+    "SETTLE_S",
     "better_than",
     "check_outputs",
     "designs_document",

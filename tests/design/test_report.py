@@ -12,9 +12,10 @@ import pytest
 from itd_pin import motion
 from itd_pin.control.sensors import BaseSensor, Sensors
 from itd_pin.design import Target, evaluate, family
-from itd_pin.design.report import _attenuation_from_run, check_outputs, write_report
+from itd_pin.design.load import PERIOD_S
+from itd_pin.design.report import SETTLE_S, _attenuation_from_run, check_outputs, write_report
 from itd_pin.design.search import search
-from itd_pin.exceptions import OutputPathError
+from itd_pin.exceptions import InvalidInputError, OutputPathError
 from itd_pin.simulation.loop import simulate
 
 SCHEMA = {"attenuation_db", "worst_axis_attenuation_db", "broadband_rms_m", "peak_force_N",
@@ -26,16 +27,24 @@ SCHEMA = {"attenuation_db", "worst_axis_attenuation_db", "broadband_rms_m", "pea
 def test_the_time_series_attenuation_is_the_predicted_one_on_a_linear_run():
     """The Gough–Stewart default under the design load, no friction, a noiseless 1 ms-late
     base sensor (what the criteria assume): the attenuation read from the run equals the
-    linearised prediction to 0.5 dB (the issue's bound for the criterion; measured 0.01 dB)."""
+    linearised prediction to 0.5 dB (the issue's bound for the criterion; measured 0.01 dB),
+    on a record of one period of the load after the settling; a record too short to resolve
+    the load's tones is refused, not fitted."""
     fam = family("gough-stewart")
     member, target = fam.member(fam.default()), Target()
     predicted = evaluate(fam, fam.default(), target).criteria["attenuation_db"]
     load, home = target.load(), member.chain.workspace.home
+    tip = home[:3, :3] @ member.tip_in_tool
     res = simulate(member.chain, load.motion, motion.StaticPose(home), target.controller(),
-                   Sensors(BaseSensor(delay=target.delay_s)), None, target.load_duration_s,
-                   progress=False)  # fmt: skip
-    got = _attenuation_from_run(res, load, target.band_hz, home[:3, :3] @ member.tip_in_tool)
+                   Sensors(BaseSensor(delay=target.delay_s)), None, SETTLE_S + PERIOD_S,
+                   settle=SETTLE_S, progress=False)  # fmt: skip
+    got = _attenuation_from_run(res, load, target.band_hz, tip)
     assert got == pytest.approx(predicted, abs=0.5)
+    short = simulate(member.chain, load.motion, motion.StaticPose(home), target.controller(),
+                     Sensors(BaseSensor(delay=target.delay_s)), None, 2.0,
+                     progress=False)  # fmt: skip
+    with pytest.raises(InvalidInputError, match="does not resolve the load's tones"):
+        _attenuation_from_run(short, load, target.band_hz, tip)
 
 
 @pytest.fixture(scope="module")
