@@ -225,14 +225,30 @@ def _search(args: argparse.Namespace) -> int:
     finally:
         if scheduler is not None and not isinstance(scheduler, str):
             scheduler.close()
+    from itd_pin.design.report import confirmed_better
+
     print(f"{fam.name}: {len(result.evaluations)} designs in {result.generations} generations, "
           f"{len(doc['designs'])} on the Pareto front")  # fmt: skip
+
+    def sim_text(s):
+        if not s:
+            return ""
+        p = s["predicted"]
+        return (f"; realistic plant: predicted {p['attenuation_db']:.2f} dB, "
+                f"{p['peak_force_N']:.3f} N, re-simulated {s['attenuation_db']:.2f} dB, "
+                f"{s['peak_force_N']:.3f} N")  # fmt: skip
+
+    base = doc["baseline"]
+    c = base["criteria"]
+    print(f"  default: {c['attenuation_db']:.1f} dB, {c['peak_force_N']:.3g} N, "
+          f"{c['moving_mass_kg']:.3g} kg{sim_text(base['resimulated'])}")  # fmt: skip
     for d in doc["designs"]:
         c, s = d["criteria"], d["resimulated"]
-        sim = (f"; re-simulated {s['attenuation_db']:.1f} dB, {s['peak_force_N']:.3g} N"
-               if s else "")  # fmt: skip
+        held = confirmed_better(d, base) if s else []
+        beats = (f"; beats the default on {', '.join(held)}" if d["constraints_met"]
+                 and len(held) >= 2 else "")  # fmt: skip
         print(f"  #{d['index']}: {c['attenuation_db']:.1f} dB, {c['peak_force_N']:.3g} N, "
-              f"{c['moving_mass_kg']:.3g} kg{sim}")  # fmt: skip
+              f"{c['moving_mass_kg']:.3g} kg{sim_text(s)}{beats}")  # fmt: skip
     wrote(f"{args.out}/designs.json, pareto.png, report.md, urdf/")
     return 0
 

@@ -1,23 +1,32 @@
 """A design search's report: the top designs re-simulated in the time domain on the realistic
 plant, the Pareto front's figure, ``designs.json``, one URDF per Pareto design, ``report.md``.
 
-**Re-simulation.** Each design's robot runs :func:`~itd_pin.simulation.loop.simulate` under the
+**Re-simulation.** Each design's robot (the loop robot the criteria analyse: the ITD II's
+closed-form ``Robot``, else the chain) runs :func:`~itd_pin.simulation.loop.simulate` under the
 target's design load (:meth:`Target.load <itd_pin.design.target.Target.load>`), the tool held
-at the chain's workspace home, with what the criteria leave out: actuator friction
-(:class:`~itd_pin.simulation.friction.Friction`'s defaults, 2 N s/m + 0.2 N), noisy sensing
-(the target's :class:`~itd_pin.design.sensing.Sensing` through the estimator, or, with ideal
-sensing asked, the paper's noisy base sensor ``BaseSensor.paper`` at the target's delay), the
-plant integrating the chain's own distributed-mass links. Measured on the settled record:
+at the chain's workspace home, on the realistic plant (:func:`realistic_plant`): actuator
+friction (:class:`~itd_pin.simulation.friction.Friction`'s defaults, 2 N s/m + 0.2 N), noisy
+sensing (the target's :class:`~itd_pin.design.sensing.Sensing` through the estimator, or, with
+ideal sensing asked, the paper's noisy base sensor ``BaseSensor.paper`` at the target's delay),
+the plant integrating the distributed-mass links. The run is :data:`SETTLE_S` plus one period of
+the load (:data:`~itd_pin.design.load.PERIOD_S`, 4 s: its drift tones are 0.25 Hz apart, so a
+shorter record cannot tell them apart, and the tones' fit is refused when its basis's condition
+number exceeds :data:`MAX_CONDITION`). Measured on the settled record:
 
 * ``attenuation_db``: the criteria's definition (:mod:`itd_pin.design._response`) read from the
   time series: at each tremor tone inside the band, the least-squares amplitude of the tip's
   deviation per handle axis (the tip ``tip_in_tool`` from the tool frame) and of the hand's
   motion; ``-10 log10`` of the tip's summed power over the hand's, the tones weighted as the
   load weights them (its amplitudes);
-* ``peak_force_N``: the largest actuator force applied (``SimulationResult.limits()``).
+* ``peak_force_N``: the largest actuator force applied.
 
-The predictions assume none of friction, noise or the PD's share, so the report shows both
-numbers side by side and how far they are apart; it does not adjust either.
+**Prediction of the same plant.** Beside each run, :mod:`itd_pin.design._realistic` predicts
+that plant with the criteria's linearised loop plus what the criteria leave out, read the same
+way on the same record: the friction (its steady state through the loop, solved by
+Newton–Krylov) and the sensing's error (the same seeded draws the run makes, through the
+loop's transfer from each measured signal). The report shows the criteria, that prediction
+and the re-simulation side by side against the issue's bounds (1 dB, 5 %,
+:func:`agreement`) and does not adjust any of them.
 
 Outputs are checked before the work (:func:`~itd_pin._io.check_output_path`) and written with
 the atomic writers, so inside an :class:`~itd_pin._io.OutputSet` (the CLI's) they appear together
@@ -32,6 +41,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from itd_pin.design._realistic import MAX_CONDITION, attenuation_of_tip
 from itd_pin.exceptions import InvalidInputError
 
 if TYPE_CHECKING:
@@ -53,50 +63,36 @@ FORCE_TOLERANCE = 0.05
 SETTLE_S = 1.0
 """[s] the re-simulation's transient, dropped before the measurement (the loop's slowest
 closed-loop time constant at Ω = 60 1/s is about 1/Ω = 17 ms)."""
-MAX_CONDITION = 1e3
-"""The largest condition number of the tones' least-squares basis accepted: a settled record
-shorter than the tones' spacing resolves (1/Δf) makes the fit ill-conditioned and its
-amplitudes meaningless."""
 
 
 def _attenuation_from_run(result, load, band_hz, tip_world: np.ndarray) -> float:
-    """The criteria's attenuation read from a run: the tip's amplitudes by a least-squares fit
-    of every tone of the load (tremor and drift) on the settled record, the hand's from the
-    load itself.
+    """The criteria's attenuation read from a run's settled record: the tip's amplitudes by a
+    least-squares fit of every tone of the load (tremor and drift), the hand's from the load
+    itself (:func:`~itd_pin.design._realistic.attenuation_of_tip`).
 
     Raises:
         InvalidInputError: the settled record does not resolve the load's tones (the basis's
             condition number above :data:`MAX_CONDITION`: a record shorter than 1/Δf, the
             load's :data:`~itd_pin.design.load.PERIOD_S` for its 0.25 Hz drift spacing).
     """
-    from itd_pin.design.load import tremor_frequencies
-
     mask = result.steady()
-    t = result.time[mask]
     err = result.tool_error[mask]
     tip = err[:, :3] + np.cross(err[:, 3:], tip_world[None, :])  # δp − [r]× δθ
-    band = tremor_frequencies(band_hz)
-    if band.size == 0:
-        raise InvalidInputError("band_hz", f"no tremor tone inside {band_hz} Hz")
-    tones = np.unique(load.motion.frequencies[:, :3])
-    w = 2.0 * np.pi * tones
-    basis = np.column_stack([np.sin(np.outer(t, w)), np.cos(np.outer(t, w)), np.ones_like(t)])
-    cond = np.linalg.cond(basis)
-    if not cond <= MAX_CONDITION:
-        raise InvalidInputError(
-            "duration_s",
-            f"the settled record ({t[-1] - t[0]:.3g} s) does not resolve the load's tones "
-            f"(spacing {np.diff(tones).min():g} Hz; the fit's condition number {cond:.3g}): "
-            "run at least the settling time plus one period of the load",
-        )
-    coef = np.linalg.lstsq(basis, tip, rcond=None)[0]
-    k = tones.size
-    power_tip = coef[:k] ** 2 + coef[k : 2 * k] ** 2  # (tones, 3)
-    in_band = np.isin(np.round(tones, 9), np.round(band, 9))
-    amp = load.motion.amplitudes[:, :3]
-    in_load = np.isin(np.round(load.motion.frequencies[:, :3], 9), np.round(band, 9))
-    power_hand = float(np.sum((amp * in_load) ** 2))
-    return -10.0 * math.log10(float(power_tip[in_band].sum()) / power_hand)
+    return attenuation_of_tip(result.time[mask], tip, load, band_hz)
+
+
+def realistic_plant(target: Target) -> tuple:
+    """``(sensing, friction)`` of the re-simulation's realistic plant for ``target``: its
+    :class:`~itd_pin.design.sensing.Sensing` through the estimator, or, with ideal sensing
+    asked, the paper's noisy base sensor at the target's delay (``BaseSensor.paper``: white
+    noise 0.17 mm/s², 0.17 rad/s as printed); the actuators'
+    :class:`~itd_pin.simulation.friction.Friction` defaults (2 N s/m + 0.2 N Coulomb)."""
+    from itd_pin.control.sensors import BaseSensor
+    from itd_pin.simulation.friction import Friction
+
+    if target.sensing is not None:
+        return target.sensing.base_sensing(), Friction()
+    return BaseSensor.paper(target.delay_s), Friction()
 
 
 def resimulate(
@@ -106,7 +102,8 @@ def resimulate(
     duration_s: float | None = None,
     seed: int = 0,
 ) -> dict:
-    """Design ``x`` in the time domain on the realistic plant (module docstring).
+    """Design ``x`` in the time domain on the realistic plant, beside the prediction of the
+    same plant (module docstring).
 
     Args:
         family: the design's family.
@@ -115,45 +112,51 @@ def resimulate(
         duration_s: [s] the run (default: :data:`SETTLE_S` plus one period of the load,
             :data:`~itd_pin.design.load.PERIOD_S`, the shortest record that resolves its
             tones); the first :data:`SETTLE_S` settle.
-        seed: the run's seed (sensor noise).
+        seed: the run's seed (sensor noise; the prediction runs the same draws).
 
     Returns:
-        ``{"attenuation_db", "peak_force_N", "rms_m", "status"}`` (NaN where the run failed,
+        The run's ``attenuation_db``, ``peak_force_N``, ``rms_m`` and ``status``, and under
+        ``predicted`` the prediction's ``attenuation_db``, ``peak_force_N`` and ``status``,
+        each read on the settled record (NaN where the run or the prediction failed, its
         ``status`` then says why).
     """
     from itd_pin import motion
-    from itd_pin.control.sensors import BaseSensor, Sensors
+    from itd_pin.control.sensors import Sensors
+    from itd_pin.design import _realistic
     from itd_pin.design.load import PERIOD_S
     from itd_pin.exceptions import ItdError
-    from itd_pin.simulation.friction import Friction
     from itd_pin.simulation.loop import simulate
     from itd_pin.simulation.plant import PlantConfig
 
     member = family.member(x)
-    chain = member.chain
     load = target.load()
-    home = chain.workspace.home
-    if target.sensing is not None:
-        sensing = target.sensing.base_sensing()
-    else:
-        sensing = BaseSensor.paper(target.delay_s)
+    home = member.chain.workspace.home
+    sensing, friction = realistic_plant(target)
     duration = SETTLE_S + PERIOD_S if duration_s is None else float(duration_s)
     nan = float("nan")
     try:
+        pred = _realistic.predict(member, target, duration, SETTLE_S, sensing, friction, seed)
+        predicted = {"attenuation_db": pred.attenuation_db, "peak_force_N": pred.peak_force_N,
+                     "status": "ok"}  # fmt: skip
+    except ItdError as exc:
+        predicted = {"attenuation_db": nan, "peak_force_N": nan,
+                     "status": f"{type(exc).__name__}: {exc}"}  # fmt: skip
+    try:
         res = simulate(
             member.loop_robot, load.motion, motion.StaticPose(home), target.controller(),
-            Sensors(sensing), PlantConfig(friction=Friction()), duration, seed=seed,
+            Sensors(sensing), PlantConfig(friction=friction), duration, seed=seed,
             settle=SETTLE_S, progress=False,
         )  # fmt: skip
     except ItdError as exc:
         return {"attenuation_db": nan, "peak_force_N": nan, "rms_m": nan,
-                "status": f"{type(exc).__name__}: {exc}"}  # fmt: skip
+                "status": f"{type(exc).__name__}: {exc}", "predicted": predicted}  # fmt: skip
     tip_world = home[:3, :3] @ member.tip_in_tool
     return {
         "attenuation_db": _attenuation_from_run(res, load, target.band_hz, tip_world),
-        "peak_force_N": float(res.limits()["max_force"]),
+        "peak_force_N": float(np.abs(res.force[res.steady()]).max()),
         "rms_m": res.rms_m(),
         "status": res.status,
+        "predicted": predicted,
     }
 
 
@@ -174,6 +177,40 @@ def better_than(e: Evaluation, baseline: Evaluation) -> list[str]:
 
     return [k for (k, _), a, b in zip(OBJECTIVES, e.objectives(), baseline.objectives(),
                                       strict=True) if a < b]  # fmt: skip
+
+
+RESIMULATED_CRITERIA: tuple[tuple[str, float], ...] = (("attenuation_db", -1.0),
+                                                       ("peak_force_N", 1.0))  # fmt: skip
+"""``(criterion, sign)`` of the criteria the re-simulation measures (sign as
+:data:`~itd_pin.design.criteria.OBJECTIVES`: ``sign * value`` is minimised)."""
+
+
+def agreement(sim: dict | None) -> dict | None:
+    """How a re-simulation (:func:`resimulate`'s dict) agrees with its prediction:
+    ``{"attenuation_db": re-simulated − predicted [dB], "peak_force_N": re-simulated /
+    predicted − 1, "within": both inside the issue's bounds}`` (``None`` without both)."""
+    if not sim or not sim.get("predicted"):
+        return None
+    p = sim["predicted"]
+    da = sim["attenuation_db"] - p["attenuation_db"]
+    df = sim["peak_force_N"] / p["peak_force_N"] - 1.0 if p["peak_force_N"] else float("nan")
+    within = bool(abs(da) <= ATTENUATION_TOLERANCE_DB and abs(df) <= FORCE_TOLERANCE)
+    return {"attenuation_db": float(da), "peak_force_N": float(df), "within": within}
+
+
+def confirmed_better(design: dict, baseline: dict) -> list[str]:
+    """Of ``design``'s ``better_than_baseline`` (``designs.json`` entries), those that hold on
+    the realistic plant: a criterion the re-simulation measures (:data:`RESIMULATED_CRITERIA`)
+    only where the design's re-simulated value beats the default's and both re-simulations
+    agree with their predictions (:func:`agreement`); the others (geometry, mass, the ideal
+    loop's broadband error) as predicted. Empty when either was not re-simulated."""
+    sim, base = design.get("resimulated"), baseline.get("resimulated")
+    ok = [agreement(sim), agreement(base)]
+    if not all(a and a["within"] for a in ok):
+        return []
+    signs = dict(RESIMULATED_CRITERIA)
+    return [k for k in design["better_than_baseline"]
+            if k not in signs or signs[k] * sim[k] < signs[k] * base[k]]  # fmt: skip
 
 
 def designs_document(
@@ -197,6 +234,7 @@ def designs_document(
             "pareto": True,
             "better_than_baseline": better_than(e, result.baseline),
             "resimulated": resimulated.get(i),
+            "agreement": agreement(resimulated.get(i)),
         })  # fmt: skip
     return {
         "family": fam.name,
@@ -208,6 +246,7 @@ def designs_document(
             "criteria": _criteria(result.baseline),
             "constraints_met": bool(result.baseline.constraints_met),
             "resimulated": resimulated.get(-1),
+            "agreement": agreement(resimulated.get(-1)),
         },
         "search": {**result.settings, "generations": result.generations},
         "designs": designs,
@@ -341,17 +380,18 @@ def _fmt(v) -> str:
     return f"{v:.4g}" if isinstance(v, float) else str(v)
 
 
-def _comparison(pred: dict, sim: dict | None) -> tuple[str, str]:
-    """``(attenuation cell, force cell)``: predicted / re-simulated and their gap."""
-    if not sim:
-        return _fmt(pred["attenuation_db"]), _fmt(pred["peak_force_N"])
-    a, f = sim["attenuation_db"], sim["peak_force_N"]
-    da = a - pred["attenuation_db"]
-    df = f / pred["peak_force_N"] - 1.0 if pred["peak_force_N"] else float("nan")
-    ok_a = "within" if abs(da) <= ATTENUATION_TOLERANCE_DB else "outside"
-    ok_f = "within" if abs(df) <= FORCE_TOLERANCE else "outside"
-    return (f"{pred['attenuation_db']:.1f} / {a:.1f} ({da:+.1f} dB, {ok_a} 1 dB)",
-            f"{pred['peak_force_N']:.3g} / {f:.3g} ({df:+.0%}, {ok_f} 5 %)")  # fmt: skip
+def _comparison(crit: dict, sim: dict | None) -> tuple[str, str]:
+    """``(attenuation cell, force cell)``: the criterion, and with a re-simulation the realistic
+    plant's prediction / its re-simulation and their gap against the issue's bounds."""
+    if not sim or not sim.get("predicted"):
+        return _fmt(crit["attenuation_db"]), _fmt(crit["peak_force_N"])
+    p, g = sim["predicted"], agreement(sim)
+    ok_a = "within" if abs(g["attenuation_db"]) <= ATTENUATION_TOLERANCE_DB else "outside"
+    ok_f = "within" if abs(g["peak_force_N"]) <= FORCE_TOLERANCE else "outside"
+    return (f"{crit['attenuation_db']:.2f}; {p['attenuation_db']:.2f} / "
+            f"{sim['attenuation_db']:.2f} ({g['attenuation_db']:+.2f} dB, {ok_a} 1 dB)",
+            f"{crit['peak_force_N']:.3f}; {p['peak_force_N']:.3f} / {sim['peak_force_N']:.3f} "
+            f"({g['peak_force_N']:+.1%}, {ok_f} 5 %)")  # fmt: skip
 
 
 def report_text(doc: dict) -> str:
@@ -367,14 +407,16 @@ def report_text(doc: dict) -> str:
         f"{doc['target']['band_hz'][1]:g} Hz; side load {doc['target']['side_load_N']:g} N; "
         f"sensing {'ideal' if doc['target']['sensing'] is None else doc['target']['sensing']}.",
         "",
-        "Predicted: the criteria (linearised loop, batched inverse dynamics over the design "
-        "load). Re-simulated: `simulate()` on the realistic plant (actuator friction, noisy "
-        "sensing, the chain's distributed-mass links) under the same load; the gap is shown as "
-        "it is, against the issue's bounds (1 dB, 5 %).",
+        "Each cell: the criterion (the search's: the linearised loop with the target's sensing, "
+        "no friction; batched inverse dynamics over the design load); then, for the "
+        "re-simulated designs, the realistic plant's prediction (the same loop with the "
+        "actuators' friction and the sensing's error, `design._realistic`) / `simulate()` on "
+        "that plant (friction, noisy sensing, distributed-mass links; one settling second and "
+        "one 4 s period of the load), and their gap against the issue's bounds (1 dB, 5 %).",
         "",
-        "| design | attenuation [dB] predicted / re-simulated | peak force [N] predicted / "
-        "re-simulated | moving mass [kg] | envelope [m] | broadband RMS [µm] | constraints met "
-        "| better than the default on |",
+        "| design | attenuation [dB] criterion; predicted / re-simulated | peak force [N] "
+        "criterion; predicted / re-simulated | moving mass [kg] | envelope [m] | broadband RMS "
+        "[µm] | constraints met | better than the default on |",
         "|---|---|---|---|---|---|---|---|",
     ]
 
@@ -389,24 +431,29 @@ def report_text(doc: dict) -> str:
     row("default", base, None)
     for d in doc["designs"]:
         row(f"#{d['index']}", d, d["better_than_baseline"])
-    confirmed = [
-        d for d in doc["designs"]
-        if d["constraints_met"] and len(d["better_than_baseline"]) >= 2 and d["resimulated"]
-        and math.isfinite(d["resimulated"]["attenuation_db"])
-    ]  # fmt: skip
     lines += ["", "## Against the default", ""]
-    if confirmed:
-        for d in confirmed:
-            s = d["resimulated"]
-            lines.append(
-                f"* design #{d['index']} meets every constraint and is better than the default on "
-                f"{', '.join(d['better_than_baseline'])} (predicted); re-simulated attenuation "
-                f"{s['attenuation_db']:.1f} dB against the default's "
-                f"{_fmt(base['resimulated'] and base['resimulated']['attenuation_db'])} dB."
-            )
-    else:
+    bs = base.get("resimulated")
+    found = False
+    for d in doc["designs"]:
+        if not d["resimulated"]:
+            continue
+        held = confirmed_better(d, base)
+        s = d["resimulated"]
+        verdict = ("meets every constraint" if d["constraints_met"]
+                   else "misses a constraint")  # fmt: skip
+        ok = d["constraints_met"] and len(held) >= 2
+        found = found or ok
+        lines.append(
+            f"* design #{d['index']} {verdict}; better than the default on "
+            f"{', '.join(d['better_than_baseline']) or 'nothing'} (criteria); re-simulated "
+            f"{s['attenuation_db']:.2f} dB and {s['peak_force_N']:.3f} N against the default's "
+            f"{_fmt(bs and bs['attenuation_db'])} dB and {_fmt(bs and bs['peak_force_N'])} N: "
+            f"better on {', '.join(held) or 'nothing'} on the realistic plant"
+            f"{' (confirmed: two or more, every constraint met)' if ok else ''}."
+        )
+    if not found:
         lines.append("* no re-simulated design meets every constraint and beats the default on "
-                     "two criteria in this run.")  # fmt: skip
+                     "two criteria on the realistic plant in this run.")  # fmt: skip
     lines += ["", "Parameters of the Pareto designs (`designs.json` has every criterion and "
               "constraint; `urdf/` one URDF each):", ""]  # fmt: skip
     if doc["designs"]:
@@ -425,11 +472,15 @@ __all__ = [
     "FORCE_TOLERANCE",
     "MAX_CONDITION",
     "RESIMULATED",
+    "RESIMULATED_CRITERIA",
     "SETTLE_S",
+    "agreement",
     "better_than",
     "check_outputs",
+    "confirmed_better",
     "designs_document",
     "pareto_figure",
+    "realistic_plant",
     "report_text",
     "resimulate",
     "write_report",
