@@ -1,6 +1,6 @@
 """The compiled core against Pinocchio's own RNEA and the Python path, ratios in one run.
 
-Usage: ``python benchmarks/bench_core.py [--json PATH] [--quick]``
+Usage: ``python benchmarks/bench_core.py [--json PATH] [--quick] [--simulate-only]``
 
 Measures (medians and minima of repeated runs, one process, this machine; the calls are
 timed in the process's CPU time, ``CLOCK``: on the shared 2-core machine a call's wall
@@ -18,7 +18,11 @@ time is mostly its wait for a core; ``simulate()`` records its wall time beside 
   (``public_single_vs_rnea``; goal <= 5x), and so the generic public call,
   ``ClosedChain.inverse_dynamics(q, v, a)`` of the same model (``chain_single_vs_rnea``);
 * ``simulate()`` at the CLI's defaults (1 ms plant step) and at the library's
-  default 0.1 ms step, against real time (goals >= 10x and >= 2x).
+  default 0.1 ms step, against real time (goals >= 10x and >= 2x); beside them a 1 s run
+  (issue 24's goal), the reduced formulation (``--formulation reduced``) and, for the 10 kHz
+  loop, RK3 reduced at 0.1 ms; each member's error (at 1 ms against RK4 at 0.1 ms, at 0.1 ms
+  against RK4 at 0.05 ms; the explicit midpoint rule, :data:`RK2_MIDPOINT`, registered for
+  the run only) and one plant step's cost per member (``--simulate-only``: this part alone).
 """
 
 from __future__ import annotations
