@@ -618,13 +618,13 @@ def test_sensed_attenuation_matches_a_time_domain_simulation():
 
 @pytest.mark.parametrize("name", ["itd-hexapod", "gough-stewart", "delta"])
 def test_the_workspace_assembly_is_the_chains_inverse_kinematics(name):
-    """design._workspace.ToolIK (the compiled projection the workspace criteria assemble with)
-    against ClosedChain.inverse_kinematics at every workspace sample of a tilted target (untilted for the Delta): the
-    tool at the pose on the chain's task axes and the loops closed (both to IK_TOL = 1e-12),
-    the same assembly branch (q within 1e-9: both solve from the reference assembly); a pose
-    10 m away is None exactly where the chain's IK fails (the ITD II's and the Delta's fixed
-    struts cannot reach it; the Gough-Stewart's unlimited prismatic legs can, its stroke
-    criterion refuses it)."""
+    """design._workspace.ToolIK (the compiled projection the workspace criteria assemble
+    with) against ClosedChain.inverse_kinematics at every workspace sample of a tilted target
+    (untilted for the Delta): the tool at the pose on the chain's task axes and the loops
+    closed (both to IK_TOL = 1e-12), the same assembly branch (q within 1e-9: both solve from
+    the reference assembly); a pose 10 m away is None exactly where the chain's IK fails (the
+    ITD II's and the Delta's fixed struts cannot reach it; the Gough-Stewart's unlimited
+    prismatic legs can, its stroke criterion refuses it)."""
     import pinocchio as pin
 
     from itd_pin.design._workspace import IK_TOL, ToolIK

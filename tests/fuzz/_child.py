@@ -229,6 +229,7 @@ def workload() -> None:
     cc.frame_poses(np.stack([q0, q0]), [1, chain.model.nframes - 1])
     cc.complete(q0, v0, v0, chain.known_v)
     cc.project(q0, chain.known_v)
+    cc.project_free(q0, cc.free_coordinates(chain.known_v), 1e-12, 50)
     cc.inverse_dynamics(q0, v0, v0, chain.actuated_v, root)
     cc._core.inverse_dynamics(q0, v0, v0, chain.actuated_v, root)  # no wrapper calls it
     cc.inverse_dynamics_batch(
