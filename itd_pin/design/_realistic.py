@@ -46,6 +46,8 @@ import numpy as np
 
 RATE_TOL = 1e-9
 """[m/s] the fixed point's largest rate residual accepted."""
+NEWTON_ITERATIONS = 200
+"""The Newton–Krylov iterations allowed for the friction's steady state."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -276,10 +278,15 @@ def predict(
             return v - rate_open - convolve(rate_by_force, friction_force(v))
 
         try:
-            rate = scipy.optimize.newton_krylov(residual, rate_open, f_tol=RATE_TOL, maxiter=200)
+            rate = scipy.optimize.newton_krylov(
+                residual, rate_open, f_tol=RATE_TOL, maxiter=NEWTON_ITERATIONS
+            )
         except scipy.optimize.NoConvergence as exc:
+            last = np.asarray(exc.args[0]) if exc.args else rate_open
             raise ConvergenceError(
-                f"the friction's steady state is not found to {RATE_TOL:g} m/s"
+                f"the friction's steady state is not found to {RATE_TOL:g} m/s",
+                float(np.abs(residual(last)).max()),
+                NEWTON_ITERATIONS,
             ) from exc
         f_fric = friction_force(rate)
         out += convolve(by_force, f_fric)
@@ -297,6 +304,7 @@ def predict(
 
 __all__ = [
     "MAX_CONDITION",
+    "NEWTON_ITERATIONS",
     "RATE_TOL",
     "RealisticPrediction",
     "attenuation_of_tip",

@@ -197,3 +197,21 @@ def test_the_report_shows_the_prediction_and_the_re_simulation_and_what_holds():
            "(+0.2%, within 5 %) |" in text  # fmt: skip
     assert "6.10 / 4.90 (-1.20 dB, outside 1 dB)" in text and "(+7.5%, outside 5 %)" in text
     assert "better on attenuation_db, moving_mass_kg on the realistic plant (confirmed" in text
+
+
+def test_a_friction_steady_state_not_found_is_a_convergence_error(monkeypatch):
+    """Newton–Krylov giving up is the toolkit's typed error (its residual and iterations), which
+    resimulate reports as the prediction's status, not a crash."""
+    import scipy.optimize
+
+    from itd_pin.exceptions import ConvergenceError
+    from itd_pin.simulation.friction import Friction
+
+    def gives_up(f, x0, **kwargs):
+        raise scipy.optimize.NoConvergence(x0)
+
+    monkeypatch.setattr(scipy.optimize, "newton_krylov", gives_up)
+    _, _, member, target = _itd2()
+    with pytest.raises(ConvergenceError, match="friction's steady state") as info:
+        predict(member, target, SETTLE_S + PERIOD_S, SETTLE_S, friction=Friction())
+    assert info.value.residual > 1e-9 and info.value.iterations == 200
