@@ -335,11 +335,20 @@ def test_itd_single_call_solver_equals_the_completed_path_and_reports_errors(rob
     with pytest.raises(InvalidInputError, match="'out'"):
         solver.forces_into(*args, base.twist, base.acceleration, 1e-8, out[:-1], status)
     kernels = _fast._require()
-    with pytest.raises(InvalidInputError, match="'entry'"):
-        kernels.ItdForces(fast._raw, pin_capsule(), fast._layout_rates, fast._universal, 0.0,
-                          fast.sliders, fast.base)  # fmt: skip
+
+    class NotACore:  # its c_entry is some other capsule, or no capsule at all
+        def __init__(self, entry):
+            self.entry = entry
+
+        def c_entry(self):
+            return self.entry
+
+    for core in (object(), NotACore(pin_capsule()), NotACore(1.0)):
+        with pytest.raises(InvalidInputError, match="'core'"):
+            kernels.ItdForces(core, fast._layout_rates, fast._universal, 0.0,
+                              fast.sliders, fast.base)  # fmt: skip
     with pytest.raises(InvalidInputError, match="'layout'"):
-        kernels.ItdForces(fast._raw, fast._raw.c_entry(), fast._layout, fast._universal, 0.0,
+        kernels.ItdForces(fast._raw, fast._layout, fast._universal, 0.0,
                           fast.sliders, fast.base)  # fmt: skip
 
 

@@ -132,11 +132,19 @@ NB_MODULE(_kernels, m)
   nb::class_<ItdForces>(m, "ItdForces")
     .def(
       "__init__",
-      [](ItdForces * self, nb::object core, nb::capsule entry, const IVecRef & layout, In1 universal,
+      [](ItdForces * self, nb::object core, const IVecRef & layout, In1 universal,
          double singular_strut_z_ratio, const IVecRef & actuated, const IVecRef & root) {
-        // core: the itd_pin._core.ClosedLoopCore of the ITD's model; entry: its c_entry()
+        // core: the itd_pin._core.ClosedLoopCore of the ITD's model; its c_entry() is taken
+        // here, so the entry's core pointer is the object held below (never another core's,
+        // which could be freed while this object lives)
+        if (!nb::hasattr(core, "c_entry"))
+          chk::fail("core", "expected an itd_pin._core.ClosedLoopCore");
+        nb::object made = core.attr("c_entry")();
+        if (!nb::isinstance<nb::capsule>(made))
+          chk::fail("core", "expected an itd_pin._core.ClosedLoopCore");
+        nb::capsule entry = nb::borrow<nb::capsule>(made);
         if (std::string(entry.name() ? entry.name() : "") != itd_pin_entry::kCapsuleName)
-          chk::fail("entry", "expected ClosedLoopCore.c_entry()");
+          chk::fail("core", "expected an itd_pin._core.ClosedLoopCore");
         const auto & e = *static_cast<const itd_pin_entry::InverseDynamicsEntry *>(entry.data());
         chk::size(layout.size(), 42, "layout");
         chk::size(std::int64_t(universal.shape(0)), 54, "universal");
@@ -158,7 +166,7 @@ NB_MODULE(_kernels, m)
           std::vector<double>(std::size_t(e.nv)),
           n_out};
       },
-      nb::arg("core"), nb::arg("entry"), nb::arg("layout"), nb::arg("universal"), nb::arg("singular_strut_z_ratio"),
+      nb::arg("core"), nb::arg("layout"), nb::arg("universal"), nb::arg("singular_strut_z_ratio"),
       nb::arg("actuated_v"), nb::arg("root_v"))
     .def_ro("n_out", &ItdForces::n_out)
     .def(

@@ -127,16 +127,18 @@ def _shapeless(func) -> list[int]:
 
 
 class _CoreProxy:
-    """A ClosedLoopCore whose method calls are recorded (the first of each)."""
+    """A compiled object (a ClosedLoopCore, the ITD's ItdForces) whose method calls are
+    recorded (the first of each) under ``label.Class.method``."""
 
-    def __init__(self, real):
+    def __init__(self, real, label="_core"):
         object.__setattr__(self, "_real", real)
+        object.__setattr__(self, "_label", label)
 
     def __getattr__(self, name):
         attr = getattr(self._real, name)
         if not callable(attr):
             return attr
-        key = f"_core.ClosedLoopCore.{name}"
+        key = f"{self._label}.{type(self._real).__name__}.{name}"
         static = inspect.getattr_static(type(self._real), name)
 
         def call(*args):
@@ -144,7 +146,7 @@ class _CoreProxy:
                 RECORDED[key] = (
                     getattr(self._real, name),
                     _snap(args),
-                    _raw_outputs(static, "_core"),
+                    _raw_outputs(static, self._label),
                 )
             return attr(*args)
 
@@ -158,11 +160,11 @@ class _ModuleProxy:
     def __getattr__(self, name):
         attr = getattr(self._real, name)
         key = f"{self._label}.{name}"
-        if name == "ClosedLoopCore":
+        if name in ("ClosedLoopCore", "ItdForces"):
 
             def make(*args):
                 RECORDED.setdefault(f"{key}.__init__", (attr, _snap(args), []))
-                return _CoreProxy(attr(*args))
+                return _CoreProxy(attr(*args), self._label)
 
             return make
         if not callable(attr):
@@ -230,6 +232,7 @@ def workload() -> None:
     cc.complete(q0, v0, v0, chain.known_v)
     cc.project(q0, chain.known_v)
     cc.project_free(q0, cc.free_coordinates(chain.known_v), 1e-12, 50)
+    cc._core.c_entry()  # the capsule the ITD's ItdForces takes from its core
     cc.inverse_dynamics(q0, v0, v0, chain.actuated_v, root)
     cc._core.inverse_dynamics(q0, v0, v0, chain.actuated_v, root)  # no wrapper calls it
     cc.inverse_dynamics_batch(
@@ -265,6 +268,7 @@ def workload() -> None:
     robot.actuator_forces(batch, world)  # the closed-form kernel on two samples
     robot.actuator_forces(rest, still)
     robot.actuator_forces(batch, world, "pinocchio_lumped")
+    robot.actuator_forces(rest, still, "pinocchio_lumped")  # one sample: ItdForces, c_entry
     simulate(robot, hand, StaticPose(rest.pose), duration=0.004)
 
 
@@ -416,6 +420,8 @@ def cases() -> list[tuple]:
                 out.append(
                     (f"{key} arg {pos}: {kind}", func, args, outputs, pos, kind, expect, bad)
                 )
+        if not args:  # an entry point that takes nothing (c_entry): given something
+            out.append((f"{key} arg 0: one too many", func, args, outputs, 0, "extra", "must", 1.0))
     # the plant's calls on a core that init_plant has not set up
     init = RECORDED.get("_core.ClosedLoopCore.__init__")
     for name in ("acceleration", "steps_into", "closed_loop_into"):
@@ -459,6 +465,8 @@ def _plain(value):
         return tuple(
             sorted((k, _plain(v)) for k, v in vars(value).items() if not k.startswith("_"))
         )
+    if type(value).__name__ == "PyCapsule":  # a fresh capsule each call (c_entry)
+        return "PyCapsule"
     if type(value).__module__.startswith(("itd_pin", "pinocchio")):
         return type(value).__name__
     return value
@@ -503,7 +511,10 @@ def run_case(case) -> tuple[str, str]:
         return "accepted", "ran before init_plant"
     before = _result(func, _fresh(args, outputs), outputs)
     trial = _fresh(args, outputs)
-    trial[pos] = bad
+    if pos == len(trial):
+        trial.append(bad)
+    else:
+        trial[pos] = bad
     verdict, detail = "ok", ""
     try:
         got = (_plain(func(*trial)), [_plain(trial[i]) for i in outputs if i < len(trial)])

@@ -176,7 +176,7 @@ class FastClosedLoopID:
         self._info = np.empty(3)
         self._packs = (self.robot._kernel_constants(False), self.robot._kernel_constants(True))
         self._itd_forces = kernels.ItdForces(
-            self._raw, self._raw.c_entry(), self._layout_rates, self._universal,
+            self._raw, self._layout_rates, self._universal,
             closed_form.SINGULAR_STRUT_Z_RATIO, self.sliders, np.asarray(self.base, np.int64),
         )  # fmt: skip
         return self._itd_forces
