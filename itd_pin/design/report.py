@@ -327,7 +327,8 @@ def write_report(
         result: the search's result.
         out_dir: the output folder (created).
         json_path: also write ``designs.json`` there (``"-"``: standard output).
-        n_resimulate: Pareto designs re-simulated (the highest attenuation first; >= 0).
+        n_resimulate: Pareto designs re-simulated (the highest attenuation first; >= 0), and
+            with them the baseline (none when 0: nothing is re-simulated).
         executor: where the re-simulations run (:func:`~itd_pin.experiments.executor.map_jobs`).
         duration_s: [s] each re-simulation (default: the target's load record).
 
@@ -350,8 +351,10 @@ def write_report(
     jobs = [(fam, result.baseline.x, target, duration_s)] + [
         (fam, ev[i].x, target, duration_s) for i in chosen
     ]
-    runs = map_jobs(_resimulate_job, jobs, executor)
-    resimulated = {-1: runs[0], **dict(zip(chosen, runs[1:], strict=True))}
+    resimulated = {}
+    if chosen:  # the baseline is re-simulated as the designs' reference only
+        runs = map_jobs(_resimulate_job, jobs, executor)
+        resimulated = {-1: runs[0], **dict(zip(chosen, runs[1:], strict=True))}
     urdf = {}
     for i in result.pareto:
         rel = f"urdf/design_{int(i)}.urdf"

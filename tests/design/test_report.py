@@ -76,6 +76,7 @@ def test_the_report_writes_the_issue_schema_and_a_urdf_per_pareto_design(tiny, t
     assert set(doc) >= {"family", "seed", "budget", "target", "baseline", "designs"}
     assert doc["family"] == "gough-stewart" and doc["seed"] == 1 and doc["budget"] == 8
     assert set(doc["baseline"]["criteria"]) >= SCHEMA
+    assert doc["baseline"]["resimulated"] is None  # nothing re-simulated when none is asked
     assert [d["index"] for d in doc["designs"]] == sorted(int(i) for i in tiny.pareto)
     for d in doc["designs"]:
         assert set(d) >= {"parameters", "urdf", "actuated", "criteria", "constraints_met",
