@@ -38,6 +38,7 @@ import numpy as np
 
 from itd_pin import BodyState, Robot, motion
 from itd_pin.exceptions import ItdError
+from itd_pin.numerics.formulations import FORMULATIONS
 from itd_pin.simulation.mujoco_plant import MujocoPlant
 from itd_pin.simulation.plant import Plant, PlantConfig
 from itd_pin.simulation.protocol import RunnablePlant
@@ -49,7 +50,7 @@ ACCURACY_TARGET_M = 1e-9
 FORCE_SAMPLE_S = 1e-3
 ACCURACY_LEVELS_M = (1e-8, 1e-9)
 OURS_METHODS = ("rk4", "rk3")
-OURS_FORMULATIONS = ("constraint_dynamics", "reduced")
+OURS_FORMULATIONS = FORMULATIONS
 """Our stages' forward dynamics (``PlantConfig.formulation``): Pinocchio's
 ``constraintDynamics``, and the reduced (Maggi) form, equal to it to 1e-10 relative."""
 OURS_STEPS_S = (1e-3, 5e-4, 2e-4, 1e-4)

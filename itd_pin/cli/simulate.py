@@ -16,8 +16,8 @@ from itd_pin.cli._robot import (
 )
 from itd_pin.cli._sensing import SENSING_FLAGS, SENSING_OPTIONS, base_sensing, sensing_options
 from itd_pin.exceptions import InvalidInputError
+from itd_pin.numerics.formulations import FORMULATIONS
 from itd_pin.simulation.integrators import INTEGRATORS, integrator_names
-from itd_pin.simulation.plant_config import FORMULATIONS
 
 NAME = "simulate"
 HELP = "run the closed loop and print the paper's metrics"

@@ -17,14 +17,8 @@ from itd_pin._validation import as_float_array
 from itd_pin.compiled.closed_loop import CompiledClosedLoop
 from itd_pin.compiled.extension import _indices
 from itd_pin.exceptions import InvalidInputError
+from itd_pin.numerics.formulations import FORMULATIONS
 from itd_pin.numerics.runge_kutta import Tableau, integrator
-
-FORMULATIONS = ("constraint_dynamics", "reduced")
-"""The compiled plant's forward-dynamics formulations, in the core's numbering
-(``ClosedLoopCore::set_formulation``): Pinocchio's ``constraintDynamics`` on the KKT system
-(the default and the oracle), and the reduced (Maggi / Kane) form on the closures' null
-space (``src/plant_dynamics.cpp``; equal to the oracle to 1e-10 relative in acceleration,
-``tests/simulation/test_plant_reduced.py``)."""
 
 
 def _butcher(tableau: Tableau) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:

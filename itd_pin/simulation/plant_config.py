@@ -18,6 +18,7 @@ from itd_pin._validation import finite_real
 from itd_pin.compiled import check_backend
 from itd_pin.exceptions import InvalidInputError, ItdError
 from itd_pin.model.chain import ClosedChain
+from itd_pin.numerics.formulations import FORMULATIONS
 from itd_pin.simulation.adaptive import adaptive_scheme
 from itd_pin.simulation.friction import Friction
 from itd_pin.simulation.integrators import METHODS as _METHODS
@@ -38,14 +39,6 @@ CLI's default 2 s run against the same run at 0.1 ms, which costs ten times as m
 ``benchmarks/bench_plant.py``'s shaken second (docs/PLANT.md); Kutta's RK3 at 1 ms errs
 6.2e-10 m there for 25 % less. It was 0.1 ms until issue 24 (every committed document
 names its step)."""
-
-FORMULATIONS = ("constraint_dynamics", "reduced")
-"""``PlantConfig.formulation`` values: the forward dynamics of each Runge–Kutta stage.
-``"constraint_dynamics"`` (the default, and the oracle): Pinocchio's ``constraintDynamics``
-on the KKT system of the tree and its closures. ``"reduced"``: Maggi's (Kane's) form on the
-closures' null space: ``crba``, ``rnea``, the closure Jacobian and drift, a QR of the
-closure Jacobian and a dof x dof Cholesky; equal to the oracle to 1e-10 relative in
-acceleration (``tests/simulation/test_plant_reduced.py``; docs/PLANT.md has its cost)."""
 
 METHODS = _METHODS
 """``PlantConfig.method`` values (:data:`~itd_pin.numerics.runge_kutta.INTEGRATORS`'s
@@ -102,9 +95,10 @@ class PlantConfig:
             order, 4 dynamics evaluations per step) or ``"rk3"`` (Kutta's third order,
             3 evaluations: 25 % cheaper, error ≈ 8e-10 m at a 1 ms step on
             ``benchmarks/bench_plant.py``'s run against ≈ 1e-12 m for ``"rk4"``).
-        formulation: the forward dynamics of each stage (:data:`FORMULATIONS`):
-            ``"constraint_dynamics"`` (the default) or ``"reduced"`` (Maggi's form, the same
-            accelerations to 1e-10 relative, cheaper: docs/PLANT.md). Both backends run both.
+        formulation: the forward dynamics of each stage
+            (:data:`~itd_pin.numerics.formulations.FORMULATIONS`): ``"constraint_dynamics"``
+            (the default) or ``"reduced"`` (Maggi's form, the same accelerations to 1e-10
+            relative, cheaper: docs/PLANT.md). Both backends run both.
         chain_options: options of a robot that builds its plant chain from the config
             (its ``closed_chain(config)`` reads them, :meth:`chain_option`; the ITD II:
             ``{"strut_model": "lumped"}``, the struts' inertia lumped, or
