@@ -47,10 +47,10 @@ DEFAULT_MEMORY_MB = 2000.0
 """[MB] --memory-budget's default."""
 PEAK_FACTOR = 1.5
 """The run's estimated peak over its arrays as :func:`~itd_pin.simulation._record.footprint`
-counts them (tracemalloc's peak of the ITD II at 60 s, less the 25 MB the process holds
-before the run: 0.93 of the count at K = 1, 0.97 at K = 100; the factor covers the
-allocator's slack and the transients not counted; tests/cli/test_contract.py holds the
-estimate above a run's peak)."""
+counts them (tracemalloc's peak of the ITD II's 60 s CLI run, the plan made chunk by
+chunk: 0.76 of the count at K = 1, 1.14 at K = 100; the factor covers the allocator's
+slack and the transients not counted; tests/cli/test_contract.py holds the estimate above
+a run's peak)."""
 
 
 def _record_every(text: str) -> int:
@@ -254,8 +254,9 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
         metavar="K",
         help=f"keep every K-th controller sample (and the last) for --npz, --csv and "
         f"--plot: files and record K times smaller, and the run's memory less by the "
-        f"record's share (not the plan's: full-rate); the printed metrics are every "
-        f"sample's (1 to {MAX_RECORD_EVERY}, default 1)",
+        f"record's share (the plan is made chunk by chunk; what the metrics read stays "
+        f"full-rate); the printed metrics are every sample's (1 to {MAX_RECORD_EVERY}, "
+        f"default 1)",
     )
     p.add_argument("--seed", type=SEED, default=0, help="seed of the sensor noise and tremor")
 
@@ -319,13 +320,15 @@ IMU_PEAK_FACTOR = 1.5
 
 def _record_bytes(args: argparse.Namespace, chain, every: int | None = None) -> float:
     """[B] the run's estimated peak memory: :data:`PEAK_FACTOR` times its arrays as
-    :func:`~itd_pin.simulation._record.footprint` counts them (the plan and its inputs for
-    every controller sample, the record for every ``--record-every``-th one (``every``:
-    another than the flag's), the loop's chunk of
-    :data:`~itd_pin.simulation.loop.CHUNK` samples), plus, for ``--base-sensing
+    :func:`~itd_pin.simulation._record.footprint` counts them (what the metrics read and,
+    with a base sensing measured whole, the measured base, for every controller sample,
+    the record for every ``--record-every``-th one (``every``: another than the flag's),
+    the loop's chunk of :data:`~itd_pin.simulation.loop.CHUNK` samples, its plan
+    included), plus, for ``--base-sensing
     estimator``, :data:`IMU_PEAK_FACTOR` times the filter's arrays (:data:`IMU_FLOATS` per
-    IMU sample at ``--imu-rate``). Measured (tracemalloc, the ITD II at 60 s): 156 MB at
-    K = 1, 107 MB at K = 10 and K = 100 (the plan's part, full-rate)."""
+    IMU sample at ``--imu-rate``). Measured (tracemalloc, the ITD II at 60 s, the plan
+    made chunk by chunk): 105 MB at K = 1 (estimated 207 MB), 42 MB at K = 100
+    (estimated 56 MB)."""
     from itd_pin.control.controller import ControllerConfig
     from itd_pin.simulation._record import footprint
     from itd_pin.simulation.loop import CHUNK
@@ -336,14 +339,26 @@ def _record_bytes(args: argparse.Namespace, chain, every: int | None = None) -> 
     substeps = max(1, round(ts / step))
     samples = args.duration / ts + 1
     print_ = footprint(
-        chain.model.nq, chain.model.nv, chain.n_actuated, every, substeps, chain.owner is None
-    )
+        chain.model.nq, chain.model.nv, chain.n_actuated, every, substeps,
+        chain.owner is None, _whole_base(args, chain),
+    )  # fmt: skip
     recorded = samples / every + 1 if every > 1 else 0.0
     need = PEAK_FACTOR * print_.bytes(samples, recorded, min(samples, CHUNK))
     if getattr(args, "base_sensing", None) == "estimator":
         rate = getattr(args, "imu_rate", None) or SENSING_OPTIONS["imu_rate"][1]
         need += IMU_PEAK_FACTOR * 8.0 * IMU_FLOATS * (args.duration * rate + 1)
     return need
+
+
+def _whole_base(args: argparse.Namespace, chain) -> bool:
+    """Whether the run measures its base for the whole run at once (``footprint``'s
+    ``whole_base``): a hand-held chain whose ``--base-sensing`` is not an ideal
+    ``BaseSensor`` (``ideal``, or ``measured`` without ``--noise paper``:
+    ``loop.chunked_sensing``, which the run measures chunk by chunk)."""
+    if chain.root != "free":
+        return False
+    kind = getattr(args, "base_sensing", None) or "measured"
+    return not (kind == "ideal" or (kind == "measured" and getattr(args, "noise", None) != "paper"))
 
 
 def _megabytes(size: float) -> str:
@@ -391,7 +406,8 @@ def _most_duration(args: argparse.Namespace, chain, budget: float) -> float:
 
 def _fitting_record_every(args, chain, budget: float, every: int) -> int | None:
     """The smallest ``--record-every`` above ``every`` (a power of ten) whose run fits
-    ``budget`` [B], or ``None`` (the plan's share alone does not fit)."""
+    ``budget`` [B], or ``None`` (the full-rate share alone does not fit: what the metrics
+    read, a base measured whole)."""
     k = 10 ** math.ceil(math.log10(every + 1))
     while k <= MAX_RECORD_EVERY:
         if _record_bytes(args, chain, k) <= budget:

@@ -49,7 +49,9 @@ The defaults (0, 0, ``"feedforward"``, ``"zoh"``) are the controller of
 
 The base motion does not depend on the actuators, so the references and the
 feed-forward for a whole run are computed in one batch (:meth:`Controller.plan`)
-from the sensor signals; only the PD acts on the sampled actuator measurements.
+from the sensor signals, or chunk by chunk with the same bits
+(:meth:`Controller.plan_rows`: the closed loop's); only the PD acts on the sampled
+actuator measurements.
 (Over 500 lines: the configuration, its timing paths and the plan they shape are one
 controller's; the sensors and the feed-forward members live apart.)
 """
@@ -369,8 +371,37 @@ class Controller:
             UnreachablePoseError, SingularityError, AssemblyError: a reference leaves the
                 workspace.
         """
+        return self.plan_rows(tool, base_measured, tool_lead, 0)
+
+    @property
+    def plan_overlap(self) -> int:
+        """The past samples the plan of a sample reads of the measured base and the desired
+        tool (:meth:`plan_rows`): the longest base path's FIFO (the path delay and the
+        computation delay) and one backward difference for each of the two Taylor
+        extrapolations a path may chain (delay compensation, then the lead or the gravity's
+        half sample)."""
+        cfg = self.config
+        n_c = cfg.computation_samples
+        return max(cfg.reference_samples, cfg.feedforward_samples) + n_c + 2
+
+    def plan_rows(
+        self,
+        tool: BodyState,
+        base_measured: BodyState | None,
+        tool_lead: BodyState | None,
+        skip: int,
+    ) -> Plan:
+        """:meth:`plan` of the rows after the first ``skip``: the inputs' first ``skip`` rows
+        are past samples that the delays and extrapolations read (at least
+        :attr:`plan_overlap` of them, or all the run has before the first), so that the plan
+        of a run's samples ``k0 ..`` is the rows ``k0 ..`` of the whole run's plan, bit for
+        bit (the IK chains of a generic chain started from the previous sample's solution:
+        :class:`~itd_pin.control.feedforward.pinocchio.warm_starts`)."""
         cfg = self.config
         base_ref, base_ff = self._base_paths(base_measured)
+        cut = _Cut(skip)
+        if skip:
+            tool, base_ref = cut(tool), cut(base_ref)
         q_d, qd_d, mass = self.model.references(tool, base_ref)
         tool_ff = tool
         lead = cfg.feedforward_lead
@@ -379,8 +410,10 @@ class Controller:
                 raise InvalidInputError(
                     "tool_lead", "a feed-forward lead > 0 needs the desired tool at t + lead"
                 )
-            base_ff = _extrapolate(base_ff, lead, cfg.sample_time)
-            tool_ff = tool_lead
+            base_ff = cut(_extrapolate(base_ff, lead, cfg.sample_time))
+            tool_ff = cut(tool_lead)
+        elif skip:
+            base_ff = cut(base_ff)
         # gravity from the reference path: its pose, half a sample ahead when the hold is
         # compensated (the gravity force is held like the feed-forward)
         separate = cfg.gravity_compensation and cfg.gravity_path == "reference"
@@ -390,8 +423,8 @@ class Controller:
         g_tool, g_base = tool, base_ref
         if separate and cfg.hold == "compensated":
             half = 0.5 * cfg.sample_time
-            g_tool = extrapolate(tool, half, cfg.sample_time)
-            g_base = _extrapolate(base_ref, half, cfg.sample_time)
+            g_tool = cut(extrapolate(cut.whole(tool), half, cfg.sample_time))
+            g_base = cut(_extrapolate(cut.whole(base_ref), half, cfg.sample_time))
         ff, components = self._feedforward((tool_ff, base_ff), (g_tool, g_base), separate)
         return Plan(q_d=q_d, qd_d=qd_d, mass_matrix=mass, feedforward=ff, components=components)
 
@@ -456,6 +489,33 @@ class Controller:
             return mass[k] @ (kp * (q_d[k] - q) + kd * (qd_d[k] - qd))
 
         return law
+
+
+class _Cut:
+    """The rows after the first ``skip`` of a plan's batched inputs, each distinct input cut
+    once (so that paths that share an input share its cut: the feed-forward's IK cache);
+    :meth:`whole` the uncut input of a cut one."""
+
+    def __init__(self, skip: int) -> None:
+        self.skip = skip
+        self._cuts: dict[int, tuple] = {}
+
+    def __call__(self, states: BodyState | None) -> BodyState | None:
+        if states is None or not self.skip:
+            return states
+        for _whole, cut in self._cuts.values():
+            if cut is states:  # cut already
+                return states
+        kept = self._cuts.get(id(states))
+        if kept is None:
+            kept = self._cuts[id(states)] = (states, states[self.skip :])
+        return kept[1]
+
+    def whole(self, states: BodyState | None) -> BodyState | None:
+        for whole, cut in self._cuts.values():
+            if cut is states:
+                return whole
+        return states
 
 
 def _extrapolate(states: BodyState | None, lead: float, sample_time: float):

@@ -9,11 +9,11 @@ a :class:`SimulationResult` with the time series and the paper's metrics
 The loop, one short step each (docs/LOOPS.md):
 
 1. :func:`_setup` — validate the arguments, build controller, sensors and plant;
-2. :func:`_plan` — the desired tool motion, the measured base motion, and from
-   them the references and feed-forward of every sample (the base does not
-   depend on the actuators: one batch);
-3. :func:`_loop` — in chunks of :data:`CHUNK` samples (the hand's motion on the plant's
-   grid and the steps' states one chunk's at a time), every controller sample
+2. :class:`_PlanStream` — the desired tool motion, the measured base motion, and from
+   them the references and feed-forward of every sample (the base does not depend on
+   the actuators), one chunk's at a time, bit for bit the whole run's one batch;
+3. :func:`_loop` — in chunks of :data:`CHUNK` samples (the plan, the hand's motion on the
+   plant's grid and the steps' states one chunk's at a time), every controller sample
    (:func:`_control`): the actuator encoders →
    PD + feed-forward (``Controller.pd_law``) → saturation at the actuator limits
    (:func:`~itd_pin.simulation.engine.clip_forces`) → the plant over one sample, forces
@@ -47,6 +47,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from itd_pin.control.controller import Controller, ControllerConfig, Plan
+from itd_pin.control.feedforward.pinocchio import WarmStarts, warm_starts
+from itd_pin.control.sensing.measured import BaseSensor
 from itd_pin.control.sensors import Sensors
 from itd_pin.exceptions import (
     ActuatorLimitWarning,
@@ -69,7 +71,7 @@ from itd_pin.simulation._checks import (
     diverged,
     outside_workspace,
 )
-from itd_pin.simulation._record import DecimatedRecord, FullRecord, Record, pose_error
+from itd_pin.simulation._record import DecimatedRecord, FullRecord, Kept, Record, pose_error
 from itd_pin.simulation._settings import run_settings as _settings
 from itd_pin.simulation.engine import NoBar, Stepper, check_block, clip_forces
 from itd_pin.simulation.hand import SampledMotion
@@ -150,8 +152,9 @@ def simulate(
         record_every: keep every ``record_every``-th controller sample in the result's
             series (t = 0, K·T, 2K·T, ... and the last sample, always), so that they take
             about ``record_every`` times less memory, and the run's peak less by the
-            record's share (the loop runs in chunks of :data:`CHUNK` samples; the plan
-            and its inputs are full-rate: ``_record.footprint`` counts them). The
+            record's share (the loop and the plan run in chunks of :data:`CHUNK`
+            samples; what the metrics read stays full-rate, and a base sensing with
+            random draws is measured whole: ``_record.footprint`` counts them). The
             physics is the same run's, bit for bit, and
             :meth:`~itd_pin.simulation.result.SimulationResult.metrics` (and the limit
             warning) are the full-rate signal's, the same numbers as with
@@ -164,27 +167,25 @@ def simulate(
     """
     every = _record_every(record_every)
     run = _setup(robot, base, tool, controller, sensors, plant, duration, seed, settle, saturate)
-    tool_states, plan = _plan(run)
+    stream = _PlanStream(run)
+    first_tool, _ = stream.rows(0, min(CHUNK, run.n) + 1)
     pl = run.plant
-    q, v = pl.initial_state(tool_states[0], run.base_start)
-    desired = tool_states.pose  # what the run keeps of the desired motion
-    del tool_states
+    q, v = pl.initial_state(first_tool[0], run.base_start)
+    del first_tool
     shape = (pl.model.nq, pl.model.nv, pl.n_actuated)
     if every == 1:
         sink = FullRecord(run.n, *shape)
     else:
-        sink = DecimatedRecord(run.n, every, *shape, pl, desired)
-        # the feed-forward's parts are read at the recorded samples only
-        plan = replace(plan, components={k: c[sink.rows] for k, c in plan.components.items()})
+        sink = DecimatedRecord(run.n, every, *shape, pl)
     with _progress_bar(run.n, progress) as bar:
-        _loop(run, plan, q, v, bar, sink)
+        _loop(run, stream, q, v, bar, sink)
     if every == 1:
-        result = _result(run, desired, plan, sink.record)
+        result = _result(run, sink.kept, sink.record)
         _warn_limits(result, pl.chain)
         return result
-    full = _metrics_only(run, plan, sink)
+    full = _metrics_only(run, sink)
     _warn_limits(full, pl.chain)
-    return _decimated(run, desired, plan, sink, full, every)
+    return _decimated(run, sink, full, every)
 
 
 def _record_every(value) -> int:
@@ -194,31 +195,33 @@ def _record_every(value) -> int:
     return int(value)
 
 
-def _decimated(run: _Run, desired, plan, sink: DecimatedRecord, full, every: int):
+def _decimated(run: _Run, sink: DecimatedRecord, full, every: int):
     """The result of ``record_every=every``: the rows of
     :func:`~itd_pin.simulation._record.recorded_rows` of every series (bit for bit those of
     the full-rate result), the full-rate run's metrics and saturated share kept beside
-    them (``SimulationResult.full_rate``). ``plan``'s components are the recorded rows'."""
-    rows = sink.rows
-    result = _result(run, desired, plan, sink.record, rows=rows, components=slice(None))
+    them (``SimulationResult.full_rate``)."""
+    result = _result(run, sink.kept, sink.record, rows=sink.rows)
     result.settings["record_every"] = every
     kept = {"metrics": full.metrics(), "saturated_fraction": full.saturated_fraction()}
     return replace(result, full_rate=kept)
 
 
 CHUNK = 4000
-"""Controller samples a closed-loop run steps at a time (:func:`_loop`): the hand's motion
-on the plant's grid and the steps' states are those of one chunk, so that a run's memory
-is its plan and its record, not its length times the plant's state."""
+"""Controller samples a closed-loop run plans and steps at a time (:func:`_loop`): the
+plan, the hand's motion on the plant's grid and the steps' states are those of one chunk,
+so that a run's memory is its record, not its length times the plan and the plant's
+state."""
 
 
-def _loop(run: _Run, plan, q, v, bar, sink) -> None:
+def _loop(run: _Run, stream, q, v, bar, sink) -> None:
     """Step 3, in chunks of :data:`CHUNK` samples: every sample sense → control → clip → the
     plant's steps (the force held), on the stepping engine
     (:class:`~itd_pin.simulation.engine.Stepper`: one per chunk, its states checked in
     blocks of :func:`~itd_pin.simulation.engine.check_block` samples on the compiled plant,
-    a failure raised at the first failing state's time); each chunk's samples handed to
-    ``sink.add(k0, q, v, res, f, fpd)`` (rows ``k0 ..``), the final state's last.
+    a failure raised at the first failing state's time); each chunk's plan made as it
+    starts (``stream``: :class:`_PlanStream`, its samples and the next chunk's first), its
+    samples handed to ``sink.add(k0, q, v, res, f, fpd, desired, plan)`` (rows ``k0 ..``),
+    the final state's last.
 
     With ideal encoders on the compiled plant and no computation delay (the encoders
     read late: :func:`_control`) each block runs in one compiled call
@@ -231,22 +234,24 @@ def _loop(run: _Run, plan, q, v, bar, sink) -> None:
     pl, n = run.plant, run.n
     ideal = run.sens.actuators.ideal and _NATIVE_LOOP and not run.ctrl.config.computation_samples
     clip = pl.chain.limits.force if run.saturate else None
-    fpd_out = [None, 0]  # the chunk's PD record and its first sample (_control writes it)
+    fpd_out = [None, 0, None]  # the chunk's PD record, its first sample, its plan
     control, r, last = None, 0.0, None
+    desired = rows = None
     for k0 in range(0, n, CHUNK):
         c = min(CHUNK, n - k0)
+        desired, rows = stream.rows(k0, k0 + c + 1)
+        desired = desired.pose
         engine = _chunk_stepper(run, k0, c, bar)
         fpd = np.empty((c + 1, pl.n_actuated))
         block = None
         if ideal:
-            rows = _plan_rows(plan, k0, k0 + c + 1)
             block = pl.closed_loop_block(engine, rows, run.ctrl.pd_gains, clip, fpd)
         if block is not None:
             failure = engine.drive_native(block, q, v)
             last = (engine.F[c].copy(), fpd[c].copy())  # the force at the chunk's end state
         else:
-            control = control or _control(run, plan, fpd_out)
-            fpd_out[:] = fpd, k0
+            control = control or _control(run, fpd_out)
+            fpd_out[:] = fpd, k0, rows
             failure = engine.drive(_shifted(control, k0), q, v)
             last = None
         if failure is not None:
@@ -254,13 +259,110 @@ def _loop(run: _Run, plan, q, v, bar, sink) -> None:
                 raise diverged(failure.error, run.ctrl.config) from failure.error
             raise failure.error
         qs, vs, res = engine.states(q, v, r)
-        sink.add(k0, qs[:-1], vs[:-1], res[:-1], engine.F[:c], fpd[:c])
+        sink.add(k0, qs[:-1], vs[:-1], res[:-1], engine.F[:c], fpd[:c], desired[:c], rows, c)
         q, v, r = qs[-1].copy(), vs[-1].copy(), float(res[-1])
+    c = n - (n - 1) // CHUNK * CHUNK if n else 0  # the last chunk's row of sample n
     if last is None:  # the force at the last sample, for the record
         fpd = np.empty((1, pl.n_actuated))
-        fpd_out[:] = fpd, n
+        fpd_out[:] = fpd, n, _plan_rows(rows, c, c + 1)
         last = (control(n, q, v), fpd[0])
-    sink.add(n, q[None], v[None], np.array([r]), last[0][None], last[1][None])
+    sink.add(
+        n, q[None], v[None], np.array([r]), last[0][None], last[1][None], desired[c : c + 1],
+        _plan_rows(rows, c, c + 1, parts=True), 1,
+    )  # fmt: skip
+
+
+class _PlanStream:
+    """The controller's plan made chunk by chunk (:meth:`rows`), bit for bit the rows of
+    the whole run's one batch
+    (:meth:`Controller.plan <itd_pin.control.controller.Controller.plan>`):
+
+    * the desired tool and the measured base at the chunk's samples and the
+      :attr:`~itd_pin.control.controller.Controller.plan_overlap` samples before them (the
+      past the delays and extrapolations read: ``Controller.plan_rows``);
+    * the generic chain's IK chains started from the previous chunk's solutions
+      (:class:`~itd_pin.control.feedforward.pinocchio.WarmStarts`);
+    * the measured base of a sensing without random draws or state (an ideal
+      :class:`~itd_pin.control.sensing.measured.BaseSensor`: the true motion at
+      ``t − delay``) measured chunk by chunk; any other (noise drawn in arrays, a tracker,
+      an estimator) measured for the whole run once, as today, and held (its random draws
+      in their order: chunked draws would change the sequence).
+    """
+
+    def __init__(self, run: _Run) -> None:
+        self.run = run
+        self.warm = WarmStarts()
+        self.measured = None  # the whole run's measured base (a sensing not chunked)
+        self._first = None
+
+    def rows(self, k0: int, k1: int):
+        """``(desired tool states, Plan)`` of samples ``k0 .. k1 - 1``."""
+        run = self.run
+        if k0 == 0 and self._first is not None and len(self._first[0]) == k1:
+            return self._first
+        ctrl = run.ctrl
+        a = max(0, k0 - ctrl.plan_overlap)
+        times = run.times[a:k1]
+        tool = _batch(run.tool, "tool", times)
+        measured = None
+        if run.plant.hand_held:
+            measured = self._measured(a, k1, times)
+        lead = ctrl.config.feedforward_lead
+        tool_lead = _batch(run.tool, "tool", times, lead) if lead > 0 else None
+        self.warm.tail = 1 if k1 <= run.n else 0  # the next chunk's first sample is k1 - 1
+        try:
+            with warm_starts(self.warm):
+                plan = ctrl.plan_rows(tool, measured, tool_lead, k0 - a)
+        except (UnreachablePoseError, StrokeLimitError, SingularityError, AssemblyError) as exc:
+            raise outside_workspace(exc, run.times[k0:k1], run.plant.hand_held) from exc
+        self.warm.next_chunk()
+        out = (tool[k0 - a :], plan)
+        if k0 == 0:
+            self._first = out
+        return out
+
+    def _measured(self, a: int, k1: int, times: np.ndarray) -> BodyState:
+        """The measured base at ``times`` (samples ``a .. k1 - 1``)."""
+        run = self.run
+        if not chunked_sensing(run.sens.base) and self.measured is None:
+            self.measured = run.sens.base.measure(run.hand, run.times, run.rngs[0])
+        if a == 0:
+            measured = (
+                self.measured[:k1]
+                if self.measured is not None
+                else run.sens.base.measure(run.hand, times, run.rngs[0])
+            )
+            if run.base_start is None:
+                # what the loop reads of the kept states: t = 0 and the first chunk's grid;
+                # the rest let go before the plan is made
+                run.base_start = copy.deepcopy(run.hand.state(0.0))  # not a view of them all
+                run.first_grid = _chunk_grid(run, 0, min(CHUNK, run.n))
+                run.hand.forget()
+            return measured
+        if self.measured is not None:
+            return self.measured[a:k1]
+        return run.sens.base.measure(run.hand, times, run.rngs[0])
+
+
+def chunked_sensing(sensing) -> bool:
+    """Whether the loop measures ``sensing``'s base chunk by chunk (:class:`_PlanStream`):
+    an ideal :class:`~itd_pin.control.sensing.measured.BaseSensor` (the true motion at
+    ``t − delay``, no random draw); any other is measured whole."""
+    return type(sensing) is BaseSensor and sensing.ideal
+
+
+def _batch(motion, name: str, times: np.ndarray, offset: float = 0.0) -> BodyState:
+    """``motion``'s states at ``times + offset`` [s], batched."""
+    if callable(getattr(motion, "states", None)):  # one vectorised evaluation
+        states = motion.states(times + offset if offset else times)
+        if not isinstance(states, BodyState):
+            raise InvalidInputError(name, "states(times) must return a BodyState")
+        return states
+    states = [motion.state(float(t) + offset) for t in times]
+    for s in states[:1]:
+        if not isinstance(s, BodyState):
+            raise InvalidInputError(name, "state(t) must return a BodyState")
+    return BodyState.stack(states)
 
 
 def _shifted(control, k0: int):
@@ -301,37 +403,40 @@ def _grid_times(run: _Run, k0: int, c: int) -> np.ndarray:
     return 0.5 * run.plant.config.step * np.arange(2 * k0 * s, 2 * (k0 + c) * s + 1)
 
 
-def _plan_rows(plan: Plan, k0: int, k1: int) -> Plan:
-    """The plan's samples ``k0 .. k1 - 1`` (views; its components are not read)."""
+def _plan_rows(plan: Plan, k0: int, k1: int, parts: bool = False) -> Plan:
+    """The plan's samples ``k0 .. k1 - 1`` (views; its components with ``parts``)."""
     return Plan(
         q_d=plan.q_d[k0:k1], qd_d=plan.qd_d[k0:k1], mass_matrix=plan.mass_matrix[k0:k1],
         feedforward=plan.feedforward[k0:k1],
+        components={k: c[k0:k1] for k, c in plan.components.items()} if parts else {},
     )  # fmt: skip
 
 
-def _control(run: _Run, plan, fpd_out: list):
+def _control(run: _Run, fpd_out: list):
     """The controller of sample ``k``: ``control(k, q, v) -> force`` from the plant's state:
     the actuators' encoders, PD + feed-forward (``Controller.pd_law``), the clip at the
-    actuators' limit with ``saturate`` (the PD part recorded in ``fpd_out = [array, k0]``:
-    at row ``k - k0`` of the chunk's array)."""
+    actuators' limit with ``saturate`` (``fpd_out = [array, k0, plan]``: the chunk's plan
+    from sample ``k0`` on, and its PD part recorded at row ``k - k0`` of the array)."""
     pl, encoders, rng = run.plant, run.sens.actuators, run.rngs[1]
     ideal = encoders.ideal
-    law, ff = run.ctrl.pd_law(plan), plan.feedforward
     limit = pl.chain.limits.force if run.saturate else None
     late = run.ctrl.config.computation_samples  # the PD reads the encoders this late
     readings: deque = deque(maxlen=late + 1)  # the last late + 1 readings
+    bound = [None, None, None]  # the plan the law is bound to, the law, its feed-forward
 
     def control(k: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        fpd, k0, plan = fpd_out
+        if bound[0] is not plan:
+            bound[:] = plan, run.ctrl.pd_law(plan), plan.feedforward
         qa, va = pl.actuators(q, v)
         if not ideal:
             qa, va = encoders.measure(qa, va, rng)
         if late:  # a FIFO, the first reading standing in until it fills (as the plan's)
             readings.append((qa, va))
             qa, va = readings[max(len(readings) - 1 - late, 0)]
-        f_pd = law(k, qa, va)
-        fpd, k0 = fpd_out
+        f_pd = bound[1](k - k0, qa, va)
         fpd[k - k0] = f_pd
-        force = f_pd + ff[k]
+        force = f_pd + bound[2][k - k0]
         return force if limit is None else clip_forces(force, limit)
 
     return control
@@ -373,42 +478,10 @@ def _sample_hand(run: _Run) -> None:
     them to the first chunk's steps, the sensing and the initial state, and evaluates each
     later chunk's grid when it comes (every instant once)."""
     sample_times = getattr(run.sens.base, "sample_times", None)
-    sensed = sample_times(run.base, run.times) if callable(sample_times) else None
-    run.hand = SampledMotion(run.base, _grid_times(run, 0, min(CHUNK, run.n)), sensed)
-
-
-def _plan(run: _Run):
-    """The desired tool states, the measured base, and the controller's plan from them."""
-    times, ctrl = run.times, run.ctrl
-
-    def batch(motion, name, offset=0.0):
-        if callable(getattr(motion, "states", None)):  # one vectorised evaluation
-            states = motion.states(times + offset if offset else times)
-            if not isinstance(states, BodyState):
-                raise InvalidInputError(name, "states(times) must return a BodyState")
-            return states
-        states = [motion.state(float(t) + offset) for t in times]
-        for s in states[:1]:
-            if not isinstance(s, BodyState):
-                raise InvalidInputError(name, "state(t) must return a BodyState")
-        return BodyState.stack(states)
-
-    tool_states = batch(run.tool, "tool")
-    base_measured = None
-    if run.plant.hand_held:
-        base_measured = run.sens.base.measure(run.hand, times, run.rngs[0])
-        # what the loop reads of the kept states: t = 0 and the first chunk's grid; the
-        # rest let go before the plan is made
-        run.base_start = copy.deepcopy(run.hand.state(0.0))  # not a view of them all
-        run.first_grid = _chunk_grid(run, 0, min(CHUNK, run.n))
-        run.hand.forget()
-    lead = ctrl.config.feedforward_lead
-    tool_lead = batch(run.tool, "tool", lead) if lead > 0 else None
-    try:
-        plan = ctrl.plan(tool_states, base_measured, tool_lead)
-    except (UnreachablePoseError, StrokeLimitError, SingularityError, AssemblyError) as exc:
-        raise outside_workspace(exc, times, run.plant.hand_held) from exc
-    return tool_states, plan
+    c = min(CHUNK, run.n)
+    times = run.times[: c + 1] if chunked_sensing(run.sens.base) else run.times
+    sensed = sample_times(run.base, times) if callable(sample_times) else None
+    run.hand = SampledMotion(run.base, _grid_times(run, 0, c), sensed)
 
 
 class _progress_bar:
@@ -432,41 +505,38 @@ class _progress_bar:
             self.bar.close()
 
 
-def _result(run: _Run, desired: np.ndarray, plan, rec: Record, rows=None, components=None):
+def _result(run: _Run, kept: Kept, rec: Record, rows=None):
     """The recorded series (poses and actuators from the recorded states, in one pass),
-    the settings and the metrics' inputs. ``rows``: the samples ``rec`` holds (default: the
-    first ``len(rec.q)``), ``desired`` (n + 1, 4, 4) the desired tool poses; ``components``:
-    the rows of ``plan.components`` to keep (default ``rows``)."""
+    the settings and the metrics' inputs. ``rows``: the samples ``rec`` and ``kept`` (the
+    desired tool poses and the plan's rows) hold (default: the first ``len(rec.q)``)."""
     pl = run.plant
     m = rec.q.shape[0]
     rows = slice(0, m) if rows is None else rows
     tool_in_world, base_in_world = pl.pose_series(rec.q)
     actuators = pl.actuator_series(rec.q, rec.v)
-    error = pose_error(tool_in_world, desired[rows])
-    series = (tool_in_world, desired[rows], base_in_world, error, *actuators)
-    return _series(run, plan, rows, series, rec, rec.q, components)
+    error = pose_error(tool_in_world, kept.desired)
+    series = (tool_in_world, kept.desired, base_in_world, error, *actuators)
+    return _series(run, kept, rows, series, rec, rec.q)
 
 
-def _metrics_only(run: _Run, plan, sink: DecimatedRecord) -> SimulationResult:
+def _metrics_only(run: _Run, sink: DecimatedRecord) -> SimulationResult:
     """Every sample's result as far as its metrics read it (what ``sink`` kept as the
     chunks ended: the tool error, the tool's positions for the circle test, the actuators
-    and forces); no poses kept."""
+    and forces, the feed-forward); no poses kept, no references (the metrics read none)."""
     m = sink.error.shape[0]
     eye = np.broadcast_to(np.eye(4), (m, 4, 4))
     series = (sink.tool_view(), eye, eye, sink.error, sink.actuator_q, sink.actuator_qd)
     rec = Record(None, None, sink.res, sink.f, sink.fpd)
-    return _series(run, plan, slice(0, m), series, rec, None, {})
+    no_refs = np.broadcast_to(np.nan, sink.ff.shape)
+    kept = Kept(None, no_refs, sink.ff, {})
+    return _series(run, kept, slice(0, m), series, rec, None)
 
 
-def _series(run, plan, rows, series, rec, q, components=None) -> SimulationResult:
+def _series(run, kept: Kept, rows, series, rec, q) -> SimulationResult:
     """The :class:`SimulationResult` of the sample ``rows``: ``series`` its tool, desired
     and base poses, tool error and actuator positions and velocities; ``rec`` its
-    residuals and forces; ``components`` the rows of the plan's parts (default ``rows``;
-    ``{}``: none)."""
+    residuals and forces; ``kept`` the plan's rows."""
     tool, desired, base, error, actuator_q, actuator_qd = series
-    if components is None:
-        components = rows
-    parts = {} if isinstance(components, dict) else plan.components
     return SimulationResult(
         time=run.times[rows],
         tool_in_world=tool,
@@ -475,11 +545,11 @@ def _series(run, plan, rows, series, rec, q, components=None) -> SimulationResul
         tool_error=error,
         actuator_q=actuator_q,
         actuator_qd=actuator_qd,
-        q_d=plan.q_d[rows],
+        q_d=kept.q_d,
         force=rec.f,
         force_pd=rec.fpd,
-        force_ff=plan.feedforward[rows],
-        ff_components={k: v[components] for k, v in parts.items()},
+        force_ff=kept.feedforward,
+        ff_components=dict(kept.components),
         closure_residual=rec.res,
         settings=_settings(run),
         status="ok",

@@ -66,16 +66,21 @@ CASES = [
     ("nyquist on a chain", "simulate --robot gough-stewart --frequency 501", 2, "--frequency: "),
     # bounded resources
     ("record beyond the budget", "simulate --duration 1e4", 2,
-     "--duration: 10000 s would need about 35.5 GB of memory for its plan and record, beyond "
-     "--memory-budget 2000 MB: simulate at most 558 s, or raise --memory-budget"),
-    ("a smaller budget", "simulate --duration 10 --memory-budget 10", 2, "at most 1.34 s"),
-    # --record-every shrinks the record, not the plan (full-rate): 1e4 s fits at no K
+     "--duration: 10000 s would need about 30.5 GB of memory for its plan and record, beyond "
+     "--memory-budget 2000 MB: simulate at most 648 s, or raise --memory-budget"),
+    ("a smaller budget", "simulate --duration 10 --memory-budget 10", 2, "at most 1.11 s"),
+    # --record-every shrinks the record; the plan is made chunk by chunk, but what the
+    # metrics read (42 floats a sample on the ITD II) is full-rate: 1e4 s fits at no K in
+    # 2 GB, nor in 4 GB (5.09 GB at K = 1000)
     ("a decimated record", "simulate --duration 1e4 --record-every 100", 2,
-     "--duration: 10000 s would need about 21.2 GB of memory for its plan and record at "
-     "--record-every 100, beyond --memory-budget 2000 MB: simulate at most 936 s, or"),
+     "--duration: 10000 s would need about 5.37 GB of memory for its plan and record at "
+     "--record-every 100, beyond --memory-budget 2000 MB: simulate at most 3.69e+03 s, or"),
+    ("1e4 s in 4 GB", "simulate --duration 1e4 --record-every 1000 --memory-budget 4000", 2,
+     "--duration: 10000 s would need about 5.09 GB of memory for its plan and record at "
+     "--record-every 1000, beyond --memory-budget 4000 MB: simulate at most 7.84e+03 s, or"),
     ("a decimation that fits", "simulate --duration 800", 2,
-     "800 s would need about 2.86 GB of memory for its plan and record, beyond "
-     "--memory-budget 2000 MB: simulate at most 558 s, record every 10th sample "
+     "800 s would need about 2.46 GB of memory for its plan and record, beyond "
+     "--memory-budget 2000 MB: simulate at most 648 s, record every 10th sample "
      "(--record-every 10), or raise --memory-budget"),
     ("record-every 0", "simulate --record-every 0", 2,
      "--record-every: must be an integer >= 1 and <= 1000000, got 0"),

@@ -60,18 +60,22 @@ def test_the_hands_motion_is_evaluated_once_per_run(robot, batched, backend):
 
 @pytest.mark.parametrize("batched", [True, False])
 def test_a_run_in_chunks_evaluates_each_instant_once(robot, batched, monkeypatch):
-    """simulate() in chunks (issue 26: the grid of one chunk at a time): the first chunk's
-    grid with the sensing's instants in one call, each later chunk's in one more; a motion
-    without states() still once per instant (no instant twice)."""
+    """simulate() in chunks (issue 26: the grid and the plan of one chunk at a time): the
+    first chunk's grid with its sensing's instants in one call, each later chunk's grid in
+    one more and its sensing's instants in another (the plan's: the chunk's samples, the
+    next chunk's first and the controller's ``plan_overlap`` samples before them); a motion
+    without states() once per instant, but for the plans' overlaps."""
     monkeypatch.setattr(loop, "CHUNK", 16)
     base = Counted(motion.sine("x", 1e-3, 12.0), batched)
     n, substeps = 50, 4
     simulate(robot, base, tool_at_home(robot), plant=PlantConfig(step=2.5e-4), duration=0.05)
     chunks = -(-n // 16)
-    # each chunk's grid shares its first instant with the previous chunk's last
-    instants = (2 * n * substeps + 1) + (chunks - 1) + (n + 1)
+    overlap = 2  # the default controller's: no delay, two backward differences
+    # each chunk's grid shares its first instant with the previous chunk's last; each later
+    # chunk's plan re-reads the overlap and the sample the chunk before ended on
+    instants = (2 * n * substeps + 1) + (chunks - 1) + (n + 1) + (chunks - 1) * (overlap + 1)
     assert base.calls == (
-        {"state": 0, "states": chunks} if batched else {"state": instants, "states": 0}
+        {"state": 0, "states": 2 * chunks - 1} if batched else {"state": instants, "states": 0}
     )
 
 

@@ -26,6 +26,55 @@ _STATES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 """chain -> (tool, base, (qs, vs, accs)) of the last pair of batches given."""
 
 
+class WarmStarts:
+    """The start of each IK chain of a run's next chunk (:class:`warm_starts`): while active,
+    the ``i``-th batch :func:`tool_states` solves in a chunk starts from the solution the
+    ``i``-th one of the chunk before kept (its row ``-1 - tail``: the chunk's last sample
+    when its plan reads one sample beyond it), so that a run planned chunk by chunk solves
+    every sample from the previous sample's solution, as one batch does.
+
+    Attributes:
+        tail: the rows after the one to keep (0: the batch's last).
+    """
+
+    def __init__(self) -> None:
+        self.tail = 0
+        self._last: list[tuple[ClosedChain, np.ndarray]] = []
+        self._next: list[tuple[ClosedChain, np.ndarray]] = []
+
+    def _start(self, chain: ClosedChain) -> np.ndarray | None:
+        i = len(self._next)
+        if i < len(self._last) and self._last[i][0] is chain:
+            return self._last[i][1]
+        return None
+
+    def _keep(self, chain: ClosedChain, qs: np.ndarray, start: np.ndarray | None) -> None:
+        row = len(qs) - 1 - self.tail
+        self._next.append((chain, qs[row].copy() if row >= 0 else start))
+
+    def next_chunk(self) -> None:
+        """The chunk ended: its solutions start the next one's chains."""
+        self._last, self._next = self._next, []
+
+
+_WARM: list[WarmStarts] = []
+
+
+class warm_starts:
+    """Within ``with warm_starts(store):``, :func:`tool_states` starts each of its IK chains
+    from ``store``'s (:class:`WarmStarts`)."""
+
+    def __init__(self, store: WarmStarts) -> None:
+        self.store = store
+
+    def __enter__(self) -> WarmStarts:
+        _WARM.append(self.store)
+        return self.store
+
+    def __exit__(self, *exc) -> None:
+        _WARM.pop()
+
+
 def as_chain(robot: object) -> ClosedChain:
     """The :class:`ClosedChain` of ``robot``: itself, or what its ``closed_chain(None)``
     returns (the ITD II's ``Robot``: its distributed chain).
@@ -58,7 +107,11 @@ def tool_states(
     cached = _STATES.get(chain)
     if cached is not None and cached[0] is tool and cached[1] is base:
         return cached[2]
-    qs, vs, accs = chain.tool_states(tool, base)  # row by row, bit for bit
+    warm = _WARM[-1] if _WARM else None
+    start = warm._start(chain) if warm is not None else None
+    qs, vs, accs = chain.tool_states(tool, base, start)  # row by row, bit for bit
+    if warm is not None:
+        warm._keep(chain, qs, start)
     _STATES[chain] = (tool, base, (qs, vs, accs))
     return qs, vs, accs
 
@@ -129,4 +182,11 @@ class PinocchioNoVelocityTerms(Pinocchio):
         return np.array(f), {}
 
 
-__all__ = ["Pinocchio", "PinocchioNoVelocityTerms", "as_chain", "tool_states"]
+__all__ = [
+    "Pinocchio",
+    "PinocchioNoVelocityTerms",
+    "WarmStarts",
+    "as_chain",
+    "tool_states",
+    "warm_starts",
+]
