@@ -207,10 +207,8 @@ def test_the_itd_replay_rebuilds_the_mechanism_around_the_magnified_tool(robot, 
         np.testing.assert_allclose(chain.tool_pose(q_true), actual, atol=1e-11)
 
 
-def test_a_generic_run_replays_its_own_configurations_and_draws_the_loops():
-    """A five-bar's run: unmagnified, the frames are the run's own q; magnified 5x, the tool's
-    task components (x, z) sit at target + 5 · deviation. The loop marker sits on both
-    closure anchors; a force arrow runs along its motor's axis with length |F| · scale."""
+def _five_bar_run():
+    """The five-bar example and 50 ms of its tool shaken 3 mm at 8 Hz along x about home."""
     chain = ClosedChain.example("five-bar")
     run = simulate(
         chain,
@@ -219,6 +217,14 @@ def test_a_generic_run_replays_its_own_configurations_and_draws_the_loops():
         duration=0.05,
         plant=PlantConfig(step=1e-3),
     )
+    return chain, run
+
+
+def test_a_generic_run_replays_its_own_configurations_and_draws_the_loops():
+    """A five-bar's run: unmagnified, the frames are the run's own q; magnified 5x, the tool's
+    task components (x, z) sit at target + 5 · deviation. The loop marker sits on both
+    closure anchors; a force arrow runs along its motor's axis with length |F| · scale."""
+    chain, run = _five_bar_run()
     axes = list(chain.task_axes)
     with Viewer(chain) as viewer:
         idx, qs = viewer.replay_configurations(run, speed=0.25, fps=30)
@@ -364,14 +370,7 @@ def test_every_frame_of_an_animation_poses_the_visuals_at_its_configuration(monk
     monkeypatch.setattr(
         meshcat.Visualizer, "set_animation", lambda self, anim, **kw: captured.append(anim)
     )
-    chain = ClosedChain.example("five-bar")
-    run = simulate(
-        chain,
-        None,
-        motion.sine("x", 0.003, 8.0, center=chain.workspace.home),
-        duration=0.05,
-        plant=PlantConfig(step=1e-3),
-    )
+    chain, run = _five_bar_run()
     one_motor = ClosedChain(
         chain.clm, chain.actuated[:1], root=chain.root, q_guess=chain.q_reference,
         source=chain.source,
