@@ -269,11 +269,9 @@ def test_kangaroo_biped_closes_with_its_spherical_joints_re_typed():
     assert np.abs(chain.closure_residual(chain.q_reference)).max() <= 1e-10
 
 
-@pytest.mark.slow
-def test_kangaroo_leg_closes_with_the_bipeds_loop_types(tmp_path):
-    """kangaroo_like's yaml types every loop 6d; the biped made of the same leg types its
-    loops 3, 4, 5 6d and the others 3d. With those types (nothing else changed) the leg's
-    11 loops close (mobility 22 for 6 motors): the leg's file is the defect."""
+def _kangaroo_with_biped_types(tmp_path) -> Path:
+    """A copy of kangaroo_like in ``tmp_path`` whose robot.yaml types its loops as
+    kangaroo_like_2legs does (closedloop3-5 6d, the rest 3d); returns its folder."""
     import shutil
 
     import yaml
@@ -284,6 +282,15 @@ def test_kangaroo_leg_closes_with_the_bipeds_loop_types(tmp_path):
     six = ("closedloop3_", "closedloop4_", "closedloop5_")
     spec["type"] = ["6d" if a.startswith(six) else "3d" for a, _ in spec["closed_loop"]]
     (folder / "robot.yaml").write_text(yaml.safe_dump(spec))
+    return folder
+
+
+@pytest.mark.slow
+def test_kangaroo_leg_closes_with_the_bipeds_loop_types(tmp_path):
+    """kangaroo_like's yaml types every loop 6d; the biped made of the same leg types its
+    loops 3, 4, 5 6d and the others 3d. With those types (nothing else changed) the leg's
+    11 loops close (mobility 22 for 6 motors): the leg's file is the defect."""
+    folder = _kangaroo_with_biped_types(tmp_path)
     chain = ClosedChain.load(folder)
     assert np.abs(chain.closure_residual(chain.q_reference)).max() <= 1e-10
     assert (chain.mobility, chain.n_actuated, chain.n_passive) == (22, 6, 18)
@@ -298,16 +305,10 @@ def test_kangaroo_legs_loop7_typed_6d_cannot_close(tmp_path):
     random configurations (each start with the robust assembly's 8 perturbed restarts):
     the best residual stays 0.024 (measured, the same from 12 starts), eight orders above
     the 1e-10 m an assembly reaches, and the error names the loop."""
-    import shutil
-
     import yaml
 
-    folder = tmp_path / "kangaroo_like"
-    shutil.copytree(ZOO / "kangaroo_like", folder)
+    folder = _kangaroo_with_biped_types(tmp_path)
     spec = yaml.safe_load((folder / "robot.yaml").read_text())
-    six = ("closedloop3_", "closedloop4_", "closedloop5_")
-    spec["type"] = ["6d" if a.startswith(six) else "3d" for a, _ in spec["closed_loop"]]
-    (folder / "robot.yaml").write_text(yaml.safe_dump(spec))
     leg = ClosedChain.load(folder)  # the biped's types: it assembles
     model, data = leg.model, leg.model.createData()
     pin.framesForwardKinematics(model, data, leg.q_reference)
