@@ -72,34 +72,31 @@ _KINDS = (("pose", POSE_STEP), ("twist", RATE_STEP), ("acceleration", RATE_STEP)
 """The measured base signals of the controller linearisation and their steps."""
 
 
-def _base_direction(k: int, step: float, base_in_world: np.ndarray) -> BodyState:
-    """``exp`` of a base-axes pose deviation ``step e_k`` applied to the base at rest."""
-    delta = np.zeros(6)
-    delta[k] = step
-    pose = base_in_world @ pin.exp6(pin.Motion(delta[:3], delta[3:])).homogeneous
-    return BodyState.at_rest(pose)
-
-
 def _base_rows(base_in_world: np.ndarray) -> BodyState:
     """The measured base batch: at rest, then ``±`` a step on each axis of its pose, twist
-    and acceleration (``1 + 3 · 12`` rows; world axes for the rates)."""
+    and acceleration (``1 + 3 · 12`` rows; world axes for the rates). Built as arrays and
+    validated once (37 states validated one by one cost a few ms per linearisation)."""
     rot = base_in_world[:3, :3]
-    rows = [BodyState.at_rest(base_in_world)]
+    n = 1 + 3 * 2 * BASE_AXES
+    pose = np.empty((n, 4, 4))
+    pose[:] = base_in_world
+    twist = np.zeros((n, 6))
+    acc = np.zeros((n, 6))
+    row = 1
     for k in range(BASE_AXES):
         for sign in (1.0, -1.0):
-            rows.append(_base_direction(k, sign * POSE_STEP, base_in_world))
-    for kind in ("twist", "acceleration"):
+            delta = np.zeros(6)
+            delta[k] = sign * POSE_STEP
+            pose[row] = base_in_world @ pin.exp6(pin.Motion(delta[:3], delta[3:])).homogeneous
+            row += 1
+    for out in (twist, acc):
         for k in range(BASE_AXES):
             for sign in (1.0, -1.0):
                 local = np.zeros(6)
                 local[k] = sign * RATE_STEP
-                world = np.r_[rot @ local[:3], rot @ local[3:]]
-                zero = np.zeros(6)
-                if kind == "twist":
-                    rows.append(BodyState(base_in_world, world, zero))
-                else:
-                    rows.append(BodyState(base_in_world, zero, world))
-    return BodyState.stack(rows)
+                out[row] = np.r_[rot @ local[:3], rot @ local[3:]]
+                row += 1
+    return BodyState(pose, twist, acc)
 
 
 def _gains(signal: np.ndarray, n_b: int) -> dict:

@@ -81,9 +81,11 @@ def strut_geometry(member: Member) -> StrutGeometry:
     return StrutGeometry(geom, pin.GeometryData(geom), np.array(radii), np.array(halves))
 
 
-def segments(geometry: StrutGeometry, chain, q: np.ndarray) -> np.ndarray:
-    """(n, 2, 3) [m] each capsule's axis end points in the root frame at ``q``."""
-    pin.updateGeometryPlacements(chain.model, chain.data, geometry.model, geometry.data, q)
+def segments(geometry: StrutGeometry, chain, q: np.ndarray | None) -> np.ndarray:
+    """(n, 2, 3) [m] each capsule's axis end points in the root frame at ``q`` (``None``: at
+    the configuration ``geometry.data``'s placements were last updated to)."""
+    if q is not None:
+        pin.updateGeometryPlacements(chain.model, chain.data, geometry.model, geometry.data, q)
     out = np.empty((len(geometry.radii), 2, 3))
     for k, placement in enumerate(geometry.data.oMg):
         axis = placement.rotation[:, 2] * geometry.half_lengths[k]
@@ -96,12 +98,14 @@ def clearances(geometry: StrutGeometry, member: Member, q: np.ndarray) -> tuple[
     no pair or no housing); negative where capsules overlap (coal's signed distance)."""
     chain = member.chain
     strut = np.inf
+    placed = False  # whether geometry.data's placements are at q
     if geometry.model.collisionPairs:
         pin.computeDistances(chain.model, chain.data, geometry.model, geometry.data, q)
         strut = min(r.min_distance for r in geometry.data.distanceResults)
+        placed = True
     housing = np.inf
     if member.housing_radius_m is not None and len(geometry.radii):
-        ends = segments(geometry, chain, q)
+        ends = segments(geometry, chain, None if placed else q)
         radial = np.hypot(ends[..., 0], ends[..., 1]).max(axis=1)
         housing = float((member.housing_radius_m - radial - geometry.radii).min())
     return float(strut), housing

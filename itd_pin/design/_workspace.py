@@ -15,7 +15,6 @@ from itd_pin.design._load_forces import tool_joint
 from itd_pin.design.space import Member
 from itd_pin.design.target import Target
 from itd_pin.exceptions import InvalidInputError
-from itd_pin.model import closures
 from itd_pin.model.chain import ClosedChain
 from itd_pin.model.dynamics import LWA
 
@@ -100,12 +99,14 @@ def reduced_jacobian(chain: ClosedChain, q: np.ndarray, length_scale_m: float) -
     [rad/s] times ``length_scale_m`` [m]), the root held.
 
     The passive velocities follow from the closures, ``J_c,p v_p = -J_c,a qd_a`` (least
-    squares: redundant closure rows, e.g. a planar loop's, are consistent).
+    squares: redundant closure rows, e.g. a planar loop's, are consistent). The closure
+    Jacobian is the compiled core's (:func:`~itd_pin.model.closures.closure_jacobian`'s, bit
+    for bit at every workspace sample of the three families), the tool's
+    ``pin.computeFrameJacobian``.
     """
-    model, data = chain.model, chain.data
-    jc = closures.closure_jacobian(chain.clm, data, q)  # runs the joint Jacobians
+    jc = CompiledClosedLoop.from_closed_loop_model(chain.clm).closure_jacobian(q)
     v_p = -np.linalg.lstsq(jc[:, chain.passive_v], jc[:, chain.actuated_v], rcond=None)[0]
-    jt = pin.getFrameJacobian(model, data, chain.tool_frame, LWA)
+    jt = pin.computeFrameJacobian(chain.model, chain.data, q, chain.tool_frame, LWA)
     jac = jt[:, chain.actuated_v] + jt[:, chain.passive_v] @ v_p
     jac[3:] *= length_scale_m
     return jac[list(chain.task_axes)]

@@ -46,7 +46,6 @@ from itd_pin.model.chain import ClosedChain
 from itd_pin.model.workspace import Workspace
 from itd_pin.robots.itd2.params import RobotParams
 from itd_pin.robots.itd2.robot import Robot
-from itd_pin.robots.itd2.urdf import generate_urdf
 
 
 def _rod_mass(m0: float, r: float, r0: float, length: float, l0: float) -> float:
@@ -109,9 +108,10 @@ def itd_params(values: dict[str, float]) -> RobotParams:
 def _itd_member(values: dict[str, float]) -> Member:
     params = itd_params(values)
     robot = Robot(params)
+    chain = robot.chain("distributed")
     return Member(
-        robot.chain("distributed"),
-        generate_urdf(params, "distributed"),
+        chain,
+        chain.clm.xml,  # the URDF the chain was built from (generate_urdf's, made once)
         np.array([0.0, 0.0, params.drill_length]),
         float(values["platform_joint_radius"]),
         tuple(f"strut_{i}" for i in range(6)),
