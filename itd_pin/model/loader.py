@@ -13,6 +13,7 @@ this module reads them with lxml and turns each into
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -166,6 +167,18 @@ class ClosedLoopModel:
             cm.name = loop.name
             self.constraint_models.append(cm)
         self.n_constraints = int(sum(loop.size for loop in loops))
+
+    def copy(self) -> ClosedLoopModel:
+        """An independent copy: its own ``pin.Model`` (Pinocchio's copy, equal to this one:
+        every algorithm gives the same numbers, bit for bit), constraint models and
+        anchor placements, so that changing one (``model.gravity``, an inertia) leaves
+        the other as it was; no URDF parsed again (a cache of built models hands out
+        copies: ``Robot.closed_loop``)."""
+        loops = [
+            dataclasses.replace(loop, anchor1=pin.SE3(loop.anchor1), anchor2=pin.SE3(loop.anchor2))
+            for loop in self.loops
+        ]
+        return ClosedLoopModel(pin.Model(self.model), loops, self.xml, self.unlimited_joints)
 
     def frame_id(self, name: str) -> int:
         """Id of the frame called ``name``.

@@ -17,7 +17,7 @@ from itd_pin.dynamics.closed_loop import ClosedLoopForces, closed_loop_inverse_d
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.model import closures
 from itd_pin.model.loader import ClosedLoopModel, load_closed_loop_model
-from itd_pin.robots.itd2 import inverse, workspace
+from itd_pin.robots.itd2 import _built, inverse, workspace
 from itd_pin.robots.itd2 import kinematics as closed_form
 from itd_pin.robots.itd2 import urdf as urdf_gen
 from itd_pin.robots.itd2._fast import pack_parameters
@@ -107,11 +107,29 @@ class Robot:
                 (the paper's two end point masses).
         """
         if strut_model not in self._models:
-            clm = load_closed_loop_model(self.urdf_string(strut_model))
-            clm.model.gravity = pin.Motion(self.gravity_world, np.zeros(3))
+
+            def build() -> ClosedLoopModel:
+                clm = load_closed_loop_model(self.urdf_string(strut_model))
+                clm.model.gravity = pin.Motion(self.gravity_world, np.zeros(3))
+                return clm
+
+            key = self._built_key(strut_model)
+            clm = build() if key is None else _built.closed_loop(key, build)
             self._models[strut_model] = clm
             self._datas[strut_model] = clm.model.createData()
         return self._models[strut_model]
+
+    def _built_key(self, strut_model: str) -> tuple | None:
+        """The key of this robot's built model of ``strut_model`` among those shared by
+        robots of equal parameters and gravity (:mod:`itd_pin.robots.itd2._built`; the
+        gravity the model was built with), or ``None`` where the model is not a function
+        of them alone (a subclass with its own :meth:`urdf_string`: built every time)."""
+        if type(self).urdf_string is not Robot.urdf_string:
+            return None
+        keys = self.__dict__.setdefault("_built_keys", {})
+        if strut_model not in keys:
+            keys[strut_model] = _built.key(self.params, self.gravity_world, strut_model)
+        return keys[strut_model]
 
     def chain(self, strut_model: str = "distributed") -> ItdChain:
         """The robot as a generic :class:`~itd_pin.model.chain.ClosedChain` (cached).
@@ -130,7 +148,9 @@ class Robot:
 
             p = self.params
             home = p.tool_home_in_base
-            q_home = self.configuration(home, None, strut_model)
+            key = self._built_key(strut_model)
+            solve = lambda: self.configuration(home, None, strut_model)  # noqa: E731
+            q_home = solve() if key is None else _built.home_configuration(key, solve)
             limits = ActuatorLimits(
                 force=np.full(N_AXES, float(p.actuator_force_limit)),
                 velocity=np.full(N_AXES, float(p.slider_velocity_limit)),
