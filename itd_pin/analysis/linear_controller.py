@@ -94,7 +94,7 @@ def _base_rows(base_in_world: np.ndarray) -> BodyState:
             for sign in (1.0, -1.0):
                 local = np.zeros(6)
                 local[k] = sign * RATE_STEP
-                out[row] = np.r_[rot @ local[:3], rot @ local[3:]]
+                out[row, :3], out[row, 3:] = rot @ local[:3], rot @ local[3:]
                 row += 1
     return BodyState(pose, twist, acc)
 

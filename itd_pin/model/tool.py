@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from itd_pin._validation import as_float_array, check_homogeneous
+from itd_pin.compiled import CompiledClosedLoop
 from itd_pin.exceptions import AssemblyError, InvalidInputError
 from itd_pin.model import closures
 from itd_pin.state import BodyState, root_coordinates
@@ -33,6 +34,47 @@ class ToolKinematicsMixin:
             )
         return self.tool_frame
 
+    def _spherical_core(self) -> CompiledClosedLoop | None:
+        """The compiled core where its closure residual, Jacobian and drift are
+        :mod:`~itd_pin.model.closures`' bit for bit (every loop spherical, no mimic joint: the
+        same Pinocchio operations, ``src/closed_loop.cpp``), else ``None`` (the Python path)."""
+        cache = self.__dict__.get("_spherical_core_cache")
+        if cache is None or cache[0] is not self.clm:
+            core = None
+            if self.clm.loops and all(loop.kind == "spherical" for loop in self.clm.loops):
+                if self.model.nvExtended == self.model.nv:
+                    core = CompiledClosedLoop.from_closed_loop_model(self.clm)
+            cache = (self.clm, core)
+            self.__dict__["_spherical_core_cache"] = cache
+        return cache[1]
+
+    def _free_v(self) -> np.ndarray:
+        """The velocity indices all but the root's (cached)."""
+        cache = self.__dict__.get("_free_v_cache")
+        if cache is None:
+            cache = np.setdiff1d(np.arange(self.nv), self.root_v)
+            cache.setflags(write=False)
+            self.__dict__["_free_v_cache"] = cache
+        return cache
+
+    def _closure_residual(self, q: np.ndarray) -> np.ndarray:
+        """:func:`closures.closure_residual` (bit for bit), the kinematics run on ``data``."""
+        core = self._spherical_core()
+        if core is None:
+            return closures.closure_residual(self.clm, self.data, q)
+        pin.forwardKinematics(self.model, self.data, q)
+        return core.closure_residual(q)
+
+    def _closure_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """:func:`closures.closure_jacobian` (bit for bit), the joint Jacobians and the tool
+        frame's placement computed on ``data``."""
+        core = self._spherical_core()
+        if core is None:
+            return closures.closure_jacobian(self.clm, self.data, q)
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacement(self.model, self.data, self.tool_frame)
+        return core.closure_jacobian(q)
+
     def tool_pose(self, q: np.ndarray) -> np.ndarray:
         """(4, 4) ``tool_in_world`` of a configuration."""
         fid = self._require_tool()
@@ -52,9 +94,9 @@ class ToolKinematicsMixin:
 
     def _task_residual(self, q, target: pin.SE3) -> np.ndarray:
         pose = pin.updateFramePlacement(self.model, self.data, self.tool_frame)
-        err = np.r_[
-            pose.translation - target.translation, pin.log3(pose.rotation @ target.rotation.T)
-        ]
+        err = np.concatenate(
+            (pose.translation - target.translation, pin.log3(pose.rotation @ target.rotation.T))
+        )
         return err[list(self.task_axes)]
 
     def _task_jacobian(self, target: pin.SE3) -> np.ndarray:
@@ -101,18 +143,18 @@ class ToolKinematicsMixin:
                 q[self.root_q] = self.root_configuration(root_in_world)
             root = pin.XYZQUATToSE3(q[self.root_q])
         target = root * pin.SE3(target_root)
-        free = np.setdiff1d(np.arange(self.nv), self.root_v)
-        model, clm = self.model, self.clm
+        free = self._free_v()
+        model = self.model
 
         def residual(q):
-            r = closures.closure_residual(clm, self.data, q)  # runs the kinematics
-            return np.r_[r, self._task_residual(q, target)]
+            r = self._closure_residual(q)  # runs the kinematics
+            return np.concatenate((r, self._task_residual(q, target)))
 
         res = residual(q)
         for _ in range(max_iter):
             if np.abs(res).max() <= tol:
                 return q
-            jc = closures.closure_jacobian(clm, self.data, q)
+            jc = self._closure_jacobian(q)
             jac = np.vstack([jc, self._task_jacobian(target)])
             dv = np.zeros(self.nv)
             dv[free] = -np.linalg.lstsq(jac[:, free], res, rcond=None)[0]
@@ -214,9 +256,9 @@ class ToolKinematicsMixin:
     def _tool_system(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(system, free)``: the closure Jacobian stacked on the tool's task Jacobian at
         ``q`` and the velocity indices the tool's motion solves for (all but the root's)."""
-        jc = closures.closure_jacobian(self.clm, self.data, q)  # also the frame Jacobians
+        jc = self._closure_jacobian(q)  # also the frame Jacobians
         jt = pin.getFrameJacobian(self.model, self.data, self.tool_frame, LWA)[list(self.task_axes)]
-        return np.vstack([jc, jt]), np.setdiff1d(np.arange(self.nv), self.root_v)
+        return np.vstack([jc, jt]), self._free_v()
 
     def _tool_motion(self, q, system, free, twist, acceleration, rv, ra):
         """``(v, a)`` at ``q`` for the tool's task twist and classical acceleration and the
@@ -225,12 +267,17 @@ class ToolKinematicsMixin:
         n_c = system.shape[0] - len(axes)
         v = np.zeros(self.nv)
         v[self.root_v] = rv
-        rhs = np.r_[np.zeros(n_c), twist[axes]] - system @ v
+        rhs = np.concatenate((np.zeros(n_c), twist[axes])) - system @ v
         v[free] = closures._solve(system[:, free], rhs)
-        drift_c = closures.closure_drift(self.clm, self.data, q, v)  # kinematics at a = 0
+        core = self._spherical_core()
+        if core is None:
+            drift_c = closures.closure_drift(self.clm, self.data, q, v)  # kinematics at a = 0
+        else:  # the same drift, bit for bit; the tool's acceleration below reads data's
+            pin.forwardKinematics(self.model, self.data, q, v, np.zeros(self.nv))
+            drift_c = core.closure_drift(q, v)
         acc0 = pin.getFrameClassicalAcceleration(self.model, self.data, self.tool_frame, LWA)
         a = np.zeros(self.nv)
         a[self.root_v] = ra
-        rhs = np.r_[-drift_c, acceleration[axes] - acc0.vector[axes]] - system @ a
+        rhs = np.concatenate((-drift_c, acceleration[axes] - acc0.vector[axes])) - system @ a
         a[free] = closures._solve(system[:, free], rhs)
         return v, a
