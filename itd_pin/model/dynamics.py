@@ -235,13 +235,16 @@ class DynamicsMixin:
     def actuator_mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """(n_a, n_a) mass matrix in actuator space, root held: ``Gᵀ M G``, ``v = G q̇_a``."""
         q = as_float_array(q, "q", (self.nq,))
-        jac = self.closure_jacobian(q)
+        jac = self._closure_jacobian(q)  # closures.closure_jacobian's, bit for bit
         basis = np.zeros((self.nv, self.n_actuated))
         basis[self.actuated_v, np.arange(self.n_actuated)] = 1.0
-        for k in range(self.n_actuated):
-            basis[:, k] = closures.complete_velocity(
-                self.clm, self.data, q, basis[:, k], self.known_v, jac
-            )
+        free = np.ones(self.nv, dtype=bool)
+        free[self.known_v] = False
+        jac_free = jac[:, free]
+        for k in range(self.n_actuated):  # closures.complete_velocity per column, bit for bit
+            v = basis[:, k].copy()
+            v[free] -= closures._solve(jac_free, jac @ v)
+            basis[:, k] = v
         mass = pin.crba(self.model, self.data, q)
         mass = np.triu(mass) + np.triu(mass, 1).T
         return basis.T @ mass @ basis

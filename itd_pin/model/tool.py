@@ -67,12 +67,13 @@ class ToolKinematicsMixin:
 
     def _closure_jacobian(self, q: np.ndarray) -> np.ndarray:
         """:func:`closures.closure_jacobian` (bit for bit), the joint Jacobians and the tool
-        frame's placement computed on ``data``."""
+        frame's placement (where there is one) computed on ``data``."""
         core = self._spherical_core()
         if core is None:
             return closures.closure_jacobian(self.clm, self.data, q)
         pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacement(self.model, self.data, self.tool_frame)
+        if self.tool_frame is not None:
+            pin.updateFramePlacement(self.model, self.data, self.tool_frame)
         return core.closure_jacobian(q)
 
     def tool_pose(self, q: np.ndarray) -> np.ndarray:
