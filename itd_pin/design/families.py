@@ -34,6 +34,7 @@ own :class:`~itd_pin.exceptions.InvalidParameterError` from :meth:`Family.robot`
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
@@ -60,6 +61,12 @@ _ITD_TOOL_BODY_LENGTH = 0.060
 """[m] the tool body's length (its inertia model, a solid cylinder)."""
 
 
+@functools.lru_cache(maxsize=1)
+def _itd_reference() -> RobotParams:
+    """The shipped :meth:`RobotParams.itd2` (made once: its arrays are read-only)."""
+    return RobotParams.itd2()
+
+
 def itd_params(values: dict[str, float]) -> RobotParams:
     """The :class:`~itd_pin.robots.itd2.RobotParams` of an ``itd-hexapod`` design.
 
@@ -71,7 +78,7 @@ def itd_params(values: dict[str, float]) -> RobotParams:
         InvalidParameterError: the struts cannot assemble at home or do not control every
             tool direction (:class:`RobotParams`' own checks).
     """
-    ref = RobotParams.itd2()
+    ref = _itd_reference()
     r_s, r_t = values["housing_joint_radius"], values["platform_joint_radius"]
     length, r_strut = values["strut_length"], values["strut_radius"]
     strut_mass = _rod_mass(
