@@ -9,9 +9,14 @@ workspace samples with IK, conditioning and clearances, the loop's frequency res
 band's and the load's tones, the batched inverse dynamics over the 2 s design load at 250 Hz,
 the side load), one core (BLAS threads pinned to one before numpy loads), after one warm-up
 evaluation, in wall-clock and in the process's CPU time (the goal is judged on the CPU time:
-on a shared machine the wall clock also counts the waits). Then each stage of the evaluation
-alone (wall clock, median of the same repeats) and a cProfile of one ITD II evaluation: the
-functions with the largest cumulative and own time, which say what dominates.
+on a shared machine the wall clock also counts the waits). Each timed call evaluates a design
+not built before: the ITD II's built models, which :mod:`itd_pin.robots.itd2._built` keeps
+for robots of equal parameters, are forgotten before it (a search's new designs find none;
+kept, the default's repeats skip the URDF, the model and the home configuration). Beside it
+the median CPU time of :data:`RANDOM_DESIGNS` designs drawn in the box (what a search's
+evaluations cost). Then each stage of the evaluation alone (wall clock, median of the same
+repeats) and a cProfile of one ITD II evaluation: the functions with the largest cumulative
+and own time, which say what dominates.
 
 Then the search (:func:`itd_pin.design.search`, NSGA-II, seed 0) of the ``itd-hexapod`` box
 against ``Target()`` with a budget of 2000 evaluations on a local Dask cluster of 2 worker
@@ -50,6 +55,7 @@ from itd_pin.design import search as search_mod  # noqa: E402
 from itd_pin.design._side_load import side_load  # noqa: E402
 from itd_pin.design._workspace import sample_workspace  # noqa: E402
 from itd_pin.experiments.executor import map_jobs  # noqa: E402
+from itd_pin.robots.itd2 import _built  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_harness.py
 from _harness import finish, load_average, parser, provenance, spread  # noqa: E402
@@ -63,15 +69,34 @@ SEARCH_GOAL_S = 120.0
 SCALING_DESIGNS = 200
 SCALING_POPULATION = 100
 SCALING_GOAL = 1.7
+RANDOM_DESIGNS = 20
+"""Designs drawn in each family's box whose evaluations are timed beside the default's."""
 
 
 def _timed(fn, repeat: int, clock=time.perf_counter) -> list[float]:
+    """``repeat`` times of ``fn()``, each of a design not built before: the ITD II's built
+    models kept across robots of equal parameters (:mod:`itd_pin.robots.itd2._built`) are
+    forgotten before each call, as a search's every new design finds none."""
     out = []
     for _ in range(repeat):
+        _built.clear()
         t0 = clock()
         fn()
         out.append(clock() - t0)
     return out
+
+
+def _random_designs(fam, target, n: int) -> dict:
+    """CPU time [s] of :func:`design.evaluate` of ``n`` designs drawn uniformly in the box
+    (seeded), each evaluated once: what a search's evaluations cost, beside the default's."""
+    lo, hi = fam.bounds()
+    X = lo + (hi - lo) * np.random.default_rng(1).uniform(size=(n, lo.size))
+    out = []
+    for x in X:
+        t0 = time.process_time()
+        design.evaluate(fam, x, target)
+        out.append(time.process_time() - t0)
+    return spread(out)
 
 
 def _stages(fam, target, repeat: int) -> dict:
@@ -95,6 +120,7 @@ def _stages(fam, target, repeat: int) -> dict:
 def _profile(fam, target) -> dict:
     """The functions with the largest cumulative and the largest own time in one evaluation
     (cProfile)."""
+    _built.clear()
     prof = cProfile.Profile()
     prof.enable()
     design.evaluate(fam, fam.default(), target)
@@ -207,7 +233,12 @@ def _dask_scaling(n_designs: int) -> dict:
             "goal_met": bool(ratio >= SCALING_GOAL)}  # fmt: skip
 
 
-def run(repeat: int = 5, budget: int = SEARCH_BUDGET, scaling: int = SCALING_DESIGNS) -> dict:
+def run(
+    repeat: int = 5,
+    budget: int = SEARCH_BUDGET,
+    scaling: int = SCALING_DESIGNS,
+    random_designs: int = RANDOM_DESIGNS,
+) -> dict:
     load_before = load_average()
     target = criteria.Target()
     families = {}
@@ -220,6 +251,7 @@ def run(repeat: int = 5, budget: int = SEARCH_BUDGET, scaling: int = SCALING_DES
         families[name] = {
             "evaluation_s": spread(runs, all=runs),
             "evaluation_cpu_s": spread(cpu, all=cpu),
+            "random_designs_cpu_s": _random_designs(fam, target, random_designs),
             "stages_s": _stages(fam, target, repeat),
         }
     medians = [f["evaluation_cpu_s"]["median"] for f in families.values()]
@@ -249,13 +281,17 @@ def main(argv=None) -> int:
     cli.add_argument("--budget", type=int, default=SEARCH_BUDGET, help="the search's budget")
     args = cli.parse_args(argv)
     if args.quick:
-        out = run(1, budget=40, scaling=16)
+        out = run(1, budget=40, scaling=16, random_designs=2)
     else:
         out = run(args.repeat, args.budget)
     for name, fam in out["families"].items():
         stages = ", ".join(f"{k} {v['median']:.3f}" for k, v in fam["stages_s"].items())
         wall, cpu = fam["evaluation_s"]["median"], fam["evaluation_cpu_s"]["median"]
-        print(f"{name}: evaluation median {wall:.3f} s wall, {cpu:.3f} s CPU ({stages})")
+        rnd = fam["random_designs_cpu_s"]["median"]
+        print(
+            f"{name}: evaluation median {wall:.3f} s wall, {cpu:.3f} s CPU; random designs "
+            f"{rnd:.3f} s CPU ({stages})"
+        )
     top = out["profile_itd_hexapod"]["by_own_time"][:5]
     print("dominant (itd-hexapod, own time):", "; ".join(
         f"{r['function']} {r['tottime_s']:.3f} s" for r in top))  # fmt: skip
