@@ -26,12 +26,23 @@ and the controller's linearisations, the sampled PD closed at Ω), its state
   (``q̇_a^open`` the rates without friction; ``G_{q̇ f}`` the loop's response to a continuous
   actuator force, which enters over one sample from rest as the state increment
   ``(e^{jωT} − e^{AT})(jω − A)^{-1} B``), by Newton–Krylov
-  (:func:`scipy.optimize.newton_krylov`) to a rate residual of :data:`RATE_TOL`.
+  (:func:`scipy.optimize.newton_krylov`, GMRES preconditioned by the loop with the
+  friction's mean slope) to a rate residual of :data:`RATE_TOL`. That covers sticking: the
+  smoothed Coulomb friction is solved as the force it is at every sample, not linearised
+  (on the Gough–Stewart default its 0.2 N exceed every force the load needs and the legs
+  stick; predicted and re-simulated agree to 0.02 dB and 0.7 %).
 
 The sensing's error and the friction start at t = 0 and enter by linear convolution (FFTs
 zero-padded by one second, the loop's memory: its slowest pole decays as e^{-Ω t}). The tip's
 deviation and the actuator force follow through the same loop: the force applied is the
 controller's, ``u = r − K_PD x`` about the holding force at rest.
+
+The re-simulation it is compared with must resolve that friction: near rest it is a stiff
+damper (``coulomb / smoothing_velocity``, 200 N s/m by default), and on light actuators the
+plant's explicit Runge–Kutta at the default 1 ms step is past its stability limit and
+chatters (the Gough–Stewart default read 5.36 dB there, against 0.59 dB at 0.1 ms and in the
+prediction). :func:`plant_step` gives the re-simulation the step that resolves it
+(:func:`friction_rate`, :data:`STIFF_STEP`).
 
 What it leaves out: the plant's nonlinearity beyond friction (the linearisation about home;
 on the ITD II default its force differs from the batched closed-loop inverse dynamics over the
@@ -40,6 +51,7 @@ load by 0.19 % at the peak) and the start of the run (the record after ``settle_
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -103,8 +115,6 @@ def attenuation_of_tip(time: np.ndarray, tip: np.ndarray, load, band_hz) -> floa
         InvalidInputError: the record does not resolve the load's tones (the basis's
             condition number above ``report.MAX_CONDITION``), or no tremor tone in the band.
     """
-    import math
-
     from itd_pin.design.load import tremor_frequencies
     from itd_pin.exceptions import InvalidInputError
 
@@ -133,6 +143,61 @@ def attenuation_of_tip(time: np.ndarray, tip: np.ndarray, load, band_hz) -> floa
     return -10.0 * math.log10(float(power_tip[in_band].sum()) / power_hand)
 
 
+def _linear_loop(member, target) -> tuple:
+    """``(controller config, plant linearisation, controller linearisation, loop)``: the
+    criteria's sampled loop about the tool held at home (:mod:`itd_pin.analysis.frequency`).
+
+    Raises:
+        UnstableLoopError: the sampled loop is unstable.
+    """
+    from itd_pin.analysis.frequency import _setup, stable_loop
+    from itd_pin.analysis.linearise import equilibrium, linearise_controller, linearise_plant
+
+    home = member.chain.workspace.home
+    ctrls, _, pose, base, pl = _setup(member.loop_robot, home, [target.controller()], 0.0,
+                                      None, None)  # fmt: skip
+    ctrl = ctrls[0]
+    tool_in_world = base @ pose
+    lin_c0 = linearise_controller(ctrl, tool_in_world, base)
+    lin_p = linearise_plant(pl, equilibrium(pl, ctrl, tool_in_world, base, lin_c0))
+    lin_c, loop, _, _ = stable_loop(lin_p, lin_c0, ctrl.config.omega, ctrl.config.sample_time)
+    return ctrl.config, lin_p, lin_c, loop
+
+
+STIFF_STEP = 2.0
+"""The largest ``h λ`` a re-simulation's plant step ``h`` is given against the friction's
+fastest rate ``λ`` (:func:`friction_rate`): the plant's explicit Runge–Kutta 4 is stable
+up to 2.79 on the negative real axis, and the smoothed Coulomb friction is a stiff damper
+near rest (its slope ``coulomb / smoothing_velocity``, 200 N s/m by default)."""
+
+
+def friction_rate(member, target, friction) -> float:
+    """[1/s] the fastest rate friction sets on the actuators at rest: the largest eigenvalue
+    of ``M_a⁻¹ diag(∂F_f/∂q̇_a)`` at zero rate (``viscous + (coulomb + stribeck) /
+    smoothing_velocity``; ``M_a`` the closure-reduced actuator inertia of the linearised
+    plant). 0 without friction.
+
+    On the defaults: 690 1/s on the ITD II (its 0.38 kg sliders), 16 500 1/s on the
+    Gough–Stewart (light legs: a 1 ms step is 16 times past stability, and the run at that
+    step chatters), 1 640 1/s on the Delta with :meth:`Friction.revolute
+    <itd_pin.simulation.friction.Friction.revolute>`.
+    """
+    if friction is None:
+        return 0.0
+    _, lin_p, _, _ = _linear_loop(member, target)
+    n = lin_p.n_actuated
+    f = friction.sized(n)
+    slope = f.viscous + (f.coulomb + f.stribeck) / f.smoothing_velocity
+    return float(np.abs(np.linalg.eigvals(np.asarray(lin_p.force_gain) * slope[None, :])).max())
+
+
+def plant_step(member, target, friction) -> float:
+    """[s] the re-simulation's plant step: the controller's sample over the fewest whole
+    sub-steps that keep ``h λ <= STIFF_STEP`` (:func:`friction_rate`)."""
+    t_s = target.sample_time_s
+    return t_s / max(1, math.ceil(t_s * friction_rate(member, target, friction) / STIFF_STEP))
+
+
 MAX_CONDITION = 1e3
 """The largest condition number of the tones' least-squares basis accepted: a record shorter
 than the tones' spacing resolves (1/Δf) makes the fit ill-conditioned and its amplitudes
@@ -159,6 +224,80 @@ def sensing_error(sensing, motion, times: np.ndarray, seed: int, delay_s: float)
         "twist": measured.twist - true.twist,
         "acceleration": measured.acceleration - true.acceleration,
     }
+
+
+def _friction_steady_state(rate_open: np.ndarray, rate_by_force: np.ndarray, friction,
+                           n_fft: int) -> np.ndarray:  # fmt: skip
+    r"""(N, n_a) [N or N m] the friction force of the rates that solve
+    ``q̇_a = q̇_a^open + G_{q̇ f} * F_f(q̇_a)`` (module docstring), by Newton–Krylov to
+    :data:`RATE_TOL`.
+
+    Preconditioned by the same loop with the friction's slope held at its mean over the
+    record per actuator, :math:`(I - G_{\dot q f}(\omega) \bar S)^{-1}` bin by bin (updated
+    at every Newton step): the smoothed Coulomb friction is a stiff damper near rest
+    (200 N s/m by default), and on light actuators (the Gough–Stewart's legs) the
+    unpreconditioned Krylov solves took minutes.
+
+    Args:
+        rate_open: (N, n_a) the rates without friction.
+        rate_by_force: (nf, n_a, n_a) the loop's rate response to a continuous actuator
+            force at the FFT's bins (``n_fft // 2 + 1`` of them).
+        friction: the :class:`~itd_pin.simulation.friction.Friction`, sized.
+        n_fft: the zero-padded length of the linear convolution.
+
+    Raises:
+        ConvergenceError: the steady state is not found to :data:`RATE_TOL`.
+    """
+    import scipy.optimize
+    import scipy.sparse.linalg
+
+    from itd_pin.exceptions import ConvergenceError
+
+    n_rec, n = rate_open.shape
+    vs, vst = friction.smoothing_velocity, friction.stribeck_velocity
+
+    def convolve(tf, x):
+        spec = np.einsum("fyj,fj->fy", tf, np.fft.rfft(x, n=n_fft, axis=0))
+        return np.fft.irfft(spec, n=n_fft, axis=0)[:n_rec]
+
+    def residual(v):
+        return v - rate_open - convolve(rate_by_force, friction.force(v))
+
+    def slope(v):  # dF_f/dv, the Stribeck term's own derivative left out
+        c = friction.coulomb + friction.stribeck * np.exp(-((v / vst) ** 2))
+        return -(friction.viscous + c / (vs * np.cosh(v / vs) ** 2))
+
+    class _MeanSlope(scipy.sparse.linalg.LinearOperator):
+        def __init__(self):
+            super().__init__(float, (n_rec * n, n_rec * n))
+            self.update(rate_open, None)
+
+        def update(self, v, f):
+            s_bar = slope(np.asarray(v).reshape(n_rec, n)).mean(axis=0)
+            self.inv = np.linalg.inv(np.eye(n) - rate_by_force * s_bar[None, None, :])
+
+        def _matvec(self, r):
+            spec = np.einsum("fyj,fj->fy", self.inv, np.fft.rfft(r.reshape(n_rec, n), n=n_fft,
+                                                                  axis=0))  # fmt: skip
+            return np.fft.irfft(spec, n=n_fft, axis=0)[:n_rec].ravel()
+
+    try:
+        rate = scipy.optimize.newton_krylov(
+            residual,
+            rate_open,
+            f_tol=RATE_TOL,
+            maxiter=NEWTON_ITERATIONS,
+            method="gmres",
+            inner_M=_MeanSlope(),
+        )
+    except scipy.optimize.NoConvergence as exc:
+        last = np.asarray(exc.args[0]) if exc.args else rate_open
+        raise ConvergenceError(
+            f"the friction's steady state is not found to {RATE_TOL:g} m/s",
+            float(np.abs(residual(last)).max()),
+            NEWTON_ITERATIONS,
+        ) from exc
+    return friction.force(rate)
 
 
 def predict(
@@ -190,24 +329,13 @@ def predict(
         ConvergenceError: the steady state with friction is not found to :data:`RATE_TOL`.
     """
     import pinocchio as pin
-    import scipy.optimize
 
-    from itd_pin.analysis.frequency import _setup, stable_loop
-    from itd_pin.analysis.linearise import equilibrium, linearise_controller, linearise_plant
     from itd_pin.analysis.sampled import continuous, injection, pd_gain, reference_injection
     from itd_pin.design._sensed_loop import KINDS
-    from itd_pin.exceptions import ConvergenceError
 
     home = member.chain.workspace.home
-    ctrls, _, pose, base, pl = _setup(member.loop_robot, home, [target.controller()], 0.0,
-                                      None, None)  # fmt: skip
-    ctrl = ctrls[0]
-    cfg = ctrl.config
+    cfg, lin_p, lin_c, loop = _linear_loop(member, target)
     t_s = cfg.sample_time
-    tool_in_world = base @ pose
-    lin_c0 = linearise_controller(ctrl, tool_in_world, base)
-    lin_p = linearise_plant(pl, equilibrium(pl, ctrl, tool_in_world, base, lin_c0))
-    lin_c, loop, _, _ = stable_loop(lin_p, lin_c0, cfg.omega, t_s)
     n = lin_p.n_actuated
     rows = np.r_[np.arange(2 * n), 2 * n + np.arange(6)]  # the state, then the tool
     k_pd = pd_gain(lin_c.mass_matrix, cfg.omega)
@@ -264,31 +392,8 @@ def predict(
     rate_open = out[:, n : 2 * n]
     f_fric = np.zeros((n_rec, n))
     if friction is not None:
-        visc = np.broadcast_to(friction.viscous, (n,))
-        coul = np.broadcast_to(friction.coulomb, (n,))
-        strib = np.broadcast_to(friction.stribeck, (n,))
-
-        def friction_force(v):
-            c = coul + strib * np.exp(-((v / friction.stribeck_velocity) ** 2))
-            return -(visc * v + c * np.tanh(v / friction.smoothing_velocity))
-
-        rate_by_force = by_force[:, n : 2 * n]
-
-        def residual(v):
-            return v - rate_open - convolve(rate_by_force, friction_force(v))
-
-        try:
-            rate = scipy.optimize.newton_krylov(
-                residual, rate_open, f_tol=RATE_TOL, maxiter=NEWTON_ITERATIONS
-            )
-        except scipy.optimize.NoConvergence as exc:
-            last = np.asarray(exc.args[0]) if exc.args else rate_open
-            raise ConvergenceError(
-                f"the friction's steady state is not found to {RATE_TOL:g} m/s",
-                float(np.abs(residual(last)).max()),
-                NEWTON_ITERATIONS,
-            ) from exc
-        f_fric = friction_force(rate)
+        f_fric = _friction_steady_state(rate_open, by_force[:, n : 2 * n], friction.sized(n),
+                                        n_fft)  # fmt: skip
         out += convolve(by_force, f_fric)
     tool = out[:, 2 * n : 2 * n + 6]
     tip_world = home[:3, :3] @ member.tip_in_tool
@@ -306,8 +411,11 @@ __all__ = [
     "MAX_CONDITION",
     "NEWTON_ITERATIONS",
     "RATE_TOL",
+    "STIFF_STEP",
     "RealisticPrediction",
     "attenuation_of_tip",
+    "friction_rate",
+    "plant_step",
     "predict",
     "sensing_error",
 ]

@@ -5,13 +5,17 @@ plant, the Pareto front's figure, ``designs.json``, one URDF per Pareto design, 
 closed-form ``Robot``, else the chain) runs :func:`~itd_pin.simulation.loop.simulate` under the
 target's design load (:meth:`Target.load <itd_pin.design.target.Target.load>`), the tool held
 at the chain's workspace home, on the realistic plant (:func:`realistic_plant`): actuator
-friction (:class:`~itd_pin.simulation.friction.Friction`'s defaults, 2 N s/m + 0.2 N), noisy
-sensing (the target's :class:`~itd_pin.design.sensing.Sensing` through the estimator, or, with
-ideal sensing asked, the paper's noisy base sensor ``BaseSensor.paper`` at the target's delay),
-the plant integrating the distributed-mass links. The run is :data:`SETTLE_S` plus one period of
-the load (:data:`~itd_pin.design.load.PERIOD_S`, 4 s: its drift tones are 0.25 Hz apart, so a
-shorter record cannot tell them apart, and the tones' fit is refused when its basis's condition
-number exceeds :data:`MAX_CONDITION`). Measured on the settled record:
+friction (:class:`~itd_pin.simulation.friction.Friction`'s defaults, 2 N s/m + 0.2 N, on
+sliders; :meth:`Friction.revolute <itd_pin.simulation.friction.Friction.revolute>`,
+0.02 N m s/rad + 0.02 N m, on motors), noisy sensing (the target's
+:class:`~itd_pin.design.sensing.Sensing` through the estimator, or, with ideal sensing asked,
+the paper's noisy base sensor ``BaseSensor.paper`` at the target's delay), the plant
+integrating the distributed-mass links at the step that resolves the friction
+(:func:`~itd_pin.design._realistic.plant_step`: 1 ms on the ITD II, 0.11 ms on the
+Gough–Stewart's light legs, 0.5 ms on the Delta). The run is :data:`SETTLE_S` plus one period
+of the load (:data:`~itd_pin.design.load.PERIOD_S`, 4 s: its drift tones are 0.25 Hz apart,
+so a shorter record cannot tell them apart, and the tones' fit is refused when its basis's
+condition number exceeds :data:`MAX_CONDITION`). Measured on the settled record:
 
 * ``attenuation_db``: the criteria's definition (:mod:`itd_pin.design._response`) read from the
   time series: at each tremor tone inside the band, the least-squares amplitude of the tip's
@@ -81,18 +85,38 @@ def _attenuation_from_run(result, load, band_hz, tip_world: np.ndarray) -> float
     return attenuation_of_tip(result.time[mask], tip, load, band_hz)
 
 
-def realistic_plant(target: Target) -> tuple:
+def realistic_plant(target: Target, chain=None) -> tuple:
     """``(sensing, friction)`` of the re-simulation's realistic plant for ``target``: its
     :class:`~itd_pin.design.sensing.Sensing` through the estimator, or, with ideal sensing
     asked, the paper's noisy base sensor at the target's delay (``BaseSensor.paper``: white
     noise 0.17 mm/s², 0.17 rad/s as printed); the actuators'
-    :class:`~itd_pin.simulation.friction.Friction` defaults (2 N s/m + 0.2 N Coulomb)."""
+    :class:`~itd_pin.simulation.friction.Friction`: its defaults on prismatic actuators
+    (2 N s/m + 0.2 N Coulomb over 1 mm/s), :meth:`Friction.revolute
+    <itd_pin.simulation.friction.Friction.revolute>` on revolute ones (0.02 N m s/rad +
+    0.02 N m over 0.01 rad/s: the slider's friction at a 0.1 m arm).
+
+    Args:
+        target: the target.
+        chain: the design's ``ClosedChain`` (its actuators' joint kinds pick the friction;
+            ``None``: prismatic).
+
+    Raises:
+        InvalidInputError: a chain with both prismatic and revolute actuators (one
+            smoothing velocity cannot serve both units).
+    """
     from itd_pin.control.sensors import BaseSensor
     from itd_pin.simulation.friction import Friction
+    from itd_pin.simulation.plant_config import actuator_kinds
 
+    kinds = set(actuator_kinds(chain)) if chain is not None else {"prismatic"}
+    if len(kinds) > 1:
+        raise InvalidInputError(
+            "chain", f"actuators of kinds {sorted(kinds)}: one friction model cannot serve both"
+        )
+    friction = Friction.revolute() if kinds == {"revolute"} else Friction()
     if target.sensing is not None:
-        return target.sensing.base_sensing(), Friction()
-    return BaseSensor.paper(target.delay_s), Friction()
+        return target.sensing.base_sensing(), friction
+    return BaseSensor.paper(target.delay_s), friction
 
 
 def resimulate(
@@ -131,7 +155,8 @@ def resimulate(
     member = family.member(x)
     load = target.load()
     home = member.chain.workspace.home
-    sensing, friction = realistic_plant(target)
+    sensing, friction = realistic_plant(target, member.chain)
+    step = _realistic.plant_step(member, target, friction)
     duration = SETTLE_S + PERIOD_S if duration_s is None else float(duration_s)
     nan = float("nan")
     try:
@@ -144,7 +169,7 @@ def resimulate(
     try:
         res = simulate(
             member.loop_robot, load.motion, motion.StaticPose(home), target.controller(),
-            Sensors(sensing), PlantConfig(friction=friction), duration, seed=seed,
+            Sensors(sensing), PlantConfig(friction=friction, step=step), duration, seed=seed,
             settle=SETTLE_S, progress=False,
         )  # fmt: skip
     except ItdError as exc:

@@ -1,4 +1,7 @@
-"""Actuator friction of the plant: :class:`Friction` (viscous, smoothed Coulomb, Stribeck)."""
+"""Actuator friction of the plant: :class:`Friction` (viscous, smoothed Coulomb, Stribeck).
+
+Its defaults are a prismatic slider's (N s/m, N, m/s); :meth:`Friction.revolute` is their
+counterpart for a revolute actuator (N m s/rad, N m, rad/s)."""
 
 from __future__ import annotations
 
@@ -20,6 +23,10 @@ class Friction:
 
     Each coefficient is one number for every actuator or one per actuator (``(n_a,)``);
     the plant checks the size against its chain (:meth:`sized`).
+
+    The defaults (2 N s/m, 0.2 N, 1 mm/s) are a prismatic slider's; on a revolute actuator
+    the same numbers would read as 2 N m s/rad and 0.2 N m, far more than a small motor's:
+    use :meth:`revolute` there.
 
     Attributes:
         viscous: [N s/m] (revolute: [N m s/rad]), scalar or (n_a,).
@@ -58,6 +65,27 @@ class Friction:
             raise InvalidInputError(
                 "stribeck_velocity", f"must be > 0 m/s, got {self.stribeck_velocity}"
             )
+
+    @classmethod
+    def revolute(cls, lever_arm_m: float = 0.1) -> Friction:
+        """The defaults' counterpart on a revolute actuator: the slider's friction force felt
+        at ``lever_arm_m`` from the axis (0.1 m: the Delta example's arm), i.e.
+        ``viscous · r²`` [N m s/rad], ``coulomb · r`` [N m] and the velocity scales over ``r``
+        [rad/s]; at 0.1 m, 0.02 N m s/rad + 0.02 N m Coulomb smoothed over 0.01 rad/s.
+
+        Raises:
+            InvalidInputError: ``lever_arm_m`` not a finite number > 0.
+        """
+        r = lever_arm_m
+        if isinstance(r, bool) or not isinstance(r, (int, float)) or not 0 < r < np.inf:
+            raise InvalidInputError("lever_arm_m", f"must be a finite number > 0 m, got {r!r}")
+        return cls(
+            viscous=cls.viscous * r * r,
+            coulomb=cls.coulomb * r,
+            smoothing_velocity=cls.smoothing_velocity / r,
+            stribeck=cls.stribeck * r,
+            stribeck_velocity=cls.stribeck_velocity / r,
+        )
 
     def sized(self, n: int) -> Friction:
         """The same friction with every coefficient as an (n,) array (one per actuator).
