@@ -56,6 +56,7 @@ if TYPE_CHECKING:
     from itd_pin.design.search import SearchResult
     from itd_pin.design.target import Target
     from itd_pin.experiments.executor import DaskClient
+    from itd_pin.model.chain import ClosedChain
 
 RESIMULATED = 3
 """How many Pareto designs :func:`write_report` re-simulates by default (the highest
@@ -85,7 +86,7 @@ def _attenuation_from_run(result, load, band_hz, tip_world: np.ndarray) -> float
     return attenuation_of_tip(result.time[mask], tip, load, band_hz)
 
 
-def realistic_plant(target: Target, chain=None) -> tuple:
+def realistic_plant(target: Target, chain: ClosedChain | None = None) -> tuple:
     """``(sensing, friction)`` of the re-simulation's realistic plant for ``target``: its
     :class:`~itd_pin.design.sensing.Sensing` through the estimator, or, with ideal sensing
     asked, the paper's noisy base sensor at the target's delay (``BaseSensor.paper``: white
