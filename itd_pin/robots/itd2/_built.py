@@ -11,7 +11,7 @@ the gravity and the strut model), and hands out **copies** (its own ``pin.Model`
 changes no other robot's and none built later; the entries themselves are never handed
 out. A robot of other parameters, another gravity or strut model misses and builds its
 own: equal keys mean equal inputs, so a hit gives the same numbers a fresh build does, bit
-for bit (``tests/robots/test_built_cache.py``).
+for bit (``tests/robots/itd2/test_built_cache.py``).
 """
 
 from __future__ import annotations
