@@ -30,7 +30,7 @@ demo: $(STAMP)
 	$(VENV)/bin/itd-pin reproduce --out out/reproduce
 
 test: $(STAMP) browser
-	$(PY) -m pytest -q -n auto
+	$(PY) -m pytest -q -n auto --durations=15
 
 # tests/test_viz.py renders the viewer in Debian's headless chromium: install it when missing
 # (as root, or through password-less sudo); otherwise say what is needed
