@@ -11,7 +11,10 @@ each quantity's calls alternated round by round with the others (9 rounds, ``--q
 * one 1 ms plant step (``Plant.steps_into``: our plant, RK4 + projection, the actuators'
   static forces held; the compiled plant where the chain has one, the Python plant
   otherwise, named in the JSON), from a run of one simulated second (1000 steps;
-  ``--quick``: 50);
+  ``--quick``: 50), in both formulations: ``constraintDynamics`` (``plant_step``, the
+  default) and the reduced one (``plant_step_reduced``: Maggi's form, ``crba`` + ``rnea``,
+  the closures' null space from a factorisation of their dependent columns, block by loop
+  where each loop has joints of its own, a dof x dof Cholesky);
 * MuJoCo on the chain's MJCF export (``MujocoPlant``: RK4, the same 1 ms step, its
   loop closures' ``solref`` time constant = the step, its best: ``bench_plant.py`` picks
   ``solref`` = step at every accuracy level; its default is two steps), stepped
@@ -136,6 +139,7 @@ def measure(name: str, repeat: int, plant_steps: int, id_calls: int) -> dict:
     static = np.asarray(chain.inverse_dynamics(q, zero, zero).actuator, dtype=float)
     data = model.createData()
     plant = Plant(chain, PlantConfig(step=STEP_S))
+    reduced = Plant(chain, PlantConfig(step=STEP_S, formulation="reduced"))
     out_q = np.empty((plant_steps, model.nq))
     out_v, out_r = np.empty((plant_steps, model.nv)), np.empty(plant_steps)
     held = motion.StaticPose(np.eye(4)) if plant.hand_held else None
@@ -144,7 +148,7 @@ def measure(name: str, repeat: int, plant_steps: int, id_calls: int) -> dict:
         grid = plant.base_grid(held, plant.grid_times(plant_steps))
     v0 = np.zeros(model.nv)
 
-    def our_steps():
+    def our_steps(plant=plant):
         failed = plant.steps_into(q, v0, 0.0, static, out_q, out_v, out_r, held, grid)
         if failed is not None:
             raise RuntimeError(f"{name}: our plant failed at step {failed[0]}: {failed[1]}")
@@ -167,6 +171,7 @@ def measure(name: str, repeat: int, plant_steps: int, id_calls: int) -> dict:
         "rnea": (lambda: pin.rnea(model, data, q, v, a), id_calls),
         "inverse_dynamics": (lambda: chain.inverse_dynamics(q, v, a), id_calls),
         "plant_step": (our_steps, plant_steps),
+        "plant_step_reduced": (lambda: our_steps(reduced), plant_steps),
         "mujoco_step": (mujoco_steps, plant_steps),
     }
     runs: dict = {key: [] for key in calls}
@@ -184,6 +189,7 @@ def measure(name: str, repeat: int, plant_steps: int, id_calls: int) -> dict:
         "n_actuated": na,
         "root": chain.root,
         "plant_backend": plant.backend,
+        "plant_reduced_backend": reduced.backend,
         "mujoco_nv": int(mjd.nv),
         **{f"{key}_us": spread(x, "_us") for key, x in runs.items()},
     }
@@ -193,8 +199,11 @@ def measure(name: str, repeat: int, plant_steps: int, id_calls: int) -> dict:
     )
     row["id_to_rnea"] = float(np.median(np.array(runs["inverse_dynamics"]) / runs["rnea"]))
     row["plant_to_mujoco"] = float(np.median(np.array(runs["plant_step"]) / runs["mujoco_step"]))
-    for key in ("plant_step", "mujoco_step"):
-        row[f"{key.split('_')[0]}_second_s"] = row[f"{key}_us"]["median_us"] * 1e-6 / STEP_S
+    row["plant_reduced_to_mujoco"] = float(
+        np.median(np.array(runs["plant_step_reduced"]) / runs["mujoco_step"])
+    )
+    for key in ("plant_step", "plant_step_reduced", "mujoco_step"):
+        row[f"{key.replace('_step', '')}_second_s"] = row[f"{key}_us"]["median_us"] * 1e-6 / STEP_S
     return row
 
 
@@ -203,7 +212,13 @@ def exponents(rows: dict, sizes: tuple) -> dict:
     (at small N a call's fixed cost flattens the slope: :func:`run` also fits N >= 8)."""
     n = np.log(np.array(sizes, dtype=float))
     out = {}
-    for key in ("inverse_dynamics_us", "rnea_us", "plant_step_us", "mujoco_step_us"):
+    for key in (
+        "inverse_dynamics_us",
+        "rnea_us",
+        "plant_step_us",
+        "plant_step_reduced_us",
+        "mujoco_step_us",
+    ):
         cost = np.log([rows[f"ladder-{k}"][key]["median_us"] for k in sizes])
         out[key.removesuffix("_us")] = float(np.polyfit(n, cost, 1)[0])
     return out
@@ -243,7 +258,8 @@ def plot(res: dict, path: str) -> None:
     labels = {
         "inverse_dynamics_us": "closed-loop ID (ours)",
         "rnea_us": "pin.rnea on the tree",
-        "plant_step_us": "plant step, 1 ms (ours)",
+        "plant_step_us": "plant step, 1 ms (ours, constraintDynamics)",
+        "plant_step_reduced_us": "plant step, 1 ms (ours, reduced)",
         "mujoco_step_us": "MuJoCo step, 1 ms (native)",
     }
     tail = res.get("exponents_in_loops_from_8")
@@ -287,6 +303,7 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"{name}: {r['n_loops']} loops, nv {r['nv']}: ID {ident:.1f} us "
             f"({r['id_to_rnea']:.2f}x rnea), plant step {step:.0f} us ({r['plant_backend']}), "
+            f"reduced {r['plant_step_reduced_us']['median_us']:.0f} us, "
             f"MuJoCo {r['mujoco_step_us']['median_us']:.0f} us ({r['plant_to_mujoco']:.2f}x"
             f"{'; MuJoCo unstable at this step: reset' if r['mujoco_unstable'] else ''})"
         )

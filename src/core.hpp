@@ -227,7 +227,29 @@ namespace itd_pin_core
     void init_dynamics(
       int root_joint, const IVecRef & actuated, const VecRef & viscous, const VecRef & coulomb,
       double smoothing, bool friction, double prox_accuracy, double prox_mu, int prox_max_iter);
-    const Vec & acceleration_reduced(const VecRef & q, const VecRef & v, const VecRef & root_acc);
+    void fill_tau(const VecRef & v, const VecRef & forces);
+    // the reduced formulation (plant_dynamics.cpp): its split, J_d's factorisation and solve,
+    // the part at q (crba, the Jacobian, N, the reduced mass's Cholesky) and at (q, v)
+    bool choose_split(bool local);
+    double factor_dependent();
+    void solve_dependent(const Mat & rhs, Mat & x);
+    void reduced_kinematics(const VecRef & q);
+    const Vec & reduced_acceleration(const VecRef & v, const VecRef & root_acc);
+    // steps() with, where reuse, the reduced formulation's part at q0 taken from the last
+    // step's velocity completion (closed_loop: the same state, nothing run between)
+    std::tuple<int, int, double> steps_impl(
+      const VecRef & q0, const VecRef & v0, const VecRef & forces, const RowMatRef & root_q,
+      const RowMatRef & root_v, const RowMatRef & root_acc, int n, RowMatOut Q, RowMatOut V, VecOut res,
+      bool reuse);
+    // the velocity completion on the free coordinates, minimum norm, from the reduced form's
+    // factorisations at q (after reduced_kinematics; constraintDynamics' steps use
+    // complete_velocity_inplace), and M_ff x on crba's sparsity
+    bool complete_velocity_reduced(Vec & v);
+    template<typename X, typename Y>
+    void mass_times(const X & x, Y & y);
+    // project() with the Gauss-Newton step's minimum-norm solve by a Cholesky of J_f J_f^T
+    // (the reduced formulation's; the orthogonal decomposition where J_f is rank deficient)
+    bool project_llt(Vec & q, const IVecRef & free, double tol, int max_iter, Vec & res);
     template<typename RowQ, typename RowV>
     void set_root(Vec & q, Vec & v, const RowQ & rq, const RowV & rv)
     {
@@ -254,6 +276,8 @@ namespace itd_pin_core
       Mat jf;
       Vec dv, q_new, res_new, step;
       Eigen::CompleteOrthogonalDecomposition<Mat> cod;
+      Mat jjt;
+      Eigen::LLT<Mat> llt;
     } project_;
     // plant (init_plant)
     std::unique_ptr<PlantState, PlantDeleter> plant_;

@@ -156,6 +156,21 @@ namespace itd_pin_core
     const VecRef & q0, const VecRef & v0, const VecRef & forces, const RowMatRef & root_q,
     const RowMatRef & root_v, const RowMatRef & root_acc, int n, RowMatOut Q, RowMatOut V, VecOut res)
   {
+    return steps_impl(q0, v0, forces, root_q, root_v, root_acc, n, Q, V, res, false);
+  }
+
+  // The reduced formulation (formulation 1) computes its part at q once per configuration:
+  // the step's velocity completion at the end state runs reduced_kinematics there (crba:
+  // the kinematics and Jacobian the completion needs, and N, the reduced mass' Cholesky),
+  // which the next step's first stage, at the same q, reuses (reduced_acceleration alone);
+  // its projection solves J_f J_f^T by Cholesky (project_llt) and its velocity completion
+  // reuses the reduced form's factorisations (complete_velocity_reduced): the same
+  // minimum-norm corrections. constraintDynamics' steps are as they were.
+  std::tuple<int, int, double> ClosedLoopCore::steps_impl(
+    const VecRef & q0, const VecRef & v0, const VecRef & forces, const RowMatRef & root_q,
+    const RowMatRef & root_v, const RowMatRef & root_acc, int n, RowMatOut Q, RowMatOut V, VecOut res,
+    bool reuse)
+  {
     check_plant_args(q0, v0, forces);
     chk::count(n, 0, std::numeric_limits<int>::max() / 2 - 1, "n");
     check_root_grid(root_q, root_v, root_acc, n);
@@ -175,11 +190,18 @@ namespace itd_pin_core
     Vec & qs = p.q_stage;
     Vec & vs = p.v_stage;
     Vec q_new(model_.nq), v_new, gap;
+    const bool reduced = formulation() == 1;
     for (int k = 0; k < n; ++k)
     {
       const Eigen::Index s0 = 2 * k, s2 = 2 * k + 2;
       set_root(q, v, root_q.row(s0), root_v.row(s0));
-      ks[0] = acceleration(q, v, forces, root_acc.row(s0).transpose());
+      if (reduced && (reuse || k > 0))
+      {
+        fill_tau(v, forces);
+        ks[0] = reduced_acceleration(v, root_acc.row(s0).transpose());
+      }
+      else
+        ks[0] = acceleration(q, v, forces, root_acc.row(s0).transpose());
       rs[0] = v;
       for (int i = 1; i < s; ++i)
       {
@@ -206,14 +228,25 @@ namespace itd_pin_core
       const double drift = nc_ ? gap.cwiseAbs().maxCoeff() : 0.0;
       if (drift > p.max_drift)
         return {2, k, drift};
-      if (!project(q_new, p.free, p.projection_tol, 50, gap))
-        return {3, k, gap.cwiseAbs().maxCoeff()};
-      // project() leaves the kinematics at q_new: the Jacobians from them, without a
-      // second kinematic pass (the same products computeJointJacobians(model, data, q) forms)
-      pin::computeJointJacobians(model_, data_);
-      fill_jacobian();
-      if (!complete_velocity_inplace(v_new, p.free))
-        return {4, k, 0.0};
+      if (reduced)
+      {
+        if (!project_llt(q_new, p.free, p.projection_tol, 50, gap))
+          return {3, k, gap.cwiseAbs().maxCoeff()};
+        reduced_kinematics(q_new); // the Jacobian at q_new, and the next step's first stage's part
+        if (!complete_velocity_reduced(v_new))
+          return {4, k, 0.0};
+      }
+      else
+      {
+        if (!project(q_new, p.free, p.projection_tol, 50, gap))
+          return {3, k, gap.cwiseAbs().maxCoeff()};
+        // project() leaves the kinematics at q_new: the Jacobians from them, without a
+        // second kinematic pass (the same products computeJointJacobians(model, data, q) forms)
+        pin::computeJointJacobians(model_, data_);
+        fill_jacobian();
+        if (!complete_velocity_inplace(v_new, p.free))
+          return {4, k, 0.0};
+      }
       q = q_new;
       v = v_new;
       Q.row(k) = q.transpose();
@@ -285,10 +318,10 @@ namespace itd_pin_core
       }
       if (k >= n)
         break;
-      const auto [status, done, value] = steps(
+      const auto [status, done, value] = steps_impl(
         q, v, f, root_q.middleRows(2 * s * k, 2 * s + 1), root_v.middleRows(2 * s * k, 2 * s + 1),
         root_acc.middleRows(2 * s * k, 2 * s + 1), int(s), Q.middleRows(k * s, s), V.middleRows(k * s, s),
-        res.segment(k * s, s));
+        res.segment(k * s, s), k > k0);
       if (status)
         return {status, k, done, value};
       q = Q.row(k * s + s - 1).transpose();

@@ -4,9 +4,11 @@
 // itd_pin/simulation/plant.py. Called with plain VectorXd arguments, constraintDynamics links
 // the wheel's precompiled instantiation (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION) instead of
 // being compiled here; its headers still make this the heaviest translation unit.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <vector>
 
 #include "core.hpp"
 
@@ -16,6 +18,16 @@
 
 namespace itd_pin_core
 {
+  // one diagonal block of J_d (a loop-local split): the loop's rows from `row`, its
+  // dependent columns (positions in step_.free), the block and its LU
+  struct ReducedBlock
+  {
+    Eigen::Index row = 0;
+    IVec cols;
+    Mat jd, inv; // the block and its inverse (blocks are small: a loop's 3 or 6 rows)
+    Eigen::PartialPivLU<Mat> lu;
+  };
+
   struct PlantState
   {
     pin::RigidConstraintModelVector cms;
@@ -27,12 +39,22 @@ namespace itd_pin_core
     bool friction = false;
     // the reduced formulation's work space (acceleration_reduced)
     int formulation = 0; // 0: constraintDynamics (KKT), 1: reduced (Maggi)
-    Vec a0, b, c, a, z, delta, af;
-    Mat jfree, jd, rhs2, sol2, nmap, mff, mn, mr;
+    Vec a0, b, a, z, delta, af;
+    Mat jfree, jd, rhs2, sol2, mr, cmat, csol, gram;
+    RowMat nmap, mn; // N (n_f, dof) and M_ff N, row by row (mass_times)
+    Vec xp, y;
+    // the structurally non-zero entries of M_ff above its diagonal, (i, j) positions in
+    // step_.free: joints on one path from the root (crba's sparsity)
+    std::vector<std::pair<Eigen::Index, Eigen::Index>> mass_pairs;
+    bool mass_pairs_ready = false;
+    Eigen::LLT<Mat> gram_llt;
     IVec dep, ind; // the split of the free coordinates (positions in step_.free)
+    std::vector<ReducedBlock> blocks; // J_d's diagonal blocks (a loop-local split), or none
     Eigen::ColPivHouseholderQR<Mat> qr;
     Eigen::PartialPivLU<Mat> lu;
     Eigen::LLT<Mat> llt;
+    bool reduced_ok = false; // the reduced mass's Cholesky succeeded (reduced_kinematics)
+    bool split_ready = false; // dep, ind (and blocks) chosen (choose_split)
   };
 
   void PlantDeleter::operator()(PlantState * p) const
@@ -93,6 +115,24 @@ namespace itd_pin_core
     const VecRef & q, const VecRef & v, const VecRef & forces, const VecRef & root_acc)
   {
     PlantState & p = *plant_;
+    fill_tau(v, forces);
+    if (p.formulation == 1)
+    {
+      reduced_kinematics(q);
+      return reduced_acceleration(v, root_acc);
+    }
+    p.cds.back().contact_acceleration_desired = pin::Motion(root_acc);
+    // plain vectors: the wheel's precompiled instantiation (VectorXd arguments) is linked
+    // instead of compiling constraintDynamics here
+    p.q = q;
+    p.v = v;
+    return pin::constraintDynamics(model_, data_, p.q, p.v, p.tau, p.cms, p.cds, p.prox);
+  }
+
+  // the joint torques of the actuator forces less the friction model's, into p.tau
+  void ClosedLoopCore::fill_tau(const VecRef & v, const VecRef & forces)
+  {
+    PlantState & p = *plant_;
     p.tau.setZero();
     for (Eigen::Index i = 0; i < p.act.size(); ++i)
     {
@@ -104,14 +144,6 @@ namespace itd_pin_core
       }
       p.tau[p.act[i]] = f;
     }
-    if (p.formulation == 1)
-      return acceleration_reduced(q, v, root_acc);
-    p.cds.back().contact_acceleration_desired = pin::Motion(root_acc);
-    // plain vectors: the wheel's precompiled instantiation (VectorXd arguments) is linked
-    // instead of compiling constraintDynamics here
-    p.q = q;
-    p.v = v;
-    return pin::constraintDynamics(model_, data_, p.q, p.v, p.tau, p.cms, p.cds, p.prox);
   }
 
   // The same acceleration in reduced coordinates (Maggi's / Kane's form), from Pinocchio's
@@ -123,75 +155,290 @@ namespace itd_pin_core
   // map N_d = -J_d^-1 J_i, N_i = I; then
   //   (N^T M_ff N) z = N^T (tau_f - b_f - M_ff delta),   b = rnea(q, v, a0) = M a0 + h,
   // which removes lambda (J_f N = 0). One crba (world convention: it leaves oMi and the
-  // joint Jacobians the closure Jacobian is read from), one rnea, an LU of the (n_c, n_c) J_d
-  // and a Cholesky of the (dof, dof) reduced mass, in place of the (nv + n_c) KKT system.
-  // The split is the column pivots of a QR of J_f, chosen at the first call and again
-  // whenever J_d's estimated reciprocal condition falls below 1e-6 (any split gives the
-  // same acceleration; a well-conditioned one keeps its rounding small). Full-rank closures
-  // only (the plant runs redundant ones in Python). tau: p.tau, filled by acceleration().
-  const Vec & ClosedLoopCore::acceleration_reduced(const VecRef & q, const VecRef & v, const VecRef & root_acc)
+  // joint Jacobians the closure Jacobian is read from), one rnea, J_d factored (block by
+  // block where the split is loop-local: choose_split) and a Cholesky of the (dof, dof)
+  // reduced mass, in place of the (nv + n_c) KKT system. The split is chosen at the first
+  // call and again whenever J_d's estimated reciprocal condition falls below 1e-6 (any
+  // split gives the same acceleration; a well-conditioned one keeps its rounding small).
+  // Full-rank closures only (the plant runs redundant ones in Python). Two parts:
+  // reduced_kinematics (q only) and reduced_acceleration (v, the forces, the root's
+  // acceleration), so that a step reuses the first.
+  // The reduced formulation's split of the free coordinates (positions in step_.free) into
+  // n_c dependent ones (d) and dof independent ones (i), J_d invertible.
+  // Loop-local split (blocks): each loop's dependent columns taken among the free coordinates
+  // that no other loop's kinematic path moves (its own branch: an ITD leg's slider and strut
+  // joints), the column pivots of a QR of its rows there; J_d is then block diagonal, one
+  // (size, size) block per loop, factored block by block. Where a loop has fewer local
+  // coordinates than rows, or a block is ill-conditioned, the global split: the column pivots
+  // of a QR of the whole J_f, one dense LU.
+  bool ClosedLoopCore::choose_split(bool local)
+  {
+    PlantState & p = *plant_;
+    const IVec & free = step_.free;
+    const Eigen::Index nf = free.size(), d = nf - nc_;
+    std::vector<int> owner(std::size_t(model_.nv), -1); // the loop whose path moves v index, -2: several
+    const int nl = int(loops_.size());
+    for (int l = 0; l < nl && local; ++l)
+      for (pin::JointIndex j0 : {loops_[l].joint1, loops_[l].joint2})
+        for (pin::JointIndex j = j0; j > 0; j = model_.parents[j])
+          for (int c = model_.idx_vs[j]; c < model_.idx_vs[j] + model_.nvs[j]; ++c)
+            owner[std::size_t(c)] = owner[std::size_t(c)] == -1 || owner[std::size_t(c)] == l ? l : -2;
+    p.blocks.clear();
+    p.dep.resize(nc_);
+    std::vector<char> is_dep(std::size_t(nf), 0);
+    if (local)
+    {
+      Eigen::Index row = 0, k = 0;
+      for (int l = 0; l < nl; ++l)
+      {
+        const int m = loops_[l].size;
+        std::vector<Eigen::Index> cand;
+        for (Eigen::Index i = 0; i < nf; ++i)
+          if (owner[std::size_t(free[i])] == l)
+            cand.push_back(i);
+        if (Eigen::Index(cand.size()) < m)
+          return choose_split(false);
+        Mat sub(m, Eigen::Index(cand.size()));
+        for (Eigen::Index c = 0; c < sub.cols(); ++c)
+          sub.col(c) = jac_.block(row, free[cand[std::size_t(c)]], m, 1);
+        const Eigen::ColPivHouseholderQR<Mat> qr(sub);
+        ReducedBlock b;
+        b.row = row;
+        b.cols.resize(m);
+        for (int c = 0; c < m; ++c)
+        {
+          b.cols[c] = cand[std::size_t(qr.colsPermutation().indices()[c])];
+          p.dep[k++] = b.cols[c];
+          is_dep[std::size_t(b.cols[c])] = 1;
+        }
+        p.blocks.push_back(std::move(b));
+        row += m;
+      }
+    }
+    else
+    {
+      p.jfree.resize(nc_, nf);
+      for (Eigen::Index i = 0; i < nf; ++i)
+        p.jfree.col(i) = jac_.col(free[i]);
+      p.qr.compute(p.jfree);
+      const auto & perm = p.qr.colsPermutation().indices();
+      for (Eigen::Index k = 0; k < nc_; ++k)
+      {
+        p.dep[k] = perm[k];
+        is_dep[std::size_t(perm[k])] = 1;
+      }
+    }
+    p.ind.resize(d);
+    for (Eigen::Index i = 0, k = 0; i < nf; ++i)
+      if (!is_dep[std::size_t(i)])
+        p.ind[k++] = i;
+    p.split_ready = true;
+    return local;
+  }
+
+  // J_d's factorisation at the current jac_ (blocks or dense); its estimated reciprocal
+  // condition (the blocks' smallest)
+  double ClosedLoopCore::factor_dependent()
+  {
+    PlantState & p = *plant_;
+    const IVec & free = step_.free;
+    double rcond = std::numeric_limits<double>::infinity();
+    if (!p.blocks.empty())
+    {
+      for (ReducedBlock & b : p.blocks)
+      {
+        const Eigen::Index m = b.cols.size();
+        b.jd.resize(m, m);
+        for (Eigen::Index c = 0; c < m; ++c)
+          b.jd.col(c) = jac_.block(b.row, free[b.cols[c]], m, 1);
+        if (m == 3)
+          b.inv = Eigen::Matrix3d(b.jd).inverse(); // closed form
+        else
+        {
+          b.lu.compute(b.jd);
+          b.inv = b.lu.inverse();
+        }
+        // the block's reciprocal condition in the 1-norm, from its inverse (exact, not
+        // an estimate); non-finite (singular): 0
+        const double rc = 1.0
+          / (b.jd.cwiseAbs().colwise().sum().maxCoeff() * b.inv.cwiseAbs().colwise().sum().maxCoeff());
+        rcond = std::min(rcond, rc >= 0.0 ? rc : 0.0);
+      }
+      return rcond;
+    }
+    p.jd.resize(nc_, nc_);
+    for (Eigen::Index k = 0; k < nc_; ++k)
+      p.jd.col(k) = jac_.col(free[p.dep[k]]);
+    p.lu.compute(p.jd);
+    return p.lu.rcond();
+  }
+
+  // x = J_d^-1 rhs (rhs: (n_c, k), rows in the closures' order; x rows in p.dep's order)
+  void ClosedLoopCore::solve_dependent(const Mat & rhs, Mat & x)
+  {
+    PlantState & p = *plant_;
+    if (p.blocks.empty())
+    {
+      x.noalias() = p.lu.solve(rhs);
+      return;
+    }
+    x.resize(rhs.rows(), rhs.cols());
+    Eigen::Index k = 0;
+    for (ReducedBlock & b : p.blocks)
+    {
+      const Eigen::Index m = b.cols.size();
+      x.middleRows(k, m).noalias() = b.inv * rhs.middleRows(b.row, m);
+      k += m;
+    }
+  }
+
+  // The q-dependent part of the reduced form at q: crba (world convention: M's upper
+  // triangle, oMi and the joint Jacobians), the closure Jacobian, J_d factored, the null-space
+  // map N and the reduced mass N^T M_ff N, Cholesky-factored. Nothing in it depends on v, the
+  // forces or the root's acceleration: a step computes it once per stage configuration, and
+  // the velocity completion's (at the step's end state) serves the next step's first stage.
+  void ClosedLoopCore::reduced_kinematics(const VecRef & q)
   {
     PlantState & p = *plant_;
     const IVec & free = step_.free;
     const Eigen::Index nf = free.size(), d = nf - nc_;
     p.q = q;
+    pin::crba(model_, data_, p.q, pin::Convention::WORLD); // M (upper triangle), oMi, J
+    fill_jacobian();
+    if (!p.split_ready)
+      choose_split(true);
+    if (!(factor_dependent() >= 1e-6))
+    {
+      choose_split(!p.blocks.empty()); // new pivots on the same split kind, then the global one
+      if (!(factor_dependent() >= 1e-6) && !p.blocks.empty())
+      {
+        choose_split(false);
+        factor_dependent();
+      }
+    }
+    p.rhs2.resize(nc_, d);
+    for (Eigen::Index k = 0; k < d; ++k)
+      p.rhs2.col(k) = jac_.col(free[p.ind[k]]);
+    solve_dependent(p.rhs2, p.sol2); // J_d^-1 J_i
+    p.nmap.setZero(nf, d);
+    for (Eigen::Index k = 0; k < nc_; ++k)
+      p.nmap.row(p.dep[k]) = -p.sol2.row(k);
+    for (Eigen::Index k = 0; k < d; ++k)
+      p.nmap(p.ind[k], k) = 1.0;
+    mass_times(p.nmap, p.mn); // M_ff N on crba's sparsity
+    p.mr.noalias() = p.nmap.transpose() * p.mn;
+    p.llt.compute(p.mr);
+    p.reduced_ok = p.llt.info() == Eigen::Success;
+  }
+
+  // y = M_ff x (x: (n_f, k), rows in step_.free's order) from crba's upper triangle, on its
+  // sparsity: M(i, j) is zero unless the joints of i and j lie on one path from the root
+  // (the pairs found once; an ITD leg's joints meet only their own leg's)
+  template<typename X, typename Y>
+  void ClosedLoopCore::mass_times(const X & x, Y & y)
+  {
+    PlantState & p = *plant_;
+    const IVec & free = step_.free;
+    const Eigen::Index nf = free.size();
+    if (!p.mass_pairs_ready)
+    {
+      std::vector<int> joint_of(std::size_t(model_.nv), 0);
+      for (int j = 1; j < model_.njoints; ++j)
+        for (int c = model_.idx_vs[j]; c < model_.idx_vs[j] + model_.nvs[j]; ++c)
+          joint_of[std::size_t(c)] = j;
+      const auto above = [this](pin::JointIndex a, pin::JointIndex b) { // a on b's path
+        const auto & s = model_.supports[b];
+        return std::find(s.begin(), s.end(), a) != s.end();
+      };
+      p.mass_pairs.clear();
+      for (Eigen::Index i = 0; i < nf; ++i)
+        for (Eigen::Index j = i + 1; j < nf; ++j)
+        {
+          const auto ji = pin::JointIndex(joint_of[std::size_t(free[i])]);
+          const auto jj = pin::JointIndex(joint_of[std::size_t(free[j])]);
+          if (ji == jj || above(ji, jj) || above(jj, ji))
+            p.mass_pairs.emplace_back(i, j);
+        }
+      p.mass_pairs_ready = true;
+    }
+    y.resize(nf, x.cols());
+    for (Eigen::Index i = 0; i < nf; ++i)
+      y.row(i) = data_.M(free[i], free[i]) * x.row(i);
+    for (const auto & [i, j] : p.mass_pairs)
+    {
+      const double m = free[i] <= free[j] ? data_.M(free[i], free[j]) : data_.M(free[j], free[i]);
+      y.row(i) += m * x.row(j);
+      y.row(j) += m * x.row(i);
+    }
+  }
+
+  // The velocity completion's minimum-norm correction (complete_velocity_inplace's) from the
+  // reduced form's factorisations at this q (reduced_kinematics): with r = J v, the
+  // particular solution x_p = (J_d^-1 r on the dependent coordinates, 0) less its component
+  // in the null space, x = x_p - N (N^T N)^-1 N^T x_p, is the least-norm x with J_f x = r;
+  // v_f -= x. False where N^T N is not positive definite or x misses J_f x = r by more than
+  // 1e-9 of |r| (the checks of complete_velocity_inplace).
+  bool ClosedLoopCore::complete_velocity_reduced(Vec & v)
+  {
+    PlantState & p = *plant_;
+    const IVec & free = step_.free;
+    const Eigen::Index nf = free.size();
+    if (nc_ == 0)
+      return true;
+    const Vec r = jac_ * v;
+    p.cmat = r;
+    solve_dependent(p.cmat, p.csol);
+    p.xp.setZero(nf);
+    for (Eigen::Index k = 0; k < nc_; ++k)
+      p.xp[p.dep[k]] = p.csol(k, 0);
+    p.gram.noalias() = p.nmap.transpose() * p.nmap;
+    p.gram_llt.compute(p.gram);
+    if (p.gram_llt.info() != Eigen::Success)
+      return false;
+    p.z.noalias() = p.nmap.transpose() * p.xp;
+    p.gram_llt.solveInPlace(p.z);
+    p.xp.noalias() -= p.nmap * p.z;
+    if (!p.xp.allFinite())
+      return false;
+    Vec check = -r;
+    for (Eigen::Index i = 0; i < nf; ++i)
+      check.noalias() += jac_.col(free[i]) * p.xp[i];
+    if (check.cwiseAbs().maxCoeff() > 1e-9 * std::max(r.cwiseAbs().maxCoeff(), 1e-300))
+      return false;
+    for (Eigen::Index i = 0; i < nf; ++i)
+      v[free[i]] -= p.xp[i];
+    return true;
+  }
+
+  // The rest of the reduced form at (q, v) after reduced_kinematics(q) (its oMi, N, the
+  // factorisations): rnea for b = M a0 + h and the joints' accelerations, the drift
+  // c = J a0 + gamma, delta = -J_d^-1 c, the reduced equation's solve; tau: p.tau.
+  const Vec & ClosedLoopCore::reduced_acceleration(const VecRef & v, const VecRef & root_acc)
+  {
+    PlantState & p = *plant_;
+    const IVec & free = step_.free;
+    const Eigen::Index nf = free.size();
     p.v = v;
     p.a0.setZero(model_.nv);
     p.a0.segment<6>(root_v_) = root_acc;
-    pin::crba(model_, data_, p.q, pin::Convention::WORLD); // M (upper triangle), oMi, J
-    fill_jacobian();
     p.b = pin::rnea(model_, data_, p.q, p.v, p.a0); // M a0 + h; data.v, data.a_gf
     // rnea's accelerations carry gravity (a_gf[0] = -g, carried down the tree): the
     // joints' own spatial accelerations a_i = a_gf_i + oMi^-1 g, what the drift reads
     for (pin::JointIndex j = 1; j < pin::JointIndex(model_.njoints); ++j)
       data_.a[j] = data_.a_gf[j] + data_.oMi[j].actInv(model_.gravity);
-    p.c = drift_after_fk(); // J a0 + gamma
-    for (int attempt = 0; attempt < 2; ++attempt)
-    {
-      if (attempt == 1 || p.dep.size() != nc_)
-      {
-        p.jfree.resize(nc_, nf);
-        for (Eigen::Index i = 0; i < nf; ++i)
-          p.jfree.col(i) = jac_.col(free[i]);
-        p.qr.compute(p.jfree);
-        const auto & perm = p.qr.colsPermutation().indices();
-        p.dep = perm.head(nc_).cast<std::int64_t>();
-        p.ind = perm.tail(d).cast<std::int64_t>();
-      }
-      p.jd.resize(nc_, nc_);
-      p.rhs2.resize(nc_, d + 1);
-      for (Eigen::Index k = 0; k < nc_; ++k)
-        p.jd.col(k) = jac_.col(free[p.dep[k]]);
-      for (Eigen::Index k = 0; k < d; ++k)
-        p.rhs2.col(k) = jac_.col(free[p.ind[k]]);
-      p.rhs2.col(d) = p.c;
-      p.lu.compute(p.jd);
-      if (p.lu.rcond() >= 1e-6)
-        break;
-    }
-    p.sol2.noalias() = p.lu.solve(p.rhs2); // [J_d^-1 J_i, J_d^-1 c]
-    p.nmap.setZero(nf, d);
+    p.cmat = drift_after_fk(); // J a0 + gamma
+    solve_dependent(p.cmat, p.csol);
     p.delta.setZero(nf);
     for (Eigen::Index k = 0; k < nc_; ++k)
-    {
-      p.nmap.row(p.dep[k]) = -p.sol2.row(k).head(d);
-      p.delta[p.dep[k]] = -p.sol2(k, d);
-    }
-    for (Eigen::Index k = 0; k < d; ++k)
-      p.nmap(p.ind[k], k) = 1.0;
-    p.mff.resize(nf, nf);
-    for (Eigen::Index j = 0; j < nf; ++j)
-      for (Eigen::Index i = 0; i < nf; ++i)
-        p.mff(i, j) = free[i] <= free[j] ? data_.M(free[i], free[j]) : data_.M(free[j], free[i]);
+      p.delta[p.dep[k]] = -p.csol(k, 0);
     p.af.resize(nf);
     for (Eigen::Index i = 0; i < nf; ++i)
       p.af[i] = p.tau[free[i]] - p.b[free[i]];
-    p.af.noalias() -= p.mff * p.delta;
-    p.mn.noalias() = p.mff * p.nmap;
-    p.mr.noalias() = p.nmap.transpose() * p.mn;
+    p.y.resize(nf);
+    mass_times(p.delta, p.y);
+    p.af -= p.y;
     p.z.noalias() = p.nmap.transpose() * p.af;
-    p.llt.compute(p.mr);
-    if (p.llt.info() != Eigen::Success)
+    if (!p.reduced_ok)
       p.z.setConstant(std::numeric_limits<double>::quiet_NaN()); // steps() reports it (status 1)
     else
       p.llt.solveInPlace(p.z);

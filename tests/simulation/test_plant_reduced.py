@@ -18,6 +18,7 @@ from itd_pin.compiled import CompiledPlantCore
 from itd_pin.control.controller import ControllerConfig
 from itd_pin.control.sensors import BaseSensor, Sensors
 from itd_pin.motion import MultiSine, StaticPose
+from itd_pin.numerics.formulations import FORMULATIONS
 from itd_pin.simulation.loop import simulate
 from itd_pin.simulation.plant import Plant, PlantConfig
 from tests.conftest import random_rigid
@@ -146,3 +147,65 @@ def test_the_cli_runs_the_reduced_formulation(monkeypatch, capsys):
     assert printed["reduced"] == printed["constraint_dynamics"]
     assert cli_main(["simulate", "--formulation", "kane"]) == 2
     assert "--formulation" in capsys.readouterr().err
+
+
+def _ladder(n, stacked):
+    """bench_scaling's generated chain of ``n`` four-bar loops, hand-held (a free root): the
+    tower (``stacked``: each loop on the one below, no loop but the top one with three
+    joints of its own, so the reduced form's split is the global one) or the fan (the
+    loops side by side, each on its own joints: the loop-local, block-diagonal split)."""
+    import importlib.util
+    from pathlib import Path
+
+    from itd_pin import ClosedChain
+
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_scaling.py"
+    spec = importlib.util.spec_from_file_location("bench_scaling", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    urdf, actuated = bench.ladder_urdf(n, stacked=stacked)
+    return ClosedChain.from_urdf(urdf, actuated, root="free")
+
+
+@pytest.mark.parametrize("stacked", [True, False], ids=["tower", "fan"])
+def test_reduced_steps_on_generated_chains_follow_the_oracle(stacked):
+    """Both splits of the reduced form (the tower's global one, the fan's loop-local
+    blocks): the acceleration at seeded moving states equal to constraintDynamics' to 1e-10
+    relative; 150 compiled RK4 steps of 1 ms under a shaken base, the static holding
+    forces held (the step's reuse of its completion's factorisation for the next first
+    stage, the Cholesky projection, the completion from the null-space map) within 1e-10
+    of the oracle plant's states, the closures held to the projection's tolerance at every
+    step. (The loops fall off their unstable equilibrium: further on, the formulations'
+    rounding grows with the motion's own divergence: 1e-15 at 10 steps, ~7e-11 at 300 on
+    the tower, the same before the step reused anything.)"""
+    chain = _ladder(3, stacked)
+    plants = {f: Plant(chain, PlantConfig(step=1e-3, formulation=f)) for f in FORMULATIONS}
+    oracle, reduced = plants["constraint_dynamics"], plants["reduced"]
+    assert reduced.compiled.chain._core.formulation == 1
+    rng = np.random.default_rng(2)
+    n_a = chain.n_actuated
+    for _ in range(4):
+        base = BodyState(np.eye(4), rng.normal(scale=0.5, size=6), np.zeros(6))
+        v, _ = chain.complete(chain.q_reference, rng.normal(size=n_a), np.zeros(n_a), base)
+        f, acc = rng.normal(scale=0.05, size=n_a), rng.normal(size=6)
+        a_ref = oracle.compiled.chain._core.acceleration(chain.q_reference, v, f, acc)
+        a = reduced.compiled.chain._core.acceleration(chain.q_reference, v, f, acc)
+        assert np.abs(a - a_ref).max() <= 1e-10 * max(1.0, np.abs(a_ref).max())
+    shaken = _shaking(np.random.default_rng(4), center=np.eye(4))
+    n = 150
+    grid = oracle.base_grid(shaken, 0.5e-3 * np.arange(2 * n + 1))
+    q0 = chain.q_reference.copy()
+    q0[:7] = grid[0][0]  # the root (the chain's first joint) where the base starts
+    v0, _ = chain.complete(q0, np.zeros(n_a), np.zeros(n_a), shaken.state(0.0))
+    zero = np.zeros(chain.nv)
+    static = np.asarray(chain.inverse_dynamics(q0, zero, zero).actuator, dtype=float)
+    out = {}
+    for name, plant in plants.items():
+        qs, vs, res = np.empty((n, chain.nq)), np.empty((n, chain.nv)), np.empty(n)
+        assert plant.steps_into(q0, v0, 0.0, static, qs, vs, res, grid=grid) is None
+        out[name] = qs, vs, res
+    (q_ref, v_ref, _), (q, v, r) = out["constraint_dynamics"], out["reduced"]
+    assert np.ptp(q_ref[:, 7:], axis=0).max() > 1e-3  # the loops move
+    assert np.abs(q - q_ref).max() <= 1e-10
+    assert np.abs(v - v_ref).max() <= 1e-8 * max(1.0, np.abs(v_ref).max())
+    assert r.max() <= reduced.config.projection_tol
