@@ -4,9 +4,10 @@ hand moves the handle, through the compiled core's batched closed-loop inverse d
 Every family's tool is the child of a free-flyer joint on the root (the URDFs' ``tool_free`` /
 ``platform_free``), so the tool's motion relative to the handle is a set of known
 coordinates: with the root's (the hand's motion) and the tool joint's (its inverse, the tool
-still in the world) fixed, each sample's configuration is the projection of the previous one
-onto the closures (:meth:`CompiledClosedLoop.project`), and the passive rates, accelerations
-and the forces of every sample come from one call,
+still in the world) fixed, each sample's configuration is the projection onto the closures
+(:meth:`CompiledClosedLoop.project`) of the polynomial through the last
+:data:`EXTRAPOLATION_POINTS` samples (one Gauss-Newton step each), and the passive rates,
+accelerations and the forces of every sample come from one call,
 :meth:`CompiledClosedLoop.complete_and_solve_batch_into` (``src/closed_loop.cpp``).
 
 The design load translates the handle only (:mod:`itd_pin.design.load`): the root's
@@ -17,6 +18,7 @@ classical accelerations agree).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +35,21 @@ PROJECT_TOL = 1e-12
 """Largest closure residual of a sample's projection ([m], [rad])."""
 PROJECT_MAX_ITER = 50
 """Gauss-Newton iterations of a sample's projection."""
+EXTRAPOLATION_POINTS = 6
+"""Past samples the guess of a sample's projection is extrapolated from (a polynomial of
+degree one less through them): from 5 on the guess of the design load's smooth motion at
+250 Hz is close enough that one Gauss-Newton step reaches ``PROJECT_TOL`` (two from a
+linear extrapolation); fewer at the load's start."""
+
+
+def _extrapolation_weights(m: int) -> np.ndarray:
+    """(m,) weights of samples ``k - m .. k - 1`` (oldest first) giving the degree ``m - 1``
+    polynomial through them at ``k``: ``-(-1)^j C(m, j)`` for the sample ``j`` back."""
+    j = np.arange(m, 0, -1)
+    return np.array([(-1.0) ** (i + 1) * math.comb(m, i) for i in j])
+
+
+_EXTRAPOLATION = {m: _extrapolation_weights(m) for m in range(1, EXTRAPOLATION_POINTS + 1)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,8 +140,9 @@ def load_forces(chain: ClosedChain, load: DesignLoad) -> LoadForces:
     free = core.free_coordinates(known)
     guess = chain.q_reference.copy()
     for k in range(n):
-        if k >= 2:  # the passive joints' next value, extrapolated from the last two
-            guess = 2.0 * q[k - 1] - q[k - 2]
+        if k >= 1:  # the passive joints' next value, extrapolated from the last samples
+            m = min(k, EXTRAPOLATION_POINTS)
+            guess = _EXTRAPOLATION[m] @ q[k - m : k]
         guess[chain.root_q] = root_q[k]
         guess[tq] = child_q[k]
         q[k], ok = core.project_free(guess, free, PROJECT_TOL, PROJECT_MAX_ITER)
@@ -152,4 +170,4 @@ def load_forces(chain: ClosedChain, load: DesignLoad) -> LoadForces:
     return LoadForces(q, v, a, force, v[:, chain.actuated_v].copy())
 
 
-__all__ = ["ID_TOL", "LoadForces", "load_forces", "tool_joint"]
+__all__ = ["EXTRAPOLATION_POINTS", "ID_TOL", "LoadForces", "load_forces", "tool_joint"]
