@@ -269,16 +269,22 @@ class ToolKinematicsMixin:
         v = np.zeros(self.nv)
         v[self.root_v] = rv
         rhs = np.concatenate((np.zeros(n_c), twist[axes])) - system @ v
-        v[free] = closures._solve(system[:, free], rhs)
-        core = self._spherical_core()
-        if core is None:
-            drift_c = closures.closure_drift(self.clm, self.data, q, v)  # kinematics at a = 0
-        else:  # the same drift, bit for bit; the tool's acceleration below reads data's
-            pin.forwardKinematics(self.model, self.data, q, v, np.zeros(self.nv))
-            drift_c = core.closure_drift(q, v)
-        acc0 = pin.getFrameClassicalAcceleration(self.model, self.data, self.tool_frame, LWA)
+        moving = rhs.any()
+        if moving:  # a zero right-hand side solves to v = 0 (and no drift): skipped
+            v[free] = closures._solve(system[:, free], rhs)
         a = np.zeros(self.nv)
         a[self.root_v] = ra
-        rhs = np.concatenate((-drift_c, acceleration[axes] - acc0.vector[axes])) - system @ a
-        a[free] = closures._solve(system[:, free], rhs)
+        if moving or v.any():
+            core = self._spherical_core()
+            if core is None:
+                drift_c = closures.closure_drift(self.clm, self.data, q, v)  # kinematics, a = 0
+            else:  # the same drift, bit for bit; the tool's acceleration below reads data's
+                pin.forwardKinematics(self.model, self.data, q, v, np.zeros(self.nv))
+                drift_c = core.closure_drift(q, v)
+            acc0 = pin.getFrameClassicalAcceleration(self.model, self.data, self.tool_frame, LWA)
+            rhs = np.concatenate((-drift_c, acceleration[axes] - acc0.vector[axes])) - system @ a
+        else:  # at rest: the drift and the tool's velocity-dependent acceleration vanish
+            rhs = np.concatenate((np.zeros(n_c), acceleration[axes])) - system @ a
+        if rhs.any():
+            a[free] = closures._solve(system[:, free], rhs)
         return v, a
