@@ -41,6 +41,17 @@ if TYPE_CHECKING:
 
 _body_motion = local_motion  # the old private name, kept for callers
 
+_DEFAULT_PARAMS: list[RobotParams] = []
+
+
+def _default_params() -> RobotParams:
+    """:meth:`RobotParams.itd2`, made once and shared: the parameters are immutable (a
+    frozen dataclass of read-only arrays), and every ``itd-pin simulate`` made them again
+    (1 ms of its set-up: the layout and its checks)."""
+    if not _DEFAULT_PARAMS:
+        _DEFAULT_PARAMS.append(RobotParams.itd2())
+    return _DEFAULT_PARAMS[0]
+
 
 class Robot:
     """A hand-held hexapod: parameters, generated URDF, Pinocchio models, kinematics.
@@ -59,7 +70,7 @@ class Robot:
         self, params: RobotParams | None = None, gravity_world: np.ndarray | None = None
     ) -> None:
         if params is None:
-            params = RobotParams.itd2()
+            params = _default_params()
         if not isinstance(params, RobotParams):
             raise InvalidInputError("params", f"expected RobotParams, got {type(params).__name__}")
         self.params = params
@@ -74,7 +85,7 @@ class Robot:
     @classmethod
     def itd2(cls) -> Robot:
         """The default ITD II-like robot (:meth:`RobotParams.itd2`)."""
-        return cls(RobotParams.itd2())
+        return cls(_default_params())
 
     # ------------------------------------------------------------- models
     def urdf_string(self, strut_model: str = "distributed") -> str:

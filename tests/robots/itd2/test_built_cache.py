@@ -136,3 +136,16 @@ def test_the_key_is_every_field_of_the_parameters():
         assert _built.key(other, gravity, "distributed") != base, field.name
     assert _built.key(params, gravity + np.array([0.0, 0.0, 1e-12]), "distributed") != base
     assert _built.key(params, gravity, "lumped") != base
+
+
+def test_the_default_parameters_are_made_once_and_cannot_change():
+    """``Robot.itd2()`` and ``Robot()`` share one :meth:`RobotParams.itd2` (made once), which
+    no robot can change: its arrays are read-only, its fields frozen."""
+    first, second = Robot.itd2(), Robot()
+    assert first.params is second.params
+    assert first.params == RobotParams.itd2()
+    with pytest.raises(ValueError, match="read-only"):
+        first.params.strut_lengths[0] = 1.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        first.params.base_mass = 2.0
+    assert second.params == RobotParams.itd2()
