@@ -17,12 +17,15 @@ time is mostly its wait for a core; ``simulate()`` records its wall time beside 
   one public call against one ``pin.rnea`` call, the two alternated round by round
   (``public_single_vs_rnea``; goal <= 5x), and so the generic public call,
   ``ClosedChain.inverse_dynamics(q, v, a)`` of the same model (``chain_single_vs_rnea``);
-* ``simulate()`` at the CLI's defaults (1 ms plant step) and at the library's
-  default 0.1 ms step, against real time (goals >= 10x and >= 2x); beside them a 1 s run
-  (issue 24's goal), the reduced formulation (``--formulation reduced``) and, for the 10 kHz
-  loop, RK3 reduced at 0.1 ms; each member's error (at 1 ms against RK4 at 0.1 ms, at 0.1 ms
-  against RK4 at 0.05 ms; the explicit midpoint rule, :data:`RK2_MIDPOINT`, registered for
-  the run only) and one plant step's cost per member (``--simulate-only``: this part alone).
+* ``simulate()`` at the CLI's defaults (RK4, 1 ms plant step, the library's default
+  formulation: reduced on the compiled plant) and at a 0.1 ms step, against real time
+  (goals >= 10x and >= 2x), in process (``itd_pin.cli.main``), each row after one warm-up
+  run; beside them a 1 s run, set-up included (issue 24's goal), the set-up alone (a
+  one-sample run), the former default formulation (``--formulation constraint_dynamics``)
+  and, for the 10 kHz loop, RK3 reduced at 0.1 ms; each member's error (at 1 ms against
+  RK4 at 0.1 ms, at 0.1 ms against RK4 at 0.05 ms; the explicit midpoint rule,
+  :data:`RK2_MIDPOINT`, registered for the run only) and one plant step's cost per member
+  (``--simulate-only``: this part alone).
 """
 
 from __future__ import annotations
@@ -87,6 +90,7 @@ def call_vs_rnea(call, rnea_args: tuple, repeat: int, number: int = 300) -> dict
 
 
 REDUCED = ("--formulation", "reduced")
+ORACLE = ("--formulation", "constraint_dynamics")  # the default before issue 24's choice
 TEN_KHZ = ("simulate", "--duration", "0.5", "--plant-step", "1e-4")
 
 
@@ -194,10 +198,12 @@ def _plant_step_cost(robot: Robot, repeat: int) -> dict:
 
 
 def simulate_doc_rows(res: dict) -> list[str]:
-    """docs/CORE.md's two ``simulate()`` rows of the goal table, from a result of :func:`run`
-    (``tests/simulation/test_simulate_loop.py`` holds the document to the committed JSON)."""
+    """docs/CORE.md's three ``simulate()`` rows of the goal table, from a result of
+    :func:`run` (``tests/simulation/test_simulate_loop.py`` holds the document to the
+    committed JSON)."""
     sim = res["simulate"]
     d, p, r3 = sim["cli_defaults"], sim["plant_step_0.1ms"], sim["cli_rk3"]
+    one = sim["cli_1s"]
 
     def verdict(r):
         return "met" if r["faster_than_real_time"] >= r["goal"] else "not met"
@@ -210,10 +216,28 @@ def simulate_doc_rows(res: dict) -> list[str]:
         f"({d['simulated_s']:g} s in {d['cpu_median_s']:.3f} s of CPU; {fastest(d):.1f}× from "
         f"the fastest of {d['repeats']} runs; wall {d['faster_than_real_time_wall']:.1f}×; "
         f"`--integrator rk3`: {r3['faster_than_real_time']:.1f}×) | {verdict(d)} |",
+        f"| `simulate()` 1 s at the CLI's defaults, set-up included, ≥ 10× real time | "
+        f"{one['faster_than_real_time']:.1f}× ({one['cpu_median_s']:.3f} s of CPU; "
+        f"{fastest(one):.1f}× from the fastest of {one['repeats']} runs{_setup_words(sim)}) "
+        f"| {verdict(one)} |",
         f"| `simulate()` 0.1 ms plant step ≥ 2× real time | {p['faster_than_real_time']:.2f}× "
         f"({p['simulated_s']:g} s in {p['cpu_median_s']:.3f} s of CPU; wall "
         f"{p['faster_than_real_time_wall']:.2f}×) | {verdict(p)} |",
     ]
+
+
+def _setup_words(sim: dict) -> str:
+    """``; set-up 12 ms, constraintDynamics 7.1×``: the one-sample run's CPU (the set-up)
+    and the 1 s run on the former default, where the JSON has them."""
+    words = ""
+    if "cli_setup" in sim:
+        words += f"; set-up (a one-sample run) {sim['cli_setup']['cpu_median_s'] * 1e3:.0f} ms"
+    if "cli_1s_constraint_dynamics" in sim:
+        words += (
+            f"; `--formulation constraint_dynamics`, the former default: "
+            f"{sim['cli_1s_constraint_dynamics']['faster_than_real_time']:.1f}×"
+        )
+    return words
 
 
 def run(quick: bool = False) -> dict:
@@ -326,24 +350,26 @@ def simulate_part(robot: Robot, quick: bool, repeat: int) -> dict:
 def _simulate_rows(robot: Robot, quick: bool, repeat: int, cli_main) -> dict:
     out: dict = {}
     # simulate(): the CLI's defaults (1 ms plant step, 2 s) and the library's 0.1 ms step
+    # the CLI's defaults: RK4 at 1 ms, the reduced formulation on the compiled plant
+    # (DEFAULT_FORMULATION); each row's first run is a warm-up, not counted
     for label, argv, sim_s, goal in (
         ("cli_defaults", ["simulate", "--duration", "2"], 2.0, 10.0),
-        ("plant_step_0.1ms", ["simulate", "--duration", "0.5", "--plant-step", "1e-4"], 0.5, 2.0),
+        ("plant_step_0.1ms", [*TEN_KHZ], 0.5, 2.0),
         ("cli_rk3", ["simulate", "--duration", "2", "--integrator", "rk3"], 2.0, None),
-        # issue 24's goal is a 1 s run; the reduced formulation and the 10 kHz loop's members
+        # issue 24's goal is a 1 s run, set-up included; the set-up alone (one sample)
         ("cli_1s", ["simulate", "--duration", "1"], 1.0, 10.0),
-        ("cli_1s_reduced", ["simulate", "--duration", "1", *REDUCED], 1.0, 10.0),
-        ("cli_reduced", ["simulate", "--duration", "2", *REDUCED], 2.0, 10.0),
-        (
-            "cli_rk3_reduced",
-            ["simulate", "--duration", "2", "--integrator", "rk3", *REDUCED],
-            2.0,
-            None,
-        ),
-        ("plant_step_0.1ms_reduced", [*TEN_KHZ, *REDUCED], 0.5, 2.0),
+        ("cli_setup", ["simulate", "--duration", "0.001"], 0.001, None),
+        # the default before issue 24's choice: Pinocchio's constraintDynamics
+        ("cli_1s_constraint_dynamics", ["simulate", "--duration", "1", *ORACLE], 1.0, 10.0),
+        ("cli_constraint_dynamics", ["simulate", "--duration", "2", *ORACLE], 2.0, 10.0),
+        ("plant_step_0.1ms_constraint_dynamics", [*TEN_KHZ, *ORACLE], 0.5, 2.0),
+        # the 10 kHz loop's cheapest member within the 1 ms default's error
         ("plant_step_0.1ms_rk3_reduced", [*TEN_KHZ, "--integrator", "rk3", *REDUCED], 0.5, 2.0),
     ):
         walls, cpus = [], []
+        c0 = CLOCK()
+        cli_main(argv)  # the warm-up: the first run of a row (its cost kept apart)
+        first = CLOCK() - c0
         for _ in range(3 if quick else 5):
             t0, c0 = time.perf_counter(), CLOCK()
             cli_main(argv)
@@ -351,6 +377,7 @@ def _simulate_rows(robot: Robot, quick: bool, repeat: int, cli_main) -> dict:
             cpus.append(CLOCK() - c0)
         out[label] = {
             "argv": argv,
+            "cpu_warm_up_s": first,
             "repeats": len(walls),
             "simulated_s": sim_s,
             "cpu_median_s": float(np.median(cpus)),
@@ -372,6 +399,12 @@ def _print_simulate(res: dict) -> None:
         if label in ("integrator_error", "plant_step_us"):
             continue
         goal, fast = r["goal"], r["faster_than_real_time"]
+        if label == "cli_setup":
+            print(
+                f"simulate set-up (a one-sample run): {r['cpu_median_s'] * 1e3:.1f} ms of CPU "
+                f"(min {r['cpu_min_s'] * 1e3:.1f}; first run {r['cpu_warm_up_s'] * 1e3:.1f})"
+            )
+            continue
         ok = "" if goal is None else f" (goal >= {goal:g}: {'met' if fast >= goal else 'NOT met'})"
         print(
             f"simulate ({label}): {r['simulated_s']:g} s in {r['cpu_median_s']:.3f} s of CPU "

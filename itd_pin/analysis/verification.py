@@ -19,6 +19,7 @@ from itd_pin.control.feedforward import FeedForward, as_chain
 from itd_pin.control.sensors import BaseSensor, Sensors
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.model.chain import ClosedChain
+from itd_pin.numerics.formulations import DOCUMENTS_FORMULATION
 from itd_pin.simulation.loop import simulate
 from itd_pin.simulation.plant import PlantConfig
 
@@ -107,7 +108,7 @@ def compare(
         amplitude: [m] or [rad] (default :data:`SMALL_AMPLITUDE` of the axis).
         omega: [rad/s] the servo frequency.
     """
-    plant = plant or PlantConfig(step=1e-3)
+    plant = plant or PlantConfig(step=1e-3, formulation=DOCUMENTS_FORMULATION)
     amp = SMALL_AMPLITUDE[axis] if amplitude is None else amplitude
     cfg = ControllerConfig(feedforward=feedforward, omega=omega)
     lin = frequency_response(

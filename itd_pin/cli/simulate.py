@@ -216,8 +216,9 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
         "--plant-step",
         type=number(lo=0, lo_open=True, unit="s"),
         default=1e-3,
-        help="[s] plant integration step (1 ms, the library's PlantConfig default: RK4 "
-        "error ~1e-12 m, docs/PLANT.md)",
+        help="[s] plant integration step (default 1 ms, the library's PlantConfig.step: "
+        "with RK4 it errs 2.9e-11 m on the tool over the default 2 s run against 0.1 ms, "
+        "docs/PLANT.md)",
     )
     p.add_argument(
         "--integrator",
@@ -228,10 +229,12 @@ def _plant_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--formulation",
         choices=FORMULATIONS,
-        default=FORMULATIONS[0],
+        default=None,
         help="each plant stage's forward dynamics (PlantConfig.formulation): "
-        "constraint_dynamics (default: Pinocchio's constraintDynamics) or reduced (Maggi's "
-        "form, the same accelerations to 1e-10 relative, cheaper; docs/PLANT.md)",
+        "constraint_dynamics (Pinocchio's constraintDynamics, the oracle) or reduced "
+        "(Maggi's form, the same accelerations to 1e-10 relative, cheaper compiled); "
+        "default: the library's, reduced where the compiled plant steps (a hand-held "
+        "root), constraint_dynamics where the steps run in Python (docs/PLANT.md)",
     )
     p.add_argument(
         "--duration",

@@ -50,6 +50,7 @@ from itd_pin.experiments.fidelity_tables import (
     tool_error_heatmap,
     write_results,
 )
+from itd_pin.numerics.formulations import DOCUMENTS_FORMULATION
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -163,9 +164,12 @@ def plant(chain: ClosedChain, plant_kind: str) -> Plant:
     from itd_pin.simulation.plant import Plant, PlantConfig
 
     if plant_kind == "ideal":
-        return Plant(chain, PlantConfig(step=PLANT_STEP))
+        return Plant(chain, PlantConfig(step=PLANT_STEP, formulation=DOCUMENTS_FORMULATION))
     truth = chain.perturbed(**PERTURBATION)
-    return Plant(truth, PlantConfig(friction=friction(chain), step=PLANT_STEP))
+    config = PlantConfig(
+        friction=friction(chain), step=PLANT_STEP, formulation=DOCUMENTS_FORMULATION
+    )
+    return Plant(truth, config)
 
 
 def _controller(chain, model: str):

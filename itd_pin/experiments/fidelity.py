@@ -37,6 +37,7 @@ from itd_pin.experiments.fidelity_tables import (
     tool_error_heatmap,
     write_results,
 )
+from itd_pin.numerics.formulations import DOCUMENTS_FORMULATION
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -108,8 +109,13 @@ def plant_config(plant_kind: str, robot: Robot) -> PlantConfig:
     from itd_pin.simulation.plant import Friction, PlantConfig
 
     if plant_kind == "ideal":
-        return PlantConfig(chain_options={"strut_model": "lumped"}, step=PLANT_STEP)
+        return PlantConfig(
+            chain_options={"strut_model": "lumped"},
+            step=PLANT_STEP,
+            formulation=DOCUMENTS_FORMULATION,
+        )
     return PlantConfig(
+        formulation=DOCUMENTS_FORMULATION,
         chain_options={
             "strut_model": "distributed",
             "params": robot.params.perturbed(**PERTURBATION),

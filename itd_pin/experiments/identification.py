@@ -28,6 +28,7 @@ from itd_pin.experiments.identification_doc import (
     summary,
     updated_doc,
 )
+from itd_pin.numerics.formulations import DOCUMENTS_FORMULATION
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -139,6 +140,7 @@ def record(
             chain_options={"strut_model": strut_model, "params": true_params},
             friction=friction,
             step=SAMPLE_TIME,
+            formulation=DOCUMENTS_FORMULATION,
         ),
     )
     idx = plant.idx
@@ -471,7 +473,12 @@ def fig4_feedforward(
     robot = Robot.itd2()
     base = motion.sine("x", 1e-3, 12.0)
     tool = motion.StaticPose(robot.params.tool_home_in_base)
-    plant = PlantConfig(friction=friction, chain_options={"params": true_params}, step=5e-4)
+    plant = PlantConfig(
+        friction=friction,
+        chain_options={"params": true_params},
+        step=5e-4,
+        formulation=DOCUMENTS_FORMULATION,
+    )
     configs = {
         "identified": ControllerConfig(feedforward=Identified(robot, model)),
         "true_plant": ControllerConfig(

@@ -23,6 +23,7 @@ import numpy as np
 from itd_pin.exceptions import InvalidInputError
 from itd_pin.experiments.paper_results import collect, max_delay_for
 from itd_pin.experiments.timing import RATES
+from itd_pin.numerics.formulations import DOCUMENTS_FORMULATION
 from itd_pin.robots.itd2.params import RobotParams
 
 if TYPE_CHECKING:
@@ -319,7 +320,9 @@ def run_case(case: dict, params: RobotParams | None = None, keep_series: bool = 
     robot = Robot(params or prof.params())
     ctrl = prof.controller(case["ff"], case.get("omega", COMMON["omega"]))
     plant = PlantConfig(
-        chain_options={"strut_model": COMMON["plant_struts"]}, step=COMMON["plant_step"]
+        chain_options={"strut_model": COMMON["plant_struts"]},
+        step=COMMON["plant_step"],
+        formulation=DOCUMENTS_FORMULATION,
     )
     duration = case.get("duration", DURATIONS[exp])
     base, tool, sensors, settle = _scenario(case, robot, prof, exp, duration)

@@ -70,6 +70,7 @@ from itd_pin.exceptions import (
 from itd_pin.model import closures
 from itd_pin.model.chain import FD_MAX_ITER, FD_MU, ClosedChain
 from itd_pin.motion import Motion
+from itd_pin.numerics.formulations import DEFAULT_FORMULATION
 from itd_pin.simulation import engine
 from itd_pin.simulation.adaptive import adaptive_scheme
 from itd_pin.simulation.engine import Stepper, check_block
@@ -113,6 +114,12 @@ class Plant(PythonSteps, PlantReadout):
             for a hand-held root) as given to ``constraintDynamics``.
         proximal: its ``pin.ProximalSettings`` (one exact iteration for full-rank closures,
             regularised iterations for redundant rows).
+        formulation: the forward dynamics its steps run: ``config.formulation``, or where
+            that is ``None`` (the default) the member of
+            :data:`~itd_pin.numerics.formulations.DEFAULT_FORMULATION` for its backend
+            (:meth:`acceleration`, Python's, runs ``constraintDynamics`` unless
+            ``config.formulation`` says ``"reduced"``: the linearisation reads it beside
+            Pinocchio's constraint-dynamics derivatives).
     """
 
     def __init__(self, robot: ClosedChain | object, config: PlantConfig | None = None) -> None:
@@ -160,7 +167,11 @@ class Plant(PythonSteps, PlantReadout):
         fr = self.config.friction
         self.friction = None if fr is None else fr.sized(self.n_actuated)
         self._core = None
-        if self.config.backend == "compiled" and self.hand_held and not self._redundant:
+        compiled = self.config.backend == "compiled" and self.hand_held and not self._redundant
+        self.formulation = (
+            self.config.formulation or DEFAULT_FORMULATION["compiled" if compiled else "python"]
+        )
+        if compiled:
             if fr is not None and fr.stribeck.any():
                 raise InvalidInputError(
                     "friction",
@@ -178,7 +189,7 @@ class Plant(PythonSteps, PlantReadout):
                 max_drift=self.config.max_drift,
                 proximal=prox,
                 method=self.config.method,
-                formulation=self.config.formulation,
+                formulation=self.formulation,
             )
 
     @property

@@ -97,8 +97,13 @@ class PlantConfig:
             ``benchmarks/bench_plant.py``'s run against ≈ 1e-12 m for ``"rk4"``).
         formulation: the forward dynamics of each stage
             (:data:`~itd_pin.numerics.formulations.FORMULATIONS`): ``"constraint_dynamics"``
-            (the default) or ``"reduced"`` (Maggi's form, the same accelerations to 1e-10
-            relative, cheaper: docs/PLANT.md). Both backends run both.
+            (Pinocchio's, the oracle) or ``"reduced"`` (Maggi's form, the same accelerations
+            to 1e-10 relative, cheaper compiled: docs/PLANT.md); both backends run both.
+            ``None`` (the default): by where the steps run
+            (:data:`~itd_pin.numerics.formulations.DEFAULT_FORMULATION`): ``"reduced"`` on
+            the compiled plant (the same error, 2.9e-11 m at RK4 1 ms, for about two thirds
+            of the cost), ``"constraint_dynamics"`` in Python (``Plant.formulation`` says
+            which ran).
         chain_options: options of a robot that builds its plant chain from the config
             (its ``closed_chain(config)`` reads them, :meth:`chain_option`; the ITD II:
             ``{"strut_model": "lumped"}``, the struts' inertia lumped, or
@@ -116,11 +121,11 @@ class PlantConfig:
     backend: str = "compiled"
     method: str = "rk4"
     chain_options: Mapping[str, object] = field(default_factory=dict)
-    formulation: str = "constraint_dynamics"
+    formulation: str | None = None
 
     def __post_init__(self) -> None:
         check_backend(self.backend)
-        if self.formulation not in FORMULATIONS:
+        if self.formulation is not None and self.formulation not in FORMULATIONS:
             raise InvalidInputError(
                 "formulation",
                 f"expected one of {', '.join(FORMULATIONS)}, got {self.formulation!r}",

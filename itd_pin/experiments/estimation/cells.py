@@ -138,6 +138,7 @@ def run_cell(job: dict) -> dict:
     from itd_pin.control.sensors import Imu, OpticalTracker, Sensors
     from itd_pin.estimation import base_sensing
     from itd_pin.exceptions import ItdError
+    from itd_pin.numerics.formulations import DOCUMENTS_FORMULATION
     from itd_pin.simulation.loop import simulate
     from itd_pin.simulation.plant import PlantConfig
 
@@ -174,7 +175,7 @@ def run_cell(job: dict) -> dict:
             tool,
             ControllerConfig(ff_lead=0.5e-3),
             Sensors(sensing),
-            PlantConfig(step=1e-3),
+            PlantConfig(step=1e-3, formulation=DOCUMENTS_FORMULATION),
             job["duration"],
             seed=SEED,
             settle=settle,
