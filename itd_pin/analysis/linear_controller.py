@@ -6,7 +6,11 @@ model, so model errors and perturbed parameters show), linearised in the
 measured base pose, twist and acceleration by central differences of ``plan``
 itself on one batch (exact for the twist and the acceleration, in which the
 forces are at most quadratic at rest; second order in the pose step for the
-pose).
+pose). For a chain's Pinocchio control model the pose rows' configurations are the
+closures' tangent at rest (``q_0 ⊕ ±h t_k``, ``_tangent_states``) rather than each
+solved by the tool IK: the same derivative to second order in the step, without the
+IK's convergence noise (the desired positions' pose gain then equals the rates' twist
+gain to ~1e-16 relative, against ~1e-7 with an IK per row).
 
 A chain with a fixed root has no base signal: the gains have no columns.
 """
@@ -19,9 +23,11 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from itd_pin.control.controller import Controller
+from itd_pin.control.controller import Controller, PinocchioControlModel
 from itd_pin.control.feedforward import as_chain
+from itd_pin.control.feedforward.pinocchio import keep_states
 from itd_pin.exceptions import InvalidInputError
+from itd_pin.model import closures
 from itd_pin.state import BodyState
 
 BASE_AXES = 6
@@ -152,6 +158,8 @@ def linearise_controller(
     base = _base_rows(base_in_world) if hand_held else None
     n = len(base) if hand_held else 1
     tool = BodyState.at_rest(np.repeat(tool_in_world[None], n, axis=0))
+    if hand_held:
+        _tangent_states(ctrl, tool, base)
     plan = ctrl.plan(tool, base)
     ff_bare = plan.feedforward  # without the gravity forces
     if cfg.gravity_compensation:
@@ -196,6 +204,42 @@ def with_static_error(
     e0 = np.asarray(error0, dtype=float)
     n_b = lin.q_d["pose"].shape[1]
     return dataclasses.replace(lin, mass_pd=_gains(rows @ (omega * omega * e0), n_b))
+
+
+def _tangent_states(ctrl: Controller, tool: BodyState, base: BodyState) -> None:
+    """The chain's states of :func:`_base_rows` handed to ``ctrl``'s plan (a Pinocchio
+    control model whose feed-forward member, if it has a chain, has the same): the rows at
+    the base's pose at rest by the chain's tool IK (one solve, the rate rows repeating
+    it), each pose row ``q_0 ⊕ ±h t_k`` at rest, ``t_k`` the closures' and the held tool's
+    tangent for the root's velocity ``e_k`` (its body axes, Pinocchio's free-flyer
+    increment, the rows' ``exp6``). The central difference over the tangent's two points
+    is the one over the closed chain's (its IK's) to second order in the step, as the
+    difference itself is: no IK per pose row."""
+    model = ctrl.model
+    if not isinstance(model, PinocchioControlModel):
+        return
+    chain = model.chain
+    if getattr(ctrl.feedforward, "chain", chain) is not chain or chain.tool_frame is None:
+        return
+    n = len(base)
+    rest = np.r_[0, np.arange(1 + 2 * BASE_AXES, n)]  # row 0 and the rate rows
+    sub = (
+        BodyState._unchecked(tool.pose[rest], tool.twist[rest], tool.acceleration[rest]),
+        BodyState._unchecked(base.pose[rest], base.twist[rest], base.acceleration[rest]),
+    )
+    q_rest, v_rest, a_rest = chain.tool_states(*sub)
+    q0 = q_rest[0]
+    system, free = chain._tool_system(q0)
+    qs = np.empty((n, chain.nq))
+    vs, accs = np.zeros((n, chain.nv)), np.zeros((n, chain.nv))
+    qs[rest], vs[rest], accs[rest] = q_rest, v_rest, a_rest
+    for k in range(BASE_AXES):
+        tangent = np.zeros(chain.nv)
+        tangent[chain.root_v[k]] = 1.0
+        tangent[free] = closures._solve(system[:, free], -system @ tangent)
+        for j, sign in enumerate((1.0, -1.0)):
+            qs[1 + 2 * k + j] = pin.integrate(chain.model, q0, sign * POSE_STEP * tangent)
+    keep_states(chain, tool, base, (qs, vs, accs))
 
 
 def _gravity(ctrl: Controller, plan, tool: BodyState, base: BodyState | None) -> np.ndarray:

@@ -652,3 +652,41 @@ def test_the_workspace_assembly_is_the_chains_inverse_kinematics(name):
         reached = False
     assert (ik(far) is not None) == reached
     assert reached == (name == "gough-stewart")
+
+
+@pytest.mark.parametrize("name", ["gough-stewart", "delta"])
+def test_controller_pose_gains_on_the_closures_tangent_are_the_ik_derivative(name):
+    """The loop's controller linearisation of a chain family (its pose rows on the closures'
+    tangent, no IK per row): the desired positions' base-pose gain is the rates' base-twist
+    gain (the held tool's kinematics: the same map) to roundoff, and the gravity forces'
+    pose gain is a Richardson-extrapolated central difference through the tool IK."""
+    import pinocchio as pin
+
+    from itd_pin import BodyState
+    from itd_pin.analysis.linear_controller import linearise_controller
+    from itd_pin.control.controller import Controller
+
+    fam = design.family(name)
+    member = fam.member(fam.default())
+    ctrl = Controller(member.loop_robot, Target().controller())
+    home = member.chain.workspace.home
+    lin = linearise_controller(ctrl, home, np.eye(4))
+    scale = np.abs(lin.qd_d["twist"]).max()
+    np.testing.assert_allclose(lin.q_d["pose"], lin.qd_d["twist"], rtol=0, atol=1e-14 * scale)
+
+    def ik_gain(h):  # (n_a, 6) central difference of the plan's gravity forces, tool IK per row
+        poses = [np.eye(4)]
+        for k in range(6):
+            for sign in (1.0, -1.0):
+                d = np.zeros(6)
+                d[k] = sign * h
+                poses.append(pin.exp6(pin.Motion(d[:3], d[3:])).homogeneous)
+        base = BodyState.at_rest(np.array(poses))
+        plan = ctrl.plan(BodyState.at_rest(np.repeat(home[None], len(poses), axis=0)), base)
+        ff = plan.feedforward
+        return ((ff[1::2] - ff[2::2]) / (2.0 * h)).T
+
+    want = (4.0 * ik_gain(1e-4) - ik_gain(2e-4)) / 3.0
+    got = lin.gravity["pose"]
+    assert np.abs(want).max() > 0.1  # N or N m per m or rad: the gravity acts
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-7 * np.abs(want).max())

@@ -116,6 +116,19 @@ def tool_states(
     return qs, vs, accs
 
 
+def keep_states(
+    chain: ClosedChain,
+    tool: BodyState,
+    base: BodyState | None,
+    states: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> None:
+    """Have :func:`tool_states` return ``states`` ``(qs, vs, accs)`` of ``chain`` for these
+    very batches ``tool`` and ``base`` (the last pair it keeps): states computed otherwise
+    (:func:`~itd_pin.analysis.linear_controller.linearise_controller`'s pose rows, on the
+    closures' tangent) that the references and the feed-forward then share."""
+    _STATES[chain] = (tool, base, states)
+
+
 def _actuator_forces(
     chain: ClosedChain, qs: np.ndarray, vs: np.ndarray, accs: np.ndarray
 ) -> np.ndarray:
@@ -187,6 +200,7 @@ __all__ = [
     "PinocchioNoVelocityTerms",
     "WarmStarts",
     "as_chain",
+    "keep_states",
     "tool_states",
     "warm_starts",
 ]
