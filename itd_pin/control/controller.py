@@ -305,9 +305,12 @@ class PinocchioControlModel:
         qs, vs, _ = tool_states(chain, tool, base)
         q_d = np.array([chain.actuator_positions(q) for q in qs])
         mass = np.empty((len(qs), chain.n_actuated, chain.n_actuated))
-        for k, q in enumerate(qs):  # a row repeating the last configuration repeats its M_q
-            repeat = k > 0 and np.array_equal(q, qs[k - 1])
-            mass[k] = mass[k - 1] if repeat else chain.actuator_mass_matrix(q)
+        seen: dict[bytes, np.ndarray] = {}  # a row repeating a configuration repeats its M_q
+        for k, q in enumerate(qs):
+            key = q.tobytes()
+            if key not in seen:
+                seen[key] = chain.actuator_mass_matrix(q)
+            mass[k] = seen[key]
         return q_d, vs[:, chain.actuated_v], mass
 
 
