@@ -43,8 +43,6 @@ def _euler_state(center: np.ndarray, offset, d_offset, dd_offset) -> BodyState:
 
 def _euler_states(center: np.ndarray, offset, d_offset, dd_offset) -> BodyState:
     """:func:`_euler_state` for (N, 6) offsets and derivatives, batched (same maths)."""
-    from scipy.spatial.transform import Rotation
-
     rc = center[:3, :3]
     phi, theta, psi = offset[:, 3], offset[:, 4], offset[:, 5]
     dphi, dtheta, dpsi = d_offset[:, 3:4], d_offset[:, 4:5], d_offset[:, 5:6]
@@ -66,6 +64,8 @@ def _euler_states(center: np.ndarray, offset, d_offset, dd_offset) -> BodyState:
     # rpyToMatrix(phi, theta, psi) = Rz(psi) Ry(theta) Rx(phi)
     angles = np.c_[psi, theta, phi]
     if angles.any():
+        from scipy.spatial.transform import Rotation  # ~0.5 s to import: only to rotate
+
         pose[:, :3, :3] = rc @ Rotation.from_euler("ZYX", angles).as_matrix()
     else:  # no rotation (a translational stimulus): scipy's own matrix for zero angles,
         # and its product with the centre's rotation once (the same stacked product)
@@ -84,7 +84,8 @@ _ZERO_EULER: dict = {}
 
 def _zero_euler() -> np.ndarray:
     """``Rotation.from_euler("ZYX", 0).as_matrix()``: the batch's rotation when no sample
-    rotates (computed once; converting thousands of zero angles cost ~1 µs each)."""
-    from scipy.spatial.transform import Rotation
-
-    return Rotation.from_euler("ZYX", np.zeros((1, 3))).as_matrix()[0]
+    rotates (computed once; converting thousands of zero angles cost ~1 µs each): the
+    identity, scipy's matrix to the bit (tests/simulation/test_defaults.py), so that a
+    translational stimulus (the CLI's default sine) does not import scipy.spatial (~0.5 s
+    of a run's first call)."""
+    return np.eye(3)

@@ -80,3 +80,27 @@ def test_the_documents_experiments_name_the_formulation_they_were_computed_with(
         chain = ClosedChain.example("gough-stewart")
         plant = chain_fidelity.plant(chain, kind)
         assert plant.backend == "compiled" and plant.formulation == DOCUMENTS_FORMULATION
+
+
+def test_the_default_run_does_not_import_scipy_spatial():
+    """A translational sine (the CLI's default stimulus) rotates nothing: the run does not
+    import ``scipy.spatial`` (half a second of its first call), and the rotation it
+    stands in for is scipy's own matrix for zero angles, to the bit."""
+    import subprocess
+    import sys
+
+    from scipy.spatial.transform import Rotation
+
+    from itd_pin.motion import _euler
+
+    zero = Rotation.from_euler("ZYX", np.zeros((1, 3))).as_matrix()[0]
+    assert _euler._zero_euler().tobytes() == zero.tobytes()
+    code = (
+        "import io, contextlib, sys\n"
+        "from itd_pin.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    assert main(['simulate', '--duration', '0.01']) == 0\n"
+        "print('scipy.spatial' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False", out.stderr
