@@ -104,6 +104,7 @@ namespace itd_pin_core
         if (core_.busy_.exchange(true))
           throw chk::CallOrderError(
             "this compiled core is running a call in another thread: use one core (one Plant) per thread");
+        ++core_.calls_; // the entry's number (the reduced step's cache: reduced_cache_matches)
       }
       ~Busy() { core_.busy_.store(false); }
       Busy(const Busy &) = delete;
@@ -235,12 +236,11 @@ namespace itd_pin_core
     void solve_dependent(const Mat & rhs, Mat & x);
     void reduced_kinematics(const VecRef & q);
     const Vec & reduced_acceleration(const VecRef & v, const VecRef & root_acc);
-    // steps() with, where reuse, the reduced formulation's part at q0 taken from the last
-    // step's velocity completion (closed_loop: the same state, nothing run between)
-    std::tuple<int, int, double> steps_impl(
-      const VecRef & q0, const VecRef & v0, const VecRef & forces, const RowMatRef & root_q,
-      const RowMatRef & root_v, const RowMatRef & root_acc, int n, RowMatOut Q, RowMatOut V, VecOut res,
-      bool reuse);
+    // the reduced formulation's part at q kept from the last step's velocity completion:
+    // mark it there; it serves a first stage at the same q (bit for bit) in the same entry
+    // or the next one (no other entry between: calls_)
+    void mark_reduced_cache(const Vec & q);
+    bool reduced_cache_matches(const Vec & q) const;
     // the velocity completion on the free coordinates, minimum norm, from the reduced form's
     // factorisations at q (after reduced_kinematics; constraintDynamics' steps use
     // complete_velocity_inplace), and M_ff x on crba's sparsity
@@ -258,6 +258,7 @@ namespace itd_pin_core
     }
 
     std::atomic<bool> busy_{false}; // Busy
+    std::uint64_t calls_ = 0;       // entries so far (Busy)
     pin::Model model_;
     pin::Data data_;
     std::vector<Loop> loops_;

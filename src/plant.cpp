@@ -152,24 +152,17 @@ namespace itd_pin_core
   // 2k+1, 2k+2 for step k, stage i on row 2k + 2 c_i (c_i = 0, 1/2 or 1).
   // Returns the state after every step; status: 0 ok, 1 non-finite, 2 drift above max_drift,
   // 3 projection did not converge, 4 velocity completion singular; failed = step index.
-  std::tuple<int, int, double> ClosedLoopCore::steps(
-    const VecRef & q0, const VecRef & v0, const VecRef & forces, const RowMatRef & root_q,
-    const RowMatRef & root_v, const RowMatRef & root_acc, int n, RowMatOut Q, RowMatOut V, VecOut res)
-  {
-    return steps_impl(q0, v0, forces, root_q, root_v, root_acc, n, Q, V, res, false);
-  }
-
   // The reduced formulation (formulation 1) computes its part at q once per configuration:
   // the step's velocity completion at the end state runs reduced_kinematics there (crba:
   // the kinematics and Jacobian the completion needs, and N, the reduced mass' Cholesky),
-  // which the next step's first stage, at the same q, reuses (reduced_acceleration alone);
+  // which the next step's first stage, at the same q, reuses (reduced_acceleration alone:
+  // in this call, or the next one where nothing ran between and q is the same bit for bit);
   // its projection solves J_f J_f^T by Cholesky (project_llt) and its velocity completion
   // reuses the reduced form's factorisations (complete_velocity_reduced): the same
   // minimum-norm corrections. constraintDynamics' steps are as they were.
-  std::tuple<int, int, double> ClosedLoopCore::steps_impl(
+  std::tuple<int, int, double> ClosedLoopCore::steps(
     const VecRef & q0, const VecRef & v0, const VecRef & forces, const RowMatRef & root_q,
-    const RowMatRef & root_v, const RowMatRef & root_acc, int n, RowMatOut Q, RowMatOut V, VecOut res,
-    bool reuse)
+    const RowMatRef & root_v, const RowMatRef & root_acc, int n, RowMatOut Q, RowMatOut V, VecOut res)
   {
     check_plant_args(q0, v0, forces);
     chk::count(n, 0, std::numeric_limits<int>::max() / 2 - 1, "n");
@@ -195,7 +188,7 @@ namespace itd_pin_core
     {
       const Eigen::Index s0 = 2 * k, s2 = 2 * k + 2;
       set_root(q, v, root_q.row(s0), root_v.row(s0));
-      if (reduced && (reuse || k > 0))
+      if (reduced && reduced_cache_matches(q))
       {
         fill_tau(v, forces);
         ks[0] = reduced_acceleration(v, root_acc.row(s0).transpose());
@@ -235,6 +228,7 @@ namespace itd_pin_core
         reduced_kinematics(q_new); // the Jacobian at q_new, and the next step's first stage's part
         if (!complete_velocity_reduced(v_new))
           return {4, k, 0.0};
+        mark_reduced_cache(q_new);
       }
       else
       {
@@ -318,10 +312,10 @@ namespace itd_pin_core
       }
       if (k >= n)
         break;
-      const auto [status, done, value] = steps_impl(
+      const auto [status, done, value] = steps(
         q, v, f, root_q.middleRows(2 * s * k, 2 * s + 1), root_v.middleRows(2 * s * k, 2 * s + 1),
         root_acc.middleRows(2 * s * k, 2 * s + 1), int(s), Q.middleRows(k * s, s), V.middleRows(k * s, s),
-        res.segment(k * s, s), k > k0);
+        res.segment(k * s, s));
       if (status)
         return {status, k, done, value};
       q = Q.row(k * s + s - 1).transpose();

@@ -6,6 +6,7 @@
 // being compiled here; its headers still make this the heaviest translation unit.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <vector>
@@ -55,6 +56,10 @@ namespace itd_pin_core
     Eigen::LLT<Mat> llt;
     bool reduced_ok = false; // the reduced mass's Cholesky succeeded (reduced_kinematics)
     bool split_ready = false; // dep, ind (and blocks) chosen (choose_split)
+    // the q-part's cache (mark_reduced_cache): valid, at which q, in which entry
+    bool cache_ok = false;
+    Vec cache_q;
+    std::uint64_t cache_call = 0;
   };
 
   void PlantDeleter::operator()(PlantState * p) const
@@ -302,6 +307,7 @@ namespace itd_pin_core
     PlantState & p = *plant_;
     const IVec & free = step_.free;
     const Eigen::Index nf = free.size(), d = nf - nc_;
+    p.cache_ok = false; // overwritten: no longer the marked state's
     p.q = q;
     pin::crba(model_, data_, p.q, pin::Convention::WORLD); // M (upper triangle), oMi, J
     fill_jacobian();
@@ -329,6 +335,23 @@ namespace itd_pin_core
     p.mr.noalias() = p.nmap.transpose() * p.mn;
     p.llt.compute(p.mr);
     p.reduced_ok = p.llt.info() == Eigen::Success;
+  }
+
+  void ClosedLoopCore::mark_reduced_cache(const Vec & q)
+  {
+    PlantState & p = *plant_;
+    p.cache_ok = true;
+    p.cache_q = q;
+    p.cache_call = calls_;
+  }
+
+  // the kept q-part serves q: marked at this q (bit for bit) in this entry or the one
+  // before it, nothing run between (an entry in between moves data_ and jac_)
+  bool ClosedLoopCore::reduced_cache_matches(const Vec & q) const
+  {
+    const PlantState & p = *plant_;
+    return p.cache_ok && calls_ - p.cache_call <= 1 && p.cache_q.size() == q.size()
+           && std::memcmp(q.data(), p.cache_q.data(), sizeof(double) * std::size_t(q.size())) == 0;
   }
 
   // y = M_ff x (x: (n_f, k), rows in step_.free's order) from crba's upper triangle, on its

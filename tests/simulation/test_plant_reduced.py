@@ -209,3 +209,30 @@ def test_reduced_steps_on_generated_chains_follow_the_oracle(stacked):
     assert np.abs(q - q_ref).max() <= 1e-10
     assert np.abs(v - v_ref).max() <= 1e-8 * max(1.0, np.abs(v_ref).max())
     assert r.max() <= reduced.config.projection_tol
+
+
+def test_the_reduced_step_keeps_its_completion_across_calls_only_when_nothing_ran_between(robot):
+    """The reduced step's part at q (from a step's velocity completion) serves the next
+    call's first stage: 20 compiled steps made one call at a time equal the 20 of one call
+    bit for bit, and so they do with another call of the core (a Jacobian and an
+    acceleration at other states, which move its kinematics) between every two."""
+    plant = Plant(robot, PlantConfig(step=1e-3, method="rk3", formulation="reduced"))
+    core = plant.compiled.chain._core
+    (q0, v0, f, _), (q_other, v_other, _, acc) = _states(robot, 2, seed=8)
+    n = 20
+    grid = plant.base_grid(StaticPose(np.eye(4)), 0.5e-3 * np.arange(2 * n + 1))
+    whole = np.empty((n, plant.model.nq)), np.empty((n, plant.model.nv)), np.empty(n)
+    assert core.steps_into(q0, v0, f, *grid, n, *whole)[0] == 0
+    for between in (False, True):
+        q, v = q0, v0
+        got = np.empty((n, plant.model.nq)), np.empty((n, plant.model.nv)), np.empty(n)
+        for k in range(n):
+            rows = [g[2 * k : 2 * k + 3] for g in grid]
+            out = got[0][k : k + 1], got[1][k : k + 1], got[2][k : k + 1]
+            assert core.steps_into(q, v, f, *rows, 1, *out)[0] == 0
+            q, v = got[0][k], got[1][k]
+            if between:
+                core.jacobian(q_other)
+                core.acceleration(q_other, v_other, f, acc)
+        for a, b in zip(got, whole, strict=True):
+            np.testing.assert_array_equal(a, b)
