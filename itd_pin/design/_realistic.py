@@ -175,20 +175,19 @@ def friction_rate(member, target, friction) -> float:
     """[1/s] the fastest rate friction sets on the actuators at rest: the largest eigenvalue
     of ``M_a⁻¹ diag(∂F_f/∂q̇_a)`` at zero rate (``viscous + (coulomb + stribeck) /
     smoothing_velocity``; ``M_a`` the closure-reduced actuator inertia of the linearised
-    plant). 0 without friction.
+    plant; :func:`itd_pin.simulation.stiffness.friction_rate`). 0 without friction.
 
     On the defaults: 690 1/s on the ITD II (its 0.38 kg sliders), 16 500 1/s on the
     Gough–Stewart (light legs: a 1 ms step is 16 times past stability, and the run at that
     step chatters), 1 640 1/s on the Delta with :meth:`Friction.revolute
     <itd_pin.simulation.friction.Friction.revolute>`.
     """
+    from itd_pin.simulation import stiffness
+
     if friction is None:
         return 0.0
     _, lin_p, _, _ = _linear_loop(member, target)
-    n = lin_p.n_actuated
-    f = friction.sized(n)
-    slope = f.viscous + (f.coulomb + f.stribeck) / f.smoothing_velocity
-    return float(np.abs(np.linalg.eigvals(np.asarray(lin_p.force_gain) * slope[None, :])).max())
+    return stiffness.friction_rate(friction, lin_p.force_gain)  # the plant's own rate
 
 
 def plant_step(member, target, friction) -> float:

@@ -90,7 +90,10 @@ DURATIONS = {"shake_low": 3.0, "shake_high": 1.0, "tremor": 2.0, "track_low": 3.
 QUICK_DURATIONS = {"shake_low": 1.2, "shake_high": 0.4, "tremor": 0.8, "track_low": 1.2,
                    "track_high": 0.4}  # fmt: skip
 PLANT_STEP = 1e-3
-"""[s] plant step: one per controller sample (as the ITD's benchmark)."""
+"""[s] the ideal plant's step: one per controller sample (as the ITD's benchmark); the
+realistic plant's is :func:`plant_step`."""
+SAMPLE_TIME = 1e-3
+"""[s] the controller's sample (``ControllerConfig``'s default)."""
 SEED = 0
 
 
@@ -159,6 +162,17 @@ def friction(chain: ClosedChain) -> Friction:
     )
 
 
+def plant_step(truth: ClosedChain, friction_model: Friction) -> float:
+    """[s] the realistic plant's step: the controller's sample over the fewest whole
+    sub-steps RK4 is stable for against the friction's fastest rate on ``truth`` (the
+    smoothed Coulomb friction is a stiff damper near rest:
+    :func:`~itd_pin.simulation.stiffness.sample_substep`). Gough–Stewart 1/7 ms (its light
+    legs: 17 400 1/s), five-bar 0.5 ms (3 290 1/s), Delta 1 ms (2 040 1/s)."""
+    from itd_pin.simulation.stiffness import chain_friction_rate, sample_substep
+
+    return sample_substep(SAMPLE_TIME, chain_friction_rate(truth, friction_model), "rk4")
+
+
 def plant(chain: ClosedChain, plant_kind: str) -> Plant:
     """The ``ideal`` or ``realistic`` :class:`Plant` of ``chain``."""
     from itd_pin.simulation.plant import Plant, PlantConfig
@@ -166,9 +180,8 @@ def plant(chain: ClosedChain, plant_kind: str) -> Plant:
     if plant_kind == "ideal":
         return Plant(chain, PlantConfig(step=PLANT_STEP, formulation=DOCUMENTS_FORMULATION))
     truth = chain.perturbed(**PERTURBATION)
-    config = PlantConfig(
-        friction=friction(chain), step=PLANT_STEP, formulation=DOCUMENTS_FORMULATION
-    )
+    fr = friction(chain)
+    config = PlantConfig(friction=fr, step=plant_step(truth, fr), formulation=DOCUMENTS_FORMULATION)
     return Plant(truth, config)
 
 
@@ -421,6 +434,7 @@ def run(
 
     t0 = time.perf_counter()
     chain = load(spec)
+    truth = chain.perturbed(**PERTURBATION)
     js = jobs(spec, quick)
     name = name_of(spec)
     log(f"{name}: running {len(js)} cells ({'quick' if quick else 'full'})…")
@@ -444,8 +458,9 @@ def run(
             "amplitude_share": AMPLITUDE_SHARE,
             "seed": SEED,
             "omega_rad_s": 60.0,
-            "sample_time_s": 1e-3,
+            "sample_time_s": SAMPLE_TIME,
             "plant_step_s": PLANT_STEP,
+            "realistic_plant_step_s": plant_step(truth, friction(chain)),
         },
         **stamp(t0),
     }

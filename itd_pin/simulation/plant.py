@@ -89,6 +89,7 @@ from itd_pin.simulation.plant_config import (
 )
 from itd_pin.simulation.python_steps import PythonSteps
 from itd_pin.simulation.readout import PlantReadout
+from itd_pin.simulation.stiffness import check_step
 from itd_pin.state import BodyState, root_coordinates
 
 if TYPE_CHECKING:
@@ -104,6 +105,10 @@ class Plant(PythonSteps, PlantReadout):
             plant may then differ from the controller's model through ``config``:
             strut model, true parameters).
         config: :class:`PlantConfig`.
+
+    Raises:
+        InvalidInputError: (``step``) friction whose fastest rate makes the fixed step
+            unstable (:func:`~itd_pin.simulation.stiffness.check_step`).
 
     Attributes:
         chain: the plant's :class:`ClosedChain`.
@@ -166,6 +171,8 @@ class Plant(PythonSteps, PlantReadout):
         )
         fr = self.config.friction
         self.friction = None if fr is None else fr.sized(self.n_actuated)
+        # a fixed step the friction makes unstable chatters silently: refused
+        check_step(chain, self.friction, self.config.step, self.config.method)
         self._core = None
         compiled = self.config.backend == "compiled" and self.hand_held and not self._redundant
         self.formulation = (

@@ -25,6 +25,7 @@ from itd_pin.control.controller import Controller, ControllerConfig
 from itd_pin.control.feedforward import Pinocchio
 from itd_pin.model.chain import ClosedChain
 from itd_pin.simulation.plant import Friction, Plant, PlantConfig
+from itd_pin.simulation.stiffness import chain_friction_rate, sample_substep
 from tests.analysis._finite_differences import check_plant_linearisation
 from tests.analysis._finite_differences import relative_error as _rel
 
@@ -46,7 +47,9 @@ def linearised(request):
     plant (a static error under the controller's Pinocchio gravity)."""
     chain = ClosedChain.example(request.param)
     true = chain.perturbed(mass_rel=0.05, seed=3)
-    plant = Plant(true, PlantConfig(friction=Friction()))
+    fr = Friction()  # the slider's defaults: stiff (on the Delta's motors 210 000 1/s)
+    step = sample_substep(1e-3, chain_friction_rate(true, fr), "rk4")  # the plant's guard
+    plant = Plant(true, PlantConfig(friction=fr, step=step))
     ctrl = Controller(chain, ControllerConfig(feedforward="pinocchio"))
     pose = chain.workspace.home.copy()
     base = np.eye(4)

@@ -224,7 +224,8 @@ def test_chain_plant_and_controller_refuse_what_they_cannot_do():
     assert plant.backend == "python" and plant.idx is None and plant.robot is five
     with pytest.raises(InvalidInputError, match="viscous"):
         Plant(five, PlantConfig(friction=Friction(viscous=[1.0, 2.0, 3.0])))
-    assert Plant(five, PlantConfig(friction=Friction())).friction.viscous.tolist() == [2.0, 2.0]
+    sized = Plant(five, PlantConfig(friction=Friction(), method="dop853"))  # 1 ms: adaptive
+    assert sized.friction.viscous.tolist() == [2.0, 2.0]
     with pytest.raises(InvalidInputError, match="params"):
         Plant(five, PlantConfig(chain_options={"params": object()}))
     with pytest.raises(InvalidInputError, match="chain_options"):
