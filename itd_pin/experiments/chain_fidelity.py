@@ -326,6 +326,15 @@ def findings(res: dict) -> dict:
     }
 
 
+def _step_text(settings: dict) -> str:
+    """The realistic plant's step as the section prints it: ``1/7 ms`` for a sample's
+    seventh (a run from before the step was chosen ran at the ideal plant's)."""
+    step = settings.get("realistic_plant_step_s", settings["plant_step_s"])
+    n = round(settings["sample_time_s"] / step)
+    ms = settings["sample_time_s"] * 1e3
+    return f"{ms:g} ms" if n == 1 else f"{ms:g}/{n} ms"
+
+
 def _mean(cells, key: str) -> float:
     """Mean of ``key`` over the realistic plant's cells that ran."""
     vals = [c[key] for c in cells if c["plant"] == "realistic" and c.get(key) is not None]
@@ -362,7 +371,11 @@ def section(results: list[dict], figure_dir: str = "fidelity") -> str:
         f" {FRICTION['prismatic']['coulomb']:g} N, motors"
         f" {FRICTION['revolute']['viscous'] * 1e3:g} mN m s/rad +"
         f" {FRICTION['revolute']['coulomb'] * 1e3:g} mN m Coulomb) and, where the root is"
-        " hand-held, the paper's sensor noise and 1 ms of delay. A hand-held root shakes"
+        " hand-held, the paper's sensor noise and 1 ms of delay. The realistic plant's RK4"
+        " step is the controller's 1 ms sample over the fewest whole sub-steps stable"
+        " against its friction's fastest rate (the smoothed Coulomb friction is a stiff"
+        " damper near rest: `itd_pin.simulation.stiffness`; a step past RK4's bound"
+        " chatters); each robot's line says which. A hand-held root shakes"
         f" along x ({FREQUENCIES['low']:g} Hz and {FREQUENCIES['high']:g} Hz, amplitude"
         f" {AMPLITUDE_SHARE:.2g} of the workspace's half-range; tremor with drift) while the"
         " tool holds still; a fixed root's tool tracks a sine on its first task axis at the"
@@ -386,6 +399,9 @@ def section(results: list[dict], figure_dir: str = "fidelity") -> str:
         lines += [
             f"### {res['robot']} ({res['root']} root, {res['n_actuated']} actuators;"
             f" {'quick' if res['settings']['quick'] else 'full'} run, {res['date']})",
+            "",
+            f"Plant step: ideal {res['settings']['plant_step_s'] * 1e3:g} ms, realistic"
+            f" {_step_text(res['settings'])}.",
             "",
             f"![{res['robot']} heat map]({figure_dir}/{res['robot']}/heatmap.png)",
             "",
