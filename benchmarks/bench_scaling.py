@@ -138,7 +138,7 @@ def measure(name: str, repeat: int, plant_steps: int, id_calls: int) -> dict:
     zero = np.zeros(model.nv)
     static = np.asarray(chain.inverse_dynamics(q, zero, zero).actuator, dtype=float)
     data = model.createData()
-    plant = Plant(chain, PlantConfig(step=STEP_S))
+    plant = Plant(chain, PlantConfig(step=STEP_S, formulation="constraint_dynamics"))
     reduced = Plant(chain, PlantConfig(step=STEP_S, formulation="reduced"))
     out_q = np.empty((plant_steps, model.nq))
     out_v, out_r = np.empty((plant_steps, model.nv)), np.empty(plant_steps)

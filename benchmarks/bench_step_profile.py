@@ -108,7 +108,7 @@ def measure(name: str) -> dict:
     v, _ = chain.complete(
         q, 0.1 * rng.standard_normal(na), rng.standard_normal(na), BodyState.at_rest(np.eye(4))
     )
-    plant = Plant(chain, PlantConfig(step=STEP_S))
+    plant = Plant(chain, PlantConfig(step=STEP_S, formulation="constraint_dynamics"))
     data, scratch = plant.data, model.createData()
     tau = np.zeros(model.nv)
     cms, cds, prox = plant.constraint_models, plant.constraint_datas, plant.proximal
@@ -126,7 +126,7 @@ def measure(name: str) -> dict:
     urdf, actuated = ladder_urdf(n, stacked=name.startswith("ladder-"))
     fixed = Plant(
         ClosedChain.from_urdf(urdf, actuated, root="fixed"),
-        PlantConfig(step=STEP_S, backend="python"),
+        PlantConfig(step=STEP_S, backend="python", formulation="constraint_dynamics"),
     )
     fixed_args = (fixed.model, fixed.data, fixed.chain.q_reference, np.zeros(fixed.model.nv))
     fixed_args += (np.zeros(fixed.model.nv), fixed.constraint_models, fixed.constraint_datas)
