@@ -367,7 +367,7 @@ def doc(res: dict) -> str:
         "",
         "* **Same physics.** Against the ideal plant the closed form and Pinocchio-lumped give"
         " the same tool error: the largest difference over the scenarios is"
-        f" {fmt(max((v for v in same.values() if v is not None), default=None), '.2e')} dB.",
+        f" {_same_physics(max((v for v in same.values() if v is not None), default=None))}.",
         f"* **Velocity terms.** In the rotation scenario (Fig. 6) dropping the centripetal,"
         f" Coriolis and normal terms costs {fmt(rot, '.1f')} dB of rejection against the full model"
         + (
@@ -435,6 +435,22 @@ def chain_results(out_dir: str | Path) -> list[dict]:
         except (OSError, UnicodeDecodeError, ValueError) as exc:
             raise InvalidInputError("--out", f"{path}: not a results file ({exc})") from None
     return found
+
+
+SAME_PHYSICS_DB = 1e-9
+"""[dB] the closed form's and Pinocchio-lumped's tool errors on the ideal plant are the same
+physics: their difference is rounding (forces equal to ~1e-12 relative), which moves by
+~1e-10 dB from one run or Pinocchio build to the next. Below this bound the report says so
+rather than printing a rounding value that a re-run does not reproduce."""
+
+
+def _same_physics(diff_db: float | None) -> str:
+    """The report's words for the largest closed-form vs Pinocchio-lumped difference."""
+    if diff_db is None:
+        return "— dB"
+    if diff_db < SAME_PHYSICS_DB:
+        return "below 1e-9 dB (rounding)"  # SAME_PHYSICS_DB
+    return f"{diff_db:.2e} dB"
 
 
 def report(out_dir: str | Path, res: dict | None = None, chain: dict | None = None) -> str:

@@ -108,3 +108,14 @@ def test_the_cli_runs_the_study_registered_for_the_robot(tmp_path, monkeypatch, 
     assert main(["fidelity", "--robot", "five-bar", "--quick", "--out", str(out)]) == 0
     assert calls == [("out", True)]
     assert "| rows | 3 |" in capsys.readouterr().out
+
+
+def test_same_physics_is_reported_as_a_bound_below_rounding_and_as_a_value_above():
+    """The closed form vs Pinocchio-lumped difference is rounding on the ideal plant (it moved
+    from 1.49e-10 to 2.49e-10 dB between two runs of the same code): below
+    SAME_PHYSICS_DB the report states the bound, which a re-run reproduces; a real
+    difference is printed as its value."""
+    assert fidelity.SAME_PHYSICS_DB == 1e-9
+    assert fidelity._same_physics(2.49e-10) == "below 1e-9 dB (rounding)"
+    assert fidelity._same_physics(1.5e-9) == "1.50e-09 dB"
+    assert fidelity._same_physics(None) == "— dB"
