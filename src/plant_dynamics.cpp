@@ -56,6 +56,13 @@ namespace itd_pin_core
     Eigen::LLT<Mat> llt;
     bool reduced_ok = false; // the reduced mass's Cholesky succeeded (reduced_kinematics)
     bool split_ready = false; // dep, ind (and blocks) chosen (choose_split)
+    // the first split chosen (home) and whether a later one replaced it, in which entry: each
+    // entry starts from the home split, so that a call's result does not depend on what an
+    // earlier call met (a split re-chosen near a singular J_d would otherwise outlive it)
+    IVec home_dep, home_ind;
+    std::vector<ReducedBlock> home_blocks;
+    bool home_ready = false, split_moved = false;
+    std::uint64_t moved_call = 0;
     // the q-part's cache (mark_reduced_cache): valid, at which q, in which entry
     bool cache_ok = false;
     Vec cache_q;
@@ -238,6 +245,18 @@ namespace itd_pin_core
       if (!is_dep[std::size_t(i)])
         p.ind[k++] = i;
     p.split_ready = true;
+    if (!p.home_ready)
+    {
+      p.home_dep = p.dep;
+      p.home_ind = p.ind;
+      p.home_blocks = p.blocks;
+      p.home_ready = true;
+    }
+    else
+    {
+      p.split_moved = true;
+      p.moved_call = calls_;
+    }
     return local;
   }
 
@@ -311,6 +330,21 @@ namespace itd_pin_core
     p.q = q;
     pin::crba(model_, data_, p.q, pin::Convention::WORLD); // M (upper triangle), oMi, J
     fill_jacobian();
+    if (!jac_.allFinite())
+    {
+      // a non-finite state (NaN q, or a stage after a NaN acceleration): no new split, which
+      // would outlive this call and change later calls' rounding; the stage's acceleration
+      // is NaN (reduced_acceleration), which steps() reports
+      p.reduced_ok = false;
+      return;
+    }
+    if (p.split_moved && p.moved_call != calls_) // re-chosen in an earlier entry: home again
+    {
+      p.dep = p.home_dep;
+      p.ind = p.home_ind;
+      p.blocks = p.home_blocks;
+      p.split_moved = false;
+    }
     if (!p.split_ready)
       choose_split(true);
     if (!(factor_dependent() >= 1e-6))
@@ -350,7 +384,8 @@ namespace itd_pin_core
   bool ClosedLoopCore::reduced_cache_matches(const Vec & q) const
   {
     const PlantState & p = *plant_;
-    return p.cache_ok && calls_ - p.cache_call <= 1 && p.cache_q.size() == q.size()
+    return p.cache_ok && calls_ - p.cache_call <= 1 && !(p.split_moved && p.moved_call != calls_)
+           && p.cache_q.size() == q.size()
            && std::memcmp(q.data(), p.cache_q.data(), sizeof(double) * std::size_t(q.size())) == 0;
   }
 
@@ -444,6 +479,15 @@ namespace itd_pin_core
     p.v = v;
     p.a0.setZero(model_.nv);
     p.a0.segment<6>(root_v_) = root_acc;
+    if (!p.reduced_ok)
+    {
+      // no factorisation at this q (a non-finite state, or the reduced mass not positive
+      // definite): the free accelerations NaN, which steps() reports (status 1)
+      p.a = p.a0;
+      for (Eigen::Index i = 0; i < nf; ++i)
+        p.a[free[i]] = std::numeric_limits<double>::quiet_NaN();
+      return p.a;
+    }
     p.b = pin::rnea(model_, data_, p.q, p.v, p.a0); // M a0 + h; data.v, data.a_gf
     // rnea's accelerations carry gravity (a_gf[0] = -g, carried down the tree): the
     // joints' own spatial accelerations a_i = a_gf_i + oMi^-1 g, what the drift reads
@@ -461,10 +505,7 @@ namespace itd_pin_core
     mass_times(p.delta, p.y);
     p.af -= p.y;
     p.z.noalias() = p.nmap.transpose() * p.af;
-    if (!p.reduced_ok)
-      p.z.setConstant(std::numeric_limits<double>::quiet_NaN()); // steps() reports it (status 1)
-    else
-      p.llt.solveInPlace(p.z);
+    p.llt.solveInPlace(p.z);
     p.a = p.a0;
     p.af.noalias() = p.nmap * p.z;
     for (Eigen::Index i = 0; i < nf; ++i)
