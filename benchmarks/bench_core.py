@@ -222,8 +222,36 @@ def simulate_doc_rows(res: dict) -> list[str]:
         f"| {verdict(one)} |",
         f"| `simulate()` 0.1 ms plant step ≥ 2× real time | {p['faster_than_real_time']:.2f}× "
         f"({p['simulated_s']:g} s in {p['cpu_median_s']:.3f} s of CPU; wall "
-        f"{p['faster_than_real_time_wall']:.2f}×) | {verdict(p)} |",
+        f"{p['faster_than_real_time_wall']:.2f}×){_ten_khz_words(sim)} | {_ten_khz_verdict(sim)} |",
     ]
+
+
+TEN_KHZ_MEMBER = "plant_step_0.1ms_rk3_reduced"
+"""The 10 kHz loop's cheaper member: Kutta's RK3 on the reduced formulation at 0.1 ms."""
+
+
+def _ten_khz_words(sim: dict) -> str:
+    """``; --integrator rk3: 2.6×, 1.0e-12 m ...``: the cheaper member and its error against
+    RK4 at half the step, where the JSON has them."""
+    if TEN_KHZ_MEMBER not in sim:
+        return ""
+    m = sim[TEN_KHZ_MEMBER]
+    err = sim.get("integrator_error", {}).get("at_0.1ms", {}).get("rk3_reduced", {})
+    words = f"; `--integrator rk3`: {m['faster_than_real_time']:.2f}×"
+    if "tool_position_m" in err:
+        words += f", its tool {err['tool_position_m']:.1e} m from RK4 at 0.05 ms"
+    return words
+
+
+def _ten_khz_verdict(sim: dict) -> str:
+    """``met`` when the default or the cheaper member reaches the goal (naming which)."""
+    p = sim["plant_step_0.1ms"]
+    if p["faster_than_real_time"] >= p["goal"]:
+        return "met"
+    m = sim.get(TEN_KHZ_MEMBER)
+    if m is not None and m["faster_than_real_time"] >= p["goal"]:
+        return "met with `--integrator rk3`; not with the default RK4"
+    return "not met"
 
 
 def _setup_words(sim: dict) -> str:
