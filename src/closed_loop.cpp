@@ -306,56 +306,15 @@ namespace itd_pin_core
   // Buffers are members (no allocation per call once the sizes are known).
   bool ClosedLoopCore::project(Vec & q, const IVecRef & free, double tol, int max_iter, Vec & res)
   {
-    const Eigen::Index nfree = free.size();
-    ProjectBuffers & b = project_;
-    b.jf.resize(nc_, nfree);
-    b.dv.setZero(model_.nv);
-    b.q_new.resize(model_.nq);
-    Mat & jf = b.jf;
-    Vec &dv = b.dv, &q_new = b.q_new, &res_new = b.res_new, &step = b.step;
-    const double rcond = std::numeric_limits<double>::epsilon() * double(std::max<Eigen::Index>(nc_, nfree));
-    for (int it = 0; it < max_iter; ++it)
-    {
-      if (nc_ == 0 || res.cwiseAbs().maxCoeff() <= tol)
-        return true;
-      pin::computeJointJacobians(model_, data_, q);
-      fill_jacobian();
-      for (Eigen::Index i = 0; i < nfree; ++i)
-        jf.col(i) = jac_.col(free[i]);
-      Eigen::CompleteOrthogonalDecomposition<Mat> & cod = b.cod;
-      cod.compute(jf);
-      cod.setThreshold(rcond);
-      step = cod.solve(res);
-      dv.setZero();
-      for (Eigen::Index i = 0; i < nfree; ++i)
-        dv[free[i]] = -step[i];
-      const double norm = res.norm();
-      bool descent = false;
-      for (int k = 0; k < 30; ++k)
-      {
-        pin::integrate(model_, q, dv, q_new);
-        pin::forwardKinematics(model_, data_, q_new);
-        res_new = residual_after_fk();
-        if (res_new.norm() < norm)
-        {
-          descent = true;
-          break;
-        }
-        dv *= 0.5;
-      }
-      if (!descent)
-        break;
-      q = q_new;
-      res = res_new;
-    }
-    return nc_ == 0 || res.cwiseAbs().maxCoeff() <= tol;
+    return project_llt(q, free, tol, max_iter, res, false);
   }
 
-  // project() with the minimum-norm Gauss-Newton step solved through J_f J_f^T (Cholesky:
-  // the same step as the orthogonal decomposition's where J_f has full row rank, at a
-  // fraction of its cost); where the Cholesky fails (rank-deficient rows), the orthogonal
-  // decomposition as in project().
-  bool ClosedLoopCore::project_llt(Vec & q, const IVecRef & free, double tol, int max_iter, Vec & res)
+  // The Gauss-Newton above, its minimum-norm step solved through J_f J_f^T where cholesky
+  // (the same step as the orthogonal decomposition's where J_f has full row rank, at a
+  // fraction of its cost; where the Cholesky fails, rank-deficient rows, the orthogonal
+  // decomposition), through the orthogonal decomposition alone otherwise (project()).
+  bool ClosedLoopCore::project_llt(
+    Vec & q, const IVecRef & free, double tol, int max_iter, Vec & res, bool cholesky)
   {
     const Eigen::Index nfree = free.size();
     ProjectBuffers & b = project_;
@@ -373,12 +332,16 @@ namespace itd_pin_core
       fill_jacobian();
       for (Eigen::Index i = 0; i < nfree; ++i)
         jf.col(i) = jac_.col(free[i]);
-      b.jjt.noalias() = jf.lazyProduct(jf.transpose());
-      b.llt.compute(b.jjt);
-      // well conditioned (J_f's singular values within 1e-7 of each other, roughly): the
-      // Cholesky's step; else the rank-revealing decomposition's
-      const bool llt_ok = b.llt.info() == Eigen::Success && nc_ <= nfree
-        && b.llt.matrixLLT().diagonal().minCoeff() > 1e-7 * b.llt.matrixLLT().diagonal().maxCoeff();
+      bool llt_ok = false;
+      if (cholesky)
+      {
+        b.jjt.noalias() = jf.lazyProduct(jf.transpose());
+        b.llt.compute(b.jjt);
+        // well conditioned (J_f's singular values within 1e-7 of each other, roughly): the
+        // Cholesky's step; else the rank-revealing decomposition's
+        llt_ok = b.llt.info() == Eigen::Success && nc_ <= nfree
+          && b.llt.matrixLLT().diagonal().minCoeff() > 1e-7 * b.llt.matrixLLT().diagonal().maxCoeff();
+      }
       if (llt_ok)
         step.noalias() = jf.transpose() * b.llt.solve(res);
       else

@@ -247,9 +247,10 @@ namespace itd_pin_core
     bool complete_velocity_reduced(Vec & v);
     template<typename X, typename Y>
     void mass_times(const X & x, Y & y);
-    // project() with the Gauss-Newton step's minimum-norm solve by a Cholesky of J_f J_f^T
-    // (the reduced formulation's; the orthogonal decomposition where J_f is rank deficient)
-    bool project_llt(Vec & q, const IVecRef & free, double tol, int max_iter, Vec & res);
+    // project()'s Gauss-Newton, its minimum-norm step solved by a Cholesky of J_f J_f^T where
+    // cholesky (the reduced formulation's; the orthogonal decomposition where J_f is rank
+    // deficient), by the orthogonal decomposition alone otherwise (project())
+    bool project_llt(Vec & q, const IVecRef & free, double tol, int max_iter, Vec & res, bool cholesky = true);
     template<typename RowQ, typename RowV>
     void set_root(Vec & q, Vec & v, const RowQ & rq, const RowV & rv)
     {
