@@ -327,7 +327,7 @@ def output_points(
         raise InvalidInputError(
             "plant", f"expected a Plant or a PlantConfig, got {type(plant).__name__}"
         )
-    return point_names(plant if isinstance(plant, Plant) else Plant(robot, plant))
+    return point_names(plant if isinstance(plant, Plant) else Plant(robot, plant, stepping=False))
 
 
 def _setup(robot, tool_in_base, controllers, delay, plant, base_in_world):
@@ -354,7 +354,8 @@ def _setup(robot, tool_in_base, controllers, delay, plant, base_in_world):
         raise InvalidInputError(
             "plant", f"expected a Plant or a PlantConfig, got {type(plant).__name__}"
         )
-    pl = plant if isinstance(plant, Plant) else Plant(robot, plant)
+    # linearised, never stepped: the friction's step guard does not apply
+    pl = plant if isinstance(plant, Plant) else Plant(robot, plant, stepping=False)
     if not pl.hand_held:
         raise InvalidInputError(
             "robot",

@@ -19,7 +19,7 @@ DEFAULT_FORMULATION = {"compiled": "reduced", "python": "constraint_dynamics"}
 (``Plant.backend``), chosen by accuracy per cost (issue 24): the compiled plant steps
 Maggi's ``"reduced"`` form, whose error is constraintDynamics' (RK4 at 1 ms: 2.9e-11 m on
 the tool over the CLI's default run, both, ``benchmarks/results/bench_core.json``'s
-``integrator_error``) for about two thirds of its cost; the Python steps (a fixed root,
+``integrator_error``) for about half of its cost; the Python steps (a fixed root,
 redundant closures, ``backend="python"``) and ``Plant.acceleration`` run
 ``"constraint_dynamics"``, the oracle, where the reduced form costs ~30x more (numpy's QR
 and SVD per stage: 0.52 ms against 14 us on the five-bar)."""

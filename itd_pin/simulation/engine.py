@@ -128,6 +128,7 @@ class Stepper:
         stroke: bool = True,
     ) -> None:
         self.plant, self.n, self.substeps, self.sample_time = plant, n, substeps, sample_time
+        getattr(plant, "_check_step_once", lambda: None)()  # stepping=False: its guard now
         self.start, self.stroke = start, stroke
         self.block, self.hint, self.base_motion = block, hint, base_motion
         self.bar = bar or NoBar()

@@ -105,10 +105,14 @@ class Plant(PythonSteps, PlantReadout):
             plant may then differ from the controller's model through ``config``:
             strut model, true parameters).
         config: :class:`PlantConfig`.
+        stepping: ``False`` for a plant built only to be linearised (the frequency
+            analysis): its step is never taken, so the friction's stability guard waits
+            until a step is (a plant that never steps is not refused for its step).
 
     Raises:
         InvalidInputError: (``step``) friction whose fastest rate makes the fixed step
-            unstable (:func:`~itd_pin.simulation.stiffness.check_step`).
+            unstable (:func:`~itd_pin.simulation.stiffness.check_step`): at construction,
+            or with ``stepping=False`` at the first step.
 
     Attributes:
         chain: the plant's :class:`ClosedChain`.
@@ -127,7 +131,13 @@ class Plant(PythonSteps, PlantReadout):
             Pinocchio's constraint-dynamics derivatives).
     """
 
-    def __init__(self, robot: ClosedChain | object, config: PlantConfig | None = None) -> None:
+    def __init__(
+        self,
+        robot: ClosedChain | object,
+        config: PlantConfig | None = None,
+        *,
+        stepping: bool = True,
+    ) -> None:
         self.config = config or PlantConfig()
         chain = plant_chain(robot, self.config)
         self.chain = chain
@@ -171,8 +181,11 @@ class Plant(PythonSteps, PlantReadout):
         )
         fr = self.config.friction
         self.friction = None if fr is None else fr.sized(self.n_actuated)
-        # a fixed step the friction makes unstable chatters silently: refused
-        check_step(chain, self.friction, self.config.step, self.config.method)
+        # a fixed step the friction makes unstable chatters silently: refused (before any
+        # work, or for a plant built only to be linearised at its first step)
+        self._step_unchecked = not stepping
+        if stepping:
+            check_step(chain, self.friction, self.config.step, self.config.method)
         self._core = None
         compiled = self.config.backend == "compiled" and self.hand_held and not self._redundant
         self.formulation = (
@@ -220,6 +233,13 @@ class Plant(PythonSteps, PlantReadout):
         return "python" if self._core is None else "compiled"
 
     # --------------------------------------------------------------- state
+    def _check_step_once(self) -> None:
+        """The friction's stability guard of a plant built with ``stepping=False``, at its
+        first step (:func:`~itd_pin.simulation.stiffness.check_step`)."""
+        if self._step_unchecked:
+            check_step(self.chain, self.friction, self.config.step, self.config.method)
+            self._step_unchecked = False
+
     def initial_state(
         self, tool: BodyState, base: BodyState | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -283,6 +303,7 @@ class Plant(PythonSteps, PlantReadout):
             TrajectoryError: the base motion is invalid at a stage time.
             StrokeLimitError, SingularityError: the chain's ``check_states`` refused a state.
         """
+        self._check_step_once()
         h = self.config.step
         forces = np.asarray(forces, dtype=float)
         run = Stepper(
@@ -320,6 +341,7 @@ class Plant(PythonSteps, PlantReadout):
             ``None`` when all ``n`` steps were done, else ``(steps done, the failing
             step's error)`` (the errors of :meth:`step`).
         """
+        self._check_step_once()
         n, h = out_q.shape[0], self.config.step
         if grid is None and self.hand_held:
             try:
@@ -407,6 +429,7 @@ class Plant(PythonSteps, PlantReadout):
             clip: (n_a,) [N or N m] the force limit, or ``None``: no clip.
             fpd: (n + 1, n_a) the PD forces' record, written by the call.
         """
+        self._check_step_once()
         chain = self.chain
         if self._core is None or run.grid is None or chain.actuated_q is None:
             return None

@@ -101,7 +101,7 @@ class PlantConfig:
             to 1e-10 relative, cheaper compiled: docs/PLANT.md); both backends run both.
             ``None`` (the default): by where the steps run
             (:data:`~itd_pin.numerics.formulations.DEFAULT_FORMULATION`): ``"reduced"`` on
-            the compiled plant (the same error, 2.9e-11 m at RK4 1 ms, for about two thirds
+            the compiled plant (the same error, 2.9e-11 m at RK4 1 ms, for about half
             of the cost), ``"constraint_dynamics"`` in Python (``Plant.formulation`` says
             which ran).
         chain_options: options of a robot that builds its plant chain from the config

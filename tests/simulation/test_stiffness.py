@@ -137,3 +137,25 @@ def test_the_stable_steps_run_is_converged_and_the_1_ms_run_is_not(monkeypatch):
     assert runs["stable"] == pytest.approx(-5.3788, abs=1e-4)
     assert abs(runs["stable"] - runs["half"]) <= 1e-6
     assert abs(runs["1 ms"] - runs["stable"]) >= 0.1
+
+
+def test_a_plant_only_linearised_is_not_refused_and_refuses_at_its_first_step():
+    """The frequency analysis builds its plant only to linearise it (its step is never
+    taken): the Gough-Stewart with the slider friction at the 1 ms default is accepted
+    there (it was refused at construction, a wrong refusal of a valid call), and the same
+    plant, built with stepping=False, refuses its first step with the guard's error."""
+    from itd_pin import motion
+    from itd_pin.analysis.frequency import frequency_response
+
+    truth, fr = _gough_stewart()
+    config = PlantConfig(friction=fr, step=1e-3)
+    home = truth.tool_pose(truth.q_reference)
+    response = frequency_response(truth, home, frequencies_hz=[9.0], plant=config)
+    assert np.isfinite(response.points["tool"]).all()  # linearised: not refused
+    plant = Plant(truth, config, stepping=False)
+    q, v = truth.q_reference, np.zeros(truth.nv)
+    hand = motion.sine("x", 1e-4, 5.0)  # the hand-held root's motion
+    with pytest.raises(InvalidInputError, match="stability with this friction"):
+        plant.step(q, v, 0.0, np.zeros(plant.n_actuated), hand)
+    with pytest.raises(InvalidInputError, match="step"):
+        Plant(truth, config)  # stepping: refused before any work
