@@ -18,7 +18,8 @@ Runge–Kutta is stable on it only for ``h λ`` up to its bound on the negative 
 (:func:`~itd_pin.numerics.stability.real_stability_bound`: RK4 2.785, RK3 2.513); past it
 the run chatters, bounded only by the tanh, and nothing says so. :func:`check_step` is the
 plant's refusal of such a step (:class:`~itd_pin.simulation.plant.Plant` calls it at
-construction); the adaptive members (:mod:`~itd_pin.simulation.adaptive`) control their
+construction, or at its first step when built with ``stepping=False`` to be linearised);
+the adaptive members (:mod:`~itd_pin.simulation.adaptive`) control their
 local error, shortening their sub-steps on a stiff damper, and are exempt.
 """
 
