@@ -105,6 +105,19 @@ namespace itd_pin_core
       nc_ += sizes[k];
     }
     data_ = pin::Data(model_);
+    for (const Loop & l : loops_)
+    {
+      std::vector<char> on(std::size_t(model_.nv), model_.nvExtended != model_.nv);
+      for (pin::JointIndex j0 : {l.joint1, l.joint2})
+        for (pin::JointIndex j = j0; j > 0; j = model_.parents[j])
+          for (int c = model_.idx_vs[j]; c < model_.idx_vs[j] + model_.nvs[j]; ++c)
+            on[std::size_t(c)] = 1;
+      IVec cols(std::count(on.begin(), on.end(), char(1)));
+      for (Eigen::Index c = 0, k = 0; c < model_.nv; ++c)
+        if (on[std::size_t(c)])
+          cols[k++] = c;
+      loop_cols_.push_back(std::move(cols));
+    }
     jac6a_ = Mat::Zero(6, model_.nv);
     jac6b_ = Mat::Zero(6, model_.nv);
     jac_ = Mat::Zero(nc_, model_.nv);
@@ -330,10 +343,14 @@ namespace itd_pin_core
         return true;
       pin::computeJointJacobians(model_, data_, q);
       fill_jacobian();
-      for (Eigen::Index i = 0; i < nfree; ++i)
-        jf.col(i) = jac_.col(free[i]);
+      // the reduced plant's loop-local split: the least-norm step from N's blocks
+      // (plant_dynamics.cpp), without J_f J_f^T
+      const bool blocks = cholesky && projection_step_blocks(res, step);
+      if (!blocks)
+        for (Eigen::Index i = 0; i < nfree; ++i)
+          jf.col(i) = jac_.col(free[i]);
       bool llt_ok = false;
-      if (cholesky)
+      if (cholesky && !blocks)
       {
         b.jjt.noalias() = jf.lazyProduct(jf.transpose());
         b.llt.compute(b.jjt);
@@ -344,7 +361,7 @@ namespace itd_pin_core
       }
       if (llt_ok)
         step.noalias() = jf.transpose() * b.llt.solve(res);
-      else
+      else if (!blocks)
       {
         b.cod.compute(jf);
         b.cod.setThreshold(rcond);
@@ -529,12 +546,18 @@ namespace itd_pin_core
         if (!mark[std::size_t(i)])
           passive_.push_back(i);
       block_triangular_ = disjoint && Eigen::Index(passive_.size()) == nc_;
+      build_force_blocks(actuated, root); // closed_loop_blocks.cpp
       last_actuated_ = actuated;
       last_root_ = root;
       passive_ready_ = true;
     }
     out.actuator.resize(na);
     out.root.resize(nr ? nr : 6);
+    if (block_triangular_ && force_blocks_.active)
+    {
+      solve_force_blocks(out, actuated, root);
+      return;
+    }
     if (block_triangular_)
     {
       jpt_.resize(nc_, nc_); // J_P^T, row k = column passive_[k] of J

@@ -223,6 +223,9 @@ namespace itd_pin_core
     void fill_jacobian();
     Vec drift_after_fk();
     void solve_forces(IdResult & out, const IVecRef & actuated, const IVecRef & root);
+    // J_P^T lambda = tau_P in its block-triangular form (closed_loop_blocks.cpp; issue 24)
+    void build_force_blocks(const IVecRef & actuated, const IVecRef & root);
+    void solve_force_blocks(IdResult & out, const IVecRef & actuated, const IVecRef & root);
     void theta_rate(const Vec & q0, const Vec & theta, const Vec & v, Vec & rate);
     // plant_dynamics.cpp: the constraint models (loops + the root held to its prescribed motion)
     void init_dynamics(
@@ -247,6 +250,18 @@ namespace itd_pin_core
     bool complete_velocity_reduced(Vec & v);
     template<typename X, typename Y>
     void mass_times(const X & x, Y & y);
+    void ensure_mass_pairs();
+    // a loop-local split's N block by loop and its products (plant_dynamics.cpp; issue 24)
+    void index_split();
+    void null_blocks();
+    bool factor_groups(const Mat & a, std::vector<Eigen::LLT<Mat>> & llts);
+    void solve_groups(const std::vector<Eigen::LLT<Mat>> & llts, Vec & z);
+    void reduced_mass_blocks();
+    void null_transpose_times(const Vec & x, Vec & z);
+    void null_times(const Vec & z, Vec & y);
+    bool min_norm_blocks(const Vec & r, Vec & x);
+    void jacobian_times(const Vec & x, Vec & out) const;
+    bool projection_step_blocks(const Vec & res, Vec & step);
     // project()'s Gauss-Newton, its minimum-norm step solved by a Cholesky of J_f J_f^T where
     // cholesky (the reduced formulation's; the orthogonal decomposition where J_f is rank
     // deficient), by the orthogonal decomposition alone otherwise (project())
@@ -263,6 +278,9 @@ namespace itd_pin_core
     pin::Model model_;
     pin::Data data_;
     std::vector<Loop> loops_;
+    // each loop's columns of J that can be non-zero: the v indices of its two joints' paths
+    // from the root, ascending (all of them where the model has mimic joints)
+    std::vector<IVec> loop_cols_;
     int nc_ = 0;
     Mat jac6a_, jac6b_, jac_, system_, jf_, dint_, jpt_;
     Vec taup_, lambda_;
@@ -271,6 +289,21 @@ namespace itd_pin_core
     IVec last_actuated_, last_root_;
     std::vector<Eigen::Index> passive_;
     bool block_triangular_ = false, passive_ready_ = false;
+    // the force system J_P^T lambda = tau_P's block-triangular form at the loops' granularity
+    // (build_force_blocks), where it has more than one block: active
+    struct ForceBlocks
+    {
+      std::vector<std::vector<int>> touch; // per passive row k, then actuated, then root: the loops moving it
+      std::vector<int> match;              // per passive row k: the loop whose block takes its equation
+      std::vector<std::vector<int>> loops; // per block, in solving order: its loops
+      std::vector<std::vector<Eigen::Index>> rows; // per block: its equations (passive rows k)
+      std::vector<int> block_of, offset;   // per loop: its block, its first unknown there
+      std::vector<Eigen::Index> loop_row;  // per loop: its first closure row
+      std::vector<Eigen::PartialPivLU<Mat>> lu;
+      Mat a;
+      Vec rhs;
+      bool active = false;
+    } force_blocks_;
     Vec rhs_, x_, zero_v_, tau_;
     IdResult scratch_;
     struct ProjectBuffers // project()'s work space

@@ -27,6 +27,20 @@ namespace itd_pin_core
     IVec cols;
     Mat jd, inv; // the block and its inverse (blocks are small: a loop's 3 or 6 rows)
     Eigen::PartialPivLU<Mat> lu;
+    // the independent coordinates (positions in PlantState::ind, ascending) on the loop's
+    // kinematic paths, its rows' only structurally non-zero independent columns, and its
+    // dependent coordinates' rows of N there: -J_d,b^-1 J(rows, supp) (null_blocks)
+    IVec supp;
+    RowMat nb;
+  };
+
+  // one row of N, sparse: the independent coordinates (positions in PlantState::ind) it
+  // touches and its values there (an independent coordinate's row: its own, 1)
+  struct NullRow
+  {
+    const Eigen::Index * idx;
+    const double * val;
+    Eigen::Index n;
   };
 
   struct PlantState
@@ -54,6 +68,16 @@ namespace itd_pin_core
     Eigen::ColPivHouseholderQR<Mat> qr;
     Eigen::PartialPivLU<Mat> lu;
     Eigen::LLT<Mat> llt;
+    // a loop-local split's index (index_split): each free coordinate's row of N (row_block:
+    // its block, -1 for an independent one; row_pos: its row in the block, or its position in
+    // ind), and the groups of independent coordinates that the blocks' supports and M_ff's
+    // pairs couple: N^T M_ff N and N^T N are block diagonal on them, one Cholesky per group
+    std::vector<int> row_block;
+    std::vector<Eigen::Index> row_pos;
+    std::vector<IVec> groups;
+    std::vector<Eigen::LLT<Mat>> mass_llts, gram_llts;
+    Mat sub;
+    Vec zs, xfull, rv;
     bool reduced_ok = false; // the reduced mass's Cholesky succeeded (reduced_kinematics)
     bool split_ready = false; // dep, ind (and blocks) chosen (choose_split)
     // the first split chosen (home) and whether a later one replaced it, in which entry: each
@@ -244,6 +268,8 @@ namespace itd_pin_core
     for (Eigen::Index i = 0, k = 0; i < nf; ++i)
       if (!is_dep[std::size_t(i)])
         p.ind[k++] = i;
+    if (local)
+      index_split();
     p.split_ready = true;
     if (!p.home_ready)
     {
@@ -344,6 +370,8 @@ namespace itd_pin_core
       p.ind = p.home_ind;
       p.blocks = p.home_blocks;
       p.split_moved = false;
+      if (!p.blocks.empty())
+        index_split();
     }
     if (!p.split_ready)
       choose_split(true);
@@ -355,6 +383,14 @@ namespace itd_pin_core
         choose_split(false);
         factor_dependent();
       }
+    }
+    if (!p.blocks.empty())
+    {
+      // a loop-local split: N stored and multiplied block by loop (issue 24: the closures'
+      // sparsity), its reduced mass one Cholesky per group
+      null_blocks();
+      reduced_mass_blocks();
+      return;
     }
     p.rhs2.resize(nc_, d);
     for (Eigen::Index k = 0; k < d; ++k)
@@ -389,11 +425,10 @@ namespace itd_pin_core
            && std::memcmp(q.data(), p.cache_q.data(), sizeof(double) * std::size_t(q.size())) == 0;
   }
 
-  // y = M_ff x (x: (n_f, k), rows in step_.free's order) from crba's upper triangle, on its
-  // sparsity: M(i, j) is zero unless the joints of i and j lie on one path from the root
-  // (the pairs found once; an ITD leg's joints meet only their own leg's)
-  template<typename X, typename Y>
-  void ClosedLoopCore::mass_times(const X & x, Y & y)
+  // the structurally non-zero entries of M_ff above its diagonal (PlantState::mass_pairs),
+  // found once: M(i, j) is zero unless the joints of i and j lie on one path from the root
+  // (an ITD leg's joints meet only their own leg's)
+  void ClosedLoopCore::ensure_mass_pairs()
   {
     PlantState & p = *plant_;
     const IVec & free = step_.free;
@@ -419,6 +454,17 @@ namespace itd_pin_core
         }
       p.mass_pairs_ready = true;
     }
+  }
+
+  // y = M_ff x (x: (n_f, k), rows in step_.free's order) from crba's upper triangle, on its
+  // sparsity (mass_pairs)
+  template<typename X, typename Y>
+  void ClosedLoopCore::mass_times(const X & x, Y & y)
+  {
+    PlantState & p = *plant_;
+    const IVec & free = step_.free;
+    const Eigen::Index nf = free.size();
+    ensure_mass_pairs();
     y.resize(nf, x.cols());
     for (Eigen::Index i = 0; i < nf; ++i)
       y.row(i) = data_.M(free[i], free[i]) * x.row(i);
@@ -428,6 +474,278 @@ namespace itd_pin_core
       y.row(i) += m * x.row(j);
       y.row(j) += m * x.row(i);
     }
+  }
+
+  // ------------------------------------------- a loop-local split's N, block by loop
+  // (issue 24: the reduced step's cost following the closures' sparsity). Each loop's
+  // dependent coordinates are its own (choose_split), so its rows of N_d = -J_d^-1 J_i are
+  // its block's inverse times its rows of J on the independent coordinates its kinematic
+  // paths move (the block's support): N is stored as those (size, support) blocks and the
+  // independent coordinates' unit rows, and N^T M_ff N, N^T N, N^T x and N z are sums over
+  // its rows' supports (on a fan of loops, each on its own joints, O(loops) flops).
+
+  // the split's index (PlantState::row_block, row_pos, groups) and the blocks' supports:
+  // after choose_split's loop-local split, or the home split restored
+  void ClosedLoopCore::index_split()
+  {
+    PlantState & p = *plant_;
+    const IVec & free = step_.free;
+    const Eigen::Index nf = free.size(), d = p.ind.size();
+    ensure_mass_pairs();
+    p.row_block.assign(std::size_t(nf), -1);
+    p.row_pos.assign(std::size_t(nf), 0);
+    std::vector<Eigen::Index> of_v(std::size_t(model_.nv), -1); // v index -> position in ind
+    for (Eigen::Index k = 0; k < d; ++k)
+    {
+      p.row_pos[std::size_t(p.ind[k])] = k;
+      of_v[std::size_t(free[p.ind[k]])] = k;
+    }
+    std::vector<Eigen::Index> parent(static_cast<std::size_t>(d));
+    for (Eigen::Index k = 0; k < d; ++k)
+      parent[std::size_t(k)] = k;
+    const auto find = [&parent](Eigen::Index k) {
+      while (parent[std::size_t(k)] != k)
+        k = parent[std::size_t(k)] = parent[std::size_t(parent[std::size_t(k)])];
+      return k;
+    };
+    const auto unite = [&](Eigen::Index a, Eigen::Index b) {
+      a = find(a);
+      b = find(b);
+      if (a != b)
+        parent[std::size_t(std::max(a, b))] = std::min(a, b);
+    };
+    for (std::size_t b = 0; b < p.blocks.size(); ++b) // one block per loop, in the loops' order
+    {
+      ReducedBlock & blk = p.blocks[b];
+      for (Eigen::Index r = 0; r < blk.cols.size(); ++r)
+      {
+        p.row_block[std::size_t(blk.cols[r])] = int(b);
+        p.row_pos[std::size_t(blk.cols[r])] = r;
+      }
+      std::vector<Eigen::Index> supp;
+      for (const std::int64_t c : loop_cols_[b])
+        if (of_v[std::size_t(c)] >= 0)
+          supp.push_back(of_v[std::size_t(c)]);
+      std::sort(supp.begin(), supp.end());
+      blk.supp.resize(Eigen::Index(supp.size()));
+      for (std::size_t c = 0; c < supp.size(); ++c)
+      {
+        blk.supp[Eigen::Index(c)] = supp[c];
+        unite(supp[0], supp[c]);
+      }
+    }
+    const auto first = [&p](Eigen::Index i) -> Eigen::Index { // one coordinate of n_i's support
+      const int b = p.row_block[std::size_t(i)];
+      if (b < 0)
+        return p.row_pos[std::size_t(i)];
+      return p.blocks[std::size_t(b)].supp.size() ? p.blocks[std::size_t(b)].supp[0] : -1;
+    };
+    for (const auto & [i, j] : p.mass_pairs)
+      if (first(i) >= 0 && first(j) >= 0)
+        unite(first(i), first(j));
+    p.groups.clear();
+    std::vector<Eigen::Index> group_of(std::size_t(d), -1);
+    std::vector<std::vector<Eigen::Index>> members;
+    for (Eigen::Index k = 0; k < d; ++k)
+    {
+      const Eigen::Index root = find(k);
+      if (group_of[std::size_t(root)] < 0)
+      {
+        group_of[std::size_t(root)] = Eigen::Index(members.size());
+        members.emplace_back();
+      }
+      members[std::size_t(group_of[std::size_t(root)])].push_back(k);
+    }
+    for (const auto & m : members)
+    {
+      IVec g(Eigen::Index(m.size()));
+      for (std::size_t c = 0; c < m.size(); ++c)
+        g[Eigen::Index(c)] = m[c];
+      p.groups.push_back(std::move(g));
+    }
+  }
+
+  namespace
+  {
+    // free coordinate i's row of N (after index_split and null_blocks)
+    NullRow null_row(const PlantState & p, Eigen::Index i)
+    {
+      static const double one = 1.0;
+      const int b = p.row_block[std::size_t(i)];
+      if (b < 0)
+        return {&p.row_pos[std::size_t(i)], &one, 1};
+      const ReducedBlock & blk = p.blocks[std::size_t(b)];
+      return {blk.supp.data(), blk.nb.row(p.row_pos[std::size_t(i)]).data(), blk.supp.size()};
+    }
+
+    // out += w n_a n_b^T on the rows' supports
+    void add_outer(Mat & out, double w, const NullRow & a, const NullRow & b)
+    {
+      for (Eigen::Index s = 0; s < a.n; ++s)
+      {
+        const double ws = w * a.val[s];
+        for (Eigen::Index t = 0; t < b.n; ++t)
+          out(a.idx[s], b.idx[t]) += ws * b.val[t];
+      }
+    }
+  } // namespace
+
+  // each block's rows of N at the current jac_ and factorisation (factor_dependent):
+  // -J_d,b^-1 J(rows, support)
+  void ClosedLoopCore::null_blocks()
+  {
+    PlantState & p = *plant_;
+    const IVec & free = step_.free;
+    for (ReducedBlock & b : p.blocks)
+    {
+      const Eigen::Index m = b.cols.size(), ns = b.supp.size();
+      p.sub.resize(m, ns);
+      for (Eigen::Index c = 0; c < ns; ++c)
+        p.sub.col(c) = jac_.block(b.row, free[p.ind[b.supp[c]]], m, 1);
+      b.nb.noalias() = b.inv * p.sub;
+      b.nb *= -1.0;
+    }
+  }
+
+  // a's groups' diagonal blocks Cholesky-factored into llts; false where one is not
+  // positive definite
+  bool ClosedLoopCore::factor_groups(const Mat & a, std::vector<Eigen::LLT<Mat>> & llts)
+  {
+    PlantState & p = *plant_;
+    llts.resize(p.groups.size());
+    bool ok = true;
+    for (std::size_t g = 0; g < p.groups.size(); ++g)
+    {
+      p.sub = a(p.groups[g], p.groups[g]);
+      llts[g].compute(p.sub);
+      ok = ok && llts[g].info() == Eigen::Success;
+    }
+    return ok;
+  }
+
+  // z = A^-1 z, A block diagonal on the groups, factored in llts (factor_groups)
+  void ClosedLoopCore::solve_groups(const std::vector<Eigen::LLT<Mat>> & llts, Vec & z)
+  {
+    PlantState & p = *plant_;
+    for (std::size_t g = 0; g < p.groups.size(); ++g)
+    {
+      p.zs = z(p.groups[g]);
+      llts[g].solveInPlace(p.zs);
+      z(p.groups[g]) = p.zs;
+    }
+  }
+
+  // N^T M_ff N into p.mr, from crba's upper triangle on its sparsity, row by row of N:
+  // sum_i M_ii n_i n_i^T + sum_(i < j) M_ij (n_i n_j^T + n_j n_i^T) over mass_pairs; then its
+  // groups' Cholesky (reduced_ok)
+  void ClosedLoopCore::reduced_mass_blocks()
+  {
+    PlantState & p = *plant_;
+    const IVec & free = step_.free;
+    const Eigen::Index nf = free.size(), d = p.ind.size();
+    p.mr.setZero(d, d);
+    for (Eigen::Index i = 0; i < nf; ++i)
+    {
+      const NullRow r = null_row(p, i);
+      add_outer(p.mr, data_.M(free[i], free[i]), r, r);
+    }
+    for (const auto & [i, j] : p.mass_pairs)
+    {
+      const double m = free[i] <= free[j] ? data_.M(free[i], free[j]) : data_.M(free[j], free[i]);
+      const NullRow ri = null_row(p, i), rj = null_row(p, j);
+      add_outer(p.mr, m, ri, rj);
+      add_outer(p.mr, m, rj, ri);
+    }
+    p.reduced_ok = factor_groups(p.mr, p.mass_llts);
+  }
+
+  // z = N^T x (x: n_f, in step_.free's order)
+  void ClosedLoopCore::null_transpose_times(const Vec & x, Vec & z)
+  {
+    PlantState & p = *plant_;
+    z.setZero(p.ind.size());
+    for (Eigen::Index i = 0; i < x.size(); ++i)
+    {
+      const NullRow r = null_row(p, i);
+      for (Eigen::Index s = 0; s < r.n; ++s)
+        z[r.idx[s]] += r.val[s] * x[i];
+    }
+  }
+
+  // y = N z (y: n_f, in step_.free's order)
+  void ClosedLoopCore::null_times(const Vec & z, Vec & y)
+  {
+    PlantState & p = *plant_;
+    const Eigen::Index nf = step_.free.size();
+    y.resize(nf);
+    for (Eigen::Index i = 0; i < nf; ++i)
+    {
+      const NullRow r = null_row(p, i);
+      double sum = 0.0;
+      for (Eigen::Index s = 0; s < r.n; ++s)
+        sum += r.val[s] * z[r.idx[s]];
+      y[i] = sum;
+    }
+  }
+
+  // x = the least-norm solution of J_f x = r (x: n_f, in step_.free's order) from J_d's
+  // blocks and N's at this q: x_p = (J_d^-1 r on the dependent coordinates, 0) less its
+  // component in the null space, x_p - N (N^T N)^-1 N^T x_p, N^T N = I + sum_b N_b^T N_b
+  // on the groups; false where N^T N is not positive definite or x is not finite
+  bool ClosedLoopCore::min_norm_blocks(const Vec & r, Vec & x)
+  {
+    PlantState & p = *plant_;
+    const Eigen::Index nf = step_.free.size(), d = p.ind.size();
+    p.cmat = r;
+    solve_dependent(p.cmat, p.csol);
+    x.setZero(nf);
+    for (Eigen::Index k = 0; k < nc_; ++k)
+      x[p.dep[k]] = p.csol(k, 0);
+    p.gram.setZero(d, d);
+    for (Eigen::Index i = 0; i < nf; ++i)
+    {
+      const NullRow row = null_row(p, i);
+      add_outer(p.gram, 1.0, row, row);
+    }
+    if (!factor_groups(p.gram, p.gram_llts))
+      return false;
+    null_transpose_times(x, p.z);
+    solve_groups(p.gram_llts, p.z);
+    null_times(p.z, p.y);
+    x -= p.y;
+    return x.allFinite();
+  }
+
+  // out = J x (x: nv) on the loops' kinematic paths, where jac_'s rows are non-zero
+  void ClosedLoopCore::jacobian_times(const Vec & x, Vec & out) const
+  {
+    out.resize(nc_);
+    Eigen::Index row = 0;
+    for (std::size_t l = 0; l < loops_.size(); ++l)
+    {
+      const int m = loops_[l].size;
+      auto seg = out.segment(row, m);
+      seg.setZero();
+      for (const std::int64_t c : loop_cols_[l])
+        seg += jac_.col(c).segment(row, m) * x[c];
+      row += m;
+    }
+  }
+
+  // the reduced plant's projection step (project_llt): the least-norm solution of
+  // J_f step = res at the current jac_ from N's blocks (min_norm_blocks) where the split is
+  // loop-local and J_d's blocks are well conditioned here (reciprocal condition >= 1e-6, as
+  // reduced_kinematics asks); false otherwise (the caller's Cholesky of J_f J_f^T). The
+  // blocks' factorisations are then this q's: the cache is dropped
+  bool ClosedLoopCore::projection_step_blocks(const Vec & res, Vec & step)
+  {
+    if (!plant_ || plant_->formulation != 1 || !plant_->split_ready || plant_->blocks.empty())
+      return false;
+    plant_->cache_ok = false;
+    if (!(factor_dependent() >= 1e-6))
+      return false;
+    null_blocks();
+    return min_norm_blocks(res, step);
   }
 
   // The velocity completion's minimum-norm correction (complete_velocity_inplace's) from the
@@ -443,6 +761,23 @@ namespace itd_pin_core
     const Eigen::Index nf = free.size();
     if (nc_ == 0)
       return true;
+    if (!p.blocks.empty())
+    {
+      jacobian_times(v, p.rv);
+      if (!min_norm_blocks(p.rv, p.xp))
+        return false;
+      p.xfull.setZero(model_.nv);
+      for (Eigen::Index i = 0; i < nf; ++i)
+        p.xfull[free[i]] = p.xp[i];
+      Vec check;
+      jacobian_times(p.xfull, check);
+      check -= p.rv;
+      if (check.cwiseAbs().maxCoeff() > 1e-9 * std::max(p.rv.cwiseAbs().maxCoeff(), 1e-300))
+        return false;
+      for (Eigen::Index i = 0; i < nf; ++i)
+        v[free[i]] -= p.xp[i];
+      return true;
+    }
     const Vec r = jac_ * v;
     p.cmat = r;
     solve_dependent(p.cmat, p.csol);
@@ -504,10 +839,19 @@ namespace itd_pin_core
     p.y.resize(nf);
     mass_times(p.delta, p.y);
     p.af -= p.y;
-    p.z.noalias() = p.nmap.transpose() * p.af;
-    p.llt.solveInPlace(p.z);
     p.a = p.a0;
-    p.af.noalias() = p.nmap * p.z;
+    if (!p.blocks.empty())
+    {
+      null_transpose_times(p.af, p.z);
+      solve_groups(p.mass_llts, p.z);
+      null_times(p.z, p.af);
+    }
+    else
+    {
+      p.z.noalias() = p.nmap.transpose() * p.af;
+      p.llt.solveInPlace(p.z);
+      p.af.noalias() = p.nmap * p.z;
+    }
     for (Eigen::Index i = 0; i < nf; ++i)
       p.a[free[i]] = p.delta[i] + p.af[i];
     return p.a;

@@ -56,10 +56,12 @@ def _states(robot, n, seed=5):
 def test_reduced_acceleration_equals_constraint_dynamics(robot, backend):
     """At 8 moving states: |a_reduced - a_oracle| <= 1e-10 max(1, |a_oracle|_inf); the root's
     acceleration is the prescribed one in both."""
-    oracle = Plant(robot, PlantConfig(backend=backend))
+    # the oracle named: the compiled plant's default formulation is the reduced one
+    oracle = Plant(robot, PlantConfig(backend=backend, formulation="constraint_dynamics"))
     reduced = Plant(robot, PlantConfig(backend=backend, formulation="reduced"))
     if backend == "compiled":
         assert reduced.compiled.chain._core.formulation == 1  # the core runs the reduced form
+        assert oracle.compiled.chain._core.formulation == 0
     worst = 0.0
     for q, v, f, acc in _states(robot, 8):
         if backend == "python":
@@ -149,21 +151,26 @@ def test_the_cli_runs_the_reduced_formulation(monkeypatch, capsys):
     assert "--formulation" in capsys.readouterr().err
 
 
-def _ladder(n, stacked):
-    """bench_scaling's generated chain of ``n`` four-bar loops, hand-held (a free root): the
-    tower (``stacked``: each loop on the one below, no loop but the top one with three
-    joints of its own, so the reduced form's split is the global one) or the fan (the
-    loops side by side, each on its own joints: the loop-local, block-diagonal split)."""
+def _bench():
+    """benchmarks/bench_scaling.py, loaded as a module (the generated families)."""
     import importlib.util
     from pathlib import Path
-
-    from itd_pin import ClosedChain
 
     path = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_scaling.py"
     spec = importlib.util.spec_from_file_location("bench_scaling", path)
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
-    urdf, actuated = bench.ladder_urdf(n, stacked=stacked)
+    return bench
+
+
+def _ladder(n, stacked):
+    """bench_scaling's generated chain of ``n`` four-bar loops, hand-held (a free root): the
+    tower (``stacked``: each loop on the one below, no loop but the top one with three
+    joints of its own, so the reduced form's split is the global one) or the fan (the
+    loops side by side, each on its own joints: the loop-local, block-diagonal split)."""
+    from itd_pin import ClosedChain
+
+    urdf, actuated = _bench().ladder_urdf(n, stacked=stacked)
     return ClosedChain.from_urdf(urdf, actuated, root="free")
 
 
