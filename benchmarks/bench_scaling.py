@@ -7,14 +7,17 @@ each quantity's calls alternated round by round with the others (9 rounds, ``--q
 3; medians and minima):
 
 * ``ClosedChain.inverse_dynamics(q, v, a)`` (the public closed-loop ID: the compiled
-  core), one call, and one ``pin.rnea`` on the same tree beside it;
+  core), one call, and one ``pin.rnea`` and one ``pin.crba`` on the same tree beside it
+  (the reduced step makes four ``crba`` calls per RK4 step: three stages and its velocity
+  completion; ``crba_share_of_reduced_step`` in the JSON);
 * one 1 ms plant step (``Plant.steps_into``: our plant, RK4 + projection, the actuators'
   static forces held; the compiled plant where the chain has one, the Python plant
   otherwise, named in the JSON), from a run of one simulated second (1000 steps;
   ``--quick``: 50), in both formulations: ``constraintDynamics`` (``plant_step``, the
   default) and the reduced one (``plant_step_reduced``: Maggi's form, ``crba`` + ``rnea``,
   the closures' null space from a factorisation of their dependent columns, block by loop
-  where each loop has joints of its own, a dof x dof Cholesky);
+  where each loop has joints of its own, and then ``N`` stored and multiplied block by
+  loop; one Cholesky per group of coupled independent coordinates);
 * MuJoCo on the chain's MJCF export (``MujocoPlant``: RK4, the same 1 ms step, its
   loop closures' ``solref`` time constant = the step, its best: ``bench_plant.py`` picks
   ``solref`` = step at every accuracy level; its default is two steps), stepped
@@ -23,10 +26,13 @@ each quantity's calls alternated round by round with the others (9 rounds, ``--q
   controller).
 
 The robots: the four shipped ones (``ClosedChain.example`` names and the ITD II's
-chain) and a generated family, :func:`ladder_urdf`: a tower of N spatial four-bar loops
-(N = 1…32; ``--quick``: 1, 2, 4), each loop one more actuated crank, coupler and rocker.
-The fitted exponents (least squares of log cost on log N over the family) go in the JSON;
-``--plot`` draws cost against N on log–log axes. The accuracy of the two plants at 1 ms
+chain) and two generated families of N spatial four-bar loops (N = 1…32; ``--quick``: 1,
+2, 4), :func:`ladder_urdf`: the tower (``ladder-N``: each loop one more actuated crank,
+coupler and rocker standing on the loop below, the tree as deep as the loops are many)
+and the fan (``fan-N``: the same loops side by side on the base, each on its own joints,
+the tree two joints deep). The fitted exponents (least squares of log cost on log N per
+family, over N = 1…32 and over N = 8…32) go in the JSON; ``--plot`` draws cost against N
+on log–log axes, both families. The accuracy of the two plants at 1 ms
 is not matched here (``bench_plant.py`` does that for the ITD II): this is how each
 one's cost grows.
 """
@@ -59,7 +65,11 @@ damped (its default, two steps, is softer)."""
 
 LADDER = (1, 2, 4, 8, 16, 32)
 LADDER_QUICK = (1, 2, 4)
+FAMILIES = ("ladder", "fan")
+"""The generated families' row-name prefixes: the tower and the fan (:func:`ladder_urdf`)."""
 SHIPPED = ("gough-stewart", "delta", "five-bar", "itd2")
+CRBA_PER_REDUCED_STEP = 4
+"""``crba`` calls in one reduced RK4 step (three stages; the first reuses the completion's)."""
 
 
 def ladder_urdf(
@@ -169,6 +179,7 @@ def measure(name: str, repeat: int, plant_steps: int, id_calls: int) -> dict:
 
     calls = {
         "rnea": (lambda: pin.rnea(model, data, q, v, a), id_calls),
+        "crba": (lambda: pin.crba(model, data, q), id_calls),
         "inverse_dynamics": (lambda: chain.inverse_dynamics(q, v, a), id_calls),
         "plant_step": (our_steps, plant_steps),
         "plant_step_reduced": (lambda: our_steps(reduced), plant_steps),
@@ -178,7 +189,7 @@ def measure(name: str, repeat: int, plant_steps: int, id_calls: int) -> dict:
     for _ in range(repeat):
         for key, (call, per) in calls.items():
             t0 = CLOCK()
-            for _ in range(id_calls if key in ("rnea", "inverse_dynamics") else 1):
+            for _ in range(id_calls if key in ("rnea", "crba", "inverse_dynamics") else 1):
                 call()
             runs[key].append((CLOCK() - t0) / per * 1e6)
     row = {
@@ -198,6 +209,9 @@ def measure(name: str, repeat: int, plant_steps: int, id_calls: int) -> dict:
         mjs.warning[mjm.mjtWarning.mjWARN_BADQVEL].number
     )
     row["id_to_rnea"] = float(np.median(np.array(runs["inverse_dynamics"]) / runs["rnea"]))
+    row["crba_share_of_reduced_step"] = float(
+        np.median(CRBA_PER_REDUCED_STEP * np.array(runs["crba"]) / runs["plant_step_reduced"])
+    )
     row["plant_to_mujoco"] = float(np.median(np.array(runs["plant_step"]) / runs["mujoco_step"]))
     row["plant_reduced_to_mujoco"] = float(
         np.median(np.array(runs["plant_step_reduced"]) / runs["mujoco_step"])
@@ -207,19 +221,24 @@ def measure(name: str, repeat: int, plant_steps: int, id_calls: int) -> dict:
     return row
 
 
-def exponents(rows: dict, sizes: tuple) -> dict:
-    """Least-squares slopes of log(median cost) on log(N) over the ladder family ``sizes``
-    (at small N a call's fixed cost flattens the slope: :func:`run` also fits N >= 8)."""
+TIMED = (
+    "inverse_dynamics_us",
+    "rnea_us",
+    "crba_us",
+    "plant_step_us",
+    "plant_step_reduced_us",
+    "mujoco_step_us",
+)
+"""The quantities whose exponents are fitted."""
+
+
+def exponents(rows: dict, family: str, sizes: tuple) -> dict:
+    """Least-squares slopes of log(median cost) on log(N) over ``family``'s ``sizes`` (at
+    small N a call's fixed cost flattens the slope: :func:`run` also fits N >= 8)."""
     n = np.log(np.array(sizes, dtype=float))
     out = {}
-    for key in (
-        "inverse_dynamics_us",
-        "rnea_us",
-        "plant_step_us",
-        "plant_step_reduced_us",
-        "mujoco_step_us",
-    ):
-        cost = np.log([rows[f"ladder-{k}"][key]["median_us"] for k in sizes])
+    for key in TIMED:
+        cost = np.log([rows[f"{family}-{k}"][key]["median_us"] for k in sizes])
         out[key.removesuffix("_us")] = float(np.polyfit(n, cost, 1)[0])
     return out
 
@@ -229,7 +248,7 @@ def run(quick: bool = False) -> dict:
     sizes = LADDER_QUICK if quick else LADDER
     repeat = 3 if quick else 9
     rows = {}
-    for name in (*SHIPPED, *(f"ladder-{k}" for k in sizes)):
+    for name in (*SHIPPED, *(f"{f}-{k}" for f in FAMILIES for k in sizes)):
         rows[name] = measure(name, repeat, 50 if quick else 1000, 20 if quick else 200)
     import mujoco
 
@@ -238,9 +257,12 @@ def run(quick: bool = False) -> dict:
         "step_s": STEP_S,
         "mujoco_solref": list(SOLREF),
         "robots": rows,
+        "families": list(FAMILIES),
         "ladder_sizes": list(sizes),
-        "exponents_in_loops": exponents(rows, sizes),
-        "exponents_in_loops_from_8": exponents(rows, large) if len(large) >= 2 else None,
+        "exponents_in_loops": {f: exponents(rows, f, sizes) for f in FAMILIES},
+        "exponents_in_loops_from_8": (
+            {f: exponents(rows, f, large) for f in FAMILIES} if len(large) >= 2 else None
+        ),
         "goal_exponent": 1.5,
         **provenance(load_before, mujoco=mujoco.__version__),
     }
@@ -254,39 +276,43 @@ def plot(res: dict, path: str) -> None:
 
     sizes = res["ladder_sizes"]
     rows = res["robots"]
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, ax = plt.subplots(figsize=(7.2, 5.2))
     labels = {
-        "inverse_dynamics_us": "closed-loop ID (ours)",
-        "rnea_us": "pin.rnea on the tree",
-        "plant_step_us": "plant step, 1 ms (ours, constraintDynamics)",
-        "plant_step_reduced_us": "plant step, 1 ms (ours, reduced)",
-        "mujoco_step_us": "MuJoCo step, 1 ms (native)",
+        "inverse_dynamics_us": "closed-loop ID",
+        "crba_us": "pin.crba",
+        "plant_step_us": "step, constraintDynamics",
+        "plant_step_reduced_us": "step, reduced",
+        "mujoco_step_us": "MuJoCo step (native)",
     }
+    styles = {"ladder": ("o-", "tower"), "fan": ("s--", "fan")}
     tail = res.get("exponents_in_loops_from_8")
-    for key, label in labels.items():
-        y = [rows[f"ladder-{k}"][key]["median_us"] for k in sizes]
-        name = key.removesuffix("_us")
-        slope = f"N^{res['exponents_in_loops'][name]:.2f}"
-        if tail:
-            slope += f" (N >= 8: N^{tail[name]:.2f})"
-        (line,) = ax.loglog(sizes, y, "o-", label=f"{label}: {slope}")
-        if key == "mujoco_step_us":  # MuJoCo reset a state that blew up: open markers
-            bad = [
-                (k, c)
-                for k, c in zip(sizes, y, strict=True)
-                if rows[f"ladder-{k}"]["mujoco_unstable"]
-            ]
-            if bad:
-                ax.loglog(*zip(*bad, strict=True), "o", mfc="white", color=line.get_color(),
-                          label="MuJoCo unstable at 1 ms (reset)")  # fmt: skip
+    colors = {key: f"C{i}" for i, key in enumerate(labels)}
+    for family in res["families"]:
+        style, word = styles[family]
+        for key, label in labels.items():
+            y = [rows[f"{family}-{k}"][key]["median_us"] for k in sizes]
+            name = key.removesuffix("_us")
+            slope = f"N^{res['exponents_in_loops'][family][name]:.2f}"
+            if tail:
+                slope += f", N>=8: N^{tail[family][name]:.2f}"
+            ax.loglog(sizes, y, style, color=colors[key], ms=4, label=f"{word}: {label} ({slope})")
+            if key == "mujoco_step_us":  # MuJoCo reset a state that blew up: open markers
+                bad = [
+                    (k, c)
+                    for k, c in zip(sizes, y, strict=True)
+                    if rows[f"{family}-{k}"]["mujoco_unstable"]
+                ]
+                if bad:
+                    ax.loglog(*zip(*bad, strict=True), style[0], mfc="white", color=colors[key],
+                              ms=6)  # fmt: skip
     for name in SHIPPED:
         r = rows[name]
-        for key, marker in (("inverse_dynamics_us", "s"), ("plant_step_us", "^")):
+        for key, marker in (("inverse_dynamics_us", "D"), ("plant_step_us", "^")):
             ax.loglog(r["n_loops"], r[key]["median_us"], marker, color="0.4", ms=5)
             ax.annotate(name, (r["n_loops"], r[key]["median_us"]), fontsize=6, color="0.3")
-    ax.set_xlabel("loops N (four-bar tower; grey: the shipped robots)")
-    ax.set_ylabel("CPU time per call or step [µs]")
-    ax.legend(fontsize=7)
+    ax.set_xlabel("loops N (four-bar tower: solid, fan: dashed; open: MuJoCo reset; grey: shipped)")
+    ax.set_ylabel("CPU time per call or 1 ms step [µs]")
+    ax.legend(fontsize=5.5, ncol=2)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -312,10 +338,10 @@ def main(argv: list[str] | None = None) -> int:
         (f"N = {sizes[0]}-{sizes[-1]}", "exponents_in_loops"),
         ("N >= 8", "exponents_in_loops_from_8"),
     ):
-        if res[key] is not None:
+        for family, fit in (res[key] or {}).items():
             print(
-                f"exponents in N ({label}): "
-                + ", ".join(f"{k} {x:.2f}" for k, x in res[key].items())
+                f"{family} exponents in N ({label}): "
+                + ", ".join(f"{k} {x:.2f}" for k, x in fit.items())
                 + f" (goal <= {res['goal_exponent']:g} for ID and plant step)"
             )
     if args.plot:
