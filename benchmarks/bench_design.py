@@ -88,15 +88,23 @@ def _timed(fn, repeat: int, clock=time.perf_counter) -> list[float]:
 
 def _random_designs(fam, target, n: int) -> dict:
     """CPU time [s] of :func:`design.evaluate` of ``n`` designs drawn uniformly in the box
-    (seeded), each evaluated once: what a search's evaluations cost, beside the default's."""
+    (seeded), each evaluated once: what a search's evaluations cost, beside the default's. A
+    design refused before its criteria (its robot cannot be built: ``Evaluation.error``,
+    a fraction of a millisecond) is left out of the sample and counted in ``refused``."""
     lo, hi = fam.bounds()
     X = lo + (hi - lo) * np.random.default_rng(1).uniform(size=(n, lo.size))
-    out = []
+    out, refused = [], 0
     for x in X:
         t0 = time.process_time()
-        design.evaluate(fam, x, target)
-        out.append(time.process_time() - t0)
-    return spread(out)
+        ev = design.evaluate(fam, x, target)
+        cpu = time.process_time() - t0
+        if ev.error is not None:
+            refused += 1
+        else:
+            out.append(cpu)
+    if not out:  # every design refused: nothing timed
+        return {"median": float("nan"), "min": float("nan"), "repeats": 0, "refused": refused}
+    return spread(out, refused=refused)
 
 
 def _stages(fam, target, repeat: int) -> dict:
@@ -287,10 +295,10 @@ def main(argv=None) -> int:
     for name, fam in out["families"].items():
         stages = ", ".join(f"{k} {v['median']:.3f}" for k, v in fam["stages_s"].items())
         wall, cpu = fam["evaluation_s"]["median"], fam["evaluation_cpu_s"]["median"]
-        rnd = fam["random_designs_cpu_s"]["median"]
+        rnd = fam["random_designs_cpu_s"]
         print(
             f"{name}: evaluation median {wall:.3f} s wall, {cpu:.3f} s CPU; random designs "
-            f"{rnd:.3f} s CPU ({stages})"
+            f"{rnd['median']:.3f} s CPU ({rnd['refused']} refused, not timed) ({stages})"
         )
     top = out["profile_itd_hexapod"]["by_own_time"][:5]
     print("dominant (itd-hexapod, own time):", "; ".join(

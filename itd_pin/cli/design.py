@@ -230,24 +230,26 @@ def _search(args: argparse.Namespace) -> int:
     print(f"{fam.name}: {len(result.evaluations)} designs in {result.generations} generations, "
           f"{len(doc['designs'])} on the Pareto front")  # fmt: skip
 
+    unit = fam.force_unit  # the actuators' force unit: N m for the Delta's motors
+
     def sim_text(s):
         if not s:
             return ""
         p = s["predicted"]
         return (f"; realistic plant: predicted {p['attenuation_db']:.2f} dB, "
-                f"{p['peak_force_N']:.3f} N, re-simulated {s['attenuation_db']:.2f} dB, "
-                f"{s['peak_force_N']:.3f} N")  # fmt: skip
+                f"{p['peak_force_N']:.3f} {unit}, re-simulated {s['attenuation_db']:.2f} dB, "
+                f"{s['peak_force_N']:.3f} {unit}")  # fmt: skip
 
     base = doc["baseline"]
     c = base["criteria"]
-    print(f"  default: {c['attenuation_db']:.1f} dB, {c['peak_force_N']:.3g} N, "
+    print(f"  default: {c['attenuation_db']:.1f} dB, {c['peak_force_N']:.3g} {unit}, "
           f"{c['moving_mass_kg']:.3g} kg{sim_text(base['resimulated'])}")  # fmt: skip
     for d in doc["designs"]:
         c, s = d["criteria"], d["resimulated"]
         held = confirmed_better(d, base) if s else []
         beats = (f"; beats the default on {', '.join(held)}" if d["constraints_met"]
                  and len(held) >= 2 else "")  # fmt: skip
-        print(f"  #{d['index']}: {c['attenuation_db']:.1f} dB, {c['peak_force_N']:.3g} N, "
+        print(f"  #{d['index']}: {c['attenuation_db']:.1f} dB, {c['peak_force_N']:.3g} {unit}, "
               f"{c['moving_mass_kg']:.3g} kg{sim_text(s)}{beats}")  # fmt: skip
     wrote(f"{args.out}/designs.json, pareto.png, report.md, urdf/")
     return 0

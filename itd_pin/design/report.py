@@ -395,7 +395,7 @@ def write_report(
     write_json_atomic(out / "designs.json", doc)
     if json_path is not None:
         write_json_atomic(json_path, doc)
-    write_text_atomic(out / "report.md", report_text(doc))
+    write_text_atomic(out / "report.md", report_text(doc, force_unit=fam.force_unit))
     return doc
 
 
@@ -423,8 +423,20 @@ def _comparison(crit: dict, sim: dict | None) -> tuple[str, str]:
             f"({g['peak_force_N']:+.1%}, {ok_f} 5 %)")  # fmt: skip
 
 
-def report_text(doc: dict) -> str:
-    """``report.md`` from the ``designs.json`` document."""
+def report_text(doc: dict, *, force_unit: str | None = None) -> str:
+    """``report.md`` from the ``designs.json`` document.
+
+    Args:
+        doc: the ``designs.json`` document.
+        force_unit: the unit of the actuator forces (``"N"``, ``"N m"`` for revolute
+            motors); ``None``: the registered family's (:attr:`Family.force_unit
+            <itd_pin.design.space.Family.force_unit>`).
+    """
+    if force_unit is None:
+        from itd_pin.design.families import family
+
+        force_unit = family(doc["family"]).force_unit
+    unit = force_unit
     base = doc["baseline"]
     lines = [
         f"# Design search: {doc['family']}",
@@ -443,7 +455,7 @@ def report_text(doc: dict) -> str:
         "that plant (friction, noisy sensing, distributed-mass links; one settling second and "
         "one 4 s period of the load), and their gap against the issue's bounds (1 dB, 5 %).",
         "",
-        "| design | attenuation [dB] criterion; predicted / re-simulated | peak force [N] "
+        f"| design | attenuation [dB] criterion; predicted / re-simulated | peak force [{unit}] "
         "criterion; predicted / re-simulated | moving mass [kg] | envelope [m] | broadband RMS "
         "[µm] | constraints met | better than the default on |",
         "|---|---|---|---|---|---|---|---|",
@@ -475,8 +487,9 @@ def report_text(doc: dict) -> str:
         lines.append(
             f"* design #{d['index']} {verdict}; better than the default on "
             f"{', '.join(d['better_than_baseline']) or 'nothing'} (criteria); re-simulated "
-            f"{s['attenuation_db']:.2f} dB and {s['peak_force_N']:.3f} N against the default's "
-            f"{_fmt(bs and bs['attenuation_db'])} dB and {_fmt(bs and bs['peak_force_N'])} N: "
+            f"{s['attenuation_db']:.2f} dB and {s['peak_force_N']:.3f} {unit} against the "
+            f"default's {_fmt(bs and bs['attenuation_db'])} dB and "
+            f"{_fmt(bs and bs['peak_force_N'])} {unit}: "
             f"better on {', '.join(held) or 'nothing'} on the realistic plant"
             f"{' (confirmed: two or more, every constraint met)' if ok else ''}."
         )

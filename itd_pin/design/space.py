@@ -231,8 +231,25 @@ class Family:
         """The actuated joints' names of design ``x``, in actuator order."""
         return list(self.robot(x).actuated)
 
+    @property
+    def force_unit(self) -> str:
+        """The unit of the family's actuator forces (``peak_force_N``): ``"N"`` for
+        prismatic actuators (sliders, legs), ``"N m"`` for revolute ones (the Delta's
+        motors), read from its default design's chain (:func:`force_unit`; kept)."""
+        unit = self.__dict__.get("_force_unit")
+        if unit is None:
+            unit = self.__dict__["_force_unit"] = force_unit(self.robot(self._default))
+        return unit
+
     def __repr__(self) -> str:
         return f"Family({self.name!r}, parameters={list(self.names)})"
 
 
-__all__ = ["Family", "Member", "Parameter"]
+def force_unit(chain: ClosedChain) -> str:
+    """The unit of ``chain``'s actuator forces: ``"N"`` where every actuated joint is
+    prismatic, ``"N m"`` where every one is revolute, ``"N or N m"`` for a mix."""
+    kinds = {chain.joint_kind(a) for a in chain.actuated}
+    return {"prismatic": "N", "revolute": "N m"}[kinds.pop()] if len(kinds) == 1 else "N or N m"
+
+
+__all__ = ["Family", "Member", "Parameter", "force_unit"]

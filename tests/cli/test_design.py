@@ -5,6 +5,7 @@ each bad input of the issue's list exits 2 (bad arguments) or 1 (a failed run) w
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
@@ -134,3 +135,19 @@ def test_sensing_gives_the_criteria_evaluate_gives_the_default_design(tmp_path):
     assert doc["target"]["sensing"] == sensing.settings()
     assert doc["baseline"]["criteria"] == {k: (v if isinstance(v, bool) else float(v))
                                            for k, v in want.items()}  # fmt: skip
+
+
+@pytest.mark.parametrize(("family", "unit"), [("delta", "N m"), ("gough-stewart", "N")])
+def test_the_printed_forces_carry_the_actuators_unit(family, unit, tmp_path, capsys):
+    """The Delta's actuators are motors: its peak "force" is printed as a torque, N m, on
+    every design line and in report.md's header; a leg's is a force, N."""
+    out = tmp_path / "out"
+    argv = ["design", "--family", family, "--budget", "2", "--population", "2", "--serial",
+            "--resimulate", "0", "--target", "attenuation_db=0,load_duration_s=0.4",
+            "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    lines = [s for s in capsys.readouterr().out.splitlines() if s.startswith(("  default", "  #"))]
+    assert len(lines) >= 2
+    for line in lines:  # "23.4 dB, 0.0888 N m, 0.372 kg"
+        assert re.search(rf" dB, [0-9.e+-]+ {unit}, [0-9.e+-]+ kg", line), line
+    assert f"| peak force [{unit}] criterion;" in (out / "report.md").read_text()

@@ -181,3 +181,17 @@ def test_an_unbuildable_member_raises_from_robot_and_is_a_violation_in_evaluate(
     assert ev.constraints["buildable"] == design.criteria.UNBUILDABLE_VIOLATION
     assert not ev.constraints_met and ev.error and np.isnan(ev.criteria["moving_mass_kg"])
     assert np.all(np.isfinite(ev.objectives()))
+
+
+@pytest.mark.parametrize(
+    ("name", "unit"), [("itd-hexapod", "N"), ("gough-stewart", "N"), ("delta", "N m")]
+)
+def test_force_unit_is_the_actuators_one(name, unit):
+    """Sliders and legs push (N); the Delta's motors turn (N m): the unit the CLI and the
+    report print beside ``peak_force_N``, from the chain's actuated joints."""
+    fam = design.family(name)
+    chain = fam.robot(fam.default())
+    kinds = {chain.joint_kind(a) for a in chain.actuated}
+    assert kinds == {"prismatic" if unit == "N" else "revolute"}
+    assert fam.force_unit == unit
+    assert fam.with_bounds().force_unit == unit
