@@ -222,23 +222,31 @@ def _tangent_states(ctrl: Controller, tool: BodyState, base: BodyState) -> None:
     if getattr(ctrl.feedforward, "chain", chain) is not chain or chain.tool_frame is None:
         return
     n = len(base)
-    rest = np.r_[0, np.arange(1 + 2 * BASE_AXES, n)]  # row 0 and the rate rows
-    sub = (
-        BodyState._unchecked(tool.pose[rest], tool.twist[rest], tool.acceleration[rest]),
-        BodyState._unchecked(base.pose[rest], base.twist[rest], base.acceleration[rest]),
-    )
-    q_rest, v_rest, a_rest = chain.tool_states(*sub)
-    q0 = q_rest[0]
-    system, free = chain._tool_system(q0)
+
+    def rows(state: BodyState, which: np.ndarray) -> BodyState:
+        return BodyState._unchecked(
+            state.pose[which], state.twist[which], state.acceleration[which]
+        )
+
+    rates = np.arange(1 + 2 * BASE_AXES, n)  # the rate rows, at row 0's poses
+    q_0, v_0, a_0 = chain.tool_states(rows(tool, np.array([0])), rows(base, np.array([0])))
+    q0 = q_0[0]
     qs = np.empty((n, chain.nq))
     vs, accs = np.zeros((n, chain.nv)), np.zeros((n, chain.nv))
-    qs[rest], vs[rest], accs[rest] = q_rest, v_rest, a_rest
+    qs[0], vs[0], accs[0] = q0, v_0[0], a_0[0]
+    qs[rates] = q0
+    system, free = chain._tool_system(q0)
+    vs[rates], accs[rates] = chain._tool_motions_at(
+        q0, system, free, rows(tool, rates), rows(base, rates)
+    )
+    # the tangents of the root's velocities e_k, their solves in one LU
+    root_v = chain.root_v[:BASE_AXES]
+    tangents = np.zeros((BASE_AXES, chain.nv))
+    tangents[np.arange(BASE_AXES), root_v] = 1.0
+    tangents[:, free] = closures._solve_columns(system[:, free], -system[:, root_v]).T
     for k in range(BASE_AXES):
-        tangent = np.zeros(chain.nv)
-        tangent[chain.root_v[k]] = 1.0
-        tangent[free] = closures._solve(system[:, free], -system @ tangent)
         for j, sign in enumerate((1.0, -1.0)):
-            qs[1 + 2 * k + j] = pin.integrate(chain.model, q0, sign * POSE_STEP * tangent)
+            qs[1 + 2 * k + j] = pin.integrate(chain.model, q0, sign * POSE_STEP * tangents[k])
     keep_states(chain, tool, base, (qs, vs, accs))
 
 

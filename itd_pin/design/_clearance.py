@@ -100,8 +100,9 @@ def clearances(geometry: StrutGeometry, member: Member, q: np.ndarray) -> tuple[
     strut = np.inf
     placed = False  # whether geometry.data's placements are at q
     if geometry.model.collisionPairs:
-        pin.computeDistances(chain.model, chain.data, geometry.model, geometry.data, q)
-        strut = min(r.min_distance for r in geometry.data.distanceResults)
+        # computeDistances returns the pair of the smallest distance (pin 4's geometry.hxx)
+        k = pin.computeDistances(chain.model, chain.data, geometry.model, geometry.data, q)
+        strut = geometry.data.distanceResults[k].min_distance
         placed = True
     housing = np.inf
     if member.housing_radius_m is not None and len(geometry.radii):

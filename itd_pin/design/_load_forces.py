@@ -138,14 +138,17 @@ def load_forces(chain: ClosedChain, load: DesignLoad) -> LoadForces:
     v[:, tv[:3]] = -pd @ rot.T
     a[:, tv[:3]] = -pdd @ rot.T
     free = core.free_coordinates(known)
+    # the coordinates held at each sample (the root's, the tool joint's), set in one step
+    held = np.r_[np.arange(model.nq)[chain.root_q], np.arange(model.nq)[tq]]
+    held_q = np.hstack([root_q, child_q])
+    project = core.project_free
     guess = chain.q_reference.copy()
     for k in range(n):
         if k >= 1:  # the passive joints' next value, extrapolated from the last samples
-            m = min(k, EXTRAPOLATION_POINTS)
+            m = k if k < EXTRAPOLATION_POINTS else EXTRAPOLATION_POINTS
             guess = _EXTRAPOLATION[m] @ q[k - m : k]
-        guess[chain.root_q] = root_q[k]
-        guess[tq] = child_q[k]
-        q[k], ok = core.project_free(guess, free, PROJECT_TOL, PROJECT_MAX_ITER)
+        guess[held] = held_q[k]
+        q[k], ok = project(guess, free, PROJECT_TOL, PROJECT_MAX_ITER)
         if not ok:
             raise ConvergenceError(
                 "projection onto the loop closures did not converge",

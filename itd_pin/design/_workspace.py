@@ -112,10 +112,51 @@ def reduced_jacobian(chain: ClosedChain, q: np.ndarray, length_scale_m: float) -
     return jac[list(chain.task_axes)]
 
 
+def reduced_jacobians(chain: ClosedChain, qs: np.ndarray, length_scale_m: float) -> np.ndarray:
+    """(k, n_task, n_a) :func:`reduced_jacobian` at each assembled configuration of ``qs``
+    (k, nq), equal to it to rounding (~1e-15 relative): the passive velocities by one stacked
+    exact solve where ``J_c,p`` is square and regular (closures._solve's guard), by least
+    squares otherwise."""
+    core = CompiledClosedLoop.from_closed_loop_model(chain.clm)
+    jc = np.array([core.closure_jacobian(q) for q in qs])  # (k, n_c, nv)
+    jp, ja = jc[:, :, chain.passive_v], jc[:, :, chain.actuated_v]
+    v_p = np.empty((len(qs), chain.passive_v.size, chain.n_actuated))
+    solved = np.zeros(len(qs), dtype=bool)
+    if jp.shape[1] == jp.shape[2]:
+        try:
+            v_p = -np.linalg.solve(jp, ja)
+            # a regular system (closures._solve's guard): else the least squares below
+            amplification = (
+                np.abs(jp).max(axis=(1, 2))
+                * np.abs(v_p).max(axis=(1, 2))
+                / np.maximum(np.abs(ja).max(axis=(1, 2)), 1e-300)
+            )
+            solved = np.isfinite(v_p).all(axis=(1, 2)) & (amplification <= 1e10)
+        except np.linalg.LinAlgError:  # an exactly singular one: every sample below
+            v_p = np.empty((len(qs), chain.passive_v.size, chain.n_actuated))
+    for k in np.flatnonzero(~solved):
+        v_p[k] = -np.linalg.lstsq(jp[k], ja[k], rcond=None)[0]
+    out = np.empty((len(qs), len(chain.task_axes), chain.n_actuated))
+    axes = list(chain.task_axes)
+    for k, q in enumerate(qs):
+        jt = pin.computeFrameJacobian(chain.model, chain.data, q, chain.tool_frame, LWA)
+        jac = jt[:, chain.actuated_v] + jt[:, chain.passive_v] @ v_p[k]
+        jac[3:] *= length_scale_m
+        out[k] = jac[axes]
+    return out
+
+
 def inverse_condition(jac: np.ndarray) -> float:
     """``σ_min / σ_max`` of a matrix (0 when it is rank-deficient or zero)."""
-    s = np.linalg.svd(jac, compute_uv=False)
-    return float(s[-1] / s[0]) if s[0] > 0 else 0.0
+    return float(inverse_conditions(jac[None])[0])
+
+
+def inverse_conditions(jacs: np.ndarray) -> np.ndarray:
+    """(k,) :func:`inverse_condition` of each matrix of ``jacs`` (k, m, n), one stacked SVD
+    (each matrix's own, as one call of it gives)."""
+    s = np.linalg.svd(jacs, compute_uv=False)
+    top = s[:, 0]
+    return np.where(top > 0, s[:, -1] / np.where(top > 0, top, 1.0), 0.0)
 
 
 def moving_mass(chain: ClosedChain) -> float:
@@ -225,13 +266,14 @@ def sample_workspace(member: Member, target: Target) -> _Samples:
         excess, use = _stroke_excess(chain, q_a, target.stroke_margin)
         out.stroke_excess = max(out.stroke_excess, excess)
         out.stroke_use = max(out.stroke_use, use)
-        jac = reduced_jacobian(chain, q, member.length_scale_m)
-        out.conditioning = min(out.conditioning, inverse_condition(jac))
         strut, housing = clearances(geometry, member, q)
         out.strut_clearance_m = min(out.strut_clearance_m, strut)
         out.housing_clearance_m = min(out.housing_clearance_m, housing)
     if out.qs:  # every frame at every sample, one compiled call (bit for bit FK's)
-        pos = _frame_positions(chain, np.array(out.qs)).reshape(-1, 3)
+        qs = np.array(out.qs)
+        jacs = reduced_jacobians(chain, qs, member.length_scale_m)
+        out.conditioning = float(inverse_conditions(jacs).min())
+        pos = _frame_positions(chain, qs).reshape(-1, 3)
         out.radial_m = float(np.hypot(pos[:, 0], pos[:, 1]).max())
         out.z_range = (pos[:, 2].min(), pos[:, 2].max())
     return out
@@ -244,8 +286,10 @@ __all__ = [
     "ToolIK",
     "controls_rotation",
     "inverse_condition",
+    "inverse_conditions",
     "moving_mass",
     "reduced_jacobian",
+    "reduced_jacobians",
     "sample_workspace",
     "tip_offsets",
     "workspace_poses",

@@ -234,6 +234,27 @@ def complete_acceleration(
     return a
 
 
+def _solve_columns(jf: np.ndarray, rhs: np.ndarray, rcond: float = 1e-10) -> np.ndarray:
+    """:func:`_solve` of each column of ``rhs`` (m, k): a square system's columns in one LU
+    (the same guard, column by column; equal to the column solves to rounding, ~1e-16
+    relative: LAPACK's multi-column triangular solves sum in another order), any other
+    shape and any refused column by :func:`_solve` itself (its errors)."""
+    if jf.shape[0] == jf.shape[1] and jf.shape[0] > 0:
+        try:
+            x = np.linalg.solve(jf, rhs)
+        except np.linalg.LinAlgError:
+            x = None
+        if x is not None and np.all(np.isfinite(x)):
+            amplification = (
+                np.abs(jf).max()
+                * np.abs(x).max(axis=0)
+                / np.maximum(np.abs(rhs).max(axis=0), 1e-300)
+            )
+            if np.all(amplification <= 1.0 / rcond):
+                return x
+    return np.stack([_solve(jf, rhs[:, k], rcond) for k in range(rhs.shape[1])], axis=1)
+
+
 def _solve(jf: np.ndarray, rhs: np.ndarray, rcond: float = 1e-10) -> np.ndarray:
     """Exact solve of a square system, minimum-norm least squares otherwise.
 

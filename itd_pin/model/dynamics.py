@@ -19,6 +19,8 @@ tests/test_layering.py, no folder circle).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pinocchio as pin
 
@@ -75,6 +77,12 @@ def perturbed_inertias(
             body.inertia * (1.0 + inertia_rel * u[1]),
         )
     return model
+
+
+@functools.lru_cache(maxsize=16)
+def _lower_indices(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The strictly lower triangle's indices of an (n, n) matrix (kept per size)."""
+    return np.tril_indices(n, -1)
 
 
 class DynamicsMixin:
@@ -240,11 +248,10 @@ class DynamicsMixin:
         basis[self.actuated_v, np.arange(self.n_actuated)] = 1.0
         free = np.ones(self.nv, dtype=bool)
         free[self.known_v] = False
-        jac_free = jac[:, free]
-        for k in range(self.n_actuated):  # closures.complete_velocity per column, bit for bit
-            v = basis[:, k].copy()
-            v[free] -= closures._solve(jac_free, jac @ v)
-            basis[:, k] = v
-        mass = pin.crba(self.model, self.data, q)
-        mass = np.triu(mass) + np.triu(mass, 1).T
+        # closures.complete_velocity of every column at once (jac @ e_k is jac's column k):
+        # one LU for the n_a columns, equal to the column solves to rounding (~1e-16)
+        basis[free] -= closures._solve_columns(jac[:, free], jac[:, self.actuated_v])
+        mass = pin.crba(self.model, self.data, q)  # its upper triangle
+        lower = _lower_indices(self.nv)
+        mass[lower] = mass.T[lower]  # np.triu(mass) + np.triu(mass, 1).T's entries, copied
         return basis.T @ mass @ basis

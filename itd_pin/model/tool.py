@@ -254,6 +254,58 @@ class ToolKinematicsMixin:
             )
         return qs, vs, accs
 
+    def _tool_motions_at(
+        self,
+        q: np.ndarray,
+        system: np.ndarray,
+        free: np.ndarray,
+        tool: BodyState,
+        base: BodyState | None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(v (n, nv), a (n, nv))`` of :meth:`tool_states`' rows for a batch whose every
+        row holds the tool (and the base) at the poses ``q`` (nq,) assembles, ``(system,
+        free)`` its :meth:`_tool_system`: the rows' solves in one LU each for the velocities
+        and the accelerations (equal to the row-by-row solves to rounding, ~1e-16 relative),
+        the drift per moving row. For the controller's linearisation, whose rate rows share
+        one pose."""
+        tool = tool.as_batch()
+        n = len(tool)
+        if self.root == "free":
+            _, rv, ra = root_coordinates(base.as_batch())
+        else:
+            rv = ra = np.zeros((n, self.root_v.size))
+        axes = list(self.task_axes)
+        n_c = system.shape[0] - len(axes)
+        sys_free = system[:, free]
+        vs = np.zeros((n, self.nv))
+        vs[:, self.root_v] = rv
+        rhs = np.zeros((n, system.shape[0]))
+        rhs[:, n_c:] = tool.twist[:, axes]
+        rhs -= vs @ system.T
+        moving = rhs.any(axis=1)  # a zero right-hand side solves to v = 0 (no drift)
+        if moving.any():
+            vs[np.ix_(moving, free)] = closures._solve_columns(sys_free, rhs[moving].T).T
+        accs = np.zeros((n, self.nv))
+        accs[:, self.root_v] = ra
+        rhs = np.zeros((n, system.shape[0]))
+        rhs[:, n_c:] = tool.acceleration[:, axes]
+        core = self._spherical_core()
+        for k in np.flatnonzero(moving | vs.any(axis=1)):
+            v = vs[k]
+            if core is None:
+                drift_c = closures.closure_drift(self.clm, self.data, q, v)
+            else:
+                pin.forwardKinematics(self.model, self.data, q, v, np.zeros(self.nv))
+                drift_c = core.closure_drift(q, v)
+            acc0 = pin.getFrameClassicalAcceleration(self.model, self.data, self.tool_frame, LWA)
+            rhs[k, :n_c] = -drift_c
+            rhs[k, n_c:] -= acc0.vector[axes]
+        rhs -= accs @ system.T
+        solved = rhs.any(axis=1)
+        if solved.any():
+            accs[np.ix_(solved, free)] = closures._solve_columns(sys_free, rhs[solved].T).T
+        return vs, accs
+
     def _tool_system(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(system, free)``: the closure Jacobian stacked on the tool's task Jacobian at
         ``q`` and the velocity indices the tool's motion solves for (all but the root's)."""

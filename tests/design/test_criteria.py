@@ -377,6 +377,45 @@ def test_peaks_over_the_load_are_per_sample_inverse_dynamics(name):
     assert abs(ev.criteria["peak_speed_m_s"] - speeds.max()) <= FORCE_RTOL * speeds.max()
 
 
+def test_the_batched_solves_equal_the_row_by_row_ones_to_rounding():
+    """The evaluation's batched linear algebra against the row-by-row calls it replaces:
+    the multi-column closure solve, the controller linearisation's rate rows at one pose,
+    the workspace samples' reduced Jacobians and their conditioning (1e-12 relative)."""
+    from itd_pin.design._workspace import inverse_conditions, reduced_jacobians
+    from itd_pin.model import closures
+    from itd_pin.state import BodyState
+
+    fam = design.family("gough-stewart")
+    member = fam.member(fam.default())
+    chain = member.chain
+    q0 = chain.q_reference
+    jac = chain._closure_jacobian(q0)
+    jf, rhs = jac[:, chain.passive_v], jac[:, chain.actuated_v]
+    cols = np.stack([closures._solve(jf, rhs[:, k]) for k in range(rhs.shape[1])], axis=1)
+    assert np.abs(closures._solve_columns(jf, rhs) - cols).max() <= 1e-12 * np.abs(cols).max()
+    # rate rows: twists and accelerations of the base at rest, the tool held at home
+    n = 6
+    rates = np.zeros((n, 6))
+    rates[np.arange(n), np.arange(n)] = 1e-2
+    home = np.repeat(chain.workspace.home[None], 2 * n, axis=0)
+    tool = BodyState(home, np.zeros((2 * n, 6)), np.zeros((2 * n, 6)))
+    still = np.zeros((n, 6))
+    eye = np.repeat(np.eye(4)[None], 2 * n, axis=0)
+    base = BodyState(eye, np.vstack([rates, still]), np.vstack([still, rates]))
+    qs, vs, accs = chain.tool_states(tool, base)
+    system, free = chain._tool_system(qs[0])
+    v, a = chain._tool_motions_at(qs[0], system, free, tool, base)
+    assert np.abs(v - vs).max() <= 1e-12 * np.abs(vs).max()
+    assert np.abs(a - accs).max() <= 1e-12 * np.abs(accs).max()
+    # the workspace samples
+    qs = [chain.inverse_kinematics(pose) for pose in workspace_poses(member, Target())]
+    one = np.array([reduced_jacobian(chain, q, member.length_scale_m) for q in qs])
+    many = reduced_jacobians(chain, np.array(qs), member.length_scale_m)
+    assert np.abs(many - one).max() <= 1e-12 * np.abs(one).max()
+    conds = np.array([inverse_condition(j) for j in one])
+    assert np.abs(inverse_conditions(many) - conds).max() <= 1e-12
+
+
 def test_the_loads_projection_is_the_cores_project_bit_for_bit():
     """``CompiledClosedLoop.project_free`` (the load's per-sample projection, its free set
     computed once) is :meth:`project` on the same coordinates, bit for bit, and says when it
