@@ -279,6 +279,53 @@ def run(
     }
 
 
+_FAMILY_NAMES = {"itd-hexapod": "the ITD II family", "gough-stewart": "the Gough–Stewart",
+                 "delta": "the Delta"}  # fmt: skip
+
+
+def speed_bullet(res: dict) -> str:
+    """docs/DESIGN.md's speed bullet from a results JSON (``--doc-bullet``; the test holds the
+    document to the committed JSON): the goals, each figure, the largest stages."""
+    fams = res["families"]
+    ms = {k: f["evaluation_cpu_s"]["median"] * 1e3 for k, f in fams.items()}
+    rnd = {k: f["random_designs_cpu_s"]["median"] * 1e3 for k, f in fams.items()}
+    missed = [_FAMILY_NAMES.get(k, k) for k, v in ms.items() if v > res["goal_s"] * 1e3]
+    missed = ", ".join(missed)[::-1].replace(" ,", " dna ", 1)[::-1]
+    run_, sc = res["search_run"], res["dask_scaling"]
+    met = [res["goal_met"], run_["goal_met"], sc["goal_met"]]
+    lead = ("All three speed goals are met" if all(met)
+            else f"{('One', 'Two', 'All')[2 - sum(met)]} of the three speed goals "
+            f"{'is' if sum(met) == 2 else 'are'} missed")  # fmt: skip
+    load = res["load_average"]
+    lo = min(load["before"]["1min"], load["after"]["1min"])
+    hi = max(load["before"]["1min"], load["after"]["1min"])
+    per = ", ".join(
+        f"{v:.0f} ms on {_FAMILY_NAMES.get(k, k)} ({rnd[k]:.0f} ms over random designs)"
+        for k, v in ms.items()
+    )
+    per = per[::-1].replace(" ,", " dna ", 1)[::-1]  # "a, b and c"
+    kinds = ("load_inverse_dynamics", "loop_frequency_response", "build_member")
+    stages = {k: [f["stages_s"][k]["median"] * 1e3 for f in fams.values()] for k in kinds}
+    words = {"load_inverse_dynamics": "the load's inverse dynamics",
+             "loop_frequency_response": "the loop's linearisation and frequency response",
+             "build_member": "the member built"}  # fmt: skip
+    largest = "; ".join(f"{words[k]} {min(v):.0f}–{max(v):.0f} ms" for k, v in stages.items())
+    goal = (f"goal ≤ {res['goal_s'] * 1e3:.0f} ms: "
+            + ("met" if res["goal_met"] else f"missed on {missed}"))  # fmt: skip
+    return (
+        f"* {lead} (`OPENBLAS_NUM_THREADS=1 python benchmarks/bench_design.py --json "
+        f"benchmarks/results/bench_design.json`, the committed JSON: {res['date'][:10]} "
+        f"{res['date'][11:16]} UTC, load {lo:.1f}–{hi:.1f}): one evaluation takes, in CPU "
+        f"time, {per} "
+        f"({goal}; the largest stages: {largest}); a {run_['budget']}-evaluation search of the "
+        f"{run_['family']} family in {run_['wall_s']:.1f} s on {run_['workers']} workers (goal "
+        f"≤ {run_['goal_s']:.0f} s: {'met' if run_['goal_met'] else 'missed'}); two Dask "
+        f"workers {sc['ratio']:.2f}× one ({sc['designs']} designs, "
+        f"{sc['workers_1']['wall_s']:.1f} s against {sc['workers_2']['wall_s']:.1f} s; goal ≥ "
+        f"{sc['goal_ratio']}×: {'met' if sc['goal_met'] else 'missed'})."
+    )
+
+
 def main(argv=None) -> int:
     cli = parser(
         __doc__,
@@ -287,7 +334,17 @@ def main(argv=None) -> int:
     )
     cli.add_argument("--repeat", type=int, default=5)
     cli.add_argument("--budget", type=int, default=SEARCH_BUDGET, help="the search's budget")
+    cli.add_argument(
+        "--doc-bullet",
+        metavar="JSON",
+        help="print docs/DESIGN.md's speed bullet from a results JSON and exit (no run)",
+    )
     args = cli.parse_args(argv)
+    if args.doc_bullet:
+        import json
+
+        print(speed_bullet(json.loads(Path(args.doc_bullet).read_text(encoding="utf-8"))))
+        return 0
     if args.quick:
         out = run(1, budget=40, scaling=16, random_designs=2)
     else:

@@ -198,3 +198,22 @@ def test_a_generation_is_several_tasks_per_worker_and_the_same_designs(small_sea
     assert client.maps == [[1] * 8, [1] * 8]  # 10 blocks asked, 8 designs: one each
     assert np.array_equal(res.X, small_search.X)
     assert res.settings["workers"] == 2
+
+
+def test_design_md_quotes_the_committed_speed_figures():
+    """docs/DESIGN.md's speed bullet is what ``bench_design.py --doc-bullet`` prints from the
+    committed ``benchmarks/results/bench_design.json`` (line breaks aside): re-running the
+    benchmark means regenerating the bullet."""
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    spec = importlib.util.spec_from_file_location(
+        "bench_design", root / "benchmarks/bench_design.py"
+    )
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    res = json.loads((root / "benchmarks/results/bench_design.json").read_text(encoding="utf-8"))
+    doc = " ".join((root / "docs/DESIGN.md").read_text(encoding="utf-8").split())
+    assert " ".join(bench.speed_bullet(res).split()) in doc
