@@ -55,7 +55,8 @@ endfunction()
 # The generic core; translation units split so that none needs much more than ~2 GB to compile
 # (docs/CORE.md)
 nanobind_add_module(_core NB_STATIC NOMINSIZE
-  src/bindings.cpp src/closed_loop.cpp src/closed_loop_blocks.cpp src/plant.cpp src/plant_dynamics.cpp src/model_io.cpp)
+  src/bindings.cpp src/closed_loop.cpp src/closed_loop_blocks.cpp src/plant.cpp src/plant_dynamics.cpp src/model_io.cpp
+  src/design_load.cpp)
 itd_pin_module(_core itd_pin)
 
 # The ITD II's kernels, in the ITD's package

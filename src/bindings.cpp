@@ -19,6 +19,7 @@
 #include "bindings.hpp"
 #include "core.hpp"
 #include "core_entry.hpp"
+#include "design_load.hpp"
 
 namespace nb = nanobind;
 using namespace itd_pin_core;
@@ -138,6 +139,16 @@ NB_MODULE(_core, m)
         return std::make_tuple(q, res, ok);
       },
       nb::arg("q"), nb::arg("free"), nb::arg("tol"), nb::arg("max_iter"))
+    .def(
+      "project_sequence", // the design load's configurations (design_load.hpp)
+      [](ClosedLoopCore & self, const VecRef & q_start, const InMat & held_values, const IVecRef & held_q,
+         const IVecRef & free, const IVecRef & free_q, const InMat & weights, double tol, int max_iter,
+         const OutMat & Q) { const ClosedLoopCore::Busy busy(self);
+        return project_sequence(
+          self, q_start, in(held_values), held_q, free, free_q, in(weights), tol, max_iter, out(Q));
+      },
+      nb::arg("q_start"), nb::arg("held_values"), nb::arg("held_q"), nb::arg("free"), nb::arg("free_q"),
+      nb::arg("weights"), nb::arg("tol"), nb::arg("max_iter"), nb::arg("q_out").noconvert())
     .def(
       "init_plant",
       [](ClosedLoopCore & self, int root_joint, const IVecRef & actuated, const VecRef & viscous,

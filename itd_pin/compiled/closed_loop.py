@@ -204,6 +204,43 @@ class CompiledClosedLoop:
         q, _, ok = self._core.project(q, free, tol, max_iter)
         return q, bool(ok)
 
+    @property
+    def has_project_sequence(self) -> bool:
+        """Whether the extension has :meth:`project_sequence` (one built before it has not)."""
+        return hasattr(self._core, "project_sequence")
+
+    def project_sequence(
+        self,
+        q_start: np.ndarray,
+        held_values: np.ndarray,
+        held_q: np.ndarray,
+        free: np.ndarray,
+        free_q: np.ndarray,
+        weights: np.ndarray,
+        tol: float,
+        max_iter: int,
+        q_out: np.ndarray,
+    ) -> int:
+        """A sequence of configurations on the closures, each guessed from the last ones, in
+        one call (``src/design_load.cpp``; the design load's, :mod:`itd_pin.design._load_forces`).
+
+        Row ``k`` of ``q_out`` (n, nq): the coordinates ``held_q`` (int64 q indices) set to
+        ``held_values[k]`` (n, len(held_q)), the rest closed from the polynomial through the
+        last ``m = min(k, len(weights))`` rows (``weights[m - 1, :m] @ q_out[k - m : k]``;
+        ``q_start`` at ``k = 0``) by one chord step with the last factorised closure Jacobian
+        on the ``free`` velocity indices (int64) where it reaches ``tol``, else by
+        :meth:`project_free`'s Gauss-Newton (whose result's Jacobian is factorised next). Every
+        ``free`` index must be a one-DOF vector-space joint's (revolute, prismatic), at q index
+        ``free_q``. Checked in C++; ``q_out`` C-contiguous float64.
+
+        Returns:
+            The first row not closed to ``tol`` (its configuration is not written), -1 when
+            every row is.
+        """
+        return self._core.project_sequence(
+            q_start, held_values, held_q, free, free_q, weights, float(tol), int(max_iter), q_out
+        )
+
     def free_coordinates(self, fixed_dofs: ArrayLike) -> np.ndarray:
         """The velocity indices not in ``fixed_dofs`` (the passive coordinates a completion
         solves for, in order)."""

@@ -5,9 +5,14 @@ Every family's tool is the child of a free-flyer joint on the root (the URDFs' `
 ``platform_free``), so the tool's motion relative to the handle is a set of known
 coordinates: with the root's (the hand's motion) and the tool joint's (its inverse, the tool
 still in the world) fixed, each sample's configuration is the projection onto the closures
-(:meth:`CompiledClosedLoop.project`) of the polynomial through the last
-:data:`EXTRAPOLATION_POINTS` samples (one Gauss-Newton step each), and the passive rates,
-accelerations and the forces of every sample come from one call,
+of the polynomial through the last :data:`EXTRAPOLATION_POINTS` samples, every sample in one
+call (:meth:`CompiledClosedLoop.project_sequence`, ``src/design_load.cpp``): one chord step
+with the closure Jacobian last factorised reaches :data:`PROJECT_TOL` on nearly every sample
+(the guess is ~1e-8 off, the Jacobian ~1e-5 from the one factorised), the Gauss-Newton of
+:meth:`CompiledClosedLoop.project_free` where it does not, at whose result the Jacobian is
+factorised again; the configurations equal the Gauss-Newton's sample by sample (Python's loop,
+``load_forces(..., compiled=False)``) to the tolerance. The passive rates, accelerations and
+the forces of every sample come from one call,
 :meth:`CompiledClosedLoop.complete_and_solve_batch_into` (``src/closed_loop.cpp``).
 
 The design load translates the handle only (:mod:`itd_pin.design.load`): the root's
@@ -100,9 +105,60 @@ def tool_joint(chain: ClosedChain) -> int:
     return jid
 
 
-def load_forces(chain: ClosedChain, load: DesignLoad) -> LoadForces:
+_VECTOR_JOINTS = frozenset(
+    {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelPX", "JointModelPY",
+     "JointModelPZ", "JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"}
+)  # fmt: skip
+"""The one-DOF joints whose configuration integrates by addition (``q += v``)."""
+
+
+def _free_q(model: pin.Model, free: np.ndarray) -> np.ndarray | None:
+    """The q index of each ``free`` velocity index where every one is a one-DOF
+    vector-space joint's (:data:`_VECTOR_JOINTS`), else ``None``."""
+    q_of_v = {
+        j.idx_v: j.idx_q for j in model.joints[1:] if j.shortname() in _VECTOR_JOINTS
+    }  # v index -> q index of the one-DOF vector-space joints
+    if not all(int(i) in q_of_v for i in free):
+        return None
+    return np.array([q_of_v[int(i)] for i in free], dtype=np.int64)
+
+
+def _configurations(core, chain, held, held_q, free, q, compiled: bool) -> int:
+    """Fill ``q`` (n, nq) with the load's configurations (module docstring); the first sample
+    not closed, or -1. ``compiled``: in one call of the core (chord steps with the last
+    Jacobian factorised, Gauss-Newton where one does not close; where the free coordinates
+    integrate by addition and the extension has it), else sample by sample here (Gauss-Newton
+    each): the same configurations to the projection's tolerance."""
+    free_q = _free_q(chain.model, free) if compiled and core.has_project_sequence else None
+    if free_q is not None:
+        weights = np.zeros((EXTRAPOLATION_POINTS, EXTRAPOLATION_POINTS))
+        for m, w in _EXTRAPOLATION.items():
+            weights[m - 1, :m] = w
+        return core.project_sequence(
+            chain.q_reference, held_q, held.astype(np.int64), free, free_q, weights,
+            PROJECT_TOL, PROJECT_MAX_ITER, q,
+        )  # fmt: skip
+    guess = chain.q_reference.copy()
+    for k in range(len(q)):
+        if k >= 1:  # the passive joints' next value, extrapolated from the last samples
+            m = k if k < EXTRAPOLATION_POINTS else EXTRAPOLATION_POINTS
+            guess = _EXTRAPOLATION[m] @ q[k - m : k]
+        guess[held] = held_q[k]
+        q[k], ok = core.project_free(guess, free, PROJECT_TOL, PROJECT_MAX_ITER)
+        if not ok:
+            return k
+    return -1
+
+
+def load_forces(chain: ClosedChain, load: DesignLoad, *, compiled: bool = True) -> LoadForces:
     """The actuator forces and speeds holding the tool still at the chain's workspace home
     while the handle follows ``load`` (module docstring).
+
+    Args:
+        chain: the member's chain.
+        load: the design load.
+        compiled: the configurations in one call of the compiled core (chord steps), else
+            sample by sample in Python (Gauss-Newton each; the check of the former).
 
     Raises:
         InvalidInputError: a chain whose tool does not hang from a free-flyer on its root.
@@ -138,23 +194,16 @@ def load_forces(chain: ClosedChain, load: DesignLoad) -> LoadForces:
     v[:, tv[:3]] = -pd @ rot.T
     a[:, tv[:3]] = -pdd @ rot.T
     free = core.free_coordinates(known)
-    # the coordinates held at each sample (the root's, the tool joint's), set in one step
+    # the coordinates held at each sample (the root's, the tool joint's)
     held = np.r_[np.arange(model.nq)[chain.root_q], np.arange(model.nq)[tq]]
     held_q = np.hstack([root_q, child_q])
-    project = core.project_free
-    guess = chain.q_reference.copy()
-    for k in range(n):
-        if k >= 1:  # the passive joints' next value, extrapolated from the last samples
-            m = k if k < EXTRAPOLATION_POINTS else EXTRAPOLATION_POINTS
-            guess = _EXTRAPOLATION[m] @ q[k - m : k]
-        guess[held] = held_q[k]
-        q[k], ok = project(guess, free, PROJECT_TOL, PROJECT_MAX_ITER)
-        if not ok:
-            raise ConvergenceError(
-                "projection onto the loop closures did not converge",
-                float(np.abs(core.closure_residual(q[k])).max()),
-                PROJECT_MAX_ITER,
-            )
+    failed = _configurations(core, chain, held, held_q, free, q, compiled)
+    if failed >= 0:
+        raise ConvergenceError(
+            "projection onto the loop closures did not converge",
+            float(np.abs(core.closure_residual(q[failed])).max()),
+            PROJECT_MAX_ITER,
+        )
     v[:, chain.root_v], a[:, chain.root_v] = root_v, root_a
     n_a = chain.n_actuated
     force = np.empty((n, n_a))

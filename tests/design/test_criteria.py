@@ -377,6 +377,49 @@ def test_peaks_over_the_load_are_per_sample_inverse_dynamics(name):
     assert abs(ev.criteria["peak_speed_m_s"] - speeds.max()) <= FORCE_RTOL * speeds.max()
 
 
+@pytest.mark.parametrize("name", ["itd-hexapod", "gough-stewart", "delta"])
+def test_the_loads_chord_steps_close_the_gauss_newton_configurations(name):
+    """The load's configurations in one compiled call (chord steps with the last factorised
+    Jacobian, ``src/design_load.cpp``) against the Gauss-Newton of every sample in Python:
+    each closed to the tolerance, the same configurations to it, the same forces to 1e-9."""
+    from itd_pin.compiled.closed_loop import CompiledClosedLoop
+    from itd_pin.design._load_forces import PROJECT_TOL, load_forces
+
+    chain = design.family(name).robot(design.family(name).default())
+    core = CompiledClosedLoop.from_closed_loop_model(chain.clm)
+    assert core.has_project_sequence  # the extension built with it
+    load = Target(load_duration_s=0.4).load()
+    fast, slow = load_forces(chain, load), load_forces(chain, load, compiled=False)
+    assert max(np.abs(core.closure_residual(q)).max() for q in fast.q) <= PROJECT_TOL
+    assert np.abs(fast.q - slow.q).max() <= 1e-10
+    assert np.abs(fast.force - slow.force).max() <= FORCE_RTOL * np.abs(slow.force).max()
+    assert np.abs(fast.speed - slow.speed).max() <= FORCE_RTOL * np.abs(slow.speed).max()
+
+
+def test_project_sequence_checks_its_arguments_and_names_the_sample_not_closed():
+    """A wrong shape is refused by name; a held coordinate out of reach stops the sequence
+    at its sample (the rows before it written)."""
+    from itd_pin.compiled.closed_loop import CompiledClosedLoop
+    from itd_pin.design._load_forces import _EXTRAPOLATION, _free_q, tool_joint
+
+    chain = design.family("delta").robot(design.family("delta").default())
+    core = CompiledClosedLoop.from_closed_loop_model(chain.clm)
+    joint = chain.model.joints[tool_joint(chain)]
+    known = np.r_[chain.root_v, np.arange(joint.idx_v, joint.idx_v + 6)].astype(np.int64)
+    free = core.free_coordinates(known)
+    held = np.arange(joint.idx_q, joint.idx_q + 7, dtype=np.int64)  # the tool's pose
+    values = np.tile(chain.q_reference[held], (4, 1))
+    values[2:, 2] -= 0.5  # half a metre down, past the 0.22 m rods: out of reach from sample 2
+    weights = np.zeros((2, 2))
+    weights[0, :1], weights[1, :2] = _EXTRAPOLATION[1], _EXTRAPOLATION[2]
+    q = np.zeros((4, chain.nq))
+    args = (chain.q_reference, values, held, free, _free_q(chain.model, free), weights, 1e-12, 50)
+    assert core.project_sequence(*args, q) == 2
+    assert np.allclose(q[:2], chain.q_reference, atol=1e-12) and not q[2:].any()
+    with pytest.raises(InvalidInputError, match="q_out"):
+        core.project_sequence(*args, np.zeros((3, chain.nq)))
+
+
 def test_the_batched_solves_equal_the_row_by_row_ones_to_rounding():
     """The evaluation's batched linear algebra against the row-by-row calls it replaces:
     the multi-column closure solve, the controller linearisation's rate rows at one pose,
