@@ -104,7 +104,7 @@ namespace itd_pin_core
         if (core_.busy_.exchange(true))
           throw chk::CallOrderError(
             "this compiled core is running a call in another thread: use one core (one Plant) per thread");
-        ++core_.calls_; // the entry's number (the reduced step's cache: reduced_cache_matches)
+        ++core_.calls_; // the entry's number (the reduced step's cache: take_reduced_cache)
       }
       ~Busy() { core_.busy_.store(false); }
       Busy(const Busy &) = delete;
@@ -240,10 +240,11 @@ namespace itd_pin_core
     void reduced_kinematics(const VecRef & q);
     const Vec & reduced_acceleration(const VecRef & v, const VecRef & root_acc);
     // the reduced formulation's part at q kept from the last step's velocity completion:
-    // mark it there; it serves a first stage at the same q (bit for bit) in the same entry
-    // or the next one (no other entry between: calls_)
+    // mark it there; it serves one first stage at the same q (bit for bit) in the same entry
+    // or the next one (no other entry between: calls_), and is dropped when taken (the
+    // stage's step may fail after it, the kinematics moved: a retry computes it again)
     void mark_reduced_cache(const Vec & q);
-    bool reduced_cache_matches(const Vec & q) const;
+    bool take_reduced_cache(const Vec & q);
     // the velocity completion on the free coordinates, minimum norm, from the reduced form's
     // factorisations at q (after reduced_kinematics; constraintDynamics' steps use
     // complete_velocity_inplace), and M_ff x on crba's sparsity
@@ -335,6 +336,9 @@ namespace itd_pin_core
       std::vector<int> free_flyers; // first velocity index of each free-flyer joint
       std::vector<int> others;      // joint ids of the other non-Euclidean joints
       Mat dint;
+      // the reduced steps' last end-state gap was above projection_tol (steps(): where it
+      // was not, the next end state's part at q is formed before its gap)
+      bool projected = false;
     } step_;
   };
 

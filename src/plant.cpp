@@ -156,7 +156,9 @@ namespace itd_pin_core
   // the step's velocity completion at the end state runs reduced_kinematics there (crba:
   // the kinematics and Jacobian the completion needs, and N, the reduced mass' Cholesky),
   // which the next step's first stage, at the same q, reuses (reduced_acceleration alone:
-  // in this call, or the next one where nothing ran between and q is the same bit for bit);
+  // in this call, or the next one where nothing ran between and q is the same bit for bit;
+  // taken once: a step that fails after its first stage has moved the kinematics, so a
+  // retry from the same q computes its part again);
   // its projection solves J_f J_f^T by Cholesky (project_llt) and its velocity completion
   // reuses the reduced form's factorisations (complete_velocity_reduced): the same
   // minimum-norm corrections. constraintDynamics' steps are as they were.
@@ -188,7 +190,7 @@ namespace itd_pin_core
     {
       const Eigen::Index s0 = 2 * k, s2 = 2 * k + 2;
       set_root(q, v, root_q.row(s0), root_v.row(s0));
-      if (reduced && reduced_cache_matches(q))
+      if (reduced && take_reduced_cache(q))
       {
         fill_tau(v, forces);
         ks[0] = reduced_acceleration(v, root_acc.row(s0).transpose());
@@ -216,16 +218,27 @@ namespace itd_pin_core
       if (!q_new.allFinite() || !v_new.allFinite())
         return {1, k, 0.0};
       set_root(q_new, v_new, root_q.row(s2), root_v.row(s2));
-      pin::forwardKinematics(model_, data_, q_new);
+      // the reduced form's part at q_new (crba: the Jacobian the completion needs, and the
+      // next step's first stage's part) before the gap where the last step's gap needed no
+      // projection: its placements are forwardKinematics' (the same products), so the gap
+      // is read from them and no kinematic pass of its own runs; else the kinematics first
+      // (a projected q_new needs its own part). The same results either way.
+      const bool part_first = reduced && !p.projected;
+      if (part_first)
+        reduced_kinematics(q_new);
+      else
+        pin::forwardKinematics(model_, data_, q_new);
       gap = residual_after_fk();
       const double drift = nc_ ? gap.cwiseAbs().maxCoeff() : 0.0;
       if (drift > p.max_drift)
         return {2, k, drift};
       if (reduced)
       {
+        p.projected = drift > p.projection_tol; // project_llt moves q_new (else returns at once)
         if (!project_llt(q_new, p.free, p.projection_tol, 50, gap))
           return {3, k, gap.cwiseAbs().maxCoeff()};
-        reduced_kinematics(q_new); // the Jacobian at q_new, and the next step's first stage's part
+        if (p.projected || !part_first)
+          reduced_kinematics(q_new); // the Jacobian at q_new, and the next step's first stage's part
         if (!complete_velocity_reduced(v_new))
           return {4, k, 0.0};
         mark_reduced_cache(q_new);

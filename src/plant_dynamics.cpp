@@ -49,6 +49,9 @@ namespace itd_pin_core
     pin::RigidConstraintDataVector cds;
     pin::ProximalSettings prox;
     IVec act;
+    // the loops' anchor joints, each once, ascending: the joints whose accelerations the
+    // drift reads (drift_after_fk)
+    std::vector<pin::JointIndex> anchors;
     Vec viscous, coulomb, tau, q, v;
     double smoothing = 1.0;
     bool friction = false;
@@ -118,6 +121,12 @@ namespace itd_pin_core
       pin::SE3::Identity(), pin::LOCAL);
     for (const auto & cm : p->cms)
       p->cds.emplace_back(cm);
+    for (const Loop & l : loops_)
+      for (const pin::JointIndex j : {l.joint1, l.joint2})
+        if (j > 0) // the universe's acceleration is rnea's own (zero)
+          p->anchors.push_back(j);
+    std::sort(p->anchors.begin(), p->anchors.end());
+    p->anchors.erase(std::unique(p->anchors.begin(), p->anchors.end()), p->anchors.end());
     pin::initConstraintDynamics(model_, data_, p->cms, p->cds);
     p->prox = pin::ProximalSettings(prox_accuracy, prox_mu, prox_max_iter);
     p->act = actuated;
@@ -416,13 +425,16 @@ namespace itd_pin_core
   }
 
   // the kept q-part serves q: marked at this q (bit for bit) in this entry or the one
-  // before it, nothing run between (an entry in between moves data_ and jac_)
-  bool ClosedLoopCore::reduced_cache_matches(const Vec & q) const
+  // before it, nothing run between (an entry in between moves data_ and jac_); taken: the
+  // caller's stage is its only use (what runs after it moves data_)
+  bool ClosedLoopCore::take_reduced_cache(const Vec & q)
   {
-    const PlantState & p = *plant_;
-    return p.cache_ok && calls_ - p.cache_call <= 1 && !(p.split_moved && p.moved_call != calls_)
-           && p.cache_q.size() == q.size()
-           && std::memcmp(q.data(), p.cache_q.data(), sizeof(double) * std::size_t(q.size())) == 0;
+    PlantState & p = *plant_;
+    const bool ok = p.cache_ok && calls_ - p.cache_call <= 1 && !(p.split_moved && p.moved_call != calls_)
+                    && p.cache_q.size() == q.size()
+                    && std::memcmp(q.data(), p.cache_q.data(), sizeof(double) * std::size_t(q.size())) == 0;
+    p.cache_ok = false;
+    return ok;
   }
 
   // the structurally non-zero entries of M_ff above its diagonal (PlantState::mass_pairs),
@@ -825,8 +837,9 @@ namespace itd_pin_core
     }
     p.b = pin::rnea(model_, data_, p.q, p.v, p.a0); // M a0 + h; data.v, data.a_gf
     // rnea's accelerations carry gravity (a_gf[0] = -g, carried down the tree): the
-    // joints' own spatial accelerations a_i = a_gf_i + oMi^-1 g, what the drift reads
-    for (pin::JointIndex j = 1; j < pin::JointIndex(model_.njoints); ++j)
+    // joints' own spatial accelerations a_i = a_gf_i + oMi^-1 g, what the drift reads (at
+    // the anchors' joints alone)
+    for (const pin::JointIndex j : p.anchors)
       data_.a[j] = data_.a_gf[j] + data_.oMi[j].actInv(model_.gravity);
     p.cmat = drift_after_fk(); // J a0 + gamma
     solve_dependent(p.cmat, p.csol);
