@@ -24,8 +24,9 @@ time is mostly its wait for a core; ``simulate()`` records its wall time beside 
   one-sample run), the former default formulation (``--formulation constraint_dynamics``)
   and, for the 10 kHz loop, RK3 reduced at 0.1 ms; each member's error (at 1 ms against
   RK4 at 0.1 ms, at 0.1 ms against RK4 at 0.05 ms; the explicit midpoint rule,
-  :data:`RK2_MIDPOINT`, registered for the run only) and one plant step's cost per member
-  (``--simulate-only``: this part alone).
+  :data:`RK2_MIDPOINT`, registered for the run only), one plant step's cost per member
+  and the default RK4's floor at 0.1 ms, its four ``crba`` and four ``rnea`` timed alone
+  (``rk4_floor_us``; ``--simulate-only``: this part alone).
 """
 
 from __future__ import annotations
@@ -174,6 +175,7 @@ def _plant_step_cost(robot: Robot, repeat: int) -> dict:
         ("rk4", "reduced", 1e-3),
         ("rk3", "reduced", 1e-3),
         ("rk4", "constraint_dynamics", 1e-4),
+        ("rk4", "reduced", 1e-4),
         ("rk3", "reduced", 1e-4),
         ("rk2", "reduced", 1e-4),
     ):
@@ -195,6 +197,42 @@ def _plant_step_cost(robot: Robot, repeat: int) -> dict:
             for k, x in stats_us(steps, 1, repeat, CLOCK).items()
         }
     return out
+
+
+def _rk4_floor(robot: Robot, repeat: int) -> dict:
+    """[µs] the Pinocchio calls one reduced RK4 step makes (its floor: four ``crba``, world
+    convention, and four ``rnea``, one of each per stage; the velocity completion's ``crba``
+    at a step's end state serves the next step's first stage), timed alone from Python (each
+    call's binding included) on the states of the 0.1 ms run ``_plant_step_cost`` times:
+    per step, four of each at the step's end state and velocity with the root's
+    acceleration. Median and minimum over ``repeat`` runs of 1000 steps."""
+    from itd_pin import motion
+    from itd_pin.simulation.plant import Plant, PlantConfig
+
+    base = motion.sine("x", 1e-3, 12.0)
+    home = BodyState.at_rest(robot.params.tool_home_in_base)
+    n, step = 1000, 1e-4
+    pl = Plant(robot, PlantConfig(step=step, method="rk4", formulation="reduced"))
+    grid = pl.base_grid(base, 0.5 * step * np.arange(2 * n + 1))
+    q0, v0 = pl.initial_state(home, base.state(0.0))
+    qs, vs, res = np.empty((n, pl.model.nq)), np.empty((n, pl.model.nv)), np.empty(n)
+    status, done, _ = pl.compiled.steps_into(q0, v0, np.zeros(pl.n_actuated), *grid, n, qs, vs, res)
+    assert status == 0 and done == n
+    model, data = pl.model, pl.model.createData()
+    root = model.idx_vs[pl.chain.root_joint_id]
+    a0 = np.zeros((n, model.nv))
+    a0[:, root : root + 6] = grid[2][2::2]  # the root's acceleration at each end state
+    world = pin.Convention.WORLD
+
+    def calls(qs=qs, vs=vs, a0=a0):
+        for q, v, a in zip(qs, vs, a0, strict=True):
+            for _ in range(4):
+                pin.crba(model, data, q, world)
+                pin.rnea(model, data, q, v, a)
+
+    return {
+        k: (x / n if k != "repeats" else x) for k, x in stats_us(calls, 1, repeat, CLOCK).items()
+    }
 
 
 def simulate_doc_rows(res: dict) -> list[str]:
@@ -222,7 +260,8 @@ def simulate_doc_rows(res: dict) -> list[str]:
         f"| {verdict(one)} |",
         f"| `simulate()` 0.1 ms plant step ≥ 2× real time | {p['faster_than_real_time']:.2f}× "
         f"({p['simulated_s']:g} s in {p['cpu_median_s']:.3f} s of CPU; wall "
-        f"{p['faster_than_real_time_wall']:.2f}×){_ten_khz_words(sim)} | {_ten_khz_verdict(sim)} |",
+        f"{p['faster_than_real_time_wall']:.2f}×){_ten_khz_words(sim)}{_ten_khz_floor(sim)} | "
+        f"{_ten_khz_verdict(sim)} |",
     ]
 
 
@@ -241,6 +280,22 @@ def _ten_khz_words(sim: dict) -> str:
     if "tool_position_m" in err:
         words += f", its tool {err['tool_position_m']:.1e} m from RK4 at 0.05 ms"
     return words
+
+
+def _ten_khz_floor(sim: dict) -> str:
+    """``; an RK4 step alone 41 µs, its Pinocchio calls 24 µs, the rest of the run 25 ms``:
+    the default's own step, its floor (:func:`_rk4_floor`) and what the run spends around
+    its 5000 steps, where the JSON has them."""
+    step = sim.get("plant_step_us", {}).get("rk4_reduced_0.1ms")
+    floor = sim.get("rk4_floor_us")
+    if step is None or floor is None:
+        return ""
+    p = sim["plant_step_0.1ms"]
+    rest = p["cpu_median_s"] - p["simulated_s"] / 1e-4 * step["median_us"] * 1e-6
+    return (
+        f"; one RK4 step alone {step['median_us']:.0f} µs, its Pinocchio calls (4 `crba`, "
+        f"4 `rnea`) {floor['median_us']:.0f} µs, the run around its steps {rest * 1e3:.0f} ms"
+    )
 
 
 def _ten_khz_verdict(sim: dict) -> str:
@@ -418,13 +473,14 @@ def _simulate_rows(robot: Robot, quick: bool, repeat: int, cli_main) -> dict:
         }
     out["integrator_error"] = _integrator_error(robot)
     out["plant_step_us"] = _plant_step_cost(robot, repeat)
+    out["rk4_floor_us"] = _rk4_floor(robot, repeat)
     return out
 
 
 def _print_simulate(res: dict) -> None:
     """The simulate part's lines."""
     for label, r in res["simulate"].items():
-        if label in ("integrator_error", "plant_step_us"):
+        if label in ("integrator_error", "plant_step_us", "rk4_floor_us"):
             continue
         goal, fast = r["goal"], r["faster_than_real_time"]
         if label == "cli_setup":
@@ -443,6 +499,12 @@ def _print_simulate(res: dict) -> None:
         step = "0.1 ms" if method.endswith("_0.1ms") else "1 ms"
         print(
             f"plant step alone ({method}, {step}): {r['median_us']:.1f} us (min {r['min_us']:.1f})"
+        )
+    if "rk4_floor_us" in res["simulate"]:
+        r = res["simulate"]["rk4_floor_us"]
+        print(
+            f"a reduced RK4 step's Pinocchio calls alone (4 crba + 4 rnea, from Python): "
+            f"{r['median_us']:.1f} us (min {r['min_us']:.1f})"
         )
     err = res["simulate"]["integrator_error"]
     rows = [

@@ -96,6 +96,18 @@ namespace itd_pin_core
     std::uint64_t cache_call = 0;
   };
 
+  namespace
+  {
+    // N stored and multiplied block by loop (a loop-local split whose independent coordinates
+    // fall into more than one group: a fan of loops); where the blocks and M_ff couple them all
+    // into one group (the ITD II, the Gough-Stewart: every leg meets the platform), every row
+    // of N is dense on them and the dense products are cheaper (J_d still block by loop)
+    bool sparse_null(const PlantState & p)
+    {
+      return !p.blocks.empty() && p.groups.size() > 1;
+    }
+  } // namespace
+
   void PlantDeleter::operator()(PlantState * p) const
   {
     delete p;
@@ -393,7 +405,7 @@ namespace itd_pin_core
         factor_dependent();
       }
     }
-    if (!p.blocks.empty())
+    if (sparse_null(p))
     {
       // a loop-local split: N stored and multiplied block by loop (issue 24: the closures'
       // sparsity), its reduced mass one Cholesky per group
@@ -751,7 +763,7 @@ namespace itd_pin_core
   // blocks' factorisations are then this q's: the cache is dropped
   bool ClosedLoopCore::projection_step_blocks(const Vec & res, Vec & step)
   {
-    if (!plant_ || plant_->formulation != 1 || !plant_->split_ready || plant_->blocks.empty())
+    if (!plant_ || plant_->formulation != 1 || !plant_->split_ready || !sparse_null(*plant_))
       return false;
     plant_->cache_ok = false;
     if (!(factor_dependent() >= 1e-6))
@@ -773,7 +785,7 @@ namespace itd_pin_core
     const Eigen::Index nf = free.size();
     if (nc_ == 0)
       return true;
-    if (!p.blocks.empty())
+    if (sparse_null(p))
     {
       jacobian_times(v, p.rv);
       if (!min_norm_blocks(p.rv, p.xp))
@@ -853,7 +865,7 @@ namespace itd_pin_core
     mass_times(p.delta, p.y);
     p.af -= p.y;
     p.a = p.a0;
-    if (!p.blocks.empty())
+    if (sparse_null(p))
     {
       null_transpose_times(p.af, p.z);
       solve_groups(p.mass_llts, p.z);
