@@ -238,7 +238,7 @@ class CompiledClosedLoop:
             every row is.
         """
         return self._core.project_sequence(
-            q_start, held_values, held_q, free, free_q, weights, float(tol), int(max_iter), q_out
+            q_start, held_values, held_q, free, free_q, weights, tol, max_iter, q_out
         )
 
     def free_coordinates(self, fixed_dofs: ArrayLike) -> np.ndarray:

@@ -178,7 +178,8 @@ class _ModuleProxy:
 
 
 WRAPPER_OUTPUTS = {
-    "closed_loop.CompiledClosedLoop.complete_and_solve_batch_into": [1, 2, 6, 7, 8, 9, 10]
+    "closed_loop.CompiledClosedLoop.complete_and_solve_batch_into": [1, 2, 6, 7, 8, 9, 10],
+    "closed_loop.CompiledClosedLoop.project_sequence": [8],
 }
 """A wrapper's arguments written through (self excluded: after it)."""
 
@@ -247,6 +248,18 @@ def workload() -> None:
     except ItdError:
         pass
     _closed_loop._forces(np.zeros(6), np.zeros(18), np.zeros(6), np.zeros(chain.nv), 0.0)
+    # the design load's sequence of projections: one-DOF free joints only (the five-bar's;
+    # its q index is its v index), three samples, the extrapolation's weights of two points
+    bar = ClosedChain.example("five-bar")
+    bc = compiled.CompiledClosedLoop.from_closed_loop_model(bar.clm)
+    held = np.asarray(bar.known_v, dtype=np.int64)
+    free = bc.free_coordinates(bar.known_v).astype(np.int64)
+    values = bar.q_reference[held] + np.array([[0.0, 0.0], [1e-3, 0.0], [2e-3, -1e-3]])
+    weights = np.array([[1.0, 0.0], [-1.0, 2.0]])
+    bc.project_sequence(
+        bar.q_reference, values, held, free, free.copy(), weights, 1e-12, 50,
+        np.empty((3, bar.model.nq)),
+    )  # fmt: skip
     _extension._indices([1, 2], "idx", chain.nv)
     _extension._fast_indices([1, 2], "idx", chain.nv)
 
