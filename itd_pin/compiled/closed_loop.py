@@ -227,11 +227,14 @@ class CompiledClosedLoop:
         Row ``k`` of ``q_out`` (n, nq): the coordinates ``held_q`` (int64 q indices) set to
         ``held_values[k]`` (n, len(held_q)), the rest closed from the polynomial through the
         last ``m = min(k, len(weights))`` rows (``weights[m - 1, :m] @ q_out[k - m : k]``;
-        ``q_start`` at ``k = 0``) by one chord step with the last factorised closure Jacobian
-        on the ``free`` velocity indices (int64) where it reaches ``tol``, else by
-        :meth:`project_free`'s Gauss-Newton (whose result's Jacobian is factorised next). Every
-        ``free`` index must be a one-DOF vector-space joint's (revolute, prismatic), at q index
-        ``free_q``. Checked in C++; ``q_out`` C-contiguous float64.
+        ``q_start`` at ``k = 0``) by up to three chord steps with the last factorised closure
+        Jacobian on the ``free`` velocity indices (int64), while they contract, where they reach
+        ``tol``, else by :meth:`project_free`'s Gauss-Newton (whose result's Jacobian is
+        factorised next). Every ``free`` index must be a one-DOF vector-space joint's
+        (revolute, prismatic), at q index ``free_q``: the caller's to give (the design load's
+        ``_free_q`` reads them from the model); the core checks the indices' ranges and the
+        arrays' shapes, not that ``free_q`` matches ``free`` nor that it misses ``held_q``.
+        ``q_out`` C-contiguous float64.
 
         Returns:
             The first row not closed to ``tol`` (its configuration is not written), -1 when

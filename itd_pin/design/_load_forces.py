@@ -199,9 +199,14 @@ def load_forces(chain: ClosedChain, load: DesignLoad, *, compiled: bool = True) 
     held_q = np.hstack([root_q, child_q])
     failed = _configurations(core, chain, held, held_q, free, q, compiled)
     if failed >= 0:
+        # the compiled sequence leaves the failed row unwritten: its residual is the
+        # Gauss-Newton's from the held coordinates on the reference (a real configuration)
+        start = chain.q_reference.copy()
+        start[held] = held_q[failed]
+        last, _ = core.project_free(start, free, PROJECT_TOL, PROJECT_MAX_ITER)
         raise ConvergenceError(
             "projection onto the loop closures did not converge",
-            float(np.abs(core.closure_residual(q[failed])).max()),
+            float(np.abs(core.closure_residual(last)).max()),
             PROJECT_MAX_ITER,
         )
     v[:, chain.root_v], a[:, chain.root_v] = root_v, root_a

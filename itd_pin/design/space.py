@@ -247,9 +247,12 @@ class Family:
 
 def force_unit(chain: ClosedChain) -> str:
     """The unit of ``chain``'s actuator forces: ``"N"`` where every actuated joint is
-    prismatic, ``"N m"`` where every one is revolute, ``"N or N m"`` for a mix."""
-    kinds = {chain.joint_kind(a) for a in chain.actuated}
-    return {"prismatic": "N", "revolute": "N m"}[kinds.pop()] if len(kinds) == 1 else "N or N m"
+    prismatic, ``"N m"`` where every one is revolute, ``"N or N m"`` for a mix (or for an
+    actuated joint of another kind, a user family's multi-DOF one: its generalised forces
+    mix both)."""
+    units = {"prismatic": "N", "revolute": "N m"}
+    kinds = {units.get(chain.joint_kind(a), "N or N m") for a in chain.actuated}
+    return kinds.pop() if len(kinds) == 1 else "N or N m"
 
 
 __all__ = ["Family", "Member", "Parameter", "force_unit"]

@@ -772,3 +772,22 @@ def test_controller_pose_gains_on_the_closures_tangent_are_the_ik_derivative(nam
     got = lin.gravity["pose"]
     assert np.abs(want).max() > 0.1  # N or N m per m or rad: the gravity acts
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-7 * np.abs(want).max())
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_a_load_out_of_reach_raises_a_convergence_error_with_a_real_residual(compiled):
+    """The handle half a metre above the Delta's reach (the tool held still): the load's
+    configurations cannot close, and the error's residual is a closure gap [m] of a real
+    configuration, finite, above the projection's tolerance and below the excursion (the
+    compiled sequence leaves the failed row unwritten: its residual must not be read from
+    it)."""
+    import dataclasses
+
+    from itd_pin.design._load_forces import PROJECT_TOL, load_forces
+
+    chain = design.family("delta").robot(design.family("delta").default())
+    load = Target(load_duration_s=0.05).load()
+    far = dataclasses.replace(load, positions=load.positions + np.array([0.0, 0.0, 0.5]))
+    with pytest.raises(ConvergenceError) as err:
+        load_forces(chain, far, compiled=compiled)
+    assert np.isfinite(err.value.residual) and PROJECT_TOL < err.value.residual < 0.5
