@@ -198,11 +198,20 @@ def test_reduced_steps_on_generated_chains_follow_the_oracle(stacked):
         a_ref = oracle.compiled.chain._core.acceleration(chain.q_reference, v, f, acc)
         a = reduced.compiled.chain._core.acceleration(chain.q_reference, v, f, acc)
         assert np.abs(a - a_ref).max() <= 1e-10 * max(1.0, np.abs(a_ref).max())
-    shaken = _shaking(np.random.default_rng(4), center=np.eye(4))
-    n = 150
+    _assert_held_paths_agree(chain, plants, np.eye(4), 150)
+
+
+def _assert_held_paths_agree(chain, plants, center, n):
+    """Both formulations' plants (``plants``: formulation -> Plant) step ``n`` 1 ms steps
+    from rest on a shaken base about ``center``, the static holding forces held: the loops
+    move, the reduced path equals the oracle's to 1e-10 (q) and 1e-8 relative (v), within
+    the projection's tolerance."""
+    oracle = plants["constraint_dynamics"]
+    shaken = _shaking(np.random.default_rng(4), center=center)
     grid = oracle.base_grid(shaken, 0.5e-3 * np.arange(2 * n + 1))
     q0 = chain.q_reference.copy()
     q0[:7] = grid[0][0]  # the root (the chain's first joint) where the base starts
+    n_a = chain.n_actuated
     v0, _ = chain.complete(q0, np.zeros(n_a), np.zeros(n_a), shaken.state(0.0))
     zero = np.zeros(chain.nv)
     static = np.asarray(chain.inverse_dynamics(q0, zero, zero).actuator, dtype=float)
@@ -215,7 +224,7 @@ def test_reduced_steps_on_generated_chains_follow_the_oracle(stacked):
     assert np.ptp(q_ref[:, 7:], axis=0).max() > 1e-3  # the loops move
     assert np.abs(q - q_ref).max() <= 1e-10
     assert np.abs(v - v_ref).max() <= 1e-8 * max(1.0, np.abs(v_ref).max())
-    assert r.max() <= reduced.config.projection_tol
+    assert r.max() <= plants["reduced"].config.projection_tol
 
 
 def test_the_reduced_step_keeps_its_completion_across_calls_only_when_nothing_ran_between(robot):

@@ -19,7 +19,7 @@ import pytest
 from itd_pin import BodyState
 from itd_pin.numerics.formulations import FORMULATIONS
 from itd_pin.simulation.plant import Plant, PlantConfig
-from tests.simulation.test_plant_reduced import _ladder, _shaking
+from tests.simulation.test_plant_reduced import _assert_held_paths_agree, _ladder
 
 N_LOOPS = 12
 
@@ -61,23 +61,4 @@ def test_many_loops_fan_path_over_a_shaken_second_follows_the_oracle():
     divergence, 3e-12 at 300 steps, 1e-4 at 1000, the same before N was stored by loop)."""
     chain = _ladder(N_LOOPS, stacked=False)
     plants = {f: Plant(chain, PlantConfig(step=1e-3, formulation=f)) for f in FORMULATIONS}
-    oracle = plants["constraint_dynamics"]
-    shaken = _shaking(np.random.default_rng(4), center=np.diag([1.0, -1.0, -1.0, 1.0]))
-    n = 1000
-    grid = oracle.base_grid(shaken, 0.5e-3 * np.arange(2 * n + 1))
-    q0 = chain.q_reference.copy()
-    q0[:7] = grid[0][0]  # the root (the chain's first joint) where the base starts
-    n_a = chain.n_actuated
-    v0, _ = chain.complete(q0, np.zeros(n_a), np.zeros(n_a), shaken.state(0.0))
-    zero = np.zeros(chain.nv)
-    static = np.asarray(chain.inverse_dynamics(q0, zero, zero).actuator, dtype=float)
-    out = {}
-    for name, plant in plants.items():
-        qs, vs, res = np.empty((n, chain.nq)), np.empty((n, chain.nv)), np.empty(n)
-        assert plant.steps_into(q0, v0, 0.0, static, qs, vs, res, grid=grid) is None
-        out[name] = qs, vs, res
-    (q_ref, v_ref, _), (q, v, r) = out["constraint_dynamics"], out["reduced"]
-    assert np.ptp(q_ref[:, 7:], axis=0).max() > 1e-3  # the loops move
-    assert np.abs(q - q_ref).max() <= 1e-10
-    assert np.abs(v - v_ref).max() <= 1e-8 * max(1.0, np.abs(v_ref).max())
-    assert r.max() <= plants["reduced"].config.projection_tol
+    _assert_held_paths_agree(chain, plants, np.diag([1.0, -1.0, -1.0, 1.0]), 1000)
