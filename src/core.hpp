@@ -114,6 +114,7 @@ namespace itd_pin_core
       ClosedLoopCore & core_;
     };
 
+    const pin::Model & model() const { return model_; }
     int nq() const { return model_.nq; }
     int nv() const { return model_.nv; }
     int n_constraints() const { return nc_; }

@@ -22,6 +22,24 @@ namespace itd_pin_core
     core.check_indices(free, "free");
     chk::size(free_q.size(), nfree, "free_q");
     chk::indices(free_q, nq, "free_q");
+    // free_q[i] is free[i]'s joint's q index (a one-DOF joint whose q is its v), and no free
+    // coordinate is held: a mismatch would let the chord step move a held coordinate
+    const pin::Model & model = core.model();
+    for (Eigen::Index i = 0; i < nfree; ++i)
+    {
+      bool ok = false;
+      for (pin::JointIndex j = 1; j < pin::JointIndex(model.njoints); ++j)
+        if (model.idx_vs[j] == free[i])
+          ok = model.nvs[j] == 1 && model.nqs[j] == 1 && model.idx_qs[j] == free_q[i];
+      if (!ok)
+        chk::fail("free_q", "entry " + std::to_string(i) + " (" + std::to_string(free_q[i]) +
+                              ") is not the q index of the one-DOF joint at v index " + std::to_string(free[i]));
+      for (Eigen::Index h = 0; h < held_q.size(); ++h)
+        if (held_q[h] == free_q[i])
+          chk::fail("free_q", "entry " + std::to_string(i) + " (" + std::to_string(free_q[i]) + ") is also in held_q");
+    }
+    if (!(tol > 0.0) || !std::isfinite(tol))
+      chk::fail("tol", "must be positive and finite, got " + std::to_string(tol));
     chk::shape(weights.rows(), weights.cols(), points, points, "weights");
     chk::count(points, 1, 64, "weights");
     chk::finite(weights, "weights");

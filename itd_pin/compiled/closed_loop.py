@@ -231,10 +231,10 @@ class CompiledClosedLoop:
         Jacobian on the ``free`` velocity indices (int64), while they contract, where they reach
         ``tol``, else by :meth:`project_free`'s Gauss-Newton (whose result's Jacobian is
         factorised next). Every ``free`` index must be a one-DOF vector-space joint's
-        (revolute, prismatic), at q index ``free_q``: the caller's to give (the design load's
-        ``_free_q`` reads them from the model); the core checks the indices' ranges and the
-        arrays' shapes, not that ``free_q`` matches ``free`` nor that it misses ``held_q``.
-        ``q_out`` C-contiguous float64.
+        (revolute, prismatic), at q index ``free_q`` (the design load's ``_free_q`` reads them
+        from the model). Checked in C++: shapes, ranges and finiteness, ``free_q[i]`` the q
+        index of ``free[i]``'s one-DOF joint and none of them in ``held_q``, ``tol`` positive
+        and finite; ``q_out`` C-contiguous float64.
 
         Returns:
             The first row not closed to ``tol`` (its configuration is not written), -1 when

@@ -418,6 +418,14 @@ def test_project_sequence_checks_its_arguments_and_names_the_sample_not_closed()
     assert np.allclose(q[:2], chain.q_reference, atol=1e-12) and not q[2:].any()
     with pytest.raises(InvalidInputError, match="q_out"):
         core.project_sequence(*args, np.zeros((3, chain.nq)))
+    # free_q must be free's own q indices, none of them held; tol positive and finite
+    free_q = _free_q(chain.model, free)
+    for bad in (free_q[::-1], np.r_[held[:1], free_q[1:]]):
+        with pytest.raises(InvalidInputError, match="free_q"):
+            core.project_sequence(*args[:4], bad.astype(np.int64), *args[5:], q)
+    for tol in (0.0, -1e-12, np.nan, np.inf):
+        with pytest.raises(InvalidInputError, match="tol"):
+            core.project_sequence(*args[:6], tol, 50, q)
 
 
 def test_the_batched_solves_equal_the_row_by_row_ones_to_rounding():
