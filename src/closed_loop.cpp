@@ -402,7 +402,8 @@ namespace itd_pin_core
 
   // closures._solve: exact solve of a square system, minimum-norm least squares otherwise;
   // false where rank deficient (relative to rcond = 1e-10).
-  // factored: lu_ already holds the LU of the square jf_ (complete_velocity_inplace's).
+  // factored: lu_ (square) or cod_ (overdetermined) already holds the factorisation of jf_
+  // (complete_velocity_inplace's).
   bool ClosedLoopCore::solve_free(const Vec & rhs, bool factored)
   {
     const double rcond = 1e-10;
@@ -431,10 +432,15 @@ namespace itd_pin_core
       x_ = jf_.transpose() * y;
       return (jf_ * x_ - rhs).cwiseAbs().maxCoeff() <= 1e-9 * std::max(rhs.cwiseAbs().maxCoeff(), 1e-300);
     }
-    Eigen::CompleteOrthogonalDecomposition<Mat> cod(jf_);
-    cod.setThreshold(rcond);
-    x_ = cod.solve(rhs);
-    return cod.rank() == n;
+    // overdetermined: the orthogonal decomposition, kept in cod_ for the acceleration's
+    // solve with the same jf_ (factored)
+    if (!factored)
+    {
+      cod_.compute(jf_);
+      cod_.setThreshold(rcond);
+    }
+    x_ = cod_.solve(rhs);
+    return cod_.rank() == n;
   }
 
   Vec ClosedLoopCore::residual_after_fk()

@@ -287,6 +287,7 @@ namespace itd_pin_core
     Mat jac6a_, jac6b_, jac_, system_, jf_, dint_, jpt_;
     Vec taup_, lambda_;
     Eigen::PartialPivLU<Mat> lu_;
+    Eigen::CompleteOrthogonalDecomposition<Mat> cod_; // solve_free's, overdetermined jf_
     // the passive rows of the force system for the last (actuated, root) sets
     IVec last_actuated_, last_root_;
     std::vector<Eigen::Index> passive_;
