@@ -25,7 +25,8 @@ its start is reported beside; the workers' first imports fall inside the run). A
 scaling: the same designs (the run's first generations' size: :data:`SCALING_DESIGNS` points
 drawn uniformly in the box, seeded) evaluated in blocks the way the search maps a generation
 (:func:`itd_pin.design.search.generation_tasks` tasks of a population of 100), on a local
-cluster of 1 worker, then of 2, each warmed up first (imports, the design load, one
+cluster of 1 worker (one task a generation: ``map_jobs`` runs it in the calling process, as
+the search does), then of 2, each warmed up first (imports, the design load, one
 evaluation on every worker): the ratio of the two wall times.
 
 Goals (issue 25): one evaluation <= 50 ms on one core; a 2000-evaluation run <= 2 min on
@@ -45,6 +46,7 @@ import cProfile  # noqa: E402
 import pstats  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
+from contextlib import contextmanager  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -151,19 +153,15 @@ def _profile(fam, target) -> dict:
     }
 
 
+@contextmanager
 def _cluster(workers: int):
-    """A local Dask cluster of ``workers`` single-threaded processes and its client, and how
-    long they took to start [s] (as :func:`itd_pin.design.search.executor` starts one)."""
-    from dask.distributed import Client, LocalCluster
-
+    """The local Dask cluster of ``workers`` single-threaded processes a search starts
+    (:func:`itd_pin.design.search.executor`: its nanny environment included), as ``(client,
+    how long it took to start [s])``; closed on exit."""
     t0 = time.perf_counter()
-    cluster = LocalCluster(
-        n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-        dashboard_address=None, silence_logs=40,
-    )  # fmt: skip
-    client = Client(cluster)
-    client.wait_for_workers(workers)
-    return cluster, client, time.perf_counter() - t0
+    with search_mod.executor(None, workers) as client:
+        client.wait_for_workers(workers)
+        yield client, time.perf_counter() - t0
 
 
 def _warm_up(client, fam, target) -> None:
@@ -180,14 +178,10 @@ def _warm_up(client, fam, target) -> None:
 def _search_run(budget: int, workers: int) -> dict:
     """The wall time of ``design.search`` of :data:`SEARCH_FAMILY` on a fresh local cluster."""
     fam, target = design.family(SEARCH_FAMILY), criteria.Target()
-    cluster, client, start_s = _cluster(workers)
-    try:
+    with _cluster(workers) as (client, start_s):
         t0 = time.perf_counter()
         result = search_mod.search(fam, target, budget=budget, seed=0, scheduler=client)
         wall = time.perf_counter() - t0
-    finally:
-        client.close()
-        cluster.close()
     evaluated = len(result.evaluations)
     return {
         "family": SEARCH_FAMILY,
@@ -217,8 +211,7 @@ def _dask_scaling(n_designs: int) -> dict:
     out = {"family": SEARCH_FAMILY, "designs": n_designs, "population": SCALING_POPULATION}
     results = {}
     for workers in (1, 2):
-        cluster, client, _ = _cluster(workers)
-        try:
+        with _cluster(workers) as (client, _):
             _warm_up(client, fam, target)
             tasks = search_mod.generation_tasks(workers)
             t0 = time.perf_counter()
@@ -228,9 +221,6 @@ def _dask_scaling(n_designs: int) -> dict:
                 got.extend(map_jobs(job, blocks, client, label="bench_design.scaling"))
             results[workers] = time.perf_counter() - t0
             F = np.vstack([r[0] for r in got])
-        finally:
-            client.close()
-            cluster.close()
         out[f"workers_{workers}"] = {"tasks_per_generation": tasks, "wall_s": results[workers]}
         if workers == 1:
             F1 = F

@@ -37,6 +37,18 @@ DASK_TIMEOUT_S = 10.0
 """[s] how long a client waits for the scheduler at ``scheduler=ADDRESS`` to answer."""
 MAX_POPULATION = 100
 """The largest population :func:`default_population` gives (pymoo's own default)."""
+NANNY_UNSET: tuple[str, ...] = ("MALLOC_TRIM_THRESHOLD_",)
+"""The variables of Dask's ``distributed.nanny.pre-spawn-environ`` that a local cluster of
+:func:`executor` does not set in its workers. Dask sets ``MALLOC_TRIM_THRESHOLD_=65536`` (to
+hand a data worker's freed memory back to the system); with it set, glibc no longer raises
+its mmap threshold to the blocks freed, so every array of 128 KiB or more (the design load's
+500-sample arrays) is mapped afresh and its pages faulted in again: a process evaluating 40
+ITD II designs ran 117 k page faults against 62 k without it, and 58.8-61.1 against
+53.0-54.3 ms CPU a design (alternated processes, load 2.1-2.7). A design evaluation holds a
+few megabytes: glibc's default loses nothing. The workers of a scheduler at an address
+(``--dask-scheduler``) keep what their own nanny sets, and a variable already in the
+calling process's environment is inherited (Dask's nanny writes its pre-spawn variables
+there: a cluster made earlier in the process with Dask's defaults leaves it)."""
 TASKS_PER_WORKER = 5
 """Tasks each worker gets of a generation (:func:`generation_tasks`): a generation ends when
 its slowest task does, and designs differ in cost (an unbuildable one returns at once), so
@@ -242,7 +254,8 @@ def executor(
     scheduler: str | DaskClient | None = None, workers: int | None = None
 ) -> Iterator[str | DaskClient]:
     """The executor of a search: ``None`` a local Dask cluster on 127.0.0.1 (``workers``
-    processes, one thread each; default one per core), closed on exit; an address string a
+    processes, one thread each; default one per core; Dask's nanny environment without
+    :data:`NANNY_UNSET`), closed on exit; an address string a
     client of that scheduler; ``"serial"`` in-process; a ``dask.distributed.Client`` as given
     (not closed).
 
@@ -264,11 +277,16 @@ def executor(
     except ImportError:  # pragma: no cover - dask is a dependency of the dev extra
         raise InvalidInputError("scheduler", "needs Dask: pip install 'itd-pin[dask]'") from None
     if scheduler is None:
+        import dask
+
         n = workers or os.cpu_count() or 1
-        cluster = LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-            dashboard_address=None, silence_logs=40,
-        )  # fmt: skip
+        # the nanny reads its pre-spawn environment as it is made (NANNY_UNSET: None unsets)
+        unset = {f"distributed.nanny.pre-spawn-environ.{k}": None for k in NANNY_UNSET}
+        with dask.config.set(unset):
+            cluster = LocalCluster(
+                n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                dashboard_address=None, silence_logs=40,
+            )  # fmt: skip
         client = Client(cluster)
         try:
             yield client
@@ -459,6 +477,7 @@ def search(
 __all__ = [
     "DASK_TIMEOUT_S",
     "MAX_POPULATION",
+    "NANNY_UNSET",
     "TASKS_PER_WORKER",
     "Optimum",
     "SearchResult",

@@ -82,6 +82,24 @@ def test_a_dask_cluster_gives_the_same_designs_as_the_calling_process():
     assert np.array_equal(serial.X, dask.X) and np.array_equal(serial.F, dask.F)
 
 
+@pytest.mark.slow
+def test_the_local_clusters_workers_run_without_the_nannys_malloc_trim(monkeypatch):
+    """executor(None) starts its workers without Dask's MALLOC_TRIM_THRESHOLD_ (NANNY_UNSET:
+    with it glibc maps every large array afresh, a design evaluation 10 % slower), the rest
+    of the nanny's environment as Dask sets it (one BLAS thread)."""
+    import os
+
+    from itd_pin.design.search import NANNY_UNSET, executor
+
+    for k in NANNY_UNSET:  # not inherited from this process (an earlier cluster leaves it)
+        monkeypatch.delenv(k, raising=False)
+    with executor(None, workers=1) as client:
+        env = client.run(lambda: {k: os.environ.get(k) for k in (*NANNY_UNSET, "OMP_NUM_THREADS")})
+    (worker,) = env.values()
+    assert worker == {**dict.fromkeys(NANNY_UNSET), "OMP_NUM_THREADS": "1"}
+    assert all(k not in os.environ for k in NANNY_UNSET)  # nor left in this process
+
+
 def test_infeasible_everywhere_returns_the_least_violated():
     def never(payload, X):
         return X.copy(), np.full((len(X), 1), 1.0) + X[:, :1], [None] * len(X)
