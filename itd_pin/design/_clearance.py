@@ -17,11 +17,13 @@ distance from a line is convex along a segment), less the capsule's radius.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import coal
 import numpy as np
 import pinocchio as pin
+from lxml import etree
 
 from itd_pin.design.space import Member
 
@@ -56,27 +58,73 @@ def _joined(model: pin.Model, j1: int, j2: int) -> bool:
     return False
 
 
+def _numbers(text: str | None, n: int) -> list[float]:
+    """The ``n`` numbers of a URDF attribute (zeros where absent), as urdfdom reads them."""
+    return [0.0] * n if text is None else [float(v) for v in text.split()]
+
+
+def _urdf_pose(origin) -> pin.SE3:
+    """A URDF ``<origin>`` as Pinocchio's URDF parser makes it: urdfdom's quaternion of the
+    roll-pitch-yaw (``Rotation::setFromRPY``, normalised), Eigen's rotation of that
+    quaternion (``convertFromUrdf``), the same operations in the same order."""
+    xyz = _numbers(None if origin is None else origin.get("xyz"), 3)
+    roll, pitch, yaw = _numbers(None if origin is None else origin.get("rpy"), 3)
+    phi, the, psi = roll / 2.0, pitch / 2.0, yaw / 2.0
+    sp, cp, st, ct = math.sin(phi), math.cos(phi), math.sin(the), math.cos(the)
+    ss, cs = math.sin(psi), math.cos(psi)
+    x = sp * ct * cs - cp * st * ss
+    y = cp * st * cs + sp * ct * ss
+    z = cp * ct * ss - sp * st * cs
+    w = cp * ct * cs + sp * st * ss
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
+    tx, ty, tz = 2.0 * x, 2.0 * y, 2.0 * z
+    twx, twy, twz = tx * w, ty * w, tz * w
+    txx, txy, txz = tx * x, ty * x, tz * x
+    tyy, tyz, tzz = ty * y, tz * y, tz * z
+    rot = np.array(
+        [
+            [1.0 - (tyy + tzz), txy - twz, txz + twy],
+            [txy + twz, 1.0 - (txx + tzz), tyz - twx],
+            [txz - twy, tyz + twx, 1.0 - (txx + tyy)],
+        ]
+    )
+    return pin.SE3(rot, np.array(xyz))
+
+
 def strut_geometry(member: Member) -> StrutGeometry:
-    """The capsules of ``member``'s struts and their pairs (module docstring)."""
-    chain = member.chain
-    visual = pin.buildGeomFromUrdfString(chain.model, member.urdf, pin.GeometryType.VISUAL)
+    """The capsules of ``member``'s struts and their pairs (module docstring).
+
+    Each strut link's ``<visual>`` cylinders are read from the member's URDF here (lxml)
+    and placed as Pinocchio's URDF parser places a visual (its link's body frame times its
+    ``<origin>``, :func:`_urdf_pose`), bit for bit what ``pin.buildGeomFromUrdfString``
+    gives them (``tests/design/test_criteria.py``), without building every link's visual
+    geometry (1.6-2.2 ms of the 2.6-3.1 this took)."""
+    model = member.chain.model
     geom = pin.GeometryModel()
     radii, halves = [], []
-    for obj in visual.geometryObjects:
-        frame = chain.model.frames[obj.parentFrame]
-        if frame.name not in member.strut_links or not isinstance(obj.geometry, coal.Cylinder):
+    for link in etree.fromstring(member.urdf.encode()).iterfind("link"):
+        name = link.get("name")
+        if name not in member.strut_links:
             continue
-        cyl = obj.geometry
-        capsule = coal.Capsule(cyl.radius, 2.0 * cyl.halfLength)
-        geom.addGeometryObject(
-            pin.GeometryObject(obj.name, obj.parentJoint, obj.parentFrame, obj.placement, capsule)
-        )
-        radii.append(cyl.radius)
-        halves.append(cyl.halfLength)
+        fid = model.getFrameId(name, pin.FrameType.BODY)
+        frame = model.frames[fid]
+        for k, visual in enumerate(link.iterfind("visual")):
+            cyl = visual.find("geometry/cylinder")
+            if cyl is None:
+                continue
+            radius, length = float(cyl.get("radius")), float(cyl.get("length"))
+            placement = frame.placement * _urdf_pose(visual.find("origin"))
+            capsule = coal.Capsule(radius, length)
+            geom.addGeometryObject(
+                pin.GeometryObject(f"{name}_{k}", frame.parentJoint, fid, placement, capsule)
+            )
+            radii.append(radius)
+            halves.append(0.5 * length)
     objs = geom.geometryObjects
     for i in range(len(objs)):
         for j in range(i + 1, len(objs)):
-            if not _joined(chain.model, objs[i].parentJoint, objs[j].parentJoint):
+            if not _joined(model, objs[i].parentJoint, objs[j].parentJoint):
                 geom.addCollisionPair(pin.CollisionPair(i, j))
     return StrutGeometry(geom, pin.GeometryData(geom), np.array(radii), np.array(halves))
 

@@ -629,6 +629,57 @@ def test_clearances_match_a_brute_force_sampled_distance(name):
     assert coal_min - 1e-12 <= brute_min <= coal_min + bound
 
 
+@pytest.mark.parametrize("name", ["itd-hexapod", "gough-stewart", "delta"])
+def test_the_capsules_are_pinocchios_urdf_visuals_bit_for_bit(name):
+    """strut_geometry reads the struts' cylinders from the URDF itself: each capsule is the
+    strut link's visual cylinder as ``pin.buildGeomFromUrdfString`` builds it (name, joint,
+    frame, placement, radius, half length: equal, in the same order), at the default and
+    at four designs drawn in the box, and with every strut visual's origin turned (the
+    families write none turned: each its own roll, pitch and yaw, up to +-3 rad)."""
+    import dataclasses
+
+    import coal
+    import pinocchio as pin
+    from lxml import etree
+
+    from itd_pin.design._clearance import strut_geometry
+
+    fam = design.family(name)
+    lo, hi = fam.bounds()
+    X = [fam.default(), *(lo + (hi - lo) * np.random.default_rng(3).uniform(size=(4, lo.size)))]
+    members = [fam.member(x) for x in X]
+    root = etree.fromstring(members[0].urdf.encode())
+    struts = [link for link in root.iterfind("link") if link.get("name") in members[0].strut_links]
+    angles = np.random.default_rng(4).uniform(-3.0, 3.0, size=(len(struts), 3))
+    for link, rpy in zip(struts, angles, strict=True):
+        for visual in link.iterfind("visual"):
+            origin = visual.find("origin")
+            origin = etree.SubElement(visual, "origin") if origin is None else origin
+            origin.set("rpy", " ".join(repr(float(a)) for a in rpy))
+    turned = dataclasses.replace(members[0], urdf=etree.tostring(root).decode())
+    for member in [*members, turned]:
+        model = member.chain.model
+        visual = pin.buildGeomFromUrdfString(model, member.urdf, pin.GeometryType.VISUAL)
+        want = [
+            (o.name, o.parentJoint, o.parentFrame, o.placement.homogeneous,
+             o.geometry.radius, o.geometry.halfLength)
+            for o in visual.geometryObjects
+            if model.frames[o.parentFrame].name in member.strut_links
+            and isinstance(o.geometry, coal.Cylinder)
+        ]  # fmt: skip
+        geometry = strut_geometry(member)
+        got = [
+            (o.name, o.parentJoint, o.parentFrame, o.placement.homogeneous,
+             o.geometry.radius, o.geometry.halfLength)
+            for o in geometry.model.geometryObjects
+        ]  # fmt: skip
+        assert len(got) == len(want) == len(member.strut_links) > 0
+        for g, w in zip(got, want, strict=True):
+            assert g[:3] == w[:3] and np.array_equal(g[3], w[3]) and g[4:] == w[4:], g[0]
+        assert np.array_equal(geometry.radii, [w[4] for w in want])
+        assert np.array_equal(geometry.half_lengths, [w[5] for w in want])
+
+
 def test_itd_capsules_are_the_struts_joint_to_joint():
     """The ITD II's capsules run from each slider joint to its tool joint (the strut frames
     ``strut_i`` and ``strut_i_end``), radius the strut's."""
