@@ -23,7 +23,7 @@ import pinocchio as pin
 from lxml import etree
 
 from itd_pin.exceptions import InvalidInputError, UrdfLoopError
-from itd_pin.model.urdf_inputs import check_inertials, unlimit, unlimited_joints
+from itd_pin.model.urdf_inputs import _check_inertials_in, _root, _unlimited_joints_in, unlimit
 
 LOOP_TYPES = ("spherical", "fixed")
 
@@ -89,7 +89,11 @@ def parse_loops(xml: str) -> list[dict]:
     Raises:
         UrdfLoopError: A malformed ``<loop>`` element.
     """
-    root = etree.fromstring(xml.encode())
+    return _loops_in(etree.fromstring(xml.encode()))
+
+
+def _loops_in(root: etree._Element) -> list[dict]:
+    """:func:`parse_loops` of a parsed URDF (its ``<robot>`` element)."""
     loops = []
     names = set()
     for el in root.findall("loop"):
@@ -263,17 +267,18 @@ def load_closed_loop_model(
     """
     xml = _read_xml(urdf)
     source = str(urdf) if "<robot" not in str(urdf) else "<urdf string>"
-    check_inertials(xml, source)  # before urdfdom, which drops a NaN mass silently
+    root = _root(xml, source)  # parsed once: the inertials, the limits, the loops
+    _check_inertials_in(root, source)  # before urdfdom, which drops a NaN mass silently
     if root_joint == "free_flyer":
         model = pin.buildModelFromXML(xml, pin.JointModelFreeFlyer(), "root_joint")
     elif root_joint is None:
         model = pin.buildModelFromXML(xml)
     else:
         raise InvalidInputError("root_joint", f"expected 'free_flyer' or None, got {root_joint!r}")
-    unlimited = unlimited_joints(xml, source)
+    unlimited = _unlimited_joints_in(root)
     unlimit(model, unlimited)
     loops = []
-    for spec in parse_loops(xml):
+    for spec in _loops_in(root):
         frame_ids = []
         for k in (1, 2):
             link = spec[f"link{k}"]

@@ -60,7 +60,17 @@ def check_inertials(xml: str, source: str) -> None:
     Raises:
         InertialError: The first offending link, naming it, the file and what is wrong.
     """
-    for link in _root(xml, source).findall("link"):
+    _check_inertials_in(_root(xml, source), source)
+
+
+def _check_inertials_in(root: etree._Element, source: str) -> None:
+    """:func:`check_inertials` of a parsed URDF (its ``<robot>`` element): every link's
+    inertia checked in one batch first, the links one by one (the first offender's error)
+    only where some link is not physical."""
+    links = root.findall("link")
+    if _all_physical(links):
+        return
+    for link in links:
         name = link.get("name", "?")
         inertial = link.find("inertial")
         if inertial is None:
@@ -85,6 +95,44 @@ def check_inertials(xml: str, source: str) -> None:
         problem = inertia_problem(mass, tensor)
         if problem:
             raise InertialError(name, source, f"inertia {values} kg m^2: {problem}")
+
+
+def _all_physical(links: list) -> bool:
+    """Whether no link of ``links`` has an ``<inertial>`` :func:`check_inertials` refuses:
+    :func:`inertia_problem`'s tests on every link at once, the same arithmetic element by
+    element (``eigvalsh`` of the stack is each matrix's), so ``True`` only where each link
+    passes them; ``False`` also where a number does not parse (the caller's loop says it)."""
+    masses, tensors = [], []
+    try:
+        for link in links:
+            inertial = link.find("inertial")
+            if inertial is None:
+                continue
+            mass_el = inertial.find("mass")
+            masses.append(0.0 if mass_el is None else float(mass_el.get("value", "0")))
+            inertia = inertial.find("inertia")
+            v = [0.0] * 6 if inertia is None else [float(inertia.get(k, "0")) for k in _KEYS]
+            tensors.append([[v[0], v[1], v[2]], [v[1], v[3], v[4]], [v[2], v[4], v[5]]])
+    except ValueError:
+        return False
+    if not masses:
+        return True
+    mass, tensor = np.array(masses), np.array(tensors)
+    if not (np.all(np.isfinite(mass)) and np.all(mass >= 0) and np.all(np.isfinite(tensor))):
+        return False
+    size = np.maximum(np.abs(tensor).max(axis=(1, 2)), 1e-300)
+    if np.any(np.abs(tensor - tensor.transpose(0, 2, 1)).max(axis=(1, 2)) > INERTIA_RTOL * size):
+        return False
+    moments = np.linalg.eigvalsh(tensor)  # ascending, each row
+    scale = np.maximum(np.abs(moments).max(axis=1), 1e-300)
+    return not (
+        np.any(moments[:, 0] < -INERTIA_RTOL * scale)
+        or np.any(moments[:, 0] + moments[:, 1] < moments[:, 2] - INERTIA_RTOL * scale)
+        or np.any((mass == 0) & (moments[:, 2] > 0))
+    )
+
+
+_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
 
 def inertia_problem(mass: float, tensor: np.ndarray) -> str | None:
@@ -138,8 +186,13 @@ def check_model_inertias(model: pin.Model, source: str) -> None:
 def unlimited_joints(xml: str, source: str = "<urdf string>") -> tuple[str, ...]:
     """Names of the revolute and prismatic joints whose ``<limit>`` has neither ``lower``
     nor ``upper`` (no position limit, as the file means it), in file order."""
+    return _unlimited_joints_in(_root(xml, source))
+
+
+def _unlimited_joints_in(root: etree._Element) -> tuple[str, ...]:
+    """:func:`unlimited_joints` of a parsed URDF (its ``<robot>`` element)."""
     names = []
-    for joint in _root(xml, source).findall("joint"):
+    for joint in root.findall("joint"):
         limit = joint.find("limit")
         if joint.get("type") in LIMITED_TYPES and limit is not None:
             if limit.get("lower") is None and limit.get("upper") is None:
