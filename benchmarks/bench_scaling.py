@@ -16,8 +16,10 @@ each quantity's calls alternated round by round with the others (9 rounds, ``--q
   ``--quick``: 50), in both formulations: ``constraintDynamics`` (``plant_step``, the
   default) and the reduced one (``plant_step_reduced``: Maggi's form, ``crba`` + ``rnea``,
   the closures' null space from a factorisation of their dependent columns, block by loop
-  where each loop has joints of its own, and then ``N`` stored and multiplied block by
-  loop; one Cholesky per group of coupled independent coordinates);
+  where each loop has joints of its own (block diagonal) or stands on the loops below it
+  (the tower: block lower triangular, block forward substitution), and then ``N`` stored
+  and multiplied block by loop; one Cholesky per group of coupled independent coordinates;
+  the split that ran in the JSON's ``reduced_split``);
 * MuJoCo on the chain's MJCF export (``MujocoPlant``: RK4, the same 1 ms step, its
   loop closures' ``solref`` time constant = the step, its best: ``bench_plant.py`` picks
   ``solref`` = step at every accuracy level; its default is two steps), stepped
@@ -68,6 +70,8 @@ LADDER_QUICK = (1, 2, 4)
 FAMILIES = ("ladder", "fan")
 """The generated families' row-name prefixes: the tower and the fan (:func:`ladder_urdf`)."""
 SHIPPED = ("gough-stewart", "delta", "five-bar", "itd2")
+SPLITS = ("none", "global", "block_diagonal", "block_triangular")
+"""The compiled reduced step's splits, by ``ClosedLoopCore.reduced_split``."""
 CRBA_PER_REDUCED_STEP = 4
 """``crba`` calls in one reduced RK4 step (three stages; the first reuses the completion's)."""
 
@@ -204,6 +208,11 @@ def measure(name: str, repeat: int, plant_steps: int, id_calls: int) -> dict:
         "mujoco_nv": int(mjd.nv),
         **{f"{key}_us": spread(x, "_us") for key, x in runs.items()},
     }
+    row["reduced_split"] = (
+        SPLITS[reduced.compiled.chain._core.reduced_split]
+        if reduced.backend == "compiled"
+        else None
+    )
     # MuJoCo resets a state that blows up (and warns): its cost is then not a step's
     row["mujoco_unstable"] = bool(mjs.warning[mjm.mjtWarning.mjWARN_BADQACC].number) or bool(
         mjs.warning[mjm.mjtWarning.mjWARN_BADQVEL].number

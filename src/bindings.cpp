@@ -171,6 +171,7 @@ NB_MODULE(_core, m)
       },
       nb::arg("formulation"))
     .def_prop_ro("formulation", [](const ClosedLoopCore & self) { return self.formulation(); })
+    .def_prop_ro("reduced_split", [](const ClosedLoopCore & self) { return self.reduced_split(); })
     .def(
       "acceleration",
       [](ClosedLoopCore & self, const VecRef & q, const VecRef & v, const VecRef & forces,

@@ -188,6 +188,10 @@ namespace itd_pin_core
     // (the default, and the oracle), 1 the reduced (Maggi) form; checked, after init_plant
     void set_formulation(int formulation);
     int formulation() const;
+    // the reduced formulation's split of the free coordinates (a diagnostic): 0 none chosen
+    // yet, 1 global (one dense LU of J_d), 2 loop-local with J_d block diagonal, 3 loop-local
+    // with J_d block lower triangular (plant_dynamics.cpp's choose_split)
+    int reduced_split() const;
     // n steps into Q (n, nq), V (n, nv), res (n); returns (status, steps completed, value)
     std::tuple<int, int, double> steps(
       const VecRef & q0, const VecRef & v0, const VecRef & forces, const RowMatRef & root_q,

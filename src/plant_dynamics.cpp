@@ -32,6 +32,14 @@ namespace itd_pin_core
     // dependent coordinates' rows of N there: -J_d,b^-1 J(rows, supp) (null_blocks)
     IVec supp;
     RowMat nb;
+    // a block-triangular split (choose_split; issue 24, the tower): its first position in
+    // PlantState::dep, the earlier blocks whose dependent columns its rows touch (the
+    // coordinates below its anchors' common ancestor that other loops' paths also cross),
+    // J(its rows, their dependent columns) and their supports' positions in its own
+    Eigen::Index off = 0;
+    std::vector<int> lower;
+    std::vector<Mat> jl;
+    std::vector<std::vector<Eigen::Index>> lpos;
   };
 
   // one row of N, sparse: the independent coordinates (positions in PlantState::ind) it
@@ -68,6 +76,9 @@ namespace itd_pin_core
     Eigen::LLT<Mat> gram_llt;
     IVec dep, ind; // the split of the free coordinates (positions in step_.free)
     std::vector<ReducedBlock> blocks; // J_d's diagonal blocks (a loop-local split), or none
+    // the loop-local split is block lower triangular (a loop's dependent coordinates its
+    // own, but on other loops' paths: the tower), not block diagonal
+    bool tri = false;
     Eigen::ColPivHouseholderQR<Mat> qr;
     Eigen::PartialPivLU<Mat> lu;
     Eigen::LLT<Mat> llt;
@@ -79,7 +90,8 @@ namespace itd_pin_core
     std::vector<Eigen::Index> row_pos;
     std::vector<IVec> groups;
     std::vector<Eigen::LLT<Mat>> mass_llts, gram_llts;
-    Mat sub;
+    Mat sub, fwd;
+    std::vector<NullRow> rows; // N's rows (reduced_mass_blocks on a block-triangular split)
     Vec zs, xfull, rv;
     bool reduced_ok = false; // the reduced mass's Cholesky succeeded (reduced_kinematics)
     bool split_ready = false; // dep, ind (and blocks) chosen (choose_split)
@@ -88,7 +100,7 @@ namespace itd_pin_core
     // earlier call met (a split re-chosen near a singular J_d would otherwise outlive it)
     IVec home_dep, home_ind;
     std::vector<ReducedBlock> home_blocks;
-    bool home_ready = false, split_moved = false;
+    bool home_ready = false, split_moved = false, home_tri = false;
     std::uint64_t moved_call = 0;
     // the q-part's cache (mark_reduced_cache): valid, at which q, in which entry
     bool cache_ok = false;
@@ -104,7 +116,7 @@ namespace itd_pin_core
     // of N is dense on them and the dense products are cheaper (J_d still block by loop)
     bool sparse_null(const PlantState & p)
     {
-      return !p.blocks.empty() && p.groups.size() > 1;
+      return !p.blocks.empty() && (p.groups.size() > 1 || p.tri);
     }
   } // namespace
 
@@ -164,6 +176,13 @@ namespace itd_pin_core
   int ClosedLoopCore::formulation() const
   {
     return plant_ ? plant_->formulation : 0;
+  }
+
+  int ClosedLoopCore::reduced_split() const
+  {
+    if (!plant_ || !plant_->split_ready)
+      return 0;
+    return plant_->blocks.empty() ? 1 : plant_->tri ? 3 : 2;
   }
 
   // Full acceleration for actuator forces (held, minus the friction model's) and the root's
@@ -241,17 +260,42 @@ namespace itd_pin_core
           for (int c = model_.idx_vs[j]; c < model_.idx_vs[j] + model_.nvs[j]; ++c)
             owner[std::size_t(c)] = owner[std::size_t(c)] == -1 || owner[std::size_t(c)] == l ? l : -2;
     p.blocks.clear();
+    p.tri = false;
     p.dep.resize(nc_);
     std::vector<char> is_dep(std::size_t(nf), 0);
     if (local)
     {
+      // block diagonal where every loop has as many coordinates of its own as rows; else
+      // block triangular: each loop's dependent columns among the coordinates on one of its
+      // two paths alone (below its anchors' common ancestor; the tower's loops: their own
+      // crank, coupler and rocker joints, which the loops above them also ride on), not
+      // taken by an earlier loop, the loops in order
+      bool diagonal = true;
+      for (int l = 0; l < nl && diagonal; ++l)
+      {
+        Eigen::Index own = 0;
+        for (Eigen::Index i = 0; i < nf; ++i)
+          own += owner[std::size_t(free[i])] == l;
+        diagonal = own >= loops_[l].size;
+      }
+      std::vector<char> path1(std::size_t(model_.nv)), path2(std::size_t(model_.nv));
       Eigen::Index row = 0, k = 0;
       for (int l = 0; l < nl; ++l)
       {
         const int m = loops_[l].size;
+        if (!diagonal)
+          for (auto [j0, on] : {std::pair{loops_[l].joint1, &path1}, std::pair{loops_[l].joint2, &path2}})
+          {
+            std::fill(on->begin(), on->end(), 0);
+            for (pin::JointIndex j = j0; j > 0; j = model_.parents[j])
+              for (int c = model_.idx_vs[j]; c < model_.idx_vs[j] + model_.nvs[j]; ++c)
+                (*on)[std::size_t(c)] = 1;
+          }
         std::vector<Eigen::Index> cand;
         for (Eigen::Index i = 0; i < nf; ++i)
-          if (owner[std::size_t(free[i])] == l)
+          if (
+            diagonal ? owner[std::size_t(free[i])] == l
+                     : !is_dep[std::size_t(i)] && path1[std::size_t(free[i])] != path2[std::size_t(free[i])])
             cand.push_back(i);
         if (Eigen::Index(cand.size()) < m)
           return choose_split(false);
@@ -261,6 +305,7 @@ namespace itd_pin_core
         const Eigen::ColPivHouseholderQR<Mat> qr(sub);
         ReducedBlock b;
         b.row = row;
+        b.off = k;
         b.cols.resize(m);
         for (int c = 0; c < m; ++c)
         {
@@ -270,6 +315,32 @@ namespace itd_pin_core
         }
         p.blocks.push_back(std::move(b));
         row += m;
+      }
+      if (!diagonal)
+      {
+        // J_d's block (l, l') is non-zero where loop l's paths cross loop l''s dependent
+        // coordinates: only below the diagonal (l' < l), or the global split
+        std::vector<char> on(std::size_t(model_.nv));
+        for (int l = 0; l < nl; ++l)
+        {
+          std::fill(on.begin(), on.end(), 0);
+          for (const std::int64_t c : loop_cols_[std::size_t(l)])
+            on[std::size_t(c)] = 1;
+          ReducedBlock & b = p.blocks[std::size_t(l)];
+          for (int o = 0; o < nl; ++o)
+          {
+            const IVec & cols = p.blocks[std::size_t(o)].cols;
+            bool touches = false;
+            for (Eigen::Index c = 0; c < cols.size(); ++c)
+              touches = touches || (o != l && on[std::size_t(free[cols[c]])]);
+            if (touches && o > l)
+              return choose_split(false);
+            if (touches)
+              b.lower.push_back(o);
+          }
+          b.jl.resize(b.lower.size());
+        }
+        p.tri = true;
       }
     }
     else
@@ -289,6 +360,19 @@ namespace itd_pin_core
     for (Eigen::Index i = 0, k = 0; i < nf; ++i)
       if (!is_dep[std::size_t(i)])
         p.ind[k++] = i;
+    if (p.tri)
+    {
+      // the independent coordinates ordered by the first loop whose paths cross them (the
+      // tower: loop by loop), so that each block's support (its own and its lower blocks')
+      // is a contiguous range (null_row's rows, multiplied as segments)
+      std::vector<int> first(std::size_t(model_.nv), nl);
+      for (int l = nl - 1; l >= 0; --l)
+        for (const std::int64_t c : loop_cols_[std::size_t(l)])
+          first[std::size_t(c)] = l;
+      std::stable_sort(p.ind.data(), p.ind.data() + d, [&](Eigen::Index a, Eigen::Index b) {
+        return first[std::size_t(free[a])] < first[std::size_t(free[b])];
+      });
+    }
     if (local)
       index_split();
     p.split_ready = true;
@@ -297,6 +381,7 @@ namespace itd_pin_core
       p.home_dep = p.dep;
       p.home_ind = p.ind;
       p.home_blocks = p.blocks;
+      p.home_tri = p.tri;
       p.home_ready = true;
     }
     else
@@ -334,6 +419,15 @@ namespace itd_pin_core
         const double rc = 1.0
           / (b.jd.cwiseAbs().colwise().sum().maxCoeff() * b.inv.cwiseAbs().colwise().sum().maxCoeff());
         rcond = std::min(rcond, rc >= 0.0 ? rc : 0.0);
+        // a block-triangular split: J(its rows, the earlier blocks' dependent columns) (the
+        // split's conditioning read from the diagonal blocks, which alone decide J_d's rank)
+        for (std::size_t t = 0; t < b.lower.size(); ++t)
+        {
+          const IVec & cols = p.blocks[std::size_t(b.lower[t])].cols;
+          b.jl[t].resize(m, cols.size());
+          for (Eigen::Index c = 0; c < cols.size(); ++c)
+            b.jl[t].col(c) = jac_.block(b.row, free[cols[c]], m, 1);
+        }
       }
       return rcond;
     }
@@ -358,7 +452,19 @@ namespace itd_pin_core
     for (ReducedBlock & b : p.blocks)
     {
       const Eigen::Index m = b.cols.size();
-      x.middleRows(k, m).noalias() = b.inv * rhs.middleRows(b.row, m);
+      if (b.lower.empty())
+        x.middleRows(k, m).noalias() = b.inv * rhs.middleRows(b.row, m);
+      else
+      {
+        // block forward substitution: x_l = J_ll^-1 (rhs_l - sum_(l' < l) J_ll' x_l')
+        p.fwd = rhs.middleRows(b.row, m);
+        for (std::size_t t = 0; t < b.lower.size(); ++t)
+        {
+          const ReducedBlock & o = p.blocks[std::size_t(b.lower[t])];
+          p.fwd.noalias() -= b.jl[t] * x.middleRows(o.off, o.cols.size());
+        }
+        x.middleRows(k, m).noalias() = b.inv * p.fwd;
+      }
       k += m;
     }
   }
@@ -390,6 +496,7 @@ namespace itd_pin_core
       p.dep = p.home_dep;
       p.ind = p.home_ind;
       p.blocks = p.home_blocks;
+      p.tri = p.home_tri;
       p.split_moved = false;
       if (!p.blocks.empty())
         index_split();
@@ -550,7 +657,21 @@ namespace itd_pin_core
       for (const std::int64_t c : loop_cols_[b])
         if (of_v[std::size_t(c)] >= 0)
           supp.push_back(of_v[std::size_t(c)]);
+      // a block-triangular split: its rows of N also reach the earlier blocks' supports
+      // (N_l = -J_ll^-1 (J_l,i + sum_(l' < l) J_ll' N_l'))
+      for (const int o : blk.lower)
+        for (const Eigen::Index c : p.blocks[std::size_t(o)].supp)
+          supp.push_back(c);
       std::sort(supp.begin(), supp.end());
+      supp.erase(std::unique(supp.begin(), supp.end()), supp.end());
+      blk.lpos.resize(blk.lower.size());
+      for (std::size_t t = 0; t < blk.lower.size(); ++t)
+      {
+        const IVec & os = p.blocks[std::size_t(blk.lower[t])].supp;
+        blk.lpos[t].resize(std::size_t(os.size()));
+        for (Eigen::Index c = 0; c < os.size(); ++c)
+          blk.lpos[t][std::size_t(c)] = std::lower_bound(supp.begin(), supp.end(), os[c]) - supp.begin();
+      }
       blk.supp.resize(Eigen::Index(supp.size()));
       for (std::size_t c = 0; c < supp.size(); ++c)
       {
@@ -602,6 +723,12 @@ namespace itd_pin_core
       return {blk.supp.data(), blk.nb.row(p.row_pos[std::size_t(i)]).data(), blk.supp.size()};
     }
 
+    // the row's support is one range of independent coordinates
+    bool contiguous(const NullRow & r)
+    {
+      return r.n > 0 && r.idx[r.n - 1] - r.idx[0] + 1 == r.n;
+    }
+
     // out += w n_a n_b^T on the rows' supports
     void add_outer(Mat & out, double w, const NullRow & a, const NullRow & b)
     {
@@ -626,7 +753,29 @@ namespace itd_pin_core
       p.sub.resize(m, ns);
       for (Eigen::Index c = 0; c < ns; ++c)
         p.sub.col(c) = jac_.block(b.row, free[p.ind[b.supp[c]]], m, 1);
-      b.nb.noalias() = b.inv * p.sub;
+      // a block-triangular split: block forward substitution, the earlier blocks' rows of N
+      // through J(its rows, their dependent columns), scattered onto its support
+      for (std::size_t t = 0; t < b.lower.size(); ++t)
+      {
+        const ReducedBlock & o = p.blocks[std::size_t(b.lower[t])];
+        const std::vector<Eigen::Index> & pos = b.lpos[t];
+        const Eigen::Index n = Eigen::Index(pos.size());
+        if (n > 0 && pos.back() - pos.front() + 1 == n && m == 3 && o.cols.size() == 3) // the tower's
+          p.sub.middleCols(pos.front(), n).noalias()
+            += Eigen::Map<const Eigen::Matrix3d>(b.jl[t].data()).lazyProduct(o.nb);
+        else if (n > 0 && pos.back() - pos.front() + 1 == n) // contiguous
+          p.sub.middleCols(pos.front(), n).noalias() += b.jl[t].lazyProduct(o.nb);
+        else
+        {
+          p.fwd.noalias() = b.jl[t].lazyProduct(o.nb);
+          for (Eigen::Index c = 0; c < n; ++c)
+            p.sub.col(pos[std::size_t(c)]) += p.fwd.col(c);
+        }
+      }
+      if (b.lower.empty())
+        b.nb.noalias() = b.inv * p.sub;
+      else
+        b.nb.noalias() = b.inv.lazyProduct(p.sub);
       b.nb *= -1.0;
     }
   }
@@ -667,6 +816,44 @@ namespace itd_pin_core
     PlantState & p = *plant_;
     const IVec & free = step_.free;
     const Eigen::Index nf = free.size(), d = p.ind.size();
+    if (p.tri)
+    {
+      // a block-triangular split's rows of N reach all the earlier loops' independent
+      // coordinates (the tower: row pairs would cost pairs x support^2): M_ff N first, row by
+      // row over crba's sparsity and N's supports, then N^T (M_ff N) over the supports
+      p.mn.setZero(nf, d);
+      p.rows.resize(std::size_t(nf));
+      for (Eigen::Index i = 0; i < nf; ++i)
+        p.rows[std::size_t(i)] = null_row(p, i);
+      double * const y = p.mn.data(); // row-major: row i at y + i d
+      const auto add_row = [y, d](Eigen::Index i, double w, const NullRow & r) {
+        double * const yi = y + i * d;
+        if (contiguous(r))
+          Eigen::Map<Eigen::VectorXd>(yi + r.idx[0], r.n) += w * Eigen::Map<const Eigen::VectorXd>(r.val, r.n);
+        else
+          for (Eigen::Index s = 0; s < r.n; ++s)
+            yi[r.idx[s]] += w * r.val[s];
+      };
+      for (Eigen::Index i = 0; i < nf; ++i)
+        add_row(i, data_.M(free[i], free[i]), p.rows[std::size_t(i)]);
+      for (const auto & [i, j] : p.mass_pairs)
+      {
+        const double m = free[i] <= free[j] ? data_.M(free[i], free[j]) : data_.M(free[j], free[i]);
+        add_row(i, m, p.rows[std::size_t(j)]);
+        add_row(j, m, p.rows[std::size_t(i)]);
+      }
+      p.mr.setZero(d, d);
+      for (Eigen::Index i = 0; i < nf; ++i) // column idx[s] of N^T Y += n_i[s] y_i^T
+      {
+        const NullRow & r = p.rows[std::size_t(i)];
+        const double * const yi = y + i * d;
+        const Eigen::Map<const Eigen::VectorXd> yv(yi, d);
+        for (Eigen::Index s = 0; s < r.n; ++s)
+          p.mr.col(r.idx[s]) += r.val[s] * yv;
+      }
+      p.reduced_ok = factor_groups(p.mr, p.mass_llts);
+      return;
+    }
     p.mr.setZero(d, d);
     for (Eigen::Index i = 0; i < nf; ++i)
     {
@@ -729,7 +916,13 @@ namespace itd_pin_core
     for (Eigen::Index i = 0; i < nf; ++i)
     {
       const NullRow row = null_row(p, i);
-      add_outer(p.gram, 1.0, row, row);
+      if (p.tri && contiguous(row)) // a block-triangular split's rows: a rank-one block update
+      {
+        const Eigen::Map<const Eigen::VectorXd> n(row.val, row.n);
+        p.gram.block(row.idx[0], row.idx[0], row.n, row.n).noalias() += n * n.transpose();
+      }
+      else
+        add_outer(p.gram, 1.0, row, row);
     }
     if (!factor_groups(p.gram, p.gram_llts))
       return false;

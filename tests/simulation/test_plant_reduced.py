@@ -166,8 +166,10 @@ def _bench():
 def _ladder(n, stacked):
     """bench_scaling's generated chain of ``n`` four-bar loops, hand-held (a free root): the
     tower (``stacked``: each loop on the one below, no loop but the top one with three
-    joints of its own, so the reduced form's split is the global one) or the fan (the
-    loops side by side, each on its own joints: the loop-local, block-diagonal split)."""
+    joints that no other loop's path crosses, so the reduced form's split is the
+    block-triangular one: each loop's dependent coordinates its own, which the loops above
+    it ride on) or the fan (the loops side by side, each on its own joints: the loop-local,
+    block-diagonal split)."""
     from itd_pin import ClosedChain
 
     urdf, actuated = _bench().ladder_urdf(n, stacked=stacked)
@@ -176,15 +178,16 @@ def _ladder(n, stacked):
 
 @pytest.mark.parametrize("stacked", [True, False], ids=["tower", "fan"])
 def test_reduced_steps_on_generated_chains_follow_the_oracle(stacked):
-    """Both splits of the reduced form (the tower's global one, the fan's loop-local
-    blocks): the acceleration at seeded moving states equal to constraintDynamics' to 1e-10
-    relative; 150 compiled RK4 steps of 1 ms under a shaken base, the static holding
-    forces held (the step's reuse of its completion's factorisation for the next first
-    stage, the Cholesky projection, the completion from the null-space map) within 1e-10
-    of the oracle plant's states, the closures held to the projection's tolerance at every
-    step. (The loops fall off their unstable equilibrium: further on, the formulations'
-    rounding grows with the motion's own divergence: 1e-15 at 10 steps, ~7e-11 at 300 on
-    the tower, the same before the step reused anything.)"""
+    """Both loop-local splits of the reduced form (the tower's block-triangular one, the
+    fan's block-diagonal one): the acceleration at seeded moving states equal to
+    constraintDynamics' to 1e-10 relative; 150 compiled RK4 steps of 1 ms under a shaken
+    base, the static holding forces held (the step's reuse of its completion's
+    factorisation for the next first stage, the projection's least-norm step and the
+    completion from the null-space map) within 1e-10 of the oracle plant's states, the
+    closures held to the projection's tolerance at every step. (The loops fall off their
+    unstable equilibrium: further on, the formulations' rounding grows with the motion's
+    own divergence: 1e-15 at 10 steps, ~7e-11 at 300 on the tower, the same before the
+    step reused anything.)"""
     chain = _ladder(3, stacked)
     plants = {f: Plant(chain, PlantConfig(step=1e-3, formulation=f)) for f in FORMULATIONS}
     oracle, reduced = plants["constraint_dynamics"], plants["reduced"]
@@ -205,7 +208,7 @@ def _assert_held_paths_agree(chain, plants, center, n):
     """Both formulations' plants (``plants``: formulation -> Plant) step ``n`` 1 ms steps
     from rest on a shaken base about ``center``, the static holding forces held: the loops
     move, the reduced path equals the oracle's to 1e-10 (q) and 1e-8 relative (v), within
-    the projection's tolerance."""
+    the projection's tolerance. Returns each formulation's (q, v, residual) rows."""
     oracle = plants["constraint_dynamics"]
     shaken = _shaking(np.random.default_rng(4), center=center)
     grid = oracle.base_grid(shaken, 0.5e-3 * np.arange(2 * n + 1))
@@ -225,6 +228,7 @@ def _assert_held_paths_agree(chain, plants, center, n):
     assert np.abs(q - q_ref).max() <= 1e-10
     assert np.abs(v - v_ref).max() <= 1e-8 * max(1.0, np.abs(v_ref).max())
     assert r.max() <= plants["reduced"].config.projection_tol
+    return out
 
 
 def test_the_reduced_step_keeps_its_completion_across_calls_only_when_nothing_ran_between(robot):
