@@ -9,6 +9,7 @@
 #include <cstring>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 #include "core.hpp"
@@ -117,6 +118,62 @@ namespace itd_pin_core
     bool sparse_null(const PlantState & p)
     {
       return !p.blocks.empty() && (p.groups.size() > 1 || p.tri);
+    }
+
+    // ------------------------------------ the dense path's small kernels (issue 24, 10 kHz)
+    // The same products and sums, in the same order, as the Eigen expressions they replace
+    // (results bit for bit), without the per-call dispatch of dynamic-size blocks that cost
+    // more than their arithmetic at these sizes (a 3 x 3 block, a row of 6).
+
+    // every block of J_d is 3 x 3 (spherical loops: the ITD II, the Gough-Stewart)
+    bool blocks3(const std::vector<ReducedBlock> & blocks)
+    {
+      for (const ReducedBlock & b : blocks)
+        if (b.cols.size() != 3)
+          return false;
+      return !blocks.empty();
+    }
+
+    // x = J_d^-1 r for a block-diagonal J_d of 3 x 3 blocks (blocks3; the dense path,
+    // !sparse_null), r (n_c) in the closures' row order, x in p.dep's: each entry
+    // (B_i0 r_0 + B_i1 r_1) + B_i2 r_2, the order of Eigen's dynamic-size lazy product
+    // (solve_dependent's b.inv * rhs.middleRows)
+    void solve_blocks3(const std::vector<ReducedBlock> & blocks, const double * r, double * x)
+    {
+      for (const ReducedBlock & b : blocks)
+      {
+        const double * rb = r + b.row;
+        const double * inv = b.inv.data(); // column-major 3 x 3
+        for (int i = 0; i < 3; ++i)
+          x[i] = (inv[i] * rb[0] + inv[i + 3] * rb[1]) + inv[i + 6] * rb[2];
+        x += 3;
+      }
+    }
+
+    // every entry of a finite (allFinite's answer: x * 0 is 0 for a finite x, NaN for an
+    // infinite or NaN one, and the sum of zeros is 0), one vectorised sum
+    bool all_finite(const Mat & a)
+    {
+      return std::isfinite((a.array() * 0.0).sum());
+    }
+
+    // dst[c] (+)= w src[c], c < n (W: n at compile time, 0: at run time)
+    template<int W, bool Add>
+    inline void scaled_row(double w, const double * src, double * dst, Eigen::Index n)
+    {
+      if constexpr (W > 0)
+      {
+        using Row = Eigen::Matrix<double, 1, W>;
+        Eigen::Map<Row> out(dst);
+        const Eigen::Map<const Row> in(src);
+        if constexpr (Add)
+          out += w * in;
+        else
+          out = w * in;
+      }
+      else
+        for (Eigen::Index c = 0; c < n; ++c)
+          dst[c] = Add ? dst[c] + w * src[c] : w * src[c];
     }
   } // namespace
 
@@ -404,20 +461,28 @@ namespace itd_pin_core
       for (ReducedBlock & b : p.blocks)
       {
         const Eigen::Index m = b.cols.size();
-        b.jd.resize(m, m);
-        for (Eigen::Index c = 0; c < m; ++c)
-          b.jd.col(c) = jac_.block(b.row, free[b.cols[c]], m, 1);
-        if (m == 3)
-          b.inv = Eigen::Matrix3d(b.jd).inverse(); // closed form
-        else
-        {
-          b.lu.compute(b.jd);
-          b.inv = b.lu.inverse();
-        }
         // the block's reciprocal condition in the 1-norm, from its inverse (exact, not
         // an estimate); non-finite (singular): 0
-        const double rc = 1.0
-          / (b.jd.cwiseAbs().colwise().sum().maxCoeff() * b.inv.cwiseAbs().colwise().sum().maxCoeff());
+        double rc;
+        if (m == 3) // closed form, in fixed size (issue 24: the 10 kHz loop)
+        {
+          Eigen::Matrix3d jd;
+          for (int c = 0; c < 3; ++c)
+            jd.col(c) = jac_.block<3, 1>(b.row, free[b.cols[c]]);
+          const Eigen::Matrix3d inv = jd.inverse();
+          b.jd = jd;
+          b.inv = inv;
+          rc = 1.0 / (jd.cwiseAbs().colwise().sum().maxCoeff() * inv.cwiseAbs().colwise().sum().maxCoeff());
+        }
+        else
+        {
+          b.jd.resize(m, m);
+          for (Eigen::Index c = 0; c < m; ++c)
+            b.jd.col(c) = jac_.block(b.row, free[b.cols[c]], m, 1);
+          b.lu.compute(b.jd);
+          b.inv = b.lu.inverse();
+          rc = 1.0 / (b.jd.cwiseAbs().colwise().sum().maxCoeff() * b.inv.cwiseAbs().colwise().sum().maxCoeff());
+        }
         rcond = std::min(rcond, rc >= 0.0 ? rc : 0.0);
         // a block-triangular split: J(its rows, the earlier blocks' dependent columns) (the
         // split's conditioning read from the diagonal blocks, which alone decide J_d's rank)
@@ -483,7 +548,7 @@ namespace itd_pin_core
     p.q = q;
     pin::crba(model_, data_, p.q, pin::Convention::WORLD); // M (upper triangle), oMi, J
     fill_jacobian();
-    if (!jac_.allFinite())
+    if (!all_finite(jac_))
     {
       // a non-finite state (NaN q, or a stage after a NaN acceleration): no new split, which
       // would outlive this call and change later calls' rounding; the stage's acceleration
@@ -520,10 +585,19 @@ namespace itd_pin_core
       reduced_mass_blocks();
       return;
     }
-    p.rhs2.resize(nc_, d);
-    for (Eigen::Index k = 0; k < d; ++k)
-      p.rhs2.col(k) = jac_.col(free[p.ind[k]]);
-    solve_dependent(p.rhs2, p.sol2); // J_d^-1 J_i
+    if (blocks3(p.blocks)) // J_d^-1 J_i, column by column from jac_'s
+    {
+      p.sol2.resize(nc_, d);
+      for (Eigen::Index k = 0; k < d; ++k)
+        solve_blocks3(p.blocks, jac_.col(free[p.ind[k]]).data(), p.sol2.col(k).data());
+    }
+    else
+    {
+      p.rhs2.resize(nc_, d);
+      for (Eigen::Index k = 0; k < d; ++k)
+        p.rhs2.col(k) = jac_.col(free[p.ind[k]]);
+      solve_dependent(p.rhs2, p.sol2); // J_d^-1 J_i
+    }
     p.nmap.setZero(nf, d);
     for (Eigen::Index k = 0; k < nc_; ++k)
       p.nmap.row(p.dep[k]) = -p.sol2.row(k);
@@ -596,15 +670,32 @@ namespace itd_pin_core
     const IVec & free = step_.free;
     const Eigen::Index nf = free.size();
     ensure_mass_pairs();
-    y.resize(nf, x.cols());
-    for (Eigen::Index i = 0; i < nf; ++i)
-      y.row(i) = data_.M(free[i], free[i]) * x.row(i);
-    for (const auto & [i, j] : p.mass_pairs)
-    {
-      const double m = free[i] <= free[j] ? data_.M(free[i], free[j]) : data_.M(free[j], free[i]);
-      y.row(i) += m * x.row(j);
-      y.row(j) += m * x.row(i);
-    }
+    // rows contiguous (a row-major matrix or a vector): y.row(i) = M_ii x.row(i), then
+    // y.row(i) += M_ij x.row(j), y.row(j) += M_ij x.row(i) per pair, element by element
+    static_assert(
+      (X::IsRowMajor || X::ColsAtCompileTime == 1) && (Y::IsRowMajor || Y::ColsAtCompileTime == 1),
+      "mass_times: rows must be contiguous");
+    const Eigen::Index w = x.cols();
+    y.resize(nf, w);
+    const double * xd = x.data();
+    double * yd = y.data();
+    const auto run = [&](auto width) {
+      constexpr int W = decltype(width)::value;
+      for (Eigen::Index i = 0; i < nf; ++i)
+        scaled_row<W, false>(data_.M(free[i], free[i]), xd + i * w, yd + i * w, w);
+      for (const auto & [i, j] : p.mass_pairs)
+      {
+        const double m = free[i] <= free[j] ? data_.M(free[i], free[j]) : data_.M(free[j], free[i]);
+        scaled_row<W, true>(m, xd + j * w, yd + i * w, w);
+        scaled_row<W, true>(m, xd + i * w, yd + j * w, w);
+      }
+    };
+    if (w == 6) // N's columns on a six-DOF robot (the ITD II, the Gough-Stewart)
+      run(std::integral_constant<int, 6>());
+    else if (w == 1)
+      run(std::integral_constant<int, 1>());
+    else
+      run(std::integral_constant<int, 0>());
   }
 
   // ------------------------------------------- a loop-local split's N, block by loop
@@ -997,7 +1088,13 @@ namespace itd_pin_core
     }
     const Vec r = jac_ * v;
     p.cmat = r;
-    solve_dependent(p.cmat, p.csol);
+    if (blocks3(p.blocks))
+    {
+      p.csol.resize(nc_, 1);
+      solve_blocks3(p.blocks, p.cmat.data(), p.csol.data());
+    }
+    else
+      solve_dependent(p.cmat, p.csol);
     p.xp.setZero(nf);
     for (Eigen::Index k = 0; k < nc_; ++k)
       p.xp[p.dep[k]] = p.csol(k, 0);
@@ -1047,7 +1144,13 @@ namespace itd_pin_core
     for (const pin::JointIndex j : p.anchors)
       data_.a[j] = data_.a_gf[j] + data_.oMi[j].actInv(model_.gravity);
     p.cmat = drift_after_fk(); // J a0 + gamma
-    solve_dependent(p.cmat, p.csol);
+    if (!sparse_null(p) && blocks3(p.blocks))
+    {
+      p.csol.resize(nc_, 1);
+      solve_blocks3(p.blocks, p.cmat.data(), p.csol.data());
+    }
+    else
+      solve_dependent(p.cmat, p.csol);
     p.delta.setZero(nf);
     for (Eigen::Index k = 0; k < nc_; ++k)
       p.delta[p.dep[k]] = -p.csol(k, 0);
