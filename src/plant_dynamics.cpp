@@ -910,8 +910,8 @@ namespace itd_pin_core
     if (p.tri)
     {
       // a block-triangular split's rows of N reach all the earlier loops' independent
-      // coordinates (the tower: row pairs would cost pairs x support^2): M_ff N first, row by
-      // row over crba's sparsity and N's supports, then N^T (M_ff N) over the supports
+      // coordinates (the tower: row pairs would cost pairs x support^2): half of M_ff N first,
+      // row by row over crba's sparsity and N's supports, then N^T of it over the supports
       p.mn.setZero(nf, d);
       p.rows.resize(std::size_t(nf));
       for (Eigen::Index i = 0; i < nf; ++i)
@@ -925,13 +925,18 @@ namespace itd_pin_core
           for (Eigen::Index s = 0; s < r.n; ++s)
             yi[r.idx[s]] += w * r.val[s];
       };
+      // Y = (D / 2 + W) N, M_ff = D + U + U^T, W taking each pair's (i, j) entry of U or U^T,
+      // whichever multiplies the shorter row of N: N^T Y + Y^T N = N^T M_ff N, each pair
+      // once on its shorter support (the tower: about a third of both rows')
       for (Eigen::Index i = 0; i < nf; ++i)
-        add_row(i, data_.M(free[i], free[i]), p.rows[std::size_t(i)]);
+        add_row(i, 0.5 * data_.M(free[i], free[i]), p.rows[std::size_t(i)]);
       for (const auto & [i, j] : p.mass_pairs)
       {
         const double m = free[i] <= free[j] ? data_.M(free[i], free[j]) : data_.M(free[j], free[i]);
-        add_row(i, m, p.rows[std::size_t(j)]);
-        add_row(j, m, p.rows[std::size_t(i)]);
+        if (p.rows[std::size_t(j)].n <= p.rows[std::size_t(i)].n)
+          add_row(i, m, p.rows[std::size_t(j)]);
+        else
+          add_row(j, m, p.rows[std::size_t(i)]);
       }
       p.mr.setZero(d, d);
       for (Eigen::Index i = 0; i < nf; ++i) // column idx[s] of N^T Y += n_i[s] y_i^T
@@ -942,6 +947,8 @@ namespace itd_pin_core
         for (Eigen::Index s = 0; s < r.n; ++s)
           p.mr.col(r.idx[s]) += r.val[s] * yv;
       }
+      p.gram = p.mr.transpose(); // N^T Y + (N^T Y)^T
+      p.mr += p.gram;
       p.reduced_ok = factor_groups(p.mr, p.mass_llts);
       return;
     }
