@@ -363,8 +363,8 @@ namespace itd_pin_core
         step.noalias() = jf.transpose() * b.llt.solve(res);
       else if (!blocks)
       {
+        b.cod.setThreshold(rcond); // before compute: its rank sets the Z step solve applies
         b.cod.compute(jf);
-        b.cod.setThreshold(rcond);
         step = b.cod.solve(res);
       }
       dv.setZero();
@@ -436,8 +436,8 @@ namespace itd_pin_core
     // solve with the same jf_ (factored)
     if (!factored)
     {
+      cod_.setThreshold(rcond); // before compute: its rank sets the Z step solve applies
       cod_.compute(jf_);
-      cod_.setThreshold(rcond);
     }
     x_ = cod_.solve(rhs);
     return cod_.rank() == n;
@@ -609,8 +609,10 @@ namespace itd_pin_core
     else
     {
       // minimum-norm least squares (numpy's lstsq with its default rcond)
-      Eigen::CompleteOrthogonalDecomposition<Mat> cod(system_);
+      // the threshold before compute: its rank sets the Z step solve applies
+      Eigen::CompleteOrthogonalDecomposition<Mat> cod(system_.rows(), system_.cols());
       cod.setThreshold(std::numeric_limits<double>::epsilon() * double(std::max(system_.rows(), system_.cols())));
+      cod.compute(system_);
       x = cod.solve(out.tau);
     }
     // the residual check is the caller's (same messages as the Python path); a singular

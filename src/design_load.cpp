@@ -96,8 +96,9 @@ namespace itd_pin_core
           lu.compute(jf);
         else
         {
-          cod.compute(jf);
+          // the threshold before compute: its rank sets the Z step solve applies
           cod.setThreshold(std::numeric_limits<double>::epsilon() * double(std::max(nc, nfree)));
+          cod.compute(jf);
         }
         factored = true;
       }

@@ -26,6 +26,7 @@ import pinocchio as pin
 from lxml import etree
 
 from itd_pin.design.space import Member
+from itd_pin.exceptions import InvalidInputError
 
 JOINED_DEPTH = 3
 """Links whose joints are this close in the tree (either above the other) are joined."""
@@ -103,12 +104,19 @@ def strut_geometry(member: Member) -> StrutGeometry:
     model = member.chain.model
     geom = pin.GeometryModel()
     radii, halves = [], []
+    struts = []  # (body frame id, link): Pinocchio's geometry order is its frames' order
     for link in etree.fromstring(member.urdf.encode()).iterfind("link"):
         name = link.get("name")
         if name not in member.strut_links:
             continue
         fid = model.getFrameId(name, pin.FrameType.BODY)
-        frame = model.frames[fid]
+        if fid == model.nframes:
+            raise InvalidInputError(
+                "member.strut_links", f"link {name!r} has no body in the member's model"
+            )
+        struts.append((fid, link))
+    for fid, link in sorted(struts, key=lambda s: s[0]):
+        name, frame = link.get("name"), model.frames[fid]
         for k, visual in enumerate(link.iterfind("visual")):
             cyl = visual.find("geometry/cylinder")
             if cyl is None:

@@ -634,8 +634,9 @@ def test_the_capsules_are_pinocchios_urdf_visuals_bit_for_bit(name):
     """strut_geometry reads the struts' cylinders from the URDF itself: each capsule is the
     strut link's visual cylinder as ``pin.buildGeomFromUrdfString`` builds it (name, joint,
     frame, placement, radius, half length: equal, in the same order), at the default and
-    at four designs drawn in the box, and with every strut visual's origin turned (the
-    families write none turned: each its own roll, pitch and yaw, up to +-3 rad)."""
+    at four designs drawn in the box, with every strut visual's origin turned (the
+    families write none turned: each its own roll, pitch and yaw, up to +-3 rad) and with
+    the first strut link written last in the file."""
     import dataclasses
 
     import coal
@@ -657,7 +658,16 @@ def test_the_capsules_are_pinocchios_urdf_visuals_bit_for_bit(name):
             origin = etree.SubElement(visual, "origin") if origin is None else origin
             origin.set("rpy", " ".join(repr(float(a)) for a in rpy))
     turned = dataclasses.replace(members[0], urdf=etree.tostring(root).decode())
-    for member in [*members, turned]:
+    # the same robot with its first strut link written last: Pinocchio's order is the
+    # tree's, not the file's
+    shuffled_root = etree.fromstring(members[0].urdf.encode())
+    first = next(
+        k for k in shuffled_root.iterfind("link") if k.get("name") in members[0].strut_links
+    )
+    shuffled_root.remove(first)
+    shuffled_root.append(first)
+    shuffled = dataclasses.replace(members[0], urdf=etree.tostring(shuffled_root).decode())
+    for member in [*members, turned, shuffled]:
         model = member.chain.model
         visual = pin.buildGeomFromUrdfString(model, member.urdf, pin.GeometryType.VISUAL)
         want = [
@@ -850,3 +860,21 @@ def test_a_load_out_of_reach_raises_a_convergence_error_with_a_real_residual(com
     with pytest.raises(ConvergenceError) as err:
         load_forces(chain, far, compiled=compiled)
     assert np.isfinite(err.value.residual) and PROJECT_TOL < err.value.residual < 0.5
+
+
+def test_a_strut_link_missing_from_the_model_is_named():
+    """A member whose ``strut_links`` names a link its model has no body for is refused by
+    name (it was an IndexError off the model's frames)."""
+    import dataclasses
+
+    from itd_pin.design._clearance import strut_geometry
+    from itd_pin.exceptions import InvalidInputError
+
+    fam = design.family("gough-stewart")
+    member = fam.member(fam.default())
+    name = member.strut_links[0]
+    urdf = member.urdf.replace(f'<link name="{name}"', '<link name="not_in_the_model"', 1)
+    assert urdf != member.urdf
+    bad = dataclasses.replace(member, urdf=urdf, strut_links=("not_in_the_model",))
+    with pytest.raises(InvalidInputError, match="not_in_the_model"):
+        strut_geometry(bad)

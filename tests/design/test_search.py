@@ -91,7 +91,9 @@ def test_the_local_clusters_workers_run_without_the_nannys_malloc_trim(monkeypat
 
     from itd_pin.design.search import NANNY_UNSET, executor
 
-    for k in NANNY_UNSET:  # not inherited from this process (an earlier cluster leaves it)
+    # not inherited from this process (an earlier cluster leaves them; Dask's nanny prefers
+    # the caller's OMP_NUM_THREADS to its own 1, so a runner exporting one is not the test)
+    for k in (*NANNY_UNSET, "OMP_NUM_THREADS"):
         monkeypatch.delenv(k, raising=False)
     with executor(None, workers=1) as client:
         env = client.run(lambda: {k: os.environ.get(k) for k in (*NANNY_UNSET, "OMP_NUM_THREADS")})
