@@ -146,3 +146,53 @@ def test_an_mjcf_bodys_inertia_is_checked_too(tmp_path, inertial, reason):
     assert err.value.link == "rocker" and err.value.source == str(path)
     (tmp_path / "good.xml").write_text(FOUR_BAR_MJCF)
     ClosedChain.from_mjcf(tmp_path / "good.xml")  # the file as it was: accepted
+
+
+def test_the_batched_inertial_check_agrees_with_inertia_problem():
+    """check_inertials' batch (urdf_inputs._all_physical) accepts a link exactly where
+    :func:`inertia_problem` finds nothing: 4000 links drawn on and around each refusal's edge
+    (a negative moment, the triangle inequality I1 + I2 >= I3 met with equality or broken by
+    a few relative 1e-9, zero mass with and without inertia, a negative or non-finite mass),
+    each alone and all of them in one batch."""
+    from itd_pin.model.urdf_inputs import INERTIA_RTOL, _all_physical, inertia_problem
+
+    rng = np.random.default_rng(7)
+
+    def link(mass, t):
+        inertia = " ".join(
+            f'{k}="{float(t[i, j])!r}"'
+            for k, (i, j) in zip(
+                ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
+                ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)),
+                strict=True,
+            )
+        )
+        inertial = f'<inertial><mass value="{mass!r}"/><inertia {inertia}/></inertial>'
+        return etree.fromstring(f'<link name="l">{inertial}</link>')
+
+    cases, accepted = [], 0
+    for _ in range(4000):
+        a, b = rng.uniform(0.0, 1.0, size=2)
+        kind = rng.integers(5)
+        edge = rng.choice([-3e-9, -1e-12, 0.0, 1e-12, 3e-9]) * INERTIA_RTOL / 1e-9
+        if kind == 0:  # the triangle inequality's edge: c = a + b (+ a relative nudge)
+            moments = np.array([a, b, (a + b) * (1.0 + edge)])
+        elif kind == 1:  # a moment at or just below zero
+            moments = np.array([edge * max(a, b), a, b])
+        else:
+            moments = rng.uniform(0.0, 1.0, size=3)
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        t = q @ np.diag(moments) @ q.T
+        t = 0.5 * (t + t.T)
+        mass = float(rng.choice([0.0, 1.0, 2.5, -1e-3, np.inf])) if kind == 4 else 1.0
+        if kind == 4 and rng.random() < 0.3:
+            t = np.zeros((3, 3))
+        ok = inertia_problem(mass, t) is None
+        assert _all_physical([link(mass, t)]) is ok, (mass, np.linalg.eigvalsh(t))
+        cases.append((mass, t, ok))
+        accepted += ok
+    assert 0 < accepted < len(cases)  # both sides of the edge drawn
+    good = [link(m, t) for m, t, ok in cases if ok]
+    assert _all_physical(good)
+    bad = next(link(m, t) for m, t, ok in cases if not ok)
+    assert not _all_physical([*good[:50], bad, *good[50:100]])
