@@ -19,6 +19,8 @@ from itd_pin.model import closures
 from itd_pin.state import BodyState, root_coordinates
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+IK_MEMO_SIZE = 8
+"""The inverse kinematics solutions a chain keeps (by start, target and settings)."""
 
 
 class ToolKinematicsMixin:
@@ -144,13 +146,31 @@ class ToolKinematicsMixin:
                 q[self.root_q] = self.root_configuration(root_in_world)
             root = pin.XYZQUATToSE3(q[self.root_q])
         target = root * pin.SE3(target_root)
-        free = self._free_v()
-        model = self.model
 
         def residual(q):
             r = self._closure_residual(q)  # runs the kinematics
             return np.concatenate((r, self._task_residual(q, target)))
 
+        # the same start, target and settings solve to the same q: a design evaluation asks
+        # for the tool's home three times (the controller's linearisation, the plant's
+        # equilibrium, the side load)
+        key = (q.tobytes(), target.homogeneous.tobytes(), float(tol), int(max_iter))
+        memo = self.__dict__.setdefault("_ik_memo", {})
+        if key in memo:
+            q = memo[key].copy()
+            residual(q)  # the kinematics left on data as the solve leaves them
+            return q
+        q = self._solve_ik(q, target, residual, tol, max_iter)
+        if len(memo) >= IK_MEMO_SIZE:
+            memo.pop(next(iter(memo)))
+        memo[key] = q.copy()
+        return q
+
+    def _solve_ik(self, q, target: pin.SE3, residual, tol, max_iter) -> np.ndarray:
+        """:meth:`inverse_kinematics`' Gauss–Newton from ``q`` to ``target`` (the tool's
+        pose in the world), ``residual(q)`` the stacked closure and task residuals."""
+        free = self._free_v()
+        model = self.model
         res = residual(q)
         for _ in range(max_iter):
             if np.abs(res).max() <= tol:

@@ -107,7 +107,8 @@ class Plant(PythonSteps, PlantReadout):
         config: :class:`PlantConfig`.
         stepping: ``False`` for a plant built only to be linearised (the frequency
             analysis): its step is never taken, so the friction's stability guard waits
-            until a step is (a plant that never steps is not refused for its step).
+            until a step is (a plant that never steps is not refused for its step), and
+            the compiled plant is built at its first use.
 
     Raises:
         InvalidInputError: (``step``) friction whose fastest rate makes the fixed step
@@ -186,7 +187,8 @@ class Plant(PythonSteps, PlantReadout):
         self._step_unchecked = not stepping
         if stepping:
             check_step(chain, self.friction, self.config.step, self.config.method)
-        self._core = None
+        self._built_core: CompiledPlantCore | None = None
+        self._core_args: dict | None = None  # the compiled plant not built yet
         compiled = self.config.backend == "compiled" and self.hand_held and not self._redundant
         self.formulation = (
             self.config.formulation or DEFAULT_FORMULATION["compiled" if compiled else "python"]
@@ -198,19 +200,32 @@ class Plant(PythonSteps, PlantReadout):
                     "the compiled plant has no Stribeck term: use PlantConfig(backend='python')",
                 )
             fr = self.friction
-            self._core = CompiledPlantCore(
-                self.model,
-                self.clm.constraint_models,
-                root_joint=chain.root_joint_id,
-                actuated_v=self._act_v,
-                step=self.config.step,
-                friction=None if fr is None else (fr.viscous, fr.coulomb, fr.smoothing_velocity),
-                projection_tol=self.config.projection_tol,
-                max_drift=self.config.max_drift,
-                proximal=prox,
-                method=self.config.method,
-                formulation=self.formulation,
-            )
+            self._core_args = {
+                "root_joint": chain.root_joint_id,
+                "actuated_v": self._act_v,
+                "step": self.config.step,
+                "friction": None if fr is None else (fr.viscous, fr.coulomb, fr.smoothing_velocity),
+                "projection_tol": self.config.projection_tol,
+                "max_drift": self.config.max_drift,
+                "proximal": prox,
+                "method": self.config.method,
+                "formulation": self.formulation,
+            }
+            if stepping:  # built now; a plant built only to be linearised: at its first use
+                self._build_core()
+
+    def _build_core(self) -> None:
+        args, self._core_args = self._core_args, None
+        self._built_core = CompiledPlantCore(self.model, self.clm.constraint_models, **args)
+
+    @property
+    def _core(self) -> CompiledPlantCore | None:
+        """The compiled plant, or ``None`` where the steps run in Python; a plant built with
+        ``stepping=False`` builds it at its first use (a linearisation never steps: a design
+        evaluation's frequency response saves the core's ~0.6 ms)."""
+        if self._core_args is not None:
+            self._build_core()
+        return self._built_core
 
     @property
     def idx(self) -> object | None:
@@ -230,7 +245,7 @@ class Plant(PythonSteps, PlantReadout):
     def backend(self) -> str:
         """``"compiled"`` or ``"python"``: where the steps run (a fixed root, or redundant
         closure rows, always run in Python)."""
-        return "python" if self._core is None else "compiled"
+        return "python" if self._built_core is None and self._core_args is None else "compiled"
 
     # --------------------------------------------------------------- state
     def _check_step_once(self) -> None:

@@ -61,3 +61,36 @@ def test_a_chain_without_a_tool_and_bad_motions_are_refused(five_bar):
     batch = BodyState.stack([BodyState.at_rest(np.eye(4))] * 2)
     with pytest.raises(InvalidInputError, match="unbatched"):
         five_bar.tool_state(batch)
+
+
+def test_a_repeated_inverse_kinematics_is_the_first_solve_without_solving_again(monkeypatch):
+    """The same start, target and settings give the first solve's q bit for bit, without the
+    Gauss-Newton (a design evaluation asks for the tool's home three times), as a fresh copy,
+    with the kinematics on ``data`` as the solve left them; another target, start or
+    tolerance solves again."""
+    chain = ClosedChain.example("five-bar")  # its own memo
+    target = chain.workspace.home.copy()
+    target[[0, 2], 3] += [0.01, 0.004]
+    q1 = chain.inverse_kinematics(target)
+    placements = [m.homogeneous.copy() for m in chain.data.oMi]
+    tool = chain.data.oMf[chain.tool_frame].homogeneous.copy()
+    pin.framesForwardKinematics(chain.model, chain.data, chain.q_reference)  # moved away
+    solves = []
+    solve = type(chain)._solve_ik
+    monkeypatch.setattr(
+        type(chain), "_solve_ik", lambda self, *args: solves.append(1) or solve(self, *args)
+    )
+    q2 = chain.inverse_kinematics(target)
+    assert not solves and q2 is not q1 and np.array_equal(q2, q1)
+    assert all(
+        np.array_equal(m.homogeneous, p) for m, p in zip(chain.data.oMi, placements, strict=True)
+    )
+    assert np.array_equal(chain.data.oMf[chain.tool_frame].homogeneous, tool)
+    q2[:] = 0.0  # the caller's copy: the memo keeps its own
+    assert np.array_equal(chain.inverse_kinematics(target), q1) and not solves
+    moved = target.copy()
+    moved[0, 3] += 1e-3
+    chain.inverse_kinematics(moved)
+    chain.inverse_kinematics(target, tol=1e-10)
+    chain.inverse_kinematics(target, q_guess=q1)
+    assert len(solves) == 3

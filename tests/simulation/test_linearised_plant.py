@@ -1,0 +1,27 @@
+"""A plant built only to be linearised (``Plant(..., stepping=False)``, the frequency
+analysis') builds its compiled core at its first use, and then steps as a stepping plant."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from itd_pin import ClosedChain, motion
+from itd_pin.compiled import CompiledPlantCore
+from itd_pin.simulation.plant import Plant
+
+
+def test_a_linearised_plant_builds_its_compiled_core_at_its_first_use():
+    chain = ClosedChain.example("gough-stewart")  # hand-held: the compiled backend
+    linearised, stepping = Plant(chain, stepping=False), Plant(chain)
+    assert linearised.backend == stepping.backend == "compiled"
+    assert linearised._built_core is None  # not built by the construction
+    assert isinstance(stepping._built_core, CompiledPlantCore)
+    q, v = chain.q_reference, np.zeros(chain.nv)
+    forces, hand = np.full(chain.n_actuated, 0.3), motion.sine("x", 1e-4, 5.0)
+    got = linearised.step(q, v, 0.0, forces, hand)
+    want = stepping.step(q, v, 0.0, forces, hand)
+    assert isinstance(linearised.compiled, CompiledPlantCore)
+    assert linearised.compiled is linearised.compiled  # built once
+    for a, b in zip(got, want, strict=True):
+        assert np.array_equal(a, b)
+    assert np.abs(got[1]).max() > 0  # it moved
