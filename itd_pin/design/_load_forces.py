@@ -13,7 +13,12 @@ with the closure Jacobian last factorised reaches :data:`PROJECT_TOL` on nearly 
 factorised again; the configurations equal the Gauss-Newton's sample by sample (Python's loop,
 ``load_forces(..., compiled=False)``) to the tolerance. The passive rates, accelerations and
 the forces of every sample come from one call,
-:meth:`CompiledClosedLoop.complete_and_solve_batch_into` (``src/closed_loop.cpp``).
+:meth:`CompiledClosedLoop.complete_and_solve_batch_into` (``src/closed_loop.cpp``), the tool
+joint's rates held where the actuators command the tool's rotation (the ITD II, the
+Gough–Stewart), its translation's alone where they do not (the Delta: its mechanism keeps the
+tool's orientation, whose rates, zero to rounding, are solved with the passive ones: a square
+system, one LU a sample, where holding them too over-determines it and took an orthogonal
+decomposition a sample, 3x the cost).
 
 The design load translates the handle only (:mod:`itd_pin.design.load`): the root's
 coordinates are the translation itself, and the tool's motion relative to the handle is the
@@ -187,13 +192,18 @@ def load_forces(chain: ClosedChain, load: DesignLoad, *, compiled: bool = True) 
     child_q = np.tile(pin.SE3ToXYZQUAT(joint_at_home), (n, 1))
     child_q[:, :3] -= p @ r_j.T
     rot = (placement * joint_at_home).rotation.T  # base axes -> the tool joint's frame
-    known = np.r_[chain.root_v, tv].astype(np.int64)
     q = np.empty((n, model.nq))
     v = np.zeros((n, model.nv))
     a = np.zeros((n, model.nv))
     v[:, tv[:3]] = -pd @ rot.T
     a[:, tv[:3]] = -pdd @ rot.T
-    free = core.free_coordinates(known)
+    # the configurations hold the tool's whole pose; the rates its translation and, where
+    # the actuators command it, its rotation: else (the Delta) the mechanism keeps the tool's
+    # orientation and its rates are solved with the passive ones (a square system where
+    # holding them too over-determines it: one LU a sample, not an orthogonal decomposition)
+    free = core.free_coordinates(np.r_[chain.root_v, tv].astype(np.int64))
+    known_tool = tv if any(k >= 3 for k in chain.task_axes) else tv[:3]
+    free_rates = core.free_coordinates(np.r_[chain.root_v, known_tool].astype(np.int64))
     # the coordinates held at each sample (the root's, the tool joint's)
     held = np.r_[np.arange(model.nq)[chain.root_q], np.arange(model.nq)[tq]]
     held_q = np.hstack([root_q, child_q])
@@ -217,11 +227,11 @@ def load_forces(chain: ClosedChain, load: DesignLoad, *, compiled: bool = True) 
     tau = np.empty((n, model.nv))
     residual = np.empty(n)
     singular, unsolved = core.complete_and_solve_batch_into(
-        q, v, a, free, chain.actuated_v.astype(np.int64), chain.root_v.astype(np.int64),
+        q, v, a, free_rates, chain.actuated_v.astype(np.int64), chain.root_v.astype(np.int64),
         force, closure, wrench, tau, residual, ID_TOL,
     )  # fmt: skip
     if singular >= 0:
-        raise core.singularity_error(q[singular], free)
+        raise core.singularity_error(q[singular], free_rates)
     if unsolved >= 0:
         check_residual(residual[unsolved : unsolved + 1], tau[unsolved : unsolved + 1], ID_TOL)
     return LoadForces(q, v, a, force, v[:, chain.actuated_v].copy())

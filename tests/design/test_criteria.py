@@ -377,6 +377,38 @@ def test_peaks_over_the_load_are_per_sample_inverse_dynamics(name):
     assert abs(ev.criteria["peak_speed_m_s"] - speeds.max()) <= FORCE_RTOL * speeds.max()
 
 
+def test_the_deltas_tool_rotation_rates_solved_are_zero_and_change_no_force():
+    """The Delta commands no rotation: the load's completion solves the tool joint's angular
+    rates with the passive ones (a square system) instead of holding them at zero (an
+    overdetermined one); they come out zero to rounding and the rates and forces equal the
+    held completion's to rounding."""
+    from itd_pin.compiled.closed_loop import CompiledClosedLoop
+    from itd_pin.design._load_forces import ID_TOL, load_forces, tool_joint
+
+    chain = design.family("delta").robot(design.family("delta").default())
+    core = CompiledClosedLoop.from_closed_loop_model(chain.clm)
+    got = load_forces(chain, Target(load_duration_s=0.4).load())
+    j = chain.model.joints[tool_joint(chain)]
+    spin = got.v[:, j.idx_v + 3 : j.idx_v + 6], got.a[:, j.idx_v + 3 : j.idx_v + 6]
+    assert np.abs(spin[0]).max() <= 1e-15 and np.abs(spin[1]).max() <= 1e-13
+    n = len(got.q)
+    v, a = got.v.copy(), got.a.copy()
+    held = np.r_[chain.root_v, np.arange(j.idx_v, j.idx_v + 6)].astype(np.int64)
+    passive = core.free_coordinates(held)
+    v[:, passive], a[:, passive] = 0.0, 0.0
+    v[:, j.idx_v + 3 : j.idx_v + 6], a[:, j.idx_v + 3 : j.idx_v + 6] = 0.0, 0.0
+    out = [np.empty((n, k)) for k in (chain.n_actuated, core.n_constraints, 6, chain.nv)]
+    res = np.empty(n)
+    status = core.complete_and_solve_batch_into(
+        got.q, v, a, passive, chain.actuated_v.astype(np.int64),
+        chain.root_v.astype(np.int64), *out, res, ID_TOL,
+    )  # fmt: skip
+    assert status == (-1, -1)
+    assert np.abs(v - got.v).max() <= 1e-14 * np.abs(got.v).max()
+    assert np.abs(a - got.a).max() <= 1e-13 * np.abs(got.a).max()
+    assert np.abs(out[0] - got.force).max() <= 1e-13 * np.abs(got.force).max()
+
+
 @pytest.mark.parametrize("name", ["itd-hexapod", "gough-stewart", "delta"])
 def test_the_loads_chord_steps_close_the_gauss_newton_configurations(name):
     """The load's configurations in one compiled call (chord steps with the last factorised
