@@ -3,7 +3,9 @@
 // acceleration, set on the constraint *data* (pin 4.1 ignores it on the model); see
 // itd_pin/simulation/plant.py. Called with plain VectorXd arguments, constraintDynamics links
 // the wheel's precompiled instantiation (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION) instead of
-// being compiled here; its headers still make this the heaviest translation unit.
+// being compiled here; its headers still make this the heaviest translation unit. Long (the
+// reduced formulation's splits and their products beside the dynamics they serve, sharing
+// PlantState, which no other translation unit sees).
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -41,7 +43,25 @@ namespace itd_pin_core
     std::vector<int> lower;
     std::vector<Mat> jl;
     std::vector<std::vector<Eigen::Index>> lpos;
+    // a chain of loops (chain_of_loops; issue 24, the tower): a 3-D loop's rows of J on the
+    // coordinates both its paths cross (below its anchors' common ancestor) are the
+    // ancestor's angular velocity times the loop's gap, J(rows, c) = w_c x g, so that its
+    // rows of N are K S + E, K = J_d,b^-1 [g]x, E = -J_d,b^-1 J(rows, its independent
+    // coordinates on one path) and S (3, dof) the sum of w_c n_c over those coordinates,
+    // which the next loop's S extends: S' = T S + U, T = I + sum_r w_r K.row(r) over its rows
+    // whose coordinates the next loop's paths share (drow), U = sum_r w_r E.row(r) + the
+    // shared independent coordinates' w_c (dind). Structural: drow, sind (positions in ind)
+    // and sind_f (in step_.free), ucols (U's columns: sind, then dind), dind_v (v indices);
+    // at each factorisation: g, wd (drow's w), wi (dind's), K, E, T, U and the rows nd (3, dof)
+    std::vector<int> drow;
+    std::vector<Eigen::Index> sind, sind_f, ucols, dind_v;
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d k = Eigen::Matrix3d::Zero(), t = Eigen::Matrix3d::Identity();
+    Eigen::Matrix<double, 3, Eigen::Dynamic> wd, wi, e, u;
+    Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> nd;
   };
+
+  using Rows3 = Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>;
 
   // one row of N, sparse: the independent coordinates (positions in PlantState::ind) it
   // touches and its values there (an independent coordinate's row: its own, 1)
@@ -80,6 +100,15 @@ namespace itd_pin_core
     // the loop-local split is block lower triangular (a loop's dependent coordinates its
     // own, but on other loops' paths: the tower), not block diagonal
     bool tri = false;
+    // the block-triangular split's loops form a chain (chain_of_loops): N, J_d's solve,
+    // N^T M_ff N's second half and N^T N from the blocks' K, E, T, U (issue 24, the tower)
+    bool chain = false, home_chain = false;
+    Rows3 srun, stmp, gacc, gtmp, zacc, wrun, fwd3;
+    RowMat xt;
+    // a chain's pairs of M_ff in mass_pairs' order, each as (the row of Y it adds to, the
+    // shorter row of N it adds, its entry's offset in data_.M): reduced_mass_blocks' Y
+    std::vector<Eigen::Index> pair_tgt, pair_src, pair_off;
+    bool pair_plan_ready = false;
     Eigen::ColPivHouseholderQR<Mat> qr;
     Eigen::PartialPivLU<Mat> lu;
     Eigen::LLT<Mat> llt;
@@ -174,6 +203,174 @@ namespace itd_pin_core
       else
         for (Eigen::Index c = 0; c < n; ++c)
           dst[c] = Add ? dst[c] + w * src[c] : w * src[c];
+    }
+
+    // a chain's blocks: U's columns (sind's, then the dind's chain_of_loops put in ucols), the
+    // work matrices sized
+    void size_chain(PlantState & p)
+    {
+      for (ReducedBlock & b : p.blocks)
+      {
+        std::vector<Eigen::Index> cols(b.sind.begin(), b.sind.end());
+        cols.insert(cols.end(), b.ucols.begin(), b.ucols.end());
+        b.ucols = cols;
+        b.wi.resize(3, Eigen::Index(b.dind_v.size()));
+        b.wd.resize(3, Eigen::Index(b.drow.size()));
+        b.e.resize(3, Eigen::Index(b.sind.size()));
+        b.u.resize(3, Eigen::Index(b.ucols.size()));
+      }
+    }
+
+    // Whether a block-triangular split's loops form a chain (ReducedBlock's drow ..., set
+    // here): every loop 3-D and its block's three rows (no mimic joint: J's columns are v's);
+    // the coordinates both paths of loop l cross (its shared ones; the first loop: none that
+    // is free) those of loop l - 1 and some of loop l - 1's own (dependent or independent:
+    // drow, dind); every free coordinate on one of its paths alone its own dependent one or
+    // an independent one (sind). The tower: loop l shares the cranks and couplers below it,
+    // loop l - 1's two of them the new ones.
+    bool chain_of_loops(
+      PlantState & p, const pin::Model & model, const IVec & free, const std::vector<Loop> & loops)
+    {
+      const Eigen::Index nf = free.size(), d = p.ind.size();
+      const std::size_t nl = loops.size();
+      if (!p.tri || model.nvExtended != model.nv || p.blocks.size() != nl)
+        return false;
+      std::vector<Eigen::Index> in_ind(std::size_t(nf), -1);
+      for (Eigen::Index k = 0; k < d; ++k)
+        in_ind[std::size_t(p.ind[k])] = k;
+      std::vector<int> dep_block(std::size_t(nf), -1), dep_row(std::size_t(nf), -1);
+      for (std::size_t b = 0; b < nl; ++b)
+      {
+        if (loops[b].size != 3 || p.blocks[b].cols.size() != 3)
+          return false;
+        for (int r = 0; r < 3; ++r)
+        {
+          dep_block[std::size_t(p.blocks[b].cols[r])] = int(b);
+          dep_row[std::size_t(p.blocks[b].cols[r])] = r;
+        }
+      }
+      std::vector<char> on1(std::size_t(model.nv)), on2(std::size_t(model.nv)), prev(std::size_t(nf), 0);
+      for (std::size_t l = 0; l < nl; ++l)
+      {
+        ReducedBlock & b = p.blocks[l];
+        b.drow.clear();
+        b.sind.clear();
+        b.sind_f.clear();
+        b.ucols.clear();
+        b.dind_v.clear();
+        for (auto [j0, on] : {std::pair{loops[l].joint1, &on1}, std::pair{loops[l].joint2, &on2}})
+        {
+          std::fill(on->begin(), on->end(), 0);
+          for (pin::JointIndex j = j0; j > 0; j = model.parents[j])
+            for (int c = model.idx_vs[j]; c < model.idx_vs[j] + model.nvs[j]; ++c)
+              (*on)[std::size_t(c)] = 1;
+        }
+        for (Eigen::Index i = 0; i < nf; ++i)
+        {
+          const std::size_t v = std::size_t(free[i]), si = std::size_t(i);
+          const bool shared = on1[v] && on2[v];
+          if (on1[v] != on2[v])
+          {
+            if (in_ind[si] >= 0)
+            {
+              b.sind.push_back(in_ind[si]);
+              b.sind_f.push_back(i);
+            }
+            else if (dep_block[si] != int(l))
+              return false; // another loop's dependent coordinate on one path
+          }
+          if (prev[si] && !shared)
+            return false; // not nested
+          if (shared && !prev[si])
+          {
+            if (l == 0)
+              return false;
+            ReducedBlock & below = p.blocks[l - 1];
+            if (in_ind[si] >= 0)
+            {
+              below.ucols.push_back(in_ind[si]); // after sind's: appended below
+              below.dind_v.push_back(free[i]);
+            }
+            else if (dep_block[si] == int(l) - 1)
+              below.drow.push_back(dep_row[si]);
+            else
+              return false;
+          }
+          prev[si] = shared;
+        }
+      }
+      size_chain(p);
+      return true;
+    }
+
+    // out = L r (L: 3 x 3, r: (3, n) row-major), each row one pass over r's rows
+    template<typename L>
+    void times3(const L & l, const Rows3 & r, Rows3 & out)
+    {
+      out.resize(3, r.cols());
+      for (int i = 0; i < 3; ++i)
+        out.row(i) = l(i, 0) * r.row(0) + l(i, 1) * r.row(1) + l(i, 2) * r.row(2);
+    }
+
+    // PlantState::pair_tgt, pair_src, pair_off from mass_pairs and the rows of N (p.rows):
+    // each pair on its shorter row (the first's where they are as long)
+    void plan_pairs(PlantState & p, const IVec & free, Eigen::Index nv)
+    {
+      p.pair_tgt.clear();
+      p.pair_src.clear();
+      p.pair_off.clear();
+      for (const auto & [i, j] : p.mass_pairs)
+      {
+        const bool j_shorter = p.rows[std::size_t(j)].n <= p.rows[std::size_t(i)].n;
+        p.pair_tgt.push_back(j_shorter ? i : j);
+        p.pair_src.push_back(j_shorter ? j : i);
+        p.pair_off.push_back(std::min(free[i], free[j]) + std::max(free[i], free[j]) * nv);
+      }
+      p.pair_plan_ready = true;
+    }
+
+    // [x]_x: the matrix of w -> x cross w
+    Eigen::Matrix3d skew(const Eigen::Vector3d & x)
+    {
+      Eigen::Matrix3d m;
+      m << 0.0, -x.z(), x.y(), x.z(), 0.0, -x.x(), -x.y(), x.x(), 0.0;
+      return m;
+    }
+
+    // x += sum_b N_b^T Y_b over a chain's blocks (N_b: block b's rows of N, K_b S_b + E_b;
+    // Y_b: (3, d), its row r at yrow(b, r)): sum_b S_b^T Z_b, Z_b = K_b^T Y_b, by Horner's
+    // scheme along the chain (S_0 = 0, S_(b+1) = T_b S_b + U_b: sum_a U_a^T G_a with
+    // G_a = Z_(a+1) + T_(a+1)^T G_(a+1), G_(last) = 0), and sum_b E_b^T Y_b on E's
+    // columns: O(loops x d) multiply-adds, where the rows' supports x d are O(loops^2 x d)
+    template<typename YRow>
+    void chain_transpose_times(PlantState & p, Eigen::Index d, const YRow & yrow, RowMat & x)
+    {
+      const int nl = int(p.blocks.size());
+      Rows3 &g = p.gacc, &z = p.zacc, &gt = p.gtmp;
+      g.setZero(3, d);
+      z.resize(3, d);
+      const auto z_of = [&](const ReducedBlock & b, int bi) { // z = K^T Y_b
+        const Eigen::Map<const Eigen::RowVectorXd> y0(yrow(bi, 0), d), y1(yrow(bi, 1), d), y2(yrow(bi, 2), d);
+        for (int r = 0; r < 3; ++r)
+          z.row(r) = b.k(0, r) * y0 + b.k(1, r) * y1 + b.k(2, r) * y2;
+      };
+      for (int a = nl - 2; a >= 0; --a)
+      {
+        const ReducedBlock & up = p.blocks[std::size_t(a + 1)];
+        z_of(up, a + 1);
+        times3(up.t.transpose(), g, gt);
+        g = gt + z;
+        const ReducedBlock & b = p.blocks[std::size_t(a)];
+        for (Eigen::Index c = 0; c < b.u.cols(); ++c)
+          x.row(b.ucols[std::size_t(c)]).noalias() += b.u.col(c).transpose() * g;
+      }
+      for (int bi = 0; bi < nl; ++bi)
+      {
+        const ReducedBlock & b = p.blocks[std::size_t(bi)];
+        const Eigen::Map<const Eigen::RowVectorXd> y0(yrow(bi, 0), d), y1(yrow(bi, 1), d), y2(yrow(bi, 2), d);
+        for (Eigen::Index c = 0; c < b.e.cols(); ++c)
+          x.row(b.sind[std::size_t(c)]) += b.e(0, c) * y0 + b.e(1, c) * y1 + b.e(2, c) * y2;
+      }
     }
   } // namespace
 
@@ -318,6 +515,7 @@ namespace itd_pin_core
             owner[std::size_t(c)] = owner[std::size_t(c)] == -1 || owner[std::size_t(c)] == l ? l : -2;
     p.blocks.clear();
     p.tri = false;
+    p.chain = false;
     p.dep.resize(nc_);
     std::vector<char> is_dep(std::size_t(nf), 0);
     if (local)
@@ -432,6 +630,7 @@ namespace itd_pin_core
     }
     if (local)
       index_split();
+    p.chain = p.tri && chain_of_loops(p, model_, free, loops_);
     p.split_ready = true;
     if (!p.home_ready)
     {
@@ -439,6 +638,7 @@ namespace itd_pin_core
       p.home_ind = p.ind;
       p.home_blocks = p.blocks;
       p.home_tri = p.tri;
+      p.home_chain = p.chain;
       p.home_ready = true;
     }
     else
@@ -484,6 +684,19 @@ namespace itd_pin_core
           rc = 1.0 / (b.jd.cwiseAbs().colwise().sum().maxCoeff() * b.inv.cwiseAbs().colwise().sum().maxCoeff());
         }
         rcond = std::min(rcond, rc >= 0.0 ? rc : 0.0);
+        if (p.chain)
+        {
+          // the loop's gap and the world angular axes of the coordinates it hands the next
+          // loop (data_.J: crba's or computeJointJacobians' at this q; the gap as fill_jacobian's)
+          const Loop & l = loops_[std::size_t(&b - p.blocks.data())];
+          b.g = data_.oMi[l.joint1].act(l.placement1.translation())
+                - data_.oMi[l.joint2].act(l.placement2.translation());
+          for (Eigen::Index c = 0; c < b.wd.cols(); ++c)
+            b.wd.col(c) = data_.J.col(free[b.cols[b.drow[std::size_t(c)]]]).tail<3>();
+          for (Eigen::Index c = 0; c < b.wi.cols(); ++c)
+            b.wi.col(c) = data_.J.col(b.dind_v[std::size_t(c)]).tail<3>();
+          continue;
+        }
         // a block-triangular split: J(its rows, the earlier blocks' dependent columns) (the
         // split's conditioning read from the diagonal blocks, which alone decide J_d's rank)
         for (std::size_t t = 0; t < b.lower.size(); ++t)
@@ -513,6 +726,22 @@ namespace itd_pin_core
       return;
     }
     x.resize(rhs.rows(), rhs.cols());
+    if (p.chain)
+    {
+      // a chain: J(loop l's rows, the loops' below dependent coordinates) x = -[g]x w, w the
+      // sum of w_c x_c over those it shares, handed up the chain (ReducedBlock)
+      const Eigen::Index k = rhs.cols();
+      p.wrun.setZero(3, k);
+      for (const ReducedBlock & b : p.blocks)
+      {
+        p.fwd3 = rhs.middleRows(b.row, 3);
+        p.fwd3.noalias() += skew(b.g) * p.wrun;
+        x.middleRows(b.off, 3).noalias() = Eigen::Map<const Eigen::Matrix3d>(b.inv.data()) * p.fwd3;
+        for (Eigen::Index c = 0; c < b.wd.cols(); ++c)
+          p.wrun.noalias() += b.wd.col(c) * x.row(b.off + b.drow[std::size_t(c)]);
+      }
+      return;
+    }
     Eigen::Index k = 0;
     for (ReducedBlock & b : p.blocks)
     {
@@ -562,6 +791,7 @@ namespace itd_pin_core
       p.ind = p.home_ind;
       p.blocks = p.home_blocks;
       p.tri = p.home_tri;
+      p.chain = p.home_chain;
       p.split_moved = false;
       if (!p.blocks.empty())
         index_split();
@@ -714,6 +944,7 @@ namespace itd_pin_core
     const IVec & free = step_.free;
     const Eigen::Index nf = free.size(), d = p.ind.size();
     ensure_mass_pairs();
+    p.pair_plan_ready = false; // the rows' supports are chosen again below
     p.row_block.assign(std::size_t(nf), -1);
     p.row_pos.assign(std::size_t(nf), 0);
     std::vector<Eigen::Index> of_v(std::size_t(model_.nv), -1); // v index -> position in ind
@@ -838,6 +1069,50 @@ namespace itd_pin_core
   {
     PlantState & p = *plant_;
     const IVec & free = step_.free;
+    if (p.chain)
+    {
+      // a chain: loop l's rows K S + E with S handed up the chain (ReducedBlock), O(loops x
+      // dof) in place of the forward substitution's O(loops^2 x dof)
+      const Eigen::Index d = p.ind.size();
+      p.srun.setZero(3, d);
+      for (ReducedBlock & b : p.blocks)
+      {
+        const Eigen::Map<const Eigen::Matrix3d> inv(b.inv.data());
+        b.k.noalias() = inv * skew(b.g);
+        times3(b.k, p.srun, p.stmp);
+        b.nd = p.stmp;
+        for (Eigen::Index c = 0; c < b.e.cols(); ++c)
+        {
+          b.e.col(c) = -(inv * jac_.block<3, 1>(b.row, free[b.sind_f[std::size_t(c)]]));
+          b.nd.col(b.sind[std::size_t(c)]) += b.e.col(c);
+        }
+        const Eigen::Index ns = b.supp.size();
+        if (ns > 0 && b.supp[ns - 1] - b.supp[0] + 1 == ns)
+          b.nb = b.nd.middleCols(b.supp[0], ns);
+        else
+        {
+          b.nb.resize(3, ns);
+          for (Eigen::Index c = 0; c < ns; ++c)
+            b.nb.col(c) = b.nd.col(b.supp[c]);
+        }
+        // the next loop's S = T S + U
+        b.t.setIdentity();
+        b.u.setZero();
+        for (Eigen::Index r = 0; r < b.wd.cols(); ++r)
+        {
+          const int row = b.drow[std::size_t(r)];
+          b.t.noalias() += b.wd.col(r) * b.k.row(row);
+          for (Eigen::Index c = 0; c < b.e.cols(); ++c)
+            b.u.col(c) += b.wd.col(r) * b.e(row, c);
+        }
+        b.u.rightCols(b.wi.cols()) += b.wi;
+        times3(b.t, p.srun, p.stmp);
+        p.srun = p.stmp;
+        for (Eigen::Index c = 0; c < b.u.cols(); ++c)
+          p.srun.col(b.ucols[std::size_t(c)]) += b.u.col(c);
+      }
+      return;
+    }
     for (ReducedBlock & b : p.blocks)
     {
       const Eigen::Index m = b.cols.size(), ns = b.supp.size();
@@ -930,13 +1205,36 @@ namespace itd_pin_core
       // once on its shorter support (the tower: about a third of both rows')
       for (Eigen::Index i = 0; i < nf; ++i)
         add_row(i, 0.5 * data_.M(free[i], free[i]), p.rows[std::size_t(i)]);
-      for (const auto & [i, j] : p.mass_pairs)
+      if (p.chain)
       {
-        const double m = free[i] <= free[j] ? data_.M(free[i], free[j]) : data_.M(free[j], free[i]);
-        if (p.rows[std::size_t(j)].n <= p.rows[std::size_t(i)].n)
-          add_row(i, m, p.rows[std::size_t(j)]);
-        else
-          add_row(j, m, p.rows[std::size_t(i)]);
+        // the same pairs, rows and order, their orientation and M's offsets found once
+        if (!p.pair_plan_ready)
+          plan_pairs(p, free, model_.nv);
+        const double * const mass = data_.M.data();
+        for (std::size_t k = 0; k < p.pair_tgt.size(); ++k)
+          add_row(p.pair_tgt[k], mass[p.pair_off[k]], p.rows[std::size_t(p.pair_src[k])]);
+      }
+      else
+        for (const auto & [i, j] : p.mass_pairs)
+        {
+          const double m = free[i] <= free[j] ? data_.M(free[i], free[j]) : data_.M(free[j], free[i]);
+          if (p.rows[std::size_t(j)].n <= p.rows[std::size_t(i)].n)
+            add_row(i, m, p.rows[std::size_t(j)]);
+          else
+            add_row(j, m, p.rows[std::size_t(i)]);
+        }
+      if (p.chain)
+      {
+        // N^T Y by Horner's scheme along the chain (chain_transpose_times), the independent
+        // coordinates' unit rows beside it; N^T M_ff N = N^T Y + (N^T Y)^T
+        p.xt.setZero(d, d);
+        chain_transpose_times(
+          p, d, [&](int b, int r) -> const double * { return y + p.blocks[std::size_t(b)].cols[r] * d; }, p.xt);
+        for (Eigen::Index k = 0; k < d; ++k)
+          p.xt.row(k) += p.mn.row(p.ind[k]);
+        p.mr = p.xt + p.xt.transpose();
+        p.reduced_ok = factor_groups(p.mr, p.mass_llts);
+        return;
       }
       p.mr.setZero(d, d);
       for (Eigen::Index i = 0; i < nf; ++i) // column idx[s] of N^T Y += n_i[s] y_i^T
@@ -1010,17 +1308,29 @@ namespace itd_pin_core
     x.setZero(nf);
     for (Eigen::Index k = 0; k < nc_; ++k)
       x[p.dep[k]] = p.csol(k, 0);
-    p.gram.setZero(d, d);
-    for (Eigen::Index i = 0; i < nf; ++i)
+    if (p.chain)
     {
-      const NullRow row = null_row(p, i);
-      if (p.tri && contiguous(row)) // a block-triangular split's rows: a rank-one block update
+      // N^T N = I + sum_b N_b^T N_b by Horner's scheme along the chain, symmetrised
+      p.xt.setZero(d, d);
+      chain_transpose_times(
+        p, d, [&](int b, int r) -> const double * { return p.blocks[std::size_t(b)].nd.row(r).data(); }, p.xt);
+      p.gram = 0.5 * (p.xt + p.xt.transpose());
+      p.gram.diagonal().array() += 1.0;
+    }
+    else
+    {
+      p.gram.setZero(d, d);
+      for (Eigen::Index i = 0; i < nf; ++i)
       {
-        const Eigen::Map<const Eigen::VectorXd> n(row.val, row.n);
-        p.gram.block(row.idx[0], row.idx[0], row.n, row.n).noalias() += n * n.transpose();
+        const NullRow row = null_row(p, i);
+        if (p.tri && contiguous(row)) // a block-triangular split's rows: a rank-one block update
+        {
+          const Eigen::Map<const Eigen::VectorXd> n(row.val, row.n);
+          p.gram.block(row.idx[0], row.idx[0], row.n, row.n).noalias() += n * n.transpose();
+        }
+        else
+          add_outer(p.gram, 1.0, row, row);
       }
-      else
-        add_outer(p.gram, 1.0, row, row);
     }
     if (!factor_groups(p.gram, p.gram_llts))
       return false;
@@ -1165,7 +1475,12 @@ namespace itd_pin_core
     for (Eigen::Index i = 0; i < nf; ++i)
       p.af[i] = p.tau[free[i]] - p.b[free[i]];
     p.y.resize(nf);
-    mass_times(p.delta, p.y);
+    if (p.chain && nf > 0 && free[nf - 1] - free[0] + 1 == nf)
+      // a chain (the tower: M_ff dense but for its rockers'): one symmetric product on
+      // crba's upper triangle (its structural zeros are zeros)
+      p.y.noalias() = data_.M.block(free[0], free[0], nf, nf).selfadjointView<Eigen::Upper>() * p.delta;
+    else
+      mass_times(p.delta, p.y);
     p.af -= p.y;
     p.a = p.a0;
     if (sparse_null(p))
