@@ -50,6 +50,11 @@ namespace itd_pin_core
     const double chord_tol = 1e-3 * tol;
     Eigen::PartialPivLU<Mat> lu;
     Eigen::CompleteOrthogonalDecomposition<Mat> cod;
+    // overdetermined (the tool's pose held on a mechanism that commands less, the Delta):
+    // the decomposition's pseudo-inverse, formed once per factorisation, so that each chord
+    // step is one product (the decomposition's solve applies its Householder reflections one
+    // by one, ~5x the product's cost; the same least-squares step to rounding)
+    Mat pinv;
     bool factored = false;
     Mat jf(nc, nfree);
     Vec guess(nq), q1(nq), res, r1, step;
@@ -72,7 +77,10 @@ namespace itd_pin_core
       // the Jacobian ~1e-3 from the one factorised; the second closes to rounding)
       for (int s = 0; s < chord_steps && !closed && factored; ++s)
       {
-        step = square ? Vec(lu.solve(res)) : Vec(cod.solve(res));
+        if (square)
+          step = Vec(lu.solve(res));
+        else
+          step.noalias() = pinv * res;
         q1 = guess;
         for (Eigen::Index i = 0; i < nfree; ++i)
           q1[free_q[i]] -= step[i];
@@ -99,6 +107,7 @@ namespace itd_pin_core
           // the threshold before compute: its rank sets the Z step solve applies
           cod.setThreshold(std::numeric_limits<double>::epsilon() * double(std::max(nc, nfree)));
           cod.compute(jf);
+          pinv = cod.pseudoInverse();
         }
         factored = true;
       }
