@@ -26,12 +26,20 @@ def _positive(obj) -> None:
             raise InvalidParameterError(f.name, f"must be a finite number > 0, got {value!r}")
 
 
+def _cross(a, b) -> np.ndarray:
+    """``np.cross`` of two 3-vectors, bit for bit (its products and differences in its order),
+    without its broadcasting's set-up (several times its arithmetic for one pair)."""
+    a0, a1, a2 = (float(x) for x in a)
+    b0, b1, b2 = (float(x) for x in b)
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def _frame(axis_y, direction_z) -> np.ndarray:
     """Rotation (3x3) with y along ``axis_y`` and z along ``direction_z`` (perpendicular)."""
     z = np.asarray(direction_z, float) / np.linalg.norm(direction_z)
     y = np.asarray(axis_y, float) - np.dot(axis_y, z) * z
     y /= np.linalg.norm(y)
-    return np.column_stack([np.cross(y, z), y, z])
+    return np.column_stack([_cross(y, z), y, z])
 
 
 def _robot(name: str) -> etree._Element:

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from itd_pin.description.examples._urdf import (
+    _cross,
     _disc,
     _frame,
     _joint,
@@ -81,7 +82,7 @@ def delta_urdf(p: DeltaParams | None = None) -> str:
     for i in range(3):
         ang = np.radians(120.0 * i)
         u = np.array([np.cos(ang), np.sin(ang), 0.0])
-        t = np.cross([0.0, 0.0, 1.0], u)
+        t = _cross([0.0, 0.0, 1.0], u)
         arm_dir = np.cos(p.home_angle) * u - np.sin(p.home_angle) * np.array([0.0, 0.0, 1.0])
         arm_rot = _frame(t, arm_dir)  # z along the arm, y along the motor axis
         _joint(
@@ -102,7 +103,7 @@ def delta_urdf(p: DeltaParams | None = None) -> str:
             bottom = np.array([0.0, 0.0, -depth]) + p.platform_radius * u + s * p.half_width * t
             d = bottom - top
             rot = arm_rot.T @ np.column_stack(
-                [t, np.cross(d / np.linalg.norm(d), t), d / np.linalg.norm(d)]
+                [t, _cross(d / np.linalg.norm(d), t), d / np.linalg.norm(d)]
             )
             prefix = f"rod_{i}_{j}"
             _universal(

@@ -9,6 +9,7 @@ import numpy as np
 from lxml import etree
 
 from itd_pin.description.examples._urdf import (
+    _cross,
     _disc,
     _joint,
     _loop,
@@ -92,9 +93,9 @@ def gough_stewart_urdf(p: GoughStewartParams | None = None) -> str:
         _fixed_child(robot, "platform", f"platform_joint_{i}", p.platform_joints()[i])
         d = top[i] - base[i]
         dn = d / np.linalg.norm(d)
-        a1 = np.cross([0.0, 0.0, 1.0], dn)
+        a1 = _cross([0.0, 0.0, 1.0], dn)
         a1 /= np.linalg.norm(a1)
-        rot = np.column_stack([a1, np.cross(dn, a1), dn])  # universal axes, home leg direction
+        rot = np.column_stack([a1, _cross(dn, a1), dn])  # universal axes, home leg direction
         lower = 0.5 * lengths[i]
         _universal(robot, f"leg_{i}", "base", f"leg_{i}_cylinder", base[i], rot)
         _rod(robot, f"leg_{i}_cylinder", p.cylinder_mass, 2 * p.leg_radius, lower, "actuator")
