@@ -45,12 +45,13 @@ namespace itd_pin_core
     // computeJointJacobians). What pin::getFrameJacobian(..., LOCAL_WORLD_ALIGNED) gives in
     // its linear rows, the same operations (v - p x w), bit for bit, without the 6 x nv
     // matrices it fills and the caller zeroes (issue 24: the 3-D closures of a single call)
+    // (skip > 0: stop at joint skip, its columns and those above it left out)
     template<typename Rows>
     void add_point_jacobian(
       const pin::Model & model, const pin::Data & data, pin::JointIndex j, const Eigen::Vector3d & p, double sign,
-      Rows && rows)
+      Rows && rows, pin::JointIndex skip = 0)
     {
-      for (; j > 0; j = model.parents[j])
+      for (; j > 0 && j != skip; j = model.parents[j])
       {
         const int i0 = model.idx_vs[j], n = model.nvs[j];
         for (int c = i0; c < i0 + n; ++c)
@@ -460,7 +461,7 @@ namespace itd_pin_core
     return out;
   }
 
-  void ClosedLoopCore::fill_jacobian()
+  void ClosedLoopCore::fill_jacobian(pin::JointIndex skip)
   {
     Eigen::Index row = 0;
     for (const Loop & l : loops_)
@@ -472,8 +473,8 @@ namespace itd_pin_core
         const Eigen::Vector3d p2 = data_.oMi[l.joint2].act(l.placement2.translation());
         auto rows = jac_.middleRows<3>(row);
         rows.setZero();
-        add_point_jacobian(model_, data_, l.joint1, p1, 1.0, rows);
-        add_point_jacobian(model_, data_, l.joint2, p2, -1.0, rows);
+        add_point_jacobian(model_, data_, l.joint1, p1, 1.0, rows, skip);
+        add_point_jacobian(model_, data_, l.joint2, p2, -1.0, rows, skip);
       }
       else if (l.size == 3)
       {
@@ -497,6 +498,30 @@ namespace itd_pin_core
         jac_.middleRows<6>(row) = jlog * (jac6b_ - m1m2.inverse().toActionMatrix() * jac6a_);
       }
       row += l.size;
+    }
+  }
+
+  // The 3-D loops' rows of jac_ from the kinematics of `m`, the model without the root joint
+  // (the reduced plant's stages, plant_dynamics.cpp: crba on it; every loop 3-D, the root's v
+  // indices first): model_'s joint j is m's map[j] (the root: m's universe), m's v index c
+  // jac_'s column c + 6; the root's columns zero (a stage reads the free ones alone). The
+  // columns in the root's frame: the same rows as fill_jacobian's rotated by the root's
+  // orientation, which N = -J_d^-1 J_i and the drift's solve do not see.
+  void ClosedLoopCore::fill_jacobian_from(
+    const pin::Model & m, const pin::Data & d, const std::vector<pin::JointIndex> & map)
+  {
+    Eigen::Index row = 0;
+    for (const Loop & l : loops_)
+    {
+      const pin::JointIndex j1 = map[l.joint1], j2 = map[l.joint2];
+      const Eigen::Vector3d p1 = d.oMi[j1].act(l.placement1.translation());
+      const Eigen::Vector3d p2 = d.oMi[j2].act(l.placement2.translation());
+      auto all = jac_.middleRows<3>(row);
+      all.setZero();
+      auto rows = all.rightCols(m.nv);
+      add_point_jacobian(m, d, j1, p1, 1.0, rows);
+      add_point_jacobian(m, d, j2, p2, -1.0, rows);
+      row += 3;
     }
   }
 

@@ -184,6 +184,10 @@ namespace itd_pin_core
       double prox_accuracy, double prox_mu, int prox_max_iter, const VecRef & c, const RowMatRef & a,
       const VecRef & b, double b_denominator);
     const Vec & acceleration(const VecRef & q, const VecRef & v, const VecRef & forces, const VecRef & root_acc);
+    // a Runge-Kutta stage's (steps()): the same acceleration, J's root columns not formed,
+    // a later stage's (not first) from crba on the model without the root (plant_dynamics.cpp)
+    const Vec & stage_acceleration(
+      const VecRef & q, const VecRef & v, const VecRef & forces, const VecRef & root_acc, bool first);
     // the plant's formulation of the forward dynamics (plant_dynamics.cpp): 0 constraintDynamics
     // (the default, and the oracle), 1 the reduced (Maggi) form; checked, after init_plant
     void set_formulation(int formulation);
@@ -225,7 +229,12 @@ namespace itd_pin_core
     void gather_free(const IVecRef & free);
     bool solve_free(const Vec & rhs, bool factored = false);
     Vec residual_after_fk();
-    void fill_jacobian();
+    // skip > 0: the 3-D loops' columns of that joint and the joints above it left as they
+    // are (the reduced plant's stages, which read the free columns only)
+    void fill_jacobian(pin::JointIndex skip = 0);
+    // the 3-D loops' free columns from the kinematics of the model without the root joint
+    // (map: model_'s joints to its), in the root's frame (the reduced plant's stages)
+    void fill_jacobian_from(const pin::Model & m, const pin::Data & d, const std::vector<pin::JointIndex> & map);
     Vec drift_after_fk();
     void solve_forces(IdResult & out, const IVecRef & actuated, const IVecRef & root);
     // J_P^T lambda = tau_P in its block-triangular form (closed_loop_blocks.cpp; issue 24)
@@ -237,12 +246,16 @@ namespace itd_pin_core
       int root_joint, const IVecRef & actuated, const VecRef & viscous, const VecRef & coulomb,
       double smoothing, bool friction, double prox_accuracy, double prox_mu, int prox_max_iter);
     void fill_tau(const VecRef & v, const VecRef & forces);
+    void init_fixed_root(PlantState & p, int root_joint); // PlantState::fixed (plant_dynamics.cpp)
     // the reduced formulation (plant_dynamics.cpp): its split, J_d's factorisation and solve,
     // the part at q (crba, the Jacobian, N, the reduced mass's Cholesky) and at (q, v)
     bool choose_split(bool local);
     double factor_dependent();
     void solve_dependent(const Mat & rhs, Mat & x);
-    void reduced_kinematics(const VecRef & q);
+    // root_columns false: jac_'s root columns zero (a stage, which reads J's free columns
+    // only; the velocity completion's J v needs them); fixed_root (with root_columns false):
+    // crba on the model without the root where the plant has one (a later stage's)
+    void reduced_kinematics(const VecRef & q, bool root_columns = true, bool fixed_root = false);
     const Vec & reduced_acceleration(const VecRef & v, const VecRef & root_acc);
     // the reduced formulation's part at q kept from the last step's velocity completion:
     // mark it there; it serves one first stage at the same q (bit for bit) in the same entry

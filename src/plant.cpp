@@ -101,7 +101,10 @@ namespace itd_pin_core
   // d theta / dt = J(theta)^-1 v on every non-Euclidean joint but the root (J: dIntegrate
   // with respect to theta, ARG1); the root's entries do not matter (it is set to its
   // prescribed motion). A free flyer's block of dIntegrate is Jexp6(theta) (Pinocchio's
-  // SE(3) group): computed alone instead of the whole (nv, nv) matrix.
+  // SE(3) group): computed alone instead of the whole (nv, nv) matrix, and solved by its
+  // blocks: Jexp6 = [A B; 0 A] (linear rows first, A = Jexp3 of the rotation), so the angular
+  // rate is A^-1 v_w and the linear one A^-1 (v_v - B r_w), one 3 x 3 LU (the 6 x 6 LU's
+  // pivots are A's twice: the same solution, its rounding 1e-16 relative).
   void ClosedLoopCore::theta_rate(const Vec & q0, const Vec & theta, const Vec & v, Vec & rate)
   {
     StepSettings & p = step_;
@@ -110,7 +113,11 @@ namespace itd_pin_core
     for (int iv : p.free_flyers)
     {
       pin::Jexp6(pin::Motion(Eigen::Matrix<double, 6, 1>(theta.segment<6>(iv))), jexp);
-      rate.segment<6>(iv) = jexp.partialPivLu().solve(v.segment<6>(iv));
+      const Eigen::PartialPivLU<Eigen::Matrix3d> lu(jexp.bottomRightCorner<3, 3>());
+      const Eigen::Vector3d w = lu.solve(v.segment<3>(iv + 3));
+      const Eigen::Vector3d lin = v.segment<3>(iv) - jexp.topRightCorner<3, 3>() * w;
+      rate.segment<3>(iv) = lu.solve(lin);
+      rate.segment<3>(iv + 3) = w;
     }
     if (p.others.empty())
       return;
@@ -196,7 +203,7 @@ namespace itd_pin_core
         ks[0] = reduced_acceleration(v, root_acc.row(s0).transpose());
       }
       else
-        ks[0] = acceleration(q, v, forces, root_acc.row(s0).transpose());
+        ks[0] = stage_acceleration(q, v, forces, root_acc.row(s0).transpose(), true);
       rs[0] = v;
       for (int i = 1; i < s; ++i)
       {
@@ -207,7 +214,7 @@ namespace itd_pin_core
         vs = v + h * dv;
         pin::integrate(model_, q, th, qs);
         set_root(qs, vs, root_q.row(row), root_v.row(row));
-        ks[i] = acceleration(qs, vs, forces, root_acc.row(row).transpose());
+        ks[i] = stage_acceleration(qs, vs, forces, root_acc.row(row).transpose(), false);
         theta_rate(q, th, vs, rs[i]);
       }
       combine(p.b, rs, s, th);

@@ -18,6 +18,8 @@
 
 #include "pinocchio/algorithm/constrained-dynamics.hpp"
 #include "pinocchio/algorithm/crba.hpp"
+#include "pinocchio/algorithm/joint-configuration.hpp"
+#include "pinocchio/algorithm/model.hpp"
 #include "pinocchio/algorithm/rnea.hpp"
 
 namespace itd_pin_core
@@ -132,6 +134,14 @@ namespace itd_pin_core
     std::vector<ReducedBlock> home_blocks;
     bool home_ready = false, split_moved = false, home_tri = false;
     std::uint64_t moved_call = 0;
+    // the stages' crba on the model without the root joint (init_fixed_root; issue 24, the
+    // 10 kHz loop): M_ff, the free columns of J and the anchors' placements in the root's
+    // frame, without the root's six columns of crba (fixed_stage: the part at q is its)
+    bool fixed_ready = false, fixed_stage = false;
+    pin::Model fixed;
+    pin::Data fixed_data;
+    std::vector<pin::JointIndex> fixed_map; // model_'s joint -> fixed's (the root: 0)
+    Vec fixed_q;
     // the q-part's cache (mark_reduced_cache): valid, at which q, in which entry
     bool cache_ok = false;
     Vec cache_q;
@@ -184,6 +194,47 @@ namespace itd_pin_core
     bool all_finite(const Mat & a)
     {
       return std::isfinite((a.array() * 0.0).sum());
+    }
+
+    // out = N^T Y for the dense path's N (nmap: its dependent rows dense, each independent
+    // coordinate's row a unit row) and Y (n_f, d), both row-major: the dependent rows'
+    // n_k^T y_k summed in p.dep's order, then each unit row's y_k on its column's row; the lower
+    // triangle formed and mirrored (out is symmetric where Y = M_ff N or N: the reduced
+    // mass, N^T N; the Cholesky reads the lower triangle). In place of Eigen's GEMM, whose
+    // blocking costs more than these products' arithmetic (d = 6: 21 sums of n_c terms);
+    // the same sums in another order (their rounding, 1e-16 relative)
+    template<int W>
+    void lower_null_gram(const RowMat & n, const RowMat & y, const IVec & dep, const IVec & ind, Mat & out)
+    {
+      const Eigen::Index d = W > 0 ? W : n.cols();
+      out.resize(d, d);
+      double acc[W > 0 ? W * W : 1];
+      std::vector<double> dyn(W > 0 ? 0 : std::size_t(d * d));
+      double * const a = W > 0 ? acc : dyn.data(); // row-major, lower triangle
+      for (Eigen::Index i = 0; i < d * d; ++i)
+        a[i] = 0.0;
+      for (Eigen::Index k = 0; k < dep.size(); ++k)
+      {
+        const double * nk = n.data() + dep[k] * d;
+        const double * yk = y.data() + dep[k] * d;
+        for (Eigen::Index r = 0; r < d; ++r)
+          for (Eigen::Index c = 0; c <= r; ++c)
+            a[r * d + c] += nk[r] * yk[c];
+      }
+      for (Eigen::Index r = 0; r < d; ++r)
+      {
+        const double * yk = y.data() + ind[r] * d;
+        for (Eigen::Index c = 0; c <= r; ++c)
+          out(r, c) = out(c, r) = a[r * d + c] + yk[c];
+      }
+    }
+
+    void null_gram(const RowMat & n, const RowMat & y, const IVec & dep, const IVec & ind, Mat & out)
+    {
+      if (n.cols() == 6)
+        lower_null_gram<6>(n, y, dep, ind, out);
+      else
+        lower_null_gram<0>(n, y, dep, ind, out);
     }
 
     // dst[c] (+)= w src[c], c < n (W: n at compile time, 0: at run time)
@@ -406,6 +457,7 @@ namespace itd_pin_core
     std::sort(p->anchors.begin(), p->anchors.end());
     p->anchors.erase(std::unique(p->anchors.begin(), p->anchors.end()), p->anchors.end());
     pin::initConstraintDynamics(model_, data_, p->cms, p->cds);
+    init_fixed_root(*p, root_joint);
     p->prox = pin::ProximalSettings(prox_accuracy, prox_mu, prox_max_iter);
     p->act = actuated;
     p->viscous = viscous;
@@ -417,6 +469,49 @@ namespace itd_pin_core
     root_v_ = model_.idx_vs[root_joint];
     root_joint_ = root_joint;
     plant_ = std::move(p);
+  }
+
+  // The model without the root joint, for the reduced form's stages (PlantState::fixed): where
+  // the root is a child of the universe placed at the identity, its coordinates first, every
+  // other joint below it, every loop 3-D on joints other than the universe and no mimic
+  // joint. Locked at the identity (pin::neutral's free flyer), its joints are model_'s below
+  // the root with the same placements; crba on it is the full model's M_ff (M's free block
+  // does not depend on the root's pose) and its Jacobian the free columns in the root's frame.
+  void ClosedLoopCore::init_fixed_root(PlantState & p, int root_joint)
+  {
+    const pin::SE3 & placement = model_.jointPlacements[std::size_t(root_joint)];
+    bool ok = model_.parents[std::size_t(root_joint)] == 0 && model_.idx_qs[root_joint] == 0
+              && model_.idx_vs[root_joint] == 0 && model_.nvExtended == model_.nv
+              && (placement.rotation().array() == Eigen::Matrix3d::Identity().array()).all()
+              && (placement.translation().array() == 0.0).all();
+    for (int j = 1; j < model_.njoints && ok; ++j)
+      ok = j == root_joint || (model_.supports[std::size_t(j)].size() > 2 && model_.supports[std::size_t(j)][1] == pin::JointIndex(root_joint));
+    for (const Loop & l : loops_)
+      ok = ok && l.size == 3 && l.joint1 > 0 && l.joint2 > 0;
+    if (!ok)
+      return;
+    try
+    {
+      pin::buildReducedModel(model_, std::vector<pin::JointIndex>{pin::JointIndex(root_joint)}, pin::neutral(model_), p.fixed);
+    }
+    catch (const std::exception &)
+    {
+      return; // the full model's crba at every stage
+    }
+    p.fixed_map.assign(std::size_t(model_.njoints), 0);
+    for (int j = 1; j < model_.njoints && ok; ++j)
+    {
+      if (j == root_joint)
+        continue;
+      const pin::JointIndex k = p.fixed.getJointId(model_.names[std::size_t(j)]);
+      ok = k < pin::JointIndex(p.fixed.njoints) && p.fixed.idx_vs[k] == model_.idx_vs[j] - 6
+           && p.fixed.idx_qs[k] == model_.idx_qs[j] - 7;
+      p.fixed_map[std::size_t(j)] = k;
+    }
+    if (!ok || p.fixed.nv != model_.nv - 6)
+      return;
+    p.fixed_data = pin::Data(p.fixed);
+    p.fixed_ready = true;
   }
 
   void ClosedLoopCore::set_formulation(int formulation)
@@ -458,6 +553,24 @@ namespace itd_pin_core
     p.v = v;
     return pin::constraintDynamics(model_, data_, p.q, p.v, p.tau, p.cms, p.cds, p.prox);
   }
+
+  // a Runge-Kutta stage's acceleration (steps()): the reduced form's part at q without J's
+  // root columns (a stage reads the free ones alone: J_d, N; the drift is rnea's), the same
+  // acceleration bit for bit; a later stage's (not first) from crba on the model without the
+  // root (PlantState::fixed: the same acceleration to rounding). A first stage keeps the full
+  // model's, as the part its predecessor's velocity completion kept (take_reduced_cache) has
+  // it: a step's result does not depend on whether the kept part served it.
+  const Vec & ClosedLoopCore::stage_acceleration(
+    const VecRef & q, const VecRef & v, const VecRef & forces, const VecRef & root_acc, bool first)
+  {
+    PlantState & p = *plant_;
+    if (p.formulation != 1)
+      return acceleration(q, v, forces, root_acc);
+    fill_tau(v, forces);
+    reduced_kinematics(q, false, !first);
+    return reduced_acceleration(v, root_acc);
+  }
+
 
   // the joint torques of the actuator forces less the friction model's, into p.tau
   void ClosedLoopCore::fill_tau(const VecRef & v, const VecRef & forces)
@@ -768,15 +881,27 @@ namespace itd_pin_core
   // map N and the reduced mass N^T M_ff N, Cholesky-factored. Nothing in it depends on v, the
   // forces or the root's acceleration: a step computes it once per stage configuration, and
   // the velocity completion's (at the step's end state) serves the next step's first stage.
-  void ClosedLoopCore::reduced_kinematics(const VecRef & q)
+  void ClosedLoopCore::reduced_kinematics(const VecRef & q, bool root_columns, bool fixed_root)
   {
     PlantState & p = *plant_;
     const IVec & free = step_.free;
     const Eigen::Index nf = free.size(), d = nf - nc_;
     p.cache_ok = false; // overwritten: no longer the marked state's
     p.q = q;
-    pin::crba(model_, data_, p.q, pin::Convention::WORLD); // M (upper triangle), oMi, J
-    fill_jacobian();
+    // a stage on the dense path: crba on the model without the root (PlantState::fixed)
+    p.fixed_stage = fixed_root && !root_columns && p.fixed_ready && p.split_ready && !sparse_null(p);
+    if (p.fixed_stage)
+    {
+      p.fixed_q = q.tail(model_.nq - 7);
+      pin::crba(p.fixed, p.fixed_data, p.fixed_q, pin::Convention::WORLD);
+      fill_jacobian_from(p.fixed, p.fixed_data, p.fixed_map);
+    }
+    else
+    {
+      pin::crba(model_, data_, p.q, pin::Convention::WORLD); // M (upper triangle), oMi, J
+      // a stage's: the 3-D loops' root columns zero (their anchors' paths stop below the root)
+      fill_jacobian(root_columns ? pin::JointIndex(0) : pin::JointIndex(root_joint_));
+    }
     if (!all_finite(jac_))
     {
       // a non-finite state (NaN q, or a stage after a NaN acceleration): no new split, which
@@ -834,7 +959,7 @@ namespace itd_pin_core
     for (Eigen::Index k = 0; k < d; ++k)
       p.nmap(p.ind[k], k) = 1.0;
     mass_times(p.nmap, p.mn); // M_ff N on crba's sparsity
-    p.mr.noalias() = p.nmap.transpose() * p.mn;
+    null_gram(p.nmap, p.mn, p.dep, p.ind, p.mr); // N^T M_ff N
     p.llt.compute(p.mr);
     p.reduced_ok = p.llt.info() == Eigen::Success;
   }
@@ -909,13 +1034,16 @@ namespace itd_pin_core
     y.resize(nf, w);
     const double * xd = x.data();
     double * yd = y.data();
+    // M_ff: the full model's crba's, or the model without the root's (a stage: v index - 6)
+    const Mat & M = p.fixed_stage ? p.fixed_data.M : data_.M;
+    const Eigen::Index off = p.fixed_stage ? 6 : 0;
     const auto run = [&](auto width) {
       constexpr int W = decltype(width)::value;
       for (Eigen::Index i = 0; i < nf; ++i)
-        scaled_row<W, false>(data_.M(free[i], free[i]), xd + i * w, yd + i * w, w);
+        scaled_row<W, false>(M(free[i] - off, free[i] - off), xd + i * w, yd + i * w, w);
       for (const auto & [i, j] : p.mass_pairs)
       {
-        const double m = free[i] <= free[j] ? data_.M(free[i], free[j]) : data_.M(free[j], free[i]);
+        const double m = free[i] <= free[j] ? M(free[i] - off, free[j] - off) : M(free[j] - off, free[i] - off);
         scaled_row<W, true>(m, xd + j * w, yd + i * w, w);
         scaled_row<W, true>(m, xd + i * w, yd + j * w, w);
       }
@@ -1415,7 +1543,7 @@ namespace itd_pin_core
     p.xp.setZero(nf);
     for (Eigen::Index k = 0; k < nc_; ++k)
       p.xp[p.dep[k]] = p.csol(k, 0);
-    p.gram.noalias() = p.nmap.transpose() * p.nmap;
+    null_gram(p.nmap, p.nmap, p.dep, p.ind, p.gram); // N^T N
     p.gram_llt.compute(p.gram);
     if (p.gram_llt.info() != Eigen::Success)
       return false;
@@ -1458,8 +1586,21 @@ namespace itd_pin_core
     // rnea's accelerations carry gravity (a_gf[0] = -g, carried down the tree): the
     // joints' own spatial accelerations a_i = a_gf_i + oMi^-1 g, what the drift reads (at
     // the anchors' joints alone)
-    for (const pin::JointIndex j : p.anchors)
-      data_.a[j] = data_.a_gf[j] + data_.oMi[j].actInv(model_.gravity);
+    if (p.fixed_stage)
+    {
+      // the part at q in the root's frame: the anchors' placements there, gravity with them
+      // (the root's rotation: its free flyer's quaternion, as Pinocchio's joint forms it)
+      const Eigen::Quaterniond quat(p.q[6], p.q[3], p.q[4], p.q[5]);
+      const pin::Motion g(quat.matrix().transpose() * model_.gravity.linear(), Eigen::Vector3d::Zero());
+      for (const pin::JointIndex j : p.anchors)
+      {
+        data_.oMi[j] = p.fixed_data.oMi[p.fixed_map[j]];
+        data_.a[j] = data_.a_gf[j] + data_.oMi[j].actInv(g);
+      }
+    }
+    else
+      for (const pin::JointIndex j : p.anchors)
+        data_.a[j] = data_.a_gf[j] + data_.oMi[j].actInv(model_.gravity);
     p.cmat = drift_after_fk(); // J a0 + gamma
     if (!sparse_null(p) && blocks3(p.blocks))
     {
