@@ -305,12 +305,16 @@ class PinocchioControlModel:
         qs, vs, _ = tool_states(chain, tool, base)
         q_d = np.array([chain.actuator_positions(q) for q in qs])
         mass = np.empty((len(qs), chain.n_actuated, chain.n_actuated))
-        seen: dict[bytes, np.ndarray] = {}  # a row repeating a configuration repeats its M_q
+        seen: dict[bytes, int] = {}  # a row repeating a configuration repeats its M_q
+        first: list[int] = []  # the row where each distinct configuration first appears
+        rows = []
         for k, q in enumerate(qs):
-            key = q.tobytes()
-            if key not in seen:
-                seen[key] = chain.actuator_mass_matrix(q)
-            mass[k] = seen[key]
+            j = seen.setdefault(q.tobytes(), len(seen))
+            if j == len(first):
+                first.append(k)
+            rows.append(j)
+        if first:  # the distinct configurations' M_q in one batch, in their first rows' order
+            mass[:] = chain._actuator_mass_matrices(qs[first])[rows]
         return q_d, vs[:, chain.actuated_v], mass
 
 

@@ -255,3 +255,46 @@ class DynamicsMixin:
         lower = _lower_indices(self.nv)
         mass[lower] = mass.T[lower]  # np.triu(mass) + np.triu(mass, 1).T's entries, copied
         return basis.T @ mass @ basis
+
+    def _actuator_mass_matrices(self, qs: np.ndarray) -> np.ndarray:
+        """(k, n_a, n_a) :meth:`actuator_mass_matrix` of each row of ``qs`` (k, nq), bit for
+        bit: the closures' completions of the k configurations in one batched LU (LAPACK's
+        gesv on each system, as the single solve runs it) under
+        :func:`~itd_pin.model.closures._solve_columns`' guard; where the batch refuses any
+        configuration, :meth:`actuator_mass_matrix` of each in turn (its errors)."""
+        qs = as_float_array(qs, "qs", (None, self.nq))
+        n_a = self.n_actuated
+        free = np.ones(self.nv, dtype=bool)
+        free[self.known_v] = False
+        lower = _lower_indices(self.nv)
+        lhs, rhs, masses = [], [], []
+        for q in qs:
+            jac = self._closure_jacobian(q)  # closures.closure_jacobian's, bit for bit
+            lhs.append(jac[:, free])
+            rhs.append(jac[:, self.actuated_v])
+            mass = pin.crba(self.model, self.data, q)  # its upper triangle
+            mass[lower] = mass.T[lower]  # np.triu(mass) + np.triu(mass, 1).T's entries
+            masses.append(mass)
+        lhs, rhs = np.array(lhs), np.array(rhs)
+        if lhs.ndim != 3 or lhs.shape[1] != lhs.shape[2] or lhs.shape[1] == 0:
+            return np.array([self.actuator_mass_matrix(q) for q in qs])
+        try:
+            x = np.linalg.solve(lhs, rhs)
+        except np.linalg.LinAlgError:
+            return np.array([self.actuator_mass_matrix(q) for q in qs])
+        rcond = 1e-10  # closures._solve_columns' guard, system by system
+        amplification = (
+            np.abs(lhs).max(axis=(1, 2))[:, None]
+            * np.abs(x).max(axis=1)
+            / np.maximum(np.abs(rhs).max(axis=1), 1e-300)
+        )
+        if not (np.all(np.isfinite(x)) and np.all(amplification <= 1.0 / rcond)):
+            return np.array([self.actuator_mass_matrix(q) for q in qs])
+        out = np.empty((len(qs), n_a, n_a))
+        basis = np.zeros((self.nv, n_a))
+        basis[self.actuated_v, np.arange(n_a)] = 1.0
+        for i, mass in enumerate(masses):
+            b = basis.copy()
+            b[free] -= x[i]
+            out[i] = b.T @ mass @ b
+        return out
