@@ -50,6 +50,7 @@ from itd_pin.analysis.linearise import (
 )
 from itd_pin.analysis.sampled import (
     closed_loop,
+    discrete_response,
     injection,
     reference_injection,
     stable_omega_range,
@@ -415,7 +416,7 @@ def _response(robot, pl: Plant, ctrl: Controller, pose, base, frequencies_hz, de
     lin_p, d = cache[key]
     lin_c, loop, error0, poles = stable_loop(lin_p, lin_c0, cfg.omega, t)
     n = lin_p.n_actuated
-    g = np.moveaxis(loop.frequency_response(omega).complex, -1, 0)  # (nf, outputs, 3 n)
+    g = discrete_response(loop, omega)  # (nf, outputs, 3 n)
     r = reference_injection(lin_c, cfg, omega, delay)  # (nf, n_a, 6)
     y = np.einsum("fyu,fuj->fyj", g[:, 2 * n :, :n], r)
     y += np.einsum("fyu,fuj->fyj", g[:, 2 * n :, n:], d)

@@ -10,7 +10,9 @@ r"""The sampled-data loop about a pose at rest, in the z-domain: the pieces of
   exponential; :func:`injection_discretised` the real exosystem through ``control.c2d``);
 * :func:`reference_injection`: the controller's force per unit base phasor through each
   timing path (delays exact, Taylor predictions with their backward-difference jerk);
-* :func:`stable_omega_range`: the servo frequencies that give a stable loop.
+* :func:`stable_omega_range`: the servo frequencies that give a stable loop;
+* :func:`discrete_response`: a discrete system's frequency response, python-control's bit for
+  bit, its frequencies' solves in one batch.
 """
 
 from __future__ import annotations
@@ -59,6 +61,28 @@ def closed_loop(
     gain[:n, : 2 * n] = pd_gain(mass_matrix, omega)
     loop = ct.feedback(plant_d, ct.ss([], [], [], gain, dt=sample_time), sign=-1)
     return loop, np.linalg.eigvals(loop.A)
+
+
+def discrete_response(system: ct.StateSpace, omega: np.ndarray) -> np.ndarray:
+    """(nf, outputs, inputs) complex: ``system.frequency_response(omega).complex`` with the
+    frequencies first, bit for bit, by the operations python-control runs without Slycot
+    (``StateSpace.horner``: at each ``z = exp(jωT)`` of the sorted ω, ``C (zI − A)⁻¹ B + D``
+    by one LU solve), the frequencies' systems in one batched solve (LAPACK's gesv on each, as
+    the single solve runs it) without the response object around them. A singular system (a
+    pole on the unit circle) is left to python-control itself (its warning and values).
+
+    Args:
+        system: a discrete-time state-space system with at least two states.
+        omega: (nf,) [rad/s] the frequencies.
+    """
+    omega = np.sort(np.array(omega, ndmin=1))
+    z = np.exp(1j * omega * system.dt)
+    a, b, c, d = system.A, system.B, system.C, system.D
+    try:
+        x = np.linalg.solve(z[:, None, None] * np.eye(a.shape[0]) - a, b)
+    except np.linalg.LinAlgError:
+        return np.moveaxis(system.frequency_response(omega).complex, -1, 0)
+    return c @ x + d
 
 
 def stable_omega_range(
@@ -245,6 +269,7 @@ def reference_injection(
 __all__ = [
     "closed_loop",
     "continuous",
+    "discrete_response",
     "extrapolation",
     "injection",
     "injection_discretised",

@@ -329,7 +329,13 @@ def predict(
     """
     import pinocchio as pin
 
-    from itd_pin.analysis.sampled import continuous, injection, pd_gain, reference_injection
+    from itd_pin.analysis.sampled import (
+        continuous,
+        discrete_response,
+        injection,
+        pd_gain,
+        reference_injection,
+    )
     from itd_pin.design._sensed_loop import KINDS
 
     home = member.chain.workspace.home
@@ -340,7 +346,7 @@ def predict(
     k_pd = pd_gain(lin_c.mass_matrix, cfg.omega)
 
     def transfers(omega):
-        return np.moveaxis(loop.frequency_response(omega).complex, -1, 0)[:, rows]
+        return discrete_response(loop, omega)[:, rows]
 
     def force_of(tf_r, tf):  # the controller's force: r - K_PD x
         return tf_r - np.einsum("ux,fxj->fuj", k_pd, tf[:, : 2 * n])

@@ -67,6 +67,7 @@ def loop_response(
     from itd_pin.analysis.frequency import _setup, check_pose, stable_loop
     from itd_pin.analysis.linearise import equilibrium, linearise_controller, linearise_plant
     from itd_pin.analysis.sampled import (
+        discrete_response,
         injection,
         reference_injection,
     )
@@ -92,7 +93,7 @@ def loop_response(
     lin_p = linearise_plant(pl, q_eq)
     lin_c, loop, _, _ = stable_loop(lin_p, lin_c0, cfg.omega, t)
     n = lin_p.n_actuated
-    g = np.moveaxis(loop.frequency_response(omega).complex, -1, 0)  # (nf, outputs, 3 n)
+    g = discrete_response(loop, omega)  # (nf, outputs, 3 n)
     tool = lin_p.points["tool"]
     g_r, g_d = g[:, 2 * n : 2 * n + 6, :n], g[:, 2 * n : 2 * n + 6, n:]
     d = _injection(lin_p, omega, t, injection)

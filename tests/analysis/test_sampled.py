@@ -128,3 +128,28 @@ def test_the_closed_form_injection_equals_the_discretised_one_modes_and_rest_inc
     want = sampled.injection_discretised(plant, omega, t)
     scale = np.abs(want).max(axis=(1, 2), keepdims=True)
     assert np.all(np.abs(got - want) / scale < 1e-13)
+
+
+def test_discrete_response_is_python_controls_bit_for_bit():
+    """:func:`sampled.discrete_response` is ``frequency_response(ω).complex`` (frequencies
+    first) byte for byte: a random stable discrete system with a direct term, the frequencies
+    unsorted (python-control sorts them), and the free mass's closed loop."""
+    import control as ct
+
+    rng = np.random.default_rng(4)
+    a = rng.standard_normal((7, 7))
+    a *= 0.9 / np.abs(np.linalg.eigvals(a)).max()
+    sys = ct.ss(
+        a,
+        rng.standard_normal((7, 3)),
+        rng.standard_normal((5, 7)),
+        rng.standard_normal((5, 3)),
+        dt=1e-3,
+    )
+    loop, _ = sampled.closed_loop(_free_mass(), np.array([[MASS]]), 200.0, 1e-3)
+    omega = 2 * np.pi * rng.uniform(0.1, 400.0, 41)
+    for system in (sys, loop):
+        want = np.moveaxis(system.frequency_response(omega).complex, -1, 0)
+        got = sampled.discrete_response(system, omega)
+        assert got.shape == want.shape and got.dtype == want.dtype
+        assert got.tobytes() == want.tobytes()
