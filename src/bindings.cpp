@@ -172,6 +172,8 @@ NB_MODULE(_core, m)
       nb::arg("formulation"))
     .def_prop_ro("formulation", [](const ClosedLoopCore & self) { return self.formulation(); })
     .def_prop_ro("reduced_split", [](const ClosedLoopCore & self) { return self.reduced_split(); })
+    .def_prop_ro("reduced_chain", [](const ClosedLoopCore & self) { return self.reduced_chain(); })
+    .def_prop_ro("n_force_blocks", [](const ClosedLoopCore & self) { return self.n_force_blocks(); })
     .def(
       "acceleration",
       [](ClosedLoopCore & self, const VecRef & q, const VecRef & v, const VecRef & forces,

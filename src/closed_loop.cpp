@@ -584,8 +584,10 @@ namespace itd_pin_core
     }
     out.actuator.resize(na);
     out.root.resize(nr ? nr : 6);
+    force_blocks_ran_ = 0;
     if (block_triangular_ && force_blocks_.active)
     {
+      force_blocks_ran_ = int(force_blocks_.loops.size());
       solve_force_blocks(out, actuated, root);
       return;
     }

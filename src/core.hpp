@@ -196,6 +196,11 @@ namespace itd_pin_core
     // yet, 1 global (one dense LU of J_d), 2 loop-local with J_d block diagonal, 3 loop-local
     // with J_d block lower triangular (plant_dynamics.cpp's choose_split)
     int reduced_split() const;
+    // whether split 3's loops form a chain and its chain form ran (chain_of_loops; a diagnostic)
+    bool reduced_chain() const;
+    // the last closed-loop ID's force solve (a diagnostic): its number of diagonal blocks
+    // where the block-triangular branch ran (closed_loop_blocks.cpp), 0 for the dense solve
+    int n_force_blocks() const { return force_blocks_ran_; }
     // n steps into Q (n, nq), V (n, nv), res (n); returns (status, steps completed, value)
     std::tuple<int, int, double> steps(
       const VecRef & q0, const VecRef & v0, const VecRef & forces, const RowMatRef & root_q,
@@ -324,6 +329,7 @@ namespace itd_pin_core
       Vec rhs;
       bool active = false;
     } force_blocks_;
+    int force_blocks_ran_ = 0; // n_force_blocks
     Vec rhs_, x_, zero_v_, tau_;
     IdResult scratch_;
     struct ProjectBuffers // project()'s work space

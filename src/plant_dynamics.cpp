@@ -534,6 +534,11 @@ namespace itd_pin_core
     return plant_->blocks.empty() ? 1 : plant_->tri ? 3 : 2;
   }
 
+  bool ClosedLoopCore::reduced_chain() const
+  {
+    return plant_ && plant_->split_ready && plant_->chain;
+  }
+
   // Full acceleration for actuator forces (held, minus the friction model's) and the root's
   // spatial acceleration: constraintDynamics, or the reduced formulation (set_formulation).
   const Vec & ClosedLoopCore::acceleration(

@@ -2,7 +2,9 @@
 (src/closed_loop_blocks.cpp, issue 24: the ID's cost following the closures' sparsity)
 against the Python reference's dense solve, to 1e-12 relative: on a fan of loops (each
 loop its own block) and a tower (each loop needing the loops above it: triangular), at
-seeded assemblies off the reference one, the root and the loops moving."""
+seeded assemblies off the reference one, the root and the loops moving; the
+block-triangular branch ran, one block per loop (``ClosedLoopCore.n_force_blocks``, 0 on
+the dense solve)."""
 
 from __future__ import annotations
 
@@ -10,6 +12,7 @@ import numpy as np
 import pytest
 
 from itd_pin import BodyState, closed_loop_inverse_dynamics
+from itd_pin.compiled import CompiledClosedLoop
 from itd_pin.model import closures
 from tests.simulation.test_plant_reduced import _bench, _ladder
 
@@ -61,6 +64,8 @@ def test_block_triangular_forces_equal_the_dense_reference(family):
         v, a = chain.complete(q, rng.normal(size=n_a), rng.normal(size=n_a), base)
         ref = closed_loop_inverse_dynamics(clm, data, q, v, a, chain.actuated_v, chain.root_v)
         got = chain.inverse_dynamics(q, v, a)
+        # the block-triangular branch solved it, each loop its own diagonal block
+        assert CompiledClosedLoop.from_closed_loop_model(clm)._core.n_force_blocks == n
         for field in ("actuator", "closure", "root_wrench", "tau_tree"):
             assert _rel(getattr(ref, field), getattr(got, field)) <= REL, field
         assert got.residual <= 1e-12 * max(1.0, np.abs(got.tau_tree).max())

@@ -24,7 +24,12 @@ import pytest
 from itd_pin import BodyState
 from itd_pin.numerics.formulations import FORMULATIONS
 from itd_pin.simulation.plant import Plant, PlantConfig
-from tests.simulation.test_plant_reduced import _assert_held_paths_agree, _bench, _ladder
+from tests.simulation.test_plant_reduced import (
+    _assert_held_paths_agree,
+    _bench,
+    _ladder,
+    _shaking,
+)
 
 N_LOOPS = 12
 
@@ -89,10 +94,13 @@ def _reversed_loops(chain_urdf: str) -> str:
     return body.replace("</robot>", "\n".join(reversed(loops)) + "\n</robot>")
 
 
-def _assert_states_agree(chain, split, gap=0.0):
+def _assert_states_agree(chain, split, gap=0.0, chain_form=None, python_rel=1e-12):
     """At seeded moving states: the compiled reduced acceleration within 1e-10 of the
-    oracle's (relative to max(1, |a|)), within 1e-12 of the Python reduced form's, on the
-    named split (``ClosedLoopCore.reduced_split``: the path that ran). ``gap`` [rad]: the
+    oracle's (relative to max(1, |a|)), within ``python_rel`` of the Python reduced form's, on the
+    named split (``ClosedLoopCore.reduced_split``: the path that ran) and, on the
+    block-triangular split, in its chain form or not (``chain_form``, default: it runs
+    there; ``ClosedLoopCore.reduced_chain``). Returns the worst relative gap to the oracle.
+    ``gap`` [rad]: the
     joints but the root moved off the assembly by up to that much (the closures open by
     ~``gap`` x 5 cm), where J's columns of the joints below a loop's anchors' common
     ancestor are no longer ~0 (they are the ancestor's axis x the loop's gap: at an
@@ -107,13 +115,19 @@ def _assert_states_agree(chain, split, gap=0.0):
     q = pin.integrate(chain.model, chain.q_reference, dq)
     if gap:
         assert np.abs(chain.closure_residual(q)).max() > 1e-3 * gap
+    if chain_form is None:
+        chain_form = split == "block_triangular"
+    worst = 0.0
     for v, f, acc in _moving_states(chain, 4, seed=11):
         a_ref = oracle.compiled.chain._core.acceleration(q, v, f, acc)
         a = core.acceleration(q, v, f, acc)
         assert core.reduced_split == SPLITS[split]
-        assert np.abs(a - a_ref).max() <= 1e-10 * max(1.0, np.abs(a_ref).max())
+        assert core.reduced_chain is chain_form
+        worst = max(worst, np.abs(a - a_ref).max() / max(1.0, np.abs(a_ref).max()))
+        assert worst <= 1e-10, worst
         a_py = python.acceleration(q, v, f, pin.Motion(acc))
-        assert np.abs(a - a_py).max() <= 1e-12 * max(1.0, np.abs(a_py).max())
+        assert np.abs(a - a_py).max() <= python_rel * max(1.0, np.abs(a_py).max())
+    return worst
 
 
 @pytest.mark.parametrize("gap", [0.0, 0.02], ids=["closed", "open"])
@@ -159,3 +173,49 @@ def test_tower_path_over_a_shaken_second_follows_the_oracle(n):
     assert plants["reduced"].compiled.chain._core.reduced_split == SPLITS["block_triangular"]
     tips = {f: _top_tip(chain, out[f][0]) for f in out}
     assert np.abs(tips["reduced"] - tips["constraint_dynamics"]).max() <= 1e-10
+
+
+# ------------------------------------------------ the chain form at the benchmark's sizes
+# (bench_scaling.py times the tower's reduced step at N = 16 and 32, on the chain form)
+BENCH_TOWER_SIZES = (16, 32)
+
+
+@pytest.mark.parametrize("n", BENCH_TOWER_SIZES)
+def test_tower_chain_form_at_the_benchmarks_sizes(n):
+    """The tower of 16 and 32 loops, the chain form running (``reduced_chain``): its
+    acceleration within 1e-10 of constraintDynamics' (relative to max(1, |a|)) on the
+    closures and off them (the joints up to 0.02 rad off the assembly), and of the Python
+    reduced form's (numpy's QR of J_f^T for N): at these sizes the problem's conditioning,
+    not the form, sets how far any two orderings agree (measured, compiled against
+    constraintDynamics / against Python / Python against constraintDynamics: 2.3e-12 /
+    9.1e-13 / 2.8e-12 closed and 3.5e-12 / 2.5e-12 / 3.6e-12 open at N = 16; 4.3e-11 /
+    1.3e-11 / 3.0e-11 and 6.3e-11 / 3.1e-11 / 6.3e-11 at N = 32). Then 5 compiled RK4 steps
+    of 1 ms under a shaken base from a moving state, the forces held: their end within
+    1e-10 (relative to max(1, |q|), max(1, |v|)) of the Python reduced form's steps, the
+    same conditioning (measured: q 4.7e-15 / 8.2e-14, v 1.4e-13 / 1.2e-12 at N = 16 / 32)."""
+    chain = _ladder(n, stacked=True)
+    for gap in (0.0, 0.02):
+        _assert_states_agree(chain, "block_triangular", gap, python_rel=1e-10)
+    plants = {
+        b: Plant(chain, PlantConfig(step=1e-3, formulation="reduced", backend=b))
+        for b in ("compiled", "python")
+    }
+    steps = 5
+    shaken = _shaking(np.random.default_rng(4), center=np.eye(4))
+    grid = plants["compiled"].base_grid(shaken, 0.5e-3 * np.arange(2 * steps + 1))
+    q0 = chain.q_reference.copy()
+    q0[:7] = grid[0][0]
+    v0, f, _ = _moving_states(chain, 1, seed=3)[0]
+    v0, _ = chain.complete(q0, v0[chain.actuated_v], np.zeros(chain.n_actuated), shaken.state(0))
+    end = {}
+    for name, plant in plants.items():
+        qs, vs, res = np.empty((steps, chain.nq)), np.empty((steps, chain.nv)), np.empty(steps)
+        assert plant.steps_into(q0, v0, 0.0, f, qs, vs, res, grid=grid) is None
+        assert res.max() <= plant.config.projection_tol
+        end[name] = qs[-1], vs[-1]
+    core = plants["compiled"].compiled.chain._core
+    assert core.reduced_split == SPLITS["block_triangular"] and core.reduced_chain
+    (q, v), (q_py, v_py) = end["compiled"], end["python"]
+    assert np.abs(v - v0).max() > 1e-3  # it moved
+    assert np.abs(q - q_py).max() <= 1e-10 * max(1.0, np.abs(q_py).max())
+    assert np.abs(v - v_py).max() <= 1e-10 * max(1.0, np.abs(v_py).max())
