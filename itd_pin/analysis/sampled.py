@@ -64,24 +64,31 @@ def closed_loop(
 
 
 def discrete_response(system: ct.StateSpace, omega: np.ndarray) -> np.ndarray:
-    """(nf, outputs, inputs) complex: ``system.frequency_response(omega).complex`` with the
-    frequencies first, bit for bit, by the operations python-control runs without Slycot
-    (``StateSpace.horner``: at each ``z = exp(jωT)`` of the sorted ω, ``C (zI − A)⁻¹ B + D``
-    by one LU solve), the frequencies' systems in one batched solve (LAPACK's gesv on each, as
-    the single solve runs it) without the response object around them. A singular system (a
-    pole on the unit circle) is left to python-control itself (its warning and values).
+    """(nf, outputs, inputs) complex: the response at each of ``omega`` in the order given,
+    python-control's ``system.frequency_response(omega).complex`` (frequencies first) bit for
+    bit where ``omega`` is sorted, by the operations it runs without Slycot
+    (``StateSpace.horner``: at each ``z = exp(jωT)``, ``C (zI − A)⁻¹ B + D`` by one LU solve),
+    the frequencies' systems in one batched solve (LAPACK's gesv on each, as the single solve
+    runs it) without the response object around them. python-control's response sorts the
+    frequencies it is given; this one does not (a caller pairing it with its own unsorted
+    frequencies reads each at its own). A singular system (a pole on the unit circle) is
+    left to python-control itself (its warning and values), put back in the given order.
 
     Args:
         system: a discrete-time state-space system with at least two states.
         omega: (nf,) [rad/s] the frequencies.
     """
-    omega = np.sort(np.array(omega, ndmin=1))
+    omega = np.array(omega, dtype=float, ndmin=1)
     z = np.exp(1j * omega * system.dt)
     a, b, c, d = system.A, system.B, system.C, system.D
     try:
         x = np.linalg.solve(z[:, None, None] * np.eye(a.shape[0]) - a, b)
     except np.linalg.LinAlgError:
-        return np.moveaxis(system.frequency_response(omega).complex, -1, 0)
+        order = np.argsort(omega, kind="stable")
+        out = np.empty((omega.size, *np.shape(d)), dtype=complex)
+        resp = system.frequency_response(omega[order], squeeze=False)
+        out[order] = np.moveaxis(resp.complex, -1, 0)
+        return out
     return c @ x + d
 
 

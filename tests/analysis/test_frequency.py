@@ -70,6 +70,21 @@ def test_shared_and_single_calls_agree(robot):
         np.testing.assert_array_equal(single.tool, fr.tool)
 
 
+def test_unsorted_frequencies_read_each_response_at_its_own_frequency(robot):
+    """``frequencies_hz`` in any order: each row of the response is its own frequency's, the
+    sorted call's rows permuted (python-control's response sorts the frequencies it is
+    given; the loop's response is read in the order given, so the disturbance and reference
+    paths, computed in that order, meet the loop's at the same frequency)."""
+    home = robot.params.tool_home_in_base
+    cfg = ControllerConfig(feedforward="closed_form")
+    f = np.array([12.0, 1.0, 40.0, 6.0])
+    order = np.argsort(f)
+    mixed = frequency_response(robot, home, cfg, f)
+    ordered = frequency_response(robot, home, cfg, f[order])
+    np.testing.assert_array_equal(mixed.frequency_hz, f)
+    np.testing.assert_array_equal(mixed.tool[order], ordered.tool)
+
+
 @pytest.mark.parametrize("bad", [[0.0], [-1.0], [np.nan], [500.0], [1e3], []])
 def test_bad_frequencies_are_refused(robot, bad):
     with pytest.raises(InvalidInputError) as err:

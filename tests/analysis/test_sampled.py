@@ -132,8 +132,9 @@ def test_the_closed_form_injection_equals_the_discretised_one_modes_and_rest_inc
 
 def test_discrete_response_is_python_controls_bit_for_bit():
     """:func:`sampled.discrete_response` is ``frequency_response(ω).complex`` (frequencies
-    first) byte for byte: a random stable discrete system with a direct term, the frequencies
-    unsorted (python-control sorts them), and the free mass's closed loop."""
+    first) byte for byte on sorted frequencies: a random stable discrete system with a direct
+    term and the free mass's closed loop; on unsorted ones (python-control sorts them) each
+    row is its own frequency's, in the order given."""
     import control as ct
 
     rng = np.random.default_rng(4)
@@ -148,8 +149,35 @@ def test_discrete_response_is_python_controls_bit_for_bit():
     )
     loop, _ = sampled.closed_loop(_free_mass(), np.array([[MASS]]), 200.0, 1e-3)
     omega = 2 * np.pi * rng.uniform(0.1, 400.0, 41)
+    order = np.argsort(omega)
     for system in (sys, loop):
-        want = np.moveaxis(system.frequency_response(omega).complex, -1, 0)
-        got = sampled.discrete_response(system, omega)
+        want = np.moveaxis(system.frequency_response(omega).complex, -1, 0)  # sorted
+        got = sampled.discrete_response(system, omega[order])
         assert got.shape == want.shape and got.dtype == want.dtype
         assert got.tobytes() == want.tobytes()
+        unsorted = sampled.discrete_response(system, omega)
+        assert unsorted[order].tobytes() == want.tobytes()
+
+
+def test_discrete_response_keeps_the_given_order_on_a_pole_of_the_unit_circle():
+    """Where the batched solve meets a singular system (a pole at z = 1, asked at ω = 0)
+    python-control answers, and its sorted rows are put back in the order given: each row
+    is its own frequency's."""
+    import warnings
+
+    import control as ct
+
+    sys = ct.ss(np.diag([1.0, 0.5]), np.ones((2, 1)), np.array([[1.0, 0.5]]), 0.2, dt=1e-3)
+    omega = np.array([300.0, 0.0, 20.0])
+    with np.testing.assert_raises(np.linalg.LinAlgError):  # the batch refuses it
+        np.linalg.solve(np.eye(2) - sys.A, sys.B)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        got = sampled.discrete_response(sys, omega)
+        ones = [
+            np.moveaxis(sys.frequency_response([w], squeeze=False).complex, -1, 0)[0] for w in omega
+        ]
+    assert got.shape == (3, 1, 1)
+    for k, one in enumerate(ones):
+        assert np.array_equal(got[k], one, equal_nan=True), k
+    assert np.isfinite(got[[0, 2]]).all() and not np.isfinite(got[1]).all()
