@@ -173,6 +173,7 @@ NB_MODULE(_core, m)
     .def_prop_ro("formulation", [](const ClosedLoopCore & self) { return self.formulation(); })
     .def_prop_ro("reduced_split", [](const ClosedLoopCore & self) { return self.reduced_split(); })
     .def_prop_ro("reduced_chain", [](const ClosedLoopCore & self) { return self.reduced_chain(); })
+    .def_prop_ro("reduced_fixed_root", [](const ClosedLoopCore & self) { return self.reduced_fixed_root(); })
     .def_prop_ro("n_force_blocks", [](const ClosedLoopCore & self) { return self.n_force_blocks(); })
     .def(
       "acceleration",

@@ -198,6 +198,9 @@ namespace itd_pin_core
     int reduced_split() const;
     // whether split 3's loops form a chain and its chain form ran (chain_of_loops; a diagnostic)
     bool reduced_chain() const;
+    // whether the model without the root joint is set up for the reduced form's later RK
+    // stages' crba (init_fixed_root; the stages on a dense split use it; a diagnostic)
+    bool reduced_fixed_root() const;
     // the last closed-loop ID's force solve (a diagnostic): its number of diagonal blocks
     // where the block-triangular branch ran (closed_loop_blocks.cpp), 0 for the dense solve
     int n_force_blocks() const { return force_blocks_ran_; }

@@ -480,7 +480,10 @@ namespace itd_pin_core
   void ClosedLoopCore::init_fixed_root(PlantState & p, int root_joint)
   {
     const pin::SE3 & placement = model_.jointPlacements[std::size_t(root_joint)];
-    bool ok = model_.parents[std::size_t(root_joint)] == 0 && model_.idx_qs[root_joint] == 0
+    // a free flyer (its q[3..6] read as the quaternion that rotates gravity into the root's
+    // frame; a composite joint of the same sizes is not one)
+    bool ok = model_.joints[std::size_t(root_joint)].shortname() == "JointModelFreeFlyer"
+              && model_.parents[std::size_t(root_joint)] == 0 && model_.idx_qs[root_joint] == 0
               && model_.idx_vs[root_joint] == 0 && model_.nvExtended == model_.nv
               && (placement.rotation().array() == Eigen::Matrix3d::Identity().array()).all()
               && (placement.translation().array() == 0.0).all();
@@ -537,6 +540,11 @@ namespace itd_pin_core
   bool ClosedLoopCore::reduced_chain() const
   {
     return plant_ && plant_->split_ready && plant_->chain;
+  }
+
+  bool ClosedLoopCore::reduced_fixed_root() const
+  {
+    return plant_ && plant_->fixed_ready;
   }
 
   // Full acceleration for actuator forces (held, minus the friction model's) and the root's

@@ -82,7 +82,10 @@ def discrete_response(system: ct.StateSpace, omega: np.ndarray) -> np.ndarray:
     z = np.exp(1j * omega * system.dt)
     a, b, c, d = system.A, system.B, system.C, system.D
     try:
-        x = np.linalg.solve(z[:, None, None] * np.eye(a.shape[0]) - a, b)
+        # b broadcast to the stack (numpy < 2 reads a 2-D b beside a 3-D stack as vectors)
+        x = np.linalg.solve(
+            z[:, None, None] * np.eye(a.shape[0]) - a, np.broadcast_to(b, (z.size, *b.shape))
+        )
     except np.linalg.LinAlgError:
         order = np.argsort(omega, kind="stable")
         out = np.empty((omega.size, *np.shape(d)), dtype=complex)

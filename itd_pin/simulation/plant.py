@@ -215,8 +215,14 @@ class Plant(PythonSteps, PlantReadout):
                 self._build_core()
 
     def _build_core(self) -> None:
-        args, self._core_args = self._core_args, None
-        self._built_core = CompiledPlantCore(self.model, self.clm.constraint_models, **args)
+        # the core first, then the arguments dropped: a build that raises leaves the plant
+        # as it was (compiled, its next use building again and raising again, never the
+        # Python steps in its place), and a second thread meeting the arguments builds its
+        # own rather than reading a core not yet there
+        self._built_core = CompiledPlantCore(
+            self.model, self.clm.constraint_models, **self._core_args
+        )
+        self._core_args = None
 
     @property
     def _core(self) -> CompiledPlantCore | None:

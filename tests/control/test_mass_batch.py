@@ -22,7 +22,8 @@ def chain(request):
 
 
 def _configurations(chain, n=9, seed=0):
-    """``n`` closed configurations about the tool's home (the chain's own IK), apart."""
+    """``n`` configurations about the neutral one, apart (not closed: the closure Jacobians
+    and the mass matrices the batch solves with are defined at any q)."""
     q0 = pin.neutral(chain.model)
     rng = np.random.default_rng(seed)
     return np.array(

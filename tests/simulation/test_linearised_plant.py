@@ -25,3 +25,29 @@ def test_a_linearised_plant_builds_its_compiled_core_at_its_first_use():
     for a, b in zip(got, want, strict=True):
         assert np.array_equal(a, b)
     assert np.abs(got[1]).max() > 0  # it moved
+
+
+def test_a_lazy_build_that_raises_leaves_the_plant_compiled_and_raises_again(monkeypatch):
+    """A core whose build raises at the first use (here a stand-in error from
+    ``CompiledPlantCore``) leaves the plant as it was: it still reports the compiled backend
+    and the next use builds again (and raises again) rather than stepping in Python."""
+    import pytest
+
+    from itd_pin.simulation import plant as plant_mod
+
+    chain = ClosedChain.example("gough-stewart")
+    linearised = Plant(chain, stepping=False)
+
+    class Refused(RuntimeError):
+        pass
+
+    def refuse(*args, **kwargs):
+        raise Refused("stand-in build error")
+
+    monkeypatch.setattr(plant_mod, "CompiledPlantCore", refuse)
+    for _ in range(2):
+        with pytest.raises(Refused):
+            linearised.compiled  # noqa: B018
+        assert linearised.backend == "compiled"
+    monkeypatch.undo()
+    assert isinstance(linearised.compiled, CompiledPlantCore)

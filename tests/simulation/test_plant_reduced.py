@@ -91,7 +91,10 @@ def test_compiled_reduced_equals_python_reduced(robot):
 def test_reduced_tool_path_over_a_shaken_second(robot):
     """simulate()'s closed loop (PD + feed-forward, RK4 at 1 ms) over a second of a base
     shaken on six axes: the reduced plant's tool path stays within 1e-10 m of the oracle
-    plant's, the sliders too, and its closure gap within the projection's tolerance."""
+    plant's, the sliders too, and its closure gap within the projection's tolerance. The
+    reduced plant's later stages run crba on the model without the root joint
+    (``reduced_fixed_root``; gravity and the anchors in the shaken root's frame): this run is
+    what holds that path to the oracle."""
     motion = _shaking(np.random.default_rng(3), center=np.eye(4))
     tool = StaticPose(robot.params.tool_home_in_base)
     runs = {}
@@ -109,6 +112,8 @@ def test_reduced_tool_path_over_a_shaken_second(robot):
     assert gap <= 1e-10, gap
     assert np.abs(red.actuator_q - ref.actuator_q).max() <= 1e-10
     assert red.closure_residual.max() <= 1e-12
+    core = Plant(robot, PlantConfig(formulation="reduced")).compiled.chain._core
+    assert core.reduced_fixed_root
 
 
 def test_an_unknown_formulation_is_refused(robot):

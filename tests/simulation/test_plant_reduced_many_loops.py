@@ -191,8 +191,10 @@ def test_tower_chain_form_at_the_benchmarks_sizes(n):
     9.1e-13 / 2.8e-12 closed and 3.5e-12 / 2.5e-12 / 3.6e-12 open at N = 16; 4.3e-11 /
     1.3e-11 / 3.0e-11 and 6.3e-11 / 3.1e-11 / 6.3e-11 at N = 32). Then 5 compiled RK4 steps
     of 1 ms under a shaken base from a moving state, the forces held: their end within
-    1e-10 (relative to max(1, |q|), max(1, |v|)) of the Python reduced form's steps, the
-    same conditioning (measured: q 4.7e-15 / 8.2e-14, v 1.4e-13 / 1.2e-12 at N = 16 / 32)."""
+    1e-12 in q and 1e-10 in v (relative to max(1, |q|), max(1, |v|)) of the Python reduced
+    form's steps: the core's 1e-12 where it holds, the velocities carrying the
+    accelerations' conditioning (measured: q 4.7e-15 / 8.2e-14, v 1.4e-13 / 1.2e-12 at
+    N = 16 / 32)."""
     chain = _ladder(n, stacked=True)
     for gap in (0.0, 0.02):
         _assert_states_agree(chain, "block_triangular", gap, python_rel=1e-10)
@@ -217,5 +219,5 @@ def test_tower_chain_form_at_the_benchmarks_sizes(n):
     assert core.reduced_split == SPLITS["block_triangular"] and core.reduced_chain
     (q, v), (q_py, v_py) = end["compiled"], end["python"]
     assert np.abs(v - v0).max() > 1e-3  # it moved
-    assert np.abs(q - q_py).max() <= 1e-10 * max(1.0, np.abs(q_py).max())
+    assert np.abs(q - q_py).max() <= 1e-12 * max(1.0, np.abs(q_py).max())
     assert np.abs(v - v_py).max() <= 1e-10 * max(1.0, np.abs(v_py).max())
