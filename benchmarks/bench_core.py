@@ -25,8 +25,9 @@ time is mostly its wait for a core; ``simulate()`` records its wall time beside 
   and, for the 10 kHz loop, RK3 reduced at 0.1 ms; each member's error (at 1 ms against
   RK4 at 0.1 ms, at 0.1 ms against RK4 at 0.05 ms; the explicit midpoint rule,
   :data:`RK2_MIDPOINT`, registered for the run only), one plant step's cost per member
-  and the default RK4's floor at 0.1 ms, its four ``crba`` and four ``rnea`` timed alone
-  (``rk4_floor_us``; ``--simulate-only``: this part alone).
+  and the default RK4's floor at 0.1 ms, its four ``crba`` (three of them on the model
+  without its root joint) and four ``rnea`` timed alone (``rk4_floor_us``;
+  ``--simulate-only``: this part alone).
 """
 
 from __future__ import annotations
@@ -200,12 +201,15 @@ def _plant_step_cost(robot: Robot, repeat: int) -> dict:
 
 
 def _rk4_floor(robot: Robot, repeat: int) -> dict:
-    """[µs] the Pinocchio calls one reduced RK4 step makes (its floor: four ``crba``, world
-    convention, and four ``rnea``, one of each per stage; the velocity completion's ``crba``
-    at a step's end state serves the next step's first stage), timed alone from Python (each
-    call's binding included) on the states of the 0.1 ms run ``_plant_step_cost`` times:
-    per step, four of each at the step's end state and velocity with the root's
-    acceleration. Median and minimum over ``repeat`` runs of 1000 steps."""
+    """[µs] the Pinocchio calls one reduced RK4 step makes (its floor: four ``rnea`` on the
+    model, one per stage, and four ``crba``, world convention: the velocity completion's on
+    the model at a step's end state, which serves the next step's first stage, and the three
+    later stages' on the model without its root joint, ``pin.buildReducedModel`` with the root
+    locked at ``pin.neutral`` as the compiled plant builds it where the root is a free flyer
+    with its coordinates first: ``src/plant_dynamics.cpp``, ``init_fixed_root``), timed alone
+    from Python (each call's binding included) on the states of the 0.1 ms run
+    ``_plant_step_cost`` times: per step, each at the step's end state and velocity with the
+    root's acceleration. Median and minimum over ``repeat`` runs of 1000 steps."""
     from itd_pin import motion
     from itd_pin.simulation.plant import Plant, PlantConfig
 
@@ -219,15 +223,22 @@ def _rk4_floor(robot: Robot, repeat: int) -> dict:
     status, done, _ = pl.compiled.steps_into(q0, v0, np.zeros(pl.n_actuated), *grid, n, qs, vs, res)
     assert status == 0 and done == n
     model, data = pl.model, pl.model.createData()
-    root = model.idx_vs[pl.chain.root_joint_id]
+    jid = pl.chain.root_joint_id
+    root, root_q = model.idx_vs[jid], model.idx_qs[jid]
+    assert root == root_q == 0 and model.nqs[jid] == 7  # the fixed-root stages' condition
+    fixed = pin.buildReducedModel(model, [jid], pin.neutral(model))
+    fixed_data = fixed.createData()
     a0 = np.zeros((n, model.nv))
     a0[:, root : root + 6] = grid[2][2::2]  # the root's acceleration at each end state
     world = pin.Convention.WORLD
 
     def calls(qs=qs, vs=vs, a0=a0):
         for q, v, a in zip(qs, vs, a0, strict=True):
-            for _ in range(4):
-                pin.crba(model, data, q, world)
+            pin.crba(model, data, q, world)
+            pin.rnea(model, data, q, v, a)
+            qf = q[7:]
+            for _ in range(3):
+                pin.crba(fixed, fixed_data, qf, world)
                 pin.rnea(model, data, q, v, a)
 
     return {
@@ -283,18 +294,21 @@ def _ten_khz_words(sim: dict) -> str:
 
 
 def _ten_khz_floor(sim: dict) -> str:
-    """``; an RK4 step alone 41 µs, its Pinocchio calls 24 µs, the rest of the run 25 ms``:
-    the default's own step, its floor (:func:`_rk4_floor`) and what the run spends around
-    its 5000 steps, where the JSON has them."""
+    """``; one RK4 step alone 34 µs, its Pinocchio calls ... 25 µs, the run beyond its 5000
+    steps timed alone 103 ms``: the default's own step, its floor (:func:`_rk4_floor`) and
+    what the run costs beyond that many steps each at the held step's cost (the Python
+    around the loop and whatever a step in the loop costs more), where the JSON has them."""
     step = sim.get("plant_step_us", {}).get("rk4_reduced_0.1ms")
     floor = sim.get("rk4_floor_us")
     if step is None or floor is None:
         return ""
     p = sim["plant_step_0.1ms"]
-    rest = p["cpu_median_s"] - p["simulated_s"] / 1e-4 * step["median_us"] * 1e-6
+    steps = round(p["simulated_s"] / 1e-4)
+    rest = p["cpu_median_s"] - steps * step["median_us"] * 1e-6
     return (
-        f"; one RK4 step alone {step['median_us']:.0f} µs, its Pinocchio calls (4 `crba`, "
-        f"4 `rnea`) {floor['median_us']:.0f} µs, the run around its steps {rest * 1e3:.0f} ms"
+        f"; one RK4 step alone {step['median_us']:.0f} µs, its Pinocchio calls (4 `crba`, 3 "
+        f"of them without the root joint, 4 `rnea`) {floor['median_us']:.0f} µs, the run "
+        f"beyond its {steps} steps timed alone {rest * 1e3:.0f} ms"
     )
 
 
@@ -503,7 +517,8 @@ def _print_simulate(res: dict) -> None:
     if "rk4_floor_us" in res["simulate"]:
         r = res["simulate"]["rk4_floor_us"]
         print(
-            f"a reduced RK4 step's Pinocchio calls alone (4 crba + 4 rnea, from Python): "
+            f"a reduced RK4 step's Pinocchio calls alone (4 crba, 3 without the root joint, "
+            f"+ 4 rnea, from Python): "
             f"{r['median_us']:.1f} us (min {r['min_us']:.1f})"
         )
     err = res["simulate"]["integrator_error"]
