@@ -34,6 +34,10 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 FD_MU = 1e-10
 """Proximal regularisation of constraintDynamics: lets redundant closure rows through."""
 FD_MAX_ITER = 50
+MASS_BATCH = 64
+"""Configurations per batched solve of ``DynamicsMixin._actuator_mass_matrices``: its
+arrays (each configuration's closure Jacobian blocks and mass matrix) bounded whatever the
+number of configurations, a simulation's references being one per sample."""
 
 
 def world_aligned(model: pin.Model, cm: pin.RigidConstraintModel) -> pin.RigidConstraintModel:
@@ -258,11 +262,20 @@ class DynamicsMixin:
 
     def _actuator_mass_matrices(self, qs: np.ndarray) -> np.ndarray:
         """(k, n_a, n_a) :meth:`actuator_mass_matrix` of each row of ``qs`` (k, nq), bit for
-        bit: the closures' completions of the k configurations in one batched LU (LAPACK's
-        gesv on each system, as the single solve runs it) under
-        :func:`~itd_pin.model.closures._solve_columns`' guard; where the batch refuses any
-        configuration, :meth:`actuator_mass_matrix` of each in turn (its errors)."""
+        bit: the closures' completions of the configurations in batched LUs of at most
+        :data:`MASS_BATCH` (LAPACK's gesv on each system, as the single solve runs it; the
+        batch's arrays bounded whatever k, a simulation's references being one per sample)
+        under :func:`~itd_pin.model.closures._solve_columns`' guard; where a batch refuses any
+        of its configurations, :meth:`actuator_mass_matrix` of each of them in turn (its
+        errors)."""
         qs = as_float_array(qs, "qs", (None, self.nq))
+        if len(qs) > MASS_BATCH:  # memory bounded: a run's references are one per sample
+            return np.concatenate(
+                [
+                    self._actuator_mass_matrices(qs[i : i + MASS_BATCH])
+                    for i in range(0, len(qs), MASS_BATCH)
+                ]
+            )
         n_a = self.n_actuated
         free = np.ones(self.nv, dtype=bool)
         free[self.known_v] = False

@@ -41,6 +41,30 @@ def test_the_batch_is_each_configurations_mass_matrix_bit_for_bit(chain):
     np.testing.assert_allclose(batch, np.swapaxes(batch, 1, 2), rtol=1e-12, atol=1e-14)
 
 
+def test_a_long_batch_is_solved_in_bounded_chunks_bit_for_bit(chain, monkeypatch):
+    """More configurations than ``MASS_BATCH`` (here 4, over 9 configurations: chunks of
+    4, 4 and 1) give each configuration's matrix bit for bit, and no solve sees more than
+    ``MASS_BATCH`` systems (a simulation's references are one per sample: one batch of
+    them all held every sample's arrays at once, 2 MB more in a 0.3 s run)."""
+    from itd_pin.model import dynamics
+
+    monkeypatch.setattr(dynamics, "MASS_BATCH", 4)
+    seen = []
+    solve = np.linalg.solve
+
+    def counted(a, b):
+        seen.append(len(a))
+        return solve(a, b)
+
+    monkeypatch.setattr(dynamics.np.linalg, "solve", counted)
+    qs = _configurations(chain, n=9, seed=2)
+    one = np.array([chain.actuator_mass_matrix(q) for q in qs])
+    seen.clear()
+    batch = chain._actuator_mass_matrices(qs)
+    assert seen == [4, 4, 1]
+    assert batch.tobytes() == one.tobytes()
+
+
 def test_references_repeat_a_repeated_configurations_mass_matrix(chain):
     """Rows repeating a configuration (the same tool pose twice in a row: the IK, started at
     the previous solution, keeps it) share one M_q; rows elsewhere their own, each the single
