@@ -217,11 +217,12 @@ class Plant(PythonSteps, PlantReadout):
     def _build_core(self) -> None:
         # the core first, then the arguments dropped: a build that raises leaves the plant
         # as it was (compiled, its next use building again and raising again, never the
-        # Python steps in its place), and a second thread meeting the arguments builds its
-        # own rather than reading a core not yet there
-        self._built_core = CompiledPlantCore(
-            self.model, self.clm.constraint_models, **self._core_args
-        )
+        # Python steps in its place); the arguments read once, so a thread that finds them
+        # dropped meanwhile (another thread's build done) keeps that build
+        args = self._core_args
+        if args is None:
+            return
+        self._built_core = CompiledPlantCore(self.model, self.clm.constraint_models, **args)
         self._core_args = None
 
     @property

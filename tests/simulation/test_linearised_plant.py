@@ -51,3 +51,13 @@ def test_a_lazy_build_that_raises_leaves_the_plant_compiled_and_raises_again(mon
         assert linearised.backend == "compiled"
     monkeypatch.undo()
     assert isinstance(linearised.compiled, CompiledPlantCore)
+
+
+def test_a_build_that_finds_the_core_built_meanwhile_keeps_it():
+    """A thread that saw the arguments and reaches the build after another thread's build
+    dropped them keeps that core (no second build, no error)."""
+    chain = ClosedChain.example("gough-stewart")
+    linearised = Plant(chain, stepping=False)
+    core = linearised.compiled  # built (as another thread would have)
+    linearised._build_core()  # the late thread
+    assert linearised.compiled is core and linearised.backend == "compiled"
