@@ -53,10 +53,11 @@ function(itd_pin_module target destination)
 endfunction()
 
 # The generic core; translation units split so that none needs much more than ~2 GB to compile
-# (docs/CORE.md)
+# (docs/CORE.md), listed longest compile first: the generator starts them in this order, so the
+# longest (plant_dynamics.cpp, about half the core's compile) does not start last and run alone
 nanobind_add_module(_core NB_STATIC NOMINSIZE
-  src/bindings.cpp src/closed_loop.cpp src/closed_loop_blocks.cpp src/plant.cpp src/plant_dynamics.cpp src/model_io.cpp
-  src/design_load.cpp)
+  src/plant_dynamics.cpp src/closed_loop.cpp src/model_io.cpp src/design_load.cpp src/plant.cpp src/bindings.cpp
+  src/closed_loop_blocks.cpp)
 itd_pin_module(_core itd_pin)
 
 # The ITD II's kernels, in the ITD's package
