@@ -24,7 +24,7 @@ processes (one thread each), in wall-clock time from the call (the cluster start
 its start is reported beside; the workers' first imports fall inside the run). And the Dask
 scaling: the same designs (the run's first generations' size: :data:`SCALING_DESIGNS` points
 drawn uniformly in the box, seeded) evaluated in blocks the way the search maps a generation
-(:func:`itd_pin.design.search.generation_tasks` tasks of a population of 100), on a local
+(:func:`itd_pin.design.search.generation_blocks` of a population of 100), on a local
 cluster of 1 worker (one task a generation: ``map_jobs`` runs it in the calling process, as
 the search does), then of 2, each warmed up first (imports, the design load, one
 evaluation on every worker): the ratio of the two wall times.
@@ -193,7 +193,7 @@ def _search_run(budget: int, workers: int) -> dict:
         "feasible": int(sum(e.constraints_met for e in result.evaluations)),
         "pareto": len(result.pareto),
         "workers": workers,
-        "tasks_per_generation": search_mod.generation_tasks(workers),
+        "tasks_per_generation": search_mod.generation_tasks(workers, result.settings["population"]),
         "cluster_start_s": start_s,
         "wall_s": wall,
         "evaluations_per_s": evaluated / wall,
@@ -213,11 +213,11 @@ def _dask_scaling(n_designs: int) -> dict:
     for workers in (1, 2):
         with _cluster(workers) as (client, _):
             _warm_up(client, fam, target)
-            tasks = search_mod.generation_tasks(workers)
+            tasks = search_mod.generation_tasks(workers, min(SCALING_POPULATION, n_designs))
             t0 = time.perf_counter()
             got = []
             for g in range(0, n_designs, SCALING_POPULATION):  # generation by generation
-                blocks = search_mod._chunks(X[g : g + SCALING_POPULATION], tasks)
+                blocks = search_mod.generation_blocks(X[g : g + SCALING_POPULATION], workers)
                 got.extend(map_jobs(job, blocks, client, label="bench_design.scaling"))
             results[workers] = time.perf_counter() - t0
             F = np.vstack([r[0] for r in got])

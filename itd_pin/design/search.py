@@ -49,16 +49,63 @@ few megabytes: glibc's default loses nothing. The workers of a scheduler at an a
 (``--dask-scheduler``) keep what their own nanny sets, and a variable already in the
 calling process's environment is inherited (Dask's nanny writes its pre-spawn variables
 there: a cluster made earlier in the process with Dask's defaults leaves it)."""
-TASKS_PER_WORKER = 5
-"""Tasks each worker gets of a generation (:func:`generation_tasks`): a generation ends when
-its slowest task does, and designs differ in cost (an unbuildable one returns at once), so
-several smaller blocks per worker let the scheduler even the load out."""
+LOCAL_CLUSTER_CONFIG: dict[str, object] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "500ms",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
+"""The Dask settings a local cluster of :func:`executor` runs under (its scheduler, nannies,
+workers and client; a scheduler at an address keeps its own), as Dask's own test clusters
+run (``distributed.utils_test.config_for_cluster_tests``): no statistical profiler in the
+workers (a sample of the running task's stack every 10 ms, for a dashboard a local cluster
+does not open), the event loops' tick every 500 ms (Dask's 20 ms; it only times how long a
+loop was blocked), the nannies' and workers' memory check every second (100 ms; the memory
+limit is still enforced, a second late at most) and the system monitor every 2 s (500 ms).
+An idle cluster of 2 workers took 11.8-13.6 % of a core with Dask's defaults (the calling
+process, which holds the scheduler and the nannies, 4.6-5.4 %; each worker 3.4-4.4 %) and
+1.4-1.8 % with these. Evaluating 100-design generations on 2 workers in
+:func:`generation_blocks` (``benchmarks/bench_design.py``'s comparison; 20 generations with
+these, 10 with Dask's defaults), the calling process spent 0.04-0.06 s CPU a generation
+against 0.10-0.15 s, and the workers 1.02x (median; 0.92-1.39x) the CPU time a plain
+process spent on the same designs just before or after, against 1.13x (0.87-1.33x). Dask's
+work stealing is left on: it cost nothing measurable idle."""
 
 
-def generation_tasks(workers: int) -> int:
-    """How many blocks a generation is split into on ``workers`` workers: one in-process,
-    :data:`TASKS_PER_WORKER` per worker otherwise (each block one task)."""
-    return 1 if workers <= 1 else TASKS_PER_WORKER * int(workers)
+def generation_blocks(X: np.ndarray, workers: int) -> list[np.ndarray]:
+    """A generation's designs ``X`` split into the blocks mapped as tasks on ``workers``
+    workers, in order (contiguous rows; the results are the same whatever the split): one
+    block in-process (``workers <= 1``: no task, no cluster overhead); else blocks of
+    decreasing size by factoring (Hummel, Schonberg and Flynn, CACM 1992): rounds of
+    ``workers`` blocks, each ``ceil(R / (2 workers))`` of the ``R`` designs left, so that the
+    first tasks are large (few tasks, little overhead) and the last are of one or two designs
+    (a generation ends when its slowest task does: the other worker waits at most that long).
+    100 designs on 2 workers: 25, 25, 13, 13, 6, 6, 3, 3, 2, 2, 1, 1. Against 10 equal blocks
+    of 10 (the split before), under :data:`LOCAL_CLUSTER_CONFIG`, the machine's two cores
+    stood idle 0.02-0.20 s a generation (median 0.10 s, 20 generations of 100 designs,
+    ``benchmarks/bench_design.py``'s comparison) against 0.04-0.26 s (median 0.14 s, 10), the
+    calling process spending about the same CPU (0.04-0.06 against 0.03-0.05 s a
+    generation). The two together took the median 2-worker speed-up over a plain process
+    from 1.55x (Dask's defaults and equal blocks, 20 generations) to 1.87x (20); each alone,
+    to 1.65x (these blocks) and 1.74x (the settings; 10 generations each)."""
+    X = np.asarray(X)
+    n = X.shape[0]
+    if workers <= 1 or n <= 1:
+        return [X] if n else []
+    blocks, start, workers = [], 0, int(workers)
+    while start < n:
+        size = -(-(n - start) // (2 * workers))  # ceil
+        for _ in range(workers):
+            if start < n:
+                blocks.append(X[start : start + size])
+                start += size
+    return blocks
+
+
+def generation_tasks(workers: int, population: int) -> int:
+    """How many tasks a generation of ``population`` designs is on ``workers`` workers
+    (:func:`generation_blocks`; 1: in-process)."""
+    return len(generation_blocks(np.empty((int(population), 0)), workers))
 
 
 def default_population(budget: int) -> int:
@@ -144,12 +191,6 @@ def _pareto(F: np.ndarray, G: np.ndarray) -> np.ndarray:
     return np.sort(ok[np.asarray(front, dtype=int)])
 
 
-def _chunks(X: np.ndarray, n: int) -> list[np.ndarray]:
-    """``X`` split into ``n`` contiguous, near-equal row blocks (none empty)."""
-    n = max(1, min(n, X.shape[0]))
-    return [c for c in np.array_split(X, n) if c.shape[0]]
-
-
 def optimise(
     evaluate_batch: Callable,
     payload: object,
@@ -162,7 +203,7 @@ def optimise(
     executor: str | DaskClient = "serial",
     population: int | None = None,
     progress: Callable[[int, int], object] | None = None,
-    tasks_per_generation: int = 1,
+    workers: int = 1,
 ) -> Optimum:
     """NSGA-II over the box ``[lower, upper]`` with at most ``budget`` evaluations.
 
@@ -182,7 +223,9 @@ def optimise(
             (:func:`~itd_pin.experiments.executor.map_jobs`).
         population: NSGA-II's population (default :func:`default_population`).
         progress: called with ``(evaluated, budget)`` after each generation.
-        tasks_per_generation: blocks each generation is split into (one task each).
+        workers: the workers evaluating each generation: its designs are mapped as
+            :func:`generation_blocks` ``(X, workers)``, one task a block (1: one block,
+            which ``map_jobs`` evaluates in the calling process).
 
     Raises:
         InvalidInputError: bad bounds, budget or seed; an evaluation of the wrong shape.
@@ -211,7 +254,7 @@ def optimise(
         X = pop.get("X")
         if done + len(X) > budget:
             break
-        blocks = _chunks(X, tasks_per_generation)
+        blocks = generation_blocks(X, workers)
         label = f"search.{getattr(evaluate_batch, '__name__', 'batch')}"
         results = map_jobs(_BatchJob(evaluate_batch, payload), blocks, executor, label=label)
         F = np.vstack([np.asarray(r[0], dtype=float).reshape(len(b), n_obj)
@@ -255,7 +298,7 @@ def executor(
 ) -> Iterator[str | DaskClient]:
     """The executor of a search: ``None`` a local Dask cluster on 127.0.0.1 (``workers``
     processes, one thread each; default one per core; Dask's nanny environment without
-    :data:`NANNY_UNSET`), closed on exit; an address string a
+    :data:`NANNY_UNSET`; under :data:`LOCAL_CLUSTER_CONFIG`), closed on exit; an address string a
     client of that scheduler; ``"serial"`` in-process; a ``dask.distributed.Client`` as given
     (not closed).
 
@@ -282,12 +325,12 @@ def executor(
         n = workers or os.cpu_count() or 1
         # the nanny reads its pre-spawn environment as it is made (NANNY_UNSET: None unsets)
         unset = {f"distributed.nanny.pre-spawn-environ.{k}": None for k in NANNY_UNSET}
-        with dask.config.set(unset):
+        with dask.config.set({**unset, **LOCAL_CLUSTER_CONFIG}):  # read as each is made
             cluster = LocalCluster(
                 n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                 dashboard_address=None, silence_logs=40,
             )  # fmt: skip
-        client = Client(cluster)
+            client = Client(cluster)
         try:
             yield client
         finally:
@@ -460,7 +503,7 @@ def search(
         opt = optimise(
             _evaluate_designs, (family, target), lower, upper, len(baseline.objectives()),
             len(names), budget, seed, ex, population, progress,
-            tasks_per_generation=generation_tasks(n_workers),
+            workers=n_workers,
         )  # fmt: skip
     settings = {
         "population": default_population(budget) if population is None else int(population),
@@ -476,15 +519,16 @@ def search(
 
 __all__ = [
     "DASK_TIMEOUT_S",
+    "LOCAL_CLUSTER_CONFIG",
     "MAX_POPULATION",
     "NANNY_UNSET",
-    "TASKS_PER_WORKER",
     "Optimum",
     "SearchResult",
     "UnmeetableTargetError",
     "check_bounds",
     "default_population",
     "executor",
+    "generation_blocks",
     "generation_tasks",
     "optimise",
     "search",

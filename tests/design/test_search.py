@@ -62,7 +62,7 @@ def test_seeded_and_reproducible():
 
 @pytest.mark.slow
 def test_a_dask_cluster_gives_the_same_designs_as_the_calling_process():
-    """Two Dask workers on 127.0.0.1, each generation split in two tasks: bit-identical to
+    """Two Dask workers on 127.0.0.1, each generation split in 10 tasks: bit-identical to
     the in-process run (the algorithm draws every random number in the caller)."""
     import cloudpickle
 
@@ -76,7 +76,7 @@ def test_a_dask_cluster_gives_the_same_designs_as_the_calling_process():
             for addr in client.scheduler_info()["workers"]:
                 assert addr.startswith("tcp://127.0.0.1:")
             dask = optimise(bnh, None, LOWER, UPPER, 2, 2, 200, seed=5, executor=client,
-                            population=20, tasks_per_generation=2)  # fmt: skip
+                            population=20, workers=2)  # fmt: skip
     finally:
         cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
     assert np.array_equal(serial.X, dask.X) and np.array_equal(serial.F, dask.F)
@@ -204,20 +204,68 @@ class _RecordingClient:
         return futures
 
 
-def test_a_generation_is_several_tasks_per_worker_and_the_same_designs(small_search):
-    """On 2 workers each generation of 8 designs is mapped as generation_tasks(2) blocks
-    (TASKS_PER_WORKER per worker, so that a slow block does not hold a worker idle; here
-    all 8 one design each), in order: the same designs as in-process."""
-    from itd_pin.design import family
-    from itd_pin.design.search import TASKS_PER_WORKER, generation_tasks, search
+def test_a_generation_is_split_in_blocks_of_decreasing_size_in_order():
+    """In-process one block (no task); on workers, factoring: rounds of one block a worker,
+    each ceil(R / 2 workers) of the R designs left, the rows in order and each once."""
+    from itd_pin.design.search import generation_blocks, generation_tasks
 
-    assert [generation_tasks(w) for w in (1, 2, 3)] == [1, 2 * TASKS_PER_WORKER, 15]
+    X = np.arange(100.0)[:, None] * [1.0, -1.0]
+    (one,) = generation_blocks(X, 1)
+    assert one is X
+    two = generation_blocks(X, 2)
+    assert [len(b) for b in two] == [25, 25, 13, 13, 6, 6, 3, 3, 2, 2, 1, 1]
+    assert np.array_equal(np.vstack(two), X)
+    three = generation_blocks(X[:30], 3)
+    assert [len(b) for b in three] == [5, 5, 5, 3, 3, 3, 1, 1, 1, 1, 1, 1]
+    assert np.array_equal(np.vstack(three), X[:30])
+    assert [len(b) for b in generation_blocks(X[:3], 4)] == [1, 1, 1]
+    assert generation_blocks(X[:0], 2) == [] and generation_blocks(X[:0], 1) == []
+    assert [generation_tasks(w, 100) for w in (1, 2)] == [1, 12]
+
+
+def test_a_generation_is_mapped_as_its_blocks_and_gives_the_same_designs(small_search):
+    """On 2 workers each generation of 8 designs is mapped as generation_blocks(X, 2), in
+    order (2, 2, then 1, 1 twice): the same designs as in-process."""
+    from itd_pin.design import family
+    from itd_pin.design.search import search
+
     client = _RecordingClient(2)
     res = search(family("gough-stewart"), None, budget=16, seed=2, scheduler=client,
                  population=8)  # fmt: skip
-    assert client.maps == [[1] * 8, [1] * 8]  # 10 blocks asked, 8 designs: one each
+    assert client.maps == [[2, 2, 1, 1, 1, 1], [2, 2, 1, 1, 1, 1]]
     assert np.array_equal(res.X, small_search.X)
     assert res.settings["workers"] == 2
+
+
+@pytest.mark.slow
+def test_the_local_cluster_runs_under_its_lean_dask_settings():
+    """executor(None) makes its scheduler, nannies and workers under LOCAL_CLUSTER_CONFIG
+    (no profiler in the workers, 500 ms ticks, a memory check a second) and leaves the
+    calling process's Dask settings as they were."""
+    import dask
+    import distributed  # noqa: F401 - its defaults into dask.config
+
+    from itd_pin.design.search import LOCAL_CLUSTER_CONFIG, executor
+
+    before = {k: dask.config.get(k) for k in LOCAL_CLUSTER_CONFIG}
+    assert before["distributed.worker.profile.enabled"] is True  # Dask's default: the test
+
+    def seen(dask_worker):
+        return {
+            "profile": "profile" in dask_worker.periodic_callbacks,
+            "tick_s": dask_worker._tick_interval,
+            "memory_s": dask_worker.memory_manager.memory_monitor_interval,
+        }
+
+    with executor(None, workers=2) as client:
+        workers = client.run(seen)
+        scheduler_tick = client.cluster.scheduler._tick_interval
+        nannies = [
+            n.memory_manager.memory_monitor_interval for n in client.cluster.workers.values()
+        ]
+    assert list(workers.values()) == [{"profile": False, "tick_s": 0.5, "memory_s": 1.0}] * 2
+    assert scheduler_tick == 0.5 and nannies == [1.0, 1.0]
+    assert {k: dask.config.get(k) for k in LOCAL_CLUSTER_CONFIG} == before
 
 
 def test_design_md_quotes_the_committed_speed_figures():
