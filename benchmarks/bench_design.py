@@ -23,16 +23,34 @@ against ``Target()`` with a budget of 2000 evaluations on a local Dask cluster o
 processes (one thread each), in wall-clock time from the call (the cluster started before it:
 its start is reported beside; the workers' first imports fall inside the run). And the Dask
 scaling: the same designs (the run's first generations' size: :data:`SCALING_DESIGNS` points
-drawn uniformly in the box, seeded) evaluated in blocks the way the search maps a generation
-(:func:`itd_pin.design.search.generation_blocks` of a population of 100), on a local
-cluster of 1 worker (one task a generation: ``map_jobs`` runs it in the calling process, as
-the search does), then of 2, each warmed up first (imports, the design load, one
-evaluation on every worker): the ratio of the two wall times.
+drawn uniformly in the box, seeded), generation by generation (:data:`SCALING_POPULATION`
+designs each), split as the search splits a generation
+(:func:`itd_pin.design.search.generation_blocks`), on 1 worker and on 2. One worker is a
+search's best on one core: one block a generation, evaluated in the process (``map_jobs``
+runs a single job there: no task, no Dask), here a plain spawned process (fresh, as the Dask
+workers are; the calling process holds the cluster's scheduler and nannies, and evaluated
+slower: 3.52 s against 3.26 s in the spawned one, medians of 6 alternated 100-design runs
+with the cluster up; why, not examined). Two workers are the local cluster of
+:func:`itd_pin.design.search.executor` (its settings, two single-threaded worker processes),
+started once and kept. The peer and each worker evaluate the default and
+:data:`SCALING_WARM_UP` other designs first. Then :data:`SCALING_REPEATS`
+repeats over the designs; each generation is evaluated on 1 worker and on 2 one right after
+the other, the order swapped from one pair to the next (1-2, 2-1, ...), and every run's
+objectives must equal that generation's first. The speed-up is judged on the **median over
+the pairs of each pair's ratio** (the 1-worker wall time over the 2-worker one): on this
+shared host the same evaluations' wall and CPU times move by 10-30 % within a minute, and a
+single pair read anywhere from 1.4x to 2.1x. Written: every pair's wall times and ratio,
+the ratios' median and range, each repeat's wall time over all the designs on 1 and on 2
+workers (median, minimum, all), and for each run the calling process's CPU time (on 2
+workers the client, the scheduler and the nannies, which take theirs from the workers'
+two cores), the evaluating processes' CPU time (the peer's; the workers') and the machine's
+idle core-seconds (``/proc/stat``: what the generation's barrier and the dispatch leave
+unused).
 
 Goals (issue 25): one evaluation <= 50 ms on one core; a 2000-evaluation run <= 2 min on
-this 2-core machine; two Dask workers >= 1.7x one. ``--quick`` (the test suite's check)
-runs 1 repeat per family, a 40-evaluation search and 16 designs for the scaling, and judges
-no goal (exit 0); a full run exits 1 when a goal is missed.
+this 2-core machine; two Dask workers >= 1.7x one (on the median ratio). ``--quick`` (the
+test suite's check) runs 1 repeat per family, a 40-evaluation search and 16 designs twice
+for the scaling, and judges no goal (exit 0); a full run exits 1 when a goal is missed.
 """
 
 from __future__ import annotations
@@ -70,6 +88,11 @@ SEARCH_WORKERS = 2
 SEARCH_GOAL_S = 120.0
 SCALING_DESIGNS = 200
 SCALING_POPULATION = 100
+SCALING_REPEATS = 5
+"""Repeats of the scaling comparison over its designs: each generation of each repeat one
+pair of runs, on 1 worker and on 2."""
+SCALING_WARM_UP = 4
+"""Designs (not the measured ones) the 1-worker peer and every worker evaluate first."""
 SCALING_GOAL = 1.7
 RANDOM_DESIGNS = 20
 """Designs drawn in each family's box whose evaluations are timed beside the default's."""
@@ -164,15 +187,32 @@ def _cluster(workers: int):
         yield client, time.perf_counter() - t0
 
 
-def _warm_up(client, fam, target) -> None:
-    """Every worker imports the toolkit, builds the design load and evaluates the default."""
+def _warm_up(client, fam, target, X: np.ndarray) -> None:
+    """Every worker of ``client`` (``None``: this process) imports the toolkit, builds the
+    design load and evaluates the default and the designs ``X`` (not the measured ones)."""
 
     def one():
         from itd_pin import design as d
 
         d.evaluate(fam, fam.default(), target)
+        for x in X:
+            d.evaluate(fam, x, target)
 
-    client.run(one)
+    if client is None:
+        one()
+    else:
+        client.run(one)
+
+
+def _idle_core_s() -> float | None:
+    """The machine's core-seconds idle so far (``/proc/stat``'s idle and iowait; ``None``
+    where there is none)."""
+    try:
+        with open("/proc/stat", encoding="ascii") as f:
+            fields = f.readline().split()[1:]
+        return (int(fields[3]) + int(fields[4])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):  # pragma: no cover - not Linux
+        return None
 
 
 def _search_run(budget: int, workers: int) -> dict:
@@ -202,33 +242,117 @@ def _search_run(budget: int, workers: int) -> dict:
     }
 
 
-def _dask_scaling(n_designs: int) -> dict:
-    """The same designs evaluated on 1 worker and on 2 (module docstring)."""
+def _one_worker_run(X: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """In the 1-worker peer's process: ``X`` evaluated generation by generation as a search
+    on one worker does (:func:`itd_pin.design.search.generation_blocks` gives one block,
+    evaluated in the process: no task, no Dask): ``(objectives, wall time, CPU time)``."""
+    fam, target = design.family(SEARCH_FAMILY), criteria.Target()
+    job = search_mod._BatchJob(search_mod._evaluate_designs, (fam, target))
+    cpu, t0, got = time.process_time(), time.perf_counter(), []
+    for g in range(0, len(X), SCALING_POPULATION):
+        blocks = search_mod.generation_blocks(X[g : g + SCALING_POPULATION], 1)
+        got.extend(map_jobs(job, blocks, "serial", label="bench_design.scaling"))
+    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu
+    return np.vstack([r[0] for r in got]), wall, cpu
+
+
+def _warm_peer(X: np.ndarray) -> None:
+    """The 1-worker peer's warm-up: the default and the designs ``X`` evaluated."""
+    fam, target = design.family(SEARCH_FAMILY), criteria.Target()
+    _warm_up(None, fam, target, X)
+
+
+def _scaling_run(peer, client, job, X: np.ndarray, workers: int) -> tuple[np.ndarray, dict]:
+    """``X`` evaluated generation by generation (:data:`SCALING_POPULATION` designs each) as
+    a search on ``workers`` workers maps them (:func:`itd_pin.design.search.generation_blocks`):
+    on 1, in the peer process ``peer`` (:func:`_one_worker_run`; its own wall and CPU time);
+    on 2, through the cluster's ``client``. The objectives, and the run's wall time, the
+    calling process's CPU time (on 2 workers the client, the scheduler and the nannies), the
+    CPU time of the processes that evaluated (the workers; the peer) and the machine's idle
+    core-seconds over the run."""
+    spent = client.run(time.process_time) if workers > 1 else {}
+    idle, cpu, t0 = _idle_core_s(), time.process_time(), time.perf_counter()
+    if workers > 1:
+        got = []
+        for g in range(0, len(X), SCALING_POPULATION):
+            blocks = search_mod.generation_blocks(X[g : g + SCALING_POPULATION], workers)
+            got.extend(map_jobs(job, blocks, client, label="bench_design.scaling"))
+        F, wall = np.vstack([r[0] for r in got]), time.perf_counter() - t0
+    else:
+        F, wall, evaluating = peer.submit(_one_worker_run, X).result()
+    cpu = time.process_time() - cpu
+    idle = None if idle is None else _idle_core_s() - idle
+    if workers > 1:
+        after = client.run(time.process_time)
+        evaluating = sum(after[k] - spent[k] for k in spent)
+    record = {"wall_s": wall, "calling_process_cpu_s": cpu, "evaluating_cpu_s": evaluating,
+              "idle_core_s": idle}  # fmt: skip
+    return F, record
+
+
+def _dask_scaling(n_designs: int, repeats: int = SCALING_REPEATS) -> dict:
+    """The same designs evaluated on 1 worker and on 2, alternated (module docstring)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
     fam, target = design.family(SEARCH_FAMILY), criteria.Target()
     lo, hi = fam.bounds()
     X = lo + (hi - lo) * np.random.default_rng(0).uniform(size=(n_designs, lo.size))
+    warm = lo + (hi - lo) * np.random.default_rng(2).uniform(size=(SCALING_WARM_UP, lo.size))
     job = search_mod._BatchJob(search_mod._evaluate_designs, (fam, target))
-    out = {"family": SEARCH_FAMILY, "designs": n_designs, "population": SCALING_POPULATION}
-    results = {}
-    for workers in (1, 2):
-        with _cluster(workers) as (client, _):
-            _warm_up(client, fam, target)
-            tasks = search_mod.generation_tasks(workers, min(SCALING_POPULATION, n_designs))
-            t0 = time.perf_counter()
-            got = []
-            for g in range(0, n_designs, SCALING_POPULATION):  # generation by generation
-                blocks = search_mod.generation_blocks(X[g : g + SCALING_POPULATION], workers)
-                got.extend(map_jobs(job, blocks, client, label="bench_design.scaling"))
-            results[workers] = time.perf_counter() - t0
-            F = np.vstack([r[0] for r in got])
-        out[f"workers_{workers}"] = {"tasks_per_generation": tasks, "wall_s": results[workers]}
-        if workers == 1:
-            F1 = F
-        elif not np.array_equal(F, F1):
-            raise AssertionError("the 2-worker evaluations differ from the 1-worker ones")
-    ratio = results[1] / results[2]
-    return {**out, "ratio": ratio, "goal_ratio": SCALING_GOAL,
-            "goal_met": bool(ratio >= SCALING_GOAL)}  # fmt: skip
+    pairs, first = [], {}
+    spawn = multiprocessing.get_context("spawn")  # a fresh process, as the workers are
+    with ProcessPoolExecutor(1, mp_context=spawn) as peer, _cluster(2) as (client, _):
+        peer.submit(_warm_peer, warm).result()
+        _warm_up(client, fam, target, warm)
+        for rep in range(repeats):
+            for g in range(0, n_designs, SCALING_POPULATION):
+                Xg = X[g : g + SCALING_POPULATION]
+                order = (1, 2) if len(pairs) % 2 == 0 else (2, 1)
+                pair = {"repeat": rep, "generation": g // SCALING_POPULATION, "order": order}
+                for workers in order:
+                    F, pair[f"workers_{workers}"] = _scaling_run(peer, client, job, Xg, workers)
+                    if g not in first:
+                        first[g] = F
+                    elif not np.array_equal(F, first[g]):
+                        raise AssertionError(
+                            "the 2-worker evaluations differ from the 1-worker ones"
+                        )
+                pair["ratio"] = pair["workers_1"]["wall_s"] / pair["workers_2"]["wall_s"]
+                pairs.append(pair)
+    return _scaling_summary(pairs, repeats, n_designs)
+
+
+def _scaling_summary(pairs: list[dict], repeats: int, n_designs: int) -> dict:
+    """The scaling's results from its pairs of runs: the goal judged on the median of the
+    pairs' ratios; each repeat's wall time over all the designs, on 1 and on 2 workers."""
+    ratios = [p["ratio"] for p in pairs]
+
+    def summary(workers: int) -> dict:
+        walls = [sum(p[f"workers_{workers}"]["wall_s"] for p in pairs if p["repeat"] == r)
+                 for r in range(repeats)]  # fmt: skip
+        tasks = search_mod.generation_tasks(workers, min(SCALING_POPULATION, n_designs))
+        return {"tasks_per_generation": tasks, "wall_s": spread(walls, all=walls)}
+
+    ratio = float(np.median(ratios))
+    return {
+        "family": SEARCH_FAMILY,
+        "designs": n_designs,
+        "population": SCALING_POPULATION,
+        "repeats": repeats,
+        "workers_1": summary(1),
+        "workers_2": summary(2),
+        "pairs": pairs,
+        "ratios": ratios,
+        "ratio": ratio,
+        "ratio_min": float(min(ratios)),
+        "ratio_max": float(max(ratios)),
+        "goal_ratio": SCALING_GOAL,
+        "goal_on": "ratio: the median over the pairs (each generation of each repeat on 1 "
+        "worker and on 2, one right after the other) of the 1-worker wall time over the "
+        "2-worker one",
+        "goal_met": bool(ratio >= SCALING_GOAL),
+    }
 
 
 def run(
@@ -236,6 +360,7 @@ def run(
     budget: int = SEARCH_BUDGET,
     scaling: int = SCALING_DESIGNS,
     random_designs: int = RANDOM_DESIGNS,
+    scaling_repeats: int = SCALING_REPEATS,
 ) -> dict:
     load_before = load_average()
     target = criteria.Target()
@@ -264,7 +389,7 @@ def run(
         "goal_on": "evaluation_cpu_s (the process's CPU time: the machine is shared)",
         "goal_met": bool(max(medians) <= GOAL_S),
         "search_run": _search_run(budget, SEARCH_WORKERS),
-        "dask_scaling": _dask_scaling(scaling),
+        "dask_scaling": _dask_scaling(scaling, scaling_repeats),
         **provenance(load_before),
     }
 
@@ -310,16 +435,19 @@ def speed_bullet(res: dict) -> str:
         f"({goal}; the largest stages: {largest}); a {run_['budget']}-evaluation search of the "
         f"{run_['family']} family in {run_['wall_s']:.1f} s on {run_['workers']} workers (goal "
         f"≤ {run_['goal_s']:.0f} s: {'met' if run_['goal_met'] else 'missed'}); two Dask "
-        f"workers {sc['ratio']:.2f}× one ({sc['designs']} designs, "
-        f"{sc['workers_1']['wall_s']:.1f} s against {sc['workers_2']['wall_s']:.1f} s; goal ≥ "
-        f"{sc['goal_ratio']}×: {'met' if sc['goal_met'] else 'missed'})."
+        f"workers {sc['ratio']:.2f}× one (the median of {len(sc['ratios'])} ratios, each of "
+        f"a {sc['population']}-design generation on one worker and on two in turn, "
+        f"{sc['ratio_min']:.2f}–{sc['ratio_max']:.2f}×; {sc['designs']} designs "
+        f"{sc['repeats']} times: median {sc['workers_1']['wall_s']['median']:.1f} s against "
+        f"{sc['workers_2']['wall_s']['median']:.1f} s; goal ≥ {sc['goal_ratio']}× on the "
+        f"median: {'met' if sc['goal_met'] else 'missed'})."
     )
 
 
 def main(argv=None) -> int:
     cli = parser(
         __doc__,
-        quick="1 repeat, a 40-evaluation search, 16 designs for the scaling; no goal judged",
+        quick="1 repeat, a 40-evaluation search, 16 designs twice for the scaling; no goal judged",
         json_default="benchmarks/results/bench_design.json",
     )
     cli.add_argument("--repeat", type=int, default=5)
@@ -336,7 +464,7 @@ def main(argv=None) -> int:
         print(speed_bullet(json.loads(Path(args.doc_bullet).read_text(encoding="utf-8"))))
         return 0
     if args.quick:
-        out = run(1, budget=40, scaling=16, random_designs=2)
+        out = run(1, budget=40, scaling=16, random_designs=2, scaling_repeats=2)
     else:
         out = run(args.repeat, args.budget)
     for name, fam in out["families"].items():
@@ -356,9 +484,28 @@ def main(argv=None) -> int:
         f"on {run_['workers']} workers ({run_['evaluations_per_s']:.1f}/s; cluster start "
         f"{run_['cluster_start_s']:.1f} s)"
     )
+    w1, w2, pairs = sc["workers_1"], sc["workers_2"], sc["pairs"]
+
+    def row(values, fmt="{:.2f}"):
+        return " ".join("n/a" if v is None else fmt.format(v) for v in values)
+
     print(
-        f"dask: {sc['designs']} designs in {sc['workers_1']['wall_s']:.2f} s on 1 worker, "
-        f"{sc['workers_2']['wall_s']:.2f} s on 2: {sc['ratio']:.2f}x"
+        f"dask: {sc['designs']} designs x {sc['repeats']} repeats, each generation on 1 worker "
+        f"and on 2 in turn (orders {' '.join(''.join(map(str, p['order'])) for p in pairs)}); "
+        f"1 worker {row(p['workers_1']['wall_s'] for p in pairs)} s, 2 workers "
+        f"{row(p['workers_2']['wall_s'] for p in pairs)} s; ratios {row(sc['ratios'])}: median "
+        f"{sc['ratio']:.2f}x (min {sc['ratio_min']:.2f}, max {sc['ratio_max']:.2f}); all "
+        f"{sc['designs']} designs: 1 worker {row(w1['wall_s']['all'])} s (median "
+        f"{w1['wall_s']['median']:.2f}, min {w1['wall_s']['min']:.2f}), 2 workers "
+        f"{row(w2['wall_s']['all'])} s (median {w2['wall_s']['median']:.2f}, min "
+        f"{w2['wall_s']['min']:.2f})"
+    )
+    two = [p["workers_2"] for p in pairs]
+    print(
+        f"dask, 2 workers: the calling process's CPU {row(r['calling_process_cpu_s'] for r in two)}"
+        f" s; the workers' CPU {row(r['evaluating_cpu_s'] for r in two)} s (the 1-worker peer's "
+        f"{row(p['workers_1']['evaluating_cpu_s'] for p in pairs)} s); idle core-seconds "
+        f"{row(r['idle_core_s'] for r in two)}"
     )
     goals = {
         f"one evaluation <= {GOAL_S * 1e3:.0f} ms": out["goal_met"],

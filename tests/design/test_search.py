@@ -268,12 +268,9 @@ def test_the_local_cluster_runs_under_its_lean_dask_settings():
     assert {k: dask.config.get(k) for k in LOCAL_CLUSTER_CONFIG} == before
 
 
-def test_design_md_quotes_the_committed_speed_figures():
-    """docs/DESIGN.md's speed bullet is what ``bench_design.py --doc-bullet`` prints from the
-    committed ``benchmarks/results/bench_design.json`` (line breaks aside): re-running the
-    benchmark means regenerating the bullet."""
+def _bench_design():
+    """benchmarks/bench_design.py as a module."""
     import importlib.util
-    import json
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[2]
@@ -282,6 +279,41 @@ def test_design_md_quotes_the_committed_speed_figures():
     )
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
+    return bench
+
+
+def test_the_dask_scaling_is_judged_on_the_median_of_its_pairs_ratios():
+    """bench_design's scaling goal reads the median of the pairs' ratios (not the ratio of
+    the totals nor the mean: one slow run must not decide it); each repeat's totals add its
+    generations' wall times."""
+    bench = _bench_design()
+    walls = [(4.0, 2.0), (3.0, 2.5), (3.6, 2.0), (3.3, 1.5), (6.0, 2.0), (3.0, 2.0)]
+    pairs = [
+        {"repeat": k // 2, "generation": k % 2, "ratio": one / two,
+         "workers_1": {"wall_s": one}, "workers_2": {"wall_s": two}}
+        for k, (one, two) in enumerate(walls)
+    ]  # fmt: skip
+    res = bench._scaling_summary(pairs, 3, 200)
+    assert res["ratios"] == pytest.approx([2.0, 1.2, 1.8, 2.2, 3.0, 1.5])
+    assert res["ratio"] == pytest.approx(1.9)
+    assert (res["ratio_min"], res["ratio_max"]) == pytest.approx((1.2, 3.0))
+    assert res["goal_met"] is True
+    assert res["workers_1"]["wall_s"]["all"] == pytest.approx([7.0, 6.9, 9.0])
+    assert res["workers_2"]["wall_s"]["all"] == pytest.approx([4.5, 3.5, 4.0])
+    assert res["workers_2"]["tasks_per_generation"] == 12
+    low = [dict(p, ratio=r) for p, r in zip(pairs, [1.9, 1.2, 1.6, 1.65, 3.0, 1.5], strict=True)]
+    assert bench._scaling_summary(low, 3, 200)["goal_met"] is False  # median 1.625, mean 1.81
+
+
+def test_design_md_quotes_the_committed_speed_figures():
+    """docs/DESIGN.md's speed bullet is what ``bench_design.py --doc-bullet`` prints from the
+    committed ``benchmarks/results/bench_design.json`` (line breaks aside): re-running the
+    benchmark means regenerating the bullet."""
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    bench = _bench_design()
     res = json.loads((root / "benchmarks/results/bench_design.json").read_text(encoding="utf-8"))
     doc = " ".join((root / "docs/DESIGN.md").read_text(encoding="utf-8").split())
     assert " ".join(bench.speed_bullet(res).split()) in doc
