@@ -53,8 +53,8 @@ function(itd_pin_module target destination)
 endfunction()
 
 # The generic core; translation units split so that none needs much more than ~2 GB to compile
-# (docs/CORE.md), listed longest compile first: the generator starts them in this order, so the
-# longest (plant_dynamics.cpp, about half the core's compile) does not start last and run alone
+# (docs/CORE.md), plant_dynamics.cpp and closed_loop.cpp (the two longest) first: Ninja starts
+# them in this order, and plant_dynamics.cpp alone is the build's critical path (docs/CORE.md)
 nanobind_add_module(_core NB_STATIC NOMINSIZE
   src/plant_dynamics.cpp src/closed_loop.cpp src/model_io.cpp src/design_load.cpp src/plant.cpp src/bindings.cpp
   src/closed_loop_blocks.cpp)
