@@ -2,10 +2,11 @@
 
 Every ``bench_*.py`` script (and ``verify_frequency.py``) writes its results JSON the same
 way: its own measurements, then :func:`provenance` (the load average before and after the
-run, the machine, the versions, the UTC date), timings as :func:`stats_us` / :func:`spread`
-give them (median, minimum and the number of repeats), the command line from
-:func:`parser` and the ending from :func:`finish`. The scripts import it from their own
-folder, which each puts first on ``sys.path`` (so that loading one by its file path works too).
+run, the machine, the versions, the UTC dates of its start and end), timings as
+:func:`stats_us` / :func:`spread` give them (median, minimum and the number of repeats), the
+command line from :func:`parser` and the ending from :func:`finish`. The scripts import it
+from their own folder, which each puts first on ``sys.path`` (so that loading one by its file
+path works too).
 """
 
 from __future__ import annotations
@@ -73,6 +74,17 @@ def utc_now() -> str:
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
 
 
+_STARTED: list[str] = []
+"""The UTC date the running benchmark started: set by :func:`parser` (every script's command
+line, made before it measures) or :func:`mark_start`; the harness's import time until then."""
+
+
+def mark_start() -> str:
+    """Record now as the running benchmark's start (``date_start`` in :func:`provenance`)."""
+    _STARTED[:] = [utc_now()]
+    return _STARTED[0]
+
+
 def load_average() -> dict:
     """The machine's load average (1, 5, 15 min) when called: timings on a shared machine
     compare only with ratios taken in the same run, and this says how busy it was."""
@@ -95,11 +107,14 @@ def format_load(load: dict) -> str:
 def provenance(load_before: dict, **more_versions: str) -> dict:
     """What produced a results JSON, written last in every one: the load average before
     (``load_before``, from :func:`load_average` at the start) and after the run, the machine,
-    the versions (:func:`itd_pin._provenance.versions` and ``more_versions``) and the date."""
+    the versions (:func:`itd_pin._provenance.versions` and ``more_versions``), the date the
+    benchmark started (``date_start``: :func:`parser`'s or :func:`mark_start`'s call) and the
+    date now, as it ends (``date``)."""
     return {
         "load_average": {"before": load_before, "after": load_average()},
         "machine": machine(),
         "versions": {**versions(), **more_versions},
+        "date_start": _STARTED[0],
         "date": utc_now(),
     }
 
@@ -109,7 +124,9 @@ def parser(
 ) -> argparse.ArgumentParser:
     """The command line every benchmark shares: ``--json PATH`` (written only when given,
     unless ``json_default``) and, where the script has one, ``--quick`` (its help ``quick``).
-    ``doc``: the script's docstring; its first line is the description."""
+    ``doc``: the script's docstring; its first line is the description. Called as the
+    script starts: it marks the benchmark's start (:func:`mark_start`)."""
+    mark_start()
     p = argparse.ArgumentParser(description=doc.splitlines()[0])
     if json_default is None:
         p.add_argument("--json", metavar="PATH", help="write the results as JSON")
@@ -118,6 +135,9 @@ def parser(
     if quick is not None:
         p.add_argument("--quick", action="store_true", help=quick)
     return p
+
+
+mark_start()  # until a script's parser() marks its own start
 
 
 def finish(results: dict, path: str | None) -> None:

@@ -45,11 +45,24 @@ def test_spread_and_stats_give_the_median_the_minimum_and_the_count(harness):
     assert 0 < stats["min_us"] <= stats["median_us"]
 
 
+def test_the_provenance_dates_the_start_when_the_command_line_is_made(harness, monkeypatch):
+    """``date_start`` is the date of the script's parser() call (its start, before it
+    measures), ``date`` the date of the provenance call (its end)."""
+    stamps = iter(["2026-01-01T00:00:00+00:00", "2026-01-01T00:05:00+00:00"])
+    monkeypatch.setattr(harness, "utc_now", lambda: next(stamps))
+    harness.parser("doc")
+    got = harness.provenance({})
+    assert (got["date_start"], got["date"]) == ("2026-01-01T00:00:00+00:00",
+                                                "2026-01-01T00:05:00+00:00")  # fmt: skip
+
+
 def test_finish_writes_the_results_and_their_provenance(harness, tmp_path, capsys):
     import itd_pin
 
     results = {"measured": {"median_us": 1.5}, **harness.provenance(harness.load_average(), x="1")}
-    assert list(results) == ["measured", "load_average", "machine", "versions", "date"]
+    assert list(results) == ["measured", "load_average", "machine", "versions", "date_start",
+                             "date"]  # fmt: skip
+    assert results["date_start"] <= results["date"]
     assert set(results["load_average"]) == {"before", "after"}
     assert results["versions"]["itd_pin"] == itd_pin.__version__
     assert results["versions"]["x"] == "1"
@@ -179,9 +192,11 @@ def test_every_quick_mode_runs_and_writes_the_committed_results_shape(script, tm
     assert run.returncode == 0, run.stderr[-3000:]
     got = json.loads(out.read_text(encoding="utf-8"))
     committed = json.loads(_committed(script).read_text(encoding="utf-8"))
-    provenance = ["load_average", "machine", "versions", "date"]
-    assert list(got)[-4:] == provenance, script.name
-    # an older committed JSON may predate the harness (its provenance named otherwise)
+    provenance = ["load_average", "machine", "versions", "date_start", "date"]
+    assert list(got)[-5:] == provenance, script.name
+    assert got["date_start"] <= got["date"], script.name
+    # an older committed JSON may predate the harness (its provenance named otherwise) or
+    # its start date (date_start)
     older = {*provenance, "load_average_1_5_15"}
     assert [k for k in got if k not in older] == [k for k in committed if k not in older], (
         script.name

@@ -62,37 +62,33 @@ workers (a sample of the running task's stack every 10 ms, for a dashboard a loc
 does not open), the event loops' tick every 500 ms (Dask's 20 ms; it only times how long a
 loop was blocked), the nannies' and workers' memory check every second (100 ms; the memory
 limit is still enforced, a second late at most) and the system monitor every 2 s (500 ms).
-An idle cluster of 2 workers took 11.8-13.6 % of a core with Dask's defaults (the calling
-process, which holds the scheduler and the nannies, 4.6-5.4 %; each worker 3.4-4.4 %) and
-1.4-1.8 % with these. Evaluating 100-design generations on 2 workers in
-:func:`generation_blocks` (``benchmarks/bench_design.py``'s comparison; 20 generations with
-these, 10 with Dask's defaults), the calling process spent 0.04-0.06 s CPU a generation
-against 0.10-0.15 s, and the workers 1.02x (median; 0.92-1.39x) the CPU time a plain
-process spent on the same designs just before or after, against 1.13x (0.87-1.33x). Dask's
-work stealing is left on: it cost nothing measurable idle."""
+Why: that periodic work runs on the cores the workers evaluate on; what it costs an idle
+cluster and a search's generations is measured in docs/DESIGN.md (``benchmarks/bench_design.py
+--scaling-variant dask-defaults`` against ``lean``). Dask's work stealing is left on."""
 
 
 def generation_blocks(X: np.ndarray, workers: int) -> list[np.ndarray]:
     """A generation's designs ``X`` split into the blocks mapped as tasks on ``workers``
     workers, in order (contiguous rows; the results are the same whatever the split): one
-    block in-process (``workers <= 1``: no task, no cluster overhead); else blocks of
+    block in-process (``workers == 1``: no task, no cluster overhead); else blocks of
     decreasing size by factoring (Hummel, Schonberg and Flynn, CACM 1992): rounds of
     ``workers`` blocks, each ``ceil(R / (2 workers))`` of the ``R`` designs left, so that the
     first tasks are large (few tasks, little overhead) and the last are of one or two designs
-    (a generation ends when its slowest task does: the other worker waits at most that long).
-    100 designs on 2 workers: 25, 25, 13, 13, 6, 6, 3, 3, 2, 2, 1, 1. Against 10 equal blocks
-    of 10 (the split before), under :data:`LOCAL_CLUSTER_CONFIG`, the machine's two cores
-    stood idle 0.02-0.20 s a generation (median 0.10 s, 20 generations of 100 designs,
-    ``benchmarks/bench_design.py``'s comparison) against 0.04-0.26 s (median 0.14 s, 10), the
-    calling process spending about the same CPU (0.04-0.06 against 0.03-0.05 s a
-    generation). The two together took the median 2-worker speed-up over a plain process
-    from 1.55x (Dask's defaults and equal blocks, 20 generations) to 1.87x (20); each alone,
-    to 1.65x (these blocks) and 1.74x (the settings; 10 generations each)."""
+    (a generation ends when its slowest task does; the small last tasks shorten the time the
+    other workers wait for it, which equal blocks leave at a block's length). 100 designs on
+    2 workers: 25, 25, 13, 13, 6, 6, 3, 3, 2, 2, 1, 1. What it changes against equal blocks
+    is measured in docs/DESIGN.md (``benchmarks/bench_design.py --scaling-variant
+    equal-blocks`` against ``lean``).
+
+    Raises:
+        InvalidInputError: ``workers`` not an integer >= 1.
+    """
+    workers = _check_workers(workers)
     X = np.asarray(X)
     n = X.shape[0]
-    if workers <= 1 or n <= 1:
+    if workers == 1 or n <= 1:
         return [X] if n else []
-    blocks, start, workers = [], 0, int(workers)
+    blocks, start = [], 0
     while start < n:
         size = -(-(n - start) // (2 * workers))  # ceil
         for _ in range(workers):
@@ -100,6 +96,12 @@ def generation_blocks(X: np.ndarray, workers: int) -> list[np.ndarray]:
                 blocks.append(X[start : start + size])
                 start += size
     return blocks
+
+
+def _check_workers(workers) -> int:
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise InvalidInputError("workers", f"expected an integer >= 1, got {workers!r}")
+    return int(workers)
 
 
 def generation_tasks(workers: int, population: int) -> int:
@@ -228,7 +230,8 @@ def optimise(
             which ``map_jobs`` evaluates in the calling process).
 
     Raises:
-        InvalidInputError: bad bounds, budget or seed; an evaluation of the wrong shape.
+        InvalidInputError: bad bounds, budget, seed or workers; an evaluation of the wrong
+            shape.
     """
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.evaluator import Evaluator
@@ -240,6 +243,7 @@ def optimise(
 
     lo, hi = check_bounds(lower, upper)
     budget, seed = _check_budget(budget), _check_seed(seed)
+    workers = _check_workers(workers)
     pop_size = default_population(budget) if population is None else int(population)
     if pop_size < 2 and budget >= 2:
         raise InvalidInputError("population", f"must be at least 2, got {population!r}")
@@ -481,10 +485,11 @@ def search(
             running scheduler, ``"serial"`` in-process, or a ``dask.distributed.Client``.
         progress: called with ``(evaluated, budget)`` after each generation.
         population: NSGA-II's population (default :func:`default_population`).
-        workers: the local cluster's worker processes (default: one per core).
+        workers: the local cluster's worker processes (default: one per core; an integer
+            >= 1).
 
     Raises:
-        InvalidInputError: no Family or Target, a bad budget, seed or scheduler.
+        InvalidInputError: no Family or Target, a bad budget, seed, workers or scheduler.
     """
     from itd_pin.design.criteria import Target, evaluate
     from itd_pin.design.families import Family
@@ -495,6 +500,8 @@ def search(
     if not isinstance(target, Target):
         raise InvalidInputError("target", f"expected a design Target, got {type(target).__name__}")
     budget, seed = _check_budget(budget), _check_seed(seed)
+    if workers is not None:
+        workers = _check_workers(workers)
     lower, upper = family.bounds()
     baseline = evaluate(family, family.default(), target)  # the shipped robot: the yardstick
     names = tuple(baseline.constraints)

@@ -62,7 +62,8 @@ def test_seeded_and_reproducible():
 
 @pytest.mark.slow
 def test_a_dask_cluster_gives_the_same_designs_as_the_calling_process():
-    """Two Dask workers on 127.0.0.1, each generation split in 10 tasks: bit-identical to
+    """Two Dask workers on 127.0.0.1, each 20-design generation split in 8 tasks (factoring:
+    5, 5, 3, 3, 1, 1, 1, 1): bit-identical to
     the in-process run (the algorithm draws every random number in the caller)."""
     import cloudpickle
 
@@ -221,6 +222,25 @@ def test_a_generation_is_split_in_blocks_of_decreasing_size_in_order():
     assert [len(b) for b in generation_blocks(X[:3], 4)] == [1, 1, 1]
     assert generation_blocks(X[:0], 2) == [] and generation_blocks(X[:0], 1) == []
     assert [generation_tasks(w, 100) for w in (1, 2)] == [1, 12]
+    assert [generation_tasks(2, 20)] == [8]
+
+
+@pytest.mark.parametrize("workers", [None, "2", 0, -1, 2.7, 2.0, True])
+def test_bad_workers_raise_naming_the_argument(workers):
+    """generation_blocks, optimise and search take workers as an integer >= 1: anything else
+    is one InvalidInputError naming ``workers`` (not a bare TypeError, not silently one block
+    or a truncated count)."""
+    from itd_pin.design import family
+    from itd_pin.design.search import generation_blocks, search
+
+    X = np.zeros((10, 2))
+    with pytest.raises(InvalidInputError, match=r"workers.*expected an integer >= 1"):
+        generation_blocks(X, workers)
+    with pytest.raises(InvalidInputError, match=r"workers.*expected an integer >= 1"):
+        optimise(bnh, None, LOWER, UPPER, 2, 2, 40, seed=0, population=10, workers=workers)
+    if workers is not None:  # None: search's default, one worker per core
+        with pytest.raises(InvalidInputError, match=r"workers.*expected an integer >= 1"):
+            search(family("delta"), None, budget=8, seed=0, scheduler="serial", workers=workers)
 
 
 def test_a_generation_is_mapped_as_its_blocks_and_gives_the_same_designs(small_search):
@@ -285,11 +305,13 @@ def _bench_design():
 def test_the_dask_scaling_is_judged_on_the_median_of_its_pairs_ratios():
     """bench_design's scaling goal reads the median of the pairs' ratios (not the ratio of
     the totals nor the mean: one slow run must not decide it); each repeat's totals add its
-    generations' wall times."""
+    generations' wall times; beside it the median by the pair's order and the ratio of the
+    fastest repeats' totals."""
     bench = _bench_design()
     walls = [(4.0, 2.0), (3.0, 2.5), (3.6, 2.0), (3.3, 1.5), (6.0, 2.0), (3.0, 2.0)]
     pairs = [
         {"repeat": k // 2, "generation": k % 2, "ratio": one / two,
+         "order": bench._order(k // 2, k % 2),
          "workers_1": {"wall_s": one}, "workers_2": {"wall_s": two}}
         for k, (one, two) in enumerate(walls)
     ]  # fmt: skip
@@ -301,8 +323,76 @@ def test_the_dask_scaling_is_judged_on_the_median_of_its_pairs_ratios():
     assert res["workers_1"]["wall_s"]["all"] == pytest.approx([7.0, 6.9, 9.0])
     assert res["workers_2"]["wall_s"]["all"] == pytest.approx([4.5, 3.5, 4.0])
     assert res["workers_2"]["tasks_per_generation"] == 12
+    # orders 12 21 21 12 12 21: 1-2 holds 2.0, 2.2, 3.0; 2-1 holds 1.2, 1.8, 1.5
+    assert res["ratio_by_order"] == pytest.approx({"1-2": 2.2, "2-1": 1.5})
+    assert res["pairs_by_order"] == {"1-2": 3, "2-1": 3}
+    assert res["ratio_of_minima"] == pytest.approx(6.9 / 3.5)
     low = [dict(p, ratio=r) for p, r in zip(pairs, [1.9, 1.2, 1.6, 1.65, 3.0, 1.5], strict=True)]
     assert bench._scaling_summary(low, 3, 200)["goal_met"] is False  # median 1.625, mean 1.81
+
+
+def test_every_scaling_generation_is_measured_in_both_orders():
+    """The pair's order alternates over the repeats and the generations: over the committed
+    protocol (5 repeats of 2 generations) each generation runs 1-2 and 2-1, and the orders
+    are not confounded with the generations (the order of pairs before: 1-2 2-1 1-2 ...,
+    with two generations a repeat, always ran generation 0 first on one worker)."""
+    bench = _bench_design()
+    n_gen = bench.SCALING_DESIGNS // bench.SCALING_POPULATION
+    for gen in range(n_gen):
+        orders = [bench._order(rep, gen) for rep in range(bench.SCALING_REPEATS)]
+        assert set(orders) == {(1, 2), (2, 1)}, gen
+        assert abs(orders.count((1, 2)) - orders.count((2, 1))) <= 1
+    for rep in range(bench.SCALING_REPEATS):  # within a repeat the generations alternate
+        assert bench._order(rep, 0) != bench._order(rep, 1)
+
+
+def test_the_scaling_variants_split_and_run_as_named(monkeypatch):
+    """equal-blocks maps a 2-worker generation in EQUAL_BLOCKS equal blocks, every other
+    variant as the search does (factoring; in-process on one worker); --scaling-variant
+    runs the comparison alone and writes its own JSON unless --json is given."""
+    bench = _bench_design()
+    X = np.arange(100.0)[:, None]
+    assert [len(b) for b in bench._blocks(X, 2, "equal-blocks")] == [10] * 10
+    assert len(bench._blocks(X, 1, "equal-blocks")) == 1
+    for variant in ("lean", "dask-defaults", "caller-peer"):
+        assert [len(b) for b in bench._blocks(X, 2, variant)] == [25, 25, 13, 13, 6, 6, 3, 3,
+                                                                  2, 2, 1, 1]  # fmt: skip
+    assert set(bench.SCALING_VARIANTS) == {"lean", "dask-defaults", "equal-blocks", "caller-peer"}
+    calls = []
+    monkeypatch.setattr(bench, "_variant_main", lambda *a: calls.append(a) or 0)
+    monkeypatch.setattr(bench, "run", lambda *a, **k: pytest.fail("the full run ran"))
+    assert bench.main(["--scaling-variant", "equal-blocks"]) == 0
+    assert bench.main(["--scaling-variant", "lean", "--quick", "--json", "x.json"]) == 0
+    assert calls == [("equal-blocks", False, "benchmarks/results/bench_design_scaling_"
+                      "equal-blocks.json"), ("lean", True, "x.json")]  # fmt: skip
+    with pytest.raises(ValueError, match="unknown scaling variant"):
+        bench._dask_scaling(4, 1, "no-such-variant")
+
+
+@pytest.mark.slow
+def test_the_dask_defaults_variant_runs_its_cluster_under_dasks_settings():
+    """The dask-defaults variant's cluster has the workers' profiler on and 20 ms ticks
+    (Dask's defaults), the lean one neither; LOCAL_CLUSTER_CONFIG is restored after."""
+    from itd_pin.design import search as search_mod
+
+    bench = _bench_design()
+    kept = search_mod.LOCAL_CLUSTER_CONFIG
+
+    def seen():
+        import dask
+
+        return (dask.config.get("distributed.worker.profile.enabled"),
+                dask.config.get("distributed.admin.tick.interval"))  # fmt: skip
+
+    with bench._cluster(1, dask_defaults=True) as (client, _):
+        assert list(client.run(seen).values()) == [(True, "20ms")]
+    assert search_mod.LOCAL_CLUSTER_CONFIG is kept
+    with bench._cluster(1) as (client, _):
+        assert list(client.run(seen).values()) == [(False, "500ms")]
+        probe = bench._idle_probe(client, 0.5)
+    assert probe["seconds"] >= 0.5 and len(probe["workers_pct"]) == 1
+    assert probe["total_pct"] == pytest.approx(probe["calling_process_pct"]
+                                               + sum(probe["workers_pct"]))  # fmt: skip
 
 
 def test_design_md_quotes_the_committed_speed_figures():
