@@ -57,7 +57,7 @@ search runs), ``dask-defaults`` the cluster under Dask's default settings (no
 :data:`EQUAL_BLOCKS` equal blocks (the split before factoring), ``caller-peer`` the 1-worker
 runs in the calling process. Before the pairs it leaves the warmed cluster idle for
 :data:`IDLE_PROBE_S` and writes the CPU time its processes took meanwhile (``idle_cluster``,
-in % of a core). Written to ``benchmarks/results/bench_design_scaling_V.json`` (or
+in % of a core). Written to ``benchmarks/results/bench_design_scaling_<V>.json`` (or
 ``--json``); no goal judged (exit 0).
 
 Goals (issue 25): one evaluation <= 50 ms on one core; a 2000-evaluation run <= 2 min on
@@ -624,7 +624,7 @@ def main(argv=None) -> int:
         choices=tuple(SCALING_VARIANTS),
         help="run only the Dask scaling comparison under this variant (lean: what a search "
         "runs) and its idle-cluster probe, written to "
-        "benchmarks/results/bench_design_scaling_VARIANT.json unless --json is given",
+        "benchmarks/results/bench_design_scaling_<VARIANT>.json unless --json is given",
     )
     cli.add_argument(
         "--doc-bullet",

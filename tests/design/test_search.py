@@ -363,8 +363,8 @@ def test_the_scaling_variants_split_and_run_as_named(monkeypatch):
     monkeypatch.setattr(bench, "run", lambda *a, **k: pytest.fail("the full run ran"))
     assert bench.main(["--scaling-variant", "equal-blocks"]) == 0
     assert bench.main(["--scaling-variant", "lean", "--quick", "--json", "x.json"]) == 0
-    assert calls == [("equal-blocks", False, "benchmarks/results/bench_design_scaling_"
-                      "equal-blocks.json"), ("lean", True, "x.json")]  # fmt: skip
+    written = "benchmarks/results/bench_design_scaling_equal-blocks.json"
+    assert calls == [("equal-blocks", False, written), ("lean", True, "x.json")]
     with pytest.raises(ValueError, match="unknown scaling variant"):
         bench._dask_scaling(4, 1, "no-such-variant")
 
