@@ -307,8 +307,11 @@ def executor(
     (not closed).
 
     Raises:
-        InvalidInputError: Dask missing, or no scheduler answering at the address.
+        InvalidInputError: Dask missing, no scheduler answering at the address, or
+            ``workers`` not ``None`` nor an integer >= 1.
     """
+    if workers is not None:  # checked whatever the scheduler: a bad count is a mistake
+        workers = _check_workers(workers)
     if scheduler == "serial":
         yield "serial"
         return
@@ -326,7 +329,7 @@ def executor(
     if scheduler is None:
         import dask
 
-        n = workers or os.cpu_count() or 1
+        n = (os.cpu_count() or 1) if workers is None else workers
         # the nanny reads its pre-spawn environment as it is made (NANNY_UNSET: None unsets)
         unset = {f"distributed.nanny.pre-spawn-environ.{k}": None for k in NANNY_UNSET}
         with dask.config.set({**unset, **LOCAL_CLUSTER_CONFIG}):  # read as each is made

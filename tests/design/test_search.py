@@ -223,15 +223,19 @@ def test_a_generation_is_split_in_blocks_of_decreasing_size_in_order():
     assert generation_blocks(X[:0], 2) == [] and generation_blocks(X[:0], 1) == []
     assert [generation_tasks(w, 100) for w in (1, 2)] == [1, 12]
     assert [generation_tasks(2, 20)] == [8]
+    assert [len(b) for b in generation_blocks(X, np.int64(2))] == [
+        len(b) for b in generation_blocks(X, 2)
+    ]
 
 
 @pytest.mark.parametrize("workers", [None, "2", 0, -1, 2.7, 2.0, True])
 def test_bad_workers_raise_naming_the_argument(workers):
-    """generation_blocks, optimise and search take workers as an integer >= 1: anything else
-    is one InvalidInputError naming ``workers`` (not a bare TypeError, not silently one block
-    or a truncated count)."""
+    """generation_blocks, optimise, search and executor take workers as an integer >= 1:
+    anything else is one InvalidInputError naming ``workers`` (not a bare TypeError, not
+    silently one block, a truncated count or, for executor's 0, one worker per core), raised
+    before any cluster starts."""
     from itd_pin.design import family
-    from itd_pin.design.search import generation_blocks, search
+    from itd_pin.design.search import executor, generation_blocks, search
 
     X = np.zeros((10, 2))
     with pytest.raises(InvalidInputError, match=r"workers.*expected an integer >= 1"):
@@ -241,6 +245,10 @@ def test_bad_workers_raise_naming_the_argument(workers):
     if workers is not None:  # None: search's default, one worker per core
         with pytest.raises(InvalidInputError, match=r"workers.*expected an integer >= 1"):
             search(family("delta"), None, budget=8, seed=0, scheduler="serial", workers=workers)
+        for scheduler in (None, "serial"):
+            with pytest.raises(InvalidInputError, match=r"workers.*expected an integer >= 1"):
+                with executor(scheduler, workers):
+                    pytest.fail("the executor started")
 
 
 def test_a_generation_is_mapped_as_its_blocks_and_gives_the_same_designs(small_search):
