@@ -234,28 +234,41 @@ def complete_acceleration(
     return a
 
 
-def _solve_columns(jf: np.ndarray, rhs: np.ndarray, rcond: float = 1e-10) -> np.ndarray:
+RCOND = 1e-10
+"""The exact solves' guard (:func:`_solve`, :func:`solved_columns`): a square system's
+solution is kept where ``max|J| max|x| / max|rhs| <= 1 / RCOND`` (a lower bound of the
+condition number), else the system is treated as rank deficient."""
+
+
+def solved_columns(jf: np.ndarray, x: np.ndarray, rhs: np.ndarray, rcond: float = RCOND):
+    """Which columns of ``x``, the LU solutions of the square systems ``jf x = rhs``
+    (``jf`` (..., m, m), ``x`` and ``rhs`` (..., m, k)), pass the exact solves' guard
+    (:data:`RCOND`): finite, and ``max|jf| max|x_col| / max|rhs_col| <= 1 / rcond`` per
+    system and column. (..., k) booleans: one system (2-D) or a stack (3-D) alike."""
+    amplification = (
+        np.abs(jf).max(axis=(-2, -1))[..., None]
+        * np.abs(x).max(axis=-2)
+        / np.maximum(np.abs(rhs).max(axis=-2), 1e-300)
+    )
+    return np.isfinite(x).all(axis=-2) & (amplification <= 1.0 / rcond)
+
+
+def _solve_columns(jf: np.ndarray, rhs: np.ndarray, rcond: float = RCOND) -> np.ndarray:
     """:func:`_solve` of each column of ``rhs`` (m, k): a square system's columns in one LU
-    (the same guard, column by column; equal to the column solves to rounding, ~1e-16
-    relative: LAPACK's multi-column triangular solves sum in another order), any other
-    shape and any refused column by :func:`_solve` itself (its errors)."""
+    (the same guard, column by column: :func:`solved_columns`; equal to the column solves to
+    rounding, ~1e-16 relative: LAPACK's multi-column triangular solves sum in another order),
+    any other shape and any refused column by :func:`_solve` itself (its errors)."""
     if jf.shape[0] == jf.shape[1] and jf.shape[0] > 0:
         try:
             x = np.linalg.solve(jf, rhs)
         except np.linalg.LinAlgError:
             x = None
-        if x is not None and np.all(np.isfinite(x)):
-            amplification = (
-                np.abs(jf).max()
-                * np.abs(x).max(axis=0)
-                / np.maximum(np.abs(rhs).max(axis=0), 1e-300)
-            )
-            if np.all(amplification <= 1.0 / rcond):
-                return x
+        if x is not None and np.all(solved_columns(jf, x, rhs, rcond)):
+            return x
     return np.stack([_solve(jf, rhs[:, k], rcond) for k in range(rhs.shape[1])], axis=1)
 
 
-def _solve(jf: np.ndarray, rhs: np.ndarray, rcond: float = 1e-10) -> np.ndarray:
+def _solve(jf: np.ndarray, rhs: np.ndarray, rcond: float = RCOND) -> np.ndarray:
     """Exact solve of a square system, minimum-norm least squares otherwise.
 
     Raises:

@@ -248,17 +248,29 @@ class DynamicsMixin:
         """(n_a, n_a) mass matrix in actuator space, root held: ``Gᵀ M G``, ``v = G q̇_a``."""
         q = as_float_array(q, "q", (self.nq,))
         jac = self._closure_jacobian(q)  # closures.closure_jacobian's, bit for bit
+        basis, free = self._actuator_basis()
+        # closures.complete_velocity of every column at once (jac @ e_k is jac's column k):
+        # one LU for the n_a columns, equal to the column solves to rounding (~1e-16)
+        basis[free] -= closures._solve_columns(jac[:, free], jac[:, self.actuated_v])
+        mass = self._tree_mass(q)
+        return basis.T @ mass @ basis
+
+    def _actuator_basis(self) -> tuple[np.ndarray, np.ndarray]:
+        """(nv, n_a) the unit actuator rates' columns of ``v`` (ones on ``actuated_v``; the
+        completion fills the free rows) and the (nv,) mask of the free velocities."""
         basis = np.zeros((self.nv, self.n_actuated))
         basis[self.actuated_v, np.arange(self.n_actuated)] = 1.0
         free = np.ones(self.nv, dtype=bool)
         free[self.known_v] = False
-        # closures.complete_velocity of every column at once (jac @ e_k is jac's column k):
-        # one LU for the n_a columns, equal to the column solves to rounding (~1e-16)
-        basis[free] -= closures._solve_columns(jac[:, free], jac[:, self.actuated_v])
-        mass = pin.crba(self.model, self.data, q)  # its upper triangle
+        return basis, free
+
+    def _tree_mass(self, q: np.ndarray) -> np.ndarray:
+        """(nv, nv) the tree's whole mass matrix at ``q``: ``pin.crba``'s upper triangle
+        mirrored (np.triu(mass) + np.triu(mass, 1).T's entries, copied)."""
+        mass = pin.crba(self.model, self.data, q)
         lower = _lower_indices(self.nv)
-        mass[lower] = mass.T[lower]  # np.triu(mass) + np.triu(mass, 1).T's entries, copied
-        return basis.T @ mass @ basis
+        mass[lower] = mass.T[lower]
+        return mass
 
     def _actuator_mass_matrices(self, qs: np.ndarray) -> np.ndarray:
         """(k, n_a, n_a) :meth:`actuator_mass_matrix` of each row of ``qs`` (k, nq), bit for
@@ -276,18 +288,13 @@ class DynamicsMixin:
                     for i in range(0, len(qs), MASS_BATCH)
                 ]
             )
-        n_a = self.n_actuated
-        free = np.ones(self.nv, dtype=bool)
-        free[self.known_v] = False
-        lower = _lower_indices(self.nv)
+        basis, free = self._actuator_basis()
         lhs, rhs, masses = [], [], []
         for q in qs:
             jac = self._closure_jacobian(q)  # closures.closure_jacobian's, bit for bit
             lhs.append(jac[:, free])
             rhs.append(jac[:, self.actuated_v])
-            mass = pin.crba(self.model, self.data, q)  # its upper triangle
-            mass[lower] = mass.T[lower]  # np.triu(mass) + np.triu(mass, 1).T's entries
-            masses.append(mass)
+            masses.append(self._tree_mass(q))
         lhs, rhs = np.array(lhs), np.array(rhs)
         if lhs.ndim != 3 or lhs.shape[1] != lhs.shape[2] or lhs.shape[1] == 0:
             return np.array([self.actuator_mass_matrix(q) for q in qs])
@@ -295,17 +302,9 @@ class DynamicsMixin:
             x = np.linalg.solve(lhs, rhs)
         except np.linalg.LinAlgError:
             return np.array([self.actuator_mass_matrix(q) for q in qs])
-        rcond = 1e-10  # closures._solve_columns' guard, system by system
-        amplification = (
-            np.abs(lhs).max(axis=(1, 2))[:, None]
-            * np.abs(x).max(axis=1)
-            / np.maximum(np.abs(rhs).max(axis=1), 1e-300)
-        )
-        if not (np.all(np.isfinite(x)) and np.all(amplification <= 1.0 / rcond)):
+        if not np.all(closures.solved_columns(lhs, x, rhs)):  # _solve_columns' guard
             return np.array([self.actuator_mass_matrix(q) for q in qs])
-        out = np.empty((len(qs), n_a, n_a))
-        basis = np.zeros((self.nv, n_a))
-        basis[self.actuated_v, np.arange(n_a)] = 1.0
+        out = np.empty((len(qs), self.n_actuated, self.n_actuated))
         for i, mass in enumerate(masses):
             b = basis.copy()
             b[free] -= x[i]
