@@ -240,7 +240,9 @@ solution is kept where ``max|J| max|x| / max|rhs| <= 1 / RCOND`` (a lower bound 
 condition number), else the system is treated as rank deficient."""
 
 
-def solved_columns(jf: np.ndarray, x: np.ndarray, rhs: np.ndarray, rcond: float = RCOND):
+def solved_columns(
+    jf: np.ndarray, x: np.ndarray, rhs: np.ndarray, rcond: float = RCOND
+) -> np.ndarray:
     """Which columns of ``x``, the LU solutions of the square systems ``jf x = rhs``
     (``jf`` (..., m, m), ``x`` and ``rhs`` (..., m, k)), pass the exact solves' guard
     (:data:`RCOND`): finite, and ``max|jf| max|x_col| / max|rhs_col| <= 1 / rcond`` per
